@@ -1,0 +1,74 @@
+// The physical model on the GPU: types and pure functions. Lengths in kilometres, coefficients
+// per kilometre. The structs mirror src/gpu/uniforms.rs member for member (a test checks the
+// offsets); the phase-function codes mirror PhaseFunction::gpu_code.
+
+// Dimensional vocabulary, after Bruneton 2017's definitions.glsl.
+alias Length = f32;          // kilometres
+alias Number = f32;          // dimensionless
+alias Angle = f32;           // radians
+alias InverseLength = f32;   // per kilometre
+alias Spectrum4 = vec4<f32>; // one value per channel, four channels
+
+const PI: f32 = 3.14159265358979;
+
+const PHASE_ISOTROPIC: u32 = 0u;
+const PHASE_RAYLEIGH: u32 = 1u;
+const PHASE_CORNETTE_SHANKS: u32 = 2u;
+const PHASE_HENYEY_GREENSTEIN: u32 = 3u;
+
+struct DensityLayer {
+    width_km: Length,
+    exp_term: Number,
+    exp_scale_per_km: InverseLength,
+    linear_term_per_km: InverseLength,
+    constant_term: Number,
+    _padding0: f32,
+    _padding1: f32,
+    _padding2: f32,
+}
+
+struct Constituent {
+    scattering_per_km: Spectrum4,
+    absorption_per_km: Spectrum4,
+    phase_kind: u32,
+    phase_g: Number,
+    first_layer: u32,
+    layer_count: u32,
+}
+
+struct AtmosphereParams {
+    solar_irradiance: Spectrum4,
+    ground_albedo: Spectrum4,
+    bottom_radius_km: Length,
+    top_radius_km: Length,
+    sun_angular_radius_rad: Angle,
+    constituent_count: u32,
+}
+
+// Relative density of one layer's formula at altitude_km above the ground (Bruneton 2017,
+// GetLayerDensity): clamp(a·exp(b·h) + c·h + d, 0, 1). The exponent is bounded so a growing
+// exponential cannot overflow to infinity (drivers may assume no Inf exists).
+fn layer_density(layer: DensityLayer, altitude_km: Length) -> Number {
+    let exponent = min(layer.exp_scale_per_km * altitude_km, 64.0);
+    let density = layer.exp_term * exp(exponent) + layer.linear_term_per_km * altitude_km + layer.constant_term;
+    return clamp(density, 0.0, 1.0);
+}
+
+// Phase function (per steradian) for the cosine of the scattering angle; each integrates to 1
+// over the sphere. Cornette & Shanks 1992 eq. 4; Henyey & Greenstein 1941.
+fn phase_function(kind: u32, g: Number, cos_theta: Number) -> f32 {
+    let mu = clamp(cos_theta, -1.0, 1.0);
+    if (kind == PHASE_RAYLEIGH) {
+        return 3.0 / (16.0 * PI) * (1.0 + mu * mu);
+    }
+    if (kind == PHASE_ISOTROPIC) {
+        return 1.0 / (4.0 * PI);
+    }
+    // (1 + g² − 2gμ) ≥ (1 − |g|)² > 0 for |g| < 1; bounded below all the same.
+    let base = max(1.0 + g * g - 2.0 * g * mu, 1e-12);
+    let denominator = base * sqrt(base);
+    if (kind == PHASE_CORNETTE_SHANKS) {
+        return 3.0 / (8.0 * PI) * (1.0 - g * g) / (2.0 + g * g) * (1.0 + mu * mu) / denominator;
+    }
+    return (1.0 - g * g) / (4.0 * PI * denominator);
+}

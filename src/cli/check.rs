@@ -1,0 +1,69 @@
+//! `skylut adapter` and the default run: find the GPU, run its self-test against the f64
+//! reference, and say what the engine can do today.
+
+use crate::gpu::{selftest, GpuContext};
+use crate::reference;
+use crate::scene::Scene;
+use std::process::ExitCode;
+
+/// Heights of the self-test's columns, metres above the ground.
+const COLUMN_TOPS_M: [f64; 6] = [1_000.0, 5_000.0, 10_000.0, 25_000.0, 40_000.0, 60_000.0];
+
+/// The largest relative difference between the GPU's column optical depths and the reference's.
+fn run_column_check(context: &GpuContext, scene: &Scene) -> anyhow::Result<(f64, f64)> {
+    let atmosphere = &scene.atmosphere;
+    let gpu = selftest::column_optical_depths(context, atmosphere, &COLUMN_TOPS_M, 512)?;
+    let mut worst: f64 = 0.0;
+    for (column, &top_m) in gpu.optical_depth.iter().zip(&COLUMN_TOPS_M) {
+        for (constituent_index, constituent) in atmosphere.constituents.iter().enumerate() {
+            let single = crate::atmosphere::Atmosphere { constituents: vec![constituent.clone()], ..atmosphere.clone() };
+            let exact = reference::vertical_optical_depth(&single, 0.0, top_m);
+            for channel in 0..atmosphere.channel_count().min(4) {
+                let expected = exact[channel].value;
+                if expected > 0.0 {
+                    let got = column[constituent_index][channel] as f64;
+                    worst = worst.max((got - expected).abs() / expected);
+                }
+            }
+        }
+    }
+    let milliseconds = gpu.timings.iter().map(|timing| timing.milliseconds).sum();
+    Ok((worst, milliseconds))
+}
+
+pub fn adapter(quiet: bool) -> anyhow::Result<ExitCode> {
+    let context = match GpuContext::new() {
+        Ok(context) => context,
+        Err(error) => {
+            if !quiet {
+                eprintln!("error: {error}");
+            }
+            return Ok(ExitCode::FAILURE);
+        }
+    };
+    if quiet {
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("{}", context.describe());
+    let (worst, milliseconds) = run_column_check(&context, &Scene::default_scene())?;
+    println!("GPU self-test: vertical optical depths of the default scene's constituents, worst relative error against the f64 reference {worst:.2e} ({milliseconds:.3} ms)");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What `skylut` does without a subcommand, until the viewer and the renderer exist.
+pub fn default_run() -> anyhow::Result<ExitCode> {
+    let scene = Scene::default_scene();
+    println!("skylut {}: the default scene is valid ({} constituents, planet radius {} km).", crate::VERSION, scene.atmosphere.constituents.len(), scene.atmosphere.bottom_radius_m / 1000.0);
+    let context = GpuContext::new()?;
+    println!("{}", context.describe());
+    let (worst, milliseconds) = run_column_check(&context, &scene)?;
+    println!("GPU self-test passed the GPU path end to end: column optical depths within {worst:.2e} of the f64 reference ({milliseconds:.3} ms).");
+    if worst > 1e-4 {
+        anyhow::bail!("GPU self-test: relative error {worst:.2e} exceeds 1e-4");
+    }
+    println!(
+        "Still to come: the GPU bake, table export, the headless render and the viewer. Today: \
+         `skylut explain SCENE` prints a parsed scene; `skylut adapter` repeats this check."
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,118 @@
+//! The command line: parses arguments and hands each subcommand to the library.
+
+mod check;
+
+use crate::scene::{load_or_default, Scene};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Exit status of a subcommand that is not built yet.
+pub const EXIT_NOT_BUILT: u8 = 2;
+
+#[derive(Parser, Debug)]
+#[command(name = "skylut", version, about = "A precomputed-LUT atmosphere engine: bake, render, measure.", long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Open the interactive viewer on SCENE (default scene when omitted).
+    View { scene: Option<PathBuf> },
+    /// Render one frame headless to FILE.png (tone mapped) or FILE.exr (linear).
+    Render {
+        scene: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Bake the tables SCENE needs and export them as OpenEXR with a manifest.
+    Bake {
+        scene: Option<PathBuf>,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Compare two table sets or two table files.
+    Diff { a: PathBuf, b: PathBuf },
+    /// Radiance and transmittance for given rays, from the tables or the f64 reference, as CSV.
+    Query {
+        scene: Option<PathBuf>,
+        #[arg(long)]
+        reference: bool,
+    },
+    /// The accuracy-versus-time sweep.
+    Bench {
+        scene: Option<PathBuf>,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Print the parsed, validated scene (and, once planning exists, the plan).
+    Explain { scene: Option<PathBuf> },
+    /// Find the GPU adapter, print its capabilities and run the GPU self-test (vertical optical
+    /// depths against the f64 reference). Exits 1 when no adapter is found.
+    Adapter {
+        /// Print nothing; only the exit status tells whether an adapter exists.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+/// Runs the command line and returns its exit status.
+pub fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => check::default_run(),
+        Some(Command::Explain { scene }) => explain(scene),
+        Some(Command::Adapter { quiet }) => check::adapter(quiet),
+        Some(Command::View { .. }) => not_built("view", "the interactive viewer"),
+        Some(Command::Render { .. }) => not_built("render", "the render pass"),
+        Some(Command::Bake { .. }) => not_built("bake", "the GPU bake"),
+        Some(Command::Diff { .. }) => not_built("diff", "table files"),
+        Some(Command::Query { .. }) => not_built("query", "the f64 reference and the GPU bake"),
+        Some(Command::Bench { .. }) => not_built("bench", "the accuracy-versus-time sweep"),
+    };
+    match result {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn not_built(name: &str, part: &str) -> anyhow::Result<ExitCode> {
+    eprintln!("skylut {name}: not built yet (it comes with {part}). `skylut --help` lists what works today.");
+    Ok(ExitCode::from(EXIT_NOT_BUILT))
+}
+
+fn explain(scene_path: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+    let scene = load_or_default(scene_path.as_deref())?;
+    print!("{}", describe_scene(&scene, scene_path.as_ref().map(|path| path.display().to_string()).as_deref()));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The human-readable account of a scene that `skylut explain` prints.
+pub fn describe_scene(scene: &Scene, source: Option<&str>) -> String {
+    let atmosphere = &scene.atmosphere;
+    let mut text = String::new();
+    text.push_str(&format!("# scene: {}\n", source.unwrap_or("(default scene)")));
+    text.push_str(&format!(
+        "# preset {}, planet radius {} km, atmosphere {} km thick, {} constituent(s): {}\n",
+        scene.file.atmosphere.preset.unwrap_or(crate::atmosphere::Preset::Earth).name(),
+        atmosphere.bottom_radius_m / 1000.0,
+        atmosphere.thickness_m() / 1000.0,
+        atmosphere.constituents.len(),
+        atmosphere.constituents.iter().map(|constituent| constituent.name.as_str()).collect::<Vec<_>>().join(", "),
+    ));
+    text.push_str("# the scene as parsed (every default written out):\n");
+    text.push_str(&scene.to_toml());
+    text.push_str("\n# the resolved atmosphere (preset, overrides and effects applied; SI units):\n");
+    for line in scene.resolved_atmosphere_toml().lines() {
+        text.push_str("#   ");
+        text.push_str(line);
+        text.push('\n');
+    }
+    text
+}

@@ -1,0 +1,167 @@
+//! The GPU on any machine: adapter choice, device set-up, the features the engine needs, shader
+//! composition, GPU mirrors of the physical model, timing and readback.
+//!
+//! The engine never opens a window here: everything renders or computes into textures and
+//! buffers, so the same code runs headless, in tests and in the viewer. A caller with its own
+//! `wgpu::Device` and `Queue` hands them in through [`GpuContext::from_device`].
+
+pub mod profiler;
+pub mod readback;
+pub mod selftest;
+pub mod shader;
+pub mod uniforms;
+
+use std::fmt;
+
+/// Why no usable GPU device could be had.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    #[error(
+        "no GPU adapter found (backends tried: {backends}). On Debian or Ubuntu without a GPU, install \
+         Mesa's software Vulkan driver: `apt-get install mesa-vulkan-drivers libvulkan1` \
+         (tools/test.sh does this), then run with WGPU_BACKEND=vulkan"
+    )]
+    NoAdapter { backends: String },
+    #[error("the adapter {adapter} refused a device: {message}")]
+    DeviceRefused { adapter: String, message: String },
+    #[error("the adapter {adapter} lacks {feature}, which skylut needs for {purpose}")]
+    MissingFeature { adapter: String, feature: &'static str, purpose: &'static str },
+    #[error("GPU readback failed: {0}")]
+    Readback(String),
+}
+
+/// What the engine found out about the adapter and which optional paths it takes.
+#[derive(Clone, Debug)]
+pub struct Capabilities {
+    /// GPU timestamp queries in compute and render passes; without them the profiler times on
+    /// the CPU and says so.
+    pub timestamp_queries: bool,
+    /// Linear filtering of rgba32float textures; without it tables are stored as f16 or filtered
+    /// by hand (the report says which).
+    pub float32_filterable: bool,
+    /// The adapter's limit on 3D texture sides, texels.
+    pub max_texture_dimension_3d: u32,
+    /// The adapter's limit on 2D texture sides, texels.
+    pub max_texture_dimension_2d: u32,
+    /// The largest storage buffer binding, bytes.
+    pub max_storage_buffer_binding_size: u64,
+}
+
+/// An adapter's description, for reports.
+#[derive(Clone, Debug)]
+pub struct AdapterSummary {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+}
+
+impl fmt::Display for AdapterSummary {
+    fn fmt(&self, formatter: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(formatter, "{} ({}, {}", self.name, self.backend, self.device_type)?;
+        if !self.driver.is_empty() {
+            write!(formatter, ", {}", self.driver)?;
+        }
+        write!(formatter, ")")
+    }
+}
+
+impl From<&wgpu::AdapterInfo> for AdapterSummary {
+    fn from(info: &wgpu::AdapterInfo) -> Self {
+        AdapterSummary {
+            name: info.name.clone(),
+            backend: format!("{:?}", info.backend),
+            device_type: format!("{:?}", info.device_type),
+            driver: [info.driver.as_str(), info.driver_info.as_str()]
+                .iter()
+                .filter(|part| !part.is_empty())
+                .copied()
+                .collect::<Vec<_>>()
+                .join(" "),
+        }
+    }
+}
+
+/// A device and queue with what the engine knows about them.
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub adapter: AdapterSummary,
+    pub capabilities: Capabilities,
+}
+
+/// Features the engine asks for when the adapter offers them; none is required.
+const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::FLOAT32_FILTERABLE);
+
+impl GpuContext {
+    /// Finds an adapter (high performance first, on any backend wgpu was built with, as
+    /// `WGPU_BACKEND` allows) and opens a device on it with the adapter's own limits.
+    pub fn new() -> Result<GpuContext, GpuError> {
+        pollster::block_on(Self::new_async())
+    }
+
+    async fn new_async() -> Result<GpuContext, GpuError> {
+        let descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        let backends = format!("{:?}", descriptor.backends);
+        let instance = wgpu::Instance::new(descriptor);
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::from_env().unwrap_or(wgpu::PowerPreference::HighPerformance),
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            })
+            .await
+            .map_err(|_| GpuError::NoAdapter { backends })?;
+        let summary = AdapterSummary::from(&adapter.get_info());
+        let features = adapter.features() & OPTIONAL_FEATURES;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("skylut"),
+                required_features: features,
+                required_limits: adapter.limits(),
+                experimental_features: wgpu::ExperimentalFeatures::disabled(),
+                memory_hints: wgpu::MemoryHints::Performance,
+                trace: wgpu::Trace::Off,
+            })
+            .await
+            .map_err(|error| GpuError::DeviceRefused { adapter: summary.to_string(), message: error.to_string() })?;
+        Ok(Self::from_device(device, queue, summary))
+    }
+
+    /// Wraps a caller's own device and queue. The engine reads their features and limits and
+    /// takes the fallbacks it needs.
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter: AdapterSummary) -> GpuContext {
+        let features = device.features();
+        let limits = device.limits();
+        let capabilities = Capabilities {
+            timestamp_queries: features.contains(wgpu::Features::TIMESTAMP_QUERY),
+            float32_filterable: features.contains(wgpu::Features::FLOAT32_FILTERABLE),
+            max_texture_dimension_3d: limits.max_texture_dimension_3d,
+            max_texture_dimension_2d: limits.max_texture_dimension_2d,
+            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64,
+        };
+        GpuContext { device, queue, adapter, capabilities }
+    }
+
+    /// Blocks until the GPU has finished all submitted work.
+    pub fn wait_idle(&self) -> Result<(), GpuError> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|error| GpuError::Readback(error.to_string()))
+    }
+
+    /// One line per capability, for `skylut` reports.
+    pub fn describe(&self) -> String {
+        let capabilities = &self.capabilities;
+        format!(
+            "adapter: {}\n  timestamp queries: {}\n  rgba32float filtering: {}\n  max 3D texture: {} texels a side\n  max storage binding: {} MiB",
+            self.adapter,
+            if capabilities.timestamp_queries { "yes (GPU pass times)" } else { "no (CPU wall-clock times instead)" },
+            if capabilities.float32_filterable { "yes" } else { "no (tables fall back to f16 storage)" },
+            capabilities.max_texture_dimension_3d,
+            capabilities.max_storage_buffer_binding_size / (1024 * 1024),
+        )
+    }
+}

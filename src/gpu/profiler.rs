@@ -1,0 +1,128 @@
+//! Timing of GPU passes: timestamp queries where the adapter has them, CPU wall-clock time of a
+//! whole submission (submit to idle) where it has not. Every report says which it is.
+
+use super::{GpuContext, GpuError};
+use std::time::Instant;
+
+/// Where a time came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimingSource {
+    /// GPU timestamp queries around each pass.
+    GpuTimestamps,
+    /// CPU wall-clock time from submission until the GPU is idle, for a whole submission.
+    CpuWallClock,
+}
+
+impl TimingSource {
+    pub fn label(&self) -> &'static str {
+        match self {
+            TimingSource::GpuTimestamps => "GPU timestamps",
+            TimingSource::CpuWallClock => "CPU wall clock (adapter has no timestamp queries)",
+        }
+    }
+}
+
+/// One timed pass (or, on the CPU fallback, one submission named by its passes).
+#[derive(Clone, Debug)]
+pub struct PassTiming {
+    pub label: String,
+    pub milliseconds: f64,
+    pub source: TimingSource,
+}
+
+/// Records passes into one command encoder and times them.
+pub struct Profiler {
+    query_set: Option<wgpu::QuerySet>,
+    resolve_buffer: Option<wgpu::Buffer>,
+    capacity: u32,
+    labels: Vec<String>,
+}
+
+impl Profiler {
+    /// A profiler for up to `max_passes` passes per submission.
+    pub fn new(context: &GpuContext, max_passes: u32) -> Profiler {
+        let (query_set, resolve_buffer) = if context.capabilities.timestamp_queries {
+            let query_set = context.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: max_passes * 2,
+            });
+            let resolve_buffer = context.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp resolve"),
+                size: max_passes as u64 * 2 * 8,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            (Some(query_set), Some(resolve_buffer))
+        } else {
+            (None, None)
+        };
+        Profiler { query_set, resolve_buffer, capacity: max_passes, labels: Vec::new() }
+    }
+
+    pub fn source(&self) -> TimingSource {
+        if self.query_set.is_some() { TimingSource::GpuTimestamps } else { TimingSource::CpuWallClock }
+    }
+
+    /// Begins a compute pass named `label`, with timestamps around it where available.
+    pub fn compute_pass<'encoder>(&mut self, encoder: &'encoder mut wgpu::CommandEncoder, label: &str) -> wgpu::ComputePass<'encoder> {
+        let timestamp_writes = self.next_writes(label).map(|(query_set, begin, end)| wgpu::ComputePassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(begin),
+            end_of_pass_write_index: Some(end),
+        });
+        encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes })
+    }
+
+    /// The timestamp writes for a render pass named `label`, to put in its descriptor.
+    pub fn render_pass_writes(&mut self, label: &str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        self.next_writes(label).map(|(query_set, begin, end)| wgpu::RenderPassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(begin),
+            end_of_pass_write_index: Some(end),
+        })
+    }
+
+    fn next_writes(&mut self, label: &str) -> Option<(&wgpu::QuerySet, u32, u32)> {
+        let index = self.labels.len() as u32;
+        self.labels.push(label.to_owned());
+        match &self.query_set {
+            Some(query_set) if index < self.capacity => Some((query_set, index * 2, index * 2 + 1)),
+            _ => None,
+        }
+    }
+
+    /// Submits `encoder`, waits for the GPU and returns the time of each pass recorded since
+    /// the last call (or one wall-clock entry for the whole submission).
+    pub fn submit_and_time(&mut self, context: &GpuContext, mut encoder: wgpu::CommandEncoder) -> Result<Vec<PassTiming>, GpuError> {
+        let labels = std::mem::take(&mut self.labels);
+        let timed = (labels.len() as u32).min(self.capacity);
+        if let (Some(query_set), Some(resolve_buffer)) = (&self.query_set, &self.resolve_buffer) {
+            if timed > 0 {
+                encoder.resolve_query_set(query_set, 0..timed * 2, resolve_buffer, 0);
+            }
+            context.queue.submit([encoder.finish()]);
+            let ticks: Vec<u64> = super::readback::read_buffer(context, resolve_buffer)?;
+            let period_ns = context.queue.get_timestamp_period() as f64;
+            Ok(labels
+                .into_iter()
+                .take(timed as usize)
+                .enumerate()
+                .map(|(index, label)| PassTiming {
+                    label,
+                    milliseconds: ticks[index * 2 + 1].saturating_sub(ticks[index * 2]) as f64 * period_ns * 1e-6,
+                    source: TimingSource::GpuTimestamps,
+                })
+                .collect())
+        } else {
+            let start = Instant::now();
+            context.queue.submit([encoder.finish()]);
+            context.wait_idle()?;
+            Ok(vec![PassTiming {
+                label: labels.join(" + "),
+                milliseconds: start.elapsed().as_secs_f64() * 1e3,
+                source: TimingSource::CpuWallClock,
+            }])
+        }
+    }
+}

@@ -1,0 +1,74 @@
+//! Readback of GPU buffers and textures to CPU arrays.
+
+use super::{GpuContext, GpuError};
+
+/// Bytes per row of a texture copy must be a multiple of this (wgpu's COPY_BYTES_PER_ROW_ALIGNMENT).
+const ROW_ALIGNMENT: u32 = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+
+/// Maps a MAP_READ buffer and returns its bytes.
+pub fn read_mappable_buffer(context: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+    let slice = buffer.slice(..);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |result| {
+        let _ = sender.send(result);
+    });
+    context.wait_idle()?;
+    receiver
+        .recv()
+        .map_err(|error| GpuError::Readback(error.to_string()))?
+        .map_err(|error| GpuError::Readback(error.to_string()))?;
+    let bytes = slice.get_mapped_range().map_err(|error| GpuError::Readback(error.to_string()))?.to_vec();
+    buffer.unmap();
+    Ok(bytes)
+}
+
+/// Copies a buffer (which must have COPY_SRC usage) to the CPU as an array of `T`.
+pub fn read_buffer<T: bytemuck::Pod>(context: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {
+    let staging = context.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback staging"),
+        size: buffer.size(),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, buffer.size());
+    context.queue.submit([encoder.finish()]);
+    let bytes = read_mappable_buffer(context, &staging)?;
+    Ok(bytemuck::pod_collect_to_vec(&bytes))
+}
+
+/// Copies a whole rgba32float texture (2D or 3D, which must have COPY_SRC usage) to the CPU:
+/// texels in x-fastest, then y, then z order, four f32 channels each.
+pub fn read_texture_rgba32f(context: &GpuContext, texture: &wgpu::Texture) -> Result<Vec<[f32; 4]>, GpuError> {
+    let size = texture.size();
+    let depth = match texture.dimension() {
+        wgpu::TextureDimension::D3 => size.depth_or_array_layers,
+        _ => 1,
+    };
+    let texel_bytes = 16u32;
+    let row_bytes = size.width * texel_bytes;
+    let padded_row_bytes = row_bytes.div_ceil(ROW_ALIGNMENT) * ROW_ALIGNMENT;
+    let staging = context.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("texture readback staging"),
+        size: padded_row_bytes as u64 * size.height as u64 * depth as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("texture readback") });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &staging,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded_row_bytes), rows_per_image: Some(size.height) },
+        },
+        wgpu::Extent3d { width: size.width, height: size.height, depth_or_array_layers: depth },
+    );
+    context.queue.submit([encoder.finish()]);
+    let bytes = read_mappable_buffer(context, &staging)?;
+    let mut texels = Vec::with_capacity((size.width * size.height * depth) as usize);
+    for row in bytes.chunks_exact(padded_row_bytes as usize) {
+        let values: &[f32] = bytemuck::cast_slice(&row[..row_bytes as usize]);
+        texels.extend(values.chunks_exact(4).map(|texel| [texel[0], texel[1], texel[2], texel[3]]));
+    }
+    Ok(texels)
+}

@@ -1,0 +1,98 @@
+//! WGSL composition: each pass is one file in `shaders/`; shared modules are pulled in with a
+//! line `// #import common/NAME.wgsl`, resolved recursively, each module once, in order of first
+//! use. The composer keeps a map from lines of the composed source back to (file, line), so a
+//! naga error names the file the mistake is in.
+
+/// Every WGSL file of `shaders/`, embedded at build time. A test checks that this list and the
+/// folder agree.
+pub const SHADER_FILES: &[(&str, &str)] = &[
+    ("common/atmosphere.wgsl", include_str!("../../shaders/common/atmosphere.wgsl")),
+    ("common/atmosphere_bindings.wgsl", include_str!("../../shaders/common/atmosphere_bindings.wgsl")),
+    ("column_optical_depth.wgsl", include_str!("../../shaders/column_optical_depth.wgsl")),
+];
+
+const IMPORT_PREFIX: &str = "// #import ";
+
+/// A composed shader: its source and where each line came from.
+#[derive(Clone, Debug)]
+pub struct ComposedShader {
+    pub name: String,
+    pub source: String,
+    /// For line `i` (0-based) of `source`: the file and 1-based line it came from.
+    pub origins: Vec<(String, usize)>,
+}
+
+/// A shader that failed to compose or validate, located in its own file.
+#[derive(Debug, thiserror::Error)]
+pub enum ShaderError {
+    #[error("shader {0} does not exist in shaders/")]
+    Missing(String),
+    #[error("{file}:{line}: {message}")]
+    Invalid { file: String, line: usize, message: String },
+}
+
+impl ComposedShader {
+    /// The (file, line) a 1-based line of the composed source came from.
+    pub fn origin_of(&self, composed_line: usize) -> (String, usize) {
+        self.origins.get(composed_line.saturating_sub(1)).cloned().unwrap_or_else(|| (self.name.clone(), composed_line))
+    }
+
+    /// Parses and validates the composed source with naga, as wgpu will.
+    pub fn validate(&self) -> Result<naga::Module, ShaderError> {
+        let module = naga::front::wgsl::parse_str(&self.source).map_err(|error| {
+            let line = error.location(&self.source).map(|location| location.line_number as usize).unwrap_or(1);
+            let (file, line) = self.origin_of(line);
+            ShaderError::Invalid { file, line, message: error.emit_to_string(&self.source) }
+        })?;
+        let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
+        validator.validate(&module).map_err(|error| {
+            let line = error.location(&self.source).map(|location| location.line_number as usize).unwrap_or(1);
+            let (file, line) = self.origin_of(line);
+            ShaderError::Invalid { file, line, message: error.emit_to_string(&self.source) }
+        })?;
+        Ok(module)
+    }
+}
+
+/// Composes `name` from the embedded shader files.
+pub fn compose(name: &str) -> Result<ComposedShader, ShaderError> {
+    compose_with(name, &|path| SHADER_FILES.iter().find(|(file, _)| *file == path).map(|(_, source)| source.to_string()))
+}
+
+/// Composes `name`, reading files through `read` (the embedded table, or the folder on disk in
+/// tests).
+pub fn compose_with(name: &str, read: &dyn Fn(&str) -> Option<String>) -> Result<ComposedShader, ShaderError> {
+    let mut composed = ComposedShader { name: name.to_owned(), source: String::new(), origins: Vec::new() };
+    let mut included = Vec::new();
+    append(name, read, &mut composed, &mut included)?;
+    Ok(composed)
+}
+
+fn append(name: &str, read: &dyn Fn(&str) -> Option<String>, composed: &mut ComposedShader, included: &mut Vec<String>) -> Result<(), ShaderError> {
+    if included.iter().any(|done| done == name) {
+        return Ok(());
+    }
+    included.push(name.to_owned());
+    let source = read(name).ok_or_else(|| ShaderError::Missing(name.to_owned()))?;
+    for (index, line) in source.lines().enumerate() {
+        if let Some(import) = line.trim().strip_prefix(IMPORT_PREFIX) {
+            append(import.trim(), read, composed, included)?;
+            continue;
+        }
+        composed.source.push_str(line);
+        composed.source.push('\n');
+        composed.origins.push((name.to_owned(), index + 1));
+    }
+    Ok(())
+}
+
+/// Creates a wgpu shader module from a composed shader (validated by naga first, so errors name
+/// the file and line).
+pub fn create_module(device: &wgpu::Device, name: &str) -> Result<wgpu::ShaderModule, ShaderError> {
+    let composed = compose(name)?;
+    composed.validate()?;
+    Ok(device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(name),
+        source: wgpu::ShaderSource::Wgsl(composed.source.into()),
+    }))
+}

@@ -1,0 +1,196 @@
+//! The GPU mirror of the physical model: the one place where Rust structs shared with WGSL are
+//! declared (their WGSL twins are in `shaders/common/atmosphere.wgsl`; a test compares every
+//! member offset with naga's layout). Lengths here are kilometres and coefficients per
+//! kilometre, to keep f32 precise at planetary radii; this is the only metre→kilometre
+//! conversion in the engine.
+
+use crate::atmosphere::Atmosphere;
+use bytemuck::{Pod, Zeroable};
+
+/// Metres per kilometre.
+pub const METRES_PER_KM: f64 = 1000.0;
+
+/// Channels the GPU handles in one pass (the four lanes of a vec4). Atmospheres with more
+/// wavelengths are baked in groups of four.
+pub const GPU_CHANNELS: usize = 4;
+
+/// One density layer. WGSL: `DensityLayer`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct DensityLayerGpu {
+    pub width_km: f32,
+    pub exp_term: f32,
+    pub exp_scale_per_km: f32,
+    pub linear_term_per_km: f32,
+    pub constant_term: f32,
+    pub _padding: [f32; 3],
+}
+
+/// One constituent. WGSL: `Constituent`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ConstituentGpu {
+    /// Scattering coefficient at density 1, per km, four channels.
+    pub scattering_per_km: [f32; 4],
+    /// Absorption coefficient at density 1, per km, four channels.
+    pub absorption_per_km: [f32; 4],
+    /// `PhaseFunction::gpu_code`.
+    pub phase_kind: u32,
+    pub phase_g: f32,
+    /// Index of the constituent's first layer in the layer array.
+    pub first_layer: u32,
+    pub layer_count: u32,
+}
+
+/// The planet and the sun. WGSL: `AtmosphereParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct AtmosphereParamsGpu {
+    /// Solar irradiance at the top of the atmosphere, four channels.
+    pub solar_irradiance: [f32; 4],
+    /// Lambertian ground albedo, four channels.
+    pub ground_albedo: [f32; 4],
+    pub bottom_radius_km: f32,
+    pub top_radius_km: f32,
+    pub sun_angular_radius_rad: f32,
+    pub constituent_count: u32,
+}
+
+/// Everything the GPU needs of an atmosphere for one group of four channels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AtmosphereGpu {
+    pub params: AtmosphereParamsGpu,
+    /// Never empty: an atmosphere without constituents gets one inert entry, since WGSL storage
+    /// arrays cannot be empty (`params.constituent_count` stays 0).
+    pub constituents: Vec<ConstituentGpu>,
+    /// Never empty, for the same reason.
+    pub layers: Vec<DensityLayerGpu>,
+}
+
+/// Four channels of a per-channel list starting at `first_channel`, zero past its end.
+fn four_channels(values: &[f64], first_channel: usize, scale: f64) -> [f32; 4] {
+    let mut lanes = [0.0f32; 4];
+    for (lane, value) in lanes.iter_mut().enumerate() {
+        *value = values.get(first_channel + lane).map(|value| (value * scale) as f32).unwrap_or(0.0);
+    }
+    lanes
+}
+
+impl AtmosphereGpu {
+    /// The GPU form of channels `first_channel .. first_channel + 4` of `atmosphere`.
+    pub fn new(atmosphere: &Atmosphere, first_channel: usize) -> AtmosphereGpu {
+        let mut constituents = Vec::new();
+        let mut layers = Vec::new();
+        for constituent in &atmosphere.constituents {
+            constituents.push(ConstituentGpu {
+                scattering_per_km: four_channels(&constituent.scattering_per_m, first_channel, METRES_PER_KM),
+                absorption_per_km: four_channels(&constituent.absorption_per_m, first_channel, METRES_PER_KM),
+                phase_kind: constituent.phase.gpu_code(),
+                phase_g: constituent.phase.asymmetry() as f32,
+                first_layer: layers.len() as u32,
+                layer_count: constituent.profile.layers.len() as u32,
+            });
+            for layer in &constituent.profile.layers {
+                layers.push(DensityLayerGpu {
+                    width_km: (layer.width_m / METRES_PER_KM) as f32,
+                    exp_term: layer.exp_term as f32,
+                    exp_scale_per_km: (layer.exp_scale_per_m * METRES_PER_KM) as f32,
+                    linear_term_per_km: (layer.linear_term_per_m * METRES_PER_KM) as f32,
+                    constant_term: layer.constant_term as f32,
+                    _padding: [0.0; 3],
+                });
+            }
+        }
+        let params = AtmosphereParamsGpu {
+            solar_irradiance: four_channels(&atmosphere.solar_irradiance, first_channel, 1.0),
+            ground_albedo: four_channels(&atmosphere.ground_albedo, first_channel, 1.0),
+            bottom_radius_km: (atmosphere.bottom_radius_m / METRES_PER_KM) as f32,
+            top_radius_km: (atmosphere.top_radius_m / METRES_PER_KM) as f32,
+            sun_angular_radius_rad: atmosphere.sun_angular_radius_rad as f32,
+            constituent_count: constituents.len() as u32,
+        };
+        if constituents.is_empty() {
+            constituents.push(ConstituentGpu::default());
+        }
+        if layers.is_empty() {
+            layers.push(DensityLayerGpu::default());
+        }
+        AtmosphereGpu { params, constituents, layers }
+    }
+}
+
+/// Member offsets (bytes) and sizes of each mirrored struct, for the layout test.
+pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+    use std::mem::{offset_of, size_of};
+    vec![
+        (
+            "DensityLayer",
+            size_of::<DensityLayerGpu>(),
+            vec![
+                ("width_km", offset_of!(DensityLayerGpu, width_km)),
+                ("exp_term", offset_of!(DensityLayerGpu, exp_term)),
+                ("exp_scale_per_km", offset_of!(DensityLayerGpu, exp_scale_per_km)),
+                ("linear_term_per_km", offset_of!(DensityLayerGpu, linear_term_per_km)),
+                ("constant_term", offset_of!(DensityLayerGpu, constant_term)),
+            ],
+        ),
+        (
+            "Constituent",
+            size_of::<ConstituentGpu>(),
+            vec![
+                ("scattering_per_km", offset_of!(ConstituentGpu, scattering_per_km)),
+                ("absorption_per_km", offset_of!(ConstituentGpu, absorption_per_km)),
+                ("phase_kind", offset_of!(ConstituentGpu, phase_kind)),
+                ("phase_g", offset_of!(ConstituentGpu, phase_g)),
+                ("first_layer", offset_of!(ConstituentGpu, first_layer)),
+                ("layer_count", offset_of!(ConstituentGpu, layer_count)),
+            ],
+        ),
+        (
+            "AtmosphereParams",
+            size_of::<AtmosphereParamsGpu>(),
+            vec![
+                ("solar_irradiance", offset_of!(AtmosphereParamsGpu, solar_irradiance)),
+                ("ground_albedo", offset_of!(AtmosphereParamsGpu, ground_albedo)),
+                ("bottom_radius_km", offset_of!(AtmosphereParamsGpu, bottom_radius_km)),
+                ("top_radius_km", offset_of!(AtmosphereParamsGpu, top_radius_km)),
+                ("sun_angular_radius_rad", offset_of!(AtmosphereParamsGpu, sun_angular_radius_rad)),
+                ("constituent_count", offset_of!(AtmosphereParamsGpu, constituent_count)),
+            ],
+        ),
+    ]
+}
+
+/// The atmosphere's GPU buffers and its bind group 0 (`shaders/common/atmosphere_bindings.wgsl`).
+pub struct AtmosphereBuffers {
+    pub params: wgpu::Buffer,
+    pub constituents: wgpu::Buffer,
+    pub layers: wgpu::Buffer,
+}
+
+impl AtmosphereBuffers {
+    pub fn new(device: &wgpu::Device, atmosphere: &AtmosphereGpu) -> AtmosphereBuffers {
+        use wgpu::util::DeviceExt;
+        let create = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage: usage | wgpu::BufferUsages::COPY_DST })
+        };
+        AtmosphereBuffers {
+            params: create("atmosphere params", bytemuck::bytes_of(&atmosphere.params), wgpu::BufferUsages::UNIFORM),
+            constituents: create("constituents", bytemuck::cast_slice(&atmosphere.constituents), wgpu::BufferUsages::STORAGE),
+            layers: create("density layers", bytemuck::cast_slice(&atmosphere.layers), wgpu::BufferUsages::STORAGE),
+        }
+    }
+
+    /// Bind group 0 for a pipeline whose group 0 is the atmosphere.
+    pub fn bind_group(&self, device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("atmosphere"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: self.params.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: self.constituents.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: self.layers.as_entire_binding() },
+            ],
+        })
+    }
+}

@@ -1,0 +1,532 @@
+//! The scene file (TOML): which atmosphere, which effects, where the camera and the sun are, the
+//! terrain, the render and the bake settings. Every key has a default, so an empty file is the
+//! default scene. Unknown keys and out-of-range values are errors that name the file, the line
+//! and the field. The schema is documented in the README ("Scene files").
+
+mod locate;
+
+use crate::atmosphere::{Atmosphere, Constituent, DensityProfile, PhaseFunction, Preset};
+use crate::error::{check_count, check_range, FieldError};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The `[atmosphere]` table: a preset, then overrides.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AtmosphereSection {
+    /// `earth` (default), `earth-hazy`, `mars` or `slab`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<Preset>,
+    /// Turbidity for `earth-hazy` (≥ 1; default 2): see `atmosphere::presets::earth_hazy`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turbidity: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bottom_radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top_radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground_albedo: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solar_irradiance: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sun_angular_radius_rad: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wavelengths_nm: Option<Vec<f64>>,
+    /// Multiplies the coefficients of the constituent named `rayleigh` (the seed's Rayleigh
+    /// coefficient knob); default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rayleigh_scale: Option<f64>,
+    /// Multiplies the coefficients of the constituent named `mie` (the seed's Mie coefficient
+    /// knob); default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mie_scale: Option<f64>,
+    /// Replaces the asymmetry g of the `mie` constituent's phase function (the seed's "Mie
+    /// direction").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mie_g: Option<f64>,
+    /// Multiplies the coefficients of the constituent named `ozone` (amount of ozone); default 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ozone_scale: Option<f64>,
+    /// When given, replaces the preset's list of constituents.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub constituents: Option<Vec<ConstituentSection>>,
+}
+
+/// One `[[atmosphere.constituents]]` entry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstituentSection {
+    pub name: String,
+    /// Per channel, per metre; default zero.
+    #[serde(default)]
+    pub scattering_per_m: Option<Vec<f64>>,
+    /// Per channel, per metre; default zero.
+    #[serde(default)]
+    pub absorption_per_m: Option<Vec<f64>>,
+    /// Default isotropic.
+    #[serde(default)]
+    pub phase: Option<PhaseFunction>,
+    pub profile: DensityProfile,
+}
+
+/// `[effects]`: what the scene asks the engine to simulate and draw.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Effects {
+    /// Constituent named `rayleigh` on.
+    pub rayleigh: bool,
+    /// Constituent named `mie` on.
+    pub mie: bool,
+    /// Constituent named `ozone` on.
+    pub ozone: bool,
+    /// Scattering orders beyond the first (orders from `[bake] scattering_orders`).
+    pub multiple_scattering: bool,
+    /// The sky pass.
+    pub sky: bool,
+    /// The sun's disc.
+    pub sun_disc: bool,
+    /// Limb darkening of the sun's disc.
+    pub limb_darkening: bool,
+    /// Procedural terrain.
+    pub terrain: bool,
+    /// Aerial perspective over what stands in front of the sky.
+    pub aerial_perspective: bool,
+    /// Terrain shadows cast by the sun.
+    pub shadows: bool,
+    /// Light shafts: shadowed segments of view rays.
+    pub light_shafts: bool,
+}
+
+impl Default for Effects {
+    fn default() -> Self {
+        Effects {
+            rayleigh: true,
+            mie: true,
+            ozone: true,
+            multiple_scattering: true,
+            sky: true,
+            sun_disc: true,
+            limb_darkening: false,
+            terrain: true,
+            aerial_perspective: true,
+            shadows: false,
+            light_shafts: false,
+        }
+    }
+}
+
+/// `[camera]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Camera {
+    /// Height above the ground, metres (negative: below the ground; clamped when rendering).
+    pub altitude_m: f64,
+    /// Angle of the view direction from the zenith, degrees, in [0, 180].
+    pub view_zenith_deg: f64,
+    /// Azimuth of the view direction, degrees, same origin as the sun's.
+    pub view_azimuth_deg: f64,
+    /// Vertical field of view, degrees, in (0, 179].
+    pub fov_deg: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera { altitude_m: 2.0, view_zenith_deg: 85.0, view_azimuth_deg: 0.0, fov_deg: 60.0 }
+    }
+}
+
+/// `[sun]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sun {
+    /// Angle of the sun from the zenith, degrees, in [0, 180].
+    pub zenith_deg: f64,
+    /// Azimuth of the sun, degrees.
+    pub azimuth_deg: f64,
+    /// Draw a marker where the sun is, even when it is hidden (the seed's dummy sun).
+    pub marker: bool,
+    /// Animate a sunrise and sunset (the seed's "rise automatically").
+    pub animate: bool,
+    /// Speed of that animation, degrees of zenith angle per second.
+    pub animation_speed_deg_per_s: f64,
+}
+
+impl Default for Sun {
+    fn default() -> Self {
+        Sun { zenith_deg: 75.0, azimuth_deg: 0.0, marker: false, animate: false, animation_speed_deg_per_s: 2.0 }
+    }
+}
+
+/// The kinds of noise the terrain can be made of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NoiseKind {
+    Simplex,
+    Value,
+}
+
+/// `[terrain]`: a heightmap of fractal noise.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Terrain {
+    pub noise: NoiseKind,
+    /// Number of noise octaves, 1–16.
+    pub octaves: u32,
+    /// Frequency of the first octave, cycles per kilometre.
+    pub frequency_per_km: f64,
+    /// Height of the first octave, metres.
+    pub amplitude_m: f64,
+    /// Frequency ratio between octaves.
+    pub lacunarity: f64,
+    /// Amplitude ratio between octaves.
+    pub gain: f64,
+    pub seed: u32,
+    /// Side of the square terrain, metres.
+    pub extent_m: f64,
+    /// Speed of the noise's animation offset, cycles per second (0: still; the seed's animated
+    /// landscape).
+    pub animation_speed: f64,
+    /// Draw a grid helper over the ground.
+    pub grid: bool,
+}
+
+impl Default for Terrain {
+    fn default() -> Self {
+        Terrain {
+            noise: NoiseKind::Simplex,
+            octaves: 8,
+            frequency_per_km: 0.08,
+            amplitude_m: 1200.0,
+            lacunarity: 2.0,
+            gain: 0.5,
+            seed: 1,
+            extent_m: 80_000.0,
+            animation_speed: 0.0,
+            grid: false,
+        }
+    }
+}
+
+/// Tone mapping operators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Tonemap {
+    /// Hable's filmic curve (Uncharted 2), the seed's choice.
+    Hable,
+    /// Narkowicz's fit of ACES.
+    Aces,
+    /// Exposure and clamp only.
+    Linear,
+}
+
+/// `[render]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Render {
+    pub width: u32,
+    pub height: u32,
+    /// Exposure, multiplied into radiance before tone mapping (the seed's "luminance").
+    pub exposure: f64,
+    pub tonemap: Tonemap,
+    /// Dither after tone mapping, against banding.
+    pub dither: bool,
+}
+
+impl Default for Render {
+    fn default() -> Self {
+        Render { width: 1280, height: 720, exposure: 10.0, tonemap: Tonemap::Hable, dither: true }
+    }
+}
+
+/// Storage precision of a table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Precision {
+    F32,
+    F16,
+}
+
+/// `[bake]`: table sizes, sample counts, orders and precisions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Bake {
+    /// Scattering orders computed explicitly (1: single scattering only), 1–16.
+    pub scattering_orders: u32,
+    /// Transmittance table (μ, r) size.
+    pub transmittance_size: [u32; 2],
+    /// Scattering table (ν, μs, μ, r) size.
+    pub scattering_size: [u32; 4],
+    /// Ground irradiance table (μs, r) size.
+    pub irradiance_size: [u32; 2],
+    /// Samples along a ray for transmittance.
+    pub transmittance_samples: u32,
+    /// Samples along a ray for single scattering and each multiple-scattering order.
+    pub scattering_samples: u32,
+    /// Directions per hemisphere side for the scattering density (Bruneton uses 16 × 16 per
+    /// sphere in angle steps).
+    pub density_directions: u32,
+    pub transmittance_precision: Precision,
+    pub scattering_precision: Precision,
+    /// Fold single Mie into the alpha channel of the scattering table (Bruneton's
+    /// "combined" textures) instead of a table of its own.
+    pub mie_in_alpha: bool,
+}
+
+impl Default for Bake {
+    fn default() -> Self {
+        Bake {
+            scattering_orders: 4,
+            transmittance_size: [256, 64],
+            scattering_size: [8, 32, 128, 32],
+            irradiance_size: [64, 16],
+            transmittance_samples: 500,
+            scattering_samples: 50,
+            density_directions: 16,
+            transmittance_precision: Precision::F32,
+            scattering_precision: Precision::F32,
+            mie_in_alpha: false,
+        }
+    }
+}
+
+/// The scene file as written: every section optional.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    #[serde(default)]
+    pub atmosphere: AtmosphereSection,
+    #[serde(default)]
+    pub effects: Effects,
+    #[serde(default)]
+    pub camera: Camera,
+    #[serde(default)]
+    pub sun: Sun,
+    #[serde(default)]
+    pub terrain: Terrain,
+    #[serde(default)]
+    pub render: Render,
+    #[serde(default)]
+    pub bake: Bake,
+}
+
+/// A parsed, resolved and validated scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The file as written, kept so a saved scene reproduces the same preset and overrides.
+    pub file: SceneFile,
+    /// The atmosphere after preset and overrides, with every effect applied (a constituent that
+    /// an effect turns off is absent).
+    pub atmosphere: Atmosphere,
+    pub effects: Effects,
+    pub camera: Camera,
+    pub sun: Sun,
+    pub terrain: Terrain,
+    pub render: Render,
+    pub bake: Bake,
+}
+
+/// Why a scene could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("cannot read scene file {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{file}:{line}:{column}: {message}")]
+    Syntax { file: String, line: usize, column: usize, message: String },
+    #[error("{file}{}: invalid {error}", line.map(|line| format!(":{line}")).unwrap_or_default())]
+    Invalid { file: String, line: Option<usize>, error: FieldError },
+}
+
+impl SceneError {
+    /// The field an `Invalid` error names.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            SceneError::Invalid { error, .. } => Some(&error.field),
+            _ => None,
+        }
+    }
+}
+
+/// Name used in messages for a scene that came from a string, not a file.
+pub const INLINE_SCENE_NAME: &str = "<scene>";
+
+impl Scene {
+    /// The default scene: what an empty file gives.
+    pub fn default_scene() -> Scene {
+        Scene::resolve(SceneFile::default()).expect("the default scene is valid (tested)")
+    }
+
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_owned(), source })?;
+        Scene::parse(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates scene text; `file_name` is used in messages.
+    pub fn parse(text: &str, file_name: &str) -> Result<Scene, SceneError> {
+        let file: SceneFile = toml::from_str(text).map_err(|error| {
+            let (line, column) = error.span().map(|span| locate::line_and_column(text, span.start)).unwrap_or((1, 1));
+            SceneError::Syntax { file: file_name.to_owned(), line, column, message: error.message().trim().to_owned() }
+        })?;
+        Scene::resolve(file).map_err(|error| SceneError::Invalid {
+            file: file_name.to_owned(),
+            line: locate::line_of_field(text, &error.field),
+            error,
+        })
+    }
+
+    /// Applies preset, overrides and effects, and validates every section.
+    pub fn resolve(file: SceneFile) -> Result<Scene, FieldError> {
+        let section = &file.atmosphere;
+        let preset = section.preset.unwrap_or(Preset::Earth);
+        let turbidity = section.turbidity.unwrap_or(2.0);
+        check_range("atmosphere.turbidity", turbidity, 1.0, 64.0)?;
+        let mut atmosphere = preset.atmosphere(turbidity);
+        if let Some(value) = section.bottom_radius_m {
+            atmosphere.bottom_radius_m = value;
+        }
+        if let Some(value) = section.top_radius_m {
+            atmosphere.top_radius_m = value;
+        }
+        if let Some(value) = &section.ground_albedo {
+            atmosphere.ground_albedo = value.clone();
+        }
+        if let Some(value) = &section.solar_irradiance {
+            atmosphere.solar_irradiance = value.clone();
+        }
+        if let Some(value) = section.sun_angular_radius_rad {
+            atmosphere.sun_angular_radius_rad = value;
+        }
+        if let Some(value) = &section.wavelengths_nm {
+            atmosphere.wavelengths_nm = value.clone();
+        }
+        let channels = atmosphere.channel_count();
+        if let Some(constituents) = &section.constituents {
+            atmosphere.constituents = constituents
+                .iter()
+                .map(|entry| Constituent {
+                    name: entry.name.clone(),
+                    scattering_per_m: entry.scattering_per_m.clone().unwrap_or_else(|| vec![0.0; channels]),
+                    absorption_per_m: entry.absorption_per_m.clone().unwrap_or_else(|| vec![0.0; channels]),
+                    profile: entry.profile.clone(),
+                    phase: entry.phase.unwrap_or(PhaseFunction::Isotropic),
+                })
+                .collect();
+        }
+        for (field, scale, name) in [
+            ("atmosphere.rayleigh_scale", section.rayleigh_scale, "rayleigh"),
+            ("atmosphere.mie_scale", section.mie_scale, "mie"),
+            ("atmosphere.ozone_scale", section.ozone_scale, "ozone"),
+        ] {
+            if let Some(scale) = scale {
+                check_range(field, scale, 0.0, 1.0e6)?;
+                for constituent in atmosphere.constituents.iter_mut().filter(|constituent| constituent.name == name) {
+                    constituent.scattering_per_m.iter_mut().chain(constituent.absorption_per_m.iter_mut()).for_each(|value| *value *= scale);
+                }
+            }
+        }
+        if let Some(g) = section.mie_g {
+            if !(g.is_finite() && g > -1.0 && g < 1.0) {
+                return Err(FieldError::new("atmosphere.mie_g", g, "accepted: -1 < g < 1"));
+            }
+            for constituent in atmosphere.constituents.iter_mut().filter(|constituent| constituent.name == "mie") {
+                constituent.phase = match constituent.phase {
+                    PhaseFunction::HenyeyGreenstein { .. } => PhaseFunction::HenyeyGreenstein { g },
+                    _ => PhaseFunction::CornetteShanks { g },
+                };
+            }
+        }
+        atmosphere.validate()?;
+        let effects = file.effects.clone();
+        atmosphere.constituents.retain(|constituent| match constituent.name.as_str() {
+            "rayleigh" => effects.rayleigh,
+            "mie" => effects.mie,
+            "ozone" => effects.ozone,
+            _ => true,
+        });
+        validate_camera(&file.camera)?;
+        validate_sun(&file.sun)?;
+        validate_terrain(&file.terrain)?;
+        validate_render(&file.render)?;
+        validate_bake(&file.bake)?;
+        Ok(Scene {
+            atmosphere,
+            effects,
+            camera: file.camera.clone(),
+            sun: file.sun.clone(),
+            terrain: file.terrain.clone(),
+            render: file.render.clone(),
+            bake: file.bake.clone(),
+            file,
+        })
+    }
+
+    /// The scene as a TOML file that parses back to this scene.
+    pub fn to_toml(&self) -> String {
+        let mut file = self.file.clone();
+        file.effects = self.effects.clone();
+        file.camera = self.camera.clone();
+        file.sun = self.sun.clone();
+        file.terrain = self.terrain.clone();
+        file.render = self.render.clone();
+        file.bake = self.bake.clone();
+        toml::to_string(&file).expect("a scene always serialises")
+    }
+
+    /// The resolved atmosphere written out in full (every constituent, every layer), as TOML.
+    pub fn resolved_atmosphere_toml(&self) -> String {
+        toml::to_string(&self.atmosphere).expect("an atmosphere always serialises")
+    }
+}
+
+fn validate_camera(camera: &Camera) -> Result<(), FieldError> {
+    check_range("camera.altitude_m", camera.altitude_m, -1.0e6, 1.0e12)?;
+    check_range("camera.view_zenith_deg", camera.view_zenith_deg, 0.0, 180.0)?;
+    check_range("camera.view_azimuth_deg", camera.view_azimuth_deg, -360.0, 360.0)?;
+    check_range("camera.fov_deg", camera.fov_deg, 0.01, 179.0)
+}
+
+fn validate_sun(sun: &Sun) -> Result<(), FieldError> {
+    check_range("sun.zenith_deg", sun.zenith_deg, 0.0, 180.0)?;
+    check_range("sun.azimuth_deg", sun.azimuth_deg, -360.0, 360.0)?;
+    check_range("sun.animation_speed_deg_per_s", sun.animation_speed_deg_per_s, -3600.0, 3600.0)
+}
+
+fn validate_terrain(terrain: &Terrain) -> Result<(), FieldError> {
+    check_count("terrain.octaves", terrain.octaves as u64, 1, 16)?;
+    check_range("terrain.frequency_per_km", terrain.frequency_per_km, 1.0e-6, 1.0e3)?;
+    check_range("terrain.amplitude_m", terrain.amplitude_m, 0.0, 20_000.0)?;
+    check_range("terrain.lacunarity", terrain.lacunarity, 1.0, 8.0)?;
+    check_range("terrain.gain", terrain.gain, 0.0, 1.0)?;
+    check_range("terrain.extent_m", terrain.extent_m, 1.0, 1.0e7)?;
+    check_range("terrain.animation_speed", terrain.animation_speed, -100.0, 100.0)
+}
+
+fn validate_render(render: &Render) -> Result<(), FieldError> {
+    check_count("render.width", render.width as u64, 1, 16384)?;
+    check_count("render.height", render.height as u64, 1, 16384)?;
+    check_range("render.exposure", render.exposure, 0.0, 1.0e9)
+}
+
+fn validate_bake(bake: &Bake) -> Result<(), FieldError> {
+    check_count("bake.scattering_orders", bake.scattering_orders as u64, 1, 16)?;
+    for (index, &size) in bake.transmittance_size.iter().enumerate() {
+        check_count(&format!("bake.transmittance_size[{index}]"), size as u64, 2, 8192)?;
+    }
+    for (index, &size) in bake.scattering_size.iter().enumerate() {
+        check_count(&format!("bake.scattering_size[{index}]"), size as u64, 2, 4096)?;
+    }
+    for (index, &size) in bake.irradiance_size.iter().enumerate() {
+        check_count(&format!("bake.irradiance_size[{index}]"), size as u64, 2, 8192)?;
+    }
+    check_count("bake.transmittance_samples", bake.transmittance_samples as u64, 1, 100_000)?;
+    check_count("bake.scattering_samples", bake.scattering_samples as u64, 1, 100_000)?;
+    check_count("bake.density_directions", bake.density_directions as u64, 2, 1024)
+}
+
+/// Loads the scene at `path`, or the default scene when `path` is `None`.
+pub fn load_or_default(path: Option<&Path>) -> Result<Scene, SceneError> {
+    match path {
+        Some(path) => Scene::load(path),
+        None => Ok(Scene::default_scene()),
+    }
+}
