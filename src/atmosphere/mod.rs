@@ -12,7 +12,7 @@ mod presets;
 mod profile;
 
 pub use phase::PhaseFunction;
-pub use presets::{Preset, TURBIDITY_REFERENCE_CHANNEL};
+pub use presets::{earth, earth_hazy, exponential_column_optical_depth, mars, slab, Preset, RGB_WAVELENGTHS_NM, SLAB_BOTTOM_RADIUS_M, SLAB_THICKNESS_M, TURBIDITY_REFERENCE_CHANNEL};
 pub use phase::{PhaseKind, PhaseSection};
 pub use profile::{DensityLayer, DensityProfile, ProfileSection};
 

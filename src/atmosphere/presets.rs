@@ -159,14 +159,16 @@ pub fn mars() -> Atmosphere {
     }
 }
 
-/// Radius of the slab preset's planet, metres: 10⁹ m, so a 10 km slab bends by less than
-/// 0.05 % of its thickness over the 100 km that a ray at cos θ = 0.1 crosses.
-pub const SLAB_BOTTOM_RADIUS_M: f64 = 1.0e9;
+/// Radius of the slab preset's planet, metres: 10¹¹ m. A ray at cos θ = 0.1 crosses 100 km of a
+/// 10 km slab, over which the local zenith turns by 10⁻⁶ rad: the slant optical depth then
+/// differs from the plane-parallel one by about 10⁻⁵ relative (at 10⁹ m it was 10⁻³, visible
+/// against the published answers). f64 positions keep 10⁻⁵ m resolution there.
+pub const SLAB_BOTTOM_RADIUS_M: f64 = 1.0e11;
 /// Thickness of the slab preset's layer, metres.
 pub const SLAB_THICKNESS_M: f64 = 10_000.0;
 
 /// A near plane-parallel slab for published benchmarks (van de Hulst 1980, DISORT's test
-/// problems): one constituent of constant density over a planet of radius 10⁹ m, of total
+/// problems): one constituent of constant density over a planet of radius 10¹¹ m, of total
 /// vertical optical depth `optical_depth`, single-scattering albedo `single_scattering_albedo`
 /// and the given phase function, over a Lambertian ground of albedo `ground_albedo`. Three
 /// identical channels; solar irradiance 1 so that radiance reads as `L / E_sun`.

@@ -1,12 +1,25 @@
 //! The converged f64 CPU reference: radiance and transmittance for any ray, without tables.
-//! It is slow, and it is the truth the tables are measured against. It never reads a table.
+//! It is slow, it is the truth the tables are measured against, and it never reads a table.
 //!
-//! Geometry: the planet's centre is the origin; positions are in metres. A ray is a start
-//! position and a unit direction.
+//! Geometry: the planet's centre is the origin; positions are in metres; directions are unit
+//! vectors. Radiance is per channel, in the unit of the atmosphere's solar irradiance per
+//! steradian; the direct sun is never part of sky radiance. Methods:
+//! - optical depth: adaptive Gauss–Kronrod quadrature (relative tolerance 1e-11) split at layer
+//!   boundaries and at the ray's closest approach to the centre;
+//! - single scattering: adaptive quadrature of `T(x_c, x) · Σ_i β_s,i d_i(x) P_i(ν) · T_sun(x) · E`
+//!   along the view ray, the planet's shadow on the sun ray included (Bruneton 2017 eq. 3 and
+//!   its notes; the sun as a collimated beam);
+//! - multiple scattering: Monte Carlo path tracing in f64 ([`monte_carlo`]), an independent
+//!   method with a reported standard error;
+//! - ground irradiance: direct `E μs T_sun` and sky irradiance by Monte Carlo.
 
+pub mod geometry;
+pub mod monte_carlo;
 pub mod quadrature;
+pub mod rng;
 
 use crate::atmosphere::Atmosphere;
+use geometry::{atmosphere_segment, clamp_above_ground, sun_hidden_by_planet};
 use glam::DVec3;
 pub use quadrature::Estimate;
 
@@ -18,56 +31,32 @@ pub fn altitude_m(atmosphere: &Atmosphere, radius_m: f64) -> f64 {
     radius_m - atmosphere.bottom_radius_m
 }
 
-/// Optical depth (dimensionless) per channel along the segment from `start` (metres) to
-/// `start + distance_m · direction`: `τ = ∫ Σ_i β_ext,i d_i(h(s)) ds`, by adaptive
-/// Gauss–Kronrod quadrature with relative tolerance 1e-11, split where the segment crosses a
-/// layer boundary and at its closest approach to the centre. Returns one estimate per channel.
-pub fn optical_depth(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64) -> Vec<Estimate> {
-    let channels = atmosphere.channel_count();
-    let breakpoints = segment_breakpoints(atmosphere, start, direction, distance_m);
-    (0..channels)
-        .map(|channel| {
-            quadrature::integrate(
-                |s| {
-                    let radius = (start + direction * s).length();
-                    let altitude = altitude_m(atmosphere, radius);
-                    atmosphere
-                        .constituents
-                        .iter()
-                        .map(|constituent| {
-                            (constituent.scattering_per_m[channel] + constituent.absorption_per_m[channel]) * constituent.profile.density_at(altitude)
-                        })
-                        .sum::<f64>()
-                },
-                0.0,
-                distance_m,
-                &breakpoints,
-                OPTICAL_DEPTH_RELATIVE_TOLERANCE,
-                1e-300,
-                4096,
-            )
-        })
-        .collect()
+/// Extinction per channel (per metre) at a position, written into `out`.
+pub fn extinction_at_position(atmosphere: &Atmosphere, position: DVec3, out: &mut [f64]) {
+    let altitude = altitude_m(atmosphere, position.length());
+    out.iter_mut().for_each(|value| *value = 0.0);
+    for constituent in &atmosphere.constituents {
+        let density = constituent.profile.density_at(altitude);
+        if density > 0.0 {
+            for (channel, value) in out.iter_mut().enumerate() {
+                *value += density * (constituent.scattering_per_m[channel] + constituent.absorption_per_m[channel]);
+            }
+        }
+    }
 }
 
 /// Distances along the segment where the integrand is not smooth: crossings of every layer
 /// boundary of every profile, and the point closest to the centre.
-fn segment_breakpoints(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64) -> Vec<f64> {
+pub fn segment_breakpoints(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64) -> Vec<f64> {
     let mut points = Vec::new();
     let along = start.dot(direction);
-    let closest = -along;
-    if closest > 0.0 && closest < distance_m {
-        points.push(closest);
+    if -along > 0.0 && -along < distance_m {
+        points.push(-along);
     }
-    let start_radius_squared = start.length_squared();
     for constituent in &atmosphere.constituents {
         for boundary_altitude in constituent.profile.layer_boundaries_m() {
-            let radius = atmosphere.bottom_radius_m + boundary_altitude;
-            // |start + s·direction|² = radius² ⇒ s² + 2 along s + (|start|² − radius²) = 0.
-            let discriminant = along * along - (start_radius_squared - radius * radius);
-            if discriminant >= 0.0 {
-                let root = discriminant.sqrt();
-                for s in [-along - root, -along + root] {
+            if let Some((near, far)) = geometry::sphere_intersections(start, direction, atmosphere.bottom_radius_m + boundary_altitude) {
+                for s in [near, far] {
                     if s > 0.0 && s < distance_m {
                         points.push(s);
                     }
@@ -78,9 +67,244 @@ fn segment_breakpoints(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, 
     points
 }
 
+/// Optical depth (dimensionless) per channel along the segment from `start` (metres) to
+/// `start + distance_m · direction`, `τ = ∫ Σ_i β_ext,i d_i(h(s)) ds`, to the given relative
+/// tolerance.
+pub fn optical_depth_with_tolerance(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64, relative_tolerance: f64) -> Vec<Estimate> {
+    let channels = atmosphere.channel_count();
+    if atmosphere.constituents.is_empty() || !(distance_m > 0.0) {
+        return vec![Estimate { value: 0.0, error: 0.0 }; channels];
+    }
+    let breakpoints = segment_breakpoints(atmosphere, start, direction, distance_m);
+    quadrature::integrate_channels(
+        |s, out| extinction_at_position(atmosphere, start + direction * s, out),
+        channels,
+        0.0,
+        distance_m,
+        &breakpoints,
+        relative_tolerance,
+        1e-300,
+        4096,
+    )
+}
+
+/// [`optical_depth_with_tolerance`] at the reference tolerance, 1e-11.
+pub fn optical_depth(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64) -> Vec<Estimate> {
+    optical_depth_with_tolerance(atmosphere, start, direction, distance_m, OPTICAL_DEPTH_RELATIVE_TOLERANCE)
+}
+
 /// Optical depth per channel of the vertical column from altitude `from_m` to `to_m` (metres
 /// above the ground).
 pub fn vertical_optical_depth(atmosphere: &Atmosphere, from_m: f64, to_m: f64) -> Vec<Estimate> {
     let start = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + from_m);
     optical_depth(atmosphere, start, DVec3::Z, to_m - from_m)
+}
+
+/// Transmittance per channel between two points, `exp(−τ)`; symmetric by construction of the
+/// integral, in [0, 1].
+pub fn transmittance_between(atmosphere: &Atmosphere, a: DVec3, b: DVec3) -> Vec<f64> {
+    let offset = b - a;
+    let distance = offset.length();
+    if distance == 0.0 {
+        return vec![1.0; atmosphere.channel_count()];
+    }
+    optical_depth(atmosphere, a, offset / distance, distance).iter().map(|depth| (-depth.value).exp()).collect()
+}
+
+/// Transmittance per channel from `position` along `direction` to where the ray leaves the
+/// atmosphere or meets the ground (0 past the ground is never reached: the ray stops there).
+pub fn transmittance_along(atmosphere: &Atmosphere, position: DVec3, direction: DVec3) -> Vec<f64> {
+    let position = clamp_above_ground(atmosphere, position);
+    match atmosphere_segment(atmosphere, position, direction) {
+        Some(segment) => optical_depth(atmosphere, position + direction * segment.start_m, direction, segment.end_m - segment.start_m)
+            .iter()
+            .map(|depth| (-depth.value).exp())
+            .collect(),
+        None => vec![1.0; atmosphere.channel_count()],
+    }
+}
+
+/// Transmittance per channel from `position` toward the sun, to the top of the atmosphere;
+/// zero in every channel where the planet hides the sun (a point sun, as Bruneton's single
+/// scattering assumes). `relative_tolerance` of the optical depth.
+pub fn sun_transmittance(atmosphere: &Atmosphere, position: DVec3, sun_direction: DVec3, relative_tolerance: f64) -> Vec<f64> {
+    if sun_hidden_by_planet(atmosphere, position, sun_direction) {
+        return vec![0.0; atmosphere.channel_count()];
+    }
+    match atmosphere_segment(atmosphere, position, sun_direction) {
+        Some(segment) => optical_depth_with_tolerance(atmosphere, position + sun_direction * segment.start_m, sun_direction, segment.end_m - segment.start_m, relative_tolerance)
+            .iter()
+            .map(|depth| (-depth.value).exp())
+            .collect(),
+        None => vec![1.0; atmosphere.channel_count()],
+    }
+}
+
+/// Scattering coefficient times phase function, summed over constituents, per channel, at a
+/// position for scattering-angle cosine `nu` (per metre per steradian).
+pub fn scattering_phase_at(atmosphere: &Atmosphere, position: DVec3, nu: f64, out: &mut [f64]) {
+    let altitude = altitude_m(atmosphere, position.length());
+    out.iter_mut().for_each(|value| *value = 0.0);
+    for constituent in &atmosphere.constituents {
+        let density = constituent.profile.density_at(altitude);
+        if density > 0.0 {
+            let phase = constituent.phase.evaluate(nu);
+            for (channel, value) in out.iter_mut().enumerate() {
+                *value += density * constituent.scattering_per_m[channel] * phase;
+            }
+        }
+    }
+}
+
+/// Accuracy settings of the single-scattering quadrature.
+#[derive(Clone, Copy, Debug)]
+pub struct SingleScatteringSettings {
+    /// Relative tolerance of the outer integral along the view ray.
+    pub relative_tolerance: f64,
+    /// Relative tolerance of the optical depths inside it.
+    pub optical_depth_tolerance: f64,
+}
+
+impl Default for SingleScatteringSettings {
+    fn default() -> Self {
+        SingleScatteringSettings { relative_tolerance: 1e-7, optical_depth_tolerance: 1e-9 }
+    }
+}
+
+/// Single-scattered radiance per channel reaching `camera` from `view_direction` (the
+/// direction the camera looks), with the sun in `sun_direction`:
+/// `L₁ = ∫ T(c, x) Σ_i β_s,i d_i(x) P_i(v·s) T_sun(x) E ds` over the part of the view ray inside
+/// the atmosphere, stopping at the ground. A camera below the ground is moved onto it.
+pub fn single_scattering(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, settings: SingleScatteringSettings) -> Vec<Estimate> {
+    let channels = atmosphere.channel_count();
+    let camera = clamp_above_ground(atmosphere, camera);
+    let Some(segment) = atmosphere_segment(atmosphere, camera, view_direction) else {
+        return vec![Estimate { value: 0.0, error: 0.0 }; channels];
+    };
+    let nu = view_direction.dot(sun_direction);
+    let entry = camera + view_direction * segment.start_m;
+    let length = segment.end_m - segment.start_m;
+    let mut breakpoints = segment_breakpoints(atmosphere, entry, view_direction, length);
+    // Where the view ray crosses into the planet's shadow the integrand jumps.
+    if let Some(shadow) = shadow_crossing(atmosphere, entry, view_direction, sun_direction, length) {
+        breakpoints.push(shadow);
+    }
+    let mut scattering = vec![0.0; channels];
+    let mut estimates = quadrature::integrate_channels(
+        |s, out| {
+            let point = entry + view_direction * s;
+            let to_sun = sun_transmittance(atmosphere, point, sun_direction, settings.optical_depth_tolerance);
+            if to_sun.iter().all(|&value| value == 0.0) {
+                out.iter_mut().for_each(|value| *value = 0.0);
+                return;
+            }
+            let to_camera = optical_depth_with_tolerance(atmosphere, entry, view_direction, s, settings.optical_depth_tolerance);
+            scattering_phase_at(atmosphere, point, nu, &mut scattering);
+            for channel in 0..channels {
+                out[channel] = (-to_camera[channel].value).exp() * scattering[channel] * to_sun[channel] * atmosphere.solar_irradiance[channel];
+            }
+        },
+        channels,
+        0.0,
+        length,
+        &breakpoints,
+        settings.relative_tolerance,
+        1e-30,
+        2048,
+    );
+    for estimate in &mut estimates {
+        estimate.value = estimate.value.max(0.0);
+    }
+    estimates
+}
+
+/// Distance along the segment where it enters or leaves the planet's shadow cylinder (the
+/// points whose sun ray grazes the ground), found by bisection on the sign change; `None`
+/// without one.
+fn shadow_crossing(atmosphere: &Atmosphere, entry: DVec3, direction: DVec3, sun_direction: DVec3, length: f64) -> Option<f64> {
+    const STEPS: usize = 64;
+    let hidden = |s: f64| sun_hidden_by_planet(atmosphere, entry + direction * s, sun_direction);
+    let mut previous = hidden(0.0);
+    for step in 1..=STEPS {
+        let s = length * step as f64 / STEPS as f64;
+        let current = hidden(s);
+        if current != previous {
+            let (mut lo, mut hi) = (length * (step - 1) as f64 / STEPS as f64, s);
+            for _ in 0..80 {
+                let middle = 0.5 * (lo + hi);
+                if hidden(middle) == previous { lo = middle } else { hi = middle }
+            }
+            return Some(0.5 * (lo + hi));
+        }
+        previous = current;
+    }
+    None
+}
+
+/// Settings of a reference radiance.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ReferenceSettings {
+    pub single: SingleScatteringSettings,
+    pub monte_carlo: monte_carlo::MonteCarloSettings,
+}
+
+impl ReferenceSettings {
+    /// Settings by accuracy level, 0 to 3: the Monte Carlo adds paths until its standard error
+    /// is under 3 %, 1 %, 0.3 % or 0.1 % of the multiple-scattered radiance (from 2 000 paths,
+    /// at most 20 000, 200 000, 2 000 000 or 20 000 000), and the quadrature tolerances tighten
+    /// from 1e-5 to 1e-8.
+    pub fn with_accuracy(level: u32, max_order: Option<u32>) -> ReferenceSettings {
+        let (target, max_paths, tolerance) = match level {
+            0 => (0.03, 20_000, 1e-5),
+            1 => (0.01, 200_000, 1e-6),
+            2 => (0.003, 2_000_000, 1e-7),
+            _ => (0.001, 20_000_000, 1e-8),
+        };
+        ReferenceSettings {
+            single: SingleScatteringSettings { relative_tolerance: tolerance, optical_depth_tolerance: tolerance * 1e-2 },
+            monte_carlo: monte_carlo::MonteCarloSettings { paths: 2_000, target_relative_error: Some(target), max_paths, max_order, seed: 0x5EED },
+        }
+    }
+}
+
+/// The reference's answer for one ray, per channel.
+#[derive(Clone, Debug)]
+pub struct RayRadiance {
+    /// Single plus multiple scattering (to the settings' order), the direct sun excluded.
+    pub radiance: Vec<f64>,
+    /// One standard error of `radiance`: the quadrature's error and the Monte Carlo standard
+    /// error, in quadrature.
+    pub radiance_error: Vec<f64>,
+    pub single: Vec<Estimate>,
+    pub multiple: monte_carlo::MonteCarloEstimate,
+    /// From the camera to where the view ray leaves the atmosphere or meets the ground.
+    pub transmittance: Vec<f64>,
+}
+
+/// Sky radiance reaching `camera` (metres from the planet's centre) from `view_direction`, with
+/// the sun toward `sun_direction`: single scattering by quadrature, orders 2 and up by Monte
+/// Carlo (none when `max_order` is 1).
+pub fn radiance(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, settings: ReferenceSettings) -> RayRadiance {
+    let channels = atmosphere.channel_count();
+    let single = single_scattering(atmosphere, camera, view_direction, sun_direction, settings.single);
+    let multiple = if settings.monte_carlo.max_order == Some(1) {
+        monte_carlo::MonteCarloEstimate { mean: vec![0.0; channels], standard_error: vec![0.0; channels] }
+    } else {
+        monte_carlo::scattered_radiance(atmosphere, camera, view_direction, sun_direction, 2, settings.monte_carlo)
+    };
+    let radiance = (0..channels).map(|channel| single[channel].value + multiple.mean[channel]).collect();
+    let radiance_error = (0..channels).map(|channel| single[channel].error.hypot(multiple.standard_error[channel])).collect();
+    RayRadiance { radiance, radiance_error, single, multiple, transmittance: transmittance_along(atmosphere, camera, view_direction) }
+}
+
+/// Irradiance on a horizontal ground surface at `ground_point` (moved onto the ground), per
+/// channel: the direct sun `E μs T_sun` and the sky's diffuse irradiance (Monte Carlo, with its
+/// standard error).
+pub fn ground_irradiance(atmosphere: &Atmosphere, ground_point: DVec3, sun_direction: DVec3, settings: monte_carlo::MonteCarloSettings) -> (Vec<f64>, monte_carlo::MonteCarloEstimate) {
+    let normal = ground_point.normalize_or(DVec3::Z);
+    let point = normal * atmosphere.bottom_radius_m;
+    let cos_sun = normal.dot(sun_direction).max(0.0);
+    let to_sun = sun_transmittance(atmosphere, point, sun_direction, OPTICAL_DEPTH_RELATIVE_TOLERANCE);
+    let direct = (0..atmosphere.channel_count()).map(|channel| atmosphere.solar_irradiance[channel] * cos_sun * to_sun[channel]).collect();
+    (direct, monte_carlo::diffuse_flux(atmosphere, point, normal, sun_direction, settings))
 }

@@ -41,27 +41,95 @@ pub struct Estimate {
     pub error: f64,
 }
 
-/// One G7K15 step over [a, b].
-fn gauss_kronrod_15(function: &mut dyn FnMut(f64) -> f64, a: f64, b: f64) -> Estimate {
+/// One G7K15 step over [a, b] of a vector-valued integrand (`function(x, out)` writes one value
+/// per channel into `out`): the Kronrod value and |Kronrod − Gauss| per channel.
+fn gauss_kronrod_15(function: &mut dyn FnMut(f64, &mut [f64]), a: f64, b: f64, channels: usize) -> Vec<Estimate> {
     let centre = 0.5 * (a + b);
     let half_length = 0.5 * (b - a);
-    let centre_value = function(centre);
-    let mut kronrod = centre_value * KRONROD_WEIGHTS[7];
-    let mut gauss = centre_value * GAUSS_WEIGHTS[3];
+    let mut sample = vec![0.0; channels];
+    let mut kronrod = vec![0.0; channels];
+    let mut gauss = vec![0.0; channels];
+    function(centre, &mut sample);
+    for channel in 0..channels {
+        kronrod[channel] = sample[channel] * KRONROD_WEIGHTS[7];
+        gauss[channel] = sample[channel] * GAUSS_WEIGHTS[3];
+    }
+    let mut other = vec![0.0; channels];
     for node in 0..7 {
         let offset = half_length * KRONROD_NODES[node];
-        let pair = function(centre - offset) + function(centre + offset);
-        kronrod += KRONROD_WEIGHTS[node] * pair;
-        if node % 2 == 1 {
-            gauss += GAUSS_WEIGHTS[node / 2] * pair;
+        function(centre - offset, &mut sample);
+        function(centre + offset, &mut other);
+        for channel in 0..channels {
+            let pair = sample[channel] + other[channel];
+            kronrod[channel] += KRONROD_WEIGHTS[node] * pair;
+            if node % 2 == 1 {
+                gauss[channel] += GAUSS_WEIGHTS[node / 2] * pair;
+            }
         }
     }
-    Estimate { value: kronrod * half_length, error: ((kronrod - gauss) * half_length).abs() }
+    (0..channels)
+        .map(|channel| Estimate { value: kronrod[channel] * half_length, error: ((kronrod[channel] - gauss[channel]) * half_length).abs() })
+        .collect()
 }
 
-/// ∫ₐᵇ f(x) dx to `relative_tolerance` (and `absolute_tolerance`), splitting the interval first
-/// at every point of `breakpoints` inside it (where f is not smooth). At most `max_intervals`
-/// intervals; past that the estimate is returned with its (larger) error.
+/// ∫ₐᵇ f(x) dx, per channel, to `relative_tolerance` in every channel (or
+/// `absolute_tolerance`), splitting the interval first at each point of `breakpoints` inside it
+/// (where f is not smooth), then bisecting the interval of largest error. At most
+/// `max_intervals` intervals; past that the estimate is returned with its (larger) error.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_channels(
+    mut function: impl FnMut(f64, &mut [f64]),
+    channels: usize,
+    a: f64,
+    b: f64,
+    breakpoints: &[f64],
+    relative_tolerance: f64,
+    absolute_tolerance: f64,
+    max_intervals: usize,
+) -> Vec<Estimate> {
+    if !(b > a) {
+        return vec![Estimate { value: 0.0, error: 0.0 }; channels];
+    }
+    let mut edges: Vec<f64> = std::iter::once(a).chain(breakpoints.iter().copied().filter(|&x| x > a && x < b)).chain(std::iter::once(b)).collect();
+    edges.sort_by(f64::total_cmp);
+    edges.dedup();
+    let mut intervals: Vec<(f64, f64, Vec<Estimate>)> =
+        edges.windows(2).map(|pair| (pair[0], pair[1], gauss_kronrod_15(&mut function, pair[0], pair[1], channels))).collect();
+    loop {
+        let totals: Vec<Estimate> = (0..channels)
+            .map(|channel| Estimate {
+                value: intervals.iter().map(|interval| interval.2[channel].value).sum(),
+                error: intervals.iter().map(|interval| interval.2[channel].error).sum(),
+            })
+            .collect();
+        // Each channel's error measured against its own tolerance; the worst ratio decides.
+        let excess = |estimates: &[Estimate], totals: &[Estimate]| -> f64 {
+            estimates
+                .iter()
+                .zip(totals)
+                .map(|(estimate, total)| estimate.error / (relative_tolerance * total.value.abs()).max(absolute_tolerance))
+                .fold(0.0, f64::max)
+        };
+        if excess(&totals, &totals) <= 1.0 || intervals.len() >= max_intervals {
+            return totals;
+        }
+        let worst = intervals
+            .iter()
+            .enumerate()
+            .max_by(|x, y| excess(&x.1 .2, &totals).total_cmp(&excess(&y.1 .2, &totals)))
+            .map(|(index, _)| index)
+            .unwrap_or(0);
+        let (lo, hi, _) = intervals.swap_remove(worst);
+        let middle = 0.5 * (lo + hi);
+        if !(middle > lo && middle < hi) {
+            return totals;
+        }
+        intervals.push((lo, middle, gauss_kronrod_15(&mut function, lo, middle, channels)));
+        intervals.push((middle, hi, gauss_kronrod_15(&mut function, middle, hi, channels)));
+    }
+}
+
+/// ∫ₐᵇ f(x) dx of a scalar integrand: [`integrate_channels`] with one channel.
 pub fn integrate(
     mut function: impl FnMut(f64) -> f64,
     a: f64,
@@ -71,33 +139,5 @@ pub fn integrate(
     absolute_tolerance: f64,
     max_intervals: usize,
 ) -> Estimate {
-    if !(b > a) {
-        return Estimate { value: 0.0, error: 0.0 };
-    }
-    let mut edges: Vec<f64> = std::iter::once(a).chain(breakpoints.iter().copied().filter(|&x| x > a && x < b)).chain(std::iter::once(b)).collect();
-    edges.sort_by(f64::total_cmp);
-    edges.dedup();
-    let mut intervals: Vec<(f64, f64, Estimate)> = edges.windows(2).map(|pair| (pair[0], pair[1], gauss_kronrod_15(&mut function, pair[0], pair[1]))).collect();
-    loop {
-        let value: f64 = intervals.iter().map(|interval| interval.2.value).sum();
-        let error: f64 = intervals.iter().map(|interval| interval.2.error).sum();
-        let target = (relative_tolerance * value.abs()).max(absolute_tolerance);
-        if error <= target || intervals.len() >= max_intervals {
-            return Estimate { value, error };
-        }
-        let worst = intervals
-            .iter()
-            .enumerate()
-            .max_by(|x, y| x.1 .2.error.total_cmp(&y.1 .2.error))
-            .map(|(index, _)| index)
-            .unwrap_or(0);
-        let (lo, hi, _) = intervals.swap_remove(worst);
-        let middle = 0.5 * (lo + hi);
-        if !(middle > lo && middle < hi) {
-            // Cannot split further in f64: accept what we have.
-            return Estimate { value, error };
-        }
-        intervals.push((lo, middle, gauss_kronrod_15(&mut function, lo, middle)));
-        intervals.push((middle, hi, gauss_kronrod_15(&mut function, middle, hi)));
-    }
+    integrate_channels(|x, out| out[0] = function(x), 1, a, b, breakpoints, relative_tolerance, absolute_tolerance, max_intervals)[0]
 }

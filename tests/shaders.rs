@@ -1,0 +1,75 @@
+//! Every WGSL file validates with naga on the CPU, errors point at the right file and line, and
+//! the structs shared with Rust have the same layout on both sides.
+
+use skylut::gpu::shader::{compose, compose_with, ShaderError, SHADER_FILES};
+use std::path::{Path, PathBuf};
+
+fn shader_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders")
+}
+
+fn wgsl_files_on_disk(dir: &Path, prefix: &str, found: &mut Vec<String>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = format!("{prefix}{}", path.file_name().unwrap().to_string_lossy());
+        if path.is_dir() {
+            wgsl_files_on_disk(&path, &format!("{name}/"), found);
+        } else if name.ends_with(".wgsl") {
+            found.push(name);
+        }
+    }
+}
+
+#[test]
+fn every_shader_on_disk_is_embedded_and_validates() {
+    let mut on_disk = Vec::new();
+    wgsl_files_on_disk(&shader_dir(), "", &mut on_disk);
+    on_disk.sort();
+    let mut embedded: Vec<String> = SHADER_FILES.iter().map(|(name, _)| name.to_string()).collect();
+    embedded.sort();
+    assert_eq!(on_disk, embedded, "shaders/ and gpu::shader::SHADER_FILES disagree");
+    for name in &on_disk {
+        // Validate from the files on disk, so the test sees exactly what is in the folder.
+        let composed = compose_with(name, &|path| std::fs::read_to_string(shader_dir().join(path)).ok()).unwrap();
+        composed.validate().unwrap_or_else(|error| panic!("{error}"));
+    }
+}
+
+#[test]
+fn a_broken_shader_is_reported_in_its_own_file_and_line() {
+    let files = |path: &str| -> Option<String> {
+        match path {
+            "pass.wgsl" => Some("// #import common/lib.wgsl\n@compute @workgroup_size(1)\nfn main() { let x = helper(); }\n".into()),
+            "common/lib.wgsl" => Some("fn helper() -> f32 {\n    return 1.0;\n}\nfn broken() -> f32 {\n    return undefined_name;\n}\n".into()),
+            _ => None,
+        }
+    };
+    let composed = compose_with("pass.wgsl", &files).unwrap();
+    match composed.validate() {
+        Err(ShaderError::Invalid { file, line, message }) => {
+            assert_eq!(file, "common/lib.wgsl", "{message}");
+            assert_eq!(line, 5, "{message}");
+        }
+        other => panic!("expected a located error, got {other:?}"),
+    }
+    assert!(matches!(compose_with("missing.wgsl", &files), Err(ShaderError::Missing(_))));
+}
+
+#[test]
+fn mirrored_structs_have_the_same_layout_in_rust_and_wgsl() {
+    let composed = compose("common/atmosphere.wgsl").unwrap();
+    let module = composed.validate().unwrap();
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let layouts = skylut::gpu::uniforms::mirrored_layouts();
+    for (struct_name, rust_size, rust_members) in layouts {
+        let (handle, ty) = module.types.iter().find(|(_, ty)| ty.name.as_deref() == Some(struct_name)).unwrap_or_else(|| panic!("{struct_name} not in WGSL"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("{struct_name} is not a struct") };
+        assert_eq!(*span as usize, rust_size, "{struct_name}: WGSL size {span}, Rust size {rust_size}");
+        assert_eq!(layouter[handle].size as usize, rust_size);
+        for (member_name, rust_offset) in rust_members {
+            let member = members.iter().find(|member| member.name.as_deref() == Some(member_name)).unwrap_or_else(|| panic!("{struct_name}.{member_name} not in WGSL"));
+            assert_eq!(member.offset as usize, rust_offset, "{struct_name}.{member_name}");
+        }
+    }
+}

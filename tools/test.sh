@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Runs every test of skylut. Where wgpu finds no GPU adapter and apt is available, installs
+# Mesa's software Vulkan driver (lavapipe) first. Tests run on wgpu's Vulkan backend: its GL
+# backend on llvmpipe mishandles 3D storage textures.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
+# The window-system layer complains without it; a private temporary folder will do.
+if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
+    XDG_RUNTIME_DIR="$(mktemp -d)"
+    export XDG_RUNTIME_DIR
+fi
+
+as_root() {
+    if [ "$(id -u)" = 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else return 1; fi
+}
+
+echo "== building skylut (dev profile, dependencies optimised)"
+cargo build --locked --bins
+
+if ! target/debug/skylut adapter --quiet; then
+    if command -v apt-get >/dev/null; then
+        echo "== no GPU adapter: installing Mesa's software Vulkan driver (mesa-vulkan-drivers, libvulkan1)"
+        as_root apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq mesa-vulkan-drivers libvulkan1
+    else
+        echo "== no GPU adapter and no apt-get: GPU tests will skip (or fail under CI=true)"
+    fi
+fi
+target/debug/skylut adapter || true
+
+echo "== running every test"
+cargo test --locked "$@"
