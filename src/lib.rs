@@ -8,6 +8,7 @@
 pub mod atmosphere;
 pub mod cli;
 pub mod error;
+pub mod files;
 pub mod gpu;
 pub mod reference;
 pub mod scene;

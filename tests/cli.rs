@@ -40,7 +40,7 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
 
 #[test]
 fn subcommands_not_built_yet_say_so_and_exit_2() {
-    for args in [vec!["view"], vec!["render", "--out", "x.png"], vec!["bench"], vec!["diff", "a", "b"]] {
+    for args in [vec!["view"], vec!["render", "--out", "x.png"], vec!["bench"], vec!["diff", "a", "b"], vec!["bake"]] {
         let output = skylut(&args);
         assert_eq!(output.status.code(), Some(2), "{args:?}");
         assert!(String::from_utf8_lossy(&output.stderr).contains("not built yet"), "{args:?}");
@@ -54,4 +54,47 @@ fn every_subcommand_has_help() {
         assert!(output.status.success(), "{subcommand}");
         assert!(!output.stdout.is_empty());
     }
+}
+
+#[test]
+fn query_reference_answers_a_rays_file_as_csv() {
+    let folder = std::env::temp_dir().join(format!("skylut-query-{}", std::process::id()));
+    std::fs::create_dir_all(&folder).unwrap();
+    let rays = folder.join("rays.csv");
+    std::fs::write(&rays, "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg\n0,0,0,30,0\n1000,85,180,60,0\n100000,120,0,88,90\n").unwrap();
+    let out = folder.join("answers.csv");
+    let output = skylut(&["query", "--reference", "--accuracy", "0", "--rays", rays.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg,channel,wavelength_nm,radiance,radiance_error,transmittance");
+    let rows: Vec<Vec<f64>> = lines.map(|line| line.split(',').map(|field| field.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 9, "three rays × three channels");
+    for row in &rows {
+        assert_eq!(row.len(), 10);
+        let (radiance, error, transmittance) = (row[7], row[8], row[9]);
+        assert!(radiance > 0.0 && radiance.is_finite(), "{row:?}");
+        assert!(error >= 0.0 && error < 0.05 * radiance, "{row:?}");
+        assert!((0.0..=1.0).contains(&transmittance), "{row:?}");
+    }
+    // The zenith on a clear day is bluer than it is red.
+    assert!(rows[2][7] > rows[0][7]);
+    // Single scattering alone is less than every order together.
+    let single = skylut(&["query", "--reference", "--orders", "1", "--altitude-m", "0", "--view-zenith-deg", "0", "--view-azimuth-deg", "0", "--sun-zenith-deg", "30", "--sun-azimuth-deg", "0"]);
+    let text = String::from_utf8(single.stdout).unwrap();
+    let single_blue: f64 = text.lines().nth(3).unwrap().split(',').nth(7).unwrap().parse().unwrap();
+    assert!(single_blue < rows[2][7]);
+    // No --reference: the tables do not exist yet.
+    let tables = skylut(&["query", "--rays", rays.to_str().unwrap()]);
+    assert_eq!(tables.status.code(), Some(2));
+    // A malformed rays file names its line and column.
+    std::fs::write(&rays, "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg\n0,0,0,30,0\n0,abc,0,30,0\n").unwrap();
+    let bad = skylut(&["query", "--reference", "--rays", rays.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("rays.csv:3") && stderr.contains("view_zenith_deg"), "{stderr}");
+    std::fs::write(&rays, "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg\n0,200,0,30,0\n").unwrap();
+    let bad = skylut(&["query", "--reference", "--rays", rays.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("view_zenith_deg = 200"));
+    std::fs::remove_dir_all(&folder).ok();
 }

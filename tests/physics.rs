@@ -54,6 +54,13 @@ fn tent_profile_peaks_at_its_centre_and_vanishes_outside() {
         assert_eq!(tent.density_at(altitude), 0.0, "at {altitude} m");
     }
     assert_eq!(tent.layer_boundaries_m(), vec![25_000.0]);
+    // Where the clamp takes over the density has kinks too: 10, 25 and 40 km.
+    let kinks = tent.kink_altitudes_m();
+    assert_eq!(kinks.len(), 3, "{kinks:?}");
+    for (kink, expected) in kinks.iter().zip([10_000.0, 25_000.0, 40_000.0]) {
+        assert!((kink - expected).abs() < 1e-9, "{kinks:?}");
+    }
+    assert!(DensityProfile::exponential(8_000.0).kink_altitudes_m().is_empty());
 }
 
 #[test]

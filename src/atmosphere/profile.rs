@@ -127,8 +127,37 @@ impl DensityProfile {
         }
     }
 
-    /// Altitudes (metres) where one layer ends and the next begins, bottom first. Integrators
-    /// split their intervals here, since the density is only piecewise smooth.
+    /// Altitudes (metres) where the density is not smooth: layer boundaries, and the points
+    /// where a layer's formula crosses 0 or 1 and the clamp takes over (found in closed form for
+    /// layers that are purely linear or purely exponential plus a constant, which covers every
+    /// shortcut profile). Integrators split their intervals here.
+    pub fn kink_altitudes_m(&self) -> Vec<f64> {
+        let mut kinks = self.layer_boundaries_m();
+        let mut layer_start_m = 0.0;
+        for (index, layer) in self.layers.iter().enumerate() {
+            let is_last = index + 1 == self.layers.len();
+            let layer_end_m = if is_last { f64::INFINITY } else { layer_start_m + layer.width_m };
+            for level in [0.0, 1.0] {
+                let crossing = if layer.exp_term == 0.0 && layer.linear_term_per_m != 0.0 {
+                    Some((level - layer.constant_term) / layer.linear_term_per_m)
+                } else if layer.linear_term_per_m == 0.0 && layer.exp_term != 0.0 && layer.exp_scale_per_m != 0.0 {
+                    let ratio = (level - layer.constant_term) / layer.exp_term;
+                    (ratio > 0.0).then(|| ratio.ln() / layer.exp_scale_per_m)
+                } else {
+                    None
+                };
+                if let Some(altitude) = crossing.filter(|altitude| altitude.is_finite() && *altitude > layer_start_m && *altitude < layer_end_m) {
+                    kinks.push(altitude);
+                }
+            }
+            layer_start_m = layer_end_m;
+        }
+        kinks.sort_by(f64::total_cmp);
+        kinks.dedup();
+        kinks
+    }
+
+    /// Altitudes (metres) where one layer ends and the next begins, bottom first.
     pub fn layer_boundaries_m(&self) -> Vec<f64> {
         let mut boundaries = Vec::new();
         let mut layer_start_m = 0.0;

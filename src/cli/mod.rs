@@ -1,6 +1,7 @@
 //! The command line: parses arguments and hands each subcommand to the library.
 
 mod check;
+pub mod query;
 
 use crate::scene::{load_or_default, Scene};
 use clap::{Parser, Subcommand};
@@ -35,11 +36,44 @@ pub enum Command {
     },
     /// Compare two table sets or two table files.
     Diff { a: PathBuf, b: PathBuf },
-    /// Radiance and transmittance for given rays, from the tables or the f64 reference, as CSV.
+    /// Radiance and transmittance for given rays, from the tables or the f64 reference, as CSV:
+    /// one row per ray and channel with the ray's columns, then
+    /// channel,wavelength_nm,radiance,radiance_error,transmittance.
     Query {
         scene: Option<PathBuf>,
+        /// Answer from the f64 reference (quadrature for single scattering, Monte Carlo for
+        /// the rest) instead of the tables.
         #[arg(long)]
         reference: bool,
+        /// A CSV of rays with the header
+        /// altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg.
+        #[arg(long)]
+        rays: Option<PathBuf>,
+        /// Camera altitude above the ground, metres (one ray).
+        #[arg(long, allow_hyphen_values = true)]
+        altitude_m: Option<f64>,
+        /// View zenith angle, degrees (one ray).
+        #[arg(long)]
+        view_zenith_deg: Option<f64>,
+        /// View azimuth, degrees, same origin as the sun's (one ray).
+        #[arg(long, allow_hyphen_values = true)]
+        view_azimuth_deg: Option<f64>,
+        /// Sun zenith angle, degrees (one ray).
+        #[arg(long)]
+        sun_zenith_deg: Option<f64>,
+        /// Sun azimuth, degrees (one ray).
+        #[arg(long, allow_hyphen_values = true)]
+        sun_azimuth_deg: Option<f64>,
+        /// Highest scattering order (1: single scattering only); default: every order.
+        #[arg(long)]
+        orders: Option<u32>,
+        /// Reference accuracy 0–3: Monte Carlo standard error under 3 %, 1 %, 0.3 % or 0.1 % of
+        /// the multiple-scattered radiance, and tighter quadrature.
+        #[arg(long, default_value_t = 1)]
+        accuracy: u32,
+        /// Write the CSV here (atomically) instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// The accuracy-versus-time sweep.
     Bench {
@@ -70,7 +104,17 @@ pub fn main() -> ExitCode {
         Some(Command::Render { .. }) => not_built("render", "the render pass"),
         Some(Command::Bake { .. }) => not_built("bake", "the GPU bake"),
         Some(Command::Diff { .. }) => not_built("diff", "table files"),
-        Some(Command::Query { .. }) => not_built("query", "the f64 reference and the GPU bake"),
+        Some(Command::Query { scene, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out }) => {
+            query::run(query::QueryOptions {
+                scene,
+                reference,
+                rays,
+                single_ray: [altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg],
+                orders,
+                accuracy,
+                out,
+            })
+        }
         Some(Command::Bench { .. }) => not_built("bench", "the accuracy-versus-time sweep"),
     };
     match result {

@@ -45,8 +45,8 @@ pub fn extinction_at_position(atmosphere: &Atmosphere, position: DVec3, out: &mu
     }
 }
 
-/// Distances along the segment where the integrand is not smooth: crossings of every layer
-/// boundary of every profile, and the point closest to the centre.
+/// Distances along the segment where the integrand is not smooth: crossings of every kink
+/// altitude of every profile (layer boundaries, clamps), and the point closest to the centre.
 pub fn segment_breakpoints(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64) -> Vec<f64> {
     let mut points = Vec::new();
     let along = start.dot(direction);
@@ -54,7 +54,7 @@ pub fn segment_breakpoints(atmosphere: &Atmosphere, start: DVec3, direction: DVe
         points.push(-along);
     }
     for constituent in &atmosphere.constituents {
-        for boundary_altitude in constituent.profile.layer_boundaries_m() {
+        for boundary_altitude in constituent.profile.kink_altitudes_m() {
             if let Some((near, far)) = geometry::sphere_intersections(start, direction, atmosphere.bottom_radius_m + boundary_altitude) {
                 for s in [near, far] {
                     if s > 0.0 && s < distance_m {

@@ -1,0 +1,156 @@
+//! `skylut query`: radiance and transmittance for given rays as CSV, from the f64 reference
+//! (`--reference`) or, once the bake exists, from the tables.
+
+use crate::reference::{self, geometry::direction_from_angles, ReferenceSettings};
+use crate::scene::Scene;
+use anyhow::{bail, Context};
+use glam::DVec3;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The columns every rays file must have, in this order.
+pub const RAY_COLUMNS: [&str; 5] = ["altitude_m", "view_zenith_deg", "view_azimuth_deg", "sun_zenith_deg", "sun_azimuth_deg"];
+
+/// One ray of a query: the camera's altitude, the view direction and the sun, in the local
+/// frame of the camera (azimuths share their origin).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QueryRay {
+    pub altitude_m: f64,
+    pub view_zenith_deg: f64,
+    pub view_azimuth_deg: f64,
+    pub sun_zenith_deg: f64,
+    pub sun_azimuth_deg: f64,
+}
+
+impl QueryRay {
+    fn values(&self) -> [f64; 5] {
+        [self.altitude_m, self.view_zenith_deg, self.view_azimuth_deg, self.sun_zenith_deg, self.sun_azimuth_deg]
+    }
+
+    /// Camera position (metres from the centre), view direction and sun direction.
+    pub fn geometry(&self, bottom_radius_m: f64) -> (DVec3, DVec3, DVec3) {
+        (
+            DVec3::new(0.0, 0.0, bottom_radius_m + self.altitude_m),
+            direction_from_angles(self.view_zenith_deg.to_radians(), self.view_azimuth_deg.to_radians()),
+            direction_from_angles(self.sun_zenith_deg.to_radians(), self.sun_azimuth_deg.to_radians()),
+        )
+    }
+
+    fn validate(&self, origin: &str) -> anyhow::Result<()> {
+        for ((name, value), (min, max)) in RAY_COLUMNS.iter().zip(self.values()).zip([(-1.0e6, 1.0e12), (0.0, 180.0), (-360.0, 360.0), (0.0, 180.0), (-360.0, 360.0)]) {
+            if !(value.is_finite() && value >= min && value <= max) {
+                bail!("{origin}: {name} = {value}: accepted: finite, in [{min}, {max}]");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Reads a rays file: a header of [`RAY_COLUMNS`], then one ray per line.
+pub fn read_rays(path: &Path) -> anyhow::Result<Vec<QueryRay>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read rays file {}", path.display()))?;
+    let mut lines = text.lines().enumerate().filter(|(_, line)| !line.trim().is_empty());
+    let (_, header) = lines.next().with_context(|| format!("{}: empty rays file (expected the header {})", path.display(), RAY_COLUMNS.join(",")))?;
+    let header: Vec<&str> = header.split(',').map(str::trim).collect();
+    if header != RAY_COLUMNS {
+        bail!("{}:1: header {:?}: accepted: {}", path.display(), header.join(","), RAY_COLUMNS.join(","));
+    }
+    let mut rays = Vec::new();
+    for (index, line) in lines {
+        let origin = format!("{}:{}", path.display(), index + 1);
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != RAY_COLUMNS.len() {
+            bail!("{origin}: {} fields: accepted: exactly {} ({})", fields.len(), RAY_COLUMNS.len(), RAY_COLUMNS.join(","));
+        }
+        let mut values = [0.0; 5];
+        for (column, (value, field)) in values.iter_mut().zip(&fields).enumerate() {
+            *value = field.parse().map_err(|_| anyhow::anyhow!("{origin}: {} = {field:?}: accepted: a number", RAY_COLUMNS[column]))?;
+        }
+        let ray = QueryRay { altitude_m: values[0], view_zenith_deg: values[1], view_azimuth_deg: values[2], sun_zenith_deg: values[3], sun_azimuth_deg: values[4] };
+        ray.validate(&origin)?;
+        rays.push(ray);
+    }
+    Ok(rays)
+}
+
+/// Options of `skylut query`.
+pub struct QueryOptions {
+    pub scene: Option<PathBuf>,
+    pub reference: bool,
+    pub rays: Option<PathBuf>,
+    pub single_ray: [Option<f64>; 5],
+    pub orders: Option<u32>,
+    pub accuracy: u32,
+    pub out: Option<PathBuf>,
+}
+
+/// The CSV header of query answers.
+pub const OUTPUT_HEADER: &str = "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg,channel,wavelength_nm,radiance,radiance_error,transmittance";
+
+/// Answers every ray from the reference, as CSV text (header included).
+pub fn reference_csv(scene: &Scene, rays: &[QueryRay], settings: ReferenceSettings) -> String {
+    let atmosphere = &scene.atmosphere;
+    let started = Instant::now();
+    let progress = ProgressBar::with_draw_target(Some(rays.len() as u64), ProgressDrawTarget::hidden());
+    progress.set_style(ProgressStyle::with_template("reference {bar:40} {pos}/{len} rays, {elapsed} (eta {eta})").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    let rows: Vec<String> = rays
+        .par_iter()
+        .map(|ray| {
+            let (camera, view, sun) = ray.geometry(atmosphere.bottom_radius_m);
+            let answer = reference::radiance(atmosphere, camera, view, sun, settings);
+            // Show the bar only for runs longer than a second.
+            if progress.is_hidden() && started.elapsed().as_secs_f64() > 1.0 {
+                progress.set_draw_target(ProgressDrawTarget::stderr());
+            }
+            progress.inc(1);
+            let prefix = ray.values().iter().map(|value| value.to_string()).collect::<Vec<_>>().join(",");
+            (0..atmosphere.channel_count())
+                .map(|channel| {
+                    format!(
+                        "{prefix},{channel},{},{:e},{:e},{:e}\n",
+                        atmosphere.wavelengths_nm[channel], answer.radiance[channel], answer.radiance_error[channel], answer.transmittance[channel]
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    progress.finish_and_clear();
+    let mut csv = String::from(OUTPUT_HEADER);
+    csv.push('\n');
+    rows.iter().for_each(|row| csv.push_str(row));
+    csv
+}
+
+pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
+    let scene = crate::scene::load_or_default(options.scene.as_deref())?;
+    let rays = match (&options.rays, options.single_ray) {
+        (Some(path), single) if single.iter().any(Option::is_some) => bail!("give either --rays {} or the single-ray options, not both", path.display()),
+        (Some(path), _) => read_rays(path)?,
+        (None, [Some(altitude_m), Some(view_zenith_deg), Some(view_azimuth_deg), Some(sun_zenith_deg), Some(sun_azimuth_deg)]) => {
+            let ray = QueryRay { altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg };
+            ray.validate("the command line")?;
+            vec![ray]
+        }
+        (None, _) => bail!("give --rays FILE.csv, or all of --altitude-m --view-zenith-deg --view-azimuth-deg --sun-zenith-deg --sun-azimuth-deg"),
+    };
+    if let Some(orders) = options.orders {
+        if orders == 0 || orders > 1000 {
+            bail!("--orders = {orders}: accepted: an integer in [1, 1000]");
+        }
+    }
+    if options.accuracy > 3 {
+        bail!("--accuracy = {}: accepted: 0, 1, 2 or 3", options.accuracy);
+    }
+    if !options.reference {
+        eprintln!("skylut query: answers from the tables are not built yet (they come with the GPU bake); add --reference for the f64 reference.");
+        return Ok(std::process::ExitCode::from(super::EXIT_NOT_BUILT));
+    }
+    let csv = reference_csv(&scene, &rays, ReferenceSettings::with_accuracy(options.accuracy, options.orders));
+    match &options.out {
+        Some(path) => crate::files::write_atomically(path, csv.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?,
+        None => print!("{csv}"),
+    }
+    Ok(std::process::ExitCode::SUCCESS)
+}

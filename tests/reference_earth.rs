@@ -1,0 +1,140 @@
+//! The f64 reference on the earth preset: transmittance properties, the planet's shadow,
+//! convergence of the quadrature, consistency of the Monte Carlo, order by order.
+
+use glam::DVec3;
+use skylut::atmosphere::earth;
+use skylut::reference::geometry::{atmosphere_segment, direction_from_angles};
+use skylut::reference::monte_carlo::{scattered_radiance, MonteCarloSettings};
+use skylut::reference::{single_scattering, transmittance_along, transmittance_between, SingleScatteringSettings};
+
+fn at_altitude(altitude_m: f64) -> DVec3 {
+    DVec3::new(0.0, 0.0, 6_360_000.0 + altitude_m)
+}
+
+#[test]
+fn transmittance_is_reciprocal_bounded_and_monotone_along_a_ray() {
+    let atmosphere = earth();
+    let camera = at_altitude(500.0);
+    for zenith_deg in [0.0, 45.0, 80.0, 89.5, 90.0, 91.0, 120.0] {
+        let direction = direction_from_angles(f64::to_radians(zenith_deg), 0.3);
+        let segment = atmosphere_segment(&atmosphere, camera, direction).unwrap();
+        let mut previous = vec![1.0; 3];
+        for step in 1..=20 {
+            let point = camera + direction * (segment.end_m * step as f64 / 20.0);
+            let forward = transmittance_between(&atmosphere, camera, point);
+            let backward = transmittance_between(&atmosphere, point, camera);
+            for channel in 0..3 {
+                assert!((forward[channel] - backward[channel]).abs() <= 1e-12 * forward[channel].max(1e-300), "zenith {zenith_deg}: T(a→b) ≠ T(b→a)");
+                assert!((0.0..=1.0).contains(&forward[channel]));
+                assert!(forward[channel] <= previous[channel] + 1e-15, "zenith {zenith_deg}: T rose along the ray");
+            }
+            previous = forward;
+        }
+        // Composition: T(a→c) = T(a→b) T(b→c).
+        let middle = camera + direction * (0.4 * segment.end_m);
+        let end = camera + direction * segment.end_m;
+        let whole = transmittance_between(&atmosphere, camera, end);
+        let first = transmittance_between(&atmosphere, camera, middle);
+        let second = transmittance_between(&atmosphere, middle, end);
+        for channel in 0..3 {
+            assert!((whole[channel] - first[channel] * second[channel]).abs() <= 1e-9 * whole[channel], "zenith {zenith_deg}: {} vs {} × {}", whole[channel], first[channel], second[channel]);
+        }
+    }
+    // Looking straight up from the ground: exp(−τ_zenith) of all three constituents.
+    let up = transmittance_along(&atmosphere, at_altitude(0.0), DVec3::Z);
+    let zenith_depth_blue = 33.1e-6 * 8000.0 * (1.0 - (-7.5f64).exp()) + 4.44e-6 * 1200.0 * (1.0 - (-50.0f64).exp()) + 0.085e-6 * 15_000.0;
+    assert!((up[2] - (-zenith_depth_blue).exp()).abs() < 1e-9);
+}
+
+#[test]
+fn the_planets_shadow_darkens_single_scattering() {
+    let atmosphere = earth();
+    let camera = at_altitude(1_000.0);
+    let horizontal = direction_from_angles(f64::to_radians(90.0), 0.0);
+    // Sun at the nadir: every point of a horizontal view ray from 1 km lies in the shadow
+    // cylinder (its far end is 900 km away, far less than the planet's radius).
+    let night = single_scattering(&atmosphere, camera, horizontal, -DVec3::Z, SingleScatteringSettings::default());
+    assert!(night.iter().all(|estimate| estimate.value == 0.0), "{night:?}");
+    // Sun just below the horizon: the upper part of a zenith ray is lit, the ground is not.
+    let twilight = single_scattering(&atmosphere, camera, DVec3::Z, direction_from_angles(f64::to_radians(95.0), 0.0), SingleScatteringSettings::default());
+    let day = single_scattering(&atmosphere, camera, DVec3::Z, direction_from_angles(f64::to_radians(60.0), 0.0), SingleScatteringSettings::default());
+    for channel in 0..3 {
+        assert!(twilight[channel].value > 0.0);
+        assert!(twilight[channel].value < 0.2 * day[channel].value, "channel {channel}");
+    }
+}
+
+#[test]
+fn single_scattering_converges_as_the_tolerance_tightens() {
+    let atmosphere = earth();
+    let coarse = SingleScatteringSettings { relative_tolerance: 1e-5, optical_depth_tolerance: 1e-7 };
+    let fine = SingleScatteringSettings { relative_tolerance: 1e-9, optical_depth_tolerance: 1e-11 };
+    let mut worst: f64 = 0.0;
+    for altitude in [0.0, 10_000.0, 100_000.0] {
+        for sun_zenith_deg in [0.0, 30.0, 60.0, 85.0, 90.0] {
+            let sun = direction_from_angles(f64::to_radians(sun_zenith_deg), 0.0);
+            for (view_zenith_deg, view_azimuth_deg) in [(0.0, 0.0), (45.0, 0.0), (80.0, 180.0), (89.0, 0.0), (100.0, 90.0), (150.0, 0.0)] {
+                let view = direction_from_angles(f64::to_radians(view_zenith_deg), f64::to_radians(view_azimuth_deg));
+                let a = single_scattering(&atmosphere, at_altitude(altitude), view, sun, coarse);
+                let b = single_scattering(&atmosphere, at_altitude(altitude), view, sun, fine);
+                for channel in 0..3 {
+                    if b[channel].value > 0.0 {
+                        let change = (a[channel].value - b[channel].value).abs() / b[channel].value;
+                        assert!(a[channel].value.is_finite() && a[channel].value >= 0.0);
+                        assert!(b[channel].error <= 1e-8 * b[channel].value + 1e-30, "error estimate {:e}", b[channel].error);
+                        worst = worst.max(change);
+                    }
+                }
+            }
+        }
+    }
+    assert!(worst < 1e-4, "single scattering moved by {worst:e} between tolerances 1e-5 and 1e-9");
+}
+
+#[test]
+fn monte_carlo_is_consistent_across_seeds_and_orders_add_up() {
+    let atmosphere = earth();
+    let camera = at_altitude(0.0);
+    let sun = direction_from_angles(f64::to_radians(60.0), 0.0);
+    let view = direction_from_angles(f64::to_radians(70.0), f64::to_radians(120.0));
+    let settings = |seed: u64, max_order: Option<u32>| MonteCarloSettings { paths: 40_000, target_relative_error: None, max_paths: 40_000, max_order, seed };
+    let a = scattered_radiance(&atmosphere, camera, view, sun, 2, settings(1, None));
+    let b = scattered_radiance(&atmosphere, camera, view, sun, 2, settings(2, None));
+    for channel in 0..3 {
+        let combined = a.standard_error[channel].hypot(b.standard_error[channel]);
+        assert!((a.mean[channel] - b.mean[channel]).abs() < 4.0 * combined, "channel {channel}: {} vs {} (σ {combined})", a.mean[channel], b.mean[channel]);
+        assert!(a.standard_error[channel] < 0.05 * a.mean[channel]);
+    }
+    // Orders 2 only, 2–3, 2–∞ grow, and the second order carries most of it.
+    let second = scattered_radiance(&atmosphere, camera, view, sun, 2, settings(3, Some(2)));
+    let up_to_third = scattered_radiance(&atmosphere, camera, view, sun, 2, settings(3, Some(3)));
+    for channel in 0..3 {
+        assert!(second.mean[channel] > 0.0);
+        assert!(second.mean[channel] <= up_to_third.mean[channel] + 1e-12);
+        assert!(up_to_third.mean[channel] <= a.mean[channel] + 4.0 * a.standard_error[channel].hypot(up_to_third.standard_error[channel]));
+        assert!(second.mean[channel] > 0.5 * a.mean[channel], "channel {channel}");
+    }
+    // Blue light scatters more: its multiple scattering is the largest.
+    assert!(a.mean[2] > a.mean[1] && a.mean[1] > a.mean[0]);
+}
+
+#[test]
+fn sky_radiance_shows_the_physics_of_a_clear_day() {
+    let atmosphere = earth();
+    let camera = at_altitude(0.0);
+    let sun = direction_from_angles(f64::to_radians(30.0), 0.0);
+    let settings = SingleScatteringSettings::default();
+    let zenith = single_scattering(&atmosphere, camera, DVec3::Z, sun, settings);
+    let near_sun = single_scattering(&atmosphere, camera, direction_from_angles(f64::to_radians(35.0), 0.0), sun, settings);
+    // Blue dominates the zenith; the aerosol's forward peak brightens the sky near the sun.
+    assert!(zenith[2].value > zenith[1].value && zenith[1].value > zenith[0].value);
+    assert!(near_sun[1].value > 2.0 * zenith[1].value, "{} vs {}", near_sun[1].value, zenith[1].value);
+    // A camera in space looking at empty space sees nothing; a camera below the ground is
+    // moved onto it.
+    let space = single_scattering(&atmosphere, at_altitude(1.0e8), DVec3::Z, sun, settings);
+    assert!(space.iter().all(|estimate| estimate.value == 0.0));
+    let below = single_scattering(&atmosphere, at_altitude(-1_000.0), DVec3::Z, sun, settings);
+    for channel in 0..3 {
+        assert!((below[channel].value - zenith[channel].value).abs() <= 1e-9 * zenith[channel].value);
+    }
+}
