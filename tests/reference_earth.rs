@@ -138,3 +138,30 @@ fn sky_radiance_shows_the_physics_of_a_clear_day() {
         assert!((below[channel].value - zenith[channel].value).abs() <= 1e-9 * zenith[channel].value);
     }
 }
+
+#[test]
+fn horizontal_chords_of_a_constant_layer_and_ground_irradiance_match_closed_forms() {
+    use skylut::atmosphere::{slab, PhaseFunction, SLAB_BOTTOM_RADIUS_M};
+    use skylut::reference::optical_depth;
+    // A horizontal chord through a constant layer: τ = β · length, whatever the curvature.
+    let atmosphere = slab(1.0, 1.0, PhaseFunction::Isotropic, 0.0);
+    let start = DVec3::new(0.0, 0.0, SLAB_BOTTOM_RADIUS_M + 5_000.0);
+    let depth = optical_depth(&atmosphere, start, DVec3::X, 250_000.0);
+    assert!((depth[0].value - 1.0e-4 * 250_000.0).abs() < 1e-9 * 25.0);
+
+    // Ground irradiance: the direct part is E μs T_sun; the sky part is positive and, at a
+    // high sun on a clear day, a small fraction of the direct part, bluer than it is red.
+    let earth = earth();
+    let sun = direction_from_angles(f64::to_radians(30.0), 0.0);
+    let ground = at_altitude(0.0);
+    let settings = MonteCarloSettings { paths: 20_000, target_relative_error: None, max_paths: 20_000, max_order: None, seed: 11 };
+    let (direct, sky) = skylut::reference::ground_irradiance(&earth, ground, sun, settings);
+    let to_sun = transmittance_along(&earth, ground, sun);
+    for channel in 0..3 {
+        let expected = earth.solar_irradiance[channel] * f64::to_radians(30.0).cos() * to_sun[channel];
+        assert!((direct[channel] - expected).abs() < 1e-12 * expected);
+        assert!(sky.mean[channel] > 0.0 && sky.mean[channel] < 0.5 * direct[channel], "channel {channel}");
+        assert!(sky.standard_error[channel] < 0.05 * sky.mean[channel]);
+    }
+    assert!(sky.mean[2] / direct[2] > sky.mean[0] / direct[0], "the sky's share of the light is larger in blue");
+}
