@@ -153,7 +153,8 @@ impl DensityProfile {
             layer_start_m = layer_end_m;
         }
         kinks.sort_by(f64::total_cmp);
-        kinks.dedup();
+        // A clamp reached exactly at a layer boundary appears twice, a rounding apart.
+        kinks.dedup_by(|later, earlier| (*later - *earlier).abs() <= 1e-9 * earlier.abs().max(1.0));
         kinks
     }
 
