@@ -165,3 +165,31 @@ fn horizontal_chords_of_a_constant_layer_and_ground_irradiance_match_closed_form
     }
     assert!(sky.mean[2] / direct[2] > sky.mean[0] / direct[0], "the sky's share of the light is larger in blue");
 }
+
+/// The reference's two finest settings (standard error under 0.2 % and 0.1 % of the radiance)
+/// agree within their stated errors on the earth preset for sun zenith 0–90°, away from the
+/// horizon, and the finest one states an error under 0.1 %. A Monte Carlo answer converges in
+/// distribution: this asserts the agreement the standard errors promise, and prints the change.
+#[test]
+fn the_two_finest_reference_settings_agree_on_the_earth_preset() {
+    use skylut::reference::{radiance, ReferenceSettings};
+    let atmosphere = earth();
+    let mut report = Vec::new();
+    for (altitude, sun_zenith_deg, view_zenith_deg, view_azimuth_deg) in [(0.0, 0.0, 45.0, 90.0), (0.0, 45.0, 60.0, 180.0), (1_000.0, 80.0, 75.0, 0.0), (0.0, 90.0, 30.0, 0.0), (10_000.0, 60.0, 120.0, 45.0)] {
+        let camera = at_altitude(altitude);
+        let view = direction_from_angles(f64::to_radians(view_zenith_deg), f64::to_radians(view_azimuth_deg));
+        let sun = direction_from_angles(f64::to_radians(sun_zenith_deg), 0.0);
+        let fine = radiance(&atmosphere, camera, view, sun, ReferenceSettings::with_accuracy(2, None));
+        let mut finest_settings = ReferenceSettings::with_accuracy(3, None);
+        finest_settings.monte_carlo.seed ^= 0xABCDEF;
+        let finest = radiance(&atmosphere, camera, view, sun, finest_settings);
+        for channel in 0..3 {
+            let change = (fine.radiance[channel] - finest.radiance[channel]) / finest.radiance[channel];
+            let combined = fine.radiance_error[channel].hypot(finest.radiance_error[channel]) / finest.radiance[channel];
+            report.push(format!("alt {altitude} m, sun {sun_zenith_deg}°, view {view_zenith_deg}°/{view_azimuth_deg}°, channel {channel}: change {:+.3} % (combined σ {:.3} %, finest σ {:.3} %)", change * 100.0, combined * 100.0, finest.radiance_error[channel] / finest.radiance[channel] * 100.0));
+            assert!(finest.radiance_error[channel] <= 0.001 * finest.radiance[channel] * 1.0001, "{}", report.last().unwrap());
+            assert!(change.abs() < 4.0 * combined, "{}", report.last().unwrap());
+        }
+    }
+    println!("{}", report.join("\n"));
+}

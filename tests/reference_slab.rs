@@ -83,9 +83,9 @@ fn reference_reproduces_the_published_slab_radiances() {
         }
         let atmosphere = slab(case.tau_total, case.ssa, case.phase, 0.0);
         let (camera, view, sun) = geometry(case);
-        // Monte Carlo rounds until its standard error is under 0.6 % of the multiple-scattered part.
+        // Monte Carlo rounds until the standard error is under 0.4 % of the radiance.
         let mut settings = ReferenceSettings::with_accuracy(1, None);
-        settings.monte_carlo.target_relative_error = Some(0.006);
+        settings.monte_carlo.target_relative_error = Some(0.004);
         settings.monte_carlo.max_paths = 500_000;
         let result = radiance(&atmosphere, camera, view, sun, settings);
         let expected = case.intensity / case.fbeam;
@@ -181,4 +181,49 @@ fn reference_fluxes_match_the_published_slab_fluxes_and_conserve_energy() {
         }
     }
     println!("{}", report.join("\n"));
+}
+
+/// Second-order radiance along the axis of a slab lit at the zenith, from a deterministic double
+/// integral: with the sun and the view both on the axis, the phase couplings depend only on the
+/// intermediate direction's cosine μ', so
+/// `L₂ = ∫₀^τ e^{−(τ−t)} ω 2π ∫ P(μ') L₁(t, μ') dμ' dt`, with the closed-form single-scattered
+/// radiance `L₁(t, μ')` at optical depth t.
+fn second_order_on_axis(tau: f64, g: f64) -> f64 {
+    let phase = |mu: f64| PhaseFunction::HenyeyGreenstein { g }.evaluate(mu);
+    let single = |t: f64, mu: f64| -> f64 {
+        if mu > 0.0 {
+            // Propagating downward, lit along its way from the top.
+            if (mu - 1.0).abs() < 1e-12 { phase(mu) * t * (-t).exp() } else { phase(mu) / (1.0 - mu) * ((-t).exp() - (-t / mu).exp()) }
+        } else {
+            let m = -mu;
+            if m < 1e-14 { phase(mu) * (-t).exp() } else { phase(mu) / (1.0 + m) * ((-t).exp() - (-tau - (tau - t) / m).exp()) }
+        }
+    };
+    let simpson = |f: &dyn Fn(f64) -> f64, a: f64, b: f64, n: usize| -> f64 {
+        let h = (b - a) / n as f64;
+        let mut sum = f(a) + f(b);
+        for i in 1..n {
+            sum += if i % 2 == 1 { 4.0 } else { 2.0 } * f(a + i as f64 * h);
+        }
+        sum * h / 3.0
+    };
+    let source = |t: f64| {
+        let integrand = |mu: f64| phase(mu) * single(t, mu);
+        2.0 * std::f64::consts::PI * (simpson(&integrand, -1.0, 0.0, 400) + simpson(&integrand, 1e-12, 0.9, 2000) + simpson(&integrand, 0.9, 1.0, 4000))
+    };
+    simpson(&|t: f64| (-(tau - t)).exp() * source(t), 0.0, tau, 100)
+}
+
+#[test]
+fn second_order_scattering_matches_a_deterministic_integral() {
+    let (tau, g) = (1.0, 0.75);
+    let atmosphere = slab(tau, 1.0, PhaseFunction::HenyeyGreenstein { g }, 0.0);
+    let camera = DVec3::new(0.0, 0.0, SLAB_BOTTOM_RADIUS_M);
+    let expected = second_order_on_axis(tau, g);
+    let settings = MonteCarloSettings { paths: 400_000, target_relative_error: None, max_paths: 400_000, max_order: Some(2), seed: 3 };
+    let got = skylut::reference::monte_carlo::scattered_radiance(&atmosphere, camera, DVec3::Z, DVec3::Z, 2, settings);
+    let (mean, error) = (got.mean[0], got.standard_error[0]);
+    println!("order 2 on the axis: integral {expected:.6}, Monte Carlo {mean:.6} ± {error:.6}");
+    assert!(error < 0.005 * expected);
+    assert!((mean - expected).abs() < 4.0 * error, "integral {expected}, Monte Carlo {mean} ± {error}");
 }

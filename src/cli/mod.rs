@@ -67,8 +67,8 @@ pub enum Command {
         /// Highest scattering order (1: single scattering only); default: every order.
         #[arg(long)]
         orders: Option<u32>,
-        /// Reference accuracy 0–3: Monte Carlo standard error under 3 %, 1 %, 0.3 % or 0.1 % of
-        /// the multiple-scattered radiance, and tighter quadrature.
+        /// Reference accuracy 0–3: standard error under 2 %, 0.5 %, 0.2 % or 0.1 % of the
+        /// radiance, and tighter quadrature.
         #[arg(long, default_value_t = 1)]
         accuracy: u32,
         /// Write the CSV here (atomically) instead of standard output.

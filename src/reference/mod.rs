@@ -249,15 +249,15 @@ pub struct ReferenceSettings {
 }
 
 impl ReferenceSettings {
-    /// Settings by accuracy level, 0 to 3: the Monte Carlo adds paths until its standard error
-    /// is under 3 %, 1 %, 0.3 % or 0.1 % of the multiple-scattered radiance (from 2 000 paths,
-    /// at most 20 000, 200 000, 2 000 000 or 20 000 000), and the quadrature tolerances tighten
-    /// from 1e-5 to 1e-8.
+    /// Settings by accuracy level, 0 to 3: the Monte Carlo adds paths until the standard error
+    /// of the radiance is under 2 %, 0.5 %, 0.2 % or 0.1 % of it (from 2 000 paths, at most
+    /// 20 000, 200 000, 2 000 000 or 20 000 000), and the quadrature tolerances tighten from 1e-5
+    /// to 1e-8.
     pub fn with_accuracy(level: u32, max_order: Option<u32>) -> ReferenceSettings {
         let (target, max_paths, tolerance) = match level {
-            0 => (0.03, 20_000, 1e-5),
-            1 => (0.01, 200_000, 1e-6),
-            2 => (0.003, 2_000_000, 1e-7),
+            0 => (0.02, 20_000, 1e-5),
+            1 => (0.005, 200_000, 1e-6),
+            2 => (0.002, 2_000_000, 1e-7),
             _ => (0.001, 20_000_000, 1e-8),
         };
         ReferenceSettings {
@@ -290,7 +290,8 @@ pub fn radiance(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, s
     let multiple = if settings.monte_carlo.max_order == Some(1) {
         monte_carlo::MonteCarloEstimate { mean: vec![0.0; channels], standard_error: vec![0.0; channels] }
     } else {
-        monte_carlo::scattered_radiance(atmosphere, camera, view_direction, sun_direction, 2, settings.monte_carlo)
+        let single_values: Vec<f64> = single.iter().map(|estimate| estimate.value).collect();
+        monte_carlo::scattered_radiance_to_target(atmosphere, camera, view_direction, sun_direction, 2, settings.monte_carlo, &single_values)
     };
     let radiance = (0..channels).map(|channel| single[channel].value + multiple.mean[channel]).collect();
     let radiance_error = (0..channels).map(|channel| single[channel].error.hypot(multiple.standard_error[channel])).collect();

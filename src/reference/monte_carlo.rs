@@ -37,7 +37,8 @@ pub struct MonteCarloSettings {
     /// Paths per channel (the first round, when `target_relative_error` is set).
     pub paths: u32,
     /// When set, rounds of 4× more paths are added until the standard error is below this
-    /// fraction of the mean in every channel, or `max_paths` is reached.
+    /// fraction of the radiance in every channel (the Monte Carlo mean plus the caller's
+    /// deterministic part, see [`scattered_radiance_to_target`]), or `max_paths` is reached.
     pub target_relative_error: Option<f64>,
     /// Most paths per channel with a target.
     pub max_paths: u32,
@@ -240,7 +241,7 @@ fn trace_path(atmosphere: &Atmosphere, channel: usize, origin: DVec3, direction:
 
 /// Mean and standard error of samples of `sample(rng)`, in deterministic batches, with rounds
 /// of 4× more paths while a target error is set and not met.
-fn estimate(settings: MonteCarloSettings, stream: u64, sample: impl Fn(&mut Rng) -> f64 + Sync) -> (f64, f64) {
+fn estimate(settings: MonteCarloSettings, stream: u64, deterministic_part: f64, sample: impl Fn(&mut Rng) -> f64 + Sync) -> (f64, f64) {
     let (mut count, mut sum, mut sum_squares) = (0.0, 0.0, 0.0);
     let mut round_paths = settings.paths.max(1);
     let mut round = 0u64;
@@ -254,7 +255,7 @@ fn estimate(settings: MonteCarloSettings, stream: u64, sample: impl Fn(&mut Rng)
         let standard_error = (variance / count).sqrt();
         let done = match settings.target_relative_error {
             None => true,
-            Some(target) => standard_error <= target * mean.abs() || count >= settings.max_paths as f64,
+            Some(target) => standard_error <= target * (mean + deterministic_part).abs() || count >= settings.max_paths as f64,
         };
         if done {
             return (mean, standard_error);
@@ -287,10 +288,25 @@ fn estimate_round(paths: u32, seed: u64, stream: u64, sample: &(impl Fn(&mut Rng
 /// reaching `camera` from `view_direction`. With `min_order = 2` this is the multiple
 /// scattering that completes [`super::single_scattering`].
 pub fn scattered_radiance(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun: DVec3, min_order: u32, settings: MonteCarloSettings) -> MonteCarloEstimate {
+    scattered_radiance_to_target(atmosphere, camera, view_direction, sun, min_order, settings, &vec![0.0; atmosphere.channel_count()])
+}
+
+/// [`scattered_radiance`], with the target error of `settings` taken relative to the whole
+/// radiance: the Monte Carlo mean plus `deterministic_part` per channel (the single scattering
+/// a caller computed by quadrature).
+pub fn scattered_radiance_to_target(
+    atmosphere: &Atmosphere,
+    camera: DVec3,
+    view_direction: DVec3,
+    sun: DVec3,
+    min_order: u32,
+    settings: MonteCarloSettings,
+    deterministic_part: &[f64],
+) -> MonteCarloEstimate {
     let camera = clamp_above_ground(atmosphere, camera);
     let kind = PathKind { min_order, max_order: settings.max_order, first_ground_hit_reflects: false };
     let (mean, standard_error) = (0..atmosphere.channel_count())
-        .map(|channel| estimate(settings, channel as u64, |rng| trace_path(atmosphere, channel, camera, view_direction, sun, kind, rng)))
+        .map(|channel| estimate(settings, channel as u64, deterministic_part[channel], |rng| trace_path(atmosphere, channel, camera, view_direction, sun, kind, rng)))
         .unzip();
     MonteCarloEstimate { mean, standard_error }
 }
@@ -304,7 +320,7 @@ pub fn diffuse_flux(atmosphere: &Atmosphere, position: DVec3, facing: DVec3, sun
     let kind = PathKind { min_order: 1, max_order: settings.max_order, first_ground_hit_reflects: true };
     let (mean, standard_error) = (0..atmosphere.channel_count())
         .map(|channel| {
-            let (mean, error) = estimate(settings, 1000 + channel as u64, |rng| {
+            let (mean, error) = estimate(settings, 1000 + channel as u64, 0.0, |rng| {
                 let direction = rotate_about(facing, rng.uniform().sqrt(), rng);
                 trace_path(atmosphere, channel, position, direction, sun, kind, rng)
             });
