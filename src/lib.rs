@@ -6,10 +6,12 @@
 //! tables it judges; the engine knows no window and no command line.
 
 pub mod atmosphere;
+pub mod bake;
 pub mod cli;
 pub mod error;
 pub mod files;
 pub mod gpu;
+pub mod lut;
 pub mod reference;
 pub mod scene;
 pub mod spectrum;

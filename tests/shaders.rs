@@ -57,7 +57,7 @@ fn a_broken_shader_is_reported_in_its_own_file_and_line() {
 
 #[test]
 fn mirrored_structs_have_the_same_layout_in_rust_and_wgsl() {
-    let composed = compose("common/atmosphere.wgsl").unwrap();
+    let composed = compose("common/lut_tables.wgsl").unwrap();
     let module = composed.validate().unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();

@@ -34,6 +34,11 @@ struct Constituent {
     phase_g: Number,
     first_layer: u32,
     layer_count: u32,
+    // Which single-scattering table holds it: 0 (A, Rayleigh phase at lookup) or 1 (B).
+    scattering_table: u32,
+    _padding0: u32,
+    _padding1: u32,
+    _padding2: u32,
 }
 
 struct AtmosphereParams {

@@ -1,5 +1,6 @@
 //! The command line: parses arguments and hands each subcommand to the library.
 
+mod bake;
 mod check;
 pub mod query;
 
@@ -102,7 +103,7 @@ pub fn main() -> ExitCode {
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
         Some(Command::View { .. }) => not_built("view", "the interactive viewer"),
         Some(Command::Render { .. }) => not_built("render", "the render pass"),
-        Some(Command::Bake { .. }) => not_built("bake", "the GPU bake"),
+        Some(Command::Bake { scene, out }) => bake::run(scene, out),
         Some(Command::Diff { .. }) => not_built("diff", "table files"),
         Some(Command::Query { scene, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out }) => {
             query::run(query::QueryOptions {

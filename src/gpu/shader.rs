@@ -8,7 +8,15 @@
 pub const SHADER_FILES: &[(&str, &str)] = &[
     ("common/atmosphere.wgsl", include_str!("../../shaders/common/atmosphere.wgsl")),
     ("common/atmosphere_bindings.wgsl", include_str!("../../shaders/common/atmosphere_bindings.wgsl")),
+    ("common/lut_layout.wgsl", include_str!("../../shaders/common/lut_layout.wgsl")),
+    ("common/lut_tables.wgsl", include_str!("../../shaders/common/lut_tables.wgsl")),
     ("column_optical_depth.wgsl", include_str!("../../shaders/column_optical_depth.wgsl")),
+    ("transmittance.wgsl", include_str!("../../shaders/transmittance.wgsl")),
+    ("direct_irradiance.wgsl", include_str!("../../shaders/direct_irradiance.wgsl")),
+    ("single_scattering.wgsl", include_str!("../../shaders/single_scattering.wgsl")),
+    ("scattering_density.wgsl", include_str!("../../shaders/scattering_density.wgsl")),
+    ("indirect_irradiance.wgsl", include_str!("../../shaders/indirect_irradiance.wgsl")),
+    ("multiple_scattering.wgsl", include_str!("../../shaders/multiple_scattering.wgsl")),
 ];
 
 const IMPORT_PREFIX: &str = "// #import ";

@@ -40,6 +40,9 @@ pub struct ConstituentGpu {
     /// Index of the constituent's first layer in the layer array.
     pub first_layer: u32,
     pub layer_count: u32,
+    /// Single-scattering table that holds it: 0 (A, Rayleigh phase at lookup) or 1 (B).
+    pub scattering_table: u32,
+    pub _padding: [u32; 3],
 }
 
 /// The planet and the sun. WGSL: `AtmosphereParams`.
@@ -54,6 +57,46 @@ pub struct AtmosphereParamsGpu {
     pub top_radius_km: f32,
     pub sun_angular_radius_rad: f32,
     pub constituent_count: u32,
+}
+
+/// The single-scattering table a constituent of this phase function is stored in: A (0) for the
+/// smooth phases (Rayleigh, isotropic), whose ratio to the Rayleigh phase the coarse ν axis
+/// holds well; B (1) for the peaked ones, looked up with phase B at render time.
+pub fn scattering_table_of(phase: crate::atmosphere::PhaseFunction) -> u32 {
+    use crate::atmosphere::PhaseFunction;
+    match phase {
+        PhaseFunction::Rayleigh | PhaseFunction::Isotropic => 0,
+        PhaseFunction::CornetteShanks { .. } | PhaseFunction::HenyeyGreenstein { .. } => 1,
+    }
+}
+
+/// The render-time phase function of table B: that of the first constituent stored in it with a
+/// non-zero scattering coefficient (isotropic when there is none).
+pub fn table_b_phase(atmosphere: &Atmosphere) -> crate::atmosphere::PhaseFunction {
+    atmosphere
+        .constituents
+        .iter()
+        .find(|constituent| scattering_table_of(constituent.phase) == 1 && constituent.scattering_per_m.iter().any(|&value| value > 0.0))
+        .map(|constituent| constituent.phase)
+        .unwrap_or(crate::atmosphere::PhaseFunction::Isotropic)
+}
+
+/// Table layout, sample counts and the current order of a bake. WGSL: `LutLayout`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct LutLayoutGpu {
+    pub transmittance_size: [u32; 2],
+    pub irradiance_size: [u32; 2],
+    /// ν, μs, μ, r.
+    pub scattering_size: [u32; 4],
+    pub mu_s_min: f32,
+    pub scattering_order: u32,
+    pub transmittance_samples: u32,
+    pub scattering_samples: u32,
+    pub density_directions: u32,
+    pub mie_in_alpha: u32,
+    pub phase_b_kind: u32,
+    pub phase_b_g: f32,
 }
 
 /// Everything the GPU needs of an atmosphere for one group of four channels.
@@ -89,6 +132,8 @@ impl AtmosphereGpu {
                 phase_g: constituent.phase.asymmetry() as f32,
                 first_layer: layers.len() as u32,
                 layer_count: constituent.profile.layers.len() as u32,
+                scattering_table: scattering_table_of(constituent.phase),
+                _padding: [0; 3],
             });
             for layer in &constituent.profile.layers {
                 layers.push(DensityLayerGpu {
@@ -144,6 +189,24 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
                 ("phase_g", offset_of!(ConstituentGpu, phase_g)),
                 ("first_layer", offset_of!(ConstituentGpu, first_layer)),
                 ("layer_count", offset_of!(ConstituentGpu, layer_count)),
+                ("scattering_table", offset_of!(ConstituentGpu, scattering_table)),
+            ],
+        ),
+        (
+            "LutLayout",
+            size_of::<LutLayoutGpu>(),
+            vec![
+                ("transmittance_size", offset_of!(LutLayoutGpu, transmittance_size)),
+                ("irradiance_size", offset_of!(LutLayoutGpu, irradiance_size)),
+                ("scattering_size", offset_of!(LutLayoutGpu, scattering_size)),
+                ("mu_s_min", offset_of!(LutLayoutGpu, mu_s_min)),
+                ("scattering_order", offset_of!(LutLayoutGpu, scattering_order)),
+                ("transmittance_samples", offset_of!(LutLayoutGpu, transmittance_samples)),
+                ("scattering_samples", offset_of!(LutLayoutGpu, scattering_samples)),
+                ("density_directions", offset_of!(LutLayoutGpu, density_directions)),
+                ("mie_in_alpha", offset_of!(LutLayoutGpu, mie_in_alpha)),
+                ("phase_b_kind", offset_of!(LutLayoutGpu, phase_b_kind)),
+                ("phase_b_g", offset_of!(LutLayoutGpu, phase_b_g)),
             ],
         ),
         (

@@ -270,6 +270,8 @@ pub struct Bake {
     /// Fold single Mie into the alpha channel of the scattering table (Bruneton's
     /// "combined" textures) instead of a table of its own.
     pub mie_in_alpha: bool,
+    /// Largest sun zenith angle the scattering table covers, degrees (Bruneton 2017: 102°).
+    pub max_sun_zenith_deg: f64,
 }
 
 impl Default for Bake {
@@ -285,6 +287,7 @@ impl Default for Bake {
             transmittance_precision: Precision::F32,
             scattering_precision: Precision::F32,
             mie_in_alpha: false,
+            max_sun_zenith_deg: 102.0,
         }
     }
 }
@@ -520,7 +523,11 @@ fn validate_bake(bake: &Bake) -> Result<(), FieldError> {
     }
     check_count("bake.transmittance_samples", bake.transmittance_samples as u64, 1, 100_000)?;
     check_count("bake.scattering_samples", bake.scattering_samples as u64, 1, 100_000)?;
-    check_count("bake.density_directions", bake.density_directions as u64, 2, 1024)
+    check_count("bake.density_directions", bake.density_directions as u64, 2, 1024)?;
+    if bake.scattering_size[2] % 2 != 0 {
+        return Err(FieldError::new("bake.scattering_size[2]", bake.scattering_size[2], "accepted: an even μ size (half the rows are rays that hit the ground)"));
+    }
+    check_range("bake.max_sun_zenith_deg", bake.max_sun_zenith_deg, 90.0, 180.0)
 }
 
 /// Loads the scene at `path`, or the default scene when `path` is `None`.

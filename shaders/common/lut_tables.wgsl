@@ -1,0 +1,145 @@
+// Group 2 of every bake pass: the tables a pass reads, all read-only, with their lookups. A
+// pass that writes one of them gets a placeholder in its slot here.
+//   binding 0: transmittance to the top (μ, r)
+//   binding 1: delta irradiance (μs, r): direct for order 2, then indirect of the last order
+//   binding 2: single scattering, table A (Rayleigh phase applied at lookup)
+//   binding 3: single scattering, table B (phase B applied at lookup)
+//   binding 4: delta multiple scattering (radiance of the last order, phase included)
+//   binding 5: scattering density of the current order
+// All tables are arrays of vec4 (four channels), x fastest; lookups filter by hand
+// (bilinear/trilinear, clamp to edge), exactly as src/lut/sampler.rs does on the CPU.
+// #import common/lut_layout.wgsl
+
+@group(2) @binding(0) var<storage, read> transmittance_table: array<vec4<f32>>;
+@group(2) @binding(1) var<storage, read> delta_irradiance_table: array<vec4<f32>>;
+@group(2) @binding(2) var<storage, read> single_a_table: array<vec4<f32>>;
+@group(2) @binding(3) var<storage, read> single_b_table: array<vec4<f32>>;
+@group(2) @binding(4) var<storage, read> delta_multiple_table: array<vec4<f32>>;
+@group(2) @binding(5) var<storage, read> density_table: array<vec4<f32>>;
+
+const TABLE_SINGLE_A: u32 = 0u;
+const TABLE_SINGLE_B: u32 = 1u;
+const TABLE_DELTA_MULTIPLE: u32 = 2u;
+const TABLE_DENSITY: u32 = 3u;
+
+// Transmittance from radius r along μ to the top of the atmosphere (Bruneton 2017,
+// GetTransmittanceToTopAtmosphereBoundary), bilinear.
+fn transmittance_to_top(r: Length, mu: Number) -> Spectrum4 {
+    let uv = transmittance_uv(r, mu);
+    let width = lut.transmittance_size.x;
+    let x = linear_taps(uv.x, width);
+    let y = linear_taps(uv.y, lut.transmittance_size.y);
+    let bottom_row = mix(transmittance_table[index_2d(vec2<u32>(x.first, y.first), width)], transmittance_table[index_2d(vec2<u32>(x.second, y.first), width)], x.weight);
+    let top_row = mix(transmittance_table[index_2d(vec2<u32>(x.first, y.second), width)], transmittance_table[index_2d(vec2<u32>(x.second, y.second), width)], x.weight);
+    return mix(bottom_row, top_row, y.weight);
+}
+
+// Transmittance between (r, μ) and the point at distance d along the ray (Bruneton 2017,
+// GetTransmittance): a ratio of two transmittances to the top, taken toward the ground when the
+// ray hits it. The ratio is bounded by 1 and its denominator kept away from zero.
+fn transmittance_along(r: Length, mu: Number, d: Length, intersects_ground: bool) -> Spectrum4 {
+    let r_d = clamp_radius(sqrt(max(d * d + 2.0 * r * mu * d + r * r, 0.0)));
+    let mu_d = clamp_cosine(ratio_or(r * mu + d, r_d, 1.0));
+    if (intersects_ground) {
+        return min(transmittance_to_top(r_d, -mu_d) / max(transmittance_to_top(r, -mu), Spectrum4(1e-30)), Spectrum4(1.0));
+    }
+    return min(transmittance_to_top(r, mu) / max(transmittance_to_top(r_d, mu_d), Spectrum4(1e-30)), Spectrum4(1.0));
+}
+
+// Transmittance to a point sun at zenith cosine μs: zero where the planet hides it (the f64
+// reference makes the same choice).
+fn transmittance_to_sun(r: Length, mu_s: Number) -> Spectrum4 {
+    return select(transmittance_to_top(r, mu_s), Spectrum4(0.0), ray_intersects_ground(r, mu_s));
+}
+
+// Delta irradiance at (r, μs), bilinear.
+fn delta_irradiance(r: Length, mu_s: Number) -> Spectrum4 {
+    let uv = irradiance_uv(r, mu_s);
+    let width = lut.irradiance_size.x;
+    let x = linear_taps(uv.x, width);
+    let y = linear_taps(uv.y, lut.irradiance_size.y);
+    let bottom_row = mix(delta_irradiance_table[index_2d(vec2<u32>(x.first, y.first), width)], delta_irradiance_table[index_2d(vec2<u32>(x.second, y.first), width)], x.weight);
+    let top_row = mix(delta_irradiance_table[index_2d(vec2<u32>(x.first, y.second), width)], delta_irradiance_table[index_2d(vec2<u32>(x.second, y.second), width)], x.weight);
+    return mix(bottom_row, top_row, y.weight);
+}
+
+fn scattering_texel(table: u32, index: u32) -> vec4<f32> {
+    switch table {
+        case 0u: { return single_a_table[index]; }
+        case 1u: { return single_b_table[index]; }
+        case 2u: { return delta_multiple_table[index]; }
+        default: { return density_table[index]; }
+    }
+}
+
+// Trilinear filtering inside the ν slice `nu_index` of a 3D-packed 4D table.
+fn scattering_slice(table: u32, nu_index: u32, mu_s: LinearTaps, mu: LinearTaps, r: LinearTaps) -> vec4<f32> {
+    let mu_s_size = lut.scattering_size.y;
+    let width = lut.scattering_size.x * mu_s_size;
+    let height = lut.scattering_size.z;
+    let x0 = nu_index * mu_s_size + mu_s.first;
+    let x1 = nu_index * mu_s_size + mu_s.second;
+    let c000 = scattering_texel(table, index_3d(vec3<u32>(x0, mu.first, r.first), width, height));
+    let c100 = scattering_texel(table, index_3d(vec3<u32>(x1, mu.first, r.first), width, height));
+    let c010 = scattering_texel(table, index_3d(vec3<u32>(x0, mu.second, r.first), width, height));
+    let c110 = scattering_texel(table, index_3d(vec3<u32>(x1, mu.second, r.first), width, height));
+    let c001 = scattering_texel(table, index_3d(vec3<u32>(x0, mu.first, r.second), width, height));
+    let c101 = scattering_texel(table, index_3d(vec3<u32>(x1, mu.first, r.second), width, height));
+    let c011 = scattering_texel(table, index_3d(vec3<u32>(x0, mu.second, r.second), width, height));
+    let c111 = scattering_texel(table, index_3d(vec3<u32>(x1, mu.second, r.second), width, height));
+    let near = mix(mix(c000, c100, mu_s.weight), mix(c010, c110, mu_s.weight), mu.weight);
+    let far = mix(mix(c001, c101, mu_s.weight), mix(c011, c111, mu_s.weight), mu.weight);
+    return mix(near, far, r.weight);
+}
+
+// A 4D scattering table at (r, μ, μs, ν) (Bruneton 2017, GetScattering): linear in ν between
+// two slices, trilinear inside each.
+fn sample_scattering(table: u32, r: Length, mu: Number, mu_s: Number, nu: Number, intersects_ground: bool) -> vec4<f32> {
+    let uvwz = scattering_uvwz(r, mu, mu_s, nu, intersects_ground);
+    let nu_size = lut.scattering_size.x;
+    let nu_coordinate = uvwz.x * f32(nu_size - 1u);
+    let nu_floor = floor(nu_coordinate);
+    let nu_index = min(u32(nu_floor), nu_size - 1u);
+    let nu_weight = nu_coordinate - nu_floor;
+    let mu_s_taps = linear_taps(uvwz.y, lut.scattering_size.y);
+    let mu_taps = linear_taps(uvwz.z, lut.scattering_size.z);
+    let r_taps = linear_taps(uvwz.w, lut.scattering_size.w);
+    let first = scattering_slice(table, nu_index, mu_s_taps, mu_taps, r_taps);
+    let second = scattering_slice(table, min(nu_index + 1u, nu_size - 1u), mu_s_taps, mu_taps, r_taps);
+    return mix(first, second, nu_weight);
+}
+
+// Radiance of scattering order `order` at (r, μ, μs, ν): the single-scattering tables with their
+// render-time phase functions for order 1, the delta multiple-scattering table above.
+fn scattered_radiance_of_order(r: Length, mu: Number, mu_s: Number, nu: Number, intersects_ground: bool, order: u32) -> Spectrum4 {
+    if (order == 1u) {
+        let table_a = sample_scattering(TABLE_SINGLE_A, r, mu, mu_s, nu, intersects_ground);
+        let table_b = sample_scattering(TABLE_SINGLE_B, r, mu, mu_s, nu, intersects_ground);
+        return table_a * phase_function(PHASE_RAYLEIGH, 0.0, nu) + table_b * phase_function(lut.phase_b_kind, lut.phase_b_g, nu);
+    }
+    return sample_scattering(TABLE_DELTA_MULTIPLE, r, mu, mu_s, nu, intersects_ground);
+}
+
+// Σ_c β_s,c d_c(r) P_c(ν): scattering coefficient times phase function of every constituent, per
+// km per steradian.
+fn scattering_with_phase(r: Length, nu: Number) -> Spectrum4 {
+    var total = Spectrum4(0.0);
+    for (var index = 0u; index < atmosphere.constituent_count; index++) {
+        let constituent = constituents[index];
+        total += constituent.scattering_per_km * constituent_density(index, r - atmosphere.bottom_radius_km) * phase_function(constituent.phase_kind, constituent.phase_g, nu);
+    }
+    return total;
+}
+
+// The ratio of constituent `index`'s phase function to the render-time phase of the table it
+// is stored in: 1 for a constituent whose phase is the table's own.
+fn phase_ratio_to_table(index: u32, nu: Number) -> f32 {
+    let constituent = constituents[index];
+    var table_phase: f32;
+    if (constituent.scattering_table == 0u) {
+        table_phase = phase_function(PHASE_RAYLEIGH, 0.0, nu);
+    } else {
+        table_phase = phase_function(lut.phase_b_kind, lut.phase_b_g, nu);
+    }
+    return phase_function(constituent.phase_kind, constituent.phase_g, nu) / max(table_phase, 1e-30);
+}

@@ -1,0 +1,39 @@
+// Pass: indirect irradiance on a horizontal surface from sky light of order
+// n − 1 = lut.scattering_order − 1 (Bruneton 2017, ComputeIndirectIrradiance): ∫ L cos θ dω over
+// the upper hemisphere on a grid of density_directions zenith steps and four times as many
+// azimuth steps. Writes the delta irradiance and adds it to the final irradiance table.
+// #import common/lut_tables.wgsl
+
+@group(3) @binding(0) var<storage, read_write> delta_irradiance_out: array<vec4<f32>>;
+@group(3) @binding(1) var<storage, read_write> irradiance_accumulated: array<vec4<f32>>;
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = lut.irradiance_size;
+    if (id.x >= size.x || id.y >= size.y) {
+        return;
+    }
+    let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(size);
+    let r_mu_s = irradiance_r_mu_s(uv);
+    let r = r_mu_s.x;
+    let mu_s = r_mu_s.y;
+    let order = lut.scattering_order - 1u;
+    let theta_steps = max(lut.density_directions, 1u);
+    let d_theta = PI / f32(2u * theta_steps);
+    let d_phi = PI / f32(2u * theta_steps);
+    let omega_s = vec3<f32>(safe_sqrt(1.0 - mu_s * mu_s), 0.0, mu_s);
+    var irradiance = Spectrum4(0.0);
+    for (var j = 0u; j < theta_steps; j++) {
+        let theta = (f32(j) + 0.5) * d_theta;
+        for (var i = 0u; i < 4u * theta_steps; i++) {
+            let phi = (f32(i) + 0.5) * d_phi;
+            let omega = vec3<f32>(cos(phi) * sin(theta), sin(phi) * sin(theta), cos(theta));
+            let d_omega = d_theta * d_phi * sin(theta);
+            let nu = dot(omega, omega_s);
+            irradiance += scattered_radiance_of_order(r, omega.z, mu_s, nu, false, order) * omega.z * d_omega;
+        }
+    }
+    let index = index_2d(id.xy, size.x);
+    delta_irradiance_out[index] = irradiance;
+    irradiance_accumulated[index] += irradiance;
+}

@@ -1,0 +1,34 @@
+// Pass: radiance of scattering order n = lut.scattering_order ≥ 2 for every texel of the 4D table
+// (Bruneton 2017, ComputeMultipleScattering): ∫ T(x, x_i) J_n(x_i) ds of the scattering density
+// along the ray, trapezoidal over lut.scattering_samples steps. Writes the delta table (the
+// radiance of this order, for the next density) and adds it, divided by the Rayleigh phase
+// function, to the final scattering table, whose rgb the renderer multiplies by P_Rayleigh(ν).
+// #import common/lut_tables.wgsl
+
+@group(3) @binding(0) var<storage, read_write> delta_multiple_out: array<vec4<f32>>;
+@group(3) @binding(1) var<storage, read_write> scattering_accumulated: array<vec4<f32>>;
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let width = lut.scattering_size.x * lut.scattering_size.y;
+    let height = lut.scattering_size.z;
+    if (id.x >= width || id.y >= height || id.z >= lut.scattering_size.w) {
+        return;
+    }
+    let c = scattering_texel_coordinates(id);
+    let steps = max(lut.scattering_samples, 1u);
+    let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
+    var radiance = Spectrum4(0.0);
+    for (var i = 0u; i <= steps; i++) {
+        let d_i = f32(i) * dx;
+        let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
+        let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
+        let mu_s_i = clamp_cosine(ratio_or(c.r * c.mu_s + d_i * c.nu, r_i, 1.0));
+        let weight = select(1.0, 0.5, i == 0u || i == steps);
+        radiance += sample_scattering(TABLE_DENSITY, r_i, mu_i, mu_s_i, c.nu, c.intersects_ground) * transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (weight * dx);
+    }
+    let index = index_3d(id, width, height);
+    delta_multiple_out[index] = radiance;
+    let accumulated = scattering_accumulated[index];
+    scattering_accumulated[index] = vec4<f32>(accumulated.xyz + radiance.xyz / phase_function(PHASE_RAYLEIGH, 0.0, c.nu), accumulated.w);
+}

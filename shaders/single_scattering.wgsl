@@ -1,0 +1,46 @@
+// Pass: single scattering for every texel of the 4D table (Bruneton 2017, ComputeSingleScattering),
+// per unit solar irradiance and without the render-time phase functions:
+//   table A = ∫ T(x, x_i) T_sun(x_i) Σ_{c in A} β_s,c d_c(x_i) P_c(ν)/P_Rayleigh(ν) ds
+//   table B = the same for the constituents of table B, relative to phase B,
+// by the trapezoidal rule over lut.scattering_samples steps to the nearest boundary. Writes both
+// tables and the first term of the final scattering table (A in rgb; B's first channel in alpha
+// when lut.mie_in_alpha is 1).
+// #import common/lut_tables.wgsl
+
+@group(3) @binding(0) var<storage, read_write> single_a_out: array<vec4<f32>>;
+@group(3) @binding(1) var<storage, read_write> single_b_out: array<vec4<f32>>;
+@group(3) @binding(2) var<storage, read_write> scattering_out: array<vec4<f32>>;
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let width = lut.scattering_size.x * lut.scattering_size.y;
+    let height = lut.scattering_size.z;
+    if (id.x >= width || id.y >= height || id.z >= lut.scattering_size.w) {
+        return;
+    }
+    let c = scattering_texel_coordinates(id);
+    let steps = max(lut.scattering_samples, 1u);
+    let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
+    var sum_a = Spectrum4(0.0);
+    var sum_b = Spectrum4(0.0);
+    for (var i = 0u; i <= steps; i++) {
+        let d_i = f32(i) * dx;
+        let r_d = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
+        let mu_s_d = clamp_cosine(ratio_or(c.r * c.mu_s + d_i * c.nu, r_d, 1.0));
+        let transmittance = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * transmittance_to_sun(r_d, mu_s_d);
+        let weight = select(1.0, 0.5, i == 0u || i == steps);
+        for (var index = 0u; index < atmosphere.constituent_count; index++) {
+            let constituent = constituents[index];
+            let term = constituent.scattering_per_km * constituent_density(index, r_d - atmosphere.bottom_radius_km) * phase_ratio_to_table(index, c.nu) * (weight * dx);
+            if (constituent.scattering_table == 0u) {
+                sum_a += term * transmittance;
+            } else {
+                sum_b += term * transmittance;
+            }
+        }
+    }
+    let index = index_3d(id, width, height);
+    single_a_out[index] = sum_a;
+    single_b_out[index] = sum_b;
+    scattering_out[index] = vec4<f32>(sum_a.xyz, select(0.0, sum_b.x, lut.mie_in_alpha == 1u));
+}

@@ -1,0 +1,441 @@
+//! The GPU bake: compute passes that fill the tables of the Bruneton 2017 scheme, and the bake
+//! graph that re-bakes a table only when a parameter it depends on changed.
+//!
+//! Nodes, in order (each a hash key of exactly what it depends on):
+//! - `transmittance`: radii, every constituent's extinction and profile, the table's size and
+//!   samples;
+//! - `single_scattering` (with the direct irradiance): transmittance's key, scattering
+//!   coefficients, which table holds each constituent and the phase ratios folded into it,
+//!   scattering and irradiance sizes, samples, the minimum sun zenith, Mie in alpha;
+//! - `multiple_scattering` (orders 2…N with the indirect irradiance): single scattering's key,
+//!   every phase function, the ground albedo, the orders and the direction counts.
+//!
+//! Tables are baked per unit solar irradiance, so the irradiance, the sun's size, the exposure
+//! and the camera re-bake nothing. A bake advances one step per [`Baker::step`] call (the first
+//! two nodes, then one scattering order at a time), so an interactive caller never blocks long.
+
+mod pipelines;
+
+use crate::atmosphere::Atmosphere;
+use crate::error::FieldError;
+use crate::gpu::profiler::{PassTiming, Profiler};
+use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
+use crate::gpu::{GpuContext, GpuError};
+use crate::scene::Scene;
+use pipelines::{BakePipelines, Pass};
+use std::collections::hash_map::DefaultHasher;
+use std::hash::{Hash, Hasher};
+
+/// Sizes, sample counts and orders of a bake.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BakeSettings {
+    /// (μ, r).
+    pub transmittance_size: [u32; 2],
+    /// (μs, r).
+    pub irradiance_size: [u32; 2],
+    /// (ν, μs, μ, r).
+    pub scattering_size: [u32; 4],
+    pub transmittance_samples: u32,
+    pub scattering_samples: u32,
+    pub density_directions: u32,
+    /// 1: single scattering only.
+    pub scattering_orders: u32,
+    pub mie_in_alpha: bool,
+    /// Largest sun zenith angle the scattering table covers, degrees (Bruneton: 102°).
+    pub max_sun_zenith_deg: f64,
+}
+
+impl Default for BakeSettings {
+    fn default() -> Self {
+        Self::from_scene(&Scene::default_scene())
+    }
+}
+
+impl BakeSettings {
+    /// The bake a scene asks for: its `[bake]` table, with one order only when multiple
+    /// scattering is off.
+    pub fn from_scene(scene: &Scene) -> BakeSettings {
+        let bake = &scene.bake;
+        BakeSettings {
+            transmittance_size: bake.transmittance_size,
+            irradiance_size: bake.irradiance_size,
+            scattering_size: bake.scattering_size,
+            transmittance_samples: bake.transmittance_samples,
+            scattering_samples: bake.scattering_samples,
+            density_directions: bake.density_directions,
+            scattering_orders: if scene.effects.multiple_scattering { bake.scattering_orders } else { 1 },
+            mie_in_alpha: bake.mie_in_alpha,
+            max_sun_zenith_deg: bake.max_sun_zenith_deg,
+        }
+    }
+
+    /// Texels of the 3D-packed scattering table.
+    pub fn scattering_texels(&self) -> u64 {
+        self.scattering_size.iter().map(|&size| size as u64).product()
+    }
+
+    /// Bytes of every buffer the bake allocates (tables and scratch), at 16 bytes a texel.
+    pub fn device_bytes(&self) -> u64 {
+        let transmittance = (self.transmittance_size[0] * self.transmittance_size[1]) as u64;
+        let irradiance = (self.irradiance_size[0] * self.irradiance_size[1]) as u64;
+        // Scattering: single A, single B, first-order scattering, final scattering, delta
+        // multiple, density. Irradiance: delta and final.
+        16 * (transmittance + 2 * irradiance + 6 * self.scattering_texels())
+    }
+
+    /// Checks the settings against the device before any allocation.
+    pub fn check_device_limits(&self, context: &GpuContext) -> Result<(), FieldError> {
+        let largest = 16 * self.scattering_texels();
+        let limit = context.capabilities.max_storage_buffer_binding_size;
+        if largest > limit {
+            return Err(FieldError::new(
+                "bake.scattering_size",
+                format!("{:?} ({} MiB a table)", self.scattering_size, largest / (1024 * 1024)),
+                format!("accepted: tables of at most {} MiB on adapter {} (max_storage_buffer_binding_size)", limit / (1024 * 1024), context.adapter.name),
+            ));
+        }
+        if self.scattering_size[2] % 2 != 0 {
+            return Err(FieldError::new("bake.scattering_size[2]", self.scattering_size[2], "accepted: an even μ size (half the rows hit the ground)"));
+        }
+        Ok(())
+    }
+}
+
+/// Why a node ran.
+#[derive(Clone, Debug)]
+pub struct NodeRun {
+    /// `transmittance`, `single_scattering` or `multiple_scattering` (order n).
+    pub node: String,
+    pub reason: String,
+    pub passes: Vec<PassTiming>,
+}
+
+/// What one call of [`Baker::bake`] did.
+#[derive(Clone, Debug, Default)]
+pub struct BakeReport {
+    pub runs: Vec<NodeRun>,
+}
+
+impl BakeReport {
+    /// Names of the nodes that ran, each once, in order.
+    pub fn nodes(&self) -> Vec<String> {
+        let mut names: Vec<String> = Vec::new();
+        for run in &self.runs {
+            let name = run.node.split(' ').next().unwrap_or("").to_string();
+            if !names.contains(&name) {
+                names.push(name);
+            }
+        }
+        names
+    }
+
+    pub fn total_milliseconds(&self) -> f64 {
+        self.runs.iter().flat_map(|run| &run.passes).map(|pass| pass.milliseconds).sum()
+    }
+}
+
+/// Hash keys of the three nodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct NodeKeys {
+    transmittance: u64,
+    single_scattering: u64,
+    multiple_scattering: u64,
+}
+
+fn hash_f64s(hasher: &mut DefaultHasher, values: &[f64]) {
+    for value in values {
+        value.to_bits().hash(hasher);
+    }
+}
+
+fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
+    let mut hasher = DefaultHasher::new();
+    hash_f64s(&mut hasher, &[atmosphere.bottom_radius_m, atmosphere.top_radius_m]);
+    for constituent in &atmosphere.constituents {
+        hash_f64s(&mut hasher, &constituent.extinction_per_m());
+        for layer in &constituent.profile.layers {
+            hash_f64s(&mut hasher, &[layer.width_m, layer.exp_term, layer.exp_scale_per_m, layer.linear_term_per_m, layer.constant_term]);
+        }
+    }
+    settings.transmittance_size.hash(&mut hasher);
+    settings.transmittance_samples.hash(&mut hasher);
+    let transmittance = hasher.finish();
+
+    let table_b = uniforms::table_b_phase(atmosphere);
+    for constituent in &atmosphere.constituents {
+        hash_f64s(&mut hasher, &constituent.scattering_per_m);
+        let table = uniforms::scattering_table_of(constituent.phase);
+        table.hash(&mut hasher);
+        // The phase enters single scattering only as a ratio to its table's own phase.
+        let reference = if table == 0 { crate::atmosphere::PhaseFunction::Rayleigh } else { table_b };
+        if constituent.phase != reference {
+            format!("{:?}/{:?}", constituent.phase, reference).hash(&mut hasher);
+        }
+    }
+    settings.scattering_size.hash(&mut hasher);
+    settings.irradiance_size.hash(&mut hasher);
+    settings.scattering_samples.hash(&mut hasher);
+    settings.mie_in_alpha.hash(&mut hasher);
+    hash_f64s(&mut hasher, &[settings.max_sun_zenith_deg]);
+    let single_scattering = hasher.finish();
+
+    for constituent in &atmosphere.constituents {
+        format!("{:?}", constituent.phase).hash(&mut hasher);
+    }
+    format!("{table_b:?}").hash(&mut hasher);
+    hash_f64s(&mut hasher, &atmosphere.ground_albedo);
+    settings.scattering_orders.hash(&mut hasher);
+    settings.density_directions.hash(&mut hasher);
+    let multiple_scattering = hasher.finish();
+    NodeKeys { transmittance, single_scattering, multiple_scattering }
+}
+
+/// The GPU buffers of a bake: the final tables and the scratch ones.
+pub struct LutBuffers {
+    pub settings: BakeSettings,
+    pub transmittance: wgpu::Buffer,
+    /// Indirect ground irradiance, per unit solar irradiance.
+    pub irradiance: wgpu::Buffer,
+    /// Final scattering: rgb = single scattering of table A + every higher order divided by the
+    /// Rayleigh phase function; alpha = single table B's first channel when Mie is in alpha.
+    pub scattering: wgpu::Buffer,
+    /// Single scattering of table B (the final single-Mie table).
+    pub single_b: wgpu::Buffer,
+    single_a: wgpu::Buffer,
+    first_order: wgpu::Buffer,
+    delta_irradiance: wgpu::Buffer,
+    delta_multiple: wgpu::Buffer,
+    density: wgpu::Buffer,
+}
+
+impl LutBuffers {
+    fn new(device: &wgpu::Device, settings: &BakeSettings) -> LutBuffers {
+        let create = |label: &str, texels: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: texels.max(1) * 16,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64;
+        let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
+        let scattering = settings.scattering_texels();
+        LutBuffers {
+            settings: settings.clone(),
+            transmittance: create("transmittance", transmittance),
+            irradiance: create("irradiance", irradiance),
+            scattering: create("scattering", scattering),
+            single_b: create("single scattering B", scattering),
+            single_a: create("single scattering A", scattering),
+            first_order: create("first-order scattering", scattering),
+            delta_irradiance: create("delta irradiance", irradiance),
+            delta_multiple: create("delta multiple scattering", scattering),
+            density: create("scattering density", scattering),
+        }
+    }
+}
+
+/// One step of a bake.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Step {
+    Transmittance,
+    SingleScattering,
+    /// Reset the final tables to single scattering, before the orders.
+    BeginOrders,
+    Order(u32),
+}
+
+/// Bakes tables on a device, re-baking only what changed.
+pub struct Baker {
+    pipelines: BakePipelines,
+    buffers: Option<LutBuffers>,
+    baked: Option<NodeKeys>,
+    pending: Vec<(Step, String)>,
+    target: Option<(NodeKeys, AtmosphereGpu, LutLayoutGpu)>,
+    atmosphere_buffers: Option<AtmosphereBuffers>,
+    layout_buffer: wgpu::Buffer,
+    /// Nodes completed by the pending bake, to commit when it ends.
+    pipelines_created: usize,
+}
+
+impl Baker {
+    /// Creates the bake pipelines (once; they serve every later bake).
+    pub fn new(context: &GpuContext) -> Result<Baker, GpuError> {
+        let pipelines = BakePipelines::new(&context.device)?;
+        let pipelines_created = pipelines.count();
+        let layout_buffer = context.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lut layout"),
+            size: std::mem::size_of::<LutLayoutGpu>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Baker { pipelines, buffers: None, baked: None, pending: Vec::new(), target: None, atmosphere_buffers: None, layout_buffer, pipelines_created })
+    }
+
+    /// Number of compute pipelines this baker created.
+    pub fn pipelines_created(&self) -> usize {
+        self.pipelines_created
+    }
+
+    /// The tables of the last complete bake (or of the one in progress).
+    pub fn buffers(&self) -> Option<&LutBuffers> {
+        self.buffers.as_ref()
+    }
+
+    /// True while steps of a bake remain.
+    pub fn is_baking(&self) -> bool {
+        !self.pending.is_empty()
+    }
+
+    /// Plans a bake of `atmosphere` (its first four channels) with `settings`: only the nodes
+    /// whose key changed, and what depends on them. Returns the planned steps with reasons.
+    pub fn prepare(&mut self, context: &GpuContext, atmosphere: &Atmosphere, settings: &BakeSettings) -> Result<Vec<String>, FieldError> {
+        atmosphere.validate()?;
+        settings.check_device_limits(context)?;
+        let keys = node_keys(atmosphere, settings);
+        let sizes_changed = self.buffers.as_ref().map(|buffers| buffers.settings.transmittance_size != settings.transmittance_size
+            || buffers.settings.irradiance_size != settings.irradiance_size
+            || buffers.settings.scattering_size != settings.scattering_size).unwrap_or(true);
+        if sizes_changed {
+            self.buffers = Some(LutBuffers::new(&context.device, settings));
+            self.baked = None;
+        } else if let Some(buffers) = &mut self.buffers {
+            buffers.settings = settings.clone();
+        }
+        let previous = self.baked;
+        let mut pending = Vec::new();
+        let transmittance_reason = match previous {
+            None => Some("first bake".to_string()),
+            Some(old) if old.transmittance != keys.transmittance => Some("its parameters changed (radii, extinction, profiles or table size)".to_string()),
+            _ => None,
+        };
+        let single_reason = match (&transmittance_reason, previous) {
+            (Some(_), _) => Some("transmittance re-baked".to_string()),
+            (None, Some(old)) if old.single_scattering != keys.single_scattering => Some("its parameters changed (scattering coefficients, phase ratios, sizes or samples)".to_string()),
+            _ => None,
+        };
+        let multiple_reason = match (&single_reason, previous) {
+            (Some(_), _) => Some("single scattering re-baked".to_string()),
+            (None, Some(old)) if old.multiple_scattering != keys.multiple_scattering => Some("its parameters changed (phase functions, ground albedo, orders or directions)".to_string()),
+            _ => None,
+        };
+        if let Some(reason) = transmittance_reason {
+            pending.push((Step::Transmittance, reason));
+        }
+        if let Some(reason) = single_reason {
+            pending.push((Step::SingleScattering, reason));
+        }
+        if let Some(reason) = multiple_reason {
+            pending.push((Step::BeginOrders, reason.clone()));
+            for order in 2..=settings.scattering_orders {
+                pending.push((Step::Order(order), reason.clone()));
+            }
+        }
+        let gpu_atmosphere = AtmosphereGpu::new(atmosphere, 0);
+        let phase_b = uniforms::table_b_phase(atmosphere);
+        let layout = LutLayoutGpu {
+            transmittance_size: settings.transmittance_size,
+            irradiance_size: settings.irradiance_size,
+            scattering_size: settings.scattering_size,
+            mu_s_min: settings.max_sun_zenith_deg.to_radians().cos() as f32,
+            scattering_order: 1,
+            transmittance_samples: settings.transmittance_samples,
+            scattering_samples: settings.scattering_samples,
+            density_directions: settings.density_directions,
+            mie_in_alpha: (settings.mie_in_alpha && atmosphere.channel_count() <= 3) as u32,
+            phase_b_kind: phase_b.gpu_code(),
+            phase_b_g: phase_b.asymmetry() as f32,
+        };
+        self.atmosphere_buffers = Some(AtmosphereBuffers::new(&context.device, &gpu_atmosphere));
+        self.target = Some((keys, gpu_atmosphere, layout));
+        let plan = pending.iter().map(|(step, reason)| format!("{}: {reason}", step_name(*step))).collect();
+        self.pending = pending;
+        if self.pending.is_empty() {
+            self.baked = Some(keys);
+        }
+        Ok(plan)
+    }
+
+    /// Runs the next step of the prepared bake; `None` when nothing is left.
+    pub fn step(&mut self, context: &GpuContext) -> Result<Option<NodeRun>, GpuError> {
+        if self.pending.is_empty() {
+            return Ok(None);
+        }
+        let (step, reason) = self.pending.remove(0);
+        let (keys, _, mut layout) = self.target.clone().expect("prepare() sets the target");
+        layout.scattering_order = match step {
+            Step::Order(order) => order,
+            _ => 1,
+        };
+        context.queue.write_buffer(&self.layout_buffer, 0, bytemuck::bytes_of(&layout));
+        let buffers = self.buffers.as_ref().expect("prepare() allocates the buffers");
+        let atmosphere_buffers = self.atmosphere_buffers.as_ref().expect("prepare() uploads the atmosphere");
+        let mut profiler = Profiler::new(context, 4);
+        let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(step_name(step)) });
+        let scattering_groups = (settings_groups(layout.scattering_size[0] * layout.scattering_size[1], 8), settings_groups(layout.scattering_size[2], 8), layout.scattering_size[3]);
+        let irradiance_groups = (settings_groups(layout.irradiance_size[0], 8), settings_groups(layout.irradiance_size[1], 8), 1);
+        let run = |pass: Pass, groups: (u32, u32, u32), encoder: &mut wgpu::CommandEncoder, profiler: &mut Profiler| {
+            self.pipelines.record(context, encoder, profiler, pass, groups, atmosphere_buffers, &self.layout_buffer, buffers);
+        };
+        match step {
+            Step::Transmittance => {
+                let groups = (settings_groups(layout.transmittance_size[0], 8), settings_groups(layout.transmittance_size[1], 8), 1);
+                run(Pass::Transmittance, groups, &mut encoder, &mut profiler);
+            }
+            Step::SingleScattering => {
+                run(Pass::DirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
+                run(Pass::SingleScattering, scattering_groups, &mut encoder, &mut profiler);
+            }
+            Step::BeginOrders => {
+                encoder.copy_buffer_to_buffer(&buffers.first_order, 0, &buffers.scattering, 0, buffers.scattering.size());
+                encoder.clear_buffer(&buffers.irradiance, 0, None);
+            }
+            Step::Order(_) => {
+                run(Pass::ScatteringDensity, scattering_groups, &mut encoder, &mut profiler);
+                run(Pass::IndirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
+                run(Pass::MultipleScattering, scattering_groups, &mut encoder, &mut profiler);
+            }
+        }
+        let passes = profiler.submit_and_time(context, encoder)?;
+        if self.pending.is_empty() {
+            self.baked = Some(keys);
+        }
+        Ok(Some(NodeRun { node: step_name_with_order(step), reason, passes }))
+    }
+
+    /// Prepares and runs a whole bake.
+    pub fn bake(&mut self, context: &GpuContext, atmosphere: &Atmosphere, settings: &BakeSettings) -> anyhow::Result<BakeReport> {
+        self.prepare(context, atmosphere, settings)?;
+        let mut report = BakeReport::default();
+        while let Some(run) = self.step(context)? {
+            report.runs.push(run);
+        }
+        Ok(report)
+    }
+
+    /// The layout of the tables now in the buffers.
+    pub fn layout(&self) -> Option<LutLayoutGpu> {
+        self.target.as_ref().map(|(_, _, layout)| *layout)
+    }
+}
+
+fn settings_groups(size: u32, workgroup: u32) -> u32 {
+    size.div_ceil(workgroup)
+}
+
+fn step_name(step: Step) -> &'static str {
+    match step {
+        Step::Transmittance => "transmittance",
+        Step::SingleScattering => "single_scattering",
+        Step::BeginOrders | Step::Order(_) => "multiple_scattering",
+    }
+}
+
+fn step_name_with_order(step: Step) -> String {
+    match step {
+        Step::Order(order) => format!("multiple_scattering (order {order})"),
+        Step::BeginOrders => "multiple_scattering (reset to first order)".to_string(),
+        other => step_name(other).to_string(),
+    }
+}

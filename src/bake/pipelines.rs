@@ -1,0 +1,155 @@
+//! The bake's compute pipelines, created once, and the bind groups of each pass: group 0 the
+//! atmosphere, group 1 the layout uniform, group 2 the six read-only tables (a placeholder in
+//! the slot of a table the pass writes), group 3 the pass's outputs.
+
+use super::LutBuffers;
+use crate::gpu::profiler::Profiler;
+use crate::gpu::shader;
+use crate::gpu::uniforms::AtmosphereBuffers;
+use crate::gpu::{GpuContext, GpuError};
+
+/// The bake passes, each one WGSL file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pass {
+    Transmittance,
+    DirectIrradiance,
+    SingleScattering,
+    ScatteringDensity,
+    IndirectIrradiance,
+    MultipleScattering,
+}
+
+impl Pass {
+    pub const ALL: [Pass; 6] = [Pass::Transmittance, Pass::DirectIrradiance, Pass::SingleScattering, Pass::ScatteringDensity, Pass::IndirectIrradiance, Pass::MultipleScattering];
+
+    /// The pass's name in reports and plans, and its shader file.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Pass::Transmittance => "transmittance",
+            Pass::DirectIrradiance => "direct_irradiance",
+            Pass::SingleScattering => "single_scattering",
+            Pass::ScatteringDensity => "scattering_density",
+            Pass::IndirectIrradiance => "indirect_irradiance",
+            Pass::MultipleScattering => "multiple_scattering",
+        }
+    }
+
+    fn output_count(&self) -> u32 {
+        match self {
+            Pass::Transmittance | Pass::DirectIrradiance | Pass::ScatteringDensity => 1,
+            Pass::IndirectIrradiance | Pass::MultipleScattering => 2,
+            Pass::SingleScattering => 3,
+        }
+    }
+}
+
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}
+
+fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}
+
+pub struct BakePipelines {
+    atmosphere_layout: wgpu::BindGroupLayout,
+    lut_layout: wgpu::BindGroupLayout,
+    tables_layout: wgpu::BindGroupLayout,
+    output_layouts: Vec<wgpu::BindGroupLayout>,
+    pipelines: Vec<(Pass, wgpu::ComputePipeline)>,
+    placeholder: wgpu::Buffer,
+}
+
+impl BakePipelines {
+    pub fn new(device: &wgpu::Device) -> Result<BakePipelines, GpuError> {
+        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
+        let atmosphere_layout = layout("atmosphere", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true)]);
+        let lut_layout = layout("lut layout", &[uniform_entry(0)]);
+        let tables_layout = layout("tables", &(0..6).map(|binding| storage_entry(binding, true)).collect::<Vec<_>>());
+        let output_layouts: Vec<wgpu::BindGroupLayout> = (1..=3).map(|count| layout("outputs", &(0..count).map(|binding| storage_entry(binding, false)).collect::<Vec<_>>())).collect();
+        let mut pipelines = Vec::new();
+        for pass in Pass::ALL {
+            let module = shader::create_module(device, &format!("{}.wgsl", pass.name())).map_err(|error| GpuError::Readback(error.to_string()))?;
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(pass.name()),
+                bind_group_layouts: &[Some(&atmosphere_layout), Some(&lut_layout), Some(&tables_layout), Some(&output_layouts[pass.output_count() as usize - 1])],
+                immediate_size: 0,
+            });
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(pass.name()),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+            pipelines.push((pass, pipeline));
+        }
+        let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder table"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        Ok(BakePipelines { atmosphere_layout, lut_layout, tables_layout, output_layouts, pipelines, placeholder })
+    }
+
+    pub fn count(&self) -> usize {
+        self.pipelines.len()
+    }
+
+    /// Records `pass` into `encoder` as one timed compute pass of `groups` workgroups.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        context: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        profiler: &mut Profiler,
+        pass: Pass,
+        groups: (u32, u32, u32),
+        atmosphere: &AtmosphereBuffers,
+        layout_buffer: &wgpu::Buffer,
+        buffers: &LutBuffers,
+    ) {
+        let device = &context.device;
+        let outputs: Vec<&wgpu::Buffer> = match pass {
+            Pass::Transmittance => vec![&buffers.transmittance],
+            Pass::DirectIrradiance => vec![&buffers.delta_irradiance],
+            Pass::SingleScattering => vec![&buffers.single_a, &buffers.single_b, &buffers.first_order],
+            Pass::ScatteringDensity => vec![&buffers.density],
+            Pass::IndirectIrradiance => vec![&buffers.delta_irradiance, &buffers.irradiance],
+            Pass::MultipleScattering => vec![&buffers.delta_multiple, &buffers.scattering],
+        };
+        let inputs = [&buffers.transmittance, &buffers.delta_irradiance, &buffers.single_a, &buffers.single_b, &buffers.delta_multiple, &buffers.density];
+        let table_entries: Vec<wgpu::BindGroupEntry> = inputs
+            .iter()
+            .enumerate()
+            .map(|(binding, buffer)| {
+                let written = outputs.iter().any(|output| output == buffer);
+                wgpu::BindGroupEntry { binding: binding as u32, resource: if written { self.placeholder.as_entire_binding() } else { buffer.as_entire_binding() } }
+            })
+            .collect();
+        let tables = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("tables"), layout: &self.tables_layout, entries: &table_entries });
+        let output_entries: Vec<wgpu::BindGroupEntry> = outputs.iter().enumerate().map(|(binding, buffer)| wgpu::BindGroupEntry { binding: binding as u32, resource: buffer.as_entire_binding() }).collect();
+        let output_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("outputs"), layout: &self.output_layouts[outputs.len() - 1], entries: &output_entries });
+        let atmosphere_group = atmosphere.bind_group(device, &self.atmosphere_layout);
+        let lut_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lut layout"),
+            layout: &self.lut_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: layout_buffer.as_entire_binding() }],
+        });
+        let pipeline = &self.pipelines.iter().find(|(candidate, _)| *candidate == pass).expect("every pass has a pipeline").1;
+        let mut compute = profiler.compute_pass(encoder, pass.name());
+        compute.set_pipeline(pipeline);
+        compute.set_bind_group(0, &atmosphere_group, &[]);
+        compute.set_bind_group(1, &lut_group, &[]);
+        compute.set_bind_group(2, &tables, &[]);
+        compute.set_bind_group(3, &output_group, &[]);
+        compute.dispatch_workgroups(groups.0, groups.1, groups.2);
+    }
+}

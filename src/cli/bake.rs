@@ -1,0 +1,42 @@
+//! `skylut bake`: bakes the tables a scene needs and prints, per pass, what ran and its GPU time.
+
+use crate::bake::{BakeSettings, Baker};
+use crate::gpu::GpuContext;
+use crate::lut::LutData;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+pub fn run(scene_path: Option<PathBuf>, out: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+    let scene = crate::scene::load_or_default(scene_path.as_deref())?;
+    if out.is_some() {
+        eprintln!("skylut bake --out: the EXR export is not built yet (it comes with \"tables as files\"); baking without writing.");
+    }
+    let context = GpuContext::new()?;
+    let settings = BakeSettings::from_scene(&scene);
+    println!("adapter: {}", context.adapter);
+    println!(
+        "bake: transmittance {:?}, scattering {:?} (ν, μs, μ, r), irradiance {:?}, {} order(s), {} MiB on the device",
+        settings.transmittance_size,
+        settings.scattering_size,
+        settings.irradiance_size,
+        settings.scattering_orders,
+        settings.device_bytes() / (1024 * 1024)
+    );
+    let mut baker = Baker::new(&context)?;
+    let started = std::time::Instant::now();
+    let report = baker.bake(&context, &scene.atmosphere, &settings)?;
+    let wall = started.elapsed().as_secs_f64();
+    for run in &report.runs {
+        println!("{} ({})", run.node, run.reason);
+        for pass in &run.passes {
+            println!("  {:<22} {:>10.2} ms  [{}]", pass.label, pass.milliseconds, pass.source.label());
+        }
+    }
+    println!("total pass time {:.1} ms, wall {:.2} s", report.total_milliseconds(), wall);
+    let data = LutData::read_back(&context, &baker, &scene.atmosphere)?;
+    match data.all_finite_and_non_negative() {
+        Ok(()) => println!("every texel finite and non-negative"),
+        Err(texel) => anyhow::bail!("a table holds a non-finite or negative texel: {texel}"),
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,220 @@
+//! The baked tables as a value: read back from the GPU into CPU arrays, and sampled on the CPU
+//! exactly as the shaders sample them (same mappings, same hand-written filtering), so that
+//! `skylut query` answers from the tables and tests can hold them against the reference.
+
+pub mod mapping;
+
+use crate::atmosphere::{Atmosphere, PhaseFunction};
+use crate::bake::{Baker, BakeSettings};
+use crate::gpu::uniforms::{scattering_table_of, table_b_phase, METRES_PER_KM};
+use crate::gpu::{readback, GpuContext, GpuError};
+use glam::DVec3;
+use mapping::{Mapping, ScatteringCoordinates};
+
+/// Baked tables on the CPU. Every table holds four channels per texel, x fastest; scattering is
+/// per unit solar irradiance and per steradian, irradiance per unit solar irradiance.
+#[derive(Clone, Debug)]
+pub struct LutData {
+    pub mapping: Mapping,
+    /// Channels actually used (≤ 4).
+    pub channels: usize,
+    pub wavelengths_nm: Vec<f64>,
+    pub solar_irradiance: Vec<f64>,
+    /// Render-time phase function of table B (single Mie).
+    pub phase_b: PhaseFunction,
+    pub mie_in_alpha: bool,
+    /// Total scattering coefficient of the constituents of tables A and B, per channel, per
+    /// metre (for the Mie-in-alpha extrapolation).
+    pub scattering_a: [f64; 4],
+    pub scattering_b: [f64; 4],
+    pub transmittance: Vec<[f32; 4]>,
+    pub scattering: Vec<[f32; 4]>,
+    pub single_mie: Vec<[f32; 4]>,
+    pub irradiance: Vec<[f32; 4]>,
+}
+
+/// Bilinear taps of coordinate u in a table of n texels, clamp to edge.
+fn linear_taps(u: f64, n: u32) -> (usize, usize, f64) {
+    let x = (u * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+    let first = (x.floor() as usize).min(n as usize - 1);
+    (first, (first + 1).min(n as usize - 1), x - first as f64)
+}
+
+fn lerp(a: [f64; 4], b: [f64; 4], t: f64) -> [f64; 4] {
+    std::array::from_fn(|i| a[i] + (b[i] - a[i]) * t)
+}
+
+fn widen(texel: [f32; 4]) -> [f64; 4] {
+    texel.map(|value| value as f64)
+}
+
+impl LutData {
+    /// Reads back the tables of `baker`'s last bake of `atmosphere`.
+    pub fn read_back(context: &GpuContext, baker: &Baker, atmosphere: &Atmosphere) -> Result<LutData, GpuError> {
+        let buffers = baker.buffers().ok_or_else(|| GpuError::Readback("nothing has been baked".into()))?;
+        let layout = baker.layout().ok_or_else(|| GpuError::Readback("nothing has been baked".into()))?;
+        let settings: &BakeSettings = &buffers.settings;
+        let mut scattering_a = [0.0; 4];
+        let mut scattering_b = [0.0; 4];
+        for constituent in &atmosphere.constituents {
+            let target = if scattering_table_of(constituent.phase) == 0 { &mut scattering_a } else { &mut scattering_b };
+            for (channel, value) in target.iter_mut().enumerate() {
+                *value += constituent.scattering_per_m.get(channel).copied().unwrap_or(0.0);
+            }
+        }
+        let channels = atmosphere.channel_count().min(4);
+        Ok(LutData {
+            mapping: Mapping {
+                bottom_radius_km: atmosphere.bottom_radius_m / METRES_PER_KM,
+                top_radius_km: atmosphere.top_radius_m / METRES_PER_KM,
+                transmittance_size: settings.transmittance_size,
+                irradiance_size: settings.irradiance_size,
+                scattering_size: settings.scattering_size,
+                mu_s_min: layout.mu_s_min as f64,
+            },
+            channels,
+            wavelengths_nm: atmosphere.wavelengths_nm[..channels].to_vec(),
+            solar_irradiance: atmosphere.solar_irradiance[..channels].to_vec(),
+            phase_b: table_b_phase(atmosphere),
+            mie_in_alpha: layout.mie_in_alpha == 1,
+            scattering_a,
+            scattering_b,
+            transmittance: readback::read_buffer(context, &buffers.transmittance)?,
+            scattering: readback::read_buffer(context, &buffers.scattering)?,
+            single_mie: readback::read_buffer(context, &buffers.single_b)?,
+            irradiance: readback::read_buffer(context, &buffers.irradiance)?,
+        })
+    }
+
+    fn bilinear(table: &[[f32; 4]], size: [u32; 2], uv: [f64; 2]) -> [f64; 4] {
+        let (x0, x1, wx) = linear_taps(uv[0], size[0]);
+        let (y0, y1, wy) = linear_taps(uv[1], size[1]);
+        let width = size[0] as usize;
+        let at = |x: usize, y: usize| widen(table[x + width * y]);
+        lerp(lerp(at(x0, y0), at(x1, y0), wx), lerp(at(x0, y1), at(x1, y1), wx), wy)
+    }
+
+    /// Transmittance to the top of the atmosphere from radius `r_km` along zenith cosine `mu`.
+    pub fn transmittance_to_top(&self, r_km: f64, mu: f64) -> [f64; 4] {
+        Self::bilinear(&self.transmittance, self.mapping.transmittance_size, self.mapping.transmittance_uv(r_km, mu))
+    }
+
+    /// Transmittance between (r, μ) and the point at distance d (km) along the ray, as
+    /// `transmittance_along` in the shaders.
+    pub fn transmittance_along(&self, r: f64, mu: f64, d: f64, intersects_ground: bool) -> [f64; 4] {
+        let r_d = self.mapping.clamp_radius((d * d + 2.0 * r * mu * d + r * r).max(0.0).sqrt());
+        let mu_d = if r_d > 0.0 { ((r * mu + d) / r_d).clamp(-1.0, 1.0) } else { 1.0 };
+        let (numerator, denominator) = if intersects_ground {
+            (self.transmittance_to_top(r_d, -mu_d), self.transmittance_to_top(r, -mu))
+        } else {
+            (self.transmittance_to_top(r, mu), self.transmittance_to_top(r_d, mu_d))
+        };
+        std::array::from_fn(|i| (numerator[i] / denominator[i].max(1e-30)).min(1.0))
+    }
+
+    /// Indirect ground irradiance per unit solar irradiance at (r, μs).
+    pub fn irradiance(&self, r_km: f64, mu_s: f64) -> [f64; 4] {
+        Self::bilinear(&self.irradiance, self.mapping.irradiance_size, self.mapping.irradiance_uv(r_km, mu_s))
+    }
+
+    fn scattering_slice(&self, table: &[[f32; 4]], nu_index: usize, mu_s: (usize, usize, f64), mu: (usize, usize, f64), r: (usize, usize, f64)) -> [f64; 4] {
+        let size = self.mapping.scattering_size;
+        let mu_s_size = size[1] as usize;
+        let width = size[0] as usize * mu_s_size;
+        let height = size[2] as usize;
+        let at = |x: usize, y: usize, z: usize| widen(table[x + width * (y + height * z)]);
+        let (x0, x1) = (nu_index * mu_s_size + mu_s.0, nu_index * mu_s_size + mu_s.1);
+        let near = lerp(lerp(at(x0, mu.0, r.0), at(x1, mu.0, r.0), mu_s.2), lerp(at(x0, mu.1, r.0), at(x1, mu.1, r.0), mu_s.2), mu.2);
+        let far = lerp(lerp(at(x0, mu.0, r.1), at(x1, mu.0, r.1), mu_s.2), lerp(at(x0, mu.1, r.1), at(x1, mu.1, r.1), mu_s.2), mu.2);
+        lerp(near, far, r.2)
+    }
+
+    /// A 4D table at (r, μ, μs, ν), as `sample_scattering` in the shaders.
+    pub fn sample_scattering(&self, table: &[[f32; 4]], coordinates: ScatteringCoordinates) -> [f64; 4] {
+        let ScatteringCoordinates { r, mu, mu_s, nu, intersects_ground } = coordinates;
+        let uvwz = self.mapping.scattering_uvwz(r, mu, mu_s, nu, intersects_ground);
+        let size = self.mapping.scattering_size;
+        let nu_coordinate = uvwz[0] * (size[0] - 1) as f64;
+        let nu_index = (nu_coordinate.floor() as usize).min(size[0] as usize - 1);
+        let nu_weight = nu_coordinate - nu_coordinate.floor();
+        let taps = (linear_taps(uvwz[1], size[1]), linear_taps(uvwz[2], size[2]), linear_taps(uvwz[3], size[3]));
+        let first = self.scattering_slice(table, nu_index, taps.0, taps.1, taps.2);
+        let second = self.scattering_slice(table, (nu_index + 1).min(size[0] as usize - 1), taps.0, taps.1, taps.2);
+        lerp(first, second, nu_weight)
+    }
+
+    /// Single Mie (table B) at a point: its own table, or extrapolated from the alpha channel
+    /// (Bruneton 2017, GetExtrapolatedSingleMieScattering) when it was folded in.
+    fn single_mie(&self, scattering: [f64; 4], coordinates: ScatteringCoordinates) -> [f64; 4] {
+        if !self.mie_in_alpha {
+            return self.sample_scattering(&self.single_mie, coordinates);
+        }
+        if scattering[0] <= 0.0 || self.scattering_b[0] <= 0.0 {
+            return [0.0; 4];
+        }
+        std::array::from_fn(|channel| {
+            if channel >= 3 || self.scattering_a[channel] <= 0.0 {
+                return 0.0;
+            }
+            scattering[channel] * scattering[3] / scattering[0] * (self.scattering_a[0] / self.scattering_b[0]) * (self.scattering_b[channel] / self.scattering_a[channel])
+        })
+    }
+
+    /// Sky radiance and transmittance from the tables (Bruneton 2017, GetSkyRadiance): camera in
+    /// metres from the planet's centre (moved onto the ground when below it), unit view and sun
+    /// directions. Radiance per channel in the atmosphere's irradiance unit per steradian, the
+    /// direct sun excluded; transmittance from the camera to where the view ray leaves the
+    /// atmosphere or meets the ground.
+    pub fn sky_radiance(&self, camera_m: DVec3, view: DVec3, sun: DVec3) -> ([f64; 4], [f64; 4]) {
+        let mapping = &self.mapping;
+        let mut camera = camera_m / METRES_PER_KM;
+        let mut r = camera.length();
+        if r < mapping.bottom_radius_km {
+            camera = if r > 0.0 { camera * (mapping.bottom_radius_km / r) } else { DVec3::Z * mapping.bottom_radius_km };
+            r = mapping.bottom_radius_km;
+        }
+        let mut r_mu = camera.dot(view);
+        let discriminant = r_mu * r_mu - r * r + mapping.top_radius_km * mapping.top_radius_km;
+        if r > mapping.top_radius_km {
+            // From space: move the camera to where the ray enters, or see nothing.
+            let distance = -r_mu - discriminant.max(0.0).sqrt();
+            if discriminant < 0.0 || distance <= 0.0 {
+                return ([0.0; 4], [1.0; 4]);
+            }
+            camera += view * distance;
+            r = mapping.top_radius_km;
+            r_mu += distance;
+        }
+        let mu = (r_mu / r).clamp(-1.0, 1.0);
+        let mu_s = (camera.dot(sun) / r).clamp(-1.0, 1.0);
+        let nu = view.dot(sun).clamp(-1.0, 1.0);
+        let intersects_ground = mapping.ray_intersects_ground(r, mu);
+        let transmittance = if intersects_ground {
+            self.transmittance_along(r, mu, mapping.distance_to_bottom(r, mu), true)
+        } else {
+            self.transmittance_to_top(r, mu)
+        };
+        let coordinates = ScatteringCoordinates { r, mu, mu_s, nu, intersects_ground };
+        let scattering = self.sample_scattering(&self.scattering, coordinates);
+        let mie = self.single_mie(scattering, coordinates);
+        let rayleigh_phase = PhaseFunction::Rayleigh.evaluate(nu);
+        let mie_phase = self.phase_b.evaluate(nu);
+        let radiance = std::array::from_fn(|channel| {
+            if channel >= self.channels {
+                return 0.0;
+            }
+            ((scattering[channel] * rayleigh_phase + mie[channel] * mie_phase) * self.solar_irradiance[channel]).max(0.0)
+        });
+        (radiance, transmittance)
+    }
+
+    /// Every texel of every table is finite and non-negative.
+    pub fn all_finite_and_non_negative(&self) -> Result<(), String> {
+        for (name, table) in [("transmittance", &self.transmittance), ("scattering", &self.scattering), ("single_mie", &self.single_mie), ("irradiance", &self.irradiance)] {
+            if let Some((index, texel)) = table.iter().enumerate().find(|(_, texel)| texel.iter().any(|value| !value.is_finite() || *value < 0.0)) {
+                return Err(format!("{name}[{index}] = {texel:?}"));
+            }
+        }
+        Ok(())
+    }
+}
