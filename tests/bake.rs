@@ -1,0 +1,292 @@
+//! The GPU bake: every texel finite and non-negative for every preset, the tables against the
+//! f64 reference, and the bake graph re-baking exactly what changed.
+
+use glam::DVec3;
+use skylut::atmosphere::{earth, Preset};
+use skylut::bake::{BakeSettings, Baker};
+use skylut::gpu::GpuContext;
+use skylut::lut::LutData;
+use skylut::reference::geometry::direction_from_angles;
+use skylut::reference::{radiance, transmittance_along, ReferenceSettings};
+
+fn context() -> Option<GpuContext> {
+    match GpuContext::new() {
+        Ok(context) => Some(context),
+        Err(error) if std::env::var("CI").as_deref() != Ok("true") => {
+            eprintln!("skipping GPU test: {error}");
+            None
+        }
+        Err(error) => panic!("CI=true and no GPU adapter: {error}"),
+    }
+}
+
+/// A reduced bake that runs in seconds on a software adapter.
+fn small_settings() -> BakeSettings {
+    BakeSettings {
+        transmittance_size: [128, 32],
+        irradiance_size: [32, 8],
+        scattering_size: [8, 16, 64, 16],
+        transmittance_samples: 500,
+        scattering_samples: 40,
+        density_directions: 8,
+        scattering_orders: 4,
+        mie_in_alpha: false,
+        max_sun_zenith_deg: 102.0,
+    }
+}
+
+#[test]
+fn every_texel_is_finite_and_non_negative_for_every_preset() {
+    let Some(context) = context() else { return };
+    let mut baker = Baker::new(&context).unwrap();
+    let mut settings = small_settings();
+    settings.scattering_size = [4, 8, 16, 4];
+    settings.density_directions = 4;
+    for preset in Preset::ALL {
+        let atmosphere = preset.atmosphere(3.0);
+        baker.bake(&context, &atmosphere, &settings).unwrap();
+        let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
+        data.all_finite_and_non_negative().unwrap_or_else(|texel| panic!("{}: {texel}", preset.name()));
+        assert!(data.transmittance.iter().all(|texel| texel.iter().all(|&value| value <= 1.0 + 1e-6)), "{}", preset.name());
+    }
+}
+
+#[test]
+fn transmittance_table_matches_the_reference_at_texel_centres() {
+    let Some(context) = context() else { return };
+    let atmosphere = earth();
+    let mut baker = Baker::new(&context).unwrap();
+    let mut settings = small_settings();
+    settings.scattering_orders = 1;
+    baker.bake(&context, &atmosphere, &settings).unwrap();
+    let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
+    let [width, height] = settings.transmittance_size;
+    let mut worst: f64 = 0.0;
+    for y in (0..height).step_by(3) {
+        for x in (0..width).step_by(5) {
+            let uv = [(x as f64 + 0.5) / width as f64, (y as f64 + 0.5) / height as f64];
+            let (r_km, mu) = data.mapping.transmittance_r_mu(uv);
+            // Below the horizon the table holds the transmittance "to the top through the
+            // planet" that Bruneton's ratios need; the reference stops at the ground.
+            if data.mapping.ray_intersects_ground(r_km, mu) {
+                continue;
+            }
+            let camera = DVec3::new(0.0, 0.0, r_km * 1000.0);
+            let direction = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+            let expected = transmittance_along(&atmosphere, camera, direction);
+            let texel = data.transmittance[(x + width * y) as usize];
+            for channel in 0..3 {
+                // Relative error on the optical depth, where an f32 transmittance resolves it
+                // (T within 1e-3 of 1 holds τ to only 1e-4 of itself) and the trapezoid rule is
+                // what limits it.
+                let depth_expected = -expected[channel].ln();
+                let depth_got = -(texel[channel] as f64).ln();
+                if depth_expected > 1e-3 && depth_expected < 20.0 {
+                    worst = worst.max((depth_got - depth_expected).abs() / depth_expected);
+                }
+            }
+        }
+    }
+    assert!(worst < 1e-3, "optical depth from the table off by {worst:e}");
+}
+
+/// Rays of the accuracy measurement: cameras at 0, 1, 10 and 50 km and 100 km above the top,
+/// sun zenith 0–95°, view zenith angles over the sphere at three azimuths.
+pub fn accuracy_rays() -> Vec<(f64, f64, f64, f64)> {
+    let mut rays = Vec::new();
+    for altitude in [0.0, 1_000.0, 10_000.0, 50_000.0, 160_000.0] {
+        for sun_zenith in [0.0, 30.0, 60.0, 80.0, 90.0, 95.0] {
+            for view_zenith in [0.0, 30.0, 60.0, 80.0, 88.0, 95.0, 120.0, 170.0] {
+                for view_azimuth in [0.0, 90.0, 180.0] {
+                    rays.push((altitude, view_zenith, view_azimuth, sun_zenith));
+                }
+            }
+        }
+    }
+    rays
+}
+
+/// Errors of one class of rays: RMS and maximum relative radiance error per channel, and the
+/// worst ray.
+#[derive(Default)]
+struct Errors {
+    squares: [f64; 3],
+    worst: [f64; 3],
+    worst_ray: String,
+    count: usize,
+}
+
+impl Errors {
+    fn add(&mut self, table: [f64; 4], truth: &[f64], ray: &str) {
+        for channel in 0..3 {
+            let error = (table[channel] - truth[channel]).abs() / truth[channel];
+            self.squares[channel] += error * error;
+            if error > self.worst[channel] {
+                self.worst[channel] = error;
+                if channel == 1 {
+                    self.worst_ray = ray.to_string();
+                }
+            }
+        }
+        self.count += 1;
+    }
+
+    fn rms(&self) -> [f64; 3] {
+        self.squares.map(|sum| (sum / self.count.max(1) as f64).sqrt())
+    }
+
+    fn line(&self, name: &str) -> String {
+        let rms = self.rms();
+        format!(
+            "{name}: {} rays, RMS R {:.2} % G {:.2} % B {:.2} %, max R {:.1} % G {:.1} % B {:.1} % (worst G: {})",
+            self.count, rms[0] * 100.0, rms[1] * 100.0, rms[2] * 100.0, self.worst[0] * 100.0, self.worst[1] * 100.0, self.worst[2] * 100.0, self.worst_ray
+        )
+    }
+}
+
+/// The tables against the reference over [`accuracy_rays`]: day (sun zenith ≤ 90°) and twilight
+/// (95°) apart, rays within 0.5° of the horizon left out; transmittance RMS and maximum over rays
+/// with T > 1e-3.
+fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f64, f64) {
+    let atmosphere = earth();
+    let mut baker = Baker::new(context).unwrap();
+    baker.bake(context, &atmosphere, settings).unwrap();
+    let data = LutData::read_back(context, &baker, &atmosphere).unwrap();
+    let bottom = atmosphere.bottom_radius_m;
+    let (mut day, mut twilight) = (Errors::default(), Errors::default());
+    let (mut transmittance_squares, mut transmittance_count, mut worst_transmittance) = (0.0, 0usize, 0.0f64);
+    let reference_settings = ReferenceSettings::with_accuracy(0, None);
+    for (altitude, view_zenith, view_azimuth, sun_zenith) in accuracy_rays() {
+        let camera = DVec3::new(0.0, 0.0, bottom + altitude);
+        let horizon_zenith = 90.0 + (bottom / (bottom + altitude)).acos().to_degrees();
+        if (view_zenith - horizon_zenith).abs() < 0.5 {
+            continue;
+        }
+        let view = direction_from_angles(f64::to_radians(view_zenith), f64::to_radians(view_azimuth));
+        let sun = direction_from_angles(f64::to_radians(sun_zenith), 0.0);
+        let truth = radiance(&atmosphere, camera, view, sun, reference_settings);
+        let (table, transmittance) = data.sky_radiance(camera, view, sun);
+        for channel in 0..3 {
+            let expected = truth.transmittance[channel];
+            if expected > 1e-3 {
+                let error = (transmittance[channel] - expected).abs() / expected;
+                transmittance_squares += error * error;
+                transmittance_count += 1;
+                worst_transmittance = worst_transmittance.max(error);
+            }
+        }
+        // Rays darker than 1e-6 of the solar irradiance per steradian (the night side) are
+        // left out of relative errors.
+        if truth.radiance.iter().take(3).all(|&value| value > 1e-6) {
+            let ray = format!("altitude {altitude} m, view {view_zenith}°/{view_azimuth}°, sun {sun_zenith}°");
+            if sun_zenith <= 90.0 { day.add(table, &truth.radiance, &ray) } else { twilight.add(table, &truth.radiance, &ray) }
+        }
+    }
+    (day, twilight, (transmittance_squares / transmittance_count.max(1) as f64).sqrt(), worst_transmittance)
+}
+
+/// Run with SKYLUT_FULL_ACCURACY=1 for the default bake (minutes on a software adapter).
+#[test]
+fn tables_agree_with_the_reference() {
+    let Some(context) = context() else { return };
+    let full = std::env::var("SKYLUT_FULL_ACCURACY").is_ok();
+    let settings = if full { BakeSettings::default() } else { small_settings() };
+    let (day, twilight, transmittance_rms, transmittance_worst) = measure(&context, &settings);
+    let size = if full { "default bake" } else { "reduced bake" };
+    println!("{size}, {}", day.line("sun zenith 0–90°"));
+    println!("{size}, {}", twilight.line("sun zenith 95°"));
+    println!("{size}, transmittance RMS {:.3} %, max {:.2} %", transmittance_rms * 100.0, transmittance_worst * 100.0);
+    // The reduced bake is held to looser bounds than the default one's targets.
+    let rms = day.rms();
+    for channel in 0..3 {
+        assert!(rms[channel] < 0.05, "{}", day.line("day"));
+    }
+    assert!(transmittance_rms < 0.002 && transmittance_worst < 0.02);
+}
+
+#[test]
+fn the_bake_graph_rebakes_exactly_what_changed() {
+    let Some(context) = context() else { return };
+    let mut baker = Baker::new(&context).unwrap();
+    let mut settings = small_settings();
+    settings.scattering_size = [4, 8, 16, 4];
+    settings.density_directions = 4;
+    settings.scattering_orders = 3;
+    let atmosphere = earth();
+    let first = baker.bake(&context, &atmosphere, &settings).unwrap();
+    assert_eq!(first.nodes(), ["transmittance", "single_scattering", "multiple_scattering"]);
+    assert!(first.runs.iter().all(|run| run.reason == "first bake" || run.reason.contains("re-baked")));
+
+    let again = baker.bake(&context, &atmosphere, &settings).unwrap();
+    assert!(again.runs.is_empty(), "nothing changed, yet {:?} ran", again.nodes());
+
+    // The sun's size, the solar irradiance: tables are per unit irradiance, nothing re-bakes.
+    let mut sun = atmosphere.clone();
+    sun.sun_angular_radius_rad *= 2.0;
+    sun.solar_irradiance = vec![2.0; 3];
+    assert!(baker.bake(&context, &sun, &settings).unwrap().runs.is_empty());
+
+    let mut albedo = atmosphere.clone();
+    albedo.ground_albedo = vec![0.3; 3];
+    assert_eq!(baker.bake(&context, &albedo, &settings).unwrap().nodes(), ["multiple_scattering"]);
+
+    let mut mie_g = albedo.clone();
+    mie_g.constituents[1].phase = skylut::atmosphere::PhaseFunction::CornetteShanks { g: 0.7 };
+    assert_eq!(baker.bake(&context, &mie_g, &settings).unwrap().nodes(), ["multiple_scattering"]);
+
+    let mut mie_amount = mie_g.clone();
+    mie_amount.constituents[1].scattering_per_m = vec![8e-6; 3];
+    assert_eq!(baker.bake(&context, &mie_amount, &settings).unwrap().nodes(), ["transmittance", "single_scattering", "multiple_scattering"]);
+
+    // Scattering without absorption change: an absorber-free constituent's scattering alone
+    // also changes its extinction, so take ozone's absorption instead: that is extinction too.
+    let mut orders = mie_amount.clone();
+    orders.constituents.retain(|constituent| constituent.name != "ozone");
+    let report = baker.bake(&context, &orders, &settings).unwrap();
+    assert_eq!(report.nodes()[0], "transmittance");
+
+    // One order per step: an interactive caller sees the bake advance.
+    let mut settings_more = settings.clone();
+    settings_more.scattering_orders = 5;
+    let plan = baker.prepare(&context, &orders, &settings_more).unwrap();
+    assert_eq!(plan.len(), 5, "{plan:?}");
+    let mut steps = 0;
+    while baker.step(&context).unwrap().is_some() {
+        steps += 1;
+        if steps < 5 {
+            assert!(baker.is_baking());
+        }
+    }
+    assert_eq!(steps, 5);
+    assert!(!baker.is_baking());
+    assert_eq!(baker.pipelines_created(), 6);
+}
+
+#[test]
+fn more_orders_add_light_and_single_scattering_alone_is_darker() {
+    let Some(context) = context() else { return };
+    let atmosphere = earth();
+    let mut settings = small_settings();
+    settings.scattering_size = [8, 16, 32, 8];
+    let camera = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + 10.0);
+    let sun = direction_from_angles(f64::to_radians(60.0), 0.0);
+    let view = direction_from_angles(f64::to_radians(45.0), f64::to_radians(180.0));
+    let mut previous = [0.0; 4];
+    for orders in [1, 2, 4] {
+        settings.scattering_orders = orders;
+        let mut baker = Baker::new(&context).unwrap();
+        baker.bake(&context, &atmosphere, &settings).unwrap();
+        let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
+        let (radiance, _) = data.sky_radiance(camera, view, sun);
+        for channel in 0..3 {
+            assert!(radiance[channel] > previous[channel], "orders {orders}, channel {channel}");
+        }
+        previous = radiance;
+    }
+    // Irradiance on the ground with a high sun is positive once sky light is baked.
+    let mut baker = Baker::new(&context).unwrap();
+    baker.bake(&context, &atmosphere, &settings).unwrap();
+    let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
+    let irradiance = data.irradiance(6360.0, 0.8);
+    assert!(irradiance[2] > irradiance[0] && irradiance[0] > 0.0);
+}
