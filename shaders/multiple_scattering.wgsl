@@ -1,12 +1,16 @@
 // Pass: radiance of scattering order n = lut.scattering_order ≥ 2 for every texel of the 4D table
 // (Bruneton 2017, ComputeMultipleScattering): ∫ T(x, x_i) J_n(x_i) ds of the scattering density
 // along the ray, trapezoidal over lut.scattering_samples steps. Writes the delta table (the
-// radiance of this order, for the next density) and adds it, divided by the Rayleigh phase
-// function, to the final scattering table, whose rgb the renderer multiplies by P_Rayleigh(ν).
+// radiance of this order, for the next density) and adds it to the final multiple-scattering
+// table. Bruneton 2017 adds it, divided by the Rayleigh phase function, to the single-scattering
+// table instead; that breaks where the ν of neighbouring texels is clamped differently (near
+// μs = 1 every ν collapses to μ), and measured 12 % low on second-order sky radiance at sun
+// zenith 30°. A table of its own costs nothing more here: it replaces the copy of first-order
+// scattering that accumulation needed.
 // #import common/lut_tables.wgsl
 
 @group(3) @binding(0) var<storage, read_write> delta_multiple_out: array<vec4<f32>>;
-@group(3) @binding(1) var<storage, read_write> scattering_accumulated: array<vec4<f32>>;
+@group(3) @binding(1) var<storage, read_write> multiple_accumulated: array<vec4<f32>>;
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -29,6 +33,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let index = index_3d(id, width, height);
     delta_multiple_out[index] = radiance;
-    let accumulated = scattering_accumulated[index];
-    scattering_accumulated[index] = vec4<f32>(accumulated.xyz + radiance.xyz / phase_function(PHASE_RAYLEIGH, 0.0, c.nu), accumulated.w);
+    multiple_accumulated[index] += radiance;
 }

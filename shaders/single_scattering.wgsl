@@ -3,8 +3,8 @@
 //   table A = ∫ T(x, x_i) T_sun(x_i) Σ_{c in A} β_s,c d_c(x_i) P_c(ν)/P_Rayleigh(ν) ds
 //   table B = the same for the constituents of table B, relative to phase B,
 // by the trapezoidal rule over lut.scattering_samples steps to the nearest boundary. Writes both
-// tables and the first term of the final scattering table (A in rgb; B's first channel in alpha
-// when lut.mie_in_alpha is 1).
+// tables and the final scattering table (A in rgb; B's first channel in alpha when
+// lut.mie_in_alpha is 1).
 // #import common/lut_tables.wgsl
 
 @group(3) @binding(0) var<storage, read_write> single_a_out: array<vec4<f32>>;

@@ -32,6 +32,7 @@ fn small_settings() -> BakeSettings {
         scattering_orders: 4,
         mie_in_alpha: false,
         max_sun_zenith_deg: 102.0,
+        transfer_size: [32, 32],
     }
 }
 
@@ -145,9 +146,10 @@ impl Errors {
 }
 
 /// The tables against the reference over [`accuracy_rays`]: day (sun zenith ≤ 90°) and twilight
-/// (95°) apart, rays within 0.5° of the horizon left out; transmittance RMS and maximum over rays
-/// with T > 1e-3.
-fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f64, f64) {
+/// (95°) apart, rays within 0.5° of the horizon left out, and rays whose reference standard error
+/// stays above 1 % (thin air far up, where few Monte Carlo paths scatter at all) counted apart;
+/// transmittance RMS and maximum over rays with T > 1e-3.
+fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f64, f64, usize) {
     let atmosphere = earth();
     let mut baker = Baker::new(context).unwrap();
     baker.bake(context, &atmosphere, settings).unwrap();
@@ -155,7 +157,8 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
     let bottom = atmosphere.bottom_radius_m;
     let (mut day, mut twilight) = (Errors::default(), Errors::default());
     let (mut transmittance_squares, mut transmittance_count, mut worst_transmittance) = (0.0, 0usize, 0.0f64);
-    let reference_settings = ReferenceSettings::with_accuracy(0, None);
+    let reference_settings = ReferenceSettings::with_accuracy(1, None);
+    let mut noisy = 0;
     for (altitude, view_zenith, view_azimuth, sun_zenith) in accuracy_rays() {
         let camera = DVec3::new(0.0, 0.0, bottom + altitude);
         let horizon_zenith = 90.0 + (bottom / (bottom + altitude)).acos().to_degrees();
@@ -177,12 +180,16 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
         }
         // Rays darker than 1e-6 of the solar irradiance per steradian (the night side) are
         // left out of relative errors.
+        if (0..3).any(|channel| truth.radiance_error[channel] > 0.01 * truth.radiance[channel]) {
+            noisy += 1;
+            continue;
+        }
         if truth.radiance.iter().take(3).all(|&value| value > 1e-6) {
             let ray = format!("altitude {altitude} m, view {view_zenith}°/{view_azimuth}°, sun {sun_zenith}°");
             if sun_zenith <= 90.0 { day.add(table, &truth.radiance, &ray) } else { twilight.add(table, &truth.radiance, &ray) }
         }
     }
-    (day, twilight, (transmittance_squares / transmittance_count.max(1) as f64).sqrt(), worst_transmittance)
+    (day, twilight, (transmittance_squares / transmittance_count.max(1) as f64).sqrt(), worst_transmittance, noisy)
 }
 
 /// Run with SKYLUT_FULL_ACCURACY=1 for the default bake (minutes on a software adapter).
@@ -191,8 +198,9 @@ fn tables_agree_with_the_reference() {
     let Some(context) = context() else { return };
     let full = std::env::var("SKYLUT_FULL_ACCURACY").is_ok();
     let settings = if full { BakeSettings::default() } else { small_settings() };
-    let (day, twilight, transmittance_rms, transmittance_worst) = measure(&context, &settings);
+    let (day, twilight, transmittance_rms, transmittance_worst, noisy) = measure(&context, &settings);
     let size = if full { "default bake" } else { "reduced bake" };
+    println!("{size}: {noisy} rays left out where the reference's own standard error stays above 1 %");
     println!("{size}, {}", day.line("sun zenith 0–90°"));
     println!("{size}, {}", twilight.line("sun zenith 95°"));
     println!("{size}, transmittance RMS {:.3} %, max {:.2} %", transmittance_rms * 100.0, transmittance_worst * 100.0);
@@ -214,7 +222,7 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     settings.scattering_orders = 3;
     let atmosphere = earth();
     let first = baker.bake(&context, &atmosphere, &settings).unwrap();
-    assert_eq!(first.nodes(), ["transmittance", "single_scattering", "multiple_scattering"]);
+    assert_eq!(first.nodes(), ["transmittance", "multiple_scattering_transfer", "single_scattering", "multiple_scattering"]);
     assert!(first.runs.iter().all(|run| run.reason == "first bake" || run.reason.contains("re-baked")));
 
     let again = baker.bake(&context, &atmosphere, &settings).unwrap();
@@ -228,7 +236,7 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
 
     let mut albedo = atmosphere.clone();
     albedo.ground_albedo = vec![0.3; 3];
-    assert_eq!(baker.bake(&context, &albedo, &settings).unwrap().nodes(), ["multiple_scattering"]);
+    assert_eq!(baker.bake(&context, &albedo, &settings).unwrap().nodes(), ["multiple_scattering_transfer", "multiple_scattering"]);
 
     let mut mie_g = albedo.clone();
     mie_g.constituents[1].phase = skylut::atmosphere::PhaseFunction::CornetteShanks { g: 0.7 };
@@ -236,10 +244,9 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
 
     let mut mie_amount = mie_g.clone();
     mie_amount.constituents[1].scattering_per_m = vec![8e-6; 3];
-    assert_eq!(baker.bake(&context, &mie_amount, &settings).unwrap().nodes(), ["transmittance", "single_scattering", "multiple_scattering"]);
+    assert_eq!(baker.bake(&context, &mie_amount, &settings).unwrap().nodes(), ["transmittance", "multiple_scattering_transfer", "single_scattering", "multiple_scattering"]);
 
-    // Scattering without absorption change: an absorber-free constituent's scattering alone
-    // also changes its extinction, so take ozone's absorption instead: that is extinction too.
+    // Removing the ozone absorber changes the extinction: everything re-bakes, transmittance first.
     let mut orders = mie_amount.clone();
     orders.constituents.retain(|constituent| constituent.name != "ozone");
     let report = baker.bake(&context, &orders, &settings).unwrap();
@@ -249,6 +256,7 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     let mut settings_more = settings.clone();
     settings_more.scattering_orders = 5;
     let plan = baker.prepare(&context, &orders, &settings_more).unwrap();
+    // Only the orders change: reset, then orders 2 to 5, one step each.
     assert_eq!(plan.len(), 5, "{plan:?}");
     let mut steps = 0;
     while baker.step(&context).unwrap().is_some() {
@@ -259,7 +267,7 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     }
     assert_eq!(steps, 5);
     assert!(!baker.is_baking());
-    assert_eq!(baker.pipelines_created(), 6);
+    assert_eq!(baker.pipelines_created(), 7);
 }
 
 #[test]
@@ -289,4 +297,50 @@ fn more_orders_add_light_and_single_scattering_alone_is_darker() {
     let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
     let irradiance = data.irradiance(6360.0, 0.8);
     assert!(irradiance[2] > irradiance[0] && irradiance[0] > 0.0);
+}
+
+/// Hillaire's Ψ: marching a view ray and adding σ_s(x) Ψ(r, μs) at each step approximates every
+/// order ≥ 2; held against the reference's Monte Carlo orders ≥ 2 in daylight.
+#[test]
+fn hillaire_transfer_table_approximates_multiple_scattering() {
+    use skylut::reference::monte_carlo::{scattered_radiance, MonteCarloSettings};
+    let Some(context) = context() else { return };
+    let atmosphere = earth();
+    let mut settings = small_settings();
+    settings.scattering_size = [4, 8, 16, 4];
+    settings.density_directions = 4;
+    settings.scattering_orders = 1;
+    let mut baker = Baker::new(&context).unwrap();
+    baker.bake(&context, &atmosphere, &settings).unwrap();
+    let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
+    let bottom = atmosphere.bottom_radius_m;
+    let mut report = Vec::new();
+    for (altitude, view_zenith, view_azimuth, sun_zenith) in [(0.0, 45.0, 180.0, 30.0), (0.0, 0.0, 0.0, 60.0), (1000.0, 80.0, 90.0, 45.0), (10_000.0, 60.0, 0.0, 70.0)] {
+        let camera = DVec3::new(0.0, 0.0, bottom + altitude);
+        let view = direction_from_angles(f64::to_radians(view_zenith), f64::to_radians(view_azimuth));
+        let sun = direction_from_angles(f64::to_radians(sun_zenith), 0.0);
+        let segment = skylut::reference::geometry::atmosphere_segment(&atmosphere, camera, view).unwrap();
+        let steps = 400;
+        let dt = (segment.end_m - segment.start_m) / steps as f64;
+        let mut approximation = [0.0; 3];
+        for step in 0..steps {
+            let point = camera + view * (segment.start_m + (step as f64 + 0.5) * dt);
+            let transmittance = skylut::reference::transmittance_between(&atmosphere, camera, point);
+            let r_km = point.length() / 1000.0;
+            let mu_s = point.normalize().dot(sun);
+            let psi = data.transfer(r_km, mu_s);
+            let altitude_m = point.length() - bottom;
+            for channel in 0..3 {
+                let scattering: f64 = atmosphere.constituents.iter().map(|constituent| constituent.scattering_per_m[channel] * constituent.profile.density_at(altitude_m)).sum();
+                approximation[channel] += transmittance[channel] * scattering * psi[channel] * atmosphere.solar_irradiance[channel] * dt;
+            }
+        }
+        let truth = scattered_radiance(&atmosphere, camera, view, sun, 2, MonteCarloSettings { paths: 20_000, target_relative_error: None, max_paths: 20_000, max_order: None, seed: 5 });
+        for channel in 0..3 {
+            let error = (approximation[channel] - truth.mean[channel]) / truth.mean[channel];
+            report.push(format!("altitude {altitude} m, view {view_zenith}°/{view_azimuth}°, sun {sun_zenith}°, channel {channel}: Ψ {:.4e}, Monte Carlo {:.4e} ({:+.1} %)", approximation[channel], truth.mean[channel], error * 100.0));
+            assert!(error.abs() < 0.25, "{}", report.last().unwrap());
+        }
+    }
+    println!("{}", report.join("\n"));
 }

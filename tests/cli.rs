@@ -40,7 +40,7 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
 
 #[test]
 fn subcommands_not_built_yet_say_so_and_exit_2() {
-    for args in [vec!["view"], vec!["render", "--out", "x.png"], vec!["bench"], vec!["diff", "a", "b"], vec!["bake"]] {
+    for args in [vec!["view"], vec!["render", "--out", "x.png"], vec!["bench"], vec!["diff", "a", "b"]] {
         let output = skylut(&args);
         assert_eq!(output.status.code(), Some(2), "{args:?}");
         assert!(String::from_utf8_lossy(&output.stderr).contains("not built yet"), "{args:?}");
@@ -84,9 +84,21 @@ fn query_reference_answers_a_rays_file_as_csv() {
     let text = String::from_utf8(single.stdout).unwrap();
     let single_blue: f64 = text.lines().nth(3).unwrap().split(',').nth(7).unwrap().parse().unwrap();
     assert!(single_blue < rows[2][7]);
-    // No --reference: the tables do not exist yet.
-    let tables = skylut(&["query", "--rays", rays.to_str().unwrap()]);
-    assert_eq!(tables.status.code(), Some(2));
+    // Without --reference the answer comes from tables baked for the scene: a small bake here.
+    let scene = folder.join("small.toml");
+    std::fs::write(&scene, "[bake]\ntransmittance_size = [64, 16]\nscattering_size = [4, 16, 32, 8]\nirradiance_size = [16, 8]\ndensity_directions = 4\n").unwrap();
+    let tables = skylut(&["query", scene.to_str().unwrap(), "--rays", rays.to_str().unwrap()]);
+    assert!(tables.status.success(), "{}", String::from_utf8_lossy(&tables.stderr));
+    let text = String::from_utf8(tables.stdout).unwrap();
+    let table_rows: Vec<Vec<f64>> = text.lines().skip(1).map(|line| line.split(',').map(|field| field.parse().unwrap()).collect()).collect();
+    assert_eq!(table_rows.len(), 9);
+    for (table_row, reference_row) in table_rows.iter().zip(&rows) {
+        assert!(table_row[8].is_nan(), "tables carry no error estimate");
+        // Transmittance from the tables within 1 % of the reference's.
+        assert!((table_row[9] - reference_row[9]).abs() < 0.01 * reference_row[9], "{table_row:?} vs {reference_row:?}");
+        // Radiance within a factor that even this tiny bake keeps.
+        assert!(table_row[7] > 0.5 * reference_row[7] && table_row[7] < 2.0 * reference_row[7], "{table_row:?} vs {reference_row:?}");
+    }
     // A malformed rays file names its line and column.
     std::fs::write(&rays, "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg\n0,0,0,30,0\n0,abc,0,30,0\n").unwrap();
     let bad = skylut(&["query", "--reference", "--rays", rays.to_str().unwrap()]);

@@ -27,6 +27,8 @@ struct LutLayout {
     // Render-time phase function of table B (table A's is always Rayleigh).
     phase_b_kind: u32,
     phase_b_g: Number,
+    // Hillaire's multiple-scattering transfer table (μs, r) size.
+    transfer_size: vec2<u32>,
 }
 
 @group(1) @binding(0) var<uniform> lut: LutLayout;

@@ -8,7 +8,9 @@
 //!   coefficients, which table holds each constituent and the phase ratios folded into it,
 //!   scattering and irradiance sizes, samples, the minimum sun zenith, Mie in alpha;
 //! - `multiple_scattering` (orders 2…N with the indirect irradiance): single scattering's key,
-//!   every phase function, the ground albedo, the orders and the direction counts.
+//!   every phase function, the ground albedo, the orders and the direction counts;
+//! - `multiple_scattering_transfer` (Hillaire 2020's Ψ, the alternative to explicit orders):
+//!   transmittance's key, scattering coefficients, the ground albedo and its size.
 //!
 //! Tables are baked per unit solar irradiance, so the irradiance, the sun's size, the exposure
 //! and the camera re-bake nothing. A bake advances one step per [`Baker::step`] call (the first
@@ -43,6 +45,8 @@ pub struct BakeSettings {
     pub mie_in_alpha: bool,
     /// Largest sun zenith angle the scattering table covers, degrees (Bruneton: 102°).
     pub max_sun_zenith_deg: f64,
+    /// (μs, r) of Hillaire's multiple-scattering transfer table Ψ.
+    pub transfer_size: [u32; 2],
 }
 
 impl Default for BakeSettings {
@@ -66,6 +70,7 @@ impl BakeSettings {
             scattering_orders: if scene.effects.multiple_scattering { bake.scattering_orders } else { 1 },
             mie_in_alpha: bake.mie_in_alpha,
             max_sun_zenith_deg: bake.max_sun_zenith_deg,
+            transfer_size: bake.transfer_size,
         }
     }
 
@@ -78,9 +83,10 @@ impl BakeSettings {
     pub fn device_bytes(&self) -> u64 {
         let transmittance = (self.transmittance_size[0] * self.transmittance_size[1]) as u64;
         let irradiance = (self.irradiance_size[0] * self.irradiance_size[1]) as u64;
-        // Scattering: single A, single B, first-order scattering, final scattering, delta
-        // multiple, density. Irradiance: delta and final.
-        16 * (transmittance + 2 * irradiance + 6 * self.scattering_texels())
+        // Scattering: single A, single B, final single, final multiple, delta multiple,
+        // density. Irradiance: delta and final. Ψ.
+        let transfer = (self.transfer_size[0] * self.transfer_size[1]) as u64;
+        16 * (transmittance + 2 * irradiance + transfer + 6 * self.scattering_texels())
     }
 
     /// Checks the settings against the device before any allocation.
@@ -140,6 +146,7 @@ struct NodeKeys {
     transmittance: u64,
     single_scattering: u64,
     multiple_scattering: u64,
+    transfer: u64,
 }
 
 fn hash_f64s(hasher: &mut DefaultHasher, values: &[f64]) {
@@ -160,6 +167,15 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     settings.transmittance_size.hash(&mut hasher);
     settings.transmittance_samples.hash(&mut hasher);
     let transmittance = hasher.finish();
+
+    let mut transfer_hasher = DefaultHasher::new();
+    transmittance.hash(&mut transfer_hasher);
+    for constituent in &atmosphere.constituents {
+        hash_f64s(&mut transfer_hasher, &constituent.scattering_per_m);
+    }
+    hash_f64s(&mut transfer_hasher, &atmosphere.ground_albedo);
+    settings.transfer_size.hash(&mut transfer_hasher);
+    let transfer = transfer_hasher.finish();
 
     let table_b = uniforms::table_b_phase(atmosphere);
     for constituent in &atmosphere.constituents {
@@ -187,7 +203,7 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     settings.scattering_orders.hash(&mut hasher);
     settings.density_directions.hash(&mut hasher);
     let multiple_scattering = hasher.finish();
-    NodeKeys { transmittance, single_scattering, multiple_scattering }
+    NodeKeys { transmittance, single_scattering, multiple_scattering, transfer }
 }
 
 /// The GPU buffers of a bake: the final tables and the scratch ones.
@@ -196,13 +212,16 @@ pub struct LutBuffers {
     pub transmittance: wgpu::Buffer,
     /// Indirect ground irradiance, per unit solar irradiance.
     pub irradiance: wgpu::Buffer,
-    /// Final scattering: rgb = single scattering of table A + every higher order divided by the
-    /// Rayleigh phase function; alpha = single table B's first channel when Mie is in alpha.
+    /// Final single scattering: rgb = table A (the renderer multiplies it by the Rayleigh phase
+    /// function); alpha = table B's first channel when Mie is in alpha.
     pub scattering: wgpu::Buffer,
+    /// Final multiple scattering: orders 2…N, phase included.
+    pub multiple: wgpu::Buffer,
     /// Single scattering of table B (the final single-Mie table).
     pub single_b: wgpu::Buffer,
+    /// Hillaire's Ψ_ms, per unit solar irradiance.
+    pub transfer: wgpu::Buffer,
     single_a: wgpu::Buffer,
-    first_order: wgpu::Buffer,
     delta_irradiance: wgpu::Buffer,
     delta_multiple: wgpu::Buffer,
     density: wgpu::Buffer,
@@ -227,8 +246,9 @@ impl LutBuffers {
             irradiance: create("irradiance", irradiance),
             scattering: create("scattering", scattering),
             single_b: create("single scattering B", scattering),
+            transfer: create("multiple scattering transfer", (settings.transfer_size[0] * settings.transfer_size[1]) as u64),
             single_a: create("single scattering A", scattering),
-            first_order: create("first-order scattering", scattering),
+            multiple: create("multiple scattering", scattering),
             delta_irradiance: create("delta irradiance", irradiance),
             delta_multiple: create("delta multiple scattering", scattering),
             density: create("scattering density", scattering),
@@ -241,9 +261,10 @@ impl LutBuffers {
 enum Step {
     Transmittance,
     SingleScattering,
-    /// Reset the final tables to single scattering, before the orders.
+    /// Clear the multiple-scattering and irradiance tables, before the orders.
     BeginOrders,
     Order(u32),
+    Transfer,
 }
 
 /// Bakes tables on a device, re-baking only what changed.
@@ -296,7 +317,8 @@ impl Baker {
         let keys = node_keys(atmosphere, settings);
         let sizes_changed = self.buffers.as_ref().map(|buffers| buffers.settings.transmittance_size != settings.transmittance_size
             || buffers.settings.irradiance_size != settings.irradiance_size
-            || buffers.settings.scattering_size != settings.scattering_size).unwrap_or(true);
+            || buffers.settings.scattering_size != settings.scattering_size
+            || buffers.settings.transfer_size != settings.transfer_size).unwrap_or(true);
         if sizes_changed {
             self.buffers = Some(LutBuffers::new(&context.device, settings));
             self.baked = None;
@@ -320,8 +342,16 @@ impl Baker {
             (None, Some(old)) if old.multiple_scattering != keys.multiple_scattering => Some("its parameters changed (phase functions, ground albedo, orders or directions)".to_string()),
             _ => None,
         };
+        let transfer_reason = match (&transmittance_reason, previous) {
+            (Some(_), _) => Some("transmittance re-baked".to_string()),
+            (None, Some(old)) if old.transfer != keys.transfer => Some("its parameters changed (scattering coefficients, ground albedo or size)".to_string()),
+            _ => None,
+        };
         if let Some(reason) = transmittance_reason {
             pending.push((Step::Transmittance, reason));
+        }
+        if let Some(reason) = transfer_reason {
+            pending.push((Step::Transfer, reason));
         }
         if let Some(reason) = single_reason {
             pending.push((Step::SingleScattering, reason));
@@ -346,6 +376,8 @@ impl Baker {
             mie_in_alpha: (settings.mie_in_alpha && atmosphere.channel_count() <= 3) as u32,
             phase_b_kind: phase_b.gpu_code(),
             phase_b_g: phase_b.asymmetry() as f32,
+            transfer_size: settings.transfer_size,
+            _padding: [0; 2],
         };
         self.atmosphere_buffers = Some(AtmosphereBuffers::new(&context.device, &gpu_atmosphere));
         self.target = Some((keys, gpu_atmosphere, layout));
@@ -387,8 +419,12 @@ impl Baker {
                 run(Pass::DirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
                 run(Pass::SingleScattering, scattering_groups, &mut encoder, &mut profiler);
             }
+            Step::Transfer => {
+                let groups = (settings_groups(layout.transfer_size[0], 8), settings_groups(layout.transfer_size[1], 8), 1);
+                run(Pass::MultipleScatteringTransfer, groups, &mut encoder, &mut profiler);
+            }
             Step::BeginOrders => {
-                encoder.copy_buffer_to_buffer(&buffers.first_order, 0, &buffers.scattering, 0, buffers.scattering.size());
+                encoder.clear_buffer(&buffers.multiple, 0, None);
                 encoder.clear_buffer(&buffers.irradiance, 0, None);
             }
             Step::Order(_) => {
@@ -429,13 +465,14 @@ fn step_name(step: Step) -> &'static str {
         Step::Transmittance => "transmittance",
         Step::SingleScattering => "single_scattering",
         Step::BeginOrders | Step::Order(_) => "multiple_scattering",
+        Step::Transfer => "multiple_scattering_transfer",
     }
 }
 
 fn step_name_with_order(step: Step) -> String {
     match step {
         Step::Order(order) => format!("multiple_scattering (order {order})"),
-        Step::BeginOrders => "multiple_scattering (reset to first order)".to_string(),
+        Step::BeginOrders => "multiple_scattering (clear)".to_string(),
         other => step_name(other).to_string(),
     }
 }

@@ -17,10 +17,19 @@ pub enum Pass {
     ScatteringDensity,
     IndirectIrradiance,
     MultipleScattering,
+    MultipleScatteringTransfer,
 }
 
 impl Pass {
-    pub const ALL: [Pass; 6] = [Pass::Transmittance, Pass::DirectIrradiance, Pass::SingleScattering, Pass::ScatteringDensity, Pass::IndirectIrradiance, Pass::MultipleScattering];
+    pub const ALL: [Pass; 7] = [
+        Pass::Transmittance,
+        Pass::DirectIrradiance,
+        Pass::SingleScattering,
+        Pass::ScatteringDensity,
+        Pass::IndirectIrradiance,
+        Pass::MultipleScattering,
+        Pass::MultipleScatteringTransfer,
+    ];
 
     /// The pass's name in reports and plans, and its shader file.
     pub fn name(&self) -> &'static str {
@@ -31,12 +40,13 @@ impl Pass {
             Pass::ScatteringDensity => "scattering_density",
             Pass::IndirectIrradiance => "indirect_irradiance",
             Pass::MultipleScattering => "multiple_scattering",
+            Pass::MultipleScatteringTransfer => "multiple_scattering_transfer",
         }
     }
 
     fn output_count(&self) -> u32 {
         match self {
-            Pass::Transmittance | Pass::DirectIrradiance | Pass::ScatteringDensity => 1,
+            Pass::Transmittance | Pass::DirectIrradiance | Pass::ScatteringDensity | Pass::MultipleScatteringTransfer => 1,
             Pass::IndirectIrradiance | Pass::MultipleScattering => 2,
             Pass::SingleScattering => 3,
         }
@@ -120,10 +130,11 @@ impl BakePipelines {
         let outputs: Vec<&wgpu::Buffer> = match pass {
             Pass::Transmittance => vec![&buffers.transmittance],
             Pass::DirectIrradiance => vec![&buffers.delta_irradiance],
-            Pass::SingleScattering => vec![&buffers.single_a, &buffers.single_b, &buffers.first_order],
+            Pass::SingleScattering => vec![&buffers.single_a, &buffers.single_b, &buffers.scattering],
             Pass::ScatteringDensity => vec![&buffers.density],
             Pass::IndirectIrradiance => vec![&buffers.delta_irradiance, &buffers.irradiance],
-            Pass::MultipleScattering => vec![&buffers.delta_multiple, &buffers.scattering],
+            Pass::MultipleScattering => vec![&buffers.delta_multiple, &buffers.multiple],
+            Pass::MultipleScatteringTransfer => vec![&buffers.transfer],
         };
         let inputs = [&buffers.transmittance, &buffers.delta_irradiance, &buffers.single_a, &buffers.single_b, &buffers.delta_multiple, &buffers.density];
         let table_entries: Vec<wgpu::BindGroupEntry> = inputs

@@ -37,9 +37,10 @@ pub enum Command {
     },
     /// Compare two table sets or two table files.
     Diff { a: PathBuf, b: PathBuf },
-    /// Radiance and transmittance for given rays, from the tables or the f64 reference, as CSV:
-    /// one row per ray and channel with the ray's columns, then
-    /// channel,wavelength_nm,radiance,radiance_error,transmittance.
+    /// Radiance and transmittance for given rays, from the tables (baked first, with the
+    /// scene's [bake] settings) or the f64 reference, as CSV: one row per ray and channel with
+    /// the ray's columns, then channel,wavelength_nm,radiance,radiance_error,transmittance
+    /// (radiance_error is NaN for the tables, which carry no error estimate).
     Query {
         scene: Option<PathBuf>,
         /// Answer from the f64 reference (quadrature for single scattering, Monte Carlo for

@@ -123,6 +123,33 @@ pub fn reference_csv(scene: &Scene, rays: &[QueryRay], settings: ReferenceSettin
     csv
 }
 
+/// Answers every ray from tables baked for the scene (its `[bake]` settings; `orders` replaces
+/// the scene's scattering orders), as CSV text. `radiance_error` is NaN: tables carry no error
+/// estimate.
+pub fn tables_csv(scene: &Scene, rays: &[QueryRay], orders: Option<u32>) -> anyhow::Result<String> {
+    let context = crate::gpu::GpuContext::new()?;
+    let mut settings = crate::bake::BakeSettings::from_scene(scene);
+    if let Some(orders) = orders {
+        settings.scattering_orders = orders.min(16);
+    }
+    let mut baker = crate::bake::Baker::new(&context)?;
+    let report = baker.bake(&context, &scene.atmosphere, &settings)?;
+    eprintln!("baked {} node(s) in {:.1} ms of GPU passes on {}", report.nodes().len(), report.total_milliseconds(), context.adapter);
+    let tables = crate::lut::LutData::read_back(&context, &baker, &scene.atmosphere)?;
+    let atmosphere = &scene.atmosphere;
+    let mut csv = String::from(OUTPUT_HEADER);
+    csv.push('\n');
+    for ray in rays {
+        let (camera, view, sun) = ray.geometry(atmosphere.bottom_radius_m);
+        let (radiance, transmittance) = tables.sky_radiance(camera, view, sun);
+        let prefix = ray.values().iter().map(|value| value.to_string()).collect::<Vec<_>>().join(",");
+        for channel in 0..tables.channels {
+            csv.push_str(&format!("{prefix},{channel},{},{:e},NaN,{:e}\n", atmosphere.wavelengths_nm[channel], radiance[channel], transmittance[channel]));
+        }
+    }
+    Ok(csv)
+}
+
 pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
     let scene = crate::scene::load_or_default(options.scene.as_deref())?;
     let rays = match (&options.rays, options.single_ray) {
@@ -143,11 +170,11 @@ pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
     if options.accuracy > 3 {
         bail!("--accuracy = {}: accepted: 0, 1, 2 or 3", options.accuracy);
     }
-    if !options.reference {
-        eprintln!("skylut query: answers from the tables are not built yet (they come with the GPU bake); add --reference for the f64 reference.");
-        return Ok(std::process::ExitCode::from(super::EXIT_NOT_BUILT));
-    }
-    let csv = reference_csv(&scene, &rays, ReferenceSettings::with_accuracy(options.accuracy, options.orders));
+    let csv = if options.reference {
+        reference_csv(&scene, &rays, ReferenceSettings::with_accuracy(options.accuracy, options.orders))
+    } else {
+        tables_csv(&scene, &rays, options.orders)?
+    };
     match &options.out {
         Some(path) => crate::files::write_atomically(path, csv.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?,
         None => print!("{csv}"),

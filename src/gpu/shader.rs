@@ -17,6 +17,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("scattering_density.wgsl", include_str!("../../shaders/scattering_density.wgsl")),
     ("indirect_irradiance.wgsl", include_str!("../../shaders/indirect_irradiance.wgsl")),
     ("multiple_scattering.wgsl", include_str!("../../shaders/multiple_scattering.wgsl")),
+    ("multiple_scattering_transfer.wgsl", include_str!("../../shaders/multiple_scattering_transfer.wgsl")),
 ];
 
 const IMPORT_PREFIX: &str = "// #import ";

@@ -97,6 +97,9 @@ pub struct LutLayoutGpu {
     pub mie_in_alpha: u32,
     pub phase_b_kind: u32,
     pub phase_b_g: f32,
+    /// (μs, r) of Hillaire's Ψ table.
+    pub transfer_size: [u32; 2],
+    pub _padding: [u32; 2],
 }
 
 /// Everything the GPU needs of an atmosphere for one group of four channels.
@@ -207,6 +210,7 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
                 ("mie_in_alpha", offset_of!(LutLayoutGpu, mie_in_alpha)),
                 ("phase_b_kind", offset_of!(LutLayoutGpu, phase_b_kind)),
                 ("phase_b_g", offset_of!(LutLayoutGpu, phase_b_g)),
+                ("transfer_size", offset_of!(LutLayoutGpu, transfer_size)),
             ],
         ),
         (

@@ -28,9 +28,16 @@ pub struct LutData {
     pub scattering_a: [f64; 4],
     pub scattering_b: [f64; 4],
     pub transmittance: Vec<[f32; 4]>,
+    /// Single scattering of table A (rgb, times the Rayleigh phase at lookup) and, with Mie in
+    /// alpha, table B's first channel.
     pub scattering: Vec<[f32; 4]>,
     pub single_mie: Vec<[f32; 4]>,
+    /// Orders 2…N, phase included.
+    pub multiple: Vec<[f32; 4]>,
     pub irradiance: Vec<[f32; 4]>,
+    /// Hillaire's Ψ_ms (μs, r), per unit solar irradiance.
+    pub transfer: Vec<[f32; 4]>,
+    pub transfer_size: [u32; 2],
 }
 
 /// Bilinear taps of coordinate u in a table of n texels, clamp to edge.
@@ -82,7 +89,10 @@ impl LutData {
             transmittance: readback::read_buffer(context, &buffers.transmittance)?,
             scattering: readback::read_buffer(context, &buffers.scattering)?,
             single_mie: readback::read_buffer(context, &buffers.single_b)?,
+            multiple: readback::read_buffer(context, &buffers.multiple)?,
             irradiance: readback::read_buffer(context, &buffers.irradiance)?,
+            transfer: readback::read_buffer(context, &buffers.transfer)?,
+            transfer_size: settings.transfer_size,
         })
     }
 
@@ -115,6 +125,12 @@ impl LutData {
     /// Indirect ground irradiance per unit solar irradiance at (r, μs).
     pub fn irradiance(&self, r_km: f64, mu_s: f64) -> [f64; 4] {
         Self::bilinear(&self.irradiance, self.mapping.irradiance_size, self.mapping.irradiance_uv(r_km, mu_s))
+    }
+
+    /// Hillaire's Ψ_ms at (r, μs), bilinear on the irradiance-style mapping of its own size.
+    pub fn transfer(&self, r_km: f64, mu_s: f64) -> [f64; 4] {
+        let mapping = Mapping { irradiance_size: self.transfer_size, ..self.mapping };
+        Self::bilinear(&self.transfer, self.transfer_size, mapping.irradiance_uv(r_km, mu_s))
     }
 
     fn scattering_slice(&self, table: &[[f32; 4]], nu_index: usize, mu_s: (usize, usize, f64), mu: (usize, usize, f64), r: (usize, usize, f64)) -> [f64; 4] {
@@ -197,20 +213,21 @@ impl LutData {
         let coordinates = ScatteringCoordinates { r, mu, mu_s, nu, intersects_ground };
         let scattering = self.sample_scattering(&self.scattering, coordinates);
         let mie = self.single_mie(scattering, coordinates);
+        let multiple = self.sample_scattering(&self.multiple, coordinates);
         let rayleigh_phase = PhaseFunction::Rayleigh.evaluate(nu);
         let mie_phase = self.phase_b.evaluate(nu);
         let radiance = std::array::from_fn(|channel| {
             if channel >= self.channels {
                 return 0.0;
             }
-            ((scattering[channel] * rayleigh_phase + mie[channel] * mie_phase) * self.solar_irradiance[channel]).max(0.0)
+            ((scattering[channel] * rayleigh_phase + mie[channel] * mie_phase + multiple[channel]) * self.solar_irradiance[channel]).max(0.0)
         });
         (radiance, transmittance)
     }
 
     /// Every texel of every table is finite and non-negative.
     pub fn all_finite_and_non_negative(&self) -> Result<(), String> {
-        for (name, table) in [("transmittance", &self.transmittance), ("scattering", &self.scattering), ("single_mie", &self.single_mie), ("irradiance", &self.irradiance)] {
+        for (name, table) in [("transmittance", &self.transmittance), ("scattering", &self.scattering), ("single_mie", &self.single_mie), ("multiple", &self.multiple), ("irradiance", &self.irradiance), ("transfer", &self.transfer)] {
             if let Some((index, texel)) = table.iter().enumerate().find(|(_, texel)| texel.iter().any(|value| !value.is_finite() || *value < 0.0)) {
                 return Err(format!("{name}[{index}] = {texel:?}"));
             }

@@ -272,6 +272,8 @@ pub struct Bake {
     pub mie_in_alpha: bool,
     /// Largest sun zenith angle the scattering table covers, degrees (Bruneton 2017: 102°).
     pub max_sun_zenith_deg: f64,
+    /// Hillaire 2020's multiple-scattering transfer table Ψ (μs, r) size.
+    pub transfer_size: [u32; 2],
 }
 
 impl Default for Bake {
@@ -288,6 +290,7 @@ impl Default for Bake {
             scattering_precision: Precision::F32,
             mie_in_alpha: false,
             max_sun_zenith_deg: 102.0,
+            transfer_size: [32, 32],
         }
     }
 }
@@ -526,6 +529,9 @@ fn validate_bake(bake: &Bake) -> Result<(), FieldError> {
     check_count("bake.density_directions", bake.density_directions as u64, 2, 1024)?;
     if bake.scattering_size[2] % 2 != 0 {
         return Err(FieldError::new("bake.scattering_size[2]", bake.scattering_size[2], "accepted: an even μ size (half the rows are rays that hit the ground)"));
+    }
+    for (index, &size) in bake.transfer_size.iter().enumerate() {
+        check_count(&format!("bake.transfer_size[{index}]"), size as u64, 2, 4096)?;
     }
     check_range("bake.max_sun_zenith_deg", bake.max_sun_zenith_deg, 90.0, 180.0)
 }
