@@ -67,8 +67,8 @@ fn transmittance_table_matches_the_reference_at_texel_centres() {
         for x in (0..width).step_by(5) {
             let uv = [(x as f64 + 0.5) / width as f64, (y as f64 + 0.5) / height as f64];
             let (r_km, mu) = data.mapping.transmittance_r_mu(uv);
-            // Below the horizon the table holds the transmittance "to the top through the
-            // planet" that Bruneton's ratios need; the reference stops at the ground.
+            // The table's μ range ends at the horizon: rays that meet the ground are looked up
+            // reversed, upward, by the transmittance ratios.
             if data.mapping.ray_intersects_ground(r_km, mu) {
                 continue;
             }
@@ -147,7 +147,7 @@ impl Errors {
 
 /// The tables against the reference over [`accuracy_rays`]: day (sun zenith ≤ 90°) and twilight
 /// (95°) apart, rays within 0.5° of the horizon left out, and rays whose reference standard error
-/// stays above 1 % (thin air far up, where few Monte Carlo paths scatter at all) counted apart;
+/// stays above 1 % (3 % for the reduced bake's quicker reference) counted apart;
 /// transmittance RMS and maximum over rays with T > 1e-3.
 fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f64, f64, usize) {
     let atmosphere = earth();
@@ -157,7 +157,9 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
     let bottom = atmosphere.bottom_radius_m;
     let (mut day, mut twilight) = (Errors::default(), Errors::default());
     let (mut transmittance_squares, mut transmittance_count, mut worst_transmittance) = (0.0, 0usize, 0.0f64);
-    let reference_settings = ReferenceSettings::with_accuracy(1, None);
+    // The default bake is measured against a quieter reference than the reduced one.
+    let full = std::env::var("SKYLUT_FULL_ACCURACY").is_ok();
+    let reference_settings = ReferenceSettings::with_accuracy(if full { 1 } else { 0 }, None);
     let mut noisy = 0;
     for (altitude, view_zenith, view_azimuth, sun_zenith) in accuracy_rays() {
         let camera = DVec3::new(0.0, 0.0, bottom + altitude);
@@ -180,7 +182,8 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
         }
         // Rays darker than 1e-6 of the solar irradiance per steradian (the night side) are
         // left out of relative errors.
-        if (0..3).any(|channel| truth.radiance_error[channel] > 0.01 * truth.radiance[channel]) {
+        let noise_limit = if full { 0.01 } else { 0.03 };
+        if (0..3).any(|channel| !(truth.radiance_error[channel] <= noise_limit * truth.radiance[channel])) {
             noisy += 1;
             continue;
         }
@@ -200,7 +203,7 @@ fn tables_agree_with_the_reference() {
     let settings = if full { BakeSettings::default() } else { small_settings() };
     let (day, twilight, transmittance_rms, transmittance_worst, noisy) = measure(&context, &settings);
     let size = if full { "default bake" } else { "reduced bake" };
-    println!("{size}: {noisy} rays left out where the reference's own standard error stays above 1 %");
+    println!("{size}: {noisy} rays left out where the reference's own standard error stays above its limit");
     println!("{size}, {}", day.line("sun zenith 0–90°"));
     println!("{size}, {}", twilight.line("sun zenith 95°"));
     println!("{size}, transmittance RMS {:.3} %, max {:.2} %", transmittance_rms * 100.0, transmittance_worst * 100.0);
@@ -343,4 +346,16 @@ fn hillaire_transfer_table_approximates_multiple_scattering() {
         }
     }
     println!("{}", report.join("\n"));
+}
+
+#[test]
+fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
+    let Some(context) = context() else { return };
+    let mut baker = Baker::new(&context).unwrap();
+    let mut settings = small_settings();
+    settings.scattering_size = [64, 256, 1024, 256];
+    let error = baker.prepare(&context, &earth(), &settings).expect_err("a 1 TiB table");
+    assert_eq!(error.field, "bake.scattering_size");
+    assert!(error.accepted.contains("max_storage_buffer_binding_size"), "{error}");
+    assert!(baker.buffers().is_none(), "nothing was allocated");
 }

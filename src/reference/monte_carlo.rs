@@ -239,49 +239,65 @@ fn trace_path(atmosphere: &Atmosphere, channel: usize, origin: DVec3, direction:
     total
 }
 
+/// Fewest paths that must score (contribute light) before a sample variance is believed: with
+/// fewer, a thin medium that no path has yet scattered in would look converged at zero.
+const MIN_SCORING_PATHS: f64 = 100.0;
+
 /// Mean and standard error of samples of `sample(rng)`, in deterministic batches, with rounds
-/// of 4× more paths while a target error is set and not met.
+/// of 4× more paths while a target error is set and not met. When fewer than
+/// [`MIN_SCORING_PATHS`] paths scored by the end, the standard error is unknown and reported as
+/// infinite.
 fn estimate(settings: MonteCarloSettings, stream: u64, deterministic_part: f64, sample: impl Fn(&mut Rng) -> f64 + Sync) -> (f64, f64) {
-    let (mut count, mut sum, mut sum_squares) = (0.0, 0.0, 0.0);
+    let (mut count, mut sum, mut sum_squares, mut scoring) = (0.0, 0.0, 0.0, 0.0);
     let mut round_paths = settings.paths.max(1);
     let mut round = 0u64;
     loop {
-        let (round_count, round_sum, round_squares) = estimate_round(round_paths, settings.seed.wrapping_add(round.wrapping_mul(0x9E37_79B9)), stream, &sample);
+        let (round_count, round_sum, round_squares, round_scoring) = estimate_round(round_paths, settings.seed.wrapping_add(round.wrapping_mul(0x9E37_79B9)), stream, &sample);
         count += round_count;
         sum += round_sum;
         sum_squares += round_squares;
+        scoring += round_scoring;
         let mean = sum / count;
         let variance = ((sum_squares / count - mean * mean) * count / (count - 1.0).max(1.0)).max(0.0);
         let standard_error = (variance / count).sqrt();
+        let out_of_paths = count >= settings.max_paths as f64;
         let done = match settings.target_relative_error {
             None => true,
-            Some(target) => standard_error <= target * (mean + deterministic_part).abs() || count >= settings.max_paths as f64,
+            Some(target) => out_of_paths || (scoring >= MIN_SCORING_PATHS && standard_error <= target * (mean + deterministic_part).abs()),
         };
         if done {
-            return (mean, standard_error);
+            let believed = scoring >= MIN_SCORING_PATHS.min(settings.max_paths as f64 * 0.01).max(10.0);
+            return (mean, if believed { standard_error } else { f64::INFINITY });
         }
         round += 1;
         round_paths = ((count * 3.0) as u32).min(settings.max_paths.saturating_sub(count as u32)).max(1);
     }
 }
 
-/// Count, sum and sum of squares of `paths` samples, in batches of independent streams.
-fn estimate_round(paths: u32, seed: u64, stream: u64, sample: &(impl Fn(&mut Rng) -> f64 + Sync)) -> (f64, f64, f64) {
+/// Count, sum, sum of squares and number of non-zero samples of `paths` samples, in batches of
+/// independent streams.
+fn estimate_round(paths: u32, seed: u64, stream: u64, sample: &(impl Fn(&mut Rng) -> f64 + Sync)) -> (f64, f64, f64, f64) {
     let per_batch = paths.div_ceil(BATCHES).max(1);
-    let sums: Vec<(f64, f64, u32)> = (0..BATCHES)
+    let sums: Vec<(f64, f64, u32, u32)> = (0..BATCHES)
         .into_par_iter()
         .map(|batch| {
             let mut rng = Rng::new(seed, stream.wrapping_mul(BATCHES as u64).wrapping_add(batch as u64));
-            let (mut sum, mut sum_squares) = (0.0, 0.0);
+            let (mut sum, mut sum_squares, mut scoring) = (0.0, 0.0, 0u32);
             for _ in 0..per_batch {
                 let value = sample(&mut rng);
                 sum += value;
                 sum_squares += value * value;
+                scoring += (value != 0.0) as u32;
             }
-            (sum, sum_squares, per_batch)
+            (sum, sum_squares, per_batch, scoring)
         })
         .collect();
-    (sums.iter().map(|entry| entry.2 as f64).sum(), sums.iter().map(|entry| entry.0).sum(), sums.iter().map(|entry| entry.1).sum())
+    (
+        sums.iter().map(|entry| entry.2 as f64).sum(),
+        sums.iter().map(|entry| entry.0).sum(),
+        sums.iter().map(|entry| entry.1).sum(),
+        sums.iter().map(|entry| entry.3 as f64).sum(),
+    )
 }
 
 /// Radiance per channel of scattering orders `min_order` and above (to `settings.max_order`)
