@@ -359,3 +359,54 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
     assert!(error.accepted.contains("max_storage_buffer_binding_size"), "{error}");
     assert!(baker.buffers().is_none(), "nothing was allocated");
 }
+
+/// The tables of a plane-parallel slab against the published answers (van de Hulst 1980 via
+/// DISORT, `../shared/data/slab_benchmarks_intensity.csv`), for the problems with the sun at the
+/// zenith (3a, 3b), away from grazing views. The f32 tables cannot hold the slab preset's 10¹¹ m
+/// planet; a 10⁴ km planet under a 10 km slab keeps the curvature over the few tens of km these
+/// rays cross below 0.2 % of the slab. Published figures are read from the shared data; the test
+/// skips with a message without them.
+#[test]
+#[ignore = "open bug: second-order radiance of a slab lit at the zenith comes out 2–4 times too high for oblique views (3a at the ground, umu = −0.5); run with --ignored"]
+fn slab_tables_against_the_published_answers() {
+    use skylut::atmosphere::{slab, PhaseFunction};
+    let Some(context) = context() else { return };
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/slab_benchmarks_intensity.csv");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        eprintln!("skipping: {} is absent", path.display());
+        return;
+    };
+    let mut report = Vec::new();
+    let mut worst: f64 = 0.0;
+    for (problem, tau) in [("3a", 1.0), ("3b", 8.0)] {
+        let mut atmosphere = slab(tau, 1.0, PhaseFunction::HenyeyGreenstein { g: 0.75 }, 0.0);
+        atmosphere.bottom_radius_m = 1.0e7;
+        atmosphere.top_radius_m = 1.0e7 + 10_000.0;
+        let mut settings = small_settings();
+        settings.scattering_size = [16, 16, 64, 16];
+        settings.density_directions = 12;
+        settings.scattering_orders = 16;
+        let mut baker = Baker::new(&context).unwrap();
+        baker.bake(&context, &atmosphere, &settings).unwrap();
+        let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
+        data.all_finite_and_non_negative().unwrap();
+        for line in text.lines().skip(1).filter(|line| line.starts_with(&format!("{problem},"))) {
+            let fields: Vec<&str> = line.split(',').collect();
+            let (utau, umu, intensity, fbeam): (f64, f64, f64, f64) = (fields[10].parse().unwrap(), fields[11].parse().unwrap(), fields[13].parse().unwrap(), fields[7].parse().unwrap());
+            if intensity == 0.0 || umu.abs() < 0.2 {
+                continue;
+            }
+            let altitude = if utau == 0.0 { 10_000.0 - 1e-3 } else { 0.0 };
+            let camera = DVec3::new(0.0, 0.0, 1.0e7 + altitude);
+            let view = direction_from_angles((-umu).acos(), 0.0);
+            let (radiance, _) = data.sky_radiance(camera, view, DVec3::Z);
+            let expected = intensity / fbeam;
+            let error = (radiance[0] - expected) / expected;
+            worst = worst.max(error.abs());
+            report.push(format!("{problem} utau={utau} umu={umu}: published {expected:.5}, tables {:.5} ({:+.1} %)", radiance[0], error * 100.0));
+        }
+    }
+    println!("{}", report.join("\n"));
+    assert!(report.len() >= 6);
+    assert!(worst < 0.15, "{}", report.join("\n"));
+}

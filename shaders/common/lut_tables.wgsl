@@ -120,17 +120,6 @@ fn scattered_radiance_of_order(r: Length, mu: Number, mu_s: Number, nu: Number, 
     return sample_scattering(TABLE_DELTA_MULTIPLE, r, mu, mu_s, nu, intersects_ground);
 }
 
-// Σ_c β_s,c d_c(r) P_c(ν): scattering coefficient times phase function of every constituent, per
-// km per steradian.
-fn scattering_with_phase(r: Length, nu: Number) -> Spectrum4 {
-    var total = Spectrum4(0.0);
-    for (var index = 0u; index < atmosphere.constituent_count; index++) {
-        let constituent = constituents[index];
-        total += constituent.scattering_per_km * constituent_density(index, r - atmosphere.bottom_radius_km) * phase_function(constituent.phase_kind, constituent.phase_g, nu);
-    }
-    return total;
-}
-
 // The ratio of constituent `index`'s phase function to the render-time phase of the table it
 // is stored in: 1 for a constituent whose phase is the table's own.
 fn phase_ratio_to_table(index: u32, nu: Number) -> f32 {
