@@ -13,7 +13,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= size.x || id.y >= size.y) {
         return;
     }
-    let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(size);
-    let r_mu_s = irradiance_r_mu_s(uv);
+    let r_mu_s = irradiance_texel_r_mu_s(id.xy);
     delta_irradiance_out[index_2d(id.xy, size.x)] = transmittance_to_sun(r_mu_s.x, r_mu_s.y) * max(r_mu_s.y, 0.0);
 }

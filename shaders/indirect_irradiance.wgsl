@@ -13,8 +13,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= size.x || id.y >= size.y) {
         return;
     }
-    let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(size);
-    let r_mu_s = irradiance_r_mu_s(uv);
+    let r_mu_s = irradiance_texel_r_mu_s(id.xy);
     let r = r_mu_s.x;
     let mu_s = r_mu_s.y;
     let order = lut.scattering_order - 1u;

@@ -14,9 +14,7 @@
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    let width = lut.scattering_size.x * lut.scattering_size.y;
-    let height = lut.scattering_size.z;
-    if (id.x >= width || id.y >= height || id.z >= lut.scattering_size.w) {
+    if (outside_scattering_table(id)) {
         return;
     }
     let c = scattering_texel_coordinates(id);
@@ -25,13 +23,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var radiance = Spectrum4(0.0);
     for (var i = 0u; i <= steps; i++) {
         let d_i = f32(i) * dx;
-        let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
-        let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
-        let mu_s_i = clamp_cosine(ratio_or(c.r * c.mu_s + d_i * c.nu, r_i, 1.0));
+        let point = point_along_ray(c.r, c.mu, c.mu_s, c.nu, d_i);
         let weight = select(1.0, 0.5, i == 0u || i == steps);
-        radiance += sample_scattering(TABLE_DENSITY, r_i, mu_i, mu_s_i, c.nu, c.intersects_ground) * transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (weight * dx);
+        radiance += sample_scattering(TABLE_DENSITY, point.r, point.mu, point.mu_s, c.nu, c.intersects_ground) * transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (weight * dx);
     }
-    let index = index_3d(id, width, height);
+    let index = scattering_index(id);
     delta_multiple_out[index] = radiance;
     multiple_accumulated[index] += radiance;
 }

@@ -53,9 +53,7 @@ fn grid_direction(r: Length, l: u32, m: u32, theta_steps: u32) -> GridDirection 
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    let width = lut.scattering_size.x * lut.scattering_size.y;
-    let height = lut.scattering_size.z;
-    if (id.x >= width || id.y >= height || id.z >= lut.scattering_size.w) {
+    if (outside_scattering_table(id)) {
         return;
     }
     let c = scattering_texel_coordinates(id);
@@ -114,5 +112,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             density += incident * scattering * direction.d_omega;
         }
     }
-    density_out[index_3d(id, width, height)] = density;
+    density_out[scattering_index(id)] = density;
 }

@@ -13,9 +13,7 @@
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    let width = lut.scattering_size.x * lut.scattering_size.y;
-    let height = lut.scattering_size.z;
-    if (id.x >= width || id.y >= height || id.z >= lut.scattering_size.w) {
+    if (outside_scattering_table(id)) {
         return;
     }
     let c = scattering_texel_coordinates(id);
@@ -25,8 +23,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var sum_b = Spectrum4(0.0);
     for (var i = 0u; i <= steps; i++) {
         let d_i = f32(i) * dx;
-        let r_d = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
-        let mu_s_d = clamp_cosine(ratio_or(c.r * c.mu_s + d_i * c.nu, r_d, 1.0));
+        let point = point_along_ray(c.r, c.mu, c.mu_s, c.nu, d_i);
+        let r_d = point.r;
+        let mu_s_d = point.mu_s;
         let transmittance = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * transmittance_to_sun(r_d, mu_s_d);
         let weight = select(1.0, 0.5, i == 0u || i == steps);
         for (var index = 0u; index < atmosphere.constituent_count; index++) {
@@ -39,7 +38,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             }
         }
     }
-    let index = index_3d(id, width, height);
+    let index = scattering_index(id);
     single_a_out[index] = sum_a;
     single_b_out[index] = sum_b;
     scattering_out[index] = vec4<f32>(sum_a.xyz, select(0.0, sum_b.x, lut.mie_in_alpha == 1u));

@@ -4,20 +4,15 @@
 use glam::DVec3;
 use skylut::atmosphere::{earth, Preset};
 use skylut::bake::{BakeSettings, Baker};
+mod common;
+
 use skylut::gpu::GpuContext;
 use skylut::lut::LutData;
 use skylut::reference::geometry::direction_from_angles;
 use skylut::reference::{radiance, transmittance_along, ReferenceSettings};
 
 fn context() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(context) => Some(context),
-        Err(error) if std::env::var("CI").as_deref() != Ok("true") => {
-            eprintln!("skipping GPU test: {error}");
-            None
-        }
-        Err(error) => panic!("CI=true and no GPU adapter: {error}"),
-    }
+    common::gpu_context()
 }
 
 /// A reduced bake that runs in seconds on a software adapter.

@@ -2,18 +2,12 @@
 //! skip with a message, except under CI=true, where a missing driver fails them.
 
 use skylut::atmosphere::{exponential_column_optical_depth, Atmosphere, Preset};
+mod common;
+
 use skylut::gpu::GpuContext;
 
-/// The GPU context, or None (with a message) where no adapter exists outside CI.
 fn context() -> Option<GpuContext> {
-    match GpuContext::new() {
-        Ok(context) => Some(context),
-        Err(error) if std::env::var("CI").as_deref() != Ok("true") => {
-            eprintln!("skipping GPU test: {error}");
-            None
-        }
-        Err(error) => panic!("CI=true and no GPU adapter: {error}"),
-    }
+    common::gpu_context()
 }
 
 #[test]

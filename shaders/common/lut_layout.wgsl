@@ -125,6 +125,11 @@ fn irradiance_uv(r: Length, mu_s: Number) -> vec2<f32> {
     return vec2<f32>(texcoord_from_unit(x_mu_s, lut.irradiance_size.x), texcoord_from_unit(x_r, lut.irradiance_size.y));
 }
 
+// (r, μs) at the centre of irradiance texel `texel`.
+fn irradiance_texel_r_mu_s(texel: vec2<u32>) -> vec2<f32> {
+    return irradiance_r_mu_s((vec2<f32>(texel) + 0.5) / vec2<f32>(lut.irradiance_size));
+}
+
 fn irradiance_r_mu_s(uv: vec2<f32>) -> vec2<f32> {
     let x_mu_s = unit_from_texcoord(uv.x, lut.irradiance_size.x);
     let x_r = unit_from_texcoord(uv.y, lut.irradiance_size.y);
@@ -228,6 +233,32 @@ fn scattering_texel_coordinates(texel: vec3<u32>) -> ScatteringCoordinates {
     let spread = safe_sqrt((1.0 - coordinates.mu * coordinates.mu) * (1.0 - coordinates.mu_s * coordinates.mu_s));
     coordinates.nu = clamp(coordinates.nu, coordinates.mu * coordinates.mu_s - spread, coordinates.mu * coordinates.mu_s + spread);
     return coordinates;
+}
+
+// Whether invocation `id` lies outside the 3D-packed scattering table (its workgroups overhang).
+fn outside_scattering_table(id: vec3<u32>) -> bool {
+    return id.x >= lut.scattering_size.x * lut.scattering_size.y || id.y >= lut.scattering_size.z || id.z >= lut.scattering_size.w;
+}
+
+// A point at distance d along the ray (r, μ) with the sun at μs and ν: its radius and the zenith
+// cosines of the ray and of the sun there (Bruneton 2017, eq. 12 and its notes).
+struct RayPoint {
+    r: Length,
+    mu: Number,
+    mu_s: Number,
+}
+
+fn point_along_ray(r: Length, mu: Number, mu_s: Number, nu: Number, d: Length) -> RayPoint {
+    var point: RayPoint;
+    point.r = clamp_radius(sqrt(max(d * d + 2.0 * r * mu * d + r * r, 0.0)));
+    point.mu = clamp_cosine(ratio_or(r * mu + d, point.r, 1.0));
+    point.mu_s = clamp_cosine(ratio_or(r * mu_s + d * nu, point.r, 1.0));
+    return point;
+}
+
+// Index of scattering texel `id` in its buffer.
+fn scattering_index(id: vec3<u32>) -> u32 {
+    return id.x + lut.scattering_size.x * lut.scattering_size.y * (id.y + lut.scattering_size.z * id.z);
 }
 
 // Index of texel (x, y) of a 2D table of width w, and of texel (x, y, z) of a 3D table.
