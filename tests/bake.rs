@@ -405,3 +405,36 @@ fn slab_tables_against_the_published_answers() {
     assert!(report.len() >= 6);
     assert!(worst < 0.15, "{}", report.join("\n"));
 }
+
+/// Mie folded into the alpha channel (Bruneton's combined tables) against Mie in a table of its
+/// own: the extrapolation from alpha keeps sky radiance within a few per cent.
+#[test]
+fn mie_in_alpha_agrees_with_mie_apart() {
+    let Some(context) = context() else { return };
+    let atmosphere = earth();
+    let mut settings = small_settings();
+    settings.scattering_size = [8, 16, 32, 8];
+    settings.density_directions = 4;
+    settings.scattering_orders = 2;
+    let mut answers = Vec::new();
+    for in_alpha in [false, true] {
+        settings.mie_in_alpha = in_alpha;
+        let mut baker = Baker::new(&context).unwrap();
+        baker.bake(&context, &atmosphere, &settings).unwrap();
+        let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
+        assert_eq!(data.mie_in_alpha, in_alpha);
+        let camera = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + 100.0);
+        let sun = direction_from_angles(f64::to_radians(40.0), 0.0);
+        answers.push(
+            [(10.0, 0.0), (45.0, 0.0), (80.0, 180.0), (120.0, 90.0)]
+                .map(|(zenith, azimuth): (f64, f64)| data.sky_radiance(camera, direction_from_angles(zenith.to_radians(), azimuth.to_radians()), sun).0),
+        );
+    }
+    for (apart, folded) in answers[0].iter().zip(&answers[1]) {
+        for channel in 0..3 {
+            let difference = (folded[channel] - apart[channel]).abs() / apart[channel];
+            eprintln!("channel {channel}: folded {:.4e} apart {:.4e} ({:+.1} %)", folded[channel], apart[channel], difference * 100.0);
+            assert!(difference < 0.05, "channel {channel}: {} vs {}", folded[channel], apart[channel]);
+        }
+    }
+}

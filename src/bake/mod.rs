@@ -276,7 +276,7 @@ pub struct Baker {
     target: Option<(NodeKeys, AtmosphereGpu, LutLayoutGpu)>,
     atmosphere_buffers: Option<AtmosphereBuffers>,
     layout_buffer: wgpu::Buffer,
-    /// Nodes completed by the pending bake, to commit when it ends.
+    /// Compute pipelines created (once, by `new`).
     pipelines_created: usize,
 }
 
@@ -405,14 +405,14 @@ impl Baker {
         let atmosphere_buffers = self.atmosphere_buffers.as_ref().expect("prepare() uploads the atmosphere");
         let mut profiler = Profiler::new(context, 4);
         let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(step_name(step)) });
-        let scattering_groups = (settings_groups(layout.scattering_size[0] * layout.scattering_size[1], 8), settings_groups(layout.scattering_size[2], 8), layout.scattering_size[3]);
-        let irradiance_groups = (settings_groups(layout.irradiance_size[0], 8), settings_groups(layout.irradiance_size[1], 8), 1);
+        let scattering_groups = (workgroups_for(layout.scattering_size[0] * layout.scattering_size[1], 8), workgroups_for(layout.scattering_size[2], 8), layout.scattering_size[3]);
+        let irradiance_groups = (workgroups_for(layout.irradiance_size[0], 8), workgroups_for(layout.irradiance_size[1], 8), 1);
         let run = |pass: Pass, groups: (u32, u32, u32), encoder: &mut wgpu::CommandEncoder, profiler: &mut Profiler| {
             self.pipelines.record(context, encoder, profiler, pass, groups, atmosphere_buffers, &self.layout_buffer, buffers);
         };
         match step {
             Step::Transmittance => {
-                let groups = (settings_groups(layout.transmittance_size[0], 8), settings_groups(layout.transmittance_size[1], 8), 1);
+                let groups = (workgroups_for(layout.transmittance_size[0], 8), workgroups_for(layout.transmittance_size[1], 8), 1);
                 run(Pass::Transmittance, groups, &mut encoder, &mut profiler);
             }
             Step::SingleScattering => {
@@ -420,7 +420,7 @@ impl Baker {
                 run(Pass::SingleScattering, scattering_groups, &mut encoder, &mut profiler);
             }
             Step::Transfer => {
-                let groups = (settings_groups(layout.transfer_size[0], 8), settings_groups(layout.transfer_size[1], 8), 1);
+                let groups = (workgroups_for(layout.transfer_size[0], 8), workgroups_for(layout.transfer_size[1], 8), 1);
                 run(Pass::MultipleScatteringTransfer, groups, &mut encoder, &mut profiler);
             }
             Step::BeginOrders => {
@@ -456,7 +456,8 @@ impl Baker {
     }
 }
 
-fn settings_groups(size: u32, workgroup: u32) -> u32 {
+/// Workgroups of `workgroup` invocations that cover `size` texels.
+fn workgroups_for(size: u32, workgroup: u32) -> u32 {
     size.div_ceil(workgroup)
 }
 

@@ -62,8 +62,9 @@ pub fn default_run() -> anyhow::Result<ExitCode> {
         anyhow::bail!("GPU self-test: relative error {worst:.2e} exceeds 1e-4");
     }
     println!(
-        "Still to come: the GPU bake, table export, the headless render and the viewer. Today: \
-         `skylut explain SCENE` prints a parsed scene; `skylut adapter` repeats this check."
+        "Still to come: table export, the headless render and the viewer. Today: `skylut bake SCENE` bakes the \
+         tables and times each pass, `skylut query` answers rays from the tables or the f64 reference \
+         (`--reference`), `skylut explain SCENE` prints a parsed scene, `skylut adapter` repeats this check."
     );
     Ok(ExitCode::SUCCESS)
 }
