@@ -362,7 +362,7 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
 /// rays cross below 0.2 % of the slab. Published figures are read from the shared data; the test
 /// skips with a message without them.
 #[test]
-#[ignore = "open bug: second-order radiance of a slab lit at the zenith comes out 2–4 times too high for oblique views (3a at the ground, umu = −0.5); run with --ignored"]
+#[ignore = "open: oblique views of a thin slab are far off (3a at the ground, umu = −0.5: +61 % with 64 μ rows, +18 % with 256): Bruneton's distance-based μ mapping puts μ in [0.5, 1] within 1.5 of 64 rows on a 10 km shell; run with --ignored"]
 fn slab_tables_against_the_published_answers() {
     use skylut::atmosphere::{slab, PhaseFunction};
     let Some(context) = context() else { return };
