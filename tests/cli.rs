@@ -40,7 +40,7 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
 
 #[test]
 fn subcommands_not_built_yet_say_so_and_exit_2() {
-    for args in [vec!["view"], vec!["render", "--out", "x.png"], vec!["bench"], vec!["diff", "a", "b"]] {
+    for args in [vec!["view"], vec!["render", "--out", "x.png"], vec!["bench"], vec!["diff", "a", "b"], vec!["bake", "--out", "tables"]] {
         let output = skylut(&args);
         assert_eq!(output.status.code(), Some(2), "{args:?}");
         assert!(String::from_utf8_lossy(&output.stderr).contains("not built yet"), "{args:?}");

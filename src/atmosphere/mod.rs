@@ -85,20 +85,6 @@ impl Atmosphere {
         self.top_radius_m - self.bottom_radius_m
     }
 
-    /// Total extinction coefficient per channel at `altitude_m` metres above the ground, per
-    /// metre: `Σ_i β_ext,i · d_i(h)`.
-    pub fn extinction_at(&self, altitude_m: f64) -> Vec<f64> {
-        let mut total = vec![0.0; self.channel_count()];
-        for constituent in &self.constituents {
-            let density = constituent.profile.density_at(altitude_m);
-            for (channel, value) in total.iter_mut().enumerate() {
-                *value += density
-                    * (constituent.scattering_per_m[channel] + constituent.absorption_per_m[channel]);
-            }
-        }
-        total
-    }
-
     /// Finds the first impossible field. Accepted: finite radii with
     /// `0 < bottom < top ≤ 10¹² m`; one entry per wavelength in every per-channel list;
     /// coefficients finite and ≥ 0; albedo in [0, 1]; irradiance finite and ≥ 0; sun angular

@@ -89,7 +89,7 @@ impl BakePipelines {
         let output_layouts: Vec<wgpu::BindGroupLayout> = (1..=3).map(|count| layout("outputs", &(0..count).map(|binding| storage_entry(binding, false)).collect::<Vec<_>>())).collect();
         let mut pipelines = Vec::new();
         for pass in Pass::ALL {
-            let module = shader::create_module(device, &format!("{}.wgsl", pass.name())).map_err(|error| GpuError::Readback(error.to_string()))?;
+            let module = shader::create_module(device, &format!("{}.wgsl", pass.name()))?;
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(pass.name()),
                 bind_group_layouts: &[Some(&atmosphere_layout), Some(&lut_layout), Some(&tables_layout), Some(&output_layouts[pass.output_count() as usize - 1])],

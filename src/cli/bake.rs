@@ -9,7 +9,8 @@ use std::process::ExitCode;
 pub fn run(scene_path: Option<PathBuf>, out: Option<PathBuf>) -> anyhow::Result<ExitCode> {
     let scene = crate::scene::load_or_default(scene_path.as_deref())?;
     if out.is_some() {
-        eprintln!("skylut bake --out: the EXR export is not built yet (it comes with \"tables as files\"); baking without writing.");
+        eprintln!("skylut bake --out: the EXR export is not built yet (it comes with \"tables as files\"); run `skylut bake` without --out to bake and time the passes.");
+        return Ok(ExitCode::from(super::EXIT_NOT_BUILT));
     }
     let context = GpuContext::new()?;
     let settings = BakeSettings::from_scene(&scene);

@@ -28,6 +28,10 @@ pub enum GpuError {
     MissingFeature { adapter: String, feature: &'static str, purpose: &'static str },
     #[error("GPU readback failed: {0}")]
     Readback(String),
+    #[error("shader: {0}")]
+    Shader(#[from] shader::ShaderError),
+    #[error("no tables: nothing has been baked yet")]
+    NotBaked,
 }
 
 /// What the engine found out about the adapter and which optional paths it takes.
@@ -159,7 +163,7 @@ impl GpuContext {
             "adapter: {}\n  timestamp queries: {}\n  rgba32float filtering: {}\n  max 3D texture: {} texels a side\n  max storage binding: {} MiB",
             self.adapter,
             if capabilities.timestamp_queries { "yes (GPU pass times)" } else { "no (CPU wall-clock times instead)" },
-            if capabilities.float32_filterable { "yes" } else { "no (tables fall back to f16 storage)" },
+            if capabilities.float32_filterable { "yes" } else { "no (not needed yet: the bake filters its storage-buffer tables by hand)" },
             capabilities.max_texture_dimension_3d,
             capabilities.max_storage_buffer_binding_size / (1024 * 1024),
         )

@@ -33,7 +33,7 @@ pub fn column_optical_depths(context: &GpuContext, atmosphere: &Atmosphere, tops
     let device = &context.device;
     let gpu_atmosphere = AtmosphereGpu::new(atmosphere, 0);
     let constituent_count = atmosphere.constituents.len().max(1);
-    let module = super::shader::create_module(device, "column_optical_depth.wgsl").map_err(|error| GpuError::Readback(error.to_string()))?;
+    let module = super::shader::create_module(device, "column_optical_depth.wgsl")?;
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("column optical depth"),
         layout: None,

@@ -58,8 +58,8 @@ fn widen(texel: [f32; 4]) -> [f64; 4] {
 impl LutData {
     /// Reads back the tables of `baker`'s last bake of `atmosphere`.
     pub fn read_back(context: &GpuContext, baker: &Baker, atmosphere: &Atmosphere) -> Result<LutData, GpuError> {
-        let buffers = baker.buffers().ok_or_else(|| GpuError::Readback("nothing has been baked".into()))?;
-        let layout = baker.layout().ok_or_else(|| GpuError::Readback("nothing has been baked".into()))?;
+        let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
+        let layout = baker.layout().ok_or(GpuError::NotBaked)?;
         let settings: &BakeSettings = &buffers.settings;
         let mut scattering_a = [0.0; 4];
         let mut scattering_b = [0.0; 4];
