@@ -40,7 +40,7 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
 
 #[test]
 fn subcommands_not_built_yet_say_so_and_exit_2() {
-    for args in [vec!["view"], vec!["render", "--out", "x.png"], vec!["bench"], vec!["diff", "a", "b"], vec!["bake", "--out", "tables"]] {
+    for args in [vec!["view"], vec!["render", "--out", "x.png"], vec!["bench"]] {
         let output = skylut(&args);
         assert_eq!(output.status.code(), Some(2), "{args:?}");
         assert!(String::from_utf8_lossy(&output.stderr).contains("not built yet"), "{args:?}");
@@ -109,4 +109,47 @@ fn query_reference_answers_a_rays_file_as_csv() {
     let bad = skylut(&["query", "--reference", "--rays", rays.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("view_zenith_deg = 200"));
     std::fs::remove_dir_all(&folder).ok();
+}
+
+#[test]
+fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries() {
+    let folder = std::env::temp_dir().join(format!("skylut-cli-bake-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&folder);
+    let tables = folder.join("tables");
+    let output = skylut(&["bake", "luts/earth.toml", "--out", tables.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(stdout.contains("scattering.exr") && stdout.contains("manifest.json"), "{stdout}");
+    // The fresh bake against itself, and against the golden of the same scene (lavapipe bakes
+    // bit-identically; another adapter stays within the regression tolerance).
+    let same = skylut(&["diff", tables.to_str().unwrap(), tables.to_str().unwrap(), "--tolerance", "0", "--json"]);
+    assert!(same.status.success(), "{}", String::from_utf8_lossy(&same.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&same.stdout).expect("--json prints JSON");
+    assert_eq!(report["tables"].as_array().unwrap().len(), 6);
+    for table in report["tables"].as_array().unwrap() {
+        for channel in table["channels"].as_array().unwrap() {
+            assert_eq!(channel["max_rel"].as_f64(), Some(0.0), "{table}");
+        }
+    }
+    let golden = skylut(&["diff", tables.to_str().unwrap(), "luts/earth", "--tolerance", "2e-3"]);
+    assert!(golden.status.success(), "{}{}", String::from_utf8_lossy(&golden.stdout), String::from_utf8_lossy(&golden.stderr));
+    // Earth against Mars (same sizes) is far over any tolerance: exit 1, and heat maps on request.
+    let heatmaps = folder.join("heatmaps");
+    let far = skylut(&["diff", tables.to_str().unwrap(), "luts/mars", "--tolerance", "0.01", "--heatmap", heatmaps.to_str().unwrap()]);
+    assert_eq!(far.status.code(), Some(1), "{}", String::from_utf8_lossy(&far.stderr));
+    assert!(String::from_utf8_lossy(&far.stderr).contains("over tolerance"));
+    assert!(heatmaps.join("transmittance.png").is_file() && heatmaps.join("multiple_slice000.png").is_file());
+    // Two single files compare too; a table set against a file is refused with a reason.
+    let files = skylut(&["diff", tables.join("transmittance.exr").to_str().unwrap(), "luts/earth/transmittance.exr"]);
+    assert!(files.status.success() && String::from_utf8_lossy(&files.stdout).contains("transmittance"));
+    let mixed = skylut(&["diff", tables.to_str().unwrap(), "luts/earth/transmittance.exr"]);
+    assert_eq!(mixed.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&mixed.stderr).contains("two table-set folders or two .exr"));
+    // `query --tables` answers from the exported set exactly as from the bake.
+    let ray = ["--altitude-m", "500", "--view-zenith-deg", "80", "--view-azimuth-deg", "10", "--sun-zenith-deg", "60", "--sun-azimuth-deg", "0"];
+    let from_set = skylut(&[&["query", "--tables", tables.to_str().unwrap()][..], &ray[..]].concat());
+    let from_bake = skylut(&[&["query", "luts/earth.toml"][..], &ray[..]].concat());
+    assert!(from_set.status.success(), "{}", String::from_utf8_lossy(&from_set.stderr));
+    assert_eq!(String::from_utf8_lossy(&from_set.stdout), String::from_utf8_lossy(&from_bake.stdout));
+    let _ = std::fs::remove_dir_all(&folder);
 }

@@ -30,5 +30,13 @@ if ! target/debug/skylut adapter --quiet; then
 fi
 target/debug/skylut adapter || true
 
+if command -v python3 >/dev/null; then
+    echo "== OpenEXR interoperability (tools/check-openexr.sh)"
+    tools/check-openexr.sh
+else
+    echo "== python3 missing: the OpenEXR interoperability check (tools/check-openexr.sh) cannot run"
+    [ "${CI:-}" = true ] && exit 1
+fi
+
 echo "== running every test"
 cargo test --locked "$@"

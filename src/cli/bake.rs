@@ -1,17 +1,15 @@
-//! `skylut bake`: bakes the tables a scene needs and prints, per pass, what ran and its GPU time.
+//! `skylut bake`: bakes the tables a scene needs, prints per pass what ran and its GPU time,
+//! and with `--out DIR` exports them as OpenEXR with a manifest.
 
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::GpuContext;
+use crate::lut::files::{self, Provenance, TableSet};
 use crate::lut::LutData;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 pub fn run(scene_path: Option<PathBuf>, out: Option<PathBuf>) -> anyhow::Result<ExitCode> {
     let scene = crate::scene::load_or_default(scene_path.as_deref())?;
-    if out.is_some() {
-        eprintln!("skylut bake --out: the EXR export is not built yet (it comes with \"tables as files\"); run `skylut bake` without --out to bake and time the passes.");
-        return Ok(ExitCode::from(super::EXIT_NOT_BUILT));
-    }
     let context = GpuContext::new()?;
     let settings = BakeSettings::from_scene(&scene);
     println!("adapter: {}", context.adapter);
@@ -38,6 +36,14 @@ pub fn run(scene_path: Option<PathBuf>, out: Option<PathBuf>) -> anyhow::Result<
     match data.all_finite_and_non_negative() {
         Ok(()) => println!("every texel finite and non-negative"),
         Err(texel) => anyhow::bail!("a table holds a non-finite or negative texel: {texel}"),
+    }
+    if let Some(folder) = out {
+        let set = TableSet { data, provenance: Provenance::new(&context.adapter.to_string(), &settings, &report, &scene.atmosphere) };
+        let manifest = files::export(&set, &folder)?;
+        for entry in &manifest.tables {
+            println!("wrote {} ({} × {} px, {} slice(s), {} bytes)", folder.join(&entry.file).display(), entry.layout.image_width, entry.layout.image_height, entry.layout.slices, entry.bytes);
+        }
+        println!("wrote {}", folder.join(files::MANIFEST_NAME).display());
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -35,8 +35,22 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Compare two table sets or two table files.
-    Diff { a: PathBuf, b: PathBuf },
+    /// Compare table set A against B (two folders written by `bake --out`, or two .exr table
+    /// files): per table and channel the max, mean and RMS of absolute and relative error, where
+    /// the maxima sit, and NaN/Inf counts.
+    Diff {
+        a: PathBuf,
+        b: PathBuf,
+        /// Exit with status 1 when any relative error exceeds this (or any texel is NaN/Inf).
+        #[arg(long)]
+        tolerance: Option<f64>,
+        /// Write PNG heat maps of the relative error (per table, per depth slice) here.
+        #[arg(long)]
+        heatmap: Option<PathBuf>,
+        /// Print the report as JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Radiance and transmittance for given rays, from the tables (baked first, with the
     /// scene's [bake] settings) or the f64 reference, as CSV: one row per ray and channel with
     /// the ray's columns, then channel,wavelength_nm,radiance,radiance_error,transmittance
@@ -76,6 +90,9 @@ pub enum Command {
         /// Write the CSV here (atomically) instead of standard output.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Answer from the table set in this folder (written by `bake --out`) instead of baking.
+        #[arg(long)]
+        tables: Option<PathBuf>,
     },
     /// The accuracy-versus-time sweep.
     Bench {
@@ -105,8 +122,8 @@ pub fn main() -> ExitCode {
         Some(Command::View { .. }) => not_built("view", "the interactive viewer"),
         Some(Command::Render { .. }) => not_built("render", "the render pass"),
         Some(Command::Bake { scene, out }) => bake::run(scene, out),
-        Some(Command::Diff { .. }) => not_built("diff", "table files"),
-        Some(Command::Query { scene, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out }) => {
+        Some(Command::Diff { a, b, tolerance, heatmap, json }) => diff(a, b, tolerance, heatmap, json),
+        Some(Command::Query { scene, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out, tables }) => {
             query::run(query::QueryOptions {
                 scene,
                 reference,
@@ -115,6 +132,7 @@ pub fn main() -> ExitCode {
                 orders,
                 accuracy,
                 out,
+                tables,
             })
         }
         Some(Command::Bench { .. }) => not_built("bench", "the accuracy-versus-time sweep"),
@@ -131,6 +149,33 @@ pub fn main() -> ExitCode {
 fn not_built(name: &str, part: &str) -> anyhow::Result<ExitCode> {
     eprintln!("skylut {name}: not built yet (it comes with {part}). `skylut --help` lists what works today.");
     Ok(ExitCode::from(EXIT_NOT_BUILT))
+}
+
+fn diff(a: PathBuf, b: PathBuf, tolerance: Option<f64>, heatmap: Option<PathBuf>, json: bool) -> anyhow::Result<ExitCode> {
+    if let Some(tolerance) = tolerance {
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
+            anyhow::bail!("--tolerance {tolerance}: accepted: a finite relative error ≥ 0");
+        }
+    }
+    let report = crate::lut::diff::diff_paths(&a, &b)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.report());
+    }
+    if let Some(folder) = heatmap {
+        let written = report.write_heatmaps(&folder)?;
+        eprintln!("wrote {} heat map(s) to {}", written.len(), folder.display());
+    }
+    if let Some(tolerance) = tolerance {
+        let (max_rel, non_finite) = (report.max_rel(), report.non_finite());
+        if max_rel > tolerance || non_finite > 0 {
+            eprintln!("over tolerance: max relative error {max_rel:.3e} (tolerance {tolerance:e}), {non_finite} NaN/Inf texel value(s)");
+            return Ok(ExitCode::FAILURE);
+        }
+        eprintln!("within tolerance: max relative error {max_rel:.3e} ≤ {tolerance:e}");
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn explain(scene_path: Option<PathBuf>) -> anyhow::Result<ExitCode> {

@@ -84,6 +84,8 @@ pub struct QueryOptions {
     pub orders: Option<u32>,
     pub accuracy: u32,
     pub out: Option<PathBuf>,
+    /// Answer from the table set in this folder (exported by `bake --out`) instead of baking.
+    pub tables: Option<PathBuf>,
 }
 
 /// The CSV header of query answers.
@@ -136,18 +138,22 @@ pub fn tables_csv(scene: &Scene, rays: &[QueryRay], orders: Option<u32>) -> anyh
     let report = baker.bake(&context, &scene.atmosphere, &settings)?;
     eprintln!("baked {} node(s) in {:.1} ms of GPU passes on {}", report.nodes().len(), report.total_milliseconds(), context.adapter);
     let tables = crate::lut::LutData::read_back(&context, &baker, &scene.atmosphere)?;
-    let atmosphere = &scene.atmosphere;
+    Ok(sample_csv(&tables, scene.atmosphere.bottom_radius_m, rays))
+}
+
+/// Answers every ray from `tables` (baked, or imported with `--tables`), as CSV text.
+pub fn sample_csv(tables: &crate::lut::LutData, bottom_radius_m: f64, rays: &[QueryRay]) -> String {
     let mut csv = String::from(OUTPUT_HEADER);
     csv.push('\n');
     for ray in rays {
-        let (camera, view, sun) = ray.geometry(atmosphere.bottom_radius_m);
+        let (camera, view, sun) = ray.geometry(bottom_radius_m);
         let (radiance, transmittance) = tables.sky_radiance(camera, view, sun);
         let prefix = ray.values().iter().map(|value| value.to_string()).collect::<Vec<_>>().join(",");
         for channel in 0..tables.channels {
-            csv.push_str(&format!("{prefix},{channel},{},{:e},NaN,{:e}\n", atmosphere.wavelengths_nm[channel], radiance[channel], transmittance[channel]));
+            csv.push_str(&format!("{prefix},{channel},{},{:e},NaN,{:e}\n", tables.wavelengths_nm[channel], radiance[channel], transmittance[channel]));
         }
     }
-    Ok(csv)
+    csv
 }
 
 pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
@@ -170,7 +176,13 @@ pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
     if options.accuracy > 3 {
         bail!("--accuracy = {}: accepted: 0, 1, 2 or 3", options.accuracy);
     }
-    let csv = if options.reference {
+    if options.tables.is_some() && (options.reference || options.scene.is_some() || options.orders.is_some()) {
+        bail!("--tables answers from the exported set alone: give it without a scene, --reference or --orders");
+    }
+    let csv = if let Some(folder) = &options.tables {
+        let set = crate::lut::files::import(folder)?;
+        sample_csv(&set.data, set.provenance.atmosphere.bottom_radius_m, &rays)
+    } else if options.reference {
         reference_csv(&scene, &rays, ReferenceSettings::with_accuracy(options.accuracy, options.orders))
     } else {
         tables_csv(&scene, &rays, options.orders)?

@@ -4,7 +4,7 @@
 //! ground/sky split of μ.
 
 /// The geometry and sizes a mapping needs.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mapping {
     pub bottom_radius_km: f64,
     pub top_radius_km: f64,

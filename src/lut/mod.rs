@@ -2,6 +2,8 @@
 //! exactly as the shaders sample them (same mappings, same hand-written filtering), so that
 //! `skylut query` answers from the tables and tests can hold them against the reference.
 
+pub mod diff;
+pub mod files;
 pub mod mapping;
 
 use crate::atmosphere::{Atmosphere, PhaseFunction};

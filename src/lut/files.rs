@@ -1,0 +1,436 @@
+//! Tables as files: a baked table set exported as one lossless OpenEXR file per table plus a
+//! `manifest.json`, and imported back with every file checked against its manifest.
+//!
+//! Layout of a file (see the README, "Tables as files"): four f32 channels R, G, B, A holding
+//! the first four wavelengths of the bake (unused channels are zero); texel (x, y) of a 2D table
+//! at pixel (x, y); a 4D scattering table (ν, μs, μ, r) stored like the GPU's 3D table, x = ν·Nμs
+//! + μs, y = μ, slice z = r, with slice k at image rows k·Nμ … (k+1)·Nμ − 1. ZIP compression
+//! (lossless), scan lines in increasing order, header attributes sorted by name (as OpenEXR's own
+//! library writes them), so the same tables always give the same bytes.
+
+use super::mapping::Mapping;
+use super::LutData;
+use crate::atmosphere::{Atmosphere, PhaseFunction};
+use crate::bake::{BakeReport, BakeSettings};
+use anyhow::{bail, Context};
+use exr::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Version of the file layout below; an import refuses any other.
+pub const TABLE_FORMAT_VERSION: u32 = 1;
+/// The parameterisation of every table (Bruneton 2017's mappings, `lut::mapping`).
+pub const PARAMETERISATION: &str = "bruneton-2017";
+/// `format` field of a manifest.
+pub const MANIFEST_FORMAT: &str = "skylut-tables";
+pub const MANIFEST_NAME: &str = "manifest.json";
+
+/// Names of the header attributes skylut writes into each file (besides the standard `name`
+/// and `software`).
+pub mod attribute {
+    pub const TABLE: &str = "skylut.table";
+    pub const PARAMETERISATION: &str = "skylut.parameterisation";
+    pub const FORMAT_VERSION: &str = "skylut.formatVersion";
+    pub const LAYOUT: &str = "skylut.layout";
+    pub const ATMOSPHERE: &str = "skylut.atmosphere";
+    pub const VERSION: &str = "skylut.version";
+}
+
+/// The shape of one table in its file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TableLayout {
+    pub table: String,
+    /// What a texel holds, with its unit.
+    pub quantity: String,
+    /// Logical axes, fastest first: `["mu", "r"]`, `["mu_s", "r"]` or `["nu", "mu_s", "mu", "r"]`.
+    pub axes: Vec<String>,
+    /// Texels along each axis.
+    pub size: Vec<u32>,
+    pub image_width: u32,
+    pub image_height: u32,
+    /// Depth slices stacked vertically (1 for a 2D table), each `slice_height` rows.
+    pub slices: u32,
+    pub slice_height: u32,
+    /// Channel names in the file and what each holds ("wavelength 680 nm" or "unused").
+    pub channels: Vec<String>,
+    pub channel_meaning: Vec<String>,
+    pub sample_type: String,
+    /// The mapping between texels and (r, μ, μs, ν), lengths in kilometres.
+    pub mapping: Mapping,
+}
+
+/// Everything besides the texels that sampling a table set needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LutMeta {
+    pub mapping: Mapping,
+    pub channels: usize,
+    pub wavelengths_nm: Vec<f64>,
+    /// Solar irradiance at the top of the atmosphere per channel (the atmosphere's unit).
+    pub solar_irradiance: Vec<f64>,
+    pub phase_b: PhaseFunction,
+    pub mie_in_alpha: bool,
+    pub scattering_a_per_m: [f64; 4],
+    pub scattering_b_per_m: [f64; 4],
+    pub transfer_size: [u32; 2],
+}
+
+/// One timed pass of the bake that made the tables.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PassRecord {
+    pub node: String,
+    pub reason: String,
+    pub pass: String,
+    pub milliseconds: f64,
+    pub timing: String,
+}
+
+/// Where a table set came from: the bake's settings, adapter and pass times, and the atmosphere.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    pub adapter: String,
+    pub bake: BakeSettings,
+    pub passes: Vec<PassRecord>,
+    pub atmosphere: Atmosphere,
+}
+
+impl Provenance {
+    pub fn new(adapter: &str, settings: &BakeSettings, report: &BakeReport, atmosphere: &Atmosphere) -> Provenance {
+        let passes = report
+            .runs
+            .iter()
+            .flat_map(|run| {
+                run.passes.iter().map(|pass| PassRecord {
+                    node: run.node.clone(),
+                    reason: run.reason.clone(),
+                    pass: pass.label.clone(),
+                    milliseconds: pass.milliseconds,
+                    timing: pass.source.label().to_string(),
+                })
+            })
+            .collect();
+        Provenance { adapter: adapter.to_string(), bake: settings.clone(), passes, atmosphere: atmosphere.clone() }
+    }
+}
+
+/// One file of a table set, as listed in the manifest.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TableEntry {
+    pub file: String,
+    pub bytes: u64,
+    pub layout: TableLayout,
+}
+
+/// `manifest.json`: the files, their layouts, the sampling metadata and the provenance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub format: String,
+    pub format_version: u32,
+    pub parameterisation: String,
+    pub skylut_version: String,
+    pub tables: Vec<TableEntry>,
+    pub lut: LutMeta,
+    pub provenance: Provenance,
+}
+
+/// A table set in memory: the tables and where they came from.
+#[derive(Clone, Debug)]
+pub struct TableSet {
+    pub data: LutData,
+    pub provenance: Provenance,
+}
+
+/// The tables of a set, in file order: name, what a texel holds, texels.
+fn tables_of(data: &LutData) -> [(&'static str, &'static str, &Vec<[f32; 4]>); 6] {
+    [
+        ("transmittance", "transmittance to the top of the atmosphere (unitless)", &data.transmittance),
+        ("irradiance", "indirect ground irradiance per unit solar irradiance (unitless)", &data.irradiance),
+        ("scattering", "single scattering of table A (rgb, times the Rayleigh phase at lookup; alpha: table B's first channel with Mie in alpha), per unit solar irradiance, per steradian", &data.scattering),
+        ("single_mie", "single scattering of table B (times its phase function at lookup), per unit solar irradiance, per steradian", &data.single_mie),
+        ("multiple", "scattering orders 2 and up, phase included, per unit solar irradiance, per steradian", &data.multiple),
+        ("transfer", "Hillaire 2020's multiple-scattering transfer Psi_ms, per unit solar irradiance, per steradian", &data.transfer),
+    ]
+}
+
+/// The layout of table `name` of a set with this metadata.
+pub fn layout_of(name: &str, quantity: &str, meta: &LutMeta) -> anyhow::Result<TableLayout> {
+    let mapping = meta.mapping;
+    let (axes, size): (&[&str], Vec<u32>) = match name {
+        "transmittance" => (&["mu", "r"], mapping.transmittance_size.to_vec()),
+        "irradiance" => (&["mu_s", "r"], mapping.irradiance_size.to_vec()),
+        "transfer" => (&["mu_s", "r"], meta.transfer_size.to_vec()),
+        "scattering" | "single_mie" | "multiple" => (&["nu", "mu_s", "mu", "r"], mapping.scattering_size.to_vec()),
+        other => bail!("unknown table {other:?}: accepted: transmittance, irradiance, scattering, single_mie, multiple, transfer"),
+    };
+    let (image_width, slice_height, slices) = if size.len() == 2 { (size[0], size[1], 1) } else { (size[0] * size[1], size[2], size[3]) };
+    let channel_meaning = (0..4)
+        .map(|channel| match meta.wavelengths_nm.get(channel) {
+            _ if channel == 3 && name == "scattering" && meta.mie_in_alpha => "table B, first wavelength (Mie in alpha)".to_string(),
+            Some(wavelength) if channel < meta.channels => format!("wavelength {wavelength} nm"),
+            _ => "unused".to_string(),
+        })
+        .collect();
+    Ok(TableLayout {
+        table: name.to_string(),
+        quantity: quantity.to_string(),
+        axes: axes.iter().map(|axis| axis.to_string()).collect(),
+        size,
+        image_width,
+        image_height: slice_height * slices,
+        slices,
+        slice_height,
+        channels: ["R", "G", "B", "A"].map(String::from).to_vec(),
+        channel_meaning,
+        sample_type: "f32".to_string(),
+        mapping: if name == "transfer" { Mapping { irradiance_size: meta.transfer_size, ..mapping } } else { mapping },
+    })
+}
+
+fn text(value: &str, what: &str) -> anyhow::Result<Text> {
+    Text::new_or_none(value).with_context(|| format!("{what} holds characters an EXR text attribute cannot (accepted: Latin-1)"))
+}
+
+/// One table as EXR bytes.
+pub fn encode_table(layout: &TableLayout, texels: &[[f32; 4]], atmosphere_json: &str) -> anyhow::Result<Vec<u8>> {
+    let (width, height) = (layout.image_width as usize, layout.image_height as usize);
+    if texels.len() != width * height {
+        bail!("table {}: {} texels, its layout says {width} × {height}", layout.table, texels.len());
+    }
+    let mut attributes = LayerAttributes::named(text(&layout.table, "the table name")?);
+    attributes.software_name = Some(text(&format!("skylut {}", crate::VERSION), "the version")?);
+    let custom = [
+        (attribute::TABLE, layout.table.clone()),
+        (attribute::PARAMETERISATION, PARAMETERISATION.to_string()),
+        (attribute::FORMAT_VERSION, TABLE_FORMAT_VERSION.to_string()),
+        (attribute::LAYOUT, serde_json::to_string(layout)?),
+        (attribute::ATMOSPHERE, atmosphere_json.to_string()),
+        (attribute::VERSION, crate::VERSION.to_string()),
+    ];
+    for (name, value) in custom {
+        attributes.other.insert(Text::from(name), AttributeValue::Text(text(&value, name)?));
+    }
+    let encoding = Encoding { compression: Compression::ZIP16, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
+    let channels = SpecificChannels::rgba(|position: Vec2<usize>| {
+        let texel = texels[position.x() + width * position.y()];
+        (texel[0], texel[1], texel[2], texel[3])
+    });
+    let image = Image::from_layer(Layer::new((width, height), attributes, encoding, channels));
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write().non_parallel().to_buffered(&mut bytes).with_context(|| format!("cannot encode table {}", layout.table))?;
+    let mut bytes = bytes.into_inner();
+    sort_header_attributes(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// Puts the attributes of a single-part scan-line EXR header in name order. The header's length
+/// does not change, so the chunk offsets after it stay valid.
+fn sort_header_attributes(bytes: &mut [u8]) -> anyhow::Result<()> {
+    const MULTI_PART_OR_DEEP_OR_TILED: u32 = 0x0200 | 0x0800 | 0x1000;
+    let malformed = || anyhow::anyhow!("the EXR encoder wrote a header skylut cannot read");
+    if bytes.len() < 9 || bytes[..4] != [0x76, 0x2f, 0x31, 0x01] {
+        return Err(malformed());
+    }
+    if u32::from_le_bytes(bytes[4..8].try_into()?) & MULTI_PART_OR_DEEP_OR_TILED != 0 {
+        bail!("sorting header attributes needs a single-part scan-line file");
+    }
+    let mut spans: Vec<(Vec<u8>, std::ops::Range<usize>)> = Vec::new();
+    let mut position = 8;
+    while *bytes.get(position).ok_or_else(malformed)? != 0 {
+        let zero_after = |from: usize| bytes[from..].iter().position(|&byte| byte == 0).map(|offset| from + offset).ok_or_else(malformed);
+        let name_end = zero_after(position)?;
+        let type_end = zero_after(name_end + 1)?;
+        let size_bytes = bytes.get(type_end + 1..type_end + 5).ok_or_else(malformed)?;
+        let size = i32::from_le_bytes(size_bytes.try_into()?);
+        let end = type_end + 5 + usize::try_from(size).map_err(|_| malformed())?;
+        if end > bytes.len() {
+            return Err(malformed());
+        }
+        spans.push((bytes[position..name_end].to_vec(), position..end));
+        position = end;
+    }
+    spans.sort_by(|a, b| a.0.cmp(&b.0));
+    let sorted: Vec<u8> = spans.iter().flat_map(|(_, span)| bytes[span.clone()].to_vec()).collect();
+    bytes[8..position].copy_from_slice(&sorted);
+    Ok(())
+}
+
+/// A table read from an EXR file: its texels and skylut's header attributes.
+#[derive(Clone, Debug)]
+pub struct TableFile {
+    pub layout: TableLayout,
+    pub texels: Vec<[f32; 4]>,
+    pub format_version: u32,
+    pub atmosphere_json: String,
+}
+
+/// Reads one table file, checking that it is an f32 RGBA skylut table of the current format
+/// whose pixels match the layout in its header.
+pub fn read_table_file(path: &Path) -> anyhow::Result<TableFile> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    decode_table(&bytes).with_context(|| format!("{} is not a readable skylut table", path.display()))
+}
+
+/// One table from EXR bytes (see [`read_table_file`]).
+pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
+    struct Pixels {
+        width: usize,
+        texels: Vec<[f32; 4]>,
+    }
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |resolution, _channels: &RgbaChannels| Pixels { width: resolution.width(), texels: vec![[0.0; 4]; resolution.area()] },
+            |pixels: &mut Pixels, position: Vec2<usize>, (r, g, b, a): (f32, f32, f32, f32)| pixels.texels[position.x() + pixels.width * position.y()] = [r, g, b, a],
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .context("not an RGBA OpenEXR image")?;
+    let layer = &image.layer_data;
+    let channels = &layer.channel_data.channels;
+    let sample_types = [Some(channels.0.sample_type), Some(channels.1.sample_type), Some(channels.2.sample_type), channels.3.as_ref().map(|alpha| alpha.sample_type)];
+    if sample_types.iter().any(|sample_type| *sample_type != Some(SampleType::F32)) {
+        bail!("channels are {sample_types:?}: accepted: R, G, B, A, all f32");
+    }
+    let attribute_text = |name: &str| -> anyhow::Result<String> {
+        match layer.attributes.other.get(&Text::from(name)) {
+            Some(AttributeValue::Text(value)) => Ok(value.to_string()),
+            Some(other) => bail!("header attribute {name} is {other:?}: accepted: text"),
+            None => bail!("header attribute {name} is missing (not a skylut table file?)"),
+        }
+    };
+    let format_version: u32 = attribute_text(attribute::FORMAT_VERSION)?.parse().context("header attribute skylut.formatVersion is not a number")?;
+    if format_version != TABLE_FORMAT_VERSION {
+        bail!("{} = {format_version}: accepted: {TABLE_FORMAT_VERSION} (re-export the tables with this skylut)", attribute::FORMAT_VERSION);
+    }
+    let parameterisation = attribute_text(attribute::PARAMETERISATION)?;
+    if parameterisation != PARAMETERISATION {
+        bail!("{} = {parameterisation:?}: accepted: {PARAMETERISATION:?}", attribute::PARAMETERISATION);
+    }
+    let layout: TableLayout = serde_json::from_str(&attribute_text(attribute::LAYOUT)?).context("header attribute skylut.layout is not a table layout")?;
+    let table = attribute_text(attribute::TABLE)?;
+    if table != layout.table {
+        bail!("{} = {table:?} but the layout describes {:?}", attribute::TABLE, layout.table);
+    }
+    let size = layer.size;
+    if (size.width(), size.height()) != (layout.image_width as usize, layout.image_height as usize) || layout.slice_height * layout.slices != layout.image_height {
+        bail!("image is {} × {} pixels, its layout says {} × {} ({} slice(s) of {} rows)", size.width(), size.height(), layout.image_width, layout.image_height, layout.slices, layout.slice_height);
+    }
+    Ok(TableFile { layout, texels: image.layer_data.channel_data.pixels.texels.clone(), format_version, atmosphere_json: attribute_text(attribute::ATMOSPHERE)? })
+}
+
+impl LutData {
+    /// The metadata a set needs besides its texels.
+    pub fn meta(&self) -> LutMeta {
+        LutMeta {
+            mapping: self.mapping,
+            channels: self.channels,
+            wavelengths_nm: self.wavelengths_nm.clone(),
+            solar_irradiance: self.solar_irradiance.clone(),
+            phase_b: self.phase_b,
+            mie_in_alpha: self.mie_in_alpha,
+            scattering_a_per_m: self.scattering_a,
+            scattering_b_per_m: self.scattering_b,
+            transfer_size: self.transfer_size,
+        }
+    }
+}
+
+/// Bakes the tables `scene` asks for and reads them back, with their provenance.
+pub fn bake_set(context: &crate::gpu::GpuContext, scene: &crate::scene::Scene) -> anyhow::Result<TableSet> {
+    let settings = BakeSettings::from_scene(scene);
+    let mut baker = crate::bake::Baker::new(context)?;
+    let report = baker.bake(context, &scene.atmosphere, &settings)?;
+    let data = LutData::read_back(context, &baker, &scene.atmosphere)?;
+    Ok(TableSet { data, provenance: Provenance::new(&context.adapter.to_string(), &settings, &report, &scene.atmosphere) })
+}
+
+/// Writes `set` into `folder` (created if needed): one EXR per table, then `manifest.json`, each
+/// written to a temporary file and renamed. Returns the manifest written.
+pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
+    std::fs::create_dir_all(folder).with_context(|| format!("cannot create the folder {}", folder.display()))?;
+    let meta = set.data.meta();
+    let atmosphere_json = serde_json::to_string(&set.provenance.atmosphere)?;
+    let mut tables = Vec::new();
+    for (name, quantity, texels) in tables_of(&set.data) {
+        let layout = layout_of(name, quantity, &meta)?;
+        let bytes = encode_table(&layout, texels, &atmosphere_json)?;
+        let file = format!("{name}.exr");
+        let path = folder.join(&file);
+        crate::files::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
+        tables.push(TableEntry { file, bytes: bytes.len() as u64, layout });
+    }
+    let manifest = Manifest {
+        format: MANIFEST_FORMAT.to_string(),
+        format_version: TABLE_FORMAT_VERSION,
+        parameterisation: PARAMETERISATION.to_string(),
+        skylut_version: crate::VERSION.to_string(),
+        tables,
+        lut: meta,
+        provenance: set.provenance.clone(),
+    };
+    let mut json = serde_json::to_string_pretty(&manifest)?;
+    json.push('\n');
+    let path = folder.join(MANIFEST_NAME);
+    crate::files::write_atomically(&path, json.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(manifest)
+}
+
+/// Reads the manifest of the set in `folder`.
+pub fn read_manifest(folder: &Path) -> anyhow::Result<Manifest> {
+    let path = folder.join(MANIFEST_NAME);
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {} (is {} a table set exported by `skylut bake --out`?)", path.display(), folder.display()))?;
+    let manifest: Manifest = serde_json::from_str(&text).with_context(|| format!("{} is not a skylut manifest", path.display()))?;
+    if manifest.format != MANIFEST_FORMAT || manifest.format_version != TABLE_FORMAT_VERSION {
+        bail!("{}: format {:?} version {}: accepted: {MANIFEST_FORMAT:?} version {TABLE_FORMAT_VERSION}", path.display(), manifest.format, manifest.format_version);
+    }
+    if manifest.parameterisation != PARAMETERISATION {
+        bail!("{}: parameterisation {:?}: accepted: {PARAMETERISATION:?}", path.display(), manifest.parameterisation);
+    }
+    Ok(manifest)
+}
+
+/// Loads the set in `folder`, refusing any file whose layout, size, version or atmosphere does
+/// not match the manifest, and any table the manifest lacks.
+pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
+    let manifest = read_manifest(folder)?;
+    let atmosphere_json = serde_json::to_string(&manifest.provenance.atmosphere)?;
+    let read = |name: &str| -> anyhow::Result<Vec<[f32; 4]>> {
+        let entry = manifest.tables.iter().find(|entry| entry.layout.table == name).with_context(|| format!("{}: the manifest lists no table {name:?}", folder.display()))?;
+        let path: PathBuf = folder.join(&entry.file);
+        let file = read_table_file(&path)?;
+        if file.layout != entry.layout {
+            bail!("{}: its layout does not match the manifest's:\n  file:     {}\n  manifest: {}", path.display(), serde_json::to_string(&file.layout)?, serde_json::to_string(&entry.layout)?);
+        }
+        let expected = layout_of(name, &entry.layout.quantity, &manifest.lut)?;
+        if entry.layout != expected {
+            bail!("{}: the manifest's layout of {name} does not follow from its sizes (expected {})", folder.display(), serde_json::to_string(&expected)?);
+        }
+        if file.atmosphere_json != atmosphere_json {
+            bail!("{}: its atmosphere differs from the manifest's (the file belongs to another bake)", path.display());
+        }
+        Ok(file.texels)
+    };
+    let meta = &manifest.lut;
+    let data = LutData {
+        mapping: meta.mapping,
+        channels: meta.channels,
+        wavelengths_nm: meta.wavelengths_nm.clone(),
+        solar_irradiance: meta.solar_irradiance.clone(),
+        phase_b: meta.phase_b,
+        mie_in_alpha: meta.mie_in_alpha,
+        scattering_a: meta.scattering_a_per_m,
+        scattering_b: meta.scattering_b_per_m,
+        transmittance: read("transmittance")?,
+        scattering: read("scattering")?,
+        single_mie: read("single_mie")?,
+        multiple: read("multiple")?,
+        irradiance: read("irradiance")?,
+        transfer: read("transfer")?,
+        transfer_size: meta.transfer_size,
+    };
+    if data.channels > 4 || data.wavelengths_nm.len() != data.channels || data.solar_irradiance.len() != data.channels {
+        bail!("{}: lut.channels = {} with {} wavelengths and {} solar irradiances: accepted: 1 to 4 channels, one of each per channel", folder.display(), data.channels, data.wavelengths_nm.len(), data.solar_irradiance.len());
+    }
+    Ok(TableSet { data, provenance: manifest.provenance })
+}

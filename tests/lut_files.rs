@@ -1,0 +1,243 @@
+//! Tables as files: the EXR export round-trips bit for bit, import refuses files that do not
+//! match their manifest, `diff` measures what it claims, and fresh bakes match the goldens in
+//! `luts/` (regenerated only by `tools/bless-luts.sh`), while a perturbed bake does not.
+
+mod common;
+
+use skylut::lut::diff::{diff_paths, diff_tables};
+use skylut::lut::files::{self, TableSet};
+use skylut::scene::Scene;
+use std::path::{Path, PathBuf};
+
+/// Largest relative error a fresh bake may show against its golden, per table. Lavapipe bakes
+/// bit-identically run to run; these leave room for another adapter's f32 exp/sqrt (a few ulps,
+/// summed over hundreds of quadrature samples) while a 1 % change of a coefficient stays far out.
+const GOLDEN_TOLERANCE: [(&str, f64); 6] = [
+    ("transmittance", 2e-4),
+    ("irradiance", 2e-3),
+    ("scattering", 2e-3),
+    ("single_mie", 2e-3),
+    ("multiple", 2e-3),
+    ("transfer", 2e-3),
+];
+
+fn repository(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let folder = std::env::temp_dir().join(format!("skylut-lut-files-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&folder);
+    folder
+}
+
+fn golden_scene(name: &str) -> Scene {
+    Scene::load(&repository(&format!("luts/{name}.toml"))).expect("golden scene parses")
+}
+
+fn bake(context: &skylut::gpu::GpuContext, scene: &Scene) -> TableSet {
+    files::bake_set(context, scene).expect("bake")
+}
+
+/// Every table's worst relative error against the golden, and the tables over tolerance.
+fn over_tolerance(fresh: &Path, golden: &Path) -> Vec<(String, f64, f64)> {
+    let report = diff_paths(fresh, golden).expect("diff against the golden");
+    assert_eq!(report.tables.len(), GOLDEN_TOLERANCE.len(), "every table is compared");
+    report
+        .tables
+        .iter()
+        .filter_map(|table| {
+            let tolerance = GOLDEN_TOLERANCE.iter().find(|(name, _)| *name == table.table).expect("a tolerance per table").1;
+            assert_eq!(table.non_finite(), 0, "{}: NaN or Inf texels", table.table);
+            (table.max_rel() > tolerance).then(|| (table.table.clone(), table.max_rel(), tolerance))
+        })
+        .collect()
+}
+
+#[test]
+fn fresh_bakes_match_the_golden_tables() {
+    let Some(context) = common::gpu_context() else { return };
+    for name in ["earth", "mars"] {
+        let folder = scratch(&format!("fresh-{name}"));
+        files::export(&bake(&context, &golden_scene(name)), &folder).expect("export");
+        let failures = over_tolerance(&folder, &repository(&format!("luts/{name}")));
+        assert!(failures.is_empty(), "{name}: tables over tolerance against luts/{name} (table, max rel, tolerance): {failures:?}; if the change is deliberate, run tools/bless-luts.sh");
+        let _ = std::fs::remove_dir_all(&folder);
+    }
+}
+
+#[test]
+fn a_one_percent_change_of_rayleigh_scattering_fails_the_regression() {
+    let Some(context) = common::gpu_context() else { return };
+    let mut scene = golden_scene("earth");
+    let rayleigh = scene.atmosphere.constituents.iter_mut().find(|constituent| constituent.name == "rayleigh").expect("earth has rayleigh");
+    for value in &mut rayleigh.scattering_per_m {
+        *value *= 1.01;
+    }
+    let folder = scratch("perturbed");
+    files::export(&bake(&context, &scene), &folder).expect("export");
+    let failures = over_tolerance(&folder, &repository("luts/earth"));
+    let names: Vec<&str> = failures.iter().map(|(name, _, _)| name.as_str()).collect();
+    for table in ["transmittance", "scattering", "multiple"] {
+        assert!(names.contains(&table), "a 1 % Rayleigh change must put {table} over tolerance; over: {failures:?}");
+    }
+    let scattering = failures.iter().find(|(name, _, _)| name == "scattering").unwrap();
+    assert!(scattering.1 > 5e-3, "single scattering should move by about 1 %: {scattering:?}");
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+fn files_of(folder: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut entries: Vec<(String, Vec<u8>)> = std::fs::read_dir(folder)
+        .unwrap()
+        .map(|entry| {
+            let path = entry.unwrap().path();
+            (path.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&path).unwrap())
+        })
+        .collect();
+    entries.sort();
+    entries
+}
+
+#[test]
+fn export_import_export_is_bit_identical_and_samples_the_same() {
+    let Some(context) = common::gpu_context() else { return };
+    let scene = golden_scene("mars");
+    let set = bake(&context, &scene);
+    let (first, second) = (scratch("first"), scratch("second"));
+    files::export(&set, &first).expect("export");
+    let imported = files::import(&first).expect("import");
+    files::export(&imported, &second).expect("export again");
+    let (a, b) = (files_of(&first), files_of(&second));
+    assert_eq!(a.len(), 7, "six tables and a manifest: {:?}", a.iter().map(|entry| &entry.0).collect::<Vec<_>>());
+    for ((name_a, bytes_a), (name_b, bytes_b)) in a.iter().zip(&b) {
+        assert_eq!(name_a, name_b);
+        assert!(bytes_a == bytes_b, "{name_a} differs after export → import → export");
+    }
+    assert!(!a.iter().any(|(name, _)| name.contains("partial")), "no temporary file left behind");
+    assert_eq!(imported.data.transmittance, set.data.transmittance);
+    assert_eq!(imported.data.scattering, set.data.scattering);
+    assert_eq!(imported.provenance, set.provenance);
+    // The imported tables answer exactly as the baked ones.
+    let (camera, view, sun) = (glam::DVec3::new(0.0, 0.0, scene.atmosphere.bottom_radius_m + 1000.0), glam::DVec3::new(0.6, 0.0, 0.8), glam::DVec3::new(0.0, 0.8, 0.6));
+    assert_eq!(imported.data.sky_radiance(camera, view, sun), set.data.sky_radiance(camera, view, sun));
+    // A set diffed against itself reports zero everywhere.
+    let report = diff_paths(&first, &second).expect("diff");
+    assert_eq!(report.max_rel(), 0.0);
+    assert!(report.tables.iter().flat_map(|table| &table.channels).all(|channel| channel.max_abs == 0.0 && channel.compared > 0));
+    let _ = std::fs::remove_dir_all(&first);
+    let _ = std::fs::remove_dir_all(&second);
+}
+
+/// A copy of the golden earth set to break.
+fn copy_of_golden(name: &str) -> PathBuf {
+    let folder = scratch(name);
+    std::fs::create_dir_all(&folder).unwrap();
+    for (file, bytes) in files_of(&repository("luts/earth")) {
+        std::fs::write(folder.join(file), bytes).unwrap();
+    }
+    folder
+}
+
+fn import_error(folder: &Path) -> String {
+    match files::import(folder) {
+        Ok(_) => panic!("{} should have been refused", folder.display()),
+        Err(error) => format!("{error:#}"),
+    }
+}
+
+#[test]
+fn import_refuses_sets_that_do_not_match_their_manifest() {
+    // The golden itself imports.
+    let golden = files::import(&repository("luts/earth")).expect("the golden imports");
+    assert_eq!(golden.data.mapping.scattering_size, [8, 16, 32, 8]);
+
+    let truncated = copy_of_golden("truncated");
+    let bytes = std::fs::read(truncated.join("scattering.exr")).unwrap();
+    std::fs::write(truncated.join("scattering.exr"), &bytes[..bytes.len() / 2]).unwrap();
+    let error = import_error(&truncated);
+    assert!(error.contains("scattering.exr"), "names the file: {error}");
+
+    let resized = copy_of_golden("resized");
+    let manifest = std::fs::read_to_string(resized.join("manifest.json")).unwrap();
+    let mut value: serde_json::Value = serde_json::from_str(&manifest).unwrap();
+    value["lut"]["mapping"]["transmittance_size"] = serde_json::json!([32, 16]);
+    value["tables"][0]["layout"]["size"] = serde_json::json!([32, 16]);
+    std::fs::write(resized.join("manifest.json"), serde_json::to_string(&value).unwrap()).unwrap();
+    let error = import_error(&resized);
+    assert!(error.contains("transmittance.exr") && error.contains("layout does not match"), "names the file and the mismatch: {error}");
+
+    let versioned = copy_of_golden("versioned");
+    let manifest = std::fs::read_to_string(versioned.join("manifest.json")).unwrap();
+    std::fs::write(versioned.join("manifest.json"), manifest.replacen("\"format_version\": 1", "\"format_version\": 99", 1)).unwrap();
+    let error = import_error(&versioned);
+    assert!(error.contains("version 99") && error.contains("accepted"), "names the version and what is accepted: {error}");
+
+    let swapped = copy_of_golden("swapped");
+    std::fs::copy(swapped.join("single_mie.exr"), swapped.join("scattering.exr")).unwrap();
+    let error = import_error(&swapped);
+    assert!(error.contains("scattering.exr"), "a file of another table is refused: {error}");
+
+    let foreign = copy_of_golden("foreign");
+    std::fs::copy(repository("luts/mars/transfer.exr"), foreign.join("transfer.exr")).unwrap();
+    let error = import_error(&foreign);
+    assert!(error.contains("transfer.exr"), "a file of another bake is refused: {error}");
+
+    for folder in [truncated, resized, versioned, swapped, foreign] {
+        let _ = std::fs::remove_dir_all(folder);
+    }
+}
+
+#[test]
+fn diff_measures_a_known_perturbation_and_locates_it() {
+    let path = repository("luts/earth/transmittance.exr");
+    let original = files::read_table_file(&path).expect("read");
+    let mut perturbed = original.clone();
+    // One texel of the green channel 3 % high, another's blue NaN.
+    let (x, y) = (10u32, 5u32);
+    let width = original.layout.image_width;
+    perturbed.texels[(x + width * y) as usize][1] *= 1.03;
+    perturbed.texels[0][2] = f32::NAN;
+    let report = diff_tables(&perturbed, &original).expect("diff");
+    let green = &report.channels[1];
+    assert!((green.max_rel - 0.03).abs() < 1e-6, "max rel {}", green.max_rel);
+    assert_eq!(green.max_rel_at.texel, [x, y, 0]);
+    let (r, mu) = original.layout.mapping.transmittance_r_mu([(x as f64 + 0.5) / 64.0, (y as f64 + 0.5) / 16.0]);
+    assert_eq!((green.max_rel_at.r_km, green.max_rel_at.mu), (r, Some(mu)));
+    assert!((green.mean_rel - 0.03 / 1024.0).abs() < 1e-7, "mean rel {}", green.mean_rel);
+    assert!((green.rms_rel - 0.03 / 32.0).abs() < 1e-7, "rms rel {}", green.rms_rel);
+    assert_eq!(report.channels[2].nan_a, 1);
+    assert_eq!(report.channels[2].compared, 1023);
+    assert_eq!(report.channels[0].max_rel, 0.0);
+}
+
+#[test]
+fn scattering_texel_locations_invert_the_mapping() {
+    let file = files::read_table_file(&repository("luts/earth/scattering.exr")).expect("read");
+    let layout = &file.layout;
+    // ν index 5, μs index 3, μ row 20, r slice 6.
+    let location = skylut::lut::diff::Location::of(layout, 5 * 16 + 3, 20, 6);
+    assert_eq!(location.index, vec![5, 3, 20, 6]);
+    let mapping = layout.mapping;
+    let intersects_ground = location.mu.unwrap() < 0.0 && mapping.ray_intersects_ground(location.r_km, location.mu.unwrap());
+    let uvwz = mapping.scattering_uvwz(location.r_km, location.mu.unwrap(), location.mu_s.unwrap(), location.nu.unwrap(), intersects_ground);
+    let expected = [5.0 / 7.0, 3.5 / 16.0, 20.5 / 32.0, 6.5 / 8.0];
+    for (got, want) in uvwz.iter().zip(expected) {
+        assert!((got - want).abs() < 1e-9, "uvwz {uvwz:?} against {expected:?}");
+    }
+}
+
+#[test]
+fn heat_maps_are_written_per_slice() {
+    let folder = scratch("heatmaps");
+    let golden = repository("luts/earth");
+    let report = diff_paths(&golden, &golden).expect("diff");
+    let written = report.write_heatmaps(&folder).expect("heat maps");
+    // 3 two-dimensional tables, 3 four-dimensional ones of 8 slices.
+    assert_eq!(written.len(), 3 + 3 * 8);
+    let image = image::open(folder.join("scattering_slice007.png")).expect("a PNG").to_rgb8();
+    assert_eq!((image.width(), image.height()), (256, 64), "128 × 32 texels, scaled ×2");
+    assert!(image.pixels().all(|pixel| pixel.0 == [0, 0, 0]), "zero error is black");
+    assert_eq!(skylut::lut::diff::heat_colour(1.0), [255, 255, 255]);
+    assert_eq!(skylut::lut::diff::heat_colour(f32::NAN), [255, 0, 255]);
+    let _ = std::fs::remove_dir_all(&folder);
+}
