@@ -13,8 +13,10 @@ pub mod files;
 pub mod gpu;
 pub mod lut;
 pub mod reference;
+pub mod render;
 pub mod scene;
 pub mod spectrum;
+pub mod terrain;
 
 /// The skylut version written into every exported file.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -450,6 +450,11 @@ impl Baker {
         Ok(report)
     }
 
+    /// The atmosphere of the last prepared bake on the GPU (bind group 0 of every pass).
+    pub fn atmosphere_buffers(&self) -> Option<&AtmosphereBuffers> {
+        self.atmosphere_buffers.as_ref()
+    }
+
     /// The layout of the tables now in the buffers.
     pub fn layout(&self) -> Option<LutLayoutGpu> {
         self.target.as_ref().map(|(_, _, layout)| *layout)

@@ -4,9 +4,8 @@
 
 use super::LutBuffers;
 use crate::gpu::profiler::Profiler;
-use crate::gpu::shader;
 use crate::gpu::uniforms::AtmosphereBuffers;
-use crate::gpu::{GpuContext, GpuError};
+use crate::gpu::{compute_pipeline, storage_entry, uniform_entry, GpuContext, GpuError};
 
 /// The bake passes, each one WGSL file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,24 +52,6 @@ impl Pass {
     }
 }
 
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
-        count: None,
-    }
-}
-
-fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
-        count: None,
-    }
-}
-
 pub struct BakePipelines {
     atmosphere_layout: wgpu::BindGroupLayout,
     lut_layout: wgpu::BindGroupLayout,
@@ -89,21 +70,8 @@ impl BakePipelines {
         let output_layouts: Vec<wgpu::BindGroupLayout> = (1..=3).map(|count| layout("outputs", &(0..count).map(|binding| storage_entry(binding, false)).collect::<Vec<_>>())).collect();
         let mut pipelines = Vec::new();
         for pass in Pass::ALL {
-            let module = shader::create_module(device, &format!("{}.wgsl", pass.name()))?;
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(pass.name()),
-                bind_group_layouts: &[Some(&atmosphere_layout), Some(&lut_layout), Some(&tables_layout), Some(&output_layouts[pass.output_count() as usize - 1])],
-                immediate_size: 0,
-            });
-            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(pass.name()),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-            pipelines.push((pass, pipeline));
+            let layouts = [&atmosphere_layout, &lut_layout, &tables_layout, &output_layouts[pass.output_count() as usize - 1]];
+            pipelines.push((pass, compute_pipeline(device, &format!("{}.wgsl", pass.name()), &layouts)?));
         }
         let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder table"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
         Ok(BakePipelines { atmosphere_layout, lut_layout, tables_layout, output_layouts, pipelines, placeholder })

@@ -3,6 +3,7 @@
 mod bake;
 mod check;
 pub mod query;
+pub mod render;
 
 use crate::scene::{load_or_default, Scene};
 use clap::{Parser, Subcommand};
@@ -23,11 +24,17 @@ pub struct Cli {
 pub enum Command {
     /// Open the interactive viewer on SCENE (default scene when omitted).
     View { scene: Option<PathBuf> },
-    /// Render one frame headless to FILE.png (tone mapped) or FILE.exr (linear).
+    /// Render one frame headless to FILE.png (tone mapped) or FILE.exr (linear radiance; alpha
+    /// the distance to the surface in km). Options override the scene's values.
     Render {
         scene: Option<PathBuf>,
         #[arg(long)]
         out: PathBuf,
+        #[command(flatten)]
+        overrides: render::FrameOverrides,
+        /// Render from the table set in this folder (written by `bake --out`) instead of baking.
+        #[arg(long)]
+        tables: Option<PathBuf>,
     },
     /// Bake the tables SCENE needs and export them as OpenEXR with a manifest.
     Bake {
@@ -120,7 +127,7 @@ pub fn main() -> ExitCode {
         Some(Command::Explain { scene }) => explain(scene),
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
         Some(Command::View { .. }) => not_built("view", "the interactive viewer"),
-        Some(Command::Render { .. }) => not_built("render", "the render pass"),
+        Some(Command::Render { scene, out, overrides, tables }) => render::run(scene, out, overrides, tables),
         Some(Command::Bake { scene, out }) => bake::run(scene, out),
         Some(Command::Diff { a, b, tolerance, heatmap, json }) => diff(a, b, tolerance, heatmap, json),
         Some(Command::Query { scene, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out, tables }) => {

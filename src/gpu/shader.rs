@@ -10,6 +10,10 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("common/atmosphere_bindings.wgsl", include_str!("../../shaders/common/atmosphere_bindings.wgsl")),
     ("common/lut_layout.wgsl", include_str!("../../shaders/common/lut_layout.wgsl")),
     ("common/lut_tables.wgsl", include_str!("../../shaders/common/lut_tables.wgsl")),
+    ("common/hash.wgsl", include_str!("../../shaders/common/hash.wgsl")),
+    ("common/terrain.wgsl", include_str!("../../shaders/common/terrain.wgsl")),
+    ("common/frame.wgsl", include_str!("../../shaders/common/frame.wgsl")),
+    ("common/heightfield.wgsl", include_str!("../../shaders/common/heightfield.wgsl")),
     ("column_optical_depth.wgsl", include_str!("../../shaders/column_optical_depth.wgsl")),
     ("transmittance.wgsl", include_str!("../../shaders/transmittance.wgsl")),
     ("direct_irradiance.wgsl", include_str!("../../shaders/direct_irradiance.wgsl")),
@@ -18,6 +22,12 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("indirect_irradiance.wgsl", include_str!("../../shaders/indirect_irradiance.wgsl")),
     ("multiple_scattering.wgsl", include_str!("../../shaders/multiple_scattering.wgsl")),
     ("multiple_scattering_transfer.wgsl", include_str!("../../shaders/multiple_scattering_transfer.wgsl")),
+    ("terrain_heightmap.wgsl", include_str!("../../shaders/terrain_heightmap.wgsl")),
+    ("terrain_normals.wgsl", include_str!("../../shaders/terrain_normals.wgsl")),
+    ("render_march.wgsl", include_str!("../../shaders/render_march.wgsl")),
+    ("render_shadow.wgsl", include_str!("../../shaders/render_shadow.wgsl")),
+    ("render.wgsl", include_str!("../../shaders/render.wgsl")),
+    ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
 ];
 
 const IMPORT_PREFIX: &str = "// #import ";

@@ -81,6 +81,19 @@ pub fn table_b_phase(atmosphere: &Atmosphere) -> crate::atmosphere::PhaseFunctio
         .unwrap_or(crate::atmosphere::PhaseFunction::Isotropic)
 }
 
+/// The scattering coefficients (per metre, per channel) of the constituents stored in tables A
+/// and B: what the Mie-in-alpha extrapolation scales by.
+pub fn table_scattering(atmosphere: &Atmosphere) -> ([f64; 4], [f64; 4]) {
+    let mut scattering = ([0.0; 4], [0.0; 4]);
+    for constituent in &atmosphere.constituents {
+        let target = if scattering_table_of(constituent.phase) == 0 { &mut scattering.0 } else { &mut scattering.1 };
+        for (channel, value) in target.iter_mut().enumerate() {
+            *value += constituent.scattering_per_m.get(channel).copied().unwrap_or(0.0);
+        }
+    }
+    scattering
+}
+
 /// Table layout, sample counts and the current order of a bake. WGSL: `LutLayout`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

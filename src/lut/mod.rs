@@ -8,7 +8,7 @@ pub mod mapping;
 
 use crate::atmosphere::{Atmosphere, PhaseFunction};
 use crate::bake::{Baker, BakeSettings};
-use crate::gpu::uniforms::{scattering_table_of, table_b_phase, METRES_PER_KM};
+use crate::gpu::uniforms::{table_b_phase, table_scattering, METRES_PER_KM};
 use crate::gpu::{readback, GpuContext, GpuError};
 use glam::DVec3;
 use mapping::{Mapping, ScatteringCoordinates};
@@ -63,14 +63,7 @@ impl LutData {
         let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
         let layout = baker.layout().ok_or(GpuError::NotBaked)?;
         let settings: &BakeSettings = &buffers.settings;
-        let mut scattering_a = [0.0; 4];
-        let mut scattering_b = [0.0; 4];
-        for constituent in &atmosphere.constituents {
-            let target = if scattering_table_of(constituent.phase) == 0 { &mut scattering_a } else { &mut scattering_b };
-            for (channel, value) in target.iter_mut().enumerate() {
-                *value += constituent.scattering_per_m.get(channel).copied().unwrap_or(0.0);
-            }
-        }
+        let (scattering_a, scattering_b) = table_scattering(atmosphere);
         let channels = atmosphere.channel_count().min(4);
         Ok(LutData {
             mapping: Mapping {

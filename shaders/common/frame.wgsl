@@ -1,0 +1,55 @@
+// One frame's camera, sun, effects and tone mapping, shared by the render and tone-mapping
+// passes. Mirrors src/render/frame.rs `FrameGpu`. Positions in kilometres from the planet's
+// centre; the terrain's centre lies on the ground straight below the camera, on the +z axis.
+
+struct Frame {
+    camera_km: vec3<f32>,
+    // tan of half the vertical field of view.
+    tan_half_fov: f32,
+    // Camera basis: right, up and forward (the view direction), unit vectors.
+    right: vec3<f32>,
+    aspect: f32,
+    up: vec3<f32>,
+    exposure: f32,
+    forward: vec3<f32>,
+    // Angular radius of the sun, radians.
+    sun_angular_radius: f32,
+    sun_direction: vec3<f32>,
+    flags: u32,
+    // Scattering coefficients (per metre) of the constituents of tables A and B, for the
+    // Mie-in-alpha extrapolation.
+    scattering_a: vec4<f32>,
+    scattering_b: vec4<f32>,
+    // Albedo of the low, murky material and of the high, light one.
+    low_albedo: vec4<f32>,
+    high_albedo: vec4<f32>,
+    size: vec2<u32>,
+    tonemap: u32,
+    frame_index: u32,
+}
+
+const FLAG_SKY: u32 = 1u;
+const FLAG_SUN_DISC: u32 = 2u;
+const FLAG_LIMB_DARKENING: u32 = 4u;
+const FLAG_TERRAIN: u32 = 8u;
+const FLAG_AERIAL_PERSPECTIVE: u32 = 16u;
+const FLAG_SHADOWS: u32 = 32u;
+const FLAG_SUN_MARKER: u32 = 64u;
+const FLAG_GRID: u32 = 128u;
+const FLAG_DITHER: u32 = 256u;
+
+const TONEMAP_HABLE: u32 = 0u;
+const TONEMAP_ACES: u32 = 1u;
+const TONEMAP_LINEAR: u32 = 2u;
+
+fn frame_has(frame: Frame, flag: u32) -> bool {
+    return (frame.flags & flag) != 0u;
+}
+
+// The unit view direction through the centre of pixel (x, y), y down.
+fn pixel_direction(frame: Frame, pixel: vec2<u32>) -> vec3<f32> {
+    let ndc = (vec2<f32>(pixel) + vec2<f32>(0.5)) / vec2<f32>(frame.size) * 2.0 - vec2<f32>(1.0);
+    let offset_right = ndc.x * frame.tan_half_fov * frame.aspect;
+    let offset_up = -ndc.y * frame.tan_half_fov;
+    return normalize(frame.forward + frame.right * offset_right + frame.up * offset_up);
+}

@@ -1,0 +1,108 @@
+// Group 3 of the three frame passes (march, shadow, shade), their one binding map, and the
+// height field's geometry: sampling the terrain's surface table and marching rays through it.
+// Positions in km from the planet's centre; the terrain is centred on the +z axis.
+//   binding 0: Frame (uniform)        binding 1: TerrainParams (uniform)
+//   binding 2: terrain surface table, (normal x, y, z, height km) per texel, x fastest
+//   binding 3: the HDR frame          binding 4: per pixel (hit distance km or −1, 1 on the
+//              terrain / 0 elsewhere, sun visibility 0–1, 0), written by march and shadow
+// #import common/atmosphere_bindings.wgsl
+// #import common/frame.wgsl
+// #import common/terrain.wgsl
+
+@group(3) @binding(0) var<uniform> frame: Frame;
+@group(3) @binding(1) var<uniform> terrain: TerrainParams;
+@group(3) @binding(2) var<storage, read> terrain_surface: array<vec4<f32>>;
+@group(3) @binding(3) var<storage, read_write> hdr: array<vec4<f32>>;
+@group(3) @binding(4) var<storage, read_write> hits: array<vec4<f32>>;
+
+const TERRAIN_MARCH_STEPS: u32 = 320u;
+const SHADOW_MARCH_STEPS: u32 = 96u;
+
+// (normal, height) of the surface at horizontal position p (km from the terrain's centre):
+// bilinear between texel centres, clamped to the map; flat and zero outside the extent.
+fn terrain_sample(p: vec2<f32>) -> vec4<f32> {
+    let half_extent = 0.5 * terrain.extent_km;
+    let inside = frame_has(frame, FLAG_TERRAIN) && abs(p.x) < half_extent && abs(p.y) < half_extent;
+    let size = terrain.heightmap_size;
+    let spacing = terrain.extent_km / f32(size);
+    let coordinate = clamp((p + vec2<f32>(half_extent)) / spacing - vec2<f32>(0.5), vec2<f32>(0.0), vec2<f32>(f32(size - 1u)));
+    let first = vec2<u32>(floor(coordinate));
+    let second = min(first + vec2<u32>(1u), vec2<u32>(size - 1u));
+    let weight = coordinate - floor(coordinate);
+    let bottom = mix(terrain_surface[first.x + size * first.y], terrain_surface[second.x + size * first.y], weight.x);
+    let top = mix(terrain_surface[first.x + size * second.y], terrain_surface[second.x + size * second.y], weight.x);
+    return select(vec4<f32>(0.0, 0.0, 1.0, 0.0), mix(bottom, top, weight.y), inside);
+}
+
+// Height of the point above the surface below it (km): its altitude minus the terrain's height.
+fn height_above_surface(point: vec3<f32>) -> f32 {
+    return length(point) - atmosphere.bottom_radius_km - terrain_sample(point.xy).w;
+}
+
+// Distances along a ray from `origin` where it is inside the sphere of radius `radius`:
+// (near, far), or near > far when it misses.
+fn sphere_span(origin: vec3<f32>, direction: vec3<f32>, radius: f32) -> vec2<f32> {
+    let b = dot(origin, direction);
+    let across = cross(origin, direction);
+    let discriminant = radius * radius - dot(across, across);
+    if (discriminant < 0.0) {
+        return vec2<f32>(1.0, -1.0);
+    }
+    let root = sqrt(discriminant);
+    return vec2<f32>(-b - root, -b + root);
+}
+
+// Distances along the ray inside the column |x|, |y| < half (the terrain's square extent).
+fn column_span(origin: vec3<f32>, direction: vec3<f32>, half: f32) -> vec2<f32> {
+    let x = slab_span(origin.x, direction.x, half);
+    let y = slab_span(origin.y, direction.y, half);
+    return vec2<f32>(max(x.x, y.x), min(x.y, y.y));
+}
+
+// Distances where |o + t·dir| < half along one axis (o the origin's coordinate, dir the
+// direction's): all of them or none for a ray parallel to the slab.
+fn slab_span(o: f32, dir: f32, half: f32) -> vec2<f32> {
+    let parallel = abs(dir) < 1e-12;
+    let safe_dir = select(dir, 1.0, parallel);
+    let t0 = (-half - o) / safe_dir;
+    let t1 = (half - o) / safe_dir;
+    let inside = select(vec2<f32>(1.0, -1.0), vec2<f32>(-1e30, 1e30), abs(o) < half);
+    return select(vec2<f32>(min(t0, t1), max(t0, t1)), inside, parallel);
+}
+
+// First distance (km) at which the ray meets the terrain within `max_distance`, or −1: a march
+// whose steps follow the height above the surface, then a bisection of the last step. Written
+// with one return and the exit in the loop's condition: Mesa 22.3's lavapipe crashes compiling
+// the same march written with early returns and breaks.
+fn march_terrain(origin: vec3<f32>, direction: vec3<f32>, max_distance: f32, steps: u32) -> f32 {
+    let shell = sphere_span(origin, direction, atmosphere.bottom_radius_km + terrain.max_height_km);
+    let column = column_span(origin, direction, 0.5 * terrain.extent_km);
+    let start = max(max(shell.x, column.x), 0.0);
+    let end = min(min(shell.y, column.y), max_distance);
+    let spacing = terrain.extent_km / f32(terrain.heightmap_size);
+    var previous = start;
+    var t = start;
+    var crossed = false;
+    var marching = (frame.flags & FLAG_TERRAIN) != 0u && terrain.max_height_km > 0.0 && start < end;
+    for (var iteration = 0u; iteration < steps && marching; iteration++) {
+        let height = height_above_surface(origin + direction * t);
+        crossed = height < 0.0;
+        marching = !crossed && t < end;
+        if (marching) {
+            previous = t;
+            t = min(t + max(0.5 * height, max(0.25 * spacing, 0.002 * t)), end);
+        }
+    }
+    // Bisection between the last point above the surface and the first below it.
+    var low = previous;
+    var high = t;
+    for (var refinement = 0u; refinement < 10u; refinement++) {
+        let middle = 0.5 * (low + high);
+        if (height_above_surface(origin + direction * middle) < 0.0) {
+            high = middle;
+        } else {
+            low = middle;
+        }
+    }
+    return select(-1.0, high, crossed);
+}

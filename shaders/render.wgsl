@@ -1,0 +1,310 @@
+// The light pass: one invocation per pixel builds the camera ray, marches the terrain's height
+// field, and shades what it finds from the baked tables: the sky (Bruneton 2017,
+// GetSkyRadiance), the sun's disc, the terrain or the planet's ground lit by the transmitted
+// sun and the sky's irradiance, seen through the air between (GetSkyRadianceToPoint). Output:
+// linear radiance per pixel (rgb, the atmosphere's solar irradiance unit per steradian) and in
+// alpha the distance to the surface hit (km; 0 for the sky). The CPU twin of the sky path is
+// `LutData::sky_radiance`.
+//
+// Group 2 holds the final tables in the slots of common/lut_tables.wgsl: 0 transmittance,
+// 1 ground irradiance (the "delta irradiance" slot), 2 single scattering A (with Mie in alpha),
+// 3 single scattering B, 4 multiple scattering (the "delta multiple" slot), 5 unused.
+// #import common/lut_tables.wgsl
+// #import common/heightfield.wgsl
+
+
+// Half-width in μ of the band around the horizon over which in-scattering toward a point is
+// interpolated between just above and just below (the horizon guard of Bruneton 2017's
+// GetSkyRadianceToPoint): the table's two halves do not meet exactly there.
+const HORIZON_GUARD_MU: f32 = 0.004;
+
+struct Material {
+    albedo: Spectrum4,
+    specular: f32,
+    shininess: f32,
+}
+
+// ---------------------------------------------------------------------------------------------
+// The sky from the tables.
+
+// Single scattering of table B from table A's texel: its own table, or Bruneton 2017's
+// GetExtrapolatedSingleMieScattering when Mie is folded into alpha.
+fn single_mie_of(table_a: vec4<f32>, r: Length, mu: Number, mu_s: Number, nu: Number, ground: bool) -> Spectrum4 {
+    if (lut.mie_in_alpha == 0u) {
+        return sample_scattering(TABLE_SINGLE_B, r, mu, mu_s, nu, ground);
+    }
+    return extrapolated_mie(table_a);
+}
+
+fn extrapolated_mie(table_a: vec4<f32>) -> Spectrum4 {
+    let a = frame.scattering_a;
+    let b = frame.scattering_b;
+    if (table_a.x <= 0.0 || b.x <= 0.0) {
+        return Spectrum4(0.0);
+    }
+    let ratio = table_a.w / table_a.x * (a.x / b.x);
+    let per_channel = vec3<f32>(
+        select(0.0, table_a.x * ratio * b.x / a.x, a.x > 0.0),
+        select(0.0, table_a.y * ratio * b.y / max(a.y, 1e-30), a.y > 0.0),
+        select(0.0, table_a.z * ratio * b.z / max(a.z, 1e-30), a.z > 0.0),
+    );
+    return Spectrum4(per_channel, 0.0);
+}
+
+// Radiance scattered toward the camera along the whole view ray from (r, μ, μs, ν): tables A
+// and B with their phase functions plus the higher orders, times the solar irradiance.
+fn radiance_from_tables(table_a: vec4<f32>, mie: Spectrum4, multiple: Spectrum4, nu: Number) -> Spectrum4 {
+    let rayleigh_phase = phase_function(PHASE_RAYLEIGH, 0.0, nu);
+    let mie_phase = phase_function(lut.phase_b_kind, lut.phase_b_g, nu);
+    let single_a = Spectrum4(table_a.xyz, select(table_a.w, 0.0, lut.mie_in_alpha == 1u));
+    return max((single_a * rayleigh_phase + mie * mie_phase + multiple) * atmosphere.solar_irradiance, Spectrum4(0.0));
+}
+
+struct CameraInAtmosphere {
+    // Where the ray starts inside the atmosphere (the camera, or where it enters from space).
+    position: vec3<f32>,
+    r: Length,
+    r_mu: Length,
+    // False when a ray from space misses the atmosphere.
+    inside: bool,
+    // Distance from the camera to `position`.
+    entry_distance: Length,
+}
+
+// Moves a camera below the ground onto it, and a camera in space to where its ray enters the
+// atmosphere. The discriminant uses |camera × view|², which keeps its precision far away.
+fn enter_atmosphere(camera_in: vec3<f32>, view: vec3<f32>) -> CameraInAtmosphere {
+    var camera = camera_in;
+    var r = length(camera);
+    let bottom = atmosphere.bottom_radius_km;
+    let top = atmosphere.top_radius_km;
+    if (r < bottom) {
+        camera = select(vec3<f32>(0.0, 0.0, bottom), camera * (bottom / r), r > 0.0);
+        r = bottom;
+    }
+    var r_mu = dot(camera, view);
+    if (r <= top) {
+        return CameraInAtmosphere(camera, r, r_mu, true, 0.0);
+    }
+    let across = cross(camera, view);
+    let discriminant = top * top - dot(across, across);
+    let distance = -r_mu - safe_sqrt(discriminant);
+    if (discriminant < 0.0 || distance <= 0.0) {
+        return CameraInAtmosphere(camera, r, r_mu, false, 0.0);
+    }
+    return CameraInAtmosphere(camera + view * distance, top, r_mu + distance, true, distance);
+}
+
+struct SkySample {
+    radiance: Spectrum4,
+    transmittance: Spectrum4,
+}
+
+// Sky radiance along the view ray, direct sun excluded, and the transmittance to where the ray
+// leaves the atmosphere or meets the ground (Bruneton 2017, GetSkyRadiance).
+fn sky_radiance(camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>) -> SkySample {
+    let start = enter_atmosphere(camera_km, view);
+    if (!start.inside) {
+        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
+    }
+    let r = start.r;
+    let mu = clamp_cosine(start.r_mu / r);
+    let mu_s = clamp_cosine(dot(start.position, sun) / r);
+    let nu = clamp_cosine(dot(view, sun));
+    let ground = ray_intersects_ground(r, mu);
+    var transmittance = transmittance_to_top(r, mu);
+    if (ground) {
+        transmittance = transmittance_along(r, mu, distance_to_bottom(r, mu), true);
+    }
+    let table_a = sample_scattering(TABLE_SINGLE_A, r, mu, mu_s, nu, ground);
+    let mie = single_mie_of(table_a, r, mu, mu_s, nu, ground);
+    let multiple = sample_scattering(TABLE_DELTA_MULTIPLE, r, mu, mu_s, nu, ground);
+    return SkySample(radiance_from_tables(table_a, mie, multiple, nu), transmittance);
+}
+
+// In-scattering between (r, μ) and the point at distance d along the ray (km), from the
+// difference of the two table lookups S(camera) − T·S(point) (Bruneton 2017,
+// GetSkyRadianceToPoint), with the Mie of a sun below the horizon faded out as there.
+fn inscatter_to_point(r: Length, mu: Number, mu_s: Number, nu: Number, d: Length, ground: bool) -> SkySample {
+    let transmittance = transmittance_along(r, mu, d, ground);
+    let r_p = clamp_radius(safe_sqrt(d * d + 2.0 * r * mu * d + r * r));
+    let mu_p = clamp_cosine((r * mu + d) / r_p);
+    let mu_s_p = clamp_cosine((r * mu_s + d * nu) / r_p);
+    let table_a = sample_scattering(TABLE_SINGLE_A, r, mu, mu_s, nu, ground);
+    let table_a_p = sample_scattering(TABLE_SINGLE_A, r_p, mu_p, mu_s_p, nu, ground);
+    let multiple = sample_scattering(TABLE_DELTA_MULTIPLE, r, mu, mu_s, nu, ground);
+    let multiple_p = sample_scattering(TABLE_DELTA_MULTIPLE, r_p, mu_p, mu_s_p, nu, ground);
+    var mie: Spectrum4;
+    var table_a_between: vec4<f32>;
+    if (lut.mie_in_alpha == 0u) {
+        let mie_camera = sample_scattering(TABLE_SINGLE_B, r, mu, mu_s, nu, ground);
+        let mie_point = sample_scattering(TABLE_SINGLE_B, r_p, mu_p, mu_s_p, nu, ground);
+        mie = max(mie_camera - transmittance * mie_point, Spectrum4(0.0));
+        table_a_between = max(table_a - transmittance * table_a_p, vec4<f32>(0.0));
+    } else {
+        // Alpha holds table B's first channel: its transmittance is the first channel's.
+        let transmittance_alpha = vec4<f32>(transmittance.xyz, transmittance.x);
+        table_a_between = max(table_a - transmittance_alpha * table_a_p, vec4<f32>(0.0));
+        mie = extrapolated_mie(table_a_between);
+    }
+    mie *= smoothstep(0.0, 0.01, mu_s);
+    let multiple_between = max(multiple - transmittance * multiple_p, Spectrum4(0.0));
+    return SkySample(radiance_from_tables(table_a_between, mie, multiple_between, nu), transmittance);
+}
+
+// The light between the camera and a surface point: in-scattering and transmittance, with the
+// horizon guard (values at μ_horizon ± HORIZON_GUARD_MU interpolated inside the band).
+fn aerial_perspective(camera_km: vec3<f32>, point_km: vec3<f32>, sun: vec3<f32>) -> SkySample {
+    let to_point = point_km - camera_km;
+    let d_total = length(to_point);
+    if (d_total <= 0.0) {
+        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
+    }
+    let view = to_point / d_total;
+    let start = enter_atmosphere(camera_km, view);
+    if (!start.inside) {
+        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
+    }
+    let d = max(d_total - start.entry_distance, 0.0);
+    let r = start.r;
+    let mu = clamp_cosine(start.r_mu / r);
+    let mu_s = clamp_cosine(dot(start.position, sun) / r);
+    let nu = clamp_cosine(dot(view, sun));
+    let bottom_ratio = atmosphere.bottom_radius_km / r;
+    let mu_horizon = -safe_sqrt(1.0 - bottom_ratio * bottom_ratio);
+    // Inside the band, two evaluations (at the band's edges) blended; outside, one. A loop
+    // keeps one copy of the lookups in the compiled shader.
+    let in_band = abs(mu - mu_horizon) < HORIZON_GUARD_MU;
+    let weight_above = clamp((mu - (mu_horizon - HORIZON_GUARD_MU)) / (2.0 * HORIZON_GUARD_MU), 0.0, 1.0);
+    var radiance = Spectrum4(0.0);
+    let evaluations = select(1u, 2u, in_band);
+    for (var evaluation = 0u; evaluation < evaluations; evaluation++) {
+        var mu_k = mu;
+        var ground_k = ray_intersects_ground(r, mu);
+        var weight = 1.0;
+        if (in_band) {
+            ground_k = evaluation == 0u;
+            mu_k = select(mu_horizon + HORIZON_GUARD_MU, mu_horizon - HORIZON_GUARD_MU, ground_k);
+            weight = select(weight_above, 1.0 - weight_above, ground_k);
+        }
+        radiance += weight * inscatter_to_point(r, mu_k, mu_s, nu, d, ground_k).radiance;
+    }
+    return SkySample(radiance, transmittance_along(r, mu, d, ray_intersects_ground(r, mu)));
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Surfaces.
+
+// The two materials of the seed: low and murky, high and light; steep slopes show the high one.
+fn terrain_material(height_km: f32, normal_up: f32) -> Material {
+    let height_fraction = clamp(height_km / max(terrain.max_height_km, 1e-6), 0.0, 1.0);
+    let slope = 1.0 - normal_up;
+    let blend = smoothstep(0.5, 0.75, height_fraction + 0.8 * slope);
+    return Material(mix(frame.low_albedo, frame.high_albedo, blend), mix(0.02, 0.04, blend), mix(8.0, 24.0, blend));
+}
+
+// Transmittance toward the sun from (r, μs), faded over the sun's disc as it sets behind the
+// planet (Bruneton 2017's demo, GetTransmittanceToSun).
+fn transmittance_to_sun_disc(r: Length, mu_s: Number) -> Spectrum4 {
+    let sin_horizon = atmosphere.bottom_radius_km / r;
+    let cos_horizon = -safe_sqrt(1.0 - sin_horizon * sin_horizon);
+    let visible = smoothstep(-sin_horizon * frame.sun_angular_radius, sin_horizon * frame.sun_angular_radius, mu_s - cos_horizon);
+    return transmittance_to_top(r, mu_s) * visible;
+}
+
+// Radiance leaving a surface point toward the camera: Lambertian albedo under the transmitted
+// sun and the sky's irradiance (the table's value for a horizontal surface, scaled by
+// (1 + n·up)/2 for a tilted one, as Bruneton's demo does), plus normalised Blinn–Phong.
+fn surface_radiance(point: vec3<f32>, normal: vec3<f32>, view: vec3<f32>, material: Material, sun_visible: f32) -> Spectrum4 {
+    let sun = frame.sun_direction;
+    let r = length(point);
+    let up = point / r;
+    let mu_s = clamp_cosine(dot(up, sun));
+    let facing = max(dot(normal, sun), 0.0);
+    let sun_irradiance = atmosphere.solar_irradiance * transmittance_to_sun_disc(clamp_radius(r), mu_s) * (facing * sun_visible);
+    let sky_irradiance = atmosphere.solar_irradiance * delta_irradiance(clamp_radius(r), mu_s) * (0.5 * (1.0 + dot(normal, up)));
+    let diffuse = material.albedo * (1.0 / PI) * (sun_irradiance + sky_irradiance);
+    let halfway = normalize(sun - view);
+    let specular = material.specular * (material.shininess + 8.0) / (8.0 * PI) * pow(max(dot(normal, halfway), 0.0), material.shininess);
+    return diffuse + sun_irradiance * specular;
+}
+
+// The surface normal at a point of the terrain, in the planet's frame: the table's normal
+// (east, north, up) turned into the local frame at the point.
+fn world_normal(point: vec3<f32>, local: vec3<f32>) -> vec3<f32> {
+    let up = normalize(point);
+    let east = normalize(vec3<f32>(1.0, 0.0, 0.0) - up * up.x);
+    let north = cross(up, east);
+    return normalize(east * local.x + north * local.y + up * local.z);
+}
+
+// A 1 km grid drawn over the ground (the seed's grid toggle): the albedo darkened on the lines.
+fn grid_factor(p: vec2<f32>, distance: f32) -> f32 {
+    let width = max(0.01, 0.0015 * distance);
+    let cell = abs(fract(p + vec2<f32>(0.5)) - vec2<f32>(0.5));
+    let line = 1.0 - smoothstep(0.0, width, min(cell.x, cell.y));
+    return 1.0 - 0.7 * line;
+}
+
+// Relative intensity across the sun's disc (quadratic limb-darkening law, coefficients for
+// visible light), normalised so that the disc's total irradiance stays the solar irradiance.
+fn limb_darkening(cos_from_centre: f32) -> f32 {
+    let sin_ratio = clamp(sqrt(max(1.0 - cos_from_centre * cos_from_centre, 0.0)) / sin(frame.sun_angular_radius), 0.0, 1.0);
+    let mu = sqrt(1.0 - sin_ratio * sin_ratio);
+    let u1 = 0.93;
+    let u2 = -0.23;
+    let profile = 1.0 - u1 * (1.0 - mu) - u2 * (1.0 - mu) * (1.0 - mu);
+    let mean = 1.0 - u1 / 3.0 - u2 / 6.0;
+    return profile / mean;
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (id.x >= frame.size.x || id.y >= frame.size.y) {
+        return;
+    }
+    let view = pixel_direction(frame, id.xy);
+    let camera = frame.camera_km;
+    let sun = frame.sun_direction;
+    let hit = hits[id.x + frame.size.x * id.y];
+    let hit_distance = hit.x;
+    let on_terrain = hit.y > 0.5;
+    var radiance = Spectrum4(0.0);
+    if (hit_distance < 0.0) {
+        let sky = sky_radiance(camera, view, sun);
+        if (frame_has(frame, FLAG_SKY)) {
+            radiance = sky.radiance;
+        }
+        let cos_from_sun = dot(view, sun);
+        if (frame_has(frame, FLAG_SUN_DISC) && cos_from_sun > cos(frame.sun_angular_radius)) {
+            let solid_angle = 2.0 * PI * (1.0 - cos(frame.sun_angular_radius));
+            var disc = atmosphere.solar_irradiance / solid_angle;
+            if (frame_has(frame, FLAG_LIMB_DARKENING)) {
+                disc *= limb_darkening(cos_from_sun);
+            }
+            radiance += disc * sky.transmittance;
+        }
+        hdr[id.x + frame.size.x * id.y] = vec4<f32>(radiance.xyz, 0.0);
+        return;
+    }
+    let point = camera + view * hit_distance;
+    var normal = normalize(point);
+    var material = Material(atmosphere.ground_albedo, 0.0, 1.0);
+    if (on_terrain) {
+        let sample = terrain_sample(point.xy);
+        normal = world_normal(point, sample.xyz);
+        material = terrain_material(sample.w, sample.z);
+    }
+    if (frame_has(frame, FLAG_GRID)) {
+        material.albedo *= grid_factor(point.xy, hit_distance);
+    }
+    // Keep the shaded point on the right side of the surface for the lookups.
+    let surface_point = point + normalize(point) * 0.0005;
+    radiance = surface_radiance(surface_point, normal, view, material, hit.z);
+    let air = aerial_perspective(camera, surface_point, sun);
+    if (frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
+        radiance = radiance * air.transmittance + air.radiance;
+    }
+    hdr[id.x + frame.size.x * id.y] = vec4<f32>(max(radiance.xyz, vec3<f32>(0.0)), hit_distance);
+}

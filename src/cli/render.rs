@@ -1,0 +1,131 @@
+//! `skylut render`: one frame of a scene, headless, to PNG or EXR, with the GPU time per pass.
+
+use crate::scene::{Scene, Tonemap};
+use anyhow::bail;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Command-line overrides of the scene's camera, sun and render settings.
+#[derive(clap::Args, Debug, Default, Clone)]
+pub struct FrameOverrides {
+    /// Image width, pixels.
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height, pixels.
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Sun zenith angle, degrees, in [0, 180].
+    #[arg(long)]
+    pub sun_zenith_deg: Option<f64>,
+    /// Sun azimuth, degrees.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sun_azimuth_deg: Option<f64>,
+    /// Camera height above the surface under it, metres (below 1 m: lifted to 1 m).
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_altitude_m: Option<f64>,
+    /// View zenith angle, degrees, in [0, 180].
+    #[arg(long)]
+    pub view_zenith_deg: Option<f64>,
+    /// View azimuth, degrees.
+    #[arg(long, allow_hyphen_values = true)]
+    pub view_azimuth_deg: Option<f64>,
+    /// Vertical field of view, degrees, in (0, 179].
+    #[arg(long)]
+    pub fov_deg: Option<f64>,
+    /// Exposure multiplied into radiance before tone mapping.
+    #[arg(long)]
+    pub exposure: Option<f64>,
+    /// Tone-mapping curve: hable, aces or linear.
+    #[arg(long, value_parser = parse_tonemap)]
+    pub tonemap: Option<Tonemap>,
+}
+
+fn parse_tonemap(text: &str) -> Result<Tonemap, String> {
+    match text {
+        "hable" => Ok(Tonemap::Hable),
+        "aces" => Ok(Tonemap::Aces),
+        "linear" => Ok(Tonemap::Linear),
+        other => Err(format!("{other:?}: accepted: hable, aces, linear")),
+    }
+}
+
+fn check(name: &str, value: f64, min: f64, max: f64, open_min: bool) -> anyhow::Result<()> {
+    let above = if open_min { value > min } else { value >= min };
+    if !(value.is_finite() && above && value <= max) {
+        bail!("--{name} {value}: accepted: finite, in {}{min}, {max}]", if open_min { "(" } else { "[" });
+    }
+    Ok(())
+}
+
+impl FrameOverrides {
+    /// Applies the overrides to `scene`, each checked against its accepted range.
+    pub fn apply(&self, scene: &mut Scene) -> anyhow::Result<()> {
+        if let Some(width) = self.width {
+            check("width", width as f64, 1.0, 16384.0, false)?;
+            scene.render.width = width;
+        }
+        if let Some(height) = self.height {
+            check("height", height as f64, 1.0, 16384.0, false)?;
+            scene.render.height = height;
+        }
+        if let Some(value) = self.sun_zenith_deg {
+            check("sun-zenith-deg", value, 0.0, 180.0, false)?;
+            scene.sun.zenith_deg = value;
+        }
+        if let Some(value) = self.sun_azimuth_deg {
+            check("sun-azimuth-deg", value, -360.0, 360.0, false)?;
+            scene.sun.azimuth_deg = value;
+        }
+        if let Some(value) = self.camera_altitude_m {
+            check("camera-altitude-m", value, -1.0e6, 1.0e12, false)?;
+            scene.camera.altitude_m = value;
+        }
+        if let Some(value) = self.view_zenith_deg {
+            check("view-zenith-deg", value, 0.0, 180.0, false)?;
+            scene.camera.view_zenith_deg = value;
+        }
+        if let Some(value) = self.view_azimuth_deg {
+            check("view-azimuth-deg", value, -360.0, 360.0, false)?;
+            scene.camera.view_azimuth_deg = value;
+        }
+        if let Some(value) = self.fov_deg {
+            check("fov-deg", value, 0.0, 179.0, true)?;
+            scene.camera.fov_deg = value;
+        }
+        if let Some(value) = self.exposure {
+            check("exposure", value, 0.0, 1.0e9, false)?;
+            scene.render.exposure = value;
+        }
+        if let Some(curve) = self.tonemap {
+            scene.render.tonemap = curve;
+        }
+        Ok(())
+    }
+}
+
+pub fn run(scene_path: Option<PathBuf>, out: PathBuf, overrides: FrameOverrides, tables: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+    let mut scene = crate::scene::load_or_default(scene_path.as_deref())?;
+    overrides.apply(&mut scene)?;
+    let context = crate::gpu::GpuContext::new()?;
+    println!("adapter: {}", context.adapter);
+    let set = match &tables {
+        Some(folder) => Some(crate::lut::files::import(folder)?),
+        None => None,
+    };
+    let started = std::time::Instant::now();
+    let rendered = crate::render::headless::render_scene(&context, &scene, set.as_ref())?;
+    let wall = started.elapsed().as_secs_f64();
+    crate::render::headless::write_frame(&rendered.frame, &out)?;
+    let mut total = 0.0;
+    for (what, pass) in &rendered.passes {
+        println!("  {:<32} {:<26} {:>10.2} ms  [{}]", what, pass.label, pass.milliseconds, pass.source.label());
+        total += pass.milliseconds;
+    }
+    let camera = rendered.frame.settings.camera_km;
+    println!(
+        "camera {:.1} m above the ground sphere; total pass time {total:.1} ms, wall {wall:.2} s",
+        (camera.length() - scene.atmosphere.bottom_radius_m / 1000.0) * 1000.0
+    );
+    println!("wrote {} ({} × {})", out.display(), rendered.frame.width, rendered.frame.height);
+    Ok(ExitCode::SUCCESS)
+}

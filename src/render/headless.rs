@@ -1,0 +1,102 @@
+//! A whole frame without a window: bake (or take an imported set of) the tables a scene needs,
+//! generate its terrain, render, tone map, and write PNG or EXR atomically.
+
+use super::frame::FrameSettings;
+use super::{GpuTables, RenderedFrame, Renderer, UploadedTables};
+use crate::bake::{BakeSettings, Baker};
+use crate::gpu::profiler::PassTiming;
+use crate::gpu::uniforms::table_scattering;
+use crate::gpu::GpuContext;
+use crate::lut::files::TableSet;
+use crate::scene::Scene;
+use crate::terrain::{TerrainGenerator, TerrainParamsGpu, HEIGHTMAP_SIZE};
+use anyhow::{bail, Context};
+use std::path::Path;
+
+/// A frame and the GPU time of every pass that made it, bake included.
+pub struct HeadlessFrame {
+    pub frame: RenderedFrame,
+    /// (what ran, pass) in order: bake passes, terrain passes, render and tone mapping.
+    pub passes: Vec<(String, PassTiming)>,
+}
+
+/// Renders `scene` once: from `tables` when given (an imported set), else from a bake of the
+/// scene's `[bake]` settings.
+pub fn render_scene(context: &GpuContext, scene: &Scene, tables: Option<&TableSet>) -> anyhow::Result<HeadlessFrame> {
+    Renderer::check_size(context, scene.render.width, scene.render.height)?;
+    let mut passes = Vec::new();
+    let mut baker = None;
+    let uploaded;
+    let atmosphere = match tables {
+        Some(set) => &set.provenance.atmosphere,
+        None => &scene.atmosphere,
+    };
+    let gpu_tables: GpuTables = match tables {
+        Some(set) => {
+            uploaded = UploadedTables::new(context, &set.data, atmosphere);
+            uploaded.tables()
+        }
+        None => {
+            let settings = BakeSettings::from_scene(scene);
+            let mut new_baker = Baker::new(context)?;
+            let report = new_baker.bake(context, &scene.atmosphere, &settings)?;
+            for run in report.runs {
+                passes.extend(run.passes.into_iter().map(|pass| (run.node.clone(), pass)));
+            }
+            baker = Some(new_baker);
+            GpuTables::from_baker(baker.as_ref().expect("just baked"))?
+        }
+    };
+    let terrain = if scene.effects.terrain {
+        let generator = TerrainGenerator::new(context)?;
+        let (surface, timings) = generator.generate(context, TerrainParamsGpu::new(&scene.terrain, 0.0, HEIGHTMAP_SIZE), None)?;
+        passes.extend(timings.into_iter().map(|pass| ("terrain".to_string(), pass)));
+        Some(surface)
+    } else {
+        None
+    };
+    let settings = FrameSettings::from_scene(scene, terrain.as_ref().map(|surface| &surface.params));
+    let (scattering_a, scattering_b) = table_scattering(atmosphere);
+    let mut renderer = Renderer::new(context)?;
+    let frame = renderer.render_and_read(context, &gpu_tables, terrain.as_ref(), &settings, scattering_a, scattering_b)?;
+    passes.extend(frame.timings.iter().cloned().map(|pass| ("frame".to_string(), pass)));
+    drop(baker);
+    Ok(HeadlessFrame { frame, passes })
+}
+
+/// PNG bytes of the tone-mapped frame.
+pub fn png_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
+    let image = image::RgbaImage::from_raw(frame.width, frame.height, frame.ldr.clone()).context("frame size and pixel count disagree")?;
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut bytes, image::ImageFormat::Png)?;
+    Ok(bytes.into_inner())
+}
+
+/// EXR bytes of the linear frame: R, G, B radiance (the atmosphere's solar irradiance unit per
+/// steradian), A the distance to the surface hit in km (0 for the sky); ZIP, f32.
+pub fn exr_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
+    use exr::prelude::*;
+    let width = frame.width as usize;
+    let channels = SpecificChannels::rgba(|position: Vec2<usize>| {
+        let pixel = frame.hdr[position.x() + width * position.y()];
+        (pixel[0], pixel[1], pixel[2], pixel[3])
+    });
+    let mut attributes = LayerAttributes::named("frame");
+    attributes.software_name = Some(Text::from(format!("skylut {}", crate::VERSION).as_str()));
+    attributes.comments = Some(Text::from("linear radiance per steradian in the atmosphere's solar irradiance unit; A: distance to the surface hit, km (0: sky)"));
+    let layer = Layer::new((width, frame.height as usize), attributes, Encoding { compression: Compression::ZIP16, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing }, channels);
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer).write().non_parallel().to_buffered(&mut bytes).context("cannot encode the frame as EXR")?;
+    Ok(bytes.into_inner())
+}
+
+/// Writes the frame to `path`: tone-mapped PNG for `.png`, linear EXR for `.exr`, atomically.
+pub fn write_frame(frame: &RenderedFrame, path: &Path) -> anyhow::Result<()> {
+    let extension = path.extension().and_then(|extension| extension.to_str()).map(str::to_ascii_lowercase);
+    let bytes = match extension.as_deref() {
+        Some("png") => png_bytes(frame)?,
+        Some("exr") => exr_bytes(frame)?,
+        _ => bail!("--out {}: accepted: a file name ending in .png (tone mapped, sRGB) or .exr (linear radiance)", path.display()),
+    };
+    crate::files::write_atomically(path, &bytes).with_context(|| format!("cannot write {}", path.display()))
+}

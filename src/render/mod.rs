@@ -1,0 +1,263 @@
+//! The light pass and the frame it makes: sky, sun, terrain and aerial perspective in one
+//! compute pass over the pixels (`shaders/render.wgsl`, a ray-marched height field), then tone
+//! mapping (`shaders/tonemap.wgsl`); headless, into buffers that a caller reads back or copies
+//! to a window. The same passes serve `skylut render` and the viewer.
+
+pub mod frame;
+pub mod headless;
+pub mod tonemap;
+
+use crate::atmosphere::Atmosphere;
+use crate::bake::Baker;
+use crate::gpu::profiler::{PassTiming, Profiler};
+use crate::gpu::uniforms::{AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
+use crate::gpu::{buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext, GpuError};
+use crate::lut::LutData;
+use crate::terrain::TerrainSurface;
+use frame::{FrameGpu, FrameSettings};
+use wgpu::util::DeviceExt;
+
+/// The final tables on the GPU as the render pass reads them, wherever they came from.
+pub struct GpuTables<'a> {
+    pub atmosphere: &'a AtmosphereBuffers,
+    pub layout: LutLayoutGpu,
+    pub transmittance: &'a wgpu::Buffer,
+    pub irradiance: &'a wgpu::Buffer,
+    pub scattering: &'a wgpu::Buffer,
+    pub single_mie: &'a wgpu::Buffer,
+    pub multiple: &'a wgpu::Buffer,
+}
+
+impl<'a> GpuTables<'a> {
+    /// The tables of a baker's last bake.
+    pub fn from_baker(baker: &'a Baker) -> Result<GpuTables<'a>, GpuError> {
+        let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
+        Ok(GpuTables {
+            atmosphere: baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?,
+            layout: baker.layout().ok_or(GpuError::NotBaked)?,
+            transmittance: &buffers.transmittance,
+            irradiance: &buffers.irradiance,
+            scattering: &buffers.scattering,
+            single_mie: &buffers.single_b,
+            multiple: &buffers.multiple,
+        })
+    }
+}
+
+/// Tables uploaded from the CPU (an imported table set).
+pub struct UploadedTables {
+    pub atmosphere: AtmosphereBuffers,
+    pub layout: LutLayoutGpu,
+    buffers: [wgpu::Buffer; 5],
+}
+
+impl UploadedTables {
+    pub fn new(context: &GpuContext, data: &LutData, atmosphere: &Atmosphere) -> UploadedTables {
+        let device = &context.device;
+        let upload = |label: &str, texels: &[[f32; 4]]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytemuck::cast_slice(texels), usage: wgpu::BufferUsages::STORAGE })
+        };
+        let mapping = &data.mapping;
+        let layout = LutLayoutGpu {
+            transmittance_size: mapping.transmittance_size,
+            irradiance_size: mapping.irradiance_size,
+            scattering_size: mapping.scattering_size,
+            mu_s_min: mapping.mu_s_min as f32,
+            mie_in_alpha: data.mie_in_alpha as u32,
+            phase_b_kind: data.phase_b.gpu_code(),
+            phase_b_g: data.phase_b.asymmetry() as f32,
+            transfer_size: data.transfer_size,
+            ..Default::default()
+        };
+        UploadedTables {
+            atmosphere: AtmosphereBuffers::new(device, &AtmosphereGpu::new(atmosphere, 0)),
+            layout,
+            buffers: [
+                upload("transmittance", &data.transmittance),
+                upload("irradiance", &data.irradiance),
+                upload("scattering", &data.scattering),
+                upload("single mie", &data.single_mie),
+                upload("multiple", &data.multiple),
+            ],
+        }
+    }
+
+    pub fn tables(&self) -> GpuTables<'_> {
+        let [transmittance, irradiance, scattering, single_mie, multiple] = &self.buffers;
+        GpuTables { atmosphere: &self.atmosphere, layout: self.layout, transmittance, irradiance, scattering, single_mie, multiple }
+    }
+}
+
+/// A rendered frame read back: linear radiance (rgb, the atmosphere's unit per steradian; alpha
+/// the distance to the surface hit in km, 0 for the sky) and the tone-mapped sRGB pixels.
+#[derive(Clone, Debug)]
+pub struct RenderedFrame {
+    pub width: u32,
+    pub height: u32,
+    pub hdr: Vec<[f32; 4]>,
+    /// RGBA8, row by row from the top.
+    pub ldr: Vec<u8>,
+    pub timings: Vec<PassTiming>,
+    pub settings: FrameSettings,
+}
+
+impl RenderedFrame {
+    pub fn hdr_at(&self, x: u32, y: u32) -> [f32; 4] {
+        self.hdr[(x + self.width * y) as usize]
+    }
+
+    pub fn ldr_at(&self, x: u32, y: u32) -> [u8; 4] {
+        let index = 4 * (x + self.width * y) as usize;
+        [self.ldr[index], self.ldr[index + 1], self.ldr[index + 2], self.ldr[index + 3]]
+    }
+}
+
+/// The render and tone-mapping pipelines, created once, and the frame's buffers, kept while the
+/// size stays.
+pub struct Renderer {
+    atmosphere_layout: wgpu::BindGroupLayout,
+    lut_layout: wgpu::BindGroupLayout,
+    tables_layout: wgpu::BindGroupLayout,
+    frame_layout: wgpu::BindGroupLayout,
+    tonemap_layout: wgpu::BindGroupLayout,
+    march_pipeline: wgpu::ComputePipeline,
+    shadow_pipeline: wgpu::ComputePipeline,
+    render_pipeline: wgpu::ComputePipeline,
+    tonemap_pipeline: wgpu::ComputePipeline,
+    frame_buffer: wgpu::Buffer,
+    lut_buffer: wgpu::Buffer,
+    placeholder: wgpu::Buffer,
+    flat_terrain: TerrainSurface,
+    targets: Option<FrameTargets>,
+}
+
+/// The per-pixel buffers of a frame size.
+struct FrameTargets {
+    width: u32,
+    height: u32,
+    hdr: wgpu::Buffer,
+    ldr: wgpu::Buffer,
+    hits: wgpu::Buffer,
+}
+
+impl Renderer {
+    pub fn new(context: &GpuContext) -> Result<Renderer, GpuError> {
+        let device = &context.device;
+        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
+        let atmosphere_layout = layout("atmosphere", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true)]);
+        let lut_layout = layout("lut layout", &[uniform_entry(0)]);
+        let tables_layout = layout("tables", &(0..6).map(|binding| storage_entry(binding, true)).collect::<Vec<_>>());
+        let frame_layout = layout("frame", &[uniform_entry(0), uniform_entry(1), storage_entry(2, true), storage_entry(3, false), storage_entry(4, false)]);
+        let tonemap_layout = layout("tonemap", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)]);
+        let frame_layouts = [&atmosphere_layout, &lut_layout, &tables_layout, &frame_layout];
+        let march_pipeline = compute_pipeline(device, "render_march.wgsl", &frame_layouts)?;
+        let shadow_pipeline = compute_pipeline(device, "render_shadow.wgsl", &frame_layouts)?;
+        let render_pipeline = compute_pipeline(device, "render.wgsl", &frame_layouts)?;
+        let tonemap_pipeline = compute_pipeline(device, "tonemap.wgsl", &[&tonemap_layout])?;
+        let uniform = |label: &str, size: usize| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size as u64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        // Without terrain the pass still binds a surface: one flat texel, and a zero height bound.
+        let flat_params = crate::terrain::TerrainParamsGpu { heightmap_size: 1, extent_km: 1.0, ..Default::default() };
+        let flat_terrain = TerrainSurface {
+            params: flat_params,
+            params_buffer: device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("flat terrain"), contents: bytemuck::bytes_of(&flat_params), usage: wgpu::BufferUsages::UNIFORM }),
+            heights: device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("flat heights"), contents: bytemuck::cast_slice(&[0.0f32]), usage: wgpu::BufferUsages::STORAGE }),
+            surface: device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("flat surface"), contents: bytemuck::cast_slice(&[[0.0f32, 0.0, 1.0, 0.0]]), usage: wgpu::BufferUsages::STORAGE }),
+        };
+        Ok(Renderer {
+            atmosphere_layout,
+            lut_layout,
+            tables_layout,
+            frame_layout,
+            tonemap_layout,
+            march_pipeline,
+            shadow_pipeline,
+            render_pipeline,
+            tonemap_pipeline,
+            frame_buffer: uniform("frame", std::mem::size_of::<FrameGpu>()),
+            lut_buffer: uniform("lut layout", std::mem::size_of::<LutLayoutGpu>()),
+            placeholder,
+            flat_terrain,
+            targets: None,
+        })
+    }
+
+    /// Checks a frame size against the device: the HDR target is one storage buffer.
+    pub fn check_size(context: &GpuContext, width: u32, height: u32) -> Result<(), crate::error::FieldError> {
+        let bytes = width as u64 * height as u64 * 16;
+        let limit = context.capabilities.max_storage_buffer_binding_size;
+        if width == 0 || height == 0 || bytes > limit {
+            return Err(crate::error::FieldError::new(
+                "render.width × render.height",
+                format!("{width} × {height}"),
+                format!("accepted: at least 1 × 1 and at most {} pixels on adapter {} (16 bytes a pixel, max_storage_buffer_binding_size)", limit / 16, context.adapter.name),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Records the render and tone-mapping passes of one frame and returns the HDR and LDR
+    /// buffers (kept by the renderer until the size changes) and the pass times.
+    pub fn render(&mut self, context: &GpuContext, tables: &GpuTables, terrain: Option<&TerrainSurface>, settings: &FrameSettings, scattering_a: [f64; 4], scattering_b: [f64; 4]) -> Result<Vec<PassTiming>, GpuError> {
+        let device = &context.device;
+        let (width, height) = (settings.width, settings.height);
+        if !matches!(&self.targets, Some(targets) if targets.width == width && targets.height == height) {
+            let create = |label: &str, bytes: u64| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+            let pixels = width as u64 * height as u64;
+            self.targets = Some(FrameTargets { width, height, hdr: create("hdr frame", pixels * 16), ldr: create("ldr frame", pixels * 4), hits: create("frame hits", pixels * 16) });
+        }
+        let FrameTargets { hdr, ldr, hits, .. } = self.targets.as_ref().expect("targets were just created");
+        let mut frame = settings.to_gpu(scattering_a, scattering_b);
+        let terrain = match terrain {
+            Some(surface) => surface,
+            None => {
+                frame.flags &= !frame::FLAG_TERRAIN;
+                &self.flat_terrain
+            }
+        };
+        context.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        context.queue.write_buffer(&self.lut_buffer, 0, bytemuck::bytes_of(&tables.layout));
+        let atmosphere_group = tables.atmosphere.bind_group(device, &self.atmosphere_layout);
+        let lut_group = buffer_bind_group(device, "lut layout", &self.lut_layout, &[&self.lut_buffer]);
+        let table_group = buffer_bind_group(device, "tables", &self.tables_layout, &[tables.transmittance, tables.irradiance, tables.scattering, tables.single_mie, tables.multiple, &self.placeholder]);
+        let frame_group = buffer_bind_group(device, "frame", &self.frame_layout, &[&self.frame_buffer, &terrain.params_buffer, &terrain.surface, hdr, hits]);
+        let tonemap_group = buffer_bind_group(device, "tonemap", &self.tonemap_layout, &[&self.frame_buffer, hdr, ldr]);
+        let groups = (width.div_ceil(8), height.div_ceil(8));
+        let mut profiler = Profiler::new(context, 4);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let mut frame_passes = vec![("render_march", &self.march_pipeline)];
+        if frame.flags & frame::FLAG_SHADOWS != 0 {
+            frame_passes.push(("render_shadow", &self.shadow_pipeline));
+        }
+        frame_passes.push(("render_shade", &self.render_pipeline));
+        for (label, pipeline) in frame_passes {
+            let mut pass = profiler.compute_pass(&mut encoder, label);
+            pass.set_pipeline(pipeline);
+            for (index, group) in [&atmosphere_group, &lut_group, &table_group, &frame_group].into_iter().enumerate() {
+                pass.set_bind_group(index as u32, group, &[]);
+            }
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        }
+        {
+            let mut pass = profiler.compute_pass(&mut encoder, "tonemap");
+            pass.set_pipeline(&self.tonemap_pipeline);
+            pass.set_bind_group(0, &tonemap_group, &[]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        }
+        profiler.submit_and_time(context, encoder)
+    }
+
+    /// Renders and reads the frame back.
+    pub fn render_and_read(&mut self, context: &GpuContext, tables: &GpuTables, terrain: Option<&TerrainSurface>, settings: &FrameSettings, scattering_a: [f64; 4], scattering_b: [f64; 4]) -> Result<RenderedFrame, GpuError> {
+        let timings = self.render(context, tables, terrain, settings, scattering_a, scattering_b)?;
+        let targets = self.targets.as_ref().expect("render() creates the targets");
+        let hdr: Vec<[f32; 4]> = readback::read_buffer(context, &targets.hdr)?;
+        let ldr: Vec<u8> = readback::read_buffer::<u32>(context, &targets.ldr)?.iter().flat_map(|pixel| pixel.to_le_bytes()).collect();
+        Ok(RenderedFrame { width: settings.width, height: settings.height, hdr, ldr, timings, settings: settings.clone() })
+    }
+
+    /// The HDR and LDR targets of the last frame (for a viewer that copies them to a window).
+    pub fn targets(&self) -> Option<(&wgpu::Buffer, &wgpu::Buffer)> {
+        self.targets.as_ref().map(|targets| (&targets.hdr, &targets.ldr))
+    }
+}
