@@ -40,7 +40,7 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
 
 #[test]
 fn subcommands_not_built_yet_say_so_and_exit_2() {
-    for args in [vec!["view"], vec!["render", "--out", "x.png"], vec!["bench"]] {
+    for args in [vec!["view"], vec!["bench"]] {
         let output = skylut(&args);
         assert_eq!(output.status.code(), Some(2), "{args:?}");
         assert!(String::from_utf8_lossy(&output.stderr).contains("not built yet"), "{args:?}");
@@ -151,5 +151,51 @@ fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries(
     let from_bake = skylut(&[&["query", "luts/earth.toml"][..], &ray[..]].concat());
     assert!(from_set.status.success(), "{}", String::from_utf8_lossy(&from_set.stderr));
     assert_eq!(String::from_utf8_lossy(&from_set.stdout), String::from_utf8_lossy(&from_bake.stdout));
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
+fn render_writes_png_and_exr_and_reuses_cached_tables() {
+    let folder = std::env::temp_dir().join(format!("skylut-cli-render-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&folder);
+    std::fs::create_dir_all(&folder).unwrap();
+    let cache = folder.join("cache");
+    let render = |out: &std::path::Path, extra: &[&str]| {
+        let mut args = vec!["render", "luts/earth.toml", "--out", out.to_str().unwrap(), "--width", "64", "--height", "36", "--sun-zenith-deg", "80"];
+        args.extend_from_slice(extra);
+        Command::new(env!("CARGO_BIN_EXE_skylut")).args(&args).current_dir(env!("CARGO_MANIFEST_DIR")).env("SKYLUT_CACHE_DIR", &cache).output().expect("run skylut")
+    };
+    let png = folder.join("frame.png");
+    let first = render(&png, &[]);
+    let stdout = String::from_utf8_lossy(&first.stdout);
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    assert!(stdout.contains("tables: baked") && stdout.contains("render_shade") && stdout.contains("tonemap"), "prints the passes: {stdout}");
+    let image = image::open(&png).expect("a PNG").to_rgba8();
+    assert_eq!((image.width(), image.height()), (64, 36));
+    // The same scene again: tables from the cache, and the same frame.
+    let again = folder.join("again.png");
+    let second = render(&again, &[]);
+    assert!(String::from_utf8_lossy(&second.stdout).contains("tables: from the cache"), "{}", String::from_utf8_lossy(&second.stdout));
+    assert_eq!(image::open(&again).unwrap().to_rgba8(), image);
+    // Linear EXR: radiance in RGB, distance in A; the top row is sky (A = 0), the bottom terrain.
+    let exr_path = folder.join("frame.exr");
+    assert!(render(&exr_path, &["--view-zenith-deg", "90"]).status.success());
+    let exr = exr::prelude::read_first_rgba_layer_from_file(
+        &exr_path,
+        |resolution, _| vec![[0.0f32; 4]; resolution.width() * resolution.height()],
+        |pixels: &mut Vec<[f32; 4]>, position, (r, g, b, a): (f32, f32, f32, f32)| pixels[position.x() + 64 * position.y()] = [r, g, b, a],
+    )
+    .expect("an EXR");
+    let pixels = &exr.layer_data.channel_data.pixels;
+    assert_eq!(pixels.len(), 64 * 36);
+    assert!(pixels[32][3] == 0.0 && pixels[32][2] > 0.0, "sky at the top: {:?}", pixels[32]);
+    assert!(pixels[64 * 35 + 32][3] > 0.0, "a surface at the bottom: {:?}", pixels[64 * 35 + 32]);
+    // Bad output names and bad overrides are refused with the accepted values.
+    let bad = render(&folder.join("frame.jpg"), &[]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains(".png"), "{}", String::from_utf8_lossy(&bad.stderr));
+    let bad = render(&png, &["--fov-deg", "0"]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--fov-deg 0: accepted"), "{}", String::from_utf8_lossy(&bad.stderr));
+    assert!(!folder.join("frame.jpg").exists());
     let _ = std::fs::remove_dir_all(&folder);
 }

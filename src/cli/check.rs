@@ -50,7 +50,11 @@ pub fn adapter(quiet: bool) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// What `skylut` does without a subcommand, until the viewer and the renderer exist.
+/// Where the default run writes its frame (the current folder).
+pub const DEFAULT_FRAME: &str = "skylut-default.png";
+
+/// What `skylut` does without a subcommand until the viewer exists: the self-test, then a
+/// headless frame of the default scene.
 pub fn default_run() -> anyhow::Result<ExitCode> {
     let scene = Scene::default_scene();
     println!("skylut {}: the default scene is valid ({} constituents, planet radius {} km).", crate::VERSION, scene.atmosphere.constituents.len(), scene.atmosphere.bottom_radius_m / 1000.0);
@@ -61,10 +65,11 @@ pub fn default_run() -> anyhow::Result<ExitCode> {
     if worst > 1e-4 {
         anyhow::bail!("GPU self-test: relative error {worst:.2e} exceeds 1e-4");
     }
-    println!(
-        "Still to come: table export, the headless render and the viewer. Today: `skylut bake SCENE` bakes the \
-         tables and times each pass, `skylut query` answers rays from the tables or the f64 reference \
-         (`--reference`), `skylut explain SCENE` prints a parsed scene, `skylut adapter` repeats this check."
-    );
+    // The viewer does not exist yet: with or without a display, a headless frame of the default
+    // scene (tables from the cache after the first run).
+    let out = std::path::Path::new(DEFAULT_FRAME);
+    println!("Rendering the default scene headless to {} (the interactive viewer is still to come).", out.display());
+    super::render::render_to(&context, &scene, out, None, false)?;
+    println!("`skylut render SCENE --out FILE.png|.exr` renders any scene; `skylut bake SCENE --out DIR` exports its tables; `skylut --help` lists the rest.");
     Ok(ExitCode::SUCCESS)
 }

@@ -35,6 +35,9 @@ pub enum Command {
         /// Render from the table set in this folder (written by `bake --out`) instead of baking.
         #[arg(long)]
         tables: Option<PathBuf>,
+        /// Bake even when the table cache holds the scene's tables, and do not store them.
+        #[arg(long)]
+        no_cache: bool,
     },
     /// Bake the tables SCENE needs and export them as OpenEXR with a manifest.
     Bake {
@@ -127,7 +130,7 @@ pub fn main() -> ExitCode {
         Some(Command::Explain { scene }) => explain(scene),
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
         Some(Command::View { .. }) => not_built("view", "the interactive viewer"),
-        Some(Command::Render { scene, out, overrides, tables }) => render::run(scene, out, overrides, tables),
+        Some(Command::Render { scene, out, overrides, tables, no_cache }) => render::run(scene, out, overrides, tables, no_cache),
         Some(Command::Bake { scene, out }) => bake::run(scene, out),
         Some(Command::Diff { a, b, tolerance, heatmap, json }) => diff(a, b, tolerance, heatmap, json),
         Some(Command::Query { scene, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out, tables }) => {

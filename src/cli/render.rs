@@ -103,19 +103,43 @@ impl FrameOverrides {
     }
 }
 
-pub fn run(scene_path: Option<PathBuf>, out: PathBuf, overrides: FrameOverrides, tables: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+pub fn run(scene_path: Option<PathBuf>, out: PathBuf, overrides: FrameOverrides, tables: Option<PathBuf>, no_cache: bool) -> anyhow::Result<ExitCode> {
     let mut scene = crate::scene::load_or_default(scene_path.as_deref())?;
     overrides.apply(&mut scene)?;
     let context = crate::gpu::GpuContext::new()?;
     println!("adapter: {}", context.adapter);
+    render_to(&context, &scene, &out, tables, no_cache)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Renders `scene` to `out` with tables from `tables`, the cache, or a bake, and prints what
+/// ran. Also the default run's headless frame.
+pub fn render_to(context: &crate::gpu::GpuContext, scene: &Scene, out: &std::path::Path, tables: Option<PathBuf>, no_cache: bool) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
     let set = match &tables {
-        Some(folder) => Some(crate::lut::files::import(folder)?),
-        None => None,
+        Some(folder) => {
+            println!("tables: imported from {}", folder.display());
+            Some(crate::lut::files::import(folder)?)
+        }
+        None if no_cache => None,
+        None => {
+            let (set, origin) = crate::lut::cache::load_or_bake(context, scene)?;
+            match origin {
+                crate::lut::cache::Origin::Cache(folder) => println!("tables: from the cache, {}", folder.display()),
+                crate::lut::cache::Origin::Baked { cached_in } => {
+                    println!("tables: baked in {:.1} s{}", started.elapsed().as_secs_f64(), cached_in.map(|folder| format!(", cached in {}", folder.display())).unwrap_or_default());
+                    for pass in &set.provenance.passes {
+                        println!("  {:<32} {:<26} {:>10.2} ms  [{}]", pass.node, pass.pass, pass.milliseconds, pass.timing);
+                    }
+                }
+            }
+            Some(set)
+        }
     };
     let started = std::time::Instant::now();
-    let rendered = crate::render::headless::render_scene(&context, &scene, set.as_ref())?;
+    let rendered = crate::render::headless::render_scene(context, scene, set.as_ref())?;
     let wall = started.elapsed().as_secs_f64();
-    crate::render::headless::write_frame(&rendered.frame, &out)?;
+    crate::render::headless::write_frame(&rendered.frame, out)?;
     let mut total = 0.0;
     for (what, pass) in &rendered.passes {
         println!("  {:<32} {:<26} {:>10.2} ms  [{}]", what, pass.label, pass.milliseconds, pass.source.label());
@@ -123,9 +147,9 @@ pub fn run(scene_path: Option<PathBuf>, out: PathBuf, overrides: FrameOverrides,
     }
     let camera = rendered.frame.settings.camera_km;
     println!(
-        "camera {:.1} m above the ground sphere; total pass time {total:.1} ms, wall {wall:.2} s",
+        "camera {:.1} m above the ground sphere; pass time {total:.1} ms, wall {wall:.2} s (after the tables)",
         (camera.length() - scene.atmosphere.bottom_radius_m / 1000.0) * 1000.0
     );
     println!("wrote {} ({} × {})", out.display(), rendered.frame.width, rendered.frame.height);
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }

@@ -131,7 +131,7 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Camera { altitude_m: 2.0, view_zenith_deg: 85.0, view_azimuth_deg: 0.0, fov_deg: 60.0 }
+        Camera { altitude_m: 150.0, view_zenith_deg: 88.0, view_azimuth_deg: 30.0, fov_deg: 60.0 }
     }
 }
 

@@ -1,0 +1,67 @@
+//! A cache of baked table sets on disk, so a second render of the same atmosphere and bake
+//! settings imports its tables instead of baking them again. Folder: `$SKYLUT_CACHE_DIR`, else
+//! `$XDG_CACHE_HOME/skylut`, else `~/.cache/skylut`; one exported set per key, the key a stable
+//! hash (FNV-1a, 64 bits) of the table format, the skylut version, the atmosphere and the bake
+//! settings as JSON. Every import is checked against its manifest (`files::import`); a set that
+//! fails it is baked again and replaced.
+
+use super::files::{self, TableSet};
+use crate::bake::BakeSettings;
+use crate::gpu::GpuContext;
+use crate::scene::Scene;
+use std::path::PathBuf;
+
+/// Where the cache lives, if anywhere.
+pub fn folder() -> Option<PathBuf> {
+    let from_env = |name: &str| std::env::var_os(name).filter(|value| !value.is_empty()).map(PathBuf::from);
+    from_env("SKYLUT_CACHE_DIR")
+        .or_else(|| from_env("XDG_CACHE_HOME").map(|cache| cache.join("skylut")))
+        .or_else(|| from_env("HOME").map(|home| home.join(".cache").join("skylut")))
+}
+
+/// FNV-1a, 64 bits: stable across runs, versions and machines (unlike `DefaultHasher`).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf29ce484222325u64, |hash, &byte| (hash ^ byte as u64).wrapping_mul(0x100000001b3))
+}
+
+/// The cache key of the tables `scene` needs.
+pub fn key(scene: &Scene) -> String {
+    let settings = BakeSettings::from_scene(scene);
+    let text = format!(
+        "{}|{}|{}|{}",
+        files::TABLE_FORMAT_VERSION,
+        crate::VERSION,
+        serde_json::to_string(&scene.atmosphere).unwrap_or_default(),
+        serde_json::to_string(&settings).unwrap_or_default()
+    );
+    format!("{:016x}", fnv1a(text.as_bytes()))
+}
+
+/// Where the tables came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Origin {
+    Cache(PathBuf),
+    Baked { cached_in: Option<PathBuf> },
+}
+
+/// The tables of `scene`: from the cache when a valid set is there, else baked (and stored in
+/// the cache when it has a folder; a cache that cannot be written only costs the next bake).
+pub fn load_or_bake(context: &GpuContext, scene: &Scene) -> anyhow::Result<(TableSet, Origin)> {
+    let entry = folder().map(|cache| cache.join(format!("tables-{}", key(scene))));
+    if let Some(entry) = entry.as_ref().filter(|entry| entry.join(files::MANIFEST_NAME).is_file()) {
+        match files::import(entry) {
+            Ok(set) if set.provenance.atmosphere == scene.atmosphere && set.provenance.bake == BakeSettings::from_scene(scene) => return Ok((set, Origin::Cache(entry.clone()))),
+            Ok(_) => log::warn!("{} holds tables of another scene (hash collision): baking again", entry.display()),
+            Err(error) => log::warn!("{}: {error:#}: baking again", entry.display()),
+        }
+    }
+    let set = files::bake_set(context, scene)?;
+    let cached_in = entry.filter(|entry| match files::export(&set, entry) {
+        Ok(_) => true,
+        Err(error) => {
+            log::warn!("cannot cache the tables in {}: {error:#}", entry.display());
+            false
+        }
+    });
+    Ok((set, Origin::Baked { cached_in }))
+}
