@@ -4,10 +4,6 @@
 # the frames before committing them; tests never write there on their own.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
-if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
-    XDG_RUNTIME_DIR="$(mktemp -d)"
-    export XDG_RUNTIME_DIR
-fi
+source tools/gpu-env.sh
 SKYLUT_BLESS_FRAMES=1 cargo test --locked --test render frames_match_their_goldens -- --exact
 git status --short tests/golden || true

@@ -6,11 +6,7 @@
 #   tools/bless-luts.sh earth      only luts/earth.toml
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
-if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
-    XDG_RUNTIME_DIR="$(mktemp -d)"
-    export XDG_RUNTIME_DIR
-fi
+source tools/gpu-env.sh
 cargo build --locked --release --bins
 skylut=target/release/skylut
 scratch="$(mktemp -d)"

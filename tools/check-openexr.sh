@@ -5,7 +5,7 @@
 # with `skylut diff --tolerance 0`: both directions must be exact.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
+source tools/gpu-env.sh
 venv=target/openexr-venv
 if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import OpenEXR, numpy" 2>/dev/null; then
     echo "== installing the OpenEXR Python package into $venv"

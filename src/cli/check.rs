@@ -50,8 +50,8 @@ pub fn adapter(quiet: bool) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Where the default run writes its frame (the current folder).
-pub const DEFAULT_FRAME: &str = "skylut-default.png";
+/// Where the default run writes its frame (relative to the current folder).
+pub const DEFAULT_FRAME: &str = "out/skylut-default.png";
 
 /// What `skylut` does without a subcommand until the viewer exists: the self-test, then a
 /// headless frame of the default scene.
@@ -68,6 +68,9 @@ pub fn default_run() -> anyhow::Result<ExitCode> {
     // The viewer does not exist yet: with or without a display, a headless frame of the default
     // scene (tables from the cache after the first run).
     let out = std::path::Path::new(DEFAULT_FRAME);
+    if let Some(folder) = out.parent() {
+        std::fs::create_dir_all(folder)?;
+    }
     println!("Rendering the default scene headless to {} (the interactive viewer is still to come).", out.display());
     super::render::render_to(&context, &scene, out, None, false)?;
     println!("`skylut render SCENE --out FILE.png|.exr` renders any scene; `skylut bake SCENE --out DIR` exports its tables; `skylut --help` lists the rest.");
