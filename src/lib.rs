@@ -17,6 +17,7 @@ pub mod render;
 pub mod scene;
 pub mod spectrum;
 pub mod terrain;
+pub mod viewer;
 
 /// The skylut version written into every exported file.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -40,7 +40,7 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
 
 #[test]
 fn subcommands_not_built_yet_say_so_and_exit_2() {
-    for args in [vec!["view"], vec!["bench"]] {
+    for args in [vec!["bench"]] {
         let output = skylut(&args);
         assert_eq!(output.status.code(), Some(2), "{args:?}");
         assert!(String::from_utf8_lossy(&output.stderr).contains("not built yet"), "{args:?}");
@@ -198,4 +198,15 @@ fn render_writes_png_and_exr_and_reuses_cached_tables() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--fov-deg 0: accepted"), "{}", String::from_utf8_lossy(&bad.stderr));
     assert!(!folder.join("frame.jpg").exists());
     let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
+fn view_without_a_display_says_so() {
+    let output = Command::new(env!("CARGO_BIN_EXE_skylut")).args(["view", "luts/earth.toml"]).current_dir(env!("CARGO_MANIFEST_DIR")).env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().expect("run skylut");
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("window system") && !stderr.contains("panicked"), "{stderr}");
+    // A screenshot without --frames is refused by the argument parser.
+    let output = skylut(&["view", "--screenshot", "x.png"]);
+    assert_eq!(output.status.code(), Some(2));
 }

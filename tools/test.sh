@@ -25,6 +25,12 @@ if ! target/debug/skylut adapter --quiet; then
 fi
 target/debug/skylut adapter || true
 
+if ! command -v xvfb-run >/dev/null && command -v apt-get >/dev/null; then
+    echo "== installing xvfb for the viewer test"
+    as_root apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq xvfb
+fi
+
 if command -v python3 >/dev/null; then
     echo "== OpenEXR interoperability (tools/check-openexr.sh)"
     tools/check-openexr.sh

@@ -53,8 +53,8 @@ pub fn adapter(quiet: bool) -> anyhow::Result<ExitCode> {
 /// Where the default run writes its frame (relative to the current folder).
 pub const DEFAULT_FRAME: &str = "out/skylut-default.png";
 
-/// What `skylut` does without a subcommand until the viewer exists: the self-test, then a
-/// headless frame of the default scene.
+/// What `skylut` does without a subcommand: the self-test, then the viewer where a display
+/// exists, else a headless frame of the default scene.
 pub fn default_run() -> anyhow::Result<ExitCode> {
     let scene = Scene::default_scene();
     println!("skylut {}: the default scene is valid ({} constituents, planet radius {} km).", crate::VERSION, scene.atmosphere.constituents.len(), scene.atmosphere.bottom_radius_m / 1000.0);
@@ -65,13 +65,18 @@ pub fn default_run() -> anyhow::Result<ExitCode> {
     if worst > 1e-4 {
         anyhow::bail!("GPU self-test: relative error {worst:.2e} exceeds 1e-4");
     }
-    // The viewer does not exist yet: with or without a display, a headless frame of the default
-    // scene (tables from the cache after the first run).
+    if crate::viewer::display_available() && std::env::var_os("SKYLUT_HEADLESS").is_none() {
+        println!("Opening the viewer (set SKYLUT_HEADLESS=1 for the headless frame instead).");
+        crate::viewer::run(crate::viewer::ViewOptions::default())?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    // No display: a headless frame of the default scene (tables from the cache after the
+    // first run).
     let out = std::path::Path::new(DEFAULT_FRAME);
     if let Some(folder) = out.parent() {
         std::fs::create_dir_all(folder)?;
     }
-    println!("Rendering the default scene headless to {} (the interactive viewer is still to come).", out.display());
+    println!("No display: rendering the default scene headless to {}.", out.display());
     super::render::render_to(&context, &scene, out, None, false)?;
     println!("`skylut render SCENE --out FILE.png|.exr` renders any scene; `skylut bake SCENE --out DIR` exports its tables; `skylut --help` lists the rest.");
     Ok(ExitCode::SUCCESS)

@@ -23,7 +23,15 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Open the interactive viewer on SCENE (default scene when omitted).
-    View { scene: Option<PathBuf> },
+    View {
+        scene: Option<PathBuf>,
+        /// Scripted mode: after the first bake, render this many frames in the window, then exit.
+        #[arg(long)]
+        frames: Option<u32>,
+        /// Scripted mode: write the last frame here (.png or .exr), with the scene as .toml.
+        #[arg(long, requires = "frames")]
+        screenshot: Option<PathBuf>,
+    },
     /// Render one frame headless to FILE.png (tone mapped) or FILE.exr (linear radiance; alpha
     /// the distance to the surface in km). Options override the scene's values.
     Render {
@@ -129,7 +137,7 @@ pub fn main() -> ExitCode {
         None => check::default_run(),
         Some(Command::Explain { scene }) => explain(scene),
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
-        Some(Command::View { .. }) => not_built("view", "the interactive viewer"),
+        Some(Command::View { scene, frames, screenshot }) => crate::viewer::run(crate::viewer::ViewOptions { scene, frames, screenshot }).map(|()| ExitCode::SUCCESS),
         Some(Command::Render { scene, out, overrides, tables, no_cache }) => render::run(scene, out, overrides, tables, no_cache),
         Some(Command::Bake { scene, out }) => bake::run(scene, out),
         Some(Command::Diff { a, b, tolerance, heatmap, json }) => diff(a, b, tolerance, heatmap, json),

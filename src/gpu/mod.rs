@@ -117,6 +117,12 @@ impl GpuContext {
             })
             .await
             .map_err(|_| GpuError::NoAdapter { backends })?;
+        Self::from_adapter(&adapter).await
+    }
+
+    /// Opens a device on `adapter` (the optional features it offers, its own limits): the
+    /// viewer's path, with an adapter chosen for its window's surface.
+    pub async fn from_adapter(adapter: &wgpu::Adapter) -> Result<GpuContext, GpuError> {
         let summary = AdapterSummary::from(&adapter.get_info());
         let features = adapter.features() & OPTIONAL_FEATURES;
         let (device, queue) = adapter

@@ -28,6 +28,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("render_shadow.wgsl", include_str!("../../shaders/render_shadow.wgsl")),
     ("render.wgsl", include_str!("../../shaders/render.wgsl")),
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
+    ("present.wgsl", include_str!("../../shaders/present.wgsl")),
 ];
 
 const IMPORT_PREFIX: &str = "// #import ";

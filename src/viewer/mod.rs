@@ -1,0 +1,629 @@
+//! The interactive viewer: a winit window showing the rendered scene with egui controls over
+//! it. Edits go to the scene file's sections and are resolved as a scene file would be; a
+//! change of the atmosphere or the bake settings prepares a bake that runs one step (one node or
+//! one scattering order) per frame, while the window keeps rendering with the tables it has.
+
+mod panel;
+mod present;
+
+use crate::bake::{BakeSettings, Baker};
+use crate::gpu::profiler::PassTiming;
+use crate::gpu::uniforms::table_scattering;
+use crate::gpu::GpuContext;
+use crate::render::frame::FrameSettings;
+use crate::render::{GpuTables, Renderer, UploadedTables};
+use crate::scene::{Scene, SceneFile};
+use crate::terrain::{TerrainGenerator, TerrainParamsGpu, TerrainSurface, HEIGHTMAP_SIZE};
+use anyhow::Context as _;
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::window::{Window, WindowId};
+
+/// How `skylut view` was asked to run.
+#[derive(Clone, Debug, Default)]
+pub struct ViewOptions {
+    pub scene: Option<PathBuf>,
+    /// Scripted mode: render this many frames, then exit.
+    pub frames: Option<u32>,
+    /// Scripted mode: write the last frame here (PNG or EXR).
+    pub screenshot: Option<PathBuf>,
+}
+
+/// Whether a window system seems reachable (X11 or Wayland).
+pub fn display_available() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"].iter().any(|name| std::env::var_os(name).is_some_and(|value| !value.is_empty()))
+}
+
+/// Opens the window and runs until it closes (or, scripted, after its frames).
+pub fn run(options: ViewOptions) -> anyhow::Result<()> {
+    let scene = crate::scene::load_or_default(options.scene.as_deref())?;
+    let event_loop = EventLoop::new().context("cannot open the window system (is DISPLAY set?)")?;
+    let mut app = App { options, scene: Some(scene), viewer: None, result: Ok(()) };
+    event_loop.run_app(&mut app).context("the window's event loop failed")?;
+    app.result
+}
+
+struct App {
+    options: ViewOptions,
+    scene: Option<Scene>,
+    viewer: Option<Viewer>,
+    result: anyhow::Result<()>,
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.viewer.is_some() {
+            return;
+        }
+        let Some(scene) = self.scene.take() else { return };
+        match Viewer::new(event_loop, scene, self.options.clone()) {
+            Ok(viewer) => self.viewer = Some(viewer),
+            Err(error) => {
+                self.result = Err(error);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(viewer) = self.viewer.as_mut() else { return };
+        match viewer.handle(event_loop, event) {
+            Ok(true) => {}
+            Ok(false) => event_loop.exit(),
+            Err(error) => {
+                self.result = Err(error);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(viewer) = self.viewer.as_ref() {
+            viewer.window.request_redraw();
+        }
+    }
+}
+
+/// Where the frame's tables come from.
+enum TableSource {
+    /// A cached table set, until the baker has tables of its own.
+    Uploaded(UploadedTables),
+    Baker,
+    None,
+}
+
+/// The pixels of a surface texture (8-bit RGBA or BGRA) as an RGBA image.
+fn read_surface(context: &GpuContext, texture: &wgpu::Texture, format: wgpu::TextureFormat) -> anyhow::Result<image::RgbaImage> {
+    let (width, height) = (texture.width(), texture.height());
+    let row_bytes = width * 4;
+    let padded = row_bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let staging = context.device.create_buffer(&wgpu::BufferDescriptor { label: Some("window capture"), size: padded as u64 * height as u64, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+    let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("window capture") });
+    encoder.copy_texture_to_buffer(
+        texture.as_image_copy(),
+        wgpu::TexelCopyBufferInfo { buffer: &staging, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(height) } },
+        texture.size(),
+    );
+    context.queue.submit([encoder.finish()]);
+    let bytes = crate::gpu::readback::read_mappable_buffer(context, &staging)?;
+    let bgra = matches!(format, wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
+    let mut pixels = Vec::with_capacity((row_bytes * height) as usize);
+    for row in bytes.chunks(padded as usize).take(height as usize) {
+        for texel in row[..row_bytes as usize].chunks(4) {
+            pixels.extend_from_slice(&if bgra { [texel[2], texel[1], texel[0], 255] } else { [texel[0], texel[1], texel[2], 255] });
+        }
+    }
+    image::RgbaImage::from_raw(width, height, pixels).context("window capture has the wrong size")
+}
+
+fn tables_of<'a>(source: &'a TableSource, baker: &'a Baker) -> Option<GpuTables<'a>> {
+    match source {
+        TableSource::Uploaded(uploaded) => Some(uploaded.tables()),
+        TableSource::Baker => GpuTables::from_baker(baker).ok(),
+        TableSource::None => None,
+    }
+}
+
+/// Pointer state for the camera and sun drags.
+#[derive(Default)]
+struct Pointer {
+    position: Option<(f64, f64)>,
+    looking: bool,
+    placing_sun: bool,
+}
+
+pub(crate) struct Viewer {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    context: GpuContext,
+    egui_context: egui::Context,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+    presenter: present::Presenter,
+    renderer: Renderer,
+    baker: Baker,
+    tables: TableSource,
+    terrain_generator: TerrainGenerator,
+    terrain: Option<TerrainSurface>,
+    terrain_params: Option<TerrainParamsGpu>,
+    /// The scene as edited (the file's sections) and as resolved from them.
+    pub(crate) file: SceneFile,
+    pub(crate) scene: Scene,
+    pub(crate) scene_error: Option<String>,
+    pub(crate) scene_path: Option<PathBuf>,
+    pub(crate) path_text: String,
+    /// The atmosphere and bake settings of the tables now (or being) baked.
+    baked_for: Option<(crate::atmosphere::Atmosphere, BakeSettings)>,
+    pub(crate) bake_log: VecDeque<String>,
+    /// (node, GPU time of its passes, wall time of its step), ms.
+    pub(crate) bake_timings: Vec<(String, f64, f64)>,
+    /// Wall time of the last frame's render and tone-mapping passes (submit to idle), ms.
+    pub(crate) render_wall_ms: f64,
+    pub(crate) frame_timings: Vec<PassTiming>,
+    pub(crate) frame_times_ms: VecDeque<f32>,
+    pub(crate) render_scale: f32,
+    /// Horizontal position of the camera over the terrain (km; the terrain slides under it).
+    pub(crate) position_km: [f64; 2],
+    pub(crate) time_s: f64,
+    pub(crate) status: String,
+    pub(crate) screenshot_requested: bool,
+    pointer: Pointer,
+    keys_down: Vec<KeyCode>,
+    last_frame: Instant,
+    frames: u32,
+    options: ViewOptions,
+}
+
+impl Viewer {
+    fn new(event_loop: &ActiveEventLoop, scene: Scene, options: ViewOptions) -> anyhow::Result<Viewer> {
+        let attributes = Window::default_attributes().with_title("skylut").with_inner_size(winit::dpi::PhysicalSize::new(1280, 720));
+        let window = Arc::new(event_loop.create_window(attributes).context("cannot create the window")?);
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(event_loop.owned_display_handle())));
+        let surface = instance.create_surface(window.clone()).context("cannot create a surface for the window")?;
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::from_env().unwrap_or(wgpu::PowerPreference::HighPerformance),
+            force_fallback_adapter: false,
+            compatible_surface: Some(&surface),
+            apply_limit_buckets: false,
+        }))
+        .context("no GPU adapter can draw to this window")?;
+        let context = pollster::block_on(GpuContext::from_adapter(&adapter))?;
+        let size = window.inner_size();
+        let capabilities = surface.get_capabilities(&adapter);
+        // COPY_SRC where offered, so the scripted mode can also save the window with its panel.
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | (capabilities.usages & wgpu::TextureUsages::COPY_SRC);
+        let format = capabilities.formats.iter().copied().find(|format| !format.is_srgb()).unwrap_or(capabilities.formats[0]);
+        let config = wgpu::SurfaceConfiguration {
+            usage,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: capabilities.alpha_modes[0],
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&context.device, &config);
+        let egui_context = egui::Context::default();
+        let egui_state = egui_winit::State::new(egui_context.clone(), egui::ViewportId::ROOT, &window, Some(window.scale_factor() as f32), None, Some(context.device.limits().max_texture_dimension_2d as usize));
+        let egui_renderer = egui_wgpu::Renderer::new(&context.device, format, egui_wgpu::RendererOptions::default());
+        let presenter = present::Presenter::new(&context, format)?;
+        let renderer = Renderer::new(&context)?;
+        let baker = Baker::new(&context)?;
+        let terrain_generator = TerrainGenerator::new(&context)?;
+        let mut viewer = Viewer {
+            window,
+            surface,
+            config,
+            egui_context,
+            egui_state,
+            egui_renderer,
+            presenter,
+            renderer,
+            baker,
+            tables: TableSource::None,
+            terrain_generator,
+            terrain: None,
+            terrain_params: None,
+            file: scene.file.clone(),
+            scene,
+            scene_error: None,
+            path_text: options.scene.as_ref().map(|path| path.display().to_string()).unwrap_or_else(|| "scene.toml".to_string()),
+            scene_path: options.scene.clone(),
+            baked_for: None,
+            bake_log: VecDeque::new(),
+            bake_timings: Vec::new(),
+            render_wall_ms: 0.0,
+            frame_timings: Vec::new(),
+            frame_times_ms: VecDeque::new(),
+            render_scale: if context.adapter.device_type.contains("Cpu") { 0.5 } else { 1.0 },
+            position_km: [0.0, 0.0],
+            time_s: 0.0,
+            status: String::new(),
+            screenshot_requested: false,
+            pointer: Pointer::default(),
+            keys_down: Vec::new(),
+            last_frame: Instant::now(),
+            frames: 0,
+            options,
+            context,
+        };
+        // Start from the table cache when it has this scene's tables: the window opens at once.
+        if let Some(folder) = crate::lut::cache::folder() {
+            let entry = folder.join(format!("tables-{}", crate::lut::cache::key(&viewer.scene)));
+            if let Ok(set) = crate::lut::files::import(&entry) {
+                if set.provenance.atmosphere == viewer.scene.atmosphere {
+                    viewer.tables = TableSource::Uploaded(UploadedTables::new(&viewer.context, &set.data, &set.provenance.atmosphere));
+                    viewer.baked_for = Some((viewer.scene.atmosphere.clone(), BakeSettings::from_scene(&viewer.scene)));
+                    viewer.log(format!("tables from the cache ({})", entry.display()));
+                }
+            }
+        }
+        if viewer.baked_for.is_none() {
+            viewer.prepare_bake()?;
+        }
+        Ok(viewer)
+    }
+
+    pub(crate) fn log(&mut self, line: String) {
+        self.bake_log.push_front(line);
+        self.bake_log.truncate(12);
+    }
+
+    /// The tables of the scene's atmosphere and settings, if they differ from the last bake's:
+    /// prepares the bake graph, which re-bakes only the nodes whose inputs changed.
+    fn prepare_bake(&mut self) -> anyhow::Result<()> {
+        let settings = BakeSettings::from_scene(&self.scene);
+        if self.baked_for.as_ref() == Some(&(self.scene.atmosphere.clone(), settings.clone())) {
+            return Ok(());
+        }
+        if let Err(error) = settings.check_device_limits(&self.context) {
+            self.scene_error = Some(error.to_string());
+            return Ok(());
+        }
+        match self.baker.prepare(&self.context, &self.scene.atmosphere, &settings) {
+            Ok(nodes) => {
+                let line = if nodes.is_empty() { "nothing to re-bake".to_string() } else { format!("re-baking: {}", nodes.join(", ")) };
+                self.log(line);
+                self.baked_for = Some((self.scene.atmosphere.clone(), settings));
+            }
+            Err(error) => self.scene_error = Some(error.to_string()),
+        }
+        Ok(())
+    }
+
+    /// Re-resolves the scene from the edited file; on success re-bakes what changed.
+    pub(crate) fn apply_file(&mut self) -> anyhow::Result<()> {
+        match Scene::resolve(self.file.clone()) {
+            Ok(scene) => {
+                self.scene = scene;
+                self.scene_error = None;
+                self.prepare_bake()
+            }
+            Err(error) => {
+                self.scene_error = Some(error.to_string());
+                Ok(())
+            }
+        }
+    }
+
+    pub(crate) fn is_baking(&self) -> bool {
+        self.baker.is_baking()
+    }
+
+    /// One bake step, when a bake is pending.
+    fn step_bake(&mut self) -> anyhow::Result<()> {
+        if !self.baker.is_baking() {
+            return Ok(());
+        }
+        let started = Instant::now();
+        if let Some(run) = self.baker.step(&self.context)? {
+            let wall_ms = started.elapsed().as_secs_f64() * 1e3;
+            let gpu_ms: f64 = run.passes.iter().map(|pass| pass.milliseconds).fold(0.0, |sum, ms| sum + ms);
+            self.bake_timings.retain(|(node, _, _)| *node != run.node);
+            self.bake_timings.push((run.node.clone(), gpu_ms, wall_ms));
+            self.log(format!("{} (GPU {gpu_ms:.1} ms, wall {wall_ms:.1} ms): {}", run.node, run.reason));
+        }
+        if !self.baker.is_baking() {
+            self.tables = TableSource::Baker;
+            self.log("bake finished".to_string());
+        }
+        Ok(())
+    }
+
+    /// The terrain of the scene at the current time and position, regenerated when it changed.
+    fn update_terrain(&mut self) -> anyhow::Result<()> {
+        if !self.scene.effects.terrain {
+            return Ok(());
+        }
+        let mut params = TerrainParamsGpu::new(&self.scene.terrain, self.time_s, HEIGHTMAP_SIZE);
+        params.noise_offset_km[0] += self.position_km[0] as f32;
+        params.noise_offset_km[1] += self.position_km[1] as f32;
+        if self.terrain_params != Some(params) {
+            let (surface, _) = self.terrain_generator.generate(&self.context, params, self.terrain.take())?;
+            self.terrain = Some(surface);
+            self.terrain_params = Some(params);
+        }
+        Ok(())
+    }
+
+    /// The frame the window shows now: the scene's, at the window's size times the scale.
+    fn frame_settings(&self) -> FrameSettings {
+        let mut scene = self.scene.clone();
+        scene.render.width = ((self.config.width as f32 * self.render_scale) as u32).max(1);
+        scene.render.height = ((self.config.height as f32 * self.render_scale) as u32).max(1);
+        let terrain = if scene.effects.terrain { self.terrain_params.as_ref() } else { None };
+        let mut settings = FrameSettings::from_scene(&scene, terrain);
+        settings.frame_index = self.frames;
+        settings
+    }
+
+    fn gpu_tables(&self) -> Option<GpuTables<'_>> {
+        tables_of(&self.tables, &self.baker)
+    }
+
+    /// Advances the clock: sun animation, terrain animation, keyboard flight.
+    fn advance(&mut self, dt: f64) {
+        self.time_s += dt;
+        if self.scene.sun.animate {
+            // Sunrise and sunset: the zenith angle swings between 40° and 100°.
+            let speed = self.scene.sun.animation_speed_deg_per_s;
+            let phase = (self.time_s * speed / 60.0).rem_euclid(2.0);
+            let zenith = 40.0 + 60.0 * if phase < 1.0 { 1.0 - phase } else { phase - 1.0 };
+            self.file.sun.zenith_deg = zenith;
+            self.scene.sun.zenith_deg = zenith;
+        }
+        let camera = &mut self.file.camera;
+        let speed_km_per_s = (camera.altitude_m.max(100.0) / 1000.0).min(500.0);
+        let azimuth = camera.view_azimuth_deg.to_radians();
+        let (forward, right) = ([azimuth.cos(), azimuth.sin()], [azimuth.sin(), -azimuth.cos()]);
+        let mut moved = false;
+        for key in &self.keys_down {
+            let step = speed_km_per_s * dt;
+            match key {
+                KeyCode::KeyW => self.position_km = [self.position_km[0] + forward[0] * step, self.position_km[1] + forward[1] * step],
+                KeyCode::KeyS => self.position_km = [self.position_km[0] - forward[0] * step, self.position_km[1] - forward[1] * step],
+                KeyCode::KeyD => self.position_km = [self.position_km[0] + right[0] * step, self.position_km[1] + right[1] * step],
+                KeyCode::KeyA => self.position_km = [self.position_km[0] - right[0] * step, self.position_km[1] - right[1] * step],
+                KeyCode::KeyE | KeyCode::PageUp => camera.altitude_m = (camera.altitude_m * (1.0 + dt) + 10.0 * dt).min(1.0e9),
+                KeyCode::KeyQ | KeyCode::PageDown => camera.altitude_m = (camera.altitude_m * (1.0 - dt)).max(1.0),
+                KeyCode::ArrowLeft => camera.view_azimuth_deg = (camera.view_azimuth_deg + 60.0 * dt).rem_euclid(360.0),
+                KeyCode::ArrowRight => camera.view_azimuth_deg = (camera.view_azimuth_deg - 60.0 * dt).rem_euclid(360.0),
+                KeyCode::ArrowUp => camera.view_zenith_deg = (camera.view_zenith_deg - 40.0 * dt).clamp(0.0, 180.0),
+                KeyCode::ArrowDown => camera.view_zenith_deg = (camera.view_zenith_deg + 40.0 * dt).clamp(0.0, 180.0),
+                _ => continue,
+            }
+            moved = true;
+        }
+        if moved {
+            self.scene.camera = self.file.camera.clone();
+        }
+    }
+
+    /// Writes the frame now on screen as PNG and EXR, and the scene as TOML, beside the scene
+    /// file (or in the current folder), or to `path` when given (scripted mode).
+    fn screenshot(&mut self, path: Option<&Path>) -> anyhow::Result<PathBuf> {
+        let settings = self.frame_settings();
+        let (a, b) = table_scattering(&self.scene.atmosphere);
+        let terrain = if self.scene.effects.terrain { self.terrain.as_ref() } else { None };
+        let tables = tables_of(&self.tables, &self.baker).context("no tables yet: the first bake is still running")?;
+        let frame = self.renderer.render_and_read(&self.context, &tables, terrain, &settings, a, b)?;
+        let base = match path {
+            Some(path) => path.with_extension(""),
+            None => {
+                let folder = self.scene_path.as_ref().and_then(|path| path.parent().map(Path::to_path_buf)).unwrap_or_else(|| PathBuf::from("."));
+                let stem = self.scene_path.as_ref().and_then(|path| path.file_stem()).map(|stem| stem.to_string_lossy().into_owned()).unwrap_or_else(|| "skylut".to_string());
+                let stamp = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|elapsed| elapsed.as_secs()).unwrap_or(0);
+                folder.join(format!("{stem}-shot-{stamp}"))
+            }
+        };
+        let png = path.map(Path::to_path_buf).unwrap_or_else(|| base.with_extension("png"));
+        crate::render::headless::write_frame(&frame, &png)?;
+        let exr = base.with_extension("exr");
+        if exr != png {
+            crate::render::headless::write_frame(&frame, &exr)?;
+        }
+        // The scene that reproduces the picture with `skylut render`.
+        let mut file = self.file.clone();
+        file.render.width = frame.width;
+        file.render.height = frame.height;
+        let scene = Scene::resolve(file)?;
+        crate::files::write_atomically(&base.with_extension("toml"), scene.to_toml().as_bytes())?;
+        Ok(png)
+    }
+
+    /// Handles one window event; false when the viewer should close.
+    fn handle(&mut self, event_loop: &ActiveEventLoop, event: WindowEvent) -> anyhow::Result<bool> {
+        let response = self.egui_state.on_window_event(&self.window, &event);
+        match event {
+            WindowEvent::CloseRequested => return Ok(false),
+            WindowEvent::Resized(size) => {
+                self.config.width = size.width.max(1);
+                self.config.height = size.height.max(1);
+                self.surface.configure(&self.context.device, &self.config);
+            }
+            WindowEvent::KeyboardInput { event, .. } if !response.consumed => {
+                if let PhysicalKey::Code(code) = event.physical_key {
+                    match event.state {
+                        ElementState::Pressed => {
+                            if !self.keys_down.contains(&code) {
+                                self.keys_down.push(code);
+                            }
+                            match code {
+                                KeyCode::F12 | KeyCode::KeyP => self.screenshot_requested = true,
+                                KeyCode::Escape => return Ok(false),
+                                _ => {}
+                            }
+                        }
+                        ElementState::Released => self.keys_down.retain(|key| *key != code),
+                    }
+                }
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                let pressed = state == ElementState::Pressed && !self.egui_context.egui_wants_pointer_input();
+                match button {
+                    MouseButton::Left => self.pointer.looking = pressed,
+                    MouseButton::Right => self.pointer.placing_sun = pressed,
+                    _ => {}
+                }
+                if pressed && button == MouseButton::Right {
+                    self.place_sun_at_pointer();
+                }
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if let (Some((x, y)), true) = (self.pointer.position, self.pointer.looking) {
+                    let degrees_per_pixel = self.scene.camera.fov_deg / self.config.height as f64;
+                    let camera = &mut self.file.camera;
+                    camera.view_azimuth_deg = (camera.view_azimuth_deg + (position.x - x) * degrees_per_pixel).rem_euclid(360.0);
+                    camera.view_zenith_deg = (camera.view_zenith_deg + (position.y - y) * degrees_per_pixel).clamp(0.0, 180.0);
+                    self.scene.camera = self.file.camera.clone();
+                }
+                self.pointer.position = Some((position.x, position.y));
+                if self.pointer.placing_sun {
+                    self.place_sun_at_pointer();
+                }
+            }
+            WindowEvent::MouseWheel { delta, .. } if !response.consumed => {
+                let lines = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y as f64,
+                    MouseScrollDelta::PixelDelta(position) => position.y / 40.0,
+                };
+                self.file.camera.fov_deg = (self.file.camera.fov_deg * (1.0 - 0.1 * lines)).clamp(1.0, 150.0);
+                self.scene.camera = self.file.camera.clone();
+            }
+            WindowEvent::RedrawRequested => return self.redraw(event_loop),
+            _ => {}
+        }
+        Ok(true)
+    }
+
+    /// Puts the sun where the pointer is in the sky (right-button drag).
+    fn place_sun_at_pointer(&mut self) {
+        let Some((x, y)) = self.pointer.position else { return };
+        let settings = self.frame_settings();
+        let scale = self.render_scale as f64;
+        let direction = settings.pixel_direction(((x * scale) as u32).min(settings.width - 1), ((y * scale) as u32).min(settings.height - 1));
+        self.file.sun.zenith_deg = direction.z.clamp(-1.0, 1.0).acos().to_degrees();
+        self.file.sun.azimuth_deg = direction.y.atan2(direction.x).to_degrees();
+        self.scene.sun = self.file.sun.clone();
+    }
+
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<bool> {
+        let now = Instant::now();
+        let dt = now.duration_since(self.last_frame).as_secs_f64().min(0.25);
+        self.last_frame = now;
+        self.frame_times_ms.push_back((dt * 1000.0) as f32);
+        if self.frame_times_ms.len() > 240 {
+            self.frame_times_ms.pop_front();
+        }
+        self.advance(dt);
+        self.step_bake()?;
+        self.update_terrain()?;
+
+        // The controls.
+        let input = self.egui_state.take_egui_input(&self.window);
+        let egui_context = self.egui_context.clone();
+        let mut actions = panel::Actions::default();
+        let mut output = egui_context.run_ui(input, |ui| panel::show(ui, self, &mut actions));
+        self.egui_state.handle_platform_output_with_event_loop(&self.window, event_loop, std::mem::take(&mut output.platform_output));
+        // egui's texture changes are applied at once (a dropped delta is a bug egui reports).
+        let mut textures = std::mem::take(&mut output.textures_delta);
+        for (id, deltas) in textures.set.drain() {
+            for delta in deltas {
+                self.egui_renderer.update_texture(&self.context.device, &self.context.queue, id, &delta);
+            }
+        }
+        let freed: Vec<egui::TextureId> = textures.free.drain().collect();
+        textures.clear();
+        panel::apply(self, actions)?;
+
+        // The scene, then the controls over it.
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(frame) | wgpu::CurrentSurfaceTexture::Suboptimal(frame) => frame,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.context.device, &self.config);
+                return Ok(true);
+            }
+            _ => return Ok(true),
+        };
+        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let settings = self.frame_settings();
+        let (a, b) = table_scattering(&self.scene.atmosphere);
+        let terrain = if self.scene.effects.terrain { self.terrain.as_ref() } else { None };
+        let render_started = Instant::now();
+        let rendered = match tables_of(&self.tables, &self.baker) {
+            Some(tables) => Some(self.renderer.render(&self.context, &tables, terrain, &settings, a, b)?),
+            None => None,
+        };
+        self.render_wall_ms = render_started.elapsed().as_secs_f64() * 1e3;
+        if let Some(timings) = rendered {
+            self.frame_timings = timings;
+        }
+        let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [self.config.width, self.config.height], pixels_per_point: output.pixels_per_point };
+        let paint_jobs = self.egui_context.tessellate(output.shapes, output.pixels_per_point);
+        let mut encoder = self.context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("window") });
+        if let Some((_, ldr)) = self.renderer.targets().filter(|_| self.gpu_tables().is_some()) {
+            self.presenter.record(&self.context, &mut encoder, &view, [self.config.width, self.config.height], ldr, [settings.width, settings.height]);
+        }
+        let user_buffers = self.egui_renderer.update_buffers(&self.context.device, &self.context.queue, &mut encoder, &paint_jobs, &screen);
+        {
+            let load = if self.gpu_tables().is_some() { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(wgpu::Color::BLACK) };
+            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("controls"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment { view: &view, depth_slice: None, resolve_target: None, ops: wgpu::Operations { load, store: wgpu::StoreOp::Store } })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.egui_renderer.render(&mut pass.forget_lifetime(), &paint_jobs, &screen);
+        }
+        self.context.queue.submit(user_buffers.into_iter().chain([encoder.finish()]));
+        let last_scripted_frame = self.options.frames.is_some_and(|frames| self.frames + 1 >= frames && !self.is_baking() && self.gpu_tables().is_some());
+        if let (true, Some(path)) = (last_scripted_frame, self.options.screenshot.clone()) {
+            if self.config.usage.contains(wgpu::TextureUsages::COPY_SRC) {
+                let window_path = path.with_file_name(format!("{}-window.png", path.file_stem().map(|stem| stem.to_string_lossy().into_owned()).unwrap_or_default()));
+                let image = read_surface(&self.context, &frame.texture, self.config.format)?;
+                let mut bytes = std::io::Cursor::new(Vec::new());
+                image.write_to(&mut bytes, image::ImageFormat::Png)?;
+                crate::files::write_atomically(&window_path, bytes.get_ref())?;
+                println!("wrote {} (the window, panel included)", window_path.display());
+            }
+        }
+        self.window.pre_present_notify();
+        self.context.queue.present(frame);
+        for id in &freed {
+            self.egui_renderer.free_texture(id);
+        }
+        self.frames += 1;
+
+        if self.screenshot_requested {
+            self.screenshot_requested = false;
+            match self.screenshot(None) {
+                Ok(path) => self.status = format!("screenshot: {} (with .exr and .toml)", path.display()),
+                Err(error) => self.status = format!("screenshot failed: {error:#}"),
+            }
+        }
+        // Scripted mode: after the first bake, N frames, then the screenshot and out.
+        if let Some(frames) = self.options.frames {
+            if self.is_baking() || self.gpu_tables().is_none() {
+                self.frames = 0;
+            } else if self.frames >= frames {
+                if let Some(path) = self.options.screenshot.clone() {
+                    let written = self.screenshot(Some(&path))?;
+                    println!("wrote {} after {} frames", written.display(), self.frames);
+                }
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+}

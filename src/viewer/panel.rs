@@ -1,0 +1,242 @@
+//! The viewer's egui panel: every control of the seed's GUI and the scene's effects, edits to
+//! the scene file's sections, and the numbers (frame and pass times, bake log, memory, adapter).
+
+use super::Viewer;
+use crate::atmosphere::Preset;
+use crate::scene::{NoiseKind, SceneFile, Tonemap};
+
+/// What the panel asked for that can fail, done after the frame's UI.
+#[derive(Default)]
+pub struct Actions {
+    /// A section of the scene file changed: resolve it again.
+    pub scene_changed: bool,
+    pub open: bool,
+    pub save: bool,
+}
+
+/// Saved viewpoints: (name, altitude above the surface in metres, view zenith, field of view).
+const VIEWPOINTS: [(&str, f64, f64, f64); 5] = [("ground", 2.0, 86.0, 60.0), ("hill", 300.0, 89.0, 60.0), ("10 km", 10_000.0, 95.0, 70.0), ("100 km", 100_000.0, 110.0, 80.0), ("orbit", 4.0e6, 170.0, 90.0)];
+
+/// Table sizes to pick from: (name, transmittance, scattering, irradiance, density directions).
+const TABLE_SIZES: [(&str, [u32; 2], [u32; 4], [u32; 2], u32); 3] = [
+    ("small (fast re-bakes)", [64, 16], [8, 16, 32, 8], [32, 8], 8),
+    ("medium", [128, 32], [8, 16, 64, 16], [32, 8], 12),
+    ("full (the default)", [256, 64], [8, 32, 128, 32], [64, 16], 16),
+];
+
+fn slider(ui: &mut egui::Ui, value: &mut f64, range: std::ops::RangeInclusive<f64>, label: &str, logarithmic: bool) -> bool {
+    ui.add(egui::Slider::new(value, range).text(label).logarithmic(logarithmic)).changed()
+}
+
+fn optional_slider(ui: &mut egui::Ui, value: &mut Option<f64>, default: f64, range: std::ops::RangeInclusive<f64>, label: &str, logarithmic: bool) -> bool {
+    let mut current = value.unwrap_or(default);
+    let changed = slider(ui, &mut current, range, label, logarithmic);
+    if changed {
+        *value = Some(current);
+    }
+    changed
+}
+
+pub fn show(ui: &mut egui::Ui, viewer: &mut Viewer, actions: &mut Actions) {
+    egui::Panel::left("controls").resizable(true).default_size(330.0).show(ui, |ui| {
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            numbers(ui, viewer);
+            let file: &mut SceneFile = &mut viewer.file;
+            let mut changed = false;
+            egui::CollapsingHeader::new("Camera").default_open(true).show(ui, |ui| {
+                ui.label("Drag (left button) to look, W A S D to fly, Q / E down and up, arrows to turn, wheel to zoom.");
+                changed |= slider(ui, &mut file.camera.altitude_m, 1.0..=1.0e8, "altitude above the surface (m)", true);
+                changed |= slider(ui, &mut file.camera.view_zenith_deg, 0.0..=180.0, "view zenith (°)", false);
+                changed |= slider(ui, &mut file.camera.view_azimuth_deg, 0.0..=360.0, "view azimuth (°)", false);
+                changed |= slider(ui, &mut file.camera.fov_deg, 1.0..=150.0, "field of view (°)", false);
+                ui.horizontal_wrapped(|ui| {
+                    for (name, altitude, zenith, fov) in VIEWPOINTS {
+                        if ui.button(name).clicked() {
+                            file.camera.altitude_m = altitude;
+                            file.camera.view_zenith_deg = zenith;
+                            file.camera.fov_deg = fov;
+                            changed = true;
+                        }
+                    }
+                });
+            });
+            egui::CollapsingHeader::new("Sun").default_open(true).show(ui, |ui| {
+                ui.label("Drag with the right button to put the sun where the pointer is.");
+                changed |= slider(ui, &mut file.sun.zenith_deg, 0.0..=180.0, "zenith (°)", false);
+                changed |= slider(ui, &mut file.sun.azimuth_deg, -180.0..=180.0, "azimuth (°)", false);
+                changed |= ui.checkbox(&mut file.sun.animate, "rise and set automatically").changed();
+                changed |= slider(ui, &mut file.sun.animation_speed_deg_per_s, 0.1..=60.0, "speed (°/s)", true);
+                changed |= ui.checkbox(&mut file.sun.marker, "marker sun").changed();
+            });
+            egui::CollapsingHeader::new("Atmosphere").default_open(true).show(ui, |ui| {
+                let atmosphere = &mut file.atmosphere;
+                let mut preset = atmosphere.preset.unwrap_or(Preset::Earth);
+                egui::ComboBox::from_label("preset").selected_text(preset.name()).show_ui(ui, |ui| {
+                    for candidate in [Preset::Earth, Preset::EarthHazy, Preset::Mars] {
+                        changed |= ui.selectable_value(&mut preset, candidate, candidate.name()).changed();
+                    }
+                });
+                atmosphere.preset = Some(preset);
+                changed |= optional_slider(ui, &mut atmosphere.turbidity, 2.0, 1.0..=16.0, "turbidity (earth-hazy)", false);
+                changed |= optional_slider(ui, &mut atmosphere.rayleigh_scale, 1.0, 0.0..=10.0, "Rayleigh scattering ×", false);
+                changed |= optional_slider(ui, &mut atmosphere.mie_scale, 1.0, 0.0..=20.0, "Mie scattering ×", false);
+                changed |= optional_slider(ui, &mut atmosphere.mie_g, 0.8, -0.95..=0.95, "Mie direction g", false);
+                changed |= optional_slider(ui, &mut atmosphere.ozone_scale, 1.0, 0.0..=10.0, "ozone amount ×", false);
+                changed |= ui.checkbox(&mut file.effects.ozone, "ozone").changed();
+                let mut albedo = file.atmosphere.ground_albedo.as_ref().and_then(|albedo| albedo.first().copied()).unwrap_or(0.1);
+                if slider(ui, &mut albedo, 0.0..=1.0, "ground albedo", false) {
+                    file.atmosphere.ground_albedo = Some(vec![albedo; 3]);
+                    changed = true;
+                }
+                changed |= optional_slider(ui, &mut file.atmosphere.bottom_radius_m, 6.36e6, 1.0e6..=2.0e7, "planet radius (m)", true);
+                changed |= optional_slider(ui, &mut file.atmosphere.top_radius_m, 6.42e6, 1.0e6..=2.01e7, "top of the atmosphere (m)", true);
+                changed |= ui.checkbox(&mut file.effects.multiple_scattering, "multiple scattering").changed();
+                let mut orders = file.bake.scattering_orders as f64;
+                if slider(ui, &mut orders, 1.0..=16.0, "scattering orders", false) {
+                    file.bake.scattering_orders = orders.round() as u32;
+                    changed = true;
+                }
+                ui.horizontal_wrapped(|ui| {
+                    ui.label("tables:");
+                    for (name, transmittance, scattering, irradiance, directions) in TABLE_SIZES {
+                        if ui.selectable_label(file.bake.scattering_size == scattering, name).clicked() {
+                            file.bake.transmittance_size = transmittance;
+                            file.bake.scattering_size = scattering;
+                            file.bake.irradiance_size = irradiance;
+                            file.bake.density_directions = directions;
+                            changed = true;
+                        }
+                    }
+                });
+                changed |= ui.checkbox(&mut file.bake.mie_in_alpha, "Mie in the alpha channel").changed();
+            });
+            egui::CollapsingHeader::new("Terrain").default_open(false).show(ui, |ui| {
+                changed |= ui.checkbox(&mut file.effects.terrain, "terrain").changed();
+                let terrain = &mut file.terrain;
+                egui::ComboBox::from_label("noise").selected_text(format!("{:?}", terrain.noise)).show_ui(ui, |ui| {
+                    changed |= ui.selectable_value(&mut terrain.noise, NoiseKind::Simplex, "Simplex").changed();
+                    changed |= ui.selectable_value(&mut terrain.noise, NoiseKind::Value, "Value").changed();
+                });
+                let mut octaves = terrain.octaves as f64;
+                if slider(ui, &mut octaves, 1.0..=16.0, "octaves", false) {
+                    terrain.octaves = octaves.round() as u32;
+                    changed = true;
+                }
+                changed |= slider(ui, &mut terrain.frequency_per_km, 0.005..=2.0, "frequency (cycles/km)", true);
+                changed |= slider(ui, &mut terrain.amplitude_m, 0.0..=5000.0, "amplitude (m)", false);
+                changed |= slider(ui, &mut terrain.lacunarity, 1.0..=4.0, "lacunarity", false);
+                changed |= slider(ui, &mut terrain.gain, 0.0..=1.0, "gain", false);
+                let mut seed = terrain.seed as f64;
+                if slider(ui, &mut seed, 0.0..=1000.0, "seed", false) {
+                    terrain.seed = seed.round() as u32;
+                    changed = true;
+                }
+                changed |= slider(ui, &mut terrain.animation_speed, 0.0..=2.0, "animation (cycles/s)", false);
+                changed |= ui.checkbox(&mut terrain.grid, "grid").changed();
+            });
+            egui::CollapsingHeader::new("Rendering").default_open(false).show(ui, |ui| {
+                let render = &mut file.render;
+                changed |= slider(ui, &mut render.exposure, 0.01..=1000.0, "exposure (luminance)", true);
+                egui::ComboBox::from_label("tone mapping").selected_text(format!("{:?}", render.tonemap)).show_ui(ui, |ui| {
+                    for curve in [Tonemap::Hable, Tonemap::Aces, Tonemap::Linear] {
+                        changed |= ui.selectable_value(&mut render.tonemap, curve, format!("{curve:?}")).changed();
+                    }
+                });
+                changed |= ui.checkbox(&mut render.dither, "dither").changed();
+                let effects = &mut file.effects;
+                for (value, name) in [(&mut effects.sky, "sky"), (&mut effects.sun_disc, "sun disc"), (&mut effects.limb_darkening, "limb darkening"), (&mut effects.aerial_perspective, "aerial perspective"), (&mut effects.shadows, "terrain shadows"), (&mut effects.rayleigh, "Rayleigh"), (&mut effects.mie, "Mie")] {
+                    changed |= ui.checkbox(value, name).changed();
+                }
+                let mut scale = viewer.render_scale as f64;
+                if slider(ui, &mut scale, 0.1..=1.0, "render scale", false) {
+                    viewer.render_scale = scale as f32;
+                }
+            });
+            actions.scene_changed |= changed;
+            egui::CollapsingHeader::new("Scene file and screenshots").default_open(false).show(ui, |ui| {
+                ui.text_edit_singleline(&mut viewer.path_text);
+                ui.horizontal(|ui| {
+                    actions.open |= ui.button("open").clicked();
+                    actions.save |= ui.button("save").clicked();
+                    if ui.button("screenshot (F12)").clicked() {
+                        viewer.screenshot_requested = true;
+                    }
+                });
+                if !viewer.status.is_empty() {
+                    ui.label(viewer.status.clone());
+                }
+            });
+        });
+    });
+}
+
+/// Frame time, its plot, pass times, the bake and the adapter.
+fn numbers(ui: &mut egui::Ui, viewer: &mut Viewer) {
+    let last = viewer.frame_times_ms.back().copied().unwrap_or(0.0);
+    let worst = viewer.frame_times_ms.iter().copied().fold(0.0f32, f32::max);
+    ui.heading("skylut");
+    ui.label(format!("{}", viewer.context.adapter));
+    ui.label(format!("frame {last:.1} ms (worst of the last {}: {worst:.1} ms)", viewer.frame_times_ms.len()));
+    let (response, painter) = ui.allocate_painter(egui::vec2(ui.available_width(), 50.0), egui::Sense::hover());
+    let rect = response.rect;
+    painter.rect_filled(rect, 2.0, egui::Color32::from_gray(30));
+    let scale = worst.max(1.0);
+    let count = viewer.frame_times_ms.len().max(2);
+    let points: Vec<egui::Pos2> = viewer
+        .frame_times_ms
+        .iter()
+        .enumerate()
+        .map(|(index, ms)| egui::pos2(rect.left() + rect.width() * index as f32 / (count - 1) as f32, rect.bottom() - rect.height() * ms / scale))
+        .collect();
+    painter.add(egui::Shape::line(points, egui::Stroke::new(1.0, egui::Color32::LIGHT_GREEN)));
+    ui.label(format!("render passes: {:.1} ms wall (submit to idle); per pass, {}:", viewer.render_wall_ms, viewer.frame_timings.first().map(|pass| pass.source.label()).unwrap_or("no timings")));
+    for pass in &viewer.frame_timings {
+        ui.label(format!("  {:<14} {:>8.2} ms", pass.label, pass.milliseconds));
+    }
+    let settings = crate::bake::BakeSettings::from_scene(&viewer.scene);
+    ui.label(format!("tables: {} MiB on the device", settings.device_bytes() / (1024 * 1024)));
+    if viewer.is_baking() {
+        ui.colored_label(egui::Color32::YELLOW, "re-baking… (one step a frame)");
+    }
+    for (node, gpu_ms, wall_ms) in &viewer.bake_timings {
+        ui.label(format!("  {node}: GPU {gpu_ms:.1} ms, wall {wall_ms:.1} ms"));
+    }
+    egui::CollapsingHeader::new("bake log").default_open(false).show(ui, |ui| {
+        for line in &viewer.bake_log {
+            ui.label(line);
+        }
+    });
+    if let Some(error) = &viewer.scene_error {
+        ui.colored_label(egui::Color32::LIGHT_RED, error);
+    }
+}
+
+/// Does what the panel asked for.
+pub fn apply(viewer: &mut Viewer, actions: Actions) -> anyhow::Result<()> {
+    if actions.open {
+        let path = std::path::PathBuf::from(viewer.path_text.trim());
+        match crate::scene::Scene::load(&path) {
+            Ok(scene) => {
+                viewer.file = scene.file.clone();
+                viewer.scene_path = Some(path.clone());
+                viewer.status = format!("opened {}", path.display());
+                return viewer.apply_file();
+            }
+            Err(error) => viewer.status = format!("cannot open: {error}"),
+        }
+    }
+    if actions.save {
+        let path = std::path::PathBuf::from(viewer.path_text.trim());
+        match crate::files::write_atomically(&path, viewer.scene.to_toml().as_bytes()) {
+            Ok(()) => {
+                viewer.scene_path = Some(path.clone());
+                viewer.status = format!("saved {}", path.display());
+            }
+            Err(error) => viewer.status = format!("cannot save {}: {error}", path.display()),
+        }
+    }
+    if actions.scene_changed {
+        viewer.apply_file()?;
+    }
+    Ok(())
+}
