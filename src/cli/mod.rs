@@ -31,6 +31,10 @@ pub enum Command {
         /// Scripted mode: write the last frame here (.png or .exr), with the scene as .toml.
         #[arg(long, requires = "frames")]
         screenshot: Option<PathBuf>,
+        /// Scripted mode: change the Mie scattering scale every frame (a dragged slider) and
+        /// print the median and worst frame time.
+        #[arg(long, requires = "frames")]
+        stress: bool,
     },
     /// Render one frame headless to FILE.png (tone mapped) or FILE.exr (linear radiance; alpha
     /// the distance to the surface in km). Options override the scene's values.
@@ -137,7 +141,7 @@ pub fn main() -> ExitCode {
         None => check::default_run(),
         Some(Command::Explain { scene }) => explain(scene),
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
-        Some(Command::View { scene, frames, screenshot }) => crate::viewer::run(crate::viewer::ViewOptions { scene, frames, screenshot }).map(|()| ExitCode::SUCCESS),
+        Some(Command::View { scene, frames, screenshot, stress }) => crate::viewer::run(crate::viewer::ViewOptions { scene, frames, screenshot, stress }).map(|()| ExitCode::SUCCESS),
         Some(Command::Render { scene, out, overrides, tables, no_cache }) => render::run(scene, out, overrides, tables, no_cache),
         Some(Command::Bake { scene, out }) => bake::run(scene, out),
         Some(Command::Diff { a, b, tolerance, heatmap, json }) => diff(a, b, tolerance, heatmap, json),

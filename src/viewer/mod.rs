@@ -33,6 +33,9 @@ pub struct ViewOptions {
     pub frames: Option<u32>,
     /// Scripted mode: write the last frame here (PNG or EXR).
     pub screenshot: Option<PathBuf>,
+    /// Scripted mode: change the Mie scattering scale every frame (as a dragged slider would)
+    /// and print the frame times.
+    pub stress: bool,
 }
 
 /// Whether a window system seems reachable (X11 or Wayland).
@@ -176,6 +179,10 @@ pub(crate) struct Viewer {
     pub(crate) screenshot_requested: bool,
     pointer: Pointer,
     keys_down: Vec<KeyCode>,
+    /// True once the first tables exist (the scripted mode counts frames from then).
+    first_tables: bool,
+    /// The scene changed during a bake: bake again once it finishes.
+    rebake_wanted: bool,
     last_frame: Instant,
     frames: u32,
     options: ViewOptions,
@@ -251,6 +258,8 @@ impl Viewer {
             screenshot_requested: false,
             pointer: Pointer::default(),
             keys_down: Vec::new(),
+            first_tables: false,
+            rebake_wanted: false,
             last_frame: Instant::now(),
             frames: 0,
             options,
@@ -283,8 +292,16 @@ impl Viewer {
     fn prepare_bake(&mut self) -> anyhow::Result<()> {
         let settings = BakeSettings::from_scene(&self.scene);
         if self.baked_for.as_ref() == Some(&(self.scene.atmosphere.clone(), settings.clone())) {
+            self.rebake_wanted = false;
             return Ok(());
         }
+        // A bake in progress finishes first (latest edit wins after it), so that a slider
+        // dragged every frame still gets whole, consistent tables on screen.
+        if self.baker.is_baking() {
+            self.rebake_wanted = true;
+            return Ok(());
+        }
+        self.rebake_wanted = false;
         if let Err(error) = settings.check_device_limits(&self.context) {
             self.scene_error = Some(error.to_string());
             return Ok(());
@@ -335,6 +352,9 @@ impl Viewer {
         if !self.baker.is_baking() {
             self.tables = TableSource::Baker;
             self.log("bake finished".to_string());
+            if self.rebake_wanted {
+                self.prepare_bake()?;
+            }
         }
         Ok(())
     }
@@ -518,9 +538,11 @@ impl Viewer {
 
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<bool> {
         let now = Instant::now();
-        let dt = now.duration_since(self.last_frame).as_secs_f64().min(0.25);
+        let frame_time = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
-        self.frame_times_ms.push_back((dt * 1000.0) as f32);
+        self.frame_times_ms.push_back((frame_time * 1000.0) as f32);
+        // The clock of animations and flight does not jump after a long frame.
+        let dt = frame_time.min(0.25);
         if self.frame_times_ms.len() > 240 {
             self.frame_times_ms.pop_front();
         }
@@ -614,9 +636,25 @@ impl Viewer {
         }
         // Scripted mode: after the first bake, N frames, then the screenshot and out.
         if let Some(frames) = self.options.frames {
-            if self.is_baking() || self.gpu_tables().is_none() {
+            if !self.first_tables {
+                self.first_tables = !self.is_baking() && self.gpu_tables().is_some();
                 self.frames = 0;
+                self.frame_times_ms.clear();
+            } else if self.options.stress && self.frames < frames {
+                // A slider dragged every frame: the Mie scale moves, the bake graph re-plans.
+                self.file.atmosphere.mie_scale = Some(1.0 + 0.05 * (self.frames as f64 * 0.3).sin());
+                self.apply_file()?;
             } else if self.frames >= frames {
+                if self.options.stress {
+                    let mut times: Vec<f32> = self.frame_times_ms.iter().copied().collect();
+                    times.sort_by(f32::total_cmp);
+                    println!(
+                        "frame times over {} frames while the Mie scale changed every frame: median {:.1} ms, worst {:.1} ms",
+                        times.len(),
+                        times.get(times.len() / 2).copied().unwrap_or(0.0),
+                        times.last().copied().unwrap_or(0.0)
+                    );
+                }
                 if let Some(path) = self.options.screenshot.clone() {
                     let written = self.screenshot(Some(&path))?;
                     println!("wrote {} after {} frames", written.display(), self.frames);
