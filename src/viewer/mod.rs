@@ -3,19 +3,17 @@
 //! change of the atmosphere or the bake settings prepares a bake that runs one step (one node or
 //! one scattering order) per frame, while the window keeps rendering with the tables it has.
 
-mod panel;
+pub mod panel;
 mod present;
 
 use crate::bake::{BakeSettings, Baker};
-use crate::gpu::profiler::PassTiming;
 use crate::gpu::uniforms::table_scattering;
 use crate::gpu::GpuContext;
 use crate::render::frame::FrameSettings;
 use crate::render::{GpuTables, Renderer, UploadedTables};
-use crate::scene::{Scene, SceneFile};
+use crate::scene::Scene;
 use crate::terrain::{TerrainGenerator, TerrainParamsGpu, TerrainSurface, HEIGHTMAP_SIZE};
 use anyhow::Context as _;
-use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -156,27 +154,16 @@ pub(crate) struct Viewer {
     terrain_generator: TerrainGenerator,
     terrain: Option<TerrainSurface>,
     terrain_params: Option<TerrainParamsGpu>,
-    /// The scene as edited (the file's sections) and as resolved from them.
-    pub(crate) file: SceneFile,
+    /// What the panel edits and shows; `panel.file` is the scene file as edited.
+    pub(crate) panel: panel::PanelModel,
+    /// The scene resolved from `panel.file`.
     pub(crate) scene: Scene,
-    pub(crate) scene_error: Option<String>,
     pub(crate) scene_path: Option<PathBuf>,
-    pub(crate) path_text: String,
     /// The atmosphere and bake settings of the tables now (or being) baked.
     baked_for: Option<(crate::atmosphere::Atmosphere, BakeSettings)>,
-    pub(crate) bake_log: VecDeque<String>,
-    /// (node, GPU time of its passes, wall time of its step), ms.
-    pub(crate) bake_timings: Vec<(String, f64, f64)>,
-    /// Wall time of the last frame's render and tone-mapping passes (submit to idle), ms.
-    pub(crate) render_wall_ms: f64,
-    pub(crate) frame_timings: Vec<PassTiming>,
-    pub(crate) frame_times_ms: VecDeque<f32>,
-    pub(crate) render_scale: f32,
     /// Horizontal position of the camera over the terrain (km; the terrain slides under it).
     pub(crate) position_km: [f64; 2],
     pub(crate) time_s: f64,
-    pub(crate) status: String,
-    pub(crate) screenshot_requested: bool,
     pointer: Pointer,
     keys_down: Vec<KeyCode>,
     /// True once the first tables exist (the scripted mode counts frames from then).
@@ -240,22 +227,17 @@ impl Viewer {
             terrain_generator,
             terrain: None,
             terrain_params: None,
-            file: scene.file.clone(),
+            panel: panel::PanelModel::new(
+                scene.file.clone(),
+                options.scene.as_ref().map(|path| path.display().to_string()).unwrap_or_else(|| "scene.toml".to_string()),
+                if context.adapter.device_type.contains("Cpu") { 0.5 } else { 1.0 },
+                context.adapter.to_string(),
+            ),
             scene,
-            scene_error: None,
-            path_text: options.scene.as_ref().map(|path| path.display().to_string()).unwrap_or_else(|| "scene.toml".to_string()),
             scene_path: options.scene.clone(),
             baked_for: None,
-            bake_log: VecDeque::new(),
-            bake_timings: Vec::new(),
-            render_wall_ms: 0.0,
-            frame_timings: Vec::new(),
-            frame_times_ms: VecDeque::new(),
-            render_scale: if context.adapter.device_type.contains("Cpu") { 0.5 } else { 1.0 },
             position_km: [0.0, 0.0],
             time_s: 0.0,
-            status: String::new(),
-            screenshot_requested: false,
             pointer: Pointer::default(),
             keys_down: Vec::new(),
             first_tables: false,
@@ -283,8 +265,8 @@ impl Viewer {
     }
 
     pub(crate) fn log(&mut self, line: String) {
-        self.bake_log.push_front(line);
-        self.bake_log.truncate(12);
+        self.panel.numbers.bake_log.push_front(line);
+        self.panel.numbers.bake_log.truncate(12);
     }
 
     /// The tables of the scene's atmosphere and settings, if they differ from the last bake's:
@@ -303,7 +285,7 @@ impl Viewer {
         }
         self.rebake_wanted = false;
         if let Err(error) = settings.check_device_limits(&self.context) {
-            self.scene_error = Some(error.to_string());
+            self.panel.numbers.scene_error = Some(error.to_string());
             return Ok(());
         }
         match self.baker.prepare(&self.context, &self.scene.atmosphere, &settings) {
@@ -312,21 +294,21 @@ impl Viewer {
                 self.log(line);
                 self.baked_for = Some((self.scene.atmosphere.clone(), settings));
             }
-            Err(error) => self.scene_error = Some(error.to_string()),
+            Err(error) => self.panel.numbers.scene_error = Some(error.to_string()),
         }
         Ok(())
     }
 
     /// Re-resolves the scene from the edited file; on success re-bakes what changed.
     pub(crate) fn apply_file(&mut self) -> anyhow::Result<()> {
-        match Scene::resolve(self.file.clone()) {
+        match Scene::resolve(self.panel.file.clone()) {
             Ok(scene) => {
                 self.scene = scene;
-                self.scene_error = None;
+                self.panel.numbers.scene_error = None;
                 self.prepare_bake()
             }
             Err(error) => {
-                self.scene_error = Some(error.to_string());
+                self.panel.numbers.scene_error = Some(error.to_string());
                 Ok(())
             }
         }
@@ -345,8 +327,8 @@ impl Viewer {
         if let Some(run) = self.baker.step(&self.context)? {
             let wall_ms = started.elapsed().as_secs_f64() * 1e3;
             let gpu_ms: f64 = run.passes.iter().map(|pass| pass.milliseconds).fold(0.0, |sum, ms| sum + ms);
-            self.bake_timings.retain(|(node, _, _)| *node != run.node);
-            self.bake_timings.push((run.node.clone(), gpu_ms, wall_ms));
+            self.panel.numbers.bake_timings.retain(|(node, _, _)| *node != run.node);
+            self.panel.numbers.bake_timings.push((run.node.clone(), gpu_ms, wall_ms));
             self.log(format!("{} (GPU {gpu_ms:.1} ms, wall {wall_ms:.1} ms): {}", run.node, run.reason));
         }
         if !self.baker.is_baking() {
@@ -378,8 +360,8 @@ impl Viewer {
     /// The frame the window shows now: the scene's, at the window's size times the scale.
     fn frame_settings(&self) -> FrameSettings {
         let mut scene = self.scene.clone();
-        scene.render.width = ((self.config.width as f32 * self.render_scale) as u32).max(1);
-        scene.render.height = ((self.config.height as f32 * self.render_scale) as u32).max(1);
+        scene.render.width = ((self.config.width as f32 * self.panel.render_scale) as u32).max(1);
+        scene.render.height = ((self.config.height as f32 * self.panel.render_scale) as u32).max(1);
         let terrain = if scene.effects.terrain { self.terrain_params.as_ref() } else { None };
         let mut settings = FrameSettings::from_scene(&scene, terrain);
         settings.frame_index = self.frames;
@@ -398,10 +380,10 @@ impl Viewer {
             let speed = self.scene.sun.animation_speed_deg_per_s;
             let phase = (self.time_s * speed / 60.0).rem_euclid(2.0);
             let zenith = 40.0 + 60.0 * if phase < 1.0 { 1.0 - phase } else { phase - 1.0 };
-            self.file.sun.zenith_deg = zenith;
+            self.panel.file.sun.zenith_deg = zenith;
             self.scene.sun.zenith_deg = zenith;
         }
-        let camera = &mut self.file.camera;
+        let camera = &mut self.panel.file.camera;
         let speed_km_per_s = (camera.altitude_m.max(100.0) / 1000.0).min(500.0);
         let azimuth = camera.view_azimuth_deg.to_radians();
         let (forward, right) = ([azimuth.cos(), azimuth.sin()], [azimuth.sin(), -azimuth.cos()]);
@@ -424,7 +406,7 @@ impl Viewer {
             moved = true;
         }
         if moved {
-            self.scene.camera = self.file.camera.clone();
+            self.scene.camera = self.panel.file.camera.clone();
         }
     }
 
@@ -452,7 +434,7 @@ impl Viewer {
             crate::render::headless::write_frame(&frame, &exr)?;
         }
         // The scene that reproduces the picture with `skylut render`.
-        let mut file = self.file.clone();
+        let mut file = self.panel.file.clone();
         file.render.width = frame.width;
         file.render.height = frame.height;
         let scene = Scene::resolve(file)?;
@@ -478,7 +460,7 @@ impl Viewer {
                                 self.keys_down.push(code);
                             }
                             match code {
-                                KeyCode::F12 | KeyCode::KeyP => self.screenshot_requested = true,
+                                KeyCode::F12 | KeyCode::KeyP => self.panel.screenshot_requested = true,
                                 KeyCode::Escape => return Ok(false),
                                 _ => {}
                             }
@@ -501,10 +483,10 @@ impl Viewer {
             WindowEvent::CursorMoved { position, .. } => {
                 if let (Some((x, y)), true) = (self.pointer.position, self.pointer.looking) {
                     let degrees_per_pixel = self.scene.camera.fov_deg / self.config.height as f64;
-                    let camera = &mut self.file.camera;
+                    let camera = &mut self.panel.file.camera;
                     camera.view_azimuth_deg = (camera.view_azimuth_deg + (position.x - x) * degrees_per_pixel).rem_euclid(360.0);
                     camera.view_zenith_deg = (camera.view_zenith_deg + (position.y - y) * degrees_per_pixel).clamp(0.0, 180.0);
-                    self.scene.camera = self.file.camera.clone();
+                    self.scene.camera = self.panel.file.camera.clone();
                 }
                 self.pointer.position = Some((position.x, position.y));
                 if self.pointer.placing_sun {
@@ -516,8 +498,8 @@ impl Viewer {
                     MouseScrollDelta::LineDelta(_, y) => y as f64,
                     MouseScrollDelta::PixelDelta(position) => position.y / 40.0,
                 };
-                self.file.camera.fov_deg = (self.file.camera.fov_deg * (1.0 - 0.1 * lines)).clamp(1.0, 150.0);
-                self.scene.camera = self.file.camera.clone();
+                self.panel.file.camera.fov_deg = (self.panel.file.camera.fov_deg * (1.0 - 0.1 * lines)).clamp(1.0, 150.0);
+                self.scene.camera = self.panel.file.camera.clone();
             }
             WindowEvent::RedrawRequested => return self.redraw(event_loop),
             _ => {}
@@ -529,22 +511,22 @@ impl Viewer {
     fn place_sun_at_pointer(&mut self) {
         let Some((x, y)) = self.pointer.position else { return };
         let settings = self.frame_settings();
-        let scale = self.render_scale as f64;
+        let scale = self.panel.render_scale as f64;
         let direction = settings.pixel_direction(((x * scale) as u32).min(settings.width - 1), ((y * scale) as u32).min(settings.height - 1));
-        self.file.sun.zenith_deg = direction.z.clamp(-1.0, 1.0).acos().to_degrees();
-        self.file.sun.azimuth_deg = direction.y.atan2(direction.x).to_degrees();
-        self.scene.sun = self.file.sun.clone();
+        self.panel.file.sun.zenith_deg = direction.z.clamp(-1.0, 1.0).acos().to_degrees();
+        self.panel.file.sun.azimuth_deg = direction.y.atan2(direction.x).to_degrees();
+        self.scene.sun = self.panel.file.sun.clone();
     }
 
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<bool> {
         let now = Instant::now();
         let frame_time = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
-        self.frame_times_ms.push_back((frame_time * 1000.0) as f32);
+        self.panel.numbers.frame_times_ms.push_back((frame_time * 1000.0) as f32);
         // The clock of animations and flight does not jump after a long frame.
         let dt = frame_time.min(0.25);
-        if self.frame_times_ms.len() > 240 {
-            self.frame_times_ms.pop_front();
+        if self.panel.numbers.frame_times_ms.len() > 240 {
+            self.panel.numbers.frame_times_ms.pop_front();
         }
         self.advance(dt);
         self.step_bake()?;
@@ -554,7 +536,9 @@ impl Viewer {
         let input = self.egui_state.take_egui_input(&self.window);
         let egui_context = self.egui_context.clone();
         let mut actions = panel::Actions::default();
-        let mut output = egui_context.run_ui(input, |ui| panel::show(ui, self, &mut actions));
+        self.panel.numbers.baking = self.baker.is_baking();
+        self.panel.numbers.device_mib = BakeSettings::from_scene(&self.scene).device_bytes() as f64 / (1024.0 * 1024.0);
+        let mut output = egui_context.run_ui(input, |ui| panel::show(ui, &mut self.panel, &mut actions));
         self.egui_state.handle_platform_output_with_event_loop(&self.window, event_loop, std::mem::take(&mut output.platform_output));
         // egui's texture changes are applied at once (a dropped delta is a bug egui reports).
         let mut textures = std::mem::take(&mut output.textures_delta);
@@ -585,9 +569,9 @@ impl Viewer {
             Some(tables) => Some(self.renderer.render(&self.context, &tables, terrain, &settings, a, b)?),
             None => None,
         };
-        self.render_wall_ms = render_started.elapsed().as_secs_f64() * 1e3;
+        self.panel.numbers.render_wall_ms = render_started.elapsed().as_secs_f64() * 1e3;
         if let Some(timings) = rendered {
-            self.frame_timings = timings;
+            self.panel.numbers.frame_timings = timings;
         }
         let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [self.config.width, self.config.height], pixels_per_point: output.pixels_per_point };
         let paint_jobs = self.egui_context.tessellate(output.shapes, output.pixels_per_point);
@@ -627,11 +611,11 @@ impl Viewer {
         }
         self.frames += 1;
 
-        if self.screenshot_requested {
-            self.screenshot_requested = false;
+        if self.panel.screenshot_requested {
+            self.panel.screenshot_requested = false;
             match self.screenshot(None) {
-                Ok(path) => self.status = format!("screenshot: {} (with .exr and .toml)", path.display()),
-                Err(error) => self.status = format!("screenshot failed: {error:#}"),
+                Ok(path) => self.panel.status = format!("screenshot: {} (with .exr and .toml)", path.display()),
+                Err(error) => self.panel.status = format!("screenshot failed: {error:#}"),
             }
         }
         // Scripted mode: after the first bake, N frames, then the screenshot and out.
@@ -639,14 +623,14 @@ impl Viewer {
             if !self.first_tables {
                 self.first_tables = !self.is_baking() && self.gpu_tables().is_some();
                 self.frames = 0;
-                self.frame_times_ms.clear();
+                self.panel.numbers.frame_times_ms.clear();
             } else if self.options.stress && self.frames < frames {
                 // A slider dragged every frame: the Mie scale moves, the bake graph re-plans.
-                self.file.atmosphere.mie_scale = Some(1.0 + 0.05 * (self.frames as f64 * 0.3).sin());
+                self.panel.file.atmosphere.mie_scale = Some(1.0 + 0.05 * (self.frames as f64 * 0.3).sin());
                 self.apply_file()?;
             } else if self.frames >= frames {
                 if self.options.stress {
-                    let mut times: Vec<f32> = self.frame_times_ms.iter().copied().collect();
+                    let mut times: Vec<f32> = self.panel.numbers.frame_times_ms.iter().copied().collect();
                     times.sort_by(f32::total_cmp);
                     println!(
                         "frame times over {} frames while the Mie scale changed every frame: median {:.1} ms, worst {:.1} ms",

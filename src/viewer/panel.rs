@@ -3,7 +3,43 @@
 
 use super::Viewer;
 use crate::atmosphere::Preset;
+use crate::gpu::profiler::PassTiming;
 use crate::scene::{NoiseKind, SceneFile, Tonemap};
+use std::collections::VecDeque;
+
+/// What the panel edits and shows: the scene file as edited, the viewer's own settings, and
+/// the numbers the viewer measured. Kept apart from the window so the panel can be driven in
+/// tests without one.
+pub struct PanelModel {
+    pub file: SceneFile,
+    pub render_scale: f32,
+    pub path_text: String,
+    pub status: String,
+    pub screenshot_requested: bool,
+    pub numbers: Numbers,
+}
+
+/// The numbers on screen.
+#[derive(Default)]
+pub struct Numbers {
+    pub adapter: String,
+    pub frame_times_ms: VecDeque<f32>,
+    /// Wall time of the last frame's render and tone-mapping passes (submit to idle), ms.
+    pub render_wall_ms: f64,
+    pub frame_timings: Vec<PassTiming>,
+    /// (node, GPU time of its passes, wall time of its step), ms.
+    pub bake_timings: Vec<(String, f64, f64)>,
+    pub bake_log: VecDeque<String>,
+    pub baking: bool,
+    pub device_mib: f64,
+    pub scene_error: Option<String>,
+}
+
+impl PanelModel {
+    pub fn new(file: SceneFile, path_text: String, render_scale: f32, adapter: String) -> PanelModel {
+        PanelModel { file, render_scale, path_text, status: String::new(), screenshot_requested: false, numbers: Numbers { adapter, ..Default::default() } }
+    }
+}
 
 /// What the panel asked for that can fail, done after the frame's UI.
 #[derive(Default)]
@@ -37,10 +73,10 @@ fn optional_slider(ui: &mut egui::Ui, value: &mut Option<f64>, default: f64, ran
     changed
 }
 
-pub fn show(ui: &mut egui::Ui, viewer: &mut Viewer, actions: &mut Actions) {
+pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
     egui::Panel::left("controls").resizable(true).default_size(330.0).show(ui, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
-            numbers(ui, viewer);
+            numbers(ui, &viewer.numbers);
             let file: &mut SceneFile = &mut viewer.file;
             let mut changed = false;
             egui::CollapsingHeader::new("Camera").default_open(true).show(ui, |ui| {
@@ -171,42 +207,41 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut Viewer, actions: &mut Actions) {
 }
 
 /// Frame time, its plot, pass times, the bake and the adapter.
-fn numbers(ui: &mut egui::Ui, viewer: &mut Viewer) {
-    let last = viewer.frame_times_ms.back().copied().unwrap_or(0.0);
-    let worst = viewer.frame_times_ms.iter().copied().fold(0.0f32, f32::max);
+fn numbers(ui: &mut egui::Ui, numbers: &Numbers) {
+    let last = numbers.frame_times_ms.back().copied().unwrap_or(0.0);
+    let worst = numbers.frame_times_ms.iter().copied().fold(0.0f32, f32::max);
     ui.heading("skylut");
-    ui.label(format!("{}", viewer.context.adapter));
-    ui.label(format!("frame {last:.1} ms (worst of the last {}: {worst:.1} ms)", viewer.frame_times_ms.len()));
+    ui.label(numbers.adapter.as_str());
+    ui.label(format!("frame {last:.1} ms (worst of the last {}: {worst:.1} ms)", numbers.frame_times_ms.len()));
     let (response, painter) = ui.allocate_painter(egui::vec2(ui.available_width(), 50.0), egui::Sense::hover());
     let rect = response.rect;
     painter.rect_filled(rect, 2.0, egui::Color32::from_gray(30));
     let scale = worst.max(1.0);
-    let count = viewer.frame_times_ms.len().max(2);
-    let points: Vec<egui::Pos2> = viewer
+    let count = numbers.frame_times_ms.len().max(2);
+    let points: Vec<egui::Pos2> = numbers
         .frame_times_ms
         .iter()
         .enumerate()
         .map(|(index, ms)| egui::pos2(rect.left() + rect.width() * index as f32 / (count - 1) as f32, rect.bottom() - rect.height() * ms / scale))
         .collect();
     painter.add(egui::Shape::line(points, egui::Stroke::new(1.0, egui::Color32::LIGHT_GREEN)));
-    ui.label(format!("render passes: {:.1} ms wall (submit to idle); per pass, {}:", viewer.render_wall_ms, viewer.frame_timings.first().map(|pass| pass.source.label()).unwrap_or("no timings")));
-    for pass in &viewer.frame_timings {
+    ui.label(format!("render passes: {:.1} ms wall (submit to idle); per pass, {}:", numbers.render_wall_ms, numbers.frame_timings.first().map(|pass| pass.source.label()).unwrap_or("no timings")));
+    for pass in &numbers.frame_timings {
         ui.label(format!("  {:<14} {:>8.2} ms", pass.label, pass.milliseconds));
     }
-    let settings = crate::bake::BakeSettings::from_scene(&viewer.scene);
-    ui.label(format!("tables: {} MiB on the device", settings.device_bytes() / (1024 * 1024)));
-    if viewer.is_baking() {
+    ui.label(format!("tables: {:.1} MiB on the device", numbers.device_mib));
+    if numbers.baking {
         ui.colored_label(egui::Color32::YELLOW, "re-baking… (one step a frame)");
     }
-    for (node, gpu_ms, wall_ms) in &viewer.bake_timings {
+    for (node, gpu_ms, wall_ms) in &numbers.bake_timings {
         ui.label(format!("  {node}: GPU {gpu_ms:.1} ms, wall {wall_ms:.1} ms"));
     }
     egui::CollapsingHeader::new("bake log").default_open(false).show(ui, |ui| {
-        for line in &viewer.bake_log {
+        for line in &numbers.bake_log {
             ui.label(line);
         }
     });
-    if let Some(error) = &viewer.scene_error {
+    if let Some(error) = &numbers.scene_error {
         ui.colored_label(egui::Color32::LIGHT_RED, error);
     }
 }
@@ -214,25 +249,25 @@ fn numbers(ui: &mut egui::Ui, viewer: &mut Viewer) {
 /// Does what the panel asked for.
 pub fn apply(viewer: &mut Viewer, actions: Actions) -> anyhow::Result<()> {
     if actions.open {
-        let path = std::path::PathBuf::from(viewer.path_text.trim());
+        let path = std::path::PathBuf::from(viewer.panel.path_text.trim());
         match crate::scene::Scene::load(&path) {
             Ok(scene) => {
-                viewer.file = scene.file.clone();
+                viewer.panel.file = scene.file.clone();
                 viewer.scene_path = Some(path.clone());
-                viewer.status = format!("opened {}", path.display());
+                viewer.panel.status = format!("opened {}", path.display());
                 return viewer.apply_file();
             }
-            Err(error) => viewer.status = format!("cannot open: {error}"),
+            Err(error) => viewer.panel.status = format!("cannot open: {error}"),
         }
     }
     if actions.save {
-        let path = std::path::PathBuf::from(viewer.path_text.trim());
+        let path = std::path::PathBuf::from(viewer.panel.path_text.trim());
         match crate::files::write_atomically(&path, viewer.scene.to_toml().as_bytes()) {
             Ok(()) => {
                 viewer.scene_path = Some(path.clone());
-                viewer.status = format!("saved {}", path.display());
+                viewer.panel.status = format!("saved {}", path.display());
             }
-            Err(error) => viewer.status = format!("cannot save {}: {error}", path.display()),
+            Err(error) => viewer.panel.status = format!("cannot save {}: {error}", path.display()),
         }
     }
     if actions.scene_changed {

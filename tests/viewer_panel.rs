@@ -1,0 +1,88 @@
+//! The viewer's panel driven headless (egui_kittest, through its accessibility tree): a control
+//! edits the scene file, the edited file resolves, and the bake graph plans only the nodes that
+//! depend on what the control changed.
+
+mod common;
+
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use skylut::bake::{BakeReport, BakeSettings, Baker};
+use skylut::scene::Scene;
+use skylut::viewer::panel::{show, Actions, PanelModel};
+use std::path::Path;
+
+struct State {
+    model: PanelModel,
+    changed: bool,
+}
+
+fn harness(scene: &Scene) -> Harness<'static, State> {
+    let model = PanelModel::new(scene.file.clone(), "scene.toml".to_string(), 1.0, "test adapter".to_string());
+    // Tall enough that every section is on screen (clipped widgets are not in the tree).
+    let mut harness = Harness::builder().with_size(egui::vec2(420.0, 4000.0)).build_ui_state(
+        |ui, state: &mut State| {
+            let mut actions = Actions::default();
+            show(ui, &mut state.model, &mut actions);
+            state.changed |= actions.scene_changed;
+        },
+        State { model, changed: false },
+    );
+    harness.run();
+    harness
+}
+
+fn golden_scene() -> Scene {
+    Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml")).expect("scene")
+}
+
+#[test]
+fn controls_edit_the_scene_file() {
+    let scene = golden_scene();
+    let mut harness = harness(&scene);
+    // A saved viewpoint sets the camera.
+    harness.get_by_label("10 km").click();
+    harness.run();
+    assert_eq!(harness.state().model.file.camera.altitude_m, 10_000.0);
+    assert!(harness.state().changed);
+    // The terrain section opens, and its checkbox turns the terrain off.
+    assert!(harness.state().model.file.effects.terrain);
+    harness.get_by_label("Terrain").click();
+    harness.run();
+    harness.get_by_label("terrain").click();
+    harness.run();
+    assert!(!harness.state().model.file.effects.terrain);
+    // The marker sun, as the seed had it.
+    harness.get_by_label("marker sun").click();
+    harness.run();
+    assert!(harness.state().model.file.sun.marker);
+    // The edited file resolves to a scene with those values.
+    let edited = Scene::resolve(harness.state().model.file.clone()).expect("the edited file resolves");
+    assert!(!edited.effects.terrain && edited.sun.marker && edited.camera.altitude_m == 10_000.0);
+}
+
+#[test]
+fn a_control_rebakes_only_what_depends_on_it() {
+    let Some(context) = common::gpu_context() else { return };
+    let scene = golden_scene();
+    let mut baker = Baker::new(&context).expect("baker");
+    baker.bake(&context, &scene.atmosphere, &BakeSettings::from_scene(&scene)).expect("first bake");
+    let mut harness = harness(&scene);
+    // Multiple scattering off: the orders change, the transmittance and single scattering stay.
+    harness.get_by_label("multiple scattering").click();
+    harness.run();
+    let edited = Scene::resolve(harness.state().model.file.clone()).expect("resolves");
+    assert!(!edited.effects.multiple_scattering);
+    let mut report = BakeReport::default();
+    baker.prepare(&context, &edited.atmosphere, &BakeSettings::from_scene(&edited)).expect("plan");
+    while let Some(run) = baker.step(&context).expect("step") {
+        report.runs.push(run);
+    }
+    assert_eq!(report.nodes(), ["multiple_scattering"], "{:?}", report.runs.iter().map(|run| (&run.node, &run.reason)).collect::<Vec<_>>());
+    // Mie folded into alpha: single scattering (and what depends on it) re-bakes, not the
+    // transmittance.
+    harness.get_by_label("Mie in the alpha channel").click();
+    harness.run();
+    let edited = Scene::resolve(harness.state().model.file.clone()).expect("resolves");
+    let report = baker.bake(&context, &edited.atmosphere, &BakeSettings::from_scene(&edited)).expect("bake");
+    assert!(!report.nodes().contains(&"transmittance".to_string()) && report.nodes().contains(&"single_scattering".to_string()), "{:?}", report.nodes());
+}
