@@ -136,6 +136,7 @@ fn tables_of<'a>(source: &'a TableSource, baker: &'a Baker) -> Option<GpuTables<
 struct Pointer {
     position: Option<(f64, f64)>,
     looking: bool,
+    orbiting: bool,
     placing_sun: bool,
 }
 
@@ -473,6 +474,7 @@ impl Viewer {
                 let pressed = state == ElementState::Pressed && !self.egui_context.egui_wants_pointer_input();
                 match button {
                     MouseButton::Left => self.pointer.looking = pressed,
+                    MouseButton::Middle => self.pointer.orbiting = pressed,
                     MouseButton::Right => self.pointer.placing_sun = pressed,
                     _ => {}
                 }
@@ -487,6 +489,9 @@ impl Viewer {
                     camera.view_azimuth_deg = (camera.view_azimuth_deg + (position.x - x) * degrees_per_pixel).rem_euclid(360.0);
                     camera.view_zenith_deg = (camera.view_zenith_deg + (position.y - y) * degrees_per_pixel).clamp(0.0, 180.0);
                     self.scene.camera = self.panel.file.camera.clone();
+                }
+                if let (Some((x, y)), true) = (self.pointer.position, self.pointer.orbiting) {
+                    self.orbit(position.x - x, position.y - y);
                 }
                 self.pointer.position = Some((position.x, position.y));
                 if self.pointer.placing_sun {
@@ -505,6 +510,23 @@ impl Viewer {
             _ => {}
         }
         Ok(true)
+    }
+
+    /// Orbits the camera around the ground point it looks at (middle-button drag): sideways
+    /// turns around it, up and down tilts the view. The point is where a ray along the view
+    /// meets the ground plane below, at most 50 km ahead (5 km when looking up).
+    fn orbit(&mut self, dx: f64, dy: f64) {
+        let camera = &mut self.panel.file.camera;
+        let depression = (camera.view_zenith_deg - 90.0).to_radians();
+        let height_km = camera.altitude_m / 1000.0;
+        let distance_km = if depression > 0.01 { (height_km / depression.tan()).clamp(0.1, 50.0) } else { 5.0 };
+        let azimuth = camera.view_azimuth_deg.to_radians();
+        let target = [self.position_km[0] + distance_km * azimuth.cos(), self.position_km[1] + distance_km * azimuth.sin()];
+        let turned = azimuth - dx * 0.005;
+        self.position_km = [target[0] - distance_km * turned.cos(), target[1] - distance_km * turned.sin()];
+        camera.view_azimuth_deg = turned.to_degrees().rem_euclid(360.0);
+        camera.view_zenith_deg = (camera.view_zenith_deg + dy * 0.1).clamp(90.5, 180.0);
+        self.scene.camera = camera.clone();
     }
 
     /// Puts the sun where the pointer is in the sky (right-button drag).

@@ -80,7 +80,7 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
             let file: &mut SceneFile = &mut viewer.file;
             let mut changed = false;
             egui::CollapsingHeader::new("Camera").default_open(true).show(ui, |ui| {
-                ui.label("Drag (left button) to look, W A S D to fly, Q / E down and up, arrows to turn, wheel to zoom.");
+                ui.label("Left drag: look. Middle drag: orbit the ground point ahead. W A S D: fly, Q / E: down and up, arrows: turn, wheel: zoom.");
                 changed |= slider(ui, &mut file.camera.altitude_m, 1.0..=1.0e8, "altitude above the surface (m)", true);
                 changed |= slider(ui, &mut file.camera.view_zenith_deg, 0.0..=180.0, "view zenith (°)", false);
                 changed |= slider(ui, &mut file.camera.view_azimuth_deg, 0.0..=360.0, "view azimuth (°)", false);
@@ -247,7 +247,7 @@ fn numbers(ui: &mut egui::Ui, numbers: &Numbers) {
 }
 
 /// Does what the panel asked for.
-pub fn apply(viewer: &mut Viewer, actions: Actions) -> anyhow::Result<()> {
+pub(crate) fn apply(viewer: &mut Viewer, actions: Actions) -> anyhow::Result<()> {
     if actions.open {
         let path = std::path::PathBuf::from(viewer.panel.path_text.trim());
         match crate::scene::Scene::load(&path) {
