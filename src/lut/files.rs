@@ -10,7 +10,7 @@
 
 use super::mapping::Mapping;
 use super::LutData;
-use crate::atmosphere::{Atmosphere, PhaseFunction};
+use crate::atmosphere::Atmosphere;
 use crate::bake::{BakeReport, BakeSettings};
 use anyhow::{bail, Context};
 use exr::prelude::*;
@@ -57,21 +57,6 @@ pub struct TableLayout {
     pub sample_type: String,
     /// The mapping between texels and (r, μ, μs, ν), lengths in kilometres.
     pub mapping: Mapping,
-}
-
-/// Everything besides the texels that sampling a table set needs.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LutMeta {
-    pub mapping: Mapping,
-    pub channels: usize,
-    pub wavelengths_nm: Vec<f64>,
-    /// Solar irradiance at the top of the atmosphere per channel (the atmosphere's unit).
-    pub solar_irradiance: Vec<f64>,
-    pub phase_b: PhaseFunction,
-    pub mie_in_alpha: bool,
-    pub scattering_a_per_m: [f64; 4],
-    pub scattering_b_per_m: [f64; 4],
-    pub transfer_size: [u32; 2],
 }
 
 /// One timed pass of the bake that made the tables.
@@ -128,7 +113,8 @@ pub struct Manifest {
     pub parameterisation: String,
     pub skylut_version: String,
     pub tables: Vec<TableEntry>,
-    pub lut: LutMeta,
+    /// Everything besides the texels that sampling the set needs (the texels are in the files).
+    pub lut: LutData,
     pub provenance: Provenance,
 }
 
@@ -152,7 +138,7 @@ fn tables_of(data: &LutData) -> [(&'static str, &'static str, &Vec<[f32; 4]>); 6
 }
 
 /// The layout of table `name` of a set with this metadata.
-pub fn layout_of(name: &str, quantity: &str, meta: &LutMeta) -> anyhow::Result<TableLayout> {
+pub fn layout_of(name: &str, quantity: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
     let mapping = meta.mapping;
     let (axes, size): (&[&str], Vec<u32>) = match name {
         "transmittance" => (&["mu", "r"], mapping.transmittance_size.to_vec()),
@@ -319,23 +305,6 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
     Ok(TableFile { layout, texels: image.layer_data.channel_data.pixels.texels.clone(), format_version, atmosphere_json: attribute_text(attribute::ATMOSPHERE)? })
 }
 
-impl LutData {
-    /// The metadata a set needs besides its texels.
-    pub fn meta(&self) -> LutMeta {
-        LutMeta {
-            mapping: self.mapping,
-            channels: self.channels,
-            wavelengths_nm: self.wavelengths_nm.clone(),
-            solar_irradiance: self.solar_irradiance.clone(),
-            phase_b: self.phase_b,
-            mie_in_alpha: self.mie_in_alpha,
-            scattering_a_per_m: self.scattering_a,
-            scattering_b_per_m: self.scattering_b,
-            transfer_size: self.transfer_size,
-        }
-    }
-}
-
 /// Bakes the tables `scene` asks for and reads them back, with their provenance.
 pub fn bake_set(context: &crate::gpu::GpuContext, scene: &crate::scene::Scene) -> anyhow::Result<TableSet> {
     let settings = BakeSettings::from_scene(scene);
@@ -349,11 +318,11 @@ pub fn bake_set(context: &crate::gpu::GpuContext, scene: &crate::scene::Scene) -
 /// written to a temporary file and renamed. Returns the manifest written.
 pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
     std::fs::create_dir_all(folder).with_context(|| format!("cannot create the folder {}", folder.display()))?;
-    let meta = set.data.meta();
+    let meta = &set.data;
     let atmosphere_json = serde_json::to_string(&set.provenance.atmosphere)?;
     let mut tables = Vec::new();
     for (name, quantity, texels) in tables_of(&set.data) {
-        let layout = layout_of(name, quantity, &meta)?;
+        let layout = layout_of(name, quantity, meta)?;
         let bytes = encode_table(&layout, texels, &atmosphere_json)?;
         let file = format!("{name}.exr");
         let path = folder.join(&file);
@@ -366,7 +335,7 @@ pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
         parameterisation: PARAMETERISATION.to_string(),
         skylut_version: crate::VERSION.to_string(),
         tables,
-        lut: meta,
+        lut: set.data.without_texels(),
         provenance: set.provenance.clone(),
     };
     let mut json = serde_json::to_string_pretty(&manifest)?;
@@ -411,23 +380,14 @@ pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
         }
         Ok(file.texels)
     };
-    let meta = &manifest.lut;
     let data = LutData {
-        mapping: meta.mapping,
-        channels: meta.channels,
-        wavelengths_nm: meta.wavelengths_nm.clone(),
-        solar_irradiance: meta.solar_irradiance.clone(),
-        phase_b: meta.phase_b,
-        mie_in_alpha: meta.mie_in_alpha,
-        scattering_a: meta.scattering_a_per_m,
-        scattering_b: meta.scattering_b_per_m,
         transmittance: read("transmittance")?,
         scattering: read("scattering")?,
         single_mie: read("single_mie")?,
         multiple: read("multiple")?,
         irradiance: read("irradiance")?,
         transfer: read("transfer")?,
-        transfer_size: meta.transfer_size,
+        ..manifest.lut.without_texels()
     };
     if data.channels > 4 || data.wavelengths_nm.len() != data.channels || data.solar_irradiance.len() != data.channels {
         bail!("{}: lut.channels = {} with {} wavelengths and {} solar irradiances: accepted: 1 to 4 channels, one of each per channel", folder.display(), data.channels, data.wavelengths_nm.len(), data.solar_irradiance.len());

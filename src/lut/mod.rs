@@ -15,8 +15,9 @@ use glam::DVec3;
 use mapping::{Mapping, ScatteringCoordinates};
 
 /// Baked tables on the CPU. Every table holds four channels per texel, x fastest; scattering is
-/// per unit solar irradiance and per steradian, irradiance per unit solar irradiance.
-#[derive(Clone, Debug)]
+/// per unit solar irradiance and per steradian, irradiance per unit solar irradiance. As JSON
+/// (a set's manifest) it holds everything but the texels, which live in the table files.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LutData {
     pub mapping: Mapping,
     /// Channels actually used (≤ 4).
@@ -28,17 +29,25 @@ pub struct LutData {
     pub mie_in_alpha: bool,
     /// Total scattering coefficient of the constituents of tables A and B, per channel, per
     /// metre (for the Mie-in-alpha extrapolation).
+    #[serde(rename = "scattering_a_per_m")]
     pub scattering_a: [f64; 4],
+    #[serde(rename = "scattering_b_per_m")]
     pub scattering_b: [f64; 4],
+    #[serde(skip)]
     pub transmittance: Vec<[f32; 4]>,
     /// Single scattering of table A (rgb, times the Rayleigh phase at lookup) and, with Mie in
     /// alpha, table B's first channel.
+    #[serde(skip)]
     pub scattering: Vec<[f32; 4]>,
+    #[serde(skip)]
     pub single_mie: Vec<[f32; 4]>,
     /// Orders 2…N, phase included.
+    #[serde(skip)]
     pub multiple: Vec<[f32; 4]>,
+    #[serde(skip)]
     pub irradiance: Vec<[f32; 4]>,
     /// Hillaire's Ψ_ms (μs, r), per unit solar irradiance.
+    #[serde(skip)]
     pub transfer: Vec<[f32; 4]>,
     pub transfer_size: [u32; 2],
 }
@@ -59,6 +68,27 @@ fn widen(texel: [f32; 4]) -> [f64; 4] {
 }
 
 impl LutData {
+    /// The same set's metadata with no texels (what a manifest holds).
+    pub fn without_texels(&self) -> LutData {
+        LutData {
+            mapping: self.mapping,
+            channels: self.channels,
+            wavelengths_nm: self.wavelengths_nm.clone(),
+            solar_irradiance: self.solar_irradiance.clone(),
+            phase_b: self.phase_b,
+            mie_in_alpha: self.mie_in_alpha,
+            scattering_a: self.scattering_a,
+            scattering_b: self.scattering_b,
+            transmittance: Vec::new(),
+            scattering: Vec::new(),
+            single_mie: Vec::new(),
+            multiple: Vec::new(),
+            irradiance: Vec::new(),
+            transfer: Vec::new(),
+            transfer_size: self.transfer_size,
+        }
+    }
+
     /// Reads back the tables of `baker`'s last bake of `atmosphere`.
     pub fn read_back(context: &GpuContext, baker: &Baker, atmosphere: &Atmosphere) -> Result<LutData, GpuError> {
         let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
