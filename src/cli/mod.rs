@@ -44,7 +44,8 @@ pub enum Command {
         out: PathBuf,
         #[command(flatten)]
         overrides: render::FrameOverrides,
-        /// Render from the table set in this folder (written by `bake --out`) instead of baking.
+        /// Render from the table set in this folder (written by `bake --out`) instead of baking;
+        /// the set's atmosphere replaces the scene's.
         #[arg(long)]
         tables: Option<PathBuf>,
         /// Bake even when the table cache holds the scene's tables, and do not store them.

@@ -20,17 +20,22 @@ pub struct HeadlessFrame {
     pub passes: Vec<(String, PassTiming)>,
 }
 
-/// Renders `scene` once: from `tables` when given (an imported set), else from a bake of the
-/// scene's `[bake]` settings.
+/// Renders `scene` once: from `tables` when given (an imported set, whose atmosphere then
+/// replaces the scene's), else from a bake of the scene's `[bake]` settings.
 pub fn render_scene(context: &GpuContext, scene: &Scene, tables: Option<&TableSet>) -> anyhow::Result<HeadlessFrame> {
     Renderer::check_size(context, scene.render.width, scene.render.height)?;
-    let mut passes = Vec::new();
-    let mut baker = None;
-    let uploaded;
-    let atmosphere = match tables {
-        Some(set) => &set.provenance.atmosphere,
-        None => &scene.atmosphere,
+    let scene_of_tables;
+    let scene = match tables {
+        Some(set) => {
+            scene_of_tables = Scene { atmosphere: set.provenance.atmosphere.clone(), ..scene.clone() };
+            &scene_of_tables
+        }
+        None => scene,
     };
+    let mut passes = Vec::new();
+    let baker;
+    let uploaded;
+    let atmosphere = &scene.atmosphere;
     let gpu_tables: GpuTables = match tables {
         Some(set) => {
             uploaded = UploadedTables::new(context, &set.data, atmosphere);
@@ -43,8 +48,8 @@ pub fn render_scene(context: &GpuContext, scene: &Scene, tables: Option<&TableSe
             for run in report.runs {
                 passes.extend(run.passes.into_iter().map(|pass| (run.node.clone(), pass)));
             }
-            baker = Some(new_baker);
-            GpuTables::from_baker(baker.as_ref().expect("just baked"))?
+            baker = new_baker;
+            GpuTables::from_baker(&baker)?
         }
     };
     let terrain = if scene.effects.terrain {
@@ -60,7 +65,6 @@ pub fn render_scene(context: &GpuContext, scene: &Scene, tables: Option<&TableSe
     let mut renderer = Renderer::new(context)?;
     let frame = renderer.render_and_read(context, &gpu_tables, terrain.as_ref(), &settings, scattering_a, scattering_b)?;
     passes.extend(frame.timings.iter().cloned().map(|pass| ("frame".to_string(), pass)));
-    drop(baker);
     Ok(HeadlessFrame { frame, passes })
 }
 
