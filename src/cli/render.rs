@@ -146,9 +146,10 @@ pub fn render_to(context: &crate::gpu::GpuContext, scene: &Scene, out: &std::pat
         total += pass.milliseconds;
     }
     let camera = rendered.frame.settings.camera_km;
+    let bottom_radius_m = set.as_ref().map(|set| set.provenance.atmosphere.bottom_radius_m).unwrap_or(scene.atmosphere.bottom_radius_m);
     println!(
         "camera {:.1} m above the ground sphere; pass time {total:.1} ms, wall {wall:.2} s (after the tables)",
-        (camera.length() - scene.atmosphere.bottom_radius_m / 1000.0) * 1000.0
+        camera.length() * 1000.0 - bottom_radius_m
     );
     println!("wrote {} ({} × {})", out.display(), rendered.frame.width, rendered.frame.height);
     Ok(())
