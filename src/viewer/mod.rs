@@ -512,6 +512,28 @@ impl Viewer {
         Ok(true)
     }
 
+    /// Moves the camera onto the highest point of the terrain now around it (searched on a
+    /// 96 × 96 grid of the CPU noise over the inner 80 % of the extent), 2 m above it, looking
+    /// at the horizon.
+    pub(crate) fn stand_on_highest_point(&mut self) {
+        let Some(params) = self.terrain_params else { return };
+        let half = 0.4 * params.extent_km;
+        let mut best = ([0.0f32, 0.0], f32::MIN);
+        for index in 0..96 * 96 {
+            let p = [(index % 96) as f32 / 95.0 * 2.0 * half - half, (index / 96) as f32 / 95.0 * 2.0 * half - half];
+            let height = crate::terrain::noise::terrain_height_km(p, &params);
+            if height > best.1 {
+                best = (p, height);
+            }
+        }
+        self.position_km = [self.position_km[0] + best.0[0] as f64, self.position_km[1] + best.0[1] as f64];
+        let camera = &mut self.panel.file.camera;
+        camera.altitude_m = 2.0;
+        camera.view_zenith_deg = 91.0;
+        self.scene.camera = camera.clone();
+        self.panel.status = format!("on the highest point in view, {:.0} m up", best.1 * 1000.0);
+    }
+
     /// Orbits the camera around the ground point it looks at (middle-button drag): sideways
     /// turns around it, up and down tilts the view. The point is where a ray along the view
     /// meets the ground plane below, at most 50 km ahead (5 km when looking up).

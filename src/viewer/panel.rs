@@ -48,6 +48,8 @@ pub struct Actions {
     pub scene_changed: bool,
     pub open: bool,
     pub save: bool,
+    /// Stand on the highest point of the terrain in view.
+    pub mountain_top: bool,
 }
 
 /// Saved viewpoints: (name, altitude above the surface in metres, view zenith, field of view).
@@ -86,6 +88,7 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                 changed |= slider(ui, &mut file.camera.view_azimuth_deg, 0.0..=360.0, "view azimuth (°)", false);
                 changed |= slider(ui, &mut file.camera.fov_deg, 1.0..=150.0, "field of view (°)", false);
                 ui.horizontal_wrapped(|ui| {
+                    actions.mountain_top |= ui.button("mountain top").clicked();
                     for (name, altitude, zenith, fov) in VIEWPOINTS {
                         if ui.button(name).clicked() {
                             file.camera.altitude_m = altitude;
@@ -269,6 +272,9 @@ pub(crate) fn apply(viewer: &mut Viewer, actions: Actions) -> anyhow::Result<()>
             }
             Err(error) => viewer.panel.status = format!("cannot save {}: {error}", path.display()),
         }
+    }
+    if actions.mountain_top {
+        viewer.stand_on_highest_point();
     }
     if actions.scene_changed {
         viewer.apply_file()?;
