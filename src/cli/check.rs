@@ -67,8 +67,11 @@ pub fn default_run() -> anyhow::Result<ExitCode> {
     }
     if crate::viewer::display_available() && std::env::var_os("SKYLUT_HEADLESS").is_none() {
         println!("Opening the viewer (set SKYLUT_HEADLESS=1 for the headless frame instead).");
-        crate::viewer::run(crate::viewer::ViewOptions::default())?;
-        return Ok(ExitCode::SUCCESS);
+        match crate::viewer::run(crate::viewer::ViewOptions::default()) {
+            Ok(()) => return Ok(ExitCode::SUCCESS),
+            // A DISPLAY that leads nowhere: say so, and fall back to the headless frame.
+            Err(error) => eprintln!("the viewer could not run ({error:#}); rendering headless instead"),
+        }
     }
     // No display: a headless frame of the default scene (tables from the cache after the
     // first run).
