@@ -52,7 +52,8 @@ fn grid_direction(r: Length, l: u32, m: u32, theta_steps: u32) -> GridDirection 
 }
 
 @compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
+    let id = scattering_texel_of(invocation);
     if (outside_scattering_table(id)) {
         return;
     }

@@ -12,7 +12,8 @@
 @group(3) @binding(2) var<storage, read_write> scattering_out: array<vec4<f32>>;
 
 @compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
+    let id = scattering_texel_of(invocation);
     if (outside_scattering_table(id)) {
         return;
     }

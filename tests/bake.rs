@@ -438,3 +438,28 @@ fn mie_in_alpha_agrees_with_mie_apart() {
         }
     }
 }
+
+#[test]
+fn orders_split_into_r_slices_bake_the_same_tables() {
+    let Some(context) = context() else { return };
+    let scene = skylut::scene::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml")).unwrap();
+    let settings = BakeSettings::from_scene(&scene);
+    let mut whole = Baker::new(&context).unwrap();
+    whole.bake(&context, &scene.atmosphere, &settings).unwrap();
+    let mut sliced = Baker::new(&context).unwrap();
+    sliced.set_slices_per_step(Some(3));
+    let plan = sliced.prepare(&context, &scene.atmosphere, &settings).unwrap();
+    // Per order: 3 density steps (r slices 0–2, 3–5, 6–7), the irradiance, 3 radiance steps.
+    let orders = settings.scattering_orders as usize - 1;
+    assert_eq!(plan.len(), 4 + orders * 7, "{plan:#?}");
+    let mut longest_z = 0;
+    while let Some(run) = sliced.step(&context).unwrap() {
+        if run.node.contains("slices 6–7") {
+            longest_z += 1;
+        }
+    }
+    assert_eq!(longest_z, 2 * orders, "the last range is the short one");
+    let (a, b) = (LutData::read_back(&context, &whole, &scene.atmosphere).unwrap(), LutData::read_back(&context, &sliced, &scene.atmosphere).unwrap());
+    assert!(a.multiple == b.multiple && a.irradiance == b.irradiance && a.scattering == b.scattering, "slicing changed the tables");
+    assert!(a.multiple.iter().any(|texel| texel[1] > 0.0));
+}

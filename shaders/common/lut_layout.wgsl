@@ -29,6 +29,9 @@ struct LutLayout {
     phase_b_g: Number,
     // Hillaire's multiple-scattering transfer table (μs, r) size.
     transfer_size: vec2<u32>,
+    // First r slice of a dispatch that covers part of the scattering table: the scattering
+    // passes add it to their invocation's z (a bake step split into slices).
+    r_slice_offset: u32,
 }
 
 @group(1) @binding(0) var<uniform> lut: LutLayout;
@@ -236,6 +239,11 @@ fn scattering_texel_coordinates(texel: vec3<u32>) -> ScatteringCoordinates {
 }
 
 // Whether invocation `id` lies outside the 3D-packed scattering table (its workgroups overhang).
+// The scattering texel of an invocation: its id, moved by the dispatch's first r slice.
+fn scattering_texel_of(id: vec3<u32>) -> vec3<u32> {
+    return id + vec3<u32>(0u, 0u, lut.r_slice_offset);
+}
+
 fn outside_scattering_table(id: vec3<u32>) -> bool {
     return id.x >= lut.scattering_size.x * lut.scattering_size.y || id.y >= lut.scattering_size.z || id.z >= lut.scattering_size.w;
 }

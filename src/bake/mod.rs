@@ -264,7 +264,18 @@ enum Step {
     /// Clear the multiple-scattering and irradiance tables, before the orders.
     BeginOrders,
     Order(u32),
+    /// Part of an order, when steps are split into r slices: the density of slices
+    /// `first..first + count`, then the indirect irradiance, then the multiple scattering of
+    /// each slice range, in that order.
+    OrderPart { order: u32, part: OrderPart },
     Transfer,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum OrderPart {
+    Density { first: u32, count: u32 },
+    Irradiance,
+    Multiple { first: u32, count: u32 },
 }
 
 /// Bakes tables on a device, re-baking only what changed.
@@ -278,6 +289,9 @@ pub struct Baker {
     layout_buffer: wgpu::Buffer,
     /// Compute pipelines created (once, by `new`).
     pipelines_created: usize,
+    /// r slices of the scattering table per step of a scattering order (None: a whole order
+    /// per step).
+    slices_per_step: Option<u32>,
 }
 
 impl Baker {
@@ -291,7 +305,14 @@ impl Baker {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Ok(Baker { pipelines, buffers: None, baked: None, pending: Vec::new(), target: None, atmosphere_buffers: None, layout_buffer, pipelines_created })
+        Ok(Baker { pipelines, buffers: None, baked: None, pending: Vec::new(), target: None, atmosphere_buffers: None, layout_buffer, pipelines_created, slices_per_step: None })
+    }
+
+    /// Splits each scattering order of later bakes into steps of `slices` r slices of the
+    /// scattering table (at least 1), so one step stays short on a slow adapter; None: one
+    /// step per order. The tables are the same either way.
+    pub fn set_slices_per_step(&mut self, slices: Option<u32>) {
+        self.slices_per_step = slices.map(|slices| slices.max(1));
     }
 
     /// Number of compute pipelines this baker created.
@@ -359,7 +380,20 @@ impl Baker {
         if let Some(reason) = multiple_reason {
             pending.push((Step::BeginOrders, reason.clone()));
             for order in 2..=settings.scattering_orders {
-                pending.push((Step::Order(order), reason.clone()));
+                match self.slices_per_step {
+                    None => pending.push((Step::Order(order), reason.clone())),
+                    Some(slices) => {
+                        let r_size = settings.scattering_size[3];
+                        let ranges: Vec<(u32, u32)> = (0..r_size).step_by(slices as usize).map(|first| (first, slices.min(r_size - first))).collect();
+                        for &(first, count) in &ranges {
+                            pending.push((Step::OrderPart { order, part: OrderPart::Density { first, count } }, reason.clone()));
+                        }
+                        pending.push((Step::OrderPart { order, part: OrderPart::Irradiance }, reason.clone()));
+                        for &(first, count) in &ranges {
+                            pending.push((Step::OrderPart { order, part: OrderPart::Multiple { first, count } }, reason.clone()));
+                        }
+                    }
+                }
             }
         }
         let gpu_atmosphere = AtmosphereGpu::new(atmosphere, 0);
@@ -377,7 +411,8 @@ impl Baker {
             phase_b_kind: phase_b.gpu_code(),
             phase_b_g: phase_b.asymmetry() as f32,
             transfer_size: settings.transfer_size,
-            _padding: [0; 2],
+            r_slice_offset: 0,
+            _padding: 0,
         };
         self.atmosphere_buffers = Some(AtmosphereBuffers::new(&context.device, &gpu_atmosphere));
         self.target = Some((keys, gpu_atmosphere, layout));
@@ -397,9 +432,12 @@ impl Baker {
         let (step, reason) = self.pending.remove(0);
         let (keys, _, mut layout) = self.target.clone().expect("prepare() sets the target");
         layout.scattering_order = match step {
-            Step::Order(order) => order,
+            Step::Order(order) | Step::OrderPart { order, .. } => order,
             _ => 1,
         };
+        if let Step::OrderPart { part: OrderPart::Density { first, .. } | OrderPart::Multiple { first, .. }, .. } = step {
+            layout.r_slice_offset = first;
+        }
         context.queue.write_buffer(&self.layout_buffer, 0, bytemuck::bytes_of(&layout));
         let buffers = self.buffers.as_ref().expect("prepare() allocates the buffers");
         let atmosphere_buffers = self.atmosphere_buffers.as_ref().expect("prepare() uploads the atmosphere");
@@ -432,6 +470,11 @@ impl Baker {
                 run(Pass::IndirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
                 run(Pass::MultipleScattering, scattering_groups, &mut encoder, &mut profiler);
             }
+            Step::OrderPart { part, .. } => match part {
+                OrderPart::Density { count, .. } => run(Pass::ScatteringDensity, (scattering_groups.0, scattering_groups.1, count), &mut encoder, &mut profiler),
+                OrderPart::Irradiance => run(Pass::IndirectIrradiance, irradiance_groups, &mut encoder, &mut profiler),
+                OrderPart::Multiple { count, .. } => run(Pass::MultipleScattering, (scattering_groups.0, scattering_groups.1, count), &mut encoder, &mut profiler),
+            },
         }
         let passes = profiler.submit_and_time(context, encoder)?;
         if self.pending.is_empty() {
@@ -470,7 +513,7 @@ fn step_name(step: Step) -> &'static str {
     match step {
         Step::Transmittance => "transmittance",
         Step::SingleScattering => "single_scattering",
-        Step::BeginOrders | Step::Order(_) => "multiple_scattering",
+        Step::BeginOrders | Step::Order(_) | Step::OrderPart { .. } => "multiple_scattering",
         Step::Transfer => "multiple_scattering_transfer",
     }
 }
@@ -478,6 +521,9 @@ fn step_name(step: Step) -> &'static str {
 fn step_name_with_order(step: Step) -> String {
     match step {
         Step::Order(order) => format!("multiple_scattering (order {order})"),
+        Step::OrderPart { order, part: OrderPart::Density { first, count } } => format!("multiple_scattering (order {order}, density of r slices {first}–{})", first + count - 1),
+        Step::OrderPart { order, part: OrderPart::Irradiance } => format!("multiple_scattering (order {order}, indirect irradiance)"),
+        Step::OrderPart { order, part: OrderPart::Multiple { first, count } } => format!("multiple_scattering (order {order}, radiance of r slices {first}–{})", first + count - 1),
         Step::BeginOrders => "multiple_scattering (clear)".to_string(),
         other => step_name(other).to_string(),
     }

@@ -112,7 +112,10 @@ pub struct LutLayoutGpu {
     pub phase_b_g: f32,
     /// (μs, r) of Hillaire's Ψ table.
     pub transfer_size: [u32; 2],
-    pub _padding: [u32; 2],
+    /// First r slice of a dispatch that covers only part of the scattering table (a bake
+    /// step split into slices).
+    pub r_slice_offset: u32,
+    pub _padding: u32,
 }
 
 /// Everything the GPU needs of an atmosphere for one group of four channels.
@@ -224,6 +227,7 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
                 ("phase_b_kind", offset_of!(LutLayoutGpu, phase_b_kind)),
                 ("phase_b_g", offset_of!(LutLayoutGpu, phase_b_g)),
                 ("transfer_size", offset_of!(LutLayoutGpu, transfer_size)),
+                ("r_slice_offset", offset_of!(LutLayoutGpu, r_slice_offset)),
             ],
         ),
         (

@@ -212,7 +212,10 @@ impl Viewer {
         let egui_renderer = egui_wgpu::Renderer::new(&context.device, format, egui_wgpu::RendererOptions::default());
         let presenter = present::Presenter::new(&context, format)?;
         let renderer = Renderer::new(&context)?;
-        let baker = Baker::new(&context)?;
+        let mut baker = Baker::new(&context)?;
+        // Short bake steps keep the window answering: one r slice of the scattering table per
+        // step on a software adapter, eight on a GPU.
+        baker.set_slices_per_step(Some(if context.adapter.device_type.contains("Cpu") { 1 } else { 8 }));
         let terrain_generator = TerrainGenerator::new(&context)?;
         let mut viewer = Viewer {
             window,
@@ -676,11 +679,13 @@ impl Viewer {
                 if self.options.stress {
                     let mut times: Vec<f32> = self.panel.numbers.frame_times_ms.iter().copied().collect();
                     times.sort_by(f32::total_cmp);
+                    let at = |fraction: f64| times.get(((times.len() as f64 - 1.0) * fraction).round() as usize).copied().unwrap_or(0.0);
                     println!(
-                        "frame times over {} frames while the Mie scale changed every frame: median {:.1} ms, worst {:.1} ms",
+                        "frame times over {} frames while the Mie scale changed every frame: median {:.1} ms, 95th percentile {:.1} ms, worst {:.1} ms",
                         times.len(),
-                        times.get(times.len() / 2).copied().unwrap_or(0.0),
-                        times.last().copied().unwrap_or(0.0)
+                        at(0.5),
+                        at(0.95),
+                        at(1.0)
                     );
                 }
                 if let Some(path) = self.options.screenshot.clone() {
