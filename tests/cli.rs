@@ -210,3 +210,34 @@ fn view_without_a_display_says_so() {
     let output = skylut(&["view", "--screenshot", "x.png"]);
     assert_eq!(output.status.code(), Some(2));
 }
+
+#[test]
+fn unwritable_outputs_and_corrupt_tables_give_clear_errors() {
+    // An output folder that cannot exist: a clear error, status 1, no panic.
+    let blocked = std::env::temp_dir().join(format!("skylut-blocked-{}", std::process::id()));
+    std::fs::write(&blocked, b"a file, not a folder").unwrap();
+    let inside = blocked.join("tables");
+    let output = skylut(&["bake", "luts/earth.toml", "--out", inside.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("cannot create the folder") && !stderr.contains("panicked"), "{stderr}");
+    let frame = blocked.join("frame.png");
+    let output = Command::new(env!("CARGO_BIN_EXE_skylut"))
+        .args(["render", "luts/earth.toml", "--out", frame.to_str().unwrap(), "--width", "16", "--height", "9", "--tables", "luts/earth"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("cannot write") && stderr.contains("frame.png") && !stderr.contains("panicked"), "{stderr}");
+    // A corrupt table file given to diff names the file.
+    let corrupt = std::env::temp_dir().join(format!("skylut-corrupt-{}.exr", std::process::id()));
+    let bytes = std::fs::read("luts/earth/irradiance.exr").unwrap();
+    std::fs::write(&corrupt, &bytes[..bytes.len() - 100]).unwrap();
+    let output = skylut(&["diff", corrupt.to_str().unwrap(), "luts/earth/irradiance.exr"]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains(corrupt.file_name().unwrap().to_str().unwrap()) && !stderr.contains("panicked"), "{stderr}");
+    let _ = std::fs::remove_file(&blocked);
+    let _ = std::fs::remove_file(&corrupt);
+}
