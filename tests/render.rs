@@ -288,3 +288,15 @@ fn frames_match_their_goldens() {
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+#[test]
+fn untimed_frames_are_the_same_frames() {
+    let Some(mut bench) = Bench::new() else { return };
+    let timed = bench.frame(true, |_| {});
+    assert_eq!(timed.timings.len(), 3, "march, shade and tone mapping: {:?}", timed.timings);
+    bench.renderer.set_timed(false);
+    let untimed = bench.frame(true, |_| {});
+    assert!(untimed.timings.is_empty());
+    assert_eq!(untimed.hdr, timed.hdr);
+    assert_eq!(untimed.ldr, timed.ldr);
+}

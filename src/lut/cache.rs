@@ -44,19 +44,36 @@ pub enum Origin {
     Baked { cached_in: Option<PathBuf> },
 }
 
+/// The cache entry (folder) of `scene`'s tables, where the cache has a folder.
+fn entry(scene: &Scene) -> Option<PathBuf> {
+    folder().map(|cache| cache.join(format!("tables-{}", key(scene))))
+}
+
+/// `scene`'s tables from the cache, when a set that imports cleanly and was baked for exactly
+/// this atmosphere and these settings is there; with the folder it came from.
+pub fn load(scene: &Scene) -> Option<(TableSet, PathBuf)> {
+    let entry = entry(scene).filter(|entry| entry.join(files::MANIFEST_NAME).is_file())?;
+    match files::import(&entry) {
+        Ok(set) if set.provenance.atmosphere == scene.atmosphere && set.provenance.bake == BakeSettings::from_scene(scene) => Some((set, entry)),
+        Ok(_) => {
+            log::warn!("{} holds tables of another scene (hash collision): baking again", entry.display());
+            None
+        }
+        Err(error) => {
+            log::warn!("{}: {error:#}: baking again", entry.display());
+            None
+        }
+    }
+}
+
 /// The tables of `scene`: from the cache when a valid set is there, else baked (and stored in
 /// the cache when it has a folder; a cache that cannot be written only costs the next bake).
 pub fn load_or_bake(context: &GpuContext, scene: &Scene) -> anyhow::Result<(TableSet, Origin)> {
-    let entry = folder().map(|cache| cache.join(format!("tables-{}", key(scene))));
-    if let Some(entry) = entry.as_ref().filter(|entry| entry.join(files::MANIFEST_NAME).is_file()) {
-        match files::import(entry) {
-            Ok(set) if set.provenance.atmosphere == scene.atmosphere && set.provenance.bake == BakeSettings::from_scene(scene) => return Ok((set, Origin::Cache(entry.clone()))),
-            Ok(_) => log::warn!("{} holds tables of another scene (hash collision): baking again", entry.display()),
-            Err(error) => log::warn!("{}: {error:#}: baking again", entry.display()),
-        }
+    if let Some((set, entry)) = load(scene) {
+        return Ok((set, Origin::Cache(entry)));
     }
     let set = files::bake_set(context, scene)?;
-    let cached_in = entry.filter(|entry| match files::export(&set, entry) {
+    let cached_in = entry(scene).filter(|entry| match files::export(&set, entry) {
         Ok(_) => true,
         Err(error) => {
             log::warn!("cannot cache the tables in {}: {error:#}", entry.display());

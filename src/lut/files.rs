@@ -125,20 +125,33 @@ pub struct TableSet {
     pub provenance: Provenance,
 }
 
-/// The tables of a set, in file order: name, what a texel holds, texels.
-fn tables_of(data: &LutData) -> [(&'static str, &'static str, &Vec<[f32; 4]>); 6] {
+/// The tables of a set, in file order, with their texels.
+fn tables_of(data: &LutData) -> [(&'static str, &Vec<[f32; 4]>); 6] {
     [
-        ("transmittance", "transmittance to the top of the atmosphere (unitless)", &data.transmittance),
-        ("irradiance", "indirect ground irradiance per unit solar irradiance (unitless)", &data.irradiance),
-        ("scattering", "single scattering of table A (rgb, times the Rayleigh phase at lookup; alpha: table B's first channel with Mie in alpha), per unit solar irradiance, per steradian", &data.scattering),
-        ("single_mie", "single scattering of table B (times its phase function at lookup), per unit solar irradiance, per steradian", &data.single_mie),
-        ("multiple", "scattering orders 2 and up, phase included, per unit solar irradiance, per steradian", &data.multiple),
-        ("transfer", "Hillaire 2020's multiple-scattering transfer Psi_ms, per unit solar irradiance, per steradian", &data.transfer),
+        ("transmittance", &data.transmittance),
+        ("irradiance", &data.irradiance),
+        ("scattering", &data.scattering),
+        ("single_mie", &data.single_mie),
+        ("multiple", &data.multiple),
+        ("transfer", &data.transfer),
     ]
 }
 
+/// What a texel of table `name` holds, with its unit.
+fn quantity_of(name: &str) -> &'static str {
+    match name {
+        "transmittance" => "transmittance to the top of the atmosphere (unitless)",
+        "irradiance" => "indirect ground irradiance per unit solar irradiance (unitless)",
+        "scattering" => "single scattering of table A (rgb, times the Rayleigh phase at lookup; alpha: table B's first channel with Mie in alpha), per unit solar irradiance, per steradian",
+        "single_mie" => "single scattering of table B (times its phase function at lookup), per unit solar irradiance, per steradian",
+        "multiple" => "scattering orders 2 and up, phase included, per unit solar irradiance, per steradian",
+        "transfer" => "Hillaire 2020's multiple-scattering transfer Psi_ms, per unit solar irradiance, per steradian",
+        _ => "",
+    }
+}
+
 /// The layout of table `name` of a set with this metadata.
-pub fn layout_of(name: &str, quantity: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
+pub fn layout_of(name: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
     let mapping = meta.mapping;
     let (axes, size): (&[&str], Vec<u32>) = match name {
         "transmittance" => (&["mu", "r"], mapping.transmittance_size.to_vec()),
@@ -157,7 +170,7 @@ pub fn layout_of(name: &str, quantity: &str, meta: &LutData) -> anyhow::Result<T
         .collect();
     Ok(TableLayout {
         table: name.to_string(),
-        quantity: quantity.to_string(),
+        quantity: quantity_of(name).to_string(),
         axes: axes.iter().map(|axis| axis.to_string()).collect(),
         size,
         image_width,
@@ -321,8 +334,8 @@ pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
     let meta = &set.data;
     let atmosphere_json = serde_json::to_string(&set.provenance.atmosphere)?;
     let mut tables = Vec::new();
-    for (name, quantity, texels) in tables_of(&set.data) {
-        let layout = layout_of(name, quantity, meta)?;
+    for (name, texels) in tables_of(&set.data) {
+        let layout = layout_of(name, meta)?;
         let bytes = encode_table(&layout, texels, &atmosphere_json)?;
         let file = format!("{name}.exr");
         let path = folder.join(&file);
@@ -371,7 +384,7 @@ pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
         if file.layout != entry.layout {
             bail!("{}: its layout does not match the manifest's:\n  file:     {}\n  manifest: {}", path.display(), serde_json::to_string(&file.layout)?, serde_json::to_string(&entry.layout)?);
         }
-        let expected = layout_of(name, &entry.layout.quantity, &manifest.lut)?;
+        let expected = layout_of(name, &manifest.lut)?;
         if entry.layout != expected {
             bail!("{}: the manifest's layout of {name} does not follow from its sizes (expected {})", folder.display(), serde_json::to_string(&expected)?);
         }

@@ -88,6 +88,14 @@ impl UploadedTables {
     }
 }
 
+/// A compute pass, timed by `profiler` when there is one.
+fn begin_pass<'encoder>(profiler: Option<&mut Profiler>, encoder: &'encoder mut wgpu::CommandEncoder, label: &str) -> wgpu::ComputePass<'encoder> {
+    match profiler {
+        Some(profiler) => profiler.compute_pass(encoder, label),
+        None => encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None }),
+    }
+}
+
 /// A rendered frame read back: linear radiance (rgb, the atmosphere's unit per steradian; alpha
 /// the distance to the surface hit in km, 0 for the sky) and the tone-mapped sRGB pixels.
 #[derive(Clone, Debug)]
@@ -129,6 +137,8 @@ pub struct Renderer {
     placeholder: wgpu::Buffer,
     flat_terrain: TerrainSurface,
     targets: Option<FrameTargets>,
+    /// Time the passes (timestamps, which waits for the frame); off, a frame is only submitted.
+    timed: bool,
 }
 
 /// The per-pixel buffers of a frame size.
@@ -179,6 +189,7 @@ impl Renderer {
             placeholder,
             flat_terrain,
             targets: None,
+            timed: true,
         })
     }
 
@@ -196,8 +207,15 @@ impl Renderer {
         Ok(())
     }
 
-    /// Records the render and tone-mapping passes of one frame and returns the HDR and LDR
-    /// buffers (kept by the renderer until the size changes) and the pass times.
+    /// Whether later frames time their passes (the default). Timing reads the timestamps back,
+    /// which waits for the frame; a viewer times only some frames so the others overlap.
+    pub fn set_timed(&mut self, timed: bool) {
+        self.timed = timed;
+    }
+
+    /// Records the render and tone-mapping passes of one frame into the HDR and LDR buffers
+    /// (kept by the renderer until the size changes) and submits them; returns the pass times,
+    /// or nothing when timing is off.
     pub fn render(&mut self, context: &GpuContext, tables: &GpuTables, terrain: Option<&TerrainSurface>, settings: &FrameSettings, scattering_a: [f64; 4], scattering_b: [f64; 4]) -> Result<Vec<PassTiming>, GpuError> {
         let device = &context.device;
         let (width, height) = (settings.width, settings.height);
@@ -223,7 +241,7 @@ impl Renderer {
         let frame_group = buffer_bind_group(device, "frame", &self.frame_layout, &[&self.frame_buffer, &terrain.params_buffer, &terrain.surface, hdr, hits]);
         let tonemap_group = buffer_bind_group(device, "tonemap", &self.tonemap_layout, &[&self.frame_buffer, hdr, ldr]);
         let groups = (width.div_ceil(8), height.div_ceil(8));
-        let mut profiler = Profiler::new(context, 4);
+        let mut profiler = self.timed.then(|| Profiler::new(context, 4));
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let mut frame_passes = vec![("render_march", &self.march_pipeline)];
         if frame.flags & frame::FLAG_SHADOWS != 0 {
@@ -231,7 +249,7 @@ impl Renderer {
         }
         frame_passes.push(("render_shade", &self.render_pipeline));
         for (label, pipeline) in frame_passes {
-            let mut pass = profiler.compute_pass(&mut encoder, label);
+            let mut pass = begin_pass(profiler.as_mut(), &mut encoder, label);
             pass.set_pipeline(pipeline);
             for (index, group) in [&atmosphere_group, &lut_group, &table_group, &frame_group].into_iter().enumerate() {
                 pass.set_bind_group(index as u32, group, &[]);
@@ -239,12 +257,18 @@ impl Renderer {
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         }
         {
-            let mut pass = profiler.compute_pass(&mut encoder, "tonemap");
+            let mut pass = begin_pass(profiler.as_mut(), &mut encoder, "tonemap");
             pass.set_pipeline(&self.tonemap_pipeline);
             pass.set_bind_group(0, &tonemap_group, &[]);
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         }
-        profiler.submit_and_time(context, encoder)
+        match profiler.as_mut() {
+            Some(profiler) => profiler.submit_and_time(context, encoder),
+            None => {
+                context.queue.submit([encoder.finish()]);
+                Ok(Vec::new())
+            }
+        }
     }
 
     /// Renders and reads the frame back.

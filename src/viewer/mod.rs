@@ -252,15 +252,10 @@ impl Viewer {
             context,
         };
         // Start from the table cache when it has this scene's tables: the window opens at once.
-        if let Some(folder) = crate::lut::cache::folder() {
-            let entry = folder.join(format!("tables-{}", crate::lut::cache::key(&viewer.scene)));
-            if let Ok(set) = crate::lut::files::import(&entry) {
-                if set.provenance.atmosphere == viewer.scene.atmosphere {
-                    viewer.tables = TableSource::Uploaded(UploadedTables::new(&viewer.context, &set.data, &set.provenance.atmosphere));
-                    viewer.baked_for = Some((viewer.scene.atmosphere.clone(), BakeSettings::from_scene(&viewer.scene)));
-                    viewer.log(format!("tables from the cache ({})", entry.display()));
-                }
-            }
+        if let Some((set, entry)) = crate::lut::cache::load(&viewer.scene) {
+            viewer.tables = TableSource::Uploaded(UploadedTables::new(&viewer.context, &set.data, &set.provenance.atmosphere));
+            viewer.baked_for = Some((viewer.scene.atmosphere.clone(), BakeSettings::from_scene(&viewer.scene)));
+            viewer.log(format!("tables from the cache ({})", entry.display()));
         }
         if viewer.baked_for.is_none() {
             viewer.prepare_bake()?;
@@ -611,13 +606,16 @@ impl Viewer {
         let settings = self.frame_settings();
         let (a, b) = table_scattering(&self.scene.atmosphere);
         let terrain = if self.scene.effects.terrain { self.terrain.as_ref() } else { None };
+        // One frame in 30 times its passes (waiting for it); the others only submit.
+        let timed = self.frames % 30 == 0;
+        self.renderer.set_timed(timed);
         let render_started = Instant::now();
         let rendered = match tables_of(&self.tables, &self.baker) {
             Some(tables) => Some(self.renderer.render(&self.context, &tables, terrain, &settings, a, b)?),
             None => None,
         };
-        self.panel.numbers.render_wall_ms = render_started.elapsed().as_secs_f64() * 1e3;
-        if let Some(timings) = rendered {
+        if let (Some(timings), true) = (rendered, timed) {
+            self.panel.numbers.render_wall_ms = render_started.elapsed().as_secs_f64() * 1e3;
             self.panel.numbers.frame_timings = timings;
         }
         let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [self.config.width, self.config.height], pixels_per_point: output.pixels_per_point };

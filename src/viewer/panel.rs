@@ -228,7 +228,7 @@ fn numbers(ui: &mut egui::Ui, numbers: &Numbers) {
         .map(|(index, ms)| egui::pos2(rect.left() + rect.width() * index as f32 / (count - 1) as f32, rect.bottom() - rect.height() * ms / scale))
         .collect();
     painter.add(egui::Shape::line(points, egui::Stroke::new(1.0, egui::Color32::LIGHT_GREEN)));
-    ui.label(format!("render passes: {:.1} ms wall (submit to idle); per pass, {}:", numbers.render_wall_ms, numbers.frame_timings.first().map(|pass| pass.source.label()).unwrap_or("no timings")));
+    ui.label(format!("render passes (one frame in 30): {:.1} ms wall, submit to idle; per pass, {}:", numbers.render_wall_ms, numbers.frame_timings.first().map(|pass| pass.source.label()).unwrap_or("no timings")));
     for pass in &numbers.frame_timings {
         ui.label(format!("  {:<14} {:>8.2} ms", pass.label, pass.milliseconds));
     }
