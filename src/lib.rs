@@ -10,6 +10,7 @@ pub mod bake;
 pub mod cli;
 pub mod error;
 pub mod files;
+pub mod fuzzing;
 pub mod gpu;
 pub mod lut;
 pub mod reference;

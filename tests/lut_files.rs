@@ -164,11 +164,12 @@ fn import_refuses_sets_that_do_not_match_their_manifest() {
     value["tables"][0]["layout"]["size"] = serde_json::json!([32, 16]);
     std::fs::write(resized.join("manifest.json"), serde_json::to_string(&value).unwrap()).unwrap();
     let error = import_error(&resized);
-    assert!(error.contains("transmittance.exr") && error.contains("layout does not match"), "names the file and the mismatch: {error}");
+    // The manifest's own check sees that the layout's image no longer follows from its sizes.
+    assert!(error.contains("manifest.json") && error.contains("\"transmittance\" does not follow"), "names the table and the mismatch: {error}");
 
     let versioned = copy_of_golden("versioned");
     let manifest = std::fs::read_to_string(versioned.join("manifest.json")).unwrap();
-    std::fs::write(versioned.join("manifest.json"), manifest.replacen("\"format_version\": 1", "\"format_version\": 99", 1)).unwrap();
+    std::fs::write(versioned.join("manifest.json"), manifest.replacen("\"format_version\": 2", "\"format_version\": 99", 1)).unwrap();
     let error = import_error(&versioned);
     assert!(error.contains("version 99") && error.contains("accepted"), "names the version and what is accepted: {error}");
 

@@ -158,6 +158,36 @@ impl DensityProfile {
         kinks
     }
 
+    /// Altitudes (metres) that resolve each exponential term's scale: from the layer's start,
+    /// 1, 4, 16 and 64 scale heights along the decay, inside the layer. An integrator that
+    /// splits at them cannot step over a layer far thinner than its first interval (a 10 m
+    /// scale height seen along a 3000 km ray), where every node would sample zero density and
+    /// the error estimate would call the missed layer converged.
+    pub fn resolution_altitudes_m(&self) -> Vec<f64> {
+        let mut altitudes = Vec::new();
+        let mut layer_start_m = 0.0;
+        for (index, layer) in self.layers.iter().enumerate() {
+            let is_last = index + 1 == self.layers.len();
+            let layer_end_m = if is_last { f64::INFINITY } else { layer_start_m + layer.width_m };
+            if layer.exp_term != 0.0 && layer.exp_scale_per_m != 0.0 && layer.exp_scale_per_m.is_finite() {
+                let scale_height_m = 1.0 / layer.exp_scale_per_m.abs();
+                // A decaying term is densest at the layer's start, a growing one at its end.
+                let origin_m = if layer.exp_scale_per_m < 0.0 { layer_start_m } else { layer_end_m };
+                let toward = if layer.exp_scale_per_m < 0.0 { 1.0 } else { -1.0 };
+                if origin_m.is_finite() {
+                    for multiple in [1.0, 4.0, 16.0, 64.0] {
+                        let altitude = origin_m + toward * multiple * scale_height_m;
+                        if altitude > layer_start_m && altitude < layer_end_m {
+                            altitudes.push(altitude);
+                        }
+                    }
+                }
+            }
+            layer_start_m = layer_end_m;
+        }
+        altitudes
+    }
+
     /// Altitudes (metres) where one layer ends and the next begins, bottom first.
     pub fn layer_boundaries_m(&self) -> Vec<f64> {
         let mut boundaries = Vec::new();

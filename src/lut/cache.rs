@@ -19,11 +19,6 @@ pub fn folder() -> Option<PathBuf> {
         .or_else(|| from_env("HOME").map(|home| home.join(".cache").join("skylut")))
 }
 
-/// FNV-1a, 64 bits: stable across runs, versions and machines (unlike `DefaultHasher`).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf29ce484222325u64, |hash, &byte| (hash ^ byte as u64).wrapping_mul(0x100000001b3))
-}
-
 /// The cache key of the tables `scene` needs.
 pub fn key(scene: &Scene) -> String {
     let settings = BakeSettings::from_scene(scene);
@@ -34,7 +29,7 @@ pub fn key(scene: &Scene) -> String {
         serde_json::to_string(&scene.atmosphere).unwrap_or_default(),
         serde_json::to_string(&settings).unwrap_or_default()
     );
-    format!("{:016x}", fnv1a(text.as_bytes()))
+    format!("{:016x}", crate::files::fnv1a64(text.as_bytes()))
 }
 
 /// Where the tables came from.

@@ -17,8 +17,13 @@ use exr::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Version of the file layout below; an import refuses any other.
-pub const TABLE_FORMAT_VERSION: u32 = 1;
+/// Version of the file layout below; an import refuses any other. Version 2 added each file's
+/// checksum to the manifest.
+pub const TABLE_FORMAT_VERSION: u32 = 2;
+/// Most texels a table file may declare (2²⁵, 512 MiB as f32 RGBA; the default bake's largest
+/// table has 2²⁰). A header is checked against it before any pixel is allocated, so a corrupt
+/// or hostile file cannot ask for more memory than a real table needs.
+pub const MAX_TABLE_TEXELS: u64 = 1 << 25;
 /// The parameterisation of every table (Bruneton 2017's mappings, `lut::mapping`).
 pub const PARAMETERISATION: &str = "bruneton-2017";
 /// `format` field of a manifest.
@@ -102,6 +107,9 @@ impl Provenance {
 pub struct TableEntry {
     pub file: String,
     pub bytes: u64,
+    /// FNV-1a (64 bits, hex) of the file's bytes: an import refuses a file that does not match,
+    /// so a set whose export was interrupted, or whose files come from two exports, never loads.
+    pub fnv1a64: String,
     pub layout: TableLayout,
 }
 
@@ -274,6 +282,13 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
         width: usize,
         texels: Vec<[f32; 4]>,
     }
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).context("not an OpenEXR file (its header does not parse)")?;
+    for header in &meta.headers {
+        let (width, height) = (header.layer_size.width() as u64, header.layer_size.height() as u64);
+        if width.saturating_mul(height) > MAX_TABLE_TEXELS {
+            bail!("its header declares {width} × {height} pixels: accepted: at most {MAX_TABLE_TEXELS} texels per table");
+        }
+    }
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -312,7 +327,7 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
         bail!("{} = {table:?} but the layout describes {:?}", attribute::TABLE, layout.table);
     }
     let size = layer.size;
-    if (size.width(), size.height()) != (layout.image_width as usize, layout.image_height as usize) || layout.slice_height * layout.slices != layout.image_height {
+    if (size.width(), size.height()) != (layout.image_width as usize, layout.image_height as usize) || layout.slice_height.checked_mul(layout.slices) != Some(layout.image_height) {
         bail!("image is {} × {} pixels, its layout says {} × {} ({} slice(s) of {} rows)", size.width(), size.height(), layout.image_width, layout.image_height, layout.slices, layout.slice_height);
     }
     Ok(TableFile { layout, texels: image.layer_data.channel_data.pixels.texels.clone(), format_version, atmosphere_json: attribute_text(attribute::ATMOSPHERE)? })
@@ -340,7 +355,7 @@ pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
         let file = format!("{name}.exr");
         let path = folder.join(&file);
         crate::files::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
-        tables.push(TableEntry { file, bytes: bytes.len() as u64, layout });
+        tables.push(TableEntry { file, bytes: bytes.len() as u64, fnv1a64: checksum(&bytes), layout });
     }
     let manifest = Manifest {
         format: MANIFEST_FORMAT.to_string(),
@@ -358,18 +373,68 @@ pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
     Ok(manifest)
 }
 
-/// Reads the manifest of the set in `folder`.
+/// Reads the manifest of the set in `folder` (see [`parse_manifest`]).
 pub fn read_manifest(folder: &Path) -> anyhow::Result<Manifest> {
     let path = folder.join(MANIFEST_NAME);
     let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {} (is {} a table set exported by `skylut bake --out`?)", path.display(), folder.display()))?;
-    let manifest: Manifest = serde_json::from_str(&text).with_context(|| format!("{} is not a skylut manifest", path.display()))?;
+    parse_manifest(&text).with_context(|| format!("{} is not a usable skylut manifest", path.display()))
+}
+
+/// Parses a manifest and checks what it says without reading any table: format, version and
+/// parameterisation; 1 to 4 channels with one wavelength and one irradiance each; table sizes
+/// within [`MAX_TABLE_TEXELS`]; each table's layout the one its sizes imply; file names that
+/// stay inside the set's folder.
+pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
+    let manifest: Manifest = serde_json::from_str(text).context("not a skylut manifest")?;
     if manifest.format != MANIFEST_FORMAT || manifest.format_version != TABLE_FORMAT_VERSION {
-        bail!("{}: format {:?} version {}: accepted: {MANIFEST_FORMAT:?} version {TABLE_FORMAT_VERSION}", path.display(), manifest.format, manifest.format_version);
+        bail!("format {:?} version {}: accepted: {MANIFEST_FORMAT:?} version {TABLE_FORMAT_VERSION} (re-export the tables with this skylut)", manifest.format, manifest.format_version);
     }
     if manifest.parameterisation != PARAMETERISATION {
-        bail!("{}: parameterisation {:?}: accepted: {PARAMETERISATION:?}", path.display(), manifest.parameterisation);
+        bail!("parameterisation {:?}: accepted: {PARAMETERISATION:?}", manifest.parameterisation);
+    }
+    let lut = &manifest.lut;
+    if !(1..=4).contains(&lut.channels) || lut.wavelengths_nm.len() != lut.channels || lut.solar_irradiance.len() != lut.channels {
+        bail!("lut.channels = {} with {} wavelengths and {} solar irradiances: accepted: 1 to 4 channels, one of each per channel", lut.channels, lut.wavelengths_nm.len(), lut.solar_irradiance.len());
+    }
+    let mapping = &lut.mapping;
+    let sizes: [(&str, &[u32]); 4] = [
+        ("lut.mapping.transmittance_size", &mapping.transmittance_size),
+        ("lut.mapping.irradiance_size", &mapping.irradiance_size),
+        ("lut.mapping.scattering_size", &mapping.scattering_size),
+        ("lut.transfer_size", &lut.transfer_size),
+    ];
+    for (field, size) in sizes {
+        let texels = size.iter().try_fold(1u64, |product, &n| if n < 2 { None } else { product.checked_mul(n as u64) });
+        if !texels.is_some_and(|texels| texels <= MAX_TABLE_TEXELS) {
+            bail!("{field} = {size:?}: accepted: at least 2 texels along each axis, at most {MAX_TABLE_TEXELS} in all");
+        }
+    }
+    if mapping.scattering_size[2] % 2 != 0 {
+        bail!("lut.mapping.scattering_size[2] = {}: accepted: an even μ size", mapping.scattering_size[2]);
+    }
+    if !(mapping.mu_s_min.is_finite() && (-1.0..1.0).contains(&mapping.mu_s_min)) {
+        bail!("lut.mapping.mu_s_min = {}: accepted: in [-1, 1)", mapping.mu_s_min);
+    }
+    let max_radius_km = crate::atmosphere::MAX_RADIUS_M / crate::gpu::uniforms::METRES_PER_KM;
+    if !(mapping.bottom_radius_km > 0.0 && mapping.top_radius_km > mapping.bottom_radius_km && mapping.top_radius_km <= max_radius_km) {
+        bail!("lut.mapping radii {} and {} km: accepted: 0 < bottom < top <= {max_radius_km:e} km", mapping.bottom_radius_km, mapping.top_radius_km);
+    }
+    for entry in &manifest.tables {
+        let expected = layout_of(&entry.layout.table, lut)?;
+        if entry.layout != expected {
+            bail!("the layout of table {:?} does not follow from the manifest's sizes (expected {})", entry.layout.table, serde_json::to_string(&expected)?);
+        }
+        let simple_name = Path::new(&entry.file).file_name().is_some_and(|name| name == entry.file.as_str());
+        if !simple_name || !entry.file.ends_with(".exr") {
+            bail!("table file {:?}: accepted: a plain file name ending in .exr, inside the set's folder", entry.file);
+        }
     }
     Ok(manifest)
+}
+
+/// The checksum a manifest lists for a file's bytes.
+fn checksum(bytes: &[u8]) -> String {
+    format!("{:016x}", crate::files::fnv1a64(bytes))
 }
 
 /// Loads the set in `folder`, refusing any file whose layout, size, version or atmosphere does
@@ -380,13 +445,20 @@ pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
     let read = |name: &str| -> anyhow::Result<Vec<[f32; 4]>> {
         let entry = manifest.tables.iter().find(|entry| entry.layout.table == name).with_context(|| format!("{}: the manifest lists no table {name:?}", folder.display()))?;
         let path: PathBuf = folder.join(&entry.file);
-        let file = read_table_file(&path)?;
+        let bytes = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        if checksum(&bytes) != entry.fnv1a64 || bytes.len() as u64 != entry.bytes {
+            bail!(
+                "{}: {} bytes with checksum {}, the manifest lists {} bytes with {}: the file was changed, or it and the manifest come from different exports",
+                path.display(),
+                bytes.len(),
+                checksum(&bytes),
+                entry.bytes,
+                entry.fnv1a64
+            );
+        }
+        let file = decode_table(&bytes).with_context(|| format!("{} is not a readable skylut table", path.display()))?;
         if file.layout != entry.layout {
             bail!("{}: its layout does not match the manifest's:\n  file:     {}\n  manifest: {}", path.display(), serde_json::to_string(&file.layout)?, serde_json::to_string(&entry.layout)?);
-        }
-        let expected = layout_of(name, &manifest.lut)?;
-        if entry.layout != expected {
-            bail!("{}: the manifest's layout of {name} does not follow from its sizes (expected {})", folder.display(), serde_json::to_string(&expected)?);
         }
         if file.atmosphere_json != atmosphere_json {
             bail!("{}: its atmosphere differs from the manifest's (the file belongs to another bake)", path.display());
@@ -402,8 +474,5 @@ pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
         transfer: read("transfer")?,
         ..manifest.lut.without_texels()
     };
-    if data.channels > 4 || data.wavelengths_nm.len() != data.channels || data.solar_irradiance.len() != data.channels {
-        bail!("{}: lut.channels = {} with {} wavelengths and {} solar irradiances: accepted: 1 to 4 channels, one of each per channel", folder.display(), data.channels, data.wavelengths_nm.len(), data.solar_irradiance.len());
-    }
     Ok(TableSet { data, provenance: manifest.provenance })
 }

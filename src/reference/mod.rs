@@ -33,7 +33,26 @@ pub fn altitude_m(atmosphere: &Atmosphere, radius_m: f64) -> f64 {
 
 /// Extinction per channel (per metre) at a position, written into `out`.
 pub fn extinction_at_position(atmosphere: &Atmosphere, position: DVec3, out: &mut [f64]) {
-    let altitude = altitude_m(atmosphere, position.length());
+    extinction_at_altitude(atmosphere, altitude_m(atmosphere, position.length()), out)
+}
+
+/// Altitude (metres above the ground) at distance `s` (metres) along the ray from `start` in
+/// the unit direction `direction`, as `h₀ + (2 r₀ μ s + s²) / (r(s) + r₀)`: the increment over
+/// the start's altitude keeps its relative precision, where `|start + s·direction| − R` would
+/// round to the spacing of f64 numbers at the planet's radius (10⁻⁷ m at 10⁹ m) and make the
+/// integrand of a thin layer noisy.
+pub fn altitude_along_ray_m(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, s: f64) -> f64 {
+    let start_radius = start.length();
+    let r_mu = start.dot(direction);
+    let increase = 2.0 * r_mu * s + s * s;
+    let radius = (start_radius * start_radius + increase).max(0.0).sqrt();
+    let denominator = radius + start_radius;
+    altitude_m(atmosphere, start_radius) + if denominator > 0.0 { increase / denominator } else { 0.0 }
+}
+
+/// Extinction per channel (per metre) at `altitude` metres above the ground, written into
+/// `out`.
+pub fn extinction_at_altitude(atmosphere: &Atmosphere, altitude: f64, out: &mut [f64]) {
     out.iter_mut().for_each(|value| *value = 0.0);
     for constituent in &atmosphere.constituents {
         let density = constituent.profile.density_at(altitude);
@@ -45,21 +64,43 @@ pub fn extinction_at_position(atmosphere: &Atmosphere, position: DVec3, out: &mu
     }
 }
 
-/// Distances along the segment where the integrand is not smooth: crossings of every kink
-/// altitude of every profile (layer boundaries, clamps), and the point closest to the centre.
+/// Distances along the segment where the integrand is not smooth or changes on a scale far
+/// below the segment's: crossings of every kink altitude of every profile (layer boundaries,
+/// clamps) and of its resolution altitudes ([`crate::atmosphere::DensityProfile::resolution_altitudes_m`])
+/// where the ray spans more than 16 scale heights of altitude, and the point closest to the centre.
+/// Crossings solve `s² + 2 r₀ μ s + (r₀² − r_k²) = 0` with `r₀² − r_k² = (h₀ − h_k)(r₀ + R + h_k)`
+/// written in altitudes, so they agree with [`altitude_along_ray_m`] (the integrand's altitude)
+/// to its precision rather than to the spacing of f64 numbers at the planet's radius.
 pub fn segment_breakpoints(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64) -> Vec<f64> {
     let mut points = Vec::new();
     let along = start.dot(direction);
     if -along > 0.0 && -along < distance_m {
         points.push(-along);
     }
+    let start_radius = start.length();
+    let start_altitude = altitude_m(atmosphere, start_radius);
+    // The altitude range the segment covers: its ends and, when it passes it, the closest point.
+    let end_altitude = altitude_along_ray_m(atmosphere, start, direction, distance_m);
+    let lowest_altitude = if -along > 0.0 && -along < distance_m { altitude_along_ray_m(atmosphere, start, direction, -along) } else { start_altitude.min(end_altitude) };
+    let altitude_span = start_altitude.max(end_altitude) - lowest_altitude;
     for constituent in &atmosphere.constituents {
-        for boundary_altitude in constituent.profile.kink_altitudes_m() {
-            if let Some((near, far)) = geometry::sphere_intersections(start, direction, atmosphere.bottom_radius_m + boundary_altitude) {
-                for s in [near, far] {
-                    if s > 0.0 && s < distance_m {
-                        points.push(s);
-                    }
+        let profile = &constituent.profile;
+        let smallest_scale_m = profile.layers.iter().filter(|layer| layer.exp_term != 0.0 && layer.exp_scale_per_m != 0.0).map(|layer| 1.0 / layer.exp_scale_per_m.abs()).fold(f64::INFINITY, f64::min);
+        let mut altitudes = profile.kink_altitudes_m();
+        if altitude_span > 16.0 * smallest_scale_m {
+            altitudes.extend(profile.resolution_altitudes_m());
+        }
+        for kink_altitude in altitudes {
+            let c = (start_altitude - kink_altitude) * (start_radius + atmosphere.bottom_radius_m + kink_altitude);
+            let discriminant = along * along - c;
+            if discriminant < 0.0 {
+                continue;
+            }
+            let q = if along > 0.0 { -along - discriminant.sqrt() } else { -along + discriminant.sqrt() };
+            let roots = if q == 0.0 { [0.0, 0.0] } else { [q, c / q] };
+            for s in roots {
+                if s > 0.0 && s < distance_m {
+                    points.push(s);
                 }
             }
         }
@@ -77,7 +118,7 @@ pub fn optical_depth_with_tolerance(atmosphere: &Atmosphere, start: DVec3, direc
     }
     let breakpoints = segment_breakpoints(atmosphere, start, direction, distance_m);
     quadrature::integrate_channels(
-        |s, out| extinction_at_position(atmosphere, start + direction * s, out),
+        |s, out| extinction_at_altitude(atmosphere, altitude_along_ray_m(atmosphere, start, direction, s), out),
         channels,
         0.0,
         distance_m,

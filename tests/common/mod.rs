@@ -14,3 +14,70 @@ pub fn gpu_context() -> Option<GpuContext> {
         Err(error) => panic!("CI=true and no GPU adapter: {error}"),
     }
 }
+
+use skylut::atmosphere::{earth, Atmosphere, DensityProfile, PhaseFunction};
+
+/// Vertical optical depth of `atmosphere` from the ground to the top at 550 nm (channel 1).
+#[allow(dead_code)]
+pub fn zenith_optical_depth(atmosphere: &Atmosphere) -> f64 {
+    skylut::reference::vertical_optical_depth(atmosphere, 0.0, atmosphere.thickness_m())[1].value
+}
+
+/// `atmosphere` with every coefficient scaled by one factor so that its zenith optical depth at
+/// 550 nm is `target`.
+#[allow(dead_code)]
+pub fn with_zenith_optical_depth(mut atmosphere: Atmosphere, target: f64) -> Atmosphere {
+    let scale = target / zenith_optical_depth(&atmosphere);
+    for constituent in &mut atmosphere.constituents {
+        constituent.scattering_per_m.iter_mut().chain(constituent.absorption_per_m.iter_mut()).for_each(|value| *value *= scale);
+    }
+    atmosphere
+}
+
+/// The extreme atmospheres of tests/HARD_CASES.md, each named: Earth with one thing pushed to
+/// its limit (g at ±0.999, no Mie, no Rayleigh, nothing at all, zenith τ of 10 and 50, scale
+/// heights of 10 m and 10⁴ km), and planets of 1 km and 10⁹ m radius and a top 1 m above the
+/// ground.
+#[allow(dead_code)]
+pub fn extreme_atmospheres() -> Vec<(&'static str, Atmosphere)> {
+    let earth_depth = zenith_optical_depth(&earth());
+    let mut cases: Vec<(&'static str, Atmosphere)> = Vec::new();
+    let mut forward = earth();
+    forward.constituents[1].phase = PhaseFunction::CornetteShanks { g: 0.999 };
+    cases.push(("mie g = +0.999 (Cornette-Shanks)", forward));
+    let mut backward = earth();
+    backward.constituents[1].phase = PhaseFunction::HenyeyGreenstein { g: -0.999 };
+    cases.push(("mie g = -0.999 (Henyey-Greenstein)", backward));
+    let zeroed = |names: &[&str]| {
+        let mut atmosphere = earth();
+        for constituent in atmosphere.constituents.iter_mut().filter(|constituent| names.contains(&constituent.name.as_str())) {
+            constituent.scattering_per_m.iter_mut().chain(constituent.absorption_per_m.iter_mut()).for_each(|value| *value = 0.0);
+        }
+        atmosphere
+    };
+    cases.push(("zero mie", zeroed(&["mie"])));
+    cases.push(("zero rayleigh", zeroed(&["rayleigh"])));
+    cases.push(("zero everything", zeroed(&["rayleigh", "mie", "ozone"])));
+    cases.push(("no constituents (vacuum)", Atmosphere { constituents: Vec::new(), ..earth() }));
+    cases.push(("zenith optical depth 10", with_zenith_optical_depth(earth(), 10.0)));
+    cases.push(("zenith optical depth 50", with_zenith_optical_depth(earth(), 50.0)));
+    let with_scale_height = |scale_height_m: f64| {
+        let mut atmosphere = earth();
+        for constituent in atmosphere.constituents.iter_mut().filter(|constituent| constituent.name != "ozone") {
+            constituent.profile = DensityProfile::exponential(scale_height_m);
+        }
+        with_zenith_optical_depth(atmosphere, earth_depth)
+    };
+    cases.push(("scale heights 10 m", with_scale_height(10.0)));
+    cases.push(("scale heights 10^4 km", with_scale_height(1.0e7)));
+    let mut small = earth();
+    small.bottom_radius_m = 1_000.0;
+    small.top_radius_m = 1_100.0;
+    for (constituent, scale_height_m) in small.constituents.iter_mut().zip([13.3, 2.0, 0.0]) {
+        constituent.profile = if scale_height_m > 0.0 { DensityProfile::exponential(scale_height_m) } else { DensityProfile::tent(42.0, 25.0) };
+    }
+    cases.push(("planet of 1 km radius", with_zenith_optical_depth(small, earth_depth)));
+    cases.push(("planet of 10^9 m radius", Atmosphere { bottom_radius_m: 1.0e9, top_radius_m: 1.0e9 + 60_000.0, ..earth() }));
+    cases.push(("top 1 m above the ground", Atmosphere { top_radius_m: earth().bottom_radius_m + 1.0, ..earth() }));
+    cases
+}
