@@ -15,27 +15,11 @@ fn context() -> Option<GpuContext> {
     common::gpu_context()
 }
 
-/// A reduced bake that runs in seconds on a software adapter.
-fn small_settings() -> BakeSettings {
-    BakeSettings {
-        transmittance_size: [128, 32],
-        irradiance_size: [32, 8],
-        scattering_size: [8, 16, 64, 16],
-        transmittance_samples: 500,
-        scattering_samples: 40,
-        density_directions: 8,
-        scattering_orders: 4,
-        mie_in_alpha: false,
-        max_sun_zenith_deg: 102.0,
-        transfer_size: [32, 32],
-    }
-}
-
 #[test]
 fn every_texel_is_finite_and_non_negative_for_every_preset() {
     let Some(context) = context() else { return };
     let mut baker = Baker::new(&context).unwrap();
-    let mut settings = small_settings();
+    let mut settings = common::small_bake_settings();
     settings.scattering_size = [4, 8, 16, 4];
     settings.density_directions = 4;
     for preset in Preset::ALL {
@@ -43,7 +27,9 @@ fn every_texel_is_finite_and_non_negative_for_every_preset() {
         baker.bake(&context, &atmosphere, &settings).unwrap();
         let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
         data.all_finite_and_non_negative().unwrap_or_else(|texel| panic!("{}: {texel}", preset.name()));
-        assert!(data.transmittance.iter().all(|texel| texel.iter().all(|&value| value <= 1.0 + 1e-6)), "{}", preset.name());
+        let [width, height] = settings.transmittance_size;
+        let top_looking_up = data.transmittance[(width * (height - 1)) as usize];
+        assert!(top_looking_up.iter().all(|&depth| depth.abs() < 1e-6), "{}: the optical depth to the top from the top looking up is {top_looking_up:?}", preset.name());
     }
 }
 
@@ -52,7 +38,7 @@ fn transmittance_table_matches_the_reference_at_texel_centres() {
     let Some(context) = context() else { return };
     let atmosphere = earth();
     let mut baker = Baker::new(&context).unwrap();
-    let mut settings = small_settings();
+    let mut settings = common::small_bake_settings();
     settings.scattering_orders = 1;
     baker.bake(&context, &atmosphere, &settings).unwrap();
     let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
@@ -72,12 +58,11 @@ fn transmittance_table_matches_the_reference_at_texel_centres() {
             let expected = transmittance_along(&atmosphere, camera, direction);
             let texel = data.transmittance[(x + width * y) as usize];
             for channel in 0..3 {
-                // Relative error on the optical depth, where an f32 transmittance resolves it
-                // (T within 1e-3 of 1 holds τ to only 1e-4 of itself) and the trapezoid rule is
-                // what limits it.
+                // Relative error on the optical depth the table stores (f32 keeps τ to 1e-7 of
+                // itself at any depth; the trapezoid rule is what limits it).
                 let depth_expected = -expected[channel].ln();
-                let depth_got = -(texel[channel] as f64).ln();
-                if depth_expected > 1e-3 && depth_expected < 20.0 {
+                let depth_got = texel[channel] as f64;
+                if depth_expected > 1e-6 && depth_expected < 1e4 {
                     worst = worst.max((depth_got - depth_expected).abs() / depth_expected);
                 }
             }
@@ -195,7 +180,7 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
 fn tables_agree_with_the_reference() {
     let Some(context) = context() else { return };
     let full = std::env::var("SKYLUT_FULL_ACCURACY").is_ok();
-    let settings = if full { BakeSettings::default() } else { small_settings() };
+    let settings = if full { BakeSettings::default() } else { common::small_bake_settings() };
     let (day, twilight, transmittance_rms, transmittance_worst, noisy) = measure(&context, &settings);
     let size = if full { "default bake" } else { "reduced bake" };
     println!("{size}: {noisy} rays left out where the reference's own standard error stays above its limit");
@@ -214,7 +199,7 @@ fn tables_agree_with_the_reference() {
 fn the_bake_graph_rebakes_exactly_what_changed() {
     let Some(context) = context() else { return };
     let mut baker = Baker::new(&context).unwrap();
-    let mut settings = small_settings();
+    let mut settings = common::small_bake_settings();
     settings.scattering_size = [4, 8, 16, 4];
     settings.density_directions = 4;
     settings.scattering_orders = 3;
@@ -272,7 +257,7 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
 fn more_orders_add_light_and_single_scattering_alone_is_darker() {
     let Some(context) = context() else { return };
     let atmosphere = earth();
-    let mut settings = small_settings();
+    let mut settings = common::small_bake_settings();
     settings.scattering_size = [8, 16, 32, 8];
     let camera = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + 10.0);
     let sun = direction_from_angles(f64::to_radians(60.0), 0.0);
@@ -304,7 +289,7 @@ fn hillaire_transfer_table_approximates_multiple_scattering() {
     use skylut::reference::monte_carlo::{scattered_radiance, MonteCarloSettings};
     let Some(context) = context() else { return };
     let atmosphere = earth();
-    let mut settings = small_settings();
+    let mut settings = common::small_bake_settings();
     settings.scattering_size = [4, 8, 16, 4];
     settings.density_directions = 4;
     settings.scattering_orders = 1;
@@ -347,7 +332,7 @@ fn hillaire_transfer_table_approximates_multiple_scattering() {
 fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
     let Some(context) = context() else { return };
     let mut baker = Baker::new(&context).unwrap();
-    let mut settings = small_settings();
+    let mut settings = common::small_bake_settings();
     settings.scattering_size = [64, 256, 1024, 256];
     let error = baker.prepare(&context, &earth(), &settings).expect_err("a 1 TiB table");
     assert_eq!(error.field, "bake.scattering_size");
@@ -377,7 +362,7 @@ fn slab_tables_against_the_published_answers() {
         let mut atmosphere = slab(tau, 1.0, PhaseFunction::HenyeyGreenstein { g: 0.75 }, 0.0);
         atmosphere.bottom_radius_m = 1.0e7;
         atmosphere.top_radius_m = 1.0e7 + 10_000.0;
-        let mut settings = small_settings();
+        let mut settings = common::small_bake_settings();
         settings.scattering_size = [16, 16, 64, 16];
         settings.density_directions = 12;
         settings.scattering_orders = 16;
@@ -412,7 +397,7 @@ fn slab_tables_against_the_published_answers() {
 fn mie_in_alpha_agrees_with_mie_apart() {
     let Some(context) = context() else { return };
     let atmosphere = earth();
-    let mut settings = small_settings();
+    let mut settings = common::small_bake_settings();
     settings.scattering_size = [8, 16, 32, 8];
     settings.density_directions = 4;
     settings.scattering_orders = 2;

@@ -1,7 +1,7 @@
 """Reads a skylut table set with the official OpenEXR library (the `OpenEXR` package from PyPI)
 and checks it against its manifest: every file opens, holds f32 R, G, B, A of the size the
 manifest gives, carries skylut's header attributes with the same layout and atmosphere, and
-samples as the README says (transmittance in [0, 1], 1 at the top looking up). It then writes
+samples as the README says (the transmittance table's optical depth 0 at the top looking up). It then writes
 each table again through OpenEXR into OUT, for `skylut diff SET OUT --tolerance 0` to compare.
 
 usage: python tools/check_openexr.py SET OUT
@@ -47,12 +47,11 @@ def main():
         if not np.all(np.isfinite(pixels)) or np.any(pixels < 0):
             fail(f"{path}: a texel is negative, NaN or Inf")
         if layout["table"] == "transmittance":
-            if pixels.max() > 1.0:
-                fail(f"{path}: transmittance above 1 ({pixels.max()})")
-            # Last row (r = top radius), first column (mu = 1: distance to the top is 0): nothing to cross.
+            # The table stores the optical depth to the top. Last row (r = top radius), first
+            # column (mu = 1: distance to the top is 0): nothing to cross.
             top_up = pixels[-1, 0, :3]
-            if not np.allclose(top_up, 1.0, atol=1e-5):
-                fail(f"{path}: transmittance at the top looking up is {top_up}, expected 1")
+            if not np.allclose(top_up, 0.0, atol=1e-5):
+                fail(f"{path}: optical depth at the top looking up is {top_up}, expected 0")
         if layout["slices"] > 1:
             # Slice k of a 4D table is rows k*H .. (k+1)*H - 1: reshape to (r, mu, nu*mu_s, rgba).
             stacked = pixels.reshape(layout["slices"], layout["slice_height"], layout["image_width"], 4)

@@ -22,9 +22,9 @@ const TABLE_SINGLE_B: u32 = 1u;
 const TABLE_DELTA_MULTIPLE: u32 = 2u;
 const TABLE_DENSITY: u32 = 3u;
 
-// Transmittance from radius r along μ to the top of the atmosphere (Bruneton 2017,
-// GetTransmittanceToTopAtmosphereBoundary), bilinear.
-fn transmittance_to_top(r: Length, mu: Number) -> Spectrum4 {
+// Optical depth (dimensionless) from radius r along μ to the top of the atmosphere, bilinear in
+// the transmittance table, which stores τ rather than exp(−τ).
+fn table_optical_depth_to_top(r: Length, mu: Number) -> Spectrum4 {
     let uv = transmittance_uv(r, mu);
     let width = lut.transmittance_size.x;
     let x = linear_taps(uv.x, width);
@@ -34,16 +34,26 @@ fn transmittance_to_top(r: Length, mu: Number) -> Spectrum4 {
     return mix(bottom_row, top_row, y.weight);
 }
 
+// Transmittance from radius r along μ to the top of the atmosphere (Bruneton 2017,
+// GetTransmittanceToTopAtmosphereBoundary): exp(−τ) of the table's optical depth.
+fn transmittance_to_top(r: Length, mu: Number) -> Spectrum4 {
+    return exp(-table_optical_depth_to_top(r, mu));
+}
+
 // Transmittance between (r, μ) and the point at distance d along the ray (Bruneton 2017,
-// GetTransmittance): a ratio of two transmittances to the top, taken toward the ground when the
-// ray hits it. The ratio is bounded by 1 and its denominator kept away from zero.
+// GetTransmittance), taken toward the ground when the ray hits it: Bruneton's ratio of two
+// transmittances to the top, computed as exp(−(τ₁ − τ₂)) of the difference of their optical
+// depths, at most 1. No division: exact where each exp(−τ) alone would underflow.
 fn transmittance_along(r: Length, mu: Number, d: Length, intersects_ground: bool) -> Spectrum4 {
     let r_d = clamp_radius(sqrt(max(d * d + 2.0 * r * mu * d + r * r, 0.0)));
     let mu_d = clamp_cosine(ratio_or(r * mu + d, r_d, 1.0));
+    var depth: Spectrum4;
     if (intersects_ground) {
-        return min(transmittance_to_top(r_d, -mu_d) / max(transmittance_to_top(r, -mu), Spectrum4(1e-30)), Spectrum4(1.0));
+        depth = table_optical_depth_to_top(r_d, -mu_d) - table_optical_depth_to_top(r, -mu);
+    } else {
+        depth = table_optical_depth_to_top(r, mu) - table_optical_depth_to_top(r_d, mu_d);
     }
-    return min(transmittance_to_top(r, mu) / max(transmittance_to_top(r_d, mu_d), Spectrum4(1e-30)), Spectrum4(1.0));
+    return exp(-max(depth, Spectrum4(0.0)));
 }
 
 // Transmittance to a point sun at zenith cosine μs: zero where the planet hides it (the f64

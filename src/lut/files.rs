@@ -148,7 +148,7 @@ fn tables_of(data: &LutData) -> [(&'static str, &Vec<[f32; 4]>); 6] {
 /// What a texel of table `name` holds, with its unit.
 fn quantity_of(name: &str) -> &'static str {
     match name {
-        "transmittance" => "transmittance to the top of the atmosphere (unitless)",
+        "transmittance" => "optical depth to the top of the atmosphere (unitless; transmittance = exp(-depth))",
         "irradiance" => "indirect ground irradiance per unit solar irradiance (unitless)",
         "scattering" => "single scattering of table A (rgb, times the Rayleigh phase at lookup; alpha: table B's first channel with Mie in alpha), per unit solar irradiance, per steradian",
         "single_mie" => "single scattering of table B (times its phase function at lookup), per unit solar irradiance, per steradian",

@@ -130,22 +130,28 @@ impl LutData {
         lerp(lerp(at(x0, y0), at(x1, y0), wx), lerp(at(x0, y1), at(x1, y1), wx), wy)
     }
 
-    /// Transmittance to the top of the atmosphere from radius `r_km` along zenith cosine `mu`.
-    pub fn transmittance_to_top(&self, r_km: f64, mu: f64) -> [f64; 4] {
+    /// Optical depth (dimensionless) to the top of the atmosphere from radius `r_km` along
+    /// zenith cosine `mu`: the transmittance table stores τ, not exp(−τ).
+    pub fn optical_depth_to_top(&self, r_km: f64, mu: f64) -> [f64; 4] {
         Self::bilinear(&self.transmittance, self.mapping.transmittance_size, self.mapping.transmittance_uv(r_km, mu))
     }
 
+    /// Transmittance to the top of the atmosphere from radius `r_km` along zenith cosine `mu`.
+    pub fn transmittance_to_top(&self, r_km: f64, mu: f64) -> [f64; 4] {
+        self.optical_depth_to_top(r_km, mu).map(|depth| (-depth).exp())
+    }
+
     /// Transmittance between (r, μ) and the point at distance d (km) along the ray, as
-    /// `transmittance_along` in the shaders.
+    /// `transmittance_along` in the shaders: exp(−(τ₁ − τ₂)) of two depths to the top, at most 1.
     pub fn transmittance_along(&self, r: f64, mu: f64, d: f64, intersects_ground: bool) -> [f64; 4] {
         let r_d = self.mapping.clamp_radius((d * d + 2.0 * r * mu * d + r * r).max(0.0).sqrt());
         let mu_d = if r_d > 0.0 { ((r * mu + d) / r_d).clamp(-1.0, 1.0) } else { 1.0 };
-        let (numerator, denominator) = if intersects_ground {
-            (self.transmittance_to_top(r_d, -mu_d), self.transmittance_to_top(r, -mu))
+        let (near, far) = if intersects_ground {
+            (self.optical_depth_to_top(r_d, -mu_d), self.optical_depth_to_top(r, -mu))
         } else {
-            (self.transmittance_to_top(r, mu), self.transmittance_to_top(r_d, mu_d))
+            (self.optical_depth_to_top(r, mu), self.optical_depth_to_top(r_d, mu_d))
         };
-        std::array::from_fn(|i| (numerator[i] / denominator[i].max(1e-30)).min(1.0))
+        std::array::from_fn(|i| (-(near[i] - far[i]).max(0.0)).exp())
     }
 
     /// Indirect ground irradiance per unit solar irradiance at (r, μs).

@@ -81,3 +81,20 @@ pub fn extreme_atmospheres() -> Vec<(&'static str, Atmosphere)> {
     cases.push(("top 1 m above the ground", Atmosphere { top_radius_m: earth().bottom_radius_m + 1.0, ..earth() }));
     cases
 }
+
+/// A reduced bake that runs in seconds on a software adapter.
+#[allow(dead_code)]
+pub fn small_bake_settings() -> skylut::bake::BakeSettings {
+    skylut::bake::BakeSettings {
+        transmittance_size: [128, 32],
+        irradiance_size: [32, 8],
+        scattering_size: [8, 16, 64, 16],
+        transmittance_samples: 500,
+        scattering_samples: 40,
+        density_directions: 8,
+        scattering_orders: 4,
+        mie_in_alpha: false,
+        max_sun_zenith_deg: 102.0,
+        transfer_size: [32, 32],
+    }
+}
