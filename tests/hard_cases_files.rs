@@ -8,17 +8,13 @@ mod common;
 use proptest::prelude::*;
 use skylut::fuzzing;
 use skylut::lut::files;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
-fn repository(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
-}
+use common::{import_error, repository};
 
 fn scratch(name: &str) -> PathBuf {
-    let folder = std::env::temp_dir().join(format!("skylut-hard-files-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&folder);
-    folder
+    common::scratch("hard-files", name)
 }
 
 fn skylut(args: &[&str]) -> std::process::Output {
@@ -106,21 +102,8 @@ fn malformed_scene_files_name_the_file_and_line() {
     }
 }
 
-fn copy_of(golden: &str, name: &str) -> PathBuf {
-    let folder = scratch(name);
-    std::fs::create_dir_all(&folder).unwrap();
-    for entry in std::fs::read_dir(repository(golden)).unwrap() {
-        let path = entry.unwrap().path();
-        std::fs::copy(&path, folder.join(path.file_name().unwrap())).unwrap();
-    }
-    folder
-}
-
-fn import_error(folder: &Path) -> String {
-    match files::import(folder) {
-        Ok(_) => panic!("{} should have been refused", folder.display()),
-        Err(error) => format!("{error:#}"),
-    }
+fn copy_of(set: &str, name: &str) -> PathBuf {
+    common::copy_of_set(set, scratch(name))
 }
 
 /// Sets that must not load, each with the cause named, through import and through `skylut diff`

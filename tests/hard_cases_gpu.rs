@@ -103,13 +103,8 @@ fn every_hard_camera_over_every_extreme_atmosphere_renders_finite_pixels() {
                     scene.atmosphere = atmosphere.clone();
                     scene.render.width = 24;
                     scene.render.height = 16;
-                    scene.camera.altitude_m = altitude_m;
-                    scene.camera.view_zenith_deg = view_zenith_deg;
-                    scene.camera.fov_deg = 120.0;
-                    scene.sun.zenith_deg = sun_zenith_deg;
+                    common::aim_hard_camera(&mut scene, altitude_m, view_zenith_deg, sun_zenith_deg);
                     scene.effects.terrain = true;
-                    scene.effects.shadows = true;
-                    scene.effects.limb_darkening = true;
                     let frame_settings = FrameSettings::from_scene(&scene, Some(&surface.params));
                     let frame = renderer.render_and_read(&context, &tables, Some(&surface), &frame_settings, a, b).unwrap();
                     let bad = frame.hdr.iter().position(|pixel| pixel.iter().any(|value| !value.is_finite() || *value < 0.0));

@@ -21,14 +21,10 @@ const GOLDEN_TOLERANCE: [(&str, f64); 6] = [
     ("transfer", 2e-3),
 ];
 
-fn repository(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
-}
+use common::repository;
 
 fn scratch(name: &str) -> PathBuf {
-    let folder = std::env::temp_dir().join(format!("skylut-lut-files-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&folder);
-    folder
+    common::scratch("lut-files", name)
 }
 
 fn golden_scene(name: &str) -> Scene {
@@ -130,19 +126,7 @@ fn export_import_export_is_bit_identical_and_samples_the_same() {
 
 /// A copy of the golden earth set to break.
 fn copy_of_golden(name: &str) -> PathBuf {
-    let folder = scratch(name);
-    std::fs::create_dir_all(&folder).unwrap();
-    for (file, bytes) in files_of(&repository("luts/earth")) {
-        std::fs::write(folder.join(file), bytes).unwrap();
-    }
-    folder
-}
-
-fn import_error(folder: &Path) -> String {
-    match files::import(folder) {
-        Ok(_) => panic!("{} should have been refused", folder.display()),
-        Err(error) => format!("{error:#}"),
-    }
+    common::copy_of_set("luts/earth", scratch(name))
 }
 
 #[test]
@@ -154,7 +138,7 @@ fn import_refuses_sets_that_do_not_match_their_manifest() {
     let truncated = copy_of_golden("truncated");
     let bytes = std::fs::read(truncated.join("scattering.exr")).unwrap();
     std::fs::write(truncated.join("scattering.exr"), &bytes[..bytes.len() / 2]).unwrap();
-    let error = import_error(&truncated);
+    let error = common::import_error(&truncated);
     assert!(error.contains("scattering.exr"), "names the file: {error}");
 
     let resized = copy_of_golden("resized");
@@ -163,24 +147,24 @@ fn import_refuses_sets_that_do_not_match_their_manifest() {
     value["lut"]["mapping"]["transmittance_size"] = serde_json::json!([32, 16]);
     value["tables"][0]["layout"]["size"] = serde_json::json!([32, 16]);
     std::fs::write(resized.join("manifest.json"), serde_json::to_string(&value).unwrap()).unwrap();
-    let error = import_error(&resized);
+    let error = common::import_error(&resized);
     // The manifest's own check sees that the layout's image no longer follows from its sizes.
     assert!(error.contains("manifest.json") && error.contains("\"transmittance\" does not follow"), "names the table and the mismatch: {error}");
 
     let versioned = copy_of_golden("versioned");
     let manifest = std::fs::read_to_string(versioned.join("manifest.json")).unwrap();
     std::fs::write(versioned.join("manifest.json"), manifest.replacen("\"format_version\": 2", "\"format_version\": 99", 1)).unwrap();
-    let error = import_error(&versioned);
+    let error = common::import_error(&versioned);
     assert!(error.contains("version 99") && error.contains("accepted"), "names the version and what is accepted: {error}");
 
     let swapped = copy_of_golden("swapped");
     std::fs::copy(swapped.join("single_mie.exr"), swapped.join("scattering.exr")).unwrap();
-    let error = import_error(&swapped);
+    let error = common::import_error(&swapped);
     assert!(error.contains("scattering.exr"), "a file of another table is refused: {error}");
 
     let foreign = copy_of_golden("foreign");
     std::fs::copy(repository("luts/mars/transfer.exr"), foreign.join("transfer.exr")).unwrap();
-    let error = import_error(&foreign);
+    let error = common::import_error(&foreign);
     assert!(error.contains("transfer.exr"), "a file of another bake is refused: {error}");
 
     for folder in [truncated, resized, versioned, swapped, foreign] {

@@ -4,7 +4,6 @@
 
 mod common;
 
-use glam::DVec3;
 use skylut::bake::{BakeSettings, Baker};
 use skylut::gpu::uniforms::table_scattering;
 use skylut::gpu::GpuContext;
@@ -185,14 +184,7 @@ fn hard_cameras_give_finite_non_negative_frames() {
     for altitude_m in [0.0, -100.0, 60000.0, 1.0e8] {
         for sun_zenith_deg in [30.0, 92.0, 180.0] {
             for view_zenith_deg in [0.0, 90.0, 180.0] {
-                let frame = bench.frame(true, |scene| {
-                    scene.camera.altitude_m = altitude_m;
-                    scene.camera.view_zenith_deg = view_zenith_deg;
-                    scene.camera.fov_deg = 120.0;
-                    scene.sun.zenith_deg = sun_zenith_deg;
-                    scene.effects.shadows = true;
-                    scene.effects.limb_darkening = true;
-                });
+                let frame = bench.frame(true, |scene| common::aim_hard_camera(scene, altitude_m, view_zenith_deg, sun_zenith_deg));
                 let bad = frame.hdr.iter().position(|pixel| pixel.iter().any(|value| !value.is_finite() || *value < 0.0));
                 assert!(bad.is_none(), "altitude {altitude_m} m, sun {sun_zenith_deg}°, view {view_zenith_deg}°: pixel {:?} = {:?}", bad, bad.map(|index| frame.hdr[index]));
                 let above_ground_m = (frame.settings.camera_km.length() - bench.data.mapping.bottom_radius_km) * 1000.0;

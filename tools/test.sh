@@ -39,5 +39,8 @@ else
     [ "${CI:-}" = true ] && exit 1
 fi
 
+echo "== building the fuzz targets (fuzz/; run them with tools/fuzz.sh)"
+cargo build --locked -p skylut-fuzz
+
 echo "== running every test"
 cargo test --locked "$@"

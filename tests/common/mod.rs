@@ -4,6 +4,7 @@ use skylut::gpu::GpuContext;
 
 /// The GPU context, or None (with a message) where no adapter exists; under CI=true a missing
 /// adapter fails the test instead, so a missing driver is never mistaken for a pass.
+#[allow(dead_code)]
 pub fn gpu_context() -> Option<GpuContext> {
     match GpuContext::new() {
         Ok(context) => Some(context),
@@ -97,4 +98,50 @@ pub fn small_bake_settings() -> skylut::bake::BakeSettings {
         max_sun_zenith_deg: 102.0,
         transfer_size: [32, 32],
     }
+}
+
+/// A path inside the repository.
+#[allow(dead_code)]
+pub fn repository(path: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// An empty scratch folder path for test file `test` (the folder itself is not created).
+#[allow(dead_code)]
+pub fn scratch(test: &str, name: &str) -> std::path::PathBuf {
+    let folder = std::env::temp_dir().join(format!("skylut-{test}-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&folder);
+    folder
+}
+
+/// A copy of the table set in the repository folder `set` at `folder`.
+#[allow(dead_code)]
+pub fn copy_of_set(set: &str, folder: std::path::PathBuf) -> std::path::PathBuf {
+    std::fs::create_dir_all(&folder).unwrap();
+    for entry in std::fs::read_dir(repository(set)).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, folder.join(path.file_name().unwrap())).unwrap();
+    }
+    folder
+}
+
+/// The message of an import that must fail.
+#[allow(dead_code)]
+pub fn import_error(folder: &std::path::Path) -> String {
+    match skylut::lut::files::import(folder) {
+        Ok(_) => panic!("{} should have been refused", folder.display()),
+        Err(error) => format!("{error:#}"),
+    }
+}
+
+/// Points `scene`'s camera for a hard-camera frame: altitude, view zenith, a 120° field of view,
+/// the sun's zenith, shadows and limb darkening on.
+#[allow(dead_code)]
+pub fn aim_hard_camera(scene: &mut skylut::scene::Scene, altitude_m: f64, view_zenith_deg: f64, sun_zenith_deg: f64) {
+    scene.camera.altitude_m = altitude_m;
+    scene.camera.view_zenith_deg = view_zenith_deg;
+    scene.camera.fov_deg = 120.0;
+    scene.sun.zenith_deg = sun_zenith_deg;
+    scene.effects.shadows = true;
+    scene.effects.limb_darkening = true;
 }
