@@ -13,6 +13,7 @@ pub mod files;
 pub mod fuzzing;
 pub mod gpu;
 pub mod lut;
+pub mod plan;
 pub mod reference;
 pub mod render;
 pub mod scene;

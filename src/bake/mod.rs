@@ -79,14 +79,25 @@ impl BakeSettings {
         self.scattering_size.iter().map(|&size| size as u64).product()
     }
 
-    /// Bytes of every buffer the bake allocates (tables and scratch), at 16 bytes a texel.
+    /// Whether the bake runs scattering orders beyond the first (and so needs their scratch
+    /// tables and passes).
+    pub fn has_orders(&self) -> bool {
+        self.scattering_orders > 1
+    }
+
+    /// Bytes of every buffer the bake allocates (tables and scratch), at 16 bytes a texel: the
+    /// six final tables always, the four scratch tables only with orders beyond the first (else
+    /// a 16-byte placeholder each). `plan::Plan::bake_bytes` says the same from the plan.
     pub fn device_bytes(&self) -> u64 {
         let transmittance = (self.transmittance_size[0] * self.transmittance_size[1]) as u64;
         let irradiance = (self.irradiance_size[0] * self.irradiance_size[1]) as u64;
-        // Scattering: single A, single B, final single, final multiple, delta multiple,
-        // density. Irradiance: delta and final. Ψ.
         let transfer = (self.transfer_size[0] * self.transfer_size[1]) as u64;
-        16 * (transmittance + 2 * irradiance + transfer + 6 * self.scattering_texels())
+        let scattering = self.scattering_texels();
+        // Final: transmittance, irradiance, scattering, single B, multiple, Ψ.
+        let finals = transmittance + irradiance + 3 * scattering + transfer;
+        // Scratch: single A, delta multiple, density, delta irradiance.
+        let scratch = if self.has_orders() { 3 * scattering + irradiance } else { 4 };
+        16 * (finals + scratch)
     }
 
     /// Checks the settings against the device before any allocation.
@@ -240,6 +251,7 @@ impl LutBuffers {
         let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64;
         let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
         let scattering = settings.scattering_texels();
+        let [single_a, delta_irradiance, delta_multiple, density] = Self::scratch(device, settings);
         LutBuffers {
             settings: settings.clone(),
             transmittance: create("transmittance", transmittance),
@@ -247,12 +259,34 @@ impl LutBuffers {
             scattering: create("scattering", scattering),
             single_b: create("single scattering B", scattering),
             transfer: create("multiple scattering transfer", (settings.transfer_size[0] * settings.transfer_size[1]) as u64),
-            single_a: create("single scattering A", scattering),
             multiple: create("multiple scattering", scattering),
-            delta_irradiance: create("delta irradiance", irradiance),
-            delta_multiple: create("delta multiple scattering", scattering),
-            density: create("scattering density", scattering),
+            single_a,
+            delta_irradiance,
+            delta_multiple,
+            density,
         }
+    }
+
+    /// The scratch tables of the orders (single A, delta irradiance, delta multiple, density):
+    /// one placeholder texel each when there are no orders beyond the first (the
+    /// single-scattering pass still binds table A's scratch; nothing reads it then).
+    fn scratch(device: &wgpu::Device, settings: &BakeSettings) -> [wgpu::Buffer; 4] {
+        let texels = |texels: u64| if settings.has_orders() { texels } else { 1 };
+        let scattering = texels(settings.scattering_texels());
+        let irradiance = texels((settings.irradiance_size[0] * settings.irradiance_size[1]) as u64);
+        [("single scattering A", scattering), ("delta irradiance", irradiance), ("delta multiple scattering", scattering), ("scattering density", scattering)].map(|(label, texels)| {
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: texels * 16, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false })
+        })
+    }
+
+    /// Replaces the scratch tables for `settings` (orders switched on or off).
+    fn allocate_scratch(&mut self, device: &wgpu::Device, settings: &BakeSettings) {
+        [self.single_a, self.delta_irradiance, self.delta_multiple, self.density] = Self::scratch(device, settings);
+    }
+
+    /// Bytes of every buffer here.
+    pub fn bytes(&self) -> u64 {
+        [&self.transmittance, &self.irradiance, &self.scattering, &self.multiple, &self.single_b, &self.transfer, &self.single_a, &self.delta_irradiance, &self.delta_multiple, &self.density].iter().map(|buffer| buffer.size()).sum()
     }
 }
 
@@ -340,10 +374,17 @@ impl Baker {
             || buffers.settings.irradiance_size != settings.irradiance_size
             || buffers.settings.scattering_size != settings.scattering_size
             || buffers.settings.transfer_size != settings.transfer_size).unwrap_or(true);
+        let mut orders_switched_on = false;
         if sizes_changed {
             self.buffers = Some(LutBuffers::new(&context.device, settings));
             self.baked = None;
         } else if let Some(buffers) = &mut self.buffers {
+            if buffers.settings.has_orders() != settings.has_orders() {
+                orders_switched_on = settings.has_orders();
+                // Orders switched on or off: only the scratch tables change; the final tables
+                // stay, and the bake graph decides what to re-bake.
+                buffers.allocate_scratch(&context.device, settings);
+            }
             buffers.settings = settings.clone();
         }
         let previous = self.baked;
@@ -355,6 +396,9 @@ impl Baker {
         };
         let single_reason = match (&transmittance_reason, previous) {
             (Some(_), _) => Some("transmittance re-baked".to_string()),
+            // Without orders it skipped the direct irradiance and table A's scratch, which the
+            // orders read.
+            (None, _) if orders_switched_on => Some("multiple scattering switched on (the orders read its by-products)".to_string()),
             (None, Some(old)) if old.single_scattering != keys.single_scattering => Some("its parameters changed (scattering coefficients, phase ratios, sizes or samples)".to_string()),
             _ => None,
         };
@@ -454,7 +498,10 @@ impl Baker {
                 run(Pass::Transmittance, groups, &mut encoder, &mut profiler);
             }
             Step::SingleScattering => {
-                run(Pass::DirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
+                // Direct irradiance feeds only order 2's density.
+                if buffers.settings.has_orders() {
+                    run(Pass::DirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
+                }
                 run(Pass::SingleScattering, scattering_groups, &mut encoder, &mut profiler);
             }
             Step::Transfer => {
@@ -491,6 +538,12 @@ impl Baker {
             report.runs.push(run);
         }
         Ok(report)
+    }
+
+    /// Bytes of the bake's buffers now allocated (final tables and scratch); 0 before the first
+    /// bake.
+    pub fn allocated_bytes(&self) -> u64 {
+        self.buffers.as_ref().map_or(0, LutBuffers::bytes)
     }
 
     /// The atmosphere of the last prepared bake on the GPU (bind group 0 of every pass).

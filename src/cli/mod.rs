@@ -123,8 +123,15 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Print the parsed, validated scene (and, once planning exists, the plan).
-    Explain { scene: Option<PathBuf> },
+    /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
+    /// bake pass and frame pass the engine runs for it, each with its reason.
+    Explain {
+        scene: Option<PathBuf>,
+        /// Print the plan alone, as JSON: `tables` (name, size, format, bytes, role, reason),
+        /// `bake_passes` and `render_passes` (name, reason), `shaded_effects`.
+        #[arg(long)]
+        json: bool,
+    },
     /// Find the GPU adapter, print its capabilities and run the GPU self-test (vertical optical
     /// depths against the f64 reference). Exits 1 when no adapter is found.
     Adapter {
@@ -140,7 +147,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         None => check::default_run(),
-        Some(Command::Explain { scene }) => explain(scene),
+        Some(Command::Explain { scene, json }) => explain(scene, json),
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
         Some(Command::View { scene, frames, screenshot, stress }) => crate::viewer::run(crate::viewer::ViewOptions { scene, frames, screenshot, stress }).map(|()| ExitCode::SUCCESS),
         Some(Command::Render { scene, out, overrides, tables, no_cache }) => render::run(scene, out, overrides, tables, no_cache),
@@ -201,9 +208,15 @@ fn diff(a: PathBuf, b: PathBuf, tolerance: Option<f64>, heatmap: Option<PathBuf>
     Ok(ExitCode::SUCCESS)
 }
 
-fn explain(scene_path: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+fn explain(scene_path: Option<PathBuf>, json: bool) -> anyhow::Result<ExitCode> {
     let scene = load_or_default(scene_path.as_deref())?;
-    print!("{}", describe_scene(&scene, scene_path.as_ref().map(|path| path.display().to_string()).as_deref()));
+    let plan = crate::plan::Plan::for_scene(&scene);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&plan)?);
+    } else {
+        print!("{}", describe_scene(&scene, scene_path.as_ref().map(|path| path.display().to_string()).as_deref()));
+        print!("{}", plan.describe());
+    }
     Ok(ExitCode::SUCCESS)
 }
 

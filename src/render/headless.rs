@@ -18,6 +18,9 @@ pub struct HeadlessFrame {
     pub frame: RenderedFrame,
     /// (what ran, pass) in order: bake passes, terrain passes, render and tone mapping.
     pub passes: Vec<(String, PassTiming)>,
+    /// Names of the compute pipelines created to make it: the renderer's, and the terrain
+    /// generator's when the scene has terrain (bake pipelines aside).
+    pub pipelines: Vec<String>,
 }
 
 /// Renders `scene` once: from `tables` when given (an imported set, whose atmosphere then
@@ -52,8 +55,10 @@ pub fn render_scene(context: &GpuContext, scene: &Scene, tables: Option<&TableSe
             GpuTables::from_baker(&baker)?
         }
     };
+    let mut pipelines = Vec::new();
     let terrain = if scene.effects.terrain {
         let generator = TerrainGenerator::new(context)?;
+        pipelines.extend(TerrainGenerator::PIPELINES.iter().map(|name| name.to_string()));
         let (surface, timings) = generator.generate(context, TerrainParamsGpu::new(&scene.terrain, 0.0, HEIGHTMAP_SIZE), None)?;
         passes.extend(timings.into_iter().map(|pass| ("terrain".to_string(), pass)));
         Some(surface)
@@ -65,7 +70,8 @@ pub fn render_scene(context: &GpuContext, scene: &Scene, tables: Option<&TableSe
     let mut renderer = Renderer::new(context)?;
     let frame = renderer.render_and_read(context, &gpu_tables, terrain.as_ref(), &settings, scattering_a, scattering_b)?;
     passes.extend(frame.timings.iter().cloned().map(|pass| ("frame".to_string(), pass)));
-    Ok(HeadlessFrame { frame, passes })
+    pipelines.extend(renderer.pipelines_created().iter().map(|name| name.to_string()));
+    Ok(HeadlessFrame { frame, passes, pipelines })
 }
 
 /// PNG bytes of the tone-mapped frame.

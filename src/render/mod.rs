@@ -129,7 +129,8 @@ pub struct Renderer {
     frame_layout: wgpu::BindGroupLayout,
     tonemap_layout: wgpu::BindGroupLayout,
     march_pipeline: wgpu::ComputePipeline,
-    shadow_pipeline: wgpu::ComputePipeline,
+    /// Created by the first frame with shadows on, so a scene without them never builds it.
+    shadow_pipeline: Option<wgpu::ComputePipeline>,
     render_pipeline: wgpu::ComputePipeline,
     tonemap_pipeline: wgpu::ComputePipeline,
     frame_buffer: wgpu::Buffer,
@@ -161,7 +162,6 @@ impl Renderer {
         let tonemap_layout = layout("tonemap", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)]);
         let frame_layouts = [&atmosphere_layout, &lut_layout, &tables_layout, &frame_layout];
         let march_pipeline = compute_pipeline(device, "render_march.wgsl", &frame_layouts)?;
-        let shadow_pipeline = compute_pipeline(device, "render_shadow.wgsl", &frame_layouts)?;
         let render_pipeline = compute_pipeline(device, "render.wgsl", &frame_layouts)?;
         let tonemap_pipeline = compute_pipeline(device, "tonemap.wgsl", &[&tonemap_layout])?;
         let uniform = |label: &str, size: usize| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size as u64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
@@ -181,7 +181,7 @@ impl Renderer {
             frame_layout,
             tonemap_layout,
             march_pipeline,
-            shadow_pipeline,
+            shadow_pipeline: None,
             render_pipeline,
             tonemap_pipeline,
             frame_buffer: uniform("frame", std::mem::size_of::<FrameGpu>()),
@@ -191,6 +191,16 @@ impl Renderer {
             targets: None,
             timed: true,
         })
+    }
+
+    /// Names of the compute pipelines this renderer has created (the shadow pass only once a
+    /// frame asked for shadows).
+    pub fn pipelines_created(&self) -> Vec<&'static str> {
+        let mut names = vec!["render_march", "render_shade", "tonemap"];
+        if self.shadow_pipeline.is_some() {
+            names.insert(1, "render_shadow");
+        }
+        names
     }
 
     /// Checks a frame size against the device: the HDR target is one storage buffer.
@@ -243,9 +253,12 @@ impl Renderer {
         let groups = (width.div_ceil(8), height.div_ceil(8));
         let mut profiler = self.timed.then(|| Profiler::new(context, 4));
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        if frame.flags & frame::FLAG_SHADOWS != 0 && self.shadow_pipeline.is_none() {
+            self.shadow_pipeline = Some(compute_pipeline(device, "render_shadow.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout])?);
+        }
         let mut frame_passes = vec![("render_march", &self.march_pipeline)];
-        if frame.flags & frame::FLAG_SHADOWS != 0 {
-            frame_passes.push(("render_shadow", &self.shadow_pipeline));
+        if let Some(shadow) = self.shadow_pipeline.as_ref().filter(|_| frame.flags & frame::FLAG_SHADOWS != 0) {
+            frame_passes.push(("render_shadow", shadow));
         }
         frame_passes.push(("render_shade", &self.render_pipeline));
         for (label, pipeline) in frame_passes {

@@ -145,6 +145,9 @@ pub struct TerrainGenerator {
 }
 
 impl TerrainGenerator {
+    /// The compute pipelines `new` creates, by pass name.
+    pub const PIPELINES: [&'static str; 2] = ["terrain_heightmap", "terrain_normals"];
+
     pub fn new(context: &GpuContext) -> Result<TerrainGenerator, GpuError> {
         let device = &context.device;
         let heightmap_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("terrain heightmap"), entries: &[uniform_entry(0), storage_entry(1, false)] });

@@ -1,0 +1,221 @@
+//! The plan: from a scene to the exact list of GPU buffers (tables, scratch tables, terrain and
+//! frame buffers, each with its size, format and bytes), bake passes and frame passes the
+//! engine runs for it, each with the reason it is there. `skylut explain` prints it; the baker
+//! and the renderer follow it (`Baker::allocated_bytes` and `Renderer::pipelines_created` are
+//! held against it in `tests/plan.rs`).
+//!
+//! What follows the scene today: orders = 1 runs no multiple-scattering pass and allocates
+//! none of their scratch tables; no terrain means no terrain passes, no heightmap and no
+//! normal map; shadows alone add the shadow pass. What does not yet: the six final tables are
+//! always allocated at full size, since every exported set holds all six (a table of an effect
+//! that is off is zero, and the plan says so); effects are runtime flags of one shading pass,
+//! not compiled-out variants.
+
+use crate::atmosphere::Atmosphere;
+use crate::bake::BakeSettings;
+use crate::gpu::uniforms::scattering_table_of;
+use crate::scene::Scene;
+use crate::terrain::HEIGHTMAP_SIZE;
+use serde::Serialize;
+
+/// Bytes of an rgba32float texel.
+const TEXEL_BYTES: u64 = 16;
+
+/// One GPU buffer of the plan.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BufferPlan {
+    pub name: String,
+    /// Texels along each axis (fastest first).
+    pub size: Vec<u32>,
+    pub format: String,
+    pub bytes: u64,
+    /// `table` (a final table, exported), `scratch` (used during the bake only), `terrain` or
+    /// `frame`.
+    pub role: String,
+    pub reason: String,
+}
+
+/// One pass of the plan, named as the engine's timings name it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PassPlan {
+    pub name: String,
+    pub reason: String,
+}
+
+/// What the engine builds, bakes and draws for a scene, and why.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Plan {
+    /// The bake's buffers (final tables and scratch), then terrain and frame buffers.
+    pub tables: Vec<BufferPlan>,
+    pub bake_passes: Vec<PassPlan>,
+    pub render_passes: Vec<PassPlan>,
+    /// The effects the frame shades, as runtime flags of the shading pass.
+    pub shaded_effects: Vec<String>,
+}
+
+/// Whether any constituent stored in scattering table `table` (0: A, Rayleigh-like phase; 1: B,
+/// Mie-like) scatters light.
+fn table_scatters(atmosphere: &Atmosphere, table: u32) -> bool {
+    atmosphere.constituents.iter().any(|constituent| scattering_table_of(constituent.phase) == table && constituent.scattering_per_m.iter().any(|&value| value > 0.0))
+}
+
+fn buffer(name: &str, size: &[u32], bytes_per_texel: u64, format: &str, role: &str, reason: impl Into<String>) -> BufferPlan {
+    let texels: u64 = size.iter().map(|&n| n as u64).product();
+    BufferPlan { name: name.to_string(), size: size.to_vec(), format: format.to_string(), bytes: texels * bytes_per_texel, role: role.to_string(), reason: reason.into() }
+}
+
+fn pass(name: &str, reason: impl Into<String>) -> PassPlan {
+    PassPlan { name: name.to_string(), reason: reason.into() }
+}
+
+impl Plan {
+    /// The plan of `scene` with its own `[bake]` settings.
+    pub fn for_scene(scene: &Scene) -> Plan {
+        Plan::new(scene, &BakeSettings::from_scene(scene))
+    }
+
+    /// The plan of `scene` baked with `settings`.
+    pub fn new(scene: &Scene, settings: &BakeSettings) -> Plan {
+        let atmosphere = &scene.atmosphere;
+        let effects = &scene.effects;
+        let mut tables = Vec::new();
+        let mut bake_passes = Vec::new();
+        let multiple = settings.scattering_orders > 1;
+        let scattering_size = settings.scattering_size;
+        let rgba = "rgba32float";
+
+        tables.push(buffer("transmittance", &settings.transmittance_size, TEXEL_BYTES, rgba, "table", "optical depth to the top: every other table, the sun's colour and aerial perspective read it"));
+        bake_passes.push(pass("transmittance", "the transmittance table"));
+
+        let table_a = table_scatters(atmosphere, 0);
+        let table_b = table_scatters(atmosphere, 1);
+        let mie_in_alpha = settings.mie_in_alpha && atmosphere.channel_count() <= 3;
+        tables.push(buffer(
+            "scattering",
+            &scattering_size,
+            TEXEL_BYTES,
+            rgba,
+            "table",
+            match (table_a, table_b && mie_in_alpha) {
+                (true, true) => "single scattering of the Rayleigh-like constituents, table B's first channel in alpha (Mie in alpha)".to_string(),
+                (true, false) => "single scattering of the Rayleigh-like constituents".to_string(),
+                (false, true) => "zero but for alpha: no Rayleigh-like constituent scatters; table B's first channel in alpha".to_string(),
+                (false, false) => "zero: no Rayleigh-like constituent scatters (kept: every set holds six tables)".to_string(),
+            },
+        ));
+        tables.push(buffer(
+            "single_mie",
+            &scattering_size,
+            TEXEL_BYTES,
+            rgba,
+            "table",
+            match (table_b, mie_in_alpha) {
+                (true, false) => "single scattering of the Mie-like constituents".to_string(),
+                (true, true) => "unused: Mie is folded into the scattering table's alpha (kept: every set holds six tables)".to_string(),
+                (false, _) => "zero: no Mie-like constituent scatters (kept: every set holds six tables)".to_string(),
+            },
+        ));
+        tables.push(buffer(
+            "multiple",
+            &scattering_size,
+            TEXEL_BYTES,
+            rgba,
+            "table",
+            if multiple { format!("scattering orders 2 to {}", settings.scattering_orders) } else { "zero: multiple scattering is off (kept: every set holds six tables)".to_string() },
+        ));
+        tables.push(buffer(
+            "irradiance",
+            &settings.irradiance_size,
+            TEXEL_BYTES,
+            rgba,
+            "table",
+            match (multiple, effects.terrain) {
+                (true, true) => "indirect ground irradiance: the sky's light on the terrain, and the ground's bounce into orders 3 and up",
+                (true, false) => "indirect ground irradiance: the ground's bounce into orders 3 and up (no terrain draws it)",
+                (false, _) => "zero: indirect irradiance comes from the orders, which are off (kept: every set holds six tables)",
+            },
+        ));
+        tables.push(buffer("transfer", &settings.transfer_size, TEXEL_BYTES, rgba, "table", "Hillaire 2020's multiple-scattering transfer Ψ, exported with the set for engines that use it; no skylut frame pass reads it"));
+        bake_passes.push(pass("multiple_scattering_transfer", "the transfer table Ψ"));
+
+        if multiple {
+            let reason = format!("orders 2 to {}", settings.scattering_orders);
+            tables.push(buffer("single_scattering_a", &scattering_size, TEXEL_BYTES, rgba, "scratch", format!("single scattering of table A unpacked, which the scattering density of order 2 reads ({reason})")));
+            tables.push(buffer("delta_irradiance", &settings.irradiance_size, TEXEL_BYTES, rgba, "scratch", format!("the ground irradiance of the last order, which the next order's density reads ({reason})")));
+            tables.push(buffer("delta_multiple", &scattering_size, TEXEL_BYTES, rgba, "scratch", format!("the radiance of the last order ({reason})")));
+            tables.push(buffer("scattering_density", &scattering_size, TEXEL_BYTES, rgba, "scratch", format!("the light scattered toward each direction at each point, per order ({reason})")));
+            bake_passes.push(pass("direct_irradiance", "direct sunlight on the ground: the first bounce, which order 2 scatters"));
+            bake_passes.push(pass("single_scattering", "the single-scattering tables, and table A unpacked for the orders"));
+            bake_passes.push(pass("scattering_density", format!("per order, {reason}")));
+            bake_passes.push(pass("indirect_irradiance", format!("per order, {reason}")));
+            bake_passes.push(pass("multiple_scattering", format!("per order, {reason}")));
+        } else {
+            for name in ["single_scattering_a", "delta_irradiance", "delta_multiple", "scattering_density"] {
+                tables.push(buffer(name, &[1], TEXEL_BYTES, rgba, "scratch", "a one-texel placeholder: the orders are off, so nothing reads it (the single-scattering pass still binds table A's)"));
+            }
+            bake_passes.push(pass("single_scattering", "the single-scattering tables (multiple scattering is off: no order passes, no scratch tables)"));
+        }
+
+        let mut render_passes = Vec::new();
+        if effects.terrain {
+            let heightmap = [HEIGHTMAP_SIZE, HEIGHTMAP_SIZE];
+            tables.push(buffer("terrain_heights", &heightmap, 4, "r32float", "terrain", "the heightmap, generated once per terrain change"));
+            tables.push(buffer("terrain_surface", &heightmap, TEXEL_BYTES, rgba, "terrain", "normals and material of the heightmap"));
+            render_passes.push(pass("terrain_heightmap", "terrain is on (once per terrain change, not per frame)"));
+            render_passes.push(pass("terrain_normals", "terrain is on (once per terrain change, not per frame)"));
+        }
+        let pixels = [scene.render.width, scene.render.height];
+        tables.push(buffer("frame_hdr", &pixels, TEXEL_BYTES, rgba, "frame", "linear radiance per pixel"));
+        tables.push(buffer("frame_hits", &pixels, TEXEL_BYTES, rgba, "frame", "where each view ray meets the terrain or the planet"));
+        tables.push(buffer("frame_ldr", &pixels, 4, "rgba8unorm", "frame", "the tone-mapped frame"));
+        render_passes.push(pass("render_march", if effects.terrain { "where each view ray meets the terrain (ray march of the heightmap) or the planet" } else { "where each view ray meets the planet (no terrain)" }));
+        if effects.terrain && effects.shadows {
+            render_passes.push(pass("render_shadow", "shadows are on: the sun ray from each terrain point is marched"));
+        }
+        let mut shaded_effects = Vec::new();
+        for (on, name) in [
+            (effects.sky, "sky"),
+            (effects.sun_disc, "sun"),
+            (effects.sun_disc && effects.limb_darkening, "limb_darkening"),
+            (effects.terrain, "terrain"),
+            (effects.terrain && effects.aerial_perspective, "aerial_perspective"),
+            (effects.terrain && effects.shadows, "shadows"),
+        ] {
+            if on {
+                shaded_effects.push(name.to_string());
+            }
+        }
+        render_passes.push(pass("render_shade", format!("one pass shading: {}", if shaded_effects.is_empty() { "nothing (black)".to_string() } else { shaded_effects.join(", ") })));
+        render_passes.push(pass("tonemap", format!("{:?} tone mapping to 8 bits", scene.render.tonemap).to_lowercase()));
+        Plan { tables, bake_passes, render_passes, shaded_effects }
+    }
+
+    /// Bytes of the bake's buffers (final tables and scratch).
+    pub fn bake_bytes(&self) -> u64 {
+        self.tables.iter().filter(|table| table.role == "table" || table.role == "scratch").map(|table| table.bytes).sum()
+    }
+
+    /// Bytes of every buffer of the plan.
+    pub fn total_bytes(&self) -> u64 {
+        self.tables.iter().map(|table| table.bytes).sum()
+    }
+
+    /// The plan as text, one line per buffer and pass.
+    pub fn describe(&self) -> String {
+        let mebibytes = |bytes: u64| bytes as f64 / (1024.0 * 1024.0);
+        let mut text = format!("# plan: {} buffers, {:.1} MiB ({:.1} MiB for the bake)\n", self.tables.len(), mebibytes(self.total_bytes()), mebibytes(self.bake_bytes()));
+        for table in &self.tables {
+            let size = table.size.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(" × ");
+            text.push_str(&format!("#   {:<8} {:<20} {:<18} {:<12} {:>9.2} MiB  {}\n", table.role, table.name, size, table.format, mebibytes(table.bytes), table.reason));
+        }
+        text.push_str("# bake passes:\n");
+        for pass in &self.bake_passes {
+            text.push_str(&format!("#   {:<30} {}\n", pass.name, pass.reason));
+        }
+        text.push_str("# frame passes:\n");
+        for pass in &self.render_passes {
+            text.push_str(&format!("#   {:<30} {}\n", pass.name, pass.reason));
+        }
+        text
+    }
+}

@@ -1,0 +1,196 @@
+//! The plan (`src/plan/`, `skylut explain`): for a ladder of scenes, from a sky of single
+//! Rayleigh scattering up to terrain with shadows, the exact buffers and passes; the engine
+//! allocates the plan's bytes and runs the plan's passes; a scene without terrain builds no
+//! terrain pipeline; dropping a constituent draws the same frame as zeroing it.
+
+mod common;
+
+use skylut::bake::{BakeSettings, Baker};
+use skylut::plan::Plan;
+use skylut::render::headless::render_scene;
+use skylut::scene::Scene;
+
+/// The ladder: each step adds one effect to the one before.
+const LADDER: [(&str, &str); 7] = [
+    ("sky, single Rayleigh", "rayleigh = true\nmie = false\nozone = false\nmultiple_scattering = false\nterrain = false\naerial_perspective = false\nshadows = false"),
+    ("+ Mie", "rayleigh = true\nmie = true\nozone = false\nmultiple_scattering = false\nterrain = false\naerial_perspective = false\nshadows = false"),
+    ("+ ozone", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = false\nterrain = false\naerial_perspective = false\nshadows = false"),
+    ("+ multiple scattering", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = true\nterrain = false\naerial_perspective = false\nshadows = false"),
+    ("+ terrain", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = true\nterrain = true\naerial_perspective = false\nshadows = false"),
+    ("+ aerial perspective", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = true\nterrain = true\naerial_perspective = true\nshadows = false"),
+    ("+ shadows", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = true\nterrain = true\naerial_perspective = true\nshadows = true"),
+];
+
+/// A ladder scene with small tables and a small frame.
+fn ladder_scene(effects: &str) -> Scene {
+    let text = format!(
+        "[effects]\n{effects}\n[render]\nwidth = 32\nheight = 18\n[bake]\nscattering_orders = 3\ntransmittance_size = [64, 16]\nscattering_size = [4, 8, 16, 4]\nirradiance_size = [16, 8]\ndensity_directions = 4\ntransfer_size = [16, 16]\n"
+    );
+    Scene::parse(&text, "ladder.toml").expect("ladder scene")
+}
+
+fn names<'a>(items: impl IntoIterator<Item = &'a str>) -> Vec<String> {
+    items.into_iter().map(str::to_string).collect()
+}
+
+#[test]
+fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
+    let finals = ["transmittance", "scattering", "single_mie", "multiple", "irradiance", "transfer"];
+    let scratch = ["single_scattering_a", "delta_irradiance", "delta_multiple", "scattering_density"];
+    let frame = ["frame_hdr", "frame_hits", "frame_ldr"];
+    let single_passes = ["transmittance", "multiple_scattering_transfer", "single_scattering"];
+    let order_passes = ["transmittance", "multiple_scattering_transfer", "direct_irradiance", "single_scattering", "scattering_density", "indirect_irradiance", "multiple_scattering"];
+    for (step, (name, effects)) in LADDER.iter().enumerate() {
+        let plan = Plan::for_scene(&ladder_scene(effects));
+        let orders = step >= 3;
+        let terrain = step >= 4;
+        let mut tables = names(finals);
+        tables.extend(names(scratch));
+        for table in plan.tables.iter().filter(|table| table.role == "scratch") {
+            assert_eq!(table.size, if orders { table.size.clone() } else { vec![1] }, "{name}: without orders the scratch tables are one-texel placeholders");
+            assert_eq!(table.size.len() > 1, orders, "{name}: {table:?}");
+        }
+        if terrain {
+            tables.extend(names(["terrain_heights", "terrain_surface"]));
+        }
+        tables.extend(names(frame));
+        assert_eq!(plan.tables.iter().map(|table| table.name.clone()).collect::<Vec<_>>(), tables, "{name}: tables");
+        assert_eq!(plan.bake_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), names(if orders { &order_passes[..] } else { &single_passes[..] }.iter().copied()), "{name}: bake passes");
+        let mut render = Vec::new();
+        if terrain {
+            render.extend(names(["terrain_heightmap", "terrain_normals"]));
+        }
+        render.push("render_march".to_string());
+        if step >= 6 {
+            render.push("render_shadow".to_string());
+        }
+        render.extend(names(["render_shade", "tonemap"]));
+        assert_eq!(plan.render_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), render, "{name}: frame passes");
+        let mut shaded = names(["sky", "sun"]);
+        if terrain {
+            shaded.push("terrain".to_string());
+        }
+        if step >= 5 {
+            shaded.push("aerial_perspective".to_string());
+        }
+        if step >= 6 {
+            shaded.push("shadows".to_string());
+        }
+        assert_eq!(plan.shaded_effects, shaded, "{name}: shaded effects");
+        // Reasons say why: the zero tables say so.
+        let multiple = plan.tables.iter().find(|table| table.name == "multiple").unwrap();
+        assert_eq!(multiple.reason.starts_with("zero"), !orders, "{name}: {}", multiple.reason);
+        let single_mie = plan.tables.iter().find(|table| table.name == "single_mie").unwrap();
+        assert_eq!(single_mie.reason.starts_with("zero"), step == 0, "{name}: {}", single_mie.reason);
+        assert!(plan.tables.iter().chain(plan.tables.iter()).all(|table| !table.reason.is_empty() && table.bytes > 0));
+    }
+    // Orders cost their scratch tables: the plan's bake bytes grow by four tables' worth.
+    let (without, with) = (Plan::for_scene(&ladder_scene(LADDER[2].1)), Plan::for_scene(&ladder_scene(LADDER[3].1)));
+    let scattering_bytes = 4 * 8 * 16 * 4 * 16;
+    assert_eq!(with.bake_bytes() - without.bake_bytes(), 3 * scattering_bytes + 16 * 8 * 16 - 4 * 16);
+}
+
+/// Each ladder scene baked and rendered: the bake allocates exactly the plan's bytes and runs
+/// exactly its passes, in its order; the frame runs exactly the plan's frame passes; the
+/// pipelines created are the plan's (no terrain: no terrain pipeline, no shadow pipeline).
+#[test]
+fn the_engine_allocates_and_runs_what_the_plan_says() {
+    let Some(context) = common::gpu_context() else { return };
+    for (name, effects) in LADDER {
+        let scene = ladder_scene(effects);
+        let plan = Plan::for_scene(&scene);
+        let settings = BakeSettings::from_scene(&scene);
+        let mut baker = Baker::new(&context).unwrap();
+        let report = baker.bake(&context, &scene.atmosphere, &settings).unwrap();
+        assert_eq!(baker.allocated_bytes(), plan.bake_bytes(), "{name}: allocated against planned bytes");
+        assert_eq!(settings.device_bytes(), plan.bake_bytes(), "{name}: BakeSettings::device_bytes against the plan");
+        let mut ran: Vec<String> = Vec::new();
+        for pass in report.runs.iter().flat_map(|run| run.passes.iter()) {
+            if !ran.contains(&pass.label) {
+                ran.push(pass.label.clone());
+            }
+        }
+        assert_eq!(ran, plan.bake_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), "{name}: bake passes run");
+        let frame = render_scene(&context, &scene, None).unwrap();
+        let frame_passes: Vec<String> = frame.passes.iter().filter(|(what, _)| what == "terrain" || what == "frame").map(|(_, pass)| pass.label.clone()).collect();
+        assert_eq!(frame_passes, plan.render_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), "{name}: frame passes run");
+        let expected_pipelines: Vec<String> = plan.render_passes.iter().map(|pass| pass.name.clone()).collect();
+        assert_eq!(frame.pipelines, expected_pipelines, "{name}: pipelines created");
+        if !scene.effects.terrain {
+            assert!(!frame.pipelines.iter().any(|pipeline| pipeline.starts_with("terrain") || pipeline == "render_shadow"), "{name}: {:?}", frame.pipelines);
+        }
+        assert!(frame.frame.hdr.iter().all(|pixel| pixel.iter().all(|value| value.is_finite() && *value >= 0.0)), "{name}");
+    }
+}
+
+/// Dropping Mie from the scene (`effects.mie = false`: the plan stores no Mie) draws the same
+/// frame as keeping it with zero coefficients (`mie_scale = 0`); likewise multiple scattering
+/// off against one order.
+#[test]
+fn an_effect_left_out_draws_the_frame_of_its_coefficients_at_zero() {
+    let Some(context) = common::gpu_context() else { return };
+    let base = "[render]\nwidth = 32\nheight = 18\n[bake]\ntransmittance_size = [64, 16]\nscattering_size = [4, 8, 16, 4]\nirradiance_size = [16, 8]\ndensity_directions = 4\ntransfer_size = [16, 16]\nscattering_orders = 3\n";
+    let pairs = [
+        ("[effects]\nmie = false\n".to_string(), format!("[atmosphere]\nmie_scale = 0.0\n{base}")),
+        ("[effects]\nmultiple_scattering = false\n".to_string(), base.replace("scattering_orders = 3", "scattering_orders = 1")),
+    ];
+    for (left_out, zeroed) in pairs {
+        let scene_a = Scene::parse(&format!("{left_out}{base}"), "a.toml").unwrap();
+        let scene_b = Scene::parse(&zeroed, "b.toml").unwrap();
+        assert_ne!(scene_a.atmosphere.constituents.len() == scene_b.atmosphere.constituents.len(), left_out.contains("mie"), "{left_out}: Mie is dropped from the atmosphere, not zeroed");
+        let (a, b) = (render_scene(&context, &scene_a, None).unwrap().frame, render_scene(&context, &scene_b, None).unwrap().frame);
+        let worst = a.hdr.iter().zip(&b.hdr).flat_map(|(x, y)| x.iter().zip(y.iter()).map(|(p, q)| (p - q).abs() / q.abs().max(1e-6))).fold(0.0f32, f32::max);
+        assert!(worst < 1e-4, "{left_out} against {zeroed}: frames differ by {worst:e} relative");
+    }
+}
+
+/// `skylut explain --json` prints the plan for tools: `tables` with name, size, format, bytes,
+/// role and reason; `bake_passes` and `render_passes` with name and reason. The text form ends
+/// with the same plan.
+#[test]
+fn explain_prints_the_plan_as_json_and_as_text() {
+    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_skylut")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run skylut");
+    let output = run(&["explain", "--json", "luts/earth.toml"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("explain --json prints JSON");
+    let plan = Plan::for_scene(&Scene::load(&common::repository("luts/earth.toml")).unwrap());
+    assert_eq!(json, serde_json::to_value(&plan).unwrap());
+    for table in json["tables"].as_array().unwrap() {
+        for field in ["name", "size", "format", "bytes", "role", "reason"] {
+            assert!(!table[field].is_null(), "{field} missing in {table}");
+        }
+    }
+    for list in ["bake_passes", "render_passes"] {
+        assert!(json[list].as_array().unwrap().iter().all(|pass| pass["name"].is_string() && pass["reason"].is_string()), "{list}");
+    }
+    let scattering = json["tables"].as_array().unwrap().iter().find(|table| table["name"] == "scattering").unwrap();
+    assert_eq!(scattering["bytes"], 8 * 16 * 32 * 8 * 16, "luts/earth.toml's scattering table is 8 × 16 × 32 × 8 texels of 16 bytes");
+    let text = String::from_utf8(run(&["explain", "luts/earth.toml"]).stdout).unwrap();
+    assert!(text.contains("# plan: ") && text.contains("# bake passes:") && text.contains("scattering_density") && text.contains("render_shade"), "{text}");
+}
+
+/// Orders switched off and on again in one baker (as the viewer does) free and reallocate the
+/// scratch tables, and the tables come back bit for bit those of a fresh bake.
+#[test]
+fn orders_switched_off_and_on_again_bake_the_same_tables() {
+    let Some(context) = common::gpu_context() else { return };
+    let scene = ladder_scene(LADDER[3].1);
+    let with_orders = BakeSettings::from_scene(&scene);
+    let without_orders = BakeSettings { scattering_orders: 1, ..with_orders.clone() };
+    let mut fresh = Baker::new(&context).unwrap();
+    fresh.bake(&context, &scene.atmosphere, &with_orders).unwrap();
+    let expected = skylut::lut::LutData::read_back(&context, &fresh, &scene.atmosphere).unwrap();
+    let mut baker = Baker::new(&context).unwrap();
+    baker.bake(&context, &scene.atmosphere, &with_orders).unwrap();
+    let report = baker.bake(&context, &scene.atmosphere, &without_orders).unwrap();
+    assert!(report.nodes().iter().all(|node| node.starts_with("multiple_scattering")), "switching orders off re-bakes only the orders: {:?}", report.nodes());
+    assert_eq!(baker.allocated_bytes(), without_orders.device_bytes());
+    let single_only = skylut::lut::LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
+    assert!(single_only.multiple.iter().all(|texel| *texel == [0.0; 4]), "no orders: the multiple table is zero");
+    let report = baker.bake(&context, &scene.atmosphere, &with_orders).unwrap();
+    assert!(report.nodes().iter().any(|node| node == "single_scattering"), "switching orders on re-bakes single scattering, whose by-products the orders read: {:?}", report.nodes());
+    let again = skylut::lut::LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
+    assert_eq!(again.multiple, expected.multiple);
+    assert_eq!(again.irradiance, expected.irradiance);
+    assert_eq!(again.scattering, expected.scattering);
+}
