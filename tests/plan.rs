@@ -6,27 +6,14 @@
 mod common;
 
 use skylut::bake::{BakeSettings, Baker};
-use skylut::plan::Plan;
+use skylut::plan::{effects_ladder, Plan};
 use skylut::render::headless::render_scene;
 use skylut::scene::Scene;
 
-/// The ladder: each step adds one effect to the one before.
-const LADDER: [(&str, &str); 7] = [
-    ("sky, single Rayleigh", "rayleigh = true\nmie = false\nozone = false\nmultiple_scattering = false\nterrain = false\naerial_perspective = false\nshadows = false"),
-    ("+ Mie", "rayleigh = true\nmie = true\nozone = false\nmultiple_scattering = false\nterrain = false\naerial_perspective = false\nshadows = false"),
-    ("+ ozone", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = false\nterrain = false\naerial_perspective = false\nshadows = false"),
-    ("+ multiple scattering", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = true\nterrain = false\naerial_perspective = false\nshadows = false"),
-    ("+ terrain", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = true\nterrain = true\naerial_perspective = false\nshadows = false"),
-    ("+ aerial perspective", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = true\nterrain = true\naerial_perspective = true\nshadows = false"),
-    ("+ shadows", "rayleigh = true\nmie = true\nozone = true\nmultiple_scattering = true\nterrain = true\naerial_perspective = true\nshadows = true"),
-];
-
-/// A ladder scene with small tables and a small frame.
-fn ladder_scene(effects: &str) -> Scene {
-    let text = format!(
-        "[effects]\n{effects}\n[render]\nwidth = 32\nheight = 18\n[bake]\nscattering_orders = 3\ntransmittance_size = [64, 16]\nscattering_size = [4, 8, 16, 4]\nirradiance_size = [16, 8]\ndensity_directions = 4\ntransfer_size = [16, 16]\n"
-    );
-    Scene::parse(&text, "ladder.toml").expect("ladder scene")
+/// The effects ladder (`plan::effects_ladder`) over a scene of small tables and a small frame.
+fn ladder() -> Vec<(&'static str, Scene)> {
+    let text = "[render]\nwidth = 32\nheight = 18\n[bake]\nscattering_orders = 3\ntransmittance_size = [64, 16]\nscattering_size = [4, 8, 16, 4]\nirradiance_size = [16, 8]\ndensity_directions = 4\ntransfer_size = [16, 16]\n";
+    effects_ladder(&Scene::parse(text, "ladder.toml").expect("ladder base")).expect("the ladder resolves")
 }
 
 fn names<'a>(items: impl IntoIterator<Item = &'a str>) -> Vec<String> {
@@ -40,8 +27,8 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
     let frame = ["frame_hdr", "frame_hits", "frame_ldr"];
     let single_passes = ["transmittance", "multiple_scattering_transfer", "single_scattering"];
     let order_passes = ["transmittance", "multiple_scattering_transfer", "direct_irradiance", "single_scattering", "scattering_density", "indirect_irradiance", "multiple_scattering"];
-    for (step, (name, effects)) in LADDER.iter().enumerate() {
-        let plan = Plan::for_scene(&ladder_scene(effects));
+    for (step, (name, scene)) in ladder().into_iter().enumerate() {
+        let plan = Plan::for_scene(&scene);
         let orders = step >= 3;
         let terrain = step >= 4;
         let mut tables = names(finals);
@@ -85,7 +72,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         assert!(plan.tables.iter().chain(plan.tables.iter()).all(|table| !table.reason.is_empty() && table.bytes > 0));
     }
     // Orders cost their scratch tables: the plan's bake bytes grow by four tables' worth.
-    let (without, with) = (Plan::for_scene(&ladder_scene(LADDER[2].1)), Plan::for_scene(&ladder_scene(LADDER[3].1)));
+    let (without, with) = (Plan::for_scene(&ladder()[2].1), Plan::for_scene(&ladder()[3].1));
     let scattering_bytes = 4 * 8 * 16 * 4 * 16;
     assert_eq!(with.bake_bytes() - without.bake_bytes(), 3 * scattering_bytes + 16 * 8 * 16 - 4 * 16);
 }
@@ -96,8 +83,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
 #[test]
 fn the_engine_allocates_and_runs_what_the_plan_says() {
     let Some(context) = common::gpu_context() else { return };
-    for (name, effects) in LADDER {
-        let scene = ladder_scene(effects);
+    for (name, scene) in ladder() {
         let plan = Plan::for_scene(&scene);
         let settings = BakeSettings::from_scene(&scene);
         let mut baker = Baker::new(&context).unwrap();
@@ -174,7 +160,7 @@ fn explain_prints_the_plan_as_json_and_as_text() {
 #[test]
 fn orders_switched_off_and_on_again_bake_the_same_tables() {
     let Some(context) = common::gpu_context() else { return };
-    let scene = ladder_scene(LADDER[3].1);
+    let scene = ladder()[3].1.clone();
     let with_orders = BakeSettings::from_scene(&scene);
     let without_orders = BakeSettings { scattering_orders: 1, ..with_orders.clone() };
     let mut fresh = Baker::new(&context).unwrap();
@@ -193,4 +179,37 @@ fn orders_switched_off_and_on_again_bake_the_same_tables() {
     assert_eq!(again.multiple, expected.multiple);
     assert_eq!(again.irradiance, expected.irradiance);
     assert_eq!(again.scattering, expected.scattering);
+}
+
+/// `skylut bench --effects` measures the ladder: one CSV row per step, in the ladder's order,
+/// with times and the plan's bytes (terrain adds its heightmap and normal map), and the same
+/// table as Markdown.
+#[test]
+fn bench_effects_writes_one_row_per_ladder_step() {
+    let Some(_context) = common::gpu_context() else { return };
+    let out = common::scratch("plan", "bench-effects");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_skylut"))
+        .args(["bench", "--effects", "--quick", "--runs", "1", "--width", "16", "--height", "9", "--out", out.to_str().unwrap(), "luts/earth.toml"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run skylut");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let csv = std::fs::read_to_string(out.join("effects.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    let names: Vec<String> = ladder().iter().map(|(name, _)| format!("\"{name}\"")).collect();
+    assert_eq!(rows.len(), names.len(), "{csv}");
+    let mut total_bytes = Vec::new();
+    for (row, name) in rows.iter().zip(&names) {
+        assert!(row.starts_with(name.as_str()), "{row} should start with {name}");
+        let fields: Vec<&str> = row[name.len() + 1..].split(',').collect();
+        let bake_ms: f64 = fields[0].parse().unwrap();
+        let frame_ms: f64 = fields[1].parse().unwrap();
+        assert!(bake_ms > 0.0 && frame_ms > 0.0, "{row}");
+        total_bytes.push(fields[4].parse::<u64>().unwrap());
+    }
+    assert!(total_bytes[4] > total_bytes[3] + 16 * 1024 * 1024, "terrain adds its heightmap and normal map: {total_bytes:?}");
+    assert!(total_bytes[3] > total_bytes[2], "multiple scattering adds its scratch tables: {total_bytes:?}");
+    let markdown = std::fs::read_to_string(out.join("effects.md")).unwrap();
+    assert!(markdown.contains("| + shadows |") && markdown.contains("GPU timestamps") || markdown.contains("CPU wall clock"), "{markdown}");
+    let _ = std::fs::remove_dir_all(&out);
 }

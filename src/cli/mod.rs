@@ -1,6 +1,7 @@
 //! The command line: parses arguments and hands each subcommand to the library.
 
 mod bake;
+mod bench;
 mod check;
 pub mod query;
 pub mod render;
@@ -117,11 +118,30 @@ pub enum Command {
         #[arg(long)]
         tables: Option<PathBuf>,
     },
-    /// The accuracy-versus-time sweep.
+    /// Measurements. `--effects`: the effects ladder (single Rayleigh sky, + Mie, + ozone,
+    /// + multiple scattering, + terrain, + aerial perspective, + shadows), each step's bake and
+    /// frame GPU time and memory beside the step before. Without it: the accuracy-versus-time
+    /// sweep, not built yet.
     Bench {
         scene: Option<PathBuf>,
+        /// Write effects.csv and effects.md here.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Measure the effects ladder.
+        #[arg(long)]
+        effects: bool,
+        /// Small tables (8 × 16 × 32 × 8, those of luts/earth.toml) instead of the scene's.
+        #[arg(long)]
+        quick: bool,
+        /// Runs per step; the median is reported.
+        #[arg(long, default_value_t = 5)]
+        runs: u32,
+        /// Frame width, pixels.
+        #[arg(long, default_value_t = 1920)]
+        width: u32,
+        /// Frame height, pixels.
+        #[arg(long, default_value_t = 1080)]
+        height: u32,
     },
     /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
     /// bake pass and frame pass the engine runs for it, each with its reason.
@@ -165,7 +185,8 @@ pub fn main() -> ExitCode {
                 tables,
             })
         }
-        Some(Command::Bench { .. }) => not_built("bench", "the accuracy-versus-time sweep"),
+        Some(Command::Bench { scene, out, effects: true, quick, runs, width, height }) => bench::run_effects(bench::EffectsOptions { scene, out, quick, runs, width, height }),
+        Some(Command::Bench { effects: false, .. }) => not_built("bench", "the accuracy-versus-time sweep; `skylut bench --effects` measures the effects ladder"),
     };
     match result {
         Ok(code) => code,

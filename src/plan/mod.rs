@@ -219,3 +219,42 @@ impl Plan {
         text
     }
 }
+
+/// The ladder of effects that `skylut bench --effects` measures and `tests/plan.rs` checks,
+/// each step adding one effect to the one before: a sky of single Rayleigh scattering; + Mie;
+/// + ozone; + multiple scattering; + terrain; + aerial perspective; + shadows. Built from
+/// `base` (its atmosphere preset, tables, camera and frame) by setting `[effects]`; an error if
+/// `base` cannot take them (a constituent an effect needs is missing).
+pub fn effects_ladder(base: &Scene) -> Result<Vec<(&'static str, Scene)>, crate::error::FieldError> {
+    let steps: [(&str, [bool; 7]); 7] = [
+        ("sky, single Rayleigh", [true, false, false, false, false, false, false]),
+        ("+ Mie", [true, true, false, false, false, false, false]),
+        ("+ ozone", [true, true, true, false, false, false, false]),
+        ("+ multiple scattering", [true, true, true, true, false, false, false]),
+        ("+ terrain", [true, true, true, true, true, false, false]),
+        ("+ aerial perspective", [true, true, true, true, true, true, false]),
+        ("+ shadows", [true, true, true, true, true, true, true]),
+    ];
+    steps
+        .iter()
+        .map(|(name, [rayleigh, mie, ozone, multiple_scattering, terrain, aerial_perspective, shadows])| {
+            let mut file = base.file.clone();
+            file.camera = base.camera.clone();
+            file.sun = base.sun.clone();
+            file.terrain = base.terrain.clone();
+            file.render = base.render.clone();
+            file.bake = base.bake.clone();
+            file.effects = crate::scene::Effects {
+                rayleigh: *rayleigh,
+                mie: *mie,
+                ozone: *ozone,
+                multiple_scattering: *multiple_scattering,
+                terrain: *terrain,
+                aerial_perspective: *aerial_perspective,
+                shadows: *shadows,
+                ..base.effects.clone()
+            };
+            Scene::resolve(file).map(|scene| (*name, scene))
+        })
+        .collect()
+}

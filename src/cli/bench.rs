@@ -1,0 +1,152 @@
+//! `skylut bench --effects`: what each effect costs. The effects ladder (`plan::effects_ladder`:
+//! single Rayleigh sky, + Mie, + ozone, + multiple scattering, + terrain, + aerial perspective,
+//! + shadows) measured in one run: per step the bake's and the frame's GPU time (median of
+//! `--runs`), the terrain generation, and the bytes its plan allocates, each beside the step
+//! before. Written as a Markdown table to standard output and, with `--out DIR`, as
+//! `DIR/effects.csv` and `DIR/effects.md`.
+
+use crate::bake::{BakeSettings, Baker};
+use crate::gpu::profiler::{PassTiming, TimingSource};
+use crate::gpu::uniforms::table_scattering;
+use crate::gpu::GpuContext;
+use crate::plan::{effects_ladder, Plan};
+use crate::render::frame::FrameSettings;
+use crate::render::{GpuTables, Renderer};
+use crate::terrain::{TerrainGenerator, TerrainParamsGpu, HEIGHTMAP_SIZE};
+use anyhow::Context;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Options of `skylut bench --effects`.
+pub struct EffectsOptions {
+    pub scene: Option<PathBuf>,
+    pub out: Option<PathBuf>,
+    /// Small tables (those of `luts/earth.toml`) instead of the scene's.
+    pub quick: bool,
+    pub runs: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// One measured step of the ladder.
+struct Step {
+    name: &'static str,
+    bake_ms: f64,
+    frame_ms: f64,
+    terrain_ms: f64,
+    bake_bytes: u64,
+    total_bytes: u64,
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    match values.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => values[n / 2],
+        n => 0.5 * (values[n / 2 - 1] + values[n / 2]),
+    }
+}
+
+fn total(passes: &[PassTiming]) -> f64 {
+    passes.iter().map(|pass| pass.milliseconds).sum()
+}
+
+pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
+    let mut base = crate::scene::load_or_default(options.scene.as_deref())?;
+    if options.runs == 0 {
+        anyhow::bail!("--runs 0: accepted: at least 1");
+    }
+    if options.quick {
+        let bake = &mut base.bake;
+        bake.transmittance_size = [64, 16];
+        bake.scattering_size = [8, 16, 32, 8];
+        bake.irradiance_size = [32, 8];
+        bake.transmittance_samples = 200;
+        bake.scattering_samples = 30;
+        bake.density_directions = 8;
+        bake.transfer_size = [16, 16];
+    }
+    base.render.width = options.width;
+    base.render.height = options.height;
+    let ladder = effects_ladder(&base)?;
+    let context = GpuContext::new()?;
+    Renderer::check_size(&context, options.width, options.height)?;
+    let progress = indicatif::ProgressBar::new((ladder.len() as u32 * options.runs) as u64);
+    progress.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let mut source = TimingSource::GpuTimestamps;
+    let mut steps = Vec::new();
+    let generator = TerrainGenerator::new(&context)?;
+    for (name, scene) in &ladder {
+        progress.set_message(*name);
+        let plan = Plan::for_scene(scene);
+        let settings = BakeSettings::from_scene(scene);
+        let terrain = if scene.effects.terrain {
+            let (surface, timings) = generator.generate(&context, TerrainParamsGpu::new(&scene.terrain, 0.0, HEIGHTMAP_SIZE), None)?;
+            Some((surface, total(&timings)))
+        } else {
+            None
+        };
+        let (mut bakes, mut frames) = (Vec::new(), Vec::new());
+        let mut renderer = Renderer::new(&context)?;
+        let frame_settings = FrameSettings::from_scene(scene, terrain.as_ref().map(|(surface, _)| &surface.params));
+        let (a, b) = table_scattering(&scene.atmosphere);
+        for _ in 0..options.runs {
+            // A new baker each run: a whole bake, not the bake graph's no-op.
+            let mut baker = Baker::new(&context)?;
+            let report = baker.bake(&context, &scene.atmosphere, &settings)?;
+            if let Some(pass) = report.runs.iter().flat_map(|run| run.passes.iter()).next() {
+                source = pass.source;
+            }
+            bakes.push(report.total_milliseconds());
+            let tables = GpuTables::from_baker(&baker)?;
+            // The first frame includes pipeline compilation on some drivers: render one first.
+            renderer.render(&context, &tables, terrain.as_ref().map(|(surface, _)| surface), &frame_settings, a, b)?;
+            let timings = renderer.render(&context, &tables, terrain.as_ref().map(|(surface, _)| surface), &frame_settings, a, b)?;
+            frames.push(total(&timings));
+            progress.inc(1);
+        }
+        steps.push(Step { name, bake_ms: median(bakes), frame_ms: median(frames), terrain_ms: terrain.map_or(0.0, |(_, ms)| ms), bake_bytes: plan.bake_bytes(), total_bytes: plan.total_bytes() });
+    }
+    progress.finish_and_clear();
+    let mebibytes = |bytes: u64| bytes as f64 / (1024.0 * 1024.0);
+    let ratio = |now: f64, before: Option<f64>| before.filter(|before| *before > 0.0).map_or("—".to_string(), |before| format!("×{:.2}", now / before));
+    let settings = BakeSettings::from_scene(&ladder[ladder.len() - 1].1);
+    let mut markdown = format!(
+        "Effects ladder on {}, {} × {} frames, tables {:?} (ν, μs, μ, r) with {} orders where on; median of {} runs; times from {}.\n\n",
+        context.adapter,
+        options.width,
+        options.height,
+        settings.scattering_size,
+        settings.scattering_orders,
+        options.runs,
+        source.label()
+    );
+    markdown.push_str("| step | bake (ms) | vs previous | frame (ms) | vs previous | terrain generation (ms) | bake memory (MiB) | all buffers (MiB) |\n|---|---|---|---|---|---|---|---|\n");
+    let mut csv = String::from("step,bake_ms,frame_ms,terrain_ms,bake_bytes,total_bytes,width,height,runs,timing_source,adapter\n");
+    let mut previous: Option<&Step> = None;
+    for step in &steps {
+        markdown.push_str(&format!(
+            "| {} | {:.1} | {} | {:.1} | {} | {:.1} | {:.1} | {:.1} |\n",
+            step.name,
+            step.bake_ms,
+            ratio(step.bake_ms, previous.map(|before| before.bake_ms)),
+            step.frame_ms,
+            ratio(step.frame_ms, previous.map(|before| before.frame_ms)),
+            step.terrain_ms,
+            mebibytes(step.bake_bytes),
+            mebibytes(step.total_bytes)
+        ));
+        csv.push_str(&format!("\"{}\",{},{},{},{},{},{},{},{},\"{}\",\"{}\"\n", step.name, step.bake_ms, step.frame_ms, step.terrain_ms, step.bake_bytes, step.total_bytes, options.width, options.height, options.runs, source.label(), context.adapter));
+        previous = Some(step);
+    }
+    print!("{markdown}");
+    if let Some(folder) = options.out {
+        std::fs::create_dir_all(&folder).with_context(|| format!("cannot create the folder {}", folder.display()))?;
+        for (name, text) in [("effects.csv", &csv), ("effects.md", &markdown)] {
+            let path = folder.join(name);
+            crate::files::write_atomically(&path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
