@@ -13,6 +13,16 @@
 // #import common/heightfield.wgsl
 
 
+// Effects compiled in or out. The renderer builds one variant of this pass per set of effects
+// the frames use (`Renderer`, src/render/mod.rs): in a variant with an effect off its branch is
+// a constant false and its instructions are gone. The frame's flags still gate each effect at
+// run time, so the all-on variant draws any frame the same way.
+override SKY_ON: bool = true;
+override SUN_DISC_ON: bool = true;
+override LIMB_DARKENING_ON: bool = true;
+override AERIAL_PERSPECTIVE_ON: bool = true;
+override GRID_ON: bool = true;
+
 // Half-width in μ of the band around the horizon over which in-scattering toward a point is
 // interpolated between just above and just below (the horizon guard of Bruneton 2017's
 // GetSkyRadianceToPoint): the table's two halves do not meet exactly there.
@@ -272,18 +282,22 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let on_terrain = hit.y > 0.5;
     var radiance = Spectrum4(0.0);
     if (hit_distance < 0.0) {
-        let sky = sky_radiance(camera, view, sun);
-        if (frame_has(frame, FLAG_SKY)) {
-            radiance = sky.radiance;
-        }
-        let cos_from_sun = dot(view, sun);
-        if (frame_has(frame, FLAG_SUN_DISC) && cos_from_sun > cos(frame.sun_angular_radius)) {
-            let solid_angle = 2.0 * PI * (1.0 - cos(frame.sun_angular_radius));
-            var disc = atmosphere.solar_irradiance / solid_angle;
-            if (frame_has(frame, FLAG_LIMB_DARKENING)) {
-                disc *= limb_darkening(cos_from_sun);
+        let sky_on = SKY_ON && frame_has(frame, FLAG_SKY);
+        let sun_on = SUN_DISC_ON && frame_has(frame, FLAG_SUN_DISC);
+        if (sky_on || sun_on) {
+            let sky = sky_radiance(camera, view, sun);
+            if (sky_on) {
+                radiance = sky.radiance;
             }
-            radiance += disc * sky.transmittance;
+            let cos_from_sun = dot(view, sun);
+            if (sun_on && cos_from_sun > cos(frame.sun_angular_radius)) {
+                let solid_angle = 2.0 * PI * (1.0 - cos(frame.sun_angular_radius));
+                var disc = atmosphere.solar_irradiance / solid_angle;
+                if (LIMB_DARKENING_ON && frame_has(frame, FLAG_LIMB_DARKENING)) {
+                    disc *= limb_darkening(cos_from_sun);
+                }
+                radiance += disc * sky.transmittance;
+            }
         }
         hdr[id.x + frame.size.x * id.y] = vec4<f32>(radiance.xyz, 0.0);
         return;
@@ -296,14 +310,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         normal = world_normal(point, sample.xyz);
         material = terrain_material(sample.w, sample.z);
     }
-    if (frame_has(frame, FLAG_GRID)) {
+    if (GRID_ON && frame_has(frame, FLAG_GRID)) {
         material.albedo *= grid_factor(point.xy, hit_distance);
     }
     // Keep the shaded point on the right side of the surface for the lookups.
     let surface_point = point + normalize(point) * 0.0005;
     radiance = surface_radiance(surface_point, normal, view, material, hit.z);
-    let air = aerial_perspective(camera, surface_point, sun);
-    if (frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
+    if (AERIAL_PERSPECTIVE_ON && frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
+        let air = aerial_perspective(camera, surface_point, sun);
         radiance = radiance * air.transmittance + air.radiance;
     }
     hdr[id.x + frame.size.x * id.y] = vec4<f32>(max(radiance.xyz, vec3<f32>(0.0)), hit_distance);

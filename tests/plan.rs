@@ -53,7 +53,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         }
         render.extend(names(["render_shade", "tonemap"]));
         assert_eq!(plan.render_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), render, "{name}: frame passes");
-        let mut shaded = names(["sky", "sun"]);
+        let mut shaded = names(["sky", "sun", "planet_surface"]);
         if terrain {
             shaded.push("terrain".to_string());
         }

@@ -292,3 +292,47 @@ fn untimed_frames_are_the_same_frames() {
     assert_eq!(untimed.hdr, timed.hdr);
     assert_eq!(untimed.ldr, timed.ldr);
 }
+
+/// The shading pass compiled with effects out (one variant per effect set, WGSL overrides) draws
+/// the frame the all-effects variant draws with the same flags at run time: the variant is an
+/// optimisation, not a different picture. Each variant is built once and then reused.
+#[test]
+fn shading_variants_draw_the_frames_of_runtime_flags() {
+    let Some(mut bench) = Bench::new() else { return };
+    let cases: [(&str, fn(&mut Scene)); 6] = [
+        ("everything", |_| {}),
+        ("no sky", |scene| scene.effects.sky = false),
+        ("no sun disc", |scene| scene.effects.sun_disc = false),
+        ("no aerial perspective", |scene| scene.effects.aerial_perspective = false),
+        ("limb darkening and grid", |scene| {
+            scene.effects.limb_darkening = true;
+            scene.terrain.grid = true;
+        }),
+        ("sky only", |scene| {
+            scene.effects.sun_disc = false;
+            scene.effects.aerial_perspective = false;
+        }),
+    ];
+    let mut generic = Renderer::new(&bench.context).unwrap();
+    generic.set_specialised(false);
+    for (name, adjust) in cases {
+        let specialised = bench.frame(true, |scene| {
+            scene.sun.zenith_deg = 60.0;
+            scene.camera.view_zenith_deg = 80.0;
+            scene.camera.fov_deg = 90.0;
+            adjust(scene);
+        });
+        let settings = specialised.settings.clone();
+        let (a, b) = table_scattering(&bench.scene.atmosphere);
+        let tables = GpuTables::from_baker(&bench.baker).unwrap();
+        let reference = generic.render_and_read(&bench.context, &tables, Some(&bench.terrain), &settings, a, b).unwrap();
+        let worst = specialised.hdr.iter().zip(&reference.hdr).flat_map(|(x, y)| x.iter().zip(y.iter()).map(|(p, q)| (p - q).abs() / q.abs().max(1e-6))).fold(0.0f32, f32::max);
+        assert!(worst < 1e-5, "{name}: the specialised variant differs from runtime flags by {worst:e} relative");
+    }
+    assert_eq!(generic.shade_variants(), vec![skylut::render::SHADE_VARIANT_FLAGS], "the generic renderer builds one variant");
+    let variants = bench.renderer.shade_variants();
+    assert!(variants.len() >= 5, "one variant per effect set: {variants:?}");
+    let before = variants.len();
+    bench.frame(true, |scene| scene.effects.sky = false);
+    assert_eq!(bench.renderer.shade_variants().len(), before, "a variant built once is reused");
+}

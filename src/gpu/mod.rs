@@ -198,6 +198,12 @@ pub fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
 
 /// The compute pipeline of `shaders/NAME` (entry point `main`) with these bind group layouts.
 pub fn compute_pipeline(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout]) -> Result<wgpu::ComputePipeline, GpuError> {
+    compute_pipeline_specialised(device, name, layouts, &[])
+}
+
+/// [`compute_pipeline`] with WGSL `override` constants set (booleans as 0 or 1): the driver
+/// compiles the variant with them as constants, so a branch on a false one costs nothing.
+pub fn compute_pipeline_specialised(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout], constants: &[(&str, f64)]) -> Result<wgpu::ComputePipeline, GpuError> {
     let module = shader::create_module(device, name)?;
     let bind_group_layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|layout| Some(*layout)).collect();
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(name), bind_group_layouts: &bind_group_layouts, immediate_size: 0 });
@@ -206,7 +212,7 @@ pub fn compute_pipeline(device: &wgpu::Device, name: &str, layouts: &[&wgpu::Bin
         layout: Some(&pipeline_layout),
         module: &module,
         entry_point: Some("main"),
-        compilation_options: Default::default(),
+        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
         cache: None,
     }))
 }

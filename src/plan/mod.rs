@@ -6,10 +6,11 @@
 //!
 //! What follows the scene today: orders = 1 runs no multiple-scattering pass and allocates
 //! none of their scratch tables; no terrain means no terrain passes, no heightmap and no
-//! normal map; shadows alone add the shadow pass. What does not yet: the six final tables are
-//! always allocated at full size, since every exported set holds all six (a table of an effect
-//! that is off is zero, and the plan says so); effects are runtime flags of one shading pass,
-//! not compiled-out variants.
+//! normal map; shadows alone add the shadow pass; the shading pass is compiled per set of
+//! effects (WGSL overrides for the sky, the sun's disc, limb darkening, aerial perspective and
+//! the grid), so an effect that is off has no instructions in it. What does not yet: the six
+//! final tables are always allocated at full size, since every exported set holds all six (a
+//! table of an effect that is off is zero, and the plan says so).
 
 use crate::atmosphere::Atmosphere;
 use crate::bake::BakeSettings;
@@ -49,7 +50,9 @@ pub struct Plan {
     pub tables: Vec<BufferPlan>,
     pub bake_passes: Vec<PassPlan>,
     pub render_passes: Vec<PassPlan>,
-    /// The effects the frame shades, as runtime flags of the shading pass.
+    /// What the frame shades: the effects compiled into its variant of the shading pass, the
+    /// terrain and shadows (separate passes), and the planet's surface, always lit where a view
+    /// ray meets it (below the horizon without terrain).
     pub shaded_effects: Vec<String>,
 }
 
@@ -129,10 +132,10 @@ impl Plan {
             TEXEL_BYTES,
             rgba,
             "table",
-            match (multiple, effects.terrain) {
-                (true, true) => "indirect ground irradiance: the sky's light on the terrain, and the ground's bounce into orders 3 and up",
-                (true, false) => "indirect ground irradiance: the ground's bounce into orders 3 and up (no terrain draws it)",
-                (false, _) => "zero: indirect irradiance comes from the orders, which are off (kept: every set holds six tables)",
+            if multiple {
+                "indirect ground irradiance: the sky's light on the ground (the terrain, or the planet's surface without it), and the ground's bounce into orders 3 and up"
+            } else {
+                "zero: indirect irradiance comes from the orders, which are off, so the ground gets no skylight (kept: every set holds six tables)"
             },
         ));
         tables.push(buffer("transfer", &settings.transfer_size, TEXEL_BYTES, rgba, "table", "Hillaire 2020's multiple-scattering transfer Ψ, exported with the set for engines that use it; no skylut frame pass reads it"));
@@ -177,15 +180,16 @@ impl Plan {
             (effects.sky, "sky"),
             (effects.sun_disc, "sun"),
             (effects.sun_disc && effects.limb_darkening, "limb_darkening"),
+            (true, "planet_surface"),
             (effects.terrain, "terrain"),
-            (effects.terrain && effects.aerial_perspective, "aerial_perspective"),
+            (effects.aerial_perspective, "aerial_perspective"),
             (effects.terrain && effects.shadows, "shadows"),
         ] {
             if on {
                 shaded_effects.push(name.to_string());
             }
         }
-        render_passes.push(pass("render_shade", format!("one pass shading: {}", if shaded_effects.is_empty() { "nothing (black)".to_string() } else { shaded_effects.join(", ") })));
+        render_passes.push(pass("render_shade", format!("shading, the variant compiled with: {} (every other effect compiled out)", shaded_effects.join(", "))));
         render_passes.push(pass("tonemap", format!("{:?} tone mapping to 8 bits", scene.render.tonemap).to_lowercase()));
         Plan { tables, bake_passes, render_passes, shaded_effects }
     }

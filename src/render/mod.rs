@@ -11,7 +11,7 @@ use crate::atmosphere::Atmosphere;
 use crate::bake::Baker;
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::uniforms::{AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
-use crate::gpu::{buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext, GpuError};
+use crate::gpu::{buffer_bind_group, compute_pipeline, compute_pipeline_specialised, readback, storage_entry, uniform_entry, GpuContext, GpuError};
 use crate::lut::LutData;
 use crate::terrain::TerrainSurface;
 use frame::{FrameGpu, FrameSettings};
@@ -122,6 +122,10 @@ impl RenderedFrame {
 
 /// The render and tone-mapping pipelines, created once, and the frame's buffers, kept while the
 /// size stays.
+/// The frame flags that select a variant of the shading pass: each is a WGSL `override` of
+/// `shaders/render.wgsl`, compiled out of the variants that do not use it.
+pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY | frame::FLAG_SUN_DISC | frame::FLAG_LIMB_DARKENING | frame::FLAG_AERIAL_PERSPECTIVE | frame::FLAG_GRID;
+
 pub struct Renderer {
     atmosphere_layout: wgpu::BindGroupLayout,
     lut_layout: wgpu::BindGroupLayout,
@@ -131,7 +135,11 @@ pub struct Renderer {
     march_pipeline: wgpu::ComputePipeline,
     /// Created by the first frame with shadows on, so a scene without them never builds it.
     shadow_pipeline: Option<wgpu::ComputePipeline>,
-    render_pipeline: wgpu::ComputePipeline,
+    /// The shading pass, one variant per set of compiled-in effects ([`SHADE_VARIANT_FLAGS`]
+    /// of a frame's flags), each built by the first frame that needs it.
+    shade_pipelines: std::collections::BTreeMap<u32, wgpu::ComputePipeline>,
+    /// Build a variant per effect set (true) or draw every frame with the all-on variant.
+    specialised: bool,
     tonemap_pipeline: wgpu::ComputePipeline,
     frame_buffer: wgpu::Buffer,
     lut_buffer: wgpu::Buffer,
@@ -162,7 +170,6 @@ impl Renderer {
         let tonemap_layout = layout("tonemap", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)]);
         let frame_layouts = [&atmosphere_layout, &lut_layout, &tables_layout, &frame_layout];
         let march_pipeline = compute_pipeline(device, "render_march.wgsl", &frame_layouts)?;
-        let render_pipeline = compute_pipeline(device, "render.wgsl", &frame_layouts)?;
         let tonemap_pipeline = compute_pipeline(device, "tonemap.wgsl", &[&tonemap_layout])?;
         let uniform = |label: &str, size: usize| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size as u64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
@@ -182,7 +189,8 @@ impl Renderer {
             tonemap_layout,
             march_pipeline,
             shadow_pipeline: None,
-            render_pipeline,
+            shade_pipelines: std::collections::BTreeMap::new(),
+            specialised: true,
             tonemap_pipeline,
             frame_buffer: uniform("frame", std::mem::size_of::<FrameGpu>()),
             lut_buffer: uniform("lut layout", std::mem::size_of::<LutLayoutGpu>()),
@@ -193,14 +201,29 @@ impl Renderer {
         })
     }
 
-    /// Names of the compute pipelines this renderer has created (the shadow pass only once a
-    /// frame asked for shadows).
+    /// Names of the compute passes this renderer has built pipelines for (the shadow pass only
+    /// once a frame asked for shadows; the shading pass once, whatever its variants).
     pub fn pipelines_created(&self) -> Vec<&'static str> {
-        let mut names = vec!["render_march", "render_shade", "tonemap"];
+        let mut names = vec!["render_march"];
         if self.shadow_pipeline.is_some() {
-            names.insert(1, "render_shadow");
+            names.push("render_shadow");
         }
+        if !self.shade_pipelines.is_empty() {
+            names.push("render_shade");
+        }
+        names.push("tonemap");
         names
+    }
+
+    /// The shading-pass variants built so far, each the set of its compiled-in effect flags.
+    pub fn shade_variants(&self) -> Vec<u32> {
+        self.shade_pipelines.keys().copied().collect()
+    }
+
+    /// With `false`, every frame is shaded by the all-effects variant, its effects switched by
+    /// the frame's flags at run time (the reference the specialised variants are tested against).
+    pub fn set_specialised(&mut self, specialised: bool) {
+        self.specialised = specialised;
     }
 
     /// Checks a frame size against the device: the HDR target is one storage buffer.
@@ -239,7 +262,7 @@ impl Renderer {
         let terrain = match terrain {
             Some(surface) => surface,
             None => {
-                frame.flags &= !frame::FLAG_TERRAIN;
+                frame.flags &= !(frame::FLAG_TERRAIN | frame::FLAG_SHADOWS);
                 &self.flat_terrain
             }
         };
@@ -260,7 +283,20 @@ impl Renderer {
         if let Some(shadow) = self.shadow_pipeline.as_ref().filter(|_| frame.flags & frame::FLAG_SHADOWS != 0) {
             frame_passes.push(("render_shadow", shadow));
         }
-        frame_passes.push(("render_shade", &self.render_pipeline));
+        let variant = if self.specialised { frame.flags & SHADE_VARIANT_FLAGS } else { SHADE_VARIANT_FLAGS };
+        if !self.shade_pipelines.contains_key(&variant) {
+            let on = |flag: u32| if variant & flag != 0 { 1.0 } else { 0.0 };
+            let constants = [
+                ("SKY_ON", on(frame::FLAG_SKY)),
+                ("SUN_DISC_ON", on(frame::FLAG_SUN_DISC)),
+                ("LIMB_DARKENING_ON", on(frame::FLAG_LIMB_DARKENING)),
+                ("AERIAL_PERSPECTIVE_ON", on(frame::FLAG_AERIAL_PERSPECTIVE)),
+                ("GRID_ON", on(frame::FLAG_GRID)),
+            ];
+            let pipeline = compute_pipeline_specialised(device, "render.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout], &constants)?;
+            self.shade_pipelines.insert(variant, pipeline);
+        }
+        frame_passes.push(("render_shade", &self.shade_pipelines[&variant]));
         for (label, pipeline) in frame_passes {
             let mut pass = begin_pass(profiler.as_mut(), &mut encoder, label);
             pass.set_pipeline(pipeline);
