@@ -161,8 +161,37 @@ pub enum Command {
     },
 }
 
+/// Gives the window system a runtime folder where the environment lacks one (a container, a CI
+/// job): without `XDG_RUNTIME_DIR` winit's Wayland and X11 layers print errors before the viewer
+/// can fall back to the headless frame. Called first, before any thread exists; returns the
+/// folder it made, for `main` to remove at the end.
+fn ensure_runtime_dir() -> Option<PathBuf> {
+    let usable = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|folder| std::path::Path::new(&folder).is_dir());
+    if usable || !cfg!(unix) {
+        return None;
+    }
+    let folder = std::env::temp_dir().join(format!("skylut-runtime-{}", std::process::id()));
+    std::fs::create_dir_all(&folder).ok()?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&folder, std::fs::Permissions::from_mode(0o700)).ok()?;
+    }
+    std::env::set_var("XDG_RUNTIME_DIR", &folder);
+    Some(folder)
+}
+
 /// Runs the command line and returns its exit status.
 pub fn main() -> ExitCode {
+    let runtime_dir = ensure_runtime_dir();
+    let code = run_command();
+    if let Some(folder) = runtime_dir {
+        let _ = std::fs::remove_dir_all(folder);
+    }
+    code
+}
+
+fn run_command() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     let result = match cli.command {

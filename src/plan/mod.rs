@@ -242,12 +242,7 @@ pub fn effects_ladder(base: &Scene) -> Result<Vec<(&'static str, Scene)>, crate:
     steps
         .iter()
         .map(|(name, [rayleigh, mie, ozone, multiple_scattering, terrain, aerial_perspective, shadows])| {
-            let mut file = base.file.clone();
-            file.camera = base.camera.clone();
-            file.sun = base.sun.clone();
-            file.terrain = base.terrain.clone();
-            file.render = base.render.clone();
-            file.bake = base.bake.clone();
+            let mut file = base.to_file();
             file.effects = crate::scene::Effects {
                 rayleigh: *rayleigh,
                 mie: *mie,

@@ -466,8 +466,9 @@ impl Scene {
         })
     }
 
-    /// The scene as a TOML file that parses back to this scene.
-    pub fn to_toml(&self) -> String {
+    /// The scene as a file: its atmosphere section as written, every other section as it is
+    /// now; it resolves back to this scene.
+    pub fn to_file(&self) -> SceneFile {
         let mut file = self.file.clone();
         file.effects = self.effects.clone();
         file.camera = self.camera.clone();
@@ -475,7 +476,12 @@ impl Scene {
         file.terrain = self.terrain.clone();
         file.render = self.render.clone();
         file.bake = self.bake.clone();
-        toml::to_string(&file).expect("a scene always serialises")
+        file
+    }
+
+    /// The scene as a TOML file that parses back to this scene.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.to_file()).expect("a scene always serialises")
     }
 
     /// The resolved atmosphere written out in full (every constituent, every layer), as TOML.
