@@ -40,7 +40,14 @@ pub fn manifest(bytes: &[u8]) {
     let Ok(manifest) = parse_manifest(text) else { return };
     let lut = manifest.lut;
     let mapping = lut.mapping;
-    let texels = |size: &[u32]| vec![[0.0f32; 4]; size.iter().map(|&n| n as usize).product()];
+    let count = |size: &[u32]| size.iter().map(|&n| n as usize).product::<usize>();
+    // Sample only sets of at most 2²² texels in all (64 MiB of zeros): past that the parse is
+    // what was under test, and a fuzzer's memory limit would stop the run.
+    let all = count(&mapping.transmittance_size) + 3 * count(&mapping.scattering_size) + count(&mapping.irradiance_size) + count(&lut.transfer_size);
+    if all > 1 << 22 {
+        return;
+    }
+    let texels = |size: &[u32]| vec![[0.0f32; 4]; count(size)];
     let data = LutData {
         transmittance: texels(&mapping.transmittance_size),
         scattering: texels(&mapping.scattering_size),

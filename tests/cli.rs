@@ -202,10 +202,25 @@ fn render_writes_png_and_exr_and_reuses_cached_tables() {
 
 #[test]
 fn view_without_a_display_says_so() {
-    let output = Command::new(env!("CARGO_BIN_EXE_skylut")).args(["view", "luts/earth.toml"]).current_dir(env!("CARGO_MANIFEST_DIR")).env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().expect("run skylut");
+    // Without XDG_RUNTIME_DIR too (a container, a CI job): skylut makes a private runtime folder
+    // for the window system, which then prints no error of its own, and removes it at exit.
+    let child = Command::new(env!("CARGO_BIN_EXE_skylut"))
+        .args(["view", "luts/earth.toml"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("XDG_RUNTIME_DIR")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run skylut");
+    let runtime_folder = std::env::temp_dir().join(format!("skylut-runtime-{}", child.id()));
+    let output = child.wait_with_output().unwrap();
     assert_eq!(output.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("window system") && !stderr.contains("panicked"), "{stderr}");
+    assert!(!stderr.contains("XDG_RUNTIME_DIR"), "the window system complained about its runtime folder: {stderr}");
+    assert!(!runtime_folder.exists(), "{} was left behind", runtime_folder.display());
     // A screenshot without --frames is refused by the argument parser.
     let output = skylut(&["view", "--screenshot", "x.png"]);
     assert_eq!(output.status.code(), Some(2));

@@ -438,3 +438,39 @@ fn the_table_path_is_dark_with_the_sun_at_the_nadir() {
         }
     }
 }
+
+/// Regression for two reference bugs this suite found (tests/HARD_CASES.md, "Found"):
+/// - a layer of 1–100 m scale height under a 600 km column was stepped over entirely (every
+///   node of the first Gauss–Kronrod interval saw zero density, τ came out 0): the column now
+///   matches its closed form `β H (1 − e^(−Z/H))` to 10⁻⁹;
+/// - on a 7·10⁸ m planet a centimetre-thin layer made the integrand noisy (`|p| − R` rounds to
+///   10⁻⁷ m there) and the quadrature stopped at its interval limit with an error estimate of
+///   4·10⁻⁷ of the value: it now converges, its estimate under 10⁻¹⁰ of the value.
+#[test]
+fn thin_layers_are_resolved_on_long_rays_and_far_from_the_centre() {
+    for scale_height_m in [1.0, 10.0, 100.0] {
+        let thickness_m = 600_000.0;
+        let atmosphere = Atmosphere {
+            top_radius_m: earth().bottom_radius_m + thickness_m,
+            constituents: vec![Constituent { name: "thin".into(), scattering_per_m: vec![1e-3; 3], absorption_per_m: vec![0.0; 3], profile: DensityProfile::exponential(scale_height_m), phase: PhaseFunction::Isotropic }],
+            ..earth()
+        };
+        let column = skylut::reference::vertical_optical_depth(&atmosphere, 0.0, thickness_m)[0].value;
+        let expected = skylut::atmosphere::exponential_column_optical_depth(1e-3, scale_height_m, thickness_m);
+        assert!((column - expected).abs() <= 1e-9 * expected, "scale height {scale_height_m} m: column {column}, closed form {expected}");
+    }
+    let bottom = 710_167_538.941_276_2;
+    let tent = DensityProfile::tent(0.0, 1.0 / 65.342_533_698_482_11);
+    let atmosphere = Atmosphere {
+        bottom_radius_m: bottom,
+        top_radius_m: bottom + 1.530_396_7,
+        constituents: vec![Constituent { name: "thin".into(), scattering_per_m: vec![0.0; 3], absorption_per_m: vec![65.34, 130.68, 65.34], profile: tent, phase: PhaseFunction::Isotropic }],
+        ..earth()
+    };
+    let camera = DVec3::new(0.0, 0.0, atmosphere.top_radius_m);
+    let tangent = -(1.0 - (bottom / camera.length()).powi(2)).sqrt();
+    let view = direction(tangent - 0.007_665_871_634_995_066);
+    let segment = atmosphere_segment(&atmosphere, camera, view).expect("the ray meets the ground");
+    let depth = optical_depth(&atmosphere, camera, view, segment.end_m);
+    assert!(depth[1].value > 100.0 && depth[1].error <= 1e-10 * depth[1].value, "optical depth {:?}", depth[1]);
+}
