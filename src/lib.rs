@@ -7,6 +7,7 @@
 
 pub mod atmosphere;
 pub mod bake;
+pub mod bench;
 pub mod cli;
 pub mod error;
 pub mod files;

@@ -39,15 +39,6 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
 }
 
 #[test]
-fn subcommands_not_built_yet_say_so_and_exit_2() {
-    for args in [vec!["bench"]] {
-        let output = skylut(&args);
-        assert_eq!(output.status.code(), Some(2), "{args:?}");
-        assert!(String::from_utf8_lossy(&output.stderr).contains("not built yet"), "{args:?}");
-    }
-}
-
-#[test]
 fn every_subcommand_has_help() {
     for subcommand in ["view", "render", "bake", "diff", "query", "bench", "explain", "adapter"] {
         let output = skylut(&[subcommand, "--help"]);

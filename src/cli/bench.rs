@@ -150,3 +150,52 @@ pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// Options of `skylut bench` (the accuracy-versus-time sweep).
+pub struct SweepCommand {
+    pub scene: Option<PathBuf>,
+    pub out: Option<PathBuf>,
+    pub quick: bool,
+    pub runs: u32,
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub accuracy: Option<u32>,
+    pub cache: Option<PathBuf>,
+}
+
+pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
+    use crate::bench::{self, rays::RaySet, report, SweepOptions};
+    let scene = crate::scene::load_or_default(command.scene.as_deref())?;
+    let out = command.out.unwrap_or_else(|| PathBuf::from("out/bench"));
+    let accuracy = command.accuracy.unwrap_or(if command.quick { 0 } else { 1 });
+    if accuracy > 3 {
+        anyhow::bail!("--accuracy {accuracy}: accepted: 0 to 3");
+    }
+    let base = bench::base_settings(&scene, command.quick);
+    let (groups, baseline) = bench::standard_groups(&base, command.quick);
+    let (default_width, default_height) = if command.quick { (480, 270) } else { (1920, 1080) };
+    let options = SweepOptions {
+        scene,
+        set: if command.quick { RaySet::Quick } else { RaySet::Full },
+        reference_accuracy: accuracy,
+        runs: command.runs,
+        width: command.width.unwrap_or(default_width),
+        height: command.height.unwrap_or(default_height),
+        cache: Some(command.cache.unwrap_or_else(|| out.join("reference-cache"))),
+        groups,
+        baseline,
+        frames: true,
+    };
+    let context = GpuContext::new()?;
+    let sweep = bench::run(&context, &options)?;
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create the folder {}", out.display()))?;
+    let markdown = report::markdown(&sweep);
+    let plot = bench::plot::accuracy_vs_time_png(&sweep)?;
+    for (name, bytes) in [("results.csv", report::csv(&sweep).into_bytes()), ("report.md", markdown.clone().into_bytes()), ("accuracy_vs_time.png", plot)] {
+        let path = out.join(name);
+        crate::files::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    print!("{markdown}");
+    Ok(ExitCode::SUCCESS)
+}

@@ -11,9 +11,6 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Exit status of a subcommand that is not built yet.
-pub const EXIT_NOT_BUILT: u8 = 2;
-
 #[derive(Parser, Debug)]
 #[command(name = "skylut", version, about = "A precomputed-LUT atmosphere engine: bake, render, measure.", long_about = None)]
 pub struct Cli {
@@ -118,30 +115,41 @@ pub enum Command {
         #[arg(long)]
         tables: Option<PathBuf>,
     },
-    /// Measurements. `--effects`: the effects ladder (single Rayleigh sky, + Mie, + ozone,
-    /// + multiple scattering, + terrain, + aerial perspective, + shadows), each step's bake and
-    /// frame GPU time and memory beside the step before. Without it: the accuracy-versus-time
-    /// sweep, not built yet.
+    /// Measurements. Without `--effects`: the accuracy-versus-time sweep: per configuration of
+    /// the bake's knobs (orders, table sizes, sample counts, f16 or f32, Mie in alpha) the bake's
+    /// GPU time per pass, a frame's time, the tables' memory and their error against the f64
+    /// reference over a fixed ray set; writes results.csv, report.md and accuracy_vs_time.png to
+    /// --out. `--effects`: the effects ladder (single Rayleigh sky, + Mie, + ozone, + multiple
+    /// scattering, + terrain, + aerial perspective, + shadows), each step's bake and frame GPU
+    /// time and memory beside the step before.
     Bench {
         scene: Option<PathBuf>,
-        /// Write effects.csv and effects.md here.
+        /// Output folder (the sweep: results.csv, report.md, accuracy_vs_time.png; the
+        /// effects ladder: effects.csv, effects.md). Default for the sweep: out/bench.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Measure the effects ladder.
         #[arg(long)]
         effects: bool,
-        /// Small tables (8 × 16 × 32 × 8, those of luts/earth.toml) instead of the scene's.
+        /// Reduced sweep (tiny tables, the quick ray set, a quicker reference, 480 × 270 frames;
+        /// under two minutes on a software adapter); with --effects, small tables (8 × 16 × 32 × 8).
         #[arg(long)]
         quick: bool,
-        /// Runs per step; the median is reported.
+        /// Runs per configuration; the median is reported.
         #[arg(long, default_value_t = 5)]
         runs: u32,
-        /// Frame width, pixels.
-        #[arg(long, default_value_t = 1920)]
-        width: u32,
-        /// Frame height, pixels.
-        #[arg(long, default_value_t = 1080)]
-        height: u32,
+        /// Frame width, pixels (default 1920; the quick sweep 480).
+        #[arg(long)]
+        width: Option<u32>,
+        /// Frame height, pixels (default 1080; the quick sweep 270).
+        #[arg(long)]
+        height: Option<u32>,
+        /// Reference accuracy level 0–3 (default: 1, the quick sweep 0).
+        #[arg(long)]
+        accuracy: Option<u32>,
+        /// Where reference answers are cached (default: OUT/reference-cache).
+        #[arg(long)]
+        cache: Option<PathBuf>,
     },
     /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
     /// bake pass and frame pass the engine runs for it, each with its reason.
@@ -214,8 +222,10 @@ fn run_command() -> ExitCode {
                 tables,
             })
         }
-        Some(Command::Bench { scene, out, effects: true, quick, runs, width, height }) => bench::run_effects(bench::EffectsOptions { scene, out, quick, runs, width, height }),
-        Some(Command::Bench { effects: false, .. }) => not_built("bench", "the accuracy-versus-time sweep; `skylut bench --effects` measures the effects ladder"),
+        Some(Command::Bench { scene, out, effects: true, quick, runs, width, height, .. }) => {
+            bench::run_effects(bench::EffectsOptions { scene, out, quick, runs, width: width.unwrap_or(1920), height: height.unwrap_or(1080) })
+        }
+        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache }) => bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache }),
     };
     match result {
         Ok(code) => code,
@@ -224,11 +234,6 @@ fn run_command() -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-fn not_built(name: &str, part: &str) -> anyhow::Result<ExitCode> {
-    eprintln!("skylut {name}: not built yet (it comes with {part}). `skylut --help` lists what works today.");
-    Ok(ExitCode::from(EXIT_NOT_BUILT))
 }
 
 fn diff(a: PathBuf, b: PathBuf, tolerance: Option<f64>, heatmap: Option<PathBuf>, json: bool) -> anyhow::Result<ExitCode> {

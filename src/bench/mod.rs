@@ -1,0 +1,469 @@
+//! What accuracy costs in time: the sweep behind `skylut bench`. For each configuration of the
+//! bake's knobs it bakes on the GPU (timed per pass), renders a frame with the tables (timed), and
+//! holds the tables against the f64 reference over a fixed ray set (`rays`), sampling them on
+//! the CPU exactly as the shaders do (`LutData::sky_radiance`). `report` writes the CSV, the
+//! Markdown report and the plot.
+//!
+//! Configurations come in groups that share one bake: a group bakes its highest order count,
+//! and the tables are read back after each order, so "N orders" for every N up to it costs one
+//! bake (the tables after order N are exactly those of a bake with N orders, and its time is the
+//! passes up to order N). Precision variants of a group share its bake too: f16 storage is the
+//! f32 bake's tables rounded to half precision (round to nearest even, what a conversion to an
+//! f16 buffer or texture does). The renderer samples f32 tables only, so an f16 configuration's
+//! frame time is its f32 twin's.
+
+pub mod errors;
+pub mod plot;
+pub mod rays;
+pub mod report;
+
+use crate::bake::{BakeSettings, Baker};
+use crate::gpu::profiler::{PassTiming, TimingSource};
+use crate::gpu::uniforms::table_scattering;
+use crate::gpu::GpuContext;
+use crate::lut::LutData;
+use crate::render::frame::FrameSettings;
+use crate::render::{GpuTables, Renderer};
+use crate::scene::Scene;
+use crate::terrain::{TerrainGenerator, TerrainParamsGpu, HEIGHTMAP_SIZE};
+use errors::Errors;
+use rays::{RaySet, ReferenceSet};
+use std::path::PathBuf;
+
+/// Storage precision of the tables.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    F32,
+    /// Every table in f16.
+    F16,
+    /// The scattering and irradiance tables in f16, transmittance (optical depth) in f32.
+    F16ExceptTransmittance,
+}
+
+impl Precision {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F16 => "f16",
+            Precision::F16ExceptTransmittance => "f16 (transmittance f32)",
+        }
+    }
+}
+
+/// The knob a group varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Knob {
+    Baseline,
+    Orders,
+    ScatteringSize,
+    TransmittanceSize,
+    IrradianceSize,
+    TransmittanceSamples,
+    ScatteringSamples,
+    DensityDirections,
+    Precision,
+    MieInAlpha,
+    Combined,
+}
+
+impl Knob {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Knob::Baseline => "baseline",
+            Knob::Orders => "scattering orders",
+            Knob::ScatteringSize => "scattering table size",
+            Knob::TransmittanceSize => "transmittance table size",
+            Knob::IrradianceSize => "irradiance table size",
+            Knob::TransmittanceSamples => "transmittance samples",
+            Knob::ScatteringSamples => "scattering samples",
+            Knob::DensityDirections => "density directions",
+            Knob::Precision => "storage precision",
+            Knob::MieInAlpha => "Mie in alpha",
+            Knob::Combined => "combined",
+        }
+    }
+}
+
+/// One configuration of the sweep.
+#[derive(Clone, Debug)]
+pub struct Configuration {
+    pub name: String,
+    pub knob: Knob,
+    /// Its bake (orders included).
+    pub settings: BakeSettings,
+    pub precision: Precision,
+}
+
+/// Configurations that share one bake: `settings` with its highest order count; each member is
+/// (orders, precision, knob, name).
+#[derive(Clone, Debug)]
+pub struct Group {
+    pub settings: BakeSettings,
+    pub members: Vec<(u32, Precision, Knob, String)>,
+}
+
+impl Group {
+    /// A group of one configuration per order count in `orders` (f32), named by `name` and the
+    /// count.
+    pub fn orders(settings: BakeSettings, knob: Knob, name: &str, orders: std::ops::RangeInclusive<u32>) -> Group {
+        let members = orders.map(|count| (count, Precision::F32, if count == settings.scattering_orders { knob } else { Knob::Orders }, format!("{name}, {count} order{}", if count == 1 { "" } else { "s" }))).collect();
+        let mut settings = settings;
+        settings.scattering_orders = settings.scattering_orders.max(1);
+        Group { settings, members }
+    }
+
+    fn highest_order(&self) -> u32 {
+        self.members.iter().map(|member| member.0).max().unwrap_or(1)
+    }
+}
+
+/// Bake time of a configuration, split by pass family, milliseconds (medians over runs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BakeTimes {
+    pub transmittance: f64,
+    /// Single scattering and, with orders, the direct irradiance.
+    pub single_scattering: f64,
+    /// Scattering density, indirect irradiance and multiple scattering, every order.
+    pub multiple_scattering: f64,
+    /// Hillaire's Ψ table (baked by the engine whatever the technique).
+    pub transfer: f64,
+    pub total: f64,
+}
+
+/// A configuration and what it measured.
+#[derive(Clone, Debug)]
+pub struct Measured {
+    pub configuration: Configuration,
+    pub bake: BakeTimes,
+    pub frame_ms: f64,
+    /// Bytes of the tables a frame reads (at the configuration's precision).
+    pub table_bytes: u64,
+    /// Bytes the baker allocates (final and scratch tables, f32).
+    pub device_bytes: u64,
+    pub errors: Errors,
+}
+
+/// The sweep's inputs.
+pub struct SweepOptions {
+    pub scene: Scene,
+    pub set: RaySet,
+    /// Reference accuracy level (`ReferenceSettings::with_accuracy`).
+    pub reference_accuracy: u32,
+    /// Bakes and frames per configuration; medians are reported.
+    pub runs: u32,
+    pub width: u32,
+    pub height: u32,
+    /// Where reference answers are cached.
+    pub cache: Option<PathBuf>,
+    pub groups: Vec<Group>,
+    /// Index into the flattened configurations of the baseline every time is divided by.
+    pub baseline: usize,
+    /// Render and time a frame per group.
+    pub frames: bool,
+}
+
+/// The sweep's outputs.
+pub struct Sweep {
+    pub adapter: String,
+    pub timing_source: TimingSource,
+    pub date: String,
+    pub set: RaySet,
+    pub rays: usize,
+    pub reference: ReferenceSet,
+    pub reference_cached: bool,
+    pub width: u32,
+    pub height: u32,
+    pub runs: u32,
+    pub results: Vec<Measured>,
+    pub baseline: usize,
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    match values.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => values[n / 2],
+        n => 0.5 * (values[n / 2 - 1] + values[n / 2]),
+    }
+}
+
+/// Rounds every value of a table to half precision and back.
+fn round_to_f16(table: &mut [[f32; 4]]) {
+    for texel in table {
+        for value in texel.iter_mut() {
+            *value = half::f16::from_f32(*value).to_f32();
+        }
+    }
+}
+
+/// The tables as stored at `precision`.
+fn at_precision(tables: &LutData, precision: Precision) -> LutData {
+    let mut stored = tables.clone();
+    if precision != Precision::F32 {
+        for table in [&mut stored.scattering, &mut stored.single_mie, &mut stored.multiple, &mut stored.irradiance, &mut stored.transfer] {
+            round_to_f16(table);
+        }
+    }
+    if precision == Precision::F16 {
+        round_to_f16(&mut stored.transmittance);
+    }
+    stored
+}
+
+/// Bytes of the tables a frame reads: transmittance, irradiance, single scattering, single Mie
+/// unless it is folded into alpha, and multiple scattering when there are orders beyond the first.
+pub fn table_bytes(settings: &BakeSettings, precision: Precision) -> u64 {
+    let (wide, narrow) = (16u64, 8u64);
+    let scattering_bytes = if precision == Precision::F32 { wide } else { narrow };
+    let transmittance_bytes = if precision == Precision::F16 { narrow } else { wide };
+    let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64;
+    let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
+    let scattering_tables = 1 + (!settings.mie_in_alpha) as u64 + settings.has_orders() as u64;
+    transmittance * transmittance_bytes + (irradiance + scattering_tables * settings.scattering_texels()) * scattering_bytes
+}
+
+/// The scattering order a bake step's node name belongs to (`multiple_scattering (order N…)`).
+fn order_of(node: &str) -> Option<u32> {
+    let rest = node.strip_prefix("multiple_scattering (order ")?;
+    rest.chars().take_while(char::is_ascii_digit).collect::<String>().parse().ok()
+}
+
+/// One bake's passes, per step: (node, passes).
+type StepTimings = Vec<(String, Vec<PassTiming>)>;
+
+/// The bake time of the first `orders` orders of a bake whose steps are `steps`.
+fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
+    let mut times = BakeTimes::default();
+    for (node, passes) in steps {
+        if order_of(node).is_some_and(|order| order > orders) {
+            continue;
+        }
+        for pass in passes {
+            let slot = match pass.label.as_str() {
+                "transmittance" => &mut times.transmittance,
+                // Only orders beyond the first read the direct irradiance.
+                "direct_irradiance" if orders <= 1 => continue,
+                "single_scattering" | "direct_irradiance" => &mut times.single_scattering,
+                "multiple_scattering_transfer" => &mut times.transfer,
+                _ => &mut times.multiple_scattering,
+            };
+            *slot += pass.milliseconds;
+        }
+    }
+    times.total = times.transmittance + times.single_scattering + times.multiple_scattering + times.transfer;
+    times
+}
+
+/// The configurations of a standard sweep around `base`, and the index of the baseline.
+pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) {
+    let with = |change: &dyn Fn(&mut BakeSettings)| {
+        let mut settings = base.clone();
+        change(&mut settings);
+        settings
+    };
+    let size = |size: [u32; 4]| format!("{}×{}×{}×{}", size[0], size[1], size[2], size[3]);
+    let orders = base.scattering_orders;
+    let mut groups = Vec::new();
+    // The baseline's group: every order count up to 10 (quick: up to the base's), and the
+    // precisions at the base's orders.
+    let highest = if quick { orders } else { orders.max(10) };
+    let mut baseline_group = Group::orders(with(&|s| s.scattering_orders = highest), Knob::Orders, "baseline", 1..=highest);
+    for member in &mut baseline_group.members {
+        if member.0 == orders {
+            member.2 = Knob::Baseline;
+            member.3 = "baseline".to_string();
+        }
+    }
+    let baseline = baseline_group.members.iter().position(|member| member.0 == orders).unwrap_or(0);
+    for precision in [Precision::F16, Precision::F16ExceptTransmittance] {
+        baseline_group.members.push((orders, precision, Knob::Precision, format!("baseline, {}", precision.name())));
+    }
+    groups.push(baseline_group);
+    let sizes: Vec<[u32; 4]> = if quick {
+        vec![[4, 8, 16, 4]]
+    } else {
+        vec![[4, 8, 32, 8], [16, 16, 64, 16], [8, 16, 128, 16], [8, 16, 64, 32], [8, 32, 128, 32]]
+    };
+    for scattering_size in sizes {
+        groups.push(Group::orders(with(&|s| s.scattering_size = scattering_size), Knob::ScatteringSize, &format!("scattering {}", size(scattering_size)), orders..=orders));
+    }
+    let transmittance_sizes: Vec<[u32; 2]> = if quick { vec![[256, 64]] } else { vec![[64, 16], [128, 32], [512, 128]] };
+    for transmittance_size in transmittance_sizes {
+        groups.push(Group::orders(with(&|s| s.transmittance_size = transmittance_size), Knob::TransmittanceSize, &format!("transmittance {}×{}", transmittance_size[0], transmittance_size[1]), orders..=orders));
+    }
+    if !quick {
+        for samples in [50, 150] {
+            groups.push(Group::orders(with(&|s| s.transmittance_samples = samples), Knob::TransmittanceSamples, &format!("{samples} transmittance samples"), orders..=orders));
+        }
+        for samples in [15, 30, 100] {
+            groups.push(Group::orders(with(&|s| s.scattering_samples = samples), Knob::ScatteringSamples, &format!("{samples} scattering samples"), orders..=orders));
+        }
+        for directions in [4, 8] {
+            groups.push(Group::orders(with(&|s| s.density_directions = directions), Knob::DensityDirections, &format!("{directions} density directions"), orders..=orders));
+        }
+        groups.push(Group::orders(with(&|s| s.irradiance_size = [32, 8]), Knob::IrradianceSize, "irradiance 32×8", orders..=orders));
+        // A cheap corner: everything small, three orders.
+        groups.push(Group::orders(
+            with(&|s| {
+                s.scattering_size = [4, 8, 32, 8];
+                s.transmittance_size = [128, 32];
+                s.transmittance_samples = 100;
+                s.scattering_samples = 20;
+                s.density_directions = 8;
+                s.scattering_orders = 3;
+            }),
+            Knob::Combined,
+            "small tables, few samples",
+            1..=3,
+        ));
+    }
+    groups.push(Group::orders(with(&|s| s.mie_in_alpha = true), Knob::MieInAlpha, "Mie in alpha", orders..=orders));
+    (groups, baseline)
+}
+
+/// The baseline bake of the sweep: the scene's tables at half the μs, μ and r resolution (full),
+/// or small tables (quick: those of `luts/earth.toml`, fewer samples and directions).
+pub fn base_settings(scene: &Scene, quick: bool) -> BakeSettings {
+    let mut settings = BakeSettings::from_scene(scene);
+    settings.scattering_orders = settings.scattering_orders.max(2);
+    if quick {
+        settings.transmittance_size = [64, 16];
+        settings.transmittance_samples = 100;
+        settings.scattering_size = [8, 16, 32, 8];
+        settings.irradiance_size = [32, 8];
+        settings.scattering_samples = 20;
+        settings.density_directions = 4;
+        settings.transfer_size = [16, 16];
+    } else {
+        let [nu, mu_s, mu, r] = settings.scattering_size;
+        settings.scattering_size = [nu, mu_s.div_ceil(2).max(2), (mu / 2).max(2) & !1, r.div_ceil(2).max(2)];
+    }
+    settings
+}
+
+/// Runs the sweep: the reference (cached), then each group's bakes, frames and errors.
+pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep> {
+    if options.runs == 0 {
+        anyhow::bail!("--runs 0: accepted: at least 1");
+    }
+    let scene = &options.scene;
+    let atmosphere = &scene.atmosphere;
+    if atmosphere.channel_count() < 3 {
+        anyhow::bail!("atmosphere: {} channels; accepted: the bench measures RGB atmospheres (3 channels)", atmosphere.channel_count());
+    }
+    for group in &options.groups {
+        group.settings.check_device_limits(context)?;
+    }
+    let ray_list = rays::ray_set(atmosphere, options.set);
+    let (reference, reference_cached) = rays::reference_answers(atmosphere, &ray_list, options.reference_accuracy, options.cache.as_deref())?;
+    let mut frame_scene = scene.clone();
+    frame_scene.render.width = options.width;
+    frame_scene.render.height = options.height;
+    if options.frames {
+        Renderer::check_size(context, options.width, options.height)?;
+    }
+    let terrain = if options.frames && frame_scene.effects.terrain {
+        let generator = TerrainGenerator::new(context)?;
+        Some(generator.generate(context, TerrainParamsGpu::new(&frame_scene.terrain, 0.0, HEIGHTMAP_SIZE), None)?.0)
+    } else {
+        None
+    };
+    let frame_settings = FrameSettings::from_scene(&frame_scene, terrain.as_ref().map(|surface| &surface.params));
+    let (scattering_a, scattering_b) = table_scattering(atmosphere);
+    let mut renderer = Renderer::new(context)?;
+    let progress = indicatif::ProgressBar::new(options.groups.len() as u64 * options.runs as u64);
+    progress.set_style(indicatif::ProgressStyle::with_template("sweep {bar:40} {pos}/{len} bakes, {elapsed} ({msg})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let mut timing_source = TimingSource::GpuTimestamps;
+    let mut results = Vec::new();
+    for group in &options.groups {
+        let highest = group.highest_order();
+        let mut settings = group.settings.clone();
+        settings.scattering_orders = highest;
+        progress.set_message(group.members.first().map_or(String::new(), |member| member.3.clone()));
+        let mut runs: Vec<StepTimings> = Vec::new();
+        // Tables after each order, from the first run.
+        let mut by_order: Vec<(u32, LutData)> = Vec::new();
+        let mut frames = Vec::new();
+        for run in 0..options.runs {
+            let mut baker = Baker::new(context)?;
+            baker.prepare(context, atmosphere, &settings)?;
+            let mut steps: StepTimings = Vec::new();
+            while let Some(step) = baker.step(context)? {
+                if let Some(pass) = step.passes.first() {
+                    timing_source = pass.source;
+                }
+                let order = order_of(&step.node);
+                steps.push((step.node, step.passes));
+                if run == 0 {
+                    // After single scattering (order 1, when the group has no orders beyond it
+                    // the bake ends there) and after each order.
+                    let finished = match order {
+                        Some(order) => Some(order),
+                        None if !baker.is_baking() && highest == 1 => Some(1),
+                        None => None,
+                    };
+                    if let Some(order) = finished {
+                        by_order.push((order, LutData::read_back(context, &baker, atmosphere)?));
+                    }
+                }
+            }
+            if run == 0 && highest > 1 {
+                // Order 1 of a bake with orders: the same single-scattering tables, no
+                // multiple scattering.
+                let mut single = by_order.first().map(|(_, tables)| tables.clone()).ok_or_else(|| anyhow::anyhow!("the bake ran no order"))?;
+                single.multiple.iter_mut().for_each(|texel| *texel = [0.0; 4]);
+                by_order.insert(0, (1, single));
+            }
+            if options.frames {
+                let tables = GpuTables::from_baker(&baker)?;
+                if run == 0 {
+                    // The first frame may include pipeline compilation: not timed.
+                    renderer.render(context, &tables, terrain.as_ref(), &frame_settings, scattering_a, scattering_b)?;
+                }
+                let timings = renderer.render(context, &tables, terrain.as_ref(), &frame_settings, scattering_a, scattering_b)?;
+                frames.push(timings.iter().map(|pass| pass.milliseconds).sum::<f64>());
+            }
+            progress.inc(1);
+            runs.push(steps);
+        }
+        let frame_ms = if options.frames { median(frames) } else { f64::NAN };
+        for (orders, precision, knob, name) in &group.members {
+            let per_run: Vec<BakeTimes> = runs.iter().map(|steps| bake_times(steps, *orders)).collect();
+            let pick = |field: fn(&BakeTimes) -> f64| median(per_run.iter().map(field).collect());
+            let bake = BakeTimes {
+                transmittance: pick(|t| t.transmittance),
+                single_scattering: pick(|t| t.single_scattering),
+                multiple_scattering: pick(|t| t.multiple_scattering),
+                transfer: pick(|t| t.transfer),
+                total: pick(|t| t.total),
+            };
+            let tables = by_order.iter().find(|(order, _)| order == orders).map(|(_, tables)| tables).ok_or_else(|| anyhow::anyhow!("no tables after order {orders}"))?;
+            let stored = at_precision(tables, *precision);
+            let mut member_settings = settings.clone();
+            member_settings.scattering_orders = *orders;
+            results.push(Measured {
+                errors: errors::measure(&stored, atmosphere, &reference),
+                bake,
+                frame_ms,
+                table_bytes: table_bytes(&member_settings, *precision),
+                device_bytes: member_settings.device_bytes(),
+                configuration: Configuration { name: name.clone(), knob: *knob, settings: member_settings, precision: *precision },
+            });
+        }
+    }
+    progress.finish_and_clear();
+    Ok(Sweep {
+        adapter: context.adapter.to_string(),
+        timing_source,
+        date: report::today(),
+        set: options.set,
+        rays: ray_list.len(),
+        reference,
+        reference_cached,
+        width: options.width,
+        height: options.height,
+        runs: options.runs,
+        results,
+        baseline: options.baseline,
+    })
+}

@@ -1,0 +1,289 @@
+//! The sweep written out: `results.csv` (one row per configuration, every knob, time and error),
+//! `report.md` (sorted by time, the Pareto front marked, what each knob costs, the presets the
+//! front suggests) and, through `plot`, `accuracy_vs_time.png`.
+
+use super::errors::{ClassErrors, RayClass};
+use super::{Knob, Measured, Sweep};
+use std::fmt::Write;
+
+/// Today's date (UTC), YYYY-MM-DD, from the system clock (Hinnant's days-to-civil algorithm).
+pub fn today() -> String {
+    let seconds = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |elapsed| elapsed.as_secs()) as i64;
+    let days = seconds.div_euclid(86_400) + 719_468;
+    let era = days.div_euclid(146_097);
+    let day_of_era = days - era * 146_097;
+    let year_of_era = (day_of_era - day_of_era / 1460 + day_of_era / 36_524 - day_of_era / 146_096) / 365;
+    let day_of_year = day_of_era - (365 * year_of_era + year_of_era / 4 - year_of_era / 100);
+    let month_index = (5 * day_of_year + 2) / 153;
+    let day = day_of_year - (153 * month_index + 2) / 5 + 1;
+    let month = if month_index < 10 { month_index + 3 } else { month_index - 9 };
+    let year = year_of_era + era * 400 + (month <= 2) as i64;
+    format!("{year:04}-{month:02}-{day:02}")
+}
+
+/// Indices of the configurations on the Pareto front of (bake time, headline error): none other
+/// is at least as fast and at least as accurate, and better in one. Sorted by time.
+pub fn pareto_front(results: &[Measured]) -> Vec<usize> {
+    let point = |m: &Measured| (m.bake.total, m.errors.headline());
+    let mut front: Vec<usize> = (0..results.len())
+        .filter(|&i| {
+            let (time, error) = point(&results[i]);
+            time.is_finite()
+                && error.is_finite()
+                && !results.iter().any(|other| {
+                    let (other_time, other_error) = point(other);
+                    other_time <= time && other_error <= error && (other_time < time || other_error < error)
+                })
+        })
+        .collect();
+    front.sort_by(|&a, &b| results[a].bake.total.total_cmp(&results[b].bake.total));
+    front
+}
+
+/// The error targets of the quality presets (headline RMS): `fast`, `balanced`,
+/// `reference-grade`.
+pub const PRESET_TARGETS: [(&str, f64); 3] = [("fast", 0.03), ("balanced", 0.01), ("reference-grade", 0.002)];
+
+/// For each preset target, the fastest configuration whose headline error is under it.
+pub fn suggested_presets(results: &[Measured]) -> Vec<(&'static str, f64, Option<usize>)> {
+    PRESET_TARGETS
+        .iter()
+        .map(|&(name, target)| {
+            let best = (0..results.len()).filter(|&i| results[i].errors.headline() < target).min_by(|&a, &b| results[a].bake.total.total_cmp(&results[b].bake.total));
+            (name, target, best)
+        })
+        .collect()
+}
+
+fn size2(size: [u32; 2]) -> String {
+    format!("{}x{}", size[0], size[1])
+}
+
+fn size4(size: [u32; 4]) -> String {
+    format!("{}x{}x{}x{}", size[0], size[1], size[2], size[3])
+}
+
+fn quoted(text: &str) -> String {
+    format!("\"{}\"", text.replace('"', "\"\""))
+}
+
+/// Every column of `results.csv`, in order.
+pub fn csv_columns() -> Vec<String> {
+    let mut columns: Vec<String> = [
+        "configuration", "knob", "technique", "orders", "precision", "mie_in_alpha", "transmittance_size", "transmittance_samples", "scattering_size", "scattering_samples",
+        "density_directions", "irradiance_size", "transfer_size", "max_sun_zenith_deg", "bake_ms", "bake_ratio", "transmittance_ms", "single_scattering_ms", "multiple_scattering_ms",
+        "transfer_ms", "frame_ms", "frame_ratio", "frame_width", "frame_height", "table_bytes", "device_bytes",
+    ]
+    .iter()
+    .map(|name| name.to_string())
+    .collect();
+    for class in RayClass::ALL {
+        let name = class.name();
+        columns.push(format!("{name}_rays"));
+        for statistic in ["rms", "p99", "max"] {
+            for channel in ["r", "g", "b"] {
+                columns.push(format!("{name}_{statistic}_{channel}"));
+            }
+        }
+        for suffix in ["luminance_rms", "luminance_max", "reference_noise_rms"] {
+            columns.push(format!("{name}_{suffix}"));
+        }
+    }
+    for name in ["transmittance_rms", "transmittance_max", "rays_left_out", "pareto", "timing_source", "runs", "ray_set", "rays", "reference_accuracy", "adapter", "date"] {
+        columns.push(name.to_string());
+    }
+    columns
+}
+
+/// `results.csv`: one row per configuration; errors are fractions (0.01 = 1 %), times
+/// milliseconds, ratios to the baseline measured in the same run.
+pub fn csv(sweep: &Sweep) -> String {
+    let front = pareto_front(&sweep.results);
+    let baseline = &sweep.results[sweep.baseline.min(sweep.results.len().saturating_sub(1))];
+    let mut text = csv_columns().join(",");
+    text.push('\n');
+    for (index, measured) in sweep.results.iter().enumerate() {
+        let configuration = &measured.configuration;
+        let settings = &configuration.settings;
+        let mut fields: Vec<String> = vec![
+            quoted(&configuration.name),
+            quoted(configuration.knob.name()),
+            quoted("bruneton-4d"),
+            settings.scattering_orders.to_string(),
+            quoted(configuration.precision.name()),
+            settings.mie_in_alpha.to_string(),
+            size2(settings.transmittance_size),
+            settings.transmittance_samples.to_string(),
+            size4(settings.scattering_size),
+            settings.scattering_samples.to_string(),
+            settings.density_directions.to_string(),
+            size2(settings.irradiance_size),
+            size2(settings.transfer_size),
+            settings.max_sun_zenith_deg.to_string(),
+            measured.bake.total.to_string(),
+            (measured.bake.total / baseline.bake.total).to_string(),
+            measured.bake.transmittance.to_string(),
+            measured.bake.single_scattering.to_string(),
+            measured.bake.multiple_scattering.to_string(),
+            measured.bake.transfer.to_string(),
+            measured.frame_ms.to_string(),
+            (measured.frame_ms / baseline.frame_ms).to_string(),
+            sweep.width.to_string(),
+            sweep.height.to_string(),
+            measured.table_bytes.to_string(),
+            measured.device_bytes.to_string(),
+        ];
+        for class in RayClass::ALL {
+            let errors = measured.errors.class(class);
+            fields.push(errors.rays.to_string());
+            for values in [errors.rms, errors.p99, errors.max] {
+                fields.extend(values.iter().map(|value| value.to_string()));
+            }
+            fields.extend([errors.luminance_rms, errors.luminance_max, errors.reference_noise_rms].iter().map(|value| value.to_string()));
+        }
+        fields.extend([
+            measured.errors.transmittance_rms.to_string(),
+            measured.errors.transmittance_max.to_string(),
+            measured.errors.left_out.to_string(),
+            front.contains(&index).to_string(),
+            quoted(sweep.timing_source.label()),
+            sweep.runs.to_string(),
+            quoted(&format!("{:?}", sweep.set).to_lowercase()),
+            sweep.rays.to_string(),
+            sweep.reference.accuracy.to_string(),
+            quoted(&sweep.adapter),
+            sweep.date.clone(),
+        ]);
+        text.push_str(&fields.join(","));
+        text.push('\n');
+    }
+    text
+}
+
+fn percent(value: f64) -> String {
+    if value.is_finite() { format!("{:.2}", value * 100.0) } else { "—".to_string() }
+}
+
+fn rgb(values: [f64; 3]) -> String {
+    values.iter().map(|value| percent(*value)).collect::<Vec<_>>().join(" / ")
+}
+
+fn worst(values: [f64; 3]) -> f64 {
+    values.iter().copied().fold(f64::NAN, f64::max)
+}
+
+fn mebibytes(bytes: u64) -> f64 {
+    bytes as f64 / (1024.0 * 1024.0)
+}
+
+/// One line per member of `knob` against the baseline: what it costs and what it buys.
+fn knob_paragraph(sweep: &Sweep, knob: Knob) -> Option<String> {
+    let baseline = &sweep.results[sweep.baseline];
+    let members: Vec<&Measured> = sweep.results.iter().filter(|m| m.configuration.knob == knob).collect();
+    if members.is_empty() {
+        return None;
+    }
+    let mut text = format!("**{}.** Against the baseline ({:.1} ms, {} %):", knob.name(), baseline.bake.total, percent(baseline.errors.headline()));
+    for m in members {
+        let _ = write!(
+            text,
+            " {}: bake ×{:.2}, {:.2} MiB of tables, error {} % (horizon {} %, twilight {} %, transmittance {} %);",
+            m.configuration.name,
+            m.bake.total / baseline.bake.total,
+            mebibytes(m.table_bytes),
+            percent(m.errors.headline()),
+            percent(m.errors.horizon.worst_rms()),
+            percent(m.errors.twilight.worst_rms()),
+            percent(m.errors.transmittance_rms)
+        );
+    }
+    text.pop();
+    text.push('.');
+    Some(text)
+}
+
+/// `report.md`.
+pub fn markdown(sweep: &Sweep) -> String {
+    let front = pareto_front(&sweep.results);
+    let baseline = &sweep.results[sweep.baseline];
+    let mut text = String::new();
+    let _ = writeln!(text, "# What accuracy costs in time\n");
+    let _ = writeln!(
+        text,
+        "Adapter **{}**, {}; times from {}, median of {} runs; frames {} × {}. Error: relative sky radiance against the f64 reference (accuracy level {}, {}) over the {} ray set ({} rays, {} left out of every configuration's figures as dark or too noisy in the reference). \"Error\" is the worst channel's RMS over the main rays (sun up, view more than 1° from the horizon); horizon rays (within 1°) and twilight rays (sun zenith 90–95°) have their own columns. All technique (a): the Bruneton 4D in-scatter table.\n",
+        sweep.adapter,
+        sweep.date,
+        sweep.timing_source.label(),
+        sweep.runs,
+        sweep.width,
+        sweep.height,
+        sweep.reference.accuracy,
+        if sweep.reference_cached { "cached".to_string() } else { format!("computed in {:.0} s", sweep.reference.seconds) },
+        format!("{:?}", sweep.set).to_lowercase(),
+        sweep.rays,
+        baseline.errors.left_out
+    );
+    let _ = writeln!(text, "Reference noise (RMS of its relative standard error over the main rays): {} %; errors near it cannot be told apart.\n", percent(baseline.errors.main.reference_noise_rms));
+    let _ = writeln!(text, "| configuration | bake (ms) | × baseline | frame (ms) | tables (MiB) | error RGB RMS (%) | p99 (%) | max (%) | luminance RMS (%) | horizon RMS (%) | twilight RMS (%) | transmittance RMS (%) | front |");
+    let _ = writeln!(text, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut order: Vec<usize> = (0..sweep.results.len()).collect();
+    order.sort_by(|&a, &b| sweep.results[a].bake.total.total_cmp(&sweep.results[b].bake.total));
+    for index in order {
+        let m = &sweep.results[index];
+        let main: &ClassErrors = &m.errors.main;
+        let _ = writeln!(
+            text,
+            "| {} | {:.1} | {:.2} | {:.1} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.configuration.name,
+            m.bake.total,
+            m.bake.total / baseline.bake.total,
+            m.frame_ms,
+            mebibytes(m.table_bytes),
+            rgb(main.rms),
+            percent(worst(main.p99)),
+            percent(worst(main.max)),
+            percent(main.luminance_rms),
+            percent(m.errors.horizon.worst_rms()),
+            percent(m.errors.twilight.worst_rms()),
+            percent(m.errors.transmittance_rms),
+            if front.contains(&index) { "●" } else { "" }
+        );
+    }
+    let _ = writeln!(text, "\n## The Pareto front (bake time against error)\n");
+    for &index in &front {
+        let m = &sweep.results[index];
+        let _ = writeln!(text, "- {}: {:.1} ms, {} %", m.configuration.name, m.bake.total, percent(m.errors.headline()));
+    }
+    let _ = writeln!(text, "\n## What each knob costs\n");
+    let baseline_settings = &baseline.configuration.settings;
+    let _ = writeln!(
+        text,
+        "Baseline: scattering {} (ν, μs, μ, r), transmittance {} with {} samples, irradiance {}, {} scattering samples, {} density directions, {} orders, f32, Mie apart.\n",
+        size4(baseline_settings.scattering_size),
+        size2(baseline_settings.transmittance_size),
+        baseline_settings.transmittance_samples,
+        size2(baseline_settings.irradiance_size),
+        baseline_settings.scattering_samples,
+        baseline_settings.density_directions,
+        baseline_settings.scattering_orders
+    );
+    for knob in [Knob::Orders, Knob::ScatteringSize, Knob::TransmittanceSize, Knob::IrradianceSize, Knob::TransmittanceSamples, Knob::ScatteringSamples, Knob::DensityDirections, Knob::Precision, Knob::MieInAlpha, Knob::Combined] {
+        if let Some(paragraph) = knob_paragraph(sweep, knob) {
+            let _ = writeln!(text, "{paragraph}\n");
+        }
+    }
+    let _ = writeln!(text, "f16 rows are the f32 bake rounded to half precision; their frame time is the f32 tables' (the renderer samples f32 only).\n");
+    let _ = writeln!(text, "## Presets the front suggests\n");
+    for (name, target, best) in suggested_presets(&sweep.results) {
+        match best {
+            Some(index) => {
+                let m = &sweep.results[index];
+                let _ = writeln!(text, "- `{name}` (error under {} %): {}, {:.1} ms, {} %", percent(target), m.configuration.name, m.bake.total, percent(m.errors.headline()));
+            }
+            None => {
+                let _ = writeln!(text, "- `{name}` (error under {} %): no configuration of this sweep reaches it", percent(target));
+            }
+        }
+    }
+    text
+}

@@ -1,0 +1,150 @@
+//! The accuracy-versus-time sweep: a tiny sweep must show the shape a correct engine shows, and
+//! its outputs must be whole.
+
+mod common;
+
+use skylut::bake::BakeSettings;
+use skylut::bench::rays::{ray_set, reference_answers, RaySet};
+use skylut::bench::{self, report, Group, Knob, Precision, SweepOptions};
+use skylut::scene::Scene;
+
+/// A tiny sweep: the quick baseline with orders 1–4, and a fine transmittance table at f32 and
+/// f16 (fine enough that its own interpolation error stays under the f16 rounding).
+fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> bench::Sweep {
+    let scene = Scene::default_scene();
+    let base = bench::base_settings(&scene, true);
+    let orders = Group::orders(BakeSettings { scattering_orders: 4, ..base.clone() }, Knob::Orders, "quick", 1..=4);
+    let fine_transmittance = BakeSettings { transmittance_size: [256, 64], transmittance_samples: 500, scattering_orders: 1, ..base };
+    let precision = Group {
+        settings: fine_transmittance,
+        members: vec![(1, Precision::F32, Knob::TransmittanceSize, "fine transmittance".into()), (1, Precision::F16, Knob::Precision, "fine transmittance, f16".into())],
+    };
+    let options = SweepOptions {
+        scene,
+        set: RaySet::Quick,
+        reference_accuracy: 0,
+        runs: 1,
+        width: 64,
+        height: 36,
+        cache: Some(cache.to_path_buf()),
+        groups: vec![orders, precision],
+        baseline: 3,
+        frames: true,
+    };
+    bench::run(context, &options).unwrap()
+}
+
+/// Splits one CSV line into fields (quoted fields may hold commas and doubled quotes).
+fn csv_fields(line: &str) -> Vec<String> {
+    let (mut fields, mut field, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => fields.push(std::mem::take(&mut field)),
+            _ => field.push(c),
+        }
+    }
+    fields.push(field);
+    fields
+}
+
+#[test]
+fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
+    let Some(context) = common::gpu_context() else { return };
+    let folder = common::scratch("bench", "tiny");
+    let sweep = tiny_sweep(&context, &folder.join("cache"));
+    let headline = |name: &str| sweep.results.iter().find(|m| m.configuration.name == name).unwrap_or_else(|| panic!("no row {name}")).errors.headline();
+    let by_orders: Vec<f64> = ["quick, 1 order", "quick, 2 orders", "quick, 3 orders", "quick, 4 orders"].iter().map(|name| headline(name)).collect();
+    println!("error by orders: {by_orders:?}");
+    // Orders 2 and up are a large part of the sky: leaving them out is the largest error.
+    assert!(by_orders[0] > 2.0 * by_orders[1], "{by_orders:?}");
+    // Then the error falls, or stays at the tables' resolution floor (within a point of noise).
+    for pair in by_orders[1..].windows(2) {
+        assert!(pair[1] <= pair[0] + 0.01, "{by_orders:?}");
+    }
+    assert!(by_orders[3] < by_orders[1], "{by_orders:?}");
+    // More orders cost more bake time.
+    let bake = |name: &str| sweep.results.iter().find(|m| m.configuration.name == name).unwrap().bake.total;
+    assert!(bake("quick, 1 order") < bake("quick, 2 orders") && bake("quick, 2 orders") < bake("quick, 4 orders"));
+
+    // f16 optical depth loses digits that a fine f32 table keeps.
+    let transmittance = |name: &str| sweep.results.iter().find(|m| m.configuration.name == name).unwrap().errors.transmittance_rms;
+    let (f32_error, f16_error) = (transmittance("fine transmittance"), transmittance("fine transmittance, f16"));
+    println!("transmittance RMS: f32 {f32_error:e}, f16 {f16_error:e}");
+    assert!(f16_error > 1.2 * f32_error, "f16 {f16_error:e} against f32 {f32_error:e}");
+    let bytes = |name: &str| sweep.results.iter().find(|m| m.configuration.name == name).unwrap().table_bytes;
+    assert!(bytes("fine transmittance, f16") * 2 == bytes("fine transmittance"));
+
+    // The CSV has every column, one row per configuration, numbers where numbers belong.
+    let csv = report::csv(&sweep);
+    let mut lines = csv.lines();
+    let header = csv_fields(lines.next().unwrap());
+    assert_eq!(header, report::csv_columns());
+    let rows: Vec<Vec<String>> = lines.map(csv_fields).collect();
+    assert_eq!(rows.len(), sweep.results.len());
+    for row in &rows {
+        assert_eq!(row.len(), header.len(), "{row:?}");
+        for column in ["bake_ms", "frame_ms", "main_rms_g", "transmittance_rms", "table_bytes"] {
+            let index = header.iter().position(|name| name == column).unwrap();
+            let value: f64 = row[index].parse().unwrap_or_else(|_| panic!("{column} = {}", row[index]));
+            assert!(value.is_finite() && value >= 0.0, "{column} = {value}");
+        }
+    }
+    let pareto = header.iter().position(|name| name == "pareto").unwrap();
+    assert!(rows.iter().any(|row| row[pareto] == "true"));
+    // The fastest configuration is always on the front.
+    let fastest = (0..sweep.results.len()).min_by(|&a, &b| sweep.results[a].bake.total.total_cmp(&sweep.results[b].bake.total)).unwrap();
+    assert!(report::pareto_front(&sweep.results).contains(&fastest));
+
+    // The plot is a PNG of the advertised size.
+    let png = bench::plot::accuracy_vs_time_png(&sweep).unwrap();
+    let image = image::load_from_memory_with_format(&png, image::ImageFormat::Png).unwrap();
+    assert_eq!((image.width(), image.height()), (1200, 800));
+    let report = report::markdown(&sweep);
+    assert!(report.contains("The Pareto front") && report.contains(&sweep.adapter));
+}
+
+#[test]
+fn reference_answers_are_cached_by_atmosphere_and_rays() {
+    let folder = common::scratch("bench", "cache");
+    let mut atmosphere = skylut::atmosphere::earth();
+    let rays: Vec<_> = ray_set(&atmosphere, RaySet::Quick).into_iter().step_by(37).collect();
+    let (first, cached) = reference_answers(&atmosphere, &rays, 0, Some(&folder)).unwrap();
+    assert!(!cached);
+    let (second, cached) = reference_answers(&atmosphere, &rays, 0, Some(&folder)).unwrap();
+    assert!(cached);
+    assert_eq!(first.answers.len(), second.answers.len());
+    for (a, b) in first.answers.iter().zip(&second.answers) {
+        for (x, y) in a.radiance.iter().zip(&b.radiance) {
+            assert!(x == y || (x.is_nan() && y.is_nan()));
+        }
+    }
+    // Another atmosphere is another key: computed afresh.
+    atmosphere.ground_albedo = vec![0.3; 3];
+    let (_, cached) = reference_answers(&atmosphere, &rays, 0, Some(&folder)).unwrap();
+    assert!(!cached);
+    assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 2);
+}
+
+#[test]
+fn the_ray_set_covers_the_hard_places() {
+    let atmosphere = skylut::atmosphere::earth();
+    let rays = ray_set(&atmosphere, RaySet::Full);
+    assert!(rays.iter().any(|ray| ray.sun_zenith_deg == 0.0) && rays.iter().any(|ray| ray.sun_zenith_deg == 95.0));
+    for altitude in [0.0, 10_000.0, 160_000.0] {
+        assert!(rays.iter().any(|ray| ray.altitude_m == altitude));
+    }
+    let near_horizon = rays.iter().filter(|ray| ray.near_horizon(&atmosphere)).count();
+    let upward = rays.iter().filter(|ray| ray.view_zenith_deg < 90.0).count();
+    // Denser near the horizon: per degree of view zenith, the 2° band around the horizon holds
+    // over ten times the rays of the other 178°.
+    let band_density = near_horizon as f64 / 2.0;
+    let elsewhere_density = (rays.len() - near_horizon) as f64 / 178.0;
+    assert!(band_density > 10.0 * elsewhere_density, "{near_horizon} of {} rays near the horizon", rays.len());
+    assert!(upward > 0);
+}
