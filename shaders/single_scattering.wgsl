@@ -3,8 +3,8 @@
 //   table A = ∫ T(x, x_i) T_sun(x_i) Σ_{c in A} β_s,c d_c(x_i) P_c(ν)/P_Rayleigh(ν) ds
 //   table B = the same for the constituents of table B, relative to phase B,
 // by the trapezoidal rule over lut.scattering_samples steps to the nearest boundary. Writes both
-// tables and the final scattering table (A in rgb; B's first channel in alpha when
-// lut.mie_in_alpha is 1).
+// tables and the final scattering table: A in rgb, and in alpha B's first channel when
+// lut.mie_in_alpha is 1, else A's fourth channel (a four-wavelength bake).
 // #import common/lut_tables.wgsl
 
 @group(3) @binding(0) var<storage, read_write> single_a_out: array<vec4<f32>>;
@@ -42,5 +42,6 @@ fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
     let index = scattering_index(id);
     single_a_out[index] = sum_a;
     single_b_out[index] = sum_b;
-    scattering_out[index] = vec4<f32>(sum_a.xyz, select(0.0, sum_b.x, lut.mie_in_alpha == 1u));
+    // Alpha: table B's first channel folded in, or else table A's fourth channel (a spectral bake).
+    scattering_out[index] = vec4<f32>(sum_a.xyz, select(sum_a.w, sum_b.x, lut.mie_in_alpha == 1u));
 }

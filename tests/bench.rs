@@ -30,6 +30,7 @@ fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> ben
         groups: vec![orders, precision],
         baseline: 3,
         frames: true,
+        wavelength_counts: vec![3, 16],
     };
     bench::run(context, &options).unwrap()
 }
@@ -80,14 +81,27 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     let bytes = |name: &str| sweep.results.iter().find(|m| m.configuration.name == name).unwrap().table_bytes;
     assert!(bytes("fine transmittance, f16") * 2 == bytes("fine transmittance"));
 
+    // Sixteen wavelengths give a sunset's colour better than the three RGB ones.
+    if let Some(note) = &sweep.spectral_note {
+        eprintln!("spectral part skipped: {note}");
+    } else {
+        let spectral = |count: usize| sweep.spectral.iter().find(|s| s.wavelengths == count).unwrap_or_else(|| panic!("no {count}-wavelength bake"));
+        let (rgb, sixteen) = (spectral(3), spectral(16));
+        println!("3 wavelengths: XYZ {:.4}, Δxy {:.4}; 16: XYZ {:.4}, Δxy {:.4} ({} rays)", rgb.xyz_rms, rgb.chromaticity_rms, sixteen.xyz_rms, sixteen.chromaticity_rms, sixteen.rays);
+        assert!(sixteen.rays >= 4);
+        assert!(sixteen.xyz_rms < rgb.xyz_rms && sixteen.chromaticity_rms < 0.7 * rgb.chromaticity_rms);
+        assert_eq!((rgb.bakes, sixteen.bakes), (1, 4));
+    }
+
     // The CSV has every column, one row per configuration, numbers where numbers belong.
     let csv = report::csv(&sweep);
     let mut lines = csv.lines();
     let header = csv_fields(lines.next().unwrap());
     assert_eq!(header, report::csv_columns());
     let rows: Vec<Vec<String>> = lines.map(csv_fields).collect();
-    assert_eq!(rows.len(), sweep.results.len());
-    for row in &rows {
+    assert_eq!(rows.len(), sweep.results.len() + sweep.spectral.len());
+    let knob = header.iter().position(|name| name == "knob").unwrap();
+    for row in rows.iter().filter(|row| row[knob] != "wavelengths") {
         assert_eq!(row.len(), header.len(), "{row:?}");
         for column in ["bake_ms", "frame_ms", "main_rms_g", "transmittance_rms", "table_bytes"] {
             let index = header.iter().position(|name| name == column).unwrap();

@@ -247,3 +247,42 @@ fn unwritable_outputs_and_corrupt_tables_give_clear_errors() {
     let _ = std::fs::remove_file(&blocked);
     let _ = std::fs::remove_file(&corrupt);
 }
+
+#[test]
+fn bench_quick_writes_the_csv_the_report_and_the_plot() {
+    let folder = std::env::temp_dir().join(format!("skylut-cli-bench-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&folder);
+    let output = skylut(&["bench", "--quick", "--runs", "1", "--width", "64", "--height", "36", "--out", folder.to_str().unwrap()]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let csv = std::fs::read_to_string(folder.join("results.csv")).unwrap();
+    assert!(csv.starts_with("configuration,knob,technique,orders,"), "{csv}");
+    assert!(csv.lines().count() > 5, "{csv}");
+    let report = std::fs::read_to_string(folder.join("report.md")).unwrap();
+    assert!(report.contains("## The Pareto front") && report.contains("## Presets the front suggests"), "{report}");
+    let plot = image::open(folder.join("accuracy_vs_time.png")).expect("a PNG");
+    assert_eq!((plot.width(), plot.height()), (1200, 800));
+    assert!(std::fs::read_dir(folder.join("reference-cache")).unwrap().count() == 1);
+    // Bad options are named, with the accepted range.
+    let bad = skylut(&["bench", "--quick", "--accuracy", "7", "--out", folder.to_str().unwrap()]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--accuracy 7: accepted: 0 to 3"), "{}", String::from_utf8_lossy(&bad.stderr));
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
+fn quality_presets_set_the_bake_tables() {
+    let sizes: Vec<String> = ["fast", "balanced", "reference-grade"]
+        .iter()
+        .map(|quality| {
+            let output = skylut(&["explain", "--quality", quality, "--json"]);
+            assert!(output.status.success(), "{quality}: {}", String::from_utf8_lossy(&output.stderr));
+            let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+            let scattering = plan["tables"].as_array().unwrap().iter().find(|table| table["name"] == "scattering").expect("a scattering table").clone();
+            scattering["size"].to_string()
+        })
+        .collect();
+    assert!(sizes[0] != sizes[1] && sizes[1] != sizes[2], "{sizes:?}");
+    let bad = skylut(&["explain", "--quality", "ultra"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("reference-grade"));
+}

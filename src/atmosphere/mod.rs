@@ -75,6 +75,19 @@ pub struct Atmosphere {
 pub const MAX_RADIUS_M: f64 = 1.0e12;
 
 impl Atmosphere {
+    /// The same atmosphere restricted to the channels `channels` (every per-channel list sliced):
+    /// how a spectral atmosphere of many wavelengths is baked four channels at a time.
+    pub fn channel_subset(&self, channels: std::ops::Range<usize>) -> Atmosphere {
+        let slice = |values: &[f64]| values[channels.clone()].to_vec();
+        Atmosphere {
+            constituents: self.constituents.iter().map(|c| Constituent { scattering_per_m: slice(&c.scattering_per_m), absorption_per_m: slice(&c.absorption_per_m), ..c.clone() }).collect(),
+            ground_albedo: slice(&self.ground_albedo),
+            solar_irradiance: slice(&self.solar_irradiance),
+            wavelengths_nm: slice(&self.wavelengths_nm),
+            ..self.clone()
+        }
+    }
+
     /// Number of channels (wavelengths) of every per-channel quantity.
     pub fn channel_count(&self) -> usize {
         self.wavelengths_nm.len()

@@ -16,6 +16,7 @@ pub mod errors;
 pub mod plot;
 pub mod rays;
 pub mod report;
+pub mod spectral;
 
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::profiler::{PassTiming, TimingSource};
@@ -64,6 +65,7 @@ pub enum Knob {
     Precision,
     MieInAlpha,
     Combined,
+    Wavelengths,
 }
 
 impl Knob {
@@ -80,6 +82,7 @@ impl Knob {
             Knob::Precision => "storage precision",
             Knob::MieInAlpha => "Mie in alpha",
             Knob::Combined => "combined",
+            Knob::Wavelengths => "wavelengths",
         }
     }
 }
@@ -160,6 +163,9 @@ pub struct SweepOptions {
     pub baseline: usize,
     /// Render and time a frame per group.
     pub frames: bool,
+    /// Spectral bakes of these wavelength counts (3: the RGB wavelengths) with the baseline's
+    /// settings, against the 40-wavelength reference on sunset rays; empty: none.
+    pub wavelength_counts: Vec<usize>,
 }
 
 /// The sweep's outputs.
@@ -176,9 +182,13 @@ pub struct Sweep {
     pub runs: u32,
     pub results: Vec<Measured>,
     pub baseline: usize,
+    /// The spectral bakes, by wavelength count.
+    pub spectral: Vec<spectral::SpectralMeasured>,
+    /// Why the spectral bakes are missing, where they are.
+    pub spectral_note: Option<String>,
 }
 
-fn median(mut values: Vec<f64>) -> f64 {
+pub(crate) fn median(mut values: Vec<f64>) -> f64 {
     values.sort_by(f64::total_cmp);
     match values.len() {
         0 => f64::NAN,
@@ -229,10 +239,10 @@ fn order_of(node: &str) -> Option<u32> {
 }
 
 /// One bake's passes, per step: (node, passes).
-type StepTimings = Vec<(String, Vec<PassTiming>)>;
+pub(crate) type StepTimings = Vec<(String, Vec<PassTiming>)>;
 
 /// The bake time of the first `orders` orders of a bake whose steps are `steps`.
-fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
+pub(crate) fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
     let mut times = BakeTimes::default();
     for (node, passes) in steps {
         if order_of(node).is_some_and(|order| order > orders) {
@@ -452,7 +462,23 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
         }
     }
     progress.finish_and_clear();
+    let (spectral, spectral_note) = if options.wavelength_counts.is_empty() {
+        (Vec::new(), None)
+    } else {
+        match spectral::shared_data_folder() {
+            None => (Vec::new(), Some(format!("no spectral bakes: {} was not found (set SKYLUT_SHARED_DATA to the folder holding it)", spectral::SPECTRA_FILE))),
+            Some(folder) => {
+                let spectra = spectral::Spectra::load(&folder)?;
+                let (_, reference) = spectral::spectral_reference(&spectra, options.set == RaySet::Quick, options.reference_accuracy, options.cache.as_deref())?;
+                let base = results[options.baseline].configuration.settings.clone();
+                let measured = options.wavelength_counts.iter().map(|&count| spectral::measure(context, &spectra, count, &base, options.runs, &reference)).collect::<anyhow::Result<Vec<_>>>()?;
+                (measured, None)
+            }
+        }
+    };
     Ok(Sweep {
+        spectral,
+        spectral_note,
         adapter: context.adapter.to_string(),
         timing_source,
         date: report::today(),

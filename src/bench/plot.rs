@@ -31,6 +31,7 @@ fn colour(knob: Knob) -> RGBColor {
         Knob::Precision => RGBColor(127, 127, 127),
         Knob::MieInAlpha => RGBColor(188, 189, 34),
         Knob::Combined => RGBColor(23, 190, 207),
+        Knob::Wavelengths => RGBColor(90, 90, 160),
     }
 }
 

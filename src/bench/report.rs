@@ -89,7 +89,10 @@ pub fn csv_columns() -> Vec<String> {
             columns.push(format!("{name}_{suffix}"));
         }
     }
-    for name in ["transmittance_rms", "transmittance_max", "rays_left_out", "pareto", "timing_source", "runs", "ray_set", "rays", "reference_accuracy", "adapter", "date"] {
+    for name in [
+        "transmittance_rms", "transmittance_max", "rays_left_out", "pareto", "wavelengths", "spectral_rays", "spectral_xyz_rms", "spectral_xyz_max", "spectral_luminance_rms",
+        "spectral_chromaticity_rms", "timing_source", "runs", "ray_set", "rays", "reference_accuracy", "adapter", "date",
+    ] {
         columns.push(name.to_string());
     }
     columns
@@ -146,6 +149,11 @@ pub fn csv(sweep: &Sweep) -> String {
             measured.errors.transmittance_max.to_string(),
             measured.errors.left_out.to_string(),
             front.contains(&index).to_string(),
+            // The knob groups bake the scene's RGB atmosphere.
+            "3".to_string(),
+        ]);
+        fields.extend(["NaN"; 5].map(String::from));
+        fields.extend([
             quoted(sweep.timing_source.label()),
             sweep.runs.to_string(),
             quoted(&format!("{:?}", sweep.set).to_lowercase()),
@@ -154,6 +162,55 @@ pub fn csv(sweep: &Sweep) -> String {
             quoted(&sweep.adapter),
             sweep.date.clone(),
         ]);
+        text.push_str(&fields.join(","));
+        text.push('\n');
+    }
+    // Spectral bakes: the baseline's settings at N wavelengths; their error is the colour's,
+    // against the 40-wavelength reference, so the RGB error columns are NaN.
+    let columns = csv_columns();
+    for spectral in &sweep.spectral {
+        let mut fields = vec!["NaN".to_string(); columns.len()];
+        let settings = &baseline.configuration.settings;
+        let mut set = |name: &str, value: String| {
+            if let Some(index) = columns.iter().position(|column| column == name) {
+                fields[index] = value;
+            }
+        };
+        set("configuration", quoted(&format!("{} wavelengths", spectral.wavelengths)));
+        set("knob", quoted(Knob::Wavelengths.name()));
+        set("technique", quoted("bruneton-4d"));
+        set("orders", settings.scattering_orders.to_string());
+        set("precision", quoted("f32"));
+        set("mie_in_alpha", (settings.mie_in_alpha && spectral.wavelengths <= 3).to_string());
+        set("transmittance_size", size2(settings.transmittance_size));
+        set("transmittance_samples", settings.transmittance_samples.to_string());
+        set("scattering_size", size4(settings.scattering_size));
+        set("scattering_samples", settings.scattering_samples.to_string());
+        set("density_directions", settings.density_directions.to_string());
+        set("irradiance_size", size2(settings.irradiance_size));
+        set("transfer_size", size2(settings.transfer_size));
+        set("max_sun_zenith_deg", settings.max_sun_zenith_deg.to_string());
+        set("bake_ms", spectral.bake.total.to_string());
+        set("bake_ratio", (spectral.bake.total / baseline.bake.total).to_string());
+        set("transmittance_ms", spectral.bake.transmittance.to_string());
+        set("single_scattering_ms", spectral.bake.single_scattering.to_string());
+        set("multiple_scattering_ms", spectral.bake.multiple_scattering.to_string());
+        set("transfer_ms", spectral.bake.transfer.to_string());
+        set("table_bytes", spectral.table_bytes.to_string());
+        set("device_bytes", (spectral.bakes as u64 * settings.device_bytes()).to_string());
+        set("pareto", "false".to_string());
+        set("wavelengths", spectral.wavelengths.to_string());
+        set("spectral_rays", spectral.rays.to_string());
+        set("spectral_xyz_rms", spectral.xyz_rms.to_string());
+        set("spectral_xyz_max", spectral.xyz_max.to_string());
+        set("spectral_luminance_rms", spectral.luminance_rms.to_string());
+        set("spectral_chromaticity_rms", spectral.chromaticity_rms.to_string());
+        set("timing_source", quoted(sweep.timing_source.label()));
+        set("runs", sweep.runs.to_string());
+        set("ray_set", quoted("sunset"));
+        set("reference_accuracy", sweep.reference.accuracy.to_string());
+        set("adapter", quoted(&sweep.adapter));
+        set("date", sweep.date.clone());
         text.push_str(&fields.join(","));
         text.push('\n');
     }
@@ -273,6 +330,23 @@ pub fn markdown(sweep: &Sweep) -> String {
         }
     }
     let _ = writeln!(text, "f16 rows are the f32 bake rounded to half precision; their frame time is the f32 tables' (the renderer samples f32 only).\n");
+    let _ = writeln!(text, "## Wavelengths\n");
+    match &sweep.spectral_note {
+        Some(note) => {
+            let _ = writeln!(text, "{note}\n");
+        }
+        None if sweep.spectral.is_empty() => {
+            let _ = writeln!(text, "No spectral bakes in this sweep.\n");
+        }
+        None => {
+            let _ = writeln!(text, "The spectral earth (`bench::spectral`) baked at N wavelengths with the baseline's settings (⌈N/4⌉ bakes of four channels; 3 = the RGB wavelengths 680, 550, 440 nm), its samples taken to CIE XYZ, against a 40-wavelength reference over {} sunset rays (camera on the ground, sun zenith 80–90°). Error: the largest relative error of X, Y and Z per ray.\n", sweep.spectral.first().map_or(0, |s| s.rays));
+            let _ = writeln!(text, "| wavelengths | bakes | bake (ms) | × baseline | tables (MiB) | XYZ RMS (%) | XYZ max (%) | luminance RMS (%) | chromaticity RMS (Δxy) |\n|---|---|---|---|---|---|---|---|---|");
+            for s in &sweep.spectral {
+                let _ = writeln!(text, "| {} | {} | {:.1} | {:.2} | {:.2} | {} | {} | {} | {:.4} |", s.wavelengths, s.bakes, s.bake.total, s.bake.total / baseline.bake.total, mebibytes(s.table_bytes), percent(s.xyz_rms), percent(s.xyz_max), percent(s.luminance_rms), s.chromaticity_rms);
+            }
+            let _ = writeln!(text);
+        }
+    }
     let _ = writeln!(text, "## Presets the front suggests\n");
     for (name, target, best) in suggested_presets(&sweep.results) {
         match best {

@@ -8,8 +8,8 @@ use crate::lut::LutData;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-pub fn run(scene_path: Option<PathBuf>, out: Option<PathBuf>) -> anyhow::Result<ExitCode> {
-    let scene = crate::scene::load_or_default(scene_path.as_deref())?;
+pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, out: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+    let scene = crate::scene::load_with_quality(scene_path.as_deref(), quality)?;
     let context = GpuContext::new()?;
     let settings = BakeSettings::from_scene(&scene);
     println!("adapter: {}", context.adapter);

@@ -161,6 +161,8 @@ pub struct SweepCommand {
     pub height: Option<u32>,
     pub accuracy: Option<u32>,
     pub cache: Option<PathBuf>,
+    pub wavelengths: Option<Vec<usize>>,
+    pub spectral_only: bool,
 }
 
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
@@ -172,7 +174,16 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         anyhow::bail!("--accuracy {accuracy}: accepted: 0 to 3");
     }
     let base = bench::base_settings(&scene, command.quick);
-    let (groups, baseline) = bench::standard_groups(&base, command.quick);
+    let (groups, baseline) = if command.spectral_only {
+        let orders = base.scattering_orders;
+        (vec![bench::Group::orders(base.clone(), bench::Knob::Baseline, "baseline", orders..=orders)], 0)
+    } else {
+        bench::standard_groups(&base, command.quick)
+    };
+    let wavelength_counts = command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] });
+    if let Some(&count) = wavelength_counts.iter().find(|&&count| !(1..=64).contains(&count)) {
+        anyhow::bail!("--wavelengths {count}: accepted: 1 to 64 wavelengths");
+    }
     let (default_width, default_height) = if command.quick { (480, 270) } else { (1920, 1080) };
     let options = SweepOptions {
         scene,
@@ -185,6 +196,7 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         groups,
         baseline,
         frames: true,
+        wavelength_counts,
     };
     let context = GpuContext::new()?;
     let sweep = bench::run(&context, &options)?;

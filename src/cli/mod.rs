@@ -6,7 +6,7 @@ mod check;
 pub mod query;
 pub mod render;
 
-use crate::scene::{load_or_default, Scene};
+use crate::scene::{load_with_quality, Quality, Scene};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,6 +23,10 @@ pub enum Command {
     /// Open the interactive viewer on SCENE (default scene when omitted).
     View {
         scene: Option<PathBuf>,
+        /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
+        /// scene's [bake] sizes, samples and orders.
+        #[arg(long, value_enum)]
+        quality: Option<Quality>,
         /// Scripted mode: after the first bake, render this many frames in the window, then exit.
         #[arg(long)]
         frames: Option<u32>,
@@ -38,6 +42,10 @@ pub enum Command {
     /// the distance to the surface in km). Options override the scene's values.
     Render {
         scene: Option<PathBuf>,
+        /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
+        /// scene's [bake] sizes, samples and orders.
+        #[arg(long, value_enum)]
+        quality: Option<Quality>,
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
@@ -53,6 +61,10 @@ pub enum Command {
     /// Bake the tables SCENE needs and export them as OpenEXR with a manifest.
     Bake {
         scene: Option<PathBuf>,
+        /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
+        /// scene's [bake] sizes, samples and orders.
+        #[arg(long, value_enum)]
+        quality: Option<Quality>,
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -78,6 +90,10 @@ pub enum Command {
     /// (radiance_error is NaN for the tables, which carry no error estimate).
     Query {
         scene: Option<PathBuf>,
+        /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
+        /// scene's [bake] sizes, samples and orders.
+        #[arg(long, value_enum)]
+        quality: Option<Quality>,
         /// Answer from the f64 reference (quadrature for single scattering, Monte Carlo for
         /// the rest) instead of the tables.
         #[arg(long)]
@@ -150,11 +166,23 @@ pub enum Command {
         /// Where reference answers are cached (default: OUT/reference-cache).
         #[arg(long)]
         cache: Option<PathBuf>,
+        /// Wavelength counts of the spectral bakes, against a 40-wavelength reference on
+        /// sunset rays (3: the RGB wavelengths); default 3,4,8,12,16 (quick: 3,16); reads the
+        /// spectra from the shared data folder (SKYLUT_SHARED_DATA).
+        #[arg(long, value_delimiter = ',')]
+        wavelengths: Option<Vec<usize>>,
+        /// Only the baseline and the spectral bakes.
+        #[arg(long)]
+        spectral_only: bool,
     },
     /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
     /// bake pass and frame pass the engine runs for it, each with its reason.
     Explain {
         scene: Option<PathBuf>,
+        /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
+        /// scene's [bake] sizes, samples and orders.
+        #[arg(long, value_enum)]
+        quality: Option<Quality>,
         /// Print the plan alone, as JSON: `tables` (name, size, format, bytes, role, reason),
         /// `bake_passes` and `render_passes` (name, reason), `shaded_effects`.
         #[arg(long)]
@@ -204,15 +232,16 @@ fn run_command() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         None => check::default_run(),
-        Some(Command::Explain { scene, json }) => explain(scene, json),
+        Some(Command::Explain { scene, quality, json }) => explain(scene, quality, json),
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
-        Some(Command::View { scene, frames, screenshot, stress }) => crate::viewer::run(crate::viewer::ViewOptions { scene, frames, screenshot, stress }).map(|()| ExitCode::SUCCESS),
-        Some(Command::Render { scene, out, overrides, tables, no_cache }) => render::run(scene, out, overrides, tables, no_cache),
-        Some(Command::Bake { scene, out }) => bake::run(scene, out),
+        Some(Command::View { scene, quality, frames, screenshot, stress }) => crate::viewer::run(crate::viewer::ViewOptions { scene, quality, frames, screenshot, stress }).map(|()| ExitCode::SUCCESS),
+        Some(Command::Render { scene, quality, out, overrides, tables, no_cache }) => render::run(scene, quality, out, overrides, tables, no_cache),
+        Some(Command::Bake { scene, quality, out }) => bake::run(scene, quality, out),
         Some(Command::Diff { a, b, tolerance, heatmap, json }) => diff(a, b, tolerance, heatmap, json),
-        Some(Command::Query { scene, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out, tables }) => {
+        Some(Command::Query { scene, quality, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out, tables }) => {
             query::run(query::QueryOptions {
                 scene,
+                quality,
                 reference,
                 rays,
                 single_ray: [altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg],
@@ -225,7 +254,9 @@ fn run_command() -> ExitCode {
         Some(Command::Bench { scene, out, effects: true, quick, runs, width, height, .. }) => {
             bench::run_effects(bench::EffectsOptions { scene, out, quick, runs, width: width.unwrap_or(1920), height: height.unwrap_or(1080) })
         }
-        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache }) => bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache }),
+        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only }) => {
+            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only })
+        }
     };
     match result {
         Ok(code) => code,
@@ -263,8 +294,8 @@ fn diff(a: PathBuf, b: PathBuf, tolerance: Option<f64>, heatmap: Option<PathBuf>
     Ok(ExitCode::SUCCESS)
 }
 
-fn explain(scene_path: Option<PathBuf>, json: bool) -> anyhow::Result<ExitCode> {
-    let scene = load_or_default(scene_path.as_deref())?;
+fn explain(scene_path: Option<PathBuf>, quality: Option<Quality>, json: bool) -> anyhow::Result<ExitCode> {
+    let scene = load_with_quality(scene_path.as_deref(), quality)?;
     let plan = crate::plan::Plan::for_scene(&scene);
     if json {
         println!("{}", serde_json::to_string_pretty(&plan)?);

@@ -78,6 +78,7 @@ pub fn read_rays(path: &Path) -> anyhow::Result<Vec<QueryRay>> {
 /// Options of `skylut query`.
 pub struct QueryOptions {
     pub scene: Option<PathBuf>,
+    pub quality: Option<crate::scene::Quality>,
     pub reference: bool,
     pub rays: Option<PathBuf>,
     pub single_ray: [Option<f64>; 5],
@@ -157,7 +158,7 @@ pub fn sample_csv(tables: &crate::lut::LutData, bottom_radius_m: f64, rays: &[Qu
 }
 
 pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
-    let scene = crate::scene::load_or_default(options.scene.as_deref())?;
+    let scene = crate::scene::load_with_quality(options.scene.as_deref(), options.quality)?;
     let rays = match (&options.rays, options.single_ray) {
         (Some(path), single) if single.iter().any(Option::is_some) => bail!("give either --rays {} or the single-ray options, not both", path.display()),
         (Some(path), _) => read_rays(path)?,

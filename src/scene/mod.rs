@@ -4,6 +4,9 @@
 //! and the field. The schema is documented in the README ("Scene files").
 
 mod locate;
+mod quality;
+
+pub use quality::Quality;
 
 use crate::atmosphere::{Atmosphere, Constituent, DensityProfile, PhaseFunction, Preset};
 use crate::error::{check_count, check_range, FieldError};
@@ -548,4 +551,13 @@ pub fn load_or_default(path: Option<&Path>) -> Result<Scene, SceneError> {
         Some(path) => Scene::load(path),
         None => Ok(Scene::default_scene()),
     }
+}
+
+/// [`load_or_default`], then the `[bake]` of a quality preset when one is given.
+pub fn load_with_quality(path: Option<&Path>, quality: Option<Quality>) -> Result<Scene, SceneError> {
+    let mut scene = load_or_default(path)?;
+    if let Some(quality) = quality {
+        scene.bake = quality.apply(&scene.bake);
+    }
+    Ok(scene)
 }

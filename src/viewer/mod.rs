@@ -27,6 +27,8 @@ use winit::window::{Window, WindowId};
 #[derive(Clone, Debug, Default)]
 pub struct ViewOptions {
     pub scene: Option<PathBuf>,
+    /// A quality preset's `[bake]` instead of the scene's.
+    pub quality: Option<crate::scene::Quality>,
     /// Scripted mode: render this many frames, then exit.
     pub frames: Option<u32>,
     /// Scripted mode: write the last frame here (PNG or EXR).
@@ -43,7 +45,7 @@ pub fn display_available() -> bool {
 
 /// Opens the window and runs until it closes (or, scripted, after its frames).
 pub fn run(options: ViewOptions) -> anyhow::Result<()> {
-    let scene = crate::scene::load_or_default(options.scene.as_deref())?;
+    let scene = crate::scene::load_with_quality(options.scene.as_deref(), options.quality)?;
     let event_loop = EventLoop::new().context("cannot open the window system (is DISPLAY set?)")?;
     let mut app = App { options, scene: Some(scene), viewer: None, result: Ok(()) };
     event_loop.run_app(&mut app).context("the window's event loop failed")?;

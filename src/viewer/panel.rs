@@ -55,13 +55,6 @@ pub struct Actions {
 /// Saved viewpoints: (name, altitude above the surface in metres, view zenith, field of view).
 const VIEWPOINTS: [(&str, f64, f64, f64); 5] = [("ground", 2.0, 86.0, 60.0), ("hill", 300.0, 89.0, 60.0), ("10 km", 10_000.0, 95.0, 70.0), ("100 km", 100_000.0, 110.0, 80.0), ("orbit", 4.0e6, 170.0, 90.0)];
 
-/// Table sizes to pick from: (name, transmittance, scattering, irradiance, density directions).
-const TABLE_SIZES: [(&str, [u32; 2], [u32; 4], [u32; 2], u32); 3] = [
-    ("small (fast re-bakes)", [64, 16], [8, 16, 32, 8], [32, 8], 8),
-    ("medium", [128, 32], [8, 16, 64, 16], [32, 8], 12),
-    ("full (the default)", [256, 64], [8, 32, 128, 32], [64, 16], 16),
-];
-
 fn slider(ui: &mut egui::Ui, value: &mut f64, range: std::ops::RangeInclusive<f64>, label: &str, logarithmic: bool) -> bool {
     ui.add(egui::Slider::new(value, range).text(label).logarithmic(logarithmic)).changed()
 }
@@ -136,13 +129,13 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                     changed = true;
                 }
                 ui.horizontal_wrapped(|ui| {
-                    ui.label("tables:");
-                    for (name, transmittance, scattering, irradiance, directions) in TABLE_SIZES {
-                        if ui.selectable_label(file.bake.scattering_size == scattering, name).clicked() {
-                            file.bake.transmittance_size = transmittance;
-                            file.bake.scattering_size = scattering;
-                            file.bake.irradiance_size = irradiance;
-                            file.bake.density_directions = directions;
+                    // The presets `skylut bench` chose from its accuracy-versus-time front.
+                    ui.label("quality:");
+                    for quality in crate::scene::Quality::ALL {
+                        let preset = quality.apply(&file.bake);
+                        let label = format!("{} (<{} %)", quality.name(), quality.error_target() * 100.0);
+                        if ui.selectable_label(file.bake == preset, label).clicked() {
+                            file.bake = preset;
                             changed = true;
                         }
                     }
