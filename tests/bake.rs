@@ -136,7 +136,7 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
     let data = LutData::read_back(context, &baker, &atmosphere).unwrap();
     let bottom = atmosphere.bottom_radius_m;
     let (mut day, mut twilight) = (Errors::default(), Errors::default());
-    let (mut transmittance_squares, mut transmittance_count, mut worst_transmittance) = (0.0, 0usize, 0.0f64);
+    let mut transmittance_errors = skylut::bench::errors::TransmittanceErrors::default();
     // The default bake is measured against a quieter reference than the reduced one.
     let full = std::env::var("SKYLUT_FULL_ACCURACY").is_ok();
     let reference_settings = ReferenceSettings::with_accuracy(if full { 1 } else { 0 }, None);
@@ -151,15 +151,7 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
         let sun = direction_from_angles(f64::to_radians(sun_zenith), 0.0);
         let truth = radiance(&atmosphere, camera, view, sun, reference_settings);
         let (table, transmittance) = data.sky_radiance(camera, view, sun);
-        for channel in 0..3 {
-            let expected = truth.transmittance[channel];
-            if expected > 1e-3 {
-                let error = (transmittance[channel] - expected).abs() / expected;
-                transmittance_squares += error * error;
-                transmittance_count += 1;
-                worst_transmittance = worst_transmittance.max(error);
-            }
-        }
+        transmittance_errors.add(transmittance, &truth.transmittance);
         // Rays darker than 1e-6 of the solar irradiance per steradian (the night side) are
         // left out of relative errors.
         let noise_limit = if full { 0.01 } else { 0.03 };
@@ -172,7 +164,7 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
             if sun_zenith <= 90.0 { day.add(table, &truth.radiance, &ray) } else { twilight.add(table, &truth.radiance, &ray) }
         }
     }
-    (day, twilight, (transmittance_squares / transmittance_count.max(1) as f64).sqrt(), worst_transmittance, noisy)
+    (day, twilight, transmittance_errors.rms(), transmittance_errors.max, noisy)
 }
 
 /// Run with SKYLUT_FULL_ACCURACY=1 for the default bake (minutes on a software adapter).

@@ -124,6 +124,33 @@ impl Errors {
     }
 }
 
+/// Relative transmittance errors, pooled over rays and channels where the true transmittance
+/// exceeds 1e-3 (below, the relative error of a vanishing number says little).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TransmittanceErrors {
+    squares: f64,
+    count: usize,
+    pub max: f64,
+}
+
+impl TransmittanceErrors {
+    /// Adds the first three channels of one ray.
+    pub fn add(&mut self, table: [f64; 4], truth: &[f64]) {
+        for (channel, &expected) in truth.iter().enumerate().take(3) {
+            if expected > 1e-3 {
+                let error = (table[channel] - expected).abs() / expected;
+                self.squares += error * error;
+                self.count += 1;
+                self.max = self.max.max(error);
+            }
+        }
+    }
+
+    pub fn rms(&self) -> f64 {
+        (self.squares / self.count.max(1) as f64).sqrt()
+    }
+}
+
 /// Luminance (arbitrary but common scale) of RGB-channel radiance at `wavelengths_nm`, through
 /// the CIE functions (`spectrum::luminance`).
 fn luminance(wavelengths_nm: &[f64], radiance: &[f64]) -> f64 {
@@ -135,19 +162,11 @@ pub fn measure(tables: &LutData, atmosphere: &Atmosphere, reference: &ReferenceS
     let limit = noise_limit(reference.accuracy);
     let wavelengths = &atmosphere.wavelengths_nm[..3.min(atmosphere.wavelengths_nm.len())];
     let mut samples: Vec<([Vec<f64>; 3], Vec<f64>, Vec<f64>)> = (0..3).map(|_| (Default::default(), Vec::new(), Vec::new())).collect();
-    let (mut transmittance_squares, mut transmittance_count, mut transmittance_max) = (0.0, 0usize, 0.0f64);
+    let mut transmittance_errors = TransmittanceErrors::default();
     let mut left_out = 0;
     for (ray, truth) in reference.rays.iter().zip(&reference.answers) {
         let (radiance, transmittance) = tables.sky_radiance(ray.camera(atmosphere), ray.view(), ray.sun());
-        for channel in 0..3 {
-            let expected = truth.transmittance[channel];
-            if expected > 1e-3 {
-                let error = (transmittance[channel] - expected).abs() / expected;
-                transmittance_squares += error * error;
-                transmittance_count += 1;
-                transmittance_max = transmittance_max.max(error);
-            }
-        }
+        transmittance_errors.add(transmittance, &truth.transmittance);
         let dark = truth.radiance.iter().take(3).any(|&value| !(value > DARK_RADIANCE));
         let noisy = (0..3).any(|channel| !(truth.radiance_error[channel] <= limit * truth.radiance[channel]));
         if dark || noisy {
@@ -171,8 +190,8 @@ pub fn measure(tables: &LutData, atmosphere: &Atmosphere, reference: &ReferenceS
         main,
         horizon,
         twilight,
-        transmittance_rms: (transmittance_squares / transmittance_count.max(1) as f64).sqrt(),
-        transmittance_max,
+        transmittance_rms: transmittance_errors.rms(),
+        transmittance_max: transmittance_errors.max,
         left_out,
     }
 }

@@ -188,7 +188,8 @@ pub struct Sweep {
     pub spectral_note: Option<String>,
 }
 
-pub(crate) fn median(mut values: Vec<f64>) -> f64 {
+/// The median (NaN of none).
+pub fn median(mut values: Vec<f64>) -> f64 {
     values.sort_by(f64::total_cmp);
     match values.len() {
         0 => f64::NAN,

@@ -6,6 +6,7 @@
 //! `DIR/effects.csv` and `DIR/effects.md`.
 
 use crate::bake::{BakeSettings, Baker};
+use crate::bench::median;
 use crate::gpu::profiler::{PassTiming, TimingSource};
 use crate::gpu::uniforms::table_scattering;
 use crate::gpu::GpuContext;
@@ -36,15 +37,6 @@ struct Step {
     terrain_ms: f64,
     bake_bytes: u64,
     total_bytes: u64,
-}
-
-fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    match values.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => values[n / 2],
-        n => 0.5 * (values[n / 2 - 1] + values[n / 2]),
-    }
 }
 
 fn total(passes: &[PassTiming]) -> f64 {
