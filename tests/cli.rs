@@ -261,7 +261,9 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
     assert!(report.contains("## The Pareto front") && report.contains("## Presets the front suggests"), "{report}");
     let plot = image::open(folder.join("accuracy_vs_time.png")).expect("a PNG");
     assert_eq!((plot.width(), plot.height()), (1200, 800));
-    assert!(std::fs::read_dir(folder.join("reference-cache")).unwrap().count() == 1);
+    // The main reference and, where the shared spectra exist, the 40-wavelength one.
+    let references = std::fs::read_dir(folder.join("reference-cache")).unwrap().count();
+    assert!(references == 1 + skylut::bench::spectral::shared_data_folder().is_some() as usize, "{references} reference files");
     // Bad options are named, with the accepted range.
     let bad = skylut(&["bench", "--quick", "--accuracy", "7", "--out", folder.to_str().unwrap()]);
     assert_eq!(bad.status.code(), Some(1));
@@ -271,17 +273,17 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
 
 #[test]
 fn quality_presets_set_the_bake_tables() {
-    let sizes: Vec<String> = ["fast", "balanced", "reference-grade"]
-        .iter()
-        .map(|quality| {
-            let output = skylut(&["explain", "--quality", quality, "--json"]);
-            assert!(output.status.success(), "{quality}: {}", String::from_utf8_lossy(&output.stderr));
-            let plan: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
-            let scattering = plan["tables"].as_array().unwrap().iter().find(|table| table["name"] == "scattering").expect("a scattering table").clone();
-            scattering["size"].to_string()
-        })
-        .collect();
-    assert!(sizes[0] != sizes[1] && sizes[1] != sizes[2], "{sizes:?}");
+    let explain = |args: &[&str]| {
+        let output = skylut(args);
+        assert!(output.status.success(), "{args:?}: {}", String::from_utf8_lossy(&output.stderr));
+        String::from_utf8(output.stdout).unwrap()
+    };
+    let fast = explain(&["explain", "--quality", "fast"]);
+    assert!(fast.contains("density_directions = 4") && fast.contains("scattering_size = [8, 16, 64, 16]"), "{fast}");
+    let reference = explain(&["explain", "--quality", "reference-grade"]);
+    assert!(reference.contains("scattering_samples = 100") && reference.contains("scattering_orders = 5"), "{reference}");
+    // Balanced is the default bake.
+    assert_eq!(explain(&["explain", "--quality", "balanced"]), explain(&["explain"]));
     let bad = skylut(&["explain", "--quality", "ultra"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("reference-grade"));

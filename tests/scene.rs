@@ -135,3 +135,27 @@ fn every_section_rejects_values_out_of_range() {
         assert!(message.starts_with("inline.toml:"), "{message}");
     }
 }
+
+/// Every quality preset is a valid `[bake]` that survives a scene file, each does at least the
+/// work of the one before (memory, samples, orders, directions) and more of one, and `balanced`
+/// is the default bake.
+#[test]
+fn quality_presets_are_valid_ordered_and_balanced_is_the_default() {
+    use skylut::bake::BakeSettings;
+    use skylut::scene::{Quality, Scene};
+    let default = Scene::default_scene();
+    let mut work = Vec::new();
+    for quality in Quality::ALL {
+        let mut scene = default.clone();
+        scene.bake = quality.apply(&default.bake);
+        let text = toml::to_string(&scene.to_file()).unwrap();
+        let parsed = Scene::parse(&text, "preset.toml").unwrap_or_else(|error| panic!("{}: {error}", quality.name()));
+        assert_eq!(parsed.bake, scene.bake, "{}", quality.name());
+        let settings = BakeSettings::from_scene(&scene);
+        work.push([settings.device_bytes(), settings.scattering_samples as u64, settings.scattering_orders as u64, settings.density_directions as u64]);
+    }
+    for pair in work.windows(2) {
+        assert!(pair[0].iter().zip(&pair[1]).all(|(a, b)| a <= b) && pair[0] != pair[1], "{work:?}");
+    }
+    assert_eq!(Quality::Balanced.apply(&default.bake), default.bake);
+}

@@ -40,19 +40,26 @@ pub fn pareto_front(results: &[Measured]) -> Vec<usize> {
     front
 }
 
-/// The error targets of the quality presets (headline RMS): `fast`, `balanced`,
-/// `reference-grade`.
-pub const PRESET_TARGETS: [(&str, f64); 3] = [("fast", 0.03), ("balanced", 0.01), ("reference-grade", 0.002)];
-
-/// For each preset target, the fastest configuration whose headline error is under it.
-pub fn suggested_presets(results: &[Measured]) -> Vec<(&'static str, f64, Option<usize>)> {
-    PRESET_TARGETS
-        .iter()
-        .map(|&(name, target)| {
-            let best = (0..results.len()).filter(|&i| results[i].errors.headline() < target).min_by(|&a, &b| results[a].bake.total.total_cmp(&results[b].bake.total));
-            (name, target, best)
-        })
-        .collect()
+/// The rule the quality presets are chosen by, over a sweep's configurations:
+/// - `fast`: the fastest bake whose error (main rays, worst channel's RMS) is under 3 %;
+/// - `balanced`: the fastest under 1.5 % whose horizon and twilight errors are under 3 % too;
+/// - `reference-grade`: the lowest error among those with horizon and twilight under 3 %.
+///
+/// (Issue 8 suggested 3 %, 1 % and 0.2 %; on the full sweep here nothing reached 1 %, and 0.2 %
+/// is below the level-1 reference's own noise, so the last two are set where the front is.)
+pub fn suggested_presets(results: &[Measured]) -> Vec<(&'static str, String, Option<usize>)> {
+    let time = |i: &usize| results[*i].bake.total;
+    let error = |i: &usize| results[*i].errors.headline();
+    let edges_under = |i: &usize, limit: f64| results[*i].errors.horizon.worst_rms() < limit && results[*i].errors.twilight.worst_rms() < limit;
+    let all = || 0..results.len();
+    let fast = all().filter(|i| error(i) < 0.03).min_by(|a, b| time(a).total_cmp(&time(b)));
+    let balanced = all().filter(|i| error(i) < 0.015 && edges_under(i, 0.03)).min_by(|a, b| time(a).total_cmp(&time(b)));
+    let reference = all().filter(|i| edges_under(i, 0.03)).min_by(|a, b| error(a).total_cmp(&error(b)));
+    vec![
+        ("fast", "error under 3 %".to_string(), fast),
+        ("balanced", "error under 1.5 %, horizon and twilight under 3 %".to_string(), balanced),
+        ("reference-grade", "lowest error with horizon and twilight under 3 %".to_string(), reference),
+    ]
 }
 
 fn size2(size: [u32; 2]) -> String {
@@ -348,14 +355,22 @@ pub fn markdown(sweep: &Sweep) -> String {
         }
     }
     let _ = writeln!(text, "## Presets the front suggests\n");
-    for (name, target, best) in suggested_presets(&sweep.results) {
+    for (name, rule, best) in suggested_presets(&sweep.results) {
         match best {
             Some(index) => {
                 let m = &sweep.results[index];
-                let _ = writeln!(text, "- `{name}` (error under {} %): {}, {:.1} ms, {} %", percent(target), m.configuration.name, m.bake.total, percent(m.errors.headline()));
+                let _ = writeln!(
+                    text,
+                    "- `{name}` ({rule}): {}, {:.1} ms, {} % (horizon {} %, twilight {} %)",
+                    m.configuration.name,
+                    m.bake.total,
+                    percent(m.errors.headline()),
+                    percent(m.errors.horizon.worst_rms()),
+                    percent(m.errors.twilight.worst_rms())
+                );
             }
             None => {
-                let _ = writeln!(text, "- `{name}` (error under {} %): no configuration of this sweep reaches it", percent(target));
+                let _ = writeln!(text, "- `{name}` ({rule}): no configuration of this sweep");
             }
         }
     }

@@ -167,12 +167,16 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     }
     let base = bench::base_settings(&scene, command.quick);
     let (groups, baseline) = if command.spectral_only {
+        // The baseline's bake, read back after every order (orders below the baseline's cost
+        // nothing more).
         let orders = base.scattering_orders;
-        (vec![bench::Group::orders(base.clone(), bench::Knob::Baseline, "baseline", orders..=orders)], 0)
+        (vec![bench::Group::orders(base.clone(), bench::Knob::Baseline, "baseline", 1..=orders)], orders as usize - 1)
     } else {
         bench::standard_groups(&base, command.quick)
     };
-    let wavelength_counts = command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] });
+    let mut wavelength_counts = command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] });
+    // 0: no spectral bakes.
+    wavelength_counts.retain(|&count| count != 0);
     if let Some(&count) = wavelength_counts.iter().find(|&&count| !(1..=64).contains(&count)) {
         anyhow::bail!("--wavelengths {count}: accepted: 1 to 64 wavelengths");
     }

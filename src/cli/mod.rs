@@ -167,7 +167,7 @@ pub enum Command {
         #[arg(long)]
         cache: Option<PathBuf>,
         /// Wavelength counts of the spectral bakes, against a 40-wavelength reference on
-        /// sunset rays (3: the RGB wavelengths); default 3,4,8,12,16 (quick: 3,16); reads the
+        /// sunset rays (3: the RGB wavelengths; 0: none); default 3,4,8,12,16 (quick: 3,16); reads the
         /// spectra from the shared data folder (SKYLUT_SHARED_DATA).
         #[arg(long, value_delimiter = ',')]
         wavelengths: Option<Vec<usize>>,

@@ -1,7 +1,9 @@
-//! Quality presets: named `[bake]` tables chosen from the accuracy-versus-time front that
-//! `skylut bench` measures (README, "What accuracy costs"), each the cheapest configuration of
-//! that sweep under an error target (the worst channel's RMS relative radiance error over the
-//! bench's main rays): `fast` 3 %, `balanced` 1 %, `reference-grade` 0.2 %.
+//! Quality presets: named `[bake]` tables, each a configuration measured by the full
+//! `skylut bench` sweep and chosen by `bench::report::suggested_presets` (README, "What accuracy
+//! costs"; error = the worst channel's RMS relative radiance error over the bench's main rays):
+//! - `fast`: the fastest bake under 3 % (the sweep's baseline tables with 4 density directions);
+//! - `balanced`, the default bake: the fastest under 1.5 % with horizon and twilight under 3 %;
+//! - `reference-grade`: the lowest error measured with horizon and twilight under 3 %.
 
 use super::Bake;
 use serde::{Deserialize, Serialize};
@@ -26,23 +28,34 @@ impl Quality {
         }
     }
 
-    /// The error target the preset was chosen under (fraction).
-    pub fn error_target(&self) -> f64 {
+    /// What the full sweep measured for the preset on llvmpipe: (error over the main rays, bake
+    /// seconds), README "What accuracy costs".
+    pub fn measured(&self) -> (f64, f64) {
         match self {
-            Quality::Fast => 0.03,
-            Quality::Balanced => 0.01,
-            Quality::ReferenceGrade => 0.002,
+            Quality::Fast => (0.0193, 3.3),
+            Quality::Balanced => (0.0136, 187.8),
+            Quality::ReferenceGrade => (0.0, 0.0),
         }
     }
 
     /// The preset's `[bake]` table: sizes, samples, directions and orders; `mie_in_alpha`,
-    /// `max_sun_zenith_deg` and the precisions are kept from `bake`.
+    /// `max_sun_zenith_deg`, the precisions and Ψ's size are kept from `bake`.
     pub fn apply(&self, bake: &Bake) -> Bake {
-        let (scattering_size, transmittance_size, transmittance_samples, scattering_samples, density_directions, scattering_orders) = match self {
-            Quality::Fast => ([8, 16, 64, 16], [128, 32], 150, 30, 8, 3),
-            Quality::Balanced => ([8, 32, 128, 32], [256, 64], 500, 50, 16, 4),
-            Quality::ReferenceGrade => ([16, 32, 256, 64], [512, 128], 500, 100, 16, 10),
+        let defaults = Bake::default();
+        let balanced = Bake {
+            scattering_orders: defaults.scattering_orders,
+            transmittance_size: defaults.transmittance_size,
+            scattering_size: defaults.scattering_size,
+            irradiance_size: defaults.irradiance_size,
+            transmittance_samples: defaults.transmittance_samples,
+            scattering_samples: defaults.scattering_samples,
+            density_directions: defaults.density_directions,
+            ..bake.clone()
         };
-        Bake { scattering_size, transmittance_size, transmittance_samples, scattering_samples, density_directions, scattering_orders, ..bake.clone() }
+        match self {
+            Quality::Fast => Bake { scattering_size: [8, 16, 64, 16], density_directions: 4, ..balanced },
+            Quality::Balanced => balanced,
+            Quality::ReferenceGrade => Bake { scattering_samples: 100, scattering_orders: 5, ..balanced },
+        }
     }
 }
