@@ -28,13 +28,13 @@ impl Quality {
         }
     }
 
-    /// What the full sweep measured for the preset on llvmpipe: (error over the main rays, bake
-    /// seconds), README "What accuracy costs".
-    pub fn measured(&self) -> (f64, f64) {
+    /// The preset's error as `skylut bench` measured it here (main rays, worst channel's RMS;
+    /// `docs/bench/`, README "What accuracy costs").
+    pub fn measured_error(&self) -> f64 {
         match self {
-            Quality::Fast => (0.0193, 3.3),
-            Quality::Balanced => (0.0136, 187.8),
-            Quality::ReferenceGrade => (0.0, 0.0),
+            Quality::Fast => 0.0193,
+            Quality::Balanced => 0.0136,
+            Quality::ReferenceGrade => 0.0074,
         }
     }
 

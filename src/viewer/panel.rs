@@ -133,8 +133,7 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                     ui.label("quality:");
                     for quality in crate::scene::Quality::ALL {
                         let preset = quality.apply(&file.bake);
-                        let (error, _) = quality.measured();
-                        let label = format!("{} ({:.1} %)", quality.name(), error * 100.0);
+                        let label = format!("{} ({:.1} %)", quality.name(), quality.measured_error() * 100.0);
                         if ui.selectable_label(file.bake == preset, label).clicked() {
                             file.bake = preset;
                             changed = true;
