@@ -14,15 +14,6 @@
 const TRANSFER_DIRECTIONS_SQRT: u32 = 8u;
 const TRANSFER_STEPS: u32 = 20u;
 
-// Scattering coefficient (per km) of all constituents at altitude_km.
-fn scattering_at(altitude_km: Length) -> Spectrum4 {
-    var scattering = Spectrum4(0.0);
-    for (var index = 0u; index < atmosphere.constituent_count; index++) {
-        scattering += constituents[index].scattering_per_km * constituent_density(index, altitude_km);
-    }
-    return scattering;
-}
-
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = lut.transfer_size;
@@ -60,10 +51,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 let scattering = scattering_at(altitude);
                 let mu_s_point = clamp_cosine(dot(point, sun) / max(r_point, 1e-6));
                 let sun_light = transmittance_to_sun(r_point, mu_s_point) / (4.0 * PI);
-                // Analytic integral of the step with constant coefficients (Hillaire 2015):
-                // ∫₀^dt e^{−σ_t s} ds = (1 − e^{−σ_t dt}) / σ_t, and dt where σ_t vanishes.
+                // The step integrated exactly for constant coefficients (step_integral).
                 let step_transmittance = exp(-extinction * dt);
-                let integral = select((Spectrum4(1.0) - step_transmittance) / max(extinction, Spectrum4(1e-12)), Spectrum4(dt), extinction < Spectrum4(1e-9));
+                let integral = step_integral(extinction, dt);
                 luminance += transmittance * scattering * sun_light * integral;
                 transfer_along += transmittance * scattering * integral;
                 transmittance *= step_transmittance;

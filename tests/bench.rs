@@ -5,6 +5,7 @@ mod common;
 
 use skylut::bake::BakeSettings;
 use skylut::bench::rays::{ray_set, reference_answers, RaySet};
+use skylut::bench::techniques::{Technique, TechniqueProbe};
 use skylut::bench::{self, report, Group, Knob, Precision, SweepOptions};
 use skylut::scene::Scene;
 
@@ -31,6 +32,7 @@ fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> ben
         baseline: 3,
         frames: true,
         wavelength_counts: vec![3, 16],
+        techniques: vec![Technique::Tables, Technique::March { steps: 16, transfer: true }, Technique::March { steps: 16, transfer: false }, Technique::Nested { view_steps: 8, light_steps: 8 }],
     };
     bench::run(context, &options).unwrap()
 }
@@ -93,15 +95,46 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
         assert_eq!((rgb.bakes, sixteen.bakes), (1, 4));
     }
 
+    // The techniques: (a) through the technique pass measures what the CPU sampler of the same
+    // tables measures; Ψ brings the orders beyond the first to a march that has only single
+    // scattering; the nested samples of (d) have no multiple scattering either.
+    let technique = |wanted: Technique| sweep.techniques.iter().find(|m| m.technique == wanted).unwrap_or_else(|| panic!("no {wanted:?}"));
+    let tables = technique(Technique::Tables);
+    let with_transfer = technique(Technique::March { steps: 16, transfer: true });
+    let single_only = technique(Technique::March { steps: 16, transfer: false });
+    let nested = technique(Technique::Nested { view_steps: 8, light_steps: 8 });
+    let errors = [tables, with_transfer, single_only, nested].map(|m| m.errors.headline());
+    println!("techniques (a), (c) with Ψ, (c) single only, (d): {errors:?}");
+    assert!((errors[0] - headline("quick, 4 orders")).abs() < 2e-3, "{errors:?} against {}", headline("quick, 4 orders"));
+    assert!(errors[1] < 0.5 * errors[2], "{errors:?}");
+    assert!(errors[3] > 2.0 * errors[1] && errors[2] > 0.1, "{errors:?}");
+    for m in &sweep.techniques {
+        assert!(m.sky_frame_ms.is_finite() && m.sky_frame_ms > 0.0, "{:?}: {}", m.technique, m.sky_frame_ms);
+    }
+    assert_eq!((nested.table_bytes, nested.bake_ms), (0, 0.0));
+    assert!(with_transfer.table_bytes > single_only.table_bytes && with_transfer.bake_ms > single_only.bake_ms);
+    let png = bench::plot::techniques_png(&sweep).unwrap();
+    assert!(image::load_from_memory_with_format(&png, image::ImageFormat::Png).is_ok());
+
     // The CSV has every column, one row per configuration, numbers where numbers belong.
     let csv = report::csv(&sweep);
     let mut lines = csv.lines();
     let header = csv_fields(lines.next().unwrap());
     assert_eq!(header, report::csv_columns());
     let rows: Vec<Vec<String>> = lines.map(csv_fields).collect();
-    assert_eq!(rows.len(), sweep.results.len() + sweep.spectral.len());
+    assert_eq!(rows.len(), sweep.results.len() + sweep.spectral.len() + sweep.techniques.len());
     let knob = header.iter().position(|name| name == "knob").unwrap();
-    for row in rows.iter().filter(|row| row[knob] != "wavelengths") {
+    let column = |name: &str| header.iter().position(|column| column == name).unwrap();
+    let technique_rows: Vec<&Vec<String>> = rows.iter().filter(|row| row[knob] == "technique").collect();
+    assert_eq!(technique_rows.len(), sweep.techniques.len());
+    for row in &technique_rows {
+        assert_eq!(row.len(), header.len(), "{row:?}");
+        for name in ["sky_frame_ms", "sky_frame_ratio", "main_rms_b", "view_steps"] {
+            let value: f64 = row[column(name)].parse().unwrap_or_else(|_| panic!("{name} = {}", row[column(name)]));
+            assert!(value.is_finite() && value >= 0.0, "{name} = {value}");
+        }
+    }
+    for row in rows.iter().filter(|row| row[knob] != "wavelengths" && row[knob] != "technique") {
         assert_eq!(row.len(), header.len(), "{row:?}");
         for column in ["bake_ms", "frame_ms", "main_rms_g", "transmittance_rms", "table_bytes"] {
             let index = header.iter().position(|name| name == column).unwrap();
@@ -161,4 +194,44 @@ fn the_ray_set_covers_the_hard_places() {
     let elsewhere_density = (rays.len() - near_horizon) as f64 / 178.0;
     assert!(band_density > 10.0 * elsewhere_density, "{near_horizon} of {} rays near the horizon", rays.len());
     assert!(upward > 0);
+}
+
+#[test]
+fn the_technique_pass_reads_the_tables_as_the_cpu_sampler_does() {
+    let Some(context) = common::gpu_context() else { return };
+    let scene = Scene::default_scene();
+    let atmosphere = &scene.atmosphere;
+    let settings = bench::base_settings(&scene, true);
+    let mut baker = skylut::bake::Baker::new(&context).unwrap();
+    baker.bake(&context, atmosphere, &settings).unwrap();
+    let tables = skylut::lut::LutData::read_back(&context, &baker, atmosphere).unwrap();
+    let rays = ray_set(atmosphere, RaySet::Quick);
+    let probe = TechniqueProbe::new(&context).unwrap();
+    let gpu = probe.radiance(&context, &baker, Technique::Tables, &rays, atmosphere).unwrap();
+    let mut compared = 0;
+    let mut worst = 0.0f64;
+    for (ray, gpu) in rays.iter().zip(&gpu) {
+        let (cpu, _) = tables.sky_radiance(ray.camera(atmosphere), ray.view(), ray.sun());
+        for channel in 0..3 {
+            assert!(gpu[channel].is_finite() && gpu[channel] >= 0.0, "{ray:?}: {gpu:?}");
+            if cpu[channel] > 1e-6 {
+                worst = worst.max((gpu[channel] - cpu[channel]).abs() / cpu[channel]);
+                compared += 1;
+            }
+        }
+    }
+    println!("technique (a) on the GPU against the CPU sampler: {compared} values, worst relative difference {worst:e}");
+    assert!(compared > 500, "{compared}");
+    // f32 on the GPU against f64 on the CPU, the same texels and weights.
+    assert!(worst < 2e-3, "{worst:e}");
+    // A march with many steps converges: 64 steps and 128 agree closely where 4 do not.
+    let march = |steps: u32| probe.radiance(&context, &baker, Technique::March { steps, transfer: true }, &rays, atmosphere).unwrap();
+    let (coarse, fine, finer) = (march(4), march(64), march(128));
+    let difference = |a: &[[f64; 4]], b: &[[f64; 4]]| {
+        let pairs: Vec<f64> = a.iter().zip(b).flat_map(|(a, b)| (0..3).filter(|&c| b[c] > 1e-6).map(move |c| ((a[c] - b[c]) / b[c]).powi(2))).collect();
+        (pairs.iter().sum::<f64>() / pairs.len() as f64).sqrt()
+    };
+    let (coarse_error, fine_error) = (difference(&coarse, &finer), difference(&fine, &finer));
+    println!("march RMS difference to 128 steps: 4 steps {coarse_error:.4}, 64 steps {fine_error:.4}");
+    assert!(fine_error < 0.1 * coarse_error && fine_error < 0.01, "{coarse_error} {fine_error}");
 }

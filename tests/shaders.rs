@@ -58,13 +58,18 @@ fn a_broken_shader_is_reported_in_its_own_file_and_line() {
 #[test]
 fn mirrored_structs_have_the_same_layout_in_rust_and_wgsl() {
     // The render pass imports every shared module: atmosphere, tables, frame and terrain.
-    let composed = compose("render.wgsl").unwrap();
-    let module = composed.validate().unwrap();
-    let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).unwrap();
     let mut layouts = skylut::gpu::uniforms::mirrored_layouts();
     layouts.push(skylut::render::frame::mirrored_layout());
     layouts.push(skylut::terrain::mirrored_layout());
+    check_layouts("render.wgsl", layouts);
+    check_layouts("sky_techniques.wgsl", skylut::bench::techniques::mirrored_layouts());
+}
+
+fn check_layouts(shader: &str, layouts: Vec<(&'static str, usize, Vec<(&'static str, usize)>)>) {
+    let composed = compose(shader).unwrap();
+    let module = composed.validate().unwrap();
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
     for (struct_name, rust_size, rust_members) in layouts {
         let (handle, ty) = module.types.iter().find(|(_, ty)| ty.name.as_deref() == Some(struct_name)).unwrap_or_else(|| panic!("{struct_name} not in WGSL"));
         let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("{struct_name} is not a struct") };

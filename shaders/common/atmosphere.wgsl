@@ -77,3 +77,13 @@ fn phase_function(kind: u32, g: Number, cos_theta: Number) -> f32 {
     }
     return (1.0 - g * g) / (4.0 * PI * denominator);
 }
+
+// ∫₀^Δt e^{−σ_t s} ds = (1 − e^{−σ_t Δt}) / σ_t for a step of length dt_km through a medium of
+// constant extinction (per km), per channel (Hillaire 2015). Where σ_t Δt is small, 1 − e^{−x}
+// cancels to f32's rounding, so the series Δt (1 − x/2 + x²/6) takes over.
+fn step_integral(extinction: Spectrum4, dt_km: Length) -> Spectrum4 {
+    let x = extinction * dt_km;
+    let series = dt_km * (Spectrum4(1.0) - 0.5 * x + x * x / 6.0);
+    let exact = (Spectrum4(1.0) - exp(-x)) / max(extinction, Spectrum4(1e-30));
+    return select(exact, series, x < Spectrum4(1e-3));
+}

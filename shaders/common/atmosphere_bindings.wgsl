@@ -33,3 +33,12 @@ fn extinction_at(altitude_km: Length) -> Spectrum4 {
     }
     return extinction;
 }
+
+// Scattering coefficient (per km) of all constituents at altitude_km.
+fn scattering_at(altitude_km: Length) -> Spectrum4 {
+    var scattering = Spectrum4(0.0);
+    for (var index = 0u; index < atmosphere.constituent_count; index++) {
+        scattering += constituents[index].scattering_per_km * constituent_density(index, altitude_km);
+    }
+    return scattering;
+}

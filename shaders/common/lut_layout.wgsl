@@ -71,6 +71,41 @@ fn distance_to_nearest_boundary(r: Length, mu: Number, intersects_ground: bool) 
     return distance_to_top(r, mu);
 }
 
+struct CameraInAtmosphere {
+    // Where the ray starts inside the atmosphere (the camera, or where it enters from space).
+    position: vec3<f32>,
+    r: Length,
+    r_mu: Length,
+    // False when a ray from space misses the atmosphere.
+    inside: bool,
+    // Distance from the camera to `position`.
+    entry_distance: Length,
+}
+
+// Moves a camera below the ground onto it, and a camera in space to where its ray enters the
+// atmosphere. The discriminant uses |camera × view|², which keeps its precision far away.
+fn enter_atmosphere(camera_in: vec3<f32>, view: vec3<f32>) -> CameraInAtmosphere {
+    var camera = camera_in;
+    var r = length(camera);
+    let bottom = atmosphere.bottom_radius_km;
+    let top = atmosphere.top_radius_km;
+    if (r < bottom) {
+        camera = select(vec3<f32>(0.0, 0.0, bottom), camera * (bottom / r), r > 0.0);
+        r = bottom;
+    }
+    var r_mu = dot(camera, view);
+    if (r <= top) {
+        return CameraInAtmosphere(camera, r, r_mu, true, 0.0);
+    }
+    let across = cross(camera, view);
+    let discriminant = top * top - dot(across, across);
+    let distance = -r_mu - safe_sqrt(discriminant);
+    if (discriminant < 0.0 || distance <= 0.0) {
+        return CameraInAtmosphere(camera, r, r_mu, false, 0.0);
+    }
+    return CameraInAtmosphere(camera + view * distance, top, r_mu + distance, true, distance);
+}
+
 // Texel-centre mapping of x in [0, 1] to a coordinate of a table of n texels, and back.
 fn texcoord_from_unit(x: f32, n: u32) -> f32 {
     let size = f32(n);

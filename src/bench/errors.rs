@@ -159,14 +159,28 @@ fn luminance(wavelengths_nm: &[f64], radiance: &[f64]) -> f64 {
 
 /// The errors of `tables` against `reference` (its rays and answers), per ray class.
 pub fn measure(tables: &LutData, atmosphere: &Atmosphere, reference: &ReferenceSet) -> Errors {
+    measure_answers(atmosphere, reference, |_, ray| {
+        let (radiance, transmittance) = tables.sky_radiance(ray.camera(atmosphere), ray.view(), ray.sun());
+        (radiance, Some(transmittance))
+    })
+}
+
+/// The errors of a technique's answers against `reference`: `answer(index, ray)` gives the
+/// radiance of ray `index` and, where the technique computes it, its transmittance (the
+/// transmittance figures are NaN when no ray has one).
+pub fn measure_answers(atmosphere: &Atmosphere, reference: &ReferenceSet, answer: impl Fn(usize, &BenchRay) -> ([f64; 4], Option<[f64; 4]>)) -> Errors {
     let limit = noise_limit(reference.accuracy);
     let wavelengths = &atmosphere.wavelengths_nm[..3.min(atmosphere.wavelengths_nm.len())];
     let mut samples: Vec<([Vec<f64>; 3], Vec<f64>, Vec<f64>)> = (0..3).map(|_| (Default::default(), Vec::new(), Vec::new())).collect();
     let mut transmittance_errors = TransmittanceErrors::default();
     let mut left_out = 0;
-    for (ray, truth) in reference.rays.iter().zip(&reference.answers) {
-        let (radiance, transmittance) = tables.sky_radiance(ray.camera(atmosphere), ray.view(), ray.sun());
-        transmittance_errors.add(transmittance, &truth.transmittance);
+    let mut has_transmittance = false;
+    for (index, (ray, truth)) in reference.rays.iter().zip(&reference.answers).enumerate() {
+        let (radiance, transmittance) = answer(index, ray);
+        if let Some(transmittance) = transmittance {
+            has_transmittance = true;
+            transmittance_errors.add(transmittance, &truth.transmittance);
+        }
         let dark = truth.radiance.iter().take(3).any(|&value| !(value > DARK_RADIANCE));
         let noisy = (0..3).any(|channel| !(truth.radiance_error[channel] <= limit * truth.radiance[channel]));
         if dark || noisy {
@@ -190,8 +204,8 @@ pub fn measure(tables: &LutData, atmosphere: &Atmosphere, reference: &ReferenceS
         main,
         horizon,
         twilight,
-        transmittance_rms: transmittance_errors.rms(),
-        transmittance_max: transmittance_errors.max,
+        transmittance_rms: if has_transmittance { transmittance_errors.rms() } else { f64::NAN },
+        transmittance_max: if has_transmittance { transmittance_errors.max } else { f64::NAN },
         left_out,
     }
 }

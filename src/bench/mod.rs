@@ -17,6 +17,7 @@ pub mod plot;
 pub mod rays;
 pub mod report;
 pub mod spectral;
+pub mod techniques;
 
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::profiler::{PassTiming, TimingSource};
@@ -166,6 +167,8 @@ pub struct SweepOptions {
     /// Spectral bakes of these wavelength counts (3: the RGB wavelengths) with the baseline's
     /// settings, against the 40-wavelength reference on sunset rays; empty: none.
     pub wavelength_counts: Vec<usize>,
+    /// Sky techniques run beside the tables on the baseline's bake (`techniques`); empty: none.
+    pub techniques: Vec<techniques::Technique>,
 }
 
 /// The sweep's outputs.
@@ -186,6 +189,20 @@ pub struct Sweep {
     pub spectral: Vec<spectral::SpectralMeasured>,
     /// Why the spectral bakes are missing, where they are.
     pub spectral_note: Option<String>,
+    /// The sky techniques, on the baseline's bake.
+    pub techniques: Vec<TechniqueMeasured>,
+}
+
+/// A sky technique and what it measured.
+#[derive(Clone, Debug)]
+pub struct TechniqueMeasured {
+    pub technique: techniques::Technique,
+    /// Bake time of the tables it reads, from the baseline's passes (ms).
+    pub bake_ms: f64,
+    /// GPU time of the technique over every pixel of a frame, sky only (ms, median of runs).
+    pub sky_frame_ms: f64,
+    pub table_bytes: u64,
+    pub errors: Errors,
 }
 
 /// The median (NaN of none).
@@ -477,9 +494,16 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
             }
         }
     };
+    let technique_results = if options.techniques.is_empty() {
+        Vec::new()
+    } else {
+        let baseline = &results[options.baseline];
+        measure_techniques(context, options, &reference, baseline, &frame_settings.to_gpu(scattering_a, scattering_b))?
+    };
     Ok(Sweep {
         spectral,
         spectral_note,
+        techniques: technique_results,
         adapter: context.adapter.to_string(),
         timing_source,
         date: report::today(),
@@ -493,4 +517,30 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
         results,
         baseline: options.baseline,
     })
+}
+
+/// Bakes the baseline once more (Mie apart: the technique pass reads table B) and runs every
+/// technique of `options` on the rays and on a frame.
+fn measure_techniques(context: &GpuContext, options: &SweepOptions, reference: &ReferenceSet, baseline: &Measured, frame: &crate::render::frame::FrameGpu) -> anyhow::Result<Vec<TechniqueMeasured>> {
+    let atmosphere = &options.scene.atmosphere;
+    let mut settings = baseline.configuration.settings.clone();
+    settings.mie_in_alpha = false;
+    let mut baker = Baker::new(context)?;
+    baker.bake(context, atmosphere, &settings)?;
+    let probe = techniques::TechniqueProbe::new(context)?;
+    let progress = indicatif::ProgressBar::new(options.techniques.len() as u64);
+    progress.set_style(indicatif::ProgressStyle::with_template("techniques {bar:40} {pos}/{len}, {elapsed} ({msg})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    let mut measured = Vec::new();
+    for (index, &technique) in options.techniques.iter().enumerate() {
+        progress.set_message(technique.name());
+        let radiance = probe.radiance(context, &baker, technique, &reference.rays, atmosphere)?;
+        let errors = errors::measure_answers(atmosphere, reference, |ray, _| (radiance[ray], None));
+        let frames = (0..options.runs)
+            .map(|run| probe.frame_time(context, &baker, technique, frame, index == 0 && run == 0).map(|timing| timing.milliseconds))
+            .collect::<anyhow::Result<Vec<f64>>>()?;
+        measured.push(TechniqueMeasured { technique, bake_ms: technique.bake_ms(&baseline.bake), sky_frame_ms: median(frames), table_bytes: technique.table_bytes(&settings), errors });
+        progress.inc(1);
+    }
+    progress.finish_and_clear();
+    Ok(measured)
 }

@@ -42,20 +42,25 @@ fn float_label(value: f64) -> String {
     if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.').to_string() } else { text }
 }
 
-/// The plot as PNG bytes.
-pub fn accuracy_vs_time_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
+/// One series of markers: its legend, colour and points (x, y), each with a name drawn beside it
+/// when `named`; without a legend, only the names are drawn.
+struct Series {
+    label: String,
+    colour: RGBColor,
+    points: Vec<(f64, f64, String)>,
+    named: bool,
+}
+
+/// A log–log scatter plot as PNG bytes: the series' markers, and `front` drawn as a line.
+fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front: &[(f64, f64)]) -> anyhow::Result<Vec<u8>> {
     register_font();
-    let points: Vec<(f64, f64, Knob)> = sweep
-        .results
-        .iter()
-        .map(|m| (m.bake.total, m.errors.headline() * 100.0, m.configuration.knob))
-        .filter(|(time, error, _)| time.is_finite() && *time > 0.0 && error.is_finite() && *error > 0.0)
-        .collect();
-    if points.is_empty() {
+    let plotted = |point: &&(f64, f64, String)| point.0.is_finite() && point.0 > 0.0 && point.1.is_finite() && point.1 > 0.0;
+    let all: Vec<&(f64, f64, String)> = series.iter().flat_map(|series| series.points.iter()).filter(plotted).collect();
+    if all.is_empty() {
         anyhow::bail!("no configuration has a finite, positive time and error to plot");
     }
     let (mut x_min, mut x_max, mut y_min, mut y_max) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y, _) in &points {
+    for &&(x, y, _) in &all {
         x_min = x_min.min(x);
         x_max = x_max.max(x);
         y_min = y_min.min(y);
@@ -67,7 +72,6 @@ pub fn accuracy_vs_time_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_error(&e))?;
-        let title = format!("skylut: error against bake time on {}", sweep.adapter);
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 24))
             .margin(20)
@@ -77,42 +81,36 @@ pub fn accuracy_vs_time_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
             .map_err(|e| draw_error(&e))?;
         chart
             .configure_mesh()
-            .x_desc(format!("bake time, ms ({}, median of {})", if sweep.timing_source == crate::gpu::profiler::TimingSource::GpuTimestamps { "GPU timestamps" } else { "CPU wall clock" }, sweep.runs))
-            .y_desc("RMS relative radiance error, worst channel, main rays (%)")
+            .x_desc(x_desc)
+            .y_desc(y_desc)
             .label_style(("sans-serif", 16))
             .light_line_style(RGBColor(240, 240, 240))
-            .x_label_formatter(&|value| format!("{}", float_label(*value)))
-            .y_label_formatter(&|value| format!("{}", float_label(*value)))
+            .x_label_formatter(&|value| float_label(*value))
+            .y_label_formatter(&|value| float_label(*value))
             .draw()
             .map_err(|e| draw_error(&e))?;
-        let front: Vec<(f64, f64)> = pareto_front(&sweep.results).iter().map(|&i| (sweep.results[i].bake.total, sweep.results[i].errors.headline() * 100.0)).collect();
-        chart
-            .draw_series(LineSeries::new(front, BLACK.stroke_width(2)))
-            .map_err(|e| draw_error(&e))?
-            .label("Pareto front")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        let mut knobs: Vec<Knob> = Vec::new();
-        for &(_, _, knob) in &points {
-            if !knobs.contains(&knob) {
-                knobs.push(knob);
+        if !front.is_empty() {
+            chart
+                .draw_series(LineSeries::new(front.to_vec(), BLACK.stroke_width(2)))
+                .map_err(|e| draw_error(&e))?
+                .label("Pareto front")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        }
+        for one in series {
+            let style = one.colour.filled();
+            // A series without a label only names its points.
+            if !one.label.is_empty() {
+                chart
+                    .draw_series(one.points.iter().filter(|point| plotted(point)).map(|&(x, y, _)| Circle::new((x, y), 6, style)))
+                    .map_err(|e| draw_error(&e))?
+                    .label(one.label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 6, style));
+            }
+            if one.named {
+                let names = one.points.iter().filter(|point| plotted(point)).map(|(x, y, name)| Text::new(format!("  {name}"), (*x, *y), ("sans-serif", 14).into_font()));
+                chart.draw_series(names).map_err(|e| draw_error(&e))?;
             }
         }
-        // The baseline last, on top of the variants that share its point.
-        knobs.sort_by_key(|knob| *knob == Knob::Baseline);
-        for knob in knobs {
-            let style = colour(knob).filled();
-            chart
-                .draw_series(points.iter().filter(|point| point.2 == knob).map(|&(x, y, _)| Circle::new((x, y), 6, style)))
-                .map_err(|e| draw_error(&e))?
-                .label(knob.name())
-                .legend(move |(x, y)| Circle::new((x + 10, y), 6, style));
-        }
-        // Names beside the front's points.
-        let names = pareto_front(&sweep.results).into_iter().map(|i| {
-            let m = &sweep.results[i];
-            Text::new(format!("  {}", m.configuration.name), (m.bake.total, m.errors.headline() * 100.0), ("sans-serif", 14).into_font())
-        });
-        chart.draw_series(names).map_err(|e| draw_error(&e))?;
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
@@ -127,4 +125,72 @@ pub fn accuracy_vs_time_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
     let mut bytes = Vec::new();
     image.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
     Ok(bytes)
+}
+
+fn timing_label(sweep: &Sweep) -> String {
+    format!("{}, median of {}", if sweep.timing_source == crate::gpu::profiler::TimingSource::GpuTimestamps { "GPU timestamps" } else { "CPU wall clock" }, sweep.runs)
+}
+
+const ERROR_AXIS: &str = "RMS relative radiance error, worst channel, main rays (%)";
+
+/// `accuracy_vs_time.png`: every configuration of the bake's knobs, error against bake time,
+/// coloured by knob, the Pareto front drawn and its configurations named.
+pub fn accuracy_vs_time_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
+    let front_indices = pareto_front(&sweep.results);
+    let point = |index: usize| {
+        let m = &sweep.results[index];
+        (m.bake.total, m.errors.headline() * 100.0, m.configuration.name.clone())
+    };
+    let mut knobs: Vec<Knob> = Vec::new();
+    for m in &sweep.results {
+        if !knobs.contains(&m.configuration.knob) {
+            knobs.push(m.configuration.knob);
+        }
+    }
+    // The baseline last, on top of the variants that share its point.
+    knobs.sort_by_key(|knob| *knob == Knob::Baseline);
+    let mut series: Vec<Series> = knobs
+        .iter()
+        .map(|&knob| Series {
+            label: knob.name().to_string(),
+            colour: colour(knob),
+            points: (0..sweep.results.len()).filter(|&i| sweep.results[i].configuration.knob == knob).map(point).collect(),
+            named: false,
+        })
+        .collect();
+    // Names beside the front's points.
+    series.push(Series { label: String::new(), colour: BLACK, points: front_indices.iter().map(|&i| point(i)).collect(), named: true });
+    let front: Vec<(f64, f64)> = front_indices.iter().map(|&i| (point(i).0, point(i).1)).collect();
+    let title = format!("skylut: error against bake time on {}", sweep.adapter);
+    scatter_png(&title, &format!("bake time, ms ({})", timing_label(sweep)), ERROR_AXIS, &series, &front)
+}
+
+/// `techniques.png`: each sky technique on the baseline's bake, error against the GPU time of a
+/// sky-only frame, named.
+pub fn techniques_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
+    use super::techniques::Technique;
+    let colour_of = |technique: &Technique| match technique {
+        Technique::Tables => RGBColor(0, 0, 0),
+        Technique::March { transfer: true, .. } => RGBColor(31, 119, 180),
+        Technique::March { transfer: false, .. } => RGBColor(255, 127, 14),
+        Technique::Nested { .. } => RGBColor(214, 39, 40),
+    };
+    let kinds = [
+        ("(a) 4D tables", Technique::Tables),
+        ("(c) march + Ψ", Technique::March { steps: 0, transfer: true }),
+        ("(c) march, single only", Technique::March { steps: 0, transfer: false }),
+        ("(d) nested samples, no tables", Technique::Nested { view_steps: 0, light_steps: 0 }),
+    ];
+    let series: Vec<Series> = kinds
+        .iter()
+        .map(|(label, kind)| Series {
+            label: label.to_string(),
+            colour: colour_of(kind),
+            points: sweep.techniques.iter().filter(|m| m.technique.id() == kind.id()).map(|m| (m.sky_frame_ms, m.errors.headline() * 100.0, m.technique.name())).collect(),
+            named: true,
+        })
+        .filter(|series| !series.points.is_empty())
+        .collect();
+    let title = format!("skylut: sky techniques, error against frame time on {}", sweep.adapter);
+    scatter_png(&title, &format!("sky-only frame {} × {}, ms ({})", sweep.width, sweep.height, timing_label(sweep)), ERROR_AXIS, &series, &[])
 }

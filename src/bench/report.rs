@@ -1,6 +1,7 @@
 //! The sweep written out: `results.csv` (one row per configuration, every knob, time and error),
 //! `report.md` (sorted by time, the Pareto front marked, what each knob costs, the presets the
-//! front suggests) and, through `plot`, `accuracy_vs_time.png`.
+//! front suggests, the sky techniques) and, through `plot`, `accuracy_vs_time.png` and
+//! `techniques.png`.
 
 use super::errors::{ClassErrors, RayClass};
 use super::{Knob, Measured, Sweep};
@@ -98,7 +99,7 @@ pub fn csv_columns() -> Vec<String> {
     }
     for name in [
         "transmittance_rms", "transmittance_max", "rays_left_out", "pareto", "wavelengths", "spectral_rays", "spectral_xyz_rms", "spectral_xyz_max", "spectral_luminance_rms",
-        "spectral_chromaticity_rms", "timing_source", "runs", "ray_set", "rays", "reference_accuracy", "adapter", "date",
+        "spectral_chromaticity_rms", "view_steps", "light_steps", "sky_frame_ms", "sky_frame_ratio", "timing_source", "runs", "ray_set", "rays", "reference_accuracy", "adapter", "date",
     ] {
         columns.push(name.to_string());
     }
@@ -160,6 +161,8 @@ pub fn csv(sweep: &Sweep) -> String {
             "3".to_string(),
         ]);
         fields.extend(["NaN"; 5].map(String::from));
+        // The table rows have no march steps and no sky-only frame.
+        fields.extend(["0", "0", "NaN", "NaN"].map(String::from));
         fields.extend([
             quoted(sweep.timing_source.label()),
             sweep.runs.to_string(),
@@ -221,7 +224,76 @@ pub fn csv(sweep: &Sweep) -> String {
         text.push_str(&fields.join(","));
         text.push('\n');
     }
+    // Sky techniques on the baseline's bake (Mie apart): their time is the sky-only frame's; the
+    // bake is that of the tables each reads.
+    let tables_frame = technique_baseline_frame(sweep);
+    for measured in &sweep.techniques {
+        let mut fields = vec!["NaN".to_string(); columns.len()];
+        let settings = &baseline.configuration.settings;
+        let mut set = |name: &str, value: String| {
+            if let Some(index) = columns.iter().position(|column| column == name) {
+                fields[index] = value;
+            }
+        };
+        let technique = measured.technique;
+        let (view_steps, light_steps) = technique.steps();
+        set("configuration", quoted(&technique.name()));
+        set("knob", quoted("technique"));
+        set("technique", quoted(technique.id()));
+        set("orders", if technique == super::techniques::Technique::Tables { settings.scattering_orders.to_string() } else { "NaN".to_string() });
+        set("precision", quoted("f32"));
+        set("mie_in_alpha", "false".to_string());
+        set("transmittance_size", size2(settings.transmittance_size));
+        set("transmittance_samples", settings.transmittance_samples.to_string());
+        if technique == super::techniques::Technique::Tables {
+            set("scattering_size", size4(settings.scattering_size));
+            set("scattering_samples", settings.scattering_samples.to_string());
+            set("density_directions", settings.density_directions.to_string());
+            set("irradiance_size", size2(settings.irradiance_size));
+        }
+        set("transfer_size", size2(settings.transfer_size));
+        set("bake_ms", measured.bake_ms.to_string());
+        set("bake_ratio", (measured.bake_ms / baseline.bake.total).to_string());
+        set("frame_width", sweep.width.to_string());
+        set("frame_height", sweep.height.to_string());
+        set("table_bytes", measured.table_bytes.to_string());
+        for class in RayClass::ALL {
+            let name = class.name();
+            let errors = measured.errors.class(class);
+            set(&format!("{name}_rays"), errors.rays.to_string());
+            for (statistic, values) in [("rms", errors.rms), ("p99", errors.p99), ("max", errors.max)] {
+                for (channel, value) in ["r", "g", "b"].iter().zip(values) {
+                    set(&format!("{name}_{statistic}_{channel}"), value.to_string());
+                }
+            }
+            set(&format!("{name}_luminance_rms"), errors.luminance_rms.to_string());
+            set(&format!("{name}_luminance_max"), errors.luminance_max.to_string());
+            set(&format!("{name}_reference_noise_rms"), errors.reference_noise_rms.to_string());
+        }
+        set("rays_left_out", measured.errors.left_out.to_string());
+        set("pareto", "false".to_string());
+        set("wavelengths", "3".to_string());
+        set("view_steps", view_steps.to_string());
+        set("light_steps", light_steps.to_string());
+        set("sky_frame_ms", measured.sky_frame_ms.to_string());
+        set("sky_frame_ratio", (measured.sky_frame_ms / tables_frame).to_string());
+        set("timing_source", quoted(sweep.timing_source.label()));
+        set("runs", sweep.runs.to_string());
+        set("ray_set", quoted(&format!("{:?}", sweep.set).to_lowercase()));
+        set("rays", sweep.rays.to_string());
+        set("reference_accuracy", sweep.reference.accuracy.to_string());
+        set("adapter", quoted(&sweep.adapter));
+        set("date", sweep.date.clone());
+        text.push_str(&fields.join(","));
+        text.push('\n');
+    }
     text
+}
+
+/// The sky-only frame time of technique (a) in the technique sweep, what the other techniques'
+/// frame times are divided by (NaN without it).
+fn technique_baseline_frame(sweep: &Sweep) -> f64 {
+    sweep.techniques.iter().find(|m| m.technique == super::techniques::Technique::Tables).map_or(f64::NAN, |m| m.sky_frame_ms)
 }
 
 fn percent(value: f64) -> String {
@@ -274,7 +346,7 @@ pub fn markdown(sweep: &Sweep) -> String {
     let _ = writeln!(text, "# What accuracy costs in time\n");
     let _ = writeln!(
         text,
-        "Adapter **{}**, {}; times from {}, median of {} runs; frames {} × {}. Error: relative sky radiance against the f64 reference (accuracy level {}, {}) over the {} ray set ({} rays, {} left out of every configuration's figures as dark or too noisy in the reference). \"Error\" is the worst channel's RMS over the main rays (sun up, view more than 1° from the horizon); horizon rays (within 1°) and twilight rays (sun zenith 90–95°) have their own columns. All technique (a): the Bruneton 4D in-scatter table.\n",
+        "Adapter **{}**, {}; times from {}, median of {} runs; frames {} × {}. Error: relative sky radiance against the f64 reference (accuracy level {}, {}) over the {} ray set ({} rays, {} left out of every configuration's figures as dark or too noisy in the reference). \"Error\" is the worst channel's RMS over the main rays (sun up, view more than 1° from the horizon); horizon rays (within 1°) and twilight rays (sun zenith 90–95°) have their own columns. Every configuration in the first table is technique (a), the Bruneton 4D in-scatter table; the other techniques have a section of their own.\n",
         sweep.adapter,
         sweep.date,
         sweep.timing_source.label(),
@@ -353,6 +425,38 @@ pub fn markdown(sweep: &Sweep) -> String {
             }
             let _ = writeln!(text);
         }
+    }
+    let _ = writeln!(text, "## Techniques\n");
+    if sweep.techniques.is_empty() {
+        let _ = writeln!(text, "No sky techniques in this sweep.\n");
+    } else {
+        let tables_frame = technique_baseline_frame(sweep);
+        let _ = writeln!(
+            text,
+            "Each technique computes the sky on the GPU (`shaders/sky_techniques.wgsl`) from the baseline's bake (Mie apart), for the same rays against the same reference, and over every pixel of a {} × {} frame of the scene's camera: sky only, in the same pass for every technique, so these frame times compare with each other, not with the renderer's frames above. Bake: the passes of the tables the technique reads, from the baseline's bake. (b), Hillaire's per-frame sky-view and aerial-perspective tables, is not built.\n",
+            sweep.width, sweep.height
+        );
+        let _ = writeln!(text, "| technique | tables read | bake (ms) | sky frame (ms) | × (a) | tables (MiB) | error RGB RMS (%) | p99 (%) | max (%) | luminance RMS (%) | horizon RMS (%) | twilight RMS (%) |\n|---|---|---|---|---|---|---|---|---|---|---|---|");
+        for m in &sweep.techniques {
+            let main = &m.errors.main;
+            let _ = writeln!(
+                text,
+                "| {} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} |",
+                m.technique.name(),
+                m.technique.tables(),
+                m.bake_ms,
+                m.sky_frame_ms,
+                m.sky_frame_ms / tables_frame,
+                mebibytes(m.table_bytes),
+                rgb(main.rms),
+                percent(worst(main.p99)),
+                percent(worst(main.max)),
+                percent(main.luminance_rms),
+                percent(m.errors.horizon.worst_rms()),
+                percent(m.errors.twilight.worst_rms())
+            );
+        }
+        let _ = writeln!(text);
     }
     let _ = writeln!(text, "## Presets the front suggests\n");
     for (name, rule, best) in suggested_presets(&sweep.results) {

@@ -155,6 +155,7 @@ pub struct SweepCommand {
     pub cache: Option<PathBuf>,
     pub wavelengths: Option<Vec<usize>>,
     pub spectral_only: bool,
+    pub techniques_only: bool,
 }
 
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
@@ -166,7 +167,7 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         anyhow::bail!("--accuracy {accuracy}: accepted: 0 to 3");
     }
     let base = bench::base_settings(&scene, command.quick);
-    let (groups, baseline) = if command.spectral_only {
+    let (groups, baseline) = if command.spectral_only || command.techniques_only {
         // The baseline's bake, read back after every order (orders below the baseline's cost
         // nothing more).
         let orders = base.scattering_orders;
@@ -174,7 +175,7 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     } else {
         bench::standard_groups(&base, command.quick)
     };
-    let mut wavelength_counts = command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] });
+    let mut wavelength_counts = if command.techniques_only { Vec::new() } else { command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] }) };
     // 0: no spectral bakes.
     wavelength_counts.retain(|&count| count != 0);
     if let Some(&count) = wavelength_counts.iter().find(|&&count| !(1..=64).contains(&count)) {
@@ -193,13 +194,17 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         baseline,
         frames: true,
         wavelength_counts,
+        techniques: if command.spectral_only { Vec::new() } else { bench::techniques::standard_techniques(command.quick) },
     };
     let context = GpuContext::new()?;
     let sweep = bench::run(&context, &options)?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create the folder {}", out.display()))?;
     let markdown = report::markdown(&sweep);
-    let plot = bench::plot::accuracy_vs_time_png(&sweep)?;
-    for (name, bytes) in [("results.csv", report::csv(&sweep).into_bytes()), ("report.md", markdown.clone().into_bytes()), ("accuracy_vs_time.png", plot)] {
+    let mut files = vec![("results.csv", report::csv(&sweep).into_bytes()), ("report.md", markdown.clone().into_bytes()), ("accuracy_vs_time.png", bench::plot::accuracy_vs_time_png(&sweep)?)];
+    if !sweep.techniques.is_empty() {
+        files.push(("techniques.png", bench::plot::techniques_png(&sweep)?));
+    }
+    for (name, bytes) in files {
         let path = out.join(name);
         crate::files::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
         eprintln!("wrote {}", path.display());

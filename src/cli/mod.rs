@@ -134,8 +134,9 @@ pub enum Command {
     /// Measurements. Without `--effects`: the accuracy-versus-time sweep: per configuration of
     /// the bake's knobs (orders, table sizes, sample counts, f16 or f32, Mie in alpha) the bake's
     /// GPU time per pass, a frame's time, the tables' memory and their error against the f64
-    /// reference over a fixed ray set; writes results.csv, report.md and accuracy_vs_time.png to
-    /// --out. `--effects`: the effects ladder (single Rayleigh sky, + Mie, + ozone, + multiple
+    /// reference over a fixed ray set, then the sky techniques (tables, per-pixel march with and
+    /// without Ψ, nested samples) on the baseline's bake; writes results.csv, report.md,
+    /// accuracy_vs_time.png and techniques.png to --out. `--effects`: the effects ladder (single Rayleigh sky, + Mie, + ozone, + multiple
     /// scattering, + terrain, + aerial perspective, + shadows), each step's bake and frame GPU
     /// time and memory beside the step before.
     Bench {
@@ -171,9 +172,12 @@ pub enum Command {
         /// spectra from the shared data folder (SKYLUT_SHARED_DATA).
         #[arg(long, value_delimiter = ',')]
         wavelengths: Option<Vec<usize>>,
-        /// Only the baseline and the spectral bakes.
+        /// Only the baseline and the spectral bakes (no other knob, no techniques).
         #[arg(long)]
         spectral_only: bool,
+        /// Only the baseline and the sky techniques (no other knob, no spectral bakes).
+        #[arg(long, conflicts_with = "spectral_only")]
+        techniques_only: bool,
     },
     /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
     /// bake pass and frame pass the engine runs for it, each with its reason.
@@ -254,8 +258,8 @@ fn run_command() -> ExitCode {
         Some(Command::Bench { scene, out, effects: true, quick, runs, width, height, .. }) => {
             bench::run_effects(bench::EffectsOptions { scene, out, quick, runs, width: width.unwrap_or(1920), height: height.unwrap_or(1080) })
         }
-        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only }) => {
-            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only })
+        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only }) => {
+            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only })
         }
     };
     match result {

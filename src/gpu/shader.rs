@@ -29,6 +29,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("render.wgsl", include_str!("../../shaders/render.wgsl")),
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
     ("present.wgsl", include_str!("../../shaders/present.wgsl")),
+    ("sky_techniques.wgsl", include_str!("../../shaders/sky_techniques.wgsl")),
 ];
 
 const IMPORT_PREFIX: &str = "// #import ";

@@ -1,0 +1,215 @@
+// Bench pass: sky radiance (direct sun excluded, per unit of the atmosphere's solar irradiance
+// unit and steradian) by one of the techniques `skylut bench` compares, for a list of rays (to
+// hold against the f64 reference) or for every pixel of a frame (to time it). Lengths in km.
+//   (a) TECHNIQUE_TABLES: Bruneton 2017's 4D in-scatter tables, one lookup per pixel
+//       (GetSkyRadiance; table B apart, not folded into alpha).
+//   (c) TECHNIQUE_MARCH_TRANSFER: a march along the view ray with the transmittance table toward
+//       the sun, single scattering of every constituent with its own phase function, plus
+//       Hillaire 2020's multiple-scattering term σ_s(x) Ψ_ms(r, μs) (eq. 10 of "A Scalable and
+//       Production Ready Sky and Atmosphere Rendering Technique") from the Ψ table;
+//       TECHNIQUE_MARCH_SINGLE: the same march without Ψ (single scattering only).
+//   (d) TECHNIQUE_NESTED: no tables, the seed's approach after O'Neil 2005 (GPU Gems 2, ch. 16):
+//       view samples, and at each a march of `light_steps` samples toward the sun for its optical
+//       depth; single scattering only. O'Neil's fitted scale function holds for one scale height
+//       ratio only, so the optical depth toward the sun is integrated instead.
+// Group 2: the final tables in the slots of common/lut_tables.wgsl as render.wgsl binds them
+// (0 transmittance, 2 table A, 3 table B, 4 multiple scattering). Group 3: below.
+// #import common/lut_tables.wgsl
+
+const TECHNIQUE_TABLES: u32 = 0u;
+const TECHNIQUE_MARCH_TRANSFER: u32 = 1u;
+const TECHNIQUE_MARCH_SINGLE: u32 = 2u;
+const TECHNIQUE_NESTED: u32 = 3u;
+
+// Rays of the list mode, laid out in rows of this many invocations.
+const RAY_ROW: u32 = 256u;
+
+// Mirrors src/bench/techniques.rs `TechniqueParamsGpu`.
+struct TechniqueParams {
+    // Frame mode (width > 0): a pinhole camera at camera_km looking along forward.
+    camera_km: vec3<f32>,
+    tan_half_fov: f32,
+    forward: vec3<f32>,
+    aspect: f32,
+    right: vec3<f32>,
+    width: u32,
+    up: vec3<f32>,
+    height: u32,
+    sun_direction: vec3<f32>,
+    technique: u32,
+    // List mode (width = 0): how many rays `rays` holds.
+    ray_count: u32,
+    // Samples along the view ray (techniques c and d) and toward the sun (d).
+    view_steps: u32,
+    light_steps: u32,
+    _padding: u32,
+}
+
+// Mirrors src/bench/techniques.rs `ProbeRayGpu`: camera in km from the planet's centre, unit
+// view and sun directions (w unused).
+struct ProbeRay {
+    camera_km: vec4<f32>,
+    view: vec4<f32>,
+    sun: vec4<f32>,
+}
+
+@group(3) @binding(0) var<uniform> technique: TechniqueParams;
+@group(3) @binding(1) var<storage, read> probe_rays: array<ProbeRay>;
+@group(3) @binding(2) var<storage, read> transfer_table: array<vec4<f32>>;
+@group(3) @binding(3) var<storage, read_write> radiance_out: array<vec4<f32>>;
+
+// Hillaire's Ψ_ms at (r, μs), bilinear; the table's axes are linear in μs ∈ [−1, 1] and in r
+// between the ground and the top (multiple_scattering_transfer.wgsl).
+fn transfer_at(r: Length, mu_s: Number) -> Spectrum4 {
+    let size = lut.transfer_size;
+    let bottom = atmosphere.bottom_radius_km;
+    let x_mu_s = clamp(0.5 * (mu_s + 1.0), 0.0, 1.0);
+    let x_r = clamp(ratio_or(r - bottom, atmosphere.top_radius_km - bottom, 0.0), 0.0, 1.0);
+    let x = linear_taps(texcoord_from_unit(x_mu_s, size.x), size.x);
+    let y = linear_taps(texcoord_from_unit(x_r, size.y), size.y);
+    let bottom_row = mix(transfer_table[index_2d(vec2<u32>(x.first, y.first), size.x)], transfer_table[index_2d(vec2<u32>(x.second, y.first), size.x)], x.weight);
+    let top_row = mix(transfer_table[index_2d(vec2<u32>(x.first, y.second), size.x)], transfer_table[index_2d(vec2<u32>(x.second, y.second), size.x)], x.weight);
+    return mix(bottom_row, top_row, y.weight);
+}
+
+// The medium at altitude_km seen along a ray of scattering-angle cosine ν (per km): extinction,
+// scattering, and Σ_i σ_s,i ρ_i(h) P_i(ν), the single-scattering source of all constituents per
+// steradian, each with its own phase function; one pass over the constituents.
+struct Medium {
+    extinction: Spectrum4,
+    scattering: Spectrum4,
+    phased_scattering: Spectrum4,
+}
+
+fn medium_at(altitude_km: Length, nu: Number) -> Medium {
+    var medium = Medium(Spectrum4(0.0), Spectrum4(0.0), Spectrum4(0.0));
+    for (var index = 0u; index < atmosphere.constituent_count; index++) {
+        let constituent = constituents[index];
+        let density = constituent_density(index, altitude_km);
+        let scattering = constituent.scattering_per_km * density;
+        medium.extinction += scattering + constituent.absorption_per_km * density;
+        medium.scattering += scattering;
+        medium.phased_scattering += scattering * phase_function(constituent.phase_kind, constituent.phase_g, nu);
+    }
+    return medium;
+}
+
+// (a) One lookup of the 4D tables at the ray's start (Bruneton 2017, GetSkyRadiance).
+fn radiance_from_lookup(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>) -> Spectrum4 {
+    let r = start.r;
+    let mu = clamp_cosine(start.r_mu / r);
+    let mu_s = clamp_cosine(dot(start.position, sun) / r);
+    let nu = clamp_cosine(dot(view, sun));
+    let ground = ray_intersects_ground(r, mu);
+    let table_a = sample_scattering(TABLE_SINGLE_A, r, mu, mu_s, nu, ground);
+    let table_b = sample_scattering(TABLE_SINGLE_B, r, mu, mu_s, nu, ground);
+    let multiple = sample_scattering(TABLE_DELTA_MULTIPLE, r, mu, mu_s, nu, ground);
+    return table_a * phase_function(PHASE_RAYLEIGH, 0.0, nu) + table_b * phase_function(lut.phase_b_kind, lut.phase_b_g, nu) + multiple;
+}
+
+// (c) The view ray from its start to the ground or the top in `steps` equal steps, each a
+// midpoint sample with the step's transmittance integrated exactly for constant coefficients
+// (step_integral, Hillaire 2015); the sun's transmittance from
+// the table, zero where the planet hides it; with `with_transfer`, Hillaire's σ_s Ψ_ms added.
+fn radiance_from_march(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, steps: u32, with_transfer: bool) -> Spectrum4 {
+    let r = start.r;
+    let mu = clamp_cosine(start.r_mu / r);
+    let nu = clamp_cosine(dot(view, sun));
+    let ray_length = distance_to_nearest_boundary(r, mu, ray_intersects_ground(r, mu));
+    let dt = ray_length / f32(max(steps, 1u));
+    var transmittance = Spectrum4(1.0);
+    var radiance = Spectrum4(0.0);
+    for (var step = 0u; step < steps; step++) {
+        let point = start.position + view * ((f32(step) + 0.5) * dt);
+        let r_point = clamp_radius(length(point));
+        let medium = medium_at(r_point - atmosphere.bottom_radius_km, nu);
+        let mu_s_point = clamp_cosine(dot(point, sun) / max(r_point, 1e-6));
+        var source = medium.phased_scattering * transmittance_to_sun(r_point, mu_s_point);
+        if (with_transfer) {
+            source += medium.scattering * transfer_at(r_point, mu_s_point);
+        }
+        let extinction = medium.extinction;
+        let step_transmittance = exp(-extinction * dt);
+        let integral = step_integral(extinction, dt);
+        radiance += transmittance * source * integral;
+        transmittance *= step_transmittance;
+    }
+    return radiance;
+}
+
+// Optical depth from `point` toward the sun to the top in `steps` midpoint samples; −1 where the
+// planet hides the sun.
+fn optical_depth_to_sun(point: vec3<f32>, sun: vec3<f32>, steps: u32) -> Spectrum4 {
+    let r = clamp_radius(length(point));
+    let mu_s = clamp_cosine(dot(point, sun) / max(r, 1e-6));
+    if (ray_intersects_ground(r, mu_s)) {
+        return Spectrum4(-1.0);
+    }
+    let ds = distance_to_top(r, mu_s) / f32(max(steps, 1u));
+    var depth = Spectrum4(0.0);
+    for (var step = 0u; step < steps; step++) {
+        let sample_point = point + sun * ((f32(step) + 0.5) * ds);
+        depth += extinction_at(clamp_radius(length(sample_point)) - atmosphere.bottom_radius_km) * ds;
+    }
+    return depth;
+}
+
+// (d) Nested midpoint sums, no tables: at each view sample the light that reaches it from the
+// sun (exp of the marched optical depth) scattered toward the camera and dimmed by the optical
+// depth back to the camera (Nishita et al. 1993, O'Neil 2005).
+fn radiance_from_nested_samples(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, view_steps: u32, light_steps: u32) -> Spectrum4 {
+    let r = start.r;
+    let mu = clamp_cosine(start.r_mu / r);
+    let nu = clamp_cosine(dot(view, sun));
+    let ray_length = distance_to_nearest_boundary(r, mu, ray_intersects_ground(r, mu));
+    let dt = ray_length / f32(max(view_steps, 1u));
+    var depth_to_camera = Spectrum4(0.0);
+    var radiance = Spectrum4(0.0);
+    for (var step = 0u; step < view_steps; step++) {
+        let point = start.position + view * ((f32(step) + 0.5) * dt);
+        let medium = medium_at(clamp_radius(length(point)) - atmosphere.bottom_radius_km, nu);
+        let extinction = medium.extinction;
+        let depth_here = depth_to_camera + 0.5 * extinction * dt;
+        depth_to_camera += extinction * dt;
+        let depth_to_sun = optical_depth_to_sun(point, sun, light_steps);
+        if (depth_to_sun.x < 0.0) {
+            continue;
+        }
+        radiance += medium.phased_scattering * exp(-(depth_here + depth_to_sun)) * dt;
+    }
+    return radiance;
+}
+
+fn technique_radiance(camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>) -> Spectrum4 {
+    let start = enter_atmosphere(camera_km, view);
+    if (!start.inside) {
+        return Spectrum4(0.0);
+    }
+    var radiance: Spectrum4;
+    switch technique.technique {
+        case TECHNIQUE_TABLES: { radiance = radiance_from_lookup(start, view, sun); }
+        case TECHNIQUE_MARCH_TRANSFER: { radiance = radiance_from_march(start, view, sun, technique.view_steps, true); }
+        case TECHNIQUE_MARCH_SINGLE: { radiance = radiance_from_march(start, view, sun, technique.view_steps, false); }
+        default: { radiance = radiance_from_nested_samples(start, view, sun, technique.view_steps, technique.light_steps); }
+    }
+    return max(radiance * atmosphere.solar_irradiance, Spectrum4(0.0));
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (technique.width > 0u) {
+        if (id.x >= technique.width || id.y >= technique.height) {
+            return;
+        }
+        let ndc = (vec2<f32>(id.xy) + vec2<f32>(0.5)) / vec2<f32>(f32(technique.width), f32(technique.height)) * 2.0 - vec2<f32>(1.0);
+        let view = normalize(technique.forward + technique.right * (ndc.x * technique.tan_half_fov * technique.aspect) - technique.up * (ndc.y * technique.tan_half_fov));
+        radiance_out[id.x + technique.width * id.y] = technique_radiance(technique.camera_km, view, technique.sun_direction);
+        return;
+    }
+    let index = id.x + RAY_ROW * id.y;
+    if (id.x >= RAY_ROW || index >= technique.ray_count) {
+        return;
+    }
+    let ray = probe_rays[index];
+    radiance_out[index] = technique_radiance(ray.camera_km.xyz, ray.view.xyz, ray.sun.xyz);
+}

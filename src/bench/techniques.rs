@@ -1,0 +1,297 @@
+//! The sky techniques the bench compares beside the Bruneton tables, run on the GPU by one
+//! compute pass (`shaders/sky_techniques.wgsl`): (a) one lookup of the 4D tables, (c) a
+//! per-pixel march with the transmittance table, with or without Hillaire's Ψ for the orders
+//! beyond the first, and (d) the seed's approach, nested samples and no tables. Each is run on
+//! the bench's rays (to hold against the reference) and on every pixel of a 1920 × 1080 frame
+//! of the scene's camera (to time it: sky only, the same harness for every technique, so the
+//! frame times compare with each other and not with the renderer's whole frame).
+//! Technique (b), Hillaire's per-frame sky-view and aerial-perspective tables, is not built.
+
+use super::rays::BenchRay;
+use super::BakeTimes;
+use crate::atmosphere::Atmosphere;
+use crate::bake::{BakeSettings, Baker};
+use crate::gpu::profiler::{PassTiming, Profiler};
+use crate::gpu::{buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext, GpuError};
+use crate::render::frame::FrameGpu;
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+/// Rays per row of the list mode's dispatch (WGSL `RAY_ROW`).
+const RAY_ROW: u32 = 256;
+const WORKGROUP: u32 = 8;
+
+/// A way to compute the sky.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Technique {
+    /// (a) Bruneton 2017's 4D in-scatter tables with N orders: one lookup per pixel.
+    Tables,
+    /// (c) A per-pixel march of `steps` samples with the transmittance table; single
+    /// scattering, plus Hillaire 2020's σ_s Ψ_ms for the higher orders when `transfer`.
+    March { steps: u32, transfer: bool },
+    /// (d) Nested samples, no tables (O'Neil 2005, the seed's approach): `view_steps` along the
+    /// view ray, `light_steps` toward the sun at each; single scattering only.
+    Nested { view_steps: u32, light_steps: u32 },
+}
+
+impl Technique {
+    /// WGSL `TECHNIQUE_*`.
+    fn code(&self) -> u32 {
+        match self {
+            Technique::Tables => 0,
+            Technique::March { transfer: true, .. } => 1,
+            Technique::March { transfer: false, .. } => 2,
+            Technique::Nested { .. } => 3,
+        }
+    }
+
+    /// The `technique` column of `results.csv`.
+    pub fn id(&self) -> &'static str {
+        match self {
+            Technique::Tables => "bruneton-4d",
+            Technique::March { transfer: true, .. } => "march-transfer",
+            Technique::March { transfer: false, .. } => "march-single",
+            Technique::Nested { .. } => "nested-samples",
+        }
+    }
+
+    /// The letter for the technique.
+    pub fn letter(&self) -> char {
+        match self {
+            Technique::Tables => 'a',
+            Technique::March { .. } => 'c',
+            Technique::Nested { .. } => 'd',
+        }
+    }
+
+    pub fn name(&self) -> String {
+        match self {
+            Technique::Tables => "(a) 4D tables, one lookup".to_string(),
+            Technique::March { steps, transfer: true } => format!("(c) march, {steps} steps, Ψ"),
+            Technique::March { steps, transfer: false } => format!("(c) march, {steps} steps, single only"),
+            Technique::Nested { view_steps, light_steps } => format!("(d) nested, {view_steps} × {light_steps} samples"),
+        }
+    }
+
+    /// Samples along the view ray and toward the sun (0 where the technique has none).
+    pub fn steps(&self) -> (u32, u32) {
+        match self {
+            Technique::Tables => (0, 0),
+            Technique::March { steps, .. } => (*steps, 0),
+            Technique::Nested { view_steps, light_steps } => (*view_steps, *light_steps),
+        }
+    }
+
+    /// The tables the technique reads per frame.
+    pub fn tables(&self) -> &'static str {
+        match self {
+            Technique::Tables => "transmittance, scattering A and B, multiple",
+            Technique::March { transfer: true, .. } => "transmittance, Ψ",
+            Technique::March { transfer: false, .. } => "transmittance",
+            Technique::Nested { .. } => "none",
+        }
+    }
+
+    /// Bytes of those tables (f32).
+    pub fn table_bytes(&self, settings: &BakeSettings) -> u64 {
+        let texel = 16u64;
+        let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64 * texel;
+        let transfer = (settings.transfer_size[0] * settings.transfer_size[1]) as u64 * texel;
+        match self {
+            Technique::Tables => transmittance + 3 * settings.scattering_texels() * texel,
+            Technique::March { transfer: true, .. } => transmittance + transfer,
+            Technique::March { transfer: false, .. } => transmittance,
+            Technique::Nested { .. } => 0,
+        }
+    }
+
+    /// The bake time of those tables, from the passes of a whole bake (the transmittance and Ψ
+    /// passes read nothing else).
+    pub fn bake_ms(&self, bake: &BakeTimes) -> f64 {
+        match self {
+            Technique::Tables => bake.transmittance + bake.single_scattering + bake.multiple_scattering,
+            Technique::March { transfer: true, .. } => bake.transmittance + bake.transfer,
+            Technique::March { transfer: false, .. } => bake.transmittance,
+            Technique::Nested { .. } => 0.0,
+        }
+    }
+}
+
+/// The techniques of a standard sweep.
+pub fn standard_techniques(quick: bool) -> Vec<Technique> {
+    let mut techniques = vec![Technique::Tables];
+    let steps: &[u32] = if quick { &[8, 32] } else { &[8, 16, 32, 64, 128] };
+    techniques.extend(steps.iter().map(|&steps| Technique::March { steps, transfer: true }));
+    techniques.push(Technique::March { steps: 32, transfer: false });
+    let nested: &[(u32, u32)] = if quick { &[(8, 8)] } else { &[(4, 4), (8, 8), (16, 16)] };
+    techniques.extend(nested.iter().map(|&(view_steps, light_steps)| Technique::Nested { view_steps, light_steps }));
+    techniques
+}
+
+/// WGSL `TechniqueParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct TechniqueParamsGpu {
+    pub camera_km: [f32; 3],
+    pub tan_half_fov: f32,
+    pub forward: [f32; 3],
+    pub aspect: f32,
+    pub right: [f32; 3],
+    /// Frame mode when above 0.
+    pub width: u32,
+    pub up: [f32; 3],
+    pub height: u32,
+    pub sun_direction: [f32; 3],
+    pub technique: u32,
+    pub ray_count: u32,
+    pub view_steps: u32,
+    pub light_steps: u32,
+    pub _padding: u32,
+}
+
+/// WGSL `ProbeRay`: camera (km from the planet's centre), unit view and sun directions.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct ProbeRayGpu {
+    pub camera_km: [f32; 4],
+    pub view: [f32; 4],
+    pub sun: [f32; 4],
+}
+
+/// Member offsets of the structs mirrored in `shaders/sky_techniques.wgsl`, for the layout test.
+pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+    use std::mem::{offset_of, size_of};
+    vec![
+        (
+            "TechniqueParams",
+            size_of::<TechniqueParamsGpu>(),
+            vec![
+                ("camera_km", offset_of!(TechniqueParamsGpu, camera_km)),
+                ("tan_half_fov", offset_of!(TechniqueParamsGpu, tan_half_fov)),
+                ("forward", offset_of!(TechniqueParamsGpu, forward)),
+                ("aspect", offset_of!(TechniqueParamsGpu, aspect)),
+                ("right", offset_of!(TechniqueParamsGpu, right)),
+                ("width", offset_of!(TechniqueParamsGpu, width)),
+                ("up", offset_of!(TechniqueParamsGpu, up)),
+                ("height", offset_of!(TechniqueParamsGpu, height)),
+                ("sun_direction", offset_of!(TechniqueParamsGpu, sun_direction)),
+                ("technique", offset_of!(TechniqueParamsGpu, technique)),
+                ("ray_count", offset_of!(TechniqueParamsGpu, ray_count)),
+                ("view_steps", offset_of!(TechniqueParamsGpu, view_steps)),
+                ("light_steps", offset_of!(TechniqueParamsGpu, light_steps)),
+            ],
+        ),
+        (
+            "ProbeRay",
+            size_of::<ProbeRayGpu>(),
+            vec![("camera_km", offset_of!(ProbeRayGpu, camera_km)), ("view", offset_of!(ProbeRayGpu, view)), ("sun", offset_of!(ProbeRayGpu, sun))],
+        ),
+    ]
+}
+
+/// The technique pass: its pipeline and bind group layouts.
+pub struct TechniqueProbe {
+    pipeline: wgpu::ComputePipeline,
+    atmosphere_layout: wgpu::BindGroupLayout,
+    lut_layout: wgpu::BindGroupLayout,
+    tables_layout: wgpu::BindGroupLayout,
+    probe_layout: wgpu::BindGroupLayout,
+}
+
+impl TechniqueProbe {
+    pub fn new(context: &GpuContext) -> Result<TechniqueProbe, GpuError> {
+        let device = &context.device;
+        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
+        let atmosphere_layout = layout("atmosphere", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true)]);
+        let lut_layout = layout("lut layout", &[uniform_entry(0)]);
+        let tables_layout = layout("tables", &(0..6).map(|binding| storage_entry(binding, true)).collect::<Vec<_>>());
+        let probe_layout = layout("technique", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true), storage_entry(3, false)]);
+        let pipeline = compute_pipeline(device, "sky_techniques.wgsl", &[&atmosphere_layout, &lut_layout, &tables_layout, &probe_layout])?;
+        Ok(TechniqueProbe { pipeline, atmosphere_layout, lut_layout, tables_layout, probe_layout })
+    }
+
+    /// Runs `technique` once over `invocations` (x, y) with `params` and the rays `rays`,
+    /// timed; returns the radiance buffer's contents (`read_back`) and the pass time.
+    fn dispatch(&self, context: &GpuContext, baker: &Baker, params: TechniqueParamsGpu, rays: &[ProbeRayGpu], outputs: u64, invocations: (u32, u32), read_back: bool) -> anyhow::Result<(Vec<[f32; 4]>, PassTiming)> {
+        let device = &context.device;
+        let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
+        let atmosphere = baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?;
+        let layout = baker.layout().ok_or(GpuError::NotBaked)?;
+        if layout.mie_in_alpha != 0 {
+            anyhow::bail!("the technique pass reads table B apart: bake with mie_in_alpha = false");
+        }
+        let uniform = |label: &str, bytes: &[u8]| device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::UNIFORM });
+        let layout_buffer = uniform("lut layout", bytemuck::bytes_of(&layout));
+        let params_buffer = uniform("technique", bytemuck::bytes_of(&params));
+        // WGSL storage arrays cannot be empty.
+        let empty = [ProbeRayGpu::default()];
+        let ray_bytes: &[u8] = bytemuck::cast_slice(if rays.is_empty() { &empty[..] } else { rays });
+        let ray_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("technique rays"), contents: ray_bytes, usage: wgpu::BufferUsages::STORAGE });
+        let output = device.create_buffer(&wgpu::BufferDescriptor { label: Some("technique radiance"), size: outputs.max(1) * 16, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder table"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        let atmosphere_group = atmosphere.bind_group(device, &self.atmosphere_layout);
+        let lut_group = buffer_bind_group(device, "lut layout", &self.lut_layout, &[&layout_buffer]);
+        let tables_group = buffer_bind_group(device, "tables", &self.tables_layout, &[&buffers.transmittance, &buffers.irradiance, &buffers.scattering, &buffers.single_b, &buffers.multiple, &placeholder]);
+        let probe_group = buffer_bind_group(device, "technique", &self.probe_layout, &[&params_buffer, &ray_buffer, &buffers.transfer, &output]);
+        let mut profiler = Profiler::new(context, 1);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sky technique") });
+        {
+            let mut pass = profiler.compute_pass(&mut encoder, "sky_techniques");
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &atmosphere_group, &[]);
+            pass.set_bind_group(1, &lut_group, &[]);
+            pass.set_bind_group(2, &tables_group, &[]);
+            pass.set_bind_group(3, &probe_group, &[]);
+            pass.dispatch_workgroups(invocations.0.div_ceil(WORKGROUP), invocations.1.div_ceil(WORKGROUP), 1);
+        }
+        let timing = profiler.submit_and_time(context, encoder)?.into_iter().next().ok_or_else(|| anyhow::anyhow!("the technique pass was not timed"))?;
+        let radiance = if read_back { readback::read_buffer(context, &output)? } else { Vec::new() };
+        Ok((radiance, timing))
+    }
+
+    /// The sky radiance `technique` gives for each ray (the atmosphere's irradiance unit per
+    /// steradian, four channels), from the tables of `baker`'s last bake.
+    pub fn radiance(&self, context: &GpuContext, baker: &Baker, technique: Technique, rays: &[BenchRay], atmosphere: &Atmosphere) -> anyhow::Result<Vec<[f64; 4]>> {
+        let to_lanes = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+        let probe_rays: Vec<ProbeRayGpu> = rays
+            .iter()
+            .map(|ray| ProbeRayGpu { camera_km: to_lanes(ray.camera(atmosphere) / crate::gpu::uniforms::METRES_PER_KM), view: to_lanes(ray.view()), sun: to_lanes(ray.sun()) })
+            .collect();
+        let (view_steps, light_steps) = technique.steps();
+        let params = TechniqueParamsGpu { technique: technique.code(), ray_count: rays.len() as u32, view_steps, light_steps, ..Default::default() };
+        let rows = (rays.len() as u32).div_ceil(RAY_ROW);
+        let (radiance, _) = self.dispatch(context, baker, params, &probe_rays, rays.len() as u64, (RAY_ROW, rows), true)?;
+        Ok(radiance.iter().take(rays.len()).map(|texel| texel.map(f64::from)).collect())
+    }
+
+    /// GPU time (ms) of `technique` over every pixel of `frame` (its camera, sun and size).
+    /// `warm_up`: first a frame of 8 × 8 pixels, untimed (the pipeline's first dispatch may
+    /// include the driver's compilation).
+    pub fn frame_time(&self, context: &GpuContext, baker: &Baker, technique: Technique, frame: &FrameGpu, warm_up: bool) -> anyhow::Result<PassTiming> {
+        let (view_steps, light_steps) = technique.steps();
+        let mut params = TechniqueParamsGpu {
+            camera_km: frame.camera_km,
+            tan_half_fov: frame.tan_half_fov,
+            forward: frame.forward,
+            aspect: frame.aspect,
+            right: frame.right,
+            width: frame.size[0],
+            up: frame.up,
+            height: frame.size[1],
+            sun_direction: frame.sun_direction,
+            technique: technique.code(),
+            ray_count: 0,
+            view_steps,
+            light_steps,
+            _padding: 0,
+        };
+        if warm_up {
+            let small = TechniqueParamsGpu { width: WORKGROUP, height: WORKGROUP, ..params };
+            self.dispatch(context, baker, small, &[], (WORKGROUP * WORKGROUP) as u64, (WORKGROUP, WORKGROUP), false)?;
+        }
+        params.width = frame.size[0].max(1);
+        params.height = frame.size[1].max(1);
+        let pixels = params.width as u64 * params.height as u64;
+        Ok(self.dispatch(context, baker, params, &[], pixels, (params.width, params.height), false)?.1)
+    }
+}
