@@ -32,7 +32,7 @@ fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> ben
         baseline: 3,
         frames: true,
         wavelength_counts: vec![3, 16],
-        techniques: vec![Technique::Tables, Technique::March { steps: 16, transfer: true }, Technique::March { steps: 16, transfer: false }, Technique::Nested { view_steps: 8, light_steps: 8 }],
+        techniques: vec![Technique::Tables, Technique::SkyView { size: [192, 108], steps: 16 }, Technique::March { steps: 16, transfer: true }, Technique::March { steps: 16, transfer: false }, Technique::Nested { view_steps: 8, light_steps: 8 }],
     };
     bench::run(context, &options).unwrap()
 }
@@ -108,6 +108,10 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     assert!((errors[0] - headline("quick, 4 orders")).abs() < 2e-3, "{errors:?} against {}", headline("quick, 4 orders"));
     assert!(errors[1] < 0.5 * errors[2], "{errors:?}");
     assert!(errors[3] > 2.0 * errors[1] && errors[2] > 0.1, "{errors:?}");
+    // (b) is (c)'s march resampled through a table: close to it, far from single scattering.
+    let sky_view = technique(Technique::SkyView { size: [192, 108], steps: 16 });
+    println!("(b) sky-view 192 × 108, 16 steps: {}", sky_view.errors.headline());
+    assert!((sky_view.errors.headline() - errors[1]).abs() < 0.02 && sky_view.errors.headline() < 0.5 * errors[2], "{} against {errors:?}", sky_view.errors.headline());
     for m in &sweep.techniques {
         assert!(m.sky_frame_ms.is_finite() && m.sky_frame_ms > 0.0, "{:?}: {}", m.technique, m.sky_frame_ms);
     }
@@ -227,11 +231,19 @@ fn the_technique_pass_reads_the_tables_as_the_cpu_sampler_does() {
     // A march with many steps converges: 64 steps and 128 agree closely where 4 do not.
     let march = |steps: u32| probe.radiance(&context, &baker, Technique::March { steps, transfer: true }, &rays, atmosphere).unwrap();
     let (coarse, fine, finer) = (march(4), march(64), march(128));
+    // Relative RMS difference where the sky is lit (a camera on the ground looking down sees a
+    // ray of zero length, radiance 0 up to f32 rounding).
     let difference = |a: &[[f64; 4]], b: &[[f64; 4]]| {
-        let pairs: Vec<f64> = a.iter().zip(b).flat_map(|(a, b)| (0..3).filter(|&c| b[c] > 1e-6).map(move |c| ((a[c] - b[c]) / b[c]).powi(2))).collect();
+        let pairs: Vec<f64> = a.iter().zip(b).flat_map(|(a, b)| (0..3).filter(|&c| b[c] > 1e-4).map(move |c| ((a[c] - b[c]) / b[c]).powi(2))).collect();
         (pairs.iter().sum::<f64>() / pairs.len() as f64).sqrt()
     };
     let (coarse_error, fine_error) = (difference(&coarse, &finer), difference(&fine, &finer));
     println!("march RMS difference to 128 steps: 4 steps {coarse_error:.4}, 64 steps {fine_error:.4}");
     assert!(fine_error < 0.1 * coarse_error && fine_error < 0.01, "{coarse_error} {fine_error}");
+    // The sky-view table holds the march at its texels: a fine table reads back the march it was
+    // built from, a coarse one less well.
+    let sky_view = |size: [u32; 2]| probe.radiance(&context, &baker, Technique::SkyView { size, steps: 64 }, &rays, atmosphere).unwrap();
+    let (fine_table, coarse_table) = (difference(&sky_view([384, 216]), &fine), difference(&sky_view([48, 27]), &fine));
+    println!("sky-view table against the march it samples: 384 × 216 {fine_table:.4}, 48 × 27 {coarse_table:.4}");
+    assert!(fine_table < 0.02 && fine_table < 0.5 * coarse_table, "{fine_table} {coarse_table}");
 }

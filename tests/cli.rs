@@ -258,9 +258,12 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
     assert!(csv.starts_with("configuration,knob,technique,orders,"), "{csv}");
     assert!(csv.lines().count() > 5, "{csv}");
     let report = std::fs::read_to_string(folder.join("report.md")).unwrap();
-    assert!(report.contains("## The Pareto front") && report.contains("## Presets the front suggests"), "{report}");
-    let plot = image::open(folder.join("accuracy_vs_time.png")).expect("a PNG");
-    assert_eq!((plot.width(), plot.height()), (1200, 800));
+    assert!(report.contains("## The Pareto front") && report.contains("## Presets the front suggests") && report.contains("(c) march, 32 steps, Ψ"), "{report}");
+    assert!(csv.contains("\"march-transfer\"") && csv.contains("\"nested-samples\""), "{csv}");
+    for name in ["accuracy_vs_time.png", "techniques.png"] {
+        let plot = image::open(folder.join(name)).expect("a PNG");
+        assert_eq!((plot.width(), plot.height()), (1200, 800));
+    }
     // The main reference and, where the shared spectra exist, the 40-wavelength one.
     let references = std::fs::read_dir(folder.join("reference-cache")).unwrap().count();
     assert!(references == 1 + skylut::bench::spectral::shared_data_folder().is_some() as usize, "{references} reference files");
@@ -268,6 +271,8 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
     let bad = skylut(&["bench", "--quick", "--accuracy", "7", "--out", folder.to_str().unwrap()]);
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--accuracy 7: accepted: 0 to 3"), "{}", String::from_utf8_lossy(&bad.stderr));
+    let both = skylut(&["bench", "--quick", "--spectral-only", "--techniques-only", "--out", folder.to_str().unwrap()]);
+    assert!(!both.status.success() && String::from_utf8_lossy(&both.stderr).contains("--techniques-only"), "{}", String::from_utf8_lossy(&both.stderr));
     let _ = std::fs::remove_dir_all(&folder);
 }
 

@@ -536,7 +536,7 @@ fn measure_techniques(context: &GpuContext, options: &SweepOptions, reference: &
         let radiance = probe.radiance(context, &baker, technique, &reference.rays, atmosphere)?;
         let errors = errors::measure_answers(atmosphere, reference, |ray, _| (radiance[ray], None));
         let frames = (0..options.runs)
-            .map(|run| probe.frame_time(context, &baker, technique, frame, index == 0 && run == 0).map(|timing| timing.milliseconds))
+            .map(|run| probe.frame_time(context, &baker, technique, frame, index == 0 && run == 0))
             .collect::<anyhow::Result<Vec<f64>>>()?;
         measured.push(TechniqueMeasured { technique, bake_ms: technique.bake_ms(&baseline.bake), sky_frame_ms: median(frames), table_bytes: technique.table_bytes(&settings), errors });
         progress.inc(1);

@@ -174,9 +174,11 @@ pub fn techniques_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
         Technique::March { transfer: true, .. } => RGBColor(31, 119, 180),
         Technique::March { transfer: false, .. } => RGBColor(255, 127, 14),
         Technique::Nested { .. } => RGBColor(214, 39, 40),
+        Technique::SkyView { .. } => RGBColor(44, 160, 44),
     };
     let kinds = [
         ("(a) 4D tables", Technique::Tables),
+        ("(b) sky-view table + Ψ", Technique::SkyView { size: [0, 0], steps: 0 }),
         ("(c) march + Ψ", Technique::March { steps: 0, transfer: true }),
         ("(c) march, single only", Technique::March { steps: 0, transfer: false }),
         ("(d) nested samples, no tables", Technique::Nested { view_steps: 0, light_steps: 0 }),

@@ -433,7 +433,7 @@ pub fn markdown(sweep: &Sweep) -> String {
         let tables_frame = technique_baseline_frame(sweep);
         let _ = writeln!(
             text,
-            "Each technique computes the sky on the GPU (`shaders/sky_techniques.wgsl`) from the baseline's bake (Mie apart), for the same rays against the same reference, and over every pixel of a {} × {} frame of the scene's camera: sky only, in the same pass for every technique, so these frame times compare with each other, not with the renderer's frames above. Bake: the passes of the tables the technique reads, from the baseline's bake. (b), Hillaire's per-frame sky-view and aerial-perspective tables, is not built.\n",
+            "Each technique computes the sky on the GPU (`shaders/sky_techniques.wgsl`) from the baseline's bake (Mie apart), for the same rays against the same reference, and over every pixel of a {} × {} frame of the scene's camera: sky only, in the same pass for every technique, so these frame times compare with each other, not with the renderer's frames above. Bake: the passes of the tables the technique reads, from the baseline's bake; (b)'s sky-view table is built per frame, so its build is in the frame time (and, for the rays, built once per camera altitude and sun zenith of the ray set). (b)'s aerial-perspective volume is not built: the rays measure the sky.\n",
             sweep.width, sweep.height
         );
         let _ = writeln!(text, "| technique | tables read | bake (ms) | sky frame (ms) | × (a) | tables (MiB) | error RGB RMS (%) | p99 (%) | max (%) | luminance RMS (%) | horizon RMS (%) | twilight RMS (%) |\n|---|---|---|---|---|---|---|---|---|---|---|---|");

@@ -4,14 +4,17 @@
 //! beyond the first, and (d) the seed's approach, nested samples and no tables. Each is run on
 //! the bench's rays (to hold against the reference) and on every pixel of a 1920 × 1080 frame
 //! of the scene's camera (to time it: sky only, the same harness for every technique, so the
-//! frame times compare with each other and not with the renderer's whole frame).
-//! Technique (b), Hillaire's per-frame sky-view and aerial-perspective tables, is not built.
+//! frame times compare with each other and not with the renderer's whole frame). Technique (b),
+//! Hillaire's sky-view table, is built per camera and sun (one per frame; for the rays, one per
+//! camera altitude and sun zenith of the ray set) and then read once per pixel; its
+//! aerial-perspective volume is not built, since the rays measure the sky.
 
 use super::rays::BenchRay;
 use super::BakeTimes;
 use crate::atmosphere::Atmosphere;
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::profiler::{PassTiming, Profiler};
+use crate::gpu::uniforms::METRES_PER_KM;
 use crate::gpu::{buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext, GpuError};
 use crate::render::frame::FrameGpu;
 use bytemuck::{Pod, Zeroable};
@@ -19,6 +22,9 @@ use wgpu::util::DeviceExt;
 
 /// Rays per row of the list mode's dispatch (WGSL `RAY_ROW`).
 const RAY_ROW: u32 = 256;
+/// WGSL `TECHNIQUE_SKY_VIEW_BUILD` and `TECHNIQUE_SKY_VIEW`.
+const SKY_VIEW_BUILD: u32 = 4;
+const SKY_VIEW: u32 = 5;
 const WORKGROUP: u32 = 8;
 
 /// A way to compute the sky.
@@ -29,6 +35,10 @@ pub enum Technique {
     /// (c) A per-pixel march of `steps` samples with the transmittance table; single
     /// scattering, plus Hillaire 2020's σ_s Ψ_ms for the higher orders when `transfer`.
     March { steps: u32, transfer: bool },
+    /// (b) Hillaire 2020's sky-view table of `size` (azimuth, zenith) texels, built for each
+    /// camera and sun by the march of (c) with Ψ in `steps` samples, then one bilinear lookup
+    /// per pixel.
+    SkyView { size: [u32; 2], steps: u32 },
     /// (d) Nested samples, no tables (O'Neil 2005, the seed's approach): `view_steps` along the
     /// view ray, `light_steps` toward the sun at each; single scattering only.
     Nested { view_steps: u32, light_steps: u32 },
@@ -42,6 +52,7 @@ impl Technique {
             Technique::March { transfer: true, .. } => 1,
             Technique::March { transfer: false, .. } => 2,
             Technique::Nested { .. } => 3,
+            Technique::SkyView { .. } => SKY_VIEW,
         }
     }
 
@@ -52,6 +63,7 @@ impl Technique {
             Technique::March { transfer: true, .. } => "march-transfer",
             Technique::March { transfer: false, .. } => "march-single",
             Technique::Nested { .. } => "nested-samples",
+            Technique::SkyView { .. } => "sky-view",
         }
     }
 
@@ -59,6 +71,7 @@ impl Technique {
     pub fn letter(&self) -> char {
         match self {
             Technique::Tables => 'a',
+            Technique::SkyView { .. } => 'b',
             Technique::March { .. } => 'c',
             Technique::Nested { .. } => 'd',
         }
@@ -70,6 +83,7 @@ impl Technique {
             Technique::March { steps, transfer: true } => format!("(c) march, {steps} steps, Ψ"),
             Technique::March { steps, transfer: false } => format!("(c) march, {steps} steps, single only"),
             Technique::Nested { view_steps, light_steps } => format!("(d) nested, {view_steps} × {light_steps} samples"),
+            Technique::SkyView { size, steps } => format!("(b) sky-view {} × {}, {steps} steps, Ψ", size[0], size[1]),
         }
     }
 
@@ -77,7 +91,7 @@ impl Technique {
     pub fn steps(&self) -> (u32, u32) {
         match self {
             Technique::Tables => (0, 0),
-            Technique::March { steps, .. } => (*steps, 0),
+            Technique::March { steps, .. } | Technique::SkyView { steps, .. } => (*steps, 0),
             Technique::Nested { view_steps, light_steps } => (*view_steps, *light_steps),
         }
     }
@@ -87,6 +101,7 @@ impl Technique {
         match self {
             Technique::Tables => "transmittance, scattering A and B, multiple",
             Technique::March { transfer: true, .. } => "transmittance, Ψ",
+            Technique::SkyView { .. } => "transmittance, Ψ; a sky-view table per frame",
             Technique::March { transfer: false, .. } => "transmittance",
             Technique::Nested { .. } => "none",
         }
@@ -100,17 +115,18 @@ impl Technique {
         match self {
             Technique::Tables => transmittance + 3 * settings.scattering_texels() * texel,
             Technique::March { transfer: true, .. } => transmittance + transfer,
+            Technique::SkyView { size, .. } => transmittance + transfer + (size[0] * size[1]) as u64 * texel,
             Technique::March { transfer: false, .. } => transmittance,
             Technique::Nested { .. } => 0,
         }
     }
 
     /// The bake time of those tables, from the passes of a whole bake (the transmittance and Ψ
-    /// passes read nothing else).
+    /// passes read nothing else); the sky-view table is per frame, in the frame time.
     pub fn bake_ms(&self, bake: &BakeTimes) -> f64 {
         match self {
             Technique::Tables => bake.transmittance + bake.single_scattering + bake.multiple_scattering,
-            Technique::March { transfer: true, .. } => bake.transmittance + bake.transfer,
+            Technique::March { transfer: true, .. } | Technique::SkyView { .. } => bake.transmittance + bake.transfer,
             Technique::March { transfer: false, .. } => bake.transmittance,
             Technique::Nested { .. } => 0.0,
         }
@@ -123,6 +139,8 @@ pub fn standard_techniques(quick: bool) -> Vec<Technique> {
     let steps: &[u32] = if quick { &[8, 32] } else { &[8, 16, 32, 64, 128] };
     techniques.extend(steps.iter().map(|&steps| Technique::March { steps, transfer: true }));
     techniques.push(Technique::March { steps: 32, transfer: false });
+    let sky_views: &[([u32; 2], u32)] = if quick { &[([192, 108], 32)] } else { &[([96, 54], 32), ([192, 108], 32), ([192, 108], 64), ([384, 216], 64)] };
+    techniques.extend(sky_views.iter().map(|&(size, steps)| Technique::SkyView { size, steps }));
     let nested: &[(u32, u32)] = if quick { &[(8, 8)] } else { &[(4, 4), (8, 8), (16, 16)] };
     techniques.extend(nested.iter().map(|&(view_steps, light_steps)| Technique::Nested { view_steps, light_steps }));
     techniques
@@ -146,7 +164,10 @@ pub struct TechniqueParamsGpu {
     pub ray_count: u32,
     pub view_steps: u32,
     pub light_steps: u32,
-    pub _padding: u32,
+    pub _padding0: u32,
+    /// Size of each sky-view table (b): azimuth, zenith.
+    pub sky_view_size: [u32; 2],
+    pub _padding1: [u32; 2],
 }
 
 /// WGSL `ProbeRay`: camera (km from the planet's centre), unit view and sun directions.
@@ -179,6 +200,7 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
                 ("ray_count", offset_of!(TechniqueParamsGpu, ray_count)),
                 ("view_steps", offset_of!(TechniqueParamsGpu, view_steps)),
                 ("light_steps", offset_of!(TechniqueParamsGpu, light_steps)),
+                ("sky_view_size", offset_of!(TechniqueParamsGpu, sky_view_size)),
             ],
         ),
         (
@@ -205,14 +227,20 @@ impl TechniqueProbe {
         let atmosphere_layout = layout("atmosphere", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true)]);
         let lut_layout = layout("lut layout", &[uniform_entry(0)]);
         let tables_layout = layout("tables", &(0..6).map(|binding| storage_entry(binding, true)).collect::<Vec<_>>());
-        let probe_layout = layout("technique", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true), storage_entry(3, false)]);
+        let probe_layout = layout("technique", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true), storage_entry(3, false), storage_entry(4, true)]);
         let pipeline = compute_pipeline(device, "sky_techniques.wgsl", &[&atmosphere_layout, &lut_layout, &tables_layout, &probe_layout])?;
         Ok(TechniqueProbe { pipeline, atmosphere_layout, lut_layout, tables_layout, probe_layout })
     }
 
-    /// Runs `technique` once over `invocations` (x, y) with `params` and the rays `rays`,
-    /// timed; returns the radiance buffer's contents (`read_back`) and the pass time.
-    fn dispatch(&self, context: &GpuContext, baker: &Baker, params: TechniqueParamsGpu, rays: &[ProbeRayGpu], outputs: u64, invocations: (u32, u32), read_back: bool) -> anyhow::Result<(Vec<[f32; 4]>, PassTiming)> {
+    /// A buffer for `texels` radiance values that the pass writes and a later pass or the CPU reads.
+    fn radiance_buffer(context: &GpuContext, label: &str, texels: u64) -> wgpu::Buffer {
+        context.device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: texels.max(1) * 16, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false })
+    }
+
+    /// Runs the pass once over `invocations` (x, y, z) with `params` and the rays `rays`, writing
+    /// `output` and reading the sky-view tables `sky_view` (a placeholder without), timed.
+    #[allow(clippy::too_many_arguments)]
+    fn dispatch(&self, context: &GpuContext, baker: &Baker, params: TechniqueParamsGpu, rays: &[ProbeRayGpu], output: &wgpu::Buffer, sky_view: Option<&wgpu::Buffer>, invocations: (u32, u32, u32)) -> anyhow::Result<PassTiming> {
         let device = &context.device;
         let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
         let atmosphere = baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?;
@@ -227,12 +255,11 @@ impl TechniqueProbe {
         let empty = [ProbeRayGpu::default()];
         let ray_bytes: &[u8] = bytemuck::cast_slice(if rays.is_empty() { &empty[..] } else { rays });
         let ray_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("technique rays"), contents: ray_bytes, usage: wgpu::BufferUsages::STORAGE });
-        let output = device.create_buffer(&wgpu::BufferDescriptor { label: Some("technique radiance"), size: outputs.max(1) * 16, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder table"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
         let atmosphere_group = atmosphere.bind_group(device, &self.atmosphere_layout);
         let lut_group = buffer_bind_group(device, "lut layout", &self.lut_layout, &[&layout_buffer]);
         let tables_group = buffer_bind_group(device, "tables", &self.tables_layout, &[&buffers.transmittance, &buffers.irradiance, &buffers.scattering, &buffers.single_b, &buffers.multiple, &placeholder]);
-        let probe_group = buffer_bind_group(device, "technique", &self.probe_layout, &[&params_buffer, &ray_buffer, &buffers.transfer, &output]);
+        let probe_group = buffer_bind_group(device, "technique", &self.probe_layout, &[&params_buffer, &ray_buffer, &buffers.transfer, output, sky_view.unwrap_or(&placeholder)]);
         let mut profiler = Profiler::new(context, 1);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sky technique") });
         {
@@ -242,56 +269,95 @@ impl TechniqueProbe {
             pass.set_bind_group(1, &lut_group, &[]);
             pass.set_bind_group(2, &tables_group, &[]);
             pass.set_bind_group(3, &probe_group, &[]);
-            pass.dispatch_workgroups(invocations.0.div_ceil(WORKGROUP), invocations.1.div_ceil(WORKGROUP), 1);
+            pass.dispatch_workgroups(invocations.0.div_ceil(WORKGROUP), invocations.1.div_ceil(WORKGROUP), invocations.2);
         }
-        let timing = profiler.submit_and_time(context, encoder)?.into_iter().next().ok_or_else(|| anyhow::anyhow!("the technique pass was not timed"))?;
-        let radiance = if read_back { readback::read_buffer(context, &output)? } else { Vec::new() };
-        Ok((radiance, timing))
+        profiler.submit_and_time(context, encoder)?.into_iter().next().ok_or_else(|| anyhow::anyhow!("the technique pass was not timed"))
+    }
+
+    /// Builds one sky-view table per entry of `views` (its camera and sun) into one buffer,
+    /// timed.
+    fn build_sky_views(&self, context: &GpuContext, baker: &Baker, size: [u32; 2], steps: u32, views: &[ProbeRayGpu]) -> anyhow::Result<(wgpu::Buffer, PassTiming)> {
+        let params = TechniqueParamsGpu { technique: SKY_VIEW_BUILD, ray_count: views.len() as u32, view_steps: steps, sky_view_size: size, ..Default::default() };
+        let tables = Self::radiance_buffer(context, "sky-view tables", (size[0] * size[1]) as u64 * views.len() as u64);
+        let timing = self.dispatch(context, baker, params, views, &tables, None, (size[0], size[1], views.len() as u32))?;
+        Ok((tables, timing))
     }
 
     /// The sky radiance `technique` gives for each ray (the atmosphere's irradiance unit per
     /// steradian, four channels), from the tables of `baker`'s last bake.
     pub fn radiance(&self, context: &GpuContext, baker: &Baker, technique: Technique, rays: &[BenchRay], atmosphere: &Atmosphere) -> anyhow::Result<Vec<[f64; 4]>> {
-        let to_lanes = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
-        let probe_rays: Vec<ProbeRayGpu> = rays
+        let to_lanes = |v: glam::DVec3, w: f32| [v.x as f32, v.y as f32, v.z as f32, w];
+        let mut probe_rays: Vec<ProbeRayGpu> = rays
             .iter()
-            .map(|ray| ProbeRayGpu { camera_km: to_lanes(ray.camera(atmosphere) / crate::gpu::uniforms::METRES_PER_KM), view: to_lanes(ray.view()), sun: to_lanes(ray.sun()) })
+            .map(|ray| ProbeRayGpu { camera_km: to_lanes(ray.camera(atmosphere) / METRES_PER_KM, 0.0), view: to_lanes(ray.view(), 0.0), sun: to_lanes(ray.sun(), 0.0) })
             .collect();
         let (view_steps, light_steps) = technique.steps();
-        let params = TechniqueParamsGpu { technique: technique.code(), ray_count: rays.len() as u32, view_steps, light_steps, ..Default::default() };
+        let mut params = TechniqueParamsGpu { technique: technique.code(), ray_count: rays.len() as u32, view_steps, light_steps, ..Default::default() };
+        // (b): a table per camera altitude and sun zenith, and each ray told its table.
+        let mut sky_view_tables = None;
+        if let Technique::SkyView { size, steps } = technique {
+            let mut views: Vec<ProbeRayGpu> = Vec::new();
+            for probe_ray in &mut probe_rays {
+                let same_view = |view: &ProbeRayGpu| view.camera_km == probe_ray.camera_km && view.sun == probe_ray.sun;
+                let table = match views.iter().position(same_view) {
+                    Some(table) => table,
+                    None => {
+                        views.push(*probe_ray);
+                        views.len() - 1
+                    }
+                };
+                probe_ray.camera_km[3] = table as f32;
+            }
+            sky_view_tables = Some(self.build_sky_views(context, baker, size, steps, &views)?.0);
+            params.sky_view_size = size;
+        }
+        let output = Self::radiance_buffer(context, "technique radiance", rays.len() as u64);
         let rows = (rays.len() as u32).div_ceil(RAY_ROW);
-        let (radiance, _) = self.dispatch(context, baker, params, &probe_rays, rays.len() as u64, (RAY_ROW, rows), true)?;
+        self.dispatch(context, baker, params, &probe_rays, &output, sky_view_tables.as_ref(), (RAY_ROW, rows, 1))?;
+        let radiance: Vec<[f32; 4]> = readback::read_buffer(context, &output)?;
         Ok(radiance.iter().take(rays.len()).map(|texel| texel.map(f64::from)).collect())
     }
 
-    /// GPU time (ms) of `technique` over every pixel of `frame` (its camera, sun and size).
-    /// `warm_up`: first a frame of 8 × 8 pixels, untimed (the pipeline's first dispatch may
-    /// include the driver's compilation).
-    pub fn frame_time(&self, context: &GpuContext, baker: &Baker, technique: Technique, frame: &FrameGpu, warm_up: bool) -> anyhow::Result<PassTiming> {
+    /// GPU time (ms) of `technique` over every pixel of `frame` (its camera, sun and size); for
+    /// (b), the sky-view table's build and the pixels' lookups. `warm_up`: first a frame of
+    /// 8 × 8 pixels, untimed (the pipeline's first dispatch may include the driver's compilation).
+    pub fn frame_time(&self, context: &GpuContext, baker: &Baker, technique: Technique, frame: &FrameGpu, warm_up: bool) -> anyhow::Result<f64> {
         let (view_steps, light_steps) = technique.steps();
-        let mut params = TechniqueParamsGpu {
+        let params = TechniqueParamsGpu {
             camera_km: frame.camera_km,
             tan_half_fov: frame.tan_half_fov,
             forward: frame.forward,
             aspect: frame.aspect,
             right: frame.right,
-            width: frame.size[0],
+            width: frame.size[0].max(1),
             up: frame.up,
-            height: frame.size[1],
+            height: frame.size[1].max(1),
             sun_direction: frame.sun_direction,
             technique: technique.code(),
             ray_count: 0,
             view_steps,
             light_steps,
-            _padding: 0,
+            ..Default::default()
         };
         if warm_up {
-            let small = TechniqueParamsGpu { width: WORKGROUP, height: WORKGROUP, ..params };
-            self.dispatch(context, baker, small, &[], (WORKGROUP * WORKGROUP) as u64, (WORKGROUP, WORKGROUP), false)?;
+            let small = TechniqueParamsGpu { width: WORKGROUP, height: WORKGROUP, technique: 0, ..params };
+            let output = Self::radiance_buffer(context, "warm-up radiance", (WORKGROUP * WORKGROUP) as u64);
+            self.dispatch(context, baker, small, &[], &output, None, (WORKGROUP, WORKGROUP, 1))?;
         }
-        params.width = frame.size[0].max(1);
-        params.height = frame.size[1].max(1);
         let pixels = params.width as u64 * params.height as u64;
-        Ok(self.dispatch(context, baker, params, &[], pixels, (params.width, params.height), false)?.1)
+        let output = Self::radiance_buffer(context, "technique radiance", pixels);
+        let mut milliseconds = 0.0;
+        let mut sky_view_tables = None;
+        let mut params = params;
+        if let Technique::SkyView { size, steps } = technique {
+            let lanes = |v: [f32; 3]| [v[0], v[1], v[2], 0.0];
+            let view = ProbeRayGpu { camera_km: lanes(frame.camera_km), view: lanes(frame.forward), sun: lanes(frame.sun_direction) };
+            let (tables, build) = self.build_sky_views(context, baker, size, steps, &[view])?;
+            milliseconds += build.milliseconds;
+            sky_view_tables = Some(tables);
+            params.sky_view_size = size;
+        }
+        milliseconds += self.dispatch(context, baker, params, &[], &output, sky_view_tables.as_ref(), (params.width, params.height, 1))?.milliseconds;
+        Ok(milliseconds)
     }
 }
