@@ -117,16 +117,27 @@ fn radiance_from_lookup(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f3
     return table_a * phase_function(PHASE_RAYLEIGH, 0.0, nu) + table_b * phase_function(lut.phase_b_kind, lut.phase_b_g, nu) + multiple;
 }
 
+// Equal steps along the view ray from its start to the ground or the top: the scattering-angle
+// cosine ν and the step length (km).
+struct ViewSteps {
+    nu: Number,
+    dt: Length,
+}
+
+fn view_steps_of(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, steps: u32) -> ViewSteps {
+    let mu = clamp_cosine(start.r_mu / start.r);
+    let ray_length = distance_to_nearest_boundary(start.r, mu, ray_intersects_ground(start.r, mu));
+    return ViewSteps(clamp_cosine(dot(view, sun)), ray_length / f32(max(steps, 1u)));
+}
+
 // (c) The view ray from its start to the ground or the top in `steps` equal steps, each a
 // midpoint sample with the step's transmittance integrated exactly for constant coefficients
 // (step_integral, Hillaire 2015); the sun's transmittance from
 // the table, zero where the planet hides it; with `with_transfer`, Hillaire's σ_s Ψ_ms added.
 fn radiance_from_march(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, steps: u32, with_transfer: bool) -> Spectrum4 {
-    let r = start.r;
-    let mu = clamp_cosine(start.r_mu / r);
-    let nu = clamp_cosine(dot(view, sun));
-    let ray_length = distance_to_nearest_boundary(r, mu, ray_intersects_ground(r, mu));
-    let dt = ray_length / f32(max(steps, 1u));
+    let along = view_steps_of(start, view, sun, steps);
+    let nu = along.nu;
+    let dt = along.dt;
     var transmittance = Spectrum4(1.0);
     var radiance = Spectrum4(0.0);
     for (var step = 0u; step < steps; step++) {
@@ -168,11 +179,9 @@ fn optical_depth_to_sun(point: vec3<f32>, sun: vec3<f32>, steps: u32) -> Spectru
 // sun (exp of the marched optical depth) scattered toward the camera and dimmed by the optical
 // depth back to the camera (Nishita et al. 1993, O'Neil 2005).
 fn radiance_from_nested_samples(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, view_steps: u32, light_steps: u32) -> Spectrum4 {
-    let r = start.r;
-    let mu = clamp_cosine(start.r_mu / r);
-    let nu = clamp_cosine(dot(view, sun));
-    let ray_length = distance_to_nearest_boundary(r, mu, ray_intersects_ground(r, mu));
-    let dt = ray_length / f32(max(view_steps, 1u));
+    let along = view_steps_of(start, view, sun, view_steps);
+    let nu = along.nu;
+    let dt = along.dt;
     var depth_to_camera = Spectrum4(0.0);
     var radiance = Spectrum4(0.0);
     for (var step = 0u; step < view_steps; step++) {

@@ -1,8 +1,9 @@
 //! What accuracy costs in time: the sweep behind `skylut bench`. For each configuration of the
 //! bake's knobs it bakes on the GPU (timed per pass), renders a frame with the tables (timed), and
 //! holds the tables against the f64 reference over a fixed ray set (`rays`), sampling them on
-//! the CPU exactly as the shaders do (`LutData::sky_radiance`). `report` writes the CSV, the
-//! Markdown report and the plot.
+//! the CPU exactly as the shaders do (`LutData::sky_radiance`). Then the other ways to compute
+//! the sky (`techniques`) run on the baseline's bake, against the same rays. `report` writes the
+//! CSV and the Markdown report, `plot` the plots.
 //!
 //! Configurations come in groups that share one bake: a group bakes its highest order count,
 //! and the tables are read back after each order, so "N orders" for every N up to it costs one

@@ -52,7 +52,7 @@ struct Series {
 }
 
 /// A log–log scatter plot as PNG bytes: the series' markers, and `front` drawn as a line.
-fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front: &[(f64, f64)]) -> anyhow::Result<Vec<u8>> {
+fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front: &[(f64, f64)], legend: SeriesLabelPosition) -> anyhow::Result<Vec<u8>> {
     register_font();
     let plotted = |point: &&(f64, f64, String)| point.0.is_finite() && point.0 > 0.0 && point.1.is_finite() && point.1 > 0.0;
     let all: Vec<&(f64, f64, String)> = series.iter().flat_map(|series| series.points.iter()).filter(plotted).collect();
@@ -73,7 +73,7 @@ fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front
         let root = BitMapBackend::with_buffer(&mut buffer, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_error(&e))?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 24))
+            .caption(title, ("sans-serif", 20))
             .margin(20)
             .x_label_area_size(50)
             .y_label_area_size(70)
@@ -84,6 +84,7 @@ fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front
             .x_desc(x_desc)
             .y_desc(y_desc)
             .label_style(("sans-serif", 16))
+            .x_labels(6)
             .light_line_style(RGBColor(240, 240, 240))
             .x_label_formatter(&|value| float_label(*value))
             .y_label_formatter(&|value| float_label(*value))
@@ -96,6 +97,7 @@ fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front
                 .label("Pareto front")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
         }
+        let mut named: Vec<(f64, f64)> = Vec::new();
         for one in series {
             let style = one.colour.filled();
             // A series without a label only names its points.
@@ -107,13 +109,21 @@ fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front
                     .legend(move |(x, y)| Circle::new((x + 10, y), 6, style));
             }
             if one.named {
-                let names = one.points.iter().filter(|point| plotted(point)).map(|(x, y, name)| Text::new(format!("  {name}"), (*x, *y), ("sans-serif", 14).into_font()));
+                // A name is left out where it would overprint one already drawn.
+                let mut names = Vec::new();
+                for (x, y, name) in one.points.iter().filter(|point| plotted(point)) {
+                    let crowded = named.iter().any(|&(other_x, other_y): &(f64, f64)| (x / other_x).log10().abs() < 0.12 && (y / other_y).log10().abs() < 0.04);
+                    if !crowded {
+                        named.push((*x, *y));
+                        names.push(Text::new(format!("  {name}"), (*x, *y), ("sans-serif", 14).into_font()));
+                    }
+                }
                 chart.draw_series(names).map_err(|e| draw_error(&e))?;
             }
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend)
             .label_font(("sans-serif", 16))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
@@ -162,7 +172,7 @@ pub fn accuracy_vs_time_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
     series.push(Series { label: String::new(), colour: BLACK, points: front_indices.iter().map(|&i| point(i)).collect(), named: true });
     let front: Vec<(f64, f64)> = front_indices.iter().map(|&i| (point(i).0, point(i).1)).collect();
     let title = format!("skylut: error against bake time on {}", sweep.adapter);
-    scatter_png(&title, &format!("bake time, ms ({})", timing_label(sweep)), ERROR_AXIS, &series, &front)
+    scatter_png(&title, &format!("bake time, ms ({})", timing_label(sweep)), ERROR_AXIS, &series, &front, SeriesLabelPosition::UpperRight)
 }
 
 /// `techniques.png`: each sky technique on the baseline's bake, error against the GPU time of a
@@ -194,5 +204,5 @@ pub fn techniques_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
         .filter(|series| !series.points.is_empty())
         .collect();
     let title = format!("skylut: sky techniques, error against frame time on {}", sweep.adapter);
-    scatter_png(&title, &format!("sky-only frame {} × {}, ms ({})", sweep.width, sweep.height, timing_label(sweep)), ERROR_AXIS, &series, &[])
+    scatter_png(&title, &format!("sky-only frame {} × {}, ms ({})", sweep.width, sweep.height, timing_label(sweep)), ERROR_AXIS, &series, &[], SeriesLabelPosition::LowerRight)
 }

@@ -106,6 +106,37 @@ pub fn csv_columns() -> Vec<String> {
     columns
 }
 
+/// A CSV row filled by column name; the columns never set are NaN.
+struct NamedRow<'a> {
+    columns: &'a [String],
+    fields: Vec<String>,
+}
+
+impl<'a> NamedRow<'a> {
+    fn new(columns: &'a [String]) -> NamedRow<'a> {
+        NamedRow { columns, fields: vec!["NaN".to_string(); columns.len()] }
+    }
+
+    fn set(&mut self, name: &str, value: String) {
+        if let Some(index) = self.columns.iter().position(|column| column == name) {
+            self.fields[index] = value;
+        }
+    }
+
+    /// The columns every row shares: the sweep's timing, runs, reference, adapter and date.
+    fn set_sweep(&mut self, sweep: &Sweep) {
+        self.set("timing_source", quoted(sweep.timing_source.label()));
+        self.set("runs", sweep.runs.to_string());
+        self.set("reference_accuracy", sweep.reference.accuracy.to_string());
+        self.set("adapter", quoted(&sweep.adapter));
+        self.set("date", sweep.date.clone());
+    }
+
+    fn line(&self) -> String {
+        format!("{}\n", self.fields.join(","))
+    }
+}
+
 /// `results.csv`: one row per configuration; errors are fractions (0.01 = 1 %), times
 /// milliseconds, ratios to the baseline measured in the same run.
 pub fn csv(sweep: &Sweep) -> String {
@@ -179,13 +210,9 @@ pub fn csv(sweep: &Sweep) -> String {
     // against the 40-wavelength reference, so the RGB error columns are NaN.
     let columns = csv_columns();
     for spectral in &sweep.spectral {
-        let mut fields = vec!["NaN".to_string(); columns.len()];
+        let mut row = NamedRow::new(&columns);
         let settings = &baseline.configuration.settings;
-        let mut set = |name: &str, value: String| {
-            if let Some(index) = columns.iter().position(|column| column == name) {
-                fields[index] = value;
-            }
-        };
+        let mut set = |name: &str, value: String| row.set(name, value);
         set("configuration", quoted(&format!("{} wavelengths", spectral.wavelengths)));
         set("knob", quoted(Knob::Wavelengths.name()));
         set("technique", quoted("bruneton-4d"));
@@ -215,26 +242,17 @@ pub fn csv(sweep: &Sweep) -> String {
         set("spectral_xyz_max", spectral.xyz_max.to_string());
         set("spectral_luminance_rms", spectral.luminance_rms.to_string());
         set("spectral_chromaticity_rms", spectral.chromaticity_rms.to_string());
-        set("timing_source", quoted(sweep.timing_source.label()));
-        set("runs", sweep.runs.to_string());
         set("ray_set", quoted("sunset"));
-        set("reference_accuracy", sweep.reference.accuracy.to_string());
-        set("adapter", quoted(&sweep.adapter));
-        set("date", sweep.date.clone());
-        text.push_str(&fields.join(","));
-        text.push('\n');
+        row.set_sweep(sweep);
+        text.push_str(&row.line());
     }
     // Sky techniques on the baseline's bake (Mie apart): their time is the sky-only frame's; the
     // bake is that of the tables each reads.
     let tables_frame = technique_baseline_frame(sweep);
     for measured in &sweep.techniques {
-        let mut fields = vec!["NaN".to_string(); columns.len()];
+        let mut row = NamedRow::new(&columns);
         let settings = &baseline.configuration.settings;
-        let mut set = |name: &str, value: String| {
-            if let Some(index) = columns.iter().position(|column| column == name) {
-                fields[index] = value;
-            }
-        };
+        let mut set = |name: &str, value: String| row.set(name, value);
         let technique = measured.technique;
         let (view_steps, light_steps) = technique.steps();
         set("configuration", quoted(&technique.name()));
@@ -277,15 +295,10 @@ pub fn csv(sweep: &Sweep) -> String {
         set("light_steps", light_steps.to_string());
         set("sky_frame_ms", measured.sky_frame_ms.to_string());
         set("sky_frame_ratio", (measured.sky_frame_ms / tables_frame).to_string());
-        set("timing_source", quoted(sweep.timing_source.label()));
-        set("runs", sweep.runs.to_string());
         set("ray_set", quoted(&format!("{:?}", sweep.set).to_lowercase()));
         set("rays", sweep.rays.to_string());
-        set("reference_accuracy", sweep.reference.accuracy.to_string());
-        set("adapter", quoted(&sweep.adapter));
-        set("date", sweep.date.clone());
-        text.push_str(&fields.join(","));
-        text.push('\n');
+        row.set_sweep(sweep);
+        text.push_str(&row.line());
     }
     text
 }
