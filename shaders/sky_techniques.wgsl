@@ -3,16 +3,16 @@
 // hold against the f64 reference) or for every pixel of a frame (to time it). Lengths in km.
 //   (a) TECHNIQUE_TABLES: Bruneton 2017's 4D in-scatter tables, one lookup per pixel
 //       (GetSkyRadiance; table B apart, not folded into alpha).
+//   (b) TECHNIQUE_SKY_VIEW: Hillaire 2020's sky-view table (section 5.3): per camera and sun, a
+//       latitude–longitude table around the camera's zenith, azimuth measured from the sun's,
+//       built by the march of (c) below with Ψ (TECHNIQUE_SKY_VIEW_BUILD, one table per z
+//       slice), then one bilinear lookup per pixel. (Its aerial-perspective volume is not built: the bench's
+//       rays measure the sky.)
 //   (c) TECHNIQUE_MARCH_TRANSFER: a march along the view ray with the transmittance table toward
 //       the sun, single scattering of every constituent with its own phase function, plus
 //       Hillaire 2020's multiple-scattering term σ_s(x) Ψ_ms(r, μs) (eq. 10 of "A Scalable and
 //       Production Ready Sky and Atmosphere Rendering Technique") from the Ψ table;
 //       TECHNIQUE_MARCH_SINGLE: the same march without Ψ (single scattering only).
-//   (b) TECHNIQUE_SKY_VIEW: Hillaire 2020's sky-view table (section 5.3): per camera and sun, a
-//       latitude–longitude table around the camera's zenith, azimuth measured from the sun's,
-//       built by the march of (c) with Ψ (TECHNIQUE_SKY_VIEW_BUILD, one table per z slice), then
-//       one bilinear lookup per pixel. (Its aerial-perspective volume is not built: the bench's
-//       rays measure the sky.)
 //   (d) TECHNIQUE_NESTED: no tables, the seed's approach after O'Neil 2005 (GPU Gems 2, ch. 16):
 //       view samples, and at each a march of `light_steps` samples toward the sun for its optical
 //       depth; single scattering only. O'Neil's fitted scale function holds for one scale height
