@@ -293,3 +293,19 @@ fn quality_presets_set_the_bake_tables() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("reference-grade"));
 }
+
+#[test]
+fn a_closed_pipe_ends_the_command_line_quietly() {
+    // `skylut explain | head -1`: the reader goes away before the output is written.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skylut"))
+        .arg("explain")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run skylut");
+    drop(child.stdout.take());
+    let output = child.wait_with_output().expect("skylut ends");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("panicked") && output.status.code() != Some(101), "{:?}: {stderr}", output.status);
+}
