@@ -66,7 +66,8 @@ fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front
         y_min = y_min.min(y);
         y_max = y_max.max(y);
     }
-    let (x_range, y_range) = ((x_min / 1.5)..(x_max * 1.5), (y_min / 1.5)..(y_max * 1.5));
+    // Room on the right for the names written beside the points.
+    let (x_range, y_range) = ((x_min / 1.5)..(x_max * 3.0), (y_min / 1.5)..(y_max * 1.5));
     let mut buffer = vec![0u8; (WIDTH * HEIGHT * 3) as usize];
     let draw_error = |error: &dyn std::fmt::Display| anyhow::anyhow!("drawing the plot: {error}");
     {
@@ -112,7 +113,7 @@ fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front
                 // A name is left out where it would overprint one already drawn.
                 let mut names = Vec::new();
                 for (x, y, name) in one.points.iter().filter(|point| plotted(point)) {
-                    let crowded = named.iter().any(|&(other_x, other_y): &(f64, f64)| (x / other_x).log10().abs() < 0.12 && (y / other_y).log10().abs() < 0.04);
+                    let crowded = named.iter().any(|&(other_x, other_y): &(f64, f64)| (x / other_x).log10().abs() < 0.35 && (y / other_y).log10().abs() < 0.05);
                     if !crowded {
                         named.push((*x, *y));
                         names.push(Text::new(format!("  {name}"), (*x, *y), ("sans-serif", 14).into_font()));
