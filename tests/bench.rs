@@ -246,4 +246,19 @@ fn the_technique_pass_reads_the_tables_as_the_cpu_sampler_does() {
     let (fine_table, coarse_table) = (difference(&sky_view([384, 216]), &fine), difference(&sky_view([48, 27]), &fine));
     println!("sky-view table against the march it samples: 384 × 216 {fine_table:.4}, 48 × 27 {coarse_table:.4}");
     assert!(fine_table < 0.02 && fine_table < 0.5 * coarse_table, "{fine_table} {coarse_table}");
+    // Thin air in many short steps: 50 km up looking upward, each of 4096 steps has an optical
+    // depth near 10⁻⁸, where 1 − e^(−x) in f32 is all rounding (step_integral's series). The
+    // march must not depend on how finely it is cut.
+    let thin: Vec<skylut::bench::rays::BenchRay> = [0.0, 30.0, 60.0]
+        .iter()
+        .map(|&view_zenith_deg| skylut::bench::rays::BenchRay { altitude_m: 50_000.0, view_zenith_deg, view_azimuth_deg: 0.0, sun_zenith_deg: 30.0 })
+        .collect();
+    let thin_march = |steps: u32| probe.radiance(&context, &baker, Technique::March { steps, transfer: false }, &thin, atmosphere).unwrap();
+    let (coarse_thin, fine_thin) = (thin_march(64), thin_march(4096));
+    for (coarse, fine) in coarse_thin.iter().zip(&fine_thin) {
+        for channel in 0..3 {
+            let relative = (fine[channel] - coarse[channel]).abs() / coarse[channel];
+            assert!(coarse[channel] > 0.0 && relative < 0.01, "thin air, 64 against 4096 steps: {coarse:?} {fine:?}");
+        }
+    }
 }

@@ -5,7 +5,7 @@
 use super::LutBuffers;
 use crate::gpu::profiler::Profiler;
 use crate::gpu::uniforms::AtmosphereBuffers;
-use crate::gpu::{compute_pipeline, storage_entry, uniform_entry, GpuContext, GpuError};
+use crate::gpu::{compute_pipeline, storage_entry, GpuContext, GpuError, TablePassLayouts};
 
 /// The bake passes, each one WGSL file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,9 +64,7 @@ pub struct BakePipelines {
 impl BakePipelines {
     pub fn new(device: &wgpu::Device) -> Result<BakePipelines, GpuError> {
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
-        let atmosphere_layout = layout("atmosphere", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true)]);
-        let lut_layout = layout("lut layout", &[uniform_entry(0)]);
-        let tables_layout = layout("tables", &(0..6).map(|binding| storage_entry(binding, true)).collect::<Vec<_>>());
+        let TablePassLayouts { atmosphere: atmosphere_layout, lut: lut_layout, tables: tables_layout } = TablePassLayouts::new(device);
         let output_layouts: Vec<wgpu::BindGroupLayout> = (1..=3).map(|count| layout("outputs", &(0..count).map(|binding| storage_entry(binding, false)).collect::<Vec<_>>())).collect();
         let mut pipelines = Vec::new();
         for pass in Pass::ALL {

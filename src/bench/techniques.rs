@@ -15,7 +15,7 @@ use crate::atmosphere::Atmosphere;
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::uniforms::METRES_PER_KM;
-use crate::gpu::{buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext, GpuError};
+use crate::gpu::{buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts};
 use crate::render::frame::FrameGpu;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -224,9 +224,7 @@ impl TechniqueProbe {
     pub fn new(context: &GpuContext) -> Result<TechniqueProbe, GpuError> {
         let device = &context.device;
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
-        let atmosphere_layout = layout("atmosphere", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true)]);
-        let lut_layout = layout("lut layout", &[uniform_entry(0)]);
-        let tables_layout = layout("tables", &(0..6).map(|binding| storage_entry(binding, true)).collect::<Vec<_>>());
+        let TablePassLayouts { atmosphere: atmosphere_layout, lut: lut_layout, tables: tables_layout } = TablePassLayouts::new(device);
         let probe_layout = layout("technique", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true), storage_entry(3, false), storage_entry(4, true)]);
         let pipeline = compute_pipeline(device, "sky_techniques.wgsl", &[&atmosphere_layout, &lut_layout, &tables_layout, &probe_layout])?;
         Ok(TechniqueProbe { pipeline, atmosphere_layout, lut_layout, tables_layout, probe_layout })

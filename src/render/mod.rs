@@ -11,7 +11,7 @@ use crate::atmosphere::Atmosphere;
 use crate::bake::Baker;
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::uniforms::{AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
-use crate::gpu::{buffer_bind_group, compute_pipeline, compute_pipeline_specialised, readback, storage_entry, uniform_entry, GpuContext, GpuError};
+use crate::gpu::{buffer_bind_group, compute_pipeline, compute_pipeline_specialised, readback, storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts};
 use crate::lut::LutData;
 use crate::terrain::TerrainSurface;
 use frame::{FrameGpu, FrameSettings};
@@ -163,9 +163,7 @@ impl Renderer {
     pub fn new(context: &GpuContext) -> Result<Renderer, GpuError> {
         let device = &context.device;
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
-        let atmosphere_layout = layout("atmosphere", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true)]);
-        let lut_layout = layout("lut layout", &[uniform_entry(0)]);
-        let tables_layout = layout("tables", &(0..6).map(|binding| storage_entry(binding, true)).collect::<Vec<_>>());
+        let TablePassLayouts { atmosphere: atmosphere_layout, lut: lut_layout, tables: tables_layout } = TablePassLayouts::new(device);
         let frame_layout = layout("frame", &[uniform_entry(0), uniform_entry(1), storage_entry(2, true), storage_entry(3, false), storage_entry(4, false)]);
         let tonemap_layout = layout("tonemap", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)]);
         let frame_layouts = [&atmosphere_layout, &lut_layout, &tables_layout, &frame_layout];
