@@ -273,6 +273,8 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--accuracy 7: accepted: 0 to 3"), "{}", String::from_utf8_lossy(&bad.stderr));
     let both = skylut(&["bench", "--quick", "--spectral-only", "--techniques-only", "--out", folder.to_str().unwrap()]);
     assert!(!both.status.success() && String::from_utf8_lossy(&both.stderr).contains("--techniques-only"), "{}", String::from_utf8_lossy(&both.stderr));
+    let ignored = skylut(&["bench", "--quick", "--techniques-only", "--wavelengths", "16", "--out", folder.to_str().unwrap()]);
+    assert!(!ignored.status.success() && String::from_utf8_lossy(&ignored.stderr).contains("--wavelengths"), "{}", String::from_utf8_lossy(&ignored.stderr));
     let _ = std::fs::remove_dir_all(&folder);
 }
 

@@ -176,7 +176,7 @@ pub enum Command {
         #[arg(long)]
         spectral_only: bool,
         /// Only the baseline and the sky techniques (no other knob, no spectral bakes).
-        #[arg(long, conflicts_with = "spectral_only")]
+        #[arg(long, conflicts_with_all = ["spectral_only", "wavelengths"])]
         techniques_only: bool,
     },
     /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
