@@ -16,10 +16,9 @@ fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> ben
     let base = bench::base_settings(&scene, true);
     let orders = Group::orders(BakeSettings { scattering_orders: 4, ..base.clone() }, Knob::Orders, "quick", 1..=4);
     let fine_transmittance = BakeSettings { transmittance_size: [256, 64], transmittance_samples: 500, scattering_orders: 1, ..base };
-    let precision = Group {
-        settings: fine_transmittance,
-        members: vec![(1, Precision::F32, Knob::TransmittanceSize, "fine transmittance".into()), (1, Precision::F16, Knob::Precision, "fine transmittance, f16".into())],
-    };
+    // Each precision is a bake of its own: the f16 copy is made after the bake.
+    let full = Group { settings: fine_transmittance.clone(), members: vec![(1, Precision::F32, Knob::TransmittanceSize, "fine transmittance".into())] };
+    let halves = Group { settings: Precision::F16.apply(&fine_transmittance), members: vec![(1, Precision::F16, Knob::Precision, "fine transmittance, f16".into())] };
     let options = SweepOptions {
         scene,
         set: RaySet::Quick,
@@ -28,7 +27,7 @@ fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> ben
         width: 64,
         height: 36,
         cache: Some(cache.to_path_buf()),
-        groups: vec![orders, precision],
+        groups: vec![orders, full, halves],
         baseline: 3,
         frames: true,
         wavelength_counts: vec![3, 16],

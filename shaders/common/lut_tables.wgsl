@@ -1,26 +1,22 @@
-// Group 2 of every bake pass: the tables a pass reads, all read-only, with their lookups. A
-// pass that writes one of them gets a placeholder in its slot here.
+// Group 2 of every pass that reads the tables, with their lookups. A bake pass that writes one
+// of them gets a placeholder in its slot.
 //   binding 0: transmittance to the top (μ, r)
 //   binding 1: delta irradiance (μs, r): direct for order 2, then indirect of the last order
+//              (the frame passes bind the final ground irradiance here)
 //   binding 2: single scattering, table A (Rayleigh phase applied at lookup)
 //   binding 3: single scattering, table B (phase B applied at lookup)
 //   binding 4: delta multiple scattering (radiance of the last order, phase included)
 //   binding 5: scattering density of the current order
-// All tables are arrays of vec4 (four channels), x fastest; lookups filter by hand
-// (bilinear/trilinear, clamp to edge), exactly as src/lut/sampler.rs does on the CPU.
+// The bindings and their texel reads live in two storage modules, imported below: one for the
+// transmittance table, one for the other five. Each comes as f32 (`vec4<f32>` texels, what the
+// bake writes and reads) and as f16 (four halves packed in a `vec2<u32>`, read with
+// unpack2x16float), and the frame passes are composed with the f16 module in place of the f32
+// one where a table is stored so (`gpu::shader::TableStorage`). The lookups below see only
+// texels as vec4<f32>. Lookups filter by hand (bilinear/trilinear, clamp to edge), exactly as
+// LutData::sky_radiance (src/lut/mod.rs) does on the CPU.
 // #import common/lut_layout.wgsl
-
-@group(2) @binding(0) var<storage, read> transmittance_table: array<vec4<f32>>;
-@group(2) @binding(1) var<storage, read> delta_irradiance_table: array<vec4<f32>>;
-@group(2) @binding(2) var<storage, read> single_a_table: array<vec4<f32>>;
-@group(2) @binding(3) var<storage, read> single_b_table: array<vec4<f32>>;
-@group(2) @binding(4) var<storage, read> delta_multiple_table: array<vec4<f32>>;
-@group(2) @binding(5) var<storage, read> density_table: array<vec4<f32>>;
-
-const TABLE_SINGLE_A: u32 = 0u;
-const TABLE_SINGLE_B: u32 = 1u;
-const TABLE_DELTA_MULTIPLE: u32 = 2u;
-const TABLE_DENSITY: u32 = 3u;
+// #import common/transmittance_storage.wgsl
+// #import common/scattering_storage.wgsl
 
 // Optical depth (dimensionless) from radius r along μ to the top of the atmosphere, bilinear in
 // the transmittance table, which stores τ rather than exp(−τ).
@@ -29,8 +25,8 @@ fn table_optical_depth_to_top(r: Length, mu: Number) -> Spectrum4 {
     let width = lut.transmittance_size.x;
     let x = linear_taps(uv.x, width);
     let y = linear_taps(uv.y, lut.transmittance_size.y);
-    let bottom_row = mix(transmittance_table[index_2d(vec2<u32>(x.first, y.first), width)], transmittance_table[index_2d(vec2<u32>(x.second, y.first), width)], x.weight);
-    let top_row = mix(transmittance_table[index_2d(vec2<u32>(x.first, y.second), width)], transmittance_table[index_2d(vec2<u32>(x.second, y.second), width)], x.weight);
+    let bottom_row = mix(transmittance_texel(index_2d(vec2<u32>(x.first, y.first), width)), transmittance_texel(index_2d(vec2<u32>(x.second, y.first), width)), x.weight);
+    let top_row = mix(transmittance_texel(index_2d(vec2<u32>(x.first, y.second), width)), transmittance_texel(index_2d(vec2<u32>(x.second, y.second), width)), x.weight);
     return mix(bottom_row, top_row, y.weight);
 }
 
@@ -68,18 +64,9 @@ fn delta_irradiance(r: Length, mu_s: Number) -> Spectrum4 {
     let width = lut.irradiance_size.x;
     let x = linear_taps(uv.x, width);
     let y = linear_taps(uv.y, lut.irradiance_size.y);
-    let bottom_row = mix(delta_irradiance_table[index_2d(vec2<u32>(x.first, y.first), width)], delta_irradiance_table[index_2d(vec2<u32>(x.second, y.first), width)], x.weight);
-    let top_row = mix(delta_irradiance_table[index_2d(vec2<u32>(x.first, y.second), width)], delta_irradiance_table[index_2d(vec2<u32>(x.second, y.second), width)], x.weight);
+    let bottom_row = mix(delta_irradiance_texel(index_2d(vec2<u32>(x.first, y.first), width)), delta_irradiance_texel(index_2d(vec2<u32>(x.second, y.first), width)), x.weight);
+    let top_row = mix(delta_irradiance_texel(index_2d(vec2<u32>(x.first, y.second), width)), delta_irradiance_texel(index_2d(vec2<u32>(x.second, y.second), width)), x.weight);
     return mix(bottom_row, top_row, y.weight);
-}
-
-fn scattering_texel(table: u32, index: u32) -> vec4<f32> {
-    switch table {
-        case 0u: { return single_a_table[index]; }
-        case 1u: { return single_b_table[index]; }
-        case 2u: { return delta_multiple_table[index]; }
-        default: { return density_table[index]; }
-    }
 }
 
 // Trilinear filtering inside the ν slice `nu_index` of a 3D-packed 4D table.

@@ -10,7 +10,11 @@
 //! - `multiple_scattering` (orders 2…N with the indirect irradiance): single scattering's key,
 //!   every phase function, the ground albedo, the orders and the direction counts;
 //! - `multiple_scattering_transfer` (Hillaire 2020's Ψ, the alternative to explicit orders):
-//!   transmittance's key, scattering coefficients, the ground albedo and its size.
+//!   transmittance's key, scattering coefficients, the ground albedo and its size;
+//! - `pack_f16`, only where a table is stored as f16 (`transmittance_precision`,
+//!   `scattering_precision`): the half-precision copies the frame reads, made from the f32
+//!   tables whenever they were re-baked or the precisions changed. The bake itself works in f32
+//!   throughout, so a change of precision alone re-bakes nothing but this copy.
 //!
 //! Tables are baked per unit solar irradiance, so the irradiance, the sun's size, the exposure
 //! and the camera re-bake nothing. A bake advances one step per [`Baker::step`] call (the first
@@ -23,7 +27,8 @@ use crate::error::FieldError;
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
 use crate::gpu::{GpuContext, GpuError};
-use crate::scene::Scene;
+use crate::gpu::shader::TableStorage;
+use crate::scene::{Precision, Scene};
 use pipelines::{BakePipelines, Pass};
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
@@ -47,6 +52,12 @@ pub struct BakeSettings {
     pub max_sun_zenith_deg: f64,
     /// (μs, r) of Hillaire's multiple-scattering transfer table Ψ.
     pub transfer_size: [u32; 2],
+    /// Storage of the transmittance table the frame reads.
+    #[serde(default)]
+    pub transmittance_precision: Precision,
+    /// Storage of the irradiance and scattering tables the frame reads.
+    #[serde(default)]
+    pub scattering_precision: Precision,
 }
 
 impl Default for BakeSettings {
@@ -71,7 +82,14 @@ impl BakeSettings {
             mie_in_alpha: bake.mie_in_alpha,
             max_sun_zenith_deg: bake.max_sun_zenith_deg,
             transfer_size: bake.transfer_size,
+            transmittance_precision: bake.transmittance_precision,
+            scattering_precision: bake.scattering_precision,
         }
+    }
+
+    /// How the frame reads the final tables.
+    pub fn storage(&self) -> TableStorage {
+        TableStorage { transmittance_f16: self.transmittance_precision == Precision::F16, scattering_f16: self.scattering_precision == Precision::F16 }
     }
 
     /// Texels of the 3D-packed scattering table.
@@ -87,7 +105,8 @@ impl BakeSettings {
 
     /// Bytes of every buffer the bake allocates (tables and scratch), at 16 bytes a texel: the
     /// six final tables always, the four scratch tables only with orders beyond the first (else
-    /// a 16-byte placeholder each). `plan::Plan::bake_bytes` says the same from the plan.
+    /// a 16-byte placeholder each), and at 8 bytes a texel the f16 copies of the tables stored
+    /// so. `plan::Plan::bake_bytes` says the same from the plan.
     pub fn device_bytes(&self) -> u64 {
         let transmittance = (self.transmittance_size[0] * self.transmittance_size[1]) as u64;
         let irradiance = (self.irradiance_size[0] * self.irradiance_size[1]) as u64;
@@ -97,7 +116,9 @@ impl BakeSettings {
         let finals = transmittance + irradiance + 3 * scattering + transfer;
         // Scratch: single A, delta multiple, density, delta irradiance.
         let scratch = if self.has_orders() { 3 * scattering + irradiance } else { 4 };
-        16 * (finals + scratch)
+        let storage = self.storage();
+        let halves = if storage.transmittance_f16 { transmittance } else { 0 } + if storage.scattering_f16 { irradiance + 3 * scattering } else { 0 };
+        16 * (finals + scratch) + 8 * halves
     }
 
     /// Checks the settings against the device before any allocation.
@@ -158,6 +179,8 @@ struct NodeKeys {
     single_scattering: u64,
     multiple_scattering: u64,
     transfer: u64,
+    /// The storage of the frame's tables (which f16 copies exist).
+    storage: TableStorage,
 }
 
 fn hash_f64s(hasher: &mut DefaultHasher, values: &[f64]) {
@@ -214,7 +237,7 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     settings.scattering_orders.hash(&mut hasher);
     settings.density_directions.hash(&mut hasher);
     let multiple_scattering = hasher.finish();
-    NodeKeys { transmittance, single_scattering, multiple_scattering, transfer }
+    NodeKeys { transmittance, single_scattering, multiple_scattering, transfer, storage: settings.storage() }
 }
 
 /// The GPU buffers of a bake: the final tables and the scratch ones.
@@ -232,10 +255,29 @@ pub struct LutBuffers {
     pub single_b: wgpu::Buffer,
     /// Hillaire's Ψ_ms, per unit solar irradiance.
     pub transfer: wgpu::Buffer,
+    /// The f16 copy of the transmittance table (with `transmittance_precision` f16).
+    pub transmittance_f16: Option<wgpu::Buffer>,
+    /// The f16 copies of irradiance, scattering, single B and multiple (with
+    /// `scattering_precision` f16).
+    pub scattering_f16: Option<HalfScatteringTables>,
     single_a: wgpu::Buffer,
     delta_irradiance: wgpu::Buffer,
     delta_multiple: wgpu::Buffer,
     density: wgpu::Buffer,
+}
+
+/// The f16 copies of the tables `scattering_precision` covers, four halves a texel packed in
+/// two u32 (`shaders/common/half_precision.wgsl`).
+pub struct HalfScatteringTables {
+    pub irradiance: wgpu::Buffer,
+    pub scattering: wgpu::Buffer,
+    pub single_b: wgpu::Buffer,
+    pub multiple: wgpu::Buffer,
+}
+
+/// A buffer of `texels` f16 texels (8 bytes each).
+fn half_buffer(device: &wgpu::Device, label: &str, texels: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: texels.max(1) * 8, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false })
 }
 
 impl LutBuffers {
@@ -252,7 +294,7 @@ impl LutBuffers {
         let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
         let scattering = settings.scattering_texels();
         let [single_a, delta_irradiance, delta_multiple, density] = Self::scratch(device, settings);
-        LutBuffers {
+        let mut buffers = LutBuffers {
             settings: settings.clone(),
             transmittance: create("transmittance", transmittance),
             irradiance: create("irradiance", irradiance),
@@ -264,7 +306,43 @@ impl LutBuffers {
             delta_irradiance,
             delta_multiple,
             density,
+            transmittance_f16: None,
+            scattering_f16: None,
+        };
+        buffers.allocate_halves(device, settings);
+        buffers
+    }
+
+    /// Creates or drops the f16 copies so that they match `settings`' precisions (a copy that
+    /// stays is kept, with its texels).
+    fn allocate_halves(&mut self, device: &wgpu::Device, settings: &BakeSettings) {
+        let storage = settings.storage();
+        if storage.transmittance_f16 != self.transmittance_f16.is_some() {
+            self.transmittance_f16 = storage.transmittance_f16.then(|| half_buffer(device, "transmittance (f16)", (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64));
         }
+        if storage.scattering_f16 != self.scattering_f16.is_some() {
+            self.scattering_f16 = storage.scattering_f16.then(|| {
+                let scattering = settings.scattering_texels();
+                HalfScatteringTables {
+                    irradiance: half_buffer(device, "irradiance (f16)", (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64),
+                    scattering: half_buffer(device, "scattering (f16)", scattering),
+                    single_b: half_buffer(device, "single scattering B (f16)", scattering),
+                    multiple: half_buffer(device, "multiple scattering (f16)", scattering),
+                }
+            });
+        }
+    }
+
+    /// Pairs (f32 table, its f16 copy) of the copies that exist.
+    fn half_copies(&self) -> Vec<(&wgpu::Buffer, &wgpu::Buffer)> {
+        let mut pairs = Vec::new();
+        if let Some(half) = &self.transmittance_f16 {
+            pairs.push((&self.transmittance, half));
+        }
+        if let Some(halves) = &self.scattering_f16 {
+            pairs.extend([(&self.irradiance, &halves.irradiance), (&self.scattering, &halves.scattering), (&self.single_b, &halves.single_b), (&self.multiple, &halves.multiple)]);
+        }
+        pairs
     }
 
     /// The scratch tables of the orders (single A, delta irradiance, delta multiple, density):
@@ -286,7 +364,8 @@ impl LutBuffers {
 
     /// Bytes of every buffer here.
     pub fn bytes(&self) -> u64 {
-        [&self.transmittance, &self.irradiance, &self.scattering, &self.multiple, &self.single_b, &self.transfer, &self.single_a, &self.delta_irradiance, &self.delta_multiple, &self.density].iter().map(|buffer| buffer.size()).sum()
+        let tables: u64 = [&self.transmittance, &self.irradiance, &self.scattering, &self.multiple, &self.single_b, &self.transfer, &self.single_a, &self.delta_irradiance, &self.delta_multiple, &self.density].iter().map(|buffer| buffer.size()).sum();
+        tables + self.half_copies().iter().map(|(_, half)| half.size()).sum::<u64>()
     }
 }
 
@@ -303,6 +382,8 @@ enum Step {
     /// each slice range, in that order.
     OrderPart { order: u32, part: OrderPart },
     Transfer,
+    /// The f16 copies of the tables stored so.
+    PackF16,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -385,6 +466,7 @@ impl Baker {
                 // stay, and the bake graph decides what to re-bake.
                 buffers.allocate_scratch(&context.device, settings);
             }
+            buffers.allocate_halves(&context.device, settings);
             buffers.settings = settings.clone();
         }
         let previous = self.baked;
@@ -440,6 +522,19 @@ impl Baker {
                 }
             }
         }
+        let storage = settings.storage();
+        if storage != TableStorage::F32 {
+            let pack_reason = if !pending.is_empty() {
+                Some("the tables it copies were re-baked".to_string())
+            } else if previous.map(|old| old.storage) != Some(storage) {
+                Some(format!("the frame's tables became {} (bake.transmittance_precision, bake.scattering_precision)", storage.name()))
+            } else {
+                None
+            };
+            if let Some(reason) = pack_reason {
+                pending.push((Step::PackF16, reason));
+            }
+        }
         let gpu_atmosphere = AtmosphereGpu::new(atmosphere, 0);
         let phase_b = uniforms::table_b_phase(atmosphere);
         let layout = LutLayoutGpu {
@@ -474,6 +569,9 @@ impl Baker {
             return Ok(None);
         }
         let (step, reason) = self.pending.remove(0);
+        if step == Step::PackF16 && self.pipelines.ensure_pack(&context.device)? {
+            self.pipelines_created += 1;
+        }
         let (keys, _, mut layout) = self.target.clone().expect("prepare() sets the target");
         layout.scattering_order = match step {
             Step::Order(order) | Step::OrderPart { order, .. } => order,
@@ -485,7 +583,8 @@ impl Baker {
         context.queue.write_buffer(&self.layout_buffer, 0, bytemuck::bytes_of(&layout));
         let buffers = self.buffers.as_ref().expect("prepare() allocates the buffers");
         let atmosphere_buffers = self.atmosphere_buffers.as_ref().expect("prepare() uploads the atmosphere");
-        let mut profiler = Profiler::new(context, 4);
+        // At most five passes a step: the f16 copies of five tables.
+        let mut profiler = Profiler::new(context, 5);
         let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(step_name(step)) });
         let scattering_groups = (workgroups_for(layout.scattering_size[0] * layout.scattering_size[1], 8), workgroups_for(layout.scattering_size[2], 8), layout.scattering_size[3]);
         let irradiance_groups = (workgroups_for(layout.irradiance_size[0], 8), workgroups_for(layout.irradiance_size[1], 8), 1);
@@ -507,6 +606,11 @@ impl Baker {
             Step::Transfer => {
                 let groups = (workgroups_for(layout.transfer_size[0], 8), workgroups_for(layout.transfer_size[1], 8), 1);
                 run(Pass::MultipleScatteringTransfer, groups, &mut encoder, &mut profiler);
+            }
+            Step::PackF16 => {
+                for (table, half) in buffers.half_copies() {
+                    self.pipelines.record_pack(&context.device, &mut encoder, &mut profiler, table, half);
+                }
             }
             Step::BeginOrders => {
                 encoder.clear_buffer(&buffers.multiple, 0, None);
@@ -568,6 +672,7 @@ fn step_name(step: Step) -> &'static str {
         Step::SingleScattering => "single_scattering",
         Step::BeginOrders | Step::Order(_) | Step::OrderPart { .. } => "multiple_scattering",
         Step::Transfer => "multiple_scattering_transfer",
+        Step::PackF16 => "pack_f16",
     }
 }
 

@@ -1,6 +1,7 @@
 //! The bake's compute pipelines, created once, and the bind groups of each pass: group 0 the
 //! atmosphere, group 1 the layout uniform, group 2 the six read-only tables (a placeholder in
-//! the slot of a table the pass writes), group 3 the pass's outputs.
+//! the slot of a table the pass writes), group 3 the pass's outputs. The f16 packing pass has
+//! a group of its own (source and copy) and is built only by a bake that stores a table as f16.
 
 use super::LutBuffers;
 use crate::gpu::profiler::Profiler;
@@ -59,6 +60,20 @@ pub struct BakePipelines {
     output_layouts: Vec<wgpu::BindGroupLayout>,
     pipelines: Vec<(Pass, wgpu::ComputePipeline)>,
     placeholder: wgpu::Buffer,
+    /// `pack_f16.wgsl` and its bind group layout, once a bake needs it.
+    pack: Option<(wgpu::BindGroupLayout, wgpu::ComputePipeline)>,
+}
+
+/// Invocations per workgroup of `pack_f16.wgsl`.
+const PACK_WORKGROUP: u64 = 256;
+/// Most workgroups along one dispatch dimension (WebGPU's default limit).
+const MAX_GROUPS_PER_DIMENSION: u64 = 65535;
+
+/// The 2D dispatch of `pack_f16.wgsl` over `texels` texels: rows of at most 65535 workgroups.
+pub fn pack_f16_groups(texels: u64) -> (u32, u32) {
+    let groups = texels.div_ceil(PACK_WORKGROUP).max(1);
+    let columns = groups.min(MAX_GROUPS_PER_DIMENSION);
+    (columns as u32, groups.div_ceil(columns) as u32)
 }
 
 impl BakePipelines {
@@ -72,7 +87,29 @@ impl BakePipelines {
             pipelines.push((pass, compute_pipeline(device, &format!("{}.wgsl", pass.name()), &layouts)?));
         }
         let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder table"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
-        Ok(BakePipelines { atmosphere_layout, lut_layout, tables_layout, output_layouts, pipelines, placeholder })
+        Ok(BakePipelines { atmosphere_layout, lut_layout, tables_layout, output_layouts, pipelines, placeholder, pack: None })
+    }
+
+    /// Builds the f16 packing pipeline unless it exists; true when it was built now.
+    pub fn ensure_pack(&mut self, device: &wgpu::Device) -> Result<bool, GpuError> {
+        if self.pack.is_some() {
+            return Ok(false);
+        }
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("pack f16"), entries: &[storage_entry(0, true), storage_entry(1, false)] });
+        let pipeline = compute_pipeline(device, "pack_f16.wgsl", &[&layout])?;
+        self.pack = Some((layout, pipeline));
+        Ok(true)
+    }
+
+    /// Records the f16 copy of `table` (f32 texels) into `half` as one timed pass.
+    pub fn record_pack(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, profiler: &mut Profiler, table: &wgpu::Buffer, half: &wgpu::Buffer) {
+        let (layout, pipeline) = self.pack.as_ref().expect("ensure_pack() runs before a pack step");
+        let group = crate::gpu::buffer_bind_group(device, "pack f16", layout, &[table, half]);
+        let (columns, rows) = pack_f16_groups(table.size() / 16);
+        let mut compute = profiler.compute_pass(encoder, "pack_f16");
+        compute.set_pipeline(pipeline);
+        compute.set_bind_group(0, &group, &[]);
+        compute.dispatch_workgroups(columns, rows, 1);
     }
 
     pub fn count(&self) -> usize {

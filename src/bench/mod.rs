@@ -8,10 +8,9 @@
 //! Configurations come in groups that share one bake: a group bakes its highest order count,
 //! and the tables are read back after each order, so "N orders" for every N up to it costs one
 //! bake (the tables after order N are exactly those of a bake with N orders, and its time is the
-//! passes up to order N). Precision variants of a group share its bake too: f16 storage is the
-//! f32 bake's tables rounded to half precision (round to nearest even, what a conversion to an
-//! f16 buffer or texture does). The renderer samples f32 tables only, so an f16 configuration's
-//! frame time is its f32 twin's.
+//! passes up to order N). A precision variant is a bake of its own: the bake works in f32 and
+//! ends with its `pack_f16` pass, the errors are those of the f16 tables read back, and the
+//! frame is rendered from them by the f16 variant of the shading pass.
 
 pub mod errors;
 pub mod plot;
@@ -33,7 +32,8 @@ use errors::Errors;
 use rays::{RaySet, ReferenceSet};
 use std::path::PathBuf;
 
-/// Storage precision of the tables.
+/// Storage precision of the tables (`bake.transmittance_precision` and
+/// `bake.scattering_precision` together).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Precision {
     F32,
@@ -50,6 +50,22 @@ impl Precision {
             Precision::F16 => "f16",
             Precision::F16ExceptTransmittance => "f16 (transmittance f32)",
         }
+    }
+
+    /// The (transmittance, scattering) precisions of the scene's `[bake]`.
+    pub fn of_tables(&self) -> (crate::scene::Precision, crate::scene::Precision) {
+        use crate::scene::Precision::{F16, F32};
+        match self {
+            Precision::F32 => (F32, F32),
+            Precision::F16 => (F16, F16),
+            Precision::F16ExceptTransmittance => (F32, F16),
+        }
+    }
+
+    /// `settings` with these precisions.
+    pub fn apply(&self, settings: &BakeSettings) -> BakeSettings {
+        let (transmittance, scattering) = self.of_tables();
+        BakeSettings { transmittance_precision: transmittance, scattering_precision: scattering, ..settings.clone() }
     }
 }
 
@@ -132,6 +148,8 @@ pub struct BakeTimes {
     pub multiple_scattering: f64,
     /// Hillaire's Ψ table (baked by the engine whatever the technique).
     pub transfer: f64,
+    /// The f16 copies of the tables stored so.
+    pub pack_f16: f64,
     pub total: f64,
 }
 
@@ -143,7 +161,7 @@ pub struct Measured {
     pub frame_ms: f64,
     /// Bytes of the tables a frame reads (at the configuration's precision).
     pub table_bytes: u64,
-    /// Bytes the baker allocates (final and scratch tables, f32).
+    /// Bytes the baker allocates (f32 tables and scratch, and the f16 copies of tables stored so).
     pub device_bytes: u64,
     pub errors: Errors,
 }
@@ -216,29 +234,6 @@ pub fn median(mut values: Vec<f64>) -> f64 {
     }
 }
 
-/// Rounds every value of a table to half precision and back.
-fn round_to_f16(table: &mut [[f32; 4]]) {
-    for texel in table {
-        for value in texel.iter_mut() {
-            *value = half::f16::from_f32(*value).to_f32();
-        }
-    }
-}
-
-/// The tables as stored at `precision`.
-fn at_precision(tables: &LutData, precision: Precision) -> LutData {
-    let mut stored = tables.clone();
-    if precision != Precision::F32 {
-        for table in [&mut stored.scattering, &mut stored.single_mie, &mut stored.multiple, &mut stored.irradiance, &mut stored.transfer] {
-            round_to_f16(table);
-        }
-    }
-    if precision == Precision::F16 {
-        round_to_f16(&mut stored.transmittance);
-    }
-    stored
-}
-
 /// Bytes of the tables a frame reads: transmittance, irradiance, single scattering, single Mie
 /// unless it is folded into alpha, and multiple scattering when there are orders beyond the first.
 pub fn table_bytes(settings: &BakeSettings, precision: Precision) -> u64 {
@@ -274,13 +269,23 @@ pub(crate) fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
                 "direct_irradiance" if orders <= 1 => continue,
                 "single_scattering" | "direct_irradiance" => &mut times.single_scattering,
                 "multiple_scattering_transfer" => &mut times.transfer,
+                "pack_f16" => &mut times.pack_f16,
                 _ => &mut times.multiple_scattering,
             };
             *slot += pass.milliseconds;
         }
     }
-    times.total = times.transmittance + times.single_scattering + times.multiple_scattering + times.transfer;
+    times.total = times.transmittance + times.single_scattering + times.multiple_scattering + times.transfer + times.pack_f16;
     times
+}
+
+/// The f16 storages of `base`: bakes of their own (not members of the baseline's group), since
+/// the f16 copy is made after the last order.
+pub fn precision_groups(base: &BakeSettings) -> Vec<Group> {
+    [Precision::F16, Precision::F16ExceptTransmittance]
+        .into_iter()
+        .map(|precision| Group { settings: precision.apply(base), members: vec![(base.scattering_orders, precision, Knob::Precision, format!("baseline, {}", precision.name()))] })
+        .collect()
 }
 
 /// The configurations of a standard sweep around `base`, and the index of the baseline.
@@ -304,10 +309,8 @@ pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) 
         }
     }
     let baseline = baseline_group.members.iter().position(|member| member.0 == orders).unwrap_or(0);
-    for precision in [Precision::F16, Precision::F16ExceptTransmittance] {
-        baseline_group.members.push((orders, precision, Knob::Precision, format!("baseline, {}", precision.name())));
-    }
     groups.push(baseline_group);
+    groups.extend(precision_groups(base));
     let sizes: Vec<[u32; 4]> = if quick {
         vec![[4, 8, 16, 4]]
     } else {
@@ -436,6 +439,12 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                     }
                 }
             }
+            if run == 0 && settings.storage() != crate::gpu::shader::TableStorage::F32 {
+                // The f16 copies are made after the last order: the tables of the whole bake
+                // are read back from them once the bake is done.
+                by_order.retain(|(order, _)| *order != highest);
+                by_order.push((highest, LutData::read_back(context, &baker, atmosphere)?));
+            }
             if run == 0 && highest > 1 {
                 // Order 1 of a bake with orders: the same single-scattering tables, no
                 // multiple scattering.
@@ -457,6 +466,12 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
         }
         let frame_ms = if options.frames { median(frames) } else { f64::NAN };
         for (orders, precision, knob, name) in &group.members {
+            anyhow::ensure!(
+                precision.of_tables() == (settings.transmittance_precision, settings.scattering_precision),
+                "sweep member {name:?} is {} but its group bakes {}: a precision is a group of its own (bench::precision_groups)",
+                precision.name(),
+                settings.storage().name()
+            );
             let per_run: Vec<BakeTimes> = runs.iter().map(|steps| bake_times(steps, *orders)).collect();
             let pick = |field: fn(&BakeTimes) -> f64| median(per_run.iter().map(field).collect());
             let bake = BakeTimes {
@@ -464,14 +479,14 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 single_scattering: pick(|t| t.single_scattering),
                 multiple_scattering: pick(|t| t.multiple_scattering),
                 transfer: pick(|t| t.transfer),
+                pack_f16: pick(|t| t.pack_f16),
                 total: pick(|t| t.total),
             };
             let tables = by_order.iter().find(|(order, _)| order == orders).map(|(_, tables)| tables).ok_or_else(|| anyhow::anyhow!("no tables after order {orders}"))?;
-            let stored = at_precision(tables, *precision);
             let mut member_settings = settings.clone();
             member_settings.scattering_orders = *orders;
             results.push(Measured {
-                errors: errors::measure(&stored, atmosphere, &reference),
+                errors: errors::measure(tables, atmosphere, &reference),
                 bake,
                 frame_ms,
                 table_bytes: table_bytes(&member_settings, *precision),

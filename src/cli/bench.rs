@@ -156,6 +156,7 @@ pub struct SweepCommand {
     pub wavelengths: Option<Vec<usize>>,
     pub spectral_only: bool,
     pub techniques_only: bool,
+    pub precision_only: bool,
 }
 
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
@@ -172,10 +173,15 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         // nothing more).
         let orders = base.scattering_orders;
         (vec![bench::Group::orders(base.clone(), bench::Knob::Baseline, "baseline", 1..=orders)], orders as usize - 1)
+    } else if command.precision_only {
+        let orders = base.scattering_orders;
+        let mut groups = vec![bench::Group::orders(base.clone(), bench::Knob::Baseline, "baseline", orders..=orders)];
+        groups.extend(bench::precision_groups(&base));
+        (groups, 0)
     } else {
         bench::standard_groups(&base, command.quick)
     };
-    let mut wavelength_counts = if command.techniques_only { Vec::new() } else { command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] }) };
+    let mut wavelength_counts = if command.techniques_only || command.precision_only { Vec::new() } else { command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] }) };
     // 0: no spectral bakes.
     wavelength_counts.retain(|&count| count != 0);
     if let Some(&count) = wavelength_counts.iter().find(|&&count| !(1..=64).contains(&count)) {
@@ -194,7 +200,7 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         baseline,
         frames: true,
         wavelength_counts,
-        techniques: if command.spectral_only { Vec::new() } else { bench::techniques::standard_techniques(command.quick) },
+        techniques: if command.spectral_only || command.precision_only { Vec::new() } else { bench::techniques::standard_techniques(command.quick) },
     };
     let context = GpuContext::new()?;
     let sweep = bench::run(&context, &options)?;

@@ -5,6 +5,7 @@
 //! buffers, so the same code runs headless, in tests and in the viewer. A caller with its own
 //! `wgpu::Device` and `Queue` hands them in through [`GpuContext::from_device`].
 
+pub mod half;
 pub mod profiler;
 pub mod readback;
 pub mod selftest;
@@ -225,7 +226,12 @@ pub fn compute_pipeline(device: &wgpu::Device, name: &str, layouts: &[&wgpu::Bin
 /// [`compute_pipeline`] with WGSL `override` constants set (booleans as 0 or 1): the driver
 /// compiles the variant with them as constants, so a branch on a false one costs nothing.
 pub fn compute_pipeline_specialised(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout], constants: &[(&str, f64)]) -> Result<wgpu::ComputePipeline, GpuError> {
-    let module = shader::create_module(device, name)?;
+    compute_pipeline_variant(device, name, layouts, constants, shader::TableStorage::F32)
+}
+
+/// [`compute_pipeline_specialised`] composed for tables stored as `storage`.
+pub fn compute_pipeline_variant(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout], constants: &[(&str, f64)], storage: shader::TableStorage) -> Result<wgpu::ComputePipeline, GpuError> {
+    let module = shader::create_module_for(device, name, storage)?;
     let bind_group_layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|layout| Some(*layout)).collect();
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(name), bind_group_layouts: &bind_group_layouts, immediate_size: 0 });
     Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {

@@ -1,8 +1,9 @@
 //! Tables as files: a baked table set exported as one lossless OpenEXR file per table plus a
 //! `manifest.json`, and imported back with every file checked against its manifest.
 //!
-//! Layout of a file (see the README, "Tables as files"): four f32 channels R, G, B, A holding
-//! the first four wavelengths of the bake (unused channels are zero); texel (x, y) of a 2D table
+//! Layout of a file (see the README, "Tables as files"): four channels R, G, B, A holding
+//! the first four wavelengths of the bake (unused channels are zero), f32, or f16 for a table
+//! stored as f16 (the layout's `sample_type` says which); texel (x, y) of a 2D table
 //! at pixel (x, y); a 4D scattering table (ν, μs, μ, r) stored like the GPU's 3D table, x = ν·Nμs
 //! + μs, y = μ, slice z = r, with slice k at image rows k·Nμ … (k+1)·Nμ − 1. ZIP compression
 //! (lossless), scan lines in increasing order, header attributes sorted by name (as OpenEXR's own
@@ -168,6 +169,11 @@ pub fn layout_of(name: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
         "scattering" | "single_mie" | "multiple" => (&["nu", "mu_s", "mu", "r"], mapping.scattering_size.to_vec()),
         other => bail!("unknown table {other:?}: accepted: transmittance, irradiance, scattering, single_mie, multiple, transfer"),
     };
+    let precision = match name {
+        "transmittance" => meta.transmittance_precision,
+        "irradiance" | "scattering" | "single_mie" | "multiple" => meta.scattering_precision,
+        _ => crate::scene::Precision::F32,
+    };
     let (image_width, slice_height, slices) = if size.len() == 2 { (size[0], size[1], 1) } else { (size[0] * size[1], size[2], size[3]) };
     let channel_meaning = (0..4)
         .map(|channel| match meta.wavelengths_nm.get(channel) {
@@ -187,7 +193,7 @@ pub fn layout_of(name: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
         slice_height,
         channels: ["R", "G", "B", "A"].map(String::from).to_vec(),
         channel_meaning,
-        sample_type: "f32".to_string(),
+        sample_type: precision.name().to_string(),
         mapping: if name == "transfer" { Mapping { irradiance_size: meta.transfer_size, ..mapping } } else { mapping },
     })
 }
@@ -216,13 +222,28 @@ pub fn encode_table(layout: &TableLayout, texels: &[[f32; 4]], atmosphere_json: 
         attributes.other.insert(Text::from(name), AttributeValue::Text(text(&value, name)?));
     }
     let encoding = Encoding { compression: Compression::ZIP16, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
-    let channels = SpecificChannels::rgba(|position: Vec2<usize>| {
-        let texel = texels[position.x() + width * position.y()];
-        (texel[0], texel[1], texel[2], texel[3])
-    });
-    let image = Image::from_layer(Layer::new((width, height), attributes, encoding, channels));
+    let texel_at = |position: Vec2<usize>| texels[position.x() + width * position.y()];
     let mut bytes = std::io::Cursor::new(Vec::new());
-    image.write().non_parallel().to_buffered(&mut bytes).with_context(|| format!("cannot encode table {}", layout.table))?;
+    match layout.sample_type.as_str() {
+        "f32" => {
+            let channels = SpecificChannels::rgba(|position: Vec2<usize>| {
+                let texel = texel_at(position);
+                (texel[0], texel[1], texel[2], texel[3])
+            });
+            let image = Image::from_layer(Layer::new((width, height), attributes, encoding, channels));
+            image.write().non_parallel().to_buffered(&mut bytes).with_context(|| format!("cannot encode table {}", layout.table))?;
+        }
+        "f16" => {
+            // The texels of an f16 table are halves widened to f32, so this conversion is exact.
+            let channels = SpecificChannels::rgba(|position: Vec2<usize>| {
+                let texel = texel_at(position).map(half::f16::from_f32);
+                (texel[0], texel[1], texel[2], texel[3])
+            });
+            let image = Image::from_layer(Layer::new((width, height), attributes, encoding, channels));
+            image.write().non_parallel().to_buffered(&mut bytes).with_context(|| format!("cannot encode table {}", layout.table))?;
+        }
+        other => bail!("table {}: sample type {other:?}: accepted: f32, f16", layout.table),
+    }
     let mut bytes = bytes.into_inner();
     sort_header_attributes(&mut bytes)?;
     Ok(bytes)
@@ -303,8 +324,8 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
     let layer = &image.layer_data;
     let channels = &layer.channel_data.channels;
     let sample_types = [Some(channels.0.sample_type), Some(channels.1.sample_type), Some(channels.2.sample_type), channels.3.as_ref().map(|alpha| alpha.sample_type)];
-    if sample_types.iter().any(|sample_type| *sample_type != Some(SampleType::F32)) {
-        bail!("channels are {sample_types:?}: accepted: R, G, B, A, all f32");
+    if !(sample_types.iter().all(|sample_type| *sample_type == Some(SampleType::F32)) || sample_types.iter().all(|sample_type| *sample_type == Some(SampleType::F16))) {
+        bail!("channels are {sample_types:?}: accepted: R, G, B, A, all f32 or all f16");
     }
     let attribute_text = |name: &str| -> anyhow::Result<String> {
         match layer.attributes.other.get(&Text::from(name)) {
@@ -325,6 +346,10 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
     let table = attribute_text(attribute::TABLE)?;
     if table != layout.table {
         bail!("{} = {table:?} but the layout describes {:?}", attribute::TABLE, layout.table);
+    }
+    let file_sample_type = if sample_types[0] == Some(SampleType::F16) { "f16" } else { "f32" };
+    if layout.sample_type != file_sample_type {
+        bail!("its channels are {file_sample_type} but its layout says sample_type {:?}", layout.sample_type);
     }
     let size = layer.size;
     if (size.width(), size.height()) != (layout.image_width as usize, layout.image_height as usize) || layout.slice_height.checked_mul(layout.slices) != Some(layout.image_height) {

@@ -10,7 +10,9 @@ pub mod mapping;
 use crate::atmosphere::{Atmosphere, PhaseFunction};
 use crate::bake::{Baker, BakeSettings};
 use crate::gpu::uniforms::{table_b_phase, table_scattering, METRES_PER_KM};
-use crate::gpu::{readback, GpuContext, GpuError};
+use crate::gpu::shader::TableStorage;
+use crate::gpu::{half, readback, GpuContext, GpuError};
+use crate::scene::Precision;
 use glam::DVec3;
 use mapping::{Mapping, ScatteringCoordinates};
 
@@ -50,6 +52,13 @@ pub struct LutData {
     #[serde(skip)]
     pub transfer: Vec<[f32; 4]>,
     pub transfer_size: [u32; 2],
+    /// How the transmittance table is stored. An f16 table's texels here are its halves
+    /// widened to f32 (exact), so the CPU sampler reads the values the GPU reads.
+    #[serde(default)]
+    pub transmittance_precision: Precision,
+    /// How the irradiance, scattering, single-Mie and multiple tables are stored (Ψ is f32).
+    #[serde(default)]
+    pub scattering_precision: Precision,
 }
 
 /// Bilinear taps of coordinate u in a table of n texels, clamp to edge.
@@ -86,7 +95,31 @@ impl LutData {
             irradiance: Vec::new(),
             transfer: Vec::new(),
             transfer_size: self.transfer_size,
+            transmittance_precision: self.transmittance_precision,
+            scattering_precision: self.scattering_precision,
         }
+    }
+
+    /// How the frame reads these tables.
+    pub fn storage(&self) -> TableStorage {
+        TableStorage { transmittance_f16: self.transmittance_precision == Precision::F16, scattering_f16: self.scattering_precision == Precision::F16 }
+    }
+
+    /// The tables as they would be stored at these precisions: every value of a table stored
+    /// as f16 rounded to a half (what the bake's f16 copy holds, to one unit in the last place).
+    pub fn stored_as(&self, transmittance: Precision, scattering: Precision) -> LutData {
+        let mut stored = self.clone();
+        if transmittance == Precision::F16 {
+            stored.transmittance = half::round_table(&stored.transmittance);
+        }
+        if scattering == Precision::F16 {
+            for table in [&mut stored.irradiance, &mut stored.scattering, &mut stored.single_mie, &mut stored.multiple] {
+                *table = half::round_table(table);
+            }
+        }
+        stored.transmittance_precision = transmittance;
+        stored.scattering_precision = scattering;
+        stored
     }
 
     /// Reads back the tables of `baker`'s last bake of `atmosphere`.
@@ -96,6 +129,14 @@ impl LutData {
         let settings: &BakeSettings = &buffers.settings;
         let (scattering_a, scattering_b) = table_scattering(atmosphere);
         let channels = atmosphere.channel_count().min(4);
+        // A table stored as f16 is read from its f16 copy: the values the frame reads.
+        let read = |table: &wgpu::Buffer, half_copy: Option<&wgpu::Buffer>| -> Result<Vec<[f32; 4]>, GpuError> {
+            match half_copy {
+                Some(half_copy) => Ok(readback::read_buffer::<half::PackedTexel>(context, half_copy)?.into_iter().map(half::unpack_texel).collect()),
+                None => readback::read_buffer(context, table),
+            }
+        };
+        let halves = buffers.scattering_f16.as_ref();
         Ok(LutData {
             mapping: Mapping {
                 bottom_radius_km: atmosphere.bottom_radius_m / METRES_PER_KM,
@@ -112,13 +153,15 @@ impl LutData {
             mie_in_alpha: layout.mie_in_alpha == 1,
             scattering_a,
             scattering_b,
-            transmittance: readback::read_buffer(context, &buffers.transmittance)?,
-            scattering: readback::read_buffer(context, &buffers.scattering)?,
-            single_mie: readback::read_buffer(context, &buffers.single_b)?,
-            multiple: readback::read_buffer(context, &buffers.multiple)?,
-            irradiance: readback::read_buffer(context, &buffers.irradiance)?,
+            transmittance: read(&buffers.transmittance, buffers.transmittance_f16.as_ref())?,
+            scattering: read(&buffers.scattering, halves.map(|halves| &halves.scattering))?,
+            single_mie: read(&buffers.single_b, halves.map(|halves| &halves.single_b))?,
+            multiple: read(&buffers.multiple, halves.map(|halves| &halves.multiple))?,
+            irradiance: read(&buffers.irradiance, halves.map(|halves| &halves.irradiance))?,
             transfer: readback::read_buffer(context, &buffers.transfer)?,
             transfer_size: settings.transfer_size,
+            transmittance_precision: settings.transmittance_precision,
+            scattering_precision: settings.scattering_precision,
         })
     }
 

@@ -8,7 +8,8 @@
 //! none of their scratch tables; no terrain means no terrain passes, no heightmap and no
 //! normal map; shadows alone add the shadow pass; the shading pass is compiled per set of
 //! effects (WGSL overrides for the sky, the sun's disc, limb darkening, aerial perspective and
-//! the grid), so an effect that is off has no instructions in it. What does not yet: the six
+//! the grid), so an effect that is off has no instructions in it; a table stored as f16 adds
+//! its half copy and the pass that makes it. What does not yet: the six
 //! final tables are always allocated at full size, since every exported set holds all six (a
 //! table of an effect that is off is zero, and the plan says so).
 
@@ -21,6 +22,8 @@ use serde::Serialize;
 
 /// Bytes of an rgba32float texel.
 const TEXEL_BYTES: u64 = 16;
+/// Bytes of an f16 texel (four halves packed in two u32).
+const HALF_TEXEL_BYTES: u64 = 8;
 
 /// One GPU buffer of the plan.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -141,6 +144,25 @@ impl Plan {
         tables.push(buffer("transfer", &settings.transfer_size, TEXEL_BYTES, rgba, "table", "Hillaire 2020's multiple-scattering transfer Ψ, exported with the set for engines that use it; no skylut frame pass reads it"));
         bake_passes.push(pass("multiple_scattering_transfer", "the transfer table Ψ"));
 
+        // Tables stored as f16: the bake keeps its f32 table (its later passes read it, and the
+        // orders accumulate in it) and makes the half copy that frames read and sets export.
+        let storage = settings.storage();
+        let mut halves = Vec::new();
+        for table in tables.iter_mut() {
+            let (f16, key) = match table.name.as_str() {
+                "transmittance" => (storage.transmittance_f16, "bake.transmittance_precision"),
+                "scattering" | "single_mie" | "multiple" | "irradiance" => (storage.scattering_f16, "bake.scattering_precision"),
+                _ => (false, ""),
+            };
+            if f16 {
+                halves.push(buffer(&format!("{}_f16", table.name), &table.size, HALF_TEXEL_BYTES, "rgba16float", "table", format!("{key} = f16: the half copy of {} that frames read and sets export", table.name)));
+                table.role = "scratch".to_string();
+                table.reason = format!("the bake's f32 table, which its passes write and read ({key} = f16 keeps it f32 here): {}", table.reason);
+            }
+        }
+        let half_names: Vec<String> = halves.iter().map(|half| half.name.clone()).collect();
+        tables.extend(halves);
+
         if multiple {
             let reason = format!("orders 2 to {}", settings.scattering_orders);
             tables.push(buffer("single_scattering_a", &scattering_size, TEXEL_BYTES, rgba, "scratch", format!("single scattering of table A unpacked, which the scattering density of order 2 reads ({reason})")));
@@ -157,6 +179,9 @@ impl Plan {
                 tables.push(buffer(name, &[1], TEXEL_BYTES, rgba, "scratch", "a one-texel placeholder: the orders are off, so nothing reads it (the single-scattering pass still binds table A's)"));
             }
             bake_passes.push(pass("single_scattering", "the single-scattering tables (multiple scattering is off: no order passes, no scratch tables)"));
+        }
+        if !half_names.is_empty() {
+            bake_passes.push(pass("pack_f16", format!("after the bake, the f16 copies: {}", half_names.join(", "))));
         }
 
         let mut render_passes = Vec::new();

@@ -11,16 +11,19 @@ use crate::atmosphere::Atmosphere;
 use crate::bake::Baker;
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::uniforms::{AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
-use crate::gpu::{buffer_bind_group, compute_pipeline, compute_pipeline_specialised, readback, storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts};
+use crate::gpu::shader::TableStorage;
+use crate::gpu::{buffer_bind_group, compute_pipeline, compute_pipeline_variant, half, readback, storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts};
 use crate::lut::LutData;
 use crate::terrain::TerrainSurface;
 use frame::{FrameGpu, FrameSettings};
 use wgpu::util::DeviceExt;
 
-/// The final tables on the GPU as the render pass reads them, wherever they came from.
+/// The final tables on the GPU as the render pass reads them, wherever they came from: f32
+/// texels, or f16 ones (four halves in two u32) where `storage` says so.
 pub struct GpuTables<'a> {
     pub atmosphere: &'a AtmosphereBuffers,
     pub layout: LutLayoutGpu,
+    pub storage: TableStorage,
     pub transmittance: &'a wgpu::Buffer,
     pub irradiance: &'a wgpu::Buffer,
     pub scattering: &'a wgpu::Buffer,
@@ -32,30 +35,41 @@ impl<'a> GpuTables<'a> {
     /// The tables of a baker's last bake.
     pub fn from_baker(baker: &'a Baker) -> Result<GpuTables<'a>, GpuError> {
         let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
+        let halves = buffers.scattering_f16.as_ref();
         Ok(GpuTables {
             atmosphere: baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?,
             layout: baker.layout().ok_or(GpuError::NotBaked)?,
-            transmittance: &buffers.transmittance,
-            irradiance: &buffers.irradiance,
-            scattering: &buffers.scattering,
-            single_mie: &buffers.single_b,
-            multiple: &buffers.multiple,
+            storage: TableStorage { transmittance_f16: buffers.transmittance_f16.is_some(), scattering_f16: halves.is_some() },
+            transmittance: buffers.transmittance_f16.as_ref().unwrap_or(&buffers.transmittance),
+            irradiance: halves.map_or(&buffers.irradiance, |halves| &halves.irradiance),
+            scattering: halves.map_or(&buffers.scattering, |halves| &halves.scattering),
+            single_mie: halves.map_or(&buffers.single_b, |halves| &halves.single_b),
+            multiple: halves.map_or(&buffers.multiple, |halves| &halves.multiple),
         })
     }
 }
 
-/// Tables uploaded from the CPU (an imported table set).
+/// Tables uploaded from the CPU (an imported table set), each in the storage its set names.
 pub struct UploadedTables {
     pub atmosphere: AtmosphereBuffers,
     pub layout: LutLayoutGpu,
+    storage: TableStorage,
     buffers: [wgpu::Buffer; 5],
 }
 
 impl UploadedTables {
     pub fn new(context: &GpuContext, data: &LutData, atmosphere: &Atmosphere) -> UploadedTables {
         let device = &context.device;
-        let upload = |label: &str, texels: &[[f32; 4]]| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytemuck::cast_slice(texels), usage: wgpu::BufferUsages::STORAGE })
+        let storage = data.storage();
+        let upload = |label: &str, texels: &[[f32; 4]], f16: bool| {
+            let packed: Vec<half::PackedTexel>;
+            let contents: &[u8] = if f16 {
+                packed = texels.iter().map(|&texel| half::pack_texel(texel)).collect();
+                bytemuck::cast_slice(&packed)
+            } else {
+                bytemuck::cast_slice(texels)
+            };
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage: wgpu::BufferUsages::STORAGE })
         };
         let mapping = &data.mapping;
         let layout = LutLayoutGpu {
@@ -72,19 +86,20 @@ impl UploadedTables {
         UploadedTables {
             atmosphere: AtmosphereBuffers::new(device, &AtmosphereGpu::new(atmosphere, 0)),
             layout,
+            storage,
             buffers: [
-                upload("transmittance", &data.transmittance),
-                upload("irradiance", &data.irradiance),
-                upload("scattering", &data.scattering),
-                upload("single mie", &data.single_mie),
-                upload("multiple", &data.multiple),
+                upload("transmittance", &data.transmittance, storage.transmittance_f16),
+                upload("irradiance", &data.irradiance, storage.scattering_f16),
+                upload("scattering", &data.scattering, storage.scattering_f16),
+                upload("single mie", &data.single_mie, storage.scattering_f16),
+                upload("multiple", &data.multiple, storage.scattering_f16),
             ],
         }
     }
 
     pub fn tables(&self) -> GpuTables<'_> {
         let [transmittance, irradiance, scattering, single_mie, multiple] = &self.buffers;
-        GpuTables { atmosphere: &self.atmosphere, layout: self.layout, transmittance, irradiance, scattering, single_mie, multiple }
+        GpuTables { atmosphere: &self.atmosphere, layout: self.layout, storage: self.storage, transmittance, irradiance, scattering, single_mie, multiple }
     }
 }
 
@@ -136,8 +151,9 @@ pub struct Renderer {
     /// Created by the first frame with shadows on, so a scene without them never builds it.
     shadow_pipeline: Option<wgpu::ComputePipeline>,
     /// The shading pass, one variant per set of compiled-in effects ([`SHADE_VARIANT_FLAGS`]
-    /// of a frame's flags), each built by the first frame that needs it.
-    shade_pipelines: std::collections::BTreeMap<u32, wgpu::ComputePipeline>,
+    /// of a frame's flags) and storage of the tables, each built by the first frame that needs
+    /// it.
+    shade_pipelines: std::collections::BTreeMap<(u32, TableStorage), wgpu::ComputePipeline>,
     /// Build a variant per effect set (true) or draw every frame with the all-on variant.
     specialised: bool,
     tonemap_pipeline: wgpu::ComputePipeline,
@@ -213,8 +229,14 @@ impl Renderer {
         names
     }
 
-    /// The shading-pass variants built so far, each the set of its compiled-in effect flags.
+    /// The shading-pass variants built so far, each the set of its compiled-in effect flags
+    /// (once per storage of the tables it was built for).
     pub fn shade_variants(&self) -> Vec<u32> {
+        self.shade_pipelines.keys().map(|(flags, _)| *flags).collect()
+    }
+
+    /// The shading-pass variants built so far with the storage of the tables each reads.
+    pub fn shade_variants_with_storage(&self) -> Vec<(u32, TableStorage)> {
         self.shade_pipelines.keys().copied().collect()
     }
 
@@ -281,9 +303,10 @@ impl Renderer {
         if let Some(shadow) = self.shadow_pipeline.as_ref().filter(|_| frame.flags & frame::FLAG_SHADOWS != 0) {
             frame_passes.push(("render_shadow", shadow));
         }
-        let variant = if self.specialised { frame.flags & SHADE_VARIANT_FLAGS } else { SHADE_VARIANT_FLAGS };
+        let flags = if self.specialised { frame.flags & SHADE_VARIANT_FLAGS } else { SHADE_VARIANT_FLAGS };
+        let variant = (flags, tables.storage);
         if !self.shade_pipelines.contains_key(&variant) {
-            let on = |flag: u32| if variant & flag != 0 { 1.0 } else { 0.0 };
+            let on = |flag: u32| if flags & flag != 0 { 1.0 } else { 0.0 };
             let constants = [
                 ("SKY_ON", on(frame::FLAG_SKY)),
                 ("SUN_DISC_ON", on(frame::FLAG_SUN_DISC)),
@@ -291,7 +314,7 @@ impl Renderer {
                 ("AERIAL_PERSPECTIVE_ON", on(frame::FLAG_AERIAL_PERSPECTIVE)),
                 ("GRID_ON", on(frame::FLAG_GRID)),
             ];
-            let pipeline = compute_pipeline_specialised(device, "render.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout], &constants)?;
+            let pipeline = compute_pipeline_variant(device, "render.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout], &constants, tables.storage)?;
             self.shade_pipelines.insert(variant, pipeline);
         }
         frame_passes.push(("render_shade", &self.shade_pipelines[&variant]));

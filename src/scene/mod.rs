@@ -241,12 +241,22 @@ impl Default for Render {
     }
 }
 
-/// Storage precision of a table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// Storage precision of a table, as the frame reads it (the bake works in f32 either way).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Precision {
+    #[default]
     F32,
     F16,
+}
+
+impl Precision {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F16 => "f16",
+        }
+    }
 }
 
 /// `[bake]`: table sizes, sample counts, orders and precisions.
@@ -268,7 +278,10 @@ pub struct Bake {
     /// Directions per hemisphere side for the scattering density (Bruneton uses 16 × 16 per
     /// sphere in angle steps).
     pub density_directions: u32,
+    /// Storage of the transmittance table that frames read and sets export.
     pub transmittance_precision: Precision,
+    /// Storage of the irradiance and the three scattering tables that frames read and sets
+    /// export (Hillaire's Ψ, read by no frame pass, stays f32).
     pub scattering_precision: Precision,
     /// Fold single Mie into the alpha channel of the scattering table (Bruneton's
     /// "combined" textures) instead of a table of its own.

@@ -4,7 +4,7 @@
 use super::Viewer;
 use crate::atmosphere::Preset;
 use crate::gpu::profiler::PassTiming;
-use crate::scene::{NoiseKind, SceneFile, Tonemap};
+use crate::scene::{NoiseKind, Precision, SceneFile, Tonemap};
 use std::collections::VecDeque;
 
 /// What the panel edits and shows: the scene file as edited, the viewer's own settings, and
@@ -141,6 +141,15 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                     }
                 });
                 changed |= ui.checkbox(&mut file.bake.mie_in_alpha, "Mie in the alpha channel").changed();
+                // Storage of the tables the frame reads; switching re-bakes only their f16 copy.
+                for (precision, label) in [(&mut file.bake.transmittance_precision, "transmittance storage:"), (&mut file.bake.scattering_precision, "scattering storage:")] {
+                    ui.horizontal(|ui| {
+                        ui.label(label);
+                        for option in [Precision::F32, Precision::F16] {
+                            changed |= ui.selectable_value(precision, option, option.name()).changed();
+                        }
+                    });
+                }
             });
             egui::CollapsingHeader::new("Terrain").default_open(false).show(ui, |ui| {
                 changed |= ui.checkbox(&mut file.effects.terrain, "terrain").changed();

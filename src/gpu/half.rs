@@ -1,0 +1,49 @@
+//! The f16 storage form of a table on the CPU, mirroring `shaders/common/half_precision.wgsl`
+//! and `shaders/pack_f16.wgsl`: a texel's four channels as IEEE binary16 halves, channels 0 and
+//! 1 in the first u32 (low half first), 2 and 3 in the second.
+
+/// The largest finite half; `pack_f16.wgsl` clamps to [0, this] before packing.
+pub const LARGEST_HALF: f32 = 65504.0;
+
+/// One f16 texel as the GPU stores it: four halves in two u32.
+pub type PackedTexel = [u32; 2];
+
+/// Widens a packed texel to f32 (exact), as `unpack_half4` does.
+pub fn unpack_texel(packed: PackedTexel) -> [f32; 4] {
+    let half = |word: u32, high: bool| half::f16::from_bits(if high { (word >> 16) as u16 } else { word as u16 }).to_f32();
+    [half(packed[0], false), half(packed[0], true), half(packed[1], false), half(packed[1], true)]
+}
+
+/// Packs an f32 texel as `pack_f16.wgsl` does: clamped to [0, 65504], rounded to the nearest
+/// half (ties to even; the GPU's rounding of a value between two halves may differ by one unit
+/// in the last place, which the f16 tests allow).
+pub fn pack_texel(texel: [f32; 4]) -> PackedTexel {
+    let bits = |value: f32| half::f16::from_f32(value.clamp(0.0, LARGEST_HALF)).to_bits() as u32;
+    [bits(texel[0]) | bits(texel[1]) << 16, bits(texel[2]) | bits(texel[3]) << 16]
+}
+
+/// A table's texels as stored in f16 and read back: each value rounded to a half and widened.
+pub fn round_table(table: &[[f32; 4]]) -> Vec<[f32; 4]> {
+    table.iter().map(|&texel| unpack_texel(pack_texel(texel))).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The channel order is WGSL's pack2x16float: the first component in the low 16 bits.
+    #[test]
+    fn a_texel_packs_low_half_first_and_widens_back_exactly() {
+        let texel = [1.0, 2.0, 0.5, 65504.0];
+        let packed = pack_texel(texel);
+        assert_eq!(packed, [0x3c00 | 0x4000 << 16, 0x3800 | 0x7bff << 16]);
+        assert_eq!(unpack_texel(packed), texel);
+    }
+
+    #[test]
+    fn packing_clamps_to_the_finite_non_negative_halves_and_rounds_to_nearest() {
+        assert_eq!(unpack_texel(pack_texel([1e9, -3.0, 1.0 + 1.0 / 4096.0, 1.0 + 3.0 / 4096.0])), [65504.0, 0.0, 1.0, 1.0 + 1.0 / 1024.0]);
+        // Subnormal halves keep tiny values: 2⁻²⁴ is the smallest.
+        assert_eq!(unpack_texel(pack_texel([2f32.powi(-24), 0.0, 0.0, 0.0]))[0], 2f32.powi(-24));
+    }
+}
