@@ -22,13 +22,13 @@ struct ColumnParams {
 // ∫ of one layer's density formula over [from_km, to_km], composite Simpson rule. The layer's
 // own formula is used at both ends, so a profile that jumps at a boundary is integrated right.
 fn simpson_layer_density(layer: DensityLayer, from_km: Length, to_km: Length, intervals: u32) -> f32 {
-    let width = (to_km - from_km) / f32(intervals);
-    var sum = layer_density(layer, from_km) + layer_density(layer, to_km);
-    for (var step = 1u; step < intervals; step++) {
-        let weight = select(2.0, 4.0, (step & 1u) == 1u);
-        sum += weight * layer_density(layer, from_km + f32(step) * width);
+    let steps = simpson_steps(intervals);
+    let width = (to_km - from_km) / f32(steps);
+    var sum = 0.0;
+    for (var step = 0u; step <= steps; step++) {
+        sum += simpson_weight(step, steps) * layer_density(layer, from_km + f32(step) * width);
     }
-    return sum * width / 3.0;
+    return sum * width;
 }
 
 @compute @workgroup_size(64)

@@ -1,7 +1,10 @@
 // Pass: indirect irradiance on a horizontal surface from sky light of order
 // n − 1 = lut.scattering_order − 1 (Bruneton 2017, ComputeIndirectIrradiance): ∫ L cos θ dω over
 // the upper hemisphere on a grid of density_directions zenith steps and four times as many
-// azimuth steps. Writes the delta irradiance and adds it to the final irradiance table.
+// azimuth steps. Writes the delta irradiance and adds it to the final irradiance table; in the
+// last order of a bake with lut.geometric_tail = 1, with the tail of the orders beyond it
+// (geometric_tail of this order and the one before, still in the delta table; from 3 orders,
+// since the delta table holds direct irradiance before order 2).
 // #import common/lut_tables.wgsl
 
 @group(3) @binding(0) var<storage, read_write> delta_irradiance_out: array<vec4<f32>>;
@@ -33,6 +36,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
     }
     let index = index_2d(id.xy, size.x);
+    var tail = Spectrum4(0.0);
+    if (lut.geometric_tail == 1u && lut.scattering_order >= 3u) {
+        tail = geometric_tail(irradiance, delta_irradiance_out[index]);
+    }
     delta_irradiance_out[index] = irradiance;
-    irradiance_accumulated[index] += irradiance;
+    irradiance_accumulated[index] += irradiance + tail;
 }

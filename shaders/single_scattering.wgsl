@@ -2,7 +2,8 @@
 // per unit solar irradiance and without the render-time phase functions:
 //   table A = ∫ T(x, x_i) T_sun(x_i) Σ_{c in A} β_s,c d_c(x_i) P_c(ν)/P_Rayleigh(ν) ds
 //   table B = the same for the constituents of table B, relative to phase B,
-// by the trapezoidal rule over lut.scattering_samples steps to the nearest boundary. Writes both
+// by Simpson's rule over lut.scattering_samples steps (rounded up to even) to the nearest
+// boundary. Writes both
 // tables and the final scattering table: A in rgb, and in alpha B's first channel when
 // lut.mie_in_alpha is 1, else A's fourth channel (a four-wavelength bake).
 // #import common/lut_tables.wgsl
@@ -18,7 +19,7 @@ fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
         return;
     }
     let c = scattering_texel_coordinates(id);
-    let steps = max(lut.scattering_samples, 1u);
+    let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
     var sum_a = Spectrum4(0.0);
     var sum_b = Spectrum4(0.0);
@@ -28,7 +29,7 @@ fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
         let r_d = point.r;
         let mu_s_d = point.mu_s;
         let transmittance = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * transmittance_to_sun(r_d, mu_s_d);
-        let weight = select(1.0, 0.5, i == 0u || i == steps);
+        let weight = simpson_weight(i, steps);
         for (var index = 0u; index < atmosphere.constituent_count; index++) {
             let constituent = constituents[index];
             let term = constituent.scattering_per_km * constituent_density(index, r_d - atmosphere.bottom_radius_km) * phase_ratio_to_table(index, c.nu) * (weight * dx);

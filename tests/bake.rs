@@ -440,3 +440,128 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
     assert!(a.multiple == b.multiple && a.irradiance == b.irradiance && a.scattering == b.scattering, "slicing changed the tables");
     assert!(a.multiple.iter().any(|texel| texel[1] > 0.0));
 }
+
+/// Relative L2 difference of `table` from `truth`, ‖table − truth‖ / ‖truth‖ over the first
+/// three channels: weighted by radiance, so the dark texels (the sun below the horizon, where
+/// the shadow edge crosses a ray) count as little as they light.
+fn relative_rms(table: &[[f32; 4]], truth: &[[f32; 4]]) -> f64 {
+    let (mut difference, mut norm) = (0.0, 0.0);
+    for (value, exact) in table.iter().zip(truth) {
+        for channel in 0..3 {
+            difference += (value[channel] as f64 - exact[channel] as f64).powi(2);
+            norm += (exact[channel] as f64).powi(2);
+        }
+    }
+    (difference / norm.max(1e-300)).sqrt()
+}
+
+/// RMS relative difference of the sky radiance of `data` from `truth`'s over a set of sky rays:
+/// cameras on the ground and at 1 and 10 km, the sun at 30°, 60° and 85°, views from the zenith
+/// to just above the horizon and down to the ground from altitude, three azimuths.
+fn sky_difference(data: &LutData, truth: &LutData) -> f64 {
+    let bottom = earth().bottom_radius_m;
+    let (mut sum, mut count) = (0.0, 0usize);
+    for altitude in [0.0, 1000.0, 10_000.0] {
+        for sun_zenith in [30.0f64, 60.0, 85.0] {
+            for view_zenith in [0.0f64, 45.0, 80.0, 88.0, 100.0, 150.0] {
+                if altitude == 0.0 && view_zenith > 90.0 {
+                    continue;
+                }
+                for azimuth in [0.0f64, 90.0, 180.0] {
+                    let camera = DVec3::new(0.0, 0.0, bottom + altitude);
+                    let view = direction_from_angles(view_zenith.to_radians(), azimuth.to_radians());
+                    let sun = direction_from_angles(sun_zenith.to_radians(), 0.0);
+                    let (value, _) = data.sky_radiance(camera, view, sun);
+                    let (exact, _) = truth.sky_radiance(camera, view, sun);
+                    for channel in 0..3 {
+                        sum += ((value[channel] - exact[channel]) / exact[channel]).powi(2);
+                        count += 1;
+                    }
+                }
+            }
+        }
+    }
+    (sum / count as f64).sqrt()
+}
+
+/// The geometric tail (orders beyond the last as a geometric series of the last two) brings a
+/// 3-order bake's sky closer to a 12-order bake's than a 4-order bake (0.54 % against 0.99 %
+/// here), and far closer than the 3 orders alone (2.9 %); it adds nothing to a 2-order bake (no order before the last to take a ratio
+/// from), and switching it re-bakes only the orders.
+#[test]
+fn the_geometric_tail_stands_in_for_the_orders_left_out() {
+    let Some(context) = context() else { return };
+    let atmosphere = earth();
+    let mut settings = common::small_bake_settings();
+    settings.scattering_size = [4, 8, 32, 8];
+    settings.density_directions = 16;
+    let bake = |orders: u32, tail: bool, baker: &mut Baker| {
+        let settings = BakeSettings { scattering_orders: orders, geometric_tail: tail, ..settings.clone() };
+        let report = baker.bake(&context, &atmosphere, &settings).unwrap();
+        (report, LutData::read_back(&context, baker, &atmosphere).unwrap())
+    };
+    let mut baker = Baker::new(&context).unwrap();
+    let (_, converged) = bake(12, false, &mut baker);
+    let (_, three) = bake(3, false, &mut baker);
+    let (_, four) = bake(4, false, &mut baker);
+    let (report, three_with_tail) = bake(3, true, &mut baker);
+    assert_eq!(report.nodes(), ["multiple_scattering"], "the tail re-bakes only the orders");
+    three_with_tail.all_finite_and_non_negative().unwrap();
+    let [three_error, four_error, tail_error] = [&three, &four, &three_with_tail].map(|data| sky_difference(data, &converged));
+    println!("sky radiance against 12 orders: 3 orders {:.3} %, 4 orders {:.3} %, 3 orders + tail {:.3} %", three_error * 100.0, four_error * 100.0, tail_error * 100.0);
+    assert!(tail_error < 0.75 * four_error && tail_error < 0.3 * three_error, "3 orders + tail {tail_error}, 4 orders {four_error}, 3 orders {three_error}");
+    let (irradiance_without, irradiance_with) = (relative_rms(&three.irradiance, &converged.irradiance), relative_rms(&three_with_tail.irradiance, &converged.irradiance));
+    println!("ground irradiance against 12 orders: 3 orders {:.2} %, with the tail {:.2} %", irradiance_without * 100.0, irradiance_with * 100.0);
+    assert!(irradiance_with < 0.3 * irradiance_without, "irradiance: {irradiance_with} with the tail against {irradiance_without} without");
+    // With two orders the delta table holds no earlier order to take a ratio from.
+    let (_, two) = bake(2, false, &mut baker);
+    let (_, two_with_tail) = bake(2, true, &mut baker);
+    assert_eq!(two.multiple, two_with_tail.multiple, "two orders have no ratio to extrapolate");
+}
+
+/// A bake that re-bakes only the orders (here: fewer of them, then a new ground albedo and back)
+/// gives the tables of a fresh bake, bit for bit. Order 2's density reads the direct irradiance
+/// from the delta-irradiance table, where the last bake's orders had left their own indirect
+/// irradiance; before the orders' step made it again, such a re-bake was 10 % off in the sky.
+#[test]
+fn a_rebake_of_the_orders_alone_gives_the_tables_of_a_fresh_bake() {
+    let Some(context) = context() else { return };
+    let atmosphere = earth();
+    let mut settings = common::small_bake_settings();
+    settings.scattering_size = [4, 8, 16, 4];
+    settings.density_directions = 4;
+    let with_orders = |orders: u32| BakeSettings { scattering_orders: orders, ..settings.clone() };
+    let mut fresh = Baker::new(&context).unwrap();
+    fresh.bake(&context, &atmosphere, &with_orders(3)).unwrap();
+    let expected = LutData::read_back(&context, &fresh, &atmosphere).unwrap();
+    let mut reused = Baker::new(&context).unwrap();
+    reused.bake(&context, &atmosphere, &with_orders(6)).unwrap();
+    let mut brighter = atmosphere.clone();
+    brighter.ground_albedo = vec![0.5; 3];
+    reused.bake(&context, &brighter, &with_orders(6)).unwrap();
+    let report = reused.bake(&context, &atmosphere, &with_orders(3)).unwrap();
+    assert_eq!(report.nodes(), ["multiple_scattering_transfer", "multiple_scattering"]);
+    let again = LutData::read_back(&context, &reused, &atmosphere).unwrap();
+    assert!(again.multiple == expected.multiple && again.irradiance == expected.irradiance, "the re-baked orders differ from a fresh bake's");
+}
+
+/// Simpson's rule along the view ray: single scattering from 16 samples is within 1 % (Rayleigh)
+/// and 4 % (the aerosols, 1.2 km scale height) of 512 samples, in relative L2 over the tables;
+/// the trapezoid of the same samples measured 3.5 % and 10 %.
+#[test]
+fn single_scattering_from_few_samples_is_close_to_many() {
+    let Some(context) = context() else { return };
+    let atmosphere = earth();
+    let mut settings = common::small_bake_settings();
+    settings.scattering_size = [4, 8, 32, 8];
+    settings.scattering_orders = 1;
+    let mut baker = Baker::new(&context).unwrap();
+    let mut single = |samples: u32| {
+        baker.bake(&context, &atmosphere, &BakeSettings { scattering_samples: samples, ..settings.clone() }).unwrap();
+        LutData::read_back(&context, &baker, &atmosphere).unwrap()
+    };
+    let (few, many) = (single(16), single(512));
+    let (rayleigh, mie) = (relative_rms(&few.scattering, &many.scattering), relative_rms(&few.single_mie, &many.single_mie));
+    println!("16 against 512 samples: Rayleigh {:.3} %, Mie {:.3} %", rayleigh * 100.0, mie * 100.0);
+    assert!(rayleigh < 0.01 && mie < 0.04, "Rayleigh {rayleigh}, Mie {mie}");
+}

@@ -275,8 +275,8 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
     assert!(!both.status.success() && String::from_utf8_lossy(&both.stderr).contains("--techniques-only"), "{}", String::from_utf8_lossy(&both.stderr));
     let ignored = skylut(&["bench", "--quick", "--techniques-only", "--wavelengths", "16", "--out", folder.to_str().unwrap()]);
     assert!(!ignored.status.success() && String::from_utf8_lossy(&ignored.stderr).contains("--wavelengths"), "{}", String::from_utf8_lossy(&ignored.stderr));
-    let precision_and_techniques = skylut(&["bench", "--quick", "--precision-only", "--techniques-only", "--out", folder.to_str().unwrap()]);
-    assert!(!precision_and_techniques.status.success() && String::from_utf8_lossy(&precision_and_techniques.stderr).contains("--precision-only"), "{}", String::from_utf8_lossy(&precision_and_techniques.stderr));
+    let only_and_techniques = skylut(&["bench", "--quick", "--only", "precision", "--techniques-only", "--out", folder.to_str().unwrap()]);
+    assert!(!only_and_techniques.status.success() && String::from_utf8_lossy(&only_and_techniques.stderr).contains("--only"), "{}", String::from_utf8_lossy(&only_and_techniques.stderr));
     let _ = std::fs::remove_dir_all(&folder);
 }
 

@@ -26,7 +26,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
     let scratch = ["single_scattering_a", "delta_irradiance", "delta_multiple", "scattering_density"];
     let frame = ["frame_hdr", "frame_hits", "frame_ldr"];
     let single_passes = ["transmittance", "multiple_scattering_transfer", "single_scattering"];
-    let order_passes = ["transmittance", "multiple_scattering_transfer", "direct_irradiance", "single_scattering", "scattering_density", "indirect_irradiance", "multiple_scattering"];
+    let order_passes = ["transmittance", "multiple_scattering_transfer", "single_scattering", "direct_irradiance", "scattering_density", "indirect_irradiance", "multiple_scattering"];
     for (step, (name, scene)) in ladder().into_iter().enumerate() {
         let plan = Plan::for_scene(&scene);
         let orders = step >= 3;

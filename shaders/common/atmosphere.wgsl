@@ -78,6 +78,23 @@ fn phase_function(kind: u32, g: Number, cos_theta: Number) -> f32 {
     return (1.0 - g * g) / (4.0 * PI * denominator);
 }
 
+// Composite Simpson's rule along a ray: the number of steps for `samples` requested (rounded up
+// to even, at least 2) and the weight of sample i = 0…steps in units of the step length
+// (1/3, 4/3, 2/3, …, 4/3, 1/3). Its error falls as h⁴ where the trapezoid's falls as h²: on an
+// exponential of scale height H sampled every h, (h/H)⁴/180 against (h/H)²/12, which is what
+// matters for aerosols (H ≈ 1.2 km) on rays of tens of kilometres and 50 samples.
+fn simpson_steps(samples: u32) -> u32 {
+    let steps = max(samples, 2u);
+    return steps + (steps & 1u);
+}
+
+fn simpson_weight(i: u32, steps: u32) -> f32 {
+    if (i == 0u || i == steps) {
+        return 1.0 / 3.0;
+    }
+    return select(2.0 / 3.0, 4.0 / 3.0, (i & 1u) == 1u);
+}
+
 // ∫₀^Δt e^{−σ_t s} ds = (1 − e^{−σ_t Δt}) / σ_t for a step of length dt_km through a medium of
 // constant extinction (per km), per channel (Hillaire 2015). Where σ_t Δt is small, 1 − e^{−x}
 // cancels to f32's rounding, so the series Δt (1 − x/2 + x²/6) takes over.

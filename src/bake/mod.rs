@@ -52,6 +52,10 @@ pub struct BakeSettings {
     pub max_sun_zenith_deg: f64,
     /// (μs, r) of Hillaire's multiple-scattering transfer table Ψ.
     pub transfer_size: [u32; 2],
+    /// Add the orders beyond `scattering_orders` as a geometric series of the last two (from 3
+    /// orders; see `geometric_tail` in shaders/common/lut_layout.wgsl).
+    #[serde(default)]
+    pub geometric_tail: bool,
     /// Storage of the transmittance table the frame reads.
     #[serde(default)]
     pub transmittance_precision: Precision,
@@ -82,6 +86,7 @@ impl BakeSettings {
             mie_in_alpha: bake.mie_in_alpha,
             max_sun_zenith_deg: bake.max_sun_zenith_deg,
             transfer_size: bake.transfer_size,
+            geometric_tail: bake.geometric_tail,
             transmittance_precision: bake.transmittance_precision,
             scattering_precision: bake.scattering_precision,
         }
@@ -236,6 +241,7 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     hash_f64s(&mut hasher, &atmosphere.ground_albedo);
     settings.scattering_orders.hash(&mut hasher);
     settings.density_directions.hash(&mut hasher);
+    settings.geometric_tail.hash(&mut hasher);
     let multiple_scattering = hasher.finish();
     NodeKeys { transmittance, single_scattering, multiple_scattering, transfer, storage: settings.storage() }
 }
@@ -374,7 +380,8 @@ impl LutBuffers {
 enum Step {
     Transmittance,
     SingleScattering,
-    /// Clear the multiple-scattering and irradiance tables, before the orders.
+    /// Clear the multiple-scattering and irradiance tables and make the direct irradiance that
+    /// order 2 reads, before the orders.
     BeginOrders,
     Order(u32),
     /// Part of an order, when steps are split into r slices: the density of slices
@@ -551,7 +558,7 @@ impl Baker {
             phase_b_g: phase_b.asymmetry() as f32,
             transfer_size: settings.transfer_size,
             r_slice_offset: 0,
-            _padding: 0,
+            geometric_tail: 0,
         };
         self.atmosphere_buffers = Some(AtmosphereBuffers::new(&context.device, &gpu_atmosphere));
         self.target = Some((keys, gpu_atmosphere, layout));
@@ -580,6 +587,8 @@ impl Baker {
         if let Step::OrderPart { part: OrderPart::Density { first, .. } | OrderPart::Multiple { first, .. }, .. } = step {
             layout.r_slice_offset = first;
         }
+        let last_order = self.buffers.as_ref().map_or(0, |buffers| buffers.settings.scattering_orders);
+        layout.geometric_tail = (self.buffers.as_ref().is_some_and(|buffers| buffers.settings.geometric_tail) && layout.scattering_order == last_order && last_order >= 3) as u32;
         context.queue.write_buffer(&self.layout_buffer, 0, bytemuck::bytes_of(&layout));
         let buffers = self.buffers.as_ref().expect("prepare() allocates the buffers");
         let atmosphere_buffers = self.atmosphere_buffers.as_ref().expect("prepare() uploads the atmosphere");
@@ -597,10 +606,6 @@ impl Baker {
                 run(Pass::Transmittance, groups, &mut encoder, &mut profiler);
             }
             Step::SingleScattering => {
-                // Direct irradiance feeds only order 2's density.
-                if buffers.settings.has_orders() {
-                    run(Pass::DirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
-                }
                 run(Pass::SingleScattering, scattering_groups, &mut encoder, &mut profiler);
             }
             Step::Transfer => {
@@ -615,6 +620,13 @@ impl Baker {
             Step::BeginOrders => {
                 encoder.clear_buffer(&buffers.multiple, 0, None);
                 encoder.clear_buffer(&buffers.irradiance, 0, None);
+                // Direct irradiance, which only order 2's density reads, into the delta
+                // irradiance table: made again with every bake of the orders, since the last
+                // bake's orders left their own indirect irradiance there. Without orders the
+                // table is a placeholder and nothing reads it.
+                if buffers.settings.has_orders() {
+                    run(Pass::DirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
+                }
             }
             Step::Order(_) => {
                 run(Pass::ScatteringDensity, scattering_groups, &mut encoder, &mut profiler);
@@ -682,7 +694,7 @@ fn step_name_with_order(step: Step) -> String {
         Step::OrderPart { order, part: OrderPart::Density { first, count } } => format!("multiple_scattering (order {order}, density of r slices {first}–{})", first + count - 1),
         Step::OrderPart { order, part: OrderPart::Irradiance } => format!("multiple_scattering (order {order}, indirect irradiance)"),
         Step::OrderPart { order, part: OrderPart::Multiple { first, count } } => format!("multiple_scattering (order {order}, radiance of r slices {first}–{})", first + count - 1),
-        Step::BeginOrders => "multiple_scattering (clear)".to_string(),
+        Step::BeginOrders => "multiple_scattering (clear, direct irradiance)".to_string(),
         other => step_name(other).to_string(),
     }
 }

@@ -81,6 +81,8 @@ pub enum Knob {
     ScatteringSamples,
     DensityDirections,
     Precision,
+    GeometricTail,
+    Preset,
     MieInAlpha,
     Combined,
     Wavelengths,
@@ -98,6 +100,8 @@ impl Knob {
             Knob::ScatteringSamples => "scattering samples",
             Knob::DensityDirections => "density directions",
             Knob::Precision => "storage precision",
+            Knob::GeometricTail => "geometric tail",
+            Knob::Preset => "quality preset",
             Knob::MieInAlpha => "Mie in alpha",
             Knob::Combined => "combined",
             Knob::Wavelengths => "wavelengths",
@@ -125,12 +129,20 @@ pub struct Group {
 
 impl Group {
     /// A group of one configuration per order count in `orders` (f32), named by `name` and the
-    /// count.
+    /// count. With more than one count the group bakes without the geometric tail: the tables
+    /// are read back after each order, and the tail is added only in a bake's last one.
     pub fn orders(settings: BakeSettings, knob: Knob, name: &str, orders: std::ops::RangeInclusive<u32>) -> Group {
+        let several = orders.start() < orders.end();
         let members = orders.map(|count| (count, Precision::F32, if count == settings.scattering_orders { knob } else { Knob::Orders }, format!("{name}, {count} order{}", if count == 1 { "" } else { "s" }))).collect();
         let mut settings = settings;
         settings.scattering_orders = settings.scattering_orders.max(1);
+        settings.geometric_tail &= !several;
         Group { settings, members }
+    }
+
+    /// A group of one configuration: `settings` as they are, named `name`.
+    pub fn single(settings: BakeSettings, knob: Knob, name: &str) -> Group {
+        Group { members: vec![(settings.scattering_orders, Precision::F32, knob, name.to_string())], settings }
     }
 
     fn highest_order(&self) -> u32 {
@@ -288,6 +300,39 @@ pub fn precision_groups(base: &BakeSettings) -> Vec<Group> {
         .collect()
 }
 
+/// The geometric tail of the orders beyond the last (`BakeSettings::geometric_tail`), with and
+/// without, at the base's orders and one fewer and one more (at least 3), but for the base
+/// itself: bakes of their own, since the tail is added in the last order.
+pub fn tail_groups(base: &BakeSettings) -> Vec<Group> {
+    let orders = base.scattering_orders.max(3);
+    let mut groups = Vec::new();
+    for count in (orders - 1..=orders + 1).filter(|&count| count >= 3) {
+        for tail in [false, true] {
+            if count == base.scattering_orders && tail == base.geometric_tail {
+                continue;
+            }
+            let settings = BakeSettings { scattering_orders: count, geometric_tail: tail, ..base.clone() };
+            groups.push(Group::single(settings, Knob::GeometricTail, &format!("baseline, {count} orders{}", if tail { " + geometric tail" } else { ", no tail" })));
+        }
+    }
+    groups
+}
+
+/// The quality presets (`scene::Quality`) applied to `scene`'s `[bake]`, at their own sizes (not
+/// halved like the sweep's baseline): what the viewer's and `--quality`'s error labels come
+/// from. Returns the groups and the index of `balanced`, the default.
+pub fn preset_groups(scene: &Scene) -> (Vec<Group>, usize) {
+    let groups = crate::scene::Quality::ALL
+        .iter()
+        .map(|quality| {
+            let mut preset = scene.clone();
+            preset.bake = quality.apply(&scene.bake);
+            Group::single(BakeSettings::from_scene(&preset), Knob::Preset, quality.name())
+        })
+        .collect();
+    (groups, crate::scene::Quality::ALL.iter().position(|quality| *quality == crate::scene::Quality::Balanced).unwrap_or(0))
+}
+
 /// The configurations of a standard sweep around `base`, and the index of the baseline.
 pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) {
     let with = |change: &dyn Fn(&mut BakeSettings)| {
@@ -298,19 +343,14 @@ pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) 
     let size = |size: [u32; 4]| format!("{}×{}×{}×{}", size[0], size[1], size[2], size[3]);
     let orders = base.scattering_orders;
     let mut groups = Vec::new();
-    // The baseline's group: every order count up to 10 (quick: up to the base's), and the
-    // precisions at the base's orders.
+    // The baseline, then every order count up to 10 (quick: up to the base's) in one bake read
+    // back after each order, so without the geometric tail; then the precisions and the tail.
+    groups.push(Group::single(base.clone(), Knob::Baseline, "baseline"));
+    let baseline = 0;
     let highest = if quick { orders } else { orders.max(10) };
-    let mut baseline_group = Group::orders(with(&|s| s.scattering_orders = highest), Knob::Orders, "baseline", 1..=highest);
-    for member in &mut baseline_group.members {
-        if member.0 == orders {
-            member.2 = Knob::Baseline;
-            member.3 = "baseline".to_string();
-        }
-    }
-    let baseline = baseline_group.members.iter().position(|member| member.0 == orders).unwrap_or(0);
-    groups.push(baseline_group);
+    groups.push(Group::orders(with(&|s| s.scattering_orders = highest), Knob::Orders, "no tail", 1..=highest));
     groups.extend(precision_groups(base));
+    groups.extend(tail_groups(base));
     let sizes: Vec<[u32; 4]> = if quick {
         vec![[4, 8, 16, 4]]
     } else {

@@ -29,6 +29,8 @@ fn colour(knob: Knob) -> RGBColor {
         Knob::ScatteringSamples => RGBColor(148, 103, 189),
         Knob::DensityDirections => RGBColor(227, 119, 194),
         Knob::Precision => RGBColor(127, 127, 127),
+        Knob::GeometricTail => RGBColor(160, 40, 100),
+        Knob::Preset => RGBColor(0, 100, 0),
         Knob::MieInAlpha => RGBColor(188, 189, 34),
         Knob::Combined => RGBColor(23, 190, 207),
         Knob::Wavelengths => RGBColor(90, 90, 160),

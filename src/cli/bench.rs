@@ -156,7 +156,18 @@ pub struct SweepCommand {
     pub wavelengths: Option<Vec<usize>>,
     pub spectral_only: bool,
     pub techniques_only: bool,
-    pub precision_only: bool,
+    pub only: Option<OnlyKnob>,
+}
+
+/// A knob `skylut bench --only` measures alone, against the baseline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnlyKnob {
+    /// The f16 storages.
+    Precision,
+    /// The geometric tail of the orders.
+    Tail,
+    /// The three quality presets at their own table sizes (the baseline is `balanced`).
+    Presets,
 }
 
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
@@ -169,19 +180,22 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     }
     let base = bench::base_settings(&scene, command.quick);
     let (groups, baseline) = if command.spectral_only || command.techniques_only {
-        // The baseline's bake, read back after every order (orders below the baseline's cost
-        // nothing more).
-        let orders = base.scattering_orders;
-        (vec![bench::Group::orders(base.clone(), bench::Knob::Baseline, "baseline", 1..=orders)], orders as usize - 1)
-    } else if command.precision_only {
-        let orders = base.scattering_orders;
-        let mut groups = vec![bench::Group::orders(base.clone(), bench::Knob::Baseline, "baseline", orders..=orders)];
-        groups.extend(bench::precision_groups(&base));
+        // The baseline's bake alone.
+        (vec![bench::Group::single(base.clone(), bench::Knob::Baseline, "baseline")], 0)
+    } else if command.only == Some(OnlyKnob::Presets) {
+        bench::preset_groups(&scene)
+    } else if let Some(knob) = command.only {
+        let mut groups = vec![bench::Group::single(base.clone(), bench::Knob::Baseline, "baseline")];
+        groups.extend(match knob {
+            OnlyKnob::Precision => bench::precision_groups(&base),
+            OnlyKnob::Tail => bench::tail_groups(&base),
+            OnlyKnob::Presets => Vec::new(),
+        });
         (groups, 0)
     } else {
         bench::standard_groups(&base, command.quick)
     };
-    let mut wavelength_counts = if command.techniques_only || command.precision_only { Vec::new() } else { command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] }) };
+    let mut wavelength_counts = if command.techniques_only || command.only.is_some() { Vec::new() } else { command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] }) };
     // 0: no spectral bakes.
     wavelength_counts.retain(|&count| count != 0);
     if let Some(&count) = wavelength_counts.iter().find(|&&count| !(1..=64).contains(&count)) {
@@ -200,7 +214,7 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         baseline,
         frames: true,
         wavelength_counts,
-        techniques: if command.spectral_only || command.precision_only { Vec::new() } else { bench::techniques::standard_techniques(command.quick) },
+        techniques: if command.spectral_only || command.only.is_some() { Vec::new() } else { bench::techniques::standard_techniques(command.quick) },
     };
     let context = GpuContext::new()?;
     let sweep = bench::run(&context, &options)?;

@@ -178,10 +178,11 @@ pub enum Command {
         /// Only the baseline and the sky techniques (no other knob, no spectral bakes).
         #[arg(long, conflicts_with_all = ["spectral_only", "wavelengths"])]
         techniques_only: bool,
-        /// Only the baseline in f32 and its f16 storages (no other knob, no spectral bakes, no
-        /// techniques).
-        #[arg(long, conflicts_with_all = ["spectral_only", "techniques_only", "wavelengths"])]
-        precision_only: bool,
+        /// Only the baseline and this knob's configurations: `precision`
+        /// (the f16 storages) or `tail` (the geometric tail of the orders); or `presets`, the
+        /// three quality presets at the scene's own sizes. No spectral bakes, no techniques.
+        #[arg(long, value_enum, conflicts_with_all = ["spectral_only", "techniques_only", "wavelengths"])]
+        only: Option<bench::OnlyKnob>,
     },
     /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
     /// bake pass and frame pass the engine runs for it, each with its reason.
@@ -262,8 +263,8 @@ fn run_command() -> ExitCode {
         Some(Command::Bench { scene, out, effects: true, quick, runs, width, height, .. }) => {
             bench::run_effects(bench::EffectsOptions { scene, out, quick, runs, width: width.unwrap_or(1920), height: height.unwrap_or(1080) })
         }
-        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, precision_only }) => {
-            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, precision_only })
+        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only }) => {
+            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only })
         }
     };
     match result {

@@ -115,7 +115,9 @@ pub struct LutLayoutGpu {
     /// First r slice of a dispatch that covers only part of the scattering table (a bake
     /// step split into slices).
     pub r_slice_offset: u32,
-    pub _padding: u32,
+    /// 1 in the steps of the last order when the bake adds the geometric tail of the orders
+    /// beyond it (`BakeSettings::geometric_tail`).
+    pub geometric_tail: u32,
 }
 
 /// Everything the GPU needs of an atmosphere for one group of four channels.
@@ -228,6 +230,7 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
                 ("phase_b_g", offset_of!(LutLayoutGpu, phase_b_g)),
                 ("transfer_size", offset_of!(LutLayoutGpu, transfer_size)),
                 ("r_slice_offset", offset_of!(LutLayoutGpu, r_slice_offset)),
+                ("geometric_tail", offset_of!(LutLayoutGpu, geometric_tail)),
             ],
         ),
         (

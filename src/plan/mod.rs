@@ -169,8 +169,8 @@ impl Plan {
             tables.push(buffer("delta_irradiance", &settings.irradiance_size, TEXEL_BYTES, rgba, "scratch", format!("the ground irradiance of the last order, which the next order's density reads ({reason})")));
             tables.push(buffer("delta_multiple", &scattering_size, TEXEL_BYTES, rgba, "scratch", format!("the radiance of the last order ({reason})")));
             tables.push(buffer("scattering_density", &scattering_size, TEXEL_BYTES, rgba, "scratch", format!("the light scattered toward each direction at each point, per order ({reason})")));
-            bake_passes.push(pass("direct_irradiance", "direct sunlight on the ground: the first bounce, which order 2 scatters"));
             bake_passes.push(pass("single_scattering", "the single-scattering tables, and table A unpacked for the orders"));
+            bake_passes.push(pass("direct_irradiance", "direct sunlight on the ground: the first bounce, which order 2 scatters (made again with every bake of the orders)"));
             bake_passes.push(pass("scattering_density", format!("per order, {reason}")));
             bake_passes.push(pass("indirect_irradiance", format!("per order, {reason}")));
             bake_passes.push(pass("multiple_scattering", format!("per order, {reason}")));

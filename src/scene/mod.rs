@@ -283,6 +283,9 @@ pub struct Bake {
     /// Storage of the irradiance and the three scattering tables that frames read and sets
     /// export (Hillaire's Ψ, read by no frame pass, stays f32).
     pub scattering_precision: Precision,
+    /// Add the orders beyond `scattering_orders` as a geometric series of the last two (from 3
+    /// orders on; the successive-orders acceleration of radiative-transfer codes).
+    pub geometric_tail: bool,
     /// Fold single Mie into the alpha channel of the scattering table (Bruneton's
     /// "combined" textures) instead of a table of its own.
     pub mie_in_alpha: bool,
@@ -304,6 +307,7 @@ impl Default for Bake {
             density_directions: 16,
             transmittance_precision: Precision::F32,
             scattering_precision: Precision::F32,
+            geometric_tail: true,
             mie_in_alpha: false,
             max_sun_zenith_deg: 102.0,
             transfer_size: [32, 32],

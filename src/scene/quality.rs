@@ -1,9 +1,14 @@
-//! Quality presets: named `[bake]` tables, each a configuration measured by the full
-//! `skylut bench` sweep and chosen by `bench::report::suggested_presets` (README, "What accuracy
-//! costs"; error = the worst channel's RMS relative radiance error over the bench's main rays):
-//! - `fast`: the fastest bake under 3 % (the sweep's baseline tables with 4 density directions);
+//! Quality presets: named `[bake]` tables, each a configuration measured by `skylut bench` and
+//! chosen by the rule of `bench::report::suggested_presets` (README, "What accuracy costs";
+//! error = the worst channel's RMS relative radiance error over the bench's main rays), measured
+//! again with Simpson's rule and the geometric tail by `skylut bench --only presets` and, for
+//! `fast`'s candidates, `--spectral-only --wavelengths 0` (`docs/bench/presets/`):
+//! - `fast`: the fastest bake measured under 3 % (the sweep's baseline tables, 4 density
+//!   directions, 4 orders, no tail: with 4 directions the orders come out high, and the tail
+//!   extrapolates that);
 //! - `balanced`, the default bake: the fastest under 1.5 % with horizon and twilight under 3 %;
-//! - `reference-grade`: the lowest error measured with horizon and twilight under 3 %.
+//! - `reference-grade`: the lowest error measured with horizon and twilight under 3 % (100
+//!   samples and 5 orders, no better than `balanced` within the reference's own noise).
 
 use super::Bake;
 use serde::{Deserialize, Serialize};
@@ -32,13 +37,13 @@ impl Quality {
     /// `docs/bench/`, README "What accuracy costs").
     pub fn measured_error(&self) -> f64 {
         match self {
-            Quality::Fast => 0.0193,
-            Quality::Balanced => 0.0136,
-            Quality::ReferenceGrade => 0.0074,
+            Quality::Fast => 0.0162,
+            Quality::Balanced => 0.0064,
+            Quality::ReferenceGrade => 0.0063,
         }
     }
 
-    /// The preset's `[bake]` table: sizes, samples, directions and orders; `mie_in_alpha`,
+    /// The preset's `[bake]` table: sizes, samples, directions, orders and the tail; `mie_in_alpha`,
     /// `max_sun_zenith_deg`, the precisions and Ψ's size are kept from `bake`.
     pub fn apply(&self, bake: &Bake) -> Bake {
         let defaults = Bake::default();
@@ -50,10 +55,11 @@ impl Quality {
             transmittance_samples: defaults.transmittance_samples,
             scattering_samples: defaults.scattering_samples,
             density_directions: defaults.density_directions,
+            geometric_tail: defaults.geometric_tail,
             ..bake.clone()
         };
         match self {
-            Quality::Fast => Bake { scattering_size: [8, 16, 64, 16], density_directions: 4, ..balanced },
+            Quality::Fast => Bake { scattering_size: [8, 16, 64, 16], density_directions: 4, geometric_tail: false, ..balanced },
             Quality::Balanced => balanced,
             Quality::ReferenceGrade => Bake { scattering_samples: 100, scattering_orders: 5, ..balanced },
         }

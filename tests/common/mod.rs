@@ -97,6 +97,7 @@ pub fn small_bake_settings() -> skylut::bake::BakeSettings {
         mie_in_alpha: false,
         max_sun_zenith_deg: 102.0,
         transfer_size: [32, 32],
+        geometric_tail: false,
         transmittance_precision: skylut::scene::Precision::F32,
         scattering_precision: skylut::scene::Precision::F32,
     }
