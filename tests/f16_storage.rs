@@ -10,7 +10,7 @@ use skylut::bake::{BakeSettings, Baker};
 use skylut::gpu::shader::TableStorage;
 use skylut::gpu::uniforms::table_scattering;
 use skylut::gpu::GpuContext;
-use skylut::lut::files;
+use skylut::lut::files::{self, tables_of};
 use skylut::lut::LutData;
 use skylut::plan::Plan;
 use skylut::render::frame::FrameSettings;
@@ -23,18 +23,6 @@ fn golden_scene() -> Scene {
 
 fn with_precisions(settings: &BakeSettings, transmittance: Precision, scattering: Precision) -> BakeSettings {
     BakeSettings { transmittance_precision: transmittance, scattering_precision: scattering, ..settings.clone() }
-}
-
-/// The tables `scattering_precision` covers, and the transmittance table, by name.
-fn tables_of(data: &LutData) -> [(&'static str, &Vec<[f32; 4]>); 6] {
-    [
-        ("transmittance", &data.transmittance),
-        ("irradiance", &data.irradiance),
-        ("scattering", &data.scattering),
-        ("single_mie", &data.single_mie),
-        ("multiple", &data.multiple),
-        ("transfer", &data.transfer),
-    ]
 }
 
 /// Largest distance, in units in the last place of a half, between each value of `halves` and

@@ -135,7 +135,7 @@ pub struct TableSet {
 }
 
 /// The tables of a set, in file order, with their texels.
-fn tables_of(data: &LutData) -> [(&'static str, &Vec<[f32; 4]>); 6] {
+pub fn tables_of(data: &LutData) -> [(&'static str, &Vec<[f32; 4]>); 6] {
     [
         ("transmittance", &data.transmittance),
         ("irradiance", &data.irradiance),
