@@ -93,7 +93,8 @@ pub fn accuracy_rays() -> Vec<(f64, f64, f64, f64)> {
 struct Errors {
     squares: [f64; 3],
     worst: [f64; 3],
-    worst_ray: String,
+    /// The ray of each channel's worst error.
+    worst_rays: [String; 3],
     count: usize,
 }
 
@@ -104,9 +105,7 @@ impl Errors {
             self.squares[channel] += error * error;
             if error > self.worst[channel] {
                 self.worst[channel] = error;
-                if channel == 1 {
-                    self.worst_ray = ray.to_string();
-                }
+                self.worst_rays[channel] = ray.to_string();
             }
         }
         self.count += 1;
@@ -119,8 +118,8 @@ impl Errors {
     fn line(&self, name: &str) -> String {
         let rms = self.rms();
         format!(
-            "{name}: {} rays, RMS R {:.2} % G {:.2} % B {:.2} %, max R {:.1} % G {:.1} % B {:.1} % (worst G: {})",
-            self.count, rms[0] * 100.0, rms[1] * 100.0, rms[2] * 100.0, self.worst[0] * 100.0, self.worst[1] * 100.0, self.worst[2] * 100.0, self.worst_ray
+            "{name}: {} rays, RMS R {:.2} % G {:.2} % B {:.2} %, max R {:.1} % G {:.1} % B {:.1} % (worst R: {}; G: {}; B: {})",
+            self.count, rms[0] * 100.0, rms[1] * 100.0, rms[2] * 100.0, self.worst[0] * 100.0, self.worst[1] * 100.0, self.worst[2] * 100.0, self.worst_rays[0], self.worst_rays[1], self.worst_rays[2]
         )
     }
 }
