@@ -261,3 +261,39 @@ fn the_technique_pass_reads_the_tables_as_the_cpu_sampler_does() {
         }
     }
 }
+
+/// The groups `bench --only tail|presets|precision` and the standard sweep run: the tail with
+/// and without at one order fewer and more than the base (never the base itself again), the
+/// presets at the scene's own sizes with `balanced` as the baseline, each precision a bake of
+/// its own, and the orders group baked without the tail (it is read back after every order).
+#[test]
+fn the_knob_groups_bake_what_their_names_say() {
+    let scene = Scene::default_scene();
+    let base = bench::base_settings(&scene, false);
+    assert!(base.geometric_tail && base.scattering_orders == 4);
+    let tail = bench::tail_groups(&base);
+    let configurations: Vec<(u32, bool)> = tail.iter().map(|group| (group.settings.scattering_orders, group.settings.geometric_tail)).collect();
+    assert_eq!(configurations, [(3, false), (3, true), (4, false), (5, false), (5, true)]);
+    for group in &tail {
+        assert_eq!(group.members.len(), 1);
+        assert_eq!(group.members[0].3.contains("geometric tail"), group.settings.geometric_tail, "{}", group.members[0].3);
+    }
+
+    let (presets, baseline) = bench::preset_groups(&scene);
+    let names: Vec<&str> = presets.iter().map(|group| group.members[0].3.as_str()).collect();
+    assert_eq!(names, ["fast", "balanced", "reference-grade"]);
+    assert_eq!(baseline, 1);
+    assert_eq!(presets[1].settings, BakeSettings::from_scene(&scene), "balanced is the default bake, at full size");
+    assert!(!presets[0].settings.geometric_tail && presets[0].settings.density_directions == 4);
+
+    for group in bench::precision_groups(&base) {
+        let (transmittance, scattering) = group.members[0].1.of_tables();
+        assert_eq!((group.settings.transmittance_precision, group.settings.scattering_precision), (transmittance, scattering));
+        assert_ne!(group.settings.storage(), skylut::gpu::shader::TableStorage::F32);
+    }
+
+    let (groups, baseline) = bench::standard_groups(&base, false);
+    assert_eq!((groups[baseline].members[0].2, groups[baseline].settings.clone()), (Knob::Baseline, base.clone()));
+    let orders = groups.iter().find(|group| group.members.len() > 1).unwrap();
+    assert!(!orders.settings.geometric_tail && orders.settings.scattering_orders == 10);
+}

@@ -456,6 +456,8 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
         // Tables after each order, from the first run.
         let mut by_order: Vec<(u32, LutData)> = Vec::new();
         let mut frames = Vec::new();
+        let wanted = |order: u32| group.members.iter().any(|member| member.0 == order);
+        let half_storage = settings.storage() != crate::gpu::shader::TableStorage::F32;
         for run in 0..options.runs {
             let mut baker = Baker::new(context)?;
             baker.prepare(context, atmosphere, &settings)?;
@@ -466,26 +468,29 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 }
                 let order = order_of(&step.node);
                 steps.push((step.node, step.passes));
-                if run == 0 {
+                if run == 0 && !half_storage {
                     // After single scattering (order 1, when the group has no orders beyond it
-                    // the bake ends there) and after each order.
+                    // the bake ends there) and after each order a member is measured at; and
+                    // after the first order when a member wants order 1, whose tables are made
+                    // from it below.
                     let finished = match order {
                         Some(order) => Some(order),
                         None if !baker.is_baking() && highest == 1 => Some(1),
                         None => None,
                     };
                     if let Some(order) = finished {
-                        by_order.push((order, LutData::read_back(context, &baker, atmosphere)?));
+                        if wanted(order) || (order > 1 && by_order.is_empty() && wanted(1)) {
+                            by_order.push((order, LutData::read_back(context, &baker, atmosphere)?));
+                        }
                     }
                 }
             }
-            if run == 0 && settings.storage() != crate::gpu::shader::TableStorage::F32 {
-                // The f16 copies are made after the last order: the tables of the whole bake
-                // are read back from them once the bake is done.
-                by_order.retain(|(order, _)| *order != highest);
+            if run == 0 && half_storage {
+                // The f16 copies are made after the last order: the tables are read back from
+                // them once, when the bake is done.
                 by_order.push((highest, LutData::read_back(context, &baker, atmosphere)?));
             }
-            if run == 0 && highest > 1 {
+            if run == 0 && highest > 1 && wanted(1) {
                 // Order 1 of a bake with orders: the same single-scattering tables, no
                 // multiple scattering.
                 let mut single = by_order.first().map(|(_, tables)| tables.clone()).ok_or_else(|| anyhow::anyhow!("the bake ran no order"))?;
