@@ -22,6 +22,11 @@ override SUN_DISC_ON: bool = true;
 override LIMB_DARKENING_ON: bool = true;
 override AERIAL_PERSPECTIVE_ON: bool = true;
 override GRID_ON: bool = true;
+override LIGHT_SHAFTS_ON: bool = true;
+
+// Samples of the light-shaft march along the part of a view ray where the terrain's shadow can
+// be (inside the terrain's column, below `sun_shadow_ceiling_km`).
+const SHAFT_MARCH_STEPS: u32 = 64u;
 
 // Half-width in μ of the band around the horizon over which in-scattering toward a point is
 // interpolated between just above and just below (the horizon guard of Bruneton 2017's
@@ -167,6 +172,50 @@ fn aerial_perspective(camera_km: vec3<f32>, point_km: vec3<f32>, sun: vec3<f32>)
     return SkySample(radiance, transmittance_along(r, mu, d, ray_intersects_ground(r, mu)));
 }
 
+// Light shafts: the single scattering that the tables count along the view ray but that the
+// terrain's shadow takes away. The tables assume every point of the ray sees the sun; a point
+// in the shadow (its altitude below the shadow map's, `sun_shadow_height`) scatters no sunlight
+// toward the camera, so its share of single scattering,
+//   ∫ T(camera, x) · Σᵢ σᵢ(x) Pᵢ(ν) · T(x, sun) · E_sun dt   over the shadowed t,
+// is subtracted (the integral of Bruneton 2017's single scattering, eq. 8, restricted to the
+// shadowed segments; a midpoint march, each sample jittered by the pixel's hash so the steps do
+// not band). Higher orders are left as they are: their light comes from the whole sky. Units:
+// the atmosphere's solar irradiance unit per steradian.
+fn shadowed_single_scattering(camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, max_distance: Length, pixel: vec2<u32>) -> Spectrum4 {
+    let start = enter_atmosphere(camera_km, view);
+    let bottom = atmosphere.bottom_radius_km;
+    let shell = sphere_span(camera_km, view, bottom + sun_shadow_ceiling_km());
+    let column = column_span(camera_km, view, 0.5 * terrain.extent_km);
+    let near = max(max(shell.x, column.x), max(start.entry_distance, 0.0));
+    let far = min(min(shell.y, column.y), max_distance);
+    if (!start.inside || !(near < far)) {
+        return Spectrum4(0.0);
+    }
+    let r = start.r;
+    let mu = clamp_cosine(start.r_mu / r);
+    let ground = ray_intersects_ground(r, mu);
+    let nu = clamp_cosine(dot(view, sun));
+    let step = (far - near) / f32(SHAFT_MARCH_STEPS);
+    let jitter = f32(hash_u32(pixel.x ^ hash_u32(pixel.y)) >> 8u) / 16777216.0;
+    var lost = Spectrum4(0.0);
+    for (var sample = 0u; sample < SHAFT_MARCH_STEPS; sample++) {
+        let t = near + (f32(sample) + jitter) * step;
+        let point = camera_km + view * t;
+        let radius = length(point);
+        let altitude = radius - bottom;
+        if (altitude < sun_shadow_height(point.xy)) {
+            var scattering_with_phase = Spectrum4(0.0);
+            for (var index = 0u; index < atmosphere.constituent_count; index++) {
+                let constituent = constituents[index];
+                scattering_with_phase += constituent.scattering_per_km * constituent_density(index, max(altitude, 0.0)) * phase_function(constituent.phase_kind, constituent.phase_g, nu);
+            }
+            let to_camera = transmittance_along(r, mu, max(t - start.entry_distance, 0.0), ground);
+            let to_sun = transmittance_to_sun_disc(clamp_radius(radius), clamp_cosine(dot(point, sun) / radius));
+            lost += to_camera * to_sun * scattering_with_phase * step;
+        }
+    }
+    return lost * atmosphere.solar_irradiance;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Surfaces.
@@ -253,6 +302,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let sky = sky_radiance(camera, view, sun);
             if (sky_on) {
                 radiance = sky.radiance;
+                if (LIGHT_SHAFTS_ON && frame_has(frame, FLAG_LIGHT_SHAFTS)) {
+                    radiance = max(radiance - shadowed_single_scattering(camera, view, sun, 1e30, id.xy), Spectrum4(0.0));
+                }
             }
             let cos_from_sun = dot(view, sun);
             if (sun_on && cos_from_sun > cos(frame.sun_angular_radius)) {
@@ -283,7 +335,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     radiance = surface_radiance(surface_point, normal, view, material, hit.z);
     if (AERIAL_PERSPECTIVE_ON && frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
         let air = aerial_perspective(camera, surface_point, sun);
-        radiance = radiance * air.transmittance + air.radiance;
+        var inscattered = air.radiance;
+        if (LIGHT_SHAFTS_ON && frame_has(frame, FLAG_LIGHT_SHAFTS)) {
+            inscattered = max(inscattered - shadowed_single_scattering(camera, view, sun, hit_distance, id.xy), Spectrum4(0.0));
+        }
+        radiance = radiance * air.transmittance + inscattered;
     }
     hdr[id.x + frame.size.x * id.y] = vec4<f32>(max(radiance.xyz, vec3<f32>(0.0)), hit_distance);
 }

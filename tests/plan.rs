@@ -1,5 +1,5 @@
 //! The plan (`src/plan/`, `skylut explain`): for a ladder of scenes, from a sky of single
-//! Rayleigh scattering up to terrain with shadows, the exact buffers and passes; the engine
+//! Rayleigh scattering up to terrain with shadows and light shafts, the exact buffers and passes; the engine
 //! allocates the plan's bytes and runs the plan's passes; a scene without terrain builds no
 //! terrain pipeline; dropping a constituent draws the same frame as zeroing it.
 
@@ -41,6 +41,9 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
             tables.extend(names(["terrain_heights", "terrain_surface"]));
         }
         tables.extend(names(frame));
+        if step >= 7 {
+            tables.push("sun_shadow_heights".to_string());
+        }
         assert_eq!(plan.tables.iter().map(|table| table.name.clone()).collect::<Vec<_>>(), tables, "{name}: tables");
         assert_eq!(plan.bake_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), names(if orders { &order_passes[..] } else { &single_passes[..] }.iter().copied()), "{name}: bake passes");
         let mut render = Vec::new();
@@ -50,6 +53,9 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         render.push("render_march".to_string());
         if step >= 6 {
             render.push("render_shadow".to_string());
+        }
+        if step >= 7 {
+            render.push("render_shaft_map".to_string());
         }
         render.extend(names(["render_shade", "tonemap"]));
         assert_eq!(plan.render_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), render, "{name}: frame passes");
@@ -62,6 +68,9 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         }
         if step >= 6 {
             shaded.push("shadows".to_string());
+        }
+        if step >= 7 {
+            shaded.push("light_shafts".to_string());
         }
         assert_eq!(plan.shaded_effects, shaded, "{name}: shaded effects");
         // Reasons say why: the zero tables say so.
@@ -103,7 +112,7 @@ fn the_engine_allocates_and_runs_what_the_plan_says() {
         let expected_pipelines: Vec<String> = plan.render_passes.iter().map(|pass| pass.name.clone()).collect();
         assert_eq!(frame.pipelines, expected_pipelines, "{name}: pipelines created");
         if !scene.effects.terrain {
-            assert!(!frame.pipelines.iter().any(|pipeline| pipeline.starts_with("terrain") || pipeline == "render_shadow"), "{name}: {:?}", frame.pipelines);
+            assert!(!frame.pipelines.iter().any(|pipeline| pipeline.starts_with("terrain") || pipeline == "render_shadow" || pipeline == "render_shaft_map"), "{name}: {:?}", frame.pipelines);
         }
         assert!(frame.frame.hdr.iter().all(|pixel| pixel.iter().all(|value| value.is_finite() && *value >= 0.0)), "{name}");
     }
@@ -209,6 +218,8 @@ fn bench_effects_writes_one_row_per_ladder_step() {
     }
     assert!(total_bytes[4] > total_bytes[3] + 16 * 1024 * 1024, "terrain adds its heightmap and normal map: {total_bytes:?}");
     assert!(total_bytes[3] > total_bytes[2], "multiple scattering adds its scratch tables: {total_bytes:?}");
+    let map_bytes = (skylut::render::SHAFT_MAP_SIZE as u64).pow(2) * 4;
+    assert_eq!(total_bytes[7], total_bytes[6] + map_bytes, "light shafts add their shadow map and nothing else: {total_bytes:?}");
     let markdown = std::fs::read_to_string(out.join("effects.md")).unwrap();
     assert!(markdown.contains("| + shadows |") && markdown.contains("GPU timestamps") || markdown.contains("CPU wall clock"), "{markdown}");
     let _ = std::fs::remove_dir_all(&out);

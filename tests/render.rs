@@ -299,7 +299,7 @@ fn untimed_frames_are_the_same_frames() {
 #[test]
 fn shading_variants_draw_the_frames_of_runtime_flags() {
     let Some(mut bench) = Bench::new() else { return };
-    let cases: [(&str, fn(&mut Scene)); 6] = [
+    let cases: [(&str, fn(&mut Scene)); 7] = [
         ("everything", |_| {}),
         ("no sky", |scene| scene.effects.sky = false),
         ("no sun disc", |scene| scene.effects.sun_disc = false),
@@ -312,6 +312,10 @@ fn shading_variants_draw_the_frames_of_runtime_flags() {
             scene.effects.sun_disc = false;
             scene.effects.aerial_perspective = false;
         }),
+        ("light shafts", |scene| {
+            scene.effects.light_shafts = true;
+            scene.sun.zenith_deg = 85.0;
+        }),
     ];
     let mut generic = Renderer::new(&bench.context).unwrap();
     generic.set_specialised(false);
@@ -322,6 +326,10 @@ fn shading_variants_draw_the_frames_of_runtime_flags() {
             scene.camera.fov_deg = 90.0;
             adjust(scene);
         });
+        if name == "light shafts" {
+            // The shadow map the generic renderer reads is its own: it makes it in its frame.
+            assert!(bench.renderer.pipelines_created().contains(&"render_shaft_map"));
+        }
         let settings = specialised.settings.clone();
         let (a, b) = table_scattering(&bench.scene.atmosphere);
         let tables = GpuTables::from_baker(&bench.baker).unwrap();
@@ -335,4 +343,135 @@ fn shading_variants_draw_the_frames_of_runtime_flags() {
     let before = variants.len();
     bench.frame(true, |scene| scene.effects.sky = false);
     assert_eq!(bench.renderer.shade_variants().len(), before, "a variant built once is reused");
+}
+
+/// A low sun behind the mountains: a frame from the valley floor toward it, with and without
+/// light shafts (the camera lifted so the view ray runs through the mountains' shadow).
+fn shaft_scene(sun_zenith_deg: f64, light_shafts: bool) -> impl FnOnce(&mut Scene) {
+    move |scene: &mut Scene| {
+        scene.camera.altitude_m = 400.0;
+        scene.camera.view_zenith_deg = 88.0;
+        scene.camera.view_azimuth_deg = 20.0;
+        scene.camera.fov_deg = 70.0;
+        scene.sun.zenith_deg = sun_zenith_deg;
+        scene.sun.azimuth_deg = 0.0;
+        scene.effects.sun_disc = false;
+        scene.effects.light_shafts = light_shafts;
+    }
+}
+
+/// Per pixel and channel, (shafted − plain) / plain: the relative change light shafts make.
+fn relative_changes(shafted: &RenderedFrame, plain: &RenderedFrame) -> Vec<f32> {
+    shafted.hdr.iter().zip(&plain.hdr).flat_map(|(with, without)| (0..3).map(move |c| (with[c] - without[c]) / without[c].max(1e-12))).collect()
+}
+
+/// Light shafts only take light away (the shadowed segments' single scattering), and at a low
+/// sun behind mountains they take a visible share; at a high sun, whose shadows are short, far
+/// less; over a flat terrain, nothing: the frame is the frame without them.
+#[test]
+fn light_shafts_take_away_the_light_the_terrain_hides() {
+    let Some(mut bench) = Bench::new() else { return };
+    let low = (bench.frame(true, shaft_scene(86.0, true)), bench.frame(true, shaft_scene(86.0, false)));
+    let high = (bench.frame(true, shaft_scene(30.0, true)), bench.frame(true, shaft_scene(30.0, false)));
+    for (name, (with, without)) in [("sun at 86°", &low), ("sun at 30°", &high)] {
+        assert!(with.hdr.iter().all(|pixel| pixel.iter().all(|value| value.is_finite() && *value >= 0.0)), "{name}: finite and non-negative");
+        let brightest = relative_changes(with, without).into_iter().fold(f32::MIN, f32::max);
+        assert!(brightest <= 1e-5, "{name}: a shaft brightened a pixel by {brightest:e} relative");
+        // Distances (alpha) are the march's: the same surfaces are hit.
+        assert!(with.hdr.iter().zip(&without.hdr).all(|(a, b)| a[3] == b[3]), "{name}: the surfaces hit moved");
+    }
+    let darkened = |(with, without): &(RenderedFrame, RenderedFrame), by: f32| relative_changes(with, without).iter().filter(|&&change| change < -by).count() as f64 / (3 * with.hdr.len()) as f64;
+    let mean_loss = |(with, without): &(RenderedFrame, RenderedFrame)| -relative_changes(with, without).iter().map(|&change| change as f64).sum::<f64>() / (3 * with.hdr.len()) as f64;
+    assert!(darkened(&low, 0.01) > 0.05, "sun at 86°: only {:.3} of the channels darkened by more than 1 %", darkened(&low, 0.01));
+    assert!(mean_loss(&high) < 0.3 * mean_loss(&low), "a high sun's shadows are short: mean loss {:.4} at 30°, {:.4} at 86°", mean_loss(&high), mean_loss(&low));
+
+    // A flat terrain casts no shadow: the shafted frame is the plain one.
+    let mut flat_terrain = bench.scene.terrain.clone();
+    flat_terrain.amplitude_m = 0.0;
+    let generator = TerrainGenerator::new(&bench.context).unwrap();
+    let (flat, _) = generator.generate(&bench.context, TerrainParamsGpu::new(&flat_terrain, 0.0, 64), None).unwrap();
+    let mut flat_frame = |light_shafts: bool| {
+        let mut scene = bench.scene.clone();
+        scene.render.width = 64;
+        scene.render.height = 36;
+        scene.render.dither = false;
+        shaft_scene(86.0, light_shafts)(&mut scene);
+        scene.camera.view_zenith_deg = 92.0;
+        let settings = FrameSettings::from_scene(&scene, Some(&flat.params));
+        let (a, b) = table_scattering(&scene.atmosphere);
+        let tables = GpuTables::from_baker(&bench.baker).unwrap();
+        bench.renderer.render_and_read(&bench.context, &tables, Some(&flat), &settings, a, b).unwrap()
+    };
+    let (with, without) = (flat_frame(true), flat_frame(false));
+    assert!(without.hdr.iter().any(|pixel| pixel[3] > 0.0), "the flat frame shows ground");
+    let worst = relative_changes(&with, &without).into_iter().map(f32::abs).fold(0.0, f32::max);
+    assert!(worst < 1e-6, "over a flat terrain the shafts changed a pixel by {worst:e} relative");
+}
+
+/// The shaft map is the terrain's shadow: at texels spread over the extent, its altitude is
+/// where a point above the texel starts to see the sun, found on the CPU by bisection, marching
+/// the exact (spherical) sun ray over the CPU twin of the surface.
+#[test]
+fn the_shaft_map_is_the_altitude_where_the_sun_appears() {
+    let Some(mut bench) = Bench::new() else { return };
+    let (sun_zenith_deg, sun_azimuth_deg) = (80.0f64, 30.0f64);
+    let frame = bench.frame(true, |scene| {
+        shaft_scene(sun_zenith_deg, true)(scene);
+        scene.sun.azimuth_deg = sun_azimuth_deg;
+    });
+    let map = bench.renderer.read_shaft_map(&bench.context).unwrap().expect("a frame with light shafts made the map");
+    let size = skylut::render::SHAFT_MAP_SIZE as usize;
+    assert_eq!(map.len(), size * size);
+    let params = bench.terrain.params;
+    let radius = bench.data.mapping.bottom_radius_km;
+    let sun = frame.settings.sun;
+    let height = |x: f64, y: f64| skylut::terrain::surface_height_km(&params, [x as f32, y as f32]) as f64;
+    let half = 0.5 * params.extent_km as f64;
+    // Whether the point at altitude a above (x, y) sees the sun past the terrain: 25 m steps
+    // along the sun ray until it leaves the extent or climbs above the highest terrain.
+    let lit = |x: f64, y: f64, altitude: f64| {
+        let start = glam::DVec3::new(x, y, ((radius + altitude).powi(2) - x * x - y * y).sqrt());
+        let mut t = 0.025;
+        loop {
+            let point = start + sun * t;
+            let above_ground = point.length() - radius;
+            if point.x.abs() >= half || point.y.abs() >= half || above_ground > params.max_height_km as f64 {
+                return true;
+            }
+            if above_ground < height(point.x, point.y) {
+                return false;
+            }
+            t += 0.025;
+        }
+    };
+    let spacing = 2.0 * half / size as f64;
+    let mut errors = Vec::new();
+    let mut shadowed_texels = 0;
+    for j in (8..size).step_by(24) {
+        for i in (8..size).step_by(24) {
+            let (x, y) = ((i as f64 + 0.5) * spacing - half, (j as f64 + 0.5) * spacing - half);
+            let ground = height(x, y);
+            let (mut below, mut above) = (ground, params.max_height_km as f64 + 0.01);
+            if lit(x, y, ground + 1e-4) {
+                above = ground;
+            } else {
+                shadowed_texels += 1;
+                for _ in 0..14 {
+                    let middle = 0.5 * (below + above);
+                    if lit(x, y, middle) {
+                        above = middle;
+                    } else {
+                        below = middle;
+                    }
+                }
+            }
+            errors.push((map[i + size * j] as f64 - above).abs());
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    let median = errors[errors.len() / 2];
+    let worst = errors[errors.len() - 1];
+    println!("shaft map against the CPU's bisection: {} texels ({shadowed_texels} in shadow), median {:.1} m, worst {:.1} m", errors.len(), 1000.0 * median, 1000.0 * worst);
+    assert!(shadowed_texels >= 10, "the sun at {sun_zenith_deg}° should shadow some texels ({shadowed_texels})");
+    assert!(median < 0.005 && worst < 0.03, "median {:.1} m, worst {:.1} m", 1000.0 * median, 1000.0 * worst);
 }

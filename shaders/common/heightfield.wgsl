@@ -5,6 +5,8 @@
 //   binding 2: terrain surface table, (normal x, y, z, height km) per texel, x fastest
 //   binding 3: the HDR frame          binding 4: per pixel (hit distance km or −1, 1 on the
 //              terrain / 0 elsewhere, sun visibility 0–1, 0), written by march and shadow
+//   binding 5: the sun's shadow over the terrain (light shafts only; a placeholder otherwise):
+//              SHAFT_MAP_SIZE² altitudes (km), x fastest, written by the shaft-map pass
 // #import common/atmosphere_bindings.wgsl
 // #import common/frame.wgsl
 // #import common/terrain.wgsl
@@ -14,9 +16,12 @@
 @group(3) @binding(2) var<storage, read> terrain_surface: array<vec4<f32>>;
 @group(3) @binding(3) var<storage, read_write> hdr: array<vec4<f32>>;
 @group(3) @binding(4) var<storage, read_write> hits: array<vec4<f32>>;
+@group(3) @binding(5) var<storage, read_write> sun_shadow_heights: array<f32>;
 
 const TERRAIN_MARCH_STEPS: u32 = 320u;
 const SHADOW_MARCH_STEPS: u32 = 96u;
+// Texels per side of the sun's shadow map (mirrors src/render/mod.rs `SHAFT_MAP_SIZE`).
+const SHAFT_MAP_SIZE: u32 = 256u;
 
 // (normal, height) of the surface at horizontal position p (km from the terrain's centre):
 // bilinear between texel centres, clamped to the map; flat and zero outside the extent.
@@ -105,4 +110,28 @@ fn march_terrain(origin: vec3<f32>, direction: vec3<f32>, max_distance: f32, ste
         }
     }
     return select(-1.0, high, crossed);
+}
+
+// Altitude (km above the ground sphere) below which a point above horizontal position p (km
+// from the terrain's centre) is in the terrain's shadow: bilinear between the shadow map's
+// texel centres, clamped to the map; −1 (nothing shadowed) outside the extent.
+fn sun_shadow_height(p: vec2<f32>) -> f32 {
+    let half_extent = 0.5 * terrain.extent_km;
+    if (abs(p.x) >= half_extent || abs(p.y) >= half_extent) {
+        return -1.0;
+    }
+    let spacing = terrain.extent_km / f32(SHAFT_MAP_SIZE);
+    let coordinate = clamp((p + vec2<f32>(half_extent)) / spacing - vec2<f32>(0.5), vec2<f32>(0.0), vec2<f32>(f32(SHAFT_MAP_SIZE - 1u)));
+    let first = vec2<u32>(floor(coordinate));
+    let second = min(first + vec2<u32>(1u), vec2<u32>(SHAFT_MAP_SIZE - 1u));
+    let weight = coordinate - floor(coordinate);
+    let bottom = mix(sun_shadow_heights[first.x + SHAFT_MAP_SIZE * first.y], sun_shadow_heights[second.x + SHAFT_MAP_SIZE * first.y], weight.x);
+    let top = mix(sun_shadow_heights[first.x + SHAFT_MAP_SIZE * second.y], sun_shadow_heights[second.x + SHAFT_MAP_SIZE * second.y], weight.x);
+    return mix(bottom, top, weight.y);
+}
+
+// Highest altitude (km) the terrain's shadow can reach for the frame's sun: the terrain's top,
+// raised where the sun is below the local horizon (its rays then descend across the extent).
+fn sun_shadow_ceiling_km() -> f32 {
+    return terrain.max_height_km + max(-frame.sun_direction.z, 0.0) * 1.5 * terrain.extent_km;
 }

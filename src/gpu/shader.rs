@@ -34,6 +34,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("terrain_normals.wgsl", include_str!("../../shaders/terrain_normals.wgsl")),
     ("render_march.wgsl", include_str!("../../shaders/render_march.wgsl")),
     ("render_shadow.wgsl", include_str!("../../shaders/render_shadow.wgsl")),
+    ("render_shaft_map.wgsl", include_str!("../../shaders/render_shaft_map.wgsl")),
     ("render.wgsl", include_str!("../../shaders/render.wgsl")),
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
     ("present.wgsl", include_str!("../../shaders/present.wgsl")),

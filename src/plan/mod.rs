@@ -6,9 +6,10 @@
 //!
 //! What follows the scene today: orders = 1 runs no multiple-scattering pass and allocates
 //! none of their scratch tables; no terrain means no terrain passes, no heightmap and no
-//! normal map; shadows alone add the shadow pass; the shading pass is compiled per set of
-//! effects (WGSL overrides for the sky, the sun's disc, limb darkening, aerial perspective and
-//! the grid), so an effect that is off has no instructions in it; a table stored as f16 adds
+//! normal map; shadows alone add the shadow pass; light shafts (with terrain) add the shadow
+//! map and its pass; the shading pass is compiled per set of
+//! effects (WGSL overrides for the sky, the sun's disc, limb darkening, aerial perspective, the
+//! grid and light shafts), so an effect that is off has no instructions in it; a table stored as f16 adds
 //! its half copy and the pass that makes it. What does not yet: the six
 //! final tables are always allocated at full size, since every exported set holds all six (a
 //! table of an effect that is off is zero, and the plan says so).
@@ -196,9 +197,17 @@ impl Plan {
         tables.push(buffer("frame_hdr", &pixels, TEXEL_BYTES, rgba, "frame", "linear radiance per pixel"));
         tables.push(buffer("frame_hits", &pixels, TEXEL_BYTES, rgba, "frame", "where each view ray meets the terrain or the planet"));
         tables.push(buffer("frame_ldr", &pixels, 4, "rgba8unorm", "frame", "the tone-mapped frame"));
+        let light_shafts = effects.terrain && effects.light_shafts;
+        if light_shafts {
+            let map = [crate::render::SHAFT_MAP_SIZE, crate::render::SHAFT_MAP_SIZE];
+            tables.push(buffer("sun_shadow_heights", &map, 4, "r32float", "frame", "light shafts are on: the altitude below which the terrain hides the sun, over the terrain's extent (made per frame)"));
+        }
         render_passes.push(pass("render_march", if effects.terrain { "where each view ray meets the terrain (ray march of the heightmap) or the planet" } else { "where each view ray meets the planet (no terrain)" }));
         if effects.terrain && effects.shadows {
             render_passes.push(pass("render_shadow", "shadows are on: the sun ray from each terrain point is marched"));
+        }
+        if light_shafts {
+            render_passes.push(pass("render_shaft_map", "light shafts are on: the terrain's shadow as a height field, marched toward the sun from each of its texels"));
         }
         let mut shaded_effects = Vec::new();
         for (on, name) in [
@@ -209,6 +218,7 @@ impl Plan {
             (effects.terrain, "terrain"),
             (effects.aerial_perspective, "aerial_perspective"),
             (effects.terrain && effects.shadows, "shadows"),
+            (light_shafts, "light_shafts"),
         ] {
             if on {
                 shaded_effects.push(name.to_string());
@@ -251,22 +261,23 @@ impl Plan {
 
 /// The ladder of effects that `skylut bench --effects` measures and `tests/plan.rs` checks,
 /// each step adding one effect to the one before: a sky of single Rayleigh scattering; + Mie;
-/// + ozone; + multiple scattering; + terrain; + aerial perspective; + shadows. Built from
+/// + ozone; + multiple scattering; + terrain; + aerial perspective; + shadows; + light shafts. Built from
 /// `base` (its atmosphere preset, tables, camera and frame) by setting `[effects]`; an error if
 /// `base` cannot take them (a constituent an effect needs is missing).
 pub fn effects_ladder(base: &Scene) -> Result<Vec<(&'static str, Scene)>, crate::error::FieldError> {
-    let steps: [(&str, [bool; 7]); 7] = [
-        ("sky, single Rayleigh", [true, false, false, false, false, false, false]),
-        ("+ Mie", [true, true, false, false, false, false, false]),
-        ("+ ozone", [true, true, true, false, false, false, false]),
-        ("+ multiple scattering", [true, true, true, true, false, false, false]),
-        ("+ terrain", [true, true, true, true, true, false, false]),
-        ("+ aerial perspective", [true, true, true, true, true, true, false]),
-        ("+ shadows", [true, true, true, true, true, true, true]),
+    let steps: [(&str, [bool; 8]); 8] = [
+        ("sky, single Rayleigh", [true, false, false, false, false, false, false, false]),
+        ("+ Mie", [true, true, false, false, false, false, false, false]),
+        ("+ ozone", [true, true, true, false, false, false, false, false]),
+        ("+ multiple scattering", [true, true, true, true, false, false, false, false]),
+        ("+ terrain", [true, true, true, true, true, false, false, false]),
+        ("+ aerial perspective", [true, true, true, true, true, true, false, false]),
+        ("+ shadows", [true, true, true, true, true, true, true, false]),
+        ("+ light shafts", [true, true, true, true, true, true, true, true]),
     ];
     steps
         .iter()
-        .map(|(name, [rayleigh, mie, ozone, multiple_scattering, terrain, aerial_perspective, shadows])| {
+        .map(|(name, [rayleigh, mie, ozone, multiple_scattering, terrain, aerial_perspective, shadows, light_shafts])| {
             let mut file = base.to_file();
             file.effects = crate::scene::Effects {
                 rayleigh: *rayleigh,
@@ -276,6 +287,7 @@ pub fn effects_ladder(base: &Scene) -> Result<Vec<(&'static str, Scene)>, crate:
                 terrain: *terrain,
                 aerial_perspective: *aerial_perspective,
                 shadows: *shadows,
+                light_shafts: *light_shafts,
                 ..base.effects.clone()
             };
             Scene::resolve(file).map(|scene| (*name, scene))

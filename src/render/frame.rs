@@ -26,6 +26,7 @@ pub const FLAG_SHADOWS: u32 = 32;
 pub const FLAG_SUN_MARKER: u32 = 64;
 pub const FLAG_GRID: u32 = 128;
 pub const FLAG_DITHER: u32 = 256;
+pub const FLAG_LIGHT_SHAFTS: u32 = 512;
 
 /// WGSL `Frame`.
 #[repr(C)]
@@ -80,6 +81,7 @@ impl FrameSettings {
             (effects.terrain && terrain.is_some(), FLAG_TERRAIN),
             (effects.aerial_perspective, FLAG_AERIAL_PERSPECTIVE),
             (effects.shadows && effects.terrain, FLAG_SHADOWS),
+            (effects.light_shafts && effects.terrain, FLAG_LIGHT_SHAFTS),
             (scene.sun.marker, FLAG_SUN_MARKER),
             (scene.terrain.grid, FLAG_GRID),
             (scene.render.dither, FLAG_DITHER),

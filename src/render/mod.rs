@@ -139,7 +139,11 @@ impl RenderedFrame {
 /// size stays.
 /// The frame flags that select a variant of the shading pass: each is a WGSL `override` of
 /// `shaders/render.wgsl`, compiled out of the variants that do not use it.
-pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY | frame::FLAG_SUN_DISC | frame::FLAG_LIMB_DARKENING | frame::FLAG_AERIAL_PERSPECTIVE | frame::FLAG_GRID;
+pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY | frame::FLAG_SUN_DISC | frame::FLAG_LIMB_DARKENING | frame::FLAG_AERIAL_PERSPECTIVE | frame::FLAG_GRID | frame::FLAG_LIGHT_SHAFTS;
+
+/// Texels per side of the sun's shadow map of the light shafts (WGSL `SHAFT_MAP_SIZE`,
+/// shaders/common/heightfield.wgsl): one altitude (f32, km) per texel over the terrain's extent.
+pub const SHAFT_MAP_SIZE: u32 = 256;
 
 pub struct Renderer {
     atmosphere_layout: wgpu::BindGroupLayout,
@@ -150,6 +154,9 @@ pub struct Renderer {
     march_pipeline: wgpu::ComputePipeline,
     /// Created by the first frame with shadows on, so a scene without them never builds it.
     shadow_pipeline: Option<wgpu::ComputePipeline>,
+    /// The light shafts' shadow-map pass and its map, created by the first frame with light
+    /// shafts on (frames without them bind the placeholder).
+    shaft_map: Option<(wgpu::ComputePipeline, wgpu::Buffer)>,
     /// The shading pass, one variant per set of compiled-in effects ([`SHADE_VARIANT_FLAGS`]
     /// of a frame's flags) and storage of the tables, each built by the first frame that needs
     /// it.
@@ -160,6 +167,9 @@ pub struct Renderer {
     frame_buffer: wgpu::Buffer,
     lut_buffer: wgpu::Buffer,
     placeholder: wgpu::Buffer,
+    /// Bound for the shadow map in frames without light shafts (read-write, so not `placeholder`,
+    /// which the tables' group binds read-only).
+    shaft_placeholder: wgpu::Buffer,
     flat_terrain: TerrainSurface,
     targets: Option<FrameTargets>,
     /// Time the passes (timestamps, which waits for the frame); off, a frame is only submitted.
@@ -180,13 +190,14 @@ impl Renderer {
         let device = &context.device;
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
         let TablePassLayouts { atmosphere: atmosphere_layout, lut: lut_layout, tables: tables_layout } = TablePassLayouts::new(device);
-        let frame_layout = layout("frame", &[uniform_entry(0), uniform_entry(1), storage_entry(2, true), storage_entry(3, false), storage_entry(4, false)]);
+        let frame_layout = layout("frame", &[uniform_entry(0), uniform_entry(1), storage_entry(2, true), storage_entry(3, false), storage_entry(4, false), storage_entry(5, false)]);
         let tonemap_layout = layout("tonemap", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)]);
         let frame_layouts = [&atmosphere_layout, &lut_layout, &tables_layout, &frame_layout];
         let march_pipeline = compute_pipeline(device, "render_march.wgsl", &frame_layouts)?;
         let tonemap_pipeline = compute_pipeline(device, "tonemap.wgsl", &[&tonemap_layout])?;
         let uniform = |label: &str, size: usize| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size as u64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        let shaft_placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("no shadow map"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
         // Without terrain the pass still binds a surface: one flat texel, and a zero height bound.
         let flat_params = crate::terrain::TerrainParamsGpu { heightmap_size: 1, extent_km: 1.0, ..Default::default() };
         let flat_terrain = TerrainSurface {
@@ -203,12 +214,14 @@ impl Renderer {
             tonemap_layout,
             march_pipeline,
             shadow_pipeline: None,
+            shaft_map: None,
             shade_pipelines: std::collections::BTreeMap::new(),
             specialised: true,
             tonemap_pipeline,
             frame_buffer: uniform("frame", std::mem::size_of::<FrameGpu>()),
             lut_buffer: uniform("lut layout", std::mem::size_of::<LutLayoutGpu>()),
             placeholder,
+            shaft_placeholder,
             flat_terrain,
             targets: None,
             timed: true,
@@ -216,11 +229,15 @@ impl Renderer {
     }
 
     /// Names of the compute passes this renderer has built pipelines for (the shadow pass only
-    /// once a frame asked for shadows; the shading pass once, whatever its variants).
+    /// once a frame asked for shadows, the shaft map once one asked for light shafts; the
+    /// shading pass once, whatever its variants).
     pub fn pipelines_created(&self) -> Vec<&'static str> {
         let mut names = vec!["render_march"];
         if self.shadow_pipeline.is_some() {
             names.push("render_shadow");
+        }
+        if self.shaft_map.is_some() {
+            names.push("render_shaft_map");
         }
         if !self.shade_pipelines.is_empty() {
             names.push("render_shade");
@@ -291,17 +308,32 @@ impl Renderer {
         let atmosphere_group = tables.atmosphere.bind_group(device, &self.atmosphere_layout);
         let lut_group = buffer_bind_group(device, "lut layout", &self.lut_layout, &[&self.lut_buffer]);
         let table_group = buffer_bind_group(device, "tables", &self.tables_layout, &[tables.transmittance, tables.irradiance, tables.scattering, tables.single_mie, tables.multiple, &self.placeholder]);
-        let frame_group = buffer_bind_group(device, "frame", &self.frame_layout, &[&self.frame_buffer, &terrain.params_buffer, &terrain.surface, hdr, hits]);
+        let shafts = frame.flags & frame::FLAG_LIGHT_SHAFTS != 0;
+        if shafts && self.shaft_map.is_none() {
+            let pipeline = compute_pipeline(device, "render_shaft_map.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout])?;
+            let bytes = (SHAFT_MAP_SIZE * SHAFT_MAP_SIZE) as u64 * 4;
+            let map = device.create_buffer(&wgpu::BufferDescriptor { label: Some("sun shadow heights"), size: bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+            self.shaft_map = Some((pipeline, map));
+        }
+        let shadow_heights = match &self.shaft_map {
+            Some((_, map)) if shafts => map,
+            _ => &self.shaft_placeholder,
+        };
+        let frame_group = buffer_bind_group(device, "frame", &self.frame_layout, &[&self.frame_buffer, &terrain.params_buffer, &terrain.surface, hdr, hits, shadow_heights]);
         let tonemap_group = buffer_bind_group(device, "tonemap", &self.tonemap_layout, &[&self.frame_buffer, hdr, ldr]);
         let groups = (width.div_ceil(8), height.div_ceil(8));
-        let mut profiler = self.timed.then(|| Profiler::new(context, 4));
+        let mut profiler = self.timed.then(|| Profiler::new(context, 5));
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         if frame.flags & frame::FLAG_SHADOWS != 0 && self.shadow_pipeline.is_none() {
             self.shadow_pipeline = Some(compute_pipeline(device, "render_shadow.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout])?);
         }
-        let mut frame_passes = vec![("render_march", &self.march_pipeline)];
+        let mut frame_passes = vec![("render_march", &self.march_pipeline, groups)];
         if let Some(shadow) = self.shadow_pipeline.as_ref().filter(|_| frame.flags & frame::FLAG_SHADOWS != 0) {
-            frame_passes.push(("render_shadow", shadow));
+            frame_passes.push(("render_shadow", shadow, groups));
+        }
+        if let Some((pipeline, _)) = self.shaft_map.as_ref().filter(|_| shafts) {
+            let map_groups = SHAFT_MAP_SIZE.div_ceil(8);
+            frame_passes.push(("render_shaft_map", pipeline, (map_groups, map_groups)));
         }
         let flags = if self.specialised { frame.flags & SHADE_VARIANT_FLAGS } else { SHADE_VARIANT_FLAGS };
         let variant = (flags, tables.storage);
@@ -313,18 +345,19 @@ impl Renderer {
                 ("LIMB_DARKENING_ON", on(frame::FLAG_LIMB_DARKENING)),
                 ("AERIAL_PERSPECTIVE_ON", on(frame::FLAG_AERIAL_PERSPECTIVE)),
                 ("GRID_ON", on(frame::FLAG_GRID)),
+                ("LIGHT_SHAFTS_ON", on(frame::FLAG_LIGHT_SHAFTS)),
             ];
             let pipeline = compute_pipeline_variant(device, "render.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout], &constants, tables.storage)?;
             self.shade_pipelines.insert(variant, pipeline);
         }
-        frame_passes.push(("render_shade", &self.shade_pipelines[&variant]));
-        for (label, pipeline) in frame_passes {
+        frame_passes.push(("render_shade", &self.shade_pipelines[&variant], groups));
+        for (label, pipeline, (groups_x, groups_y)) in frame_passes {
             let mut pass = begin_pass(profiler.as_mut(), &mut encoder, label);
             pass.set_pipeline(pipeline);
             for (index, group) in [&atmosphere_group, &lut_group, &table_group, &frame_group].into_iter().enumerate() {
                 pass.set_bind_group(index as u32, group, &[]);
             }
-            pass.dispatch_workgroups(groups.0, groups.1, 1);
+            pass.dispatch_workgroups(groups_x, groups_y, 1);
         }
         {
             let mut pass = begin_pass(profiler.as_mut(), &mut encoder, "tonemap");
@@ -348,6 +381,15 @@ impl Renderer {
         let hdr: Vec<[f32; 4]> = readback::read_buffer(context, &targets.hdr)?;
         let ldr: Vec<u8> = readback::read_buffer::<u32>(context, &targets.ldr)?.iter().flat_map(|pixel| pixel.to_le_bytes()).collect();
         Ok(RenderedFrame { width: settings.width, height: settings.height, hdr, ldr, timings, settings: settings.clone() })
+    }
+
+    /// The sun's shadow map of the last frame with light shafts (SHAFT_MAP_SIZE² altitudes in km,
+    /// x fastest; see shaders/render_shaft_map.wgsl), read back; None before such a frame.
+    pub fn read_shaft_map(&self, context: &GpuContext) -> Result<Option<Vec<f32>>, GpuError> {
+        match &self.shaft_map {
+            Some((_, map)) => Ok(Some(readback::read_buffer(context, map)?)),
+            None => Ok(None),
+        }
     }
 
     /// The HDR and LDR targets of the last frame (for a viewer that copies them to a window).

@@ -185,7 +185,7 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                 });
                 changed |= ui.checkbox(&mut render.dither, "dither").changed();
                 let effects = &mut file.effects;
-                for (value, name) in [(&mut effects.sky, "sky"), (&mut effects.sun_disc, "sun disc"), (&mut effects.limb_darkening, "limb darkening"), (&mut effects.aerial_perspective, "aerial perspective"), (&mut effects.shadows, "terrain shadows"), (&mut effects.rayleigh, "Rayleigh"), (&mut effects.mie, "Mie")] {
+                for (value, name) in [(&mut effects.sky, "sky"), (&mut effects.sun_disc, "sun disc"), (&mut effects.limb_darkening, "limb darkening"), (&mut effects.aerial_perspective, "aerial perspective"), (&mut effects.shadows, "terrain shadows"), (&mut effects.light_shafts, "light shafts"), (&mut effects.rayleigh, "Rayleigh"), (&mut effects.mie, "Mie")] {
                     changed |= ui.checkbox(value, name).changed();
                 }
                 let mut scale = viewer.render_scale as f64;
