@@ -41,8 +41,14 @@ fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
         }
     }
     let index = scattering_index(id);
-    single_a_out[index] = sum_a;
-    single_b_out[index] = sum_b;
+    // Table A's scratch and table B are one-texel placeholders where nothing needs them
+    // (no orders; no scatterer in table B, or Mie in alpha without orders).
+    if (index < arrayLength(&single_a_out)) {
+        single_a_out[index] = sum_a;
+    }
+    if (index < arrayLength(&single_b_out)) {
+        single_b_out[index] = sum_b;
+    }
     // Alpha: table B's first channel folded in, or else table A's fourth channel (a spectral bake).
     scattering_out[index] = vec4<f32>(sum_a.xyz, select(sum_a.w, sum_b.x, lut.mie_in_alpha == 1u));
 }

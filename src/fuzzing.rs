@@ -34,7 +34,8 @@ pub fn table_file(bytes: &[u8]) {
 }
 
 /// A manifest: one that passes its checks describes tables that can be allocated and sampled;
-/// the sampler, given zero tables of those sizes, answers finite values for a few rays.
+/// the sampler, given zero tables of those sizes (and none for the tables it omits), answers
+/// finite values for a few rays.
 pub fn manifest(bytes: &[u8]) {
     let Ok(text) = std::str::from_utf8(bytes) else { return };
     let Ok(manifest) = parse_manifest(text) else { return };
@@ -48,12 +49,15 @@ pub fn manifest(bytes: &[u8]) {
         return;
     }
     let texels = |size: &[u32]| vec![[0.0f32; 4]; count(size)];
+    // A table the manifest omits stays empty, as an import leaves it.
+    let optional = |name: &str, size: &[u32]| if lut.omits(name) { Vec::new() } else { texels(size) };
+    let (single_mie, multiple, irradiance) = (optional("single_mie", &mapping.scattering_size), optional("multiple", &mapping.scattering_size), optional("irradiance", &mapping.irradiance_size));
     let data = LutData {
         transmittance: texels(&mapping.transmittance_size),
         scattering: texels(&mapping.scattering_size),
-        single_mie: texels(&mapping.scattering_size),
-        multiple: texels(&mapping.scattering_size),
-        irradiance: texels(&mapping.irradiance_size),
+        single_mie,
+        multiple,
+        irradiance,
         transfer: texels(&lut.transfer_size),
         ..lut
     };

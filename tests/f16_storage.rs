@@ -77,7 +77,7 @@ fn a_change_of_precision_runs_only_the_f16_copy_and_the_copy_is_the_tables_round
     f16_scene.bake.scattering_precision = Precision::F16;
     let plan = Plan::for_scene(&f16_scene);
     assert_eq!(baker.allocated_bytes(), plan.bake_bytes());
-    assert_eq!(f16_settings.device_bytes(), plan.bake_bytes());
+    assert_eq!(f16_settings.device_bytes(&scene.atmosphere), plan.bake_bytes());
     let texels = |size: &[u32]| size.iter().map(|&n| n as u64).product::<u64>();
     let halves_bytes = 8 * (texels(&f32_settings.transmittance_size) + texels(&f32_settings.irradiance_size) + 3 * texels(&f32_settings.scattering_size));
     assert_eq!(plan.bake_bytes() - Plan::for_scene(&scene).bake_bytes(), halves_bytes);
@@ -92,7 +92,7 @@ fn a_change_of_precision_runs_only_the_f16_copy_and_the_copy_is_the_tables_round
     assert!(report.runs.is_empty(), "{:?}", report.runs);
     let again = LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
     assert_eq!(tables_of(&again), tables_of(&full));
-    assert_eq!(baker.allocated_bytes(), f32_settings.device_bytes());
+    assert_eq!(baker.allocated_bytes(), f32_settings.device_bytes(&scene.atmosphere));
 
     // Only the scattering tables in f16: transmittance reads back in full.
     let mixed_settings = with_precisions(&f32_settings, Precision::F32, Precision::F16);

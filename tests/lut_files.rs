@@ -38,7 +38,8 @@ fn bake(context: &skylut::gpu::GpuContext, scene: &Scene) -> TableSet {
 /// Every table's worst relative error against the golden, and the tables over tolerance.
 fn over_tolerance(fresh: &Path, golden: &Path) -> Vec<(String, f64, f64)> {
     let report = diff_paths(fresh, golden).expect("diff against the golden");
-    assert_eq!(report.tables.len(), GOLDEN_TOLERANCE.len(), "every table is compared");
+    let omitted = files::read_manifest(golden).expect("the golden's manifest").lut.omitted_tables.len();
+    assert_eq!(report.tables.len() + omitted, GOLDEN_TOLERANCE.len(), "every table is compared");
     report
         .tables
         .iter()
@@ -104,7 +105,9 @@ fn export_import_export_is_bit_identical_and_samples_the_same() {
     let imported = files::import(&first).expect("import");
     files::export(&imported, &second).expect("export again");
     let (a, b) = (files_of(&first), files_of(&second));
-    assert_eq!(a.len(), 7, "six tables and a manifest: {:?}", a.iter().map(|entry| &entry.0).collect::<Vec<_>>());
+    // Mars folds Mie into alpha: its set leaves the single-Mie table out.
+    assert_eq!(set.data.omitted_tables.iter().map(|table| table.table.as_str()).collect::<Vec<_>>(), ["single_mie"]);
+    assert_eq!(a.len(), 6, "five tables and a manifest: {:?}", a.iter().map(|entry| &entry.0).collect::<Vec<_>>());
     for ((name_a, bytes_a), (name_b, bytes_b)) in a.iter().zip(&b) {
         assert_eq!(name_a, name_b);
         assert!(bytes_a == bytes_b, "{name_a} differs after export → import → export");
@@ -224,5 +227,76 @@ fn heat_maps_are_written_per_slice() {
     assert!(image.pixels().all(|pixel| pixel.0 == [0, 0, 0]), "zero error is black");
     assert_eq!(skylut::lut::diff::heat_colour(1.0), [255, 255, 255]);
     assert_eq!(skylut::lut::diff::heat_colour(f32::NAN), [255, 0, 255]);
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+/// A scene whose effects leave tables unused (no Mie, no orders) bakes them as one-texel
+/// placeholders and exports a set without them, each omission named with its reason in the
+/// manifest; the set imports, and it samples and draws exactly as a set holding those tables
+/// as zeros. A manifest that omits a table every set needs, or that both lists and omits one,
+/// is refused.
+#[test]
+fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
+    let Some(context) = common::gpu_context() else { return };
+    let mut file = golden_scene("earth").to_file();
+    file.effects.mie = false;
+    file.effects.multiple_scattering = false;
+    let scene = Scene::resolve(file).expect("the sky-only scene resolves");
+    assert!(!scene.effects.mie && !scene.effects.multiple_scattering);
+    let set = bake(&context, &scene);
+    let omitted: Vec<&str> = set.data.omitted_tables.iter().map(|table| table.table.as_str()).collect();
+    assert_eq!(omitted, ["irradiance", "single_mie", "multiple"], "{:?}", set.data.omitted_tables);
+    assert!(set.data.omitted_tables.iter().all(|table| !table.reason.is_empty()));
+    assert!(set.data.single_mie.is_empty() && set.data.multiple.is_empty() && set.data.irradiance.is_empty());
+
+    let folder = scratch("omitted");
+    let manifest = files::export(&set, &folder).expect("export");
+    let mut exr_files: Vec<String> = std::fs::read_dir(&folder).unwrap().map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned()).filter(|name| name.ends_with(".exr")).collect();
+    exr_files.sort();
+    assert_eq!(exr_files, ["scattering.exr", "transfer.exr", "transmittance.exr"]);
+    assert_eq!(manifest.tables.len(), 3);
+    let imported = files::import(&folder).expect("the set without its omitted tables imports");
+    assert_eq!(files::tables_of(&imported.data), files::tables_of(&set.data));
+    assert_eq!(imported.data.omitted_tables, set.data.omitted_tables);
+
+    // The same tables with the omitted ones present and zero: the CPU sampler and a frame
+    // agree with the omitting set.
+    let mut zeros = set.data.clone();
+    let texels = |size: &[u32]| size.iter().product::<u32>() as usize;
+    zeros.irradiance = vec![[0.0; 4]; texels(&zeros.mapping.irradiance_size)];
+    zeros.single_mie = vec![[0.0; 4]; texels(&zeros.mapping.scattering_size)];
+    zeros.multiple = vec![[0.0; 4]; texels(&zeros.mapping.scattering_size)];
+    zeros.omitted_tables.clear();
+    let camera = glam::DVec3::new(0.0, 0.0, 6_361_000.0);
+    for (view_zenith, sun_zenith) in [(0.0f64, 30.0f64), (89.0, 88.0), (120.0, 60.0)] {
+        let view = glam::DVec3::new(view_zenith.to_radians().sin(), 0.0, view_zenith.to_radians().cos());
+        let sun = glam::DVec3::new(0.0, sun_zenith.to_radians().sin(), sun_zenith.to_radians().cos());
+        assert_eq!(imported.data.sky_radiance(camera, view, sun), zeros.sky_radiance(camera, view, sun), "view {view_zenith}°, sun {sun_zenith}°");
+    }
+    let mut frame_scene = scene.clone();
+    frame_scene.render.width = 48;
+    frame_scene.render.height = 27;
+    frame_scene.render.dither = false;
+    frame_scene.camera.view_zenith_deg = 80.0;
+    frame_scene.sun.zenith_deg = 70.0;
+    let frame_of = |data: &skylut::lut::LutData| {
+        let set = TableSet { data: data.clone(), provenance: imported.provenance.clone() };
+        skylut::render::headless::render_scene(&context, &frame_scene, Some(&set)).expect("render").frame
+    };
+    let (omitting, zero_filled) = (frame_of(&imported.data), frame_of(&zeros));
+    assert!(omitting.hdr.iter().any(|pixel| pixel[0] > 0.0), "the frame shows a sky");
+    assert_eq!(omitting.hdr, zero_filled.hdr, "an omitted table draws as a zero one");
+
+    // A manifest may omit only the tables of effects that can be off, and never list one too.
+    let manifest_text = std::fs::read_to_string(folder.join(files::MANIFEST_NAME)).unwrap();
+    let omits_transmittance = manifest_text.replacen("\"table\": \"irradiance\",\n        \"reason\"", "\"table\": \"transmittance\",\n        \"reason\"", 1);
+    assert_ne!(omits_transmittance, manifest_text, "the manifest's omission entry has the expected shape");
+    let error = format!("{:#}", files::parse_manifest(&omits_transmittance).unwrap_err());
+    assert!(error.contains("lut.omitted_tables[0].table") && error.contains("\"transmittance\""), "{error}");
+    let mut unomitted: serde_json::Value = serde_json::from_str(&manifest_text).unwrap();
+    unomitted["lut"]["omitted_tables"] = serde_json::json!([]);
+    std::fs::write(folder.join(files::MANIFEST_NAME), serde_json::to_string_pretty(&unomitted).unwrap()).unwrap();
+    let error = common::import_error(&folder);
+    assert!(error.contains("the manifest lists no table \""), "a table neither listed nor omitted is refused: {error}");
     let _ = std::fs::remove_dir_all(&folder);
 }

@@ -33,9 +33,18 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         let terrain = step >= 4;
         let mut tables = names(finals);
         tables.extend(names(scratch));
-        for table in plan.tables.iter().filter(|table| table.role == "scratch") {
-            assert_eq!(table.size, if orders { table.size.clone() } else { vec![1] }, "{name}: without orders the scratch tables are one-texel placeholders");
-            assert_eq!(table.size.len() > 1, orders, "{name}: {table:?}");
+        for table in plan.tables.iter().filter(|table| scratch.contains(&table.name.as_str())) {
+            assert_eq!(table.role, if orders { "scratch" } else { "placeholder" }, "{name}: {table:?}");
+            assert_eq!(table.size.len() > 1, orders, "{name}: without orders the scratch tables are one-texel placeholders: {table:?}");
+        }
+        // A table whose effect is off is a one-texel placeholder, left out of the set, and the
+        // reason says why: single Mie without Mie (step 0), multiple and irradiance without
+        // orders (steps 0 to 2).
+        for (table_name, stored) in [("single_mie", step >= 1), ("multiple", orders), ("irradiance", orders)] {
+            let table = plan.tables.iter().find(|table| table.name == table_name).unwrap();
+            assert_eq!(table.role, if stored { "table" } else { "placeholder" }, "{name}: {table:?}");
+            assert_eq!(table.bytes == 16, !stored, "{name}: {table:?}");
+            assert_eq!(table.reason.contains("left out of the set"), !stored, "{name}: {}", table.reason);
         }
         if terrain {
             tables.extend(names(["terrain_heights", "terrain_surface"]));
@@ -73,17 +82,14 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
             shaded.push("light_shafts".to_string());
         }
         assert_eq!(plan.shaded_effects, shaded, "{name}: shaded effects");
-        // Reasons say why: the zero tables say so.
-        let multiple = plan.tables.iter().find(|table| table.name == "multiple").unwrap();
-        assert_eq!(multiple.reason.starts_with("zero"), !orders, "{name}: {}", multiple.reason);
-        let single_mie = plan.tables.iter().find(|table| table.name == "single_mie").unwrap();
-        assert_eq!(single_mie.reason.starts_with("zero"), step == 0, "{name}: {}", single_mie.reason);
         assert!(plan.tables.iter().chain(plan.tables.iter()).all(|table| !table.reason.is_empty() && table.bytes > 0));
     }
-    // Orders cost their scratch tables: the plan's bake bytes grow by four tables' worth.
+    // Orders cost their scratch tables (four) and the multiple and irradiance tables, which are
+    // one-texel placeholders without them.
     let (without, with) = (Plan::for_scene(&ladder()[2].1), Plan::for_scene(&ladder()[3].1));
     let scattering_bytes = 4 * 8 * 16 * 4 * 16;
-    assert_eq!(with.bake_bytes() - without.bake_bytes(), 3 * scattering_bytes + 16 * 8 * 16 - 4 * 16);
+    let irradiance_bytes = 16 * 8 * 16;
+    assert_eq!(with.bake_bytes() - without.bake_bytes(), 4 * scattering_bytes + 2 * irradiance_bytes - 6 * 16);
 }
 
 /// Each ladder scene baked and rendered: the bake allocates exactly the plan's bytes and runs
@@ -98,7 +104,7 @@ fn the_engine_allocates_and_runs_what_the_plan_says() {
         let mut baker = Baker::new(&context).unwrap();
         let report = baker.bake(&context, &scene.atmosphere, &settings).unwrap();
         assert_eq!(baker.allocated_bytes(), plan.bake_bytes(), "{name}: allocated against planned bytes");
-        assert_eq!(settings.device_bytes(), plan.bake_bytes(), "{name}: BakeSettings::device_bytes against the plan");
+        assert_eq!(settings.device_bytes(&scene.atmosphere), plan.bake_bytes(), "{name}: BakeSettings::device_bytes against the plan");
         let mut ran: Vec<String> = Vec::new();
         for pass in report.runs.iter().flat_map(|run| run.passes.iter()) {
             if !ran.contains(&pass.label) {
@@ -179,9 +185,9 @@ fn orders_switched_off_and_on_again_bake_the_same_tables() {
     baker.bake(&context, &scene.atmosphere, &with_orders).unwrap();
     let report = baker.bake(&context, &scene.atmosphere, &without_orders).unwrap();
     assert!(report.nodes().iter().all(|node| node.starts_with("multiple_scattering")), "switching orders off re-bakes only the orders: {:?}", report.nodes());
-    assert_eq!(baker.allocated_bytes(), without_orders.device_bytes());
+    assert_eq!(baker.allocated_bytes(), without_orders.device_bytes(&scene.atmosphere));
     let single_only = skylut::lut::LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
-    assert!(single_only.multiple.iter().all(|texel| *texel == [0.0; 4]), "no orders: the multiple table is zero");
+    assert!(single_only.multiple.is_empty() && single_only.omits("multiple") && single_only.omits("irradiance"), "no orders: the multiple and irradiance tables are left out: {:?}", single_only.omitted_tables);
     let report = baker.bake(&context, &scene.atmosphere, &with_orders).unwrap();
     assert!(report.nodes().iter().any(|node| node == "single_scattering"), "switching orders on re-bakes single scattering, whose by-products the orders read: {:?}", report.nodes());
     let again = skylut::lut::LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();

@@ -152,7 +152,7 @@ fn quality_presets_are_valid_ordered_and_balanced_is_the_default() {
         let parsed = Scene::parse(&text, "preset.toml").unwrap_or_else(|error| panic!("{}: {error}", quality.name()));
         assert_eq!(parsed.bake, scene.bake, "{}", quality.name());
         let settings = BakeSettings::from_scene(&scene);
-        work.push([settings.device_bytes(), settings.scattering_samples as u64, settings.scattering_orders as u64, settings.density_directions as u64]);
+        work.push([settings.device_bytes(&scene.atmosphere), settings.scattering_samples as u64, settings.scattering_orders as u64, settings.density_directions as u64]);
     }
     for pair in work.windows(2) {
         assert!(pair[0].iter().zip(&pair[1]).all(|(a, b)| a <= b) && pair[0] != pair[1], "{work:?}");

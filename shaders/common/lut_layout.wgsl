@@ -35,6 +35,21 @@ struct LutLayout {
     // 1 in the passes of the last order when the bake adds the geometric tail of the orders
     // beyond it (geometric_tail below), else 0.
     geometric_tail: u32,
+    // The optional tables bound to a one-texel placeholder (ABSENT_* bits): their lookups
+    // return zero.
+    absent_tables: u32,
+    _padding0: u32,
+    _padding1: u32,
+    _padding2: u32,
+}
+
+// Bits of LutLayout.absent_tables (mirrors src/gpu/uniforms.rs `ABSENT_*`).
+const ABSENT_SINGLE_B: u32 = 1u;
+const ABSENT_MULTIPLE: u32 = 2u;
+const ABSENT_IRRADIANCE: u32 = 4u;
+
+fn table_absent(bit: u32) -> bool {
+    return (lut.absent_tables & bit) != 0u;
 }
 
 @group(1) @binding(0) var<uniform> lut: LutLayout;

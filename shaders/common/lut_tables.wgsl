@@ -59,7 +59,11 @@ fn transmittance_to_sun(r: Length, mu_s: Number) -> Spectrum4 {
 }
 
 // Delta irradiance at (r, μs), bilinear.
+// Zero where the table is absent (LutLayout.absent_tables: orders off).
 fn delta_irradiance(r: Length, mu_s: Number) -> Spectrum4 {
+    if (table_absent(ABSENT_IRRADIANCE)) {
+        return Spectrum4(0.0);
+    }
     let uv = irradiance_uv(r, mu_s);
     let width = lut.irradiance_size.x;
     let x = linear_taps(uv.x, width);
@@ -90,8 +94,12 @@ fn scattering_slice(table: u32, nu_index: u32, mu_s: LinearTaps, mu: LinearTaps,
 }
 
 // A 4D scattering table at (r, μ, μs, ν) (Bruneton 2017, GetScattering): linear in ν between
-// two slices, trilinear inside each.
+// two slices, trilinear inside each. Zero for a table bound to a placeholder (table B without
+// a scatterer in it, or the multiple table without orders: LutLayout.absent_tables).
 fn sample_scattering(table: u32, r: Length, mu: Number, mu_s: Number, nu: Number, intersects_ground: bool) -> vec4<f32> {
+    if ((table == TABLE_SINGLE_B && table_absent(ABSENT_SINGLE_B)) || (table == TABLE_DELTA_MULTIPLE && table_absent(ABSENT_MULTIPLE))) {
+        return vec4<f32>(0.0);
+    }
     let uvwz = scattering_uvwz(r, mu, mu_s, nu, intersects_ground);
     let nu_size = lut.scattering_size.x;
     let nu_coordinate = uvwz.x * f32(nu_size - 1u);

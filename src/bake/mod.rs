@@ -108,21 +108,25 @@ impl BakeSettings {
         self.scattering_orders > 1
     }
 
-    /// Bytes of every buffer the bake allocates (tables and scratch), at 16 bytes a texel: the
-    /// six final tables always, the four scratch tables only with orders beyond the first (else
-    /// a 16-byte placeholder each), and at 8 bytes a texel the f16 copies of the tables stored
-    /// so. `plan::Plan::bake_bytes` says the same from the plan.
-    pub fn device_bytes(&self) -> u64 {
+    /// Bytes of every buffer a bake of `atmosphere` allocates (tables and scratch), at 16 bytes
+    /// a texel: transmittance, scattering and Ψ always; irradiance, single B and multiple where
+    /// [`StoredTables`] stores them; the four scratch tables only with orders beyond the first;
+    /// each table not allocated a 16-byte placeholder; and at 8 bytes a texel the f16 copies of
+    /// the tables stored so (8 bytes for a placeholder's). `plan::Plan::bake_bytes` says the
+    /// same from the plan.
+    pub fn device_bytes(&self, atmosphere: &Atmosphere) -> u64 {
+        let stored = StoredTables::of(atmosphere, self);
+        let optional = |stored: bool, texels: u64| if stored { texels } else { 1 };
         let transmittance = (self.transmittance_size[0] * self.transmittance_size[1]) as u64;
         let irradiance = (self.irradiance_size[0] * self.irradiance_size[1]) as u64;
         let transfer = (self.transfer_size[0] * self.transfer_size[1]) as u64;
         let scattering = self.scattering_texels();
-        // Final: transmittance, irradiance, scattering, single B, multiple, Ψ.
-        let finals = transmittance + irradiance + 3 * scattering + transfer;
+        let finals = transmittance + scattering + transfer + optional(stored.irradiance, irradiance) + optional(stored.single_b_buffer, scattering) + optional(stored.multiple, scattering);
         // Scratch: single A, delta multiple, density, delta irradiance.
         let scratch = if self.has_orders() { 3 * scattering + irradiance } else { 4 };
         let storage = self.storage();
-        let halves = if storage.transmittance_f16 { transmittance } else { 0 } + if storage.scattering_f16 { irradiance + 3 * scattering } else { 0 };
+        let scattering_halves = scattering + optional(stored.irradiance, irradiance) + optional(stored.single_mie, scattering) + optional(stored.multiple, scattering);
+        let halves = if storage.transmittance_f16 { transmittance } else { 0 } + if storage.scattering_f16 { scattering_halves } else { 0 };
         16 * (finals + scratch) + 8 * halves
     }
 
@@ -247,8 +251,73 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
 }
 
 /// The GPU buffers of a bake: the final tables and the scratch ones.
+/// Which of the optional tables a bake of an atmosphere with some settings stores. A table that
+/// is not stored is a one-texel placeholder on the device, absent from the exported set, and
+/// zero to every lookup (`LutLayoutGpu::absent_tables`): the effect it serves costs no memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StoredTables {
+    /// The single-Mie table is a final table: some constituent of table B scatters, and Mie is
+    /// not folded into the scattering table's alpha.
+    pub single_mie: bool,
+    /// Table B is on the device at full size: as the final single-Mie table, or as the orders'
+    /// scratch (with Mie in alpha, order 2's density still reads it).
+    pub single_b_buffer: bool,
+    /// The multiple-scattering and ground-irradiance tables: only orders beyond the first fill
+    /// them (without orders the ground gets no skylight).
+    pub multiple: bool,
+    pub irradiance: bool,
+    /// Some constituent of table B scatters (what `single_mie` also needs).
+    pub table_b_scatters: bool,
+}
+
+impl StoredTables {
+    pub fn of(atmosphere: &Atmosphere, settings: &BakeSettings) -> StoredTables {
+        let table_b = uniforms::table_scatters(atmosphere, 1);
+        let mie_in_alpha = settings.mie_in_alpha && atmosphere.channel_count() <= 3;
+        let orders = settings.has_orders();
+        StoredTables { single_mie: table_b && !mie_in_alpha, single_b_buffer: table_b && (!mie_in_alpha || orders), multiple: orders, irradiance: orders, table_b_scatters: table_b }
+    }
+
+    /// The final tables a set of this bake leaves out (`irradiance`, `single_mie`, `multiple`),
+    /// each with the reason.
+    pub fn omitted(&self) -> Vec<OmittedTable> {
+        let mut omitted = Vec::new();
+        let mut omit = |table: &str, reason: &str| omitted.push(OmittedTable { table: table.to_string(), reason: reason.to_string() });
+        if !self.irradiance {
+            omit("irradiance", "multiple scattering is off (scattering_orders = 1): the ground's skylight comes from the orders, so it is zero");
+        }
+        if !self.single_mie {
+            omit("single_mie", if self.table_b_scatters { "Mie is folded into the scattering table's alpha (mie_in_alpha)" } else { "no constituent of table B (a Mie-like phase function) scatters, so it is zero" });
+        }
+        if !self.multiple {
+            omit("multiple", "multiple scattering is off (scattering_orders = 1), so it is zero");
+        }
+        omitted
+    }
+
+    /// The `LutLayoutGpu::absent_tables` bits of the device buffers that are placeholders.
+    pub fn absent_bits(&self) -> u32 {
+        let mut bits = 0;
+        for (stored, bit) in [(self.single_b_buffer, uniforms::ABSENT_SINGLE_B), (self.multiple, uniforms::ABSENT_MULTIPLE), (self.irradiance, uniforms::ABSENT_IRRADIANCE)] {
+            if !stored {
+                bits |= bit;
+            }
+        }
+        bits
+    }
+}
+
+/// A final table a set leaves out, and why (in a set's manifest, `lut.omitted_tables`).
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct OmittedTable {
+    pub table: String,
+    pub reason: String,
+}
+
 pub struct LutBuffers {
     pub settings: BakeSettings,
+    /// Which optional tables are allocated at full size (the others are one-texel placeholders).
+    pub stored: StoredTables,
     pub transmittance: wgpu::Buffer,
     /// Indirect ground irradiance, per unit solar irradiance.
     pub irradiance: wgpu::Buffer,
@@ -281,33 +350,36 @@ pub struct HalfScatteringTables {
     pub multiple: wgpu::Buffer,
 }
 
+/// A table buffer of `texels` f32 texels (16 bytes each).
+fn table_buffer(device: &wgpu::Device, label: &str, texels: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: texels.max(1) * 16,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
 /// A buffer of `texels` f16 texels (8 bytes each).
 fn half_buffer(device: &wgpu::Device, label: &str, texels: u64) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: texels.max(1) * 8, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false })
 }
 
 impl LutBuffers {
-    fn new(device: &wgpu::Device, settings: &BakeSettings) -> LutBuffers {
-        let create = |label: &str, texels: u64| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: texels.max(1) * 16,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        };
+    fn new(device: &wgpu::Device, settings: &BakeSettings, stored: StoredTables) -> LutBuffers {
         let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64;
-        let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
         let scattering = settings.scattering_texels();
         let [single_a, delta_irradiance, delta_multiple, density] = Self::scratch(device, settings);
+        let [irradiance, single_b, multiple] = Self::optional(device, settings, stored);
         let mut buffers = LutBuffers {
             settings: settings.clone(),
-            transmittance: create("transmittance", transmittance),
-            irradiance: create("irradiance", irradiance),
-            scattering: create("scattering", scattering),
-            single_b: create("single scattering B", scattering),
-            transfer: create("multiple scattering transfer", (settings.transfer_size[0] * settings.transfer_size[1]) as u64),
-            multiple: create("multiple scattering", scattering),
+            stored,
+            transmittance: table_buffer(device, "transmittance", transmittance),
+            irradiance,
+            scattering: table_buffer(device, "scattering", scattering),
+            single_b,
+            transfer: table_buffer(device, "multiple scattering transfer", (settings.transfer_size[0] * settings.transfer_size[1]) as u64),
+            multiple,
             single_a,
             delta_irradiance,
             delta_multiple,
@@ -319,6 +391,28 @@ impl LutBuffers {
         buffers
     }
 
+    /// The optional tables (irradiance, single B, multiple): full size where `stored` says so,
+    /// else a one-texel placeholder.
+    fn optional(device: &wgpu::Device, settings: &BakeSettings, stored: StoredTables) -> [wgpu::Buffer; 3] {
+        let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
+        let scattering = settings.scattering_texels();
+        let texels = |stored: bool, texels: u64| if stored { texels } else { 1 };
+        [
+            table_buffer(device, "irradiance", texels(stored.irradiance, irradiance)),
+            table_buffer(device, "single scattering B", texels(stored.single_b_buffer, scattering)),
+            table_buffer(device, "multiple scattering", texels(stored.multiple, scattering)),
+        ]
+    }
+
+    /// Replaces the optional tables for a new `stored` (orders or table B switched on or off);
+    /// the f16 copies follow.
+    fn allocate_optional(&mut self, device: &wgpu::Device, settings: &BakeSettings, stored: StoredTables) {
+        [self.irradiance, self.single_b, self.multiple] = Self::optional(device, settings, stored);
+        self.stored = stored;
+        self.scattering_f16 = None;
+        self.allocate_halves(device, settings);
+    }
+
     /// Creates or drops the f16 copies so that they match `settings`' precisions (a copy that
     /// stays is kept, with its texels).
     fn allocate_halves(&mut self, device: &wgpu::Device, settings: &BakeSettings) {
@@ -328,12 +422,15 @@ impl LutBuffers {
         }
         if storage.scattering_f16 != self.scattering_f16.is_some() {
             self.scattering_f16 = storage.scattering_f16.then(|| {
+                // The copy of a table that is not stored is a placeholder too, and is not packed.
                 let scattering = settings.scattering_texels();
+                let stored = self.stored;
+                let texels = |stored: bool, texels: u64| if stored { texels } else { 1 };
                 HalfScatteringTables {
-                    irradiance: half_buffer(device, "irradiance (f16)", (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64),
+                    irradiance: half_buffer(device, "irradiance (f16)", texels(stored.irradiance, (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64)),
                     scattering: half_buffer(device, "scattering (f16)", scattering),
-                    single_b: half_buffer(device, "single scattering B (f16)", scattering),
-                    multiple: half_buffer(device, "multiple scattering (f16)", scattering),
+                    single_b: half_buffer(device, "single scattering B (f16)", texels(stored.single_mie, scattering)),
+                    multiple: half_buffer(device, "multiple scattering (f16)", texels(stored.multiple, scattering)),
                 }
             });
         }
@@ -346,9 +443,21 @@ impl LutBuffers {
             pairs.push((&self.transmittance, half));
         }
         if let Some(halves) = &self.scattering_f16 {
-            pairs.extend([(&self.irradiance, &halves.irradiance), (&self.scattering, &halves.scattering), (&self.single_b, &halves.single_b), (&self.multiple, &halves.multiple)]);
+            let stored = self.stored;
+            for (table, half, packed) in [(&self.irradiance, &halves.irradiance, stored.irradiance), (&self.scattering, &halves.scattering, true), (&self.single_b, &halves.single_b, stored.single_mie), (&self.multiple, &halves.multiple, stored.multiple)] {
+                if packed {
+                    pairs.push((table, half));
+                }
+            }
         }
         pairs
+    }
+
+    /// Bytes of the f16 copies, packed or placeholders.
+    fn half_bytes(&self) -> u64 {
+        let transmittance = self.transmittance_f16.as_ref().map_or(0, wgpu::Buffer::size);
+        let scattering = self.scattering_f16.as_ref().map_or(0, |halves| [&halves.irradiance, &halves.scattering, &halves.single_b, &halves.multiple].iter().map(|buffer| buffer.size()).sum());
+        transmittance + scattering
     }
 
     /// The scratch tables of the orders (single A, delta irradiance, delta multiple, density):
@@ -371,7 +480,7 @@ impl LutBuffers {
     /// Bytes of every buffer here.
     pub fn bytes(&self) -> u64 {
         let tables: u64 = [&self.transmittance, &self.irradiance, &self.scattering, &self.multiple, &self.single_b, &self.transfer, &self.single_a, &self.delta_irradiance, &self.delta_multiple, &self.density].iter().map(|buffer| buffer.size()).sum();
-        tables + self.half_copies().iter().map(|(_, half)| half.size()).sum::<u64>()
+        tables + self.half_bytes()
     }
 }
 
@@ -463,15 +572,21 @@ impl Baker {
             || buffers.settings.scattering_size != settings.scattering_size
             || buffers.settings.transfer_size != settings.transfer_size).unwrap_or(true);
         let mut orders_switched_on = false;
+        let stored = StoredTables::of(atmosphere, settings);
         if sizes_changed {
-            self.buffers = Some(LutBuffers::new(&context.device, settings));
+            self.buffers = Some(LutBuffers::new(&context.device, settings, stored));
             self.baked = None;
         } else if let Some(buffers) = &mut self.buffers {
             if buffers.settings.has_orders() != settings.has_orders() {
                 orders_switched_on = settings.has_orders();
-                // Orders switched on or off: only the scratch tables change; the final tables
-                // stay, and the bake graph decides what to re-bake.
+                // Orders switched on or off: the scratch tables change; the tables that stay
+                // keep their texels, and the bake graph decides what to re-bake.
                 buffers.allocate_scratch(&context.device, settings);
+            }
+            if buffers.stored != stored {
+                // The tables that change from placeholder to full size (or back) are re-baked:
+                // orders, table B's scatterers and Mie in alpha are in their nodes' keys.
+                buffers.allocate_optional(&context.device, settings, stored);
             }
             buffers.allocate_halves(&context.device, settings);
             buffers.settings = settings.clone();
@@ -559,6 +674,8 @@ impl Baker {
             transfer_size: settings.transfer_size,
             r_slice_offset: 0,
             geometric_tail: 0,
+            absent_tables: stored.absent_bits(),
+            _padding: [0; 3],
         };
         self.atmosphere_buffers = Some(AtmosphereBuffers::new(&context.device, &gpu_atmosphere));
         self.target = Some((keys, gpu_atmosphere, layout));

@@ -254,7 +254,9 @@ pub fn table_bytes(settings: &BakeSettings, precision: Precision) -> u64 {
     let transmittance_bytes = if precision == Precision::F16 { narrow } else { wide };
     let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64;
     let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
+    // A set leaves out single Mie with Mie in alpha, and multiple and irradiance without orders.
     let scattering_tables = 1 + (!settings.mie_in_alpha) as u64 + settings.has_orders() as u64;
+    let irradiance = if settings.has_orders() { irradiance } else { 0 };
     transmittance * transmittance_bytes + (irradiance + scattering_tables * settings.scattering_texels()) * scattering_bytes
 }
 
@@ -535,7 +537,7 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 bake,
                 frame_ms,
                 table_bytes: table_bytes(&member_settings, *precision),
-                device_bytes: member_settings.device_bytes(),
+                device_bytes: member_settings.device_bytes(atmosphere),
                 configuration: Configuration { name: name.clone(), knob: *knob, settings: member_settings, precision: *precision },
             });
         }

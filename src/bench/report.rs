@@ -236,7 +236,7 @@ pub fn csv(sweep: &Sweep) -> String {
         set("transfer_ms", spectral.bake.transfer.to_string());
         set("pack_f16_ms", spectral.bake.pack_f16.to_string());
         set("table_bytes", spectral.table_bytes.to_string());
-        set("device_bytes", (spectral.bakes as u64 * settings.device_bytes()).to_string());
+        set("device_bytes", (spectral.bakes as u64 * spectral.device_bytes).to_string());
         set("pareto", "false".to_string());
         set("wavelengths", spectral.wavelengths.to_string());
         set("spectral_rays", spectral.rays.to_string());

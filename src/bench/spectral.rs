@@ -117,6 +117,8 @@ pub struct SpectralMeasured {
     pub bakes: usize,
     pub bake: BakeTimes,
     pub table_bytes: u64,
+    /// Device bytes of one bake of four channels (the bakes run one after another).
+    pub device_bytes: u64,
     pub rays: usize,
     /// RMS over rays of the largest relative error of X, Y and Z.
     pub xyz_rms: f64,
@@ -200,6 +202,7 @@ pub fn measure(context: &GpuContext, spectra: &Spectra, count: usize, settings: 
         bakes: chunks.len(),
         bake,
         table_bytes: chunks.len() as u64 * super::table_bytes(&settings, super::Precision::F32),
+        device_bytes: settings.device_bytes(&atmosphere.channel_subset(chunks[0].clone())),
         rays,
         xyz_rms: rms(xyz_squares),
         xyz_max,

@@ -19,7 +19,7 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
         settings.scattering_size,
         settings.irradiance_size,
         settings.scattering_orders,
-        settings.device_bytes() / (1024 * 1024)
+        settings.device_bytes(&scene.atmosphere) / (1024 * 1024)
     );
     let mut baker = Baker::new(&context)?;
     let started = std::time::Instant::now();
@@ -33,6 +33,7 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
     }
     println!("total pass time {:.1} ms, wall {:.2} s", report.total_milliseconds(), wall);
     let data = LutData::read_back(&context, &baker, &scene.atmosphere)?;
+    let data_omitted = data.omitted_tables.clone();
     match data.all_finite_and_non_negative() {
         Ok(()) => println!("every texel finite and non-negative"),
         Err(texel) => anyhow::bail!("a table holds a non-finite or negative texel: {texel}"),
@@ -44,6 +45,9 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
             println!("wrote {} ({} × {} px, {} slice(s), {} bytes)", folder.join(&entry.file).display(), entry.layout.image_width, entry.layout.image_height, entry.layout.slices, entry.bytes);
         }
         println!("wrote {}", folder.join(files::MANIFEST_NAME).display());
+    }
+    for omitted in &data_omitted {
+        println!("left out {}: {}", omitted.table, omitted.reason);
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -118,6 +118,21 @@ pub struct LutLayoutGpu {
     /// 1 in the steps of the last order when the bake adds the geometric tail of the orders
     /// beyond it (`BakeSettings::geometric_tail`).
     pub geometric_tail: u32,
+    /// The optional tables bound to a one-texel placeholder, which lookups read as zero:
+    /// [`ABSENT_SINGLE_B`], [`ABSENT_MULTIPLE`], [`ABSENT_IRRADIANCE`] (`bake::StoredTables`).
+    pub absent_tables: u32,
+    pub _padding: [u32; 3],
+}
+
+/// Bits of `LutLayoutGpu::absent_tables` (WGSL: `ABSENT_*`, shaders/common/lut_layout.wgsl).
+pub const ABSENT_SINGLE_B: u32 = 1;
+pub const ABSENT_MULTIPLE: u32 = 2;
+pub const ABSENT_IRRADIANCE: u32 = 4;
+
+/// Whether any constituent stored in scattering table `table` (0: A, Rayleigh-like phase; 1: B,
+/// Mie-like) scatters light.
+pub fn table_scatters(atmosphere: &Atmosphere, table: u32) -> bool {
+    atmosphere.constituents.iter().any(|constituent| scattering_table_of(constituent.phase) == table && constituent.scattering_per_m.iter().any(|&value| value > 0.0))
 }
 
 /// Everything the GPU needs of an atmosphere for one group of four channels.
@@ -231,6 +246,7 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
                 ("transfer_size", offset_of!(LutLayoutGpu, transfer_size)),
                 ("r_slice_offset", offset_of!(LutLayoutGpu, r_slice_offset)),
                 ("geometric_tail", offset_of!(LutLayoutGpu, geometric_tail)),
+                ("absent_tables", offset_of!(LutLayoutGpu, absent_tables)),
             ],
         ),
         (

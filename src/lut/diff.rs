@@ -190,15 +190,20 @@ pub fn diff_paths(a: &Path, b: &Path) -> anyhow::Result<SetDiff> {
     let tables = if a.is_dir() && b.is_dir() {
         let manifest_a = super::files::read_manifest(a)?;
         let manifest_b = super::files::read_manifest(b)?;
+        // Why a set lacks a table: it left it out (its effect is off), with the bake's reason.
+        let why_not = |manifest: &super::files::Manifest, table: &str| match manifest.lut.omitted_tables.iter().find(|omitted| omitted.table == table) {
+            Some(omitted) => format!(" (it leaves it out: {}); the two sets were baked for different effects", omitted.reason),
+            None => String::new(),
+        };
         let mut tables = Vec::new();
         for entry_b in &manifest_b.tables {
-            let entry_a = manifest_a.tables.iter().find(|entry| entry.layout.table == entry_b.layout.table).with_context(|| format!("{} has table {:?}, {} has not", b.display(), entry_b.layout.table, a.display()))?;
+            let entry_a = manifest_a.tables.iter().find(|entry| entry.layout.table == entry_b.layout.table).with_context(|| format!("{} has table {:?}, {} has not{}", b.display(), entry_b.layout.table, a.display(), why_not(&manifest_a, &entry_b.layout.table)))?;
             let table_a = super::files::read_table_file(&a.join(&entry_a.file))?;
             let table_b = super::files::read_table_file(&b.join(&entry_b.file))?;
             tables.push(diff_tables(&table_a, &table_b)?);
         }
         if let Some(extra) = manifest_a.tables.iter().find(|entry| !manifest_b.tables.iter().any(|other| other.layout.table == entry.layout.table)) {
-            bail!("{} has table {:?}, {} has not", a.display(), extra.layout.table, b.display());
+            bail!("{} has table {:?}, {} has not{}", a.display(), extra.layout.table, b.display(), why_not(&manifest_b, &extra.layout.table));
         }
         tables
     } else if a.is_file() && b.is_file() {

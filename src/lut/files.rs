@@ -290,6 +290,9 @@ pub struct TableFile {
     pub atmosphere_json: String,
 }
 
+/// Tables a set may leave out (`lut.omitted_tables`): those of effects that can be off.
+pub const OMITTABLE_TABLES: [&str; 3] = ["irradiance", "single_mie", "multiple"];
+
 /// Reads one table file, checking that it is an f32 RGBA skylut table of the current format
 /// whose pixels match the layout in its header.
 pub fn read_table_file(path: &Path) -> anyhow::Result<TableFile> {
@@ -375,6 +378,9 @@ pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
     let atmosphere_json = serde_json::to_string(&set.provenance.atmosphere)?;
     let mut tables = Vec::new();
     for (name, texels) in tables_of(&set.data) {
+        if meta.omits(name) {
+            continue;
+        }
         let layout = layout_of(name, meta)?;
         let bytes = encode_table(&layout, texels, &atmosphere_json)?;
         let file = format!("{name}.exr");
@@ -407,8 +413,9 @@ pub fn read_manifest(folder: &Path) -> anyhow::Result<Manifest> {
 
 /// Parses a manifest and checks what it says without reading any table: format, version and
 /// parameterisation; 1 to 4 channels with one wavelength and one irradiance each; table sizes
-/// within [`MAX_TABLE_TEXELS`]; each table's layout the one its sizes imply; file names that
-/// stay inside the set's folder.
+/// within [`MAX_TABLE_TEXELS`]; omitted tables among [`OMITTABLE_TABLES`], each once and not
+/// also listed; each table's layout the one its sizes imply; file names that stay inside the
+/// set's folder.
 pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
     let manifest: Manifest = serde_json::from_str(text).context("not a skylut manifest")?;
     if manifest.format != MANIFEST_FORMAT || manifest.format_version != TABLE_FORMAT_VERSION {
@@ -444,6 +451,14 @@ pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
     if !(mapping.bottom_radius_km > 0.0 && mapping.top_radius_km > mapping.bottom_radius_km && mapping.top_radius_km <= max_radius_km) {
         bail!("lut.mapping radii {} and {} km: accepted: 0 < bottom < top <= {max_radius_km:e} km", mapping.bottom_radius_km, mapping.top_radius_km);
     }
+    for (index, omitted) in lut.omitted_tables.iter().enumerate() {
+        if !OMITTABLE_TABLES.contains(&omitted.table.as_str()) {
+            bail!("lut.omitted_tables[{index}].table = {:?}: accepted: one of {OMITTABLE_TABLES:?} (the other tables are in every set)", omitted.table);
+        }
+        if lut.omitted_tables[..index].iter().any(|earlier| earlier.table == omitted.table) || manifest.tables.iter().any(|entry| entry.layout.table == omitted.table) {
+            bail!("lut.omitted_tables[{index}].table = {:?}: listed twice, or also among the set's tables", omitted.table);
+        }
+    }
     for entry in &manifest.tables {
         let expected = layout_of(&entry.layout.table, lut)?;
         if entry.layout != expected {
@@ -463,11 +478,15 @@ fn checksum(bytes: &[u8]) -> String {
 }
 
 /// Loads the set in `folder`, refusing any file whose layout, size, version or atmosphere does
-/// not match the manifest, and any table the manifest lacks.
+/// not match the manifest, and any table the manifest neither lists nor omits.
 pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
     let manifest = read_manifest(folder)?;
     let atmosphere_json = serde_json::to_string(&manifest.provenance.atmosphere)?;
     let read = |name: &str| -> anyhow::Result<Vec<[f32; 4]>> {
+        if manifest.lut.omits(name) {
+            // Left out by the bake (its effect is off): every lookup of it is zero.
+            return Ok(Vec::new());
+        }
         let entry = manifest.tables.iter().find(|entry| entry.layout.table == name).with_context(|| format!("{}: the manifest lists no table {name:?}", folder.display()))?;
         let path: PathBuf = folder.join(&entry.file);
         let bytes = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;

@@ -8,7 +8,7 @@ pub mod files;
 pub mod mapping;
 
 use crate::atmosphere::{Atmosphere, PhaseFunction};
-use crate::bake::{Baker, BakeSettings};
+use crate::bake::{Baker, BakeSettings, OmittedTable};
 use crate::gpu::uniforms::{table_b_phase, table_scattering, METRES_PER_KM};
 use crate::gpu::shader::TableStorage;
 use crate::gpu::{half, readback, GpuContext, GpuError};
@@ -59,6 +59,10 @@ pub struct LutData {
     /// How the irradiance, scattering, single-Mie and multiple tables are stored (Ψ is f32).
     #[serde(default)]
     pub scattering_precision: Precision,
+    /// The tables this set leaves out (their effect is off), each with the reason; their texel
+    /// lists are empty and every lookup of them is zero (`bake::StoredTables`).
+    #[serde(default)]
+    pub omitted_tables: Vec<OmittedTable>,
 }
 
 /// Bilinear taps of coordinate u in a table of n texels, clamp to edge.
@@ -97,7 +101,13 @@ impl LutData {
             transfer_size: self.transfer_size,
             transmittance_precision: self.transmittance_precision,
             scattering_precision: self.scattering_precision,
+            omitted_tables: self.omitted_tables.clone(),
         }
+    }
+
+    /// Whether the set leaves table `name` out.
+    pub fn omits(&self, name: &str) -> bool {
+        self.omitted_tables.iter().any(|omitted| omitted.table == name)
     }
 
     /// How the frame reads these tables.
@@ -137,6 +147,10 @@ impl LutData {
             }
         };
         let halves = buffers.scattering_f16.as_ref();
+        let omitted_tables = buffers.stored.omitted();
+        let omits = |name: &str| omitted_tables.iter().any(|omitted| omitted.table == name);
+        // An omitted table is a placeholder on the device: nothing to read.
+        let read_stored = |name: &str, table: &wgpu::Buffer, half_copy: Option<&wgpu::Buffer>| if omits(name) { Ok(Vec::new()) } else { read(table, half_copy) };
         Ok(LutData {
             mapping: Mapping {
                 bottom_radius_km: atmosphere.bottom_radius_m / METRES_PER_KM,
@@ -155,17 +169,22 @@ impl LutData {
             scattering_b,
             transmittance: read(&buffers.transmittance, buffers.transmittance_f16.as_ref())?,
             scattering: read(&buffers.scattering, halves.map(|halves| &halves.scattering))?,
-            single_mie: read(&buffers.single_b, halves.map(|halves| &halves.single_b))?,
-            multiple: read(&buffers.multiple, halves.map(|halves| &halves.multiple))?,
-            irradiance: read(&buffers.irradiance, halves.map(|halves| &halves.irradiance))?,
+            single_mie: read_stored("single_mie", &buffers.single_b, halves.map(|halves| &halves.single_b))?,
+            multiple: read_stored("multiple", &buffers.multiple, halves.map(|halves| &halves.multiple))?,
+            irradiance: read_stored("irradiance", &buffers.irradiance, halves.map(|halves| &halves.irradiance))?,
             transfer: readback::read_buffer(context, &buffers.transfer)?,
             transfer_size: settings.transfer_size,
             transmittance_precision: settings.transmittance_precision,
             scattering_precision: settings.scattering_precision,
+            omitted_tables,
         })
     }
 
+    /// Bilinear lookup; zero in an omitted (empty) table.
     fn bilinear(table: &[[f32; 4]], size: [u32; 2], uv: [f64; 2]) -> [f64; 4] {
+        if table.is_empty() {
+            return [0.0; 4];
+        }
         let (x0, x1, wx) = linear_taps(uv[0], size[0]);
         let (y0, y1, wy) = linear_taps(uv[1], size[1]);
         let width = size[0] as usize;
@@ -220,8 +239,12 @@ impl LutData {
         lerp(near, far, r.2)
     }
 
-    /// A 4D table at (r, μ, μs, ν), as `sample_scattering` in the shaders.
+    /// A 4D table at (r, μ, μs, ν), as `sample_scattering` in the shaders; zero in an omitted
+    /// (empty) table.
     pub fn sample_scattering(&self, table: &[[f32; 4]], coordinates: ScatteringCoordinates) -> [f64; 4] {
+        if table.is_empty() {
+            return [0.0; 4];
+        }
         let ScatteringCoordinates { r, mu, mu_s, nu, intersects_ground } = coordinates;
         let uvwz = self.mapping.scattering_uvwz(r, mu, mu_s, nu, intersects_ground);
         let size = self.mapping.scattering_size;

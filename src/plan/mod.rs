@@ -10,13 +10,12 @@
 //! map and its pass; the shading pass is compiled per set of
 //! effects (WGSL overrides for the sky, the sun's disc, limb darkening, aerial perspective, the
 //! grid and light shafts), so an effect that is off has no instructions in it; a table stored as f16 adds
-//! its half copy and the pass that makes it. What does not yet: the six
-//! final tables are always allocated at full size, since every exported set holds all six (a
-//! table of an effect that is off is zero, and the plan says so).
+//! its half copy and the pass that makes it; a table whose effect is off (single Mie without a
+//! Mie-like scatterer or with Mie in alpha, multiple scattering and ground irradiance without
+//! orders) is a one-texel placeholder, left out of the exported set (`bake::StoredTables`).
 
-use crate::atmosphere::Atmosphere;
-use crate::bake::BakeSettings;
-use crate::gpu::uniforms::scattering_table_of;
+use crate::bake::{BakeSettings, StoredTables};
+use crate::gpu::uniforms::table_scatters;
 use crate::scene::Scene;
 use crate::terrain::HEIGHTMAP_SIZE;
 use serde::Serialize;
@@ -34,8 +33,9 @@ pub struct BufferPlan {
     pub size: Vec<u32>,
     pub format: String,
     pub bytes: u64,
-    /// `table` (a final table, exported), `scratch` (used during the bake only), `terrain` or
-    /// `frame`.
+    /// `table` (a final table, exported), `scratch` (used during the bake only), `placeholder`
+    /// (one texel bound where a pass expects a table the scene does not need: its lookups are
+    /// zero), `terrain` or `frame`.
     pub role: String,
     pub reason: String,
 }
@@ -58,12 +58,6 @@ pub struct Plan {
     /// terrain and shadows (separate passes), and the planet's surface, always lit where a view
     /// ray meets it (below the horizon without terrain).
     pub shaded_effects: Vec<String>,
-}
-
-/// Whether any constituent stored in scattering table `table` (0: A, Rayleigh-like phase; 1: B,
-/// Mie-like) scatters light.
-fn table_scatters(atmosphere: &Atmosphere, table: u32) -> bool {
-    atmosphere.constituents.iter().any(|constituent| scattering_table_of(constituent.phase) == table && constituent.scattering_per_m.iter().any(|&value| value > 0.0))
 }
 
 fn buffer(name: &str, size: &[u32], bytes_per_texel: u64, format: &str, role: &str, reason: impl Into<String>) -> BufferPlan {
@@ -95,53 +89,38 @@ impl Plan {
         bake_passes.push(pass("transmittance", "the transmittance table"));
 
         let table_a = table_scatters(atmosphere, 0);
-        let table_b = table_scatters(atmosphere, 1);
+        let stored = StoredTables::of(atmosphere, settings);
+        let omitted = stored.omitted();
+        let omission = |name: &str| omitted.iter().find(|table| table.table == name).map(|table| table.reason.clone());
         let mie_in_alpha = settings.mie_in_alpha && atmosphere.channel_count() <= 3;
+        // A table a set omits is a one-texel placeholder on the device (the passes bind it).
+        let placeholder = |name: &str, reason: String| buffer(name, &[1], TEXEL_BYTES, rgba, "placeholder", format!("a one-texel placeholder, left out of the set: {reason}"));
         tables.push(buffer(
             "scattering",
             &scattering_size,
             TEXEL_BYTES,
             rgba,
             "table",
-            match (table_a, table_b && mie_in_alpha) {
+            match (table_a, stored.table_b_scatters && mie_in_alpha) {
                 (true, true) => "single scattering of the Rayleigh-like constituents, table B's first channel in alpha (Mie in alpha)".to_string(),
                 (true, false) => "single scattering of the Rayleigh-like constituents".to_string(),
                 (false, true) => "zero but for alpha: no Rayleigh-like constituent scatters; table B's first channel in alpha".to_string(),
-                (false, false) => "zero: no Rayleigh-like constituent scatters (kept: every set holds six tables)".to_string(),
+                (false, false) => "zero: no Rayleigh-like constituent scatters (kept: the frame and the orders read it)".to_string(),
             },
         ));
-        tables.push(buffer(
-            "single_mie",
-            &scattering_size,
-            TEXEL_BYTES,
-            rgba,
-            "table",
-            match (table_b, mie_in_alpha) {
-                (true, false) => "single scattering of the Mie-like constituents".to_string(),
-                (true, true) => "unused: Mie is folded into the scattering table's alpha (kept: every set holds six tables)".to_string(),
-                (false, _) => "zero: no Mie-like constituent scatters (kept: every set holds six tables)".to_string(),
-            },
-        ));
-        tables.push(buffer(
-            "multiple",
-            &scattering_size,
-            TEXEL_BYTES,
-            rgba,
-            "table",
-            if multiple { format!("scattering orders 2 to {}", settings.scattering_orders) } else { "zero: multiple scattering is off (kept: every set holds six tables)".to_string() },
-        ));
-        tables.push(buffer(
-            "irradiance",
-            &settings.irradiance_size,
-            TEXEL_BYTES,
-            rgba,
-            "table",
-            if multiple {
-                "indirect ground irradiance: the sky's light on the ground (the terrain, or the planet's surface without it), and the ground's bounce into orders 3 and up"
-            } else {
-                "zero: indirect irradiance comes from the orders, which are off, so the ground gets no skylight (kept: every set holds six tables)"
-            },
-        ));
+        tables.push(match omission("single_mie") {
+            None => buffer("single_mie", &scattering_size, TEXEL_BYTES, rgba, "table", "single scattering of the Mie-like constituents"),
+            Some(reason) if stored.single_b_buffer => buffer("single_mie", &scattering_size, TEXEL_BYTES, rgba, "scratch", format!("single scattering of the Mie-like constituents, which the density of order 2 reads; left out of the set: {reason}")),
+            Some(reason) => placeholder("single_mie", reason),
+        });
+        tables.push(match omission("multiple") {
+            None => buffer("multiple", &scattering_size, TEXEL_BYTES, rgba, "table", format!("scattering orders 2 to {}", settings.scattering_orders)),
+            Some(reason) => placeholder("multiple", reason),
+        });
+        tables.push(match omission("irradiance") {
+            None => buffer("irradiance", &settings.irradiance_size, TEXEL_BYTES, rgba, "table", "indirect ground irradiance: the sky's light on the ground (the terrain, or the planet's surface without it), and the ground's bounce into orders 3 and up"),
+            Some(reason) => placeholder("irradiance", reason),
+        });
         tables.push(buffer("transfer", &settings.transfer_size, TEXEL_BYTES, rgba, "table", "Hillaire 2020's multiple-scattering transfer Ψ, exported with the set for engines that use it; no skylut frame pass reads it"));
         bake_passes.push(pass("multiple_scattering_transfer", "the transfer table Ψ"));
 
@@ -149,7 +128,7 @@ impl Plan {
         // orders accumulate in it) and makes the half copy that frames read and sets export.
         let storage = settings.storage();
         let mut halves = Vec::new();
-        for table in tables.iter_mut() {
+        for table in tables.iter_mut().filter(|table| table.role == "table") {
             let (f16, key) = match table.name.as_str() {
                 "transmittance" => (storage.transmittance_f16, "bake.transmittance_precision"),
                 "scattering" | "single_mie" | "multiple" | "irradiance" => (storage.scattering_f16, "bake.scattering_precision"),
@@ -162,6 +141,12 @@ impl Plan {
             }
         }
         let half_names: Vec<String> = halves.iter().map(|half| half.name.clone()).collect();
+        if storage.scattering_f16 {
+            // The half copy of a table the set omits is a placeholder too (the frame binds it).
+            for name in ["single_mie", "multiple", "irradiance"].into_iter().filter(|name| omission(name).is_some()) {
+                halves.push(buffer(&format!("{name}_f16"), &[1], HALF_TEXEL_BYTES, "rgba16float", "placeholder", format!("a one-texel placeholder: {name} is left out of the set")));
+            }
+        }
         tables.extend(halves);
 
         if multiple {
@@ -177,7 +162,7 @@ impl Plan {
             bake_passes.push(pass("multiple_scattering", format!("per order, {reason}")));
         } else {
             for name in ["single_scattering_a", "delta_irradiance", "delta_multiple", "scattering_density"] {
-                tables.push(buffer(name, &[1], TEXEL_BYTES, rgba, "scratch", "a one-texel placeholder: the orders are off, so nothing reads it (the single-scattering pass still binds table A's)"));
+                tables.push(buffer(name, &[1], TEXEL_BYTES, rgba, "placeholder", "a one-texel placeholder: the orders are off, so nothing reads it (the passes still bind it)"));
             }
             bake_passes.push(pass("single_scattering", "the single-scattering tables (multiple scattering is off: no order passes, no scratch tables)"));
         }
@@ -229,9 +214,9 @@ impl Plan {
         Plan { tables, bake_passes, render_passes, shaded_effects }
     }
 
-    /// Bytes of the bake's buffers (final tables and scratch).
+    /// Bytes of the bake's buffers (final tables, scratch and placeholders).
     pub fn bake_bytes(&self) -> u64 {
-        self.tables.iter().filter(|table| table.role == "table" || table.role == "scratch").map(|table| table.bytes).sum()
+        self.tables.iter().filter(|table| matches!(table.role.as_str(), "table" | "scratch" | "placeholder")).map(|table| table.bytes).sum()
     }
 
     /// Bytes of every buffer of the plan.

@@ -10,7 +10,7 @@ pub mod tonemap;
 use crate::atmosphere::Atmosphere;
 use crate::bake::Baker;
 use crate::gpu::profiler::{PassTiming, Profiler};
-use crate::gpu::uniforms::{AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
+use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
 use crate::gpu::shader::TableStorage;
 use crate::gpu::{buffer_bind_group, compute_pipeline, compute_pipeline_variant, half, readback, storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts};
 use crate::lut::LutData;
@@ -61,7 +61,11 @@ impl UploadedTables {
     pub fn new(context: &GpuContext, data: &LutData, atmosphere: &Atmosphere) -> UploadedTables {
         let device = &context.device;
         let storage = data.storage();
+        // A table the set omits is a one-texel zero placeholder, which the lookups skip
+        // (`absent_tables`).
+        let placeholder = [[0.0f32; 4]];
         let upload = |label: &str, texels: &[[f32; 4]], f16: bool| {
+            let texels = if texels.is_empty() { &placeholder[..] } else { texels };
             let packed: Vec<half::PackedTexel>;
             let contents: &[u8] = if f16 {
                 packed = texels.iter().map(|&texel| half::pack_texel(texel)).collect();
@@ -81,6 +85,10 @@ impl UploadedTables {
             phase_b_kind: data.phase_b.gpu_code(),
             phase_b_g: data.phase_b.asymmetry() as f32,
             transfer_size: data.transfer_size,
+            absent_tables: [(&data.single_mie, uniforms::ABSENT_SINGLE_B), (&data.multiple, uniforms::ABSENT_MULTIPLE), (&data.irradiance, uniforms::ABSENT_IRRADIANCE)]
+                .iter()
+                .filter(|(table, _)| table.is_empty())
+                .fold(0, |bits, (_, bit)| bits | bit),
             ..Default::default()
         };
         UploadedTables {
