@@ -230,7 +230,7 @@ impl Plan {
         let mut text = format!("# plan: {} buffers, {:.1} MiB ({:.1} MiB for the bake)\n", self.tables.len(), mebibytes(self.total_bytes()), mebibytes(self.bake_bytes()));
         for table in &self.tables {
             let size = table.size.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(" × ");
-            text.push_str(&format!("#   {:<8} {:<20} {:<18} {:<12} {:>9.2} MiB  {}\n", table.role, table.name, size, table.format, mebibytes(table.bytes), table.reason));
+            text.push_str(&format!("#   {:<11} {:<20} {:<18} {:<12} {:>9.2} MiB  {}\n", table.role, table.name, size, table.format, mebibytes(table.bytes), table.reason));
         }
         text.push_str("# bake passes:\n");
         for pass in &self.bake_passes {
