@@ -129,6 +129,8 @@ fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries(
     let far = skylut(&["diff", tables.to_str().unwrap(), "luts/mars", "--tolerance", "0.01", "--heatmap", heatmaps.to_str().unwrap()]);
     assert_eq!(far.status.code(), Some(1), "{}", String::from_utf8_lossy(&far.stderr));
     assert!(String::from_utf8_lossy(&far.stderr).contains("over tolerance"));
+    // Mars folds Mie into alpha, so its set leaves single Mie out: not compared, and said why.
+    assert!(String::from_utf8_lossy(&far.stdout).contains("not compared: single_mie: only in A; B it leaves it out: Mie is folded"), "{}", String::from_utf8_lossy(&far.stdout));
     assert!(heatmaps.join("transmittance.png").is_file() && heatmaps.join("multiple_slice000.png").is_file());
     // Two single files compare too; a table set against a file is refused with a reason.
     let files = skylut(&["diff", tables.join("transmittance.exr").to_str().unwrap(), "luts/earth/transmittance.exr"]);

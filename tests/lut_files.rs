@@ -38,6 +38,7 @@ fn bake(context: &skylut::gpu::GpuContext, scene: &Scene) -> TableSet {
 /// Every table's worst relative error against the golden, and the tables over tolerance.
 fn over_tolerance(fresh: &Path, golden: &Path) -> Vec<(String, f64, f64)> {
     let report = diff_paths(fresh, golden).expect("diff against the golden");
+    assert!(report.unmatched.is_empty(), "the fresh set and the golden hold the same tables: {:?}", report.unmatched);
     let omitted = files::read_manifest(golden).expect("the golden's manifest").lut.omitted_tables.len();
     assert_eq!(report.tables.len() + omitted, GOLDEN_TOLERANCE.len(), "every table is compared");
     report

@@ -372,7 +372,13 @@ fn relative_changes(shafted: &RenderedFrame, plain: &RenderedFrame) -> Vec<f32> 
 fn light_shafts_take_away_the_light_the_terrain_hides() {
     let Some(mut bench) = Bench::new() else { return };
     let low = (bench.frame(true, shaft_scene(86.0, true)), bench.frame(true, shaft_scene(86.0, false)));
+    // The map is made once per sun and terrain: the same frame again reuses it.
+    let made = |frame: &RenderedFrame| frame.timings.iter().any(|timing| timing.label == "render_shaft_map");
+    let again = bench.frame(true, shaft_scene(86.0, true));
+    assert!(made(&low.0) && !made(&again), "{:?} then {:?}", low.0.timings, again.timings);
+    assert_eq!(again.hdr, low.0.hdr, "the reused map draws the same frame");
     let high = (bench.frame(true, shaft_scene(30.0, true)), bench.frame(true, shaft_scene(30.0, false)));
+    assert!(made(&high.0), "a new sun makes the map again");
     for (name, (with, without)) in [("sun at 86°", &low), ("sun at 30°", &high)] {
         assert!(with.hdr.iter().all(|pixel| pixel.iter().all(|value| value.is_finite() && *value >= 0.0)), "{name}: finite and non-negative");
         let brightest = relative_changes(with, without).into_iter().fold(f32::MIN, f32::max);

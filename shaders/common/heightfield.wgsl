@@ -23,20 +23,35 @@ const SHADOW_MARCH_STEPS: u32 = 96u;
 // Texels per side of the sun's shadow map (mirrors src/render/mod.rs `SHAFT_MAP_SIZE`).
 const SHAFT_MAP_SIZE: u32 = 256u;
 
+// The four texels around horizontal position p (km from the terrain's centre) of a square map
+// of `size`² texels over the terrain's extent, x fastest, and the bilinear weights between
+// their centres, clamped to the map.
+struct MapTaps {
+    bottom_left: u32,
+    bottom_right: u32,
+    top_left: u32,
+    top_right: u32,
+    weight: vec2<f32>,
+}
+
+fn extent_map_taps(p: vec2<f32>, size: u32) -> MapTaps {
+    let half_extent = 0.5 * terrain.extent_km;
+    let spacing = terrain.extent_km / f32(size);
+    let coordinate = clamp((p + vec2<f32>(half_extent)) / spacing - vec2<f32>(0.5), vec2<f32>(0.0), vec2<f32>(f32(size - 1u)));
+    let first = vec2<u32>(floor(coordinate));
+    let second = min(first + vec2<u32>(1u), vec2<u32>(size - 1u));
+    return MapTaps(first.x + size * first.y, second.x + size * first.y, first.x + size * second.y, second.x + size * second.y, coordinate - floor(coordinate));
+}
+
 // (normal, height) of the surface at horizontal position p (km from the terrain's centre):
 // bilinear between texel centres, clamped to the map; flat and zero outside the extent.
 fn terrain_sample(p: vec2<f32>) -> vec4<f32> {
     let half_extent = 0.5 * terrain.extent_km;
     let inside = frame_has(frame, FLAG_TERRAIN) && abs(p.x) < half_extent && abs(p.y) < half_extent;
-    let size = terrain.heightmap_size;
-    let spacing = terrain.extent_km / f32(size);
-    let coordinate = clamp((p + vec2<f32>(half_extent)) / spacing - vec2<f32>(0.5), vec2<f32>(0.0), vec2<f32>(f32(size - 1u)));
-    let first = vec2<u32>(floor(coordinate));
-    let second = min(first + vec2<u32>(1u), vec2<u32>(size - 1u));
-    let weight = coordinate - floor(coordinate);
-    let bottom = mix(terrain_surface[first.x + size * first.y], terrain_surface[second.x + size * first.y], weight.x);
-    let top = mix(terrain_surface[first.x + size * second.y], terrain_surface[second.x + size * second.y], weight.x);
-    return select(vec4<f32>(0.0, 0.0, 1.0, 0.0), mix(bottom, top, weight.y), inside);
+    let taps = extent_map_taps(p, terrain.heightmap_size);
+    let bottom = mix(terrain_surface[taps.bottom_left], terrain_surface[taps.bottom_right], taps.weight.x);
+    let top = mix(terrain_surface[taps.top_left], terrain_surface[taps.top_right], taps.weight.x);
+    return select(vec4<f32>(0.0, 0.0, 1.0, 0.0), mix(bottom, top, taps.weight.y), inside);
 }
 
 // Height of the point above the surface below it (km): its altitude minus the terrain's height.
@@ -120,14 +135,10 @@ fn sun_shadow_height(p: vec2<f32>) -> f32 {
     if (abs(p.x) >= half_extent || abs(p.y) >= half_extent) {
         return -1.0;
     }
-    let spacing = terrain.extent_km / f32(SHAFT_MAP_SIZE);
-    let coordinate = clamp((p + vec2<f32>(half_extent)) / spacing - vec2<f32>(0.5), vec2<f32>(0.0), vec2<f32>(f32(SHAFT_MAP_SIZE - 1u)));
-    let first = vec2<u32>(floor(coordinate));
-    let second = min(first + vec2<u32>(1u), vec2<u32>(SHAFT_MAP_SIZE - 1u));
-    let weight = coordinate - floor(coordinate);
-    let bottom = mix(sun_shadow_heights[first.x + SHAFT_MAP_SIZE * first.y], sun_shadow_heights[second.x + SHAFT_MAP_SIZE * first.y], weight.x);
-    let top = mix(sun_shadow_heights[first.x + SHAFT_MAP_SIZE * second.y], sun_shadow_heights[second.x + SHAFT_MAP_SIZE * second.y], weight.x);
-    return mix(bottom, top, weight.y);
+    let taps = extent_map_taps(p, SHAFT_MAP_SIZE);
+    let bottom = mix(sun_shadow_heights[taps.bottom_left], sun_shadow_heights[taps.bottom_right], taps.weight.x);
+    let top = mix(sun_shadow_heights[taps.top_left], sun_shadow_heights[taps.top_right], taps.weight.x);
+    return mix(bottom, top, taps.weight.y);
 }
 
 // Highest altitude (km) the terrain's shadow can reach for the frame's sun: the terrain's top,

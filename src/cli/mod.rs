@@ -294,8 +294,8 @@ fn diff(a: PathBuf, b: PathBuf, tolerance: Option<f64>, heatmap: Option<PathBuf>
     }
     if let Some(tolerance) = tolerance {
         let (max_rel, non_finite) = (report.max_rel(), report.non_finite());
-        if max_rel > tolerance || non_finite > 0 {
-            eprintln!("over tolerance: max relative error {max_rel:.3e} (tolerance {tolerance:e}), {non_finite} NaN/Inf texel value(s)");
+        if max_rel > tolerance || non_finite > 0 || !report.unmatched.is_empty() {
+            eprintln!("over tolerance: max relative error {max_rel:.3e} (tolerance {tolerance:e}), {non_finite} NaN/Inf texel value(s), {} table(s) in one set only", report.unmatched.len());
             return Ok(ExitCode::FAILURE);
         }
         eprintln!("within tolerance: max relative error {max_rel:.3e} ≤ {tolerance:e}");

@@ -119,6 +119,9 @@ pub struct SetDiff {
     pub b: String,
     pub relative_floor: f64,
     pub tables: Vec<TableDiff>,
+    /// Tables only one side holds (the other left it out, or lacks it), each with why: the two
+    /// sets were baked for different effects. Any of them puts the diff over every tolerance.
+    pub unmatched: Vec<String>,
 }
 
 /// Compares table A with table B; they must have the same axes and sizes.
@@ -187,23 +190,28 @@ pub fn diff_tables(a: &TableFile, b: &TableFile) -> anyhow::Result<TableDiff> {
 
 /// Compares two sets (folders with a manifest) table by table, or two table files.
 pub fn diff_paths(a: &Path, b: &Path) -> anyhow::Result<SetDiff> {
+    let mut unmatched = Vec::new();
     let tables = if a.is_dir() && b.is_dir() {
         let manifest_a = super::files::read_manifest(a)?;
         let manifest_b = super::files::read_manifest(b)?;
         // Why a set lacks a table: it left it out (its effect is off), with the bake's reason.
         let why_not = |manifest: &super::files::Manifest, table: &str| match manifest.lut.omitted_tables.iter().find(|omitted| omitted.table == table) {
-            Some(omitted) => format!(" (it leaves it out: {}); the two sets were baked for different effects", omitted.reason),
-            None => String::new(),
+            Some(omitted) => format!("it leaves it out: {}", omitted.reason),
+            None => "its manifest lists no such table".to_string(),
         };
         let mut tables = Vec::new();
         for entry_b in &manifest_b.tables {
-            let entry_a = manifest_a.tables.iter().find(|entry| entry.layout.table == entry_b.layout.table).with_context(|| format!("{} has table {:?}, {} has not{}", b.display(), entry_b.layout.table, a.display(), why_not(&manifest_a, &entry_b.layout.table)))?;
-            let table_a = super::files::read_table_file(&a.join(&entry_a.file))?;
-            let table_b = super::files::read_table_file(&b.join(&entry_b.file))?;
-            tables.push(diff_tables(&table_a, &table_b)?);
+            match manifest_a.tables.iter().find(|entry| entry.layout.table == entry_b.layout.table) {
+                Some(entry_a) => {
+                    let table_a = super::files::read_table_file(&a.join(&entry_a.file))?;
+                    let table_b = super::files::read_table_file(&b.join(&entry_b.file))?;
+                    tables.push(diff_tables(&table_a, &table_b)?);
+                }
+                None => unmatched.push(format!("{}: only in B; A {}", entry_b.layout.table, why_not(&manifest_a, &entry_b.layout.table))),
+            }
         }
-        if let Some(extra) = manifest_a.tables.iter().find(|entry| !manifest_b.tables.iter().any(|other| other.layout.table == entry.layout.table)) {
-            bail!("{} has table {:?}, {} has not{}", a.display(), extra.layout.table, b.display(), why_not(&manifest_b, &extra.layout.table));
+        for extra in manifest_a.tables.iter().filter(|entry| !manifest_b.tables.iter().any(|other| other.layout.table == entry.layout.table)) {
+            unmatched.push(format!("{}: only in A; B {}", extra.layout.table, why_not(&manifest_b, &extra.layout.table)));
         }
         tables
     } else if a.is_file() && b.is_file() {
@@ -211,7 +219,7 @@ pub fn diff_paths(a: &Path, b: &Path) -> anyhow::Result<SetDiff> {
     } else {
         bail!("diff compares two table-set folders or two .exr table files: {} and {} are not both of one kind (or do not exist)", a.display(), b.display());
     };
-    Ok(SetDiff { a: a.display().to_string(), b: b.display().to_string(), relative_floor: RELATIVE_FLOOR, tables })
+    Ok(SetDiff { a: a.display().to_string(), b: b.display().to_string(), relative_floor: RELATIVE_FLOOR, tables, unmatched })
 }
 
 impl SetDiff {
@@ -247,6 +255,9 @@ impl SetDiff {
             for channel in table.channels.iter().filter(|channel| channel.max_rel > 0.0) {
                 text.push_str(&format!("  {} max rel at {}; max abs at {}\n", channel.channel, channel.max_rel_at.describe(), channel.max_abs_at.describe()));
             }
+        }
+        for unmatched in &self.unmatched {
+            text.push_str(&format!("\nnot compared: {unmatched}\n"));
         }
         text
     }

@@ -185,14 +185,14 @@ impl Plan {
         let light_shafts = effects.terrain && effects.light_shafts;
         if light_shafts {
             let map = [crate::render::SHAFT_MAP_SIZE, crate::render::SHAFT_MAP_SIZE];
-            tables.push(buffer("sun_shadow_heights", &map, 4, "r32float", "frame", "light shafts are on: the altitude below which the terrain hides the sun, over the terrain's extent (made per frame)"));
+            tables.push(buffer("sun_shadow_heights", &map, 4, "r32float", "frame", "light shafts are on: the altitude below which the terrain hides the sun, over the terrain's extent (made again when the sun, the terrain or the atmosphere changes)"));
         }
         render_passes.push(pass("render_march", if effects.terrain { "where each view ray meets the terrain (ray march of the heightmap) or the planet" } else { "where each view ray meets the planet (no terrain)" }));
         if effects.terrain && effects.shadows {
             render_passes.push(pass("render_shadow", "shadows are on: the sun ray from each terrain point is marched"));
         }
         if light_shafts {
-            render_passes.push(pass("render_shaft_map", "light shafts are on: the terrain's shadow as a height field, marched toward the sun from each of its texels"));
+            render_passes.push(pass("render_shaft_map", "light shafts are on: the terrain's shadow as a height field, marched toward the sun from each of its texels (only in frames whose sun, terrain or atmosphere changed)"));
         }
         let mut shaded_effects = Vec::new();
         for (on, name) in [

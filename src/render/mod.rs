@@ -165,6 +165,10 @@ pub struct Renderer {
     /// The light shafts' shadow-map pass and its map, created by the first frame with light
     /// shafts on (frames without them bind the placeholder).
     shaft_map: Option<(wgpu::ComputePipeline, wgpu::Buffer)>,
+    /// The sun direction, terrain and atmosphere (its parameter buffer: a new one with every
+    /// bake prepared) the map was last made for: a frame with the same ones reuses it and runs
+    /// no shaft-map pass.
+    shaft_map_made_for: Option<([f32; 3], crate::terrain::TerrainParamsGpu, wgpu::Buffer)>,
     /// The shading pass, one variant per set of compiled-in effects ([`SHADE_VARIANT_FLAGS`]
     /// of a frame's flags) and storage of the tables, each built by the first frame that needs
     /// it.
@@ -223,6 +227,7 @@ impl Renderer {
             march_pipeline,
             shadow_pipeline: None,
             shaft_map: None,
+            shaft_map_made_for: None,
             shade_pipelines: std::collections::BTreeMap::new(),
             specialised: true,
             tonemap_pipeline,
@@ -339,9 +344,11 @@ impl Renderer {
         if let Some(shadow) = self.shadow_pipeline.as_ref().filter(|_| frame.flags & frame::FLAG_SHADOWS != 0) {
             frame_passes.push(("render_shadow", shadow, groups));
         }
-        if let Some((pipeline, _)) = self.shaft_map.as_ref().filter(|_| shafts) {
+        let shaft_map_for = (frame.sun_direction, terrain.params, tables.atmosphere.params.clone());
+        if let Some((pipeline, _)) = self.shaft_map.as_ref().filter(|_| shafts && self.shaft_map_made_for.as_ref() != Some(&shaft_map_for)) {
             let map_groups = SHAFT_MAP_SIZE.div_ceil(8);
             frame_passes.push(("render_shaft_map", pipeline, (map_groups, map_groups)));
+            self.shaft_map_made_for = Some(shaft_map_for);
         }
         let flags = if self.specialised { frame.flags & SHADE_VARIANT_FLAGS } else { SHADE_VARIANT_FLAGS };
         let variant = (flags, tables.storage);
