@@ -138,7 +138,7 @@ pub fn import_error(folder: &std::path::Path) -> String {
 }
 
 /// Points `scene`'s camera for a hard-camera frame: altitude, view zenith, a 120° field of view,
-/// the sun's zenith, shadows and limb darkening on.
+/// the sun's zenith, shadows, light shafts and limb darkening on.
 #[allow(dead_code)]
 pub fn aim_hard_camera(scene: &mut skylut::scene::Scene, altitude_m: f64, view_zenith_deg: f64, sun_zenith_deg: f64) {
     scene.camera.altitude_m = altitude_m;
@@ -146,5 +146,6 @@ pub fn aim_hard_camera(scene: &mut skylut::scene::Scene, altitude_m: f64, view_z
     scene.camera.fov_deg = 120.0;
     scene.sun.zenith_deg = sun_zenith_deg;
     scene.effects.shadows = true;
+    scene.effects.light_shafts = true;
     scene.effects.limb_darkening = true;
 }
