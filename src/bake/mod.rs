@@ -250,7 +250,6 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     NodeKeys { transmittance, single_scattering, multiple_scattering, transfer, storage: settings.storage() }
 }
 
-/// The GPU buffers of a bake: the final tables and the scratch ones.
 /// Which of the optional tables a bake of an atmosphere with some settings stores. A table that
 /// is not stored is a one-texel placeholder on the device, absent from the exported set, and
 /// zero to every lookup (`LutLayoutGpu::absent_tables`): the effect it serves costs no memory.
@@ -314,6 +313,7 @@ pub struct OmittedTable {
     pub reason: String,
 }
 
+/// The GPU buffers of a bake: the final tables and the scratch ones.
 pub struct LutBuffers {
     pub settings: BakeSettings,
     /// Which optional tables are allocated at full size (the others are one-texel placeholders).

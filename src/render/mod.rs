@@ -345,10 +345,10 @@ impl Renderer {
             frame_passes.push(("render_shadow", shadow, groups));
         }
         let shaft_map_for = (frame.sun_direction, terrain.params, tables.atmosphere.params.clone());
-        if let Some((pipeline, _)) = self.shaft_map.as_ref().filter(|_| shafts && self.shaft_map_made_for.as_ref() != Some(&shaft_map_for)) {
+        let make_shaft_map = shafts && self.shaft_map_made_for.as_ref() != Some(&shaft_map_for);
+        if let Some((pipeline, _)) = self.shaft_map.as_ref().filter(|_| make_shaft_map) {
             let map_groups = SHAFT_MAP_SIZE.div_ceil(8);
             frame_passes.push(("render_shaft_map", pipeline, (map_groups, map_groups)));
-            self.shaft_map_made_for = Some(shaft_map_for);
         }
         let flags = if self.specialised { frame.flags & SHADE_VARIANT_FLAGS } else { SHADE_VARIANT_FLAGS };
         let variant = (flags, tables.storage);
@@ -380,13 +380,18 @@ impl Renderer {
             pass.set_bind_group(0, &tonemap_group, &[]);
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         }
-        match profiler.as_mut() {
-            Some(profiler) => profiler.submit_and_time(context, encoder),
+        let timings = match profiler.as_mut() {
+            Some(profiler) => profiler.submit_and_time(context, encoder)?,
             None => {
                 context.queue.submit([encoder.finish()]);
-                Ok(Vec::new())
+                Vec::new()
             }
+        };
+        if make_shaft_map {
+            // Only once the pass was submitted does the map hold what its key says.
+            self.shaft_map_made_for = Some(shaft_map_for);
         }
+        Ok(timings)
     }
 
     /// Renders and reads the frame back.
