@@ -388,6 +388,7 @@ fn light_shafts_take_away_the_light_the_terrain_hides() {
     }
     let darkened = |(with, without): &(RenderedFrame, RenderedFrame), by: f32| relative_changes(with, without).iter().filter(|&&change| change < -by).count() as f64 / (3 * with.hdr.len()) as f64;
     let mean_loss = |(with, without): &(RenderedFrame, RenderedFrame)| -relative_changes(with, without).iter().map(|&change| change as f64).sum::<f64>() / (3 * with.hdr.len()) as f64;
+    println!("light shafts: sun at 86°, {:.3} of the channels darkened by more than 1 %, mean loss {:.4}; sun at 30°, {:.3}, mean loss {:.4}", darkened(&low, 0.01), mean_loss(&low), darkened(&high, 0.01), mean_loss(&high));
     assert!(darkened(&low, 0.01) > 0.05, "sun at 86°: only {:.3} of the channels darkened by more than 1 %", darkened(&low, 0.01));
     assert!(mean_loss(&high) < 0.3 * mean_loss(&low), "a high sun's shadows are short: mean loss {:.4} at 30°, {:.4} at 86°", mean_loss(&high), mean_loss(&low));
 
