@@ -297,3 +297,34 @@ fn the_knob_groups_bake_what_their_names_say() {
     let orders = groups.iter().find(|group| group.members.len() > 1).unwrap();
     assert!(!orders.settings.geometric_tail && orders.settings.scattering_orders == 10);
 }
+
+/// What `camera.ground_bound` rests on: over the ground rays (every fourth; reference level 0),
+/// tables keeping `scene::ground_bound_r_slices` of 32 r slices (16) stay within half a point of
+/// the error with all 32, while 8 slices are measurably worse, so the r slices do matter to
+/// these rays and the rule is not free by construction.
+#[test]
+fn ground_rays_keep_their_accuracy_with_the_ground_bound_r_slices() {
+    let Some(context) = common::gpu_context() else { return };
+    let scene = Scene::default_scene();
+    let atmosphere = &scene.atmosphere;
+    let rays: Vec<_> = ray_set(atmosphere, RaySet::Ground).into_iter().step_by(4).collect();
+    assert!(rays.iter().all(|ray| ray.altitude_m <= skylut::scene::GROUND_BOUND_MAX_ALTITUDE_M));
+    let cache = common::scratch("bench", "ground-cache");
+    let (reference, _) = reference_answers(atmosphere, &rays, 0, Some(&cache)).unwrap();
+    let mut settings = bench::base_settings(&scene, true);
+    settings.scattering_size = [8, 16, 32, 32];
+    settings.scattering_orders = 4;
+    let kept = skylut::scene::ground_bound_r_slices(32);
+    let error_with = |r_slices: u32| {
+        let mut baker = skylut::bake::Baker::new(&context).unwrap();
+        baker.bake(&context, atmosphere, &BakeSettings { scattering_size: [8, 16, 32, r_slices], ..settings.clone() }).unwrap();
+        let tables = skylut::lut::LutData::read_back(&context, &baker, atmosphere).unwrap();
+        bench::errors::measure(&tables, atmosphere, &reference).headline()
+    };
+    let (all, ground_bound, eight) = (error_with(32), error_with(kept), error_with(8));
+    println!("ground rays ({} of them), worst channel's RMS: 32 r slices {:.2} %, {kept} {:.2} %, 8 {:.2} %", rays.len(), 100.0 * all, 100.0 * ground_bound, 100.0 * eight);
+    assert_eq!(kept, 16);
+    assert!(ground_bound <= all + 0.005, "{kept} r slices: {ground_bound}, all 32: {all}");
+    assert!(eight > ground_bound + 0.002, "8 r slices ({eight}) should be worse than {kept} ({ground_bound})");
+    let _ = std::fs::remove_dir_all(&cache);
+}

@@ -230,3 +230,30 @@ fn bench_effects_writes_one_row_per_ladder_step() {
     assert!(markdown.contains("| + shadows |") && markdown.contains("GPU timestamps") || markdown.contains("CPU wall clock"), "{markdown}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A ground-bound camera (`camera.ground_bound`) bakes its 4D tables with fewer r slices
+/// (`scene::ground_bound_r_slices`), the plan says why and counts the smaller tables, and a
+/// ground-bound camera above its ceiling is refused, naming the field.
+#[test]
+fn a_ground_bound_camera_bakes_fewer_r_slices() {
+    let free = Scene::default_scene();
+    let mut file = free.to_file();
+    file.camera.ground_bound = true;
+    let bound = Scene::resolve(file.clone()).expect("a ground-bound default scene resolves");
+    let (all, kept) = (BakeSettings::from_scene(&free).scattering_size[3], BakeSettings::from_scene(&bound).scattering_size[3]);
+    assert_eq!(kept, skylut::scene::ground_bound_r_slices(all));
+    assert!(kept < all, "{kept} of {all} r slices");
+    let plan = Plan::for_scene(&bound);
+    for name in ["scattering", "single_mie", "multiple"] {
+        let table = plan.tables.iter().find(|table| table.name == name).unwrap();
+        assert_eq!(table.size[3], kept, "{name}");
+        assert!(table.reason.contains("camera.ground_bound"), "{name}: {}", table.reason);
+    }
+    let free_plan = Plan::for_scene(&free);
+    assert!(free_plan.tables.iter().all(|table| !table.reason.contains("ground_bound")));
+    let four_d_bytes = |plan: &Plan| plan.tables.iter().filter(|table| table.size.len() == 4).map(|table| table.bytes).sum::<u64>();
+    assert_eq!(four_d_bytes(&free_plan) * kept as u64, four_d_bytes(&plan) * all as u64, "the 4D tables shrink with their r slices");
+    file.camera.altitude_m = 5000.0;
+    let error = Scene::resolve(file).unwrap_err().to_string();
+    assert!(error.contains("camera.altitude_m") && error.contains("ground_bound"), "{error}");
+}

@@ -75,10 +75,14 @@ impl BakeSettings {
     /// scattering is off.
     pub fn from_scene(scene: &Scene) -> BakeSettings {
         let bake = &scene.bake;
+        let mut scattering_size = bake.scattering_size;
+        if scene.camera.ground_bound {
+            scattering_size[3] = crate::scene::ground_bound_r_slices(scattering_size[3]);
+        }
         BakeSettings {
             transmittance_size: bake.transmittance_size,
             irradiance_size: bake.irradiance_size,
-            scattering_size: bake.scattering_size,
+            scattering_size,
             transmittance_samples: bake.transmittance_samples,
             scattering_samples: bake.scattering_samples,
             density_directions: bake.density_directions,

@@ -335,6 +335,30 @@ pub fn preset_groups(scene: &Scene) -> (Vec<Group>, usize) {
     (groups, crate::scene::Quality::ALL.iter().position(|quality| *quality == crate::scene::Quality::Balanced).unwrap_or(0))
 }
 
+/// The scene's own tables (its `[bake]` as a scene with `camera.ground_bound = false` bakes
+/// them: every r slice, the baseline) and the same with ½, ¼ and ⅛ of the scattering table's r
+/// slices (at least 2), for the ground rays: how few slices a ground-bound camera needs
+/// (`scene::ground_bound_r_slices`).
+pub fn ground_groups(scene: &Scene) -> Vec<Group> {
+    let mut free = scene.clone();
+    free.camera.ground_bound = false;
+    let base = BakeSettings::from_scene(&free);
+    let slices = base.scattering_size[3];
+    [1, 2, 4, 8]
+        .into_iter()
+        .map(|divisor| (slices / divisor).max(2))
+        .collect::<std::collections::BTreeSet<u32>>()
+        .into_iter()
+        .rev()
+        .map(|r| {
+            let mut settings = base.clone();
+            settings.scattering_size[3] = r;
+            let name = if r == slices { format!("all {r} r slices") } else { format!("{r} r slices") };
+            Group::single(settings, if r == slices { Knob::Baseline } else { Knob::ScatteringSize }, &name)
+        })
+        .collect()
+}
+
 /// The configurations of a standard sweep around `base`, and the index of the baseline.
 pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) {
     let with = |change: &dyn Fn(&mut BakeSettings)| {

@@ -6,7 +6,8 @@
 //! below the horizon 100, 130 and 170°, and at the camera's horizon ±0.25°, ±0.5° and ±0.9°
 //! (denser near the horizon, where the tables' μ mapping is hardest); view azimuth 0, 60, 120
 //! and 180°. The quick set keeps three cameras (ground, 10 km, space), five sun zeniths, every
-//! direction class and two azimuths.
+//! direction class and two azimuths. The ground set is the full set's rays from the cameras on
+//! the ground and at 1 km: what a ground-bound camera (`camera.ground_bound`) sees.
 
 use crate::atmosphere::Atmosphere;
 use crate::reference::geometry::direction_from_angles;
@@ -20,6 +21,7 @@ use std::path::Path;
 pub enum RaySet {
     Full,
     Quick,
+    Ground,
 }
 
 /// One ray of the bench.
@@ -65,8 +67,11 @@ impl BenchRay {
 
 /// The rays of `set` for `atmosphere` (the horizon rays depend on its radius).
 pub fn ray_set(atmosphere: &Atmosphere, set: RaySet) -> Vec<BenchRay> {
+    let full_suns: &[f64] = &[0.0, 30.0, 60.0, 75.0, 85.0, 90.0, 92.5, 95.0];
+    let full_azimuths: &[f64] = &[0.0, 60.0, 120.0, 180.0];
     let (altitudes, suns, azimuths): (&[f64], &[f64], &[f64]) = match set {
-        RaySet::Full => (&[0.0, 1_000.0, 10_000.0, 50_000.0, 160_000.0], &[0.0, 30.0, 60.0, 75.0, 85.0, 90.0, 92.5, 95.0], &[0.0, 60.0, 120.0, 180.0]),
+        RaySet::Full => (&[0.0, 1_000.0, 10_000.0, 50_000.0, 160_000.0], full_suns, full_azimuths),
+        RaySet::Ground => (&[0.0, crate::scene::GROUND_BOUND_MAX_ALTITUDE_M], full_suns, full_azimuths),
         RaySet::Quick => (&[0.0, 10_000.0, 160_000.0], &[30.0, 60.0, 85.0, 90.0, 95.0], &[0.0, 120.0]),
     };
     let mut rays = Vec::new();
@@ -74,7 +79,7 @@ pub fn ray_set(atmosphere: &Atmosphere, set: RaySet) -> Vec<BenchRay> {
         let horizon = horizon_zenith_deg(atmosphere, altitude_m);
         let mut zeniths: Vec<f64> = vec![0.0, 30.0, 60.0, 75.0, 85.0, 89.0, 100.0, 130.0, 170.0];
         let offsets: &[f64] = match set {
-            RaySet::Full => &[-0.9, -0.5, -0.25, 0.25, 0.5, 0.9],
+            RaySet::Full | RaySet::Ground => &[-0.9, -0.5, -0.25, 0.25, 0.5, 0.9],
             RaySet::Quick => &[-0.5, 0.5],
         };
         zeniths.extend(offsets.iter().map(|offset| horizon + offset));

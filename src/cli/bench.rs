@@ -168,6 +168,9 @@ pub enum OnlyKnob {
     Tail,
     /// The three quality presets at their own table sizes (the baseline is `balanced`).
     Presets,
+    /// The scattering table's r slices at the scene's own sizes (the baseline: all of them),
+    /// over the ground rays: what `camera.ground_bound` may drop.
+    Ground,
 }
 
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
@@ -184,12 +187,14 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         (vec![bench::Group::single(base.clone(), bench::Knob::Baseline, "baseline")], 0)
     } else if command.only == Some(OnlyKnob::Presets) {
         bench::preset_groups(&scene)
+    } else if command.only == Some(OnlyKnob::Ground) {
+        (bench::ground_groups(&scene), 0)
     } else if let Some(knob) = command.only {
         let mut groups = vec![bench::Group::single(base.clone(), bench::Knob::Baseline, "baseline")];
         groups.extend(match knob {
             OnlyKnob::Precision => bench::precision_groups(&base),
             OnlyKnob::Tail => bench::tail_groups(&base),
-            OnlyKnob::Presets => Vec::new(),
+            OnlyKnob::Presets | OnlyKnob::Ground => Vec::new(),
         });
         (groups, 0)
     } else {
@@ -204,7 +209,13 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     let (default_width, default_height) = if command.quick { (480, 270) } else { (1920, 1080) };
     let options = SweepOptions {
         scene,
-        set: if command.quick { RaySet::Quick } else { RaySet::Full },
+        set: if command.only == Some(OnlyKnob::Ground) {
+            RaySet::Ground
+        } else if command.quick {
+            RaySet::Quick
+        } else {
+            RaySet::Full
+        },
         reference_accuracy: accuracy,
         runs: command.runs,
         width: command.width.unwrap_or(default_width),

@@ -124,6 +124,13 @@ impl Plan {
         tables.push(buffer("transfer", &settings.transfer_size, TEXEL_BYTES, rgba, "table", "Hillaire 2020's multiple-scattering transfer Ψ, exported with the set for engines that use it; no skylut frame pass reads it"));
         bake_passes.push(pass("multiple_scattering_transfer", "the transfer table Ψ"));
 
+        // A ground-bound camera's 4D tables keep fewer r slices (BakeSettings::from_scene).
+        let all_r_slices = scene.bake.scattering_size[3];
+        if scattering_size[3] < all_r_slices {
+            for table in tables.iter_mut().filter(|table| table.size.len() == 4) {
+                table.reason = format!("{}; {} of {} r slices: the camera stays within {} m of the surface (camera.ground_bound)", table.reason, scattering_size[3], all_r_slices, crate::scene::GROUND_BOUND_MAX_ALTITUDE_M);
+            }
+        }
         // Tables stored as f16: the bake keeps its f32 table (its later passes read it, and the
         // orders accumulate in it) and makes the half copy that frames read and sets export.
         let storage = settings.storage();

@@ -130,12 +130,35 @@ pub struct Camera {
     pub view_azimuth_deg: f64,
     /// Vertical field of view, degrees, in (0, 179].
     pub fov_deg: f64,
+    /// The camera stays within [`GROUND_BOUND_MAX_ALTITUDE_M`] of the surface (the viewer keeps
+    /// it there), so the bake may use fewer r slices of the scattering tables
+    /// ([`ground_bound_r_slices`]).
+    pub ground_bound: bool,
 }
 
 impl Default for Camera {
     fn default() -> Self {
-        Camera { altitude_m: 150.0, view_zenith_deg: 88.0, view_azimuth_deg: 30.0, fov_deg: 60.0 }
+        Camera { altitude_m: 150.0, view_zenith_deg: 88.0, view_azimuth_deg: 30.0, fov_deg: 60.0, ground_bound: false }
     }
+}
+
+/// Highest altitude above the surface of a camera with `camera.ground_bound` (m): the bench's
+/// ground rays (`bench::rays::RaySet::Ground`) come from cameras on the ground and here.
+pub const GROUND_BOUND_MAX_ALTITUDE_M: f64 = 1000.0;
+
+/// The fewest r slices a ground-bound camera's scattering tables keep. `skylut bench --only
+/// ground` (`docs/bench/ground/`) measured the worst channel's RMS error over the ground rays
+/// at the default (`balanced`) tables: 0.68 % with all 32 slices, 0.79 % with 16 (horizon
+/// 1.19 %, twilight 1.82 %: under `balanced`'s 1.5 % and 3 %), 2.11 % with 8 (horizon 4.19 %)
+/// and 18 % with 4. The error follows the number of slices, not their fraction: the lower
+/// atmosphere's scale heights need that many.
+pub const GROUND_BOUND_MIN_R_SLICES: u32 = 16;
+
+/// The r slices of the scattering tables a bake keeps for a camera that stays on the ground:
+/// half of `r_slices`, but never fewer than [`GROUND_BOUND_MIN_R_SLICES`] (nor more than
+/// `r_slices`): the default 32 become 16, and `fast`'s 16 stay.
+pub fn ground_bound_r_slices(r_slices: u32) -> u32 {
+    (r_slices / 2).max(GROUND_BOUND_MIN_R_SLICES).min(r_slices)
 }
 
 /// `[sun]`.
@@ -511,6 +534,9 @@ impl Scene {
 }
 
 fn validate_camera(camera: &Camera) -> Result<(), FieldError> {
+    if camera.ground_bound && camera.altitude_m > GROUND_BOUND_MAX_ALTITUDE_M {
+        return Err(FieldError::new("camera.altitude_m", camera.altitude_m, format!("accepted: at most {GROUND_BOUND_MAX_ALTITUDE_M} m while camera.ground_bound = true (a ground-bound camera's tables keep fewer r slices)")));
+    }
     check_range("camera.altitude_m", camera.altitude_m, -1.0e6, 1.0e12)?;
     check_range("camera.view_zenith_deg", camera.view_zenith_deg, 0.0, 180.0)?;
     check_range("camera.view_azimuth_deg", camera.view_azimuth_deg, -360.0, 360.0)?;

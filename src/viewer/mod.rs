@@ -396,7 +396,7 @@ impl Viewer {
                 KeyCode::KeyS => self.position_km = [self.position_km[0] - forward[0] * step, self.position_km[1] - forward[1] * step],
                 KeyCode::KeyD => self.position_km = [self.position_km[0] + right[0] * step, self.position_km[1] + right[1] * step],
                 KeyCode::KeyA => self.position_km = [self.position_km[0] - right[0] * step, self.position_km[1] - right[1] * step],
-                KeyCode::KeyE | KeyCode::PageUp => camera.altitude_m = (camera.altitude_m * (1.0 + dt) + 10.0 * dt).min(1.0e9),
+                KeyCode::KeyE | KeyCode::PageUp => camera.altitude_m = (camera.altitude_m * (1.0 + dt) + 10.0 * dt).min(if camera.ground_bound { crate::scene::GROUND_BOUND_MAX_ALTITUDE_M } else { 1.0e9 }),
                 KeyCode::KeyQ | KeyCode::PageDown => camera.altitude_m = (camera.altitude_m * (1.0 - dt)).max(1.0),
                 KeyCode::ArrowLeft => camera.view_azimuth_deg = (camera.view_azimuth_deg + 60.0 * dt).rem_euclid(360.0),
                 KeyCode::ArrowRight => camera.view_azimuth_deg = (camera.view_azimuth_deg - 60.0 * dt).rem_euclid(360.0),

@@ -76,7 +76,14 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
             let mut changed = false;
             egui::CollapsingHeader::new("Camera").default_open(true).show(ui, |ui| {
                 ui.label("Left drag: look. Middle drag: orbit the ground point ahead. W A S D: fly, Q / E: down and up, arrows: turn, wheel: zoom.");
-                changed |= slider(ui, &mut file.camera.altitude_m, 1.0..=1.0e8, "altitude above the surface (m)", true);
+                let highest = if file.camera.ground_bound { crate::scene::GROUND_BOUND_MAX_ALTITUDE_M } else { 1.0e8 };
+                changed |= slider(ui, &mut file.camera.altitude_m, 1.0..=highest, "altitude above the surface (m)", true);
+                if ui.checkbox(&mut file.camera.ground_bound, "ground-bound (stays within 1 km of the surface; fewer r slices baked)").changed() {
+                    if file.camera.ground_bound {
+                        file.camera.altitude_m = file.camera.altitude_m.min(crate::scene::GROUND_BOUND_MAX_ALTITUDE_M);
+                    }
+                    changed = true;
+                }
                 changed |= slider(ui, &mut file.camera.view_zenith_deg, 0.0..=180.0, "view zenith (°)", false);
                 changed |= slider(ui, &mut file.camera.view_azimuth_deg, 0.0..=360.0, "view azimuth (°)", false);
                 changed |= slider(ui, &mut file.camera.fov_deg, 1.0..=150.0, "field of view (°)", false);
@@ -85,6 +92,8 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                     for (name, altitude, zenith, fov) in VIEWPOINTS {
                         if ui.button(name).clicked() {
                             file.camera.altitude_m = altitude;
+                            // A viewpoint above a ground-bound camera's ceiling frees it.
+                            file.camera.ground_bound &= altitude <= crate::scene::GROUND_BOUND_MAX_ALTITUDE_M;
                             file.camera.view_zenith_deg = zenith;
                             file.camera.fov_deg = fov;
                             changed = true;
