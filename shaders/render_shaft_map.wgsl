@@ -35,8 +35,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let exit = column_exit_2d(p, heading, half_extent);
     let steps = select(0.0, min(ceil(exit / step_km), f32(SHAFT_MAP_MAX_STEPS)), horizontal_speed > 1e-6);
     let curvature = (1.0 - mu_s * mu_s) / (2.0 * radius);
-    // The exit is in the loop's condition, as in `march_terrain` (lavapipe miscompiles loops
-    // with breaks).
+    // A constant bound, with the exit in the loop's condition and the step count kept as a
+    // float: Mesa 22.3's lavapipe crashed (a segfault in its worker threads) running this loop
+    // bounded by `step <= u32(ceil(exit / step_km))`; see also `march_terrain`.
     var climbing = steps >= 1.0;
     for (var step = 1u; step <= SHAFT_MAP_MAX_STEPS && climbing; step++) {
         let along = min(f32(step) * step_km, exit);
