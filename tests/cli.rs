@@ -25,6 +25,7 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
         ("mie-g-one.toml", "atmosphere.mie_g"),
         ("phase-g-one.toml", "phase.g"),
         ("unknown-key.toml", "brightness"),
+        ("ground-bound-too-high.toml", "camera.altitude_m"),
     ] {
         let path = Path::new("tests/scenes/invalid").join(file);
         let output = skylut(&["explain", path.to_str().unwrap()]);
@@ -33,6 +34,16 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
         assert!(stderr.contains(needle), "{file}: {stderr}");
         assert!(!stderr.contains("panicked"), "{file}: {stderr}");
     }
+    // A ground-bound camera cannot be lifted above its ceiling from the command line either.
+    let bound = std::env::temp_dir().join(format!("skylut-cli-ground-bound-{}.toml", std::process::id()));
+    std::fs::write(&bound, "[camera]\nground_bound = true\naltitude_m = 500.0\n").unwrap();
+    let out = std::env::temp_dir().join(format!("skylut-cli-ground-bound-{}.png", std::process::id()));
+    let output = skylut(&["render", bound.to_str().unwrap(), "--camera-altitude-m", "5000", "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("--camera-altitude-m 5000") && stderr.contains("ground_bound"), "{stderr}");
+    assert!(!out.exists(), "no image is written");
+    let _ = std::fs::remove_file(&bound);
     let output = skylut(&["explain", "tests/scenes/no-such-file.toml"]);
     assert_eq!(output.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&output.stderr).contains("no-such-file.toml"));

@@ -284,6 +284,10 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
         let set = TableSet { data: data.clone(), provenance: imported.provenance.clone() };
         skylut::render::headless::render_scene(&context, &frame_scene, Some(&set)).expect("render").frame
     };
+    let uploaded = skylut::render::UploadedTables::new(&context, &imported.data, &imported.provenance.atmosphere);
+    use skylut::gpu::uniforms::{ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_SINGLE_B};
+    assert_eq!(uploaded.layout.absent_tables, ABSENT_SINGLE_B | ABSENT_MULTIPLE | ABSENT_IRRADIANCE, "the upload marks the omitted tables absent");
+    assert_eq!(skylut::render::UploadedTables::new(&context, &zeros, &imported.provenance.atmosphere).layout.absent_tables, 0);
     let (omitting, zero_filled) = (frame_of(&imported.data), frame_of(&zeros));
     assert!(omitting.hdr.iter().any(|pixel| pixel[0] > 0.0), "the frame shows a sky");
     assert_eq!(omitting.hdr, zero_filled.hdr, "an omitted table draws as a zero one");

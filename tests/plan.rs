@@ -6,6 +6,7 @@
 mod common;
 
 use skylut::bake::{BakeSettings, Baker};
+use skylut::gpu::uniforms::{ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_SINGLE_B};
 use skylut::plan::{effects_ladder, Plan};
 use skylut::render::headless::render_scene;
 use skylut::scene::Scene;
@@ -104,6 +105,10 @@ fn the_engine_allocates_and_runs_what_the_plan_says() {
         let mut baker = Baker::new(&context).unwrap();
         let report = baker.bake(&context, &scene.atmosphere, &settings).unwrap();
         assert_eq!(baker.allocated_bytes(), plan.bake_bytes(), "{name}: allocated against planned bytes");
+        // The lookups skip exactly the tables the plan makes placeholders.
+        let placeholder = |table: &str| plan.tables.iter().any(|row| row.name == table && row.role == "placeholder");
+        let expected_bits = [("single_mie", ABSENT_SINGLE_B), ("multiple", ABSENT_MULTIPLE), ("irradiance", ABSENT_IRRADIANCE)].iter().filter(|(table, _)| placeholder(table)).fold(0, |bits, (_, bit)| bits | bit);
+        assert_eq!(baker.layout().unwrap().absent_tables, expected_bits, "{name}: absent-table bits");
         assert_eq!(settings.device_bytes(&scene.atmosphere), plan.bake_bytes(), "{name}: BakeSettings::device_bytes against the plan");
         let mut ran: Vec<String> = Vec::new();
         for pass in report.runs.iter().flat_map(|run| run.passes.iter()) {

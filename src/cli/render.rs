@@ -78,6 +78,9 @@ impl FrameOverrides {
         }
         if let Some(value) = self.camera_altitude_m {
             check("camera-altitude-m", value, -1.0e6, 1.0e12, false)?;
+            if scene.camera.ground_bound && value > crate::scene::GROUND_BOUND_MAX_ALTITUDE_M {
+                bail!("--camera-altitude-m {value}: accepted: at most {} m for a scene with camera.ground_bound = true (its tables keep fewer r slices)", crate::scene::GROUND_BOUND_MAX_ALTITUDE_M);
+            }
             scene.camera.altitude_m = value;
         }
         if let Some(value) = self.view_zenith_deg {
