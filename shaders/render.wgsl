@@ -10,6 +10,7 @@
 // 1 ground irradiance (the "delta irradiance" slot), 2 single scattering A (with Mie in alpha),
 // 3 single scattering B, 4 multiple scattering (the "delta multiple" slot), 5 unused.
 // #import common/lut_tables.wgsl
+// #import common/sky_from_tables.wgsl
 // #import common/heightfield.wgsl
 
 
@@ -28,11 +29,6 @@ override LIGHT_SHAFTS_ON: bool = true;
 // be (inside the terrain's column, below `sun_shadow_ceiling_km`).
 const SHAFT_MARCH_STEPS: u32 = 64u;
 
-// Half-width in μ of the band around the horizon over which in-scattering toward a point is
-// interpolated between just above and just below (the horizon guard of Bruneton 2017's
-// GetSkyRadianceToPoint): the table's two halves do not meet exactly there.
-const HORIZON_GUARD_MU: f32 = 0.004;
-
 struct Material {
     albedo: Spectrum4,
     specular: f32,
@@ -40,136 +36,10 @@ struct Material {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The sky from the tables.
-
-// Single scattering of table B from table A's texel: its own table, or Bruneton 2017's
-// GetExtrapolatedSingleMieScattering when Mie is folded into alpha.
-fn single_mie_of(table_a: vec4<f32>, r: Length, mu: Number, mu_s: Number, nu: Number, ground: bool) -> Spectrum4 {
-    if (lut.mie_in_alpha == 0u) {
-        return sample_scattering(TABLE_SINGLE_B, r, mu, mu_s, nu, ground);
-    }
-    return extrapolated_mie(table_a);
-}
-
-fn extrapolated_mie(table_a: vec4<f32>) -> Spectrum4 {
-    let a = frame.scattering_a;
-    let b = frame.scattering_b;
-    if (table_a.x <= 0.0 || b.x <= 0.0) {
-        return Spectrum4(0.0);
-    }
-    let ratio = table_a.w / table_a.x * (a.x / b.x);
-    let per_channel = vec3<f32>(
-        select(0.0, table_a.x * ratio * b.x / a.x, a.x > 0.0),
-        select(0.0, table_a.y * ratio * b.y / max(a.y, 1e-30), a.y > 0.0),
-        select(0.0, table_a.z * ratio * b.z / max(a.z, 1e-30), a.z > 0.0),
-    );
-    return Spectrum4(per_channel, 0.0);
-}
-
-// Radiance scattered toward the camera along the whole view ray from (r, μ, μs, ν): tables A
-// and B with their phase functions plus the higher orders, times the solar irradiance.
-fn radiance_from_tables(table_a: vec4<f32>, mie: Spectrum4, multiple: Spectrum4, nu: Number) -> Spectrum4 {
-    let rayleigh_phase = phase_function(PHASE_RAYLEIGH, 0.0, nu);
-    let mie_phase = phase_function(lut.phase_b_kind, lut.phase_b_g, nu);
-    let single_a = Spectrum4(table_a.xyz, select(table_a.w, 0.0, lut.mie_in_alpha == 1u));
-    return max((single_a * rayleigh_phase + mie * mie_phase + multiple) * atmosphere.solar_irradiance, Spectrum4(0.0));
-}
-
-struct SkySample {
-    radiance: Spectrum4,
-    transmittance: Spectrum4,
-}
-
-// Sky radiance along the view ray, direct sun excluded, and the transmittance to where the ray
-// leaves the atmosphere or meets the ground (Bruneton 2017, GetSkyRadiance).
-fn sky_radiance(camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>) -> SkySample {
-    let start = enter_atmosphere(camera_km, view);
-    if (!start.inside) {
-        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
-    }
-    let r = start.r;
-    let mu = clamp_cosine(start.r_mu / r);
-    let mu_s = clamp_cosine(dot(start.position, sun) / r);
-    let nu = clamp_cosine(dot(view, sun));
-    let ground = ray_intersects_ground(r, mu);
-    var transmittance = transmittance_to_top(r, mu);
-    if (ground) {
-        transmittance = transmittance_along(r, mu, distance_to_bottom(r, mu), true);
-    }
-    let table_a = sample_scattering(TABLE_SINGLE_A, r, mu, mu_s, nu, ground);
-    let mie = single_mie_of(table_a, r, mu, mu_s, nu, ground);
-    let multiple = sample_scattering(TABLE_DELTA_MULTIPLE, r, mu, mu_s, nu, ground);
-    return SkySample(radiance_from_tables(table_a, mie, multiple, nu), transmittance);
-}
-
-// In-scattering between (r, μ) and the point at distance d along the ray (km), from the
-// difference of the two table lookups S(camera) − T·S(point) (Bruneton 2017,
-// GetSkyRadianceToPoint), with the Mie of a sun below the horizon faded out as there.
-fn inscatter_to_point(r: Length, mu: Number, mu_s: Number, nu: Number, d: Length, ground: bool) -> SkySample {
-    let transmittance = transmittance_along(r, mu, d, ground);
-    let r_p = clamp_radius(safe_sqrt(d * d + 2.0 * r * mu * d + r * r));
-    let mu_p = clamp_cosine((r * mu + d) / r_p);
-    let mu_s_p = clamp_cosine((r * mu_s + d * nu) / r_p);
-    let table_a = sample_scattering(TABLE_SINGLE_A, r, mu, mu_s, nu, ground);
-    let table_a_p = sample_scattering(TABLE_SINGLE_A, r_p, mu_p, mu_s_p, nu, ground);
-    let multiple = sample_scattering(TABLE_DELTA_MULTIPLE, r, mu, mu_s, nu, ground);
-    let multiple_p = sample_scattering(TABLE_DELTA_MULTIPLE, r_p, mu_p, mu_s_p, nu, ground);
-    var mie: Spectrum4;
-    var table_a_between: vec4<f32>;
-    if (lut.mie_in_alpha == 0u) {
-        let mie_camera = sample_scattering(TABLE_SINGLE_B, r, mu, mu_s, nu, ground);
-        let mie_point = sample_scattering(TABLE_SINGLE_B, r_p, mu_p, mu_s_p, nu, ground);
-        mie = max(mie_camera - transmittance * mie_point, Spectrum4(0.0));
-        table_a_between = max(table_a - transmittance * table_a_p, vec4<f32>(0.0));
-    } else {
-        // Alpha holds table B's first channel: its transmittance is the first channel's.
-        let transmittance_alpha = vec4<f32>(transmittance.xyz, transmittance.x);
-        table_a_between = max(table_a - transmittance_alpha * table_a_p, vec4<f32>(0.0));
-        mie = extrapolated_mie(table_a_between);
-    }
-    mie *= smoothstep(0.0, 0.01, mu_s);
-    let multiple_between = max(multiple - transmittance * multiple_p, Spectrum4(0.0));
-    return SkySample(radiance_from_tables(table_a_between, mie, multiple_between, nu), transmittance);
-}
-
-// The light between the camera and a surface point: in-scattering and transmittance, with the
-// horizon guard (values at μ_horizon ± HORIZON_GUARD_MU interpolated inside the band).
-fn aerial_perspective(camera_km: vec3<f32>, point_km: vec3<f32>, sun: vec3<f32>) -> SkySample {
-    let to_point = point_km - camera_km;
-    let d_total = length(to_point);
-    if (d_total <= 0.0) {
-        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
-    }
-    let view = to_point / d_total;
-    let start = enter_atmosphere(camera_km, view);
-    if (!start.inside) {
-        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
-    }
-    let d = max(d_total - start.entry_distance, 0.0);
-    let r = start.r;
-    let mu = clamp_cosine(start.r_mu / r);
-    let mu_s = clamp_cosine(dot(start.position, sun) / r);
-    let nu = clamp_cosine(dot(view, sun));
-    let bottom_ratio = atmosphere.bottom_radius_km / r;
-    let mu_horizon = -safe_sqrt(1.0 - bottom_ratio * bottom_ratio);
-    // Inside the band, two evaluations (at the band's edges) blended; outside, one. A loop
-    // keeps one copy of the lookups in the compiled shader.
-    let in_band = abs(mu - mu_horizon) < HORIZON_GUARD_MU;
-    let weight_above = clamp((mu - (mu_horizon - HORIZON_GUARD_MU)) / (2.0 * HORIZON_GUARD_MU), 0.0, 1.0);
-    var radiance = Spectrum4(0.0);
-    let evaluations = select(1u, 2u, in_band);
-    for (var evaluation = 0u; evaluation < evaluations; evaluation++) {
-        var mu_k = mu;
-        var ground_k = ray_intersects_ground(r, mu);
-        var weight = 1.0;
-        if (in_band) {
-            ground_k = evaluation == 0u;
-            mu_k = select(mu_horizon + HORIZON_GUARD_MU, mu_horizon - HORIZON_GUARD_MU, ground_k);
-            weight = select(weight_above, 1.0 - weight_above, ground_k);
-        }
-        radiance += weight * inscatter_to_point(r, mu_k, mu_s, nu, d, ground_k).radiance;
-    }
-    return SkySample(radiance, transmittance_along(r, mu, d, ray_intersects_ground(r, mu)));
+// The sky from the tables (common/sky_from_tables.wgsl), with the coefficients table A's alpha
+// channel was made with, which the frame carries.
+fn alpha_reference_scattering() -> AlphaReferenceScattering {
+    return AlphaReferenceScattering(frame.scattering_a, frame.scattering_b);
 }
 
 // Light shafts: the single scattering that the tables count along the view ray but that the
@@ -299,7 +169,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let sky_on = SKY_ON && frame_has(frame, FLAG_SKY);
         let sun_on = SUN_DISC_ON && frame_has(frame, FLAG_SUN_DISC);
         if (sky_on || sun_on) {
-            let sky = sky_radiance(camera, view, sun);
+            let sky = sky_radiance(camera, view, sun, alpha_reference_scattering());
             if (sky_on) {
                 radiance = sky.radiance;
                 if (LIGHT_SHAFTS_ON && frame_has(frame, FLAG_LIGHT_SHAFTS)) {
@@ -334,7 +204,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let surface_point = point + normalize(point) * 0.0005;
     radiance = surface_radiance(surface_point, normal, view, material, hit.z);
     if (AERIAL_PERSPECTIVE_ON && frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
-        let air = aerial_perspective(camera, surface_point, sun);
+        let air = aerial_perspective(camera, surface_point, sun, alpha_reference_scattering());
         var inscattered = air.radiance;
         if (LIGHT_SHAFTS_ON && frame_has(frame, FLAG_LIGHT_SHAFTS)) {
             inscattered = max(inscattered - shadowed_single_scattering(camera, view, sun, hit_distance, id.xy), Spectrum4(0.0));

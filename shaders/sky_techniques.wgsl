@@ -6,8 +6,7 @@
 //   (b) TECHNIQUE_SKY_VIEW: Hillaire 2020's sky-view table (section 5.3): per camera and sun, a
 //       latitude–longitude table around the camera's zenith, azimuth measured from the sun's,
 //       built by the march of (c) below with Ψ (TECHNIQUE_SKY_VIEW_BUILD, one table per z
-//       slice), then one bilinear lookup per pixel. (Its aerial-perspective volume is not built: the bench's
-//       rays measure the sky.)
+//       slice), then one bilinear lookup per pixel.
 //   (c) TECHNIQUE_MARCH_TRANSFER: a march along the view ray with the transmittance table toward
 //       the sun, single scattering of every constituent with its own phase function, plus
 //       Hillaire 2020's multiple-scattering term σ_s(x) Ψ_ms(r, μs) (eq. 10 of "A Scalable and
@@ -17,9 +16,19 @@
 //       view samples, and at each a march of `light_steps` samples toward the sun for its optical
 //       depth; single scattering only. O'Neil's fitted scale function holds for one scale height
 //       ratio only, so the optical depth toward the sun is integrated instead.
+// The light between the camera and a point at a given distance along the ray (aerial
+// perspective: in-scattering and transmittance), by three of them:
+//   (a) TECHNIQUE_TABLES_TO_POINT: the 4D tables, Bruneton 2017's GetSkyRadianceToPoint (the
+//       light pass's own aerial_perspective);
+//   (b) TECHNIQUE_AERIAL_VOLUME: Hillaire 2020's aerial-perspective volume (section 5.4): froxels
+//       of the camera's frustum, in-scattering and transmittance at equal depths out to
+//       `aerial_depth_km`, built per camera and sun by the march of (c) along each column
+//       (TECHNIQUE_AERIAL_VOLUME_BUILD), then one trilinear lookup per pixel;
+//   (c) TECHNIQUE_MARCH_TO_POINT: the march of (c) with Ψ from the camera to the point.
 // Group 2: the final tables in the slots of common/lut_tables.wgsl as render.wgsl binds them
 // (0 transmittance, 2 table A, 3 table B, 4 multiple scattering). Group 3: below.
 // #import common/lut_tables.wgsl
+// #import common/sky_from_tables.wgsl
 
 const TECHNIQUE_TABLES: u32 = 0u;
 const TECHNIQUE_MARCH_TRANSFER: u32 = 1u;
@@ -27,6 +36,14 @@ const TECHNIQUE_MARCH_SINGLE: u32 = 2u;
 const TECHNIQUE_NESTED: u32 = 3u;
 const TECHNIQUE_SKY_VIEW_BUILD: u32 = 4u;
 const TECHNIQUE_SKY_VIEW: u32 = 5u;
+const TECHNIQUE_TABLES_TO_POINT: u32 = 6u;
+const TECHNIQUE_MARCH_TO_POINT: u32 = 7u;
+const TECHNIQUE_AERIAL_VOLUME_BUILD: u32 = 8u;
+const TECHNIQUE_AERIAL_VOLUME: u32 = 9u;
+
+// The radiance of a grey surface seen through the aerial perspective in the frame mode, so that
+// a frame pays for the transmittance as a real one would (atmosphere's irradiance unit per sr).
+const FRAME_SURFACE_RADIANCE: f32 = 0.1;
 
 // Rays of the list mode, laid out in rows of this many invocations.
 const RAY_ROW: u32 = 256u;
@@ -51,11 +68,18 @@ struct TechniqueParams {
     light_steps: u32,
     // Size of each sky-view table (b): azimuth, zenith (at offset 96, after 4 bytes of padding).
     sky_view_size: vec2<u32>,
+    // Froxels of each aerial-perspective volume (b): across, down, depth slices (offset 112);
+    // the depth its last slice reaches (km); in the march of its build, steps per slice in
+    // view_steps.
+    aerial_volume_size: vec3<u32>,
+    aerial_depth_km: f32,
 }
 
 // Mirrors src/bench/techniques.rs `ProbeRayGpu`: camera in km from the planet's centre, unit
-// view and sun directions; camera_km.w: the ray's sky-view table (b), or, when building them,
-// probe_rays[k] is table k's camera and sun.
+// view and sun directions; camera_km.w: the ray's sky-view table or aerial-perspective volume
+// (b), or, when building them, probe_rays[k] is table k's camera and sun (and, for a volume,
+// its forward direction: its rays pass through the volume's centre); view.w: the distance to
+// the point (km) of the aerial-perspective techniques.
 struct ProbeRay {
     camera_km: vec4<f32>,
     view: vec4<f32>,
@@ -67,6 +91,14 @@ struct ProbeRay {
 @group(3) @binding(2) var<storage, read> transfer_table: array<vec4<f32>>;
 @group(3) @binding(3) var<storage, read_write> radiance_out: array<vec4<f32>>;
 @group(3) @binding(4) var<storage, read> sky_view_table: array<vec4<f32>>;
+// Two texels a froxel: in-scattering (solar irradiance unit per sr), transmittance.
+@group(3) @binding(5) var<storage, read> aerial_volume: array<vec4<f32>>;
+
+// The technique pass reads table B apart (`TechniqueProbe::dispatch` refuses tables with Mie in
+// alpha), so common/sky_from_tables.wgsl never extrapolates from alpha here: no coefficients.
+fn no_alpha_extrapolation() -> AlphaReferenceScattering {
+    return AlphaReferenceScattering(Spectrum4(0.0), Spectrum4(0.0));
+}
 
 // Hillaire's Ψ_ms at (r, μs), bilinear; the table's axes are linear in μs ∈ [−1, 1] and in r
 // between the ground and the top (multiple_scattering_transfer.wgsl).
@@ -104,19 +136,6 @@ fn medium_at(altitude_km: Length, nu: Number) -> Medium {
     return medium;
 }
 
-// (a) One lookup of the 4D tables at the ray's start (Bruneton 2017, GetSkyRadiance).
-fn radiance_from_lookup(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>) -> Spectrum4 {
-    let r = start.r;
-    let mu = clamp_cosine(start.r_mu / r);
-    let mu_s = clamp_cosine(dot(start.position, sun) / r);
-    let nu = clamp_cosine(dot(view, sun));
-    let ground = ray_intersects_ground(r, mu);
-    let table_a = sample_scattering(TABLE_SINGLE_A, r, mu, mu_s, nu, ground);
-    let table_b = sample_scattering(TABLE_SINGLE_B, r, mu, mu_s, nu, ground);
-    let multiple = sample_scattering(TABLE_DELTA_MULTIPLE, r, mu, mu_s, nu, ground);
-    return table_a * phase_function(PHASE_RAYLEIGH, 0.0, nu) + table_b * phase_function(lut.phase_b_kind, lut.phase_b_g, nu) + multiple;
-}
-
 // Equal steps along the view ray from its start to the ground or the top: the scattering-angle
 // cosine ν and the step length (km).
 struct ViewSteps {
@@ -125,23 +144,28 @@ struct ViewSteps {
 }
 
 fn view_steps_of(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, steps: u32) -> ViewSteps {
-    let mu = clamp_cosine(start.r_mu / start.r);
-    let ray_length = distance_to_nearest_boundary(start.r, mu, ray_intersects_ground(start.r, mu));
-    return ViewSteps(clamp_cosine(dot(view, sun)), ray_length / f32(max(steps, 1u)));
+    return ViewSteps(clamp_cosine(dot(view, sun)), length_inside(start) / f32(max(steps, 1u)));
 }
 
-// (c) The view ray from its start to the ground or the top in `steps` equal steps, each a
-// midpoint sample with the step's transmittance integrated exactly for constant coefficients
-// (step_integral, Hillaire 2015); the sun's transmittance from
-// the table, zero where the planet hides it; with `with_transfer`, Hillaire's σ_s Ψ_ms added.
-fn radiance_from_march(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, steps: u32, with_transfer: bool) -> Spectrum4 {
-    let along = view_steps_of(start, view, sun, steps);
-    let nu = along.nu;
-    let dt = along.dt;
-    var transmittance = Spectrum4(1.0);
-    var radiance = Spectrum4(0.0);
+// Light scattered toward a ray's origin and the transmittance back to it, per unit of solar
+// irradiance: what the march below has gathered so far.
+struct MarchState {
+    radiance: Spectrum4,
+    transmittance: Spectrum4,
+}
+
+// (c) Adds to `state` the stretch of the ray from `origin` along `view` between the distances
+// `from_km` and `to_km` in `steps` equal steps, each a midpoint sample with the step's
+// transmittance integrated exactly for constant coefficients (step_integral, Hillaire 2015); the
+// sun's transmittance from the table, zero where the planet hides it; with `with_transfer`,
+// Hillaire's σ_s Ψ_ms added. `state.transmittance` enters as the transmittance from the origin
+// to `from_km`.
+fn march_interval(origin: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, from_km: Length, to_km: Length, steps: u32, with_transfer: bool, state_in: MarchState) -> MarchState {
+    var state = state_in;
+    let nu = clamp_cosine(dot(view, sun));
+    let dt = max(to_km - from_km, 0.0) / f32(max(steps, 1u));
     for (var step = 0u; step < steps; step++) {
-        let point = start.position + view * ((f32(step) + 0.5) * dt);
+        let point = origin + view * (from_km + (f32(step) + 0.5) * dt);
         let r_point = clamp_radius(length(point));
         let medium = medium_at(r_point - atmosphere.bottom_radius_km, nu);
         let mu_s_point = clamp_cosine(dot(point, sun) / max(r_point, 1e-6));
@@ -150,12 +174,25 @@ fn radiance_from_march(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32
             source += medium.scattering * transfer_at(r_point, mu_s_point);
         }
         let extinction = medium.extinction;
-        let step_transmittance = exp(-extinction * dt);
-        let integral = step_integral(extinction, dt);
-        radiance += transmittance * source * integral;
-        transmittance *= step_transmittance;
+        state.radiance += state.transmittance * source * step_integral(extinction, dt);
+        state.transmittance *= exp(-extinction * dt);
     }
-    return radiance;
+    return state;
+}
+
+fn no_light_yet() -> MarchState {
+    return MarchState(Spectrum4(0.0), Spectrum4(1.0));
+}
+
+// Distance from a ray's start in the atmosphere to the ground or the top (km).
+fn length_inside(start: CameraInAtmosphere) -> Length {
+    let mu = clamp_cosine(start.r_mu / start.r);
+    return distance_to_nearest_boundary(start.r, mu, ray_intersects_ground(start.r, mu));
+}
+
+// (c) The whole view ray from its start to the ground or the top.
+fn radiance_from_march(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, steps: u32, with_transfer: bool) -> Spectrum4 {
+    return march_interval(start.position, view, sun, 0.0, length_inside(start), steps, with_transfer, no_light_yet()).radiance;
 }
 
 // Optical depth from `point` toward the sun to the top in `steps` midpoint samples; −1 where the
@@ -281,13 +318,15 @@ fn radiance_from_sky_view(table: u32, camera_km: vec3<f32>, view: vec3<f32>, sun
 }
 
 fn technique_radiance(kind: u32, camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>) -> Spectrum4 {
+    if (kind == TECHNIQUE_TABLES) {
+        return sky_radiance(camera_km, view, sun, no_alpha_extrapolation()).radiance;
+    }
     let start = enter_atmosphere(camera_km, view);
     if (!start.inside) {
         return Spectrum4(0.0);
     }
     var radiance: Spectrum4;
     switch kind {
-        case TECHNIQUE_TABLES: { radiance = radiance_from_lookup(start, view, sun); }
         case TECHNIQUE_MARCH_TRANSFER: { radiance = radiance_from_march(start, view, sun, technique.view_steps, true); }
         case TECHNIQUE_MARCH_SINGLE: { radiance = radiance_from_march(start, view, sun, technique.view_steps, false); }
         default: { radiance = radiance_from_nested_samples(start, view, sun, technique.view_steps, technique.light_steps); }
@@ -295,44 +334,213 @@ fn technique_radiance(kind: u32, camera_km: vec3<f32>, view: vec3<f32>, sun: vec
     return max(radiance * atmosphere.solar_irradiance, Spectrum4(0.0));
 }
 
+// ---------------------------------------------------------------------------------------------
+// Aerial perspective.
+
+// A frustum: the pinhole camera of the frame mode, or, in the list mode, one at `camera_km`
+// looking along `forward` (the volume's ray: every ray of a volume has its camera and direction)
+// with the frame's field of view and aspect, its up toward the local zenith.
+struct Frustum {
+    camera_km: vec3<f32>,
+    forward: vec3<f32>,
+    right: vec3<f32>,
+    up: vec3<f32>,
+}
+
+fn volume_frustum(camera_km: vec3<f32>, forward: vec3<f32>) -> Frustum {
+    if (technique.width > 0u) {
+        return Frustum(technique.camera_km, technique.forward, technique.right, technique.up);
+    }
+    let zenith = normalize(select(vec3<f32>(0.0, 0.0, 1.0), camera_km, dot(camera_km, camera_km) > 0.0));
+    var right = cross(forward, zenith);
+    if (dot(right, right) < 1e-12) {
+        right = cross(forward, select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(forward.x) > 0.9));
+    }
+    right = normalize(right);
+    return Frustum(camera_km, forward, right, cross(right, forward));
+}
+
+// The direction through normalised device coordinates `ndc` (x right, y down, both in [−1, 1]).
+fn frustum_direction(frustum: Frustum, ndc: vec2<f32>) -> vec3<f32> {
+    return normalize(frustum.forward + frustum.right * (ndc.x * technique.tan_half_fov * technique.aspect) - frustum.up * (ndc.y * technique.tan_half_fov));
+}
+
+// The inverse of frustum_direction: screen coordinates in [0, 1] (texel centres at (i + ½)/n).
+fn frustum_screen(frustum: Frustum, view: vec3<f32>) -> vec2<f32> {
+    let depth = max(dot(view, frustum.forward), 1e-6);
+    let ndc = vec2<f32>(dot(view, frustum.right) / (depth * technique.tan_half_fov * technique.aspect), -dot(view, frustum.up) / (depth * technique.tan_half_fov));
+    return 0.5 * (ndc + vec2<f32>(1.0));
+}
+
+fn aerial_froxel_index(volume: u32, froxel: vec3<u32>) -> u32 {
+    let size = technique.aerial_volume_size;
+    return 2u * (volume * size.x * size.y * size.z + index_3d(froxel, size.x, size.y));
+}
+
+// (b) Builds column (x, y) of aerial-perspective volume `volume`: the march of (c) with Ψ along
+// the column's direction, `view_steps` steps per slice, slice k holding the light between the
+// camera and depth (k + 1)·Δ, Δ = aerial_depth_km / slices. Where the column leaves the
+// atmosphere or meets the ground the light stops growing; from space it starts where the
+// column enters.
+fn build_aerial_column(column: vec2<u32>, volume: u32) {
+    let size = technique.aerial_volume_size;
+    let frustum = volume_frustum(probe_rays[volume].camera_km.xyz, probe_rays[volume].view.xyz);
+    let sun = select(probe_rays[volume].sun.xyz, technique.sun_direction, technique.width > 0u);
+    let ndc = (vec2<f32>(column) + vec2<f32>(0.5)) / vec2<f32>(size.xy) * 2.0 - vec2<f32>(1.0);
+    let view = frustum_direction(frustum, ndc);
+    let start = enter_atmosphere(frustum.camera_km, view);
+    let entry = select(0.0, start.entry_distance, start.inside);
+    let exit = select(0.0, entry + length_inside(start), start.inside);
+    let slice_km = technique.aerial_depth_km / f32(max(size.z, 1u));
+    var state = no_light_yet();
+    for (var slice = 0u; slice < size.z; slice++) {
+        // This slice's stretch of the ray inside the atmosphere, as distances from the camera.
+        let from_km = clamp(f32(slice) * slice_km, entry, exit);
+        let to_km = clamp(f32(slice + 1u) * slice_km, entry, exit);
+        state = march_interval(start.position, view, sun, from_km - entry, to_km - entry, technique.view_steps, true, state);
+        let index = aerial_froxel_index(volume, vec3<u32>(column, slice));
+        radiance_out[index] = max(state.radiance * atmosphere.solar_irradiance, Spectrum4(0.0));
+        radiance_out[index + 1u] = state.transmittance;
+    }
+}
+
+// (b) The light between the camera and the point at `distance_km` along `view` from volume
+// `volume` (in the list mode, the volume of the ray from `camera_km` along `view`): bilinear across the frustum, linear in depth between the slices, and from no light
+// at the camera to slice 0 before it; clamped to the last slice beyond the volume.
+fn aerial_from_volume(volume: u32, camera_km: vec3<f32>, view: vec3<f32>, distance_km: Length) -> SkySample {
+    let size = technique.aerial_volume_size;
+    let screen = frustum_screen(volume_frustum(camera_km, view), view);
+    let x = linear_taps(screen.x, size.x);
+    let y = linear_taps(screen.y, size.y);
+    let slices = distance_km / (technique.aerial_depth_km / f32(max(size.z, 1u)));
+    var near_slice = 0u;
+    var far_slice = 0u;
+    var far_weight = clamp(slices, 0.0, 1.0);
+    var near_is_camera = true;
+    if (slices >= 1.0) {
+        near_is_camera = false;
+        near_slice = min(u32(floor(slices)) - 1u, size.z - 1u);
+        far_slice = min(near_slice + 1u, size.z - 1u);
+        far_weight = select(slices - floor(slices), 0.0, near_slice == far_slice);
+    }
+    var radiance = Spectrum4(0.0);
+    var transmittance = Spectrum4(0.0);
+    for (var corner = 0u; corner < 4u; corner++) {
+        let column = vec2<u32>(select(x.first, x.second, (corner & 1u) == 1u), select(y.first, y.second, corner >= 2u));
+        let weight = select(1.0 - x.weight, x.weight, (corner & 1u) == 1u) * select(1.0 - y.weight, y.weight, corner >= 2u);
+        let far = aerial_froxel_index(volume, vec3<u32>(column, far_slice));
+        var near_radiance = Spectrum4(0.0);
+        var near_transmittance = Spectrum4(1.0);
+        if (!near_is_camera) {
+            let near = aerial_froxel_index(volume, vec3<u32>(column, near_slice));
+            near_radiance = aerial_volume[near];
+            near_transmittance = aerial_volume[near + 1u];
+        }
+        radiance += weight * mix(near_radiance, aerial_volume[far], far_weight);
+        transmittance += weight * mix(near_transmittance, aerial_volume[far + 1u], far_weight);
+    }
+    return SkySample(radiance, transmittance);
+}
+
+// The light between the camera and the point at `distance_km` along `view`, by `kind`; for
+// TECHNIQUE_AERIAL_VOLUME from volume `volume`.
+fn aerial_light(kind: u32, camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, distance_km: Length, volume: u32) -> SkySample {
+    switch kind {
+        case TECHNIQUE_TABLES_TO_POINT: { return aerial_perspective(camera_km, camera_km + view * distance_km, sun, no_alpha_extrapolation()); }
+        case TECHNIQUE_AERIAL_VOLUME: { return aerial_from_volume(volume, camera_km, view, distance_km); }
+        default: {
+            let start = enter_atmosphere(camera_km, view);
+            if (!start.inside) {
+                return SkySample(Spectrum4(0.0), Spectrum4(1.0));
+            }
+            let inside = clamp(distance_km - start.entry_distance, 0.0, length_inside(start));
+            let state = march_interval(start.position, view, sun, 0.0, inside, technique.view_steps, true, no_light_yet());
+            return SkySample(max(state.radiance * atmosphere.solar_irradiance, Spectrum4(0.0)), state.transmittance);
+        }
+    }
+}
+
+fn is_aerial(kind: u32) -> bool {
+    return kind == TECHNIQUE_TABLES_TO_POINT || kind == TECHNIQUE_MARCH_TO_POINT || kind == TECHNIQUE_AERIAL_VOLUME;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dispatch.
+
+// Texel (x, y) of sky-view table z, for the camera and sun of probe_rays[z].
+fn build_sky_view_texel(id: vec3<u32>) {
+    let size = technique.sky_view_size;
+    if (id.x >= size.x || id.y >= size.y || id.z >= technique.ray_count) {
+        return;
+    }
+    let camera_km = probe_rays[id.z].camera_km.xyz;
+    let sun = probe_rays[id.z].sun.xyz;
+    let r = max(length(camera_km), atmosphere.bottom_radius_km);
+    let view = sky_view_direction(r, id.xy, sky_view_frame(camera_km, sun));
+    radiance_out[id.z * size.x * size.y + index_2d(id.xy, size.x)] = technique_radiance(TECHNIQUE_MARCH_TRANSFER, camera_km, view, sun);
+}
+
+// Pixel (x, y) of the frame. The aerial-perspective techniques take the point at the volume's
+// depth or where the pixel's ray leaves the atmosphere or meets the ground, whichever is nearer,
+// in front of a grey surface.
+fn shade_pixel(pixel: vec2<u32>) {
+    if (pixel.x >= technique.width || pixel.y >= technique.height) {
+        return;
+    }
+    let ndc = (vec2<f32>(pixel) + vec2<f32>(0.5)) / vec2<f32>(f32(technique.width), f32(technique.height)) * 2.0 - vec2<f32>(1.0);
+    let camera_km = technique.camera_km;
+    let sun = technique.sun_direction;
+    let view = frustum_direction(Frustum(camera_km, technique.forward, technique.right, technique.up), ndc);
+    var radiance: Spectrum4;
+    if (technique.technique == TECHNIQUE_SKY_VIEW) {
+        radiance = radiance_from_sky_view(0u, camera_km, view, sun);
+    } else if (is_aerial(technique.technique)) {
+        let start = enter_atmosphere(camera_km, view);
+        let boundary = select(0.0, start.entry_distance + length_inside(start), start.inside);
+        let light = aerial_light(technique.technique, camera_km, view, sun, min(technique.aerial_depth_km, boundary), 0u);
+        radiance = light.radiance + light.transmittance * FRAME_SURFACE_RADIANCE;
+    } else {
+        radiance = technique_radiance(technique.technique, camera_km, view, sun);
+    }
+    radiance_out[pixel.x + technique.width * pixel.y] = radiance;
+}
+
+// Ray `index` of the list; the aerial-perspective techniques write two texels a ray,
+// in-scattering and transmittance.
+fn shade_ray(index: u32) {
+    let ray = probe_rays[index];
+    let kind = technique.technique;
+    if (kind == TECHNIQUE_SKY_VIEW) {
+        radiance_out[index] = radiance_from_sky_view(u32(ray.camera_km.w), ray.camera_km.xyz, ray.view.xyz, ray.sun.xyz);
+    } else if (is_aerial(kind)) {
+        let light = aerial_light(kind, ray.camera_km.xyz, ray.view.xyz, ray.sun.xyz, ray.view.w, u32(ray.camera_km.w));
+        radiance_out[2u * index] = light.radiance;
+        radiance_out[2u * index + 1u] = light.transmittance;
+    } else {
+        radiance_out[index] = technique_radiance(kind, ray.camera_km.xyz, ray.view.xyz, ray.sun.xyz);
+    }
+}
+
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (technique.technique == TECHNIQUE_SKY_VIEW_BUILD) {
-        // Texel (x, y) of sky-view table z, for the camera and sun of probe_rays[z].
-        let size = technique.sky_view_size;
-        if (id.x >= size.x || id.y >= size.y || id.z >= technique.ray_count) {
-            return;
+        build_sky_view_texel(id);
+        return;
+    }
+    if (technique.technique == TECHNIQUE_AERIAL_VOLUME_BUILD) {
+        // Column (x, y) of volume z: probe_rays[z] in the list mode, the frame's in the frame mode.
+        let size = technique.aerial_volume_size;
+        if (id.x < size.x && id.y < size.y && id.z < max(technique.ray_count, 1u)) {
+            build_aerial_column(id.xy, id.z);
         }
-        let camera_km = probe_rays[id.z].camera_km.xyz;
-        let sun = probe_rays[id.z].sun.xyz;
-        let r = max(length(camera_km), atmosphere.bottom_radius_km);
-        let view = sky_view_direction(r, id.xy, sky_view_frame(camera_km, sun));
-        radiance_out[id.z * size.x * size.y + index_2d(id.xy, size.x)] = technique_radiance(TECHNIQUE_MARCH_TRANSFER, camera_km, view, sun);
         return;
     }
     if (technique.width > 0u) {
-        if (id.x >= technique.width || id.y >= technique.height) {
-            return;
-        }
-        let ndc = (vec2<f32>(id.xy) + vec2<f32>(0.5)) / vec2<f32>(f32(technique.width), f32(technique.height)) * 2.0 - vec2<f32>(1.0);
-        let view = normalize(technique.forward + technique.right * (ndc.x * technique.tan_half_fov * technique.aspect) - technique.up * (ndc.y * technique.tan_half_fov));
-        var radiance: Spectrum4;
-        if (technique.technique == TECHNIQUE_SKY_VIEW) {
-            radiance = radiance_from_sky_view(0u, technique.camera_km, view, technique.sun_direction);
-        } else {
-            radiance = technique_radiance(technique.technique, technique.camera_km, view, technique.sun_direction);
-        }
-        radiance_out[id.x + technique.width * id.y] = radiance;
+        shade_pixel(id.xy);
         return;
     }
     let index = id.x + RAY_ROW * id.y;
-    if (id.x >= RAY_ROW || index >= technique.ray_count) {
-        return;
-    }
-    let ray = probe_rays[index];
-    if (technique.technique == TECHNIQUE_SKY_VIEW) {
-        radiance_out[index] = radiance_from_sky_view(u32(ray.camera_km.w), ray.camera_km.xyz, ray.view.xyz, ray.sun.xyz);
-    } else {
-        radiance_out[index] = technique_radiance(technique.technique, ray.camera_km.xyz, ray.view.xyz, ray.sun.xyz);
+    if (id.x < RAY_ROW && index < technique.ray_count) {
+        shade_ray(index);
     }
 }

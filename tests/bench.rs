@@ -5,7 +5,7 @@ mod common;
 
 use skylut::bake::BakeSettings;
 use skylut::bench::rays::{ray_set, reference_answers, RaySet};
-use skylut::bench::techniques::{Technique, TechniqueProbe};
+use skylut::bench::techniques::{AerialTechnique, Technique, TechniqueProbe};
 use skylut::bench::{self, report, Group, Knob, Precision, SweepOptions};
 use skylut::scene::Scene;
 
@@ -32,9 +32,13 @@ fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> ben
         frames: true,
         wavelength_counts: vec![3, 16],
         techniques: vec![Technique::Tables, Technique::SkyView { size: [192, 108], steps: 16 }, Technique::March { steps: 16, transfer: true }, Technique::March { steps: 16, transfer: false }, Technique::Nested { view_steps: 8, light_steps: 8 }],
+        aerial: vec![AerialTechnique::Tables, VOLUME, AerialTechnique::March { steps: 32 }],
     };
     bench::run(context, &options).unwrap()
 }
+
+/// The tiny sweep's aerial-perspective volume.
+const VOLUME: AerialTechnique = AerialTechnique::Volume { size: [32, 32, 32], steps_per_slice: 1 };
 
 /// Splits one CSV line into fields (quoted fields may hold commas and doubled quotes).
 fn csv_fields(line: &str) -> Vec<String> {
@@ -119,13 +123,38 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     let png = bench::plot::techniques_png(&sweep).unwrap();
     assert!(image::load_from_memory_with_format(&png, image::ImageFormat::Png).is_ok());
 
+    // The aerial perspective: every technique near the reference's in-scattering and
+    // transmittance toward the point; the volume is the march resampled (32 slices of one step
+    // over 32 km against 32 steps over the stretch itself), so their errors are close. The tables
+    // take the in-scattering as the difference of two lookups, S(camera) − T·S(point): at the
+    // quick sweep's small tables their error is the largest.
+    let aerial = |wanted: AerialTechnique| sweep.aerial.iter().find(|m| m.technique == wanted).unwrap_or_else(|| panic!("no {wanted:?}"));
+    let reference = sweep.aerial_reference.as_ref().expect("the aerial reference");
+    assert!(reference.rays.len() >= 16, "{} aerial rays", reference.rays.len());
+    for m in &sweep.aerial {
+        let errors = &m.errors;
+        println!("{}: in-scattering {:?} (max {:?}), transmittance {:.2e}, {} rays, {} left out, frame {:.3} ms", m.technique.name(), errors.main.rms, errors.main.max, errors.transmittance_rms, errors.main.rays, errors.left_out, m.frame_ms);
+    }
+    for m in &sweep.aerial {
+        let errors = &m.errors;
+        assert!(errors.main.rays >= 12, "{:?}: {} rays judged", m.technique, errors.main.rays);
+        let bound = if m.technique == AerialTechnique::Tables { 0.15 } else { 0.08 };
+        assert!(errors.main.worst_rms() < bound, "{:?}: {:?}", m.technique, errors.main.rms);
+        assert!(errors.transmittance_rms < 0.01, "{:?}: transmittance {}", m.technique, errors.transmittance_rms);
+        assert!(m.frame_ms.is_finite() && m.frame_ms > 0.0);
+    }
+    let (volume, march) = (aerial(VOLUME), aerial(AerialTechnique::March { steps: 32 }));
+    assert!((volume.errors.main.worst_rms() - march.errors.main.worst_rms()).abs() < 0.03, "{:?} against {:?}", volume.errors.main.rms, march.errors.main.rms);
+    assert_eq!(volume.table_bytes, march.table_bytes + 2 * 16 * 32 * 32 * 32);
+    assert_eq!(volume.bake_ms, march.bake_ms);
+
     // The CSV has every column, one row per configuration, numbers where numbers belong.
     let csv = report::csv(&sweep);
     let mut lines = csv.lines();
     let header = csv_fields(lines.next().unwrap());
     assert_eq!(header, report::csv_columns());
     let rows: Vec<Vec<String>> = lines.map(csv_fields).collect();
-    assert_eq!(rows.len(), sweep.results.len() + sweep.spectral.len() + sweep.techniques.len());
+    assert_eq!(rows.len(), sweep.results.len() + sweep.spectral.len() + sweep.techniques.len() + sweep.aerial.len());
     let knob = header.iter().position(|name| name == "knob").unwrap();
     let column = |name: &str| header.iter().position(|column| column == name).unwrap();
     let technique_rows: Vec<&Vec<String>> = rows.iter().filter(|row| row[knob] == "technique").collect();
@@ -137,7 +166,16 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
             assert!(value.is_finite() && value >= 0.0, "{name} = {value}");
         }
     }
-    for row in rows.iter().filter(|row| row[knob] != "wavelengths" && row[knob] != "technique") {
+    let aerial_rows: Vec<&Vec<String>> = rows.iter().filter(|row| row[knob] == "aerial perspective").collect();
+    assert_eq!(aerial_rows.len(), sweep.aerial.len());
+    for row in &aerial_rows {
+        assert_eq!(row.len(), header.len(), "{row:?}");
+        for name in ["aerial_frame_ms", "aerial_frame_ratio", "main_rms_b", "transmittance_rms", "rays"] {
+            let value: f64 = row[column(name)].parse().unwrap_or_else(|_| panic!("{name} = {}", row[column(name)]));
+            assert!(value.is_finite() && value >= 0.0, "{name} = {value}");
+        }
+    }
+    for row in rows.iter().filter(|row| !["wavelengths", "technique", "aerial perspective"].contains(&row[knob].as_str())) {
         assert_eq!(row.len(), header.len(), "{row:?}");
         for column in ["bake_ms", "frame_ms", "main_rms_g", "transmittance_rms", "table_bytes"] {
             let index = header.iter().position(|name| name == column).unwrap();
@@ -157,6 +195,7 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     assert_eq!((image.width(), image.height()), (1200, 800));
     let report = report::markdown(&sweep);
     assert!(report.contains("The Pareto front") && report.contains(&sweep.adapter));
+    assert!(report.contains("## Aerial perspective") && report.contains(&VOLUME.name()));
 }
 
 #[test]

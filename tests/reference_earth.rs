@@ -193,3 +193,43 @@ fn the_two_finest_reference_settings_agree_on_the_earth_preset() {
     }
     println!("{}", report.join("\n"));
 }
+
+/// The aerial perspective toward a point is what the whole ray gathers less what the point's own
+/// onward ray gathers, dimmed by the transmittance between: I(x→p) = L(x) − T(x, p) · L(p).
+/// Single scattering by quadrature must obey it to the quadrature's tolerance; the higher orders
+/// (Monte Carlo paths whose first event lies before p) within their standard errors.
+#[test]
+fn radiance_toward_a_point_is_the_whole_ray_less_the_points_onward_ray() {
+    use skylut::reference::monte_carlo::scattered_radiance_within;
+    use skylut::reference::single_scattering_within;
+    let atmosphere = earth();
+    let tight = SingleScatteringSettings { relative_tolerance: 1e-9, optical_depth_tolerance: 1e-11 };
+    for (altitude_m, view_zenith, sun_zenith, distance_m) in [(0.0, 80.0_f64, 60.0_f64, 12_000.0), (1_000.0, 90.0, 85.0, 30_000.0), (1_000.0, 60.0, 30.0, 4_000.0)] {
+        let camera = at_altitude(altitude_m);
+        let view = direction_from_angles(view_zenith.to_radians(), 0.4);
+        let sun = direction_from_angles(sun_zenith.to_radians(), 0.0);
+        let point = camera + view * distance_m;
+        let between = transmittance_between(&atmosphere, camera, point);
+        let whole = single_scattering(&atmosphere, camera, view, sun, tight);
+        let onward = single_scattering(&atmosphere, point, view, sun, tight);
+        let within = single_scattering_within(&atmosphere, camera, view, sun, distance_m, tight);
+        for channel in 0..3 {
+            let expected = whole[channel].value - between[channel] * onward[channel].value;
+            let error = (within[channel].value - expected).abs() / expected;
+            assert!(expected > 0.0 && error < 1e-6, "single scattering, {view_zenith}° to {distance_m} m, channel {channel}: {} against {expected} ({error:e})", within[channel].value);
+            // The stretch holds a part of the whole ray's light, not all of it.
+            assert!(within[channel].value < whole[channel].value);
+        }
+        let paths = MonteCarloSettings { paths: 40_000, target_relative_error: None, max_paths: 40_000, max_order: None, seed: 3 };
+        let no_part = [0.0; 4];
+        let whole = scattered_radiance(&atmosphere, camera, view, sun, 2, paths);
+        let onward = scattered_radiance(&atmosphere, point, view, sun, 2, MonteCarloSettings { seed: 4, ..paths });
+        let within = scattered_radiance_within(&atmosphere, camera, view, sun, 2, distance_m, MonteCarloSettings { seed: 5, ..paths }, &no_part);
+        for channel in 0..3 {
+            let expected = whole.mean[channel] - between[channel] * onward.mean[channel];
+            let sigma = (whole.standard_error[channel].powi(2) + (between[channel] * onward.standard_error[channel]).powi(2) + within.standard_error[channel].powi(2)).sqrt();
+            assert!((within.mean[channel] - expected).abs() < 4.0 * sigma, "orders ≥ 2, {view_zenith}° to {distance_m} m, channel {channel}: {} against {expected} ± {sigma}", within.mean[channel]);
+            assert!(within.mean[channel] > 0.0 && within.mean[channel] < whole.mean[channel]);
+        }
+    }
+}

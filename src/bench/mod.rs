@@ -200,6 +200,9 @@ pub struct SweepOptions {
     pub wavelength_counts: Vec<usize>,
     /// Sky techniques run beside the tables on the baseline's bake (`techniques`); empty: none.
     pub techniques: Vec<techniques::Technique>,
+    /// Aerial-perspective techniques run on the baseline's bake over the aerial rays
+    /// (`rays::aerial_rays`, quick when the ray set is); empty: none.
+    pub aerial: Vec<techniques::AerialTechnique>,
 }
 
 /// The sweep's outputs.
@@ -222,6 +225,24 @@ pub struct Sweep {
     pub spectral_note: Option<String>,
     /// The sky techniques, on the baseline's bake.
     pub techniques: Vec<TechniqueMeasured>,
+    /// The aerial-perspective techniques, on the baseline's bake, and the reference they were
+    /// held against (its rays the aerial rays' bench rays); `None` without them.
+    pub aerial: Vec<AerialMeasured>,
+    pub aerial_reference: Option<ReferenceSet>,
+}
+
+/// An aerial-perspective technique and what it measured.
+#[derive(Clone, Debug)]
+pub struct AerialMeasured {
+    pub technique: techniques::AerialTechnique,
+    /// Bake time of the tables it reads, from the baseline's passes (ms).
+    pub bake_ms: f64,
+    /// GPU time of its aerial perspective over every pixel of a frame (ms, median of runs; for
+    /// the volume, its build included).
+    pub frame_ms: f64,
+    pub table_bytes: u64,
+    /// In-scattering errors (the `radiance` figures) and the transmittance's, per ray class.
+    pub errors: Errors,
 }
 
 /// A sky technique and what it measured.
@@ -581,16 +602,25 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
             }
         }
     };
-    let technique_results = if options.techniques.is_empty() {
-        Vec::new()
+    let (technique_results, aerial_results, aerial_reference) = if options.techniques.is_empty() && options.aerial.is_empty() {
+        (Vec::new(), Vec::new(), None)
     } else {
         let baseline = &results[options.baseline];
-        measure_techniques(context, options, &reference, baseline, &frame_settings.to_gpu(scattering_a, scattering_b))?
+        let aerial_reference = if options.aerial.is_empty() {
+            None
+        } else {
+            let aerial_rays = rays::aerial_rays(atmosphere, options.set == RaySet::Quick);
+            Some((rays::aerial_reference_answers(atmosphere, &aerial_rays, options.reference_accuracy, options.cache.as_deref())?.0, aerial_rays))
+        };
+        let (sky, aerial) = measure_techniques(context, options, &reference, aerial_reference.as_ref(), baseline, &frame_settings.to_gpu(scattering_a, scattering_b))?;
+        (sky, aerial, aerial_reference.map(|(set, _)| set))
     };
     Ok(Sweep {
         spectral,
         spectral_note,
         techniques: technique_results,
+        aerial: aerial_results,
+        aerial_reference,
         adapter: context.adapter.to_string(),
         timing_source,
         date: report::today(),
@@ -607,8 +637,16 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
 }
 
 /// Bakes the baseline once more (Mie apart: the technique pass reads table B) and runs every
-/// technique of `options` on the rays and on a frame.
-fn measure_techniques(context: &GpuContext, options: &SweepOptions, reference: &ReferenceSet, baseline: &Measured, frame: &crate::render::frame::FrameGpu) -> anyhow::Result<Vec<TechniqueMeasured>> {
+/// sky technique of `options` on the rays and on a frame, then every aerial-perspective
+/// technique on the aerial rays (`aerial`: their reference and the rays) and on a frame.
+fn measure_techniques(
+    context: &GpuContext,
+    options: &SweepOptions,
+    reference: &ReferenceSet,
+    aerial: Option<&(ReferenceSet, Vec<rays::AerialRay>)>,
+    baseline: &Measured,
+    frame: &crate::render::frame::FrameGpu,
+) -> anyhow::Result<(Vec<TechniqueMeasured>, Vec<AerialMeasured>)> {
     let atmosphere = &options.scene.atmosphere;
     let mut settings = baseline.configuration.settings.clone();
     settings.mie_in_alpha = false;
@@ -629,5 +667,29 @@ fn measure_techniques(context: &GpuContext, options: &SweepOptions, reference: &
         progress.inc(1);
     }
     progress.finish_and_clear();
-    Ok(measured)
+    let mut aerial_measured = Vec::new();
+    if let Some((aerial_reference, aerial_rays)) = aerial {
+        let progress = indicatif::ProgressBar::new(options.aerial.len() as u64);
+        progress.set_style(indicatif::ProgressStyle::with_template("aerial perspective {bar:40} {pos}/{len}, {elapsed} ({msg})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        for (index, &technique) in options.aerial.iter().enumerate() {
+            progress.set_message(technique.name());
+            let light = probe.aerial_light(context, &baker, technique, aerial_rays, atmosphere, frame)?;
+            let errors = errors::measure_answers(atmosphere, aerial_reference, |ray, _| (light[ray].0, Some(light[ray].1)));
+            if index == 0 && options.techniques.is_empty() {
+                // The pipeline's first frame may include the driver's compilation: not timed.
+                probe.aerial_frame_time(context, &baker, technique, frame)?;
+            }
+            let frames = (0..options.runs).map(|_| probe.aerial_frame_time(context, &baker, technique, frame)).collect::<anyhow::Result<Vec<f64>>>()?;
+            aerial_measured.push(AerialMeasured {
+                technique,
+                bake_ms: technique.reads_as().bake_ms(&baseline.bake),
+                frame_ms: median(frames),
+                table_bytes: technique.table_bytes(&settings),
+                errors,
+            });
+            progress.inc(1);
+        }
+        progress.finish_and_clear();
+    }
+    Ok((measured, aerial_measured))
 }

@@ -8,10 +8,17 @@
 //! and 180°. The quick set keeps three cameras (ground, 10 km, space), five sun zeniths, every
 //! direction class and two azimuths. The ground set is the full set's rays from the cameras on
 //! the ground and at 1 km: what a ground-bound camera (`camera.ground_bound`) sees.
+//!
+//! The aerial rays measure the aerial perspective, the light between the camera and a point:
+//! cameras on the ground and at 1 km, view zenith 60, 80, 88, 90 and 92°, view azimuth 0, 90 and
+//! 180°, sun zenith 30, 60, 80, 88 and 92°, points 1, 4, 12 and 30 km away (inside Hillaire's
+//! 32 km volume), leaving out the rays that would pass below the ground before their point. The
+//! quick aerial set: the camera at 1 km, views 70 and 85°, azimuths 0 and 180°, suns 30 and 80°,
+//! points 4 and 16 km away.
 
 use crate::atmosphere::Atmosphere;
 use crate::reference::geometry::direction_from_angles;
-use crate::reference::{radiance, ReferenceSettings};
+use crate::reference::{radiance, radiance_to_point, ReferenceSettings};
 use glam::DVec3;
 use rayon::prelude::*;
 use std::path::Path;
@@ -62,6 +69,55 @@ impl BenchRay {
     /// Sun at or below the horizon (sun zenith 90–95°).
     pub fn twilight(&self) -> bool {
         self.sun_zenith_deg >= 90.0
+    }
+}
+
+/// One aerial-perspective ray: a bench ray and the distance from its camera to its point.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AerialRay {
+    pub ray: BenchRay,
+    pub distance_m: f64,
+}
+
+/// The aerial rays (module documentation); `quick`: the quick set.
+pub fn aerial_rays(atmosphere: &Atmosphere, quick: bool) -> Vec<AerialRay> {
+    type Axes<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a [f64], &'a [f64]);
+    let (altitudes, zeniths, azimuths, suns, distances_km): Axes = if quick {
+        (&[1_000.0], &[70.0, 85.0], &[0.0, 180.0], &[30.0, 80.0], &[4.0, 16.0])
+    } else {
+        (&[0.0, 1_000.0], &[60.0, 80.0, 88.0, 90.0, 92.0], &[0.0, 90.0, 180.0], &[30.0, 60.0, 80.0, 88.0, 92.0], &[1.0, 4.0, 12.0, 30.0])
+    };
+    let mut rays = Vec::new();
+    for &altitude_m in altitudes {
+        for &sun_zenith_deg in suns {
+            for &view_zenith_deg in zeniths {
+                for &view_azimuth_deg in azimuths {
+                    for &distance_km in distances_km {
+                        let ray = AerialRay { ray: BenchRay { altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg }, distance_m: distance_km * 1_000.0 };
+                        if !ray.passes_below_ground(atmosphere) {
+                            rays.push(ray);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    rays
+}
+
+impl AerialRay {
+    /// The point, metres from the planet's centre.
+    pub fn point(&self, atmosphere: &Atmosphere) -> DVec3 {
+        self.ray.camera(atmosphere) + self.ray.view() * self.distance_m
+    }
+
+    /// Whether the stretch from the camera to the point dips below the ground (by more than a
+    /// millimetre: a horizontal ray from the ground only touches it).
+    pub fn passes_below_ground(&self, atmosphere: &Atmosphere) -> bool {
+        let camera = self.ray.camera(atmosphere);
+        let view = self.ray.view();
+        let nearest = (-camera.dot(view)).clamp(0.0, self.distance_m);
+        (camera + view * nearest).length() < atmosphere.bottom_radius_m - 1e-3
     }
 }
 
@@ -145,6 +201,33 @@ pub fn reference_key(atmosphere: &Atmosphere, rays: &[BenchRay], accuracy: u32) 
 /// else computed (in parallel, with a progress bar) and written there atomically.
 pub fn reference_answers(atmosphere: &Atmosphere, rays: &[BenchRay], accuracy: u32, cache_folder: Option<&Path>) -> anyhow::Result<(ReferenceSet, bool)> {
     let key = reference_key(atmosphere, rays, accuracy);
+    let settings = ReferenceSettings::with_accuracy(accuracy, None);
+    cached_answers(key, accuracy, rays, cache_folder, |index| {
+        let ray = &rays[index];
+        let answer = radiance(atmosphere, ray.camera(atmosphere), ray.view(), ray.sun(), settings);
+        ReferenceAnswer { radiance: answer.radiance, radiance_error: answer.radiance_error, transmittance: answer.transmittance }
+    })
+}
+
+/// The reference's aerial perspective of each aerial ray (`reference::radiance_to_point`), as a
+/// ray set: `rays` holds the aerial rays' bench rays (so the ray classes apply), each answer's
+/// `radiance` the in-scattering between the camera and the point and its `transmittance` the
+/// transmittance between them; cached as [`reference_answers`] are.
+pub fn aerial_reference_answers(atmosphere: &Atmosphere, rays: &[AerialRay], accuracy: u32, cache_folder: Option<&Path>) -> anyhow::Result<(ReferenceSet, bool)> {
+    let text = serde_json::to_string(&(atmosphere, rays, accuracy, "skylut bench aerial reference v1")).unwrap_or_default();
+    let key = format!("{:016x}", crate::files::fnv1a64(text.as_bytes()));
+    let settings = ReferenceSettings::with_accuracy(accuracy, None);
+    let bench_rays: Vec<BenchRay> = rays.iter().map(|ray| ray.ray).collect();
+    cached_answers(key, accuracy, &bench_rays, cache_folder, |index| {
+        let ray = &rays[index];
+        let answer = radiance_to_point(atmosphere, ray.ray.camera(atmosphere), ray.ray.view(), ray.ray.sun(), ray.distance_m, settings);
+        ReferenceAnswer { radiance: answer.radiance, radiance_error: answer.radiance_error, transmittance: answer.transmittance }
+    })
+}
+
+/// The answers cached under `key` in `cache_folder`, or `answer(index)` for each of `rays`
+/// computed in parallel with a progress bar and written there atomically.
+fn cached_answers(key: String, accuracy: u32, rays: &[BenchRay], cache_folder: Option<&Path>, answer: impl Fn(usize) -> ReferenceAnswer + Sync) -> anyhow::Result<(ReferenceSet, bool)> {
     let path = cache_folder.map(|folder| folder.join(format!("reference-{key}.json")));
     if let Some(path) = &path {
         if let Ok(text) = std::fs::read_to_string(path) {
@@ -157,13 +240,12 @@ pub fn reference_answers(atmosphere: &Atmosphere, rays: &[BenchRay], accuracy: u
     let start = std::time::Instant::now();
     let progress = indicatif::ProgressBar::new(rays.len() as u64);
     progress.set_style(indicatif::ProgressStyle::with_template("reference {bar:40} {pos}/{len} rays, {eta} left").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
-    let settings = ReferenceSettings::with_accuracy(accuracy, None);
-    let answers: Vec<ReferenceAnswer> = rays
-        .par_iter()
-        .map(|ray| {
-            let answer = radiance(atmosphere, ray.camera(atmosphere), ray.view(), ray.sun(), settings);
+    let answers: Vec<ReferenceAnswer> = (0..rays.len())
+        .into_par_iter()
+        .map(|index| {
+            let value = answer(index);
             progress.inc(1);
-            ReferenceAnswer { radiance: answer.radiance, radiance_error: answer.radiance_error, transmittance: answer.transmittance }
+            value
         })
         .collect();
     progress.finish_and_clear();

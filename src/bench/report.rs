@@ -99,7 +99,7 @@ pub fn csv_columns() -> Vec<String> {
     }
     for name in [
         "transmittance_rms", "transmittance_max", "rays_left_out", "pareto", "wavelengths", "spectral_rays", "spectral_xyz_rms", "spectral_xyz_max", "spectral_luminance_rms",
-        "spectral_chromaticity_rms", "view_steps", "light_steps", "sky_frame_ms", "sky_frame_ratio", "timing_source", "runs", "ray_set", "rays", "reference_accuracy", "adapter", "date",
+        "spectral_chromaticity_rms", "view_steps", "light_steps", "sky_frame_ms", "sky_frame_ratio", "aerial_volume_size", "aerial_frame_ms", "aerial_frame_ratio", "timing_source", "runs", "ray_set", "rays", "reference_accuracy", "adapter", "date",
     ] {
         columns.push(name.to_string());
     }
@@ -130,6 +130,44 @@ impl<'a> NamedRow<'a> {
         self.set("reference_accuracy", sweep.reference.accuracy.to_string());
         self.set("adapter", quoted(&sweep.adapter));
         self.set("date", sweep.date.clone());
+    }
+
+    /// The columns of a technique's row: what it reads of the baseline's `settings` (every
+    /// table size when it reads the 4D tables, `reads_tables`), its errors, and the sweep's.
+    fn set_technique(&mut self, sweep: &Sweep, settings: &crate::bake::BakeSettings, reads_tables: bool, errors: &super::errors::Errors) {
+        self.set("orders", if reads_tables { settings.scattering_orders.to_string() } else { "NaN".to_string() });
+        self.set("precision", quoted("f32"));
+        self.set("mie_in_alpha", "false".to_string());
+        self.set("transmittance_size", size2(settings.transmittance_size));
+        self.set("transmittance_samples", settings.transmittance_samples.to_string());
+        if reads_tables {
+            self.set("scattering_size", size4(settings.scattering_size));
+            self.set("scattering_samples", settings.scattering_samples.to_string());
+            self.set("density_directions", settings.density_directions.to_string());
+            self.set("irradiance_size", size2(settings.irradiance_size));
+        }
+        self.set("transfer_size", size2(settings.transfer_size));
+        self.set("frame_width", sweep.width.to_string());
+        self.set("frame_height", sweep.height.to_string());
+        for class in RayClass::ALL {
+            let name = class.name();
+            let class_errors = errors.class(class);
+            self.set(&format!("{name}_rays"), class_errors.rays.to_string());
+            for (statistic, values) in [("rms", class_errors.rms), ("p99", class_errors.p99), ("max", class_errors.max)] {
+                for (channel, value) in ["r", "g", "b"].iter().zip(values) {
+                    self.set(&format!("{name}_{statistic}_{channel}"), value.to_string());
+                }
+            }
+            self.set(&format!("{name}_luminance_rms"), class_errors.luminance_rms.to_string());
+            self.set(&format!("{name}_luminance_max"), class_errors.luminance_max.to_string());
+            self.set(&format!("{name}_reference_noise_rms"), class_errors.reference_noise_rms.to_string());
+        }
+        self.set("transmittance_rms", errors.transmittance_rms.to_string());
+        self.set("transmittance_max", errors.transmittance_max.to_string());
+        self.set("rays_left_out", errors.left_out.to_string());
+        self.set("pareto", "false".to_string());
+        self.set("wavelengths", "3".to_string());
+        self.set_sweep(sweep);
     }
 
     fn line(&self) -> String {
@@ -193,8 +231,8 @@ pub fn csv(sweep: &Sweep) -> String {
             "3".to_string(),
         ]);
         fields.extend(["NaN"; 5].map(String::from));
-        // The table rows have no march steps and no sky-only frame.
-        fields.extend(["0", "0", "NaN", "NaN"].map(String::from));
+        // The table rows have no march steps, no sky-only frame and no aerial-perspective volume.
+        fields.extend(["0", "0", "NaN", "NaN", "NaN", "NaN", "NaN"].map(String::from));
         fields.extend([
             quoted(sweep.timing_source.label()),
             sweep.runs.to_string(),
@@ -253,56 +291,60 @@ pub fn csv(sweep: &Sweep) -> String {
     let tables_frame = technique_baseline_frame(sweep);
     for measured in &sweep.techniques {
         let mut row = NamedRow::new(&columns);
-        let settings = &baseline.configuration.settings;
-        let mut set = |name: &str, value: String| row.set(name, value);
         let technique = measured.technique;
         let (view_steps, light_steps) = technique.steps();
+        row.set_technique(sweep, &baseline.configuration.settings, technique == super::techniques::Technique::Tables, &measured.errors);
+        let mut set = |name: &str, value: String| row.set(name, value);
         set("configuration", quoted(&technique.name()));
         set("knob", quoted("technique"));
         set("technique", quoted(technique.id()));
-        set("orders", if technique == super::techniques::Technique::Tables { settings.scattering_orders.to_string() } else { "NaN".to_string() });
-        set("precision", quoted("f32"));
-        set("mie_in_alpha", "false".to_string());
-        set("transmittance_size", size2(settings.transmittance_size));
-        set("transmittance_samples", settings.transmittance_samples.to_string());
-        if technique == super::techniques::Technique::Tables {
-            set("scattering_size", size4(settings.scattering_size));
-            set("scattering_samples", settings.scattering_samples.to_string());
-            set("density_directions", settings.density_directions.to_string());
-            set("irradiance_size", size2(settings.irradiance_size));
-        }
-        set("transfer_size", size2(settings.transfer_size));
         set("bake_ms", measured.bake_ms.to_string());
         set("bake_ratio", (measured.bake_ms / baseline.bake.total).to_string());
-        set("frame_width", sweep.width.to_string());
-        set("frame_height", sweep.height.to_string());
         set("table_bytes", measured.table_bytes.to_string());
-        for class in RayClass::ALL {
-            let name = class.name();
-            let errors = measured.errors.class(class);
-            set(&format!("{name}_rays"), errors.rays.to_string());
-            for (statistic, values) in [("rms", errors.rms), ("p99", errors.p99), ("max", errors.max)] {
-                for (channel, value) in ["r", "g", "b"].iter().zip(values) {
-                    set(&format!("{name}_{statistic}_{channel}"), value.to_string());
-                }
-            }
-            set(&format!("{name}_luminance_rms"), errors.luminance_rms.to_string());
-            set(&format!("{name}_luminance_max"), errors.luminance_max.to_string());
-            set(&format!("{name}_reference_noise_rms"), errors.reference_noise_rms.to_string());
-        }
-        set("rays_left_out", measured.errors.left_out.to_string());
-        set("pareto", "false".to_string());
-        set("wavelengths", "3".to_string());
         set("view_steps", view_steps.to_string());
         set("light_steps", light_steps.to_string());
         set("sky_frame_ms", measured.sky_frame_ms.to_string());
         set("sky_frame_ratio", (measured.sky_frame_ms / tables_frame).to_string());
         set("ray_set", quoted(&format!("{:?}", sweep.set).to_lowercase()));
         set("rays", sweep.rays.to_string());
-        row.set_sweep(sweep);
+        text.push_str(&row.line());
+    }
+    // Aerial-perspective techniques on the same bake, over the aerial rays: their errors are the
+    // in-scattering's (in the radiance columns) and the transmittance's between camera and point;
+    // their time is a frame's aerial perspective.
+    let aerial_frame = aerial_baseline_frame(sweep);
+    let aerial_rays = sweep.aerial_reference.as_ref().map_or(0, |reference| reference.rays.len());
+    for measured in &sweep.aerial {
+        let mut row = NamedRow::new(&columns);
+        let technique = measured.technique;
+        row.set_technique(sweep, &baseline.configuration.settings, technique == super::techniques::AerialTechnique::Tables, &measured.errors);
+        let mut set = |name: &str, value: String| row.set(name, value);
+        set("configuration", quoted(&technique.name()));
+        set("knob", quoted("aerial perspective"));
+        set("technique", quoted(technique.id()));
+        set("bake_ms", measured.bake_ms.to_string());
+        set("bake_ratio", (measured.bake_ms / baseline.bake.total).to_string());
+        set("table_bytes", measured.table_bytes.to_string());
+        if let super::techniques::AerialTechnique::Volume { size, steps_per_slice } = technique {
+            set("aerial_volume_size", quoted(&format!("{}x{}x{}", size[0], size[1], size[2])));
+            set("view_steps", steps_per_slice.to_string());
+        }
+        if let super::techniques::AerialTechnique::March { steps } = technique {
+            set("view_steps", steps.to_string());
+        }
+        set("aerial_frame_ms", measured.frame_ms.to_string());
+        set("aerial_frame_ratio", (measured.frame_ms / aerial_frame).to_string());
+        set("ray_set", quoted("aerial"));
+        set("rays", aerial_rays.to_string());
         text.push_str(&row.line());
     }
     text
+}
+
+/// The aerial-perspective frame time of technique (a), what the others' are divided by (NaN
+/// without it).
+fn aerial_baseline_frame(sweep: &Sweep) -> f64 {
+    sweep.aerial.iter().find(|m| m.technique == super::techniques::AerialTechnique::Tables).map_or(f64::NAN, |m| m.frame_ms)
 }
 
 /// The sky-only frame time of technique (a) in the technique sweep, what the other techniques'
@@ -448,7 +490,7 @@ pub fn markdown(sweep: &Sweep) -> String {
         let tables_frame = technique_baseline_frame(sweep);
         let _ = writeln!(
             text,
-            "Each technique computes the sky on the GPU (`shaders/sky_techniques.wgsl`) from the baseline's bake (Mie apart), for the same rays against the same reference, and over every pixel of a {} × {} frame of the scene's camera: sky only, in the same pass for every technique, so these frame times compare with each other, not with the renderer's frames above. Bake: the passes of the tables the technique reads, from the baseline's bake; (b)'s sky-view table is built per frame, so its build is in the frame time (and, for the rays, built once per camera altitude and sun zenith of the ray set). (b)'s aerial-perspective volume is not built: the rays measure the sky.\n",
+            "Each technique computes the sky on the GPU (`shaders/sky_techniques.wgsl`) from the baseline's bake (Mie apart), for the same rays against the same reference, and over every pixel of a {} × {} frame of the scene's camera: sky only, in the same pass for every technique, so these frame times compare with each other, not with the renderer's frames above. Bake: the passes of the tables the technique reads, from the baseline's bake; (b)'s sky-view table is built per frame, so its build is in the frame time (and, for the rays, built once per camera altitude and sun zenith of the ray set). (b)'s aerial-perspective volume is measured below, on rays of its own.\n",
             sweep.width, sweep.height
         );
         let _ = writeln!(text, "| technique | tables read | bake (ms) | sky frame (ms) | × (a) | tables (MiB) | error RGB RMS (%) | p99 (%) | max (%) | luminance RMS (%) | horizon RMS (%) | twilight RMS (%) |\n|---|---|---|---|---|---|---|---|---|---|---|---|");
@@ -473,6 +515,7 @@ pub fn markdown(sweep: &Sweep) -> String {
         }
         let _ = writeln!(text);
     }
+    aerial_section(&mut text, sweep);
     let _ = writeln!(text, "## Presets the front suggests\n");
     for (name, rule, best) in suggested_presets(&sweep.results) {
         match best {
@@ -494,4 +537,44 @@ pub fn markdown(sweep: &Sweep) -> String {
         }
     }
     text
+}
+
+/// The report's aerial-perspective section.
+fn aerial_section(text: &mut String, sweep: &Sweep) {
+    let _ = writeln!(text, "## Aerial perspective\n");
+    let Some(reference) = &sweep.aerial_reference else {
+        let _ = writeln!(text, "No aerial-perspective techniques in this sweep.\n");
+        return;
+    };
+    let left_out = sweep.aerial.first().map_or(0, |m| m.errors.left_out);
+    let _ = writeln!(
+        text,
+        "The light between the camera and a point in front of it: the in-scattering and the transmittance, against the f64 reference's (`reference::radiance_to_point`: single scattering over the stretch by quadrature, the higher orders by Monte Carlo paths whose first event lies on it; accuracy level {}), over {} aerial rays ({} left out as dark or too noisy; cameras on the ground and at 1 km, points 1 to 30 km away, `bench::rays::aerial_rays`). Each technique runs on the baseline's bake (Mie apart); its frame time is the aerial perspective of every pixel of a {} × {} frame of the scene's camera, each pixel's point at {} km or where its ray leaves the atmosphere or meets the ground, whichever is nearer (for (b), the volume's build included). \"Error\" is the worst channel's RMS of the in-scattering over the main rays; horizon (view within 1° of the horizon) and twilight (sun zenith 90–95°) have their own columns.\n",
+        reference.accuracy,
+        reference.rays.len(),
+        left_out,
+        sweep.width,
+        sweep.height,
+        super::techniques::AERIAL_DEPTH_KM
+    );
+    let aerial_frame = aerial_baseline_frame(sweep);
+    let _ = writeln!(text, "| technique | frame (ms) | × (a) | tables (MiB) | in-scattering RGB RMS (%) | p99 (%) | max (%) | horizon RMS (%) | twilight RMS (%) | transmittance RMS (%) |\n|---|---|---|---|---|---|---|---|---|---|");
+    for m in &sweep.aerial {
+        let main = &m.errors.main;
+        let _ = writeln!(
+            text,
+            "| {} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} |",
+            m.technique.name(),
+            m.frame_ms,
+            m.frame_ms / aerial_frame,
+            mebibytes(m.table_bytes),
+            rgb(main.rms),
+            percent(worst(main.p99)),
+            percent(worst(main.max)),
+            percent(m.errors.horizon.worst_rms()),
+            percent(m.errors.twilight.worst_rms()),
+            percent(m.errors.transmittance_rms)
+        );
+    }
+    let _ = writeln!(text);
 }

@@ -6,10 +6,15 @@
 //! of the scene's camera (to time it: sky only, the same harness for every technique, so the
 //! frame times compare with each other and not with the renderer's whole frame). Technique (b),
 //! Hillaire's sky-view table, is built per camera and sun (one per frame; for the rays, one per
-//! camera altitude and sun zenith of the ray set) and then read once per pixel; its
-//! aerial-perspective volume is not built, since the rays measure the sky.
+//! camera altitude and sun zenith of the ray set) and then read once per pixel.
+//!
+//! The aerial perspective (the light between the camera and a point in the air or on a surface)
+//! is measured apart ([`AerialTechnique`]), on the aerial rays of `rays::aerial_rays`: (a) the 4D
+//! tables' GetSkyRadianceToPoint, as the light pass shades it; (b) Hillaire's aerial-perspective
+//! volume, built per camera and sun (one per frame; for the rays, one per ray direction, the ray
+//! through the volume's centre where four columns meet); (c) the march to the point.
 
-use super::rays::BenchRay;
+use super::rays::{AerialRay, BenchRay};
 use super::BakeTimes;
 use crate::atmosphere::Atmosphere;
 use crate::bake::{BakeSettings, Baker};
@@ -25,6 +30,18 @@ const RAY_ROW: u32 = 256;
 /// WGSL `TECHNIQUE_SKY_VIEW_BUILD` and `TECHNIQUE_SKY_VIEW`.
 const SKY_VIEW_BUILD: u32 = 4;
 const SKY_VIEW: u32 = 5;
+/// WGSL `TECHNIQUE_TABLES_TO_POINT`, `TECHNIQUE_MARCH_TO_POINT`,
+/// `TECHNIQUE_AERIAL_VOLUME_BUILD` and `TECHNIQUE_AERIAL_VOLUME`.
+const TABLES_TO_POINT: u32 = 6;
+const MARCH_TO_POINT: u32 = 7;
+const AERIAL_VOLUME_BUILD: u32 = 8;
+const AERIAL_VOLUME: u32 = 9;
+/// At most this many aerial-perspective volumes are built in one dispatch for the rays (fewer
+/// where they would not fit one storage binding); small, so that the quick set's eight volumes
+/// already take two batches.
+const VOLUMES_PER_BATCH: u64 = 4;
+/// How deep Hillaire's aerial-perspective volume reaches (km; his 32 km).
+pub const AERIAL_DEPTH_KM: f32 = 32.0;
 const WORKGROUP: u32 = 8;
 
 /// A way to compute the sky.
@@ -146,6 +163,91 @@ pub fn standard_techniques(quick: bool) -> Vec<Technique> {
     techniques
 }
 
+/// A way to compute the aerial perspective: the in-scattering and transmittance between the
+/// camera and a point at a given distance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AerialTechnique {
+    /// (a) The 4D tables, Bruneton 2017's GetSkyRadianceToPoint: two lookups of each table and
+    /// the transmittance table, as the light pass does it.
+    Tables,
+    /// (b) Hillaire 2020's aerial-perspective volume of `size` froxels (across, down, depth
+    /// slices out to [`AERIAL_DEPTH_KM`]), built per camera and sun by the march of (c) with
+    /// `steps_per_slice` steps a slice; one trilinear lookup per pixel.
+    Volume { size: [u32; 3], steps_per_slice: u32 },
+    /// (c) A march of `steps` steps from the camera to the point with the transmittance table
+    /// and Ψ.
+    March { steps: u32 },
+}
+
+impl AerialTechnique {
+    fn code(&self) -> u32 {
+        match self {
+            AerialTechnique::Tables => TABLES_TO_POINT,
+            AerialTechnique::Volume { .. } => AERIAL_VOLUME,
+            AerialTechnique::March { .. } => MARCH_TO_POINT,
+        }
+    }
+
+    /// The `technique` column of `aerial.csv`.
+    pub fn id(&self) -> &'static str {
+        match self {
+            AerialTechnique::Tables => "bruneton-4d-to-point",
+            AerialTechnique::Volume { .. } => "aerial-volume",
+            AerialTechnique::March { .. } => "march-to-point",
+        }
+    }
+
+    pub fn name(&self) -> String {
+        match self {
+            AerialTechnique::Tables => "(a) 4D tables to the point".to_string(),
+            AerialTechnique::Volume { size, steps_per_slice } => format!("(b) volume {} × {} × {}, {steps_per_slice} steps a slice, Ψ", size[0], size[1], size[2]),
+            AerialTechnique::March { steps } => format!("(c) march to the point, {steps} steps, Ψ"),
+        }
+    }
+
+    /// Steps of the march (per slice for the volume).
+    fn steps(&self) -> u32 {
+        match self {
+            AerialTechnique::Tables => 0,
+            AerialTechnique::Volume { steps_per_slice, .. } => *steps_per_slice,
+            AerialTechnique::March { steps } => *steps,
+        }
+    }
+
+    fn volume_size(&self) -> [u32; 3] {
+        match self {
+            AerialTechnique::Volume { size, .. } => *size,
+            _ => [0; 3],
+        }
+    }
+
+    /// The sky technique whose tables this one reads (and whose bake time it shares).
+    pub fn reads_as(&self) -> Technique {
+        match self {
+            AerialTechnique::Tables => Technique::Tables,
+            AerialTechnique::Volume { steps_per_slice, .. } => Technique::March { steps: *steps_per_slice, transfer: true },
+            AerialTechnique::March { steps } => Technique::March { steps: *steps, transfer: true },
+        }
+    }
+
+    /// Bytes of the tables read per frame (f32): those of [`Self::reads_as`], and the volume's
+    /// two texels a froxel.
+    pub fn table_bytes(&self, settings: &BakeSettings) -> u64 {
+        let [x, y, z] = self.volume_size();
+        self.reads_as().table_bytes(settings) + 2 * 16 * (x * y * z) as u64
+    }
+}
+
+/// The aerial-perspective techniques of a standard sweep.
+pub fn standard_aerial_techniques(quick: bool) -> Vec<AerialTechnique> {
+    let mut techniques = vec![AerialTechnique::Tables];
+    let volumes: &[([u32; 3], u32)] = if quick { &[([32, 32, 32], 1)] } else { &[([16, 16, 16], 2), ([32, 32, 32], 1), ([32, 32, 32], 4)] };
+    techniques.extend(volumes.iter().map(|&(size, steps_per_slice)| AerialTechnique::Volume { size, steps_per_slice }));
+    let marches: &[u32] = if quick { &[32] } else { &[8, 32, 128] };
+    techniques.extend(marches.iter().map(|&steps| AerialTechnique::March { steps }));
+    techniques
+}
+
 /// WGSL `TechniqueParams`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -168,9 +270,14 @@ pub struct TechniqueParamsGpu {
     /// Size of each sky-view table (b): azimuth, zenith.
     pub sky_view_size: [u32; 2],
     pub _padding1: [u32; 2],
+    /// Froxels of each aerial-perspective volume (b): across, down, depth slices.
+    pub aerial_volume_size: [u32; 3],
+    /// The depth the volume's last slice reaches (km).
+    pub aerial_depth_km: f32,
 }
 
-/// WGSL `ProbeRay`: camera (km from the planet's centre), unit view and sun directions.
+/// WGSL `ProbeRay`: camera (km from the planet's centre), unit view and sun directions; in the
+/// `w` lanes the ray's table (b) and its point's distance (km, aerial perspective).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct ProbeRayGpu {
@@ -201,6 +308,8 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
                 ("view_steps", offset_of!(TechniqueParamsGpu, view_steps)),
                 ("light_steps", offset_of!(TechniqueParamsGpu, light_steps)),
                 ("sky_view_size", offset_of!(TechniqueParamsGpu, sky_view_size)),
+                ("aerial_volume_size", offset_of!(TechniqueParamsGpu, aerial_volume_size)),
+                ("aerial_depth_km", offset_of!(TechniqueParamsGpu, aerial_depth_km)),
             ],
         ),
         (
@@ -225,7 +334,7 @@ impl TechniqueProbe {
         let device = &context.device;
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
         let TablePassLayouts { atmosphere: atmosphere_layout, lut: lut_layout, tables: tables_layout } = TablePassLayouts::new(device);
-        let probe_layout = layout("technique", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true), storage_entry(3, false), storage_entry(4, true)]);
+        let probe_layout = layout("technique", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true), storage_entry(3, false), storage_entry(4, true), storage_entry(5, true)]);
         let pipeline = compute_pipeline(device, "sky_techniques.wgsl", &[&atmosphere_layout, &lut_layout, &tables_layout, &probe_layout])?;
         Ok(TechniqueProbe { pipeline, atmosphere_layout, lut_layout, tables_layout, probe_layout })
     }
@@ -236,9 +345,9 @@ impl TechniqueProbe {
     }
 
     /// Runs the pass once over `invocations` (x, y, z) with `params` and the rays `rays`, writing
-    /// `output` and reading the sky-view tables `sky_view` (a placeholder without), timed.
+    /// `output` and reading the per-frame tables `built` (placeholders without), timed.
     #[allow(clippy::too_many_arguments)]
-    fn dispatch(&self, context: &GpuContext, baker: &Baker, params: TechniqueParamsGpu, rays: &[ProbeRayGpu], output: &wgpu::Buffer, sky_view: Option<&wgpu::Buffer>, invocations: (u32, u32, u32)) -> anyhow::Result<PassTiming> {
+    fn dispatch(&self, context: &GpuContext, baker: &Baker, params: TechniqueParamsGpu, rays: &[ProbeRayGpu], output: &wgpu::Buffer, built: BuiltTables, invocations: (u32, u32, u32)) -> anyhow::Result<PassTiming> {
         let device = &context.device;
         let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
         let atmosphere = baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?;
@@ -257,7 +366,7 @@ impl TechniqueProbe {
         let atmosphere_group = atmosphere.bind_group(device, &self.atmosphere_layout);
         let lut_group = buffer_bind_group(device, "lut layout", &self.lut_layout, &[&layout_buffer]);
         let tables_group = buffer_bind_group(device, "tables", &self.tables_layout, &[&buffers.transmittance, &buffers.irradiance, &buffers.scattering, &buffers.single_b, &buffers.multiple, &placeholder]);
-        let probe_group = buffer_bind_group(device, "technique", &self.probe_layout, &[&params_buffer, &ray_buffer, &buffers.transfer, output, sky_view.unwrap_or(&placeholder)]);
+        let probe_group = buffer_bind_group(device, "technique", &self.probe_layout, &[&params_buffer, &ray_buffer, &buffers.transfer, output, built.sky_view.unwrap_or(&placeholder), built.aerial_volume.unwrap_or(&placeholder)]);
         let mut profiler = Profiler::new(context, 1);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sky technique") });
         {
@@ -277,7 +386,7 @@ impl TechniqueProbe {
     fn build_sky_views(&self, context: &GpuContext, baker: &Baker, size: [u32; 2], steps: u32, views: &[ProbeRayGpu]) -> anyhow::Result<(wgpu::Buffer, PassTiming)> {
         let params = TechniqueParamsGpu { technique: SKY_VIEW_BUILD, ray_count: views.len() as u32, view_steps: steps, sky_view_size: size, ..Default::default() };
         let tables = Self::radiance_buffer(context, "sky-view tables", (size[0] * size[1]) as u64 * views.len() as u64);
-        let timing = self.dispatch(context, baker, params, views, &tables, None, (size[0], size[1], views.len() as u32))?;
+        let timing = self.dispatch(context, baker, params, views, &tables, BuiltTables::default(), (size[0], size[1], views.len() as u32))?;
         Ok((tables, timing))
     }
 
@@ -311,7 +420,7 @@ impl TechniqueProbe {
         }
         let output = Self::radiance_buffer(context, "technique radiance", rays.len() as u64);
         let rows = (rays.len() as u32).div_ceil(RAY_ROW);
-        self.dispatch(context, baker, params, &probe_rays, &output, sky_view_tables.as_ref(), (RAY_ROW, rows, 1))?;
+        self.dispatch(context, baker, params, &probe_rays, &output, BuiltTables { sky_view: sky_view_tables.as_ref(), aerial_volume: None }, (RAY_ROW, rows, 1))?;
         let radiance: Vec<[f32; 4]> = readback::read_buffer(context, &output)?;
         Ok(radiance.iter().take(rays.len()).map(|texel| texel.map(f64::from)).collect())
     }
@@ -340,7 +449,7 @@ impl TechniqueProbe {
         if warm_up {
             let small = TechniqueParamsGpu { width: WORKGROUP, height: WORKGROUP, technique: 0, ..params };
             let output = Self::radiance_buffer(context, "warm-up radiance", (WORKGROUP * WORKGROUP) as u64);
-            self.dispatch(context, baker, small, &[], &output, None, (WORKGROUP, WORKGROUP, 1))?;
+            self.dispatch(context, baker, small, &[], &output, BuiltTables::default(), (WORKGROUP, WORKGROUP, 1))?;
         }
         let pixels = params.width as u64 * params.height as u64;
         let output = Self::radiance_buffer(context, "technique radiance", pixels);
@@ -355,7 +464,126 @@ impl TechniqueProbe {
             sky_view_tables = Some(tables);
             params.sky_view_size = size;
         }
-        milliseconds += self.dispatch(context, baker, params, &[], &output, sky_view_tables.as_ref(), (params.width, params.height, 1))?.milliseconds;
+        milliseconds += self.dispatch(context, baker, params, &[], &output, BuiltTables { sky_view: sky_view_tables.as_ref(), aerial_volume: None }, (params.width, params.height, 1))?.milliseconds;
         Ok(milliseconds)
     }
+
+    /// Builds aerial-perspective volumes of `size` froxels with `steps_per_slice` steps a slice
+    /// into one buffer, timed: one per entry of `views` (its camera, forward direction and sun,
+    /// the frustum's shape that of `params`), or, in the frame mode of `params`, the frame's.
+    fn build_aerial_volumes(&self, context: &GpuContext, baker: &Baker, params: TechniqueParamsGpu, size: [u32; 3], steps_per_slice: u32, views: &[ProbeRayGpu]) -> anyhow::Result<(wgpu::Buffer, PassTiming)> {
+        let params = TechniqueParamsGpu { technique: AERIAL_VOLUME_BUILD, ray_count: views.len() as u32, view_steps: steps_per_slice, aerial_volume_size: size, aerial_depth_km: AERIAL_DEPTH_KM, ..params };
+        let volumes = views.len().max(1) as u64;
+        let froxels = (size[0] * size[1] * size[2]) as u64;
+        let buffer = Self::radiance_buffer(context, "aerial-perspective volumes", 2 * froxels * volumes);
+        let timing = self.dispatch(context, baker, params, views, &buffer, BuiltTables::default(), (size[0], size[1], volumes as u32))?;
+        Ok((buffer, timing))
+    }
+
+    /// The in-scattering (the atmosphere's irradiance unit per steradian) and the transmittance
+    /// `technique` gives between each ray's camera and its point, from `baker`'s tables; the
+    /// volumes of (b) have `frame`'s field of view and aspect.
+    pub fn aerial_light(&self, context: &GpuContext, baker: &Baker, technique: AerialTechnique, rays: &[AerialRay], atmosphere: &Atmosphere, frame: &FrameGpu) -> anyhow::Result<Vec<([f64; 4], [f64; 4])>> {
+        let to_lanes = |v: glam::DVec3, w: f32| [v.x as f32, v.y as f32, v.z as f32, w];
+        let probe_rays: Vec<ProbeRayGpu> = rays
+            .iter()
+            .map(|ray| ProbeRayGpu {
+                camera_km: to_lanes(ray.ray.camera(atmosphere) / METRES_PER_KM, 0.0),
+                view: to_lanes(ray.ray.view(), (ray.distance_m / METRES_PER_KM) as f32),
+                sun: to_lanes(ray.ray.sun(), 0.0),
+            })
+            .collect();
+        let shape = TechniqueParamsGpu { tan_half_fov: frame.tan_half_fov, aspect: frame.aspect, ..Default::default() };
+        let params = TechniqueParamsGpu { technique: technique.code(), view_steps: technique.steps(), aerial_depth_km: AERIAL_DEPTH_KM, ..shape };
+        let AerialTechnique::Volume { size, steps_per_slice } = technique else {
+            return self.aerial_lookup(context, baker, params, &probe_rays, None);
+        };
+        // A volume per camera, direction and sun: the rays to points at other distances share
+        // it. The volumes are built in batches that fit one storage binding.
+        let mut views: Vec<ProbeRayGpu> = Vec::new();
+        let volume_of: Vec<usize> = probe_rays
+            .iter()
+            .map(|probe_ray| {
+                let same_view = |view: &ProbeRayGpu| view.camera_km == probe_ray.camera_km && view.view[..3] == probe_ray.view[..3] && view.sun == probe_ray.sun;
+                views.iter().position(same_view).unwrap_or_else(|| {
+                    views.push(*probe_ray);
+                    views.len() - 1
+                })
+            })
+            .collect();
+        let volume_bytes = 2 * 16 * (size[0] * size[1] * size[2]) as u64;
+        let binding_limit = context.device.limits().max_storage_buffer_binding_size as u64;
+        let batch = (binding_limit / volume_bytes.max(1)).clamp(1, VOLUMES_PER_BATCH) as usize;
+        let mut light = vec![([0.0; 4], [0.0; 4]); rays.len()];
+        for (index, chunk) in views.chunks(batch).enumerate() {
+            let first = index * batch;
+            let volumes = self.build_aerial_volumes(context, baker, shape, size, steps_per_slice, chunk)?.0;
+            let members: Vec<usize> = (0..rays.len()).filter(|&ray| (first..first + chunk.len()).contains(&volume_of[ray])).collect();
+            let batch_rays: Vec<ProbeRayGpu> = members
+                .iter()
+                .map(|&ray| {
+                    let mut probe_ray = probe_rays[ray];
+                    probe_ray.camera_km[3] = (volume_of[ray] - first) as f32;
+                    probe_ray
+                })
+                .collect();
+            let answers = self.aerial_lookup(context, baker, TechniqueParamsGpu { aerial_volume_size: size, ..params }, &batch_rays, Some(&volumes))?;
+            for (answer, &ray) in answers.into_iter().zip(&members) {
+                light[ray] = answer;
+            }
+        }
+        Ok(light)
+    }
+
+    /// The list pass of an aerial-perspective technique over `probe_rays` (`params` without the
+    /// ray count), reading `volumes`: in-scattering and transmittance per ray.
+    fn aerial_lookup(&self, context: &GpuContext, baker: &Baker, params: TechniqueParamsGpu, probe_rays: &[ProbeRayGpu], volumes: Option<&wgpu::Buffer>) -> anyhow::Result<Vec<([f64; 4], [f64; 4])>> {
+        let params = TechniqueParamsGpu { ray_count: probe_rays.len() as u32, ..params };
+        let output = Self::radiance_buffer(context, "aerial light", 2 * probe_rays.len() as u64);
+        let rows = (probe_rays.len() as u32).div_ceil(RAY_ROW);
+        self.dispatch(context, baker, params, probe_rays, &output, BuiltTables { sky_view: None, aerial_volume: volumes }, (RAY_ROW, rows, 1))?;
+        let texels: Vec<[f32; 4]> = readback::read_buffer(context, &output)?;
+        let widen = |texel: &[f32; 4]| texel.map(f64::from);
+        Ok((0..probe_rays.len()).map(|ray| (widen(&texels[2 * ray]), widen(&texels[2 * ray + 1]))).collect())
+    }
+
+    /// GPU time (ms) of `technique`'s aerial perspective over every pixel of `frame`, each pixel
+    /// taking the point at the volume's depth or where its ray leaves the atmosphere or meets the
+    /// ground, whichever is nearer; for (b), the volume's build and the pixels' lookups.
+    pub fn aerial_frame_time(&self, context: &GpuContext, baker: &Baker, technique: AerialTechnique, frame: &FrameGpu) -> anyhow::Result<f64> {
+        let params = TechniqueParamsGpu {
+            camera_km: frame.camera_km,
+            tan_half_fov: frame.tan_half_fov,
+            forward: frame.forward,
+            aspect: frame.aspect,
+            right: frame.right,
+            width: frame.size[0].max(1),
+            up: frame.up,
+            height: frame.size[1].max(1),
+            sun_direction: frame.sun_direction,
+            technique: technique.code(),
+            view_steps: technique.steps(),
+            aerial_depth_km: AERIAL_DEPTH_KM,
+            ..Default::default()
+        };
+        let output = Self::radiance_buffer(context, "aerial radiance", params.width as u64 * params.height as u64);
+        let mut milliseconds = 0.0;
+        let mut params = params;
+        let mut volume = None;
+        if let AerialTechnique::Volume { size, steps_per_slice } = technique {
+            let (buffer, build) = self.build_aerial_volumes(context, baker, params, size, steps_per_slice, &[])?;
+            milliseconds += build.milliseconds;
+            volume = Some(buffer);
+            params.aerial_volume_size = size;
+        }
+        milliseconds += self.dispatch(context, baker, params, &[], &output, BuiltTables { sky_view: None, aerial_volume: volume.as_ref() }, (params.width, params.height, 1))?.milliseconds;
+        Ok(milliseconds)
+    }
+}
+
+/// The tables a technique builds per frame, for the pass that reads them.
+#[derive(Clone, Copy, Default)]
+struct BuiltTables<'a> {
+    sky_view: Option<&'a wgpu::Buffer>,
+    aerial_volume: Option<&'a wgpu::Buffer>,
 }

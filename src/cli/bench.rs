@@ -226,6 +226,7 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         frames: true,
         wavelength_counts,
         techniques: if command.spectral_only || command.only.is_some() { Vec::new() } else { bench::techniques::standard_techniques(command.quick) },
+        aerial: if command.spectral_only || command.only.is_some() { Vec::new() } else { bench::techniques::standard_aerial_techniques(command.quick) },
     };
     let context = GpuContext::new()?;
     let sweep = bench::run(&context, &options)?;

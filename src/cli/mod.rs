@@ -134,8 +134,10 @@ pub enum Command {
     /// Measurements. Without `--effects`: the accuracy-versus-time sweep: per configuration of
     /// the bake's knobs (orders, table sizes, sample counts, f16 or f32, Mie in alpha) the bake's
     /// GPU time per pass, a frame's time, the tables' memory and their error against the f64
-    /// reference over a fixed ray set, then the sky techniques (tables, per-pixel march with and
-    /// without Ψ, nested samples) on the baseline's bake; writes results.csv, report.md,
+    /// reference over a fixed ray set, then the sky techniques (tables, sky-view table, per-pixel
+    /// march with and without Ψ, nested samples) and the aerial-perspective techniques (tables to
+    /// the point, Hillaire's volume, march to the point) on the baseline's bake; writes
+    /// results.csv, report.md,
     /// accuracy_vs_time.png and techniques.png to --out. `--effects`: the effects ladder (single Rayleigh sky, + Mie, + ozone, + multiple
     /// scattering, + terrain, + aerial perspective, + shadows), each step's bake and frame GPU
     /// time and memory beside the step before.
@@ -175,7 +177,8 @@ pub enum Command {
         /// Only the baseline and the spectral bakes (no other knob, no techniques).
         #[arg(long)]
         spectral_only: bool,
-        /// Only the baseline and the sky techniques (no other knob, no spectral bakes).
+        /// Only the baseline and the sky and aerial-perspective techniques (no other knob, no
+        /// spectral bakes).
         #[arg(long, conflicts_with_all = ["spectral_only", "wavelengths"])]
         techniques_only: bool,
         /// Only the baseline and this knob's configurations: `precision`

@@ -20,6 +20,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("common/half_precision.wgsl", include_str!("../../shaders/common/half_precision.wgsl")),
     ("common/hash.wgsl", include_str!("../../shaders/common/hash.wgsl")),
     ("common/terrain.wgsl", include_str!("../../shaders/common/terrain.wgsl")),
+    ("common/sky_from_tables.wgsl", include_str!("../../shaders/common/sky_from_tables.wgsl")),
     ("common/frame.wgsl", include_str!("../../shaders/common/frame.wgsl")),
     ("common/heightfield.wgsl", include_str!("../../shaders/common/heightfield.wgsl")),
     ("column_optical_depth.wgsl", include_str!("../../shaders/column_optical_depth.wgsl")),

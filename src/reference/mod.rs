@@ -217,6 +217,12 @@ impl Default for SingleScatteringSettings {
 /// `L₁ = ∫ T(c, x) Σ_i β_s,i d_i(x) P_i(v·s) T_sun(x) E ds` over the part of the view ray inside
 /// the atmosphere, stopping at the ground. A camera below the ground is moved onto it.
 pub fn single_scattering(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, settings: SingleScatteringSettings) -> Vec<Estimate> {
+    single_scattering_within(atmosphere, camera, view_direction, sun_direction, f64::INFINITY, settings)
+}
+
+/// [`single_scattering`] from the part of the view ray within `max_distance_m` of the camera
+/// (metres): the single scattering of an aerial perspective toward a point at that distance.
+pub fn single_scattering_within(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, max_distance_m: f64, settings: SingleScatteringSettings) -> Vec<Estimate> {
     let channels = atmosphere.channel_count();
     let camera = clamp_above_ground(atmosphere, camera);
     let Some(segment) = atmosphere_segment(atmosphere, camera, view_direction) else {
@@ -224,7 +230,10 @@ pub fn single_scattering(atmosphere: &Atmosphere, camera: DVec3, view_direction:
     };
     let nu = view_direction.dot(sun_direction);
     let entry = camera + view_direction * segment.start_m;
-    let length = segment.end_m - segment.start_m;
+    let length = segment.end_m.min(max_distance_m) - segment.start_m;
+    if !(length > 0.0) {
+        return vec![Estimate { value: 0.0, error: 0.0 }; channels];
+    }
     let mut breakpoints = segment_breakpoints(atmosphere, entry, view_direction, length);
     // Where the view ray crosses into the planet's shadow the integrand jumps.
     if let Some(shadow) = shadow_crossing(atmosphere, entry, view_direction, sun_direction, length) {
@@ -326,17 +335,38 @@ pub struct RayRadiance {
 /// the sun toward `sun_direction`: single scattering by quadrature, orders 2 and up by Monte
 /// Carlo (none when `max_order` is 1).
 pub fn radiance(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, settings: ReferenceSettings) -> RayRadiance {
+    let mut answer = radiance_within(atmosphere, camera, view_direction, sun_direction, f64::INFINITY, settings);
+    answer.transmittance = transmittance_along(atmosphere, camera, view_direction);
+    answer
+}
+
+/// The aerial perspective between `camera` and the point `distance_m` along `view_direction`
+/// (metres): the radiance the air in between scatters toward the camera (single scattering by
+/// quadrature over that stretch, the higher orders by Monte Carlo paths whose first event lies
+/// on it), and in `transmittance` the transmittance from the camera to the point. Equal to
+/// L(camera) − T · L(point) for the sky radiances L at both ends, without that difference's
+/// noise.
+pub fn radiance_to_point(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, distance_m: f64, settings: ReferenceSettings) -> RayRadiance {
+    let mut answer = radiance_within(atmosphere, camera, view_direction, sun_direction, distance_m, settings);
+    let camera = clamp_above_ground(atmosphere, camera);
+    answer.transmittance = transmittance_between(atmosphere, camera, camera + view_direction * distance_m);
+    answer
+}
+
+/// Scattered radiance from the part of the view ray within `max_distance_m` of the camera; its
+/// `transmittance` is left for the caller.
+fn radiance_within(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, max_distance_m: f64, settings: ReferenceSettings) -> RayRadiance {
     let channels = atmosphere.channel_count();
-    let single = single_scattering(atmosphere, camera, view_direction, sun_direction, settings.single);
+    let single = single_scattering_within(atmosphere, camera, view_direction, sun_direction, max_distance_m, settings.single);
     let multiple = if settings.monte_carlo.max_order == Some(1) {
         monte_carlo::MonteCarloEstimate { mean: vec![0.0; channels], standard_error: vec![0.0; channels] }
     } else {
         let single_values: Vec<f64> = single.iter().map(|estimate| estimate.value).collect();
-        monte_carlo::scattered_radiance_to_target(atmosphere, camera, view_direction, sun_direction, 2, settings.monte_carlo, &single_values)
+        monte_carlo::scattered_radiance_within(atmosphere, camera, view_direction, sun_direction, 2, max_distance_m, settings.monte_carlo, &single_values)
     };
     let radiance = (0..channels).map(|channel| single[channel].value + multiple.mean[channel]).collect();
     let radiance_error = (0..channels).map(|channel| single[channel].error.hypot(multiple.standard_error[channel])).collect();
-    RayRadiance { radiance, radiance_error, single, multiple, transmittance: transmittance_along(atmosphere, camera, view_direction) }
+    RayRadiance { radiance, radiance_error, single, multiple, transmittance: Vec::new() }
 }
 
 /// Irradiance on a horizontal ground surface at `ground_point` (moved onto the ground), per

@@ -139,6 +139,9 @@ struct PathKind {
     /// Whether the first segment's ground hit reflects (for fluxes), or ends the path (sky
     /// radiance excludes the ground's own radiance).
     first_ground_hit_reflects: bool,
+    /// How far along the first segment the first event may lie (metres): the light scattered
+    /// toward the origin by the air within that distance (infinite for the whole ray).
+    first_flight_max_m: f64,
 }
 
 /// One path's estimate of radiance in `channel` arriving at `origin` from `direction`.
@@ -154,7 +157,12 @@ fn trace_path(atmosphere: &Atmosphere, channel: usize, origin: DVec3, direction:
     let mut total = 0.0;
     let mut densities = vec![0.0; atmosphere.constituents.len()];
     loop {
-        let Some(segment) = atmosphere_segment(atmosphere, position, direction) else { break };
+        let Some(mut segment) = atmosphere_segment(atmosphere, position, direction) else { break };
+        if order == 0 && segment.end_m > kind.first_flight_max_m {
+            // Past the point the path's first event does not count: as if the ray ended there.
+            segment.end_m = kind.first_flight_max_m.max(segment.start_m);
+            segment.hits_ground = false;
+        }
         match sample_flight(atmosphere, channel, position, direction, segment, majorant, rng) {
             FlightEnd::Escaped => break,
             FlightEnd::Ground(distance) => {
@@ -319,8 +327,25 @@ pub fn scattered_radiance_to_target(
     settings: MonteCarloSettings,
     deterministic_part: &[f64],
 ) -> MonteCarloEstimate {
+    scattered_radiance_within(atmosphere, camera, view_direction, sun, min_order, f64::INFINITY, settings, deterministic_part)
+}
+
+/// [`scattered_radiance_to_target`] of the paths whose first event lies within `max_distance_m`
+/// of the camera along the view ray: the light the air between the camera and that point
+/// scatters toward it (the in-scattering of an aerial perspective).
+#[allow(clippy::too_many_arguments)]
+pub fn scattered_radiance_within(
+    atmosphere: &Atmosphere,
+    camera: DVec3,
+    view_direction: DVec3,
+    sun: DVec3,
+    min_order: u32,
+    max_distance_m: f64,
+    settings: MonteCarloSettings,
+    deterministic_part: &[f64],
+) -> MonteCarloEstimate {
     let camera = clamp_above_ground(atmosphere, camera);
-    let kind = PathKind { min_order, max_order: settings.max_order, first_ground_hit_reflects: false };
+    let kind = PathKind { min_order, max_order: settings.max_order, first_ground_hit_reflects: false, first_flight_max_m: max_distance_m };
     let (mean, standard_error) = (0..atmosphere.channel_count())
         .map(|channel| estimate(settings, channel as u64, deterministic_part[channel], |rng| trace_path(atmosphere, channel, camera, view_direction, sun, kind, rng)))
         .unzip();
@@ -333,7 +358,7 @@ pub fn scattered_radiance_to_target(
 /// beam excluded: `F = ∫ L |cos θ| dω`, sampled with cosine-weighted directions (`F = π E[L]`).
 pub fn diffuse_flux(atmosphere: &Atmosphere, position: DVec3, facing: DVec3, sun: DVec3, settings: MonteCarloSettings) -> MonteCarloEstimate {
     let position = clamp_above_ground(atmosphere, position);
-    let kind = PathKind { min_order: 1, max_order: settings.max_order, first_ground_hit_reflects: true };
+    let kind = PathKind { min_order: 1, max_order: settings.max_order, first_ground_hit_reflects: true, first_flight_max_m: f64::INFINITY };
     let (mean, standard_error) = (0..atmosphere.channel_count())
         .map(|channel| {
             let (mean, error) = estimate(settings, 1000 + channel as u64, 0.0, |rng| {
