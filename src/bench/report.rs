@@ -385,8 +385,8 @@ fn knob_paragraph(sweep: &Sweep, knob: Knob) -> Option<String> {
             m.bake.total / baseline.bake.total,
             mebibytes(m.table_bytes),
             percent(m.errors.headline()),
-            percent(m.errors.horizon.worst_rms()),
-            percent(m.errors.twilight.worst_rms()),
+            percent(judged_rms(&m.errors.horizon)),
+            percent(judged_rms(&m.errors.twilight)),
             percent(m.errors.transmittance_rms)
         );
     }
@@ -539,6 +539,12 @@ pub fn markdown(sweep: &Sweep) -> String {
     text
 }
 
+/// The worst channel's RMS of a class, NaN (shown as a dash) when the reference judged none of
+/// its rays.
+fn judged_rms(errors: &super::errors::ClassErrors) -> f64 {
+    if errors.rays == 0 { f64::NAN } else { errors.worst_rms() }
+}
+
 /// The report's aerial-perspective section.
 fn aerial_section(text: &mut String, sweep: &Sweep) {
     let _ = writeln!(text, "## Aerial perspective\n");
@@ -571,8 +577,8 @@ fn aerial_section(text: &mut String, sweep: &Sweep) {
             rgb(main.rms),
             percent(worst(main.p99)),
             percent(worst(main.max)),
-            percent(m.errors.horizon.worst_rms()),
-            percent(m.errors.twilight.worst_rms()),
+            percent(judged_rms(&m.errors.horizon)),
+            percent(judged_rms(&m.errors.twilight)),
             percent(m.errors.transmittance_rms)
         );
     }
