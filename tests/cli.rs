@@ -277,9 +277,11 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
         let plot = image::open(folder.join(name)).expect("a PNG");
         assert_eq!((plot.width(), plot.height()), (1200, 800));
     }
-    // The main reference and, where the shared spectra exist, the 40-wavelength one.
+    // The main reference, the aerial rays' and, where the shared spectra exist, the
+    // 40-wavelength one.
     let references = std::fs::read_dir(folder.join("reference-cache")).unwrap().count();
-    assert!(references == 1 + skylut::bench::spectral::shared_data_folder().is_some() as usize, "{references} reference files");
+    assert!(references == 2 + skylut::bench::spectral::shared_data_folder().is_some() as usize, "{references} reference files");
+    assert!(report.contains("## Aerial perspective") && csv.contains("\"aerial-volume\"") && csv.contains("\"bruneton-4d-to-point\""), "{report}");
     // Bad options are named, with the accepted range.
     let bad = skylut(&["bench", "--quick", "--accuracy", "7", "--out", folder.to_str().unwrap()]);
     assert_eq!(bad.status.code(), Some(1));
