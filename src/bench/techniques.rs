@@ -276,6 +276,24 @@ pub struct TechniqueParamsGpu {
     pub aerial_depth_km: f32,
 }
 
+impl TechniqueParamsGpu {
+    /// The frame mode's camera, sun and size from `frame`; everything else zero.
+    fn for_frame(frame: &FrameGpu) -> TechniqueParamsGpu {
+        TechniqueParamsGpu {
+            camera_km: frame.camera_km,
+            tan_half_fov: frame.tan_half_fov,
+            forward: frame.forward,
+            aspect: frame.aspect,
+            right: frame.right,
+            width: frame.size[0].max(1),
+            up: frame.up,
+            height: frame.size[1].max(1),
+            sun_direction: frame.sun_direction,
+            ..Default::default()
+        }
+    }
+}
+
 /// WGSL `ProbeRay`: camera (km from the planet's centre), unit view and sun directions; in the
 /// `w` lanes the ray's table (b) and its point's distance (km, aerial perspective).
 #[repr(C)]
@@ -431,20 +449,11 @@ impl TechniqueProbe {
     pub fn frame_time(&self, context: &GpuContext, baker: &Baker, technique: Technique, frame: &FrameGpu, warm_up: bool) -> anyhow::Result<f64> {
         let (view_steps, light_steps) = technique.steps();
         let params = TechniqueParamsGpu {
-            camera_km: frame.camera_km,
-            tan_half_fov: frame.tan_half_fov,
-            forward: frame.forward,
-            aspect: frame.aspect,
-            right: frame.right,
-            width: frame.size[0].max(1),
-            up: frame.up,
-            height: frame.size[1].max(1),
-            sun_direction: frame.sun_direction,
             technique: technique.code(),
             ray_count: 0,
             view_steps,
             light_steps,
-            ..Default::default()
+            ..TechniqueParamsGpu::for_frame(frame)
         };
         if warm_up {
             let small = TechniqueParamsGpu { width: WORKGROUP, height: WORKGROUP, technique: 0, ..params };
@@ -552,19 +561,10 @@ impl TechniqueProbe {
     /// ground, whichever is nearer; for (b), the volume's build and the pixels' lookups.
     pub fn aerial_frame_time(&self, context: &GpuContext, baker: &Baker, technique: AerialTechnique, frame: &FrameGpu) -> anyhow::Result<f64> {
         let params = TechniqueParamsGpu {
-            camera_km: frame.camera_km,
-            tan_half_fov: frame.tan_half_fov,
-            forward: frame.forward,
-            aspect: frame.aspect,
-            right: frame.right,
-            width: frame.size[0].max(1),
-            up: frame.up,
-            height: frame.size[1].max(1),
-            sun_direction: frame.sun_direction,
             technique: technique.code(),
             view_steps: technique.steps(),
             aerial_depth_km: AERIAL_DEPTH_KM,
-            ..Default::default()
+            ..TechniqueParamsGpu::for_frame(frame)
         };
         let output = Self::radiance_buffer(context, "aerial radiance", params.width as u64 * params.height as u64);
         let mut milliseconds = 0.0;
