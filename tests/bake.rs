@@ -333,12 +333,20 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
 
 /// The tables of a plane-parallel slab against the published answers (van de Hulst 1980 via
 /// DISORT, `../shared/data/slab_benchmarks_intensity.csv`), for the problems with the sun at the
-/// zenith (3a, 3b), away from grazing views. The f32 tables cannot hold the slab preset's 10¹¹ m
-/// planet; a 10⁴ km planet under a 10 km slab keeps the curvature over the few tens of km these
-/// rays cross below 0.2 % of the slab. Published figures are read from the shared data; the test
-/// skips with a message without them.
+/// zenith (3a, τ = 1, and 3b, τ = 8: conservative, Henyey–Greenstein g = 0.75, black ground),
+/// away from grazing views. The f32 tables cannot hold the slab preset's 10¹¹ m planet; a
+/// 10⁴ km planet under a 10 km slab keeps the curvature over the few tens of km these rays
+/// cross below 0.2 % of the slab. On so thin a shell Bruneton's μ rows crowd μ ∈ [0.5, 1] into
+/// about one row in 64 (measured without the warp, 16 × 16 × 64 × 16 texels and 12 directions:
+/// 3a at the ground, μ = 0.5, +131 %; 3b +65 to +164 %), so the
+/// bake warps them (`mu_warp` 10). With the sun at the zenith every lookup is at μs = 1, where
+/// all ν slices hold the same texel, so two ν slices and four μs rows lose nothing and keep
+/// the bake to seconds. 3a converges within 16 orders and is held to 7 %: what is left is the
+/// density's 24 directions against the peaked phase (48 directions: 4.2 % at worst). 3b does
+/// not: at 48 directions its truncated orders read 3.5–17.6 % low and the geometric tail 4.9–16.7 %
+/// high, so it is held to 12 %. Published figures are read from the shared data; the test skips
+/// with a message without them.
 #[test]
-#[ignore = "open: oblique views of a thin slab are far off (3a at the ground, umu = −0.5: +61 % with 64 μ rows, +18 % with 256): Bruneton's distance-based μ mapping puts μ in [0.5, 1] within 1.5 of 64 rows on a 10 km shell; run with --ignored"]
 fn slab_tables_against_the_published_answers() {
     use skylut::atmosphere::{slab, PhaseFunction};
     let Some(context) = context() else { return };
@@ -348,15 +356,16 @@ fn slab_tables_against_the_published_answers() {
         return;
     };
     let mut report = Vec::new();
-    let mut worst: f64 = 0.0;
-    for (problem, tau) in [("3a", 1.0), ("3b", 8.0)] {
+    let mut failures = Vec::new();
+    for (problem, tau, tolerance) in [("3a", 1.0, 0.07), ("3b", 8.0, 0.12)] {
         let mut atmosphere = slab(tau, 1.0, PhaseFunction::HenyeyGreenstein { g: 0.75 }, 0.0);
         atmosphere.bottom_radius_m = 1.0e7;
         atmosphere.top_radius_m = 1.0e7 + 10_000.0;
         let mut settings = common::small_bake_settings();
-        settings.scattering_size = [16, 16, 64, 16];
-        settings.density_directions = 12;
+        settings.scattering_size = [2, 4, 64, 16];
+        settings.density_directions = 24;
         settings.scattering_orders = 16;
+        settings.mu_warp = 10.0;
         let mut baker = Baker::new(&context).unwrap();
         baker.bake(&context, &atmosphere, &settings).unwrap();
         let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
@@ -373,13 +382,15 @@ fn slab_tables_against_the_published_answers() {
             let (radiance, _) = data.sky_radiance(camera, view, DVec3::Z);
             let expected = intensity / fbeam;
             let error = (radiance[0] - expected) / expected;
-            worst = worst.max(error.abs());
             report.push(format!("{problem} utau={utau} umu={umu}: published {expected:.5}, tables {:.5} ({:+.1} %)", radiance[0], error * 100.0));
+            if error.abs() > tolerance {
+                failures.push(report.last().unwrap().clone());
+            }
         }
     }
     println!("{}", report.join("\n"));
-    assert!(report.len() >= 6);
-    assert!(worst < 0.15, "{}", report.join("\n"));
+    assert_eq!(report.len(), 8, "{}", report.join("\n"));
+    assert!(failures.is_empty(), "beyond tolerance: {}\n{}", failures.join("; "), report.join("\n"));
 }
 
 /// Mie folded into the alpha channel (Bruneton's combined tables) against Mie in a table of its

@@ -38,7 +38,9 @@ struct LutLayout {
     // The optional tables bound to a one-texel placeholder (ABSENT_* bits): their lookups
     // return zero.
     absent_tables: u32,
-    _padding0: u32,
+    // Strength s of the logarithmic warp of the scattering table's μ rows (mu_row_unit below);
+    // 0: Bruneton's rows, linear in distance.
+    mu_warp: Number,
     _padding1: u32,
     _padding2: u32,
 }
@@ -208,6 +210,38 @@ fn irradiance_r_mu_s(uv: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(r, clamp_cosine(2.0 * x_mu_s - 1.0));
 }
 
+// The unit row coordinate x ∈ [0, 1] of a scattering-table μ row from the distance d ∈ [d_min,
+// d_max] to the boundary the ray meets. Bruneton 2017 spaces rows linearly in d; on a shell
+// much thinner than its planet (a plane-parallel slab) that puts every μ ∈ [0.5, 1] within a row
+// or two of d_min, since d ≈ thickness / μ there while d_max ≈ √(2 R thickness). With
+// lut.mu_warp = s > 0 rows are spaced linearly in ln(d + c), c = thickness / s (km): for c much
+// larger than d_max this is Bruneton's spacing again, for c ≪ thickness it is even in ln(1/μ)
+// near the zenith. Both ends stay where they were (d_min → 0, d_max → 1), so the horizon and
+// the ground/sky split do not move.
+fn mu_row_unit(d: Length, d_min: Length, d_max: Length) -> f32 {
+    if (lut.mu_warp <= 0.0) {
+        return clamp(ratio_or(d - d_min, d_max - d_min, 0.0), 0.0, 1.0);
+    }
+    let offset = mu_warp_offset();
+    let span = log((d_max + offset) / (d_min + offset));
+    return clamp(ratio_or(log((max(d, d_min) + offset) / (d_min + offset)), span, 0.0), 0.0, 1.0);
+}
+
+// Inverse of mu_row_unit: the distance d of unit row coordinate x.
+fn mu_row_distance(x: f32, d_min: Length, d_max: Length) -> Length {
+    if (lut.mu_warp <= 0.0) {
+        return d_min + (d_max - d_min) * x;
+    }
+    let offset = mu_warp_offset();
+    let distance = (d_min + offset) * pow((d_max + offset) / (d_min + offset), x) - offset;
+    return clamp(distance, d_min, max(d_max, d_min));
+}
+
+// c of mu_row_unit: the shell's thickness over the warp's strength, km (positive).
+fn mu_warp_offset() -> Length {
+    return max((atmosphere.top_radius_km - atmosphere.bottom_radius_km) / lut.mu_warp, 1e-6);
+}
+
 // Scattering table coordinates (u_ν, u_μs, u_μ, u_r) of (r, μ, μs, ν); μ is split into rays
 // that hit the ground (u_μ < 0.5) and rays that do not (u_μ > 0.5).
 fn scattering_uvwz(r: Length, mu: Number, mu_s: Number, nu: Number, intersects_ground: bool) -> vec4<f32> {
@@ -224,13 +258,13 @@ fn scattering_uvwz(r: Length, mu: Number, mu_s: Number, nu: Number, intersects_g
         let d = -r_mu - safe_sqrt(discriminant);
         let d_min = r - bottom;
         let d_max = rho;
-        let x = clamp(ratio_or(d - d_min, d_max - d_min, 0.0), 0.0, 1.0);
+        let x = mu_row_unit(d, d_min, d_max);
         u_mu = 0.5 - 0.5 * texcoord_from_unit(x, half_mu);
     } else {
         let d = -r_mu + safe_sqrt(discriminant + big_h * big_h);
         let d_min = top - r;
         let d_max = rho + big_h;
-        let x = clamp(ratio_or(d - d_min, d_max - d_min, 0.0), 0.0, 1.0);
+        let x = mu_row_unit(d, d_min, d_max);
         u_mu = 0.5 + 0.5 * texcoord_from_unit(x, half_mu);
     }
     let d = distance_to_top(bottom, mu_s);
@@ -265,13 +299,13 @@ fn scattering_r_mu_mu_s_nu(uvwz: vec4<f32>) -> ScatteringCoordinates {
     if (uvwz.z < 0.5) {
         let d_min = r - bottom;
         let d_max = rho;
-        let d = d_min + (d_max - d_min) * unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu);
+        let d = mu_row_distance(unit_from_texcoord(1.0 - 2.0 * uvwz.z, half_mu), d_min, d_max);
         result.mu = select(clamp_cosine(-(rho * rho + d * d) / (2.0 * r * d)), -1.0, d <= 0.0);
         result.intersects_ground = true;
     } else {
         let d_min = top - r;
         let d_max = rho + big_h;
-        let d = d_min + (d_max - d_min) * unit_from_texcoord(2.0 * uvwz.z - 1.0, half_mu);
+        let d = mu_row_distance(unit_from_texcoord(2.0 * uvwz.z - 1.0, half_mu), d_min, d_max);
         result.mu = select(clamp_cosine((big_h * big_h - rho * rho - d * d) / (2.0 * r * d)), 1.0, d <= 0.0);
         result.intersects_ground = false;
     }

@@ -6,7 +6,8 @@
 //!   samples;
 //! - `single_scattering` (with the direct irradiance): transmittance's key, scattering
 //!   coefficients, which table holds each constituent and the phase ratios folded into it,
-//!   scattering and irradiance sizes, samples, the minimum sun zenith, Mie in alpha;
+//!   scattering and irradiance sizes, samples, the minimum sun zenith, the μ rows' warp, Mie in
+//!   alpha;
 //! - `multiple_scattering` (orders 2…N with the indirect irradiance): single scattering's key,
 //!   every phase function, the ground albedo, the orders and the direction counts;
 //! - `multiple_scattering_transfer` (Hillaire 2020's Ψ, the alternative to explicit orders):
@@ -62,6 +63,10 @@ pub struct BakeSettings {
     /// Storage of the irradiance and scattering tables the frame reads.
     #[serde(default)]
     pub scattering_precision: Precision,
+    /// Strength of the logarithmic warp of the scattering table's μ rows, for shells much
+    /// thinner than their planet (`lut::mapping::Mapping::mu_row_unit`); 0: Bruneton's rows.
+    #[serde(default)]
+    pub mu_warp: f64,
 }
 
 impl Default for BakeSettings {
@@ -93,6 +98,7 @@ impl BakeSettings {
             geometric_tail: bake.geometric_tail,
             transmittance_precision: bake.transmittance_precision,
             scattering_precision: bake.scattering_precision,
+            mu_warp: bake.mu_warp,
         }
     }
 
@@ -239,7 +245,7 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     settings.irradiance_size.hash(&mut hasher);
     settings.scattering_samples.hash(&mut hasher);
     settings.mie_in_alpha.hash(&mut hasher);
-    hash_f64s(&mut hasher, &[settings.max_sun_zenith_deg]);
+    hash_f64s(&mut hasher, &[settings.max_sun_zenith_deg, settings.mu_warp]);
     let single_scattering = hasher.finish();
 
     for constituent in &atmosphere.constituents {
@@ -679,7 +685,8 @@ impl Baker {
             r_slice_offset: 0,
             geometric_tail: 0,
             absent_tables: stored.absent_bits(),
-            _padding: [0; 3],
+            mu_warp: settings.mu_warp as f32,
+            _padding: [0; 2],
         };
         self.atmosphere_buffers = Some(AtmosphereBuffers::new(&context.device, &gpu_atmosphere));
         self.target = Some((keys, gpu_atmosphere, layout));

@@ -121,7 +121,10 @@ pub struct LutLayoutGpu {
     /// The optional tables bound to a one-texel placeholder, which lookups read as zero:
     /// [`ABSENT_SINGLE_B`], [`ABSENT_MULTIPLE`], [`ABSENT_IRRADIANCE`] (`bake::StoredTables`).
     pub absent_tables: u32,
-    pub _padding: [u32; 3],
+    /// Strength of the logarithmic warp of the scattering table's μ rows
+    /// (`BakeSettings::mu_warp`, `lut::mapping::Mapping::mu_row_unit`); 0: Bruneton's rows.
+    pub mu_warp: f32,
+    pub _padding: [u32; 2],
 }
 
 /// Bits of `LutLayoutGpu::absent_tables` (WGSL: `ABSENT_*`, shaders/common/lut_layout.wgsl).
@@ -247,6 +250,7 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
                 ("r_slice_offset", offset_of!(LutLayoutGpu, r_slice_offset)),
                 ("geometric_tail", offset_of!(LutLayoutGpu, geometric_tail)),
                 ("absent_tables", offset_of!(LutLayoutGpu, absent_tables)),
+                ("mu_warp", offset_of!(LutLayoutGpu, mu_warp)),
             ],
         ),
         (

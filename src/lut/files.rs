@@ -447,6 +447,9 @@ pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
     if !(mapping.mu_s_min.is_finite() && (-1.0..1.0).contains(&mapping.mu_s_min)) {
         bail!("lut.mapping.mu_s_min = {}: accepted: in [-1, 1)", mapping.mu_s_min);
     }
+    if !(mapping.mu_warp.is_finite() && (0.0..=1000.0).contains(&mapping.mu_warp)) {
+        bail!("lut.mapping.mu_warp = {}: accepted: in [0, 1000]", mapping.mu_warp);
+    }
     let max_radius_km = crate::atmosphere::MAX_RADIUS_M / crate::gpu::uniforms::METRES_PER_KM;
     if !(mapping.bottom_radius_km > 0.0 && mapping.top_radius_km > mapping.bottom_radius_km && mapping.top_radius_km <= max_radius_km) {
         bail!("lut.mapping radii {} and {} km: accepted: 0 < bottom < top <= {max_radius_km:e} km", mapping.bottom_radius_km, mapping.top_radius_km);

@@ -15,6 +15,11 @@ pub struct Mapping {
     /// (ν, μs, μ, r).
     pub scattering_size: [u32; 4],
     pub mu_s_min: f64,
+    /// Strength s of the logarithmic warp of the scattering table's μ rows
+    /// ([`Mapping::mu_row_unit`]); 0, Bruneton's rows. Sets written before the warp existed
+    /// read as 0.
+    #[serde(default)]
+    pub mu_warp: f64,
 }
 
 fn safe_sqrt(a: f64) -> f64 {
@@ -107,6 +112,34 @@ impl Mapping {
         (self.bottom_radius_km + x_r * (self.top_radius_km - self.bottom_radius_km), (2.0 * x_mu_s - 1.0).clamp(-1.0, 1.0))
     }
 
+    /// c of [`Mapping::mu_row_unit`]: the shell's thickness over the warp's strength, km.
+    fn mu_warp_offset(&self) -> f64 {
+        ((self.top_radius_km - self.bottom_radius_km) / self.mu_warp).max(1e-6)
+    }
+
+    /// Unit row coordinate x ∈ [0, 1] of a scattering-table μ row from the distance d ∈
+    /// [d_min, d_max] to the boundary the ray meets: linear in d (Bruneton 2017) without a warp,
+    /// linear in ln(d + c) with c = thickness / `mu_warp` otherwise, which keeps μ ∈ [0.5, 1]
+    /// apart on shells much thinner than their planet. The twin of `mu_row_unit` in
+    /// shaders/common/lut_layout.wgsl.
+    pub fn mu_row_unit(&self, d: f64, d_min: f64, d_max: f64) -> f64 {
+        if self.mu_warp <= 0.0 {
+            return ratio_or(d - d_min, d_max - d_min, 0.0).clamp(0.0, 1.0);
+        }
+        let offset = self.mu_warp_offset();
+        let span = ((d_max + offset) / (d_min + offset)).ln();
+        ratio_or(((d.max(d_min) + offset) / (d_min + offset)).ln(), span, 0.0).clamp(0.0, 1.0)
+    }
+
+    /// Inverse of [`Mapping::mu_row_unit`].
+    pub fn mu_row_distance(&self, x: f64, d_min: f64, d_max: f64) -> f64 {
+        if self.mu_warp <= 0.0 {
+            return d_min + (d_max - d_min) * x;
+        }
+        let offset = self.mu_warp_offset();
+        ((d_min + offset) * ((d_max + offset) / (d_min + offset)).powf(x) - offset).clamp(d_min, d_max.max(d_min))
+    }
+
     /// (u_ν, u_μs, u_μ, u_r) of (r, μ, μs, ν).
     pub fn scattering_uvwz(&self, r: f64, mu: f64, mu_s: f64, nu: f64, intersects_ground: bool) -> [f64; 4] {
         let (bottom, top) = (self.bottom_radius_km, self.top_radius_km);
@@ -119,11 +152,11 @@ impl Mapping {
         let u_mu = if intersects_ground {
             let d = -r_mu - safe_sqrt(discriminant);
             let (d_min, d_max) = (r - bottom, rho);
-            0.5 - 0.5 * texcoord_from_unit(ratio_or(d - d_min, d_max - d_min, 0.0).clamp(0.0, 1.0), half_mu)
+            0.5 - 0.5 * texcoord_from_unit(self.mu_row_unit(d, d_min, d_max), half_mu)
         } else {
             let d = -r_mu + safe_sqrt(discriminant + big_h * big_h);
             let (d_min, d_max) = (top - r, rho + big_h);
-            0.5 + 0.5 * texcoord_from_unit(ratio_or(d - d_min, d_max - d_min, 0.0).clamp(0.0, 1.0), half_mu)
+            0.5 + 0.5 * texcoord_from_unit(self.mu_row_unit(d, d_min, d_max), half_mu)
         };
         let d = self.distance_to_top(bottom, mu_s);
         let (d_min, d_max) = (top - bottom, big_h);
@@ -144,11 +177,11 @@ impl Mapping {
         let half_mu = self.scattering_size[2] / 2;
         let (mu, intersects_ground) = if uvwz[2] < 0.5 {
             let (d_min, d_max) = (r - bottom, rho);
-            let d = d_min + (d_max - d_min) * unit_from_texcoord(1.0 - 2.0 * uvwz[2], half_mu);
+            let d = self.mu_row_distance(unit_from_texcoord(1.0 - 2.0 * uvwz[2], half_mu), d_min, d_max);
             (if d <= 0.0 { -1.0 } else { (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) }, true)
         } else {
             let (d_min, d_max) = (top - r, rho + big_h);
-            let d = d_min + (d_max - d_min) * unit_from_texcoord(2.0 * uvwz[2] - 1.0, half_mu);
+            let d = self.mu_row_distance(unit_from_texcoord(2.0 * uvwz[2] - 1.0, half_mu), d_min, d_max);
             (if d <= 0.0 { 1.0 } else { ((big_h * big_h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) }, false)
         };
         let x_mu_s = unit_from_texcoord(uvwz[1], self.scattering_size[1]);

@@ -159,6 +159,7 @@ impl LutData {
                 irradiance_size: settings.irradiance_size,
                 scattering_size: settings.scattering_size,
                 mu_s_min: layout.mu_s_min as f64,
+                mu_warp: layout.mu_warp as f64,
             },
             channels,
             wavelengths_nm: atmosphere.wavelengths_nm[..channels].to_vec(),

@@ -81,6 +81,7 @@ impl UploadedTables {
             irradiance_size: mapping.irradiance_size,
             scattering_size: mapping.scattering_size,
             mu_s_min: mapping.mu_s_min as f32,
+            mu_warp: mapping.mu_warp as f32,
             mie_in_alpha: data.mie_in_alpha as u32,
             phase_b_kind: data.phase_b.gpu_code(),
             phase_b_g: data.phase_b.asymmetry() as f32,

@@ -316,6 +316,11 @@ pub struct Bake {
     pub max_sun_zenith_deg: f64,
     /// Hillaire 2020's multiple-scattering transfer table Ψ (μs, r) size.
     pub transfer_size: [u32; 2],
+    /// Strength of the logarithmic warp of the scattering table's μ rows, 0–1000 (0:
+    /// Bruneton's rows, linear in distance). For shells much thinner than their planet, such
+    /// as the plane-parallel slab, where Bruneton's rows crowd every μ ∈ [0.5, 1] into one or
+    /// two rows (`lut::mapping::Mapping::mu_row_unit`).
+    pub mu_warp: f64,
 }
 
 impl Default for Bake {
@@ -334,6 +339,7 @@ impl Default for Bake {
             mie_in_alpha: false,
             max_sun_zenith_deg: 102.0,
             transfer_size: [32, 32],
+            mu_warp: 0.0,
         }
     }
 }
@@ -585,7 +591,8 @@ fn validate_bake(bake: &Bake) -> Result<(), FieldError> {
     for (index, &size) in bake.transfer_size.iter().enumerate() {
         check_count(&format!("bake.transfer_size[{index}]"), size as u64, 2, 4096)?;
     }
-    check_range("bake.max_sun_zenith_deg", bake.max_sun_zenith_deg, 90.0, 180.0)
+    check_range("bake.max_sun_zenith_deg", bake.max_sun_zenith_deg, 90.0, 180.0)?;
+    check_range("bake.mu_warp", bake.mu_warp, 0.0, 1000.0)
 }
 
 /// Loads the scene at `path`, or the default scene when `path` is `None`.

@@ -100,6 +100,7 @@ pub fn small_bake_settings() -> skylut::bake::BakeSettings {
         geometric_tail: false,
         transmittance_precision: skylut::scene::Precision::F32,
         scattering_precision: skylut::scene::Precision::F32,
+        mu_warp: 0.0,
     }
 }
 
