@@ -166,14 +166,24 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
     (day, twilight, transmittance_errors.rms(), transmittance_errors.max, noisy)
 }
 
-/// Run with SKYLUT_FULL_ACCURACY=1 for the default bake (minutes on a software adapter).
+/// Run with SKYLUT_FULL_ACCURACY=1 for the default bake (minutes on a software adapter);
+/// SKYLUT_ACCURACY_SCATTERING_SIZE=ν,μs,μ,r and SKYLUT_ACCURACY_MU_WARP=s change its
+/// scattering table.
 #[test]
 fn tables_agree_with_the_reference() {
     let Some(context) = context() else { return };
     let full = std::env::var("SKYLUT_FULL_ACCURACY").is_ok();
-    let settings = if full { BakeSettings::default() } else { common::small_bake_settings() };
+    let mut settings = if full { BakeSettings::default() } else { common::small_bake_settings() };
+    // The default bake with another scattering size or μ warp, to see what either buys.
+    if let Ok(size) = std::env::var("SKYLUT_ACCURACY_SCATTERING_SIZE") {
+        let sizes: Vec<u32> = size.split(',').map(|value| value.trim().parse().expect("SKYLUT_ACCURACY_SCATTERING_SIZE: four integers, ν,μs,μ,r")).collect();
+        settings.scattering_size = sizes.try_into().expect("SKYLUT_ACCURACY_SCATTERING_SIZE: four integers, ν,μs,μ,r");
+    }
+    if let Ok(warp) = std::env::var("SKYLUT_ACCURACY_MU_WARP") {
+        settings.mu_warp = warp.parse().expect("SKYLUT_ACCURACY_MU_WARP: a number");
+    }
     let (day, twilight, transmittance_rms, transmittance_worst, noisy) = measure(&context, &settings);
-    let size = if full { "default bake" } else { "reduced bake" };
+    let size = format!("{} (scattering {:?}, mu_warp {})", if full { "default bake" } else { "reduced bake" }, settings.scattering_size, settings.mu_warp);
     println!("{size}: {noisy} rays left out where the reference's own standard error stays above its limit");
     println!("{size}, {}", day.line("sun zenith 0–90°"));
     println!("{size}, {}", twilight.line("sun zenith 95°"));
@@ -492,6 +502,39 @@ fn sky_difference(data: &LutData, truth: &LutData) -> f64 {
         }
     }
     (sum / count as f64).sqrt()
+}
+
+/// The warp on the Earth: against the same bake at four times the μ rows (Bruneton's), 64
+/// warped rows come closer than Bruneton's 64 (sky RMS over [`sky_difference`]'s rays, printed;
+/// 0.17 % with a warp of 1 or 10 against 0.44 % without, reduced bake). The default stays 0, the
+/// mapping every figure of `docs/bench` was measured with. The warp changes only what its
+/// parameter reaches: transmittance and Ψ do not re-bake.
+#[test]
+fn the_mu_warp_brings_64_rows_closer_to_256_on_the_earth_too() {
+    let Some(context) = context() else { return };
+    let atmosphere = earth();
+    let mut settings = common::small_bake_settings();
+    settings.density_directions = 4;
+    settings.scattering_orders = 2;
+    let mut baker = Baker::new(&context).unwrap();
+    let mut bake = |scattering_size: [u32; 4], mu_warp: f64| {
+        let settings = BakeSettings { scattering_size, mu_warp, ..settings.clone() };
+        let report = baker.bake(&context, &atmosphere, &settings).unwrap();
+        (report.nodes(), LutData::read_back(&context, &baker, &atmosphere).unwrap())
+    };
+    let (_, fine) = bake([8, 16, 256, 16], 0.0);
+    let mut differences = Vec::new();
+    for mu_warp in [0.0, 1.0, 10.0] {
+        let (nodes, data) = bake([8, 16, 64, 16], mu_warp);
+        if mu_warp > 0.0 {
+            // (The first bake at 64 rows allocated new tables and baked them all.)
+            assert_eq!(nodes, ["single_scattering", "multiple_scattering"].map(String::from), "mu_warp {mu_warp}");
+        }
+        assert_eq!(data.mapping.mu_warp, mu_warp);
+        differences.push(sky_difference(&data, &fine));
+        println!("Earth, 64 μ rows, mu_warp {mu_warp}: sky RMS {:.2} % from 256 rows without the warp", differences.last().unwrap() * 100.0);
+    }
+    assert!(differences[1] < differences[0] && differences[2] < differences[0], "{differences:?}");
 }
 
 /// The geometric tail (orders beyond the last as a geometric series of the last two) brings a

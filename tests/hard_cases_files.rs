@@ -60,6 +60,7 @@ fn every_field_out_of_range_is_named_with_its_accepted_range() {
         ("[bake]\nscattering_size = [8, 32, 127, 32]\n", "bake.scattering_size[2]", "even"),
         ("[bake]\ntransmittance_size = [1, 64]\n", "bake.transmittance_size[0]", "accepted"),
         ("[bake]\nmax_sun_zenith_deg = 45.0\n", "bake.max_sun_zenith_deg", "accepted"),
+        ("[bake]\nmu_warp = -1.0\n", "bake.mu_warp", "accepted"),
     ];
     for (index, (text, field, accepted)) in cases.iter().enumerate() {
         let (status, stderr) = explain(text, &format!("range-{index}.toml"));

@@ -401,7 +401,9 @@ pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) 
     let sizes: Vec<[u32; 4]> = if quick {
         vec![[4, 8, 16, 4]]
     } else {
-        vec![[4, 8, 32, 8], [16, 16, 64, 16], [8, 16, 128, 16], [8, 16, 64, 32], [8, 32, 128, 32]]
+        // The last doubles the default's μs rows: the issue-4 measurement found the worst
+        // daylight ray (a sun on the horizon) 7.6 % off with 32 and 4.3 % with 64.
+        vec![[4, 8, 32, 8], [16, 16, 64, 16], [8, 16, 128, 16], [8, 16, 64, 32], [8, 32, 128, 32], [8, 64, 128, 32]]
     };
     for scattering_size in sizes {
         groups.push(Group::orders(with(&|s| s.scattering_size = scattering_size), Knob::ScatteringSize, &format!("scattering {}", size(scattering_size)), orders..=orders));
