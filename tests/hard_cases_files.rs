@@ -35,7 +35,7 @@ fn explain(text: &str, name: &str) -> (Option<i32>, String) {
 /// (and the line), no panic.
 #[test]
 fn every_field_out_of_range_is_named_with_its_accepted_range() {
-    let cases: [(&str, &str, &str); 24] = [
+    let cases: [(&str, &str, &str); 25] = [
         ("[atmosphere]\nbottom_radius_m = -1.0\n", "atmosphere.bottom_radius_m", "accepted"),
         ("[atmosphere]\nbottom_radius_m = 1e13\ntop_radius_m = 2e13\n", "atmosphere.bottom_radius_m", "accepted"),
         ("[atmosphere]\ntop_radius_m = 6360000.0\n", "atmosphere.top_radius_m", "greater than bottom_radius_m"),
