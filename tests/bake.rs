@@ -350,8 +350,8 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
 /// without the warp, 16 × 16 × 64 × 16 texels and 12 directions: 3a at the ground, μ = 0.5, +131 %;
 /// 3b +65 to +164 %), so the bake warps them (`mu_warp` 10). With the sun at the zenith every
 /// lookup is at μs = 1, where all ν slices hold the same texel, so two ν slices and four μs rows
-/// keep the bake to seconds (against 16 × 16, at 24 directions, no answer moved by more than 0.4
-/// %). 3a converges within 16 orders and is held to 7 %: what is left is the density's 24
+/// keep the bake to seconds (against 16 × 16, at 24 directions, no answer moved by more than
+/// 0.4 %). 3a converges within 16 orders and is held to 7 %: what is left is the density's 24
 /// directions against the peaked phase (48 directions: 4.2 % at worst). 3b does not: at 48
 /// directions its truncated orders read 3.5–17.6 % low and the geometric tail 4.9–16.7 % high, so
 /// it is held to 12 %. Published figures are read from the shared data; the test skips with a
