@@ -342,13 +342,16 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
 }
 
 /// The tables of a plane-parallel slab against the published answers (van de Hulst 1980 via DISORT,
-/// `../shared/data/slab_benchmarks_intensity.csv`), for the problems with the sun at the zenith
-/// (3a, τ = 1, and 3b, τ = 8: conservative, Henyey–Greenstein g = 0.75, black ground), away from
-/// grazing views. The f32 tables cannot hold the slab preset's 10¹¹ m planet; a 10⁴ km planet under
+/// `../shared/data/slab_benchmarks_intensity.csv`), away from grazing views: 1a and 1b (τ =
+/// 1/32, isotropic, single-scattering albedo 0.2 and 1, the sun at μ₀ = 0.1), held to 3 %, and
+/// the problems with the sun at the zenith (3a, τ = 1, and 3b, τ = 8: conservative,
+/// Henyey–Greenstein g = 0.75), all over a black ground. (1d and 1e, τ = 32 under a grazing sun,
+/// are left out: the sunlit skin is some 30 m deep, and 40 samples along a 20 km ray put 1d's
+/// reflected radiance +260 % high; 400 samples +12 to +17 %, 2000 +9.5 to +14 %.) The f32 tables cannot hold the slab preset's 10¹¹ m planet; a 10⁴ km planet under
 /// a 10 km slab keeps the curvature over the few tens of km these rays cross below 0.2 % of the
 /// slab. On so thin a shell Bruneton's μ rows crowd μ ∈ [0.5, 1] into about one row in 64 (measured
 /// without the warp, 16 × 16 × 64 × 16 texels and 12 directions: 3a at the ground, μ = 0.5, +131 %;
-/// 3b +65 to +164 %), so the bake warps them (`mu_warp` 10). With the sun at the zenith every
+/// 3b +65 to +164 %), so the bake warps them (`mu_warp` 10). With the sun at the zenith (3a, 3b) every
 /// lookup is at μs = 1, where all ν slices hold the same texel, so two ν slices and four μs rows
 /// keep the bake to seconds (against 16 × 16, at 24 directions, no answer moved by more than
 /// 0.4 %). 3a converges within 16 orders and is held to 7 %: what is left is the density's 24
@@ -367,14 +370,22 @@ fn slab_tables_against_the_published_answers() {
     };
     let mut report = Vec::new();
     let mut failures = Vec::new();
-    for (problem, tau, tolerance) in [("3a", 1.0, 0.07), ("3b", 8.0, 0.12)] {
-        let mut atmosphere = slab(tau, 1.0, PhaseFunction::HenyeyGreenstein { g: 0.75 }, 0.0);
+    let henyey_greenstein = PhaseFunction::HenyeyGreenstein { g: 0.75 };
+    // (problem, τ, single-scattering albedo, phase, μs rows, directions, orders, tolerance).
+    let problems = [
+        ("1a", 0.03125, 0.2, PhaseFunction::Isotropic, 32, 16, 4, 0.03),
+        ("1b", 0.03125, 1.0, PhaseFunction::Isotropic, 32, 16, 4, 0.03),
+        ("3a", 1.0, 1.0, henyey_greenstein, 4, 24, 16, 0.07),
+        ("3b", 8.0, 1.0, henyey_greenstein, 4, 24, 16, 0.12),
+    ];
+    for (problem, tau, albedo, phase, mu_s_rows, directions, orders, tolerance) in problems {
+        let mut atmosphere = slab(tau, albedo, phase, 0.0);
         atmosphere.bottom_radius_m = 1.0e7;
         atmosphere.top_radius_m = 1.0e7 + 10_000.0;
         let mut settings = common::small_bake_settings();
-        settings.scattering_size = [2, 4, 64, 16];
-        settings.density_directions = 24;
-        settings.scattering_orders = 16;
+        settings.scattering_size = [2, mu_s_rows, 64, 16];
+        settings.density_directions = directions;
+        settings.scattering_orders = orders;
         settings.mu_warp = 10.0;
         let mut baker = Baker::new(&context).unwrap();
         baker.bake(&context, &atmosphere, &settings).unwrap();
@@ -382,14 +393,15 @@ fn slab_tables_against_the_published_answers() {
         data.all_finite_and_non_negative().unwrap();
         for line in text.lines().skip(1).filter(|line| line.starts_with(&format!("{problem},"))) {
             let fields: Vec<&str> = line.split(',').collect();
-            let (utau, umu, intensity, fbeam): (f64, f64, f64, f64) = (fields[10].parse().unwrap(), fields[11].parse().unwrap(), fields[13].parse().unwrap(), fields[7].parse().unwrap());
+            let (sun_mu, utau, umu, intensity, fbeam): (f64, f64, f64, f64, f64) = (fields[6].parse().unwrap(), fields[10].parse().unwrap(), fields[11].parse().unwrap(), fields[13].parse().unwrap(), fields[7].parse().unwrap());
             if intensity == 0.0 || umu.abs() < 0.2 {
                 continue;
             }
             let altitude = if utau == 0.0 { 10_000.0 - 1e-3 } else { 0.0 };
             let camera = DVec3::new(0.0, 0.0, 1.0e7 + altitude);
             let view = direction_from_angles((-umu).acos(), 0.0);
-            let (radiance, _) = data.sky_radiance(camera, view, DVec3::Z);
+            let sun = direction_from_angles(sun_mu.acos(), 0.0);
+            let (radiance, _) = data.sky_radiance(camera, view, sun);
             let expected = intensity / fbeam;
             let error = (radiance[0] - expected) / expected;
             report.push(format!("{problem} utau={utau} umu={umu}: published {expected:.5}, tables {:.5} ({:+.1} %)", radiance[0], error * 100.0));
@@ -399,7 +411,7 @@ fn slab_tables_against_the_published_answers() {
         }
     }
     println!("{}", report.join("\n"));
-    assert_eq!(report.len(), 8, "{}", report.join("\n"));
+    assert_eq!(report.len(), 16, "{}", report.join("\n"));
     assert!(failures.is_empty(), "beyond tolerance: {}\n{}", failures.join("; "), report.join("\n"));
 }
 
