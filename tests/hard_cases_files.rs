@@ -144,6 +144,13 @@ fn corrupt_sets_are_refused_with_the_cause_named() {
     let error = import_error(&huge);
     assert!(error.contains("lut.mapping.scattering_size") && error.contains(&files::MAX_TABLE_TEXELS.to_string()), "{error}");
 
+    let warped = copy_of("luts/earth", "negative-warp");
+    let mut value: serde_json::Value = serde_json::from_str(&manifest).unwrap();
+    value["lut"]["mapping"]["mu_warp"] = serde_json::json!(-1.0);
+    std::fs::write(warped.join("manifest.json"), serde_json::to_string(&value).unwrap()).unwrap();
+    let error = import_error(&warped);
+    assert!(error.contains("lut.mapping.mu_warp") && error.contains("[0, 1000]"), "{error}");
+
     // A header that declares 10⁶ × 10⁶ pixels: the dataWindow box (four i32: x_min, y_min,
     // x_max, y_max) rewritten in a real file.
     let original = std::fs::read(repository("luts/earth/transmittance.exr")).unwrap();
@@ -157,7 +164,7 @@ fn corrupt_sets_are_refused_with_the_cause_named() {
     assert_eq!(output.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("oversized.exr") && stderr.contains("at most") && !stderr.contains("panicked"), "{stderr}");
 
-    for folder in [&flipped, &missing, &cut, &escaping, &huge] {
+    for folder in [&flipped, &missing, &cut, &escaping, &huge, &warped] {
         let output = skylut(&["diff", folder.to_str().unwrap(), "luts/earth"]);
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(1), "{}: {stderr}", folder.display());
