@@ -161,7 +161,7 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     assert_eq!(technique_rows.len(), sweep.techniques.len());
     for row in &technique_rows {
         assert_eq!(row.len(), header.len(), "{row:?}");
-        for name in ["sky_frame_ms", "sky_frame_ratio", "main_rms_b", "view_steps"] {
+        for name in ["sky_frame_ms", "sky_frame_ratio", "main_rms_b", "view_steps", "bake_ms", "bake_ratio", "table_bytes"] {
             let value: f64 = row[column(name)].parse().unwrap_or_else(|_| panic!("{name} = {}", row[column(name)]));
             assert!(value.is_finite() && value >= 0.0, "{name} = {value}");
         }
@@ -170,7 +170,7 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     assert_eq!(aerial_rows.len(), sweep.aerial.len());
     for row in &aerial_rows {
         assert_eq!(row.len(), header.len(), "{row:?}");
-        for name in ["aerial_frame_ms", "aerial_frame_ratio", "main_rms_b", "transmittance_rms", "rays"] {
+        for name in ["aerial_frame_ms", "aerial_frame_ratio", "main_rms_b", "transmittance_rms", "rays", "bake_ms", "bake_ratio", "table_bytes"] {
             let value: f64 = row[column(name)].parse().unwrap_or_else(|_| panic!("{name} = {}", row[column(name)]));
             assert!(value.is_finite() && value >= 0.0, "{name} = {value}");
         }

@@ -106,6 +106,18 @@ pub fn csv_columns() -> Vec<String> {
     columns
 }
 
+/// What names a technique's row and what its bake cost, next to the baseline's bake.
+struct TechniqueColumns<'a> {
+    name: &'a str,
+    knob: &'a str,
+    id: &'a str,
+    /// Whether it reads the 4D tables (and so every table size of the baseline).
+    reads_tables: bool,
+    bake_ms: f64,
+    baseline_bake_ms: f64,
+    table_bytes: u64,
+}
+
 /// A CSV row filled by column name; the columns never set are NaN.
 struct NamedRow<'a> {
     columns: &'a [String],
@@ -132,9 +144,17 @@ impl<'a> NamedRow<'a> {
         self.set("date", sweep.date.clone());
     }
 
-    /// The columns of a technique's row: what it reads of the baseline's `settings` (every
-    /// table size when it reads the 4D tables, `reads_tables`), its errors, and the sweep's.
-    fn set_technique(&mut self, sweep: &Sweep, settings: &crate::bake::BakeSettings, reads_tables: bool, errors: &super::errors::Errors) {
+    /// The columns of a technique's row: its name, knob, bake and tables (`technique`), what it
+    /// reads of the baseline's `settings` (every table size when it reads the 4D tables), its
+    /// errors, and the sweep's.
+    fn set_technique(&mut self, sweep: &Sweep, settings: &crate::bake::BakeSettings, technique: TechniqueColumns, errors: &super::errors::Errors) {
+        let reads_tables = technique.reads_tables;
+        self.set("configuration", quoted(technique.name));
+        self.set("knob", quoted(technique.knob));
+        self.set("technique", quoted(technique.id));
+        self.set("bake_ms", technique.bake_ms.to_string());
+        self.set("bake_ratio", (technique.bake_ms / technique.baseline_bake_ms).to_string());
+        self.set("table_bytes", technique.table_bytes.to_string());
         self.set("orders", if reads_tables { settings.scattering_orders.to_string() } else { "NaN".to_string() });
         self.set("precision", quoted("f32"));
         self.set("mie_in_alpha", "false".to_string());
@@ -293,14 +313,17 @@ pub fn csv(sweep: &Sweep) -> String {
         let mut row = NamedRow::new(&columns);
         let technique = measured.technique;
         let (view_steps, light_steps) = technique.steps();
-        row.set_technique(sweep, &baseline.configuration.settings, technique == super::techniques::Technique::Tables, &measured.errors);
+        let columns = TechniqueColumns {
+            name: &technique.name(),
+            knob: "technique",
+            id: technique.id(),
+            reads_tables: technique == super::techniques::Technique::Tables,
+            bake_ms: measured.bake_ms,
+            baseline_bake_ms: baseline.bake.total,
+            table_bytes: measured.table_bytes,
+        };
+        row.set_technique(sweep, &baseline.configuration.settings, columns, &measured.errors);
         let mut set = |name: &str, value: String| row.set(name, value);
-        set("configuration", quoted(&technique.name()));
-        set("knob", quoted("technique"));
-        set("technique", quoted(technique.id()));
-        set("bake_ms", measured.bake_ms.to_string());
-        set("bake_ratio", (measured.bake_ms / baseline.bake.total).to_string());
-        set("table_bytes", measured.table_bytes.to_string());
         set("view_steps", view_steps.to_string());
         set("light_steps", light_steps.to_string());
         set("sky_frame_ms", measured.sky_frame_ms.to_string());
@@ -317,14 +340,17 @@ pub fn csv(sweep: &Sweep) -> String {
     for measured in &sweep.aerial {
         let mut row = NamedRow::new(&columns);
         let technique = measured.technique;
-        row.set_technique(sweep, &baseline.configuration.settings, technique == super::techniques::AerialTechnique::Tables, &measured.errors);
+        let columns = TechniqueColumns {
+            name: &technique.name(),
+            knob: "aerial perspective",
+            id: technique.id(),
+            reads_tables: technique == super::techniques::AerialTechnique::Tables,
+            bake_ms: measured.bake_ms,
+            baseline_bake_ms: baseline.bake.total,
+            table_bytes: measured.table_bytes,
+        };
+        row.set_technique(sweep, &baseline.configuration.settings, columns, &measured.errors);
         let mut set = |name: &str, value: String| row.set(name, value);
-        set("configuration", quoted(&technique.name()));
-        set("knob", quoted("aerial perspective"));
-        set("technique", quoted(technique.id()));
-        set("bake_ms", measured.bake_ms.to_string());
-        set("bake_ratio", (measured.bake_ms / baseline.bake.total).to_string());
-        set("table_bytes", measured.table_bytes.to_string());
         if let super::techniques::AerialTechnique::Volume { size, steps_per_slice } = technique {
             set("aerial_volume_size", quoted(&format!("{}x{}x{}", size[0], size[1], size[2])));
             set("view_steps", steps_per_slice.to_string());
