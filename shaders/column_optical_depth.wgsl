@@ -39,12 +39,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let top_km = column_tops_km[column_index];
     for (var index = 0u; index < atmosphere.constituent_count; index++) {
-        let constituent = constituents[index];
+        let constituent = atmosphere.constituents[index];
         // Integrate each layer's part of [0, top] on its own: the profile is only piecewise smooth.
         var column_density: f32 = 0.0;
         var layer_start_km: Length = 0.0;
         for (var layer_index = 0u; layer_index < constituent.layer_count; layer_index++) {
-            let layer = density_layers[constituent.first_layer + layer_index];
+            let layer = atmosphere.layers[constituent.first_layer + layer_index];
             let is_last = layer_index + 1u == constituent.layer_count;
             let layer_end_km = select(layer_start_km + layer.width_km, top_km, is_last);
             let from_km = min(layer_start_km, top_km);

@@ -76,7 +76,7 @@ fn shadowed_single_scattering(camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f
         if (altitude < sun_shadow_height(point.xy)) {
             var scattering_with_phase = Spectrum4(0.0);
             for (var index = 0u; index < atmosphere.constituent_count; index++) {
-                let constituent = constituents[index];
+                let constituent = atmosphere.constituents[index];
                 scattering_with_phase += constituent.scattering_per_km * constituent_density(index, max(altitude, 0.0)) * phase_function(constituent.phase_kind, constituent.phase_g, nu);
             }
             let to_camera = transmittance_along(r, mu, max(t - start.entry_distance, 0.0), ground);

@@ -69,7 +69,7 @@ fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
     var inverse_phase_sums = array<f32, 16>();
     let normalised = min(atmosphere.constituent_count, MAX_NORMALISED_CONSTITUENTS);
     for (var index = 0u; index < normalised; index++) {
-        let constituent = constituents[index];
+        let constituent = atmosphere.constituents[index];
         var phase_sum: f32 = 0.0;
         for (var l = 0u; l < theta_steps; l++) {
             for (var m = 0u; m < 2u * theta_steps; m++) {
@@ -106,7 +106,7 @@ fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
             let nu_2 = dot(omega, omega_i);
             var scattering = Spectrum4(0.0);
             for (var index = 0u; index < atmosphere.constituent_count; index++) {
-                let constituent = constituents[index];
+                let constituent = atmosphere.constituents[index];
                 let normalisation = select(1.0, inverse_phase_sums[min(index, MAX_NORMALISED_CONSTITUENTS - 1u)], index < MAX_NORMALISED_CONSTITUENTS);
                 scattering += constituent.scattering_per_km * constituent_density(index, c.r - atmosphere.bottom_radius_km) * phase_function(constituent.phase_kind, constituent.phase_g, nu_2) * normalisation;
             }

@@ -31,7 +31,7 @@ fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
         let transmittance = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * transmittance_to_sun(r_d, mu_s_d);
         let weight = simpson_weight(i, steps);
         for (var index = 0u; index < atmosphere.constituent_count; index++) {
-            let constituent = constituents[index];
+            let constituent = atmosphere.constituents[index];
             let term = constituent.scattering_per_km * constituent_density(index, r_d - atmosphere.bottom_radius_km) * phase_ratio_to_table(index, c.nu) * (weight * dx);
             if (constituent.scattering_table == 0u) {
                 sum_a += term * transmittance;

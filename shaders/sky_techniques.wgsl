@@ -126,7 +126,7 @@ struct Medium {
 fn medium_at(altitude_km: Length, nu: Number) -> Medium {
     var medium = Medium(Spectrum4(0.0), Spectrum4(0.0), Spectrum4(0.0));
     for (var index = 0u; index < atmosphere.constituent_count; index++) {
-        let constituent = constituents[index];
+        let constituent = atmosphere.constituents[index];
         let density = constituent_density(index, altitude_km);
         let scattering = constituent.scattering_per_km * density;
         medium.extinction += scattering + constituent.absorption_per_km * density;

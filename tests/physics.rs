@@ -143,6 +143,9 @@ fn presets_are_valid_and_bad_fields_are_named() {
         ("atmosphere.constituents[2].profile.layers", Box::new(|a| a.constituents[2].profile.layers.clear())),
         ("atmosphere.constituents[2].profile.layers[0].width_m", Box::new(|a| a.constituents[2].profile.layers[0].width_m = -5.0)),
         ("atmosphere.wavelengths_nm[0]", Box::new(|a| a.wavelengths_nm[0] = 0.0)),
+        // The GPU's atmosphere uniform holds 16 constituents and 64 layers.
+        ("atmosphere.constituents", Box::new(|a| a.constituents = vec![a.constituents[0].clone(); skylut::atmosphere::MAX_CONSTITUENTS + 1])),
+        ("atmosphere.constituents[].profile.layers", Box::new(|a| a.constituents[2].profile.layers = vec![a.constituents[2].profile.layers[0].clone(); skylut::atmosphere::MAX_DENSITY_LAYERS])),
     ];
     for (field, break_it) in cases {
         let mut atmosphere = earth();

@@ -41,6 +41,16 @@ struct Constituent {
     _padding2: u32,
 }
 
+// Capacity of the atmosphere uniform (mirrors atmosphere::MAX_CONSTITUENTS and
+// MAX_DENSITY_LAYERS, which Atmosphere::validate enforces).
+const MAX_CONSTITUENTS: u32 = 16u;
+const MAX_DENSITY_LAYERS: u32 = 64u;
+
+// The whole atmosphere in one uniform block: the planet and the sun, then the constituents and
+// every constituent's layers (constituent c owns layers first_layer .. first_layer +
+// layer_count). A uniform rather than storage arrays: lavapipe (Mesa 22.3) loads a storage
+// buffer lane by lane, and a sample loop that read the constituents from storage spent 28 times
+// as long as one with constants (measured on the transmittance pass, 256 × 64 texels).
 struct AtmosphereParams {
     solar_irradiance: Spectrum4,
     ground_albedo: Spectrum4,
@@ -48,6 +58,8 @@ struct AtmosphereParams {
     top_radius_km: Length,
     sun_angular_radius_rad: Angle,
     constituent_count: u32,
+    constituents: array<Constituent, MAX_CONSTITUENTS>,
+    layers: array<DensityLayer, MAX_DENSITY_LAYERS>,
 }
 
 // Relative density of one layer's formula at altitude_km above the ground (Bruneton 2017,

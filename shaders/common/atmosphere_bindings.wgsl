@@ -1,20 +1,16 @@
 // Bind group 0 of every pass that reads the atmosphere: the one binding-number map.
-//   binding 0: AtmosphereParams (uniform)
-//   binding 1: constituents (storage, read)
-//   binding 2: density layers of all constituents (storage, read)
+//   binding 0: AtmosphereParams (uniform: the planet, the sun, the constituents and their layers)
 // #import common/atmosphere.wgsl
 
 @group(0) @binding(0) var<uniform> atmosphere: AtmosphereParams;
-@group(0) @binding(1) var<storage, read> constituents: array<Constituent>;
-@group(0) @binding(2) var<storage, read> density_layers: array<DensityLayer>;
 
 // Relative density of constituent `index` at altitude_km above the ground: the formula of the
 // layer that holds the altitude (layers stack from the ground up; the last is unbounded).
 fn constituent_density(index: u32, altitude_km: Length) -> Number {
-    let constituent = constituents[index];
+    let constituent = atmosphere.constituents[index];
     var layer_start_km: Length = 0.0;
     for (var layer_index = 0u; layer_index < constituent.layer_count; layer_index++) {
-        let layer = density_layers[constituent.first_layer + layer_index];
+        let layer = atmosphere.layers[constituent.first_layer + layer_index];
         let is_last = layer_index + 1u == constituent.layer_count;
         if (is_last || altitude_km < layer_start_km + layer.width_km) {
             return layer_density(layer, altitude_km);
@@ -28,7 +24,7 @@ fn constituent_density(index: u32, altitude_km: Length) -> Number {
 fn extinction_at(altitude_km: Length) -> Spectrum4 {
     var extinction = Spectrum4(0.0);
     for (var index = 0u; index < atmosphere.constituent_count; index++) {
-        let constituent = constituents[index];
+        let constituent = atmosphere.constituents[index];
         extinction += (constituent.scattering_per_km + constituent.absorption_per_km) * constituent_density(index, altitude_km);
     }
     return extinction;
@@ -38,7 +34,7 @@ fn extinction_at(altitude_km: Length) -> Spectrum4 {
 fn scattering_at(altitude_km: Length) -> Spectrum4 {
     var scattering = Spectrum4(0.0);
     for (var index = 0u; index < atmosphere.constituent_count; index++) {
-        scattering += constituents[index].scattering_per_km * constituent_density(index, altitude_km);
+        scattering += atmosphere.constituents[index].scattering_per_km * constituent_density(index, altitude_km);
     }
     return scattering;
 }

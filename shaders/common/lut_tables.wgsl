@@ -128,7 +128,7 @@ fn scattered_radiance_of_order(r: Length, mu: Number, mu_s: Number, nu: Number, 
 // The ratio of constituent `index`'s phase function to the render-time phase of the table it
 // is stored in: 1 for a constituent whose phase is the table's own.
 fn phase_ratio_to_table(index: u32, nu: Number) -> f32 {
-    let constituent = constituents[index];
+    let constituent = atmosphere.constituents[index];
     var table_phase: f32;
     if (constituent.scattering_table == 0u) {
         table_phase = phase_function(PHASE_RAYLEIGH, 0.0, nu);

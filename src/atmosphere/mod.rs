@@ -74,6 +74,13 @@ pub struct Atmosphere {
 /// Largest planet radius accepted, metres (10¹² m: far beyond near-plane-parallel slabs).
 pub const MAX_RADIUS_M: f64 = 1.0e12;
 
+/// Most constituents an atmosphere may have: the capacity of the GPU's atmosphere uniform
+/// (`gpu::uniforms::AtmosphereParamsGpu`, WGSL `MAX_CONSTITUENTS`).
+pub const MAX_CONSTITUENTS: usize = 16;
+
+/// Most density layers all constituents together may have (WGSL `MAX_DENSITY_LAYERS`).
+pub const MAX_DENSITY_LAYERS: usize = 64;
+
 impl Atmosphere {
     /// The same atmosphere restricted to the channels `channels` (every per-channel list sliced):
     /// how a spectral atmosphere of many wavelengths is baked four channels at a time.
@@ -101,8 +108,9 @@ impl Atmosphere {
     /// Finds the first impossible field. Accepted: finite radii with
     /// `0 < bottom < top ≤ 10¹² m`; one entry per wavelength in every per-channel list;
     /// coefficients finite and ≥ 0; albedo in [0, 1]; irradiance finite and ≥ 0; sun angular
-    /// radius in (0, π/2); |g| < 1; at least one layer per profile with finite terms and
-    /// non-negative widths; wavelengths finite and > 0.
+    /// radius in (0, π/2); |g| < 1; at most [`MAX_CONSTITUENTS`] constituents and
+    /// [`MAX_DENSITY_LAYERS`] layers in all; at least one layer per profile with finite terms
+    /// and non-negative widths; wavelengths finite and > 0.
     pub fn validate(&self) -> Result<(), FieldError> {
         let radius_range = format!("accepted: finite, > 0 and <= {MAX_RADIUS_M:e} m");
         for (field, value) in [("atmosphere.bottom_radius_m", self.bottom_radius_m), ("atmosphere.top_radius_m", self.top_radius_m)] {
@@ -131,6 +139,13 @@ impl Atmosphere {
         let sun = self.sun_angular_radius_rad;
         if !(sun.is_finite() && sun > 0.0 && sun < std::f64::consts::FRAC_PI_2) {
             return Err(FieldError::new("atmosphere.sun_angular_radius_rad", sun, "accepted: in (0, π/2) radians"));
+        }
+        if self.constituents.len() > MAX_CONSTITUENTS {
+            return Err(FieldError::new("atmosphere.constituents", format!("{} constituents", self.constituents.len()), format!("accepted: at most {MAX_CONSTITUENTS}")));
+        }
+        let layers: usize = self.constituents.iter().map(|constituent| constituent.profile.layers.len()).sum();
+        if layers > MAX_DENSITY_LAYERS {
+            return Err(FieldError::new("atmosphere.constituents[].profile.layers", format!("{layers} layers in all"), format!("accepted: at most {MAX_DENSITY_LAYERS} layers over all constituents")));
         }
         for (index, constituent) in self.constituents.iter().enumerate() {
             let prefix = format!("atmosphere.constituents[{index}]");

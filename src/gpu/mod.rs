@@ -179,7 +179,7 @@ impl GpuContext {
 
 /// Bind groups 0–2 of every pass that reads the atmosphere and the tables, as
 /// `shaders/common/atmosphere_bindings.wgsl`, `lut_layout.wgsl` and `lut_tables.wgsl` declare
-/// them: the atmosphere (a uniform and two storage arrays), the layout uniform, and the six
+/// them: the atmosphere (one uniform), the layout uniform, and the six
 /// read-only tables.
 pub struct TablePassLayouts {
     pub atmosphere: wgpu::BindGroupLayout,
@@ -191,7 +191,7 @@ impl TablePassLayouts {
     pub fn new(device: &wgpu::Device) -> TablePassLayouts {
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
         TablePassLayouts {
-            atmosphere: layout("atmosphere", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true)]),
+            atmosphere: layout("atmosphere", &[uniform_entry(0)]),
             lut: layout("lut layout", &[uniform_entry(0)]),
             tables: layout("tables", &(0..6).map(|binding| storage_entry(binding, true)).collect::<Vec<_>>()),
         }

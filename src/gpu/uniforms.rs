@@ -4,7 +4,7 @@
 //! kilometre, to keep f32 precise at planetary radii; this is the only metre→kilometre
 //! conversion in the engine.
 
-use crate::atmosphere::Atmosphere;
+use crate::atmosphere::{Atmosphere, MAX_CONSTITUENTS, MAX_DENSITY_LAYERS};
 use bytemuck::{Pod, Zeroable};
 
 /// Metres per kilometre.
@@ -45,9 +45,11 @@ pub struct ConstituentGpu {
     pub _padding: [u32; 3],
 }
 
-/// The planet and the sun. WGSL: `AtmosphereParams`.
+/// The whole atmosphere as one uniform block. WGSL: `AtmosphereParams`: the planet and the sun,
+/// then [`MAX_CONSTITUENTS`] constituents and [`MAX_DENSITY_LAYERS`] layers, of which the first
+/// `constituent_count` and the layers they name are used (the rest zero).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct AtmosphereParamsGpu {
     /// Solar irradiance at the top of the atmosphere, four channels.
     pub solar_irradiance: [f32; 4],
@@ -57,6 +59,14 @@ pub struct AtmosphereParamsGpu {
     pub top_radius_km: f32,
     pub sun_angular_radius_rad: f32,
     pub constituent_count: u32,
+    pub constituents: [ConstituentGpu; MAX_CONSTITUENTS],
+    pub layers: [DensityLayerGpu; MAX_DENSITY_LAYERS],
+}
+
+impl Default for AtmosphereParamsGpu {
+    fn default() -> Self {
+        Zeroable::zeroed()
+    }
 }
 
 /// The single-scattering table a constituent of this phase function is stored in: A (0) for the
@@ -142,11 +152,6 @@ pub fn table_scatters(atmosphere: &Atmosphere, table: u32) -> bool {
 #[derive(Clone, Debug, PartialEq)]
 pub struct AtmosphereGpu {
     pub params: AtmosphereParamsGpu,
-    /// Never empty: an atmosphere without constituents gets one inert entry, since WGSL storage
-    /// arrays cannot be empty (`params.constituent_count` stays 0).
-    pub constituents: Vec<ConstituentGpu>,
-    /// Never empty, for the same reason.
-    pub layers: Vec<DensityLayerGpu>,
 }
 
 /// Four channels of a per-channel list starting at `first_channel`, zero past its end.
@@ -159,47 +164,48 @@ fn four_channels(values: &[f64], first_channel: usize, scale: f64) -> [f32; 4] {
 }
 
 impl AtmosphereGpu {
-    /// The GPU form of channels `first_channel .. first_channel + 4` of `atmosphere`.
+    /// The GPU form of channels `first_channel .. first_channel + 4` of `atmosphere`, which
+    /// must be valid (`Atmosphere::validate` bounds its constituents and layers by the
+    /// uniform's capacity; past it the extra ones are dropped).
     pub fn new(atmosphere: &Atmosphere, first_channel: usize) -> AtmosphereGpu {
-        let mut constituents = Vec::new();
-        let mut layers = Vec::new();
-        for constituent in &atmosphere.constituents {
-            constituents.push(ConstituentGpu {
+        let mut params = AtmosphereParamsGpu {
+            solar_irradiance: four_channels(&atmosphere.solar_irradiance, first_channel, 1.0),
+            ground_albedo: four_channels(&atmosphere.ground_albedo, first_channel, 1.0),
+            bottom_radius_km: (atmosphere.bottom_radius_m / METRES_PER_KM) as f32,
+            top_radius_km: (atmosphere.top_radius_m / METRES_PER_KM) as f32,
+            sun_angular_radius_rad: atmosphere.sun_angular_radius_rad as f32,
+            ..Default::default()
+        };
+        let mut layer_count = 0;
+        for (slot, constituent) in params.constituents.iter_mut().zip(&atmosphere.constituents) {
+            let layers = &constituent.profile.layers;
+            if layer_count + layers.len() > MAX_DENSITY_LAYERS {
+                break;
+            }
+            *slot = ConstituentGpu {
                 scattering_per_km: four_channels(&constituent.scattering_per_m, first_channel, METRES_PER_KM),
                 absorption_per_km: four_channels(&constituent.absorption_per_m, first_channel, METRES_PER_KM),
                 phase_kind: constituent.phase.gpu_code(),
                 phase_g: constituent.phase.asymmetry() as f32,
-                first_layer: layers.len() as u32,
-                layer_count: constituent.profile.layers.len() as u32,
+                first_layer: layer_count as u32,
+                layer_count: layers.len() as u32,
                 scattering_table: scattering_table_of(constituent.phase),
                 _padding: [0; 3],
-            });
-            for layer in &constituent.profile.layers {
-                layers.push(DensityLayerGpu {
+            };
+            for (layer_slot, layer) in params.layers[layer_count..].iter_mut().zip(layers) {
+                *layer_slot = DensityLayerGpu {
                     width_km: (layer.width_m / METRES_PER_KM) as f32,
                     exp_term: layer.exp_term as f32,
                     exp_scale_per_km: (layer.exp_scale_per_m * METRES_PER_KM) as f32,
                     linear_term_per_km: (layer.linear_term_per_m * METRES_PER_KM) as f32,
                     constant_term: layer.constant_term as f32,
                     _padding: [0.0; 3],
-                });
+                };
             }
+            layer_count += layers.len();
+            params.constituent_count += 1;
         }
-        let params = AtmosphereParamsGpu {
-            solar_irradiance: four_channels(&atmosphere.solar_irradiance, first_channel, 1.0),
-            ground_albedo: four_channels(&atmosphere.ground_albedo, first_channel, 1.0),
-            bottom_radius_km: (atmosphere.bottom_radius_m / METRES_PER_KM) as f32,
-            top_radius_km: (atmosphere.top_radius_m / METRES_PER_KM) as f32,
-            sun_angular_radius_rad: atmosphere.sun_angular_radius_rad as f32,
-            constituent_count: constituents.len() as u32,
-        };
-        if constituents.is_empty() {
-            constituents.push(ConstituentGpu::default());
-        }
-        if layers.is_empty() {
-            layers.push(DensityLayerGpu::default());
-        }
-        AtmosphereGpu { params, constituents, layers }
+        AtmosphereGpu { params }
     }
 }
 
@@ -263,28 +269,27 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
                 ("top_radius_km", offset_of!(AtmosphereParamsGpu, top_radius_km)),
                 ("sun_angular_radius_rad", offset_of!(AtmosphereParamsGpu, sun_angular_radius_rad)),
                 ("constituent_count", offset_of!(AtmosphereParamsGpu, constituent_count)),
+                ("constituents", offset_of!(AtmosphereParamsGpu, constituents)),
+                ("layers", offset_of!(AtmosphereParamsGpu, layers)),
             ],
         ),
     ]
 }
 
-/// The atmosphere's GPU buffers and its bind group 0 (`shaders/common/atmosphere_bindings.wgsl`).
+/// The atmosphere's GPU buffer and its bind group 0 (`shaders/common/atmosphere_bindings.wgsl`).
 pub struct AtmosphereBuffers {
     pub params: wgpu::Buffer,
-    pub constituents: wgpu::Buffer,
-    pub layers: wgpu::Buffer,
 }
 
 impl AtmosphereBuffers {
     pub fn new(device: &wgpu::Device, atmosphere: &AtmosphereGpu) -> AtmosphereBuffers {
         use wgpu::util::DeviceExt;
-        let create = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage: usage | wgpu::BufferUsages::COPY_DST })
-        };
         AtmosphereBuffers {
-            params: create("atmosphere params", bytemuck::bytes_of(&atmosphere.params), wgpu::BufferUsages::UNIFORM),
-            constituents: create("constituents", bytemuck::cast_slice(&atmosphere.constituents), wgpu::BufferUsages::STORAGE),
-            layers: create("density layers", bytemuck::cast_slice(&atmosphere.layers), wgpu::BufferUsages::STORAGE),
+            params: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("atmosphere"),
+                contents: bytemuck::bytes_of(&atmosphere.params),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            }),
         }
     }
 
@@ -293,11 +298,7 @@ impl AtmosphereBuffers {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("atmosphere"),
             layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: self.params.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: self.constituents.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: self.layers.as_entire_binding() },
-            ],
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: self.params.as_entire_binding() }],
         })
     }
 }
