@@ -5,7 +5,7 @@
 // Bruneton 2017.
 // #import common/lut_tables.wgsl
 
-@group(3) @binding(0) var<storage, read_write> delta_irradiance_out: array<vec4<f32>>;
+@group(3) @binding(0) var delta_irradiance_out: texture_storage_2d<rgba32float, write>;
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -14,5 +14,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let r_mu_s = irradiance_texel_r_mu_s(id.xy);
-    delta_irradiance_out[index_2d(id.xy, size.x)] = transmittance_to_sun(r_mu_s.x, r_mu_s.y) * max(r_mu_s.y, 0.0);
+    textureStore(delta_irradiance_out, id.xy, transmittance_to_sun(r_mu_s.x, r_mu_s.y) * max(r_mu_s.y, 0.0));
 }

@@ -3,11 +3,12 @@
 // the upper hemisphere on a grid of density_directions zenith steps and four times as many
 // azimuth steps. Writes the delta irradiance and adds it to the final irradiance table; in the
 // last order of a bake with lut.geometric_tail = 1, with the tail of the orders beyond it
-// (geometric_tail of this order and the one before, still in the delta table; from 3 orders,
-// since the delta table holds direct irradiance before order 2).
+// (geometric_tail of this order and the one before, which the bake binds as the delta
+// irradiance it reads, binding 1; from 3 orders, since before order 3 it holds the direct
+// irradiance).
 // #import common/lut_tables.wgsl
 
-@group(3) @binding(0) var<storage, read_write> delta_irradiance_out: array<vec4<f32>>;
+@group(3) @binding(0) var delta_irradiance_out: texture_storage_2d<rgba32float, write>;
 @group(3) @binding(1) var<storage, read_write> irradiance_accumulated: array<vec4<f32>>;
 
 @compute @workgroup_size(8, 8, 1)
@@ -38,8 +39,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let index = index_2d(id.xy, size.x);
     var tail = Spectrum4(0.0);
     if (lut.geometric_tail == 1u && lut.scattering_order >= 3u) {
-        tail = geometric_tail(irradiance, delta_irradiance_out[index]);
+        tail = geometric_tail(irradiance, textureLoad(delta_irradiance_table, id.xy, 0));
     }
-    delta_irradiance_out[index] = irradiance;
+    textureStore(delta_irradiance_out, id.xy, irradiance);
     irradiance_accumulated[index] += irradiance + tail;
 }

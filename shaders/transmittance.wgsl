@@ -5,7 +5,7 @@
 // would underflow f32 (an optically thick atmosphere seen toward the ground).
 // #import common/lut_tables.wgsl
 
-@group(3) @binding(0) var<storage, read_write> transmittance_out: array<vec4<f32>>;
+@group(3) @binding(0) var transmittance_out: texture_storage_2d<rgba32float, write>;
 
 // Altitude (km) at distance d (km) along the ray from radius r with zenith cosine μ, whose start
 // is start_altitude above the ground: h₀ + (2 r μ d + d²) / (r(d) + r). Free of the cancellation
@@ -33,16 +33,18 @@ fn optical_depth_toward(r: Length, mu: Number, start_altitude: Length, dense: Le
 }
 
 // Optical depth from (r, μ) to the top: the ray split at its lowest point (for μ < 0, at
-// d = −r μ), each part integrated with samples crowding toward that point.
+// d = −r μ), each part integrated with samples crowding toward that point. The parts share the
+// lut.transmittance_samples steps in proportion to their lengths (at least one each), so that a
+// ray costs the same samples whichever way it points.
 fn optical_depth_to_top(r: Length, mu: Number, start_altitude: Length) -> Spectrum4 {
-    let steps = max(lut.transmittance_samples, 1u);
+    let steps = max(lut.transmittance_samples, 2u);
     let to_top = distance_to_top(r, mu);
     let lowest = clamp(-r * mu, 0.0, to_top);
-    var depth = optical_depth_toward(r, mu, start_altitude, lowest, to_top, steps);
-    if (lowest > 0.0) {
-        depth += optical_depth_toward(r, mu, start_altitude, lowest, 0.0, steps);
+    if (lowest <= 0.0) {
+        return optical_depth_toward(r, mu, start_altitude, 0.0, to_top, steps);
     }
-    return depth;
+    let down_steps = clamp(u32(round(f32(steps) * lowest / to_top)), 1u, steps - 1u);
+    return optical_depth_toward(r, mu, start_altitude, lowest, to_top, steps - down_steps) + optical_depth_toward(r, mu, start_altitude, lowest, 0.0, down_steps);
 }
 
 @compute @workgroup_size(8, 8, 1)
@@ -57,5 +59,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     // r − R would cancel.
     let rho = horizon_length() * unit_from_texcoord(uv.y, size.y);
     let start_altitude = rho * rho / (r_mu.x + atmosphere.bottom_radius_km);
-    transmittance_out[index_2d(id.xy, size.x)] = optical_depth_to_top(r_mu.x, r_mu.y, start_altitude);
+    textureStore(transmittance_out, id.xy, optical_depth_to_top(r_mu.x, r_mu.y, start_altitude));
 }

@@ -206,7 +206,7 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     settings.scattering_orders = 3;
     let atmosphere = earth();
     let first = baker.bake(&context, &atmosphere, &settings).unwrap();
-    assert_eq!(first.nodes(), ["transmittance", "multiple_scattering_transfer", "single_scattering", "multiple_scattering"]);
+    assert_eq!(first.nodes(), ["transmittance", "multiple_scattering_transfer", "single_scattering", "multiple_scattering", "publish"]);
     assert!(first.runs.iter().all(|run| run.reason == "first bake" || run.reason.contains("re-baked")));
 
     let again = baker.bake(&context, &atmosphere, &settings).unwrap();
@@ -220,15 +220,15 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
 
     let mut albedo = atmosphere.clone();
     albedo.ground_albedo = vec![0.3; 3];
-    assert_eq!(baker.bake(&context, &albedo, &settings).unwrap().nodes(), ["multiple_scattering_transfer", "multiple_scattering"]);
+    assert_eq!(baker.bake(&context, &albedo, &settings).unwrap().nodes(), ["multiple_scattering_transfer", "multiple_scattering", "publish"]);
 
     let mut mie_g = albedo.clone();
     mie_g.constituents[1].phase = skylut::atmosphere::PhaseFunction::CornetteShanks { g: 0.7 };
-    assert_eq!(baker.bake(&context, &mie_g, &settings).unwrap().nodes(), ["multiple_scattering"]);
+    assert_eq!(baker.bake(&context, &mie_g, &settings).unwrap().nodes(), ["multiple_scattering", "publish"]);
 
     let mut mie_amount = mie_g.clone();
     mie_amount.constituents[1].scattering_per_m = vec![8e-6; 3];
-    assert_eq!(baker.bake(&context, &mie_amount, &settings).unwrap().nodes(), ["transmittance", "multiple_scattering_transfer", "single_scattering", "multiple_scattering"]);
+    assert_eq!(baker.bake(&context, &mie_amount, &settings).unwrap().nodes(), ["transmittance", "multiple_scattering_transfer", "single_scattering", "multiple_scattering", "publish"]);
 
     // Removing the ozone absorber changes the extinction: everything re-bakes, transmittance first.
     let mut orders = mie_amount.clone();
@@ -236,22 +236,26 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     let report = baker.bake(&context, &orders, &settings).unwrap();
     assert_eq!(report.nodes()[0], "transmittance");
 
-    // One order per step: an interactive caller sees the bake advance.
+    // One pass per step: an interactive caller sees the bake advance.
     let mut settings_more = settings.clone();
     settings_more.scattering_orders = 5;
     let plan = baker.prepare(&context, &orders, &settings_more).unwrap();
-    // Only the orders change: reset, then orders 2 to 5, one step each.
-    assert_eq!(plan.len(), 5, "{plan:?}");
+    // Only the orders change: reset, then for orders 2 to 5 the incident radiance, the density,
+    // the irradiance and the radiance, then the two tables the orders publish.
+    let expected = 1 + 4 * 4 + 2;
+    assert_eq!(plan.len(), expected, "{plan:?}");
     let mut steps = 0;
-    while baker.step(&context).unwrap().is_some() {
+    while let Some(run) = baker.step(&context).unwrap() {
         steps += 1;
-        if steps < 5 {
+        assert_eq!(run.passes.len(), 1, "{}: one pass a step", run.node);
+        if steps < expected {
             assert!(baker.is_baking());
         }
     }
-    assert_eq!(steps, 5);
+    assert_eq!(steps, expected);
     assert!(!baker.is_baking());
-    assert_eq!(baker.pipelines_created(), 7);
+    // Eight bake passes and the two f32 publish passes (2D and 3D).
+    assert_eq!(baker.pipelines_created(), 10);
 }
 
 #[test]
@@ -338,7 +342,7 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
     let error = baker.prepare(&context, &earth(), &settings).expect_err("a 1 TiB table");
     assert_eq!(error.field, "bake.scattering_size");
     assert!(error.accepted.contains("max_storage_buffer_binding_size"), "{error}");
-    assert!(baker.buffers().is_none(), "nothing was allocated");
+    assert!(baker.tables().is_none(), "nothing was allocated");
 }
 
 /// The tables of a plane-parallel slab against the published answers (van de Hulst 1980 via DISORT,
@@ -459,16 +463,17 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
     let mut sliced = Baker::new(&context).unwrap();
     sliced.set_slices_per_step(Some(3));
     let plan = sliced.prepare(&context, &scene.atmosphere, &settings).unwrap();
-    // Per order: 3 density steps (r slices 0–2, 3–5, 6–7), the irradiance, 3 radiance steps.
+    // Transmittance, Ψ, single scattering and the direct irradiance; per order 3 incident and 3
+    // density steps (r slices 0–2, 3–5, 6–7), the irradiance, 3 radiance steps; 5 publishes.
     let orders = settings.scattering_orders as usize - 1;
-    assert_eq!(plan.len(), 4 + orders * 7, "{plan:#?}");
+    assert_eq!(plan.len(), 4 + orders * 10 + 5, "{plan:#?}");
     let mut longest_z = 0;
     while let Some(run) = sliced.step(&context).unwrap() {
         if run.node.contains("slices 6–7") {
             longest_z += 1;
         }
     }
-    assert_eq!(longest_z, 2 * orders, "the last range is the short one");
+    assert_eq!(longest_z, 3 * orders, "the last range is the short one");
     let (a, b) = (LutData::read_back(&context, &whole, &scene.atmosphere).unwrap(), LutData::read_back(&context, &sliced, &scene.atmosphere).unwrap());
     assert!(a.multiple == b.multiple && a.irradiance == b.irradiance && a.scattering == b.scattering, "slicing changed the tables");
     assert!(a.multiple.iter().any(|texel| texel[1] > 0.0));
@@ -541,7 +546,7 @@ fn the_mu_warp_brings_64_rows_closer_to_256_on_the_earth_too() {
         let (nodes, data) = bake([8, 16, 64, 16], mu_warp);
         if mu_warp > 0.0 {
             // (The first bake at 64 rows allocated new tables and baked them all.)
-            assert_eq!(nodes, ["single_scattering", "multiple_scattering"].map(String::from), "mu_warp {mu_warp}");
+            assert_eq!(nodes, ["single_scattering", "multiple_scattering", "publish"], "mu_warp {mu_warp}");
         }
         assert_eq!(data.mapping.mu_warp, mu_warp);
         differences.push(sky_difference(&data, &fine));
@@ -571,7 +576,7 @@ fn the_geometric_tail_stands_in_for_the_orders_left_out() {
     let (_, three) = bake(3, false, &mut baker);
     let (_, four) = bake(4, false, &mut baker);
     let (report, three_with_tail) = bake(3, true, &mut baker);
-    assert_eq!(report.nodes(), ["multiple_scattering"], "the tail re-bakes only the orders");
+    assert_eq!(report.nodes(), ["multiple_scattering", "publish"], "the tail re-bakes only the orders");
     three_with_tail.all_finite_and_non_negative().unwrap();
     let [three_error, four_error, tail_error] = [&three, &four, &three_with_tail].map(|data| sky_difference(data, &converged));
     println!("sky radiance against 12 orders: 3 orders {:.3} %, 4 orders {:.3} %, 3 orders + tail {:.3} %", three_error * 100.0, four_error * 100.0, tail_error * 100.0);
@@ -606,7 +611,7 @@ fn a_rebake_of_the_orders_alone_gives_the_tables_of_a_fresh_bake() {
     brighter.ground_albedo = vec![0.5; 3];
     reused.bake(&context, &brighter, &with_orders(6)).unwrap();
     let report = reused.bake(&context, &atmosphere, &with_orders(3)).unwrap();
-    assert_eq!(report.nodes(), ["multiple_scattering_transfer", "multiple_scattering"]);
+    assert_eq!(report.nodes(), ["multiple_scattering_transfer", "multiple_scattering", "publish"]);
     let again = LutData::read_back(&context, &reused, &atmosphere).unwrap();
     assert!(again.multiple == expected.multiple && again.irradiance == expected.irradiance, "the re-baked orders differ from a fresh bake's");
 }
@@ -630,4 +635,142 @@ fn single_scattering_from_few_samples_is_close_to_many() {
     let (rayleigh, mie) = (relative_rms(&few.scattering, &many.scattering), relative_rms(&few.single_mie, &many.single_mie));
     println!("16 against 512 samples: Rayleigh {:.3} %, Mie {:.3} %", rayleigh * 100.0, mie * 100.0);
     assert!(rayleigh < 0.01 && mie < 0.04, "Rayleigh {rayleigh}, Mie {mie}");
+}
+
+/// The scattering density's direction grid at radius r (shaders/common/density_grid.wgsl), in
+/// f64: for each of N zenith steps split at the horizon, cos θ, sin θ and dθ · dφ · sin θ.
+fn density_grid_zeniths(bottom_km: f64, r: f64, steps: u32) -> Vec<(f64, f64, f64)> {
+    use std::f64::consts::PI;
+    let d_phi = PI / steps as f64;
+    let horizon = PI - (bottom_km / r).clamp(0.0, 1.0).asin();
+    let (above, below) = (steps / 2, steps - steps / 2);
+    (0..steps)
+        .map(|l| {
+            let (theta, d_theta) = if l < above {
+                let u = (l as f64 + 0.5) / above as f64;
+                (horizon * (1.0 - (1.0 - u) * (1.0 - u)), 2.0 * horizon * (1.0 - u) / above as f64)
+            } else {
+                let u = ((l - above) as f64 + 0.5) / below as f64;
+                (horizon + (PI - horizon) * u * u, 2.0 * (PI - horizon) * u / below as f64)
+            };
+            (theta.cos(), theta.sin(), d_theta * d_phi * theta.sin())
+        })
+        .collect()
+}
+
+/// The scattering density of order 2 at (r, μ, μs, ν), by the grid of the shaders on the CPU
+/// from the tables read back: incident radiance (single scattering with its phase functions,
+/// and the sunlit ground) times Σ_c β_c d_c P_c(ω·ω_i) / Σ_i P_c dω_i, the grid's azimuth
+/// measured from the sun (`sun_aligned`, today's pass) or from the view (the pass before it).
+#[allow(clippy::too_many_arguments)]
+fn cpu_density(data: &LutData, atmosphere: &skylut::atmosphere::Atmosphere, r: f64, mu: f64, mu_s: f64, nu: f64, steps: u32, sun_aligned: bool) -> [f64; 4] {
+    use skylut::lut::mapping::ScatteringCoordinates;
+    use std::f64::consts::PI;
+    let mapping = &data.mapping;
+    let view_sin = (1.0 - mu * mu).max(0.0).sqrt();
+    let sun_sin = (1.0 - mu_s * mu_s).max(0.0).sqrt();
+    // Both directions in the frame of the grid: its azimuth origin at the sun or at the view.
+    let (view, sun) = if sun_aligned {
+        let across = view_sin * sun_sin;
+        let cos_phi = if across > 0.0 { ((nu - mu * mu_s) / across).clamp(-1.0, 1.0) } else { 1.0 };
+        (DVec3::new(view_sin * cos_phi, view_sin * (1.0 - cos_phi * cos_phi).max(0.0).sqrt(), mu), DVec3::new(sun_sin, 0.0, mu_s))
+    } else {
+        let sun_x = if view_sin > 0.0 { (nu - mu * mu_s) / view_sin } else { 0.0 };
+        (DVec3::new(view_sin, 0.0, mu), DVec3::new(sun_x, (1.0 - sun_x * sun_x - mu_s * mu_s).max(0.0).sqrt(), mu_s))
+    };
+    let mut weighted = vec![[0.0f64; 4]; atmosphere.constituents.len()];
+    let mut weights = vec![0.0f64; atmosphere.constituents.len()];
+    for (cos_theta, sin_theta, d_omega) in density_grid_zeniths(mapping.bottom_radius_km, r, steps) {
+        for m in 0..2 * steps {
+            let phi = (m as f64 + 0.5) * PI / steps as f64;
+            let omega_i = DVec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta);
+            let nu_i = sun.dot(omega_i).clamp(-1.0, 1.0);
+            let ground = mapping.ray_intersects_ground(r, cos_theta);
+            let at = ScatteringCoordinates { r, mu: cos_theta, mu_s, nu: nu_i, intersects_ground: ground };
+            let (a, b) = (data.sample_scattering(&data.scattering, at), data.sample_scattering(&data.single_mie, at));
+            let (rayleigh, mie) = (skylut::atmosphere::PhaseFunction::Rayleigh.evaluate(nu_i), data.phase_b.evaluate(nu_i));
+            let mut incident: [f64; 4] = std::array::from_fn(|c| a[c] * rayleigh + b[c] * mie);
+            if ground {
+                let distance = mapping.distance_to_bottom(r, cos_theta);
+                let to_ground = data.transmittance_along(r, cos_theta, distance, true);
+                let normal = (DVec3::new(0.0, 0.0, r) + omega_i * distance).normalize();
+                let mu_s_ground = normal.dot(sun);
+                // The delta irradiance of order 1: the direct sun on the ground, bilinear in its
+                // table as the pass reads it.
+                let direct = |r: f64, mu_s: f64| -> [f64; 4] {
+                    let lit = if mapping.ray_intersects_ground(r, mu_s) { [0.0; 4] } else { data.transmittance_to_top(r, mu_s) };
+                    lit.map(|t| t * mu_s.max(0.0))
+                };
+                let uv = mapping.irradiance_uv(mapping.bottom_radius_km, mu_s_ground);
+                let size = mapping.irradiance_size;
+                let x = (uv[0] * size[0] as f64 - 0.5).clamp(0.0, (size[0] - 1) as f64);
+                let (x0, weight) = (x.floor(), x - x.floor());
+                let texel = |i: f64| mapping.irradiance_r_mu_s([(i + 0.5) / size[0] as f64, 0.5 / size[1] as f64]);
+                let (left, right) = (texel(x0), texel((x0 + 1.0).min((size[0] - 1) as f64)));
+                let (e0, e1) = (direct(left.0, left.1), direct(right.0, right.1));
+                for c in 0..4 {
+                    incident[c] += to_ground[c] * atmosphere.ground_albedo.get(c).copied().unwrap_or(0.0) / PI * (e0[c] + (e1[c] - e0[c]) * weight);
+                }
+            }
+            for (index, constituent) in atmosphere.constituents.iter().enumerate() {
+                let phase = constituent.phase.evaluate(view.dot(omega_i)) * d_omega;
+                weights[index] += phase;
+                for c in 0..4 {
+                    weighted[index][c] += phase * incident[c];
+                }
+            }
+        }
+    }
+    let altitude_m = (r - mapping.bottom_radius_km) * 1000.0;
+    let mut density = [0.0; 4];
+    for (index, constituent) in atmosphere.constituents.iter().enumerate() {
+        let d = constituent.profile.density_at(altitude_m);
+        for c in 0..3 {
+            density[c] += constituent.scattering_per_m[c] * 1000.0 * d * weighted[index][c] / weights[index].max(1e-6);
+        }
+    }
+    density
+}
+
+/// The scattering density pass sums the incident radiance of each (r, μs) on a grid whose
+/// azimuth is measured from the sun, shared by every (μ, ν) of it. Held here on small tables:
+/// it computes what its CPU twin computes from the same tables, and against a converged grid
+/// (64 zenith steps) it is no further than the view-aligned grid it replaced, at the default 16
+/// steps and at 8.
+#[test]
+fn the_sun_aligned_density_is_as_close_to_a_converged_grid_as_the_view_aligned_one() {
+    let Some(context) = context() else { return };
+    let atmosphere = earth();
+    for steps in [8u32, 16] {
+        let settings = BakeSettings { scattering_size: [4, 8, 16, 4], density_directions: steps, scattering_orders: 2, geometric_tail: false, multiple_scattering_transfer: false, ..common::small_bake_settings() };
+        let mut baker = Baker::new(&context).unwrap();
+        baker.bake(&context, &atmosphere, &settings).unwrap();
+        let data = LutData::read_bake(&context, &baker, &atmosphere).unwrap();
+        let density = skylut::gpu::readback::read_texture(&context, baker.tables().unwrap().texture(skylut::bake::tables::TableId::Density).unwrap()).unwrap();
+        let mapping = data.mapping;
+        let [nu_size, mu_s_size, mu_size, r_size] = mapping.scattering_size;
+        let (mut gpu_twin, mut new_error, mut old_error, mut norm) = (0.0, 0.0, 0.0, 0.0);
+        for texel in (0..density.len()).step_by(3) {
+            let x = texel as u32 % (nu_size * mu_s_size);
+            let (y, z) = ((texel as u32 / (nu_size * mu_s_size)) % mu_size, texel as u32 / (nu_size * mu_s_size * mu_size));
+            let uvwz = [(x / mu_s_size) as f64 / (nu_size - 1) as f64, ((x % mu_s_size) as f64 + 0.5) / mu_s_size as f64, (y as f64 + 0.5) / mu_size as f64, (z as f64 + 0.5) / r_size as f64];
+            let c = mapping.scattering_r_mu_mu_s_nu(uvwz);
+            let spread = ((1.0 - c.mu * c.mu) * (1.0 - c.mu_s * c.mu_s)).max(0.0).sqrt();
+            let nu = c.nu.clamp(c.mu * c.mu_s - spread, c.mu * c.mu_s + spread);
+            let converged = cpu_density(&data, &atmosphere, c.r, c.mu, c.mu_s, nu, 64, true);
+            let twin = cpu_density(&data, &atmosphere, c.r, c.mu, c.mu_s, nu, steps, true);
+            let old = cpu_density(&data, &atmosphere, c.r, c.mu, c.mu_s, nu, steps, false);
+            for channel in 0..3 {
+                let gpu = density[texel][channel] as f64;
+                gpu_twin += (gpu - twin[channel]).powi(2);
+                new_error += (gpu - converged[channel]).powi(2);
+                old_error += (old[channel] - converged[channel]).powi(2);
+                norm += converged[channel].powi(2);
+            }
+        }
+        let [gpu_twin, new_error, old_error] = [gpu_twin, new_error, old_error].map(|sum: f64| (sum / norm).sqrt());
+        println!("{steps} zenith steps: the pass against its CPU twin {:.4} %; against 64 steps: sun-aligned {:.3} %, view-aligned {:.3} %", gpu_twin * 100.0, new_error * 100.0, old_error * 100.0);
+        assert!(gpu_twin < 2e-4, "{steps} steps: the pass is {:.4} % from its CPU twin", gpu_twin * 100.0);
+        assert!(new_error <= 1.05 * old_error + 1e-4, "{steps} steps: sun-aligned grid {:.3} % from the converged density, view-aligned {:.3} %", new_error * 100.0, old_error * 100.0);
+    }
 }

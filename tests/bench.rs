@@ -243,7 +243,8 @@ fn the_technique_pass_reads_the_tables_as_the_cpu_sampler_does() {
     let Some(context) = common::gpu_context() else { return };
     let scene = Scene::default_scene();
     let atmosphere = &scene.atmosphere;
-    let settings = bench::base_settings(&scene, true);
+    // Ψ too: the march below reads it.
+    let settings = BakeSettings { multiple_scattering_transfer: true, ..bench::base_settings(&scene, true) };
     let mut baker = skylut::bake::Baker::new(&context).unwrap();
     baker.bake(&context, atmosphere, &settings).unwrap();
     let tables = skylut::lut::LutData::read_back(&context, &baker, atmosphere).unwrap();
@@ -328,7 +329,7 @@ fn the_knob_groups_bake_what_their_names_say() {
     for group in bench::precision_groups(&base) {
         let (transmittance, scattering) = group.members[0].1.of_tables();
         assert_eq!((group.settings.transmittance_precision, group.settings.scattering_precision), (transmittance, scattering));
-        assert_ne!(group.settings.storage(), skylut::gpu::shader::TableStorage::F32);
+        assert_ne!(group.settings.precision_name(), "f32");
     }
 
     let (groups, baseline) = bench::standard_groups(&base, false);

@@ -1,13 +1,13 @@
 //! Tables stored as f16 (`bake.transmittance_precision`, `bake.scattering_precision`): the bake
-//! works in f32 and ends with their half copies, which are what is read back, exported, uploaded
-//! and read by the frame. A change of precision alone runs only that copy; the values are the
-//! f32 tables rounded to halves; the files hold f16 channels; the frame drawn from halves is the
-//! f32 frame to half precision.
+//! works in f32 and publishes them as rgba16float textures, which are what is read back,
+//! exported, uploaded and sampled by the frame. A change of precision alone runs only the
+//! publish; the values are the f32 tables rounded to halves; the files hold f16 channels; the
+//! frame drawn from halves is the f32 frame to half precision.
 
 mod common;
 
 use skylut::bake::{BakeSettings, Baker};
-use skylut::gpu::shader::TableStorage;
+use skylut::bake::tables::TableId;
 use skylut::gpu::uniforms::table_scattering;
 use skylut::gpu::GpuContext;
 use skylut::lut::files::{self, tables_of};
@@ -26,7 +26,8 @@ fn with_precisions(settings: &BakeSettings, transmittance: Precision, scattering
 }
 
 /// Largest distance, in units in the last place of a half, between each value of `halves` and
-/// the half nearest the same value of `full`; and whether every value of `halves` is a half.
+/// the half nearest the same value of `full` (ties to even); and whether every value of
+/// `halves` is a half.
 fn half_ulps(full: &[[f32; 4]], halves: &[[f32; 4]]) -> (i32, bool) {
     assert_eq!(full.len(), halves.len());
     let mut worst = 0;
@@ -41,22 +42,23 @@ fn half_ulps(full: &[[f32; 4]], halves: &[[f32; 4]]) -> (i32, bool) {
 }
 
 #[test]
-fn a_change_of_precision_runs_only_the_f16_copy_and_the_copy_is_the_tables_rounded_to_halves() {
+fn a_change_of_precision_runs_only_the_publish_and_the_halves_are_the_tables_rounded() {
     let Some(context) = common::gpu_context() else { return };
     let scene = golden_scene();
     let f32_settings = BakeSettings::from_scene(&scene);
     let mut baker = Baker::new(&context).unwrap();
     baker.bake(&context, &scene.atmosphere, &f32_settings).unwrap();
-    assert_eq!(baker.pipelines_created(), 7, "an f32 bake builds no packing pipeline");
+    let f32_pipelines = baker.pipelines_created();
     let full = LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
 
-    // Every table f16: nothing is re-baked but the copy, one pass a table.
+    // Every table f16: nothing is re-baked but the publish, one pass a table, by the two f16
+    // publish pipelines (2D and 3D), the only new ones.
     let f16_settings = with_precisions(&f32_settings, Precision::F16, Precision::F16);
     let report = baker.bake(&context, &scene.atmosphere, &f16_settings).unwrap();
-    assert_eq!(report.nodes(), ["pack_f16"], "{:?}", report.runs);
+    assert_eq!(report.nodes(), ["publish"], "{:?}", report.runs);
     let labels: Vec<&str> = report.runs.iter().flat_map(|run| run.passes.iter().map(|pass| pass.label.as_str())).collect();
-    assert_eq!(labels, ["pack_f16"; 5]);
-    assert_eq!(baker.pipelines_created(), 8);
+    assert_eq!(labels, ["publish"; 5]);
+    assert_eq!(baker.pipelines_created(), f32_pipelines + 2);
     let halves = LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
     assert_eq!((halves.transmittance_precision, halves.scattering_precision), (Precision::F16, Precision::F16));
     for ((name, a), (_, b)) in tables_of(&full).into_iter().zip(tables_of(&halves)) {
@@ -66,12 +68,13 @@ fn a_change_of_precision_runs_only_the_f16_copy_and_the_copy_is_the_tables_round
         }
         let (ulps, all_halves) = half_ulps(a, b);
         assert!(all_halves, "{name}: a value read back is not a half");
-        assert!(ulps <= 1, "{name}: {ulps} half ulps from the f32 table rounded");
+        assert_eq!(ulps, 0, "{name}: {ulps} half ulps from the f32 table rounded to the nearest half");
         assert_ne!(a, b, "{name}: the f16 copy equals the f32 table (nothing was rounded?)");
         assert!(b.iter().flatten().all(|value| value.is_finite() && *value >= 0.0), "{name}");
     }
 
-    // Memory: the plan, the settings and the baker agree, and the copies are half the size.
+    // Memory: the plan, the settings and the baker agree, and the published tables are half the
+    // size.
     let mut f16_scene = scene.clone();
     f16_scene.bake.transmittance_precision = Precision::F16;
     f16_scene.bake.scattering_precision = Precision::F16;
@@ -79,17 +82,18 @@ fn a_change_of_precision_runs_only_the_f16_copy_and_the_copy_is_the_tables_round
     assert_eq!(baker.allocated_bytes(), plan.bake_bytes());
     assert_eq!(f16_settings.device_bytes(&scene.atmosphere), plan.bake_bytes());
     let texels = |size: &[u32]| size.iter().map(|&n| n as u64).product::<u64>();
-    let halves_bytes = 8 * (texels(&f32_settings.transmittance_size) + texels(&f32_settings.irradiance_size) + 3 * texels(&f32_settings.scattering_size));
-    assert_eq!(plan.bake_bytes() - Plan::for_scene(&scene).bake_bytes(), halves_bytes);
-    for name in ["transmittance_f16", "irradiance_f16", "scattering_f16", "single_mie_f16", "multiple_f16"] {
+    let saved_bytes = 8 * (texels(&f32_settings.transmittance_size) + texels(&f32_settings.irradiance_size) + 3 * texels(&f32_settings.scattering_size));
+    assert_eq!(Plan::for_scene(&scene).bake_bytes() - plan.bake_bytes(), saved_bytes);
+    for name in ["transmittance", "irradiance", "scattering", "single_mie", "multiple"] {
         let table = plan.tables.iter().find(|table| table.name == name).unwrap_or_else(|| panic!("{name} not in the plan"));
-        assert_eq!((table.format.as_str(), table.role.as_str()), ("rgba16float", "table"), "{name}");
+        assert_eq!((table.format.as_str(), table.role), ("rgba16float", skylut::plan::Role::Table), "{name}");
     }
-    assert_eq!(plan.bake_passes.last().map(|pass| pass.name.as_str()), Some("pack_f16"));
+    assert_eq!(plan.bake_passes.last().map(|pass| pass.name.as_str()), Some("publish"));
 
-    // Back to f32: the f32 tables never changed, so nothing runs and they read back as before.
+    // Back to f32: the bake's f32 tables never changed, so only the publish runs, and the
+    // tables read back as before.
     let report = baker.bake(&context, &scene.atmosphere, &f32_settings).unwrap();
-    assert!(report.runs.is_empty(), "{:?}", report.runs);
+    assert_eq!(report.nodes(), ["publish"], "{:?}", report.runs);
     let again = LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
     assert_eq!(tables_of(&again), tables_of(&full));
     assert_eq!(baker.allocated_bytes(), f32_settings.device_bytes(&scene.atmosphere));
@@ -102,13 +106,13 @@ fn a_change_of_precision_runs_only_the_f16_copy_and_the_copy_is_the_tables_round
     assert_eq!(mixed.transmittance, full.transmittance);
     assert_eq!(mixed.scattering, halves.scattering);
 
-    // A re-bake of the atmosphere re-packs: a new albedo changes the f16 copy of irradiance.
+    // A re-bake of the atmosphere publishes again: a new albedo changes the f16 irradiance.
     let mut brighter = scene.atmosphere.clone();
     brighter.ground_albedo = vec![0.6; brighter.ground_albedo.len()];
     let report = baker.bake(&context, &brighter, &mixed_settings).unwrap();
-    assert_eq!(report.nodes(), ["multiple_scattering_transfer", "multiple_scattering", "pack_f16"]);
+    assert_eq!(report.nodes(), ["multiple_scattering_transfer", "multiple_scattering", "publish"]);
     let rebaked = LutData::read_back(&context, &baker, &brighter).unwrap();
-    assert_ne!(rebaked.irradiance, mixed.irradiance, "the f16 irradiance was not re-packed");
+    assert_ne!(rebaked.irradiance, mixed.irradiance, "the f16 irradiance was not published again");
     assert_eq!(rebaked.transmittance, full.transmittance);
 }
 
@@ -171,8 +175,8 @@ fn render(context: &GpuContext, renderer: &mut Renderer, scene: &Scene, tables: 
     renderer.render_and_read(context, tables, None, &settings, a, b).unwrap()
 }
 
-/// The frame drawn from the f16 copies (the f16 variant of the shading pass) is the f32 frame
-/// to half precision; from f16 tables packed on the CPU and uploaded, it is the same frame.
+/// The frame drawn from the f16 textures is the f32 frame to half precision; from f16 tables
+/// packed on the CPU and uploaded, it is the same frame; one shading pipeline samples both.
 /// Checked at noon and in twilight, where the tables hold their smallest values.
 #[test]
 fn the_frame_from_f16_tables_is_the_f32_frame_to_half_precision() {
@@ -192,7 +196,8 @@ fn the_frame_from_f16_tables_is_the_f32_frame_to_half_precision() {
         let full = render(&context, &mut renderer, &scene, &GpuTables::from_baker(&baker).unwrap());
         baker.bake(&context, &scene.atmosphere, &with_precisions(&f32_settings, Precision::F16, Precision::F16)).unwrap();
         let tables = GpuTables::from_baker(&baker).unwrap();
-        assert_eq!(tables.storage, TableStorage { transmittance_f16: true, scattering_f16: true });
+        let formats: Vec<wgpu::TextureFormat> = TableId::PUBLISHED.iter().map(|&table| baker.tables().unwrap().spec(table).unwrap().format).collect();
+        assert_eq!(formats, vec![wgpu::TextureFormat::Rgba16Float; 5]);
         let halves = render(&context, &mut renderer, &scene, &tables);
         assert!(halves.hdr.iter().flatten().all(|value| value.is_finite() && *value >= 0.0));
         let (median, worst) = frame_difference(&halves, &full);
@@ -204,8 +209,7 @@ fn the_frame_from_f16_tables_is_the_f32_frame_to_half_precision() {
         let from_upload = render(&context, &mut renderer, &scene, &uploaded.tables());
         let (_, worst_upload) = frame_difference(&from_upload, &halves);
         eprintln!("sun at {sun_zenith_deg}°: CPU-packed against GPU-packed halves: worst {worst_upload:e}");
-        assert!(worst_upload < 2e-3, "sun at {sun_zenith_deg}°: CPU-packed against GPU-packed halves: worst {worst_upload:e}");
+        assert_eq!(worst_upload, 0.0, "sun at {sun_zenith_deg}°: CPU-rounded against GPU-rounded halves: worst {worst_upload:e}");
     }
-    let storages: Vec<TableStorage> = renderer.shade_variants_with_storage().into_iter().map(|(_, storage)| storage).collect();
-    assert!(storages.contains(&TableStorage::F32) && storages.contains(&TableStorage { transmittance_f16: true, scattering_f16: true }), "{storages:?}");
+    assert_eq!(renderer.shade_variants().len(), 1, "one shading pipeline samples f32 and f16 textures");
 }

@@ -7,7 +7,7 @@ mod common;
 
 use skylut::bake::{BakeSettings, Baker};
 use skylut::gpu::uniforms::{ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_SINGLE_B};
-use skylut::plan::{effects_ladder, Plan};
+use skylut::plan::{effects_ladder, Plan, Role};
 use skylut::render::headless::render_scene;
 use skylut::scene::Scene;
 
@@ -23,27 +23,34 @@ fn names<'a>(items: impl IntoIterator<Item = &'a str>) -> Vec<String> {
 
 #[test]
 fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
-    let finals = ["transmittance", "scattering", "single_mie", "multiple", "irradiance", "transfer"];
-    let scratch = ["single_scattering_a", "delta_irradiance", "delta_multiple", "scattering_density"];
+    let bake = ["bake_transmittance", "single_scattering_a", "single_scattering_b"];
+    // Three orders with the tail: the last order reads the order before's delta tables.
+    let order_tables = ["delta_irradiance", "delta_multiple", "delta_irradiance_previous", "delta_multiple_previous", "incident_radiance", "scattering_density", "irradiance_sum", "multiple_sum"];
+    let published = ["transmittance", "irradiance", "scattering", "single_mie", "multiple"];
     let frame = ["frame_hdr", "frame_hits", "frame_ldr"];
-    let single_passes = ["transmittance", "multiple_scattering_transfer", "single_scattering"];
-    let order_passes = ["transmittance", "multiple_scattering_transfer", "single_scattering", "direct_irradiance", "scattering_density", "indirect_irradiance", "multiple_scattering"];
+    let single_passes = ["transmittance", "single_scattering", "publish"];
+    let order_passes = ["transmittance", "single_scattering", "direct_irradiance", "incident_radiance", "scattering_density", "indirect_irradiance", "multiple_scattering", "publish"];
     for (step, (name, scene)) in ladder().into_iter().enumerate() {
         let plan = Plan::for_scene(&scene);
         let orders = step >= 3;
         let terrain = step >= 4;
-        let mut tables = names(finals);
-        tables.extend(names(scratch));
-        for table in plan.tables.iter().filter(|table| scratch.contains(&table.name.as_str())) {
-            assert_eq!(table.role, if orders { "scratch" } else { "placeholder" }, "{name}: {table:?}");
-            assert_eq!(table.size.len() > 1, orders, "{name}: without orders the scratch tables are one-texel placeholders: {table:?}");
+        let mut tables = names(bake);
+        if orders {
+            tables.extend(names(order_tables));
         }
+        tables.extend(names(published));
+        for table in plan.tables.iter().filter(|table| bake.contains(&table.name.as_str()) || order_tables.contains(&table.name.as_str())) {
+            assert_eq!(table.role, Role::Bake, "{name}: {table:?}");
+        }
+        // Without a Mie-like scatterer (step 0) the bake's table B is one texel.
+        let table_b = plan.tables.iter().find(|table| table.name == "single_scattering_b").unwrap();
+        assert_eq!(table_b.bytes == 16, step == 0, "{name}: {table_b:?}");
         // A table whose effect is off is a one-texel placeholder, left out of the set, and the
         // reason says why: single Mie without Mie (step 0), multiple and irradiance without
         // orders (steps 0 to 2).
         for (table_name, stored) in [("single_mie", step >= 1), ("multiple", orders), ("irradiance", orders)] {
             let table = plan.tables.iter().find(|table| table.name == table_name).unwrap();
-            assert_eq!(table.role, if stored { "table" } else { "placeholder" }, "{name}: {table:?}");
+            assert_eq!(table.role, if stored { Role::Table } else { Role::Placeholder }, "{name}: {table:?}");
             assert_eq!(table.bytes == 16, !stored, "{name}: {table:?}");
             assert_eq!(table.reason.contains("left out of the set"), !stored, "{name}: {}", table.reason);
         }
@@ -85,12 +92,14 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         assert_eq!(plan.shaded_effects, shaded, "{name}: shaded effects");
         assert!(plan.tables.iter().chain(plan.tables.iter()).all(|table| !table.reason.is_empty() && table.bytes > 0));
     }
-    // Orders cost their scratch tables (four) and the multiple and irradiance tables, which are
-    // one-texel placeholders without them.
+    // Orders cost their tables (two delta slots of each, the density, the two sums, the
+    // incident radiance of 4 × 4 directions at 8 μs columns and 4 r slices) and the published
+    // multiple and irradiance tables, which are one-texel placeholders without them.
     let (without, with) = (Plan::for_scene(&ladder()[2].1), Plan::for_scene(&ladder()[3].1));
     let scattering_bytes = 4 * 8 * 16 * 4 * 16;
     let irradiance_bytes = 16 * 8 * 16;
-    assert_eq!(with.bake_bytes() - without.bake_bytes(), 4 * scattering_bytes + 2 * irradiance_bytes - 6 * 16);
+    let incident_bytes = 4 * 4 * 8 * 4 * 16;
+    assert_eq!(with.bake_bytes() - without.bake_bytes(), 5 * scattering_bytes + 4 * irradiance_bytes + incident_bytes - 2 * 16);
 }
 
 /// Each ladder scene baked and rendered: the bake allocates exactly the plan's bytes and runs
@@ -106,7 +115,7 @@ fn the_engine_allocates_and_runs_what_the_plan_says() {
         let report = baker.bake(&context, &scene.atmosphere, &settings).unwrap();
         assert_eq!(baker.allocated_bytes(), plan.bake_bytes(), "{name}: allocated against planned bytes");
         // The lookups skip exactly the tables the plan makes placeholders.
-        let placeholder = |table: &str| plan.tables.iter().any(|row| row.name == table && row.role == "placeholder");
+        let placeholder = |table: &str| plan.tables.iter().any(|row| row.name == table && row.role == Role::Placeholder);
         let expected_bits = [("single_mie", ABSENT_SINGLE_B), ("multiple", ABSENT_MULTIPLE), ("irradiance", ABSENT_IRRADIANCE)].iter().filter(|(table, _)| placeholder(table)).fold(0, |bits, (_, bit)| bits | bit);
         assert_eq!(baker.layout().unwrap().absent_tables, expected_bits, "{name}: absent-table bits");
         assert_eq!(settings.device_bytes(&scene.atmosphere), plan.bake_bytes(), "{name}: BakeSettings::device_bytes against the plan");
@@ -176,7 +185,8 @@ fn explain_prints_the_plan_as_json_and_as_text() {
 }
 
 /// Orders switched off and on again in one baker (as the viewer does) free and reallocate the
-/// scratch tables, and the tables come back bit for bit those of a fresh bake.
+/// orders' tables, re-baking nothing but the orders, and the tables come back bit for bit
+/// those of a fresh bake.
 #[test]
 fn orders_switched_off_and_on_again_bake_the_same_tables() {
     let Some(context) = common::gpu_context() else { return };
@@ -189,12 +199,12 @@ fn orders_switched_off_and_on_again_bake_the_same_tables() {
     let mut baker = Baker::new(&context).unwrap();
     baker.bake(&context, &scene.atmosphere, &with_orders).unwrap();
     let report = baker.bake(&context, &scene.atmosphere, &without_orders).unwrap();
-    assert!(report.nodes().iter().all(|node| node.starts_with("multiple_scattering")), "switching orders off re-bakes only the orders: {:?}", report.nodes());
+    assert!(report.nodes().is_empty(), "switching orders off re-bakes nothing (their tables become placeholders): {:?}", report.nodes());
     assert_eq!(baker.allocated_bytes(), without_orders.device_bytes(&scene.atmosphere));
     let single_only = skylut::lut::LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
     assert!(single_only.multiple.is_empty() && single_only.omits("multiple") && single_only.omits("irradiance"), "no orders: the multiple and irradiance tables are left out: {:?}", single_only.omitted_tables);
     let report = baker.bake(&context, &scene.atmosphere, &with_orders).unwrap();
-    assert!(report.nodes().iter().any(|node| node == "single_scattering"), "switching orders on re-bakes single scattering, whose by-products the orders read: {:?}", report.nodes());
+    assert_eq!(report.nodes(), ["multiple_scattering", "publish"], "switching orders on again bakes the orders, and single scattering stays");
     let again = skylut::lut::LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
     assert_eq!(again.multiple, expected.multiple);
     assert_eq!(again.irradiance, expected.irradiance);

@@ -82,31 +82,25 @@ fn check_layouts(shader: &str, layouts: Vec<(&'static str, usize, Vec<(&'static 
     }
 }
 
-/// Every frame pass that reads the tables validates in each of the four table storages, and a
-/// variant reads exactly the tables its storage names as packed halves: f16 bindings are
-/// `array<vec2<u32>>` read through unpack_half4, f32 ones `array<vec4<f32>>`.
+/// Every pass validates with each filtering of the tables: the sampler's, and the same filtering
+/// by hand over textureLoad (for adapters that cannot filter rgba32float), which never samples;
+/// the publish pass validates for both published formats and stores the one it names.
 #[test]
-fn the_frame_passes_compose_for_every_table_storage() {
-    use skylut::gpu::shader::{compose_for, TableStorage};
-    let binding_type = |module: &naga::Module, name: &str| -> String {
-        let (_, variable) = module.global_variables.iter().find(|(_, variable)| variable.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("{name} is not declared"));
-        let naga::TypeInner::Array { base, .. } = module.types[variable.ty].inner else { panic!("{name} is not an array") };
-        match module.types[base].inner {
-            naga::TypeInner::Vector { size: naga::VectorSize::Bi, scalar } if scalar == naga::Scalar::U32 => "f16".to_string(),
-            naga::TypeInner::Vector { size: naga::VectorSize::Quad, scalar } if scalar == naga::Scalar::F32 => "f32".to_string(),
-            ref other => format!("{other:?}"),
-        }
-    };
-    for shader in ["render.wgsl", "sky_techniques.wgsl"] {
-        for storage in TableStorage::ALL {
-            let composed = compose_for(shader, storage).unwrap();
-            let module = composed.validate().unwrap_or_else(|error| panic!("{shader} for {}: {error}", storage.name()));
-            let expect = |f16: bool| if f16 { "f16" } else { "f32" };
-            assert_eq!(binding_type(&module, "transmittance_table"), expect(storage.transmittance_f16), "{shader}, {}", storage.name());
-            for table in ["delta_irradiance_table", "single_a_table", "single_b_table", "delta_multiple_table", "density_table"] {
-                assert_eq!(binding_type(&module, table), expect(storage.scattering_f16), "{shader}, {}: {table}", storage.name());
+fn every_pass_composes_for_each_filtering_and_published_format() {
+    use skylut::gpu::shader::{compose_for, Composition, TableFiltering};
+    use skylut::scene::Precision;
+    for (name, _) in SHADER_FILES.iter().filter(|(name, _)| !name.starts_with("common/")) {
+        for filtering in [TableFiltering::Sampler, TableFiltering::ByHand] {
+            let composed = compose_for(name, Composition { filtering, published: Precision::F32 }).unwrap();
+            composed.validate().unwrap_or_else(|error| panic!("{name} filtered {}: {error}", filtering.name()));
+            if composed.source.contains("fn filtered_3d") {
+                assert_eq!(composed.source.contains("textureSampleLevel(table, table_sampler"), filtering == TableFiltering::Sampler, "{name} filtered {}", filtering.name());
             }
-            assert_eq!(composed.source.contains("fn unpack_half4"), storage != TableStorage::F32, "{shader}, {}", storage.name());
         }
+    }
+    for (published, format) in [(Precision::F32, "rgba32float"), (Precision::F16, "rgba16float")] {
+        let composed = compose_for("publish.wgsl", Composition { published, ..Default::default() }).unwrap();
+        composed.validate().unwrap_or_else(|error| panic!("publish.wgsl as {}: {error}", published.name()));
+        assert!(composed.source.contains(&format!("texture_storage_3d<{format}, write>")), "publish.wgsl as {}", published.name());
     }
 }

@@ -67,7 +67,7 @@ fn a_control_rebakes_only_what_depends_on_it() {
     let mut baker = Baker::new(&context).expect("baker");
     baker.bake(&context, &scene.atmosphere, &BakeSettings::from_scene(&scene)).expect("first bake");
     let mut harness = harness(&scene);
-    // Multiple scattering off: the orders change, the transmittance and single scattering stay.
+    // Multiple scattering off: nothing is baked again; the orders' tables become placeholders.
     harness.get_by_label("multiple scattering").click();
     harness.run();
     let edited = Scene::resolve(harness.state().model.file.clone()).expect("resolves");
@@ -77,12 +77,12 @@ fn a_control_rebakes_only_what_depends_on_it() {
     while let Some(run) = baker.step(&context).expect("step") {
         report.runs.push(run);
     }
-    assert_eq!(report.nodes(), ["multiple_scattering"], "{:?}", report.runs.iter().map(|run| (&run.node, &run.reason)).collect::<Vec<_>>());
-    // Mie folded into alpha: single scattering (and what depends on it) re-bakes, not the
-    // transmittance.
+    assert!(report.nodes().is_empty(), "{:?}", report.runs.iter().map(|run| (&run.node, &run.reason)).collect::<Vec<_>>());
+    // Mie folded into alpha: only the scattering table is published again (its alpha).
     harness.get_by_label("Mie in the alpha channel").click();
     harness.run();
     let edited = Scene::resolve(harness.state().model.file.clone()).expect("resolves");
     let report = baker.bake(&context, &edited.atmosphere, &BakeSettings::from_scene(&edited)).expect("bake");
-    assert!(!report.nodes().contains(&"transmittance".to_string()) && report.nodes().contains(&"single_scattering".to_string()), "{:?}", report.nodes());
+    assert_eq!(report.nodes(), ["publish"], "{:?}", report.runs.iter().map(|run| (&run.node, &run.reason)).collect::<Vec<_>>());
+    assert!(report.runs.iter().any(|run| run.step == skylut::bake::Step::Publish(skylut::bake::tables::TableId::Scattering)), "{:?}", report.runs.iter().map(|run| &run.node).collect::<Vec<_>>());
 }

@@ -90,6 +90,23 @@ fn phase_function(kind: u32, g: Number, cos_theta: Number) -> f32 {
     return (1.0 - g * g) / (4.0 * PI * denominator);
 }
 
+// phase_function for four cosines at once (the scattering density's four texels).
+fn phase_function4(kind: u32, g: Number, cos_theta: vec4<f32>) -> vec4<f32> {
+    let mu = clamp(cos_theta, vec4<f32>(-1.0), vec4<f32>(1.0));
+    if (kind == PHASE_RAYLEIGH) {
+        return 3.0 / (16.0 * PI) * (vec4<f32>(1.0) + mu * mu);
+    }
+    if (kind == PHASE_ISOTROPIC) {
+        return vec4<f32>(1.0 / (4.0 * PI));
+    }
+    let base = max(vec4<f32>(1.0 + g * g) - 2.0 * g * mu, vec4<f32>(1e-12));
+    let inverse_denominator = inverseSqrt(base) / base;
+    if (kind == PHASE_CORNETTE_SHANKS) {
+        return 3.0 / (8.0 * PI) * (1.0 - g * g) / (2.0 + g * g) * (vec4<f32>(1.0) + mu * mu) * inverse_denominator;
+    }
+    return (1.0 - g * g) / (4.0 * PI) * inverse_denominator;
+}
+
 // Composite Simpson's rule along a ray: the number of steps for `samples` requested (rounded up
 // to even, at least 2) and the weight of sample i = 0…steps in units of the step length
 // (1/3, 4/3, 2/3, …, 4/3, 1/3). Its error falls as h⁴ where the trapezoid's falls as h²: on an

@@ -245,6 +245,12 @@ fn mu_warp_offset() -> Length {
 // Scattering table coordinates (u_ν, u_μs, u_μ, u_r) of (r, μ, μs, ν); μ is split into rays
 // that hit the ground (u_μ < 0.5) and rays that do not (u_μ > 0.5).
 fn scattering_uvwz(r: Length, mu: Number, mu_s: Number, nu: Number, intersects_ground: bool) -> vec4<f32> {
+    let u_mu_r = scattering_u_mu_r(r, mu, intersects_ground);
+    return vec4<f32>(scattering_u_nu(nu), scattering_u_mu_s(mu_s), u_mu_r.x, u_mu_r.y);
+}
+
+// (u_μ, u_r) of scattering_uvwz: what a point along a ray shares with every (μs, ν).
+fn scattering_u_mu_r(r: Length, mu: Number, intersects_ground: bool) -> vec2<f32> {
     let bottom = atmosphere.bottom_radius_km;
     let top = atmosphere.top_radius_km;
     let big_h = horizon_length();
@@ -267,15 +273,27 @@ fn scattering_uvwz(r: Length, mu: Number, mu_s: Number, nu: Number, intersects_g
         let x = mu_row_unit(d, d_min, d_max);
         u_mu = 0.5 + 0.5 * texcoord_from_unit(x, half_mu);
     }
+    return vec2<f32>(u_mu, u_r);
+}
+
+// u_μs of scattering_uvwz: from the distance to the top of a ray from the ground at μs,
+// compressed so that μs below lut.mu_s_min (the largest sun zenith angle kept) leave the table.
+fn scattering_u_mu_s(mu_s: Number) -> f32 {
+    let bottom = atmosphere.bottom_radius_km;
+    let top = atmosphere.top_radius_km;
+    let big_h = horizon_length();
     let d = distance_to_top(bottom, mu_s);
     let d_min = top - bottom;
     let d_max = big_h;
     let a = ratio_or(d - d_min, d_max - d_min, 0.0);
     let big_d = distance_to_top(bottom, lut.mu_s_min);
     let big_a = ratio_or(big_d - d_min, d_max - d_min, 1.0);
-    let u_mu_s = texcoord_from_unit(clamp(ratio_or(max(1.0 - a / big_a, 0.0), 1.0 + a, 0.0), 0.0, 1.0), lut.scattering_size.y);
-    let u_nu = clamp((nu + 1.0) / 2.0, 0.0, 1.0);
-    return vec4<f32>(u_nu, u_mu_s, u_mu, u_r);
+    return texcoord_from_unit(clamp(ratio_or(max(1.0 - a / big_a, 0.0), 1.0 + a, 0.0), 0.0, 1.0), lut.scattering_size.y);
+}
+
+// u_ν of scattering_uvwz.
+fn scattering_u_nu(nu: Number) -> f32 {
+    return clamp((nu + 1.0) / 2.0, 0.0, 1.0);
 }
 
 struct ScatteringCoordinates {

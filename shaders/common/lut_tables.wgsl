@@ -1,33 +1,44 @@
-// Group 2 of every pass that reads the tables, with their lookups. A bake pass that writes one
-// of them gets a placeholder in its slot.
-//   binding 0: transmittance to the top (μ, r)
-//   binding 1: delta irradiance (μs, r): direct for order 2, then indirect of the last order
-//              (the frame passes bind the final ground irradiance here)
-//   binding 2: single scattering, table A (Rayleigh phase applied at lookup)
+// Group 2 of every pass that reads the tables, with their lookups. Every table is a texture:
+// the 2D tables (μ, r) and (μs, r) as texture_2d, the 4D scattering tables packed in 3D as
+// (ν·μs, μ, r), x fastest. A bake pass gets a one-texel placeholder in the slot of a table it
+// writes (a texture cannot be read and written in one pass).
+//   binding 0: transmittance to the top (μ, r), as optical depth
+//   binding 1: delta irradiance (μs, r): direct for order 2, then the indirect irradiance of
+//              the last order (the frame passes bind the final ground irradiance here)
+//   binding 2: single scattering, table A (Rayleigh phase applied at lookup; the frame passes
+//              bind the final scattering table, table B's first channel in alpha with Mie in
+//              alpha)
 //   binding 3: single scattering, table B (phase B applied at lookup)
-//   binding 4: delta multiple scattering (radiance of the last order, phase included)
+//   binding 4: delta multiple scattering (radiance of the last order, phase included; the
+//              frame passes bind the final multiple-scattering table)
 //   binding 5: scattering density of the current order
-// The bindings and their texel reads live in two storage modules, imported below: one for the
-// transmittance table, one for the other five. Each comes as f32 (`vec4<f32>` texels, what the
-// bake writes and reads) and as f16 (four halves packed in a `vec2<u32>`, read with
-// unpack2x16float), and the frame passes are composed with the f16 module in place of the f32
-// one where a table is stored so (`gpu::shader::TableStorage`). The lookups below see only
-// texels as vec4<f32>. Lookups filter by hand (bilinear/trilinear, clamp to edge), exactly as
-// LutData::sky_radiance (src/lut/mod.rs) does on the CPU.
+//   binding 6: the tables' sampler (linear, clamp to edge)
+// The filtering lives in one of two modules, chosen when a pass is composed
+// (`gpu::shader::TableFiltering`): the sampler's own bilinear/trilinear filtering, or the same
+// filtering written out over textureLoad for adapters that cannot filter rgba32float. The CPU
+// sampler (LutData, src/lut/mod.rs) filters as the second does; the first differs from it only
+// by the adapter's weight precision.
 // #import common/lut_layout.wgsl
-// #import common/transmittance_storage.wgsl
-// #import common/scattering_storage.wgsl
+// #import common/table_filtering.wgsl
+
+@group(2) @binding(0) var transmittance_table: texture_2d<f32>;
+@group(2) @binding(1) var delta_irradiance_table: texture_2d<f32>;
+@group(2) @binding(2) var single_a_table: texture_3d<f32>;
+@group(2) @binding(3) var single_b_table: texture_3d<f32>;
+@group(2) @binding(4) var delta_multiple_table: texture_3d<f32>;
+@group(2) @binding(5) var density_table: texture_3d<f32>;
+// Binding 6, the sampler, is declared by common/table_filtering.wgsl, which uses it.
+
+// The four 4D scattering tables of bindings 2 to 5, as `sample_scattering` names them.
+const TABLE_SINGLE_A: u32 = 0u;
+const TABLE_SINGLE_B: u32 = 1u;
+const TABLE_DELTA_MULTIPLE: u32 = 2u;
+const TABLE_DENSITY: u32 = 3u;
 
 // Optical depth (dimensionless) from radius r along μ to the top of the atmosphere, bilinear in
 // the transmittance table, which stores τ rather than exp(−τ).
 fn table_optical_depth_to_top(r: Length, mu: Number) -> Spectrum4 {
-    let uv = transmittance_uv(r, mu);
-    let width = lut.transmittance_size.x;
-    let x = linear_taps(uv.x, width);
-    let y = linear_taps(uv.y, lut.transmittance_size.y);
-    let bottom_row = mix(transmittance_texel(index_2d(vec2<u32>(x.first, y.first), width)), transmittance_texel(index_2d(vec2<u32>(x.second, y.first), width)), x.weight);
-    let top_row = mix(transmittance_texel(index_2d(vec2<u32>(x.first, y.second), width)), transmittance_texel(index_2d(vec2<u32>(x.second, y.second), width)), x.weight);
-    return mix(bottom_row, top_row, y.weight);
+    return filtered_2d(transmittance_table, transmittance_uv(r, mu));
 }
 
 // Transmittance from radius r along μ to the top of the atmosphere (Bruneton 2017,
@@ -64,33 +75,20 @@ fn delta_irradiance(r: Length, mu_s: Number) -> Spectrum4 {
     if (table_absent(ABSENT_IRRADIANCE)) {
         return Spectrum4(0.0);
     }
-    let uv = irradiance_uv(r, mu_s);
-    let width = lut.irradiance_size.x;
-    let x = linear_taps(uv.x, width);
-    let y = linear_taps(uv.y, lut.irradiance_size.y);
-    let bottom_row = mix(delta_irradiance_texel(index_2d(vec2<u32>(x.first, y.first), width)), delta_irradiance_texel(index_2d(vec2<u32>(x.second, y.first), width)), x.weight);
-    let top_row = mix(delta_irradiance_texel(index_2d(vec2<u32>(x.first, y.second), width)), delta_irradiance_texel(index_2d(vec2<u32>(x.second, y.second), width)), x.weight);
-    return mix(bottom_row, top_row, y.weight);
+    return filtered_2d(delta_irradiance_table, irradiance_uv(r, mu_s));
 }
 
-// Trilinear filtering inside the ν slice `nu_index` of a 3D-packed 4D table.
-fn scattering_slice(table: u32, nu_index: u32, mu_s: LinearTaps, mu: LinearTaps, r: LinearTaps) -> vec4<f32> {
-    let mu_s_size = lut.scattering_size.y;
-    let width = lut.scattering_size.x * mu_s_size;
-    let height = lut.scattering_size.z;
-    let x0 = nu_index * mu_s_size + mu_s.first;
-    let x1 = nu_index * mu_s_size + mu_s.second;
-    let c000 = scattering_texel(table, index_3d(vec3<u32>(x0, mu.first, r.first), width, height));
-    let c100 = scattering_texel(table, index_3d(vec3<u32>(x1, mu.first, r.first), width, height));
-    let c010 = scattering_texel(table, index_3d(vec3<u32>(x0, mu.second, r.first), width, height));
-    let c110 = scattering_texel(table, index_3d(vec3<u32>(x1, mu.second, r.first), width, height));
-    let c001 = scattering_texel(table, index_3d(vec3<u32>(x0, mu.first, r.second), width, height));
-    let c101 = scattering_texel(table, index_3d(vec3<u32>(x1, mu.first, r.second), width, height));
-    let c011 = scattering_texel(table, index_3d(vec3<u32>(x0, mu.second, r.second), width, height));
-    let c111 = scattering_texel(table, index_3d(vec3<u32>(x1, mu.second, r.second), width, height));
-    let near = mix(mix(c000, c100, mu_s.weight), mix(c010, c110, mu_s.weight), mu.weight);
-    let far = mix(mix(c001, c101, mu_s.weight), mix(c011, c111, mu_s.weight), mu.weight);
-    return mix(near, far, r.weight);
+// Trilinear filtering inside ν slice `nu_index` of a 3D-packed 4D table, at the slice's own
+// coordinates (u_μs, u_μ, u_r). u_μs lies between the slice's first and last texel centres
+// (texcoord_from_unit), so the filter never reaches into the next slice.
+fn scattering_slice(table: u32, nu_index: u32, uvwz: vec4<f32>) -> vec4<f32> {
+    let uvw = vec3<f32>((f32(nu_index) + uvwz.y) / f32(lut.scattering_size.x), uvwz.z, uvwz.w);
+    switch table {
+        case TABLE_SINGLE_A: { return filtered_3d(single_a_table, uvw); }
+        case TABLE_SINGLE_B: { return filtered_3d(single_b_table, uvw); }
+        case TABLE_DELTA_MULTIPLE: { return filtered_3d(delta_multiple_table, uvw); }
+        default: { return filtered_3d(density_table, uvw); }
+    }
 }
 
 // A 4D scattering table at (r, μ, μs, ν) (Bruneton 2017, GetScattering): linear in ν between
@@ -100,18 +98,38 @@ fn sample_scattering(table: u32, r: Length, mu: Number, mu_s: Number, nu: Number
     if ((table == TABLE_SINGLE_B && table_absent(ABSENT_SINGLE_B)) || (table == TABLE_DELTA_MULTIPLE && table_absent(ABSENT_MULTIPLE))) {
         return vec4<f32>(0.0);
     }
-    let uvwz = scattering_uvwz(r, mu, mu_s, nu, intersects_ground);
+    return sample_scattering_uvwz(table, scattering_uvwz(r, mu, mu_s, nu, intersects_ground));
+}
+
+// A 4D scattering table at table coordinates uvwz (scattering_uvwz): linear in ν between two
+// slices, trilinear inside each.
+fn sample_scattering_uvwz(table: u32, uvwz: vec4<f32>) -> vec4<f32> {
     let nu_size = lut.scattering_size.x;
     let nu_coordinate = uvwz.x * f32(nu_size - 1u);
     let nu_floor = floor(nu_coordinate);
     let nu_index = min(u32(nu_floor), nu_size - 1u);
     let nu_weight = nu_coordinate - nu_floor;
-    let mu_s_taps = linear_taps(uvwz.y, lut.scattering_size.y);
-    let mu_taps = linear_taps(uvwz.z, lut.scattering_size.z);
-    let r_taps = linear_taps(uvwz.w, lut.scattering_size.w);
-    let first = scattering_slice(table, nu_index, mu_s_taps, mu_taps, r_taps);
-    let second = scattering_slice(table, min(nu_index + 1u, nu_size - 1u), mu_s_taps, mu_taps, r_taps);
+    let first = scattering_slice(table, nu_index, uvwz);
+    let second = scattering_slice(table, min(nu_index + 1u, nu_size - 1u), uvwz);
     return mix(first, second, nu_weight);
+}
+
+// Where u_ν falls between the ν slices of a 4D table: the first slice, and the second's weight
+// (0 when u_ν lies on a slice, to within WGSL's f32 rounding of the texel's own ν).
+struct NuSlices {
+    first: u32,
+    weight: f32,
+}
+
+fn nu_slices(u_nu: f32) -> NuSlices {
+    let nu_size = lut.scattering_size.x;
+    let coordinate = u_nu * f32(nu_size - 1u);
+    let nearest = round(coordinate);
+    if (abs(coordinate - nearest) < 1e-4) {
+        return NuSlices(min(u32(nearest), nu_size - 1u), 0.0);
+    }
+    let first = floor(coordinate);
+    return NuSlices(min(u32(first), nu_size - 1u), coordinate - first);
 }
 
 // Radiance of scattering order `order` at (r, μ, μs, ν): the single-scattering tables with their

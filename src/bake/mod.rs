@@ -4,35 +4,38 @@
 //! Nodes, in order (each a hash key of exactly what it depends on):
 //! - `transmittance`: radii, every constituent's extinction and profile, the table's size and
 //!   samples;
-//! - `single_scattering` (with the direct irradiance): transmittance's key, scattering
-//!   coefficients, which table holds each constituent and the phase ratios folded into it,
-//!   scattering and irradiance sizes, samples, the minimum sun zenith, the μ rows' warp, Mie in
-//!   alpha;
-//! - `multiple_scattering` (orders 2…N with the indirect irradiance): single scattering's key,
-//!   every phase function, the ground albedo, the orders and the direction counts;
-//! - `multiple_scattering_transfer` (Hillaire 2020's Ψ, the alternative to explicit orders):
-//!   transmittance's key, scattering coefficients, the ground albedo and its size;
-//! - `pack_f16`, only where a table is stored as f16 (`transmittance_precision`,
-//!   `scattering_precision`): the half-precision copies the frame reads, made from the f32
-//!   tables whenever they were re-baked or the precisions changed. The bake itself works in f32
-//!   throughout, so a change of precision alone re-bakes nothing but this copy.
+//! - `multiple_scattering_transfer` (Hillaire 2020's Ψ, only with
+//!   `BakeSettings::multiple_scattering_transfer`): transmittance's key, scattering
+//!   coefficients, the ground albedo and its size;
+//! - `single_scattering`: transmittance's key, scattering coefficients, which table holds each
+//!   constituent and the phase ratios folded into it, scattering size, samples, the minimum sun
+//!   zenith, the μ rows' warp;
+//! - `multiple_scattering` (orders 2…N with the direct and indirect irradiance): single
+//!   scattering's key, every phase function, the ground albedo, the orders, the irradiance
+//!   size, the direction counts and the tail;
+//! - `publish`: each final table copied into the texture frames sample and sets export, at the
+//!   precision the scene asks for, whenever its source was re-baked or its texture allocated
+//!   anew (a change of precision alone re-bakes nothing but this copy).
 //!
-//! Tables are baked per unit solar irradiance, so the irradiance, the sun's size, the exposure
-//! and the camera re-bake nothing. A bake advances one step per [`Baker::step`] call (the first
-//! two nodes, then one scattering order at a time), so an interactive caller never blocks long.
+//! The tables themselves are described once, by [`tables::inventory`]. Tables are baked per
+//! unit solar irradiance, so the irradiance, the sun's size, the exposure and the camera
+//! re-bake nothing. A bake advances one step per [`Baker::step`] call (one node, one order or
+//! part of one, one published table), so an interactive caller never blocks long; a caller
+//! with its own command encoder records steps into it with [`Baker::record_step`].
 
 mod pipelines;
+pub mod tables;
 
 use crate::atmosphere::Atmosphere;
 use crate::error::FieldError;
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
 use crate::gpu::{GpuContext, GpuError};
-use crate::gpu::shader::TableStorage;
 use crate::scene::{Precision, Scene};
-use pipelines::{BakePipelines, Pass};
+use pipelines::{BakePipelines, Pass, PassBindings};
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
+use tables::{BakeTables, TableId, TableStorage};
 
 /// Sizes, sample counts and orders of a bake.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -51,6 +54,10 @@ pub struct BakeSettings {
     pub mie_in_alpha: bool,
     /// Largest sun zenith angle the scattering table covers, degrees (Bruneton: 102°).
     pub max_sun_zenith_deg: f64,
+    /// Bake Hillaire's multiple-scattering transfer table Ψ too (read by the bench's march and
+    /// exported; no frame pass reads it).
+    #[serde(default)]
+    pub multiple_scattering_transfer: bool,
     /// (μs, r) of Hillaire's multiple-scattering transfer table Ψ.
     pub transfer_size: [u32; 2],
     /// Add the orders beyond `scattering_orders` as a geometric series of the last two (from 3
@@ -94,6 +101,7 @@ impl BakeSettings {
             scattering_orders: if scene.effects.multiple_scattering { bake.scattering_orders } else { 1 },
             mie_in_alpha: bake.mie_in_alpha,
             max_sun_zenith_deg: bake.max_sun_zenith_deg,
+            multiple_scattering_transfer: bake.multiple_scattering_transfer,
             transfer_size: bake.transfer_size,
             geometric_tail: bake.geometric_tail,
             transmittance_precision: bake.transmittance_precision,
@@ -102,9 +110,22 @@ impl BakeSettings {
         }
     }
 
-    /// How the frame reads the final tables.
-    pub fn storage(&self) -> TableStorage {
-        TableStorage { transmittance_f16: self.transmittance_precision == Precision::F16, scattering_f16: self.scattering_precision == Precision::F16 }
+    /// Whether single Mie is folded into the scattering table's alpha for `atmosphere`: when
+    /// the settings ask for it and the atmosphere has at most three channels (a fourth needs
+    /// alpha itself). The one place this rule is written.
+    pub fn mie_in_alpha_for(&self, atmosphere: &Atmosphere) -> bool {
+        self.mie_in_alpha && atmosphere.channel_count() <= 3
+    }
+
+    /// The precisions of the published tables in one word: `f32`, `f16`, `f16 transmittance` or
+    /// `f16 scattering`.
+    pub fn precision_name(&self) -> &'static str {
+        match (self.transmittance_precision, self.scattering_precision) {
+            (Precision::F32, Precision::F32) => "f32",
+            (Precision::F16, Precision::F16) => "f16",
+            (Precision::F16, Precision::F32) => "f16 transmittance",
+            (Precision::F32, Precision::F16) => "f16 scattering",
+        }
     }
 
     /// Texels of the 3D-packed scattering table.
@@ -118,50 +139,181 @@ impl BakeSettings {
         self.scattering_orders > 1
     }
 
-    /// Bytes of every buffer a bake of `atmosphere` allocates (tables and scratch), at 16 bytes
-    /// a texel: transmittance, scattering and Ψ always; irradiance, single B and multiple where
-    /// [`StoredTables`] stores them; the four scratch tables only with orders beyond the first;
-    /// each table not allocated a 16-byte placeholder; and at 8 bytes a texel the f16 copies of
-    /// the tables stored so (8 bytes for a placeholder's). `plan::Plan::bake_bytes` says the
-    /// same from the plan.
+    /// Bytes of every texture and buffer a bake of `atmosphere` allocates: the sum over its
+    /// inventory ([`tables::inventory`]), which the baker allocates from.
     pub fn device_bytes(&self, atmosphere: &Atmosphere) -> u64 {
-        let stored = StoredTables::of(atmosphere, self);
-        let optional = |stored: bool, texels: u64| if stored { texels } else { 1 };
-        let transmittance = (self.transmittance_size[0] * self.transmittance_size[1]) as u64;
-        let irradiance = (self.irradiance_size[0] * self.irradiance_size[1]) as u64;
-        let transfer = (self.transfer_size[0] * self.transfer_size[1]) as u64;
-        let scattering = self.scattering_texels();
-        let finals = transmittance + scattering + transfer + optional(stored.irradiance, irradiance) + optional(stored.single_b_buffer, scattering) + optional(stored.multiple, scattering);
-        // Scratch: single A, delta multiple, density, delta irradiance.
-        let scratch = if self.has_orders() { 3 * scattering + irradiance } else { 4 };
-        let storage = self.storage();
-        let scattering_halves = scattering + optional(stored.irradiance, irradiance) + optional(stored.single_mie, scattering) + optional(stored.multiple, scattering);
-        let halves = if storage.transmittance_f16 { transmittance } else { 0 } + if storage.scattering_f16 { scattering_halves } else { 0 };
-        16 * (finals + scratch) + 8 * halves
+        tables::inventory(atmosphere, self).iter().map(tables::TableSpec::bytes).sum()
     }
 
-    /// Checks the settings against the device before any allocation.
+    /// Checks the settings against the device before any allocation: every table within the
+    /// adapter's texture and buffer limits.
     pub fn check_device_limits(&self, context: &GpuContext) -> Result<(), FieldError> {
+        if self.scattering_size[2] % 2 != 0 {
+            return Err(FieldError::new("bake.scattering_size[2]", self.scattering_size[2], "accepted: an even μ size (half the rows hit the ground)"));
+        }
+        let capabilities = &context.capabilities;
         let largest = 16 * self.scattering_texels();
-        let limit = context.capabilities.max_storage_buffer_binding_size;
-        if largest > limit {
+        if largest > capabilities.max_storage_buffer_binding_size {
             return Err(FieldError::new(
                 "bake.scattering_size",
                 format!("{:?} ({} MiB a table)", self.scattering_size, largest / (1024 * 1024)),
-                format!("accepted: tables of at most {} MiB on adapter {} (max_storage_buffer_binding_size)", limit / (1024 * 1024), context.adapter.name),
+                format!("accepted: tables of at most {} MiB on adapter {} (max_storage_buffer_binding_size)", capabilities.max_storage_buffer_binding_size / (1024 * 1024), context.adapter.name),
             ));
         }
-        if self.scattering_size[2] % 2 != 0 {
-            return Err(FieldError::new("bake.scattering_size[2]", self.scattering_size[2], "accepted: an even μ size (half the rows hit the ground)"));
+        let incident = tables::incident_slice_bytes(self);
+        if self.has_orders() && incident > capabilities.max_storage_buffer_binding_size {
+            return Err(FieldError::new(
+                "bake.density_directions",
+                format!("{} ({} MiB of incident radiance an r slice at {} μs columns)", self.density_directions, incident >> 20, self.scattering_size[1]),
+                format!("accepted: at most {} MiB an r slice on adapter {} (max_storage_buffer_binding_size)", capabilities.max_storage_buffer_binding_size >> 20, context.adapter.name),
+            ));
+        }
+        let [nu, mu_s, mu, r] = self.scattering_size;
+        let limit_3d = capabilities.max_texture_dimension_3d;
+        if nu * mu_s > limit_3d || mu > limit_3d || r > limit_3d {
+            return Err(FieldError::new(
+                "bake.scattering_size",
+                format!("{:?} (a {} × {} × {} texture)", self.scattering_size, nu as u64 * mu_s as u64, mu, r),
+                format!("accepted: ν × μs, μ and r each at most {limit_3d} on adapter {} (max_texture_dimension_3d)", context.adapter.name),
+            ));
+        }
+        let limit_2d = capabilities.max_texture_dimension_2d;
+        for (field, size) in [("bake.transmittance_size", self.transmittance_size), ("bake.irradiance_size", self.irradiance_size)] {
+            if size.iter().any(|&side| side > limit_2d) {
+                return Err(FieldError::new(field, format!("{size:?}"), format!("accepted: sides of at most {limit_2d} on adapter {} (max_texture_dimension_2d)", context.adapter.name)));
+            }
         }
         Ok(())
     }
 }
 
-/// Why a node ran.
+/// The passes a full bake of `atmosphere` with `settings` runs, each named as its timings are,
+/// in the order they first run, with why: what [`Baker`] records for a first bake.
+pub fn planned_passes(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<(&'static str, String)> {
+    let mut passes = vec![(Pass::Transmittance.name(), "the transmittance table".to_string())];
+    if settings.multiple_scattering_transfer {
+        passes.push((Pass::MultipleScatteringTransfer.name(), "the transfer table Ψ (bake.multiple_scattering_transfer)".to_string()));
+    }
+    if settings.has_orders() {
+        let orders = format!("orders 2 to {}", settings.scattering_orders);
+        passes.push((Pass::SingleScattering.name(), "the single-scattering tables, which the orders start from".to_string()));
+        passes.push((Pass::DirectIrradiance.name(), "direct sunlight on the ground: the first bounce, which order 2 scatters (made again with every bake of the orders)".to_string()));
+        passes.push((Pass::IncidentRadiance.name(), format!("per order, the light arriving from each direction of the density's grid ({orders})")));
+        passes.push((Pass::ScatteringDensity.name(), format!("per order, {orders}")));
+        passes.push((Pass::IndirectIrradiance.name(), format!("per order, {orders}")));
+        passes.push((Pass::MultipleScattering.name(), format!("per order, {orders}")));
+    } else {
+        passes.push((Pass::SingleScattering.name(), "the single-scattering tables (multiple scattering is off: no order passes, no order tables)".to_string()));
+    }
+    let published: Vec<&str> = tables::inventory(atmosphere, settings).iter().filter(|spec| spec.role == tables::TableRole::Published).map(|spec| spec.id.name()).collect();
+    passes.push(("publish", format!("the final tables into the textures frames sample, as {}: {}", settings.precision_name(), published.join(", "))));
+    passes
+}
+
+/// A node of the bake graph.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Node {
+    Transmittance,
+    MultipleScatteringTransfer,
+    SingleScattering,
+    MultipleScattering,
+    Publish,
+}
+
+impl Node {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Node::Transmittance => "transmittance",
+            Node::MultipleScatteringTransfer => "multiple_scattering_transfer",
+            Node::SingleScattering => "single_scattering",
+            Node::MultipleScattering => "multiple_scattering",
+            Node::Publish => "publish",
+        }
+    }
+}
+
+impl std::fmt::Display for Node {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        formatter.write_str(self.name())
+    }
+}
+
+/// One step of a bake.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Step {
+    Transmittance,
+    MultipleScatteringTransfer,
+    SingleScattering,
+    /// Clear the sums of the orders and make the direct irradiance that order 2 reads.
+    BeginOrders,
+    /// One pass of an order: the density of r slices `first..first + count` (every slice, or
+    /// ranges of them when steps are split: `Baker::set_slices_per_step`), then the indirect
+    /// irradiance, then the multiple scattering of the same ranges, in that order.
+    OrderPart { order: u32, part: OrderPart },
+    /// One final table copied into its published texture.
+    Publish(TableId),
+}
+
+/// A part of an order split into r slices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OrderPart {
+    /// The incident radiance of r slices `first..first + count`, which their density sums.
+    Incident { first: u32, count: u32 },
+    Density { first: u32, count: u32 },
+    Irradiance,
+    Multiple { first: u32, count: u32 },
+}
+
+impl Step {
+    /// The node this step belongs to.
+    pub fn node(&self) -> Node {
+        match self {
+            Step::Transmittance => Node::Transmittance,
+            Step::MultipleScatteringTransfer => Node::MultipleScatteringTransfer,
+            Step::SingleScattering => Node::SingleScattering,
+            Step::BeginOrders | Step::OrderPart { .. } => Node::MultipleScattering,
+            Step::Publish(_) => Node::Publish,
+        }
+    }
+
+    /// The order this step finishes, in a bake of `r_slices` r slices: the order of its last
+    /// step, the radiance of the r slices that end the table.
+    pub fn finished_order(&self, r_slices: u32) -> Option<u32> {
+        match self {
+            Step::OrderPart { order, part: OrderPart::Multiple { first, count } } if first + count == r_slices => Some(*order),
+            _ => None,
+        }
+    }
+
+    /// The scattering order the step computes (1 outside the orders).
+    pub fn order(&self) -> u32 {
+        match self {
+            Step::OrderPart { order, .. } => *order,
+            _ => 1,
+        }
+    }
+}
+
+impl std::fmt::Display for Step {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let node = self.node();
+        match self {
+            Step::OrderPart { order, part: OrderPart::Incident { first, count } } => write!(formatter, "{node} (order {order}, incident radiance of r slices {first}–{})", first + count - 1),
+            Step::OrderPart { order, part: OrderPart::Density { first, count } } => write!(formatter, "{node} (order {order}, density of r slices {first}–{})", first + count - 1),
+            Step::OrderPart { order, part: OrderPart::Irradiance } => write!(formatter, "{node} (order {order}, indirect irradiance)"),
+            Step::OrderPart { order, part: OrderPart::Multiple { first, count } } => write!(formatter, "{node} (order {order}, radiance of r slices {first}–{})", first + count - 1),
+            Step::BeginOrders => write!(formatter, "{node} (clear, direct irradiance)"),
+            Step::Publish(table) => write!(formatter, "{node} ({})", table.name()),
+            _ => write!(formatter, "{node}"),
+        }
+    }
+}
+
+/// What one step did, and why it ran.
 #[derive(Clone, Debug)]
 pub struct NodeRun {
-    /// `transmittance`, `single_scattering` or `multiple_scattering` (order n).
+    pub step: Step,
+    /// The step as text (`Step`'s `Display`).
     pub node: String,
     pub reason: String,
     pub passes: Vec<PassTiming>,
@@ -175,10 +327,10 @@ pub struct BakeReport {
 
 impl BakeReport {
     /// Names of the nodes that ran, each once, in order.
-    pub fn nodes(&self) -> Vec<String> {
-        let mut names: Vec<String> = Vec::new();
+    pub fn nodes(&self) -> Vec<&'static str> {
+        let mut names: Vec<&'static str> = Vec::new();
         for run in &self.runs {
-            let name = run.node.split(' ').next().unwrap_or("").to_string();
+            let name = run.step.node().name();
             if !names.contains(&name) {
                 names.push(name);
             }
@@ -189,17 +341,32 @@ impl BakeReport {
     pub fn total_milliseconds(&self) -> f64 {
         self.runs.iter().flat_map(|run| &run.passes).map(|pass| pass.milliseconds).sum()
     }
+
+    /// Milliseconds of the passes named `pass`, summed over the runs.
+    pub fn pass_milliseconds(&self, pass: &str) -> f64 {
+        self.runs.iter().flat_map(|run| &run.passes).filter(|timing| timing.label == pass).map(|timing| timing.milliseconds).sum()
+    }
 }
 
-/// Hash keys of the three nodes.
+/// Hash keys of the nodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct NodeKeys {
     transmittance: u64,
     single_scattering: u64,
     multiple_scattering: u64,
     transfer: u64,
-    /// The storage of the frame's tables (which f16 copies exist).
-    storage: TableStorage,
+}
+
+impl NodeKeys {
+    fn of(&self, node: Node) -> u64 {
+        match node {
+            Node::Transmittance => self.transmittance,
+            Node::MultipleScatteringTransfer => self.transfer,
+            Node::SingleScattering => self.single_scattering,
+            Node::MultipleScattering => self.multiple_scattering,
+            Node::Publish => 0,
+        }
+    }
 }
 
 fn hash_f64s(hasher: &mut DefaultHasher, values: &[f64]) {
@@ -242,9 +409,7 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
         }
     }
     settings.scattering_size.hash(&mut hasher);
-    settings.irradiance_size.hash(&mut hasher);
     settings.scattering_samples.hash(&mut hasher);
-    settings.mie_in_alpha.hash(&mut hasher);
     hash_f64s(&mut hasher, &[settings.max_sun_zenith_deg, settings.mu_warp]);
     let single_scattering = hasher.finish();
 
@@ -253,11 +418,12 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     }
     format!("{table_b:?}").hash(&mut hasher);
     hash_f64s(&mut hasher, &atmosphere.ground_albedo);
+    settings.irradiance_size.hash(&mut hasher);
     settings.scattering_orders.hash(&mut hasher);
     settings.density_directions.hash(&mut hasher);
     settings.geometric_tail.hash(&mut hasher);
     let multiple_scattering = hasher.finish();
-    NodeKeys { transmittance, single_scattering, multiple_scattering, transfer, storage: settings.storage() }
+    NodeKeys { transmittance, single_scattering, multiple_scattering, transfer }
 }
 
 /// Which of the optional tables a bake of an atmosphere with some settings stores. A table that
@@ -268,27 +434,26 @@ pub struct StoredTables {
     /// The single-Mie table is a final table: some constituent of table B scatters, and Mie is
     /// not folded into the scattering table's alpha.
     pub single_mie: bool,
-    /// Table B is on the device at full size: as the final single-Mie table, or as the orders'
-    /// scratch (with Mie in alpha, order 2's density still reads it).
-    pub single_b_buffer: bool,
     /// The multiple-scattering and ground-irradiance tables: only orders beyond the first fill
     /// them (without orders the ground gets no skylight).
     pub multiple: bool,
     pub irradiance: bool,
-    /// Some constituent of table B scatters (what `single_mie` also needs).
+    /// Some constituent of table B scatters: the bake's table B is full size (single Mie, its
+    /// alpha copy, order 2's light come from it).
     pub table_b_scatters: bool,
+    /// Hillaire's Ψ is baked (`BakeSettings::multiple_scattering_transfer`).
+    pub transfer: bool,
 }
 
 impl StoredTables {
     pub fn of(atmosphere: &Atmosphere, settings: &BakeSettings) -> StoredTables {
         let table_b = uniforms::table_scatters(atmosphere, 1);
-        let mie_in_alpha = settings.mie_in_alpha && atmosphere.channel_count() <= 3;
         let orders = settings.has_orders();
-        StoredTables { single_mie: table_b && !mie_in_alpha, single_b_buffer: table_b && (!mie_in_alpha || orders), multiple: orders, irradiance: orders, table_b_scatters: table_b }
+        StoredTables { single_mie: table_b && !settings.mie_in_alpha_for(atmosphere), multiple: orders, irradiance: orders, table_b_scatters: table_b, transfer: settings.multiple_scattering_transfer }
     }
 
-    /// The final tables a set of this bake leaves out (`irradiance`, `single_mie`, `multiple`),
-    /// each with the reason.
+    /// The final tables a set of this bake leaves out (`irradiance`, `single_mie`, `multiple`,
+    /// `transfer`), each with the reason.
     pub fn omitted(&self) -> Vec<OmittedTable> {
         let mut omitted = Vec::new();
         let mut omit = |table: &str, reason: &str| omitted.push(OmittedTable { table: table.to_string(), reason: reason.to_string() });
@@ -301,13 +466,16 @@ impl StoredTables {
         if !self.multiple {
             omit("multiple", "multiple scattering is off (scattering_orders = 1), so it is zero");
         }
+        if !self.transfer {
+            omit("transfer", "Hillaire's Ψ was not asked for (bake.multiple_scattering_transfer = false): no frame pass reads it");
+        }
         omitted
     }
 
-    /// The `LutLayoutGpu::absent_tables` bits of the device buffers that are placeholders.
+    /// The `LutLayoutGpu::absent_tables` bits of the published tables that are placeholders.
     pub fn absent_bits(&self) -> u32 {
         let mut bits = 0;
-        for (stored, bit) in [(self.single_b_buffer, uniforms::ABSENT_SINGLE_B), (self.multiple, uniforms::ABSENT_MULTIPLE), (self.irradiance, uniforms::ABSENT_IRRADIANCE)] {
+        for (stored, bit) in [(self.single_mie, uniforms::ABSENT_SINGLE_B), (self.multiple, uniforms::ABSENT_MULTIPLE), (self.irradiance, uniforms::ABSENT_IRRADIANCE)] {
             if !stored {
                 bits |= bit;
             }
@@ -323,230 +491,90 @@ pub struct OmittedTable {
     pub reason: String,
 }
 
-/// The GPU buffers of a bake: the final tables and the scratch ones.
-pub struct LutBuffers {
-    pub settings: BakeSettings,
-    /// Which optional tables are allocated at full size (the others are one-texel placeholders).
-    pub stored: StoredTables,
-    pub transmittance: wgpu::Buffer,
-    /// Indirect ground irradiance, per unit solar irradiance.
-    pub irradiance: wgpu::Buffer,
-    /// Final single scattering: rgb = table A (the renderer multiplies it by the Rayleigh phase
-    /// function); alpha = table B's first channel when Mie is in alpha.
-    pub scattering: wgpu::Buffer,
-    /// Final multiple scattering: orders 2…N, phase included.
-    pub multiple: wgpu::Buffer,
-    /// Single scattering of table B (the final single-Mie table).
-    pub single_b: wgpu::Buffer,
-    /// Hillaire's Ψ_ms, per unit solar irradiance.
-    pub transfer: wgpu::Buffer,
-    /// The f16 copy of the transmittance table (with `transmittance_precision` f16).
-    pub transmittance_f16: Option<wgpu::Buffer>,
-    /// The f16 copies of irradiance, scattering, single B and multiple (with
-    /// `scattering_precision` f16).
-    pub scattering_f16: Option<HalfScatteringTables>,
-    single_a: wgpu::Buffer,
-    delta_irradiance: wgpu::Buffer,
-    delta_multiple: wgpu::Buffer,
-    density: wgpu::Buffer,
+/// The key each node was last baked with; None while a node has never been baked, or while a
+/// bake of it is in progress (its tables then hold neither the old texels nor the new).
+#[derive(Clone, Copy, Debug, Default)]
+struct Baked {
+    transmittance: Option<u64>,
+    transfer: Option<u64>,
+    single_scattering: Option<u64>,
+    multiple_scattering: Option<u64>,
+    /// For each published table ([`TableId::PUBLISHED`] order): the key of the node whose
+    /// tables it was published from.
+    published: [Option<u64>; 5],
 }
 
-/// The f16 copies of the tables `scattering_precision` covers, four halves a texel packed in
-/// two u32 (`shaders/common/half_precision.wgsl`).
-pub struct HalfScatteringTables {
-    pub irradiance: wgpu::Buffer,
-    pub scattering: wgpu::Buffer,
-    pub single_b: wgpu::Buffer,
-    pub multiple: wgpu::Buffer,
-}
-
-/// A table buffer of `texels` f32 texels (16 bytes each).
-fn table_buffer(device: &wgpu::Device, label: &str, texels: u64) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size: texels.max(1) * 16,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
-}
-
-/// A buffer of `texels` f16 texels (8 bytes each).
-fn half_buffer(device: &wgpu::Device, label: &str, texels: u64) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: texels.max(1) * 8, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false })
-}
-
-impl LutBuffers {
-    fn new(device: &wgpu::Device, settings: &BakeSettings, stored: StoredTables) -> LutBuffers {
-        let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64;
-        let scattering = settings.scattering_texels();
-        let [single_a, delta_irradiance, delta_multiple, density] = Self::scratch(device, settings);
-        let [irradiance, single_b, multiple] = Self::optional(device, settings, stored);
-        let mut buffers = LutBuffers {
-            settings: settings.clone(),
-            stored,
-            transmittance: table_buffer(device, "transmittance", transmittance),
-            irradiance,
-            scattering: table_buffer(device, "scattering", scattering),
-            single_b,
-            transfer: table_buffer(device, "multiple scattering transfer", (settings.transfer_size[0] * settings.transfer_size[1]) as u64),
-            multiple,
-            single_a,
-            delta_irradiance,
-            delta_multiple,
-            density,
-            transmittance_f16: None,
-            scattering_f16: None,
-        };
-        buffers.allocate_halves(device, settings);
-        buffers
-    }
-
-    /// The optional tables (irradiance, single B, multiple): full size where `stored` says so,
-    /// else a one-texel placeholder.
-    fn optional(device: &wgpu::Device, settings: &BakeSettings, stored: StoredTables) -> [wgpu::Buffer; 3] {
-        let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
-        let scattering = settings.scattering_texels();
-        let texels = |stored: bool, texels: u64| if stored { texels } else { 1 };
-        [
-            table_buffer(device, "irradiance", texels(stored.irradiance, irradiance)),
-            table_buffer(device, "single scattering B", texels(stored.single_b_buffer, scattering)),
-            table_buffer(device, "multiple scattering", texels(stored.multiple, scattering)),
-        ]
-    }
-
-    /// Replaces the optional tables for a new `stored` (orders or table B switched on or off);
-    /// the f16 copies follow.
-    fn allocate_optional(&mut self, device: &wgpu::Device, settings: &BakeSettings, stored: StoredTables) {
-        [self.irradiance, self.single_b, self.multiple] = Self::optional(device, settings, stored);
-        self.stored = stored;
-        self.scattering_f16 = None;
-        self.allocate_halves(device, settings);
-    }
-
-    /// Creates or drops the f16 copies so that they match `settings`' precisions (a copy that
-    /// stays is kept, with its texels).
-    fn allocate_halves(&mut self, device: &wgpu::Device, settings: &BakeSettings) {
-        let storage = settings.storage();
-        if storage.transmittance_f16 != self.transmittance_f16.is_some() {
-            self.transmittance_f16 = storage.transmittance_f16.then(|| half_buffer(device, "transmittance (f16)", (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64));
-        }
-        if storage.scattering_f16 != self.scattering_f16.is_some() {
-            self.scattering_f16 = storage.scattering_f16.then(|| {
-                // The copy of a table that is not stored is a placeholder too, and is not packed.
-                let scattering = settings.scattering_texels();
-                let stored = self.stored;
-                let texels = |stored: bool, texels: u64| if stored { texels } else { 1 };
-                HalfScatteringTables {
-                    irradiance: half_buffer(device, "irradiance (f16)", texels(stored.irradiance, (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64)),
-                    scattering: half_buffer(device, "scattering (f16)", scattering),
-                    single_b: half_buffer(device, "single scattering B (f16)", texels(stored.single_mie, scattering)),
-                    multiple: half_buffer(device, "multiple scattering (f16)", texels(stored.multiple, scattering)),
-                }
-            });
+impl Baked {
+    fn slot(&mut self, node: Node) -> Option<&mut Option<u64>> {
+        match node {
+            Node::Transmittance => Some(&mut self.transmittance),
+            Node::MultipleScatteringTransfer => Some(&mut self.transfer),
+            Node::SingleScattering => Some(&mut self.single_scattering),
+            Node::MultipleScattering => Some(&mut self.multiple_scattering),
+            Node::Publish => None,
         }
     }
+}
 
-    /// Pairs (f32 table, its f16 copy) of the copies that exist.
-    fn half_copies(&self) -> Vec<(&wgpu::Buffer, &wgpu::Buffer)> {
-        let mut pairs = Vec::new();
-        if let Some(half) = &self.transmittance_f16 {
-            pairs.push((&self.transmittance, half));
-        }
-        if let Some(halves) = &self.scattering_f16 {
-            let stored = self.stored;
-            for (table, half, packed) in [(&self.irradiance, &halves.irradiance, stored.irradiance), (&self.scattering, &halves.scattering, true), (&self.single_b, &halves.single_b, stored.single_mie), (&self.multiple, &halves.multiple, stored.multiple)] {
-                if packed {
-                    pairs.push((table, half));
-                }
-            }
-        }
-        pairs
-    }
-
-    /// Bytes of the f16 copies, packed or placeholders.
-    fn half_bytes(&self) -> u64 {
-        let transmittance = self.transmittance_f16.as_ref().map_or(0, wgpu::Buffer::size);
-        let scattering = self.scattering_f16.as_ref().map_or(0, |halves| [&halves.irradiance, &halves.scattering, &halves.single_b, &halves.multiple].iter().map(|buffer| buffer.size()).sum());
-        transmittance + scattering
-    }
-
-    /// The scratch tables of the orders (single A, delta irradiance, delta multiple, density):
-    /// one placeholder texel each when there are no orders beyond the first (the
-    /// single-scattering pass still binds table A's scratch; nothing reads it then).
-    fn scratch(device: &wgpu::Device, settings: &BakeSettings) -> [wgpu::Buffer; 4] {
-        let texels = |texels: u64| if settings.has_orders() { texels } else { 1 };
-        let scattering = texels(settings.scattering_texels());
-        let irradiance = texels((settings.irradiance_size[0] * settings.irradiance_size[1]) as u64);
-        [("single scattering A", scattering), ("delta irradiance", irradiance), ("delta multiple scattering", scattering), ("scattering density", scattering)].map(|(label, texels)| {
-            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: texels * 16, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false })
-        })
-    }
-
-    /// Replaces the scratch tables for `settings` (orders switched on or off).
-    fn allocate_scratch(&mut self, device: &wgpu::Device, settings: &BakeSettings) {
-        [self.single_a, self.delta_irradiance, self.delta_multiple, self.density] = Self::scratch(device, settings);
-    }
-
-    /// Bytes of every buffer here.
-    pub fn bytes(&self) -> u64 {
-        let tables: u64 = [&self.transmittance, &self.irradiance, &self.scattering, &self.multiple, &self.single_b, &self.transfer, &self.single_a, &self.delta_irradiance, &self.delta_multiple, &self.density].iter().map(|buffer| buffer.size()).sum();
-        tables + self.half_bytes()
+/// The node whose tables a published table is copied from.
+fn source_node(table: TableId) -> Node {
+    match table {
+        TableId::Transmittance => Node::Transmittance,
+        TableId::Scattering | TableId::SingleMie => Node::SingleScattering,
+        _ => Node::MultipleScattering,
     }
 }
 
-/// One step of a bake.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Step {
-    Transmittance,
-    SingleScattering,
-    /// Clear the multiple-scattering and irradiance tables and make the direct irradiance that
-    /// order 2 reads, before the orders.
-    BeginOrders,
-    Order(u32),
-    /// Part of an order, when steps are split into r slices: the density of slices
-    /// `first..first + count`, then the indirect irradiance, then the multiple scattering of
-    /// each slice range, in that order.
-    OrderPart { order: u32, part: OrderPart },
-    Transfer,
-    /// The f16 copies of the tables stored so.
-    PackF16,
+/// The node whose passes fill a table of the inventory (Publish for the published ones).
+fn producer(table: TableId) -> Node {
+    match table {
+        TableId::BakeTransmittance => Node::Transmittance,
+        TableId::Transfer => Node::MultipleScatteringTransfer,
+        TableId::SingleA | TableId::SingleB => Node::SingleScattering,
+        TableId::DeltaIrradiance(_) | TableId::DeltaMultiple(_) | TableId::IncidentRadiance | TableId::Density | TableId::IrradianceSum | TableId::MultipleSum => Node::MultipleScattering,
+        _ => Node::Publish,
+    }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum OrderPart {
-    Density { first: u32, count: u32 },
-    Irradiance,
-    Multiple { first: u32, count: u32 },
-}
+/// Bytes between the layouts of consecutive steps in the layout buffer (the uniform offset
+/// alignment every adapter accepts).
+const LAYOUT_STRIDE: u64 = 256;
 
 /// Bakes tables on a device, re-baking only what changed.
 pub struct Baker {
     pipelines: BakePipelines,
-    buffers: Option<LutBuffers>,
-    baked: Option<NodeKeys>,
-    pending: Vec<(Step, String)>,
-    target: Option<(NodeKeys, AtmosphereGpu, LutLayoutGpu)>,
+    tables: Option<BakeTables>,
+    baked: Baked,
+    keys: Option<NodeKeys>,
+    /// The prepared steps with their reasons and the index of each one's layout in
+    /// `layout_buffer`.
+    pending: std::collections::VecDeque<(Step, String, u32)>,
+    layout: Option<LutLayoutGpu>,
+    /// Whether the prepared bake folds Mie into the scattering table's alpha.
+    mie_in_alpha: bool,
     atmosphere_buffers: Option<AtmosphereBuffers>,
-    layout_buffer: wgpu::Buffer,
-    /// Compute pipelines created (once, by `new`).
-    pipelines_created: usize,
+    /// One `LutLayoutGpu` per prepared step, LAYOUT_STRIDE bytes apart.
+    layout_buffer: Option<wgpu::Buffer>,
     /// r slices of the scattering table per step of a scattering order (None: a whole order
     /// per step).
     slices_per_step: Option<u32>,
 }
 
 impl Baker {
-    /// Creates the bake pipelines (once; they serve every later bake).
+    /// A baker on `context`'s device; each pipeline is created the first time a bake needs it.
     pub fn new(context: &GpuContext) -> Result<Baker, GpuError> {
-        let pipelines = BakePipelines::new(&context.device)?;
-        let pipelines_created = pipelines.count();
-        let layout_buffer = context.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lut layout"),
-            size: std::mem::size_of::<LutLayoutGpu>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Ok(Baker { pipelines, buffers: None, baked: None, pending: Vec::new(), target: None, atmosphere_buffers: None, layout_buffer, pipelines_created, slices_per_step: None })
+        Ok(Baker {
+            pipelines: BakePipelines::new(&context.device),
+            tables: None,
+            baked: Baked::default(),
+            keys: None,
+            pending: Default::default(),
+            layout: None,
+            mie_in_alpha: false,
+            atmosphere_buffers: None,
+            layout_buffer: None,
+            slices_per_step: None,
+        })
     }
 
     /// Splits each scattering order of later bakes into steps of `slices` r slices of the
@@ -558,12 +586,12 @@ impl Baker {
 
     /// Number of compute pipelines this baker created.
     pub fn pipelines_created(&self) -> usize {
-        self.pipelines_created
+        self.pipelines.count()
     }
 
     /// The tables of the last complete bake (or of the one in progress).
-    pub fn buffers(&self) -> Option<&LutBuffers> {
-        self.buffers.as_ref()
+    pub fn tables(&self) -> Option<&BakeTables> {
+        self.tables.as_ref()
     }
 
     /// True while steps of a bake remain.
@@ -572,102 +600,95 @@ impl Baker {
     }
 
     /// Plans a bake of `atmosphere` (its first four channels) with `settings`: only the nodes
-    /// whose key changed, and what depends on them. Returns the planned steps with reasons.
+    /// whose key changed, or whose tables were allocated anew, and what depends on them.
+    /// Returns the planned steps with reasons. A bake in progress is replaced; what it left
+    /// half made is made again.
     pub fn prepare(&mut self, context: &GpuContext, atmosphere: &Atmosphere, settings: &BakeSettings) -> Result<Vec<String>, FieldError> {
         atmosphere.validate()?;
         settings.check_device_limits(context)?;
+        let device = &context.device;
         let keys = node_keys(atmosphere, settings);
-        let sizes_changed = self.buffers.as_ref().map(|buffers| buffers.settings.transmittance_size != settings.transmittance_size
-            || buffers.settings.irradiance_size != settings.irradiance_size
-            || buffers.settings.scattering_size != settings.scattering_size
-            || buffers.settings.transfer_size != settings.transfer_size).unwrap_or(true);
-        let mut orders_switched_on = false;
         let stored = StoredTables::of(atmosphere, settings);
-        if sizes_changed {
-            self.buffers = Some(LutBuffers::new(&context.device, settings, stored));
-            self.baked = None;
-        } else if let Some(buffers) = &mut self.buffers {
-            if buffers.settings.has_orders() != settings.has_orders() {
-                orders_switched_on = settings.has_orders();
-                // Orders switched on or off: the scratch tables change; the tables that stay
-                // keep their texels, and the bake graph decides what to re-bake.
-                buffers.allocate_scratch(&context.device, settings);
+        let (tables, fresh) = BakeTables::allocate(device, settings, stored, tables::inventory(atmosphere, settings), self.tables.take());
+        let allocated_anew = |node: Node| fresh.iter().any(|&table| producer(table) == node);
+        let first_bake = self.keys.is_none();
+        let baked = self.baked;
+        let reason = |node: Node, baked_key: Option<u64>, upstream: Option<(Node, bool)>| -> Option<String> {
+            if let Some((upstream, true)) = upstream {
+                return Some(format!("{upstream} re-baked"));
             }
-            if buffers.stored != stored {
-                // The tables that change from placeholder to full size (or back) are re-baked:
-                // orders, table B's scatterers and Mie in alpha are in their nodes' keys.
-                buffers.allocate_optional(&context.device, settings, stored);
+            match baked_key {
+                None if first_bake => Some("first bake".to_string()),
+                None => Some("its last bake was left unfinished".to_string()),
+                Some(key) if key != keys.of(node) => Some(match node {
+                    Node::Transmittance => "its parameters changed (radii, extinction, profiles or table size)".to_string(),
+                    Node::MultipleScatteringTransfer => "its parameters changed (scattering coefficients, ground albedo or size)".to_string(),
+                    Node::SingleScattering => "its parameters changed (scattering coefficients, phase ratios, sizes or samples)".to_string(),
+                    _ => "its parameters changed (phase functions, ground albedo, orders or directions)".to_string(),
+                }),
+                _ if allocated_anew(node) => Some("its tables were allocated anew".to_string()),
+                _ => None,
             }
-            buffers.allocate_halves(&context.device, settings);
-            buffers.settings = settings.clone();
-        }
-        let previous = self.baked;
-        let mut pending = Vec::new();
-        let transmittance_reason = match previous {
-            None => Some("first bake".to_string()),
-            Some(old) if old.transmittance != keys.transmittance => Some("its parameters changed (radii, extinction, profiles or table size)".to_string()),
-            _ => None,
         };
-        let single_reason = match (&transmittance_reason, previous) {
-            (Some(_), _) => Some("transmittance re-baked".to_string()),
-            // Without orders it skipped the direct irradiance and table A's scratch, which the
-            // orders read.
-            (None, _) if orders_switched_on => Some("multiple scattering switched on (the orders read its by-products)".to_string()),
-            (None, Some(old)) if old.single_scattering != keys.single_scattering => Some("its parameters changed (scattering coefficients, phase ratios, sizes or samples)".to_string()),
-            _ => None,
-        };
-        let multiple_reason = match (&single_reason, previous) {
-            (Some(_), _) => Some("single scattering re-baked".to_string()),
-            (None, Some(old)) if old.multiple_scattering != keys.multiple_scattering => Some("its parameters changed (phase functions, ground albedo, orders or directions)".to_string()),
-            _ => None,
-        };
-        let transfer_reason = match (&transmittance_reason, previous) {
-            (Some(_), _) => Some("transmittance re-baked".to_string()),
-            (None, Some(old)) if old.transfer != keys.transfer => Some("its parameters changed (scattering coefficients, ground albedo or size)".to_string()),
-            _ => None,
-        };
-        if let Some(reason) = transmittance_reason {
+        let transmittance = reason(Node::Transmittance, baked.transmittance, None);
+        let transfer = if settings.multiple_scattering_transfer { reason(Node::MultipleScatteringTransfer, baked.transfer, Some((Node::Transmittance, transmittance.is_some()))) } else { None };
+        let single = reason(Node::SingleScattering, baked.single_scattering, Some((Node::Transmittance, transmittance.is_some())));
+        let multiple = if settings.has_orders() { reason(Node::MultipleScattering, baked.multiple_scattering, Some((Node::SingleScattering, single.is_some()))) } else { None };
+        let mut pending: Vec<(Step, String)> = Vec::new();
+        if let Some(reason) = transmittance.clone() {
             pending.push((Step::Transmittance, reason));
         }
-        if let Some(reason) = transfer_reason {
-            pending.push((Step::Transfer, reason));
+        if let Some(reason) = transfer {
+            pending.push((Step::MultipleScatteringTransfer, reason));
         }
-        if let Some(reason) = single_reason {
+        if let Some(reason) = single.clone() {
             pending.push((Step::SingleScattering, reason));
         }
-        if let Some(reason) = multiple_reason {
+        if let Some(reason) = multiple.clone() {
             pending.push((Step::BeginOrders, reason.clone()));
+            // One pass a step: an order's incident radiance and density, irradiance and
+            // radiance, in ranges of r slices when steps are split (the incident radiance and
+            // density also in ranges its buffer holds).
+            let r_size = settings.scattering_size[3];
+            let slices = self.slices_per_step.unwrap_or(r_size).max(1);
+            let ranges = |slices: u32| -> Vec<(u32, u32)> { (0..r_size).step_by(slices as usize).map(|first| (first, slices.min(r_size - first))).collect() };
+            let density_ranges = ranges(slices.min(tables::incident_slices(settings)));
             for order in 2..=settings.scattering_orders {
-                match self.slices_per_step {
-                    None => pending.push((Step::Order(order), reason.clone())),
-                    Some(slices) => {
-                        let r_size = settings.scattering_size[3];
-                        let ranges: Vec<(u32, u32)> = (0..r_size).step_by(slices as usize).map(|first| (first, slices.min(r_size - first))).collect();
-                        for &(first, count) in &ranges {
-                            pending.push((Step::OrderPart { order, part: OrderPart::Density { first, count } }, reason.clone()));
-                        }
-                        pending.push((Step::OrderPart { order, part: OrderPart::Irradiance }, reason.clone()));
-                        for &(first, count) in &ranges {
-                            pending.push((Step::OrderPart { order, part: OrderPart::Multiple { first, count } }, reason.clone()));
-                        }
-                    }
+                for &(first, count) in &density_ranges {
+                    pending.push((Step::OrderPart { order, part: OrderPart::Incident { first, count } }, reason.clone()));
+                    pending.push((Step::OrderPart { order, part: OrderPart::Density { first, count } }, reason.clone()));
+                }
+                pending.push((Step::OrderPart { order, part: OrderPart::Irradiance }, reason.clone()));
+                for &(first, count) in &ranges(slices) {
+                    pending.push((Step::OrderPart { order, part: OrderPart::Multiple { first, count } }, reason.clone()));
                 }
             }
         }
-        let storage = settings.storage();
-        if storage != TableStorage::F32 {
-            let pack_reason = if !pending.is_empty() {
-                Some("the tables it copies were re-baked".to_string())
-            } else if previous.map(|old| old.storage) != Some(storage) {
-                Some(format!("the frame's tables became {} (bake.transmittance_precision, bake.scattering_precision)", storage.name()))
+        let ran = |node: Node| match node {
+            Node::Transmittance => transmittance.is_some(),
+            Node::SingleScattering => single.is_some(),
+            _ => multiple.is_some(),
+        };
+        for (index, table) in TableId::PUBLISHED.into_iter().enumerate() {
+            if tables.spec(table).is_some_and(|spec| spec.role != tables::TableRole::Published) {
+                continue;
+            }
+            let source = source_node(table);
+            let reason = if ran(source) {
+                Some(format!("{source} re-baked"))
+            } else if baked.published[index].is_some() && table == TableId::Scattering && baked.published[index] != Some(publish_key(table, &keys, settings.mie_in_alpha_for(atmosphere))) {
+                Some("Mie in alpha switched (bake.mie_in_alpha): its alpha channel changes".to_string())
+            } else if fresh.contains(&table) {
+                Some(format!("its texture was allocated anew ({}, {})", tables.spec(table).map_or("", |spec| if spec.format == wgpu::TextureFormat::Rgba16Float { "f16" } else { "f32" }), precision_key(table)))
+            } else if baked.published[index] != Some(publish_key(table, &keys, settings.mie_in_alpha_for(atmosphere))) {
+                Some("its last publish was left unfinished".to_string())
             } else {
                 None
             };
-            if let Some(reason) = pack_reason {
-                pending.push((Step::PackF16, reason));
+            if let Some(reason) = reason {
+                pending.push((Step::Publish(table), reason));
             }
         }
-        let gpu_atmosphere = AtmosphereGpu::new(atmosphere, 0);
         let phase_b = uniforms::table_b_phase(atmosphere);
         let layout = LutLayoutGpu {
             transmittance_size: settings.transmittance_size,
@@ -678,7 +699,7 @@ impl Baker {
             transmittance_samples: settings.transmittance_samples,
             scattering_samples: settings.scattering_samples,
             density_directions: settings.density_directions,
-            mie_in_alpha: (settings.mie_in_alpha && atmosphere.channel_count() <= 3) as u32,
+            mie_in_alpha: settings.mie_in_alpha_for(atmosphere) as u32,
             phase_b_kind: phase_b.gpu_code(),
             phase_b_g: phase_b.asymmetry() as f32,
             transfer_size: settings.transfer_size,
@@ -688,90 +709,169 @@ impl Baker {
             mu_warp: settings.mu_warp as f32,
             _padding: [0; 2],
         };
-        self.atmosphere_buffers = Some(AtmosphereBuffers::new(&context.device, &gpu_atmosphere));
-        self.target = Some((keys, gpu_atmosphere, layout));
-        let plan = pending.iter().map(|(step, reason)| format!("{}: {reason}", step_name(*step))).collect();
-        self.pending = pending;
-        if self.pending.is_empty() {
-            self.baked = Some(keys);
+        // Every step's layout, uploaded once: steps recorded into one encoder each bind their
+        // own (a write between them would reach the GPU before any of them ran).
+        let last_order = settings.scattering_orders;
+        let tail = settings.geometric_tail && last_order >= 3;
+        // The bake reads its own table B whenever some Mie-like constituent scatters, even where
+        // the frame reads single Mie from alpha: its layouts mark B absent only without one.
+        let bake_absent = (stored.absent_bits() & !uniforms::ABSENT_SINGLE_B) | if stored.table_b_scatters { 0 } else { uniforms::ABSENT_SINGLE_B };
+        let step_layout = |step: Step| -> LutLayoutGpu {
+            let mut layout = LutLayoutGpu { absent_tables: bake_absent, ..layout };
+            layout.scattering_order = step.order();
+            layout.geometric_tail = (tail && step.order() == last_order) as u32;
+            if let Step::OrderPart { part: OrderPart::Incident { first, .. } | OrderPart::Density { first, .. } | OrderPart::Multiple { first, .. }, .. } = step {
+                layout.r_slice_offset = first;
+            }
+            layout
+        };
+        let mut layout_bytes = vec![0u8; LAYOUT_STRIDE as usize * pending.len().max(1)];
+        for (index, (step, _)) in pending.iter().enumerate() {
+            let offset = index * LAYOUT_STRIDE as usize;
+            layout_bytes[offset..offset + std::mem::size_of::<LutLayoutGpu>()].copy_from_slice(bytemuck::bytes_of(&step_layout(*step)));
         }
+        use wgpu::util::DeviceExt;
+        self.layout_buffer = Some(device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("bake layouts"), contents: &layout_bytes, usage: wgpu::BufferUsages::UNIFORM }));
+        self.atmosphere_buffers = Some(AtmosphereBuffers::new(device, &AtmosphereGpu::new(atmosphere, 0)));
+        self.layout = Some(layout);
+        self.tables = Some(tables);
+        self.keys = Some(keys);
+        self.mie_in_alpha = settings.mie_in_alpha_for(atmosphere);
+        // A node about to run holds neither its old texels nor its new ones until it finishes.
+        for (step, _) in &pending {
+            match step {
+                Step::Publish(table) => self.baked.published[published_index(*table)] = None,
+                step => {
+                    if let Some(slot) = self.baked.slot(step.node()) {
+                        *slot = None;
+                    }
+                }
+            }
+        }
+        let plan = pending.iter().map(|(step, reason)| format!("{step}: {reason}")).collect();
+        self.pending = pending.into_iter().enumerate().map(|(index, (step, reason))| (step, reason, index as u32)).collect();
         Ok(plan)
     }
 
-    /// Runs the next step of the prepared bake; `None` when nothing is left.
-    pub fn step(&mut self, context: &GpuContext) -> Result<Option<NodeRun>, GpuError> {
-        if self.pending.is_empty() {
+    /// Records the next step of the prepared bake into `encoder` (timed by `profiler` when
+    /// given) without submitting it; returns the step and why it runs, `None` when nothing is
+    /// left. The caller submits the encoder; the steps recorded into one encoder run in order.
+    pub fn record_step(&mut self, context: &GpuContext, encoder: &mut wgpu::CommandEncoder, mut profiler: Option<&mut Profiler>) -> Result<Option<(Step, String)>, GpuError> {
+        let Some((step, reason, layout_index)) = self.pending.pop_front() else {
             return Ok(None);
-        }
-        let (step, reason) = self.pending.remove(0);
-        if step == Step::PackF16 && self.pipelines.ensure_pack(&context.device)? {
-            self.pipelines_created += 1;
-        }
-        let (keys, _, mut layout) = self.target.clone().expect("prepare() sets the target");
-        layout.scattering_order = match step {
-            Step::Order(order) | Step::OrderPart { order, .. } => order,
-            _ => 1,
         };
-        if let Step::OrderPart { part: OrderPart::Density { first, .. } | OrderPart::Multiple { first, .. }, .. } = step {
-            layout.r_slice_offset = first;
-        }
-        let last_order = self.buffers.as_ref().map_or(0, |buffers| buffers.settings.scattering_orders);
-        layout.geometric_tail = (self.buffers.as_ref().is_some_and(|buffers| buffers.settings.geometric_tail) && layout.scattering_order == last_order && last_order >= 3) as u32;
-        context.queue.write_buffer(&self.layout_buffer, 0, bytemuck::bytes_of(&layout));
-        let buffers = self.buffers.as_ref().expect("prepare() allocates the buffers");
-        let atmosphere_buffers = self.atmosphere_buffers.as_ref().expect("prepare() uploads the atmosphere");
-        // At most five passes a step: the f16 copies of five tables.
-        let mut profiler = Profiler::new(context, 5);
-        let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(step_name(step)) });
-        let scattering_groups = (workgroups_for(layout.scattering_size[0] * layout.scattering_size[1], 8), workgroups_for(layout.scattering_size[2], 8), layout.scattering_size[3]);
-        let irradiance_groups = (workgroups_for(layout.irradiance_size[0], 8), workgroups_for(layout.irradiance_size[1], 8), 1);
-        let run = |pass: Pass, groups: (u32, u32, u32), encoder: &mut wgpu::CommandEncoder, profiler: &mut Profiler| {
-            self.pipelines.record(context, encoder, profiler, pass, groups, atmosphere_buffers, &self.layout_buffer, buffers);
+        let tables = self.tables.as_ref().expect("prepare() allocates the tables");
+        let layout = self.layout.expect("prepare() sets the layout");
+        let layout_buffer = self.layout_buffer.as_ref().expect("prepare() uploads the layouts");
+        let atmosphere = self.atmosphere_buffers.as_ref().expect("prepare() uploads the atmosphere");
+        let layout_offset = layout_index * LAYOUT_STRIDE as u32;
+        let settings = &tables.settings;
+        let slots = tables::delta_slots(settings);
+        let slot = |order: u32| (order % slots as u32) as u8;
+        let view = |id: TableId| tables.view(id);
+        let buffer = |id: TableId| tables.buffer(id).expect("the pass's buffer is in the inventory");
+        let [nu, mu_s, mu, _] = settings.scattering_size;
+        let irradiance_groups = (settings.irradiance_size[0].div_ceil(8), settings.irradiance_size[1].div_ceil(8), 1);
+        let context_device = &context.device;
+        let mut run = |pass: Pass, groups: (u32, u32, u32), bindings: PassBindings, encoder: &mut wgpu::CommandEncoder| -> Result<(), GpuError> {
+            self.pipelines.record(context_device, encoder, profiler.as_deref_mut(), pass, groups, atmosphere, layout_buffer, layout_offset, &bindings)
         };
         match step {
             Step::Transmittance => {
-                let groups = (workgroups_for(layout.transmittance_size[0], 8), workgroups_for(layout.transmittance_size[1], 8), 1);
-                run(Pass::Transmittance, groups, &mut encoder, &mut profiler);
+                let size = settings.transmittance_size;
+                run(Pass::Transmittance, (size[0].div_ceil(8), size[1].div_ceil(8), 1), PassBindings::writing(&[view(TableId::BakeTransmittance).expect("table")]), encoder)?;
+            }
+            Step::MultipleScatteringTransfer => {
+                let size = settings.transfer_size;
+                let bindings = PassBindings { transmittance: view(TableId::BakeTransmittance), buffers: vec![buffer(TableId::Transfer)], ..Default::default() };
+                run(Pass::MultipleScatteringTransfer, (size[0].div_ceil(8), size[1].div_ceil(8), 1), bindings, encoder)?;
             }
             Step::SingleScattering => {
-                run(Pass::SingleScattering, scattering_groups, &mut encoder, &mut profiler);
-            }
-            Step::Transfer => {
-                let groups = (workgroups_for(layout.transfer_size[0], 8), workgroups_for(layout.transfer_size[1], 8), 1);
-                run(Pass::MultipleScatteringTransfer, groups, &mut encoder, &mut profiler);
-            }
-            Step::PackF16 => {
-                for (table, half) in buffers.half_copies() {
-                    self.pipelines.record_pack(&context.device, &mut encoder, &mut profiler, table, half);
-                }
+                let bindings = PassBindings { transmittance: view(TableId::BakeTransmittance), textures_out: vec![view(TableId::SingleA).expect("table"), view(TableId::SingleB).expect("table")], ..Default::default() };
+                // A workgroup is 64 texels (ν·μs) of one (μ, r) ray.
+                run(Pass::SingleScattering, ((nu * mu_s).div_ceil(64), mu, settings.scattering_size[3]), bindings, encoder)?;
             }
             Step::BeginOrders => {
-                encoder.clear_buffer(&buffers.multiple, 0, None);
-                encoder.clear_buffer(&buffers.irradiance, 0, None);
-                // Direct irradiance, which only order 2's density reads, into the delta
-                // irradiance table: made again with every bake of the orders, since the last
-                // bake's orders left their own indirect irradiance there. Without orders the
-                // table is a placeholder and nothing reads it.
-                if buffers.settings.has_orders() {
-                    run(Pass::DirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
+                encoder.clear_buffer(buffer(TableId::MultipleSum), 0, None);
+                encoder.clear_buffer(buffer(TableId::IrradianceSum), 0, None);
+                // The direct irradiance, which order 2's density reads, is the delta irradiance
+                // "of order 1".
+                let bindings = PassBindings { transmittance: view(TableId::BakeTransmittance), textures_out: vec![view(TableId::DeltaIrradiance(slot(1))).expect("table")], ..Default::default() };
+                run(Pass::DirectIrradiance, irradiance_groups, bindings, encoder)?;
+            }
+            Step::OrderPart { part, .. } => {
+                let order = step.order();
+                // Order n's light: single scattering for n = 2, else the delta multiple of n − 1.
+                let light = PassBindings {
+                    single_a: view(TableId::SingleA),
+                    single_b: view(TableId::SingleB),
+                    delta_multiple: if order > 2 { view(TableId::DeltaMultiple(slot(order - 1))) } else { None },
+                    ..Default::default()
+                };
+                let incident = PassBindings { transmittance: view(TableId::BakeTransmittance), delta_irradiance: view(TableId::DeltaIrradiance(slot(order - 1))), buffers: vec![buffer(TableId::IncidentRadiance)], ..light.clone() };
+                let density = PassBindings { textures_out: vec![view(TableId::Density).expect("table")], buffers: vec![buffer(TableId::IncidentRadiance)], ..Default::default() };
+                let irradiance = PassBindings {
+                    // The tail of the last order reads the order before's irradiance.
+                    delta_irradiance: if slots == 2 { view(TableId::DeltaIrradiance(slot(order - 1))) } else { None },
+                    textures_out: vec![view(TableId::DeltaIrradiance(slot(order))).expect("table")],
+                    buffers: vec![buffer(TableId::IrradianceSum)],
+                    ..light
+                };
+                let multiple = PassBindings {
+                    transmittance: view(TableId::BakeTransmittance),
+                    density: view(TableId::Density),
+                    delta_multiple: if slots == 2 { view(TableId::DeltaMultiple(slot(order - 1))) } else { None },
+                    textures_out: vec![view(TableId::DeltaMultiple(slot(order))).expect("table")],
+                    buffers: vec![buffer(TableId::MultipleSum)],
+                    ..Default::default()
+                };
+                let steps = tables::density_theta_steps(settings);
+                match part {
+                    OrderPart::Incident { count, .. } => run(Pass::IncidentRadiance, ((steps * steps).div_ceil(64), mu_s, count), incident, encoder)?,
+                    OrderPart::Density { count, .. } => run(Pass::ScatteringDensity, (mu.div_ceil(64) * nu.div_ceil(4), mu_s, count), density, encoder)?,
+                    OrderPart::Irradiance => run(Pass::IndirectIrradiance, irradiance_groups, irradiance, encoder)?,
+                    // A workgroup is 64 texels (ν·μs) of one (μ, r) ray.
+                    OrderPart::Multiple { count, .. } => run(Pass::MultipleScattering, ((nu * mu_s).div_ceil(64), mu, count), multiple, encoder)?,
                 }
             }
-            Step::Order(_) => {
-                run(Pass::ScatteringDensity, scattering_groups, &mut encoder, &mut profiler);
-                run(Pass::IndirectIrradiance, irradiance_groups, &mut encoder, &mut profiler);
-                run(Pass::MultipleScattering, scattering_groups, &mut encoder, &mut profiler);
+            Step::Publish(table) => {
+                let spec = tables.spec(table).expect("a published table");
+                let target = view(table).expect("a published texture");
+                let source = match table {
+                    TableId::Transmittance => pipelines::PublishSource::Texture2d(view(TableId::BakeTransmittance).expect("table")),
+                    TableId::Irradiance => pipelines::PublishSource::Buffer(buffer(TableId::IrradianceSum)),
+                    TableId::Scattering => pipelines::PublishSource::Texture3d { texture: view(TableId::SingleA).expect("table"), alpha: (layout.mie_in_alpha == 1).then(|| view(TableId::SingleB).expect("table")) },
+                    TableId::SingleMie => pipelines::PublishSource::Texture3d { texture: view(TableId::SingleB).expect("table"), alpha: None },
+                    _ => pipelines::PublishSource::Buffer(buffer(TableId::MultipleSum)),
+                };
+                let precision = if spec.format == wgpu::TextureFormat::Rgba16Float { Precision::F16 } else { Precision::F32 };
+                self.pipelines.record_publish(context_device, encoder, profiler.as_deref_mut(), &source, target, spec.extent(), spec.storage == TableStorage::Texture3d, precision)?;
             }
-            Step::OrderPart { part, .. } => match part {
-                OrderPart::Density { count, .. } => run(Pass::ScatteringDensity, (scattering_groups.0, scattering_groups.1, count), &mut encoder, &mut profiler),
-                OrderPart::Irradiance => run(Pass::IndirectIrradiance, irradiance_groups, &mut encoder, &mut profiler),
-                OrderPart::Multiple { count, .. } => run(Pass::MultipleScattering, (scattering_groups.0, scattering_groups.1, count), &mut encoder, &mut profiler),
-            },
         }
+        let keys = self.keys.expect("prepare() sets the keys");
+        // The node is done once no step of it remains.
+        match step {
+            Step::Publish(table) => self.baked.published[published_index(table)] = Some(publish_key(table, &keys, self.mie_in_alpha)),
+            step if !self.pending.iter().any(|(later, _, _)| later.node() == step.node()) => {
+                if let Some(slot) = self.baked.slot(step.node()) {
+                    *slot = Some(keys.of(step.node()));
+                }
+            }
+            _ => {}
+        }
+        Ok(Some((step, reason)))
+    }
+
+    /// Runs the next step of the prepared bake and times its passes; `None` when nothing is
+    /// left.
+    pub fn step(&mut self, context: &GpuContext) -> Result<Option<NodeRun>, GpuError> {
+        let mut profiler = Profiler::for_one_pass(context);
+        let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bake step") });
+        let Some((step, reason)) = self.record_step(context, &mut encoder, Some(&mut profiler))? else {
+            return Ok(None);
+        };
         let passes = profiler.submit_and_time(context, encoder)?;
-        if self.pending.is_empty() {
-            self.baked = Some(keys);
-        }
-        Ok(Some(NodeRun { node: step_name_with_order(step), reason, passes }))
+        Ok(Some(NodeRun { step, node: step.to_string(), reason, passes }))
     }
 
     /// Prepares and runs a whole bake.
@@ -784,10 +884,9 @@ impl Baker {
         Ok(report)
     }
 
-    /// Bytes of the bake's buffers now allocated (final tables and scratch); 0 before the first
-    /// bake.
+    /// Bytes of the bake's textures and buffers now allocated; 0 before the first bake.
     pub fn allocated_bytes(&self) -> u64 {
-        self.buffers.as_ref().map_or(0, LutBuffers::bytes)
+        self.tables.as_ref().map_or(0, BakeTables::bytes)
     }
 
     /// The atmosphere of the last prepared bake on the GPU (bind group 0 of every pass).
@@ -795,34 +894,24 @@ impl Baker {
         self.atmosphere_buffers.as_ref()
     }
 
-    /// The layout of the tables now in the buffers.
+    /// The layout of the tables now in the textures.
     pub fn layout(&self) -> Option<LutLayoutGpu> {
-        self.target.as_ref().map(|(_, _, layout)| *layout)
+        self.layout
     }
 }
 
-/// Workgroups of `workgroup` invocations that cover `size` texels.
-fn workgroups_for(size: u32, workgroup: u32) -> u32 {
-    size.div_ceil(workgroup)
+/// What a published table's texels depend on: its source node's key and, for the scattering
+/// table, whether its alpha holds single Mie.
+fn publish_key(table: TableId, keys: &NodeKeys, mie_in_alpha: bool) -> u64 {
+    let key = keys.of(source_node(table));
+    if table == TableId::Scattering { key ^ (mie_in_alpha as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) } else { key }
 }
 
-fn step_name(step: Step) -> &'static str {
-    match step {
-        Step::Transmittance => "transmittance",
-        Step::SingleScattering => "single_scattering",
-        Step::BeginOrders | Step::Order(_) | Step::OrderPart { .. } => "multiple_scattering",
-        Step::Transfer => "multiple_scattering_transfer",
-        Step::PackF16 => "pack_f16",
-    }
+fn published_index(table: TableId) -> usize {
+    TableId::PUBLISHED.iter().position(|&published| published == table).expect("a published table")
 }
 
-fn step_name_with_order(step: Step) -> String {
-    match step {
-        Step::Order(order) => format!("multiple_scattering (order {order})"),
-        Step::OrderPart { order, part: OrderPart::Density { first, count } } => format!("multiple_scattering (order {order}, density of r slices {first}–{})", first + count - 1),
-        Step::OrderPart { order, part: OrderPart::Irradiance } => format!("multiple_scattering (order {order}, indirect irradiance)"),
-        Step::OrderPart { order, part: OrderPart::Multiple { first, count } } => format!("multiple_scattering (order {order}, radiance of r slices {first}–{})", first + count - 1),
-        Step::BeginOrders => "multiple_scattering (clear, direct irradiance)".to_string(),
-        other => step_name(other).to_string(),
-    }
+/// The scene key that sets a published table's precision.
+fn precision_key(table: TableId) -> &'static str {
+    if table == TableId::Transmittance { "bake.transmittance_precision" } else { "bake.scattering_precision" }
 }

@@ -1,12 +1,13 @@
-//! The bake's compute pipelines, created once, and the bind groups of each pass: group 0 the
-//! atmosphere, group 1 the layout uniform, group 2 the six read-only tables (a placeholder in
-//! the slot of a table the pass writes), group 3 the pass's outputs. The f16 packing pass has
-//! a group of its own (source and copy) and is built only by a bake that stores a table as f16.
+//! The bake's compute pipelines, each created the first time a bake needs it, and the bind
+//! groups of each pass: group 0 the atmosphere, group 1 the step's layout (a dynamic offset
+//! into the bake's layout buffer), group 2 the tables the pass samples (a placeholder in the
+//! slot of a table it writes or does not read), group 3 the pass's outputs. The publish pass has
+//! a group of its own (source and published texture).
 
-use super::LutBuffers;
 use crate::gpu::profiler::Profiler;
 use crate::gpu::uniforms::AtmosphereBuffers;
-use crate::gpu::{compute_pipeline, storage_entry, GpuContext, GpuError, TablePassLayouts};
+use crate::gpu::{self, GpuError, TablePassLayouts};
+use crate::scene::Precision;
 
 /// The bake passes, each one WGSL file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -14,29 +15,31 @@ pub enum Pass {
     Transmittance,
     DirectIrradiance,
     SingleScattering,
+    IncidentRadiance,
     ScatteringDensity,
     IndirectIrradiance,
     MultipleScattering,
     MultipleScatteringTransfer,
 }
 
-impl Pass {
-    pub const ALL: [Pass; 7] = [
-        Pass::Transmittance,
-        Pass::DirectIrradiance,
-        Pass::SingleScattering,
-        Pass::ScatteringDensity,
-        Pass::IndirectIrradiance,
-        Pass::MultipleScattering,
-        Pass::MultipleScatteringTransfer,
-    ];
+/// One binding of a pass's own group (group 3, in binding order): what it writes, and a buffer
+/// it reads that is no table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Output {
+    Texture2d,
+    Texture3d,
+    Buffer,
+    ReadBuffer,
+}
 
+impl Pass {
     /// The pass's name in reports and plans, and its shader file.
     pub fn name(&self) -> &'static str {
         match self {
             Pass::Transmittance => "transmittance",
             Pass::DirectIrradiance => "direct_irradiance",
             Pass::SingleScattering => "single_scattering",
+            Pass::IncidentRadiance => "incident_radiance",
             Pass::ScatteringDensity => "scattering_density",
             Pass::IndirectIrradiance => "indirect_irradiance",
             Pass::MultipleScattering => "multiple_scattering",
@@ -44,126 +47,259 @@ impl Pass {
         }
     }
 
-    fn output_count(&self) -> u32 {
+    fn outputs(&self) -> &'static [Output] {
         match self {
-            Pass::Transmittance | Pass::DirectIrradiance | Pass::ScatteringDensity | Pass::MultipleScatteringTransfer => 1,
-            Pass::IndirectIrradiance | Pass::MultipleScattering => 2,
-            Pass::SingleScattering => 3,
+            Pass::Transmittance | Pass::DirectIrradiance => &[Output::Texture2d],
+            Pass::SingleScattering => &[Output::Texture3d, Output::Texture3d],
+            Pass::IncidentRadiance => &[Output::Buffer],
+            Pass::ScatteringDensity => &[Output::Texture3d, Output::ReadBuffer],
+            Pass::IndirectIrradiance => &[Output::Texture2d, Output::Buffer],
+            Pass::MultipleScattering => &[Output::Texture3d, Output::Buffer],
+            Pass::MultipleScatteringTransfer => &[Output::Buffer],
         }
     }
+}
+
+/// What a pass reads and writes: the tables of group 2 (None: the placeholder) and its own group
+/// 3 (the textures it writes, then its buffers, in binding order).
+#[derive(Clone, Default)]
+pub struct PassBindings<'a> {
+    pub transmittance: Option<&'a wgpu::TextureView>,
+    pub delta_irradiance: Option<&'a wgpu::TextureView>,
+    pub single_a: Option<&'a wgpu::TextureView>,
+    pub single_b: Option<&'a wgpu::TextureView>,
+    pub delta_multiple: Option<&'a wgpu::TextureView>,
+    pub density: Option<&'a wgpu::TextureView>,
+    pub textures_out: Vec<&'a wgpu::TextureView>,
+    pub buffers: Vec<&'a wgpu::Buffer>,
+}
+
+impl<'a> PassBindings<'a> {
+    /// A pass that reads no table and writes `textures`.
+    pub fn writing(textures: &[&'a wgpu::TextureView]) -> PassBindings<'a> {
+        PassBindings { textures_out: textures.to_vec(), ..Default::default() }
+    }
+}
+
+/// Where a published table comes from.
+pub enum PublishSource<'a> {
+    Texture2d(&'a wgpu::TextureView),
+    /// A 3D texture, and with Mie in alpha the texture whose first channel becomes alpha.
+    Texture3d { texture: &'a wgpu::TextureView, alpha: Option<&'a wgpu::TextureView> },
+    /// A buffer the orders accumulated in (2D or 3D as the published table).
+    Buffer(&'a wgpu::Buffer),
+}
+
+/// WGSL: `PublishParams` in `publish.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct PublishParamsGpu {
+    size: [u32; 3],
+    from_buffer: u32,
+    second_alpha: u32,
+    _padding: [u32; 3],
 }
 
 pub struct BakePipelines {
     atmosphere_layout: wgpu::BindGroupLayout,
     lut_layout: wgpu::BindGroupLayout,
     tables_layout: wgpu::BindGroupLayout,
-    output_layouts: Vec<wgpu::BindGroupLayout>,
-    pipelines: Vec<(Pass, wgpu::ComputePipeline)>,
-    placeholder: wgpu::Buffer,
-    /// `pack_f16.wgsl` and its bind group layout, once a bake needs it.
-    pack: Option<(wgpu::BindGroupLayout, wgpu::ComputePipeline)>,
-}
-
-/// Invocations per workgroup of `pack_f16.wgsl`.
-const PACK_WORKGROUP: u64 = 256;
-/// Most workgroups along one dispatch dimension (WebGPU's default limit).
-const MAX_GROUPS_PER_DIMENSION: u64 = 65535;
-
-/// The 2D dispatch of `pack_f16.wgsl` over `texels` texels: rows of at most 65535 workgroups.
-pub fn pack_f16_groups(texels: u64) -> (u32, u32) {
-    let groups = texels.div_ceil(PACK_WORKGROUP).max(1);
-    let columns = groups.min(MAX_GROUPS_PER_DIMENSION);
-    (columns as u32, groups.div_ceil(columns) as u32)
+    sampler: wgpu::Sampler,
+    passes: Vec<(Pass, wgpu::BindGroupLayout, wgpu::ComputePipeline)>,
+    /// The publish pipelines made so far: (3D, precision) → layout and pipeline.
+    publish: Vec<((bool, Precision), wgpu::BindGroupLayout, wgpu::ComputePipeline)>,
+    placeholder_2d: wgpu::TextureView,
+    placeholder_3d: wgpu::TextureView,
+    placeholder_buffer: wgpu::Buffer,
 }
 
 impl BakePipelines {
-    pub fn new(device: &wgpu::Device) -> Result<BakePipelines, GpuError> {
-        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
-        let TablePassLayouts { atmosphere: atmosphere_layout, lut: lut_layout, tables: tables_layout } = TablePassLayouts::new(device);
-        let output_layouts: Vec<wgpu::BindGroupLayout> = (1..=3).map(|count| layout("outputs", &(0..count).map(|binding| storage_entry(binding, false)).collect::<Vec<_>>())).collect();
-        let mut pipelines = Vec::new();
-        for pass in Pass::ALL {
-            let layouts = [&atmosphere_layout, &lut_layout, &tables_layout, &output_layouts[pass.output_count() as usize - 1]];
-            pipelines.push((pass, compute_pipeline(device, &format!("{}.wgsl", pass.name()), &layouts)?));
+    pub fn new(device: &wgpu::Device) -> BakePipelines {
+        let TablePassLayouts { atmosphere: atmosphere_layout, tables: tables_layout, .. } = TablePassLayouts::new(device);
+        // The bake binds each step's layout at its offset in one buffer.
+        let lut_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("bake layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: true, min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<crate::gpu::uniforms::LutLayoutGpu>() as u64) },
+                count: None,
+            }],
+        });
+        let placeholder_buffer = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder buffer"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        BakePipelines {
+            atmosphere_layout,
+            lut_layout,
+            tables_layout,
+            sampler: gpu::table_sampler(device),
+            passes: Vec::new(),
+            publish: Vec::new(),
+            placeholder_2d: gpu::placeholder_texture(device, wgpu::TextureDimension::D2),
+            placeholder_3d: gpu::placeholder_texture(device, wgpu::TextureDimension::D3),
+            placeholder_buffer,
         }
-        let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder table"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
-        Ok(BakePipelines { atmosphere_layout, lut_layout, tables_layout, output_layouts, pipelines, placeholder, pack: None })
     }
 
-    /// Builds the f16 packing pipeline unless it exists; true when it was built now.
-    pub fn ensure_pack(&mut self, device: &wgpu::Device) -> Result<bool, GpuError> {
-        if self.pack.is_some() {
-            return Ok(false);
-        }
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("pack f16"), entries: &[storage_entry(0, true), storage_entry(1, false)] });
-        let pipeline = compute_pipeline(device, "pack_f16.wgsl", &[&layout])?;
-        self.pack = Some((layout, pipeline));
-        Ok(true)
-    }
-
-    /// Records the f16 copy of `table` (f32 texels) into `half` as one timed pass.
-    pub fn record_pack(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, profiler: &mut Profiler, table: &wgpu::Buffer, half: &wgpu::Buffer) {
-        let (layout, pipeline) = self.pack.as_ref().expect("ensure_pack() runs before a pack step");
-        let group = crate::gpu::buffer_bind_group(device, "pack f16", layout, &[table, half]);
-        let (columns, rows) = pack_f16_groups(table.size() / 16);
-        let mut compute = profiler.compute_pass(encoder, "pack_f16");
-        compute.set_pipeline(pipeline);
-        compute.set_bind_group(0, &group, &[]);
-        compute.dispatch_workgroups(columns, rows, 1);
-    }
-
+    /// Number of pipelines created so far.
     pub fn count(&self) -> usize {
-        self.pipelines.len()
+        self.passes.len() + self.publish.len()
     }
 
-    /// Records `pass` into `encoder` as one timed compute pass of `groups` workgroups.
+    fn pass_pipeline(&mut self, device: &wgpu::Device, pass: Pass) -> Result<usize, GpuError> {
+        if let Some(index) = self.passes.iter().position(|(candidate, _, _)| *candidate == pass) {
+            return Ok(index);
+        }
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = pass
+            .outputs()
+            .iter()
+            .enumerate()
+            .map(|(binding, output)| match output {
+                Output::Texture2d => gpu::storage_texture_entry(binding as u32, wgpu::TextureFormat::Rgba32Float, wgpu::TextureViewDimension::D2),
+                Output::Texture3d => gpu::storage_texture_entry(binding as u32, wgpu::TextureFormat::Rgba32Float, wgpu::TextureViewDimension::D3),
+                Output::Buffer => gpu::storage_entry(binding as u32, false),
+                Output::ReadBuffer => gpu::storage_entry(binding as u32, true),
+            })
+            .collect();
+        let outputs = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(pass.name()), entries: &entries });
+        let pipeline = gpu::compute_pipeline(device, &format!("{}.wgsl", pass.name()), &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &outputs])?;
+        self.passes.push((pass, outputs, pipeline));
+        Ok(self.passes.len() - 1)
+    }
+
+    /// Records `pass` into `encoder` as one compute pass of `groups` workgroups, timed by
+    /// `profiler` when given; the step's layout is at `layout_offset` in `layout_buffer`.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
-        &self,
-        context: &GpuContext,
+        &mut self,
+        device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
-        profiler: &mut Profiler,
+        profiler: Option<&mut Profiler>,
         pass: Pass,
         groups: (u32, u32, u32),
         atmosphere: &AtmosphereBuffers,
         layout_buffer: &wgpu::Buffer,
-        buffers: &LutBuffers,
-    ) {
-        let device = &context.device;
-        let outputs: Vec<&wgpu::Buffer> = match pass {
-            Pass::Transmittance => vec![&buffers.transmittance],
-            Pass::DirectIrradiance => vec![&buffers.delta_irradiance],
-            Pass::SingleScattering => vec![&buffers.single_a, &buffers.single_b, &buffers.scattering],
-            Pass::ScatteringDensity => vec![&buffers.density],
-            Pass::IndirectIrradiance => vec![&buffers.delta_irradiance, &buffers.irradiance],
-            Pass::MultipleScattering => vec![&buffers.delta_multiple, &buffers.multiple],
-            Pass::MultipleScatteringTransfer => vec![&buffers.transfer],
-        };
-        let inputs = [&buffers.transmittance, &buffers.delta_irradiance, &buffers.single_a, &buffers.single_b, &buffers.delta_multiple, &buffers.density];
-        let table_entries: Vec<wgpu::BindGroupEntry> = inputs
-            .iter()
-            .enumerate()
-            .map(|(binding, buffer)| {
-                let written = outputs.iter().any(|output| output == buffer);
-                wgpu::BindGroupEntry { binding: binding as u32, resource: if written { self.placeholder.as_entire_binding() } else { buffer.as_entire_binding() } }
-            })
-            .collect();
-        let tables = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("tables"), layout: &self.tables_layout, entries: &table_entries });
-        let output_entries: Vec<wgpu::BindGroupEntry> = outputs.iter().enumerate().map(|(binding, buffer)| wgpu::BindGroupEntry { binding: binding as u32, resource: buffer.as_entire_binding() }).collect();
-        let output_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("outputs"), layout: &self.output_layouts[outputs.len() - 1], entries: &output_entries });
+        layout_offset: u32,
+        bindings: &PassBindings,
+    ) -> Result<(), GpuError> {
+        let index = self.pass_pipeline(device, pass)?;
+        let (_, outputs_layout, pipeline) = &self.passes[index];
+        fn texture<'t>(view: Option<&'t wgpu::TextureView>, placeholder: &'t wgpu::TextureView) -> wgpu::BindingResource<'t> {
+            wgpu::BindingResource::TextureView(view.unwrap_or(placeholder))
+        }
+        let table_entries = [
+            texture(bindings.transmittance, &self.placeholder_2d),
+            texture(bindings.delta_irradiance, &self.placeholder_2d),
+            texture(bindings.single_a, &self.placeholder_3d),
+            texture(bindings.single_b, &self.placeholder_3d),
+            texture(bindings.delta_multiple, &self.placeholder_3d),
+            texture(bindings.density, &self.placeholder_3d),
+            wgpu::BindingResource::Sampler(&self.sampler),
+        ];
+        let entries: Vec<wgpu::BindGroupEntry> = table_entries.into_iter().enumerate().map(|(binding, resource)| wgpu::BindGroupEntry { binding: binding as u32, resource }).collect();
+        let tables = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("tables"), layout: &self.tables_layout, entries: &entries });
+        let output_resources: Vec<wgpu::BindingResource> = bindings.textures_out.iter().map(|view| wgpu::BindingResource::TextureView(view)).chain(bindings.buffers.iter().map(|buffer| buffer.as_entire_binding())).collect();
+        assert_eq!(output_resources.len(), pass.outputs().len(), "{}: the outputs its shader declares", pass.name());
+        let output_entries: Vec<wgpu::BindGroupEntry> = output_resources.into_iter().enumerate().map(|(binding, resource)| wgpu::BindGroupEntry { binding: binding as u32, resource }).collect();
+        let outputs = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("outputs"), layout: outputs_layout, entries: &output_entries });
         let atmosphere_group = atmosphere.bind_group(device, &self.atmosphere_layout);
         let lut_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lut layout"),
+            label: Some("bake layout"),
             layout: &self.lut_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: layout_buffer.as_entire_binding() }],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: layout_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<crate::gpu::uniforms::LutLayoutGpu>() as u64) }),
+            }],
         });
-        let pipeline = &self.pipelines.iter().find(|(candidate, _)| *candidate == pass).expect("every pass has a pipeline").1;
-        let mut compute = profiler.compute_pass(encoder, pass.name());
+        let mut compute = begin_pass(encoder, profiler, pass.name());
         compute.set_pipeline(pipeline);
         compute.set_bind_group(0, &atmosphere_group, &[]);
-        compute.set_bind_group(1, &lut_group, &[]);
+        compute.set_bind_group(1, &lut_group, &[layout_offset]);
         compute.set_bind_group(2, &tables, &[]);
-        compute.set_bind_group(3, &output_group, &[]);
+        compute.set_bind_group(3, &outputs, &[]);
         compute.dispatch_workgroups(groups.0, groups.1, groups.2);
+        Ok(())
+    }
+
+    fn publish_pipeline(&mut self, device: &wgpu::Device, three_d: bool, precision: Precision) -> Result<usize, GpuError> {
+        if let Some(index) = self.publish.iter().position(|(key, _, _)| *key == (three_d, precision)) {
+            return Ok(index);
+        }
+        let format = super::tables::format_of(precision);
+        let mut entries = vec![gpu::uniform_entry(0), gpu::storage_entry(4, true)];
+        if three_d {
+            entries.push(gpu::loaded_texture_entry(2, wgpu::TextureViewDimension::D3));
+            entries.push(gpu::loaded_texture_entry(3, wgpu::TextureViewDimension::D3));
+            entries.push(gpu::storage_texture_entry(6, format, wgpu::TextureViewDimension::D3));
+        } else {
+            entries.push(gpu::loaded_texture_entry(1, wgpu::TextureViewDimension::D2));
+            entries.push(gpu::storage_texture_entry(5, format, wgpu::TextureViewDimension::D2));
+        }
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("publish"), entries: &entries });
+        let composition = crate::gpu::shader::Composition { published: precision, ..crate::gpu::shader::Composition::for_device(device) };
+        let entry_point = if three_d { "publish_3d" } else { "publish_2d" };
+        let pipeline = gpu::compute_pipeline_composed(device, "publish.wgsl", entry_point, &[&layout], &[], composition)?;
+        self.publish.push(((three_d, precision), layout, pipeline));
+        Ok(self.publish.len() - 1)
+    }
+
+    /// Records the copy of `source` into the published texture `target` (`extent` texels,
+    /// stored at `precision`) as one pass named `publish`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_publish(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        profiler: Option<&mut Profiler>,
+        source: &PublishSource,
+        target: &wgpu::TextureView,
+        extent: [u32; 3],
+        three_d: bool,
+        precision: Precision,
+    ) -> Result<(), GpuError> {
+        let index = self.publish_pipeline(device, three_d, precision)?;
+        let (_, layout, pipeline) = &self.publish[index];
+        let (from_buffer, second_alpha) = match source {
+            PublishSource::Buffer(_) => (1, 0),
+            PublishSource::Texture3d { alpha: Some(_), .. } => (0, 1),
+            _ => (0, 0),
+        };
+        use wgpu::util::DeviceExt;
+        let params = PublishParamsGpu { size: extent, from_buffer, second_alpha, _padding: [0; 3] };
+        let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("publish params"), contents: bytemuck::bytes_of(&params), usage: wgpu::BufferUsages::UNIFORM });
+        let source_buffer = match source {
+            PublishSource::Buffer(buffer) => buffer,
+            _ => &self.placeholder_buffer,
+        };
+        let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: params_buffer.as_entire_binding() }, wgpu::BindGroupEntry { binding: 4, resource: source_buffer.as_entire_binding() }];
+        if three_d {
+            let (texture, alpha) = match source {
+                PublishSource::Texture3d { texture, alpha } => (*texture, alpha.unwrap_or(&self.placeholder_3d)),
+                _ => (&self.placeholder_3d, &self.placeholder_3d),
+            };
+            entries.push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(texture) });
+            entries.push(wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(alpha) });
+            entries.push(wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(target) });
+        } else {
+            let texture = match source {
+                PublishSource::Texture2d(texture) => *texture,
+                _ => &self.placeholder_2d,
+            };
+            entries.push(wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(texture) });
+            entries.push(wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(target) });
+        }
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("publish"), layout, entries: &entries });
+        let mut compute = begin_pass(encoder, profiler, "publish");
+        compute.set_pipeline(pipeline);
+        compute.set_bind_group(0, &group, &[]);
+        compute.dispatch_workgroups(extent[0].div_ceil(8), extent[1].div_ceil(8), extent[2]);
+        Ok(())
+    }
+}
+
+/// A compute pass named `label`, with timestamps where `profiler` takes them.
+fn begin_pass<'encoder>(encoder: &'encoder mut wgpu::CommandEncoder, profiler: Option<&mut Profiler>, label: &str) -> wgpu::ComputePass<'encoder> {
+    match profiler {
+        Some(profiler) => profiler.compute_pass(encoder, label),
+        None => encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None }),
     }
 }

@@ -9,14 +9,16 @@
 //! and the tables are read back after each order, so "N orders" for every N up to it costs one
 //! bake (the tables after order N are exactly those of a bake with N orders, and its time is the
 //! passes up to order N). A precision variant is a bake of its own: the bake works in f32 and
-//! ends with its `pack_f16` pass, the errors are those of the f16 tables read back, and the
-//! frame is rendered from them by the f16 variant of the shading pass.
+//! ends with its `publish` passes, the errors are those of the f16 tables read back, and the
+//! frame is sampled from their f16 textures. `speed` times whole bakes against Bruneton's 2017
+//! implementation.
 
 pub mod errors;
 pub mod plot;
 pub mod rays;
 pub mod report;
 pub mod spectral;
+pub mod speed;
 pub mod techniques;
 
 use crate::bake::{BakeSettings, Baker};
@@ -158,10 +160,10 @@ pub struct BakeTimes {
     pub single_scattering: f64,
     /// Scattering density, indirect irradiance and multiple scattering, every order.
     pub multiple_scattering: f64,
-    /// Hillaire's Ψ table (baked by the engine whatever the technique).
+    /// Hillaire's Ψ table, where the bake makes it (`BakeSettings::multiple_scattering_transfer`).
     pub transfer: f64,
-    /// The f16 copies of the tables stored so.
-    pub pack_f16: f64,
+    /// The copies of the final tables into the textures frames read, at their precision.
+    pub publish: f64,
     pub total: f64,
 }
 
@@ -281,20 +283,22 @@ pub fn table_bytes(settings: &BakeSettings, precision: Precision) -> u64 {
     transmittance * transmittance_bytes + (irradiance + scattering_tables * settings.scattering_texels()) * scattering_bytes
 }
 
-/// The scattering order a bake step's node name belongs to (`multiple_scattering (order N…)`).
-fn order_of(node: &str) -> Option<u32> {
-    let rest = node.strip_prefix("multiple_scattering (order ")?;
-    rest.chars().take_while(char::is_ascii_digit).collect::<String>().parse().ok()
+/// The scattering order a bake step computes, for the steps of the orders.
+fn order_of(step: &crate::bake::Step) -> Option<u32> {
+    match step {
+        crate::bake::Step::OrderPart { order, .. } => Some(*order),
+        _ => None,
+    }
 }
 
-/// One bake's passes, per step: (node, passes).
-pub(crate) type StepTimings = Vec<(String, Vec<PassTiming>)>;
+/// One bake's passes, per step.
+pub(crate) type StepTimings = Vec<(crate::bake::Step, Vec<PassTiming>)>;
 
 /// The bake time of the first `orders` orders of a bake whose steps are `steps`.
 pub(crate) fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
     let mut times = BakeTimes::default();
-    for (node, passes) in steps {
-        if order_of(node).is_some_and(|order| order > orders) {
+    for (step, passes) in steps {
+        if order_of(step).is_some_and(|order| order > orders) {
             continue;
         }
         for pass in passes {
@@ -304,18 +308,18 @@ pub(crate) fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
                 "direct_irradiance" if orders <= 1 => continue,
                 "single_scattering" | "direct_irradiance" => &mut times.single_scattering,
                 "multiple_scattering_transfer" => &mut times.transfer,
-                "pack_f16" => &mut times.pack_f16,
+                "publish" => &mut times.publish,
                 _ => &mut times.multiple_scattering,
             };
             *slot += pass.milliseconds;
         }
     }
-    times.total = times.transmittance + times.single_scattering + times.multiple_scattering + times.transfer + times.pack_f16;
+    times.total = times.transmittance + times.single_scattering + times.multiple_scattering + times.transfer + times.publish;
     times
 }
 
 /// The f16 storages of `base`: bakes of their own (not members of the baseline's group), since
-/// the f16 copy is made after the last order.
+/// the f16 tables are published after the last order.
 pub fn precision_groups(base: &BakeSettings) -> Vec<Group> {
     [Precision::F16, Precision::F16ExceptTransmittance]
         .into_iter()
@@ -506,7 +510,7 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
         let mut by_order: Vec<(u32, LutData)> = Vec::new();
         let mut frames = Vec::new();
         let wanted = |order: u32| group.members.iter().any(|member| member.0 == order);
-        let half_storage = settings.storage() != crate::gpu::shader::TableStorage::F32;
+        let half_storage = (settings.transmittance_precision, settings.scattering_precision) != (crate::scene::Precision::F32, crate::scene::Precision::F32);
         for run in 0..options.runs {
             let mut baker = Baker::new(context)?;
             baker.prepare(context, atmosphere, &settings)?;
@@ -515,21 +519,20 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 if let Some(pass) = step.passes.first() {
                     timing_source = pass.source;
                 }
-                let order = order_of(&step.node);
-                steps.push((step.node, step.passes));
+                steps.push((step.step, step.passes));
                 if run == 0 && !half_storage {
                     // After single scattering (order 1, when the group has no orders beyond it
                     // the bake ends there) and after each order a member is measured at; and
                     // after the first order when a member wants order 1, whose tables are made
                     // from it below.
-                    let finished = match order {
+                    let finished = match step.step.finished_order(settings.scattering_size[3]) {
                         Some(order) => Some(order),
                         None if !baker.is_baking() && highest == 1 => Some(1),
                         None => None,
                     };
                     if let Some(order) = finished {
                         if wanted(order) || (order > 1 && by_order.is_empty() && wanted(1)) {
-                            by_order.push((order, LutData::read_back(context, &baker, atmosphere)?));
+                            by_order.push((order, LutData::read_bake(context, &baker, atmosphere)?));
                         }
                     }
                 }
@@ -564,7 +567,7 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 precision.of_tables() == (settings.transmittance_precision, settings.scattering_precision),
                 "sweep member {name:?} is {} but its group bakes {}: a precision is a group of its own (bench::precision_groups)",
                 precision.name(),
-                settings.storage().name()
+                settings.precision_name()
             );
             let per_run: Vec<BakeTimes> = runs.iter().map(|steps| bake_times(steps, *orders)).collect();
             let pick = |field: fn(&BakeTimes) -> f64| median(per_run.iter().map(field).collect());
@@ -573,7 +576,7 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 single_scattering: pick(|t| t.single_scattering),
                 multiple_scattering: pick(|t| t.multiple_scattering),
                 transfer: pick(|t| t.transfer),
-                pack_f16: pick(|t| t.pack_f16),
+                publish: pick(|t| t.publish),
                 total: pick(|t| t.total),
             };
             let tables = by_order.iter().find(|(order, _)| order == orders).map(|(_, tables)| tables).ok_or_else(|| anyhow::anyhow!("no tables after order {orders}"))?;
@@ -652,8 +655,11 @@ fn measure_techniques(
     let atmosphere = &options.scene.atmosphere;
     let mut settings = baseline.configuration.settings.clone();
     settings.mie_in_alpha = false;
+    // Ψ too, which the march and the sky-view table read; its bake time is this bake's.
+    settings.multiple_scattering_transfer = true;
     let mut baker = Baker::new(context)?;
-    baker.bake(context, atmosphere, &settings)?;
+    let report = baker.bake(context, atmosphere, &settings)?;
+    let baseline_bake = BakeTimes { transfer: report.pass_milliseconds("multiple_scattering_transfer"), ..baseline.bake };
     let probe = techniques::TechniqueProbe::new(context)?;
     let progress = indicatif::ProgressBar::new(options.techniques.len() as u64);
     progress.set_style(indicatif::ProgressStyle::with_template("techniques {bar:40} {pos}/{len}, {elapsed} ({msg})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
@@ -665,7 +671,7 @@ fn measure_techniques(
         let frames = (0..options.runs)
             .map(|run| probe.frame_time(context, &baker, technique, frame, index == 0 && run == 0))
             .collect::<anyhow::Result<Vec<f64>>>()?;
-        measured.push(TechniqueMeasured { technique, bake_ms: technique.bake_ms(&baseline.bake), sky_frame_ms: median(frames), table_bytes: technique.table_bytes(&settings), errors });
+        measured.push(TechniqueMeasured { technique, bake_ms: technique.bake_ms(&baseline_bake), sky_frame_ms: median(frames), table_bytes: technique.table_bytes(&settings), errors });
         progress.inc(1);
     }
     progress.finish_and_clear();
@@ -684,7 +690,7 @@ fn measure_techniques(
             let frames = (0..options.runs).map(|_| probe.aerial_frame_time(context, &baker, technique, frame)).collect::<anyhow::Result<Vec<f64>>>()?;
             aerial_measured.push(AerialMeasured {
                 technique,
-                bake_ms: technique.reads_as().bake_ms(&baseline.bake),
+                bake_ms: technique.reads_as().bake_ms(&baseline_bake),
                 frame_ms: median(frames),
                 table_bytes: technique.table_bytes(&settings),
                 errors,

@@ -80,7 +80,7 @@ pub fn csv_columns() -> Vec<String> {
     let mut columns: Vec<String> = [
         "configuration", "knob", "technique", "orders", "precision", "mie_in_alpha", "transmittance_size", "transmittance_samples", "scattering_size", "scattering_samples",
         "density_directions", "irradiance_size", "transfer_size", "max_sun_zenith_deg", "bake_ms", "bake_ratio", "transmittance_ms", "single_scattering_ms", "multiple_scattering_ms",
-        "transfer_ms", "pack_f16_ms", "frame_ms", "frame_ratio", "frame_width", "frame_height", "table_bytes", "device_bytes",
+        "transfer_ms", "publish_ms", "frame_ms", "frame_ratio", "frame_width", "frame_height", "table_bytes", "device_bytes",
     ]
     .iter()
     .map(|name| name.to_string())
@@ -226,7 +226,7 @@ pub fn csv(sweep: &Sweep) -> String {
             measured.bake.single_scattering.to_string(),
             measured.bake.multiple_scattering.to_string(),
             measured.bake.transfer.to_string(),
-            measured.bake.pack_f16.to_string(),
+            measured.bake.publish.to_string(),
             measured.frame_ms.to_string(),
             (measured.frame_ms / baseline.frame_ms).to_string(),
             sweep.width.to_string(),
@@ -292,7 +292,7 @@ pub fn csv(sweep: &Sweep) -> String {
         set("single_scattering_ms", spectral.bake.single_scattering.to_string());
         set("multiple_scattering_ms", spectral.bake.multiple_scattering.to_string());
         set("transfer_ms", spectral.bake.transfer.to_string());
-        set("pack_f16_ms", spectral.bake.pack_f16.to_string());
+        set("publish_ms", spectral.bake.publish.to_string());
         set("table_bytes", spectral.table_bytes.to_string());
         set("device_bytes", (spectral.bakes as u64 * spectral.device_bytes).to_string());
         set("pareto", "false".to_string());
@@ -491,7 +491,7 @@ pub fn markdown(sweep: &Sweep) -> String {
             let _ = writeln!(text, "{paragraph}\n");
         }
     }
-    let _ = writeln!(text, "f16 rows are bakes of their own: the f32 bake, then its f16 copies (the `pack_f16` pass, in the bake time), read back for the errors and read by the f16 variant of the shading pass for the frame time.\n");
+    let _ = writeln!(text, "f16 rows are bakes of their own: the f32 bake, then its tables published as f16 (the `publish` passes, in the bake time), read back for the errors and sampled as f16 textures by the shading pass for the frame time.\n");
     let _ = writeln!(text, "## Wavelengths\n");
     match &sweep.spectral_note {
         Some(note) => {

@@ -154,13 +154,13 @@ pub fn measure(context: &GpuContext, spectra: &Spectra, count: usize, settings: 
             let part = atmosphere.channel_subset(chunk.clone());
             let mut baker = Baker::new(context)?;
             let report = baker.bake(context, &part, &settings)?;
-            let steps: super::StepTimings = report.runs.into_iter().map(|run| (run.node, run.passes)).collect();
+            let steps: super::StepTimings = report.runs.into_iter().map(|run| (run.step, run.passes)).collect();
             let times = super::bake_times(&steps, settings.scattering_orders);
             total.transmittance += times.transmittance;
             total.single_scattering += times.single_scattering;
             total.multiple_scattering += times.multiple_scattering;
             total.transfer += times.transfer;
-            total.pack_f16 += times.pack_f16;
+            total.publish += times.publish;
             total.total += times.total;
             if run == 0 {
                 tables.push((chunk.clone(), LutData::read_back(context, &baker, &part)?));
@@ -169,7 +169,7 @@ pub fn measure(context: &GpuContext, spectra: &Spectra, count: usize, settings: 
         totals.push(total);
     }
     let pick = |field: fn(&BakeTimes) -> f64| super::median(totals.iter().map(field).collect());
-    let bake = BakeTimes { transmittance: pick(|t| t.transmittance), single_scattering: pick(|t| t.single_scattering), multiple_scattering: pick(|t| t.multiple_scattering), transfer: pick(|t| t.transfer), pack_f16: pick(|t| t.pack_f16), total: pick(|t| t.total) };
+    let bake = BakeTimes { transmittance: pick(|t| t.transmittance), single_scattering: pick(|t| t.single_scattering), multiple_scattering: pick(|t| t.multiple_scattering), transfer: pick(|t| t.transfer), publish: pick(|t| t.publish), total: pick(|t| t.total) };
     let reference_atmosphere_radius = atmosphere.bottom_radius_m;
     let (mut xyz_squares, mut xyz_max, mut luminance_squares, mut chromaticity_squares, mut rays) = (0.0, 0.0f64, 0.0, 0.0, 0usize);
     for (ray, truth) in reference.rays.iter().zip(&reference.answers) {

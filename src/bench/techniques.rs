@@ -62,6 +62,12 @@ pub enum Technique {
 }
 
 impl Technique {
+    /// Whether it reads Hillaire's Ψ (which a bake makes only when asked:
+    /// `BakeSettings::multiple_scattering_transfer`).
+    pub fn reads_transfer(&self) -> bool {
+        matches!(self, Technique::March { transfer: true, .. } | Technique::SkyView { .. })
+    }
+
     /// WGSL `TECHNIQUE_*`.
     fn code(&self) -> u32 {
         match self {
@@ -345,6 +351,8 @@ pub struct TechniqueProbe {
     lut_layout: wgpu::BindGroupLayout,
     tables_layout: wgpu::BindGroupLayout,
     probe_layout: wgpu::BindGroupLayout,
+    placeholder_3d: wgpu::TextureView,
+    sampler: wgpu::Sampler,
 }
 
 impl TechniqueProbe {
@@ -354,7 +362,8 @@ impl TechniqueProbe {
         let TablePassLayouts { atmosphere: atmosphere_layout, lut: lut_layout, tables: tables_layout } = TablePassLayouts::new(device);
         let probe_layout = layout("technique", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, true), storage_entry(3, false), storage_entry(4, true), storage_entry(5, true)]);
         let pipeline = compute_pipeline(device, "sky_techniques.wgsl", &[&atmosphere_layout, &lut_layout, &tables_layout, &probe_layout])?;
-        Ok(TechniqueProbe { pipeline, atmosphere_layout, lut_layout, tables_layout, probe_layout })
+        let placeholder_3d = crate::gpu::placeholder_texture(device, wgpu::TextureDimension::D3);
+        Ok(TechniqueProbe { pipeline, atmosphere_layout, lut_layout, tables_layout, probe_layout, placeholder_3d, sampler: crate::gpu::table_sampler(device) })
     }
 
     /// A buffer for `texels` radiance values that the pass writes and a later pass or the CPU reads.
@@ -367,7 +376,7 @@ impl TechniqueProbe {
     #[allow(clippy::too_many_arguments)]
     fn dispatch(&self, context: &GpuContext, baker: &Baker, params: TechniqueParamsGpu, rays: &[ProbeRayGpu], output: &wgpu::Buffer, built: BuiltTables, invocations: (u32, u32, u32)) -> anyhow::Result<PassTiming> {
         let device = &context.device;
-        let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
+        let baked = baker.tables().ok_or(GpuError::NotBaked)?;
         let atmosphere = baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?;
         let layout = baker.layout().ok_or(GpuError::NotBaked)?;
         if layout.mie_in_alpha != 0 {
@@ -383,8 +392,11 @@ impl TechniqueProbe {
         let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder table"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
         let atmosphere_group = atmosphere.bind_group(device, &self.atmosphere_layout);
         let lut_group = buffer_bind_group(device, "lut layout", &self.lut_layout, &[&layout_buffer]);
-        let tables_group = buffer_bind_group(device, "tables", &self.tables_layout, &[&buffers.transmittance, &buffers.irradiance, &buffers.scattering, &buffers.single_b, &buffers.multiple, &placeholder]);
-        let probe_group = buffer_bind_group(device, "technique", &self.probe_layout, &[&params_buffer, &ray_buffer, &buffers.transfer, output, built.sky_view.unwrap_or(&placeholder), built.aerial_volume.unwrap_or(&placeholder)]);
+        let tables_group = crate::render::GpuTables::from_baker(baker)?.bind_group(device, &self.tables_layout, &self.placeholder_3d, &self.sampler);
+        // Ψ where the bake made it; the techniques that read it check it is there
+        // (`require_transfer`).
+        let transfer = baked.buffer(crate::bake::tables::TableId::Transfer).unwrap_or(&placeholder);
+        let probe_group = buffer_bind_group(device, "technique", &self.probe_layout, &[&params_buffer, &ray_buffer, transfer, output, built.sky_view.unwrap_or(&placeholder), built.aerial_volume.unwrap_or(&placeholder)]);
         let mut profiler = Profiler::new(context, 1);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sky technique") });
         {
@@ -399,6 +411,15 @@ impl TechniqueProbe {
         profiler.submit_and_time(context, encoder)?.into_iter().next().ok_or_else(|| anyhow::anyhow!("the technique pass was not timed"))
     }
 
+    /// Refuses a technique that reads Ψ on a bake that did not make it.
+    fn require_transfer(baker: &Baker, technique: Technique) -> anyhow::Result<()> {
+        let baked = baker.tables().ok_or(GpuError::NotBaked)?;
+        if technique.reads_transfer() && baked.buffer(crate::bake::tables::TableId::Transfer).is_none() {
+            anyhow::bail!("{} reads Hillaire's Ψ: bake with multiple_scattering_transfer = true", technique.name());
+        }
+        Ok(())
+    }
+
     /// Builds one sky-view table per entry of `views` (its camera and sun) into one buffer,
     /// timed.
     fn build_sky_views(&self, context: &GpuContext, baker: &Baker, size: [u32; 2], steps: u32, views: &[ProbeRayGpu]) -> anyhow::Result<(wgpu::Buffer, PassTiming)> {
@@ -411,6 +432,7 @@ impl TechniqueProbe {
     /// The sky radiance `technique` gives for each ray (the atmosphere's irradiance unit per
     /// steradian, four channels), from the tables of `baker`'s last bake.
     pub fn radiance(&self, context: &GpuContext, baker: &Baker, technique: Technique, rays: &[BenchRay], atmosphere: &Atmosphere) -> anyhow::Result<Vec<[f64; 4]>> {
+        Self::require_transfer(baker, technique)?;
         let to_lanes = |v: glam::DVec3, w: f32| [v.x as f32, v.y as f32, v.z as f32, w];
         let mut probe_rays: Vec<ProbeRayGpu> = rays
             .iter()
@@ -447,6 +469,7 @@ impl TechniqueProbe {
     /// (b), the sky-view table's build and the pixels' lookups. `warm_up`: first a frame of
     /// 8 × 8 pixels, untimed (the pipeline's first dispatch may include the driver's compilation).
     pub fn frame_time(&self, context: &GpuContext, baker: &Baker, technique: Technique, frame: &FrameGpu, warm_up: bool) -> anyhow::Result<f64> {
+        Self::require_transfer(baker, technique)?;
         let (view_steps, light_steps) = technique.steps();
         let params = TechniqueParamsGpu {
             technique: technique.code(),
@@ -493,6 +516,7 @@ impl TechniqueProbe {
     /// `technique` gives between each ray's camera and its point, from `baker`'s tables; the
     /// volumes of (b) have `frame`'s field of view and aspect.
     pub fn aerial_light(&self, context: &GpuContext, baker: &Baker, technique: AerialTechnique, rays: &[AerialRay], atmosphere: &Atmosphere, frame: &FrameGpu) -> anyhow::Result<Vec<([f64; 4], [f64; 4])>> {
+        Self::require_transfer(baker, technique.reads_as())?;
         let to_lanes = |v: glam::DVec3, w: f32| [v.x as f32, v.y as f32, v.z as f32, w];
         let probe_rays: Vec<ProbeRayGpu> = rays
             .iter()
@@ -560,6 +584,7 @@ impl TechniqueProbe {
     /// taking the point at the volume's depth or where its ray leaves the atmosphere or meets the
     /// ground, whichever is nearer; for (b), the volume's build and the pixels' lookups.
     pub fn aerial_frame_time(&self, context: &GpuContext, baker: &Baker, technique: AerialTechnique, frame: &FrameGpu) -> anyhow::Result<f64> {
+        Self::require_transfer(baker, technique.reads_as())?;
         let params = TechniqueParamsGpu {
             technique: technique.code(),
             view_steps: technique.steps(),

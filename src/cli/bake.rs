@@ -23,14 +23,18 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
     );
     let mut baker = Baker::new(&context)?;
     let started = std::time::Instant::now();
-    let report = baker.bake(&context, &scene.atmosphere, &settings)?;
-    let wall = started.elapsed().as_secs_f64();
-    for run in &report.runs {
-        println!("{} ({})", run.node, run.reason);
+    baker.prepare(&context, &scene.atmosphere, &settings)?;
+    let mut report = crate::bake::BakeReport::default();
+    loop {
+        let step_started = std::time::Instant::now();
+        let Some(run) = baker.step(&context)? else { break };
+        println!("{} ({}): {:.2} ms wall", run.node, run.reason, step_started.elapsed().as_secs_f64() * 1e3);
         for pass in &run.passes {
             println!("  {:<22} {:>10.2} ms  [{}]", pass.label, pass.milliseconds, pass.source.label());
         }
+        report.runs.push(run);
     }
+    let wall = started.elapsed().as_secs_f64();
     println!("total pass time {:.1} ms, wall {:.2} s", report.total_milliseconds(), wall);
     let data = LutData::read_back(&context, &baker, &scene.atmosphere)?;
     let data_omitted = data.omitted_tables.clone();

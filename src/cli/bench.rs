@@ -16,7 +16,7 @@ use crate::render::{GpuTables, Renderer};
 use crate::terrain::{TerrainGenerator, TerrainParamsGpu, HEIGHTMAP_SIZE};
 use anyhow::Context;
 use std::path::PathBuf;
-use std::process::ExitCode;
+use std::process::{Command, ExitCode};
 
 /// Options of `skylut bench --effects`.
 pub struct EffectsOptions {
@@ -157,6 +157,11 @@ pub struct SweepCommand {
     pub spectral_only: bool,
     pub techniques_only: bool,
     pub only: Option<OnlyKnob>,
+    /// `--only speed`: the orders and precisions to time, and Bruneton's binary.
+    pub orders: Option<Vec<u32>>,
+    pub precisions: Option<Vec<String>>,
+    pub peer: Option<PathBuf>,
+    pub no_peer: bool,
 }
 
 /// A knob `skylut bench --only` measures alone, against the baseline.
@@ -171,15 +176,24 @@ pub enum OnlyKnob {
     /// The scattering table's r slices at the scene's own sizes (the baseline: all of them),
     /// over the ground rays: what `camera.ground_bound` may drop.
     Ground,
+    /// skylut's bake against Bruneton's 2017 implementation, process by process, at the
+    /// side-by-side harness's sizes (`bench::speed`).
+    Speed,
 }
 
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     use crate::bench::{self, rays::RaySet, report, SweepOptions};
     let scene = crate::scene::load_or_default(command.scene.as_deref())?;
-    let out = command.out.unwrap_or_else(|| PathBuf::from("out/bench"));
+    let out = command.out.clone().unwrap_or_else(|| PathBuf::from("out/bench"));
     let accuracy = command.accuracy.unwrap_or(if command.quick { 0 } else { 1 });
     if accuracy > 3 {
         anyhow::bail!("--accuracy {accuracy}: accepted: 0 to 3");
+    }
+    if command.only == Some(OnlyKnob::Speed) {
+        return run_speed(command, out, accuracy);
+    }
+    if command.orders.is_some() || command.precisions.is_some() || command.peer.is_some() || command.no_peer {
+        anyhow::bail!("--orders, --precisions, --peer and --no-peer go with --only speed");
     }
     let base = bench::base_settings(&scene, command.quick);
     let (groups, baseline) = if command.spectral_only || command.techniques_only {
@@ -194,7 +208,7 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         groups.extend(match knob {
             OnlyKnob::Precision => bench::precision_groups(&base),
             OnlyKnob::Tail => bench::tail_groups(&base),
-            OnlyKnob::Presets | OnlyKnob::Ground => Vec::new(),
+            OnlyKnob::Presets | OnlyKnob::Ground | OnlyKnob::Speed => Vec::new(),
         });
         (groups, 0)
     } else {
@@ -242,5 +256,42 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         eprintln!("wrote {}", path.display());
     }
     print!("{markdown}");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `skylut bench --only speed`: checks its options, then times the configurations.
+fn run_speed(command: SweepCommand, out: PathBuf, accuracy: u32) -> anyhow::Result<ExitCode> {
+    use crate::bench::speed::{self, SpeedOptions};
+    use crate::scene::Precision;
+    let orders = command.orders.unwrap_or_else(|| vec![2, 4, 8]);
+    if let Some(&bad) = orders.iter().find(|&&order| !(2..=16).contains(&order)) {
+        anyhow::bail!("--orders {bad}: accepted: 2 to 16 (Bruneton's Init takes at least 2)");
+    }
+    let precisions = command
+        .precisions
+        .unwrap_or_else(|| vec!["f16".to_string(), "f32".to_string()])
+        .iter()
+        .map(|name| match name.as_str() {
+            "f16" => Ok(Precision::F16),
+            "f32" => Ok(Precision::F32),
+            other => Err(anyhow::anyhow!("--precisions {other}: accepted: f16, f32")),
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if command.runs == 0 {
+        anyhow::bail!("--runs 0: accepted: at least 1");
+    }
+    let peer = if command.no_peer { None } else { command.peer.clone().or_else(speed::default_peer) };
+    if let Some(peer) = &peer {
+        anyhow::ensure!(peer.is_file(), "--peer {}: no such file (build it with shared/peers/bruneton/build_bruneton.sh)", peer.display());
+    }
+    let context = GpuContext::new()?;
+    let options = SpeedOptions { orders, precisions, runs: command.runs, peer, cache: command.cache.clone().unwrap_or_else(|| out.join("reference-cache")), out, accuracy };
+    if options.peer.is_none() {
+        eprintln!("Bruneton's bruneton_bench not found (build it with shared/peers/bruneton/build_bruneton.sh, or give --peer): timing skylut alone");
+    }
+    let results = speed::run(&context, &options)?;
+    let commit = Command::new("git").args(["describe", "--always", "--dirty"]).output().ok().filter(|output| output.status.success()).map_or_else(|| "an unknown commit".to_string(), |output| format!("commit {}", String::from_utf8_lossy(&output.stdout).trim()));
+    let text = speed::write(&results, &options, &speed::machine(&context), &commit, &crate::bench::report::today())?;
+    print!("{text}");
     Ok(ExitCode::SUCCESS)
 }

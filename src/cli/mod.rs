@@ -182,10 +182,26 @@ pub enum Command {
         #[arg(long, conflicts_with_all = ["spectral_only", "wavelengths"])]
         techniques_only: bool,
         /// Only the baseline and this knob's configurations: `precision`
-        /// (the f16 storages) or `tail` (the geometric tail of the orders); or `presets`, the
-        /// three quality presets at the scene's own sizes. No spectral bakes, no techniques.
+        /// (the f16 storages), `tail` (the geometric tail of the orders), `presets` (the three
+        /// quality presets at the scene's own sizes) or `ground` (r slices over the ground
+        /// rays); no spectral bakes, no techniques. Or `speed`: whole bakes timed process by
+        /// process against Bruneton's 2017 implementation at the side-by-side harness's sizes,
+        /// written to OUT/speed.md and speed.csv.
         #[arg(long, value_enum, conflicts_with_all = ["spectral_only", "techniques_only", "wavelengths"])]
         only: Option<bench::OnlyKnob>,
+        /// With --only speed: the scattering orders to time (default 2,4,8).
+        #[arg(long, value_delimiter = ',')]
+        orders: Option<Vec<u32>>,
+        /// With --only speed: the table precisions to time, f16 and/or f32 (default both).
+        #[arg(long, value_delimiter = ',')]
+        precisions: Option<Vec<String>>,
+        /// With --only speed: Bruneton's `bruneton_bench` (default: where the harness's
+        /// build_bruneton.sh writes it, $TMPDIR/bruneton-build/bruneton_bench, if it is there).
+        #[arg(long)]
+        peer: Option<PathBuf>,
+        /// With --only speed: time skylut alone.
+        #[arg(long, conflicts_with = "peer")]
+        no_peer: bool,
     },
     /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
     /// bake pass and frame pass the engine runs for it, each with its reason.
@@ -266,8 +282,8 @@ fn run_command() -> ExitCode {
         Some(Command::Bench { scene, out, effects: true, quick, runs, width, height, .. }) => {
             bench::run_effects(bench::EffectsOptions { scene, out, quick, runs, width: width.unwrap_or(1920), height: height.unwrap_or(1080) })
         }
-        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only }) => {
-            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only })
+        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only, orders, precisions, peer, no_peer }) => {
+            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only, orders, precisions, peer, no_peer })
         }
     };
     match result {

@@ -170,17 +170,21 @@ impl GpuContext {
             "adapter: {}\n  timestamp queries: {}\n  rgba32float filtering: {}\n  max 3D texture: {} texels a side\n  max storage binding: {} MiB",
             self.adapter,
             if capabilities.timestamp_queries { "yes (GPU pass times)" } else { "no (CPU wall-clock times instead)" },
-            if capabilities.float32_filterable { "yes" } else { "no (not needed yet: the bake filters its storage-buffer tables by hand)" },
+            if capabilities.float32_filterable { "yes (tables filtered by the sampler)" } else { "no (table lookups filter by hand with textureLoad)" },
             capabilities.max_texture_dimension_3d,
             capabilities.max_storage_buffer_binding_size / (1024 * 1024),
         )
     }
 }
 
+/// The shader stages the atmosphere, layout and table bindings are visible to: a host's vertex
+/// and fragment shaders may read them as skylut's compute passes do.
+pub const TABLE_STAGES: wgpu::ShaderStages = wgpu::ShaderStages::VERTEX_FRAGMENT.union(wgpu::ShaderStages::COMPUTE);
+
 /// Bind groups 0–2 of every pass that reads the atmosphere and the tables, as
 /// `shaders/common/atmosphere_bindings.wgsl`, `lut_layout.wgsl` and `lut_tables.wgsl` declare
-/// them: the atmosphere (one uniform), the layout uniform, and the six
-/// read-only tables.
+/// them: the atmosphere (one uniform), the layout uniform, and the tables (two 2D and four 3D
+/// textures and their sampler).
 pub struct TablePassLayouts {
     pub atmosphere: wgpu::BindGroupLayout,
     pub lut: wgpu::BindGroupLayout,
@@ -190,11 +194,73 @@ pub struct TablePassLayouts {
 impl TablePassLayouts {
     pub fn new(device: &wgpu::Device) -> TablePassLayouts {
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
-        TablePassLayouts {
-            atmosphere: layout("atmosphere", &[uniform_entry(0)]),
-            lut: layout("lut layout", &[uniform_entry(0)]),
-            tables: layout("tables", &(0..6).map(|binding| storage_entry(binding, true)).collect::<Vec<_>>()),
-        }
+        let uniform = |binding: u32| wgpu::BindGroupLayoutEntry { visibility: TABLE_STAGES, ..uniform_entry(binding) };
+        TablePassLayouts { atmosphere: layout("atmosphere", &[uniform(0)]), lut: layout("lut layout", &[uniform(0)]), tables: layout("tables", &table_entries(device)) }
+    }
+}
+
+/// The entries of the tables' bind group (group 2, `shaders/common/lut_tables.wgsl`): bindings
+/// 0–1 the 2D tables, 2–5 the 3D tables, 6 the sampler. Filterable where the device filters
+/// rgba32float (the lookups then use the sampler), else read with `textureLoad`
+/// ([`shader::TableFiltering`]).
+pub fn table_entries(device: &wgpu::Device) -> Vec<wgpu::BindGroupLayoutEntry> {
+    let filterable = shader::TableFiltering::for_device(device) == shader::TableFiltering::Sampler;
+    let texture = |binding: u32, view_dimension: wgpu::TextureViewDimension| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: TABLE_STAGES,
+        ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable }, view_dimension, multisampled: false },
+        count: None,
+    };
+    let mut entries: Vec<wgpu::BindGroupLayoutEntry> = (0..6).map(|binding| texture(binding, if binding < 2 { wgpu::TextureViewDimension::D2 } else { wgpu::TextureViewDimension::D3 })).collect();
+    let sampler = if filterable { wgpu::SamplerBindingType::Filtering } else { wgpu::SamplerBindingType::NonFiltering };
+    entries.push(wgpu::BindGroupLayoutEntry { binding: 6, visibility: TABLE_STAGES, ty: wgpu::BindingType::Sampler(sampler), count: None });
+    entries
+}
+
+/// The tables' sampler: linear where the device filters rgba32float, nearest otherwise (the
+/// lookups then filter by hand and never sample), clamp to edge on every axis.
+pub fn table_sampler(device: &wgpu::Device) -> wgpu::Sampler {
+    let filter = if shader::TableFiltering::for_device(device) == shader::TableFiltering::Sampler { wgpu::FilterMode::Linear } else { wgpu::FilterMode::Nearest };
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("tables"),
+        address_mode_u: wgpu::AddressMode::ClampToEdge,
+        address_mode_v: wgpu::AddressMode::ClampToEdge,
+        address_mode_w: wgpu::AddressMode::ClampToEdge,
+        mag_filter: filter,
+        min_filter: filter,
+        ..Default::default()
+    })
+}
+
+/// A one-texel rgba32float texture view of `dimension`, bound in the slot of a table a pass does
+/// not read.
+pub fn placeholder_texture(device: &wgpu::Device, dimension: wgpu::TextureDimension) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("placeholder table"),
+            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        })
+        .create_view(&wgpu::TextureViewDescriptor::default())
+}
+
+/// A compute-visible storage texture binding, write only, of `format` and `dimension`.
+pub fn storage_texture_entry(binding: u32, format: wgpu::TextureFormat, view_dimension: wgpu::TextureViewDimension) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty: wgpu::BindingType::StorageTexture { access: wgpu::StorageTextureAccess::WriteOnly, format, view_dimension }, count: None }
+}
+
+/// A compute-visible texture binding read with `textureLoad` (never filtered).
+pub fn loaded_texture_entry(binding: u32, view_dimension: wgpu::TextureViewDimension) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: false }, view_dimension, multisampled: false },
+        count: None,
     }
 }
 
@@ -218,7 +284,8 @@ pub fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-/// The compute pipeline of `shaders/NAME` (entry point `main`) with these bind group layouts.
+/// The compute pipeline of `shaders/NAME` (entry point `main`) with these bind group layouts,
+/// composed for the device ([`shader::Composition::for_device`]).
 pub fn compute_pipeline(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout]) -> Result<wgpu::ComputePipeline, GpuError> {
     compute_pipeline_specialised(device, name, layouts, &[])
 }
@@ -226,19 +293,27 @@ pub fn compute_pipeline(device: &wgpu::Device, name: &str, layouts: &[&wgpu::Bin
 /// [`compute_pipeline`] with WGSL `override` constants set (booleans as 0 or 1): the driver
 /// compiles the variant with them as constants, so a branch on a false one costs nothing.
 pub fn compute_pipeline_specialised(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout], constants: &[(&str, f64)]) -> Result<wgpu::ComputePipeline, GpuError> {
-    compute_pipeline_variant(device, name, layouts, constants, shader::TableStorage::F32)
+    compute_pipeline_composed(device, name, "main", layouts, constants, shader::Composition::for_device(device))
 }
 
-/// [`compute_pipeline_specialised`] composed for tables stored as `storage`.
-pub fn compute_pipeline_variant(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout], constants: &[(&str, f64)], storage: shader::TableStorage) -> Result<wgpu::ComputePipeline, GpuError> {
-    let module = shader::create_module_for(device, name, storage)?;
+/// The compute pipeline of entry point `entry_point` of `shaders/NAME`, composed with the
+/// modules of `composition`.
+pub fn compute_pipeline_composed(
+    device: &wgpu::Device,
+    name: &str,
+    entry_point: &str,
+    layouts: &[&wgpu::BindGroupLayout],
+    constants: &[(&str, f64)],
+    composition: shader::Composition,
+) -> Result<wgpu::ComputePipeline, GpuError> {
+    let module = shader::create_module_for(device, name, composition)?;
     let bind_group_layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|layout| Some(*layout)).collect();
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(name), bind_group_layouts: &bind_group_layouts, immediate_size: 0 });
     Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(name),
         layout: Some(&pipeline_layout),
         module: &module,
-        entry_point: Some("main"),
+        entry_point: Some(entry_point),
         compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
         cache: None,
     }))

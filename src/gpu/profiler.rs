@@ -11,6 +11,11 @@ pub enum TimingSource {
     GpuTimestamps,
     /// CPU wall-clock time from submission until the GPU is idle, for a whole submission.
     CpuWallClock,
+    /// The same, on a software adapter that has timestamps: they are CPU clock readings taken
+    /// as the commands are processed, and lavapipe's miss the work of some passes (measured:
+    /// a scattering-density pass of 14 s stamped 0.02 ms), so a bake step, one pass, is timed
+    /// from submission to idle instead.
+    SoftwareWallClock,
 }
 
 impl TimingSource {
@@ -18,6 +23,7 @@ impl TimingSource {
         match self {
             TimingSource::GpuTimestamps => "GPU timestamps",
             TimingSource::CpuWallClock => "CPU wall clock (adapter has no timestamp queries)",
+            TimingSource::SoftwareWallClock => "CPU wall clock (software adapter)",
         }
     }
 }
@@ -32,6 +38,8 @@ pub struct PassTiming {
 
 /// Records passes into one command encoder and times them.
 pub struct Profiler {
+    /// Time by wall clock though timestamps exist (a software adapter's bake step).
+    software_wall_clock: bool,
     query_set: Option<wgpu::QuerySet>,
     resolve_buffer: Option<wgpu::Buffer>,
     capacity: u32,
@@ -57,11 +65,25 @@ impl Profiler {
         } else {
             (None, None)
         };
-        Profiler { query_set, resolve_buffer, capacity: max_passes, labels: Vec::new() }
+        Profiler { software_wall_clock: false, query_set, resolve_buffer, capacity: max_passes, labels: Vec::new() }
+    }
+
+    /// A profiler for a submission of one pass, which times it by wall clock on a software
+    /// adapter ([`TimingSource::SoftwareWallClock`]) and by timestamps elsewhere.
+    pub fn for_one_pass(context: &GpuContext) -> Profiler {
+        if context.adapter.device_type.contains("Cpu") {
+            Profiler { software_wall_clock: true, query_set: None, resolve_buffer: None, capacity: 1, labels: Vec::new() }
+        } else {
+            Profiler::new(context, 1)
+        }
     }
 
     pub fn source(&self) -> TimingSource {
-        if self.query_set.is_some() { TimingSource::GpuTimestamps } else { TimingSource::CpuWallClock }
+        match (self.query_set.is_some(), self.software_wall_clock) {
+            (true, _) => TimingSource::GpuTimestamps,
+            (false, true) => TimingSource::SoftwareWallClock,
+            (false, false) => TimingSource::CpuWallClock,
+        }
     }
 
     /// Begins a compute pass named `label`, with timestamps around it where available.
@@ -118,11 +140,7 @@ impl Profiler {
             let start = Instant::now();
             context.queue.submit([encoder.finish()]);
             context.wait_idle()?;
-            Ok(vec![PassTiming {
-                label: labels.join(" + "),
-                milliseconds: start.elapsed().as_secs_f64() * 1e3,
-                source: TimingSource::CpuWallClock,
-            }])
+            Ok(vec![PassTiming { label: labels.join(" + "), milliseconds: start.elapsed().as_secs_f64() * 1e3, source: self.source() }])
         }
     }
 }

@@ -2,90 +2,98 @@
 //! line `// #import common/NAME.wgsl`, resolved recursively, each module once, in order of first
 //! use. The composer keeps a map from lines of the composed source back to (file, line), so a
 //! naga error names the file the mistake is in. A variant of a pass is composed with some
-//! modules replaced by others ([`TableStorage`]: the f16 storage modules of the tables in place
-//! of the f32 ones), so one pass file serves every storage format.
+//! modules replaced by others ([`Composition`]: how the tables are filtered, in which format
+//! the publish pass stores them), so one pass file serves every variant.
+
+use crate::scene::Precision;
 
 /// Every WGSL file of `shaders/`, embedded at build time. A test checks that this list and the
 /// folder agree.
 pub const SHADER_FILES: &[(&str, &str)] = &[
     ("common/atmosphere.wgsl", include_str!("../../shaders/common/atmosphere.wgsl")),
     ("common/atmosphere_bindings.wgsl", include_str!("../../shaders/common/atmosphere_bindings.wgsl")),
+    ("common/density_grid.wgsl", include_str!("../../shaders/common/density_grid.wgsl")),
+    ("common/frame.wgsl", include_str!("../../shaders/common/frame.wgsl")),
+    ("common/hash.wgsl", include_str!("../../shaders/common/hash.wgsl")),
+    ("common/heightfield.wgsl", include_str!("../../shaders/common/heightfield.wgsl")),
     ("common/lut_layout.wgsl", include_str!("../../shaders/common/lut_layout.wgsl")),
     ("common/lut_tables.wgsl", include_str!("../../shaders/common/lut_tables.wgsl")),
-    ("common/transmittance_storage.wgsl", include_str!("../../shaders/common/transmittance_storage.wgsl")),
-    ("common/transmittance_storage_f16.wgsl", include_str!("../../shaders/common/transmittance_storage_f16.wgsl")),
-    ("common/scattering_storage.wgsl", include_str!("../../shaders/common/scattering_storage.wgsl")),
-    ("common/scattering_storage_f16.wgsl", include_str!("../../shaders/common/scattering_storage_f16.wgsl")),
-    ("common/scattering_tables.wgsl", include_str!("../../shaders/common/scattering_tables.wgsl")),
-    ("common/half_precision.wgsl", include_str!("../../shaders/common/half_precision.wgsl")),
-    ("common/hash.wgsl", include_str!("../../shaders/common/hash.wgsl")),
-    ("common/terrain.wgsl", include_str!("../../shaders/common/terrain.wgsl")),
+    ("common/published_f16.wgsl", include_str!("../../shaders/common/published_f16.wgsl")),
+    ("common/published_f32.wgsl", include_str!("../../shaders/common/published_f32.wgsl")),
     ("common/sky_from_tables.wgsl", include_str!("../../shaders/common/sky_from_tables.wgsl")),
-    ("common/frame.wgsl", include_str!("../../shaders/common/frame.wgsl")),
-    ("common/heightfield.wgsl", include_str!("../../shaders/common/heightfield.wgsl")),
+    ("common/table_filtering.wgsl", include_str!("../../shaders/common/table_filtering.wgsl")),
+    ("common/table_filtering_by_hand.wgsl", include_str!("../../shaders/common/table_filtering_by_hand.wgsl")),
+    ("common/terrain.wgsl", include_str!("../../shaders/common/terrain.wgsl")),
     ("column_optical_depth.wgsl", include_str!("../../shaders/column_optical_depth.wgsl")),
-    ("transmittance.wgsl", include_str!("../../shaders/transmittance.wgsl")),
     ("direct_irradiance.wgsl", include_str!("../../shaders/direct_irradiance.wgsl")),
-    ("single_scattering.wgsl", include_str!("../../shaders/single_scattering.wgsl")),
-    ("scattering_density.wgsl", include_str!("../../shaders/scattering_density.wgsl")),
+    ("incident_radiance.wgsl", include_str!("../../shaders/incident_radiance.wgsl")),
     ("indirect_irradiance.wgsl", include_str!("../../shaders/indirect_irradiance.wgsl")),
     ("multiple_scattering.wgsl", include_str!("../../shaders/multiple_scattering.wgsl")),
     ("multiple_scattering_transfer.wgsl", include_str!("../../shaders/multiple_scattering_transfer.wgsl")),
-    ("terrain_heightmap.wgsl", include_str!("../../shaders/terrain_heightmap.wgsl")),
-    ("terrain_normals.wgsl", include_str!("../../shaders/terrain_normals.wgsl")),
+    ("present.wgsl", include_str!("../../shaders/present.wgsl")),
+    ("publish.wgsl", include_str!("../../shaders/publish.wgsl")),
+    ("render.wgsl", include_str!("../../shaders/render.wgsl")),
     ("render_march.wgsl", include_str!("../../shaders/render_march.wgsl")),
     ("render_shadow.wgsl", include_str!("../../shaders/render_shadow.wgsl")),
     ("render_shaft_map.wgsl", include_str!("../../shaders/render_shaft_map.wgsl")),
-    ("render.wgsl", include_str!("../../shaders/render.wgsl")),
-    ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
-    ("present.wgsl", include_str!("../../shaders/present.wgsl")),
+    ("scattering_density.wgsl", include_str!("../../shaders/scattering_density.wgsl")),
+    ("single_scattering.wgsl", include_str!("../../shaders/single_scattering.wgsl")),
     ("sky_techniques.wgsl", include_str!("../../shaders/sky_techniques.wgsl")),
-    ("pack_f16.wgsl", include_str!("../../shaders/pack_f16.wgsl")),
+    ("terrain_heightmap.wgsl", include_str!("../../shaders/terrain_heightmap.wgsl")),
+    ("terrain_normals.wgsl", include_str!("../../shaders/terrain_normals.wgsl")),
+    ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
+    ("transmittance.wgsl", include_str!("../../shaders/transmittance.wgsl")),
 ];
 
-/// How a pass reads the final tables: the transmittance table, and the irradiance and
-/// scattering tables, each stored as f32 or as f16 (`bake.transmittance_precision` and
-/// `bake.scattering_precision`). The bake passes always read f32; a frame pass is composed for
-/// the storage of the tables it is given.
+/// How the table lookups filter: the sampler (`shaders/common/table_filtering.wgsl`), or the same
+/// bilinear and trilinear filtering written out over `textureLoad`
+/// (`table_filtering_by_hand.wgsl`) where the adapter cannot filter rgba32float.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct TableStorage {
-    pub transmittance_f16: bool,
-    pub scattering_f16: bool,
+pub enum TableFiltering {
+    #[default]
+    Sampler,
+    ByHand,
 }
 
-impl TableStorage {
-    /// Every table in f32: what the bake passes read.
-    pub const F32: TableStorage = TableStorage { transmittance_f16: false, scattering_f16: false };
-
-    /// The four combinations.
-    pub const ALL: [TableStorage; 4] = [
-        TableStorage::F32,
-        TableStorage { transmittance_f16: true, scattering_f16: false },
-        TableStorage { transmittance_f16: false, scattering_f16: true },
-        TableStorage { transmittance_f16: true, scattering_f16: true },
-    ];
-
-    /// The module replacements of this storage: (module imported by `lut_tables.wgsl`, module
-    /// composed in its place).
-    pub fn substitutions(&self) -> Vec<(&'static str, &'static str)> {
-        let mut substitutions = Vec::new();
-        if self.transmittance_f16 {
-            substitutions.push(("common/transmittance_storage.wgsl", "common/transmittance_storage_f16.wgsl"));
-        }
-        if self.scattering_f16 {
-            substitutions.push(("common/scattering_storage.wgsl", "common/scattering_storage_f16.wgsl"));
-        }
-        substitutions
+impl TableFiltering {
+    /// The filtering a device can do: the sampler where it filters rgba32float textures
+    /// (`FLOAT32_FILTERABLE`), else by hand.
+    pub fn for_device(device: &wgpu::Device) -> TableFiltering {
+        if device.features().contains(wgpu::Features::FLOAT32_FILTERABLE) { TableFiltering::Sampler } else { TableFiltering::ByHand }
     }
 
-    /// A short name: `f32`, `f16`, `f16 transmittance` or `f16 scattering`.
     pub fn name(&self) -> &'static str {
-        match (self.transmittance_f16, self.scattering_f16) {
-            (false, false) => "f32",
-            (true, true) => "f16",
-            (true, false) => "f16 transmittance",
-            (false, true) => "f16 scattering",
+        match self {
+            TableFiltering::Sampler => "sampler",
+            TableFiltering::ByHand => "by hand",
         }
+    }
+}
+
+/// The module choices of a composed pass: the tables' filtering, and the format the publish pass
+/// stores its table in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Composition {
+    pub filtering: TableFiltering,
+    pub published: Precision,
+}
+
+impl Composition {
+    /// The composition for a device: its filtering, tables published as f32.
+    pub fn for_device(device: &wgpu::Device) -> Composition {
+        Composition { filtering: TableFiltering::for_device(device), published: Precision::F32 }
+    }
+
+    /// The module replacements: (module a pass imports, module composed in its place).
+    pub fn substitutions(&self) -> Vec<(&'static str, &'static str)> {
+        let mut substitutions = Vec::new();
+        if self.filtering == TableFiltering::ByHand {
+            substitutions.push(("common/table_filtering.wgsl", "common/table_filtering_by_hand.wgsl"));
+        }
+        if self.published == Precision::F16 {
+            substitutions.push(("common/published_f32.wgsl", "common/published_f16.wgsl"));
+        }
+        substitutions
     }
 }
 
@@ -141,9 +149,9 @@ pub fn compose(name: &str) -> Result<ComposedShader, ShaderError> {
     compose_with(name, &embedded)
 }
 
-/// Composes `name` for tables stored as `storage`.
-pub fn compose_for(name: &str, storage: TableStorage) -> Result<ComposedShader, ShaderError> {
-    compose_substituted(name, &embedded, &storage.substitutions())
+/// Composes `name` with the modules of `composition`.
+pub fn compose_for(name: &str, composition: Composition) -> Result<ComposedShader, ShaderError> {
+    compose_substituted(name, &embedded, &composition.substitutions())
 }
 
 /// Composes `name`, reading files through `read` (the embedded table, or the folder on disk in
@@ -181,14 +189,14 @@ fn append(name: &str, read: &dyn Fn(&str) -> Option<String>, substitutions: &[(&
 }
 
 /// Creates a wgpu shader module from a composed shader (validated by naga first, so errors name
-/// the file and line).
+/// the file and line), composed for the device ([`Composition::for_device`]).
 pub fn create_module(device: &wgpu::Device, name: &str) -> Result<wgpu::ShaderModule, ShaderError> {
-    create_module_for(device, name, TableStorage::F32)
+    create_module_for(device, name, Composition::for_device(device))
 }
 
-/// [`create_module`] for tables stored as `storage`.
-pub fn create_module_for(device: &wgpu::Device, name: &str, storage: TableStorage) -> Result<wgpu::ShaderModule, ShaderError> {
-    let composed = compose_for(name, storage)?;
+/// [`create_module`] with the modules of `composition`.
+pub fn create_module_for(device: &wgpu::Device, name: &str, composition: Composition) -> Result<wgpu::ShaderModule, ShaderError> {
+    let composed = compose_for(name, composition)?;
     composed.validate()?;
     Ok(device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(name),

@@ -290,8 +290,9 @@ pub struct TableFile {
     pub atmosphere_json: String,
 }
 
-/// Tables a set may leave out (`lut.omitted_tables`): those of effects that can be off.
-pub const OMITTABLE_TABLES: [&str; 3] = ["irradiance", "single_mie", "multiple"];
+/// Tables a set may leave out (`lut.omitted_tables`): those of effects that can be off, and Ψ,
+/// which a bake makes only when asked (`bake::StoredTables::omitted` names the same ones).
+pub const OMITTABLE_TABLES: [&str; 4] = ["irradiance", "single_mie", "multiple", "transfer"];
 
 /// Reads one table file, checking that it is an f32 RGBA skylut table of the current format
 /// whose pixels match the layout in its header.

@@ -8,9 +8,9 @@ pub mod files;
 pub mod mapping;
 
 use crate::atmosphere::{Atmosphere, PhaseFunction};
+use crate::bake::tables::TableId;
 use crate::bake::{Baker, BakeSettings, OmittedTable};
 use crate::gpu::uniforms::{table_b_phase, table_scattering, METRES_PER_KM};
-use crate::gpu::shader::TableStorage;
 use crate::gpu::{half, readback, GpuContext, GpuError};
 use crate::scene::Precision;
 use glam::DVec3;
@@ -110,11 +110,6 @@ impl LutData {
         self.omitted_tables.iter().any(|omitted| omitted.table == name)
     }
 
-    /// How the frame reads these tables.
-    pub fn storage(&self) -> TableStorage {
-        TableStorage { transmittance_f16: self.transmittance_precision == Precision::F16, scattering_f16: self.scattering_precision == Precision::F16 }
-    }
-
     /// The tables as they would be stored at these precisions: every value of a table stored
     /// as f16 rounded to a half (what the bake's f16 copy holds, to one unit in the last place).
     pub fn stored_as(&self, transmittance: Precision, scattering: Precision) -> LutData {
@@ -132,25 +127,60 @@ impl LutData {
         stored
     }
 
-    /// Reads back the tables of `baker`'s last bake of `atmosphere`.
+    /// Reads back the published tables of `baker`'s last bake of `atmosphere` (and Ψ when it
+    /// was baked): the texels frames read, halves widened to f32 where a table is f16.
     pub fn read_back(context: &GpuContext, baker: &Baker, atmosphere: &Atmosphere) -> Result<LutData, GpuError> {
-        let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
+        Self::read(context, baker, atmosphere, true)
+    }
+
+    /// Reads back the bake's own f32 tables as they stand, before they are published: after
+    /// each order of a bake in progress, the tables of that many orders (the bench measures
+    /// every order of one bake so). The precision fields say f32.
+    pub fn read_bake(context: &GpuContext, baker: &Baker, atmosphere: &Atmosphere) -> Result<LutData, GpuError> {
+        Self::read(context, baker, atmosphere, false)
+    }
+
+    fn read(context: &GpuContext, baker: &Baker, atmosphere: &Atmosphere, published: bool) -> Result<LutData, GpuError> {
+        let tables = baker.tables().ok_or(GpuError::NotBaked)?;
         let layout = baker.layout().ok_or(GpuError::NotBaked)?;
-        let settings: &BakeSettings = &buffers.settings;
+        let settings: &BakeSettings = &tables.settings;
         let (scattering_a, scattering_b) = table_scattering(atmosphere);
         let channels = atmosphere.channel_count().min(4);
-        // A table stored as f16 is read from its f16 copy: the values the frame reads.
-        let read = |table: &wgpu::Buffer, half_copy: Option<&wgpu::Buffer>| -> Result<Vec<[f32; 4]>, GpuError> {
-            match half_copy {
-                Some(half_copy) => Ok(readback::read_buffer::<half::PackedTexel>(context, half_copy)?.into_iter().map(half::unpack_texel).collect()),
-                None => readback::read_buffer(context, table),
+        let omitted_tables = tables.stored.omitted();
+        let omits = |name: &str| omitted_tables.iter().any(|omitted| omitted.table == name);
+        let read_table = |table: TableId| -> Result<Vec<[f32; 4]>, GpuError> {
+            match tables.texture(table) {
+                Some(texture) => readback::read_texture(context, texture),
+                None => readback::read_buffer(context, tables.buffer(table).ok_or(GpuError::NotBaked)?),
             }
         };
-        let halves = buffers.scattering_f16.as_ref();
-        let omitted_tables = buffers.stored.omitted();
-        let omits = |name: &str| omitted_tables.iter().any(|omitted| omitted.table == name);
-        // An omitted table is a placeholder on the device: nothing to read.
-        let read_stored = |name: &str, table: &wgpu::Buffer, half_copy: Option<&wgpu::Buffer>| if omits(name) { Ok(Vec::new()) } else { read(table, half_copy) };
+        // An omitted table is a placeholder on the device: nothing to read. Unpublished, each
+        // final table is read from the bake's table it is published from.
+        let read = |table: TableId| -> Result<Vec<[f32; 4]>, GpuError> {
+            if omits(table.name()) {
+                return Ok(Vec::new());
+            }
+            if published {
+                return read_table(table);
+            }
+            match table {
+                TableId::Transmittance => read_table(TableId::BakeTransmittance),
+                TableId::Irradiance => read_table(TableId::IrradianceSum),
+                TableId::SingleMie => read_table(TableId::SingleB),
+                TableId::Multiple => read_table(TableId::MultipleSum),
+                TableId::Scattering => {
+                    let mut scattering = read_table(TableId::SingleA)?;
+                    if layout.mie_in_alpha == 1 {
+                        for (texel, mie) in scattering.iter_mut().zip(read_table(TableId::SingleB)?) {
+                            texel[3] = mie[0];
+                        }
+                    }
+                    Ok(scattering)
+                }
+                other => read_table(other),
+            }
+        };
+        let (transmittance_precision, scattering_precision) = if published { (settings.transmittance_precision, settings.scattering_precision) } else { (Precision::F32, Precision::F32) };
         Ok(LutData {
             mapping: Mapping {
                 bottom_radius_km: atmosphere.bottom_radius_m / METRES_PER_KM,
@@ -168,15 +198,15 @@ impl LutData {
             mie_in_alpha: layout.mie_in_alpha == 1,
             scattering_a,
             scattering_b,
-            transmittance: read(&buffers.transmittance, buffers.transmittance_f16.as_ref())?,
-            scattering: read(&buffers.scattering, halves.map(|halves| &halves.scattering))?,
-            single_mie: read_stored("single_mie", &buffers.single_b, halves.map(|halves| &halves.single_b))?,
-            multiple: read_stored("multiple", &buffers.multiple, halves.map(|halves| &halves.multiple))?,
-            irradiance: read_stored("irradiance", &buffers.irradiance, halves.map(|halves| &halves.irradiance))?,
-            transfer: readback::read_buffer(context, &buffers.transfer)?,
+            transmittance: read(TableId::Transmittance)?,
+            scattering: read(TableId::Scattering)?,
+            single_mie: read(TableId::SingleMie)?,
+            multiple: read(TableId::Multiple)?,
+            irradiance: read(TableId::Irradiance)?,
+            transfer: read(TableId::Transfer)?,
             transfer_size: settings.transfer_size,
-            transmittance_precision: settings.transmittance_precision,
-            scattering_precision: settings.scattering_precision,
+            transmittance_precision,
+            scattering_precision,
             omitted_tables,
         })
     }

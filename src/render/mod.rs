@@ -11,71 +11,89 @@ use crate::atmosphere::Atmosphere;
 use crate::bake::Baker;
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
-use crate::gpu::shader::TableStorage;
-use crate::gpu::{buffer_bind_group, compute_pipeline, compute_pipeline_variant, half, readback, storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts};
+use crate::bake::tables::{format_of, PublishedViews};
+use crate::gpu::{buffer_bind_group, compute_pipeline, compute_pipeline_specialised, half, readback, storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts};
 use crate::lut::LutData;
 use crate::terrain::TerrainSurface;
 use frame::{FrameGpu, FrameSettings};
 use wgpu::util::DeviceExt;
 
-/// The final tables on the GPU as the render pass reads them, wherever they came from: f32
-/// texels, or f16 ones (four halves in two u32) where `storage` says so.
+/// The final tables on the GPU as the render pass reads them, wherever they came from: the
+/// published textures of a bake, or those of an imported set.
 pub struct GpuTables<'a> {
     pub atmosphere: &'a AtmosphereBuffers,
     pub layout: LutLayoutGpu,
-    pub storage: TableStorage,
-    pub transmittance: &'a wgpu::Buffer,
-    pub irradiance: &'a wgpu::Buffer,
-    pub scattering: &'a wgpu::Buffer,
-    pub single_mie: &'a wgpu::Buffer,
-    pub multiple: &'a wgpu::Buffer,
+    pub views: PublishedViews<'a>,
 }
 
 impl<'a> GpuTables<'a> {
     /// The tables of a baker's last bake.
     pub fn from_baker(baker: &'a Baker) -> Result<GpuTables<'a>, GpuError> {
-        let buffers = baker.buffers().ok_or(GpuError::NotBaked)?;
-        let halves = buffers.scattering_f16.as_ref();
-        Ok(GpuTables {
-            atmosphere: baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?,
-            layout: baker.layout().ok_or(GpuError::NotBaked)?,
-            storage: TableStorage { transmittance_f16: buffers.transmittance_f16.is_some(), scattering_f16: halves.is_some() },
-            transmittance: buffers.transmittance_f16.as_ref().unwrap_or(&buffers.transmittance),
-            irradiance: halves.map_or(&buffers.irradiance, |halves| &halves.irradiance),
-            scattering: halves.map_or(&buffers.scattering, |halves| &halves.scattering),
-            single_mie: halves.map_or(&buffers.single_b, |halves| &halves.single_b),
-            multiple: halves.map_or(&buffers.multiple, |halves| &halves.multiple),
-        })
+        let tables = baker.tables().ok_or(GpuError::NotBaked)?;
+        Ok(GpuTables { atmosphere: baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?, layout: baker.layout().ok_or(GpuError::NotBaked)?, views: tables.published() })
+    }
+
+    /// Bind group 2 of a frame pass (`shaders/common/lut_tables.wgsl`): the published tables in
+    /// the slots the lookups read them from, `placeholder_3d` for the density, and `sampler`.
+    pub fn bind_group(&self, device: &wgpu::Device, layout: &wgpu::BindGroupLayout, placeholder_3d: &wgpu::TextureView, sampler: &wgpu::Sampler) -> wgpu::BindGroup {
+        let views = [self.views.transmittance, self.views.irradiance, self.views.scattering, self.views.single_mie, self.views.multiple, placeholder_3d];
+        let mut entries: Vec<wgpu::BindGroupEntry> = views.iter().enumerate().map(|(binding, view)| wgpu::BindGroupEntry { binding: binding as u32, resource: wgpu::BindingResource::TextureView(view) }).collect();
+        entries.push(wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(sampler) });
+        device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("tables"), layout, entries: &entries })
     }
 }
 
-/// Tables uploaded from the CPU (an imported table set), each in the storage its set names.
+/// Tables uploaded from the CPU (an imported table set), each in the precision its set names.
 pub struct UploadedTables {
     pub atmosphere: AtmosphereBuffers,
     pub layout: LutLayoutGpu,
-    storage: TableStorage,
-    buffers: [wgpu::Buffer; 5],
+    views: [wgpu::TextureView; 5],
+}
+
+/// A texture of `size` texels (x, y, z; z = 1 for a 2D table) holding `texels` at `precision`.
+fn table_texture(context: &GpuContext, label: &str, size: [u32; 3], three_d: bool, precision: crate::scene::Precision, texels: &[[f32; 4]]) -> wgpu::TextureView {
+    use wgpu::util::DeviceExt;
+    let format = format_of(precision);
+    let packed: Vec<half::PackedTexel>;
+    let contents: &[u8] = if format == wgpu::TextureFormat::Rgba16Float {
+        packed = texels.iter().map(|&texel| half::pack_texel(texel)).collect();
+        bytemuck::cast_slice(&packed)
+    } else {
+        bytemuck::cast_slice(texels)
+    };
+    let texture = context.device.create_texture_with_data(
+        &context.queue,
+        &wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: if three_d { wgpu::TextureDimension::D3 } else { wgpu::TextureDimension::D2 },
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        contents,
+    );
+    texture.create_view(&wgpu::TextureViewDescriptor::default())
 }
 
 impl UploadedTables {
     pub fn new(context: &GpuContext, data: &LutData, atmosphere: &Atmosphere) -> UploadedTables {
         let device = &context.device;
-        let storage = data.storage();
         // A table the set omits is a one-texel zero placeholder, which the lookups skip
         // (`absent_tables`).
         let placeholder = [[0.0f32; 4]];
-        let upload = |label: &str, texels: &[[f32; 4]], f16: bool| {
-            let texels = if texels.is_empty() { &placeholder[..] } else { texels };
-            let packed: Vec<half::PackedTexel>;
-            let contents: &[u8] = if f16 {
-                packed = texels.iter().map(|&texel| half::pack_texel(texel)).collect();
-                bytemuck::cast_slice(&packed)
-            } else {
-                bytemuck::cast_slice(texels)
-            };
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage: wgpu::BufferUsages::STORAGE })
-        };
         let mapping = &data.mapping;
+        let [nu, mu_s, mu, r] = mapping.scattering_size;
+        let upload = |label: &str, texels: &[[f32; 4]], size: [u32; 3], three_d: bool, precision| {
+            if texels.is_empty() {
+                table_texture(context, label, [1, 1, 1], three_d, precision, &placeholder)
+            } else {
+                table_texture(context, label, size, three_d, precision, texels)
+            }
+        };
         let layout = LutLayoutGpu {
             transmittance_size: mapping.transmittance_size,
             irradiance_size: mapping.irradiance_size,
@@ -92,23 +110,26 @@ impl UploadedTables {
                 .fold(0, |bits, (_, bit)| bits | bit),
             ..Default::default()
         };
+        let scattering_extent = [nu * mu_s, mu, r];
+        let [tw, th] = mapping.transmittance_size;
+        let [iw, ih] = mapping.irradiance_size;
+        let precision = data.scattering_precision;
         UploadedTables {
             atmosphere: AtmosphereBuffers::new(device, &AtmosphereGpu::new(atmosphere, 0)),
             layout,
-            storage,
-            buffers: [
-                upload("transmittance", &data.transmittance, storage.transmittance_f16),
-                upload("irradiance", &data.irradiance, storage.scattering_f16),
-                upload("scattering", &data.scattering, storage.scattering_f16),
-                upload("single mie", &data.single_mie, storage.scattering_f16),
-                upload("multiple", &data.multiple, storage.scattering_f16),
+            views: [
+                upload("transmittance", &data.transmittance, [tw, th, 1], false, data.transmittance_precision),
+                upload("irradiance", &data.irradiance, [iw, ih, 1], false, precision),
+                upload("scattering", &data.scattering, scattering_extent, true, precision),
+                upload("single mie", &data.single_mie, scattering_extent, true, precision),
+                upload("multiple", &data.multiple, scattering_extent, true, precision),
             ],
         }
     }
 
     pub fn tables(&self) -> GpuTables<'_> {
-        let [transmittance, irradiance, scattering, single_mie, multiple] = &self.buffers;
-        GpuTables { atmosphere: &self.atmosphere, layout: self.layout, storage: self.storage, transmittance, irradiance, scattering, single_mie, multiple }
+        let [transmittance, irradiance, scattering, single_mie, multiple] = &self.views;
+        GpuTables { atmosphere: &self.atmosphere, layout: self.layout, views: PublishedViews { transmittance, irradiance, scattering, single_mie, multiple } }
     }
 }
 
@@ -171,17 +192,17 @@ pub struct Renderer {
     /// no shaft-map pass.
     shaft_map_made_for: Option<([f32; 3], crate::terrain::TerrainParamsGpu, wgpu::Buffer)>,
     /// The shading pass, one variant per set of compiled-in effects ([`SHADE_VARIANT_FLAGS`]
-    /// of a frame's flags) and storage of the tables, each built by the first frame that needs
-    /// it.
-    shade_pipelines: std::collections::BTreeMap<(u32, TableStorage), wgpu::ComputePipeline>,
+    /// of a frame's flags), each built by the first frame that needs it.
+    shade_pipelines: std::collections::BTreeMap<u32, wgpu::ComputePipeline>,
     /// Build a variant per effect set (true) or draw every frame with the all-on variant.
     specialised: bool,
     tonemap_pipeline: wgpu::ComputePipeline,
     frame_buffer: wgpu::Buffer,
     lut_buffer: wgpu::Buffer,
-    placeholder: wgpu::Buffer,
-    /// Bound for the shadow map in frames without light shafts (read-write, so not `placeholder`,
-    /// which the tables' group binds read-only).
+    /// Bound in the density's slot of the tables' group, which no frame pass reads.
+    placeholder_3d: wgpu::TextureView,
+    sampler: wgpu::Sampler,
+    /// Bound for the shadow map in frames without light shafts.
     shaft_placeholder: wgpu::Buffer,
     flat_terrain: TerrainSurface,
     targets: Option<FrameTargets>,
@@ -209,7 +230,7 @@ impl Renderer {
         let march_pipeline = compute_pipeline(device, "render_march.wgsl", &frame_layouts)?;
         let tonemap_pipeline = compute_pipeline(device, "tonemap.wgsl", &[&tonemap_layout])?;
         let uniform = |label: &str, size: usize| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size as u64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
-        let placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        let placeholder_3d = crate::gpu::placeholder_texture(device, wgpu::TextureDimension::D3);
         let shaft_placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("no shadow map"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
         // Without terrain the pass still binds a surface: one flat texel, and a zero height bound.
         let flat_params = crate::terrain::TerrainParamsGpu { heightmap_size: 1, extent_km: 1.0, ..Default::default() };
@@ -234,7 +255,8 @@ impl Renderer {
             tonemap_pipeline,
             frame_buffer: uniform("frame", std::mem::size_of::<FrameGpu>()),
             lut_buffer: uniform("lut layout", std::mem::size_of::<LutLayoutGpu>()),
-            placeholder,
+            placeholder_3d,
+            sampler: crate::gpu::table_sampler(device),
             shaft_placeholder,
             flat_terrain,
             targets: None,
@@ -260,14 +282,8 @@ impl Renderer {
         names
     }
 
-    /// The shading-pass variants built so far, each the set of its compiled-in effect flags
-    /// (once per storage of the tables it was built for).
+    /// The shading-pass variants built so far, each the set of its compiled-in effect flags.
     pub fn shade_variants(&self) -> Vec<u32> {
-        self.shade_pipelines.keys().map(|(flags, _)| *flags).collect()
-    }
-
-    /// The shading-pass variants built so far with the storage of the tables each reads.
-    pub fn shade_variants_with_storage(&self) -> Vec<(u32, TableStorage)> {
         self.shade_pipelines.keys().copied().collect()
     }
 
@@ -321,7 +337,7 @@ impl Renderer {
         context.queue.write_buffer(&self.lut_buffer, 0, bytemuck::bytes_of(&tables.layout));
         let atmosphere_group = tables.atmosphere.bind_group(device, &self.atmosphere_layout);
         let lut_group = buffer_bind_group(device, "lut layout", &self.lut_layout, &[&self.lut_buffer]);
-        let table_group = buffer_bind_group(device, "tables", &self.tables_layout, &[tables.transmittance, tables.irradiance, tables.scattering, tables.single_mie, tables.multiple, &self.placeholder]);
+        let table_group = tables.bind_group(device, &self.tables_layout, &self.placeholder_3d, &self.sampler);
         let shafts = frame.flags & frame::FLAG_LIGHT_SHAFTS != 0;
         if shafts && self.shaft_map.is_none() {
             let pipeline = compute_pipeline(device, "render_shaft_map.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout])?;
@@ -352,7 +368,7 @@ impl Renderer {
             frame_passes.push(("render_shaft_map", pipeline, (map_groups, map_groups)));
         }
         let flags = if self.specialised { frame.flags & SHADE_VARIANT_FLAGS } else { SHADE_VARIANT_FLAGS };
-        let variant = (flags, tables.storage);
+        let variant = flags;
         if !self.shade_pipelines.contains_key(&variant) {
             let on = |flag: u32| if flags & flag != 0 { 1.0 } else { 0.0 };
             let constants = [
@@ -363,7 +379,7 @@ impl Renderer {
                 ("GRID_ON", on(frame::FLAG_GRID)),
                 ("LIGHT_SHAFTS_ON", on(frame::FLAG_LIGHT_SHAFTS)),
             ];
-            let pipeline = compute_pipeline_variant(device, "render.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout], &constants, tables.storage)?;
+            let pipeline = compute_pipeline_specialised(device, "render.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout], &constants)?;
             self.shade_pipelines.insert(variant, pipeline);
         }
         frame_passes.push(("render_shade", &self.shade_pipelines[&variant], groups));

@@ -265,7 +265,7 @@ impl Default for Render {
 }
 
 /// Storage precision of a table, as the frame reads it (the bake works in f32 either way).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Precision {
     #[default]
@@ -314,6 +314,9 @@ pub struct Bake {
     pub mie_in_alpha: bool,
     /// Largest sun zenith angle the scattering table covers, degrees (Bruneton 2017: 102°).
     pub max_sun_zenith_deg: f64,
+    /// Bake Hillaire 2020's multiple-scattering transfer table Ψ too (no frame pass reads it:
+    /// the bench's march does, and sets export it for engines that use it).
+    pub multiple_scattering_transfer: bool,
     /// Hillaire 2020's multiple-scattering transfer table Ψ (μs, r) size.
     pub transfer_size: [u32; 2],
     /// Strength of the logarithmic warp of the scattering table's μ rows, 0–1000 (0:
@@ -338,6 +341,7 @@ impl Default for Bake {
             geometric_tail: true,
             mie_in_alpha: false,
             max_sun_zenith_deg: 102.0,
+            multiple_scattering_transfer: false,
             transfer_size: [32, 32],
             mu_warp: 0.0,
         }
