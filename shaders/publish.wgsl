@@ -11,15 +11,16 @@
 // in alpha, table B's first channel (Mie in alpha); else the source's own alpha.
 
 struct PublishParams {
-    // Texels of the table: (x, y, z) of the texture, z = 1 for a 2D table.
+    // Texels to publish: (x, y) of the texture, and z slices from first_slice on (1 for a 2D
+    // table).
     size: vec3<u32>,
     // 1: the source is `source_buffer` (x fastest), else the source texture.
     from_buffer: u32,
     // 1: alpha from the first channel of `second_3d`.
     second_alpha: u32,
+    first_slice: u32,
     _padding0: u32,
     _padding1: u32,
-    _padding2: u32,
 }
 
 @group(0) @binding(0) var<uniform> publish: PublishParams;
@@ -48,10 +49,11 @@ fn publish_2d(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 @compute @workgroup_size(8, 8, 1)
-fn publish_3d(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (any(id >= publish.size)) {
+fn publish_3d(@builtin(global_invocation_id) invocation: vec3<u32>) {
+    if (any(invocation >= publish.size)) {
         return;
     }
+    let id = invocation + vec3<u32>(0u, 0u, publish.first_slice);
     var texel: vec4<f32>;
     if (publish.from_buffer == 1u) {
         texel = source_buffer[id.x + publish.size.x * (id.y + publish.size.y * id.z)];

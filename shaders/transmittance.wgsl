@@ -47,9 +47,12 @@ fn optical_depth_to_top(r: Length, mu: Number, start_altitude: Length) -> Spectr
     return optical_depth_toward(r, mu, start_altitude, lowest, to_top, steps - down_steps) + optical_depth_toward(r, mu, start_altitude, lowest, 0.0, down_steps);
 }
 
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+// One invocation a texel, a workgroup 64 texels of one row; y covers the step's rows from
+// lut.r_slice_offset.
+@compute @workgroup_size(64, 1, 1)
+fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
     let size = lut.transmittance_size;
+    let id = invocation.xy + vec2<u32>(0u, lut.r_slice_offset);
     if (id.x >= size.x || id.y >= size.y) {
         return;
     }

@@ -463,17 +463,20 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
     let mut sliced = Baker::new(&context).unwrap();
     sliced.set_slices_per_step(Some(3));
     let plan = sliced.prepare(&context, &scene.atmosphere, &settings).unwrap();
-    // Transmittance, Ψ, single scattering and the direct irradiance; per order 3 incident and 3
-    // density steps (r slices 0–2, 3–5, 6–7), the irradiance, 3 radiance steps; 5 publishes.
+    // The transmittance's 16 rows in 3 steps (6 rows for 3 of 8 slices), Ψ, single scattering
+    // in 3 (r slices 0–2, 3–5, 6–7) and the direct irradiance; per order 3 incident and 3
+    // density steps, the irradiance, 3 radiance steps; the two 2D tables published in one step
+    // each, the three 4D tables in 3.
     let orders = settings.scattering_orders as usize - 1;
-    assert_eq!(plan.len(), 4 + orders * 10 + 5, "{plan:#?}");
+    assert_eq!(plan.len(), 3 + 1 + 3 + 1 + orders * 10 + 2 + 3 * 3, "{plan:#?}");
     let mut longest_z = 0;
     while let Some(run) = sliced.step(&context).unwrap() {
         if run.node.contains("slices 6–7") {
             longest_z += 1;
         }
     }
-    assert_eq!(longest_z, 3 * orders, "the last range is the short one");
+    // Single scattering, each order's incident, density and radiance, the three 4D publishes.
+    assert_eq!(longest_z, 1 + 3 * orders + 3, "the last range is the short one");
     let (a, b) = (LutData::read_back(&context, &whole, &scene.atmosphere).unwrap(), LutData::read_back(&context, &sliced, &scene.atmosphere).unwrap());
     assert!(a.multiple == b.multiple && a.irradiance == b.irradiance && a.scattering == b.scattering, "slicing changed the tables");
     assert!(a.multiple.iter().any(|texel| texel[1] > 0.0));

@@ -84,5 +84,5 @@ fn a_control_rebakes_only_what_depends_on_it() {
     let edited = Scene::resolve(harness.state().model.file.clone()).expect("resolves");
     let report = baker.bake(&context, &edited.atmosphere, &BakeSettings::from_scene(&edited)).expect("bake");
     assert_eq!(report.nodes(), ["publish"], "{:?}", report.runs.iter().map(|run| (&run.node, &run.reason)).collect::<Vec<_>>());
-    assert!(report.runs.iter().any(|run| run.step == skylut::bake::Step::Publish(skylut::bake::tables::TableId::Scattering)), "{:?}", report.runs.iter().map(|run| &run.node).collect::<Vec<_>>());
+    assert!(report.runs.iter().any(|run| matches!(run.step, skylut::bake::Step::Publish { table: skylut::bake::tables::TableId::Scattering, .. })), "{:?}", report.runs.iter().map(|run| &run.node).collect::<Vec<_>>());
 }

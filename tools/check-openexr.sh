@@ -12,10 +12,10 @@ if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import OpenEXR, numpy
     python3 -m venv "$venv"
     "$venv/bin/pip" install --quiet --disable-pip-version-check "OpenEXR>=3.3,<4" "numpy>=1.24"
 fi
-cargo build --locked --bins
+cargo build --locked --release --bins
 scratch="$(mktemp -d)"
 trap 'rm -rf "$scratch"' EXIT
-target/debug/skylut bake luts/earth.toml --out "$scratch/skylut" >/dev/null
+target/release/skylut bake luts/earth.toml --out "$scratch/skylut" >/dev/null
 "$venv/bin/python" tools/check_openexr.py "$scratch/skylut" "$scratch/openexr"
-target/debug/skylut diff "$scratch/skylut" "$scratch/openexr" --tolerance 0 >/dev/null
+target/release/skylut diff "$scratch/skylut" "$scratch/openexr" --tolerance 0 >/dev/null
 echo "== OpenEXR reads skylut's tables, and skylut reads OpenEXR's copies: identical texels"

@@ -1,7 +1,7 @@
 """Reads a skylut table set with the official OpenEXR library (the `OpenEXR` package from PyPI)
 and checks it against its manifest: every file opens, holds f32 R, G, B, A of the size the
 manifest gives, carries skylut's header attributes with the same layout and atmosphere, and
-samples as the README says (the transmittance table's optical depth 0 at the top looking up). It then writes
+samples as docs/tables.md says (the transmittance table's optical depth 0 at the top looking up). It then writes
 each table again through OpenEXR into OUT, for `skylut diff SET OUT --tolerance 0` to compare.
 
 usage: python tools/check_openexr.py SET OUT

@@ -1,9 +1,20 @@
 #!/usr/bin/env bash
 # Runs every test of skylut. Where wgpu finds no GPU adapter and apt is available, installs
 # Mesa's software Vulkan driver (lavapipe) first. Tests run on wgpu's Vulkan backend: its GL
-# backend on llvmpipe mishandles 3D storage textures.
+# backend on llvmpipe mishandles 3D storage textures. Everything builds in the release profile,
+# the one `cargo run --release` uses, so that a fresh clone compiles the dependency tree once.
+#
+#   tools/test.sh [--full] [CARGO TEST ARGUMENTS]
+#   --full   also the slowest full-size checks (SKYLUT_FULL_TESTS=1, SKYLUT_FULL_ACCURACY=1):
+#            the reference over every published slab case, the accuracy test at the default
+#            tables (docs/testing.md lists them)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+if [ "${1:-}" = "--full" ]; then
+    shift
+    export SKYLUT_FULL_TESTS=1 SKYLUT_FULL_ACCURACY=1
+    echo "== --full: the slowest full-size checks too"
+fi
 
 source tools/gpu-env.sh
 
@@ -11,10 +22,10 @@ as_root() {
     if [ "$(id -u)" = 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else return 1; fi
 }
 
-echo "== building skylut (dev profile, dependencies optimised)"
-cargo build --locked --bins
+echo "== building skylut (release profile)"
+cargo build --locked --release --bins
 
-if ! target/debug/skylut adapter --quiet; then
+if ! target/release/skylut adapter --quiet; then
     if command -v apt-get >/dev/null; then
         echo "== no GPU adapter: installing Mesa's software Vulkan driver (mesa-vulkan-drivers, libvulkan1)"
         as_root apt-get update -qq
@@ -23,7 +34,7 @@ if ! target/debug/skylut adapter --quiet; then
         echo "== no GPU adapter and no apt-get: GPU tests will skip (or fail under CI=true)"
     fi
 fi
-target/debug/skylut adapter || true
+target/release/skylut adapter || true
 
 if ! command -v xvfb-run >/dev/null && command -v apt-get >/dev/null; then
     echo "== installing xvfb for the viewer test"
@@ -40,7 +51,7 @@ else
 fi
 
 echo "== building the fuzz targets (fuzz/; run them with tools/fuzz.sh)"
-cargo build --locked -p skylut-fuzz
+cargo build --locked --release -p skylut-fuzz
 
 echo "== running every test"
-cargo test --locked "$@"
+cargo test --locked --release "$@"

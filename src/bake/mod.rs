@@ -241,17 +241,21 @@ impl std::fmt::Display for Node {
 /// One step of a bake.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Step {
-    Transmittance,
+    /// Rows `first..first + count` of the transmittance table (every row, or ranges of them
+    /// when steps are split: `Baker::set_slices_per_step`).
+    Transmittance { first: u32, count: u32 },
     MultipleScatteringTransfer,
-    SingleScattering,
+    /// r slices `first..first + count` of the single-scattering tables.
+    SingleScattering { first: u32, count: u32 },
     /// Clear the sums of the orders and make the direct irradiance that order 2 reads.
     BeginOrders,
     /// One pass of an order: the density of r slices `first..first + count` (every slice, or
     /// ranges of them when steps are split: `Baker::set_slices_per_step`), then the indirect
     /// irradiance, then the multiple scattering of the same ranges, in that order.
     OrderPart { order: u32, part: OrderPart },
-    /// One final table copied into its published texture.
-    Publish(TableId),
+    /// A final table copied into its published texture: slices `first..first + count` of a 3D
+    /// table, all of a 2D one (0, 1).
+    Publish { table: TableId, first: u32, count: u32 },
 }
 
 /// A part of an order split into r slices.
@@ -268,11 +272,11 @@ impl Step {
     /// The node this step belongs to.
     pub fn node(&self) -> Node {
         match self {
-            Step::Transmittance => Node::Transmittance,
+            Step::Transmittance { .. } => Node::Transmittance,
             Step::MultipleScatteringTransfer => Node::MultipleScatteringTransfer,
-            Step::SingleScattering => Node::SingleScattering,
+            Step::SingleScattering { .. } => Node::SingleScattering,
             Step::BeginOrders | Step::OrderPart { .. } => Node::MultipleScattering,
-            Step::Publish(_) => Node::Publish,
+            Step::Publish { .. } => Node::Publish,
         }
     }
 
@@ -292,6 +296,16 @@ impl Step {
             _ => 1,
         }
     }
+
+    /// The first row or slice of the step's range, which its pass reads as
+    /// `LutLayout.r_slice_offset` (0 where it covers a whole table).
+    fn first(&self) -> u32 {
+        match self {
+            Step::Transmittance { first, .. } | Step::SingleScattering { first, .. } | Step::Publish { first, .. } => *first,
+            Step::OrderPart { part: OrderPart::Incident { first, .. } | OrderPart::Density { first, .. } | OrderPart::Multiple { first, .. }, .. } => *first,
+            _ => 0,
+        }
+    }
 }
 
 impl std::fmt::Display for Step {
@@ -303,7 +317,9 @@ impl std::fmt::Display for Step {
             Step::OrderPart { order, part: OrderPart::Irradiance } => write!(formatter, "{node} (order {order}, indirect irradiance)"),
             Step::OrderPart { order, part: OrderPart::Multiple { first, count } } => write!(formatter, "{node} (order {order}, radiance of r slices {first}–{})", first + count - 1),
             Step::BeginOrders => write!(formatter, "{node} (clear, direct irradiance)"),
-            Step::Publish(table) => write!(formatter, "{node} ({})", table.name()),
+            Step::Transmittance { first, count } => write!(formatter, "{node} (rows {first}–{})", first + count - 1),
+            Step::SingleScattering { first, count } => write!(formatter, "{node} (r slices {first}–{})", first + count - 1),
+            Step::Publish { table, first, count } => write!(formatter, "{node} ({}, slices {first}–{})", table.name(), first + count - 1),
             _ => write!(formatter, "{node}"),
         }
     }
@@ -634,24 +650,31 @@ impl Baker {
         let transfer = if settings.multiple_scattering_transfer { reason(Node::MultipleScatteringTransfer, baked.transfer, Some((Node::Transmittance, transmittance.is_some()))) } else { None };
         let single = reason(Node::SingleScattering, baked.single_scattering, Some((Node::Transmittance, transmittance.is_some())));
         let multiple = if settings.has_orders() { reason(Node::MultipleScattering, baked.multiple_scattering, Some((Node::SingleScattering, single.is_some()))) } else { None };
+        // One pass a step, in ranges of r slices when steps are split (`set_slices_per_step`):
+        // the transmittance in as many ranges of rows, the single scattering, each order's
+        // incident radiance and density (also in ranges its buffer holds), irradiance and
+        // radiance, and the published 3D tables.
+        let r_size = settings.scattering_size[3];
+        let slices = self.slices_per_step.unwrap_or(r_size).clamp(1, r_size);
+        let ranges = |size: u32, count: u32| -> Vec<(u32, u32)> { (0..size).step_by(count as usize).map(|first| (first, count.min(size - first))).collect() };
+        let rows = settings.transmittance_size[1];
         let mut pending: Vec<(Step, String)> = Vec::new();
         if let Some(reason) = transmittance.clone() {
-            pending.push((Step::Transmittance, reason));
+            for (first, count) in ranges(rows, (rows * slices / r_size).max(1)) {
+                pending.push((Step::Transmittance { first, count }, reason.clone()));
+            }
         }
         if let Some(reason) = transfer {
             pending.push((Step::MultipleScatteringTransfer, reason));
         }
         if let Some(reason) = single.clone() {
-            pending.push((Step::SingleScattering, reason));
+            for (first, count) in ranges(r_size, slices) {
+                pending.push((Step::SingleScattering { first, count }, reason.clone()));
+            }
         }
         if let Some(reason) = multiple.clone() {
             pending.push((Step::BeginOrders, reason.clone()));
-            // One pass a step: an order's incident radiance and density, irradiance and
-            // radiance, in ranges of r slices when steps are split (the incident radiance and
-            // density also in ranges its buffer holds).
-            let r_size = settings.scattering_size[3];
-            let slices = self.slices_per_step.unwrap_or(r_size).max(1);
-            let ranges = |slices: u32| -> Vec<(u32, u32)> { (0..r_size).step_by(slices as usize).map(|first| (first, slices.min(r_size - first))).collect() };
+            let ranges = |slices: u32| ranges(r_size, slices);
             let density_ranges = ranges(slices.min(tables::incident_slices(settings)));
             for order in 2..=settings.scattering_orders {
                 for &(first, count) in &density_ranges {
@@ -686,7 +709,10 @@ impl Baker {
                 None
             };
             if let Some(reason) = reason {
-                pending.push((Step::Publish(table), reason));
+                let three_d = tables.spec(table).is_some_and(|spec| spec.storage == TableStorage::Texture3d);
+                for (first, count) in if three_d { ranges(r_size, slices) } else { vec![(0, 1)] } {
+                    pending.push((Step::Publish { table, first, count }, reason.clone()));
+                }
             }
         }
         let phase_b = uniforms::table_b_phase(atmosphere);
@@ -720,9 +746,7 @@ impl Baker {
             let mut layout = LutLayoutGpu { absent_tables: bake_absent, ..layout };
             layout.scattering_order = step.order();
             layout.geometric_tail = (tail && step.order() == last_order) as u32;
-            if let Step::OrderPart { part: OrderPart::Incident { first, .. } | OrderPart::Density { first, .. } | OrderPart::Multiple { first, .. }, .. } = step {
-                layout.r_slice_offset = first;
-            }
+            layout.r_slice_offset = step.first();
             layout
         };
         let mut layout_bytes = vec![0u8; LAYOUT_STRIDE as usize * pending.len().max(1)];
@@ -740,7 +764,7 @@ impl Baker {
         // A node about to run holds neither its old texels nor its new ones until it finishes.
         for (step, _) in &pending {
             match step {
-                Step::Publish(table) => self.baked.published[published_index(*table)] = None,
+                Step::Publish { table, .. } => self.baked.published[published_index(*table)] = None,
                 step => {
                     if let Some(slot) = self.baked.slot(step.node()) {
                         *slot = None;
@@ -777,19 +801,19 @@ impl Baker {
             self.pipelines.record(context_device, encoder, profiler.as_deref_mut(), pass, groups, atmosphere, layout_buffer, layout_offset, &bindings)
         };
         match step {
-            Step::Transmittance => {
-                let size = settings.transmittance_size;
-                run(Pass::Transmittance, (size[0].div_ceil(8), size[1].div_ceil(8), 1), PassBindings::writing(&[view(TableId::BakeTransmittance).expect("table")]), encoder)?;
+            Step::Transmittance { count, .. } => {
+                // A workgroup is 64 texels of one row.
+                run(Pass::Transmittance, (settings.transmittance_size[0].div_ceil(64), count, 1), PassBindings::writing(&[view(TableId::BakeTransmittance).expect("table")]), encoder)?;
             }
             Step::MultipleScatteringTransfer => {
                 let size = settings.transfer_size;
                 let bindings = PassBindings { transmittance: view(TableId::BakeTransmittance), buffers: vec![buffer(TableId::Transfer)], ..Default::default() };
                 run(Pass::MultipleScatteringTransfer, (size[0].div_ceil(8), size[1].div_ceil(8), 1), bindings, encoder)?;
             }
-            Step::SingleScattering => {
+            Step::SingleScattering { count, .. } => {
                 let bindings = PassBindings { transmittance: view(TableId::BakeTransmittance), textures_out: vec![view(TableId::SingleA).expect("table"), view(TableId::SingleB).expect("table")], ..Default::default() };
                 // A workgroup is 64 texels (ν·μs) of one (μ, r) ray.
-                run(Pass::SingleScattering, ((nu * mu_s).div_ceil(64), mu, settings.scattering_size[3]), bindings, encoder)?;
+                run(Pass::SingleScattering, ((nu * mu_s).div_ceil(64), mu, count), bindings, encoder)?;
             }
             Step::BeginOrders => {
                 encoder.clear_buffer(buffer(TableId::MultipleSum), 0, None);
@@ -834,7 +858,7 @@ impl Baker {
                     OrderPart::Multiple { count, .. } => run(Pass::MultipleScattering, ((nu * mu_s).div_ceil(64), mu, count), multiple, encoder)?,
                 }
             }
-            Step::Publish(table) => {
+            Step::Publish { table, first, count } => {
                 let spec = tables.spec(table).expect("a published table");
                 let target = view(table).expect("a published texture");
                 let source = match table {
@@ -845,13 +869,18 @@ impl Baker {
                     _ => pipelines::PublishSource::Buffer(buffer(TableId::MultipleSum)),
                 };
                 let precision = if spec.format == wgpu::TextureFormat::Rgba16Float { Precision::F16 } else { Precision::F32 };
-                self.pipelines.record_publish(context_device, encoder, profiler.as_deref_mut(), &source, target, spec.extent(), spec.storage == TableStorage::Texture3d, precision)?;
+                let [width, height, _] = spec.extent();
+                self.pipelines.record_publish(context_device, encoder, profiler.as_deref_mut(), &source, target, [width, height, count], first, spec.storage == TableStorage::Texture3d, precision)?;
             }
         }
         let keys = self.keys.expect("prepare() sets the keys");
         // The node is done once no step of it remains.
         match step {
-            Step::Publish(table) => self.baked.published[published_index(table)] = Some(publish_key(table, &keys, self.mie_in_alpha)),
+            Step::Publish { table, .. } => {
+                if !self.pending.iter().any(|(later, _, _)| matches!(later, Step::Publish { table: other, .. } if *other == table)) {
+                    self.baked.published[published_index(table)] = Some(publish_key(table, &keys, self.mie_in_alpha));
+                }
+            }
             step if !self.pending.iter().any(|(later, _, _)| later.node() == step.node()) => {
                 if let Some(slot) = self.baked.slot(step.node()) {
                     *slot = Some(keys.of(step.node()));

@@ -97,7 +97,8 @@ struct PublishParamsGpu {
     size: [u32; 3],
     from_buffer: u32,
     second_alpha: u32,
-    _padding: [u32; 3],
+    first_slice: u32,
+    _padding: [u32; 2],
 }
 
 pub struct BakePipelines {
@@ -242,8 +243,8 @@ impl BakePipelines {
         Ok(self.publish.len() - 1)
     }
 
-    /// Records the copy of `source` into the published texture `target` (`extent` texels,
-    /// stored at `precision`) as one pass named `publish`.
+    /// Records the copy of `source` into the published texture `target` (`extent` texels from
+    /// z slice `first_slice`, stored at `precision`) as one pass named `publish`.
     #[allow(clippy::too_many_arguments)]
     pub fn record_publish(
         &mut self,
@@ -253,6 +254,7 @@ impl BakePipelines {
         source: &PublishSource,
         target: &wgpu::TextureView,
         extent: [u32; 3],
+        first_slice: u32,
         three_d: bool,
         precision: Precision,
     ) -> Result<(), GpuError> {
@@ -264,7 +266,7 @@ impl BakePipelines {
             _ => (0, 0),
         };
         use wgpu::util::DeviceExt;
-        let params = PublishParamsGpu { size: extent, from_buffer, second_alpha, _padding: [0; 3] };
+        let params = PublishParamsGpu { size: extent, from_buffer, second_alpha, first_slice, _padding: [0; 2] };
         let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("publish params"), contents: bytemuck::bytes_of(&params), usage: wgpu::BufferUsages::UNIFORM });
         let source_buffer = match source {
             PublishSource::Buffer(buffer) => buffer,

@@ -53,16 +53,24 @@ struct Series {
     named: bool,
 }
 
-/// A log–log scatter plot as PNG bytes: the series' markers, and `front` drawn as a line.
-fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front: &[(f64, f64)], legend: SeriesLabelPosition) -> anyhow::Result<Vec<u8>> {
+/// A line drawn under the markers: its legend, colour and points.
+struct Line {
+    label: String,
+    colour: RGBColor,
+    points: Vec<(f64, f64)>,
+}
+
+/// A log–log scatter plot as PNG bytes: the series' markers, and each of `lines` drawn as a line.
+fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], lines: &[Line], legend: SeriesLabelPosition) -> anyhow::Result<Vec<u8>> {
     register_font();
     let plotted = |point: &&(f64, f64, String)| point.0.is_finite() && point.0 > 0.0 && point.1.is_finite() && point.1 > 0.0;
     let all: Vec<&(f64, f64, String)> = series.iter().flat_map(|series| series.points.iter()).filter(plotted).collect();
     if all.is_empty() {
         anyhow::bail!("no configuration has a finite, positive time and error to plot");
     }
+    let line_points: Vec<(f64, f64)> = lines.iter().flat_map(|line| line.points.iter().copied()).filter(|&(x, y)| x.is_finite() && x > 0.0 && y.is_finite() && y > 0.0).collect();
     let (mut x_min, mut x_max, mut y_min, mut y_max) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &&(x, y, _) in &all {
+    for (x, y) in all.iter().map(|point| (point.0, point.1)).chain(line_points) {
         x_min = x_min.min(x);
         x_max = x_max.max(x);
         y_min = y_min.min(y);
@@ -93,12 +101,13 @@ fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front
             .y_label_formatter(&|value| float_label(*value))
             .draw()
             .map_err(|e| draw_error(&e))?;
-        if !front.is_empty() {
+        for line in lines.iter().filter(|line| !line.points.is_empty()) {
+            let colour = line.colour;
             chart
-                .draw_series(LineSeries::new(front.to_vec(), BLACK.stroke_width(2)))
+                .draw_series(LineSeries::new(line.points.clone(), colour.stroke_width(2)))
                 .map_err(|e| draw_error(&e))?
-                .label("Pareto front")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+                .label(line.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
         }
         let mut named: Vec<(f64, f64)> = Vec::new();
         for one in series {
@@ -141,14 +150,55 @@ fn scatter_png(title: &str, x_desc: &str, y_desc: &str, series: &[Series], front
 }
 
 fn timing_label(sweep: &Sweep) -> String {
-    format!("{}, median of {}", if sweep.timing_source == crate::gpu::profiler::TimingSource::GpuTimestamps { "GPU timestamps" } else { "CPU wall clock" }, sweep.runs)
+    format!("{}, median of {}", sweep.timing_source.label(), sweep.runs)
 }
 
 const ERROR_AXIS: &str = "RMS relative radiance error, worst channel, main rays (%)";
 
+/// One field after another of a CSV line: commas inside double quotes belong to their field.
+fn csv_fields(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    for character in line.chars() {
+        match character {
+            '"' => quoted = !quoted,
+            ',' if !quoted => fields.push(String::new()),
+            other => fields.last_mut().expect("one field at least").push(other),
+        }
+    }
+    fields
+}
+
+/// The Pareto front of an earlier sweep's `results.csv` (its Bruneton 4D rows): (bake time ms,
+/// the worst channel's RMS error over the main rays, %), fastest first; and its date.
+pub fn previous_front(csv: &str) -> anyhow::Result<(Vec<(f64, f64)>, String)> {
+    let mut lines = csv.lines();
+    let header = csv_fields(lines.next().ok_or_else(|| anyhow::anyhow!("an empty results.csv"))?);
+    let column = |name: &str| header.iter().position(|field| field == name).ok_or_else(|| anyhow::anyhow!("results.csv has no column {name}"));
+    let (technique, bake, red, green, blue, date) = (column("technique")?, column("bake_ms")?, column("main_rms_r")?, column("main_rms_g")?, column("main_rms_b")?, column("date"));
+    let mut points = Vec::new();
+    let mut when = String::new();
+    for line in lines.filter(|line| !line.trim().is_empty()) {
+        let fields = csv_fields(line);
+        if fields.get(technique).map(String::as_str) != Some("bruneton-4d") {
+            continue;
+        }
+        let number = |index: usize| fields.get(index).and_then(|field| field.parse::<f64>().ok()).unwrap_or(f64::NAN);
+        let error = [red, green, blue].map(number).into_iter().fold(f64::NAN, f64::max) * 100.0;
+        if let (Ok(date), true) = (&date, when.is_empty()) {
+            when = fields.get(*date).cloned().unwrap_or_default();
+        }
+        points.push((number(bake), error));
+    }
+    let mut front: Vec<(f64, f64)> = points.iter().copied().filter(|&(time, error)| time.is_finite() && error.is_finite() && !points.iter().any(|&(t, e)| t <= time && e <= error && (t < time || e < error))).collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok((front, when))
+}
+
 /// `accuracy_vs_time.png`: every configuration of the bake's knobs, error against bake time,
-/// coloured by knob, the Pareto front drawn and its configurations named.
-pub fn accuracy_vs_time_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
+/// coloured by knob, the Pareto front drawn and its configurations named; with `previous` (an
+/// earlier sweep's front and its date), that front too, in grey.
+pub fn accuracy_vs_time_png(sweep: &Sweep, previous: Option<&(Vec<(f64, f64)>, String)>) -> anyhow::Result<Vec<u8>> {
     let front_indices = pareto_front(&sweep.results);
     let point = |index: usize| {
         let m = &sweep.results[index];
@@ -173,9 +223,12 @@ pub fn accuracy_vs_time_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
         .collect();
     // Names beside the front's points.
     series.push(Series { label: String::new(), colour: BLACK, points: front_indices.iter().map(|&i| point(i)).collect(), named: true });
-    let front: Vec<(f64, f64)> = front_indices.iter().map(|&i| (point(i).0, point(i).1)).collect();
+    let mut lines = vec![Line { label: "Pareto front".to_string(), colour: BLACK, points: front_indices.iter().map(|&i| (point(i).0, point(i).1)).collect() }];
+    if let Some((points, date)) = previous {
+        lines.push(Line { label: format!("Pareto front of the sweep of {date}"), colour: RGBColor(160, 160, 160), points: points.clone() });
+    }
     let title = format!("skylut: error against bake time on {}", sweep.adapter);
-    scatter_png(&title, &format!("bake time, ms ({})", timing_label(sweep)), ERROR_AXIS, &series, &front, SeriesLabelPosition::UpperRight)
+    scatter_png(&title, &format!("bake time, ms ({})", timing_label(sweep)), ERROR_AXIS, &series, &lines, SeriesLabelPosition::UpperRight)
 }
 
 /// `techniques.png`: each sky technique on the baseline's bake, error against the GPU time of a

@@ -8,7 +8,10 @@ use crate::lut::LutData;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, out: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, out: Option<PathBuf>, slices_per_step: Option<u32>) -> anyhow::Result<ExitCode> {
+    if slices_per_step == Some(0) {
+        anyhow::bail!("--slices-per-step 0: accepted: at least 1");
+    }
     let scene = crate::scene::load_with_quality(scene_path.as_deref(), quality)?;
     let context = GpuContext::new()?;
     let settings = BakeSettings::from_scene(&scene);
@@ -22,6 +25,7 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
         settings.device_bytes(&scene.atmosphere) / (1024 * 1024)
     );
     let mut baker = Baker::new(&context)?;
+    baker.set_slices_per_step(slices_per_step);
     let started = std::time::Instant::now();
     baker.prepare(&context, &scene.atmosphere, &settings)?;
     let mut report = crate::bake::BakeReport::default();
@@ -35,6 +39,8 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
         report.runs.push(run);
     }
     let wall = started.elapsed().as_secs_f64();
+    let longest = report.runs.iter().map(|run| run.passes.iter().map(|pass| pass.milliseconds).sum::<f64>()).fold(0.0, f64::max);
+    println!("{} steps, the longest {longest:.1} ms", report.runs.len());
     println!("total pass time {:.1} ms, wall {:.2} s", report.total_milliseconds(), wall);
     let data = LutData::read_back(&context, &baker, &scene.atmosphere)?;
     let data_omitted = data.omitted_tables.clone();

@@ -162,6 +162,8 @@ pub struct SweepCommand {
     pub precisions: Option<Vec<String>>,
     pub peer: Option<PathBuf>,
     pub no_peer: bool,
+    /// An earlier sweep's results.csv, whose Pareto front the plot draws beside the new one.
+    pub previous: Option<PathBuf>,
 }
 
 /// A knob `skylut bench --only` measures alone, against the baseline.
@@ -185,6 +187,10 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     use crate::bench::{self, rays::RaySet, report, SweepOptions};
     let scene = crate::scene::load_or_default(command.scene.as_deref())?;
     let out = command.out.clone().unwrap_or_else(|| PathBuf::from("out/bench"));
+    let command_previous = command.previous.clone();
+    if let Some(path) = &command_previous {
+        anyhow::ensure!(path.is_file(), "--previous {}: no such file (an earlier sweep's results.csv)", path.display());
+    }
     let accuracy = command.accuracy.unwrap_or(if command.quick { 0 } else { 1 });
     if accuracy > 3 {
         anyhow::bail!("--accuracy {accuracy}: accepted: 0 to 3");
@@ -246,7 +252,11 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     let sweep = bench::run(&context, &options)?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create the folder {}", out.display()))?;
     let markdown = report::markdown(&sweep);
-    let mut files = vec![("results.csv", report::csv(&sweep).into_bytes()), ("report.md", markdown.clone().into_bytes()), ("accuracy_vs_time.png", bench::plot::accuracy_vs_time_png(&sweep)?)];
+    let previous = match &command_previous {
+        Some(path) => Some(bench::plot::previous_front(&std::fs::read_to_string(path).with_context(|| format!("--previous {}: cannot read it", path.display()))?).with_context(|| format!("--previous {}", path.display()))?),
+        None => None,
+    };
+    let mut files = vec![("results.csv", report::csv(&sweep).into_bytes()), ("report.md", markdown.clone().into_bytes()), ("accuracy_vs_time.png", bench::plot::accuracy_vs_time_png(&sweep, previous.as_ref())?)];
     if !sweep.techniques.is_empty() {
         files.push(("techniques.png", bench::plot::techniques_png(&sweep)?));
     }
@@ -287,7 +297,7 @@ fn run_speed(command: SweepCommand, out: PathBuf, accuracy: u32) -> anyhow::Resu
     let context = GpuContext::new()?;
     let options = SpeedOptions { orders, precisions, runs: command.runs, peer, cache: command.cache.clone().unwrap_or_else(|| out.join("reference-cache")), out, accuracy };
     if options.peer.is_none() {
-        eprintln!("Bruneton's bruneton_bench not found (build it with shared/peers/bruneton/build_bruneton.sh, or give --peer): timing skylut alone");
+        eprintln!("{}: timing skylut alone", if command.no_peer { "--no-peer" } else { "Bruneton's bruneton_bench not found (build it with shared/peers/bruneton/build_bruneton.sh, or give --peer)" });
     }
     let results = speed::run(&context, &options)?;
     let commit = Command::new("git").args(["describe", "--always", "--dirty"]).output().ok().filter(|output| output.status.success()).map_or_else(|| "an unknown commit".to_string(), |output| format!("commit {}", String::from_utf8_lossy(&output.stdout).trim()));

@@ -67,6 +67,10 @@ pub enum Command {
         quality: Option<Quality>,
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Split the bake into steps of this many r slices of the scattering tables (the viewer
+        /// takes 1 on a software adapter, 8 on a GPU), so that each step prints its own time.
+        #[arg(long)]
+        slices_per_step: Option<u32>,
     },
     /// Compare table set A against B (two folders written by `bake --out`, or two .exr table
     /// files): per table and channel the max, mean and RMS of absolute and relative error, where
@@ -202,6 +206,10 @@ pub enum Command {
         /// With --only speed: time skylut alone.
         #[arg(long, conflicts_with = "peer")]
         no_peer: bool,
+        /// An earlier sweep's results.csv: accuracy_vs_time.png draws its Pareto front beside
+        /// the new one.
+        #[arg(long)]
+        previous: Option<PathBuf>,
     },
     /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
     /// bake pass and frame pass the engine runs for it, each with its reason.
@@ -264,7 +272,7 @@ fn run_command() -> ExitCode {
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
         Some(Command::View { scene, quality, frames, screenshot, stress }) => crate::viewer::run(crate::viewer::ViewOptions { scene, quality, frames, screenshot, stress }).map(|()| ExitCode::SUCCESS),
         Some(Command::Render { scene, quality, out, overrides, tables, no_cache }) => render::run(scene, quality, out, overrides, tables, no_cache),
-        Some(Command::Bake { scene, quality, out }) => bake::run(scene, quality, out),
+        Some(Command::Bake { scene, quality, out, slices_per_step }) => bake::run(scene, quality, out, slices_per_step),
         Some(Command::Diff { a, b, tolerance, heatmap, json }) => diff(a, b, tolerance, heatmap, json),
         Some(Command::Query { scene, quality, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out, tables }) => {
             query::run(query::QueryOptions {
@@ -282,8 +290,8 @@ fn run_command() -> ExitCode {
         Some(Command::Bench { scene, out, effects: true, quick, runs, width, height, .. }) => {
             bench::run_effects(bench::EffectsOptions { scene, out, quick, runs, width: width.unwrap_or(1920), height: height.unwrap_or(1080) })
         }
-        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only, orders, precisions, peer, no_peer }) => {
-            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only, orders, precisions, peer, no_peer })
+        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only, orders, precisions, peer, no_peer, previous }) => {
+            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only, orders, precisions, peer, no_peer, previous })
         }
     };
     match result {

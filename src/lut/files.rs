@@ -1,7 +1,7 @@
 //! Tables as files: a baked table set exported as one lossless OpenEXR file per table plus a
 //! `manifest.json`, and imported back with every file checked against its manifest.
 //!
-//! Layout of a file (see the README, "Tables as files"): four channels R, G, B, A holding
+//! Layout of a file (see docs/tables.md): four channels R, G, B, A holding
 //! the first four wavelengths of the bake (unused channels are zero), f32, or f16 for a table
 //! stored as f16 (the layout's `sample_type` says which); texel (x, y) of a 2D table
 //! at pixel (x, y); a 4D scattering table (ν, μs, μ, r) stored like the GPU's 3D table, x = ν·Nμs

@@ -1,7 +1,7 @@
 //! The scene file (TOML): which atmosphere, which effects, where the camera and the sun are, the
 //! terrain, the render and the bake settings. Every key has a default, so an empty file is the
 //! default scene. Unknown keys and out-of-range values are errors that name the file, the line
-//! and the field. The schema is documented in the README ("Scene files").
+//! and the field. The schema is documented in docs/scenes.md.
 
 mod locate;
 mod quality;

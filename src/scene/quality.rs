@@ -1,11 +1,12 @@
 //! Quality presets: named `[bake]` tables, each a configuration measured by `skylut bench` and
-//! chosen by the rule of `bench::report::suggested_presets` (README, "What accuracy costs";
+//! chosen by the rule of `bench::report::suggested_presets` (docs/accuracy.md;
 //! error = the worst channel's RMS relative radiance error over the bench's main rays), measured
 //! again with Simpson's rule and the geometric tail by `skylut bench --only presets` and, for
 //! `fast`'s candidates, `--spectral-only --wavelengths 0` (`docs/bench/presets/`):
 //! - `fast`: the fastest bake measured under 3 % (the sweep's baseline tables, 4 density
 //!   directions, 4 orders, no tail: with 4 directions the orders come out high, and the tail
-//!   extrapolates that);
+//!   extrapolates that; 100 transmittance samples, which keep the optical depth within 1e-4 of
+//!   the reference where 500 cost a quarter of its bake);
 //! - `balanced`, the default bake: the fastest under 1.5 % with horizon and twilight under 3 %;
 //! - `reference-grade`: the lowest error measured with horizon and twilight under 3 % (100
 //!   samples and 5 orders, no better than `balanced` within the reference's own noise).
@@ -34,7 +35,7 @@ impl Quality {
     }
 
     /// The preset's error as `skylut bench` measured it here (main rays, worst channel's RMS;
-    /// `docs/bench/`, README "What accuracy costs").
+    /// `docs/bench/`, docs/accuracy.md).
     pub fn measured_error(&self) -> f64 {
         match self {
             Quality::Fast => 0.0162,
@@ -59,7 +60,7 @@ impl Quality {
             ..bake.clone()
         };
         match self {
-            Quality::Fast => Bake { scattering_size: [8, 16, 64, 16], density_directions: 4, geometric_tail: false, ..balanced },
+            Quality::Fast => Bake { scattering_size: [8, 16, 64, 16], density_directions: 4, geometric_tail: false, transmittance_samples: 100, ..balanced },
             Quality::Balanced => balanced,
             Quality::ReferenceGrade => Bake { scattering_samples: 100, scattering_orders: 5, ..balanced },
         }

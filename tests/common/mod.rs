@@ -83,6 +83,13 @@ pub fn extreme_atmospheres() -> Vec<(&'static str, Atmosphere)> {
     cases
 }
 
+/// Whether the slowest full-size checks run: `tools/test.sh --full` sets SKYLUT_FULL_TESTS=1.
+/// Without it a check of this kind runs a smaller version of itself, and says so.
+#[allow(dead_code)]
+pub fn full_tests() -> bool {
+    std::env::var_os("SKYLUT_FULL_TESTS").is_some()
+}
+
 /// A reduced bake that runs in seconds on a software adapter.
 #[allow(dead_code)]
 pub fn small_bake_settings() -> skylut::bake::BakeSettings {
