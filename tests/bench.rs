@@ -190,9 +190,16 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     assert!(report::pareto_front(&sweep.results).contains(&fastest));
 
     // The plot is a PNG of the advertised size.
-    let png = bench::plot::accuracy_vs_time_png(&sweep).unwrap();
+    let png = bench::plot::accuracy_vs_time_png(&sweep, None).unwrap();
     let image = image::load_from_memory_with_format(&png, image::ImageFormat::Png).unwrap();
     assert_eq!((image.width(), image.height()), (1200, 800));
+    // A previous sweep's front read back from this sweep's own results.csv: the sky rows'
+    // non-dominated points, sorted by time, and the plot that draws them beside the new front.
+    let (previous, _) = bench::plot::previous_front(&csv).unwrap();
+    assert!(!previous.is_empty());
+    assert!(previous.windows(2).all(|pair| pair[0].0 <= pair[1].0 && pair[0].1 >= pair[1].1), "{previous:?}");
+    let with_previous = bench::plot::accuracy_vs_time_png(&sweep, Some(&(previous, "earlier".into()))).unwrap();
+    assert_ne!(with_previous, png);
     let report = report::markdown(&sweep);
     assert!(report.contains("The Pareto front") && report.contains(&sweep.adapter));
     assert!(report.contains("## Aerial perspective") && report.contains(&VOLUME.name()));

@@ -1,6 +1,8 @@
 //! The f64 reference on the earth preset: transmittance properties, the planet's shadow,
 //! convergence of the quadrature, consistency of the Monte Carlo, order by order.
 
+mod common;
+
 use glam::DVec3;
 use skylut::atmosphere::earth;
 use skylut::reference::geometry::{atmosphere_segment, direction_from_angles};
@@ -175,7 +177,10 @@ fn the_two_finest_reference_settings_agree_on_the_earth_preset() {
     use skylut::reference::{radiance, ReferenceSettings};
     let atmosphere = earth();
     let mut report = Vec::new();
-    for (altitude, sun_zenith_deg, view_zenith_deg, view_azimuth_deg) in [(0.0, 0.0, 45.0, 90.0), (0.0, 45.0, 60.0, 180.0), (1_000.0, 80.0, 75.0, 0.0), (0.0, 90.0, 30.0, 0.0), (10_000.0, 60.0, 120.0, 45.0)] {
+    // Five rays with `tools/test.sh --full`; else the first two (sun at the zenith and at 45°).
+    let rays = [(0.0, 0.0, 45.0, 90.0), (0.0, 45.0, 60.0, 180.0), (1_000.0, 80.0, 75.0, 0.0), (0.0, 90.0, 30.0, 0.0), (10_000.0, 60.0, 120.0, 45.0)];
+    let count = if common::full_tests() { rays.len() } else { 2 };
+    for &(altitude, sun_zenith_deg, view_zenith_deg, view_azimuth_deg) in &rays[..count] {
         let camera = at_altitude(altitude);
         let view = direction_from_angles(f64::to_radians(view_zenith_deg), f64::to_radians(view_azimuth_deg));
         let sun = direction_from_angles(f64::to_radians(sun_zenith_deg), 0.0);

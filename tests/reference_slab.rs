@@ -1,6 +1,8 @@
 //! The f64 reference against published plane-parallel answers (van de Hulst 1980 via DISORT's
 //! test suite, in `../shared/data/`) and against the closed forms of single scattering.
 
+mod common;
+
 use glam::DVec3;
 use skylut::atmosphere::{slab, PhaseFunction, SLAB_BOTTOM_RADIUS_M, SLAB_THICKNESS_M};
 use skylut::reference::geometry::direction_from_angles;
@@ -75,7 +77,13 @@ fn reference_reproduces_the_published_slab_radiances() {
     let Some(cases) = intensity_cases() else { return };
     let mut report = Vec::new();
     let mut failures = Vec::new();
-    for case in cases.iter().filter(|case| case.intensity > 0.0) {
+    // Every published case with `tools/test.sh --full`; else every third, which still covers
+    // each problem (1a, 1b, 1d, 1e, 3a, 3b) at several depths and angles.
+    let every = if common::full_tests() { 1 } else { 3 };
+    if every > 1 {
+        println!("one published case in {every} (tools/test.sh --full: all of them)");
+    }
+    for case in cases.iter().filter(|case| case.intensity > 0.0).step_by(every) {
         // Transmission through τ = 32 (1d, 1e at the ground) is out of reach of this Monte
         // Carlo in test time (1d's answers are 1e-15 of the beam); reported, not asserted.
         if case.tau_total > 16.0 && case.utau > 0.0 {

@@ -593,9 +593,10 @@ impl Baker {
         })
     }
 
-    /// Splits each scattering order of later bakes into steps of `slices` r slices of the
-    /// scattering table (at least 1), so one step stays short on a slow adapter; None: one
-    /// step per order. The tables are the same either way.
+    /// Splits later bakes into steps of `slices` r slices of the scattering tables (at least
+    /// 1): single scattering, each order's passes and the 4D publishes, and the transmittance
+    /// into as many ranges of rows; so that one step stays short on a slow adapter. None: each
+    /// pass over its whole table. The tables are the same either way.
     pub fn set_slices_per_step(&mut self, slices: Option<u32>) {
         self.slices_per_step = slices.map(|slices| slices.max(1));
     }
@@ -635,7 +636,7 @@ impl Baker {
             }
             match baked_key {
                 None if first_bake => Some("first bake".to_string()),
-                None => Some("its last bake was left unfinished".to_string()),
+                None => Some("not baked yet, or its last bake was left unfinished".to_string()),
                 Some(key) if key != keys.of(node) => Some(match node {
                     Node::Transmittance => "its parameters changed (radii, extinction, profiles or table size)".to_string(),
                     Node::MultipleScatteringTransfer => "its parameters changed (scattering coefficients, ground albedo or size)".to_string(),
