@@ -4,6 +4,7 @@
 // so that ratios of transmittances become differences of depths and stay exact where exp(−τ)
 // would underflow f32 (an optically thick atmosphere seen toward the ground).
 // #import common/lut_tables.wgsl
+// #import common/extinction_of_atmosphere.wgsl
 
 @group(3) @binding(0) var transmittance_out: texture_storage_2d<rgba32float, write>;
 
@@ -16,35 +17,39 @@ fn altitude_along(r: Length, mu: Number, start_altitude: Length, d: Length) -> L
     return start_altitude + ratio_or(increase, r_d + r, 0.0);
 }
 
-// ∫ β_ext ds along the ray between the distances `dense` and `other` (km), by the trapezoidal
-// rule in u after the substitution d = dense + (other − dense) u²: samples crowd toward `dense`
-// (the lowest, densest point of the ray), the first step (other − dense) / steps² long, so a
-// layer of a few metres' scale height is resolved on a ray of hundreds of kilometres.
-fn optical_depth_toward(r: Length, mu: Number, start_altitude: Length, dense: Length, other: Length, steps: u32) -> Spectrum4 {
-    let span = other - dense;
-    var depth = Spectrum4(0.0);
-    for (var i = 0u; i <= steps; i++) {
-        let u = f32(i) / f32(steps);
-        let weight = select(1.0, 0.5, i == 0u || i == steps);
-        let d = dense + span * u * u;
-        depth += extinction_at(altitude_along(r, mu, start_altitude, d)) * (weight * 2.0 * abs(span) * u / f32(steps));
-    }
-    return depth;
-}
-
-// Optical depth from (r, μ) to the top: the ray split at its lowest point (for μ < 0, at
-// d = −r μ), each part integrated with samples crowding toward that point. The parts share the
-// lut.transmittance_samples steps in proportion to their lengths (at least one each), so that a
-// ray costs the same samples whichever way it points.
+// Optical depth from (r, μ) to the top: ∫ β_ext ds by the trapezoidal rule, the ray split at its
+// lowest point (for μ < 0, at d = −r μ) into a part up to the top and a part back down to the
+// start, each integrated in u after the substitution d = lowest + (end − lowest) u²: samples
+// crowd toward the lowest, densest point of the ray, the first step (end − lowest) / steps²
+// long, so a layer of a few metres' scale height is resolved on a ray of hundreds of
+// kilometres. The parts share the lut.transmittance_samples steps in proportion to their
+// lengths (at least one each), so that a ray costs the same samples whichever way it points;
+// both run in one loop, so the invocations of a SIMD group, whose rays split at different
+// points, stay in step instead of each running the longer of every group's two loops.
 fn optical_depth_to_top(r: Length, mu: Number, start_altitude: Length) -> Spectrum4 {
     let steps = max(lut.transmittance_samples, 2u);
     let to_top = distance_to_top(r, mu);
     let lowest = clamp(-r * mu, 0.0, to_top);
-    if (lowest <= 0.0) {
-        return optical_depth_toward(r, mu, start_altitude, 0.0, to_top, steps);
+    var down_steps = 0u;
+    if (lowest > 0.0) {
+        down_steps = clamp(u32(round(f32(steps) * lowest / to_top)), 1u, steps - 1u);
     }
-    let down_steps = clamp(u32(round(f32(steps) * lowest / to_top)), 1u, steps - 1u);
-    return optical_depth_toward(r, mu, start_altitude, lowest, to_top, steps - down_steps) + optical_depth_toward(r, mu, start_altitude, lowest, 0.0, down_steps);
+    let up_steps = steps - down_steps;
+    // Samples 0..=up_steps go up, the next down_steps + 1 (none for a ray that starts at its
+    // lowest point) go down.
+    let samples = up_steps + 1u + select(0u, down_steps + 1u, down_steps > 0u);
+    var depth = Spectrum4(0.0);
+    for (var k = 0u; k < samples; k++) {
+        let up = k <= up_steps;
+        let i = select(k - up_steps - 1u, k, up);
+        let part_steps = f32(select(down_steps, up_steps, up));
+        let span = select(0.0, to_top, up) - lowest;
+        let u = f32(i) / part_steps;
+        let weight = select(1.0, 0.5, i == 0u || f32(i) == part_steps);
+        let d = lowest + span * u * u;
+        depth += extinction_along_ray(altitude_along(r, mu, start_altitude, d)) * (weight * 2.0 * abs(span) * u / part_steps);
+    }
+    return depth;
 }
 
 // One invocation a texel, a workgroup 64 texels of one row; y covers the step's rows from

@@ -5,12 +5,42 @@
 //! The physics ([`atmosphere`], [`spectrum`]) knows no device; the reference never reads the
 //! tables it judges; the engine knows no window and no command line.
 
+//!
+//! # Using it from your own renderer
+//!
+//! With `default-features = false` the crate is the engine alone (no window, GUI, plots or
+//! command line); the `cli`, `viewer` and `bench` features add those users. The engine runs on
+//! the caller's [`wgpu::Device`] and [`wgpu::Queue`] (re-exported as [`wgpu`], so the versions
+//! cannot disagree):
+//!
+//! ```no_run
+//! # fn main() -> anyhow::Result<()> {
+//! use skylut::bake::{BakeSettings, Baker};
+//! use skylut::gpu::{AdapterSummary, GpuContext};
+//! # let (device, queue, info): (skylut::wgpu::Device, skylut::wgpu::Queue, skylut::wgpu::AdapterInfo) = unimplemented!();
+//! let context = GpuContext::from_device(device, queue, AdapterSummary::from(&info));
+//! let mut baker = Baker::new(&context)?;
+//! baker.bake(&context, &skylut::atmosphere::earth(), &BakeSettings::default())?;
+//! // Texture views of the published tables, for the caller's bind groups
+//! // (`skylut::gpu::table_entries` and `table_sampler` give their layout and sampler).
+//! let tables = baker.tables().expect("baked").published();
+//! # let _ = tables;
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! `examples/bake_tables.rs` bakes an atmosphere written in code and exports it;
+//! `examples/sky_colour.rs` reads that set on the CPU.
+
 pub mod atmosphere;
 pub mod bake;
+#[cfg(feature = "bench")]
 pub mod bench;
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod error;
 pub mod files;
+#[doc(hidden)]
 pub mod fuzzing;
 pub mod gpu;
 pub mod lut;
@@ -20,7 +50,11 @@ pub mod render;
 pub mod scene;
 pub mod spectrum;
 pub mod terrain;
+#[cfg(feature = "viewer")]
 pub mod viewer;
+
+/// The wgpu this engine is built on: take the caller's `Device` and `Queue` types from here.
+pub use wgpu;
 
 /// The skylut version written into every exported file.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -71,6 +71,7 @@ fn transmittance_table_matches_the_reference_at_texel_centres() {
     assert!(worst < 1e-3, "optical depth from the table off by {worst:e}");
 }
 
+#[cfg(feature = "bench")]
 /// Rays of the accuracy measurement: cameras at 0, 1, 10 and 50 km and 100 km above the top,
 /// sun zenith 0–95°, view zenith angles over the sphere at three azimuths.
 pub fn accuracy_rays() -> Vec<(f64, f64, f64, f64)> {
@@ -87,6 +88,7 @@ pub fn accuracy_rays() -> Vec<(f64, f64, f64, f64)> {
     rays
 }
 
+#[cfg(feature = "bench")]
 /// Errors of one class of rays: RMS and maximum relative radiance error per channel, and the
 /// worst ray.
 #[derive(Default)]
@@ -98,6 +100,7 @@ struct Errors {
     count: usize,
 }
 
+#[cfg(feature = "bench")]
 impl Errors {
     fn add(&mut self, table: [f64; 4], truth: &[f64], ray: &str) {
         for channel in 0..3 {
@@ -124,6 +127,7 @@ impl Errors {
     }
 }
 
+#[cfg(feature = "bench")]
 /// The tables against the reference over [`accuracy_rays`]: day (sun zenith ≤ 90°) and twilight
 /// (95°) apart, rays within 0.5° of the horizon left out, and rays whose reference standard error
 /// stays above 1 % (3 % for the reduced bake's quicker reference) counted apart;
@@ -166,6 +170,7 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
     (day, twilight, transmittance_errors.rms(), transmittance_errors.max, noisy)
 }
 
+#[cfg(feature = "bench")]
 /// Run with SKYLUT_FULL_ACCURACY=1 for the default bake (minutes on a software adapter);
 /// SKYLUT_ACCURACY_SCATTERING_SIZE=ν,μs,μ,r and SKYLUT_ACCURACY_MU_WARP=s change its
 /// scattering table.
@@ -465,10 +470,10 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
     let plan = sliced.prepare(&context, &scene.atmosphere, &settings).unwrap();
     // The transmittance's 16 rows in 3 steps (6 rows for 3 of 8 slices), Ψ, single scattering
     // in 3 (r slices 0–2, 3–5, 6–7) and the direct irradiance; per order 3 incident and 3
-    // density steps, the irradiance, 3 radiance steps; the two 2D tables published in one step
-    // each, the three 4D tables in 3.
+    // density steps, the irradiance's 8 rows in 3 (rows 0–2, 3–5, 6–7), 3 radiance steps; the
+    // two 2D tables published in one step each, the three 4D tables in 3.
     let orders = settings.scattering_orders as usize - 1;
-    assert_eq!(plan.len(), 3 + 1 + 3 + 1 + orders * 10 + 2 + 3 * 3, "{plan:#?}");
+    assert_eq!(plan.len(), 3 + 1 + 3 + 1 + orders * 12 + 2 + 3 * 3, "{plan:#?}");
     let mut longest_z = 0;
     while let Some(run) = sliced.step(&context).unwrap() {
         if run.node.contains("slices 6–7") {
@@ -477,6 +482,8 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
     }
     // Single scattering, each order's incident, density and radiance, the three 4D publishes.
     assert_eq!(longest_z, 1 + 3 * orders + 3, "the last range is the short one");
+    let irradiance_steps = |rows: &str| plan.iter().filter(|step| step.to_string().contains(&format!("indirect irradiance of rows {rows}"))).count();
+    assert_eq!((irradiance_steps("0–2"), irradiance_steps("6–7")), (orders, orders), "{plan:#?}");
     let (a, b) = (LutData::read_back(&context, &whole, &scene.atmosphere).unwrap(), LutData::read_back(&context, &sliced, &scene.atmosphere).unwrap());
     assert!(a.multiple == b.multiple && a.irradiance == b.irradiance && a.scattering == b.scattering, "slicing changed the tables");
     assert!(a.multiple.iter().any(|texel| texel[1] > 0.0));
@@ -776,4 +783,33 @@ fn the_sun_aligned_density_is_as_close_to_a_converged_grid_as_the_view_aligned_o
         assert!(gpu_twin < 2e-4, "{steps} steps: the pass is {:.4} % from its CPU twin", gpu_twin * 100.0);
         assert!(new_error <= 1.05 * old_error + 1e-4, "{steps} steps: sun-aligned grid {:.3} % from the converged density, view-aligned {:.3} %", new_error * 100.0, old_error * 100.0);
     }
+}
+
+#[test]
+fn the_transmittance_pass_compiled_for_its_atmosphere_bakes_the_general_passes_table() {
+    // skylut::bake::specialise writes each profile's layers as literals in the transmittance
+    // pass; the same f32 operations in the same order as the general pass, which reads them
+    // from the uniform: the presets and the hard cases' atmospheres, one bake each way.
+    let Some(context) = context() else { return };
+    let settings = BakeSettings { scattering_size: [2, 4, 8, 4], irradiance_size: [8, 4], scattering_orders: 1, ..common::small_bake_settings() };
+    let mut atmospheres: Vec<(String, skylut::atmosphere::Atmosphere)> = Preset::ALL.iter().map(|preset| (preset.name().to_string(), preset.atmosphere(3.0))).collect();
+    atmospheres.extend(common::extreme_atmospheres().into_iter().map(|(name, atmosphere)| (name.to_string(), atmosphere)));
+    let (mut specialised, mut general) = (Baker::new(&context).unwrap(), Baker::new(&context).unwrap());
+    general.set_specialised(false);
+    let mut worst = 0.0f64;
+    for (name, atmosphere) in &atmospheres {
+        specialised.bake(&context, atmosphere, &settings).unwrap_or_else(|error| panic!("{name}: {error}"));
+        general.bake(&context, atmosphere, &settings).unwrap_or_else(|error| panic!("{name}: {error}"));
+        let a = LutData::read_back(&context, &specialised, atmosphere).unwrap().transmittance;
+        let b = LutData::read_back(&context, &general, atmosphere).unwrap().transmittance;
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(&b) {
+            for channel in 0..4 {
+                let difference = (x[channel] as f64 - y[channel] as f64).abs() / (y[channel] as f64).abs().max(1e-30);
+                assert!(x[channel].is_finite() && difference <= 1e-6, "{name}: channel {channel}: {} against the general {}", x[channel], y[channel]);
+                worst = worst.max(difference);
+            }
+        }
+    }
+    println!("{} atmospheres, worst relative difference {worst:e}", atmospheres.len());
 }

@@ -1,5 +1,6 @@
 //! The accuracy-versus-time sweep: a tiny sweep must show the shape a correct engine shows, and
 //! its outputs must be whole.
+#![cfg(feature = "bench")]
 
 mod common;
 

@@ -1,4 +1,5 @@
 //! The `skylut` binary: exit statuses and messages, never a panic.
+#![cfg(feature = "cli")]
 
 use std::path::Path;
 use std::process::Command;
@@ -146,15 +147,35 @@ fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries(
     // Two single files compare too; a table set against a file is refused with a reason.
     let files = skylut(&["diff", tables.join("transmittance.exr").to_str().unwrap(), "luts/earth/transmittance.exr"]);
     assert!(files.status.success() && String::from_utf8_lossy(&files.stdout).contains("transmittance"));
+    // A call that cannot compare exits 2, apart from "over tolerance" (1).
     let mixed = skylut(&["diff", tables.to_str().unwrap(), "luts/earth/transmittance.exr"]);
-    assert_eq!(mixed.status.code(), Some(1));
+    assert_eq!(mixed.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&mixed.stderr).contains("two table-set folders or two .exr"));
+    let missing = skylut(&["diff", tables.to_str().unwrap(), "luts/no-such-set", "--tolerance", "0"]);
+    assert_eq!(missing.status.code(), Some(2), "{}", String::from_utf8_lossy(&missing.stderr));
     // `query --tables` answers from the exported set exactly as from the bake.
     let ray = ["--altitude-m", "500", "--view-zenith-deg", "80", "--view-azimuth-deg", "10", "--sun-zenith-deg", "60", "--sun-azimuth-deg", "0"];
     let from_set = skylut(&[&["query", "--tables", tables.to_str().unwrap()][..], &ray[..]].concat());
     let from_bake = skylut(&[&["query", "luts/earth.toml"][..], &ray[..]].concat());
     assert!(from_set.status.success(), "{}", String::from_utf8_lossy(&from_set.stderr));
     assert_eq!(String::from_utf8_lossy(&from_set.stdout), String::from_utf8_lossy(&from_bake.stdout));
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
+fn bake_without_out_stores_the_set_in_the_table_cache_where_render_finds_it() {
+    let folder = std::env::temp_dir().join(format!("skylut-cli-bake-cache-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&folder);
+    let cache = folder.join("cache");
+    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_skylut")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).env("SKYLUT_CACHE_DIR", &cache).output().expect("run skylut");
+    let bake = run(&["bake", "luts/earth.toml"]);
+    let stdout = String::from_utf8_lossy(&bake.stdout);
+    assert!(bake.status.success(), "{}", String::from_utf8_lossy(&bake.stderr));
+    let entry = stdout.lines().find_map(|line| line.strip_prefix("stored in the table cache: ")).unwrap_or_else(|| panic!("says where: {stdout}"));
+    assert!(std::path::Path::new(entry).starts_with(&cache) && std::path::Path::new(entry).join("manifest.json").is_file(), "{entry}");
+    let png = folder.join("frame.png");
+    let render = run(&["render", "luts/earth.toml", "--out", png.to_str().unwrap(), "--width", "32", "--height", "18"]);
+    assert!(String::from_utf8_lossy(&render.stdout).contains("tables: from the cache"), "{}", String::from_utf8_lossy(&render.stdout));
     let _ = std::fs::remove_dir_all(&folder);
 }
 
@@ -198,6 +219,8 @@ fn render_writes_png_and_exr_and_reuses_cached_tables() {
     let bad = render(&folder.join("frame.jpg"), &[]);
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains(".png"), "{}", String::from_utf8_lossy(&bad.stderr));
+    // Refused before any GPU work: no adapter line, nothing baked or rendered.
+    assert!(!String::from_utf8_lossy(&bad.stdout).contains("adapter:"), "{}", String::from_utf8_lossy(&bad.stdout));
     let bad = render(&png, &["--fov-deg", "0"]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--fov-deg 0: accepted"), "{}", String::from_utf8_lossy(&bad.stderr));
     assert!(!folder.join("frame.jpg").exists());
@@ -249,13 +272,13 @@ fn unwritable_outputs_and_corrupt_tables_give_clear_errors() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("cannot write") && stderr.contains("frame.png") && !stderr.contains("panicked"), "{stderr}");
-    // A corrupt table file given to diff names the file.
+    // A corrupt table file given to diff names the file, and exits 2: it could not compare.
     let corrupt = std::env::temp_dir().join(format!("skylut-corrupt-{}.exr", std::process::id()));
     let bytes = std::fs::read("luts/earth/irradiance.exr").unwrap();
     std::fs::write(&corrupt, &bytes[..bytes.len() - 100]).unwrap();
     let output = skylut(&["diff", corrupt.to_str().unwrap(), "luts/earth/irradiance.exr"]);
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains(corrupt.file_name().unwrap().to_str().unwrap()) && !stderr.contains("panicked"), "{stderr}");
     let _ = std::fs::remove_file(&blocked);
     let _ = std::fs::remove_file(&corrupt);

@@ -2,6 +2,7 @@
 //! its range, malformed TOML, corrupt, truncated, oversized and mixed table sets given to import
 //! and to `skylut diff`, an export killed half-way. And the fuzz targets' bodies
 //! (`skylut::fuzzing`) on random bytes and on mutated real files: none may panic.
+#![cfg(feature = "cli")]
 
 mod common;
 
@@ -159,15 +160,16 @@ fn corrupt_sets_are_refused_with_the_cause_named() {
     assert!(error.contains("1000000 × 1000000") && error.contains("at most"), "{error}");
     let path = scratch("oversized.exr");
     std::fs::write(&path, &oversized).unwrap();
+    // diff exits 2 where it cannot compare (1 is "over tolerance").
     let output = skylut(&["diff", path.to_str().unwrap(), "luts/earth/transmittance.exr"]);
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("oversized.exr") && stderr.contains("at most") && !stderr.contains("panicked"), "{stderr}");
 
     for folder in [&flipped, &missing, &cut, &escaping, &huge, &warped] {
         let output = skylut(&["diff", folder.to_str().unwrap(), "luts/earth"]);
         let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(output.status.code(), Some(1), "{}: {stderr}", folder.display());
+        assert_eq!(output.status.code(), Some(2), "{}: {stderr}", folder.display());
         assert!(!stderr.contains("panicked"), "{stderr}");
         let _ = std::fs::remove_dir_all(folder);
     }

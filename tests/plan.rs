@@ -159,6 +159,7 @@ fn an_effect_left_out_draws_the_frame_of_its_coefficients_at_zero() {
     }
 }
 
+#[cfg(feature = "cli")]
 /// `skylut explain --json` prints the plan for tools: `tables` with name, size, format, bytes,
 /// role and reason; `bake_passes` and `render_passes` with name and reason. The text form ends
 /// with the same plan.
@@ -211,6 +212,7 @@ fn orders_switched_off_and_on_again_bake_the_same_tables() {
     assert_eq!(again.scattering, expected.scattering);
 }
 
+#[cfg(feature = "cli")]
 /// `skylut bench --effects` measures the ladder: one CSV row per step, in the ladder's order,
 /// with times and the plan's bytes (terrain adds its heightmap and normal map), and the same
 /// table as Markdown.

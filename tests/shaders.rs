@@ -62,6 +62,7 @@ fn mirrored_structs_have_the_same_layout_in_rust_and_wgsl() {
     layouts.push(skylut::render::frame::mirrored_layout());
     layouts.push(skylut::terrain::mirrored_layout());
     check_layouts("render.wgsl", layouts);
+    #[cfg(feature = "bench")]
     check_layouts("sky_techniques.wgsl", skylut::bench::techniques::mirrored_layouts());
 }
 
@@ -102,5 +103,19 @@ fn every_pass_composes_for_each_filtering_and_published_format() {
         let composed = compose_for("publish.wgsl", Composition { published, ..Default::default() }).unwrap();
         composed.validate().unwrap_or_else(|error| panic!("publish.wgsl as {}: {error}", published.name()));
         assert!(composed.source.contains(&format!("texture_storage_3d<{format}, write>")), "publish.wgsl as {}", published.name());
+    }
+}
+
+#[test]
+fn the_transmittance_pass_composed_for_each_preset_validates() {
+    use skylut::atmosphere::Preset;
+    use skylut::bake::specialise::{extinction_module, EXTINCTION_FILE};
+    use skylut::gpu::shader::{compose_generated, Composition};
+    use skylut::gpu::uniforms::AtmosphereGpu;
+    for preset in Preset::ALL {
+        let module = extinction_module(&AtmosphereGpu::new(&preset.atmosphere(3.0), 0).params);
+        let composed = compose_generated("transmittance.wgsl", Composition::default(), &[(EXTINCTION_FILE, &module)]).unwrap();
+        assert!(composed.source.contains("fn density_of_constituent_"), "{}: the generated module was not used", preset.name());
+        composed.validate().unwrap_or_else(|error| panic!("{}: {error}\n{module}", preset.name()));
     }
 }

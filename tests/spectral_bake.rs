@@ -1,4 +1,5 @@
 //! Spectral bakes: four channels a bake, any wavelengths.
+#![cfg(feature = "bench")]
 
 mod common;
 

@@ -1,5 +1,6 @@
 //! The viewer in a real window: the scripted mode under Xvfb (on lavapipe here) renders a few
 //! frames and writes the scene's frame, the window with its panel, and the scene as TOML.
+#![cfg(feature = "cli")]
 
 use std::process::Command;
 

@@ -1,6 +1,7 @@
 //! The viewer's panel driven headless (egui_kittest, through its accessibility tree): a control
 //! edits the scene file, the edited file resolves, and the bake graph plans only the nodes that
 //! depend on what the control changed.
+#![cfg(feature = "viewer")]
 
 mod common;
 

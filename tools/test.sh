@@ -55,3 +55,11 @@ cargo build --locked --release -p skylut-fuzz
 
 echo "== running every test"
 cargo test --locked --release "$@"
+
+# The engine alone, as a host renderer depends on it (default-features = false: no winit, egui,
+# plots or command line): the library, its examples, and the tests that need none of the three.
+if [ $# -eq 0 ]; then
+    echo "== the engine without default features: build, examples, library tests"
+    cargo build --locked --release --no-default-features --lib --examples
+    cargo test --locked --release --no-default-features --test examples --test shaders --test physics --test scene --test mapping
+fi

@@ -24,6 +24,7 @@
 //! with its own command encoder records steps into it with [`Baker::record_step`].
 
 mod pipelines;
+pub mod specialise;
 pub mod tables;
 
 use crate::atmosphere::Atmosphere;
@@ -264,7 +265,9 @@ pub enum OrderPart {
     /// The incident radiance of r slices `first..first + count`, which their density sums.
     Incident { first: u32, count: u32 },
     Density { first: u32, count: u32 },
-    Irradiance,
+    /// The indirect irradiance of rows `first..first + count` of the irradiance table (its r
+    /// rows, in proportion to the r slices when steps are split).
+    Irradiance { first: u32, count: u32 },
     Multiple { first: u32, count: u32 },
 }
 
@@ -302,7 +305,7 @@ impl Step {
     fn first(&self) -> u32 {
         match self {
             Step::Transmittance { first, .. } | Step::SingleScattering { first, .. } | Step::Publish { first, .. } => *first,
-            Step::OrderPart { part: OrderPart::Incident { first, .. } | OrderPart::Density { first, .. } | OrderPart::Multiple { first, .. }, .. } => *first,
+            Step::OrderPart { part: OrderPart::Incident { first, .. } | OrderPart::Density { first, .. } | OrderPart::Irradiance { first, .. } | OrderPart::Multiple { first, .. }, .. } => *first,
             _ => 0,
         }
     }
@@ -314,7 +317,7 @@ impl std::fmt::Display for Step {
         match self {
             Step::OrderPart { order, part: OrderPart::Incident { first, count } } => write!(formatter, "{node} (order {order}, incident radiance of r slices {first}–{})", first + count - 1),
             Step::OrderPart { order, part: OrderPart::Density { first, count } } => write!(formatter, "{node} (order {order}, density of r slices {first}–{})", first + count - 1),
-            Step::OrderPart { order, part: OrderPart::Irradiance } => write!(formatter, "{node} (order {order}, indirect irradiance)"),
+            Step::OrderPart { order, part: OrderPart::Irradiance { first, count } } => write!(formatter, "{node} (order {order}, indirect irradiance of rows {first}–{})", first + count - 1),
             Step::OrderPart { order, part: OrderPart::Multiple { first, count } } => write!(formatter, "{node} (order {order}, radiance of r slices {first}–{})", first + count - 1),
             Step::BeginOrders => write!(formatter, "{node} (clear, direct irradiance)"),
             Step::Transmittance { first, count } => write!(formatter, "{node} (rows {first}–{})", first + count - 1),
@@ -574,6 +577,9 @@ pub struct Baker {
     /// r slices of the scattering table per step of a scattering order (None: a whole order
     /// per step).
     slices_per_step: Option<u32>,
+    /// Whether the transmittance pass is compiled for the atmosphere being baked
+    /// ([`specialise`]; on unless [`Baker::set_specialised`] turned it off).
+    general: bool,
 }
 
 impl Baker {
@@ -590,7 +596,16 @@ impl Baker {
             atmosphere_buffers: None,
             layout_buffer: None,
             slices_per_step: None,
+            general: false,
         })
+    }
+
+    /// Whether later bakes compile the transmittance pass for their atmosphere, its density
+    /// profiles as literals ([`specialise::extinction_module`], the default: 3× faster on
+    /// lavapipe, a pipeline made again when a profile changes), or read the profiles from the
+    /// uniform as every other pass does (no pipeline made again). The tables are the same.
+    pub fn set_specialised(&mut self, specialised: bool) {
+        self.general = !specialised;
     }
 
     /// Splits later bakes into steps of `slices` r slices of the scattering tables (at least
@@ -675,6 +690,8 @@ impl Baker {
         }
         if let Some(reason) = multiple.clone() {
             pending.push((Step::BeginOrders, reason.clone()));
+            let irradiance_rows = settings.irradiance_size[1];
+            let irradiance_ranges = ranges(irradiance_rows, (irradiance_rows * slices / r_size).max(1));
             let ranges = |slices: u32| ranges(r_size, slices);
             let density_ranges = ranges(slices.min(tables::incident_slices(settings)));
             for order in 2..=settings.scattering_orders {
@@ -682,7 +699,9 @@ impl Baker {
                     pending.push((Step::OrderPart { order, part: OrderPart::Incident { first, count } }, reason.clone()));
                     pending.push((Step::OrderPart { order, part: OrderPart::Density { first, count } }, reason.clone()));
                 }
-                pending.push((Step::OrderPart { order, part: OrderPart::Irradiance }, reason.clone()));
+                for &(first, count) in &irradiance_ranges {
+                    pending.push((Step::OrderPart { order, part: OrderPart::Irradiance { first, count } }, reason.clone()));
+                }
                 for &(first, count) in &ranges(slices) {
                     pending.push((Step::OrderPart { order, part: OrderPart::Multiple { first, count } }, reason.clone()));
                 }
@@ -757,7 +776,9 @@ impl Baker {
         }
         use wgpu::util::DeviceExt;
         self.layout_buffer = Some(device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("bake layouts"), contents: &layout_bytes, usage: wgpu::BufferUsages::UNIFORM }));
-        self.atmosphere_buffers = Some(AtmosphereBuffers::new(device, &AtmosphereGpu::new(atmosphere, 0)));
+        let atmosphere_gpu = AtmosphereGpu::new(atmosphere, 0);
+        self.pipelines.set_extinction_module(if self.general { String::new() } else { specialise::extinction_module(&atmosphere_gpu.params) });
+        self.atmosphere_buffers = Some(AtmosphereBuffers::new(device, &atmosphere_gpu));
         self.layout = Some(layout);
         self.tables = Some(tables);
         self.keys = Some(keys);
@@ -854,7 +875,8 @@ impl Baker {
                 match part {
                     OrderPart::Incident { count, .. } => run(Pass::IncidentRadiance, ((steps * steps).div_ceil(64), mu_s, count), incident, encoder)?,
                     OrderPart::Density { count, .. } => run(Pass::ScatteringDensity, (mu.div_ceil(64) * nu.div_ceil(4), mu_s, count), density, encoder)?,
-                    OrderPart::Irradiance => run(Pass::IndirectIrradiance, irradiance_groups, irradiance, encoder)?,
+                    // A workgroup is 64 texels of one row.
+                    OrderPart::Irradiance { count, .. } => run(Pass::IndirectIrradiance, (settings.irradiance_size[0].div_ceil(64), count, 1), irradiance, encoder)?,
                     // A workgroup is 64 texels (ν·μs) of one (μ, r) ray.
                     OrderPart::Multiple { count, .. } => run(Pass::MultipleScattering, ((nu * mu_s).div_ceil(64), mu, count), multiple, encoder)?,
                 }

@@ -112,6 +112,10 @@ pub struct BakePipelines {
     placeholder_2d: wgpu::TextureView,
     placeholder_3d: wgpu::TextureView,
     placeholder_buffer: wgpu::Buffer,
+    /// The extinction module the transmittance pass is composed with
+    /// (`specialise::extinction_module` of the atmosphere being baked; empty: the general
+    /// form of `shaders/common/extinction_of_atmosphere.wgsl`).
+    extinction_module: String,
 }
 
 impl BakePipelines {
@@ -138,6 +142,16 @@ impl BakePipelines {
             placeholder_2d: gpu::placeholder_texture(device, wgpu::TextureDimension::D2),
             placeholder_3d: gpu::placeholder_texture(device, wgpu::TextureDimension::D3),
             placeholder_buffer,
+            extinction_module: String::new(),
+        }
+    }
+
+    /// Composes the transmittance pass with `module` from now on
+    /// (`specialise::extinction_module`); its pipeline is made again when the text changed.
+    pub fn set_extinction_module(&mut self, module: String) {
+        if module != self.extinction_module {
+            self.passes.retain(|(pass, _, _)| *pass != Pass::Transmittance);
+            self.extinction_module = module;
         }
     }
 
@@ -162,7 +176,10 @@ impl BakePipelines {
             })
             .collect();
         let outputs = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(pass.name()), entries: &entries });
-        let pipeline = gpu::compute_pipeline(device, &format!("{}.wgsl", pass.name()), &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &outputs])?;
+        let layouts = [&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &outputs];
+        let name = format!("{}.wgsl", pass.name());
+        let generated: Vec<(&str, &str)> = if pass == Pass::Transmittance && !self.extinction_module.is_empty() { vec![(super::specialise::EXTINCTION_FILE, self.extinction_module.as_str())] } else { Vec::new() };
+        let pipeline = gpu::compute_pipeline_generated(device, &name, "main", &layouts, &[], gpu::shader::Composition::for_device(device), &generated)?;
         self.passes.push((pass, outputs, pipeline));
         Ok(self.passes.len() - 1)
     }

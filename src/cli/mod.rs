@@ -67,10 +67,16 @@ pub enum Command {
         quality: Option<Quality>,
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Split the bake into steps of this many r slices of the scattering tables (the viewer
-        /// takes 1 on a software adapter, 8 on a GPU), so that each step prints its own time.
+        /// Split the bake into steps of this many r slices of the scattering tables as the viewer
+        /// does (1 on a software adapter, 8 on a GPU; its transmittance pass not compiled for
+        /// the atmosphere), so that each step prints its own time.
         #[arg(long)]
         slices_per_step: Option<u32>,
+        /// Bake twice in one process, the first time with every constituent named "mie"
+        /// scattering 1 % more: the second bake is a re-bake as the viewer's when a slider moves
+        /// an aerosol coefficient (pipelines compiled, every node re-baked).
+        #[arg(long)]
+        rebake: bool,
     },
     /// Compare table set A against B (two folders written by `bake --out`, or two .exr table
     /// files): per table and channel the max, mean and RMS of absolute and relative error, where
@@ -266,13 +272,16 @@ pub fn main() -> ExitCode {
 fn run_command() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
+    // `diff` keeps 1 for "over tolerance", so that a script can tell a regression from a call
+    // that could not compare (2); every other command fails with 1.
+    let failure = if matches!(cli.command, Some(Command::Diff { .. })) { ExitCode::from(2) } else { ExitCode::FAILURE };
     let result = match cli.command {
         None => check::default_run(),
         Some(Command::Explain { scene, quality, json }) => explain(scene, quality, json),
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
         Some(Command::View { scene, quality, frames, screenshot, stress }) => crate::viewer::run(crate::viewer::ViewOptions { scene, quality, frames, screenshot, stress }).map(|()| ExitCode::SUCCESS),
         Some(Command::Render { scene, quality, out, overrides, tables, no_cache }) => render::run(scene, quality, out, overrides, tables, no_cache),
-        Some(Command::Bake { scene, quality, out, slices_per_step }) => bake::run(scene, quality, out, slices_per_step),
+        Some(Command::Bake { scene, quality, out, slices_per_step, rebake }) => bake::run(scene, quality, out, slices_per_step, rebake),
         Some(Command::Diff { a, b, tolerance, heatmap, json }) => diff(a, b, tolerance, heatmap, json),
         Some(Command::Query { scene, quality, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out, tables }) => {
             query::run(query::QueryOptions {
@@ -298,7 +307,7 @@ fn run_command() -> ExitCode {
         Ok(code) => code,
         Err(error) => {
             eprintln!("error: {error:#}");
-            ExitCode::FAILURE
+            failure
         }
     }
 }

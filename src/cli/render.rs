@@ -107,6 +107,7 @@ impl FrameOverrides {
 }
 
 pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, out: PathBuf, overrides: FrameOverrides, tables: Option<PathBuf>, no_cache: bool) -> anyhow::Result<ExitCode> {
+    crate::render::headless::frame_format(&out)?;
     let mut scene = crate::scene::load_with_quality(scene_path.as_deref(), quality)?;
     overrides.apply(&mut scene)?;
     let context = crate::gpu::GpuContext::new()?;

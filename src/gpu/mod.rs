@@ -306,7 +306,21 @@ pub fn compute_pipeline_composed(
     constants: &[(&str, f64)],
     composition: shader::Composition,
 ) -> Result<wgpu::ComputePipeline, GpuError> {
-    let module = shader::create_module_for(device, name, composition)?;
+    compute_pipeline_generated(device, name, entry_point, layouts, constants, composition, &[])
+}
+
+/// [`compute_pipeline_composed`] with generated modules in place of some files
+/// ([`shader::compose_generated`]).
+pub fn compute_pipeline_generated(
+    device: &wgpu::Device,
+    name: &str,
+    entry_point: &str,
+    layouts: &[&wgpu::BindGroupLayout],
+    constants: &[(&str, f64)],
+    composition: shader::Composition,
+    generated: &[(&str, &str)],
+) -> Result<wgpu::ComputePipeline, GpuError> {
+    let module = shader::create_module_generated(device, name, composition, generated)?;
     let bind_group_layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|layout| Some(*layout)).collect();
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(name), bind_group_layouts: &bind_group_layouts, immediate_size: 0 });
     Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {

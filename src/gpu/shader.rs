@@ -13,6 +13,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("common/atmosphere.wgsl", include_str!("../../shaders/common/atmosphere.wgsl")),
     ("common/atmosphere_bindings.wgsl", include_str!("../../shaders/common/atmosphere_bindings.wgsl")),
     ("common/density_grid.wgsl", include_str!("../../shaders/common/density_grid.wgsl")),
+    ("common/extinction_of_atmosphere.wgsl", include_str!("../../shaders/common/extinction_of_atmosphere.wgsl")),
     ("common/frame.wgsl", include_str!("../../shaders/common/frame.wgsl")),
     ("common/hash.wgsl", include_str!("../../shaders/common/hash.wgsl")),
     ("common/heightfield.wgsl", include_str!("../../shaders/common/heightfield.wgsl")),
@@ -196,7 +197,19 @@ pub fn create_module(device: &wgpu::Device, name: &str) -> Result<wgpu::ShaderMo
 
 /// [`create_module`] with the modules of `composition`.
 pub fn create_module_for(device: &wgpu::Device, name: &str, composition: Composition) -> Result<wgpu::ShaderModule, ShaderError> {
-    let composed = compose_for(name, composition)?;
+    create_module_generated(device, name, composition, &[])
+}
+
+/// Composes `name` with the modules of `composition`, each file named first in `generated`
+/// read as the second (WGSL made at run time, such as `bake::specialise::extinction_module`).
+pub fn compose_generated(name: &str, composition: Composition, generated: &[(&str, &str)]) -> Result<ComposedShader, ShaderError> {
+    let read = |path: &str| generated.iter().find(|(file, _)| *file == path).map(|(_, source)| source.to_string()).or_else(|| embedded(path));
+    compose_substituted(name, &read, &composition.substitutions())
+}
+
+/// [`create_module_for`] with the generated modules of [`compose_generated`].
+pub fn create_module_generated(device: &wgpu::Device, name: &str, composition: Composition, generated: &[(&str, &str)]) -> Result<wgpu::ShaderModule, ShaderError> {
+    let composed = compose_generated(name, composition, generated)?;
     composed.validate()?;
     Ok(device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(name),

@@ -68,12 +68,18 @@ pub fn load_or_bake(context: &GpuContext, scene: &Scene) -> anyhow::Result<(Tabl
         return Ok((set, Origin::Cache(entry)));
     }
     let set = files::bake_set(context, scene)?;
-    let cached_in = entry(scene).filter(|entry| match files::export(&set, entry) {
+    let cached_in = store(scene, &set);
+    Ok((set, Origin::Baked { cached_in }))
+}
+
+/// Stores `set`, baked for `scene`, in the cache; the entry it went to, or None where the cache
+/// has no folder or cannot be written (a warning says why: it only costs the next bake).
+pub fn store(scene: &Scene, set: &TableSet) -> Option<PathBuf> {
+    entry(scene).filter(|entry| match files::export(set, entry) {
         Ok(_) => true,
         Err(error) => {
             log::warn!("cannot cache the tables in {}: {error:#}", entry.display());
             false
         }
-    });
-    Ok((set, Origin::Baked { cached_in }))
+    })
 }

@@ -101,12 +101,29 @@ pub fn exr_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
 }
 
 /// Writes the frame to `path`: tone-mapped PNG for `.png`, linear EXR for `.exr`, atomically.
-pub fn write_frame(frame: &RenderedFrame, path: &Path) -> anyhow::Result<()> {
-    let extension = path.extension().and_then(|extension| extension.to_str()).map(str::to_ascii_lowercase);
-    let bytes = match extension.as_deref() {
-        Some("png") => png_bytes(frame)?,
-        Some("exr") => exr_bytes(frame)?,
+/// The file formats a frame is written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameFormat {
+    /// Tone mapped, sRGB, 8 bits.
+    Png,
+    /// Linear radiance.
+    Exr,
+}
+
+/// The format `path` names by its extension, or an error naming the accepted ones: checked
+/// before any GPU work, so a bad `--out` is refused at once.
+pub fn frame_format(path: &Path) -> anyhow::Result<FrameFormat> {
+    match path.extension().and_then(|extension| extension.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("png") => Ok(FrameFormat::Png),
+        Some("exr") => Ok(FrameFormat::Exr),
         _ => bail!("--out {}: accepted: a file name ending in .png (tone mapped, sRGB) or .exr (linear radiance)", path.display()),
+    }
+}
+
+pub fn write_frame(frame: &RenderedFrame, path: &Path) -> anyhow::Result<()> {
+    let bytes = match frame_format(path)? {
+        FrameFormat::Png => png_bytes(frame)?,
+        FrameFormat::Exr => exr_bytes(frame)?,
     };
     crate::files::write_atomically(path, &bytes).with_context(|| format!("cannot write {}", path.display()))
 }

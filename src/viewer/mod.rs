@@ -218,6 +218,11 @@ impl Viewer {
         // Short bake steps keep the window answering: one r slice of the scattering table per
         // step on a software adapter, eight on a GPU.
         baker.set_slices_per_step(Some(if context.adapter.device_type.contains("Cpu") { 1 } else { 8 }));
+        // The transmittance pass reads the profiles from the uniform, as every other pass does:
+        // compiled for each atmosphere, a dragged scale height would make its pipeline again in
+        // the middle of a re-bake (one step of pipeline creation and JIT, over 150 ms on
+        // lavapipe), where the general pass costs its steps a few milliseconds each.
+        baker.set_specialised(false);
         let terrain_generator = TerrainGenerator::new(&context)?;
         let mut viewer = Viewer {
             window,
