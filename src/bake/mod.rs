@@ -610,7 +610,8 @@ impl Baker {
 
     /// Splits later bakes into steps of `slices` r slices of the scattering tables (at least
     /// 1): single scattering, each order's passes and the 4D publishes, and the transmittance
-    /// into as many ranges of rows; so that one step stays short on a slow adapter. None: each
+    /// and each order's indirect irradiance into as many ranges of rows; so that one step stays
+    /// short on a slow adapter. None: each
     /// pass over its whole table. The tables are the same either way.
     pub fn set_slices_per_step(&mut self, slices: Option<u32>) {
         self.slices_per_step = slices.map(|slices| slices.max(1));

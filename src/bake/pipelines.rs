@@ -179,7 +179,7 @@ impl BakePipelines {
         let layouts = [&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &outputs];
         let name = format!("{}.wgsl", pass.name());
         let generated: Vec<(&str, &str)> = if pass == Pass::Transmittance && !self.extinction_module.is_empty() { vec![(super::specialise::EXTINCTION_FILE, self.extinction_module.as_str())] } else { Vec::new() };
-        let pipeline = gpu::compute_pipeline_generated(device, &name, "main", &layouts, &[], gpu::shader::Composition::for_device(device), &generated)?;
+        let pipeline = gpu::compute_pipeline_composed(device, &name, "main", &layouts, &[], gpu::shader::Composition::for_device(device), &generated)?;
         self.passes.push((pass, outputs, pipeline));
         Ok(self.passes.len() - 1)
     }
@@ -255,7 +255,7 @@ impl BakePipelines {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("publish"), entries: &entries });
         let composition = crate::gpu::shader::Composition { published: precision, ..crate::gpu::shader::Composition::for_device(device) };
         let entry_point = if three_d { "publish_3d" } else { "publish_2d" };
-        let pipeline = gpu::compute_pipeline_composed(device, "publish.wgsl", entry_point, &[&layout], &[], composition)?;
+        let pipeline = gpu::compute_pipeline_composed(device, "publish.wgsl", entry_point, &[&layout], &[], composition, &[])?;
         self.publish.push(((three_d, precision), layout, pipeline));
         Ok(self.publish.len() - 1)
     }

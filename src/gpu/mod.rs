@@ -293,25 +293,13 @@ pub fn compute_pipeline(device: &wgpu::Device, name: &str, layouts: &[&wgpu::Bin
 /// [`compute_pipeline`] with WGSL `override` constants set (booleans as 0 or 1): the driver
 /// compiles the variant with them as constants, so a branch on a false one costs nothing.
 pub fn compute_pipeline_specialised(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout], constants: &[(&str, f64)]) -> Result<wgpu::ComputePipeline, GpuError> {
-    compute_pipeline_composed(device, name, "main", layouts, constants, shader::Composition::for_device(device))
+    compute_pipeline_composed(device, name, "main", layouts, constants, shader::Composition::for_device(device), &[])
 }
 
 /// The compute pipeline of entry point `entry_point` of `shaders/NAME`, composed with the
-/// modules of `composition`.
+/// modules of `composition` and with generated modules in place of some files
+/// ([`shader::compose_generated`]; none for most passes).
 pub fn compute_pipeline_composed(
-    device: &wgpu::Device,
-    name: &str,
-    entry_point: &str,
-    layouts: &[&wgpu::BindGroupLayout],
-    constants: &[(&str, f64)],
-    composition: shader::Composition,
-) -> Result<wgpu::ComputePipeline, GpuError> {
-    compute_pipeline_generated(device, name, entry_point, layouts, constants, composition, &[])
-}
-
-/// [`compute_pipeline_composed`] with generated modules in place of some files
-/// ([`shader::compose_generated`]).
-pub fn compute_pipeline_generated(
     device: &wgpu::Device,
     name: &str,
     entry_point: &str,

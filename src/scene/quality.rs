@@ -39,7 +39,7 @@ impl Quality {
     /// `docs/bench/`, docs/accuracy.md).
     pub fn measured_error(&self) -> f64 {
         match self {
-            Quality::Fast => 0.0162,
+            Quality::Fast => 0.0164,
             Quality::Balanced => 0.0064,
             Quality::ReferenceGrade => 0.0063,
         }
