@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Renders the README's pictures from the current build: the default scene (the earth preset over
+# the default terrain, the default tables) at noon, at sunset and from orbit, into docs/images/.
+# The first render bakes the default tables into the table cache; the others import them.
+#   tools/render-pictures.sh [WIDTH HEIGHT]     (default 960 540)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source tools/gpu-env.sh
+width="${1:-960}"
+height="${2:-540}"
+cargo build --locked --release --bins
+skylut=target/release/skylut
+mkdir -p docs/images
+render() {
+    local name="$1"
+    shift
+    echo "== docs/images/$name.png"
+    "$skylut" render --out "docs/images/$name.png" --width "$width" --height "$height" "$@" >/dev/null
+}
+render noon --camera-altitude-m 400 --view-zenith-deg 80 --view-azimuth-deg 150 --sun-zenith-deg 35 --sun-azimuth-deg 0
+render sunset --camera-altitude-m 400 --view-zenith-deg 84 --view-azimuth-deg 10 --sun-zenith-deg 89 --sun-azimuth-deg 0
+render orbit --camera-altitude-m 400000 --view-zenith-deg 110 --view-azimuth-deg 30 --sun-zenith-deg 70 --sun-azimuth-deg 0 --fov-deg 70
