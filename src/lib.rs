@@ -14,19 +14,19 @@
 //! cannot disagree):
 //!
 //! ```no_run
-//! # fn main() -> anyhow::Result<()> {
 //! use skylut::bake::{BakeSettings, Baker};
 //! use skylut::gpu::{AdapterSummary, GpuContext};
-//! # let (device, queue, info): (skylut::wgpu::Device, skylut::wgpu::Queue, skylut::wgpu::AdapterInfo) = unimplemented!();
-//! let context = GpuContext::from_device(device, queue, AdapterSummary::from(&info));
-//! let mut baker = Baker::new(&context)?;
-//! baker.bake(&context, &skylut::atmosphere::earth(), &BakeSettings::default())?;
-//! // Texture views of the published tables, for the caller's bind groups
-//! // (`skylut::gpu::table_entries` and `table_sampler` give their layout and sampler).
-//! let tables = baker.tables().expect("baked").published();
-//! # let _ = tables;
-//! # Ok(())
-//! # }
+//!
+//! /// The default Earth's tables baked on the host's own device, as texture views its passes bind.
+//! fn bake_on(device: skylut::wgpu::Device, queue: skylut::wgpu::Queue, adapter: &skylut::wgpu::AdapterInfo) -> anyhow::Result<Baker> {
+//!     let context = GpuContext::from_device(device, queue, AdapterSummary::from(adapter));
+//!     let mut baker = Baker::new(&context)?;
+//!     baker.bake(&context, &skylut::atmosphere::earth(), &BakeSettings::default())?;
+//!     // Texture views of the published tables, for the caller's bind groups
+//!     // (`skylut::gpu::table_entries` and `table_sampler` give their layout and sampler).
+//!     let _tables = baker.tables().expect("baked").published();
+//!     Ok(baker)
+//! }
 //! ```
 //!
 //! `examples/bake_tables.rs` bakes an atmosphere written in code and exports it;

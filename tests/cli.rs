@@ -180,6 +180,22 @@ fn bake_without_out_stores_the_set_in_the_table_cache_where_render_finds_it() {
 }
 
 #[test]
+fn bake_rebake_runs_every_step_twice_and_reports_each_bake() {
+    let folder = std::env::temp_dir().join(format!("skylut-cli-rebake-{}", std::process::id()));
+    let output = Command::new(env!("CARGO_BIN_EXE_skylut")).args(["bake", "luts/earth.toml", "--slices-per-step", "2", "--rebake"]).current_dir(env!("CARGO_MANIFEST_DIR")).env("SKYLUT_CACHE_DIR", &folder).output().expect("run skylut");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    // Two bakes, the second after "re-bake:", each with every step (the aerosol moved re-bakes
+    // the transmittance and all after it), each summed up with its step count and longest step.
+    let counts: Vec<&str> = stdout.lines().filter_map(|line| line.split_once(" steps, the longest ").map(|(count, _)| count)).collect();
+    assert_eq!(counts.len(), 2, "{stdout}");
+    assert_eq!(counts[0], counts[1], "{stdout}");
+    let rebake = stdout.find("re-bake: the scene's own atmosphere").unwrap_or_else(|| panic!("{stdout}"));
+    assert!(stdout[rebake..].contains("transmittance (rows 0–") && stdout[rebake..].contains("every texel finite and non-negative"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
 fn render_writes_png_and_exr_and_reuses_cached_tables() {
     let folder = std::env::temp_dir().join(format!("skylut-cli-render-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&folder);
