@@ -11,21 +11,34 @@ use glam::DVec3;
 use skylut::lut::files::import;
 
 fn main() -> anyhow::Result<()> {
-    let folder = std::env::args().nth(1).unwrap_or_else(|| "out/example-tables".into());
+    let folder = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "out/example-tables".into());
     let set = import(std::path::Path::new(&folder))?;
     let tables = &set.data;
     let camera = DVec3::Z * (tables.mapping.bottom_radius_km * 1000.0 + 2.0);
     // Unit direction at `elevation` degrees above the horizon, `azimuth` degrees from the sun.
     let direction = |elevation: f64, azimuth: f64| {
         let (elevation, azimuth) = (elevation.to_radians(), azimuth.to_radians());
-        DVec3::new(elevation.cos() * azimuth.cos(), elevation.cos() * azimuth.sin(), elevation.sin())
+        DVec3::new(
+            elevation.cos() * azimuth.cos(),
+            elevation.cos() * azimuth.sin(),
+            elevation.sin(),
+        )
     };
     println!("sun_elevation_deg\tview\tred\tgreen\tblue");
     for sun_elevation in [60.0, 20.0, 5.0, 0.0, -4.0] {
         let sun = direction(sun_elevation, 0.0);
-        for (name, view) in [("zenith", direction(90.0, 0.0)), ("toward_sun", direction(10.0, 0.0)), ("away_from_sun", direction(10.0, 180.0))] {
+        for (name, view) in [
+            ("zenith", direction(90.0, 0.0)),
+            ("toward_sun", direction(10.0, 0.0)),
+            ("away_from_sun", direction(10.0, 180.0)),
+        ] {
             let (radiance, _transmittance) = tables.sky_radiance(camera, view, sun);
-            println!("{sun_elevation}\t{name}\t{:.6e}\t{:.6e}\t{:.6e}", radiance[0], radiance[1], radiance[2]);
+            println!(
+                "{sun_elevation}\t{name}\t{:.6e}\t{:.6e}\t{:.6e}",
+                radiance[0], radiance[1], radiance[2]
+            );
         }
     }
     Ok(())

@@ -14,8 +14,16 @@ pub struct FieldError {
 }
 
 impl FieldError {
-    pub fn new(field: impl Into<String>, value: impl std::fmt::Display, accepted: impl Into<String>) -> Self {
-        FieldError { field: field.into(), value: value.to_string(), accepted: accepted.into() }
+    pub fn new(
+        field: impl Into<String>,
+        value: impl std::fmt::Display,
+        accepted: impl Into<String>,
+    ) -> Self {
+        FieldError {
+            field: field.into(),
+            value: value.to_string(),
+            accepted: accepted.into(),
+        }
     }
 }
 
@@ -24,7 +32,11 @@ pub fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result<(), Fi
     if value.is_finite() && value >= min && value <= max {
         Ok(())
     } else {
-        Err(FieldError::new(field, value, format!("accepted: finite, in [{min}, {max}]")))
+        Err(FieldError::new(
+            field,
+            value,
+            format!("accepted: finite, in [{min}, {max}]"),
+        ))
     }
 }
 
@@ -33,6 +45,10 @@ pub fn check_count(field: &str, value: u64, min: u64, max: u64) -> Result<(), Fi
     if value >= min && value <= max {
         Ok(())
     } else {
-        Err(FieldError::new(field, value, format!("accepted: an integer in [{min}, {max}]")))
+        Err(FieldError::new(
+            field,
+            value,
+            format!("accepted: an integer in [{min}, {max}]"),
+        ))
     }
 }

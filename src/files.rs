@@ -11,14 +11,29 @@ pub const WRITE_PAUSE_ENV: &str = "SKYLUT_TEST_WRITE_PAUSE_MS";
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let folder = path.parent().filter(|parent| !parent.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("{} is not a file path", path.display())))?;
-    let temporary = folder.join(format!(".{}.{}.partial", name.to_string_lossy(), std::process::id()));
+    let folder = path
+        .parent()
+        .filter(|parent| !parent.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path.file_name().ok_or_else(|| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{} is not a file path", path.display()),
+        )
+    })?;
+    let temporary = folder.join(format!(
+        ".{}.{}.partial",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let result = (|| {
         let mut file = std::fs::File::create(&temporary)?;
         file.write_all(bytes)?;
         file.sync_all()?;
-        if let Some(pause_ms) = std::env::var(WRITE_PAUSE_ENV).ok().and_then(|text| text.parse::<u64>().ok()) {
+        if let Some(pause_ms) = std::env::var(WRITE_PAUSE_ENV)
+            .ok()
+            .and_then(|text| text.parse::<u64>().ok())
+        {
             std::thread::sleep(std::time::Duration::from_millis(pause_ms));
         }
         std::fs::rename(&temporary, path)
@@ -32,5 +47,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// FNV-1a, 64 bits: a stable hash (across runs, versions and machines, unlike `DefaultHasher`)
 /// for cache keys and the checksums of exported files. Not cryptographic.
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf29ce484222325u64, |hash, &byte| (hash ^ byte as u64).wrapping_mul(0x100000001b3))
+    bytes.iter().fold(0xcbf29ce484222325u64, |hash, &byte| {
+        (hash ^ byte as u64).wrapping_mul(0x100000001b3)
+    })
 }

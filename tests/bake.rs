@@ -26,10 +26,15 @@ fn every_texel_is_finite_and_non_negative_for_every_preset() {
         let atmosphere = preset.atmosphere(3.0);
         baker.bake(&context, &atmosphere, &settings).unwrap();
         let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
-        data.all_finite_and_non_negative().unwrap_or_else(|texel| panic!("{}: {texel}", preset.name()));
+        data.all_finite_and_non_negative()
+            .unwrap_or_else(|texel| panic!("{}: {texel}", preset.name()));
         let [width, height] = settings.transmittance_size;
         let top_looking_up = data.transmittance[(width * (height - 1)) as usize];
-        assert!(top_looking_up.iter().all(|&depth| depth.abs() < 1e-6), "{}: the optical depth to the top from the top looking up is {top_looking_up:?}", preset.name());
+        assert!(
+            top_looking_up.iter().all(|&depth| depth.abs() < 1e-6),
+            "{}: the optical depth to the top from the top looking up is {top_looking_up:?}",
+            preset.name()
+        );
     }
 }
 
@@ -46,7 +51,10 @@ fn transmittance_table_matches_the_reference_at_texel_centres() {
     let mut worst: f64 = 0.0;
     for y in (0..height).step_by(3) {
         for x in (0..width).step_by(5) {
-            let uv = [(x as f64 + 0.5) / width as f64, (y as f64 + 0.5) / height as f64];
+            let uv = [
+                (x as f64 + 0.5) / width as f64,
+                (y as f64 + 0.5) / height as f64,
+            ];
             let (r_km, mu) = data.mapping.transmittance_r_mu(uv);
             // The table's μ range ends at the horizon: rays that meet the ground are looked up
             // reversed, upward, by the transmittance ratios.
@@ -68,7 +76,10 @@ fn transmittance_table_matches_the_reference_at_texel_centres() {
             }
         }
     }
-    assert!(worst < 1e-3, "optical depth from the table off by {worst:e}");
+    assert!(
+        worst < 1e-3,
+        "optical depth from the table off by {worst:e}"
+    );
 }
 
 #[cfg(feature = "bench")]
@@ -115,7 +126,8 @@ impl Errors {
     }
 
     fn rms(&self) -> [f64; 3] {
-        self.squares.map(|sum| (sum / self.count.max(1) as f64).sqrt())
+        self.squares
+            .map(|sum| (sum / self.count.max(1) as f64).sqrt())
     }
 
     fn line(&self, name: &str) -> String {
@@ -150,7 +162,8 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
         if (view_zenith - horizon_zenith).abs() < 0.5 {
             continue;
         }
-        let view = direction_from_angles(f64::to_radians(view_zenith), f64::to_radians(view_azimuth));
+        let view =
+            direction_from_angles(f64::to_radians(view_zenith), f64::to_radians(view_azimuth));
         let sun = direction_from_angles(f64::to_radians(sun_zenith), 0.0);
         let truth = radiance(&atmosphere, camera, view, sun, reference_settings);
         let (table, transmittance) = data.sky_radiance(camera, view, sun);
@@ -158,16 +171,30 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
         // Rays darker than 1e-6 of the solar irradiance per steradian (the night side) are
         // left out of relative errors.
         let noise_limit = if full { 0.01 } else { 0.03 };
-        if (0..3).any(|channel| !(truth.radiance_error[channel] <= noise_limit * truth.radiance[channel])) {
+        if (0..3).any(|channel| {
+            !(truth.radiance_error[channel] <= noise_limit * truth.radiance[channel])
+        }) {
             noisy += 1;
             continue;
         }
         if truth.radiance.iter().take(3).all(|&value| value > 1e-6) {
-            let ray = format!("altitude {altitude} m, view {view_zenith}°/{view_azimuth}°, sun {sun_zenith}°");
-            if sun_zenith <= 90.0 { day.add(table, &truth.radiance, &ray) } else { twilight.add(table, &truth.radiance, &ray) }
+            let ray = format!(
+                "altitude {altitude} m, view {view_zenith}°/{view_azimuth}°, sun {sun_zenith}°"
+            );
+            if sun_zenith <= 90.0 {
+                day.add(table, &truth.radiance, &ray)
+            } else {
+                twilight.add(table, &truth.radiance, &ray)
+            }
         }
     }
-    (day, twilight, transmittance_errors.rms(), transmittance_errors.max, noisy)
+    (
+        day,
+        twilight,
+        transmittance_errors.rms(),
+        transmittance_errors.max,
+        noisy,
+    )
 }
 
 #[cfg(feature = "bench")]
@@ -178,21 +205,45 @@ fn measure(context: &GpuContext, settings: &BakeSettings) -> (Errors, Errors, f6
 fn tables_agree_with_the_reference() {
     let Some(context) = context() else { return };
     let full = std::env::var("SKYLUT_FULL_ACCURACY").is_ok();
-    let mut settings = if full { BakeSettings::default() } else { common::small_bake_settings() };
+    let mut settings = if full {
+        BakeSettings::default()
+    } else {
+        common::small_bake_settings()
+    };
     // The default bake with another scattering size or μ warp, to see what either buys.
     if let Ok(size) = std::env::var("SKYLUT_ACCURACY_SCATTERING_SIZE") {
-        let sizes: Vec<u32> = size.split(',').map(|value| value.trim().parse().expect("SKYLUT_ACCURACY_SCATTERING_SIZE: four integers, ν,μs,μ,r")).collect();
-        settings.scattering_size = sizes.try_into().expect("SKYLUT_ACCURACY_SCATTERING_SIZE: four integers, ν,μs,μ,r");
+        let sizes: Vec<u32> = size
+            .split(',')
+            .map(|value| {
+                value
+                    .trim()
+                    .parse()
+                    .expect("SKYLUT_ACCURACY_SCATTERING_SIZE: four integers, ν,μs,μ,r")
+            })
+            .collect();
+        settings.scattering_size = sizes
+            .try_into()
+            .expect("SKYLUT_ACCURACY_SCATTERING_SIZE: four integers, ν,μs,μ,r");
     }
     if let Ok(warp) = std::env::var("SKYLUT_ACCURACY_MU_WARP") {
         settings.mu_warp = warp.parse().expect("SKYLUT_ACCURACY_MU_WARP: a number");
     }
-    let (day, twilight, transmittance_rms, transmittance_worst, noisy) = measure(&context, &settings);
-    let size = format!("{} (scattering {:?}, mu_warp {})", if full { "default bake" } else { "reduced bake" }, settings.scattering_size, settings.mu_warp);
+    let (day, twilight, transmittance_rms, transmittance_worst, noisy) =
+        measure(&context, &settings);
+    let size = format!(
+        "{} (scattering {:?}, mu_warp {})",
+        if full { "default bake" } else { "reduced bake" },
+        settings.scattering_size,
+        settings.mu_warp
+    );
     println!("{size}: {noisy} rays left out where the reference's own standard error stays above its limit");
     println!("{size}, {}", day.line("sun zenith 0–90°"));
     println!("{size}, {}", twilight.line("sun zenith 95°"));
-    println!("{size}, transmittance RMS {:.3} %, max {:.2} %", transmittance_rms * 100.0, transmittance_worst * 100.0);
+    println!(
+        "{size}, transmittance RMS {:.3} %, max {:.2} %",
+        transmittance_rms * 100.0,
+        transmittance_worst * 100.0
+    );
     // The reduced bake is held to looser bounds than the default one's targets.
     let rms = day.rms();
     for channel in 0..3 {
@@ -211,33 +262,77 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     settings.scattering_orders = 3;
     let atmosphere = earth();
     let first = baker.bake(&context, &atmosphere, &settings).unwrap();
-    assert_eq!(first.nodes(), ["transmittance", "multiple_scattering_transfer", "single_scattering", "multiple_scattering", "publish"]);
-    assert!(first.runs.iter().all(|run| run.reason == "first bake" || run.reason.contains("re-baked")));
+    assert_eq!(
+        first.nodes(),
+        [
+            "transmittance",
+            "multiple_scattering_transfer",
+            "single_scattering",
+            "multiple_scattering",
+            "publish"
+        ]
+    );
+    assert!(first
+        .runs
+        .iter()
+        .all(|run| run.reason == "first bake" || run.reason.contains("re-baked")));
 
     let again = baker.bake(&context, &atmosphere, &settings).unwrap();
-    assert!(again.runs.is_empty(), "nothing changed, yet {:?} ran", again.nodes());
+    assert!(
+        again.runs.is_empty(),
+        "nothing changed, yet {:?} ran",
+        again.nodes()
+    );
 
     // The sun's size, the solar irradiance: tables are per unit irradiance, nothing re-bakes.
     let mut sun = atmosphere.clone();
     sun.sun_angular_radius_rad *= 2.0;
     sun.solar_irradiance = vec![2.0; 3];
-    assert!(baker.bake(&context, &sun, &settings).unwrap().runs.is_empty());
+    assert!(baker
+        .bake(&context, &sun, &settings)
+        .unwrap()
+        .runs
+        .is_empty());
 
     let mut albedo = atmosphere.clone();
     albedo.ground_albedo = vec![0.3; 3];
-    assert_eq!(baker.bake(&context, &albedo, &settings).unwrap().nodes(), ["multiple_scattering_transfer", "multiple_scattering", "publish"]);
+    assert_eq!(
+        baker.bake(&context, &albedo, &settings).unwrap().nodes(),
+        [
+            "multiple_scattering_transfer",
+            "multiple_scattering",
+            "publish"
+        ]
+    );
 
     let mut mie_g = albedo.clone();
     mie_g.constituents[1].phase = skylut::atmosphere::PhaseFunction::CornetteShanks { g: 0.7 };
-    assert_eq!(baker.bake(&context, &mie_g, &settings).unwrap().nodes(), ["multiple_scattering", "publish"]);
+    assert_eq!(
+        baker.bake(&context, &mie_g, &settings).unwrap().nodes(),
+        ["multiple_scattering", "publish"]
+    );
 
     let mut mie_amount = mie_g.clone();
     mie_amount.constituents[1].scattering_per_m = vec![8e-6; 3];
-    assert_eq!(baker.bake(&context, &mie_amount, &settings).unwrap().nodes(), ["transmittance", "multiple_scattering_transfer", "single_scattering", "multiple_scattering", "publish"]);
+    assert_eq!(
+        baker
+            .bake(&context, &mie_amount, &settings)
+            .unwrap()
+            .nodes(),
+        [
+            "transmittance",
+            "multiple_scattering_transfer",
+            "single_scattering",
+            "multiple_scattering",
+            "publish"
+        ]
+    );
 
     // Removing the ozone absorber changes the extinction: everything re-bakes, transmittance first.
     let mut orders = mie_amount.clone();
-    orders.constituents.retain(|constituent| constituent.name != "ozone");
+    orders
+        .constituents
+        .retain(|constituent| constituent.name != "ozone");
     let report = baker.bake(&context, &orders, &settings).unwrap();
     assert_eq!(report.nodes()[0], "transmittance");
 
@@ -280,7 +375,10 @@ fn more_orders_add_light_and_single_scattering_alone_is_darker() {
         let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
         let (radiance, _) = data.sky_radiance(camera, view, sun);
         for channel in 0..3 {
-            assert!(radiance[channel] > previous[channel], "orders {orders}, channel {channel}");
+            assert!(
+                radiance[channel] > previous[channel],
+                "orders {orders}, channel {channel}"
+            );
         }
         previous = radiance;
     }
@@ -308,27 +406,59 @@ fn hillaire_transfer_table_approximates_multiple_scattering() {
     let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
     let bottom = atmosphere.bottom_radius_m;
     let mut report = Vec::new();
-    for (altitude, view_zenith, view_azimuth, sun_zenith) in [(0.0, 45.0, 180.0, 30.0), (0.0, 0.0, 0.0, 60.0), (1000.0, 80.0, 90.0, 45.0), (10_000.0, 60.0, 0.0, 70.0)] {
+    for (altitude, view_zenith, view_azimuth, sun_zenith) in [
+        (0.0, 45.0, 180.0, 30.0),
+        (0.0, 0.0, 0.0, 60.0),
+        (1000.0, 80.0, 90.0, 45.0),
+        (10_000.0, 60.0, 0.0, 70.0),
+    ] {
         let camera = DVec3::new(0.0, 0.0, bottom + altitude);
-        let view = direction_from_angles(f64::to_radians(view_zenith), f64::to_radians(view_azimuth));
+        let view =
+            direction_from_angles(f64::to_radians(view_zenith), f64::to_radians(view_azimuth));
         let sun = direction_from_angles(f64::to_radians(sun_zenith), 0.0);
-        let segment = skylut::reference::geometry::atmosphere_segment(&atmosphere, camera, view).unwrap();
+        let segment =
+            skylut::reference::geometry::atmosphere_segment(&atmosphere, camera, view).unwrap();
         let steps = 400;
         let dt = (segment.end_m - segment.start_m) / steps as f64;
         let mut approximation = [0.0; 3];
         for step in 0..steps {
             let point = camera + view * (segment.start_m + (step as f64 + 0.5) * dt);
-            let transmittance = skylut::reference::transmittance_between(&atmosphere, camera, point);
+            let transmittance =
+                skylut::reference::transmittance_between(&atmosphere, camera, point);
             let r_km = point.length() / 1000.0;
             let mu_s = point.normalize().dot(sun);
             let psi = data.transfer(r_km, mu_s);
             let altitude_m = point.length() - bottom;
             for channel in 0..3 {
-                let scattering: f64 = atmosphere.constituents.iter().map(|constituent| constituent.scattering_per_m[channel] * constituent.profile.density_at(altitude_m)).sum();
-                approximation[channel] += transmittance[channel] * scattering * psi[channel] * atmosphere.solar_irradiance[channel] * dt;
+                let scattering: f64 = atmosphere
+                    .constituents
+                    .iter()
+                    .map(|constituent| {
+                        constituent.scattering_per_m[channel]
+                            * constituent.profile.density_at(altitude_m)
+                    })
+                    .sum();
+                approximation[channel] += transmittance[channel]
+                    * scattering
+                    * psi[channel]
+                    * atmosphere.solar_irradiance[channel]
+                    * dt;
             }
         }
-        let truth = scattered_radiance(&atmosphere, camera, view, sun, 2, MonteCarloSettings { paths: 20_000, target_relative_error: None, max_paths: 20_000, max_order: None, seed: 5 });
+        let truth = scattered_radiance(
+            &atmosphere,
+            camera,
+            view,
+            sun,
+            2,
+            MonteCarloSettings {
+                paths: 20_000,
+                target_relative_error: None,
+                max_paths: 20_000,
+                max_order: None,
+                seed: 5,
+            },
+        );
         for channel in 0..3 {
             let error = (approximation[channel] - truth.mean[channel]) / truth.mean[channel];
             report.push(format!("altitude {altitude} m, view {view_zenith}°/{view_azimuth}°, sun {sun_zenith}°, channel {channel}: Ψ {:.4e}, Monte Carlo {:.4e} ({:+.1} %)", approximation[channel], truth.mean[channel], error * 100.0));
@@ -344,9 +474,14 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
     let mut baker = Baker::new(&context).unwrap();
     let mut settings = common::small_bake_settings();
     settings.scattering_size = [64, 256, 1024, 256];
-    let error = baker.prepare(&context, &earth(), &settings).expect_err("a 1 TiB table");
+    let error = baker
+        .prepare(&context, &earth(), &settings)
+        .expect_err("a 1 TiB table");
     assert_eq!(error.field, "bake.scattering_size");
-    assert!(error.accepted.contains("max_storage_buffer_binding_size"), "{error}");
+    assert!(
+        error.accepted.contains("max_storage_buffer_binding_size"),
+        "{error}"
+    );
     assert!(baker.tables().is_none(), "nothing was allocated");
 }
 
@@ -373,7 +508,8 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
 fn slab_tables_against_the_published_answers() {
     use skylut::atmosphere::{slab, PhaseFunction};
     let Some(context) = context() else { return };
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/slab_benchmarks_intensity.csv");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/slab_benchmarks_intensity.csv");
     let Ok(text) = std::fs::read_to_string(&path) else {
         eprintln!("skipping: {} is absent", path.display());
         return;
@@ -383,8 +519,26 @@ fn slab_tables_against_the_published_answers() {
     let henyey_greenstein = PhaseFunction::HenyeyGreenstein { g: 0.75 };
     // (problem, τ, single-scattering albedo, phase, μs rows, directions, orders, tolerance).
     let problems = [
-        ("1a", 0.03125, 0.2, PhaseFunction::Isotropic, 32, 16, 4, 0.03),
-        ("1b", 0.03125, 1.0, PhaseFunction::Isotropic, 32, 16, 4, 0.03),
+        (
+            "1a",
+            0.03125,
+            0.2,
+            PhaseFunction::Isotropic,
+            32,
+            16,
+            4,
+            0.03,
+        ),
+        (
+            "1b",
+            0.03125,
+            1.0,
+            PhaseFunction::Isotropic,
+            32,
+            16,
+            4,
+            0.03,
+        ),
         ("3a", 1.0, 1.0, henyey_greenstein, 4, 24, 16, 0.07),
         ("3b", 8.0, 1.0, henyey_greenstein, 4, 24, 16, 0.12),
     ];
@@ -401,9 +555,19 @@ fn slab_tables_against_the_published_answers() {
         baker.bake(&context, &atmosphere, &settings).unwrap();
         let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
         data.all_finite_and_non_negative().unwrap();
-        for line in text.lines().skip(1).filter(|line| line.starts_with(&format!("{problem},"))) {
+        for line in text
+            .lines()
+            .skip(1)
+            .filter(|line| line.starts_with(&format!("{problem},")))
+        {
             let fields: Vec<&str> = line.split(',').collect();
-            let (sun_mu, utau, umu, intensity, fbeam): (f64, f64, f64, f64, f64) = (fields[6].parse().unwrap(), fields[10].parse().unwrap(), fields[11].parse().unwrap(), fields[13].parse().unwrap(), fields[7].parse().unwrap());
+            let (sun_mu, utau, umu, intensity, fbeam): (f64, f64, f64, f64, f64) = (
+                fields[6].parse().unwrap(),
+                fields[10].parse().unwrap(),
+                fields[11].parse().unwrap(),
+                fields[13].parse().unwrap(),
+                fields[7].parse().unwrap(),
+            );
             if intensity == 0.0 || umu.abs() < 0.2 {
                 continue;
             }
@@ -414,7 +578,11 @@ fn slab_tables_against_the_published_answers() {
             let (radiance, _) = data.sky_radiance(camera, view, sun);
             let expected = intensity / fbeam;
             let error = (radiance[0] - expected) / expected;
-            report.push(format!("{problem} utau={utau} umu={umu}: published {expected:.5}, tables {:.5} ({:+.1} %)", radiance[0], error * 100.0));
+            report.push(format!(
+                "{problem} utau={utau} umu={umu}: published {expected:.5}, tables {:.5} ({:+.1} %)",
+                radiance[0],
+                error * 100.0
+            ));
             if error.abs() > tolerance {
                 failures.push(report.last().unwrap().clone());
             }
@@ -422,7 +590,12 @@ fn slab_tables_against_the_published_answers() {
     }
     println!("{}", report.join("\n"));
     assert_eq!(report.len(), 16, "{}", report.join("\n"));
-    assert!(failures.is_empty(), "beyond tolerance: {}\n{}", failures.join("; "), report.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "beyond tolerance: {}\n{}",
+        failures.join("; "),
+        report.join("\n")
+    );
 }
 
 /// Mie folded into the alpha channel (Bruneton's combined tables) against Mie in a table of its
@@ -445,15 +618,33 @@ fn mie_in_alpha_agrees_with_mie_apart() {
         let camera = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + 100.0);
         let sun = direction_from_angles(f64::to_radians(40.0), 0.0);
         answers.push(
-            [(10.0, 0.0), (45.0, 0.0), (80.0, 180.0), (120.0, 90.0)]
-                .map(|(zenith, azimuth): (f64, f64)| data.sky_radiance(camera, direction_from_angles(zenith.to_radians(), azimuth.to_radians()), sun).0),
+            [(10.0, 0.0), (45.0, 0.0), (80.0, 180.0), (120.0, 90.0)].map(
+                |(zenith, azimuth): (f64, f64)| {
+                    data.sky_radiance(
+                        camera,
+                        direction_from_angles(zenith.to_radians(), azimuth.to_radians()),
+                        sun,
+                    )
+                    .0
+                },
+            ),
         );
     }
     for (apart, folded) in answers[0].iter().zip(&answers[1]) {
         for channel in 0..3 {
             let difference = (folded[channel] - apart[channel]).abs() / apart[channel];
-            eprintln!("channel {channel}: folded {:.4e} apart {:.4e} ({:+.1} %)", folded[channel], apart[channel], difference * 100.0);
-            assert!(difference < 0.05, "channel {channel}: {} vs {}", folded[channel], apart[channel]);
+            eprintln!(
+                "channel {channel}: folded {:.4e} apart {:.4e} ({:+.1} %)",
+                folded[channel],
+                apart[channel],
+                difference * 100.0
+            );
+            assert!(
+                difference < 0.05,
+                "channel {channel}: {} vs {}",
+                folded[channel],
+                apart[channel]
+            );
         }
     }
 }
@@ -461,19 +652,28 @@ fn mie_in_alpha_agrees_with_mie_apart() {
 #[test]
 fn orders_split_into_r_slices_bake_the_same_tables() {
     let Some(context) = context() else { return };
-    let scene = skylut::scene::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml")).unwrap();
+    let scene = skylut::scene::Scene::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml"),
+    )
+    .unwrap();
     let settings = BakeSettings::from_scene(&scene);
     let mut whole = Baker::new(&context).unwrap();
     whole.bake(&context, &scene.atmosphere, &settings).unwrap();
     let mut sliced = Baker::new(&context).unwrap();
     sliced.set_slices_per_step(Some(3));
-    let plan = sliced.prepare(&context, &scene.atmosphere, &settings).unwrap();
+    let plan = sliced
+        .prepare(&context, &scene.atmosphere, &settings)
+        .unwrap();
     // The transmittance's 16 rows in 3 steps (6 rows for 3 of 8 slices), Ψ, single scattering
     // in 3 (r slices 0–2, 3–5, 6–7) and the direct irradiance; per order 3 incident and 3
     // density steps, the irradiance's 8 rows in 3 (rows 0–2, 3–5, 6–7), 3 radiance steps; the
     // two 2D tables published in one step each, the three 4D tables in 3.
     let orders = settings.scattering_orders as usize - 1;
-    assert_eq!(plan.len(), 3 + 1 + 3 + 1 + orders * 12 + 2 + 3 * 3, "{plan:#?}");
+    assert_eq!(
+        plan.len(),
+        3 + 1 + 3 + 1 + orders * 12 + 2 + 3 * 3,
+        "{plan:#?}"
+    );
     let mut longest_z = 0;
     while let Some(run) = sliced.step(&context).unwrap() {
         if run.node.contains("slices 6–7") {
@@ -481,11 +681,32 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
         }
     }
     // Single scattering, each order's incident, density and radiance, the three 4D publishes.
-    assert_eq!(longest_z, 1 + 3 * orders + 3, "the last range is the short one");
-    let irradiance_steps = |rows: &str| plan.iter().filter(|step| step.to_string().contains(&format!("indirect irradiance of rows {rows}"))).count();
-    assert_eq!((irradiance_steps("0–2"), irradiance_steps("6–7")), (orders, orders), "{plan:#?}");
-    let (a, b) = (LutData::read_back(&context, &whole, &scene.atmosphere).unwrap(), LutData::read_back(&context, &sliced, &scene.atmosphere).unwrap());
-    assert!(a.multiple == b.multiple && a.irradiance == b.irradiance && a.scattering == b.scattering, "slicing changed the tables");
+    assert_eq!(
+        longest_z,
+        1 + 3 * orders + 3,
+        "the last range is the short one"
+    );
+    let irradiance_steps = |rows: &str| {
+        plan.iter()
+            .filter(|step| {
+                step.to_string()
+                    .contains(&format!("indirect irradiance of rows {rows}"))
+            })
+            .count()
+    };
+    assert_eq!(
+        (irradiance_steps("0–2"), irradiance_steps("6–7")),
+        (orders, orders),
+        "{plan:#?}"
+    );
+    let (a, b) = (
+        LutData::read_back(&context, &whole, &scene.atmosphere).unwrap(),
+        LutData::read_back(&context, &sliced, &scene.atmosphere).unwrap(),
+    );
+    assert!(
+        a.multiple == b.multiple && a.irradiance == b.irradiance && a.scattering == b.scattering,
+        "slicing changed the tables"
+    );
     assert!(a.multiple.iter().any(|texel| texel[1] > 0.0));
 }
 
@@ -517,7 +738,8 @@ fn sky_difference(data: &LutData, truth: &LutData) -> f64 {
                 }
                 for azimuth in [0.0f64, 90.0, 180.0] {
                     let camera = DVec3::new(0.0, 0.0, bottom + altitude);
-                    let view = direction_from_angles(view_zenith.to_radians(), azimuth.to_radians());
+                    let view =
+                        direction_from_angles(view_zenith.to_radians(), azimuth.to_radians());
                     let sun = direction_from_angles(sun_zenith.to_radians(), 0.0);
                     let (value, _) = data.sky_radiance(camera, view, sun);
                     let (exact, _) = truth.sky_radiance(camera, view, sun);
@@ -546,9 +768,16 @@ fn the_mu_warp_brings_64_rows_closer_to_256_on_the_earth_too() {
     settings.scattering_orders = 2;
     let mut baker = Baker::new(&context).unwrap();
     let mut bake = |scattering_size: [u32; 4], mu_warp: f64| {
-        let settings = BakeSettings { scattering_size, mu_warp, ..settings.clone() };
+        let settings = BakeSettings {
+            scattering_size,
+            mu_warp,
+            ..settings.clone()
+        };
         let report = baker.bake(&context, &atmosphere, &settings).unwrap();
-        (report.nodes(), LutData::read_back(&context, &baker, &atmosphere).unwrap())
+        (
+            report.nodes(),
+            LutData::read_back(&context, &baker, &atmosphere).unwrap(),
+        )
     };
     let (_, fine) = bake([8, 16, 256, 16], 0.0);
     let mut differences = Vec::new();
@@ -556,13 +785,23 @@ fn the_mu_warp_brings_64_rows_closer_to_256_on_the_earth_too() {
         let (nodes, data) = bake([8, 16, 64, 16], mu_warp);
         if mu_warp > 0.0 {
             // (The first bake at 64 rows allocated new tables and baked them all.)
-            assert_eq!(nodes, ["single_scattering", "multiple_scattering", "publish"], "mu_warp {mu_warp}");
+            assert_eq!(
+                nodes,
+                ["single_scattering", "multiple_scattering", "publish"],
+                "mu_warp {mu_warp}"
+            );
         }
         assert_eq!(data.mapping.mu_warp, mu_warp);
         differences.push(sky_difference(&data, &fine));
-        println!("Earth, 64 μ rows, mu_warp {mu_warp}: sky RMS {:.2} % from 256 rows without the warp", differences.last().unwrap() * 100.0);
+        println!(
+            "Earth, 64 μ rows, mu_warp {mu_warp}: sky RMS {:.2} % from 256 rows without the warp",
+            differences.last().unwrap() * 100.0
+        );
     }
-    assert!(differences[1] < differences[0] && differences[2] < differences[0], "{differences:?}");
+    assert!(
+        differences[1] < differences[0] && differences[2] < differences[0],
+        "{differences:?}"
+    );
 }
 
 /// The geometric tail (orders beyond the last as a geometric series of the last two) brings a
@@ -577,27 +816,55 @@ fn the_geometric_tail_stands_in_for_the_orders_left_out() {
     settings.scattering_size = [4, 8, 32, 8];
     settings.density_directions = 16;
     let bake = |orders: u32, tail: bool, baker: &mut Baker| {
-        let settings = BakeSettings { scattering_orders: orders, geometric_tail: tail, ..settings.clone() };
+        let settings = BakeSettings {
+            scattering_orders: orders,
+            geometric_tail: tail,
+            ..settings.clone()
+        };
         let report = baker.bake(&context, &atmosphere, &settings).unwrap();
-        (report, LutData::read_back(&context, baker, &atmosphere).unwrap())
+        (
+            report,
+            LutData::read_back(&context, baker, &atmosphere).unwrap(),
+        )
     };
     let mut baker = Baker::new(&context).unwrap();
     let (_, converged) = bake(12, false, &mut baker);
     let (_, three) = bake(3, false, &mut baker);
     let (_, four) = bake(4, false, &mut baker);
     let (report, three_with_tail) = bake(3, true, &mut baker);
-    assert_eq!(report.nodes(), ["multiple_scattering", "publish"], "the tail re-bakes only the orders");
+    assert_eq!(
+        report.nodes(),
+        ["multiple_scattering", "publish"],
+        "the tail re-bakes only the orders"
+    );
     three_with_tail.all_finite_and_non_negative().unwrap();
-    let [three_error, four_error, tail_error] = [&three, &four, &three_with_tail].map(|data| sky_difference(data, &converged));
+    let [three_error, four_error, tail_error] =
+        [&three, &four, &three_with_tail].map(|data| sky_difference(data, &converged));
     println!("sky radiance against 12 orders: 3 orders {:.3} %, 4 orders {:.3} %, 3 orders + tail {:.3} %", three_error * 100.0, four_error * 100.0, tail_error * 100.0);
-    assert!(tail_error < 0.75 * four_error && tail_error < 0.3 * three_error, "3 orders + tail {tail_error}, 4 orders {four_error}, 3 orders {three_error}");
-    let (irradiance_without, irradiance_with) = (relative_rms(&three.irradiance, &converged.irradiance), relative_rms(&three_with_tail.irradiance, &converged.irradiance));
-    println!("ground irradiance against 12 orders: 3 orders {:.2} %, with the tail {:.2} %", irradiance_without * 100.0, irradiance_with * 100.0);
-    assert!(irradiance_with < 0.3 * irradiance_without, "irradiance: {irradiance_with} with the tail against {irradiance_without} without");
+    assert!(
+        tail_error < 0.75 * four_error && tail_error < 0.3 * three_error,
+        "3 orders + tail {tail_error}, 4 orders {four_error}, 3 orders {three_error}"
+    );
+    let (irradiance_without, irradiance_with) = (
+        relative_rms(&three.irradiance, &converged.irradiance),
+        relative_rms(&three_with_tail.irradiance, &converged.irradiance),
+    );
+    println!(
+        "ground irradiance against 12 orders: 3 orders {:.2} %, with the tail {:.2} %",
+        irradiance_without * 100.0,
+        irradiance_with * 100.0
+    );
+    assert!(
+        irradiance_with < 0.3 * irradiance_without,
+        "irradiance: {irradiance_with} with the tail against {irradiance_without} without"
+    );
     // With two orders the delta table holds no earlier order to take a ratio from.
     let (_, two) = bake(2, false, &mut baker);
     let (_, two_with_tail) = bake(2, true, &mut baker);
-    assert_eq!(two.multiple, two_with_tail.multiple, "two orders have no ratio to extrapolate");
+    assert_eq!(
+        two.multiple, two_with_tail.multiple,
+        "two orders have no ratio to extrapolate"
+    );
 }
 
 /// A bake that re-bakes only the orders (here: fewer of them, then a new ground albedo and back)
@@ -611,7 +878,10 @@ fn a_rebake_of_the_orders_alone_gives_the_tables_of_a_fresh_bake() {
     let mut settings = common::small_bake_settings();
     settings.scattering_size = [4, 8, 16, 4];
     settings.density_directions = 4;
-    let with_orders = |orders: u32| BakeSettings { scattering_orders: orders, ..settings.clone() };
+    let with_orders = |orders: u32| BakeSettings {
+        scattering_orders: orders,
+        ..settings.clone()
+    };
     let mut fresh = Baker::new(&context).unwrap();
     fresh.bake(&context, &atmosphere, &with_orders(3)).unwrap();
     let expected = LutData::read_back(&context, &fresh, &atmosphere).unwrap();
@@ -621,9 +891,19 @@ fn a_rebake_of_the_orders_alone_gives_the_tables_of_a_fresh_bake() {
     brighter.ground_albedo = vec![0.5; 3];
     reused.bake(&context, &brighter, &with_orders(6)).unwrap();
     let report = reused.bake(&context, &atmosphere, &with_orders(3)).unwrap();
-    assert_eq!(report.nodes(), ["multiple_scattering_transfer", "multiple_scattering", "publish"]);
+    assert_eq!(
+        report.nodes(),
+        [
+            "multiple_scattering_transfer",
+            "multiple_scattering",
+            "publish"
+        ]
+    );
     let again = LutData::read_back(&context, &reused, &atmosphere).unwrap();
-    assert!(again.multiple == expected.multiple && again.irradiance == expected.irradiance, "the re-baked orders differ from a fresh bake's");
+    assert!(
+        again.multiple == expected.multiple && again.irradiance == expected.irradiance,
+        "the re-baked orders differ from a fresh bake's"
+    );
 }
 
 /// Simpson's rule along the view ray: single scattering from 16 samples is within 1 % (Rayleigh)
@@ -638,13 +918,32 @@ fn single_scattering_from_few_samples_is_close_to_many() {
     settings.scattering_orders = 1;
     let mut baker = Baker::new(&context).unwrap();
     let mut single = |samples: u32| {
-        baker.bake(&context, &atmosphere, &BakeSettings { scattering_samples: samples, ..settings.clone() }).unwrap();
+        baker
+            .bake(
+                &context,
+                &atmosphere,
+                &BakeSettings {
+                    scattering_samples: samples,
+                    ..settings.clone()
+                },
+            )
+            .unwrap();
         LutData::read_back(&context, &baker, &atmosphere).unwrap()
     };
     let (few, many) = (single(16), single(512));
-    let (rayleigh, mie) = (relative_rms(&few.scattering, &many.scattering), relative_rms(&few.single_mie, &many.single_mie));
-    println!("16 against 512 samples: Rayleigh {:.3} %, Mie {:.3} %", rayleigh * 100.0, mie * 100.0);
-    assert!(rayleigh < 0.01 && mie < 0.04, "Rayleigh {rayleigh}, Mie {mie}");
+    let (rayleigh, mie) = (
+        relative_rms(&few.scattering, &many.scattering),
+        relative_rms(&few.single_mie, &many.single_mie),
+    );
+    println!(
+        "16 against 512 samples: Rayleigh {:.3} %, Mie {:.3} %",
+        rayleigh * 100.0,
+        mie * 100.0
+    );
+    assert!(
+        rayleigh < 0.01 && mie < 0.04,
+        "Rayleigh {rayleigh}, Mie {mie}"
+    );
 }
 
 /// The scattering density's direction grid at radius r (shaders/common/density_grid.wgsl), in
@@ -658,10 +957,16 @@ fn density_grid_zeniths(bottom_km: f64, r: f64, steps: u32) -> Vec<(f64, f64, f6
         .map(|l| {
             let (theta, d_theta) = if l < above {
                 let u = (l as f64 + 0.5) / above as f64;
-                (horizon * (1.0 - (1.0 - u) * (1.0 - u)), 2.0 * horizon * (1.0 - u) / above as f64)
+                (
+                    horizon * (1.0 - (1.0 - u) * (1.0 - u)),
+                    2.0 * horizon * (1.0 - u) / above as f64,
+                )
             } else {
                 let u = ((l - above) as f64 + 0.5) / below as f64;
-                (horizon + (PI - horizon) * u * u, 2.0 * (PI - horizon) * u / below as f64)
+                (
+                    horizon + (PI - horizon) * u * u,
+                    2.0 * (PI - horizon) * u / below as f64,
+                )
             };
             (theta.cos(), theta.sin(), d_theta * d_phi * theta.sin())
         })
@@ -673,7 +978,16 @@ fn density_grid_zeniths(bottom_km: f64, r: f64, steps: u32) -> Vec<(f64, f64, f6
 /// and the sunlit ground) times Σ_c β_c d_c P_c(ω·ω_i) / Σ_i P_c dω_i, the grid's azimuth
 /// measured from the sun (`sun_aligned`, today's pass) or from the view (the pass before it).
 #[allow(clippy::too_many_arguments)]
-fn cpu_density(data: &LutData, atmosphere: &skylut::atmosphere::Atmosphere, r: f64, mu: f64, mu_s: f64, nu: f64, steps: u32, sun_aligned: bool) -> [f64; 4] {
+fn cpu_density(
+    data: &LutData,
+    atmosphere: &skylut::atmosphere::Atmosphere,
+    r: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    steps: u32,
+    sun_aligned: bool,
+) -> [f64; 4] {
     use skylut::lut::mapping::ScatteringCoordinates;
     use std::f64::consts::PI;
     let mapping = &data.mapping;
@@ -682,23 +996,58 @@ fn cpu_density(data: &LutData, atmosphere: &skylut::atmosphere::Atmosphere, r: f
     // Both directions in the frame of the grid: its azimuth origin at the sun or at the view.
     let (view, sun) = if sun_aligned {
         let across = view_sin * sun_sin;
-        let cos_phi = if across > 0.0 { ((nu - mu * mu_s) / across).clamp(-1.0, 1.0) } else { 1.0 };
-        (DVec3::new(view_sin * cos_phi, view_sin * (1.0 - cos_phi * cos_phi).max(0.0).sqrt(), mu), DVec3::new(sun_sin, 0.0, mu_s))
+        let cos_phi = if across > 0.0 {
+            ((nu - mu * mu_s) / across).clamp(-1.0, 1.0)
+        } else {
+            1.0
+        };
+        (
+            DVec3::new(
+                view_sin * cos_phi,
+                view_sin * (1.0 - cos_phi * cos_phi).max(0.0).sqrt(),
+                mu,
+            ),
+            DVec3::new(sun_sin, 0.0, mu_s),
+        )
     } else {
-        let sun_x = if view_sin > 0.0 { (nu - mu * mu_s) / view_sin } else { 0.0 };
-        (DVec3::new(view_sin, 0.0, mu), DVec3::new(sun_x, (1.0 - sun_x * sun_x - mu_s * mu_s).max(0.0).sqrt(), mu_s))
+        let sun_x = if view_sin > 0.0 {
+            (nu - mu * mu_s) / view_sin
+        } else {
+            0.0
+        };
+        (
+            DVec3::new(view_sin, 0.0, mu),
+            DVec3::new(
+                sun_x,
+                (1.0 - sun_x * sun_x - mu_s * mu_s).max(0.0).sqrt(),
+                mu_s,
+            ),
+        )
     };
     let mut weighted = vec![[0.0f64; 4]; atmosphere.constituents.len()];
     let mut weights = vec![0.0f64; atmosphere.constituents.len()];
-    for (cos_theta, sin_theta, d_omega) in density_grid_zeniths(mapping.bottom_radius_km, r, steps) {
+    for (cos_theta, sin_theta, d_omega) in density_grid_zeniths(mapping.bottom_radius_km, r, steps)
+    {
         for m in 0..2 * steps {
             let phi = (m as f64 + 0.5) * PI / steps as f64;
             let omega_i = DVec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta);
             let nu_i = sun.dot(omega_i).clamp(-1.0, 1.0);
             let ground = mapping.ray_intersects_ground(r, cos_theta);
-            let at = ScatteringCoordinates { r, mu: cos_theta, mu_s, nu: nu_i, intersects_ground: ground };
-            let (a, b) = (data.sample_scattering(&data.scattering, at), data.sample_scattering(&data.single_mie, at));
-            let (rayleigh, mie) = (skylut::atmosphere::PhaseFunction::Rayleigh.evaluate(nu_i), data.phase_b.evaluate(nu_i));
+            let at = ScatteringCoordinates {
+                r,
+                mu: cos_theta,
+                mu_s,
+                nu: nu_i,
+                intersects_ground: ground,
+            };
+            let (a, b) = (
+                data.sample_scattering(&data.scattering, at),
+                data.sample_scattering(&data.single_mie, at),
+            );
+            let (rayleigh, mie) = (
+                skylut::atmosphere::PhaseFunction::Rayleigh.evaluate(nu_i),
+                data.phase_b.evaluate(nu_i),
+            );
             let mut incident: [f64; 4] = std::array::from_fn(|c| a[c] * rayleigh + b[c] * mie);
             if ground {
                 let distance = mapping.distance_to_bottom(r, cos_theta);
@@ -708,18 +1057,26 @@ fn cpu_density(data: &LutData, atmosphere: &skylut::atmosphere::Atmosphere, r: f
                 // The delta irradiance of order 1: the direct sun on the ground, bilinear in its
                 // table as the pass reads it.
                 let direct = |r: f64, mu_s: f64| -> [f64; 4] {
-                    let lit = if mapping.ray_intersects_ground(r, mu_s) { [0.0; 4] } else { data.transmittance_to_top(r, mu_s) };
+                    let lit = if mapping.ray_intersects_ground(r, mu_s) {
+                        [0.0; 4]
+                    } else {
+                        data.transmittance_to_top(r, mu_s)
+                    };
                     lit.map(|t| t * mu_s.max(0.0))
                 };
                 let uv = mapping.irradiance_uv(mapping.bottom_radius_km, mu_s_ground);
                 let size = mapping.irradiance_size;
                 let x = (uv[0] * size[0] as f64 - 0.5).clamp(0.0, (size[0] - 1) as f64);
                 let (x0, weight) = (x.floor(), x - x.floor());
-                let texel = |i: f64| mapping.irradiance_r_mu_s([(i + 0.5) / size[0] as f64, 0.5 / size[1] as f64]);
+                let texel = |i: f64| {
+                    mapping.irradiance_r_mu_s([(i + 0.5) / size[0] as f64, 0.5 / size[1] as f64])
+                };
                 let (left, right) = (texel(x0), texel((x0 + 1.0).min((size[0] - 1) as f64)));
                 let (e0, e1) = (direct(left.0, left.1), direct(right.0, right.1));
                 for c in 0..4 {
-                    incident[c] += to_ground[c] * atmosphere.ground_albedo.get(c).copied().unwrap_or(0.0) / PI * (e0[c] + (e1[c] - e0[c]) * weight);
+                    incident[c] +=
+                        to_ground[c] * atmosphere.ground_albedo.get(c).copied().unwrap_or(0.0) / PI
+                            * (e0[c] + (e1[c] - e0[c]) * weight);
                 }
             }
             for (index, constituent) in atmosphere.constituents.iter().enumerate() {
@@ -736,7 +1093,8 @@ fn cpu_density(data: &LutData, atmosphere: &skylut::atmosphere::Atmosphere, r: f
     for (index, constituent) in atmosphere.constituents.iter().enumerate() {
         let d = constituent.profile.density_at(altitude_m);
         for c in 0..3 {
-            density[c] += constituent.scattering_per_m[c] * 1000.0 * d * weighted[index][c] / weights[index].max(1e-6);
+            density[c] += constituent.scattering_per_m[c] * 1000.0 * d * weighted[index][c]
+                / weights[index].max(1e-6);
         }
     }
     density
@@ -752,20 +1110,45 @@ fn the_sun_aligned_density_is_as_close_to_a_converged_grid_as_the_view_aligned_o
     let Some(context) = context() else { return };
     let atmosphere = earth();
     for steps in [8u32, 16] {
-        let settings = BakeSettings { scattering_size: [4, 8, 16, 4], density_directions: steps, scattering_orders: 2, geometric_tail: false, multiple_scattering_transfer: false, ..common::small_bake_settings() };
+        let settings = BakeSettings {
+            scattering_size: [4, 8, 16, 4],
+            density_directions: steps,
+            scattering_orders: 2,
+            geometric_tail: false,
+            multiple_scattering_transfer: false,
+            ..common::small_bake_settings()
+        };
         let mut baker = Baker::new(&context).unwrap();
         baker.bake(&context, &atmosphere, &settings).unwrap();
         let data = LutData::read_bake(&context, &baker, &atmosphere).unwrap();
-        let density = skylut::gpu::readback::read_texture(&context, baker.tables().unwrap().texture(skylut::bake::tables::TableId::Density).unwrap()).unwrap();
+        let density = skylut::gpu::readback::read_texture(
+            &context,
+            baker
+                .tables()
+                .unwrap()
+                .texture(skylut::bake::tables::TableId::Density)
+                .unwrap(),
+        )
+        .unwrap();
         let mapping = data.mapping;
         let [nu_size, mu_s_size, mu_size, r_size] = mapping.scattering_size;
         let (mut gpu_twin, mut new_error, mut old_error, mut norm) = (0.0, 0.0, 0.0, 0.0);
         for texel in (0..density.len()).step_by(3) {
             let x = texel as u32 % (nu_size * mu_s_size);
-            let (y, z) = ((texel as u32 / (nu_size * mu_s_size)) % mu_size, texel as u32 / (nu_size * mu_s_size * mu_size));
-            let uvwz = [(x / mu_s_size) as f64 / (nu_size - 1) as f64, ((x % mu_s_size) as f64 + 0.5) / mu_s_size as f64, (y as f64 + 0.5) / mu_size as f64, (z as f64 + 0.5) / r_size as f64];
+            let (y, z) = (
+                (texel as u32 / (nu_size * mu_s_size)) % mu_size,
+                texel as u32 / (nu_size * mu_s_size * mu_size),
+            );
+            let uvwz = [
+                (x / mu_s_size) as f64 / (nu_size - 1) as f64,
+                ((x % mu_s_size) as f64 + 0.5) / mu_s_size as f64,
+                (y as f64 + 0.5) / mu_size as f64,
+                (z as f64 + 0.5) / r_size as f64,
+            ];
             let c = mapping.scattering_r_mu_mu_s_nu(uvwz);
-            let spread = ((1.0 - c.mu * c.mu) * (1.0 - c.mu_s * c.mu_s)).max(0.0).sqrt();
+            let spread = ((1.0 - c.mu * c.mu) * (1.0 - c.mu_s * c.mu_s))
+                .max(0.0)
+                .sqrt();
             let nu = c.nu.clamp(c.mu * c.mu_s - spread, c.mu * c.mu_s + spread);
             let converged = cpu_density(&data, &atmosphere, c.r, c.mu, c.mu_s, nu, 64, true);
             let twin = cpu_density(&data, &atmosphere, c.r, c.mu, c.mu_s, nu, steps, true);
@@ -778,9 +1161,14 @@ fn the_sun_aligned_density_is_as_close_to_a_converged_grid_as_the_view_aligned_o
                 norm += converged[channel].powi(2);
             }
         }
-        let [gpu_twin, new_error, old_error] = [gpu_twin, new_error, old_error].map(|sum: f64| (sum / norm).sqrt());
+        let [gpu_twin, new_error, old_error] =
+            [gpu_twin, new_error, old_error].map(|sum: f64| (sum / norm).sqrt());
         println!("{steps} zenith steps: the pass against its CPU twin {:.4} %; against 64 steps: sun-aligned {:.3} %, view-aligned {:.3} %", gpu_twin * 100.0, new_error * 100.0, old_error * 100.0);
-        assert!(gpu_twin < 2e-4, "{steps} steps: the pass is {:.4} % from its CPU twin", gpu_twin * 100.0);
+        assert!(
+            gpu_twin < 2e-4,
+            "{steps} steps: the pass is {:.4} % from its CPU twin",
+            gpu_twin * 100.0
+        );
         assert!(new_error <= 1.05 * old_error + 1e-4, "{steps} steps: sun-aligned grid {:.3} % from the converged density, view-aligned {:.3} %", new_error * 100.0, old_error * 100.0);
     }
 }
@@ -791,25 +1179,55 @@ fn the_transmittance_pass_compiled_for_its_atmosphere_bakes_the_general_passes_t
     // pass; the same f32 operations in the same order as the general pass, which reads them
     // from the uniform: the presets and the hard cases' atmospheres, one bake each way.
     let Some(context) = context() else { return };
-    let settings = BakeSettings { scattering_size: [2, 4, 8, 4], irradiance_size: [8, 4], scattering_orders: 1, ..common::small_bake_settings() };
-    let mut atmospheres: Vec<(String, skylut::atmosphere::Atmosphere)> = Preset::ALL.iter().map(|preset| (preset.name().to_string(), preset.atmosphere(3.0))).collect();
-    atmospheres.extend(common::extreme_atmospheres().into_iter().map(|(name, atmosphere)| (name.to_string(), atmosphere)));
-    let (mut specialised, mut general) = (Baker::new(&context).unwrap(), Baker::new(&context).unwrap());
+    let settings = BakeSettings {
+        scattering_size: [2, 4, 8, 4],
+        irradiance_size: [8, 4],
+        scattering_orders: 1,
+        ..common::small_bake_settings()
+    };
+    let mut atmospheres: Vec<(String, skylut::atmosphere::Atmosphere)> = Preset::ALL
+        .iter()
+        .map(|preset| (preset.name().to_string(), preset.atmosphere(3.0)))
+        .collect();
+    atmospheres.extend(
+        common::extreme_atmospheres()
+            .into_iter()
+            .map(|(name, atmosphere)| (name.to_string(), atmosphere)),
+    );
+    let (mut specialised, mut general) =
+        (Baker::new(&context).unwrap(), Baker::new(&context).unwrap());
     general.set_specialised(false);
     let mut worst = 0.0f64;
     for (name, atmosphere) in &atmospheres {
-        specialised.bake(&context, atmosphere, &settings).unwrap_or_else(|error| panic!("{name}: {error}"));
-        general.bake(&context, atmosphere, &settings).unwrap_or_else(|error| panic!("{name}: {error}"));
-        let a = LutData::read_back(&context, &specialised, atmosphere).unwrap().transmittance;
-        let b = LutData::read_back(&context, &general, atmosphere).unwrap().transmittance;
+        specialised
+            .bake(&context, atmosphere, &settings)
+            .unwrap_or_else(|error| panic!("{name}: {error}"));
+        general
+            .bake(&context, atmosphere, &settings)
+            .unwrap_or_else(|error| panic!("{name}: {error}"));
+        let a = LutData::read_back(&context, &specialised, atmosphere)
+            .unwrap()
+            .transmittance;
+        let b = LutData::read_back(&context, &general, atmosphere)
+            .unwrap()
+            .transmittance;
         assert_eq!(a.len(), b.len());
         for (x, y) in a.iter().zip(&b) {
             for channel in 0..4 {
-                let difference = (x[channel] as f64 - y[channel] as f64).abs() / (y[channel] as f64).abs().max(1e-30);
-                assert!(x[channel].is_finite() && difference <= 1e-6, "{name}: channel {channel}: {} against the general {}", x[channel], y[channel]);
+                let difference = (x[channel] as f64 - y[channel] as f64).abs()
+                    / (y[channel] as f64).abs().max(1e-30);
+                assert!(
+                    x[channel].is_finite() && difference <= 1e-6,
+                    "{name}: channel {channel}: {} against the general {}",
+                    x[channel],
+                    y[channel]
+                );
                 worst = worst.max(difference);
             }
         }
     }
-    println!("{} atmospheres, worst relative difference {worst:e}", atmospheres.len());
+    println!(
+        "{} atmospheres, worst relative difference {worst:e}",
+        atmospheres.len()
+    );
 }

@@ -15,11 +15,40 @@ use skylut::scene::Scene;
 fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> bench::Sweep {
     let scene = Scene::default_scene();
     let base = bench::base_settings(&scene, true);
-    let orders = Group::orders(BakeSettings { scattering_orders: 4, ..base.clone() }, Knob::Orders, "quick", 1..=4);
-    let fine_transmittance = BakeSettings { transmittance_size: [256, 64], transmittance_samples: 500, scattering_orders: 1, ..base };
+    let orders = Group::orders(
+        BakeSettings {
+            scattering_orders: 4,
+            ..base.clone()
+        },
+        Knob::Orders,
+        "quick",
+        1..=4,
+    );
+    let fine_transmittance = BakeSettings {
+        transmittance_size: [256, 64],
+        transmittance_samples: 500,
+        scattering_orders: 1,
+        ..base
+    };
     // Each precision is a bake of its own: the f16 copy is made after the bake.
-    let full = Group { settings: fine_transmittance.clone(), members: vec![(1, Precision::F32, Knob::TransmittanceSize, "fine transmittance".into())] };
-    let halves = Group { settings: Precision::F16.apply(&fine_transmittance), members: vec![(1, Precision::F16, Knob::Precision, "fine transmittance, f16".into())] };
+    let full = Group {
+        settings: fine_transmittance.clone(),
+        members: vec![(
+            1,
+            Precision::F32,
+            Knob::TransmittanceSize,
+            "fine transmittance".into(),
+        )],
+    };
+    let halves = Group {
+        settings: Precision::F16.apply(&fine_transmittance),
+        members: vec![(
+            1,
+            Precision::F16,
+            Knob::Precision,
+            "fine transmittance, f16".into(),
+        )],
+    };
     let options = SweepOptions {
         scene,
         set: RaySet::Quick,
@@ -32,14 +61,39 @@ fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> ben
         baseline: 3,
         frames: true,
         wavelength_counts: vec![3, 16],
-        techniques: vec![Technique::Tables, Technique::SkyView { size: [192, 108], steps: 16 }, Technique::March { steps: 16, transfer: true }, Technique::March { steps: 16, transfer: false }, Technique::Nested { view_steps: 8, light_steps: 8 }],
-        aerial: vec![AerialTechnique::Tables, VOLUME, AerialTechnique::March { steps: 32 }],
+        techniques: vec![
+            Technique::Tables,
+            Technique::SkyView {
+                size: [192, 108],
+                steps: 16,
+            },
+            Technique::March {
+                steps: 16,
+                transfer: true,
+            },
+            Technique::March {
+                steps: 16,
+                transfer: false,
+            },
+            Technique::Nested {
+                view_steps: 8,
+                light_steps: 8,
+            },
+        ],
+        aerial: vec![
+            AerialTechnique::Tables,
+            VOLUME,
+            AerialTechnique::March { steps: 32 },
+        ],
     };
     bench::run(context, &options).unwrap()
 }
 
 /// The tiny sweep's aerial-perspective volume.
-const VOLUME: AerialTechnique = AerialTechnique::Volume { size: [32, 32, 32], steps_per_slice: 1 };
+const VOLUME: AerialTechnique = AerialTechnique::Volume {
+    size: [32, 32, 32],
+    steps_per_slice: 1,
+};
 
 /// Splits one CSV line into fields (quoted fields may hold commas and doubled quotes).
 fn csv_fields(line: &str) -> Vec<String> {
@@ -62,11 +116,29 @@ fn csv_fields(line: &str) -> Vec<String> {
 
 #[test]
 fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let folder = common::scratch("bench", "tiny");
     let sweep = tiny_sweep(&context, &folder.join("cache"));
-    let headline = |name: &str| sweep.results.iter().find(|m| m.configuration.name == name).unwrap_or_else(|| panic!("no row {name}")).errors.headline();
-    let by_orders: Vec<f64> = ["quick, 1 order", "quick, 2 orders", "quick, 3 orders", "quick, 4 orders"].iter().map(|name| headline(name)).collect();
+    let headline = |name: &str| {
+        sweep
+            .results
+            .iter()
+            .find(|m| m.configuration.name == name)
+            .unwrap_or_else(|| panic!("no row {name}"))
+            .errors
+            .headline()
+    };
+    let by_orders: Vec<f64> = [
+        "quick, 1 order",
+        "quick, 2 orders",
+        "quick, 3 orders",
+        "quick, 4 orders",
+    ]
+    .iter()
+    .map(|name| headline(name))
+    .collect();
     println!("error by orders: {by_orders:?}");
     // Orders 2 and up are a large part of the sky: leaving them out is the largest error.
     assert!(by_orders[0] > 2.0 * by_orders[1], "{by_orders:?}");
@@ -76,51 +148,136 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     }
     assert!(by_orders[3] < by_orders[1], "{by_orders:?}");
     // More orders cost more bake time.
-    let bake = |name: &str| sweep.results.iter().find(|m| m.configuration.name == name).unwrap().bake.total;
-    assert!(bake("quick, 1 order") < bake("quick, 2 orders") && bake("quick, 2 orders") < bake("quick, 4 orders"));
+    let bake = |name: &str| {
+        sweep
+            .results
+            .iter()
+            .find(|m| m.configuration.name == name)
+            .unwrap()
+            .bake
+            .total
+    };
+    assert!(
+        bake("quick, 1 order") < bake("quick, 2 orders")
+            && bake("quick, 2 orders") < bake("quick, 4 orders")
+    );
 
     // f16 optical depth loses digits that a fine f32 table keeps.
-    let transmittance = |name: &str| sweep.results.iter().find(|m| m.configuration.name == name).unwrap().errors.transmittance_rms;
-    let (f32_error, f16_error) = (transmittance("fine transmittance"), transmittance("fine transmittance, f16"));
+    let transmittance = |name: &str| {
+        sweep
+            .results
+            .iter()
+            .find(|m| m.configuration.name == name)
+            .unwrap()
+            .errors
+            .transmittance_rms
+    };
+    let (f32_error, f16_error) = (
+        transmittance("fine transmittance"),
+        transmittance("fine transmittance, f16"),
+    );
     println!("transmittance RMS: f32 {f32_error:e}, f16 {f16_error:e}");
-    assert!(f16_error > 1.2 * f32_error, "f16 {f16_error:e} against f32 {f32_error:e}");
-    let bytes = |name: &str| sweep.results.iter().find(|m| m.configuration.name == name).unwrap().table_bytes;
+    assert!(
+        f16_error > 1.2 * f32_error,
+        "f16 {f16_error:e} against f32 {f32_error:e}"
+    );
+    let bytes = |name: &str| {
+        sweep
+            .results
+            .iter()
+            .find(|m| m.configuration.name == name)
+            .unwrap()
+            .table_bytes
+    };
     assert!(bytes("fine transmittance, f16") * 2 == bytes("fine transmittance"));
 
     // Sixteen wavelengths give a sunset's colour better than the three RGB ones.
     if let Some(note) = &sweep.spectral_note {
         eprintln!("spectral part skipped: {note}");
     } else {
-        let spectral = |count: usize| sweep.spectral.iter().find(|s| s.wavelengths == count).unwrap_or_else(|| panic!("no {count}-wavelength bake"));
+        let spectral = |count: usize| {
+            sweep
+                .spectral
+                .iter()
+                .find(|s| s.wavelengths == count)
+                .unwrap_or_else(|| panic!("no {count}-wavelength bake"))
+        };
         let (rgb, sixteen) = (spectral(3), spectral(16));
-        println!("3 wavelengths: XYZ {:.4}, Δxy {:.4}; 16: XYZ {:.4}, Δxy {:.4} ({} rays)", rgb.xyz_rms, rgb.chromaticity_rms, sixteen.xyz_rms, sixteen.chromaticity_rms, sixteen.rays);
+        println!(
+            "3 wavelengths: XYZ {:.4}, Δxy {:.4}; 16: XYZ {:.4}, Δxy {:.4} ({} rays)",
+            rgb.xyz_rms,
+            rgb.chromaticity_rms,
+            sixteen.xyz_rms,
+            sixteen.chromaticity_rms,
+            sixteen.rays
+        );
         assert!(sixteen.rays >= 4);
-        assert!(sixteen.xyz_rms < rgb.xyz_rms && sixteen.chromaticity_rms < 0.7 * rgb.chromaticity_rms);
+        assert!(
+            sixteen.xyz_rms < rgb.xyz_rms && sixteen.chromaticity_rms < 0.7 * rgb.chromaticity_rms
+        );
         assert_eq!((rgb.bakes, sixteen.bakes), (1, 4));
     }
 
     // The techniques: (a) through the technique pass measures what the CPU sampler of the same
     // tables measures; Ψ brings the orders beyond the first to a march that has only single
     // scattering; the nested samples of (d) have no multiple scattering either.
-    let technique = |wanted: Technique| sweep.techniques.iter().find(|m| m.technique == wanted).unwrap_or_else(|| panic!("no {wanted:?}"));
+    let technique = |wanted: Technique| {
+        sweep
+            .techniques
+            .iter()
+            .find(|m| m.technique == wanted)
+            .unwrap_or_else(|| panic!("no {wanted:?}"))
+    };
     let tables = technique(Technique::Tables);
-    let with_transfer = technique(Technique::March { steps: 16, transfer: true });
-    let single_only = technique(Technique::March { steps: 16, transfer: false });
-    let nested = technique(Technique::Nested { view_steps: 8, light_steps: 8 });
+    let with_transfer = technique(Technique::March {
+        steps: 16,
+        transfer: true,
+    });
+    let single_only = technique(Technique::March {
+        steps: 16,
+        transfer: false,
+    });
+    let nested = technique(Technique::Nested {
+        view_steps: 8,
+        light_steps: 8,
+    });
     let errors = [tables, with_transfer, single_only, nested].map(|m| m.errors.headline());
     println!("techniques (a), (c) with Ψ, (c) single only, (d): {errors:?}");
-    assert!((errors[0] - headline("quick, 4 orders")).abs() < 2e-3, "{errors:?} against {}", headline("quick, 4 orders"));
+    assert!(
+        (errors[0] - headline("quick, 4 orders")).abs() < 2e-3,
+        "{errors:?} against {}",
+        headline("quick, 4 orders")
+    );
     assert!(errors[1] < 0.5 * errors[2], "{errors:?}");
     assert!(errors[3] > 2.0 * errors[1] && errors[2] > 0.1, "{errors:?}");
     // (b) is (c)'s march resampled through a table: close to it, far from single scattering.
-    let sky_view = technique(Technique::SkyView { size: [192, 108], steps: 16 });
-    println!("(b) sky-view 192 × 108, 16 steps: {}", sky_view.errors.headline());
-    assert!((sky_view.errors.headline() - errors[1]).abs() < 0.02 && sky_view.errors.headline() < 0.5 * errors[2], "{} against {errors:?}", sky_view.errors.headline());
+    let sky_view = technique(Technique::SkyView {
+        size: [192, 108],
+        steps: 16,
+    });
+    println!(
+        "(b) sky-view 192 × 108, 16 steps: {}",
+        sky_view.errors.headline()
+    );
+    assert!(
+        (sky_view.errors.headline() - errors[1]).abs() < 0.02
+            && sky_view.errors.headline() < 0.5 * errors[2],
+        "{} against {errors:?}",
+        sky_view.errors.headline()
+    );
     for m in &sweep.techniques {
-        assert!(m.sky_frame_ms.is_finite() && m.sky_frame_ms > 0.0, "{:?}: {}", m.technique, m.sky_frame_ms);
+        assert!(
+            m.sky_frame_ms.is_finite() && m.sky_frame_ms > 0.0,
+            "{:?}: {}",
+            m.technique,
+            m.sky_frame_ms
+        );
     }
     assert_eq!((nested.table_bytes, nested.bake_ms), (0, 0.0));
-    assert!(with_transfer.table_bytes > single_only.table_bytes && with_transfer.bake_ms > single_only.bake_ms);
+    assert!(
+        with_transfer.table_bytes > single_only.table_bytes
+            && with_transfer.bake_ms > single_only.bake_ms
+    );
     let png = bench::plot::techniques_png(&sweep).unwrap();
     assert!(image::load_from_memory_with_format(&png, image::ImageFormat::Png).is_ok());
 
@@ -129,24 +286,64 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     // over 32 km against 32 steps over the stretch itself), so their errors are close. The tables
     // take the in-scattering as the difference of two lookups, S(camera) − T·S(point): at the
     // quick sweep's small tables their error is the largest.
-    let aerial = |wanted: AerialTechnique| sweep.aerial.iter().find(|m| m.technique == wanted).unwrap_or_else(|| panic!("no {wanted:?}"));
-    let reference = sweep.aerial_reference.as_ref().expect("the aerial reference");
-    assert!(reference.rays.len() >= 16, "{} aerial rays", reference.rays.len());
+    let aerial = |wanted: AerialTechnique| {
+        sweep
+            .aerial
+            .iter()
+            .find(|m| m.technique == wanted)
+            .unwrap_or_else(|| panic!("no {wanted:?}"))
+    };
+    let reference = sweep
+        .aerial_reference
+        .as_ref()
+        .expect("the aerial reference");
+    assert!(
+        reference.rays.len() >= 16,
+        "{} aerial rays",
+        reference.rays.len()
+    );
     for m in &sweep.aerial {
         let errors = &m.errors;
         println!("{}: in-scattering {:?} (max {:?}), transmittance {:.2e}, {} rays, {} left out, frame {:.3} ms", m.technique.name(), errors.main.rms, errors.main.max, errors.transmittance_rms, errors.main.rays, errors.left_out, m.frame_ms);
     }
     for m in &sweep.aerial {
         let errors = &m.errors;
-        assert!(errors.main.rays >= 12, "{:?}: {} rays judged", m.technique, errors.main.rays);
-        let bound = if m.technique == AerialTechnique::Tables { 0.15 } else { 0.08 };
-        assert!(errors.main.worst_rms() < bound, "{:?}: {:?}", m.technique, errors.main.rms);
-        assert!(errors.transmittance_rms < 0.01, "{:?}: transmittance {}", m.technique, errors.transmittance_rms);
+        assert!(
+            errors.main.rays >= 12,
+            "{:?}: {} rays judged",
+            m.technique,
+            errors.main.rays
+        );
+        let bound = if m.technique == AerialTechnique::Tables {
+            0.15
+        } else {
+            0.08
+        };
+        assert!(
+            errors.main.worst_rms() < bound,
+            "{:?}: {:?}",
+            m.technique,
+            errors.main.rms
+        );
+        assert!(
+            errors.transmittance_rms < 0.01,
+            "{:?}: transmittance {}",
+            m.technique,
+            errors.transmittance_rms
+        );
         assert!(m.frame_ms.is_finite() && m.frame_ms > 0.0);
     }
     let (volume, march) = (aerial(VOLUME), aerial(AerialTechnique::March { steps: 32 }));
-    assert!((volume.errors.main.worst_rms() - march.errors.main.worst_rms()).abs() < 0.03, "{:?} against {:?}", volume.errors.main.rms, march.errors.main.rms);
-    assert_eq!(volume.table_bytes, march.table_bytes + 2 * 16 * 32 * 32 * 32);
+    assert!(
+        (volume.errors.main.worst_rms() - march.errors.main.worst_rms()).abs() < 0.03,
+        "{:?} against {:?}",
+        volume.errors.main.rms,
+        march.errors.main.rms
+    );
+    assert_eq!(
+        volume.table_bytes,
+        march.table_bytes + 2 * 16 * 32 * 32 * 32
+    );
     assert_eq!(volume.bake_ms, march.bake_ms);
 
     // The CSV has every column, one row per configuration, numbers where numbers belong.
@@ -155,39 +352,84 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     let header = csv_fields(lines.next().unwrap());
     assert_eq!(header, report::csv_columns());
     let rows: Vec<Vec<String>> = lines.map(csv_fields).collect();
-    assert_eq!(rows.len(), sweep.results.len() + sweep.spectral.len() + sweep.techniques.len() + sweep.aerial.len());
+    assert_eq!(
+        rows.len(),
+        sweep.results.len() + sweep.spectral.len() + sweep.techniques.len() + sweep.aerial.len()
+    );
     let knob = header.iter().position(|name| name == "knob").unwrap();
     let column = |name: &str| header.iter().position(|column| column == name).unwrap();
-    let technique_rows: Vec<&Vec<String>> = rows.iter().filter(|row| row[knob] == "technique").collect();
+    let technique_rows: Vec<&Vec<String>> =
+        rows.iter().filter(|row| row[knob] == "technique").collect();
     assert_eq!(technique_rows.len(), sweep.techniques.len());
     for row in &technique_rows {
         assert_eq!(row.len(), header.len(), "{row:?}");
-        for name in ["sky_frame_ms", "sky_frame_ratio", "main_rms_b", "view_steps", "bake_ms", "bake_ratio", "table_bytes"] {
-            let value: f64 = row[column(name)].parse().unwrap_or_else(|_| panic!("{name} = {}", row[column(name)]));
+        for name in [
+            "sky_frame_ms",
+            "sky_frame_ratio",
+            "main_rms_b",
+            "view_steps",
+            "bake_ms",
+            "bake_ratio",
+            "table_bytes",
+        ] {
+            let value: f64 = row[column(name)]
+                .parse()
+                .unwrap_or_else(|_| panic!("{name} = {}", row[column(name)]));
             assert!(value.is_finite() && value >= 0.0, "{name} = {value}");
         }
     }
-    let aerial_rows: Vec<&Vec<String>> = rows.iter().filter(|row| row[knob] == "aerial perspective").collect();
+    let aerial_rows: Vec<&Vec<String>> = rows
+        .iter()
+        .filter(|row| row[knob] == "aerial perspective")
+        .collect();
     assert_eq!(aerial_rows.len(), sweep.aerial.len());
     for row in &aerial_rows {
         assert_eq!(row.len(), header.len(), "{row:?}");
-        for name in ["aerial_frame_ms", "aerial_frame_ratio", "main_rms_b", "transmittance_rms", "rays", "bake_ms", "bake_ratio", "table_bytes"] {
-            let value: f64 = row[column(name)].parse().unwrap_or_else(|_| panic!("{name} = {}", row[column(name)]));
+        for name in [
+            "aerial_frame_ms",
+            "aerial_frame_ratio",
+            "main_rms_b",
+            "transmittance_rms",
+            "rays",
+            "bake_ms",
+            "bake_ratio",
+            "table_bytes",
+        ] {
+            let value: f64 = row[column(name)]
+                .parse()
+                .unwrap_or_else(|_| panic!("{name} = {}", row[column(name)]));
             assert!(value.is_finite() && value >= 0.0, "{name} = {value}");
         }
     }
-    for row in rows.iter().filter(|row| !["wavelengths", "technique", "aerial perspective"].contains(&row[knob].as_str())) {
+    for row in rows.iter().filter(|row| {
+        !["wavelengths", "technique", "aerial perspective"].contains(&row[knob].as_str())
+    }) {
         assert_eq!(row.len(), header.len(), "{row:?}");
-        for column in ["bake_ms", "frame_ms", "main_rms_g", "transmittance_rms", "table_bytes"] {
+        for column in [
+            "bake_ms",
+            "frame_ms",
+            "main_rms_g",
+            "transmittance_rms",
+            "table_bytes",
+        ] {
             let index = header.iter().position(|name| name == column).unwrap();
-            let value: f64 = row[index].parse().unwrap_or_else(|_| panic!("{column} = {}", row[index]));
+            let value: f64 = row[index]
+                .parse()
+                .unwrap_or_else(|_| panic!("{column} = {}", row[index]));
             assert!(value.is_finite() && value >= 0.0, "{column} = {value}");
         }
     }
     let pareto = header.iter().position(|name| name == "pareto").unwrap();
     assert!(rows.iter().any(|row| row[pareto] == "true"));
     // The fastest configuration is always on the front.
-    let fastest = (0..sweep.results.len()).min_by(|&a, &b| sweep.results[a].bake.total.total_cmp(&sweep.results[b].bake.total)).unwrap();
+    let fastest = (0..sweep.results.len())
+        .min_by(|&a, &b| {
+            sweep.results[a]
+                .bake
+                .total
+                .total_cmp(&sweep.results[b].bake.total)
+        })
+        .unwrap();
     assert!(report::pareto_front(&sweep.results).contains(&fastest));
 
     // The plot is a PNG of the advertised size.
@@ -198,8 +440,14 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     // non-dominated points, sorted by time, and the plot that draws them beside the new front.
     let (previous, _) = bench::plot::previous_front(&csv).unwrap();
     assert!(!previous.is_empty());
-    assert!(previous.windows(2).all(|pair| pair[0].0 <= pair[1].0 && pair[0].1 >= pair[1].1), "{previous:?}");
-    let with_previous = bench::plot::accuracy_vs_time_png(&sweep, Some(&(previous, "earlier".into()))).unwrap();
+    assert!(
+        previous
+            .windows(2)
+            .all(|pair| pair[0].0 <= pair[1].0 && pair[0].1 >= pair[1].1),
+        "{previous:?}"
+    );
+    let with_previous =
+        bench::plot::accuracy_vs_time_png(&sweep, Some(&(previous, "earlier".into()))).unwrap();
     assert_ne!(with_previous, png);
     let report = report::markdown(&sweep);
     assert!(report.contains("The Pareto front") && report.contains(&sweep.adapter));
@@ -210,7 +458,10 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
 fn reference_answers_are_cached_by_atmosphere_and_rays() {
     let folder = common::scratch("bench", "cache");
     let mut atmosphere = skylut::atmosphere::earth();
-    let rays: Vec<_> = ray_set(&atmosphere, RaySet::Quick).into_iter().step_by(37).collect();
+    let rays: Vec<_> = ray_set(&atmosphere, RaySet::Quick)
+        .into_iter()
+        .step_by(37)
+        .collect();
     let (first, cached) = reference_answers(&atmosphere, &rays, 0, Some(&folder)).unwrap();
     assert!(!cached);
     let (second, cached) = reference_answers(&atmosphere, &rays, 0, Some(&folder)).unwrap();
@@ -232,39 +483,59 @@ fn reference_answers_are_cached_by_atmosphere_and_rays() {
 fn the_ray_set_covers_the_hard_places() {
     let atmosphere = skylut::atmosphere::earth();
     let rays = ray_set(&atmosphere, RaySet::Full);
-    assert!(rays.iter().any(|ray| ray.sun_zenith_deg == 0.0) && rays.iter().any(|ray| ray.sun_zenith_deg == 95.0));
+    assert!(
+        rays.iter().any(|ray| ray.sun_zenith_deg == 0.0)
+            && rays.iter().any(|ray| ray.sun_zenith_deg == 95.0)
+    );
     for altitude in [0.0, 10_000.0, 160_000.0] {
         assert!(rays.iter().any(|ray| ray.altitude_m == altitude));
     }
-    let near_horizon = rays.iter().filter(|ray| ray.near_horizon(&atmosphere)).count();
+    let near_horizon = rays
+        .iter()
+        .filter(|ray| ray.near_horizon(&atmosphere))
+        .count();
     let upward = rays.iter().filter(|ray| ray.view_zenith_deg < 90.0).count();
     // Denser near the horizon: per degree of view zenith, the 2° band around the horizon holds
     // over ten times the rays of the other 178°.
     let band_density = near_horizon as f64 / 2.0;
     let elsewhere_density = (rays.len() - near_horizon) as f64 / 178.0;
-    assert!(band_density > 10.0 * elsewhere_density, "{near_horizon} of {} rays near the horizon", rays.len());
+    assert!(
+        band_density > 10.0 * elsewhere_density,
+        "{near_horizon} of {} rays near the horizon",
+        rays.len()
+    );
     assert!(upward > 0);
 }
 
 #[test]
 fn the_technique_pass_reads_the_tables_as_the_cpu_sampler_does() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let scene = Scene::default_scene();
     let atmosphere = &scene.atmosphere;
     // Ψ too: the march below reads it.
-    let settings = BakeSettings { multiple_scattering_transfer: true, ..bench::base_settings(&scene, true) };
+    let settings = BakeSettings {
+        multiple_scattering_transfer: true,
+        ..bench::base_settings(&scene, true)
+    };
     let mut baker = skylut::bake::Baker::new(&context).unwrap();
     baker.bake(&context, atmosphere, &settings).unwrap();
     let tables = skylut::lut::LutData::read_back(&context, &baker, atmosphere).unwrap();
     let rays = ray_set(atmosphere, RaySet::Quick);
     let probe = TechniqueProbe::new(&context).unwrap();
-    let gpu = probe.radiance(&context, &baker, Technique::Tables, &rays, atmosphere).unwrap();
+    let gpu = probe
+        .radiance(&context, &baker, Technique::Tables, &rays, atmosphere)
+        .unwrap();
     let mut compared = 0;
     let mut worst = 0.0f64;
     for (ray, gpu) in rays.iter().zip(&gpu) {
         let (cpu, _) = tables.sky_radiance(ray.camera(atmosphere), ray.view(), ray.sun());
         for channel in 0..3 {
-            assert!(gpu[channel].is_finite() && gpu[channel] >= 0.0, "{ray:?}: {gpu:?}");
+            assert!(
+                gpu[channel].is_finite() && gpu[channel] >= 0.0,
+                "{ray:?}: {gpu:?}"
+            );
             if cpu[channel] > 1e-6 {
                 worst = worst.max((gpu[channel] - cpu[channel]).abs() / cpu[channel]);
                 compared += 1;
@@ -276,36 +547,99 @@ fn the_technique_pass_reads_the_tables_as_the_cpu_sampler_does() {
     // f32 on the GPU against f64 on the CPU, the same texels and weights.
     assert!(worst < 2e-3, "{worst:e}");
     // A march with many steps converges: 64 steps and 128 agree closely where 4 do not.
-    let march = |steps: u32| probe.radiance(&context, &baker, Technique::March { steps, transfer: true }, &rays, atmosphere).unwrap();
+    let march = |steps: u32| {
+        probe
+            .radiance(
+                &context,
+                &baker,
+                Technique::March {
+                    steps,
+                    transfer: true,
+                },
+                &rays,
+                atmosphere,
+            )
+            .unwrap()
+    };
     let (coarse, fine, finer) = (march(4), march(64), march(128));
     // Relative RMS difference where the sky is lit (a camera on the ground looking down sees a
     // ray of zero length, radiance 0 up to f32 rounding).
     let difference = |a: &[[f64; 4]], b: &[[f64; 4]]| {
-        let pairs: Vec<f64> = a.iter().zip(b).flat_map(|(a, b)| (0..3).filter(|&c| b[c] > 1e-4).map(move |c| ((a[c] - b[c]) / b[c]).powi(2))).collect();
+        let pairs: Vec<f64> = a
+            .iter()
+            .zip(b)
+            .flat_map(|(a, b)| {
+                (0..3)
+                    .filter(|&c| b[c] > 1e-4)
+                    .map(move |c| ((a[c] - b[c]) / b[c]).powi(2))
+            })
+            .collect();
         (pairs.iter().sum::<f64>() / pairs.len() as f64).sqrt()
     };
     let (coarse_error, fine_error) = (difference(&coarse, &finer), difference(&fine, &finer));
-    println!("march RMS difference to 128 steps: 4 steps {coarse_error:.4}, 64 steps {fine_error:.4}");
-    assert!(fine_error < 0.1 * coarse_error && fine_error < 0.01, "{coarse_error} {fine_error}");
+    println!(
+        "march RMS difference to 128 steps: 4 steps {coarse_error:.4}, 64 steps {fine_error:.4}"
+    );
+    assert!(
+        fine_error < 0.1 * coarse_error && fine_error < 0.01,
+        "{coarse_error} {fine_error}"
+    );
     // The sky-view table holds the march at its texels: a fine table reads back the march it was
     // built from, a coarse one less well.
-    let sky_view = |size: [u32; 2]| probe.radiance(&context, &baker, Technique::SkyView { size, steps: 64 }, &rays, atmosphere).unwrap();
-    let (fine_table, coarse_table) = (difference(&sky_view([384, 216]), &fine), difference(&sky_view([48, 27]), &fine));
+    let sky_view = |size: [u32; 2]| {
+        probe
+            .radiance(
+                &context,
+                &baker,
+                Technique::SkyView { size, steps: 64 },
+                &rays,
+                atmosphere,
+            )
+            .unwrap()
+    };
+    let (fine_table, coarse_table) = (
+        difference(&sky_view([384, 216]), &fine),
+        difference(&sky_view([48, 27]), &fine),
+    );
     println!("sky-view table against the march it samples: 384 × 216 {fine_table:.4}, 48 × 27 {coarse_table:.4}");
-    assert!(fine_table < 0.02 && fine_table < 0.5 * coarse_table, "{fine_table} {coarse_table}");
+    assert!(
+        fine_table < 0.02 && fine_table < 0.5 * coarse_table,
+        "{fine_table} {coarse_table}"
+    );
     // Thin air in many short steps: 50 km up looking upward, each of 4096 steps has an optical
     // depth near 10⁻⁸, where 1 − e^(−x) in f32 is all rounding (step_integral's series). The
     // march must not depend on how finely it is cut.
     let thin: Vec<skylut::bench::rays::BenchRay> = [0.0, 30.0, 60.0]
         .iter()
-        .map(|&view_zenith_deg| skylut::bench::rays::BenchRay { altitude_m: 50_000.0, view_zenith_deg, view_azimuth_deg: 0.0, sun_zenith_deg: 30.0 })
+        .map(|&view_zenith_deg| skylut::bench::rays::BenchRay {
+            altitude_m: 50_000.0,
+            view_zenith_deg,
+            view_azimuth_deg: 0.0,
+            sun_zenith_deg: 30.0,
+        })
         .collect();
-    let thin_march = |steps: u32| probe.radiance(&context, &baker, Technique::March { steps, transfer: false }, &thin, atmosphere).unwrap();
+    let thin_march = |steps: u32| {
+        probe
+            .radiance(
+                &context,
+                &baker,
+                Technique::March {
+                    steps,
+                    transfer: false,
+                },
+                &thin,
+                atmosphere,
+            )
+            .unwrap()
+    };
     let (coarse_thin, fine_thin) = (thin_march(64), thin_march(4096));
     for (coarse, fine) in coarse_thin.iter().zip(&fine_thin) {
         for channel in 0..3 {
             let relative = (fine[channel] - coarse[channel]).abs() / coarse[channel];
-            assert!(coarse[channel] > 0.0 && relative < 0.01, "thin air, 64 against 4096 steps: {coarse:?} {fine:?}");
+            assert!(
+                coarse[channel] > 0.0 && relative < 0.01,
+                "thin air, 64 against 4096 steps: {coarse:?} {fine:?}"
+            );
         }
     }
 }
@@ -320,28 +654,63 @@ fn the_knob_groups_bake_what_their_names_say() {
     let base = bench::base_settings(&scene, false);
     assert!(base.geometric_tail && base.scattering_orders == 4);
     let tail = bench::tail_groups(&base);
-    let configurations: Vec<(u32, bool)> = tail.iter().map(|group| (group.settings.scattering_orders, group.settings.geometric_tail)).collect();
-    assert_eq!(configurations, [(3, false), (3, true), (4, false), (5, false), (5, true)]);
+    let configurations: Vec<(u32, bool)> = tail
+        .iter()
+        .map(|group| {
+            (
+                group.settings.scattering_orders,
+                group.settings.geometric_tail,
+            )
+        })
+        .collect();
+    assert_eq!(
+        configurations,
+        [(3, false), (3, true), (4, false), (5, false), (5, true)]
+    );
     for group in &tail {
         assert_eq!(group.members.len(), 1);
-        assert_eq!(group.members[0].3.contains("geometric tail"), group.settings.geometric_tail, "{}", group.members[0].3);
+        assert_eq!(
+            group.members[0].3.contains("geometric tail"),
+            group.settings.geometric_tail,
+            "{}",
+            group.members[0].3
+        );
     }
 
     let (presets, baseline) = bench::preset_groups(&scene);
-    let names: Vec<&str> = presets.iter().map(|group| group.members[0].3.as_str()).collect();
+    let names: Vec<&str> = presets
+        .iter()
+        .map(|group| group.members[0].3.as_str())
+        .collect();
     assert_eq!(names, ["fast", "balanced", "reference-grade"]);
     assert_eq!(baseline, 1);
-    assert_eq!(presets[1].settings, BakeSettings::from_scene(&scene), "balanced is the default bake, at full size");
+    assert_eq!(
+        presets[1].settings,
+        BakeSettings::from_scene(&scene),
+        "balanced is the default bake, at full size"
+    );
     assert!(!presets[0].settings.geometric_tail && presets[0].settings.density_directions == 4);
 
     for group in bench::precision_groups(&base) {
         let (transmittance, scattering) = group.members[0].1.of_tables();
-        assert_eq!((group.settings.transmittance_precision, group.settings.scattering_precision), (transmittance, scattering));
+        assert_eq!(
+            (
+                group.settings.transmittance_precision,
+                group.settings.scattering_precision
+            ),
+            (transmittance, scattering)
+        );
         assert_ne!(group.settings.precision_name(), "f32");
     }
 
     let (groups, baseline) = bench::standard_groups(&base, false);
-    assert_eq!((groups[baseline].members[0].2, groups[baseline].settings.clone()), (Knob::Baseline, base.clone()));
+    assert_eq!(
+        (
+            groups[baseline].members[0].2,
+            groups[baseline].settings.clone()
+        ),
+        (Knob::Baseline, base.clone())
+    );
     let orders = groups.iter().find(|group| group.members.len() > 1).unwrap();
     assert!(!orders.settings.geometric_tail && orders.settings.scattering_orders == 10);
 }
@@ -352,11 +721,18 @@ fn the_knob_groups_bake_what_their_names_say() {
 /// these rays and the rule is not free by construction.
 #[test]
 fn ground_rays_keep_their_accuracy_with_the_ground_bound_r_slices() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let scene = Scene::default_scene();
     let atmosphere = &scene.atmosphere;
-    let rays: Vec<_> = ray_set(atmosphere, RaySet::Ground).into_iter().step_by(4).collect();
-    assert!(rays.iter().all(|ray| ray.altitude_m <= skylut::scene::GROUND_BOUND_MAX_ALTITUDE_M));
+    let rays: Vec<_> = ray_set(atmosphere, RaySet::Ground)
+        .into_iter()
+        .step_by(4)
+        .collect();
+    assert!(rays
+        .iter()
+        .all(|ray| ray.altitude_m <= skylut::scene::GROUND_BOUND_MAX_ALTITUDE_M));
     let cache = common::scratch("bench", "ground-cache");
     let (reference, _) = reference_answers(atmosphere, &rays, 0, Some(&cache)).unwrap();
     let mut settings = bench::base_settings(&scene, true);
@@ -365,14 +741,29 @@ fn ground_rays_keep_their_accuracy_with_the_ground_bound_r_slices() {
     let kept = skylut::scene::ground_bound_r_slices(32);
     let error_with = |r_slices: u32| {
         let mut baker = skylut::bake::Baker::new(&context).unwrap();
-        baker.bake(&context, atmosphere, &BakeSettings { scattering_size: [8, 16, 32, r_slices], ..settings.clone() }).unwrap();
+        baker
+            .bake(
+                &context,
+                atmosphere,
+                &BakeSettings {
+                    scattering_size: [8, 16, 32, r_slices],
+                    ..settings.clone()
+                },
+            )
+            .unwrap();
         let tables = skylut::lut::LutData::read_back(&context, &baker, atmosphere).unwrap();
         bench::errors::measure(&tables, atmosphere, &reference).headline()
     };
     let (all, ground_bound, eight) = (error_with(32), error_with(kept), error_with(8));
     println!("ground rays ({} of them), worst channel's RMS: 32 r slices {:.2} %, {kept} {:.2} %, 8 {:.2} %", rays.len(), 100.0 * all, 100.0 * ground_bound, 100.0 * eight);
     assert_eq!(kept, 16);
-    assert!(ground_bound <= all + 0.005, "{kept} r slices: {ground_bound}, all 32: {all}");
-    assert!(eight > ground_bound + 0.002, "8 r slices ({eight}) should be worse than {kept} ({ground_bound})");
+    assert!(
+        ground_bound <= all + 0.005,
+        "{kept} r slices: {ground_bound}, all 32: {all}"
+    );
+    assert!(
+        eight > ground_bound + 0.002,
+        "8 r slices ({eight}) should be worse than {kept} ({ground_bound})"
+    );
     let _ = std::fs::remove_dir_all(&cache);
 }

@@ -5,13 +5,21 @@ use std::path::Path;
 use std::process::Command;
 
 fn skylut(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skylut")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run skylut")
+    Command::new(env!("CARGO_BIN_EXE_skylut"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run skylut")
 }
 
 #[test]
 fn explain_prints_the_parsed_scene() {
     let output = skylut(&["explain", "tests/scenes/sunset-hazy.toml"]);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let text = String::from_utf8(output.stdout).unwrap();
     assert!(text.contains("preset earth-hazy"), "{text}");
     assert!(text.contains("scattering_orders = 6"), "{text}");
@@ -36,13 +44,33 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
         assert!(!stderr.contains("panicked"), "{file}: {stderr}");
     }
     // A ground-bound camera cannot be lifted above its ceiling from the command line either.
-    let bound = std::env::temp_dir().join(format!("skylut-cli-ground-bound-{}.toml", std::process::id()));
-    std::fs::write(&bound, "[camera]\nground_bound = true\naltitude_m = 500.0\n").unwrap();
-    let out = std::env::temp_dir().join(format!("skylut-cli-ground-bound-{}.png", std::process::id()));
-    let output = skylut(&["render", bound.to_str().unwrap(), "--camera-altitude-m", "5000", "--out", out.to_str().unwrap()]);
+    let bound = std::env::temp_dir().join(format!(
+        "skylut-cli-ground-bound-{}.toml",
+        std::process::id()
+    ));
+    std::fs::write(
+        &bound,
+        "[camera]\nground_bound = true\naltitude_m = 500.0\n",
+    )
+    .unwrap();
+    let out = std::env::temp_dir().join(format!(
+        "skylut-cli-ground-bound-{}.png",
+        std::process::id()
+    ));
+    let output = skylut(&[
+        "render",
+        bound.to_str().unwrap(),
+        "--camera-altitude-m",
+        "5000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("--camera-altitude-m 5000") && stderr.contains("ground_bound"), "{stderr}");
+    assert!(
+        stderr.contains("--camera-altitude-m 5000") && stderr.contains("ground_bound"),
+        "{stderr}"
+    );
     assert!(!out.exists(), "no image is written");
     let _ = std::fs::remove_file(&bound);
     let output = skylut(&["explain", "tests/scenes/no-such-file.toml"]);
@@ -52,7 +80,9 @@ fn bad_scenes_exit_non_zero_with_a_message_and_no_panic() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for subcommand in ["view", "render", "bake", "diff", "query", "bench", "explain", "adapter"] {
+    for subcommand in [
+        "view", "render", "bake", "diff", "query", "bench", "explain", "adapter",
+    ] {
         let output = skylut(&[subcommand, "--help"]);
         assert!(output.status.success(), "{subcommand}");
         assert!(!output.stdout.is_empty());
@@ -66,12 +96,31 @@ fn query_reference_answers_a_rays_file_as_csv() {
     let rays = folder.join("rays.csv");
     std::fs::write(&rays, "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg\n0,0,0,30,0\n1000,85,180,60,0\n100000,120,0,88,90\n").unwrap();
     let out = folder.join("answers.csv");
-    let output = skylut(&["query", "--reference", "--accuracy", "0", "--rays", rays.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let output = skylut(&[
+        "query",
+        "--reference",
+        "--accuracy",
+        "0",
+        "--rays",
+        rays.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let text = std::fs::read_to_string(&out).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next().unwrap(), "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg,channel,wavelength_nm,radiance,radiance_error,transmittance");
-    let rows: Vec<Vec<f64>> = lines.map(|line| line.split(',').map(|field| field.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|line| {
+            line.split(',')
+                .map(|field| field.parse().unwrap())
+                .collect()
+        })
+        .collect();
     assert_eq!(rows.len(), 9, "three rays × three channels");
     for row in &rows {
         assert_eq!(row.len(), 10);
@@ -83,31 +132,80 @@ fn query_reference_answers_a_rays_file_as_csv() {
     // The zenith on a clear day is bluer than it is red.
     assert!(rows[2][7] > rows[0][7]);
     // Single scattering alone is less than every order together.
-    let single = skylut(&["query", "--reference", "--orders", "1", "--altitude-m", "0", "--view-zenith-deg", "0", "--view-azimuth-deg", "0", "--sun-zenith-deg", "30", "--sun-azimuth-deg", "0"]);
+    let single = skylut(&[
+        "query",
+        "--reference",
+        "--orders",
+        "1",
+        "--altitude-m",
+        "0",
+        "--view-zenith-deg",
+        "0",
+        "--view-azimuth-deg",
+        "0",
+        "--sun-zenith-deg",
+        "30",
+        "--sun-azimuth-deg",
+        "0",
+    ]);
     let text = String::from_utf8(single.stdout).unwrap();
-    let single_blue: f64 = text.lines().nth(3).unwrap().split(',').nth(7).unwrap().parse().unwrap();
+    let single_blue: f64 = text
+        .lines()
+        .nth(3)
+        .unwrap()
+        .split(',')
+        .nth(7)
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!(single_blue < rows[2][7]);
     // Without --reference the answer comes from tables baked for the scene: a small bake here.
     let scene = folder.join("small.toml");
     std::fs::write(&scene, "[bake]\ntransmittance_size = [64, 16]\nscattering_size = [4, 16, 32, 8]\nirradiance_size = [16, 8]\ndensity_directions = 4\n").unwrap();
-    let tables = skylut(&["query", scene.to_str().unwrap(), "--rays", rays.to_str().unwrap()]);
-    assert!(tables.status.success(), "{}", String::from_utf8_lossy(&tables.stderr));
+    let tables = skylut(&[
+        "query",
+        scene.to_str().unwrap(),
+        "--rays",
+        rays.to_str().unwrap(),
+    ]);
+    assert!(
+        tables.status.success(),
+        "{}",
+        String::from_utf8_lossy(&tables.stderr)
+    );
     let text = String::from_utf8(tables.stdout).unwrap();
-    let table_rows: Vec<Vec<f64>> = text.lines().skip(1).map(|line| line.split(',').map(|field| field.parse().unwrap()).collect()).collect();
+    let table_rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|line| {
+            line.split(',')
+                .map(|field| field.parse().unwrap())
+                .collect()
+        })
+        .collect();
     assert_eq!(table_rows.len(), 9);
     for (table_row, reference_row) in table_rows.iter().zip(&rows) {
         assert!(table_row[8].is_nan(), "tables carry no error estimate");
         // Transmittance from the tables within 1 % of the reference's.
-        assert!((table_row[9] - reference_row[9]).abs() < 0.01 * reference_row[9], "{table_row:?} vs {reference_row:?}");
+        assert!(
+            (table_row[9] - reference_row[9]).abs() < 0.01 * reference_row[9],
+            "{table_row:?} vs {reference_row:?}"
+        );
         // Radiance within a factor that even this tiny bake keeps.
-        assert!(table_row[7] > 0.5 * reference_row[7] && table_row[7] < 2.0 * reference_row[7], "{table_row:?} vs {reference_row:?}");
+        assert!(
+            table_row[7] > 0.5 * reference_row[7] && table_row[7] < 2.0 * reference_row[7],
+            "{table_row:?} vs {reference_row:?}"
+        );
     }
     // A malformed rays file names its line and column.
     std::fs::write(&rays, "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg\n0,0,0,30,0\n0,abc,0,30,0\n").unwrap();
     let bad = skylut(&["query", "--reference", "--rays", rays.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&bad.stderr);
     assert_eq!(bad.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("rays.csv:3") && stderr.contains("view_zenith_deg"), "{stderr}");
+    assert!(
+        stderr.contains("rays.csv:3") && stderr.contains("view_zenith_deg"),
+        "{stderr}"
+    );
     std::fs::write(&rays, "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg\n0,200,0,30,0\n").unwrap();
     let bad = skylut(&["query", "--reference", "--rays", rays.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("view_zenith_deg = 200"));
@@ -121,44 +219,140 @@ fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries(
     let tables = folder.join("tables");
     let output = skylut(&["bake", "luts/earth.toml", "--out", tables.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    assert!(stdout.contains("scattering.exr") && stdout.contains("manifest.json"), "{stdout}");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        stdout.contains("scattering.exr") && stdout.contains("manifest.json"),
+        "{stdout}"
+    );
     // The fresh bake against itself, and against the golden of the same scene (lavapipe bakes
     // bit-identically; another adapter stays within the regression tolerance).
-    let same = skylut(&["diff", tables.to_str().unwrap(), tables.to_str().unwrap(), "--tolerance", "0", "--json"]);
-    assert!(same.status.success(), "{}", String::from_utf8_lossy(&same.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&same.stdout).expect("--json prints JSON");
+    let same = skylut(&[
+        "diff",
+        tables.to_str().unwrap(),
+        tables.to_str().unwrap(),
+        "--tolerance",
+        "0",
+        "--json",
+    ]);
+    assert!(
+        same.status.success(),
+        "{}",
+        String::from_utf8_lossy(&same.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&same.stdout).expect("--json prints JSON");
     assert_eq!(report["tables"].as_array().unwrap().len(), 6);
     for table in report["tables"].as_array().unwrap() {
         for channel in table["channels"].as_array().unwrap() {
             assert_eq!(channel["max_rel"].as_f64(), Some(0.0), "{table}");
         }
     }
-    let golden = skylut(&["diff", tables.to_str().unwrap(), "luts/earth", "--tolerance", "2e-3"]);
-    assert!(golden.status.success(), "{}{}", String::from_utf8_lossy(&golden.stdout), String::from_utf8_lossy(&golden.stderr));
+    let golden = skylut(&[
+        "diff",
+        tables.to_str().unwrap(),
+        "luts/earth",
+        "--tolerance",
+        "2e-3",
+    ]);
+    assert!(
+        golden.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&golden.stdout),
+        String::from_utf8_lossy(&golden.stderr)
+    );
     // Earth against Mars (same sizes) is far over any tolerance: exit 1, and heat maps on request.
     let heatmaps = folder.join("heatmaps");
-    let far = skylut(&["diff", tables.to_str().unwrap(), "luts/mars", "--tolerance", "0.01", "--heatmap", heatmaps.to_str().unwrap()]);
-    assert_eq!(far.status.code(), Some(1), "{}", String::from_utf8_lossy(&far.stderr));
+    let far = skylut(&[
+        "diff",
+        tables.to_str().unwrap(),
+        "luts/mars",
+        "--tolerance",
+        "0.01",
+        "--heatmap",
+        heatmaps.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        far.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&far.stderr)
+    );
     assert!(String::from_utf8_lossy(&far.stderr).contains("over tolerance"));
     // Mars folds Mie into alpha, so its set leaves single Mie out: not compared, and said why.
-    assert!(String::from_utf8_lossy(&far.stdout).contains("not compared: single_mie: only in A; B it leaves it out: Mie is folded"), "{}", String::from_utf8_lossy(&far.stdout));
-    assert!(heatmaps.join("transmittance.png").is_file() && heatmaps.join("multiple_slice000.png").is_file());
+    assert!(
+        String::from_utf8_lossy(&far.stdout)
+            .contains("not compared: single_mie: only in A; B it leaves it out: Mie is folded"),
+        "{}",
+        String::from_utf8_lossy(&far.stdout)
+    );
+    assert!(
+        heatmaps.join("transmittance.png").is_file()
+            && heatmaps.join("multiple_slice000.png").is_file()
+    );
     // Two single files compare too; a table set against a file is refused with a reason.
-    let files = skylut(&["diff", tables.join("transmittance.exr").to_str().unwrap(), "luts/earth/transmittance.exr"]);
-    assert!(files.status.success() && String::from_utf8_lossy(&files.stdout).contains("transmittance"));
+    let files = skylut(&[
+        "diff",
+        tables.join("transmittance.exr").to_str().unwrap(),
+        "luts/earth/transmittance.exr",
+    ]);
+    assert!(
+        files.status.success() && String::from_utf8_lossy(&files.stdout).contains("transmittance")
+    );
     // A call that cannot compare exits 2, apart from "over tolerance" (1).
-    let mixed = skylut(&["diff", tables.to_str().unwrap(), "luts/earth/transmittance.exr"]);
+    let mixed = skylut(&[
+        "diff",
+        tables.to_str().unwrap(),
+        "luts/earth/transmittance.exr",
+    ]);
     assert_eq!(mixed.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&mixed.stderr).contains("two table-set folders or two .exr"));
-    let missing = skylut(&["diff", tables.to_str().unwrap(), "luts/no-such-set", "--tolerance", "0"]);
-    assert_eq!(missing.status.code(), Some(2), "{}", String::from_utf8_lossy(&missing.stderr));
+    let missing = skylut(&[
+        "diff",
+        tables.to_str().unwrap(),
+        "luts/no-such-set",
+        "--tolerance",
+        "0",
+    ]);
+    assert_eq!(
+        missing.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&missing.stderr)
+    );
     // `query --tables` answers from the exported set exactly as from the bake.
-    let ray = ["--altitude-m", "500", "--view-zenith-deg", "80", "--view-azimuth-deg", "10", "--sun-zenith-deg", "60", "--sun-azimuth-deg", "0"];
-    let from_set = skylut(&[&["query", "--tables", tables.to_str().unwrap()][..], &ray[..]].concat());
+    let ray = [
+        "--altitude-m",
+        "500",
+        "--view-zenith-deg",
+        "80",
+        "--view-azimuth-deg",
+        "10",
+        "--sun-zenith-deg",
+        "60",
+        "--sun-azimuth-deg",
+        "0",
+    ];
+    let from_set = skylut(
+        &[
+            &["query", "--tables", tables.to_str().unwrap()][..],
+            &ray[..],
+        ]
+        .concat(),
+    );
     let from_bake = skylut(&[&["query", "luts/earth.toml"][..], &ray[..]].concat());
-    assert!(from_set.status.success(), "{}", String::from_utf8_lossy(&from_set.stderr));
-    assert_eq!(String::from_utf8_lossy(&from_set.stdout), String::from_utf8_lossy(&from_bake.stdout));
+    assert!(
+        from_set.status.success(),
+        "{}",
+        String::from_utf8_lossy(&from_set.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&from_set.stdout),
+        String::from_utf8_lossy(&from_bake.stdout)
+    );
     let _ = std::fs::remove_dir_all(&folder);
 }
 
@@ -167,31 +361,89 @@ fn bake_without_out_stores_the_set_in_the_table_cache_where_render_finds_it() {
     let folder = std::env::temp_dir().join(format!("skylut-cli-bake-cache-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&folder);
     let cache = folder.join("cache");
-    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_skylut")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).env("SKYLUT_CACHE_DIR", &cache).output().expect("run skylut");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_skylut"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .env("SKYLUT_CACHE_DIR", &cache)
+            .output()
+            .expect("run skylut")
+    };
     let bake = run(&["bake", "luts/earth.toml"]);
     let stdout = String::from_utf8_lossy(&bake.stdout);
-    assert!(bake.status.success(), "{}", String::from_utf8_lossy(&bake.stderr));
-    let entry = stdout.lines().find_map(|line| line.strip_prefix("stored in the table cache: ")).unwrap_or_else(|| panic!("says where: {stdout}"));
-    assert!(std::path::Path::new(entry).starts_with(&cache) && std::path::Path::new(entry).join("manifest.json").is_file(), "{entry}");
+    assert!(
+        bake.status.success(),
+        "{}",
+        String::from_utf8_lossy(&bake.stderr)
+    );
+    let entry = stdout
+        .lines()
+        .find_map(|line| line.strip_prefix("stored in the table cache: "))
+        .unwrap_or_else(|| panic!("says where: {stdout}"));
+    assert!(
+        std::path::Path::new(entry).starts_with(&cache)
+            && std::path::Path::new(entry).join("manifest.json").is_file(),
+        "{entry}"
+    );
     let png = folder.join("frame.png");
-    let render = run(&["render", "luts/earth.toml", "--out", png.to_str().unwrap(), "--width", "32", "--height", "18"]);
-    assert!(String::from_utf8_lossy(&render.stdout).contains("tables: from the cache"), "{}", String::from_utf8_lossy(&render.stdout));
+    let render = run(&[
+        "render",
+        "luts/earth.toml",
+        "--out",
+        png.to_str().unwrap(),
+        "--width",
+        "32",
+        "--height",
+        "18",
+    ]);
+    assert!(
+        String::from_utf8_lossy(&render.stdout).contains("tables: from the cache"),
+        "{}",
+        String::from_utf8_lossy(&render.stdout)
+    );
     let _ = std::fs::remove_dir_all(&folder);
 }
 
 #[test]
 fn bake_rebake_runs_every_step_twice_and_reports_each_bake() {
     let folder = std::env::temp_dir().join(format!("skylut-cli-rebake-{}", std::process::id()));
-    let output = Command::new(env!("CARGO_BIN_EXE_skylut")).args(["bake", "luts/earth.toml", "--slices-per-step", "2", "--rebake"]).current_dir(env!("CARGO_MANIFEST_DIR")).env("SKYLUT_CACHE_DIR", &folder).output().expect("run skylut");
+    let output = Command::new(env!("CARGO_BIN_EXE_skylut"))
+        .args([
+            "bake",
+            "luts/earth.toml",
+            "--slices-per-step",
+            "2",
+            "--rebake",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("SKYLUT_CACHE_DIR", &folder)
+        .output()
+        .expect("run skylut");
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     // Two bakes, the second after "re-bake:", each with every step (the aerosol moved re-bakes
     // the transmittance and all after it), each summed up with its step count and longest step.
-    let counts: Vec<&str> = stdout.lines().filter_map(|line| line.split_once(" steps, the longest ").map(|(count, _)| count)).collect();
+    let counts: Vec<&str> = stdout
+        .lines()
+        .filter_map(|line| {
+            line.split_once(" steps, the longest ")
+                .map(|(count, _)| count)
+        })
+        .collect();
     assert_eq!(counts.len(), 2, "{stdout}");
     assert_eq!(counts[0], counts[1], "{stdout}");
-    let rebake = stdout.find("re-bake: the scene's own atmosphere").unwrap_or_else(|| panic!("{stdout}"));
-    assert!(stdout[rebake..].contains("transmittance (rows 0–") && stdout[rebake..].contains("every texel finite and non-negative"), "{stdout}");
+    let rebake = stdout
+        .find("re-bake: the scene's own atmosphere")
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(
+        stdout[rebake..].contains("transmittance (rows 0–")
+            && stdout[rebake..].contains("every texel finite and non-negative"),
+        "{stdout}"
+    );
     let _ = std::fs::remove_dir_all(&folder);
 }
 
@@ -202,43 +454,96 @@ fn render_writes_png_and_exr_and_reuses_cached_tables() {
     std::fs::create_dir_all(&folder).unwrap();
     let cache = folder.join("cache");
     let render = |out: &std::path::Path, extra: &[&str]| {
-        let mut args = vec!["render", "luts/earth.toml", "--out", out.to_str().unwrap(), "--width", "64", "--height", "36", "--sun-zenith-deg", "80"];
+        let mut args = vec![
+            "render",
+            "luts/earth.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--width",
+            "64",
+            "--height",
+            "36",
+            "--sun-zenith-deg",
+            "80",
+        ];
         args.extend_from_slice(extra);
-        Command::new(env!("CARGO_BIN_EXE_skylut")).args(&args).current_dir(env!("CARGO_MANIFEST_DIR")).env("SKYLUT_CACHE_DIR", &cache).output().expect("run skylut")
+        Command::new(env!("CARGO_BIN_EXE_skylut"))
+            .args(&args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .env("SKYLUT_CACHE_DIR", &cache)
+            .output()
+            .expect("run skylut")
     };
     let png = folder.join("frame.png");
     let first = render(&png, &[]);
     let stdout = String::from_utf8_lossy(&first.stdout);
-    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
-    assert!(stdout.contains("tables: baked") && stdout.contains("render_shade") && stdout.contains("tonemap"), "prints the passes: {stdout}");
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    assert!(
+        stdout.contains("tables: baked")
+            && stdout.contains("render_shade")
+            && stdout.contains("tonemap"),
+        "prints the passes: {stdout}"
+    );
     let image = image::open(&png).expect("a PNG").to_rgba8();
     assert_eq!((image.width(), image.height()), (64, 36));
     // The same scene again: tables from the cache, and the same frame.
     let again = folder.join("again.png");
     let second = render(&again, &[]);
-    assert!(String::from_utf8_lossy(&second.stdout).contains("tables: from the cache"), "{}", String::from_utf8_lossy(&second.stdout));
+    assert!(
+        String::from_utf8_lossy(&second.stdout).contains("tables: from the cache"),
+        "{}",
+        String::from_utf8_lossy(&second.stdout)
+    );
     assert_eq!(image::open(&again).unwrap().to_rgba8(), image);
     // Linear EXR: radiance in RGB, distance in A; the top row is sky (A = 0), the bottom terrain.
     let exr_path = folder.join("frame.exr");
-    assert!(render(&exr_path, &["--view-zenith-deg", "90"]).status.success());
+    assert!(render(&exr_path, &["--view-zenith-deg", "90"])
+        .status
+        .success());
     let exr = exr::prelude::read_first_rgba_layer_from_file(
         &exr_path,
         |resolution, _| vec![[0.0f32; 4]; resolution.width() * resolution.height()],
-        |pixels: &mut Vec<[f32; 4]>, position, (r, g, b, a): (f32, f32, f32, f32)| pixels[position.x() + 64 * position.y()] = [r, g, b, a],
+        |pixels: &mut Vec<[f32; 4]>, position, (r, g, b, a): (f32, f32, f32, f32)| {
+            pixels[position.x() + 64 * position.y()] = [r, g, b, a]
+        },
     )
     .expect("an EXR");
     let pixels = &exr.layer_data.channel_data.pixels;
     assert_eq!(pixels.len(), 64 * 36);
-    assert!(pixels[32][3] == 0.0 && pixels[32][2] > 0.0, "sky at the top: {:?}", pixels[32]);
-    assert!(pixels[64 * 35 + 32][3] > 0.0, "a surface at the bottom: {:?}", pixels[64 * 35 + 32]);
+    assert!(
+        pixels[32][3] == 0.0 && pixels[32][2] > 0.0,
+        "sky at the top: {:?}",
+        pixels[32]
+    );
+    assert!(
+        pixels[64 * 35 + 32][3] > 0.0,
+        "a surface at the bottom: {:?}",
+        pixels[64 * 35 + 32]
+    );
     // Bad output names and bad overrides are refused with the accepted values.
     let bad = render(&folder.join("frame.jpg"), &[]);
     assert_eq!(bad.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains(".png"), "{}", String::from_utf8_lossy(&bad.stderr));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains(".png"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
     // Refused before any GPU work: no adapter line, nothing baked or rendered.
-    assert!(!String::from_utf8_lossy(&bad.stdout).contains("adapter:"), "{}", String::from_utf8_lossy(&bad.stdout));
+    assert!(
+        !String::from_utf8_lossy(&bad.stdout).contains("adapter:"),
+        "{}",
+        String::from_utf8_lossy(&bad.stdout)
+    );
     let bad = render(&png, &["--fov-deg", "0"]);
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("--fov-deg 0: accepted"), "{}", String::from_utf8_lossy(&bad.stderr));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("--fov-deg 0: accepted"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
     assert!(!folder.join("frame.jpg").exists());
     let _ = std::fs::remove_dir_all(&folder);
 }
@@ -261,9 +566,19 @@ fn view_without_a_display_says_so() {
     let output = child.wait_with_output().unwrap();
     assert_eq!(output.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(stderr.contains("window system") && !stderr.contains("panicked"), "{stderr}");
-    assert!(!stderr.contains("XDG_RUNTIME_DIR"), "the window system complained about its runtime folder: {stderr}");
-    assert!(!runtime_folder.exists(), "{} was left behind", runtime_folder.display());
+    assert!(
+        stderr.contains("window system") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("XDG_RUNTIME_DIR"),
+        "the window system complained about its runtime folder: {stderr}"
+    );
+    assert!(
+        !runtime_folder.exists(),
+        "{} was left behind",
+        runtime_folder.display()
+    );
     // A screenshot without --frames is refused by the argument parser.
     let output = skylut(&["view", "--screenshot", "x.png"]);
     assert_eq!(output.status.code(), Some(2));
@@ -278,24 +593,51 @@ fn unwritable_outputs_and_corrupt_tables_give_clear_errors() {
     let output = skylut(&["bake", "luts/earth.toml", "--out", inside.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("cannot create the folder") && !stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains("cannot create the folder") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
     let frame = blocked.join("frame.png");
     let output = Command::new(env!("CARGO_BIN_EXE_skylut"))
-        .args(["render", "luts/earth.toml", "--out", frame.to_str().unwrap(), "--width", "16", "--height", "9", "--tables", "luts/earth"])
+        .args([
+            "render",
+            "luts/earth.toml",
+            "--out",
+            frame.to_str().unwrap(),
+            "--width",
+            "16",
+            "--height",
+            "9",
+            "--tables",
+            "luts/earth",
+        ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("cannot write") && stderr.contains("frame.png") && !stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains("cannot write")
+            && stderr.contains("frame.png")
+            && !stderr.contains("panicked"),
+        "{stderr}"
+    );
     // A corrupt table file given to diff names the file, and exits 2: it could not compare.
     let corrupt = std::env::temp_dir().join(format!("skylut-corrupt-{}.exr", std::process::id()));
     let bytes = std::fs::read("luts/earth/irradiance.exr").unwrap();
     std::fs::write(&corrupt, &bytes[..bytes.len() - 100]).unwrap();
-    let output = skylut(&["diff", corrupt.to_str().unwrap(), "luts/earth/irradiance.exr"]);
+    let output = skylut(&[
+        "diff",
+        corrupt.to_str().unwrap(),
+        "luts/earth/irradiance.exr",
+    ]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains(corrupt.file_name().unwrap().to_str().unwrap()) && !stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains(corrupt.file_name().unwrap().to_str().unwrap())
+            && !stderr.contains("panicked"),
+        "{stderr}"
+    );
     let _ = std::fs::remove_file(&blocked);
     let _ = std::fs::remove_file(&corrupt);
 }
@@ -304,33 +646,118 @@ fn unwritable_outputs_and_corrupt_tables_give_clear_errors() {
 fn bench_quick_writes_the_csv_the_report_and_the_plot() {
     let folder = std::env::temp_dir().join(format!("skylut-cli-bench-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&folder);
-    let output = skylut(&["bench", "--quick", "--runs", "1", "--width", "64", "--height", "36", "--out", folder.to_str().unwrap()]);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let output = skylut(&[
+        "bench",
+        "--quick",
+        "--runs",
+        "1",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--out",
+        folder.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let csv = std::fs::read_to_string(folder.join("results.csv")).unwrap();
-    assert!(csv.starts_with("configuration,knob,technique,orders,"), "{csv}");
+    assert!(
+        csv.starts_with("configuration,knob,technique,orders,"),
+        "{csv}"
+    );
     assert!(csv.lines().count() > 5, "{csv}");
     let report = std::fs::read_to_string(folder.join("report.md")).unwrap();
-    assert!(report.contains("## The Pareto front") && report.contains("## Presets the front suggests") && report.contains("(c) march, 32 steps, Ψ"), "{report}");
-    assert!(csv.contains("\"march-transfer\"") && csv.contains("\"nested-samples\""), "{csv}");
+    assert!(
+        report.contains("## The Pareto front")
+            && report.contains("## Presets the front suggests")
+            && report.contains("(c) march, 32 steps, Ψ"),
+        "{report}"
+    );
+    assert!(
+        csv.contains("\"march-transfer\"") && csv.contains("\"nested-samples\""),
+        "{csv}"
+    );
     for name in ["accuracy_vs_time.png", "techniques.png"] {
         let plot = image::open(folder.join(name)).expect("a PNG");
         assert_eq!((plot.width(), plot.height()), (1200, 800));
     }
     // The main reference, the aerial rays' and, where the shared spectra exist, the
     // 40-wavelength one.
-    let references = std::fs::read_dir(folder.join("reference-cache")).unwrap().count();
-    assert!(references == 2 + skylut::bench::spectral::shared_data_folder().is_some() as usize, "{references} reference files");
-    assert!(report.contains("## Aerial perspective") && csv.contains("\"aerial-volume\"") && csv.contains("\"bruneton-4d-to-point\""), "{report}");
+    let references = std::fs::read_dir(folder.join("reference-cache"))
+        .unwrap()
+        .count();
+    assert!(
+        references == 2 + skylut::bench::spectral::shared_data_folder().is_some() as usize,
+        "{references} reference files"
+    );
+    assert!(
+        report.contains("## Aerial perspective")
+            && csv.contains("\"aerial-volume\"")
+            && csv.contains("\"bruneton-4d-to-point\""),
+        "{report}"
+    );
     // Bad options are named, with the accepted range.
-    let bad = skylut(&["bench", "--quick", "--accuracy", "7", "--out", folder.to_str().unwrap()]);
+    let bad = skylut(&[
+        "bench",
+        "--quick",
+        "--accuracy",
+        "7",
+        "--out",
+        folder.to_str().unwrap(),
+    ]);
     assert_eq!(bad.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("--accuracy 7: accepted: 0 to 3"), "{}", String::from_utf8_lossy(&bad.stderr));
-    let both = skylut(&["bench", "--quick", "--spectral-only", "--techniques-only", "--out", folder.to_str().unwrap()]);
-    assert!(!both.status.success() && String::from_utf8_lossy(&both.stderr).contains("--techniques-only"), "{}", String::from_utf8_lossy(&both.stderr));
-    let ignored = skylut(&["bench", "--quick", "--techniques-only", "--wavelengths", "16", "--out", folder.to_str().unwrap()]);
-    assert!(!ignored.status.success() && String::from_utf8_lossy(&ignored.stderr).contains("--wavelengths"), "{}", String::from_utf8_lossy(&ignored.stderr));
-    let only_and_techniques = skylut(&["bench", "--quick", "--only", "precision", "--techniques-only", "--out", folder.to_str().unwrap()]);
-    assert!(!only_and_techniques.status.success() && String::from_utf8_lossy(&only_and_techniques.stderr).contains("--only"), "{}", String::from_utf8_lossy(&only_and_techniques.stderr));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("--accuracy 7: accepted: 0 to 3"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+    let both = skylut(&[
+        "bench",
+        "--quick",
+        "--spectral-only",
+        "--techniques-only",
+        "--out",
+        folder.to_str().unwrap(),
+    ]);
+    assert!(
+        !both.status.success()
+            && String::from_utf8_lossy(&both.stderr).contains("--techniques-only"),
+        "{}",
+        String::from_utf8_lossy(&both.stderr)
+    );
+    let ignored = skylut(&[
+        "bench",
+        "--quick",
+        "--techniques-only",
+        "--wavelengths",
+        "16",
+        "--out",
+        folder.to_str().unwrap(),
+    ]);
+    assert!(
+        !ignored.status.success()
+            && String::from_utf8_lossy(&ignored.stderr).contains("--wavelengths"),
+        "{}",
+        String::from_utf8_lossy(&ignored.stderr)
+    );
+    let only_and_techniques = skylut(&[
+        "bench",
+        "--quick",
+        "--only",
+        "precision",
+        "--techniques-only",
+        "--out",
+        folder.to_str().unwrap(),
+    ]);
+    assert!(
+        !only_and_techniques.status.success()
+            && String::from_utf8_lossy(&only_and_techniques.stderr).contains("--only"),
+        "{}",
+        String::from_utf8_lossy(&only_and_techniques.stderr)
+    );
     let _ = std::fs::remove_dir_all(&folder);
 }
 
@@ -338,15 +765,30 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
 fn quality_presets_set_the_bake_tables() {
     let explain = |args: &[&str]| {
         let output = skylut(args);
-        assert!(output.status.success(), "{args:?}: {}", String::from_utf8_lossy(&output.stderr));
+        assert!(
+            output.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
         String::from_utf8(output.stdout).unwrap()
     };
     let fast = explain(&["explain", "--quality", "fast"]);
-    assert!(fast.contains("density_directions = 4") && fast.contains("scattering_size = [8, 16, 64, 16]"), "{fast}");
+    assert!(
+        fast.contains("density_directions = 4")
+            && fast.contains("scattering_size = [8, 16, 64, 16]"),
+        "{fast}"
+    );
     let reference = explain(&["explain", "--quality", "reference-grade"]);
-    assert!(reference.contains("scattering_samples = 100") && reference.contains("scattering_orders = 5"), "{reference}");
+    assert!(
+        reference.contains("scattering_samples = 100")
+            && reference.contains("scattering_orders = 5"),
+        "{reference}"
+    );
     // Balanced is the default bake.
-    assert_eq!(explain(&["explain", "--quality", "balanced"]), explain(&["explain"]));
+    assert_eq!(
+        explain(&["explain", "--quality", "balanced"]),
+        explain(&["explain"])
+    );
     let bad = skylut(&["explain", "--quality", "ultra"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("reference-grade"));
@@ -365,5 +807,9 @@ fn a_closed_pipe_ends_the_command_line_quietly() {
     drop(child.stdout.take());
     let output = child.wait_with_output().expect("skylut ends");
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(!stderr.contains("panicked") && output.status.code() != Some(101), "{:?}: {stderr}", output.status);
+    assert!(
+        !stderr.contains("panicked") && output.status.code() != Some(101),
+        "{:?}: {stderr}",
+        output.status
+    );
 }

@@ -16,13 +16,19 @@ fn column_optical_depths_on_the_gpu_match_closed_forms() {
     for preset in Preset::ALL {
         let atmosphere = preset.atmosphere(2.0);
         let thickness = atmosphere.thickness_m();
-        let tops: Vec<f64> = [0.05, 0.2, 0.5, 1.0].iter().map(|fraction| fraction * thickness).collect();
-        let result = skylut::gpu::selftest::column_optical_depths(&context, &atmosphere, &tops, 512).unwrap();
+        let tops: Vec<f64> = [0.05, 0.2, 0.5, 1.0]
+            .iter()
+            .map(|fraction| fraction * thickness)
+            .collect();
+        let result =
+            skylut::gpu::selftest::column_optical_depths(&context, &atmosphere, &tops, 512)
+                .unwrap();
         assert_eq!(result.optical_depth.len(), tops.len());
         for (column, &top) in result.optical_depth.iter().zip(&tops) {
             for (index, constituent) in atmosphere.constituents.iter().enumerate() {
                 for channel in 0..3 {
-                    let extinction = constituent.scattering_per_m[channel] + constituent.absorption_per_m[channel];
+                    let extinction = constituent.scattering_per_m[channel]
+                        + constituent.absorption_per_m[channel];
                     let closed_form = match constituent.name.as_str() {
                         "rayleigh" | "mie" if preset != Preset::Slab => {
                             let scale_height = -1.0 / constituent.profile.layers[0].exp_scale_per_m;
@@ -33,7 +39,11 @@ fn column_optical_depths_on_the_gpu_match_closed_forms() {
                             let rising = |h: f64| (h.min(25_000.0) - 10_000.0).max(0.0) / 15_000.0;
                             let falling = |h: f64| (h.min(40_000.0) - 25_000.0).max(0.0) / 15_000.0;
                             let area = 0.5 * rising(top) * rising(top) * 15_000.0
-                                + if top > 25_000.0 { 15_000.0 * (falling(top) - 0.5 * falling(top) * falling(top)) } else { 0.0 };
+                                + if top > 25_000.0 {
+                                    15_000.0 * (falling(top) - 0.5 * falling(top) * falling(top))
+                                } else {
+                                    0.0
+                                };
                             extinction * area
                         }
                         _ => extinction * top,
@@ -48,15 +58,23 @@ fn column_optical_depths_on_the_gpu_match_closed_forms() {
                 }
             }
         }
-        assert!(result.timings.iter().all(|timing| timing.milliseconds >= 0.0 && timing.milliseconds.is_finite()));
+        assert!(result
+            .timings
+            .iter()
+            .all(|timing| timing.milliseconds >= 0.0 && timing.milliseconds.is_finite()));
     }
 }
 
 #[test]
 fn an_atmosphere_without_constituents_is_a_vacuum_on_the_gpu() {
     let Some(context) = context() else { return };
-    let vacuum = Atmosphere { constituents: Vec::new(), ..skylut::atmosphere::earth() };
-    let result = skylut::gpu::selftest::column_optical_depths(&context, &vacuum, &[10_000.0, 60_000.0], 8).unwrap();
+    let vacuum = Atmosphere {
+        constituents: Vec::new(),
+        ..skylut::atmosphere::earth()
+    };
+    let result =
+        skylut::gpu::selftest::column_optical_depths(&context, &vacuum, &[10_000.0, 60_000.0], 8)
+            .unwrap();
     assert_eq!(result.optical_depth, vec![Vec::<[f32; 4]>::new(); 2]);
 }
 
@@ -65,9 +83,18 @@ fn a_callers_own_device_is_accepted() {
     let Some(owned) = context() else { return };
     let adapter = owned.adapter.clone();
     let borrowed = GpuContext::from_device(owned.device.clone(), owned.queue.clone(), adapter);
-    assert_eq!(borrowed.capabilities.timestamp_queries, owned.capabilities.timestamp_queries);
+    assert_eq!(
+        borrowed.capabilities.timestamp_queries,
+        owned.capabilities.timestamp_queries
+    );
     let atmosphere = skylut::atmosphere::earth();
-    let result = skylut::gpu::selftest::column_optical_depths(&borrowed, &atmosphere, &[60_000.0], 256).unwrap();
-    let expected = exponential_column_optical_depth(atmosphere.constituents[0].scattering_per_m[2], 8_000.0, 60_000.0);
+    let result =
+        skylut::gpu::selftest::column_optical_depths(&borrowed, &atmosphere, &[60_000.0], 256)
+            .unwrap();
+    let expected = exponential_column_optical_depth(
+        atmosphere.constituents[0].scattering_per_m[2],
+        8_000.0,
+        60_000.0,
+    );
     assert!(((result.optical_depth[0][0][2] as f64) - expected).abs() / expected < 1e-4);
 }

@@ -16,22 +16,36 @@ use skylut::atmosphere::{earth, Atmosphere, Constituent, DensityProfile, PhaseFu
 use skylut::lut::files;
 use skylut::lut::LutData;
 use skylut::reference::geometry::{atmosphere_segment, clamp_above_ground, sphere_intersections};
-use skylut::reference::{optical_depth, single_scattering, transmittance_along, transmittance_between, SingleScatteringSettings};
+use skylut::reference::{
+    optical_depth, single_scattering, transmittance_along, transmittance_between,
+    SingleScatteringSettings,
+};
 use std::path::Path;
 
 /// Cases per property: `SKYLUT_STRESS_CASES`, else 48.
 fn stress_cases() -> u32 {
-    std::env::var("SKYLUT_STRESS_CASES").ok().and_then(|text| text.parse().ok()).unwrap_or(48)
+    std::env::var("SKYLUT_STRESS_CASES")
+        .ok()
+        .and_then(|text| text.parse().ok())
+        .unwrap_or(48)
 }
 
 /// The random seed of the property tests: `SKYLUT_STRESS_SEED`, else a fixed one, so a test run
 /// is repeatable and a failure can be replayed.
 fn stress_seed() -> proptest::test_runner::RngSeed {
-    proptest::test_runner::RngSeed::Fixed(std::env::var("SKYLUT_STRESS_SEED").ok().and_then(|text| text.parse().ok()).unwrap_or(0x5EED))
+    proptest::test_runner::RngSeed::Fixed(
+        std::env::var("SKYLUT_STRESS_SEED")
+            .ok()
+            .and_then(|text| text.parse().ok())
+            .unwrap_or(0x5EED),
+    )
 }
 
 /// Loose quadrature: these tests assert bounds and signs, not digits.
-const LOOSE: SingleScatteringSettings = SingleScatteringSettings { relative_tolerance: 1e-4, optical_depth_tolerance: 1e-6 };
+const LOOSE: SingleScatteringSettings = SingleScatteringSettings {
+    relative_tolerance: 1e-4,
+    optical_depth_tolerance: 1e-6,
+};
 
 /// The hard camera altitudes (metres above the ground) of an atmosphere: on the ground, 1 mm
 /// above it, 1 km below it, on the top, 1 mm under and over it, and 10⁵ km away.
@@ -58,7 +72,10 @@ fn hard_view_cosines(atmosphere: &Atmosphere, r_m: f64) -> Vec<f64> {
             cosines.extend([tangent, tangent + 1e-7, tangent - 1e-7]);
         }
     }
-    cosines.into_iter().map(|mu: f64| mu.clamp(-1.0, 1.0)).collect()
+    cosines
+        .into_iter()
+        .map(|mu: f64| mu.clamp(-1.0, 1.0))
+        .collect()
 }
 
 /// The direction of zenith cosine `mu` in the x–z plane at a point on the +z axis.
@@ -83,7 +100,12 @@ fn max_phase(atmosphere: &Atmosphere, nu: f64) -> f64 {
     atmosphere
         .constituents
         .iter()
-        .filter(|constituent| constituent.scattering_per_m.iter().any(|&value| value > 0.0))
+        .filter(|constituent| {
+            constituent
+                .scattering_per_m
+                .iter()
+                .any(|&value| value > 0.0)
+        })
         .map(|constituent| constituent.phase.evaluate(nu))
         .fold(0.0, f64::max)
 }
@@ -93,18 +115,38 @@ fn max_phase(atmosphere: &Atmosphere, nu: f64) -> f64 {
 ///   leaves, and non-increasing along the ray;
 /// - single scattering finite, ≥ 0 and at most `E · max_i P_i(ν) · (1 − T)`, since β_s ≤ β_ext
 ///   and T_sun ≤ 1 in `L₁ = ∫ T β_s P T_sun E ds ≤ E P_max ∫ T β_ext ds`.
-fn check_reference_ray(atmosphere: &Atmosphere, camera: DVec3, view: DVec3, sun: DVec3, what: &str) {
+fn check_reference_ray(
+    atmosphere: &Atmosphere,
+    camera: DVec3,
+    view: DVec3,
+    sun: DVec3,
+    what: &str,
+) {
     let transmittance = transmittance_along(atmosphere, camera, view);
-    assert!(transmittance.iter().all(|&value| value.is_finite() && (0.0..=1.0).contains(&value)), "{what}: transmittance {transmittance:?}");
+    assert!(
+        transmittance
+            .iter()
+            .all(|&value| value.is_finite() && (0.0..=1.0).contains(&value)),
+        "{what}: transmittance {transmittance:?}"
+    );
     let start = clamp_above_ground(atmosphere, camera);
     if let Some(segment) = atmosphere_segment(atmosphere, start, view) {
         let (entry, exit) = (start + view * segment.start_m, start + view * segment.end_m);
         // Optical depths both ways agree to 10⁻⁹ relative (the quadrature's tolerance is 10⁻¹¹),
         // plus twice what moving both ends out by 4 ulp of their radius changes: positions far
         // from the centre carry that much rounding, which matters for layers centimetres thick.
-        let depth = |a: DVec3, b: DVec3| transmittance_between(atmosphere, a, b).iter().map(|value| -value.ln()).collect::<Vec<f64>>();
+        let depth = |a: DVec3, b: DVec3| {
+            transmittance_between(atmosphere, a, b)
+                .iter()
+                .map(|value| -value.ln())
+                .collect::<Vec<f64>>()
+        };
         let outward = |point: DVec3| point * (1.0 + 4.0 * f64::EPSILON);
-        let (forward, backward, moved) = (depth(entry, exit), depth(exit, entry), depth(outward(entry), outward(exit)));
+        let (forward, backward, moved) = (
+            depth(entry, exit),
+            depth(exit, entry),
+            depth(outward(entry), outward(exit)),
+        );
         for channel in 0..forward.len() {
             let (a, b) = (forward[channel], backward[channel]);
             if a.is_infinite() && b.is_infinite() {
@@ -120,7 +162,10 @@ fn check_reference_ray(atmosphere: &Atmosphere, camera: DVec3, view: DVec3, sun:
         let mut previous = vec![0.0f64; atmosphere.channel_count()];
         for step in 1..=8 {
             let length = (segment.end_m - segment.start_m) * step as f64 / 8.0;
-            let partial: Vec<f64> = optical_depth(atmosphere, entry, view, length).iter().map(|estimate| estimate.value).collect();
+            let partial: Vec<f64> = optical_depth(atmosphere, entry, view, length)
+                .iter()
+                .map(|estimate| estimate.value)
+                .collect();
             for (channel, (now, before)) in partial.iter().zip(&previous).enumerate() {
                 assert!(*now >= before - 1e-9 * before.max(1.0) || now.is_infinite(), "{what}: transmittance rises along the ray in channel {channel}: optical depth {before} then {now}");
             }
@@ -131,17 +176,31 @@ fn check_reference_ray(atmosphere: &Atmosphere, camera: DVec3, view: DVec3, sun:
     let bound = max_phase(atmosphere, view.dot(sun));
     for (channel, estimate) in single.iter().enumerate() {
         let limit = atmosphere.solar_irradiance[channel] * bound * (1.0 - transmittance[channel]);
-        assert!(estimate.value.is_finite() && estimate.value >= 0.0, "{what}: single scattering {:?} in channel {channel}", estimate);
-        assert!(estimate.value <= limit * (1.0 + 1e-3) + 1e-12, "{what}: single scattering {} over its energy bound {limit} in channel {channel}", estimate.value);
+        assert!(
+            estimate.value.is_finite() && estimate.value >= 0.0,
+            "{what}: single scattering {:?} in channel {channel}",
+            estimate
+        );
+        assert!(
+            estimate.value <= limit * (1.0 + 1e-3) + 1e-12,
+            "{what}: single scattering {} over its energy bound {limit} in channel {channel}",
+            estimate.value
+        );
     }
 }
 
 #[test]
 fn extreme_atmospheres_are_valid() {
     for (name, atmosphere) in common::extreme_atmospheres() {
-        atmosphere.validate().unwrap_or_else(|error| panic!("{name}: {error}"));
+        atmosphere
+            .validate()
+            .unwrap_or_else(|error| panic!("{name}: {error}"));
     }
-    let thick = common::extreme_atmospheres().into_iter().find(|(name, _)| *name == "zenith optical depth 50").unwrap().1;
+    let thick = common::extreme_atmospheres()
+        .into_iter()
+        .find(|(name, _)| *name == "zenith optical depth 50")
+        .unwrap()
+        .1;
     assert!((common::zenith_optical_depth(&thick) - 50.0).abs() < 1e-6);
 }
 
@@ -155,7 +214,13 @@ fn the_reference_is_finite_and_bounded_for_extreme_atmospheres_and_hard_rays() {
             let camera = DVec3::new(0.0, 0.0, r_m);
             for mu in hard_view_cosines(atmosphere, r_m.max(atmosphere.bottom_radius_m)) {
                 for sun in hard_suns() {
-                    check_reference_ray(atmosphere, camera, direction(mu), sun, &format!("{name}, camera {camera_name}, view μ = {mu}, sun {sun}"));
+                    check_reference_ray(
+                        atmosphere,
+                        camera,
+                        direction(mu),
+                        sun,
+                        &format!("{name}, camera {camera_name}, view μ = {mu}, sun {sun}"),
+                    );
                 }
             }
         }
@@ -164,12 +229,24 @@ fn the_reference_is_finite_and_bounded_for_extreme_atmospheres_and_hard_rays() {
 
 #[test]
 fn vacuum_and_zero_coefficients_transmit_everything_and_scatter_nothing() {
-    for (name, atmosphere) in common::extreme_atmospheres().into_iter().filter(|(name, _)| name.starts_with("zero everything") || name.starts_with("no constituents")) {
+    for (name, atmosphere) in common::extreme_atmospheres()
+        .into_iter()
+        .filter(|(name, _)| {
+            name.starts_with("zero everything") || name.starts_with("no constituents")
+        })
+    {
         let camera = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + 10.0);
         for mu in [1.0, 0.0, -0.01, -1.0] {
-            assert_eq!(transmittance_along(&atmosphere, camera, direction(mu)), vec![1.0; 3], "{name}");
+            assert_eq!(
+                transmittance_along(&atmosphere, camera, direction(mu)),
+                vec![1.0; 3],
+                "{name}"
+            );
             let single = single_scattering(&atmosphere, camera, direction(mu), DVec3::Z, LOOSE);
-            assert!(single.iter().all(|estimate| estimate.value == 0.0), "{name}: {single:?}");
+            assert!(
+                single.iter().all(|estimate| estimate.value == 0.0),
+                "{name}: {single:?}"
+            );
         }
     }
 }
@@ -180,7 +257,10 @@ fn the_sun_at_the_nadir_leaves_a_ground_camera_in_the_planets_shadow() {
     let camera = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + 1.0);
     for mu in [1.0, 0.5, 0.0, -1e-7, -0.5] {
         let single = single_scattering(&atmosphere, camera, direction(mu), -DVec3::Z, LOOSE);
-        assert!(single.iter().all(|estimate| estimate.value == 0.0), "view μ = {mu}: {single:?}");
+        assert!(
+            single.iter().all(|estimate| estimate.value == 0.0),
+            "view μ = {mu}: {single:?}"
+        );
     }
 }
 
@@ -197,11 +277,20 @@ fn rays_grazing_a_sphere_meet_it_at_the_tangent_point_or_miss() {
             let tangent_distance = (height_m * (2.0 * radius_m + height_m)).sqrt();
             let origin = DVec3::new(0.0, 0.0, r);
             let what = format!("radius {radius_m} m, height {height_m} m");
-            let (near, far) = sphere_intersections(origin, direction(tangent - 1e-9), radius_m).unwrap_or_else(|| panic!("{what}: 1e-9 inside the tangent misses"));
-            assert!(near.is_finite() && far.is_finite() && near <= far, "{what}: {near} {far}");
+            let (near, far) = sphere_intersections(origin, direction(tangent - 1e-9), radius_m)
+                .unwrap_or_else(|| panic!("{what}: 1e-9 inside the tangent misses"));
+            assert!(
+                near.is_finite() && far.is_finite() && near <= far,
+                "{what}: {near} {far}"
+            );
             assert!(near <= tangent_distance * (1.0 + 1e-9) && far >= tangent_distance * (1.0 - 1e-9), "{what}: roots {near}, {far} do not bracket the tangent point at {tangent_distance}");
-            if let Some((near, far)) = sphere_intersections(origin, direction(tangent + 1e-6), radius_m) {
-                assert!(far < 0.0, "{what}: 1e-6 outside the tangent meets the sphere ahead, at {near} and {far}");
+            if let Some((near, far)) =
+                sphere_intersections(origin, direction(tangent + 1e-6), radius_m)
+            {
+                assert!(
+                    far < 0.0,
+                    "{what}: 1e-6 outside the tangent meets the sphere ahead, at {near} and {far}"
+                );
             }
         }
     }
@@ -219,7 +308,10 @@ fn a_camera_below_the_ground_sees_what_it_sees_from_the_ground() {
         for camera in [below, centre] {
             let clamped = single_scattering(&atmosphere, camera, direction(mu), sun, LOOSE);
             assert_eq!(from_ground, clamped, "view μ = {mu}, camera {camera}");
-            assert_eq!(transmittance_along(&atmosphere, ground, direction(mu)), transmittance_along(&atmosphere, camera, direction(mu)));
+            assert_eq!(
+                transmittance_along(&atmosphere, ground, direction(mu)),
+                transmittance_along(&atmosphere, camera, direction(mu))
+            );
         }
     }
 }
@@ -237,7 +329,10 @@ fn constituent_strategy(thickness_m: f64) -> impl Strategy<Value = Constituent> 
         prop_oneof![
             (1.0f64..7.0).prop_map(|exponent| DensityProfile::exponential(10f64.powf(exponent))),
             Just(DensityProfile::constant()),
-            (0.0f64..1.0, 0.01f64..0.5).prop_map(move |(centre, half_width)| DensityProfile::tent(centre * thickness_m, half_width * thickness_m)),
+            (0.0f64..1.0, 0.01f64..0.5).prop_map(move |(centre, half_width)| DensityProfile::tent(
+                centre * thickness_m,
+                half_width * thickness_m
+            )),
         ],
         prop_oneof![
             Just(PhaseFunction::Rayleigh),
@@ -252,19 +347,35 @@ fn constituent_strategy(thickness_m: f64) -> impl Strategy<Value = Constituent> 
                 &Atmosphere {
                     bottom_radius_m: 6.36e6,
                     top_radius_m: 6.36e6 + thickness_m,
-                    constituents: vec![Constituent { name: "probe".into(), scattering_per_m: vec![1.0; 3], absorption_per_m: vec![0.0; 3], profile: profile.clone(), phase: PhaseFunction::Isotropic }],
+                    constituents: vec![Constituent {
+                        name: "probe".into(),
+                        scattering_per_m: vec![1.0; 3],
+                        absorption_per_m: vec![0.0; 3],
+                        profile: profile.clone(),
+                        phase: PhaseFunction::Isotropic,
+                    }],
                     ..earth()
                 },
                 0.0,
                 thickness_m,
             )[0]
             .value;
-            let extinction = if column_m > 0.0 { depth / column_m } else { 0.0 };
+            let extinction = if column_m > 0.0 {
+                depth / column_m
+            } else {
+                0.0
+            };
             let spectrum = [red, 1.0, blue];
             Constituent {
                 name: "random".into(),
-                scattering_per_m: spectrum.iter().map(|factor| extinction * albedo * factor).collect(),
-                absorption_per_m: spectrum.iter().map(|factor| extinction * (1.0 - albedo) * factor).collect(),
+                scattering_per_m: spectrum
+                    .iter()
+                    .map(|factor| extinction * albedo * factor)
+                    .collect(),
+                absorption_per_m: spectrum
+                    .iter()
+                    .map(|factor| extinction * (1.0 - albedo) * factor)
+                    .collect(),
                 profile,
                 phase,
             }
@@ -277,13 +388,17 @@ fn atmosphere_strategy() -> impl Strategy<Value = Atmosphere> {
     (3.0f64..9.0, 0.0f64..6.0).prop_flat_map(|(radius_exponent, thickness_exponent)| {
         let bottom_radius_m = 10f64.powf(radius_exponent);
         let thickness_m = 10f64.powf(thickness_exponent).min(bottom_radius_m);
-        (prop::collection::vec(constituent_strategy(thickness_m), 0..=3), prop::collection::vec(0.0f64..=1.0, 3)).prop_map(move |(constituents, ground_albedo)| Atmosphere {
-            bottom_radius_m,
-            top_radius_m: bottom_radius_m + thickness_m,
-            constituents,
-            ground_albedo,
-            ..earth()
-        })
+        (
+            prop::collection::vec(constituent_strategy(thickness_m), 0..=3),
+            prop::collection::vec(0.0f64..=1.0, 3),
+        )
+            .prop_map(move |(constituents, ground_albedo)| Atmosphere {
+                bottom_radius_m,
+                top_radius_m: bottom_radius_m + thickness_m,
+                constituents,
+                ground_albedo,
+                ..earth()
+            })
     })
 }
 
@@ -325,17 +440,39 @@ proptest! {
 // The table path on the golden Earth tables (no GPU needed: the tables are files).
 
 fn golden_earth() -> LutData {
-    files::import(&Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth")).expect("luts/earth imports").data
+    files::import(&Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth"))
+        .expect("luts/earth imports")
+        .data
 }
 
 fn camera_at(data: &LutData, altitude_m: f64) -> DVec3 {
-    DVec3::new(0.0, 0.0, data.mapping.bottom_radius_km * 1000.0 + altitude_m)
+    DVec3::new(
+        0.0,
+        0.0,
+        data.mapping.bottom_radius_km * 1000.0 + altitude_m,
+    )
 }
 
-fn check_table_ray(data: &LutData, camera: DVec3, view: DVec3, sun: DVec3, what: &str) -> ([f64; 4], [f64; 4]) {
+fn check_table_ray(
+    data: &LutData,
+    camera: DVec3,
+    view: DVec3,
+    sun: DVec3,
+    what: &str,
+) -> ([f64; 4], [f64; 4]) {
     let (radiance, transmittance) = data.sky_radiance(camera, view, sun);
-    assert!(radiance.iter().all(|value| value.is_finite() && *value >= 0.0), "{what}: radiance {radiance:?}");
-    assert!(transmittance.iter().all(|value| value.is_finite() && (0.0..=1.0).contains(value)), "{what}: transmittance {transmittance:?}");
+    assert!(
+        radiance
+            .iter()
+            .all(|value| value.is_finite() && *value >= 0.0),
+        "{what}: radiance {radiance:?}"
+    );
+    assert!(
+        transmittance
+            .iter()
+            .all(|value| value.is_finite() && (0.0..=1.0).contains(value)),
+        "{what}: transmittance {transmittance:?}"
+    );
     (radiance, transmittance)
 }
 
@@ -347,14 +484,32 @@ fn the_table_path_is_finite_for_every_hard_camera_view_and_sun() {
         let camera = camera_at(&data, altitude_m);
         for mu in hard_view_cosines(&atmosphere, camera.length().max(atmosphere.bottom_radius_m)) {
             for sun in hard_suns() {
-                check_table_ray(&data, camera, direction(mu), sun, &format!("camera {camera_name}, μ = {mu}, sun {sun}"));
+                check_table_ray(
+                    &data,
+                    camera,
+                    direction(mu),
+                    sun,
+                    &format!("camera {camera_name}, μ = {mu}, sun {sun}"),
+                );
             }
             // ν at its limits: looking straight at the sun and straight away from it, with
             // vectors whose dot product rounds past ±1.
             let view = direction(mu);
             let almost = (view * (1.0 + 1e-15)).normalize() * (1.0 + 1e-16);
-            check_table_ray(&data, camera, view, almost, &format!("camera {camera_name}, μ = {mu}, ν = 1"));
-            check_table_ray(&data, camera, view, -almost, &format!("camera {camera_name}, μ = {mu}, ν = -1"));
+            check_table_ray(
+                &data,
+                camera,
+                view,
+                almost,
+                &format!("camera {camera_name}, μ = {mu}, ν = 1"),
+            );
+            check_table_ray(
+                &data,
+                camera,
+                view,
+                -almost,
+                &format!("camera {camera_name}, μ = {mu}, ν = -1"),
+            );
         }
     }
 }
@@ -366,14 +521,27 @@ fn the_table_path_clamps_a_camera_below_the_ground_onto_it() {
     for mu in [1.0, 0.3, 0.0, -0.3] {
         let on_ground = data.sky_radiance(camera_at(&data, 0.0), direction(mu), sun);
         let close = |a: ([f64; 4], [f64; 4]), what: String| {
-            for (x, y) in a.0.iter().chain(&a.1).zip(on_ground.0.iter().chain(&on_ground.1)) {
-                assert!((x - y).abs() <= 1e-12 * y.abs(), "{what}: {a:?} against {on_ground:?} on the ground");
+            for (x, y) in
+                a.0.iter()
+                    .chain(&a.1)
+                    .zip(on_ground.0.iter().chain(&on_ground.1))
+            {
+                assert!(
+                    (x - y).abs() <= 1e-12 * y.abs(),
+                    "{what}: {a:?} against {on_ground:?} on the ground"
+                );
             }
         };
         for altitude_m in [-1e-3, -1000.0, -6.0e6] {
-            close(data.sky_radiance(camera_at(&data, altitude_m), direction(mu), sun), format!("altitude {altitude_m} m, μ = {mu}"));
+            close(
+                data.sky_radiance(camera_at(&data, altitude_m), direction(mu), sun),
+                format!("altitude {altitude_m} m, μ = {mu}"),
+            );
         }
-        close(data.sky_radiance(DVec3::ZERO, direction(mu), sun), format!("the centre, μ = {mu}"));
+        close(
+            data.sky_radiance(DVec3::ZERO, direction(mu), sun),
+            format!("the centre, μ = {mu}"),
+        );
     }
 }
 
@@ -398,18 +566,45 @@ fn the_table_path_converges_at_the_horizon_from_both_sides() {
             let zenith = sun_zenith_deg.to_radians();
             let sun = DVec3::new(zenith.sin(), 0.0, zenith.cos());
             let camera = camera_at(&data, altitude_m);
-            let horizon = -(altitude_m * (2.0 * bottom_m + altitude_m)).sqrt() / (bottom_m + altitude_m);
+            let horizon =
+                -(altitude_m * (2.0 * bottom_m + altitude_m)).sqrt() / (bottom_m + altitude_m);
             let side = |sign: f64| -> Vec<[f64; 4]> {
-                offsets.iter().map(|offset| check_table_ray(&data, camera, direction(horizon + sign * offset), sun, &format!("altitude {altitude_m} m, sun {sun_zenith_deg}°, offset {}", sign * offset)).0).collect()
+                offsets
+                    .iter()
+                    .map(|offset| {
+                        check_table_ray(
+                            &data,
+                            camera,
+                            direction(horizon + sign * offset),
+                            sun,
+                            &format!(
+                                "altitude {altitude_m} m, sun {sun_zenith_deg}°, offset {}",
+                                sign * offset
+                            ),
+                        )
+                        .0
+                    })
+                    .collect()
             };
             let (above, below) = (side(1.0), side(-1.0));
             for (name, values) in [("above", &above), ("below", &below)] {
                 for channel in 0..3 {
                     let what = format!("altitude {altitude_m} m, sun {sun_zenith_deg}°, {name} the horizon, channel {channel}: {:?}", values.iter().map(|value| value[channel]).collect::<Vec<_>>());
-                    let scale = values.iter().map(|value| value[channel]).fold(0.0, f64::max);
-                    let changes: Vec<f64> = values.windows(2).map(|pair| (pair[1][channel] - pair[0][channel]).abs()).collect();
+                    let scale = values
+                        .iter()
+                        .map(|value| value[channel])
+                        .fold(0.0, f64::max);
+                    let changes: Vec<f64> = values
+                        .windows(2)
+                        .map(|pair| (pair[1][channel] - pair[0][channel]).abs())
+                        .collect();
                     for pair in changes.windows(2) {
-                        assert!(pair[1] <= pair[0] * 1.05 + 1e-9 * scale, "{what}: the change grows from {} to {} as the horizon nears", pair[0], pair[1]);
+                        assert!(
+                            pair[1] <= pair[0] * 1.05 + 1e-9 * scale,
+                            "{what}: the change grows from {} to {} as the horizon nears",
+                            pair[0],
+                            pair[1]
+                        );
                     }
                     assert!(*changes.last().unwrap() <= 0.01 * scale, "{what}");
                 }
@@ -431,10 +626,16 @@ fn the_table_path_is_dark_with_the_sun_at_the_nadir() {
     let camera = camera_at(&data, 1.0);
     let sunset = DVec3::new(1.0, 0.0, 0.0);
     for mu in [1.0, 0.3, 0.01, -0.3] {
-        let (night, _) = check_table_ray(&data, camera, direction(mu), -DVec3::Z, "sun at the nadir");
+        let (night, _) =
+            check_table_ray(&data, camera, direction(mu), -DVec3::Z, "sun at the nadir");
         let (dusk, _) = data.sky_radiance(camera, direction(mu), sunset);
         for channel in 0..3 {
-            assert!(night[channel] <= 1e-4 * dusk[channel], "μ = {mu}, channel {channel}: nadir sun {} against sunset {}", night[channel], dusk[channel]);
+            assert!(
+                night[channel] <= 1e-4 * dusk[channel],
+                "μ = {mu}, channel {channel}: nadir sun {} against sunset {}",
+                night[channel],
+                dusk[channel]
+            );
         }
     }
 }
@@ -452,19 +653,36 @@ fn thin_layers_are_resolved_on_long_rays_and_far_from_the_centre() {
         let thickness_m = 600_000.0;
         let atmosphere = Atmosphere {
             top_radius_m: earth().bottom_radius_m + thickness_m,
-            constituents: vec![Constituent { name: "thin".into(), scattering_per_m: vec![1e-3; 3], absorption_per_m: vec![0.0; 3], profile: DensityProfile::exponential(scale_height_m), phase: PhaseFunction::Isotropic }],
+            constituents: vec![Constituent {
+                name: "thin".into(),
+                scattering_per_m: vec![1e-3; 3],
+                absorption_per_m: vec![0.0; 3],
+                profile: DensityProfile::exponential(scale_height_m),
+                phase: PhaseFunction::Isotropic,
+            }],
             ..earth()
         };
-        let column = skylut::reference::vertical_optical_depth(&atmosphere, 0.0, thickness_m)[0].value;
-        let expected = skylut::atmosphere::exponential_column_optical_depth(1e-3, scale_height_m, thickness_m);
-        assert!((column - expected).abs() <= 1e-9 * expected, "scale height {scale_height_m} m: column {column}, closed form {expected}");
+        let column =
+            skylut::reference::vertical_optical_depth(&atmosphere, 0.0, thickness_m)[0].value;
+        let expected =
+            skylut::atmosphere::exponential_column_optical_depth(1e-3, scale_height_m, thickness_m);
+        assert!(
+            (column - expected).abs() <= 1e-9 * expected,
+            "scale height {scale_height_m} m: column {column}, closed form {expected}"
+        );
     }
     let bottom = 710_167_538.941_276_2;
     let tent = DensityProfile::tent(0.0, 1.0 / 65.342_533_698_482_11);
     let atmosphere = Atmosphere {
         bottom_radius_m: bottom,
         top_radius_m: bottom + 1.530_396_7,
-        constituents: vec![Constituent { name: "thin".into(), scattering_per_m: vec![0.0; 3], absorption_per_m: vec![65.34, 130.68, 65.34], profile: tent, phase: PhaseFunction::Isotropic }],
+        constituents: vec![Constituent {
+            name: "thin".into(),
+            scattering_per_m: vec![0.0; 3],
+            absorption_per_m: vec![65.34, 130.68, 65.34],
+            profile: tent,
+            phase: PhaseFunction::Isotropic,
+        }],
         ..earth()
     };
     let camera = DVec3::new(0.0, 0.0, atmosphere.top_radius_m);
@@ -472,5 +690,9 @@ fn thin_layers_are_resolved_on_long_rays_and_far_from_the_centre() {
     let view = direction(tangent - 0.007_665_871_634_995_066);
     let segment = atmosphere_segment(&atmosphere, camera, view).expect("the ray meets the ground");
     let depth = optical_depth(&atmosphere, camera, view, segment.end_m);
-    assert!(depth[1].value > 100.0 && depth[1].error <= 1e-10 * depth[1].value, "optical depth {:?}", depth[1]);
+    assert!(
+        depth[1].value > 100.0 && depth[1].error <= 1e-10 * depth[1].value,
+        "optical depth {:?}",
+        depth[1]
+    );
 }

@@ -19,7 +19,11 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn skylut(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_skylut")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run skylut")
+    Command::new(env!("CARGO_BIN_EXE_skylut"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run skylut")
 }
 
 /// Runs `skylut explain` on `text` and returns its status and standard error.
@@ -29,7 +33,10 @@ fn explain(text: &str, name: &str) -> (Option<i32>, String) {
     let path = folder.join(name);
     std::fs::write(&path, text).unwrap();
     let output = skylut(&["explain", path.to_str().unwrap()]);
-    (output.status.code(), String::from_utf8_lossy(&output.stderr).into_owned())
+    (
+        output.status.code(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
 }
 
 /// Each field out of its range, in a scene file: status 1, the field named with what is accepted
@@ -66,7 +73,10 @@ fn every_field_out_of_range_is_named_with_its_accepted_range() {
     for (index, (text, field, accepted)) in cases.iter().enumerate() {
         let (status, stderr) = explain(text, &format!("range-{index}.toml"));
         assert_eq!(status, Some(1), "{text}: {stderr}");
-        assert!(stderr.contains(field) && stderr.contains(accepted), "{text}: the message should name {field} and say {accepted:?}: {stderr}");
+        assert!(
+            stderr.contains(field) && stderr.contains(accepted),
+            "{text}: the message should name {field} and say {accepted:?}: {stderr}"
+        );
         assert!(!stderr.contains("panicked"), "{text}: {stderr}");
     }
 }
@@ -79,7 +89,11 @@ fn malformed_scene_files_name_the_file_and_line() {
     let cases = [
         ("[atmosphere\npreset = \"earth\"\n", 1, "unclosed table"),
         ("[sun]\nzenith_deg = \"high\"\n", 2, "expected f64"),
-        ("[sun]\nzenith_deg = 30.0\nzenith_deg = 40.0\n", 3, "duplicate key"),
+        (
+            "[sun]\nzenith_deg = 30.0\nzenith_deg = 40.0\n",
+            3,
+            "duplicate key",
+        ),
         ("[atmosphere]\npreset = \"venus\"\n", 2, "venus"),
         ("[camera]\nzoom = 2\n", 2, "unknown field `zoom`"),
         ("[effects]\nclouds = true\n", 2, "unknown field `clouds`"),
@@ -92,14 +106,25 @@ fn malformed_scene_files_name_the_file_and_line() {
         let name = format!("malformed-{index}.toml");
         let (status, stderr) = explain(text, &name);
         assert_eq!(status, Some(1), "{text}: {stderr}");
-        assert!(stderr.contains(&format!("{name}:{line}:")) && stderr.contains(needle), "{text}: should name {name}:{line}: and say {needle:?}: {stderr}");
+        assert!(
+            stderr.contains(&format!("{name}:{line}:")) && stderr.contains(needle),
+            "{text}: should name {name}:{line}: and say {needle:?}: {stderr}"
+        );
         assert!(!stderr.contains("panicked"), "{text}: {stderr}");
     }
     let full = std::fs::read_to_string(repository("tests/scenes/sunset-hazy.toml")).unwrap();
     for twentieth in 1..20 {
-        let cut = full.char_indices().map(|(index, _)| index).find(|&index| index >= full.len() * twentieth / 20).unwrap_or(full.len());
+        let cut = full
+            .char_indices()
+            .map(|(index, _)| index)
+            .find(|&index| index >= full.len() * twentieth / 20)
+            .unwrap_or(full.len());
         let (status, stderr) = explain(&full[..cut], &format!("cut-{twentieth}.toml"));
-        assert!(status == Some(0) || (status == Some(1) && stderr.contains(&format!("cut-{twentieth}.toml"))), "cut at {cut}: {status:?} {stderr}");
+        assert!(
+            status == Some(0)
+                || (status == Some(1) && stderr.contains(&format!("cut-{twentieth}.toml"))),
+            "cut at {cut}: {status:?} {stderr}"
+        );
         assert!(!stderr.contains("panicked"), "cut at {cut}: {stderr}");
     }
 }
@@ -120,56 +145,111 @@ fn corrupt_sets_are_refused_with_the_cause_named() {
     bytes[middle] ^= 0x40;
     std::fs::write(flipped.join("multiple.exr"), &bytes).unwrap();
     let error = import_error(&flipped);
-    assert!(error.contains("multiple.exr") && error.contains("checksum"), "{error}");
+    assert!(
+        error.contains("multiple.exr") && error.contains("checksum"),
+        "{error}"
+    );
 
     let missing = copy_of("luts/earth", "missing");
     std::fs::remove_file(missing.join("irradiance.exr")).unwrap();
     let error = import_error(&missing);
-    assert!(error.contains("irradiance.exr") && error.contains("cannot read"), "{error}");
+    assert!(
+        error.contains("irradiance.exr") && error.contains("cannot read"),
+        "{error}"
+    );
 
     let cut = copy_of("luts/earth", "cut-manifest");
     let manifest = std::fs::read_to_string(cut.join("manifest.json")).unwrap();
     std::fs::write(cut.join("manifest.json"), &manifest[..manifest.len() / 3]).unwrap();
     let error = import_error(&cut);
-    assert!(error.contains("manifest.json") && error.contains("not a skylut manifest"), "{error}");
+    assert!(
+        error.contains("manifest.json") && error.contains("not a skylut manifest"),
+        "{error}"
+    );
 
     let escaping = copy_of("luts/earth", "escaping");
-    std::fs::write(escaping.join("manifest.json"), manifest.replacen("\"file\": \"transmittance.exr\"", "\"file\": \"../transmittance.exr\"", 1)).unwrap();
+    std::fs::write(
+        escaping.join("manifest.json"),
+        manifest.replacen(
+            "\"file\": \"transmittance.exr\"",
+            "\"file\": \"../transmittance.exr\"",
+            1,
+        ),
+    )
+    .unwrap();
     let error = import_error(&escaping);
-    assert!(error.contains("../transmittance.exr") && error.contains("inside the set's folder"), "{error}");
+    assert!(
+        error.contains("../transmittance.exr") && error.contains("inside the set's folder"),
+        "{error}"
+    );
 
     let huge = copy_of("luts/earth", "huge-sizes");
     let mut value: serde_json::Value = serde_json::from_str(&manifest).unwrap();
     value["lut"]["mapping"]["scattering_size"] = serde_json::json!([4096, 4096, 4096, 4096]);
-    std::fs::write(huge.join("manifest.json"), serde_json::to_string(&value).unwrap()).unwrap();
+    std::fs::write(
+        huge.join("manifest.json"),
+        serde_json::to_string(&value).unwrap(),
+    )
+    .unwrap();
     let error = import_error(&huge);
-    assert!(error.contains("lut.mapping.scattering_size") && error.contains(&files::MAX_TABLE_TEXELS.to_string()), "{error}");
+    assert!(
+        error.contains("lut.mapping.scattering_size")
+            && error.contains(&files::MAX_TABLE_TEXELS.to_string()),
+        "{error}"
+    );
 
     let warped = copy_of("luts/earth", "negative-warp");
     let mut value: serde_json::Value = serde_json::from_str(&manifest).unwrap();
     value["lut"]["mapping"]["mu_warp"] = serde_json::json!(-1.0);
-    std::fs::write(warped.join("manifest.json"), serde_json::to_string(&value).unwrap()).unwrap();
+    std::fs::write(
+        warped.join("manifest.json"),
+        serde_json::to_string(&value).unwrap(),
+    )
+    .unwrap();
     let error = import_error(&warped);
-    assert!(error.contains("lut.mapping.mu_warp") && error.contains("[0, 1000]"), "{error}");
+    assert!(
+        error.contains("lut.mapping.mu_warp") && error.contains("[0, 1000]"),
+        "{error}"
+    );
 
     // A header that declares 10⁶ × 10⁶ pixels: the dataWindow box (four i32: x_min, y_min,
     // x_max, y_max) rewritten in a real file.
     let original = std::fs::read(repository("luts/earth/transmittance.exr")).unwrap();
     let oversized = with_data_window(&original, 999_999, 999_999);
-    let error = format!("{:#}", files::decode_table(&oversized).expect_err("an oversized header is refused"));
-    assert!(error.contains("1000000 × 1000000") && error.contains("at most"), "{error}");
+    let error = format!(
+        "{:#}",
+        files::decode_table(&oversized).expect_err("an oversized header is refused")
+    );
+    assert!(
+        error.contains("1000000 × 1000000") && error.contains("at most"),
+        "{error}"
+    );
     let path = scratch("oversized.exr");
     std::fs::write(&path, &oversized).unwrap();
     // diff exits 2 where it cannot compare (1 is "over tolerance").
-    let output = skylut(&["diff", path.to_str().unwrap(), "luts/earth/transmittance.exr"]);
+    let output = skylut(&[
+        "diff",
+        path.to_str().unwrap(),
+        "luts/earth/transmittance.exr",
+    ]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("oversized.exr") && stderr.contains("at most") && !stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains("oversized.exr")
+            && stderr.contains("at most")
+            && !stderr.contains("panicked"),
+        "{stderr}"
+    );
 
     for folder in [&flipped, &missing, &cut, &escaping, &huge, &warped] {
         let output = skylut(&["diff", folder.to_str().unwrap(), "luts/earth"]);
         let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(output.status.code(), Some(2), "{}: {stderr}", folder.display());
+        assert_eq!(
+            output.status.code(),
+            Some(2),
+            "{}: {stderr}",
+            folder.display()
+        );
         assert!(!stderr.contains("panicked"), "{stderr}");
         let _ = std::fs::remove_dir_all(folder);
     }
@@ -179,7 +259,10 @@ fn corrupt_sets_are_refused_with_the_cause_named() {
 /// `bytes` of an EXR file with its dataWindow attribute set to (0, 0) – (x_max, y_max).
 fn with_data_window(bytes: &[u8], x_max: i32, y_max: i32) -> Vec<u8> {
     let name = b"dataWindow\0box2i\0";
-    let at = bytes.windows(name.len()).position(|window| window == name).expect("a dataWindow attribute");
+    let at = bytes
+        .windows(name.len())
+        .position(|window| window == name)
+        .expect("a dataWindow attribute");
     let values = at + name.len() + 4; // after the attribute's size (i32)
     let mut patched = bytes.to_vec();
     for (index, value) in [0i32, 0, x_max, y_max].iter().enumerate() {
@@ -195,10 +278,21 @@ fn with_data_window(bytes: &[u8], x_max: i32, y_max: i32) -> Vec<u8> {
 /// second, uninterrupted export over it gives the complete Mars set.
 #[test]
 fn an_export_killed_half_way_leaves_whole_files_and_a_set_that_refuses_to_load() {
-    let Some(_context) = common::gpu_context() else { return };
+    let Some(_context) = common::gpu_context() else {
+        return;
+    };
     let complete = scratch("mars-complete");
-    let output = skylut(&["bake", "luts/mars.toml", "--out", complete.to_str().unwrap()]);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let output = skylut(&[
+        "bake",
+        "luts/mars.toml",
+        "--out",
+        complete.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let target = copy_of("luts/earth", "killed-export");
     let earth_folder = repository("luts/earth");
     let mut child = Command::new(env!("CARGO_BIN_EXE_skylut"))
@@ -211,13 +305,21 @@ fn an_export_killed_half_way_leaves_whole_files_and_a_set_that_refuses_to_load()
         .expect("start skylut bake");
     // Wait until two tables have been renamed into place and a third is being written.
     let started = std::time::Instant::now();
-    let renamed = |name: &str| std::fs::read(target.join(name)).ok() != std::fs::read(earth_folder.join(name)).ok();
+    let renamed = |name: &str| {
+        std::fs::read(target.join(name)).ok() != std::fs::read(earth_folder.join(name)).ok()
+    };
     loop {
-        let new_files = ["transmittance.exr", "irradiance.exr"].iter().filter(|name| renamed(name)).count();
+        let new_files = ["transmittance.exr", "irradiance.exr"]
+            .iter()
+            .filter(|name| renamed(name))
+            .count();
         if new_files == 2 {
             break;
         }
-        assert!(started.elapsed().as_secs() < 300, "the export never started");
+        assert!(
+            started.elapsed().as_secs() < 300,
+            "the export never started"
+        );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     child.kill().expect("kill the export");
@@ -239,13 +341,27 @@ fn an_export_killed_half_way_leaves_whole_files_and_a_set_that_refuses_to_load()
             panic!("{name} is neither Earth's nor Mars' file: a partial write");
         }
     }
-    assert!(from_mars >= 2 && from_earth >= 1, "killed half-way: {from_mars} files from Mars, {from_earth} from Earth");
+    assert!(
+        from_mars >= 2 && from_earth >= 1,
+        "killed half-way: {from_mars} files from Mars, {from_earth} from Earth"
+    );
     let error = import_error(&target);
-    assert!(error.contains(".exr") && (error.contains("different exports") || error.contains("another bake")), "{error}");
+    assert!(
+        error.contains(".exr")
+            && (error.contains("different exports") || error.contains("another bake")),
+        "{error}"
+    );
     let output = skylut(&["bake", "luts/mars.toml", "--out", target.to_str().unwrap()]);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let set = files::import(&target).expect("the second export loads");
-    assert_eq!(set.provenance.atmosphere, files::import(&complete).unwrap().provenance.atmosphere);
+    assert_eq!(
+        set.provenance.atmosphere,
+        files::import(&complete).unwrap().provenance.atmosphere
+    );
     let _ = std::fs::remove_dir_all(&target);
     let _ = std::fs::remove_dir_all(&complete);
 }
@@ -254,22 +370,31 @@ fn an_export_killed_half_way_leaves_whole_files_and_a_set_that_refuses_to_load()
 // The fuzz targets' bodies on proptest's bytes: random, and real files mutated.
 
 fn fuzz_cases() -> u32 {
-    std::env::var("SKYLUT_STRESS_CASES").ok().and_then(|text| text.parse().ok()).unwrap_or(256)
+    std::env::var("SKYLUT_STRESS_CASES")
+        .ok()
+        .and_then(|text| text.parse().ok())
+        .unwrap_or(256)
 }
 
 /// A real file with up to 8 bytes overwritten, a run of bytes removed or the tail cut off.
 fn mutated(original: Vec<u8>) -> impl Strategy<Value = Vec<u8>> {
     let length = original.len();
-    (prop::collection::vec((0..length, any::<u8>()), 0..8), 0..length, 0..64usize, 0..=length).prop_map(move |(writes, remove_at, remove_count, keep)| {
-        let mut bytes = original.clone();
-        for (position, value) in writes {
-            bytes[position] = value;
-        }
-        let end = (remove_at + remove_count).min(bytes.len());
-        bytes.drain(remove_at.min(end)..end);
-        bytes.truncate(keep.max(1));
-        bytes
-    })
+    (
+        prop::collection::vec((0..length, any::<u8>()), 0..8),
+        0..length,
+        0..64usize,
+        0..=length,
+    )
+        .prop_map(move |(writes, remove_at, remove_count, keep)| {
+            let mut bytes = original.clone();
+            for (position, value) in writes {
+                bytes[position] = value;
+            }
+            let end = (remove_at + remove_count).min(bytes.len());
+            bytes.drain(remove_at.min(end)..end);
+            bytes.truncate(keep.max(1));
+            bytes
+        })
 }
 
 proptest! {
@@ -317,7 +442,10 @@ fn the_fuzz_targets_accept_real_inputs() {
     fuzzing::manifest(&manifest);
     for entry in std::fs::read_dir(repository("tests/scenes")).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|extension| extension == "toml") {
+        if path
+            .extension()
+            .is_some_and(|extension| extension == "toml")
+        {
             fuzzing::scene_file(&std::fs::read(&path).unwrap());
         }
     }

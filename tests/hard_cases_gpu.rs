@@ -17,7 +17,12 @@ use skylut::terrain::{TerrainGenerator, TerrainParamsGpu};
 
 /// A bake small enough to run thirteen times in a test on a software adapter.
 fn tiny_settings() -> BakeSettings {
-    BakeSettings { scattering_size: [4, 8, 16, 4], density_directions: 4, scattering_orders: 3, ..common::small_bake_settings() }
+    BakeSettings {
+        scattering_size: [4, 8, 16, 4],
+        density_directions: 4,
+        scattering_orders: 3,
+        ..common::small_bake_settings()
+    }
 }
 
 fn direction(mu: f64) -> DVec3 {
@@ -32,26 +37,39 @@ fn direction(mu: f64) -> DVec3 {
 /// transmittance in [0, 1], over hard rays.
 #[test]
 fn every_extreme_atmosphere_bakes_finite_tables_that_follow_the_reference() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let mut baker = Baker::new(&context).unwrap();
     let settings = tiny_settings();
     for (name, atmosphere) in common::extreme_atmospheres() {
-        baker.bake(&context, &atmosphere, &settings).unwrap_or_else(|error| panic!("{name}: {error:#}"));
+        baker
+            .bake(&context, &atmosphere, &settings)
+            .unwrap_or_else(|error| panic!("{name}: {error:#}"));
         let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
-        data.all_finite_and_non_negative().unwrap_or_else(|texel| panic!("{name}: {texel}"));
+        data.all_finite_and_non_negative()
+            .unwrap_or_else(|texel| panic!("{name}: {texel}"));
 
         let bottom = atmosphere.bottom_radius_m;
         let mut worst = (0.0f64, String::new());
         // A shell 1 m thick at 6360 km is below the GPU's resolution of radii (f32 kilometres:
         // 0.49 m there): its tables are checked for finite, bounded values only.
-        let resolvable = atmosphere.thickness_m() > 4.0 * (atmosphere.top_radius_m / 1000.0) as f32 as f64 * f32::EPSILON as f64 * 1000.0;
-        for fraction in if resolvable { vec![0.0, 0.5, 1.0] } else { Vec::new() } {
+        let resolvable = atmosphere.thickness_m()
+            > 4.0 * (atmosphere.top_radius_m / 1000.0) as f32 as f64 * f32::EPSILON as f64 * 1000.0;
+        for fraction in if resolvable {
+            vec![0.0, 0.5, 1.0]
+        } else {
+            Vec::new()
+        } {
             let camera = DVec3::new(0.0, 0.0, bottom + fraction * atmosphere.thickness_m());
             for mu in [1.0, 0.5, 0.1, 0.0, -0.1] {
                 let truth = transmittance_along(&atmosphere, camera, direction(mu));
                 let (_, table) = data.sky_radiance(camera, direction(mu), DVec3::Z);
                 for channel in 0..3 {
-                    let (expected, got) = (-truth[channel].max(1e-30).ln(), -table[channel].max(1e-30).ln());
+                    let (expected, got) = (
+                        -truth[channel].max(1e-30).ln(),
+                        -table[channel].max(1e-30).ln(),
+                    );
                     // Past τ = 50 both are "black" (the sampler's T is f64 of an f32 depth).
                     if expected > 50.0 {
                         continue;
@@ -64,11 +82,27 @@ fn every_extreme_atmosphere_bakes_finite_tables_that_follow_the_reference() {
                 }
             }
         }
-        println!("{name}: worst transmittance-table optical depth error {:.2e} ({})", worst.0, worst.1);
-        for altitude in [-1000.0, 0.0, 1e-3, atmosphere.thickness_m(), atmosphere.thickness_m() + 1e-3, 1.0e8] {
+        println!(
+            "{name}: worst transmittance-table optical depth error {:.2e} ({})",
+            worst.0, worst.1
+        );
+        for altitude in [
+            -1000.0,
+            0.0,
+            1e-3,
+            atmosphere.thickness_m(),
+            atmosphere.thickness_m() + 1e-3,
+            1.0e8,
+        ] {
             let camera = DVec3::new(0.0, 0.0, bottom + altitude);
             for mu in [1.0, 0.0, -1e-7, -0.3, -1.0] {
-                for sun in [DVec3::Z, DVec3::X, DVec3::new(0.0, 0.6, -0.8), -DVec3::Z, direction(mu)] {
+                for sun in [
+                    DVec3::Z,
+                    DVec3::X,
+                    DVec3::new(0.0, 0.6, -0.8),
+                    -DVec3::Z,
+                    direction(mu),
+                ] {
                     let (radiance, transmittance) = data.sky_radiance(camera, direction(mu), sun);
                     assert!(radiance.iter().chain(&transmittance).all(|value| value.is_finite() && *value >= 0.0) && transmittance.iter().all(|&value| value <= 1.0), "{name}: altitude {altitude}, μ {mu}, sun {sun}: {radiance:?} {transmittance:?}");
                 }
@@ -83,12 +117,20 @@ fn every_extreme_atmosphere_bakes_finite_tables_that_follow_the_reference() {
 /// non-negative.
 #[test]
 fn every_hard_camera_over_every_extreme_atmosphere_renders_finite_pixels() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let mut baker = Baker::new(&context).unwrap();
     let mut renderer = Renderer::new(&context).unwrap();
     let generator = TerrainGenerator::new(&context).unwrap();
     let base = Scene::default_scene();
-    let (surface, _) = generator.generate(&context, TerrainParamsGpu::new(&base.terrain, 0.0, 256), None).unwrap();
+    let (surface, _) = generator
+        .generate(
+            &context,
+            TerrainParamsGpu::new(&base.terrain, 0.0, 256),
+            None,
+        )
+        .unwrap();
     let settings = tiny_settings();
     let mut frames = 0;
     for (name, atmosphere) in common::extreme_atmospheres() {
@@ -103,11 +145,20 @@ fn every_hard_camera_over_every_extreme_atmosphere_renders_finite_pixels() {
                     scene.atmosphere = atmosphere.clone();
                     scene.render.width = 24;
                     scene.render.height = 16;
-                    common::aim_hard_camera(&mut scene, altitude_m, view_zenith_deg, sun_zenith_deg);
+                    common::aim_hard_camera(
+                        &mut scene,
+                        altitude_m,
+                        view_zenith_deg,
+                        sun_zenith_deg,
+                    );
                     scene.effects.terrain = true;
                     let frame_settings = FrameSettings::from_scene(&scene, Some(&surface.params));
-                    let frame = renderer.render_and_read(&context, &tables, Some(&surface), &frame_settings, a, b).unwrap();
-                    let bad = frame.hdr.iter().position(|pixel| pixel.iter().any(|value| !value.is_finite() || *value < 0.0));
+                    let frame = renderer
+                        .render_and_read(&context, &tables, Some(&surface), &frame_settings, a, b)
+                        .unwrap();
+                    let bad = frame.hdr.iter().position(|pixel| {
+                        pixel.iter().any(|value| !value.is_finite() || *value < 0.0)
+                    });
                     assert!(bad.is_none(), "{name}: altitude {altitude_m} m, view {view_zenith_deg}°, sun {sun_zenith_deg}°: pixel {bad:?} = {:?}", bad.map(|index| frame.hdr[index]));
                     frames += 1;
                 }
@@ -123,24 +174,40 @@ fn every_hard_camera_over_every_extreme_atmosphere_renders_finite_pixels() {
 /// between the two sides is the reference's.
 #[test]
 fn the_tables_follow_the_reference_on_both_sides_of_the_horizon() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let atmosphere = skylut::atmosphere::earth();
     let mut baker = Baker::new(&context).unwrap();
-    baker.bake(&context, &atmosphere, &common::small_bake_settings()).unwrap();
+    baker
+        .bake(&context, &atmosphere, &common::small_bake_settings())
+        .unwrap();
     let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
     let bottom = atmosphere.bottom_radius_m;
     let mut worst = (0.0f64, String::new());
     for altitude_m in [1000.0, 10_000.0] {
         for sun_zenith_deg in [30.0f64, 85.0] {
-            let sun = DVec3::new(sun_zenith_deg.to_radians().sin(), 0.0, sun_zenith_deg.to_radians().cos());
+            let sun = DVec3::new(
+                sun_zenith_deg.to_radians().sin(),
+                0.0,
+                sun_zenith_deg.to_radians().cos(),
+            );
             let camera = DVec3::new(0.0, 0.0, bottom + altitude_m);
-            let horizon = -(altitude_m * (2.0 * bottom + altitude_m)).sqrt() / (bottom + altitude_m);
+            let horizon =
+                -(altitude_m * (2.0 * bottom + altitude_m)).sqrt() / (bottom + altitude_m);
             for offset in [1e-7, -1e-7] {
                 let view = direction(horizon + offset);
-                let truth = radiance(&atmosphere, camera, view, sun, ReferenceSettings::with_accuracy(1, None));
+                let truth = radiance(
+                    &atmosphere,
+                    camera,
+                    view,
+                    sun,
+                    ReferenceSettings::with_accuracy(1, None),
+                );
                 let (table, _) = data.sky_radiance(camera, view, sun);
                 for channel in 0..3 {
-                    let error = (table[channel] - truth.radiance[channel]).abs() / truth.radiance[channel];
+                    let error =
+                        (table[channel] - truth.radiance[channel]).abs() / truth.radiance[channel];
                     let ray = format!("altitude {altitude_m} m, sun {sun_zenith_deg}°, {} the horizon, channel {channel}: table {} against {} ± {}", if offset > 0.0 { "above" } else { "below" }, table[channel], truth.radiance[channel], truth.radiance_error[channel]);
                     if error > worst.0 {
                         worst = (error, ray.clone());
@@ -150,5 +217,9 @@ fn the_tables_follow_the_reference_on_both_sides_of_the_horizon() {
             }
         }
     }
-    println!("worst relative error at the horizon: {:.2} % ({})", worst.0 * 100.0, worst.1);
+    println!(
+        "worst relative error at the horizon: {:.2} % ({})",
+        worst.0 * 100.0,
+        worst.1
+    );
 }

@@ -38,14 +38,30 @@ fn bake(context: &skylut::gpu::GpuContext, scene: &Scene) -> TableSet {
 /// Every table's worst relative error against the golden, and the tables over tolerance.
 fn over_tolerance(fresh: &Path, golden: &Path) -> Vec<(String, f64, f64)> {
     let report = diff_paths(fresh, golden).expect("diff against the golden");
-    assert!(report.unmatched.is_empty(), "the fresh set and the golden hold the same tables: {:?}", report.unmatched);
-    let omitted = files::read_manifest(golden).expect("the golden's manifest").lut.omitted_tables.len();
-    assert_eq!(report.tables.len() + omitted, GOLDEN_TOLERANCE.len(), "every table is compared");
+    assert!(
+        report.unmatched.is_empty(),
+        "the fresh set and the golden hold the same tables: {:?}",
+        report.unmatched
+    );
+    let omitted = files::read_manifest(golden)
+        .expect("the golden's manifest")
+        .lut
+        .omitted_tables
+        .len();
+    assert_eq!(
+        report.tables.len() + omitted,
+        GOLDEN_TOLERANCE.len(),
+        "every table is compared"
+    );
     report
         .tables
         .iter()
         .filter_map(|table| {
-            let tolerance = GOLDEN_TOLERANCE.iter().find(|(name, _)| *name == table.table).expect("a tolerance per table").1;
+            let tolerance = GOLDEN_TOLERANCE
+                .iter()
+                .find(|(name, _)| *name == table.table)
+                .expect("a tolerance per table")
+                .1;
             assert_eq!(table.non_finite(), 0, "{}: NaN or Inf texels", table.table);
             (table.max_rel() > tolerance).then(|| (table.table.clone(), table.max_rel(), tolerance))
         })
@@ -54,7 +70,9 @@ fn over_tolerance(fresh: &Path, golden: &Path) -> Vec<(String, f64, f64)> {
 
 #[test]
 fn fresh_bakes_match_the_golden_tables() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     for name in ["earth", "mars"] {
         let folder = scratch(&format!("fresh-{name}"));
         files::export(&bake(&context, &golden_scene(name)), &folder).expect("export");
@@ -66,9 +84,16 @@ fn fresh_bakes_match_the_golden_tables() {
 
 #[test]
 fn a_one_percent_change_of_rayleigh_scattering_fails_the_regression() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let mut scene = golden_scene("earth");
-    let rayleigh = scene.atmosphere.constituents.iter_mut().find(|constituent| constituent.name == "rayleigh").expect("earth has rayleigh");
+    let rayleigh = scene
+        .atmosphere
+        .constituents
+        .iter_mut()
+        .find(|constituent| constituent.name == "rayleigh")
+        .expect("earth has rayleigh");
     for value in &mut rayleigh.scattering_per_m {
         *value *= 1.01;
     }
@@ -77,10 +102,19 @@ fn a_one_percent_change_of_rayleigh_scattering_fails_the_regression() {
     let failures = over_tolerance(&folder, &repository("luts/earth"));
     let names: Vec<&str> = failures.iter().map(|(name, _, _)| name.as_str()).collect();
     for table in ["transmittance", "scattering", "multiple"] {
-        assert!(names.contains(&table), "a 1 % Rayleigh change must put {table} over tolerance; over: {failures:?}");
+        assert!(
+            names.contains(&table),
+            "a 1 % Rayleigh change must put {table} over tolerance; over: {failures:?}"
+        );
     }
-    let scattering = failures.iter().find(|(name, _, _)| name == "scattering").unwrap();
-    assert!(scattering.1 > 5e-3, "single scattering should move by about 1 %: {scattering:?}");
+    let scattering = failures
+        .iter()
+        .find(|(name, _, _)| name == "scattering")
+        .unwrap();
+    assert!(
+        scattering.1 > 5e-3,
+        "single scattering should move by about 1 %: {scattering:?}"
+    );
     let _ = std::fs::remove_dir_all(&folder);
 }
 
@@ -89,7 +123,10 @@ fn files_of(folder: &Path) -> Vec<(String, Vec<u8>)> {
         .unwrap()
         .map(|entry| {
             let path = entry.unwrap().path();
-            (path.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&path).unwrap())
+            (
+                path.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&path).unwrap(),
+            )
         })
         .collect();
     entries.sort();
@@ -98,7 +135,9 @@ fn files_of(folder: &Path) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn export_import_export_is_bit_identical_and_samples_the_same() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let scene = golden_scene("mars");
     let set = bake(&context, &scene);
     let (first, second) = (scratch("first"), scratch("second"));
@@ -107,23 +146,52 @@ fn export_import_export_is_bit_identical_and_samples_the_same() {
     files::export(&imported, &second).expect("export again");
     let (a, b) = (files_of(&first), files_of(&second));
     // Mars folds Mie into alpha: its set leaves the single-Mie table out.
-    assert_eq!(set.data.omitted_tables.iter().map(|table| table.table.as_str()).collect::<Vec<_>>(), ["single_mie"]);
-    assert_eq!(a.len(), 6, "five tables and a manifest: {:?}", a.iter().map(|entry| &entry.0).collect::<Vec<_>>());
+    assert_eq!(
+        set.data
+            .omitted_tables
+            .iter()
+            .map(|table| table.table.as_str())
+            .collect::<Vec<_>>(),
+        ["single_mie"]
+    );
+    assert_eq!(
+        a.len(),
+        6,
+        "five tables and a manifest: {:?}",
+        a.iter().map(|entry| &entry.0).collect::<Vec<_>>()
+    );
     for ((name_a, bytes_a), (name_b, bytes_b)) in a.iter().zip(&b) {
         assert_eq!(name_a, name_b);
-        assert!(bytes_a == bytes_b, "{name_a} differs after export → import → export");
+        assert!(
+            bytes_a == bytes_b,
+            "{name_a} differs after export → import → export"
+        );
     }
-    assert!(!a.iter().any(|(name, _)| name.contains("partial")), "no temporary file left behind");
+    assert!(
+        !a.iter().any(|(name, _)| name.contains("partial")),
+        "no temporary file left behind"
+    );
     assert_eq!(imported.data.transmittance, set.data.transmittance);
     assert_eq!(imported.data.scattering, set.data.scattering);
     assert_eq!(imported.provenance, set.provenance);
     // The imported tables answer exactly as the baked ones.
-    let (camera, view, sun) = (glam::DVec3::new(0.0, 0.0, scene.atmosphere.bottom_radius_m + 1000.0), glam::DVec3::new(0.6, 0.0, 0.8), glam::DVec3::new(0.0, 0.8, 0.6));
-    assert_eq!(imported.data.sky_radiance(camera, view, sun), set.data.sky_radiance(camera, view, sun));
+    let (camera, view, sun) = (
+        glam::DVec3::new(0.0, 0.0, scene.atmosphere.bottom_radius_m + 1000.0),
+        glam::DVec3::new(0.6, 0.0, 0.8),
+        glam::DVec3::new(0.0, 0.8, 0.6),
+    );
+    assert_eq!(
+        imported.data.sky_radiance(camera, view, sun),
+        set.data.sky_radiance(camera, view, sun)
+    );
     // A set diffed against itself reports zero everywhere.
     let report = diff_paths(&first, &second).expect("diff");
     assert_eq!(report.max_rel(), 0.0);
-    assert!(report.tables.iter().flat_map(|table| &table.channels).all(|channel| channel.max_abs == 0.0 && channel.compared > 0));
+    assert!(report
+        .tables
+        .iter()
+        .flat_map(|table| &table.channels)
+        .all(|channel| channel.max_abs == 0.0 && channel.compared > 0));
     let _ = std::fs::remove_dir_all(&first);
     let _ = std::fs::remove_dir_all(&second);
 }
@@ -150,26 +218,54 @@ fn import_refuses_sets_that_do_not_match_their_manifest() {
     let mut value: serde_json::Value = serde_json::from_str(&manifest).unwrap();
     value["lut"]["mapping"]["transmittance_size"] = serde_json::json!([32, 16]);
     value["tables"][0]["layout"]["size"] = serde_json::json!([32, 16]);
-    std::fs::write(resized.join("manifest.json"), serde_json::to_string(&value).unwrap()).unwrap();
+    std::fs::write(
+        resized.join("manifest.json"),
+        serde_json::to_string(&value).unwrap(),
+    )
+    .unwrap();
     let error = common::import_error(&resized);
     // The manifest's own check sees that the layout's image no longer follows from its sizes.
-    assert!(error.contains("manifest.json") && error.contains("\"transmittance\" does not follow"), "names the table and the mismatch: {error}");
+    assert!(
+        error.contains("manifest.json") && error.contains("\"transmittance\" does not follow"),
+        "names the table and the mismatch: {error}"
+    );
 
     let versioned = copy_of_golden("versioned");
     let manifest = std::fs::read_to_string(versioned.join("manifest.json")).unwrap();
-    std::fs::write(versioned.join("manifest.json"), manifest.replacen("\"format_version\": 2", "\"format_version\": 99", 1)).unwrap();
+    std::fs::write(
+        versioned.join("manifest.json"),
+        manifest.replacen("\"format_version\": 2", "\"format_version\": 99", 1),
+    )
+    .unwrap();
     let error = common::import_error(&versioned);
-    assert!(error.contains("version 99") && error.contains("accepted"), "names the version and what is accepted: {error}");
+    assert!(
+        error.contains("version 99") && error.contains("accepted"),
+        "names the version and what is accepted: {error}"
+    );
 
     let swapped = copy_of_golden("swapped");
-    std::fs::copy(swapped.join("single_mie.exr"), swapped.join("scattering.exr")).unwrap();
+    std::fs::copy(
+        swapped.join("single_mie.exr"),
+        swapped.join("scattering.exr"),
+    )
+    .unwrap();
     let error = common::import_error(&swapped);
-    assert!(error.contains("scattering.exr"), "a file of another table is refused: {error}");
+    assert!(
+        error.contains("scattering.exr"),
+        "a file of another table is refused: {error}"
+    );
 
     let foreign = copy_of_golden("foreign");
-    std::fs::copy(repository("luts/mars/transfer.exr"), foreign.join("transfer.exr")).unwrap();
+    std::fs::copy(
+        repository("luts/mars/transfer.exr"),
+        foreign.join("transfer.exr"),
+    )
+    .unwrap();
     let error = common::import_error(&foreign);
-    assert!(error.contains("transfer.exr"), "a file of another bake is refused: {error}");
+    assert!(
+        error.contains("transfer.exr"),
+        "a file of another bake is refused: {error}"
+    );
 
     for folder in [truncated, resized, versioned, swapped, foreign] {
         let _ = std::fs::remove_dir_all(folder);
@@ -188,12 +284,27 @@ fn diff_measures_a_known_perturbation_and_locates_it() {
     perturbed.texels[0][2] = f32::NAN;
     let report = diff_tables(&perturbed, &original).expect("diff");
     let green = &report.channels[1];
-    assert!((green.max_rel - 0.03).abs() < 1e-6, "max rel {}", green.max_rel);
+    assert!(
+        (green.max_rel - 0.03).abs() < 1e-6,
+        "max rel {}",
+        green.max_rel
+    );
     assert_eq!(green.max_rel_at.texel, [x, y, 0]);
-    let (r, mu) = original.layout.mapping.transmittance_r_mu([(x as f64 + 0.5) / 64.0, (y as f64 + 0.5) / 16.0]);
+    let (r, mu) = original
+        .layout
+        .mapping
+        .transmittance_r_mu([(x as f64 + 0.5) / 64.0, (y as f64 + 0.5) / 16.0]);
     assert_eq!((green.max_rel_at.r_km, green.max_rel_at.mu), (r, Some(mu)));
-    assert!((green.mean_rel - 0.03 / 1024.0).abs() < 1e-7, "mean rel {}", green.mean_rel);
-    assert!((green.rms_rel - 0.03 / 32.0).abs() < 1e-7, "rms rel {}", green.rms_rel);
+    assert!(
+        (green.mean_rel - 0.03 / 1024.0).abs() < 1e-7,
+        "mean rel {}",
+        green.mean_rel
+    );
+    assert!(
+        (green.rms_rel - 0.03 / 32.0).abs() < 1e-7,
+        "rms rel {}",
+        green.rms_rel
+    );
     assert_eq!(report.channels[2].nan_a, 1);
     assert_eq!(report.channels[2].compared, 1023);
     assert_eq!(report.channels[0].max_rel, 0.0);
@@ -207,11 +318,21 @@ fn scattering_texel_locations_invert_the_mapping() {
     let location = skylut::lut::diff::Location::of(layout, 5 * 16 + 3, 20, 6);
     assert_eq!(location.index, vec![5, 3, 20, 6]);
     let mapping = layout.mapping;
-    let intersects_ground = location.mu.unwrap() < 0.0 && mapping.ray_intersects_ground(location.r_km, location.mu.unwrap());
-    let uvwz = mapping.scattering_uvwz(location.r_km, location.mu.unwrap(), location.mu_s.unwrap(), location.nu.unwrap(), intersects_ground);
+    let intersects_ground = location.mu.unwrap() < 0.0
+        && mapping.ray_intersects_ground(location.r_km, location.mu.unwrap());
+    let uvwz = mapping.scattering_uvwz(
+        location.r_km,
+        location.mu.unwrap(),
+        location.mu_s.unwrap(),
+        location.nu.unwrap(),
+        intersects_ground,
+    );
     let expected = [5.0 / 7.0, 3.5 / 16.0, 20.5 / 32.0, 6.5 / 8.0];
     for (got, want) in uvwz.iter().zip(expected) {
-        assert!((got - want).abs() < 1e-9, "uvwz {uvwz:?} against {expected:?}");
+        assert!(
+            (got - want).abs() < 1e-9,
+            "uvwz {uvwz:?} against {expected:?}"
+        );
     }
 }
 
@@ -223,9 +344,18 @@ fn heat_maps_are_written_per_slice() {
     let written = report.write_heatmaps(&folder).expect("heat maps");
     // 3 two-dimensional tables, 3 four-dimensional ones of 8 slices.
     assert_eq!(written.len(), 3 + 3 * 8);
-    let image = image::open(folder.join("scattering_slice007.png")).expect("a PNG").to_rgb8();
-    assert_eq!((image.width(), image.height()), (256, 64), "128 × 32 texels, scaled ×2");
-    assert!(image.pixels().all(|pixel| pixel.0 == [0, 0, 0]), "zero error is black");
+    let image = image::open(folder.join("scattering_slice007.png"))
+        .expect("a PNG")
+        .to_rgb8();
+    assert_eq!(
+        (image.width(), image.height()),
+        (256, 64),
+        "128 × 32 texels, scaled ×2"
+    );
+    assert!(
+        image.pixels().all(|pixel| pixel.0 == [0, 0, 0]),
+        "zero error is black"
+    );
     assert_eq!(skylut::lut::diff::heat_colour(1.0), [255, 255, 255]);
     assert_eq!(skylut::lut::diff::heat_colour(f32::NAN), [255, 0, 255]);
     let _ = std::fs::remove_dir_all(&folder);
@@ -238,26 +368,56 @@ fn heat_maps_are_written_per_slice() {
 /// is refused.
 #[test]
 fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let mut file = golden_scene("earth").to_file();
     file.effects.mie = false;
     file.effects.multiple_scattering = false;
     let scene = Scene::resolve(file).expect("the sky-only scene resolves");
     assert!(!scene.effects.mie && !scene.effects.multiple_scattering);
     let set = bake(&context, &scene);
-    let omitted: Vec<&str> = set.data.omitted_tables.iter().map(|table| table.table.as_str()).collect();
-    assert_eq!(omitted, ["irradiance", "single_mie", "multiple"], "{:?}", set.data.omitted_tables);
-    assert!(set.data.omitted_tables.iter().all(|table| !table.reason.is_empty()));
-    assert!(set.data.single_mie.is_empty() && set.data.multiple.is_empty() && set.data.irradiance.is_empty());
+    let omitted: Vec<&str> = set
+        .data
+        .omitted_tables
+        .iter()
+        .map(|table| table.table.as_str())
+        .collect();
+    assert_eq!(
+        omitted,
+        ["irradiance", "single_mie", "multiple"],
+        "{:?}",
+        set.data.omitted_tables
+    );
+    assert!(set
+        .data
+        .omitted_tables
+        .iter()
+        .all(|table| !table.reason.is_empty()));
+    assert!(
+        set.data.single_mie.is_empty()
+            && set.data.multiple.is_empty()
+            && set.data.irradiance.is_empty()
+    );
 
     let folder = scratch("omitted");
     let manifest = files::export(&set, &folder).expect("export");
-    let mut exr_files: Vec<String> = std::fs::read_dir(&folder).unwrap().map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned()).filter(|name| name.ends_with(".exr")).collect();
+    let mut exr_files: Vec<String> = std::fs::read_dir(&folder)
+        .unwrap()
+        .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.ends_with(".exr"))
+        .collect();
     exr_files.sort();
-    assert_eq!(exr_files, ["scattering.exr", "transfer.exr", "transmittance.exr"]);
+    assert_eq!(
+        exr_files,
+        ["scattering.exr", "transfer.exr", "transmittance.exr"]
+    );
     assert_eq!(manifest.tables.len(), 3);
     let imported = files::import(&folder).expect("the set without its omitted tables imports");
-    assert_eq!(files::tables_of(&imported.data), files::tables_of(&set.data));
+    assert_eq!(
+        files::tables_of(&imported.data),
+        files::tables_of(&set.data)
+    );
     assert_eq!(imported.data.omitted_tables, set.data.omitted_tables);
 
     // The same tables with the omitted ones present and zero: the CPU sampler and a frame
@@ -270,9 +430,21 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
     zeros.omitted_tables.clear();
     let camera = glam::DVec3::new(0.0, 0.0, 6_361_000.0);
     for (view_zenith, sun_zenith) in [(0.0f64, 30.0f64), (89.0, 88.0), (120.0, 60.0)] {
-        let view = glam::DVec3::new(view_zenith.to_radians().sin(), 0.0, view_zenith.to_radians().cos());
-        let sun = glam::DVec3::new(0.0, sun_zenith.to_radians().sin(), sun_zenith.to_radians().cos());
-        assert_eq!(imported.data.sky_radiance(camera, view, sun), zeros.sky_radiance(camera, view, sun), "view {view_zenith}°, sun {sun_zenith}°");
+        let view = glam::DVec3::new(
+            view_zenith.to_radians().sin(),
+            0.0,
+            view_zenith.to_radians().cos(),
+        );
+        let sun = glam::DVec3::new(
+            0.0,
+            sun_zenith.to_radians().sin(),
+            sun_zenith.to_radians().cos(),
+        );
+        assert_eq!(
+            imported.data.sky_radiance(camera, view, sun),
+            zeros.sky_radiance(camera, view, sun),
+            "view {view_zenith}°, sun {sun_zenith}°"
+        );
     }
     let mut frame_scene = scene.clone();
     frame_scene.render.width = 48;
@@ -281,27 +453,71 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
     frame_scene.camera.view_zenith_deg = 80.0;
     frame_scene.sun.zenith_deg = 70.0;
     let frame_of = |data: &skylut::lut::LutData| {
-        let set = TableSet { data: data.clone(), provenance: imported.provenance.clone() };
-        skylut::render::headless::render_scene(&context, &frame_scene, Some(&set)).expect("render").frame
+        let set = TableSet {
+            data: data.clone(),
+            provenance: imported.provenance.clone(),
+        };
+        skylut::render::headless::render_scene(&context, &frame_scene, Some(&set))
+            .expect("render")
+            .frame
     };
-    let uploaded = skylut::render::UploadedTables::new(&context, &imported.data, &imported.provenance.atmosphere);
+    let uploaded = skylut::render::UploadedTables::new(
+        &context,
+        &imported.data,
+        &imported.provenance.atmosphere,
+    );
     use skylut::gpu::uniforms::{ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_SINGLE_B};
-    assert_eq!(uploaded.layout.absent_tables, ABSENT_SINGLE_B | ABSENT_MULTIPLE | ABSENT_IRRADIANCE, "the upload marks the omitted tables absent");
-    assert_eq!(skylut::render::UploadedTables::new(&context, &zeros, &imported.provenance.atmosphere).layout.absent_tables, 0);
+    assert_eq!(
+        uploaded.layout.absent_tables,
+        ABSENT_SINGLE_B | ABSENT_MULTIPLE | ABSENT_IRRADIANCE,
+        "the upload marks the omitted tables absent"
+    );
+    assert_eq!(
+        skylut::render::UploadedTables::new(&context, &zeros, &imported.provenance.atmosphere)
+            .layout
+            .absent_tables,
+        0
+    );
     let (omitting, zero_filled) = (frame_of(&imported.data), frame_of(&zeros));
-    assert!(omitting.hdr.iter().any(|pixel| pixel[0] > 0.0), "the frame shows a sky");
-    assert_eq!(omitting.hdr, zero_filled.hdr, "an omitted table draws as a zero one");
+    assert!(
+        omitting.hdr.iter().any(|pixel| pixel[0] > 0.0),
+        "the frame shows a sky"
+    );
+    assert_eq!(
+        omitting.hdr, zero_filled.hdr,
+        "an omitted table draws as a zero one"
+    );
 
     // A manifest may omit only the tables of effects that can be off, and never list one too.
     let manifest_text = std::fs::read_to_string(folder.join(files::MANIFEST_NAME)).unwrap();
-    let omits_transmittance = manifest_text.replacen("\"table\": \"irradiance\",\n        \"reason\"", "\"table\": \"transmittance\",\n        \"reason\"", 1);
-    assert_ne!(omits_transmittance, manifest_text, "the manifest's omission entry has the expected shape");
-    let error = format!("{:#}", files::parse_manifest(&omits_transmittance).unwrap_err());
-    assert!(error.contains("lut.omitted_tables[0].table") && error.contains("\"transmittance\""), "{error}");
+    let omits_transmittance = manifest_text.replacen(
+        "\"table\": \"irradiance\",\n        \"reason\"",
+        "\"table\": \"transmittance\",\n        \"reason\"",
+        1,
+    );
+    assert_ne!(
+        omits_transmittance, manifest_text,
+        "the manifest's omission entry has the expected shape"
+    );
+    let error = format!(
+        "{:#}",
+        files::parse_manifest(&omits_transmittance).unwrap_err()
+    );
+    assert!(
+        error.contains("lut.omitted_tables[0].table") && error.contains("\"transmittance\""),
+        "{error}"
+    );
     let mut unomitted: serde_json::Value = serde_json::from_str(&manifest_text).unwrap();
     unomitted["lut"]["omitted_tables"] = serde_json::json!([]);
-    std::fs::write(folder.join(files::MANIFEST_NAME), serde_json::to_string_pretty(&unomitted).unwrap()).unwrap();
+    std::fs::write(
+        folder.join(files::MANIFEST_NAME),
+        serde_json::to_string_pretty(&unomitted).unwrap(),
+    )
+    .unwrap();
     let error = common::import_error(&folder);
-    assert!(error.contains("the manifest lists no table \""), "a table neither listed nor omitted is refused: {error}");
+    assert!(
+        error.contains("the manifest lists no table \""),
+        "a table neither listed nor omitted is refused: {error}"
+    );
     let _ = std::fs::remove_dir_all(&folder);
 }

@@ -18,12 +18,24 @@ fn earth_mapping() -> Mapping {
 /// Bruneton's rows and the same with a strong logarithmic μ warp: the properties below hold
 /// for both.
 fn earth_mappings() -> [Mapping; 2] {
-    [earth_mapping(), Mapping { mu_warp: 20.0, ..earth_mapping() }]
+    [
+        earth_mapping(),
+        Mapping {
+            mu_warp: 20.0,
+            ..earth_mapping()
+        },
+    ]
 }
 
 /// A 10 km shell on a 10⁴ km planet, the tests' stand-in for a plane-parallel slab.
 fn thin_shell_mapping(mu_warp: f64) -> Mapping {
-    Mapping { bottom_radius_km: 1.0e4, top_radius_km: 1.0e4 + 10.0, scattering_size: [16, 16, 64, 16], mu_warp, ..earth_mapping() }
+    Mapping {
+        bottom_radius_km: 1.0e4,
+        top_radius_km: 1.0e4 + 10.0,
+        scattering_size: [16, 16, 64, 16],
+        mu_warp,
+        ..earth_mapping()
+    }
 }
 
 #[test]
@@ -80,15 +92,26 @@ fn scattering_mapping_round_trips_on_both_halves() {
                 for mu_s in [-0.2, -0.1, 0.0, 0.3, 0.9, 1.0] {
                     for nu in [-1.0, 0.0, 0.5] {
                         let uvwz = mapping.scattering_uvwz(r, mu, mu_s, nu, ground);
-                        assert!(uvwz.iter().all(|value| (0.0..=1.0).contains(value)), "{uvwz:?}");
-                        assert_eq!(uvwz[2] < 0.5, ground, "r {r} μ {mu}: the half must say whether the ray hits the ground");
+                        assert!(
+                            uvwz.iter().all(|value| (0.0..=1.0).contains(value)),
+                            "{uvwz:?}"
+                        );
+                        assert_eq!(
+                            uvwz[2] < 0.5,
+                            ground,
+                            "r {r} μ {mu}: the half must say whether the ray hits the ground"
+                        );
                         let back = mapping.scattering_r_mu_mu_s_nu(uvwz);
                         assert!((back.r - r).abs() < 1e-6, "r {r}: {}", back.r);
                         assert_eq!(back.intersects_ground, ground);
                         if (mu.abs() < 0.999) && r < 6419.0 && r > 6360.0 {
                             assert!((back.mu - mu).abs() < 1e-5, "r {r} μ {mu}: {}", back.mu);
                         }
-                        assert!((back.mu_s - mu_s).abs() < 1e-6 || mu_s < mapping.mu_s_min, "μs {mu_s}: {}", back.mu_s);
+                        assert!(
+                            (back.mu_s - mu_s).abs() < 1e-6 || mu_s < mapping.mu_s_min,
+                            "μs {mu_s}: {}",
+                            back.mu_s
+                        );
                         assert!((back.nu - nu).abs() < 1e-12);
                     }
                 }
@@ -118,16 +141,33 @@ fn the_mu_warp_spreads_a_thin_shells_upper_sky_over_many_rows() {
             let uvwz = warped.scattering_uvwz(r, mu, 1.0, mu, ground);
             let back = warped.scattering_r_mu_mu_s_nu(uvwz);
             assert_eq!(back.intersects_ground, ground);
-            assert!((back.mu - mu).abs() < 1e-6 || r > 1.0e4 + 9.9 || (ground && r == 1.0e4), "r {r} μ {mu}: {}", back.mu);
+            assert!(
+                (back.mu - mu).abs() < 1e-6 || r > 1.0e4 + 9.9 || (ground && r == 1.0e4),
+                "r {r} μ {mu}: {}",
+                back.mu
+            );
             // Within the sky half, u rises as μ falls toward the horizon.
             if !ground {
-                assert!(uvwz[2] >= previous, "r {r} μ {mu}: {} < {previous}", uvwz[2]);
+                assert!(
+                    uvwz[2] >= previous,
+                    "r {r} μ {mu}: {} < {previous}",
+                    uvwz[2]
+                );
                 previous = uvwz[2];
             }
         }
     }
-    let horizon = warped.scattering_uvwz(1.0e4 + 1.0, -(1.0 - (1.0e4_f64 / (1.0e4 + 1.0)).powi(2)).sqrt() + 1e-9, 1.0, 0.0, false)[2];
-    assert!((horizon - (1.0 - 0.5 / 64.0)).abs() < 1e-3, "the horizon stays at the last row: {horizon}");
+    let horizon = warped.scattering_uvwz(
+        1.0e4 + 1.0,
+        -(1.0 - (1.0e4_f64 / (1.0e4 + 1.0)).powi(2)).sqrt() + 1e-9,
+        1.0,
+        0.0,
+        false,
+    )[2];
+    assert!(
+        (horizon - (1.0 - 0.5 / 64.0)).abs() < 1e-3,
+        "the horizon stays at the last row: {horizon}"
+    );
 }
 
 #[test]
@@ -143,7 +183,10 @@ fn mu_s_mapping_is_monotone_and_clamps_below_its_minimum() {
     let at_minimum = mapping.scattering_uvwz(6370.0, 0.5, mapping.mu_s_min, 0.0, false)[1];
     let below = mapping.scattering_uvwz(6370.0, 0.5, -0.9, 0.0, false)[1];
     assert!((below - at_minimum).abs() < 1e-12);
-    assert!((at_minimum - 0.5 / 32.0).abs() < 1e-9, "the minimum maps to the first texel centre");
+    assert!(
+        (at_minimum - 0.5 / 32.0).abs() < 1e-9,
+        "the minimum maps to the first texel centre"
+    );
 }
 
 /// Bruneton's split puts the horizon at the two edges of the μ axis (u → 0 from below, u → 1
@@ -161,17 +204,33 @@ fn mu_is_continuous_at_the_horizon_from_both_sides() {
             for offset in [1e-1, 1e-2, 1e-3, 1e-5, 1e-7] {
                 let below = mapping.scattering_uvwz(r, horizon - offset, 0.5, 0.0, true)[2];
                 let above = mapping.scattering_uvwz(r, horizon + offset, 0.5, 0.0, false)[2];
-                assert!(below < 0.5 && below >= first_centre - 1e-12 && below <= previous_below, "r {r} below by {offset}: {below}");
-                assert!(above > 0.5 && above <= last_centre + 1e-12 && above >= previous_above, "r {r} above by {offset}: {above}");
+                assert!(
+                    below < 0.5 && below >= first_centre - 1e-12 && below <= previous_below,
+                    "r {r} below by {offset}: {below}"
+                );
+                assert!(
+                    above > 0.5 && above <= last_centre + 1e-12 && above >= previous_above,
+                    "r {r} above by {offset}: {above}"
+                );
                 previous_below = below;
                 previous_above = above;
             }
-            assert!((previous_below - first_centre).abs() < 2e-3, "r {r}: {previous_below}");
-            assert!((previous_above - last_centre).abs() < 2e-3, "r {r}: {previous_above}");
+            assert!(
+                (previous_below - first_centre).abs() < 2e-3,
+                "r {r}: {previous_below}"
+            );
+            assert!(
+                (previous_above - last_centre).abs() < 2e-3,
+                "r {r}: {previous_above}"
+            );
             // Straight down and straight up sit on either side of u = 0.5.
             let nadir = mapping.scattering_uvwz(r, -1.0, 0.5, 0.0, true)[2];
             let zenith = mapping.scattering_uvwz(r, 1.0, 0.5, 0.0, false)[2];
-            assert!((nadir - (0.5 - first_centre)).abs() < 1e-9 && (zenith - (0.5 + first_centre)).abs() < 1e-9, "{nadir} {zenith}");
+            assert!(
+                (nadir - (0.5 - first_centre)).abs() < 1e-9
+                    && (zenith - (0.5 + first_centre)).abs() < 1e-9,
+                "{nadir} {zenith}"
+            );
         }
     }
 }

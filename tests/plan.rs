@@ -14,7 +14,8 @@ use skylut::scene::Scene;
 /// The effects ladder (`plan::effects_ladder`) over a scene of small tables and a small frame.
 fn ladder() -> Vec<(&'static str, Scene)> {
     let text = "[render]\nwidth = 32\nheight = 18\n[bake]\nscattering_orders = 3\ntransmittance_size = [64, 16]\nscattering_size = [4, 8, 16, 4]\nirradiance_size = [16, 8]\ndensity_directions = 4\ntransfer_size = [16, 16]\n";
-    effects_ladder(&Scene::parse(text, "ladder.toml").expect("ladder base")).expect("the ladder resolves")
+    effects_ladder(&Scene::parse(text, "ladder.toml").expect("ladder base"))
+        .expect("the ladder resolves")
 }
 
 fn names<'a>(items: impl IntoIterator<Item = &'a str>) -> Vec<String> {
@@ -23,13 +24,41 @@ fn names<'a>(items: impl IntoIterator<Item = &'a str>) -> Vec<String> {
 
 #[test]
 fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
-    let bake = ["bake_transmittance", "single_scattering_a", "single_scattering_b"];
+    let bake = [
+        "bake_transmittance",
+        "single_scattering_a",
+        "single_scattering_b",
+    ];
     // Three orders with the tail: the last order reads the order before's delta tables.
-    let order_tables = ["delta_irradiance", "delta_multiple", "delta_irradiance_previous", "delta_multiple_previous", "incident_radiance", "scattering_density", "irradiance_sum", "multiple_sum"];
-    let published = ["transmittance", "irradiance", "scattering", "single_mie", "multiple"];
+    let order_tables = [
+        "delta_irradiance",
+        "delta_multiple",
+        "delta_irradiance_previous",
+        "delta_multiple_previous",
+        "incident_radiance",
+        "scattering_density",
+        "irradiance_sum",
+        "multiple_sum",
+    ];
+    let published = [
+        "transmittance",
+        "irradiance",
+        "scattering",
+        "single_mie",
+        "multiple",
+    ];
     let frame = ["frame_hdr", "frame_hits", "frame_ldr"];
     let single_passes = ["transmittance", "single_scattering", "publish"];
-    let order_passes = ["transmittance", "single_scattering", "direct_irradiance", "incident_radiance", "scattering_density", "indirect_irradiance", "multiple_scattering", "publish"];
+    let order_passes = [
+        "transmittance",
+        "single_scattering",
+        "direct_irradiance",
+        "incident_radiance",
+        "scattering_density",
+        "indirect_irradiance",
+        "multiple_scattering",
+        "publish",
+    ];
     for (step, (name, scene)) in ladder().into_iter().enumerate() {
         let plan = Plan::for_scene(&scene);
         let orders = step >= 3;
@@ -39,20 +68,47 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
             tables.extend(names(order_tables));
         }
         tables.extend(names(published));
-        for table in plan.tables.iter().filter(|table| bake.contains(&table.name.as_str()) || order_tables.contains(&table.name.as_str())) {
+        for table in plan.tables.iter().filter(|table| {
+            bake.contains(&table.name.as_str()) || order_tables.contains(&table.name.as_str())
+        }) {
             assert_eq!(table.role, Role::Bake, "{name}: {table:?}");
         }
         // Without a Mie-like scatterer (step 0) the bake's table B is one texel.
-        let table_b = plan.tables.iter().find(|table| table.name == "single_scattering_b").unwrap();
+        let table_b = plan
+            .tables
+            .iter()
+            .find(|table| table.name == "single_scattering_b")
+            .unwrap();
         assert_eq!(table_b.bytes == 16, step == 0, "{name}: {table_b:?}");
         // A table whose effect is off is a one-texel placeholder, left out of the set, and the
         // reason says why: single Mie without Mie (step 0), multiple and irradiance without
         // orders (steps 0 to 2).
-        for (table_name, stored) in [("single_mie", step >= 1), ("multiple", orders), ("irradiance", orders)] {
-            let table = plan.tables.iter().find(|table| table.name == table_name).unwrap();
-            assert_eq!(table.role, if stored { Role::Table } else { Role::Placeholder }, "{name}: {table:?}");
+        for (table_name, stored) in [
+            ("single_mie", step >= 1),
+            ("multiple", orders),
+            ("irradiance", orders),
+        ] {
+            let table = plan
+                .tables
+                .iter()
+                .find(|table| table.name == table_name)
+                .unwrap();
+            assert_eq!(
+                table.role,
+                if stored {
+                    Role::Table
+                } else {
+                    Role::Placeholder
+                },
+                "{name}: {table:?}"
+            );
             assert_eq!(table.bytes == 16, !stored, "{name}: {table:?}");
-            assert_eq!(table.reason.contains("left out of the set"), !stored, "{name}: {}", table.reason);
+            assert_eq!(
+                table.reason.contains("left out of the set"),
+                !stored,
+                "{name}: {}",
+                table.reason
+            );
         }
         if terrain {
             tables.extend(names(["terrain_heights", "terrain_surface"]));
@@ -61,8 +117,30 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         if step >= 7 {
             tables.push("sun_shadow_heights".to_string());
         }
-        assert_eq!(plan.tables.iter().map(|table| table.name.clone()).collect::<Vec<_>>(), tables, "{name}: tables");
-        assert_eq!(plan.bake_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), names(if orders { &order_passes[..] } else { &single_passes[..] }.iter().copied()), "{name}: bake passes");
+        assert_eq!(
+            plan.tables
+                .iter()
+                .map(|table| table.name.clone())
+                .collect::<Vec<_>>(),
+            tables,
+            "{name}: tables"
+        );
+        assert_eq!(
+            plan.bake_passes
+                .iter()
+                .map(|pass| pass.name.clone())
+                .collect::<Vec<_>>(),
+            names(
+                if orders {
+                    &order_passes[..]
+                } else {
+                    &single_passes[..]
+                }
+                .iter()
+                .copied()
+            ),
+            "{name}: bake passes"
+        );
         let mut render = Vec::new();
         if terrain {
             render.extend(names(["terrain_heightmap", "terrain_normals"]));
@@ -75,7 +153,14 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
             render.push("render_shaft_map".to_string());
         }
         render.extend(names(["render_shade", "tonemap"]));
-        assert_eq!(plan.render_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), render, "{name}: frame passes");
+        assert_eq!(
+            plan.render_passes
+                .iter()
+                .map(|pass| pass.name.clone())
+                .collect::<Vec<_>>(),
+            render,
+            "{name}: frame passes"
+        );
         let mut shaded = names(["sky", "sun", "planet_surface"]);
         if terrain {
             shaded.push("terrain".to_string());
@@ -90,16 +175,26 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
             shaded.push("light_shafts".to_string());
         }
         assert_eq!(plan.shaded_effects, shaded, "{name}: shaded effects");
-        assert!(plan.tables.iter().chain(plan.tables.iter()).all(|table| !table.reason.is_empty() && table.bytes > 0));
+        assert!(plan
+            .tables
+            .iter()
+            .chain(plan.tables.iter())
+            .all(|table| !table.reason.is_empty() && table.bytes > 0));
     }
     // Orders cost their tables (two delta slots of each, the density, the two sums, the
     // incident radiance of 4 × 4 directions at 8 μs columns and 4 r slices) and the published
     // multiple and irradiance tables, which are one-texel placeholders without them.
-    let (without, with) = (Plan::for_scene(&ladder()[2].1), Plan::for_scene(&ladder()[3].1));
+    let (without, with) = (
+        Plan::for_scene(&ladder()[2].1),
+        Plan::for_scene(&ladder()[3].1),
+    );
     let scattering_bytes = 4 * 8 * 16 * 4 * 16;
     let irradiance_bytes = 16 * 8 * 16;
     let incident_bytes = 4 * 4 * 8 * 4 * 16;
-    assert_eq!(with.bake_bytes() - without.bake_bytes(), 5 * scattering_bytes + 4 * irradiance_bytes + incident_bytes - 2 * 16);
+    assert_eq!(
+        with.bake_bytes() - without.bake_bytes(),
+        5 * scattering_bytes + 4 * irradiance_bytes + incident_bytes - 2 * 16
+    );
 }
 
 /// Each ladder scene baked and rendered: the bake allocates exactly the plan's bytes and runs
@@ -107,34 +202,101 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
 /// pipelines created are the plan's (no terrain: no terrain pipeline, no shadow pipeline).
 #[test]
 fn the_engine_allocates_and_runs_what_the_plan_says() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     for (name, scene) in ladder() {
         let plan = Plan::for_scene(&scene);
         let settings = BakeSettings::from_scene(&scene);
         let mut baker = Baker::new(&context).unwrap();
         let report = baker.bake(&context, &scene.atmosphere, &settings).unwrap();
-        assert_eq!(baker.allocated_bytes(), plan.bake_bytes(), "{name}: allocated against planned bytes");
+        assert_eq!(
+            baker.allocated_bytes(),
+            plan.bake_bytes(),
+            "{name}: allocated against planned bytes"
+        );
         // The lookups skip exactly the tables the plan makes placeholders.
-        let placeholder = |table: &str| plan.tables.iter().any(|row| row.name == table && row.role == Role::Placeholder);
-        let expected_bits = [("single_mie", ABSENT_SINGLE_B), ("multiple", ABSENT_MULTIPLE), ("irradiance", ABSENT_IRRADIANCE)].iter().filter(|(table, _)| placeholder(table)).fold(0, |bits, (_, bit)| bits | bit);
-        assert_eq!(baker.layout().unwrap().absent_tables, expected_bits, "{name}: absent-table bits");
-        assert_eq!(settings.device_bytes(&scene.atmosphere), plan.bake_bytes(), "{name}: BakeSettings::device_bytes against the plan");
+        let placeholder = |table: &str| {
+            plan.tables
+                .iter()
+                .any(|row| row.name == table && row.role == Role::Placeholder)
+        };
+        let expected_bits = [
+            ("single_mie", ABSENT_SINGLE_B),
+            ("multiple", ABSENT_MULTIPLE),
+            ("irradiance", ABSENT_IRRADIANCE),
+        ]
+        .iter()
+        .filter(|(table, _)| placeholder(table))
+        .fold(0, |bits, (_, bit)| bits | bit);
+        assert_eq!(
+            baker.layout().unwrap().absent_tables,
+            expected_bits,
+            "{name}: absent-table bits"
+        );
+        assert_eq!(
+            settings.device_bytes(&scene.atmosphere),
+            plan.bake_bytes(),
+            "{name}: BakeSettings::device_bytes against the plan"
+        );
         let mut ran: Vec<String> = Vec::new();
         for pass in report.runs.iter().flat_map(|run| run.passes.iter()) {
             if !ran.contains(&pass.label) {
                 ran.push(pass.label.clone());
             }
         }
-        assert_eq!(ran, plan.bake_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), "{name}: bake passes run");
+        assert_eq!(
+            ran,
+            plan.bake_passes
+                .iter()
+                .map(|pass| pass.name.clone())
+                .collect::<Vec<_>>(),
+            "{name}: bake passes run"
+        );
         let frame = render_scene(&context, &scene, None).unwrap();
-        let frame_passes: Vec<String> = frame.passes.iter().filter(|(what, _)| what == "terrain" || what == "frame").map(|(_, pass)| pass.label.clone()).collect();
-        assert_eq!(frame_passes, plan.render_passes.iter().map(|pass| pass.name.clone()).collect::<Vec<_>>(), "{name}: frame passes run");
-        let expected_pipelines: Vec<String> = plan.render_passes.iter().map(|pass| pass.name.clone()).collect();
-        assert_eq!(frame.pipelines, expected_pipelines, "{name}: pipelines created");
+        let frame_passes: Vec<String> = frame
+            .passes
+            .iter()
+            .filter(|(what, _)| what == "terrain" || what == "frame")
+            .map(|(_, pass)| pass.label.clone())
+            .collect();
+        assert_eq!(
+            frame_passes,
+            plan.render_passes
+                .iter()
+                .map(|pass| pass.name.clone())
+                .collect::<Vec<_>>(),
+            "{name}: frame passes run"
+        );
+        let expected_pipelines: Vec<String> = plan
+            .render_passes
+            .iter()
+            .map(|pass| pass.name.clone())
+            .collect();
+        assert_eq!(
+            frame.pipelines, expected_pipelines,
+            "{name}: pipelines created"
+        );
         if !scene.effects.terrain {
-            assert!(!frame.pipelines.iter().any(|pipeline| pipeline.starts_with("terrain") || pipeline == "render_shadow" || pipeline == "render_shaft_map"), "{name}: {:?}", frame.pipelines);
+            assert!(
+                !frame
+                    .pipelines
+                    .iter()
+                    .any(|pipeline| pipeline.starts_with("terrain")
+                        || pipeline == "render_shadow"
+                        || pipeline == "render_shaft_map"),
+                "{name}: {:?}",
+                frame.pipelines
+            );
         }
-        assert!(frame.frame.hdr.iter().all(|pixel| pixel.iter().all(|value| value.is_finite() && *value >= 0.0)), "{name}");
+        assert!(
+            frame
+                .frame
+                .hdr
+                .iter()
+                .all(|pixel| pixel.iter().all(|value| value.is_finite() && *value >= 0.0)),
+            "{name}"
+        );
     }
 }
 
@@ -143,19 +305,46 @@ fn the_engine_allocates_and_runs_what_the_plan_says() {
 /// off against one order.
 #[test]
 fn an_effect_left_out_draws_the_frame_of_its_coefficients_at_zero() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let base = "[render]\nwidth = 32\nheight = 18\n[bake]\ntransmittance_size = [64, 16]\nscattering_size = [4, 8, 16, 4]\nirradiance_size = [16, 8]\ndensity_directions = 4\ntransfer_size = [16, 16]\nscattering_orders = 3\n";
     let pairs = [
-        ("[effects]\nmie = false\n".to_string(), format!("[atmosphere]\nmie_scale = 0.0\n{base}")),
-        ("[effects]\nmultiple_scattering = false\n".to_string(), base.replace("scattering_orders = 3", "scattering_orders = 1")),
+        (
+            "[effects]\nmie = false\n".to_string(),
+            format!("[atmosphere]\nmie_scale = 0.0\n{base}"),
+        ),
+        (
+            "[effects]\nmultiple_scattering = false\n".to_string(),
+            base.replace("scattering_orders = 3", "scattering_orders = 1"),
+        ),
     ];
     for (left_out, zeroed) in pairs {
         let scene_a = Scene::parse(&format!("{left_out}{base}"), "a.toml").unwrap();
         let scene_b = Scene::parse(&zeroed, "b.toml").unwrap();
-        assert_ne!(scene_a.atmosphere.constituents.len() == scene_b.atmosphere.constituents.len(), left_out.contains("mie"), "{left_out}: Mie is dropped from the atmosphere, not zeroed");
-        let (a, b) = (render_scene(&context, &scene_a, None).unwrap().frame, render_scene(&context, &scene_b, None).unwrap().frame);
-        let worst = a.hdr.iter().zip(&b.hdr).flat_map(|(x, y)| x.iter().zip(y.iter()).map(|(p, q)| (p - q).abs() / q.abs().max(1e-6))).fold(0.0f32, f32::max);
-        assert!(worst < 1e-4, "{left_out} against {zeroed}: frames differ by {worst:e} relative");
+        assert_ne!(
+            scene_a.atmosphere.constituents.len() == scene_b.atmosphere.constituents.len(),
+            left_out.contains("mie"),
+            "{left_out}: Mie is dropped from the atmosphere, not zeroed"
+        );
+        let (a, b) = (
+            render_scene(&context, &scene_a, None).unwrap().frame,
+            render_scene(&context, &scene_b, None).unwrap().frame,
+        );
+        let worst = a
+            .hdr
+            .iter()
+            .zip(&b.hdr)
+            .flat_map(|(x, y)| {
+                x.iter()
+                    .zip(y.iter())
+                    .map(|(p, q)| (p - q).abs() / q.abs().max(1e-6))
+            })
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst < 1e-4,
+            "{left_out} against {zeroed}: frames differ by {worst:e} relative"
+        );
     }
 }
 
@@ -165,10 +354,21 @@ fn an_effect_left_out_draws_the_frame_of_its_coefficients_at_zero() {
 /// with the same plan.
 #[test]
 fn explain_prints_the_plan_as_json_and_as_text() {
-    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_skylut")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run skylut");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_skylut"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("run skylut")
+    };
     let output = run(&["explain", "--json", "luts/earth.toml"]);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("explain --json prints JSON");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&output.stdout).expect("explain --json prints JSON");
     let plan = Plan::for_scene(&Scene::load(&common::repository("luts/earth.toml")).unwrap());
     assert_eq!(json, serde_json::to_value(&plan).unwrap());
     for table in json["tables"].as_array().unwrap() {
@@ -177,12 +377,34 @@ fn explain_prints_the_plan_as_json_and_as_text() {
         }
     }
     for list in ["bake_passes", "render_passes"] {
-        assert!(json[list].as_array().unwrap().iter().all(|pass| pass["name"].is_string() && pass["reason"].is_string()), "{list}");
+        assert!(
+            json[list]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|pass| pass["name"].is_string() && pass["reason"].is_string()),
+            "{list}"
+        );
     }
-    let scattering = json["tables"].as_array().unwrap().iter().find(|table| table["name"] == "scattering").unwrap();
-    assert_eq!(scattering["bytes"], 8 * 16 * 32 * 8 * 16, "luts/earth.toml's scattering table is 8 × 16 × 32 × 8 texels of 16 bytes");
+    let scattering = json["tables"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|table| table["name"] == "scattering")
+        .unwrap();
+    assert_eq!(
+        scattering["bytes"],
+        8 * 16 * 32 * 8 * 16,
+        "luts/earth.toml's scattering table is 8 × 16 × 32 × 8 texels of 16 bytes"
+    );
     let text = String::from_utf8(run(&["explain", "luts/earth.toml"]).stdout).unwrap();
-    assert!(text.contains("# plan: ") && text.contains("# bake passes:") && text.contains("scattering_density") && text.contains("render_shade"), "{text}");
+    assert!(
+        text.contains("# plan: ")
+            && text.contains("# bake passes:")
+            && text.contains("scattering_density")
+            && text.contains("render_shade"),
+        "{text}"
+    );
 }
 
 /// Orders switched off and on again in one baker (as the viewer does) free and reallocate the
@@ -190,22 +412,52 @@ fn explain_prints_the_plan_as_json_and_as_text() {
 /// those of a fresh bake.
 #[test]
 fn orders_switched_off_and_on_again_bake_the_same_tables() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let scene = ladder()[3].1.clone();
     let with_orders = BakeSettings::from_scene(&scene);
-    let without_orders = BakeSettings { scattering_orders: 1, ..with_orders.clone() };
+    let without_orders = BakeSettings {
+        scattering_orders: 1,
+        ..with_orders.clone()
+    };
     let mut fresh = Baker::new(&context).unwrap();
-    fresh.bake(&context, &scene.atmosphere, &with_orders).unwrap();
+    fresh
+        .bake(&context, &scene.atmosphere, &with_orders)
+        .unwrap();
     let expected = skylut::lut::LutData::read_back(&context, &fresh, &scene.atmosphere).unwrap();
     let mut baker = Baker::new(&context).unwrap();
-    baker.bake(&context, &scene.atmosphere, &with_orders).unwrap();
-    let report = baker.bake(&context, &scene.atmosphere, &without_orders).unwrap();
-    assert!(report.nodes().is_empty(), "switching orders off re-bakes nothing (their tables become placeholders): {:?}", report.nodes());
-    assert_eq!(baker.allocated_bytes(), without_orders.device_bytes(&scene.atmosphere));
+    baker
+        .bake(&context, &scene.atmosphere, &with_orders)
+        .unwrap();
+    let report = baker
+        .bake(&context, &scene.atmosphere, &without_orders)
+        .unwrap();
+    assert!(
+        report.nodes().is_empty(),
+        "switching orders off re-bakes nothing (their tables become placeholders): {:?}",
+        report.nodes()
+    );
+    assert_eq!(
+        baker.allocated_bytes(),
+        without_orders.device_bytes(&scene.atmosphere)
+    );
     let single_only = skylut::lut::LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
-    assert!(single_only.multiple.is_empty() && single_only.omits("multiple") && single_only.omits("irradiance"), "no orders: the multiple and irradiance tables are left out: {:?}", single_only.omitted_tables);
-    let report = baker.bake(&context, &scene.atmosphere, &with_orders).unwrap();
-    assert_eq!(report.nodes(), ["multiple_scattering", "publish"], "switching orders on again bakes the orders, and single scattering stays");
+    assert!(
+        single_only.multiple.is_empty()
+            && single_only.omits("multiple")
+            && single_only.omits("irradiance"),
+        "no orders: the multiple and irradiance tables are left out: {:?}",
+        single_only.omitted_tables
+    );
+    let report = baker
+        .bake(&context, &scene.atmosphere, &with_orders)
+        .unwrap();
+    assert_eq!(
+        report.nodes(),
+        ["multiple_scattering", "publish"],
+        "switching orders on again bakes the orders, and single scattering stays"
+    );
     let again = skylut::lut::LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
     assert_eq!(again.multiple, expected.multiple);
     assert_eq!(again.irradiance, expected.irradiance);
@@ -218,33 +470,72 @@ fn orders_switched_off_and_on_again_bake_the_same_tables() {
 /// table as Markdown.
 #[test]
 fn bench_effects_writes_one_row_per_ladder_step() {
-    let Some(_context) = common::gpu_context() else { return };
+    let Some(_context) = common::gpu_context() else {
+        return;
+    };
     let out = common::scratch("plan", "bench-effects");
     let output = std::process::Command::new(env!("CARGO_BIN_EXE_skylut"))
-        .args(["bench", "--effects", "--quick", "--runs", "1", "--width", "16", "--height", "9", "--out", out.to_str().unwrap(), "luts/earth.toml"])
+        .args([
+            "bench",
+            "--effects",
+            "--quick",
+            "--runs",
+            "1",
+            "--width",
+            "16",
+            "--height",
+            "9",
+            "--out",
+            out.to_str().unwrap(),
+            "luts/earth.toml",
+        ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("run skylut");
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     let csv = std::fs::read_to_string(out.join("effects.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();
-    let names: Vec<String> = ladder().iter().map(|(name, _)| format!("\"{name}\"")).collect();
+    let names: Vec<String> = ladder()
+        .iter()
+        .map(|(name, _)| format!("\"{name}\""))
+        .collect();
     assert_eq!(rows.len(), names.len(), "{csv}");
     let mut total_bytes = Vec::new();
     for (row, name) in rows.iter().zip(&names) {
-        assert!(row.starts_with(name.as_str()), "{row} should start with {name}");
+        assert!(
+            row.starts_with(name.as_str()),
+            "{row} should start with {name}"
+        );
         let fields: Vec<&str> = row[name.len() + 1..].split(',').collect();
         let bake_ms: f64 = fields[0].parse().unwrap();
         let frame_ms: f64 = fields[1].parse().unwrap();
         assert!(bake_ms > 0.0 && frame_ms > 0.0, "{row}");
         total_bytes.push(fields[4].parse::<u64>().unwrap());
     }
-    assert!(total_bytes[4] > total_bytes[3] + 16 * 1024 * 1024, "terrain adds its heightmap and normal map: {total_bytes:?}");
-    assert!(total_bytes[3] > total_bytes[2], "multiple scattering adds its scratch tables: {total_bytes:?}");
+    assert!(
+        total_bytes[4] > total_bytes[3] + 16 * 1024 * 1024,
+        "terrain adds its heightmap and normal map: {total_bytes:?}"
+    );
+    assert!(
+        total_bytes[3] > total_bytes[2],
+        "multiple scattering adds its scratch tables: {total_bytes:?}"
+    );
     let map_bytes = (skylut::render::SHAFT_MAP_SIZE as u64).pow(2) * 4;
-    assert_eq!(total_bytes[7], total_bytes[6] + map_bytes, "light shafts add their shadow map and nothing else: {total_bytes:?}");
+    assert_eq!(
+        total_bytes[7],
+        total_bytes[6] + map_bytes,
+        "light shafts add their shadow map and nothing else: {total_bytes:?}"
+    );
     let markdown = std::fs::read_to_string(out.join("effects.md")).unwrap();
-    assert!(markdown.contains("| + shadows |") && markdown.contains("GPU timestamps") || markdown.contains("CPU wall clock"), "{markdown}");
+    assert!(
+        markdown.contains("| + shadows |") && markdown.contains("GPU timestamps")
+            || markdown.contains("CPU wall clock"),
+        "{markdown}"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -257,20 +548,43 @@ fn a_ground_bound_camera_bakes_fewer_r_slices() {
     let mut file = free.to_file();
     file.camera.ground_bound = true;
     let bound = Scene::resolve(file.clone()).expect("a ground-bound default scene resolves");
-    let (all, kept) = (BakeSettings::from_scene(&free).scattering_size[3], BakeSettings::from_scene(&bound).scattering_size[3]);
+    let (all, kept) = (
+        BakeSettings::from_scene(&free).scattering_size[3],
+        BakeSettings::from_scene(&bound).scattering_size[3],
+    );
     assert_eq!(kept, skylut::scene::ground_bound_r_slices(all));
     assert!(kept < all, "{kept} of {all} r slices");
     let plan = Plan::for_scene(&bound);
     for name in ["scattering", "single_mie", "multiple"] {
         let table = plan.tables.iter().find(|table| table.name == name).unwrap();
         assert_eq!(table.size[3], kept, "{name}");
-        assert!(table.reason.contains("camera.ground_bound"), "{name}: {}", table.reason);
+        assert!(
+            table.reason.contains("camera.ground_bound"),
+            "{name}: {}",
+            table.reason
+        );
     }
     let free_plan = Plan::for_scene(&free);
-    assert!(free_plan.tables.iter().all(|table| !table.reason.contains("ground_bound")));
-    let four_d_bytes = |plan: &Plan| plan.tables.iter().filter(|table| table.size.len() == 4).map(|table| table.bytes).sum::<u64>();
-    assert_eq!(four_d_bytes(&free_plan) * kept as u64, four_d_bytes(&plan) * all as u64, "the 4D tables shrink with their r slices");
+    assert!(free_plan
+        .tables
+        .iter()
+        .all(|table| !table.reason.contains("ground_bound")));
+    let four_d_bytes = |plan: &Plan| {
+        plan.tables
+            .iter()
+            .filter(|table| table.size.len() == 4)
+            .map(|table| table.bytes)
+            .sum::<u64>()
+    };
+    assert_eq!(
+        four_d_bytes(&free_plan) * kept as u64,
+        four_d_bytes(&plan) * all as u64,
+        "the 4D tables shrink with their r slices"
+    );
     file.camera.altitude_m = 5000.0;
     let error = Scene::resolve(file).unwrap_err().to_string();
-    assert!(error.contains("camera.altitude_m") && error.contains("ground_bound"), "{error}");
+    assert!(
+        error.contains("camera.altitude_m") && error.contains("ground_bound"),
+        "{error}"
+    );
 }

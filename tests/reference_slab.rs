@@ -11,11 +11,16 @@ use skylut::reference::{radiance, single_scattering, ReferenceSettings, SingleSc
 use std::path::PathBuf;
 
 fn shared_data(name: &str) -> Option<String> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(name);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data")
+        .join(name);
     match std::fs::read_to_string(&path) {
         Ok(text) => Some(text),
         Err(_) => {
-            eprintln!("skipping: {} is absent (the published slab answers are read from ../shared/data)", path.display());
+            eprintln!(
+                "skipping: {} is absent (the published slab answers are read from ../shared/data)",
+                path.display()
+            );
             None
         }
     }
@@ -43,11 +48,18 @@ fn intensity_cases() -> Option<Vec<Case>> {
             .filter(|line| !line.trim().is_empty())
             .map(|line| {
                 let fields: Vec<&str> = line.split(',').collect();
-                let number = |name: &str| match fields[column(name)] { "" => 0.0, text => text.parse::<f64>().unwrap() };
+                let number = |name: &str| match fields[column(name)] {
+                    "" => 0.0,
+                    text => text.parse::<f64>().unwrap(),
+                };
                 let g = number("g");
                 Case {
                     problem: fields[column("problem")].to_string(),
-                    phase: if fields[column("phase")] == "henyey_greenstein" { PhaseFunction::HenyeyGreenstein { g } } else { PhaseFunction::Isotropic },
+                    phase: if fields[column("phase")] == "henyey_greenstein" {
+                        PhaseFunction::HenyeyGreenstein { g }
+                    } else {
+                        PhaseFunction::Isotropic
+                    },
                     tau_total: number("tau_total"),
                     ssa: number("ssa"),
                     umu0: number("umu0"),
@@ -64,7 +76,11 @@ fn intensity_cases() -> Option<Vec<Case>> {
 /// Camera, view direction and sun direction of a benchmark row (README of the data: umu is the
 /// propagation direction, positive up; phi = 0 looks toward the sun's azimuth).
 fn geometry(case: &Case) -> (DVec3, DVec3, DVec3) {
-    let altitude = if case.utau == 0.0 { SLAB_THICKNESS_M } else { 0.0 };
+    let altitude = if case.utau == 0.0 {
+        SLAB_THICKNESS_M
+    } else {
+        0.0
+    };
     let camera = DVec3::new(0.0, 0.0, SLAB_BOTTOM_RADIUS_M + altitude);
     let view = direction_from_angles((-case.umu).acos(), 0.0);
     let sun = direction_from_angles(case.umu0.acos(), 0.0);
@@ -74,7 +90,9 @@ fn geometry(case: &Case) -> (DVec3, DVec3, DVec3) {
 /// Within 1 % of the published value (or three standard errors, each under 1 %).
 #[test]
 fn reference_reproduces_the_published_slab_radiances() {
-    let Some(cases) = intensity_cases() else { return };
+    let Some(cases) = intensity_cases() else {
+        return;
+    };
     let mut report = Vec::new();
     let mut failures = Vec::new();
     // Every published case with `tools/test.sh --full`; else every third, which still covers
@@ -83,7 +101,11 @@ fn reference_reproduces_the_published_slab_radiances() {
     if every > 1 {
         println!("one published case in {every} (tools/test.sh --full: all of them)");
     }
-    for case in cases.iter().filter(|case| case.intensity > 0.0).step_by(every) {
+    for case in cases
+        .iter()
+        .filter(|case| case.intensity > 0.0)
+        .step_by(every)
+    {
         // Transmission through τ = 32 (1d, 1e at the ground) is out of reach of this Monte
         // Carlo in test time (1d's answers are 1e-15 of the beam); reported, not asserted.
         if case.tau_total > 16.0 && case.utau > 0.0 {
@@ -112,28 +134,59 @@ fn reference_reproduces_the_published_slab_radiances() {
 
 #[test]
 fn single_scattering_of_a_slab_matches_the_plane_parallel_closed_form() {
-    for (tau, ssa, phase) in [(0.1, 1.0, PhaseFunction::Isotropic), (1.0, 0.8, PhaseFunction::HenyeyGreenstein { g: 0.7 }), (0.5, 1.0, PhaseFunction::Rayleigh)] {
+    for (tau, ssa, phase) in [
+        (0.1, 1.0, PhaseFunction::Isotropic),
+        (1.0, 0.8, PhaseFunction::HenyeyGreenstein { g: 0.7 }),
+        (0.5, 1.0, PhaseFunction::Rayleigh),
+    ] {
         let atmosphere = slab(tau, ssa, phase, 0.0);
-        for (mu0, view_zenith_deg, view_azimuth_deg) in [(1.0, 180.0, 0.0), (0.5, 120.0, 0.0), (0.3, 100.0, 90.0), (0.7, 30.0, 0.0), (0.5, 0.0, 0.0), (0.9, 60.0, 180.0)] {
+        for (mu0, view_zenith_deg, view_azimuth_deg) in [
+            (1.0, 180.0, 0.0),
+            (0.5, 120.0, 0.0),
+            (0.3, 100.0, 90.0),
+            (0.7, 30.0, 0.0),
+            (0.5, 0.0, 0.0),
+            (0.9, 60.0, 180.0),
+        ] {
             let sun = direction_from_angles(f64::acos(mu0), 0.0);
-            let view = direction_from_angles(f64::to_radians(view_zenith_deg), f64::to_radians(view_azimuth_deg));
+            let view = direction_from_angles(
+                f64::to_radians(view_zenith_deg),
+                f64::to_radians(view_azimuth_deg),
+            );
             let nu = view.dot(sun);
             let phase_value = phase.evaluate(nu);
             let looking_down = view.z < 0.0;
             let mu = view.z.abs();
             let (camera_altitude, expected) = if looking_down {
                 // Reflected: ω P μ0/(μ0 + μ) (1 − exp(−τ (1/μ0 + 1/μ))).
-                (SLAB_THICKNESS_M, ssa * phase_value * mu0 / (mu0 + mu) * (1.0 - (-tau * (1.0 / mu0 + 1.0 / mu)).exp()))
+                (
+                    SLAB_THICKNESS_M,
+                    ssa * phase_value * mu0 / (mu0 + mu)
+                        * (1.0 - (-tau * (1.0 / mu0 + 1.0 / mu)).exp()),
+                )
             } else if (mu - mu0).abs() < 1e-12 {
                 (0.0, ssa * phase_value * tau / mu0 * (-tau / mu0).exp())
             } else {
                 // Transmitted: ω P μ0/(μ0 − μ) (exp(−τ/μ0) − exp(−τ/μ)).
-                (0.0, ssa * phase_value * mu0 / (mu0 - mu) * ((-tau / mu0).exp() - (-tau / mu).exp()))
+                (
+                    0.0,
+                    ssa * phase_value * mu0 / (mu0 - mu) * ((-tau / mu0).exp() - (-tau / mu).exp()),
+                )
             };
             let camera = DVec3::new(0.0, 0.0, SLAB_BOTTOM_RADIUS_M + camera_altitude);
-            let got = single_scattering(&atmosphere, camera, view, sun, SingleScatteringSettings::default())[0].value;
+            let got = single_scattering(
+                &atmosphere,
+                camera,
+                view,
+                sun,
+                SingleScatteringSettings::default(),
+            )[0]
+            .value;
             let relative = (got - expected).abs() / expected;
-            assert!(relative < 2e-4, "τ {tau} μ0 {mu0} view {view_zenith_deg}°: {got} vs {expected} ({relative:e})");
+            assert!(
+                relative < 2e-4,
+                "τ {tau} μ0 {mu0} view {view_zenith_deg}°: {got} vs {expected} ({relative:e})"
+            );
         }
     }
 }
@@ -147,15 +200,24 @@ struct Flux {
 
 #[test]
 fn reference_fluxes_match_the_published_slab_fluxes_and_conserve_energy() {
-    let Some(text) = shared_data("slab_benchmarks_flux.csv") else { return };
-    let Some(cases) = intensity_cases() else { return };
+    let Some(text) = shared_data("slab_benchmarks_flux.csv") else {
+        return;
+    };
+    let Some(cases) = intensity_cases() else {
+        return;
+    };
     let fluxes: Vec<Flux> = text
         .lines()
         .skip(1)
         .filter(|line| !line.trim().is_empty())
         .map(|line| {
             let fields: Vec<&str> = line.split(',').collect();
-            Flux { problem: fields[0].into(), utau: fields[1].parse().unwrap(), quantity: fields[2].into(), value: fields[3].parse().unwrap() }
+            Flux {
+                problem: fields[0].into(),
+                utau: fields[1].parse().unwrap(),
+                quantity: fields[2].into(),
+                value: fields[3].parse().unwrap(),
+            }
         })
         .collect();
     let mut report = Vec::new();
@@ -163,29 +225,71 @@ fn reference_fluxes_match_the_published_slab_fluxes_and_conserve_energy() {
         let case = cases.iter().find(|case| case.problem == problem).unwrap();
         let atmosphere = slab(case.tau_total, case.ssa, case.phase, 0.0);
         let sun = direction_from_angles(case.umu0.acos(), 0.0);
-        let settings = MonteCarloSettings { paths: 1_000_000, target_relative_error: None, max_paths: 1_000_000, max_order: None, seed: 7 };
+        let settings = MonteCarloSettings {
+            paths: 1_000_000,
+            target_relative_error: None,
+            max_paths: 1_000_000,
+            max_order: None,
+            seed: 7,
+        };
         let top = DVec3::new(0.0, 0.0, SLAB_BOTTOM_RADIUS_M + SLAB_THICKNESS_M);
         let ground = DVec3::new(0.0, 0.0, SLAB_BOTTOM_RADIUS_M);
         let up_at_top = diffuse_flux(&atmosphere, top, -DVec3::Z, sun, settings);
         let down_at_ground = diffuse_flux(&atmosphere, ground, DVec3::Z, sun, settings);
         let direct_at_ground = case.umu0 * (-case.tau_total / case.umu0).exp();
-        let published = |quantity: &str, utau: f64| fluxes.iter().find(|flux| flux.problem == problem && flux.quantity == quantity && flux.utau == utau).unwrap().value / case.fbeam;
+        let published = |quantity: &str, utau: f64| {
+            fluxes
+                .iter()
+                .find(|flux| {
+                    flux.problem == problem && flux.quantity == quantity && flux.utau == utau
+                })
+                .unwrap()
+                .value
+                / case.fbeam
+        };
         for (name, got, error, expected) in [
-            ("flup at top", up_at_top.mean[0], up_at_top.standard_error[0], published("flup", 0.0)),
-            ("rfldn at ground", down_at_ground.mean[0], down_at_ground.standard_error[0], published("rfldn", case.tau_total)),
-            ("rfldir at ground", direct_at_ground, 0.0, published("rfldir", case.tau_total)),
+            (
+                "flup at top",
+                up_at_top.mean[0],
+                up_at_top.standard_error[0],
+                published("flup", 0.0),
+            ),
+            (
+                "rfldn at ground",
+                down_at_ground.mean[0],
+                down_at_ground.standard_error[0],
+                published("rfldn", case.tau_total),
+            ),
+            (
+                "rfldir at ground",
+                direct_at_ground,
+                0.0,
+                published("rfldir", case.tau_total),
+            ),
         ] {
             let relative = (got - expected) / expected;
             report.push(format!("{problem} {name}: published {expected:.6}, reference {got:.6} ({:+.3} %, standard error {:.3} %)", relative * 100.0, error / expected * 100.0));
-            assert!(error / expected < 0.01 && relative.abs() < 0.01_f64.max(3.0 * error / expected), "{}", report.last().unwrap());
+            assert!(
+                error / expected < 0.01 && relative.abs() < 0.01_f64.max(3.0 * error / expected),
+                "{}",
+                report.last().unwrap()
+            );
         }
         if case.ssa == 1.0 {
             // Conservative slab over a black ground: reflected + diffuse transmitted + direct
             // transmitted = incident μ0 F.
-            let balance = (up_at_top.mean[0] + down_at_ground.mean[0] + direct_at_ground) / case.umu0;
-            let combined_error = up_at_top.standard_error[0].hypot(down_at_ground.standard_error[0]) / case.umu0;
-            report.push(format!("{problem} energy balance: {balance:.6} (standard error {combined_error:.1e})"));
-            assert!((balance - 1.0).abs() < 1e-3_f64.max(3.0 * combined_error), "{}", report.last().unwrap());
+            let balance =
+                (up_at_top.mean[0] + down_at_ground.mean[0] + direct_at_ground) / case.umu0;
+            let combined_error =
+                up_at_top.standard_error[0].hypot(down_at_ground.standard_error[0]) / case.umu0;
+            report.push(format!(
+                "{problem} energy balance: {balance:.6} (standard error {combined_error:.1e})"
+            ));
+            assert!(
+                (balance - 1.0).abs() < 1e-3_f64.max(3.0 * combined_error),
+                "{}",
+                report.last().unwrap()
+            );
         }
     }
     println!("{}", report.join("\n"));
@@ -201,10 +305,18 @@ fn second_order_on_axis(tau: f64, g: f64) -> f64 {
     let single = |t: f64, mu: f64| -> f64 {
         if mu > 0.0 {
             // Propagating downward, lit along its way from the top.
-            if (mu - 1.0).abs() < 1e-12 { phase(mu) * t * (-t).exp() } else { phase(mu) / (1.0 - mu) * ((-t).exp() - (-t / mu).exp()) }
+            if (mu - 1.0).abs() < 1e-12 {
+                phase(mu) * t * (-t).exp()
+            } else {
+                phase(mu) / (1.0 - mu) * ((-t).exp() - (-t / mu).exp())
+            }
         } else {
             let m = -mu;
-            if m < 1e-14 { phase(mu) * (-t).exp() } else { phase(mu) / (1.0 + m) * ((-t).exp() - (-tau - (tau - t) / m).exp()) }
+            if m < 1e-14 {
+                phase(mu) * (-t).exp()
+            } else {
+                phase(mu) / (1.0 + m) * ((-t).exp() - (-tau - (tau - t) / m).exp())
+            }
         }
     };
     let simpson = |f: &dyn Fn(f64) -> f64, a: f64, b: f64, n: usize| -> f64 {
@@ -217,7 +329,10 @@ fn second_order_on_axis(tau: f64, g: f64) -> f64 {
     };
     let source = |t: f64| {
         let integrand = |mu: f64| phase(mu) * single(t, mu);
-        2.0 * std::f64::consts::PI * (simpson(&integrand, -1.0, 0.0, 400) + simpson(&integrand, 1e-12, 0.9, 2000) + simpson(&integrand, 0.9, 1.0, 4000))
+        2.0 * std::f64::consts::PI
+            * (simpson(&integrand, -1.0, 0.0, 400)
+                + simpson(&integrand, 1e-12, 0.9, 2000)
+                + simpson(&integrand, 0.9, 1.0, 4000))
     };
     simpson(&|t: f64| (-(tau - t)).exp() * source(t), 0.0, tau, 100)
 }
@@ -228,10 +343,26 @@ fn second_order_scattering_matches_a_deterministic_integral() {
     let atmosphere = slab(tau, 1.0, PhaseFunction::HenyeyGreenstein { g }, 0.0);
     let camera = DVec3::new(0.0, 0.0, SLAB_BOTTOM_RADIUS_M);
     let expected = second_order_on_axis(tau, g);
-    let settings = MonteCarloSettings { paths: 400_000, target_relative_error: None, max_paths: 400_000, max_order: Some(2), seed: 3 };
-    let got = skylut::reference::monte_carlo::scattered_radiance(&atmosphere, camera, DVec3::Z, DVec3::Z, 2, settings);
+    let settings = MonteCarloSettings {
+        paths: 400_000,
+        target_relative_error: None,
+        max_paths: 400_000,
+        max_order: Some(2),
+        seed: 3,
+    };
+    let got = skylut::reference::monte_carlo::scattered_radiance(
+        &atmosphere,
+        camera,
+        DVec3::Z,
+        DVec3::Z,
+        2,
+        settings,
+    );
     let (mean, error) = (got.mean[0], got.standard_error[0]);
     println!("order 2 on the axis: integral {expected:.6}, Monte Carlo {mean:.6} ± {error:.6}");
     assert!(error < 0.005 * expected);
-    assert!((mean - expected).abs() < 4.0 * error, "integral {expected}, Monte Carlo {mean} ± {error}");
+    assert!(
+        (mean - expected).abs() < 4.0 * error,
+        "integral {expected}, Monte Carlo {mean} ± {error}"
+    );
 }

@@ -27,14 +27,34 @@ struct Bench {
 impl Bench {
     fn new() -> Option<Bench> {
         let context = common::gpu_context()?;
-        let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml")).expect("scene");
+        let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml"))
+            .expect("scene");
         let mut baker = Baker::new(&context).expect("baker");
-        baker.bake(&context, &scene.atmosphere, &BakeSettings::from_scene(&scene)).expect("bake");
+        baker
+            .bake(
+                &context,
+                &scene.atmosphere,
+                &BakeSettings::from_scene(&scene),
+            )
+            .expect("bake");
         let data = LutData::read_back(&context, &baker, &scene.atmosphere).expect("read back");
         let renderer = Renderer::new(&context).expect("renderer");
         let generator = TerrainGenerator::new(&context).expect("terrain");
-        let (terrain, _) = generator.generate(&context, TerrainParamsGpu::new(&scene.terrain, 0.0, 512), None).expect("terrain");
-        Some(Bench { context, scene, baker, data, renderer, terrain })
+        let (terrain, _) = generator
+            .generate(
+                &context,
+                TerrainParamsGpu::new(&scene.terrain, 0.0, 512),
+                None,
+            )
+            .expect("terrain");
+        Some(Bench {
+            context,
+            scene,
+            baker,
+            data,
+            renderer,
+            terrain,
+        })
     }
 
     /// A frame of the scene after `adjust`; `terrain` says whether the terrain is drawn.
@@ -49,7 +69,9 @@ impl Bench {
         let settings = FrameSettings::from_scene(&scene, surface.map(|surface| &surface.params));
         let (a, b) = table_scattering(&scene.atmosphere);
         let tables = GpuTables::from_baker(&self.baker).expect("tables");
-        self.renderer.render_and_read(&self.context, &tables, surface, &settings, a, b).expect("render")
+        self.renderer
+            .render_and_read(&self.context, &tables, surface, &settings, a, b)
+            .expect("render")
     }
 }
 
@@ -59,10 +81,17 @@ fn centre(frame: &RenderedFrame) -> [f32; 4] {
 
 #[test]
 fn sky_pixels_are_the_cpu_samplers_answer() {
-    let Some(mut bench) = Bench::new() else { return };
+    let Some(mut bench) = Bench::new() else {
+        return;
+    };
     let mut worst = (0.0f64, String::new());
     let mut compared = 0;
-    for (altitude_m, view_zenith_deg, sun_zenith_deg) in [(1000.0, 70.0, 60.0), (10.0, 85.0, 89.0), (30000.0, 100.0, 20.0), (2.0e7, 180.0, 45.0)] {
+    for (altitude_m, view_zenith_deg, sun_zenith_deg) in [
+        (1000.0, 70.0, 60.0),
+        (10.0, 85.0, 89.0),
+        (30000.0, 100.0, 20.0),
+        (2.0e7, 180.0, 45.0),
+    ] {
         let frame = bench.frame(false, |scene| {
             scene.camera.altitude_m = altitude_m;
             scene.camera.view_zenith_deg = view_zenith_deg;
@@ -77,7 +106,11 @@ fn sky_pixels_are_the_cpu_samplers_answer() {
                 if pixel[3] != 0.0 {
                     continue; // a surface, not the sky
                 }
-                let (radiance, _) = bench.data.sky_radiance(settings.camera_km * 1000.0, settings.pixel_direction(x, y), settings.sun);
+                let (radiance, _) = bench.data.sky_radiance(
+                    settings.camera_km * 1000.0,
+                    settings.pixel_direction(x, y),
+                    settings.sun,
+                );
                 for channel in 0..3 {
                     let expected = radiance[channel];
                     let got = pixel[channel] as f64;
@@ -95,8 +128,17 @@ fn sky_pixels_are_the_cpu_samplers_answer() {
         }
     }
     assert!(compared > 5000, "only {compared} sky values compared");
-    eprintln!("{compared} sky values compared; worst relative difference {:.4} %: {}", worst.0 * 100.0, worst.1);
-    assert!(worst.0 < 0.005, "worst relative difference {:.4} %: {}", worst.0 * 100.0, worst.1);
+    eprintln!(
+        "{compared} sky values compared; worst relative difference {:.4} %: {}",
+        worst.0 * 100.0,
+        worst.1
+    );
+    assert!(
+        worst.0 < 0.005,
+        "worst relative difference {:.4} %: {}",
+        worst.0 * 100.0,
+        worst.1
+    );
 }
 
 /// Blue over red of a pixel.
@@ -106,7 +148,9 @@ fn blueness(pixel: [f32; 4]) -> f32 {
 
 #[test]
 fn the_physics_shows_in_the_frame() {
-    let Some(mut bench) = Bench::new() else { return };
+    let Some(mut bench) = Bench::new() else {
+        return;
+    };
     let look = |zenith: f64, azimuth: f64, sun_zenith: f64| {
         move |scene: &mut Scene| {
             scene.camera.altitude_m = 2.0;
@@ -121,11 +165,17 @@ fn the_physics_shows_in_the_frame() {
     // Noon-ish: the zenith is bluer than the horizon.
     let zenith = centre(&bench.frame(false, look(0.0, 0.0, 30.0)));
     let horizon = centre(&bench.frame(false, look(88.0, 90.0, 30.0)));
-    assert!(blueness(zenith) > 1.2 * blueness(horizon), "sun at 30°: zenith {zenith:?}, horizon {horizon:?}");
+    assert!(
+        blueness(zenith) > 1.2 * blueness(horizon),
+        "sun at 30°: zenith {zenith:?}, horizon {horizon:?}"
+    );
     // Sunset: the sky near the sun's horizon is redder than the zenith.
     let zenith = centre(&bench.frame(false, look(0.0, 0.0, 88.0)));
     let toward_sun = centre(&bench.frame(false, look(88.0, 0.0, 88.0)));
-    assert!(1.0 / blueness(toward_sun) > 2.0 / blueness(zenith), "sun at 88°: toward the sun {toward_sun:?}, zenith {zenith:?}");
+    assert!(
+        1.0 / blueness(toward_sun) > 2.0 / blueness(zenith),
+        "sun at 88°: toward the sun {toward_sun:?}, zenith {zenith:?}"
+    );
 
     // The sun's disc: radiance above the sky's drops as the transmittance toward it.
     let mut disc = |sun_zenith: f64| {
@@ -142,16 +192,27 @@ fn the_physics_shows_in_the_frame() {
     };
     let (high, low) = (disc(30.0), disc(80.0));
     let r = bench.data.mapping.bottom_radius_km + 0.002;
-    let (t_high, t_low) = (bench.data.transmittance_to_top(r, 30f64.to_radians().cos()), bench.data.transmittance_to_top(r, 80f64.to_radians().cos()));
+    let (t_high, t_low) = (
+        bench.data.transmittance_to_top(r, 30f64.to_radians().cos()),
+        bench.data.transmittance_to_top(r, 80f64.to_radians().cos()),
+    );
     for channel in 0..3 {
         let measured = low[channel] / high[channel];
         let expected = t_low[channel] / t_high[channel];
-        assert!(high[channel] > 0.0 && (measured / expected - 1.0).abs() < 0.01, "channel {channel}: disc ratio {measured}, transmittance ratio {expected}");
+        assert!(
+            high[channel] > 0.0 && (measured / expected - 1.0).abs() < 0.01,
+            "channel {channel}: disc ratio {measured}, transmittance ratio {expected}"
+        );
     }
     // The disc itself is E / Ω · T: at 30° within 1 % (the pixel sees the disc's centre).
-    let solid_angle = 2.0 * std::f64::consts::PI * (1.0 - bench.scene.atmosphere.sun_angular_radius_rad.cos());
+    let solid_angle =
+        2.0 * std::f64::consts::PI * (1.0 - bench.scene.atmosphere.sun_angular_radius_rad.cos());
     let expected = bench.scene.atmosphere.solar_irradiance[1] / solid_angle * t_high[1];
-    assert!((high[1] / expected - 1.0).abs() < 0.01, "disc radiance {} against E/Ω·T = {expected}", high[1]);
+    assert!(
+        (high[1] / expected - 1.0).abs() < 0.01,
+        "disc radiance {} against E/Ω·T = {expected}",
+        high[1]
+    );
 
     // Aerial perspective: far terrain is closer to the sky's colour than near terrain.
     let frame = bench.frame(true, |scene| {
@@ -166,29 +227,58 @@ fn the_physics_shows_in_the_frame() {
         [pixel[0] / sum, pixel[2] / sum]
     };
     let mean = |filter: &dyn Fn([f32; 4]) -> bool| {
-        let selected: Vec<[f32; 2]> = frame.hdr.iter().copied().filter(|pixel| filter(*pixel)).map(chromaticity).collect();
-        assert!(selected.len() > 20, "too few pixels selected ({})", selected.len());
+        let selected: Vec<[f32; 2]> = frame
+            .hdr
+            .iter()
+            .copied()
+            .filter(|pixel| filter(*pixel))
+            .map(chromaticity)
+            .collect();
+        assert!(
+            selected.len() > 20,
+            "too few pixels selected ({})",
+            selected.len()
+        );
         let n = selected.len() as f32;
-        [selected.iter().map(|c| c[0]).sum::<f32>() / n, selected.iter().map(|c| c[1]).sum::<f32>() / n]
+        [
+            selected.iter().map(|c| c[0]).sum::<f32>() / n,
+            selected.iter().map(|c| c[1]).sum::<f32>() / n,
+        ]
     };
     let sky = mean(&|pixel| pixel[3] == 0.0);
     let near = mean(&|pixel| pixel[3] > 0.0 && pixel[3] < 3.0);
     let far = mean(&|pixel| pixel[3] > 15.0);
-    let distance = |a: [f32; 2], b: [f32; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-    assert!(distance(far, sky) < 0.75 * distance(near, sky), "chromaticity: sky {sky:?}, near {near:?}, far {far:?}");
+    let distance =
+        |a: [f32; 2], b: [f32; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+    assert!(
+        distance(far, sky) < 0.75 * distance(near, sky),
+        "chromaticity: sky {sky:?}, near {near:?}, far {far:?}"
+    );
 }
 
 #[test]
 fn hard_cameras_give_finite_non_negative_frames() {
-    let Some(mut bench) = Bench::new() else { return };
+    let Some(mut bench) = Bench::new() else {
+        return;
+    };
     for altitude_m in [0.0, -100.0, 60000.0, 1.0e8] {
         for sun_zenith_deg in [30.0, 92.0, 180.0] {
             for view_zenith_deg in [0.0, 90.0, 180.0] {
-                let frame = bench.frame(true, |scene| common::aim_hard_camera(scene, altitude_m, view_zenith_deg, sun_zenith_deg));
-                let bad = frame.hdr.iter().position(|pixel| pixel.iter().any(|value| !value.is_finite() || *value < 0.0));
+                let frame = bench.frame(true, |scene| {
+                    common::aim_hard_camera(scene, altitude_m, view_zenith_deg, sun_zenith_deg)
+                });
+                let bad = frame
+                    .hdr
+                    .iter()
+                    .position(|pixel| pixel.iter().any(|value| !value.is_finite() || *value < 0.0));
                 assert!(bad.is_none(), "altitude {altitude_m} m, sun {sun_zenith_deg}°, view {view_zenith_deg}°: pixel {:?} = {:?}", bad, bad.map(|index| frame.hdr[index]));
-                let above_ground_m = (frame.settings.camera_km.length() - bench.data.mapping.bottom_radius_km) * 1000.0;
-                assert!(above_ground_m >= 1.0 - 1e-6, "the camera is lifted onto the surface: {above_ground_m} m");
+                let above_ground_m = (frame.settings.camera_km.length()
+                    - bench.data.mapping.bottom_radius_km)
+                    * 1000.0;
+                assert!(
+                    above_ground_m >= 1.0 - 1e-6,
+                    "the camera is lifted onto the surface: {above_ground_m} m"
+                );
             }
         }
     }
@@ -200,12 +290,18 @@ fn hard_cameras_give_finite_non_negative_frames() {
         scene.sun.zenith_deg = 150.0;
     });
     assert_eq!(frame.hdr_at(0, 0), [0.0; 4]);
-    assert!(centre(&frame)[1] > 0.0 && centre(&frame)[3] > 0.0, "the planet's lit side: {:?}", centre(&frame));
+    assert!(
+        centre(&frame)[1] > 0.0 && centre(&frame)[3] > 0.0,
+        "the planet's lit side: {:?}",
+        centre(&frame)
+    );
 }
 
 #[test]
 fn tone_mapping_is_its_cpu_twin() {
-    let Some(mut bench) = Bench::new() else { return };
+    let Some(mut bench) = Bench::new() else {
+        return;
+    };
     for curve in [Tonemap::Hable, Tonemap::Aces, Tonemap::Linear] {
         let frame = bench.frame(true, |scene| scene.render.tonemap = curve);
         assert_eq!(frame.settings.flags & FLAG_DITHER, 0);
@@ -215,26 +311,46 @@ fn tone_mapping_is_its_cpu_twin() {
             for channel in 0..3 {
                 let expected = tonemap::tone_map(pixel[channel], exposure, curve).round();
                 let got = frame.ldr[4 * index + channel] as f32;
-                assert!((got - expected).abs() <= 1.0, "{curve:?} pixel {index} channel {channel}: GPU {got}, CPU {expected} from {}", pixel[channel]);
+                assert!(
+                    (got - expected).abs() <= 1.0,
+                    "{curve:?} pixel {index} channel {channel}: GPU {got}, CPU {expected} from {}",
+                    pixel[channel]
+                );
             }
             assert_eq!(frame.ldr[4 * index + 3], 255);
         }
     }
-    assert!(tonemap::hable(11.2 / 2.0) > 0.999 && tonemap::hable(0.0).abs() < 1e-6, "Hable maps 0 to 0 and the white point to 1");
+    assert!(
+        tonemap::hable(11.2 / 2.0) > 0.999 && tonemap::hable(0.0).abs() < 1e-6,
+        "Hable maps 0 to 0 and the white point to 1"
+    );
     assert!((tonemap::srgb_encode(0.5) - 0.735357).abs() < 1e-5);
     // With dither on, code values move by at most one and not all the same way.
     let plain = bench.frame(true, |_| {});
     let dithered = bench.frame(true, |scene| scene.render.dither = true);
-    let differences: Vec<i32> = plain.ldr.iter().zip(&dithered.ldr).map(|(a, b)| *b as i32 - *a as i32).collect();
-    assert!(differences.iter().all(|d| d.abs() <= 1), "dither moves by at most one code value");
-    assert!(differences.contains(&1) && differences.contains(&-1), "dither goes both ways");
+    let differences: Vec<i32> = plain
+        .ldr
+        .iter()
+        .zip(&dithered.ldr)
+        .map(|(a, b)| *b as i32 - *a as i32)
+        .collect();
+    assert!(
+        differences.iter().all(|d| d.abs() <= 1),
+        "dither moves by at most one code value"
+    );
+    assert!(
+        differences.contains(&1) && differences.contains(&-1),
+        "dither goes both ways"
+    );
 }
 
 /// Golden frames: small tone-mapped frames in tests/golden/, compared per pixel; regenerate with
 /// `tools/bless-frames.sh` (SKYLUT_BLESS_FRAMES=1), never as a side effect.
 #[test]
 fn frames_match_their_goldens() {
-    let Some(mut bench) = Bench::new() else { return };
+    let Some(mut bench) = Bench::new() else {
+        return;
+    };
     let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
     let bless = std::env::var("SKYLUT_BLESS_FRAMES").as_deref() == Ok("1");
     let cases: [(&str, fn(&mut Scene)); 3] = [
@@ -266,16 +382,34 @@ fn frames_match_their_goldens() {
             std::fs::write(&path, &png).unwrap();
             continue;
         }
-        let golden = image::open(&path).unwrap_or_else(|error| panic!("{}: {error} (run tools/bless-frames.sh)", path.display())).to_rgba8();
-        assert_eq!((golden.width(), golden.height()), (frame.width, frame.height));
-        let differences: Vec<u8> = golden.as_raw().iter().zip(&frame.ldr).map(|(a, b)| a.abs_diff(*b)).collect();
+        let golden = image::open(&path)
+            .unwrap_or_else(|error| {
+                panic!("{}: {error} (run tools/bless-frames.sh)", path.display())
+            })
+            .to_rgba8();
+        assert_eq!(
+            (golden.width(), golden.height()),
+            (frame.width, frame.height)
+        );
+        let differences: Vec<u8> = golden
+            .as_raw()
+            .iter()
+            .zip(&frame.ldr)
+            .map(|(a, b)| a.abs_diff(*b))
+            .collect();
         let worst = differences.iter().copied().max().unwrap_or(0);
-        let over = differences.chunks(4).filter(|pixel| pixel.iter().any(|&d| d > 3)).count();
+        let over = differences
+            .chunks(4)
+            .filter(|pixel| pixel.iter().any(|&d| d > 3))
+            .count();
         // Another adapter's f32 functions may move a few pixels by a few code values.
         if over > (frame.width * frame.height / 100) as usize || worst > 40 {
             let actual = std::env::temp_dir().join(format!("skylut-{name}-actual.png"));
             std::fs::write(&actual, &png).unwrap();
-            failures.push(format!("{name}: {over} pixels differ by more than 3, worst {worst} (actual frame: {})", actual.display()));
+            failures.push(format!(
+                "{name}: {over} pixels differ by more than 3, worst {worst} (actual frame: {})",
+                actual.display()
+            ));
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
@@ -283,9 +417,16 @@ fn frames_match_their_goldens() {
 
 #[test]
 fn untimed_frames_are_the_same_frames() {
-    let Some(mut bench) = Bench::new() else { return };
+    let Some(mut bench) = Bench::new() else {
+        return;
+    };
     let timed = bench.frame(true, |_| {});
-    assert_eq!(timed.timings.len(), 3, "march, shade and tone mapping: {:?}", timed.timings);
+    assert_eq!(
+        timed.timings.len(),
+        3,
+        "march, shade and tone mapping: {:?}",
+        timed.timings
+    );
     bench.renderer.set_timed(false);
     let untimed = bench.frame(true, |_| {});
     assert!(untimed.timings.is_empty());
@@ -298,12 +439,16 @@ fn untimed_frames_are_the_same_frames() {
 /// optimisation, not a different picture. Each variant is built once and then reused.
 #[test]
 fn shading_variants_draw_the_frames_of_runtime_flags() {
-    let Some(mut bench) = Bench::new() else { return };
+    let Some(mut bench) = Bench::new() else {
+        return;
+    };
     let cases: [(&str, fn(&mut Scene)); 7] = [
         ("everything", |_| {}),
         ("no sky", |scene| scene.effects.sky = false),
         ("no sun disc", |scene| scene.effects.sun_disc = false),
-        ("no aerial perspective", |scene| scene.effects.aerial_perspective = false),
+        ("no aerial perspective", |scene| {
+            scene.effects.aerial_perspective = false
+        }),
         ("limb darkening and grid", |scene| {
             scene.effects.limb_darkening = true;
             scene.terrain.grid = true;
@@ -328,21 +473,56 @@ fn shading_variants_draw_the_frames_of_runtime_flags() {
         });
         if name == "light shafts" {
             // The shadow map the generic renderer reads is its own: it makes it in its frame.
-            assert!(bench.renderer.pipelines_created().contains(&"render_shaft_map"));
+            assert!(bench
+                .renderer
+                .pipelines_created()
+                .contains(&"render_shaft_map"));
         }
         let settings = specialised.settings.clone();
         let (a, b) = table_scattering(&bench.scene.atmosphere);
         let tables = GpuTables::from_baker(&bench.baker).unwrap();
-        let reference = generic.render_and_read(&bench.context, &tables, Some(&bench.terrain), &settings, a, b).unwrap();
-        let worst = specialised.hdr.iter().zip(&reference.hdr).flat_map(|(x, y)| x.iter().zip(y.iter()).map(|(p, q)| (p - q).abs() / q.abs().max(1e-6))).fold(0.0f32, f32::max);
-        assert!(worst < 1e-5, "{name}: the specialised variant differs from runtime flags by {worst:e} relative");
+        let reference = generic
+            .render_and_read(
+                &bench.context,
+                &tables,
+                Some(&bench.terrain),
+                &settings,
+                a,
+                b,
+            )
+            .unwrap();
+        let worst = specialised
+            .hdr
+            .iter()
+            .zip(&reference.hdr)
+            .flat_map(|(x, y)| {
+                x.iter()
+                    .zip(y.iter())
+                    .map(|(p, q)| (p - q).abs() / q.abs().max(1e-6))
+            })
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst < 1e-5,
+            "{name}: the specialised variant differs from runtime flags by {worst:e} relative"
+        );
     }
-    assert_eq!(generic.shade_variants(), vec![skylut::render::SHADE_VARIANT_FLAGS], "the generic renderer builds one variant");
+    assert_eq!(
+        generic.shade_variants(),
+        vec![skylut::render::SHADE_VARIANT_FLAGS],
+        "the generic renderer builds one variant"
+    );
     let variants = bench.renderer.shade_variants();
-    assert!(variants.len() >= 5, "one variant per effect set: {variants:?}");
+    assert!(
+        variants.len() >= 5,
+        "one variant per effect set: {variants:?}"
+    );
     let before = variants.len();
     bench.frame(true, |scene| scene.effects.sky = false);
-    assert_eq!(bench.renderer.shade_variants().len(), before, "a variant built once is reused");
+    assert_eq!(
+        bench.renderer.shade_variants().len(),
+        before,
+        "a variant built once is reused"
+    );
 }
 
 /// A low sun behind the mountains: a frame from the valley floor toward it, with and without
@@ -362,7 +542,14 @@ fn shaft_scene(sun_zenith_deg: f64, light_shafts: bool) -> impl FnOnce(&mut Scen
 
 /// Per pixel and channel, (shafted − plain) / plain: the relative change light shafts make.
 fn relative_changes(shafted: &RenderedFrame, plain: &RenderedFrame) -> Vec<f32> {
-    shafted.hdr.iter().zip(&plain.hdr).flat_map(|(with, without)| (0..3).map(move |c| (with[c] - without[c]) / without[c].max(1e-12))).collect()
+    shafted
+        .hdr
+        .iter()
+        .zip(&plain.hdr)
+        .flat_map(|(with, without)| {
+            (0..3).map(move |c| (with[c] - without[c]) / without[c].max(1e-12))
+        })
+        .collect()
 }
 
 /// Light shafts only take light away (the shadowed segments' single scattering), and at a low
@@ -370,33 +557,91 @@ fn relative_changes(shafted: &RenderedFrame, plain: &RenderedFrame) -> Vec<f32> 
 /// less; over a flat terrain, nothing: the frame is the frame without them.
 #[test]
 fn light_shafts_take_away_the_light_the_terrain_hides() {
-    let Some(mut bench) = Bench::new() else { return };
-    let low = (bench.frame(true, shaft_scene(86.0, true)), bench.frame(true, shaft_scene(86.0, false)));
+    let Some(mut bench) = Bench::new() else {
+        return;
+    };
+    let low = (
+        bench.frame(true, shaft_scene(86.0, true)),
+        bench.frame(true, shaft_scene(86.0, false)),
+    );
     // The map is made once per sun and terrain: the same frame again reuses it.
-    let made = |frame: &RenderedFrame| frame.timings.iter().any(|timing| timing.label == "render_shaft_map");
+    let made = |frame: &RenderedFrame| {
+        frame
+            .timings
+            .iter()
+            .any(|timing| timing.label == "render_shaft_map")
+    };
     let again = bench.frame(true, shaft_scene(86.0, true));
-    assert!(made(&low.0) && !made(&again), "{:?} then {:?}", low.0.timings, again.timings);
+    assert!(
+        made(&low.0) && !made(&again),
+        "{:?} then {:?}",
+        low.0.timings,
+        again.timings
+    );
     assert_eq!(again.hdr, low.0.hdr, "the reused map draws the same frame");
-    let high = (bench.frame(true, shaft_scene(30.0, true)), bench.frame(true, shaft_scene(30.0, false)));
+    let high = (
+        bench.frame(true, shaft_scene(30.0, true)),
+        bench.frame(true, shaft_scene(30.0, false)),
+    );
     assert!(made(&high.0), "a new sun makes the map again");
     for (name, (with, without)) in [("sun at 86°", &low), ("sun at 30°", &high)] {
-        assert!(with.hdr.iter().all(|pixel| pixel.iter().all(|value| value.is_finite() && *value >= 0.0)), "{name}: finite and non-negative");
-        let brightest = relative_changes(with, without).into_iter().fold(f32::MIN, f32::max);
-        assert!(brightest <= 1e-5, "{name}: a shaft brightened a pixel by {brightest:e} relative");
+        assert!(
+            with.hdr
+                .iter()
+                .all(|pixel| pixel.iter().all(|value| value.is_finite() && *value >= 0.0)),
+            "{name}: finite and non-negative"
+        );
+        let brightest = relative_changes(with, without)
+            .into_iter()
+            .fold(f32::MIN, f32::max);
+        assert!(
+            brightest <= 1e-5,
+            "{name}: a shaft brightened a pixel by {brightest:e} relative"
+        );
         // Distances (alpha) are the march's: the same surfaces are hit.
-        assert!(with.hdr.iter().zip(&without.hdr).all(|(a, b)| a[3] == b[3]), "{name}: the surfaces hit moved");
+        assert!(
+            with.hdr.iter().zip(&without.hdr).all(|(a, b)| a[3] == b[3]),
+            "{name}: the surfaces hit moved"
+        );
     }
-    let darkened = |(with, without): &(RenderedFrame, RenderedFrame), by: f32| relative_changes(with, without).iter().filter(|&&change| change < -by).count() as f64 / (3 * with.hdr.len()) as f64;
-    let mean_loss = |(with, without): &(RenderedFrame, RenderedFrame)| -relative_changes(with, without).iter().map(|&change| change as f64).sum::<f64>() / (3 * with.hdr.len()) as f64;
+    let darkened = |(with, without): &(RenderedFrame, RenderedFrame), by: f32| {
+        relative_changes(with, without)
+            .iter()
+            .filter(|&&change| change < -by)
+            .count() as f64
+            / (3 * with.hdr.len()) as f64
+    };
+    let mean_loss = |(with, without): &(RenderedFrame, RenderedFrame)| {
+        -relative_changes(with, without)
+            .iter()
+            .map(|&change| change as f64)
+            .sum::<f64>()
+            / (3 * with.hdr.len()) as f64
+    };
     println!("light shafts: sun at 86°, {:.3} of the channels darkened by more than 1 %, mean loss {:.4}; sun at 30°, {:.3}, mean loss {:.4}", darkened(&low, 0.01), mean_loss(&low), darkened(&high, 0.01), mean_loss(&high));
-    assert!(darkened(&low, 0.01) > 0.05, "sun at 86°: only {:.3} of the channels darkened by more than 1 %", darkened(&low, 0.01));
-    assert!(mean_loss(&high) < 0.3 * mean_loss(&low), "a high sun's shadows are short: mean loss {:.4} at 30°, {:.4} at 86°", mean_loss(&high), mean_loss(&low));
+    assert!(
+        darkened(&low, 0.01) > 0.05,
+        "sun at 86°: only {:.3} of the channels darkened by more than 1 %",
+        darkened(&low, 0.01)
+    );
+    assert!(
+        mean_loss(&high) < 0.3 * mean_loss(&low),
+        "a high sun's shadows are short: mean loss {:.4} at 30°, {:.4} at 86°",
+        mean_loss(&high),
+        mean_loss(&low)
+    );
 
     // A flat terrain casts no shadow: the shafted frame is the plain one.
     let mut flat_terrain = bench.scene.terrain.clone();
     flat_terrain.amplitude_m = 0.0;
     let generator = TerrainGenerator::new(&bench.context).unwrap();
-    let (flat, _) = generator.generate(&bench.context, TerrainParamsGpu::new(&flat_terrain, 0.0, 64), None).unwrap();
+    let (flat, _) = generator
+        .generate(
+            &bench.context,
+            TerrainParamsGpu::new(&flat_terrain, 0.0, 64),
+            None,
+        )
+        .unwrap();
     let mut flat_frame = |light_shafts: bool| {
         let mut scene = bench.scene.clone();
         scene.render.width = 64;
@@ -407,12 +652,24 @@ fn light_shafts_take_away_the_light_the_terrain_hides() {
         let settings = FrameSettings::from_scene(&scene, Some(&flat.params));
         let (a, b) = table_scattering(&scene.atmosphere);
         let tables = GpuTables::from_baker(&bench.baker).unwrap();
-        bench.renderer.render_and_read(&bench.context, &tables, Some(&flat), &settings, a, b).unwrap()
+        bench
+            .renderer
+            .render_and_read(&bench.context, &tables, Some(&flat), &settings, a, b)
+            .unwrap()
     };
     let (with, without) = (flat_frame(true), flat_frame(false));
-    assert!(without.hdr.iter().any(|pixel| pixel[3] > 0.0), "the flat frame shows ground");
-    let worst = relative_changes(&with, &without).into_iter().map(f32::abs).fold(0.0, f32::max);
-    assert!(worst < 1e-6, "over a flat terrain the shafts changed a pixel by {worst:e} relative");
+    assert!(
+        without.hdr.iter().any(|pixel| pixel[3] > 0.0),
+        "the flat frame shows ground"
+    );
+    let worst = relative_changes(&with, &without)
+        .into_iter()
+        .map(f32::abs)
+        .fold(0.0, f32::max);
+    assert!(
+        worst < 1e-6,
+        "over a flat terrain the shafts changed a pixel by {worst:e} relative"
+    );
 }
 
 /// The shaft map is the terrain's shadow: at texels spread over the extent, its altitude is
@@ -420,19 +677,26 @@ fn light_shafts_take_away_the_light_the_terrain_hides() {
 /// the exact (spherical) sun ray over the CPU twin of the surface.
 #[test]
 fn the_shaft_map_is_the_altitude_where_the_sun_appears() {
-    let Some(mut bench) = Bench::new() else { return };
+    let Some(mut bench) = Bench::new() else {
+        return;
+    };
     let (sun_zenith_deg, sun_azimuth_deg) = (80.0f64, 30.0f64);
     let frame = bench.frame(true, |scene| {
         shaft_scene(sun_zenith_deg, true)(scene);
         scene.sun.azimuth_deg = sun_azimuth_deg;
     });
-    let map = bench.renderer.read_shaft_map(&bench.context).unwrap().expect("a frame with light shafts made the map");
+    let map = bench
+        .renderer
+        .read_shaft_map(&bench.context)
+        .unwrap()
+        .expect("a frame with light shafts made the map");
     let size = skylut::render::SHAFT_MAP_SIZE as usize;
     assert_eq!(map.len(), size * size);
     let params = bench.terrain.params;
     let radius = bench.data.mapping.bottom_radius_km;
     let sun = frame.settings.sun;
-    let height = |x: f64, y: f64| skylut::terrain::surface_height_km(&params, [x as f32, y as f32]) as f64;
+    let height =
+        |x: f64, y: f64| skylut::terrain::surface_height_km(&params, [x as f32, y as f32]) as f64;
     let half = 0.5 * params.extent_km as f64;
     // Whether the point at altitude a above (x, y) sees the sun past the terrain: 25 m steps
     // along the sun ray until it leaves the extent or climbs above the highest terrain.
@@ -442,7 +706,10 @@ fn the_shaft_map_is_the_altitude_where_the_sun_appears() {
         loop {
             let point = start + sun * t;
             let above_ground = point.length() - radius;
-            if point.x.abs() >= half || point.y.abs() >= half || above_ground > params.max_height_km as f64 {
+            if point.x.abs() >= half
+                || point.y.abs() >= half
+                || above_ground > params.max_height_km as f64
+            {
                 return true;
             }
             if above_ground < height(point.x, point.y) {
@@ -456,7 +723,10 @@ fn the_shaft_map_is_the_altitude_where_the_sun_appears() {
     let mut shadowed_texels = 0;
     for j in (8..size).step_by(24) {
         for i in (8..size).step_by(24) {
-            let (x, y) = ((i as f64 + 0.5) * spacing - half, (j as f64 + 0.5) * spacing - half);
+            let (x, y) = (
+                (i as f64 + 0.5) * spacing - half,
+                (j as f64 + 0.5) * spacing - half,
+            );
             let ground = height(x, y);
             let (mut below, mut above) = (ground, params.max_height_km as f64 + 0.01);
             if lit(x, y, ground + 1e-4) {
@@ -479,6 +749,14 @@ fn the_shaft_map_is_the_altitude_where_the_sun_appears() {
     let median = errors[errors.len() / 2];
     let worst = errors[errors.len() - 1];
     println!("shaft map against the CPU's bisection: {} texels ({shadowed_texels} in shadow), median {:.1} m, worst {:.1} m", errors.len(), 1000.0 * median, 1000.0 * worst);
-    assert!(shadowed_texels >= 10, "the sun at {sun_zenith_deg}° should shadow some texels ({shadowed_texels})");
-    assert!(median < 0.005 && worst < 0.03, "median {:.1} m, worst {:.1} m", 1000.0 * median, 1000.0 * worst);
+    assert!(
+        shadowed_texels >= 10,
+        "the sun at {sun_zenith_deg}° should shadow some texels ({shadowed_texels})"
+    );
+    assert!(
+        median < 0.005 && worst < 0.03,
+        "median {:.1} m, worst {:.1} m",
+        1000.0 * median,
+        1000.0 * worst
+    );
 }

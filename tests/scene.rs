@@ -6,7 +6,9 @@ use skylut::scene::{Scene, SceneError};
 use std::path::Path;
 
 fn scene_path(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/scenes")
+        .join(name)
 }
 
 #[test]
@@ -23,9 +25,13 @@ fn every_example_scene_loads_and_round_trips() {
     let mut count = 0;
     for entry in std::fs::read_dir(scene_path("")).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|extension| extension == "toml") {
+        if path
+            .extension()
+            .is_some_and(|extension| extension == "toml")
+        {
             let scene = Scene::load(&path).unwrap_or_else(|error| panic!("{error}"));
-            let again = Scene::parse(&scene.to_toml(), "round trip").unwrap_or_else(|error| panic!("{}: {error}\n{}", path.display(), scene.to_toml()));
+            let again = Scene::parse(&scene.to_toml(), "round trip")
+                .unwrap_or_else(|error| panic!("{}: {error}\n{}", path.display(), scene.to_toml()));
             assert_eq!(again, scene, "{}", path.display());
             count += 1;
         }
@@ -37,23 +43,42 @@ fn every_example_scene_loads_and_round_trips() {
 fn overrides_and_effects_shape_the_atmosphere() {
     let hazy = Scene::load(&scene_path("sunset-hazy.toml")).unwrap();
     assert_eq!(hazy.file.atmosphere.preset, Some(Preset::EarthHazy));
-    let mie = hazy.atmosphere.constituents.iter().find(|constituent| constituent.name == "mie").unwrap();
+    let mie = hazy
+        .atmosphere
+        .constituents
+        .iter()
+        .find(|constituent| constituent.name == "mie")
+        .unwrap();
     assert_eq!(mie.phase, PhaseFunction::CornetteShanks { g: 0.76 });
     assert_eq!(hazy.atmosphere.ground_albedo, vec![0.3; 3]);
     assert_eq!(hazy.bake.scattering_orders, 6);
     let hazy_mie = mie.scattering_per_m[1];
     let earth_mie = skylut::atmosphere::earth().constituents[1].scattering_per_m[1];
-    assert!(hazy_mie > 10.0 * earth_mie, "turbidity 3 must add far more aerosol than the earth preset has");
+    assert!(
+        hazy_mie > 10.0 * earth_mie,
+        "turbidity 3 must add far more aerosol than the earth preset has"
+    );
 
     let mars = Scene::load(&scene_path("mars.toml")).unwrap();
     assert_eq!(mars.atmosphere.bottom_radius_m, 3_389_500.0);
 
-    let scaled = Scene::parse("[atmosphere]\nrayleigh_scale = 2.0\nozone_scale = 0.0\n", "scaled").unwrap();
-    assert_eq!(scaled.atmosphere.constituents[0].scattering_per_m[2], 2.0 * 33.1e-6);
+    let scaled = Scene::parse(
+        "[atmosphere]\nrayleigh_scale = 2.0\nozone_scale = 0.0\n",
+        "scaled",
+    )
+    .unwrap();
+    assert_eq!(
+        scaled.atmosphere.constituents[0].scattering_per_m[2],
+        2.0 * 33.1e-6
+    );
     assert!(scaled.atmosphere.constituents[2].is_inert());
 
     let no_mie = Scene::parse("[effects]\nmie = false\n", "no mie").unwrap();
-    assert!(no_mie.atmosphere.constituents.iter().all(|constituent| constituent.name != "mie"));
+    assert!(no_mie
+        .atmosphere
+        .constituents
+        .iter()
+        .all(|constituent| constituent.name != "mie"));
     assert_eq!(no_mie.atmosphere.constituents.len(), 2);
 
     let custom = Scene::load(&scene_path("custom-constituents.toml")).unwrap();
@@ -96,7 +121,10 @@ fn out_of_range_values_name_the_field_and_its_line() {
     assert!(error.to_string().contains("mie-g-one.toml:3"), "{error}");
 
     let message = load_invalid("phase-g-one.toml").to_string();
-    assert!(message.contains("phase.g") && message.contains("-1 < g < 1"), "{message}");
+    assert!(
+        message.contains("phase.g") && message.contains("-1 < g < 1"),
+        "{message}"
+    );
     assert!(message.contains("phase-g-one.toml:4"), "{message}");
 
     let error = load_invalid("albedo-range.toml");
@@ -108,20 +136,35 @@ fn out_of_range_values_name_the_field_and_its_line() {
 fn every_section_rejects_values_out_of_range() {
     for (text, field) in [
         ("[camera]\nfov_deg = 0.0\n", "camera.fov_deg"),
-        ("[camera]\nview_zenith_deg = 190.0\n", "camera.view_zenith_deg"),
+        (
+            "[camera]\nview_zenith_deg = 190.0\n",
+            "camera.view_zenith_deg",
+        ),
         ("[sun]\nzenith_deg = -1.0\n", "sun.zenith_deg"),
         ("[terrain]\noctaves = 0\n", "terrain.octaves"),
         ("[terrain]\ngain = 1.5\n", "terrain.gain"),
         ("[render]\nwidth = 0\n", "render.width"),
         ("[bake]\nscattering_orders = 0\n", "bake.scattering_orders"),
-        ("[bake]\nscattering_size = [8, 32, 128, 1]\n", "bake.scattering_size[3]"),
-        ("[atmosphere]\nturbidity = 0.5\npreset = \"earth-hazy\"\n", "atmosphere.turbidity"),
-        ("[atmosphere]\ntop_radius_m = 6000000.0\n", "atmosphere.top_radius_m"),
+        (
+            "[bake]\nscattering_size = [8, 32, 128, 1]\n",
+            "bake.scattering_size[3]",
+        ),
+        (
+            "[atmosphere]\nturbidity = 0.5\npreset = \"earth-hazy\"\n",
+            "atmosphere.turbidity",
+        ),
+        (
+            "[atmosphere]\ntop_radius_m = 6000000.0\n",
+            "atmosphere.top_radius_m",
+        ),
     ] {
         let error = Scene::parse(text, "inline.toml").expect_err(field);
         assert_eq!(error.field(), Some(field), "{error}");
         let message = error.to_string();
-        assert!(message.contains("inline.toml:") && message.contains("accepted"), "{message}");
+        assert!(
+            message.contains("inline.toml:") && message.contains("accepted"),
+            "{message}"
+        );
     }
     // A missing g for a kind that needs one, and a g for a kind that has none.
     for text in [
@@ -149,13 +192,22 @@ fn quality_presets_are_valid_ordered_and_balanced_is_the_default() {
         let mut scene = default.clone();
         scene.bake = quality.apply(&default.bake);
         let text = toml::to_string(&scene.to_file()).unwrap();
-        let parsed = Scene::parse(&text, "preset.toml").unwrap_or_else(|error| panic!("{}: {error}", quality.name()));
+        let parsed = Scene::parse(&text, "preset.toml")
+            .unwrap_or_else(|error| panic!("{}: {error}", quality.name()));
         assert_eq!(parsed.bake, scene.bake, "{}", quality.name());
         let settings = BakeSettings::from_scene(&scene);
-        work.push([settings.device_bytes(&scene.atmosphere), settings.scattering_samples as u64, settings.scattering_orders as u64, settings.density_directions as u64]);
+        work.push([
+            settings.device_bytes(&scene.atmosphere),
+            settings.scattering_samples as u64,
+            settings.scattering_orders as u64,
+            settings.density_directions as u64,
+        ]);
     }
     for pair in work.windows(2) {
-        assert!(pair[0].iter().zip(&pair[1]).all(|(a, b)| a <= b) && pair[0] != pair[1], "{work:?}");
+        assert!(
+            pair[0].iter().zip(&pair[1]).all(|(a, b)| a <= b) && pair[0] != pair[1],
+            "{work:?}"
+        );
     }
     assert_eq!(Quality::Balanced.apply(&default.bake), default.bake);
 }

@@ -25,13 +25,24 @@ fn every_shader_on_disk_is_embedded_and_validates() {
     let mut on_disk = Vec::new();
     wgsl_files_on_disk(&shader_dir(), "", &mut on_disk);
     on_disk.sort();
-    let mut embedded: Vec<String> = SHADER_FILES.iter().map(|(name, _)| name.to_string()).collect();
+    let mut embedded: Vec<String> = SHADER_FILES
+        .iter()
+        .map(|(name, _)| name.to_string())
+        .collect();
     embedded.sort();
-    assert_eq!(on_disk, embedded, "shaders/ and gpu::shader::SHADER_FILES disagree");
+    assert_eq!(
+        on_disk, embedded,
+        "shaders/ and gpu::shader::SHADER_FILES disagree"
+    );
     for name in &on_disk {
         // Validate from the files on disk, so the test sees exactly what is in the folder.
-        let composed = compose_with(name, &|path| std::fs::read_to_string(shader_dir().join(path)).ok()).unwrap();
-        composed.validate().unwrap_or_else(|error| panic!("{error}"));
+        let composed = compose_with(name, &|path| {
+            std::fs::read_to_string(shader_dir().join(path)).ok()
+        })
+        .unwrap();
+        composed
+            .validate()
+            .unwrap_or_else(|error| panic!("{error}"));
     }
 }
 
@@ -46,13 +57,20 @@ fn a_broken_shader_is_reported_in_its_own_file_and_line() {
     };
     let composed = compose_with("pass.wgsl", &files).unwrap();
     match composed.validate() {
-        Err(ShaderError::Invalid { file, line, message }) => {
+        Err(ShaderError::Invalid {
+            file,
+            line,
+            message,
+        }) => {
             assert_eq!(file, "common/lib.wgsl", "{message}");
             assert_eq!(line, 5, "{message}");
         }
         other => panic!("expected a located error, got {other:?}"),
     }
-    assert!(matches!(compose_with("missing.wgsl", &files), Err(ShaderError::Missing(_))));
+    assert!(matches!(
+        compose_with("missing.wgsl", &files),
+        Err(ShaderError::Missing(_))
+    ));
 }
 
 #[test]
@@ -63,7 +81,10 @@ fn mirrored_structs_have_the_same_layout_in_rust_and_wgsl() {
     layouts.push(skylut::terrain::mirrored_layout());
     check_layouts("render.wgsl", layouts);
     #[cfg(feature = "bench")]
-    check_layouts("sky_techniques.wgsl", skylut::bench::techniques::mirrored_layouts());
+    check_layouts(
+        "sky_techniques.wgsl",
+        skylut::bench::techniques::mirrored_layouts(),
+    );
 }
 
 fn check_layouts(shader: &str, layouts: Vec<(&'static str, usize, Vec<(&'static str, usize)>)>) {
@@ -72,13 +93,28 @@ fn check_layouts(shader: &str, layouts: Vec<(&'static str, usize, Vec<(&'static 
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
     for (struct_name, rust_size, rust_members) in layouts {
-        let (handle, ty) = module.types.iter().find(|(_, ty)| ty.name.as_deref() == Some(struct_name)).unwrap_or_else(|| panic!("{struct_name} not in WGSL"));
-        let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("{struct_name} is not a struct") };
-        assert_eq!(*span as usize, rust_size, "{struct_name}: WGSL size {span}, Rust size {rust_size}");
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, ty)| ty.name.as_deref() == Some(struct_name))
+            .unwrap_or_else(|| panic!("{struct_name} not in WGSL"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("{struct_name} is not a struct")
+        };
+        assert_eq!(
+            *span as usize, rust_size,
+            "{struct_name}: WGSL size {span}, Rust size {rust_size}"
+        );
         assert_eq!(layouter[handle].size as usize, rust_size);
         for (member_name, rust_offset) in rust_members {
-            let member = members.iter().find(|member| member.name.as_deref() == Some(member_name)).unwrap_or_else(|| panic!("{struct_name}.{member_name} not in WGSL"));
-            assert_eq!(member.offset as usize, rust_offset, "{struct_name}.{member_name}");
+            let member = members
+                .iter()
+                .find(|member| member.name.as_deref() == Some(member_name))
+                .unwrap_or_else(|| panic!("{struct_name}.{member_name} not in WGSL"));
+            assert_eq!(
+                member.offset as usize, rust_offset,
+                "{struct_name}.{member_name}"
+            );
         }
     }
 }
@@ -90,19 +126,56 @@ fn check_layouts(shader: &str, layouts: Vec<(&'static str, usize, Vec<(&'static 
 fn every_pass_composes_for_each_filtering_and_published_format() {
     use skylut::gpu::shader::{compose_for, Composition, TableFiltering};
     use skylut::scene::Precision;
-    for (name, _) in SHADER_FILES.iter().filter(|(name, _)| !name.starts_with("common/")) {
+    for (name, _) in SHADER_FILES
+        .iter()
+        .filter(|(name, _)| !name.starts_with("common/"))
+    {
         for filtering in [TableFiltering::Sampler, TableFiltering::ByHand] {
-            let composed = compose_for(name, Composition { filtering, published: Precision::F32 }).unwrap();
-            composed.validate().unwrap_or_else(|error| panic!("{name} filtered {}: {error}", filtering.name()));
+            let composed = compose_for(
+                name,
+                Composition {
+                    filtering,
+                    published: Precision::F32,
+                },
+            )
+            .unwrap();
+            composed
+                .validate()
+                .unwrap_or_else(|error| panic!("{name} filtered {}: {error}", filtering.name()));
             if composed.source.contains("fn filtered_3d") {
-                assert_eq!(composed.source.contains("textureSampleLevel(table, table_sampler"), filtering == TableFiltering::Sampler, "{name} filtered {}", filtering.name());
+                assert_eq!(
+                    composed
+                        .source
+                        .contains("textureSampleLevel(table, table_sampler"),
+                    filtering == TableFiltering::Sampler,
+                    "{name} filtered {}",
+                    filtering.name()
+                );
             }
         }
     }
-    for (published, format) in [(Precision::F32, "rgba32float"), (Precision::F16, "rgba16float")] {
-        let composed = compose_for("publish.wgsl", Composition { published, ..Default::default() }).unwrap();
-        composed.validate().unwrap_or_else(|error| panic!("publish.wgsl as {}: {error}", published.name()));
-        assert!(composed.source.contains(&format!("texture_storage_3d<{format}, write>")), "publish.wgsl as {}", published.name());
+    for (published, format) in [
+        (Precision::F32, "rgba32float"),
+        (Precision::F16, "rgba16float"),
+    ] {
+        let composed = compose_for(
+            "publish.wgsl",
+            Composition {
+                published,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        composed
+            .validate()
+            .unwrap_or_else(|error| panic!("publish.wgsl as {}: {error}", published.name()));
+        assert!(
+            composed
+                .source
+                .contains(&format!("texture_storage_3d<{format}, write>")),
+            "publish.wgsl as {}",
+            published.name()
+        );
     }
 }
 
@@ -114,8 +187,19 @@ fn the_transmittance_pass_composed_for_each_preset_validates() {
     use skylut::gpu::uniforms::AtmosphereGpu;
     for preset in Preset::ALL {
         let module = extinction_module(&AtmosphereGpu::new(&preset.atmosphere(3.0), 0).params);
-        let composed = compose_generated("transmittance.wgsl", Composition::default(), &[(EXTINCTION_FILE, &module)]).unwrap();
-        assert!(composed.source.contains("fn density_of_constituent_"), "{}: the generated module was not used", preset.name());
-        composed.validate().unwrap_or_else(|error| panic!("{}: {error}\n{module}", preset.name()));
+        let composed = compose_generated(
+            "transmittance.wgsl",
+            Composition::default(),
+            &[(EXTINCTION_FILE, &module)],
+        )
+        .unwrap();
+        assert!(
+            composed.source.contains("fn density_of_constituent_"),
+            "{}: the generated module was not used",
+            preset.name()
+        );
+        composed
+            .validate()
+            .unwrap_or_else(|error| panic!("{}: {error}\n{module}", preset.name()));
     }
 }

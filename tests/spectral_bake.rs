@@ -13,7 +13,9 @@ use skylut::lut::LutData;
 /// first of a three-channel bake at 600 nm (the fourth once lost its single scattering).
 #[test]
 fn a_fourth_channel_changes_nothing_in_the_other_three() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let Some(folder) = shared_data_folder() else {
         eprintln!("skipped: the shared data folder with the spectra is absent");
         return;
@@ -30,8 +32,18 @@ fn a_fourth_channel_changes_nothing_in_the_other_three() {
     let orange = spectra.earth_at(&[600.0, 550.0, 440.0]);
     let (a, b, c) = (tables(&three), tables(&four), tables(&orange));
     let mut worst = 0.0f64;
-    for (sun_zenith_deg, view_zenith_deg, view_azimuth_deg) in [(30.0, 60.0, 0.0), (85.0, 85.0, 0.0), (89.0, 88.0, 180.0), (60.0, 0.0, 0.0)] {
-        let ray = BenchRay { altitude_m: 0.0, view_zenith_deg, view_azimuth_deg, sun_zenith_deg };
+    for (sun_zenith_deg, view_zenith_deg, view_azimuth_deg) in [
+        (30.0, 60.0, 0.0),
+        (85.0, 85.0, 0.0),
+        (89.0, 88.0, 180.0),
+        (60.0, 0.0, 0.0),
+    ] {
+        let ray = BenchRay {
+            altitude_m: 0.0,
+            view_zenith_deg,
+            view_azimuth_deg,
+            sun_zenith_deg,
+        };
         let camera = ray.camera(&three);
         let (ra, _) = a.sky_radiance(camera, ray.view(), ray.sun());
         let (rb, _) = b.sky_radiance(camera, ray.view(), ray.sun());

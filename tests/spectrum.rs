@@ -17,14 +17,20 @@ fn cmf_table_is_complete_and_peaks_where_published() {
 fn luminous_efficacy_and_a_flat_spectrum_convert_as_published() {
     // Monochromatic 555 nm radiance of 1 W m⁻² sr⁻¹ nm⁻¹, sampled densely: Y = K_m ∫ δ ȳ ≈ 683.
     let wavelengths: Vec<f64> = (360..=830).map(|nm| nm as f64).collect();
-    let spike: Vec<f64> = wavelengths.iter().map(|&nm| if nm == 555.0 { 1.0 } else { 0.0 }).collect();
+    let spike: Vec<f64> = wavelengths
+        .iter()
+        .map(|&nm| if nm == 555.0 { 1.0 } else { 0.0 })
+        .collect();
     assert!((luminance(&wavelengths, &spike) - MAX_LUMINOUS_EFFICACY_LM_PER_W).abs() < 1e-9);
     // A flat spectrum of 1 W m⁻² sr⁻¹ nm⁻¹ (from three samples, held constant): Y = 683 × 106.857.
     let xyz = spectral_radiance_to_xyz(&[440.0, 550.0, 680.0], &[1.0, 1.0, 1.0]);
     assert!((xyz.y - 683.0 * 106.857).abs() < 683.0 * 2e-3, "{}", xyz.y);
     // The equal-energy illuminant E sits at (1/3, 1/3).
     let (x, y) = chromaticity(xyz);
-    assert!((x - 1.0 / 3.0).abs() < 1e-3 && (y - 1.0 / 3.0).abs() < 1e-3, "({x}, {y})");
+    assert!(
+        (x - 1.0 / 3.0).abs() < 1e-3 && (y - 1.0 / 3.0).abs() < 1e-3,
+        "({x}, {y})"
+    );
 }
 
 #[test]

@@ -9,7 +9,9 @@ fn xvfb_run() -> Option<&'static str> {
     match (found, std::env::var("CI").as_deref() == Ok("true")) {
         (true, _) => Some("xvfb-run"),
         (false, false) => {
-            eprintln!("skipping the viewer test: xvfb-run is not installed (tools/test.sh installs it)");
+            eprintln!(
+                "skipping the viewer test: xvfb-run is not installed (tools/test.sh installs it)"
+            );
             None
         }
         (false, true) => panic!("CI=true and no xvfb-run: the viewer test cannot run"),
@@ -24,13 +26,29 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
     std::fs::create_dir_all(&folder).unwrap();
     let shot = folder.join("shot.png");
     let output = Command::new(xvfb)
-        .args(["-a", "-s", "-screen 0 1280x800x24", env!("CARGO_BIN_EXE_skylut"), "view", "luts/earth.toml", "--frames", "3", "--screenshot", shot.to_str().unwrap()])
+        .args([
+            "-a",
+            "-s",
+            "-screen 0 1280x800x24",
+            env!("CARGO_BIN_EXE_skylut"),
+            "view",
+            "luts/earth.toml",
+            "--frames",
+            "3",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .env("SKYLUT_CACHE_DIR", folder.join("cache"))
         .output()
         .expect("run xvfb-run");
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(output.status.success(), "exit {:?}\n{stdout}\n{}", output.status, String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "exit {:?}\n{stdout}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
     assert!(stdout.contains("after 3 frames"), "{stdout}");
     // The scene's frame: sky above (blue over red), the terrain below (a surface in the EXR's alpha).
     let frame = image::open(&shot).expect("the frame").to_rgba8();
@@ -40,21 +58,40 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
     assert!(sky[2] > sky[0] + 30, "sky at the top: {sky:?}");
     let exr = exr::prelude::read_first_rgba_layer_from_file(
         shot.with_extension("exr"),
-        |resolution, _| (resolution.width(), vec![0.0f32; resolution.width() * resolution.height()]),
-        |(w, distances): &mut (usize, Vec<f32>), position, (_, _, _, a): (f32, f32, f32, f32)| distances[position.x() + *w * position.y()] = a,
+        |resolution, _| {
+            (
+                resolution.width(),
+                vec![0.0f32; resolution.width() * resolution.height()],
+            )
+        },
+        |(w, distances): &mut (usize, Vec<f32>), position, (_, _, _, a): (f32, f32, f32, f32)| {
+            distances[position.x() + *w * position.y()] = a
+        },
     )
     .expect("the linear frame");
     let (w, distances) = &exr.layer_data.channel_data.pixels;
     assert_eq!(distances[w / 2], 0.0, "sky at the top");
-    assert!(distances[distances.len() - w / 2] > 0.0, "terrain at the bottom");
+    assert!(
+        distances[distances.len() - w / 2] > 0.0,
+        "terrain at the bottom"
+    );
     // The scene beside it reproduces the picture.
-    let scene = skylut::scene::Scene::load(&shot.with_extension("toml")).expect("the scene as TOML");
+    let scene =
+        skylut::scene::Scene::load(&shot.with_extension("toml")).expect("the scene as TOML");
     assert_eq!((scene.render.width, scene.render.height), (width, height));
     // The window, panel included: the panel's dark background on the left, the scene on the right.
-    let window = image::open(folder.join("shot-window.png")).expect("the window").to_rgba8();
+    let window = image::open(folder.join("shot-window.png"))
+        .expect("the window")
+        .to_rgba8();
     let panel = window.get_pixel(5, window.height() - 5).0;
-    assert!(panel[0] < 60 && panel[0].abs_diff(panel[2]) < 8, "panel background: {panel:?}");
+    assert!(
+        panel[0] < 60 && panel[0].abs_diff(panel[2]) < 8,
+        "panel background: {panel:?}"
+    );
     let right_sky = window.get_pixel(window.width() - 20, 5).0;
-    assert!(right_sky[2] > right_sky[0] + 30, "the scene's sky on the right: {right_sky:?}");
+    assert!(
+        right_sky[2] > right_sky[0] + 30,
+        "the scene's sky on the right: {right_sky:?}"
+    );
     let _ = std::fs::remove_dir_all(&folder);
 }

@@ -18,16 +18,26 @@ struct State {
 }
 
 fn harness(scene: &Scene) -> Harness<'static, State> {
-    let model = PanelModel::new(scene.file.clone(), "scene.toml".to_string(), 1.0, "test adapter".to_string());
-    // Tall enough that every section is on screen (clipped widgets are not in the tree).
-    let mut harness = Harness::builder().with_size(egui::vec2(420.0, 4000.0)).build_ui_state(
-        |ui, state: &mut State| {
-            let mut actions = Actions::default();
-            show(ui, &mut state.model, &mut actions);
-            state.changed |= actions.scene_changed;
-        },
-        State { model, changed: false },
+    let model = PanelModel::new(
+        scene.file.clone(),
+        "scene.toml".to_string(),
+        1.0,
+        "test adapter".to_string(),
     );
+    // Tall enough that every section is on screen (clipped widgets are not in the tree).
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(420.0, 4000.0))
+        .build_ui_state(
+            |ui, state: &mut State| {
+                let mut actions = Actions::default();
+                show(ui, &mut state.model, &mut actions);
+                state.changed |= actions.scene_changed;
+            },
+            State {
+                model,
+                changed: false,
+            },
+        );
     harness.run();
     harness
 }
@@ -57,16 +67,25 @@ fn controls_edit_the_scene_file() {
     harness.run();
     assert!(harness.state().model.file.sun.marker);
     // The edited file resolves to a scene with those values.
-    let edited = Scene::resolve(harness.state().model.file.clone()).expect("the edited file resolves");
+    let edited =
+        Scene::resolve(harness.state().model.file.clone()).expect("the edited file resolves");
     assert!(!edited.effects.terrain && edited.sun.marker && edited.camera.altitude_m == 10_000.0);
 }
 
 #[test]
 fn a_control_rebakes_only_what_depends_on_it() {
-    let Some(context) = common::gpu_context() else { return };
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
     let scene = golden_scene();
     let mut baker = Baker::new(&context).expect("baker");
-    baker.bake(&context, &scene.atmosphere, &BakeSettings::from_scene(&scene)).expect("first bake");
+    baker
+        .bake(
+            &context,
+            &scene.atmosphere,
+            &BakeSettings::from_scene(&scene),
+        )
+        .expect("first bake");
     let mut harness = harness(&scene);
     // Multiple scattering off: nothing is baked again; the orders' tables become placeholders.
     harness.get_by_label("multiple scattering").click();
@@ -74,16 +93,55 @@ fn a_control_rebakes_only_what_depends_on_it() {
     let edited = Scene::resolve(harness.state().model.file.clone()).expect("resolves");
     assert!(!edited.effects.multiple_scattering);
     let mut report = BakeReport::default();
-    baker.prepare(&context, &edited.atmosphere, &BakeSettings::from_scene(&edited)).expect("plan");
+    baker
+        .prepare(
+            &context,
+            &edited.atmosphere,
+            &BakeSettings::from_scene(&edited),
+        )
+        .expect("plan");
     while let Some(run) = baker.step(&context).expect("step") {
         report.runs.push(run);
     }
-    assert!(report.nodes().is_empty(), "{:?}", report.runs.iter().map(|run| (&run.node, &run.reason)).collect::<Vec<_>>());
+    assert!(
+        report.nodes().is_empty(),
+        "{:?}",
+        report
+            .runs
+            .iter()
+            .map(|run| (&run.node, &run.reason))
+            .collect::<Vec<_>>()
+    );
     // Mie folded into alpha: only the scattering table is published again (its alpha).
     harness.get_by_label("Mie in the alpha channel").click();
     harness.run();
     let edited = Scene::resolve(harness.state().model.file.clone()).expect("resolves");
-    let report = baker.bake(&context, &edited.atmosphere, &BakeSettings::from_scene(&edited)).expect("bake");
-    assert_eq!(report.nodes(), ["publish"], "{:?}", report.runs.iter().map(|run| (&run.node, &run.reason)).collect::<Vec<_>>());
-    assert!(report.runs.iter().any(|run| matches!(run.step, skylut::bake::Step::Publish { table: skylut::bake::tables::TableId::Scattering, .. })), "{:?}", report.runs.iter().map(|run| &run.node).collect::<Vec<_>>());
+    let report = baker
+        .bake(
+            &context,
+            &edited.atmosphere,
+            &BakeSettings::from_scene(&edited),
+        )
+        .expect("bake");
+    assert_eq!(
+        report.nodes(),
+        ["publish"],
+        "{:?}",
+        report
+            .runs
+            .iter()
+            .map(|run| (&run.node, &run.reason))
+            .collect::<Vec<_>>()
+    );
+    assert!(
+        report.runs.iter().any(|run| matches!(
+            run.step,
+            skylut::bake::Step::Publish {
+                table: skylut::bake::tables::TableId::Scattering,
+                ..
+            }
+        )),
+        "{:?}",
+        report.runs.iter().map(|run| &run.node).collect::<Vec<_>>()
+    );
 }

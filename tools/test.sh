@@ -22,6 +22,13 @@ as_root() {
     if [ "$(id -u)" = 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else return 1; fi
 }
 
+if cargo fmt --version >/dev/null 2>&1; then
+    echo "== cargo fmt --check"
+    cargo fmt --all --check
+else
+    echo "== rustfmt missing (rustup component add rustfmt): formatting not checked"
+fi
+
 echo "== building skylut (release profile)"
 cargo build --locked --release --bins
 

@@ -12,8 +12,11 @@ mod presets;
 mod profile;
 
 pub use phase::PhaseFunction;
-pub use presets::{earth, earth_hazy, exponential_column_optical_depth, mars, slab, Preset, RGB_WAVELENGTHS_NM, SLAB_BOTTOM_RADIUS_M, SLAB_THICKNESS_M, TURBIDITY_REFERENCE_CHANNEL};
 pub use phase::{PhaseKind, PhaseSection};
+pub use presets::{
+    earth, earth_hazy, exponential_column_optical_depth, mars, slab, Preset, RGB_WAVELENGTHS_NM,
+    SLAB_BOTTOM_RADIUS_M, SLAB_THICKNESS_M, TURBIDITY_REFERENCE_CHANNEL,
+};
 pub use profile::{DensityLayer, DensityProfile, ProfileSection};
 
 use crate::error::FieldError;
@@ -47,7 +50,10 @@ impl Constituent {
     /// True when the constituent neither scatters nor absorbs in any channel: it then costs
     /// nothing and the plan may drop it.
     pub fn is_inert(&self) -> bool {
-        self.scattering_per_m.iter().chain(&self.absorption_per_m).all(|&value| value == 0.0)
+        self.scattering_per_m
+            .iter()
+            .chain(&self.absorption_per_m)
+            .all(|&value| value == 0.0)
     }
 }
 
@@ -87,7 +93,15 @@ impl Atmosphere {
     pub fn channel_subset(&self, channels: std::ops::Range<usize>) -> Atmosphere {
         let slice = |values: &[f64]| values[channels.clone()].to_vec();
         Atmosphere {
-            constituents: self.constituents.iter().map(|c| Constituent { scattering_per_m: slice(&c.scattering_per_m), absorption_per_m: slice(&c.absorption_per_m), ..c.clone() }).collect(),
+            constituents: self
+                .constituents
+                .iter()
+                .map(|c| Constituent {
+                    scattering_per_m: slice(&c.scattering_per_m),
+                    absorption_per_m: slice(&c.absorption_per_m),
+                    ..c.clone()
+                })
+                .collect(),
             ground_albedo: slice(&self.ground_albedo),
             solar_irradiance: slice(&self.solar_irradiance),
             wavelengths_nm: slice(&self.wavelengths_nm),
@@ -113,7 +127,10 @@ impl Atmosphere {
     /// and non-negative widths; wavelengths finite and > 0.
     pub fn validate(&self) -> Result<(), FieldError> {
         let radius_range = format!("accepted: finite, > 0 and <= {MAX_RADIUS_M:e} m");
-        for (field, value) in [("atmosphere.bottom_radius_m", self.bottom_radius_m), ("atmosphere.top_radius_m", self.top_radius_m)] {
+        for (field, value) in [
+            ("atmosphere.bottom_radius_m", self.bottom_radius_m),
+            ("atmosphere.top_radius_m", self.top_radius_m),
+        ] {
             if !(value.is_finite() && value > 0.0 && value <= MAX_RADIUS_M) {
                 return Err(FieldError::new(field, value, radius_range.clone()));
             }
@@ -122,46 +139,109 @@ impl Atmosphere {
             return Err(FieldError::new(
                 "atmosphere.top_radius_m",
                 self.top_radius_m,
-                format!("accepted: greater than bottom_radius_m ({} m)", self.bottom_radius_m),
+                format!(
+                    "accepted: greater than bottom_radius_m ({} m)",
+                    self.bottom_radius_m
+                ),
             ));
         }
         let channels = self.channel_count();
         if channels == 0 {
-            return Err(FieldError::new("atmosphere.wavelengths_nm", "[]", "accepted: at least one wavelength"));
+            return Err(FieldError::new(
+                "atmosphere.wavelengths_nm",
+                "[]",
+                "accepted: at least one wavelength",
+            ));
         }
         for (index, &wavelength) in self.wavelengths_nm.iter().enumerate() {
             if !(wavelength.is_finite() && wavelength > 0.0) {
-                return Err(FieldError::new(format!("atmosphere.wavelengths_nm[{index}]"), wavelength, "accepted: finite and > 0 nm"));
+                return Err(FieldError::new(
+                    format!("atmosphere.wavelengths_nm[{index}]"),
+                    wavelength,
+                    "accepted: finite and > 0 nm",
+                ));
             }
         }
-        check_channels("atmosphere.ground_albedo", &self.ground_albedo, channels, 0.0, 1.0)?;
-        check_channels("atmosphere.solar_irradiance", &self.solar_irradiance, channels, 0.0, f64::MAX)?;
+        check_channels(
+            "atmosphere.ground_albedo",
+            &self.ground_albedo,
+            channels,
+            0.0,
+            1.0,
+        )?;
+        check_channels(
+            "atmosphere.solar_irradiance",
+            &self.solar_irradiance,
+            channels,
+            0.0,
+            f64::MAX,
+        )?;
         let sun = self.sun_angular_radius_rad;
         if !(sun.is_finite() && sun > 0.0 && sun < std::f64::consts::FRAC_PI_2) {
-            return Err(FieldError::new("atmosphere.sun_angular_radius_rad", sun, "accepted: in (0, π/2) radians"));
+            return Err(FieldError::new(
+                "atmosphere.sun_angular_radius_rad",
+                sun,
+                "accepted: in (0, π/2) radians",
+            ));
         }
         if self.constituents.len() > MAX_CONSTITUENTS {
-            return Err(FieldError::new("atmosphere.constituents", format!("{} constituents", self.constituents.len()), format!("accepted: at most {MAX_CONSTITUENTS}")));
+            return Err(FieldError::new(
+                "atmosphere.constituents",
+                format!("{} constituents", self.constituents.len()),
+                format!("accepted: at most {MAX_CONSTITUENTS}"),
+            ));
         }
-        let layers: usize = self.constituents.iter().map(|constituent| constituent.profile.layers.len()).sum();
+        let layers: usize = self
+            .constituents
+            .iter()
+            .map(|constituent| constituent.profile.layers.len())
+            .sum();
         if layers > MAX_DENSITY_LAYERS {
-            return Err(FieldError::new("atmosphere.constituents[].profile.layers", format!("{layers} layers in all"), format!("accepted: at most {MAX_DENSITY_LAYERS} layers over all constituents")));
+            return Err(FieldError::new(
+                "atmosphere.constituents[].profile.layers",
+                format!("{layers} layers in all"),
+                format!("accepted: at most {MAX_DENSITY_LAYERS} layers over all constituents"),
+            ));
         }
         for (index, constituent) in self.constituents.iter().enumerate() {
             let prefix = format!("atmosphere.constituents[{index}]");
-            check_channels(&format!("{prefix}.scattering_per_m"), &constituent.scattering_per_m, channels, 0.0, f64::MAX)?;
-            check_channels(&format!("{prefix}.absorption_per_m"), &constituent.absorption_per_m, channels, 0.0, f64::MAX)?;
+            check_channels(
+                &format!("{prefix}.scattering_per_m"),
+                &constituent.scattering_per_m,
+                channels,
+                0.0,
+                f64::MAX,
+            )?;
+            check_channels(
+                &format!("{prefix}.absorption_per_m"),
+                &constituent.absorption_per_m,
+                channels,
+                0.0,
+                f64::MAX,
+            )?;
             let g = constituent.phase.asymmetry();
             if !(g.is_finite() && g > -1.0 && g < 1.0) {
-                return Err(FieldError::new(format!("{prefix}.phase.g"), g, "accepted: -1 < g < 1"));
+                return Err(FieldError::new(
+                    format!("{prefix}.phase.g"),
+                    g,
+                    "accepted: -1 < g < 1",
+                ));
             }
             if constituent.profile.layers.is_empty() {
-                return Err(FieldError::new(format!("{prefix}.profile.layers"), "[]", "accepted: at least one layer"));
+                return Err(FieldError::new(
+                    format!("{prefix}.profile.layers"),
+                    "[]",
+                    "accepted: at least one layer",
+                ));
             }
             for (layer_index, layer) in constituent.profile.layers.iter().enumerate() {
                 let layer_prefix = format!("{prefix}.profile.layers[{layer_index}]");
                 if !(layer.width_m.is_finite() && layer.width_m >= 0.0) {
-                    return Err(FieldError::new(format!("{layer_prefix}.width_m"), layer.width_m, "accepted: finite and >= 0 m"));
+                    return Err(FieldError::new(
+                        format!("{layer_prefix}.width_m"),
+                        layer.width_m,
+                        "accepted: finite and >= 0 m",
+                    ));
                 }
                 for (name, value) in [
                     ("exp_term", layer.exp_term),
@@ -170,7 +250,11 @@ impl Atmosphere {
                     ("constant_term", layer.constant_term),
                 ] {
                     if !value.is_finite() {
-                        return Err(FieldError::new(format!("{layer_prefix}.{name}"), value, "accepted: a finite number"));
+                        return Err(FieldError::new(
+                            format!("{layer_prefix}.{name}"),
+                            value,
+                            "accepted: a finite number",
+                        ));
                     }
                 }
             }
@@ -180,7 +264,13 @@ impl Atmosphere {
 }
 
 /// Checks that a per-channel list has one finite entry per channel, each in [min, max].
-fn check_channels(field: &str, values: &[f64], channels: usize, min: f64, max: f64) -> Result<(), FieldError> {
+fn check_channels(
+    field: &str,
+    values: &[f64],
+    channels: usize,
+    min: f64,
+    max: f64,
+) -> Result<(), FieldError> {
     if values.len() != channels {
         return Err(FieldError::new(
             field,
@@ -190,7 +280,11 @@ fn check_channels(field: &str, values: &[f64], channels: usize, min: f64, max: f
     }
     for (index, &value) in values.iter().enumerate() {
         if !(value.is_finite() && value >= min && value <= max) {
-            let range = if max == f64::MAX { format!("accepted: finite and >= {min}") } else { format!("accepted: in [{min}, {max}]") };
+            let range = if max == f64::MAX {
+                format!("accepted: finite and >= {min}")
+            } else {
+                format!("accepted: in [{min}, {max}]")
+            };
             return Err(FieldError::new(format!("{field}[{index}]"), value, range));
         }
     }

@@ -103,9 +103,10 @@ impl TryFrom<PhaseSection> for PhaseFunction {
         match (section.kind, section.g) {
             (PhaseKind::Rayleigh, None) => Ok(PhaseFunction::Rayleigh),
             (PhaseKind::Isotropic, None) => Ok(PhaseFunction::Isotropic),
-            (PhaseKind::Rayleigh | PhaseKind::Isotropic, Some(_)) => {
-                Err("phase.g applies only to kind = \"cornette-shanks\" or \"henyey-greenstein\"".into())
-            }
+            (PhaseKind::Rayleigh | PhaseKind::Isotropic, Some(_)) => Err(
+                "phase.g applies only to kind = \"cornette-shanks\" or \"henyey-greenstein\""
+                    .into(),
+            ),
             (PhaseKind::CornetteShanks | PhaseKind::HenyeyGreenstein, None) => {
                 Err("phase.g is required for this kind (accepted: -1 < g < 1)".into())
             }
@@ -126,10 +127,22 @@ impl TryFrom<PhaseSection> for PhaseFunction {
 impl From<PhaseFunction> for PhaseSection {
     fn from(phase: PhaseFunction) -> Self {
         match phase {
-            PhaseFunction::Rayleigh => PhaseSection { kind: PhaseKind::Rayleigh, g: None },
-            PhaseFunction::Isotropic => PhaseSection { kind: PhaseKind::Isotropic, g: None },
-            PhaseFunction::CornetteShanks { g } => PhaseSection { kind: PhaseKind::CornetteShanks, g: Some(g) },
-            PhaseFunction::HenyeyGreenstein { g } => PhaseSection { kind: PhaseKind::HenyeyGreenstein, g: Some(g) },
+            PhaseFunction::Rayleigh => PhaseSection {
+                kind: PhaseKind::Rayleigh,
+                g: None,
+            },
+            PhaseFunction::Isotropic => PhaseSection {
+                kind: PhaseKind::Isotropic,
+                g: None,
+            },
+            PhaseFunction::CornetteShanks { g } => PhaseSection {
+                kind: PhaseKind::CornetteShanks,
+                g: Some(g),
+            },
+            PhaseFunction::HenyeyGreenstein { g } => PhaseSection {
+                kind: PhaseKind::HenyeyGreenstein,
+                g: Some(g),
+            },
         }
     }
 }

@@ -93,7 +93,11 @@ pub fn earth() -> Atmosphere {
 /// Vertical optical depth from the ground to the top of an exponential layer,
 /// `β · H · (1 − exp(−Z / H))` (dimensionless), for a coefficient β per metre, scale height H and
 /// thickness Z in metres.
-pub fn exponential_column_optical_depth(coefficient_per_m: f64, scale_height_m: f64, thickness_m: f64) -> f64 {
+pub fn exponential_column_optical_depth(
+    coefficient_per_m: f64,
+    scale_height_m: f64,
+    thickness_m: f64,
+) -> f64 {
     coefficient_per_m * scale_height_m * (1.0 - (-thickness_m / scale_height_m).exp())
 }
 
@@ -107,12 +111,19 @@ pub fn earth_hazy(turbidity: f64) -> Atmosphere {
     let mut atmosphere = earth();
     let thickness_m = atmosphere.thickness_m();
     let channel = TURBIDITY_REFERENCE_CHANNEL;
-    let rayleigh_depth = exponential_column_optical_depth(atmosphere.constituents[0].scattering_per_m[channel], 8_000.0, thickness_m);
+    let rayleigh_depth = exponential_column_optical_depth(
+        atmosphere.constituents[0].scattering_per_m[channel],
+        8_000.0,
+        thickness_m,
+    );
     let mie_extinction = atmosphere.constituents[1].extinction_per_m()[channel];
     let mie_depth = exponential_column_optical_depth(mie_extinction, 1_200.0, thickness_m);
     let scale = (turbidity.max(1.0) - 1.0) * rayleigh_depth / mie_depth;
     let mie = &mut atmosphere.constituents[1];
-    mie.scattering_per_m.iter_mut().chain(mie.absorption_per_m.iter_mut()).for_each(|value| *value *= scale);
+    mie.scattering_per_m
+        .iter_mut()
+        .chain(mie.absorption_per_m.iter_mut())
+        .for_each(|value| *value *= scale);
     atmosphere
 }
 
@@ -130,7 +141,8 @@ pub fn mars() -> Atmosphere {
     let earth = earth();
     let scale_height_m: f64 = 11_100.0;
     let thickness_m: f64 = 80_000.0;
-    let dust_extinction_per_m = 0.5 / (scale_height_m * (1.0 - (-thickness_m / scale_height_m).exp()));
+    let dust_extinction_per_m =
+        0.5 / (scale_height_m * (1.0 - (-thickness_m / scale_height_m).exp()));
     let dust_albedo = [0.97, 0.92, 0.74];
     let orbit_factor = 1.0 / (1.524 * 1.524);
     Atmosphere {
@@ -139,22 +151,36 @@ pub fn mars() -> Atmosphere {
         constituents: vec![
             Constituent {
                 name: "rayleigh".into(),
-                scattering_per_m: earth.constituents[0].scattering_per_m.iter().map(|beta| beta * 0.0202).collect(),
+                scattering_per_m: earth.constituents[0]
+                    .scattering_per_m
+                    .iter()
+                    .map(|beta| beta * 0.0202)
+                    .collect(),
                 absorption_per_m: vec![0.0; 3],
                 profile: DensityProfile::exponential(scale_height_m),
                 phase: PhaseFunction::Rayleigh,
             },
             Constituent {
                 name: "mie".into(),
-                scattering_per_m: dust_albedo.iter().map(|albedo| dust_extinction_per_m * albedo).collect(),
-                absorption_per_m: dust_albedo.iter().map(|albedo| dust_extinction_per_m * (1.0 - albedo)).collect(),
+                scattering_per_m: dust_albedo
+                    .iter()
+                    .map(|albedo| dust_extinction_per_m * albedo)
+                    .collect(),
+                absorption_per_m: dust_albedo
+                    .iter()
+                    .map(|albedo| dust_extinction_per_m * (1.0 - albedo))
+                    .collect(),
                 profile: DensityProfile::exponential(scale_height_m),
                 phase: PhaseFunction::HenyeyGreenstein { g: 0.65 },
             },
         ],
         ground_albedo: vec![0.30, 0.20, 0.12],
         sun_angular_radius_rad: earth.sun_angular_radius_rad * 1.0 / 1.524,
-        solar_irradiance: earth.solar_irradiance.iter().map(|irradiance| irradiance * orbit_factor).collect(),
+        solar_irradiance: earth
+            .solar_irradiance
+            .iter()
+            .map(|irradiance| irradiance * orbit_factor)
+            .collect(),
         wavelengths_nm: RGB_WAVELENGTHS_NM.to_vec(),
     }
 }
@@ -172,7 +198,12 @@ pub const SLAB_THICKNESS_M: f64 = 10_000.0;
 /// vertical optical depth `optical_depth`, single-scattering albedo `single_scattering_albedo`
 /// and the given phase function, over a Lambertian ground of albedo `ground_albedo`. Three
 /// identical channels; solar irradiance 1 so that radiance reads as `L / E_sun`.
-pub fn slab(optical_depth: f64, single_scattering_albedo: f64, phase: PhaseFunction, ground_albedo: f64) -> Atmosphere {
+pub fn slab(
+    optical_depth: f64,
+    single_scattering_albedo: f64,
+    phase: PhaseFunction,
+    ground_albedo: f64,
+) -> Atmosphere {
     let extinction_per_m = optical_depth / SLAB_THICKNESS_M;
     Atmosphere {
         bottom_radius_m: SLAB_BOTTOM_RADIUS_M,

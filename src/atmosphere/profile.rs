@@ -136,17 +136,26 @@ impl DensityProfile {
         let mut layer_start_m = 0.0;
         for (index, layer) in self.layers.iter().enumerate() {
             let is_last = index + 1 == self.layers.len();
-            let layer_end_m = if is_last { f64::INFINITY } else { layer_start_m + layer.width_m };
+            let layer_end_m = if is_last {
+                f64::INFINITY
+            } else {
+                layer_start_m + layer.width_m
+            };
             for level in [0.0, 1.0] {
                 let crossing = if layer.exp_term == 0.0 && layer.linear_term_per_m != 0.0 {
                     Some((level - layer.constant_term) / layer.linear_term_per_m)
-                } else if layer.linear_term_per_m == 0.0 && layer.exp_term != 0.0 && layer.exp_scale_per_m != 0.0 {
+                } else if layer.linear_term_per_m == 0.0
+                    && layer.exp_term != 0.0
+                    && layer.exp_scale_per_m != 0.0
+                {
                     let ratio = (level - layer.constant_term) / layer.exp_term;
                     (ratio > 0.0).then(|| ratio.ln() / layer.exp_scale_per_m)
                 } else {
                     None
                 };
-                if let Some(altitude) = crossing.filter(|altitude| altitude.is_finite() && *altitude > layer_start_m && *altitude < layer_end_m) {
+                if let Some(altitude) = crossing.filter(|altitude| {
+                    altitude.is_finite() && *altitude > layer_start_m && *altitude < layer_end_m
+                }) {
                     kinks.push(altitude);
                 }
             }
@@ -168,12 +177,27 @@ impl DensityProfile {
         let mut layer_start_m = 0.0;
         for (index, layer) in self.layers.iter().enumerate() {
             let is_last = index + 1 == self.layers.len();
-            let layer_end_m = if is_last { f64::INFINITY } else { layer_start_m + layer.width_m };
-            if layer.exp_term != 0.0 && layer.exp_scale_per_m != 0.0 && layer.exp_scale_per_m.is_finite() {
+            let layer_end_m = if is_last {
+                f64::INFINITY
+            } else {
+                layer_start_m + layer.width_m
+            };
+            if layer.exp_term != 0.0
+                && layer.exp_scale_per_m != 0.0
+                && layer.exp_scale_per_m.is_finite()
+            {
                 let scale_height_m = 1.0 / layer.exp_scale_per_m.abs();
                 // A decaying term is densest at the layer's start, a growing one at its end.
-                let origin_m = if layer.exp_scale_per_m < 0.0 { layer_start_m } else { layer_end_m };
-                let toward = if layer.exp_scale_per_m < 0.0 { 1.0 } else { -1.0 };
+                let origin_m = if layer.exp_scale_per_m < 0.0 {
+                    layer_start_m
+                } else {
+                    layer_end_m
+                };
+                let toward = if layer.exp_scale_per_m < 0.0 {
+                    1.0
+                } else {
+                    -1.0
+                };
                 if origin_m.is_finite() {
                     for multiple in [1.0, 4.0, 16.0, 64.0] {
                         let altitude = origin_m + toward * multiple * scale_height_m;
@@ -220,17 +244,26 @@ impl TryFrom<ProfileSection> for DensityProfile {
         match section {
             ProfileSection::Exponential { scale_height_m } => {
                 if !(scale_height_m.is_finite() && scale_height_m > 0.0) {
-                    return Err(format!("profile.scale_height_m = {scale_height_m}: accepted: finite and > 0 m"));
+                    return Err(format!(
+                        "profile.scale_height_m = {scale_height_m}: accepted: finite and > 0 m"
+                    ));
                 }
                 Ok(DensityProfile::exponential(scale_height_m))
             }
             ProfileSection::Constant => Ok(DensityProfile::constant()),
-            ProfileSection::Tent { center_m, half_width_m } => {
+            ProfileSection::Tent {
+                center_m,
+                half_width_m,
+            } => {
                 if !(half_width_m.is_finite() && half_width_m > 0.0) {
-                    return Err(format!("profile.half_width_m = {half_width_m}: accepted: finite and > 0 m"));
+                    return Err(format!(
+                        "profile.half_width_m = {half_width_m}: accepted: finite and > 0 m"
+                    ));
                 }
                 if !(center_m.is_finite() && center_m >= 0.0) {
-                    return Err(format!("profile.center_m = {center_m}: accepted: finite and >= 0 m"));
+                    return Err(format!(
+                        "profile.center_m = {center_m}: accepted: finite and >= 0 m"
+                    ));
                 }
                 Ok(DensityProfile::tent(center_m, half_width_m))
             }
@@ -246,6 +279,8 @@ impl TryFrom<ProfileSection> for DensityProfile {
 
 impl From<DensityProfile> for ProfileSection {
     fn from(profile: DensityProfile) -> Self {
-        ProfileSection::Layers { layers: profile.layers }
+        ProfileSection::Layers {
+            layers: profile.layers,
+        }
     }
 }

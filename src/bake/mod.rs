@@ -99,7 +99,11 @@ impl BakeSettings {
             transmittance_samples: bake.transmittance_samples,
             scattering_samples: bake.scattering_samples,
             density_directions: bake.density_directions,
-            scattering_orders: if scene.effects.multiple_scattering { bake.scattering_orders } else { 1 },
+            scattering_orders: if scene.effects.multiple_scattering {
+                bake.scattering_orders
+            } else {
+                1
+            },
             mie_in_alpha: bake.mie_in_alpha,
             max_sun_zenith_deg: bake.max_sun_zenith_deg,
             multiple_scattering_transfer: bake.multiple_scattering_transfer,
@@ -131,7 +135,10 @@ impl BakeSettings {
 
     /// Texels of the 3D-packed scattering table.
     pub fn scattering_texels(&self) -> u64 {
-        self.scattering_size.iter().map(|&size| size as u64).product()
+        self.scattering_size
+            .iter()
+            .map(|&size| size as u64)
+            .product()
     }
 
     /// Whether the bake runs scattering orders beyond the first (and so needs their scratch
@@ -143,14 +150,21 @@ impl BakeSettings {
     /// Bytes of every texture and buffer a bake of `atmosphere` allocates: the sum over its
     /// inventory ([`tables::inventory`]), which the baker allocates from.
     pub fn device_bytes(&self, atmosphere: &Atmosphere) -> u64 {
-        tables::inventory(atmosphere, self).iter().map(tables::TableSpec::bytes).sum()
+        tables::inventory(atmosphere, self)
+            .iter()
+            .map(tables::TableSpec::bytes)
+            .sum()
     }
 
     /// Checks the settings against the device before any allocation: every table within the
     /// adapter's texture and buffer limits.
     pub fn check_device_limits(&self, context: &GpuContext) -> Result<(), FieldError> {
         if self.scattering_size[2] % 2 != 0 {
-            return Err(FieldError::new("bake.scattering_size[2]", self.scattering_size[2], "accepted: an even μ size (half the rows hit the ground)"));
+            return Err(FieldError::new(
+                "bake.scattering_size[2]",
+                self.scattering_size[2],
+                "accepted: an even μ size (half the rows hit the ground)",
+            ));
         }
         let capabilities = &context.capabilities;
         let largest = 16 * self.scattering_texels();
@@ -179,7 +193,10 @@ impl BakeSettings {
             ));
         }
         let limit_2d = capabilities.max_texture_dimension_2d;
-        for (field, size) in [("bake.transmittance_size", self.transmittance_size), ("bake.irradiance_size", self.irradiance_size)] {
+        for (field, size) in [
+            ("bake.transmittance_size", self.transmittance_size),
+            ("bake.irradiance_size", self.irradiance_size),
+        ] {
             if size.iter().any(|&side| side > limit_2d) {
                 return Err(FieldError::new(field, format!("{size:?}"), format!("accepted: sides of at most {limit_2d} on adapter {} (max_texture_dimension_2d)", context.adapter.name)));
             }
@@ -190,24 +207,56 @@ impl BakeSettings {
 
 /// The passes a full bake of `atmosphere` with `settings` runs, each named as its timings are,
 /// in the order they first run, with why: what [`Baker`] records for a first bake.
-pub fn planned_passes(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<(&'static str, String)> {
-    let mut passes = vec![(Pass::Transmittance.name(), "the transmittance table".to_string())];
+pub fn planned_passes(
+    atmosphere: &Atmosphere,
+    settings: &BakeSettings,
+) -> Vec<(&'static str, String)> {
+    let mut passes = vec![(
+        Pass::Transmittance.name(),
+        "the transmittance table".to_string(),
+    )];
     if settings.multiple_scattering_transfer {
-        passes.push((Pass::MultipleScatteringTransfer.name(), "the transfer table Ψ (bake.multiple_scattering_transfer)".to_string()));
+        passes.push((
+            Pass::MultipleScatteringTransfer.name(),
+            "the transfer table Ψ (bake.multiple_scattering_transfer)".to_string(),
+        ));
     }
     if settings.has_orders() {
         let orders = format!("orders 2 to {}", settings.scattering_orders);
-        passes.push((Pass::SingleScattering.name(), "the single-scattering tables, which the orders start from".to_string()));
+        passes.push((
+            Pass::SingleScattering.name(),
+            "the single-scattering tables, which the orders start from".to_string(),
+        ));
         passes.push((Pass::DirectIrradiance.name(), "direct sunlight on the ground: the first bounce, which order 2 scatters (made again with every bake of the orders)".to_string()));
         passes.push((Pass::IncidentRadiance.name(), format!("per order, the light arriving from each direction of the density's grid ({orders})")));
-        passes.push((Pass::ScatteringDensity.name(), format!("per order, {orders}")));
-        passes.push((Pass::IndirectIrradiance.name(), format!("per order, {orders}")));
-        passes.push((Pass::MultipleScattering.name(), format!("per order, {orders}")));
+        passes.push((
+            Pass::ScatteringDensity.name(),
+            format!("per order, {orders}"),
+        ));
+        passes.push((
+            Pass::IndirectIrradiance.name(),
+            format!("per order, {orders}"),
+        ));
+        passes.push((
+            Pass::MultipleScattering.name(),
+            format!("per order, {orders}"),
+        ));
     } else {
         passes.push((Pass::SingleScattering.name(), "the single-scattering tables (multiple scattering is off: no order passes, no order tables)".to_string()));
     }
-    let published: Vec<&str> = tables::inventory(atmosphere, settings).iter().filter(|spec| spec.role == tables::TableRole::Published).map(|spec| spec.id.name()).collect();
-    passes.push(("publish", format!("the final tables into the textures frames sample, as {}: {}", settings.precision_name(), published.join(", "))));
+    let published: Vec<&str> = tables::inventory(atmosphere, settings)
+        .iter()
+        .filter(|spec| spec.role == tables::TableRole::Published)
+        .map(|spec| spec.id.name())
+        .collect();
+    passes.push((
+        "publish",
+        format!(
+            "the final tables into the textures frames sample, as {}: {}",
+            settings.precision_name(),
+            published.join(", ")
+        ),
+    ));
     passes
 }
 
@@ -244,31 +293,56 @@ impl std::fmt::Display for Node {
 pub enum Step {
     /// Rows `first..first + count` of the transmittance table (every row, or ranges of them
     /// when steps are split: `Baker::set_slices_per_step`).
-    Transmittance { first: u32, count: u32 },
+    Transmittance {
+        first: u32,
+        count: u32,
+    },
     MultipleScatteringTransfer,
     /// r slices `first..first + count` of the single-scattering tables.
-    SingleScattering { first: u32, count: u32 },
+    SingleScattering {
+        first: u32,
+        count: u32,
+    },
     /// Clear the sums of the orders and make the direct irradiance that order 2 reads.
     BeginOrders,
     /// One pass of an order: the density of r slices `first..first + count` (every slice, or
     /// ranges of them when steps are split: `Baker::set_slices_per_step`), then the indirect
     /// irradiance, then the multiple scattering of the same ranges, in that order.
-    OrderPart { order: u32, part: OrderPart },
+    OrderPart {
+        order: u32,
+        part: OrderPart,
+    },
     /// A final table copied into its published texture: slices `first..first + count` of a 3D
     /// table, all of a 2D one (0, 1).
-    Publish { table: TableId, first: u32, count: u32 },
+    Publish {
+        table: TableId,
+        first: u32,
+        count: u32,
+    },
 }
 
 /// A part of an order split into r slices.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OrderPart {
     /// The incident radiance of r slices `first..first + count`, which their density sums.
-    Incident { first: u32, count: u32 },
-    Density { first: u32, count: u32 },
+    Incident {
+        first: u32,
+        count: u32,
+    },
+    Density {
+        first: u32,
+        count: u32,
+    },
     /// The indirect irradiance of rows `first..first + count` of the irradiance table (its r
     /// rows, in proportion to the r slices when steps are split).
-    Irradiance { first: u32, count: u32 },
-    Multiple { first: u32, count: u32 },
+    Irradiance {
+        first: u32,
+        count: u32,
+    },
+    Multiple {
+        first: u32,
+        count: u32,
+    },
 }
 
 impl Step {
@@ -287,7 +361,10 @@ impl Step {
     /// step, the radiance of the r slices that end the table.
     pub fn finished_order(&self, r_slices: u32) -> Option<u32> {
         match self {
-            Step::OrderPart { order, part: OrderPart::Multiple { first, count } } if first + count == r_slices => Some(*order),
+            Step::OrderPart {
+                order,
+                part: OrderPart::Multiple { first, count },
+            } if first + count == r_slices => Some(*order),
             _ => None,
         }
     }
@@ -304,8 +381,17 @@ impl Step {
     /// `LutLayout.r_slice_offset` (0 where it covers a whole table).
     fn first(&self) -> u32 {
         match self {
-            Step::Transmittance { first, .. } | Step::SingleScattering { first, .. } | Step::Publish { first, .. } => *first,
-            Step::OrderPart { part: OrderPart::Incident { first, .. } | OrderPart::Density { first, .. } | OrderPart::Irradiance { first, .. } | OrderPart::Multiple { first, .. }, .. } => *first,
+            Step::Transmittance { first, .. }
+            | Step::SingleScattering { first, .. }
+            | Step::Publish { first, .. } => *first,
+            Step::OrderPart {
+                part:
+                    OrderPart::Incident { first, .. }
+                    | OrderPart::Density { first, .. }
+                    | OrderPart::Irradiance { first, .. }
+                    | OrderPart::Multiple { first, .. },
+                ..
+            } => *first,
             _ => 0,
         }
     }
@@ -315,14 +401,55 @@ impl std::fmt::Display for Step {
     fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let node = self.node();
         match self {
-            Step::OrderPart { order, part: OrderPart::Incident { first, count } } => write!(formatter, "{node} (order {order}, incident radiance of r slices {first}–{})", first + count - 1),
-            Step::OrderPart { order, part: OrderPart::Density { first, count } } => write!(formatter, "{node} (order {order}, density of r slices {first}–{})", first + count - 1),
-            Step::OrderPart { order, part: OrderPart::Irradiance { first, count } } => write!(formatter, "{node} (order {order}, indirect irradiance of rows {first}–{})", first + count - 1),
-            Step::OrderPart { order, part: OrderPart::Multiple { first, count } } => write!(formatter, "{node} (order {order}, radiance of r slices {first}–{})", first + count - 1),
+            Step::OrderPart {
+                order,
+                part: OrderPart::Incident { first, count },
+            } => write!(
+                formatter,
+                "{node} (order {order}, incident radiance of r slices {first}–{})",
+                first + count - 1
+            ),
+            Step::OrderPart {
+                order,
+                part: OrderPart::Density { first, count },
+            } => write!(
+                formatter,
+                "{node} (order {order}, density of r slices {first}–{})",
+                first + count - 1
+            ),
+            Step::OrderPart {
+                order,
+                part: OrderPart::Irradiance { first, count },
+            } => write!(
+                formatter,
+                "{node} (order {order}, indirect irradiance of rows {first}–{})",
+                first + count - 1
+            ),
+            Step::OrderPart {
+                order,
+                part: OrderPart::Multiple { first, count },
+            } => write!(
+                formatter,
+                "{node} (order {order}, radiance of r slices {first}–{})",
+                first + count - 1
+            ),
             Step::BeginOrders => write!(formatter, "{node} (clear, direct irradiance)"),
-            Step::Transmittance { first, count } => write!(formatter, "{node} (rows {first}–{})", first + count - 1),
-            Step::SingleScattering { first, count } => write!(formatter, "{node} (r slices {first}–{})", first + count - 1),
-            Step::Publish { table, first, count } => write!(formatter, "{node} ({}, slices {first}–{})", table.name(), first + count - 1),
+            Step::Transmittance { first, count } => {
+                write!(formatter, "{node} (rows {first}–{})", first + count - 1)
+            }
+            Step::SingleScattering { first, count } => {
+                write!(formatter, "{node} (r slices {first}–{})", first + count - 1)
+            }
+            Step::Publish {
+                table,
+                first,
+                count,
+            } => write!(
+                formatter,
+                "{node} ({}, slices {first}–{})",
+                table.name(),
+                first + count - 1
+            ),
             _ => write!(formatter, "{node}"),
         }
     }
@@ -358,12 +485,21 @@ impl BakeReport {
     }
 
     pub fn total_milliseconds(&self) -> f64 {
-        self.runs.iter().flat_map(|run| &run.passes).map(|pass| pass.milliseconds).sum()
+        self.runs
+            .iter()
+            .flat_map(|run| &run.passes)
+            .map(|pass| pass.milliseconds)
+            .sum()
     }
 
     /// Milliseconds of the passes named `pass`, summed over the runs.
     pub fn pass_milliseconds(&self, pass: &str) -> f64 {
-        self.runs.iter().flat_map(|run| &run.passes).filter(|timing| timing.label == pass).map(|timing| timing.milliseconds).sum()
+        self.runs
+            .iter()
+            .flat_map(|run| &run.passes)
+            .filter(|timing| timing.label == pass)
+            .map(|timing| timing.milliseconds)
+            .sum()
     }
 }
 
@@ -396,11 +532,23 @@ fn hash_f64s(hasher: &mut DefaultHasher, values: &[f64]) {
 
 fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     let mut hasher = DefaultHasher::new();
-    hash_f64s(&mut hasher, &[atmosphere.bottom_radius_m, atmosphere.top_radius_m]);
+    hash_f64s(
+        &mut hasher,
+        &[atmosphere.bottom_radius_m, atmosphere.top_radius_m],
+    );
     for constituent in &atmosphere.constituents {
         hash_f64s(&mut hasher, &constituent.extinction_per_m());
         for layer in &constituent.profile.layers {
-            hash_f64s(&mut hasher, &[layer.width_m, layer.exp_term, layer.exp_scale_per_m, layer.linear_term_per_m, layer.constant_term]);
+            hash_f64s(
+                &mut hasher,
+                &[
+                    layer.width_m,
+                    layer.exp_term,
+                    layer.exp_scale_per_m,
+                    layer.linear_term_per_m,
+                    layer.constant_term,
+                ],
+            );
         }
     }
     settings.transmittance_size.hash(&mut hasher);
@@ -422,14 +570,21 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
         let table = uniforms::scattering_table_of(constituent.phase);
         table.hash(&mut hasher);
         // The phase enters single scattering only as a ratio to its table's own phase.
-        let reference = if table == 0 { crate::atmosphere::PhaseFunction::Rayleigh } else { table_b };
+        let reference = if table == 0 {
+            crate::atmosphere::PhaseFunction::Rayleigh
+        } else {
+            table_b
+        };
         if constituent.phase != reference {
             format!("{:?}/{:?}", constituent.phase, reference).hash(&mut hasher);
         }
     }
     settings.scattering_size.hash(&mut hasher);
     settings.scattering_samples.hash(&mut hasher);
-    hash_f64s(&mut hasher, &[settings.max_sun_zenith_deg, settings.mu_warp]);
+    hash_f64s(
+        &mut hasher,
+        &[settings.max_sun_zenith_deg, settings.mu_warp],
+    );
     let single_scattering = hasher.finish();
 
     for constituent in &atmosphere.constituents {
@@ -442,7 +597,12 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     settings.density_directions.hash(&mut hasher);
     settings.geometric_tail.hash(&mut hasher);
     let multiple_scattering = hasher.finish();
-    NodeKeys { transmittance, single_scattering, multiple_scattering, transfer }
+    NodeKeys {
+        transmittance,
+        single_scattering,
+        multiple_scattering,
+        transfer,
+    }
 }
 
 /// Which of the optional tables a bake of an atmosphere with some settings stores. A table that
@@ -468,22 +628,43 @@ impl StoredTables {
     pub fn of(atmosphere: &Atmosphere, settings: &BakeSettings) -> StoredTables {
         let table_b = uniforms::table_scatters(atmosphere, 1);
         let orders = settings.has_orders();
-        StoredTables { single_mie: table_b && !settings.mie_in_alpha_for(atmosphere), multiple: orders, irradiance: orders, table_b_scatters: table_b, transfer: settings.multiple_scattering_transfer }
+        StoredTables {
+            single_mie: table_b && !settings.mie_in_alpha_for(atmosphere),
+            multiple: orders,
+            irradiance: orders,
+            table_b_scatters: table_b,
+            transfer: settings.multiple_scattering_transfer,
+        }
     }
 
     /// The final tables a set of this bake leaves out (`irradiance`, `single_mie`, `multiple`,
     /// `transfer`), each with the reason.
     pub fn omitted(&self) -> Vec<OmittedTable> {
         let mut omitted = Vec::new();
-        let mut omit = |table: &str, reason: &str| omitted.push(OmittedTable { table: table.to_string(), reason: reason.to_string() });
+        let mut omit = |table: &str, reason: &str| {
+            omitted.push(OmittedTable {
+                table: table.to_string(),
+                reason: reason.to_string(),
+            })
+        };
         if !self.irradiance {
             omit("irradiance", "multiple scattering is off (scattering_orders = 1): the ground's skylight comes from the orders, so it is zero");
         }
         if !self.single_mie {
-            omit("single_mie", if self.table_b_scatters { "Mie is folded into the scattering table's alpha (mie_in_alpha)" } else { "no constituent of table B (a Mie-like phase function) scatters, so it is zero" });
+            omit(
+                "single_mie",
+                if self.table_b_scatters {
+                    "Mie is folded into the scattering table's alpha (mie_in_alpha)"
+                } else {
+                    "no constituent of table B (a Mie-like phase function) scatters, so it is zero"
+                },
+            );
         }
         if !self.multiple {
-            omit("multiple", "multiple scattering is off (scattering_orders = 1), so it is zero");
+            omit(
+                "multiple",
+                "multiple scattering is off (scattering_orders = 1), so it is zero",
+            );
         }
         if !self.transfer {
             omit("transfer", "Hillaire's Ψ was not asked for (bake.multiple_scattering_transfer = false): no frame pass reads it");
@@ -494,7 +675,11 @@ impl StoredTables {
     /// The `LutLayoutGpu::absent_tables` bits of the published tables that are placeholders.
     pub fn absent_bits(&self) -> u32 {
         let mut bits = 0;
-        for (stored, bit) in [(self.single_mie, uniforms::ABSENT_SINGLE_B), (self.multiple, uniforms::ABSENT_MULTIPLE), (self.irradiance, uniforms::ABSENT_IRRADIANCE)] {
+        for (stored, bit) in [
+            (self.single_mie, uniforms::ABSENT_SINGLE_B),
+            (self.multiple, uniforms::ABSENT_MULTIPLE),
+            (self.irradiance, uniforms::ABSENT_IRRADIANCE),
+        ] {
             if !stored {
                 bits |= bit;
             }
@@ -550,7 +735,12 @@ fn producer(table: TableId) -> Node {
         TableId::BakeTransmittance => Node::Transmittance,
         TableId::Transfer => Node::MultipleScatteringTransfer,
         TableId::SingleA | TableId::SingleB => Node::SingleScattering,
-        TableId::DeltaIrradiance(_) | TableId::DeltaMultiple(_) | TableId::IncidentRadiance | TableId::Density | TableId::IrradianceSum | TableId::MultipleSum => Node::MultipleScattering,
+        TableId::DeltaIrradiance(_)
+        | TableId::DeltaMultiple(_)
+        | TableId::IncidentRadiance
+        | TableId::Density
+        | TableId::IrradianceSum
+        | TableId::MultipleSum => Node::MultipleScattering,
         _ => Node::Publish,
     }
 }
@@ -636,17 +826,31 @@ impl Baker {
     /// whose key changed, or whose tables were allocated anew, and what depends on them.
     /// Returns the planned steps with reasons. A bake in progress is replaced; what it left
     /// half made is made again.
-    pub fn prepare(&mut self, context: &GpuContext, atmosphere: &Atmosphere, settings: &BakeSettings) -> Result<Vec<String>, FieldError> {
+    pub fn prepare(
+        &mut self,
+        context: &GpuContext,
+        atmosphere: &Atmosphere,
+        settings: &BakeSettings,
+    ) -> Result<Vec<String>, FieldError> {
         atmosphere.validate()?;
         settings.check_device_limits(context)?;
         let device = &context.device;
         let keys = node_keys(atmosphere, settings);
         let stored = StoredTables::of(atmosphere, settings);
-        let (tables, fresh) = BakeTables::allocate(device, settings, stored, tables::inventory(atmosphere, settings), self.tables.take());
+        let (tables, fresh) = BakeTables::allocate(
+            device,
+            settings,
+            stored,
+            tables::inventory(atmosphere, settings),
+            self.tables.take(),
+        );
         let allocated_anew = |node: Node| fresh.iter().any(|&table| producer(table) == node);
         let first_bake = self.keys.is_none();
         let baked = self.baked;
-        let reason = |node: Node, baked_key: Option<u64>, upstream: Option<(Node, bool)>| -> Option<String> {
+        let reason = |node: Node,
+                      baked_key: Option<u64>,
+                      upstream: Option<(Node, bool)>|
+         -> Option<String> {
             if let Some((upstream, true)) = upstream {
                 return Some(format!("{upstream} re-baked"));
             }
@@ -664,16 +868,41 @@ impl Baker {
             }
         };
         let transmittance = reason(Node::Transmittance, baked.transmittance, None);
-        let transfer = if settings.multiple_scattering_transfer { reason(Node::MultipleScatteringTransfer, baked.transfer, Some((Node::Transmittance, transmittance.is_some()))) } else { None };
-        let single = reason(Node::SingleScattering, baked.single_scattering, Some((Node::Transmittance, transmittance.is_some())));
-        let multiple = if settings.has_orders() { reason(Node::MultipleScattering, baked.multiple_scattering, Some((Node::SingleScattering, single.is_some()))) } else { None };
+        let transfer = if settings.multiple_scattering_transfer {
+            reason(
+                Node::MultipleScatteringTransfer,
+                baked.transfer,
+                Some((Node::Transmittance, transmittance.is_some())),
+            )
+        } else {
+            None
+        };
+        let single = reason(
+            Node::SingleScattering,
+            baked.single_scattering,
+            Some((Node::Transmittance, transmittance.is_some())),
+        );
+        let multiple = if settings.has_orders() {
+            reason(
+                Node::MultipleScattering,
+                baked.multiple_scattering,
+                Some((Node::SingleScattering, single.is_some())),
+            )
+        } else {
+            None
+        };
         // One pass a step, in ranges of r slices when steps are split (`set_slices_per_step`):
         // the transmittance in as many ranges of rows, the single scattering, each order's
         // incident radiance and density (also in ranges its buffer holds), irradiance and
         // radiance, and the published 3D tables.
         let r_size = settings.scattering_size[3];
         let slices = self.slices_per_step.unwrap_or(r_size).clamp(1, r_size);
-        let ranges = |size: u32, count: u32| -> Vec<(u32, u32)> { (0..size).step_by(count as usize).map(|first| (first, count.min(size - first))).collect() };
+        let ranges = |size: u32, count: u32| -> Vec<(u32, u32)> {
+            (0..size)
+                .step_by(count as usize)
+                .map(|first| (first, count.min(size - first)))
+                .collect()
+        };
         let rows = settings.transmittance_size[1];
         let mut pending: Vec<(Step, String)> = Vec::new();
         if let Some(reason) = transmittance.clone() {
@@ -692,19 +921,44 @@ impl Baker {
         if let Some(reason) = multiple.clone() {
             pending.push((Step::BeginOrders, reason.clone()));
             let irradiance_rows = settings.irradiance_size[1];
-            let irradiance_ranges = ranges(irradiance_rows, (irradiance_rows * slices / r_size).max(1));
+            let irradiance_ranges =
+                ranges(irradiance_rows, (irradiance_rows * slices / r_size).max(1));
             let ranges = |slices: u32| ranges(r_size, slices);
             let density_ranges = ranges(slices.min(tables::incident_slices(settings)));
             for order in 2..=settings.scattering_orders {
                 for &(first, count) in &density_ranges {
-                    pending.push((Step::OrderPart { order, part: OrderPart::Incident { first, count } }, reason.clone()));
-                    pending.push((Step::OrderPart { order, part: OrderPart::Density { first, count } }, reason.clone()));
+                    pending.push((
+                        Step::OrderPart {
+                            order,
+                            part: OrderPart::Incident { first, count },
+                        },
+                        reason.clone(),
+                    ));
+                    pending.push((
+                        Step::OrderPart {
+                            order,
+                            part: OrderPart::Density { first, count },
+                        },
+                        reason.clone(),
+                    ));
                 }
                 for &(first, count) in &irradiance_ranges {
-                    pending.push((Step::OrderPart { order, part: OrderPart::Irradiance { first, count } }, reason.clone()));
+                    pending.push((
+                        Step::OrderPart {
+                            order,
+                            part: OrderPart::Irradiance { first, count },
+                        },
+                        reason.clone(),
+                    ));
                 }
                 for &(first, count) in &ranges(slices) {
-                    pending.push((Step::OrderPart { order, part: OrderPart::Multiple { first, count } }, reason.clone()));
+                    pending.push((
+                        Step::OrderPart {
+                            order,
+                            part: OrderPart::Multiple { first, count },
+                        },
+                        reason.clone(),
+                    ));
                 }
             }
         }
@@ -714,25 +968,68 @@ impl Baker {
             _ => multiple.is_some(),
         };
         for (index, table) in TableId::PUBLISHED.into_iter().enumerate() {
-            if tables.spec(table).is_some_and(|spec| spec.role != tables::TableRole::Published) {
+            if tables
+                .spec(table)
+                .is_some_and(|spec| spec.role != tables::TableRole::Published)
+            {
                 continue;
             }
             let source = source_node(table);
             let reason = if ran(source) {
                 Some(format!("{source} re-baked"))
-            } else if baked.published[index].is_some() && table == TableId::Scattering && baked.published[index] != Some(publish_key(table, &keys, settings.mie_in_alpha_for(atmosphere))) {
-                Some("Mie in alpha switched (bake.mie_in_alpha): its alpha channel changes".to_string())
+            } else if baked.published[index].is_some()
+                && table == TableId::Scattering
+                && baked.published[index]
+                    != Some(publish_key(
+                        table,
+                        &keys,
+                        settings.mie_in_alpha_for(atmosphere),
+                    ))
+            {
+                Some(
+                    "Mie in alpha switched (bake.mie_in_alpha): its alpha channel changes"
+                        .to_string(),
+                )
             } else if fresh.contains(&table) {
-                Some(format!("its texture was allocated anew ({}, {})", tables.spec(table).map_or("", |spec| if spec.format == wgpu::TextureFormat::Rgba16Float { "f16" } else { "f32" }), precision_key(table)))
-            } else if baked.published[index] != Some(publish_key(table, &keys, settings.mie_in_alpha_for(atmosphere))) {
+                Some(format!(
+                    "its texture was allocated anew ({}, {})",
+                    tables.spec(table).map_or("", |spec| {
+                        if spec.format == wgpu::TextureFormat::Rgba16Float {
+                            "f16"
+                        } else {
+                            "f32"
+                        }
+                    }),
+                    precision_key(table)
+                ))
+            } else if baked.published[index]
+                != Some(publish_key(
+                    table,
+                    &keys,
+                    settings.mie_in_alpha_for(atmosphere),
+                ))
+            {
                 Some("its last publish was left unfinished".to_string())
             } else {
                 None
             };
             if let Some(reason) = reason {
-                let three_d = tables.spec(table).is_some_and(|spec| spec.storage == TableStorage::Texture3d);
-                for (first, count) in if three_d { ranges(r_size, slices) } else { vec![(0, 1)] } {
-                    pending.push((Step::Publish { table, first, count }, reason.clone()));
+                let three_d = tables
+                    .spec(table)
+                    .is_some_and(|spec| spec.storage == TableStorage::Texture3d);
+                for (first, count) in if three_d {
+                    ranges(r_size, slices)
+                } else {
+                    vec![(0, 1)]
+                } {
+                    pending.push((
+                        Step::Publish {
+                            table,
+                            first,
+                            count,
+                        },
+                        reason.clone(),
+                    ));
                 }
             }
         }
@@ -762,9 +1059,17 @@ impl Baker {
         let tail = settings.geometric_tail && last_order >= 3;
         // The bake reads its own table B whenever some Mie-like constituent scatters, even where
         // the frame reads single Mie from alpha: its layouts mark B absent only without one.
-        let bake_absent = (stored.absent_bits() & !uniforms::ABSENT_SINGLE_B) | if stored.table_b_scatters { 0 } else { uniforms::ABSENT_SINGLE_B };
+        let bake_absent = (stored.absent_bits() & !uniforms::ABSENT_SINGLE_B)
+            | if stored.table_b_scatters {
+                0
+            } else {
+                uniforms::ABSENT_SINGLE_B
+            };
         let step_layout = |step: Step| -> LutLayoutGpu {
-            let mut layout = LutLayoutGpu { absent_tables: bake_absent, ..layout };
+            let mut layout = LutLayoutGpu {
+                absent_tables: bake_absent,
+                ..layout
+            };
             layout.scattering_order = step.order();
             layout.geometric_tail = (tail && step.order() == last_order) as u32;
             layout.r_slice_offset = step.first();
@@ -773,12 +1078,23 @@ impl Baker {
         let mut layout_bytes = vec![0u8; LAYOUT_STRIDE as usize * pending.len().max(1)];
         for (index, (step, _)) in pending.iter().enumerate() {
             let offset = index * LAYOUT_STRIDE as usize;
-            layout_bytes[offset..offset + std::mem::size_of::<LutLayoutGpu>()].copy_from_slice(bytemuck::bytes_of(&step_layout(*step)));
+            layout_bytes[offset..offset + std::mem::size_of::<LutLayoutGpu>()]
+                .copy_from_slice(bytemuck::bytes_of(&step_layout(*step)));
         }
         use wgpu::util::DeviceExt;
-        self.layout_buffer = Some(device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("bake layouts"), contents: &layout_bytes, usage: wgpu::BufferUsages::UNIFORM }));
+        self.layout_buffer = Some(
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("bake layouts"),
+                contents: &layout_bytes,
+                usage: wgpu::BufferUsages::UNIFORM,
+            }),
+        );
         let atmosphere_gpu = AtmosphereGpu::new(atmosphere, 0);
-        self.pipelines.set_extinction_module(if self.general { String::new() } else { specialise::extinction_module(&atmosphere_gpu.params) });
+        self.pipelines.set_extinction_module(if self.general {
+            String::new()
+        } else {
+            specialise::extinction_module(&atmosphere_gpu.params)
+        });
         self.atmosphere_buffers = Some(AtmosphereBuffers::new(device, &atmosphere_gpu));
         self.layout = Some(layout);
         self.tables = Some(tables);
@@ -795,55 +1111,128 @@ impl Baker {
                 }
             }
         }
-        let plan = pending.iter().map(|(step, reason)| format!("{step}: {reason}")).collect();
-        self.pending = pending.into_iter().enumerate().map(|(index, (step, reason))| (step, reason, index as u32)).collect();
+        let plan = pending
+            .iter()
+            .map(|(step, reason)| format!("{step}: {reason}"))
+            .collect();
+        self.pending = pending
+            .into_iter()
+            .enumerate()
+            .map(|(index, (step, reason))| (step, reason, index as u32))
+            .collect();
         Ok(plan)
     }
 
     /// Records the next step of the prepared bake into `encoder` (timed by `profiler` when
     /// given) without submitting it; returns the step and why it runs, `None` when nothing is
     /// left. The caller submits the encoder; the steps recorded into one encoder run in order.
-    pub fn record_step(&mut self, context: &GpuContext, encoder: &mut wgpu::CommandEncoder, mut profiler: Option<&mut Profiler>) -> Result<Option<(Step, String)>, GpuError> {
+    pub fn record_step(
+        &mut self,
+        context: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        mut profiler: Option<&mut Profiler>,
+    ) -> Result<Option<(Step, String)>, GpuError> {
         let Some((step, reason, layout_index)) = self.pending.pop_front() else {
             return Ok(None);
         };
-        let tables = self.tables.as_ref().expect("prepare() allocates the tables");
+        let tables = self
+            .tables
+            .as_ref()
+            .expect("prepare() allocates the tables");
         let layout = self.layout.expect("prepare() sets the layout");
-        let layout_buffer = self.layout_buffer.as_ref().expect("prepare() uploads the layouts");
-        let atmosphere = self.atmosphere_buffers.as_ref().expect("prepare() uploads the atmosphere");
+        let layout_buffer = self
+            .layout_buffer
+            .as_ref()
+            .expect("prepare() uploads the layouts");
+        let atmosphere = self
+            .atmosphere_buffers
+            .as_ref()
+            .expect("prepare() uploads the atmosphere");
         let layout_offset = layout_index * LAYOUT_STRIDE as u32;
         let settings = &tables.settings;
         let slots = tables::delta_slots(settings);
         let slot = |order: u32| (order % slots as u32) as u8;
         let view = |id: TableId| tables.view(id);
-        let buffer = |id: TableId| tables.buffer(id).expect("the pass's buffer is in the inventory");
+        let buffer = |id: TableId| {
+            tables
+                .buffer(id)
+                .expect("the pass's buffer is in the inventory")
+        };
         let [nu, mu_s, mu, _] = settings.scattering_size;
-        let irradiance_groups = (settings.irradiance_size[0].div_ceil(8), settings.irradiance_size[1].div_ceil(8), 1);
+        let irradiance_groups = (
+            settings.irradiance_size[0].div_ceil(8),
+            settings.irradiance_size[1].div_ceil(8),
+            1,
+        );
         let context_device = &context.device;
-        let mut run = |pass: Pass, groups: (u32, u32, u32), bindings: PassBindings, encoder: &mut wgpu::CommandEncoder| -> Result<(), GpuError> {
-            self.pipelines.record(context_device, encoder, profiler.as_deref_mut(), pass, groups, atmosphere, layout_buffer, layout_offset, &bindings)
+        let mut run = |pass: Pass,
+                       groups: (u32, u32, u32),
+                       bindings: PassBindings,
+                       encoder: &mut wgpu::CommandEncoder|
+         -> Result<(), GpuError> {
+            self.pipelines.record(
+                context_device,
+                encoder,
+                profiler.as_deref_mut(),
+                pass,
+                groups,
+                atmosphere,
+                layout_buffer,
+                layout_offset,
+                &bindings,
+            )
         };
         match step {
             Step::Transmittance { count, .. } => {
                 // A workgroup is 64 texels of one row.
-                run(Pass::Transmittance, (settings.transmittance_size[0].div_ceil(64), count, 1), PassBindings::writing(&[view(TableId::BakeTransmittance).expect("table")]), encoder)?;
+                run(
+                    Pass::Transmittance,
+                    (settings.transmittance_size[0].div_ceil(64), count, 1),
+                    PassBindings::writing(&[view(TableId::BakeTransmittance).expect("table")]),
+                    encoder,
+                )?;
             }
             Step::MultipleScatteringTransfer => {
                 let size = settings.transfer_size;
-                let bindings = PassBindings { transmittance: view(TableId::BakeTransmittance), buffers: vec![buffer(TableId::Transfer)], ..Default::default() };
-                run(Pass::MultipleScatteringTransfer, (size[0].div_ceil(8), size[1].div_ceil(8), 1), bindings, encoder)?;
+                let bindings = PassBindings {
+                    transmittance: view(TableId::BakeTransmittance),
+                    buffers: vec![buffer(TableId::Transfer)],
+                    ..Default::default()
+                };
+                run(
+                    Pass::MultipleScatteringTransfer,
+                    (size[0].div_ceil(8), size[1].div_ceil(8), 1),
+                    bindings,
+                    encoder,
+                )?;
             }
             Step::SingleScattering { count, .. } => {
-                let bindings = PassBindings { transmittance: view(TableId::BakeTransmittance), textures_out: vec![view(TableId::SingleA).expect("table"), view(TableId::SingleB).expect("table")], ..Default::default() };
+                let bindings = PassBindings {
+                    transmittance: view(TableId::BakeTransmittance),
+                    textures_out: vec![
+                        view(TableId::SingleA).expect("table"),
+                        view(TableId::SingleB).expect("table"),
+                    ],
+                    ..Default::default()
+                };
                 // A workgroup is 64 texels (ν·μs) of one (μ, r) ray.
-                run(Pass::SingleScattering, ((nu * mu_s).div_ceil(64), mu, count), bindings, encoder)?;
+                run(
+                    Pass::SingleScattering,
+                    ((nu * mu_s).div_ceil(64), mu, count),
+                    bindings,
+                    encoder,
+                )?;
             }
             Step::BeginOrders => {
                 encoder.clear_buffer(buffer(TableId::MultipleSum), 0, None);
                 encoder.clear_buffer(buffer(TableId::IrradianceSum), 0, None);
                 // The direct irradiance, which order 2's density reads, is the delta irradiance
                 // "of order 1".
-                let bindings = PassBindings { transmittance: view(TableId::BakeTransmittance), textures_out: vec![view(TableId::DeltaIrradiance(slot(1))).expect("table")], ..Default::default() };
+                let bindings = PassBindings {
+                    transmittance: view(TableId::BakeTransmittance),
+                    textures_out: vec![view(TableId::DeltaIrradiance(slot(1))).expect("table")],
+                    ..Default::default()
+                };
                 run(Pass::DirectIrradiance, irradiance_groups, bindings, encoder)?;
             }
             Step::OrderPart { part, .. } => {
@@ -852,14 +1241,31 @@ impl Baker {
                 let light = PassBindings {
                     single_a: view(TableId::SingleA),
                     single_b: view(TableId::SingleB),
-                    delta_multiple: if order > 2 { view(TableId::DeltaMultiple(slot(order - 1))) } else { None },
+                    delta_multiple: if order > 2 {
+                        view(TableId::DeltaMultiple(slot(order - 1)))
+                    } else {
+                        None
+                    },
                     ..Default::default()
                 };
-                let incident = PassBindings { transmittance: view(TableId::BakeTransmittance), delta_irradiance: view(TableId::DeltaIrradiance(slot(order - 1))), buffers: vec![buffer(TableId::IncidentRadiance)], ..light.clone() };
-                let density = PassBindings { textures_out: vec![view(TableId::Density).expect("table")], buffers: vec![buffer(TableId::IncidentRadiance)], ..Default::default() };
+                let incident = PassBindings {
+                    transmittance: view(TableId::BakeTransmittance),
+                    delta_irradiance: view(TableId::DeltaIrradiance(slot(order - 1))),
+                    buffers: vec![buffer(TableId::IncidentRadiance)],
+                    ..light.clone()
+                };
+                let density = PassBindings {
+                    textures_out: vec![view(TableId::Density).expect("table")],
+                    buffers: vec![buffer(TableId::IncidentRadiance)],
+                    ..Default::default()
+                };
                 let irradiance = PassBindings {
                     // The tail of the last order reads the order before's irradiance.
-                    delta_irradiance: if slots == 2 { view(TableId::DeltaIrradiance(slot(order - 1))) } else { None },
+                    delta_irradiance: if slots == 2 {
+                        view(TableId::DeltaIrradiance(slot(order - 1)))
+                    } else {
+                        None
+                    },
                     textures_out: vec![view(TableId::DeltaIrradiance(slot(order))).expect("table")],
                     buffers: vec![buffer(TableId::IrradianceSum)],
                     ..light
@@ -867,34 +1273,87 @@ impl Baker {
                 let multiple = PassBindings {
                     transmittance: view(TableId::BakeTransmittance),
                     density: view(TableId::Density),
-                    delta_multiple: if slots == 2 { view(TableId::DeltaMultiple(slot(order - 1))) } else { None },
+                    delta_multiple: if slots == 2 {
+                        view(TableId::DeltaMultiple(slot(order - 1)))
+                    } else {
+                        None
+                    },
                     textures_out: vec![view(TableId::DeltaMultiple(slot(order))).expect("table")],
                     buffers: vec![buffer(TableId::MultipleSum)],
                     ..Default::default()
                 };
                 let steps = tables::density_theta_steps(settings);
                 match part {
-                    OrderPart::Incident { count, .. } => run(Pass::IncidentRadiance, ((steps * steps).div_ceil(64), mu_s, count), incident, encoder)?,
-                    OrderPart::Density { count, .. } => run(Pass::ScatteringDensity, (mu.div_ceil(64) * nu.div_ceil(4), mu_s, count), density, encoder)?,
+                    OrderPart::Incident { count, .. } => run(
+                        Pass::IncidentRadiance,
+                        ((steps * steps).div_ceil(64), mu_s, count),
+                        incident,
+                        encoder,
+                    )?,
+                    OrderPart::Density { count, .. } => run(
+                        Pass::ScatteringDensity,
+                        (mu.div_ceil(64) * nu.div_ceil(4), mu_s, count),
+                        density,
+                        encoder,
+                    )?,
                     // A workgroup is 64 texels of one row.
-                    OrderPart::Irradiance { count, .. } => run(Pass::IndirectIrradiance, (settings.irradiance_size[0].div_ceil(64), count, 1), irradiance, encoder)?,
+                    OrderPart::Irradiance { count, .. } => run(
+                        Pass::IndirectIrradiance,
+                        (settings.irradiance_size[0].div_ceil(64), count, 1),
+                        irradiance,
+                        encoder,
+                    )?,
                     // A workgroup is 64 texels (ν·μs) of one (μ, r) ray.
-                    OrderPart::Multiple { count, .. } => run(Pass::MultipleScattering, ((nu * mu_s).div_ceil(64), mu, count), multiple, encoder)?,
+                    OrderPart::Multiple { count, .. } => run(
+                        Pass::MultipleScattering,
+                        ((nu * mu_s).div_ceil(64), mu, count),
+                        multiple,
+                        encoder,
+                    )?,
                 }
             }
-            Step::Publish { table, first, count } => {
+            Step::Publish {
+                table,
+                first,
+                count,
+            } => {
                 let spec = tables.spec(table).expect("a published table");
                 let target = view(table).expect("a published texture");
                 let source = match table {
-                    TableId::Transmittance => pipelines::PublishSource::Texture2d(view(TableId::BakeTransmittance).expect("table")),
-                    TableId::Irradiance => pipelines::PublishSource::Buffer(buffer(TableId::IrradianceSum)),
-                    TableId::Scattering => pipelines::PublishSource::Texture3d { texture: view(TableId::SingleA).expect("table"), alpha: (layout.mie_in_alpha == 1).then(|| view(TableId::SingleB).expect("table")) },
-                    TableId::SingleMie => pipelines::PublishSource::Texture3d { texture: view(TableId::SingleB).expect("table"), alpha: None },
+                    TableId::Transmittance => pipelines::PublishSource::Texture2d(
+                        view(TableId::BakeTransmittance).expect("table"),
+                    ),
+                    TableId::Irradiance => {
+                        pipelines::PublishSource::Buffer(buffer(TableId::IrradianceSum))
+                    }
+                    TableId::Scattering => pipelines::PublishSource::Texture3d {
+                        texture: view(TableId::SingleA).expect("table"),
+                        alpha: (layout.mie_in_alpha == 1)
+                            .then(|| view(TableId::SingleB).expect("table")),
+                    },
+                    TableId::SingleMie => pipelines::PublishSource::Texture3d {
+                        texture: view(TableId::SingleB).expect("table"),
+                        alpha: None,
+                    },
                     _ => pipelines::PublishSource::Buffer(buffer(TableId::MultipleSum)),
                 };
-                let precision = if spec.format == wgpu::TextureFormat::Rgba16Float { Precision::F16 } else { Precision::F32 };
+                let precision = if spec.format == wgpu::TextureFormat::Rgba16Float {
+                    Precision::F16
+                } else {
+                    Precision::F32
+                };
                 let [width, height, _] = spec.extent();
-                self.pipelines.record_publish(context_device, encoder, profiler.as_deref_mut(), &source, target, [width, height, count], first, spec.storage == TableStorage::Texture3d, precision)?;
+                self.pipelines.record_publish(
+                    context_device,
+                    encoder,
+                    profiler.as_deref_mut(),
+                    &source,
+                    target,
+                    [width, height, count],
+                    first,
+                    spec.storage == TableStorage::Texture3d,
+                    precision,
+                )?;
             }
         }
         let keys = self.keys.expect("prepare() sets the keys");
@@ -919,16 +1378,31 @@ impl Baker {
     /// left.
     pub fn step(&mut self, context: &GpuContext) -> Result<Option<NodeRun>, GpuError> {
         let mut profiler = Profiler::for_one_pass(context);
-        let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("bake step") });
-        let Some((step, reason)) = self.record_step(context, &mut encoder, Some(&mut profiler))? else {
+        let mut encoder = context
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("bake step"),
+            });
+        let Some((step, reason)) = self.record_step(context, &mut encoder, Some(&mut profiler))?
+        else {
             return Ok(None);
         };
         let passes = profiler.submit_and_time(context, encoder)?;
-        Ok(Some(NodeRun { step, node: step.to_string(), reason, passes }))
+        Ok(Some(NodeRun {
+            step,
+            node: step.to_string(),
+            reason,
+            passes,
+        }))
     }
 
     /// Prepares and runs a whole bake.
-    pub fn bake(&mut self, context: &GpuContext, atmosphere: &Atmosphere, settings: &BakeSettings) -> anyhow::Result<BakeReport> {
+    pub fn bake(
+        &mut self,
+        context: &GpuContext,
+        atmosphere: &Atmosphere,
+        settings: &BakeSettings,
+    ) -> anyhow::Result<BakeReport> {
         self.prepare(context, atmosphere, settings)?;
         let mut report = BakeReport::default();
         while let Some(run) = self.step(context)? {
@@ -957,14 +1431,25 @@ impl Baker {
 /// table, whether its alpha holds single Mie.
 fn publish_key(table: TableId, keys: &NodeKeys, mie_in_alpha: bool) -> u64 {
     let key = keys.of(source_node(table));
-    if table == TableId::Scattering { key ^ (mie_in_alpha as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) } else { key }
+    if table == TableId::Scattering {
+        key ^ (mie_in_alpha as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+    } else {
+        key
+    }
 }
 
 fn published_index(table: TableId) -> usize {
-    TableId::PUBLISHED.iter().position(|&published| published == table).expect("a published table")
+    TableId::PUBLISHED
+        .iter()
+        .position(|&published| published == table)
+        .expect("a published table")
 }
 
 /// The scene key that sets a published table's precision.
 fn precision_key(table: TableId) -> &'static str {
-    if table == TableId::Transmittance { "bake.transmittance_precision" } else { "bake.scattering_precision" }
+    if table == TableId::Transmittance {
+        "bake.transmittance_precision"
+    } else {
+        "bake.scattering_precision"
+    }
 }

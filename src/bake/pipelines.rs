@@ -77,7 +77,10 @@ pub struct PassBindings<'a> {
 impl<'a> PassBindings<'a> {
     /// A pass that reads no table and writes `textures`.
     pub fn writing(textures: &[&'a wgpu::TextureView]) -> PassBindings<'a> {
-        PassBindings { textures_out: textures.to_vec(), ..Default::default() }
+        PassBindings {
+            textures_out: textures.to_vec(),
+            ..Default::default()
+        }
     }
 }
 
@@ -85,7 +88,10 @@ impl<'a> PassBindings<'a> {
 pub enum PublishSource<'a> {
     Texture2d(&'a wgpu::TextureView),
     /// A 3D texture, and with Mie in alpha the texture whose first channel becomes alpha.
-    Texture3d { texture: &'a wgpu::TextureView, alpha: Option<&'a wgpu::TextureView> },
+    Texture3d {
+        texture: &'a wgpu::TextureView,
+        alpha: Option<&'a wgpu::TextureView>,
+    },
     /// A buffer the orders accumulated in (2D or 3D as the published table).
     Buffer(&'a wgpu::Buffer),
 }
@@ -108,7 +114,11 @@ pub struct BakePipelines {
     sampler: wgpu::Sampler,
     passes: Vec<(Pass, wgpu::BindGroupLayout, wgpu::ComputePipeline)>,
     /// The publish pipelines made so far: (3D, precision) → layout and pipeline.
-    publish: Vec<((bool, Precision), wgpu::BindGroupLayout, wgpu::ComputePipeline)>,
+    publish: Vec<(
+        (bool, Precision),
+        wgpu::BindGroupLayout,
+        wgpu::ComputePipeline,
+    )>,
     placeholder_2d: wgpu::TextureView,
     placeholder_3d: wgpu::TextureView,
     placeholder_buffer: wgpu::Buffer,
@@ -120,18 +130,33 @@ pub struct BakePipelines {
 
 impl BakePipelines {
     pub fn new(device: &wgpu::Device) -> BakePipelines {
-        let TablePassLayouts { atmosphere: atmosphere_layout, tables: tables_layout, .. } = TablePassLayouts::new(device);
+        let TablePassLayouts {
+            atmosphere: atmosphere_layout,
+            tables: tables_layout,
+            ..
+        } = TablePassLayouts::new(device);
         // The bake binds each step's layout at its offset in one buffer.
         let lut_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("bake layout"),
             entries: &[wgpu::BindGroupLayoutEntry {
                 binding: 0,
                 visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: true, min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<crate::gpu::uniforms::LutLayoutGpu>() as u64) },
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<
+                        crate::gpu::uniforms::LutLayoutGpu,
+                    >() as u64),
+                },
                 count: None,
             }],
         });
-        let placeholder_buffer = device.create_buffer(&wgpu::BufferDescriptor { label: Some("placeholder buffer"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        let placeholder_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("placeholder buffer"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         BakePipelines {
             atmosphere_layout,
             lut_layout,
@@ -150,7 +175,8 @@ impl BakePipelines {
     /// (`specialise::extinction_module`); its pipeline is made again when the text changed.
     pub fn set_extinction_module(&mut self, module: String) {
         if module != self.extinction_module {
-            self.passes.retain(|(pass, _, _)| *pass != Pass::Transmittance);
+            self.passes
+                .retain(|(pass, _, _)| *pass != Pass::Transmittance);
             self.extinction_module = module;
         }
     }
@@ -161,7 +187,11 @@ impl BakePipelines {
     }
 
     fn pass_pipeline(&mut self, device: &wgpu::Device, pass: Pass) -> Result<usize, GpuError> {
-        if let Some(index) = self.passes.iter().position(|(candidate, _, _)| *candidate == pass) {
+        if let Some(index) = self
+            .passes
+            .iter()
+            .position(|(candidate, _, _)| *candidate == pass)
+        {
             return Ok(index);
         }
         let entries: Vec<wgpu::BindGroupLayoutEntry> = pass
@@ -169,17 +199,49 @@ impl BakePipelines {
             .iter()
             .enumerate()
             .map(|(binding, output)| match output {
-                Output::Texture2d => gpu::storage_texture_entry(binding as u32, wgpu::TextureFormat::Rgba32Float, wgpu::TextureViewDimension::D2),
-                Output::Texture3d => gpu::storage_texture_entry(binding as u32, wgpu::TextureFormat::Rgba32Float, wgpu::TextureViewDimension::D3),
+                Output::Texture2d => gpu::storage_texture_entry(
+                    binding as u32,
+                    wgpu::TextureFormat::Rgba32Float,
+                    wgpu::TextureViewDimension::D2,
+                ),
+                Output::Texture3d => gpu::storage_texture_entry(
+                    binding as u32,
+                    wgpu::TextureFormat::Rgba32Float,
+                    wgpu::TextureViewDimension::D3,
+                ),
                 Output::Buffer => gpu::storage_entry(binding as u32, false),
                 Output::ReadBuffer => gpu::storage_entry(binding as u32, true),
             })
             .collect();
-        let outputs = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(pass.name()), entries: &entries });
-        let layouts = [&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &outputs];
+        let outputs = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(pass.name()),
+            entries: &entries,
+        });
+        let layouts = [
+            &self.atmosphere_layout,
+            &self.lut_layout,
+            &self.tables_layout,
+            &outputs,
+        ];
         let name = format!("{}.wgsl", pass.name());
-        let generated: Vec<(&str, &str)> = if pass == Pass::Transmittance && !self.extinction_module.is_empty() { vec![(super::specialise::EXTINCTION_FILE, self.extinction_module.as_str())] } else { Vec::new() };
-        let pipeline = gpu::compute_pipeline_composed(device, &name, "main", &layouts, &[], gpu::shader::Composition::for_device(device), &generated)?;
+        let generated: Vec<(&str, &str)> =
+            if pass == Pass::Transmittance && !self.extinction_module.is_empty() {
+                vec![(
+                    super::specialise::EXTINCTION_FILE,
+                    self.extinction_module.as_str(),
+                )]
+            } else {
+                Vec::new()
+            };
+        let pipeline = gpu::compute_pipeline_composed(
+            device,
+            &name,
+            "main",
+            &layouts,
+            &[],
+            gpu::shader::Composition::for_device(device),
+            &generated,
+        )?;
         self.passes.push((pass, outputs, pipeline));
         Ok(self.passes.len() - 1)
     }
@@ -201,7 +263,10 @@ impl BakePipelines {
     ) -> Result<(), GpuError> {
         let index = self.pass_pipeline(device, pass)?;
         let (_, outputs_layout, pipeline) = &self.passes[index];
-        fn texture<'t>(view: Option<&'t wgpu::TextureView>, placeholder: &'t wgpu::TextureView) -> wgpu::BindingResource<'t> {
+        fn texture<'t>(
+            view: Option<&'t wgpu::TextureView>,
+            placeholder: &'t wgpu::TextureView,
+        ) -> wgpu::BindingResource<'t> {
             wgpu::BindingResource::TextureView(view.unwrap_or(placeholder))
         }
         let table_entries = [
@@ -213,19 +278,62 @@ impl BakePipelines {
             texture(bindings.density, &self.placeholder_3d),
             wgpu::BindingResource::Sampler(&self.sampler),
         ];
-        let entries: Vec<wgpu::BindGroupEntry> = table_entries.into_iter().enumerate().map(|(binding, resource)| wgpu::BindGroupEntry { binding: binding as u32, resource }).collect();
-        let tables = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("tables"), layout: &self.tables_layout, entries: &entries });
-        let output_resources: Vec<wgpu::BindingResource> = bindings.textures_out.iter().map(|view| wgpu::BindingResource::TextureView(view)).chain(bindings.buffers.iter().map(|buffer| buffer.as_entire_binding())).collect();
-        assert_eq!(output_resources.len(), pass.outputs().len(), "{}: the outputs its shader declares", pass.name());
-        let output_entries: Vec<wgpu::BindGroupEntry> = output_resources.into_iter().enumerate().map(|(binding, resource)| wgpu::BindGroupEntry { binding: binding as u32, resource }).collect();
-        let outputs = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("outputs"), layout: outputs_layout, entries: &output_entries });
+        let entries: Vec<wgpu::BindGroupEntry> = table_entries
+            .into_iter()
+            .enumerate()
+            .map(|(binding, resource)| wgpu::BindGroupEntry {
+                binding: binding as u32,
+                resource,
+            })
+            .collect();
+        let tables = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tables"),
+            layout: &self.tables_layout,
+            entries: &entries,
+        });
+        let output_resources: Vec<wgpu::BindingResource> = bindings
+            .textures_out
+            .iter()
+            .map(|view| wgpu::BindingResource::TextureView(view))
+            .chain(
+                bindings
+                    .buffers
+                    .iter()
+                    .map(|buffer| buffer.as_entire_binding()),
+            )
+            .collect();
+        assert_eq!(
+            output_resources.len(),
+            pass.outputs().len(),
+            "{}: the outputs its shader declares",
+            pass.name()
+        );
+        let output_entries: Vec<wgpu::BindGroupEntry> = output_resources
+            .into_iter()
+            .enumerate()
+            .map(|(binding, resource)| wgpu::BindGroupEntry {
+                binding: binding as u32,
+                resource,
+            })
+            .collect();
+        let outputs = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("outputs"),
+            layout: outputs_layout,
+            entries: &output_entries,
+        });
         let atmosphere_group = atmosphere.bind_group(device, &self.atmosphere_layout);
         let lut_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("bake layout"),
             layout: &self.lut_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: layout_buffer, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<crate::gpu::uniforms::LutLayoutGpu>() as u64) }),
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: layout_buffer,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<
+                        crate::gpu::uniforms::LutLayoutGpu,
+                    >() as u64),
+                }),
             }],
         });
         let mut compute = begin_pass(encoder, profiler, pass.name());
@@ -238,8 +346,17 @@ impl BakePipelines {
         Ok(())
     }
 
-    fn publish_pipeline(&mut self, device: &wgpu::Device, three_d: bool, precision: Precision) -> Result<usize, GpuError> {
-        if let Some(index) = self.publish.iter().position(|(key, _, _)| *key == (three_d, precision)) {
+    fn publish_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        three_d: bool,
+        precision: Precision,
+    ) -> Result<usize, GpuError> {
+        if let Some(index) = self
+            .publish
+            .iter()
+            .position(|(key, _, _)| *key == (three_d, precision))
+        {
             return Ok(index);
         }
         let format = super::tables::format_of(precision);
@@ -247,15 +364,37 @@ impl BakePipelines {
         if three_d {
             entries.push(gpu::loaded_texture_entry(2, wgpu::TextureViewDimension::D3));
             entries.push(gpu::loaded_texture_entry(3, wgpu::TextureViewDimension::D3));
-            entries.push(gpu::storage_texture_entry(6, format, wgpu::TextureViewDimension::D3));
+            entries.push(gpu::storage_texture_entry(
+                6,
+                format,
+                wgpu::TextureViewDimension::D3,
+            ));
         } else {
             entries.push(gpu::loaded_texture_entry(1, wgpu::TextureViewDimension::D2));
-            entries.push(gpu::storage_texture_entry(5, format, wgpu::TextureViewDimension::D2));
+            entries.push(gpu::storage_texture_entry(
+                5,
+                format,
+                wgpu::TextureViewDimension::D2,
+            ));
         }
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("publish"), entries: &entries });
-        let composition = crate::gpu::shader::Composition { published: precision, ..crate::gpu::shader::Composition::for_device(device) };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("publish"),
+            entries: &entries,
+        });
+        let composition = crate::gpu::shader::Composition {
+            published: precision,
+            ..crate::gpu::shader::Composition::for_device(device)
+        };
         let entry_point = if three_d { "publish_3d" } else { "publish_2d" };
-        let pipeline = gpu::compute_pipeline_composed(device, "publish.wgsl", entry_point, &[&layout], &[], composition, &[])?;
+        let pipeline = gpu::compute_pipeline_composed(
+            device,
+            "publish.wgsl",
+            entry_point,
+            &[&layout],
+            &[],
+            composition,
+            &[],
+        )?;
         self.publish.push(((three_d, precision), layout, pipeline));
         Ok(self.publish.len() - 1)
     }
@@ -283,30 +422,70 @@ impl BakePipelines {
             _ => (0, 0),
         };
         use wgpu::util::DeviceExt;
-        let params = PublishParamsGpu { size: extent, from_buffer, second_alpha, first_slice, _padding: [0; 2] };
-        let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("publish params"), contents: bytemuck::bytes_of(&params), usage: wgpu::BufferUsages::UNIFORM });
+        let params = PublishParamsGpu {
+            size: extent,
+            from_buffer,
+            second_alpha,
+            first_slice,
+            _padding: [0; 2],
+        };
+        let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("publish params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
         let source_buffer = match source {
             PublishSource::Buffer(buffer) => buffer,
             _ => &self.placeholder_buffer,
         };
-        let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: params_buffer.as_entire_binding() }, wgpu::BindGroupEntry { binding: 4, resource: source_buffer.as_entire_binding() }];
+        let mut entries = vec![
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: params_buffer.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 4,
+                resource: source_buffer.as_entire_binding(),
+            },
+        ];
         if three_d {
             let (texture, alpha) = match source {
-                PublishSource::Texture3d { texture, alpha } => (*texture, alpha.unwrap_or(&self.placeholder_3d)),
+                PublishSource::Texture3d { texture, alpha } => {
+                    (*texture, alpha.unwrap_or(&self.placeholder_3d))
+                }
                 _ => (&self.placeholder_3d, &self.placeholder_3d),
             };
-            entries.push(wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(texture) });
-            entries.push(wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(alpha) });
-            entries.push(wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(target) });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::TextureView(texture),
+            });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::TextureView(alpha),
+            });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 6,
+                resource: wgpu::BindingResource::TextureView(target),
+            });
         } else {
             let texture = match source {
                 PublishSource::Texture2d(texture) => *texture,
                 _ => &self.placeholder_2d,
             };
-            entries.push(wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(texture) });
-            entries.push(wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(target) });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(texture),
+            });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 5,
+                resource: wgpu::BindingResource::TextureView(target),
+            });
         }
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("publish"), layout, entries: &entries });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("publish"),
+            layout,
+            entries: &entries,
+        });
         let mut compute = begin_pass(encoder, profiler, "publish");
         compute.set_pipeline(pipeline);
         compute.set_bind_group(0, &group, &[]);
@@ -316,9 +495,16 @@ impl BakePipelines {
 }
 
 /// A compute pass named `label`, with timestamps where `profiler` takes them.
-fn begin_pass<'encoder>(encoder: &'encoder mut wgpu::CommandEncoder, profiler: Option<&mut Profiler>, label: &str) -> wgpu::ComputePass<'encoder> {
+fn begin_pass<'encoder>(
+    encoder: &'encoder mut wgpu::CommandEncoder,
+    profiler: Option<&mut Profiler>,
+    label: &str,
+) -> wgpu::ComputePass<'encoder> {
     match profiler {
         Some(profiler) => profiler.compute_pass(encoder, label),
-        None => encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None }),
+        None => encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(label),
+            timestamp_writes: None,
+        }),
     }
 }

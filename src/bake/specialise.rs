@@ -23,19 +23,32 @@ pub fn extinction_module(params: &AtmosphereParamsGpu) -> String {
     let count = (params.constituent_count as usize).min(params.constituents.len());
     let mut terms = Vec::new();
     for (index, constituent) in params.constituents[..count].iter().enumerate() {
-        if constituent.scattering_per_km.iter().chain(&constituent.absorption_per_km).all(|&coefficient| coefficient == 0.0) {
+        if constituent
+            .scattering_per_km
+            .iter()
+            .chain(&constituent.absorption_per_km)
+            .all(|&coefficient| coefficient == 0.0)
+        {
             continue;
         }
         let first = constituent.first_layer as usize;
         let layers = &params.layers[first..first + constituent.layer_count as usize];
-        let _ = writeln!(text, "fn density_of_constituent_{index}(altitude_km: Length) -> Number {{");
+        let _ = writeln!(
+            text,
+            "fn density_of_constituent_{index}(altitude_km: Length) -> Number {{"
+        );
         let mut layer_start_km = 0.0f32;
         for (position, layer) in layers.iter().enumerate() {
             if position + 1 == layers.len() {
                 let _ = writeln!(text, "    return {};", layer_density(layer));
             } else {
                 let bound = layer_start_km + layer.width_km;
-                let _ = writeln!(text, "    if (altitude_km < {}) {{\n        return {};\n    }}", literal(bound), layer_density(layer));
+                let _ = writeln!(
+                    text,
+                    "    if (altitude_km < {}) {{\n        return {};\n    }}",
+                    literal(bound),
+                    layer_density(layer)
+                );
                 layer_start_km = bound;
             }
         }
@@ -58,10 +71,17 @@ pub fn extinction_module(params: &AtmosphereParamsGpu) -> String {
 fn layer_density(layer: &DensityLayerGpu) -> String {
     let mut sum = Vec::new();
     if layer.exp_term != 0.0 {
-        sum.push(format!("{} * exp(min({} * altitude_km, 64.0))", literal(layer.exp_term), literal(layer.exp_scale_per_km)));
+        sum.push(format!(
+            "{} * exp(min({} * altitude_km, 64.0))",
+            literal(layer.exp_term),
+            literal(layer.exp_scale_per_km)
+        ));
     }
     if layer.linear_term_per_km != 0.0 {
-        sum.push(format!("{} * altitude_km", literal(layer.linear_term_per_km)));
+        sum.push(format!(
+            "{} * altitude_km",
+            literal(layer.linear_term_per_km)
+        ));
     }
     if layer.constant_term != 0.0 || sum.is_empty() {
         sum.push(literal(layer.constant_term));
@@ -91,7 +111,10 @@ mod tests {
             let text = literal(value);
             let parsed: f32 = text.trim_matches(|c| c == '(' || c == ')').parse().unwrap();
             assert_eq!(parsed.to_bits(), value.to_bits(), "{text}");
-            assert!(text.contains('.') || text.contains('e'), "{text} is not a float literal");
+            assert!(
+                text.contains('.') || text.contains('e'),
+                "{text} is not a float literal"
+            );
         }
     }
 
@@ -100,7 +123,11 @@ mod tests {
         let params = AtmosphereGpu::new(&crate::atmosphere::earth(), 0).params;
         let text = extinction_module(&params);
         // Rayleigh and Mie: one exponential layer each; ozone: a tent of two linear layers.
-        assert_eq!(text.matches("fn density_of_constituent_").count(), 3, "{text}");
+        assert_eq!(
+            text.matches("fn density_of_constituent_").count(),
+            3,
+            "{text}"
+        );
         assert_eq!(text.matches("exp(min(").count(), 2, "{text}");
         assert_eq!(text.matches("if (altitude_km < 25.0)").count(), 1, "{text}");
     }

@@ -55,7 +55,13 @@ pub enum TableId {
 
 impl TableId {
     /// The published tables, in the order frames bind them.
-    pub const PUBLISHED: [TableId; 5] = [TableId::Transmittance, TableId::Irradiance, TableId::Scattering, TableId::SingleMie, TableId::Multiple];
+    pub const PUBLISHED: [TableId; 5] = [
+        TableId::Transmittance,
+        TableId::Irradiance,
+        TableId::Scattering,
+        TableId::SingleMie,
+        TableId::Multiple,
+    ];
 
     /// The table's name in plans, reports and sets (the published ones are the set's tables).
     pub fn name(&self) -> &'static str {
@@ -151,7 +157,10 @@ impl TableSpec {
 
     /// The same allocation (everything but the reason).
     fn same_allocation(&self, other: &TableSpec) -> bool {
-        self.id == other.id && self.storage == other.storage && self.size == other.size && self.format == other.format
+        self.id == other.id
+            && self.storage == other.storage
+            && self.size == other.size
+            && self.format == other.format
     }
 }
 
@@ -174,7 +183,11 @@ pub fn format_of(precision: Precision) -> wgpu::TextureFormat {
 /// Whether the last order reads the previous order's delta tables (the geometric tail), so
 /// that they take two slots.
 pub fn delta_slots(settings: &BakeSettings) -> u8 {
-    if settings.geometric_tail && settings.scattering_orders >= 3 { 2 } else { 1 }
+    if settings.geometric_tail && settings.scattering_orders >= 3 {
+        2
+    } else {
+        1
+    }
 }
 
 /// Zenith steps of the density's direction grid (`density_theta_steps` in
@@ -195,7 +208,8 @@ pub fn incident_slice_bytes(settings: &BakeSettings) -> u64 {
 
 /// r slices the incident-radiance buffer holds: as many as fit the budget, at least one.
 pub fn incident_slices(settings: &BakeSettings) -> u32 {
-    (INCIDENT_RADIANCE_BUDGET_BYTES / incident_slice_bytes(settings)).clamp(1, settings.scattering_size[3] as u64) as u32
+    (INCIDENT_RADIANCE_BUDGET_BYTES / incident_slice_bytes(settings))
+        .clamp(1, settings.scattering_size[3] as u64) as u32
 }
 
 /// Every table a bake of `atmosphere` with `settings` allocates, bake tables first, then the
@@ -207,23 +221,67 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
     let irradiance_size = settings.irradiance_size.to_vec();
     let scattering_size = settings.scattering_size.to_vec();
     let mut specs = Vec::new();
-    let mut push = |id: TableId, role: TableRole, storage: TableStorage, size: &[u32], format: wgpu::TextureFormat, reason: String| {
-        specs.push(TableSpec { id, role, storage, size: size.to_vec(), format, reason });
+    let mut push = |id: TableId,
+                    role: TableRole,
+                    storage: TableStorage,
+                    size: &[u32],
+                    format: wgpu::TextureFormat,
+                    reason: String| {
+        specs.push(TableSpec {
+            id,
+            role,
+            storage,
+            size: size.to_vec(),
+            format,
+            reason,
+        });
     };
-    push(TableId::BakeTransmittance, TableRole::Bake, TableStorage::Texture2d, &transmittance_size, f32_format, "optical depth to the top, which every later pass samples".to_string());
+    push(
+        TableId::BakeTransmittance,
+        TableRole::Bake,
+        TableStorage::Texture2d,
+        &transmittance_size,
+        f32_format,
+        "optical depth to the top, which every later pass samples".to_string(),
+    );
     push(TableId::SingleA, TableRole::Bake, TableStorage::Texture3d, &scattering_size, f32_format, "single scattering of the Rayleigh-like constituents, all four channels: the published scattering table's source and order 2's light".to_string());
     if stored.table_b_scatters {
         push(TableId::SingleB, TableRole::Bake, TableStorage::Texture3d, &scattering_size, f32_format, "single scattering of the Mie-like constituents: the source of single_mie (or of the scattering table's alpha) and order 2's light".to_string());
     } else {
-        push(TableId::SingleB, TableRole::Bake, TableStorage::Texture3d, &[1, 1, 1, 1], f32_format, "one texel: no Mie-like constituent scatters".to_string());
+        push(
+            TableId::SingleB,
+            TableRole::Bake,
+            TableStorage::Texture3d,
+            &[1, 1, 1, 1],
+            f32_format,
+            "one texel: no Mie-like constituent scatters".to_string(),
+        );
     }
     if settings.has_orders() {
         let orders = format!("orders 2 to {}", settings.scattering_orders);
         let slots = delta_slots(settings);
         for slot in 0..slots {
-            let which = if slot == 0 { "the last order's" } else { "the order before the last's, which the geometric tail reads" };
-            push(TableId::DeltaIrradiance(slot), TableRole::Bake, TableStorage::Texture2d, &irradiance_size, f32_format, format!("{which} ground irradiance ({orders})"));
-            push(TableId::DeltaMultiple(slot), TableRole::Bake, TableStorage::Texture3d, &scattering_size, f32_format, format!("{which} radiance ({orders})"));
+            let which = if slot == 0 {
+                "the last order's"
+            } else {
+                "the order before the last's, which the geometric tail reads"
+            };
+            push(
+                TableId::DeltaIrradiance(slot),
+                TableRole::Bake,
+                TableStorage::Texture2d,
+                &irradiance_size,
+                f32_format,
+                format!("{which} ground irradiance ({orders})"),
+            );
+            push(
+                TableId::DeltaMultiple(slot),
+                TableRole::Bake,
+                TableStorage::Texture3d,
+                &scattering_size,
+                f32_format,
+                format!("{which} radiance ({orders})"),
+            );
         }
         let steps = density_theta_steps(settings);
         push(
@@ -234,21 +292,77 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
             f32_format,
             format!("the light arriving at each (r, μs) from each of the density's {steps} × {steps} sun-aligned direction pairs, for {} r slices at a time ({orders})", incident_slices(settings)),
         );
-        push(TableId::Density, TableRole::Bake, TableStorage::Texture3d, &scattering_size, f32_format, format!("the light scattered toward each direction at each point, per order ({orders})"));
-        push(TableId::IrradianceSum, TableRole::Bake, TableStorage::Buffer, &irradiance_size, f32_format, format!("the orders' ground irradiance added up ({orders})"));
-        push(TableId::MultipleSum, TableRole::Bake, TableStorage::Buffer, &scattering_size, f32_format, format!("the orders' radiance added up ({orders})"));
+        push(
+            TableId::Density,
+            TableRole::Bake,
+            TableStorage::Texture3d,
+            &scattering_size,
+            f32_format,
+            format!(
+                "the light scattered toward each direction at each point, per order ({orders})"
+            ),
+        );
+        push(
+            TableId::IrradianceSum,
+            TableRole::Bake,
+            TableStorage::Buffer,
+            &irradiance_size,
+            f32_format,
+            format!("the orders' ground irradiance added up ({orders})"),
+        );
+        push(
+            TableId::MultipleSum,
+            TableRole::Bake,
+            TableStorage::Buffer,
+            &scattering_size,
+            f32_format,
+            format!("the orders' radiance added up ({orders})"),
+        );
     }
     if settings.multiple_scattering_transfer {
         push(TableId::Transfer, TableRole::Bake, TableStorage::Buffer, &settings.transfer_size, f32_format, "Hillaire 2020's multiple-scattering transfer Ψ (bake.multiple_scattering_transfer): the bench's march reads it, sets export it".to_string());
     }
     let transmittance_format = format_of(settings.transmittance_precision);
     let scattering_format = format_of(settings.scattering_precision);
-    push(TableId::Transmittance, TableRole::Published, TableStorage::Texture2d, &transmittance_size, transmittance_format, "optical depth to the top: the sun's colour, the sky and aerial perspective read it".to_string());
+    push(
+        TableId::Transmittance,
+        TableRole::Published,
+        TableStorage::Texture2d,
+        &transmittance_size,
+        transmittance_format,
+        "optical depth to the top: the sun's colour, the sky and aerial perspective read it"
+            .to_string(),
+    );
     let omitted = stored.omitted();
-    let published = |id: TableId, size: &[u32], storage: TableStorage, reason: String| -> (TableId, TableRole, TableStorage, Vec<u32>, wgpu::TextureFormat, String) {
+    let published = |id: TableId,
+                     size: &[u32],
+                     storage: TableStorage,
+                     reason: String|
+     -> (
+        TableId,
+        TableRole,
+        TableStorage,
+        Vec<u32>,
+        wgpu::TextureFormat,
+        String,
+    ) {
         match omitted.iter().find(|table| table.table == id.name()) {
-            None => (id, TableRole::Published, storage, size.to_vec(), scattering_format, reason),
-            Some(table) => (id, TableRole::Placeholder, storage, vec![1; size.len()], scattering_format, format!("one texel, left out of the set: {}", table.reason)),
+            None => (
+                id,
+                TableRole::Published,
+                storage,
+                size.to_vec(),
+                scattering_format,
+                reason,
+            ),
+            Some(table) => (
+                id,
+                TableRole::Placeholder,
+                storage,
+                vec![1; size.len()],
+                scattering_format,
+                format!("one texel, left out of the set: {}", table.reason),
+            ),
         }
     };
     let entries = [
@@ -270,7 +384,10 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
 
 /// A table's resource on the device.
 pub enum TableResource {
-    Texture { texture: wgpu::Texture, view: wgpu::TextureView },
+    Texture {
+        texture: wgpu::Texture,
+        view: wgpu::TextureView,
+    },
     Buffer(wgpu::Buffer),
 }
 
@@ -283,22 +400,37 @@ pub struct BakeTables {
 
 fn allocate_one(device: &wgpu::Device, spec: &TableSpec) -> TableResource {
     match spec.storage {
-        TableStorage::Buffer => TableResource::Buffer(device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(spec.id.name()),
-            size: spec.bytes().max(16),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        })),
+        TableStorage::Buffer => {
+            TableResource::Buffer(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(spec.id.name()),
+                size: spec.bytes().max(16),
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }))
+        }
         TableStorage::Texture2d | TableStorage::Texture3d => {
             let [width, height, depth] = spec.extent();
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(spec.id.name()),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: depth },
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: depth,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
-                dimension: if spec.storage == TableStorage::Texture2d { wgpu::TextureDimension::D2 } else { wgpu::TextureDimension::D3 },
+                dimension: if spec.storage == TableStorage::Texture2d {
+                    wgpu::TextureDimension::D2
+                } else {
+                    wgpu::TextureDimension::D3
+                },
                 format: spec.format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::STORAGE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::COPY_DST,
                 view_formats: &[],
             });
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
@@ -311,8 +443,15 @@ impl BakeTables {
     /// Allocates the tables of `specs`, keeping those of `previous` whose allocation is the same
     /// (with their texels). Returns the tables and the ids allocated anew, whose texels the bake
     /// must make again.
-    pub fn allocate(device: &wgpu::Device, settings: &BakeSettings, stored: StoredTables, specs: Vec<TableSpec>, previous: Option<BakeTables>) -> (BakeTables, Vec<TableId>) {
-        let mut kept: Vec<(TableSpec, TableResource)> = previous.map(|previous| previous.tables).unwrap_or_default();
+    pub fn allocate(
+        device: &wgpu::Device,
+        settings: &BakeSettings,
+        stored: StoredTables,
+        specs: Vec<TableSpec>,
+        previous: Option<BakeTables>,
+    ) -> (BakeTables, Vec<TableId>) {
+        let mut kept: Vec<(TableSpec, TableResource)> =
+            previous.map(|previous| previous.tables).unwrap_or_default();
         let mut tables = Vec::with_capacity(specs.len());
         let mut fresh = Vec::new();
         for spec in specs {
@@ -325,7 +464,14 @@ impl BakeTables {
             };
             tables.push((spec, resource));
         }
-        (BakeTables { settings: settings.clone(), stored, tables }, fresh)
+        (
+            BakeTables {
+                settings: settings.clone(),
+                stored,
+                tables,
+            },
+            fresh,
+        )
     }
 
     /// The inventory these tables were allocated from.
@@ -334,11 +480,17 @@ impl BakeTables {
     }
 
     pub fn spec(&self, id: TableId) -> Option<&TableSpec> {
-        self.tables.iter().find(|(spec, _)| spec.id == id).map(|(spec, _)| spec)
+        self.tables
+            .iter()
+            .find(|(spec, _)| spec.id == id)
+            .map(|(spec, _)| spec)
     }
 
     fn resource(&self, id: TableId) -> Option<&TableResource> {
-        self.tables.iter().find(|(spec, _)| spec.id == id).map(|(_, resource)| resource)
+        self.tables
+            .iter()
+            .find(|(spec, _)| spec.id == id)
+            .map(|(_, resource)| resource)
     }
 
     /// The texture of table `id`, when it is one of this bake's textures.

@@ -13,7 +13,11 @@ pub const DARK_RADIANCE: f64 = 1e-6;
 /// Rays whose reference standard error exceeds this fraction of their radiance are left out
 /// (the reference cannot judge them).
 pub fn noise_limit(accuracy: u32) -> f64 {
-    if accuracy == 0 { 0.03 } else { 0.01 }
+    if accuracy == 0 {
+        0.03
+    } else {
+        0.01
+    }
 }
 
 /// Which rays a figure is over.
@@ -71,8 +75,19 @@ impl ClassErrors {
     }
 
     fn from_samples(channels: &[Vec<f64>; 3], luminance: &[f64], noise: &[f64]) -> ClassErrors {
-        let rms = |values: &[f64]| if values.is_empty() { f64::NAN } else { (values.iter().map(|v| v * v).sum::<f64>() / values.len() as f64).sqrt() };
-        let max = |values: &[f64]| values.iter().copied().fold(if values.is_empty() { f64::NAN } else { 0.0 }, f64::max);
+        let rms = |values: &[f64]| {
+            if values.is_empty() {
+                f64::NAN
+            } else {
+                (values.iter().map(|v| v * v).sum::<f64>() / values.len() as f64).sqrt()
+            }
+        };
+        let max = |values: &[f64]| {
+            values
+                .iter()
+                .copied()
+                .fold(if values.is_empty() { f64::NAN } else { 0.0 }, f64::max)
+        };
         let p99 = |values: &[f64]| {
             if values.is_empty() {
                 return f64::NAN;
@@ -160,7 +175,8 @@ fn luminance(wavelengths_nm: &[f64], radiance: &[f64]) -> f64 {
 /// The errors of `tables` against `reference` (its rays and answers), per ray class.
 pub fn measure(tables: &LutData, atmosphere: &Atmosphere, reference: &ReferenceSet) -> Errors {
     measure_answers(atmosphere, reference, |_, ray| {
-        let (radiance, transmittance) = tables.sky_radiance(ray.camera(atmosphere), ray.view(), ray.sun());
+        let (radiance, transmittance) =
+            tables.sky_radiance(ray.camera(atmosphere), ray.view(), ray.sun());
         (radiance, Some(transmittance))
     })
 }
@@ -168,10 +184,16 @@ pub fn measure(tables: &LutData, atmosphere: &Atmosphere, reference: &ReferenceS
 /// The errors of a technique's answers against `reference`: `answer(index, ray)` gives the
 /// radiance of ray `index` and, where the technique computes it, its transmittance (the
 /// transmittance figures are NaN when no ray has one).
-pub fn measure_answers(atmosphere: &Atmosphere, reference: &ReferenceSet, answer: impl Fn(usize, &BenchRay) -> ([f64; 4], Option<[f64; 4]>)) -> Errors {
+pub fn measure_answers(
+    atmosphere: &Atmosphere,
+    reference: &ReferenceSet,
+    answer: impl Fn(usize, &BenchRay) -> ([f64; 4], Option<[f64; 4]>),
+) -> Errors {
     let limit = noise_limit(reference.accuracy);
     let wavelengths = &atmosphere.wavelengths_nm[..3.min(atmosphere.wavelengths_nm.len())];
-    let mut samples: Vec<([Vec<f64>; 3], Vec<f64>, Vec<f64>)> = (0..3).map(|_| (Default::default(), Vec::new(), Vec::new())).collect();
+    let mut samples: Vec<([Vec<f64>; 3], Vec<f64>, Vec<f64>)> = (0..3)
+        .map(|_| (Default::default(), Vec::new(), Vec::new()))
+        .collect();
     let mut transmittance_errors = TransmittanceErrors::default();
     let mut left_out = 0;
     let mut has_transmittance = false;
@@ -181,8 +203,13 @@ pub fn measure_answers(atmosphere: &Atmosphere, reference: &ReferenceSet, answer
             has_transmittance = true;
             transmittance_errors.add(transmittance, &truth.transmittance);
         }
-        let dark = truth.radiance.iter().take(3).any(|&value| !(value > DARK_RADIANCE));
-        let noisy = (0..3).any(|channel| !(truth.radiance_error[channel] <= limit * truth.radiance[channel]));
+        let dark = truth
+            .radiance
+            .iter()
+            .take(3)
+            .any(|&value| !(value > DARK_RADIANCE));
+        let noisy = (0..3)
+            .any(|channel| !(truth.radiance_error[channel] <= limit * truth.radiance[channel]));
         if dark || noisy {
             left_out += 1;
             continue;
@@ -190,11 +217,18 @@ pub fn measure_answers(atmosphere: &Atmosphere, reference: &ReferenceSet, answer
         let class = RayClass::of(ray, atmosphere) as usize;
         let (channels, luminances, noise) = &mut samples[class];
         for channel in 0..3 {
-            channels[channel].push((radiance[channel] - truth.radiance[channel]).abs() / truth.radiance[channel]);
+            channels[channel].push(
+                (radiance[channel] - truth.radiance[channel]).abs() / truth.radiance[channel],
+            );
         }
         let true_luminance = luminance(wavelengths, &truth.radiance[..3]);
-        luminances.push((luminance(wavelengths, &radiance[..3]) - true_luminance).abs() / true_luminance);
-        noise.push((0..3).map(|channel| truth.radiance_error[channel] / truth.radiance[channel]).fold(0.0, f64::max));
+        luminances
+            .push((luminance(wavelengths, &radiance[..3]) - true_luminance).abs() / true_luminance);
+        noise.push(
+            (0..3)
+                .map(|channel| truth.radiance_error[channel] / truth.radiance[channel])
+                .fold(0.0, f64::max),
+        );
     }
     let [main, horizon, twilight] = std::array::from_fn(|class| {
         let (channels, luminances, noise) = &samples[class];
@@ -204,8 +238,16 @@ pub fn measure_answers(atmosphere: &Atmosphere, reference: &ReferenceSet, answer
         main,
         horizon,
         twilight,
-        transmittance_rms: if has_transmittance { transmittance_errors.rms() } else { f64::NAN },
-        transmittance_max: if has_transmittance { transmittance_errors.max } else { f64::NAN },
+        transmittance_rms: if has_transmittance {
+            transmittance_errors.rms()
+        } else {
+            f64::NAN
+        },
+        transmittance_max: if has_transmittance {
+            transmittance_errors.max
+        } else {
+            f64::NAN
+        },
         left_out,
     }
 }

@@ -67,7 +67,11 @@ impl Precision {
     /// `settings` with these precisions.
     pub fn apply(&self, settings: &BakeSettings) -> BakeSettings {
         let (transmittance, scattering) = self.of_tables();
-        BakeSettings { transmittance_precision: transmittance, scattering_precision: scattering, ..settings.clone() }
+        BakeSettings {
+            transmittance_precision: transmittance,
+            scattering_precision: scattering,
+            ..settings.clone()
+        }
     }
 }
 
@@ -133,9 +137,27 @@ impl Group {
     /// A group of one configuration per order count in `orders` (f32), named by `name` and the
     /// count. With more than one count the group bakes without the geometric tail: the tables
     /// are read back after each order, and the tail is added only in a bake's last one.
-    pub fn orders(settings: BakeSettings, knob: Knob, name: &str, orders: std::ops::RangeInclusive<u32>) -> Group {
+    pub fn orders(
+        settings: BakeSettings,
+        knob: Knob,
+        name: &str,
+        orders: std::ops::RangeInclusive<u32>,
+    ) -> Group {
         let several = orders.start() < orders.end();
-        let members = orders.map(|count| (count, Precision::F32, if count == settings.scattering_orders { knob } else { Knob::Orders }, format!("{name}, {count} order{}", if count == 1 { "" } else { "s" }))).collect();
+        let members = orders
+            .map(|count| {
+                (
+                    count,
+                    Precision::F32,
+                    if count == settings.scattering_orders {
+                        knob
+                    } else {
+                        Knob::Orders
+                    },
+                    format!("{name}, {count} order{}", if count == 1 { "" } else { "s" }),
+                )
+            })
+            .collect();
         let mut settings = settings;
         settings.scattering_orders = settings.scattering_orders.max(1);
         settings.geometric_tail &= !several;
@@ -144,11 +166,23 @@ impl Group {
 
     /// A group of one configuration: `settings` as they are, named `name`.
     pub fn single(settings: BakeSettings, knob: Knob, name: &str) -> Group {
-        Group { members: vec![(settings.scattering_orders, Precision::F32, knob, name.to_string())], settings }
+        Group {
+            members: vec![(
+                settings.scattering_orders,
+                Precision::F32,
+                knob,
+                name.to_string(),
+            )],
+            settings,
+        }
     }
 
     fn highest_order(&self) -> u32 {
-        self.members.iter().map(|member| member.0).max().unwrap_or(1)
+        self.members
+            .iter()
+            .map(|member| member.0)
+            .max()
+            .unwrap_or(1)
     }
 }
 
@@ -273,14 +307,23 @@ pub fn median(mut values: Vec<f64>) -> f64 {
 /// unless it is folded into alpha, and multiple scattering when there are orders beyond the first.
 pub fn table_bytes(settings: &BakeSettings, precision: Precision) -> u64 {
     let (wide, narrow) = (16u64, 8u64);
-    let scattering_bytes = if precision == Precision::F32 { wide } else { narrow };
-    let transmittance_bytes = if precision == Precision::F16 { narrow } else { wide };
+    let scattering_bytes = if precision == Precision::F32 {
+        wide
+    } else {
+        narrow
+    };
+    let transmittance_bytes = if precision == Precision::F16 {
+        narrow
+    } else {
+        wide
+    };
     let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64;
     let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
     // A set leaves out single Mie with Mie in alpha, and multiple and irradiance without orders.
     let scattering_tables = 1 + (!settings.mie_in_alpha) as u64 + settings.has_orders() as u64;
     let irradiance = if settings.has_orders() { irradiance } else { 0 };
-    transmittance * transmittance_bytes + (irradiance + scattering_tables * settings.scattering_texels()) * scattering_bytes
+    transmittance * transmittance_bytes
+        + (irradiance + scattering_tables * settings.scattering_texels()) * scattering_bytes
 }
 
 /// The scattering order a bake step computes, for the steps of the orders.
@@ -314,7 +357,11 @@ pub(crate) fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
             *slot += pass.milliseconds;
         }
     }
-    times.total = times.transmittance + times.single_scattering + times.multiple_scattering + times.transfer + times.publish;
+    times.total = times.transmittance
+        + times.single_scattering
+        + times.multiple_scattering
+        + times.transfer
+        + times.publish;
     times
 }
 
@@ -323,7 +370,15 @@ pub(crate) fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
 pub fn precision_groups(base: &BakeSettings) -> Vec<Group> {
     [Precision::F16, Precision::F16ExceptTransmittance]
         .into_iter()
-        .map(|precision| Group { settings: precision.apply(base), members: vec![(base.scattering_orders, precision, Knob::Precision, format!("baseline, {}", precision.name()))] })
+        .map(|precision| Group {
+            settings: precision.apply(base),
+            members: vec![(
+                base.scattering_orders,
+                precision,
+                Knob::Precision,
+                format!("baseline, {}", precision.name()),
+            )],
+        })
         .collect()
 }
 
@@ -338,8 +393,23 @@ pub fn tail_groups(base: &BakeSettings) -> Vec<Group> {
             if count == base.scattering_orders && tail == base.geometric_tail {
                 continue;
             }
-            let settings = BakeSettings { scattering_orders: count, geometric_tail: tail, ..base.clone() };
-            groups.push(Group::single(settings, Knob::GeometricTail, &format!("baseline, {count} orders{}", if tail { " + geometric tail" } else { ", no tail" })));
+            let settings = BakeSettings {
+                scattering_orders: count,
+                geometric_tail: tail,
+                ..base.clone()
+            };
+            groups.push(Group::single(
+                settings,
+                Knob::GeometricTail,
+                &format!(
+                    "baseline, {count} orders{}",
+                    if tail {
+                        " + geometric tail"
+                    } else {
+                        ", no tail"
+                    }
+                ),
+            ));
         }
     }
     groups
@@ -354,10 +424,20 @@ pub fn preset_groups(scene: &Scene) -> (Vec<Group>, usize) {
         .map(|quality| {
             let mut preset = scene.clone();
             preset.bake = quality.apply(&scene.bake);
-            Group::single(BakeSettings::from_scene(&preset), Knob::Preset, quality.name())
+            Group::single(
+                BakeSettings::from_scene(&preset),
+                Knob::Preset,
+                quality.name(),
+            )
         })
         .collect();
-    (groups, crate::scene::Quality::ALL.iter().position(|quality| *quality == crate::scene::Quality::Balanced).unwrap_or(0))
+    (
+        groups,
+        crate::scene::Quality::ALL
+            .iter()
+            .position(|quality| *quality == crate::scene::Quality::Balanced)
+            .unwrap_or(0),
+    )
 }
 
 /// The scene's own tables (its `[bake]` as a scene with `camera.ground_bound = false` bakes
@@ -378,8 +458,20 @@ pub fn ground_groups(scene: &Scene) -> Vec<Group> {
         .map(|r| {
             let mut settings = base.clone();
             settings.scattering_size[3] = r;
-            let name = if r == slices { format!("all {r} r slices") } else { format!("{r} r slices") };
-            Group::single(settings, if r == slices { Knob::Baseline } else { Knob::ScatteringSize }, &name)
+            let name = if r == slices {
+                format!("all {r} r slices")
+            } else {
+                format!("{r} r slices")
+            };
+            Group::single(
+                settings,
+                if r == slices {
+                    Knob::Baseline
+                } else {
+                    Knob::ScatteringSize
+                },
+                &name,
+            )
         })
         .collect()
 }
@@ -399,7 +491,12 @@ pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) 
     groups.push(Group::single(base.clone(), Knob::Baseline, "baseline"));
     let baseline = 0;
     let highest = if quick { orders } else { orders.max(10) };
-    groups.push(Group::orders(with(&|s| s.scattering_orders = highest), Knob::Orders, "no tail", 1..=highest));
+    groups.push(Group::orders(
+        with(&|s| s.scattering_orders = highest),
+        Knob::Orders,
+        "no tail",
+        1..=highest,
+    ));
     groups.extend(precision_groups(base));
     groups.extend(tail_groups(base));
     let sizes: Vec<[u32; 4]> = if quick {
@@ -407,26 +504,70 @@ pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) 
     } else {
         // The last doubles the default's μs rows: the issue-4 measurement found the worst
         // daylight ray (a sun on the horizon) 7.6 % off with 32 and 4.3 % with 64.
-        vec![[4, 8, 32, 8], [16, 16, 64, 16], [8, 16, 128, 16], [8, 16, 64, 32], [8, 32, 128, 32], [8, 64, 128, 32]]
+        vec![
+            [4, 8, 32, 8],
+            [16, 16, 64, 16],
+            [8, 16, 128, 16],
+            [8, 16, 64, 32],
+            [8, 32, 128, 32],
+            [8, 64, 128, 32],
+        ]
     };
     for scattering_size in sizes {
-        groups.push(Group::orders(with(&|s| s.scattering_size = scattering_size), Knob::ScatteringSize, &format!("scattering {}", size(scattering_size)), orders..=orders));
+        groups.push(Group::orders(
+            with(&|s| s.scattering_size = scattering_size),
+            Knob::ScatteringSize,
+            &format!("scattering {}", size(scattering_size)),
+            orders..=orders,
+        ));
     }
-    let transmittance_sizes: Vec<[u32; 2]> = if quick { vec![[256, 64]] } else { vec![[64, 16], [128, 32], [512, 128]] };
+    let transmittance_sizes: Vec<[u32; 2]> = if quick {
+        vec![[256, 64]]
+    } else {
+        vec![[64, 16], [128, 32], [512, 128]]
+    };
     for transmittance_size in transmittance_sizes {
-        groups.push(Group::orders(with(&|s| s.transmittance_size = transmittance_size), Knob::TransmittanceSize, &format!("transmittance {}×{}", transmittance_size[0], transmittance_size[1]), orders..=orders));
+        groups.push(Group::orders(
+            with(&|s| s.transmittance_size = transmittance_size),
+            Knob::TransmittanceSize,
+            &format!(
+                "transmittance {}×{}",
+                transmittance_size[0], transmittance_size[1]
+            ),
+            orders..=orders,
+        ));
     }
     if !quick {
         for samples in [50, 150] {
-            groups.push(Group::orders(with(&|s| s.transmittance_samples = samples), Knob::TransmittanceSamples, &format!("{samples} transmittance samples"), orders..=orders));
+            groups.push(Group::orders(
+                with(&|s| s.transmittance_samples = samples),
+                Knob::TransmittanceSamples,
+                &format!("{samples} transmittance samples"),
+                orders..=orders,
+            ));
         }
         for samples in [15, 30, 100] {
-            groups.push(Group::orders(with(&|s| s.scattering_samples = samples), Knob::ScatteringSamples, &format!("{samples} scattering samples"), orders..=orders));
+            groups.push(Group::orders(
+                with(&|s| s.scattering_samples = samples),
+                Knob::ScatteringSamples,
+                &format!("{samples} scattering samples"),
+                orders..=orders,
+            ));
         }
         for directions in [4, 8] {
-            groups.push(Group::orders(with(&|s| s.density_directions = directions), Knob::DensityDirections, &format!("{directions} density directions"), orders..=orders));
+            groups.push(Group::orders(
+                with(&|s| s.density_directions = directions),
+                Knob::DensityDirections,
+                &format!("{directions} density directions"),
+                orders..=orders,
+            ));
         }
-        groups.push(Group::orders(with(&|s| s.irradiance_size = [32, 8]), Knob::IrradianceSize, "irradiance 32×8", orders..=orders));
+        groups.push(Group::orders(
+            with(&|s| s.irradiance_size = [32, 8]),
+            Knob::IrradianceSize,
+            "irradiance 32×8",
+            orders..=orders,
+        ));
         // A cheap corner: everything small, three orders.
         groups.push(Group::orders(
             with(&|s| {
@@ -442,7 +583,12 @@ pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) 
             1..=3,
         ));
     }
-    groups.push(Group::orders(with(&|s| s.mie_in_alpha = true), Knob::MieInAlpha, "Mie in alpha", orders..=orders));
+    groups.push(Group::orders(
+        with(&|s| s.mie_in_alpha = true),
+        Knob::MieInAlpha,
+        "Mie in alpha",
+        orders..=orders,
+    ));
     (groups, baseline)
 }
 
@@ -461,7 +607,12 @@ pub fn base_settings(scene: &Scene, quick: bool) -> BakeSettings {
         settings.transfer_size = [16, 16];
     } else {
         let [nu, mu_s, mu, r] = settings.scattering_size;
-        settings.scattering_size = [nu, mu_s.div_ceil(2).max(2), (mu / 2).max(2) & !1, r.div_ceil(2).max(2)];
+        settings.scattering_size = [
+            nu,
+            mu_s.div_ceil(2).max(2),
+            (mu / 2).max(2) & !1,
+            r.div_ceil(2).max(2),
+        ];
     }
     settings
 }
@@ -474,13 +625,21 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
     let scene = &options.scene;
     let atmosphere = &scene.atmosphere;
     if atmosphere.channel_count() < 3 {
-        anyhow::bail!("atmosphere: {} channels; accepted: the bench measures RGB atmospheres (3 channels)", atmosphere.channel_count());
+        anyhow::bail!(
+            "atmosphere: {} channels; accepted: the bench measures RGB atmospheres (3 channels)",
+            atmosphere.channel_count()
+        );
     }
     for group in &options.groups {
         group.settings.check_device_limits(context)?;
     }
     let ray_list = rays::ray_set(atmosphere, options.set);
-    let (reference, reference_cached) = rays::reference_answers(atmosphere, &ray_list, options.reference_accuracy, options.cache.as_deref())?;
+    let (reference, reference_cached) = rays::reference_answers(
+        atmosphere,
+        &ray_list,
+        options.reference_accuracy,
+        options.cache.as_deref(),
+    )?;
     let mut frame_scene = scene.clone();
     frame_scene.render.width = options.width;
     frame_scene.render.height = options.height;
@@ -489,28 +648,52 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
     }
     let terrain = if options.frames && frame_scene.effects.terrain {
         let generator = TerrainGenerator::new(context)?;
-        Some(generator.generate(context, TerrainParamsGpu::new(&frame_scene.terrain, 0.0, HEIGHTMAP_SIZE), None)?.0)
+        Some(
+            generator
+                .generate(
+                    context,
+                    TerrainParamsGpu::new(&frame_scene.terrain, 0.0, HEIGHTMAP_SIZE),
+                    None,
+                )?
+                .0,
+        )
     } else {
         None
     };
-    let frame_settings = FrameSettings::from_scene(&frame_scene, terrain.as_ref().map(|surface| &surface.params));
+    let frame_settings = FrameSettings::from_scene(
+        &frame_scene,
+        terrain.as_ref().map(|surface| &surface.params),
+    );
     let (scattering_a, scattering_b) = table_scattering(atmosphere);
     let mut renderer = Renderer::new(context)?;
     let progress = indicatif::ProgressBar::new(options.groups.len() as u64 * options.runs as u64);
-    progress.set_style(indicatif::ProgressStyle::with_template("sweep {bar:40} {pos}/{len} bakes, {elapsed} ({msg})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    progress.set_style(
+        indicatif::ProgressStyle::with_template(
+            "sweep {bar:40} {pos}/{len} bakes, {elapsed} ({msg})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let mut timing_source = TimingSource::GpuTimestamps;
     let mut results = Vec::new();
     for group in &options.groups {
         let highest = group.highest_order();
         let mut settings = group.settings.clone();
         settings.scattering_orders = highest;
-        progress.set_message(group.members.first().map_or(String::new(), |member| member.3.clone()));
+        progress.set_message(
+            group
+                .members
+                .first()
+                .map_or(String::new(), |member| member.3.clone()),
+        );
         let mut runs: Vec<StepTimings> = Vec::new();
         // Tables after each order, from the first run.
         let mut by_order: Vec<(u32, LutData)> = Vec::new();
         let mut frames = Vec::new();
         let wanted = |order: u32| group.members.iter().any(|member| member.0 == order);
-        let half_storage = (settings.transmittance_precision, settings.scattering_precision) != (crate::scene::Precision::F32, crate::scene::Precision::F32);
+        let half_storage = (
+            settings.transmittance_precision,
+            settings.scattering_precision,
+        ) != (crate::scene::Precision::F32, crate::scene::Precision::F32);
         for run in 0..options.runs {
             let mut baker = Baker::new(context)?;
             baker.prepare(context, atmosphere, &settings)?;
@@ -532,7 +715,8 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                     };
                     if let Some(order) = finished {
                         if wanted(order) || (order > 1 && by_order.is_empty() && wanted(1)) {
-                            by_order.push((order, LutData::read_bake(context, &baker, atmosphere)?));
+                            by_order
+                                .push((order, LutData::read_bake(context, &baker, atmosphere)?));
                         }
                     }
                 }
@@ -545,23 +729,47 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
             if run == 0 && highest > 1 && wanted(1) {
                 // Order 1 of a bake with orders: the same single-scattering tables, no
                 // multiple scattering.
-                let mut single = by_order.first().map(|(_, tables)| tables.clone()).ok_or_else(|| anyhow::anyhow!("the bake ran no order"))?;
-                single.multiple.iter_mut().for_each(|texel| *texel = [0.0; 4]);
+                let mut single = by_order
+                    .first()
+                    .map(|(_, tables)| tables.clone())
+                    .ok_or_else(|| anyhow::anyhow!("the bake ran no order"))?;
+                single
+                    .multiple
+                    .iter_mut()
+                    .for_each(|texel| *texel = [0.0; 4]);
                 by_order.insert(0, (1, single));
             }
             if options.frames {
                 let tables = GpuTables::from_baker(&baker)?;
                 if run == 0 {
                     // The first frame may include pipeline compilation: not timed.
-                    renderer.render(context, &tables, terrain.as_ref(), &frame_settings, scattering_a, scattering_b)?;
+                    renderer.render(
+                        context,
+                        &tables,
+                        terrain.as_ref(),
+                        &frame_settings,
+                        scattering_a,
+                        scattering_b,
+                    )?;
                 }
-                let timings = renderer.render(context, &tables, terrain.as_ref(), &frame_settings, scattering_a, scattering_b)?;
+                let timings = renderer.render(
+                    context,
+                    &tables,
+                    terrain.as_ref(),
+                    &frame_settings,
+                    scattering_a,
+                    scattering_b,
+                )?;
                 frames.push(timings.iter().map(|pass| pass.milliseconds).sum::<f64>());
             }
             progress.inc(1);
             runs.push(steps);
         }
-        let frame_ms = if options.frames { median(frames) } else { f64::NAN };
+        let frame_ms = if options.frames {
+            median(frames)
+        } else {
+            f64::NAN
+        };
         for (orders, precision, knob, name) in &group.members {
             anyhow::ensure!(
                 precision.of_tables() == (settings.transmittance_precision, settings.scattering_precision),
@@ -569,7 +777,10 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 precision.name(),
                 settings.precision_name()
             );
-            let per_run: Vec<BakeTimes> = runs.iter().map(|steps| bake_times(steps, *orders)).collect();
+            let per_run: Vec<BakeTimes> = runs
+                .iter()
+                .map(|steps| bake_times(steps, *orders))
+                .collect();
             let pick = |field: fn(&BakeTimes) -> f64| median(per_run.iter().map(field).collect());
             let bake = BakeTimes {
                 transmittance: pick(|t| t.transmittance),
@@ -579,7 +790,11 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 publish: pick(|t| t.publish),
                 total: pick(|t| t.total),
             };
-            let tables = by_order.iter().find(|(order, _)| order == orders).map(|(_, tables)| tables).ok_or_else(|| anyhow::anyhow!("no tables after order {orders}"))?;
+            let tables = by_order
+                .iter()
+                .find(|(order, _)| order == orders)
+                .map(|(_, tables)| tables)
+                .ok_or_else(|| anyhow::anyhow!("no tables after order {orders}"))?;
             let mut member_settings = settings.clone();
             member_settings.scattering_orders = *orders;
             results.push(Measured {
@@ -588,7 +803,12 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 frame_ms,
                 table_bytes: table_bytes(&member_settings, *precision),
                 device_bytes: member_settings.device_bytes(atmosphere),
-                configuration: Configuration { name: name.clone(), knob: *knob, settings: member_settings, precision: *precision },
+                configuration: Configuration {
+                    name: name.clone(),
+                    knob: *knob,
+                    settings: member_settings,
+                    precision: *precision,
+                },
             });
         }
     }
@@ -607,19 +827,36 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
             }
         }
     };
-    let (technique_results, aerial_results, aerial_reference) = if options.techniques.is_empty() && options.aerial.is_empty() {
-        (Vec::new(), Vec::new(), None)
-    } else {
-        let baseline = &results[options.baseline];
-        let aerial_reference = if options.aerial.is_empty() {
-            None
+    let (technique_results, aerial_results, aerial_reference) =
+        if options.techniques.is_empty() && options.aerial.is_empty() {
+            (Vec::new(), Vec::new(), None)
         } else {
-            let aerial_rays = rays::aerial_rays(atmosphere, options.set == RaySet::Quick);
-            Some((rays::aerial_reference_answers(atmosphere, &aerial_rays, options.reference_accuracy, options.cache.as_deref())?.0, aerial_rays))
+            let baseline = &results[options.baseline];
+            let aerial_reference = if options.aerial.is_empty() {
+                None
+            } else {
+                let aerial_rays = rays::aerial_rays(atmosphere, options.set == RaySet::Quick);
+                Some((
+                    rays::aerial_reference_answers(
+                        atmosphere,
+                        &aerial_rays,
+                        options.reference_accuracy,
+                        options.cache.as_deref(),
+                    )?
+                    .0,
+                    aerial_rays,
+                ))
+            };
+            let (sky, aerial) = measure_techniques(
+                context,
+                options,
+                &reference,
+                aerial_reference.as_ref(),
+                baseline,
+                &frame_settings.to_gpu(scattering_a, scattering_b),
+            )?;
+            (sky, aerial, aerial_reference.map(|(set, _)| set))
         };
-        let (sky, aerial) = measure_techniques(context, options, &reference, aerial_reference.as_ref(), baseline, &frame_settings.to_gpu(scattering_a, scattering_b))?;
-        (sky, aerial, aerial_reference.map(|(set, _)| set))
-    };
     Ok(Sweep {
         spectral,
         spectral_note,
@@ -659,10 +896,18 @@ fn measure_techniques(
     settings.multiple_scattering_transfer = true;
     let mut baker = Baker::new(context)?;
     let report = baker.bake(context, atmosphere, &settings)?;
-    let baseline_bake = BakeTimes { transfer: report.pass_milliseconds("multiple_scattering_transfer"), ..baseline.bake };
+    let baseline_bake = BakeTimes {
+        transfer: report.pass_milliseconds("multiple_scattering_transfer"),
+        ..baseline.bake
+    };
     let probe = techniques::TechniqueProbe::new(context)?;
     let progress = indicatif::ProgressBar::new(options.techniques.len() as u64);
-    progress.set_style(indicatif::ProgressStyle::with_template("techniques {bar:40} {pos}/{len}, {elapsed} ({msg})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    progress.set_style(
+        indicatif::ProgressStyle::with_template(
+            "techniques {bar:40} {pos}/{len}, {elapsed} ({msg})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let mut measured = Vec::new();
     for (index, &technique) in options.techniques.iter().enumerate() {
         progress.set_message(technique.name());
@@ -671,23 +916,39 @@ fn measure_techniques(
         let frames = (0..options.runs)
             .map(|run| probe.frame_time(context, &baker, technique, frame, index == 0 && run == 0))
             .collect::<anyhow::Result<Vec<f64>>>()?;
-        measured.push(TechniqueMeasured { technique, bake_ms: technique.bake_ms(&baseline_bake), sky_frame_ms: median(frames), table_bytes: technique.table_bytes(&settings), errors });
+        measured.push(TechniqueMeasured {
+            technique,
+            bake_ms: technique.bake_ms(&baseline_bake),
+            sky_frame_ms: median(frames),
+            table_bytes: technique.table_bytes(&settings),
+            errors,
+        });
         progress.inc(1);
     }
     progress.finish_and_clear();
     let mut aerial_measured = Vec::new();
     if let Some((aerial_reference, aerial_rays)) = aerial {
         let progress = indicatif::ProgressBar::new(options.aerial.len() as u64);
-        progress.set_style(indicatif::ProgressStyle::with_template("aerial perspective {bar:40} {pos}/{len}, {elapsed} ({msg})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+        progress.set_style(
+            indicatif::ProgressStyle::with_template(
+                "aerial perspective {bar:40} {pos}/{len}, {elapsed} ({msg})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
         for (index, &technique) in options.aerial.iter().enumerate() {
             progress.set_message(technique.name());
-            let light = probe.aerial_light(context, &baker, technique, aerial_rays, atmosphere, frame)?;
-            let errors = errors::measure_answers(atmosphere, aerial_reference, |ray, _| (light[ray].0, Some(light[ray].1)));
+            let light =
+                probe.aerial_light(context, &baker, technique, aerial_rays, atmosphere, frame)?;
+            let errors = errors::measure_answers(atmosphere, aerial_reference, |ray, _| {
+                (light[ray].0, Some(light[ray].1))
+            });
             if index == 0 && options.techniques.is_empty() {
                 // The pipeline's first frame may include the driver's compilation: not timed.
                 probe.aerial_frame_time(context, &baker, technique, frame)?;
             }
-            let frames = (0..options.runs).map(|_| probe.aerial_frame_time(context, &baker, technique, frame)).collect::<anyhow::Result<Vec<f64>>>()?;
+            let frames = (0..options.runs)
+                .map(|_| probe.aerial_frame_time(context, &baker, technique, frame))
+                .collect::<anyhow::Result<Vec<f64>>>()?;
             aerial_measured.push(AerialMeasured {
                 technique,
                 bake_ms: technique.reads_as().bake_ms(&baseline_bake),

@@ -44,7 +44,10 @@ pub struct BenchRay {
 /// 90° + arccos(R / (R + h)).
 pub fn horizon_zenith_deg(atmosphere: &Atmosphere, altitude_m: f64) -> f64 {
     let bottom = atmosphere.bottom_radius_m;
-    90.0 + (bottom / (bottom + altitude_m.max(0.0))).clamp(-1.0, 1.0).acos().to_degrees()
+    90.0 + (bottom / (bottom + altitude_m.max(0.0)))
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
 }
 
 impl BenchRay {
@@ -54,7 +57,10 @@ impl BenchRay {
     }
 
     pub fn view(&self) -> DVec3 {
-        direction_from_angles(self.view_zenith_deg.to_radians(), self.view_azimuth_deg.to_radians())
+        direction_from_angles(
+            self.view_zenith_deg.to_radians(),
+            self.view_azimuth_deg.to_radians(),
+        )
     }
 
     pub fn sun(&self) -> DVec3 {
@@ -83,9 +89,21 @@ pub struct AerialRay {
 pub fn aerial_rays(atmosphere: &Atmosphere, quick: bool) -> Vec<AerialRay> {
     type Axes<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a [f64], &'a [f64]);
     let (altitudes, zeniths, azimuths, suns, distances_km): Axes = if quick {
-        (&[1_000.0], &[70.0, 85.0], &[0.0, 180.0], &[30.0, 80.0], &[4.0, 16.0])
+        (
+            &[1_000.0],
+            &[70.0, 85.0],
+            &[0.0, 180.0],
+            &[30.0, 80.0],
+            &[4.0, 16.0],
+        )
     } else {
-        (&[0.0, 1_000.0], &[60.0, 80.0, 88.0, 90.0, 92.0], &[0.0, 90.0, 180.0], &[30.0, 60.0, 80.0, 88.0, 92.0], &[1.0, 4.0, 12.0, 30.0])
+        (
+            &[0.0, 1_000.0],
+            &[60.0, 80.0, 88.0, 90.0, 92.0],
+            &[0.0, 90.0, 180.0],
+            &[30.0, 60.0, 80.0, 88.0, 92.0],
+            &[1.0, 4.0, 12.0, 30.0],
+        )
     };
     let mut rays = Vec::new();
     for &altitude_m in altitudes {
@@ -93,7 +111,15 @@ pub fn aerial_rays(atmosphere: &Atmosphere, quick: bool) -> Vec<AerialRay> {
             for &view_zenith_deg in zeniths {
                 for &view_azimuth_deg in azimuths {
                     for &distance_km in distances_km {
-                        let ray = AerialRay { ray: BenchRay { altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg }, distance_m: distance_km * 1_000.0 };
+                        let ray = AerialRay {
+                            ray: BenchRay {
+                                altitude_m,
+                                view_zenith_deg,
+                                view_azimuth_deg,
+                                sun_zenith_deg,
+                            },
+                            distance_m: distance_km * 1_000.0,
+                        };
                         if !ray.passes_below_ground(atmosphere) {
                             rays.push(ray);
                         }
@@ -126,9 +152,21 @@ pub fn ray_set(atmosphere: &Atmosphere, set: RaySet) -> Vec<BenchRay> {
     let full_suns: &[f64] = &[0.0, 30.0, 60.0, 75.0, 85.0, 90.0, 92.5, 95.0];
     let full_azimuths: &[f64] = &[0.0, 60.0, 120.0, 180.0];
     let (altitudes, suns, azimuths): (&[f64], &[f64], &[f64]) = match set {
-        RaySet::Full => (&[0.0, 1_000.0, 10_000.0, 50_000.0, 160_000.0], full_suns, full_azimuths),
-        RaySet::Ground => (&[0.0, crate::scene::GROUND_BOUND_MAX_ALTITUDE_M], full_suns, full_azimuths),
-        RaySet::Quick => (&[0.0, 10_000.0, 160_000.0], &[30.0, 60.0, 85.0, 90.0, 95.0], &[0.0, 120.0]),
+        RaySet::Full => (
+            &[0.0, 1_000.0, 10_000.0, 50_000.0, 160_000.0],
+            full_suns,
+            full_azimuths,
+        ),
+        RaySet::Ground => (
+            &[0.0, crate::scene::GROUND_BOUND_MAX_ALTITUDE_M],
+            full_suns,
+            full_azimuths,
+        ),
+        RaySet::Quick => (
+            &[0.0, 10_000.0, 160_000.0],
+            &[30.0, 60.0, 85.0, 90.0, 95.0],
+            &[0.0, 120.0],
+        ),
     };
     let mut rays = Vec::new();
     for &altitude_m in altitudes {
@@ -142,7 +180,12 @@ pub fn ray_set(atmosphere: &Atmosphere, set: RaySet) -> Vec<BenchRay> {
         for &sun_zenith_deg in suns {
             for &view_zenith_deg in &zeniths {
                 for &view_azimuth_deg in azimuths {
-                    rays.push(BenchRay { altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg });
+                    rays.push(BenchRay {
+                        altitude_m,
+                        view_zenith_deg,
+                        view_azimuth_deg,
+                        sun_zenith_deg,
+                    });
                 }
             }
         }
@@ -171,11 +214,18 @@ mod non_finite_as_null {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     pub fn serialize<S: Serializer>(values: &[f64], serializer: S) -> Result<S::Ok, S::Error> {
-        values.iter().map(|value| value.is_finite().then_some(*value)).collect::<Vec<Option<f64>>>().serialize(serializer)
+        values
+            .iter()
+            .map(|value| value.is_finite().then_some(*value))
+            .collect::<Vec<Option<f64>>>()
+            .serialize(serializer)
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<f64>, D::Error> {
-        Ok(Vec::<Option<f64>>::deserialize(deserializer)?.into_iter().map(|value| value.unwrap_or(f64::NAN)).collect())
+        Ok(Vec::<Option<f64>>::deserialize(deserializer)?
+            .into_iter()
+            .map(|value| value.unwrap_or(f64::NAN))
+            .collect())
     }
 }
 
@@ -193,19 +243,35 @@ pub struct ReferenceSet {
 
 /// The cache key of (atmosphere, rays, accuracy).
 pub fn reference_key(atmosphere: &Atmosphere, rays: &[BenchRay], accuracy: u32) -> String {
-    let text = serde_json::to_string(&(atmosphere, rays, accuracy, "skylut bench reference v1")).unwrap_or_default();
+    let text = serde_json::to_string(&(atmosphere, rays, accuracy, "skylut bench reference v1"))
+        .unwrap_or_default();
     format!("{:016x}", crate::files::fnv1a64(text.as_bytes()))
 }
 
 /// The reference answers for `rays`: read from `cache_folder` when a file there has the same key,
 /// else computed (in parallel, with a progress bar) and written there atomically.
-pub fn reference_answers(atmosphere: &Atmosphere, rays: &[BenchRay], accuracy: u32, cache_folder: Option<&Path>) -> anyhow::Result<(ReferenceSet, bool)> {
+pub fn reference_answers(
+    atmosphere: &Atmosphere,
+    rays: &[BenchRay],
+    accuracy: u32,
+    cache_folder: Option<&Path>,
+) -> anyhow::Result<(ReferenceSet, bool)> {
     let key = reference_key(atmosphere, rays, accuracy);
     let settings = ReferenceSettings::with_accuracy(accuracy, None);
     cached_answers(key, accuracy, rays, cache_folder, |index| {
         let ray = &rays[index];
-        let answer = radiance(atmosphere, ray.camera(atmosphere), ray.view(), ray.sun(), settings);
-        ReferenceAnswer { radiance: answer.radiance, radiance_error: answer.radiance_error, transmittance: answer.transmittance }
+        let answer = radiance(
+            atmosphere,
+            ray.camera(atmosphere),
+            ray.view(),
+            ray.sun(),
+            settings,
+        );
+        ReferenceAnswer {
+            radiance: answer.radiance,
+            radiance_error: answer.radiance_error,
+            transmittance: answer.transmittance,
+        }
     })
 }
 
@@ -213,33 +279,71 @@ pub fn reference_answers(atmosphere: &Atmosphere, rays: &[BenchRay], accuracy: u
 /// ray set: `rays` holds the aerial rays' bench rays (so the ray classes apply), each answer's
 /// `radiance` the in-scattering between the camera and the point and its `transmittance` the
 /// transmittance between them; cached as [`reference_answers`] are.
-pub fn aerial_reference_answers(atmosphere: &Atmosphere, rays: &[AerialRay], accuracy: u32, cache_folder: Option<&Path>) -> anyhow::Result<(ReferenceSet, bool)> {
-    let text = serde_json::to_string(&(atmosphere, rays, accuracy, "skylut bench aerial reference v1")).unwrap_or_default();
+pub fn aerial_reference_answers(
+    atmosphere: &Atmosphere,
+    rays: &[AerialRay],
+    accuracy: u32,
+    cache_folder: Option<&Path>,
+) -> anyhow::Result<(ReferenceSet, bool)> {
+    let text = serde_json::to_string(&(
+        atmosphere,
+        rays,
+        accuracy,
+        "skylut bench aerial reference v1",
+    ))
+    .unwrap_or_default();
     let key = format!("{:016x}", crate::files::fnv1a64(text.as_bytes()));
     let settings = ReferenceSettings::with_accuracy(accuracy, None);
     let bench_rays: Vec<BenchRay> = rays.iter().map(|ray| ray.ray).collect();
     cached_answers(key, accuracy, &bench_rays, cache_folder, |index| {
         let ray = &rays[index];
-        let answer = radiance_to_point(atmosphere, ray.ray.camera(atmosphere), ray.ray.view(), ray.ray.sun(), ray.distance_m, settings);
-        ReferenceAnswer { radiance: answer.radiance, radiance_error: answer.radiance_error, transmittance: answer.transmittance }
+        let answer = radiance_to_point(
+            atmosphere,
+            ray.ray.camera(atmosphere),
+            ray.ray.view(),
+            ray.ray.sun(),
+            ray.distance_m,
+            settings,
+        );
+        ReferenceAnswer {
+            radiance: answer.radiance,
+            radiance_error: answer.radiance_error,
+            transmittance: answer.transmittance,
+        }
     })
 }
 
 /// The answers cached under `key` in `cache_folder`, or `answer(index)` for each of `rays`
 /// computed in parallel with a progress bar and written there atomically.
-fn cached_answers(key: String, accuracy: u32, rays: &[BenchRay], cache_folder: Option<&Path>, answer: impl Fn(usize) -> ReferenceAnswer + Sync) -> anyhow::Result<(ReferenceSet, bool)> {
+fn cached_answers(
+    key: String,
+    accuracy: u32,
+    rays: &[BenchRay],
+    cache_folder: Option<&Path>,
+    answer: impl Fn(usize) -> ReferenceAnswer + Sync,
+) -> anyhow::Result<(ReferenceSet, bool)> {
     let path = cache_folder.map(|folder| folder.join(format!("reference-{key}.json")));
     if let Some(path) = &path {
         if let Ok(text) = std::fs::read_to_string(path) {
             match serde_json::from_str::<ReferenceSet>(&text) {
-                Ok(set) if set.key == key && set.rays == rays && set.answers.len() == rays.len() => return Ok((set, true)),
-                _ => eprintln!("ignoring the unreadable or stale reference cache {}", path.display()),
+                Ok(set)
+                    if set.key == key && set.rays == rays && set.answers.len() == rays.len() =>
+                {
+                    return Ok((set, true))
+                }
+                _ => eprintln!(
+                    "ignoring the unreadable or stale reference cache {}",
+                    path.display()
+                ),
             }
         }
     }
     let start = std::time::Instant::now();
     let progress = indicatif::ProgressBar::new(rays.len() as u64);
-    progress.set_style(indicatif::ProgressStyle::with_template("reference {bar:40} {pos}/{len} rays, {eta} left").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    progress.set_style(
+        indicatif::ProgressStyle::with_template("reference {bar:40} {pos}/{len} rays, {eta} left")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let answers: Vec<ReferenceAnswer> = (0..rays.len())
         .into_par_iter()
         .map(|index| {
@@ -249,7 +353,13 @@ fn cached_answers(key: String, accuracy: u32, rays: &[BenchRay], cache_folder: O
         })
         .collect();
     progress.finish_and_clear();
-    let set = ReferenceSet { key, accuracy, rays: rays.to_vec(), answers, seconds: start.elapsed().as_secs_f64() };
+    let set = ReferenceSet {
+        key,
+        accuracy,
+        rays: rays.to_vec(),
+        answers,
+        seconds: start.elapsed().as_secs_f64(),
+    };
     if let Some(path) = &path {
         if let Some(folder) = path.parent() {
             std::fs::create_dir_all(folder)?;

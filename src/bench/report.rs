@@ -9,15 +9,22 @@ use std::fmt::Write;
 
 /// Today's date (UTC), YYYY-MM-DD, from the system clock (Hinnant's days-to-civil algorithm).
 pub fn today() -> String {
-    let seconds = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |elapsed| elapsed.as_secs()) as i64;
+    let seconds = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |elapsed| elapsed.as_secs()) as i64;
     let days = seconds.div_euclid(86_400) + 719_468;
     let era = days.div_euclid(146_097);
     let day_of_era = days - era * 146_097;
-    let year_of_era = (day_of_era - day_of_era / 1460 + day_of_era / 36_524 - day_of_era / 146_096) / 365;
+    let year_of_era =
+        (day_of_era - day_of_era / 1460 + day_of_era / 36_524 - day_of_era / 146_096) / 365;
     let day_of_year = day_of_era - (365 * year_of_era + year_of_era / 4 - year_of_era / 100);
     let month_index = (5 * day_of_year + 2) / 153;
     let day = day_of_year - (153 * month_index + 2) / 5 + 1;
-    let month = if month_index < 10 { month_index + 3 } else { month_index - 9 };
+    let month = if month_index < 10 {
+        month_index + 3
+    } else {
+        month_index - 9
+    };
     let year = year_of_era + era * 400 + (month <= 2) as i64;
     format!("{year:04}-{month:02}-{day:02}")
 }
@@ -33,7 +40,9 @@ pub fn pareto_front(results: &[Measured]) -> Vec<usize> {
                 && error.is_finite()
                 && !results.iter().any(|other| {
                     let (other_time, other_error) = point(other);
-                    other_time <= time && other_error <= error && (other_time < time || other_error < error)
+                    other_time <= time
+                        && other_error <= error
+                        && (other_time < time || other_error < error)
                 })
         })
         .collect();
@@ -51,15 +60,32 @@ pub fn pareto_front(results: &[Measured]) -> Vec<usize> {
 pub fn suggested_presets(results: &[Measured]) -> Vec<(&'static str, String, Option<usize>)> {
     let time = |i: &usize| results[*i].bake.total;
     let error = |i: &usize| results[*i].errors.headline();
-    let edges_under = |i: &usize, limit: f64| results[*i].errors.horizon.worst_rms() < limit && results[*i].errors.twilight.worst_rms() < limit;
+    let edges_under = |i: &usize, limit: f64| {
+        results[*i].errors.horizon.worst_rms() < limit
+            && results[*i].errors.twilight.worst_rms() < limit
+    };
     let all = || 0..results.len();
-    let fast = all().filter(|i| error(i) < 0.03).min_by(|a, b| time(a).total_cmp(&time(b)));
-    let balanced = all().filter(|i| error(i) < 0.015 && edges_under(i, 0.03)).min_by(|a, b| time(a).total_cmp(&time(b)));
-    let reference = all().filter(|i| edges_under(i, 0.03)).min_by(|a, b| error(a).total_cmp(&error(b)));
+    let fast = all()
+        .filter(|i| error(i) < 0.03)
+        .min_by(|a, b| time(a).total_cmp(&time(b)));
+    let balanced = all()
+        .filter(|i| error(i) < 0.015 && edges_under(i, 0.03))
+        .min_by(|a, b| time(a).total_cmp(&time(b)));
+    let reference = all()
+        .filter(|i| edges_under(i, 0.03))
+        .min_by(|a, b| error(a).total_cmp(&error(b)));
     vec![
         ("fast", "error under 3 %".to_string(), fast),
-        ("balanced", "error under 1.5 %, horizon and twilight under 3 %".to_string(), balanced),
-        ("reference-grade", "lowest error with horizon and twilight under 3 %".to_string(), reference),
+        (
+            "balanced",
+            "error under 1.5 %, horizon and twilight under 3 %".to_string(),
+            balanced,
+        ),
+        (
+            "reference-grade",
+            "lowest error with horizon and twilight under 3 %".to_string(),
+            reference,
+        ),
     ]
 }
 
@@ -78,9 +104,33 @@ fn quoted(text: &str) -> String {
 /// Every column of `results.csv`, in order.
 pub fn csv_columns() -> Vec<String> {
     let mut columns: Vec<String> = [
-        "configuration", "knob", "technique", "orders", "precision", "mie_in_alpha", "transmittance_size", "transmittance_samples", "scattering_size", "scattering_samples",
-        "density_directions", "irradiance_size", "transfer_size", "max_sun_zenith_deg", "bake_ms", "bake_ratio", "transmittance_ms", "single_scattering_ms", "multiple_scattering_ms",
-        "transfer_ms", "publish_ms", "frame_ms", "frame_ratio", "frame_width", "frame_height", "table_bytes", "device_bytes",
+        "configuration",
+        "knob",
+        "technique",
+        "orders",
+        "precision",
+        "mie_in_alpha",
+        "transmittance_size",
+        "transmittance_samples",
+        "scattering_size",
+        "scattering_samples",
+        "density_directions",
+        "irradiance_size",
+        "transfer_size",
+        "max_sun_zenith_deg",
+        "bake_ms",
+        "bake_ratio",
+        "transmittance_ms",
+        "single_scattering_ms",
+        "multiple_scattering_ms",
+        "transfer_ms",
+        "publish_ms",
+        "frame_ms",
+        "frame_ratio",
+        "frame_width",
+        "frame_height",
+        "table_bytes",
+        "device_bytes",
     ]
     .iter()
     .map(|name| name.to_string())
@@ -98,8 +148,30 @@ pub fn csv_columns() -> Vec<String> {
         }
     }
     for name in [
-        "transmittance_rms", "transmittance_max", "rays_left_out", "pareto", "wavelengths", "spectral_rays", "spectral_xyz_rms", "spectral_xyz_max", "spectral_luminance_rms",
-        "spectral_chromaticity_rms", "view_steps", "light_steps", "sky_frame_ms", "sky_frame_ratio", "aerial_volume_size", "aerial_frame_ms", "aerial_frame_ratio", "timing_source", "runs", "ray_set", "rays", "reference_accuracy", "adapter", "date",
+        "transmittance_rms",
+        "transmittance_max",
+        "rays_left_out",
+        "pareto",
+        "wavelengths",
+        "spectral_rays",
+        "spectral_xyz_rms",
+        "spectral_xyz_max",
+        "spectral_luminance_rms",
+        "spectral_chromaticity_rms",
+        "view_steps",
+        "light_steps",
+        "sky_frame_ms",
+        "sky_frame_ratio",
+        "aerial_volume_size",
+        "aerial_frame_ms",
+        "aerial_frame_ratio",
+        "timing_source",
+        "runs",
+        "ray_set",
+        "rays",
+        "reference_accuracy",
+        "adapter",
+        "date",
     ] {
         columns.push(name.to_string());
     }
@@ -126,7 +198,10 @@ struct NamedRow<'a> {
 
 impl<'a> NamedRow<'a> {
     fn new(columns: &'a [String]) -> NamedRow<'a> {
-        NamedRow { columns, fields: vec!["NaN".to_string(); columns.len()] }
+        NamedRow {
+            columns,
+            fields: vec!["NaN".to_string(); columns.len()],
+        }
     }
 
     fn set(&mut self, name: &str, value: String) {
@@ -147,23 +222,48 @@ impl<'a> NamedRow<'a> {
     /// The columns of a technique's row: its name, knob, bake and tables (`technique`), what it
     /// reads of the baseline's `settings` (every table size when it reads the 4D tables), its
     /// errors, and the sweep's.
-    fn set_technique(&mut self, sweep: &Sweep, settings: &crate::bake::BakeSettings, technique: TechniqueColumns, errors: &super::errors::Errors) {
+    fn set_technique(
+        &mut self,
+        sweep: &Sweep,
+        settings: &crate::bake::BakeSettings,
+        technique: TechniqueColumns,
+        errors: &super::errors::Errors,
+    ) {
         let reads_tables = technique.reads_tables;
         self.set("configuration", quoted(technique.name));
         self.set("knob", quoted(technique.knob));
         self.set("technique", quoted(technique.id));
         self.set("bake_ms", technique.bake_ms.to_string());
-        self.set("bake_ratio", (technique.bake_ms / technique.baseline_bake_ms).to_string());
+        self.set(
+            "bake_ratio",
+            (technique.bake_ms / technique.baseline_bake_ms).to_string(),
+        );
         self.set("table_bytes", technique.table_bytes.to_string());
-        self.set("orders", if reads_tables { settings.scattering_orders.to_string() } else { "NaN".to_string() });
+        self.set(
+            "orders",
+            if reads_tables {
+                settings.scattering_orders.to_string()
+            } else {
+                "NaN".to_string()
+            },
+        );
         self.set("precision", quoted("f32"));
         self.set("mie_in_alpha", "false".to_string());
         self.set("transmittance_size", size2(settings.transmittance_size));
-        self.set("transmittance_samples", settings.transmittance_samples.to_string());
+        self.set(
+            "transmittance_samples",
+            settings.transmittance_samples.to_string(),
+        );
         if reads_tables {
             self.set("scattering_size", size4(settings.scattering_size));
-            self.set("scattering_samples", settings.scattering_samples.to_string());
-            self.set("density_directions", settings.density_directions.to_string());
+            self.set(
+                "scattering_samples",
+                settings.scattering_samples.to_string(),
+            );
+            self.set(
+                "density_directions",
+                settings.density_directions.to_string(),
+            );
             self.set("irradiance_size", size2(settings.irradiance_size));
         }
         self.set("transfer_size", size2(settings.transfer_size));
@@ -173,14 +273,27 @@ impl<'a> NamedRow<'a> {
             let name = class.name();
             let class_errors = errors.class(class);
             self.set(&format!("{name}_rays"), class_errors.rays.to_string());
-            for (statistic, values) in [("rms", class_errors.rms), ("p99", class_errors.p99), ("max", class_errors.max)] {
+            for (statistic, values) in [
+                ("rms", class_errors.rms),
+                ("p99", class_errors.p99),
+                ("max", class_errors.max),
+            ] {
                 for (channel, value) in ["r", "g", "b"].iter().zip(values) {
                     self.set(&format!("{name}_{statistic}_{channel}"), value.to_string());
                 }
             }
-            self.set(&format!("{name}_luminance_rms"), class_errors.luminance_rms.to_string());
-            self.set(&format!("{name}_luminance_max"), class_errors.luminance_max.to_string());
-            self.set(&format!("{name}_reference_noise_rms"), class_errors.reference_noise_rms.to_string());
+            self.set(
+                &format!("{name}_luminance_rms"),
+                class_errors.luminance_rms.to_string(),
+            );
+            self.set(
+                &format!("{name}_luminance_max"),
+                class_errors.luminance_max.to_string(),
+            );
+            self.set(
+                &format!("{name}_reference_noise_rms"),
+                class_errors.reference_noise_rms.to_string(),
+            );
         }
         self.set("transmittance_rms", errors.transmittance_rms.to_string());
         self.set("transmittance_max", errors.transmittance_max.to_string());
@@ -240,7 +353,15 @@ pub fn csv(sweep: &Sweep) -> String {
             for values in [errors.rms, errors.p99, errors.max] {
                 fields.extend(values.iter().map(|value| value.to_string()));
             }
-            fields.extend([errors.luminance_rms, errors.luminance_max, errors.reference_noise_rms].iter().map(|value| value.to_string()));
+            fields.extend(
+                [
+                    errors.luminance_rms,
+                    errors.luminance_max,
+                    errors.reference_noise_rms,
+                ]
+                .iter()
+                .map(|value| value.to_string()),
+            );
         }
         fields.extend([
             measured.errors.transmittance_rms.to_string(),
@@ -272,36 +393,69 @@ pub fn csv(sweep: &Sweep) -> String {
         let mut row = NamedRow::new(&columns);
         let settings = &baseline.configuration.settings;
         let mut set = |name: &str, value: String| row.set(name, value);
-        set("configuration", quoted(&format!("{} wavelengths", spectral.wavelengths)));
+        set(
+            "configuration",
+            quoted(&format!("{} wavelengths", spectral.wavelengths)),
+        );
         set("knob", quoted(Knob::Wavelengths.name()));
         set("technique", quoted("bruneton-4d"));
         set("orders", settings.scattering_orders.to_string());
         set("precision", quoted("f32"));
-        set("mie_in_alpha", (settings.mie_in_alpha && spectral.wavelengths <= 3).to_string());
+        set(
+            "mie_in_alpha",
+            (settings.mie_in_alpha && spectral.wavelengths <= 3).to_string(),
+        );
         set("transmittance_size", size2(settings.transmittance_size));
-        set("transmittance_samples", settings.transmittance_samples.to_string());
+        set(
+            "transmittance_samples",
+            settings.transmittance_samples.to_string(),
+        );
         set("scattering_size", size4(settings.scattering_size));
-        set("scattering_samples", settings.scattering_samples.to_string());
-        set("density_directions", settings.density_directions.to_string());
+        set(
+            "scattering_samples",
+            settings.scattering_samples.to_string(),
+        );
+        set(
+            "density_directions",
+            settings.density_directions.to_string(),
+        );
         set("irradiance_size", size2(settings.irradiance_size));
         set("transfer_size", size2(settings.transfer_size));
-        set("max_sun_zenith_deg", settings.max_sun_zenith_deg.to_string());
+        set(
+            "max_sun_zenith_deg",
+            settings.max_sun_zenith_deg.to_string(),
+        );
         set("bake_ms", spectral.bake.total.to_string());
-        set("bake_ratio", (spectral.bake.total / baseline.bake.total).to_string());
+        set(
+            "bake_ratio",
+            (spectral.bake.total / baseline.bake.total).to_string(),
+        );
         set("transmittance_ms", spectral.bake.transmittance.to_string());
-        set("single_scattering_ms", spectral.bake.single_scattering.to_string());
-        set("multiple_scattering_ms", spectral.bake.multiple_scattering.to_string());
+        set(
+            "single_scattering_ms",
+            spectral.bake.single_scattering.to_string(),
+        );
+        set(
+            "multiple_scattering_ms",
+            spectral.bake.multiple_scattering.to_string(),
+        );
         set("transfer_ms", spectral.bake.transfer.to_string());
         set("publish_ms", spectral.bake.publish.to_string());
         set("table_bytes", spectral.table_bytes.to_string());
-        set("device_bytes", (spectral.bakes as u64 * spectral.device_bytes).to_string());
+        set(
+            "device_bytes",
+            (spectral.bakes as u64 * spectral.device_bytes).to_string(),
+        );
         set("pareto", "false".to_string());
         set("wavelengths", spectral.wavelengths.to_string());
         set("spectral_rays", spectral.rays.to_string());
         set("spectral_xyz_rms", spectral.xyz_rms.to_string());
         set("spectral_xyz_max", spectral.xyz_max.to_string());
         set("spectral_luminance_rms", spectral.luminance_rms.to_string());
-        set("spectral_chromaticity_rms", spectral.chromaticity_rms.to_string());
+        set(
+            "spectral_chromaticity_rms",
+            spectral.chromaticity_rms.to_string(),
+        );
         set("ray_set", quoted("sunset"));
         row.set_sweep(sweep);
         text.push_str(&row.line());
@@ -322,13 +476,24 @@ pub fn csv(sweep: &Sweep) -> String {
             baseline_bake_ms: baseline.bake.total,
             table_bytes: measured.table_bytes,
         };
-        row.set_technique(sweep, &baseline.configuration.settings, columns, &measured.errors);
+        row.set_technique(
+            sweep,
+            &baseline.configuration.settings,
+            columns,
+            &measured.errors,
+        );
         let mut set = |name: &str, value: String| row.set(name, value);
         set("view_steps", view_steps.to_string());
         set("light_steps", light_steps.to_string());
         set("sky_frame_ms", measured.sky_frame_ms.to_string());
-        set("sky_frame_ratio", (measured.sky_frame_ms / tables_frame).to_string());
-        set("ray_set", quoted(&format!("{:?}", sweep.set).to_lowercase()));
+        set(
+            "sky_frame_ratio",
+            (measured.sky_frame_ms / tables_frame).to_string(),
+        );
+        set(
+            "ray_set",
+            quoted(&format!("{:?}", sweep.set).to_lowercase()),
+        );
         set("rays", sweep.rays.to_string());
         text.push_str(&row.line());
     }
@@ -336,7 +501,10 @@ pub fn csv(sweep: &Sweep) -> String {
     // in-scattering's (in the radiance columns) and the transmittance's between camera and point;
     // their time is a frame's aerial perspective.
     let aerial_frame = aerial_baseline_frame(sweep);
-    let aerial_rays = sweep.aerial_reference.as_ref().map_or(0, |reference| reference.rays.len());
+    let aerial_rays = sweep
+        .aerial_reference
+        .as_ref()
+        .map_or(0, |reference| reference.rays.len());
     for measured in &sweep.aerial {
         let mut row = NamedRow::new(&columns);
         let technique = measured.technique;
@@ -349,17 +517,32 @@ pub fn csv(sweep: &Sweep) -> String {
             baseline_bake_ms: baseline.bake.total,
             table_bytes: measured.table_bytes,
         };
-        row.set_technique(sweep, &baseline.configuration.settings, columns, &measured.errors);
+        row.set_technique(
+            sweep,
+            &baseline.configuration.settings,
+            columns,
+            &measured.errors,
+        );
         let mut set = |name: &str, value: String| row.set(name, value);
-        if let super::techniques::AerialTechnique::Volume { size, steps_per_slice } = technique {
-            set("aerial_volume_size", quoted(&format!("{}x{}x{}", size[0], size[1], size[2])));
+        if let super::techniques::AerialTechnique::Volume {
+            size,
+            steps_per_slice,
+        } = technique
+        {
+            set(
+                "aerial_volume_size",
+                quoted(&format!("{}x{}x{}", size[0], size[1], size[2])),
+            );
             set("view_steps", steps_per_slice.to_string());
         }
         if let super::techniques::AerialTechnique::March { steps } = technique {
             set("view_steps", steps.to_string());
         }
         set("aerial_frame_ms", measured.frame_ms.to_string());
-        set("aerial_frame_ratio", (measured.frame_ms / aerial_frame).to_string());
+        set(
+            "aerial_frame_ratio",
+            (measured.frame_ms / aerial_frame).to_string(),
+        );
         set("ray_set", quoted("aerial"));
         set("rays", aerial_rays.to_string());
         text.push_str(&row.line());
@@ -370,21 +553,37 @@ pub fn csv(sweep: &Sweep) -> String {
 /// The aerial-perspective frame time of technique (a), what the others' are divided by (NaN
 /// without it).
 fn aerial_baseline_frame(sweep: &Sweep) -> f64 {
-    sweep.aerial.iter().find(|m| m.technique == super::techniques::AerialTechnique::Tables).map_or(f64::NAN, |m| m.frame_ms)
+    sweep
+        .aerial
+        .iter()
+        .find(|m| m.technique == super::techniques::AerialTechnique::Tables)
+        .map_or(f64::NAN, |m| m.frame_ms)
 }
 
 /// The sky-only frame time of technique (a) in the technique sweep, what the other techniques'
 /// frame times are divided by (NaN without it).
 fn technique_baseline_frame(sweep: &Sweep) -> f64 {
-    sweep.techniques.iter().find(|m| m.technique == super::techniques::Technique::Tables).map_or(f64::NAN, |m| m.sky_frame_ms)
+    sweep
+        .techniques
+        .iter()
+        .find(|m| m.technique == super::techniques::Technique::Tables)
+        .map_or(f64::NAN, |m| m.sky_frame_ms)
 }
 
 fn percent(value: f64) -> String {
-    if value.is_finite() { format!("{:.2}", value * 100.0) } else { "—".to_string() }
+    if value.is_finite() {
+        format!("{:.2}", value * 100.0)
+    } else {
+        "—".to_string()
+    }
 }
 
 fn rgb(values: [f64; 3]) -> String {
-    values.iter().map(|value| percent(*value)).collect::<Vec<_>>().join(" / ")
+    values
+        .iter()
+        .map(|value| percent(*value))
+        .collect::<Vec<_>>()
+        .join(" / ")
 }
 
 fn worst(values: [f64; 3]) -> f64 {
@@ -398,11 +597,20 @@ fn mebibytes(bytes: u64) -> f64 {
 /// One line per member of `knob` against the baseline: what it costs and what it buys.
 fn knob_paragraph(sweep: &Sweep, knob: Knob) -> Option<String> {
     let baseline = &sweep.results[sweep.baseline];
-    let members: Vec<&Measured> = sweep.results.iter().filter(|m| m.configuration.knob == knob).collect();
+    let members: Vec<&Measured> = sweep
+        .results
+        .iter()
+        .filter(|m| m.configuration.knob == knob)
+        .collect();
     if members.is_empty() {
         return None;
     }
-    let mut text = format!("**{}.** Against the baseline ({:.1} ms, {} %):", knob.name(), baseline.bake.total, percent(baseline.errors.headline()));
+    let mut text = format!(
+        "**{}.** Against the baseline ({:.1} ms, {} %):",
+        knob.name(),
+        baseline.bake.total,
+        percent(baseline.errors.headline())
+    );
     for m in members {
         let _ = write!(
             text,
@@ -444,9 +652,17 @@ pub fn markdown(sweep: &Sweep) -> String {
     );
     let _ = writeln!(text, "Reference noise (RMS of its relative standard error over the main rays): {} %; errors near it cannot be told apart.\n", percent(baseline.errors.main.reference_noise_rms));
     let _ = writeln!(text, "| configuration | bake (ms) | × baseline | frame (ms) | tables (MiB) | error RGB RMS (%) | p99 (%) | max (%) | luminance RMS (%) | horizon RMS (%) | twilight RMS (%) | transmittance RMS (%) | front |");
-    let _ = writeln!(text, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        text,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     let mut order: Vec<usize> = (0..sweep.results.len()).collect();
-    order.sort_by(|&a, &b| sweep.results[a].bake.total.total_cmp(&sweep.results[b].bake.total));
+    order.sort_by(|&a, &b| {
+        sweep.results[a]
+            .bake
+            .total
+            .total_cmp(&sweep.results[b].bake.total)
+    });
     for index in order {
         let m = &sweep.results[index];
         let main: &ClassErrors = &m.errors.main;
@@ -471,7 +687,13 @@ pub fn markdown(sweep: &Sweep) -> String {
     let _ = writeln!(text, "\n## The Pareto front (bake time against error)\n");
     for &index in &front {
         let m = &sweep.results[index];
-        let _ = writeln!(text, "- {}: {:.1} ms, {} %", m.configuration.name, m.bake.total, percent(m.errors.headline()));
+        let _ = writeln!(
+            text,
+            "- {}: {:.1} ms, {} %",
+            m.configuration.name,
+            m.bake.total,
+            percent(m.errors.headline())
+        );
     }
     let _ = writeln!(text, "\n## What each knob costs\n");
     let baseline_settings = &baseline.configuration.settings;
@@ -486,7 +708,18 @@ pub fn markdown(sweep: &Sweep) -> String {
         baseline_settings.density_directions,
         baseline_settings.scattering_orders
     );
-    for knob in [Knob::Orders, Knob::ScatteringSize, Knob::TransmittanceSize, Knob::IrradianceSize, Knob::TransmittanceSamples, Knob::ScatteringSamples, Knob::DensityDirections, Knob::Precision, Knob::MieInAlpha, Knob::Combined] {
+    for knob in [
+        Knob::Orders,
+        Knob::ScatteringSize,
+        Knob::TransmittanceSize,
+        Knob::IrradianceSize,
+        Knob::TransmittanceSamples,
+        Knob::ScatteringSamples,
+        Knob::DensityDirections,
+        Knob::Precision,
+        Knob::MieInAlpha,
+        Knob::Combined,
+    ] {
         if let Some(paragraph) = knob_paragraph(sweep, knob) {
             let _ = writeln!(text, "{paragraph}\n");
         }
@@ -504,7 +737,19 @@ pub fn markdown(sweep: &Sweep) -> String {
             let _ = writeln!(text, "The spectral earth (`bench::spectral`) baked at N wavelengths with the baseline's settings (⌈N/4⌉ bakes of four channels; 3 = the RGB wavelengths 680, 550, 440 nm), its samples taken to CIE XYZ, against a 40-wavelength reference over {} sunset rays (camera on the ground, sun zenith 80–90°). Error: the largest relative error of X, Y and Z per ray.\n", sweep.spectral.first().map_or(0, |s| s.rays));
             let _ = writeln!(text, "| wavelengths | bakes | bake (ms) | × baseline | tables (MiB) | XYZ RMS (%) | XYZ max (%) | luminance RMS (%) | chromaticity RMS (Δxy) |\n|---|---|---|---|---|---|---|---|---|");
             for s in &sweep.spectral {
-                let _ = writeln!(text, "| {} | {} | {:.1} | {:.2} | {:.2} | {} | {} | {} | {:.4} |", s.wavelengths, s.bakes, s.bake.total, s.bake.total / baseline.bake.total, mebibytes(s.table_bytes), percent(s.xyz_rms), percent(s.xyz_max), percent(s.luminance_rms), s.chromaticity_rms);
+                let _ = writeln!(
+                    text,
+                    "| {} | {} | {:.1} | {:.2} | {:.2} | {} | {} | {} | {:.4} |",
+                    s.wavelengths,
+                    s.bakes,
+                    s.bake.total,
+                    s.bake.total / baseline.bake.total,
+                    mebibytes(s.table_bytes),
+                    percent(s.xyz_rms),
+                    percent(s.xyz_max),
+                    percent(s.luminance_rms),
+                    s.chromaticity_rms
+                );
             }
             let _ = writeln!(text);
         }
@@ -568,7 +813,11 @@ pub fn markdown(sweep: &Sweep) -> String {
 /// The worst channel's RMS of a class, NaN (shown as a dash) when the reference judged none of
 /// its rays.
 fn judged_rms(errors: &super::errors::ClassErrors) -> f64 {
-    if errors.rays == 0 { f64::NAN } else { errors.worst_rms() }
+    if errors.rays == 0 {
+        f64::NAN
+    } else {
+        errors.worst_rms()
+    }
 }
 
 /// The report's aerial-perspective section.

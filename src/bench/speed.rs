@@ -78,7 +78,11 @@ pub struct SpeedResult {
 
 impl SpeedResult {
     fn median(times: &[ProcessTime], pick: fn(&ProcessTime) -> f64) -> f64 {
-        if times.is_empty() { f64::NAN } else { median(times.iter().map(pick).collect()) }
+        if times.is_empty() {
+            f64::NAN
+        } else {
+            median(times.iter().map(pick).collect())
+        }
     }
 
     pub fn skylut_wall(&self) -> f64 {
@@ -112,7 +116,9 @@ pub struct SpeedOptions {
 
 /// The peer's binary where the harness's `build_bruneton.sh` puts it, if it is there.
 pub fn default_peer() -> Option<PathBuf> {
-    let base = std::env::var_os("TMPDIR").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
+    let base = std::env::var_os("TMPDIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(std::env::temp_dir);
     let path = base.join("bruneton-build").join("bruneton_bench");
     path.is_file().then_some(path)
 }
@@ -135,19 +141,37 @@ fn children_cpu_seconds() -> f64 {
 /// Runs `command` to its end, its output to `log`; its wall and CPU time.
 fn time_process(mut command: Command, log: &Path) -> anyhow::Result<ProcessTime> {
     let log_file = std::fs::File::create(log)?;
-    command.stdout(log_file.try_clone()?).stderr(log_file).env("MESA_SHADER_CACHE_DISABLE", "true");
+    command
+        .stdout(log_file.try_clone()?)
+        .stderr(log_file)
+        .env("MESA_SHADER_CACHE_DISABLE", "true");
     let cpu_before = children_cpu_seconds();
     let start = Instant::now();
-    let status = command.status().map_err(|error| anyhow::anyhow!("cannot run {command:?}: {error}"))?;
+    let status = command
+        .status()
+        .map_err(|error| anyhow::anyhow!("cannot run {command:?}: {error}"))?;
     let wall_s = start.elapsed().as_secs_f64();
     let cpu_s = children_cpu_seconds() - cpu_before;
-    anyhow::ensure!(status.success(), "{command:?} failed ({status}); its output is in {}", log.display());
+    anyhow::ensure!(
+        status.success(),
+        "{command:?} failed ({status}); its output is in {}",
+        log.display()
+    );
     Ok(ProcessTime { wall_s, cpu_s })
 }
 
 /// The configurations of `options`, in the order they are measured.
 pub fn configurations(options: &SpeedOptions) -> Vec<SpeedConfiguration> {
-    options.precisions.iter().flat_map(|&precision| options.orders.iter().map(move |&orders| SpeedConfiguration { orders, precision })).collect()
+    options
+        .precisions
+        .iter()
+        .flat_map(|&precision| {
+            options
+                .orders
+                .iter()
+                .map(move |&orders| SpeedConfiguration { orders, precision })
+        })
+        .collect()
 }
 
 /// Measures every configuration: the reference first (computed once, cached), then the timed
@@ -164,25 +188,50 @@ pub fn run(context: &GpuContext, options: &SpeedOptions) -> anyhow::Result<Vec<S
     let rays = ray_set(&earth, RaySet::Full);
     let (reference, _) = reference_answers(&earth, &rays, options.accuracy, Some(&options.cache))?;
     let progress = indicatif::ProgressBar::new(configurations.len() as u64 * options.runs as u64);
-    progress.set_style(indicatif::ProgressStyle::with_template("speed {bar:40} {pos}/{len} runs, {elapsed} ({msg})").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    progress.set_style(
+        indicatif::ProgressStyle::with_template(
+            "speed {bar:40} {pos}/{len} runs, {elapsed} ({msg})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let mut results = Vec::new();
     for configuration in configurations {
-        let tag = format!("o{}_{}", configuration.orders, configuration.precision.name());
+        let tag = format!(
+            "o{}_{}",
+            configuration.orders,
+            configuration.precision.name()
+        );
         let scene_path = scenes.join(format!("bruneton_{tag}.toml"));
         std::fs::write(&scene_path, configuration.scene_text())?;
         progress.set_message(configuration.name());
-        let mut result = SpeedResult { configuration, skylut: Vec::new(), bruneton: Vec::new(), errors: Errors::default() };
+        let mut result = SpeedResult {
+            configuration,
+            skylut: Vec::new(),
+            bruneton: Vec::new(),
+            errors: Errors::default(),
+        };
         for run in 0..options.runs {
             let mut command = Command::new(&skylut);
             command.arg("bake").arg(&scene_path);
-            result.skylut.push(time_process(command, &logs.join(format!("skylut_{tag}_run{run}.log")))?);
+            result.skylut.push(time_process(
+                command,
+                &logs.join(format!("skylut_{tag}_run{run}.log")),
+            )?);
             if let Some(peer) = &options.peer {
                 let mut command = Command::new(peer);
-                command.args(["--orders", &configuration.orders.to_string(), "--readback", "--quiet"]);
+                command.args([
+                    "--orders",
+                    &configuration.orders.to_string(),
+                    "--readback",
+                    "--quiet",
+                ]);
                 if configuration.precision == Precision::F32 {
                     command.arg("--f32");
                 }
-                result.bruneton.push(time_process(command, &logs.join(format!("bruneton_{tag}_run{run}.log")))?);
+                result.bruneton.push(time_process(
+                    command,
+                    &logs.join(format!("bruneton_{tag}_run{run}.log")),
+                )?);
             }
             progress.inc(1);
         }
@@ -192,7 +241,11 @@ pub fn run(context: &GpuContext, options: &SpeedOptions) -> anyhow::Result<Vec<S
     for result in &mut results {
         let scene = Scene::parse(&result.configuration.scene_text(), "speed.toml")?;
         let mut baker = Baker::new(context)?;
-        baker.bake(context, &scene.atmosphere, &BakeSettings::from_scene(&scene))?;
+        baker.bake(
+            context,
+            &scene.atmosphere,
+            &BakeSettings::from_scene(&scene),
+        )?;
         let tables = LutData::read_back(context, &baker, &scene.atmosphere)?;
         result.errors = errors::measure(&tables, &scene.atmosphere, &reference);
     }
@@ -201,28 +254,61 @@ pub fn run(context: &GpuContext, options: &SpeedOptions) -> anyhow::Result<Vec<S
 
 /// The machine the numbers came from: processor, cores, the adapter and its driver.
 pub fn machine(context: &GpuContext) -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|text| text.lines().find(|line| line.starts_with("model name")).and_then(|line| line.split(':').nth(1)).map(|name| name.trim().to_string())).unwrap_or_else(|| "unknown processor".to_string());
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|text| {
+            text.lines()
+                .find(|line| line.starts_with("model name"))
+                .and_then(|line| line.split(':').nth(1))
+                .map(|name| name.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown processor".to_string());
     let cores = std::thread::available_parallelism().map_or(0, |cores| cores.get());
-    let threads = std::env::var("LP_NUM_THREADS").map_or_else(|_| "Mesa's default".to_string(), |threads| threads);
-    format!("{cpu}, {cores} cores; adapter {}; LP_NUM_THREADS {threads}", context.adapter)
+    let threads = std::env::var("LP_NUM_THREADS")
+        .map_or_else(|_| "Mesa's default".to_string(), |threads| threads);
+    format!(
+        "{cpu}, {cores} cores; adapter {}; LP_NUM_THREADS {threads}",
+        context.adapter
+    )
 }
 
 fn seconds(value: f64) -> String {
-    if value.is_finite() { format!("{value:.1}") } else { "—".to_string() }
+    if value.is_finite() {
+        format!("{value:.1}")
+    } else {
+        "—".to_string()
+    }
 }
 
 fn ratio(a: f64, b: f64) -> String {
-    if a.is_finite() && b.is_finite() && b > 0.0 { format!("{:.3}", a / b) } else { "—".to_string() }
+    if a.is_finite() && b.is_finite() && b > 0.0 {
+        format!("{:.3}", a / b)
+    } else {
+        "—".to_string()
+    }
 }
 
 /// `speed.csv`: one row per configuration and engine run, then the medians as Markdown in
 /// `speed.md`.
-pub fn write(results: &[SpeedResult], options: &SpeedOptions, machine: &str, commit: &str, date: &str) -> anyhow::Result<String> {
+pub fn write(
+    results: &[SpeedResult],
+    options: &SpeedOptions,
+    machine: &str,
+    commit: &str,
+    date: &str,
+) -> anyhow::Result<String> {
     let mut csv = String::from("orders,precision,engine,run,wall_s,cpu_s\n");
     for result in results {
         for (engine, times) in [("skylut", &result.skylut), ("bruneton", &result.bruneton)] {
             for (run, time) in times.iter().enumerate() {
-                let _ = writeln!(csv, "{},{},{engine},{run},{:.3},{:.3}", result.configuration.orders, result.configuration.precision.name(), time.wall_s, time.cpu_s);
+                let _ = writeln!(
+                    csv,
+                    "{},{},{engine},{run},{:.3},{:.3}",
+                    result.configuration.orders,
+                    result.configuration.precision.name(),
+                    time.wall_s,
+                    time.cpu_s
+                );
             }
         }
     }

@@ -8,7 +8,13 @@ use crate::lut::LutData;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, out: Option<PathBuf>, slices_per_step: Option<u32>, rebake: bool) -> anyhow::Result<ExitCode> {
+pub fn run(
+    scene_path: Option<PathBuf>,
+    quality: Option<crate::scene::Quality>,
+    out: Option<PathBuf>,
+    slices_per_step: Option<u32>,
+    rebake: bool,
+) -> anyhow::Result<ExitCode> {
     if slices_per_step == Some(0) {
         anyhow::bail!("--slices-per-step 0: accepted: at least 1");
     }
@@ -32,8 +38,16 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
         // First the scene with its aerosol moved, then the scene itself: the second bake is
         // the re-bake measured, and its tables the ones checked and exported below.
         let mut moved = scene.atmosphere.clone();
-        let aerosols = moved.constituents.iter_mut().filter(|constituent| constituent.name == "mie");
-        aerosols.for_each(|constituent| constituent.scattering_per_m.iter_mut().for_each(|coefficient| *coefficient *= 1.01));
+        let aerosols = moved
+            .constituents
+            .iter_mut()
+            .filter(|constituent| constituent.name == "mie");
+        aerosols.for_each(|constituent| {
+            constituent
+                .scattering_per_m
+                .iter_mut()
+                .for_each(|coefficient| *coefficient *= 1.01)
+        });
         println!("first bake: every \"mie\" constituent's scattering × 1.01");
         bake_printing_steps(&context, &mut baker, &moved, &settings)?;
         println!("re-bake: the scene's own atmosphere");
@@ -45,7 +59,15 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
         Ok(()) => println!("every texel finite and non-negative"),
         Err(texel) => anyhow::bail!("a table holds a non-finite or negative texel: {texel}"),
     }
-    let set = TableSet { data, provenance: Provenance::new(&context.adapter.to_string(), &settings, &report, &scene.atmosphere) };
+    let set = TableSet {
+        data,
+        provenance: Provenance::new(
+            &context.adapter.to_string(),
+            &settings,
+            &report,
+            &scene.atmosphere,
+        ),
+    };
     match out {
         Some(folder) => {
             let manifest = files::export(&set, &folder)?;
@@ -68,27 +90,61 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
 
 /// Bakes `atmosphere` step by step, printing each step's wall time and passes, then the step
 /// count, the longest step and the totals.
-fn bake_printing_steps(context: &GpuContext, baker: &mut Baker, atmosphere: &crate::atmosphere::Atmosphere, settings: &BakeSettings) -> anyhow::Result<crate::bake::BakeReport> {
+fn bake_printing_steps(
+    context: &GpuContext,
+    baker: &mut Baker,
+    atmosphere: &crate::atmosphere::Atmosphere,
+    settings: &BakeSettings,
+) -> anyhow::Result<crate::bake::BakeReport> {
     let started = std::time::Instant::now();
     baker.prepare(context, atmosphere, settings)?;
     let mut report = crate::bake::BakeReport::default();
     loop {
         let step_started = std::time::Instant::now();
-        let Some(run) = baker.step(context)? else { break };
-        println!("{} ({}): {:.2} ms wall", run.node, run.reason, step_started.elapsed().as_secs_f64() * 1e3);
+        let Some(run) = baker.step(context)? else {
+            break;
+        };
+        println!(
+            "{} ({}): {:.2} ms wall",
+            run.node,
+            run.reason,
+            step_started.elapsed().as_secs_f64() * 1e3
+        );
         for pass in &run.passes {
-            println!("  {:<22} {:>10.2} ms  [{}]", pass.label, pass.milliseconds, pass.source.label());
+            println!(
+                "  {:<22} {:>10.2} ms  [{}]",
+                pass.label,
+                pass.milliseconds,
+                pass.source.label()
+            );
         }
         report.runs.push(run);
     }
     let wall = started.elapsed().as_secs_f64();
-    let step_ms = |run: &crate::bake::NodeRun| run.passes.iter().map(|pass| pass.milliseconds).sum::<f64>();
-    let longest = report.runs.iter().max_by(|a, b| step_ms(a).total_cmp(&step_ms(b)));
-    let over = report.runs.iter().filter(|run| step_ms(run) > 150.0).count();
+    let step_ms =
+        |run: &crate::bake::NodeRun| run.passes.iter().map(|pass| pass.milliseconds).sum::<f64>();
+    let longest = report
+        .runs
+        .iter()
+        .max_by(|a, b| step_ms(a).total_cmp(&step_ms(b)));
+    let over = report
+        .runs
+        .iter()
+        .filter(|run| step_ms(run) > 150.0)
+        .count();
     match longest {
-        Some(run) => println!("{} steps, the longest {:.1} ms ({}), {over} over 150 ms", report.runs.len(), step_ms(run), run.node),
+        Some(run) => println!(
+            "{} steps, the longest {:.1} ms ({}), {over} over 150 ms",
+            report.runs.len(),
+            step_ms(run),
+            run.node
+        ),
         None => println!("0 steps: nothing to bake"),
     }
-    println!("total pass time {:.1} ms, wall {:.2} s", report.total_milliseconds(), wall);
+    println!(
+        "total pass time {:.1} ms, wall {:.2} s",
+        report.total_milliseconds(),
+        wall
+    );
     Ok(report)
 }

@@ -64,7 +64,10 @@ pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
     let context = GpuContext::new()?;
     Renderer::check_size(&context, options.width, options.height)?;
     let progress = indicatif::ProgressBar::new((ladder.len() as u32 * options.runs) as u64);
-    progress.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()));
+    progress.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let mut source = TimingSource::GpuTimestamps;
     let mut steps = Vec::new();
     let generator = TerrainGenerator::new(&context)?;
@@ -73,14 +76,19 @@ pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
         let plan = Plan::for_scene(scene);
         let settings = BakeSettings::from_scene(scene);
         let terrain = if scene.effects.terrain {
-            let (surface, timings) = generator.generate(&context, TerrainParamsGpu::new(&scene.terrain, 0.0, HEIGHTMAP_SIZE), None)?;
+            let (surface, timings) = generator.generate(
+                &context,
+                TerrainParamsGpu::new(&scene.terrain, 0.0, HEIGHTMAP_SIZE),
+                None,
+            )?;
             Some((surface, total(&timings)))
         } else {
             None
         };
         let (mut bakes, mut frames) = (Vec::new(), Vec::new());
         let mut renderer = Renderer::new(&context)?;
-        let frame_settings = FrameSettings::from_scene(scene, terrain.as_ref().map(|(surface, _)| &surface.params));
+        let frame_settings =
+            FrameSettings::from_scene(scene, terrain.as_ref().map(|(surface, _)| &surface.params));
         let (a, b) = table_scattering(&scene.atmosphere);
         for _ in 0..options.runs {
             // A new baker each run: a whole bake, not the bake graph's no-op.
@@ -92,16 +100,41 @@ pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
             bakes.push(report.total_milliseconds());
             let tables = GpuTables::from_baker(&baker)?;
             // The first frame includes pipeline compilation on some drivers: render one first.
-            renderer.render(&context, &tables, terrain.as_ref().map(|(surface, _)| surface), &frame_settings, a, b)?;
-            let timings = renderer.render(&context, &tables, terrain.as_ref().map(|(surface, _)| surface), &frame_settings, a, b)?;
+            renderer.render(
+                &context,
+                &tables,
+                terrain.as_ref().map(|(surface, _)| surface),
+                &frame_settings,
+                a,
+                b,
+            )?;
+            let timings = renderer.render(
+                &context,
+                &tables,
+                terrain.as_ref().map(|(surface, _)| surface),
+                &frame_settings,
+                a,
+                b,
+            )?;
             frames.push(total(&timings));
             progress.inc(1);
         }
-        steps.push(Step { name, bake_ms: median(bakes), frame_ms: median(frames), terrain_ms: terrain.map_or(0.0, |(_, ms)| ms), bake_bytes: plan.bake_bytes(), total_bytes: plan.total_bytes() });
+        steps.push(Step {
+            name,
+            bake_ms: median(bakes),
+            frame_ms: median(frames),
+            terrain_ms: terrain.map_or(0.0, |(_, ms)| ms),
+            bake_bytes: plan.bake_bytes(),
+            total_bytes: plan.total_bytes(),
+        });
     }
     progress.finish_and_clear();
     let mebibytes = |bytes: u64| bytes as f64 / (1024.0 * 1024.0);
-    let ratio = |now: f64, before: Option<f64>| before.filter(|before| *before > 0.0).map_or("—".to_string(), |before| format!("×{:.2}", now / before));
+    let ratio = |now: f64, before: Option<f64>| {
+        before
+            .filter(|before| *before > 0.0)
+            .map_or("—".to_string(), |before| format!("×{:.2}", now / before))
+    };
     let settings = BakeSettings::from_scene(&ladder[ladder.len() - 1].1);
     let mut markdown = format!(
         "Effects ladder on {}, {} × {} frames, tables {:?} (ν, μs, μ, r) with {} orders where on; median of {} runs; times from {}.\n\n",
@@ -128,15 +161,30 @@ pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
             mebibytes(step.bake_bytes),
             mebibytes(step.total_bytes)
         ));
-        csv.push_str(&format!("\"{}\",{},{},{},{},{},{},{},{},\"{}\",\"{}\"\n", step.name, step.bake_ms, step.frame_ms, step.terrain_ms, step.bake_bytes, step.total_bytes, options.width, options.height, options.runs, source.label(), context.adapter));
+        csv.push_str(&format!(
+            "\"{}\",{},{},{},{},{},{},{},{},\"{}\",\"{}\"\n",
+            step.name,
+            step.bake_ms,
+            step.frame_ms,
+            step.terrain_ms,
+            step.bake_bytes,
+            step.total_bytes,
+            options.width,
+            options.height,
+            options.runs,
+            source.label(),
+            context.adapter
+        ));
         previous = Some(step);
     }
     print!("{markdown}");
     if let Some(folder) = options.out {
-        std::fs::create_dir_all(&folder).with_context(|| format!("cannot create the folder {}", folder.display()))?;
+        std::fs::create_dir_all(&folder)
+            .with_context(|| format!("cannot create the folder {}", folder.display()))?;
         for (name, text) in [("effects.csv", &csv), ("effects.md", &markdown)] {
             let path = folder.join(name);
-            crate::files::write_atomically(&path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+            crate::files::write_atomically(&path, text.as_bytes())
+                .with_context(|| format!("cannot write {}", path.display()))?;
             eprintln!("wrote {}", path.display());
         }
     }
@@ -186,31 +234,55 @@ pub enum OnlyKnob {
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     use crate::bench::{self, rays::RaySet, report, SweepOptions};
     let scene = crate::scene::load_or_default(command.scene.as_deref())?;
-    let out = command.out.clone().unwrap_or_else(|| PathBuf::from("out/bench"));
+    let out = command
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/bench"));
     let command_previous = command.previous.clone();
     if let Some(path) = &command_previous {
-        anyhow::ensure!(path.is_file(), "--previous {}: no such file (an earlier sweep's results.csv)", path.display());
+        anyhow::ensure!(
+            path.is_file(),
+            "--previous {}: no such file (an earlier sweep's results.csv)",
+            path.display()
+        );
     }
-    let accuracy = command.accuracy.unwrap_or(if command.quick { 0 } else { 1 });
+    let accuracy = command
+        .accuracy
+        .unwrap_or(if command.quick { 0 } else { 1 });
     if accuracy > 3 {
         anyhow::bail!("--accuracy {accuracy}: accepted: 0 to 3");
     }
     if command.only == Some(OnlyKnob::Speed) {
         return run_speed(command, out, accuracy);
     }
-    if command.orders.is_some() || command.precisions.is_some() || command.peer.is_some() || command.no_peer {
+    if command.orders.is_some()
+        || command.precisions.is_some()
+        || command.peer.is_some()
+        || command.no_peer
+    {
         anyhow::bail!("--orders, --precisions, --peer and --no-peer go with --only speed");
     }
     let base = bench::base_settings(&scene, command.quick);
     let (groups, baseline) = if command.spectral_only || command.techniques_only {
         // The baseline's bake alone.
-        (vec![bench::Group::single(base.clone(), bench::Knob::Baseline, "baseline")], 0)
+        (
+            vec![bench::Group::single(
+                base.clone(),
+                bench::Knob::Baseline,
+                "baseline",
+            )],
+            0,
+        )
     } else if command.only == Some(OnlyKnob::Presets) {
         bench::preset_groups(&scene)
     } else if command.only == Some(OnlyKnob::Ground) {
         (bench::ground_groups(&scene), 0)
     } else if let Some(knob) = command.only {
-        let mut groups = vec![bench::Group::single(base.clone(), bench::Knob::Baseline, "baseline")];
+        let mut groups = vec![bench::Group::single(
+            base.clone(),
+            bench::Knob::Baseline,
+            "baseline",
+        )];
         groups.extend(match knob {
             OnlyKnob::Precision => bench::precision_groups(&base),
             OnlyKnob::Tail => bench::tail_groups(&base),
@@ -220,13 +292,30 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     } else {
         bench::standard_groups(&base, command.quick)
     };
-    let mut wavelength_counts = if command.techniques_only || command.only.is_some() { Vec::new() } else { command.wavelengths.unwrap_or_else(|| if command.quick { vec![3, 16] } else { vec![3, 4, 8, 12, 16] }) };
+    let mut wavelength_counts = if command.techniques_only || command.only.is_some() {
+        Vec::new()
+    } else {
+        command.wavelengths.unwrap_or_else(|| {
+            if command.quick {
+                vec![3, 16]
+            } else {
+                vec![3, 4, 8, 12, 16]
+            }
+        })
+    };
     // 0: no spectral bakes.
     wavelength_counts.retain(|&count| count != 0);
-    if let Some(&count) = wavelength_counts.iter().find(|&&count| !(1..=64).contains(&count)) {
+    if let Some(&count) = wavelength_counts
+        .iter()
+        .find(|&&count| !(1..=64).contains(&count))
+    {
         anyhow::bail!("--wavelengths {count}: accepted: 1 to 64 wavelengths");
     }
-    let (default_width, default_height) = if command.quick { (480, 270) } else { (1920, 1080) };
+    let (default_width, default_height) = if command.quick {
+        (480, 270)
+    } else {
+        (1920, 1080)
+    };
     let options = SweepOptions {
         scene,
         set: if command.only == Some(OnlyKnob::Ground) {
@@ -245,24 +334,47 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         baseline,
         frames: true,
         wavelength_counts,
-        techniques: if command.spectral_only || command.only.is_some() { Vec::new() } else { bench::techniques::standard_techniques(command.quick) },
-        aerial: if command.spectral_only || command.only.is_some() { Vec::new() } else { bench::techniques::standard_aerial_techniques(command.quick) },
+        techniques: if command.spectral_only || command.only.is_some() {
+            Vec::new()
+        } else {
+            bench::techniques::standard_techniques(command.quick)
+        },
+        aerial: if command.spectral_only || command.only.is_some() {
+            Vec::new()
+        } else {
+            bench::techniques::standard_aerial_techniques(command.quick)
+        },
     };
     let context = GpuContext::new()?;
     let sweep = bench::run(&context, &options)?;
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create the folder {}", out.display()))?;
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("cannot create the folder {}", out.display()))?;
     let markdown = report::markdown(&sweep);
     let previous = match &command_previous {
-        Some(path) => Some(bench::plot::previous_front(&std::fs::read_to_string(path).with_context(|| format!("--previous {}: cannot read it", path.display()))?).with_context(|| format!("--previous {}", path.display()))?),
+        Some(path) => Some(
+            bench::plot::previous_front(
+                &std::fs::read_to_string(path)
+                    .with_context(|| format!("--previous {}: cannot read it", path.display()))?,
+            )
+            .with_context(|| format!("--previous {}", path.display()))?,
+        ),
         None => None,
     };
-    let mut files = vec![("results.csv", report::csv(&sweep).into_bytes()), ("report.md", markdown.clone().into_bytes()), ("accuracy_vs_time.png", bench::plot::accuracy_vs_time_png(&sweep, previous.as_ref())?)];
+    let mut files = vec![
+        ("results.csv", report::csv(&sweep).into_bytes()),
+        ("report.md", markdown.clone().into_bytes()),
+        (
+            "accuracy_vs_time.png",
+            bench::plot::accuracy_vs_time_png(&sweep, previous.as_ref())?,
+        ),
+    ];
     if !sweep.techniques.is_empty() {
         files.push(("techniques.png", bench::plot::techniques_png(&sweep)?));
     }
     for (name, bytes) in files {
         let path = out.join(name);
-        crate::files::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
+        crate::files::write_atomically(&path, &bytes)
+            .with_context(|| format!("cannot write {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
     print!("{markdown}");
@@ -290,18 +402,58 @@ fn run_speed(command: SweepCommand, out: PathBuf, accuracy: u32) -> anyhow::Resu
     if command.runs == 0 {
         anyhow::bail!("--runs 0: accepted: at least 1");
     }
-    let peer = if command.no_peer { None } else { command.peer.clone().or_else(speed::default_peer) };
+    let peer = if command.no_peer {
+        None
+    } else {
+        command.peer.clone().or_else(speed::default_peer)
+    };
     if let Some(peer) = &peer {
-        anyhow::ensure!(peer.is_file(), "--peer {}: no such file (build it with shared/peers/bruneton/build_bruneton.sh)", peer.display());
+        anyhow::ensure!(
+            peer.is_file(),
+            "--peer {}: no such file (build it with shared/peers/bruneton/build_bruneton.sh)",
+            peer.display()
+        );
     }
     let context = GpuContext::new()?;
-    let options = SpeedOptions { orders, precisions, runs: command.runs, peer, cache: command.cache.clone().unwrap_or_else(|| out.join("reference-cache")), out, accuracy };
+    let options = SpeedOptions {
+        orders,
+        precisions,
+        runs: command.runs,
+        peer,
+        cache: command
+            .cache
+            .clone()
+            .unwrap_or_else(|| out.join("reference-cache")),
+        out,
+        accuracy,
+    };
     if options.peer.is_none() {
-        eprintln!("{}: timing skylut alone", if command.no_peer { "--no-peer" } else { "Bruneton's bruneton_bench not found (build it with shared/peers/bruneton/build_bruneton.sh, or give --peer)" });
+        eprintln!(
+            "{}: timing skylut alone",
+            if command.no_peer {
+                "--no-peer"
+            } else {
+                "Bruneton's bruneton_bench not found (build it with shared/peers/bruneton/build_bruneton.sh, or give --peer)"
+            }
+        );
     }
     let results = speed::run(&context, &options)?;
-    let commit = Command::new("git").args(["describe", "--always", "--dirty"]).output().ok().filter(|output| output.status.success()).map_or_else(|| "an unknown commit".to_string(), |output| format!("commit {}", String::from_utf8_lossy(&output.stdout).trim()));
-    let text = speed::write(&results, &options, &speed::machine(&context), &commit, &crate::bench::report::today())?;
+    let commit = Command::new("git")
+        .args(["describe", "--always", "--dirty"])
+        .output()
+        .ok()
+        .filter(|output| output.status.success())
+        .map_or_else(
+            || "an unknown commit".to_string(),
+            |output| format!("commit {}", String::from_utf8_lossy(&output.stdout).trim()),
+        );
+    let text = speed::write(
+        &results,
+        &options,
+        &speed::machine(&context),
+        &commit,
+        &crate::bench::report::today(),
+    )?;
     print!("{text}");
     Ok(ExitCode::SUCCESS)
 }

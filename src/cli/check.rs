@@ -16,7 +16,10 @@ fn run_column_check(context: &GpuContext, scene: &Scene) -> anyhow::Result<(f64,
     let mut worst: f64 = 0.0;
     for (column, &top_m) in gpu.optical_depth.iter().zip(&COLUMN_TOPS_M) {
         for (constituent_index, constituent) in atmosphere.constituents.iter().enumerate() {
-            let single = crate::atmosphere::Atmosphere { constituents: vec![constituent.clone()], ..atmosphere.clone() };
+            let single = crate::atmosphere::Atmosphere {
+                constituents: vec![constituent.clone()],
+                ..atmosphere.clone()
+            };
             let exact = reference::vertical_optical_depth(&single, 0.0, top_m);
             for channel in 0..atmosphere.channel_count().min(4) {
                 let expected = exact[channel].value;
@@ -57,7 +60,12 @@ pub const DEFAULT_FRAME: &str = "out/skylut-default.png";
 /// exists, else a headless frame of the default scene.
 pub fn default_run() -> anyhow::Result<ExitCode> {
     let scene = Scene::default_scene();
-    println!("skylut {}: the default scene is valid ({} constituents, planet radius {} km).", crate::VERSION, scene.atmosphere.constituents.len(), scene.atmosphere.bottom_radius_m / 1000.0);
+    println!(
+        "skylut {}: the default scene is valid ({} constituents, planet radius {} km).",
+        crate::VERSION,
+        scene.atmosphere.constituents.len(),
+        scene.atmosphere.bottom_radius_m / 1000.0
+    );
     let context = GpuContext::new()?;
     println!("{}", context.describe());
     let (worst, milliseconds) = run_column_check(&context, &scene)?;
@@ -70,7 +78,9 @@ pub fn default_run() -> anyhow::Result<ExitCode> {
         match crate::viewer::run(crate::viewer::ViewOptions::default()) {
             Ok(()) => return Ok(ExitCode::SUCCESS),
             // A DISPLAY that leads nowhere: say so, and fall back to the headless frame.
-            Err(error) => eprintln!("the viewer could not run ({error:#}); rendering headless instead"),
+            Err(error) => {
+                eprintln!("the viewer could not run ({error:#}); rendering headless instead")
+            }
         }
     }
     // No display: a headless frame of the default scene (tables from the cache after the
@@ -79,7 +89,10 @@ pub fn default_run() -> anyhow::Result<ExitCode> {
     if let Some(folder) = out.parent() {
         std::fs::create_dir_all(folder)?;
     }
-    println!("No display: rendering the default scene headless to {}.", out.display());
+    println!(
+        "No display: rendering the default scene headless to {}.",
+        out.display()
+    );
     super::render::render_to(&context, &scene, out, None, false)?;
     println!("`skylut render SCENE --out FILE.png|.exr` renders any scene; `skylut bake SCENE --out DIR` exports its tables; `skylut --help` lists the rest.");
     Ok(ExitCode::SUCCESS)

@@ -244,7 +244,8 @@ pub enum Command {
 /// can fall back to the headless frame. Called first, before any thread exists; returns the
 /// folder it made, for `main` to remove at the end.
 fn ensure_runtime_dir() -> Option<PathBuf> {
-    let usable = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|folder| std::path::Path::new(&folder).is_dir());
+    let usable = std::env::var_os("XDG_RUNTIME_DIR")
+        .is_some_and(|folder| std::path::Path::new(&folder).is_dir());
     if usable || !cfg!(unix) {
         return None;
     }
@@ -274,34 +275,141 @@ fn run_command() -> ExitCode {
     let cli = Cli::parse();
     // `diff` keeps 1 for "over tolerance", so that a script can tell a regression from a call
     // that could not compare (2); every other command fails with 1.
-    let failure = if matches!(cli.command, Some(Command::Diff { .. })) { ExitCode::from(2) } else { ExitCode::FAILURE };
+    let failure = if matches!(cli.command, Some(Command::Diff { .. })) {
+        ExitCode::from(2)
+    } else {
+        ExitCode::FAILURE
+    };
     let result = match cli.command {
         None => check::default_run(),
-        Some(Command::Explain { scene, quality, json }) => explain(scene, quality, json),
+        Some(Command::Explain {
+            scene,
+            quality,
+            json,
+        }) => explain(scene, quality, json),
         Some(Command::Adapter { quiet }) => check::adapter(quiet),
-        Some(Command::View { scene, quality, frames, screenshot, stress }) => crate::viewer::run(crate::viewer::ViewOptions { scene, quality, frames, screenshot, stress }).map(|()| ExitCode::SUCCESS),
-        Some(Command::Render { scene, quality, out, overrides, tables, no_cache }) => render::run(scene, quality, out, overrides, tables, no_cache),
-        Some(Command::Bake { scene, quality, out, slices_per_step, rebake }) => bake::run(scene, quality, out, slices_per_step, rebake),
-        Some(Command::Diff { a, b, tolerance, heatmap, json }) => diff(a, b, tolerance, heatmap, json),
-        Some(Command::Query { scene, quality, reference, rays, altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, orders, accuracy, out, tables }) => {
-            query::run(query::QueryOptions {
-                scene,
-                quality,
-                reference,
-                rays,
-                single_ray: [altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg],
-                orders,
-                accuracy,
-                out,
-                tables,
-            })
-        }
-        Some(Command::Bench { scene, out, effects: true, quick, runs, width, height, .. }) => {
-            bench::run_effects(bench::EffectsOptions { scene, out, quick, runs, width: width.unwrap_or(1920), height: height.unwrap_or(1080) })
-        }
-        Some(Command::Bench { scene, out, effects: false, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only, orders, precisions, peer, no_peer, previous }) => {
-            bench::run_sweep(bench::SweepCommand { scene, out, quick, runs, width, height, accuracy, cache, wavelengths, spectral_only, techniques_only, only, orders, precisions, peer, no_peer, previous })
-        }
+        Some(Command::View {
+            scene,
+            quality,
+            frames,
+            screenshot,
+            stress,
+        }) => crate::viewer::run(crate::viewer::ViewOptions {
+            scene,
+            quality,
+            frames,
+            screenshot,
+            stress,
+        })
+        .map(|()| ExitCode::SUCCESS),
+        Some(Command::Render {
+            scene,
+            quality,
+            out,
+            overrides,
+            tables,
+            no_cache,
+        }) => render::run(scene, quality, out, overrides, tables, no_cache),
+        Some(Command::Bake {
+            scene,
+            quality,
+            out,
+            slices_per_step,
+            rebake,
+        }) => bake::run(scene, quality, out, slices_per_step, rebake),
+        Some(Command::Diff {
+            a,
+            b,
+            tolerance,
+            heatmap,
+            json,
+        }) => diff(a, b, tolerance, heatmap, json),
+        Some(Command::Query {
+            scene,
+            quality,
+            reference,
+            rays,
+            altitude_m,
+            view_zenith_deg,
+            view_azimuth_deg,
+            sun_zenith_deg,
+            sun_azimuth_deg,
+            orders,
+            accuracy,
+            out,
+            tables,
+        }) => query::run(query::QueryOptions {
+            scene,
+            quality,
+            reference,
+            rays,
+            single_ray: [
+                altitude_m,
+                view_zenith_deg,
+                view_azimuth_deg,
+                sun_zenith_deg,
+                sun_azimuth_deg,
+            ],
+            orders,
+            accuracy,
+            out,
+            tables,
+        }),
+        Some(Command::Bench {
+            scene,
+            out,
+            effects: true,
+            quick,
+            runs,
+            width,
+            height,
+            ..
+        }) => bench::run_effects(bench::EffectsOptions {
+            scene,
+            out,
+            quick,
+            runs,
+            width: width.unwrap_or(1920),
+            height: height.unwrap_or(1080),
+        }),
+        Some(Command::Bench {
+            scene,
+            out,
+            effects: false,
+            quick,
+            runs,
+            width,
+            height,
+            accuracy,
+            cache,
+            wavelengths,
+            spectral_only,
+            techniques_only,
+            only,
+            orders,
+            precisions,
+            peer,
+            no_peer,
+            previous,
+        }) => bench::run_sweep(bench::SweepCommand {
+            scene,
+            out,
+            quick,
+            runs,
+            width,
+            height,
+            accuracy,
+            cache,
+            wavelengths,
+            spectral_only,
+            techniques_only,
+            only,
+            orders,
+            precisions,
+            peer,
+            no_peer,
+            previous,
+        }),
     };
     match result {
         Ok(code) => code,
@@ -312,7 +420,13 @@ fn run_command() -> ExitCode {
     }
 }
 
-fn diff(a: PathBuf, b: PathBuf, tolerance: Option<f64>, heatmap: Option<PathBuf>, json: bool) -> anyhow::Result<ExitCode> {
+fn diff(
+    a: PathBuf,
+    b: PathBuf,
+    tolerance: Option<f64>,
+    heatmap: Option<PathBuf>,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
     if let Some(tolerance) = tolerance {
         if !(tolerance.is_finite() && tolerance >= 0.0) {
             anyhow::bail!("--tolerance {tolerance}: accepted: a finite relative error ≥ 0");
@@ -326,7 +440,11 @@ fn diff(a: PathBuf, b: PathBuf, tolerance: Option<f64>, heatmap: Option<PathBuf>
     }
     if let Some(folder) = heatmap {
         let written = report.write_heatmaps(&folder)?;
-        eprintln!("wrote {} heat map(s) to {}", written.len(), folder.display());
+        eprintln!(
+            "wrote {} heat map(s) to {}",
+            written.len(),
+            folder.display()
+        );
     }
     if let Some(tolerance) = tolerance {
         let (max_rel, non_finite) = (report.max_rel(), report.non_finite());
@@ -339,13 +457,26 @@ fn diff(a: PathBuf, b: PathBuf, tolerance: Option<f64>, heatmap: Option<PathBuf>
     Ok(ExitCode::SUCCESS)
 }
 
-fn explain(scene_path: Option<PathBuf>, quality: Option<Quality>, json: bool) -> anyhow::Result<ExitCode> {
+fn explain(
+    scene_path: Option<PathBuf>,
+    quality: Option<Quality>,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
     let scene = load_with_quality(scene_path.as_deref(), quality)?;
     let plan = crate::plan::Plan::for_scene(&scene);
     if json {
         println!("{}", serde_json::to_string_pretty(&plan)?);
     } else {
-        print!("{}", describe_scene(&scene, scene_path.as_ref().map(|path| path.display().to_string()).as_deref()));
+        print!(
+            "{}",
+            describe_scene(
+                &scene,
+                scene_path
+                    .as_ref()
+                    .map(|path| path.display().to_string())
+                    .as_deref()
+            )
+        );
         print!("{}", plan.describe());
     }
     Ok(ExitCode::SUCCESS)
@@ -355,18 +486,33 @@ fn explain(scene_path: Option<PathBuf>, quality: Option<Quality>, json: bool) ->
 pub fn describe_scene(scene: &Scene, source: Option<&str>) -> String {
     let atmosphere = &scene.atmosphere;
     let mut text = String::new();
-    text.push_str(&format!("# scene: {}\n", source.unwrap_or("(default scene)")));
+    text.push_str(&format!(
+        "# scene: {}\n",
+        source.unwrap_or("(default scene)")
+    ));
     text.push_str(&format!(
         "# preset {}, planet radius {} km, atmosphere {} km thick, {} constituent(s): {}\n",
-        scene.file.atmosphere.preset.unwrap_or(crate::atmosphere::Preset::Earth).name(),
+        scene
+            .file
+            .atmosphere
+            .preset
+            .unwrap_or(crate::atmosphere::Preset::Earth)
+            .name(),
         atmosphere.bottom_radius_m / 1000.0,
         atmosphere.thickness_m() / 1000.0,
         atmosphere.constituents.len(),
-        atmosphere.constituents.iter().map(|constituent| constituent.name.as_str()).collect::<Vec<_>>().join(", "),
+        atmosphere
+            .constituents
+            .iter()
+            .map(|constituent| constituent.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
     ));
     text.push_str("# the scene as parsed (every default written out):\n");
     text.push_str(&scene.to_toml());
-    text.push_str("\n# the resolved atmosphere (preset, overrides and effects applied; SI units):\n");
+    text.push_str(
+        "\n# the resolved atmosphere (preset, overrides and effects applied; SI units):\n",
+    );
     for line in scene.resolved_atmosphere_toml().lines() {
         text.push_str("#   ");
         text.push_str(line);

@@ -11,7 +11,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The columns every rays file must have, in this order.
-pub const RAY_COLUMNS: [&str; 5] = ["altitude_m", "view_zenith_deg", "view_azimuth_deg", "sun_zenith_deg", "sun_azimuth_deg"];
+pub const RAY_COLUMNS: [&str; 5] = [
+    "altitude_m",
+    "view_zenith_deg",
+    "view_azimuth_deg",
+    "sun_zenith_deg",
+    "sun_azimuth_deg",
+];
 
 /// One ray of a query: the camera's altitude, the view direction and the sun, in the local
 /// frame of the camera (azimuths share their origin).
@@ -26,20 +32,38 @@ pub struct QueryRay {
 
 impl QueryRay {
     fn values(&self) -> [f64; 5] {
-        [self.altitude_m, self.view_zenith_deg, self.view_azimuth_deg, self.sun_zenith_deg, self.sun_azimuth_deg]
+        [
+            self.altitude_m,
+            self.view_zenith_deg,
+            self.view_azimuth_deg,
+            self.sun_zenith_deg,
+            self.sun_azimuth_deg,
+        ]
     }
 
     /// Camera position (metres from the centre), view direction and sun direction.
     pub fn geometry(&self, bottom_radius_m: f64) -> (DVec3, DVec3, DVec3) {
         (
             DVec3::new(0.0, 0.0, bottom_radius_m + self.altitude_m),
-            direction_from_angles(self.view_zenith_deg.to_radians(), self.view_azimuth_deg.to_radians()),
-            direction_from_angles(self.sun_zenith_deg.to_radians(), self.sun_azimuth_deg.to_radians()),
+            direction_from_angles(
+                self.view_zenith_deg.to_radians(),
+                self.view_azimuth_deg.to_radians(),
+            ),
+            direction_from_angles(
+                self.sun_zenith_deg.to_radians(),
+                self.sun_azimuth_deg.to_radians(),
+            ),
         )
     }
 
     fn validate(&self, origin: &str) -> anyhow::Result<()> {
-        for ((name, value), (min, max)) in RAY_COLUMNS.iter().zip(self.values()).zip([(-1.0e6, 1.0e12), (0.0, 180.0), (-360.0, 360.0), (0.0, 180.0), (-360.0, 360.0)]) {
+        for ((name, value), (min, max)) in RAY_COLUMNS.iter().zip(self.values()).zip([
+            (-1.0e6, 1.0e12),
+            (0.0, 180.0),
+            (-360.0, 360.0),
+            (0.0, 180.0),
+            (-360.0, 360.0),
+        ]) {
             if !(value.is_finite() && value >= min && value <= max) {
                 bail!("{origin}: {name} = {value}: accepted: finite, in [{min}, {max}]");
             }
@@ -50,25 +74,56 @@ impl QueryRay {
 
 /// Reads a rays file: a header of [`RAY_COLUMNS`], then one ray per line.
 pub fn read_rays(path: &Path) -> anyhow::Result<Vec<QueryRay>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read rays file {}", path.display()))?;
-    let mut lines = text.lines().enumerate().filter(|(_, line)| !line.trim().is_empty());
-    let (_, header) = lines.next().with_context(|| format!("{}: empty rays file (expected the header {})", path.display(), RAY_COLUMNS.join(",")))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read rays file {}", path.display()))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, line)| !line.trim().is_empty());
+    let (_, header) = lines.next().with_context(|| {
+        format!(
+            "{}: empty rays file (expected the header {})",
+            path.display(),
+            RAY_COLUMNS.join(",")
+        )
+    })?;
     let header: Vec<&str> = header.split(',').map(str::trim).collect();
     if header != RAY_COLUMNS {
-        bail!("{}:1: header {:?}: accepted: {}", path.display(), header.join(","), RAY_COLUMNS.join(","));
+        bail!(
+            "{}:1: header {:?}: accepted: {}",
+            path.display(),
+            header.join(","),
+            RAY_COLUMNS.join(",")
+        );
     }
     let mut rays = Vec::new();
     for (index, line) in lines {
         let origin = format!("{}:{}", path.display(), index + 1);
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         if fields.len() != RAY_COLUMNS.len() {
-            bail!("{origin}: {} fields: accepted: exactly {} ({})", fields.len(), RAY_COLUMNS.len(), RAY_COLUMNS.join(","));
+            bail!(
+                "{origin}: {} fields: accepted: exactly {} ({})",
+                fields.len(),
+                RAY_COLUMNS.len(),
+                RAY_COLUMNS.join(",")
+            );
         }
         let mut values = [0.0; 5];
         for (column, (value, field)) in values.iter_mut().zip(&fields).enumerate() {
-            *value = field.parse().map_err(|_| anyhow::anyhow!("{origin}: {} = {field:?}: accepted: a number", RAY_COLUMNS[column]))?;
+            *value = field.parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "{origin}: {} = {field:?}: accepted: a number",
+                    RAY_COLUMNS[column]
+                )
+            })?;
         }
-        let ray = QueryRay { altitude_m: values[0], view_zenith_deg: values[1], view_azimuth_deg: values[2], sun_zenith_deg: values[3], sun_azimuth_deg: values[4] };
+        let ray = QueryRay {
+            altitude_m: values[0],
+            view_zenith_deg: values[1],
+            view_azimuth_deg: values[2],
+            sun_zenith_deg: values[3],
+            sun_azimuth_deg: values[4],
+        };
         ray.validate(&origin)?;
         rays.push(ray);
     }
@@ -96,8 +151,12 @@ pub const OUTPUT_HEADER: &str = "altitude_m,view_zenith_deg,view_azimuth_deg,sun
 pub fn reference_csv(scene: &Scene, rays: &[QueryRay], settings: ReferenceSettings) -> String {
     let atmosphere = &scene.atmosphere;
     let started = Instant::now();
-    let progress = ProgressBar::with_draw_target(Some(rays.len() as u64), ProgressDrawTarget::hidden());
-    progress.set_style(ProgressStyle::with_template("reference {bar:40} {pos}/{len} rays, {elapsed} (eta {eta})").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    let progress =
+        ProgressBar::with_draw_target(Some(rays.len() as u64), ProgressDrawTarget::hidden());
+    progress.set_style(
+        ProgressStyle::with_template("reference {bar:40} {pos}/{len} rays, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     let rows: Vec<String> = rays
         .par_iter()
         .map(|ray| {
@@ -108,12 +167,20 @@ pub fn reference_csv(scene: &Scene, rays: &[QueryRay], settings: ReferenceSettin
                 progress.set_draw_target(ProgressDrawTarget::stderr());
             }
             progress.inc(1);
-            let prefix = ray.values().iter().map(|value| value.to_string()).collect::<Vec<_>>().join(",");
+            let prefix = ray
+                .values()
+                .iter()
+                .map(|value| value.to_string())
+                .collect::<Vec<_>>()
+                .join(",");
             (0..atmosphere.channel_count())
                 .map(|channel| {
                     format!(
                         "{prefix},{channel},{},{:e},{:e},{:e}\n",
-                        atmosphere.wavelengths_nm[channel], answer.radiance[channel], answer.radiance_error[channel], answer.transmittance[channel]
+                        atmosphere.wavelengths_nm[channel],
+                        answer.radiance[channel],
+                        answer.radiance_error[channel],
+                        answer.transmittance[channel]
                     )
                 })
                 .collect()
@@ -137,7 +204,12 @@ pub fn tables_csv(scene: &Scene, rays: &[QueryRay], orders: Option<u32>) -> anyh
     }
     let mut baker = crate::bake::Baker::new(&context)?;
     let report = baker.bake(&context, &scene.atmosphere, &settings)?;
-    eprintln!("baked {} node(s) in {:.1} ms of GPU passes on {}", report.nodes().len(), report.total_milliseconds(), context.adapter);
+    eprintln!(
+        "baked {} node(s) in {:.1} ms of GPU passes on {}",
+        report.nodes().len(),
+        report.total_milliseconds(),
+        context.adapter
+    );
     let tables = crate::lut::LutData::read_back(&context, &baker, &scene.atmosphere)?;
     Ok(sample_csv(&tables, scene.atmosphere.bottom_radius_m, rays))
 }
@@ -149,9 +221,17 @@ pub fn sample_csv(tables: &crate::lut::LutData, bottom_radius_m: f64, rays: &[Qu
     for ray in rays {
         let (camera, view, sun) = ray.geometry(bottom_radius_m);
         let (radiance, transmittance) = tables.sky_radiance(camera, view, sun);
-        let prefix = ray.values().iter().map(|value| value.to_string()).collect::<Vec<_>>().join(",");
+        let prefix = ray
+            .values()
+            .iter()
+            .map(|value| value.to_string())
+            .collect::<Vec<_>>()
+            .join(",");
         for channel in 0..tables.channels {
-            csv.push_str(&format!("{prefix},{channel},{},{:e},NaN,{:e}\n", tables.wavelengths_nm[channel], radiance[channel], transmittance[channel]));
+            csv.push_str(&format!(
+                "{prefix},{channel},{},{:e},NaN,{:e}\n",
+                tables.wavelengths_nm[channel], radiance[channel], transmittance[channel]
+            ));
         }
     }
     csv
@@ -177,19 +257,26 @@ pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
     if options.accuracy > 3 {
         bail!("--accuracy = {}: accepted: 0, 1, 2 or 3", options.accuracy);
     }
-    if options.tables.is_some() && (options.reference || options.scene.is_some() || options.orders.is_some()) {
+    if options.tables.is_some()
+        && (options.reference || options.scene.is_some() || options.orders.is_some())
+    {
         bail!("--tables answers from the exported set alone: give it without a scene, --reference or --orders");
     }
     let csv = if let Some(folder) = &options.tables {
         let set = crate::lut::files::import(folder)?;
         sample_csv(&set.data, set.provenance.atmosphere.bottom_radius_m, &rays)
     } else if options.reference {
-        reference_csv(&scene, &rays, ReferenceSettings::with_accuracy(options.accuracy, options.orders))
+        reference_csv(
+            &scene,
+            &rays,
+            ReferenceSettings::with_accuracy(options.accuracy, options.orders),
+        )
     } else {
         tables_csv(&scene, &rays, options.orders)?
     };
     match &options.out {
-        Some(path) => crate::files::write_atomically(path, csv.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?,
+        Some(path) => crate::files::write_atomically(path, csv.as_bytes())
+            .with_context(|| format!("cannot write {}", path.display()))?,
         None => print!("{csv}"),
     }
     Ok(std::process::ExitCode::SUCCESS)

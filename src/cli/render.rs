@@ -52,7 +52,10 @@ fn parse_tonemap(text: &str) -> Result<Tonemap, String> {
 fn check(name: &str, value: f64, min: f64, max: f64, open_min: bool) -> anyhow::Result<()> {
     let above = if open_min { value > min } else { value >= min };
     if !(value.is_finite() && above && value <= max) {
-        bail!("--{name} {value}: accepted: finite, in {}{min}, {max}]", if open_min { "(" } else { "[" });
+        bail!(
+            "--{name} {value}: accepted: finite, in {}{min}, {max}]",
+            if open_min { "(" } else { "[" }
+        );
     }
     Ok(())
 }
@@ -106,7 +109,14 @@ impl FrameOverrides {
     }
 }
 
-pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, out: PathBuf, overrides: FrameOverrides, tables: Option<PathBuf>, no_cache: bool) -> anyhow::Result<ExitCode> {
+pub fn run(
+    scene_path: Option<PathBuf>,
+    quality: Option<crate::scene::Quality>,
+    out: PathBuf,
+    overrides: FrameOverrides,
+    tables: Option<PathBuf>,
+    no_cache: bool,
+) -> anyhow::Result<ExitCode> {
     crate::render::headless::frame_format(&out)?;
     let mut scene = crate::scene::load_with_quality(scene_path.as_deref(), quality)?;
     overrides.apply(&mut scene)?;
@@ -118,7 +128,13 @@ pub fn run(scene_path: Option<PathBuf>, quality: Option<crate::scene::Quality>, 
 
 /// Renders `scene` to `out` with tables from `tables`, the cache, or a bake, and prints what
 /// ran. Also the default run's headless frame.
-pub fn render_to(context: &crate::gpu::GpuContext, scene: &Scene, out: &std::path::Path, tables: Option<PathBuf>, no_cache: bool) -> anyhow::Result<()> {
+pub fn render_to(
+    context: &crate::gpu::GpuContext,
+    scene: &Scene,
+    out: &std::path::Path,
+    tables: Option<PathBuf>,
+    no_cache: bool,
+) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let set = match &tables {
         Some(folder) => {
@@ -129,11 +145,22 @@ pub fn render_to(context: &crate::gpu::GpuContext, scene: &Scene, out: &std::pat
         None => {
             let (set, origin) = crate::lut::cache::load_or_bake(context, scene)?;
             match origin {
-                crate::lut::cache::Origin::Cache(folder) => println!("tables: from the cache, {}", folder.display()),
+                crate::lut::cache::Origin::Cache(folder) => {
+                    println!("tables: from the cache, {}", folder.display())
+                }
                 crate::lut::cache::Origin::Baked { cached_in } => {
-                    println!("tables: baked in {:.1} s{}", started.elapsed().as_secs_f64(), cached_in.map(|folder| format!(", cached in {}", folder.display())).unwrap_or_default());
+                    println!(
+                        "tables: baked in {:.1} s{}",
+                        started.elapsed().as_secs_f64(),
+                        cached_in
+                            .map(|folder| format!(", cached in {}", folder.display()))
+                            .unwrap_or_default()
+                    );
                     for pass in &set.provenance.passes {
-                        println!("  {:<32} {:<26} {:>10.2} ms  [{}]", pass.node, pass.pass, pass.milliseconds, pass.timing);
+                        println!(
+                            "  {:<32} {:<26} {:>10.2} ms  [{}]",
+                            pass.node, pass.pass, pass.milliseconds, pass.timing
+                        );
                     }
                 }
             }
@@ -146,15 +173,29 @@ pub fn render_to(context: &crate::gpu::GpuContext, scene: &Scene, out: &std::pat
     crate::render::headless::write_frame(&rendered.frame, out)?;
     let mut total = 0.0;
     for (what, pass) in &rendered.passes {
-        println!("  {:<32} {:<26} {:>10.2} ms  [{}]", what, pass.label, pass.milliseconds, pass.source.label());
+        println!(
+            "  {:<32} {:<26} {:>10.2} ms  [{}]",
+            what,
+            pass.label,
+            pass.milliseconds,
+            pass.source.label()
+        );
         total += pass.milliseconds;
     }
     let camera = rendered.frame.settings.camera_km;
-    let bottom_radius_m = set.as_ref().map(|set| set.provenance.atmosphere.bottom_radius_m).unwrap_or(scene.atmosphere.bottom_radius_m);
+    let bottom_radius_m = set
+        .as_ref()
+        .map(|set| set.provenance.atmosphere.bottom_radius_m)
+        .unwrap_or(scene.atmosphere.bottom_radius_m);
     println!(
         "camera {:.1} m above the ground sphere; pass time {total:.1} ms, wall {wall:.2} s (after the tables)",
         camera.length() * 1000.0 - bottom_radius_m
     );
-    println!("wrote {} ({} × {})", out.display(), rendered.frame.width, rendered.frame.height);
+    println!(
+        "wrote {} ({} × {})",
+        out.display(),
+        rendered.frame.width,
+        rendered.frame.height
+    );
     Ok(())
 }

@@ -10,8 +10,20 @@ pub type PackedTexel = [u32; 2];
 
 /// Widens a packed texel to f32 (exact).
 pub fn unpack_texel(packed: PackedTexel) -> [f32; 4] {
-    let half = |word: u32, high: bool| half::f16::from_bits(if high { (word >> 16) as u16 } else { word as u16 }).to_f32();
-    [half(packed[0], false), half(packed[0], true), half(packed[1], false), half(packed[1], true)]
+    let half = |word: u32, high: bool| {
+        half::f16::from_bits(if high {
+            (word >> 16) as u16
+        } else {
+            word as u16
+        })
+        .to_f32()
+    };
+    [
+        half(packed[0], false),
+        half(packed[0], true),
+        half(packed[1], false),
+        half(packed[1], true),
+    ]
 }
 
 /// Packs an f32 texel as `publish.wgsl` stores it: clamped to [0, 65504], rounded to the nearest
@@ -19,12 +31,18 @@ pub fn unpack_texel(packed: PackedTexel) -> [f32; 4] {
 /// `shaders/common/published_f16.wgsl`, so the GPU's halves are these bit for bit).
 pub fn pack_texel(texel: [f32; 4]) -> PackedTexel {
     let bits = |value: f32| half::f16::from_f32(value.clamp(0.0, LARGEST_HALF)).to_bits() as u32;
-    [bits(texel[0]) | bits(texel[1]) << 16, bits(texel[2]) | bits(texel[3]) << 16]
+    [
+        bits(texel[0]) | bits(texel[1]) << 16,
+        bits(texel[2]) | bits(texel[3]) << 16,
+    ]
 }
 
 /// A table's texels as stored in f16 and read back: each value rounded to a half and widened.
 pub fn round_table(table: &[[f32; 4]]) -> Vec<[f32; 4]> {
-    table.iter().map(|&texel| unpack_texel(pack_texel(texel))).collect()
+    table
+        .iter()
+        .map(|&texel| unpack_texel(pack_texel(texel)))
+        .collect()
 }
 
 #[cfg(test)]
@@ -43,8 +61,19 @@ mod tests {
 
     #[test]
     fn packing_clamps_to_the_finite_non_negative_halves_and_rounds_to_nearest() {
-        assert_eq!(unpack_texel(pack_texel([1e9, -3.0, 1.0 + 1.0 / 4096.0, 1.0 + 3.0 / 4096.0])), [65504.0, 0.0, 1.0, 1.0 + 1.0 / 1024.0]);
+        assert_eq!(
+            unpack_texel(pack_texel([
+                1e9,
+                -3.0,
+                1.0 + 1.0 / 4096.0,
+                1.0 + 3.0 / 4096.0
+            ])),
+            [65504.0, 0.0, 1.0, 1.0 + 1.0 / 1024.0]
+        );
         // Subnormal halves keep tiny values: 2⁻²⁴ is the smallest.
-        assert_eq!(unpack_texel(pack_texel([2f32.powi(-24), 0.0, 0.0, 0.0]))[0], 2f32.powi(-24));
+        assert_eq!(
+            unpack_texel(pack_texel([2f32.powi(-24), 0.0, 0.0, 0.0]))[0],
+            2f32.powi(-24)
+        );
     }
 }

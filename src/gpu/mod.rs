@@ -26,7 +26,11 @@ pub enum GpuError {
     #[error("the adapter {adapter} refused a device: {message}")]
     DeviceRefused { adapter: String, message: String },
     #[error("the adapter {adapter} lacks {feature}, which skylut needs for {purpose}")]
-    MissingFeature { adapter: String, feature: &'static str, purpose: &'static str },
+    MissingFeature {
+        adapter: String,
+        feature: &'static str,
+        purpose: &'static str,
+    },
     #[error("GPU readback failed: {0}")]
     Readback(String),
     #[error("shader: {0}")]
@@ -63,7 +67,11 @@ pub struct AdapterSummary {
 
 impl fmt::Display for AdapterSummary {
     fn fmt(&self, formatter: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(formatter, "{} ({}, {}", self.name, self.backend, self.device_type)?;
+        write!(
+            formatter,
+            "{} ({}, {}",
+            self.name, self.backend, self.device_type
+        )?;
         if !self.driver.is_empty() {
             write!(formatter, ", {}", self.driver)?;
         }
@@ -96,7 +104,8 @@ pub struct GpuContext {
 }
 
 /// Features the engine asks for when the adapter offers them; none is required.
-const OPTIONAL_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::FLOAT32_FILTERABLE);
+const OPTIONAL_FEATURES: wgpu::Features =
+    wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::FLOAT32_FILTERABLE);
 
 impl GpuContext {
     /// Finds an adapter (high performance first, on any backend wgpu was built with, as
@@ -111,7 +120,8 @@ impl GpuContext {
         let instance = wgpu::Instance::new(descriptor);
         let adapter = instance
             .request_adapter(&wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::from_env().unwrap_or(wgpu::PowerPreference::HighPerformance),
+                power_preference: wgpu::PowerPreference::from_env()
+                    .unwrap_or(wgpu::PowerPreference::HighPerformance),
                 force_fallback_adapter: false,
                 compatible_surface: None,
                 apply_limit_buckets: false,
@@ -136,13 +146,20 @@ impl GpuContext {
                 trace: wgpu::Trace::Off,
             })
             .await
-            .map_err(|error| GpuError::DeviceRefused { adapter: summary.to_string(), message: error.to_string() })?;
+            .map_err(|error| GpuError::DeviceRefused {
+                adapter: summary.to_string(),
+                message: error.to_string(),
+            })?;
         Ok(Self::from_device(device, queue, summary))
     }
 
     /// Wraps a caller's own device and queue. The engine reads their features and limits and
     /// takes the fallbacks it needs.
-    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter: AdapterSummary) -> GpuContext {
+    pub fn from_device(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        adapter: AdapterSummary,
+    ) -> GpuContext {
         let features = device.features();
         let limits = device.limits();
         let capabilities = Capabilities {
@@ -152,7 +169,12 @@ impl GpuContext {
             max_texture_dimension_2d: limits.max_texture_dimension_2d,
             max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64,
         };
-        GpuContext { device, queue, adapter, capabilities }
+        GpuContext {
+            device,
+            queue,
+            adapter,
+            capabilities,
+        }
     }
 
     /// Blocks until the GPU has finished all submitted work.
@@ -179,7 +201,8 @@ impl GpuContext {
 
 /// The shader stages the atmosphere, layout and table bindings are visible to: a host's vertex
 /// and fragment shaders may read them as skylut's compute passes do.
-pub const TABLE_STAGES: wgpu::ShaderStages = wgpu::ShaderStages::VERTEX_FRAGMENT.union(wgpu::ShaderStages::COMPUTE);
+pub const TABLE_STAGES: wgpu::ShaderStages =
+    wgpu::ShaderStages::VERTEX_FRAGMENT.union(wgpu::ShaderStages::COMPUTE);
 
 /// Bind groups 0–2 of every pass that reads the atmosphere and the tables, as
 /// `shaders/common/atmosphere_bindings.wgsl`, `lut_layout.wgsl` and `lut_tables.wgsl` declare
@@ -193,9 +216,21 @@ pub struct TablePassLayouts {
 
 impl TablePassLayouts {
     pub fn new(device: &wgpu::Device) -> TablePassLayouts {
-        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
-        let uniform = |binding: u32| wgpu::BindGroupLayoutEntry { visibility: TABLE_STAGES, ..uniform_entry(binding) };
-        TablePassLayouts { atmosphere: layout("atmosphere", &[uniform(0)]), lut: layout("lut layout", &[uniform(0)]), tables: layout("tables", &table_entries(device)) }
+        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        let uniform = |binding: u32| wgpu::BindGroupLayoutEntry {
+            visibility: TABLE_STAGES,
+            ..uniform_entry(binding)
+        };
+        TablePassLayouts {
+            atmosphere: layout("atmosphere", &[uniform(0)]),
+            lut: layout("lut layout", &[uniform(0)]),
+            tables: layout("tables", &table_entries(device)),
+        }
     }
 }
 
@@ -205,22 +240,51 @@ impl TablePassLayouts {
 /// ([`shader::TableFiltering`]).
 pub fn table_entries(device: &wgpu::Device) -> Vec<wgpu::BindGroupLayoutEntry> {
     let filterable = shader::TableFiltering::for_device(device) == shader::TableFiltering::Sampler;
-    let texture = |binding: u32, view_dimension: wgpu::TextureViewDimension| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: TABLE_STAGES,
-        ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable }, view_dimension, multisampled: false },
-        count: None,
+    let texture =
+        |binding: u32, view_dimension: wgpu::TextureViewDimension| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: TABLE_STAGES,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable },
+                view_dimension,
+                multisampled: false,
+            },
+            count: None,
+        };
+    let mut entries: Vec<wgpu::BindGroupLayoutEntry> = (0..6)
+        .map(|binding| {
+            texture(
+                binding,
+                if binding < 2 {
+                    wgpu::TextureViewDimension::D2
+                } else {
+                    wgpu::TextureViewDimension::D3
+                },
+            )
+        })
+        .collect();
+    let sampler = if filterable {
+        wgpu::SamplerBindingType::Filtering
+    } else {
+        wgpu::SamplerBindingType::NonFiltering
     };
-    let mut entries: Vec<wgpu::BindGroupLayoutEntry> = (0..6).map(|binding| texture(binding, if binding < 2 { wgpu::TextureViewDimension::D2 } else { wgpu::TextureViewDimension::D3 })).collect();
-    let sampler = if filterable { wgpu::SamplerBindingType::Filtering } else { wgpu::SamplerBindingType::NonFiltering };
-    entries.push(wgpu::BindGroupLayoutEntry { binding: 6, visibility: TABLE_STAGES, ty: wgpu::BindingType::Sampler(sampler), count: None });
+    entries.push(wgpu::BindGroupLayoutEntry {
+        binding: 6,
+        visibility: TABLE_STAGES,
+        ty: wgpu::BindingType::Sampler(sampler),
+        count: None,
+    });
     entries
 }
 
 /// The tables' sampler: linear where the device filters rgba32float, nearest otherwise (the
 /// lookups then filter by hand and never sample), clamp to edge on every axis.
 pub fn table_sampler(device: &wgpu::Device) -> wgpu::Sampler {
-    let filter = if shader::TableFiltering::for_device(device) == shader::TableFiltering::Sampler { wgpu::FilterMode::Linear } else { wgpu::FilterMode::Nearest };
+    let filter = if shader::TableFiltering::for_device(device) == shader::TableFiltering::Sampler {
+        wgpu::FilterMode::Linear
+    } else {
+        wgpu::FilterMode::Nearest
+    };
     device.create_sampler(&wgpu::SamplerDescriptor {
         label: Some("tables"),
         address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -234,11 +298,18 @@ pub fn table_sampler(device: &wgpu::Device) -> wgpu::Sampler {
 
 /// A one-texel rgba32float texture view of `dimension`, bound in the slot of a table a pass does
 /// not read.
-pub fn placeholder_texture(device: &wgpu::Device, dimension: wgpu::TextureDimension) -> wgpu::TextureView {
+pub fn placeholder_texture(
+    device: &wgpu::Device,
+    dimension: wgpu::TextureDimension,
+) -> wgpu::TextureView {
     device
         .create_texture(&wgpu::TextureDescriptor {
             label: Some("placeholder table"),
-            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension,
@@ -250,16 +321,36 @@ pub fn placeholder_texture(device: &wgpu::Device, dimension: wgpu::TextureDimens
 }
 
 /// A compute-visible storage texture binding, write only, of `format` and `dimension`.
-pub fn storage_texture_entry(binding: u32, format: wgpu::TextureFormat, view_dimension: wgpu::TextureViewDimension) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty: wgpu::BindingType::StorageTexture { access: wgpu::StorageTextureAccess::WriteOnly, format, view_dimension }, count: None }
-}
-
-/// A compute-visible texture binding read with `textureLoad` (never filtered).
-pub fn loaded_texture_entry(binding: u32, view_dimension: wgpu::TextureViewDimension) -> wgpu::BindGroupLayoutEntry {
+pub fn storage_texture_entry(
+    binding: u32,
+    format: wgpu::TextureFormat,
+    view_dimension: wgpu::TextureViewDimension,
+) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: false }, view_dimension, multisampled: false },
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format,
+            view_dimension,
+        },
+        count: None,
+    }
+}
+
+/// A compute-visible texture binding read with `textureLoad` (never filtered).
+pub fn loaded_texture_entry(
+    binding: u32,
+    view_dimension: wgpu::TextureViewDimension,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension,
+            multisampled: false,
+        },
         count: None,
     }
 }
@@ -269,7 +360,11 @@ pub fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntr
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
         count: None,
     }
 }
@@ -279,21 +374,42 @@ pub fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
         count: None,
     }
 }
 
 /// The compute pipeline of `shaders/NAME` (entry point `main`) with these bind group layouts,
 /// composed for the device ([`shader::Composition::for_device`]).
-pub fn compute_pipeline(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout]) -> Result<wgpu::ComputePipeline, GpuError> {
+pub fn compute_pipeline(
+    device: &wgpu::Device,
+    name: &str,
+    layouts: &[&wgpu::BindGroupLayout],
+) -> Result<wgpu::ComputePipeline, GpuError> {
     compute_pipeline_specialised(device, name, layouts, &[])
 }
 
 /// [`compute_pipeline`] with WGSL `override` constants set (booleans as 0 or 1): the driver
 /// compiles the variant with them as constants, so a branch on a false one costs nothing.
-pub fn compute_pipeline_specialised(device: &wgpu::Device, name: &str, layouts: &[&wgpu::BindGroupLayout], constants: &[(&str, f64)]) -> Result<wgpu::ComputePipeline, GpuError> {
-    compute_pipeline_composed(device, name, "main", layouts, constants, shader::Composition::for_device(device), &[])
+pub fn compute_pipeline_specialised(
+    device: &wgpu::Device,
+    name: &str,
+    layouts: &[&wgpu::BindGroupLayout],
+    constants: &[(&str, f64)],
+) -> Result<wgpu::ComputePipeline, GpuError> {
+    compute_pipeline_composed(
+        device,
+        name,
+        "main",
+        layouts,
+        constants,
+        shader::Composition::for_device(device),
+        &[],
+    )
 }
 
 /// The compute pipeline of entry point `entry_point` of `shaders/NAME`, composed with the
@@ -309,20 +425,46 @@ pub fn compute_pipeline_composed(
     generated: &[(&str, &str)],
 ) -> Result<wgpu::ComputePipeline, GpuError> {
     let module = shader::create_module_generated(device, name, composition, generated)?;
-    let bind_group_layouts: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(|layout| Some(*layout)).collect();
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(name), bind_group_layouts: &bind_group_layouts, immediate_size: 0 });
-    Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+    let bind_group_layouts: Vec<Option<&wgpu::BindGroupLayout>> =
+        layouts.iter().map(|layout| Some(*layout)).collect();
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(name),
-        layout: Some(&pipeline_layout),
-        module: &module,
-        entry_point: Some(entry_point),
-        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
-        cache: None,
-    }))
+        bind_group_layouts: &bind_group_layouts,
+        immediate_size: 0,
+    });
+    Ok(
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(name),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(entry_point),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
+            cache: None,
+        }),
+    )
 }
 
 /// A bind group of whole buffers, binding i = buffers[i].
-pub fn buffer_bind_group(device: &wgpu::Device, label: &str, layout: &wgpu::BindGroupLayout, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(binding, buffer)| wgpu::BindGroupEntry { binding: binding as u32, resource: buffer.as_entire_binding() }).collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
+pub fn buffer_bind_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    buffers: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = buffers
+        .iter()
+        .enumerate()
+        .map(|(binding, buffer)| wgpu::BindGroupEntry {
+            binding: binding as u32,
+            resource: buffer.as_entire_binding(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &entries,
+    })
 }

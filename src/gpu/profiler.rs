@@ -65,14 +65,26 @@ impl Profiler {
         } else {
             (None, None)
         };
-        Profiler { software_wall_clock: false, query_set, resolve_buffer, capacity: max_passes, labels: Vec::new() }
+        Profiler {
+            software_wall_clock: false,
+            query_set,
+            resolve_buffer,
+            capacity: max_passes,
+            labels: Vec::new(),
+        }
     }
 
     /// A profiler for a submission of one pass, which times it by wall clock on a software
     /// adapter ([`TimingSource::SoftwareWallClock`]) and by timestamps elsewhere.
     pub fn for_one_pass(context: &GpuContext) -> Profiler {
         if context.adapter.device_type.contains("Cpu") {
-            Profiler { software_wall_clock: true, query_set: None, resolve_buffer: None, capacity: 1, labels: Vec::new() }
+            Profiler {
+                software_wall_clock: true,
+                query_set: None,
+                resolve_buffer: None,
+                capacity: 1,
+                labels: Vec::new(),
+            }
         } else {
             Profiler::new(context, 1)
         }
@@ -87,22 +99,35 @@ impl Profiler {
     }
 
     /// Begins a compute pass named `label`, with timestamps around it where available.
-    pub fn compute_pass<'encoder>(&mut self, encoder: &'encoder mut wgpu::CommandEncoder, label: &str) -> wgpu::ComputePass<'encoder> {
-        let timestamp_writes = self.next_writes(label).map(|(query_set, begin, end)| wgpu::ComputePassTimestampWrites {
-            query_set,
-            beginning_of_pass_write_index: Some(begin),
-            end_of_pass_write_index: Some(end),
+    pub fn compute_pass<'encoder>(
+        &mut self,
+        encoder: &'encoder mut wgpu::CommandEncoder,
+        label: &str,
+    ) -> wgpu::ComputePass<'encoder> {
+        let timestamp_writes = self.next_writes(label).map(|(query_set, begin, end)| {
+            wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(begin),
+                end_of_pass_write_index: Some(end),
+            }
         });
-        encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes })
+        encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(label),
+            timestamp_writes,
+        })
     }
 
     /// The timestamp writes for a render pass named `label`, to put in its descriptor.
-    pub fn render_pass_writes(&mut self, label: &str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
-        self.next_writes(label).map(|(query_set, begin, end)| wgpu::RenderPassTimestampWrites {
-            query_set,
-            beginning_of_pass_write_index: Some(begin),
-            end_of_pass_write_index: Some(end),
-        })
+    pub fn render_pass_writes(
+        &mut self,
+        label: &str,
+    ) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        self.next_writes(label)
+            .map(|(query_set, begin, end)| wgpu::RenderPassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(begin),
+                end_of_pass_write_index: Some(end),
+            })
     }
 
     fn next_writes(&mut self, label: &str) -> Option<(&wgpu::QuerySet, u32, u32)> {
@@ -116,7 +141,11 @@ impl Profiler {
 
     /// Submits `encoder`, waits for the GPU and returns the time of each pass recorded since
     /// the last call (or one wall-clock entry for the whole submission).
-    pub fn submit_and_time(&mut self, context: &GpuContext, mut encoder: wgpu::CommandEncoder) -> Result<Vec<PassTiming>, GpuError> {
+    pub fn submit_and_time(
+        &mut self,
+        context: &GpuContext,
+        mut encoder: wgpu::CommandEncoder,
+    ) -> Result<Vec<PassTiming>, GpuError> {
         let labels = std::mem::take(&mut self.labels);
         let timed = (labels.len() as u32).min(self.capacity);
         if let (Some(query_set), Some(resolve_buffer)) = (&self.query_set, &self.resolve_buffer) {
@@ -132,7 +161,9 @@ impl Profiler {
                 .enumerate()
                 .map(|(index, label)| PassTiming {
                     label,
-                    milliseconds: ticks[index * 2 + 1].saturating_sub(ticks[index * 2]) as f64 * period_ns * 1e-6,
+                    milliseconds: ticks[index * 2 + 1].saturating_sub(ticks[index * 2]) as f64
+                        * period_ns
+                        * 1e-6,
                     source: TimingSource::GpuTimestamps,
                 })
                 .collect())
@@ -140,7 +171,11 @@ impl Profiler {
             let start = Instant::now();
             context.queue.submit([encoder.finish()]);
             context.wait_idle()?;
-            Ok(vec![PassTiming { label: labels.join(" + "), milliseconds: start.elapsed().as_secs_f64() * 1e3, source: self.source() }])
+            Ok(vec![PassTiming {
+                label: labels.join(" + "),
+                milliseconds: start.elapsed().as_secs_f64() * 1e3,
+                source: self.source(),
+            }])
         }
     }
 }

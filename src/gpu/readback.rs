@@ -6,7 +6,10 @@ use super::{GpuContext, GpuError};
 const ROW_ALIGNMENT: u32 = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
 
 /// Maps a MAP_READ buffer and returns its bytes.
-pub fn read_mappable_buffer(context: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+pub fn read_mappable_buffer(
+    context: &GpuContext,
+    buffer: &wgpu::Buffer,
+) -> Result<Vec<u8>, GpuError> {
     let slice = buffer.slice(..);
     let (sender, receiver) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |result| {
@@ -17,20 +20,30 @@ pub fn read_mappable_buffer(context: &GpuContext, buffer: &wgpu::Buffer) -> Resu
         .recv()
         .map_err(|error| GpuError::Readback(error.to_string()))?
         .map_err(|error| GpuError::Readback(error.to_string()))?;
-    let bytes = slice.get_mapped_range().map_err(|error| GpuError::Readback(error.to_string()))?.to_vec();
+    let bytes = slice
+        .get_mapped_range()
+        .map_err(|error| GpuError::Readback(error.to_string()))?
+        .to_vec();
     buffer.unmap();
     Ok(bytes)
 }
 
 /// Copies a buffer (which must have COPY_SRC usage) to the CPU as an array of `T`.
-pub fn read_buffer<T: bytemuck::Pod>(context: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {
+pub fn read_buffer<T: bytemuck::Pod>(
+    context: &GpuContext,
+    buffer: &wgpu::Buffer,
+) -> Result<Vec<T>, GpuError> {
     let staging = context.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback staging"),
         size: buffer.size(),
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+    let mut encoder = context
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("readback"),
+        });
     encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, buffer.size());
     context.queue.submit([encoder.finish()]);
     let bytes = read_mappable_buffer(context, &staging)?;
@@ -40,7 +53,10 @@ pub fn read_buffer<T: bytemuck::Pod>(context: &GpuContext, buffer: &wgpu::Buffer
 /// Copies a whole rgba32float or rgba16float texture (2D or 3D, which must have COPY_SRC usage)
 /// to the CPU: texels in x-fastest, then y, then z order, four channels each, halves widened to
 /// f32 (exact).
-pub fn read_texture(context: &GpuContext, texture: &wgpu::Texture) -> Result<Vec<[f32; 4]>, GpuError> {
+pub fn read_texture(
+    context: &GpuContext,
+    texture: &wgpu::Texture,
+) -> Result<Vec<[f32; 4]>, GpuError> {
     let size = texture.size();
     let depth = match texture.dimension() {
         wgpu::TextureDimension::D3 => size.depth_or_array_layers,
@@ -49,7 +65,11 @@ pub fn read_texture(context: &GpuContext, texture: &wgpu::Texture) -> Result<Vec
     let half = match texture.format() {
         wgpu::TextureFormat::Rgba32Float => false,
         wgpu::TextureFormat::Rgba16Float => true,
-        other => return Err(GpuError::Readback(format!("a table texture is rgba32float or rgba16float, not {other:?}"))),
+        other => {
+            return Err(GpuError::Readback(format!(
+                "a table texture is rgba32float or rgba16float, not {other:?}"
+            )))
+        }
     };
     let texel_bytes = if half { 8 } else { 16 };
     let row_bytes = size.width * texel_bytes;
@@ -60,14 +80,31 @@ pub fn read_texture(context: &GpuContext, texture: &wgpu::Texture) -> Result<Vec
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("texture readback") });
+    let mut encoder = context
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("texture readback"),
+        });
     encoder.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
         wgpu::TexelCopyBufferInfo {
             buffer: &staging,
-            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded_row_bytes), rows_per_image: Some(size.height) },
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded_row_bytes),
+                rows_per_image: Some(size.height),
+            },
         },
-        wgpu::Extent3d { width: size.width, height: size.height, depth_or_array_layers: depth },
+        wgpu::Extent3d {
+            width: size.width,
+            height: size.height,
+            depth_or_array_layers: depth,
+        },
     );
     context.queue.submit([encoder.finish()]);
     let bytes = read_mappable_buffer(context, &staging)?;
@@ -75,10 +112,19 @@ pub fn read_texture(context: &GpuContext, texture: &wgpu::Texture) -> Result<Vec
     for row in bytes.chunks_exact(padded_row_bytes as usize) {
         let row = &row[..row_bytes as usize];
         if half {
-            texels.extend(row.chunks_exact(8).map(|texel| super::half::unpack_texel([u32::from_le_bytes(texel[0..4].try_into().unwrap()), u32::from_le_bytes(texel[4..8].try_into().unwrap())])));
+            texels.extend(row.chunks_exact(8).map(|texel| {
+                super::half::unpack_texel([
+                    u32::from_le_bytes(texel[0..4].try_into().unwrap()),
+                    u32::from_le_bytes(texel[4..8].try_into().unwrap()),
+                ])
+            }));
         } else {
             let values: &[f32] = bytemuck::cast_slice(row);
-            texels.extend(values.chunks_exact(4).map(|texel| [texel[0], texel[1], texel[2], texel[3]]));
+            texels.extend(
+                values
+                    .chunks_exact(4)
+                    .map(|texel| [texel[0], texel[1], texel[2], texel[3]]),
+            );
         }
     }
     Ok(texels)

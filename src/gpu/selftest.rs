@@ -29,7 +29,12 @@ pub struct ColumnOpticalDepths {
 
 /// Computes on the GPU the optical depth of each constituent from the ground up to each altitude
 /// of `tops_m` (metres), with `intervals_per_layer` Simpson intervals per layer segment.
-pub fn column_optical_depths(context: &GpuContext, atmosphere: &Atmosphere, tops_m: &[f64], intervals_per_layer: u32) -> Result<ColumnOpticalDepths, GpuError> {
+pub fn column_optical_depths(
+    context: &GpuContext,
+    atmosphere: &Atmosphere,
+    tops_m: &[f64],
+    intervals_per_layer: u32,
+) -> Result<ColumnOpticalDepths, GpuError> {
     let device = &context.device;
     let gpu_atmosphere = AtmosphereGpu::new(atmosphere, 0);
     let constituent_count = atmosphere.constituents.len().max(1);
@@ -43,13 +48,20 @@ pub fn column_optical_depths(context: &GpuContext, atmosphere: &Atmosphere, tops
         cache: None,
     });
     let atmosphere_buffers = AtmosphereBuffers::new(device, &gpu_atmosphere);
-    let params = ColumnParamsGpu { column_count: tops_m.len() as u32, intervals_per_layer: intervals_per_layer.max(2) & !1, _padding: [0; 2] };
+    let params = ColumnParamsGpu {
+        column_count: tops_m.len() as u32,
+        intervals_per_layer: intervals_per_layer.max(2) & !1,
+        _padding: [0; 2],
+    };
     let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("column params"),
         contents: bytemuck::bytes_of(&params),
         usage: wgpu::BufferUsages::UNIFORM,
     });
-    let tops_km: Vec<f32> = tops_m.iter().map(|top| (top / METRES_PER_KM) as f32).collect();
+    let tops_km: Vec<f32> = tops_m
+        .iter()
+        .map(|top| (top / METRES_PER_KM) as f32)
+        .collect();
     let tops_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("column tops"),
         contents: bytemuck::cast_slice(&tops_km),
@@ -66,13 +78,24 @@ pub fn column_optical_depths(context: &GpuContext, atmosphere: &Atmosphere, tops
         label: Some("column"),
         layout: &pipeline.get_bind_group_layout(1),
         entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: params_buffer.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: tops_buffer.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 2, resource: output.as_entire_binding() },
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: params_buffer.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: tops_buffer.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: output.as_entire_binding(),
+            },
         ],
     });
     let mut profiler = Profiler::new(context, 1);
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("column optical depth") });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("column optical depth"),
+    });
     {
         let mut pass = profiler.compute_pass(&mut encoder, "column_optical_depth");
         pass.set_pipeline(&pipeline);
@@ -82,6 +105,12 @@ pub fn column_optical_depths(context: &GpuContext, atmosphere: &Atmosphere, tops
     }
     let timings = profiler.submit_and_time(context, encoder)?;
     let values: Vec<[f32; 4]> = readback::read_buffer(context, &output)?;
-    let optical_depth = values.chunks(constituent_count).map(|column| column[..atmosphere.constituents.len()].to_vec()).collect();
-    Ok(ColumnOpticalDepths { optical_depth, timings })
+    let optical_depth = values
+        .chunks(constituent_count)
+        .map(|column| column[..atmosphere.constituents.len()].to_vec())
+        .collect();
+    Ok(ColumnOpticalDepths {
+        optical_depth,
+        timings,
+    })
 }

@@ -10,40 +10,130 @@ use crate::scene::Precision;
 /// Every WGSL file of `shaders/`, embedded at build time. A test checks that this list and the
 /// folder agree.
 pub const SHADER_FILES: &[(&str, &str)] = &[
-    ("common/atmosphere.wgsl", include_str!("../../shaders/common/atmosphere.wgsl")),
-    ("common/atmosphere_bindings.wgsl", include_str!("../../shaders/common/atmosphere_bindings.wgsl")),
-    ("common/density_grid.wgsl", include_str!("../../shaders/common/density_grid.wgsl")),
-    ("common/extinction_of_atmosphere.wgsl", include_str!("../../shaders/common/extinction_of_atmosphere.wgsl")),
-    ("common/frame.wgsl", include_str!("../../shaders/common/frame.wgsl")),
-    ("common/hash.wgsl", include_str!("../../shaders/common/hash.wgsl")),
-    ("common/heightfield.wgsl", include_str!("../../shaders/common/heightfield.wgsl")),
-    ("common/lut_layout.wgsl", include_str!("../../shaders/common/lut_layout.wgsl")),
-    ("common/lut_tables.wgsl", include_str!("../../shaders/common/lut_tables.wgsl")),
-    ("common/published_f16.wgsl", include_str!("../../shaders/common/published_f16.wgsl")),
-    ("common/published_f32.wgsl", include_str!("../../shaders/common/published_f32.wgsl")),
-    ("common/sky_from_tables.wgsl", include_str!("../../shaders/common/sky_from_tables.wgsl")),
-    ("common/table_filtering.wgsl", include_str!("../../shaders/common/table_filtering.wgsl")),
-    ("common/table_filtering_by_hand.wgsl", include_str!("../../shaders/common/table_filtering_by_hand.wgsl")),
-    ("common/terrain.wgsl", include_str!("../../shaders/common/terrain.wgsl")),
-    ("column_optical_depth.wgsl", include_str!("../../shaders/column_optical_depth.wgsl")),
-    ("direct_irradiance.wgsl", include_str!("../../shaders/direct_irradiance.wgsl")),
-    ("incident_radiance.wgsl", include_str!("../../shaders/incident_radiance.wgsl")),
-    ("indirect_irradiance.wgsl", include_str!("../../shaders/indirect_irradiance.wgsl")),
-    ("multiple_scattering.wgsl", include_str!("../../shaders/multiple_scattering.wgsl")),
-    ("multiple_scattering_transfer.wgsl", include_str!("../../shaders/multiple_scattering_transfer.wgsl")),
+    (
+        "common/atmosphere.wgsl",
+        include_str!("../../shaders/common/atmosphere.wgsl"),
+    ),
+    (
+        "common/atmosphere_bindings.wgsl",
+        include_str!("../../shaders/common/atmosphere_bindings.wgsl"),
+    ),
+    (
+        "common/density_grid.wgsl",
+        include_str!("../../shaders/common/density_grid.wgsl"),
+    ),
+    (
+        "common/extinction_of_atmosphere.wgsl",
+        include_str!("../../shaders/common/extinction_of_atmosphere.wgsl"),
+    ),
+    (
+        "common/frame.wgsl",
+        include_str!("../../shaders/common/frame.wgsl"),
+    ),
+    (
+        "common/hash.wgsl",
+        include_str!("../../shaders/common/hash.wgsl"),
+    ),
+    (
+        "common/heightfield.wgsl",
+        include_str!("../../shaders/common/heightfield.wgsl"),
+    ),
+    (
+        "common/lut_layout.wgsl",
+        include_str!("../../shaders/common/lut_layout.wgsl"),
+    ),
+    (
+        "common/lut_tables.wgsl",
+        include_str!("../../shaders/common/lut_tables.wgsl"),
+    ),
+    (
+        "common/published_f16.wgsl",
+        include_str!("../../shaders/common/published_f16.wgsl"),
+    ),
+    (
+        "common/published_f32.wgsl",
+        include_str!("../../shaders/common/published_f32.wgsl"),
+    ),
+    (
+        "common/sky_from_tables.wgsl",
+        include_str!("../../shaders/common/sky_from_tables.wgsl"),
+    ),
+    (
+        "common/table_filtering.wgsl",
+        include_str!("../../shaders/common/table_filtering.wgsl"),
+    ),
+    (
+        "common/table_filtering_by_hand.wgsl",
+        include_str!("../../shaders/common/table_filtering_by_hand.wgsl"),
+    ),
+    (
+        "common/terrain.wgsl",
+        include_str!("../../shaders/common/terrain.wgsl"),
+    ),
+    (
+        "column_optical_depth.wgsl",
+        include_str!("../../shaders/column_optical_depth.wgsl"),
+    ),
+    (
+        "direct_irradiance.wgsl",
+        include_str!("../../shaders/direct_irradiance.wgsl"),
+    ),
+    (
+        "incident_radiance.wgsl",
+        include_str!("../../shaders/incident_radiance.wgsl"),
+    ),
+    (
+        "indirect_irradiance.wgsl",
+        include_str!("../../shaders/indirect_irradiance.wgsl"),
+    ),
+    (
+        "multiple_scattering.wgsl",
+        include_str!("../../shaders/multiple_scattering.wgsl"),
+    ),
+    (
+        "multiple_scattering_transfer.wgsl",
+        include_str!("../../shaders/multiple_scattering_transfer.wgsl"),
+    ),
     ("present.wgsl", include_str!("../../shaders/present.wgsl")),
     ("publish.wgsl", include_str!("../../shaders/publish.wgsl")),
     ("render.wgsl", include_str!("../../shaders/render.wgsl")),
-    ("render_march.wgsl", include_str!("../../shaders/render_march.wgsl")),
-    ("render_shadow.wgsl", include_str!("../../shaders/render_shadow.wgsl")),
-    ("render_shaft_map.wgsl", include_str!("../../shaders/render_shaft_map.wgsl")),
-    ("scattering_density.wgsl", include_str!("../../shaders/scattering_density.wgsl")),
-    ("single_scattering.wgsl", include_str!("../../shaders/single_scattering.wgsl")),
-    ("sky_techniques.wgsl", include_str!("../../shaders/sky_techniques.wgsl")),
-    ("terrain_heightmap.wgsl", include_str!("../../shaders/terrain_heightmap.wgsl")),
-    ("terrain_normals.wgsl", include_str!("../../shaders/terrain_normals.wgsl")),
+    (
+        "render_march.wgsl",
+        include_str!("../../shaders/render_march.wgsl"),
+    ),
+    (
+        "render_shadow.wgsl",
+        include_str!("../../shaders/render_shadow.wgsl"),
+    ),
+    (
+        "render_shaft_map.wgsl",
+        include_str!("../../shaders/render_shaft_map.wgsl"),
+    ),
+    (
+        "scattering_density.wgsl",
+        include_str!("../../shaders/scattering_density.wgsl"),
+    ),
+    (
+        "single_scattering.wgsl",
+        include_str!("../../shaders/single_scattering.wgsl"),
+    ),
+    (
+        "sky_techniques.wgsl",
+        include_str!("../../shaders/sky_techniques.wgsl"),
+    ),
+    (
+        "terrain_heightmap.wgsl",
+        include_str!("../../shaders/terrain_heightmap.wgsl"),
+    ),
+    (
+        "terrain_normals.wgsl",
+        include_str!("../../shaders/terrain_normals.wgsl"),
+    ),
     ("tonemap.wgsl", include_str!("../../shaders/tonemap.wgsl")),
-    ("transmittance.wgsl", include_str!("../../shaders/transmittance.wgsl")),
+    (
+        "transmittance.wgsl",
+        include_str!("../../shaders/transmittance.wgsl"),
+    ),
 ];
 
 /// How the table lookups filter: the sampler (`shaders/common/table_filtering.wgsl`), or the same
@@ -60,7 +150,14 @@ impl TableFiltering {
     /// The filtering a device can do: the sampler where it filters rgba32float textures
     /// (`FLOAT32_FILTERABLE`), else by hand.
     pub fn for_device(device: &wgpu::Device) -> TableFiltering {
-        if device.features().contains(wgpu::Features::FLOAT32_FILTERABLE) { TableFiltering::Sampler } else { TableFiltering::ByHand }
+        if device
+            .features()
+            .contains(wgpu::Features::FLOAT32_FILTERABLE)
+        {
+            TableFiltering::Sampler
+        } else {
+            TableFiltering::ByHand
+        }
     }
 
     pub fn name(&self) -> &'static str {
@@ -82,14 +179,20 @@ pub struct Composition {
 impl Composition {
     /// The composition for a device: its filtering, tables published as f32.
     pub fn for_device(device: &wgpu::Device) -> Composition {
-        Composition { filtering: TableFiltering::for_device(device), published: Precision::F32 }
+        Composition {
+            filtering: TableFiltering::for_device(device),
+            published: Precision::F32,
+        }
     }
 
     /// The module replacements: (module a pass imports, module composed in its place).
     pub fn substitutions(&self) -> Vec<(&'static str, &'static str)> {
         let mut substitutions = Vec::new();
         if self.filtering == TableFiltering::ByHand {
-            substitutions.push(("common/table_filtering.wgsl", "common/table_filtering_by_hand.wgsl"));
+            substitutions.push((
+                "common/table_filtering.wgsl",
+                "common/table_filtering_by_hand.wgsl",
+            ));
         }
         if self.published == Precision::F16 {
             substitutions.push(("common/published_f32.wgsl", "common/published_f16.wgsl"));
@@ -115,34 +218,61 @@ pub enum ShaderError {
     #[error("shader {0} does not exist in shaders/")]
     Missing(String),
     #[error("{file}:{line}: {message}")]
-    Invalid { file: String, line: usize, message: String },
+    Invalid {
+        file: String,
+        line: usize,
+        message: String,
+    },
 }
 
 impl ComposedShader {
     /// The (file, line) a 1-based line of the composed source came from.
     pub fn origin_of(&self, composed_line: usize) -> (String, usize) {
-        self.origins.get(composed_line.saturating_sub(1)).cloned().unwrap_or_else(|| (self.name.clone(), composed_line))
+        self.origins
+            .get(composed_line.saturating_sub(1))
+            .cloned()
+            .unwrap_or_else(|| (self.name.clone(), composed_line))
     }
 
     /// Parses and validates the composed source with naga, as wgpu will.
     pub fn validate(&self) -> Result<naga::Module, ShaderError> {
         let module = naga::front::wgsl::parse_str(&self.source).map_err(|error| {
-            let line = error.location(&self.source).map(|location| location.line_number as usize).unwrap_or(1);
+            let line = error
+                .location(&self.source)
+                .map(|location| location.line_number as usize)
+                .unwrap_or(1);
             let (file, line) = self.origin_of(line);
-            ShaderError::Invalid { file, line, message: error.emit_to_string(&self.source) }
+            ShaderError::Invalid {
+                file,
+                line,
+                message: error.emit_to_string(&self.source),
+            }
         })?;
-        let mut validator = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
+        let mut validator = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        );
         validator.validate(&module).map_err(|error| {
-            let line = error.location(&self.source).map(|location| location.line_number as usize).unwrap_or(1);
+            let line = error
+                .location(&self.source)
+                .map(|location| location.line_number as usize)
+                .unwrap_or(1);
             let (file, line) = self.origin_of(line);
-            ShaderError::Invalid { file, line, message: error.emit_to_string(&self.source) }
+            ShaderError::Invalid {
+                file,
+                line,
+                message: error.emit_to_string(&self.source),
+            }
         })?;
         Ok(module)
     }
 }
 
 fn embedded(path: &str) -> Option<String> {
-    SHADER_FILES.iter().find(|(file, _)| *file == path).map(|(_, source)| source.to_string())
+    SHADER_FILES
+        .iter()
+        .find(|(file, _)| *file == path)
+        .map(|(_, source)| source.to_string())
 }
 
 /// Composes `name` from the embedded shader files.
@@ -157,21 +287,41 @@ pub fn compose_for(name: &str, composition: Composition) -> Result<ComposedShade
 
 /// Composes `name`, reading files through `read` (the embedded table, or the folder on disk in
 /// tests).
-pub fn compose_with(name: &str, read: &dyn Fn(&str) -> Option<String>) -> Result<ComposedShader, ShaderError> {
+pub fn compose_with(
+    name: &str,
+    read: &dyn Fn(&str) -> Option<String>,
+) -> Result<ComposedShader, ShaderError> {
     compose_substituted(name, read, &[])
 }
 
 /// Composes `name` through `read`, each import of a module named first in `substitutions`
 /// taking the second instead.
-pub fn compose_substituted(name: &str, read: &dyn Fn(&str) -> Option<String>, substitutions: &[(&str, &str)]) -> Result<ComposedShader, ShaderError> {
-    let mut composed = ComposedShader { name: name.to_owned(), source: String::new(), origins: Vec::new() };
+pub fn compose_substituted(
+    name: &str,
+    read: &dyn Fn(&str) -> Option<String>,
+    substitutions: &[(&str, &str)],
+) -> Result<ComposedShader, ShaderError> {
+    let mut composed = ComposedShader {
+        name: name.to_owned(),
+        source: String::new(),
+        origins: Vec::new(),
+    };
     let mut included = Vec::new();
     append(name, read, substitutions, &mut composed, &mut included)?;
     Ok(composed)
 }
 
-fn append(name: &str, read: &dyn Fn(&str) -> Option<String>, substitutions: &[(&str, &str)], composed: &mut ComposedShader, included: &mut Vec<String>) -> Result<(), ShaderError> {
-    let name = substitutions.iter().find(|(module, _)| *module == name).map_or(name, |(_, replacement)| *replacement);
+fn append(
+    name: &str,
+    read: &dyn Fn(&str) -> Option<String>,
+    substitutions: &[(&str, &str)],
+    composed: &mut ComposedShader,
+    included: &mut Vec<String>,
+) -> Result<(), ShaderError> {
+    let name = substitutions
+        .iter()
+        .find(|(module, _)| *module == name)
+        .map_or(name, |(_, replacement)| *replacement);
     if included.iter().any(|done| done == name) {
         return Ok(());
     }
@@ -196,19 +346,38 @@ pub fn create_module(device: &wgpu::Device, name: &str) -> Result<wgpu::ShaderMo
 }
 
 /// [`create_module`] with the modules of `composition`.
-pub fn create_module_for(device: &wgpu::Device, name: &str, composition: Composition) -> Result<wgpu::ShaderModule, ShaderError> {
+pub fn create_module_for(
+    device: &wgpu::Device,
+    name: &str,
+    composition: Composition,
+) -> Result<wgpu::ShaderModule, ShaderError> {
     create_module_generated(device, name, composition, &[])
 }
 
 /// Composes `name` with the modules of `composition`, each file named first in `generated`
 /// read as the second (WGSL made at run time, such as `bake::specialise::extinction_module`).
-pub fn compose_generated(name: &str, composition: Composition, generated: &[(&str, &str)]) -> Result<ComposedShader, ShaderError> {
-    let read = |path: &str| generated.iter().find(|(file, _)| *file == path).map(|(_, source)| source.to_string()).or_else(|| embedded(path));
+pub fn compose_generated(
+    name: &str,
+    composition: Composition,
+    generated: &[(&str, &str)],
+) -> Result<ComposedShader, ShaderError> {
+    let read = |path: &str| {
+        generated
+            .iter()
+            .find(|(file, _)| *file == path)
+            .map(|(_, source)| source.to_string())
+            .or_else(|| embedded(path))
+    };
     compose_substituted(name, &read, &composition.substitutions())
 }
 
 /// [`create_module_for`] with the generated modules of [`compose_generated`].
-pub fn create_module_generated(device: &wgpu::Device, name: &str, composition: Composition, generated: &[(&str, &str)]) -> Result<wgpu::ShaderModule, ShaderError> {
+pub fn create_module_generated(
+    device: &wgpu::Device,
+    name: &str,
+    composition: Composition,
+    generated: &[(&str, &str)],
+) -> Result<wgpu::ShaderModule, ShaderError> {
     let composed = compose_generated(name, composition, generated)?;
     composed.validate()?;
     Ok(device.create_shader_module(wgpu::ShaderModuleDescriptor {

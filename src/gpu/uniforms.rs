@@ -86,7 +86,13 @@ pub fn table_b_phase(atmosphere: &Atmosphere) -> crate::atmosphere::PhaseFunctio
     atmosphere
         .constituents
         .iter()
-        .find(|constituent| scattering_table_of(constituent.phase) == 1 && constituent.scattering_per_m.iter().any(|&value| value > 0.0))
+        .find(|constituent| {
+            scattering_table_of(constituent.phase) == 1
+                && constituent
+                    .scattering_per_m
+                    .iter()
+                    .any(|&value| value > 0.0)
+        })
         .map(|constituent| constituent.phase)
         .unwrap_or(crate::atmosphere::PhaseFunction::Isotropic)
 }
@@ -96,9 +102,17 @@ pub fn table_b_phase(atmosphere: &Atmosphere) -> crate::atmosphere::PhaseFunctio
 pub fn table_scattering(atmosphere: &Atmosphere) -> ([f64; 4], [f64; 4]) {
     let mut scattering = ([0.0; 4], [0.0; 4]);
     for constituent in &atmosphere.constituents {
-        let target = if scattering_table_of(constituent.phase) == 0 { &mut scattering.0 } else { &mut scattering.1 };
+        let target = if scattering_table_of(constituent.phase) == 0 {
+            &mut scattering.0
+        } else {
+            &mut scattering.1
+        };
         for (channel, value) in target.iter_mut().enumerate() {
-            *value += constituent.scattering_per_m.get(channel).copied().unwrap_or(0.0);
+            *value += constituent
+                .scattering_per_m
+                .get(channel)
+                .copied()
+                .unwrap_or(0.0);
         }
     }
     scattering
@@ -145,7 +159,13 @@ pub const ABSENT_IRRADIANCE: u32 = 4;
 /// Whether any constituent stored in scattering table `table` (0: A, Rayleigh-like phase; 1: B,
 /// Mie-like) scatters light.
 pub fn table_scatters(atmosphere: &Atmosphere, table: u32) -> bool {
-    atmosphere.constituents.iter().any(|constituent| scattering_table_of(constituent.phase) == table && constituent.scattering_per_m.iter().any(|&value| value > 0.0))
+    atmosphere.constituents.iter().any(|constituent| {
+        scattering_table_of(constituent.phase) == table
+            && constituent
+                .scattering_per_m
+                .iter()
+                .any(|&value| value > 0.0)
+    })
 }
 
 /// Everything the GPU needs of an atmosphere for one group of four channels.
@@ -158,7 +178,10 @@ pub struct AtmosphereGpu {
 fn four_channels(values: &[f64], first_channel: usize, scale: f64) -> [f32; 4] {
     let mut lanes = [0.0f32; 4];
     for (lane, value) in lanes.iter_mut().enumerate() {
-        *value = values.get(first_channel + lane).map(|value| (value * scale) as f32).unwrap_or(0.0);
+        *value = values
+            .get(first_channel + lane)
+            .map(|value| (value * scale) as f32)
+            .unwrap_or(0.0);
     }
     lanes
 }
@@ -183,8 +206,16 @@ impl AtmosphereGpu {
                 break;
             }
             *slot = ConstituentGpu {
-                scattering_per_km: four_channels(&constituent.scattering_per_m, first_channel, METRES_PER_KM),
-                absorption_per_km: four_channels(&constituent.absorption_per_m, first_channel, METRES_PER_KM),
+                scattering_per_km: four_channels(
+                    &constituent.scattering_per_m,
+                    first_channel,
+                    METRES_PER_KM,
+                ),
+                absorption_per_km: four_channels(
+                    &constituent.absorption_per_m,
+                    first_channel,
+                    METRES_PER_KM,
+                ),
                 phase_kind: constituent.phase.gpu_code(),
                 phase_g: constituent.phase.asymmetry() as f32,
                 first_layer: layer_count as u32,
@@ -219,8 +250,14 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
             vec![
                 ("width_km", offset_of!(DensityLayerGpu, width_km)),
                 ("exp_term", offset_of!(DensityLayerGpu, exp_term)),
-                ("exp_scale_per_km", offset_of!(DensityLayerGpu, exp_scale_per_km)),
-                ("linear_term_per_km", offset_of!(DensityLayerGpu, linear_term_per_km)),
+                (
+                    "exp_scale_per_km",
+                    offset_of!(DensityLayerGpu, exp_scale_per_km),
+                ),
+                (
+                    "linear_term_per_km",
+                    offset_of!(DensityLayerGpu, linear_term_per_km),
+                ),
                 ("constant_term", offset_of!(DensityLayerGpu, constant_term)),
             ],
         ),
@@ -228,27 +265,51 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
             "Constituent",
             size_of::<ConstituentGpu>(),
             vec![
-                ("scattering_per_km", offset_of!(ConstituentGpu, scattering_per_km)),
-                ("absorption_per_km", offset_of!(ConstituentGpu, absorption_per_km)),
+                (
+                    "scattering_per_km",
+                    offset_of!(ConstituentGpu, scattering_per_km),
+                ),
+                (
+                    "absorption_per_km",
+                    offset_of!(ConstituentGpu, absorption_per_km),
+                ),
                 ("phase_kind", offset_of!(ConstituentGpu, phase_kind)),
                 ("phase_g", offset_of!(ConstituentGpu, phase_g)),
                 ("first_layer", offset_of!(ConstituentGpu, first_layer)),
                 ("layer_count", offset_of!(ConstituentGpu, layer_count)),
-                ("scattering_table", offset_of!(ConstituentGpu, scattering_table)),
+                (
+                    "scattering_table",
+                    offset_of!(ConstituentGpu, scattering_table),
+                ),
             ],
         ),
         (
             "LutLayout",
             size_of::<LutLayoutGpu>(),
             vec![
-                ("transmittance_size", offset_of!(LutLayoutGpu, transmittance_size)),
+                (
+                    "transmittance_size",
+                    offset_of!(LutLayoutGpu, transmittance_size),
+                ),
                 ("irradiance_size", offset_of!(LutLayoutGpu, irradiance_size)),
                 ("scattering_size", offset_of!(LutLayoutGpu, scattering_size)),
                 ("mu_s_min", offset_of!(LutLayoutGpu, mu_s_min)),
-                ("scattering_order", offset_of!(LutLayoutGpu, scattering_order)),
-                ("transmittance_samples", offset_of!(LutLayoutGpu, transmittance_samples)),
-                ("scattering_samples", offset_of!(LutLayoutGpu, scattering_samples)),
-                ("density_directions", offset_of!(LutLayoutGpu, density_directions)),
+                (
+                    "scattering_order",
+                    offset_of!(LutLayoutGpu, scattering_order),
+                ),
+                (
+                    "transmittance_samples",
+                    offset_of!(LutLayoutGpu, transmittance_samples),
+                ),
+                (
+                    "scattering_samples",
+                    offset_of!(LutLayoutGpu, scattering_samples),
+                ),
+                (
+                    "density_directions",
+                    offset_of!(LutLayoutGpu, density_directions),
+                ),
                 ("mie_in_alpha", offset_of!(LutLayoutGpu, mie_in_alpha)),
                 ("phase_b_kind", offset_of!(LutLayoutGpu, phase_b_kind)),
                 ("phase_b_g", offset_of!(LutLayoutGpu, phase_b_g)),
@@ -263,13 +324,34 @@ pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)
             "AtmosphereParams",
             size_of::<AtmosphereParamsGpu>(),
             vec![
-                ("solar_irradiance", offset_of!(AtmosphereParamsGpu, solar_irradiance)),
-                ("ground_albedo", offset_of!(AtmosphereParamsGpu, ground_albedo)),
-                ("bottom_radius_km", offset_of!(AtmosphereParamsGpu, bottom_radius_km)),
-                ("top_radius_km", offset_of!(AtmosphereParamsGpu, top_radius_km)),
-                ("sun_angular_radius_rad", offset_of!(AtmosphereParamsGpu, sun_angular_radius_rad)),
-                ("constituent_count", offset_of!(AtmosphereParamsGpu, constituent_count)),
-                ("constituents", offset_of!(AtmosphereParamsGpu, constituents)),
+                (
+                    "solar_irradiance",
+                    offset_of!(AtmosphereParamsGpu, solar_irradiance),
+                ),
+                (
+                    "ground_albedo",
+                    offset_of!(AtmosphereParamsGpu, ground_albedo),
+                ),
+                (
+                    "bottom_radius_km",
+                    offset_of!(AtmosphereParamsGpu, bottom_radius_km),
+                ),
+                (
+                    "top_radius_km",
+                    offset_of!(AtmosphereParamsGpu, top_radius_km),
+                ),
+                (
+                    "sun_angular_radius_rad",
+                    offset_of!(AtmosphereParamsGpu, sun_angular_radius_rad),
+                ),
+                (
+                    "constituent_count",
+                    offset_of!(AtmosphereParamsGpu, constituent_count),
+                ),
+                (
+                    "constituents",
+                    offset_of!(AtmosphereParamsGpu, constituents),
+                ),
                 ("layers", offset_of!(AtmosphereParamsGpu, layers)),
             ],
         ),
@@ -294,11 +376,18 @@ impl AtmosphereBuffers {
     }
 
     /// Bind group 0 for a pipeline whose group 0 is the atmosphere.
-    pub fn bind_group(&self, device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> wgpu::BindGroup {
+    pub fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+    ) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("atmosphere"),
             layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: self.params.as_entire_binding() }],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: self.params.as_entire_binding(),
+            }],
         })
     }
 }

@@ -13,7 +13,11 @@ use std::path::PathBuf;
 
 /// Where the cache lives, if anywhere.
 pub fn folder() -> Option<PathBuf> {
-    let from_env = |name: &str| std::env::var_os(name).filter(|value| !value.is_empty()).map(PathBuf::from);
+    let from_env = |name: &str| {
+        std::env::var_os(name)
+            .filter(|value| !value.is_empty())
+            .map(PathBuf::from)
+    };
     from_env("SKYLUT_CACHE_DIR")
         .or_else(|| from_env("XDG_CACHE_HOME").map(|cache| cache.join("skylut")))
         .or_else(|| from_env("HOME").map(|home| home.join(".cache").join("skylut")))
@@ -49,9 +53,17 @@ fn entry(scene: &Scene) -> Option<PathBuf> {
 pub fn load(scene: &Scene) -> Option<(TableSet, PathBuf)> {
     let entry = entry(scene).filter(|entry| entry.join(files::MANIFEST_NAME).is_file())?;
     match files::import(&entry) {
-        Ok(set) if set.provenance.atmosphere == scene.atmosphere && set.provenance.bake == BakeSettings::from_scene(scene) => Some((set, entry)),
+        Ok(set)
+            if set.provenance.atmosphere == scene.atmosphere
+                && set.provenance.bake == BakeSettings::from_scene(scene) =>
+        {
+            Some((set, entry))
+        }
         Ok(_) => {
-            log::warn!("{} holds tables of another scene (hash collision): baking again", entry.display());
+            log::warn!(
+                "{} holds tables of another scene (hash collision): baking again",
+                entry.display()
+            );
             None
         }
         Err(error) => {

@@ -33,27 +33,66 @@ impl Location {
     pub fn of(layout: &TableLayout, x: u32, y: u32, z: u32) -> Location {
         let mapping: &Mapping = &layout.mapping;
         let centre = |index: u32, n: u32| (index as f64 + 0.5) / n as f64;
-        match layout.axes.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
+        match layout
+            .axes
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>()
+            .as_slice()
+        {
             ["mu", "r"] => {
-                let (r_km, mu) = mapping.transmittance_r_mu([centre(x, layout.size[0]), centre(y, layout.size[1])]);
-                Location { texel: [x, y, z], index: vec![x, y], r_km, mu: Some(mu), ..Default::default() }
+                let (r_km, mu) = mapping
+                    .transmittance_r_mu([centre(x, layout.size[0]), centre(y, layout.size[1])]);
+                Location {
+                    texel: [x, y, z],
+                    index: vec![x, y],
+                    r_km,
+                    mu: Some(mu),
+                    ..Default::default()
+                }
             }
             ["mu_s", "r"] => {
-                let (r_km, mu_s) = mapping.irradiance_r_mu_s([centre(x, layout.size[0]), centre(y, layout.size[1])]);
-                Location { texel: [x, y, z], index: vec![x, y], r_km, mu_s: Some(mu_s), ..Default::default() }
+                let (r_km, mu_s) = mapping
+                    .irradiance_r_mu_s([centre(x, layout.size[0]), centre(y, layout.size[1])]);
+                Location {
+                    texel: [x, y, z],
+                    index: vec![x, y],
+                    r_km,
+                    mu_s: Some(mu_s),
+                    ..Default::default()
+                }
             }
             _ => {
                 let (nu_size, mu_s_size) = (layout.size[0], layout.size[1]);
                 let (nu_index, mu_s_index) = (x / mu_s_size, x % mu_s_size);
-                let nu_u = if nu_size > 1 { nu_index as f64 / (nu_size - 1) as f64 } else { 0.0 };
-                let at = mapping.scattering_r_mu_mu_s_nu([nu_u, centre(mu_s_index, mu_s_size), centre(y, layout.size[2]), centre(z, layout.size[3])]);
-                Location { texel: [x, y, z], index: vec![nu_index, mu_s_index, y, z], r_km: at.r, mu: Some(at.mu), mu_s: Some(at.mu_s), nu: Some(at.nu) }
+                let nu_u = if nu_size > 1 {
+                    nu_index as f64 / (nu_size - 1) as f64
+                } else {
+                    0.0
+                };
+                let at = mapping.scattering_r_mu_mu_s_nu([
+                    nu_u,
+                    centre(mu_s_index, mu_s_size),
+                    centre(y, layout.size[2]),
+                    centre(z, layout.size[3]),
+                ]);
+                Location {
+                    texel: [x, y, z],
+                    index: vec![nu_index, mu_s_index, y, z],
+                    r_km: at.r,
+                    mu: Some(at.mu),
+                    mu_s: Some(at.mu_s),
+                    nu: Some(at.nu),
+                }
             }
         }
     }
 
     pub fn describe(&self) -> String {
-        let mut text = format!("texel ({}, {}, slice {}), r = {:.3} km", self.texel[0], self.texel[1], self.texel[2], self.r_km);
+        let mut text = format!(
+            "texel ({}, {}, slice {}), r = {:.3} km",
+            self.texel[0], self.texel[1], self.texel[2], self.r_km
+        );
         for (name, value) in [("μ", self.mu), ("μs", self.mu_s), ("ν", self.nu)] {
             if let Some(value) = value {
                 text.push_str(&format!(", {name} = {value:.4}"));
@@ -104,7 +143,10 @@ pub struct TableDiff {
 
 impl TableDiff {
     pub fn max_rel(&self) -> f64 {
-        self.channels.iter().map(|channel| channel.max_rel).fold(0.0, f64::max)
+        self.channels
+            .iter()
+            .map(|channel| channel.max_rel)
+            .fold(0.0, f64::max)
     }
 
     pub fn non_finite(&self) -> usize {
@@ -127,23 +169,40 @@ pub struct SetDiff {
 /// Compares table A with table B; they must have the same axes and sizes.
 pub fn diff_tables(a: &TableFile, b: &TableFile) -> anyhow::Result<TableDiff> {
     let layout = &b.layout;
-    if a.layout.axes != layout.axes || a.layout.size != layout.size || a.texels.len() != b.texels.len() {
+    if a.layout.axes != layout.axes
+        || a.layout.size != layout.size
+        || a.texels.len() != b.texels.len()
+    {
         bail!("table {}: A has axes {:?} of sizes {:?}, B {:?} of sizes {:?}: only tables of the same shape can be compared", layout.table, a.layout.axes, a.layout.size, layout.axes, layout.size);
     }
     let width = layout.image_width as usize;
     let slice_height = layout.slice_height as usize;
     let locate = |index: usize| {
         let (x, y) = (index % width, index / width);
-        Location::of(layout, x as u32, (y % slice_height) as u32, (y / slice_height) as u32)
+        Location::of(
+            layout,
+            x as u32,
+            (y % slice_height) as u32,
+            (y / slice_height) as u32,
+        )
     };
     let mut relative_error = vec![0.0f32; b.texels.len()];
     let channels = (0..4)
         .map(|channel| {
-            let largest_b = b.texels.iter().map(|texel| texel[channel] as f64).filter(|value| value.is_finite()).fold(0.0, |largest, value| value.abs().max(largest));
+            let largest_b = b
+                .texels
+                .iter()
+                .map(|texel| texel[channel] as f64)
+                .filter(|value| value.is_finite())
+                .fold(0.0, |largest, value| value.abs().max(largest));
             let floor = (RELATIVE_FLOOR * largest_b).max(1e-30);
             let mut stats = ChannelDiff {
                 channel: layout.channels.get(channel).cloned().unwrap_or_default(),
-                meaning: layout.channel_meaning.get(channel).cloned().unwrap_or_default(),
+                meaning: layout
+                    .channel_meaning
+                    .get(channel)
+                    .cloned()
+                    .unwrap_or_default(),
                 ..Default::default()
             };
             let (mut sum_abs, mut sum_abs2, mut sum_rel, mut sum_rel2) = (0.0, 0.0, 0.0, 0.0);
@@ -185,7 +244,12 @@ pub fn diff_tables(a: &TableFile, b: &TableFile) -> anyhow::Result<TableDiff> {
             stats
         })
         .collect();
-    Ok(TableDiff { table: layout.table.clone(), channels, relative_error, layout: layout.clone() })
+    Ok(TableDiff {
+        table: layout.table.clone(),
+        channels,
+        relative_error,
+        layout: layout.clone(),
+    })
 }
 
 /// Compares two sets (folders with a manifest) table by table, or two table files.
@@ -195,36 +259,70 @@ pub fn diff_paths(a: &Path, b: &Path) -> anyhow::Result<SetDiff> {
         let manifest_a = super::files::read_manifest(a)?;
         let manifest_b = super::files::read_manifest(b)?;
         // Why a set lacks a table: it left it out (its effect is off), with the bake's reason.
-        let why_not = |manifest: &super::files::Manifest, table: &str| match manifest.lut.omitted_tables.iter().find(|omitted| omitted.table == table) {
+        let why_not = |manifest: &super::files::Manifest, table: &str| match manifest
+            .lut
+            .omitted_tables
+            .iter()
+            .find(|omitted| omitted.table == table)
+        {
             Some(omitted) => format!("it leaves it out: {}", omitted.reason),
             None => "its manifest lists no such table".to_string(),
         };
         let mut tables = Vec::new();
         for entry_b in &manifest_b.tables {
-            match manifest_a.tables.iter().find(|entry| entry.layout.table == entry_b.layout.table) {
+            match manifest_a
+                .tables
+                .iter()
+                .find(|entry| entry.layout.table == entry_b.layout.table)
+            {
                 Some(entry_a) => {
                     let table_a = super::files::read_table_file(&a.join(&entry_a.file))?;
                     let table_b = super::files::read_table_file(&b.join(&entry_b.file))?;
                     tables.push(diff_tables(&table_a, &table_b)?);
                 }
-                None => unmatched.push(format!("{}: only in B; A {}", entry_b.layout.table, why_not(&manifest_a, &entry_b.layout.table))),
+                None => unmatched.push(format!(
+                    "{}: only in B; A {}",
+                    entry_b.layout.table,
+                    why_not(&manifest_a, &entry_b.layout.table)
+                )),
             }
         }
-        for extra in manifest_a.tables.iter().filter(|entry| !manifest_b.tables.iter().any(|other| other.layout.table == entry.layout.table)) {
-            unmatched.push(format!("{}: only in A; B {}", extra.layout.table, why_not(&manifest_b, &extra.layout.table)));
+        for extra in manifest_a.tables.iter().filter(|entry| {
+            !manifest_b
+                .tables
+                .iter()
+                .any(|other| other.layout.table == entry.layout.table)
+        }) {
+            unmatched.push(format!(
+                "{}: only in A; B {}",
+                extra.layout.table,
+                why_not(&manifest_b, &extra.layout.table)
+            ));
         }
         tables
     } else if a.is_file() && b.is_file() {
-        vec![diff_tables(&super::files::read_table_file(a)?, &super::files::read_table_file(b)?)?]
+        vec![diff_tables(
+            &super::files::read_table_file(a)?,
+            &super::files::read_table_file(b)?,
+        )?]
     } else {
         bail!("diff compares two table-set folders or two .exr table files: {} and {} are not both of one kind (or do not exist)", a.display(), b.display());
     };
-    Ok(SetDiff { a: a.display().to_string(), b: b.display().to_string(), relative_floor: RELATIVE_FLOOR, tables, unmatched })
+    Ok(SetDiff {
+        a: a.display().to_string(),
+        b: b.display().to_string(),
+        relative_floor: RELATIVE_FLOOR,
+        tables,
+        unmatched,
+    })
 }
 
 impl SetDiff {
     pub fn max_rel(&self) -> f64 {
-        self.tables.iter().map(TableDiff::max_rel).fold(0.0, f64::max)
+        self.tables
+            .iter()
+            .map(TableDiff::max_rel)
+            .fold(0.0, f64::max)
     }
 
     pub fn non_finite(&self) -> usize {
@@ -233,9 +331,18 @@ impl SetDiff {
 
     /// The report `skylut diff` prints.
     pub fn report(&self) -> String {
-        let mut text = format!("A = {}\nB = {}\nrelative error = |a − b| / max(|b|, {:e} × max |b|)\n", self.a, self.b, self.relative_floor);
+        let mut text = format!(
+            "A = {}\nB = {}\nrelative error = |a − b| / max(|b|, {:e} × max |b|)\n",
+            self.a, self.b, self.relative_floor
+        );
         for table in &self.tables {
-            text.push_str(&format!("\n{} ({} texels, axes {:?} of sizes {:?})\n", table.table, table.relative_error.len(), table.layout.axes, table.layout.size));
+            text.push_str(&format!(
+                "\n{} ({} texels, axes {:?} of sizes {:?})\n",
+                table.table,
+                table.relative_error.len(),
+                table.layout.axes,
+                table.layout.size
+            ));
             text.push_str("  ch  meaning               max abs     mean abs    rms abs     max rel     mean rel    rms rel     NaN/Inf A  NaN/Inf B\n");
             for channel in &table.channels {
                 text.push_str(&format!(
@@ -252,8 +359,17 @@ impl SetDiff {
                     format!("{}/{}", channel.nan_b, channel.inf_b),
                 ));
             }
-            for channel in table.channels.iter().filter(|channel| channel.max_rel > 0.0) {
-                text.push_str(&format!("  {} max rel at {}; max abs at {}\n", channel.channel, channel.max_rel_at.describe(), channel.max_abs_at.describe()));
+            for channel in table
+                .channels
+                .iter()
+                .filter(|channel| channel.max_rel > 0.0)
+            {
+                text.push_str(&format!(
+                    "  {} max rel at {}; max abs at {}\n",
+                    channel.channel,
+                    channel.max_rel_at.describe(),
+                    channel.max_abs_at.describe()
+                ));
             }
         }
         for unmatched in &self.unmatched {
@@ -266,23 +382,30 @@ impl SetDiff {
     /// the relative error on a log scale from 10⁻⁷ (black) to 1 (white); NaN/Inf in magenta.
     /// Returns the files written.
     pub fn write_heatmaps(&self, folder: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
-        std::fs::create_dir_all(folder).with_context(|| format!("cannot create {}", folder.display()))?;
+        std::fs::create_dir_all(folder)
+            .with_context(|| format!("cannot create {}", folder.display()))?;
         let mut written = Vec::new();
         for table in &self.tables {
             let layout = &table.layout;
             let (width, height) = (layout.image_width as usize, layout.slice_height as usize);
             let scale = (256 / width.max(1)).clamp(1, 16);
             for slice in 0..layout.slices as usize {
-                let mut image = image::RgbImage::new((width * scale) as u32, (height * scale) as u32);
+                let mut image =
+                    image::RgbImage::new((width * scale) as u32, (height * scale) as u32);
                 for (x, y, pixel) in image.enumerate_pixels_mut() {
                     let index = x as usize / scale + width * (y as usize / scale + height * slice);
                     *pixel = image::Rgb(heat_colour(table.relative_error[index]));
                 }
-                let name = if layout.slices > 1 { format!("{}_slice{slice:03}.png", table.table) } else { format!("{}.png", table.table) };
+                let name = if layout.slices > 1 {
+                    format!("{}_slice{slice:03}.png", table.table)
+                } else {
+                    format!("{}.png", table.table)
+                };
                 let path = folder.join(name);
                 let mut bytes = std::io::Cursor::new(Vec::new());
                 image.write_to(&mut bytes, image::ImageFormat::Png)?;
-                crate::files::write_atomically(&path, bytes.get_ref()).with_context(|| format!("cannot write {}", path.display()))?;
+                crate::files::write_atomically(&path, bytes.get_ref())
+                    .with_context(|| format!("cannot write {}", path.display()))?;
                 written.push(path);
             }
         }
@@ -298,5 +421,9 @@ pub fn heat_colour(relative_error: f32) -> [u8; 3] {
     let t = ((relative_error.max(1e-12).log10() + 7.0) / 7.0).clamp(0.0, 1.0);
     let channel = |start: f32| ((t - start) * 3.0).clamp(0.0, 1.0);
     let to_byte = |value: f32| (value * 255.0).round() as u8;
-    [to_byte(channel(0.0)), to_byte(channel(1.0 / 3.0)), to_byte(channel(2.0 / 3.0))]
+    [
+        to_byte(channel(0.0)),
+        to_byte(channel(1.0 / 3.0)),
+        to_byte(channel(2.0 / 3.0)),
+    ]
 }

@@ -85,7 +85,12 @@ pub struct Provenance {
 }
 
 impl Provenance {
-    pub fn new(adapter: &str, settings: &BakeSettings, report: &BakeReport, atmosphere: &Atmosphere) -> Provenance {
+    pub fn new(
+        adapter: &str,
+        settings: &BakeSettings,
+        report: &BakeReport,
+        atmosphere: &Atmosphere,
+    ) -> Provenance {
         let passes = report
             .runs
             .iter()
@@ -99,7 +104,12 @@ impl Provenance {
                 })
             })
             .collect();
-        Provenance { adapter: adapter.to_string(), bake: settings.clone(), passes, atmosphere: atmosphere.clone() }
+        Provenance {
+            adapter: adapter.to_string(),
+            bake: settings.clone(),
+            passes,
+            atmosphere: atmosphere.clone(),
+        }
     }
 }
 
@@ -174,10 +184,16 @@ pub fn layout_of(name: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
         "irradiance" | "scattering" | "single_mie" | "multiple" => meta.scattering_precision,
         _ => crate::scene::Precision::F32,
     };
-    let (image_width, slice_height, slices) = if size.len() == 2 { (size[0], size[1], 1) } else { (size[0] * size[1], size[2], size[3]) };
+    let (image_width, slice_height, slices) = if size.len() == 2 {
+        (size[0], size[1], 1)
+    } else {
+        (size[0] * size[1], size[2], size[3])
+    };
     let channel_meaning = (0..4)
         .map(|channel| match meta.wavelengths_nm.get(channel) {
-            _ if channel == 3 && name == "scattering" && meta.mie_in_alpha => "table B, first wavelength (Mie in alpha)".to_string(),
+            _ if channel == 3 && name == "scattering" && meta.mie_in_alpha => {
+                "table B, first wavelength (Mie in alpha)".to_string()
+            }
             Some(wavelength) if channel < meta.channels => format!("wavelength {wavelength} nm"),
             _ => "unused".to_string(),
         })
@@ -194,19 +210,36 @@ pub fn layout_of(name: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
         channels: ["R", "G", "B", "A"].map(String::from).to_vec(),
         channel_meaning,
         sample_type: precision.name().to_string(),
-        mapping: if name == "transfer" { Mapping { irradiance_size: meta.transfer_size, ..mapping } } else { mapping },
+        mapping: if name == "transfer" {
+            Mapping {
+                irradiance_size: meta.transfer_size,
+                ..mapping
+            }
+        } else {
+            mapping
+        },
     })
 }
 
 fn text(value: &str, what: &str) -> anyhow::Result<Text> {
-    Text::new_or_none(value).with_context(|| format!("{what} holds characters an EXR text attribute cannot (accepted: Latin-1)"))
+    Text::new_or_none(value).with_context(|| {
+        format!("{what} holds characters an EXR text attribute cannot (accepted: Latin-1)")
+    })
 }
 
 /// One table as EXR bytes.
-pub fn encode_table(layout: &TableLayout, texels: &[[f32; 4]], atmosphere_json: &str) -> anyhow::Result<Vec<u8>> {
+pub fn encode_table(
+    layout: &TableLayout,
+    texels: &[[f32; 4]],
+    atmosphere_json: &str,
+) -> anyhow::Result<Vec<u8>> {
     let (width, height) = (layout.image_width as usize, layout.image_height as usize);
     if texels.len() != width * height {
-        bail!("table {}: {} texels, its layout says {width} × {height}", layout.table, texels.len());
+        bail!(
+            "table {}: {} texels, its layout says {width} × {height}",
+            layout.table,
+            texels.len()
+        );
     }
     let mut attributes = LayerAttributes::named(text(&layout.table, "the table name")?);
     attributes.software_name = Some(text(&format!("skylut {}", crate::VERSION), "the version")?);
@@ -219,9 +252,15 @@ pub fn encode_table(layout: &TableLayout, texels: &[[f32; 4]], atmosphere_json: 
         (attribute::VERSION, crate::VERSION.to_string()),
     ];
     for (name, value) in custom {
-        attributes.other.insert(Text::from(name), AttributeValue::Text(text(&value, name)?));
+        attributes
+            .other
+            .insert(Text::from(name), AttributeValue::Text(text(&value, name)?));
     }
-    let encoding = Encoding { compression: Compression::ZIP16, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
+    let encoding = Encoding {
+        compression: Compression::ZIP16,
+        blocks: Blocks::ScanLines,
+        line_order: LineOrder::Increasing,
+    };
     let texel_at = |position: Vec2<usize>| texels[position.x() + width * position.y()];
     let mut bytes = std::io::Cursor::new(Vec::new());
     match layout.sample_type.as_str() {
@@ -230,8 +269,13 @@ pub fn encode_table(layout: &TableLayout, texels: &[[f32; 4]], atmosphere_json: 
                 let texel = texel_at(position);
                 (texel[0], texel[1], texel[2], texel[3])
             });
-            let image = Image::from_layer(Layer::new((width, height), attributes, encoding, channels));
-            image.write().non_parallel().to_buffered(&mut bytes).with_context(|| format!("cannot encode table {}", layout.table))?;
+            let image =
+                Image::from_layer(Layer::new((width, height), attributes, encoding, channels));
+            image
+                .write()
+                .non_parallel()
+                .to_buffered(&mut bytes)
+                .with_context(|| format!("cannot encode table {}", layout.table))?;
         }
         "f16" => {
             // The texels of an f16 table are halves widened to f32, so this conversion is exact.
@@ -239,10 +283,18 @@ pub fn encode_table(layout: &TableLayout, texels: &[[f32; 4]], atmosphere_json: 
                 let texel = texel_at(position).map(half::f16::from_f32);
                 (texel[0], texel[1], texel[2], texel[3])
             });
-            let image = Image::from_layer(Layer::new((width, height), attributes, encoding, channels));
-            image.write().non_parallel().to_buffered(&mut bytes).with_context(|| format!("cannot encode table {}", layout.table))?;
+            let image =
+                Image::from_layer(Layer::new((width, height), attributes, encoding, channels));
+            image
+                .write()
+                .non_parallel()
+                .to_buffered(&mut bytes)
+                .with_context(|| format!("cannot encode table {}", layout.table))?;
         }
-        other => bail!("table {}: sample type {other:?}: accepted: f32, f16", layout.table),
+        other => bail!(
+            "table {}: sample type {other:?}: accepted: f32, f16",
+            layout.table
+        ),
     }
     let mut bytes = bytes.into_inner();
     sort_header_attributes(&mut bytes)?;
@@ -263,10 +315,18 @@ fn sort_header_attributes(bytes: &mut [u8]) -> anyhow::Result<()> {
     let mut spans: Vec<(Vec<u8>, std::ops::Range<usize>)> = Vec::new();
     let mut position = 8;
     while *bytes.get(position).ok_or_else(malformed)? != 0 {
-        let zero_after = |from: usize| bytes[from..].iter().position(|&byte| byte == 0).map(|offset| from + offset).ok_or_else(malformed);
+        let zero_after = |from: usize| {
+            bytes[from..]
+                .iter()
+                .position(|&byte| byte == 0)
+                .map(|offset| from + offset)
+                .ok_or_else(malformed)
+        };
         let name_end = zero_after(position)?;
         let type_end = zero_after(name_end + 1)?;
-        let size_bytes = bytes.get(type_end + 1..type_end + 5).ok_or_else(malformed)?;
+        let size_bytes = bytes
+            .get(type_end + 1..type_end + 5)
+            .ok_or_else(malformed)?;
         let size = i32::from_le_bytes(size_bytes.try_into()?);
         let end = type_end + 5 + usize::try_from(size).map_err(|_| malformed())?;
         if end > bytes.len() {
@@ -276,7 +336,10 @@ fn sort_header_attributes(bytes: &mut [u8]) -> anyhow::Result<()> {
         position = end;
     }
     spans.sort_by(|a, b| a.0.cmp(&b.0));
-    let sorted: Vec<u8> = spans.iter().flat_map(|(_, span)| bytes[span.clone()].to_vec()).collect();
+    let sorted: Vec<u8> = spans
+        .iter()
+        .flat_map(|(_, span)| bytes[span.clone()].to_vec())
+        .collect();
     bytes[8..position].copy_from_slice(&sorted);
     Ok(())
 }
@@ -298,7 +361,8 @@ pub const OMITTABLE_TABLES: [&str; 4] = ["irradiance", "single_mie", "multiple",
 /// whose pixels match the layout in its header.
 pub fn read_table_file(path: &Path) -> anyhow::Result<TableFile> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    decode_table(&bytes).with_context(|| format!("{} is not a readable skylut table", path.display()))
+    decode_table(&bytes)
+        .with_context(|| format!("{} is not a readable skylut table", path.display()))
 }
 
 /// One table from EXR bytes (see [`read_table_file`]).
@@ -307,9 +371,13 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
         width: usize,
         texels: Vec<[f32; 4]>,
     }
-    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false).context("not an OpenEXR file (its header does not parse)")?;
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+        .context("not an OpenEXR file (its header does not parse)")?;
     for header in &meta.headers {
-        let (width, height) = (header.layer_size.width() as u64, header.layer_size.height() as u64);
+        let (width, height) = (
+            header.layer_size.width() as u64,
+            header.layer_size.height() as u64,
+        );
         if width.saturating_mul(height) > MAX_TABLE_TEXELS {
             bail!("its header declares {width} × {height} pixels: accepted: at most {MAX_TABLE_TEXELS} texels per table");
         }
@@ -318,8 +386,13 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
         .no_deep_data()
         .largest_resolution_level()
         .rgba_channels(
-            |resolution, _channels: &RgbaChannels| Pixels { width: resolution.width(), texels: vec![[0.0; 4]; resolution.area()] },
-            |pixels: &mut Pixels, position: Vec2<usize>, (r, g, b, a): (f32, f32, f32, f32)| pixels.texels[position.x() + pixels.width * position.y()] = [r, g, b, a],
+            |resolution, _channels: &RgbaChannels| Pixels {
+                width: resolution.width(),
+                texels: vec![[0.0; 4]; resolution.area()],
+            },
+            |pixels: &mut Pixels, position: Vec2<usize>, (r, g, b, a): (f32, f32, f32, f32)| {
+                pixels.texels[position.x() + pixels.width * position.y()] = [r, g, b, a]
+            },
         )
         .first_valid_layer()
         .all_attributes()
@@ -327,8 +400,19 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
         .context("not an RGBA OpenEXR image")?;
     let layer = &image.layer_data;
     let channels = &layer.channel_data.channels;
-    let sample_types = [Some(channels.0.sample_type), Some(channels.1.sample_type), Some(channels.2.sample_type), channels.3.as_ref().map(|alpha| alpha.sample_type)];
-    if !(sample_types.iter().all(|sample_type| *sample_type == Some(SampleType::F32)) || sample_types.iter().all(|sample_type| *sample_type == Some(SampleType::F16))) {
+    let sample_types = [
+        Some(channels.0.sample_type),
+        Some(channels.1.sample_type),
+        Some(channels.2.sample_type),
+        channels.3.as_ref().map(|alpha| alpha.sample_type),
+    ];
+    if !(sample_types
+        .iter()
+        .all(|sample_type| *sample_type == Some(SampleType::F32))
+        || sample_types
+            .iter()
+            .all(|sample_type| *sample_type == Some(SampleType::F16)))
+    {
         bail!("channels are {sample_types:?}: accepted: R, G, B, A, all f32 or all f16");
     }
     let attribute_text = |name: &str| -> anyhow::Result<String> {
@@ -338,43 +422,87 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
             None => bail!("header attribute {name} is missing (not a skylut table file?)"),
         }
     };
-    let format_version: u32 = attribute_text(attribute::FORMAT_VERSION)?.parse().context("header attribute skylut.formatVersion is not a number")?;
+    let format_version: u32 = attribute_text(attribute::FORMAT_VERSION)?
+        .parse()
+        .context("header attribute skylut.formatVersion is not a number")?;
     if format_version != TABLE_FORMAT_VERSION {
         bail!("{} = {format_version}: accepted: {TABLE_FORMAT_VERSION} (re-export the tables with this skylut)", attribute::FORMAT_VERSION);
     }
     let parameterisation = attribute_text(attribute::PARAMETERISATION)?;
     if parameterisation != PARAMETERISATION {
-        bail!("{} = {parameterisation:?}: accepted: {PARAMETERISATION:?}", attribute::PARAMETERISATION);
+        bail!(
+            "{} = {parameterisation:?}: accepted: {PARAMETERISATION:?}",
+            attribute::PARAMETERISATION
+        );
     }
-    let layout: TableLayout = serde_json::from_str(&attribute_text(attribute::LAYOUT)?).context("header attribute skylut.layout is not a table layout")?;
+    let layout: TableLayout = serde_json::from_str(&attribute_text(attribute::LAYOUT)?)
+        .context("header attribute skylut.layout is not a table layout")?;
     let table = attribute_text(attribute::TABLE)?;
     if table != layout.table {
-        bail!("{} = {table:?} but the layout describes {:?}", attribute::TABLE, layout.table);
+        bail!(
+            "{} = {table:?} but the layout describes {:?}",
+            attribute::TABLE,
+            layout.table
+        );
     }
-    let file_sample_type = if sample_types[0] == Some(SampleType::F16) { "f16" } else { "f32" };
+    let file_sample_type = if sample_types[0] == Some(SampleType::F16) {
+        "f16"
+    } else {
+        "f32"
+    };
     if layout.sample_type != file_sample_type {
-        bail!("its channels are {file_sample_type} but its layout says sample_type {:?}", layout.sample_type);
+        bail!(
+            "its channels are {file_sample_type} but its layout says sample_type {:?}",
+            layout.sample_type
+        );
     }
     let size = layer.size;
-    if (size.width(), size.height()) != (layout.image_width as usize, layout.image_height as usize) || layout.slice_height.checked_mul(layout.slices) != Some(layout.image_height) {
-        bail!("image is {} × {} pixels, its layout says {} × {} ({} slice(s) of {} rows)", size.width(), size.height(), layout.image_width, layout.image_height, layout.slices, layout.slice_height);
+    if (size.width(), size.height()) != (layout.image_width as usize, layout.image_height as usize)
+        || layout.slice_height.checked_mul(layout.slices) != Some(layout.image_height)
+    {
+        bail!(
+            "image is {} × {} pixels, its layout says {} × {} ({} slice(s) of {} rows)",
+            size.width(),
+            size.height(),
+            layout.image_width,
+            layout.image_height,
+            layout.slices,
+            layout.slice_height
+        );
     }
-    Ok(TableFile { layout, texels: image.layer_data.channel_data.pixels.texels.clone(), format_version, atmosphere_json: attribute_text(attribute::ATMOSPHERE)? })
+    Ok(TableFile {
+        layout,
+        texels: image.layer_data.channel_data.pixels.texels.clone(),
+        format_version,
+        atmosphere_json: attribute_text(attribute::ATMOSPHERE)?,
+    })
 }
 
 /// Bakes the tables `scene` asks for and reads them back, with their provenance.
-pub fn bake_set(context: &crate::gpu::GpuContext, scene: &crate::scene::Scene) -> anyhow::Result<TableSet> {
+pub fn bake_set(
+    context: &crate::gpu::GpuContext,
+    scene: &crate::scene::Scene,
+) -> anyhow::Result<TableSet> {
     let settings = BakeSettings::from_scene(scene);
     let mut baker = crate::bake::Baker::new(context)?;
     let report = baker.bake(context, &scene.atmosphere, &settings)?;
     let data = LutData::read_back(context, &baker, &scene.atmosphere)?;
-    Ok(TableSet { data, provenance: Provenance::new(&context.adapter.to_string(), &settings, &report, &scene.atmosphere) })
+    Ok(TableSet {
+        data,
+        provenance: Provenance::new(
+            &context.adapter.to_string(),
+            &settings,
+            &report,
+            &scene.atmosphere,
+        ),
+    })
 }
 
 /// Writes `set` into `folder` (created if needed): one EXR per table, then `manifest.json`, each
 /// written to a temporary file and renamed. Returns the manifest written.
 pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
-    std::fs::create_dir_all(folder).with_context(|| format!("cannot create the folder {}", folder.display()))?;
+    std::fs::create_dir_all(folder)
+        .with_context(|| format!("cannot create the folder {}", folder.display()))?;
     let meta = &set.data;
     let atmosphere_json = serde_json::to_string(&set.provenance.atmosphere)?;
     let mut tables = Vec::new();
@@ -386,8 +514,14 @@ pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
         let bytes = encode_table(&layout, texels, &atmosphere_json)?;
         let file = format!("{name}.exr");
         let path = folder.join(&file);
-        crate::files::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
-        tables.push(TableEntry { file, bytes: bytes.len() as u64, fnv1a64: checksum(&bytes), layout });
+        crate::files::write_atomically(&path, &bytes)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        tables.push(TableEntry {
+            file,
+            bytes: bytes.len() as u64,
+            fnv1a64: checksum(&bytes),
+            layout,
+        });
     }
     let manifest = Manifest {
         format: MANIFEST_FORMAT.to_string(),
@@ -401,15 +535,23 @@ pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
     let mut json = serde_json::to_string_pretty(&manifest)?;
     json.push('\n');
     let path = folder.join(MANIFEST_NAME);
-    crate::files::write_atomically(&path, json.as_bytes()).with_context(|| format!("cannot write {}", path.display()))?;
+    crate::files::write_atomically(&path, json.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(manifest)
 }
 
 /// Reads the manifest of the set in `folder` (see [`parse_manifest`]).
 pub fn read_manifest(folder: &Path) -> anyhow::Result<Manifest> {
     let path = folder.join(MANIFEST_NAME);
-    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {} (is {} a table set exported by `skylut bake --out`?)", path.display(), folder.display()))?;
-    parse_manifest(&text).with_context(|| format!("{} is not a usable skylut manifest", path.display()))
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "cannot read {} (is {} a table set exported by `skylut bake --out`?)",
+            path.display(),
+            folder.display()
+        )
+    })?;
+    parse_manifest(&text)
+        .with_context(|| format!("{} is not a usable skylut manifest", path.display()))
 }
 
 /// Parses a manifest and checks what it says without reading any table: format, version and
@@ -423,52 +565,96 @@ pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
         bail!("format {:?} version {}: accepted: {MANIFEST_FORMAT:?} version {TABLE_FORMAT_VERSION} (re-export the tables with this skylut)", manifest.format, manifest.format_version);
     }
     if manifest.parameterisation != PARAMETERISATION {
-        bail!("parameterisation {:?}: accepted: {PARAMETERISATION:?}", manifest.parameterisation);
+        bail!(
+            "parameterisation {:?}: accepted: {PARAMETERISATION:?}",
+            manifest.parameterisation
+        );
     }
     let lut = &manifest.lut;
-    if !(1..=4).contains(&lut.channels) || lut.wavelengths_nm.len() != lut.channels || lut.solar_irradiance.len() != lut.channels {
+    if !(1..=4).contains(&lut.channels)
+        || lut.wavelengths_nm.len() != lut.channels
+        || lut.solar_irradiance.len() != lut.channels
+    {
         bail!("lut.channels = {} with {} wavelengths and {} solar irradiances: accepted: 1 to 4 channels, one of each per channel", lut.channels, lut.wavelengths_nm.len(), lut.solar_irradiance.len());
     }
     let mapping = &lut.mapping;
     let sizes: [(&str, &[u32]); 4] = [
-        ("lut.mapping.transmittance_size", &mapping.transmittance_size),
+        (
+            "lut.mapping.transmittance_size",
+            &mapping.transmittance_size,
+        ),
         ("lut.mapping.irradiance_size", &mapping.irradiance_size),
         ("lut.mapping.scattering_size", &mapping.scattering_size),
         ("lut.transfer_size", &lut.transfer_size),
     ];
     for (field, size) in sizes {
-        let texels = size.iter().try_fold(1u64, |product, &n| if n < 2 { None } else { product.checked_mul(n as u64) });
+        let texels = size.iter().try_fold(1u64, |product, &n| {
+            if n < 2 {
+                None
+            } else {
+                product.checked_mul(n as u64)
+            }
+        });
         if !texels.is_some_and(|texels| texels <= MAX_TABLE_TEXELS) {
             bail!("{field} = {size:?}: accepted: at least 2 texels along each axis, at most {MAX_TABLE_TEXELS} in all");
         }
     }
     if mapping.scattering_size[2] % 2 != 0 {
-        bail!("lut.mapping.scattering_size[2] = {}: accepted: an even μ size", mapping.scattering_size[2]);
+        bail!(
+            "lut.mapping.scattering_size[2] = {}: accepted: an even μ size",
+            mapping.scattering_size[2]
+        );
     }
     if !(mapping.mu_s_min.is_finite() && (-1.0..1.0).contains(&mapping.mu_s_min)) {
-        bail!("lut.mapping.mu_s_min = {}: accepted: in [-1, 1)", mapping.mu_s_min);
+        bail!(
+            "lut.mapping.mu_s_min = {}: accepted: in [-1, 1)",
+            mapping.mu_s_min
+        );
     }
     if !(mapping.mu_warp.is_finite() && (0.0..=1000.0).contains(&mapping.mu_warp)) {
-        bail!("lut.mapping.mu_warp = {}: accepted: in [0, 1000]", mapping.mu_warp);
+        bail!(
+            "lut.mapping.mu_warp = {}: accepted: in [0, 1000]",
+            mapping.mu_warp
+        );
     }
     let max_radius_km = crate::atmosphere::MAX_RADIUS_M / crate::gpu::uniforms::METRES_PER_KM;
-    if !(mapping.bottom_radius_km > 0.0 && mapping.top_radius_km > mapping.bottom_radius_km && mapping.top_radius_km <= max_radius_km) {
-        bail!("lut.mapping radii {} and {} km: accepted: 0 < bottom < top <= {max_radius_km:e} km", mapping.bottom_radius_km, mapping.top_radius_km);
+    if !(mapping.bottom_radius_km > 0.0
+        && mapping.top_radius_km > mapping.bottom_radius_km
+        && mapping.top_radius_km <= max_radius_km)
+    {
+        bail!(
+            "lut.mapping radii {} and {} km: accepted: 0 < bottom < top <= {max_radius_km:e} km",
+            mapping.bottom_radius_km,
+            mapping.top_radius_km
+        );
     }
     for (index, omitted) in lut.omitted_tables.iter().enumerate() {
         if !OMITTABLE_TABLES.contains(&omitted.table.as_str()) {
             bail!("lut.omitted_tables[{index}].table = {:?}: accepted: one of {OMITTABLE_TABLES:?} (the other tables are in every set)", omitted.table);
         }
-        if lut.omitted_tables[..index].iter().any(|earlier| earlier.table == omitted.table) || manifest.tables.iter().any(|entry| entry.layout.table == omitted.table) {
+        if lut.omitted_tables[..index]
+            .iter()
+            .any(|earlier| earlier.table == omitted.table)
+            || manifest
+                .tables
+                .iter()
+                .any(|entry| entry.layout.table == omitted.table)
+        {
             bail!("lut.omitted_tables[{index}].table = {:?}: listed twice, or also among the set's tables", omitted.table);
         }
     }
     for entry in &manifest.tables {
         let expected = layout_of(&entry.layout.table, lut)?;
         if entry.layout != expected {
-            bail!("the layout of table {:?} does not follow from the manifest's sizes (expected {})", entry.layout.table, serde_json::to_string(&expected)?);
+            bail!(
+                "the layout of table {:?} does not follow from the manifest's sizes (expected {})",
+                entry.layout.table,
+                serde_json::to_string(&expected)?
+            );
         }
-        let simple_name = Path::new(&entry.file).file_name().is_some_and(|name| name == entry.file.as_str());
+        let simple_name = Path::new(&entry.file)
+            .file_name()
+            .is_some_and(|name| name == entry.file.as_str());
         if !simple_name || !entry.file.ends_with(".exr") {
             bail!("table file {:?}: accepted: a plain file name ending in .exr, inside the set's folder", entry.file);
         }
@@ -491,9 +677,16 @@ pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
             // Left out by the bake (its effect is off): every lookup of it is zero.
             return Ok(Vec::new());
         }
-        let entry = manifest.tables.iter().find(|entry| entry.layout.table == name).with_context(|| format!("{}: the manifest lists no table {name:?}", folder.display()))?;
+        let entry = manifest
+            .tables
+            .iter()
+            .find(|entry| entry.layout.table == name)
+            .with_context(|| {
+                format!("{}: the manifest lists no table {name:?}", folder.display())
+            })?;
         let path: PathBuf = folder.join(&entry.file);
-        let bytes = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
         if checksum(&bytes) != entry.fnv1a64 || bytes.len() as u64 != entry.bytes {
             bail!(
                 "{}: {} bytes with checksum {}, the manifest lists {} bytes with {}: the file was changed, or it and the manifest come from different exports",
@@ -504,12 +697,21 @@ pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
                 entry.fnv1a64
             );
         }
-        let file = decode_table(&bytes).with_context(|| format!("{} is not a readable skylut table", path.display()))?;
+        let file = decode_table(&bytes)
+            .with_context(|| format!("{} is not a readable skylut table", path.display()))?;
         if file.layout != entry.layout {
-            bail!("{}: its layout does not match the manifest's:\n  file:     {}\n  manifest: {}", path.display(), serde_json::to_string(&file.layout)?, serde_json::to_string(&entry.layout)?);
+            bail!(
+                "{}: its layout does not match the manifest's:\n  file:     {}\n  manifest: {}",
+                path.display(),
+                serde_json::to_string(&file.layout)?,
+                serde_json::to_string(&entry.layout)?
+            );
         }
         if file.atmosphere_json != atmosphere_json {
-            bail!("{}: its atmosphere differs from the manifest's (the file belongs to another bake)", path.display());
+            bail!(
+                "{}: its atmosphere differs from the manifest's (the file belongs to another bake)",
+                path.display()
+            );
         }
         Ok(file.texels)
     };
@@ -522,5 +724,8 @@ pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
         transfer: read("transfer")?,
         ..manifest.lut.without_texels()
     };
-    Ok(TableSet { data, provenance: manifest.provenance })
+    Ok(TableSet {
+        data,
+        provenance: manifest.provenance,
+    })
 }

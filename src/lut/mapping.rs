@@ -27,7 +27,11 @@ fn safe_sqrt(a: f64) -> f64 {
 }
 
 fn ratio_or(a: f64, b: f64, fallback: f64) -> f64 {
-    if b > 0.0 { a / b } else { fallback }
+    if b > 0.0 {
+        a / b
+    } else {
+        fallback
+    }
 }
 
 /// Texel-centre mapping of x in [0, 1] to a coordinate of a table of n texels.
@@ -56,11 +60,14 @@ impl Mapping {
     }
 
     pub fn distance_to_top(&self, r: f64, mu: f64) -> f64 {
-        (-r * mu + safe_sqrt(r * r * (mu * mu - 1.0) + self.top_radius_km * self.top_radius_km)).max(0.0)
+        (-r * mu + safe_sqrt(r * r * (mu * mu - 1.0) + self.top_radius_km * self.top_radius_km))
+            .max(0.0)
     }
 
     pub fn distance_to_bottom(&self, r: f64, mu: f64) -> f64 {
-        (-r * mu - safe_sqrt(r * r * (mu * mu - 1.0) + self.bottom_radius_km * self.bottom_radius_km)).max(0.0)
+        (-r * mu
+            - safe_sqrt(r * r * (mu * mu - 1.0) + self.bottom_radius_km * self.bottom_radius_km))
+        .max(0.0)
     }
 
     pub fn ray_intersects_ground(&self, r: f64, mu: f64) -> bool {
@@ -68,12 +75,18 @@ impl Mapping {
     }
 
     pub fn distance_to_nearest_boundary(&self, r: f64, mu: f64, intersects_ground: bool) -> f64 {
-        if intersects_ground { self.distance_to_bottom(r, mu) } else { self.distance_to_top(r, mu) }
+        if intersects_ground {
+            self.distance_to_bottom(r, mu)
+        } else {
+            self.distance_to_top(r, mu)
+        }
     }
 
     /// H: distance to the top for a horizontal ray on the ground.
     pub fn horizon_length(&self) -> f64 {
-        safe_sqrt(self.top_radius_km * self.top_radius_km - self.bottom_radius_km * self.bottom_radius_km)
+        safe_sqrt(
+            self.top_radius_km * self.top_radius_km - self.bottom_radius_km * self.bottom_radius_km,
+        )
     }
 
     pub fn transmittance_uv(&self, r: f64, mu: f64) -> [f64; 2] {
@@ -84,7 +97,10 @@ impl Mapping {
         let d_max = rho + big_h;
         let x_mu = ratio_or(d - d_min, d_max - d_min, 0.0).clamp(0.0, 1.0);
         let x_r = ratio_or(rho, big_h, 0.0).clamp(0.0, 1.0);
-        [texcoord_from_unit(x_mu, self.transmittance_size[0]), texcoord_from_unit(x_r, self.transmittance_size[1])]
+        [
+            texcoord_from_unit(x_mu, self.transmittance_size[0]),
+            texcoord_from_unit(x_r, self.transmittance_size[1]),
+        ]
     }
 
     pub fn transmittance_r_mu(&self, uv: [f64; 2]) -> (f64, f64) {
@@ -96,20 +112,31 @@ impl Mapping {
         let d_min = self.top_radius_km - r;
         let d_max = rho + big_h;
         let d = d_min + x_mu * (d_max - d_min);
-        let mu = if d <= 0.0 { 1.0 } else { ((big_h * big_h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
+        let mu = if d <= 0.0 {
+            1.0
+        } else {
+            ((big_h * big_h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
+        };
         (r, mu)
     }
 
     pub fn irradiance_uv(&self, r: f64, mu_s: f64) -> [f64; 2] {
-        let x_r = ((r - self.bottom_radius_km) / (self.top_radius_km - self.bottom_radius_km)).clamp(0.0, 1.0);
+        let x_r = ((r - self.bottom_radius_km) / (self.top_radius_km - self.bottom_radius_km))
+            .clamp(0.0, 1.0);
         let x_mu_s = (mu_s * 0.5 + 0.5).clamp(0.0, 1.0);
-        [texcoord_from_unit(x_mu_s, self.irradiance_size[0]), texcoord_from_unit(x_r, self.irradiance_size[1])]
+        [
+            texcoord_from_unit(x_mu_s, self.irradiance_size[0]),
+            texcoord_from_unit(x_r, self.irradiance_size[1]),
+        ]
     }
 
     pub fn irradiance_r_mu_s(&self, uv: [f64; 2]) -> (f64, f64) {
         let x_mu_s = unit_from_texcoord(uv[0], self.irradiance_size[0]);
         let x_r = unit_from_texcoord(uv[1], self.irradiance_size[1]);
-        (self.bottom_radius_km + x_r * (self.top_radius_km - self.bottom_radius_km), (2.0 * x_mu_s - 1.0).clamp(-1.0, 1.0))
+        (
+            self.bottom_radius_km + x_r * (self.top_radius_km - self.bottom_radius_km),
+            (2.0 * x_mu_s - 1.0).clamp(-1.0, 1.0),
+        )
     }
 
     /// c of [`Mapping::mu_row_unit`]: the shell's thickness over the warp's strength, km.
@@ -137,15 +164,26 @@ impl Mapping {
             return d_min + (d_max - d_min) * x;
         }
         let offset = self.mu_warp_offset();
-        ((d_min + offset) * ((d_max + offset) / (d_min + offset)).powf(x) - offset).clamp(d_min, d_max.max(d_min))
+        ((d_min + offset) * ((d_max + offset) / (d_min + offset)).powf(x) - offset)
+            .clamp(d_min, d_max.max(d_min))
     }
 
     /// (u_ν, u_μs, u_μ, u_r) of (r, μ, μs, ν).
-    pub fn scattering_uvwz(&self, r: f64, mu: f64, mu_s: f64, nu: f64, intersects_ground: bool) -> [f64; 4] {
+    pub fn scattering_uvwz(
+        &self,
+        r: f64,
+        mu: f64,
+        mu_s: f64,
+        nu: f64,
+        intersects_ground: bool,
+    ) -> [f64; 4] {
         let (bottom, top) = (self.bottom_radius_km, self.top_radius_km);
         let big_h = self.horizon_length();
         let rho = safe_sqrt(r * r - bottom * bottom);
-        let u_r = texcoord_from_unit(ratio_or(rho, big_h, 0.0).clamp(0.0, 1.0), self.scattering_size[3]);
+        let u_r = texcoord_from_unit(
+            ratio_or(rho, big_h, 0.0).clamp(0.0, 1.0),
+            self.scattering_size[3],
+        );
         let r_mu = r * mu;
         let discriminant = r_mu * r_mu - r * r + bottom * bottom;
         let half_mu = self.scattering_size[2] / 2;
@@ -163,7 +201,10 @@ impl Mapping {
         let a = ratio_or(d - d_min, d_max - d_min, 0.0);
         let big_d = self.distance_to_top(bottom, self.mu_s_min);
         let big_a = ratio_or(big_d - d_min, d_max - d_min, 1.0);
-        let u_mu_s = texcoord_from_unit(ratio_or((1.0 - a / big_a).max(0.0), 1.0 + a, 0.0).clamp(0.0, 1.0), self.scattering_size[1]);
+        let u_mu_s = texcoord_from_unit(
+            ratio_or((1.0 - a / big_a).max(0.0), 1.0 + a, 0.0).clamp(0.0, 1.0),
+            self.scattering_size[1],
+        );
         let u_nu = ((nu + 1.0) / 2.0).clamp(0.0, 1.0);
         [u_nu, u_mu_s, u_mu, u_r]
     }
@@ -177,12 +218,34 @@ impl Mapping {
         let half_mu = self.scattering_size[2] / 2;
         let (mu, intersects_ground) = if uvwz[2] < 0.5 {
             let (d_min, d_max) = (r - bottom, rho);
-            let d = self.mu_row_distance(unit_from_texcoord(1.0 - 2.0 * uvwz[2], half_mu), d_min, d_max);
-            (if d <= 0.0 { -1.0 } else { (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) }, true)
+            let d = self.mu_row_distance(
+                unit_from_texcoord(1.0 - 2.0 * uvwz[2], half_mu),
+                d_min,
+                d_max,
+            );
+            (
+                if d <= 0.0 {
+                    -1.0
+                } else {
+                    (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
+                },
+                true,
+            )
         } else {
             let (d_min, d_max) = (top - r, rho + big_h);
-            let d = self.mu_row_distance(unit_from_texcoord(2.0 * uvwz[2] - 1.0, half_mu), d_min, d_max);
-            (if d <= 0.0 { 1.0 } else { ((big_h * big_h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) }, false)
+            let d = self.mu_row_distance(
+                unit_from_texcoord(2.0 * uvwz[2] - 1.0, half_mu),
+                d_min,
+                d_max,
+            );
+            (
+                if d <= 0.0 {
+                    1.0
+                } else {
+                    ((big_h * big_h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
+                },
+                false,
+            )
         };
         let x_mu_s = unit_from_texcoord(uvwz[1], self.scattering_size[1]);
         let (d_min, d_max) = (top - bottom, big_h);
@@ -190,7 +253,17 @@ impl Mapping {
         let big_a = ratio_or(big_d - d_min, d_max - d_min, 1.0);
         let a = (big_a - x_mu_s * big_a) / (1.0 + x_mu_s * big_a);
         let d = d_min + a.min(big_a) * (d_max - d_min);
-        let mu_s = if d <= 0.0 { 1.0 } else { ((big_h * big_h - d * d) / (2.0 * bottom * d)).clamp(-1.0, 1.0) };
-        ScatteringCoordinates { r, mu, mu_s, nu: (uvwz[0] * 2.0 - 1.0).clamp(-1.0, 1.0), intersects_ground }
+        let mu_s = if d <= 0.0 {
+            1.0
+        } else {
+            ((big_h * big_h - d * d) / (2.0 * bottom * d)).clamp(-1.0, 1.0)
+        };
+        ScatteringCoordinates {
+            r,
+            mu,
+            mu_s,
+            nu: (uvwz[0] * 2.0 - 1.0).clamp(-1.0, 1.0),
+            intersects_ground,
+        }
     }
 }

@@ -9,7 +9,7 @@ pub mod mapping;
 
 use crate::atmosphere::{Atmosphere, PhaseFunction};
 use crate::bake::tables::TableId;
-use crate::bake::{Baker, BakeSettings, OmittedTable};
+use crate::bake::{BakeSettings, Baker, OmittedTable};
 use crate::gpu::uniforms::{table_b_phase, table_scattering, METRES_PER_KM};
 use crate::gpu::{half, readback, GpuContext, GpuError};
 use crate::scene::Precision;
@@ -107,7 +107,9 @@ impl LutData {
 
     /// Whether the set leaves table `name` out.
     pub fn omits(&self, name: &str) -> bool {
-        self.omitted_tables.iter().any(|omitted| omitted.table == name)
+        self.omitted_tables
+            .iter()
+            .any(|omitted| omitted.table == name)
     }
 
     /// The tables as they would be stored at these precisions: every value of a table stored
@@ -118,7 +120,12 @@ impl LutData {
             stored.transmittance = half::round_table(&stored.transmittance);
         }
         if scattering == Precision::F16 {
-            for table in [&mut stored.irradiance, &mut stored.scattering, &mut stored.single_mie, &mut stored.multiple] {
+            for table in [
+                &mut stored.irradiance,
+                &mut stored.scattering,
+                &mut stored.single_mie,
+                &mut stored.multiple,
+            ] {
                 *table = half::round_table(table);
             }
         }
@@ -129,18 +136,31 @@ impl LutData {
 
     /// Reads back the published tables of `baker`'s last bake of `atmosphere` (and Ψ when it
     /// was baked): the texels frames read, halves widened to f32 where a table is f16.
-    pub fn read_back(context: &GpuContext, baker: &Baker, atmosphere: &Atmosphere) -> Result<LutData, GpuError> {
+    pub fn read_back(
+        context: &GpuContext,
+        baker: &Baker,
+        atmosphere: &Atmosphere,
+    ) -> Result<LutData, GpuError> {
         Self::read(context, baker, atmosphere, true)
     }
 
     /// Reads back the bake's own f32 tables as they stand, before they are published: after
     /// each order of a bake in progress, the tables of that many orders (the bench measures
     /// every order of one bake so). The precision fields say f32.
-    pub fn read_bake(context: &GpuContext, baker: &Baker, atmosphere: &Atmosphere) -> Result<LutData, GpuError> {
+    pub fn read_bake(
+        context: &GpuContext,
+        baker: &Baker,
+        atmosphere: &Atmosphere,
+    ) -> Result<LutData, GpuError> {
         Self::read(context, baker, atmosphere, false)
     }
 
-    fn read(context: &GpuContext, baker: &Baker, atmosphere: &Atmosphere, published: bool) -> Result<LutData, GpuError> {
+    fn read(
+        context: &GpuContext,
+        baker: &Baker,
+        atmosphere: &Atmosphere,
+        published: bool,
+    ) -> Result<LutData, GpuError> {
         let tables = baker.tables().ok_or(GpuError::NotBaked)?;
         let layout = baker.layout().ok_or(GpuError::NotBaked)?;
         let settings: &BakeSettings = &tables.settings;
@@ -151,7 +171,9 @@ impl LutData {
         let read_table = |table: TableId| -> Result<Vec<[f32; 4]>, GpuError> {
             match tables.texture(table) {
                 Some(texture) => readback::read_texture(context, texture),
-                None => readback::read_buffer(context, tables.buffer(table).ok_or(GpuError::NotBaked)?),
+                None => {
+                    readback::read_buffer(context, tables.buffer(table).ok_or(GpuError::NotBaked)?)
+                }
             }
         };
         // An omitted table is a placeholder on the device: nothing to read. Unpublished, each
@@ -171,7 +193,8 @@ impl LutData {
                 TableId::Scattering => {
                     let mut scattering = read_table(TableId::SingleA)?;
                     if layout.mie_in_alpha == 1 {
-                        for (texel, mie) in scattering.iter_mut().zip(read_table(TableId::SingleB)?) {
+                        for (texel, mie) in scattering.iter_mut().zip(read_table(TableId::SingleB)?)
+                        {
                             texel[3] = mie[0];
                         }
                     }
@@ -180,7 +203,14 @@ impl LutData {
                 other => read_table(other),
             }
         };
-        let (transmittance_precision, scattering_precision) = if published { (settings.transmittance_precision, settings.scattering_precision) } else { (Precision::F32, Precision::F32) };
+        let (transmittance_precision, scattering_precision) = if published {
+            (
+                settings.transmittance_precision,
+                settings.scattering_precision,
+            )
+        } else {
+            (Precision::F32, Precision::F32)
+        };
         Ok(LutData {
             mapping: Mapping {
                 bottom_radius_km: atmosphere.bottom_radius_m / METRES_PER_KM,
@@ -220,71 +250,146 @@ impl LutData {
         let (y0, y1, wy) = linear_taps(uv[1], size[1]);
         let width = size[0] as usize;
         let at = |x: usize, y: usize| widen(table[x + width * y]);
-        lerp(lerp(at(x0, y0), at(x1, y0), wx), lerp(at(x0, y1), at(x1, y1), wx), wy)
+        lerp(
+            lerp(at(x0, y0), at(x1, y0), wx),
+            lerp(at(x0, y1), at(x1, y1), wx),
+            wy,
+        )
     }
 
     /// Optical depth (dimensionless) to the top of the atmosphere from radius `r_km` along
     /// zenith cosine `mu`: the transmittance table stores τ, not exp(−τ).
     pub fn optical_depth_to_top(&self, r_km: f64, mu: f64) -> [f64; 4] {
-        Self::bilinear(&self.transmittance, self.mapping.transmittance_size, self.mapping.transmittance_uv(r_km, mu))
+        Self::bilinear(
+            &self.transmittance,
+            self.mapping.transmittance_size,
+            self.mapping.transmittance_uv(r_km, mu),
+        )
     }
 
     /// Transmittance to the top of the atmosphere from radius `r_km` along zenith cosine `mu`.
     pub fn transmittance_to_top(&self, r_km: f64, mu: f64) -> [f64; 4] {
-        self.optical_depth_to_top(r_km, mu).map(|depth| (-depth).exp())
+        self.optical_depth_to_top(r_km, mu)
+            .map(|depth| (-depth).exp())
     }
 
     /// Transmittance between (r, μ) and the point at distance d (km) along the ray, as
     /// `transmittance_along` in the shaders: exp(−(τ₁ − τ₂)) of two depths to the top, at most 1.
-    pub fn transmittance_along(&self, r: f64, mu: f64, d: f64, intersects_ground: bool) -> [f64; 4] {
-        let r_d = self.mapping.clamp_radius((d * d + 2.0 * r * mu * d + r * r).max(0.0).sqrt());
-        let mu_d = if r_d > 0.0 { ((r * mu + d) / r_d).clamp(-1.0, 1.0) } else { 1.0 };
-        let (near, far) = if intersects_ground {
-            (self.optical_depth_to_top(r_d, -mu_d), self.optical_depth_to_top(r, -mu))
+    pub fn transmittance_along(
+        &self,
+        r: f64,
+        mu: f64,
+        d: f64,
+        intersects_ground: bool,
+    ) -> [f64; 4] {
+        let r_d = self
+            .mapping
+            .clamp_radius((d * d + 2.0 * r * mu * d + r * r).max(0.0).sqrt());
+        let mu_d = if r_d > 0.0 {
+            ((r * mu + d) / r_d).clamp(-1.0, 1.0)
         } else {
-            (self.optical_depth_to_top(r, mu), self.optical_depth_to_top(r_d, mu_d))
+            1.0
+        };
+        let (near, far) = if intersects_ground {
+            (
+                self.optical_depth_to_top(r_d, -mu_d),
+                self.optical_depth_to_top(r, -mu),
+            )
+        } else {
+            (
+                self.optical_depth_to_top(r, mu),
+                self.optical_depth_to_top(r_d, mu_d),
+            )
         };
         std::array::from_fn(|i| (-(near[i] - far[i]).max(0.0)).exp())
     }
 
     /// Indirect ground irradiance per unit solar irradiance at (r, μs).
     pub fn irradiance(&self, r_km: f64, mu_s: f64) -> [f64; 4] {
-        Self::bilinear(&self.irradiance, self.mapping.irradiance_size, self.mapping.irradiance_uv(r_km, mu_s))
+        Self::bilinear(
+            &self.irradiance,
+            self.mapping.irradiance_size,
+            self.mapping.irradiance_uv(r_km, mu_s),
+        )
     }
 
     /// Hillaire's Ψ_ms at (r, μs), bilinear on the irradiance-style mapping of its own size.
     pub fn transfer(&self, r_km: f64, mu_s: f64) -> [f64; 4] {
-        let mapping = Mapping { irradiance_size: self.transfer_size, ..self.mapping };
-        Self::bilinear(&self.transfer, self.transfer_size, mapping.irradiance_uv(r_km, mu_s))
+        let mapping = Mapping {
+            irradiance_size: self.transfer_size,
+            ..self.mapping
+        };
+        Self::bilinear(
+            &self.transfer,
+            self.transfer_size,
+            mapping.irradiance_uv(r_km, mu_s),
+        )
     }
 
-    fn scattering_slice(&self, table: &[[f32; 4]], nu_index: usize, mu_s: (usize, usize, f64), mu: (usize, usize, f64), r: (usize, usize, f64)) -> [f64; 4] {
+    fn scattering_slice(
+        &self,
+        table: &[[f32; 4]],
+        nu_index: usize,
+        mu_s: (usize, usize, f64),
+        mu: (usize, usize, f64),
+        r: (usize, usize, f64),
+    ) -> [f64; 4] {
         let size = self.mapping.scattering_size;
         let mu_s_size = size[1] as usize;
         let width = size[0] as usize * mu_s_size;
         let height = size[2] as usize;
         let at = |x: usize, y: usize, z: usize| widen(table[x + width * (y + height * z)]);
         let (x0, x1) = (nu_index * mu_s_size + mu_s.0, nu_index * mu_s_size + mu_s.1);
-        let near = lerp(lerp(at(x0, mu.0, r.0), at(x1, mu.0, r.0), mu_s.2), lerp(at(x0, mu.1, r.0), at(x1, mu.1, r.0), mu_s.2), mu.2);
-        let far = lerp(lerp(at(x0, mu.0, r.1), at(x1, mu.0, r.1), mu_s.2), lerp(at(x0, mu.1, r.1), at(x1, mu.1, r.1), mu_s.2), mu.2);
+        let near = lerp(
+            lerp(at(x0, mu.0, r.0), at(x1, mu.0, r.0), mu_s.2),
+            lerp(at(x0, mu.1, r.0), at(x1, mu.1, r.0), mu_s.2),
+            mu.2,
+        );
+        let far = lerp(
+            lerp(at(x0, mu.0, r.1), at(x1, mu.0, r.1), mu_s.2),
+            lerp(at(x0, mu.1, r.1), at(x1, mu.1, r.1), mu_s.2),
+            mu.2,
+        );
         lerp(near, far, r.2)
     }
 
     /// A 4D table at (r, μ, μs, ν), as `sample_scattering` in the shaders; zero in an omitted
     /// (empty) table.
-    pub fn sample_scattering(&self, table: &[[f32; 4]], coordinates: ScatteringCoordinates) -> [f64; 4] {
+    pub fn sample_scattering(
+        &self,
+        table: &[[f32; 4]],
+        coordinates: ScatteringCoordinates,
+    ) -> [f64; 4] {
         if table.is_empty() {
             return [0.0; 4];
         }
-        let ScatteringCoordinates { r, mu, mu_s, nu, intersects_ground } = coordinates;
-        let uvwz = self.mapping.scattering_uvwz(r, mu, mu_s, nu, intersects_ground);
+        let ScatteringCoordinates {
+            r,
+            mu,
+            mu_s,
+            nu,
+            intersects_ground,
+        } = coordinates;
+        let uvwz = self
+            .mapping
+            .scattering_uvwz(r, mu, mu_s, nu, intersects_ground);
         let size = self.mapping.scattering_size;
         let nu_coordinate = uvwz[0] * (size[0] - 1) as f64;
         let nu_index = (nu_coordinate.floor() as usize).min(size[0] as usize - 1);
         let nu_weight = nu_coordinate - nu_coordinate.floor();
-        let taps = (linear_taps(uvwz[1], size[1]), linear_taps(uvwz[2], size[2]), linear_taps(uvwz[3], size[3]));
+        let taps = (
+            linear_taps(uvwz[1], size[1]),
+            linear_taps(uvwz[2], size[2]),
+            linear_taps(uvwz[3], size[3]),
+        );
         let first = self.scattering_slice(table, nu_index, taps.0, taps.1, taps.2);
-        let second = self.scattering_slice(table, (nu_index + 1).min(size[0] as usize - 1), taps.0, taps.1, taps.2);
+        let second = self.scattering_slice(
+            table,
+            (nu_index + 1).min(size[0] as usize - 1),
+            taps.0,
+            taps.1,
+            taps.2,
+        );
         lerp(first, second, nu_weight)
     }
 
@@ -301,7 +406,9 @@ impl LutData {
             if channel >= 3 || self.scattering_a[channel] <= 0.0 {
                 return 0.0;
             }
-            scattering[channel] * scattering[3] / scattering[0] * (self.scattering_a[0] / self.scattering_b[0]) * (self.scattering_b[channel] / self.scattering_a[channel])
+            scattering[channel] * scattering[3] / scattering[0]
+                * (self.scattering_a[0] / self.scattering_b[0])
+                * (self.scattering_b[channel] / self.scattering_a[channel])
         })
     }
 
@@ -315,7 +422,11 @@ impl LutData {
         let mut camera = camera_m / METRES_PER_KM;
         let mut r = camera.length();
         if r < mapping.bottom_radius_km {
-            camera = if r > 0.0 { camera * (mapping.bottom_radius_km / r) } else { DVec3::Z * mapping.bottom_radius_km };
+            camera = if r > 0.0 {
+                camera * (mapping.bottom_radius_km / r)
+            } else {
+                DVec3::Z * mapping.bottom_radius_km
+            };
             r = mapping.bottom_radius_km;
         }
         let mut r_mu = camera.dot(view);
@@ -339,7 +450,13 @@ impl LutData {
         } else {
             self.transmittance_to_top(r, mu)
         };
-        let coordinates = ScatteringCoordinates { r, mu, mu_s, nu, intersects_ground };
+        let coordinates = ScatteringCoordinates {
+            r,
+            mu,
+            mu_s,
+            nu,
+            intersects_ground,
+        };
         let scattering = self.sample_scattering(&self.scattering, coordinates);
         let mie = self.single_mie(scattering, coordinates);
         let multiple = self.sample_scattering(&self.multiple, coordinates);
@@ -349,15 +466,28 @@ impl LutData {
             if channel >= self.channels {
                 return 0.0;
             }
-            ((scattering[channel] * rayleigh_phase + mie[channel] * mie_phase + multiple[channel]) * self.solar_irradiance[channel]).max(0.0)
+            ((scattering[channel] * rayleigh_phase + mie[channel] * mie_phase + multiple[channel])
+                * self.solar_irradiance[channel])
+                .max(0.0)
         });
         (radiance, transmittance)
     }
 
     /// Every texel of every table is finite and non-negative.
     pub fn all_finite_and_non_negative(&self) -> Result<(), String> {
-        for (name, table) in [("transmittance", &self.transmittance), ("scattering", &self.scattering), ("single_mie", &self.single_mie), ("multiple", &self.multiple), ("irradiance", &self.irradiance), ("transfer", &self.transfer)] {
-            if let Some((index, texel)) = table.iter().enumerate().find(|(_, texel)| texel.iter().any(|value| !value.is_finite() || *value < 0.0)) {
+        for (name, table) in [
+            ("transmittance", &self.transmittance),
+            ("scattering", &self.scattering),
+            ("single_mie", &self.single_mie),
+            ("multiple", &self.multiple),
+            ("irradiance", &self.irradiance),
+            ("transfer", &self.transfer),
+        ] {
+            if let Some((index, texel)) = table
+                .iter()
+                .enumerate()
+                .find(|(_, texel)| texel.iter().any(|value| !value.is_finite() || *value < 0.0))
+            {
                 return Err(format!("{name}[{index}] = {texel:?}"));
             }
         }

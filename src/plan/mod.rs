@@ -90,13 +90,30 @@ pub struct Plan {
     pub shaded_effects: Vec<String>,
 }
 
-fn buffer(name: &str, size: &[u32], bytes_per_texel: u64, format: &str, role: Role, reason: impl Into<String>) -> BufferPlan {
+fn buffer(
+    name: &str,
+    size: &[u32],
+    bytes_per_texel: u64,
+    format: &str,
+    role: Role,
+    reason: impl Into<String>,
+) -> BufferPlan {
     let texels: u64 = size.iter().map(|&n| n as u64).product();
-    BufferPlan { name: name.to_string(), size: size.to_vec(), format: format.to_string(), bytes: texels * bytes_per_texel, role, reason: reason.into() }
+    BufferPlan {
+        name: name.to_string(),
+        size: size.to_vec(),
+        format: format.to_string(),
+        bytes: texels * bytes_per_texel,
+        role,
+        reason: reason.into(),
+    }
 }
 
 fn pass(name: &str, reason: impl Into<String>) -> PassPlan {
-    PassPlan { name: name.to_string(), reason: reason.into() }
+    PassPlan {
+        name: name.to_string(),
+        reason: reason.into(),
+    }
 }
 
 impl Plan {
@@ -116,7 +133,12 @@ impl Plan {
             .map(|spec| BufferPlan {
                 name: spec.id.name().to_string(),
                 bytes: spec.bytes(),
-                format: format!("{:?}", spec.format).to_lowercase() + if spec.storage == tables::TableStorage::Buffer { " buffer" } else { "" },
+                format: format!("{:?}", spec.format).to_lowercase()
+                    + if spec.storage == tables::TableStorage::Buffer {
+                        " buffer"
+                    } else {
+                        ""
+                    },
                 role: match spec.role {
                     TableRole::Published => Role::Table,
                     TableRole::Bake => Role::Bake,
@@ -129,32 +151,89 @@ impl Plan {
         // A ground-bound camera's 4D tables keep fewer r slices (BakeSettings::from_scene).
         let all_r_slices = scene.bake.scattering_size[3];
         if settings.scattering_size[3] < all_r_slices {
-            for table in tables.iter_mut().filter(|table| table.size.len() == 4 && table.size[3] > 1) {
+            for table in tables
+                .iter_mut()
+                .filter(|table| table.size.len() == 4 && table.size[3] > 1)
+            {
                 table.reason = format!("{}; {} of {} r slices: the camera stays within {} m of the surface (camera.ground_bound)", table.reason, settings.scattering_size[3], all_r_slices, crate::scene::GROUND_BOUND_MAX_ALTITUDE_M);
             }
         }
-        let bake_passes = crate::bake::planned_passes(atmosphere, settings).into_iter().map(|(name, reason)| pass(name, reason)).collect();
+        let bake_passes = crate::bake::planned_passes(atmosphere, settings)
+            .into_iter()
+            .map(|(name, reason)| pass(name, reason))
+            .collect();
 
         let mut render_passes = Vec::new();
         if effects.terrain {
             let heightmap = [HEIGHTMAP_SIZE, HEIGHTMAP_SIZE];
-            tables.push(buffer("terrain_heights", &heightmap, 4, "r32float", Role::Terrain, "the heightmap, generated once per terrain change"));
-            tables.push(buffer("terrain_surface", &heightmap, TEXEL_BYTES, rgba, Role::Terrain, "normals and material of the heightmap"));
-            render_passes.push(pass("terrain_heightmap", "terrain is on (once per terrain change, not per frame)"));
-            render_passes.push(pass("terrain_normals", "terrain is on (once per terrain change, not per frame)"));
+            tables.push(buffer(
+                "terrain_heights",
+                &heightmap,
+                4,
+                "r32float",
+                Role::Terrain,
+                "the heightmap, generated once per terrain change",
+            ));
+            tables.push(buffer(
+                "terrain_surface",
+                &heightmap,
+                TEXEL_BYTES,
+                rgba,
+                Role::Terrain,
+                "normals and material of the heightmap",
+            ));
+            render_passes.push(pass(
+                "terrain_heightmap",
+                "terrain is on (once per terrain change, not per frame)",
+            ));
+            render_passes.push(pass(
+                "terrain_normals",
+                "terrain is on (once per terrain change, not per frame)",
+            ));
         }
         let pixels = [scene.render.width, scene.render.height];
-        tables.push(buffer("frame_hdr", &pixels, TEXEL_BYTES, rgba, Role::Frame, "linear radiance per pixel"));
-        tables.push(buffer("frame_hits", &pixels, TEXEL_BYTES, rgba, Role::Frame, "where each view ray meets the terrain or the planet"));
-        tables.push(buffer("frame_ldr", &pixels, 4, "rgba8unorm", Role::Frame, "the tone-mapped frame"));
+        tables.push(buffer(
+            "frame_hdr",
+            &pixels,
+            TEXEL_BYTES,
+            rgba,
+            Role::Frame,
+            "linear radiance per pixel",
+        ));
+        tables.push(buffer(
+            "frame_hits",
+            &pixels,
+            TEXEL_BYTES,
+            rgba,
+            Role::Frame,
+            "where each view ray meets the terrain or the planet",
+        ));
+        tables.push(buffer(
+            "frame_ldr",
+            &pixels,
+            4,
+            "rgba8unorm",
+            Role::Frame,
+            "the tone-mapped frame",
+        ));
         let light_shafts = effects.terrain && effects.light_shafts;
         if light_shafts {
             let map = [crate::render::SHAFT_MAP_SIZE, crate::render::SHAFT_MAP_SIZE];
             tables.push(buffer("sun_shadow_heights", &map, 4, "r32float", Role::Frame, "light shafts are on: the altitude below which the terrain hides the sun, over the terrain's extent (made again when the sun, the terrain or the atmosphere changes)"));
         }
-        render_passes.push(pass("render_march", if effects.terrain { "where each view ray meets the terrain (ray march of the heightmap) or the planet" } else { "where each view ray meets the planet (no terrain)" }));
+        render_passes.push(pass(
+            "render_march",
+            if effects.terrain {
+                "where each view ray meets the terrain (ray march of the heightmap) or the planet"
+            } else {
+                "where each view ray meets the planet (no terrain)"
+            },
+        ));
         if effects.terrain && effects.shadows {
-            render_passes.push(pass("render_shadow", "shadows are on: the sun ray from each terrain point is marched"));
+            render_passes.push(pass(
+                "render_shadow",
+                "shadows are on: the sun ray from each terrain point is marched",
+            ));
         }
         if light_shafts {
             render_passes.push(pass("render_shaft_map", "light shafts are on: the terrain's shadow as a height field, marched toward the sun from each of its texels (only in frames whose sun, terrain or atmosphere changed)"));
@@ -174,14 +253,32 @@ impl Plan {
                 shaded_effects.push(name.to_string());
             }
         }
-        render_passes.push(pass("render_shade", format!("shading, the variant compiled with: {} (every other effect compiled out)", shaded_effects.join(", "))));
-        render_passes.push(pass("tonemap", format!("{:?} tone mapping to 8 bits", scene.render.tonemap).to_lowercase()));
-        Plan { tables, bake_passes, render_passes, shaded_effects }
+        render_passes.push(pass(
+            "render_shade",
+            format!(
+                "shading, the variant compiled with: {} (every other effect compiled out)",
+                shaded_effects.join(", ")
+            ),
+        ));
+        render_passes.push(pass(
+            "tonemap",
+            format!("{:?} tone mapping to 8 bits", scene.render.tonemap).to_lowercase(),
+        ));
+        Plan {
+            tables,
+            bake_passes,
+            render_passes,
+            shaded_effects,
+        }
     }
 
     /// Bytes of the bake's buffers (final tables, scratch and placeholders).
     pub fn bake_bytes(&self) -> u64 {
-        self.tables.iter().filter(|table| table.role.is_bake()).map(|table| table.bytes).sum()
+        self.tables
+            .iter()
+            .filter(|table| table.role.is_bake())
+            .map(|table| table.bytes)
+            .sum()
     }
 
     /// Bytes of every buffer of the plan.
@@ -192,10 +289,28 @@ impl Plan {
     /// The plan as text, one line per buffer and pass.
     pub fn describe(&self) -> String {
         let mebibytes = |bytes: u64| bytes as f64 / (1024.0 * 1024.0);
-        let mut text = format!("# plan: {} buffers, {:.1} MiB ({:.1} MiB for the bake)\n", self.tables.len(), mebibytes(self.total_bytes()), mebibytes(self.bake_bytes()));
+        let mut text = format!(
+            "# plan: {} buffers, {:.1} MiB ({:.1} MiB for the bake)\n",
+            self.tables.len(),
+            mebibytes(self.total_bytes()),
+            mebibytes(self.bake_bytes())
+        );
         for table in &self.tables {
-            let size = table.size.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(" × ");
-            text.push_str(&format!("#   {:<11} {:<25} {:<18} {:<18} {:>9.2} MiB  {}\n", table.role.name(), table.name, size, table.format, mebibytes(table.bytes), table.reason));
+            let size = table
+                .size
+                .iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(" × ");
+            text.push_str(&format!(
+                "#   {:<11} {:<25} {:<18} {:<18} {:>9.2} MiB  {}\n",
+                table.role.name(),
+                table.name,
+                size,
+                table.format,
+                mebibytes(table.bytes),
+                table.reason
+            ));
         }
         text.push_str("# bake passes:\n");
         for pass in &self.bake_passes {
@@ -214,16 +329,42 @@ impl Plan {
 /// + ozone; + multiple scattering; + terrain; + aerial perspective; + shadows; + light shafts. Built from
 /// `base` (its atmosphere preset, tables, camera and frame) by setting `[effects]`; an error if
 /// `base` cannot take them (a constituent an effect needs is missing).
-pub fn effects_ladder(base: &Scene) -> Result<Vec<(&'static str, Scene)>, crate::error::FieldError> {
+pub fn effects_ladder(
+    base: &Scene,
+) -> Result<Vec<(&'static str, Scene)>, crate::error::FieldError> {
     let steps: [(&str, [bool; 8]); 8] = [
-        ("sky, single Rayleigh", [true, false, false, false, false, false, false, false]),
-        ("+ Mie", [true, true, false, false, false, false, false, false]),
-        ("+ ozone", [true, true, true, false, false, false, false, false]),
-        ("+ multiple scattering", [true, true, true, true, false, false, false, false]),
-        ("+ terrain", [true, true, true, true, true, false, false, false]),
-        ("+ aerial perspective", [true, true, true, true, true, true, false, false]),
-        ("+ shadows", [true, true, true, true, true, true, true, false]),
-        ("+ light shafts", [true, true, true, true, true, true, true, true]),
+        (
+            "sky, single Rayleigh",
+            [true, false, false, false, false, false, false, false],
+        ),
+        (
+            "+ Mie",
+            [true, true, false, false, false, false, false, false],
+        ),
+        (
+            "+ ozone",
+            [true, true, true, false, false, false, false, false],
+        ),
+        (
+            "+ multiple scattering",
+            [true, true, true, true, false, false, false, false],
+        ),
+        (
+            "+ terrain",
+            [true, true, true, true, true, false, false, false],
+        ),
+        (
+            "+ aerial perspective",
+            [true, true, true, true, true, true, false, false],
+        ),
+        (
+            "+ shadows",
+            [true, true, true, true, true, true, true, false],
+        ),
+        (
+            "+ light shafts",
+            [true, true, true, true, true, true, true, true],
+        ),
     ];
     steps
         .iter()

@@ -50,7 +50,11 @@ pub fn clamp_above_ground(atmosphere: &Atmosphere, position: DVec3) -> DVec3 {
 /// The segment of the ray inside the atmosphere, or `None` when it never enters (a ray from
 /// space that misses, or one leaving from the top). The origin must not be below the ground
 /// (see [`clamp_above_ground`]).
-pub fn atmosphere_segment(atmosphere: &Atmosphere, origin: DVec3, direction: DVec3) -> Option<Segment> {
+pub fn atmosphere_segment(
+    atmosphere: &Atmosphere,
+    origin: DVec3,
+    direction: DVec3,
+) -> Option<Segment> {
     let (top_near, top_far) = sphere_intersections(origin, direction, atmosphere.top_radius_m)?;
     if top_far <= 0.0 {
         return None;
@@ -58,7 +62,9 @@ pub fn atmosphere_segment(atmosphere: &Atmosphere, origin: DVec3, direction: DVe
     let start_m = top_near.max(0.0);
     let mut end_m = top_far;
     let mut hits_ground = false;
-    if let Some((ground_near, _)) = sphere_intersections(origin, direction, atmosphere.bottom_radius_m) {
+    if let Some((ground_near, _)) =
+        sphere_intersections(origin, direction, atmosphere.bottom_radius_m)
+    {
         // The ground is hit when the ray goes into it: a forward intersection while moving
         // toward the centre (a ray starting on the ground and looking up has ground_near = 0
         // with an outward direction, and does not hit).
@@ -71,12 +77,20 @@ pub fn atmosphere_segment(atmosphere: &Atmosphere, origin: DVec3, direction: DVe
     if end_m <= start_m && !hits_ground {
         return None;
     }
-    Some(Segment { start_m, end_m: end_m.max(start_m), hits_ground })
+    Some(Segment {
+        start_m,
+        end_m: end_m.max(start_m),
+        hits_ground,
+    })
 }
 
 /// Whether the sun (a direction) is below the planet's geometric horizon at `position`: the ray
 /// toward it hits the ground.
-pub fn sun_hidden_by_planet(atmosphere: &Atmosphere, position: DVec3, sun_direction: DVec3) -> bool {
+pub fn sun_hidden_by_planet(
+    atmosphere: &Atmosphere,
+    position: DVec3,
+    sun_direction: DVec3,
+) -> bool {
     if position.dot(sun_direction) >= 0.0 {
         return false;
     }
@@ -89,5 +103,9 @@ pub fn sun_hidden_by_planet(atmosphere: &Atmosphere, position: DVec3, sun_direct
 /// The unit direction of zenith angle `zenith_rad` and azimuth `azimuth_rad` in the local frame
 /// of a point on the +z axis (x toward azimuth 0, y toward azimuth 90°).
 pub fn direction_from_angles(zenith_rad: f64, azimuth_rad: f64) -> DVec3 {
-    DVec3::new(zenith_rad.sin() * azimuth_rad.cos(), zenith_rad.sin() * azimuth_rad.sin(), zenith_rad.cos())
+    DVec3::new(
+        zenith_rad.sin() * azimuth_rad.cos(),
+        zenith_rad.sin() * azimuth_rad.sin(),
+        zenith_rad.cos(),
+    )
 }

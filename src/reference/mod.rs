@@ -41,13 +41,23 @@ pub fn extinction_at_position(atmosphere: &Atmosphere, position: DVec3, out: &mu
 /// the start's altitude keeps its relative precision, where `|start + s·direction| − R` would
 /// round to the spacing of f64 numbers at the planet's radius (10⁻⁷ m at 10⁹ m) and make the
 /// integrand of a thin layer noisy.
-pub fn altitude_along_ray_m(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, s: f64) -> f64 {
+pub fn altitude_along_ray_m(
+    atmosphere: &Atmosphere,
+    start: DVec3,
+    direction: DVec3,
+    s: f64,
+) -> f64 {
     let start_radius = start.length();
     let r_mu = start.dot(direction);
     let increase = 2.0 * r_mu * s + s * s;
     let radius = (start_radius * start_radius + increase).max(0.0).sqrt();
     let denominator = radius + start_radius;
-    altitude_m(atmosphere, start_radius) + if denominator > 0.0 { increase / denominator } else { 0.0 }
+    altitude_m(atmosphere, start_radius)
+        + if denominator > 0.0 {
+            increase / denominator
+        } else {
+            0.0
+        }
 }
 
 /// Extinction per channel (per metre) at `altitude` metres above the ground, written into
@@ -58,7 +68,9 @@ pub fn extinction_at_altitude(atmosphere: &Atmosphere, altitude: f64, out: &mut 
         let density = constituent.profile.density_at(altitude);
         if density > 0.0 {
             for (channel, value) in out.iter_mut().enumerate() {
-                *value += density * (constituent.scattering_per_m[channel] + constituent.absorption_per_m[channel]);
+                *value += density
+                    * (constituent.scattering_per_m[channel]
+                        + constituent.absorption_per_m[channel]);
             }
         }
     }
@@ -71,7 +83,12 @@ pub fn extinction_at_altitude(atmosphere: &Atmosphere, altitude: f64, out: &mut 
 /// Crossings solve `s² + 2 r₀ μ s + (r₀² − r_k²) = 0` with `r₀² − r_k² = (h₀ − h_k)(r₀ + R + h_k)`
 /// written in altitudes, so they agree with [`altitude_along_ray_m`] (the integrand's altitude)
 /// to its precision rather than to the spacing of f64 numbers at the planet's radius.
-pub fn segment_breakpoints(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64) -> Vec<f64> {
+pub fn segment_breakpoints(
+    atmosphere: &Atmosphere,
+    start: DVec3,
+    direction: DVec3,
+    distance_m: f64,
+) -> Vec<f64> {
     let mut points = Vec::new();
     let along = start.dot(direction);
     if -along > 0.0 && -along < distance_m {
@@ -81,22 +98,36 @@ pub fn segment_breakpoints(atmosphere: &Atmosphere, start: DVec3, direction: DVe
     let start_altitude = altitude_m(atmosphere, start_radius);
     // The altitude range the segment covers: its ends and, when it passes it, the closest point.
     let end_altitude = altitude_along_ray_m(atmosphere, start, direction, distance_m);
-    let lowest_altitude = if -along > 0.0 && -along < distance_m { altitude_along_ray_m(atmosphere, start, direction, -along) } else { start_altitude.min(end_altitude) };
+    let lowest_altitude = if -along > 0.0 && -along < distance_m {
+        altitude_along_ray_m(atmosphere, start, direction, -along)
+    } else {
+        start_altitude.min(end_altitude)
+    };
     let altitude_span = start_altitude.max(end_altitude) - lowest_altitude;
     for constituent in &atmosphere.constituents {
         let profile = &constituent.profile;
-        let smallest_scale_m = profile.layers.iter().filter(|layer| layer.exp_term != 0.0 && layer.exp_scale_per_m != 0.0).map(|layer| 1.0 / layer.exp_scale_per_m.abs()).fold(f64::INFINITY, f64::min);
+        let smallest_scale_m = profile
+            .layers
+            .iter()
+            .filter(|layer| layer.exp_term != 0.0 && layer.exp_scale_per_m != 0.0)
+            .map(|layer| 1.0 / layer.exp_scale_per_m.abs())
+            .fold(f64::INFINITY, f64::min);
         let mut altitudes = profile.kink_altitudes_m();
         if altitude_span > 16.0 * smallest_scale_m {
             altitudes.extend(profile.resolution_altitudes_m());
         }
         for kink_altitude in altitudes {
-            let c = (start_altitude - kink_altitude) * (start_radius + atmosphere.bottom_radius_m + kink_altitude);
+            let c = (start_altitude - kink_altitude)
+                * (start_radius + atmosphere.bottom_radius_m + kink_altitude);
             let discriminant = along * along - c;
             if discriminant < 0.0 {
                 continue;
             }
-            let q = if along > 0.0 { -along - discriminant.sqrt() } else { -along + discriminant.sqrt() };
+            let q = if along > 0.0 {
+                -along - discriminant.sqrt()
+            } else {
+                -along + discriminant.sqrt()
+            };
             let roots = if q == 0.0 { [0.0, 0.0] } else { [q, c / q] };
             for s in roots {
                 if s > 0.0 && s < distance_m {
@@ -111,14 +142,32 @@ pub fn segment_breakpoints(atmosphere: &Atmosphere, start: DVec3, direction: DVe
 /// Optical depth (dimensionless) per channel along the segment from `start` (metres) to
 /// `start + distance_m · direction`, `τ = ∫ Σ_i β_ext,i d_i(h(s)) ds`, to the given relative
 /// tolerance.
-pub fn optical_depth_with_tolerance(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64, relative_tolerance: f64) -> Vec<Estimate> {
+pub fn optical_depth_with_tolerance(
+    atmosphere: &Atmosphere,
+    start: DVec3,
+    direction: DVec3,
+    distance_m: f64,
+    relative_tolerance: f64,
+) -> Vec<Estimate> {
     let channels = atmosphere.channel_count();
     if atmosphere.constituents.is_empty() || !(distance_m > 0.0) {
-        return vec![Estimate { value: 0.0, error: 0.0 }; channels];
+        return vec![
+            Estimate {
+                value: 0.0,
+                error: 0.0
+            };
+            channels
+        ];
     }
     let breakpoints = segment_breakpoints(atmosphere, start, direction, distance_m);
     quadrature::integrate_channels(
-        |s, out| extinction_at_altitude(atmosphere, altitude_along_ray_m(atmosphere, start, direction, s), out),
+        |s, out| {
+            extinction_at_altitude(
+                atmosphere,
+                altitude_along_ray_m(atmosphere, start, direction, s),
+                out,
+            )
+        },
         channels,
         0.0,
         distance_m,
@@ -130,8 +179,19 @@ pub fn optical_depth_with_tolerance(atmosphere: &Atmosphere, start: DVec3, direc
 }
 
 /// [`optical_depth_with_tolerance`] at the reference tolerance, 1e-11.
-pub fn optical_depth(atmosphere: &Atmosphere, start: DVec3, direction: DVec3, distance_m: f64) -> Vec<Estimate> {
-    optical_depth_with_tolerance(atmosphere, start, direction, distance_m, OPTICAL_DEPTH_RELATIVE_TOLERANCE)
+pub fn optical_depth(
+    atmosphere: &Atmosphere,
+    start: DVec3,
+    direction: DVec3,
+    distance_m: f64,
+) -> Vec<Estimate> {
+    optical_depth_with_tolerance(
+        atmosphere,
+        start,
+        direction,
+        distance_m,
+        OPTICAL_DEPTH_RELATIVE_TOLERANCE,
+    )
 }
 
 /// Optical depth per channel of the vertical column from altitude `from_m` to `to_m` (metres
@@ -149,7 +209,10 @@ pub fn transmittance_between(atmosphere: &Atmosphere, a: DVec3, b: DVec3) -> Vec
     if distance == 0.0 {
         return vec![1.0; atmosphere.channel_count()];
     }
-    optical_depth(atmosphere, a, offset / distance, distance).iter().map(|depth| (-depth.value).exp()).collect()
+    optical_depth(atmosphere, a, offset / distance, distance)
+        .iter()
+        .map(|depth| (-depth.value).exp())
+        .collect()
 }
 
 /// Transmittance per channel from `position` along `direction` to where the ray leaves the
@@ -157,10 +220,15 @@ pub fn transmittance_between(atmosphere: &Atmosphere, a: DVec3, b: DVec3) -> Vec
 pub fn transmittance_along(atmosphere: &Atmosphere, position: DVec3, direction: DVec3) -> Vec<f64> {
     let position = clamp_above_ground(atmosphere, position);
     match atmosphere_segment(atmosphere, position, direction) {
-        Some(segment) => optical_depth(atmosphere, position + direction * segment.start_m, direction, segment.end_m - segment.start_m)
-            .iter()
-            .map(|depth| (-depth.value).exp())
-            .collect(),
+        Some(segment) => optical_depth(
+            atmosphere,
+            position + direction * segment.start_m,
+            direction,
+            segment.end_m - segment.start_m,
+        )
+        .iter()
+        .map(|depth| (-depth.value).exp())
+        .collect(),
         None => vec![1.0; atmosphere.channel_count()],
     }
 }
@@ -168,15 +236,26 @@ pub fn transmittance_along(atmosphere: &Atmosphere, position: DVec3, direction: 
 /// Transmittance per channel from `position` toward the sun, to the top of the atmosphere;
 /// zero in every channel where the planet hides the sun (a point sun, as Bruneton's single
 /// scattering assumes). `relative_tolerance` of the optical depth.
-pub fn sun_transmittance(atmosphere: &Atmosphere, position: DVec3, sun_direction: DVec3, relative_tolerance: f64) -> Vec<f64> {
+pub fn sun_transmittance(
+    atmosphere: &Atmosphere,
+    position: DVec3,
+    sun_direction: DVec3,
+    relative_tolerance: f64,
+) -> Vec<f64> {
     if sun_hidden_by_planet(atmosphere, position, sun_direction) {
         return vec![0.0; atmosphere.channel_count()];
     }
     match atmosphere_segment(atmosphere, position, sun_direction) {
-        Some(segment) => optical_depth_with_tolerance(atmosphere, position + sun_direction * segment.start_m, sun_direction, segment.end_m - segment.start_m, relative_tolerance)
-            .iter()
-            .map(|depth| (-depth.value).exp())
-            .collect(),
+        Some(segment) => optical_depth_with_tolerance(
+            atmosphere,
+            position + sun_direction * segment.start_m,
+            sun_direction,
+            segment.end_m - segment.start_m,
+            relative_tolerance,
+        )
+        .iter()
+        .map(|depth| (-depth.value).exp())
+        .collect(),
         None => vec![1.0; atmosphere.channel_count()],
     }
 }
@@ -208,7 +287,10 @@ pub struct SingleScatteringSettings {
 
 impl Default for SingleScatteringSettings {
     fn default() -> Self {
-        SingleScatteringSettings { relative_tolerance: 1e-7, optical_depth_tolerance: 1e-9 }
+        SingleScatteringSettings {
+            relative_tolerance: 1e-7,
+            optical_depth_tolerance: 1e-9,
+        }
     }
 }
 
@@ -216,42 +298,89 @@ impl Default for SingleScatteringSettings {
 /// direction the camera looks), with the sun in `sun_direction`:
 /// `L₁ = ∫ T(c, x) Σ_i β_s,i d_i(x) P_i(v·s) T_sun(x) E ds` over the part of the view ray inside
 /// the atmosphere, stopping at the ground. A camera below the ground is moved onto it.
-pub fn single_scattering(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, settings: SingleScatteringSettings) -> Vec<Estimate> {
-    single_scattering_within(atmosphere, camera, view_direction, sun_direction, f64::INFINITY, settings)
+pub fn single_scattering(
+    atmosphere: &Atmosphere,
+    camera: DVec3,
+    view_direction: DVec3,
+    sun_direction: DVec3,
+    settings: SingleScatteringSettings,
+) -> Vec<Estimate> {
+    single_scattering_within(
+        atmosphere,
+        camera,
+        view_direction,
+        sun_direction,
+        f64::INFINITY,
+        settings,
+    )
 }
 
 /// [`single_scattering`] from the part of the view ray within `max_distance_m` of the camera
 /// (metres): the single scattering of an aerial perspective toward a point at that distance.
-pub fn single_scattering_within(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, max_distance_m: f64, settings: SingleScatteringSettings) -> Vec<Estimate> {
+pub fn single_scattering_within(
+    atmosphere: &Atmosphere,
+    camera: DVec3,
+    view_direction: DVec3,
+    sun_direction: DVec3,
+    max_distance_m: f64,
+    settings: SingleScatteringSettings,
+) -> Vec<Estimate> {
     let channels = atmosphere.channel_count();
     let camera = clamp_above_ground(atmosphere, camera);
     let Some(segment) = atmosphere_segment(atmosphere, camera, view_direction) else {
-        return vec![Estimate { value: 0.0, error: 0.0 }; channels];
+        return vec![
+            Estimate {
+                value: 0.0,
+                error: 0.0
+            };
+            channels
+        ];
     };
     let nu = view_direction.dot(sun_direction);
     let entry = camera + view_direction * segment.start_m;
     let length = segment.end_m.min(max_distance_m) - segment.start_m;
     if !(length > 0.0) {
-        return vec![Estimate { value: 0.0, error: 0.0 }; channels];
+        return vec![
+            Estimate {
+                value: 0.0,
+                error: 0.0
+            };
+            channels
+        ];
     }
     let mut breakpoints = segment_breakpoints(atmosphere, entry, view_direction, length);
     // Where the view ray crosses into the planet's shadow the integrand jumps.
-    if let Some(shadow) = shadow_crossing(atmosphere, entry, view_direction, sun_direction, length) {
+    if let Some(shadow) = shadow_crossing(atmosphere, entry, view_direction, sun_direction, length)
+    {
         breakpoints.push(shadow);
     }
     let mut scattering = vec![0.0; channels];
     let mut estimates = quadrature::integrate_channels(
         |s, out| {
             let point = entry + view_direction * s;
-            let to_sun = sun_transmittance(atmosphere, point, sun_direction, settings.optical_depth_tolerance);
+            let to_sun = sun_transmittance(
+                atmosphere,
+                point,
+                sun_direction,
+                settings.optical_depth_tolerance,
+            );
             if to_sun.iter().all(|&value| value == 0.0) {
                 out.iter_mut().for_each(|value| *value = 0.0);
                 return;
             }
-            let to_camera = optical_depth_with_tolerance(atmosphere, entry, view_direction, s, settings.optical_depth_tolerance);
+            let to_camera = optical_depth_with_tolerance(
+                atmosphere,
+                entry,
+                view_direction,
+                s,
+                settings.optical_depth_tolerance,
+            );
             scattering_phase_at(atmosphere, point, nu, &mut scattering);
             for channel in 0..channels {
-                out[channel] = (-to_camera[channel].value).exp() * scattering[channel] * to_sun[channel] * atmosphere.solar_irradiance[channel];
+                out[channel] = (-to_camera[channel].value).exp()
+                    * scattering[channel]
+                    * to_sun[channel]
+                    * atmosphere.solar_irradiance[channel];
             }
         },
         channels,
@@ -271,7 +400,13 @@ pub fn single_scattering_within(atmosphere: &Atmosphere, camera: DVec3, view_dir
 /// Distance along the segment where it enters or leaves the planet's shadow cylinder (the
 /// points whose sun ray grazes the ground), found by bisection on the sign change; `None`
 /// without one.
-fn shadow_crossing(atmosphere: &Atmosphere, entry: DVec3, direction: DVec3, sun_direction: DVec3, length: f64) -> Option<f64> {
+fn shadow_crossing(
+    atmosphere: &Atmosphere,
+    entry: DVec3,
+    direction: DVec3,
+    sun_direction: DVec3,
+    length: f64,
+) -> Option<f64> {
     const STEPS: usize = 64;
     let hidden = |s: f64| sun_hidden_by_planet(atmosphere, entry + direction * s, sun_direction);
     let mut previous = hidden(0.0);
@@ -282,7 +417,11 @@ fn shadow_crossing(atmosphere: &Atmosphere, entry: DVec3, direction: DVec3, sun_
             let (mut lo, mut hi) = (length * (step - 1) as f64 / STEPS as f64, s);
             for _ in 0..80 {
                 let middle = 0.5 * (lo + hi);
-                if hidden(middle) == previous { lo = middle } else { hi = middle }
+                if hidden(middle) == previous {
+                    lo = middle
+                } else {
+                    hi = middle
+                }
             }
             return Some(0.5 * (lo + hi));
         }
@@ -311,8 +450,17 @@ impl ReferenceSettings {
             _ => (0.001, 20_000_000, 1e-8),
         };
         ReferenceSettings {
-            single: SingleScatteringSettings { relative_tolerance: tolerance, optical_depth_tolerance: tolerance * 1e-2 },
-            monte_carlo: monte_carlo::MonteCarloSettings { paths: 2_000, target_relative_error: Some(target), max_paths, max_order, seed: 0x5EED },
+            single: SingleScatteringSettings {
+                relative_tolerance: tolerance,
+                optical_depth_tolerance: tolerance * 1e-2,
+            },
+            monte_carlo: monte_carlo::MonteCarloSettings {
+                paths: 2_000,
+                target_relative_error: Some(target),
+                max_paths,
+                max_order,
+                seed: 0x5EED,
+            },
         }
     }
 }
@@ -334,8 +482,21 @@ pub struct RayRadiance {
 /// Sky radiance reaching `camera` (metres from the planet's centre) from `view_direction`, with
 /// the sun toward `sun_direction`: single scattering by quadrature, orders 2 and up by Monte
 /// Carlo (none when `max_order` is 1).
-pub fn radiance(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, settings: ReferenceSettings) -> RayRadiance {
-    let mut answer = radiance_within(atmosphere, camera, view_direction, sun_direction, f64::INFINITY, settings);
+pub fn radiance(
+    atmosphere: &Atmosphere,
+    camera: DVec3,
+    view_direction: DVec3,
+    sun_direction: DVec3,
+    settings: ReferenceSettings,
+) -> RayRadiance {
+    let mut answer = radiance_within(
+        atmosphere,
+        camera,
+        view_direction,
+        sun_direction,
+        f64::INFINITY,
+        settings,
+    );
     answer.transmittance = transmittance_along(atmosphere, camera, view_direction);
     answer
 }
@@ -346,37 +507,107 @@ pub fn radiance(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, s
 /// on it), and in `transmittance` the transmittance from the camera to the point. Equal to
 /// L(camera) − T · L(point) for the sky radiances L at both ends, without that difference's
 /// noise.
-pub fn radiance_to_point(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, distance_m: f64, settings: ReferenceSettings) -> RayRadiance {
-    let mut answer = radiance_within(atmosphere, camera, view_direction, sun_direction, distance_m, settings);
+pub fn radiance_to_point(
+    atmosphere: &Atmosphere,
+    camera: DVec3,
+    view_direction: DVec3,
+    sun_direction: DVec3,
+    distance_m: f64,
+    settings: ReferenceSettings,
+) -> RayRadiance {
+    let mut answer = radiance_within(
+        atmosphere,
+        camera,
+        view_direction,
+        sun_direction,
+        distance_m,
+        settings,
+    );
     let camera = clamp_above_ground(atmosphere, camera);
-    answer.transmittance = transmittance_between(atmosphere, camera, camera + view_direction * distance_m);
+    answer.transmittance =
+        transmittance_between(atmosphere, camera, camera + view_direction * distance_m);
     answer
 }
 
 /// Scattered radiance from the part of the view ray within `max_distance_m` of the camera; its
 /// `transmittance` is left for the caller.
-fn radiance_within(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun_direction: DVec3, max_distance_m: f64, settings: ReferenceSettings) -> RayRadiance {
+fn radiance_within(
+    atmosphere: &Atmosphere,
+    camera: DVec3,
+    view_direction: DVec3,
+    sun_direction: DVec3,
+    max_distance_m: f64,
+    settings: ReferenceSettings,
+) -> RayRadiance {
     let channels = atmosphere.channel_count();
-    let single = single_scattering_within(atmosphere, camera, view_direction, sun_direction, max_distance_m, settings.single);
+    let single = single_scattering_within(
+        atmosphere,
+        camera,
+        view_direction,
+        sun_direction,
+        max_distance_m,
+        settings.single,
+    );
     let multiple = if settings.monte_carlo.max_order == Some(1) {
-        monte_carlo::MonteCarloEstimate { mean: vec![0.0; channels], standard_error: vec![0.0; channels] }
+        monte_carlo::MonteCarloEstimate {
+            mean: vec![0.0; channels],
+            standard_error: vec![0.0; channels],
+        }
     } else {
         let single_values: Vec<f64> = single.iter().map(|estimate| estimate.value).collect();
-        monte_carlo::scattered_radiance_within(atmosphere, camera, view_direction, sun_direction, 2, max_distance_m, settings.monte_carlo, &single_values)
+        monte_carlo::scattered_radiance_within(
+            atmosphere,
+            camera,
+            view_direction,
+            sun_direction,
+            2,
+            max_distance_m,
+            settings.monte_carlo,
+            &single_values,
+        )
     };
-    let radiance = (0..channels).map(|channel| single[channel].value + multiple.mean[channel]).collect();
-    let radiance_error = (0..channels).map(|channel| single[channel].error.hypot(multiple.standard_error[channel])).collect();
-    RayRadiance { radiance, radiance_error, single, multiple, transmittance: Vec::new() }
+    let radiance = (0..channels)
+        .map(|channel| single[channel].value + multiple.mean[channel])
+        .collect();
+    let radiance_error = (0..channels)
+        .map(|channel| {
+            single[channel]
+                .error
+                .hypot(multiple.standard_error[channel])
+        })
+        .collect();
+    RayRadiance {
+        radiance,
+        radiance_error,
+        single,
+        multiple,
+        transmittance: Vec::new(),
+    }
 }
 
 /// Irradiance on a horizontal ground surface at `ground_point` (moved onto the ground), per
 /// channel: the direct sun `E μs T_sun` and the sky's diffuse irradiance (Monte Carlo, with its
 /// standard error).
-pub fn ground_irradiance(atmosphere: &Atmosphere, ground_point: DVec3, sun_direction: DVec3, settings: monte_carlo::MonteCarloSettings) -> (Vec<f64>, monte_carlo::MonteCarloEstimate) {
+pub fn ground_irradiance(
+    atmosphere: &Atmosphere,
+    ground_point: DVec3,
+    sun_direction: DVec3,
+    settings: monte_carlo::MonteCarloSettings,
+) -> (Vec<f64>, monte_carlo::MonteCarloEstimate) {
     let normal = ground_point.normalize_or(DVec3::Z);
     let point = normal * atmosphere.bottom_radius_m;
     let cos_sun = normal.dot(sun_direction).max(0.0);
-    let to_sun = sun_transmittance(atmosphere, point, sun_direction, OPTICAL_DEPTH_RELATIVE_TOLERANCE);
-    let direct = (0..atmosphere.channel_count()).map(|channel| atmosphere.solar_irradiance[channel] * cos_sun * to_sun[channel]).collect();
-    (direct, monte_carlo::diffuse_flux(atmosphere, point, normal, sun_direction, settings))
+    let to_sun = sun_transmittance(
+        atmosphere,
+        point,
+        sun_direction,
+        OPTICAL_DEPTH_RELATIVE_TOLERANCE,
+    );
+    let direct = (0..atmosphere.channel_count())
+        .map(|channel| atmosphere.solar_irradiance[channel] * cos_sun * to_sun[channel])
+        .collect();
+    (
+        direct,
+        monte_carlo::diffuse_flux(atmosphere, point, normal, sun_direction, settings),
+    )
 }

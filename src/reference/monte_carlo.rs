@@ -49,7 +49,13 @@ pub struct MonteCarloSettings {
 
 impl Default for MonteCarloSettings {
     fn default() -> Self {
-        MonteCarloSettings { paths: 20_000, target_relative_error: None, max_paths: 20_000, max_order: None, seed: 0x5EED }
+        MonteCarloSettings {
+            paths: 20_000,
+            target_relative_error: None,
+            max_paths: 20_000,
+            max_order: None,
+            seed: 0x5EED,
+        }
     }
 }
 
@@ -68,8 +74,22 @@ enum FlightEnd {
 }
 
 /// Samples the distance to the next real collision on `segment` by delta tracking.
-fn sample_flight(atmosphere: &Atmosphere, channel: usize, origin: DVec3, direction: DVec3, segment: Segment, majorant: f64, rng: &mut Rng) -> FlightEnd {
-    let boundary = || if segment.hits_ground { FlightEnd::Ground(segment.end_m) } else { FlightEnd::Escaped };
+fn sample_flight(
+    atmosphere: &Atmosphere,
+    channel: usize,
+    origin: DVec3,
+    direction: DVec3,
+    segment: Segment,
+    majorant: f64,
+    rng: &mut Rng,
+) -> FlightEnd {
+    let boundary = || {
+        if segment.hits_ground {
+            FlightEnd::Ground(segment.end_m)
+        } else {
+            FlightEnd::Escaped
+        }
+    };
     if majorant <= 0.0 {
         return boundary();
     }
@@ -83,7 +103,11 @@ fn sample_flight(atmosphere: &Atmosphere, channel: usize, origin: DVec3, directi
         let extinction: f64 = atmosphere
             .constituents
             .iter()
-            .map(|constituent| constituent.profile.density_at(altitude) * (constituent.scattering_per_m[channel] + constituent.absorption_per_m[channel]))
+            .map(|constituent| {
+                constituent.profile.density_at(altitude)
+                    * (constituent.scattering_per_m[channel]
+                        + constituent.absorption_per_m[channel])
+            })
             .sum();
         if rng.uniform() * majorant < extinction {
             return FlightEnd::Medium(distance);
@@ -145,8 +169,22 @@ struct PathKind {
 }
 
 /// One path's estimate of radiance in `channel` arriving at `origin` from `direction`.
-fn trace_path(atmosphere: &Atmosphere, channel: usize, origin: DVec3, direction: DVec3, sun: DVec3, kind: PathKind, rng: &mut Rng) -> f64 {
-    let majorant: f64 = atmosphere.constituents.iter().map(|constituent| constituent.scattering_per_m[channel] + constituent.absorption_per_m[channel]).sum();
+fn trace_path(
+    atmosphere: &Atmosphere,
+    channel: usize,
+    origin: DVec3,
+    direction: DVec3,
+    sun: DVec3,
+    kind: PathKind,
+    rng: &mut Rng,
+) -> f64 {
+    let majorant: f64 = atmosphere
+        .constituents
+        .iter()
+        .map(|constituent| {
+            constituent.scattering_per_m[channel] + constituent.absorption_per_m[channel]
+        })
+        .sum();
     let irradiance = atmosphere.solar_irradiance[channel];
     let max_order = kind.max_order.unwrap_or(ORDER_CAP).min(ORDER_CAP);
     let counts = |order: u32| order >= kind.min_order && order <= max_order;
@@ -157,13 +195,17 @@ fn trace_path(atmosphere: &Atmosphere, channel: usize, origin: DVec3, direction:
     let mut total = 0.0;
     let mut densities = vec![0.0; atmosphere.constituents.len()];
     loop {
-        let Some(mut segment) = atmosphere_segment(atmosphere, position, direction) else { break };
+        let Some(mut segment) = atmosphere_segment(atmosphere, position, direction) else {
+            break;
+        };
         if order == 0 && segment.end_m > kind.first_flight_max_m {
             // Past the point the path's first event does not count: as if the ray ended there.
             segment.end_m = kind.first_flight_max_m.max(segment.start_m);
             segment.hits_ground = false;
         }
-        match sample_flight(atmosphere, channel, position, direction, segment, majorant, rng) {
+        match sample_flight(
+            atmosphere, channel, position, direction, segment, majorant, rng,
+        ) {
             FlightEnd::Escaped => break,
             FlightEnd::Ground(distance) => {
                 if order == 0 && !kind.first_ground_hit_reflects {
@@ -175,7 +217,8 @@ fn trace_path(atmosphere: &Atmosphere, channel: usize, origin: DVec3, direction:
                 let albedo = atmosphere.ground_albedo[channel];
                 let cos_sun = normal.dot(sun);
                 if counts(order) && cos_sun > 0.0 && albedo > 0.0 {
-                    let to_sun = sun_transmittance(atmosphere, ground, sun, VERTEX_SUN_TOLERANCE)[channel];
+                    let to_sun =
+                        sun_transmittance(atmosphere, ground, sun, VERTEX_SUN_TOLERANCE)[channel];
                     total += weight * albedo / PI * cos_sun * to_sun * irradiance;
                 }
                 if order >= max_order || albedo == 0.0 {
@@ -194,7 +237,9 @@ fn trace_path(atmosphere: &Atmosphere, channel: usize, origin: DVec3, direction:
                 for (index, constituent) in atmosphere.constituents.iter().enumerate() {
                     densities[index] = constituent.profile.density_at(altitude);
                     scattering += densities[index] * constituent.scattering_per_m[channel];
-                    extinction += densities[index] * (constituent.scattering_per_m[channel] + constituent.absorption_per_m[channel]);
+                    extinction += densities[index]
+                        * (constituent.scattering_per_m[channel]
+                            + constituent.absorption_per_m[channel]);
                 }
                 order += 1;
                 if scattering <= 0.0 || extinction <= 0.0 {
@@ -209,10 +254,15 @@ fn trace_path(atmosphere: &Atmosphere, channel: usize, origin: DVec3, direction:
                         .constituents
                         .iter()
                         .zip(&densities)
-                        .map(|(constituent, density)| density * constituent.scattering_per_m[channel] * constituent.phase.evaluate(nu))
+                        .map(|(constituent, density)| {
+                            density
+                                * constituent.scattering_per_m[channel]
+                                * constituent.phase.evaluate(nu)
+                        })
                         .sum::<f64>()
                         / scattering;
-                    let to_sun = sun_transmittance(atmosphere, point, sun, VERTEX_SUN_TOLERANCE)[channel];
+                    let to_sun =
+                        sun_transmittance(atmosphere, point, sun, VERTEX_SUN_TOLERANCE)[channel];
                     total += weight * phase * to_sun * irradiance;
                 }
                 if order >= max_order {
@@ -255,41 +305,78 @@ const MIN_SCORING_PATHS: f64 = 100.0;
 /// of 4× more paths while a target error is set and not met. When fewer than
 /// [`MIN_SCORING_PATHS`] paths scored by the end, the standard error is unknown and reported as
 /// infinite.
-fn estimate(settings: MonteCarloSettings, stream: u64, deterministic_part: f64, sample: impl Fn(&mut Rng) -> f64 + Sync) -> (f64, f64) {
+fn estimate(
+    settings: MonteCarloSettings,
+    stream: u64,
+    deterministic_part: f64,
+    sample: impl Fn(&mut Rng) -> f64 + Sync,
+) -> (f64, f64) {
     let (mut count, mut sum, mut sum_squares, mut scoring) = (0.0, 0.0, 0.0, 0.0);
     let mut round_paths = settings.paths.max(1);
     let mut round = 0u64;
     loop {
-        let (round_count, round_sum, round_squares, round_scoring) = estimate_round(round_paths, settings.seed.wrapping_add(round.wrapping_mul(0x9E37_79B9)), stream, &sample);
+        let (round_count, round_sum, round_squares, round_scoring) = estimate_round(
+            round_paths,
+            settings.seed.wrapping_add(round.wrapping_mul(0x9E37_79B9)),
+            stream,
+            &sample,
+        );
         count += round_count;
         sum += round_sum;
         sum_squares += round_squares;
         scoring += round_scoring;
         let mean = sum / count;
-        let variance = ((sum_squares / count - mean * mean) * count / (count - 1.0).max(1.0)).max(0.0);
+        let variance =
+            ((sum_squares / count - mean * mean) * count / (count - 1.0).max(1.0)).max(0.0);
         let standard_error = (variance / count).sqrt();
         let out_of_paths = count >= settings.max_paths as f64;
         let done = match settings.target_relative_error {
             None => true,
-            Some(target) => out_of_paths || (scoring >= MIN_SCORING_PATHS && standard_error <= target * (mean + deterministic_part).abs()),
+            Some(target) => {
+                out_of_paths
+                    || (scoring >= MIN_SCORING_PATHS
+                        && standard_error <= target * (mean + deterministic_part).abs())
+            }
         };
         if done {
-            let believed = scoring >= MIN_SCORING_PATHS.min(settings.max_paths as f64 * 0.01).max(10.0);
-            return (mean, if believed { standard_error } else { f64::INFINITY });
+            let believed = scoring
+                >= MIN_SCORING_PATHS
+                    .min(settings.max_paths as f64 * 0.01)
+                    .max(10.0);
+            return (
+                mean,
+                if believed {
+                    standard_error
+                } else {
+                    f64::INFINITY
+                },
+            );
         }
         round += 1;
-        round_paths = ((count * 3.0) as u32).min(settings.max_paths.saturating_sub(count as u32)).max(1);
+        round_paths = ((count * 3.0) as u32)
+            .min(settings.max_paths.saturating_sub(count as u32))
+            .max(1);
     }
 }
 
 /// Count, sum, sum of squares and number of non-zero samples of `paths` samples, in batches of
 /// independent streams.
-fn estimate_round(paths: u32, seed: u64, stream: u64, sample: &(impl Fn(&mut Rng) -> f64 + Sync)) -> (f64, f64, f64, f64) {
+fn estimate_round(
+    paths: u32,
+    seed: u64,
+    stream: u64,
+    sample: &(impl Fn(&mut Rng) -> f64 + Sync),
+) -> (f64, f64, f64, f64) {
     let per_batch = paths.div_ceil(BATCHES).max(1);
     let sums: Vec<(f64, f64, u32, u32)> = (0..BATCHES)
         .into_par_iter()
         .map(|batch| {
-            let mut rng = Rng::new(seed, stream.wrapping_mul(BATCHES as u64).wrapping_add(batch as u64));
+            let mut rng = Rng::new(
+                seed,
+                stream
+                    .wrapping_mul(BATCHES as u64)
+                    .wrapping_add(batch as u64),
+            );
             let (mut sum, mut sum_squares, mut scoring) = (0.0, 0.0, 0u32);
             for _ in 0..per_batch {
                 let value = sample(&mut rng);
@@ -311,8 +398,23 @@ fn estimate_round(paths: u32, seed: u64, stream: u64, sample: &(impl Fn(&mut Rng
 /// Radiance per channel of scattering orders `min_order` and above (to `settings.max_order`)
 /// reaching `camera` from `view_direction`. With `min_order = 2` this is the multiple
 /// scattering that completes [`super::single_scattering`].
-pub fn scattered_radiance(atmosphere: &Atmosphere, camera: DVec3, view_direction: DVec3, sun: DVec3, min_order: u32, settings: MonteCarloSettings) -> MonteCarloEstimate {
-    scattered_radiance_to_target(atmosphere, camera, view_direction, sun, min_order, settings, &vec![0.0; atmosphere.channel_count()])
+pub fn scattered_radiance(
+    atmosphere: &Atmosphere,
+    camera: DVec3,
+    view_direction: DVec3,
+    sun: DVec3,
+    min_order: u32,
+    settings: MonteCarloSettings,
+) -> MonteCarloEstimate {
+    scattered_radiance_to_target(
+        atmosphere,
+        camera,
+        view_direction,
+        sun,
+        min_order,
+        settings,
+        &vec![0.0; atmosphere.channel_count()],
+    )
 }
 
 /// [`scattered_radiance`], with the target error of `settings` taken relative to the whole
@@ -327,7 +429,16 @@ pub fn scattered_radiance_to_target(
     settings: MonteCarloSettings,
     deterministic_part: &[f64],
 ) -> MonteCarloEstimate {
-    scattered_radiance_within(atmosphere, camera, view_direction, sun, min_order, f64::INFINITY, settings, deterministic_part)
+    scattered_radiance_within(
+        atmosphere,
+        camera,
+        view_direction,
+        sun,
+        min_order,
+        f64::INFINITY,
+        settings,
+        deterministic_part,
+    )
 }
 
 /// [`scattered_radiance_to_target`] of the paths whose first event lies within `max_distance_m`
@@ -345,20 +456,46 @@ pub fn scattered_radiance_within(
     deterministic_part: &[f64],
 ) -> MonteCarloEstimate {
     let camera = clamp_above_ground(atmosphere, camera);
-    let kind = PathKind { min_order, max_order: settings.max_order, first_ground_hit_reflects: false, first_flight_max_m: max_distance_m };
+    let kind = PathKind {
+        min_order,
+        max_order: settings.max_order,
+        first_ground_hit_reflects: false,
+        first_flight_max_m: max_distance_m,
+    };
     let (mean, standard_error) = (0..atmosphere.channel_count())
-        .map(|channel| estimate(settings, channel as u64, deterministic_part[channel], |rng| trace_path(atmosphere, channel, camera, view_direction, sun, kind, rng)))
+        .map(|channel| {
+            estimate(
+                settings,
+                channel as u64,
+                deterministic_part[channel],
+                |rng| trace_path(atmosphere, channel, camera, view_direction, sun, kind, rng),
+            )
+        })
         .unzip();
-    MonteCarloEstimate { mean, standard_error }
+    MonteCarloEstimate {
+        mean,
+        standard_error,
+    }
 }
 
 /// Diffuse flux per channel through a horizontal surface at `position`, arriving from the
 /// hemisphere that `facing` points into (`up` at the ground: the downward sky irradiance;
 /// `down` at the top: the upward flux leaving the atmosphere), every order from 1, the direct
 /// beam excluded: `F = ∫ L |cos θ| dω`, sampled with cosine-weighted directions (`F = π E[L]`).
-pub fn diffuse_flux(atmosphere: &Atmosphere, position: DVec3, facing: DVec3, sun: DVec3, settings: MonteCarloSettings) -> MonteCarloEstimate {
+pub fn diffuse_flux(
+    atmosphere: &Atmosphere,
+    position: DVec3,
+    facing: DVec3,
+    sun: DVec3,
+    settings: MonteCarloSettings,
+) -> MonteCarloEstimate {
     let position = clamp_above_ground(atmosphere, position);
-    let kind = PathKind { min_order: 1, max_order: settings.max_order, first_ground_hit_reflects: true, first_flight_max_m: f64::INFINITY };
+    let kind = PathKind {
+        min_order: 1,
+        max_order: settings.max_order,
+        first_ground_hit_reflects: true,
+        first_flight_max_m: f64::INFINITY,
+    };
     let (mean, standard_error) = (0..atmosphere.channel_count())
         .map(|channel| {
             let (mean, error) = estimate(settings, 1000 + channel as u64, 0.0, |rng| {
@@ -368,5 +505,8 @@ pub fn diffuse_flux(atmosphere: &Atmosphere, position: DVec3, facing: DVec3, sun
             (mean * PI, error * PI)
         })
         .unzip();
-    MonteCarloEstimate { mean, standard_error }
+    MonteCarloEstimate {
+        mean,
+        standard_error,
+    }
 }

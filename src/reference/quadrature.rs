@@ -43,7 +43,12 @@ pub struct Estimate {
 
 /// One G7K15 step over [a, b] of a vector-valued integrand (`function(x, out)` writes one value
 /// per channel into `out`): the Kronrod value and |Kronrod − Gauss| per channel.
-fn gauss_kronrod_15(function: &mut dyn FnMut(f64, &mut [f64]), a: f64, b: f64, channels: usize) -> Vec<Estimate> {
+fn gauss_kronrod_15(
+    function: &mut dyn FnMut(f64, &mut [f64]),
+    a: f64,
+    b: f64,
+    channels: usize,
+) -> Vec<Estimate> {
     let centre = 0.5 * (a + b);
     let half_length = 0.5 * (b - a);
     let mut sample = vec![0.0; channels];
@@ -68,7 +73,10 @@ fn gauss_kronrod_15(function: &mut dyn FnMut(f64, &mut [f64]), a: f64, b: f64, c
         }
     }
     (0..channels)
-        .map(|channel| Estimate { value: kronrod[channel] * half_length, error: ((kronrod[channel] - gauss[channel]) * half_length).abs() })
+        .map(|channel| Estimate {
+            value: kronrod[channel] * half_length,
+            error: ((kronrod[channel] - gauss[channel]) * half_length).abs(),
+        })
         .collect()
 }
 
@@ -88,18 +96,41 @@ pub fn integrate_channels(
     max_intervals: usize,
 ) -> Vec<Estimate> {
     if !(b > a) {
-        return vec![Estimate { value: 0.0, error: 0.0 }; channels];
+        return vec![
+            Estimate {
+                value: 0.0,
+                error: 0.0
+            };
+            channels
+        ];
     }
-    let mut edges: Vec<f64> = std::iter::once(a).chain(breakpoints.iter().copied().filter(|&x| x > a && x < b)).chain(std::iter::once(b)).collect();
+    let mut edges: Vec<f64> = std::iter::once(a)
+        .chain(breakpoints.iter().copied().filter(|&x| x > a && x < b))
+        .chain(std::iter::once(b))
+        .collect();
     edges.sort_by(f64::total_cmp);
     edges.dedup();
-    let mut intervals: Vec<(f64, f64, Vec<Estimate>)> =
-        edges.windows(2).map(|pair| (pair[0], pair[1], gauss_kronrod_15(&mut function, pair[0], pair[1], channels))).collect();
+    let mut intervals: Vec<(f64, f64, Vec<Estimate>)> = edges
+        .windows(2)
+        .map(|pair| {
+            (
+                pair[0],
+                pair[1],
+                gauss_kronrod_15(&mut function, pair[0], pair[1], channels),
+            )
+        })
+        .collect();
     loop {
         let totals: Vec<Estimate> = (0..channels)
             .map(|channel| Estimate {
-                value: intervals.iter().map(|interval| interval.2[channel].value).sum(),
-                error: intervals.iter().map(|interval| interval.2[channel].error).sum(),
+                value: intervals
+                    .iter()
+                    .map(|interval| interval.2[channel].value)
+                    .sum(),
+                error: intervals
+                    .iter()
+                    .map(|interval| interval.2[channel].error)
+                    .sum(),
             })
             .collect();
         // Each channel's error measured against its own tolerance; the worst ratio decides.
@@ -107,7 +138,10 @@ pub fn integrate_channels(
             estimates
                 .iter()
                 .zip(totals)
-                .map(|(estimate, total)| estimate.error / (relative_tolerance * total.value.abs()).max(absolute_tolerance))
+                .map(|(estimate, total)| {
+                    estimate.error
+                        / (relative_tolerance * total.value.abs()).max(absolute_tolerance)
+                })
                 .fold(0.0, f64::max)
         };
         if excess(&totals, &totals) <= 1.0 || intervals.len() >= max_intervals {
@@ -124,8 +158,16 @@ pub fn integrate_channels(
         if !(middle > lo && middle < hi) {
             return totals;
         }
-        intervals.push((lo, middle, gauss_kronrod_15(&mut function, lo, middle, channels)));
-        intervals.push((middle, hi, gauss_kronrod_15(&mut function, middle, hi, channels)));
+        intervals.push((
+            lo,
+            middle,
+            gauss_kronrod_15(&mut function, lo, middle, channels),
+        ));
+        intervals.push((
+            middle,
+            hi,
+            gauss_kronrod_15(&mut function, middle, hi, channels),
+        ));
     }
 }
 
@@ -139,5 +181,14 @@ pub fn integrate(
     absolute_tolerance: f64,
     max_intervals: usize,
 ) -> Estimate {
-    integrate_channels(|x, out| out[0] = function(x), 1, a, b, breakpoints, relative_tolerance, absolute_tolerance, max_intervals)[0]
+    integrate_channels(
+        |x, out| out[0] = function(x),
+        1,
+        a,
+        b,
+        breakpoints,
+        relative_tolerance,
+        absolute_tolerance,
+        max_intervals,
+    )[0]
 }

@@ -20,7 +20,14 @@ impl Rng {
     /// A generator for stream `stream` of seed `seed`.
     pub fn new(seed: u64, stream: u64) -> Rng {
         let mut mix = seed ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03);
-        Rng { state: [splitmix64(&mut mix), splitmix64(&mut mix), splitmix64(&mut mix), splitmix64(&mut mix)] }
+        Rng {
+            state: [
+                splitmix64(&mut mix),
+                splitmix64(&mut mix),
+                splitmix64(&mut mix),
+                splitmix64(&mut mix),
+            ],
+        }
     }
 
     pub fn next_u64(&mut self) -> u64 {

@@ -92,7 +92,9 @@ impl FrameSettings {
         }
         let bottom_km = scene.atmosphere.bottom_radius_m / 1000.0;
         let surface_km = match terrain {
-            Some(params) if flags & FLAG_TERRAIN != 0 => terrain::surface_height_km(params, [0.0, 0.0]) as f64,
+            Some(params) if flags & FLAG_TERRAIN != 0 => {
+                terrain::surface_height_km(params, [0.0, 0.0]) as f64
+            }
             _ => 0.0,
         };
         let height_km = scene.camera.altitude_m.max(MIN_CAMERA_HEIGHT_M) / 1000.0;
@@ -100,8 +102,14 @@ impl FrameSettings {
             width: scene.render.width,
             height: scene.render.height,
             camera_km: DVec3::new(0.0, 0.0, bottom_km + surface_km + height_km),
-            view: direction_from_angles(scene.camera.view_zenith_deg.to_radians(), scene.camera.view_azimuth_deg.to_radians()),
-            sun: direction_from_angles(scene.sun.zenith_deg.to_radians(), scene.sun.azimuth_deg.to_radians()),
+            view: direction_from_angles(
+                scene.camera.view_zenith_deg.to_radians(),
+                scene.camera.view_azimuth_deg.to_radians(),
+            ),
+            sun: direction_from_angles(
+                scene.sun.zenith_deg.to_radians(),
+                scene.sun.azimuth_deg.to_radians(),
+            ),
             fov_deg: scene.camera.fov_deg,
             exposure: scene.render.exposure,
             tonemap: scene.render.tonemap,
@@ -115,7 +123,11 @@ impl FrameSettings {
     pub fn basis(&self) -> (DVec3, DVec3, DVec3) {
         let forward = self.view.normalize();
         let zenith = self.camera_km.normalize_or(DVec3::Z);
-        let reference = if forward.cross(zenith).length() > 1e-6 { zenith } else { DVec3::X };
+        let reference = if forward.cross(zenith).length() > 1e-6 {
+            zenith
+        } else {
+            DVec3::X
+        };
         let right = forward.cross(reference).normalize();
         (right, right.cross(forward), forward)
     }
@@ -128,13 +140,15 @@ impl FrameSettings {
         let aspect = self.width as f64 / self.height as f64;
         let ndc_x = (x as f64 + 0.5) / self.width as f64 * 2.0 - 1.0;
         let ndc_y = (y as f64 + 0.5) / self.height as f64 * 2.0 - 1.0;
-        (forward + right * (ndc_x * tan_half_fov * aspect) - up * (ndc_y * tan_half_fov)).normalize()
+        (forward + right * (ndc_x * tan_half_fov * aspect) - up * (ndc_y * tan_half_fov))
+            .normalize()
     }
 
     /// The GPU form, with the scattering coefficients of tables A and B (per metre).
     pub fn to_gpu(&self, scattering_a: [f64; 4], scattering_b: [f64; 4]) -> FrameGpu {
         let (right, up, forward) = self.basis();
-        let vec3 = |v: DVec3| -> [f32; 3] { Vec3::new(v.x as f32, v.y as f32, v.z as f32).to_array() };
+        let vec3 =
+            |v: DVec3| -> [f32; 3] { Vec3::new(v.x as f32, v.y as f32, v.z as f32).to_array() };
         FrameGpu {
             camera_km: vec3(self.camera_km),
             tan_half_fov: (0.5 * self.fov_deg.to_radians()).tan() as f32,
@@ -175,7 +189,10 @@ pub fn mirrored_layout() -> (&'static str, usize, Vec<(&'static str, usize)>) {
             ("up", offset_of!(FrameGpu, up)),
             ("exposure", offset_of!(FrameGpu, exposure)),
             ("forward", offset_of!(FrameGpu, forward)),
-            ("sun_angular_radius", offset_of!(FrameGpu, sun_angular_radius)),
+            (
+                "sun_angular_radius",
+                offset_of!(FrameGpu, sun_angular_radius),
+            ),
             ("sun_direction", offset_of!(FrameGpu, sun_direction)),
             ("flags", offset_of!(FrameGpu, flags)),
             ("scattering_a", offset_of!(FrameGpu, scattering_a)),

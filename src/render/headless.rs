@@ -25,12 +25,19 @@ pub struct HeadlessFrame {
 
 /// Renders `scene` once: from `tables` when given (an imported set, whose atmosphere then
 /// replaces the scene's), else from a bake of the scene's `[bake]` settings.
-pub fn render_scene(context: &GpuContext, scene: &Scene, tables: Option<&TableSet>) -> anyhow::Result<HeadlessFrame> {
+pub fn render_scene(
+    context: &GpuContext,
+    scene: &Scene,
+    tables: Option<&TableSet>,
+) -> anyhow::Result<HeadlessFrame> {
     Renderer::check_size(context, scene.render.width, scene.render.height)?;
     let scene_of_tables;
     let scene = match tables {
         Some(set) => {
-            scene_of_tables = Scene { atmosphere: set.provenance.atmosphere.clone(), ..scene.clone() };
+            scene_of_tables = Scene {
+                atmosphere: set.provenance.atmosphere.clone(),
+                ..scene.clone()
+            };
             &scene_of_tables
         }
         None => scene,
@@ -58,25 +65,61 @@ pub fn render_scene(context: &GpuContext, scene: &Scene, tables: Option<&TableSe
     let mut pipelines = Vec::new();
     let terrain = if scene.effects.terrain {
         let generator = TerrainGenerator::new(context)?;
-        pipelines.extend(TerrainGenerator::PIPELINES.iter().map(|name| name.to_string()));
-        let (surface, timings) = generator.generate(context, TerrainParamsGpu::new(&scene.terrain, 0.0, HEIGHTMAP_SIZE), None)?;
-        passes.extend(timings.into_iter().map(|pass| ("terrain".to_string(), pass)));
+        pipelines.extend(
+            TerrainGenerator::PIPELINES
+                .iter()
+                .map(|name| name.to_string()),
+        );
+        let (surface, timings) = generator.generate(
+            context,
+            TerrainParamsGpu::new(&scene.terrain, 0.0, HEIGHTMAP_SIZE),
+            None,
+        )?;
+        passes.extend(
+            timings
+                .into_iter()
+                .map(|pass| ("terrain".to_string(), pass)),
+        );
         Some(surface)
     } else {
         None
     };
-    let settings = FrameSettings::from_scene(scene, terrain.as_ref().map(|surface| &surface.params));
+    let settings =
+        FrameSettings::from_scene(scene, terrain.as_ref().map(|surface| &surface.params));
     let (scattering_a, scattering_b) = table_scattering(atmosphere);
     let mut renderer = Renderer::new(context)?;
-    let frame = renderer.render_and_read(context, &gpu_tables, terrain.as_ref(), &settings, scattering_a, scattering_b)?;
-    passes.extend(frame.timings.iter().cloned().map(|pass| ("frame".to_string(), pass)));
-    pipelines.extend(renderer.pipelines_created().iter().map(|name| name.to_string()));
-    Ok(HeadlessFrame { frame, passes, pipelines })
+    let frame = renderer.render_and_read(
+        context,
+        &gpu_tables,
+        terrain.as_ref(),
+        &settings,
+        scattering_a,
+        scattering_b,
+    )?;
+    passes.extend(
+        frame
+            .timings
+            .iter()
+            .cloned()
+            .map(|pass| ("frame".to_string(), pass)),
+    );
+    pipelines.extend(
+        renderer
+            .pipelines_created()
+            .iter()
+            .map(|name| name.to_string()),
+    );
+    Ok(HeadlessFrame {
+        frame,
+        passes,
+        pipelines,
+    })
 }
 
 /// PNG bytes of the tone-mapped frame.
 pub fn png_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
-    let image = image::RgbaImage::from_raw(frame.width, frame.height, frame.ldr.clone()).context("frame size and pixel count disagree")?;
+    let image = image::RgbaImage::from_raw(frame.width, frame.height, frame.ldr.clone())
+        .context("frame size and pixel count disagree")?;
     let mut bytes = std::io::Cursor::new(Vec::new());
     image.write_to(&mut bytes, image::ImageFormat::Png)?;
     Ok(bytes.into_inner())
@@ -94,9 +137,22 @@ pub fn exr_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
     let mut attributes = LayerAttributes::named("frame");
     attributes.software_name = Some(Text::from(format!("skylut {}", crate::VERSION).as_str()));
     attributes.comments = Some(Text::from("linear radiance per steradian in the atmosphere's solar irradiance unit; A: distance to the surface hit, km (0: sky)"));
-    let layer = Layer::new((width, frame.height as usize), attributes, Encoding { compression: Compression::ZIP16, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing }, channels);
+    let layer = Layer::new(
+        (width, frame.height as usize),
+        attributes,
+        Encoding {
+            compression: Compression::ZIP16,
+            blocks: Blocks::ScanLines,
+            line_order: LineOrder::Increasing,
+        },
+        channels,
+    );
     let mut bytes = std::io::Cursor::new(Vec::new());
-    Image::from_layer(layer).write().non_parallel().to_buffered(&mut bytes).context("cannot encode the frame as EXR")?;
+    Image::from_layer(layer)
+        .write()
+        .non_parallel()
+        .to_buffered(&mut bytes)
+        .context("cannot encode the frame as EXR")?;
     Ok(bytes.into_inner())
 }
 
@@ -125,5 +181,6 @@ pub fn write_frame(frame: &RenderedFrame, path: &Path) -> anyhow::Result<()> {
         FrameFormat::Png => png_bytes(frame)?,
         FrameFormat::Exr => exr_bytes(frame)?,
     };
-    crate::files::write_atomically(path, &bytes).with_context(|| format!("cannot write {}", path.display()))
+    crate::files::write_atomically(path, &bytes)
+        .with_context(|| format!("cannot write {}", path.display()))
 }

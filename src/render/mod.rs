@@ -8,11 +8,14 @@ pub mod headless;
 pub mod tonemap;
 
 use crate::atmosphere::Atmosphere;
+use crate::bake::tables::{format_of, PublishedViews};
 use crate::bake::Baker;
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
-use crate::bake::tables::{format_of, PublishedViews};
-use crate::gpu::{buffer_bind_group, compute_pipeline, compute_pipeline_specialised, half, readback, storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts};
+use crate::gpu::{
+    buffer_bind_group, compute_pipeline, compute_pipeline_specialised, half, readback,
+    storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts,
+};
 use crate::lut::LutData;
 use crate::terrain::TerrainSurface;
 use frame::{FrameGpu, FrameSettings};
@@ -30,16 +33,47 @@ impl<'a> GpuTables<'a> {
     /// The tables of a baker's last bake.
     pub fn from_baker(baker: &'a Baker) -> Result<GpuTables<'a>, GpuError> {
         let tables = baker.tables().ok_or(GpuError::NotBaked)?;
-        Ok(GpuTables { atmosphere: baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?, layout: baker.layout().ok_or(GpuError::NotBaked)?, views: tables.published() })
+        Ok(GpuTables {
+            atmosphere: baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?,
+            layout: baker.layout().ok_or(GpuError::NotBaked)?,
+            views: tables.published(),
+        })
     }
 
     /// Bind group 2 of a frame pass (`shaders/common/lut_tables.wgsl`): the published tables in
     /// the slots the lookups read them from, `placeholder_3d` for the density, and `sampler`.
-    pub fn bind_group(&self, device: &wgpu::Device, layout: &wgpu::BindGroupLayout, placeholder_3d: &wgpu::TextureView, sampler: &wgpu::Sampler) -> wgpu::BindGroup {
-        let views = [self.views.transmittance, self.views.irradiance, self.views.scattering, self.views.single_mie, self.views.multiple, placeholder_3d];
-        let mut entries: Vec<wgpu::BindGroupEntry> = views.iter().enumerate().map(|(binding, view)| wgpu::BindGroupEntry { binding: binding as u32, resource: wgpu::BindingResource::TextureView(view) }).collect();
-        entries.push(wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(sampler) });
-        device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("tables"), layout, entries: &entries })
+    pub fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        placeholder_3d: &wgpu::TextureView,
+        sampler: &wgpu::Sampler,
+    ) -> wgpu::BindGroup {
+        let views = [
+            self.views.transmittance,
+            self.views.irradiance,
+            self.views.scattering,
+            self.views.single_mie,
+            self.views.multiple,
+            placeholder_3d,
+        ];
+        let mut entries: Vec<wgpu::BindGroupEntry> = views
+            .iter()
+            .enumerate()
+            .map(|(binding, view)| wgpu::BindGroupEntry {
+                binding: binding as u32,
+                resource: wgpu::BindingResource::TextureView(view),
+            })
+            .collect();
+        entries.push(wgpu::BindGroupEntry {
+            binding: 6,
+            resource: wgpu::BindingResource::Sampler(sampler),
+        });
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tables"),
+            layout,
+            entries: &entries,
+        })
     }
 }
 
@@ -51,12 +85,22 @@ pub struct UploadedTables {
 }
 
 /// A texture of `size` texels (x, y, z; z = 1 for a 2D table) holding `texels` at `precision`.
-fn table_texture(context: &GpuContext, label: &str, size: [u32; 3], three_d: bool, precision: crate::scene::Precision, texels: &[[f32; 4]]) -> wgpu::TextureView {
+fn table_texture(
+    context: &GpuContext,
+    label: &str,
+    size: [u32; 3],
+    three_d: bool,
+    precision: crate::scene::Precision,
+    texels: &[[f32; 4]],
+) -> wgpu::TextureView {
     use wgpu::util::DeviceExt;
     let format = format_of(precision);
     let packed: Vec<half::PackedTexel>;
     let contents: &[u8] = if format == wgpu::TextureFormat::Rgba16Float {
-        packed = texels.iter().map(|&texel| half::pack_texel(texel)).collect();
+        packed = texels
+            .iter()
+            .map(|&texel| half::pack_texel(texel))
+            .collect();
         bytemuck::cast_slice(&packed)
     } else {
         bytemuck::cast_slice(texels)
@@ -65,10 +109,18 @@ fn table_texture(context: &GpuContext, label: &str, size: [u32; 3], three_d: boo
         &context.queue,
         &wgpu::TextureDescriptor {
             label: Some(label),
-            size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
+            size: wgpu::Extent3d {
+                width: size[0],
+                height: size[1],
+                depth_or_array_layers: size[2],
+            },
             mip_level_count: 1,
             sample_count: 1,
-            dimension: if three_d { wgpu::TextureDimension::D3 } else { wgpu::TextureDimension::D2 },
+            dimension: if three_d {
+                wgpu::TextureDimension::D3
+            } else {
+                wgpu::TextureDimension::D2
+            },
             format,
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
@@ -87,13 +139,14 @@ impl UploadedTables {
         let placeholder = [[0.0f32; 4]];
         let mapping = &data.mapping;
         let [nu, mu_s, mu, r] = mapping.scattering_size;
-        let upload = |label: &str, texels: &[[f32; 4]], size: [u32; 3], three_d: bool, precision| {
-            if texels.is_empty() {
-                table_texture(context, label, [1, 1, 1], three_d, precision, &placeholder)
-            } else {
-                table_texture(context, label, size, three_d, precision, texels)
-            }
-        };
+        let upload =
+            |label: &str, texels: &[[f32; 4]], size: [u32; 3], three_d: bool, precision| {
+                if texels.is_empty() {
+                    table_texture(context, label, [1, 1, 1], three_d, precision, &placeholder)
+                } else {
+                    table_texture(context, label, size, three_d, precision, texels)
+                }
+            };
         let layout = LutLayoutGpu {
             transmittance_size: mapping.transmittance_size,
             irradiance_size: mapping.irradiance_size,
@@ -104,10 +157,14 @@ impl UploadedTables {
             phase_b_kind: data.phase_b.gpu_code(),
             phase_b_g: data.phase_b.asymmetry() as f32,
             transfer_size: data.transfer_size,
-            absent_tables: [(&data.single_mie, uniforms::ABSENT_SINGLE_B), (&data.multiple, uniforms::ABSENT_MULTIPLE), (&data.irradiance, uniforms::ABSENT_IRRADIANCE)]
-                .iter()
-                .filter(|(table, _)| table.is_empty())
-                .fold(0, |bits, (_, bit)| bits | bit),
+            absent_tables: [
+                (&data.single_mie, uniforms::ABSENT_SINGLE_B),
+                (&data.multiple, uniforms::ABSENT_MULTIPLE),
+                (&data.irradiance, uniforms::ABSENT_IRRADIANCE),
+            ]
+            .iter()
+            .filter(|(table, _)| table.is_empty())
+            .fold(0, |bits, (_, bit)| bits | bit),
             ..Default::default()
         };
         let scattering_extent = [nu * mu_s, mu, r];
@@ -118,26 +175,73 @@ impl UploadedTables {
             atmosphere: AtmosphereBuffers::new(device, &AtmosphereGpu::new(atmosphere, 0)),
             layout,
             views: [
-                upload("transmittance", &data.transmittance, [tw, th, 1], false, data.transmittance_precision),
-                upload("irradiance", &data.irradiance, [iw, ih, 1], false, precision),
-                upload("scattering", &data.scattering, scattering_extent, true, precision),
-                upload("single mie", &data.single_mie, scattering_extent, true, precision),
-                upload("multiple", &data.multiple, scattering_extent, true, precision),
+                upload(
+                    "transmittance",
+                    &data.transmittance,
+                    [tw, th, 1],
+                    false,
+                    data.transmittance_precision,
+                ),
+                upload(
+                    "irradiance",
+                    &data.irradiance,
+                    [iw, ih, 1],
+                    false,
+                    precision,
+                ),
+                upload(
+                    "scattering",
+                    &data.scattering,
+                    scattering_extent,
+                    true,
+                    precision,
+                ),
+                upload(
+                    "single mie",
+                    &data.single_mie,
+                    scattering_extent,
+                    true,
+                    precision,
+                ),
+                upload(
+                    "multiple",
+                    &data.multiple,
+                    scattering_extent,
+                    true,
+                    precision,
+                ),
             ],
         }
     }
 
     pub fn tables(&self) -> GpuTables<'_> {
         let [transmittance, irradiance, scattering, single_mie, multiple] = &self.views;
-        GpuTables { atmosphere: &self.atmosphere, layout: self.layout, views: PublishedViews { transmittance, irradiance, scattering, single_mie, multiple } }
+        GpuTables {
+            atmosphere: &self.atmosphere,
+            layout: self.layout,
+            views: PublishedViews {
+                transmittance,
+                irradiance,
+                scattering,
+                single_mie,
+                multiple,
+            },
+        }
     }
 }
 
 /// A compute pass, timed by `profiler` when there is one.
-fn begin_pass<'encoder>(profiler: Option<&mut Profiler>, encoder: &'encoder mut wgpu::CommandEncoder, label: &str) -> wgpu::ComputePass<'encoder> {
+fn begin_pass<'encoder>(
+    profiler: Option<&mut Profiler>,
+    encoder: &'encoder mut wgpu::CommandEncoder,
+    label: &str,
+) -> wgpu::ComputePass<'encoder> {
     match profiler {
         Some(profiler) => profiler.compute_pass(encoder, label),
-        None => encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: None }),
+        None => encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(label),
+            timestamp_writes: None,
+        }),
     }
 }
 
@@ -161,7 +265,12 @@ impl RenderedFrame {
 
     pub fn ldr_at(&self, x: u32, y: u32) -> [u8; 4] {
         let index = 4 * (x + self.width * y) as usize;
-        [self.ldr[index], self.ldr[index + 1], self.ldr[index + 2], self.ldr[index + 3]]
+        [
+            self.ldr[index],
+            self.ldr[index + 1],
+            self.ldr[index + 2],
+            self.ldr[index + 3],
+        ]
     }
 }
 
@@ -169,7 +278,12 @@ impl RenderedFrame {
 /// size stays.
 /// The frame flags that select a variant of the shading pass: each is a WGSL `override` of
 /// `shaders/render.wgsl`, compiled out of the variants that do not use it.
-pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY | frame::FLAG_SUN_DISC | frame::FLAG_LIMB_DARKENING | frame::FLAG_AERIAL_PERSPECTIVE | frame::FLAG_GRID | frame::FLAG_LIGHT_SHAFTS;
+pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY
+    | frame::FLAG_SUN_DISC
+    | frame::FLAG_LIMB_DARKENING
+    | frame::FLAG_AERIAL_PERSPECTIVE
+    | frame::FLAG_GRID
+    | frame::FLAG_LIGHT_SHAFTS;
 
 /// Texels per side of the sun's shadow map of the light shafts (WGSL `SHAFT_MAP_SIZE`,
 /// shaders/common/heightfield.wgsl): one altitude (f32, km) per texel over the terrain's extent.
@@ -222,23 +336,82 @@ struct FrameTargets {
 impl Renderer {
     pub fn new(context: &GpuContext) -> Result<Renderer, GpuError> {
         let device = &context.device;
-        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries });
-        let TablePassLayouts { atmosphere: atmosphere_layout, lut: lut_layout, tables: tables_layout } = TablePassLayouts::new(device);
-        let frame_layout = layout("frame", &[uniform_entry(0), uniform_entry(1), storage_entry(2, true), storage_entry(3, false), storage_entry(4, false), storage_entry(5, false)]);
-        let tonemap_layout = layout("tonemap", &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)]);
-        let frame_layouts = [&atmosphere_layout, &lut_layout, &tables_layout, &frame_layout];
+        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        let TablePassLayouts {
+            atmosphere: atmosphere_layout,
+            lut: lut_layout,
+            tables: tables_layout,
+        } = TablePassLayouts::new(device);
+        let frame_layout = layout(
+            "frame",
+            &[
+                uniform_entry(0),
+                uniform_entry(1),
+                storage_entry(2, true),
+                storage_entry(3, false),
+                storage_entry(4, false),
+                storage_entry(5, false),
+            ],
+        );
+        let tonemap_layout = layout(
+            "tonemap",
+            &[
+                uniform_entry(0),
+                storage_entry(1, true),
+                storage_entry(2, false),
+            ],
+        );
+        let frame_layouts = [
+            &atmosphere_layout,
+            &lut_layout,
+            &tables_layout,
+            &frame_layout,
+        ];
         let march_pipeline = compute_pipeline(device, "render_march.wgsl", &frame_layouts)?;
         let tonemap_pipeline = compute_pipeline(device, "tonemap.wgsl", &[&tonemap_layout])?;
-        let uniform = |label: &str, size: usize| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size as u64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let uniform = |label: &str, size: usize| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
         let placeholder_3d = crate::gpu::placeholder_texture(device, wgpu::TextureDimension::D3);
-        let shaft_placeholder = device.create_buffer(&wgpu::BufferDescriptor { label: Some("no shadow map"), size: 16, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+        let shaft_placeholder = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("no shadow map"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         // Without terrain the pass still binds a surface: one flat texel, and a zero height bound.
-        let flat_params = crate::terrain::TerrainParamsGpu { heightmap_size: 1, extent_km: 1.0, ..Default::default() };
+        let flat_params = crate::terrain::TerrainParamsGpu {
+            heightmap_size: 1,
+            extent_km: 1.0,
+            ..Default::default()
+        };
         let flat_terrain = TerrainSurface {
             params: flat_params,
-            params_buffer: device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("flat terrain"), contents: bytemuck::bytes_of(&flat_params), usage: wgpu::BufferUsages::UNIFORM }),
-            heights: device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("flat heights"), contents: bytemuck::cast_slice(&[0.0f32]), usage: wgpu::BufferUsages::STORAGE }),
-            surface: device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("flat surface"), contents: bytemuck::cast_slice(&[[0.0f32, 0.0, 1.0, 0.0]]), usage: wgpu::BufferUsages::STORAGE }),
+            params_buffer: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("flat terrain"),
+                contents: bytemuck::bytes_of(&flat_params),
+                usage: wgpu::BufferUsages::UNIFORM,
+            }),
+            heights: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("flat heights"),
+                contents: bytemuck::cast_slice(&[0.0f32]),
+                usage: wgpu::BufferUsages::STORAGE,
+            }),
+            surface: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("flat surface"),
+                contents: bytemuck::cast_slice(&[[0.0f32, 0.0, 1.0, 0.0]]),
+                usage: wgpu::BufferUsages::STORAGE,
+            }),
         };
         Ok(Renderer {
             atmosphere_layout,
@@ -294,7 +467,11 @@ impl Renderer {
     }
 
     /// Checks a frame size against the device: the HDR target is one storage buffer.
-    pub fn check_size(context: &GpuContext, width: u32, height: u32) -> Result<(), crate::error::FieldError> {
+    pub fn check_size(
+        context: &GpuContext,
+        width: u32,
+        height: u32,
+    ) -> Result<(), crate::error::FieldError> {
         let bytes = width as u64 * height as u64 * 16;
         let limit = context.capabilities.max_storage_buffer_binding_size;
         if width == 0 || height == 0 || bytes > limit {
@@ -316,15 +493,38 @@ impl Renderer {
     /// Records the render and tone-mapping passes of one frame into the HDR and LDR buffers
     /// (kept by the renderer until the size changes) and submits them; returns the pass times,
     /// or nothing when timing is off.
-    pub fn render(&mut self, context: &GpuContext, tables: &GpuTables, terrain: Option<&TerrainSurface>, settings: &FrameSettings, scattering_a: [f64; 4], scattering_b: [f64; 4]) -> Result<Vec<PassTiming>, GpuError> {
+    pub fn render(
+        &mut self,
+        context: &GpuContext,
+        tables: &GpuTables,
+        terrain: Option<&TerrainSurface>,
+        settings: &FrameSettings,
+        scattering_a: [f64; 4],
+        scattering_b: [f64; 4],
+    ) -> Result<Vec<PassTiming>, GpuError> {
         let device = &context.device;
         let (width, height) = (settings.width, settings.height);
-        if !matches!(&self.targets, Some(targets) if targets.width == width && targets.height == height) {
-            let create = |label: &str, bytes: u64| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        if !matches!(&self.targets, Some(targets) if targets.width == width && targets.height == height)
+        {
+            let create = |label: &str, bytes: u64| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: bytes,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                })
+            };
             let pixels = width as u64 * height as u64;
-            self.targets = Some(FrameTargets { width, height, hdr: create("hdr frame", pixels * 16), ldr: create("ldr frame", pixels * 4), hits: create("frame hits", pixels * 16) });
+            self.targets = Some(FrameTargets {
+                width,
+                height,
+                hdr: create("hdr frame", pixels * 16),
+                ldr: create("ldr frame", pixels * 4),
+                hits: create("frame hits", pixels * 16),
+            });
         }
-        let FrameTargets { hdr, ldr, hits, .. } = self.targets.as_ref().expect("targets were just created");
+        let FrameTargets { hdr, ldr, hits, .. } =
+            self.targets.as_ref().expect("targets were just created");
         let mut frame = settings.to_gpu(scattering_a, scattering_b);
         let terrain = match terrain {
             Some(surface) => surface,
@@ -333,41 +533,107 @@ impl Renderer {
                 &self.flat_terrain
             }
         };
-        context.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
-        context.queue.write_buffer(&self.lut_buffer, 0, bytemuck::bytes_of(&tables.layout));
-        let atmosphere_group = tables.atmosphere.bind_group(device, &self.atmosphere_layout);
-        let lut_group = buffer_bind_group(device, "lut layout", &self.lut_layout, &[&self.lut_buffer]);
-        let table_group = tables.bind_group(device, &self.tables_layout, &self.placeholder_3d, &self.sampler);
+        context
+            .queue
+            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        context
+            .queue
+            .write_buffer(&self.lut_buffer, 0, bytemuck::bytes_of(&tables.layout));
+        let atmosphere_group = tables
+            .atmosphere
+            .bind_group(device, &self.atmosphere_layout);
+        let lut_group =
+            buffer_bind_group(device, "lut layout", &self.lut_layout, &[&self.lut_buffer]);
+        let table_group = tables.bind_group(
+            device,
+            &self.tables_layout,
+            &self.placeholder_3d,
+            &self.sampler,
+        );
         let shafts = frame.flags & frame::FLAG_LIGHT_SHAFTS != 0;
         if shafts && self.shaft_map.is_none() {
-            let pipeline = compute_pipeline(device, "render_shaft_map.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout])?;
+            let pipeline = compute_pipeline(
+                device,
+                "render_shaft_map.wgsl",
+                &[
+                    &self.atmosphere_layout,
+                    &self.lut_layout,
+                    &self.tables_layout,
+                    &self.frame_layout,
+                ],
+            )?;
             let bytes = (SHAFT_MAP_SIZE * SHAFT_MAP_SIZE) as u64 * 4;
-            let map = device.create_buffer(&wgpu::BufferDescriptor { label: Some("sun shadow heights"), size: bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+            let map = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sun shadow heights"),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
             self.shaft_map = Some((pipeline, map));
         }
         let shadow_heights = match &self.shaft_map {
             Some((_, map)) if shafts => map,
             _ => &self.shaft_placeholder,
         };
-        let frame_group = buffer_bind_group(device, "frame", &self.frame_layout, &[&self.frame_buffer, &terrain.params_buffer, &terrain.surface, hdr, hits, shadow_heights]);
-        let tonemap_group = buffer_bind_group(device, "tonemap", &self.tonemap_layout, &[&self.frame_buffer, hdr, ldr]);
+        let frame_group = buffer_bind_group(
+            device,
+            "frame",
+            &self.frame_layout,
+            &[
+                &self.frame_buffer,
+                &terrain.params_buffer,
+                &terrain.surface,
+                hdr,
+                hits,
+                shadow_heights,
+            ],
+        );
+        let tonemap_group = buffer_bind_group(
+            device,
+            "tonemap",
+            &self.tonemap_layout,
+            &[&self.frame_buffer, hdr, ldr],
+        );
         let groups = (width.div_ceil(8), height.div_ceil(8));
         let mut profiler = self.timed.then(|| Profiler::new(context, 5));
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("frame"),
+        });
         if frame.flags & frame::FLAG_SHADOWS != 0 && self.shadow_pipeline.is_none() {
-            self.shadow_pipeline = Some(compute_pipeline(device, "render_shadow.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout])?);
+            self.shadow_pipeline = Some(compute_pipeline(
+                device,
+                "render_shadow.wgsl",
+                &[
+                    &self.atmosphere_layout,
+                    &self.lut_layout,
+                    &self.tables_layout,
+                    &self.frame_layout,
+                ],
+            )?);
         }
         let mut frame_passes = vec![("render_march", &self.march_pipeline, groups)];
-        if let Some(shadow) = self.shadow_pipeline.as_ref().filter(|_| frame.flags & frame::FLAG_SHADOWS != 0) {
+        if let Some(shadow) = self
+            .shadow_pipeline
+            .as_ref()
+            .filter(|_| frame.flags & frame::FLAG_SHADOWS != 0)
+        {
             frame_passes.push(("render_shadow", shadow, groups));
         }
-        let shaft_map_for = (frame.sun_direction, terrain.params, tables.atmosphere.params.clone());
+        let shaft_map_for = (
+            frame.sun_direction,
+            terrain.params,
+            tables.atmosphere.params.clone(),
+        );
         let make_shaft_map = shafts && self.shaft_map_made_for.as_ref() != Some(&shaft_map_for);
         if let Some((pipeline, _)) = self.shaft_map.as_ref().filter(|_| make_shaft_map) {
             let map_groups = SHAFT_MAP_SIZE.div_ceil(8);
             frame_passes.push(("render_shaft_map", pipeline, (map_groups, map_groups)));
         }
-        let flags = if self.specialised { frame.flags & SHADE_VARIANT_FLAGS } else { SHADE_VARIANT_FLAGS };
+        let flags = if self.specialised {
+            frame.flags & SHADE_VARIANT_FLAGS
+        } else {
+            SHADE_VARIANT_FLAGS
+        };
         let variant = flags;
         if !self.shade_pipelines.contains_key(&variant) {
             let on = |flag: u32| if flags & flag != 0 { 1.0 } else { 0.0 };
@@ -379,14 +645,27 @@ impl Renderer {
                 ("GRID_ON", on(frame::FLAG_GRID)),
                 ("LIGHT_SHAFTS_ON", on(frame::FLAG_LIGHT_SHAFTS)),
             ];
-            let pipeline = compute_pipeline_specialised(device, "render.wgsl", &[&self.atmosphere_layout, &self.lut_layout, &self.tables_layout, &self.frame_layout], &constants)?;
+            let pipeline = compute_pipeline_specialised(
+                device,
+                "render.wgsl",
+                &[
+                    &self.atmosphere_layout,
+                    &self.lut_layout,
+                    &self.tables_layout,
+                    &self.frame_layout,
+                ],
+                &constants,
+            )?;
             self.shade_pipelines.insert(variant, pipeline);
         }
         frame_passes.push(("render_shade", &self.shade_pipelines[&variant], groups));
         for (label, pipeline, (groups_x, groups_y)) in frame_passes {
             let mut pass = begin_pass(profiler.as_mut(), &mut encoder, label);
             pass.set_pipeline(pipeline);
-            for (index, group) in [&atmosphere_group, &lut_group, &table_group, &frame_group].into_iter().enumerate() {
+            for (index, group) in [&atmosphere_group, &lut_group, &table_group, &frame_group]
+                .into_iter()
+                .enumerate()
+            {
                 pass.set_bind_group(index as u32, group, &[]);
             }
             pass.dispatch_workgroups(groups_x, groups_y, 1);
@@ -412,12 +691,37 @@ impl Renderer {
     }
 
     /// Renders and reads the frame back.
-    pub fn render_and_read(&mut self, context: &GpuContext, tables: &GpuTables, terrain: Option<&TerrainSurface>, settings: &FrameSettings, scattering_a: [f64; 4], scattering_b: [f64; 4]) -> Result<RenderedFrame, GpuError> {
-        let timings = self.render(context, tables, terrain, settings, scattering_a, scattering_b)?;
+    pub fn render_and_read(
+        &mut self,
+        context: &GpuContext,
+        tables: &GpuTables,
+        terrain: Option<&TerrainSurface>,
+        settings: &FrameSettings,
+        scattering_a: [f64; 4],
+        scattering_b: [f64; 4],
+    ) -> Result<RenderedFrame, GpuError> {
+        let timings = self.render(
+            context,
+            tables,
+            terrain,
+            settings,
+            scattering_a,
+            scattering_b,
+        )?;
         let targets = self.targets.as_ref().expect("render() creates the targets");
         let hdr: Vec<[f32; 4]> = readback::read_buffer(context, &targets.hdr)?;
-        let ldr: Vec<u8> = readback::read_buffer::<u32>(context, &targets.ldr)?.iter().flat_map(|pixel| pixel.to_le_bytes()).collect();
-        Ok(RenderedFrame { width: settings.width, height: settings.height, hdr, ldr, timings, settings: settings.clone() })
+        let ldr: Vec<u8> = readback::read_buffer::<u32>(context, &targets.ldr)?
+            .iter()
+            .flat_map(|pixel| pixel.to_le_bytes())
+            .collect();
+        Ok(RenderedFrame {
+            width: settings.width,
+            height: settings.height,
+            hdr,
+            ldr,
+            timings,
+            settings: settings.clone(),
+        })
     }
 
     /// The sun's shadow map of the last frame with light shafts (SHAFT_MAP_SIZE² altitudes in km,
@@ -431,6 +735,8 @@ impl Renderer {
 
     /// The HDR and LDR targets of the last frame (for a viewer that copies them to a window).
     pub fn targets(&self) -> Option<(&wgpu::Buffer, &wgpu::Buffer)> {
-        self.targets.as_ref().map(|targets| (&targets.hdr, &targets.ldr))
+        self.targets
+            .as_ref()
+            .map(|targets| (&targets.hdr, &targets.ldr))
     }
 }

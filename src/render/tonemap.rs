@@ -21,7 +21,11 @@ pub fn aces(x: f32) -> f32 {
 /// The sRGB transfer function (IEC 61966-2-1) of a linear value, clamped to [0, 1].
 pub fn srgb_encode(linear: f32) -> f32 {
     let c = linear.clamp(0.0, 1.0);
-    if c <= 0.0031308 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    if c <= 0.0031308 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
 }
 
 /// Exposure, curve and sRGB of one channel of radiance, in code values 0–255 (not rounded).

@@ -6,7 +6,10 @@ use toml::de::{DeTable, DeValue};
 pub fn line_and_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
-    let column = before.rfind('\n').map(|newline| before.len() - newline).unwrap_or(before.len() + 1);
+    let column = before
+        .rfind('\n')
+        .map(|newline| before.len() - newline)
+        .unwrap_or(before.len() + 1);
     (line, column)
 }
 
@@ -28,7 +31,12 @@ pub fn line_of_field(text: &str, field: &str) -> Option<usize> {
     let mut segments = field.split('.').peekable();
     while let Some(segment) = segments.next() {
         let (key, index) = split_segment(segment);
-        let Some((_, value)) = table.iter().find(|(name, _)| name.get_ref().as_ref() == key) else { break };
+        let Some((_, value)) = table
+            .iter()
+            .find(|(name, _)| name.get_ref().as_ref() == key)
+        else {
+            break;
+        };
         found = Some(value.span().start);
         let mut value: &DeValue = value.get_ref();
         if let Some(index) = index {

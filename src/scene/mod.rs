@@ -138,7 +138,13 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Camera { altitude_m: 150.0, view_zenith_deg: 88.0, view_azimuth_deg: 30.0, fov_deg: 60.0, ground_bound: false }
+        Camera {
+            altitude_m: 150.0,
+            view_zenith_deg: 88.0,
+            view_azimuth_deg: 30.0,
+            fov_deg: 60.0,
+            ground_bound: false,
+        }
     }
 }
 
@@ -179,7 +185,13 @@ pub struct Sun {
 
 impl Default for Sun {
     fn default() -> Self {
-        Sun { zenith_deg: 75.0, azimuth_deg: 0.0, marker: false, animate: false, animation_speed_deg_per_s: 2.0 }
+        Sun {
+            zenith_deg: 75.0,
+            azimuth_deg: 0.0,
+            marker: false,
+            animate: false,
+            animation_speed_deg_per_s: 2.0,
+        }
     }
 }
 
@@ -260,12 +272,20 @@ pub struct Render {
 
 impl Default for Render {
     fn default() -> Self {
-        Render { width: 1280, height: 720, exposure: 10.0, tonemap: Tonemap::Hable, dither: true }
+        Render {
+            width: 1280,
+            height: 720,
+            exposure: 10.0,
+            tonemap: Tonemap::Hable,
+            dither: true,
+        }
     }
 }
 
 /// Storage precision of a table, as the frame reads it (the bake works in f32 either way).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Precision {
     #[default]
@@ -388,11 +408,23 @@ pub struct Scene {
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     #[error("cannot read scene file {path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("{file}:{line}:{column}: {message}")]
-    Syntax { file: String, line: usize, column: usize, message: String },
+    Syntax {
+        file: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
     #[error("{file}{}: invalid {error}", line.map(|line| format!(":{line}")).unwrap_or_default())]
-    Invalid { file: String, line: Option<usize>, error: FieldError },
+    Invalid {
+        file: String,
+        line: Option<usize>,
+        error: FieldError,
+    },
 }
 
 impl SceneError {
@@ -416,15 +448,26 @@ impl Scene {
 
     /// Reads and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_owned(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
         Scene::parse(&text, &path.display().to_string())
     }
 
     /// Parses and validates scene text; `file_name` is used in messages.
     pub fn parse(text: &str, file_name: &str) -> Result<Scene, SceneError> {
         let file: SceneFile = toml::from_str(text).map_err(|error| {
-            let (line, column) = error.span().map(|span| locate::line_and_column(text, span.start)).unwrap_or((1, 1));
-            SceneError::Syntax { file: file_name.to_owned(), line, column, message: error.message().trim().to_owned() }
+            let (line, column) = error
+                .span()
+                .map(|span| locate::line_and_column(text, span.start))
+                .unwrap_or((1, 1));
+            SceneError::Syntax {
+                file: file_name.to_owned(),
+                line,
+                column,
+                message: error.message().trim().to_owned(),
+            }
         })?;
         Scene::resolve(file).map_err(|error| SceneError::Invalid {
             file: file_name.to_owned(),
@@ -464,30 +507,56 @@ impl Scene {
                 .iter()
                 .map(|entry| Constituent {
                     name: entry.name.clone(),
-                    scattering_per_m: entry.scattering_per_m.clone().unwrap_or_else(|| vec![0.0; channels]),
-                    absorption_per_m: entry.absorption_per_m.clone().unwrap_or_else(|| vec![0.0; channels]),
+                    scattering_per_m: entry
+                        .scattering_per_m
+                        .clone()
+                        .unwrap_or_else(|| vec![0.0; channels]),
+                    absorption_per_m: entry
+                        .absorption_per_m
+                        .clone()
+                        .unwrap_or_else(|| vec![0.0; channels]),
                     profile: entry.profile.clone(),
                     phase: entry.phase.unwrap_or(PhaseFunction::Isotropic),
                 })
                 .collect();
         }
         for (field, scale, name) in [
-            ("atmosphere.rayleigh_scale", section.rayleigh_scale, "rayleigh"),
+            (
+                "atmosphere.rayleigh_scale",
+                section.rayleigh_scale,
+                "rayleigh",
+            ),
             ("atmosphere.mie_scale", section.mie_scale, "mie"),
             ("atmosphere.ozone_scale", section.ozone_scale, "ozone"),
         ] {
             if let Some(scale) = scale {
                 check_range(field, scale, 0.0, 1.0e6)?;
-                for constituent in atmosphere.constituents.iter_mut().filter(|constituent| constituent.name == name) {
-                    constituent.scattering_per_m.iter_mut().chain(constituent.absorption_per_m.iter_mut()).for_each(|value| *value *= scale);
+                for constituent in atmosphere
+                    .constituents
+                    .iter_mut()
+                    .filter(|constituent| constituent.name == name)
+                {
+                    constituent
+                        .scattering_per_m
+                        .iter_mut()
+                        .chain(constituent.absorption_per_m.iter_mut())
+                        .for_each(|value| *value *= scale);
                 }
             }
         }
         if let Some(g) = section.mie_g {
             if !(g.is_finite() && g > -1.0 && g < 1.0) {
-                return Err(FieldError::new("atmosphere.mie_g", g, "accepted: -1 < g < 1"));
+                return Err(FieldError::new(
+                    "atmosphere.mie_g",
+                    g,
+                    "accepted: -1 < g < 1",
+                ));
             }
-            for constituent in atmosphere.constituents.iter_mut().filter(|constituent| constituent.name == "mie") {
+            for constituent in atmosphere
+                .constituents
+                .iter_mut()
+                .filter(|constituent| constituent.name == "mie")
+            {
                 constituent.phase = match constituent.phase {
                     PhaseFunction::HenyeyGreenstein { .. } => PhaseFunction::HenyeyGreenstein { g },
                     _ => PhaseFunction::CornetteShanks { g },
@@ -496,12 +565,14 @@ impl Scene {
         }
         atmosphere.validate()?;
         let effects = file.effects.clone();
-        atmosphere.constituents.retain(|constituent| match constituent.name.as_str() {
-            "rayleigh" => effects.rayleigh,
-            "mie" => effects.mie,
-            "ozone" => effects.ozone,
-            _ => true,
-        });
+        atmosphere
+            .constituents
+            .retain(|constituent| match constituent.name.as_str() {
+                "rayleigh" => effects.rayleigh,
+                "mie" => effects.mie,
+                "ozone" => effects.ozone,
+                _ => true,
+            });
         validate_camera(&file.camera)?;
         validate_sun(&file.sun)?;
         validate_terrain(&file.terrain)?;
@@ -549,24 +620,44 @@ fn validate_camera(camera: &Camera) -> Result<(), FieldError> {
     }
     check_range("camera.altitude_m", camera.altitude_m, -1.0e6, 1.0e12)?;
     check_range("camera.view_zenith_deg", camera.view_zenith_deg, 0.0, 180.0)?;
-    check_range("camera.view_azimuth_deg", camera.view_azimuth_deg, -360.0, 360.0)?;
+    check_range(
+        "camera.view_azimuth_deg",
+        camera.view_azimuth_deg,
+        -360.0,
+        360.0,
+    )?;
     check_range("camera.fov_deg", camera.fov_deg, 0.01, 179.0)
 }
 
 fn validate_sun(sun: &Sun) -> Result<(), FieldError> {
     check_range("sun.zenith_deg", sun.zenith_deg, 0.0, 180.0)?;
     check_range("sun.azimuth_deg", sun.azimuth_deg, -360.0, 360.0)?;
-    check_range("sun.animation_speed_deg_per_s", sun.animation_speed_deg_per_s, -3600.0, 3600.0)
+    check_range(
+        "sun.animation_speed_deg_per_s",
+        sun.animation_speed_deg_per_s,
+        -3600.0,
+        3600.0,
+    )
 }
 
 fn validate_terrain(terrain: &Terrain) -> Result<(), FieldError> {
     check_count("terrain.octaves", terrain.octaves as u64, 1, 16)?;
-    check_range("terrain.frequency_per_km", terrain.frequency_per_km, 1.0e-6, 1.0e3)?;
+    check_range(
+        "terrain.frequency_per_km",
+        terrain.frequency_per_km,
+        1.0e-6,
+        1.0e3,
+    )?;
     check_range("terrain.amplitude_m", terrain.amplitude_m, 0.0, 20_000.0)?;
     check_range("terrain.lacunarity", terrain.lacunarity, 1.0, 8.0)?;
     check_range("terrain.gain", terrain.gain, 0.0, 1.0)?;
     check_range("terrain.extent_m", terrain.extent_m, 1.0, 1.0e7)?;
-    check_range("terrain.animation_speed", terrain.animation_speed, -100.0, 100.0)
+    check_range(
+        "terrain.animation_speed",
+        terrain.animation_speed,
+        -100.0,
+        100.0,
+    )
 }
 
 fn validate_render(render: &Render) -> Result<(), FieldError> {
@@ -576,26 +667,75 @@ fn validate_render(render: &Render) -> Result<(), FieldError> {
 }
 
 fn validate_bake(bake: &Bake) -> Result<(), FieldError> {
-    check_count("bake.scattering_orders", bake.scattering_orders as u64, 1, 16)?;
+    check_count(
+        "bake.scattering_orders",
+        bake.scattering_orders as u64,
+        1,
+        16,
+    )?;
     for (index, &size) in bake.transmittance_size.iter().enumerate() {
-        check_count(&format!("bake.transmittance_size[{index}]"), size as u64, 2, 8192)?;
+        check_count(
+            &format!("bake.transmittance_size[{index}]"),
+            size as u64,
+            2,
+            8192,
+        )?;
     }
     for (index, &size) in bake.scattering_size.iter().enumerate() {
-        check_count(&format!("bake.scattering_size[{index}]"), size as u64, 2, 4096)?;
+        check_count(
+            &format!("bake.scattering_size[{index}]"),
+            size as u64,
+            2,
+            4096,
+        )?;
     }
     for (index, &size) in bake.irradiance_size.iter().enumerate() {
-        check_count(&format!("bake.irradiance_size[{index}]"), size as u64, 2, 8192)?;
+        check_count(
+            &format!("bake.irradiance_size[{index}]"),
+            size as u64,
+            2,
+            8192,
+        )?;
     }
-    check_count("bake.transmittance_samples", bake.transmittance_samples as u64, 1, 100_000)?;
-    check_count("bake.scattering_samples", bake.scattering_samples as u64, 1, 100_000)?;
-    check_count("bake.density_directions", bake.density_directions as u64, 2, 1024)?;
+    check_count(
+        "bake.transmittance_samples",
+        bake.transmittance_samples as u64,
+        1,
+        100_000,
+    )?;
+    check_count(
+        "bake.scattering_samples",
+        bake.scattering_samples as u64,
+        1,
+        100_000,
+    )?;
+    check_count(
+        "bake.density_directions",
+        bake.density_directions as u64,
+        2,
+        1024,
+    )?;
     if bake.scattering_size[2] % 2 != 0 {
-        return Err(FieldError::new("bake.scattering_size[2]", bake.scattering_size[2], "accepted: an even μ size (half the rows are rays that hit the ground)"));
+        return Err(FieldError::new(
+            "bake.scattering_size[2]",
+            bake.scattering_size[2],
+            "accepted: an even μ size (half the rows are rays that hit the ground)",
+        ));
     }
     for (index, &size) in bake.transfer_size.iter().enumerate() {
-        check_count(&format!("bake.transfer_size[{index}]"), size as u64, 2, 4096)?;
+        check_count(
+            &format!("bake.transfer_size[{index}]"),
+            size as u64,
+            2,
+            4096,
+        )?;
     }
-    check_range("bake.max_sun_zenith_deg", bake.max_sun_zenith_deg, 90.0, 180.0)?;
+    check_range(
+        "bake.max_sun_zenith_deg",
+        bake.max_sun_zenith_deg,
+        90.0,
+        180.0,
+    )?;
     check_range("bake.mu_warp", bake.mu_warp, 0.0, 1000.0)
 }
 
@@ -608,7 +748,10 @@ pub fn load_or_default(path: Option<&Path>) -> Result<Scene, SceneError> {
 }
 
 /// [`load_or_default`], then the `[bake]` of a quality preset when one is given.
-pub fn load_with_quality(path: Option<&Path>, quality: Option<Quality>) -> Result<Scene, SceneError> {
+pub fn load_with_quality(
+    path: Option<&Path>,
+    quality: Option<Quality>,
+) -> Result<Scene, SceneError> {
     let mut scene = load_or_default(path)?;
     if let Some(quality) = quality {
         scene.bake = quality.apply(&scene.bake);

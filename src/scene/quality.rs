@@ -61,9 +61,19 @@ impl Quality {
             ..bake.clone()
         };
         match self {
-            Quality::Fast => Bake { scattering_size: [8, 16, 64, 16], density_directions: 4, geometric_tail: false, transmittance_samples: 100, ..balanced },
+            Quality::Fast => Bake {
+                scattering_size: [8, 16, 64, 16],
+                density_directions: 4,
+                geometric_tail: false,
+                transmittance_samples: 100,
+                ..balanced
+            },
             Quality::Balanced => balanced,
-            Quality::ReferenceGrade => Bake { scattering_samples: 100, scattering_orders: 5, ..balanced },
+            Quality::ReferenceGrade => Bake {
+                scattering_samples: 100,
+                scattering_orders: 5,
+                ..balanced
+            },
         }
     }
 }

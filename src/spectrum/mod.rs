@@ -27,7 +27,15 @@ pub fn cie_1931_cmf() -> &'static [DVec3] {
             .skip(1)
             .filter(|line| !line.trim().is_empty())
             .map(|line| {
-                let fields: Vec<f64> = line.split(',').map(|field| field.trim().parse().expect("the CMF table is checked by a test")).collect();
+                let fields: Vec<f64> = line
+                    .split(',')
+                    .map(|field| {
+                        field
+                            .trim()
+                            .parse()
+                            .expect("the CMF table is checked by a test")
+                    })
+                    .collect();
                 DVec3::new(fields[1], fields[2], fields[3])
             })
             .collect()
@@ -37,7 +45,11 @@ pub fn cie_1931_cmf() -> &'static [DVec3] {
 /// Linear interpolation of (wavelength, value) samples at `wavelength_nm`, constant beyond the
 /// ends. The samples need not be sorted.
 pub fn interpolate_samples(wavelengths_nm: &[f64], values: &[f64], wavelength_nm: f64) -> f64 {
-    let mut samples: Vec<(f64, f64)> = wavelengths_nm.iter().copied().zip(values.iter().copied()).collect();
+    let mut samples: Vec<(f64, f64)> = wavelengths_nm
+        .iter()
+        .copied()
+        .zip(values.iter().copied())
+        .collect();
     samples.sort_by(|a, b| a.0.total_cmp(&b.0));
     interpolate_sorted(&samples, wavelength_nm)
 }
@@ -53,7 +65,11 @@ fn interpolate_sorted(samples: &[(f64, f64)], wavelength_nm: f64) -> f64 {
             for pair in samples.windows(2) {
                 let ((l0, v0), (l1, v1)) = (pair[0], pair[1]);
                 if wavelength_nm <= l1 {
-                    let t = if l1 > l0 { (wavelength_nm - l0) / (l1 - l0) } else { 1.0 };
+                    let t = if l1 > l0 {
+                        (wavelength_nm - l0) / (l1 - l0)
+                    } else {
+                        1.0
+                    };
                     return v0 + (v1 - v0) * t;
                 }
             }
@@ -65,7 +81,11 @@ fn interpolate_sorted(samples: &[(f64, f64)], wavelength_nm: f64) -> f64 {
 /// CIE XYZ of a spectral radiance given by samples (W m⁻² sr⁻¹ nm⁻¹ at `wavelengths_nm`):
 /// `X = K_m ∫ L(λ) x̄(λ) dλ`, likewise Y and Z, over 360–830 nm in 1 nm steps (Y in cd m⁻²).
 pub fn spectral_radiance_to_xyz(wavelengths_nm: &[f64], radiance: &[f64]) -> DVec3 {
-    let mut samples: Vec<(f64, f64)> = wavelengths_nm.iter().copied().zip(radiance.iter().copied()).collect();
+    let mut samples: Vec<(f64, f64)> = wavelengths_nm
+        .iter()
+        .copied()
+        .zip(radiance.iter().copied())
+        .collect();
     samples.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut xyz = DVec3::ZERO;
     for (index, cmf) in cie_1931_cmf().iter().enumerate() {
@@ -93,5 +113,9 @@ pub fn xyz_to_linear_srgb(xyz: DVec3) -> DVec3 {
 /// CIE 1931 chromaticity (x, y) of an XYZ colour; (1/3, 1/3) for black, by convention.
 pub fn chromaticity(xyz: DVec3) -> (f64, f64) {
     let sum = xyz.x + xyz.y + xyz.z;
-    if sum > 0.0 { (xyz.x / sum, xyz.y / sum) } else { (1.0 / 3.0, 1.0 / 3.0) }
+    if sum > 0.0 {
+        (xyz.x / sum, xyz.y / sum)
+    } else {
+        (1.0 / 3.0, 1.0 / 3.0)
+    }
 }

@@ -6,7 +6,10 @@
 pub mod noise;
 
 use crate::gpu::profiler::{PassTiming, Profiler};
-use crate::gpu::{buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext, GpuError};
+use crate::gpu::{
+    buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext,
+    GpuError,
+};
 use crate::scene::{NoiseKind, Terrain};
 use bytemuck::{Pod, Zeroable};
 
@@ -35,8 +38,14 @@ impl TerrainParamsGpu {
     /// `animation_speed` first-octave cycles per second along x).
     pub fn new(terrain: &Terrain, time_s: f64, heightmap_size: u32) -> TerrainParamsGpu {
         let amplitude_km = terrain.amplitude_m / 1000.0;
-        let max_height_km: f64 = (0..terrain.octaves).map(|octave| amplitude_km * terrain.gain.powi(octave as i32)).sum();
-        let slide_km = if terrain.frequency_per_km > 0.0 { time_s * terrain.animation_speed / terrain.frequency_per_km } else { 0.0 };
+        let max_height_km: f64 = (0..terrain.octaves)
+            .map(|octave| amplitude_km * terrain.gain.powi(octave as i32))
+            .sum();
+        let slide_km = if terrain.frequency_per_km > 0.0 {
+            time_s * terrain.animation_speed / terrain.frequency_per_km
+        } else {
+            0.0
+        };
         TerrainParamsGpu {
             noise_offset_km: [slide_km as f32, 0.0],
             extent_km: (terrain.extent_m / 1000.0) as f32,
@@ -67,17 +76,26 @@ pub fn mirrored_layout() -> (&'static str, usize, Vec<(&'static str, usize)>) {
         "TerrainParams",
         size_of::<TerrainParamsGpu>(),
         vec![
-            ("noise_offset_km", offset_of!(TerrainParamsGpu, noise_offset_km)),
+            (
+                "noise_offset_km",
+                offset_of!(TerrainParamsGpu, noise_offset_km),
+            ),
             ("extent_km", offset_of!(TerrainParamsGpu, extent_km)),
             ("amplitude_km", offset_of!(TerrainParamsGpu, amplitude_km)),
-            ("frequency_per_km", offset_of!(TerrainParamsGpu, frequency_per_km)),
+            (
+                "frequency_per_km",
+                offset_of!(TerrainParamsGpu, frequency_per_km),
+            ),
             ("lacunarity", offset_of!(TerrainParamsGpu, lacunarity)),
             ("gain", offset_of!(TerrainParamsGpu, gain)),
             ("max_height_km", offset_of!(TerrainParamsGpu, max_height_km)),
             ("octaves", offset_of!(TerrainParamsGpu, octaves)),
             ("seed", offset_of!(TerrainParamsGpu, seed)),
             ("noise_kind", offset_of!(TerrainParamsGpu, noise_kind)),
-            ("heightmap_size", offset_of!(TerrainParamsGpu, heightmap_size)),
+            (
+                "heightmap_size",
+                offset_of!(TerrainParamsGpu, heightmap_size),
+            ),
         ],
     )
 }
@@ -85,7 +103,14 @@ pub fn mirrored_layout() -> (&'static str, usize, Vec<(&'static str, usize)>) {
 /// The heightmap on the CPU (km, x fastest), as the heightmap pass computes it.
 pub fn cpu_heightmap(params: &TerrainParamsGpu) -> Vec<f32> {
     let size = params.heightmap_size;
-    (0..size * size).map(|index| noise::terrain_height_km(noise::heightmap_texel_position([index % size, index / size], params), params)).collect()
+    (0..size * size)
+        .map(|index| {
+            noise::terrain_height_km(
+                noise::heightmap_texel_position([index % size, index / size], params),
+                params,
+            )
+        })
+        .collect()
 }
 
 /// The surface table on the CPU: (normal x, y, z, height km) per texel, as the normals pass
@@ -97,7 +122,12 @@ pub fn cpu_surface(params: &TerrainParamsGpu, heights: &[f32]) -> Vec<[f32; 4]> 
     (0..size * size)
         .map(|index| {
             let (x, y) = (index % size, index / size);
-            let (x0, x1, y0, y1) = (x.saturating_sub(1), (x + 1).min(size - 1), y.saturating_sub(1), (y + 1).min(size - 1));
+            let (x0, x1, y0, y1) = (
+                x.saturating_sub(1),
+                (x + 1).min(size - 1),
+                y.saturating_sub(1),
+                (y + 1).min(size - 1),
+            );
             let slope_x = (at(x1, y) - at(x0, y)) / ((x1 - x0) as f32 * spacing);
             let slope_y = (at(x, y1) - at(x, y0)) / ((y1 - y0) as f32 * spacing);
             let normal = glam::Vec3::new(-slope_x, -slope_y, 1.0).normalize();
@@ -121,7 +151,9 @@ pub fn surface_height_km(params: &TerrainParamsGpu, p_km: [f32; 2]) -> f32 {
     let (x0, y0) = (x.floor() as u32, y.floor() as u32);
     let (x1, y1) = ((x0 + 1).min(size - 1), (y0 + 1).min(size - 1));
     let (wx, wy) = (x - x0 as f32, y - y0 as f32);
-    let height = |i: u32, j: u32| noise::terrain_height_km(noise::heightmap_texel_position([i, j], params), params);
+    let height = |i: u32, j: u32| {
+        noise::terrain_height_km(noise::heightmap_texel_position([i, j], params), params)
+    };
     let bottom = height(x0, y0) * (1.0 - wx) + height(x1, y0) * wx;
     let top = height(x0, y1) * (1.0 - wx) + height(x1, y1) * wx;
     bottom * (1.0 - wy) + top * wy
@@ -150,10 +182,24 @@ impl TerrainGenerator {
 
     pub fn new(context: &GpuContext) -> Result<TerrainGenerator, GpuError> {
         let device = &context.device;
-        let heightmap_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("terrain heightmap"), entries: &[uniform_entry(0), storage_entry(1, false)] });
-        let normals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("terrain normals"), entries: &[uniform_entry(0), storage_entry(1, true), storage_entry(2, false)] });
+        let heightmap_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("terrain heightmap"),
+            entries: &[uniform_entry(0), storage_entry(1, false)],
+        });
+        let normals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("terrain normals"),
+            entries: &[
+                uniform_entry(0),
+                storage_entry(1, true),
+                storage_entry(2, false),
+            ],
+        });
         Ok(TerrainGenerator {
-            heightmap_pipeline: compute_pipeline(device, "terrain_heightmap.wgsl", &[&heightmap_layout])?,
+            heightmap_pipeline: compute_pipeline(
+                device,
+                "terrain_heightmap.wgsl",
+                &[&heightmap_layout],
+            )?,
             normals_pipeline: compute_pipeline(device, "terrain_normals.wgsl", &[&normals_layout])?,
             heightmap_layout,
             normals_layout,
@@ -162,28 +208,75 @@ impl TerrainGenerator {
 
     /// Generates the heightmap and surface table of `params`, reusing `previous`'s buffers when
     /// the size matches. Returns the surface and the two passes' times.
-    pub fn generate(&self, context: &GpuContext, params: TerrainParamsGpu, previous: Option<TerrainSurface>) -> Result<(TerrainSurface, Vec<PassTiming>), GpuError> {
+    pub fn generate(
+        &self,
+        context: &GpuContext,
+        params: TerrainParamsGpu,
+        previous: Option<TerrainSurface>,
+    ) -> Result<(TerrainSurface, Vec<PassTiming>), GpuError> {
         let device = &context.device;
         let texels = (params.heightmap_size as u64).pow(2);
         let surface = match previous {
-            Some(surface) if surface.params.heightmap_size == params.heightmap_size => TerrainSurface { params, ..surface },
+            Some(surface) if surface.params.heightmap_size == params.heightmap_size => {
+                TerrainSurface { params, ..surface }
+            }
             _ => {
-                let create = |label: &str, bytes: u64, usage: wgpu::BufferUsages| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: bytes, usage, mapped_at_creation: false });
+                let create = |label: &str, bytes: u64, usage: wgpu::BufferUsages| {
+                    device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some(label),
+                        size: bytes,
+                        usage,
+                        mapped_at_creation: false,
+                    })
+                };
                 TerrainSurface {
                     params,
-                    params_buffer: create("terrain params", std::mem::size_of::<TerrainParamsGpu>() as u64, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST),
-                    heights: create("terrain heights", texels * 4, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC),
-                    surface: create("terrain surface", texels * 16, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC),
+                    params_buffer: create(
+                        "terrain params",
+                        std::mem::size_of::<TerrainParamsGpu>() as u64,
+                        wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    ),
+                    heights: create(
+                        "terrain heights",
+                        texels * 4,
+                        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                    ),
+                    surface: create(
+                        "terrain surface",
+                        texels * 16,
+                        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                    ),
                 }
             }
         };
-        context.queue.write_buffer(&surface.params_buffer, 0, bytemuck::bytes_of(&params));
+        context
+            .queue
+            .write_buffer(&surface.params_buffer, 0, bytemuck::bytes_of(&params));
         let groups = params.heightmap_size.div_ceil(8);
-        let heightmap_group = buffer_bind_group(device, "terrain heightmap", &self.heightmap_layout, &[&surface.params_buffer, &surface.heights]);
-        let normals_group = buffer_bind_group(device, "terrain normals", &self.normals_layout, &[&surface.params_buffer, &surface.heights, &surface.surface]);
+        let heightmap_group = buffer_bind_group(
+            device,
+            "terrain heightmap",
+            &self.heightmap_layout,
+            &[&surface.params_buffer, &surface.heights],
+        );
+        let normals_group = buffer_bind_group(
+            device,
+            "terrain normals",
+            &self.normals_layout,
+            &[&surface.params_buffer, &surface.heights, &surface.surface],
+        );
         let mut profiler = Profiler::new(context, 2);
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("terrain") });
-        for (label, pipeline, group) in [("terrain_heightmap", &self.heightmap_pipeline, &heightmap_group), ("terrain_normals", &self.normals_pipeline, &normals_group)] {
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("terrain"),
+        });
+        for (label, pipeline, group) in [
+            (
+                "terrain_heightmap",
+                &self.heightmap_pipeline,
+                &heightmap_group,
+            ),
+            ("terrain_normals", &self.normals_pipeline, &normals_group),
+        ] {
             let mut pass = profiler.compute_pass(&mut encoder, label);
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, group, &[]);

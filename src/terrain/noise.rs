@@ -54,10 +54,22 @@ pub fn simplex_noise(p: [f32; 2], seed: u32) -> f32 {
     let cell = [(p[0] + s).floor() as i32, (p[1] + s).floor() as i32];
     let t = (cell[0] + cell[1]) as f32 * unskew;
     let offset0 = [p[0] - (cell[0] as f32 - t), p[1] - (cell[1] as f32 - t)];
-    let step = if offset0[0] > offset0[1] { [1, 0] } else { [0, 1] };
-    let offset1 = [offset0[0] - step[0] as f32 + unskew, offset0[1] - step[1] as f32 + unskew];
-    let offset2 = [offset0[0] - 1.0 + 2.0 * unskew, offset0[1] - 1.0 + 2.0 * unskew];
-    let sum = simplex_corner(offset0, cell, seed) + simplex_corner(offset1, [cell[0] + step[0], cell[1] + step[1]], seed) + simplex_corner(offset2, [cell[0] + 1, cell[1] + 1], seed);
+    let step = if offset0[0] > offset0[1] {
+        [1, 0]
+    } else {
+        [0, 1]
+    };
+    let offset1 = [
+        offset0[0] - step[0] as f32 + unskew,
+        offset0[1] - step[1] as f32 + unskew,
+    ];
+    let offset2 = [
+        offset0[0] - 1.0 + 2.0 * unskew,
+        offset0[1] - 1.0 + 2.0 * unskew,
+    ];
+    let sum = simplex_corner(offset0, cell, seed)
+        + simplex_corner(offset1, [cell[0] + step[0], cell[1] + step[1]], seed)
+        + simplex_corner(offset2, [cell[0] + 1, cell[1] + 1], seed);
     70.0 * sum
 }
 
@@ -75,8 +87,16 @@ pub fn value_noise(p: [f32; 2], seed: u32) -> f32 {
     let cell = [floor_p[0] as i32, floor_p[1] as i32];
     let fade = |f: f32| f * f * f * (f * (f * 6.0 - 15.0) + 10.0);
     let (fx, fy) = (fade(p[0] - floor_p[0]), fade(p[1] - floor_p[1]));
-    let bottom = mix(lattice_value(cell, seed), lattice_value([cell[0] + 1, cell[1]], seed), fx);
-    let top = mix(lattice_value([cell[0], cell[1] + 1], seed), lattice_value([cell[0] + 1, cell[1] + 1], seed), fx);
+    let bottom = mix(
+        lattice_value(cell, seed),
+        lattice_value([cell[0] + 1, cell[1]], seed),
+        fx,
+    );
+    let top = mix(
+        lattice_value([cell[0], cell[1] + 1], seed),
+        lattice_value([cell[0] + 1, cell[1] + 1], seed),
+        fx,
+    );
     mix(bottom, top, fy)
 }
 
@@ -93,23 +113,39 @@ pub fn terrain_height_km(p_km: [f32; 2], terrain: &TerrainParamsGpu) -> f32 {
     if edge_distance >= half_extent {
         return 0.0;
     }
-    let q = [p_km[0] + terrain.noise_offset_km[0], p_km[1] + terrain.noise_offset_km[1]];
+    let q = [
+        p_km[0] + terrain.noise_offset_km[0],
+        p_km[1] + terrain.noise_offset_km[1],
+    ];
     let mut frequency = terrain.frequency_per_km;
     let mut amplitude = terrain.amplitude_km;
     let mut height = 0.0;
     for octave in 0..terrain.octaves {
         let seed = terrain.seed.wrapping_add(octave.wrapping_mul(0x9e3779b9));
         let point = [q[0] * frequency, q[1] * frequency];
-        let noise = if terrain.noise_kind == NOISE_VALUE { value_noise(point, seed) } else { simplex_noise(point, seed) };
+        let noise = if terrain.noise_kind == NOISE_VALUE {
+            value_noise(point, seed)
+        } else {
+            simplex_noise(point, seed)
+        };
         height += amplitude * (0.5 * noise + 0.5);
         frequency *= terrain.lacunarity;
         amplitude *= terrain.gain;
     }
-    height * (1.0 - smoothstep((1.0 - TERRAIN_EDGE_FADE) * half_extent, half_extent, edge_distance))
+    height
+        * (1.0
+            - smoothstep(
+                (1.0 - TERRAIN_EDGE_FADE) * half_extent,
+                half_extent,
+                edge_distance,
+            ))
 }
 
 /// Horizontal position (km from the centre) of heightmap texel (i, j).
 pub fn heightmap_texel_position(texel: [u32; 2], terrain: &TerrainParamsGpu) -> [f32; 2] {
     let spacing = terrain.extent_km / terrain.heightmap_size as f32;
-    [(texel[0] as f32 + 0.5) * spacing - 0.5 * terrain.extent_km, (texel[1] as f32 + 0.5) * spacing - 0.5 * terrain.extent_km]
+    [
+        (texel[0] as f32 + 0.5) * spacing - 0.5 * terrain.extent_km,
+        (texel[1] as f32 + 0.5) * spacing - 0.5 * terrain.extent_km,
+    ]
 }

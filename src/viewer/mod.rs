@@ -40,15 +40,24 @@ pub struct ViewOptions {
 
 /// Whether a window system seems reachable (X11 or Wayland).
 pub fn display_available() -> bool {
-    ["DISPLAY", "WAYLAND_DISPLAY"].iter().any(|name| std::env::var_os(name).is_some_and(|value| !value.is_empty()))
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|name| std::env::var_os(name).is_some_and(|value| !value.is_empty()))
 }
 
 /// Opens the window and runs until it closes (or, scripted, after its frames).
 pub fn run(options: ViewOptions) -> anyhow::Result<()> {
     let scene = crate::scene::load_with_quality(options.scene.as_deref(), options.quality)?;
     let event_loop = EventLoop::new().context("cannot open the window system (is DISPLAY set?)")?;
-    let mut app = App { options, scene: Some(scene), viewer: None, result: Ok(()) };
-    event_loop.run_app(&mut app).context("the window's event loop failed")?;
+    let mut app = App {
+        options,
+        scene: Some(scene),
+        viewer: None,
+        result: Ok(()),
+    };
+    event_loop
+        .run_app(&mut app)
+        .context("the window's event loop failed")?;
     app.result
 }
 
@@ -64,7 +73,9 @@ impl ApplicationHandler for App {
         if self.viewer.is_some() {
             return;
         }
-        let Some(scene) = self.scene.take() else { return };
+        let Some(scene) = self.scene.take() else {
+            return;
+        };
         match Viewer::new(event_loop, scene, self.options.clone()) {
             Ok(viewer) => self.viewer = Some(viewer),
             Err(error) => {
@@ -75,7 +86,9 @@ impl ApplicationHandler for App {
     }
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
-        let Some(viewer) = self.viewer.as_mut() else { return };
+        let Some(viewer) = self.viewer.as_mut() else {
+            return;
+        };
         match viewer.handle(event_loop, event) {
             Ok(true) => {}
             Ok(false) => event_loop.exit(),
@@ -102,24 +115,52 @@ enum TableSource {
 }
 
 /// The pixels of a surface texture (8-bit RGBA or BGRA) as an RGBA image.
-fn read_surface(context: &GpuContext, texture: &wgpu::Texture, format: wgpu::TextureFormat) -> anyhow::Result<image::RgbaImage> {
+fn read_surface(
+    context: &GpuContext,
+    texture: &wgpu::Texture,
+    format: wgpu::TextureFormat,
+) -> anyhow::Result<image::RgbaImage> {
     let (width, height) = (texture.width(), texture.height());
     let row_bytes = width * 4;
-    let padded = row_bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let staging = context.device.create_buffer(&wgpu::BufferDescriptor { label: Some("window capture"), size: padded as u64 * height as u64, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
-    let mut encoder = context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("window capture") });
+    let padded =
+        row_bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let staging = context.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("window capture"),
+        size: padded as u64 * height as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = context
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("window capture"),
+        });
     encoder.copy_texture_to_buffer(
         texture.as_image_copy(),
-        wgpu::TexelCopyBufferInfo { buffer: &staging, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(height) } },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &staging,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
         texture.size(),
     );
     context.queue.submit([encoder.finish()]);
     let bytes = crate::gpu::readback::read_mappable_buffer(context, &staging)?;
-    let bgra = matches!(format, wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb);
+    let bgra = matches!(
+        format,
+        wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+    );
     let mut pixels = Vec::with_capacity((row_bytes * height) as usize);
     for row in bytes.chunks(padded as usize).take(height as usize) {
         for texel in row[..row_bytes as usize].chunks(4) {
-            pixels.extend_from_slice(&if bgra { [texel[2], texel[1], texel[0], 255] } else { [texel[0], texel[1], texel[2], 255] });
+            pixels.extend_from_slice(&if bgra {
+                [texel[2], texel[1], texel[0], 255]
+            } else {
+                [texel[0], texel[1], texel[2], 255]
+            });
         }
     }
     image::RgbaImage::from_raw(width, height, pixels).context("window capture has the wrong size")
@@ -179,24 +220,49 @@ pub(crate) struct Viewer {
 }
 
 impl Viewer {
-    fn new(event_loop: &ActiveEventLoop, scene: Scene, options: ViewOptions) -> anyhow::Result<Viewer> {
-        let attributes = Window::default_attributes().with_title("skylut").with_inner_size(winit::dpi::PhysicalSize::new(1280, 720));
-        let window = Arc::new(event_loop.create_window(attributes).context("cannot create the window")?);
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(event_loop.owned_display_handle())));
-        let surface = instance.create_surface(window.clone()).context("cannot create a surface for the window")?;
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::from_env().unwrap_or(wgpu::PowerPreference::HighPerformance),
-            force_fallback_adapter: false,
-            compatible_surface: Some(&surface),
-            apply_limit_buckets: false,
-        }))
-        .context("no GPU adapter can draw to this window")?;
+    fn new(
+        event_loop: &ActiveEventLoop,
+        scene: Scene,
+        options: ViewOptions,
+    ) -> anyhow::Result<Viewer> {
+        let attributes = Window::default_attributes()
+            .with_title("skylut")
+            .with_inner_size(winit::dpi::PhysicalSize::new(1280, 720));
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .context("cannot create the window")?,
+        );
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
+                Box::new(event_loop.owned_display_handle()),
+            ));
+        let surface = instance
+            .create_surface(window.clone())
+            .context("cannot create a surface for the window")?;
+        let adapter =
+            pollster::block_on(
+                instance.request_adapter(&wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::from_env()
+                        .unwrap_or(wgpu::PowerPreference::HighPerformance),
+                    force_fallback_adapter: false,
+                    compatible_surface: Some(&surface),
+                    apply_limit_buckets: false,
+                }),
+            )
+            .context("no GPU adapter can draw to this window")?;
         let context = pollster::block_on(GpuContext::from_adapter(&adapter))?;
         let size = window.inner_size();
         let capabilities = surface.get_capabilities(&adapter);
         // COPY_SRC where offered, so the scripted mode can also save the window with its panel.
-        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | (capabilities.usages & wgpu::TextureUsages::COPY_SRC);
-        let format = capabilities.formats.iter().copied().find(|format| !format.is_srgb()).unwrap_or(capabilities.formats[0]);
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT
+            | (capabilities.usages & wgpu::TextureUsages::COPY_SRC);
+        let format = capabilities
+            .formats
+            .iter()
+            .copied()
+            .find(|format| !format.is_srgb())
+            .unwrap_or(capabilities.formats[0]);
         let config = wgpu::SurfaceConfiguration {
             usage,
             format,
@@ -210,14 +276,29 @@ impl Viewer {
         };
         surface.configure(&context.device, &config);
         let egui_context = egui::Context::default();
-        let egui_state = egui_winit::State::new(egui_context.clone(), egui::ViewportId::ROOT, &window, Some(window.scale_factor() as f32), None, Some(context.device.limits().max_texture_dimension_2d as usize));
-        let egui_renderer = egui_wgpu::Renderer::new(&context.device, format, egui_wgpu::RendererOptions::default());
+        let egui_state = egui_winit::State::new(
+            egui_context.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(context.device.limits().max_texture_dimension_2d as usize),
+        );
+        let egui_renderer = egui_wgpu::Renderer::new(
+            &context.device,
+            format,
+            egui_wgpu::RendererOptions::default(),
+        );
         let presenter = present::Presenter::new(&context, format)?;
         let renderer = Renderer::new(&context)?;
         let mut baker = Baker::new(&context)?;
         // Short bake steps keep the window answering: one r slice of the scattering table per
         // step on a software adapter, eight on a GPU.
-        baker.set_slices_per_step(Some(if context.adapter.device_type.contains("Cpu") { 1 } else { 8 }));
+        baker.set_slices_per_step(Some(if context.adapter.device_type.contains("Cpu") {
+            1
+        } else {
+            8
+        }));
         // The transmittance pass reads the profiles from the uniform, as every other pass does:
         // compiled for each atmosphere, a dragged scale height would make its pipeline again in
         // the middle of a re-bake (one step of pipeline creation and JIT, over 150 ms on
@@ -240,8 +321,16 @@ impl Viewer {
             terrain_params: None,
             panel: panel::PanelModel::new(
                 scene.file.clone(),
-                options.scene.as_ref().map(|path| path.display().to_string()).unwrap_or_else(|| "scene.toml".to_string()),
-                if context.adapter.device_type.contains("Cpu") { 0.5 } else { 1.0 },
+                options
+                    .scene
+                    .as_ref()
+                    .map(|path| path.display().to_string())
+                    .unwrap_or_else(|| "scene.toml".to_string()),
+                if context.adapter.device_type.contains("Cpu") {
+                    0.5
+                } else {
+                    1.0
+                },
                 context.adapter.to_string(),
             ),
             scene,
@@ -260,8 +349,15 @@ impl Viewer {
         };
         // Start from the table cache when it has this scene's tables: the window opens at once.
         if let Some((set, entry)) = crate::lut::cache::load(&viewer.scene) {
-            viewer.tables = TableSource::Uploaded(UploadedTables::new(&viewer.context, &set.data, &set.provenance.atmosphere));
-            viewer.baked_for = Some((viewer.scene.atmosphere.clone(), BakeSettings::from_scene(&viewer.scene)));
+            viewer.tables = TableSource::Uploaded(UploadedTables::new(
+                &viewer.context,
+                &set.data,
+                &set.provenance.atmosphere,
+            ));
+            viewer.baked_for = Some((
+                viewer.scene.atmosphere.clone(),
+                BakeSettings::from_scene(&viewer.scene),
+            ));
             viewer.log(format!("tables from the cache ({})", entry.display()));
         }
         if viewer.baked_for.is_none() {
@@ -294,9 +390,16 @@ impl Viewer {
             self.panel.numbers.scene_error = Some(error.to_string());
             return Ok(());
         }
-        match self.baker.prepare(&self.context, &self.scene.atmosphere, &settings) {
+        match self
+            .baker
+            .prepare(&self.context, &self.scene.atmosphere, &settings)
+        {
             Ok(nodes) => {
-                let line = if nodes.is_empty() { "nothing to re-bake".to_string() } else { format!("re-baking: {}", nodes.join(", ")) };
+                let line = if nodes.is_empty() {
+                    "nothing to re-bake".to_string()
+                } else {
+                    format!("re-baking: {}", nodes.join(", "))
+                };
                 self.log(line);
                 self.baked_for = Some((self.scene.atmosphere.clone(), settings));
             }
@@ -332,10 +435,23 @@ impl Viewer {
         let started = Instant::now();
         if let Some(run) = self.baker.step(&self.context)? {
             let wall_ms = started.elapsed().as_secs_f64() * 1e3;
-            let gpu_ms: f64 = run.passes.iter().map(|pass| pass.milliseconds).fold(0.0, |sum, ms| sum + ms);
-            self.panel.numbers.bake_timings.retain(|(node, _, _)| *node != run.node);
-            self.panel.numbers.bake_timings.push((run.node.clone(), gpu_ms, wall_ms));
-            self.log(format!("{} (GPU {gpu_ms:.1} ms, wall {wall_ms:.1} ms): {}", run.node, run.reason));
+            let gpu_ms: f64 = run
+                .passes
+                .iter()
+                .map(|pass| pass.milliseconds)
+                .fold(0.0, |sum, ms| sum + ms);
+            self.panel
+                .numbers
+                .bake_timings
+                .retain(|(node, _, _)| *node != run.node);
+            self.panel
+                .numbers
+                .bake_timings
+                .push((run.node.clone(), gpu_ms, wall_ms));
+            self.log(format!(
+                "{} (GPU {gpu_ms:.1} ms, wall {wall_ms:.1} ms): {}",
+                run.node, run.reason
+            ));
         }
         if !self.baker.is_baking() {
             self.tables = TableSource::Baker;
@@ -356,7 +472,9 @@ impl Viewer {
         params.noise_offset_km[0] += self.position_km[0] as f32;
         params.noise_offset_km[1] += self.position_km[1] as f32;
         if self.terrain_params != Some(params) {
-            let (surface, _) = self.terrain_generator.generate(&self.context, params, self.terrain.take())?;
+            let (surface, _) =
+                self.terrain_generator
+                    .generate(&self.context, params, self.terrain.take())?;
             self.terrain = Some(surface);
             self.terrain_params = Some(params);
         }
@@ -368,7 +486,11 @@ impl Viewer {
         let mut scene = self.scene.clone();
         scene.render.width = ((self.config.width as f32 * self.panel.render_scale) as u32).max(1);
         scene.render.height = ((self.config.height as f32 * self.panel.render_scale) as u32).max(1);
-        let terrain = if scene.effects.terrain { self.terrain_params.as_ref() } else { None };
+        let terrain = if scene.effects.terrain {
+            self.terrain_params.as_ref()
+        } else {
+            None
+        };
         let mut settings = FrameSettings::from_scene(&scene, terrain);
         settings.frame_index = self.frames;
         settings
@@ -385,28 +507,76 @@ impl Viewer {
             // Sunrise and sunset: the zenith angle swings between 40° and 100°.
             let speed = self.scene.sun.animation_speed_deg_per_s;
             let phase = (self.time_s * speed / 60.0).rem_euclid(2.0);
-            let zenith = 40.0 + 60.0 * if phase < 1.0 { 1.0 - phase } else { phase - 1.0 };
+            let zenith = 40.0
+                + 60.0
+                    * if phase < 1.0 {
+                        1.0 - phase
+                    } else {
+                        phase - 1.0
+                    };
             self.panel.file.sun.zenith_deg = zenith;
             self.scene.sun.zenith_deg = zenith;
         }
         let camera = &mut self.panel.file.camera;
         let speed_km_per_s = (camera.altitude_m.max(100.0) / 1000.0).min(500.0);
         let azimuth = camera.view_azimuth_deg.to_radians();
-        let (forward, right) = ([azimuth.cos(), azimuth.sin()], [azimuth.sin(), -azimuth.cos()]);
+        let (forward, right) = (
+            [azimuth.cos(), azimuth.sin()],
+            [azimuth.sin(), -azimuth.cos()],
+        );
         let mut moved = false;
         for key in &self.keys_down {
             let step = speed_km_per_s * dt;
             match key {
-                KeyCode::KeyW => self.position_km = [self.position_km[0] + forward[0] * step, self.position_km[1] + forward[1] * step],
-                KeyCode::KeyS => self.position_km = [self.position_km[0] - forward[0] * step, self.position_km[1] - forward[1] * step],
-                KeyCode::KeyD => self.position_km = [self.position_km[0] + right[0] * step, self.position_km[1] + right[1] * step],
-                KeyCode::KeyA => self.position_km = [self.position_km[0] - right[0] * step, self.position_km[1] - right[1] * step],
-                KeyCode::KeyE | KeyCode::PageUp => camera.altitude_m = (camera.altitude_m * (1.0 + dt) + 10.0 * dt).min(if camera.ground_bound { crate::scene::GROUND_BOUND_MAX_ALTITUDE_M } else { 1.0e9 }),
-                KeyCode::KeyQ | KeyCode::PageDown => camera.altitude_m = (camera.altitude_m * (1.0 - dt)).max(1.0),
-                KeyCode::ArrowLeft => camera.view_azimuth_deg = (camera.view_azimuth_deg + 60.0 * dt).rem_euclid(360.0),
-                KeyCode::ArrowRight => camera.view_azimuth_deg = (camera.view_azimuth_deg - 60.0 * dt).rem_euclid(360.0),
-                KeyCode::ArrowUp => camera.view_zenith_deg = (camera.view_zenith_deg - 40.0 * dt).clamp(0.0, 180.0),
-                KeyCode::ArrowDown => camera.view_zenith_deg = (camera.view_zenith_deg + 40.0 * dt).clamp(0.0, 180.0),
+                KeyCode::KeyW => {
+                    self.position_km = [
+                        self.position_km[0] + forward[0] * step,
+                        self.position_km[1] + forward[1] * step,
+                    ]
+                }
+                KeyCode::KeyS => {
+                    self.position_km = [
+                        self.position_km[0] - forward[0] * step,
+                        self.position_km[1] - forward[1] * step,
+                    ]
+                }
+                KeyCode::KeyD => {
+                    self.position_km = [
+                        self.position_km[0] + right[0] * step,
+                        self.position_km[1] + right[1] * step,
+                    ]
+                }
+                KeyCode::KeyA => {
+                    self.position_km = [
+                        self.position_km[0] - right[0] * step,
+                        self.position_km[1] - right[1] * step,
+                    ]
+                }
+                KeyCode::KeyE | KeyCode::PageUp => {
+                    camera.altitude_m =
+                        (camera.altitude_m * (1.0 + dt) + 10.0 * dt).min(if camera.ground_bound {
+                            crate::scene::GROUND_BOUND_MAX_ALTITUDE_M
+                        } else {
+                            1.0e9
+                        })
+                }
+                KeyCode::KeyQ | KeyCode::PageDown => {
+                    camera.altitude_m = (camera.altitude_m * (1.0 - dt)).max(1.0)
+                }
+                KeyCode::ArrowLeft => {
+                    camera.view_azimuth_deg =
+                        (camera.view_azimuth_deg + 60.0 * dt).rem_euclid(360.0)
+                }
+                KeyCode::ArrowRight => {
+                    camera.view_azimuth_deg =
+                        (camera.view_azimuth_deg - 60.0 * dt).rem_euclid(360.0)
+                }
+                KeyCode::ArrowUp => {
+                    camera.view_zenith_deg = (camera.view_zenith_deg - 40.0 * dt).clamp(0.0, 180.0)
+                }
+                KeyCode::ArrowDown => {
+                    camera.view_zenith_deg = (camera.view_zenith_deg + 40.0 * dt).clamp(0.0, 180.0)
+                }
                 _ => continue,
             }
             moved = true;
@@ -421,19 +591,40 @@ impl Viewer {
     fn screenshot(&mut self, path: Option<&Path>) -> anyhow::Result<PathBuf> {
         let settings = self.frame_settings();
         let (a, b) = table_scattering(&self.scene.atmosphere);
-        let terrain = if self.scene.effects.terrain { self.terrain.as_ref() } else { None };
-        let tables = tables_of(&self.tables, &self.baker).context("no tables yet: the first bake is still running")?;
-        let frame = self.renderer.render_and_read(&self.context, &tables, terrain, &settings, a, b)?;
+        let terrain = if self.scene.effects.terrain {
+            self.terrain.as_ref()
+        } else {
+            None
+        };
+        let tables = tables_of(&self.tables, &self.baker)
+            .context("no tables yet: the first bake is still running")?;
+        let frame =
+            self.renderer
+                .render_and_read(&self.context, &tables, terrain, &settings, a, b)?;
         let base = match path {
             Some(path) => path.with_extension(""),
             None => {
-                let folder = self.scene_path.as_ref().and_then(|path| path.parent().map(Path::to_path_buf)).unwrap_or_else(|| PathBuf::from("."));
-                let stem = self.scene_path.as_ref().and_then(|path| path.file_stem()).map(|stem| stem.to_string_lossy().into_owned()).unwrap_or_else(|| "skylut".to_string());
-                let stamp = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|elapsed| elapsed.as_secs()).unwrap_or(0);
+                let folder = self
+                    .scene_path
+                    .as_ref()
+                    .and_then(|path| path.parent().map(Path::to_path_buf))
+                    .unwrap_or_else(|| PathBuf::from("."));
+                let stem = self
+                    .scene_path
+                    .as_ref()
+                    .and_then(|path| path.file_stem())
+                    .map(|stem| stem.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "skylut".to_string());
+                let stamp = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|elapsed| elapsed.as_secs())
+                    .unwrap_or(0);
                 folder.join(format!("{stem}-shot-{stamp}"))
             }
         };
-        let png = path.map(Path::to_path_buf).unwrap_or_else(|| base.with_extension("png"));
+        let png = path
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| base.with_extension("png"));
         crate::render::headless::write_frame(&frame, &png)?;
         let exr = base.with_extension("exr");
         if exr != png {
@@ -466,7 +657,9 @@ impl Viewer {
                                 self.keys_down.push(code);
                             }
                             match code {
-                                KeyCode::F12 | KeyCode::KeyP => self.panel.screenshot_requested = true,
+                                KeyCode::F12 | KeyCode::KeyP => {
+                                    self.panel.screenshot_requested = true
+                                }
                                 KeyCode::Escape => return Ok(false),
                                 _ => {}
                             }
@@ -476,7 +669,8 @@ impl Viewer {
                 }
             }
             WindowEvent::MouseInput { state, button, .. } => {
-                let pressed = state == ElementState::Pressed && !self.egui_context.egui_wants_pointer_input();
+                let pressed =
+                    state == ElementState::Pressed && !self.egui_context.egui_wants_pointer_input();
                 match button {
                     MouseButton::Left => self.pointer.looking = pressed,
                     MouseButton::Middle => self.pointer.orbiting = pressed,
@@ -491,8 +685,12 @@ impl Viewer {
                 if let (Some((x, y)), true) = (self.pointer.position, self.pointer.looking) {
                     let degrees_per_pixel = self.scene.camera.fov_deg / self.config.height as f64;
                     let camera = &mut self.panel.file.camera;
-                    camera.view_azimuth_deg = (camera.view_azimuth_deg + (position.x - x) * degrees_per_pixel).rem_euclid(360.0);
-                    camera.view_zenith_deg = (camera.view_zenith_deg + (position.y - y) * degrees_per_pixel).clamp(0.0, 180.0);
+                    camera.view_azimuth_deg = (camera.view_azimuth_deg
+                        + (position.x - x) * degrees_per_pixel)
+                        .rem_euclid(360.0);
+                    camera.view_zenith_deg = (camera.view_zenith_deg
+                        + (position.y - y) * degrees_per_pixel)
+                        .clamp(0.0, 180.0);
                     self.scene.camera = self.panel.file.camera.clone();
                 }
                 if let (Some((x, y)), true) = (self.pointer.position, self.pointer.orbiting) {
@@ -508,7 +706,8 @@ impl Viewer {
                     MouseScrollDelta::LineDelta(_, y) => y as f64,
                     MouseScrollDelta::PixelDelta(position) => position.y / 40.0,
                 };
-                self.panel.file.camera.fov_deg = (self.panel.file.camera.fov_deg * (1.0 - 0.1 * lines)).clamp(1.0, 150.0);
+                self.panel.file.camera.fov_deg =
+                    (self.panel.file.camera.fov_deg * (1.0 - 0.1 * lines)).clamp(1.0, 150.0);
                 self.scene.camera = self.panel.file.camera.clone();
             }
             WindowEvent::RedrawRequested => return self.redraw(event_loop),
@@ -521,17 +720,25 @@ impl Viewer {
     /// 96 × 96 grid of the CPU noise over the inner 80 % of the extent), 2 m above it, looking
     /// at the horizon.
     pub(crate) fn stand_on_highest_point(&mut self) {
-        let Some(params) = self.terrain_params else { return };
+        let Some(params) = self.terrain_params else {
+            return;
+        };
         let half = 0.4 * params.extent_km;
         let mut best = ([0.0f32, 0.0], f32::MIN);
         for index in 0..96 * 96 {
-            let p = [(index % 96) as f32 / 95.0 * 2.0 * half - half, (index / 96) as f32 / 95.0 * 2.0 * half - half];
+            let p = [
+                (index % 96) as f32 / 95.0 * 2.0 * half - half,
+                (index / 96) as f32 / 95.0 * 2.0 * half - half,
+            ];
             let height = crate::terrain::noise::terrain_height_km(p, &params);
             if height > best.1 {
                 best = (p, height);
             }
         }
-        self.position_km = [self.position_km[0] + best.0[0] as f64, self.position_km[1] + best.0[1] as f64];
+        self.position_km = [
+            self.position_km[0] + best.0[0] as f64,
+            self.position_km[1] + best.0[1] as f64,
+        ];
         let camera = &mut self.panel.file.camera;
         camera.altitude_m = 2.0;
         camera.view_zenith_deg = 91.0;
@@ -546,11 +753,21 @@ impl Viewer {
         let camera = &mut self.panel.file.camera;
         let depression = (camera.view_zenith_deg - 90.0).to_radians();
         let height_km = camera.altitude_m / 1000.0;
-        let distance_km = if depression > 0.01 { (height_km / depression.tan()).clamp(0.1, 50.0) } else { 5.0 };
+        let distance_km = if depression > 0.01 {
+            (height_km / depression.tan()).clamp(0.1, 50.0)
+        } else {
+            5.0
+        };
         let azimuth = camera.view_azimuth_deg.to_radians();
-        let target = [self.position_km[0] + distance_km * azimuth.cos(), self.position_km[1] + distance_km * azimuth.sin()];
+        let target = [
+            self.position_km[0] + distance_km * azimuth.cos(),
+            self.position_km[1] + distance_km * azimuth.sin(),
+        ];
         let turned = azimuth - dx * 0.005;
-        self.position_km = [target[0] - distance_km * turned.cos(), target[1] - distance_km * turned.sin()];
+        self.position_km = [
+            target[0] - distance_km * turned.cos(),
+            target[1] - distance_km * turned.sin(),
+        ];
         camera.view_azimuth_deg = turned.to_degrees().rem_euclid(360.0);
         camera.view_zenith_deg = (camera.view_zenith_deg + dy * 0.1).clamp(90.5, 180.0);
         self.scene.camera = camera.clone();
@@ -558,10 +775,15 @@ impl Viewer {
 
     /// Puts the sun where the pointer is in the sky (right-button drag).
     fn place_sun_at_pointer(&mut self) {
-        let Some((x, y)) = self.pointer.position else { return };
+        let Some((x, y)) = self.pointer.position else {
+            return;
+        };
         let settings = self.frame_settings();
         let scale = self.panel.render_scale as f64;
-        let direction = settings.pixel_direction(((x * scale) as u32).min(settings.width - 1), ((y * scale) as u32).min(settings.height - 1));
+        let direction = settings.pixel_direction(
+            ((x * scale) as u32).min(settings.width - 1),
+            ((y * scale) as u32).min(settings.height - 1),
+        );
         self.panel.file.sun.zenith_deg = direction.z.clamp(-1.0, 1.0).acos().to_degrees();
         self.panel.file.sun.azimuth_deg = direction.y.atan2(direction.x).to_degrees();
         self.scene.sun = self.panel.file.sun.clone();
@@ -571,7 +793,10 @@ impl Viewer {
         let now = Instant::now();
         let frame_time = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
-        self.panel.numbers.frame_times_ms.push_back((frame_time * 1000.0) as f32);
+        self.panel
+            .numbers
+            .frame_times_ms
+            .push_back((frame_time * 1000.0) as f32);
         // The clock of animations and flight does not jump after a long frame.
         let dt = frame_time.min(0.25);
         if self.panel.numbers.frame_times_ms.len() > 240 {
@@ -586,14 +811,26 @@ impl Viewer {
         let egui_context = self.egui_context.clone();
         let mut actions = panel::Actions::default();
         self.panel.numbers.baking = self.baker.is_baking();
-        self.panel.numbers.device_mib = BakeSettings::from_scene(&self.scene).device_bytes(&self.scene.atmosphere) as f64 / (1024.0 * 1024.0);
-        let mut output = egui_context.run_ui(input, |ui| panel::show(ui, &mut self.panel, &mut actions));
-        self.egui_state.handle_platform_output_with_event_loop(&self.window, event_loop, std::mem::take(&mut output.platform_output));
+        self.panel.numbers.device_mib = BakeSettings::from_scene(&self.scene)
+            .device_bytes(&self.scene.atmosphere) as f64
+            / (1024.0 * 1024.0);
+        let mut output =
+            egui_context.run_ui(input, |ui| panel::show(ui, &mut self.panel, &mut actions));
+        self.egui_state.handle_platform_output_with_event_loop(
+            &self.window,
+            event_loop,
+            std::mem::take(&mut output.platform_output),
+        );
         // egui's texture changes are applied at once (a dropped delta is a bug egui reports).
         let mut textures = std::mem::take(&mut output.textures_delta);
         for (id, deltas) in textures.set.drain() {
             for delta in deltas {
-                self.egui_renderer.update_texture(&self.context.device, &self.context.queue, id, &delta);
+                self.egui_renderer.update_texture(
+                    &self.context.device,
+                    &self.context.queue,
+                    id,
+                    &delta,
+                );
             }
         }
         let freed: Vec<egui::TextureId> = textures.free.drain().collect();
@@ -602,58 +839,122 @@ impl Viewer {
 
         // The scene, then the controls over it.
         let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(frame) | wgpu::CurrentSurfaceTexture::Suboptimal(frame) => frame,
+            wgpu::CurrentSurfaceTexture::Success(frame)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(frame) => frame,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(&self.context.device, &self.config);
                 return Ok(true);
             }
             _ => return Ok(true),
         };
-        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let view = frame
+            .texture
+            .create_view(&wgpu::TextureViewDescriptor::default());
         let settings = self.frame_settings();
         let (a, b) = table_scattering(&self.scene.atmosphere);
-        let terrain = if self.scene.effects.terrain { self.terrain.as_ref() } else { None };
+        let terrain = if self.scene.effects.terrain {
+            self.terrain.as_ref()
+        } else {
+            None
+        };
         // One frame in 30 times its passes (waiting for it); the others only submit.
         let timed = self.frames % 30 == 0;
         self.renderer.set_timed(timed);
         let render_started = Instant::now();
         let rendered = match tables_of(&self.tables, &self.baker) {
-            Some(tables) => Some(self.renderer.render(&self.context, &tables, terrain, &settings, a, b)?),
+            Some(tables) => {
+                Some(
+                    self.renderer
+                        .render(&self.context, &tables, terrain, &settings, a, b)?,
+                )
+            }
             None => None,
         };
         if let (Some(timings), true) = (rendered, timed) {
             self.panel.numbers.render_wall_ms = render_started.elapsed().as_secs_f64() * 1e3;
             self.panel.numbers.frame_timings = timings;
         }
-        let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [self.config.width, self.config.height], pixels_per_point: output.pixels_per_point };
-        let paint_jobs = self.egui_context.tessellate(output.shapes, output.pixels_per_point);
-        let mut encoder = self.context.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("window") });
-        if let Some((_, ldr)) = self.renderer.targets().filter(|_| self.gpu_tables().is_some()) {
-            self.presenter.record(&self.context, &mut encoder, &view, [self.config.width, self.config.height], ldr, [settings.width, settings.height]);
-        }
-        let user_buffers = self.egui_renderer.update_buffers(&self.context.device, &self.context.queue, &mut encoder, &paint_jobs, &screen);
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [self.config.width, self.config.height],
+            pixels_per_point: output.pixels_per_point,
+        };
+        let paint_jobs = self
+            .egui_context
+            .tessellate(output.shapes, output.pixels_per_point);
+        let mut encoder =
+            self.context
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("window"),
+                });
+        if let Some((_, ldr)) = self
+            .renderer
+            .targets()
+            .filter(|_| self.gpu_tables().is_some())
         {
-            let load = if self.gpu_tables().is_some() { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(wgpu::Color::BLACK) };
+            self.presenter.record(
+                &self.context,
+                &mut encoder,
+                &view,
+                [self.config.width, self.config.height],
+                ldr,
+                [settings.width, settings.height],
+            );
+        }
+        let user_buffers = self.egui_renderer.update_buffers(
+            &self.context.device,
+            &self.context.queue,
+            &mut encoder,
+            &paint_jobs,
+            &screen,
+        );
+        {
+            let load = if self.gpu_tables().is_some() {
+                wgpu::LoadOp::Load
+            } else {
+                wgpu::LoadOp::Clear(wgpu::Color::BLACK)
+            };
             let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("controls"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment { view: &view, depth_slice: None, resolve_target: None, ops: wgpu::Operations { load, store: wgpu::StoreOp::Store } })],
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
                 depth_stencil_attachment: None,
                 timestamp_writes: None,
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            self.egui_renderer.render(&mut pass.forget_lifetime(), &paint_jobs, &screen);
+            self.egui_renderer
+                .render(&mut pass.forget_lifetime(), &paint_jobs, &screen);
         }
-        self.context.queue.submit(user_buffers.into_iter().chain([encoder.finish()]));
-        let last_scripted_frame = self.options.frames.is_some_and(|frames| self.frames + 1 >= frames && !self.is_baking() && self.gpu_tables().is_some());
+        self.context
+            .queue
+            .submit(user_buffers.into_iter().chain([encoder.finish()]));
+        let last_scripted_frame = self.options.frames.is_some_and(|frames| {
+            self.frames + 1 >= frames && !self.is_baking() && self.gpu_tables().is_some()
+        });
         if let (true, Some(path)) = (last_scripted_frame, self.options.screenshot.clone()) {
             if self.config.usage.contains(wgpu::TextureUsages::COPY_SRC) {
-                let window_path = path.with_file_name(format!("{}-window.png", path.file_stem().map(|stem| stem.to_string_lossy().into_owned()).unwrap_or_default()));
+                let window_path = path.with_file_name(format!(
+                    "{}-window.png",
+                    path.file_stem()
+                        .map(|stem| stem.to_string_lossy().into_owned())
+                        .unwrap_or_default()
+                ));
                 let image = read_surface(&self.context, &frame.texture, self.config.format)?;
                 let mut bytes = std::io::Cursor::new(Vec::new());
                 image.write_to(&mut bytes, image::ImageFormat::Png)?;
                 crate::files::write_atomically(&window_path, bytes.get_ref())?;
-                println!("wrote {} (the window, panel included)", window_path.display());
+                println!(
+                    "wrote {} (the window, panel included)",
+                    window_path.display()
+                );
             }
         }
         self.window.pre_present_notify();
@@ -666,7 +967,10 @@ impl Viewer {
         if self.panel.screenshot_requested {
             self.panel.screenshot_requested = false;
             match self.screenshot(None) {
-                Ok(path) => self.panel.status = format!("screenshot: {} (with .exr and .toml)", path.display()),
+                Ok(path) => {
+                    self.panel.status =
+                        format!("screenshot: {} (with .exr and .toml)", path.display())
+                }
                 Err(error) => self.panel.status = format!("screenshot failed: {error:#}"),
             }
         }
@@ -678,13 +982,20 @@ impl Viewer {
                 self.panel.numbers.frame_times_ms.clear();
             } else if self.options.stress && self.frames < frames {
                 // A slider dragged every frame: the Mie scale moves, the bake graph re-plans.
-                self.panel.file.atmosphere.mie_scale = Some(1.0 + 0.05 * (self.frames as f64 * 0.3).sin());
+                self.panel.file.atmosphere.mie_scale =
+                    Some(1.0 + 0.05 * (self.frames as f64 * 0.3).sin());
                 self.apply_file()?;
             } else if self.frames >= frames {
                 if self.options.stress {
-                    let mut times: Vec<f32> = self.panel.numbers.frame_times_ms.iter().copied().collect();
+                    let mut times: Vec<f32> =
+                        self.panel.numbers.frame_times_ms.iter().copied().collect();
                     times.sort_by(f32::total_cmp);
-                    let at = |fraction: f64| times.get(((times.len() as f64 - 1.0) * fraction).round() as usize).copied().unwrap_or(0.0);
+                    let at = |fraction: f64| {
+                        times
+                            .get(((times.len() as f64 - 1.0) * fraction).round() as usize)
+                            .copied()
+                            .unwrap_or(0.0)
+                    };
                     println!(
                         "frame times over {} frames while the Mie scale changed every frame: median {:.1} ms, 95th percentile {:.1} ms, worst {:.1} ms",
                         times.len(),

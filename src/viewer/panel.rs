@@ -36,8 +36,23 @@ pub struct Numbers {
 }
 
 impl PanelModel {
-    pub fn new(file: SceneFile, path_text: String, render_scale: f32, adapter: String) -> PanelModel {
-        PanelModel { file, render_scale, path_text, status: String::new(), screenshot_requested: false, numbers: Numbers { adapter, ..Default::default() } }
+    pub fn new(
+        file: SceneFile,
+        path_text: String,
+        render_scale: f32,
+        adapter: String,
+    ) -> PanelModel {
+        PanelModel {
+            file,
+            render_scale,
+            path_text,
+            status: String::new(),
+            screenshot_requested: false,
+            numbers: Numbers {
+                adapter,
+                ..Default::default()
+            },
+        }
     }
 }
 
@@ -53,13 +68,37 @@ pub struct Actions {
 }
 
 /// Saved viewpoints: (name, altitude above the surface in metres, view zenith, field of view).
-const VIEWPOINTS: [(&str, f64, f64, f64); 5] = [("ground", 2.0, 86.0, 60.0), ("hill", 300.0, 89.0, 60.0), ("10 km", 10_000.0, 95.0, 70.0), ("100 km", 100_000.0, 110.0, 80.0), ("orbit", 4.0e6, 170.0, 90.0)];
+const VIEWPOINTS: [(&str, f64, f64, f64); 5] = [
+    ("ground", 2.0, 86.0, 60.0),
+    ("hill", 300.0, 89.0, 60.0),
+    ("10 km", 10_000.0, 95.0, 70.0),
+    ("100 km", 100_000.0, 110.0, 80.0),
+    ("orbit", 4.0e6, 170.0, 90.0),
+];
 
-fn slider(ui: &mut egui::Ui, value: &mut f64, range: std::ops::RangeInclusive<f64>, label: &str, logarithmic: bool) -> bool {
-    ui.add(egui::Slider::new(value, range).text(label).logarithmic(logarithmic)).changed()
+fn slider(
+    ui: &mut egui::Ui,
+    value: &mut f64,
+    range: std::ops::RangeInclusive<f64>,
+    label: &str,
+    logarithmic: bool,
+) -> bool {
+    ui.add(
+        egui::Slider::new(value, range)
+            .text(label)
+            .logarithmic(logarithmic),
+    )
+    .changed()
 }
 
-fn optional_slider(ui: &mut egui::Ui, value: &mut Option<f64>, default: f64, range: std::ops::RangeInclusive<f64>, label: &str, logarithmic: bool) -> bool {
+fn optional_slider(
+    ui: &mut egui::Ui,
+    value: &mut Option<f64>,
+    default: f64,
+    range: std::ops::RangeInclusive<f64>,
+    label: &str,
+    logarithmic: bool,
+) -> bool {
     let mut current = value.unwrap_or(default);
     let changed = slider(ui, &mut current, range, label, logarithmic);
     if changed {
@@ -223,11 +262,19 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
 /// Frame time, its plot, pass times, the bake and the adapter.
 fn numbers(ui: &mut egui::Ui, numbers: &Numbers) {
     let last = numbers.frame_times_ms.back().copied().unwrap_or(0.0);
-    let worst = numbers.frame_times_ms.iter().copied().fold(0.0f32, f32::max);
+    let worst = numbers
+        .frame_times_ms
+        .iter()
+        .copied()
+        .fold(0.0f32, f32::max);
     ui.heading("skylut");
     ui.label(numbers.adapter.as_str());
-    ui.label(format!("frame {last:.1} ms (worst of the last {}: {worst:.1} ms)", numbers.frame_times_ms.len()));
-    let (response, painter) = ui.allocate_painter(egui::vec2(ui.available_width(), 50.0), egui::Sense::hover());
+    ui.label(format!(
+        "frame {last:.1} ms (worst of the last {}: {worst:.1} ms)",
+        numbers.frame_times_ms.len()
+    ));
+    let (response, painter) =
+        ui.allocate_painter(egui::vec2(ui.available_width(), 50.0), egui::Sense::hover());
     let rect = response.rect;
     painter.rect_filled(rect, 2.0, egui::Color32::from_gray(30));
     let scale = worst.max(1.0);
@@ -236,25 +283,51 @@ fn numbers(ui: &mut egui::Ui, numbers: &Numbers) {
         .frame_times_ms
         .iter()
         .enumerate()
-        .map(|(index, ms)| egui::pos2(rect.left() + rect.width() * index as f32 / (count - 1) as f32, rect.bottom() - rect.height() * ms / scale))
+        .map(|(index, ms)| {
+            egui::pos2(
+                rect.left() + rect.width() * index as f32 / (count - 1) as f32,
+                rect.bottom() - rect.height() * ms / scale,
+            )
+        })
         .collect();
-    painter.add(egui::Shape::line(points, egui::Stroke::new(1.0, egui::Color32::LIGHT_GREEN)));
-    ui.label(format!("render passes (one frame in 30): {:.1} ms wall, submit to idle; per pass, {}:", numbers.render_wall_ms, numbers.frame_timings.first().map(|pass| pass.source.label()).unwrap_or("no timings")));
+    painter.add(egui::Shape::line(
+        points,
+        egui::Stroke::new(1.0, egui::Color32::LIGHT_GREEN),
+    ));
+    ui.label(format!(
+        "render passes (one frame in 30): {:.1} ms wall, submit to idle; per pass, {}:",
+        numbers.render_wall_ms,
+        numbers
+            .frame_timings
+            .first()
+            .map(|pass| pass.source.label())
+            .unwrap_or("no timings")
+    ));
     for pass in &numbers.frame_timings {
-        ui.label(format!("  {:<14} {:>8.2} ms", pass.label, pass.milliseconds));
+        ui.label(format!(
+            "  {:<14} {:>8.2} ms",
+            pass.label, pass.milliseconds
+        ));
     }
-    ui.label(format!("tables: {:.1} MiB on the device", numbers.device_mib));
+    ui.label(format!(
+        "tables: {:.1} MiB on the device",
+        numbers.device_mib
+    ));
     if numbers.baking {
         ui.colored_label(egui::Color32::YELLOW, "re-baking… (one step a frame)");
     }
     for (node, gpu_ms, wall_ms) in &numbers.bake_timings {
-        ui.label(format!("  {node}: GPU {gpu_ms:.1} ms, wall {wall_ms:.1} ms"));
+        ui.label(format!(
+            "  {node}: GPU {gpu_ms:.1} ms, wall {wall_ms:.1} ms"
+        ));
     }
-    egui::CollapsingHeader::new("bake log").default_open(false).show(ui, |ui| {
-        for line in &numbers.bake_log {
-            ui.label(line);
-        }
-    });
+    egui::CollapsingHeader::new("bake log")
+        .default_open(false)
+        .show(ui, |ui| {
+            for line in &numbers.bake_log {
+                ui.label(line);
+            }
+        });
     if let Some(error) = &numbers.scene_error {
         ui.colored_label(egui::Color32::LIGHT_RED, error);
     }

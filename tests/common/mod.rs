@@ -30,7 +30,11 @@ pub fn zenith_optical_depth(atmosphere: &Atmosphere) -> f64 {
 pub fn with_zenith_optical_depth(mut atmosphere: Atmosphere, target: f64) -> Atmosphere {
     let scale = target / zenith_optical_depth(&atmosphere);
     for constituent in &mut atmosphere.constituents {
-        constituent.scattering_per_m.iter_mut().chain(constituent.absorption_per_m.iter_mut()).for_each(|value| *value *= scale);
+        constituent
+            .scattering_per_m
+            .iter_mut()
+            .chain(constituent.absorption_per_m.iter_mut())
+            .for_each(|value| *value *= scale);
     }
     atmosphere
 }
@@ -51,20 +55,44 @@ pub fn extreme_atmospheres() -> Vec<(&'static str, Atmosphere)> {
     cases.push(("mie g = -0.999 (Henyey-Greenstein)", backward));
     let zeroed = |names: &[&str]| {
         let mut atmosphere = earth();
-        for constituent in atmosphere.constituents.iter_mut().filter(|constituent| names.contains(&constituent.name.as_str())) {
-            constituent.scattering_per_m.iter_mut().chain(constituent.absorption_per_m.iter_mut()).for_each(|value| *value = 0.0);
+        for constituent in atmosphere
+            .constituents
+            .iter_mut()
+            .filter(|constituent| names.contains(&constituent.name.as_str()))
+        {
+            constituent
+                .scattering_per_m
+                .iter_mut()
+                .chain(constituent.absorption_per_m.iter_mut())
+                .for_each(|value| *value = 0.0);
         }
         atmosphere
     };
     cases.push(("zero mie", zeroed(&["mie"])));
     cases.push(("zero rayleigh", zeroed(&["rayleigh"])));
     cases.push(("zero everything", zeroed(&["rayleigh", "mie", "ozone"])));
-    cases.push(("no constituents (vacuum)", Atmosphere { constituents: Vec::new(), ..earth() }));
-    cases.push(("zenith optical depth 10", with_zenith_optical_depth(earth(), 10.0)));
-    cases.push(("zenith optical depth 50", with_zenith_optical_depth(earth(), 50.0)));
+    cases.push((
+        "no constituents (vacuum)",
+        Atmosphere {
+            constituents: Vec::new(),
+            ..earth()
+        },
+    ));
+    cases.push((
+        "zenith optical depth 10",
+        with_zenith_optical_depth(earth(), 10.0),
+    ));
+    cases.push((
+        "zenith optical depth 50",
+        with_zenith_optical_depth(earth(), 50.0),
+    ));
     let with_scale_height = |scale_height_m: f64| {
         let mut atmosphere = earth();
-        for constituent in atmosphere.constituents.iter_mut().filter(|constituent| constituent.name != "ozone") {
+        for constituent in atmosphere
+            .constituents
+            .iter_mut()
+            .filter(|constituent| constituent.name != "ozone")
+        {
             constituent.profile = DensityProfile::exponential(scale_height_m);
         }
         with_zenith_optical_depth(atmosphere, earth_depth)
@@ -75,11 +103,31 @@ pub fn extreme_atmospheres() -> Vec<(&'static str, Atmosphere)> {
     small.bottom_radius_m = 1_000.0;
     small.top_radius_m = 1_100.0;
     for (constituent, scale_height_m) in small.constituents.iter_mut().zip([13.3, 2.0, 0.0]) {
-        constituent.profile = if scale_height_m > 0.0 { DensityProfile::exponential(scale_height_m) } else { DensityProfile::tent(42.0, 25.0) };
+        constituent.profile = if scale_height_m > 0.0 {
+            DensityProfile::exponential(scale_height_m)
+        } else {
+            DensityProfile::tent(42.0, 25.0)
+        };
     }
-    cases.push(("planet of 1 km radius", with_zenith_optical_depth(small, earth_depth)));
-    cases.push(("planet of 10^9 m radius", Atmosphere { bottom_radius_m: 1.0e9, top_radius_m: 1.0e9 + 60_000.0, ..earth() }));
-    cases.push(("top 1 m above the ground", Atmosphere { top_radius_m: earth().bottom_radius_m + 1.0, ..earth() }));
+    cases.push((
+        "planet of 1 km radius",
+        with_zenith_optical_depth(small, earth_depth),
+    ));
+    cases.push((
+        "planet of 10^9 m radius",
+        Atmosphere {
+            bottom_radius_m: 1.0e9,
+            top_radius_m: 1.0e9 + 60_000.0,
+            ..earth()
+        },
+    ));
+    cases.push((
+        "top 1 m above the ground",
+        Atmosphere {
+            top_radius_m: earth().bottom_radius_m + 1.0,
+            ..earth()
+        },
+    ));
     cases
 }
 
@@ -150,7 +198,12 @@ pub fn import_error(folder: &std::path::Path) -> String {
 /// Points `scene`'s camera for a hard-camera frame: altitude, view zenith, a 120° field of view,
 /// the sun's zenith, shadows, light shafts and limb darkening on.
 #[allow(dead_code)]
-pub fn aim_hard_camera(scene: &mut skylut::scene::Scene, altitude_m: f64, view_zenith_deg: f64, sun_zenith_deg: f64) {
+pub fn aim_hard_camera(
+    scene: &mut skylut::scene::Scene,
+    altitude_m: f64,
+    view_zenith_deg: f64,
+    sun_zenith_deg: f64,
+) {
     scene.camera.altitude_m = altitude_m;
     scene.camera.view_zenith_deg = view_zenith_deg;
     scene.camera.fov_deg = 120.0;
