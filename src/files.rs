@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::Path;
 
 /// Environment variable: milliseconds to wait between writing a temporary file and renaming it,
-/// so a test can interrupt an export at a known point (`tests/hard_cases_files.rs`). Unset or
+/// so a test can interrupt an export at a known point (`tests/suite/hard_cases_files.rs`). Unset or
 /// unparsable: no wait.
 pub const WRITE_PAUSE_ENV: &str = "SKYLUT_TEST_WRITE_PAUSE_MS";
 

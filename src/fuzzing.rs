@@ -1,7 +1,7 @@
 //! The bodies of the fuzz targets: any bytes into each parser of outside input (scene files,
 //! table files, manifests), which must answer with a value or an error, never panic, and never
 //! allocate more than a real input of that kind needs. `fuzz/` runs them under cargo-fuzz;
-//! `tests/hard_cases_files.rs` runs them on proptest's random bytes and on mutated real files,
+//! `tests/suite/hard_cases_files.rs` runs them on proptest's random bytes and on mutated real files,
 //! so they are built and exercised by every test run. A panic here is a bug found.
 
 use crate::lut::files::{decode_table, parse_manifest};

@@ -32,6 +32,11 @@
 //! `examples/bake_tables.rs` bakes an atmosphere written in code and exports it;
 //! `examples/sky_colour.rs` reads that set on the CPU.
 
+// Two clippy lints the physics reads better without: constants keep every digit their source
+// publishes (CIE tables, Bruneton's and the slab papers' values), and `!(x > 0.0)` is how a test
+// that must also reject NaN is written.
+#![allow(clippy::excessive_precision, clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod atmosphere;
 pub mod bake;
 #[cfg(feature = "bench")]

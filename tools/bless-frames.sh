@@ -5,5 +5,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source tools/gpu-env.sh
-SKYLUT_BLESS_FRAMES=1 cargo test --locked --test render frames_match_their_goldens -- --exact
+SKYLUT_BLESS_FRAMES=1 cargo test --locked --release --test suite render::frames_match_their_goldens -- --exact
 git status --short tests/golden || true

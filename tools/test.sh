@@ -4,7 +4,7 @@
 # backend on llvmpipe mishandles 3D storage textures. Everything builds in the release profile,
 # the one `cargo run --release` uses, so that a fresh clone compiles the dependency tree once.
 #
-#   tools/test.sh [--full] [CARGO TEST ARGUMENTS]
+#   tools/test.sh [--full] [CARGO TEST ARGUMENTS]   (e.g. `-- bake::`: one module of tests/suite/)
 #   --full   also the slowest full-size checks (SKYLUT_FULL_TESTS=1, SKYLUT_FULL_ACCURACY=1):
 #            the reference over every published slab case, the accuracy test at the default
 #            tables (docs/testing.md lists them)
@@ -27,6 +27,13 @@ if cargo fmt --version >/dev/null 2>&1; then
     cargo fmt --all --check
 else
     echo "== rustfmt missing (rustup component add rustfmt): formatting not checked"
+fi
+
+if cargo clippy --version >/dev/null 2>&1; then
+    echo "== cargo clippy --all-targets -- -D warnings"
+    cargo clippy --locked --release --all-targets -- -D warnings
+else
+    echo "== clippy missing (rustup component add clippy): lints not checked"
 fi
 
 echo "== building skylut (release profile)"
@@ -68,5 +75,5 @@ cargo test --locked --release "$@"
 if [ $# -eq 0 ]; then
     echo "== the engine without default features: build, examples, library tests"
     cargo build --locked --release --no-default-features --lib --examples
-    cargo test --locked --release --no-default-features --test examples --test shaders --test physics --test scene --test mapping
+    cargo test --locked --release --no-default-features --test suite -- examples:: shaders:: physics:: scene:: mapping::
 fi

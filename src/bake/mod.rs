@@ -745,6 +745,17 @@ fn producer(table: TableId) -> Node {
     }
 }
 
+/// A bake's progress after one of its steps ([`Baker::bake_observed`]).
+#[derive(Clone, Copy, Debug)]
+pub struct BakeProgress<'a> {
+    /// Steps finished, this one included.
+    pub done: usize,
+    /// Steps the bake was planned with.
+    pub total: usize,
+    /// The step that just finished: what ran, why, and its passes' times.
+    pub run: &'a NodeRun,
+}
+
 /// Bytes between the layouts of consecutive steps in the layout buffer (the uniform offset
 /// alignment every adapter accepts).
 const LAYOUT_STRIDE: u64 = 256;
@@ -1346,7 +1357,7 @@ impl Baker {
                 self.pipelines.record_publish(
                     context_device,
                     encoder,
-                    profiler.as_deref_mut(),
+                    profiler,
                     &source,
                     target,
                     [width, height, count],
@@ -1359,11 +1370,10 @@ impl Baker {
         let keys = self.keys.expect("prepare() sets the keys");
         // The node is done once no step of it remains.
         match step {
-            Step::Publish { table, .. } => {
-                if !self.pending.iter().any(|(later, _, _)| matches!(later, Step::Publish { table: other, .. } if *other == table)) {
+            Step::Publish { table, .. }
+                if !self.pending.iter().any(|(later, _, _)| matches!(later, Step::Publish { table: other, .. } if *other == table)) => {
                     self.baked.published[published_index(table)] = Some(publish_key(table, &keys, self.mie_in_alpha));
                 }
-            }
             step if !self.pending.iter().any(|(later, _, _)| later.node() == step.node()) => {
                 if let Some(slot) = self.baked.slot(step.node()) {
                     *slot = Some(keys.of(step.node()));
@@ -1377,7 +1387,7 @@ impl Baker {
     /// Runs the next step of the prepared bake and times its passes; `None` when nothing is
     /// left.
     pub fn step(&mut self, context: &GpuContext) -> Result<Option<NodeRun>, GpuError> {
-        let mut profiler = Profiler::for_one_pass(context);
+        let mut profiler = Profiler::new(context, 1);
         let mut encoder = context
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -1403,12 +1413,35 @@ impl Baker {
         atmosphere: &Atmosphere,
         settings: &BakeSettings,
     ) -> anyhow::Result<BakeReport> {
+        self.bake_observed(context, atmosphere, settings, &mut |_| {})
+    }
+
+    /// [`Baker::bake`], handing `observe` each step as it finishes, with the count of steps
+    /// done and planned: for a progress bar, or to keep a window responsive.
+    pub fn bake_observed(
+        &mut self,
+        context: &GpuContext,
+        atmosphere: &Atmosphere,
+        settings: &BakeSettings,
+        observe: &mut dyn FnMut(BakeProgress<'_>),
+    ) -> anyhow::Result<BakeReport> {
         self.prepare(context, atmosphere, settings)?;
+        let total = self.pending.len();
         let mut report = BakeReport::default();
         while let Some(run) = self.step(context)? {
             report.runs.push(run);
+            observe(BakeProgress {
+                done: report.runs.len(),
+                total,
+                run: report.runs.last().expect("the step just pushed"),
+            });
         }
         Ok(report)
+    }
+
+    /// Steps of the prepared bake not yet run.
+    pub fn steps_left(&self) -> usize {
+        self.pending.len()
     }
 
     /// Bytes of the bake's textures and buffers now allocated; 0 before the first bake.

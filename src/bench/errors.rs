@@ -191,7 +191,10 @@ pub fn measure_answers(
 ) -> Errors {
     let limit = noise_limit(reference.accuracy);
     let wavelengths = &atmosphere.wavelengths_nm[..3.min(atmosphere.wavelengths_nm.len())];
-    let mut samples: Vec<([Vec<f64>; 3], Vec<f64>, Vec<f64>)> = (0..3)
+    // Per ray class (main, horizon, twilight): each channel's relative errors, the luminance's,
+    // and the reference's relative noise.
+    type ChannelSamples = ([Vec<f64>; 3], Vec<f64>, Vec<f64>);
+    let mut samples: Vec<ChannelSamples> = (0..3)
         .map(|_| (Default::default(), Vec::new(), Vec::new()))
         .collect();
     let mut transmittance_errors = TransmittanceErrors::default();

@@ -264,8 +264,7 @@ pub fn machine(context: &GpuContext) -> String {
         })
         .unwrap_or_else(|| "unknown processor".to_string());
     let cores = std::thread::available_parallelism().map_or(0, |cores| cores.get());
-    let threads = std::env::var("LP_NUM_THREADS")
-        .map_or_else(|_| "Mesa's default".to_string(), |threads| threads);
+    let threads = std::env::var("LP_NUM_THREADS").unwrap_or_else(|_| "Mesa's default".to_string());
     format!(
         "{cpu}, {cores} cores; adapter {}; LP_NUM_THREADS {threads}",
         context.adapter

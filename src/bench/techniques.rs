@@ -416,7 +416,7 @@ pub struct ProbeRayGpu {
 }
 
 /// Member offsets of the structs mirrored in `shaders/sky_techniques.wgsl`, for the layout test.
-pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+pub fn mirrored_layouts() -> Vec<crate::gpu::uniforms::MirroredLayout> {
     use std::mem::{offset_of, size_of};
     vec![
         (
@@ -915,7 +915,7 @@ impl TechniqueProbe {
             })
             .collect();
         let volume_bytes = 2 * 16 * (size[0] * size[1] * size[2]) as u64;
-        let binding_limit = context.device.limits().max_storage_buffer_binding_size as u64;
+        let binding_limit = context.device.limits().max_storage_buffer_binding_size;
         let batch = (binding_limit / volume_bytes.max(1)).clamp(1, VOLUMES_PER_BATCH) as usize;
         let mut light = vec![([0.0; 4], [0.0; 4]); rays.len()];
         for (index, chunk) in views.chunks(batch).enumerate() {

@@ -98,28 +98,38 @@ fn bake_printing_steps(
 ) -> anyhow::Result<crate::bake::BakeReport> {
     let started = std::time::Instant::now();
     baker.prepare(context, atmosphere, settings)?;
+    let total = baker.steps_left();
+    let mut bar = super::progress::BakeBar::new("bake");
     let mut report = crate::bake::BakeReport::default();
     loop {
         let step_started = std::time::Instant::now();
         let Some(run) = baker.step(context)? else {
             break;
         };
-        println!(
-            "{} ({}): {:.2} ms wall",
-            run.node,
-            run.reason,
-            step_started.elapsed().as_secs_f64() * 1e3
-        );
-        for pass in &run.passes {
+        bar.suspend(|| {
             println!(
-                "  {:<22} {:>10.2} ms  [{}]",
-                pass.label,
-                pass.milliseconds,
-                pass.source.label()
+                "{} ({}): {:.2} ms wall",
+                run.node,
+                run.reason,
+                step_started.elapsed().as_secs_f64() * 1e3
             );
-        }
+            for pass in &run.passes {
+                println!(
+                    "  {:<22} {:>10.2} ms  [{}]",
+                    pass.label,
+                    pass.milliseconds,
+                    pass.source.label()
+                );
+            }
+        });
         report.runs.push(run);
+        bar.observe(crate::bake::BakeProgress {
+            done: report.runs.len(),
+            total,
+            run: report.runs.last().expect("the step just pushed"),
+        });
     }
+    bar.finish();
     let wall = started.elapsed().as_secs_f64();
     let step_ms =
         |run: &crate::bake::NodeRun| run.passes.iter().map(|pass| pass.milliseconds).sum::<f64>();

@@ -1,6 +1,6 @@
 //! `skylut bench --effects`: what each effect costs. The effects ladder (`plan::effects_ladder`:
-//! single Rayleigh sky, + Mie, + ozone, + multiple scattering, + terrain, + aerial perspective,
-//! + shadows) measured in one run: per step the bake's and the frame's GPU time (median of
+//! single Rayleigh sky, then Mie, ozone, multiple scattering, terrain, aerial perspective and
+//! shadows added one by one) measured in one run: per step the bake's and the frame's GPU time (median of
 //! `--runs`), the terrain generation, and the bytes its plan allocates, each beside the step
 //! before. Written as a Markdown table to standard output and, with `--out DIR`, as
 //! `DIR/effects.csv` and `DIR/effects.md`.

@@ -34,7 +34,9 @@ fn run_column_check(context: &GpuContext, scene: &Scene) -> anyhow::Result<(f64,
     Ok((worst, milliseconds))
 }
 
-pub fn adapter(quiet: bool) -> anyhow::Result<ExitCode> {
+/// `skylut adapter`: exit 1 without an adapter; else (unless `quiet`) its description, its
+/// capabilities and the self-test's answer, as text or as JSON.
+pub fn adapter(quiet: bool, json: bool) -> anyhow::Result<ExitCode> {
     let context = match GpuContext::new() {
         Ok(context) => context,
         Err(error) => {
@@ -47,8 +49,21 @@ pub fn adapter(quiet: bool) -> anyhow::Result<ExitCode> {
     if quiet {
         return Ok(ExitCode::SUCCESS);
     }
-    println!("{}", context.describe());
     let (worst, milliseconds) = run_column_check(&context, &Scene::default_scene())?;
+    if json {
+        let document = serde_json::json!({
+            "adapter": &context.adapter,
+            "capabilities": &context.capabilities,
+            "self_test": {
+                "what": "vertical optical depths of the default scene's constituents against the f64 reference",
+                "worst_relative_error": worst,
+                "milliseconds": milliseconds,
+            },
+        });
+        println!("{}", serde_json::to_string_pretty(&document)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("{}", context.describe());
     println!("GPU self-test: vertical optical depths of the default scene's constituents, worst relative error against the f64 reference {worst:.2e} ({milliseconds:.3} ms)");
     Ok(ExitCode::SUCCESS)
 }
@@ -93,6 +108,19 @@ pub fn default_run() -> anyhow::Result<ExitCode> {
         "No display: rendering the default scene headless to {}.",
         out.display()
     );
+    if !crate::lut::cache::has_entry(&scene) {
+        // A picture in seconds first: the fast preset's tables, then the scene's own over it.
+        let started = std::time::Instant::now();
+        let mut fast = scene.clone();
+        fast.bake = crate::scene::Quality::Fast.apply(&scene.bake);
+        println!("First the fast preset's tables (a bake of seconds), then the scene's own.");
+        super::render::render_to(&context, &fast, out, None, false)?;
+        println!(
+            "first picture (fast tables) in {:.1} s: {}; now the scene's own tables",
+            started.elapsed().as_secs_f64(),
+            out.display()
+        );
+    }
     super::render::render_to(&context, &scene, out, None, false)?;
     println!("`skylut render SCENE --out FILE.png|.exr` renders any scene; `skylut bake SCENE --out DIR` exports its tables; `skylut --help` lists the rest.");
     Ok(ExitCode::SUCCESS)

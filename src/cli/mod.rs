@@ -3,6 +3,7 @@
 mod bake;
 mod bench;
 mod check;
+mod progress;
 pub mod query;
 pub mod render;
 
@@ -20,8 +21,13 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Open the interactive viewer on SCENE (default scene when omitted).
+    /// Open the interactive viewer on a scene.
+    ///
+    /// The window draws from the table cache when it holds the scene's tables, bakes them step
+    /// by step otherwise while it stays responsive, and re-bakes when a slider moves a
+    /// coefficient.
     View {
+        /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
         /// scene's [bake] sizes, samples and orders.
@@ -38,14 +44,20 @@ pub enum Command {
         #[arg(long, requires = "frames")]
         stress: bool,
     },
-    /// Render one frame headless to FILE.png (tone mapped) or FILE.exr (linear radiance; alpha
-    /// the distance to the surface in km). Options override the scene's values.
+    /// Render one frame headless to a PNG or an EXR.
+    ///
+    /// FILE.png is tone mapped sRGB; FILE.exr holds the linear radiance in R, G, B, the
+    /// coverage in A (1) and the distance to the surface hit in Z (metres, +inf for the sky).
+    /// The options override the scene's values. Tables come from --tables, the table cache, or
+    /// a bake (stored in the cache).
     Render {
+        /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
         /// scene's [bake] sizes, samples and orders.
         #[arg(long, value_enum)]
         quality: Option<Quality>,
+        /// The frame to write: a file name ending in .png or .exr (checked before any GPU work).
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
@@ -58,13 +70,19 @@ pub enum Command {
         #[arg(long)]
         no_cache: bool,
     },
-    /// Bake the tables SCENE needs and export them as OpenEXR with a manifest.
+    /// Bake the tables a scene needs, print each step's time, and export or cache them.
+    ///
+    /// With --out DIR the set is written there as OpenEXR files with a manifest
+    /// (docs/tables.md); without it, into the table cache, where render, view and query find
+    /// it.
     Bake {
+        /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
         /// scene's [bake] sizes, samples and orders.
         #[arg(long, value_enum)]
         quality: Option<Quality>,
+        /// Export the set into this folder (made if missing) instead of the table cache.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Split the bake into steps of this many r slices of the scattering tables as the viewer
@@ -78,11 +96,15 @@ pub enum Command {
         #[arg(long)]
         rebake: bool,
     },
-    /// Compare table set A against B (two folders written by `bake --out`, or two .exr table
-    /// files): per table and channel the max, mean and RMS of absolute and relative error, where
-    /// the maxima sit, and NaN/Inf counts.
+    /// Compare two table sets (or two table files): errors per table and channel.
+    ///
+    /// Per table and channel the max, mean and RMS of absolute and relative error, where the
+    /// maxima sit, and NaN/Inf counts. Exit status: 0 within --tolerance (or without one), 1
+    /// over it, 2 when the comparison could not be made (a missing or corrupt file).
     Diff {
+        /// The first set: a folder written by `bake --out`, or one .exr table file.
         a: PathBuf,
+        /// The second set, of the same kind as A; errors are relative to B.
         b: PathBuf,
         /// Exit with status 1 when any relative error exceeds this (or any texel is NaN/Inf).
         #[arg(long)]
@@ -94,11 +116,14 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Radiance and transmittance for given rays, from the tables (baked first, with the
-    /// scene's [bake] settings) or the f64 reference, as CSV: one row per ray and channel with
-    /// the ray's columns, then channel,wavelength_nm,radiance,radiance_error,transmittance
-    /// (radiance_error is NaN for the tables, which carry no error estimate).
+    /// Radiance and transmittance of given rays, from the tables or the f64 reference, as CSV.
+    ///
+    /// From the tables (baked first with the scene's [bake] settings, or --tables) or the f64
+    /// reference: one row per ray and channel with the ray's columns, then
+    /// channel,wavelength_nm,radiance,radiance_error,transmittance (radiance_error is NaN for
+    /// the tables, which carry no error estimate). Progress goes to stderr.
     Query {
+        /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
         /// scene's [bake] sizes, samples and orders.
@@ -141,7 +166,9 @@ pub enum Command {
         #[arg(long)]
         tables: Option<PathBuf>,
     },
-    /// Measurements. Without `--effects`: the accuracy-versus-time sweep: per configuration of
+    /// Measurements: the accuracy-versus-time sweep, one knob, the speed runs or the effects.
+    ///
+    /// Without `--effects`: the accuracy-versus-time sweep: per configuration of
     /// the bake's knobs (orders, table sizes, sample counts, f16 or f32, Mie in alpha) the bake's
     /// GPU time per pass, a frame's time, the tables' memory and their error against the f64
     /// reference over a fixed ray set, then the sky techniques (tables, sky-view table, per-pixel
@@ -152,6 +179,8 @@ pub enum Command {
     /// scattering, + terrain, + aerial perspective, + shadows), each step's bake and frame GPU
     /// time and memory beside the step before.
     Bench {
+        /// The scene file (TOML) whose atmosphere and sizes are the baseline; default scene when
+        /// omitted.
         scene: Option<PathBuf>,
         /// Output folder (the sweep: results.csv, report.md, accuracy_vs_time.png; the
         /// effects ladder: effects.csv, effects.md). Default for the sweep: out/bench.
@@ -191,12 +220,10 @@ pub enum Command {
         /// spectral bakes).
         #[arg(long, conflicts_with_all = ["spectral_only", "wavelengths"])]
         techniques_only: bool,
-        /// Only the baseline and this knob's configurations: `precision`
-        /// (the f16 storages), `tail` (the geometric tail of the orders), `presets` (the three
-        /// quality presets at the scene's own sizes) or `ground` (r slices over the ground
-        /// rays); no spectral bakes, no techniques. Or `speed`: whole bakes timed process by
-        /// process against Bruneton's 2017 implementation at the side-by-side harness's sizes,
-        /// written to OUT/speed.md and speed.csv.
+        /// Only the baseline and one knob's configurations (no spectral bakes, no techniques),
+        /// or `speed`: whole bakes timed process by process against Bruneton's 2017
+        /// implementation at the side-by-side harness's sizes, written to OUT/speed.md and
+        /// speed.csv.
         #[arg(long, value_enum, conflicts_with_all = ["spectral_only", "techniques_only", "wavelengths"])]
         only: Option<bench::OnlyKnob>,
         /// With --only speed: the scattering orders to time (default 2,4,8).
@@ -217,25 +244,35 @@ pub enum Command {
         #[arg(long)]
         previous: Option<PathBuf>,
     },
-    /// Print the parsed, validated scene and its plan: every GPU buffer (size, format, bytes),
-    /// bake pass and frame pass the engine runs for it, each with its reason.
+    /// Print the parsed scene and its plan: what the engine builds for it, and why.
+    ///
+    /// The scene with every default written out, the atmosphere it resolves to, and the plan:
+    /// every GPU buffer (size, format, bytes), bake pass and frame pass, each with its reason.
     Explain {
+        /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
         /// scene's [bake] sizes, samples and orders.
         #[arg(long, value_enum)]
         quality: Option<Quality>,
-        /// Print the plan alone, as JSON: `tables` (name, size, format, bytes, role, reason),
-        /// `bake_passes` and `render_passes` (name, reason), `shaded_effects`.
+        /// Print JSON instead: `scene` (as parsed, defaults written out), `atmosphere` (resolved,
+        /// SI units) and `plan` (`tables`: name, size, format, bytes, role, reason;
+        /// `bake_passes` and `render_passes`: name, reason; `shaded_effects`).
         #[arg(long)]
         json: bool,
     },
-    /// Find the GPU adapter, print its capabilities and run the GPU self-test (vertical optical
-    /// depths against the f64 reference). Exits 1 when no adapter is found.
+    /// Find the GPU adapter, print its capabilities and run the GPU self-test.
+    ///
+    /// The self-test compares vertical optical depths against the f64 reference. Exits 1 when
+    /// no adapter is found.
     Adapter {
         /// Print nothing; only the exit status tells whether an adapter exists.
         #[arg(long)]
         quiet: bool,
+        /// Print JSON instead: `adapter` (name, backend, device_type, driver), `capabilities`
+        /// and `self_test` (worst_relative_error, milliseconds).
+        #[arg(long, conflicts_with = "quiet")]
+        json: bool,
     },
 }
 
@@ -287,7 +324,7 @@ fn run_command() -> ExitCode {
             quality,
             json,
         }) => explain(scene, quality, json),
-        Some(Command::Adapter { quiet }) => check::adapter(quiet),
+        Some(Command::Adapter { quiet, json }) => check::adapter(quiet, json),
         Some(Command::View {
             scene,
             quality,
@@ -465,7 +502,14 @@ fn explain(
     let scene = load_with_quality(scene_path.as_deref(), quality)?;
     let plan = crate::plan::Plan::for_scene(&scene);
     if json {
-        println!("{}", serde_json::to_string_pretty(&plan)?);
+        // The scene as parsed (every default written out, as `to_toml` writes it), the
+        // atmosphere it resolves to, and the plan: one object, so a script reads all three.
+        let document = serde_json::json!({
+            "scene": scene.to_file(),
+            "atmosphere": &scene.atmosphere,
+            "plan": &plan,
+        });
+        println!("{}", serde_json::to_string_pretty(&document)?);
     } else {
         print!(
             "{}",

@@ -203,7 +203,11 @@ pub fn tables_csv(scene: &Scene, rays: &[QueryRay], orders: Option<u32>) -> anyh
         settings.scattering_orders = orders.min(16);
     }
     let mut baker = crate::bake::Baker::new(&context)?;
-    let report = baker.bake(&context, &scene.atmosphere, &settings)?;
+    let mut bar = super::progress::BakeBar::new("bake");
+    let report = baker.bake_observed(&context, &scene.atmosphere, &settings, &mut |step| {
+        bar.observe(step)
+    })?;
+    bar.finish();
     eprintln!(
         "baked {} node(s) in {:.1} ms of GPU passes on {}",
         report.nodes().len(),

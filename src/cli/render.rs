@@ -1,5 +1,6 @@
 //! `skylut render`: one frame of a scene, headless, to PNG or EXR, with the GPU time per pass.
 
+use crate::lut::files::TableSet;
 use crate::scene::{Scene, Tonemap};
 use anyhow::bail;
 use std::path::PathBuf;
@@ -126,6 +127,23 @@ pub fn run(
     Ok(ExitCode::SUCCESS)
 }
 
+/// Prints that `set` was baked, since `started`, and where it was cached, with its passes.
+fn print_baked(set: &TableSet, started: std::time::Instant, cached_in: Option<PathBuf>) {
+    println!(
+        "tables: baked in {:.1} s{}",
+        started.elapsed().as_secs_f64(),
+        cached_in
+            .map(|folder| format!(", cached in {}", folder.display()))
+            .unwrap_or_default()
+    );
+    for pass in &set.provenance.passes {
+        println!(
+            "  {:<32} {:<26} {:>10.2} ms  [{}]",
+            pass.node, pass.pass, pass.milliseconds, pass.timing
+        );
+    }
+}
+
 /// Renders `scene` to `out` with tables from `tables`, the cache, or a bake, and prints what
 /// ran. Also the default run's headless frame.
 pub fn render_to(
@@ -136,39 +154,33 @@ pub fn render_to(
     no_cache: bool,
 ) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
+    let mut bar = super::progress::BakeBar::new("bake");
     let set = match &tables {
         Some(folder) => {
             println!("tables: imported from {}", folder.display());
-            Some(crate::lut::files::import(folder)?)
+            crate::lut::files::import(folder)?
         }
-        None if no_cache => None,
+        None if no_cache => {
+            let set = crate::lut::files::bake_set(context, scene, &mut |step| bar.observe(step))?;
+            print_baked(&set, started, None);
+            set
+        }
         None => {
-            let (set, origin) = crate::lut::cache::load_or_bake(context, scene)?;
-            match origin {
-                crate::lut::cache::Origin::Cache(folder) => {
-                    println!("tables: from the cache, {}", folder.display())
+            match crate::lut::cache::load_or_bake(context, scene, &mut |step| bar.observe(step))? {
+                (set, crate::lut::cache::Origin::Cache(folder)) => {
+                    println!("tables: from the cache, {}", folder.display());
+                    set
                 }
-                crate::lut::cache::Origin::Baked { cached_in } => {
-                    println!(
-                        "tables: baked in {:.1} s{}",
-                        started.elapsed().as_secs_f64(),
-                        cached_in
-                            .map(|folder| format!(", cached in {}", folder.display()))
-                            .unwrap_or_default()
-                    );
-                    for pass in &set.provenance.passes {
-                        println!(
-                            "  {:<32} {:<26} {:>10.2} ms  [{}]",
-                            pass.node, pass.pass, pass.milliseconds, pass.timing
-                        );
-                    }
+                (set, crate::lut::cache::Origin::Baked { cached_in }) => {
+                    print_baked(&set, started, cached_in);
+                    set
                 }
             }
-            Some(set)
         }
     };
+    bar.finish();
     let started = std::time::Instant::now();
-    let rendered = crate::render::headless::render_scene(context, scene, set.as_ref())?;
+    let rendered = crate::render::headless::render_scene(context, scene, Some(&set))?;
     let wall = started.elapsed().as_secs_f64();
     crate::render::headless::write_frame(&rendered.frame, out)?;
     let mut total = 0.0;
@@ -183,10 +195,7 @@ pub fn render_to(
         total += pass.milliseconds;
     }
     let camera = rendered.frame.settings.camera_km;
-    let bottom_radius_m = set
-        .as_ref()
-        .map(|set| set.provenance.atmosphere.bottom_radius_m)
-        .unwrap_or(scene.atmosphere.bottom_radius_m);
+    let bottom_radius_m = set.provenance.atmosphere.bottom_radius_m;
     println!(
         "camera {:.1} m above the ground sphere; pass time {total:.1} ms, wall {wall:.2} s (after the tables)",
         camera.length() * 1000.0 - bottom_radius_m

@@ -40,7 +40,7 @@ pub enum GpuError {
 }
 
 /// What the engine found out about the adapter and which optional paths it takes.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct Capabilities {
     /// GPU timestamp queries in compute and render passes; without them the profiler times on
     /// the CPU and says so.
@@ -57,7 +57,7 @@ pub struct Capabilities {
 }
 
 /// An adapter's description, for reports.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct AdapterSummary {
     pub name: String,
     pub backend: String,
@@ -167,7 +167,7 @@ impl GpuContext {
             float32_filterable: features.contains(wgpu::Features::FLOAT32_FILTERABLE),
             max_texture_dimension_3d: limits.max_texture_dimension_3d,
             max_texture_dimension_2d: limits.max_texture_dimension_2d,
-            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64,
+            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
         };
         GpuContext {
             device,

@@ -13,8 +13,9 @@ pub enum TimingSource {
     CpuWallClock,
     /// The same, on a software adapter that has timestamps: they are CPU clock readings taken
     /// as the commands are processed, and lavapipe's miss the work of some passes (measured:
-    /// a scattering-density pass of 14 s stamped 0.02 ms), so a bake step, one pass, is timed
-    /// from submission to idle instead.
+    /// a scattering-density pass of 14 s stamped 0.02 ms, a 1920 × 1080 frame's passes under
+    /// 1 ms together), so each pass is submitted on its own and timed from submission to idle
+    /// instead ([`Profiler::end_pass`]).
     SoftwareWallClock,
 }
 
@@ -38,18 +39,22 @@ pub struct PassTiming {
 
 /// Records passes into one command encoder and times them.
 pub struct Profiler {
-    /// Time by wall clock though timestamps exist (a software adapter's bake step).
+    /// Time each pass by wall clock though timestamps exist (a software adapter).
     software_wall_clock: bool,
     query_set: Option<wgpu::QuerySet>,
     resolve_buffer: Option<wgpu::Buffer>,
     capacity: u32,
     labels: Vec<String>,
+    /// Passes already submitted and timed on their own ([`Profiler::end_pass`]).
+    finished: Vec<PassTiming>,
 }
 
 impl Profiler {
-    /// A profiler for up to `max_passes` passes per submission.
+    /// A profiler for up to `max_passes` passes per submission: GPU timestamps where the
+    /// adapter has them and is a GPU, else wall-clock time ([`TimingSource`]).
     pub fn new(context: &GpuContext, max_passes: u32) -> Profiler {
-        let (query_set, resolve_buffer) = if context.capabilities.timestamp_queries {
+        let software = context.adapter.device_type.contains("Cpu");
+        let (query_set, resolve_buffer) = if context.capabilities.timestamp_queries && !software {
             let query_set = context.device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass timestamps"),
                 ty: wgpu::QueryType::Timestamp,
@@ -66,28 +71,45 @@ impl Profiler {
             (None, None)
         };
         Profiler {
-            software_wall_clock: false,
+            software_wall_clock: software && context.capabilities.timestamp_queries,
             query_set,
             resolve_buffer,
             capacity: max_passes,
             labels: Vec::new(),
+            finished: Vec::new(),
         }
     }
 
-    /// A profiler for a submission of one pass, which times it by wall clock on a software
-    /// adapter ([`TimingSource::SoftwareWallClock`]) and by timestamps elsewhere.
-    pub fn for_one_pass(context: &GpuContext) -> Profiler {
-        if context.adapter.device_type.contains("Cpu") {
-            Profiler {
-                software_wall_clock: true,
-                query_set: None,
-                resolve_buffer: None,
-                capacity: 1,
-                labels: Vec::new(),
-            }
-        } else {
-            Profiler::new(context, 1)
+    /// Ends the pass recorded last. Where passes are timed by wall clock, submits what
+    /// `encoder` holds (that pass and the commands before it) on its own, waits for the
+    /// adapter and keeps the time under the pass's label, so that a submission of several
+    /// passes still reports each; `encoder` is then a new, empty encoder. With timestamps it
+    /// does nothing.
+    pub fn end_pass(
+        &mut self,
+        context: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<(), GpuError> {
+        if self.query_set.is_some() || self.labels.is_empty() {
+            return Ok(());
         }
+        let recorded = std::mem::replace(
+            encoder,
+            context
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("after a timed pass"),
+                }),
+        );
+        let start = Instant::now();
+        context.queue.submit([recorded.finish()]);
+        context.wait_idle()?;
+        self.finished.push(PassTiming {
+            label: std::mem::take(&mut self.labels).join(" + "),
+            milliseconds: start.elapsed().as_secs_f64() * 1e3,
+            source: self.source(),
+        });
+        Ok(())
     }
 
     pub fn source(&self) -> TimingSource {
@@ -140,7 +162,8 @@ impl Profiler {
     }
 
     /// Submits `encoder`, waits for the GPU and returns the time of each pass recorded since
-    /// the last call (or one wall-clock entry for the whole submission).
+    /// the last call: each ended pass's own, and one wall-clock entry for the passes since the
+    /// last [`Profiler::end_pass`] (all of them where none was ended).
     pub fn submit_and_time(
         &mut self,
         context: &GpuContext,
@@ -171,11 +194,15 @@ impl Profiler {
             let start = Instant::now();
             context.queue.submit([encoder.finish()]);
             context.wait_idle()?;
-            Ok(vec![PassTiming {
-                label: labels.join(" + "),
-                milliseconds: start.elapsed().as_secs_f64() * 1e3,
-                source: self.source(),
-            }])
+            let mut timings = std::mem::take(&mut self.finished);
+            if !labels.is_empty() {
+                timings.push(PassTiming {
+                    label: labels.join(" + "),
+                    milliseconds: start.elapsed().as_secs_f64() * 1e3,
+                    source: self.source(),
+                });
+            }
+            Ok(timings)
         }
     }
 }

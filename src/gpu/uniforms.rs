@@ -240,8 +240,12 @@ impl AtmosphereGpu {
     }
 }
 
+/// A struct mirrored in WGSL as the layout test compares it: its name, its size in bytes, and
+/// each member's name and offset in bytes.
+pub type MirroredLayout = (&'static str, usize, Vec<(&'static str, usize)>);
+
 /// Member offsets (bytes) and sizes of each mirrored struct, for the layout test.
-pub fn mirrored_layouts() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+pub fn mirrored_layouts() -> Vec<crate::gpu::uniforms::MirroredLayout> {
     use std::mem::{offset_of, size_of};
     vec![
         (

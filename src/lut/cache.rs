@@ -48,6 +48,12 @@ fn entry(scene: &Scene) -> Option<PathBuf> {
     folder().map(|cache| cache.join(format!("tables-{}", key(scene))))
 }
 
+/// Whether the cache has an entry for `scene`'s tables (a manifest in its folder; [`load`]
+/// still checks the set before using it).
+pub fn has_entry(scene: &Scene) -> bool {
+    entry(scene).is_some_and(|entry| entry.join(files::MANIFEST_NAME).is_file())
+}
+
 /// `scene`'s tables from the cache, when a set that imports cleanly and was baked for exactly
 /// this atmosphere and these settings is there; with the folder it came from.
 pub fn load(scene: &Scene) -> Option<(TableSet, PathBuf)> {
@@ -75,11 +81,15 @@ pub fn load(scene: &Scene) -> Option<(TableSet, PathBuf)> {
 
 /// The tables of `scene`: from the cache when a valid set is there, else baked (and stored in
 /// the cache when it has a folder; a cache that cannot be written only costs the next bake).
-pub fn load_or_bake(context: &GpuContext, scene: &Scene) -> anyhow::Result<(TableSet, Origin)> {
+pub fn load_or_bake(
+    context: &GpuContext,
+    scene: &Scene,
+    observe: &mut dyn FnMut(crate::bake::BakeProgress<'_>),
+) -> anyhow::Result<(TableSet, Origin)> {
     if let Some((set, entry)) = load(scene) {
         return Ok((set, Origin::Cache(entry)));
     }
-    let set = files::bake_set(context, scene)?;
+    let set = files::bake_set(context, scene, observe)?;
     let cached_in = store(scene, &set);
     Ok((set, Origin::Baked { cached_in }))
 }

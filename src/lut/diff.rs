@@ -346,7 +346,7 @@ impl SetDiff {
             text.push_str("  ch  meaning               max abs     mean abs    rms abs     max rel     mean rel    rms rel     NaN/Inf A  NaN/Inf B\n");
             for channel in &table.channels {
                 text.push_str(&format!(
-                    "  {:<3} {:<21} {:<11.3e} {:<11.3e} {:<11.3e} {:<11.3e} {:<11.3e} {:<11.3e} {:<10} {}\n",
+                    "  {:<3} {:<21} {:<11.3e} {:<11.3e} {:<11.3e} {:<11.3e} {:<11.3e} {:<11.3e} {:<10} {}/{}\n",
                     channel.channel,
                     channel.meaning,
                     channel.max_abs,
@@ -356,7 +356,8 @@ impl SetDiff {
                     channel.mean_rel,
                     channel.rms_rel,
                     format!("{}/{}", channel.nan_a, channel.inf_a),
-                    format!("{}/{}", channel.nan_b, channel.inf_b),
+                    channel.nan_b,
+                    channel.inf_b,
                 ));
             }
             for channel in table

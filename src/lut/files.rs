@@ -4,8 +4,8 @@
 //! Layout of a file (see docs/tables.md): four channels R, G, B, A holding
 //! the first four wavelengths of the bake (unused channels are zero), f32, or f16 for a table
 //! stored as f16 (the layout's `sample_type` says which); texel (x, y) of a 2D table
-//! at pixel (x, y); a 4D scattering table (ν, μs, μ, r) stored like the GPU's 3D table, x = ν·Nμs
-//! + μs, y = μ, slice z = r, with slice k at image rows k·Nμ … (k+1)·Nμ − 1. ZIP compression
+//! at pixel (x, y); a 4D scattering table (ν, μs, μ, r) stored like the GPU's 3D table, x =
+//! ν·Nμs + μs, y = μ, slice z = r, with slice k at image rows k·Nμ … (k+1)·Nμ − 1. ZIP compression
 //! (lossless), scan lines in increasing order, header attributes sorted by name (as OpenEXR's own
 //! library writes them), so the same tables always give the same bytes.
 
@@ -478,14 +478,16 @@ pub fn decode_table(bytes: &[u8]) -> anyhow::Result<TableFile> {
     })
 }
 
-/// Bakes the tables `scene` asks for and reads them back, with their provenance.
+/// Bakes the tables `scene` asks for and reads them back, with their provenance; `observe`
+/// sees each step of the bake as it finishes ([`crate::bake::Baker::bake_observed`]).
 pub fn bake_set(
     context: &crate::gpu::GpuContext,
     scene: &crate::scene::Scene,
+    observe: &mut dyn FnMut(crate::bake::BakeProgress<'_>),
 ) -> anyhow::Result<TableSet> {
     let settings = BakeSettings::from_scene(scene);
     let mut baker = crate::bake::Baker::new(context)?;
-    let report = baker.bake(context, &scene.atmosphere, &settings)?;
+    let report = baker.bake_observed(context, &scene.atmosphere, &settings, observe)?;
     let data = LutData::read_back(context, &baker, &scene.atmosphere)?;
     Ok(TableSet {
         data,
@@ -595,7 +597,7 @@ pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
                 product.checked_mul(n as u64)
             }
         });
-        if !texels.is_some_and(|texels| texels <= MAX_TABLE_TEXELS) {
+        if texels.is_none_or(|texels| texels > MAX_TABLE_TEXELS) {
             bail!("{field} = {size:?}: accepted: at least 2 texels along each axis, at most {MAX_TABLE_TEXELS} in all");
         }
     }

@@ -4,7 +4,7 @@
 //! Its bake part is the bake's own inventory (`bake::tables::inventory`), which the baker
 //! allocates from, and the bake's own list of passes (`bake::planned_passes`); the renderer
 //! follows its frame part (`Renderer::pipelines_created` is held against it in
-//! `tests/plan.rs`).
+//! `tests/suite/plan.rs`).
 //!
 //! What follows the scene today: orders = 1 runs no multiple-scattering pass and allocates
 //! none of their tables; no terrain means no terrain passes, no heightmap and no normal map;
@@ -324,9 +324,9 @@ impl Plan {
     }
 }
 
-/// The ladder of effects that `skylut bench --effects` measures and `tests/plan.rs` checks,
-/// each step adding one effect to the one before: a sky of single Rayleigh scattering; + Mie;
-/// + ozone; + multiple scattering; + terrain; + aerial perspective; + shadows; + light shafts. Built from
+/// The ladder of effects that `skylut bench --effects` measures and `tests/suite/plan.rs` checks,
+/// each step adding one effect to the one before: a sky of single Rayleigh scattering, then Mie,
+/// ozone, multiple scattering, terrain, aerial perspective, shadows and light shafts. Built from
 /// `base` (its atmosphere preset, tables, camera and frame) by setting `[effects]`; an error if
 /// `base` cannot take them (a constituent an effect needs is missing).
 pub fn effects_ladder(

@@ -194,10 +194,7 @@ fn trace_path(
     let mut order = 0u32;
     let mut total = 0.0;
     let mut densities = vec![0.0; atmosphere.constituents.len()];
-    loop {
-        let Some(mut segment) = atmosphere_segment(atmosphere, position, direction) else {
-            break;
-        };
+    while let Some(mut segment) = atmosphere_segment(atmosphere, position, direction) {
         if order == 0 && segment.end_m > kind.first_flight_max_m {
             // Past the point the path's first event does not count: as if the ray ended there.
             segment.end_m = kind.first_flight_max_m.max(segment.start_m);

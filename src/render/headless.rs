@@ -126,17 +126,26 @@ pub fn png_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
 }
 
 /// EXR bytes of the linear frame: R, G, B radiance (the atmosphere's solar irradiance unit per
-/// steradian), A the distance to the surface hit in km (0 for the sky); ZIP, f32.
+/// steradian); A the coverage (1: every pixel of a frame is opaque, sky included, so a
+/// compositor does not read the sky as transparent); Z the distance along the view ray to the
+/// surface hit, in metres (+∞ for the sky, which no ray hits: OpenEXR's depth convention, so a
+/// depth merge puts anything in front of it). ZIP, f32.
 pub fn exr_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
     use exr::prelude::*;
     let width = frame.width as usize;
-    let channels = SpecificChannels::rgba(|position: Vec2<usize>| {
-        let pixel = frame.hdr[position.x() + width * position.y()];
-        (pixel[0], pixel[1], pixel[2], pixel[3])
-    });
+    let channels = SpecificChannels::build()
+        .with_channel("R")
+        .with_channel("G")
+        .with_channel("B")
+        .with_channel("A")
+        .with_channel("Z")
+        .with_pixel_fn(|position: Vec2<usize>| {
+            let pixel = frame.hdr[position.x() + width * position.y()];
+            (pixel[0], pixel[1], pixel[2], 1.0f32, depth_m(pixel[3]))
+        });
     let mut attributes = LayerAttributes::named("frame");
     attributes.software_name = Some(Text::from(format!("skylut {}", crate::VERSION).as_str()));
-    attributes.comments = Some(Text::from("linear radiance per steradian in the atmosphere's solar irradiance unit; A: distance to the surface hit, km (0: sky)"));
+    attributes.comments = Some(Text::from("linear radiance per steradian in the atmosphere's solar irradiance unit; A: coverage (1); Z: distance to the surface hit along the view ray, m (+inf: sky)"));
     let layer = Layer::new(
         (width, frame.height as usize),
         attributes,
@@ -154,6 +163,17 @@ pub fn exr_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
         .to_buffered(&mut bytes)
         .context("cannot encode the frame as EXR")?;
     Ok(bytes.into_inner())
+}
+
+/// The EXR's `Z` of a pixel from the frame's fourth channel, the distance to the surface hit in
+/// km with 0 for the sky (what the render pass writes, `shaders/render.wgsl`): metres, and +∞
+/// where no surface was hit.
+fn depth_m(distance_km: f32) -> f32 {
+    if distance_km > 0.0 {
+        distance_km * crate::gpu::uniforms::METRES_PER_KM as f32
+    } else {
+        f32::INFINITY
+    }
 }
 
 /// Writes the frame to `path`: tone-mapped PNG for `.png`, linear EXR for `.exr`, atomically.

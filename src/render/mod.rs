@@ -669,6 +669,10 @@ impl Renderer {
                 pass.set_bind_group(index as u32, group, &[]);
             }
             pass.dispatch_workgroups(groups_x, groups_y, 1);
+            drop(pass);
+            if let Some(profiler) = profiler.as_mut() {
+                profiler.end_pass(context, &mut encoder)?;
+            }
         }
         {
             let mut pass = begin_pass(profiler.as_mut(), &mut encoder, "tonemap");

@@ -281,6 +281,8 @@ impl TerrainGenerator {
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, group, &[]);
             pass.dispatch_workgroups(groups, groups, 1);
+            drop(pass);
+            profiler.end_pass(context, &mut encoder)?;
         }
         let timings = profiler.submit_and_time(context, encoder)?;
         Ok((surface, timings))

@@ -26,7 +26,7 @@ fn lattice_hash(cell: [i32; 2], seed: u32) -> u32 {
 }
 
 fn lattice_gradient(cell: [i32; 2], seed: u32) -> [f32; 2] {
-    let diagonal = 0.70710678f32;
+    let diagonal = std::f32::consts::FRAC_1_SQRT_2;
     match lattice_hash(cell, seed) & 7 {
         0 => [1.0, 0.0],
         1 => [-1.0, 0.0],

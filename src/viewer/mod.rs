@@ -109,7 +109,7 @@ impl ApplicationHandler for App {
 /// Where the frame's tables come from.
 enum TableSource {
     /// A cached table set, until the baker has tables of its own.
-    Uploaded(UploadedTables),
+    Uploaded(Box<UploadedTables>),
     Baker,
     None,
 }
@@ -349,11 +349,11 @@ impl Viewer {
         };
         // Start from the table cache when it has this scene's tables: the window opens at once.
         if let Some((set, entry)) = crate::lut::cache::load(&viewer.scene) {
-            viewer.tables = TableSource::Uploaded(UploadedTables::new(
+            viewer.tables = TableSource::Uploaded(Box::new(UploadedTables::new(
                 &viewer.context,
                 &set.data,
                 &set.provenance.atmosphere,
-            ));
+            )));
             viewer.baked_for = Some((
                 viewer.scene.atmosphere.clone(),
                 BakeSettings::from_scene(&viewer.scene),

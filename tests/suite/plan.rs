@@ -3,7 +3,7 @@
 //! allocates the plan's bytes and runs the plan's passes; a scene without terrain builds no
 //! terrain pipeline; dropping a constituent draws the same frame as zeroing it.
 
-mod common;
+use crate::common;
 
 use skylut::bake::{BakeSettings, Baker};
 use skylut::gpu::uniforms::{ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_SINGLE_B};
@@ -367,10 +367,29 @@ fn explain_prints_the_plan_as_json_and_as_text() {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
-    let json: serde_json::Value =
+    let document: serde_json::Value =
         serde_json::from_slice(&output.stdout).expect("explain --json prints JSON");
-    let plan = Plan::for_scene(&Scene::load(&common::repository("luts/earth.toml")).unwrap());
-    assert_eq!(json, serde_json::to_value(&plan).unwrap());
+    let scene = Scene::load(&common::repository("luts/earth.toml")).unwrap();
+    let plan = Plan::for_scene(&scene);
+    let json = &document["plan"];
+    assert_eq!(json, &serde_json::to_value(&plan).unwrap());
+    // The scene as parsed and the atmosphere it resolves to, beside the plan.
+    assert_eq!(document["scene"]["atmosphere"]["preset"], "earth");
+    assert_eq!(
+        document["scene"]["bake"]["scattering_size"],
+        serde_json::json!([8, 16, 32, 8])
+    );
+    assert_eq!(
+        document["atmosphere"]["bottom_radius_m"],
+        scene.atmosphere.bottom_radius_m
+    );
+    let names: Vec<&str> = document["atmosphere"]["constituents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|constituent| constituent["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names.len(), scene.atmosphere.constituents.len());
     for table in json["tables"].as_array().unwrap() {
         for field in ["name", "size", "format", "bytes", "role", "reason"] {
             assert!(!table[field].is_null(), "{field} missing in {table}");

@@ -1,8 +1,8 @@
 //! The GPU path end to end: a compute pass against closed forms. Without an adapter these tests
 //! skip with a message, except under CI=true, where a missing driver fails them.
 
+use crate::common;
 use skylut::atmosphere::{exponential_column_optical_depth, Atmosphere, Preset};
-mod common;
 
 use skylut::gpu::GpuContext;
 

@@ -2,7 +2,7 @@
 //! noon, red horizon at sunset, a sun that dims as transmittance says, far mountains fading into
 //! the sky), hard cameras stay finite, tone mapping is its CPU twin, and a golden frame holds.
 
-mod common;
+use crate::common;
 
 use skylut::bake::{BakeSettings, Baker};
 use skylut::gpu::uniforms::table_scattering;

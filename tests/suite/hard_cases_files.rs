@@ -4,7 +4,7 @@
 //! (`skylut::fuzzing`) on random bytes and on mutated real files: none may panic.
 #![cfg(feature = "cli")]
 
-mod common;
+use crate::common;
 
 use proptest::prelude::*;
 use skylut::fuzzing;

@@ -3,7 +3,7 @@
 //! rendered over it, terrain and shadows on, and every HDR pixel scanned; and the tables at the
 //! horizon from both sides against the reference.
 
-mod common;
+use crate::common;
 
 use glam::DVec3;
 use skylut::bake::{BakeSettings, Baker};

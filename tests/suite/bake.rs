@@ -1,10 +1,10 @@
 //! The GPU bake: every texel finite and non-negative for every preset, the tables against the
 //! f64 reference, and the bake graph re-baking exactly what changed.
 
+use crate::common;
 use glam::DVec3;
 use skylut::atmosphere::{earth, Preset};
 use skylut::bake::{BakeSettings, Baker};
-mod common;
 
 use skylut::gpu::GpuContext;
 use skylut::lut::LutData;

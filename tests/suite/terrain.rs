@@ -1,7 +1,7 @@
 //! The terrain: the GPU heightmap matches the CPU noise, the normals are unit vectors that
 //! match finite differences of the heightmap, and the noise behaves as fractal noise should.
 
-mod common;
+use crate::common;
 
 use skylut::scene::{NoiseKind, Scene};
 use skylut::terrain::{self, noise, TerrainGenerator, TerrainParamsGpu};

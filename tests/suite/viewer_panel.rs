@@ -3,7 +3,7 @@
 //! depend on what the control changed.
 #![cfg(feature = "viewer")]
 
-mod common;
+use crate::common;
 
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;

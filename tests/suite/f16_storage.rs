@@ -4,7 +4,7 @@
 //! publish; the values are the f32 tables rounded to halves; the files hold f16 channels; the
 //! frame drawn from halves is the f32 frame to half precision.
 
-mod common;
+use crate::common;
 
 use skylut::bake::tables::TableId;
 use skylut::bake::{BakeSettings, Baker};
@@ -210,8 +210,8 @@ fn an_f16_set_exports_half_channels_and_imports_exactly() {
     let mut f16_scene = scene.clone();
     f16_scene.bake.transmittance_precision = Precision::F16;
     f16_scene.bake.scattering_precision = Precision::F16;
-    let halves = files::bake_set(&context, &f16_scene).unwrap();
-    let full = files::bake_set(&context, &scene).unwrap();
+    let halves = files::bake_set(&context, &f16_scene, &mut |_| {}).unwrap();
+    let full = files::bake_set(&context, &scene, &mut |_| {}).unwrap();
     let (half_folder, full_folder) = (
         common::scratch("f16_storage", "f16-set"),
         common::scratch("f16_storage", "f32-set"),

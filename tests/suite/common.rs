@@ -212,3 +212,19 @@ pub fn aim_hard_camera(
     scene.effects.light_shafts = true;
     scene.effects.limb_darkening = true;
 }
+
+/// One channel of a frame written by `render --out FILE.exr` (or a viewer screenshot), row by
+/// row, with the frame's width; panics naming the file or the channel when either is missing.
+pub fn frame_exr_channel(path: &std::path::Path, channel: &str) -> (usize, Vec<f32>) {
+    let image = exr::prelude::read_first_flat_layer_from_file(path)
+        .unwrap_or_else(|error| panic!("{}: not an EXR: {error}", path.display()));
+    let layer = &image.layer_data;
+    let found = layer
+        .channel_data
+        .list
+        .iter()
+        .find(|candidate| candidate.name == *channel)
+        .unwrap_or_else(|| panic!("{}: no channel {channel}", path.display()));
+    let samples = found.sample_data.values_as_f32().collect();
+    (layer.size.width(), samples)
+}

@@ -2,6 +2,7 @@
 //! frames and writes the scene's frame, the window with its panel, and the scene as TOML.
 #![cfg(feature = "cli")]
 
+use crate::common;
 use std::process::Command;
 
 fn xvfb_run() -> Option<&'static str> {
@@ -50,29 +51,16 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
         String::from_utf8_lossy(&output.stderr)
     );
     assert!(stdout.contains("after 3 frames"), "{stdout}");
-    // The scene's frame: sky above (blue over red), the terrain below (a surface in the EXR's alpha).
+    // The scene's frame: sky above (blue over red), the terrain below (a finite distance in the EXR's Z).
     let frame = image::open(&shot).expect("the frame").to_rgba8();
     let (width, height) = frame.dimensions();
     assert!(width >= 320 && height >= 180, "{width} × {height}");
     let sky = frame.get_pixel(width / 2, 2).0;
     assert!(sky[2] > sky[0] + 30, "sky at the top: {sky:?}");
-    let exr = exr::prelude::read_first_rgba_layer_from_file(
-        shot.with_extension("exr"),
-        |resolution, _| {
-            (
-                resolution.width(),
-                vec![0.0f32; resolution.width() * resolution.height()],
-            )
-        },
-        |(w, distances): &mut (usize, Vec<f32>), position, (_, _, _, a): (f32, f32, f32, f32)| {
-            distances[position.x() + *w * position.y()] = a
-        },
-    )
-    .expect("the linear frame");
-    let (w, distances) = &exr.layer_data.channel_data.pixels;
-    assert_eq!(distances[w / 2], 0.0, "sky at the top");
+    let (w, distances) = common::frame_exr_channel(&shot.with_extension("exr"), "Z");
+    assert_eq!(distances[w / 2], f32::INFINITY, "sky at the top");
     assert!(
-        distances[distances.len() - w / 2] > 0.0,
+        distances[distances.len() - w / 2].is_finite(),
         "terrain at the bottom"
     );
     // The scene beside it reproduces the picture.

@@ -7,7 +7,7 @@
 //! Property-based cases: `SKYLUT_STRESS_CASES` sets how many random cases each property runs
 //! (default 48; the closing note's full run used 2000).
 
-mod common;
+use crate::common;
 
 use glam::DVec3;
 use proptest::prelude::*;
@@ -554,7 +554,7 @@ fn the_table_path_clamps_a_camera_below_the_ground_onto_it() {
 /// the smaller (from 1 m up the jump is 50-fold). At 10 km with the sun at 30° the reference
 /// (`skylut query --reference`) gives below/above ratios of 0.88, 0.98 and 1.000 (blue is
 /// saturated: the far part of the ray above is 10⁻⁸ transmitted); the golden tables, 32 μ rows,
-/// give 1.03 in blue, so 5 % is allowed. `tests/hard_cases_gpu.rs` holds both limits against
+/// give 1.03 in blue, so 5 % is allowed. `tests/suite/hard_cases_gpu.rs` holds both limits against
 /// the reference.
 #[test]
 fn the_table_path_converges_at_the_horizon_from_both_sides() {

@@ -2,7 +2,7 @@
 //! match their manifest, `diff` measures what it claims, and fresh bakes match the goldens in
 //! `luts/` (regenerated only by `tools/bless-luts.sh`), while a perturbed bake does not.
 
-mod common;
+use crate::common;
 
 use skylut::lut::diff::{diff_paths, diff_tables};
 use skylut::lut::files::{self, TableSet};
@@ -32,7 +32,7 @@ fn golden_scene(name: &str) -> Scene {
 }
 
 fn bake(context: &skylut::gpu::GpuContext, scene: &Scene) -> TableSet {
-    files::bake_set(context, scene).expect("bake")
+    files::bake_set(context, scene, &mut |_| {}).expect("bake")
 }
 
 /// Every table's worst relative error against the golden, and the tables over tolerance.

@@ -1,6 +1,7 @@
 //! The `skylut` binary: exit statuses and messages, never a panic.
 #![cfg(feature = "cli")]
 
+use crate::common;
 use std::path::Path;
 use std::process::Command;
 
@@ -86,6 +87,54 @@ fn every_subcommand_has_help() {
         let output = skylut(&[subcommand, "--help"]);
         assert!(output.status.success(), "{subcommand}");
         assert!(!output.stdout.is_empty());
+        // The short help: every positional argument and option says what it is (its text
+        // beside it, two spaces after the name), no bare `[SCENE]` or `--out <OUT>` lines.
+        let short = String::from_utf8_lossy(&skylut(&[subcommand, "-h"]).stdout).to_string();
+        let (head, options) = short.split_once("Options:").expect("an options section");
+        let arguments = head
+            .split_once("Arguments:")
+            .map_or("", |(_, arguments)| arguments);
+        let listed = format!("{arguments}{options}");
+        // clap puts the text beside the name, or on the next line, further indented.
+        let lines: Vec<&str> = listed
+            .lines()
+            .filter(|line| !line.trim().is_empty())
+            .collect();
+        for (index, line) in lines.iter().enumerate() {
+            let name = line.trim_start();
+            if line.len() - name.len() > 6 && !name.starts_with("--") {
+                continue; // a help line under its name
+            }
+            let beside = name.contains("  ");
+            let below = lines.get(index + 1).is_some_and(|next| {
+                next.len() - next.trim_start().len() > line.len() - name.len()
+                    && !next.trim_start().starts_with('-')
+            });
+            assert!(
+                beside || below,
+                "{subcommand}: `{line}` has no help\n{short}"
+            );
+        }
+    }
+    // The command list: one line per subcommand, the detail in `skylut help COMMAND`.
+    let top = String::from_utf8_lossy(&skylut(&["--help"]).stdout).to_string();
+    let commands = top
+        .split("Commands:")
+        .nth(1)
+        .unwrap()
+        .split("Options:")
+        .next()
+        .unwrap();
+    for line in commands.lines().filter(|line| !line.trim().is_empty()) {
+        assert!(
+            line.starts_with("  ") && !line.starts_with("   "),
+            "a continuation line in the command list: `{line}`\n{top}"
+        );
+    }
+    // --only names every value it takes.
+    let bench = String::from_utf8_lossy(&skylut(&["bench", "--help"]).stdout).to_string();
+    for knob in ["precision", "tail", "presets", "ground", "speed"] {
+        assert!(bench.contains(knob), "--only's help lacks {knob}");
     }
 }
 
@@ -228,6 +277,22 @@ fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries(
         stdout.contains("scattering.exr") && stdout.contains("manifest.json"),
         "{stdout}"
     );
+    // Progress goes to stderr (plain lines, stderr being a pipe here), ending with every step
+    // done; stdout keeps the report alone.
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let last = stderr
+        .lines()
+        .rfind(|line| line.starts_with("bake: "))
+        .unwrap_or_else(|| panic!("no progress line on stderr: {stderr}"));
+    let counts = last["bake: ".len()..].split(" steps").next().unwrap();
+    let (done, total) = counts.split_once('/').expect("done/total");
+    assert_eq!(done, total, "{last}");
+    assert!(total.parse::<usize>().unwrap() > 5, "{last}");
+    let progress_line = |line: &str| {
+        line.strip_prefix("bake: ")
+            .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+    };
+    assert!(!stdout.lines().any(progress_line), "{stdout}");
     // The fresh bake against itself, and against the golden of the same scene (lavapipe bakes
     // bit-identically; another adapter stays within the regression tolerance).
     let same = skylut(&[
@@ -353,7 +418,42 @@ fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries(
         String::from_utf8_lossy(&from_set.stdout),
         String::from_utf8_lossy(&from_bake.stdout)
     );
+    // The query's bake showed its progress on stderr; its stdout is the CSV alone.
+    assert!(String::from_utf8_lossy(&from_bake.stderr).contains("bake: "));
+    let csv = String::from_utf8_lossy(&from_bake.stdout);
+    assert!(
+        csv.lines().skip(1).all(|row| row.split(',').count() == 10),
+        "{csv}"
+    );
     let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
+fn adapter_json_describes_the_adapter_and_its_self_test() {
+    let output = skylut(&["adapter", "--json"]);
+    if !output.status.success() {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "no adapter under CI: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        return;
+    }
+    let json: serde_json::Value =
+        serde_json::from_slice(&output.stdout).expect("adapter --json prints JSON alone");
+    assert!(json["adapter"]["name"]
+        .as_str()
+        .is_some_and(|name| !name.is_empty()));
+    assert!(json["adapter"]["backend"].is_string());
+    assert!(
+        json["capabilities"]["max_texture_dimension_3d"]
+            .as_u64()
+            .unwrap()
+            >= 256
+    );
+    assert!(json["capabilities"]["timestamp_queries"].is_boolean());
+    let worst = json["self_test"]["worst_relative_error"].as_f64().unwrap();
+    assert!((0.0..1e-4).contains(&worst), "self-test error {worst}");
 }
 
 #[test]
@@ -499,30 +599,26 @@ fn render_writes_png_and_exr_and_reuses_cached_tables() {
         String::from_utf8_lossy(&second.stdout)
     );
     assert_eq!(image::open(&again).unwrap().to_rgba8(), image);
-    // Linear EXR: radiance in RGB, distance in A; the top row is sky (A = 0), the bottom terrain.
+    // Linear EXR: radiance in RGB, coverage in A (opaque), the distance in Z (metres, +∞ for
+    // the sky); the top row is sky, the bottom terrain.
     let exr_path = folder.join("frame.exr");
     assert!(render(&exr_path, &["--view-zenith-deg", "90"])
         .status
         .success());
-    let exr = exr::prelude::read_first_rgba_layer_from_file(
-        &exr_path,
-        |resolution, _| vec![[0.0f32; 4]; resolution.width() * resolution.height()],
-        |pixels: &mut Vec<[f32; 4]>, position, (r, g, b, a): (f32, f32, f32, f32)| {
-            pixels[position.x() + 64 * position.y()] = [r, g, b, a]
-        },
-    )
-    .expect("an EXR");
-    let pixels = &exr.layer_data.channel_data.pixels;
-    assert_eq!(pixels.len(), 64 * 36);
+    let channel = |name: &str| common::frame_exr_channel(&exr_path, name);
+    let ((width, blue), (_, alpha), (_, depth)) = (channel("B"), channel("A"), channel("Z"));
+    assert_eq!((width, depth.len()), (64, 64 * 36));
+    assert!(alpha.iter().all(|&coverage| coverage == 1.0));
     assert!(
-        pixels[32][3] == 0.0 && pixels[32][2] > 0.0,
-        "sky at the top: {:?}",
-        pixels[32]
+        depth[32] == f32::INFINITY && blue[32] > 0.0,
+        "sky at the top: Z {} B {}",
+        depth[32],
+        blue[32]
     );
+    let bottom = depth[64 * 35 + 32];
     assert!(
-        pixels[64 * 35 + 32][3] > 0.0,
-        "a surface at the bottom: {:?}",
-        pixels[64 * 35 + 32]
+        bottom.is_finite() && bottom > 1.0 && bottom < 1e6,
+        "a surface at the bottom, metres away: {bottom}"
     );
     // Bad output names and bad overrides are refused with the accepted values.
     let bad = render(&folder.join("frame.jpg"), &[]);

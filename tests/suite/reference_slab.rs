@@ -1,7 +1,7 @@
 //! The f64 reference against published plane-parallel answers (van de Hulst 1980 via DISORT's
 //! test suite, in `../shared/data/`) and against the closed forms of single scattering.
 
-mod common;
+use crate::common;
 
 use glam::DVec3;
 use skylut::atmosphere::{slab, PhaseFunction, SLAB_BOTTOM_RADIUS_M, SLAB_THICKNESS_M};

@@ -2,7 +2,7 @@
 //! its outputs must be whole.
 #![cfg(feature = "bench")]
 
-mod common;
+use crate::common;
 
 use skylut::bake::BakeSettings;
 use skylut::bench::rays::{ray_set, reference_answers, RaySet};

@@ -2,7 +2,7 @@
 //! and exports it, `sky_colour` reads the set back on the CPU and prints the sky's colour.
 //! `cargo test` builds every example before the tests; this runs the built programs.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::Command;

@@ -1,7 +1,7 @@
 //! Spectral bakes: four channels a bake, any wavelengths.
 #![cfg(feature = "bench")]
 
-mod common;
+use crate::common;
 
 use skylut::bake::Baker;
 use skylut::bench::rays::BenchRay;

@@ -1,7 +1,7 @@
 //! The f64 reference on the earth preset: transmittance properties, the planet's shadow,
 //! convergence of the quadrature, consistency of the Monte Carlo, order by order.
 
-mod common;
+use crate::common;
 
 use glam::DVec3;
 use skylut::atmosphere::earth;
