@@ -98,15 +98,6 @@ fn terrain_material(height_km: f32, normal_up: f32) -> Material {
     return Material(mix(frame.low_albedo, frame.high_albedo, blend), mix(0.02, 0.04, blend), mix(8.0, 24.0, blend));
 }
 
-// Transmittance toward the sun from (r, μs), faded over the sun's disc as it sets behind the
-// planet (Bruneton 2017's demo, GetTransmittanceToSun).
-fn transmittance_to_sun_disc(r: Length, mu_s: Number) -> Spectrum4 {
-    let sin_horizon = atmosphere.bottom_radius_km / r;
-    let cos_horizon = -safe_sqrt(1.0 - sin_horizon * sin_horizon);
-    let visible = smoothstep(-sin_horizon * frame.sun_angular_radius, sin_horizon * frame.sun_angular_radius, mu_s - cos_horizon);
-    return transmittance_to_top(r, mu_s) * visible;
-}
-
 // Radiance leaving a surface point toward the camera: Lambertian albedo under the transmitted
 // sun and the sky's irradiance (the table's value for a horizontal surface, scaled by
 // (1 + n·up)/2 for a tilted one, as Bruneton's demo does), plus normalised Blinn–Phong.

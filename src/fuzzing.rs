@@ -95,8 +95,8 @@ pub fn manifest(bytes: &[u8]) {
         transfer: texels(&lut.transfer_size),
         ..lut
     };
-    let bottom_m = mapping.bottom_radius_km * 1000.0;
-    let top_m = mapping.top_radius_km * 1000.0;
+    let bottom_m = crate::units::m_from_km(mapping.bottom_radius_km);
+    let top_m = crate::units::m_from_km(mapping.top_radius_km);
     for (camera_m, view) in [
         (bottom_m, DVec3::Z),
         (0.5 * (bottom_m + top_m), DVec3::X),

@@ -48,6 +48,7 @@ pub mod files;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod gpu;
+pub mod host;
 pub mod lut;
 pub mod plan;
 pub mod reference;
@@ -55,6 +56,7 @@ pub mod render;
 pub mod scene;
 pub mod spectrum;
 pub mod terrain;
+pub mod units;
 #[cfg(feature = "viewer")]
 pub mod viewer;
 

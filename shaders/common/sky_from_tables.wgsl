@@ -56,6 +56,17 @@ struct SkySample {
     transmittance: Spectrum4,
 }
 
+// Transmittance toward the sun from (r, μs), faded over the sun's disc as it sets behind the
+// planet (Bruneton 2017's demo, GetTransmittanceToSun): the share of the disc above the horizon
+// taken as a smoothstep over the disc's angular radius.
+fn transmittance_to_sun_disc(r: Length, mu_s: Number) -> Spectrum4 {
+    let sin_horizon = atmosphere.bottom_radius_km / r;
+    let cos_horizon = -safe_sqrt(1.0 - sin_horizon * sin_horizon);
+    let radius = atmosphere.sun_angular_radius_rad;
+    let visible = smoothstep(-sin_horizon * radius, sin_horizon * radius, mu_s - cos_horizon);
+    return transmittance_to_top(r, mu_s) * visible;
+}
+
 // Sky radiance along the view ray, direct sun excluded, and the transmittance to where the ray
 // leaves the atmosphere or meets the ground (Bruneton 2017, GetSkyRadiance).
 fn sky_radiance(camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, alpha: AlphaReferenceScattering) -> SkySample {

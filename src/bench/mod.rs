@@ -34,45 +34,67 @@ use errors::Errors;
 use rays::{RaySet, ReferenceSet};
 use std::path::PathBuf;
 
-/// Storage precision of the tables (`bake.transmittance_precision` and
-/// `bake.scattering_precision` together).
+/// The storage precisions of a configuration's tables: `bake.transmittance_precision` (the
+/// transmittance, as optical depth) and `bake.scattering_precision` (the rest).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Precision {
-    F32,
-    /// Every table in f16.
-    F16,
-    /// The scattering and irradiance tables in f16, transmittance (optical depth) in f32.
-    F16ExceptTransmittance,
+pub struct TablePrecisions {
+    pub transmittance: crate::scene::Precision,
+    pub scattering: crate::scene::Precision,
 }
 
-impl Precision {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Precision::F32 => "f32",
-            Precision::F16 => "f16",
-            Precision::F16ExceptTransmittance => "f16 (transmittance f32)",
+impl TablePrecisions {
+    /// Every table in f32.
+    pub const F32: TablePrecisions = TablePrecisions {
+        transmittance: crate::scene::Precision::F32,
+        scattering: crate::scene::Precision::F32,
+    };
+    /// Every table in f16.
+    pub const F16: TablePrecisions = TablePrecisions {
+        transmittance: crate::scene::Precision::F16,
+        scattering: crate::scene::Precision::F16,
+    };
+    /// The scattering and irradiance tables in f16, the transmittance in f32.
+    pub const F16_EXCEPT_TRANSMITTANCE: TablePrecisions = TablePrecisions {
+        transmittance: crate::scene::Precision::F32,
+        scattering: crate::scene::Precision::F16,
+    };
+
+    /// The precisions `settings` bake with.
+    pub fn of(settings: &BakeSettings) -> TablePrecisions {
+        TablePrecisions {
+            transmittance: settings.transmittance_precision,
+            scattering: settings.scattering_precision,
         }
     }
 
-    /// The (transmittance, scattering) precisions of the scene's `[bake]`.
-    pub fn of_tables(&self) -> (crate::scene::Precision, crate::scene::Precision) {
+    pub fn name(&self) -> &'static str {
         use crate::scene::Precision::{F16, F32};
-        match self {
-            Precision::F32 => (F32, F32),
-            Precision::F16 => (F16, F16),
-            Precision::F16ExceptTransmittance => (F32, F16),
+        match (self.transmittance, self.scattering) {
+            (F32, F32) => "f32",
+            (F16, F16) => "f16",
+            (F32, F16) => "f16 (transmittance f32)",
+            (F16, F32) => "f32 (transmittance f16)",
         }
     }
 
     /// `settings` with these precisions.
     pub fn apply(&self, settings: &BakeSettings) -> BakeSettings {
-        let (transmittance, scattering) = self.of_tables();
         BakeSettings {
-            transmittance_precision: transmittance,
-            scattering_precision: scattering,
+            transmittance_precision: self.transmittance,
+            scattering_precision: self.scattering,
             ..settings.clone()
         }
     }
+}
+
+/// One configuration of a [`Group`]: the order count its tables are read back after, its
+/// storage precisions, the knob it varies, and its name in the reports.
+#[derive(Clone, Debug)]
+pub struct Member {
+    pub orders: u32,
+    pub precisions: TablePrecisions,
+    pub knob: Knob,
+    pub name: String,
 }
 
 /// The knob a group varies.
@@ -122,15 +144,14 @@ pub struct Configuration {
     pub knob: Knob,
     /// Its bake (orders included).
     pub settings: BakeSettings,
-    pub precision: Precision,
+    pub precisions: TablePrecisions,
 }
 
-/// Configurations that share one bake: `settings` with its highest order count; each member is
-/// (orders, precision, knob, name).
+/// Configurations that share one bake: `settings` with its highest order count.
 #[derive(Clone, Debug)]
 pub struct Group {
     pub settings: BakeSettings,
-    pub members: Vec<(u32, Precision, Knob, String)>,
+    pub members: Vec<Member>,
 }
 
 impl Group {
@@ -145,17 +166,15 @@ impl Group {
     ) -> Group {
         let several = orders.start() < orders.end();
         let members = orders
-            .map(|count| {
-                (
-                    count,
-                    Precision::F32,
-                    if count == settings.scattering_orders {
-                        knob
-                    } else {
-                        Knob::Orders
-                    },
-                    format!("{name}, {count} order{}", if count == 1 { "" } else { "s" }),
-                )
+            .map(|count| Member {
+                orders: count,
+                precisions: TablePrecisions::F32,
+                knob: if count == settings.scattering_orders {
+                    knob
+                } else {
+                    Knob::Orders
+                },
+                name: format!("{name}, {count} order{}", if count == 1 { "" } else { "s" }),
             })
             .collect();
         let mut settings = settings;
@@ -167,12 +186,12 @@ impl Group {
     /// A group of one configuration: `settings` as they are, named `name`.
     pub fn single(settings: BakeSettings, knob: Knob, name: &str) -> Group {
         Group {
-            members: vec![(
-                settings.scattering_orders,
-                Precision::F32,
+            members: vec![Member {
+                orders: settings.scattering_orders,
+                precisions: TablePrecisions::F32,
                 knob,
-                name.to_string(),
-            )],
+                name: name.to_string(),
+            }],
             settings,
         }
     }
@@ -180,7 +199,7 @@ impl Group {
     fn highest_order(&self) -> u32 {
         self.members
             .iter()
-            .map(|member| member.0)
+            .map(|member| member.orders)
             .max()
             .unwrap_or(1)
     }
@@ -305,18 +324,13 @@ pub fn median(mut values: Vec<f64>) -> f64 {
 
 /// Bytes of the tables a frame reads: transmittance, irradiance, single scattering, single Mie
 /// unless it is folded into alpha, and multiple scattering when there are orders beyond the first.
-pub fn table_bytes(settings: &BakeSettings, precision: Precision) -> u64 {
-    let (wide, narrow) = (16u64, 8u64);
-    let scattering_bytes = if precision == Precision::F32 {
-        wide
-    } else {
-        narrow
+pub fn table_bytes(settings: &BakeSettings, precisions: TablePrecisions) -> u64 {
+    let bytes = |precision: crate::scene::Precision| match precision {
+        crate::scene::Precision::F32 => 16u64,
+        crate::scene::Precision::F16 => 8u64,
     };
-    let transmittance_bytes = if precision == Precision::F16 {
-        narrow
-    } else {
-        wide
-    };
+    let scattering_bytes = bytes(precisions.scattering);
+    let transmittance_bytes = bytes(precisions.transmittance);
     let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64;
     let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
     // A set leaves out single Mie with Mie in alpha, and multiple and irradiance without orders.
@@ -368,18 +382,21 @@ pub(crate) fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
 /// The f16 storages of `base`: bakes of their own (not members of the baseline's group), since
 /// the f16 tables are published after the last order.
 pub fn precision_groups(base: &BakeSettings) -> Vec<Group> {
-    [Precision::F16, Precision::F16ExceptTransmittance]
-        .into_iter()
-        .map(|precision| Group {
-            settings: precision.apply(base),
-            members: vec![(
-                base.scattering_orders,
-                precision,
-                Knob::Precision,
-                format!("baseline, {}", precision.name()),
-            )],
-        })
-        .collect()
+    [
+        TablePrecisions::F16,
+        TablePrecisions::F16_EXCEPT_TRANSMITTANCE,
+    ]
+    .into_iter()
+    .map(|precisions| Group {
+        settings: precisions.apply(base),
+        members: vec![Member {
+            orders: base.scattering_orders,
+            precisions,
+            knob: Knob::Precision,
+            name: format!("baseline, {}", precisions.name()),
+        }],
+    })
+    .collect()
 }
 
 /// The geometric tail of the orders beyond the last (`BakeSettings::geometric_tail`), with and
@@ -683,17 +700,14 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
             group
                 .members
                 .first()
-                .map_or(String::new(), |member| member.3.clone()),
+                .map_or(String::new(), |member| member.name.clone()),
         );
         let mut runs: Vec<StepTimings> = Vec::new();
         // Tables after each order, from the first run.
         let mut by_order: Vec<(u32, LutData)> = Vec::new();
         let mut frames = Vec::new();
-        let wanted = |order: u32| group.members.iter().any(|member| member.0 == order);
-        let half_storage = (
-            settings.transmittance_precision,
-            settings.scattering_precision,
-        ) != (crate::scene::Precision::F32, crate::scene::Precision::F32);
+        let wanted = |order: u32| group.members.iter().any(|member| member.orders == order);
+        let half_storage = TablePrecisions::of(&settings) != TablePrecisions::F32;
         for run in 0..options.runs {
             let mut baker = Baker::new(context)?;
             baker.prepare(context, atmosphere, &settings)?;
@@ -770,11 +784,17 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
         } else {
             f64::NAN
         };
-        for (orders, precision, knob, name) in &group.members {
+        for Member {
+            orders,
+            precisions,
+            knob,
+            name,
+        } in &group.members
+        {
             anyhow::ensure!(
-                precision.of_tables() == (settings.transmittance_precision, settings.scattering_precision),
+                *precisions == TablePrecisions::of(&settings),
                 "sweep member {name:?} is {} but its group bakes {}: a precision is a group of its own (bench::precision_groups)",
-                precision.name(),
+                precisions.name(),
                 settings.precision_name()
             );
             let per_run: Vec<BakeTimes> = runs
@@ -801,13 +821,13 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 errors: errors::measure(tables, atmosphere, &reference),
                 bake,
                 frame_ms,
-                table_bytes: table_bytes(&member_settings, *precision),
+                table_bytes: table_bytes(&member_settings, *precisions),
                 device_bytes: member_settings.device_bytes(atmosphere),
                 configuration: Configuration {
                     name: name.clone(),
                     knob: *knob,
                     settings: member_settings,
-                    precision: *precision,
+                    precisions: *precisions,
                 },
             });
         }

@@ -118,7 +118,7 @@ pub fn aerial_rays(atmosphere: &Atmosphere, quick: bool) -> Vec<AerialRay> {
                                 view_azimuth_deg,
                                 sun_zenith_deg,
                             },
-                            distance_m: distance_km * 1_000.0,
+                            distance_m: crate::units::m_from_km(distance_km),
                         };
                         if !ray.passes_below_ground(atmosphere) {
                             rays.push(ray);

@@ -323,7 +323,7 @@ pub fn csv(sweep: &Sweep) -> String {
             quoted(configuration.knob.name()),
             quoted("bruneton-4d"),
             settings.scattering_orders.to_string(),
-            quoted(configuration.precision.name()),
+            quoted(configuration.precisions.name()),
             settings.mie_in_alpha.to_string(),
             size2(settings.transmittance_size),
             settings.transmittance_samples.to_string(),

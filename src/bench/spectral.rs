@@ -323,7 +323,8 @@ pub fn measure(
         wavelengths: count,
         bakes: chunks.len(),
         bake,
-        table_bytes: chunks.len() as u64 * super::table_bytes(&settings, super::Precision::F32),
+        table_bytes: chunks.len() as u64
+            * super::table_bytes(&settings, super::TablePrecisions::F32),
         device_bytes: settings.device_bytes(&atmosphere.channel_subset(chunks[0].clone())),
         rays,
         xyz_rms: rms(xyz_squares),

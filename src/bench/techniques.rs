@@ -19,12 +19,12 @@ use super::BakeTimes;
 use crate::atmosphere::Atmosphere;
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::profiler::{PassTiming, Profiler};
-use crate::gpu::uniforms::METRES_PER_KM;
 use crate::gpu::{
     buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext,
     GpuError, TablePassLayouts,
 };
 use crate::render::frame::FrameGpu;
+use crate::units::{km_from_m, km_from_m_vector};
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
@@ -693,7 +693,7 @@ impl TechniqueProbe {
         let mut probe_rays: Vec<ProbeRayGpu> = rays
             .iter()
             .map(|ray| ProbeRayGpu {
-                camera_km: to_lanes(ray.camera(atmosphere) / METRES_PER_KM, 0.0),
+                camera_km: to_lanes(km_from_m_vector(ray.camera(atmosphere)), 0.0),
                 view: to_lanes(ray.view(), 0.0),
                 sun: to_lanes(ray.sun(), 0.0),
             })
@@ -874,8 +874,8 @@ impl TechniqueProbe {
         let probe_rays: Vec<ProbeRayGpu> = rays
             .iter()
             .map(|ray| ProbeRayGpu {
-                camera_km: to_lanes(ray.ray.camera(atmosphere) / METRES_PER_KM, 0.0),
-                view: to_lanes(ray.ray.view(), (ray.distance_m / METRES_PER_KM) as f32),
+                camera_km: to_lanes(km_from_m_vector(ray.ray.camera(atmosphere)), 0.0),
+                view: to_lanes(ray.ray.view(), km_from_m(ray.distance_m) as f32),
                 sun: to_lanes(ray.ray.sun(), 0.0),
             })
             .collect();

@@ -79,7 +79,7 @@ pub fn default_run() -> anyhow::Result<ExitCode> {
         "skylut {}: the default scene is valid ({} constituents, planet radius {} km).",
         crate::VERSION,
         scene.atmosphere.constituents.len(),
-        scene.atmosphere.bottom_radius_m / 1000.0
+        crate::units::km_from_m(scene.atmosphere.bottom_radius_m)
     );
     let context = GpuContext::new()?;
     println!("{}", context.describe());

@@ -542,8 +542,8 @@ pub fn describe_scene(scene: &Scene, source: Option<&str>) -> String {
             .preset
             .unwrap_or(crate::atmosphere::Preset::Earth)
             .name(),
-        atmosphere.bottom_radius_m / 1000.0,
-        atmosphere.thickness_m() / 1000.0,
+        crate::units::km_from_m(atmosphere.bottom_radius_m),
+        crate::units::km_from_m(atmosphere.thickness_m()),
         atmosphere.constituents.len(),
         atmosphere
             .constituents

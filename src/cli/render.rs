@@ -198,7 +198,7 @@ pub fn render_to(
     let bottom_radius_m = set.provenance.atmosphere.bottom_radius_m;
     println!(
         "camera {:.1} m above the ground sphere; pass time {total:.1} ms, wall {wall:.2} s (after the tables)",
-        camera.length() * 1000.0 - bottom_radius_m
+        crate::units::m_from_km(camera.length()) - bottom_radius_m
     );
     println!(
         "wrote {} ({} × {})",

@@ -3,7 +3,7 @@
 //! forms and the f64 reference.
 
 use super::profiler::{PassTiming, Profiler};
-use super::uniforms::{AtmosphereBuffers, AtmosphereGpu, METRES_PER_KM};
+use super::uniforms::{AtmosphereBuffers, AtmosphereGpu};
 use super::{readback, GpuContext, GpuError};
 use crate::atmosphere::Atmosphere;
 use bytemuck::{Pod, Zeroable};
@@ -60,7 +60,7 @@ pub fn column_optical_depths(
     });
     let tops_km: Vec<f32> = tops_m
         .iter()
-        .map(|top| (top / METRES_PER_KM) as f32)
+        .map(|&top| crate::units::km_from_m(top) as f32)
         .collect();
     let tops_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("column tops"),

@@ -121,6 +121,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
         "sky_techniques.wgsl",
         include_str!("../../shaders/sky_techniques.wgsl"),
     ),
+    ("skylut.wgsl", include_str!("../../shaders/skylut.wgsl")),
     (
         "terrain_heightmap.wgsl",
         include_str!("../../shaders/terrain_heightmap.wgsl"),

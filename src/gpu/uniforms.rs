@@ -1,14 +1,10 @@
 //! The GPU mirror of the physical model: the one place where Rust structs shared with WGSL are
 //! declared (their WGSL twins are in `shaders/common/atmosphere.wgsl`; a test compares every
 //! member offset with naga's layout). Lengths here are kilometres and coefficients per
-//! kilometre, to keep f32 precise at planetary radii; this is the only metre→kilometre
-//! conversion in the engine.
+//! kilometre, to keep f32 precise at planetary radii, converted by [`crate::units`].
 
 use crate::atmosphere::{Atmosphere, MAX_CONSTITUENTS, MAX_DENSITY_LAYERS};
 use bytemuck::{Pod, Zeroable};
-
-/// Metres per kilometre.
-pub const METRES_PER_KM: f64 = 1000.0;
 
 /// Channels the GPU handles in one pass (the four lanes of a vec4). Atmospheres with more
 /// wavelengths are baked in groups of four.
@@ -175,12 +171,12 @@ pub struct AtmosphereGpu {
 }
 
 /// Four channels of a per-channel list starting at `first_channel`, zero past its end.
-fn four_channels(values: &[f64], first_channel: usize, scale: f64) -> [f32; 4] {
+fn four_channels(values: &[f64], first_channel: usize, convert: fn(f64) -> f64) -> [f32; 4] {
     let mut lanes = [0.0f32; 4];
     for (lane, value) in lanes.iter_mut().enumerate() {
         *value = values
             .get(first_channel + lane)
-            .map(|value| (value * scale) as f32)
+            .map(|&value| convert(value) as f32)
             .unwrap_or(0.0);
     }
     lanes
@@ -192,10 +188,12 @@ impl AtmosphereGpu {
     /// uniform's capacity; past it the extra ones are dropped).
     pub fn new(atmosphere: &Atmosphere, first_channel: usize) -> AtmosphereGpu {
         let mut params = AtmosphereParamsGpu {
-            solar_irradiance: four_channels(&atmosphere.solar_irradiance, first_channel, 1.0),
-            ground_albedo: four_channels(&atmosphere.ground_albedo, first_channel, 1.0),
-            bottom_radius_km: (atmosphere.bottom_radius_m / METRES_PER_KM) as f32,
-            top_radius_km: (atmosphere.top_radius_m / METRES_PER_KM) as f32,
+            solar_irradiance: four_channels(&atmosphere.solar_irradiance, first_channel, |value| {
+                value
+            }),
+            ground_albedo: four_channels(&atmosphere.ground_albedo, first_channel, |value| value),
+            bottom_radius_km: crate::units::km_from_m(atmosphere.bottom_radius_m) as f32,
+            top_radius_km: crate::units::km_from_m(atmosphere.top_radius_m) as f32,
             sun_angular_radius_rad: atmosphere.sun_angular_radius_rad as f32,
             ..Default::default()
         };
@@ -209,12 +207,12 @@ impl AtmosphereGpu {
                 scattering_per_km: four_channels(
                     &constituent.scattering_per_m,
                     first_channel,
-                    METRES_PER_KM,
+                    crate::units::per_km_from_per_m,
                 ),
                 absorption_per_km: four_channels(
                     &constituent.absorption_per_m,
                     first_channel,
-                    METRES_PER_KM,
+                    crate::units::per_km_from_per_m,
                 ),
                 phase_kind: constituent.phase.gpu_code(),
                 phase_g: constituent.phase.asymmetry() as f32,
@@ -225,10 +223,11 @@ impl AtmosphereGpu {
             };
             for (layer_slot, layer) in params.layers[layer_count..].iter_mut().zip(layers) {
                 *layer_slot = DensityLayerGpu {
-                    width_km: (layer.width_m / METRES_PER_KM) as f32,
+                    width_km: crate::units::km_from_m(layer.width_m) as f32,
                     exp_term: layer.exp_term as f32,
-                    exp_scale_per_km: (layer.exp_scale_per_m * METRES_PER_KM) as f32,
-                    linear_term_per_km: (layer.linear_term_per_m * METRES_PER_KM) as f32,
+                    exp_scale_per_km: crate::units::per_km_from_per_m(layer.exp_scale_per_m) as f32,
+                    linear_term_per_km: crate::units::per_km_from_per_m(layer.linear_term_per_m)
+                        as f32,
                     constant_term: layer.constant_term as f32,
                     _padding: [0.0; 3],
                 };

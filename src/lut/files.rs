@@ -619,7 +619,7 @@ pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
             mapping.mu_warp
         );
     }
-    let max_radius_km = crate::atmosphere::MAX_RADIUS_M / crate::gpu::uniforms::METRES_PER_KM;
+    let max_radius_km = crate::units::km_from_m(crate::atmosphere::MAX_RADIUS_M);
     if !(mapping.bottom_radius_km > 0.0
         && mapping.top_radius_km > mapping.bottom_radius_km
         && mapping.top_radius_km <= max_radius_km)

@@ -10,9 +10,10 @@ pub mod mapping;
 use crate::atmosphere::{Atmosphere, PhaseFunction};
 use crate::bake::tables::TableId;
 use crate::bake::{BakeSettings, Baker, OmittedTable};
-use crate::gpu::uniforms::{table_b_phase, table_scattering, METRES_PER_KM};
+use crate::gpu::uniforms::{table_b_phase, table_scattering};
 use crate::gpu::{half, readback, GpuContext, GpuError};
 use crate::scene::Precision;
+use crate::units::{km_from_m, km_from_m_vector};
 use glam::DVec3;
 use mapping::{Mapping, ScatteringCoordinates};
 
@@ -213,8 +214,8 @@ impl LutData {
         };
         Ok(LutData {
             mapping: Mapping {
-                bottom_radius_km: atmosphere.bottom_radius_m / METRES_PER_KM,
-                top_radius_km: atmosphere.top_radius_m / METRES_PER_KM,
+                bottom_radius_km: km_from_m(atmosphere.bottom_radius_m),
+                top_radius_km: km_from_m(atmosphere.top_radius_m),
                 transmittance_size: settings.transmittance_size,
                 irradiance_size: settings.irradiance_size,
                 scattering_size: settings.scattering_size,
@@ -419,7 +420,7 @@ impl LutData {
     /// atmosphere or meets the ground.
     pub fn sky_radiance(&self, camera_m: DVec3, view: DVec3, sun: DVec3) -> ([f64; 4], [f64; 4]) {
         let mapping = &self.mapping;
-        let mut camera = camera_m / METRES_PER_KM;
+        let mut camera = km_from_m_vector(camera_m);
         let mut r = camera.length();
         if r < mapping.bottom_radius_km {
             camera = if r > 0.0 {

@@ -90,14 +90,14 @@ impl FrameSettings {
                 flags |= flag;
             }
         }
-        let bottom_km = scene.atmosphere.bottom_radius_m / 1000.0;
+        let bottom_km = crate::units::km_from_m(scene.atmosphere.bottom_radius_m);
         let surface_km = match terrain {
             Some(params) if flags & FLAG_TERRAIN != 0 => {
                 terrain::surface_height_km(params, [0.0, 0.0]) as f64
             }
             _ => 0.0,
         };
-        let height_km = scene.camera.altitude_m.max(MIN_CAMERA_HEIGHT_M) / 1000.0;
+        let height_km = crate::units::km_from_m(scene.camera.altitude_m.max(MIN_CAMERA_HEIGHT_M));
         FrameSettings {
             width: scene.render.width,
             height: scene.render.height,

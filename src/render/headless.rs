@@ -170,7 +170,7 @@ pub fn exr_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
 /// where no surface was hit.
 fn depth_m(distance_km: f32) -> f32 {
     if distance_km > 0.0 {
-        distance_km * crate::gpu::uniforms::METRES_PER_KM as f32
+        crate::units::m_from_km(distance_km as f64) as f32
     } else {
         f32::INFINITY
     }

@@ -37,7 +37,7 @@ impl TerrainParamsGpu {
     /// The scene's terrain at time `time_s` of its animation (the noise field slides by
     /// `animation_speed` first-octave cycles per second along x).
     pub fn new(terrain: &Terrain, time_s: f64, heightmap_size: u32) -> TerrainParamsGpu {
-        let amplitude_km = terrain.amplitude_m / 1000.0;
+        let amplitude_km = crate::units::km_from_m(terrain.amplitude_m);
         let max_height_km: f64 = (0..terrain.octaves)
             .map(|octave| amplitude_km * terrain.gain.powi(octave as i32))
             .sum();
@@ -48,7 +48,7 @@ impl TerrainParamsGpu {
         };
         TerrainParamsGpu {
             noise_offset_km: [slide_km as f32, 0.0],
-            extent_km: (terrain.extent_m / 1000.0) as f32,
+            extent_km: crate::units::km_from_m(terrain.extent_m) as f32,
             amplitude_km: amplitude_km as f32,
             frequency_per_km: terrain.frequency_per_km as f32,
             lacunarity: terrain.lacunarity as f32,

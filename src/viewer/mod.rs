@@ -518,7 +518,7 @@ impl Viewer {
             self.scene.sun.zenith_deg = zenith;
         }
         let camera = &mut self.panel.file.camera;
-        let speed_km_per_s = (camera.altitude_m.max(100.0) / 1000.0).min(500.0);
+        let speed_km_per_s = crate::units::km_from_m(camera.altitude_m.max(100.0)).min(500.0);
         let azimuth = camera.view_azimuth_deg.to_radians();
         let (forward, right) = (
             [azimuth.cos(), azimuth.sin()],
@@ -743,7 +743,10 @@ impl Viewer {
         camera.altitude_m = 2.0;
         camera.view_zenith_deg = 91.0;
         self.scene.camera = camera.clone();
-        self.panel.status = format!("on the highest point in view, {:.0} m up", best.1 * 1000.0);
+        self.panel.status = format!(
+            "on the highest point in view, {:.0} m up",
+            crate::units::m_from_km(best.1 as f64)
+        );
     }
 
     /// Orbits the camera around the ground point it looks at (middle-button drag): sideways
@@ -752,7 +755,7 @@ impl Viewer {
     fn orbit(&mut self, dx: f64, dy: f64) {
         let camera = &mut self.panel.file.camera;
         let depression = (camera.view_zenith_deg - 90.0).to_radians();
-        let height_km = camera.altitude_m / 1000.0;
+        let height_km = crate::units::km_from_m(camera.altitude_m);
         let distance_km = if depression > 0.01 {
             (height_km / depression.tan()).clamp(0.1, 50.0)
         } else {

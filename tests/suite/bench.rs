@@ -7,7 +7,7 @@ use crate::common;
 use skylut::bake::BakeSettings;
 use skylut::bench::rays::{ray_set, reference_answers, RaySet};
 use skylut::bench::techniques::{AerialTechnique, Technique, TechniqueProbe};
-use skylut::bench::{self, report, Group, Knob, Precision, SweepOptions};
+use skylut::bench::{self, report, Group, Knob, Member, SweepOptions, TablePrecisions};
 use skylut::scene::Scene;
 
 /// A tiny sweep: the quick baseline with orders 1–4, and a fine transmittance table at f32 and
@@ -33,21 +33,21 @@ fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> ben
     // Each precision is a bake of its own: the f16 copy is made after the bake.
     let full = Group {
         settings: fine_transmittance.clone(),
-        members: vec![(
-            1,
-            Precision::F32,
-            Knob::TransmittanceSize,
-            "fine transmittance".into(),
-        )],
+        members: vec![Member {
+            orders: 1,
+            precisions: TablePrecisions::F32,
+            knob: Knob::TransmittanceSize,
+            name: "fine transmittance".into(),
+        }],
     };
     let halves = Group {
-        settings: Precision::F16.apply(&fine_transmittance),
-        members: vec![(
-            1,
-            Precision::F16,
-            Knob::Precision,
-            "fine transmittance, f16".into(),
-        )],
+        settings: TablePrecisions::F16.apply(&fine_transmittance),
+        members: vec![Member {
+            orders: 1,
+            precisions: TablePrecisions::F16,
+            knob: Knob::Precision,
+            name: "fine transmittance, f16".into(),
+        }],
     };
     let options = SweepOptions {
         scene,
@@ -670,17 +670,17 @@ fn the_knob_groups_bake_what_their_names_say() {
     for group in &tail {
         assert_eq!(group.members.len(), 1);
         assert_eq!(
-            group.members[0].3.contains("geometric tail"),
+            group.members[0].name.contains("geometric tail"),
             group.settings.geometric_tail,
             "{}",
-            group.members[0].3
+            group.members[0].name
         );
     }
 
     let (presets, baseline) = bench::preset_groups(&scene);
     let names: Vec<&str> = presets
         .iter()
-        .map(|group| group.members[0].3.as_str())
+        .map(|group| group.members[0].name.as_str())
         .collect();
     assert_eq!(names, ["fast", "balanced", "reference-grade"]);
     assert_eq!(baseline, 1);
@@ -692,13 +692,9 @@ fn the_knob_groups_bake_what_their_names_say() {
     assert!(!presets[0].settings.geometric_tail && presets[0].settings.density_directions == 4);
 
     for group in bench::precision_groups(&base) {
-        let (transmittance, scattering) = group.members[0].1.of_tables();
         assert_eq!(
-            (
-                group.settings.transmittance_precision,
-                group.settings.scattering_precision
-            ),
-            (transmittance, scattering)
+            TablePrecisions::of(&group.settings),
+            group.members[0].precisions
         );
         assert_ne!(group.settings.precision_name(), "f32");
     }
@@ -706,7 +702,7 @@ fn the_knob_groups_bake_what_their_names_say() {
     let (groups, baseline) = bench::standard_groups(&base, false);
     assert_eq!(
         (
-            groups[baseline].members[0].2,
+            groups[baseline].members[0].knob,
             groups[baseline].settings.clone()
         ),
         (Knob::Baseline, base.clone())

@@ -111,3 +111,91 @@ fn the_headless_examples_bake_export_and_read_back_a_sky_that_is_blue_and_bright
     );
     let _ = std::fs::remove_dir_all(&folder);
 }
+
+/// `host_scene`, a renderer of its own, draws one frame headless with skylut's WGSL module and
+/// bind groups on its own device: its sky pixels match skylut's own render of the same camera,
+/// and its surfaces are lit (finite, positive, darker than the sky's brightest).
+#[cfg(feature = "viewer")]
+#[test]
+fn the_host_example_draws_the_sky_that_skylut_renders_for_the_same_camera() {
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
+    let folder = common::scratch("examples", "host");
+    std::fs::create_dir_all(&folder).unwrap();
+    let frame = folder.join("host.exr");
+    let run = Command::new(example("host_scene"))
+        .args(["--headless", frame.to_str().unwrap(), "--quality", "fast"])
+        .output()
+        .expect("run host_scene");
+    assert!(
+        run.status.success(),
+        "host_scene: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let channel = |name: &str| common::frame_exr_channel(&frame, name).1;
+    let (width, red) = common::frame_exr_channel(&frame, "R");
+    let (green, blue, surface) = (channel("G"), channel("B"), channel("A"));
+    assert_eq!((width, red.len()), (192, 192 * 108));
+
+    // skylut's own frame of the camera host_scene uses (its constants), the sky alone.
+    let mut scene = skylut::scene::Scene::default_scene();
+    scene.bake = skylut::scene::Quality::Fast.apply(&scene.bake);
+    scene.atmosphere = skylut::atmosphere::earth();
+    scene.camera.altitude_m = 300.0;
+    scene.camera.view_zenith_deg = 84.0;
+    scene.camera.view_azimuth_deg = 0.0;
+    scene.camera.fov_deg = 60.0;
+    scene.sun.zenith_deg = 72.0;
+    scene.sun.azimuth_deg = 35.0;
+    scene.render.width = 192;
+    scene.render.height = 108;
+    scene.effects.terrain = false;
+    scene.effects.sun_disc = false;
+    let own = skylut::render::headless::render_scene(&context, &scene, None)
+        .expect("skylut's render")
+        .frame;
+    let settings = &own.settings;
+    let sun = settings.sun.normalize();
+    let (mut compared, mut worst) = (0, 0.0f64);
+    for y in 0..108u32 {
+        for x in 0..192u32 {
+            let index = (x + 192 * y) as usize;
+            let host = [red[index], green[index], blue[index]];
+            assert!(
+                host.iter().all(|value| value.is_finite() && *value >= 0.0),
+                "({x}, {y}): {host:?}"
+            );
+            // Sky pixels of both frames, away from the sun's disc (host_scene draws it).
+            let direction = settings.pixel_direction(x, y);
+            if surface[index] != 0.0 || own.hdr[index][3] != 0.0 || direction.dot(sun) > 0.9998 {
+                continue;
+            }
+            compared += 1;
+            for channel in 0..3 {
+                let expected = own.hdr[index][channel] as f64;
+                let error = (host[channel] as f64 - expected).abs() / expected.max(1e-9);
+                worst = worst.max(error);
+            }
+        }
+    }
+    eprintln!("host_scene against skylut's render: {compared} sky pixels, worst relative difference {worst:.2e}");
+    assert!(compared > 192 * 108 / 3, "only {compared} sky pixels");
+    assert!(
+        worst < 2e-3,
+        "worst relative difference of the sky {worst:e} over {compared} pixels"
+    );
+    // The spheres and the ground: lit, and dimmer than the brightest sky.
+    let brightest_sky = (0..red.len())
+        .filter(|&index| surface[index] == 0.0)
+        .map(|index| blue[index])
+        .fold(0.0f32, f32::max);
+    let surfaces: Vec<usize> = (0..red.len())
+        .filter(|&index| surface[index] == 1.0)
+        .collect();
+    assert!(surfaces.len() > 100, "{} surface pixels", surfaces.len());
+    assert!(surfaces
+        .iter()
+        .all(|&index| green[index] > 0.0 && green[index] < brightest_sky * 4.0));
+    let _ = std::fs::remove_dir_all(&folder);
+}

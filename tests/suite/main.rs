@@ -35,5 +35,6 @@ mod shaders;
 mod spectral_bake;
 mod spectrum;
 mod terrain;
+mod units;
 mod viewer;
 mod viewer_panel;

@@ -1,0 +1,46 @@
+//! The one seam between the engine's two length units. The physics, the scene file, the
+//! reference and every public value are in SI metres; the GPU's uniforms, tables and shaders are
+//! in kilometres, which keeps f32 precise at planetary radii. Every conversion between the two
+//! goes through these functions (`tests/suite/units.rs` finds any other).
+
+use glam::DVec3;
+
+/// Metres in a kilometre; private, so that a conversion can only be one of the functions below.
+const METRES_PER_KM: f64 = 1000.0;
+
+/// A length in metres, in kilometres.
+pub fn km_from_m(metres: f64) -> f64 {
+    metres / METRES_PER_KM
+}
+
+/// A length in kilometres, in metres.
+pub fn m_from_km(kilometres: f64) -> f64 {
+    kilometres * METRES_PER_KM
+}
+
+/// A position or displacement in metres, in kilometres.
+pub fn km_from_m_vector(metres: DVec3) -> DVec3 {
+    metres / METRES_PER_KM
+}
+
+/// A coefficient per metre (scattering, absorption, an exponential scale, a linear term), per
+/// kilometre.
+pub fn per_km_from_per_m(per_metre: f64) -> f64 {
+    per_metre * METRES_PER_KM
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn conversions_are_inverse_and_scale_by_a_thousand() {
+        assert_eq!(km_from_m(6_360_000.0), 6360.0);
+        assert_eq!(m_from_km(km_from_m(1234.5)), 1234.5);
+        assert!((per_km_from_per_m(5.8e-6) - 5.8e-3).abs() < 1e-18);
+        assert_eq!(
+            km_from_m_vector(DVec3::new(0.0, 0.0, 2000.0)),
+            DVec3::new(0.0, 0.0, 2.0)
+        );
+    }
+}
