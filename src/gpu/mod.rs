@@ -191,7 +191,11 @@ impl GpuContext {
         format!(
             "adapter: {}\n  timestamp queries: {}\n  rgba32float filtering: {}\n  max 3D texture: {} texels a side\n  max storage binding: {} MiB",
             self.adapter,
-            if capabilities.timestamp_queries { "yes (GPU pass times)" } else { "no (CPU wall-clock times instead)" },
+            match (capabilities.timestamp_queries, self.adapter.device_type.contains("Cpu")) {
+                (true, false) => "yes (GPU pass times)",
+                (true, true) => "yes, but a software adapter's: pass times by the CPU wall clock instead",
+                (false, _) => "no (CPU wall-clock times instead)",
+            },
             if capabilities.float32_filterable { "yes (tables filtered by the sampler)" } else { "no (table lookups filter by hand with textureLoad)" },
             capabilities.max_texture_dimension_3d,
             capabilities.max_storage_buffer_binding_size / (1024 * 1024),
