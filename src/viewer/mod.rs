@@ -110,6 +110,9 @@ impl ApplicationHandler for App {
 enum TableSource {
     /// A cached table set, until the baker has tables of its own.
     Uploaded(Box<UploadedTables>),
+    /// The fast preset's tables, baked at once when the cache has none, until the baker has
+    /// the scene's own: a picture in seconds.
+    Quick(Box<Baker>),
     Baker,
     None,
 }
@@ -169,6 +172,7 @@ fn read_surface(
 fn tables_of<'a>(source: &'a TableSource, baker: &'a Baker) -> Option<GpuTables<'a>> {
     match source {
         TableSource::Uploaded(uploaded) => Some(uploaded.tables()),
+        TableSource::Quick(quick) => GpuTables::from_baker(quick).ok(),
         TableSource::Baker => GpuTables::from_baker(baker).ok(),
         TableSource::None => None,
     }
@@ -212,6 +216,9 @@ pub(crate) struct Viewer {
     keys_down: Vec<KeyCode>,
     /// True once the first tables exist (the scripted mode counts frames from then).
     first_tables: bool,
+    /// When the window opened, and whether a frame from the quick tables was shown yet.
+    opened: Instant,
+    quick_frame_shown: bool,
     /// The scene changed during a bake: bake again once it finishes.
     rebake_wanted: bool,
     last_frame: Instant,
@@ -341,6 +348,8 @@ impl Viewer {
             pointer: Pointer::default(),
             keys_down: Vec::new(),
             first_tables: false,
+            opened: Instant::now(),
+            quick_frame_shown: false,
             rebake_wanted: false,
             last_frame: Instant::now(),
             frames: 0,
@@ -361,9 +370,35 @@ impl Viewer {
             viewer.log(format!("tables from the cache ({})", entry.display()));
         }
         if viewer.baked_for.is_none() {
+            viewer.bake_quick_tables()?;
             viewer.prepare_bake()?;
         }
         Ok(viewer)
+    }
+
+    /// Bakes the fast preset's tables at once (seconds on a software adapter), for the frames
+    /// drawn while the scene's own bake a step a frame; nothing where the scene's own tables are
+    /// no larger than the fast preset's.
+    fn bake_quick_tables(&mut self) -> anyhow::Result<()> {
+        let own = BakeSettings::from_scene(&self.scene);
+        let mut quick_scene = self.scene.clone();
+        quick_scene.bake = crate::scene::Quality::Fast.apply(&self.scene.bake);
+        let quick = BakeSettings::from_scene(&quick_scene);
+        let cost = |settings: &BakeSettings| {
+            settings.scattering_texels() * settings.scattering_orders.max(1) as u64
+        };
+        if cost(&quick) >= cost(&own) {
+            return Ok(());
+        }
+        let started = Instant::now();
+        let mut baker = Baker::new(&self.context)?;
+        baker.bake(&self.context, &self.scene.atmosphere, &quick)?;
+        self.tables = TableSource::Quick(Box::new(baker));
+        self.log(format!(
+            "the fast preset's tables in {:.1} s, for the first frames; baking the scene's own",
+            started.elapsed().as_secs_f64()
+        ));
+        Ok(())
     }
 
     pub(crate) fn log(&mut self, line: String) {
@@ -976,6 +1011,13 @@ impl Viewer {
                 }
                 Err(error) => self.panel.status = format!("screenshot failed: {error:#}"),
             }
+        }
+        if !self.quick_frame_shown && matches!(self.tables, TableSource::Quick(_)) {
+            self.quick_frame_shown = true;
+            println!(
+                "first frame {:.1} s after the window opened, from the fast preset's tables (the scene's own bake meanwhile)",
+                self.opened.elapsed().as_secs_f64()
+            );
         }
         // Scripted mode: after the first bake, N frames, then the screenshot and out.
         if let Some(frames) = self.options.frames {
