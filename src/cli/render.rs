@@ -158,29 +158,34 @@ pub fn render_to(
     let set = match &tables {
         Some(folder) => {
             println!("tables: imported from {}", folder.display());
-            crate::lut::files::import(folder)?
+            Some(crate::lut::files::import(folder)?)
         }
+        // Baked by the render itself, on the device (no read-back), and not stored.
         None if no_cache => {
-            let set = crate::lut::files::bake_set(context, scene, &mut |step| bar.observe(step))?;
-            print_baked(&set, started, None);
-            set
+            println!("tables: baked for this frame (--no-cache: not stored)");
+            None
         }
         None => {
             match crate::lut::cache::load_or_bake(context, scene, &mut |step| bar.observe(step))? {
                 (set, crate::lut::cache::Origin::Cache(folder)) => {
                     println!("tables: from the cache, {}", folder.display());
-                    set
+                    Some(set)
                 }
                 (set, crate::lut::cache::Origin::Baked { cached_in }) => {
                     print_baked(&set, started, cached_in);
-                    set
+                    Some(set)
                 }
             }
         }
     };
-    bar.finish();
     let started = std::time::Instant::now();
-    let rendered = crate::render::headless::render_scene(context, scene, Some(&set))?;
+    let rendered = crate::render::headless::render_scene_observed(
+        context,
+        scene,
+        set.as_ref(),
+        &mut |step| bar.observe(step),
+    )?;
+    bar.finish();
     let wall = started.elapsed().as_secs_f64();
     crate::render::headless::write_frame(&rendered.frame, out)?;
     let mut total = 0.0;
@@ -195,7 +200,11 @@ pub fn render_to(
         total += pass.milliseconds;
     }
     let camera = rendered.frame.settings.camera_km;
-    let bottom_radius_m = set.provenance.atmosphere.bottom_radius_m;
+    let bottom_radius_m = set
+        .as_ref()
+        .map_or(scene.atmosphere.bottom_radius_m, |set| {
+            set.provenance.atmosphere.bottom_radius_m
+        });
     println!(
         "camera {:.1} m above the ground sphere; pass time {total:.1} ms, wall {wall:.2} s (after the tables)",
         crate::units::m_from_km(camera.length()) - bottom_radius_m

@@ -30,6 +30,17 @@ pub fn render_scene(
     scene: &Scene,
     tables: Option<&TableSet>,
 ) -> anyhow::Result<HeadlessFrame> {
+    render_scene_observed(context, scene, tables, &mut |_| {})
+}
+
+/// [`render_scene`], handing `observe` each step of its bake (when it bakes) as it finishes.
+/// The baked tables stay on the device: no read-back, no upload.
+pub fn render_scene_observed(
+    context: &GpuContext,
+    scene: &Scene,
+    tables: Option<&TableSet>,
+    observe: &mut dyn FnMut(crate::bake::BakeProgress<'_>),
+) -> anyhow::Result<HeadlessFrame> {
     Renderer::check_size(context, scene.render.width, scene.render.height)?;
     let scene_of_tables;
     let scene = match tables {
@@ -54,7 +65,7 @@ pub fn render_scene(
         None => {
             let settings = BakeSettings::from_scene(scene);
             let mut new_baker = Baker::new(context)?;
-            let report = new_baker.bake(context, &scene.atmosphere, &settings)?;
+            let report = new_baker.bake_observed(context, &scene.atmosphere, &settings, observe)?;
             for run in report.runs {
                 passes.extend(run.passes.into_iter().map(|pass| (run.node.clone(), pass)));
             }

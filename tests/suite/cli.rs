@@ -501,6 +501,43 @@ fn bake_without_out_stores_the_set_in_the_table_cache_where_render_finds_it() {
         "{}",
         String::from_utf8_lossy(&render.stdout)
     );
+    // --no-cache: the render bakes on the device itself (its bake steps among its passes, its
+    // progress on stderr), stores nothing, and draws the same frame.
+    let untouched = folder.join("untouched-cache");
+    let fresh = folder.join("fresh.png");
+    let no_cache = Command::new(env!("CARGO_BIN_EXE_skylut"))
+        .args([
+            "render",
+            "luts/earth.toml",
+            "--no-cache",
+            "--width",
+            "32",
+            "--height",
+            "18",
+            "--out",
+        ])
+        .arg(&fresh)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("SKYLUT_CACHE_DIR", &untouched)
+        .output()
+        .expect("run skylut");
+    let stdout = String::from_utf8_lossy(&no_cache.stdout);
+    assert!(
+        no_cache.status.success(),
+        "{}",
+        String::from_utf8_lossy(&no_cache.stderr)
+    );
+    assert!(
+        stdout.contains("--no-cache: not stored") && stdout.contains("single_scattering"),
+        "{stdout}"
+    );
+    assert!(String::from_utf8_lossy(&no_cache.stderr).contains("bake: "));
+    assert!(!untouched.exists(), "--no-cache wrote the cache");
+    assert_eq!(
+        image::open(&fresh).unwrap().to_rgba8(),
+        image::open(&png).unwrap().to_rgba8(),
+        "the frame from the device's own tables and from the cached set"
+    );
     let _ = std::fs::remove_dir_all(&folder);
 }
 
