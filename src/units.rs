@@ -28,19 +28,3 @@ pub fn km_from_m_vector(metres: DVec3) -> DVec3 {
 pub fn per_km_from_per_m(per_metre: f64) -> f64 {
     per_metre * METRES_PER_KM
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn conversions_are_inverse_and_scale_by_a_thousand() {
-        assert_eq!(km_from_m(6_360_000.0), 6360.0);
-        assert_eq!(m_from_km(km_from_m(1234.5)), 1234.5);
-        assert!((per_km_from_per_m(5.8e-6) - 5.8e-3).abs() < 1e-18);
-        assert_eq!(
-            km_from_m_vector(DVec3::new(0.0, 0.0, 2000.0)),
-            DVec3::new(0.0, 0.0, 2.0)
-        );
-    }
-}

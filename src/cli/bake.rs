@@ -8,10 +8,20 @@ use crate::lut::LutData;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// The files `bake --out` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// skylut's set: one OpenEXR file per table and manifest.json (docs/tables.md).
+    Skylut,
+    /// Bruneton 2017's conventions: RGBA f16 .bin files and bruneton.json (docs/tables.md).
+    Bruneton,
+}
+
 pub fn run(
     scene_path: Option<PathBuf>,
     quality: Option<crate::scene::Quality>,
     out: Option<PathBuf>,
+    format: ExportFormat,
     slices_per_step: Option<u32>,
     rebake: bool,
 ) -> anyhow::Result<ExitCode> {
@@ -19,6 +29,12 @@ pub fn run(
         anyhow::bail!("--slices-per-step 0: accepted: at least 1");
     }
     let scene = crate::scene::load_with_quality(scene_path.as_deref(), quality)?;
+    if format == ExportFormat::Bruneton {
+        crate::lut::bruneton::check_convertible(
+            scene.atmosphere.channel_count(),
+            scene.bake.mu_warp,
+        )?;
+    }
     let context = GpuContext::new()?;
     let settings = BakeSettings::from_scene(&scene);
     println!("adapter: {}", context.adapter);
@@ -69,6 +85,26 @@ pub fn run(
         ),
     };
     match out {
+        Some(folder) if format == ExportFormat::Bruneton => {
+            let description = crate::lut::bruneton::export(&set.data, &folder)?;
+            for file in &description.files {
+                println!(
+                    "wrote {} ({} × {} × {} texels, RGBA f16, {} bytes)",
+                    folder.join(&file.file).display(),
+                    file.width,
+                    file.height,
+                    file.depth,
+                    file.bytes
+                );
+            }
+            for left_out in &description.left_out {
+                println!("left out {}: {}", left_out.file, left_out.reason);
+            }
+            println!("wrote {}", folder.join(crate::lut::bruneton::DESCRIPTION_NAME).display());
+            if !description.default_sizes {
+                eprintln!("note: these sizes are not those of Bruneton's constants.h (transmittance 256 × 64, scattering 8 × 32 × 128 × 32, irradiance 64 × 16), which three-geospatial compiles in: bake with --quality balanced or set the [bake] sizes for its loader");
+            }
+        }
         Some(folder) => {
             let manifest = files::export(&set, &folder)?;
             for entry in &manifest.tables {

@@ -73,8 +73,9 @@ pub enum Command {
     /// Bake the tables a scene needs, print each step's time, and export or cache them.
     ///
     /// With --out DIR the set is written there as OpenEXR files with a manifest
-    /// (docs/tables.md); without it, into the table cache, where render, view and query find
-    /// it.
+    /// (docs/tables.md), or with --format bruneton as the half-float files of Bruneton's
+    /// conventions that his shaders and three-geospatial's loader read; without --out, into the
+    /// table cache, where render, view and query find it.
     Bake {
         /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
@@ -85,6 +86,11 @@ pub enum Command {
         /// Export the set into this folder (made if missing) instead of the table cache.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The files --out writes: skylut's OpenEXR set with its manifest, or Bruneton 2017's
+        /// conventions (T, solar irradiance folded in, combined scattering; RGBA f16 .bin and
+        /// bruneton.json).
+        #[arg(long, value_enum, default_value_t = bake::ExportFormat::Skylut, requires = "out")]
+        format: bake::ExportFormat,
         /// Split the bake into steps of this many r slices of the scattering tables as the viewer
         /// does (1 on a software adapter, 8 on a GPU; its transmittance pass not compiled for
         /// the atmosphere), so that each step prints its own time.
@@ -353,7 +359,8 @@ fn run_command() -> ExitCode {
             out,
             slices_per_step,
             rebake,
-        }) => bake::run(scene, quality, out, slices_per_step, rebake),
+            format,
+        }) => bake::run(scene, quality, out, format, slices_per_step, rebake),
         Some(Command::Diff {
             a,
             b,

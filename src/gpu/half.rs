@@ -44,36 +44,3 @@ pub fn round_table(table: &[[f32; 4]]) -> Vec<[f32; 4]> {
         .map(|&texel| unpack_texel(pack_texel(texel)))
         .collect()
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The channel order is an rgba16float texel's in memory: the first component in the low 16
-    /// bits.
-    #[test]
-    fn a_texel_packs_low_half_first_and_widens_back_exactly() {
-        let texel = [1.0, 2.0, 0.5, 65504.0];
-        let packed = pack_texel(texel);
-        assert_eq!(packed, [0x3c00 | 0x4000 << 16, 0x3800 | 0x7bff << 16]);
-        assert_eq!(unpack_texel(packed), texel);
-    }
-
-    #[test]
-    fn packing_clamps_to_the_finite_non_negative_halves_and_rounds_to_nearest() {
-        assert_eq!(
-            unpack_texel(pack_texel([
-                1e9,
-                -3.0,
-                1.0 + 1.0 / 4096.0,
-                1.0 + 3.0 / 4096.0
-            ])),
-            [65504.0, 0.0, 1.0, 1.0 + 1.0 / 1024.0]
-        );
-        // Subnormal halves keep tiny values: 2⁻²⁴ is the smallest.
-        assert_eq!(
-            unpack_texel(pack_texel([2f32.powi(-24), 0.0, 0.0, 0.0]))[0],
-            2f32.powi(-24)
-        );
-    }
-}

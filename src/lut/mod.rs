@@ -2,6 +2,7 @@
 //! exactly as the shaders sample them (same mappings, same hand-written filtering), so that
 //! `skylut query` answers from the tables and tests can hold them against the reference.
 
+pub mod bruneton;
 pub mod cache;
 pub mod diff;
 pub mod files;

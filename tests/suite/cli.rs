@@ -946,3 +946,86 @@ fn a_closed_pipe_ends_the_command_line_quietly() {
         output.status
     );
 }
+
+#[test]
+fn bake_format_bruneton_writes_his_files_and_refuses_a_warped_mapping_before_the_gpu() {
+    let folder = common::scratch("cli", "bruneton");
+    let out = folder.join("bruneton");
+    let output = skylut(&[
+        "bake",
+        "luts/earth.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--format",
+        "bruneton",
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for file in [
+        "transmittance.bin",
+        "scattering.bin",
+        "single_mie_scattering.bin",
+        "higher_order_scattering.bin",
+        "irradiance.bin",
+        "bruneton.json",
+    ] {
+        assert!(stdout.contains(file), "{file} not reported: {stdout}");
+    }
+    // The small golden sizes are not the ones three-geospatial compiles in: a note says so.
+    assert!(
+        String::from_utf8_lossy(&output.stderr).contains("constants.h"),
+        "no note on the sizes"
+    );
+    // The same texels as the library's conversion of the golden set of this scene (lavapipe
+    // bakes it bit for bit; another adapter within the golden's tolerance).
+    let golden = skylut::lut::files::import(&common::repository("luts/earth")).unwrap();
+    let reference = folder.join("from-golden");
+    skylut::lut::bruneton::export(&golden.data, &reference).unwrap();
+    for file in ["scattering.bin", "irradiance.bin", "transmittance.bin"] {
+        let fresh = skylut::lut::bruneton::decode(&std::fs::read(out.join(file)).unwrap());
+        let expected = skylut::lut::bruneton::decode(&std::fs::read(reference.join(file)).unwrap());
+        assert_eq!(fresh.len(), expected.len(), "{file}");
+        for (a, b) in fresh.iter().zip(&expected) {
+            for c in 0..4 {
+                assert!(
+                    (a[c] - b[c]).abs() <= 2e-3 * b[c].abs() + 1e-6,
+                    "{file}: {a:?} against {b:?}"
+                );
+            }
+        }
+    }
+    // A μ-warped mapping is refused naming the field, before the GPU starts (no adapter line),
+    // and nothing is written.
+    let scene = folder.join("warped.toml");
+    std::fs::write(
+        &scene,
+        "[atmosphere]\npreset = \"earth\"\n[bake]\nmu_warp = 2.0\n",
+    )
+    .unwrap();
+    let refused_out = folder.join("refused");
+    let output = skylut(&[
+        "bake",
+        scene.to_str().unwrap(),
+        "--out",
+        refused_out.to_str().unwrap(),
+        "--format",
+        "bruneton",
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("bake.mu_warp = 2"), "{stderr}");
+    assert!(
+        !String::from_utf8_lossy(&output.stdout).contains("adapter:"),
+        "refused after the GPU started"
+    );
+    assert!(!refused_out.exists());
+    // --format needs --out.
+    let output = skylut(&["bake", "luts/earth.toml", "--format", "bruneton"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--out"));
+    let _ = std::fs::remove_dir_all(&folder);
+}

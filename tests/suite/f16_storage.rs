@@ -378,3 +378,36 @@ fn the_frame_from_f16_tables_is_the_f32_frame_to_half_precision() {
         "one shading pipeline samples f32 and f16 textures"
     );
 }
+
+/// The channel order is an rgba16float texel's in memory: the first component in the low 16
+/// bits.
+#[test]
+fn a_texel_packs_low_half_first_and_widens_back_exactly() {
+    let texel = [1.0, 2.0, 0.5, 65504.0];
+    let packed = skylut::gpu::half::pack_texel(texel);
+    assert_eq!(packed, [0x3c00 | 0x4000 << 16, 0x3800 | 0x7bff << 16]);
+    assert_eq!(skylut::gpu::half::unpack_texel(packed), texel);
+}
+
+#[test]
+fn packing_clamps_to_the_finite_non_negative_halves_and_rounds_to_nearest() {
+    assert_eq!(
+        skylut::gpu::half::unpack_texel(skylut::gpu::half::pack_texel([
+            1e9,
+            -3.0,
+            1.0 + 1.0 / 4096.0,
+            1.0 + 3.0 / 4096.0
+        ])),
+        [65504.0, 0.0, 1.0, 1.0 + 1.0 / 1024.0]
+    );
+    // Subnormal halves keep tiny values: 2⁻²⁴ is the smallest.
+    assert_eq!(
+        skylut::gpu::half::unpack_texel(skylut::gpu::half::pack_texel([
+            2f32.powi(-24),
+            0.0,
+            0.0,
+            0.0
+        ]))[0],
+        2f32.powi(-24)
+    );
+}

@@ -16,6 +16,7 @@ mod common;
 
 mod bake;
 mod bench;
+mod bruneton;
 mod cli;
 mod examples;
 mod f16_storage;

@@ -203,3 +203,30 @@ fn the_transmittance_pass_composed_for_each_preset_validates() {
             .unwrap_or_else(|error| panic!("{}: {error}\n{module}", preset.name()));
     }
 }
+
+#[test]
+fn literals_read_back_as_the_same_f32() {
+    for value in [0.125f32, -1.0 / 15.0, 1.0e-7, 3.0e38, 8.0 / 3.0, 1.0, -0.0] {
+        let text = skylut::bake::specialise::literal(value);
+        let parsed: f32 = text.trim_matches(|c| c == '(' || c == ')').parse().unwrap();
+        assert_eq!(parsed.to_bits(), value.to_bits(), "{text}");
+        assert!(
+            text.contains('.') || text.contains('e'),
+            "{text} is not a float literal"
+        );
+    }
+}
+
+#[test]
+fn the_earth_module_has_each_extinguishing_constituent_and_its_layers() {
+    let params = skylut::gpu::uniforms::AtmosphereGpu::new(&skylut::atmosphere::earth(), 0).params;
+    let text = skylut::bake::specialise::extinction_module(&params);
+    // Rayleigh and Mie: one exponential layer each; ozone: a tent of two linear layers.
+    assert_eq!(
+        text.matches("fn density_of_constituent_").count(),
+        3,
+        "{text}"
+    );
+    assert_eq!(text.matches("exp(min(").count(), 2, "{text}");
+    assert_eq!(text.matches("if (altitude_km < 25.0)").count(), 1, "{text}");
+}

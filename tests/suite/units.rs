@@ -62,3 +62,17 @@ fn the_check_finds_a_conversion_by_hand() {
     assert_eq!(found.len(), 1, "{found:?}");
     let _ = std::fs::remove_dir_all(&folder);
 }
+
+#[test]
+fn conversions_are_inverse_and_scale_by_a_thousand() {
+    assert_eq!(skylut::units::km_from_m(6_360_000.0), 6360.0);
+    assert_eq!(
+        skylut::units::m_from_km(skylut::units::km_from_m(1234.5)),
+        1234.5
+    );
+    assert!((skylut::units::per_km_from_per_m(5.8e-6) - 5.8e-3).abs() < 1e-18);
+    assert_eq!(
+        skylut::units::km_from_m_vector(glam::DVec3::new(0.0, 0.0, 2000.0)),
+        glam::DVec3::new(0.0, 0.0, 2.0)
+    );
+}

@@ -1,0 +1,369 @@
+//! A table set in Bruneton 2017's conventions, for hosts whose shaders are his
+//! `functions.glsl` (`atmosphere/model.cc`) or three-geospatial's atmosphere package, which
+//! loads raw half-float files (`PrecomputedTexturesLoader` with `format: 'binary'`).
+//!
+//! skylut's own files (docs/tables.md) keep the quantities its shaders want: optical depth τ,
+//! everything per unit solar irradiance, the multiple scattering with its phase functions in.
+//! Bruneton's textures hold, with E the solar irradiance of each wavelength and P_R the
+//! Rayleigh phase function (docs/tables.md, "Bruneton's conventions", writes every formula out):
+//!
+//! - transmittance: T = exp(−τ) (rgb), alpha 1;
+//! - scattering: E · (S_A + M / P_R(ν)) (rgb), alpha E₀ · S_B,₀: the single Rayleigh-like
+//!   scattering S_A plus the orders 2 and up M divided by the Rayleigh phase of the texel's ν, and
+//!   the first channel of the single Mie-like scattering S_B (his "combined" texture);
+//! - single_mie_scattering: E · S_B (rgb), alpha 1 (for hosts that do not combine);
+//! - higher_order_scattering: E · M / P_R(ν) (rgb), alpha 0 (three-geospatial's extra texture);
+//! - irradiance: E · I (rgb), the indirect irradiance of a horizontal surface, alpha 1.
+//!
+//! The mappings between texels and (r, μ, μs, ν) are the same as skylut's (both are Bruneton
+//! 2017's), so a host uses its own lookups with this set's radii and μs_min; lengths in
+//! kilometres. Files are RGBA f16, little-endian, x fastest, then y, then the depth slice, no
+//! header; `bruneton.json` beside them says what each holds and the constants a host compiles in.
+
+use super::mapping::Mapping;
+use super::LutData;
+use crate::atmosphere::PhaseFunction;
+use crate::units::per_km_from_per_m;
+use anyhow::{bail, Context};
+use serde::Serialize;
+use std::path::Path;
+
+/// Name of the description written beside the files.
+pub const DESCRIPTION_NAME: &str = "bruneton.json";
+/// Table sizes of Bruneton's `constants.h`, which three-geospatial also compiles in:
+/// transmittance (μ, r), scattering (ν, μs, μ, r), irradiance (μs, r).
+pub const BRUNETON_TRANSMITTANCE_SIZE: [u32; 2] = [256, 64];
+pub const BRUNETON_SCATTERING_SIZE: [u32; 4] = [8, 32, 128, 32];
+pub const BRUNETON_IRRADIANCE_SIZE: [u32; 2] = [64, 16];
+
+/// One texture in Bruneton's conventions: RGBA per texel, x fastest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BrunetonTexture {
+    /// File stem: `transmittance`, `scattering`, `single_mie_scattering`,
+    /// `higher_order_scattering` or `irradiance`.
+    pub name: &'static str,
+    /// Width, height and depth in texels (depth 1 for a 2D texture).
+    pub size: [u32; 3],
+    pub texels: Vec<[f32; 4]>,
+    /// What a texel holds, with its unit.
+    pub quantity: &'static str,
+}
+
+/// The textures of a set in Bruneton's conventions, and the files left out with the reason.
+#[derive(Clone, Debug)]
+pub struct BrunetonTables {
+    pub textures: Vec<BrunetonTexture>,
+    pub left_out: Vec<(&'static str, String)>,
+}
+
+/// One file as `bruneton.json` lists it.
+#[derive(Clone, Debug, Serialize)]
+pub struct BrunetonFile {
+    pub file: String,
+    pub width: u32,
+    pub height: u32,
+    pub depth: u32,
+    pub bytes: u64,
+    pub quantity: String,
+}
+
+/// `bruneton.json`: the files and what a host needs to sample them.
+#[derive(Clone, Debug, Serialize)]
+pub struct BrunetonDescription {
+    pub convention: String,
+    pub pixel_format: String,
+    pub files: Vec<BrunetonFile>,
+    /// Files of the full convention this set has no data for, each with the reason.
+    pub left_out: Vec<BrunetonLeftOut>,
+    /// Bruneton's `constants.h` names with this set's values.
+    pub constants: std::collections::BTreeMap<String, u32>,
+    /// The `AtmosphereParameters` fields a host's lookups read, lengths in kilometres.
+    pub bottom_radius_km: f64,
+    pub top_radius_km: f64,
+    pub mu_s_min: f64,
+    pub wavelengths_nm: Vec<f64>,
+    /// Solar irradiance folded into every texture but transmittance, per wavelength, in the
+    /// atmosphere's irradiance unit (W m⁻² nm⁻¹ for the Earth presets).
+    pub solar_irradiance: Vec<f64>,
+    /// Scattering coefficients of the Rayleigh-like (table A) and Mie-like (table B)
+    /// constituents at sea level, per kilometre: Bruneton's `rayleigh_scattering` and
+    /// `mie_scattering`, which `GetExtrapolatedSingleMieScattering` reads.
+    pub rayleigh_scattering_per_km: [f64; 3],
+    pub mie_scattering_per_km: [f64; 3],
+    /// The phase function the host applies to the single Mie-like scattering (alpha of
+    /// `scattering`, or `single_mie_scattering`).
+    pub mie_phase_function: PhaseFunction,
+    /// Whether the sizes are those of Bruneton's `constants.h` (three-geospatial compiles them
+    /// in and reads nothing else).
+    pub default_sizes: bool,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct BrunetonLeftOut {
+    pub file: String,
+    pub reason: String,
+}
+
+/// Whether a set of `channels` wavelengths baked with `bake.mu_warp` = `mu_warp` can be
+/// converted: his textures are rgb (three wavelengths), and his μ mapping has no warp. The
+/// command line asks before it bakes.
+pub fn check_convertible(channels: usize, mu_warp: f64) -> anyhow::Result<()> {
+    if channels != 3 {
+        bail!(
+            "Bruneton's textures hold three wavelengths (R, G, B); this atmosphere has {channels} (atmosphere.wavelengths_nm: bake one with three, e.g. the earth preset)"
+        );
+    }
+    if mu_warp != 0.0 {
+        bail!("bake.mu_warp = {mu_warp}: Bruneton's μ mapping has no warp; accepted for this export: 0");
+    }
+    Ok(())
+}
+
+/// Converts a set to Bruneton's conventions (refused as [`check_convertible`] says).
+pub fn convert(data: &LutData) -> anyhow::Result<BrunetonTables> {
+    check_convertible(data.channels, data.mapping.mu_warp)?;
+    let mapping = &data.mapping;
+    let solar = [
+        data.solar_irradiance[0] as f32,
+        data.solar_irradiance[1] as f32,
+        data.solar_irradiance[2] as f32,
+    ];
+    let rgb_times_solar = |texel: [f32; 4], alpha: f32| {
+        [
+            texel[0] * solar[0],
+            texel[1] * solar[1],
+            texel[2] * solar[2],
+            alpha,
+        ]
+    };
+    let [nu_size, mu_s_size, mu_size, r_size] = mapping.scattering_size;
+    let scattering_size = [nu_size * mu_s_size, mu_size, r_size];
+    let texels_3d = scattering_size.iter().product::<u32>() as usize;
+    // 1 / P_R(ν) of every texel's ν (column x = ν·Nμs + μs; ν at u = i/(Nν − 1), as the lookups
+    // read it).
+    let inverse_rayleigh_phase: Vec<f32> = (0..scattering_size[0])
+        .map(|x| {
+            let nu = nu_of_column(x, mapping);
+            (1.0 / PhaseFunction::Rayleigh.evaluate(nu)) as f32
+        })
+        .collect();
+    let column = |index: usize| index % scattering_size[0] as usize;
+    let zero = vec![[0.0f32; 4]; texels_3d];
+    let multiple = if data.multiple.is_empty() {
+        &zero
+    } else {
+        &data.multiple
+    };
+    let mie_first_channel = |index: usize| -> f32 {
+        if data.mie_in_alpha {
+            data.scattering[index][3]
+        } else {
+            data.single_mie.get(index).map_or(0.0, |texel| texel[0])
+        }
+    };
+    let mut left_out = Vec::new();
+    let mut textures = vec![
+        BrunetonTexture {
+            name: "transmittance",
+            size: [mapping.transmittance_size[0], mapping.transmittance_size[1], 1],
+            texels: data
+                .transmittance
+                .iter()
+                .map(|depth| [(-depth[0]).exp(), (-depth[1]).exp(), (-depth[2]).exp(), 1.0])
+                .collect(),
+            quantity: "transmittance to the top of the atmosphere T = exp(-tau) (rgb, unitless); alpha 1",
+        },
+        BrunetonTexture {
+            name: "scattering",
+            size: scattering_size,
+            texels: (0..texels_3d)
+                .map(|index| {
+                    let over_phase = inverse_rayleigh_phase[column(index)];
+                    let single = data.scattering[index];
+                    let higher = multiple[index];
+                    rgb_times_solar(
+                        std::array::from_fn(|c| single[c] + higher[c] * over_phase),
+                        solar[0] * mie_first_channel(index),
+                    )
+                })
+                .collect(),
+            quantity: "solar irradiance x (single Rayleigh-like scattering + orders 2 and up / Rayleigh phase) (rgb), solar irradiance x single Mie-like scattering of the first wavelength (alpha); radiance per unit phase",
+        },
+    ];
+    if data.mie_in_alpha || data.single_mie.is_empty() {
+        let reason = if data.mie_in_alpha {
+            "the set keeps only the first channel of the single Mie-like scattering (bake.mie_in_alpha): it is the alpha of scattering".to_string()
+        } else {
+            "the atmosphere has no Mie-like scatterer: its single scattering is zero".to_string()
+        };
+        left_out.push(("single_mie_scattering", reason));
+    } else {
+        textures.push(BrunetonTexture {
+            name: "single_mie_scattering",
+            size: scattering_size,
+            texels: data
+                .single_mie
+                .iter()
+                .map(|&texel| rgb_times_solar(texel, 1.0))
+                .collect(),
+            quantity: "solar irradiance x single Mie-like scattering (rgb), radiance per unit phase; alpha 1",
+        });
+    }
+    if data.multiple.is_empty() {
+        left_out.push((
+            "higher_order_scattering",
+            "the set holds one scattering order".to_string(),
+        ));
+    } else {
+        textures.push(BrunetonTexture {
+            name: "higher_order_scattering",
+            size: scattering_size,
+            texels: (0..texels_3d)
+                .map(|index| {
+                    let over_phase = inverse_rayleigh_phase[column(index)];
+                    let higher = data.multiple[index];
+                    rgb_times_solar(higher.map(|value| value * over_phase), 0.0)
+                })
+                .collect(),
+            quantity: "solar irradiance x scattering orders 2 and up / Rayleigh phase (rgb), radiance per unit phase; alpha 0",
+        });
+    }
+    // Bruneton's irradiance texture holds only the indirect irradiance, which is zero with one
+    // order: written as zeros then, since his shaders and three-geospatial always read it.
+    let irradiance_texels =
+        mapping.irradiance_size[0] as usize * mapping.irradiance_size[1] as usize;
+    textures.push(BrunetonTexture {
+        name: "irradiance",
+        size: [mapping.irradiance_size[0], mapping.irradiance_size[1], 1],
+        texels: if data.irradiance.is_empty() {
+            vec![[0.0, 0.0, 0.0, 1.0]; irradiance_texels]
+        } else {
+            data.irradiance
+                .iter()
+                .map(|&texel| rgb_times_solar(texel, 1.0))
+                .collect()
+        },
+        quantity: "solar irradiance x indirect irradiance of a horizontal surface (rgb, the atmosphere's irradiance unit); alpha 1",
+    });
+    Ok(BrunetonTables { textures, left_out })
+}
+
+/// ν of column x of a scattering texture (x = ν·Nμs + μs): u_ν = i/(Nν − 1), ν = 2u_ν − 1.
+pub fn nu_of_column(x: u32, mapping: &Mapping) -> f64 {
+    let [nu_size, mu_s_size, _, _] = mapping.scattering_size;
+    let nu_index = x / mu_s_size;
+    let u = if nu_size > 1 {
+        nu_index as f64 / (nu_size - 1) as f64
+    } else {
+        0.5
+    };
+    (2.0 * u - 1.0).clamp(-1.0, 1.0)
+}
+
+/// The bytes of a texture's file: RGBA f16, little-endian, no header. Refuses a value beyond
+/// f16's range (65504), which would read back as infinity.
+pub fn encode(texture: &BrunetonTexture) -> anyhow::Result<Vec<u8>> {
+    let mut bytes = Vec::with_capacity(texture.texels.len() * 8);
+    for (index, texel) in texture.texels.iter().enumerate() {
+        for value in texel {
+            let stored = ::half::f16::from_f32(*value);
+            if !stored.is_finite() {
+                bail!(
+                    "{}[{index}] = {value}: not representable as f16 (at most 65504): the host's half-float texture cannot hold this atmosphere's radiance",
+                    texture.name
+                );
+            }
+            bytes.extend_from_slice(&stored.to_le_bytes());
+        }
+    }
+    Ok(bytes)
+}
+
+/// Reads a file written by [`encode`] back as RGBA texels.
+pub fn decode(bytes: &[u8]) -> Vec<[f32; 4]> {
+    bytes
+        .chunks_exact(8)
+        .map(|texel| {
+            std::array::from_fn(|c| {
+                ::half::f16::from_le_bytes([texel[2 * c], texel[2 * c + 1]]).to_f32()
+            })
+        })
+        .collect()
+}
+
+/// Writes `data` in Bruneton's conventions into `folder` (created if needed): one
+/// `NAME.bin` per texture, each to a temporary file renamed into place, then `bruneton.json`.
+/// Nothing is written when the set cannot be converted.
+pub fn export(data: &LutData, folder: &Path) -> anyhow::Result<BrunetonDescription> {
+    let tables = convert(data)?;
+    let encoded = tables
+        .textures
+        .iter()
+        .map(|texture| Ok((texture, encode(texture)?)))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    std::fs::create_dir_all(folder)
+        .with_context(|| format!("cannot create the folder {}", folder.display()))?;
+    let mut files = Vec::new();
+    for (texture, bytes) in &encoded {
+        let file = format!("{}.bin", texture.name);
+        let path = folder.join(&file);
+        crate::files::write_atomically(&path, bytes)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        files.push(BrunetonFile {
+            file,
+            width: texture.size[0],
+            height: texture.size[1],
+            depth: texture.size[2],
+            bytes: bytes.len() as u64,
+            quantity: texture.quantity.to_string(),
+        });
+    }
+    let mapping = &data.mapping;
+    let constants = [
+        ("TRANSMITTANCE_TEXTURE_WIDTH", mapping.transmittance_size[0]),
+        (
+            "TRANSMITTANCE_TEXTURE_HEIGHT",
+            mapping.transmittance_size[1],
+        ),
+        ("SCATTERING_TEXTURE_NU_SIZE", mapping.scattering_size[0]),
+        ("SCATTERING_TEXTURE_MU_S_SIZE", mapping.scattering_size[1]),
+        ("SCATTERING_TEXTURE_MU_SIZE", mapping.scattering_size[2]),
+        ("SCATTERING_TEXTURE_R_SIZE", mapping.scattering_size[3]),
+        ("IRRADIANCE_TEXTURE_WIDTH", mapping.irradiance_size[0]),
+        ("IRRADIANCE_TEXTURE_HEIGHT", mapping.irradiance_size[1]),
+    ]
+    .into_iter()
+    .map(|(name, value)| (name.to_string(), value))
+    .collect();
+    let description = BrunetonDescription {
+        convention: "bruneton-2017: T not optical depth; solar irradiance folded in; multiple scattering over the Rayleigh phase; single Mie in scattering's alpha (docs/tables.md)".to_string(),
+        pixel_format: "RGBA f16 little-endian, x fastest, then y, then depth; no header".to_string(),
+        files,
+        left_out: tables
+            .left_out
+            .iter()
+            .map(|(name, reason)| BrunetonLeftOut {
+                file: format!("{name}.bin"),
+                reason: reason.clone(),
+            })
+            .collect(),
+        constants,
+        bottom_radius_km: mapping.bottom_radius_km,
+        top_radius_km: mapping.top_radius_km,
+        mu_s_min: mapping.mu_s_min,
+        wavelengths_nm: data.wavelengths_nm.clone(),
+        solar_irradiance: data.solar_irradiance.clone(),
+        rayleigh_scattering_per_km: std::array::from_fn(|c| per_km_from_per_m(data.scattering_a[c])),
+        mie_scattering_per_km: std::array::from_fn(|c| per_km_from_per_m(data.scattering_b[c])),
+        mie_phase_function: data.phase_b,
+        default_sizes: mapping.transmittance_size == BRUNETON_TRANSMITTANCE_SIZE
+            && mapping.scattering_size == BRUNETON_SCATTERING_SIZE
+            && mapping.irradiance_size == BRUNETON_IRRADIANCE_SIZE,
+    };
+    let mut json = serde_json::to_string_pretty(&description)?;
+    json.push('\n');
+    let path = folder.join(DESCRIPTION_NAME);
+    crate::files::write_atomically(&path, json.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(description)
+}
