@@ -44,6 +44,42 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
+/// The channels of the 8-bit pixels [`png_bytes`] encodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PngChannels {
+    Rgb,
+    Rgba,
+}
+
+/// PNG bytes of `width` × `height` 8-bit pixels, rows from the top, channels interleaved.
+pub fn png_bytes(
+    width: u32,
+    height: u32,
+    channels: PngChannels,
+    pixels: &[u8],
+) -> anyhow::Result<Vec<u8>> {
+    let per_pixel = match channels {
+        PngChannels::Rgb => 3,
+        PngChannels::Rgba => 4,
+    };
+    anyhow::ensure!(
+        pixels.len() == width as usize * height as usize * per_pixel,
+        "{} bytes of pixels for a {width} × {height} image of {per_pixel} channels",
+        pixels.len()
+    );
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, width, height);
+    encoder.set_color(match channels {
+        PngChannels::Rgb => png::ColorType::Rgb,
+        PngChannels::Rgba => png::ColorType::Rgba,
+    });
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(pixels)?;
+    writer.finish()?;
+    Ok(bytes)
+}
+
 /// FNV-1a, 64 bits: a stable hash (across runs, versions and machines, unlike `DefaultHasher`)
 /// for cache keys and the checksums of exported files. Not cryptographic.
 pub fn fnv1a64(bytes: &[u8]) -> u64 {

@@ -1,6 +1,6 @@
 //! `accuracy_vs_time.png`: headline error against bake time, log–log, one marker per
 //! configuration coloured by the knob it varies, the Pareto front drawn, the adapter in the
-//! title. Drawn by plotters into an RGB buffer with egui's bundled font, encoded by `image`.
+//! title. Drawn by plotters into an RGB buffer with egui's bundled font, encoded by `png`.
 
 use super::report::pareto_front;
 use super::{Knob, Sweep};
@@ -185,14 +185,7 @@ fn scatter_png(
             .map_err(|e| draw_error(&e))?;
         root.present().map_err(|e| draw_error(&e))?;
     }
-    let image = image::RgbImage::from_raw(WIDTH, HEIGHT, buffer)
-        .ok_or_else(|| anyhow::anyhow!("plot buffer of the wrong size"))?;
-    let mut bytes = Vec::new();
-    image.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )?;
-    Ok(bytes)
+    crate::files::png_bytes(WIDTH, HEIGHT, crate::files::PngChannels::Rgb, &buffer)
 }
 
 fn timing_label(sweep: &Sweep) -> String {

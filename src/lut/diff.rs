@@ -391,11 +391,13 @@ impl SetDiff {
             let (width, height) = (layout.image_width as usize, layout.slice_height as usize);
             let scale = (256 / width.max(1)).clamp(1, 16);
             for slice in 0..layout.slices as usize {
-                let mut image =
-                    image::RgbImage::new((width * scale) as u32, (height * scale) as u32);
-                for (x, y, pixel) in image.enumerate_pixels_mut() {
-                    let index = x as usize / scale + width * (y as usize / scale + height * slice);
-                    *pixel = image::Rgb(heat_colour(table.relative_error[index]));
+                let (image_width, image_height) = (width * scale, height * scale);
+                let mut pixels = Vec::with_capacity(image_width * image_height * 3);
+                for y in 0..image_height {
+                    for x in 0..image_width {
+                        let index = x / scale + width * (y / scale + height * slice);
+                        pixels.extend_from_slice(&heat_colour(table.relative_error[index]));
+                    }
                 }
                 let name = if layout.slices > 1 {
                     format!("{}_slice{slice:03}.png", table.table)
@@ -403,9 +405,13 @@ impl SetDiff {
                     format!("{}.png", table.table)
                 };
                 let path = folder.join(name);
-                let mut bytes = std::io::Cursor::new(Vec::new());
-                image.write_to(&mut bytes, image::ImageFormat::Png)?;
-                crate::files::write_atomically(&path, bytes.get_ref())
+                let bytes = crate::files::png_bytes(
+                    image_width as u32,
+                    image_height as u32,
+                    crate::files::PngChannels::Rgb,
+                    &pixels,
+                )?;
+                crate::files::write_atomically(&path, &bytes)
                     .with_context(|| format!("cannot write {}", path.display()))?;
                 written.push(path);
             }

@@ -129,11 +129,12 @@ pub fn render_scene_observed(
 
 /// PNG bytes of the tone-mapped frame.
 pub fn png_bytes(frame: &RenderedFrame) -> anyhow::Result<Vec<u8>> {
-    let image = image::RgbaImage::from_raw(frame.width, frame.height, frame.ldr.clone())
-        .context("frame size and pixel count disagree")?;
-    let mut bytes = std::io::Cursor::new(Vec::new());
-    image.write_to(&mut bytes, image::ImageFormat::Png)?;
-    Ok(bytes.into_inner())
+    crate::files::png_bytes(
+        frame.width,
+        frame.height,
+        crate::files::PngChannels::Rgba,
+        &frame.ldr,
+    )
 }
 
 /// EXR bytes of the linear frame: R, G, B radiance (the atmosphere's solar irradiance unit per

@@ -122,7 +122,7 @@ fn read_surface(
     context: &GpuContext,
     texture: &wgpu::Texture,
     format: wgpu::TextureFormat,
-) -> anyhow::Result<image::RgbaImage> {
+) -> anyhow::Result<(u32, u32, Vec<u8>)> {
     let (width, height) = (texture.width(), texture.height());
     let row_bytes = width * 4;
     let padded =
@@ -166,7 +166,7 @@ fn read_surface(
             });
         }
     }
-    image::RgbaImage::from_raw(width, height, pixels).context("window capture has the wrong size")
+    Ok((width, height, pixels))
 }
 
 fn tables_of<'a>(source: &'a TableSource, baker: &'a Baker) -> Option<GpuTables<'a>> {
@@ -985,10 +985,15 @@ impl Viewer {
                         .map(|stem| stem.to_string_lossy().into_owned())
                         .unwrap_or_default()
                 ));
-                let image = read_surface(&self.context, &frame.texture, self.config.format)?;
-                let mut bytes = std::io::Cursor::new(Vec::new());
-                image.write_to(&mut bytes, image::ImageFormat::Png)?;
-                crate::files::write_atomically(&window_path, bytes.get_ref())?;
+                let (width, height, pixels) =
+                    read_surface(&self.context, &frame.texture, self.config.format)?;
+                let bytes = crate::files::png_bytes(
+                    width,
+                    height,
+                    crate::files::PngChannels::Rgba,
+                    &pixels,
+                )?;
+                crate::files::write_atomically(&window_path, &bytes)?;
                 println!(
                     "wrote {} (the window, panel included)",
                     window_path.display()

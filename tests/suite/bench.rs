@@ -279,7 +279,7 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
             && with_transfer.bake_ms > single_only.bake_ms
     );
     let png = bench::plot::techniques_png(&sweep).unwrap();
-    assert!(image::load_from_memory_with_format(&png, image::ImageFormat::Png).is_ok());
+    assert!(common::Picture::from_png(&png).is_ok());
 
     // The aerial perspective: every technique near the reference's in-scattering and
     // transmittance toward the point; the volume is the march resampled (32 slices of one step
@@ -434,7 +434,7 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
 
     // The plot is a PNG of the advertised size.
     let png = bench::plot::accuracy_vs_time_png(&sweep, None).unwrap();
-    let image = image::load_from_memory_with_format(&png, image::ImageFormat::Png).unwrap();
+    let image = common::Picture::from_png(&png).unwrap();
     assert_eq!((image.width(), image.height()), (1200, 800));
     // A previous sweep's front read back from this sweep's own results.csv: the sky rows'
     // non-dominated points, sorted by time, and the plot that draws them beside the new front.

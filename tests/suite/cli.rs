@@ -534,8 +534,8 @@ fn bake_without_out_stores_the_set_in_the_table_cache_where_render_finds_it() {
     assert!(String::from_utf8_lossy(&no_cache.stderr).contains("bake: "));
     assert!(!untouched.exists(), "--no-cache wrote the cache");
     assert_eq!(
-        image::open(&fresh).unwrap().to_rgba8(),
-        image::open(&png).unwrap().to_rgba8(),
+        common::Picture::open(&fresh).unwrap(),
+        common::Picture::open(&png).unwrap(),
         "the frame from the device's own tables and from the cached set"
     );
     let _ = std::fs::remove_dir_all(&folder);
@@ -625,7 +625,7 @@ fn render_writes_png_and_exr_and_reuses_cached_tables() {
             && stdout.contains("tonemap"),
         "prints the passes: {stdout}"
     );
-    let image = image::open(&png).expect("a PNG").to_rgba8();
+    let image = common::Picture::open(&png).expect("a PNG");
     assert_eq!((image.width(), image.height()), (64, 36));
     // The same scene again: tables from the cache, and the same frame.
     let again = folder.join("again.png");
@@ -635,7 +635,7 @@ fn render_writes_png_and_exr_and_reuses_cached_tables() {
         "{}",
         String::from_utf8_lossy(&second.stdout)
     );
-    assert_eq!(image::open(&again).unwrap().to_rgba8(), image);
+    assert_eq!(common::Picture::open(&again).unwrap(), image);
     // Linear EXR: radiance in RGB, coverage in A (opaque), the distance in Z (metres, +∞ for
     // the sky); the top row is sky, the bottom terrain.
     let exr_path = folder.join("frame.exr");
@@ -814,7 +814,7 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
         "{csv}"
     );
     for name in ["accuracy_vs_time.png", "techniques.png"] {
-        let plot = image::open(folder.join(name)).expect("a PNG");
+        let plot = common::Picture::open(folder.join(name)).expect("a PNG");
         assert_eq!((plot.width(), plot.height()), (1200, 800));
     }
     // The main reference, the aerial rays' and, where the shared spectra exist, the

@@ -228,3 +228,82 @@ pub fn frame_exr_channel(path: &std::path::Path, channel: &str) -> (usize, Vec<f
     let samples = found.sample_data.values_as_f32().collect();
     (layer.size.width(), samples)
 }
+
+/// An 8-bit picture read from a PNG, widened to RGBA (grey and RGB files alike), for the tests
+/// that look at pixels.
+#[allow(dead_code)]
+#[derive(Clone, Debug, PartialEq)]
+pub struct Picture {
+    width: u32,
+    height: u32,
+    rgba: Vec<u8>,
+}
+
+#[allow(dead_code)]
+impl Picture {
+    pub fn open(path: impl AsRef<std::path::Path>) -> anyhow::Result<Picture> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path)
+            .map_err(|error| anyhow::anyhow!("cannot read {}: {error}", path.display()))?;
+        Picture::from_png(&bytes)
+    }
+
+    pub fn from_png(bytes: &[u8]) -> anyhow::Result<Picture> {
+        let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+        decoder.set_transformations(png::Transformations::EXPAND);
+        let mut reader = decoder.read_info()?;
+        let mut buffer = vec![0; reader.output_buffer_size().unwrap_or(0)];
+        let info = reader.next_frame(&mut buffer)?;
+        anyhow::ensure!(
+            info.bit_depth == png::BitDepth::Eight,
+            "{:?} bits a channel",
+            info.bit_depth
+        );
+        let pixels = &buffer[..info.buffer_size()];
+        let rgba = match info.color_type {
+            png::ColorType::Rgba => pixels.to_vec(),
+            png::ColorType::Rgb => pixels
+                .chunks(3)
+                .flat_map(|p| [p[0], p[1], p[2], 255])
+                .collect(),
+            png::ColorType::GrayscaleAlpha => pixels
+                .chunks(2)
+                .flat_map(|p| [p[0], p[0], p[0], p[1]])
+                .collect(),
+            png::ColorType::Grayscale => pixels.iter().flat_map(|&g| [g, g, g, 255]).collect(),
+            other => anyhow::bail!("colour type {other:?}"),
+        };
+        Ok(Picture {
+            width: info.width,
+            height: info.height,
+            rgba,
+        })
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    pub fn dimensions(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// RGBA of pixel (x, y), y from the top.
+    pub fn get_pixel(&self, x: u32, y: u32) -> [u8; 4] {
+        let at = 4 * (x as usize + self.width as usize * y as usize);
+        self.rgba[at..at + 4].try_into().unwrap()
+    }
+
+    pub fn pixels(&self) -> impl Iterator<Item = [u8; 4]> + '_ {
+        self.rgba.chunks(4).map(|p| [p[0], p[1], p[2], p[3]])
+    }
+
+    /// Every pixel's RGBA, rows from the top.
+    pub fn as_raw(&self) -> &[u8] {
+        &self.rgba
+    }
+}

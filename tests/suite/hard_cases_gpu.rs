@@ -138,9 +138,11 @@ fn every_hard_camera_over_every_extreme_atmosphere_renders_finite_pixels() {
         let (a, b) = table_scattering(&atmosphere);
         let tables = GpuTables::from_baker(&baker).unwrap();
         let thickness = atmosphere.thickness_m();
-        for altitude_m in [0.0, 1e-3, -1000.0, thickness, thickness + 1e-3, 1.0e8] {
-            for view_zenith_deg in [0.0, 90.0, 180.0] {
-                for sun_zenith_deg in [30.0, 93.0, 180.0] {
+        // The sun outermost: the light shafts' shadow map depends on the sun alone (and the
+        // terrain), so the renderer makes it once per sun instead of once per frame.
+        for sun_zenith_deg in [30.0, 93.0, 180.0] {
+            for altitude_m in [0.0, 1e-3, -1000.0, thickness, thickness + 1e-3, 1.0e8] {
+                for view_zenith_deg in [0.0, 90.0, 180.0] {
                     let mut scene = base.clone();
                     scene.atmosphere = atmosphere.clone();
                     scene.render.width = 24;

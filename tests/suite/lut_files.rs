@@ -344,16 +344,14 @@ fn heat_maps_are_written_per_slice() {
     let written = report.write_heatmaps(&folder).expect("heat maps");
     // 3 two-dimensional tables, 3 four-dimensional ones of 8 slices.
     assert_eq!(written.len(), 3 + 3 * 8);
-    let image = image::open(folder.join("scattering_slice007.png"))
-        .expect("a PNG")
-        .to_rgb8();
+    let image = common::Picture::open(folder.join("scattering_slice007.png")).expect("a PNG");
     assert_eq!(
         (image.width(), image.height()),
         (256, 64),
         "128 × 32 texels, scaled ×2"
     );
     assert!(
-        image.pixels().all(|pixel| pixel.0 == [0, 0, 0]),
+        image.pixels().all(|pixel| pixel[..3] == [0, 0, 0]),
         "zero error is black"
     );
     assert_eq!(skylut::lut::diff::heat_colour(1.0), [255, 255, 255]);

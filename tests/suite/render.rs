@@ -382,11 +382,9 @@ fn frames_match_their_goldens() {
             std::fs::write(&path, &png).unwrap();
             continue;
         }
-        let golden = image::open(&path)
-            .unwrap_or_else(|error| {
-                panic!("{}: {error} (run tools/bless-frames.sh)", path.display())
-            })
-            .to_rgba8();
+        let golden = common::Picture::open(&path).unwrap_or_else(|error| {
+            panic!("{}: {error} (run tools/bless-frames.sh)", path.display())
+        });
         assert_eq!(
             (golden.width(), golden.height()),
             (frame.width, frame.height)

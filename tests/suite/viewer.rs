@@ -52,10 +52,10 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
     );
     assert!(stdout.contains("after 3 frames"), "{stdout}");
     // The scene's frame: sky above (blue over red), the terrain below (a finite distance in the EXR's Z).
-    let frame = image::open(&shot).expect("the frame").to_rgba8();
+    let frame = common::Picture::open(&shot).expect("the frame");
     let (width, height) = frame.dimensions();
     assert!(width >= 320 && height >= 180, "{width} × {height}");
-    let sky = frame.get_pixel(width / 2, 2).0;
+    let sky = frame.get_pixel(width / 2, 2);
     assert!(sky[2] > sky[0] + 30, "sky at the top: {sky:?}");
     let (w, distances) = common::frame_exr_channel(&shot.with_extension("exr"), "Z");
     assert_eq!(distances[w / 2], f32::INFINITY, "sky at the top");
@@ -68,15 +68,13 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
         skylut::scene::Scene::load(&shot.with_extension("toml")).expect("the scene as TOML");
     assert_eq!((scene.render.width, scene.render.height), (width, height));
     // The window, panel included: the panel's dark background on the left, the scene on the right.
-    let window = image::open(folder.join("shot-window.png"))
-        .expect("the window")
-        .to_rgba8();
-    let panel = window.get_pixel(5, window.height() - 5).0;
+    let window = common::Picture::open(folder.join("shot-window.png")).expect("the window");
+    let panel = window.get_pixel(5, window.height() - 5);
     assert!(
         panel[0] < 60 && panel[0].abs_diff(panel[2]) < 8,
         "panel background: {panel:?}"
     );
-    let right_sky = window.get_pixel(window.width() - 20, 5).0;
+    let right_sky = window.get_pixel(window.width() - 20, 5);
     assert!(
         right_sky[2] > right_sky[0] + 30,
         "the scene's sky on the right: {right_sky:?}"
