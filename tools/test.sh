@@ -2,7 +2,9 @@
 # Runs every test of skylut. Where wgpu finds no GPU adapter and apt is available, installs
 # Mesa's software Vulkan driver (lavapipe) first. Tests run on wgpu's Vulkan backend: its GL
 # backend on llvmpipe mishandles 3D storage textures. Everything builds in the release profile,
-# the one `cargo run --release` uses, so that a fresh clone compiles the dependency tree once.
+# the one `cargo run --release` uses, so that a fresh clone compiles the dependency tree once;
+# skylut's own crates build through clippy-driver (tools/lint-env.sh), so that the same builds
+# are the lint check.
 #
 #   tools/test.sh [--full] [CARGO TEST ARGUMENTS]   (e.g. `-- bake::`: one module of tests/suite/)
 #   --full   also the slowest full-size checks (SKYLUT_FULL_TESTS=1, SKYLUT_FULL_ACCURACY=1):
@@ -17,6 +19,7 @@ if [ "${1:-}" = "--full" ]; then
 fi
 
 source tools/gpu-env.sh
+source tools/lint-env.sh
 
 as_root() {
     if [ "$(id -u)" = 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else return 1; fi
@@ -29,9 +32,8 @@ else
     echo "== rustfmt missing (rustup component add rustfmt): formatting not checked"
 fi
 
-if cargo clippy --version >/dev/null 2>&1; then
-    echo "== cargo clippy --all-targets -- -D warnings"
-    cargo clippy --locked --release --all-targets -- -D warnings
+if [ "$SKYLUT_LINTS" = clippy ]; then
+    echo "== clippy: every build below lints skylut's crates with -D warnings (tools/lint-env.sh)"
 else
     echo "== clippy missing (rustup component add clippy): lints not checked"
 fi

@@ -119,8 +119,10 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     let Some(context) = common::gpu_context() else {
         return;
     };
-    let folder = common::scratch("bench", "tiny");
-    let sweep = tiny_sweep(&context, &folder.join("cache"));
+    let sweep = {
+        let (_computing, cache) = common::shared_reference_cache();
+        tiny_sweep(&context, &cache)
+    };
     let headline = |name: &str| {
         sweep
             .results
@@ -458,10 +460,13 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
 fn reference_answers_are_cached_by_atmosphere_and_rays() {
     let folder = common::scratch("bench", "cache");
     let mut atmosphere = skylut::atmosphere::earth();
+    // Two daylight rays, quick for the reference: the cache is what is tested, not the answers.
     let rays: Vec<_> = ray_set(&atmosphere, RaySet::Quick)
         .into_iter()
-        .step_by(37)
+        .filter(|ray| ray.sun_zenith_deg <= 45.0 && ray.view_zenith_deg <= 60.0)
+        .take(2)
         .collect();
+    assert_eq!(rays.len(), 2);
     let (first, cached) = reference_answers(&atmosphere, &rays, 0, Some(&folder)).unwrap();
     assert!(!cached);
     let (second, cached) = reference_answers(&atmosphere, &rays, 0, Some(&folder)).unwrap();

@@ -779,6 +779,7 @@ fn unwritable_outputs_and_corrupt_tables_give_clear_errors() {
 fn bench_quick_writes_the_csv_the_report_and_the_plot() {
     let folder = std::env::temp_dir().join(format!("skylut-cli-bench-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&folder);
+    let (computing, cache) = common::shared_reference_cache();
     let output = skylut(&[
         "bench",
         "--quick",
@@ -790,7 +791,10 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
         "36",
         "--out",
         folder.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
     ]);
+    drop(computing);
     assert!(
         output.status.success(),
         "{}",
@@ -819,13 +823,13 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
     }
     // The main reference, the aerial rays' and, where the shared spectra exist, the
     // 40-wavelength one.
-    let references = std::fs::read_dir(folder.join("reference-cache"))
-        .unwrap()
-        .count();
+    // (In the --cache folder, which the tiny sweep of bench.rs shares: the same three.)
+    let references = std::fs::read_dir(&cache).unwrap().count();
     assert!(
         references == 2 + skylut::bench::spectral::shared_data_folder().is_some() as usize,
         "{references} reference files"
     );
+    assert!(!folder.join("reference-cache").exists(), "--cache ignored");
     assert!(
         report.contains("## Aerial perspective")
             && csv.contains("\"aerial-volume\"")

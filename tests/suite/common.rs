@@ -307,3 +307,17 @@ impl Picture {
         &self.rgba
     }
 }
+
+/// The reference-answer cache that the tiny sweep (`bench.rs`) and `bench --quick`
+/// (`cli.rs`) share: both judge the default scene over the quick ray set at accuracy 0 (and
+/// the same aerial and 40-wavelength rays), so the one that runs first computes the f64
+/// reference (about a minute on two cores) and the other reads it. Holding the guard while
+/// benching makes the second wait for the first instead of computing the same answers beside it.
+#[allow(dead_code)]
+pub fn shared_reference_cache() -> (std::sync::MutexGuard<'static, ()>, std::path::PathBuf) {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let guard = LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    let folder =
+        std::env::temp_dir().join(format!("skylut-reference-cache-{}", std::process::id()));
+    (guard, folder)
+}
