@@ -344,6 +344,7 @@ pub fn techniques_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
     use super::techniques::Technique;
     let colour_of = |technique: &Technique| match technique {
         Technique::Tables => RGBColor(0, 0, 0),
+        Technique::TablesByHand => RGBColor(128, 128, 128),
         Technique::March { transfer: true, .. } => RGBColor(31, 119, 180),
         Technique::March {
             transfer: false, ..
@@ -353,6 +354,7 @@ pub fn techniques_png(sweep: &Sweep) -> anyhow::Result<Vec<u8>> {
     };
     let kinds = [
         ("(a) 4D tables", Technique::Tables),
+        ("(a) 4D tables, filtered by hand", Technique::TablesByHand),
         (
             "(b) sky-view table + Ψ",
             Technique::SkyView {

@@ -471,7 +471,7 @@ pub fn csv(sweep: &Sweep) -> String {
             name: &technique.name(),
             knob: "technique",
             id: technique.id(),
-            reads_tables: technique == super::techniques::Technique::Tables,
+            reads_tables: technique.letter() == 'a',
             bake_ms: measured.bake_ms,
             baseline_bake_ms: baseline.bake.total,
             table_bytes: measured.table_bytes,

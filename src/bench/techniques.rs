@@ -19,6 +19,7 @@ use super::BakeTimes;
 use crate::atmosphere::Atmosphere;
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::profiler::{PassTiming, Profiler};
+use crate::gpu::shader::{Composition, TableFiltering};
 use crate::gpu::{
     buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext,
     GpuError, TablePassLayouts,
@@ -50,8 +51,13 @@ const WORKGROUP: u32 = 8;
 /// A way to compute the sky.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Technique {
-    /// (a) Bruneton 2017's 4D in-scatter tables with N orders: one lookup per pixel.
+    /// (a) Bruneton 2017's 4D in-scatter tables with N orders: one lookup per pixel, filtered
+    /// by the sampler (what the light pass does where the adapter filters rgba32float).
     Tables,
+    /// (a) again, its bilinear and trilinear filtering written out over `textureLoad`
+    /// (`table_filtering_by_hand.wgsl`, the light pass's fallback): the sampler's lookup
+    /// against the one the CPU sampler twins, in time and in error.
+    TablesByHand,
     /// (c) A per-pixel march of `steps` samples with the transmittance table; single
     /// scattering, plus Hillaire 2020's σ_s Ψ_ms for the higher orders when `transfer`.
     March { steps: u32, transfer: bool },
@@ -74,10 +80,18 @@ impl Technique {
         )
     }
 
+    /// How the pass filters the tables for this technique.
+    fn filtering(&self) -> TableFiltering {
+        match self {
+            Technique::TablesByHand => TableFiltering::ByHand,
+            _ => TableFiltering::Sampler,
+        }
+    }
+
     /// WGSL `TECHNIQUE_*`.
     fn code(&self) -> u32 {
         match self {
-            Technique::Tables => 0,
+            Technique::Tables | Technique::TablesByHand => 0,
             Technique::March { transfer: true, .. } => 1,
             Technique::March {
                 transfer: false, ..
@@ -91,6 +105,7 @@ impl Technique {
     pub fn id(&self) -> &'static str {
         match self {
             Technique::Tables => "bruneton-4d",
+            Technique::TablesByHand => "bruneton-4d-by-hand",
             Technique::March { transfer: true, .. } => "march-transfer",
             Technique::March {
                 transfer: false, ..
@@ -103,7 +118,7 @@ impl Technique {
     /// The letter for the technique.
     pub fn letter(&self) -> char {
         match self {
-            Technique::Tables => 'a',
+            Technique::Tables | Technique::TablesByHand => 'a',
             Technique::SkyView { .. } => 'b',
             Technique::March { .. } => 'c',
             Technique::Nested { .. } => 'd',
@@ -113,6 +128,7 @@ impl Technique {
     pub fn name(&self) -> String {
         match self {
             Technique::Tables => "(a) 4D tables, one lookup".to_string(),
+            Technique::TablesByHand => "(a) 4D tables, filtered by hand".to_string(),
             Technique::March {
                 steps,
                 transfer: true,
@@ -134,7 +150,7 @@ impl Technique {
     /// Samples along the view ray and toward the sun (0 where the technique has none).
     pub fn steps(&self) -> (u32, u32) {
         match self {
-            Technique::Tables => (0, 0),
+            Technique::Tables | Technique::TablesByHand => (0, 0),
             Technique::March { steps, .. } | Technique::SkyView { steps, .. } => (*steps, 0),
             Technique::Nested {
                 view_steps,
@@ -146,7 +162,9 @@ impl Technique {
     /// The tables the technique reads per frame.
     pub fn tables(&self) -> &'static str {
         match self {
-            Technique::Tables => "transmittance, scattering A and B, multiple",
+            Technique::Tables | Technique::TablesByHand => {
+                "transmittance, scattering A and B, multiple"
+            }
             Technique::March { transfer: true, .. } => "transmittance, Ψ",
             Technique::SkyView { .. } => "transmittance, Ψ; a sky-view table per frame",
             Technique::March {
@@ -163,7 +181,9 @@ impl Technique {
             (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64 * texel;
         let transfer = (settings.transfer_size[0] * settings.transfer_size[1]) as u64 * texel;
         match self {
-            Technique::Tables => transmittance + 3 * settings.scattering_texels() * texel,
+            Technique::Tables | Technique::TablesByHand => {
+                transmittance + 3 * settings.scattering_texels() * texel
+            }
             Technique::March { transfer: true, .. } => transmittance + transfer,
             Technique::SkyView { size, .. } => {
                 transmittance + transfer + (size[0] * size[1]) as u64 * texel
@@ -179,7 +199,7 @@ impl Technique {
     /// passes read nothing else); the sky-view table is per frame, in the frame time.
     pub fn bake_ms(&self, bake: &BakeTimes) -> f64 {
         match self {
-            Technique::Tables => {
+            Technique::Tables | Technique::TablesByHand => {
                 bake.transmittance + bake.single_scattering + bake.multiple_scattering
             }
             Technique::March { transfer: true, .. } | Technique::SkyView { .. } => {
@@ -195,7 +215,7 @@ impl Technique {
 
 /// The techniques of a standard sweep.
 pub fn standard_techniques(quick: bool) -> Vec<Technique> {
-    let mut techniques = vec![Technique::Tables];
+    let mut techniques = vec![Technique::Tables, Technique::TablesByHand];
     let steps: &[u32] = if quick {
         &[8, 32]
     } else {
@@ -468,6 +488,8 @@ pub fn mirrored_layouts() -> Vec<crate::gpu::uniforms::MirroredLayout> {
 /// The technique pass: its pipeline and bind group layouts.
 pub struct TechniqueProbe {
     pipeline: wgpu::ComputePipeline,
+    /// The same pass with the tables filtered by hand (`TableFiltering::ByHand`).
+    pipeline_by_hand: wgpu::ComputePipeline,
     atmosphere_layout: wgpu::BindGroupLayout,
     lut_layout: wgpu::BindGroupLayout,
     tables_layout: wgpu::BindGroupLayout,
@@ -501,19 +523,29 @@ impl TechniqueProbe {
                 storage_entry(5, true),
             ],
         );
-        let pipeline = compute_pipeline(
+        let layouts = [
+            &atmosphere_layout,
+            &lut_layout,
+            &tables_layout,
+            &probe_layout,
+        ];
+        let pipeline = compute_pipeline(device, "sky_techniques.wgsl", &layouts)?;
+        let pipeline_by_hand = crate::gpu::compute_pipeline_composed(
             device,
             "sky_techniques.wgsl",
-            &[
-                &atmosphere_layout,
-                &lut_layout,
-                &tables_layout,
-                &probe_layout,
-            ],
+            "main",
+            &layouts,
+            &[],
+            Composition {
+                filtering: TableFiltering::ByHand,
+                ..Composition::for_device(device)
+            },
+            &[],
         )?;
         let placeholder_3d = crate::gpu::placeholder_texture(device, wgpu::TextureDimension::D3);
         Ok(TechniqueProbe {
             pipeline,
+            pipeline_by_hand,
             atmosphere_layout,
             lut_layout,
             tables_layout,
@@ -545,6 +577,7 @@ impl TechniqueProbe {
         output: &wgpu::Buffer,
         built: BuiltTables,
         invocations: (u32, u32, u32),
+        filtering: TableFiltering,
     ) -> anyhow::Result<PassTiming> {
         let device = &context.device;
         let baked = baker.tables().ok_or(GpuError::NotBaked)?;
@@ -610,7 +643,10 @@ impl TechniqueProbe {
         });
         {
             let mut pass = profiler.compute_pass(&mut encoder, "sky_techniques");
-            pass.set_pipeline(&self.pipeline);
+            pass.set_pipeline(match filtering {
+                TableFiltering::Sampler => &self.pipeline,
+                TableFiltering::ByHand => &self.pipeline_by_hand,
+            });
             pass.set_bind_group(0, &atmosphere_group, &[]);
             pass.set_bind_group(1, &lut_group, &[]);
             pass.set_bind_group(2, &tables_group, &[]);
@@ -674,6 +710,7 @@ impl TechniqueProbe {
             &tables,
             BuiltTables::default(),
             (size[0], size[1], views.len() as u32),
+            TableFiltering::Sampler,
         )?;
         Ok((tables, timing))
     }
@@ -739,6 +776,7 @@ impl TechniqueProbe {
                 aerial_volume: None,
             },
             (RAY_ROW, rows, 1),
+            technique.filtering(),
         )?;
         let radiance: Vec<[f32; 4]> = readback::read_buffer(context, &output)?;
         Ok(radiance
@@ -785,6 +823,7 @@ impl TechniqueProbe {
                 &output,
                 BuiltTables::default(),
                 (WORKGROUP, WORKGROUP, 1),
+                technique.filtering(),
             )?;
         }
         let pixels = params.width as u64 * params.height as u64;
@@ -816,6 +855,7 @@ impl TechniqueProbe {
                     aerial_volume: None,
                 },
                 (params.width, params.height, 1),
+                technique.filtering(),
             )?
             .milliseconds;
         Ok(milliseconds)
@@ -853,6 +893,7 @@ impl TechniqueProbe {
             &buffer,
             BuiltTables::default(),
             (size[0], size[1], volumes as u32),
+            TableFiltering::Sampler,
         )?;
         Ok((buffer, timing))
     }
@@ -978,6 +1019,7 @@ impl TechniqueProbe {
                 aerial_volume: volumes,
             },
             (RAY_ROW, rows, 1),
+            TableFiltering::Sampler,
         )?;
         let texels: Vec<[f32; 4]> = readback::read_buffer(context, &output)?;
         let widen = |texel: &[f32; 4]| texel.map(f64::from);
@@ -1034,6 +1076,7 @@ impl TechniqueProbe {
                     aerial_volume: volume.as_ref(),
                 },
                 (params.width, params.height, 1),
+                TableFiltering::Sampler,
             )?
             .milliseconds;
         Ok(milliseconds)

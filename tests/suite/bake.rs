@@ -9,7 +9,9 @@ use skylut::bake::{BakeSettings, Baker};
 use skylut::gpu::GpuContext;
 use skylut::lut::LutData;
 use skylut::reference::geometry::direction_from_angles;
-use skylut::reference::{radiance, transmittance_along, ReferenceSettings};
+use skylut::reference::transmittance_along;
+#[cfg(feature = "bench")]
+use skylut::reference::{radiance, ReferenceSettings};
 
 fn context() -> Option<GpuContext> {
     common::gpu_context()

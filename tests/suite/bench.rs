@@ -63,6 +63,7 @@ fn tiny_sweep(context: &skylut::gpu::GpuContext, cache: &std::path::Path) -> ben
         wavelength_counts: vec![3, 16],
         techniques: vec![
             Technique::Tables,
+            Technique::TablesByHand,
             Technique::SkyView {
                 size: [192, 108],
                 steps: 16,
@@ -252,6 +253,19 @@ fn a_tiny_sweep_shows_the_shape_of_a_correct_engine() {
     );
     assert!(errors[1] < 0.5 * errors[2], "{errors:?}");
     assert!(errors[3] > 2.0 * errors[1] && errors[2] > 0.1, "{errors:?}");
+    // The same tables filtered by hand: the same error (the filters differ in the last bits),
+    // the same tables and bake.
+    let by_hand = technique(Technique::TablesByHand);
+    assert!(
+        (by_hand.errors.headline() - errors[0]).abs() < 1e-4,
+        "by hand {} against {}",
+        by_hand.errors.headline(),
+        errors[0]
+    );
+    assert_eq!(
+        (by_hand.table_bytes, by_hand.bake_ms),
+        (tables.table_bytes, tables.bake_ms)
+    );
     // (b) is (c)'s march resampled through a table: close to it, far from single scattering.
     let sky_view = technique(Technique::SkyView {
         size: [192, 108],
@@ -529,28 +543,36 @@ fn the_technique_pass_reads_the_tables_as_the_cpu_sampler_does() {
     let tables = skylut::lut::LutData::read_back(&context, &baker, atmosphere).unwrap();
     let rays = ray_set(atmosphere, RaySet::Quick);
     let probe = TechniqueProbe::new(&context).unwrap();
-    let gpu = probe
-        .radiance(&context, &baker, Technique::Tables, &rays, atmosphere)
-        .unwrap();
-    let mut compared = 0;
-    let mut worst = 0.0f64;
-    for (ray, gpu) in rays.iter().zip(&gpu) {
-        let (cpu, _) = tables.sky_radiance(ray.camera(atmosphere), ray.view(), ray.sun());
-        for channel in 0..3 {
-            assert!(
-                gpu[channel].is_finite() && gpu[channel] >= 0.0,
-                "{ray:?}: {gpu:?}"
-            );
-            if cpu[channel] > 1e-6 {
-                worst = worst.max((gpu[channel] - cpu[channel]).abs() / cpu[channel]);
-                compared += 1;
+    // (a) with the sampler's filtering and with the same filtering written out by hand.
+    let against_cpu = |technique: Technique| {
+        let gpu = probe
+            .radiance(&context, &baker, technique, &rays, atmosphere)
+            .unwrap();
+        let mut compared = 0;
+        let mut worst = 0.0f64;
+        for (ray, gpu) in rays.iter().zip(&gpu) {
+            let (cpu, _) = tables.sky_radiance(ray.camera(atmosphere), ray.view(), ray.sun());
+            for channel in 0..3 {
+                assert!(
+                    gpu[channel].is_finite() && gpu[channel] >= 0.0,
+                    "{ray:?}: {gpu:?}"
+                );
+                if cpu[channel] > 1e-6 {
+                    worst = worst.max((gpu[channel] - cpu[channel]).abs() / cpu[channel]);
+                    compared += 1;
+                }
             }
         }
-    }
-    println!("technique (a) on the GPU against the CPU sampler: {compared} values, worst relative difference {worst:e}");
-    assert!(compared > 500, "{compared}");
-    // f32 on the GPU against f64 on the CPU, the same texels and weights.
-    assert!(worst < 2e-3, "{worst:e}");
+        println!("{} on the GPU against the CPU sampler: {compared} values, worst relative difference {worst:e}", technique.name());
+        assert!(compared > 500, "{compared}");
+        worst
+    };
+    // f32 on the GPU against f64 on the CPU, the same texels and weights: the sampler's weights
+    // are the hardware's (lavapipe's are f32), the hand-written ones the CPU sampler's formula.
+    let sampler = against_cpu(Technique::Tables);
+    assert!(sampler < 2e-3, "{sampler:e}");
+    let by_hand = against_cpu(Technique::TablesByHand);
+    assert!(by_hand < 2e-3, "{by_hand:e}");
     // A march with many steps converges: 64 steps and 128 agree closely where 4 do not.
     let march = |steps: u32| {
         probe

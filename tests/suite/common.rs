@@ -215,6 +215,7 @@ pub fn aim_hard_camera(
 
 /// One channel of a frame written by `render --out FILE.exr` (or a viewer screenshot), row by
 /// row, with the frame's width; panics naming the file or the channel when either is missing.
+#[allow(dead_code)]
 pub fn frame_exr_channel(path: &std::path::Path, channel: &str) -> (usize, Vec<f32>) {
     let image = exr::prelude::read_first_flat_layer_from_file(path)
         .unwrap_or_else(|error| panic!("{}: not an EXR: {error}", path.display()));
