@@ -498,6 +498,61 @@ fn reference_answers_are_cached_by_atmosphere_and_rays() {
     assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 2);
 }
 
+/// The committed reference answers the bench tests start from (`tests/fixtures/
+/// reference-cache/`, see `common::shared_reference_cache`) are today's reference: their keys
+/// are the default scene's quick sets, and rays taken from each set, computed afresh, agree with
+/// the stored answers within four standard errors (the Monte Carlo's own noise). A change of
+/// the reference that moves its answers fails here: `tools/bless-reference-cache.sh` makes the
+/// fixture again.
+#[test]
+fn the_committed_reference_answers_are_the_references_answers() {
+    let fixture = common::repository("tests/fixtures/reference-cache");
+    let atmosphere = Scene::default_scene().atmosphere;
+    let quick = ray_set(&atmosphere, RaySet::Quick);
+    let main_key = skylut::bench::rays::reference_key(&atmosphere, &quick, 0);
+    let sets: Vec<skylut::bench::rays::ReferenceSet> = std::fs::read_dir(&fixture)
+        .unwrap()
+        .map(|entry| {
+            serde_json::from_str(&std::fs::read_to_string(entry.unwrap().path()).unwrap()).unwrap()
+        })
+        .collect();
+    assert_eq!(sets.len(), 3);
+    let main = sets
+        .iter()
+        .find(|set| set.key == main_key)
+        .expect("the fixture holds the quick ray set of the default scene at accuracy 0 (tools/bless-reference-cache.sh)");
+    assert_eq!(main.rays.len(), quick.len());
+    // Three rays of the main set into a daylit sky, afresh.
+    let picked: Vec<usize> = (0..main.rays.len())
+        .filter(|&index| {
+            let ray = main.rays[index];
+            ray.sun_zenith_deg <= 60.0 && ray.view_zenith_deg < 85.0 && ray.altitude_m <= 10_000.0
+        })
+        .step_by(5)
+        .take(3)
+        .collect();
+    assert_eq!(picked.len(), 3);
+    let rays: Vec<_> = picked.iter().map(|&index| main.rays[index]).collect();
+    let (fresh, cached) = reference_answers(&atmosphere, &rays, 0, None).unwrap();
+    assert!(!cached);
+    for (slot, &index) in picked.iter().enumerate() {
+        let (stored, now) = (&main.answers[index], &fresh.answers[slot]);
+        for channel in 0..3 {
+            let sigma = (stored.radiance_error[channel].powi(2)
+                + now.radiance_error[channel].powi(2))
+            .sqrt();
+            assert!(
+                (stored.radiance[channel] - now.radiance[channel]).abs() <= 4.0 * sigma + 1e-12,
+                "ray {:?}, channel {channel}: stored {} against today's {} (σ {sigma:e}): run tools/bless-reference-cache.sh",
+                main.rays[index],
+                stored.radiance[channel],
+                now.radiance[channel]
+            );
+            assert!((stored.transmittance[channel] - now.transmittance[channel]).abs() < 1e-9);
+        }
+    }
+}
+
 #[test]
 fn the_ray_set_covers_the_hard_places() {
     let atmosphere = skylut::atmosphere::earth();

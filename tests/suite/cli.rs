@@ -823,12 +823,10 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
     }
     // The main reference, the aerial rays' and, where the shared spectra exist, the
     // 40-wavelength one.
-    // (In the --cache folder, which the tiny sweep of bench.rs shares: the same three.)
+    // (In the --cache folder, which the tiny sweep of bench.rs shares, and which starts as the
+    // committed fixture of the same three sets: none was added.)
     let references = std::fs::read_dir(&cache).unwrap().count();
-    assert!(
-        references == 2 + skylut::bench::spectral::shared_data_folder().is_some() as usize,
-        "{references} reference files"
-    );
+    assert!(references == 3, "{references} reference files");
     assert!(!folder.join("reference-cache").exists(), "--cache ignored");
     assert!(
         report.contains("## Aerial perspective")

@@ -311,14 +311,26 @@ impl Picture {
 
 /// The reference-answer cache that the tiny sweep (`bench.rs`) and `bench --quick`
 /// (`cli.rs`) share: both judge the default scene over the quick ray set at accuracy 0 (and
-/// the same aerial and 40-wavelength rays), so the one that runs first computes the f64
-/// reference (about a minute on two cores) and the other reads it. Holding the guard while
-/// benching makes the second wait for the first instead of computing the same answers beside it.
+/// the same aerial and 40-wavelength rays). It starts as a copy of `tests/fixtures/
+/// reference-cache/` (those three sets, made by `tools/bless-reference-cache.sh`; about a minute
+/// of the f64 reference on two cores, most of it the 40 wavelengths), so neither test computes
+/// them: the bench is what they test, and `bench::the_committed_reference_answers_are_the_
+/// references_answers` holds the fixture to the reference as it is today. A set the fixture
+/// lacks (the scene or the rays changed) is computed by the first test and read by the other,
+/// which waits on the guard meanwhile.
 #[allow(dead_code)]
 pub fn shared_reference_cache() -> (std::sync::MutexGuard<'static, ()>, std::path::PathBuf) {
     static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let guard = LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     let folder =
         std::env::temp_dir().join(format!("skylut-reference-cache-{}", std::process::id()));
+    if !folder.exists() {
+        let fixture = repository("tests/fixtures/reference-cache");
+        std::fs::create_dir_all(&folder).unwrap();
+        for entry in std::fs::read_dir(fixture).unwrap() {
+            let path = entry.unwrap().path();
+            std::fs::copy(&path, folder.join(path.file_name().unwrap())).unwrap();
+        }
+    }
     (guard, folder)
 }
