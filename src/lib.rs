@@ -1,7 +1,7 @@
 //! skylut: a precomputed-LUT atmosphere engine on wgpu.
 //!
 //! Data flows one way through the rooms below (see docs/design.md):
-//! scene file → [`scene`] → plan → bake → tables → render, and [`reference`] judges the tables.
+//! scene file → [`scene`] → plan → bake → tables → render, and [`mod@reference`] judges the tables.
 //! The physics ([`atmosphere`], [`spectrum`]) knows no device; the reference never reads the
 //! tables it judges; the engine knows no window and no command line.
 

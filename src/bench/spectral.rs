@@ -5,7 +5,7 @@
 //! constant beyond the ends). The RGB bake (680, 550, 440 nm) goes through the same conversion.
 //!
 //! The spectral earth: the `earth` preset's profiles, phase functions and albedo, with
-//! Rayleigh scattering 1.24062·10⁻⁶ λ[µm]⁻⁴ m⁻¹ (Bruneton 2017's demo; 5.802·10⁻⁶ at 680 nm, the
+//! Rayleigh scattering 1.24062·10⁻⁶ (λ in µm)⁻⁴ m⁻¹ (Bruneton 2017's demo; 5.802·10⁻⁶ at 680 nm, the
 //! preset's value), a grey aerosol (Ångström exponent 0, as the preset), and the ozone absorption
 //! at the tent's peak and the solar irradiance from the 10 nm table of Bruneton 2017's demo
 //! (`bruneton2017_spectra_10nm.csv` in the shared data folder, read at run time, interpolated

@@ -30,7 +30,7 @@ pub enum Command {
         /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
-        /// scene's [bake] sizes, samples and orders.
+        /// scene's `[bake]` sizes, samples and orders.
         #[arg(long, value_enum)]
         quality: Option<Quality>,
         /// Scripted mode: after the first bake, render this many frames in the window, then exit.
@@ -54,7 +54,7 @@ pub enum Command {
         /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
-        /// scene's [bake] sizes, samples and orders.
+        /// scene's `[bake]` sizes, samples and orders.
         #[arg(long, value_enum)]
         quality: Option<Quality>,
         /// The frame to write: a file name ending in .png or .exr (checked before any GPU work).
@@ -80,7 +80,7 @@ pub enum Command {
         /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
-        /// scene's [bake] sizes, samples and orders.
+        /// scene's `[bake]` sizes, samples and orders.
         #[arg(long, value_enum)]
         quality: Option<Quality>,
         /// Export the set into this folder (made if missing) instead of the table cache.
@@ -124,7 +124,7 @@ pub enum Command {
     },
     /// Radiance and transmittance of given rays, from the tables or the f64 reference, as CSV.
     ///
-    /// From the tables (baked first with the scene's [bake] settings, or --tables) or the f64
+    /// From the tables (baked first with the scene's `[bake]` settings, or --tables) or the f64
     /// reference: one row per ray and channel with the ray's columns, then
     /// channel,wavelength_nm,radiance,radiance_error,transmittance (radiance_error is NaN for
     /// the tables, which carry no error estimate). Progress goes to stderr.
@@ -132,7 +132,7 @@ pub enum Command {
         /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
-        /// scene's [bake] sizes, samples and orders.
+        /// scene's `[bake]` sizes, samples and orders.
         #[arg(long, value_enum)]
         quality: Option<Quality>,
         /// Answer from the f64 reference (quadrature for single scattering, Monte Carlo for
@@ -258,7 +258,7 @@ pub enum Command {
         /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
         scene: Option<PathBuf>,
         /// Bake with a quality preset's tables (fast, balanced, reference-grade) instead of the
-        /// scene's [bake] sizes, samples and orders.
+        /// scene's `[bake]` sizes, samples and orders.
         #[arg(long, value_enum)]
         quality: Option<Quality>,
         /// Print JSON instead: `scene` (as parsed, defaults written out), `atmosphere` (resolved,

@@ -451,7 +451,7 @@ pub fn compute_pipeline_composed(
     )
 }
 
-/// A bind group of whole buffers, binding i = buffers[i].
+/// A bind group of whole buffers, binding i = `buffers[i]`.
 pub fn buffer_bind_group(
     device: &wgpu::Device,
     label: &str,

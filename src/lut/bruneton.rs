@@ -154,6 +154,11 @@ pub fn convert(data: &LutData) -> anyhow::Result<BrunetonTables> {
     } else {
         &data.multiple
     };
+    // Orders 2 and up of texel `index` over the Rayleigh phase of its ν column (zero for one order).
+    let higher_over_phase = |index: usize| -> [f32; 4] {
+        let over_phase = inverse_rayleigh_phase[column(index)];
+        multiple[index].map(|value| value * over_phase)
+    };
     let mie_first_channel = |index: usize| -> f32 {
         if data.mie_in_alpha {
             data.scattering[index][3]
@@ -178,11 +183,9 @@ pub fn convert(data: &LutData) -> anyhow::Result<BrunetonTables> {
             size: scattering_size,
             texels: (0..texels_3d)
                 .map(|index| {
-                    let over_phase = inverse_rayleigh_phase[column(index)];
-                    let single = data.scattering[index];
-                    let higher = multiple[index];
+                    let (single, higher) = (data.scattering[index], higher_over_phase(index));
                     rgb_times_solar(
-                        std::array::from_fn(|c| single[c] + higher[c] * over_phase),
+                        std::array::from_fn(|c| single[c] + higher[c]),
                         solar[0] * mie_first_channel(index),
                     )
                 })
@@ -219,11 +222,7 @@ pub fn convert(data: &LutData) -> anyhow::Result<BrunetonTables> {
             name: "higher_order_scattering",
             size: scattering_size,
             texels: (0..texels_3d)
-                .map(|index| {
-                    let over_phase = inverse_rayleigh_phase[column(index)];
-                    let higher = data.multiple[index];
-                    rgb_times_solar(higher.map(|value| value * over_phase), 0.0)
-                })
+                .map(|index| rgb_times_solar(higher_over_phase(index), 0.0))
                 .collect(),
             quantity: "solar irradiance x scattering orders 2 and up / Rayleigh phase (rgb), radiance per unit phase; alpha 0",
         });
