@@ -9,7 +9,8 @@
 //!
 //! - transmittance: T = exp(−τ) (rgb), alpha 1;
 //! - scattering: E · (S_A + M / P_R(ν)) (rgb), alpha E₀ · S_B,₀: the single Rayleigh-like
-//!   scattering S_A plus the orders 2 and up M divided by the Rayleigh phase of the texel's ν, and
+//!   scattering S_A plus the orders 2 and up M divided by the Rayleigh phase of the ν of the
+//!   texel's column, and
 //!   the first channel of the single Mie-like scattering S_B (his "combined" texture);
 //! - single_mie_scattering: E · S_B (rgb), alpha 1 (for hosts that do not combine);
 //! - higher_order_scattering: E · M / P_R(ν) (rgb), alpha 0 (three-geospatial's extra texture);
@@ -20,7 +21,6 @@
 //! kilometres. Files are RGBA f16, little-endian, x fastest, then y, then the depth slice, no
 //! header; `bruneton.json` beside them says what each holds and the constants a host compiles in.
 
-use super::mapping::Mapping;
 use super::LutData;
 use crate::atmosphere::PhaseFunction;
 use crate::units::per_km_from_per_m;
@@ -139,11 +139,12 @@ pub fn convert(data: &LutData) -> anyhow::Result<BrunetonTables> {
     let [nu_size, mu_s_size, mu_size, r_size] = mapping.scattering_size;
     let scattering_size = [nu_size * mu_s_size, mu_size, r_size];
     let texels_3d = scattering_size.iter().product::<u32>() as usize;
-    // 1 / P_R(ν) of every texel's ν (column x = ν·Nμs + μs; ν at u = i/(Nν − 1), as the lookups
-    // read it).
+    // 1 / P_R(ν) of every column's ν (x = ν·Nμs + μs; 2u_ν − 1, the ν the lookups lerp between),
+    // not the texel's ν clamped to what its μ and μs allow, which the bake used: on the golden
+    // set's rays the clamped ν put orders 2 and up 35 % off skylut's own lookup, the column's 2 %.
     let inverse_rayleigh_phase: Vec<f32> = (0..scattering_size[0])
         .map(|x| {
-            let nu = nu_of_column(x, mapping);
+            let nu = 2.0 * mapping.nu_unit_of_column(x / mu_s_size) - 1.0;
             (1.0 / PhaseFunction::Rayleigh.evaluate(nu)) as f32
         })
         .collect();
@@ -154,7 +155,8 @@ pub fn convert(data: &LutData) -> anyhow::Result<BrunetonTables> {
     } else {
         &data.multiple
     };
-    // Orders 2 and up of texel `index` over the Rayleigh phase of its ν column (zero for one order).
+    // Orders 2 and up of texel `index` over the Rayleigh phase of its column's ν (zero for one
+    // order).
     let higher_over_phase = |index: usize| -> [f32; 4] {
         let over_phase = inverse_rayleigh_phase[column(index)];
         multiple[index].map(|value| value * over_phase)
@@ -245,18 +247,6 @@ pub fn convert(data: &LutData) -> anyhow::Result<BrunetonTables> {
         quantity: "solar irradiance x indirect irradiance of a horizontal surface (rgb, the atmosphere's irradiance unit); alpha 1",
     });
     Ok(BrunetonTables { textures, left_out })
-}
-
-/// ν of column x of a scattering texture (x = ν·Nμs + μs): u_ν = i/(Nν − 1), ν = 2u_ν − 1.
-pub fn nu_of_column(x: u32, mapping: &Mapping) -> f64 {
-    let [nu_size, mu_s_size, _, _] = mapping.scattering_size;
-    let nu_index = x / mu_s_size;
-    let u = if nu_size > 1 {
-        nu_index as f64 / (nu_size - 1) as f64
-    } else {
-        0.5
-    };
-    (2.0 * u - 1.0).clamp(-1.0, 1.0)
 }
 
 /// The bytes of a texture's file: RGBA f16, little-endian, no header. Refuses a value beyond

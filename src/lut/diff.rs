@@ -63,15 +63,10 @@ impl Location {
                 }
             }
             _ => {
-                let (nu_size, mu_s_size) = (layout.size[0], layout.size[1]);
+                let mu_s_size = layout.size[1];
                 let (nu_index, mu_s_index) = (x / mu_s_size, x % mu_s_size);
-                let nu_u = if nu_size > 1 {
-                    nu_index as f64 / (nu_size - 1) as f64
-                } else {
-                    0.0
-                };
                 let at = mapping.scattering_r_mu_mu_s_nu([
-                    nu_u,
+                    mapping.nu_unit_of_column(nu_index),
                     centre(mu_s_index, mu_s_size),
                     centre(y, layout.size[2]),
                     centre(z, layout.size[3]),

@@ -168,6 +168,13 @@ impl Mapping {
             .clamp(d_min, d_max.max(d_min))
     }
 
+    /// u_ν of the scattering tables' ν column `nu_index`: i / (Nν − 1), 0 for a single column
+    /// (the bake's texel, `scattering_texel_coordinates` in shaders/common/lut_layout.wgsl; the
+    /// lookups lerp between two columns at u_ν (Nν − 1)).
+    pub fn nu_unit_of_column(&self, nu_index: u32) -> f64 {
+        ratio_or(nu_index as f64, self.scattering_size[0] as f64 - 1.0, 0.0)
+    }
+
     /// (u_ν, u_μs, u_μ, u_r) of (r, μ, μs, ν).
     pub fn scattering_uvwz(
         &self,
