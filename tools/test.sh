@@ -9,11 +9,13 @@
 #   tools/test.sh [--full] [CARGO TEST ARGUMENTS]   (e.g. `-- bake::`: one module of tests/suite/)
 #   --full   also the slowest full-size checks (SKYLUT_FULL_TESTS=1, SKYLUT_FULL_ACCURACY=1):
 #            the reference over every published slab case, the accuracy test at the default
-#            tables (docs/testing.md lists them)
+#            tables (docs/testing.md lists them), and the `wesl` feature (its compile is ~3 min)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+full=false
 if [ "${1:-}" = "--full" ]; then
     shift
+    full=true
     export SKYLUT_FULL_TESTS=1 SKYLUT_FULL_ACCURACY=1
     echo "== --full: the slowest full-size checks too"
 fi
@@ -77,5 +79,10 @@ cargo test --locked --release "$@"
 if [ $# -eq 0 ]; then
     echo "== the engine without default features: build, examples, library tests"
     cargo build --locked --release --no-default-features --lib --examples
-    cargo test --locked --release --no-default-features --test suite -- examples:: shaders:: physics:: scene:: mapping::
+    cargo test --locked --release --no-default-features --test suite -- examples:: host:: shaders:: physics:: scene:: mapping::
+fi
+
+if [ "$full" = true ] && [ $# -eq 0 ]; then
+    echo "== the wesl feature: skylut's host module linked by the wesl crate"
+    cargo test --locked --release --features wesl --test suite -- wesl::
 fi

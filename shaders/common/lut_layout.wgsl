@@ -83,20 +83,32 @@ fn clamp_radius(r: Length) -> Length {
     return clamp(r, atmosphere.bottom_radius_km, atmosphere.top_radius_km);
 }
 
-// Distance from radius r along a ray of zenith cosine μ to the top of the atmosphere.
+// r² − radius², written (r − radius)(r + radius): near the ground r² alone is ~4·10⁷ km², whose
+// f32 spacing (4 km²) is 3 % of r² − b² 10 m up; the difference r − radius is exact in f32
+// (Sterbenz) when the two are within a factor 2.
+fn squared_radius_above(r: Length, radius: Length) -> f32 {
+    return (r - radius) * (r + radius);
+}
+
+// Distance from radius r along a ray of zenith cosine μ to the top of the atmosphere: the
+// larger root of d² + 2rμd + r² − r_top² = 0.
 fn distance_to_top(r: Length, mu: Number) -> Length {
-    let discriminant = r * r * (mu * mu - 1.0) + atmosphere.top_radius_km * atmosphere.top_radius_km;
+    let discriminant = (r * mu) * (r * mu) - squared_radius_above(r, atmosphere.top_radius_km);
     return max(-r * mu + safe_sqrt(discriminant), 0.0);
 }
 
-// Distance from radius r along a ray of zenith cosine μ to the ground (when it hits it).
+// Distance from radius r along a ray of zenith cosine μ to the ground (when it hits it): the
+// smaller root of d² + 2rμd + r² − r_bottom² = 0, as (r² − r_bottom²) over the larger root
+// (−rμ + √Δ) so that it keeps its digits when both roots are far apart (a ray from just above
+// the ground, where the subtraction −rμ − √Δ would cancel).
 fn distance_to_bottom(r: Length, mu: Number) -> Length {
-    let discriminant = r * r * (mu * mu - 1.0) + atmosphere.bottom_radius_km * atmosphere.bottom_radius_km;
-    return max(-r * mu - safe_sqrt(discriminant), 0.0);
+    let discriminant = (r * mu) * (r * mu) - squared_radius_above(r, atmosphere.bottom_radius_km);
+    let far_root = -r * mu + safe_sqrt(discriminant);
+    return max(ratio_or(squared_radius_above(r, atmosphere.bottom_radius_km), far_root, 0.0), 0.0);
 }
 
 fn ray_intersects_ground(r: Length, mu: Number) -> bool {
-    return mu < 0.0 && r * r * (mu * mu - 1.0) + atmosphere.bottom_radius_km * atmosphere.bottom_radius_km >= 0.0;
+    return mu < 0.0 && (r * mu) * (r * mu) - squared_radius_above(r, atmosphere.bottom_radius_km) >= 0.0;
 }
 
 fn distance_to_nearest_boundary(r: Length, mu: Number, intersects_ground: bool) -> Length {
@@ -156,7 +168,7 @@ fn unit_from_texcoord(u: f32, n: u32) -> f32 {
 fn horizon_length() -> Length {
     let top = atmosphere.top_radius_km;
     let bottom = atmosphere.bottom_radius_km;
-    return safe_sqrt(top * top - bottom * bottom);
+    return safe_sqrt(squared_radius_above(top, bottom));
 }
 
 // Guarded ratio a / b for b ≥ 0 that may vanish.
@@ -168,7 +180,7 @@ fn ratio_or(a: f32, b: f32, fallback: f32) -> f32 {
 // d_min = r_top − r and d_max = ρ + H, x_r = ρ / H.
 fn transmittance_uv(r: Length, mu: Number) -> vec2<f32> {
     let big_h = horizon_length();
-    let rho = safe_sqrt(r * r - atmosphere.bottom_radius_km * atmosphere.bottom_radius_km);
+    let rho = safe_sqrt(squared_radius_above(r, atmosphere.bottom_radius_km));
     let d = distance_to_top(r, mu);
     let d_min = atmosphere.top_radius_km - r;
     let d_max = rho + big_h;
@@ -254,14 +266,16 @@ fn scattering_u_mu_r(r: Length, mu: Number, intersects_ground: bool) -> vec2<f32
     let bottom = atmosphere.bottom_radius_km;
     let top = atmosphere.top_radius_km;
     let big_h = horizon_length();
-    let rho = safe_sqrt(r * r - bottom * bottom);
+    let rho_squared = max(squared_radius_above(r, bottom), 0.0);
+    let rho = sqrt(rho_squared);
     let u_r = texcoord_from_unit(clamp(ratio_or(rho, big_h, 0.0), 0.0, 1.0), lut.scattering_size.w);
     let r_mu = r * mu;
-    let discriminant = r_mu * r_mu - r * r + bottom * bottom;
+    let discriminant = r_mu * r_mu - rho_squared;
     let half_mu = lut.scattering_size.z / 2u;
     var u_mu: f32;
     if (intersects_ground) {
-        let d = -r_mu - safe_sqrt(discriminant);
+        // The near root of the ground's quadratic, as ρ² over the far one (distance_to_bottom).
+        let d = ratio_or(rho_squared, -r_mu + safe_sqrt(discriminant), 0.0);
         let d_min = r - bottom;
         let d_max = rho;
         let x = mu_row_unit(d, d_min, d_max);

@@ -24,6 +24,7 @@ mod gpu;
 mod hard_cases;
 mod hard_cases_files;
 mod hard_cases_gpu;
+mod host;
 mod lut_files;
 mod mapping;
 mod physics;
