@@ -18,6 +18,9 @@
 //! # Ok(()) }
 //! ```
 //!
+//! With the `wesl` feature, the same module is a WESL package ([`wesl_package`]) for hosts that
+//! link their shaders with the `wesl` crate: `import skylut::{skylut_sky, SkylutLight};`.
+//!
 //! docs/library.md describes the bindings, the functions and their units.
 
 use crate::atmosphere::Atmosphere;
@@ -26,6 +29,15 @@ use crate::gpu::shader::{self, Composition, ShaderError};
 use crate::gpu::uniforms::LutLayoutGpu;
 use crate::gpu::{buffer_bind_group, GpuContext, TablePassLayouts};
 use crate::render::GpuTables;
+
+#[cfg(feature = "wesl")]
+mod wesl_package;
+/// The `wesl` crate skylut's package is made for (0.4.0): link with this one, so that the
+/// package type of [`wesl_package`] and the host's compiler agree.
+#[cfg(feature = "wesl")]
+pub use wesl;
+#[cfg(feature = "wesl")]
+pub use wesl_package::wesl_package;
 
 /// The WGSL module a host's shader starts with: `shaders/skylut.wgsl` and the modules it
 /// imports, composed for `device` (the tables filtered by the sampler where the device filters

@@ -40,3 +40,4 @@ mod terrain;
 mod units;
 mod viewer;
 mod viewer_panel;
+mod wesl;
