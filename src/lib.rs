@@ -51,6 +51,9 @@ pub mod gpu;
 pub mod host;
 pub mod lut;
 pub mod plan;
+// Progress bars and lines on stderr for the command line and the bench (both bring indicatif).
+#[cfg(feature = "bench")]
+pub(crate) mod progress;
 pub mod reference;
 pub mod render;
 pub mod scene;

@@ -683,12 +683,10 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
     );
     let (scattering_a, scattering_b) = table_scattering(atmosphere);
     let mut renderer = Renderer::new(context)?;
-    let progress = indicatif::ProgressBar::new(options.groups.len() as u64 * options.runs as u64);
-    progress.set_style(
-        indicatif::ProgressStyle::with_template(
-            "sweep {bar:40} {pos}/{len} bakes, {elapsed} ({msg})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let progress = crate::progress::Progress::new(
+        "sweep",
+        "bakes",
+        Some(options.groups.len() as u64 * options.runs as u64),
     );
     let mut timing_source = TimingSource::GpuTimestamps;
     let mut results = Vec::new();
@@ -832,7 +830,7 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
             });
         }
     }
-    progress.finish_and_clear();
+    progress.finish();
     let (spectral, spectral_note) = if options.wavelength_counts.is_empty() {
         (Vec::new(), None)
     } else {
@@ -921,12 +919,10 @@ fn measure_techniques(
         ..baseline.bake
     };
     let probe = techniques::TechniqueProbe::new(context)?;
-    let progress = indicatif::ProgressBar::new(options.techniques.len() as u64);
-    progress.set_style(
-        indicatif::ProgressStyle::with_template(
-            "techniques {bar:40} {pos}/{len}, {elapsed} ({msg})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let progress = crate::progress::Progress::new(
+        "techniques",
+        "techniques",
+        Some(options.techniques.len() as u64),
     );
     let mut measured = Vec::new();
     for (index, &technique) in options.techniques.iter().enumerate() {
@@ -945,15 +941,13 @@ fn measure_techniques(
         });
         progress.inc(1);
     }
-    progress.finish_and_clear();
+    progress.finish();
     let mut aerial_measured = Vec::new();
     if let Some((aerial_reference, aerial_rays)) = aerial {
-        let progress = indicatif::ProgressBar::new(options.aerial.len() as u64);
-        progress.set_style(
-            indicatif::ProgressStyle::with_template(
-                "aerial perspective {bar:40} {pos}/{len}, {elapsed} ({msg})",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        let progress = crate::progress::Progress::new(
+            "aerial perspective",
+            "techniques",
+            Some(options.aerial.len() as u64),
         );
         for (index, &technique) in options.aerial.iter().enumerate() {
             progress.set_message(technique.name());
@@ -978,7 +972,7 @@ fn measure_techniques(
             });
             progress.inc(1);
         }
-        progress.finish_and_clear();
+        progress.finish();
     }
     Ok((measured, aerial_measured))
 }

@@ -339,11 +339,7 @@ fn cached_answers(
         }
     }
     let start = std::time::Instant::now();
-    let progress = indicatif::ProgressBar::new(rays.len() as u64);
-    progress.set_style(
-        indicatif::ProgressStyle::with_template("reference {bar:40} {pos}/{len} rays, {eta} left")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let progress = crate::progress::Progress::new("reference", "rays", Some(rays.len() as u64));
     let answers: Vec<ReferenceAnswer> = (0..rays.len())
         .into_par_iter()
         .map(|index| {
@@ -352,7 +348,7 @@ fn cached_answers(
             value
         })
         .collect();
-    progress.finish_and_clear();
+    progress.finish();
     let set = ReferenceSet {
         key,
         accuracy,

@@ -187,12 +187,10 @@ pub fn run(context: &GpuContext, options: &SpeedOptions) -> anyhow::Result<Vec<S
     let earth = Scene::default_scene().atmosphere;
     let rays = ray_set(&earth, RaySet::Full);
     let (reference, _) = reference_answers(&earth, &rays, options.accuracy, Some(&options.cache))?;
-    let progress = indicatif::ProgressBar::new(configurations.len() as u64 * options.runs as u64);
-    progress.set_style(
-        indicatif::ProgressStyle::with_template(
-            "speed {bar:40} {pos}/{len} runs, {elapsed} ({msg})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let progress = crate::progress::Progress::new(
+        "speed",
+        "runs",
+        Some(configurations.len() as u64 * options.runs as u64),
     );
     let mut results = Vec::new();
     for configuration in configurations {
@@ -237,7 +235,7 @@ pub fn run(context: &GpuContext, options: &SpeedOptions) -> anyhow::Result<Vec<S
         }
         results.push(result);
     }
-    progress.finish_and_clear();
+    progress.finish();
     for result in &mut results {
         let scene = Scene::parse(&result.configuration.scene_text(), "speed.toml")?;
         let mut baker = Baker::new(context)?;

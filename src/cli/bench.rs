@@ -63,10 +63,10 @@ pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
     let ladder = effects_ladder(&base)?;
     let context = GpuContext::new()?;
     Renderer::check_size(&context, options.width, options.height)?;
-    let progress = indicatif::ProgressBar::new((ladder.len() as u32 * options.runs) as u64);
-    progress.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    let progress = crate::progress::Progress::new(
+        "effects",
+        "frames",
+        Some((ladder.len() as u32 * options.runs) as u64),
     );
     let mut source = TimingSource::GpuTimestamps;
     let mut steps = Vec::new();
@@ -128,7 +128,7 @@ pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
             total_bytes: plan.total_bytes(),
         });
     }
-    progress.finish_and_clear();
+    progress.finish();
     let mebibytes = |bytes: u64| bytes as f64 / (1024.0 * 1024.0);
     let ratio = |now: f64, before: Option<f64>| {
         before

@@ -800,6 +800,25 @@ fn bench_quick_writes_the_csv_the_report_and_the_plot() {
         "{}",
         String::from_utf8_lossy(&output.stderr)
     );
+    // Standard error is a pipe here, so the bars are plain lines, each part's last one its
+    // whole count.
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    for (part, unit) in [
+        ("sweep", "bakes"),
+        ("techniques", "techniques"),
+        ("aerial perspective", "techniques"),
+    ] {
+        let last = stderr
+            .lines()
+            .rfind(|line| line.starts_with(&format!("{part}: ")))
+            .unwrap_or_else(|| panic!("no progress line of the {part}: {stderr}"));
+        let count = last[part.len() + 2..].split(' ').next().unwrap();
+        let (done, total) = count.split_once('/').unwrap();
+        assert!(
+            done == total && last.contains(&format!(" {unit}, ")),
+            "{last}"
+        );
+    }
     let csv = std::fs::read_to_string(folder.join("results.csv")).unwrap();
     assert!(
         csv.starts_with("configuration,knob,technique,orders,"),
