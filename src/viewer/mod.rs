@@ -38,9 +38,15 @@ pub struct ViewOptions {
     pub stress: bool,
 }
 
-/// Whether a window system seems reachable (X11 or Wayland).
+/// Whether a window system this build can open seems reachable: X11 (`DISPLAY`, which a
+/// Wayland desktop's XWayland also sets), and Wayland with the `wayland` feature.
 pub fn display_available() -> bool {
-    ["DISPLAY", "WAYLAND_DISPLAY"]
+    let variables: &[&str] = if cfg!(feature = "wayland") {
+        &["DISPLAY", "WAYLAND_DISPLAY"]
+    } else {
+        &["DISPLAY"]
+    };
+    variables
         .iter()
         .any(|name| std::env::var_os(name).is_some_and(|value| !value.is_empty()))
 }
