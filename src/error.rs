@@ -14,6 +14,7 @@ pub struct FieldError {
 }
 
 impl FieldError {
+    /// The error of `field` holding `value`, which accepts `accepted`.
     pub fn new(
         field: impl Into<String>,
         value: impl std::fmt::Display,

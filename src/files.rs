@@ -47,7 +47,9 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// The channels of the 8-bit pixels [`png_bytes`] encodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PngChannels {
+    /// Three bytes a pixel.
     Rgb,
+    /// Four bytes a pixel.
     Rgba,
 }
 

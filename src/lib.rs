@@ -36,12 +36,17 @@
 // publishes (CIE tables, Bruneton's and the slab papers' values), and `!(x > 0.0)` is how a test
 // that must also reject NaN is written.
 #![allow(clippy::excessive_precision, clippy::neg_cmp_op_on_partial_ord)]
+// Every public item of the engine says what it is (docs.rs); the three users at its edge (the
+// bench, the command line, the viewer) are documented as programs in docs/ instead.
+#![warn(missing_docs)]
 
 pub mod atmosphere;
 pub mod bake;
 #[cfg(feature = "bench")]
+#[allow(missing_docs)]
 pub mod bench;
 #[cfg(feature = "cli")]
+#[allow(missing_docs)]
 pub mod cli;
 pub mod error;
 pub mod files;
@@ -61,6 +66,7 @@ pub mod spectrum;
 pub mod terrain;
 pub mod units;
 #[cfg(feature = "viewer")]
+#[allow(missing_docs)]
 pub mod viewer;
 
 /// The wgpu this engine is built on: take the caller's `Device` and `Queue` types from here.

@@ -16,9 +16,15 @@ pub enum PhaseFunction {
     /// Cornette and Shanks 1992, eq. 4 (the seed report's equation 1, there written without the
     /// power 3/2 of the denominator and without the 1/(4π) that normalises it):
     /// `3 / (8π) · (1 − g²) / (2 + g²) · (1 + cos²θ) / (1 + g² − 2 g cos θ)^(3/2)`.
-    CornetteShanks { g: f64 },
+    CornetteShanks {
+        /// Asymmetry, −1 < g < 1.
+        g: f64,
+    },
     /// Henyey and Greenstein 1941: `(1 − g²) / (4π (1 + g² − 2 g cos θ)^(3/2))`.
-    HenyeyGreenstein { g: f64 },
+    HenyeyGreenstein {
+        /// Asymmetry, −1 < g < 1.
+        g: f64,
+    },
     /// `1 / (4π)`.
     Isotropic,
 }
@@ -82,7 +88,9 @@ fn henyey_greenstein_denominator(g: f64, cos_theta: f64) -> f64 {
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhaseSection {
+    /// Which phase function.
     pub kind: PhaseKind,
+    /// Its asymmetry, −1 < g < 1 (Cornette–Shanks and Henyey–Greenstein only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub g: Option<f64>,
 }
@@ -91,9 +99,13 @@ pub struct PhaseSection {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum PhaseKind {
+    /// `rayleigh`: 3/(16π) (1 + ν²).
     Rayleigh,
+    /// `cornette-shanks`, with `g`.
     CornetteShanks,
+    /// `henyey-greenstein`, with `g`.
     HenyeyGreenstein,
+    /// `isotropic`: 1/(4π).
     Isotropic,
 }
 

@@ -26,6 +26,7 @@ pub enum Preset {
 }
 
 impl Preset {
+    /// Every preset.
     pub const ALL: [Preset; 4] = [Preset::Earth, Preset::EarthHazy, Preset::Mars, Preset::Slab];
 
     /// Name as the scene file spells it.

@@ -52,6 +52,7 @@ impl DensityLayer {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "ProfileSection", into = "ProfileSection")]
 pub struct DensityProfile {
+    /// The layers, from the ground up.
     pub layers: Vec<DensityLayer>,
 }
 
@@ -229,13 +230,24 @@ impl DensityProfile {
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ProfileSection {
     /// `{ kind = "exponential", scale_height_m = 8000 }`
-    Exponential { scale_height_m: f64 },
+    Exponential {
+        /// Altitude over which the density falls by e, metres.
+        scale_height_m: f64,
+    },
     /// `{ kind = "constant" }`
     Constant,
     /// `{ kind = "tent", center_m = 25000, half_width_m = 15000 }`
-    Tent { center_m: f64, half_width_m: f64 },
+    Tent {
+        /// Altitude of the peak (density 1), metres.
+        center_m: f64,
+        /// Distance from the peak to where the density reaches 0, metres.
+        half_width_m: f64,
+    },
     /// `{ kind = "layers", layers = [{ width_m = .., exp_term = .., ... }, ...] }`
-    Layers { layers: Vec<DensityLayer> },
+    Layers {
+        /// The layers, from the ground up.
+        layers: Vec<DensityLayer>,
+    },
 }
 
 impl TryFrom<ProfileSection> for DensityProfile {

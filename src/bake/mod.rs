@@ -47,11 +47,16 @@ pub struct BakeSettings {
     pub irradiance_size: [u32; 2],
     /// (ν, μs, μ, r).
     pub scattering_size: [u32; 4],
+    /// Quadrature steps of the transmittance integral along each ray.
     pub transmittance_samples: u32,
+    /// Quadrature steps along each view ray of the single and multiple scattering integrals.
     pub scattering_samples: u32,
+    /// Zenith steps of the scattering density's direction grid (twice as many in azimuth).
     pub density_directions: u32,
     /// 1: single scattering only.
     pub scattering_orders: u32,
+    /// Fold single Mie scattering's first channel into the scattering table's alpha (Bruneton
+    /// 2017's combined textures: one 3D table fewer, Mie's other channels extrapolated from it).
     pub mie_in_alpha: bool,
     /// Largest sun zenith angle the scattering table covers, degrees (Bruneton: 102°).
     pub max_sun_zenith_deg: f64,
@@ -263,14 +268,20 @@ pub fn planned_passes(
 /// A node of the bake graph.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Node {
+    /// The transmittance table.
     Transmittance,
+    /// Hillaire's Ψ table.
     MultipleScatteringTransfer,
+    /// Single scattering, tables A and B.
     SingleScattering,
+    /// Orders 2 and up, with the ground irradiance.
     MultipleScattering,
+    /// The final tables copied into their published textures.
     Publish,
 }
 
 impl Node {
+    /// The node's name in reports and plans.
     pub fn name(&self) -> &'static str {
         match self {
             Node::Transmittance => "transmittance",
@@ -294,13 +305,18 @@ pub enum Step {
     /// Rows `first..first + count` of the transmittance table (every row, or ranges of them
     /// when steps are split: `Baker::set_slices_per_step`).
     Transmittance {
+        /// The first row or slice.
         first: u32,
+        /// How many.
         count: u32,
     },
+    /// Hillaire's Ψ table, whole.
     MultipleScatteringTransfer,
     /// r slices `first..first + count` of the single-scattering tables.
     SingleScattering {
+        /// The first row or slice.
         first: u32,
+        /// How many.
         count: u32,
     },
     /// Clear the sums of the orders and make the direct irradiance that order 2 reads.
@@ -309,14 +325,19 @@ pub enum Step {
     /// ranges of them when steps are split: `Baker::set_slices_per_step`), then the indirect
     /// irradiance, then the multiple scattering of the same ranges, in that order.
     OrderPart {
+        /// The order, 2 and up.
         order: u32,
+        /// Which pass of it, over which slices.
         part: OrderPart,
     },
     /// A final table copied into its published texture: slices `first..first + count` of a 3D
     /// table, all of a 2D one (0, 1).
     Publish {
+        /// The final table.
         table: TableId,
+        /// The first slice.
         first: u32,
+        /// How many.
         count: u32,
     },
 }
@@ -326,21 +347,31 @@ pub enum Step {
 pub enum OrderPart {
     /// The incident radiance of r slices `first..first + count`, which their density sums.
     Incident {
+        /// The first row or slice.
         first: u32,
+        /// How many.
         count: u32,
     },
+    /// The scattering density of r slices `first..first + count`.
     Density {
+        /// The first row or slice.
         first: u32,
+        /// How many.
         count: u32,
     },
     /// The indirect irradiance of rows `first..first + count` of the irradiance table (its r
     /// rows, in proportion to the r slices when steps are split).
     Irradiance {
+        /// The first row or slice.
         first: u32,
+        /// How many.
         count: u32,
     },
+    /// The multiple scattering of r slices `first..first + count`, added to the sum.
     Multiple {
+        /// The first row or slice.
         first: u32,
+        /// How many.
         count: u32,
     },
 }
@@ -458,16 +489,20 @@ impl std::fmt::Display for Step {
 /// What one step did, and why it ran.
 #[derive(Clone, Debug)]
 pub struct NodeRun {
+    /// The step.
     pub step: Step,
     /// The step as text (`Step`'s `Display`).
     pub node: String,
+    /// Why it ran: the first bake, or which input of the node changed.
     pub reason: String,
+    /// Its compute passes with their times.
     pub passes: Vec<PassTiming>,
 }
 
 /// What one call of [`Baker::bake`] did.
 #[derive(Clone, Debug, Default)]
 pub struct BakeReport {
+    /// The steps that ran, in order.
     pub runs: Vec<NodeRun>,
 }
 
@@ -484,6 +519,7 @@ impl BakeReport {
         names
     }
 
+    /// The passes' times summed, milliseconds.
     pub fn total_milliseconds(&self) -> f64 {
         self.runs
             .iter()
@@ -616,6 +652,7 @@ pub struct StoredTables {
     /// The multiple-scattering and ground-irradiance tables: only orders beyond the first fill
     /// them (without orders the ground gets no skylight).
     pub multiple: bool,
+    /// The ground-irradiance table (the same rule as `multiple`).
     pub irradiance: bool,
     /// Some constituent of table B scatters: the bake's table B is full size (single Mie, its
     /// alpha copy, order 2's light come from it).
@@ -625,6 +662,7 @@ pub struct StoredTables {
 }
 
 impl StoredTables {
+    /// Which tables a bake of `atmosphere` with `settings` stores.
     pub fn of(atmosphere: &Atmosphere, settings: &BakeSettings) -> StoredTables {
         let table_b = uniforms::table_scatters(atmosphere, 1);
         let orders = settings.has_orders();
@@ -691,7 +729,9 @@ impl StoredTables {
 /// A final table a set leaves out, and why (in a set's manifest, `lut.omitted_tables`).
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct OmittedTable {
+    /// The table's name in a set (`single_mie`, `transfer`, …).
     pub table: String,
+    /// Why the set has no such table.
     pub reason: String,
 }
 

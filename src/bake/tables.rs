@@ -86,6 +86,7 @@ impl TableId {
         }
     }
 
+    /// Whether it is a final table ([`TableId::PUBLISHED`]).
     pub fn is_published(&self) -> bool {
         TableId::PUBLISHED.contains(self)
     }
@@ -105,6 +106,7 @@ pub enum TableRole {
 }
 
 impl TableRole {
+    /// The role's name in plans.
     pub fn name(&self) -> &'static str {
         match self {
             TableRole::Published => "table",
@@ -117,6 +119,7 @@ impl TableRole {
 /// How a table is held on the device.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TableStorage {
+    /// A 2D texture.
     Texture2d,
     /// A 4D table packed in 3D: (ν·μs, μ, r).
     Texture3d,
@@ -127,13 +130,17 @@ pub enum TableStorage {
 /// One texture or buffer of a bake.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TableSpec {
+    /// Which table.
     pub id: TableId,
+    /// What it is for.
     pub role: TableRole,
+    /// How the device holds it.
     pub storage: TableStorage,
     /// Texels along each of the table's own axes, fastest first: (μ, r), (μs, r) or (ν, μs, μ, r).
     pub size: Vec<u32>,
     /// The texel format (a buffer's texels are rgba32float too).
     pub format: wgpu::TextureFormat,
+    /// Why this bake has it, at this size.
     pub reason: String,
 }
 
@@ -147,10 +154,12 @@ impl TableSpec {
         }
     }
 
+    /// Texels in all.
     pub fn texels(&self) -> u64 {
         self.size.iter().map(|&n| n as u64).product()
     }
 
+    /// Device memory, bytes.
     pub fn bytes(&self) -> u64 {
         self.texels() * texel_bytes(self.format)
     }
@@ -384,16 +393,22 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
 
 /// A table's resource on the device.
 pub enum TableResource {
+    /// A 2D or 3D texture.
     Texture {
+        /// The texture.
         texture: wgpu::Texture,
+        /// Its view of every texel.
         view: wgpu::TextureView,
     },
+    /// A storage buffer.
     Buffer(wgpu::Buffer),
 }
 
 /// The textures and buffers of a bake, allocated from its inventory.
 pub struct BakeTables {
+    /// The settings they were allocated for.
     pub settings: BakeSettings,
+    /// Which final tables the bake stores.
     pub stored: StoredTables,
     tables: Vec<(TableSpec, TableResource)>,
 }
@@ -479,6 +494,7 @@ impl BakeTables {
         self.tables.iter().map(|(spec, _)| spec)
     }
 
+    /// The table `id`, where the bake has it.
     pub fn spec(&self, id: TableId) -> Option<&TableSpec> {
         self.tables
             .iter()
@@ -538,9 +554,14 @@ impl BakeTables {
 /// Views of the five published tables, wherever they came from (a bake, an imported set).
 #[derive(Clone, Copy)]
 pub struct PublishedViews<'a> {
+    /// Optical depth to the top (μ, r), 2D.
     pub transmittance: &'a wgpu::TextureView,
+    /// Ground irradiance (μs, r), 2D.
     pub irradiance: &'a wgpu::TextureView,
+    /// Single scattering of table A, Mie's first channel in alpha where folded, 3D.
     pub scattering: &'a wgpu::TextureView,
+    /// Single scattering of table B (a one-texel placeholder where absent), 3D.
     pub single_mie: &'a wgpu::TextureView,
+    /// Orders 2 and up, 3D.
     pub multiple: &'a wgpu::TextureView,
 }

@@ -22,20 +22,37 @@ pub enum GpuError {
          Mesa's software Vulkan driver: `apt-get install mesa-vulkan-drivers libvulkan1` \
          (tools/test.sh does this), then run with WGPU_BACKEND=vulkan"
     )]
-    NoAdapter { backends: String },
+    /// wgpu found no adapter on the backends it tried.
+    NoAdapter {
+        /// The backends wgpu tried.
+        backends: String,
+    },
     #[error("the adapter {adapter} refused a device: {message}")]
-    DeviceRefused { adapter: String, message: String },
-    #[error("the adapter {adapter} lacks {feature}, which skylut needs for {purpose}")]
-    MissingFeature {
+    /// The adapter would not give a device.
+    DeviceRefused {
+        /// The adapter.
         adapter: String,
+        /// What wgpu said.
+        message: String,
+    },
+    #[error("the adapter {adapter} lacks {feature}, which skylut needs for {purpose}")]
+    /// The adapter lacks a feature the engine cannot do without.
+    MissingFeature {
+        /// The adapter.
+        adapter: String,
+        /// The feature it lacks.
         feature: &'static str,
+        /// What skylut needs it for.
         purpose: &'static str,
     },
     #[error("GPU readback failed: {0}")]
+    /// Mapping a buffer back to the CPU failed.
     Readback(String),
     #[error("shader: {0}")]
+    /// A shader did not compose or validate.
     Shader(#[from] shader::ShaderError),
     #[error("no tables: nothing has been baked yet")]
+    /// Tables were asked for before any bake.
     NotBaked,
 }
 
@@ -59,9 +76,13 @@ pub struct Capabilities {
 /// An adapter's description, for reports.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct AdapterSummary {
+    /// The adapter's name (`llvmpipe (LLVM 15.0.6, 256 bits)`, a GPU's model).
     pub name: String,
+    /// The wgpu backend (`Vulkan`, `Metal`, `Dx12`, `Gl`).
     pub backend: String,
+    /// wgpu's device type (`Cpu` for a software adapter, `DiscreteGpu`, …).
     pub device_type: String,
+    /// The driver's name and version, where the backend reports them.
     pub driver: String,
 }
 
@@ -97,9 +118,13 @@ impl From<&wgpu::AdapterInfo> for AdapterSummary {
 
 /// A device and queue with what the engine knows about them.
 pub struct GpuContext {
+    /// The device every pass runs on.
     pub device: wgpu::Device,
+    /// Its queue.
     pub queue: wgpu::Queue,
+    /// What the adapter is, for reports.
     pub adapter: AdapterSummary,
+    /// The features and limits the engine uses.
     pub capabilities: Capabilities,
 }
 
@@ -213,12 +238,16 @@ pub const TABLE_STAGES: wgpu::ShaderStages =
 /// them: the atmosphere (one uniform), the layout uniform, and the tables (two 2D and four 3D
 /// textures and their sampler).
 pub struct TablePassLayouts {
+    /// Group 0: the atmosphere uniform.
     pub atmosphere: wgpu::BindGroupLayout,
+    /// Group 1: the tables' layout uniform.
     pub lut: wgpu::BindGroupLayout,
+    /// Group 2: the tables and their sampler.
     pub tables: wgpu::BindGroupLayout,
 }
 
 impl TablePassLayouts {
+    /// The three layouts on `device`, visible to the vertex, fragment and compute stages.
     pub fn new(device: &wgpu::Device) -> TablePassLayouts {
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

@@ -20,6 +20,7 @@ pub enum TimingSource {
 }
 
 impl TimingSource {
+    /// How the time was taken, in words (reports, manifests).
     pub fn label(&self) -> &'static str {
         match self {
             TimingSource::GpuTimestamps => "GPU timestamps",
@@ -32,8 +33,11 @@ impl TimingSource {
 /// One timed pass (or, on the CPU fallback, one submission named by its passes).
 #[derive(Clone, Debug)]
 pub struct PassTiming {
+    /// The pass's label.
     pub label: String,
+    /// Its time, milliseconds.
     pub milliseconds: f64,
+    /// How the time was taken.
     pub source: TimingSource,
 }
 
@@ -112,6 +116,7 @@ impl Profiler {
         Ok(())
     }
 
+    /// How this profiler times passes on its device.
     pub fn source(&self) -> TimingSource {
         match (self.query_set.is_some(), self.software_wall_clock) {
             (true, _) => TimingSource::GpuTimestamps,

@@ -24,6 +24,7 @@ pub struct ColumnOpticalDepths {
     /// `optical_depth[column][constituent][channel]` for the first four channels
     /// (dimensionless).
     pub optical_depth: Vec<Vec<[f32; 4]>>,
+    /// The pass's time.
     pub timings: Vec<PassTiming>,
 }
 

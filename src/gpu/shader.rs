@@ -142,8 +142,10 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
 /// (`table_filtering_by_hand.wgsl`) where the adapter cannot filter rgba32float.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum TableFiltering {
+    /// The sampler's filtering (`FLOAT32_FILTERABLE`).
     #[default]
     Sampler,
+    /// Bilinear and trilinear filtering over `textureLoad`.
     ByHand,
 }
 
@@ -161,6 +163,7 @@ impl TableFiltering {
         }
     }
 
+    /// Its name in reports (`sampler`, `by hand`).
     pub fn name(&self) -> &'static str {
         match self {
             TableFiltering::Sampler => "sampler",
@@ -173,7 +176,9 @@ impl TableFiltering {
 /// stores its table in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Composition {
+    /// How the table lookups filter.
     pub filtering: TableFiltering,
+    /// The precision the publish pass stores its table in.
     pub published: Precision,
 }
 
@@ -207,7 +212,9 @@ const IMPORT_PREFIX: &str = "// #import ";
 /// A composed shader: its source and where each line came from.
 #[derive(Clone, Debug)]
 pub struct ComposedShader {
+    /// The pass file it was composed from.
     pub name: String,
+    /// The composed WGSL.
     pub source: String,
     /// For line `i` (0-based) of `source`: the file and 1-based line it came from.
     pub origins: Vec<(String, usize)>,
@@ -217,11 +224,16 @@ pub struct ComposedShader {
 #[derive(Debug, thiserror::Error)]
 pub enum ShaderError {
     #[error("shader {0} does not exist in shaders/")]
+    /// No such file among the embedded shaders.
     Missing(String),
     #[error("{file}:{line}: {message}")]
+    /// naga refused the composed source: where, in the file the mistake is in.
     Invalid {
+        /// The shader file, in `shaders/`.
         file: String,
+        /// The line in that file, from 1.
         line: usize,
+        /// naga's message.
         message: String,
     },
 }

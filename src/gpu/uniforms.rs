@@ -14,11 +14,18 @@ pub const GPU_CHANNELS: usize = 4;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct DensityLayerGpu {
+    /// Thickness of the layer, km.
     pub width_km: f32,
+    /// Density in the layer: exp_term · exp(exp_scale · h) + linear_term · h + constant_term,
+    /// clamped to [0, 1], h the altitude in km (Bruneton 2017's DensityProfileLayer).
     pub exp_term: f32,
+    /// See `exp_term`, per km.
     pub exp_scale_per_km: f32,
+    /// See `exp_term`, per km.
     pub linear_term_per_km: f32,
+    /// See `exp_term`.
     pub constant_term: f32,
+    /// WGSL's 16-byte alignment of the array's elements.
     pub _padding: [f32; 3],
 }
 
@@ -32,12 +39,15 @@ pub struct ConstituentGpu {
     pub absorption_per_km: [f32; 4],
     /// `PhaseFunction::gpu_code`.
     pub phase_kind: u32,
+    /// The phase function's asymmetry g (Cornette–Shanks, Henyey–Greenstein; else 0).
     pub phase_g: f32,
     /// Index of the constituent's first layer in the layer array.
     pub first_layer: u32,
+    /// Its layers, from the ground up.
     pub layer_count: u32,
     /// Single-scattering table that holds it: 0 (A, Rayleigh phase at lookup) or 1 (B).
     pub scattering_table: u32,
+    /// WGSL's 16-byte alignment of the array's elements.
     pub _padding: [u32; 3],
 }
 
@@ -51,11 +61,17 @@ pub struct AtmosphereParamsGpu {
     pub solar_irradiance: [f32; 4],
     /// Lambertian ground albedo, four channels.
     pub ground_albedo: [f32; 4],
+    /// Radius of the ground, km.
     pub bottom_radius_km: f32,
+    /// Radius of the top of the atmosphere, km.
     pub top_radius_km: f32,
+    /// Angular radius of the sun's disc, radians.
     pub sun_angular_radius_rad: f32,
+    /// Constituents in use.
     pub constituent_count: u32,
+    /// The constituents, the first `constituent_count` used.
     pub constituents: [ConstituentGpu; MAX_CONSTITUENTS],
+    /// Every constituent's density layers, each constituent's consecutive.
     pub layers: [DensityLayerGpu; MAX_DENSITY_LAYERS],
 }
 
@@ -118,17 +134,27 @@ pub fn table_scattering(atmosphere: &Atmosphere) -> ([f64; 4], [f64; 4]) {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct LutLayoutGpu {
+    /// μ, r.
     pub transmittance_size: [u32; 2],
+    /// μs, r.
     pub irradiance_size: [u32; 2],
     /// ν, μs, μ, r.
     pub scattering_size: [u32; 4],
+    /// Cosine of the largest sun zenith angle the scattering table covers.
     pub mu_s_min: f32,
+    /// The order the current bake step computes (1: single scattering).
     pub scattering_order: u32,
+    /// `BakeSettings::transmittance_samples`.
     pub transmittance_samples: u32,
+    /// `BakeSettings::scattering_samples`.
     pub scattering_samples: u32,
+    /// `BakeSettings::density_directions`.
     pub density_directions: u32,
+    /// 1: table B's first channel is in the scattering table's alpha.
     pub mie_in_alpha: u32,
+    /// `PhaseFunction::gpu_code` of table B's render-time phase.
     pub phase_b_kind: u32,
+    /// Its asymmetry g.
     pub phase_b_g: f32,
     /// (μs, r) of Hillaire's Ψ table.
     pub transfer_size: [u32; 2],
@@ -144,12 +170,16 @@ pub struct LutLayoutGpu {
     /// Strength of the logarithmic warp of the scattering table's μ rows
     /// (`BakeSettings::mu_warp`, `lut::mapping::Mapping::mu_row_unit`); 0: Bruneton's rows.
     pub mu_warp: f32,
+    /// WGSL's 16-byte size of a uniform struct.
     pub _padding: [u32; 2],
 }
 
-/// Bits of `LutLayoutGpu::absent_tables` (WGSL: `ABSENT_*`, shaders/common/lut_layout.wgsl).
+/// Bits of `LutLayoutGpu::absent_tables` (WGSL: `ABSENT_*`, shaders/common/lut_layout.wgsl):
+/// single scattering of table B.
 pub const ABSENT_SINGLE_B: u32 = 1;
+/// The multiple-scattering table (see [`ABSENT_SINGLE_B`]).
 pub const ABSENT_MULTIPLE: u32 = 2;
+/// The ground-irradiance table (see [`ABSENT_SINGLE_B`]).
 pub const ABSENT_IRRADIANCE: u32 = 4;
 
 /// Whether any constituent stored in scattering table `table` (0: A, Rayleigh-like phase; 1: B,
@@ -167,6 +197,7 @@ pub fn table_scatters(atmosphere: &Atmosphere, table: u32) -> bool {
 /// Everything the GPU needs of an atmosphere for one group of four channels.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AtmosphereGpu {
+    /// The uniform block.
     pub params: AtmosphereParamsGpu,
 }
 
@@ -363,10 +394,12 @@ pub fn mirrored_layouts() -> Vec<crate::gpu::uniforms::MirroredLayout> {
 
 /// The atmosphere's GPU buffer and its bind group 0 (`shaders/common/atmosphere_bindings.wgsl`).
 pub struct AtmosphereBuffers {
+    /// The uniform buffer of [`AtmosphereParamsGpu`].
     pub params: wgpu::Buffer,
 }
 
 impl AtmosphereBuffers {
+    /// The buffer of `atmosphere` on `device`.
     pub fn new(device: &wgpu::Device, atmosphere: &AtmosphereGpu) -> AtmosphereBuffers {
         use wgpu::util::DeviceExt;
         AtmosphereBuffers {

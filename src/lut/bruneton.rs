@@ -33,7 +33,9 @@ pub const DESCRIPTION_NAME: &str = "bruneton.json";
 /// Table sizes of Bruneton's `constants.h`, which three-geospatial also compiles in:
 /// transmittance (μ, r), scattering (ν, μs, μ, r), irradiance (μs, r).
 pub const BRUNETON_TRANSMITTANCE_SIZE: [u32; 2] = [256, 64];
+/// See [`BRUNETON_TRANSMITTANCE_SIZE`].
 pub const BRUNETON_SCATTERING_SIZE: [u32; 4] = [8, 32, 128, 32];
+/// See [`BRUNETON_TRANSMITTANCE_SIZE`].
 pub const BRUNETON_IRRADIANCE_SIZE: [u32; 2] = [64, 16];
 
 /// One texture in Bruneton's conventions: RGBA per texel, x fastest.
@@ -44,6 +46,7 @@ pub struct BrunetonTexture {
     pub name: &'static str,
     /// Width, height and depth in texels (depth 1 for a 2D texture).
     pub size: [u32; 3],
+    /// Its texels, x fastest, then y, then z.
     pub texels: Vec<[f32; 4]>,
     /// What a texel holds, with its unit.
     pub quantity: &'static str,
@@ -52,26 +55,37 @@ pub struct BrunetonTexture {
 /// The textures of a set in Bruneton's conventions, and the files left out with the reason.
 #[derive(Clone, Debug)]
 pub struct BrunetonTables {
+    /// The textures the set has data for.
     pub textures: Vec<BrunetonTexture>,
+    /// (file stem, why) of those it has none for.
     pub left_out: Vec<(&'static str, String)>,
 }
 
 /// One file as `bruneton.json` lists it.
 #[derive(Clone, Debug, Serialize)]
 pub struct BrunetonFile {
+    /// The file's name.
     pub file: String,
+    /// Width, texels.
     pub width: u32,
+    /// Height, texels.
     pub height: u32,
+    /// Depth, texels (1 for a 2D texture).
     pub depth: u32,
+    /// Its size, bytes.
     pub bytes: u64,
+    /// What a texel holds, with its unit.
     pub quantity: String,
 }
 
 /// `bruneton.json`: the files and what a host needs to sample them.
 #[derive(Clone, Debug, Serialize)]
 pub struct BrunetonDescription {
+    /// Which conventions the files follow (Bruneton 2017's, three-geospatial's names).
     pub convention: String,
+    /// The raw files' texel format (RGBA, half floats, little-endian).
     pub pixel_format: String,
+    /// The files written.
     pub files: Vec<BrunetonFile>,
     /// Files of the full convention this set has no data for, each with the reason.
     pub left_out: Vec<BrunetonLeftOut>,
@@ -79,8 +93,11 @@ pub struct BrunetonDescription {
     pub constants: std::collections::BTreeMap<String, u32>,
     /// The `AtmosphereParameters` fields a host's lookups read, lengths in kilometres.
     pub bottom_radius_km: f64,
+    /// Radius of the top of the atmosphere, km.
     pub top_radius_km: f64,
+    /// Cosine of the largest sun zenith angle the scattering texture covers.
     pub mu_s_min: f64,
+    /// The three wavelengths of the rgb channels, nanometres.
     pub wavelengths_nm: Vec<f64>,
     /// Solar irradiance folded into every texture but transmittance, per wavelength, in the
     /// atmosphere's irradiance unit (W m⁻² nm⁻¹ for the Earth presets).
@@ -89,6 +106,7 @@ pub struct BrunetonDescription {
     /// constituents at sea level, per kilometre: Bruneton's `rayleigh_scattering` and
     /// `mie_scattering`, which `GetExtrapolatedSingleMieScattering` reads.
     pub rayleigh_scattering_per_km: [f64; 3],
+    /// See `rayleigh_scattering_per_km`.
     pub mie_scattering_per_km: [f64; 3],
     /// The phase function the host applies to the single Mie-like scattering (alpha of
     /// `scattering`, or `single_mie_scattering`).
@@ -98,9 +116,12 @@ pub struct BrunetonDescription {
     pub default_sizes: bool,
 }
 
+/// A file of the convention this set has no data for.
 #[derive(Clone, Debug, Serialize)]
 pub struct BrunetonLeftOut {
+    /// The file's name.
     pub file: String,
+    /// Why it is absent.
     pub reason: String,
 }
 

@@ -39,8 +39,13 @@ pub fn key(scene: &Scene) -> String {
 /// Where the tables came from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Origin {
+    /// Imported from this cache entry.
     Cache(PathBuf),
-    Baked { cached_in: Option<PathBuf> },
+    /// Baked now, and stored in this entry where the cache could be written.
+    Baked {
+        /// The entry, or None where the cache could not be written.
+        cached_in: Option<PathBuf>,
+    },
 }
 
 /// The cache entry (folder) of `scene`'s tables, where the cache has a folder.

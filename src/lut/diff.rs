@@ -20,11 +20,17 @@ pub const RELATIVE_FLOOR: f64 = 1e-6;
 /// (r km, μ, μs, ν) of its centre (the entries the table has).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Location {
+    /// Pixel x, y of the file's image, and the slice.
     pub texel: [u32; 3],
+    /// The index along each logical axis of the table, fastest first.
     pub index: Vec<u32>,
+    /// Radius of the texel's centre, km.
     pub r_km: f64,
+    /// View zenith cosine, where the table has that axis.
     pub mu: Option<f64>,
+    /// Sun zenith cosine, where the table has that axis.
     pub mu_s: Option<f64>,
+    /// Cosine between view and sun, where the table has that axis.
     pub nu: Option<f64>,
 }
 
@@ -83,6 +89,7 @@ impl Location {
         }
     }
 
+    /// One line: the texel and its coordinates.
     pub fn describe(&self) -> String {
         let mut text = format!(
             "texel ({}, {}, slice {}), r = {:.3} km",
@@ -100,25 +107,40 @@ impl Location {
 /// Statistics of one channel of one table.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct ChannelDiff {
+    /// The channel's name in the files (R, G, B, A).
     pub channel: String,
+    /// What it holds ("wavelength 680 nm", "unused").
     pub meaning: String,
     /// Texels where both sides are finite.
     pub compared: usize,
+    /// Largest |a − b|.
     pub max_abs: f64,
+    /// Mean |a − b|.
     pub mean_abs: f64,
+    /// Root mean square of a − b.
     pub rms_abs: f64,
+    /// Where |a − b| is largest.
     pub max_abs_at: Location,
+    /// Largest relative error |a − b| / max(|b|, floor).
     pub max_rel: f64,
+    /// Mean relative error.
     pub mean_rel: f64,
+    /// Root mean square of the relative error.
     pub rms_rel: f64,
+    /// Where the relative error is largest.
     pub max_rel_at: Location,
+    /// NaN texels of A.
     pub nan_a: usize,
+    /// Infinite texels of A.
     pub inf_a: usize,
+    /// NaN texels of B.
     pub nan_b: usize,
+    /// Infinite texels of B.
     pub inf_b: usize,
 }
 
 impl ChannelDiff {
+    /// NaN and infinite texels of both sides.
     pub fn non_finite(&self) -> usize {
         self.nan_a + self.inf_a + self.nan_b + self.inf_b
     }
@@ -127,16 +149,20 @@ impl ChannelDiff {
 /// One table compared.
 #[derive(Clone, Debug, Serialize)]
 pub struct TableDiff {
+    /// The table's name.
     pub table: String,
+    /// Each channel's statistics.
     pub channels: Vec<ChannelDiff>,
     /// max(|a − b| / max(|b|, floor)) over the channels, per texel (for heat maps).
     #[serde(skip)]
     pub relative_error: Vec<f32>,
+    /// B's layout (for heat maps and locations).
     #[serde(skip)]
     pub layout: TableLayout,
 }
 
 impl TableDiff {
+    /// The largest relative error over the channels.
     pub fn max_rel(&self) -> f64 {
         self.channels
             .iter()
@@ -144,6 +170,7 @@ impl TableDiff {
             .fold(0.0, f64::max)
     }
 
+    /// NaN and infinite texels over the channels.
     pub fn non_finite(&self) -> usize {
         self.channels.iter().map(ChannelDiff::non_finite).sum()
     }
@@ -152,9 +179,13 @@ impl TableDiff {
 /// Two sets compared.
 #[derive(Clone, Debug, Serialize)]
 pub struct SetDiff {
+    /// Set A's path.
     pub a: String,
+    /// Set B's path, the one relative errors are taken against.
     pub b: String,
+    /// [`RELATIVE_FLOOR`].
     pub relative_floor: f64,
+    /// The tables both sets hold.
     pub tables: Vec<TableDiff>,
     /// Tables only one side holds (the other left it out, or lacks it), each with why: the two
     /// sets were baked for different effects. Any of them puts the diff over every tolerance.
@@ -313,6 +344,7 @@ pub fn diff_paths(a: &Path, b: &Path) -> anyhow::Result<SetDiff> {
 }
 
 impl SetDiff {
+    /// The largest relative error over the tables.
     pub fn max_rel(&self) -> f64 {
         self.tables
             .iter()
@@ -320,6 +352,7 @@ impl SetDiff {
             .fold(0.0, f64::max)
     }
 
+    /// NaN and infinite texels over the tables.
     pub fn non_finite(&self) -> usize {
         self.tables.iter().map(TableDiff::non_finite).sum()
     }

@@ -29,22 +29,30 @@ pub const MAX_TABLE_TEXELS: u64 = 1 << 25;
 pub const PARAMETERISATION: &str = "bruneton-2017";
 /// `format` field of a manifest.
 pub const MANIFEST_FORMAT: &str = "skylut-tables";
+/// The manifest's file name inside a set's folder.
 pub const MANIFEST_NAME: &str = "manifest.json";
 
 /// Names of the header attributes skylut writes into each file (besides the standard `name`
 /// and `software`).
 pub mod attribute {
+    /// The table's name (`transmittance`, `scattering`, …).
     pub const TABLE: &str = "skylut.table";
+    /// The mappings' name ([`super::PARAMETERISATION`]).
     pub const PARAMETERISATION: &str = "skylut.parameterisation";
+    /// The set format's version ([`super::TABLE_FORMAT_VERSION`]).
     pub const FORMAT_VERSION: &str = "skylut.formatVersion";
+    /// The table's [`super::TableLayout`] as JSON.
     pub const LAYOUT: &str = "skylut.layout";
+    /// The atmosphere the table was baked for, as JSON.
     pub const ATMOSPHERE: &str = "skylut.atmosphere";
+    /// The skylut version that wrote the file.
     pub const VERSION: &str = "skylut.version";
 }
 
 /// The shape of one table in its file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TableLayout {
+    /// The table's name.
     pub table: String,
     /// What a texel holds, with its unit.
     pub quantity: String,
@@ -52,14 +60,19 @@ pub struct TableLayout {
     pub axes: Vec<String>,
     /// Texels along each axis.
     pub size: Vec<u32>,
+    /// Width of the file's image, pixels.
     pub image_width: u32,
+    /// Height of the file's image, pixels (all slices).
     pub image_height: u32,
     /// Depth slices stacked vertically (1 for a 2D table), each `slice_height` rows.
     pub slices: u32,
+    /// Rows per slice.
     pub slice_height: u32,
     /// Channel names in the file and what each holds ("wavelength 680 nm" or "unused").
     pub channels: Vec<String>,
+    /// What each channel holds, in the order of `channels`.
     pub channel_meaning: Vec<String>,
+    /// The file's sample type: `f32` or `f16`.
     pub sample_type: String,
     /// The mapping between texels and (r, μ, μs, ν), lengths in kilometres.
     pub mapping: Mapping,
@@ -68,23 +81,33 @@ pub struct TableLayout {
 /// One timed pass of the bake that made the tables.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PassRecord {
+    /// The step it belonged to (`Step`'s `Display`).
     pub node: String,
+    /// Why the step ran.
     pub reason: String,
+    /// The pass's label.
     pub pass: String,
+    /// Its time, milliseconds.
     pub milliseconds: f64,
+    /// How it was timed (GPU timestamps, or the CPU's wall clock on a software adapter).
     pub timing: String,
 }
 
 /// Where a table set came from: the bake's settings, adapter and pass times, and the atmosphere.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {
+    /// The adapter that baked them.
     pub adapter: String,
+    /// The bake's settings.
     pub bake: BakeSettings,
+    /// Every pass of the bake, in order.
     pub passes: Vec<PassRecord>,
+    /// The atmosphere, SI units.
     pub atmosphere: Atmosphere,
 }
 
 impl Provenance {
+    /// The provenance of a bake of `atmosphere` with `settings` on `adapter`, from its report.
     pub fn new(
         adapter: &str,
         settings: &BakeSettings,
@@ -116,31 +139,42 @@ impl Provenance {
 /// One file of a table set, as listed in the manifest.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TableEntry {
+    /// The file's name inside the set's folder.
     pub file: String,
+    /// Its size, bytes.
     pub bytes: u64,
     /// FNV-1a (64 bits, hex) of the file's bytes: an import refuses a file that does not match,
     /// so a set whose export was interrupted, or whose files come from two exports, never loads.
     pub fnv1a64: String,
+    /// The table's shape in the file.
     pub layout: TableLayout,
 }
 
 /// `manifest.json`: the files, their layouts, the sampling metadata and the provenance.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
+    /// [`MANIFEST_FORMAT`].
     pub format: String,
+    /// [`TABLE_FORMAT_VERSION`].
     pub format_version: u32,
+    /// [`PARAMETERISATION`].
     pub parameterisation: String,
+    /// The skylut version that wrote the set.
     pub skylut_version: String,
+    /// The set's files.
     pub tables: Vec<TableEntry>,
     /// Everything besides the texels that sampling the set needs (the texels are in the files).
     pub lut: LutData,
+    /// Where the set came from.
     pub provenance: Provenance,
 }
 
 /// A table set in memory: the tables and where they came from.
 #[derive(Clone, Debug)]
 pub struct TableSet {
+    /// The tables, as the CPU sampler reads them.
     pub data: LutData,
+    /// Where they came from.
     pub provenance: Provenance,
 }
 
@@ -347,9 +381,13 @@ fn sort_header_attributes(bytes: &mut [u8]) -> anyhow::Result<()> {
 /// A table read from an EXR file: its texels and skylut's header attributes.
 #[derive(Clone, Debug)]
 pub struct TableFile {
+    /// Its shape ([`attribute::LAYOUT`]).
     pub layout: TableLayout,
+    /// Its texels in the layout's order, four channels each.
     pub texels: Vec<[f32; 4]>,
+    /// [`attribute::FORMAT_VERSION`].
     pub format_version: u32,
+    /// [`attribute::ATMOSPHERE`], as written.
     pub atmosphere_json: String,
 }
 

@@ -6,7 +6,9 @@
 /// The geometry and sizes a mapping needs.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mapping {
+    /// Radius of the ground, km.
     pub bottom_radius_km: f64,
+    /// Radius of the top of the atmosphere, km.
     pub top_radius_km: f64,
     /// (μ, r).
     pub transmittance_size: [u32; 2],
@@ -14,6 +16,7 @@ pub struct Mapping {
     pub irradiance_size: [u32; 2],
     /// (ν, μs, μ, r).
     pub scattering_size: [u32; 4],
+    /// Cosine of the largest sun zenith angle the scattering table covers.
     pub mu_s_min: f64,
     /// Strength s of the logarithmic warp of the scattering table's μ rows
     /// ([`Mapping::mu_row_unit`]); 0, Bruneton's rows. Sets written before the warp existed
@@ -47,33 +50,43 @@ pub fn unit_from_texcoord(u: f64, n: u32) -> f64 {
 /// (r, μ, μs, ν) of a point of the scattering table, with the ground flag of its μ.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScatteringCoordinates {
+    /// Radius, km.
     pub r: f64,
+    /// View zenith cosine.
     pub mu: f64,
+    /// Sun zenith cosine.
     pub mu_s: f64,
+    /// Cosine between view and sun.
     pub nu: f64,
+    /// The view ray meets the ground (the lower half of the μ rows).
     pub intersects_ground: bool,
 }
 
 impl Mapping {
+    /// r clamped into the atmosphere's shell.
     pub fn clamp_radius(&self, r: f64) -> f64 {
         r.clamp(self.bottom_radius_km, self.top_radius_km)
     }
 
+    /// Distance from radius r along zenith cosine μ to the top of the atmosphere, km.
     pub fn distance_to_top(&self, r: f64, mu: f64) -> f64 {
         (-r * mu + safe_sqrt(r * r * (mu * mu - 1.0) + self.top_radius_km * self.top_radius_km))
             .max(0.0)
     }
 
+    /// Distance from radius r along zenith cosine μ to the ground (0 where the ray misses it), km.
     pub fn distance_to_bottom(&self, r: f64, mu: f64) -> f64 {
         (-r * mu
             - safe_sqrt(r * r * (mu * mu - 1.0) + self.bottom_radius_km * self.bottom_radius_km))
         .max(0.0)
     }
 
+    /// Whether the ray from radius r along zenith cosine μ meets the ground.
     pub fn ray_intersects_ground(&self, r: f64, mu: f64) -> bool {
         mu < 0.0 && r * r * (mu * mu - 1.0) + self.bottom_radius_km * self.bottom_radius_km >= 0.0
     }
 
+    /// The distance to the ground where the ray meets it, else to the top, km.
     pub fn distance_to_nearest_boundary(&self, r: f64, mu: f64, intersects_ground: bool) -> f64 {
         if intersects_ground {
             self.distance_to_bottom(r, mu)
@@ -89,6 +102,8 @@ impl Mapping {
         )
     }
 
+    /// Transmittance table coordinates of (r, μ) (Bruneton 2017,
+    /// GetTransmittanceTextureUvFromRMu).
     pub fn transmittance_uv(&self, r: f64, mu: f64) -> [f64; 2] {
         let big_h = self.horizon_length();
         let rho = safe_sqrt(r * r - self.bottom_radius_km * self.bottom_radius_km);
@@ -103,6 +118,7 @@ impl Mapping {
         ]
     }
 
+    /// Inverse of [`Mapping::transmittance_uv`]: (r km, μ).
     pub fn transmittance_r_mu(&self, uv: [f64; 2]) -> (f64, f64) {
         let x_mu = unit_from_texcoord(uv[0], self.transmittance_size[0]);
         let x_r = unit_from_texcoord(uv[1], self.transmittance_size[1]);
@@ -120,6 +136,7 @@ impl Mapping {
         (r, mu)
     }
 
+    /// Ground-irradiance table coordinates of (r, μs): both linear.
     pub fn irradiance_uv(&self, r: f64, mu_s: f64) -> [f64; 2] {
         let x_r = ((r - self.bottom_radius_km) / (self.top_radius_km - self.bottom_radius_km))
             .clamp(0.0, 1.0);
@@ -130,6 +147,7 @@ impl Mapping {
         ]
     }
 
+    /// Inverse of [`Mapping::irradiance_uv`]: (r km, μs).
     pub fn irradiance_r_mu_s(&self, uv: [f64; 2]) -> (f64, f64) {
         let x_mu_s = unit_from_texcoord(uv[0], self.irradiance_size[0]);
         let x_r = unit_from_texcoord(uv[1], self.irradiance_size[1]);

@@ -2,10 +2,15 @@
 //! exactly as the shaders sample them (same mappings, same hand-written filtering), so that
 //! `skylut query` answers from the tables and tests can hold them against the reference.
 
+/// A set in Bruneton 2017's conventions, for hosts built on his shaders.
 pub mod bruneton;
+/// The table cache: sets keyed by the scene's atmosphere and bake settings.
 pub mod cache;
+/// Comparing two table sets, texel by texel.
 pub mod diff;
+/// Table sets as OpenEXR files with a manifest.
 pub mod files;
+/// The mappings between texels and (r, μ, μs, ν).
 pub mod mapping;
 
 use crate::atmosphere::{Atmosphere, PhaseFunction};
@@ -23,36 +28,47 @@ use mapping::{Mapping, ScatteringCoordinates};
 /// (a set's manifest) it holds everything but the texels, which live in the table files.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LutData {
+    /// The tables' sizes and mappings.
     pub mapping: Mapping,
     /// Channels actually used (≤ 4).
     pub channels: usize,
+    /// The channels' wavelengths, nanometres.
     pub wavelengths_nm: Vec<f64>,
+    /// The solar irradiance at the top of the atmosphere per channel (radiance from the tables
+    /// is per unit of it until multiplied).
     pub solar_irradiance: Vec<f64>,
     /// Render-time phase function of table B (single Mie).
     pub phase_b: PhaseFunction,
+    /// Table B's first channel is in the scattering table's alpha (no single_mie table).
     pub mie_in_alpha: bool,
     /// Total scattering coefficient of the constituents of tables A and B, per channel, per
     /// metre (for the Mie-in-alpha extrapolation).
     #[serde(rename = "scattering_a_per_m")]
     pub scattering_a: [f64; 4],
+    /// The same for table B.
     #[serde(rename = "scattering_b_per_m")]
     pub scattering_b: [f64; 4],
+    /// Optical depth to the top of the atmosphere (μ, r).
     #[serde(skip)]
     pub transmittance: Vec<[f32; 4]>,
     /// Single scattering of table A (rgb, times the Rayleigh phase at lookup) and, with Mie in
     /// alpha, table B's first channel.
     #[serde(skip)]
     pub scattering: Vec<[f32; 4]>,
+    /// Single scattering of table B (times phase B at lookup); empty with Mie in alpha.
     #[serde(skip)]
     pub single_mie: Vec<[f32; 4]>,
     /// Orders 2…N, phase included.
     #[serde(skip)]
     pub multiple: Vec<[f32; 4]>,
+    /// Ground irradiance from the sky (μs, r), per unit solar irradiance.
     #[serde(skip)]
     pub irradiance: Vec<[f32; 4]>,
     /// Hillaire's Ψ_ms (μs, r), per unit solar irradiance.
     #[serde(skip)]
     pub transfer: Vec<[f32; 4]>,
+    /// Ψ's size (μs, r), as the bake settings give it (its texels are empty where it was not
+    /// baked).
     pub transfer_size: [u32; 2],
     /// How the transmittance table is stored. An f16 table's texels here are its halves
     /// widened to f32 (exact), so the CPU sampler reads the values the GPU reads.

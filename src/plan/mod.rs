@@ -37,11 +37,14 @@ pub enum Role {
     /// One texel bound where a pass expects a table the scene does not need: its lookups are
     /// zero, and the set leaves it out.
     Placeholder,
+    /// The terrain's heightmap and surface.
     Terrain,
+    /// The frame's own buffers (radiance, pixels).
     Frame,
 }
 
 impl Role {
+    /// The role's name in `skylut explain`.
     pub fn name(&self) -> &'static str {
         match self {
             Role::Table => "table",
@@ -61,19 +64,26 @@ impl Role {
 /// One texture or buffer of the plan.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BufferPlan {
+    /// The texture's or buffer's name.
     pub name: String,
     /// Texels along each axis (fastest first).
     pub size: Vec<u32>,
+    /// Its texel format (`rgba32float`, …).
     pub format: String,
+    /// Device memory, bytes.
     pub bytes: u64,
+    /// What it is for.
     pub role: Role,
+    /// Why the scene needs it.
     pub reason: String,
 }
 
 /// One pass of the plan, named as the engine's timings name it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PassPlan {
+    /// The pass's name.
     pub name: String,
+    /// Why it runs.
     pub reason: String,
 }
 
@@ -82,7 +92,9 @@ pub struct PassPlan {
 pub struct Plan {
     /// The bake's buffers (final tables and scratch), then terrain and frame buffers.
     pub tables: Vec<BufferPlan>,
+    /// The bake's passes, in order.
     pub bake_passes: Vec<PassPlan>,
+    /// A frame's passes, in order.
     pub render_passes: Vec<PassPlan>,
     /// What the frame shades: the effects compiled into its variant of the shading pass, the
     /// terrain and shadows (separate passes), and the planet's surface, always lit where a view

@@ -8,8 +8,11 @@ use glam::DVec3;
 /// ray, metres), and whether it ends on the ground.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
+    /// Where the ray enters the atmosphere (0 for a camera inside it), metres along the ray.
     pub start_m: f64,
+    /// Where it leaves the atmosphere or meets the ground, metres along the ray.
     pub end_m: f64,
+    /// Whether it ends on the ground.
     pub hits_ground: bool,
 }
 

@@ -21,6 +21,7 @@ pub mod rng;
 use crate::atmosphere::Atmosphere;
 use geometry::{atmosphere_segment, clamp_above_ground, sun_hidden_by_planet};
 use glam::DVec3;
+/// A value with its error estimate.
 pub use quadrature::Estimate;
 
 /// Relative tolerance of every optical-depth integral.
@@ -433,7 +434,9 @@ fn shadow_crossing(
 /// Settings of a reference radiance.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ReferenceSettings {
+    /// The single-scattering quadrature's tolerances.
     pub single: SingleScatteringSettings,
+    /// The Monte Carlo of orders 2 and up: paths, error target, orders.
     pub monte_carlo: monte_carlo::MonteCarloSettings,
 }
 
@@ -473,7 +476,9 @@ pub struct RayRadiance {
     /// One standard error of `radiance`: the quadrature's error and the Monte Carlo standard
     /// error, in quadrature.
     pub radiance_error: Vec<f64>,
+    /// Single scattering per channel, with its quadrature error.
     pub single: Vec<Estimate>,
+    /// Orders 2 and up, with the Monte Carlo's standard error.
     pub multiple: monte_carlo::MonteCarloEstimate,
     /// From the camera to where the view ray leaves the atmosphere or meets the ground.
     pub transmittance: Vec<f64>,

@@ -44,6 +44,7 @@ pub struct MonteCarloSettings {
     pub max_paths: u32,
     /// Highest scattering order counted; `None`: every order (paths end when they leave).
     pub max_order: Option<u32>,
+    /// Seed of the random numbers (the same seed, the same answer).
     pub seed: u64,
 }
 
@@ -62,7 +63,9 @@ impl Default for MonteCarloSettings {
 /// A Monte Carlo answer per channel: the mean and its standard error.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MonteCarloEstimate {
+    /// The mean per channel.
     pub mean: Vec<f64>,
+    /// Its standard error per channel.
     pub standard_error: Vec<f64>,
 }
 

@@ -37,7 +37,9 @@ const GAUSS_WEIGHTS: [f64; 4] = [
 /// A quadrature result with its error estimate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Estimate {
+    /// The value.
     pub value: f64,
+    /// Its estimated absolute error.
     pub error: f64,
 }
 

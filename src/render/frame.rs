@@ -15,57 +15,97 @@ pub const MIN_CAMERA_HEIGHT_M: f64 = 1.0;
 
 /// Albedo of the terrain's low, murky material and of its high, light one (the seed's two).
 pub const LOW_ALBEDO: [f32; 4] = [0.045, 0.055, 0.03, 0.0];
+/// See [`LOW_ALBEDO`].
 pub const HIGH_ALBEDO: [f32; 4] = [0.32, 0.3, 0.27, 0.0];
 
+// Bits of `FrameGpu::flags` (WGSL `FLAG_*`, shaders/common/frame.wgsl): what a frame draws.
+/// The sky (scattered light along view rays that leave the atmosphere).
 pub const FLAG_SKY: u32 = 1;
+/// The sun's disc.
 pub const FLAG_SUN_DISC: u32 = 2;
+/// Limb darkening of the disc.
 pub const FLAG_LIMB_DARKENING: u32 = 4;
+/// The terrain's height field.
 pub const FLAG_TERRAIN: u32 = 8;
+/// The air between the camera and a surface (aerial perspective).
 pub const FLAG_AERIAL_PERSPECTIVE: u32 = 16;
+/// The terrain's shadows of the sun.
 pub const FLAG_SHADOWS: u32 = 32;
+/// A marker where the sun is.
 pub const FLAG_SUN_MARKER: u32 = 64;
+/// A grid over the ground.
 pub const FLAG_GRID: u32 = 128;
+/// Dither after tone mapping.
 pub const FLAG_DITHER: u32 = 256;
+/// Light shafts: the terrain's shadow in the air.
 pub const FLAG_LIGHT_SHAFTS: u32 = 512;
 
 /// WGSL `Frame`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct FrameGpu {
+    /// Camera position, km from the planet's centre.
     pub camera_km: [f32; 3],
+    /// tan(vertical field of view / 2).
     pub tan_half_fov: f32,
+    /// The camera's unit right vector.
     pub right: [f32; 3],
+    /// Width over height.
     pub aspect: f32,
+    /// The camera's unit up vector.
     pub up: [f32; 3],
+    /// Multiplies radiance before tone mapping.
     pub exposure: f32,
+    /// The camera's unit view direction (the image's centre).
     pub forward: [f32; 3],
+    /// Angular radius of the sun's disc, radians.
     pub sun_angular_radius: f32,
+    /// Unit direction toward the sun.
     pub sun_direction: [f32; 3],
+    /// `FLAG_*` bits.
     pub flags: u32,
+    /// Scattering coefficients of table A's constituents (as [`FrameSettings::to_gpu`] is
+    /// given them): the Mie-in-alpha extrapolation reads their ratio to table B's, so the unit
+    /// cancels.
     pub scattering_a: [f32; 4],
+    /// The same for table B.
     pub scattering_b: [f32; 4],
+    /// [`LOW_ALBEDO`].
     pub low_albedo: [f32; 4],
+    /// [`HIGH_ALBEDO`].
     pub high_albedo: [f32; 4],
+    /// Width, height, pixels.
     pub size: [u32; 2],
+    /// The operator: 0 Hable, 1 ACES, 2 linear.
     pub tonemap: u32,
+    /// Counts frames (the dither's seed).
     pub frame_index: u32,
 }
 
 /// The frame a scene describes, in f64, before it goes to the GPU.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameSettings {
+    /// Width, pixels.
     pub width: u32,
+    /// Height, pixels.
     pub height: u32,
     /// Camera position, km from the planet's centre (already lifted above the surface).
     pub camera_km: DVec3,
     /// Unit view direction (the centre of the image) and sun direction.
     pub view: DVec3,
+    /// Unit direction toward the sun.
     pub sun: DVec3,
+    /// Vertical field of view, degrees.
     pub fov_deg: f64,
+    /// Multiplies radiance before tone mapping.
     pub exposure: f64,
+    /// The tone mapping operator.
     pub tonemap: Tonemap,
+    /// `FLAG_*` bits.
     pub flags: u32,
+    /// Angular radius of the sun's disc, radians.
     pub sun_angular_radius_rad: f64,
+    /// Counts frames (the dither's seed).
     pub frame_index: u32,
 }
 

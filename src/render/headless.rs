@@ -15,6 +15,7 @@ use std::path::Path;
 
 /// A frame and the GPU time of every pass that made it, bake included.
 pub struct HeadlessFrame {
+    /// The frame, read back.
     pub frame: RenderedFrame,
     /// (what ran, pass) in order: bake passes, terrain passes, render and tone mapping.
     pub passes: Vec<(String, PassTiming)>,
@@ -208,6 +209,8 @@ pub fn frame_format(path: &Path) -> anyhow::Result<FrameFormat> {
     }
 }
 
+/// Writes `frame` to `path`, PNG (tone mapped) or EXR (linear, distance in `Z`) by its
+/// extension, atomically: the file appears whole or not at all.
 pub fn write_frame(frame: &RenderedFrame, path: &Path) -> anyhow::Result<()> {
     let bytes = match frame_format(path)? {
         FrameFormat::Png => png_bytes(frame)?,

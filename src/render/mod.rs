@@ -3,8 +3,11 @@
 //! mapping (`shaders/tonemap.wgsl`); headless, into buffers that a caller reads back or copies
 //! to a window. The same passes serve `skylut render` and the viewer.
 
+/// One frame's camera, sun, effects and tone mapping, and their GPU mirror.
 pub mod frame;
+/// A whole frame without a window, written to PNG or EXR.
 pub mod headless;
+/// Tone mapping on the CPU.
 pub mod tonemap;
 
 use crate::atmosphere::Atmosphere;
@@ -24,8 +27,11 @@ use wgpu::util::DeviceExt;
 /// The final tables on the GPU as the render pass reads them, wherever they came from: the
 /// published textures of a bake, or those of an imported set.
 pub struct GpuTables<'a> {
+    /// The atmosphere uniform the tables were baked for (group 0).
     pub atmosphere: &'a AtmosphereBuffers,
+    /// The tables' sizes and options (group 1).
     pub layout: LutLayoutGpu,
+    /// The final tables' texture views (group 2).
     pub views: PublishedViews<'a>,
 }
 
@@ -79,7 +85,9 @@ impl<'a> GpuTables<'a> {
 
 /// Tables uploaded from the CPU (an imported table set), each in the precision its set names.
 pub struct UploadedTables {
+    /// The set's atmosphere as a uniform.
     pub atmosphere: AtmosphereBuffers,
+    /// The set's sizes and options.
     pub layout: LutLayoutGpu,
     views: [wgpu::TextureView; 5],
 }
@@ -132,6 +140,7 @@ fn table_texture(
 }
 
 impl UploadedTables {
+    /// Uploads `data` (the tables of `atmosphere`) as textures in their set's precision.
     pub fn new(context: &GpuContext, data: &LutData, atmosphere: &Atmosphere) -> UploadedTables {
         let device = &context.device;
         // A table the set omits is a one-texel zero placeholder, which the lookups skip
@@ -214,6 +223,7 @@ impl UploadedTables {
         }
     }
 
+    /// The uploaded tables as the render pass reads them.
     pub fn tables(&self) -> GpuTables<'_> {
         let [transmittance, irradiance, scattering, single_mie, multiple] = &self.views;
         GpuTables {
@@ -249,20 +259,27 @@ fn begin_pass<'encoder>(
 /// the distance to the surface hit in km, 0 for the sky) and the tone-mapped sRGB pixels.
 #[derive(Clone, Debug)]
 pub struct RenderedFrame {
+    /// Width, pixels.
     pub width: u32,
+    /// Height, pixels.
     pub height: u32,
+    /// Linear radiance and distance per pixel, row by row from the top.
     pub hdr: Vec<[f32; 4]>,
     /// RGBA8, row by row from the top.
     pub ldr: Vec<u8>,
+    /// The frame's passes with their times.
     pub timings: Vec<PassTiming>,
+    /// What the frame was rendered with.
     pub settings: FrameSettings,
 }
 
 impl RenderedFrame {
+    /// The linear pixel at (x, y), y from the top.
     pub fn hdr_at(&self, x: u32, y: u32) -> [f32; 4] {
         self.hdr[(x + self.width * y) as usize]
     }
 
+    /// The tone-mapped RGBA8 pixel at (x, y), y from the top.
     pub fn ldr_at(&self, x: u32, y: u32) -> [u8; 4] {
         let index = 4 * (x + self.width * y) as usize;
         [
@@ -274,8 +291,6 @@ impl RenderedFrame {
     }
 }
 
-/// The render and tone-mapping pipelines, created once, and the frame's buffers, kept while the
-/// size stays.
 /// The frame flags that select a variant of the shading pass: each is a WGSL `override` of
 /// `shaders/render.wgsl`, compiled out of the variants that do not use it.
 pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY
@@ -289,6 +304,8 @@ pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY
 /// shaders/common/heightfield.wgsl): one altitude (f32, km) per texel over the terrain's extent.
 pub const SHAFT_MAP_SIZE: u32 = 256;
 
+/// The render and tone-mapping pipelines, created once, and the frame's buffers, kept while the
+/// size stays.
 pub struct Renderer {
     atmosphere_layout: wgpu::BindGroupLayout,
     lut_layout: wgpu::BindGroupLayout,
@@ -334,6 +351,7 @@ struct FrameTargets {
 }
 
 impl Renderer {
+    /// The pipelines for `context`'s device.
     pub fn new(context: &GpuContext) -> Result<Renderer, GpuError> {
         let device = &context.device;
         let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {

@@ -6,6 +6,7 @@
 mod locate;
 mod quality;
 
+/// The quality presets (`fast`, `balanced`, `reference-grade`) and what each sets.
 pub use quality::Quality;
 
 use crate::atmosphere::{Atmosphere, Constituent, DensityProfile, PhaseFunction, Preset};
@@ -23,16 +24,23 @@ pub struct AtmosphereSection {
     /// Turbidity for `earth-hazy` (≥ 1; default 2): see `atmosphere::presets::earth_hazy`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turbidity: Option<f64>,
+    /// Radius of the ground (the planet), metres; replaces the preset's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bottom_radius_m: Option<f64>,
+    /// Radius of the top of the atmosphere, metres; replaces the preset's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub top_radius_m: Option<f64>,
+    /// Lambertian albedo of the ground per channel, 0–1; replaces the preset's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ground_albedo: Option<Vec<f64>>,
+    /// Solar irradiance at the top of the atmosphere per channel (the unit every radiance of the
+    /// scene is then in); replaces the preset's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub solar_irradiance: Option<Vec<f64>>,
+    /// Angular radius of the sun's disc, radians; replaces the preset's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sun_angular_radius_rad: Option<f64>,
+    /// The channels' wavelengths, nanometres (one per channel of the per-channel lists).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wavelengths_nm: Option<Vec<f64>>,
     /// Multiplies the coefficients of the constituent named `rayleigh` (the seed's Rayleigh
@@ -59,6 +67,7 @@ pub struct AtmosphereSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConstituentSection {
+    /// Its name (`rayleigh`, `mie` and `ozone` are the ones the scale knobs address).
     pub name: String,
     /// Per channel, per metre; default zero.
     #[serde(default)]
@@ -69,6 +78,7 @@ pub struct ConstituentSection {
     /// Default isotropic.
     #[serde(default)]
     pub phase: Option<PhaseFunction>,
+    /// Its density relative to the coefficients above, as a function of altitude.
     pub profile: DensityProfile,
 }
 
@@ -199,7 +209,9 @@ impl Default for Sun {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum NoiseKind {
+    /// Simplex noise (the seed's).
     Simplex,
+    /// Value noise with a quintic fade.
     Value,
 }
 
@@ -207,6 +219,7 @@ pub enum NoiseKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Terrain {
+    /// The noise the heightmap sums octaves of.
     pub noise: NoiseKind,
     /// Number of noise octaves, 1–16.
     pub octaves: u32,
@@ -218,6 +231,7 @@ pub struct Terrain {
     pub lacunarity: f64,
     /// Amplitude ratio between octaves.
     pub gain: f64,
+    /// Seed of the noise's permutation (the same seed, the same terrain).
     pub seed: u32,
     /// Side of the square terrain, metres.
     pub extent_m: f64,
@@ -261,10 +275,13 @@ pub enum Tonemap {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Render {
+    /// Frame width, pixels.
     pub width: u32,
+    /// Frame height, pixels.
     pub height: u32,
     /// Exposure, multiplied into radiance before tone mapping (the seed's "luminance").
     pub exposure: f64,
+    /// The tone mapping operator of the 8-bit picture (the EXR stays linear).
     pub tonemap: Tonemap,
     /// Dither after tone mapping, against banding.
     pub dither: bool,
@@ -288,12 +305,15 @@ impl Default for Render {
 )]
 #[serde(rename_all = "kebab-case")]
 pub enum Precision {
+    /// 32-bit floats (rgba32float).
     #[default]
     F32,
+    /// Half floats (rgba16float): half the memory, 11 significant bits.
     F16,
 }
 
 impl Precision {
+    /// Its name in scene files, `f32` or `f16`.
     pub fn name(&self) -> &'static str {
         match self {
             Precision::F32 => "f32",
@@ -372,18 +392,25 @@ impl Default for Bake {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
+    /// `[atmosphere]`: the preset and what overrides it.
     #[serde(default)]
     pub atmosphere: AtmosphereSection,
+    /// `[effects]`.
     #[serde(default)]
     pub effects: Effects,
+    /// `[camera]`.
     #[serde(default)]
     pub camera: Camera,
+    /// `[sun]`.
     #[serde(default)]
     pub sun: Sun,
+    /// `[terrain]`.
     #[serde(default)]
     pub terrain: Terrain,
+    /// `[render]`.
     #[serde(default)]
     pub render: Render,
+    /// `[bake]`.
     #[serde(default)]
     pub bake: Bake,
 }
@@ -396,33 +423,51 @@ pub struct Scene {
     /// The atmosphere after preset and overrides, with every effect applied (a constituent that
     /// an effect turns off is absent).
     pub atmosphere: Atmosphere,
+    /// What to simulate and draw.
     pub effects: Effects,
+    /// Where the camera is and where it looks.
     pub camera: Camera,
+    /// Where the sun is.
     pub sun: Sun,
+    /// The heightmap's noise.
     pub terrain: Terrain,
+    /// The frame's size and tone mapping.
     pub render: Render,
+    /// The tables' sizes, samples and orders.
     pub bake: Bake,
 }
 
 /// Why a scene could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
+    /// The file could not be read.
     #[error("cannot read scene file {path}: {source}")]
     Io {
+        /// The scene file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// The file is not valid TOML, or names an unknown key.
     #[error("{file}:{line}:{column}: {message}")]
     Syntax {
+        /// The scene file.
         file: String,
+        /// Line, from 1.
         line: usize,
+        /// Column, from 1.
         column: usize,
+        /// The parser's message.
         message: String,
     },
     #[error("{file}{}: invalid {error}", line.map(|line| format!(":{line}")).unwrap_or_default())]
+    /// A field's value is outside its range.
     Invalid {
+        /// The scene file.
         file: String,
+        /// The field's line, where the file has it.
         line: Option<usize>,
+        /// The field, its value and what it accepts.
         error: FieldError,
     },
 }

@@ -19,14 +19,19 @@ use serde::{Deserialize, Serialize};
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Quality {
+    /// Small tables baked in seconds on a software adapter.
     Fast,
+    /// The default tables.
     Balanced,
+    /// The default tables with twice the scattering samples and five orders.
     ReferenceGrade,
 }
 
 impl Quality {
+    /// Every preset, fastest first.
     pub const ALL: [Quality; 3] = [Quality::Fast, Quality::Balanced, Quality::ReferenceGrade];
 
+    /// Its name in scene files and on the command line.
     pub fn name(&self) -> &'static str {
         match self {
             Quality::Fast => "fast",

@@ -15,6 +15,7 @@ pub const MAX_LUMINOUS_EFFICACY_LM_PER_W: f64 = 683.0;
 
 /// First and last wavelength of the tabulated colour-matching functions, nanometres.
 pub const CMF_FIRST_NM: f64 = 360.0;
+/// See [`CMF_FIRST_NM`].
 pub const CMF_LAST_NM: f64 = 830.0;
 
 /// The CIE 1931 2° colour-matching functions at 1 nm steps from 360 nm:

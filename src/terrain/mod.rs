@@ -3,6 +3,7 @@
 //! noise on the CPU (`noise`) for tests and for placing the camera. Lengths in kilometres on
 //! the GPU, metres in the scene file.
 
+/// The same noise on the CPU.
 pub mod noise;
 
 use crate::gpu::profiler::{PassTiming, Profiler};
@@ -20,16 +21,27 @@ pub const HEIGHTMAP_SIZE: u32 = 1024;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct TerrainParamsGpu {
+    /// Where the noise field is sampled from (its animation slides it), km.
     pub noise_offset_km: [f32; 2],
+    /// Side of the square terrain, km.
     pub extent_km: f32,
+    /// Height of the first octave, km.
     pub amplitude_km: f32,
+    /// Frequency of the first octave, cycles per km.
     pub frequency_per_km: f32,
+    /// Frequency ratio between octaves.
     pub lacunarity: f32,
+    /// Amplitude ratio between octaves.
     pub gain: f32,
+    /// The octaves' amplitudes summed: no point of the terrain is higher, km.
     pub max_height_km: f32,
+    /// Number of octaves.
     pub octaves: u32,
+    /// The noise's seed.
     pub seed: u32,
+    /// [`noise::NOISE_SIMPLEX`] or [`noise::NOISE_VALUE`].
     pub noise_kind: u32,
+    /// Texels per side of the heightmap.
     pub heightmap_size: u32,
 }
 
@@ -64,6 +76,7 @@ impl TerrainParamsGpu {
         }
     }
 
+    /// Distance between two heightmap texels, km.
     pub fn spacing_km(&self) -> f32 {
         self.extent_km / self.heightmap_size as f32
     }
@@ -161,8 +174,11 @@ pub fn surface_height_km(params: &TerrainParamsGpu, p_km: [f32; 2]) -> f32 {
 
 /// The terrain on the GPU: its parameters, the heightmap and the surface table.
 pub struct TerrainSurface {
+    /// The parameters it was generated with.
     pub params: TerrainParamsGpu,
+    /// Those parameters as a uniform.
     pub params_buffer: wgpu::Buffer,
+    /// Height per texel, km (f32, x fastest).
     pub heights: wgpu::Buffer,
     /// (normal x, y, z, height km) per texel: what the render pass samples.
     pub surface: wgpu::Buffer,
@@ -180,6 +196,7 @@ impl TerrainGenerator {
     /// The compute pipelines `new` creates, by pass name.
     pub const PIPELINES: [&'static str; 2] = ["terrain_heightmap", "terrain_normals"];
 
+    /// The two pipelines on `context`'s device.
     pub fn new(context: &GpuContext) -> Result<TerrainGenerator, GpuError> {
         let device = &context.device;
         let heightmap_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

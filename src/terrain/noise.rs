@@ -6,6 +6,7 @@ use super::TerrainParamsGpu;
 
 /// Which noise the fractal sums (`TerrainParams.noise_kind`).
 pub const NOISE_SIMPLEX: u32 = 0;
+/// See [`NOISE_SIMPLEX`].
 pub const NOISE_VALUE: u32 = 1;
 /// Fraction of the half extent over which heights fade to zero at the terrain's edge.
 pub const TERRAIN_EDGE_FADE: f32 = 0.15;
