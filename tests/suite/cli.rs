@@ -682,6 +682,53 @@ fn render_writes_png_and_exr_and_reuses_cached_tables() {
 }
 
 #[test]
+fn the_default_run_without_a_display_renders_a_fast_picture_first_then_the_scenes_own() {
+    // `cargo run --release` on a fresh machine without a display: the self-test, a picture from
+    // the fast preset's tables, then the default scene's own bake (its progress on stderr) and
+    // its picture in the same file; both table sets stored in the cache.
+    let folder = common::scratch("cli", "default-run");
+    std::fs::create_dir_all(&folder).unwrap();
+    let cache = folder.join("cache");
+    let output = Command::new(env!("CARGO_BIN_EXE_skylut"))
+        .current_dir(&folder)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("SKYLUT_HEADLESS")
+        .env("SKYLUT_CACHE_DIR", &cache)
+        .output()
+        .expect("run skylut");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stdout}\n{stderr}");
+    let self_test = stdout.find("GPU self-test passed").expect(&stdout);
+    let first = stdout.find("first picture (fast tables)").expect(&stdout);
+    let last = stdout.find("`skylut render SCENE").expect(&stdout);
+    assert!(self_test < first && first < last, "{stdout}");
+    // Two bakes, each ending on its whole count of steps; the scene's own has more.
+    let totals: Vec<(usize, usize)> = stderr
+        .lines()
+        .filter_map(|line| line.strip_prefix("bake: "))
+        .filter_map(|rest| rest.split(' ').next()?.split_once('/'))
+        .filter_map(|(done, total)| Some((done.parse().ok()?, total.parse().ok()?)))
+        .filter(|(done, total)| done == total)
+        .collect();
+    assert_eq!(totals.len(), 2, "{stderr}");
+    assert!(totals[1].1 > totals[0].1, "{totals:?}");
+    let picture = common::Picture::open(folder.join("out/skylut-default.png")).expect("the frame");
+    let sky = picture.get_pixel(picture.width() / 2, 2);
+    assert!(sky[2] > sky[0] + 30, "sky at the top: {sky:?}");
+    let sets = std::fs::read_dir(&cache)
+        .unwrap()
+        .filter(|entry| {
+            let name = entry.as_ref().unwrap().file_name();
+            name.to_string_lossy().starts_with("tables-")
+        })
+        .count();
+    assert_eq!(sets, 2, "the fast and the default tables in the cache");
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
 fn view_without_a_display_says_so() {
     // Without XDG_RUNTIME_DIR too (a container, a CI job): skylut makes a private runtime folder
     // for the window system, which then prints no error of its own, and removes it at exit.

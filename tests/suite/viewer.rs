@@ -1,5 +1,6 @@
-//! The viewer in a real window: the scripted mode under Xvfb (on lavapipe here) renders a few
-//! frames and writes the scene's frame, the window with its panel, and the scene as TOML.
+//! The viewer in a real window: the scripted mode under Xvfb (on lavapipe here) draws its first
+//! frames from the fast preset's tables on a cold cache, then renders a few frames of the scene's
+//! own and writes the scene's frame, the window with its panel, and the scene as TOML.
 #![cfg(feature = "cli")]
 
 use crate::common;
@@ -26,6 +27,16 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
     let _ = std::fs::remove_dir_all(&folder);
     std::fs::create_dir_all(&folder).unwrap();
     let shot = folder.join("shot.png");
+    // Tables twice the fast preset's texels, so that a cold cache shows the first frames from
+    // the fast preset's tables while the scene's own bake, as the default scene does (whose bake
+    // would cost this test half a minute).
+    let scene_path = folder.join("scene.toml");
+    std::fs::write(
+        &scene_path,
+        "[atmosphere]\npreset = \"earth\"\n\n[bake]\nscattering_size = [8, 32, 64, 16]\n\
+         transmittance_size = [64, 16]\nirradiance_size = [32, 8]\nscattering_samples = 20\n",
+    )
+    .unwrap();
     let output = Command::new(xvfb)
         .args([
             "-a",
@@ -33,7 +44,7 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
             "-screen 0 1280x800x24",
             env!("CARGO_BIN_EXE_skylut"),
             "view",
-            "luts/earth.toml",
+            scene_path.to_str().unwrap(),
             "--frames",
             "3",
             "--screenshot",
@@ -50,7 +61,13 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
         output.status,
         String::from_utf8_lossy(&output.stderr)
     );
-    assert!(stdout.contains("after 3 frames"), "{stdout}");
+    // The first frame came from the fast preset's tables, before the scene's own were baked
+    // and its frames counted.
+    let first = stdout
+        .find("from the fast preset's tables")
+        .unwrap_or_else(|| panic!("no first frame from the fast tables: {stdout}"));
+    let done = stdout.find("after 3 frames").expect(&stdout);
+    assert!(first < done, "{stdout}");
     // The scene's frame: sky above (blue over red), the terrain below (a finite distance in the EXR's Z).
     let frame = common::Picture::open(&shot).expect("the frame");
     let (width, height) = frame.dimensions();
