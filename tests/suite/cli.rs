@@ -682,49 +682,90 @@ fn render_writes_png_and_exr_and_reuses_cached_tables() {
 }
 
 #[test]
-fn the_default_run_without_a_display_renders_a_fast_picture_first_then_the_scenes_own() {
+fn the_default_run_without_a_display_shows_a_fast_picture_then_bakes_the_scenes_own_with_progress()
+{
     // `cargo run --release` on a fresh machine without a display: the self-test, a picture from
-    // the fast preset's tables, then the default scene's own bake (its progress on stderr) and
-    // its picture in the same file; both table sets stored in the cache.
+    // the fast preset's tables, then the default scene's own bake with its progress on stderr.
+    // The test stops the run there (the rest, half a minute of bake and a second frame, is what
+    // CI's own `cargo run --release` does in full).
+    use std::io::BufRead;
     let folder = common::scratch("cli", "default-run");
     std::fs::create_dir_all(&folder).unwrap();
-    let cache = folder.join("cache");
-    let output = Command::new(env!("CARGO_BIN_EXE_skylut"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skylut"))
         .current_dir(&folder)
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
         .env_remove("SKYLUT_HEADLESS")
-        .env("SKYLUT_CACHE_DIR", &cache)
-        .output()
+        .env("SKYLUT_CACHE_DIR", folder.join("cache"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
         .expect("run skylut");
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "{stdout}\n{stderr}");
-    let self_test = stdout.find("GPU self-test passed").expect(&stdout);
-    let first = stdout.find("first picture (fast tables)").expect(&stdout);
-    let last = stdout.find("`skylut render SCENE").expect(&stdout);
-    assert!(self_test < first && first < last, "{stdout}");
-    // Two bakes, each ending on its whole count of steps; the scene's own has more.
-    let totals: Vec<(usize, usize)> = stderr
+    let stderr = child.stderr.take().unwrap();
+    let (sender, progress) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            if sender.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let mut stdout_lines = Vec::new();
+    for line in std::io::BufReader::new(child.stdout.take().unwrap())
         .lines()
-        .filter_map(|line| line.strip_prefix("bake: "))
-        .filter_map(|rest| rest.split(' ').next()?.split_once('/'))
-        .filter_map(|(done, total)| Some((done.parse().ok()?, total.parse().ok()?)))
-        .filter(|(done, total)| done == total)
-        .collect();
-    assert_eq!(totals.len(), 2, "{stderr}");
-    assert!(totals[1].1 > totals[0].1, "{totals:?}");
+        .map_while(Result::ok)
+    {
+        let first_picture = line.starts_with("first picture (fast tables)");
+        stdout_lines.push(line);
+        if first_picture {
+            break;
+        }
+    }
+    let stdout = stdout_lines.join("\n");
+    let self_test = stdout.find("GPU self-test passed").expect(&stdout);
+    let first = stdout
+        .find("first picture (fast tables)")
+        .unwrap_or_else(|| panic!("no first picture before the output ended: {stdout}"));
+    assert!(self_test < first, "{stdout}");
+    // The picture is there, sky blue at the top, while the scene's own tables bake.
     let picture = common::Picture::open(folder.join("out/skylut-default.png")).expect("the frame");
     let sky = picture.get_pixel(picture.width() / 2, 2);
     assert!(sky[2] > sky[0] + 30, "sky at the top: {sky:?}");
-    let sets = std::fs::read_dir(&cache)
-        .unwrap()
-        .filter(|entry| {
-            let name = entry.as_ref().unwrap().file_name();
-            name.to_string_lossy().starts_with("tables-")
-        })
-        .count();
-    assert_eq!(sets, 2, "the fast and the default tables in the cache");
+    // The fast bake's last line, then a line of the scene's own bake still under way (a plain
+    // line every 5 s: stderr is a pipe here).
+    let mut lines = Vec::new();
+    let under_way = loop {
+        let Ok(line) = progress.recv() else {
+            break None;
+        };
+        lines.push(line.clone());
+        let Some(count) = line
+            .strip_prefix("bake: ")
+            .and_then(|rest| rest.split(' ').next())
+            .and_then(|count| count.split_once('/'))
+        else {
+            continue;
+        };
+        if count.0 != count.1 {
+            break Some(line);
+        }
+    };
+    let _ = child.kill();
+    let _ = child.wait();
+    drop(progress);
+    let _ = reader.join();
+    let under_way =
+        under_way.unwrap_or_else(|| panic!("no progress of the second bake: {lines:?}"));
+    assert!(
+        lines
+            .iter()
+            .any(|line| line.starts_with("bake: ") && line.contains(" steps, ")),
+        "{lines:?}"
+    );
+    assert!(under_way.contains(" steps, "), "{under_way}");
     let _ = std::fs::remove_dir_all(&folder);
 }
 

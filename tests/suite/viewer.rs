@@ -1,6 +1,7 @@
-//! The viewer in a real window: the scripted mode under Xvfb (on lavapipe here) draws its first
-//! frames from the fast preset's tables on a cold cache, then renders a few frames of the scene's
-//! own and writes the scene's frame, the window with its panel, and the scene as TOML.
+//! The viewer in a real window: the scripted mode under Xvfb (on lavapipe here) renders a few
+//! frames and writes the scene's frame, the window with its panel, and the scene as TOML; and,
+//! with `tools/test.sh --full`, draws its first frames from the fast preset's tables on a cold
+//! cache.
 #![cfg(feature = "cli")]
 
 use crate::common;
@@ -27,16 +28,6 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
     let _ = std::fs::remove_dir_all(&folder);
     std::fs::create_dir_all(&folder).unwrap();
     let shot = folder.join("shot.png");
-    // Tables twice the fast preset's texels, so that a cold cache shows the first frames from
-    // the fast preset's tables while the scene's own bake, as the default scene does (whose bake
-    // would cost this test half a minute).
-    let scene_path = folder.join("scene.toml");
-    std::fs::write(
-        &scene_path,
-        "[atmosphere]\npreset = \"earth\"\n\n[bake]\nscattering_size = [8, 32, 64, 16]\n\
-         transmittance_size = [64, 16]\nirradiance_size = [32, 8]\nscattering_samples = 20\n",
-    )
-    .unwrap();
     let output = Command::new(xvfb)
         .args([
             "-a",
@@ -44,7 +35,7 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
             "-screen 0 1280x800x24",
             env!("CARGO_BIN_EXE_skylut"),
             "view",
-            scene_path.to_str().unwrap(),
+            "luts/earth.toml",
             "--frames",
             "3",
             "--screenshot",
@@ -61,13 +52,7 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
         output.status,
         String::from_utf8_lossy(&output.stderr)
     );
-    // The first frame came from the fast preset's tables, before the scene's own were baked
-    // and its frames counted.
-    let first = stdout
-        .find("from the fast preset's tables")
-        .unwrap_or_else(|| panic!("no first frame from the fast tables: {stdout}"));
-    let done = stdout.find("after 3 frames").expect(&stdout);
-    assert!(first < done, "{stdout}");
+    assert!(stdout.contains("after 3 frames"), "{stdout}");
     // The scene's frame: sky above (blue over red), the terrain below (a finite distance in the EXR's Z).
     let frame = common::Picture::open(&shot).expect("the frame");
     let (width, height) = frame.dimensions();
@@ -96,5 +81,59 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
         right_sky[2] > right_sky[0] + 30,
         "the scene's sky on the right: {right_sky:?}"
     );
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
+fn on_a_cold_cache_the_viewer_draws_its_first_frames_from_the_fast_tables() {
+    // 140 s here (the viewer bakes a step a frame, and a 1280 × 720 frame takes seconds on
+    // lavapipe), so only with tools/test.sh --full.
+    if !common::full_tests() {
+        eprintln!("skipping the viewer's first-frame test: tools/test.sh --full runs it");
+        return;
+    }
+    let Some(xvfb) = xvfb_run() else { return };
+    let folder = common::scratch("viewer", "first-frame");
+    std::fs::create_dir_all(&folder).unwrap();
+    // Tables twice the fast preset's texels, so that the viewer shows the fast preset's tables
+    // while they bake, as it does for the default scene.
+    let scene_path = folder.join("scene.toml");
+    std::fs::write(
+        &scene_path,
+        "[atmosphere]\npreset = \"earth\"\n\n[bake]\nscattering_size = [8, 32, 64, 16]\n\
+         transmittance_size = [64, 16]\nirradiance_size = [32, 8]\nscattering_samples = 20\n",
+    )
+    .unwrap();
+    let shot = folder.join("shot.png");
+    let output = Command::new(xvfb)
+        .args([
+            "-a",
+            "-s",
+            "-screen 0 1280x800x24",
+            env!("CARGO_BIN_EXE_skylut"),
+            "view",
+            scene_path.to_str().unwrap(),
+            "--frames",
+            "1",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ])
+        .env("SKYLUT_CACHE_DIR", folder.join("cache"))
+        .output()
+        .expect("run xvfb-run");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "exit {:?}\n{stdout}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    // The first frame came from the fast preset's tables, before the scene's own were baked
+    // and its frame was counted.
+    let first = stdout
+        .find("from the fast preset's tables")
+        .unwrap_or_else(|| panic!("no first frame from the fast tables: {stdout}"));
+    let done = stdout.find("after 1 frames").expect(&stdout);
+    assert!(first < done, "{stdout}");
     let _ = std::fs::remove_dir_all(&folder);
 }
