@@ -5,6 +5,7 @@
 #![cfg(feature = "cli")]
 
 use crate::common;
+use std::path::Path;
 use std::process::Command;
 
 fn xvfb_run() -> Option<&'static str> {
@@ -21,13 +22,9 @@ fn xvfb_run() -> Option<&'static str> {
     }
 }
 
-#[test]
-fn scripted_viewer_writes_the_scene_and_the_window() {
-    let Some(xvfb) = xvfb_run() else { return };
-    let folder = std::env::temp_dir().join(format!("skylut-viewer-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&folder);
-    std::fs::create_dir_all(&folder).unwrap();
-    let shot = folder.join("shot.png");
+/// Runs `skylut view SCENE --frames FRAMES --screenshot SHOT` under `xvfb` (from the repository,
+/// with the table cache CACHE) and returns its standard output, after checking it succeeded.
+fn scripted_viewer(xvfb: &str, scene: &str, frames: u32, shot: &Path, cache: &Path) -> String {
     let output = Command::new(xvfb)
         .args([
             "-a",
@@ -35,23 +32,32 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
             "-screen 0 1280x800x24",
             env!("CARGO_BIN_EXE_skylut"),
             "view",
-            "luts/earth.toml",
-            "--frames",
-            "3",
-            "--screenshot",
-            shot.to_str().unwrap(),
         ])
+        .arg(scene)
+        .args(["--frames", &frames.to_string(), "--screenshot"])
+        .arg(shot)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("SKYLUT_CACHE_DIR", folder.join("cache"))
+        .env("SKYLUT_CACHE_DIR", cache)
         .output()
         .expect("run xvfb-run");
-    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
     assert!(
         output.status.success(),
         "exit {:?}\n{stdout}\n{}",
         output.status,
         String::from_utf8_lossy(&output.stderr)
     );
+    stdout
+}
+
+#[test]
+fn scripted_viewer_writes_the_scene_and_the_window() {
+    let Some(xvfb) = xvfb_run() else { return };
+    let folder = std::env::temp_dir().join(format!("skylut-viewer-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&folder);
+    std::fs::create_dir_all(&folder).unwrap();
+    let shot = folder.join("shot.png");
+    let stdout = scripted_viewer(xvfb, "luts/earth.toml", 3, &shot, &folder.join("cache"));
     assert!(stdout.contains("after 3 frames"), "{stdout}");
     // The scene's frame: sky above (blue over red), the terrain below (a finite distance in the EXR's Z).
     let frame = common::Picture::open(&shot).expect("the frame");
@@ -105,28 +111,12 @@ fn on_a_cold_cache_the_viewer_draws_its_first_frames_from_the_fast_tables() {
     )
     .unwrap();
     let shot = folder.join("shot.png");
-    let output = Command::new(xvfb)
-        .args([
-            "-a",
-            "-s",
-            "-screen 0 1280x800x24",
-            env!("CARGO_BIN_EXE_skylut"),
-            "view",
-            scene_path.to_str().unwrap(),
-            "--frames",
-            "1",
-            "--screenshot",
-            shot.to_str().unwrap(),
-        ])
-        .env("SKYLUT_CACHE_DIR", folder.join("cache"))
-        .output()
-        .expect("run xvfb-run");
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "exit {:?}\n{stdout}\n{}",
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
+    let stdout = scripted_viewer(
+        xvfb,
+        scene_path.to_str().unwrap(),
+        1,
+        &shot,
+        &folder.join("cache"),
     );
     // The first frame came from the fast preset's tables, before the scene's own were baked
     // and its frame was counted.
