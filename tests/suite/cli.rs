@@ -734,22 +734,26 @@ fn the_default_run_without_a_display_shows_a_fast_picture_then_bakes_the_scenes_
     let picture = common::Picture::open(folder.join("out/skylut-default.png")).expect("the frame");
     let sky = picture.get_pixel(picture.width() / 2, 2);
     assert!(sky[2] > sky[0] + 30, "sky at the top: {sky:?}");
-    // The fast bake's last line, then a line of the scene's own bake still under way (a plain
-    // line every 5 s: stderr is a pipe here).
+    // The fast bake's last line (its whole count), then a line of the scene's own bake still
+    // under way (a plain line every 5 s: stderr is a pipe here).
     let mut lines = Vec::new();
+    let mut fast_bake_done = false;
     let under_way = loop {
         let Ok(line) = progress.recv() else {
             break None;
         };
         lines.push(line.clone());
-        let Some(count) = line
+        let Some((done, total)) = line
             .strip_prefix("bake: ")
+            .filter(|rest| rest.contains(" steps, "))
             .and_then(|rest| rest.split(' ').next())
             .and_then(|count| count.split_once('/'))
         else {
             continue;
         };
-        if count.0 != count.1 {
+        if done == total {
+            fast_bake_done = true;
+        } else if fast_bake_done {
             break Some(line);
         }
     };
@@ -757,15 +761,10 @@ fn the_default_run_without_a_display_shows_a_fast_picture_then_bakes_the_scenes_
     let _ = child.wait();
     drop(progress);
     let _ = reader.join();
-    let under_way =
-        under_way.unwrap_or_else(|| panic!("no progress of the second bake: {lines:?}"));
     assert!(
-        lines
-            .iter()
-            .any(|line| line.starts_with("bake: ") && line.contains(" steps, ")),
-        "{lines:?}"
+        under_way.is_some(),
+        "no progress of the second bake after the first one's end: {lines:?}"
     );
-    assert!(under_way.contains(" steps, "), "{under_way}");
     let _ = std::fs::remove_dir_all(&folder);
 }
 
