@@ -26,13 +26,15 @@ fn skylut(args: &[&str]) -> std::process::Output {
         .expect("run skylut")
 }
 
-/// Runs `skylut explain` on `text` and returns its status and standard error.
+/// Runs `skylut explain` on `text`, written as `name` in a folder of its own (two tests call this
+/// at once, so no call may clear another's folder), and returns its status and standard error.
 fn explain(text: &str, name: &str) -> (Option<i32>, String) {
-    let folder = scratch("scenes");
+    let folder = scratch(&format!("scene-{name}"));
     std::fs::create_dir_all(&folder).unwrap();
     let path = folder.join(name);
     std::fs::write(&path, text).unwrap();
     let output = skylut(&["explain", path.to_str().unwrap()]);
+    let _ = std::fs::remove_dir_all(&folder);
     (
         output.status.code(),
         String::from_utf8_lossy(&output.stderr).into_owned(),
