@@ -14,15 +14,20 @@
 // Every texel of one (μ, r) shares its view ray: the transmittance to each sample, and where
 // each sample lies in the table's μ and r. A workgroup is WORKGROUP_TEXELS texels (ν·μs) of one
 // ray; its invocations first lay out SAMPLES_PER_ROUND samples in workgroup memory, one each,
-// then every invocation adds up its texel over them, which leaves per texel and sample the
-// density lookup at the sample's μs. workgroup_id: x = texel block, y = μ, z = r slice.
+// then every invocation adds up its TEXELS_PER_INVOCATION texels over them, which leaves per
+// texel and sample the density lookup at the sample's μs. Each sample read from workgroup
+// memory serves four texels, as in single scattering. workgroup_id: x = texel block, y = μ,
+// z = r slice.
 // #import common/lut_tables.wgsl
 
 @group(3) @binding(0) var delta_multiple_out: texture_storage_3d<rgba32float, write>;
 @group(3) @binding(1) var<storage, read_write> multiple_accumulated: array<vec4<f32>>;
 
-const WORKGROUP_TEXELS: u32 = 64u;
-const SAMPLES_PER_ROUND: u32 = 64u;
+const INVOCATIONS: u32 = 64u;
+const TEXELS_PER_INVOCATION: u32 = 4u;
+// An invocation's texels are INVOCATIONS apart.
+const WORKGROUP_TEXELS: u32 = INVOCATIONS * TEXELS_PER_INVOCATION;
+const SAMPLES_PER_ROUND: u32 = INVOCATIONS;
 
 // One sample of the view ray: T(x, x_i) times its quadrature weight (Simpson's weight · step),
 // its table coordinates (u_μ, u_r), and its radius r_i and distance d_i.
@@ -30,21 +35,35 @@ var<workgroup> view_weight: array<Spectrum4, SAMPLES_PER_ROUND>;
 var<workgroup> sample_u_mu_r: array<vec2<f32>, SAMPLES_PER_ROUND>;
 var<workgroup> radius_distance: array<vec2<f32>, SAMPLES_PER_ROUND>;
 
-@compute @workgroup_size(64, 1, 1)
+// The ν slices of one texel's lookups: ν is the texel's all along the ray, so on a slice of the
+// table unless it was clamped, and then one trilinear lookup a sample does.
+struct TexelSlices {
+    u_nu: f32,
+    first: u32,
+    second: u32,
+    weight: f32,
+}
+
+@compute @workgroup_size(INVOCATIONS, 1, 1)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
     let size = lut.scattering_size;
-    let texel = vec3<u32>(group.x * WORKGROUP_TEXELS + lane, group.y, group.z + lut.r_slice_offset);
+    let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
     // Invocations past the table's end still lay out samples and meet the barriers.
-    let inside = !outside_scattering_table(texel);
-    let c = scattering_texel_coordinates(min(texel, vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u)));
+    var texels: array<vec3<u32>, TEXELS_PER_INVOCATION>;
+    var coordinates: array<ScatteringCoordinates, TEXELS_PER_INVOCATION>;
+    var slices: array<TexelSlices, TEXELS_PER_INVOCATION>;
+    for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+        texels[j] = vec3<u32>(group.x * WORKGROUP_TEXELS + j * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
+        coordinates[j] = scattering_texel_coordinates(min(texels[j], last));
+        let u_nu = scattering_u_nu(coordinates[j].nu);
+        let nu = nu_slices(u_nu);
+        slices[j] = TexelSlices(u_nu, nu.first, min(nu.first + 1u, size.x - 1u), nu.weight);
+    }
+    // The workgroup's ray (r, μ), the same for each of its texels.
+    let c = coordinates[0];
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
-    // ν is the texel's all along the ray: on a slice of the table unless it was clamped, and
-    // then one trilinear lookup a sample does.
-    let u_nu = scattering_u_nu(c.nu);
-    let slices = nu_slices(u_nu);
-    let second_slice = min(slices.first + 1u, size.x - 1u);
-    var radiance = Spectrum4(0.0);
+    var radiance: array<Spectrum4, TEXELS_PER_INVOCATION>;
     for (var round_start = 0u; round_start <= steps; round_start += SAMPLES_PER_ROUND) {
         let i = round_start + lane;
         if (i <= steps) {
@@ -59,24 +78,32 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         let count = min(SAMPLES_PER_ROUND, steps + 1u - round_start);
         for (var k = 0u; k < count; k++) {
             let r_i = radius_distance[k].x;
-            let mu_s_i = clamp_cosine(ratio_or(c.r * c.mu_s + radius_distance[k].y * c.nu, r_i, 1.0));
-            let uvwz = vec4<f32>(u_nu, scattering_u_mu_s(mu_s_i), sample_u_mu_r[k]);
-            var density = scattering_slice(TABLE_DENSITY, slices.first, uvwz);
-            if (slices.weight > 0.0) {
-                density = mix(density, scattering_slice(TABLE_DENSITY, second_slice, uvwz), slices.weight);
+            let d_i = radius_distance[k].y;
+            let u_mu_r = sample_u_mu_r[k];
+            let weight = view_weight[k];
+            for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+                let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
+                let uvwz = vec4<f32>(slices[j].u_nu, scattering_u_mu_s(mu_s_i), u_mu_r);
+                var density = scattering_slice(TABLE_DENSITY, slices[j].first, uvwz);
+                if (slices[j].weight > 0.0) {
+                    density = mix(density, scattering_slice(TABLE_DENSITY, slices[j].second, uvwz), slices[j].weight);
+                }
+                radiance[j] += density * weight;
             }
-            radiance += density * view_weight[k];
         }
         workgroupBarrier();
     }
-    if (!inside) {
-        return;
+    for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+        let texel = texels[j];
+        if (outside_scattering_table(texel)) {
+            continue;
+        }
+        var tail = Spectrum4(0.0);
+        if (lut.geometric_tail == 1u && lut.scattering_order >= 3u) {
+            tail = geometric_tail(radiance[j], textureLoad(delta_multiple_table, texel, 0));
+        }
+        textureStore(delta_multiple_out, texel, radiance[j]);
+        let index = scattering_index(texel);
+        multiple_accumulated[index] += radiance[j] + tail;
     }
-    var tail = Spectrum4(0.0);
-    if (lut.geometric_tail == 1u && lut.scattering_order >= 3u) {
-        tail = geometric_tail(radiance, textureLoad(delta_multiple_table, texel, 0));
-    }
-    textureStore(delta_multiple_out, texel, radiance);
-    let index = scattering_index(texel);
-    multiple_accumulated[index] += radiance + tail;
 }

@@ -9,17 +9,22 @@
 // Every texel of one (μ, r) shares its view ray: the samples' radii, the transmittance from the
 // texel's point to each, the densities there. A workgroup is WORKGROUP_TEXELS texels (ν·μs) of
 // one ray; its invocations first lay out SAMPLES_PER_ROUND samples of the ray in workgroup
-// memory, one each, then every invocation adds up its texel over them, which leaves per texel
-// and sample only what depends on μs and ν: the sun's transmittance (and the phase ratios of
-// the constituents whose phase is not their table's own). workgroup_id: x = texel block, y = μ,
-// z = r slice.
+// memory, one each, then every invocation adds up its TEXELS_PER_INVOCATION texels over them,
+// which leaves per texel and sample only what depends on μs and ν: the sun's transmittance (and
+// the phase ratios of the constituents whose phase is not their table's own). Each sample read
+// from workgroup memory serves four texels: on lavapipe those reads, not the arithmetic, were
+// most of the pass (one texel an invocation: 2.2–2.5 s at the default sizes, four: 1.0–1.2 s).
+// workgroup_id: x = texel block, y = μ, z = r slice.
 // #import common/lut_tables.wgsl
 
 @group(3) @binding(0) var single_a_out: texture_storage_3d<rgba32float, write>;
 @group(3) @binding(1) var single_b_out: texture_storage_3d<rgba32float, write>;
 
-const WORKGROUP_TEXELS: u32 = 64u;
-const SAMPLES_PER_ROUND: u32 = 64u;
+const INVOCATIONS: u32 = 64u;
+const TEXELS_PER_INVOCATION: u32 = 4u;
+// An invocation's texels are INVOCATIONS apart.
+const WORKGROUP_TEXELS: u32 = INVOCATIONS * TEXELS_PER_INVOCATION;
+const SAMPLES_PER_ROUND: u32 = INVOCATIONS;
 
 // One sample of the view ray: T(x, x_i) times its quadrature weight (Simpson's weight · step),
 // alone and times the scattering coefficients of the constituents whose phase is their table's
@@ -30,37 +35,46 @@ var<workgroup> scattered_a: array<Spectrum4, SAMPLES_PER_ROUND>;
 var<workgroup> scattered_b: array<Spectrum4, SAMPLES_PER_ROUND>;
 var<workgroup> geometry: array<vec4<f32>, SAMPLES_PER_ROUND>;
 
-// Whether constituent `index` scatters with its table's own phase, so that its phase ratio is
-// 1 for every ν (Rayleigh-like ones in table A; table B's defining phase in table B).
+// Whether the constituent scatters with its table's own phase, so that its phase ratio is 1
+// for every ν (Rayleigh-like ones in table A; table B's defining phase in table B).
 fn has_table_phase(constituent: Constituent) -> bool {
-    if (constituent.scattering_table == 0u) {
-        return constituent.phase_kind == PHASE_RAYLEIGH;
-    }
-    return constituent.phase_kind == lut.phase_b_kind && constituent.phase_g == lut.phase_b_g;
+    return constituent.phase_is_tables == 1u;
 }
 
-@compute @workgroup_size(64, 1, 1)
+// The atmospheres whose scatterers all have their table's phase (the presets).
+@compute @workgroup_size(INVOCATIONS, 1, 1)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
+    single_scattering(group, lane, false);
+}
+
+// The others (AtmosphereGpu::has_phase_ratios): each of those constituents' phase ratio at each
+// texel's ν in every sample.
+@compute @workgroup_size(INVOCATIONS, 1, 1)
+fn main_with_phase_ratios(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
+    single_scattering(group, lane, true);
+}
+
+// The pass, its ratio loop compiled in only where `with_phase_ratios` (a literal in each entry
+// point, so the driver drops the loop from `main`).
+fn single_scattering(group: vec3<u32>, lane: u32, with_phase_ratios: bool) {
     let size = lut.scattering_size;
-    let texel = vec3<u32>(group.x * WORKGROUP_TEXELS + lane, group.y, group.z + lut.r_slice_offset);
+    let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
     // Invocations past the table's end still lay out samples and meet the barriers.
-    let inside = !outside_scattering_table(texel);
-    let c = scattering_texel_coordinates(min(texel, vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u)));
+    var texels: array<vec3<u32>, TEXELS_PER_INVOCATION>;
+    var coordinates: array<ScatteringCoordinates, TEXELS_PER_INVOCATION>;
+    for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+        texels[j] = vec3<u32>(group.x * WORKGROUP_TEXELS + j * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
+        coordinates[j] = scattering_texel_coordinates(min(texels[j], last));
+    }
+    // The workgroup's ray (r, μ), the same for each of its texels.
+    let c = coordinates[0];
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
     let bottom = atmosphere.bottom_radius_km;
-    // Whether some scattering constituent's phase is not its table's: then its ratio at this
-    // texel's ν enters every sample (none does in the presets).
-    var any_ratio = false;
-    for (var index = 0u; index < atmosphere.constituent_count; index++) {
-        let constituent = atmosphere.constituents[index];
-        any_ratio = any_ratio || (!has_table_phase(constituent) && any(constituent.scattering_per_km != Spectrum4(0.0)));
-    }
-    var sum_a = Spectrum4(0.0);
-    var sum_b = Spectrum4(0.0);
+    var sum_a: array<Spectrum4, TEXELS_PER_INVOCATION>;
+    var sum_b: array<Spectrum4, TEXELS_PER_INVOCATION>;
     for (var round_start = 0u; round_start <= steps; round_start += SAMPLES_PER_ROUND) {
-        // Lay out the round's samples, one per invocation (r and μ are the workgroup's, so
-        // every invocation computes the same ray).
+        // Lay out the round's samples, one per invocation.
         let i = round_start + lane;
         if (i <= steps) {
             let d_i = f32(i) * dx;
@@ -86,27 +100,34 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         }
         workgroupBarrier();
         let count = min(SAMPLES_PER_ROUND, steps + 1u - round_start);
-        let r_mu_s = c.r * c.mu_s;
         for (var k = 0u; k < count; k++) {
             let sample = geometry[k];
-            let sun = transmittance_to_sun(sample.x, clamp_cosine(r_mu_s * sample.y + c.nu * sample.z));
-            sum_a += sun * scattered_a[k];
-            sum_b += sun * scattered_b[k];
+            let a = scattered_a[k];
+            let b = scattered_b[k];
+            for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+                let mu_s_i = clamp_cosine(c.r * coordinates[j].mu_s * sample.y + coordinates[j].nu * sample.z);
+                let sun = transmittance_to_sun(sample.x, mu_s_i);
+                sum_a[j] += sun * a;
+                sum_b[j] += sun * b;
+            }
         }
-        // The constituents whose phase is not their table's, with their ratio at this ν: a loop
-        // of their own, which atmospheres without them skip.
-        if (any_ratio) {
+        // The constituents whose phase is not their table's, with their ratio at each texel's
+        // ν: a loop of their own.
+        if (with_phase_ratios) {
             for (var k = 0u; k < count; k++) {
                 let sample = geometry[k];
-                let light = view_weight[k] * transmittance_to_sun(sample.x, clamp_cosine(r_mu_s * sample.y + c.nu * sample.z));
-                for (var index = 0u; index < atmosphere.constituent_count; index++) {
-                    let constituent = atmosphere.constituents[index];
-                    if (!has_table_phase(constituent)) {
-                        let scattering = constituent.scattering_per_km * constituent_density(index, sample.x - bottom) * phase_ratio_to_table(index, c.nu);
-                        if (constituent.scattering_table == 0u) {
-                            sum_a += light * scattering;
-                        } else {
-                            sum_b += light * scattering;
+                for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+                    let mu_s_i = clamp_cosine(c.r * coordinates[j].mu_s * sample.y + coordinates[j].nu * sample.z);
+                    let light = view_weight[k] * transmittance_to_sun(sample.x, mu_s_i);
+                    for (var index = 0u; index < atmosphere.constituent_count; index++) {
+                        let constituent = atmosphere.constituents[index];
+                        if (!has_table_phase(constituent)) {
+                            let scattering = constituent.scattering_per_km * constituent_density(index, sample.x - bottom) * phase_ratio_to_table(index, coordinates[j].nu);
+                            if (constituent.scattering_table == 0u) {
+                                sum_a[j] += light * scattering;
+                            } else {
+                                sum_b[j] += light * scattering;
+                            }
                         }
                     }
                 }
@@ -114,12 +135,14 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         }
         workgroupBarrier();
     }
-    if (!inside) {
-        return;
-    }
-    textureStore(single_a_out, texel, sum_a);
-    // Table B is a one-texel placeholder where no constituent of it scatters.
-    if (all(texel < textureDimensions(single_b_out))) {
-        textureStore(single_b_out, texel, sum_b);
+    for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+        if (outside_scattering_table(texels[j])) {
+            continue;
+        }
+        textureStore(single_a_out, texels[j], sum_a[j]);
+        // Table B is a one-texel placeholder where no constituent of it scatters.
+        if (all(texels[j] < textureDimensions(single_b_out))) {
+            textureStore(single_b_out, texels[j], sum_b[j]);
+        }
     }
 }

@@ -38,7 +38,7 @@ fn optical_depth_to_top(r: Length, mu: Number, start_altitude: Length) -> Spectr
     // Samples 0..=up_steps go up, the next down_steps + 1 (none for a ray that starts at its
     // lowest point) go down.
     let samples = up_steps + 1u + select(0u, down_steps + 1u, down_steps > 0u);
-    var depth = Spectrum4(0.0);
+    var column = column_start();
     for (var k = 0u; k < samples; k++) {
         let up = k <= up_steps;
         let i = select(k - up_steps - 1u, k, up);
@@ -47,9 +47,9 @@ fn optical_depth_to_top(r: Length, mu: Number, start_altitude: Length) -> Spectr
         let u = f32(i) / part_steps;
         let weight = select(1.0, 0.5, i == 0u || f32(i) == part_steps);
         let d = lowest + span * u * u;
-        depth += extinction_along_ray(altitude_along(r, mu, start_altitude, d)) * (weight * 2.0 * abs(span) * u / part_steps);
+        column = column_add(column, altitude_along(r, mu, start_altitude, d), weight * 2.0 * abs(span) * u / part_steps);
     }
-    return depth;
+    return optical_depth_of_column(column);
 }
 
 // One invocation a texel, a workgroup 64 texels of one row; y covers the step's rows from

@@ -36,7 +36,9 @@ struct Constituent {
     layer_count: u32,
     // Which single-scattering table holds it: 0 (A, Rayleigh phase at lookup) or 1 (B).
     scattering_table: u32,
-    _padding0: u32,
+    // 1 when its phase is its table's render-time phase (Rayleigh for A, LutLayout.phase_b for
+    // B): its phase ratio is 1 at every ν.
+    phase_is_tables: u32,
     _padding1: u32,
     _padding2: u32,
 }

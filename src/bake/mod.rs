@@ -1146,6 +1146,8 @@ impl Baker {
         } else {
             specialise::extinction_module(&atmosphere_gpu.params)
         });
+        self.pipelines
+            .set_phase_ratios(atmosphere_gpu.has_phase_ratios());
         self.atmosphere_buffers = Some(AtmosphereBuffers::new(device, &atmosphere_gpu));
         self.layout = Some(layout);
         self.tables = Some(tables);
@@ -1266,10 +1268,10 @@ impl Baker {
                     ],
                     ..Default::default()
                 };
-                // A workgroup is 64 texels (ν·μs) of one (μ, r) ray.
+                // A workgroup is 256 texels (ν·μs) of one (μ, r) ray.
                 run(
                     Pass::SingleScattering,
-                    ((nu * mu_s).div_ceil(64), mu, count),
+                    ((nu * mu_s).div_ceil(256), mu, count),
                     bindings,
                     encoder,
                 )?;
@@ -1354,10 +1356,10 @@ impl Baker {
                         irradiance,
                         encoder,
                     )?,
-                    // A workgroup is 64 texels (ν·μs) of one (μ, r) ray.
+                    // A workgroup is 256 texels (ν·μs) of one (μ, r) ray.
                     OrderPart::Multiple { count, .. } => run(
                         Pass::MultipleScattering,
-                        ((nu * mu_s).div_ceil(64), mu, count),
+                        ((nu * mu_s).div_ceil(256), mu, count),
                         multiple,
                         encoder,
                     )?,

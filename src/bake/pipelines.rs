@@ -126,6 +126,9 @@ pub struct BakePipelines {
     /// (`specialise::extinction_module` of the atmosphere being baked; empty: the general
     /// form of `shaders/common/extinction_of_atmosphere.wgsl`).
     extinction_module: String,
+    /// Whether the single-scattering pass runs its entry point with phase ratios
+    /// (`AtmosphereGpu::has_phase_ratios` of the atmosphere being baked).
+    phase_ratios: bool,
 }
 
 impl BakePipelines {
@@ -168,6 +171,18 @@ impl BakePipelines {
             placeholder_3d: gpu::placeholder_texture(device, wgpu::TextureDimension::D3),
             placeholder_buffer,
             extinction_module: String::new(),
+            phase_ratios: false,
+        }
+    }
+
+    /// Runs the single-scattering pass with the phase ratios of its constituents whose phase is
+    /// not their table's (`main_with_phase_ratios`) or without (`main`); its pipeline is made
+    /// again when the choice changed.
+    pub fn set_phase_ratios(&mut self, phase_ratios: bool) {
+        if phase_ratios != self.phase_ratios {
+            self.passes
+                .retain(|(pass, _, _)| *pass != Pass::SingleScattering);
+            self.phase_ratios = phase_ratios;
         }
     }
 
@@ -233,10 +248,15 @@ impl BakePipelines {
             } else {
                 Vec::new()
             };
+        let entry_point = if pass == Pass::SingleScattering && self.phase_ratios {
+            "main_with_phase_ratios"
+        } else {
+            "main"
+        };
         let pipeline = gpu::compute_pipeline_composed(
             device,
             &name,
-            "main",
+            entry_point,
             &layouts,
             &[],
             gpu::shader::Composition::for_device(device),

@@ -47,8 +47,12 @@ pub struct ConstituentGpu {
     pub layer_count: u32,
     /// Single-scattering table that holds it: 0 (A, Rayleigh phase at lookup) or 1 (B).
     pub scattering_table: u32,
+    /// 1 when its phase function is its table's render-time phase (Rayleigh for A,
+    /// [`table_b_phase`] for B), so its phase ratio is 1 at every ν; else 0
+    /// ([`phase_is_tables`]).
+    pub phase_is_tables: u32,
     /// WGSL's 16-byte alignment of the array's elements.
-    pub _padding: [u32; 3],
+    pub _padding: [u32; 2],
 }
 
 /// The whole atmosphere as one uniform block. WGSL: `AtmosphereParams`: the planet and the sun,
@@ -90,6 +94,23 @@ pub fn scattering_table_of(phase: crate::atmosphere::PhaseFunction) -> u32 {
         PhaseFunction::Rayleigh | PhaseFunction::Isotropic => 0,
         PhaseFunction::CornetteShanks { .. } | PhaseFunction::HenyeyGreenstein { .. } => 1,
     }
+}
+
+/// Whether a constituent of phase `phase` scatters with the render-time phase of its table, given
+/// table B's (`phase_b`, [`table_b_phase`]): then the single-scattering pass adds it without a
+/// phase ratio; any other that scatters needs the ratio at every texel's ν
+/// ([`AtmosphereGpu::has_phase_ratios`]). Compared as the GPU holds the phases (code and f32 g).
+pub fn phase_is_tables(
+    phase: crate::atmosphere::PhaseFunction,
+    phase_b: crate::atmosphere::PhaseFunction,
+) -> bool {
+    let table_phase = if scattering_table_of(phase) == 0 {
+        crate::atmosphere::PhaseFunction::Rayleigh
+    } else {
+        phase_b
+    };
+    phase.gpu_code() == table_phase.gpu_code()
+        && phase.asymmetry() as f32 == table_phase.asymmetry() as f32
 }
 
 /// The render-time phase function of table B: that of the first constituent stored in it with a
@@ -228,6 +249,7 @@ impl AtmosphereGpu {
             sun_angular_radius_rad: atmosphere.sun_angular_radius_rad as f32,
             ..Default::default()
         };
+        let phase_b = table_b_phase(atmosphere);
         let mut layer_count = 0;
         for (slot, constituent) in params.constituents.iter_mut().zip(&atmosphere.constituents) {
             let layers = &constituent.profile.layers;
@@ -250,7 +272,8 @@ impl AtmosphereGpu {
                 first_layer: layer_count as u32,
                 layer_count: layers.len() as u32,
                 scattering_table: scattering_table_of(constituent.phase),
-                _padding: [0; 3],
+                phase_is_tables: phase_is_tables(constituent.phase, phase_b) as u32,
+                _padding: [0; 2],
             };
             for (layer_slot, layer) in params.layers[layer_count..].iter_mut().zip(layers) {
                 *layer_slot = DensityLayerGpu {
@@ -267,6 +290,21 @@ impl AtmosphereGpu {
             params.constituent_count += 1;
         }
         AtmosphereGpu { params }
+    }
+
+    /// Whether some constituent that scatters in these channels has a phase other than its
+    /// table's ([`phase_is_tables`]): then the single-scattering pass runs its entry point with
+    /// the phase ratios (`main_with_phase_ratios`), a loop the presets never need and whose mere
+    /// presence slowed the pass by half on lavapipe.
+    pub fn has_phase_ratios(&self) -> bool {
+        let count = (self.params.constituent_count as usize).min(self.params.constituents.len());
+        self.params.constituents[..count].iter().any(|constituent| {
+            constituent.phase_is_tables == 0
+                && constituent
+                    .scattering_per_km
+                    .iter()
+                    .any(|&value| value != 0.0)
+        })
     }
 }
 
@@ -314,6 +352,10 @@ pub fn mirrored_layouts() -> Vec<crate::gpu::uniforms::MirroredLayout> {
                 (
                     "scattering_table",
                     offset_of!(ConstituentGpu, scattering_table),
+                ),
+                (
+                    "phase_is_tables",
+                    offset_of!(ConstituentGpu, phase_is_tables),
                 ),
             ],
         ),

@@ -1178,8 +1178,10 @@ fn the_sun_aligned_density_is_as_close_to_a_converged_grid_as_the_view_aligned_o
 #[test]
 fn the_transmittance_pass_compiled_for_its_atmosphere_bakes_the_general_passes_table() {
     // skylut::bake::specialise writes each profile's layers as literals in the transmittance
-    // pass; the same f32 operations in the same order as the general pass, which reads them
-    // from the uniform: the presets and the hard cases' atmospheres, one bake each way.
+    // pass and sums one column density per constituent, where the general pass reads the
+    // profiles from the uniform and sums the extinction: the same densities, added up in
+    // another order, so the depths differ by f32 rounding alone (a few units in the sixth digit
+    // over 500 samples): the presets and the hard cases' atmospheres, one bake each way.
     let Some(context) = context() else { return };
     let settings = BakeSettings {
         scattering_size: [2, 4, 8, 4],
@@ -1219,7 +1221,7 @@ fn the_transmittance_pass_compiled_for_its_atmosphere_bakes_the_general_passes_t
                 let difference = (x[channel] as f64 - y[channel] as f64).abs()
                     / (y[channel] as f64).abs().max(1e-30);
                 assert!(
-                    x[channel].is_finite() && difference <= 1e-6,
+                    x[channel].is_finite() && difference <= 1e-5,
                     "{name}: channel {channel}: {} against the general {}",
                     x[channel],
                     y[channel]
