@@ -842,8 +842,9 @@ impl Baker {
     }
 
     /// Whether later bakes compile the transmittance pass for their atmosphere, its density
-    /// profiles as literals ([`specialise::extinction_module`], the default: 3× faster on
-    /// lavapipe, a pipeline made again when a profile changes), or read the profiles from the
+    /// profiles as literals ([`specialise::extinction_module`], the default: on lavapipe at the
+    /// default sizes 39–46 ms against the general pass's 545–572 ms, a pipeline made again when
+    /// a profile changes), or read the profiles from the
     /// uniform as every other pass does (no pipeline made again). The tables are the same.
     pub fn set_specialised(&mut self, specialised: bool) {
         self.general = !specialised;
