@@ -12,21 +12,22 @@
 // order 2 has none, so the tail starts at 3 orders).
 //
 // Every texel of one (μ, r) shares its view ray: the transmittance to each sample, and where
-// each sample lies in the table's μ and r. A workgroup is WORKGROUP_TEXELS texels (ν·μs) of one
+// each sample lies in the table's μ and r. A workgroup is INVOCATIONS · TEXELS_PER_INVOCATION texels (ν·μs) of one
 // ray; its invocations first lay out SAMPLES_PER_ROUND samples in workgroup memory, one each,
 // then every invocation adds up its TEXELS_PER_INVOCATION texels over them, which leaves per
 // texel and sample the density lookup at the sample's μs. Each sample read from workgroup
-// memory serves four texels, as in single scattering. workgroup_id: x = texel block, y = μ,
+// memory serves up to four texels, as in single scattering. workgroup_id: x = texel block, y = μ,
 // z = r slice.
 // #import common/lut_tables.wgsl
+// #import common/scattering_variant.wgsl
 
 @group(3) @binding(0) var delta_multiple_out: texture_storage_3d<rgba32float, write>;
 @group(3) @binding(1) var<storage, read_write> multiple_accumulated: array<vec4<f32>>;
 
 const INVOCATIONS: u32 = 64u;
-const TEXELS_PER_INVOCATION: u32 = 4u;
-// An invocation's texels are INVOCATIONS apart.
-const WORKGROUP_TEXELS: u32 = INVOCATIONS * TEXELS_PER_INVOCATION;
+const MAX_TEXELS_PER_INVOCATION: u32 = 4u;
+// An invocation's TEXELS_PER_INVOCATION texels (common/scattering_variant.wgsl, at most
+// MAX_TEXELS_PER_INVOCATION) are INVOCATIONS apart.
 const SAMPLES_PER_ROUND: u32 = INVOCATIONS;
 
 // One sample of the view ray: T(x, x_i) times its quadrature weight (Simpson's weight · step),
@@ -49,11 +50,11 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let size = lut.scattering_size;
     let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
     // Invocations past the table's end still lay out samples and meet the barriers.
-    var texels: array<vec3<u32>, TEXELS_PER_INVOCATION>;
-    var coordinates: array<ScatteringCoordinates, TEXELS_PER_INVOCATION>;
-    var slices: array<TexelSlices, TEXELS_PER_INVOCATION>;
+    var texels: array<vec3<u32>, MAX_TEXELS_PER_INVOCATION>;
+    var coordinates: array<ScatteringCoordinates, MAX_TEXELS_PER_INVOCATION>;
+    var slices: array<TexelSlices, MAX_TEXELS_PER_INVOCATION>;
     for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
-        texels[j] = vec3<u32>(group.x * WORKGROUP_TEXELS + j * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
+        texels[j] = vec3<u32>((group.x * TEXELS_PER_INVOCATION + j) * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
         coordinates[j] = scattering_texel_coordinates(min(texels[j], last));
         let u_nu = scattering_u_nu(coordinates[j].nu);
         let nu = nu_slices(u_nu);
@@ -63,7 +64,7 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let c = coordinates[0];
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
-    var radiance: array<Spectrum4, TEXELS_PER_INVOCATION>;
+    var radiance: array<Spectrum4, MAX_TEXELS_PER_INVOCATION>;
     for (var round_start = 0u; round_start <= steps; round_start += SAMPLES_PER_ROUND) {
         let i = round_start + lane;
         if (i <= steps) {

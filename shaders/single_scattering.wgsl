@@ -7,23 +7,24 @@
 // rgb, and in alpha B's first channel when lut.mie_in_alpha is 1, else A's fourth channel).
 //
 // Every texel of one (μ, r) shares its view ray: the samples' radii, the transmittance from the
-// texel's point to each, the densities there. A workgroup is WORKGROUP_TEXELS texels (ν·μs) of
+// texel's point to each, the densities there. A workgroup is INVOCATIONS · TEXELS_PER_INVOCATION texels (ν·μs) of
 // one ray; its invocations first lay out SAMPLES_PER_ROUND samples of the ray in workgroup
 // memory, one each, then every invocation adds up its TEXELS_PER_INVOCATION texels over them,
 // which leaves per texel and sample only what depends on μs and ν: the sun's transmittance (and
 // the phase ratios of the constituents whose phase is not their table's own). Each sample read
-// from workgroup memory serves four texels: on lavapipe those reads, not the arithmetic, were
+// from workgroup memory serves up to four texels: on lavapipe those reads, not the arithmetic, were
 // most of the pass (one texel an invocation: 2.2–2.5 s at the default sizes, four: 1.0–1.2 s).
 // workgroup_id: x = texel block, y = μ, z = r slice.
 // #import common/lut_tables.wgsl
+// #import common/scattering_variant.wgsl
 
 @group(3) @binding(0) var single_a_out: texture_storage_3d<rgba32float, write>;
 @group(3) @binding(1) var single_b_out: texture_storage_3d<rgba32float, write>;
 
 const INVOCATIONS: u32 = 64u;
-const TEXELS_PER_INVOCATION: u32 = 4u;
-// An invocation's texels are INVOCATIONS apart.
-const WORKGROUP_TEXELS: u32 = INVOCATIONS * TEXELS_PER_INVOCATION;
+const MAX_TEXELS_PER_INVOCATION: u32 = 4u;
+// An invocation's TEXELS_PER_INVOCATION texels (common/scattering_variant.wgsl, at most
+// MAX_TEXELS_PER_INVOCATION) are INVOCATIONS apart.
 const SAMPLES_PER_ROUND: u32 = INVOCATIONS;
 
 // One sample of the view ray: T(x, x_i) times its quadrature weight (Simpson's weight · step),
@@ -41,29 +42,15 @@ fn has_table_phase(constituent: Constituent) -> bool {
     return constituent.phase_is_tables == 1u;
 }
 
-// The atmospheres whose scatterers all have their table's phase (the presets).
 @compute @workgroup_size(INVOCATIONS, 1, 1)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
-    single_scattering(group, lane, false);
-}
-
-// The others (AtmosphereGpu::has_phase_ratios): each of those constituents' phase ratio at each
-// texel's ν in every sample.
-@compute @workgroup_size(INVOCATIONS, 1, 1)
-fn main_with_phase_ratios(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
-    single_scattering(group, lane, true);
-}
-
-// The pass, its ratio loop compiled in only where `with_phase_ratios` (a literal in each entry
-// point, so the driver drops the loop from `main`).
-fn single_scattering(group: vec3<u32>, lane: u32, with_phase_ratios: bool) {
     let size = lut.scattering_size;
     let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
     // Invocations past the table's end still lay out samples and meet the barriers.
-    var texels: array<vec3<u32>, TEXELS_PER_INVOCATION>;
-    var coordinates: array<ScatteringCoordinates, TEXELS_PER_INVOCATION>;
+    var texels: array<vec3<u32>, MAX_TEXELS_PER_INVOCATION>;
+    var coordinates: array<ScatteringCoordinates, MAX_TEXELS_PER_INVOCATION>;
     for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
-        texels[j] = vec3<u32>(group.x * WORKGROUP_TEXELS + j * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
+        texels[j] = vec3<u32>((group.x * TEXELS_PER_INVOCATION + j) * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
         coordinates[j] = scattering_texel_coordinates(min(texels[j], last));
     }
     // The workgroup's ray (r, μ), the same for each of its texels.
@@ -71,8 +58,8 @@ fn single_scattering(group: vec3<u32>, lane: u32, with_phase_ratios: bool) {
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
     let bottom = atmosphere.bottom_radius_km;
-    var sum_a: array<Spectrum4, TEXELS_PER_INVOCATION>;
-    var sum_b: array<Spectrum4, TEXELS_PER_INVOCATION>;
+    var sum_a: array<Spectrum4, MAX_TEXELS_PER_INVOCATION>;
+    var sum_b: array<Spectrum4, MAX_TEXELS_PER_INVOCATION>;
     for (var round_start = 0u; round_start <= steps; round_start += SAMPLES_PER_ROUND) {
         // Lay out the round's samples, one per invocation.
         let i = round_start + lane;
@@ -113,7 +100,7 @@ fn single_scattering(group: vec3<u32>, lane: u32, with_phase_ratios: bool) {
         }
         // The constituents whose phase is not their table's, with their ratio at each texel's
         // ν: a loop of their own.
-        if (with_phase_ratios) {
+        if (WITH_PHASE_RATIOS) {
             for (var k = 0u; k < count; k++) {
                 let sample = geometry[k];
                 for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {

@@ -1147,8 +1147,10 @@ impl Baker {
         } else {
             specialise::extinction_module(&atmosphere_gpu.params)
         });
-        self.pipelines
-            .set_phase_ratios(atmosphere_gpu.has_phase_ratios());
+        self.pipelines.set_scattering_variant(
+            atmosphere_gpu.has_phase_ratios(),
+            settings.scattering_size[0] * settings.scattering_size[1],
+        );
         self.atmosphere_buffers = Some(AtmosphereBuffers::new(device, &atmosphere_gpu));
         self.layout = Some(layout);
         self.tables = Some(tables);
@@ -1213,6 +1215,9 @@ impl Baker {
                 .expect("the pass's buffer is in the inventory")
         };
         let [nu, mu_s, mu, _] = settings.scattering_size;
+        // The single- and multiple-scattering passes: workgroups of one (μ, r) ray each, as
+        // many per ν·μs row as their compiled texels per invocation need.
+        let row_workgroups = self.pipelines.row_split().workgroups;
         let irradiance_groups = (
             settings.irradiance_size[0].div_ceil(8),
             settings.irradiance_size[1].div_ceil(8),
@@ -1269,10 +1274,9 @@ impl Baker {
                     ],
                     ..Default::default()
                 };
-                // A workgroup is 256 texels (ν·μs) of one (μ, r) ray.
                 run(
                     Pass::SingleScattering,
-                    ((nu * mu_s).div_ceil(256), mu, count),
+                    (row_workgroups, mu, count),
                     bindings,
                     encoder,
                 )?;
@@ -1357,10 +1361,9 @@ impl Baker {
                         irradiance,
                         encoder,
                     )?,
-                    // A workgroup is 256 texels (ν·μs) of one (μ, r) ray.
                     OrderPart::Multiple { count, .. } => run(
                         Pass::MultipleScattering,
-                        ((nu * mu_s).div_ceil(256), mu, count),
+                        (row_workgroups, mu, count),
                         multiple,
                         encoder,
                     )?,

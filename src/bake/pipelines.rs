@@ -126,9 +126,42 @@ pub struct BakePipelines {
     /// (`specialise::extinction_module` of the atmosphere being baked; empty: the general
     /// form of `shaders/common/extinction_of_atmosphere.wgsl`).
     extinction_module: String,
-    /// Whether the single-scattering pass runs its entry point with phase ratios
+    /// Whether the single-scattering pass is compiled with its phase ratios' loop
     /// (`AtmosphereGpu::has_phase_ratios` of the atmosphere being baked).
     phase_ratios: bool,
+    /// How the single- and multiple-scattering passes cover a ν·μs row of the table being baked.
+    row_split: RowSplit,
+}
+
+/// How the single- and multiple-scattering passes cover one ν·μs row of the scattering table (the
+/// texels of one view ray): workgroups of [`SCATTERING_INVOCATIONS`] invocations, each adding up
+/// `texels_per_invocation` texels (`TEXELS_PER_INVOCATION` of the generated
+/// `common/scattering_variant.wgsl`, 1 to 4) over
+/// the ray's samples, which the workgroup lays out once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RowSplit {
+    /// Workgroups per row.
+    pub workgroups: u32,
+    /// Texels per invocation.
+    pub texels_per_invocation: u32,
+}
+
+/// Invocations of a single- or multiple-scattering workgroup (`INVOCATIONS` in their WGSL).
+pub const SCATTERING_INVOCATIONS: u32 = 64;
+
+impl RowSplit {
+    /// The fewest workgroups of at most four texels an invocation that cover `row` texels, with
+    /// the texels per invocation then as few as cover it: 256 → 1 × 4, 128 → 1 × 2, 512 → 2 × 4,
+    /// 320 → 2 × 3.
+    pub fn of_row(row: u32) -> RowSplit {
+        let workgroups = row.div_ceil(SCATTERING_INVOCATIONS * 4).max(1);
+        RowSplit {
+            workgroups,
+            texels_per_invocation: row
+                .div_ceil(SCATTERING_INVOCATIONS * workgroups)
+                .clamp(1, 4),
+        }
+    }
 }
 
 impl BakePipelines {
@@ -172,18 +205,32 @@ impl BakePipelines {
             placeholder_buffer,
             extinction_module: String::new(),
             phase_ratios: false,
+            row_split: RowSplit::of_row(256),
         }
     }
 
-    /// Runs the single-scattering pass with the phase ratios of its constituents whose phase is
-    /// not their table's (`main_with_phase_ratios`) or without (`main`); its pipeline is made
-    /// again when the choice changed.
-    pub fn set_phase_ratios(&mut self, phase_ratios: bool) {
+    /// Compiles the single-scattering pass with the phase ratios of its constituents whose phase
+    /// is not their table's, or without (`WITH_PHASE_RATIOS`), and both scattering
+    /// passes for rows of `row` texels ([`RowSplit::of_row`]); a pipeline is made again when
+    /// what it was compiled for changed.
+    pub fn set_scattering_variant(&mut self, phase_ratios: bool, row: u32) {
+        let row_split = RowSplit::of_row(row);
+        if row_split != self.row_split {
+            self.passes.retain(|(pass, _, _)| {
+                !matches!(pass, Pass::SingleScattering | Pass::MultipleScattering)
+            });
+            self.row_split = row_split;
+        }
         if phase_ratios != self.phase_ratios {
             self.passes
                 .retain(|(pass, _, _)| *pass != Pass::SingleScattering);
             self.phase_ratios = phase_ratios;
         }
+    }
+
+    /// How the scattering passes compiled now cover a row.
+    pub fn row_split(&self) -> RowSplit {
+        self.row_split
     }
 
     /// Composes the transmittance pass with `module` from now on
@@ -239,24 +286,24 @@ impl BakePipelines {
             &outputs,
         ];
         let name = format!("{}.wgsl", pass.name());
-        let generated: Vec<(&str, &str)> =
-            if pass == Pass::Transmittance && !self.extinction_module.is_empty() {
-                vec![(
-                    super::specialise::EXTINCTION_FILE,
-                    self.extinction_module.as_str(),
-                )]
-            } else {
-                Vec::new()
-            };
-        let entry_point = if pass == Pass::SingleScattering && self.phase_ratios {
-            "main_with_phase_ratios"
-        } else {
-            "main"
+        let variant = super::specialise::scattering_variant_module(
+            self.row_split.texels_per_invocation,
+            self.phase_ratios,
+        );
+        let generated: Vec<(&str, &str)> = match pass {
+            Pass::Transmittance if !self.extinction_module.is_empty() => vec![(
+                super::specialise::EXTINCTION_FILE,
+                self.extinction_module.as_str(),
+            )],
+            Pass::SingleScattering | Pass::MultipleScattering => {
+                vec![(super::specialise::SCATTERING_VARIANT_FILE, variant.as_str())]
+            }
+            _ => Vec::new(),
         };
         let pipeline = gpu::compute_pipeline_composed(
             device,
             &name,
-            entry_point,
+            "main",
             &layouts,
             &[],
             gpu::shader::Composition::for_device(device),
