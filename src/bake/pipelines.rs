@@ -136,8 +136,8 @@ pub struct BakePipelines {
 /// How the single- and multiple-scattering passes cover one ν·μs row of the scattering table (the
 /// texels of one view ray): workgroups of [`SCATTERING_INVOCATIONS`] invocations, each adding up
 /// `texels_per_invocation` texels (`TEXELS_PER_INVOCATION` of the generated
-/// `common/scattering_variant.wgsl`, 1 to 4) over
-/// the ray's samples, which the workgroup lays out once.
+/// `common/scattering_variant.wgsl`, 1 to 4) over the ray's samples, which the workgroup lays
+/// out once.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RowSplit {
     /// Workgroups per row.

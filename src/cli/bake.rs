@@ -106,14 +106,16 @@ pub fn run(
             }
         }
         Some(folder) => {
-            let manifest = files::export(&set, &folder)?;
+            let bar = super::progress::FileBar::new("export");
+            let manifest = files::export_observed(&set, &folder, &mut |file| bar.observe(file))?;
+            bar.finish();
             for entry in &manifest.tables {
                 println!("wrote {} ({} × {} px, {} slice(s), {} bytes)", folder.join(&entry.file).display(), entry.layout.image_width, entry.layout.image_height, entry.layout.slices, entry.bytes);
             }
             println!("wrote {}", folder.join(files::MANIFEST_NAME).display());
         }
         // Without --out the set goes to the table cache, where render, view and query find it.
-        None => match crate::lut::cache::store(&scene, &set) {
+        None => match store_in_cache(&scene, &set) {
             Some(entry) => println!("stored in the table cache: {}", entry.display()),
             None => eprintln!("not stored: the table cache has no folder here or cannot be written (see the warning above); --out DIR exports the set"),
         },
@@ -193,4 +195,13 @@ fn bake_printing_steps(
         wall
     );
     Ok(report)
+}
+
+/// Stores `set`, baked for `scene`, in the table cache, showing its files' progress; the entry
+/// it went to.
+fn store_in_cache(scene: &crate::scene::Scene, set: &TableSet) -> Option<std::path::PathBuf> {
+    let bar = super::progress::FileBar::new("cache");
+    let entry = crate::lut::cache::store_observed(scene, set, &mut |file| bar.observe(file));
+    bar.finish();
+    entry
 }

@@ -267,7 +267,9 @@ pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
         bail!("--tables answers from the exported set alone: give it without a scene, --reference or --orders");
     }
     let csv = if let Some(folder) = &options.tables {
-        let set = crate::lut::files::import(folder)?;
+        let files = super::progress::FileBar::new("import");
+        let set = crate::lut::files::import_observed(folder, &mut |file| files.observe(file))?;
+        files.finish();
         sample_csv(&set.data, set.provenance.atmosphere.bottom_radius_m, &rays)
     } else if options.reference {
         reference_csv(

@@ -158,7 +158,10 @@ pub fn render_to(
     let set = match &tables {
         Some(folder) => {
             println!("tables: imported from {}", folder.display());
-            Some(crate::lut::files::import(folder)?)
+            let files = super::progress::FileBar::new("import");
+            let set = crate::lut::files::import_observed(folder, &mut |file| files.observe(file))?;
+            files.finish();
+            Some(set)
         }
         // Baked by the render itself, on the device (no read-back), and not stored.
         None if no_cache => {
@@ -166,7 +169,15 @@ pub fn render_to(
             None
         }
         None => {
-            match crate::lut::cache::load_or_bake(context, scene, &mut |step| bar.observe(step))? {
+            let files = super::progress::FileBar::new("cache");
+            let loaded = crate::lut::cache::load_or_bake(
+                context,
+                scene,
+                &mut |step| bar.observe(step),
+                &mut |file| files.observe(file),
+            )?;
+            files.finish();
+            match loaded {
                 (set, crate::lut::cache::Origin::Cache(folder)) => {
                     println!("tables: from the cache, {}", folder.display());
                     Some(set)

@@ -293,9 +293,9 @@ impl AtmosphereGpu {
     }
 
     /// Whether some constituent that scatters in these channels has a phase other than its
-    /// table's ([`phase_is_tables`]): then the single-scattering pass runs its entry point with
-    /// the phase ratios (`main_with_phase_ratios`), a loop the presets never need and whose mere
-    /// presence slowed the pass by half on lavapipe.
+    /// table's ([`phase_is_tables`]): then the single-scattering pass is compiled with its phase
+    /// ratios' loop (`WITH_PHASE_RATIOS` in `common/scattering_variant.wgsl`), which the presets
+    /// never need and whose mere presence slowed the pass by half on lavapipe.
     pub fn has_phase_ratios(&self) -> bool {
         let count = (self.params.constituent_count as usize).min(self.params.constituents.len());
         self.params.constituents[..count].iter().any(|constituent| {

@@ -62,8 +62,16 @@ pub fn has_entry(scene: &Scene) -> bool {
 /// `scene`'s tables from the cache, when a set that imports cleanly and was baked for exactly
 /// this atmosphere and these settings is there; with the folder it came from.
 pub fn load(scene: &Scene) -> Option<(TableSet, PathBuf)> {
+    load_observed(scene, &mut |_| {})
+}
+
+/// [`load`], calling `observe` after each table's file is read.
+pub fn load_observed(
+    scene: &Scene,
+    observe: &mut dyn FnMut(files::FileProgress<'_>),
+) -> Option<(TableSet, PathBuf)> {
     let entry = entry(scene).filter(|entry| entry.join(files::MANIFEST_NAME).is_file())?;
-    match files::import(&entry) {
+    match files::import_observed(&entry, observe) {
         Ok(set)
             if set.provenance.atmosphere == scene.atmosphere
                 && set.provenance.bake == BakeSettings::from_scene(scene) =>
@@ -86,23 +94,34 @@ pub fn load(scene: &Scene) -> Option<(TableSet, PathBuf)> {
 
 /// The tables of `scene`: from the cache when a valid set is there, else baked (and stored in
 /// the cache when it has a folder; a cache that cannot be written only costs the next bake).
+/// `observe` sees the bake's steps, `observe_files` each table file read or written.
 pub fn load_or_bake(
     context: &GpuContext,
     scene: &Scene,
     observe: &mut dyn FnMut(crate::bake::BakeProgress<'_>),
+    observe_files: &mut dyn FnMut(files::FileProgress<'_>),
 ) -> anyhow::Result<(TableSet, Origin)> {
-    if let Some((set, entry)) = load(scene) {
+    if let Some((set, entry)) = load_observed(scene, observe_files) {
         return Ok((set, Origin::Cache(entry)));
     }
     let set = files::bake_set(context, scene, observe)?;
-    let cached_in = store(scene, &set);
+    let cached_in = store_observed(scene, &set, observe_files);
     Ok((set, Origin::Baked { cached_in }))
 }
 
 /// Stores `set`, baked for `scene`, in the cache; the entry it went to, or None where the cache
 /// has no folder or cannot be written (a warning says why: it only costs the next bake).
 pub fn store(scene: &Scene, set: &TableSet) -> Option<PathBuf> {
-    entry(scene).filter(|entry| match files::export(set, entry) {
+    store_observed(scene, set, &mut |_| {})
+}
+
+/// [`store`], calling `observe` after each table's file is written.
+pub fn store_observed(
+    scene: &Scene,
+    set: &TableSet,
+    observe: &mut dyn FnMut(files::FileProgress<'_>),
+) -> Option<PathBuf> {
+    entry(scene).filter(|entry| match files::export_observed(set, entry, observe) {
         Ok(_) => true,
         Err(error) => {
             log::warn!("cannot cache the tables in {}: {error:#}", entry.display());

@@ -538,18 +538,42 @@ pub fn bake_set(
     })
 }
 
+/// One table file of a set written by [`export_observed`] or read by [`import_observed`]: the
+/// callers' progress (a default set's tables are 48 MiB of EXR).
+#[derive(Clone, Copy, Debug)]
+pub struct FileProgress<'a> {
+    /// The table just written or read.
+    pub table: &'a str,
+    /// Its file's size, bytes.
+    pub bytes: u64,
+    /// Tables written or read so far, this one included.
+    pub done: usize,
+    /// Tables the set has (those its bake left out not counted).
+    pub count: usize,
+}
+
 /// Writes `set` into `folder` (created if needed): one EXR per table, then `manifest.json`, each
 /// written to a temporary file and renamed. Returns the manifest written.
 pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
+    export_observed(set, folder, &mut |_| {})
+}
+
+/// [`export`], calling `observe` after each table's file is written.
+pub fn export_observed(
+    set: &TableSet,
+    folder: &Path,
+    observe: &mut dyn FnMut(FileProgress<'_>),
+) -> anyhow::Result<Manifest> {
     std::fs::create_dir_all(folder)
         .with_context(|| format!("cannot create the folder {}", folder.display()))?;
     let meta = &set.data;
     let atmosphere_json = serde_json::to_string(&set.provenance.atmosphere)?;
+    let written: Vec<_> = tables_of(&set.data)
+        .into_iter()
+        .filter(|(name, _)| !meta.omits(name))
+        .collect();
     let mut tables = Vec::new();
-    for (name, texels) in tables_of(&set.data) {
-        if meta.omits(name) {
-            continue;
-        }
+    for (name, texels) in written.iter().copied() {
         let layout = layout_of(name, meta)?;
         let bytes = encode_table(&layout, texels, &atmosphere_json)?;
         let file = format!("{name}.exr");
@@ -561,6 +585,12 @@ pub fn export(set: &TableSet, folder: &Path) -> anyhow::Result<Manifest> {
             bytes: bytes.len() as u64,
             fnv1a64: checksum(&bytes),
             layout,
+        });
+        observe(FileProgress {
+            table: name,
+            bytes: bytes.len() as u64,
+            done: tables.len(),
+            count: written.len(),
         });
     }
     let manifest = Manifest {
@@ -710,9 +740,18 @@ fn checksum(bytes: &[u8]) -> String {
 /// Loads the set in `folder`, refusing any file whose layout, size, version or atmosphere does
 /// not match the manifest, and any table the manifest neither lists nor omits.
 pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
+    import_observed(folder, &mut |_| {})
+}
+
+/// [`import`], calling `observe` after each table's file is read and checked.
+pub fn import_observed(
+    folder: &Path,
+    observe: &mut dyn FnMut(FileProgress<'_>),
+) -> anyhow::Result<TableSet> {
     let manifest = read_manifest(folder)?;
     let atmosphere_json = serde_json::to_string(&manifest.provenance.atmosphere)?;
-    let read = |name: &str| -> anyhow::Result<Vec<[f32; 4]>> {
+    let mut done = 0;
+    let mut read = |name: &str| -> anyhow::Result<Vec<[f32; 4]>> {
         if manifest.lut.omits(name) {
             // Left out by the bake (its effect is off): every lookup of it is zero.
             return Ok(Vec::new());
@@ -753,6 +792,13 @@ pub fn import(folder: &Path) -> anyhow::Result<TableSet> {
                 path.display()
             );
         }
+        done += 1;
+        observe(FileProgress {
+            table: name,
+            bytes: entry.bytes,
+            done,
+            count: manifest.tables.len(),
+        });
         Ok(file.texels)
     };
     let data = LutData {

@@ -40,14 +40,30 @@ impl Quality {
         }
     }
 
-    /// The preset's error as `skylut bench` measured it here (main rays, worst channel's RMS;
-    /// `docs/bench/`, docs/accuracy.md).
+    /// The preset's error as `skylut bench --only presets` measured it here (main rays, worst
+    /// channel's RMS), read from the committed output, `docs/bench/presets/results.csv`, so the
+    /// viewer's quality buttons quote what the bench last wrote; NaN where that file has no row
+    /// for the preset.
     pub fn measured_error(&self) -> f64 {
-        match self {
-            Quality::Fast => 0.0164,
-            Quality::Balanced => 0.0064,
-            Quality::ReferenceGrade => 0.0063,
-        }
+        const RESULTS: &str = include_str!("../../docs/bench/presets/results.csv");
+        let mut lines = RESULTS.lines();
+        let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+        let columns: Vec<usize> = ["main_rms_r", "main_rms_g", "main_rms_b"]
+            .iter()
+            .filter_map(|name| header.iter().position(|column| column == name))
+            .collect();
+        let quoted = format!("\"{}\"", self.name());
+        lines
+            .map(|line| line.split(',').collect::<Vec<&str>>())
+            .find(|fields| fields.first() == Some(&quoted.as_str()))
+            .and_then(|fields| {
+                columns
+                    .iter()
+                    .map(|&column| fields.get(column)?.parse::<f64>().ok())
+                    .collect::<Option<Vec<f64>>>()
+            })
+            .filter(|errors| errors.len() == 3)
+            .map_or(f64::NAN, |errors| errors.into_iter().fold(0.0, f64::max))
     }
 
     /// The preset's `[bake]` table: sizes, samples, directions, orders and the tail; `mie_in_alpha`,

@@ -1235,3 +1235,62 @@ fn the_transmittance_pass_compiled_for_its_atmosphere_bakes_the_general_passes_t
         atmospheres.len()
     );
 }
+
+#[test]
+fn single_and_multiple_scattering_cover_every_texel_of_rows_of_any_width() {
+    // The two passes give each invocation up to four texels of a ν·μs row, as many as the row's
+    // width needs (bake::pipelines::RowSplit: 32 → 1 × 1, 128 → 1 × 2, 320 → 2 × 3, 512 → 2 × 4,
+    // 576 → 3 × 3 workgroups × texels). A texel no invocation covered would stay zero: every
+    // sky texel with the sun above the horizon must hold some single and some second-order
+    // radiance (but on the top r slice, the top of the atmosphere, where a sky ray has no length).
+    let Some(context) = context() else { return };
+    let mut baker = Baker::new(&context).unwrap();
+    for [nu, mu_s] in [[4, 8], [8, 16], [4, 80], [8, 64], [8, 72]] {
+        let settings = BakeSettings {
+            scattering_size: [nu, mu_s, 8, 4],
+            scattering_orders: 2,
+            multiple_scattering_transfer: false,
+            ..common::small_bake_settings()
+        };
+        let atmosphere = earth();
+        baker.bake(&context, &atmosphere, &settings).unwrap();
+        let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
+        let size = data.mapping.scattering_size;
+        let mut checked = 0;
+        for z in 0..size[3] - 1 {
+            for y in 0..size[2] {
+                for nu_index in 0..size[0] {
+                    for mu_s_index in 0..size[1] {
+                        let uvwz = [
+                            data.mapping.nu_unit_of_column(nu_index),
+                            (mu_s_index as f64 + 0.5) / size[1] as f64,
+                            (y as f64 + 0.5) / size[2] as f64,
+                            (z as f64 + 0.5) / size[3] as f64,
+                        ];
+                        let c = data.mapping.scattering_r_mu_mu_s_nu(uvwz);
+                        if c.intersects_ground || c.mu_s < 0.1 {
+                            continue;
+                        }
+                        let x = nu_index * size[1] + mu_s_index;
+                        let index = (x + size[0] * size[1] * (y + size[2] * z)) as usize;
+                        assert!(
+                            data.scattering[index][0] > 0.0 && data.multiple[index][0] > 0.0,
+                            "row {}: texel ({x}, {y}, {z}) (μs {:.3}, ν {:.3}) single {} multiple {}",
+                            nu * mu_s,
+                            c.mu_s,
+                            c.nu,
+                            data.scattering[index][0],
+                            data.multiple[index][0]
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            checked > (nu * mu_s) as usize,
+            "row {}: {checked} texels checked",
+            nu * mu_s
+        );
+    }
+}

@@ -211,3 +211,21 @@ fn quality_presets_are_valid_ordered_and_balanced_is_the_default() {
     }
     assert_eq!(Quality::Balanced.apply(&default.bake), default.bake);
 }
+
+/// The viewer's quality buttons quote each preset's error from the committed bench output
+/// (docs/bench/presets/results.csv): every preset has its row, the errors lie inside what the
+/// presets are chosen for (`fast` under 3 %, `balanced` under 1.5 %) and fall as the work grows.
+#[test]
+fn quality_presets_quote_the_errors_the_bench_measured() {
+    use skylut::scene::Quality;
+    let errors: Vec<f64> = Quality::ALL.iter().map(Quality::measured_error).collect();
+    assert!(
+        errors.iter().all(|error| error.is_finite() && *error > 0.0),
+        "{errors:?}"
+    );
+    assert!(errors[0] < 0.03 && errors[1] < 0.015, "{errors:?}");
+    assert!(
+        errors[0] > errors[1] && errors[1] >= errors[2],
+        "{errors:?}"
+    );
+}
