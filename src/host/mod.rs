@@ -18,7 +18,7 @@
 //! # Ok(()) }
 //! ```
 //!
-//! With the `wesl` feature, the same module is a WESL package ([`wesl_package`]) for hosts that
+//! With the `wesl` feature, the same module is a WESL package (`wesl_package`) for hosts that
 //! link their shaders with the `wesl` crate: `import skylut::{skylut_sky, SkylutLight};`.
 //!
 //! docs/library.md describes the bindings, the functions and their units.
