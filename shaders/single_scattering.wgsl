@@ -21,10 +21,8 @@
 @group(3) @binding(0) var single_a_out: texture_storage_3d<rgba32float, write>;
 @group(3) @binding(1) var single_b_out: texture_storage_3d<rgba32float, write>;
 
-const INVOCATIONS: u32 = 64u;
-const MAX_TEXELS_PER_INVOCATION: u32 = 4u;
-// An invocation's TEXELS_PER_INVOCATION texels (common/scattering_variant.wgsl, at most
-// MAX_TEXELS_PER_INVOCATION) are INVOCATIONS apart.
+// INVOCATIONS and TEXELS_PER_INVOCATION come from common/scattering_variant.wgsl, which the
+// bake generates; an invocation's texels are INVOCATIONS apart.
 const SAMPLES_PER_ROUND: u32 = INVOCATIONS;
 
 // One sample of the view ray: T(x, x_i) times its quadrature weight (Simpson's weight · step),
@@ -47,8 +45,8 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let size = lut.scattering_size;
     let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
     // Invocations past the table's end still lay out samples and meet the barriers.
-    var texels: array<vec3<u32>, MAX_TEXELS_PER_INVOCATION>;
-    var coordinates: array<ScatteringCoordinates, MAX_TEXELS_PER_INVOCATION>;
+    var texels: array<vec3<u32>, TEXELS_PER_INVOCATION>;
+    var coordinates: array<ScatteringCoordinates, TEXELS_PER_INVOCATION>;
     for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
         texels[j] = vec3<u32>((group.x * TEXELS_PER_INVOCATION + j) * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
         coordinates[j] = scattering_texel_coordinates(min(texels[j], last));
@@ -58,8 +56,8 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
     let bottom = atmosphere.bottom_radius_km;
-    var sum_a: array<Spectrum4, MAX_TEXELS_PER_INVOCATION>;
-    var sum_b: array<Spectrum4, MAX_TEXELS_PER_INVOCATION>;
+    var sum_a: array<Spectrum4, TEXELS_PER_INVOCATION>;
+    var sum_b: array<Spectrum4, TEXELS_PER_INVOCATION>;
     for (var round_start = 0u; round_start <= steps; round_start += SAMPLES_PER_ROUND) {
         // Lay out the round's samples, one per invocation.
         let i = round_start + lane;

@@ -1,5 +1,6 @@
 //! Writing files whole or not at all: every output goes to a temporary file beside its target
-//! and is renamed over it, so an interrupted write never leaves a partial file.
+//! and is renamed over it, so an interrupted write never leaves a partial file. And the small
+//! formats more than one room reads or writes: PNG, the FNV-1a checksum, CSV fields.
 
 use std::io::Write;
 use std::path::Path;
@@ -88,4 +89,19 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf29ce484222325u64, |hash, &byte| {
         (hash ^ byte as u64).wrapping_mul(0x100000001b3)
     })
+}
+
+/// One field after another of a CSV line as the bench writes them: commas inside double quotes
+/// belong to their field, and the quotes are dropped.
+pub fn csv_fields(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    for character in line.chars() {
+        match character {
+            '"' => quoted = !quoted,
+            ',' if !quoted => fields.push(String::new()),
+            other => fields.last_mut().expect("one field at least").push(other),
+        }
+    }
+    fields
 }

@@ -4,10 +4,12 @@
 // passes with this file generated for the table and the atmosphere being baked
 // (`bake::specialise::scattering_variant_module`); these values are what validation and a
 // composition without the bake see.
+//   INVOCATIONS: a workgroup's invocations (`bake::pipelines::SCATTERING_INVOCATIONS`).
 //   TEXELS_PER_INVOCATION: texels of the ν·μs row each invocation adds up, 1 to 4
 //     (`bake::pipelines::RowSplit`: the fewest that cover the row with few to spare).
 //   WITH_PHASE_RATIOS: whether some scattering constituent's phase is not its table's, so that
 //     single scattering needs its ratio at each texel's ν (`AtmosphereGpu::has_phase_ratios`;
 //     none in the presets). Compiled in but skipped, that loop slowed every bake's pass by half.
+const INVOCATIONS: u32 = 64u;
 const TEXELS_PER_INVOCATION: u32 = 4u;
 const WITH_PHASE_RATIOS: bool = true;

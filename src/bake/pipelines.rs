@@ -146,20 +146,27 @@ pub struct RowSplit {
     pub texels_per_invocation: u32,
 }
 
-/// Invocations of a single- or multiple-scattering workgroup (`INVOCATIONS` in their WGSL).
+/// Invocations of a single- or multiple-scattering workgroup (`INVOCATIONS` of the generated
+/// `common/scattering_variant.wgsl`).
 pub const SCATTERING_INVOCATIONS: u32 = 64;
+
+/// The most texels an invocation of those passes adds up: more measured slower on lavapipe
+/// (eight over 32 invocations, docs/bake.md).
+pub const MAX_TEXELS_PER_INVOCATION: u32 = 4;
 
 impl RowSplit {
     /// The fewest workgroups of at most four texels an invocation that cover `row` texels, with
     /// the texels per invocation then as few as cover it: 256 → 1 × 4, 128 → 1 × 2, 512 → 2 × 4,
     /// 320 → 2 × 3.
     pub fn of_row(row: u32) -> RowSplit {
-        let workgroups = row.div_ceil(SCATTERING_INVOCATIONS * 4).max(1);
+        let workgroups = row
+            .div_ceil(SCATTERING_INVOCATIONS * MAX_TEXELS_PER_INVOCATION)
+            .max(1);
         RowSplit {
             workgroups,
             texels_per_invocation: row
                 .div_ceil(SCATTERING_INVOCATIONS * workgroups)
-                .clamp(1, 4),
+                .clamp(1, MAX_TEXELS_PER_INVOCATION),
         }
     }
 }

@@ -194,25 +194,11 @@ fn timing_label(sweep: &Sweep) -> String {
 
 const ERROR_AXIS: &str = "RMS relative radiance error, worst channel, main rays (%)";
 
-/// One field after another of a CSV line: commas inside double quotes belong to their field.
-fn csv_fields(line: &str) -> Vec<String> {
-    let mut fields = vec![String::new()];
-    let mut quoted = false;
-    for character in line.chars() {
-        match character {
-            '"' => quoted = !quoted,
-            ',' if !quoted => fields.push(String::new()),
-            other => fields.last_mut().expect("one field at least").push(other),
-        }
-    }
-    fields
-}
-
 /// The Pareto front of an earlier sweep's `results.csv` (its Bruneton 4D rows): (bake time ms,
 /// the worst channel's RMS error over the main rays, %), fastest first; and its date.
 pub fn previous_front(csv: &str) -> anyhow::Result<(Vec<(f64, f64)>, String)> {
     let mut lines = csv.lines();
-    let header = csv_fields(
+    let header = crate::files::csv_fields(
         lines
             .next()
             .ok_or_else(|| anyhow::anyhow!("an empty results.csv"))?,
@@ -234,7 +220,7 @@ pub fn previous_front(csv: &str) -> anyhow::Result<(Vec<(f64, f64)>, String)> {
     let mut points = Vec::new();
     let mut when = String::new();
     for line in lines.filter(|line| !line.trim().is_empty()) {
-        let fields = csv_fields(line);
+        let fields = crate::files::csv_fields(line);
         if fields.get(technique).map(String::as_str) != Some("bruneton-4d") {
             continue;
         }

@@ -47,15 +47,14 @@ impl Quality {
     pub fn measured_error(&self) -> f64 {
         const RESULTS: &str = include_str!("../../docs/bench/presets/results.csv");
         let mut lines = RESULTS.lines();
-        let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+        let header = crate::files::csv_fields(lines.next().unwrap_or_default());
         let columns: Vec<usize> = ["main_rms_r", "main_rms_g", "main_rms_b"]
             .iter()
             .filter_map(|name| header.iter().position(|column| column == name))
             .collect();
-        let quoted = format!("\"{}\"", self.name());
         lines
-            .map(|line| line.split(',').collect::<Vec<&str>>())
-            .find(|fields| fields.first() == Some(&quoted.as_str()))
+            .map(crate::files::csv_fields)
+            .find(|fields| fields.first().map(String::as_str) == Some(self.name()))
             .and_then(|fields| {
                 columns
                     .iter()

@@ -13,6 +13,21 @@ fn skylut(args: &[&str]) -> std::process::Output {
         .expect("run skylut")
 }
 
+/// The count of the last plain progress line of `what` on `stderr` ("export: 6/6 tables, …"):
+/// (done, total); panics naming the output when there is none.
+fn final_count(stderr: &str, what: &str) -> (usize, usize) {
+    let prefix = format!("{what}: ");
+    let line = stderr
+        .lines()
+        .rfind(|line| line.starts_with(&prefix))
+        .unwrap_or_else(|| panic!("no {what} progress line on stderr: {stderr}"));
+    let counts = line[prefix.len()..].split(' ').next().unwrap();
+    let (done, total) = counts
+        .split_once('/')
+        .unwrap_or_else(|| panic!("{line}: no done/total"));
+    (done.parse().unwrap(), total.parse().unwrap())
+}
+
 #[test]
 fn explain_prints_the_parsed_scene() {
     let output = skylut(&["explain", "tests/scenes/sunset-hazy.toml"]);
@@ -293,6 +308,17 @@ fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries(
             .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
     };
     assert!(!stdout.lines().any(progress_line), "{stdout}");
+    // The export's progress: every table file the report lists, written.
+    let written = stdout
+        .lines()
+        .filter(|line| line.starts_with("wrote ") && line.contains(".exr"))
+        .count();
+    assert!(written >= 5, "{stdout}");
+    assert_eq!(
+        final_count(&stderr, "export"),
+        (written, written),
+        "{stderr}"
+    );
     // The fresh bake against itself, and against the golden of the same scene (lavapipe bakes
     // bit-identically; another adapter stays within the regression tolerance).
     let same = skylut(&[
@@ -418,6 +444,11 @@ fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries(
         String::from_utf8_lossy(&from_set.stdout),
         String::from_utf8_lossy(&from_bake.stdout)
     );
+    // Its import's progress on stderr: every table file read.
+    assert_eq!(
+        final_count(&String::from_utf8_lossy(&from_set.stderr), "import"),
+        (written, written)
+    );
     // The query's bake showed its progress on stderr; its stdout is the CSV alone.
     assert!(String::from_utf8_lossy(&from_bake.stderr).contains("bake: "));
     let csv = String::from_utf8_lossy(&from_bake.stdout);
@@ -500,6 +531,17 @@ fn bake_without_out_stores_the_set_in_the_table_cache_where_render_finds_it() {
         String::from_utf8_lossy(&render.stdout).contains("tables: from the cache"),
         "{}",
         String::from_utf8_lossy(&render.stdout)
+    );
+    // The store and the load each show every table file on stderr.
+    let (stored, _) = final_count(&String::from_utf8_lossy(&bake.stderr), "cache");
+    assert!(stored >= 5, "{}", String::from_utf8_lossy(&bake.stderr));
+    assert_eq!(
+        final_count(&String::from_utf8_lossy(&bake.stderr), "cache"),
+        (stored, stored)
+    );
+    assert_eq!(
+        final_count(&String::from_utf8_lossy(&render.stderr), "cache"),
+        (stored, stored)
     );
     // --no-cache: the render bakes on the device itself (its bake steps among its passes, its
     // progress on stderr), stores nothing, and draws the same frame.
