@@ -161,6 +161,16 @@ impl BakeSettings {
             .sum()
     }
 
+    /// Bytes of the final tables a bake of `atmosphere` publishes (what frames read, hosts bind
+    /// and sets export, placeholders aside), at the settings' precisions: from the inventory.
+    pub fn published_bytes(&self, atmosphere: &Atmosphere) -> u64 {
+        tables::inventory(atmosphere, self)
+            .iter()
+            .filter(|spec| spec.role == tables::TableRole::Published)
+            .map(tables::TableSpec::bytes)
+            .sum()
+    }
+
     /// Checks the settings against the device before any allocation: every table within the
     /// adapter's texture and buffer limits.
     pub fn check_device_limits(&self, context: &GpuContext) -> Result<(), FieldError> {
@@ -210,58 +220,20 @@ impl BakeSettings {
     }
 }
 
-/// The passes a full bake of `atmosphere` with `settings` runs, each named as its timings are,
-/// in the order they first run, with why: what [`Baker`] records for a first bake.
+/// The passes a first bake of `atmosphere` with `settings` runs, each named as its timings are,
+/// in the order they first run, with what it makes: the passes of [`first_bake_steps`], the
+/// schedule [`Baker::prepare`] records.
 pub fn planned_passes(
     atmosphere: &Atmosphere,
     settings: &BakeSettings,
 ) -> Vec<(&'static str, String)> {
-    let mut passes = vec![(
-        Pass::Transmittance.name(),
-        "the transmittance table".to_string(),
-    )];
-    if settings.multiple_scattering_transfer {
-        passes.push((
-            Pass::MultipleScatteringTransfer.name(),
-            "the transfer table Ψ (bake.multiple_scattering_transfer)".to_string(),
-        ));
+    let mut passes: Vec<(&'static str, String)> = Vec::new();
+    for (step, _) in first_bake_steps(atmosphere, settings) {
+        let name = step.pass_name();
+        if !passes.iter().any(|(planned, _)| *planned == name) {
+            passes.push((name, step.purpose(atmosphere, settings)));
+        }
     }
-    if settings.has_orders() {
-        let orders = format!("orders 2 to {}", settings.scattering_orders);
-        passes.push((
-            Pass::SingleScattering.name(),
-            "the single-scattering tables, which the orders start from".to_string(),
-        ));
-        passes.push((Pass::DirectIrradiance.name(), "direct sunlight on the ground: the first bounce, which order 2 scatters (made again with every bake of the orders)".to_string()));
-        passes.push((Pass::IncidentRadiance.name(), format!("per order, the light arriving from each direction of the density's grid ({orders})")));
-        passes.push((
-            Pass::ScatteringDensity.name(),
-            format!("per order, {orders}"),
-        ));
-        passes.push((
-            Pass::IndirectIrradiance.name(),
-            format!("per order, {orders}"),
-        ));
-        passes.push((
-            Pass::MultipleScattering.name(),
-            format!("per order, {orders}"),
-        ));
-    } else {
-        passes.push((Pass::SingleScattering.name(), "the single-scattering tables (multiple scattering is off: no order passes, no order tables)".to_string()));
-    }
-    let published: Vec<&str> = tables::inventory(atmosphere, settings)
-        .iter()
-        .filter(|spec| spec.role == tables::TableRole::Published)
-        .map(|spec| spec.id.name())
-        .collect();
-    passes.push((
-        "publish",
-        format!(
-            "the final tables into the textures frames sample, as {}: {}",
-            settings.precision_name(),
-            published.join(", ")
-        ),
-    ));
     passes
 }
 
@@ -406,6 +378,64 @@ impl Step {
             Step::OrderPart { order, .. } => *order,
             _ => 1,
         }
+    }
+
+    /// The compute pass this step records (None: a publish, which records
+    /// [`pipelines::PUBLISH_PASS`]).
+    pub(crate) fn pass(&self) -> Option<Pass> {
+        Some(match self {
+            Step::Transmittance { .. } => Pass::Transmittance,
+            Step::MultipleScatteringTransfer => Pass::MultipleScatteringTransfer,
+            Step::SingleScattering { .. } => Pass::SingleScattering,
+            Step::BeginOrders => Pass::DirectIrradiance,
+            Step::OrderPart { part, .. } => match part {
+                OrderPart::Incident { .. } => Pass::IncidentRadiance,
+                OrderPart::Density { .. } => Pass::ScatteringDensity,
+                OrderPart::Irradiance { .. } => Pass::IndirectIrradiance,
+                OrderPart::Multiple { .. } => Pass::MultipleScattering,
+            },
+            Step::Publish { .. } => return None,
+        })
+    }
+
+    /// What the pass of this step makes, for a bake of `atmosphere` with `settings` (the plan's
+    /// reason for the pass).
+    pub fn purpose(&self, atmosphere: &Atmosphere, settings: &BakeSettings) -> String {
+        let orders = format!("orders 2 to {}", settings.scattering_orders);
+        match self {
+            Step::Transmittance { .. } => "the transmittance table".to_string(),
+            Step::MultipleScatteringTransfer => {
+                "the transfer table Ψ (bake.multiple_scattering_transfer)".to_string()
+            }
+            Step::SingleScattering { .. } if settings.has_orders() => {
+                "the single-scattering tables, which the orders start from".to_string()
+            }
+            Step::SingleScattering { .. } => "the single-scattering tables (multiple scattering is off: no order passes, no order tables)".to_string(),
+            Step::BeginOrders => "direct sunlight on the ground: the first bounce, which order 2 scatters (made again with every bake of the orders)".to_string(),
+            Step::OrderPart {
+                part: OrderPart::Incident { .. },
+                ..
+            } => format!("per order, the light arriving from each direction of the density's grid ({orders})"),
+            Step::OrderPart { .. } => format!("per order, {orders}"),
+            Step::Publish { .. } => {
+                let published: Vec<&str> = tables::inventory(atmosphere, settings)
+                    .iter()
+                    .filter(|spec| spec.role == tables::TableRole::Published)
+                    .map(|spec| spec.id.name())
+                    .collect();
+                format!(
+                    "the final tables into the textures frames sample, as {}: {}",
+                    settings.precision_name(),
+                    published.join(", ")
+                )
+            }
+        }
+    }
+
+    /// The name of the pass this step records, as its timing is labelled.
+    pub fn pass_name(&self) -> &'static str {
+        self.pass()
+            .map_or(pipelines::PUBLISH_PASS, |pass| pass.name())
     }
 
     /// The first row or slice of the step's range, which its pass reads as
@@ -796,6 +826,231 @@ pub struct BakeProgress<'a> {
     pub run: &'a NodeRun,
 }
 
+/// What a bake must redo, beside its atmosphere and settings: the key each node was last baked
+/// with, the tables allocated anew, and how the steps are split.
+struct ScheduleState<'a> {
+    keys: NodeKeys,
+    baked: Baked,
+    fresh: &'a [TableId],
+    first_bake: bool,
+    slices_per_step: Option<u32>,
+}
+
+/// The steps of a bake of `atmosphere` with `settings` from `state`, each with why it runs: the
+/// nodes whose key changed or whose tables were allocated anew, what depends on them, and the
+/// publishes of what they re-baked. The one schedule: [`Baker::prepare`] records it and
+/// [`planned_passes`] (the plan's bake passes) reads a first bake's.
+fn schedule(
+    atmosphere: &Atmosphere,
+    settings: &BakeSettings,
+    inventory: &[tables::TableSpec],
+    state: &ScheduleState,
+) -> Vec<(Step, String)> {
+    let spec = |table: TableId| inventory.iter().find(|spec| spec.id == table);
+    let fresh = state.fresh;
+    let allocated_anew = |node: Node| fresh.iter().any(|&table| producer(table) == node);
+    let first_bake = state.first_bake;
+    let baked = state.baked;
+    let keys = state.keys;
+    let reason = |node: Node,
+                  baked_key: Option<u64>,
+                  upstream: Option<(Node, bool)>|
+     -> Option<String> {
+        if let Some((upstream, true)) = upstream {
+            return Some(format!("{upstream} re-baked"));
+        }
+        match baked_key {
+            None if first_bake => Some("first bake".to_string()),
+            None => Some("not baked yet, or its last bake was left unfinished".to_string()),
+            Some(key) if key != keys.of(node) => Some(match node {
+                Node::Transmittance => "its parameters changed (radii, extinction, profiles or table size)".to_string(),
+                Node::MultipleScatteringTransfer => "its parameters changed (scattering coefficients, ground albedo or size)".to_string(),
+                Node::SingleScattering => "its parameters changed (scattering coefficients, phase ratios, sizes or samples)".to_string(),
+                _ => "its parameters changed (phase functions, ground albedo, orders or directions)".to_string(),
+            }),
+            _ if allocated_anew(node) => Some("its tables were allocated anew".to_string()),
+            _ => None,
+        }
+    };
+    let transmittance = reason(Node::Transmittance, baked.transmittance, None);
+    let transfer = if settings.multiple_scattering_transfer {
+        reason(
+            Node::MultipleScatteringTransfer,
+            baked.transfer,
+            Some((Node::Transmittance, transmittance.is_some())),
+        )
+    } else {
+        None
+    };
+    let single = reason(
+        Node::SingleScattering,
+        baked.single_scattering,
+        Some((Node::Transmittance, transmittance.is_some())),
+    );
+    let multiple = if settings.has_orders() {
+        reason(
+            Node::MultipleScattering,
+            baked.multiple_scattering,
+            Some((Node::SingleScattering, single.is_some())),
+        )
+    } else {
+        None
+    };
+    // One pass a step, in ranges of r slices when steps are split (`set_slices_per_step`):
+    // the transmittance in as many ranges of rows, the single scattering, each order's
+    // incident radiance and density (also in ranges its buffer holds), irradiance and
+    // radiance, and the published 3D tables.
+    let r_size = settings.scattering_size[3];
+    let slices = state.slices_per_step.unwrap_or(r_size).clamp(1, r_size);
+    let ranges = |size: u32, count: u32| -> Vec<(u32, u32)> {
+        (0..size)
+            .step_by(count as usize)
+            .map(|first| (first, count.min(size - first)))
+            .collect()
+    };
+    let rows = settings.transmittance_size[1];
+    let mut pending: Vec<(Step, String)> = Vec::new();
+    if let Some(reason) = transmittance.clone() {
+        for (first, count) in ranges(rows, (rows * slices / r_size).max(1)) {
+            pending.push((Step::Transmittance { first, count }, reason.clone()));
+        }
+    }
+    if let Some(reason) = transfer {
+        pending.push((Step::MultipleScatteringTransfer, reason));
+    }
+    if let Some(reason) = single.clone() {
+        for (first, count) in ranges(r_size, slices) {
+            pending.push((Step::SingleScattering { first, count }, reason.clone()));
+        }
+    }
+    if let Some(reason) = multiple.clone() {
+        pending.push((Step::BeginOrders, reason.clone()));
+        let irradiance_rows = settings.irradiance_size[1];
+        let irradiance_ranges = ranges(irradiance_rows, (irradiance_rows * slices / r_size).max(1));
+        let ranges = |slices: u32| ranges(r_size, slices);
+        let density_ranges = ranges(slices.min(tables::incident_slices(settings)));
+        for order in 2..=settings.scattering_orders {
+            for &(first, count) in &density_ranges {
+                pending.push((
+                    Step::OrderPart {
+                        order,
+                        part: OrderPart::Incident { first, count },
+                    },
+                    reason.clone(),
+                ));
+                pending.push((
+                    Step::OrderPart {
+                        order,
+                        part: OrderPart::Density { first, count },
+                    },
+                    reason.clone(),
+                ));
+            }
+            for &(first, count) in &irradiance_ranges {
+                pending.push((
+                    Step::OrderPart {
+                        order,
+                        part: OrderPart::Irradiance { first, count },
+                    },
+                    reason.clone(),
+                ));
+            }
+            for &(first, count) in &ranges(slices) {
+                pending.push((
+                    Step::OrderPart {
+                        order,
+                        part: OrderPart::Multiple { first, count },
+                    },
+                    reason.clone(),
+                ));
+            }
+        }
+    }
+    let ran = |node: Node| match node {
+        Node::Transmittance => transmittance.is_some(),
+        Node::SingleScattering => single.is_some(),
+        _ => multiple.is_some(),
+    };
+    for (index, table) in TableId::PUBLISHED.into_iter().enumerate() {
+        if spec(table).is_some_and(|spec| spec.role != tables::TableRole::Published) {
+            continue;
+        }
+        let source = source_node(table);
+        let reason = if ran(source) {
+            Some(format!("{source} re-baked"))
+        } else if baked.published[index].is_some()
+            && table == TableId::Scattering
+            && baked.published[index]
+                != Some(publish_key(
+                    table,
+                    &keys,
+                    settings.mie_in_alpha_for(atmosphere),
+                ))
+        {
+            Some("Mie in alpha switched (bake.mie_in_alpha): its alpha channel changes".to_string())
+        } else if fresh.contains(&table) {
+            Some(format!(
+                "its texture was allocated anew ({}, {})",
+                spec(table).map_or("", |spec| {
+                    if spec.format == wgpu::TextureFormat::Rgba16Float {
+                        "f16"
+                    } else {
+                        "f32"
+                    }
+                }),
+                precision_key(table)
+            ))
+        } else if baked.published[index]
+            != Some(publish_key(
+                table,
+                &keys,
+                settings.mie_in_alpha_for(atmosphere),
+            ))
+        {
+            Some("its last publish was left unfinished".to_string())
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            let three_d = spec(table).is_some_and(|spec| spec.storage == TableStorage::Texture3d);
+            for (first, count) in if three_d {
+                ranges(r_size, slices)
+            } else {
+                vec![(0, 1)]
+            } {
+                pending.push((
+                    Step::Publish {
+                        table,
+                        first,
+                        count,
+                    },
+                    reason.clone(),
+                ));
+            }
+        }
+    }
+    pending
+}
+
+/// The steps of a first bake of `atmosphere` with `settings` on a baker that has no tables yet,
+/// unsplit ([`Baker::set_slices_per_step`] at None): what [`Baker::prepare`] schedules then.
+pub fn first_bake_steps(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<(Step, String)> {
+    let inventory = tables::inventory(atmosphere, settings);
+    let fresh: Vec<TableId> = inventory.iter().map(|spec| spec.id).collect();
+    schedule(
+        atmosphere,
+        settings,
+        &inventory,
+        &ScheduleState {
+            keys: node_keys(atmosphere, settings),
+            baked: Baked::default(),
+            fresh: &fresh,
+            first_bake: true,
+            slices_per_step: None,
+        },
+    )
+}
+
 /// Bytes between the layouts of consecutive steps in the layout buffer (the uniform offset
 /// alignment every adapter accepts).
 const LAYOUT_STRIDE: u64 = 256;
@@ -889,202 +1144,26 @@ impl Baker {
         let device = &context.device;
         let keys = node_keys(atmosphere, settings);
         let stored = StoredTables::of(atmosphere, settings);
+        let inventory = tables::inventory(atmosphere, settings);
         let (tables, fresh) = BakeTables::allocate(
             device,
             settings,
             stored,
-            tables::inventory(atmosphere, settings),
+            inventory.clone(),
             self.tables.take(),
         );
-        let allocated_anew = |node: Node| fresh.iter().any(|&table| producer(table) == node);
-        let first_bake = self.keys.is_none();
-        let baked = self.baked;
-        let reason = |node: Node,
-                      baked_key: Option<u64>,
-                      upstream: Option<(Node, bool)>|
-         -> Option<String> {
-            if let Some((upstream, true)) = upstream {
-                return Some(format!("{upstream} re-baked"));
-            }
-            match baked_key {
-                None if first_bake => Some("first bake".to_string()),
-                None => Some("not baked yet, or its last bake was left unfinished".to_string()),
-                Some(key) if key != keys.of(node) => Some(match node {
-                    Node::Transmittance => "its parameters changed (radii, extinction, profiles or table size)".to_string(),
-                    Node::MultipleScatteringTransfer => "its parameters changed (scattering coefficients, ground albedo or size)".to_string(),
-                    Node::SingleScattering => "its parameters changed (scattering coefficients, phase ratios, sizes or samples)".to_string(),
-                    _ => "its parameters changed (phase functions, ground albedo, orders or directions)".to_string(),
-                }),
-                _ if allocated_anew(node) => Some("its tables were allocated anew".to_string()),
-                _ => None,
-            }
-        };
-        let transmittance = reason(Node::Transmittance, baked.transmittance, None);
-        let transfer = if settings.multiple_scattering_transfer {
-            reason(
-                Node::MultipleScatteringTransfer,
-                baked.transfer,
-                Some((Node::Transmittance, transmittance.is_some())),
-            )
-        } else {
-            None
-        };
-        let single = reason(
-            Node::SingleScattering,
-            baked.single_scattering,
-            Some((Node::Transmittance, transmittance.is_some())),
+        let pending = schedule(
+            atmosphere,
+            settings,
+            &inventory,
+            &ScheduleState {
+                keys,
+                baked: self.baked,
+                fresh: &fresh,
+                first_bake: self.keys.is_none(),
+                slices_per_step: self.slices_per_step,
+            },
         );
-        let multiple = if settings.has_orders() {
-            reason(
-                Node::MultipleScattering,
-                baked.multiple_scattering,
-                Some((Node::SingleScattering, single.is_some())),
-            )
-        } else {
-            None
-        };
-        // One pass a step, in ranges of r slices when steps are split (`set_slices_per_step`):
-        // the transmittance in as many ranges of rows, the single scattering, each order's
-        // incident radiance and density (also in ranges its buffer holds), irradiance and
-        // radiance, and the published 3D tables.
-        let r_size = settings.scattering_size[3];
-        let slices = self.slices_per_step.unwrap_or(r_size).clamp(1, r_size);
-        let ranges = |size: u32, count: u32| -> Vec<(u32, u32)> {
-            (0..size)
-                .step_by(count as usize)
-                .map(|first| (first, count.min(size - first)))
-                .collect()
-        };
-        let rows = settings.transmittance_size[1];
-        let mut pending: Vec<(Step, String)> = Vec::new();
-        if let Some(reason) = transmittance.clone() {
-            for (first, count) in ranges(rows, (rows * slices / r_size).max(1)) {
-                pending.push((Step::Transmittance { first, count }, reason.clone()));
-            }
-        }
-        if let Some(reason) = transfer {
-            pending.push((Step::MultipleScatteringTransfer, reason));
-        }
-        if let Some(reason) = single.clone() {
-            for (first, count) in ranges(r_size, slices) {
-                pending.push((Step::SingleScattering { first, count }, reason.clone()));
-            }
-        }
-        if let Some(reason) = multiple.clone() {
-            pending.push((Step::BeginOrders, reason.clone()));
-            let irradiance_rows = settings.irradiance_size[1];
-            let irradiance_ranges =
-                ranges(irradiance_rows, (irradiance_rows * slices / r_size).max(1));
-            let ranges = |slices: u32| ranges(r_size, slices);
-            let density_ranges = ranges(slices.min(tables::incident_slices(settings)));
-            for order in 2..=settings.scattering_orders {
-                for &(first, count) in &density_ranges {
-                    pending.push((
-                        Step::OrderPart {
-                            order,
-                            part: OrderPart::Incident { first, count },
-                        },
-                        reason.clone(),
-                    ));
-                    pending.push((
-                        Step::OrderPart {
-                            order,
-                            part: OrderPart::Density { first, count },
-                        },
-                        reason.clone(),
-                    ));
-                }
-                for &(first, count) in &irradiance_ranges {
-                    pending.push((
-                        Step::OrderPart {
-                            order,
-                            part: OrderPart::Irradiance { first, count },
-                        },
-                        reason.clone(),
-                    ));
-                }
-                for &(first, count) in &ranges(slices) {
-                    pending.push((
-                        Step::OrderPart {
-                            order,
-                            part: OrderPart::Multiple { first, count },
-                        },
-                        reason.clone(),
-                    ));
-                }
-            }
-        }
-        let ran = |node: Node| match node {
-            Node::Transmittance => transmittance.is_some(),
-            Node::SingleScattering => single.is_some(),
-            _ => multiple.is_some(),
-        };
-        for (index, table) in TableId::PUBLISHED.into_iter().enumerate() {
-            if tables
-                .spec(table)
-                .is_some_and(|spec| spec.role != tables::TableRole::Published)
-            {
-                continue;
-            }
-            let source = source_node(table);
-            let reason = if ran(source) {
-                Some(format!("{source} re-baked"))
-            } else if baked.published[index].is_some()
-                && table == TableId::Scattering
-                && baked.published[index]
-                    != Some(publish_key(
-                        table,
-                        &keys,
-                        settings.mie_in_alpha_for(atmosphere),
-                    ))
-            {
-                Some(
-                    "Mie in alpha switched (bake.mie_in_alpha): its alpha channel changes"
-                        .to_string(),
-                )
-            } else if fresh.contains(&table) {
-                Some(format!(
-                    "its texture was allocated anew ({}, {})",
-                    tables.spec(table).map_or("", |spec| {
-                        if spec.format == wgpu::TextureFormat::Rgba16Float {
-                            "f16"
-                        } else {
-                            "f32"
-                        }
-                    }),
-                    precision_key(table)
-                ))
-            } else if baked.published[index]
-                != Some(publish_key(
-                    table,
-                    &keys,
-                    settings.mie_in_alpha_for(atmosphere),
-                ))
-            {
-                Some("its last publish was left unfinished".to_string())
-            } else {
-                None
-            };
-            if let Some(reason) = reason {
-                let three_d = tables
-                    .spec(table)
-                    .is_some_and(|spec| spec.storage == TableStorage::Texture3d);
-                for (first, count) in if three_d {
-                    ranges(r_size, slices)
-                } else {
-                    vec![(0, 1)]
-                } {
-                    pending.push((
-                        Step::Publish {
-                            table,
-                            first,
-                            count,
-                        },
-                        reason.clone(),
-                    ));
-                }
-            }
-        }
         let phase_b = uniforms::table_b_phase(atmosphere);
         let layout = LutLayoutGpu {
             transmittance_size: settings.transmittance_size,
@@ -1224,8 +1303,9 @@ impl Baker {
             1,
         );
         let context_device = &context.device;
-        let mut run = |pass: Pass,
-                       groups: (u32, u32, u32),
+        // The pass is the step's own (`Step::pass`, which the plan reads too).
+        let pass = step.pass();
+        let mut run = |groups: (u32, u32, u32),
                        bindings: PassBindings,
                        encoder: &mut wgpu::CommandEncoder|
          -> Result<(), GpuError> {
@@ -1233,7 +1313,7 @@ impl Baker {
                 context_device,
                 encoder,
                 profiler.as_deref_mut(),
-                pass,
+                pass.expect("a step of a compute pass"),
                 groups,
                 atmosphere,
                 layout_buffer,
@@ -1245,7 +1325,6 @@ impl Baker {
             Step::Transmittance { count, .. } => {
                 // A workgroup is 64 texels of one row.
                 run(
-                    Pass::Transmittance,
                     (settings.transmittance_size[0].div_ceil(64), count, 1),
                     PassBindings::writing(&[view(TableId::BakeTransmittance).expect("table")]),
                     encoder,
@@ -1259,7 +1338,6 @@ impl Baker {
                     ..Default::default()
                 };
                 run(
-                    Pass::MultipleScatteringTransfer,
                     (size[0].div_ceil(8), size[1].div_ceil(8), 1),
                     bindings,
                     encoder,
@@ -1274,12 +1352,7 @@ impl Baker {
                     ],
                     ..Default::default()
                 };
-                run(
-                    Pass::SingleScattering,
-                    (row_workgroups, mu, count),
-                    bindings,
-                    encoder,
-                )?;
+                run((row_workgroups, mu, count), bindings, encoder)?;
             }
             Step::BeginOrders => {
                 encoder.clear_buffer(buffer(TableId::MultipleSum), 0, None);
@@ -1291,7 +1364,7 @@ impl Baker {
                     textures_out: vec![view(TableId::DeltaIrradiance(slot(1))).expect("table")],
                     ..Default::default()
                 };
-                run(Pass::DirectIrradiance, irradiance_groups, bindings, encoder)?;
+                run(irradiance_groups, bindings, encoder)?;
             }
             Step::OrderPart { part, .. } => {
                 let order = step.order();
@@ -1343,30 +1416,24 @@ impl Baker {
                 let steps = tables::density_theta_steps(settings);
                 match part {
                     OrderPart::Incident { count, .. } => run(
-                        Pass::IncidentRadiance,
                         ((steps * steps).div_ceil(64), mu_s, count),
                         incident,
                         encoder,
                     )?,
                     OrderPart::Density { count, .. } => run(
-                        Pass::ScatteringDensity,
                         (mu.div_ceil(64) * nu.div_ceil(4), mu_s, count),
                         density,
                         encoder,
                     )?,
                     // A workgroup is 64 texels of one row.
                     OrderPart::Irradiance { count, .. } => run(
-                        Pass::IndirectIrradiance,
                         (settings.irradiance_size[0].div_ceil(64), count, 1),
                         irradiance,
                         encoder,
                     )?,
-                    OrderPart::Multiple { count, .. } => run(
-                        Pass::MultipleScattering,
-                        (row_workgroups, mu, count),
-                        multiple,
-                        encoder,
-                    )?,
+                    OrderPart::Multiple { count, .. } => {
+                        run((row_workgroups, mu, count), multiple, encoder)?
+                    }
                 }
             }
             Step::Publish {

@@ -22,6 +22,9 @@ pub enum Pass {
     MultipleScatteringTransfer,
 }
 
+/// The label of the publish pass, which copies a final table into its published texture.
+pub const PUBLISH_PASS: &str = "publish";
+
 /// One binding of a pass's own group (group 3, in binding order): what it writes, and a buffer
 /// it reads that is no table.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -452,7 +455,7 @@ impl BakePipelines {
             ));
         }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("publish"),
+            label: Some(PUBLISH_PASS),
             entries: &entries,
         });
         let composition = crate::gpu::shader::Composition {
@@ -556,11 +559,11 @@ impl BakePipelines {
             });
         }
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("publish"),
+            label: Some(PUBLISH_PASS),
             layout,
             entries: &entries,
         });
-        let mut compute = begin_pass(encoder, profiler, "publish");
+        let mut compute = begin_pass(encoder, profiler, PUBLISH_PASS);
         compute.set_pipeline(pipeline);
         compute.set_bind_group(0, &group, &[]);
         compute.dispatch_workgroups(extent[0].div_ceil(8), extent[1].div_ceil(8), extent[2]);

@@ -322,24 +322,6 @@ pub fn median(mut values: Vec<f64>) -> f64 {
     }
 }
 
-/// Bytes of the tables a frame reads: transmittance, irradiance, single scattering, single Mie
-/// unless it is folded into alpha, and multiple scattering when there are orders beyond the first.
-pub fn table_bytes(settings: &BakeSettings, precisions: TablePrecisions) -> u64 {
-    let bytes = |precision: crate::scene::Precision| match precision {
-        crate::scene::Precision::F32 => 16u64,
-        crate::scene::Precision::F16 => 8u64,
-    };
-    let scattering_bytes = bytes(precisions.scattering);
-    let transmittance_bytes = bytes(precisions.transmittance);
-    let transmittance = (settings.transmittance_size[0] * settings.transmittance_size[1]) as u64;
-    let irradiance = (settings.irradiance_size[0] * settings.irradiance_size[1]) as u64;
-    // A set leaves out single Mie with Mie in alpha, and multiple and irradiance without orders.
-    let scattering_tables = 1 + (!settings.mie_in_alpha) as u64 + settings.has_orders() as u64;
-    let irradiance = if settings.has_orders() { irradiance } else { 0 };
-    transmittance * transmittance_bytes
-        + (irradiance + scattering_tables * settings.scattering_texels()) * scattering_bytes
-}
-
 /// The scattering order a bake step computes, for the steps of the orders.
 fn order_of(step: &crate::bake::Step) -> Option<u32> {
     match step {
@@ -819,7 +801,9 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 errors: errors::measure(tables, atmosphere, &reference),
                 bake,
                 frame_ms,
-                table_bytes: table_bytes(&member_settings, *precisions),
+                table_bytes: precisions
+                    .apply(&member_settings)
+                    .published_bytes(atmosphere),
                 device_bytes: member_settings.device_bytes(atmosphere),
                 configuration: Configuration {
                     name: name.clone(),

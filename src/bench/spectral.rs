@@ -324,7 +324,9 @@ pub fn measure(
         bakes: chunks.len(),
         bake,
         table_bytes: chunks.len() as u64
-            * super::table_bytes(&settings, super::TablePrecisions::F32),
+            * super::TablePrecisions::F32
+                .apply(&settings)
+                .published_bytes(&atmosphere.channel_subset(chunks[0].clone())),
         device_bytes: settings.device_bytes(&atmosphere.channel_subset(chunks[0].clone())),
         rays,
         xyz_rms: rms(xyz_squares),

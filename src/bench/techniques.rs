@@ -1,5 +1,5 @@
 //! The sky techniques the bench compares beside the Bruneton tables, run on the GPU by one
-//! compute pass (`shaders/sky_techniques.wgsl`): (a) one lookup of the 4D tables, (c) a
+//! compute pass (`shaders/bench/sky_techniques.wgsl`): (a) one lookup of the 4D tables, (c) a
 //! per-pixel march with the transmittance table, with or without Hillaire's Ψ for the orders
 //! beyond the first, and (d) the seed's approach, nested samples and no tables. Each is run on
 //! the bench's rays (to hold against the reference) and on every pixel of a 1920 × 1080 frame
@@ -435,7 +435,7 @@ pub struct ProbeRayGpu {
     pub sun: [f32; 4],
 }
 
-/// Member offsets of the structs mirrored in `shaders/sky_techniques.wgsl`, for the layout test.
+/// Member offsets of the structs mirrored in `shaders/bench/sky_techniques.wgsl`, for the layout test.
 pub fn mirrored_layouts() -> Vec<crate::gpu::uniforms::MirroredLayout> {
     use std::mem::{offset_of, size_of};
     vec![
@@ -529,10 +529,10 @@ impl TechniqueProbe {
             &tables_layout,
             &probe_layout,
         ];
-        let pipeline = compute_pipeline(device, "sky_techniques.wgsl", &layouts)?;
+        let pipeline = compute_pipeline(device, "bench/sky_techniques.wgsl", &layouts)?;
         let pipeline_by_hand = crate::gpu::compute_pipeline_composed(
             device,
-            "sky_techniques.wgsl",
+            "bench/sky_techniques.wgsl",
             "main",
             &layouts,
             &[],

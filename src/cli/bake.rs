@@ -3,8 +3,7 @@
 
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::GpuContext;
-use crate::lut::files::{self, Provenance, TableSet};
-use crate::lut::LutData;
+use crate::lut::files::{self, TableSet};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -69,21 +68,12 @@ pub fn run(
         println!("re-bake: the scene's own atmosphere");
     }
     let report = bake_printing_steps(&context, &mut baker, &scene.atmosphere, &settings)?;
-    let data = LutData::read_back(&context, &baker, &scene.atmosphere)?;
-    let data_omitted = data.omitted_tables.clone();
-    match data.all_finite_and_non_negative() {
+    let set = TableSet::read_back(&context, &baker, &settings, &report, &scene.atmosphere)?;
+    let data_omitted = set.data.omitted_tables.clone();
+    match set.data.all_finite_and_non_negative() {
         Ok(()) => println!("every texel finite and non-negative"),
         Err(texel) => anyhow::bail!("a table holds a non-finite or negative texel: {texel}"),
     }
-    let set = TableSet {
-        data,
-        provenance: Provenance::new(
-            &context.adapter.to_string(),
-            &settings,
-            &report,
-            &scene.atmosphere,
-        ),
-    };
     match out {
         Some(folder) if format == ExportFormat::Bruneton => {
             let description = crate::lut::bruneton::export(&set.data, &folder)?;

@@ -1,6 +1,5 @@
 //! `skylut render`: one frame of a scene, headless, to PNG or EXR, with the GPU time per pass.
 
-use crate::lut::files::TableSet;
 use crate::scene::{Scene, Tonemap};
 use anyhow::bail;
 use std::path::PathBuf;
@@ -127,23 +126,6 @@ pub fn run(
     Ok(ExitCode::SUCCESS)
 }
 
-/// Prints that `set` was baked, since `started`, and where it was cached, with its passes.
-fn print_baked(set: &TableSet, started: std::time::Instant, cached_in: Option<PathBuf>) {
-    println!(
-        "tables: baked in {:.1} s{}",
-        started.elapsed().as_secs_f64(),
-        cached_in
-            .map(|folder| format!(", cached in {}", folder.display()))
-            .unwrap_or_default()
-    );
-    for pass in &set.provenance.passes {
-        println!(
-            "  {:<32} {:<26} {:>10.2} ms  [{}]",
-            pass.node, pass.pass, pass.milliseconds, pass.timing
-        );
-    }
-}
-
 /// Renders `scene` to `out` with tables from `tables`, the cache, or a bake, and prints what
 /// ran. Also the default run's headless frame.
 pub fn render_to(
@@ -153,50 +135,45 @@ pub fn render_to(
     tables: Option<PathBuf>,
     no_cache: bool,
 ) -> anyhow::Result<()> {
+    use crate::render::source::{self, Origin, TableSource};
     let started = std::time::Instant::now();
-    let mut bar = super::progress::BakeBar::new("bake");
-    let set = match &tables {
-        Some(folder) => {
-            println!("tables: imported from {}", folder.display());
-            let files = super::progress::FileBar::new("import");
-            let set = crate::lut::files::import_observed(folder, &mut |file| files.observe(file))?;
-            files.finish();
-            Some(set)
-        }
-        // Baked by the render itself, on the device (no read-back), and not stored.
-        None if no_cache => {
-            println!("tables: baked for this frame (--no-cache: not stored)");
-            None
-        }
-        None => {
-            let files = super::progress::FileBar::new("cache");
-            let loaded = crate::lut::cache::load_or_bake(
-                context,
-                scene,
-                &mut |step| bar.observe(step),
-                &mut |file| files.observe(file),
-            )?;
-            files.finish();
-            match loaded {
-                (set, crate::lut::cache::Origin::Cache(folder)) => {
-                    println!("tables: from the cache, {}", folder.display());
-                    Some(set)
-                }
-                (set, crate::lut::cache::Origin::Baked { cached_in }) => {
-                    print_baked(&set, started, cached_in);
-                    Some(set)
-                }
-            }
-        }
+    let source = match &tables {
+        Some(folder) => TableSource::Folder(folder),
+        None if no_cache => TableSource::Bake,
+        None => TableSource::Cache,
     };
-    let started = std::time::Instant::now();
-    let rendered = crate::render::headless::render_scene_observed(
+    let mut bar = super::progress::BakeBar::new("bake");
+    let files = super::progress::FileBar::new(match source {
+        TableSource::Folder(_) => "import",
+        _ => "cache",
+    });
+    let obtained = source::obtain(
         context,
         scene,
-        set.as_ref(),
+        source,
         &mut |step| bar.observe(step),
+        &mut |file| files.observe(file),
     )?;
     bar.finish();
+    files.finish();
+    match &obtained.origin {
+        Origin::Folder(folder) => println!("tables: imported from {}", folder.display()),
+        Origin::Cache(folder) => println!("tables: from the cache, {}", folder.display()),
+        Origin::Baked { .. } if no_cache => {
+            println!("tables: baked for this frame (--no-cache: not stored)")
+        }
+        Origin::Baked { cached_in } => println!(
+            "tables: baked in {:.1} s{}",
+            started.elapsed().as_secs_f64(),
+            cached_in
+                .as_ref()
+                .map(|folder| format!(", cached in {}", folder.display()))
+                .unwrap_or_default()
+        ),
+        Origin::Memory => {}
+    }
+    let started = std::time::Instant::now();
+    let rendered = crate::render::headless::render_with(context, scene, &obtained)?;
     let wall = started.elapsed().as_secs_f64();
     crate::render::headless::write_frame(&rendered.frame, out)?;
     let mut total = 0.0;
@@ -208,14 +185,13 @@ pub fn render_to(
             pass.milliseconds,
             pass.source.label()
         );
-        total += pass.milliseconds;
+        // The frame's own passes; the bake's (when it baked) are the tables'.
+        if what == "terrain" || what == "frame" {
+            total += pass.milliseconds;
+        }
     }
     let camera = rendered.frame.settings.camera_km;
-    let bottom_radius_m = set
-        .as_ref()
-        .map_or(scene.atmosphere.bottom_radius_m, |set| {
-            set.provenance.atmosphere.bottom_radius_m
-        });
+    let bottom_radius_m = obtained.atmosphere.bottom_radius_m;
     println!(
         "camera {:.1} m above the ground sphere; pass time {total:.1} ms, wall {wall:.2} s (after the tables)",
         crate::units::m_from_km(camera.length()) - bottom_radius_m

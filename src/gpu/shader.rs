@@ -7,9 +7,14 @@
 
 use crate::scene::Precision;
 
-/// Every WGSL file of `shaders/`, embedded at build time. A test checks that this list and the
-/// folder agree.
+/// Every WGSL file of `shaders/`, embedded at build time (`shaders/bench/`, the bench's own
+/// passes, only with the `bench` feature). A test checks that this list and the folder agree.
 pub const SHADER_FILES: &[(&str, &str)] = &[
+    #[cfg(feature = "bench")]
+    (
+        "bench/sky_techniques.wgsl",
+        include_str!("../../shaders/bench/sky_techniques.wgsl"),
+    ),
     (
         "common/atmosphere.wgsl",
         include_str!("../../shaders/common/atmosphere.wgsl"),
@@ -120,10 +125,6 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     (
         "single_scattering.wgsl",
         include_str!("../../shaders/single_scattering.wgsl"),
-    ),
-    (
-        "sky_techniques.wgsl",
-        include_str!("../../shaders/sky_techniques.wgsl"),
     ),
     ("skylut.wgsl", include_str!("../../shaders/skylut.wgsl")),
     (

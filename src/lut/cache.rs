@@ -7,7 +7,6 @@
 
 use super::files::{self, TableSet};
 use crate::bake::BakeSettings;
-use crate::gpu::GpuContext;
 use crate::scene::Scene;
 use std::path::PathBuf;
 
@@ -34,18 +33,6 @@ pub fn key(scene: &Scene) -> String {
         serde_json::to_string(&settings).unwrap_or_default()
     );
     format!("{:016x}", crate::files::fnv1a64(text.as_bytes()))
-}
-
-/// Where the tables came from.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Origin {
-    /// Imported from this cache entry.
-    Cache(PathBuf),
-    /// Baked now, and stored in this entry where the cache could be written.
-    Baked {
-        /// The entry, or None where the cache could not be written.
-        cached_in: Option<PathBuf>,
-    },
 }
 
 /// The cache entry (folder) of `scene`'s tables, where the cache has a folder.
@@ -90,23 +77,6 @@ pub fn load_observed(
             None
         }
     }
-}
-
-/// The tables of `scene`: from the cache when a valid set is there, else baked (and stored in
-/// the cache when it has a folder; a cache that cannot be written only costs the next bake).
-/// `observe` sees the bake's steps, `observe_files` each table file read or written.
-pub fn load_or_bake(
-    context: &GpuContext,
-    scene: &Scene,
-    observe: &mut dyn FnMut(crate::bake::BakeProgress<'_>),
-    observe_files: &mut dyn FnMut(files::FileProgress<'_>),
-) -> anyhow::Result<(TableSet, Origin)> {
-    if let Some((set, entry)) = load_observed(scene, observe_files) {
-        return Ok((set, Origin::Cache(entry)));
-    }
-    let set = files::bake_set(context, scene, observe)?;
-    let cached_in = store_observed(scene, &set, observe_files);
-    Ok((set, Origin::Baked { cached_in }))
 }
 
 /// Stores `set`, baked for `scene`, in the cache; the entry it went to, or None where the cache

@@ -526,16 +526,30 @@ pub fn bake_set(
     let settings = BakeSettings::from_scene(scene);
     let mut baker = crate::bake::Baker::new(context)?;
     let report = baker.bake_observed(context, &scene.atmosphere, &settings, observe)?;
-    let data = LutData::read_back(context, &baker, &scene.atmosphere)?;
-    Ok(TableSet {
-        data,
-        provenance: Provenance::new(
-            &context.adapter.to_string(),
-            &settings,
-            &report,
-            &scene.atmosphere,
-        ),
-    })
+    Ok(TableSet::read_back(
+        context,
+        &baker,
+        &settings,
+        &report,
+        &scene.atmosphere,
+    )?)
+}
+
+impl TableSet {
+    /// The tables of `baker`'s finished bake of `atmosphere` with `settings`, read back from the
+    /// device, with their provenance (the adapter, `report`'s passes).
+    pub fn read_back(
+        context: &crate::gpu::GpuContext,
+        baker: &crate::bake::Baker,
+        settings: &BakeSettings,
+        report: &BakeReport,
+        atmosphere: &Atmosphere,
+    ) -> std::result::Result<TableSet, crate::gpu::GpuError> {
+        Ok(TableSet {
+            data: LutData::read_back(context, baker, atmosphere)?,
+            provenance: Provenance::new(&context.adapter.to_string(), settings, report, atmosphere),
+        })
+    }
 }
 
 /// One table file of a set written by [`export_observed`] or read by [`import_observed`]: the

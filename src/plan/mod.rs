@@ -2,9 +2,9 @@
 //! terrain and frame buffers, each with its size, format and bytes), bake passes and frame
 //! passes the engine runs for it, each with the reason it is there. `skylut explain` prints it.
 //! Its bake part is the bake's own inventory (`bake::tables::inventory`), which the baker
-//! allocates from, and the bake's own list of passes (`bake::planned_passes`); the renderer
-//! follows its frame part (`Renderer::pipelines_created` is held against it in
-//! `tests/suite/plan.rs`).
+//! allocates from, and the passes of the bake's own schedule for a first bake
+//! (`bake::first_bake_steps`, which `Baker::prepare` records); the renderer follows its frame
+//! part (`Renderer::pipelines_created` is held against it in `tests/suite/plan.rs`).
 //!
 //! What follows the scene today: orders = 1 runs no multiple-scattering pass and allocates
 //! none of their tables; no terrain means no terrain passes, no heightmap and no normal map;

@@ -2,12 +2,11 @@
 //! generate its terrain, render, tone map, and write PNG or EXR atomically.
 
 use super::frame::FrameSettings;
-use super::{GpuTables, RenderedFrame, Renderer, UploadedTables};
-use crate::bake::{BakeSettings, Baker};
+use super::source::{self, ObtainedTables, TableSource};
+use super::{RenderedFrame, Renderer};
 use crate::gpu::profiler::PassTiming;
 use crate::gpu::uniforms::table_scattering;
 use crate::gpu::GpuContext;
-use crate::lut::files::TableSet;
 use crate::scene::Scene;
 use crate::terrain::{TerrainGenerator, TerrainParamsGpu, HEIGHTMAP_SIZE};
 use anyhow::{bail, Context};
@@ -24,56 +23,40 @@ pub struct HeadlessFrame {
     pub pipelines: Vec<String>,
 }
 
-/// Renders `scene` once: from `tables` when given (an imported set, whose atmosphere then
-/// replaces the scene's), else from a bake of the scene's `[bake]` settings.
+/// Renders `scene` once with tables from `source` (an imported set's atmosphere then replaces
+/// the scene's).
 pub fn render_scene(
     context: &GpuContext,
     scene: &Scene,
-    tables: Option<&TableSet>,
+    source: TableSource<'_>,
 ) -> anyhow::Result<HeadlessFrame> {
-    render_scene_observed(context, scene, tables, &mut |_| {})
+    let tables = source::obtain(context, scene, source, &mut |_| {}, &mut |_| {})?;
+    render_with(context, scene, &tables)
 }
 
-/// [`render_scene`], handing `observe` each step of its bake (when it bakes) as it finishes.
-/// The baked tables stay on the device: no read-back, no upload.
-pub fn render_scene_observed(
+/// Renders `scene` once with `tables` ([`source::obtain`]), whose atmosphere replaces the
+/// scene's. Baked tables are drawn from where the bake left them; the frame's passes follow
+/// the bake's, where there was one.
+pub fn render_with(
     context: &GpuContext,
     scene: &Scene,
-    tables: Option<&TableSet>,
-    observe: &mut dyn FnMut(crate::bake::BakeProgress<'_>),
+    tables: &ObtainedTables,
 ) -> anyhow::Result<HeadlessFrame> {
     Renderer::check_size(context, scene.render.width, scene.render.height)?;
-    let scene_of_tables;
-    let scene = match tables {
-        Some(set) => {
-            scene_of_tables = Scene {
-                atmosphere: set.provenance.atmosphere.clone(),
-                ..scene.clone()
-            };
-            &scene_of_tables
-        }
-        None => scene,
+    let scene = &Scene {
+        atmosphere: tables.atmosphere.clone(),
+        ..scene.clone()
     };
     let mut passes = Vec::new();
-    let baker;
-    let uploaded;
+    for run in tables.report.iter().flat_map(|report| &report.runs) {
+        passes.extend(
+            run.passes
+                .iter()
+                .map(|pass| (run.node.clone(), pass.clone())),
+        );
+    }
     let atmosphere = &scene.atmosphere;
-    let gpu_tables: GpuTables = match tables {
-        Some(set) => {
-            uploaded = UploadedTables::new(context, &set.data, atmosphere);
-            uploaded.tables()
-        }
-        None => {
-            let settings = BakeSettings::from_scene(scene);
-            let mut new_baker = Baker::new(context)?;
-            let report = new_baker.bake_observed(context, &scene.atmosphere, &settings, observe)?;
-            for run in report.runs {
-                passes.extend(run.passes.into_iter().map(|pass| (run.node.clone(), pass)));
-            }
-            baker = new_baker;
-            GpuTables::from_baker(&baker)?
-        }
-    };
+    let gpu_tables = tables.tables.gpu()?;
     let mut pipelines = Vec::new();
     let terrain = if scene.effects.terrain {
         let generator = TerrainGenerator::new(context)?;

@@ -10,7 +10,8 @@ use crate::bake::{BakeSettings, Baker};
 use crate::gpu::uniforms::table_scattering;
 use crate::gpu::GpuContext;
 use crate::render::frame::FrameSettings;
-use crate::render::{GpuTables, Renderer, UploadedTables};
+use crate::render::source::{self, ObtainedTables};
+use crate::render::{GpuTables, Renderer};
 use crate::scene::Scene;
 use crate::terrain::{TerrainGenerator, TerrainParamsGpu, TerrainSurface, HEIGHTMAP_SIZE};
 use anyhow::Context as _;
@@ -113,12 +114,16 @@ impl ApplicationHandler for App {
 }
 
 /// Where the frame's tables come from.
-enum TableSource {
-    /// A cached table set, until the baker has tables of its own.
-    Uploaded(Box<UploadedTables>),
-    /// The fast preset's tables, baked at once when the cache has none, until the baker has
-    /// the scene's own: a picture in seconds.
-    Quick(Box<Baker>),
+enum FrameTables {
+    /// Tables obtained whole ([`source`]): the cache's set, or the fast preset's tables baked
+    /// at once when the cache has none (a picture in seconds), until the baker has the scene's
+    /// own.
+    Obtained {
+        tables: Box<ObtainedTables>,
+        /// The fast preset's, not the scene's own.
+        quick: bool,
+    },
+    /// The viewer's own baker's.
     Baker,
     None,
 }
@@ -175,12 +180,11 @@ fn read_surface(
     Ok((width, height, pixels))
 }
 
-fn tables_of<'a>(source: &'a TableSource, baker: &'a Baker) -> Option<GpuTables<'a>> {
+fn tables_of<'a>(source: &'a FrameTables, baker: &'a Baker) -> Option<GpuTables<'a>> {
     match source {
-        TableSource::Uploaded(uploaded) => Some(uploaded.tables()),
-        TableSource::Quick(quick) => GpuTables::from_baker(quick).ok(),
-        TableSource::Baker => GpuTables::from_baker(baker).ok(),
-        TableSource::None => None,
+        FrameTables::Obtained { tables, .. } => tables.tables.gpu().ok(),
+        FrameTables::Baker => GpuTables::from_baker(baker).ok(),
+        FrameTables::None => None,
     }
 }
 
@@ -204,7 +208,7 @@ pub(crate) struct Viewer {
     presenter: present::Presenter,
     renderer: Renderer,
     baker: Baker,
-    tables: TableSource,
+    tables: FrameTables,
     terrain_generator: TerrainGenerator,
     terrain: Option<TerrainSurface>,
     terrain_params: Option<TerrainParamsGpu>,
@@ -328,7 +332,7 @@ impl Viewer {
             presenter,
             renderer,
             baker,
-            tables: TableSource::None,
+            tables: FrameTables::None,
             terrain_generator,
             terrain: None,
             terrain_params: None,
@@ -363,17 +367,20 @@ impl Viewer {
             context,
         };
         // Start from the table cache when it has this scene's tables: the window opens at once.
-        if let Some((set, entry)) = crate::lut::cache::load(&viewer.scene) {
-            viewer.tables = TableSource::Uploaded(Box::new(UploadedTables::new(
-                &viewer.context,
-                &set.data,
-                &set.provenance.atmosphere,
-            )));
+        if let Some(tables) = source::from_cache(&viewer.context, &viewer.scene) {
+            let entry = match &tables.origin {
+                source::Origin::Cache(entry) => entry.display().to_string(),
+                _ => String::new(),
+            };
+            viewer.tables = FrameTables::Obtained {
+                tables: Box::new(tables),
+                quick: false,
+            };
             viewer.baked_for = Some((
                 viewer.scene.atmosphere.clone(),
                 BakeSettings::from_scene(&viewer.scene),
             ));
-            viewer.log(format!("tables from the cache ({})", entry.display()));
+            viewer.log(format!("tables from the cache ({entry})"));
         }
         if viewer.baked_for.is_none() {
             viewer.bake_quick_tables()?;
@@ -397,9 +404,17 @@ impl Viewer {
             return Ok(());
         }
         let started = Instant::now();
-        let mut baker = Baker::new(&self.context)?;
-        baker.bake(&self.context, &self.scene.atmosphere, &quick)?;
-        self.tables = TableSource::Quick(Box::new(baker));
+        let tables = source::obtain(
+            &self.context,
+            &quick_scene,
+            source::TableSource::Bake,
+            &mut |_| {},
+            &mut |_| {},
+        )?;
+        self.tables = FrameTables::Obtained {
+            tables: Box::new(tables),
+            quick: true,
+        };
         self.log(format!(
             "the fast preset's tables in {:.1} s, for the first frames; baking the scene's own",
             started.elapsed().as_secs_f64()
@@ -495,7 +510,7 @@ impl Viewer {
             ));
         }
         if !self.baker.is_baking() {
-            self.tables = TableSource::Baker;
+            self.tables = FrameTables::Baker;
             self.log("bake finished".to_string());
             if self.rebake_wanted {
                 self.prepare_bake()?;
@@ -1023,7 +1038,9 @@ impl Viewer {
                 Err(error) => self.panel.status = format!("screenshot failed: {error:#}"),
             }
         }
-        if !self.quick_frame_shown && matches!(self.tables, TableSource::Quick(_)) {
+        if !self.quick_frame_shown
+            && matches!(self.tables, FrameTables::Obtained { quick: true, .. })
+        {
             self.quick_frame_shown = true;
             println!(
                 "first frame {:.1} s after the window opened, from the fast preset's tables (the scene's own bake meanwhile)",

@@ -152,9 +152,13 @@ fn the_host_example_draws_the_sky_that_skylut_renders_for_the_same_camera() {
     scene.render.height = 108;
     scene.effects.terrain = false;
     scene.effects.sun_disc = false;
-    let own = skylut::render::headless::render_scene(&context, &scene, None)
-        .expect("skylut's render")
-        .frame;
+    let own = skylut::render::headless::render_scene(
+        &context,
+        &scene,
+        skylut::render::source::TableSource::Bake,
+    )
+    .expect("skylut's render")
+    .frame;
     let settings = &own.settings;
     let sun = settings.sun.normalize();
     let (mut compared, mut worst) = (0, 0.0f64);

@@ -455,9 +455,13 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
             data: data.clone(),
             provenance: imported.provenance.clone(),
         };
-        skylut::render::headless::render_scene(&context, &frame_scene, Some(&set))
-            .expect("render")
-            .frame
+        skylut::render::headless::render_scene(
+            &context,
+            &frame_scene,
+            skylut::render::source::TableSource::Set(&set),
+        )
+        .expect("render")
+        .frame
     };
     let uploaded = skylut::render::UploadedTables::new(
         &context,

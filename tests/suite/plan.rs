@@ -9,6 +9,7 @@ use skylut::bake::{BakeSettings, Baker};
 use skylut::gpu::uniforms::{ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_SINGLE_B};
 use skylut::plan::{effects_ladder, Plan, Role};
 use skylut::render::headless::render_scene;
+use skylut::render::source::TableSource;
 use skylut::scene::Scene;
 
 /// The effects ladder (`plan::effects_ladder`) over a scene of small tables and a small frame.
@@ -253,7 +254,7 @@ fn the_engine_allocates_and_runs_what_the_plan_says() {
                 .collect::<Vec<_>>(),
             "{name}: bake passes run"
         );
-        let frame = render_scene(&context, &scene, None).unwrap();
+        let frame = render_scene(&context, &scene, TableSource::Bake).unwrap();
         let frame_passes: Vec<String> = frame
             .passes
             .iter()
@@ -328,8 +329,12 @@ fn an_effect_left_out_draws_the_frame_of_its_coefficients_at_zero() {
             "{left_out}: Mie is dropped from the atmosphere, not zeroed"
         );
         let (a, b) = (
-            render_scene(&context, &scene_a, None).unwrap().frame,
-            render_scene(&context, &scene_b, None).unwrap().frame,
+            render_scene(&context, &scene_a, TableSource::Bake)
+                .unwrap()
+                .frame,
+            render_scene(&context, &scene_b, TableSource::Bake)
+                .unwrap()
+                .frame,
         );
         let worst = a
             .hdr

@@ -24,6 +24,10 @@ fn wgsl_files_on_disk(dir: &Path, prefix: &str, found: &mut Vec<String>) {
 fn every_shader_on_disk_is_embedded_and_validates() {
     let mut on_disk = Vec::new();
     wgsl_files_on_disk(&shader_dir(), "", &mut on_disk);
+    // The bench's own passes are embedded with its feature only.
+    if cfg!(not(feature = "bench")) {
+        on_disk.retain(|name| !name.starts_with("bench/"));
+    }
     on_disk.sort();
     let mut embedded: Vec<String> = SHADER_FILES
         .iter()
@@ -82,7 +86,7 @@ fn mirrored_structs_have_the_same_layout_in_rust_and_wgsl() {
     check_layouts("render.wgsl", layouts);
     #[cfg(feature = "bench")]
     check_layouts(
-        "sky_techniques.wgsl",
+        "bench/sky_techniques.wgsl",
         skylut::bench::techniques::mirrored_layouts(),
     );
 }
