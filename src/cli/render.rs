@@ -136,6 +136,8 @@ pub fn render_to(
     no_cache: bool,
 ) -> anyhow::Result<()> {
     use crate::render::source::{self, Origin, TableSource};
+    // A frame the device cannot hold is refused before any table is baked or read.
+    crate::render::Renderer::check_size(context, scene.render.width, scene.render.height)?;
     let started = std::time::Instant::now();
     let source = match &tables {
         Some(folder) => TableSource::Folder(folder),

@@ -30,6 +30,8 @@ pub fn render_scene(
     scene: &Scene,
     source: TableSource<'_>,
 ) -> anyhow::Result<HeadlessFrame> {
+    // A frame the device cannot hold is refused before any table is baked or read.
+    Renderer::check_size(context, scene.render.width, scene.render.height)?;
     let tables = source::obtain(context, scene, source, &mut |_| {}, &mut |_| {})?;
     render_with(context, scene, &tables)
 }
