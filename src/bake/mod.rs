@@ -82,6 +82,64 @@ pub struct BakeSettings {
     pub mu_warp: f64,
 }
 
+/// The storage precisions of a bake's published tables: `bake.transmittance_precision` (the
+/// transmittance, as optical depth) and `bake.scattering_precision` (the rest), each a
+/// [`Precision`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TablePrecisions {
+    /// The transmittance table's.
+    pub transmittance: Precision,
+    /// The irradiance and scattering tables'.
+    pub scattering: Precision,
+}
+
+impl TablePrecisions {
+    /// Every table in f32.
+    pub const F32: TablePrecisions = TablePrecisions {
+        transmittance: Precision::F32,
+        scattering: Precision::F32,
+    };
+    /// Every table in f16.
+    pub const F16: TablePrecisions = TablePrecisions {
+        transmittance: Precision::F16,
+        scattering: Precision::F16,
+    };
+    /// The scattering and irradiance tables in f16, the transmittance in f32.
+    pub const F16_EXCEPT_TRANSMITTANCE: TablePrecisions = TablePrecisions {
+        transmittance: Precision::F32,
+        scattering: Precision::F16,
+    };
+
+    /// The precisions `settings` bake with.
+    pub fn of(settings: &BakeSettings) -> TablePrecisions {
+        TablePrecisions {
+            transmittance: settings.transmittance_precision,
+            scattering: settings.scattering_precision,
+        }
+    }
+
+    /// Their name in plans and reports: `f32`, `f16`, `f16 (transmittance f32)` or
+    /// `f32 (transmittance f16)`.
+    pub fn name(&self) -> &'static str {
+        use Precision::{F16, F32};
+        match (self.transmittance, self.scattering) {
+            (F32, F32) => "f32",
+            (F16, F16) => "f16",
+            (F32, F16) => "f16 (transmittance f32)",
+            (F16, F32) => "f32 (transmittance f16)",
+        }
+    }
+
+    /// `settings` with these precisions.
+    pub fn apply(&self, settings: &BakeSettings) -> BakeSettings {
+        BakeSettings {
+            transmittance_precision: self.transmittance,
+            scattering_precision: self.scattering,
+            ..settings.clone()
+        }
+    }
+}
+
 impl Default for BakeSettings {
     fn default() -> Self {
         Self::from_scene(&Scene::default_scene())
@@ -125,17 +183,6 @@ impl BakeSettings {
     /// alpha itself). The one place this rule is written.
     pub fn mie_in_alpha_for(&self, atmosphere: &Atmosphere) -> bool {
         self.mie_in_alpha && atmosphere.channel_count() <= 3
-    }
-
-    /// The precisions of the published tables in one word: `f32`, `f16`, `f16 transmittance` or
-    /// `f16 scattering`.
-    pub fn precision_name(&self) -> &'static str {
-        match (self.transmittance_precision, self.scattering_precision) {
-            (Precision::F32, Precision::F32) => "f32",
-            (Precision::F16, Precision::F16) => "f16",
-            (Precision::F16, Precision::F32) => "f16 transmittance",
-            (Precision::F32, Precision::F16) => "f16 scattering",
-        }
     }
 
     /// Texels of the 3D-packed scattering table.
@@ -425,7 +472,7 @@ impl Step {
                     .collect();
                 format!(
                     "the final tables into the textures frames sample, as {}: {}",
-                    settings.precision_name(),
+                    TablePrecisions::of(settings).name(),
                     published.join(", ")
                 )
             }

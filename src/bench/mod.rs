@@ -34,58 +34,7 @@ use errors::Errors;
 use rays::{RaySet, ReferenceSet};
 use std::path::PathBuf;
 
-/// The storage precisions of a configuration's tables: `bake.transmittance_precision` (the
-/// transmittance, as optical depth) and `bake.scattering_precision` (the rest).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct TablePrecisions {
-    pub transmittance: crate::scene::Precision,
-    pub scattering: crate::scene::Precision,
-}
-
-impl TablePrecisions {
-    /// Every table in f32.
-    pub const F32: TablePrecisions = TablePrecisions {
-        transmittance: crate::scene::Precision::F32,
-        scattering: crate::scene::Precision::F32,
-    };
-    /// Every table in f16.
-    pub const F16: TablePrecisions = TablePrecisions {
-        transmittance: crate::scene::Precision::F16,
-        scattering: crate::scene::Precision::F16,
-    };
-    /// The scattering and irradiance tables in f16, the transmittance in f32.
-    pub const F16_EXCEPT_TRANSMITTANCE: TablePrecisions = TablePrecisions {
-        transmittance: crate::scene::Precision::F32,
-        scattering: crate::scene::Precision::F16,
-    };
-
-    /// The precisions `settings` bake with.
-    pub fn of(settings: &BakeSettings) -> TablePrecisions {
-        TablePrecisions {
-            transmittance: settings.transmittance_precision,
-            scattering: settings.scattering_precision,
-        }
-    }
-
-    pub fn name(&self) -> &'static str {
-        use crate::scene::Precision::{F16, F32};
-        match (self.transmittance, self.scattering) {
-            (F32, F32) => "f32",
-            (F16, F16) => "f16",
-            (F32, F16) => "f16 (transmittance f32)",
-            (F16, F32) => "f32 (transmittance f16)",
-        }
-    }
-
-    /// `settings` with these precisions.
-    pub fn apply(&self, settings: &BakeSettings) -> BakeSettings {
-        BakeSettings {
-            transmittance_precision: self.transmittance,
-            scattering_precision: self.scattering,
-            ..settings.clone()
-        }
-    }
-}
+pub use crate::bake::TablePrecisions;
 
 /// One configuration of a [`Group`]: the order count its tables are read back after, its
 /// storage precisions, the knob it varies, and its name in the reports.
@@ -775,7 +724,7 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 *precisions == TablePrecisions::of(&settings),
                 "sweep member {name:?} is {} but its group bakes {}: a precision is a group of its own (bench::precision_groups)",
                 precisions.name(),
-                settings.precision_name()
+                TablePrecisions::of(&settings).name()
             );
             let per_run: Vec<BakeTimes> = runs
                 .iter()

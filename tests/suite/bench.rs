@@ -778,7 +778,7 @@ fn the_knob_groups_bake_what_their_names_say() {
             TablePrecisions::of(&group.settings),
             group.members[0].precisions
         );
-        assert_ne!(group.settings.precision_name(), "f32");
+        assert_ne!(TablePrecisions::of(&group.settings).name(), "f32");
     }
 
     let (groups, baseline) = bench::standard_groups(&base, false);
