@@ -1,7 +1,8 @@
 //! Where a frame's tables come from, and the one way to obtain them: a bake on the device, the
 //! table cache (baking and storing on a miss), an exported set in a folder, or a set already in
 //! memory. The command line's `render`, the headless frame and the viewer take their tables
-//! from [`obtain`] (the viewer's re-bakes then run on its own stepwise [`Baker`]).
+//! from [`obtain`](crate::render::source::obtain) (the viewer's re-bakes then run on its own
+//! stepwise [`Baker`]).
 //!
 //! Tables that were baked stay where the bake left them: a frame samples the baker's published
 //! textures. On a cache miss the set is read back once, for the cache's files only; it is never
