@@ -750,9 +750,8 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
                 errors: errors::measure(tables, atmosphere, &reference),
                 bake,
                 frame_ms,
-                table_bytes: precisions
-                    .apply(&member_settings)
-                    .published_bytes(atmosphere),
+                // The member's precisions are its group's (checked above).
+                table_bytes: member_settings.published_bytes(atmosphere),
                 device_bytes: member_settings.device_bytes(atmosphere),
                 configuration: Configuration {
                     name: name.clone(),

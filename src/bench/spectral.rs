@@ -319,6 +319,8 @@ pub fn measure(
             (sum / rays as f64).sqrt()
         }
     };
+    // The tables of one chunk's bake (the first), counted once per chunk.
+    let first_chunk = atmosphere.channel_subset(chunks[0].clone());
     Ok(SpectralMeasured {
         wavelengths: count,
         bakes: chunks.len(),
@@ -326,8 +328,8 @@ pub fn measure(
         table_bytes: chunks.len() as u64
             * super::TablePrecisions::F32
                 .apply(&settings)
-                .published_bytes(&atmosphere.channel_subset(chunks[0].clone())),
-        device_bytes: settings.device_bytes(&atmosphere.channel_subset(chunks[0].clone())),
+                .published_bytes(&first_chunk),
+        device_bytes: settings.device_bytes(&first_chunk),
         rays,
         xyz_rms: rms(xyz_squares),
         xyz_max,

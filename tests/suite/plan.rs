@@ -198,6 +198,84 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
     );
 }
 
+/// The published tables' bytes (what the bench reports as a configuration's tables) in closed
+/// form: transmittance μ × r, irradiance μs × r and each 4D table, 16 bytes a texel in f32 and
+/// 8 in f16. Single Mie counts unless it is folded into the scattering table's alpha, which a
+/// four-channel atmosphere cannot do (alpha holds its fourth channel); the multiple scattering
+/// and the irradiance count only with orders beyond the first; Ψ never (no frame reads it).
+#[test]
+fn published_bytes_count_the_tables_frames_read() {
+    use skylut::bake::TablePrecisions;
+    let settings = common::small_bake_settings();
+    let transmittance = 128 * 32;
+    let irradiance = 32 * 8;
+    let scattering = 8 * 16 * 64 * 16;
+    let earth = skylut::atmosphere::earth();
+    let mut four_channels = earth.clone();
+    four_channels.wavelengths_nm.push(600.0);
+    for values in [
+        &mut four_channels.ground_albedo,
+        &mut four_channels.solar_irradiance,
+    ] {
+        values.push(values[1]);
+    }
+    for constituent in &mut four_channels.constituents {
+        constituent
+            .scattering_per_m
+            .push(constituent.scattering_per_m[1]);
+        constituent
+            .absorption_per_m
+            .push(constituent.absorption_per_m[1]);
+    }
+    assert_eq!(four_channels.channel_count(), 4);
+    let with = |mie_in_alpha: bool, orders: u32, precisions: TablePrecisions| BakeSettings {
+        mie_in_alpha,
+        scattering_orders: orders,
+        ..precisions.apply(&settings)
+    };
+    let f32 = TablePrecisions::F32;
+    for (what, settings, atmosphere, expected) in [
+        (
+            "f32, Mie apart",
+            with(false, 4, f32),
+            &earth,
+            16 * (transmittance + irradiance + 3 * scattering),
+        ),
+        (
+            "f32, Mie in alpha",
+            with(true, 4, f32),
+            &earth,
+            16 * (transmittance + irradiance + 2 * scattering),
+        ),
+        (
+            "four channels: Mie in alpha asked for, kept apart",
+            with(true, 4, f32),
+            &four_channels,
+            16 * (transmittance + irradiance + 3 * scattering),
+        ),
+        (
+            "one order: no multiple, no irradiance",
+            with(true, 1, f32),
+            &earth,
+            16 * (transmittance + scattering),
+        ),
+        (
+            "f16 but the transmittance",
+            with(true, 4, TablePrecisions::F16_EXCEPT_TRANSMITTANCE),
+            &earth,
+            16 * transmittance + 8 * (irradiance + 2 * scattering),
+        ),
+        (
+            "f16",
+            with(false, 4, TablePrecisions::F16),
+            &earth,
+            8 * (transmittance + irradiance + 3 * scattering),
+        ),
+    ] {
+        assert_eq!(settings.published_bytes(atmosphere), expected, "{what}");
+    }
+}
+
 /// Each ladder scene baked and rendered: the bake allocates exactly the plan's bytes and runs
 /// exactly its passes, in its order; the frame runs exactly the plan's frame passes; the
 /// pipelines created are the plan's (no terrain: no terrain pipeline, no shadow pipeline).
