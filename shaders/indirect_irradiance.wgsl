@@ -4,8 +4,7 @@
 // azimuth steps. Writes the delta irradiance and adds it to the final irradiance table; in the
 // last order of a bake with lut.geometric_tail = 1, with the tail of the orders beyond it
 // (geometric_tail of this order and the one before, which the bake binds as the delta
-// irradiance it reads, binding 1; from 3 orders, since before order 3 it holds the direct
-// irradiance).
+// irradiance it reads, binding 1; from 3 orders, since order 2's pass makes the first).
 // #import common/lut_tables.wgsl
 
 @group(3) @binding(0) var delta_irradiance_out: texture_storage_2d<rgba32float, write>;

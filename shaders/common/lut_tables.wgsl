@@ -3,8 +3,10 @@
 // (ν·μs, μ, r), x fastest. A bake pass gets a one-texel placeholder in the slot of a table it
 // writes (a texture cannot be read and written in one pass).
 //   binding 0: transmittance to the top (μ, r), as optical depth
-//   binding 1: delta irradiance (μs, r): direct for order 2, then the indirect irradiance of
-//              the last order (the frame passes bind the final ground irradiance here)
+//   binding 1: delta irradiance (μs, r): the indirect irradiance of the last order, from
+//              order 3 (order 2's ground light is the direct sunlight, which
+//              incident_radiance.wgsl computes from the transmittance; the frame passes bind
+//              the final ground irradiance here)
 //   binding 2: single scattering, table A (Rayleigh phase applied at lookup; the frame passes
 //              bind the final scattering table, table B's first channel in alpha with Mie in
 //              alpha)

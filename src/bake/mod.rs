@@ -10,7 +10,8 @@
 //! - `single_scattering`: transmittance's key, scattering coefficients, which table holds each
 //!   constituent and the phase ratios folded into it, scattering size, samples, the minimum sun
 //!   zenith, the μ rows' warp;
-//! - `multiple_scattering` (orders 2…N with the direct and indirect irradiance): single
+//! - `multiple_scattering` (orders 2…N with the indirect irradiance; order 2's ground light,
+//!   the direct sunlight, comes from the transmittance table where it is needed): single
 //!   scattering's key, every phase function, the ground albedo, the orders, the irradiance
 //!   size, the direction counts and the tail;
 //! - `publish`: each final table copied into the texture frames sample and sets export, at the
@@ -276,7 +277,9 @@ pub fn planned_passes(
 ) -> Vec<(&'static str, String)> {
     let mut passes: Vec<(&'static str, String)> = Vec::new();
     for (step, _) in first_bake_steps(atmosphere, settings) {
-        let name = step.pass_name();
+        let Some(name) = step.pass_name() else {
+            continue;
+        };
         if !passes.iter().any(|(planned, _)| *planned == name) {
             passes.push((name, step.purpose(atmosphere, settings)));
         }
@@ -338,7 +341,7 @@ pub enum Step {
         /// How many.
         count: u32,
     },
-    /// Clear the sums of the orders and make the direct irradiance that order 2 reads.
+    /// Clear the sums of the orders (no compute pass).
     BeginOrders,
     /// One pass of an order: the density of r slices `first..first + count` (every slice, or
     /// ranges of them when steps are split: `Baker::set_slices_per_step`), then the indirect
@@ -428,13 +431,13 @@ impl Step {
     }
 
     /// The compute pass this step records (None: a publish, which records
-    /// [`pipelines::PUBLISH_PASS`]).
+    /// [`pipelines::PUBLISH_PASS`], or the clear that begins the orders, which records none).
     pub(crate) fn pass(&self) -> Option<Pass> {
         Some(match self {
             Step::Transmittance { .. } => Pass::Transmittance,
             Step::MultipleScatteringTransfer => Pass::MultipleScatteringTransfer,
             Step::SingleScattering { .. } => Pass::SingleScattering,
-            Step::BeginOrders => Pass::DirectIrradiance,
+            Step::BeginOrders => return None,
             Step::OrderPart { part, .. } => match part {
                 OrderPart::Incident { .. } => Pass::IncidentRadiance,
                 OrderPart::Density { .. } => Pass::ScatteringDensity,
@@ -458,11 +461,11 @@ impl Step {
                 "the single-scattering tables, which the orders start from".to_string()
             }
             Step::SingleScattering { .. } => "the single-scattering tables (multiple scattering is off: no order passes, no order tables)".to_string(),
-            Step::BeginOrders => "direct sunlight on the ground: the first bounce, which order 2 scatters (made again with every bake of the orders)".to_string(),
+            Step::BeginOrders => format!("the sums of {orders} cleared"),
             Step::OrderPart {
                 part: OrderPart::Incident { .. },
                 ..
-            } => format!("per order, the light arriving from each direction of the density's grid ({orders})"),
+            } => format!("per order, the light arriving from each direction of the density's grid, the ground's included (for order 2 the direct sunlight on it, from the transmittance) ({orders})"),
             Step::OrderPart { .. } => format!("per order, {orders}"),
             Step::Publish { .. } => {
                 let published: Vec<&str> = tables::inventory(atmosphere, settings)
@@ -479,10 +482,13 @@ impl Step {
         }
     }
 
-    /// The name of the pass this step records, as its timing is labelled.
-    pub fn pass_name(&self) -> &'static str {
-        self.pass()
-            .map_or(pipelines::PUBLISH_PASS, |pass| pass.name())
+    /// The name of the pass this step records, as its timing is labelled (None: it records
+    /// none).
+    pub fn pass_name(&self) -> Option<&'static str> {
+        match self {
+            Step::Publish { .. } => Some(pipelines::PUBLISH_PASS),
+            _ => self.pass().map(|pass| pass.name()),
+        }
     }
 
     /// The first row or slice of the step's range, which its pass reads as
@@ -541,7 +547,7 @@ impl std::fmt::Display for Step {
                 "{node} (order {order}, radiance of r slices {first}–{})",
                 first + count - 1
             ),
-            Step::BeginOrders => write!(formatter, "{node} (clear, direct irradiance)"),
+            Step::BeginOrders => write!(formatter, "{node} (clear the sums)"),
             Step::Transmittance { first, count } => {
                 write!(formatter, "{node} (rows {first}–{})", first + count - 1)
             }
@@ -1344,11 +1350,6 @@ impl Baker {
         // The single- and multiple-scattering passes: workgroups of one (μ, r) ray each, as
         // many per ν·μs row as their compiled texels per invocation need.
         let row_workgroups = self.pipelines.row_split().workgroups;
-        let irradiance_groups = (
-            settings.irradiance_size[0].div_ceil(8),
-            settings.irradiance_size[1].div_ceil(8),
-            1,
-        );
         let context_device = &context.device;
         // The pass is the step's own (`Step::pass`, which the plan reads too).
         let pass = step.pass();
@@ -1404,14 +1405,6 @@ impl Baker {
             Step::BeginOrders => {
                 encoder.clear_buffer(buffer(TableId::MultipleSum), 0, None);
                 encoder.clear_buffer(buffer(TableId::IrradianceSum), 0, None);
-                // The direct irradiance, which order 2's density reads, is the delta irradiance
-                // "of order 1".
-                let bindings = PassBindings {
-                    transmittance: view(TableId::BakeTransmittance),
-                    textures_out: vec![view(TableId::DeltaIrradiance(slot(1))).expect("table")],
-                    ..Default::default()
-                };
-                run(irradiance_groups, bindings, encoder)?;
             }
             Step::OrderPart { part, .. } => {
                 let order = step.order();
@@ -1426,9 +1419,16 @@ impl Baker {
                     },
                     ..Default::default()
                 };
+                // The ground irradiance of order n − 2, from order 3 (order 2's is the direct
+                // sunlight, which its incident radiance computes from the transmittance).
+                let previous_irradiance = if order > 2 {
+                    view(TableId::DeltaIrradiance(slot(order - 1)))
+                } else {
+                    None
+                };
                 let incident = PassBindings {
                     transmittance: view(TableId::BakeTransmittance),
-                    delta_irradiance: view(TableId::DeltaIrradiance(slot(order - 1))),
+                    delta_irradiance: previous_irradiance,
                     buffers: vec![buffer(TableId::IncidentRadiance)],
                     ..light.clone()
                 };
@@ -1440,7 +1440,7 @@ impl Baker {
                 let irradiance = PassBindings {
                     // The tail of the last order reads the order before's irradiance.
                     delta_irradiance: if slots == 2 {
-                        view(TableId::DeltaIrradiance(slot(order - 1)))
+                        previous_irradiance
                     } else {
                         None
                     },

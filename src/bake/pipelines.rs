@@ -13,7 +13,6 @@ use crate::scene::Precision;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pass {
     Transmittance,
-    DirectIrradiance,
     SingleScattering,
     IncidentRadiance,
     ScatteringDensity,
@@ -40,7 +39,6 @@ impl Pass {
     pub fn name(&self) -> &'static str {
         match self {
             Pass::Transmittance => "transmittance",
-            Pass::DirectIrradiance => "direct_irradiance",
             Pass::SingleScattering => "single_scattering",
             Pass::IncidentRadiance => "incident_radiance",
             Pass::ScatteringDensity => "scattering_density",
@@ -52,7 +50,7 @@ impl Pass {
 
     fn outputs(&self) -> &'static [Output] {
         match self {
-            Pass::Transmittance | Pass::DirectIrradiance => &[Output::Texture2d],
+            Pass::Transmittance => &[Output::Texture2d],
             Pass::SingleScattering => &[Output::Texture3d, Output::Texture3d],
             Pass::IncidentRadiance => &[Output::Buffer],
             Pass::ScatteringDensity => &[Output::Texture3d, Output::ReadBuffer],

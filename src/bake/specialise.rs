@@ -61,8 +61,22 @@ pub fn extinction_module(params: &AtmosphereParamsGpu) -> String {
         text.push_str("}\n\n");
         extinguishing.push(index);
     }
+    // β_ext,c from the uniform, reading only the coefficients that are not zero in every
+    // channel (Rayleigh absorbs nothing, ozone scatters nothing): lavapipe spends some
+    // milliseconds of its compile on each vector a shader reads from a uniform block, and an
+    // omitted read adds exactly zero.
     let coefficient = |index: usize| {
-        format!("(atmosphere.constituents[{index}u].scattering_per_km + atmosphere.constituents[{index}u].absorption_per_km)")
+        let constituent = &params.constituents[index];
+        let mut reads = Vec::new();
+        for (field, values) in [
+            ("scattering_per_km", &constituent.scattering_per_km),
+            ("absorption_per_km", &constituent.absorption_per_km),
+        ] {
+            if values.iter().any(|&value| value != 0.0) {
+                reads.push(format!("atmosphere.constituents[{index}u].{field}"));
+            }
+        }
+        format!("({})", reads.join(" + "))
     };
     if extinguishing.len() <= 4 {
         let mut densities: Vec<String> = extinguishing

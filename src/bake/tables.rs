@@ -19,9 +19,9 @@ use crate::scene::Precision;
 pub enum TableId {
     /// The bake's transmittance (optical depth to the top, μ × r), which its passes sample.
     BakeTransmittance,
-    /// The ground irradiance of the last order (the direct sunlight before order 2), in one of
-    /// two slots: with the geometric tail the last order reads the previous order's while it
-    /// writes its own (slot = order % 2), else slot 0 serves every order.
+    /// The indirect ground irradiance of the last order, in one of two slots: with the
+    /// geometric tail the last order reads the previous order's while it writes its own
+    /// (slot = order % 2), else slot 0 serves every order.
     DeltaIrradiance(u8),
     /// Single scattering of table A (the Rayleigh-like constituents), all four channels.
     SingleA,
@@ -281,7 +281,7 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
                 TableStorage::Texture2d,
                 &irradiance_size,
                 f32_format,
-                format!("{which} ground irradiance ({orders})"),
+                format!("{which} indirect ground irradiance ({orders})"),
             );
             push(
                 TableId::DeltaMultiple(slot),

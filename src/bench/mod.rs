@@ -158,7 +158,7 @@ impl Group {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BakeTimes {
     pub transmittance: f64,
-    /// Single scattering and, with orders, the direct irradiance.
+    /// Single scattering.
     pub single_scattering: f64,
     /// Scattering density, indirect irradiance and multiple scattering, every order.
     pub multiple_scattering: f64,
@@ -292,9 +292,7 @@ pub(crate) fn bake_times(steps: &StepTimings, orders: u32) -> BakeTimes {
         for pass in passes {
             let slot = match pass.label.as_str() {
                 "transmittance" => &mut times.transmittance,
-                // Only orders beyond the first read the direct irradiance.
-                "direct_irradiance" if orders <= 1 => continue,
-                "single_scattering" | "direct_irradiance" => &mut times.single_scattering,
+                "single_scattering" => &mut times.single_scattering,
                 "multiple_scattering_transfer" => &mut times.transfer,
                 "publish" => &mut times.publish,
                 _ => &mut times.multiple_scattering,

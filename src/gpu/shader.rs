@@ -84,10 +84,6 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/column_optical_depth.wgsl"),
     ),
     (
-        "direct_irradiance.wgsl",
-        include_str!("../../shaders/direct_irradiance.wgsl"),
-    ),
-    (
         "incident_radiance.wgsl",
         include_str!("../../shaders/incident_radiance.wgsl"),
     ),

@@ -4,7 +4,7 @@
 use crate::common;
 use glam::DVec3;
 use skylut::atmosphere::{earth, Preset};
-use skylut::bake::{BakeSettings, Baker};
+use skylut::bake::{BakeSettings, Baker, Step};
 
 use skylut::gpu::GpuContext;
 use skylut::lut::LutData;
@@ -349,15 +349,17 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     let mut steps = 0;
     while let Some(run) = baker.step(&context).unwrap() {
         steps += 1;
-        assert_eq!(run.passes.len(), 1, "{}: one pass a step", run.node);
+        // The clear that begins the orders records no pass.
+        let passes = usize::from(run.step != Step::BeginOrders);
+        assert_eq!(run.passes.len(), passes, "{}: one pass a step", run.node);
         if steps < expected {
             assert!(baker.is_baking());
         }
     }
     assert_eq!(steps, expected);
     assert!(!baker.is_baking());
-    // Eight bake passes and the two f32 publish passes (2D and 3D).
-    assert_eq!(baker.pipelines_created(), 10);
+    // Seven bake passes and the two f32 publish passes (2D and 3D).
+    assert_eq!(baker.pipelines_created(), 9);
 }
 
 #[test]
@@ -667,7 +669,7 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
         .prepare(&context, &scene.atmosphere, &settings)
         .unwrap();
     // The transmittance's 16 rows in 3 steps (6 rows for 3 of 8 slices), Ψ, single scattering
-    // in 3 (r slices 0–2, 3–5, 6–7) and the direct irradiance; per order 3 incident and 3
+    // in 3 (r slices 0–2, 3–5, 6–7) and the clear that begins the orders; per order 3 incident and 3
     // density steps, the irradiance's 8 rows in 3 (rows 0–2, 3–5, 6–7), 3 radiance steps; the
     // two 2D tables published in one step each, the three 4D tables in 3.
     let orders = settings.scattering_orders as usize - 1;
@@ -870,9 +872,10 @@ fn the_geometric_tail_stands_in_for_the_orders_left_out() {
 }
 
 /// A bake that re-bakes only the orders (here: fewer of them, then a new ground albedo and back)
-/// gives the tables of a fresh bake, bit for bit. Order 2's density reads the direct irradiance
-/// from the delta-irradiance table, where the last bake's orders had left their own indirect
-/// irradiance; before the orders' step made it again, such a re-bake was 10 % off in the sky.
+/// gives the tables of a fresh bake, bit for bit: nothing an order reads may be left over from
+/// the last bake's orders (order 2's ground light, when it was a table the orders overwrote with
+/// their indirect irradiance, made such a re-bake 10 % off in the sky until the orders' first
+/// step made it again; it now comes from the transmittance table).
 #[test]
 fn a_rebake_of_the_orders_alone_gives_the_tables_of_a_fresh_bake() {
     let Some(context) = context() else { return };
@@ -1056,29 +1059,20 @@ fn cpu_density(
                 let to_ground = data.transmittance_along(r, cos_theta, distance, true);
                 let normal = (DVec3::new(0.0, 0.0, r) + omega_i * distance).normalize();
                 let mu_s_ground = normal.dot(sun);
-                // The delta irradiance of order 1: the direct sun on the ground, bilinear in its
-                // table as the pass reads it.
-                let direct = |r: f64, mu_s: f64| -> [f64; 4] {
-                    let lit = if mapping.ray_intersects_ground(r, mu_s) {
-                        [0.0; 4]
-                    } else {
-                        data.transmittance_to_top(r, mu_s)
-                    };
-                    lit.map(|t| t * mu_s.max(0.0))
+                // Order 2's ground light: the direct sun on the ground, T(R, μs) · max(μs, 0)
+                // from the transmittance table at the ground point's own μs, as the pass
+                // evaluates it.
+                let bottom = mapping.bottom_radius_km;
+                let direct = if mapping.ray_intersects_ground(bottom, mu_s_ground) {
+                    [0.0; 4]
+                } else {
+                    data.transmittance_to_top(bottom, mu_s_ground)
+                        .map(|t| t * mu_s_ground.max(0.0))
                 };
-                let uv = mapping.irradiance_uv(mapping.bottom_radius_km, mu_s_ground);
-                let size = mapping.irradiance_size;
-                let x = (uv[0] * size[0] as f64 - 0.5).clamp(0.0, (size[0] - 1) as f64);
-                let (x0, weight) = (x.floor(), x - x.floor());
-                let texel = |i: f64| {
-                    mapping.irradiance_r_mu_s([(i + 0.5) / size[0] as f64, 0.5 / size[1] as f64])
-                };
-                let (left, right) = (texel(x0), texel((x0 + 1.0).min((size[0] - 1) as f64)));
-                let (e0, e1) = (direct(left.0, left.1), direct(right.0, right.1));
                 for c in 0..4 {
                     incident[c] +=
                         to_ground[c] * atmosphere.ground_albedo.get(c).copied().unwrap_or(0.0) / PI
-                            * (e0[c] + (e1[c] - e0[c]) * weight);
+                            * direct[c];
                 }
             }
             for (index, constituent) in atmosphere.constituents.iter().enumerate() {

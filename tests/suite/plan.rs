@@ -53,7 +53,6 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
     let order_passes = [
         "transmittance",
         "single_scattering",
-        "direct_irradiance",
         "incident_radiance",
         "scattering_density",
         "indirect_irradiance",
