@@ -12,11 +12,11 @@
 // order 2 has none, so the tail starts at 3 orders).
 //
 // Every texel of one (μ, r) shares its view ray: the transmittance to each sample, and where
-// each sample lies in the table's μ and r. A workgroup is INVOCATIONS · TEXELS_PER_INVOCATION texels (ν·μs) of one
-// ray; its invocations first lay out SAMPLES_PER_ROUND samples in workgroup memory, one each,
-// then every invocation adds up its TEXELS_PER_INVOCATION texels over them, which leaves per
-// texel and sample the density lookup at the sample's μs. Each sample read from workgroup
-// memory serves up to four texels, as in single scattering. workgroup_id: x = texel block, y = μ,
+// each sample lies in the table's μ and r. An invocation adds up TEXELS_PER_INVOCATION texels
+// (ν·μs) of one ray and evaluates what they share once a sample, which leaves per texel and
+// sample the density lookup at the sample's μs. Nothing goes through workgroup memory, as in
+// single scattering (lavapipe reads it one lane at a time: 1.42 against 1.10 s at the default
+// sizes, docs/bench/speed/no-workgroup-memory.md). workgroup_id: x = texel block, y = μ,
 // z = r slice.
 // #import common/lut_tables.wgsl
 // #import common/scattering_variant.wgsl
@@ -26,13 +26,6 @@
 
 // INVOCATIONS and TEXELS_PER_INVOCATION come from common/scattering_variant.wgsl, which the
 // bake generates; an invocation's texels are INVOCATIONS apart.
-const SAMPLES_PER_ROUND: u32 = INVOCATIONS;
-
-// One sample of the view ray: T(x, x_i) times its quadrature weight (Simpson's weight · step),
-// its table coordinates (u_μ, u_r), and its radius r_i and distance d_i.
-var<workgroup> view_weight: array<Spectrum4, SAMPLES_PER_ROUND>;
-var<workgroup> sample_u_mu_r: array<vec2<f32>, SAMPLES_PER_ROUND>;
-var<workgroup> radius_distance: array<vec2<f32>, SAMPLES_PER_ROUND>;
 
 // The ν slices of one texel's lookups: ν is the texel's all along the ray, so on a slice of the
 // table unless it was clamped, and then one trilinear lookup a sample does.
@@ -47,7 +40,7 @@ struct TexelSlices {
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
     let size = lut.scattering_size;
     let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
-    // Invocations past the table's end still lay out samples and meet the barriers.
+    // Invocations past the table's end add up a clamped texel and store nothing.
     var texels: array<vec3<u32>, TEXELS_PER_INVOCATION>;
     var coordinates: array<ScatteringCoordinates, TEXELS_PER_INVOCATION>;
     var slices: array<TexelSlices, TEXELS_PER_INVOCATION>;
@@ -58,39 +51,28 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         let nu = nu_slices(u_nu);
         slices[j] = TexelSlices(u_nu, nu.first, min(nu.first + 1u, size.x - 1u), nu.weight);
     }
-    // The workgroup's ray (r, μ), the same for each of its texels.
+    // The invocation's ray (r, μ), the same for each of its texels.
     let c = coordinates[0];
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
     var radiance: array<Spectrum4, TEXELS_PER_INVOCATION>;
-    for (var round_start = 0u; round_start <= steps; round_start += SAMPLES_PER_ROUND) {
-        let i = round_start + lane;
-        if (i <= steps) {
-            let d_i = f32(i) * dx;
-            let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
-            let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
-            view_weight[lane] = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
-            sample_u_mu_r[lane] = scattering_u_mu_r(r_i, mu_i, c.intersects_ground);
-            radius_distance[lane] = vec2<f32>(r_i, d_i);
-        }
-        workgroupBarrier();
-        let count = min(SAMPLES_PER_ROUND, steps + 1u - round_start);
-        for (var k = 0u; k < count; k++) {
-            let r_i = radius_distance[k].x;
-            let d_i = radius_distance[k].y;
-            let u_mu_r = sample_u_mu_r[k];
-            let weight = view_weight[k];
-            for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
-                let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
-                let uvwz = vec4<f32>(slices[j].u_nu, scattering_u_mu_s(mu_s_i), u_mu_r);
-                var density = scattering_slice(TABLE_DENSITY, slices[j].first, uvwz);
-                if (slices[j].weight > 0.0) {
-                    density = mix(density, scattering_slice(TABLE_DENSITY, slices[j].second, uvwz), slices[j].weight);
-                }
-                radiance[j] += density * weight;
+    for (var i = 0u; i <= steps; i++) {
+        // What the texels share at sample i: its distance d_i, radius r_i and view cosine μ_i,
+        // T(x, x_i) times the rule's weight, and the sample's table coordinates (u_μ, u_r).
+        let d_i = f32(i) * dx;
+        let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
+        let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
+        let view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
+        let u_mu_r = scattering_u_mu_r(r_i, mu_i, c.intersects_ground);
+        for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+            let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
+            let uvwz = vec4<f32>(slices[j].u_nu, scattering_u_mu_s(mu_s_i), u_mu_r);
+            var density = scattering_slice(TABLE_DENSITY, slices[j].first, uvwz);
+            if (slices[j].weight > 0.0) {
+                density = mix(density, scattering_slice(TABLE_DENSITY, slices[j].second, uvwz), slices[j].weight);
             }
+            radiance[j] += density * view_weight;
         }
-        workgroupBarrier();
     }
     for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
         let texel = texels[j];

@@ -7,13 +7,14 @@
 // rgb, and in alpha B's first channel when lut.mie_in_alpha is 1, else A's fourth channel).
 //
 // Every texel of one (μ, r) shares its view ray: the samples' radii, the transmittance from the
-// texel's point to each, the densities there. A workgroup is INVOCATIONS · TEXELS_PER_INVOCATION texels (ν·μs) of
-// one ray; its invocations first lay out SAMPLES_PER_ROUND samples of the ray in workgroup
-// memory, one each, then every invocation adds up its TEXELS_PER_INVOCATION texels over them,
-// which leaves per texel and sample only what depends on μs and ν: the sun's transmittance (and
-// the phase ratios of the constituents whose phase is not their table's own). Each sample read
-// from workgroup memory serves up to four texels: on lavapipe those reads, not the arithmetic, were
-// most of the pass (one texel an invocation: 2.2–2.5 s at the default sizes, four: 1.0–1.2 s).
+// texel's point to each, the densities there. An invocation adds up TEXELS_PER_INVOCATION texels
+// (ν·μs) of one ray and evaluates what they share once a sample, which leaves per texel and
+// sample only what depends on μs and ν: the sun's transmittance (and the phase ratios of the
+// constituents whose phase is not their table's). A workgroup (INVOCATIONS invocations) shares
+// nothing through workgroup memory: lavapipe (Mesa 22.3) reads workgroup memory one lane at a
+// time, so laying each sample out once a workgroup and reading it back in every invocation was
+// slower than each invocation evaluating it again (1.21 against 0.89 s at the default sizes,
+// docs/bench/speed/no-workgroup-memory.md).
 // workgroup_id: x = texel block, y = μ, z = r slice.
 // #import common/lut_tables.wgsl
 // #import common/scattering_variant.wgsl
@@ -23,16 +24,6 @@
 
 // INVOCATIONS and TEXELS_PER_INVOCATION come from common/scattering_variant.wgsl, which the
 // bake generates; an invocation's texels are INVOCATIONS apart.
-const SAMPLES_PER_ROUND: u32 = INVOCATIONS;
-
-// One sample of the view ray: T(x, x_i) times its quadrature weight (Simpson's weight · step),
-// alone and times the scattering coefficients of the constituents whose phase is their table's
-// (A and B); and (r_i, 1 / r_i, d_i / r_i), so that μs at the sample is an affine function of
-// the texel's μs and ν: μs_i = (r μs + d_i ν) / r_i.
-var<workgroup> view_weight: array<Spectrum4, SAMPLES_PER_ROUND>;
-var<workgroup> scattered_a: array<Spectrum4, SAMPLES_PER_ROUND>;
-var<workgroup> scattered_b: array<Spectrum4, SAMPLES_PER_ROUND>;
-var<workgroup> geometry: array<vec4<f32>, SAMPLES_PER_ROUND>;
 
 // Whether the constituent scatters with its table's own phase, so that its phase ratio is 1
 // for every ν (Rayleigh-like ones in table A; table B's defining phase in table B).
@@ -44,81 +35,67 @@ fn has_table_phase(constituent: Constituent) -> bool {
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
     let size = lut.scattering_size;
     let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
-    // Invocations past the table's end still lay out samples and meet the barriers.
+    // Invocations past the table's end add up a clamped texel and store nothing.
     var texels: array<vec3<u32>, TEXELS_PER_INVOCATION>;
     var coordinates: array<ScatteringCoordinates, TEXELS_PER_INVOCATION>;
     for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
         texels[j] = vec3<u32>((group.x * TEXELS_PER_INVOCATION + j) * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
         coordinates[j] = scattering_texel_coordinates(min(texels[j], last));
     }
-    // The workgroup's ray (r, μ), the same for each of its texels.
+    // The invocation's ray (r, μ), the same for each of its texels.
     let c = coordinates[0];
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
     let bottom = atmosphere.bottom_radius_km;
     var sum_a: array<Spectrum4, TEXELS_PER_INVOCATION>;
     var sum_b: array<Spectrum4, TEXELS_PER_INVOCATION>;
-    for (var round_start = 0u; round_start <= steps; round_start += SAMPLES_PER_ROUND) {
-        // Lay out the round's samples, one per invocation.
-        let i = round_start + lane;
-        if (i <= steps) {
-            let d_i = f32(i) * dx;
-            let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
-            var a = Spectrum4(0.0);
-            var b = Spectrum4(0.0);
-            for (var index = 0u; index < atmosphere.constituent_count; index++) {
-                let constituent = atmosphere.constituents[index];
-                if (has_table_phase(constituent)) {
-                    let scattering = constituent.scattering_per_km * constituent_density(index, r_i - bottom);
-                    if (constituent.scattering_table == 0u) {
-                        a += scattering;
-                    } else {
-                        b += scattering;
-                    }
+    for (var i = 0u; i <= steps; i++) {
+        // What the texels share at sample i: its distance d_i and radius r_i, T(x, x_i) times
+        // the rule's weight, and that times the scattering coefficients of the constituents
+        // whose phase is their table's (A and B).
+        let d_i = f32(i) * dx;
+        let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
+        var scattered_a = Spectrum4(0.0);
+        var scattered_b = Spectrum4(0.0);
+        for (var index = 0u; index < atmosphere.constituent_count; index++) {
+            let constituent = atmosphere.constituents[index];
+            if (has_table_phase(constituent)) {
+                let scattering = constituent.scattering_per_km * constituent_density(index, r_i - bottom);
+                if (constituent.scattering_table == 0u) {
+                    scattered_a += scattering;
+                } else {
+                    scattered_b += scattering;
                 }
             }
-            let weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
-            view_weight[lane] = weight;
-            scattered_a[lane] = weight * a;
-            scattered_b[lane] = weight * b;
-            geometry[lane] = vec4<f32>(r_i, 1.0 / r_i, d_i / r_i, 0.0);
         }
-        workgroupBarrier();
-        let count = min(SAMPLES_PER_ROUND, steps + 1u - round_start);
-        for (var k = 0u; k < count; k++) {
-            let sample = geometry[k];
-            let a = scattered_a[k];
-            let b = scattered_b[k];
-            for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
-                let mu_s_i = clamp_cosine(c.r * coordinates[j].mu_s * sample.y + coordinates[j].nu * sample.z);
-                let sun = transmittance_to_sun(sample.x, mu_s_i);
-                sum_a[j] += sun * a;
-                sum_b[j] += sun * b;
-            }
-        }
-        // The constituents whose phase is not their table's, with their ratio at each texel's
-        // ν: a loop of their own.
-        if (WITH_PHASE_RATIOS) {
-            for (var k = 0u; k < count; k++) {
-                let sample = geometry[k];
-                for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
-                    let mu_s_i = clamp_cosine(c.r * coordinates[j].mu_s * sample.y + coordinates[j].nu * sample.z);
-                    let light = view_weight[k] * transmittance_to_sun(sample.x, mu_s_i);
-                    for (var index = 0u; index < atmosphere.constituent_count; index++) {
-                        let constituent = atmosphere.constituents[index];
-                        if (!has_table_phase(constituent)) {
-                            let scattering = constituent.scattering_per_km * constituent_density(index, sample.x - bottom) * phase_ratio_to_table(index, coordinates[j].nu);
-                            if (constituent.scattering_table == 0u) {
-                                sum_a[j] += light * scattering;
-                            } else {
-                                sum_b[j] += light * scattering;
-                            }
+        let view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
+        scattered_a *= view_weight;
+        scattered_b *= view_weight;
+        // μs at the sample is affine in the texel's μs and ν: μs_i = (r μs + d_i ν) / r_i.
+        let r_over_r_i = c.r / r_i;
+        let d_over_r_i = d_i / r_i;
+        for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+            let mu_s_i = clamp_cosine(coordinates[j].mu_s * r_over_r_i + coordinates[j].nu * d_over_r_i);
+            let sun = transmittance_to_sun(r_i, mu_s_i);
+            sum_a[j] += sun * scattered_a;
+            sum_b[j] += sun * scattered_b;
+            // The constituents whose phase is not their table's, with their ratio at the
+            // texel's ν.
+            if (WITH_PHASE_RATIOS) {
+                let light = view_weight * sun;
+                for (var index = 0u; index < atmosphere.constituent_count; index++) {
+                    let constituent = atmosphere.constituents[index];
+                    if (!has_table_phase(constituent)) {
+                        let scattering = constituent.scattering_per_km * constituent_density(index, r_i - bottom) * phase_ratio_to_table(index, coordinates[j].nu);
+                        if (constituent.scattering_table == 0u) {
+                            sum_a[j] += light * scattering;
+                        } else {
+                            sum_b[j] += light * scattering;
                         }
                     }
                 }
             }
         }
-        workgroupBarrier();
     }
     for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
         if (outside_scattering_table(texels[j])) {

@@ -137,8 +137,8 @@ pub struct BakePipelines {
 /// How the single- and multiple-scattering passes cover one ν·μs row of the scattering table (the
 /// texels of one view ray): workgroups of [`SCATTERING_INVOCATIONS`] invocations, each adding up
 /// `texels_per_invocation` texels (`TEXELS_PER_INVOCATION` of the generated
-/// `common/scattering_variant.wgsl`, 1 to 4) over the ray's samples, which the workgroup lays
-/// out once.
+/// `common/scattering_variant.wgsl`, 1 to 4) over the ray's samples, which it evaluates once for
+/// all of them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RowSplit {
     /// Workgroups per row.
@@ -152,7 +152,7 @@ pub struct RowSplit {
 pub const SCATTERING_INVOCATIONS: u32 = 64;
 
 /// The most texels an invocation of those passes adds up: more measured slower on lavapipe
-/// (eight over 32 invocations, docs/bake.md).
+/// (eight over 32 invocations, sixteen over 16: docs/bench/speed/no-workgroup-memory.md).
 pub const MAX_TEXELS_PER_INVOCATION: u32 = 4;
 
 impl RowSplit {
