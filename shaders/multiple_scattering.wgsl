@@ -16,7 +16,7 @@
 // (ν·μs) of one ray and evaluates what they share once a sample, which leaves per texel and
 // sample the density lookup at the sample's μs. Nothing goes through workgroup memory, as in
 // single scattering (lavapipe reads it one lane at a time: 1.42 against 1.10 s at the default
-// sizes, docs/bench/speed/no-workgroup-memory.md). workgroup_id: x = texel block, y = μ,
+// sizes, docs/bench/speed/scattering-passes.md). workgroup_id: x = texel block, y = μ,
 // z = r slice.
 // #import common/lut_tables.wgsl
 // #import common/scattering_variant.wgsl

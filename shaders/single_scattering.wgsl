@@ -14,9 +14,10 @@
 // nothing through workgroup memory: lavapipe (Mesa 22.3) reads workgroup memory one lane at a
 // time, so laying each sample out once a workgroup and reading it back in every invocation was
 // slower than each invocation evaluating it again (1.21 against 0.89 s at the default sizes,
-// docs/bench/speed/no-workgroup-memory.md).
+// docs/bench/speed/scattering-passes.md).
 // workgroup_id: x = texel block, y = μ, z = r slice.
 // #import common/lut_tables.wgsl
+// #import common/scattering_of_atmosphere.wgsl
 // #import common/scattering_variant.wgsl
 
 @group(3) @binding(0) var single_a_out: texture_storage_3d<rgba32float, write>;
@@ -24,12 +25,6 @@
 
 // INVOCATIONS and TEXELS_PER_INVOCATION come from common/scattering_variant.wgsl, which the
 // bake generates; an invocation's texels are INVOCATIONS apart.
-
-// Whether the constituent scatters with its table's own phase, so that its phase ratio is 1
-// for every ν (Rayleigh-like ones in table A; table B's defining phase in table B).
-fn has_table_phase(constituent: Constituent) -> bool {
-    return constituent.phase_is_tables == 1u;
-}
 
 @compute @workgroup_size(INVOCATIONS, 1, 1)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
@@ -55,22 +50,10 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         // whose phase is their table's (A and B).
         let d_i = f32(i) * dx;
         let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
-        var scattered_a = Spectrum4(0.0);
-        var scattered_b = Spectrum4(0.0);
-        for (var index = 0u; index < atmosphere.constituent_count; index++) {
-            let constituent = atmosphere.constituents[index];
-            if (has_table_phase(constituent)) {
-                let scattering = constituent.scattering_per_km * constituent_density(index, r_i - bottom);
-                if (constituent.scattering_table == 0u) {
-                    scattered_a += scattering;
-                } else {
-                    scattered_b += scattering;
-                }
-            }
-        }
+        let scattering = table_scattering_at(r_i - bottom);
         let view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
-        scattered_a *= view_weight;
-        scattered_b *= view_weight;
+        let scattered_a = scattering.a * view_weight;
+        let scattered_b = scattering.b * view_weight;
         // μs at the sample is affine in the texel's μs and ν: μs_i = (r μs + d_i ν) / r_i.
         let r_over_r_i = c.r / r_i;
         let d_over_r_i = d_i / r_i;

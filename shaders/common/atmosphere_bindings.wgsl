@@ -4,6 +4,12 @@
 
 @group(0) @binding(0) var<uniform> atmosphere: AtmosphereParams;
 
+// Whether the constituent scatters with its table's own phase, so that its phase ratio is 1
+// for every ν (Rayleigh-like ones in table A; table B's defining phase in table B).
+fn has_table_phase(constituent: Constituent) -> bool {
+    return constituent.phase_is_tables == 1u;
+}
+
 // Relative density of constituent `index` at altitude_km above the ground: the formula of the
 // layer that holds the altitude (layers stack from the ground up; the last is unbounded).
 fn constituent_density(index: u32, altitude_km: Length) -> Number {

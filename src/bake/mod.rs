@@ -1126,8 +1126,8 @@ pub struct Baker {
     /// r slices of the scattering table per step of a scattering order (None: a whole order
     /// per step).
     slices_per_step: Option<u32>,
-    /// Whether the transmittance pass is compiled for the atmosphere being baked
-    /// ([`specialise`]; on unless [`Baker::set_specialised`] turned it off).
+    /// Whether the transmittance and single-scattering passes are compiled for the atmosphere
+    /// being baked ([`specialise`]; on unless [`Baker::set_specialised`] turned it off).
     general: bool,
 }
 
@@ -1149,11 +1149,13 @@ impl Baker {
         })
     }
 
-    /// Whether later bakes compile the transmittance pass for their atmosphere, its density
-    /// profiles as literals ([`specialise::extinction_module`], the default: on lavapipe at the
-    /// default sizes 39–46 ms against the general pass's 545–572 ms, a pipeline made again when
-    /// a profile changes), or read the profiles from the
-    /// uniform as every other pass does (no pipeline made again). The tables are the same.
+    /// Whether later bakes compile the transmittance and single-scattering passes for their
+    /// atmosphere, its density profiles as literals ([`specialise::extinction_module`] and
+    /// [`specialise::scattering_module`], the default: on lavapipe at the default sizes the
+    /// transmittance took 39–46 ms against the general pass's 545–572 ms, and single scattering
+    /// 632 against 1035 ms with Mesa's shader cache warm, docs/bench/speed/scattering-passes.md;
+    /// a pipeline made again when a profile changes), or read the profiles from the uniform as every other pass does (no pipeline
+    /// made again). The tables are the same.
     pub fn set_specialised(&mut self, specialised: bool) {
         self.general = !specialised;
     }
@@ -1274,11 +1276,15 @@ impl Baker {
             }),
         );
         let atmosphere_gpu = AtmosphereGpu::new(atmosphere, 0);
-        self.pipelines.set_extinction_module(if self.general {
-            String::new()
+        if self.general {
+            self.pipelines
+                .set_atmosphere_modules(String::new(), String::new());
         } else {
-            specialise::extinction_module(&atmosphere_gpu.params)
-        });
+            self.pipelines.set_atmosphere_modules(
+                specialise::extinction_module(&atmosphere_gpu.params),
+                specialise::scattering_module(&atmosphere_gpu.params),
+            );
+        }
         self.pipelines.set_scattering_variant(
             atmosphere_gpu.has_phase_ratios(),
             settings.scattering_size[0] * settings.scattering_size[1],

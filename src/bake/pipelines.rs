@@ -127,6 +127,10 @@ pub struct BakePipelines {
     /// (`specialise::extinction_module` of the atmosphere being baked; empty: the general
     /// form of `shaders/common/extinction_of_atmosphere.wgsl`).
     extinction_module: String,
+    /// The scattering module the single-scattering pass is composed with
+    /// (`specialise::scattering_module`; empty: the general form of
+    /// `shaders/common/scattering_of_atmosphere.wgsl`).
+    scattering_module: String,
     /// Whether the single-scattering pass is compiled with its phase ratios' loop
     /// (`AtmosphereGpu::has_phase_ratios` of the atmosphere being baked).
     phase_ratios: bool,
@@ -152,7 +156,7 @@ pub struct RowSplit {
 pub const SCATTERING_INVOCATIONS: u32 = 64;
 
 /// The most texels an invocation of those passes adds up: more measured slower on lavapipe
-/// (eight over 32 invocations, sixteen over 16: docs/bench/speed/no-workgroup-memory.md).
+/// (eight over 32 invocations, sixteen over 16: docs/bench/speed/scattering-passes.md).
 pub const MAX_TEXELS_PER_INVOCATION: u32 = 4;
 
 impl RowSplit {
@@ -212,6 +216,7 @@ impl BakePipelines {
             placeholder_3d: gpu::placeholder_texture(device, wgpu::TextureDimension::D3),
             placeholder_buffer,
             extinction_module: String::new(),
+            scattering_module: String::new(),
             phase_ratios: false,
             row_split: RowSplit::of_row(256),
         }
@@ -241,13 +246,20 @@ impl BakePipelines {
         self.row_split
     }
 
-    /// Composes the transmittance pass with `module` from now on
-    /// (`specialise::extinction_module`); its pipeline is made again when the text changed.
-    pub fn set_extinction_module(&mut self, module: String) {
-        if module != self.extinction_module {
+    /// Composes the transmittance pass with `extinction` and the single-scattering pass with
+    /// `scattering` from now on (`specialise::extinction_module` and
+    /// `specialise::scattering_module`; empty: the general files); a pipeline is made again when
+    /// its text changed.
+    pub fn set_atmosphere_modules(&mut self, extinction: String, scattering: String) {
+        if extinction != self.extinction_module {
             self.passes
                 .retain(|(pass, _, _)| *pass != Pass::Transmittance);
-            self.extinction_module = module;
+            self.extinction_module = extinction;
+        }
+        if scattering != self.scattering_module {
+            self.passes
+                .retain(|(pass, _, _)| *pass != Pass::SingleScattering);
+            self.scattering_module = scattering;
         }
     }
 
@@ -298,16 +310,22 @@ impl BakePipelines {
             self.row_split.texels_per_invocation,
             self.phase_ratios,
         );
-        let generated: Vec<(&str, &str)> = match pass {
-            Pass::Transmittance if !self.extinction_module.is_empty() => vec![(
+        let mut generated: Vec<(&str, &str)> = Vec::new();
+        if pass == Pass::Transmittance && !self.extinction_module.is_empty() {
+            generated.push((
                 super::specialise::EXTINCTION_FILE,
                 self.extinction_module.as_str(),
-            )],
-            Pass::SingleScattering | Pass::MultipleScattering => {
-                vec![(super::specialise::SCATTERING_VARIANT_FILE, variant.as_str())]
-            }
-            _ => Vec::new(),
-        };
+            ));
+        }
+        if pass == Pass::SingleScattering && !self.scattering_module.is_empty() {
+            generated.push((
+                super::specialise::SCATTERING_FILE,
+                self.scattering_module.as_str(),
+            ));
+        }
+        if matches!(pass, Pass::SingleScattering | Pass::MultipleScattering) {
+            generated.push((super::specialise::SCATTERING_VARIANT_FILE, variant.as_str()));
+        }
         let pipeline = gpu::compute_pipeline_composed(
             device,
             &name,

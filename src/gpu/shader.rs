@@ -32,6 +32,10 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/extinction_of_atmosphere.wgsl"),
     ),
     (
+        "common/scattering_of_atmosphere.wgsl",
+        include_str!("../../shaders/common/scattering_of_atmosphere.wgsl"),
+    ),
+    (
         "common/scattering_variant.wgsl",
         include_str!("../../shaders/common/scattering_variant.wgsl"),
     ),

@@ -1170,17 +1170,20 @@ fn the_sun_aligned_density_is_as_close_to_a_converged_grid_as_the_view_aligned_o
 }
 
 #[test]
-fn the_transmittance_pass_compiled_for_its_atmosphere_bakes_the_general_passes_table() {
+fn the_passes_compiled_for_their_atmosphere_bake_the_general_passes_tables() {
     // skylut::bake::specialise writes each profile's layers as literals in the transmittance
-    // pass and sums one column density per constituent, where the general pass reads the
-    // profiles from the uniform and sums the extinction: the same densities, added up in
-    // another order, so the depths differ by f32 rounding alone (a few units in the sixth digit
-    // over 500 samples): the presets and the hard cases' atmospheres, one bake each way.
+    // and single-scattering passes. The transmittance sums one column density per constituent,
+    // where the general pass reads the profiles from the uniform and sums the extinction: the
+    // same densities, added up in another order, so the depths differ by f32 rounding alone (a
+    // few units in the sixth digit over 500 samples). Single scattering adds the same terms in
+    // the same order either way, so it differs by what the transmittance does. The presets and
+    // the hard cases' atmospheres, one bake each way.
     let Some(context) = context() else { return };
     let settings = BakeSettings {
         scattering_size: [2, 4, 8, 4],
         irradiance_size: [8, 4],
         scattering_orders: 1,
+        mie_in_alpha: false,
         ..common::small_bake_settings()
     };
     let mut atmospheres: Vec<(String, skylut::atmosphere::Atmosphere)> = Preset::ALL
@@ -1195,7 +1198,7 @@ fn the_transmittance_pass_compiled_for_its_atmosphere_bakes_the_general_passes_t
     let (mut specialised, mut general) =
         (Baker::new(&context).unwrap(), Baker::new(&context).unwrap());
     general.set_specialised(false);
-    let mut worst = 0.0f64;
+    let mut worst = [0.0f64; 3];
     for (name, atmosphere) in &atmospheres {
         specialised
             .bake(&context, atmosphere, &settings)
@@ -1203,30 +1206,61 @@ fn the_transmittance_pass_compiled_for_its_atmosphere_bakes_the_general_passes_t
         general
             .bake(&context, atmosphere, &settings)
             .unwrap_or_else(|error| panic!("{name}: {error}"));
-        let a = LutData::read_back(&context, &specialised, atmosphere)
-            .unwrap()
-            .transmittance;
-        let b = LutData::read_back(&context, &general, atmosphere)
-            .unwrap()
-            .transmittance;
-        assert_eq!(a.len(), b.len());
-        for (x, y) in a.iter().zip(&b) {
+        let a = LutData::read_back(&context, &specialised, atmosphere).unwrap();
+        let b = LutData::read_back(&context, &general, atmosphere).unwrap();
+        // The optical depths: relative, f32 rounding of the two orders of summation.
+        let mut depth_difference = 0.0f64;
+        assert_eq!(a.transmittance.len(), b.transmittance.len());
+        for (x, y) in a.transmittance.iter().zip(&b.transmittance) {
             for channel in 0..4 {
-                let difference = (x[channel] as f64 - y[channel] as f64).abs()
-                    / (y[channel] as f64).abs().max(1e-30);
+                let difference = (x[channel] as f64 - y[channel] as f64).abs();
                 assert!(
-                    x[channel].is_finite() && difference <= 1e-5,
-                    "{name}: channel {channel}: {} against the general {}",
+                    x[channel].is_finite()
+                        && difference <= 1e-5 * (y[channel] as f64).abs().max(1e-30),
+                    "{name}: optical depth: channel {channel}: {} against the general {}",
                     x[channel],
                     y[channel]
                 );
-                worst = worst.max(difference);
+                depth_difference = depth_difference.max(difference);
+                worst[0] = worst[0].max(difference / (y[channel] as f64).abs().max(1e-30));
+            }
+        }
+        // Single scattering: the same terms in the same order, so what differs is the
+        // transmittance it reads, exp(−τ) of the depths: along the view ray a difference of two
+        // depths, to the sun one, a relative difference of at most three times the depths' worst
+        // absolute one (and f32 rounding of the sum).
+        let bound = 3.0 * depth_difference + 1e-6;
+        for (table, label, x_table, y_table) in [
+            (1, "single scattering A", &a.scattering, &b.scattering),
+            (2, "single scattering B", &a.single_mie, &b.single_mie),
+        ] {
+            assert_eq!(x_table.len(), y_table.len(), "{name}: {label}");
+            // Table B is empty where no constituent of it scatters.
+            assert!(
+                table == 2 || !x_table.is_empty(),
+                "{name}: {label} is empty"
+            );
+            for (x, y) in x_table.iter().zip(y_table) {
+                for channel in 0..4 {
+                    let difference = (x[channel] as f64 - y[channel] as f64).abs()
+                        / (y[channel] as f64).abs().max(1e-30);
+                    assert!(
+                        x[channel].is_finite() && difference <= bound,
+                        "{name}: {label}: channel {channel}: {} against the general {} (bound {bound:e})",
+                        x[channel],
+                        y[channel]
+                    );
+                    worst[table] = worst[table].max(difference);
+                }
             }
         }
     }
     println!(
-        "{} atmospheres, worst relative difference {worst:e}",
-        atmospheres.len()
+        "{} atmospheres, worst relative difference: transmittance {:e}, single scattering A {:e}, B {:e}",
+        atmospheres.len(),
+        worst[0],
+        worst[1],
+        worst[2]
     );
 }
 
