@@ -11,7 +11,7 @@
 // #import common/lut_tables.wgsl
 // #import common/density_grid.wgsl
 
-@group(3) @binding(0) var<storage, read_write> incident_out: array<vec4<f32>>;
+@group(3) @binding(0) var incident_out: texture_storage_3d<rgba32float, write>;
 
 // Irradiance on the ground (a horizontal surface at r = R) of order n − 2 where the sun's zenith
 // cosine there is μs, per unit solar irradiance. For n = 2 it is the direct sunlight (Bruneton
@@ -56,5 +56,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let ground_irradiance = ground_irradiance_of_order(dot(ground_normal, omega_s), lut.scattering_order);
         incident += transmittance_to_ground * atmosphere.ground_albedo * (1.0 / PI) * ground_irradiance;
     }
-    incident_out[incident_index(l, m, id.y, id.z, theta_steps)] = incident;
+    textureStore(incident_out, incident_texel(l, m, id.y, id.z, theta_steps), incident);
 }

@@ -21,7 +21,9 @@
 // #import common/density_grid.wgsl
 
 @group(3) @binding(0) var density_out: texture_storage_3d<rgba32float, write>;
-@group(3) @binding(1) var<storage, read> incident: array<vec4<f32>>;
+// The incident field (incident_radiance.wgsl), read with textureLoad: lavapipe reads a storage
+// buffer lane by lane, which took most of this pass's time (docs/bench/speed/incident-texture.md).
+@group(3) @binding(1) var incident: texture_3d<f32>;
 
 const MU_PER_WORKGROUP: u32 = 64u;
 const NU_PER_INVOCATION: u32 = 4u;
@@ -50,9 +52,9 @@ fn phase_sums(kind: u32, g: Number, mu: Number, sin_view: Number, cos_phi: vec4<
         // cos and sin of the azimuth φ_m, advanced by a rotation of dφ per step.
         var cos_m = cos(0.5 * d_phi);
         var sin_m = sin(0.5 * d_phi);
-        let row_start = incident_index(l, 0u, mu_s_index, slice, theta_steps);
+        let row_start = incident_texel(l, 0u, mu_s_index, slice, theta_steps);
         for (var m = 0u; m < theta_steps; m++) {
-            let radiance = incident[row_start + m];
+            let radiance = textureLoad(incident, row_start + vec3<u32>(m, 0u, 0u), 0);
             let parallel = cos_phi * cos_m;
             let perpendicular = sin_phi * sin_m;
             let weight = phase_function4(kind, g, along + across * (parallel + perpendicular)) + phase_function4(kind, g, along + across * (parallel - perpendicular));

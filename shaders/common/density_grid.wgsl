@@ -64,8 +64,8 @@ fn grid_r_mu_s(mu_s_index: u32, r_index: u32) -> vec2<f32> {
     return vec2<f32>(c.r, c.mu_s);
 }
 
-// Index in the incident-radiance buffer of direction (l, m < N) at μs column `mu_s_index` of the
-// step's r slice `slice` (r_index − lut.r_slice_offset): m fastest, then l, μs, slice.
-fn incident_index(l: u32, m: u32, mu_s_index: u32, slice: u32, theta_steps: u32) -> u32 {
-    return ((slice * lut.scattering_size.y + mu_s_index) * theta_steps + l) * theta_steps + m;
+// Texel of the incident-radiance table (a 3D texture) of direction (l, m < N) at μs column
+// `mu_s_index` of the step's r slice `slice` (r_index − lut.r_slice_offset): x = l · N + m.
+fn incident_texel(l: u32, m: u32, mu_s_index: u32, slice: u32, theta_steps: u32) -> vec3<u32> {
+    return vec3<u32>(l * theta_steps + m, mu_s_index, slice);
 }

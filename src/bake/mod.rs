@@ -238,14 +238,6 @@ impl BakeSettings {
                 format!("accepted: tables of at most {} MiB on adapter {} (max_storage_buffer_binding_size)", capabilities.max_storage_buffer_binding_size / (1024 * 1024), context.adapter.name),
             ));
         }
-        let incident = tables::incident_slice_bytes(self);
-        if self.has_orders() && incident > capabilities.max_storage_buffer_binding_size {
-            return Err(FieldError::new(
-                "bake.density_directions",
-                format!("{} ({} MiB of incident radiance an r slice at {} μs columns)", self.density_directions, incident >> 20, self.scattering_size[1]),
-                format!("accepted: at most {} MiB an r slice on adapter {} (max_storage_buffer_binding_size)", capabilities.max_storage_buffer_binding_size >> 20, context.adapter.name),
-            ));
-        }
         let [nu, mu_s, mu, r] = self.scattering_size;
         let limit_3d = capabilities.max_texture_dimension_3d;
         if nu * mu_s > limit_3d || mu > limit_3d || r > limit_3d {
@@ -253,6 +245,15 @@ impl BakeSettings {
                 "bake.scattering_size",
                 format!("{:?} (a {} × {} × {} texture)", self.scattering_size, nu as u64 * mu_s as u64, mu, r),
                 format!("accepted: ν × μs, μ and r each at most {limit_3d} on adapter {} (max_texture_dimension_3d)", context.adapter.name),
+            ));
+        }
+        // The incident field's rows hold the N × N directions of the density's grid.
+        let directions = tables::density_theta_steps(self) as u64;
+        if self.has_orders() && directions * directions > limit_3d as u64 {
+            return Err(FieldError::new(
+                "bake.density_directions",
+                format!("{} (rows of {} directions in the incident-radiance texture)", self.density_directions, directions * directions),
+                format!("accepted: at most {} on adapter {} (its square at most max_texture_dimension_3d, {limit_3d})", (limit_3d as f64).sqrt().floor(), context.adapter.name),
             ));
         }
         let limit_2d = capabilities.max_texture_dimension_2d;
@@ -1435,12 +1436,14 @@ impl Baker {
                 let incident = PassBindings {
                     transmittance: view(TableId::BakeTransmittance),
                     delta_irradiance: previous_irradiance,
-                    buffers: vec![buffer(TableId::IncidentRadiance)],
+                    textures_out: vec![view(TableId::IncidentRadiance).expect("table")],
                     ..light.clone()
                 };
                 let density = PassBindings {
-                    textures_out: vec![view(TableId::Density).expect("table")],
-                    buffers: vec![buffer(TableId::IncidentRadiance)],
+                    textures_out: vec![
+                        view(TableId::Density).expect("table"),
+                        view(TableId::IncidentRadiance).expect("table"),
+                    ],
                     ..Default::default()
                 };
                 let irradiance = PassBindings {

@@ -24,14 +24,16 @@ pub enum Pass {
 /// The label of the publish pass, which copies a final table into its published texture.
 pub const PUBLISH_PASS: &str = "publish";
 
-/// One binding of a pass's own group (group 3, in binding order): what it writes, and a buffer
-/// it reads that is no table.
+/// One binding of a pass's own group (group 3, in binding order): what it writes, and a texture
+/// it reads that is no table of group 2 (a texture rather than a storage buffer: lavapipe reads a
+/// storage buffer lane by lane, and the density pass's reads of the incident field from one took
+/// most of its time, docs/bench/speed/incident-texture.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Output {
     Texture2d,
     Texture3d,
     Buffer,
-    ReadBuffer,
+    ReadTexture3d,
 }
 
 impl Pass {
@@ -52,8 +54,8 @@ impl Pass {
         match self {
             Pass::Transmittance => &[Output::Texture2d],
             Pass::SingleScattering => &[Output::Texture3d, Output::Texture3d],
-            Pass::IncidentRadiance => &[Output::Buffer],
-            Pass::ScatteringDensity => &[Output::Texture3d, Output::ReadBuffer],
+            Pass::IncidentRadiance => &[Output::Texture3d],
+            Pass::ScatteringDensity => &[Output::Texture3d, Output::ReadTexture3d],
             Pass::IndirectIrradiance => &[Output::Texture2d, Output::Buffer],
             Pass::MultipleScattering => &[Output::Texture3d, Output::Buffer],
             Pass::MultipleScatteringTransfer => &[Output::Buffer],
@@ -292,7 +294,16 @@ impl BakePipelines {
                     wgpu::TextureViewDimension::D3,
                 ),
                 Output::Buffer => gpu::storage_entry(binding as u32, false),
-                Output::ReadBuffer => gpu::storage_entry(binding as u32, true),
+                Output::ReadTexture3d => wgpu::BindGroupLayoutEntry {
+                    binding: binding as u32,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
             })
             .collect();
         let outputs = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

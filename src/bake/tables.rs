@@ -30,7 +30,8 @@ pub enum TableId {
     /// The radiance of the last order, in one of two slots as [`TableId::DeltaIrradiance`].
     DeltaMultiple(u8),
     /// The radiance arriving at each (r, μs) of the scattering table from each direction of the
-    /// density's grid, for the r slices of one step (f32 buffer).
+    /// density's grid, for the r slices of one step (3D texture: x = l · N + m over the grid's
+    /// N × N directions, y = μs, z = the step's r slice).
     IncidentRadiance,
     /// The scattering density of the current order.
     Density,
@@ -296,7 +297,7 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
         push(
             TableId::IncidentRadiance,
             TableRole::Bake,
-            TableStorage::Buffer,
+            TableStorage::Texture3d,
             &[steps, steps, settings.scattering_size[1], incident_slices(settings)],
             f32_format,
             format!("the light arriving at each (r, μs) from each of the density's {steps} × {steps} sun-aligned direction pairs, for {} r slices at a time ({orders})", incident_slices(settings)),

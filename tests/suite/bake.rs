@@ -487,6 +487,25 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
         "{error}"
     );
     assert!(baker.tables().is_none(), "nothing was allocated");
+    // The incident field's rows hold the density grid's N × N directions of one (r, μs).
+    let mut settings = common::small_bake_settings();
+    let limit = context.capabilities.max_texture_dimension_3d;
+    let largest = (limit as f64).sqrt().floor() as u32;
+    settings.density_directions = largest + 1;
+    let error = baker
+        .prepare(&context, &earth(), &settings)
+        .expect_err("a row wider than the adapter's 3D textures");
+    assert_eq!(error.field, "bake.density_directions");
+    assert!(
+        error.accepted.contains(&format!("at most {largest} ")),
+        "{error}"
+    );
+    settings.density_directions = largest;
+    settings.scattering_size = [2, 4, 8, 2];
+    settings.scattering_orders = 2;
+    baker
+        .prepare(&context, &earth(), &settings)
+        .unwrap_or_else(|error| panic!("{largest} directions: {error}"));
 }
 
 /// The tables of a plane-parallel slab against the published answers (van de Hulst 1980 via DISORT,
