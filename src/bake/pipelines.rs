@@ -64,7 +64,8 @@ impl Pass {
 }
 
 /// What a pass reads and writes: the tables of group 2 (None: the placeholder) and its own group
-/// 3 (the textures it writes, then its buffers, in binding order).
+/// 3 (its textures, then its buffers, in binding order: `textures_out` are those it writes and,
+/// for the density pass, the incident field it reads).
 #[derive(Clone, Default)]
 pub struct PassBindings<'a> {
     pub transmittance: Option<&'a wgpu::TextureView>,
