@@ -15,7 +15,7 @@
 // each sample lies in the table's μ and r. An invocation adds up TEXELS_PER_INVOCATION texels
 // (ν·μs) of one ray and evaluates what they share once a sample, which leaves per texel and
 // sample the density lookup at the sample's μs. Nothing goes through workgroup memory, as in
-// single scattering (lavapipe reads it one lane at a time: 1.42 against 1.10 s at the default
+// single scattering (lavapipe reads it one lane at a time: 1.41 against 1.10 s at the default
 // sizes, docs/bench/speed/scattering-passes.md). workgroup_id: x = texel block, y = μ,
 // z = r slice.
 // #import common/lut_tables.wgsl

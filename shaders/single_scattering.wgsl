@@ -13,7 +13,7 @@
 // constituents whose phase is not their table's). A workgroup (INVOCATIONS invocations) shares
 // nothing through workgroup memory: lavapipe (Mesa 22.3) reads workgroup memory one lane at a
 // time, so laying each sample out once a workgroup and reading it back in every invocation was
-// slower than each invocation evaluating it again (1.21 against 0.89 s at the default sizes,
+// slower than each invocation evaluating it again (1.22 against 0.89 s at the default sizes,
 // docs/bench/speed/scattering-passes.md).
 // workgroup_id: x = texel block, y = μ, z = r slice.
 // #import common/lut_tables.wgsl

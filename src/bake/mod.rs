@@ -1155,8 +1155,8 @@ impl Baker {
     /// [`specialise::scattering_module`], the default: on lavapipe at the default sizes the
     /// transmittance took 39–46 ms against the general pass's 545–572 ms, and single scattering
     /// 632 against 1035 ms with Mesa's shader cache warm, docs/bench/speed/scattering-passes.md;
-    /// a pipeline made again when a profile changes), or read the profiles from the uniform as every other pass does (no pipeline
-    /// made again). The tables are the same.
+    /// a pipeline made again when a profile changes), or read the profiles from the uniform as
+    /// every other pass does (no pipeline made again). The tables are the same.
     pub fn set_specialised(&mut self, specialised: bool) {
         self.general = !specialised;
     }

@@ -206,7 +206,7 @@ pub fn density_theta_steps(settings: &BakeSettings) -> u32 {
     settings.density_directions.max(2)
 }
 
-/// Bytes the incident-radiance buffer may take: the r slices of a step are made and summed in
+/// Bytes the incident-radiance texture may take: the r slices of a step are made and summed in
 /// chunks that fit.
 pub const INCIDENT_RADIANCE_BUDGET_BYTES: u64 = 32 << 20;
 
@@ -216,7 +216,7 @@ pub fn incident_slice_bytes(settings: &BakeSettings) -> u64 {
     steps * steps * settings.scattering_size[1] as u64 * 16
 }
 
-/// r slices the incident-radiance buffer holds: as many as fit the budget, at least one.
+/// r slices the incident-radiance texture holds: as many as fit the budget, at least one.
 pub fn incident_slices(settings: &BakeSettings) -> u32 {
     (INCIDENT_RADIANCE_BUDGET_BYTES / incident_slice_bytes(settings))
         .clamp(1, settings.scattering_size[3] as u64) as u32

@@ -1249,6 +1249,13 @@ fn the_passes_compiled_for_their_atmosphere_bake_the_general_passes_tables() {
         // depths, to the sun one, a relative difference of at most three times the depths' worst
         // absolute one (and f32 rounding of the sum).
         let bound = 3.0 * depth_difference + 1e-6;
+        // For the presets the bound stays far below one, so it catches a constituent the
+        // module left out or put in the wrong table (a relative difference of order one); the
+        // slab's depths of up to ~10 make its bound the widest of them (4·10⁻²).
+        if Preset::ALL.iter().any(|preset| preset.name() == name) {
+            assert!(bound < 0.1, "{name}: bound {bound:e}");
+        }
+        let mut single_worst = 0.0f64;
         for (table, label, x_table, y_table) in [
             (1, "single scattering A", &a.scattering, &b.scattering),
             (2, "single scattering B", &a.single_mie, &b.single_mie),
@@ -1270,9 +1277,11 @@ fn the_passes_compiled_for_their_atmosphere_bake_the_general_passes_tables() {
                         y[channel]
                     );
                     worst[table] = worst[table].max(difference);
+                    single_worst = single_worst.max(difference);
                 }
             }
         }
+        println!("{name}: single scattering at most {single_worst:e} from the general pass's (bound {bound:e})");
     }
     println!(
         "{} atmospheres, worst relative difference: transmittance {:e}, single scattering A {:e}, B {:e}",
