@@ -1,6 +1,7 @@
 // Pass: radiance of scattering order n = lut.scattering_order ≥ 2 for every texel of the 4D table
 // (Bruneton 2017, ComputeMultipleScattering): ∫ T(x, x_i) J_n(x_i) ds of the scattering density
-// along the ray, by Simpson's rule over lut.scattering_samples steps (rounded up to even). Writes
+// along the ray, by Simpson's rule, or its exponential form where steps are optically thick
+// (EXPONENTIAL_QUADRATURE; common/atmosphere.wgsl), over lut.scattering_samples steps (rounded up to even). Writes
 // the delta table (the radiance of this order, for the next density) and adds it to the sum of
 // the orders. Bruneton 2017 adds it, divided by the Rayleigh phase function, to the
 // single-scattering table instead; that breaks where the ν of neighbouring texels is clamped
@@ -56,13 +57,19 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
     var radiance: array<Spectrum4, TEXELS_PER_INVOCATION>;
+    var quadrature = RayQuadrature(Spectrum4(0.0), Spectrum4(0.0), Spectrum4(0.0));
     for (var i = 0u; i <= steps; i++) {
         // What the texels share at sample i: its distance d_i, radius r_i and view cosine μ_i,
         // T(x, x_i) times the rule's weight, and the sample's table coordinates (u_μ, u_r).
         let d_i = f32(i) * dx;
         let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
         let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
-        let view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
+        var view_weight: Spectrum4;
+        if (EXPONENTIAL_QUADRATURE) {
+            view_weight = ray_sample_weight(&quadrature, c.r, c.mu, c.intersects_ground, i, steps, dx);
+        } else {
+            view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
+        }
         let u_mu_r = scattering_u_mu_r(r_i, mu_i, c.intersects_ground);
         for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
             let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));

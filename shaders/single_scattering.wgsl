@@ -2,7 +2,8 @@
 // per unit solar irradiance and without the render-time phase functions:
 //   table A = ∫ T(x, x_i) T_sun(x_i) Σ_{c in A} β_s,c d_c(x_i) P_c(ν)/P_Rayleigh(ν) ds
 //   table B = the same for the constituents of table B, relative to phase B,
-// by Simpson's rule over lut.scattering_samples steps (rounded up to even) to the nearest
+// by Simpson's rule, or its exponential form where steps are optically thick
+// (EXPONENTIAL_QUADRATURE; common/atmosphere.wgsl), over lut.scattering_samples steps (rounded up to even) to the nearest
 // boundary. Writes both tables; the publish pass makes the final scattering table of them (A in
 // rgb, and in alpha B's first channel when lut.mie_in_alpha is 1, else A's fourth channel).
 //
@@ -44,6 +45,7 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let bottom = atmosphere.bottom_radius_km;
     var sum_a: array<Spectrum4, TEXELS_PER_INVOCATION>;
     var sum_b: array<Spectrum4, TEXELS_PER_INVOCATION>;
+    var quadrature = RayQuadrature(Spectrum4(0.0), Spectrum4(0.0), Spectrum4(0.0));
     for (var i = 0u; i <= steps; i++) {
         // What the texels share at sample i: its distance d_i and radius r_i, T(x, x_i) times
         // the rule's weight, and that times the scattering coefficients of the constituents
@@ -51,7 +53,12 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         let d_i = f32(i) * dx;
         let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
         let scattering = table_scattering_at(r_i - bottom);
-        let view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
+        var view_weight: Spectrum4;
+        if (EXPONENTIAL_QUADRATURE) {
+            view_weight = ray_sample_weight(&quadrature, c.r, c.mu, c.intersects_ground, i, steps, dx);
+        } else {
+            view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
+        }
         let scattered_a = scattering.a * view_weight;
         let scattered_b = scattering.b * view_weight;
         // μs at the sample is affine in the texel's μs and ν: μs_i = (r μs + d_i ν) / r_i.

@@ -126,6 +126,62 @@ fn simpson_weight(i: u32, steps: u32) -> f32 {
     return select(2.0 / 3.0, 4.0 / 3.0, (i & 1u) == 1u);
 }
 
+// Exponential Simpson's rule: the weights of one pair of steps [0, 2h] of a ray integral
+// ∫ T(s) q(s) ds, where T = exp(−τ(s)) is the transmittance from the pair's start and q a smooth
+// source (the sun's light times the scattering coefficients, or the scattering density).
+// Simpson's rule takes T·q for a parabola over the pair. Where a step is optically thick (a thick
+// medium, or any near-horizontal ray of a thin shell: 223 optical depths along a horizontal ray
+// at the top of a τ = 5, 10 km slab on a 10⁴ km planet, 4.5 a step of 50), T falls by orders of
+// magnitude within the step and Simpson's first weight, h/3, stands for ∫ e^{−τ} ds = 1/β_ext:
+// the radiance comes out τ_step/3 times too large (1.5 times at 4.5 a step), and each order of
+// scattering inherits the excess and multiplies it (docs/bake.md, "Thick atmospheres"). Here T
+// is integrated exactly as an exponential and q as the parabola through its three samples
+// (product integration): with t = s/h ∈ [0, 2] and a = τ₂/2 the pair's optical depth a step,
+//   ∫₀^{2h} T q ds ≈ h Σ_k W_k(a) q̃_k,   W_k(a) = ∫₀² e^{−a t} ℓ_k(t) dt,
+//   ℓ₀ = (t − 1)(t − 2)/2, ℓ₁ = t(2 − t), ℓ₂ = t(t − 1)/2 (the parabola's Lagrange basis),
+//   W₀ = [2a² − 3a + 2 − (a + 2) e^{−2a}] / (2a³), W₁ = 2 [a − 1 + (a + 1) e^{−2a}] / a³,
+//   W₂ = [2 − a − (2a² + 3a + 2) e^{−2a}] / (2a³),
+// where q̃₁ = q₁ T₁ / e^{−a} carries the middle sample's departure from the exponential through
+// the ends (q̃₀ = q₀, q̃₂ = q₂). At a = 0 the weights are Simpson's 1/3, 4/3, 1/3, and the rule is
+// Simpson's but for terms of order a²: on a thin medium it is Simpson's rule, of the same order;
+// on a thick one it is exact for a source constant over the pair. Below a = 1/2 the closed forms
+// cancel in f32, so their Taylor series (to a⁸; the first term left out is below 10⁻⁴ a⁹) take
+// over. W₂ turns negative past a ≈ 1.6 (the parabola's end weighted by an exponential that has
+// died out): its deficit goes to W₁, which keeps ∫ e^{−a t} exact and every weight positive, so
+// a non-negative source never sums to a negative radiance. The weights depend on the view ray
+// alone (the sun's transmittance is part of q), so a ray's texels share them.
+fn exponential_simpson_weights(a: Spectrum4) -> array<Spectrum4, 3> {
+    // Horner forms of the series (coefficients of the integrals' Taylor expansion in a).
+    let series_0 = 1.0 / 3.0 + a * a * (-1.0 / 15.0 + a * (2.0 / 45.0 + a * (-2.0 / 105.0 + a * (2.0 / 315.0 + a * (-1.0 / 567.0 + a * (2.0 / 4725.0 + a * (-2.0 / 22275.0)))))));
+    let series_1 = 4.0 / 3.0 + a * (-4.0 / 3.0 + a * (4.0 / 5.0 + a * (-16.0 / 45.0 + a * (8.0 / 63.0 + a * (-4.0 / 105.0 + a * (4.0 / 405.0 + a * (-32.0 / 14175.0 + a * (8.0 / 17325.0))))))));
+    let series_2 = 1.0 / 3.0 + a * (-2.0 / 3.0 + a * (3.0 / 5.0 + a * (-16.0 / 45.0 + a * (10.0 / 63.0 + a * (-2.0 / 35.0 + a * (7.0 / 405.0 + a * (-64.0 / 14175.0 + a * (2.0 / 1925.0))))))));
+    let small = a < Spectrum4(0.5);
+    // The Earth's pairs are thin in every channel: the closed forms are skipped (every lane of
+    // a workgroup weighs the same ray, so the branch is uniform).
+    if (all(small)) {
+        return array<Spectrum4, 3>(series_0, series_1, series_2);
+    }
+    let decay = exp(-2.0 * a);
+    let inverse_cube = 1.0 / max(a * a * a, Spectrum4(1e-30));
+    let closed_0 = (2.0 * a * a - 3.0 * a + 2.0 - (a + 2.0) * decay) * 0.5 * inverse_cube;
+    let closed_1 = 2.0 * (a - 1.0 + (a + 1.0) * decay) * inverse_cube;
+    let closed_2 = (2.0 - a - (2.0 * a * a + 3.0 * a + 2.0) * decay) * 0.5 * inverse_cube;
+    let w0 = select(closed_0, series_0, small);
+    let w1 = select(closed_1, series_1, small);
+    let w2 = select(closed_2, series_2, small);
+    return array<Spectrum4, 3>(w0, w1 + min(w2, Spectrum4(0.0)), max(w2, Spectrum4(0.0)));
+}
+
+// The weights, in km, of the three samples of one pair of steps of length h_km from the optical
+// depths from the pair's start to its middle and end sample: ∫ T q ds ≈ Σ_k weights[k] q_k with
+// T = 1 at the start. The middle's weight is W₁ e^{a − τ₁}; its exponent is capped so that a
+// middle far above the ends' exponential cannot overflow.
+fn exponential_simpson_pair(depth_middle: Spectrum4, depth_end: Spectrum4, h_km: Length) -> array<Spectrum4, 3> {
+    let a = max(0.5 * depth_end, Spectrum4(0.0));
+    let w = exponential_simpson_weights(a);
+    return array<Spectrum4, 3>(h_km * w[0], h_km * w[1] * exp(min(a - depth_middle, Spectrum4(80.0))), h_km * w[2]);
+}
+
 // ∫₀^Δt e^{−σ_t s} ds = (1 − e^{−σ_t Δt}) / σ_t for a step of length dt_km through a medium of
 // constant extinction (per km), per channel (Hillaire 2015). Where σ_t Δt is small, 1 − e^{−x}
 // cancels to f32's rounding, so the series Δt (1 − x/2 + x²/6) takes over.

@@ -39,6 +39,13 @@ use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 use tables::{BakeTables, TableId, TableStorage};
 
+/// The optical depth of one quadrature step above which the scattering passes integrate by the
+/// exponential Simpson's rule ([`BakeSettings::exponential_quadrature_for`]). Simpson's rule on
+/// T = e^{−τ} over a pair of steps of this depth each is 0.04 % high (0.5 % at 1, 5.9 % at 2);
+/// the exponential rule costs the scattering passes some 30 % on lavapipe, so thinner
+/// atmospheres (the Earth's horizontal ray: about 0.2 a step of 50) keep Simpson's.
+pub const EXPONENTIAL_QUADRATURE_STEP_DEPTH: f64 = 0.5;
+
 /// Sizes, sample counts and orders of a bake.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BakeSettings {
@@ -184,6 +191,37 @@ impl BakeSettings {
     /// alpha itself). The one place this rule is written.
     pub fn mie_in_alpha_for(&self, atmosphere: &Atmosphere) -> bool {
         self.mie_in_alpha && atmosphere.channel_count() <= 3
+    }
+
+    /// The largest optical depth of one quadrature step along the scattering passes' view rays
+    /// for `atmosphere`, in its most opaque channel: that of the longest ray through the
+    /// densest air, the horizontal one from the ground to the top, over its
+    /// `scattering_samples` steps (rounded up to even, as `simpson_steps` rounds them).
+    pub fn largest_step_optical_depth(&self, atmosphere: &Atmosphere) -> f64 {
+        let bottom = atmosphere.bottom_radius_m;
+        let top = atmosphere.top_radius_m;
+        let horizontal = ((top - bottom) * (top + bottom)).max(0.0).sqrt();
+        let depth = crate::reference::optical_depth(
+            atmosphere,
+            glam::DVec3::new(0.0, 0.0, bottom),
+            glam::DVec3::X,
+            horizontal,
+        )
+        .iter()
+        .map(|estimate| estimate.value)
+        .fold(0.0, f64::max);
+        let steps = self.scattering_samples.max(2);
+        depth / (steps + (steps & 1)) as f64
+    }
+
+    /// Whether the single- and multiple-scattering passes integrate their view rays by the
+    /// exponential Simpson's rule (`exponential_simpson_weights` in
+    /// shaders/common/atmosphere.wgsl) rather than Simpson's: where some step is optically
+    /// thicker than [`EXPONENTIAL_QUADRATURE_STEP_DEPTH`], which Simpson's rule overestimates
+    /// and the orders amplify (docs/bake.md, "Thick atmospheres"). The one place this rule is
+    /// written.
+    pub fn exponential_quadrature_for(&self, atmosphere: &Atmosphere) -> bool {
+        self.largest_step_optical_depth(atmosphere) > EXPONENTIAL_QUADRATURE_STEP_DEPTH
     }
 
     /// Texels of the 3D-packed scattering table.
@@ -1289,6 +1327,7 @@ impl Baker {
         self.pipelines.set_scattering_variant(
             atmosphere_gpu.has_phase_ratios(),
             settings.scattering_size[0] * settings.scattering_size[1],
+            settings.exponential_quadrature_for(atmosphere),
         );
         self.atmosphere_buffers = Some(AtmosphereBuffers::new(device, &atmosphere_gpu));
         self.layout = Some(layout);

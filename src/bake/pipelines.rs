@@ -139,6 +139,9 @@ pub struct BakePipelines {
     phase_ratios: bool,
     /// How the single- and multiple-scattering passes cover a ν·μs row of the table being baked.
     row_split: RowSplit,
+    /// Whether both scattering passes integrate by the exponential Simpson's rule
+    /// (`BakeSettings::exponential_quadrature_for`).
+    exponential_quadrature: bool,
 }
 
 /// How the single- and multiple-scattering passes cover one ν·μs row of the scattering table (the
@@ -222,16 +225,24 @@ impl BakePipelines {
             scattering_module: String::new(),
             phase_ratios: false,
             row_split: RowSplit::of_row(256),
+            exponential_quadrature: false,
         }
     }
 
     /// Compiles the single-scattering pass with the phase ratios of its constituents whose phase
     /// is not their table's, or without (`WITH_PHASE_RATIOS`), and both scattering
-    /// passes for rows of `row` texels ([`RowSplit::of_row`]); a pipeline is made again when
+    /// passes for rows of `row` texels ([`RowSplit::of_row`]) and with the exponential
+    /// Simpson's rule or Simpson's (`EXPONENTIAL_QUADRATURE`); a pipeline is made again when
     /// what it was compiled for changed.
-    pub fn set_scattering_variant(&mut self, phase_ratios: bool, row: u32) {
+    pub fn set_scattering_variant(
+        &mut self,
+        phase_ratios: bool,
+        row: u32,
+        exponential_quadrature: bool,
+    ) {
         let row_split = RowSplit::of_row(row);
-        if row_split != self.row_split {
+        if row_split != self.row_split || exponential_quadrature != self.exponential_quadrature {
+            self.exponential_quadrature = exponential_quadrature;
             self.passes.retain(|(pass, _, _)| {
                 !matches!(pass, Pass::SingleScattering | Pass::MultipleScattering)
             });
@@ -321,6 +332,7 @@ impl BakePipelines {
         let variant = super::specialise::scattering_variant_module(
             self.row_split.texels_per_invocation,
             self.phase_ratios,
+            self.exponential_quadrature,
         );
         let mut generated: Vec<(&str, &str)> = Vec::new();
         if pass == Pass::Transmittance && !self.extinction_module.is_empty() {

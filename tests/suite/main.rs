@@ -37,6 +37,7 @@ mod shaders;
 mod spectral_bake;
 mod spectrum;
 mod terrain;
+mod thick_atmospheres;
 mod units;
 mod viewer;
 mod viewer_panel;

@@ -1,0 +1,167 @@
+//! Optically thick and thin-shell atmospheres: the tables' orders conserve energy, and converge
+//! toward the f64 reference (tests/HARD_CASES.md, "Thick and thin-shell atmospheres").
+//!
+//! A conservative slab (single-scattering albedo 1) over a black ground loses light only
+//! through its two boundaries, so the light it sends out, reflected at the top plus transmitted
+//! at the bottom (diffuse and direct), is at most the sunlight it receives, μ₀ per unit solar
+//! irradiance, and each order of scattering adds less than the one before once the light has
+//! spread through the layer. Both are read from the tables here: the fluxes are hemispheric
+//! integrals of the tables' radiance (the CPU sampler, `LutData::sky_radiance`) at the top and
+//! at the ground.
+
+use crate::common;
+use glam::DVec3;
+use skylut::atmosphere::{slab, Atmosphere, PhaseFunction};
+use skylut::bake::{BakeSettings, Baker};
+use skylut::lut::LutData;
+use skylut::reference::geometry::direction_from_angles;
+
+/// Radius of the tables' stand-in for a plane-parallel slab: 10⁴ km under the 10 km layer
+/// (f32 kilometres hold this radius; the slab preset's 10¹¹ m do not).
+const SLAB_STAND_IN_RADIUS_M: f64 = 1.0e7;
+
+/// A 10 km slab of vertical optical depth `tau` and single-scattering albedo `albedo`, Rayleigh
+/// phase, on the stand-in planet, over a ground of albedo `ground`.
+pub fn slab_stand_in(tau: f64, albedo: f64, ground: f64) -> Atmosphere {
+    let mut atmosphere = slab(tau, albedo, PhaseFunction::Rayleigh, ground);
+    let thickness = atmosphere.top_radius_m - atmosphere.bottom_radius_m;
+    atmosphere.bottom_radius_m = SLAB_STAND_IN_RADIUS_M;
+    atmosphere.top_radius_m = SLAB_STAND_IN_RADIUS_M + thickness;
+    atmosphere
+}
+
+/// Small tables for a thin shell: μ rows warped (`mu_warp` 10), the orders given, no tail.
+pub fn slab_settings(orders: u32) -> BakeSettings {
+    let mut settings = common::small_bake_settings();
+    settings.multiple_scattering_transfer = false;
+    settings.scattering_size = [4, 32, 64, 16];
+    settings.scattering_orders = orders;
+    settings.mu_warp = 10.0;
+    settings
+}
+
+/// The slab's fluxes per unit solar irradiance from the tables, for the sun at zenith cosine
+/// `sun_mu`: (reflected at the top, diffuse transmitted at the ground), each ∫ L |μ| dω over its
+/// hemisphere by the midpoint rule, 48 cosines by 24 azimuths (the radiance is symmetric about
+/// the sun's vertical plane, so the azimuths cover [0, π] and count twice).
+pub fn slab_fluxes(data: &LutData, atmosphere: &Atmosphere, sun_mu: f64) -> (f64, f64) {
+    let thickness = atmosphere.top_radius_m - atmosphere.bottom_radius_m;
+    let sun = direction_from_angles(sun_mu.acos(), 0.0);
+    let top = DVec3::new(0.0, 0.0, atmosphere.top_radius_m - 1e-3 * thickness);
+    let ground = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m);
+    let (cosines, azimuths) = (48, 24);
+    let d_mu = 1.0 / cosines as f64;
+    let d_phi = std::f64::consts::PI / azimuths as f64;
+    let (mut reflected, mut transmitted) = (0.0, 0.0);
+    for i in 0..cosines {
+        let mu = (i as f64 + 0.5) * d_mu;
+        for k in 0..azimuths {
+            let phi = (k as f64 + 0.5) * d_phi;
+            let weight = 2.0 * mu * d_mu * d_phi;
+            let (up, _) = data.sky_radiance(ground, direction_from_angles(mu.acos(), phi), sun);
+            let (down, _) = data.sky_radiance(top, direction_from_angles((-mu).acos(), phi), sun);
+            transmitted += weight * up[0];
+            reflected += weight * down[0];
+        }
+    }
+    (reflected, transmitted)
+}
+
+/// The slab's light out over its light in: (reflected + diffuse and direct transmitted) / μ₀,
+/// from tables of `orders` orders.
+fn light_out_over_light_in(
+    context: &skylut::gpu::GpuContext,
+    atmosphere: &Atmosphere,
+    tau: f64,
+    sun_mu: f64,
+    orders: u32,
+) -> f64 {
+    let mut baker = Baker::new(context).unwrap();
+    baker
+        .bake(context, atmosphere, &slab_settings(orders))
+        .unwrap();
+    let data = LutData::read_back(context, &baker, atmosphere).unwrap();
+    data.all_finite_and_non_negative().unwrap();
+    let (reflected, transmitted) = slab_fluxes(&data, atmosphere, sun_mu);
+    let direct = sun_mu * (-tau / sun_mu).exp();
+    (reflected + transmitted + direct) / sun_mu
+}
+
+/// Conservative Rayleigh slabs of τ = 5 and 50 over a black ground, the sun at μ₀ = 0.5: the
+/// tables' light out never exceeds the light in (to 2 %, the flux quadrature's and the tables'
+/// interpolation), and each order adds less than the one before from order 2 on. Before the
+/// exponential Simpson's rule (common/atmosphere.wgsl) Simpson's rule put up to τ_step/3 times
+/// the light in every optically thick step of the view rays, and the orders multiplied it: at
+/// τ = 50 the light out was 0.44, 1.29, 2.75, 5.30, 17.4 and 53.9 times the light in after 1, 2,
+/// 3, 4, 6 and 8 orders (this test failed); since, 0.27, 0.42, 0.50, 0.53, 0.56 and 0.57.
+#[test]
+fn the_orders_of_a_thick_conservative_slab_lose_energy() {
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
+    let sun_mu = 0.5;
+    let mut failures = Vec::new();
+    for tau in [5.0, 50.0] {
+        let atmosphere = slab_stand_in(tau, 1.0, 0.0);
+        let orders = [1, 2, 3, 4, 6, 8];
+        let ratios: Vec<f64> = orders
+            .iter()
+            .map(|&n| light_out_over_light_in(&context, &atmosphere, tau, sun_mu, n))
+            .collect();
+        let line: Vec<String> = orders
+            .iter()
+            .zip(&ratios)
+            .map(|(n, ratio)| format!("{n}: {ratio:.4}"))
+            .collect();
+        println!(
+            "τ = {tau}: light out / light in by orders {}",
+            line.join(", ")
+        );
+        for (index, ratio) in ratios.iter().enumerate() {
+            if !(*ratio <= 1.02) {
+                failures.push(format!(
+                    "τ = {tau}, {} orders: light out {ratio:.4} of the light in",
+                    orders[index]
+                ));
+            }
+        }
+        // Added per order, from orders 2 → 3 on (order 2 may add more than order 1's escape).
+        for index in 2..orders.len() {
+            let per_order_before = (ratios[index - 1] - ratios[index - 2])
+                / (orders[index - 1] - orders[index - 2]) as f64;
+            let per_order =
+                (ratios[index] - ratios[index - 1]) / (orders[index] - orders[index - 1]) as f64;
+            if !(per_order >= 0.0 && per_order <= per_order_before * 1.02) {
+                failures.push(format!(
+                    "τ = {tau}: orders {}→{} add {per_order:.5} an order, orders {}→{} {per_order_before:.5}",
+                    orders[index - 1],
+                    orders[index],
+                    orders[index - 2],
+                    orders[index - 1]
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The quadrature is chosen by the atmosphere's thickest step, in one place
+/// (`BakeSettings::exponential_quadrature_for`): the Earth's horizontal ray from the ground, some
+/// 10 optical depths in blue over 50 steps, keeps Simpson's rule (and so its tables bit for bit);
+/// a τ = 5 slab, 223 optical depths along its horizontal ray, takes the exponential rule.
+#[test]
+fn simpson_stays_for_the_earth_and_the_exponential_rule_takes_thick_atmospheres() {
+    let settings = common::small_bake_settings();
+    let earth = skylut::atmosphere::earth();
+    let earth_step = settings.largest_step_optical_depth(&earth);
+    let slab_step = settings.largest_step_optical_depth(&slab_stand_in(5.0, 1.0, 0.0));
+    println!("largest optical depth a step: Earth {earth_step:.3}, τ = 5 slab {slab_step:.2}");
+    assert!(earth_step > 0.05 && earth_step < skylut::bake::EXPONENTIAL_QUADRATURE_STEP_DEPTH);
+    assert!(!settings.exponential_quadrature_for(&earth));
+    // 2 √(2 R H) β: 447 km at 0.5 per km, over 40 steps.
+    assert!(
+        (slab_step - 447.0 * 0.5 / 40.0).abs() < 0.05 * slab_step,
+        "{slab_step}"
+    );
+    assert!(settings.exponential_quadrature_for(&slab_stand_in(5.0, 1.0, 0.0)));
+}
