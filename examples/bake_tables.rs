@@ -40,7 +40,8 @@ fn main() -> anyhow::Result<()> {
         scattering_size: [8, 16, 64, 16],
         transmittance_size: [128, 32],
         irradiance_size: [32, 8],
-        scattering_orders: 3,
+        // The default's orders, chosen by convergence (`BakeSettings::orders_tolerance`; None
+        // and a `scattering_orders` count for a fixed number).
         ..BakeSettings::default()
     };
     let context = GpuContext::new()?;

@@ -1,10 +1,8 @@
 // Pass: indirect irradiance on a horizontal surface from sky light of order
 // n − 1 = lut.scattering_order − 1 (Bruneton 2017, ComputeIndirectIrradiance): ∫ L cos θ dω over
 // the upper hemisphere on a grid of density_directions zenith steps and four times as many
-// azimuth steps. Writes the delta irradiance and adds it to the final irradiance table; in the
-// last order of a bake with lut.geometric_tail = 1, with the tail of the orders beyond it
-// (geometric_tail of this order and the one before, which the bake binds as the delta
-// irradiance it reads, binding 1; from 3 orders, since order 2's pass makes the first).
+// azimuth steps. Writes the delta irradiance and adds it to the final irradiance table (the
+// orders beyond the last are added by geometric_tail.wgsl).
 // #import common/lut_tables.wgsl
 
 @group(3) @binding(0) var delta_irradiance_out: texture_storage_2d<rgba32float, write>;
@@ -42,10 +40,6 @@ fn main(@builtin(global_invocation_id) invocation: vec3<u32>) {
         }
     }
     let index = index_2d(id.xy, size.x);
-    var tail = Spectrum4(0.0);
-    if (lut.geometric_tail == 1u && lut.scattering_order >= 3u) {
-        tail = geometric_tail(irradiance, textureLoad(delta_irradiance_table, id.xy, 0));
-    }
     textureStore(delta_irradiance_out, id.xy, irradiance);
-    irradiance_accumulated[index] += irradiance + tail;
+    irradiance_accumulated[index] += irradiance;
 }

@@ -7,10 +7,14 @@
 // single-scattering table instead; that breaks where the ν of neighbouring texels is clamped
 // differently (near μs = 1 every ν collapses to μ), and measured 12 % low on second-order sky
 // radiance at sun zenith 30°. A table of its own costs nothing more here: it replaces the copy
-// of first-order scattering that accumulation needed. In the last order of a bake with
-// lut.geometric_tail = 1 it also adds the orders beyond it, geometric_tail of this order and the
-// last (the bake binds the delta table of order n − 1 as the one this pass reads, binding 4;
-// order 2 has none, so the tail starts at 3 orders).
+// of first-order scattering that accumulation needed (the orders beyond the last are added by
+// geometric_tail.wgsl).
+//
+// It also measures the order for the bake's convergence test (`bake::OrderMeasure`): each
+// workgroup writes to order_sums, at 2 · its index, the sum over its texels of this order's
+// radiance, and in order 2 at 2 · its index + 1 that of single scattering, with its phase
+// functions at the texel's ν (what scattered_radiance_of_order gives for order 1), from which
+// the bake adds up the sky's. The bake reads them back and adds them up in f64.
 //
 // Every texel of one (μ, r) shares its view ray: the transmittance to each sample, and where
 // each sample lies in the table's μ and r. An invocation adds up TEXELS_PER_INVOCATION texels
@@ -24,6 +28,12 @@
 
 @group(3) @binding(0) var delta_multiple_out: texture_storage_3d<rgba32float, write>;
 @group(3) @binding(1) var<storage, read_write> multiple_accumulated: array<vec4<f32>>;
+@group(3) @binding(2) var<storage, read_write> order_sums: array<vec4<f32>>;
+
+// A workgroup's sums of this order's radiance and of single scattering's, lane by lane, before
+// lane 0 adds them up.
+var<workgroup> lane_order: array<vec4<f32>, INVOCATIONS>;
+var<workgroup> lane_single: array<vec4<f32>, INVOCATIONS>;
 
 // INVOCATIONS and TEXELS_PER_INVOCATION come from common/scattering_variant.wgsl, which the
 // bake generates; an invocation's texels are INVOCATIONS apart.
@@ -81,17 +91,45 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
             radiance[j] += density * view_weight;
         }
     }
+    let first_order = lut.scattering_order == 2u;
+    var order_sum = Spectrum4(0.0);
+    var single_sum = Spectrum4(0.0);
     for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
         let texel = texels[j];
         if (outside_scattering_table(texel)) {
             continue;
         }
-        var tail = Spectrum4(0.0);
-        if (lut.geometric_tail == 1u && lut.scattering_order >= 3u) {
-            tail = geometric_tail(radiance[j], textureLoad(delta_multiple_table, texel, 0));
-        }
         textureStore(delta_multiple_out, texel, radiance[j]);
         let index = scattering_index(texel);
-        multiple_accumulated[index] += radiance[j] + tail;
+        multiple_accumulated[index] += radiance[j];
+        order_sum += radiance[j];
+        if (first_order) {
+            single_sum += single_scattering_radiance(texel, coordinates[j].nu);
+        }
     }
+    lane_order[lane] = order_sum;
+    lane_single[lane] = single_sum;
+    workgroupBarrier();
+    if (lane == 0u) {
+        for (var k = 1u; k < INVOCATIONS; k++) {
+            order_sum += lane_order[k];
+            single_sum += lane_single[k];
+        }
+        let row_workgroups = (size.x * size.y + INVOCATIONS * TEXELS_PER_INVOCATION - 1u) / (INVOCATIONS * TEXELS_PER_INVOCATION);
+        let workgroup = ((group.z + lut.r_slice_offset) * size.z + group.y) * row_workgroups + group.x;
+        order_sums[2u * workgroup] = order_sum;
+        order_sums[2u * workgroup + 1u] = single_sum;
+    }
+}
+
+// Single-scattering radiance of a texel of the 4D table whose view–sun cosine is ν, per unit
+// solar irradiance per sr: tables A and B times their render-time phase functions (Bruneton
+// 2017, GetSkyRadiance without the multiple term), as scattered_radiance_of_order reads order 1
+// between texels.
+fn single_scattering_radiance(texel: vec3<u32>, nu: Number) -> Spectrum4 {
+    var single = textureLoad(single_a_table, texel, 0) * phase_function(PHASE_RAYLEIGH, 0.0, nu);
+    if (!table_absent(ABSENT_SINGLE_B)) {
+        single += textureLoad(single_b_table, texel, 0) * phase_function(lut.phase_b_kind, lut.phase_b_g, nu);
+    }
+    return single;
 }

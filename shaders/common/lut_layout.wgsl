@@ -32,9 +32,9 @@ struct LutLayout {
     // First r slice of a dispatch that covers part of the scattering table: the scattering
     // passes add it to their invocation's z (a bake step split into slices).
     r_slice_offset: u32,
-    // 1 in the passes of the last order when the bake adds the geometric tail of the orders
-    // beyond it (geometric_tail below), else 0.
-    geometric_tail: u32,
+    // The ratio geometric_tail.wgsl clamps each texel's to (`bake::GEOMETRIC_TAIL_TEXEL_RATIO`,
+    // or the table's measured ratio where larger: `OrderConvergence::texel_ratio_clamp`).
+    geometric_tail_max_ratio: Number,
     // The optional tables bound to a one-texel placeholder (ABSENT_* bits): their lookups
     // return zero.
     absent_tables: u32,
@@ -55,21 +55,6 @@ fn table_absent(bit: u32) -> bool {
 }
 
 @group(1) @binding(0) var<uniform> lut: LutLayout;
-
-// Largest ratio of one order to the one before that the geometric tail trusts.
-const GEOMETRIC_TAIL_MAX_RATIO: f32 = 0.75;
-
-// The orders beyond the last one computed, estimated as a geometric series (the successive-
-// orders-of-scattering acceleration of radiative-transfer codes, e.g. 6S: Vermote et al. 1997):
-// orders decay by a ratio q that settles after a few orders, so Σ_{k>N} Δ_k ≈ Δ_N q / (1 − q)
-// with q = Δ_N / Δ_{N−1}, per channel and per texel. q is clamped to [0, 0.75] (at most 3 Δ_N
-// added), so a texel where both orders are near zero, or where interpolation makes Δ_N exceed
-// Δ_{N−1}, cannot blow up. Returns the tail to add; 0 for channels with no previous order.
-fn geometric_tail(last_order: Spectrum4, previous_order: Spectrum4) -> Spectrum4 {
-    let ratio = clamp(last_order / max(previous_order, Spectrum4(1e-30)), Spectrum4(0.0), Spectrum4(GEOMETRIC_TAIL_MAX_RATIO));
-    let tail = last_order * ratio / (Spectrum4(1.0) - ratio);
-    return select(Spectrum4(0.0), tail, previous_order > Spectrum4(0.0));
-}
 
 fn safe_sqrt(a: f32) -> f32 {
     return sqrt(max(a, 0.0));

@@ -22,8 +22,10 @@
 //! unit solar irradiance, so the irradiance, the sun's size, the exposure and the camera
 //! re-bake nothing. A bake advances one step per [`Baker::step`] call (one node, one order or
 //! part of one, one published table), so an interactive caller never blocks long; a caller
-//! with its own command encoder records steps into it with [`Baker::record_step`].
+//! with its own command encoder records steps into it with [`Baker::record_step`] (and calls
+//! [`Baker::finish_step`] after each, for the orders' convergence).
 
+pub mod convergence;
 mod pipelines;
 pub mod specialise;
 pub mod tables;
@@ -33,7 +35,11 @@ use crate::error::FieldError;
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
 use crate::gpu::{GpuContext, GpuError};
-use crate::scene::{Precision, Scene};
+use crate::scene::{Precision, ScatteringOrders, Scene};
+pub use convergence::{
+    OrderConvergence, OrderDecision, OrderMeasure, GEOMETRIC_TAIL_MAX_RATIO,
+    GEOMETRIC_TAIL_TEXEL_RATIO,
+};
 use pipelines::{BakePipelines, Pass, PassBindings};
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
@@ -61,8 +67,15 @@ pub struct BakeSettings {
     pub scattering_samples: u32,
     /// Zenith steps of the scattering density's direction grid (twice as many in azimuth).
     pub density_directions: u32,
-    /// 1: single scattering only.
+    /// 1: single scattering only. With `orders_tolerance`, the most orders the bake may
+    /// compute (`bake.max_scattering_orders`).
     pub scattering_orders: u32,
+    /// Orders chosen by convergence (`bake.scattering_orders = "auto"`): the bake stops at the
+    /// first order from 3 whose change of the sky, and the estimated rest of the series, are
+    /// within this fraction (`bake.orders_tolerance`; [`convergence`]); reaching
+    /// `scattering_orders` unconverged is an error. None: exactly `scattering_orders`.
+    #[serde(default)]
+    pub orders_tolerance: Option<f64>,
     /// Fold single Mie scattering's first channel into the scattering table's alpha (Bruneton
     /// 2017's combined textures: one 3D table fewer, Mie's other channels extrapolated from it).
     pub mie_in_alpha: bool,
@@ -170,10 +183,16 @@ impl BakeSettings {
             transmittance_samples: bake.transmittance_samples,
             scattering_samples: bake.scattering_samples,
             density_directions: bake.density_directions,
-            scattering_orders: if scene.effects.multiple_scattering {
-                bake.scattering_orders
-            } else {
-                1
+            scattering_orders: match bake.scattering_orders {
+                _ if !scene.effects.multiple_scattering => 1,
+                ScatteringOrders::Auto => bake.max_scattering_orders,
+                ScatteringOrders::Fixed(orders) => orders,
+            },
+            orders_tolerance: match bake.scattering_orders {
+                ScatteringOrders::Auto if scene.effects.multiple_scattering => {
+                    Some(bake.orders_tolerance)
+                }
+                _ => None,
             },
             mie_in_alpha: bake.mie_in_alpha,
             max_sun_zenith_deg: bake.max_sun_zenith_deg,
@@ -230,6 +249,19 @@ impl BakeSettings {
             .iter()
             .map(|&size| size as u64)
             .product()
+    }
+
+    /// The orders a bake computes, as plans and table reasons say it: "orders 2 to 4", or
+    /// with orders chosen by convergence "orders 2 to at most 64, until they converge to 0.50 %".
+    pub fn orders_text(&self) -> String {
+        match self.orders_tolerance {
+            Some(tolerance) => format!(
+                "orders 2 to at most {}, until they converge to {}",
+                self.scattering_orders,
+                convergence::percent(tolerance)
+            ),
+            None => format!("orders 2 to {}", self.scattering_orders),
+        }
     }
 
     /// Whether the bake runs scattering orders beyond the first (and so needs their scratch
@@ -391,6 +423,15 @@ pub enum Step {
         /// Which pass of it, over which slices.
         part: OrderPart,
     },
+    /// The geometric tail of the orders beyond `order`, the last computed, added to the sums
+    /// of the radiance and the ground irradiance (shaders/geometric_tail.wgsl). Planned after
+    /// the last order and run only where the measured ratio of successive orders trusts it
+    /// ([`OrderConvergence::tail_trusted`]); with orders chosen by convergence, `order` is
+    /// the ceiling until the orders stop.
+    GeometricTail {
+        /// The last order computed.
+        order: u32,
+    },
     /// A final table copied into its published texture: slices `first..first + count` of a 3D
     /// table, all of a 2D one (0, 1).
     Publish {
@@ -444,7 +485,9 @@ impl Step {
             Step::Transmittance { .. } => Node::Transmittance,
             Step::MultipleScatteringTransfer => Node::MultipleScatteringTransfer,
             Step::SingleScattering { .. } => Node::SingleScattering,
-            Step::BeginOrders | Step::OrderPart { .. } => Node::MultipleScattering,
+            Step::BeginOrders | Step::OrderPart { .. } | Step::GeometricTail { .. } => {
+                Node::MultipleScattering
+            }
             Step::Publish { .. } => Node::Publish,
         }
     }
@@ -464,7 +507,7 @@ impl Step {
     /// The scattering order the step computes (1 outside the orders).
     pub fn order(&self) -> u32 {
         match self {
-            Step::OrderPart { order, .. } => *order,
+            Step::OrderPart { order, .. } | Step::GeometricTail { order } => *order,
             _ => 1,
         }
     }
@@ -477,6 +520,7 @@ impl Step {
             Step::MultipleScatteringTransfer => Pass::MultipleScatteringTransfer,
             Step::SingleScattering { .. } => Pass::SingleScattering,
             Step::BeginOrders => return None,
+            Step::GeometricTail { .. } => Pass::GeometricTail,
             Step::OrderPart { part, .. } => match part {
                 OrderPart::Incident { .. } => Pass::IncidentRadiance,
                 OrderPart::Density { .. } => Pass::ScatteringDensity,
@@ -490,7 +534,7 @@ impl Step {
     /// What the pass of this step makes, for a bake of `atmosphere` with `settings` (the plan's
     /// reason for the pass).
     pub fn purpose(&self, atmosphere: &Atmosphere, settings: &BakeSettings) -> String {
-        let orders = format!("orders 2 to {}", settings.scattering_orders);
+        let orders = settings.orders_text();
         match self {
             Step::Transmittance { .. } => "the transmittance table".to_string(),
             Step::MultipleScatteringTransfer => {
@@ -506,6 +550,7 @@ impl Step {
                 ..
             } => format!("per order, the light arriving from each direction of the density's grid, the ground's included (for order 2 the direct sunlight on it, from the transmittance) ({orders})"),
             Step::OrderPart { .. } => format!("per order, {orders}"),
+            Step::GeometricTail { .. } => format!("the orders beyond the last, as a geometric series of the last two (bake.geometric_tail), where their measured ratio is at most {GEOMETRIC_TAIL_MAX_RATIO} ({orders})"),
             Step::Publish { .. } => {
                 let published: Vec<&str> = tables::inventory(atmosphere, settings)
                     .iter()
@@ -587,6 +632,9 @@ impl std::fmt::Display for Step {
                 first + count - 1
             ),
             Step::BeginOrders => write!(formatter, "{node} (clear the sums)"),
+            Step::GeometricTail { order } => {
+                write!(formatter, "{node} (geometric tail beyond order {order})")
+            }
             Step::Transmittance { first, count } => {
                 write!(formatter, "{node} (rows {first}–{})", first + count - 1)
             }
@@ -619,6 +667,8 @@ pub struct NodeRun {
     pub reason: String,
     /// Its compute passes with their times.
     pub passes: Vec<PassTiming>,
+    /// The step that finished an order: what the order did to the sky.
+    pub measure: Option<OrderMeasure>,
 }
 
 /// What one call of [`Baker::bake`] did.
@@ -626,6 +676,8 @@ pub struct NodeRun {
 pub struct BakeReport {
     /// The steps that ran, in order.
     pub runs: Vec<NodeRun>,
+    /// The orders this bake computed, as measured, and how they ended (None: it computed none).
+    pub orders: Option<OrderConvergence>,
 }
 
 impl BakeReport {
@@ -752,6 +804,10 @@ fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> NodeKeys {
     hash_f64s(&mut hasher, &atmosphere.ground_albedo);
     settings.irradiance_size.hash(&mut hasher);
     settings.scattering_orders.hash(&mut hasher);
+    settings
+        .orders_tolerance
+        .map(f64::to_bits)
+        .hash(&mut hasher);
     settings.density_directions.hash(&mut hasher);
     settings.geometric_tail.hash(&mut hasher);
     let multiple_scattering = hasher.finish();
@@ -1057,6 +1113,14 @@ fn schedule(
                 ));
             }
         }
+        if settings.geometric_tail && settings.scattering_orders >= 3 {
+            pending.push((
+                Step::GeometricTail {
+                    order: settings.scattering_orders,
+                },
+                reason.clone(),
+            ));
+        }
     }
     let ran = |node: Node| match node {
         Node::Transmittance => transmittance.is_some(),
@@ -1168,6 +1232,8 @@ pub struct Baker {
     /// Whether the transmittance and single-scattering passes are compiled for the atmosphere
     /// being baked ([`specialise`]; on unless [`Baker::set_specialised`] turned it off).
     general: bool,
+    /// The orders of the last bake of multiple scattering, as measured after each ([`convergence`]).
+    convergence: Option<OrderConvergence>,
 }
 
 impl Baker {
@@ -1185,6 +1251,7 @@ impl Baker {
             layout_buffer: None,
             slices_per_step: None,
             general: false,
+            convergence: None,
         })
     }
 
@@ -1273,15 +1340,13 @@ impl Baker {
             phase_b_g: phase_b.asymmetry() as f32,
             transfer_size: settings.transfer_size,
             r_slice_offset: 0,
-            geometric_tail: 0,
+            geometric_tail_max_ratio: GEOMETRIC_TAIL_TEXEL_RATIO as f32,
             absent_tables: stored.absent_bits(),
             mu_warp: settings.mu_warp as f32,
             _padding: [0; 2],
         };
         // Every step's layout, uploaded once: steps recorded into one encoder each bind their
         // own (a write between them would reach the GPU before any of them ran).
-        let last_order = settings.scattering_orders;
-        let tail = settings.geometric_tail && last_order >= 3;
         // The bake reads its own table B whenever some Mie-like constituent scatters, even where
         // the frame reads single Mie from alpha: its layouts mark B absent only without one.
         let bake_absent = (stored.absent_bits() & !uniforms::ABSENT_SINGLE_B)
@@ -1296,7 +1361,6 @@ impl Baker {
                 ..layout
             };
             layout.scattering_order = step.order();
-            layout.geometric_tail = (tail && step.order() == last_order) as u32;
             layout.r_slice_offset = step.first();
             layout
         };
@@ -1311,7 +1375,8 @@ impl Baker {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("bake layouts"),
                 contents: &layout_bytes,
-                usage: wgpu::BufferUsages::UNIFORM,
+                // The tail's step gets its texel clamp once the orders are measured.
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             }),
         );
         let atmosphere_gpu = AtmosphereGpu::new(atmosphere, 0);
@@ -1334,6 +1399,15 @@ impl Baker {
         self.tables = Some(tables);
         self.keys = Some(keys);
         self.mie_in_alpha = settings.mie_in_alpha_for(atmosphere);
+        if pending.iter().any(|(step, _)| *step == Step::BeginOrders) {
+            self.convergence = Some(OrderConvergence::new(
+                settings.orders_tolerance,
+                settings.scattering_orders,
+                settings.geometric_tail,
+            ));
+        } else if !settings.has_orders() {
+            self.convergence = None;
+        }
         // A node about to run holds neither its old texels nor its new ones until it finishes.
         for (step, _) in &pending {
             match step {
@@ -1486,12 +1560,6 @@ impl Baker {
                     ..Default::default()
                 };
                 let irradiance = PassBindings {
-                    // The tail of the last order reads the order before's irradiance.
-                    delta_irradiance: if slots == 2 {
-                        previous_irradiance
-                    } else {
-                        None
-                    },
                     textures_out: vec![view(TableId::DeltaIrradiance(slot(order))).expect("table")],
                     buffers: vec![buffer(TableId::IrradianceSum)],
                     ..light
@@ -1499,13 +1567,11 @@ impl Baker {
                 let multiple = PassBindings {
                     transmittance: view(TableId::BakeTransmittance),
                     density: view(TableId::Density),
-                    delta_multiple: if slots == 2 {
-                        view(TableId::DeltaMultiple(slot(order - 1)))
-                    } else {
-                        None
-                    },
+                    // Single scattering, for the sky's sum the order's change is measured against.
+                    single_a: view(TableId::SingleA),
+                    single_b: view(TableId::SingleB),
                     textures_out: vec![view(TableId::DeltaMultiple(slot(order))).expect("table")],
-                    buffers: vec![buffer(TableId::MultipleSum)],
+                    buffers: vec![buffer(TableId::MultipleSum), buffer(TableId::OrderSums)],
                     ..Default::default()
                 };
                 let steps = tables::density_theta_steps(settings);
@@ -1530,6 +1596,29 @@ impl Baker {
                         run((row_workgroups, mu, count), multiple, encoder)?
                     }
                 }
+            }
+            Step::GeometricTail { order } => {
+                // Order N's delta tables in group 2, order N − 1's in its own group.
+                let bindings = PassBindings {
+                    delta_irradiance: view(TableId::DeltaIrradiance(slot(order))),
+                    delta_multiple: view(TableId::DeltaMultiple(slot(order))),
+                    textures_out: vec![
+                        view(TableId::DeltaMultiple(slot(order - 1))).expect("table"),
+                        view(TableId::DeltaIrradiance(slot(order - 1))).expect("table"),
+                    ],
+                    buffers: vec![buffer(TableId::MultipleSum), buffer(TableId::IrradianceSum)],
+                    ..Default::default()
+                };
+                let [irradiance_width, irradiance_height] = settings.irradiance_size;
+                run(
+                    (
+                        (nu * mu_s).max(irradiance_width).div_ceil(64),
+                        mu.max(irradiance_height),
+                        settings.scattering_size[3],
+                    ),
+                    bindings,
+                    encoder,
+                )?;
             }
             Step::Publish {
                 table,
@@ -1606,12 +1695,95 @@ impl Baker {
             return Ok(None);
         };
         let passes = profiler.submit_and_time(context, encoder)?;
+        let measure = self.finish_step(context, step)?;
         Ok(Some(NodeRun {
             step,
             node: step.to_string(),
             reason,
             passes,
+            measure,
         }))
+    }
+
+    /// What follows a step once its commands have run on the device ([`Baker::step`] calls it;
+    /// a caller of [`Baker::record_step`] calls it after submitting the encoder and before
+    /// recording the next step). After the step that finishes an order: reads the order's sums
+    /// back, measures it ([`OrderConvergence::record`]) and, when the orders are done, drops
+    /// the orders left in the plan and keeps the geometric tail only where it is trusted. An
+    /// error where orders chosen by convergence reach their ceiling unconverged.
+    pub fn finish_step(
+        &mut self,
+        context: &GpuContext,
+        step: Step,
+    ) -> Result<Option<OrderMeasure>, GpuError> {
+        let tables = self
+            .tables
+            .as_ref()
+            .expect("prepare() allocates the tables");
+        let Some(order) = step.finished_order(tables.settings.scattering_size[3]) else {
+            return Ok(None);
+        };
+        let sums: Vec<[f32; 4]> = crate::gpu::readback::read_buffer(
+            context,
+            tables
+                .buffer(TableId::OrderSums)
+                .expect("a bake with orders has its sums"),
+        )?;
+        let convergence = self
+            .convergence
+            .as_mut()
+            .expect("prepare() starts the measures of a bake with orders");
+        let measure = OrderMeasure::from_sums(order, &sums, convergence.last());
+        let decision = convergence
+            .record(measure)
+            .map_err(GpuError::OrdersDidNotConverge);
+        if decision.is_err() {
+            // The bake ends here, unfinished: what it left half made is made again.
+            self.pending.clear();
+        }
+        if decision? == OrderDecision::Stop {
+            let tail = convergence.adds_tail();
+            convergence.tail_added = Some(tail);
+            let clamp = convergence.texel_ratio_clamp() as f32;
+            if let Some((_, _, layout_index)) = self
+                .pending
+                .iter()
+                .find(|(later, _, _)| matches!(later, Step::GeometricTail { .. }))
+            {
+                let offset = *layout_index as u64 * LAYOUT_STRIDE
+                    + std::mem::offset_of!(LutLayoutGpu, geometric_tail_max_ratio) as u64;
+                context.queue.write_buffer(
+                    self.layout_buffer
+                        .as_ref()
+                        .expect("prepare() uploads the layouts"),
+                    offset,
+                    bytemuck::bytes_of(&clamp),
+                );
+            }
+            self.pending.retain_mut(|(later, _, _)| match later {
+                Step::OrderPart { order: later, .. } => *later <= order,
+                Step::GeometricTail { order: last } => {
+                    *last = order;
+                    tail
+                }
+                _ => true,
+            });
+            if !self
+                .pending
+                .iter()
+                .any(|(later, _, _)| later.node() == Node::MultipleScattering)
+            {
+                let keys = self.keys.expect("prepare() sets the keys");
+                self.baked.multiple_scattering = Some(keys.of(Node::MultipleScattering));
+            }
+        }
+        Ok(Some(measure))
+    }
+
+    /// The orders of the last bake of multiple scattering as they were measured, with what was
+    /// decided from them (None: no bake with orders yet).
+    pub fn convergence(&self) -> Option<&OrderConvergence> {
+        self.convergence.as_ref()
     }
 
     /// Prepares and runs a whole bake.
@@ -1634,15 +1806,20 @@ impl Baker {
         observe: &mut dyn FnMut(BakeProgress<'_>),
     ) -> anyhow::Result<BakeReport> {
         self.prepare(context, atmosphere, settings)?;
-        let total = self.pending.len();
         let mut report = BakeReport::default();
+        let mut ran_orders = false;
         while let Some(run) = self.step(context)? {
+            ran_orders |= run.step == Step::BeginOrders;
             report.runs.push(run);
+            // Orders that converge leave fewer steps than were planned.
             observe(BakeProgress {
                 done: report.runs.len(),
-                total,
+                total: report.runs.len() + self.pending.len(),
                 run: report.runs.last().expect("the step just pushed"),
             });
+        }
+        if ran_orders {
+            report.orders = self.convergence.clone();
         }
         Ok(report)
     }

@@ -19,6 +19,7 @@ pub enum Pass {
     IndirectIrradiance,
     MultipleScattering,
     MultipleScatteringTransfer,
+    GeometricTail,
 }
 
 /// The label of the publish pass, which copies a final table into its published texture.
@@ -33,6 +34,7 @@ enum Output {
     Texture2d,
     Texture3d,
     Buffer,
+    ReadTexture2d,
     ReadTexture3d,
 }
 
@@ -47,6 +49,7 @@ impl Pass {
             Pass::IndirectIrradiance => "indirect_irradiance",
             Pass::MultipleScattering => "multiple_scattering",
             Pass::MultipleScatteringTransfer => "multiple_scattering_transfer",
+            Pass::GeometricTail => "geometric_tail",
         }
     }
 
@@ -57,8 +60,14 @@ impl Pass {
             Pass::IncidentRadiance => &[Output::Texture3d],
             Pass::ScatteringDensity => &[Output::Texture3d, Output::ReadTexture3d],
             Pass::IndirectIrradiance => &[Output::Texture2d, Output::Buffer],
-            Pass::MultipleScattering => &[Output::Texture3d, Output::Buffer],
+            Pass::MultipleScattering => &[Output::Texture3d, Output::Buffer, Output::Buffer],
             Pass::MultipleScatteringTransfer => &[Output::Buffer],
+            Pass::GeometricTail => &[
+                Output::ReadTexture3d,
+                Output::ReadTexture2d,
+                Output::Buffer,
+                Output::Buffer,
+            ],
         }
     }
 }
@@ -306,16 +315,12 @@ impl BakePipelines {
                     wgpu::TextureViewDimension::D3,
                 ),
                 Output::Buffer => gpu::storage_entry(binding as u32, false),
-                Output::ReadTexture3d => wgpu::BindGroupLayoutEntry {
-                    binding: binding as u32,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D3,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
+                Output::ReadTexture2d => {
+                    gpu::loaded_texture_entry(binding as u32, wgpu::TextureViewDimension::D2)
+                }
+                Output::ReadTexture3d => {
+                    gpu::loaded_texture_entry(binding as u32, wgpu::TextureViewDimension::D3)
+                }
             })
             .collect();
         let outputs = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

@@ -39,6 +39,10 @@ pub enum TableId {
     IrradianceSum,
     /// The multiple scattering summed over the orders (f32 buffer).
     MultipleSum,
+    /// Per workgroup of the multiple-scattering pass, the sums of the last order's radiance and
+    /// of the sky's, which the bake reads back after each order to measure its convergence
+    /// (`super::OrderMeasure`; f32 buffer).
+    OrderSums,
     /// Hillaire 2020's multiple-scattering transfer Ψ (f32 buffer), when the bake makes it.
     Transfer,
     /// Published: the transmittance table frames read.
@@ -78,6 +82,7 @@ impl TableId {
             TableId::Density => "scattering_density",
             TableId::IrradianceSum => "irradiance_sum",
             TableId::MultipleSum => "multiple_sum",
+            TableId::OrderSums => "order_sums",
             TableId::Transfer => "transfer",
             TableId::Transmittance => "transmittance",
             TableId::Irradiance => "irradiance",
@@ -190,8 +195,9 @@ pub fn format_of(precision: Precision) -> wgpu::TextureFormat {
     }
 }
 
-/// Whether the last order reads the previous order's delta tables (the geometric tail), so
-/// that they take two slots.
+/// Whether the geometric tail may read the previous order's delta tables beside the last's, so
+/// that they take two slots: with the tail on and 3 orders or more (or orders chosen by
+/// convergence, which may stop at 3).
 pub fn delta_slots(settings: &BakeSettings) -> u8 {
     if settings.geometric_tail && settings.scattering_orders >= 3 {
         2
@@ -268,13 +274,16 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
         );
     }
     if settings.has_orders() {
-        let orders = format!("orders 2 to {}", settings.scattering_orders);
+        let orders = settings.orders_text();
         let slots = delta_slots(settings);
         for slot in 0..slots {
-            let which = if slot == 0 {
-                "the last order's"
+            let (which, reader) = if slot == 0 {
+                ("the last order's", "")
             } else {
-                "the order before the last's, which the geometric tail reads"
+                (
+                    "the order before the last's",
+                    ", which the geometric tail reads",
+                )
             };
             push(
                 TableId::DeltaIrradiance(slot),
@@ -282,7 +291,7 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
                 TableStorage::Texture2d,
                 &irradiance_size,
                 f32_format,
-                format!("{which} indirect ground irradiance ({orders})"),
+                format!("{which} indirect ground irradiance{reader} ({orders})"),
             );
             push(
                 TableId::DeltaMultiple(slot),
@@ -290,7 +299,7 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
                 TableStorage::Texture3d,
                 &scattering_size,
                 f32_format,
-                format!("{which} radiance ({orders})"),
+                format!("{which} radiance{reader} ({orders})"),
             );
         }
         let steps = density_theta_steps(settings);
@@ -327,6 +336,18 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
             &scattering_size,
             f32_format,
             format!("the orders' radiance added up ({orders})"),
+        );
+        let row_workgroups = super::pipelines::RowSplit::of_row(
+            settings.scattering_size[0] * settings.scattering_size[1],
+        )
+        .workgroups;
+        push(
+            TableId::OrderSums,
+            TableRole::Bake,
+            TableStorage::Buffer,
+            &[2 * row_workgroups, settings.scattering_size[2], settings.scattering_size[3]],
+            f32_format,
+            format!("each order's radiance and the sky's, summed per workgroup, read back to measure how much the order changed the sky ({orders})"),
         );
     }
     if settings.multiple_scattering_transfer {
@@ -384,7 +405,7 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
             if stored.table_b_scatters && settings.mie_in_alpha_for(atmosphere) { "single scattering of the Rayleigh-like constituents, table B's first channel in alpha (Mie in alpha)" } else { "single scattering of the Rayleigh-like constituents" }.to_string(),
         ),
         published(TableId::SingleMie, &scattering_size, TableStorage::Texture3d, "single scattering of the Mie-like constituents".to_string()),
-        published(TableId::Multiple, &scattering_size, TableStorage::Texture3d, format!("scattering orders 2 to {}", settings.scattering_orders)),
+        published(TableId::Multiple, &scattering_size, TableStorage::Texture3d, format!("scattering {}", settings.orders_text())),
     ];
     for (id, role, storage, size, format, reason) in entries {
         push(id, role, storage, &size, format, reason);

@@ -21,6 +21,7 @@ pub mod spectral;
 pub mod speed;
 pub mod techniques;
 
+use crate::atmosphere::Atmosphere;
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::profiler::{PassTiming, TimingSource};
 use crate::gpu::uniforms::table_scattering;
@@ -128,6 +129,8 @@ impl Group {
             .collect();
         let mut settings = settings;
         settings.scattering_orders = settings.scattering_orders.max(1);
+        // Its members are fixed counts, read back after each order.
+        settings.orders_tolerance = None;
         settings.geometric_tail &= !several;
         Group { settings, members }
     }
@@ -538,6 +541,59 @@ pub fn standard_groups(base: &BakeSettings, quick: bool) -> (Vec<Group>, usize) 
     (groups, baseline)
 }
 
+/// `settings` with a fixed count of orders: as they are, or for orders chosen by convergence
+/// (`bake.scattering_orders = "auto"`) the count they stop at for `atmosphere`, found by one
+/// bake (untimed). The sweep measures fixed counts, and a fixed count N bakes what orders that
+/// converge at N bake, tail included (`bake::OrderConvergence::record`).
+pub fn fixed_orders(
+    context: &GpuContext,
+    atmosphere: &Atmosphere,
+    settings: &BakeSettings,
+) -> anyhow::Result<BakeSettings> {
+    if settings.orders_tolerance.is_none() || !settings.has_orders() {
+        return Ok(BakeSettings {
+            orders_tolerance: None,
+            ..settings.clone()
+        });
+    }
+    let report = Baker::new(context)?.bake(context, atmosphere, settings)?;
+    let orders = report
+        .orders
+        .ok_or_else(|| anyhow::anyhow!("a bake with orders measured none"))?;
+    eprintln!("bench: orders chosen by convergence: {}", orders.summary());
+    Ok(BakeSettings {
+        scattering_orders: orders
+            .last()
+            .map_or(settings.scattering_orders, |last| last.order),
+        orders_tolerance: None,
+        ..settings.clone()
+    })
+}
+
+/// Every group of `groups` with fixed counts of orders ([`fixed_orders`]): a group of orders
+/// chosen by convergence, and its members at its ceiling, take the count they stop at.
+pub fn fix_group_orders(
+    context: &GpuContext,
+    atmosphere: &Atmosphere,
+    groups: &mut [Group],
+) -> anyhow::Result<()> {
+    for group in groups
+        .iter_mut()
+        .filter(|group| group.settings.orders_tolerance.is_some())
+    {
+        let fixed = fixed_orders(context, atmosphere, &group.settings)?;
+        for member in group
+            .members
+            .iter_mut()
+            .filter(|member| member.orders == group.settings.scattering_orders)
+        {
+            member.orders = fixed.scattering_orders;
+        }
+        group.settings = fixed;
+    }
+    Ok(())
+}
+
 /// The baseline bake of the sweep: the scene's tables at half the μs, μ and r resolution (full),
 /// or small tables (quick: those of `luts/earth.toml`, fewer samples and directions).
 pub fn base_settings(scene: &Scene, quick: bool) -> BakeSettings {
@@ -579,6 +635,9 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
     for group in &options.groups {
         group.settings.check_device_limits(context)?;
     }
+    // Orders chosen by convergence are measured at the count they stop at.
+    let mut groups = options.groups.clone();
+    fix_group_orders(context, atmosphere, &mut groups)?;
     let ray_list = rays::ray_set(atmosphere, options.set);
     let (reference, reference_cached) = rays::reference_answers(
         atmosphere,
@@ -615,11 +674,11 @@ pub fn run(context: &GpuContext, options: &SweepOptions) -> anyhow::Result<Sweep
     let progress = crate::progress::Progress::new(
         "sweep",
         "bakes",
-        Some(options.groups.len() as u64 * options.runs as u64),
+        Some(groups.len() as u64 * options.runs as u64),
     );
     let mut timing_source = TimingSource::GpuTimestamps;
     let mut results = Vec::new();
-    for group in &options.groups {
+    for group in &groups {
         let highest = group.highest_order();
         let mut settings = group.settings.clone();
         settings.scattering_orders = highest;

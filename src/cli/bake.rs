@@ -38,11 +38,15 @@ pub fn run(
     let settings = BakeSettings::from_scene(&scene);
     println!("adapter: {}", context.adapter);
     println!(
-        "bake: transmittance {:?}, scattering {:?} (ν, μs, μ, r), irradiance {:?}, {} order(s), {} MiB on the device",
+        "bake: transmittance {:?}, scattering {:?} (ν, μs, μ, r), irradiance {:?}, {}, {} MiB on the device",
         settings.transmittance_size,
         settings.scattering_size,
         settings.irradiance_size,
-        settings.scattering_orders,
+        if settings.has_orders() {
+            settings.orders_text()
+        } else {
+            "single scattering only".to_string()
+        },
         settings.device_bytes(&scene.atmosphere) / (1024 * 1024)
     );
     let mut baker = Baker::new(&context)?;
@@ -126,7 +130,6 @@ fn bake_printing_steps(
 ) -> anyhow::Result<crate::bake::BakeReport> {
     let started = std::time::Instant::now();
     baker.prepare(context, atmosphere, settings)?;
-    let total = baker.steps_left();
     let mut bar = super::progress::BakeBar::new("bake");
     let mut report = crate::bake::BakeReport::default();
     loop {
@@ -149,11 +152,34 @@ fn bake_printing_steps(
                     pass.source.label()
                 );
             }
+            if let Some(measure) = &run.measure {
+                let orders = baker.convergence();
+                let ratio = orders
+                    .and_then(|orders| orders.ratio())
+                    .map_or(String::new(), |ratio| {
+                        format!(", ratio to the order before {ratio:.3}")
+                    });
+                let error = orders.and_then(|orders| orders.estimated_error()).map_or(
+                    String::new(),
+                    |error| {
+                        format!(
+                            ", estimated error of the orders {}",
+                            crate::bake::convergence::percent(error)
+                        )
+                    },
+                );
+                println!(
+                    "  order {} changed the sky by {}{ratio}{error}",
+                    measure.order,
+                    crate::bake::convergence::percent(measure.change())
+                );
+            }
         });
         report.runs.push(run);
+        // Orders that converge leave fewer steps than were planned.
         bar.observe(crate::bake::BakeProgress {
             done: report.runs.len(),
-            total,
+            total: report.runs.len() + baker.steps_left(),
             run: report.runs.last().expect("the step just pushed"),
         });
     }
@@ -184,6 +210,12 @@ fn bake_printing_steps(
         report.total_milliseconds(),
         wall
     );
+    if report.runs.iter().any(|run| run.measure.is_some()) {
+        report.orders = baker.convergence().cloned();
+    }
+    if let Some(orders) = &report.orders {
+        println!("orders: {}", orders.summary());
+    }
     Ok(report)
 }
 

@@ -137,12 +137,12 @@ pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
     };
     let settings = BakeSettings::from_scene(&ladder[ladder.len() - 1].1);
     let mut markdown = format!(
-        "Effects ladder on {}, {} × {} frames, tables {:?} (ν, μs, μ, r) with {} orders where on; median of {} runs; times from {}.\n\n",
+        "Effects ladder on {}, {} × {} frames, tables {:?} (ν, μs, μ, r) with {} where on; median of {} runs; times from {}.\n\n",
         context.adapter,
         options.width,
         options.height,
         settings.scattering_size,
-        settings.scattering_orders,
+        settings.orders_text(),
         options.runs,
         source.label()
     );
@@ -262,7 +262,12 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     {
         anyhow::bail!("--orders, --precisions, --peer and --no-peer go with --only speed");
     }
-    let base = bench::base_settings(&scene, command.quick);
+    let context = GpuContext::new()?;
+    let base = bench::fixed_orders(
+        &context,
+        &scene.atmosphere,
+        &bench::base_settings(&scene, command.quick),
+    )?;
     let (groups, baseline) = if command.spectral_only || command.techniques_only {
         // The baseline's bake alone.
         (
@@ -345,7 +350,6 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
             bench::techniques::standard_aerial_techniques(command.quick)
         },
     };
-    let context = GpuContext::new()?;
     let sweep = bench::run(&context, &options)?;
     std::fs::create_dir_all(&out)
         .with_context(|| format!("cannot create the folder {}", out.display()))?;

@@ -200,7 +200,8 @@ pub fn tables_csv(scene: &Scene, rays: &[QueryRay], orders: Option<u32>) -> anyh
     let context = crate::gpu::GpuContext::new()?;
     let mut settings = crate::bake::BakeSettings::from_scene(scene);
     if let Some(orders) = orders {
-        settings.scattering_orders = orders.min(16);
+        settings.scattering_orders = orders.min(crate::bake::convergence::MAX_SCATTERING_ORDERS);
+        settings.orders_tolerance = None;
     }
     let mut baker = crate::bake::Baker::new(&context)?;
     let mut bar = super::progress::BakeBar::new("bake");

@@ -51,6 +51,9 @@ pub enum GpuError {
     #[error("shader: {0}")]
     /// A shader did not compose or validate.
     Shader(#[from] shader::ShaderError),
+    #[error("{0}")]
+    /// Orders chosen by convergence reached their ceiling unconverged (`bake::convergence`).
+    OrdersDidNotConverge(crate::error::FieldError),
     #[error("no tables: nothing has been baked yet")]
     /// Tables were asked for before any bake.
     NotBaked,

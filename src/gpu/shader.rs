@@ -88,6 +88,10 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/column_optical_depth.wgsl"),
     ),
     (
+        "geometric_tail.wgsl",
+        include_str!("../../shaders/geometric_tail.wgsl"),
+    ),
+    (
         "incident_radiance.wgsl",
         include_str!("../../shaders/incident_radiance.wgsl"),
     ),

@@ -182,9 +182,9 @@ pub struct LutLayoutGpu {
     /// First r slice of a dispatch that covers only part of the scattering table (a bake
     /// step split into slices).
     pub r_slice_offset: u32,
-    /// 1 in the steps of the last order when the bake adds the geometric tail of the orders
-    /// beyond it (`BakeSettings::geometric_tail`).
-    pub geometric_tail: u32,
+    /// The ratio the geometric tail clamps each texel's to (`bake::GEOMETRIC_TAIL_TEXEL_RATIO`,
+    /// or the table's measured ratio where larger: `OrderConvergence::texel_ratio_clamp`).
+    pub geometric_tail_max_ratio: f32,
     /// The optional tables bound to a one-texel placeholder, which lookups read as zero:
     /// [`ABSENT_SINGLE_B`], [`ABSENT_MULTIPLE`], [`ABSENT_IRRADIANCE`] (`bake::StoredTables`).
     pub absent_tables: u32,
@@ -391,7 +391,10 @@ pub fn mirrored_layouts() -> Vec<crate::gpu::uniforms::MirroredLayout> {
                 ("phase_b_g", offset_of!(LutLayoutGpu, phase_b_g)),
                 ("transfer_size", offset_of!(LutLayoutGpu, transfer_size)),
                 ("r_slice_offset", offset_of!(LutLayoutGpu, r_slice_offset)),
-                ("geometric_tail", offset_of!(LutLayoutGpu, geometric_tail)),
+                (
+                    "geometric_tail_max_ratio",
+                    offset_of!(LutLayoutGpu, geometric_tail_max_ratio),
+                ),
                 ("absent_tables", offset_of!(LutLayoutGpu, absent_tables)),
                 ("mu_warp", offset_of!(LutLayoutGpu, mu_warp)),
             ],

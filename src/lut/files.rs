@@ -104,6 +104,10 @@ pub struct Provenance {
     pub passes: Vec<PassRecord>,
     /// The atmosphere, SI units.
     pub atmosphere: Atmosphere,
+    /// The bake's scattering orders as measured, and how they ended (absent: none, or a set
+    /// written before they were measured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orders: Option<crate::bake::OrderConvergence>,
 }
 
 impl Provenance {
@@ -132,6 +136,7 @@ impl Provenance {
             bake: settings.clone(),
             passes,
             atmosphere: atmosphere.clone(),
+            orders: report.orders.clone(),
         }
     }
 }

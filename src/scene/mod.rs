@@ -322,12 +322,84 @@ impl Precision {
     }
 }
 
+/// `bake.orders_tolerance` by default: orders stop where the last one, and the estimated rest,
+/// change the sky by at most this fraction.
+pub const DEFAULT_ORDERS_TOLERANCE: f64 = 0.005;
+
+/// `bake.scattering_orders`: a fixed count of orders, or `"auto"`, orders added until they
+/// converge to `bake.orders_tolerance` (`bake::convergence`), at most
+/// `bake.max_scattering_orders`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ScatteringOrders {
+    /// Until converged (the default).
+    #[default]
+    Auto,
+    /// Exactly this many (1: single scattering only).
+    Fixed(u32),
+}
+
+impl std::fmt::Display for ScatteringOrders {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ScatteringOrders::Auto => formatter.write_str("\"auto\""),
+            ScatteringOrders::Fixed(orders) => write!(formatter, "{orders}"),
+        }
+    }
+}
+
+impl Serialize for ScatteringOrders {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            ScatteringOrders::Auto => serializer.serialize_str("auto"),
+            ScatteringOrders::Fixed(orders) => serializer.serialize_u32(*orders),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for ScatteringOrders {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = ScatteringOrders;
+            fn expecting(&self, formatter: &mut std::fmt::Formatter) -> std::fmt::Result {
+                formatter.write_str("\"auto\" or a whole number of orders")
+            }
+            fn visit_str<E: serde::de::Error>(self, value: &str) -> Result<Self::Value, E> {
+                if value == "auto" {
+                    Ok(ScatteringOrders::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(value), &self))
+                }
+            }
+            fn visit_i64<E: serde::de::Error>(self, value: i64) -> Result<Self::Value, E> {
+                u32::try_from(value)
+                    .map(ScatteringOrders::Fixed)
+                    .map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(value), &self))
+            }
+            fn visit_u64<E: serde::de::Error>(self, value: u64) -> Result<Self::Value, E> {
+                u32::try_from(value)
+                    .map(ScatteringOrders::Fixed)
+                    .map_err(|_| E::invalid_value(serde::de::Unexpected::Unsigned(value), &self))
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
+}
+
 /// `[bake]`: table sizes, sample counts, orders and precisions.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Bake {
-    /// Scattering orders computed explicitly (1: single scattering only), 1–16.
-    pub scattering_orders: u32,
+    /// Scattering orders computed explicitly: `"auto"` (until they converge) or a count, 1–256
+    /// (1: single scattering only).
+    pub scattering_orders: ScatteringOrders,
+    /// With `scattering_orders = "auto"`: the largest change of the sky the last order, and the
+    /// orders beyond it estimated as a geometric series, may make, as a fraction of the sky's
+    /// radiance summed over the table (`bake::convergence`), 1e-5–0.2.
+    pub orders_tolerance: f64,
+    /// With `scattering_orders = "auto"`: the most orders, 3–256; reaching it unconverged is an
+    /// error that says how far the orders were.
+    pub max_scattering_orders: u32,
     /// Transmittance table (μ, r) size.
     pub transmittance_size: [u32; 2],
     /// Scattering table (ν, μs, μ, r) size.
@@ -369,7 +441,9 @@ pub struct Bake {
 impl Default for Bake {
     fn default() -> Self {
         Bake {
-            scattering_orders: 4,
+            scattering_orders: ScatteringOrders::Auto,
+            orders_tolerance: DEFAULT_ORDERS_TOLERANCE,
+            max_scattering_orders: 64,
             transmittance_size: [256, 64],
             scattering_size: [8, 32, 128, 32],
             irradiance_size: [64, 16],
@@ -712,11 +786,21 @@ fn validate_render(render: &Render) -> Result<(), FieldError> {
 }
 
 fn validate_bake(bake: &Bake) -> Result<(), FieldError> {
+    let most = crate::bake::convergence::MAX_SCATTERING_ORDERS as u64;
+    if let ScatteringOrders::Fixed(orders) = bake.scattering_orders {
+        check_count("bake.scattering_orders", orders as u64, 1, most).map_err(|error| {
+            FieldError {
+                accepted: format!("accepted: \"auto\" or an integer in [1, {most}]"),
+                ..error
+            }
+        })?;
+    }
+    check_range("bake.orders_tolerance", bake.orders_tolerance, 1e-5, 0.2)?;
     check_count(
-        "bake.scattering_orders",
-        bake.scattering_orders as u64,
-        1,
-        16,
+        "bake.max_scattering_orders",
+        bake.max_scattering_orders as u64,
+        3,
+        most,
     )?;
     for (index, &size) in bake.transmittance_size.iter().enumerate() {
         check_count(

@@ -7,11 +7,14 @@
 //!   directions, 4 orders, no tail: with 4 directions the orders come out high, and the tail
 //!   extrapolates that; 100 transmittance samples, which keep the optical depth within 1e-4 of
 //!   the reference where 500 cost a quarter of its bake);
-//! - `balanced`, the default bake: the fastest under 1.5 % with horizon and twilight under 3 %;
+//! - `balanced`, the default bake: the fastest under 1.5 % with horizon and twilight under 3 %
+//!   (measured with 4 orders and the tail, where its orders chosen by convergence stop on the
+//!   Earth);
 //! - `reference-grade`: the lowest error measured with horizon and twilight under 3 % (100
-//!   samples and 5 orders, no better than `balanced` within the reference's own noise).
+//!   samples and 5 orders, no better than `balanced` within the reference's own noise; its
+//!   orders converge to 0.05 %, which on the Earth is those 5).
 
-use super::Bake;
+use super::{Bake, ScatteringOrders};
 use serde::{Deserialize, Serialize};
 
 /// A quality preset.
@@ -23,7 +26,8 @@ pub enum Quality {
     Fast,
     /// The default tables.
     Balanced,
-    /// The default tables with twice the scattering samples and five orders.
+    /// The default tables with twice the scattering samples and orders converged ten times
+    /// tighter (five on the Earth).
     ReferenceGrade,
 }
 
@@ -71,6 +75,8 @@ impl Quality {
         let defaults = Bake::default();
         let balanced = Bake {
             scattering_orders: defaults.scattering_orders,
+            orders_tolerance: defaults.orders_tolerance,
+            max_scattering_orders: defaults.max_scattering_orders,
             transmittance_size: defaults.transmittance_size,
             scattering_size: defaults.scattering_size,
             irradiance_size: defaults.irradiance_size,
@@ -82,6 +88,7 @@ impl Quality {
         };
         match self {
             Quality::Fast => Bake {
+                scattering_orders: ScatteringOrders::Fixed(4),
                 scattering_size: [8, 16, 64, 16],
                 density_directions: 4,
                 geometric_tail: false,
@@ -91,7 +98,7 @@ impl Quality {
             Quality::Balanced => balanced,
             Quality::ReferenceGrade => Bake {
                 scattering_samples: 100,
-                scattering_orders: 5,
+                orders_tolerance: 0.0005,
                 ..balanced
             },
         }

@@ -489,7 +489,17 @@ impl Viewer {
             return Ok(());
         }
         let started = Instant::now();
-        if let Some(run) = self.baker.step(&self.context)? {
+        let step = match self.baker.step(&self.context) {
+            // Orders that do not converge within their ceiling: the panel says so, the frames
+            // keep the tables they had.
+            Err(crate::gpu::GpuError::OrdersDidNotConverge(error)) => {
+                self.panel.numbers.scene_error = Some(error.to_string());
+                self.log(format!("bake stopped: {error}"));
+                return Ok(());
+            }
+            step => step?,
+        };
+        if let Some(run) = step {
             let wall_ms = started.elapsed().as_secs_f64() * 1e3;
             let gpu_ms: f64 = run
                 .passes
@@ -508,10 +518,20 @@ impl Viewer {
                 "{} (GPU {gpu_ms:.1} ms, wall {wall_ms:.1} ms): {}",
                 run.node, run.reason
             ));
+            if let Some(measure) = run.measure {
+                self.log(format!(
+                    "order {} changed the sky by {}",
+                    measure.order,
+                    crate::bake::convergence::percent(measure.change())
+                ));
+            }
         }
         if !self.baker.is_baking() {
             self.tables = FrameTables::Baker;
             self.log("bake finished".to_string());
+            if let Some(orders) = self.baker.convergence() {
+                self.log(format!("orders: {}", orders.summary()));
+            }
             if self.rebake_wanted {
                 self.prepare_bake()?;
             }

@@ -4,7 +4,7 @@
 use super::Viewer;
 use crate::atmosphere::Preset;
 use crate::gpu::profiler::PassTiming;
-use crate::scene::{NoiseKind, Precision, SceneFile, Tonemap};
+use crate::scene::{NoiseKind, Precision, ScatteringOrders, SceneFile, Tonemap};
 use std::collections::VecDeque;
 
 /// What the panel edits and shows: the scene file as edited, the viewer's own settings, and
@@ -171,10 +171,24 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                 changed |= optional_slider(ui, &mut file.atmosphere.bottom_radius_m, 6.36e6, 1.0e6..=2.0e7, "planet radius (m)", true);
                 changed |= optional_slider(ui, &mut file.atmosphere.top_radius_m, 6.42e6, 1.0e6..=2.01e7, "top of the atmosphere (m)", true);
                 changed |= ui.checkbox(&mut file.effects.multiple_scattering, "multiple scattering").changed();
-                let mut orders = file.bake.scattering_orders as f64;
-                if slider(ui, &mut orders, 1.0..=16.0, "scattering orders", false) {
-                    file.bake.scattering_orders = orders.round() as u32;
+                // Orders until converged, or a fixed count on the slider.
+                let mut auto = file.bake.scattering_orders == ScatteringOrders::Auto;
+                if ui.checkbox(&mut auto, "orders until converged").changed() {
+                    file.bake.scattering_orders = if auto { ScatteringOrders::Auto } else { ScatteringOrders::Fixed(4) };
                     changed = true;
+                }
+                if let ScatteringOrders::Fixed(count) = file.bake.scattering_orders {
+                    let mut orders = count as f64;
+                    if slider(ui, &mut orders, 1.0..=16.0, "scattering orders", false) {
+                        file.bake.scattering_orders = ScatteringOrders::Fixed(orders.round() as u32);
+                        changed = true;
+                    }
+                } else {
+                    let mut tolerance = file.bake.orders_tolerance;
+                    if slider(ui, &mut tolerance, 1e-4..=0.05, "orders' tolerance", true) {
+                        file.bake.orders_tolerance = tolerance;
+                        changed = true;
+                    }
                 }
                 ui.horizontal_wrapped(|ui| {
                     // The presets `skylut bench` chose from its accuracy-versus-time front.

@@ -521,14 +521,13 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
 /// texels and 12 directions: 3a at the ground, μ = 0.5, +131 %), so the bake warps them
 /// (`mu_warp` 10). With the sun at the zenith (3a) every lookup is at μs = 1, where all ν slices
 /// hold the same texel, so two ν slices and four μs rows keep the bake to seconds (against
-/// 16 × 16, at 24 directions, no answer moved by more than 0.4 %). 3a converges within 16 orders
-/// and is held to 7 %: what is left is the density's 24 directions against the peaked phase (48
-/// directions: 4.2 % at worst). 3b (τ = 8) is left out until the orders converge by themselves
-/// (issue 31's `scattering_orders = "auto"`): its 16 orders read 11–38 % below the published
-/// infinite series since the exponential Simpson's rule (before, Simpson's excess on its
-/// optically thick steps stood in for the missing orders and put it within 12 %), and the
-/// geometric tail, its ratio clamped to 0.75, 2–27 % below (docs/bake.md, "Thick
-/// atmospheres"). Published figures are read from the shared data; the test skips with a
+/// 16 × 16, at 24 directions, no answer moved by more than 0.4 %). 3a's orders are chosen by
+/// convergence (8 with the tail) and held to 7 %: what is left is the density's 24 directions
+/// against the peaked phase (48 directions: 4.2 % at worst). 3b (τ = 8) is left out: its orders
+/// converge (28 with the tail, the same answers as 120 orders without), but to +3 to +26 % of
+/// the published answers at 24 directions and −3 to +14 % at 48, the density's direction grid
+/// against the peaked phase over some 30 orders (docs/bake.md, "Orders chosen by
+/// convergence"). Published figures are read from the shared data; the test skips with a
 /// message without them.
 #[test]
 fn slab_tables_against_the_published_answers() {
@@ -552,7 +551,7 @@ fn slab_tables_against_the_published_answers() {
             PhaseFunction::Isotropic,
             32,
             16,
-            4,
+            Some(4),
             0.03,
         ),
         (
@@ -562,10 +561,10 @@ fn slab_tables_against_the_published_answers() {
             PhaseFunction::Isotropic,
             32,
             16,
-            4,
+            Some(4),
             0.03,
         ),
-        ("3a", 1.0, 1.0, henyey_greenstein, 4, 24, 16, 0.07),
+        ("3a", 1.0, 1.0, henyey_greenstein, 4, 24, None, 0.07),
     ];
     for (problem, tau, albedo, phase, mu_s_rows, directions, orders, tolerance) in problems {
         let mut atmosphere = slab(tau, albedo, phase, 0.0);
@@ -574,10 +573,18 @@ fn slab_tables_against_the_published_answers() {
         let mut settings = common::small_bake_settings();
         settings.scattering_size = [2, mu_s_rows, 64, 16];
         settings.density_directions = directions;
-        settings.scattering_orders = orders;
+        // None: orders chosen by convergence, with the tail.
+        settings.scattering_orders = orders.unwrap_or(256);
+        settings.orders_tolerance = orders
+            .is_none()
+            .then_some(skylut::scene::DEFAULT_ORDERS_TOLERANCE);
+        settings.geometric_tail = orders.is_none();
         settings.mu_warp = 10.0;
         let mut baker = Baker::new(&context).unwrap();
-        baker.bake(&context, &atmosphere, &settings).unwrap();
+        let bake = baker.bake(&context, &atmosphere, &settings).unwrap();
+        if let Some(orders) = bake.orders.filter(|orders| orders.tolerance.is_some()) {
+            println!("{problem}: {}", orders.summary());
+        }
         let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
         data.all_finite_and_non_negative().unwrap();
         for line in text
@@ -692,11 +699,13 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
     // The transmittance's 16 rows in 3 steps (6 rows for 3 of 8 slices), Ψ, single scattering
     // in 3 (r slices 0–2, 3–5, 6–7) and the clear that begins the orders; per order 3 incident and 3
     // density steps, the irradiance's 8 rows in 3 (rows 0–2, 3–5, 6–7), 3 radiance steps; the
-    // two 2D tables published in one step each, the three 4D tables in 3.
+    // geometric tail in one; the two 2D tables published in one step each, the three 4D tables
+    // in 3.
     let orders = settings.scattering_orders as usize - 1;
+    assert!(settings.geometric_tail && settings.orders_tolerance.is_none());
     assert_eq!(
         plan.len(),
-        3 + 1 + 3 + 1 + orders * 12 + 2 + 3 * 3,
+        3 + 1 + 3 + 1 + orders * 12 + 1 + 2 + 3 * 3,
         "{plan:#?}"
     );
     let mut longest_z = 0;

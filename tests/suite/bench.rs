@@ -733,8 +733,16 @@ fn the_technique_pass_reads_the_tables_as_the_cpu_sampler_does() {
 #[test]
 fn the_knob_groups_bake_what_their_names_say() {
     let scene = Scene::default_scene();
-    let base = bench::base_settings(&scene, false);
-    assert!(base.geometric_tail && base.scattering_orders == 4);
+    // The default scene's orders are chosen by convergence; the sweep fixes them to the count
+    // they stop at (`bench::fixed_orders`: 4 on the Earth, orders::orders_stop_where…).
+    let automatic = bench::base_settings(&scene, false);
+    assert!(automatic.orders_tolerance.is_some());
+    let base = BakeSettings {
+        scattering_orders: 4,
+        orders_tolerance: None,
+        ..automatic
+    };
+    assert!(base.geometric_tail);
     let tail = bench::tail_groups(&base);
     let configurations: Vec<(u32, bool)> = tail
         .iter()

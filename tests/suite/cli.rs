@@ -1064,7 +1064,8 @@ fn quality_presets_set_the_bake_tables() {
     let reference = explain(&["explain", "--quality", "reference-grade"]);
     assert!(
         reference.contains("scattering_samples = 100")
-            && reference.contains("scattering_orders = 5"),
+            && reference.contains("scattering_orders = \"auto\"")
+            && reference.contains("orders_tolerance = 0.0005"),
         "{reference}"
     );
     // Balanced is the default bake.

@@ -149,6 +149,7 @@ pub fn small_bake_settings() -> skylut::bake::BakeSettings {
         scattering_samples: 40,
         density_directions: 8,
         scattering_orders: 4,
+        orders_tolerance: None,
         mie_in_alpha: false,
         max_sun_zenith_deg: 102.0,
         // Ψ too: the tests of the transfer table and of the bake graph read it.

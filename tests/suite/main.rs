@@ -27,6 +27,7 @@ mod hard_cases_gpu;
 mod host;
 mod lut_files;
 mod mapping;
+mod orders;
 mod physics;
 mod plan;
 mod reference_earth;

@@ -40,6 +40,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         "scattering_density",
         "irradiance_sum",
         "multiple_sum",
+        "order_sums",
     ];
     let published = [
         "transmittance",
@@ -57,6 +58,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         "scattering_density",
         "indirect_irradiance",
         "multiple_scattering",
+        "geometric_tail",
         "publish",
     ];
     for (step, (name, scene)) in ladder().into_iter().enumerate() {
@@ -182,8 +184,9 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
             .all(|table| !table.reason.is_empty() && table.bytes > 0));
     }
     // Orders cost their tables (two delta slots of each, the density, the two sums, the
-    // incident radiance of 4 × 4 directions at 8 μs columns and 4 r slices) and the published
-    // multiple and irradiance tables, which are one-texel placeholders without them.
+    // incident radiance of 4 × 4 directions at 8 μs columns and 4 r slices, the order sums of
+    // one workgroup a ν·μs row, two texels each, over 16 μ by 4 r) and the published multiple
+    // and irradiance tables, which are one-texel placeholders without them.
     let (without, with) = (
         Plan::for_scene(&ladder()[2].1),
         Plan::for_scene(&ladder()[3].1),
@@ -191,9 +194,10 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
     let scattering_bytes = 4 * 8 * 16 * 4 * 16;
     let irradiance_bytes = 16 * 8 * 16;
     let incident_bytes = 4 * 4 * 8 * 4 * 16;
+    let order_sums_bytes = 2 * 16 * 4 * 16;
     assert_eq!(
         with.bake_bytes() - without.bake_bytes(),
-        5 * scattering_bytes + 4 * irradiance_bytes + incident_bytes - 2 * 16
+        5 * scattering_bytes + 4 * irradiance_bytes + incident_bytes + order_sums_bytes - 2 * 16
     );
 }
 

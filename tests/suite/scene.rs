@@ -51,7 +51,10 @@ fn overrides_and_effects_shape_the_atmosphere() {
         .unwrap();
     assert_eq!(mie.phase, PhaseFunction::CornetteShanks { g: 0.76 });
     assert_eq!(hazy.atmosphere.ground_albedo, vec![0.3; 3]);
-    assert_eq!(hazy.bake.scattering_orders, 6);
+    assert_eq!(
+        hazy.bake.scattering_orders,
+        skylut::scene::ScatteringOrders::Fixed(6)
+    );
     let hazy_mie = mie.scattering_per_m[1];
     let earth_mie = skylut::atmosphere::earth().constituents[1].scattering_per_m[1];
     assert!(
