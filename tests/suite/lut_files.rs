@@ -9,16 +9,25 @@ use skylut::lut::files::{self, TableSet};
 use skylut::scene::Scene;
 use std::path::{Path, PathBuf};
 
-/// Largest relative error a fresh bake may show against its golden, per table. Lavapipe bakes
-/// bit-identically run to run; these leave room for another adapter's f32 exp/sqrt (a few ulps,
-/// summed over hundreds of quadrature samples) while a 1 % change of a coefficient stays far out.
-const GOLDEN_TOLERANCE: [(&str, f64); 6] = [
-    ("transmittance", 2e-4),
-    ("irradiance", 2e-3),
-    ("scattering", 2e-3),
-    ("single_mie", 2e-3),
-    ("multiple", 2e-3),
-    ("transfer", 2e-3),
+/// The RMS relative error a fresh bake may show against its golden, per table (worst channel;
+/// `skylut diff`'s "rms rel"). Lavapipe bakes bit-identically run to run. Another adapter rounds
+/// f32 exp, sqrt and the geometry differently; moving the planet's radii by ±1 m or 0.3 m (2 f32
+/// ulps of 6360 km) stands in for that here: it moves a few twilight and horizon texels, where the
+/// edge of the planet's shadow or the horizon crosses a sample, by up to 30 % of themselves
+/// (single Mie; 1.4 % scattering, 0.4 % multiple), so a largest relative error cannot hold them,
+/// but the RMS by at most 2.6·10⁻³ (single Mie), 2.1·10⁻⁴ (scattering, multiple), 6.6·10⁻⁵
+/// (irradiance), 10⁻⁵ (transmittance, Ψ). A 1 % change of Rayleigh, Mie or the ground albedo
+/// moves the tables it enters by an RMS of 3·10⁻⁴ to 3·10⁻² (the least, Mie: irradiance
+/// 3.5·10⁻⁴, transmittance 5.1·10⁻⁴, scattering 9.2·10⁻⁴, multiple 1.6·10⁻³, single Mie
+/// 7.0·10⁻³). Each tolerance sits about halfway between the two on a log scale
+/// (`golden_tables_tell_a_change_of_physics_from_a_change_of_rounding` prints them).
+const GOLDEN_RMS_TOLERANCE: [(&str, f64); 6] = [
+    ("transmittance", 5e-5),
+    ("irradiance", 1.5e-4),
+    ("scattering", 4.5e-4),
+    ("single_mie", 4.3e-3),
+    ("multiple", 5e-4),
+    ("transfer", 5e-5),
 ];
 
 use common::repository;
@@ -35,8 +44,9 @@ fn bake(context: &skylut::gpu::GpuContext, scene: &Scene) -> TableSet {
     files::bake_set(context, scene, &mut |_| {}).expect("bake")
 }
 
-/// Every table's worst relative error against the golden, and the tables over tolerance.
-fn over_tolerance(fresh: &Path, golden: &Path) -> Vec<(String, f64, f64)> {
+/// Every table's RMS relative error against the golden (its worst channel's), with its
+/// tolerance: (table, RMS, tolerance, largest relative error).
+fn against_golden(fresh: &Path, golden: &Path) -> Vec<(String, f64, f64, f64)> {
     let report = diff_paths(fresh, golden).expect("diff against the golden");
     assert!(
         report.unmatched.is_empty(),
@@ -50,22 +60,73 @@ fn over_tolerance(fresh: &Path, golden: &Path) -> Vec<(String, f64, f64)> {
         .len();
     assert_eq!(
         report.tables.len() + omitted,
-        GOLDEN_TOLERANCE.len(),
+        GOLDEN_RMS_TOLERANCE.len(),
         "every table is compared"
     );
     report
         .tables
         .iter()
-        .filter_map(|table| {
-            let tolerance = GOLDEN_TOLERANCE
+        .map(|table| {
+            let tolerance = GOLDEN_RMS_TOLERANCE
                 .iter()
                 .find(|(name, _)| *name == table.table)
                 .expect("a tolerance per table")
                 .1;
             assert_eq!(table.non_finite(), 0, "{}: NaN or Inf texels", table.table);
-            (table.max_rel() > tolerance).then(|| (table.table.clone(), table.max_rel(), tolerance))
+            let rms = table
+                .channels
+                .iter()
+                .map(|channel| channel.rms_rel)
+                .fold(0.0, f64::max);
+            (table.table.clone(), rms, tolerance, table.max_rel())
         })
         .collect()
+}
+
+/// The tables of `checks` over their RMS tolerance.
+fn over_tolerance(checks: &[(String, f64, f64, f64)]) -> Vec<&str> {
+    checks
+        .iter()
+        .filter(|(_, rms, tolerance, _)| rms > tolerance)
+        .map(|(table, ..)| table.as_str())
+        .collect()
+}
+
+/// `scene` baked and exported into a scratch folder named `name`.
+fn exported(context: &skylut::gpu::GpuContext, scene: &Scene, name: &str) -> PathBuf {
+    let folder = scratch(name);
+    files::export(&bake(context, scene), &folder).expect("export");
+    folder
+}
+
+/// The golden scene `name` with its radii moved by `metres`.
+fn nudged_scene(name: &str, metres: f64) -> Scene {
+    let mut scene = golden_scene(name);
+    scene.atmosphere.bottom_radius_m += metres;
+    scene.atmosphere.top_radius_m += metres;
+    scene
+}
+
+/// The golden scene `name` with the scattering of its constituent `constituent` (or, for
+/// "albedo", the ground albedo) 1 % higher.
+fn one_percent_more(name: &str, constituent: &str) -> Scene {
+    let mut scene = golden_scene(name);
+    let atmosphere = &mut scene.atmosphere;
+    if constituent == "albedo" {
+        atmosphere
+            .ground_albedo
+            .iter_mut()
+            .for_each(|value| *value *= 1.01);
+    }
+    for value in atmosphere
+        .constituents
+        .iter_mut()
+        .filter(|candidate| candidate.name == constituent)
+        .flat_map(|candidate| candidate.scattering_per_m.iter_mut())
+    {
+        *value *= 1.01;
+    }
+    scene
 }
 
 #[test]
@@ -74,48 +135,94 @@ fn fresh_bakes_match_the_golden_tables() {
         return;
     };
     for name in ["earth", "mars"] {
-        let folder = scratch(&format!("fresh-{name}"));
-        files::export(&bake(&context, &golden_scene(name)), &folder).expect("export");
-        let failures = over_tolerance(&folder, &repository(&format!("luts/{name}")));
-        assert!(failures.is_empty(), "{name}: tables over tolerance against luts/{name} (table, max rel, tolerance): {failures:?}; if the change is deliberate, run tools/bless-luts.sh");
+        let folder = exported(&context, &golden_scene(name), &format!("fresh-{name}"));
+        let checks = against_golden(&folder, &repository(&format!("luts/{name}")));
+        println!("{name} (table, RMS relative, tolerance, largest relative): {checks:?}");
+        let over = over_tolerance(&checks);
+        assert!(over.is_empty(), "{name}: tables over their RMS tolerance against luts/{name}: {over:?} in {checks:?}; if the change is deliberate, run tools/bless-luts.sh");
         let _ = std::fs::remove_dir_all(&folder);
     }
 }
 
+/// The golden tables tell a change of physics from one of rounding: the Earth's baked with its
+/// radii moved by ±1 m and 0.3 m (rounding's stand-in) stay within every RMS tolerance though a
+/// fixed tolerance on the largest relative error, 2·10⁻³ as the goldens once had, fails them at
+/// their twilight and horizon texels; 1 % more Rayleigh scattering, Mie scattering or ground
+/// albedo fails every table it enters.
 #[test]
-fn a_one_percent_change_of_rayleigh_scattering_fails_the_regression() {
+fn golden_tables_tell_a_change_of_physics_from_a_change_of_rounding() {
     let Some(context) = common::gpu_context() else {
         return;
     };
-    let mut scene = golden_scene("earth");
-    let rayleigh = scene
-        .atmosphere
-        .constituents
-        .iter_mut()
-        .find(|constituent| constituent.name == "rayleigh")
-        .expect("earth has rayleigh");
-    for value in &mut rayleigh.scattering_per_m {
-        *value *= 1.01;
-    }
-    let folder = scratch("perturbed");
-    files::export(&bake(&context, &scene), &folder).expect("export");
-    let failures = over_tolerance(&folder, &repository("luts/earth"));
-    let names: Vec<&str> = failures.iter().map(|(name, _, _)| name.as_str()).collect();
-    for table in ["transmittance", "scattering", "multiple"] {
-        assert!(
-            names.contains(&table),
-            "a 1 % Rayleigh change must put {table} over tolerance; over: {failures:?}"
+    let golden = repository("luts/earth");
+    let mut failures = Vec::new();
+    for metres in [1.0, -1.0, 0.3] {
+        let folder = exported(
+            &context,
+            &nudged_scene("earth", metres),
+            &format!("nudged{metres}"),
         );
+        let checks = against_golden(&folder, &golden);
+        println!("radii {metres:+} m: {checks:?}");
+        let over = over_tolerance(&checks);
+        if !over.is_empty() {
+            failures.push(format!("radii {metres:+} m: {over:?} over in {checks:?}"));
+        }
+        let fixed_maximum: Vec<&str> = checks
+            .iter()
+            .filter(|(_, _, _, max_rel)| *max_rel > 2e-3)
+            .map(|(table, ..)| table.as_str())
+            .collect();
+        if !fixed_maximum.contains(&"scattering") {
+            failures.push(format!(
+                "radii {metres:+} m: a fixed maximum would pass scattering: {checks:?}"
+            ));
+        }
+        let _ = std::fs::remove_dir_all(&folder);
     }
-    let scattering = failures
-        .iter()
-        .find(|(name, _, _)| name == "scattering")
-        .unwrap();
-    assert!(
-        scattering.1 > 5e-3,
-        "single scattering should move by about 1 %: {scattering:?}"
-    );
-    let _ = std::fs::remove_dir_all(&folder);
+    // What each change enters: Rayleigh and Mie every table, the albedo the orders' tables and
+    // the ground's light (single scattering does not see the ground).
+    for (constituent, tables) in [
+        (
+            "rayleigh",
+            &[
+                "transmittance",
+                "irradiance",
+                "scattering",
+                "single_mie",
+                "multiple",
+                "transfer",
+            ][..],
+        ),
+        (
+            "mie",
+            &[
+                "transmittance",
+                "irradiance",
+                "scattering",
+                "single_mie",
+                "multiple",
+                "transfer",
+            ][..],
+        ),
+        ("albedo", &["irradiance", "multiple", "transfer"][..]),
+    ] {
+        let folder = exported(
+            &context,
+            &one_percent_more("earth", constituent),
+            &format!("more-{constituent}"),
+        );
+        let checks = against_golden(&folder, &golden);
+        println!("1 % more {constituent}: {checks:?}");
+        let over = over_tolerance(&checks);
+        for table in tables {
+            if !over.contains(table) {
+                failures.push(format!("1 % more {constituent} passes {table}: {checks:?}"));
+            }
+        }
+        let _ = std::fs::remove_dir_all(&folder);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 fn files_of(folder: &Path) -> Vec<(String, Vec<u8>)> {
