@@ -26,6 +26,7 @@
 //! [`Baker::finish_step`] after each, for the orders' convergence).
 
 pub mod convergence;
+pub mod limits;
 mod pipelines;
 pub mod specialise;
 pub mod tables;

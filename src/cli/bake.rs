@@ -49,6 +49,13 @@ pub fn run(
         },
         settings.device_bytes(&scene.atmosphere) / (1024 * 1024)
     );
+    // Where the sizes cannot represent this atmosphere: said before the bake, not found after.
+    for limit in crate::bake::limits::table_limits(&scene.atmosphere, &settings) {
+        eprintln!(
+            "warning: the tables cannot answer ({}): {}; try {}",
+            limit.estimate, limit.message, limit.suggestion
+        );
+    }
     let mut baker = Baker::new(&context)?;
     baker.set_slices_per_step(slices_per_step);
     // Split as the viewer splits it, and like the viewer with the general transmittance pass.

@@ -100,6 +100,11 @@ pub struct Plan {
     /// terrain and shadows (separate passes), and the planet's surface, always lit where a view
     /// ray meets it (below the horizon without terrain).
     pub shaded_effects: Vec<String>,
+    /// Which rule the scattering passes integrate their view rays by, and why.
+    pub quadrature: String,
+    /// Where the atmosphere lies beyond what the table sizes can represent, with how far and
+    /// what would do (`bake::limits`; empty for the presets at the default sizes).
+    pub table_limits: Vec<crate::bake::limits::TableLimit>,
 }
 
 fn buffer(
@@ -281,6 +286,8 @@ impl Plan {
             bake_passes,
             render_passes,
             shaded_effects,
+            quadrature: crate::bake::limits::quadrature(atmosphere, settings),
+            table_limits: crate::bake::limits::table_limits(atmosphere, settings),
         }
     }
 
@@ -328,11 +335,30 @@ impl Plan {
         for pass in &self.bake_passes {
             text.push_str(&format!("#   {:<30} {}\n", pass.name, pass.reason));
         }
+        text.push_str(&format!("# view rays: {}\n", self.quadrature));
         text.push_str("# frame passes:\n");
         for pass in &self.render_passes {
             text.push_str(&format!("#   {:<30} {}\n", pass.name, pass.reason));
         }
+        text.push_str(&self.describe_limits());
         text
+    }
+
+    /// The table limits the scene passes as lines ("# the tables cannot answer: …"), or one
+    /// line saying there are none.
+    pub fn describe_limits(&self) -> String {
+        if self.table_limits.is_empty() {
+            return "# table limits: none passed (f32 radii, upper-sky rows, optical depth between r slices)\n".to_string();
+        }
+        self.table_limits
+            .iter()
+            .map(|limit| {
+                format!(
+                    "# the tables cannot answer ({}): {}; try {}\n",
+                    limit.estimate, limit.message, limit.suggestion
+                )
+            })
+            .collect()
     }
 }
 

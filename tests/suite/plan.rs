@@ -693,3 +693,91 @@ fn a_ground_bound_camera_bakes_fewer_r_slices() {
         "{error}"
     );
 }
+
+/// The plan says where the tables cannot represent an atmosphere (`bake::limits`), and what
+/// would: the presets at the default sizes pass none; a τ = 5 slab on a 10⁴ km planet without
+/// the μ warp has 1.4 upper-sky rows, a 10 km slab on a 10⁶ km planet 62 m radii, a τ = 50 slab
+/// an optical depth of 3 between r slices; each suggestion, applied, clears its limit.
+#[test]
+fn the_plan_says_where_the_tables_cannot_answer_and_what_would() {
+    use crate::thick_atmospheres::slab_stand_in;
+    use skylut::bake::limits::table_limits;
+    use skylut::bake::BakeSettings;
+    let defaults = BakeSettings::default();
+    for preset in [
+        skylut::atmosphere::earth(),
+        skylut::atmosphere::mars(),
+        skylut::atmosphere::earth_hazy(2.0),
+    ] {
+        assert_eq!(table_limits(&preset, &defaults), []);
+    }
+    let warped = BakeSettings {
+        mu_warp: 10.0,
+        ..defaults.clone()
+    };
+    let estimates = |atmosphere: &skylut::atmosphere::Atmosphere, settings: &BakeSettings| {
+        table_limits(atmosphere, settings)
+            .into_iter()
+            .map(|limit| limit.estimate)
+            .collect::<Vec<_>>()
+    };
+    let slab = slab_stand_in(5.0, 1.0, 0.0);
+    let limits = table_limits(&slab, &defaults);
+    println!("{limits:#?}");
+    assert_eq!(estimates(&slab, &defaults), ["upper-sky rows"]);
+    assert!(limits[0].value < 2.0 && limits[0].suggestion.contains("bake.mu_warp = 1"));
+    assert_eq!(
+        estimates(
+            &slab,
+            &BakeSettings {
+                mu_warp: 1.0,
+                ..defaults.clone()
+            }
+        ),
+        Vec::<&str>::new()
+    );
+
+    let mut far = slab_stand_in(5.0, 1.0, 0.0);
+    far.bottom_radius_m = 1.0e9;
+    far.top_radius_m = 1.0e9 + 10_000.0;
+    let limits = table_limits(&far, &warped);
+    println!("{limits:#?}");
+    assert_eq!(limits[0].estimate, "radius resolution");
+    assert!(
+        (limits[0].value - 62.5 / 10_000.0).abs() < 1e-6,
+        "{}",
+        limits[0].value
+    );
+    let largest_m: f64 = limits[0]
+        .suggestion
+        .split("bottom_radius_m ≤ ")
+        .nth(1)
+        .and_then(|rest| rest.split(')').next())
+        .and_then(|number| number.parse().ok())
+        .expect("the suggestion names a radius");
+    far.bottom_radius_m = largest_m * 0.999;
+    far.top_radius_m = far.bottom_radius_m + 10_000.0;
+    assert!(!estimates(&far, &warped).contains(&"radius resolution"));
+
+    let thick = slab_stand_in(50.0, 1.0, 0.0);
+    let limits = table_limits(&thick, &warped);
+    println!("{limits:#?}");
+    assert_eq!(
+        estimates(&thick, &warped),
+        ["optical depth between r slices"]
+    );
+    assert!(
+        limits[0].value > 2.0 && limits[0].value < 5.0,
+        "{}",
+        limits[0].value
+    );
+    let slices: u32 = limits[0]
+        .suggestion
+        .split_whitespace()
+        .nth(1)
+        .and_then(|number| number.parse().ok())
+        .expect("the suggestion names the r slices");
+    let mut finer = warped.clone();
+    finer.scattering_size[3] = slices;
+    assert_eq!(estimates(&thick, &finer), Vec::<&str>::new());
+}
