@@ -25,6 +25,7 @@
 use super::BakeSettings;
 use crate::atmosphere::Atmosphere;
 use crate::lut::mapping::Mapping;
+use crate::units::{km_from_m, m_from_km};
 use glam::DVec3;
 
 /// The largest f32 spacing of the planet's radius, as a fraction of the shell's thickness, that
@@ -55,8 +56,8 @@ pub struct TableLimit {
 /// The mapping of the scattering table of `settings` for `atmosphere`.
 fn mapping_of(atmosphere: &Atmosphere, settings: &BakeSettings) -> Mapping {
     Mapping {
-        bottom_radius_km: atmosphere.bottom_radius_m / 1000.0,
-        top_radius_km: atmosphere.top_radius_m / 1000.0,
+        bottom_radius_km: km_from_m(atmosphere.bottom_radius_m),
+        top_radius_km: km_from_m(atmosphere.top_radius_m),
         transmittance_size: settings.transmittance_size,
         irradiance_size: settings.irradiance_size,
         scattering_size: settings.scattering_size,
@@ -91,7 +92,7 @@ pub fn slice_optical_depth(atmosphere: &Atmosphere, mapping: &Mapping) -> f64 {
     };
     (0..slices.saturating_sub(1))
         .map(|slice| {
-            let (low, high) = (radius_km(slice) * 1000.0, radius_km(slice + 1) * 1000.0);
+            let (low, high) = (m_from_km(radius_km(slice)), m_from_km(radius_km(slice + 1)));
             crate::reference::optical_depth(
                 atmosphere,
                 DVec3::new(0.0, 0.0, low),
@@ -122,7 +123,7 @@ pub fn table_limits(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<Tab
             limit: RADIUS_RESOLUTION_LIMIT,
             message: format!(
                 "the passes hold radii in f32 kilometres, {:.3} m apart at the planet's {:.4e} km: {:.2e} of the {:.3} km shell (the limit is {:e}), so the tables' geometry cannot resolve the layer",
-                spacing_km * 1000.0,
+                m_from_km(spacing_km),
                 mapping.bottom_radius_km,
                 resolution,
                 thickness_km,
@@ -131,7 +132,7 @@ pub fn table_limits(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<Tab
             suggestion: format!(
                 "a planet of at most {:.3e} km (atmosphere.bottom_radius_m ≤ {:.3e}) with the same shell; a shell this thin is plane-parallel long before that",
                 largest_km,
-                largest_km * 1000.0
+                m_from_km(largest_km)
             ),
         });
     }
