@@ -4,7 +4,12 @@
 //   table B = the same for the constituents of table B, relative to phase B,
 // by Simpson's rule, or its exponential form where steps are optically thick
 // (EXPONENTIAL_QUADRATURE; common/atmosphere.wgsl), over lut.scattering_samples steps (rounded up to even) to the nearest
-// boundary. Writes both tables; the publish pass makes the final scattering table of them (A in
+// boundary. In the exponential form each texel integrates T(x, x_i) T_sun(x_i) as one exponential,
+// the view ray's optical depth and the sun's path's together, and only the scattering
+// coefficients as a parabola: in a thick medium under a low sun the sun's light falls by e^{12}
+// from one sample to the next (τ = 50 in 10 km, 50 steps, μs = 0.08), and as part of the
+// parabola's source it reflected up to 3.4 times the light the slab received. A pair of steps the
+// planet's shadow crosses keeps the view ray's weights with the sun's light as the source. Writes both tables; the publish pass makes the final scattering table of them (A in
 // rgb, and in alpha B's first channel when lut.mie_in_alpha is 1, else A's fourth channel).
 //
 // Every texel of one (μ, r) shares its view ray: the samples' radii, the transmittance from the
@@ -45,20 +50,66 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let bottom = atmosphere.bottom_radius_km;
     var sum_a: array<Spectrum4, TEXELS_PER_INVOCATION>;
     var sum_b: array<Spectrum4, TEXELS_PER_INVOCATION>;
-    var quadrature = RayQuadrature(Spectrum4(0.0), Spectrum4(0.0), Spectrum4(0.0));
-    for (var i = 0u; i <= steps; i++) {
+    if (EXPONENTIAL_QUADRATURE) {
+        for (var pair = 0u; pair < steps / 2u; pair++) {
+            // What the texels share at the pair's three samples: distance, radius, the view
+            // ray's optical depth from x, the scattering coefficients.
+            var d: array<f32, 3>;
+            var r_k: array<f32, 3>;
+            var view_depth: array<Spectrum4, 3>;
+            var scattering: array<TableScattering, 3>;
+            for (var k = 0u; k < 3u; k++) {
+                d[k] = f32(2u * pair + k) * dx;
+                r_k[k] = clamp_radius(sqrt(max(d[k] * d[k] + 2.0 * c.r * c.mu * d[k] + c.r * c.r, 0.0)));
+                view_depth[k] = optical_depth_along(c.r, c.mu, d[k], c.intersects_ground);
+                scattering[k] = table_scattering_at(r_k[k] - bottom);
+            }
+            let view_pair = exponential_simpson_pair(view_depth[1] - view_depth[0], view_depth[2] - view_depth[0], dx);
+            let view_start = exp(-view_depth[0]);
+            for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+                var sun_depth: array<Spectrum4, 3>;
+                var sun: array<Spectrum4, 3>;
+                var source_a: array<Spectrum4, 3>;
+                var source_b: array<Spectrum4, 3>;
+                var lit = true;
+                for (var k = 0u; k < 3u; k++) {
+                    let mu_s_k = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d[k] * coordinates[j].nu, r_k[k], 1.0));
+                    let hidden = ray_intersects_ground(r_k[k], mu_s_k);
+                    lit = lit && !hidden;
+                    sun_depth[k] = table_optical_depth_to_top(r_k[k], mu_s_k);
+                    sun[k] = select(exp(-sun_depth[k]), Spectrum4(0.0), hidden);
+                    source_a[k] = scattering[k].a;
+                    source_b[k] = scattering[k].b;
+                    if (WITH_PHASE_RATIOS) {
+                        let ratios = phase_ratio_scattering_at(r_k[k] - bottom, coordinates[j].nu);
+                        source_a[k] += ratios.a;
+                        source_b[k] += ratios.b;
+                    }
+                }
+                if (lit) {
+                    let start = view_depth[0] + sun_depth[0];
+                    let w = exponential_simpson_pair(view_depth[1] + sun_depth[1] - start, view_depth[2] + sun_depth[2] - start, dx);
+                    let start_light = exp(-start);
+                    sum_a[j] += start_light * (w[0] * source_a[0] + w[1] * source_a[1] + w[2] * source_a[2]);
+                    sum_b[j] += start_light * (w[0] * source_b[0] + w[1] * source_b[1] + w[2] * source_b[2]);
+                } else {
+                    for (var k = 0u; k < 3u; k++) {
+                        let light = view_start * view_pair[k] * sun[k];
+                        sum_a[j] += light * source_a[k];
+                        sum_b[j] += light * source_b[k];
+                    }
+                }
+            }
+        }
+    }
+    for (var i = 0u; i <= steps && !EXPONENTIAL_QUADRATURE; i++) {
         // What the texels share at sample i: its distance d_i and radius r_i, T(x, x_i) times
         // the rule's weight, and that times the scattering coefficients of the constituents
         // whose phase is their table's (A and B).
         let d_i = f32(i) * dx;
         let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
         let scattering = table_scattering_at(r_i - bottom);
-        var view_weight: Spectrum4;
-        if (EXPONENTIAL_QUADRATURE) {
-            view_weight = ray_sample_weight(&quadrature, c.r, c.mu, c.intersects_ground, i, steps, dx);
-        } else {
-            view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
-        }
+        let view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
         let scattered_a = scattering.a * view_weight;
         let scattered_b = scattering.b * view_weight;
         // μs at the sample is affine in the texel's μs and ν: μs_i = (r μs + d_i ν) / r_i.
@@ -73,17 +124,9 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
             // texel's ν.
             if (WITH_PHASE_RATIOS) {
                 let light = view_weight * sun;
-                for (var index = 0u; index < atmosphere.constituent_count; index++) {
-                    let constituent = atmosphere.constituents[index];
-                    if (!has_table_phase(constituent)) {
-                        let scattering = constituent.scattering_per_km * constituent_density(index, r_i - bottom) * phase_ratio_to_table(index, coordinates[j].nu);
-                        if (constituent.scattering_table == 0u) {
-                            sum_a[j] += light * scattering;
-                        } else {
-                            sum_b[j] += light * scattering;
-                        }
-                    }
-                }
+                let ratios = phase_ratio_scattering_at(r_i - bottom, coordinates[j].nu);
+                sum_a[j] += light * ratios.a;
+                sum_b[j] += light * ratios.b;
             }
         }
     }
@@ -97,4 +140,22 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
             textureStore(single_b_out, texels[j], sum_b[j]);
         }
     }
+}
+
+// The scattering coefficients (per km) at altitude_km of the constituents whose phase is not
+// their table's, each times its phase's ratio to its table's at ν, summed per table.
+fn phase_ratio_scattering_at(altitude_km: Length, nu: Number) -> TableScattering {
+    var scattering = TableScattering(Spectrum4(0.0), Spectrum4(0.0));
+    for (var index = 0u; index < atmosphere.constituent_count; index++) {
+        let constituent = atmosphere.constituents[index];
+        if (!has_table_phase(constituent)) {
+            let coefficient = constituent.scattering_per_km * constituent_density(index, altitude_km) * phase_ratio_to_table(index, nu);
+            if (constituent.scattering_table == 0u) {
+                scattering.a += coefficient;
+            } else {
+                scattering.b += coefficient;
+            }
+        }
+    }
+    return scattering;
 }

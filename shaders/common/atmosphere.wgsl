@@ -175,11 +175,15 @@ fn exponential_simpson_weights(a: Spectrum4) -> array<Spectrum4, 3> {
 // The weights, in km, of the three samples of one pair of steps of length h_km from the optical
 // depths from the pair's start to its middle and end sample: ∫ T q ds ≈ Σ_k weights[k] q_k with
 // T = 1 at the start. The middle's weight is W₁ e^{a − τ₁}; its exponent is capped so that a
-// middle far above the ends' exponential cannot overflow.
+// middle far above the ends' exponential cannot overflow. Where the depth falls along the pair
+// (a path toward the sun that shortens faster than the view ray lengthens), a is 0 and the end's
+// weight carries its transmittance, W₂ e^{2a − τ₂}, so that T q is Simpson's parabola there;
+// along a view ray alone 2a = τ₂ and the factor is 1.
 fn exponential_simpson_pair(depth_middle: Spectrum4, depth_end: Spectrum4, h_km: Length) -> array<Spectrum4, 3> {
     let a = max(0.5 * depth_end, Spectrum4(0.0));
     let w = exponential_simpson_weights(a);
-    return array<Spectrum4, 3>(h_km * w[0], h_km * w[1] * exp(min(a - depth_middle, Spectrum4(80.0))), h_km * w[2]);
+    let cap = Spectrum4(80.0);
+    return array<Spectrum4, 3>(h_km * w[0], h_km * w[1] * exp(min(a - depth_middle, cap)), h_km * w[2] * exp(min(2.0 * a - depth_end, cap)));
 }
 
 // ∫₀^Δt e^{−σ_t s} ds = (1 − e^{−σ_t Δt}) / σ_t for a step of length dt_km through a medium of

@@ -165,3 +165,76 @@ fn simpson_stays_for_the_earth_and_the_exponential_rule_takes_thick_atmospheres(
     );
     assert!(settings.exponential_quadrature_for(&slab_stand_in(5.0, 1.0, 0.0)));
 }
+
+/// The slab family of issue 31 at small tables (4 × 16 × 32 × 16 texels, 8 directions, 6
+/// orders): τ = 0.1, 1, 5, 20 and 50, single-scattering albedo 1, 0.9 and 0.5, black and white
+/// ground, the sun at μ₀ = 1, 0.5 and 0.08 (one bake serves every sun). Every texel is finite
+/// and non-negative; the light reflected at the top grows with the albedo, as absorption can only
+/// take light away; and it never exceeds the light in (2 % for the flux quadrature and the
+/// tables' interpolation) unless the plan said the tables cannot answer (`bake::limits`): at
+/// these sizes τ = 20 and 50 pass the limit on the optical depth between r slices, and their
+/// conservative slabs under the low sun reflect 0.99 and 1.11 of the light in (0.90 at τ = 50
+/// with 32 μs columns and 16 directions, 0.83 with 64 columns and 32 r slices). Before the sun's
+/// path entered the exponential rule (shaders/single_scattering.wgsl) the τ = 50 slab reflected
+/// 3.4 times the light in under the low sun, and an absorbing one (ω = 0.5) 1.07.
+#[test]
+fn the_slab_family_bakes_finite_tables_that_reflect_no_more_than_they_receive() {
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
+    let mut settings = slab_settings(6);
+    settings.scattering_size = [4, 16, 32, 16];
+    settings.density_directions = 8;
+    let suns = [1.0, 0.5, 0.08];
+    let mut failures = Vec::new();
+    let mut lines = Vec::new();
+    for tau in [0.1, 1.0, 5.0, 20.0, 50.0] {
+        for ground in [0.0, 1.0] {
+            // Reflected over received, per sun, for albedo 1, 0.9, 0.5.
+            let mut by_albedo: Vec<[f64; 3]> = Vec::new();
+            for albedo in [1.0, 0.9, 0.5] {
+                let atmosphere = slab_stand_in(tau, albedo, ground);
+                let mut baker = Baker::new(&context).unwrap();
+                baker.bake(&context, &atmosphere, &settings).unwrap();
+                let data = LutData::read_back(&context, &baker, &atmosphere).unwrap();
+                if let Err(texel) = data.all_finite_and_non_negative() {
+                    failures.push(format!("τ = {tau}, ω = {albedo}, ground {ground}: {texel}"));
+                }
+                let reflected: [f64; 3] = std::array::from_fn(|index| {
+                    slab_fluxes(&data, &atmosphere, suns[index]).0 / suns[index]
+                });
+                let limits: Vec<&str> = skylut::bake::limits::table_limits(&atmosphere, &settings)
+                    .into_iter()
+                    .map(|limit| limit.estimate)
+                    .collect();
+                lines.push(format!(
+                    "τ = {tau}, ω = {albedo}, ground {ground}: reflected / received {:.4}, {:.4}, {:.4}; limits passed {limits:?}",
+                    reflected[0], reflected[1], reflected[2]
+                ));
+                for (index, ratio) in reflected.iter().enumerate() {
+                    // (NaN counts as over.)
+                    let within = *ratio <= 1.02;
+                    if !within && limits.is_empty() {
+                        failures.push(format!(
+                            "τ = {tau}, ω = {albedo}, ground {ground}, μ₀ = {}: reflects {ratio:.4} of the light in",
+                            suns[index]
+                        ));
+                    }
+                }
+                by_albedo.push(reflected);
+            }
+            for pair in by_albedo.windows(2) {
+                for index in 0..3 {
+                    if !(pair[1][index] <= pair[0][index] * 1.001) {
+                        failures.push(format!(
+                            "τ = {tau}, ground {ground}, μ₀ = {}: less albedo reflects more ({:.4} after {:.4})",
+                            suns[index], pair[1][index], pair[0][index]
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    println!("{}", lines.join("\n"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
