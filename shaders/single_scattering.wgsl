@@ -87,11 +87,9 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
                     }
                 }
                 if (lit) {
-                    let start = view_depth[0] + sun_depth[0];
-                    let w = exponential_simpson_pair(view_depth[1] + sun_depth[1] - start, view_depth[2] + sun_depth[2] - start, dx);
-                    let start_light = exp(-start);
-                    sum_a[j] += start_light * (w[0] * source_a[0] + w[1] * source_a[1] + w[2] * source_a[2]);
-                    sum_b[j] += start_light * (w[0] * source_b[0] + w[1] * source_b[1] + w[2] * source_b[2]);
+                    let w = exponential_simpson_depths(view_depth[0] + sun_depth[0], view_depth[1] + sun_depth[1], view_depth[2] + sun_depth[2], dx);
+                    sum_a[j] += w[0] * source_a[0] + w[1] * source_a[1] + w[2] * source_a[2];
+                    sum_b[j] += w[0] * source_b[0] + w[1] * source_b[1] + w[2] * source_b[2];
                 } else {
                     for (var k = 0u; k < 3u; k++) {
                         let light = view_start * view_pair[k] * sun[k];

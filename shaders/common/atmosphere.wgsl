@@ -135,55 +135,80 @@ fn simpson_weight(i: u32, steps: u32) -> f32 {
 // magnitude within the step and Simpson's first weight, h/3, stands for ∫ e^{−τ} ds = 1/β_ext:
 // the radiance comes out τ_step/3 times too large (1.5 times at 4.5 a step), and each order of
 // scattering inherits the excess and multiplies it (docs/bake.md, "Thick atmospheres"). Here T
-// is integrated exactly as an exponential and q as the parabola through its three samples
-// (product integration): with t = s/h ∈ [0, 2] and a = τ₂/2 the pair's optical depth a step,
-//   ∫₀^{2h} T q ds ≈ h Σ_k W_k(a) q̃_k,   W_k(a) = ∫₀² e^{−a t} ℓ_k(t) dt,
-//   ℓ₀ = (t − 1)(t − 2)/2, ℓ₁ = t(2 − t), ℓ₂ = t(t − 1)/2 (the parabola's Lagrange basis),
-//   W₀ = [2a² − 3a + 2 − (a + 2) e^{−2a}] / (2a³), W₁ = 2 [a − 1 + (a + 1) e^{−2a}] / a³,
-//   W₂ = [2 − a − (2a² + 3a + 2) e^{−2a}] / (2a³),
-// where q̃₁ = q₁ T₁ / e^{−a} carries the middle sample's departure from the exponential through
-// the ends (q̃₀ = q₀, q̃₂ = q₂). At a = 0 the weights are Simpson's 1/3, 4/3, 1/3, and the rule is
-// Simpson's but for terms of order a²: on a thin medium it is Simpson's rule, of the same order;
-// on a thick one it is exact for a source constant over the pair. Below a = 1/2 the closed forms
-// cancel in f32, so their Taylor series (to a⁸; the first term left out is below 10⁻⁴ a⁹) take
-// over. W₂ turns negative past a ≈ 1.6 (the parabola's end weighted by an exponential that has
-// died out): its deficit goes to W₁, which keeps ∫ e^{−a t} exact and every weight positive, so
-// a non-negative source never sums to a negative radiance. The weights depend on the view ray
-// alone (the sun's transmittance is part of q), so a ray's texels share them.
-fn exponential_simpson_weights(a: Spectrum4) -> array<Spectrum4, 3> {
-    // Horner forms of the series (coefficients of the integrals' Taylor expansion in a).
-    let series_0 = 1.0 / 3.0 + a * a * (-1.0 / 15.0 + a * (2.0 / 45.0 + a * (-2.0 / 105.0 + a * (2.0 / 315.0 + a * (-1.0 / 567.0 + a * (2.0 / 4725.0 + a * (-2.0 / 22275.0)))))));
-    let series_1 = 4.0 / 3.0 + a * (-4.0 / 3.0 + a * (4.0 / 5.0 + a * (-16.0 / 45.0 + a * (8.0 / 63.0 + a * (-4.0 / 105.0 + a * (4.0 / 405.0 + a * (-32.0 / 14175.0 + a * (8.0 / 17325.0))))))));
-    let series_2 = 1.0 / 3.0 + a * (-2.0 / 3.0 + a * (3.0 / 5.0 + a * (-16.0 / 45.0 + a * (10.0 / 63.0 + a * (-2.0 / 35.0 + a * (7.0 / 405.0 + a * (-64.0 / 14175.0 + a * (2.0 / 1925.0))))))));
-    let small = a < Spectrum4(0.5);
-    // The Earth's pairs are thin in every channel: the closed forms are skipped (every lane of
-    // a workgroup weighs the same ray, so the branch is uniform).
+// is integrated exactly as an exponential within each step, through its samples (optical depths
+// a₁ over the first step, a₂ over the second), and q as the parabola through its three samples
+// (product integration): with t = s/h ∈ [0, 2] and ℓ_k the parabola's Lagrange basis,
+//   ∫₀^{2h} T q ds ≈ h Σ_k W_k q_k,   W_k = ∫₀¹ e^{−a₁ t} ℓ_k(t) dt + e^{−a₁} ∫₀¹ e^{−a₂ u} ℓ_k(1 + u) du,
+//   ℓ₀ = (t − 1)(t − 2)/2, ℓ₁ = t(2 − t), ℓ₂ = t(t − 1)/2,
+// each a combination of the moments I_n(a) = ∫₀¹ tⁿ e^{−a t} dt (exponential_moments). At
+// a₁ = a₂ = 0 the weights are Simpson's 1/3, 4/3, 1/3: on a thin medium it is Simpson's rule, of
+// the same order; on a thick one it is exact for a source constant over the pair, whatever the
+// density does between the steps. (An earlier form fitted one exponential through the pair's ends
+// and corrected the middle sample by e^{a − τ₁}: where the density sits at the pair's end, a fog
+// seen from above, that factor reached e^{50} and the radiance 10¹¹ times the answer.) A weight
+// can turn negative (ℓ₂ on the first step, ℓ₀ on the second): its deficit goes to W₁, which keeps
+// ∫ T exact and every weight positive, so a non-negative source never sums to a negative
+// radiance. The depths may fall along the pair (the sun's path shortening faster than the view
+// ray lengthens, in single scattering): each step is then taken from its end (step_moments),
+// so that no factor of the weights exceeds 1 (taken from its start, e^{+τ} overflowed f32 in a
+// fog and 0 × ∞ left NaN in single scattering).
+
+// I_n(a) = ∫₀¹ tⁿ e^{−a t} dt for n = 0, 1, 2, per channel: I₀ = (1 − e^{−a})/a,
+// I₁ = (1 − (1 + a) e^{−a})/a², I₂ = (2 − (a² + 2a + 2) e^{−a})/a³; below |a| = 1/2 these cancel in
+// f32, so their Taylor series Σ_k (−a)^k / (k! (n + k + 1)) (to a⁷; the first term left out is
+// below 4·10⁻⁷) take over; for a ≥ 0 (step_moments takes a step from its more transparent end).
+fn exponential_moments(a: Spectrum4) -> array<Spectrum4, 3> {
+    let series_0 = 1.0 + a * (-1.0 / 2.0 + a * (1.0 / 6.0 + a * (-1.0 / 24.0 + a * (1.0 / 120.0 + a * (-1.0 / 720.0 + a * (1.0 / 5040.0 + a * (-1.0 / 40320.0)))))));
+    let series_1 = 1.0 / 2.0 + a * (-1.0 / 3.0 + a * (1.0 / 8.0 + a * (-1.0 / 30.0 + a * (1.0 / 144.0 + a * (-1.0 / 840.0 + a * (1.0 / 5760.0 + a * (-1.0 / 45360.0)))))));
+    let series_2 = 1.0 / 3.0 + a * (-1.0 / 4.0 + a * (1.0 / 10.0 + a * (-1.0 / 36.0 + a * (1.0 / 168.0 + a * (-1.0 / 960.0 + a * (1.0 / 6480.0 + a * (-1.0 / 50400.0)))))));
+    let small = abs(a) < Spectrum4(0.5);
+    // The Earth's steps are thin in every channel: the closed forms are skipped (every lane of a
+    // workgroup weighs the same ray, so the branch is uniform).
     if (all(small)) {
         return array<Spectrum4, 3>(series_0, series_1, series_2);
     }
-    let decay = exp(-2.0 * a);
-    let inverse_cube = 1.0 / max(a * a * a, Spectrum4(1e-30));
-    let closed_0 = (2.0 * a * a - 3.0 * a + 2.0 - (a + 2.0) * decay) * 0.5 * inverse_cube;
-    let closed_1 = 2.0 * (a - 1.0 + (a + 1.0) * decay) * inverse_cube;
-    let closed_2 = (2.0 - a - (2.0 * a * a + 3.0 * a + 2.0) * decay) * 0.5 * inverse_cube;
-    let w0 = select(closed_0, series_0, small);
-    let w1 = select(closed_1, series_1, small);
-    let w2 = select(closed_2, series_2, small);
-    return array<Spectrum4, 3>(w0, w1 + min(w2, Spectrum4(0.0)), max(w2, Spectrum4(0.0)));
+    let decay = exp(-a);
+    let inverse = 1.0 / select(a, Spectrum4(1.0), small);
+    let closed_0 = (1.0 - decay) * inverse;
+    let closed_1 = (1.0 - (1.0 + a) * decay) * inverse * inverse;
+    let closed_2 = (2.0 - (a * a + 2.0 * a + 2.0) * decay) * inverse * inverse * inverse;
+    return array<Spectrum4, 3>(select(closed_0, series_0, small), select(closed_1, series_1, small), select(closed_2, series_2, small));
 }
 
-// The weights, in km, of the three samples of one pair of steps of length h_km from the optical
-// depths from the pair's start to its middle and end sample: ∫ T q ds ≈ Σ_k weights[k] q_k with
-// T = 1 at the start. The middle's weight is W₁ e^{a − τ₁}; its exponent is capped so that a
-// middle far above the ends' exponential cannot overflow. Where the depth falls along the pair
-// (a path toward the sun that shortens faster than the view ray lengthens), a is 0 and the end's
-// weight carries its transmittance, W₂ e^{2a − τ₂}, so that T q is Simpson's parabola there;
-// along a view ray alone 2a = τ₂ and the factor is 1.
+// ∫₀¹ tⁿ e^{−(p + (q − p) t)} dt for n = 0, 1, 2: the moments of one step whose optical depth
+// runs from p at its start to q at its end (both ≥ 0), taken from the step's more transparent
+// end, so that no factor exceeds 1: e^{−p} I_n(q − p) where the depth grows, and where it falls
+// e^{−q} ∫₀¹ tⁿ e^{−(p − q)(1 − t)} dt = e^{−q} (I₀, I₀ − I₁, I₀ − 2I₁ + I₂)(p − q).
+fn step_moments(p: Spectrum4, q: Spectrum4) -> array<Spectrum4, 3> {
+    let falling = q < p;
+    let moments = exponential_moments(abs(q - p));
+    let base = exp(-min(p, q));
+    let reversed_1 = moments[0] - moments[1];
+    let reversed_2 = moments[0] - 2.0 * moments[1] + moments[2];
+    return array<Spectrum4, 3>(base * moments[0], base * select(moments[1], reversed_1, falling), base * select(moments[2], reversed_2, falling));
+}
+
+// The weights, in km, of the three samples of one pair of steps of length h_km whose optical
+// depths (from wherever the transmittance is 1) are depth_start, depth_middle and depth_end:
+// ∫ T q ds ≈ Σ_k weights[k] q_k (the rule above), the transmittance e^{−depth} included.
+fn exponential_simpson_depths(depth_start: Spectrum4, depth_middle: Spectrum4, depth_end: Spectrum4, h_km: Length) -> array<Spectrum4, 3> {
+    let first = step_moments(depth_start, depth_middle);
+    let second = step_moments(depth_middle, depth_end);
+    let w0 = 0.5 * (first[2] - 3.0 * first[1] + 2.0 * first[0]) + 0.5 * (second[2] - second[1]);
+    let w1 = (2.0 * first[1] - first[2]) + (second[0] - second[2]);
+    let w2 = 0.5 * (first[2] - first[1]) + 0.5 * (second[2] + second[1]);
+    // ∫ T over the pair, exactly, which the clamped weights keep.
+    let total = first[0] + second[0];
+    let kept_0 = max(w0, Spectrum4(0.0));
+    let kept_2 = max(w2, Spectrum4(0.0));
+    let kept_1 = max(total - kept_0 - kept_2, Spectrum4(0.0));
+    return array<Spectrum4, 3>(h_km * kept_0, h_km * kept_1, h_km * kept_2);
+}
+
+// The weights of exponential_simpson_depths for the optical depths from the pair's start to
+// its middle and end sample (T = 1 at the start).
 fn exponential_simpson_pair(depth_middle: Spectrum4, depth_end: Spectrum4, h_km: Length) -> array<Spectrum4, 3> {
-    let a = max(0.5 * depth_end, Spectrum4(0.0));
-    let w = exponential_simpson_weights(a);
-    let cap = Spectrum4(80.0);
-    return array<Spectrum4, 3>(h_km * w[0], h_km * w[1] * exp(min(a - depth_middle, cap)), h_km * w[2] * exp(min(2.0 * a - depth_end, cap)));
+    return exponential_simpson_depths(Spectrum4(0.0), depth_middle, depth_end, h_km);
 }
 
 // ∫₀^Δt e^{−σ_t s} ds = (1 − e^{−σ_t Δt}) / σ_t for a step of length dt_km through a medium of

@@ -238,3 +238,56 @@ fn the_slab_family_bakes_finite_tables_that_reflect_no_more_than_they_receive() 
     println!("{}", lines.join("\n"));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The Earth's sky over a dense low fog (visibility 200 m: β = 3.912 / 200 m, a 100 m scale
+/// height, Henyey–Greenstein g = 0.8): the bake's own tables, before the publish clamps them
+/// into range, are finite, non-negative and bounded (no texel above 100 per unit solar
+/// irradiance per steradian; measured: single Mie 6.1 and the orders 32 at the forward peak, the
+/// phase function's P(0)/4π being 3.6), and the orders' sums are finite. The exponential rule fitted one exponential through each pair's ends: where
+/// the fog sits at a pair's end its middle sample was weighted by up to e^{50}, and the multiple
+/// tables reached 10¹¹; taking each step from its start then overflowed f32 in single
+/// scattering, which the publish's clamp hid as zeros (90 NaN texels, and 276 125 in the orders).
+#[test]
+fn a_dense_low_fog_bakes_finite_bounded_tables() {
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
+    let mut atmosphere = skylut::atmosphere::earth();
+    atmosphere
+        .constituents
+        .push(skylut::atmosphere::Constituent {
+            name: "fog".to_string(),
+            scattering_per_m: vec![3.912 / 200.0; 3],
+            absorption_per_m: vec![0.0; 3],
+            profile: skylut::atmosphere::DensityProfile::exponential(100.0),
+            phase: PhaseFunction::HenyeyGreenstein { g: 0.8 },
+        });
+    atmosphere.validate().unwrap();
+    let mut settings = common::small_bake_settings();
+    settings.multiple_scattering_transfer = false;
+    settings.scattering_orders = 3;
+    assert!(settings.exponential_quadrature_for(&atmosphere));
+    let mut baker = Baker::new(&context).unwrap();
+    let report = baker.bake(&context, &atmosphere, &settings).unwrap();
+    println!("{}", report.orders.as_ref().unwrap().summary());
+    assert!(report
+        .orders
+        .unwrap()
+        .measures
+        .iter()
+        .all(|measure| measure.is_finite()));
+    let data = LutData::read_bake(&context, &baker, &atmosphere).unwrap();
+    data.all_finite_and_non_negative().unwrap();
+    for (name, table) in [
+        ("scattering", &data.scattering),
+        ("single_mie", &data.single_mie),
+        ("multiple", &data.multiple),
+    ] {
+        let largest = table
+            .iter()
+            .flatten()
+            .fold(0.0f32, |largest, &value| largest.max(value));
+        println!("{name}: largest texel {largest:e}");
+        assert!(largest < 100.0, "{name}: {largest}");
+    }
+}
