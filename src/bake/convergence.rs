@@ -76,6 +76,14 @@ impl OrderMeasure {
         }
     }
 
+    /// Whether both sums are finite in every channel (a NaN or infinite texel makes them not).
+    pub fn is_finite(&self) -> bool {
+        self.order_radiance
+            .iter()
+            .chain(&self.sky_radiance)
+            .all(|value| value.is_finite())
+    }
+
     /// δ_n per channel: the order's radiance over the sky's (0 where the sky is dark).
     pub fn change_per_channel(&self) -> [f64; 4] {
         std::array::from_fn(|channel| {

@@ -235,7 +235,7 @@ impl BakeSettings {
     }
 
     /// Whether the single- and multiple-scattering passes integrate their view rays by the
-    /// exponential Simpson's rule (`exponential_simpson_weights` in
+    /// exponential Simpson's rule (`exponential_simpson_pair` in
     /// shaders/common/atmosphere.wgsl) rather than Simpson's: where some step is optically
     /// thicker than [`EXPONENTIAL_QUADRATURE_STEP_DEPTH`], which Simpson's rule overestimates
     /// and the orders amplify (docs/bake.md, "Thick atmospheres"). The one place this rule is
@@ -1735,9 +1735,24 @@ impl Baker {
             .as_mut()
             .expect("prepare() starts the measures of a bake with orders");
         let measure = OrderMeasure::from_sums(order, &sums, convergence.last());
-        let decision = convergence
-            .record(measure)
-            .map_err(GpuError::OrdersDidNotConverge);
+        if !measure.is_finite() && convergence.tolerance.is_none() {
+            // A fixed count runs its orders as planned; a sum that is not finite measures
+            // nothing (the publish clamps the texels into range, as it always has).
+            return Ok(None);
+        }
+        let decision = if measure.is_finite() {
+            convergence
+                .record(measure)
+                .map_err(GpuError::OrdersDidNotConverge)
+        } else {
+            // Orders chosen by convergence cannot judge an order whose texels are NaN or
+            // infinite somewhere, which the publish's clamp would hide.
+            Err(GpuError::OrdersDidNotConverge(FieldError::new(
+                "bake",
+                format!("order {order}"),
+                "the order's radiance summed to NaN or infinity over the table: the bake overflowed, and orders chosen by convergence cannot judge it; accepted: an atmosphere the tables can represent (`skylut explain` lists the limits it passes), or a fixed bake.scattering_orders",
+            )))
+        };
         if decision.is_err() {
             // The bake ends here, unfinished: what it left half made is made again.
             self.pending.clear();
