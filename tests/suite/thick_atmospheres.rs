@@ -93,7 +93,8 @@ fn light_out_over_light_in(
 /// exponential Simpson's rule (common/atmosphere.wgsl) Simpson's rule put up to τ_step/3 times
 /// the light in every optically thick step of the view rays, and the orders multiplied it: at
 /// τ = 50 the light out was 0.44, 1.29, 2.75, 5.30, 17.4 and 53.9 times the light in after 1, 2,
-/// 3, 4, 6 and 8 orders (this test failed); since, 0.27, 0.42, 0.50, 0.53, 0.56 and 0.57.
+/// 3, 4, 6 and 8 orders (this test failed); with the exponential rule 0.27, 0.42, 0.50, 0.53,
+/// 0.56 and 0.57, and with the sun's path in it too 0.23, 0.36, 0.43, 0.46, 0.49 and 0.50.
 #[test]
 fn the_orders_of_a_thick_conservative_slab_lose_energy() {
     let Some(context) = common::gpu_context() else {
