@@ -155,14 +155,16 @@ fn golden_tables_tell_a_change_of_physics_from_a_change_of_rounding() {
         return;
     };
     let golden = repository("luts/earth");
+    // `scene` baked, exported and held to the golden; the folder removed again.
+    let checked = |scene: &Scene, name: &str| {
+        let folder = exported(&context, scene, name);
+        let checks = against_golden(&folder, &golden);
+        let _ = std::fs::remove_dir_all(&folder);
+        checks
+    };
     let mut failures = Vec::new();
     for metres in [1.0, -1.0, 0.3] {
-        let folder = exported(
-            &context,
-            &nudged_scene("earth", metres),
-            &format!("nudged{metres}"),
-        );
-        let checks = against_golden(&folder, &golden);
+        let checks = checked(&nudged_scene("earth", metres), &format!("nudged{metres}"));
         println!("radii {metres:+} m: {checks:?}");
         let over = over_tolerance(&checks);
         if !over.is_empty() {
@@ -178,49 +180,29 @@ fn golden_tables_tell_a_change_of_physics_from_a_change_of_rounding() {
                 "radii {metres:+} m: a fixed maximum would pass scattering: {checks:?}"
             ));
         }
-        let _ = std::fs::remove_dir_all(&folder);
     }
     // What each change enters: Rayleigh and Mie every table, the albedo the orders' tables and
     // the ground's light (single scattering does not see the ground).
+    let every_table: Vec<&str> = GOLDEN_RMS_TOLERANCE
+        .iter()
+        .map(|(table, _)| *table)
+        .collect();
     for (constituent, tables) in [
-        (
-            "rayleigh",
-            &[
-                "transmittance",
-                "irradiance",
-                "scattering",
-                "single_mie",
-                "multiple",
-                "transfer",
-            ][..],
-        ),
-        (
-            "mie",
-            &[
-                "transmittance",
-                "irradiance",
-                "scattering",
-                "single_mie",
-                "multiple",
-                "transfer",
-            ][..],
-        ),
-        ("albedo", &["irradiance", "multiple", "transfer"][..]),
+        ("rayleigh", every_table.clone()),
+        ("mie", every_table.clone()),
+        ("albedo", vec!["irradiance", "multiple", "transfer"]),
     ] {
-        let folder = exported(
-            &context,
+        let checks = checked(
             &one_percent_more("earth", constituent),
             &format!("more-{constituent}"),
         );
-        let checks = against_golden(&folder, &golden);
         println!("1 % more {constituent}: {checks:?}");
         let over = over_tolerance(&checks);
         for table in tables {
-            if !over.contains(table) {
+            if !over.contains(&table) {
                 failures.push(format!("1 % more {constituent} passes {table}: {checks:?}"));
             }
         }
-        let _ = std::fs::remove_dir_all(&folder);
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
