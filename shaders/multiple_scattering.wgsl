@@ -48,7 +48,7 @@ struct TexelSlices {
 }
 
 @compute @workgroup_size(INVOCATIONS, 1, 1)
-fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
+fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
     let size = lut.scattering_size;
     let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
     // Invocations past the table's end add up a clamped texel and store nothing.
@@ -115,8 +115,8 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
             order_sum += lane_order[k];
             single_sum += lane_single[k];
         }
-        let row_workgroups = (size.x * size.y + INVOCATIONS * TEXELS_PER_INVOCATION - 1u) / (INVOCATIONS * TEXELS_PER_INVOCATION);
-        let workgroup = ((group.z + lut.r_slice_offset) * size.z + group.y) * row_workgroups + group.x;
+        // The dispatch's x is the row's workgroups (`RowSplit`, which the buffer is sized by).
+        let workgroup = ((group.z + lut.r_slice_offset) * size.z + group.y) * groups.x + group.x;
         order_sums[2u * workgroup] = order_sum;
         order_sums[2u * workgroup + 1u] = single_sum;
     }
