@@ -362,7 +362,7 @@ impl<'de> Deserialize<'de> for ScatteringOrders {
         impl serde::de::Visitor<'_> for Visitor {
             type Value = ScatteringOrders;
             fn expecting(&self, formatter: &mut std::fmt::Formatter) -> std::fmt::Result {
-                formatter.write_str("\"auto\" or a whole number of orders")
+                formatter.write_str("bake.scattering_orders = \"auto\" or a whole number of orders")
             }
             fn visit_str<E: serde::de::Error>(self, value: &str) -> Result<Self::Value, E> {
                 if value == "auto" {

@@ -148,6 +148,11 @@ fn every_section_rejects_values_out_of_range() {
         ("[terrain]\ngain = 1.5\n", "terrain.gain"),
         ("[render]\nwidth = 0\n", "render.width"),
         ("[bake]\nscattering_orders = 0\n", "bake.scattering_orders"),
+        ("[bake]\norders_tolerance = 0.5\n", "bake.orders_tolerance"),
+        (
+            "[bake]\nmax_scattering_orders = 2\n",
+            "bake.max_scattering_orders",
+        ),
         (
             "[bake]\nscattering_size = [8, 32, 128, 1]\n",
             "bake.scattering_size[3]",
@@ -179,6 +184,21 @@ fn every_section_rejects_values_out_of_range() {
     ] {
         let message = Scene::parse(text, "inline.toml").expect_err(text).to_string();
         assert!(message.starts_with("inline.toml:"), "{message}");
+    }
+    // The orders are "auto" or a count: anything else is refused as it is parsed, naming the
+    // key and what it accepts.
+    for text in [
+        "[bake]\nscattering_orders = \"many\"\n",
+        "[bake]\nscattering_orders = -3\n",
+    ] {
+        let message = Scene::parse(text, "inline.toml")
+            .expect_err(text)
+            .to_string();
+        assert!(
+            message.starts_with("inline.toml:2")
+                && message.contains("bake.scattering_orders = \"auto\" or a whole number"),
+            "{message}"
+        );
     }
 }
 
