@@ -524,8 +524,8 @@ fn tables_too_large_for_the_device_are_refused_before_any_allocation() {
 /// 16 × 16, at 24 directions, no answer moved by more than 0.4 %). 3a's orders are chosen by
 /// convergence (8 with the tail) and held to 7 %: what is left is the density's 24 directions
 /// against the peaked phase (48 directions: 4.2 % at worst). 3b (τ = 8) is left out: its orders
-/// converge (28 with the tail, the same answers as 120 orders without), but to +3 to +26 % of
-/// the published answers at 24 directions and −3 to +14 % at 48, the density's direction grid
+/// converge (29 with the tail, the same answers as 120 orders without), but to +3 to +26 % of
+/// the published answers at 24 directions and −2 to +15 % at 48, the density's direction grid
 /// against the peaked phase over some 30 orders (docs/bake.md, "Orders chosen by
 /// convergence"). Published figures are read from the shared data; the test skips with a
 /// message without them.

@@ -174,8 +174,8 @@ fn simpson_stays_for_the_earth_and_the_exponential_rule_takes_thick_atmospheres(
 /// take light away; and it never exceeds the light in (2 % for the flux quadrature and the
 /// tables' interpolation) unless the plan said the tables cannot answer (`bake::limits`): at
 /// these sizes τ = 20 and 50 pass the limit on the optical depth between r slices, and their
-/// conservative slabs under the low sun reflect 0.99 and 1.11 of the light in (0.90 at τ = 50
-/// with 32 μs columns and 16 directions, 0.83 with 64 columns and 32 r slices). Before the sun's
+/// conservative slabs under the low sun reflect 0.99 and 1.11 of the light in (0.89 at τ = 50
+/// with 32 μs columns and 16 directions, 0.82 with 64 columns and 32 r slices). Before the sun's
 /// path entered the exponential rule (shaders/single_scattering.wgsl) the τ = 50 slab reflected
 /// 3.4 times the light in under the low sun, and an absorbing one (ω = 0.5) 1.07.
 #[test]
