@@ -83,8 +83,12 @@ pub struct AdapterSummary {
     pub name: String,
     /// The wgpu backend (`Vulkan`, `Metal`, `Dx12`, `Gl`).
     pub backend: String,
-    /// wgpu's device type (`Cpu` for a software adapter, `DiscreteGpu`, …).
+    /// wgpu's device type (`Cpu` for a software adapter, `DiscreteGpu`, …), as reports
+    /// write it.
     pub device_type: String,
+    /// The same, as wgpu's type ([`AdapterSummary::is_software`] reads it).
+    #[serde(skip)]
+    pub kind: wgpu::DeviceType,
     /// The driver's name and version, where the backend reports them.
     pub driver: String,
 }
@@ -103,12 +107,21 @@ impl fmt::Display for AdapterSummary {
     }
 }
 
+impl AdapterSummary {
+    /// Whether the adapter runs on the CPU (lavapipe, llvmpipe, SwiftShader, WARP):
+    /// `wgpu::DeviceType::Cpu`.
+    pub fn is_software(&self) -> bool {
+        self.kind == wgpu::DeviceType::Cpu
+    }
+}
+
 impl From<&wgpu::AdapterInfo> for AdapterSummary {
     fn from(info: &wgpu::AdapterInfo) -> Self {
         AdapterSummary {
             name: info.name.clone(),
             backend: format!("{:?}", info.backend),
             device_type: format!("{:?}", info.device_type),
+            kind: info.device_type,
             driver: [info.driver.as_str(), info.driver_info.as_str()]
                 .iter()
                 .filter(|part| !part.is_empty())
@@ -219,7 +232,7 @@ impl GpuContext {
         format!(
             "adapter: {}\n  timestamp queries: {}\n  rgba32float filtering: {}\n  max 3D texture: {} texels a side\n  max storage binding: {} MiB",
             self.adapter,
-            match (capabilities.timestamp_queries, self.adapter.device_type.contains("Cpu")) {
+            match (capabilities.timestamp_queries, self.adapter.is_software()) {
                 (true, false) => "yes (GPU pass times)",
                 (true, true) => "yes, but a software adapter's: pass times by the CPU wall clock instead",
                 (false, _) => "no (CPU wall-clock times instead)",

@@ -57,7 +57,7 @@ impl Profiler {
     /// A profiler for up to `max_passes` passes per submission: GPU timestamps where the
     /// adapter has them and is a GPU, else wall-clock time ([`TimingSource`]).
     pub fn new(context: &GpuContext, max_passes: u32) -> Profiler {
-        let software = context.adapter.device_type.contains("Cpu");
+        let software = context.adapter.is_software();
         let (query_set, resolve_buffer) = if context.capabilities.timestamp_queries && !software {
             let query_set = context.device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass timestamps"),

@@ -311,11 +311,7 @@ impl Viewer {
         let mut baker = Baker::new(&context)?;
         // Short bake steps keep the window answering: one r slice of the scattering table per
         // step on a software adapter, eight on a GPU.
-        baker.set_slices_per_step(Some(if context.adapter.device_type.contains("Cpu") {
-            1
-        } else {
-            8
-        }));
+        baker.set_slices_per_step(Some(if context.adapter.is_software() { 1 } else { 8 }));
         // The transmittance pass reads the profiles from the uniform, as every other pass does:
         // compiled for each atmosphere, a dragged scale height would make its pipeline again in
         // the middle of a re-bake (one step of pipeline creation and JIT, over 150 ms on
@@ -343,7 +339,7 @@ impl Viewer {
                     .as_ref()
                     .map(|path| path.display().to_string())
                     .unwrap_or_else(|| "scene.toml".to_string()),
-                if context.adapter.device_type.contains("Cpu") {
+                if context.adapter.is_software() {
                     0.5
                 } else {
                     1.0

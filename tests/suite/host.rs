@@ -178,7 +178,7 @@ fn the_host_module_sees_the_sky_of_the_cpu_sampler_even_from_just_above_the_grou
     // lookups wrote r² − r_bottom² as (r − r_bottom)(r + r_bottom) (f32 spaces r² by 4 km² there,
     // 3 % of r² − r_bottom²); 10⁻³ leaves room for the fixed-point filter weights of a hardware
     // sampler.
-    let software = context.adapter.device_type == "Cpu";
+    let software = context.adapter.is_software();
     let tolerance = if software { 2e-5 } else { 1e-3 };
     assert!(
         worst.0 < tolerance,
