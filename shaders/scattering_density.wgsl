@@ -76,7 +76,7 @@ fn phase_sums(kind: u32, g: Number, mu: Number, sin_view: Number, cos_phi: vec4<
     return sums;
 }
 
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(MU_PER_WORKGROUP, 1, 1)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) lane: u32) {
     let size = lut.scattering_size;
     let mu_blocks = (size.z + MU_PER_WORKGROUP - 1u) / MU_PER_WORKGROUP;

@@ -4,7 +4,8 @@
 // passes with this file generated for the table and the atmosphere being baked
 // (`bake::specialise::scattering_variant_module`); these values are what validation and a
 // composition without the bake see.
-//   INVOCATIONS: a workgroup's invocations (`bake::pipelines::SCATTERING_INVOCATIONS`).
+//   INVOCATIONS: a workgroup's invocations (the bake reads it from this file:
+//     `bake::pipelines::scattering_invocations`).
 //   TEXELS_PER_INVOCATION: texels of the ν·μs row each invocation adds up, 1 to 4
 //     (`bake::pipelines::RowSplit`: the fewest that cover the row with few to spare).
 //   WITH_PHASE_RATIOS: whether some scattering constituent's phase is not its table's, so that

@@ -33,7 +33,9 @@ pub mod tables;
 
 use crate::atmosphere::Atmosphere;
 use crate::error::FieldError;
+use crate::gpu::pipeline::Extent;
 use crate::gpu::profiler::{PassTiming, Profiler};
+use crate::gpu::reflect::Resource;
 use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
 use crate::gpu::{GpuContext, GpuError};
 use crate::scene::{Precision, ScatteringOrders, Scene};
@@ -41,7 +43,7 @@ pub use convergence::{
     OrderConvergence, OrderDecision, OrderMeasure, GEOMETRIC_TAIL_MAX_RATIO,
     GEOMETRIC_TAIL_TEXEL_RATIO,
 };
-use pipelines::{BakePipelines, Pass, PassBindings};
+use pipelines::{BakePipelines, Pass};
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 use tables::{BakeTables, TableId, TableStorage};
@@ -1472,10 +1474,12 @@ impl Baker {
         // many per ν·μs row as their compiled texels per invocation need.
         let row_workgroups = self.pipelines.row_split().workgroups;
         let context_device = &context.device;
+        let texture = |id: TableId| Resource::Texture(view(id).expect("the pass's table"));
+        let buffer_resource = |id: TableId| Resource::Buffer(buffer(id));
         // The pass is the step's own (`Step::pass`, which the plan reads too).
         let pass = step.pass();
-        let mut run = |groups: (u32, u32, u32),
-                       bindings: PassBindings,
+        let mut run = |extent: Extent,
+                       resources: &[(&str, Resource)],
                        encoder: &mut wgpu::CommandEncoder|
          -> Result<(), GpuError> {
             self.pipelines.record(
@@ -1483,143 +1487,176 @@ impl Baker {
                 encoder,
                 profiler.as_deref_mut(),
                 pass.expect("a step of a compute pass"),
-                groups,
+                extent,
                 atmosphere,
                 layout_buffer,
                 layout_offset,
-                &bindings,
+                resources,
             )
         };
         match step {
-            Step::Transmittance { count, .. } => {
-                // A workgroup is 64 texels of one row.
-                run(
-                    (settings.transmittance_size[0].div_ceil(64), count, 1),
-                    PassBindings::writing(&[view(TableId::BakeTransmittance).expect("table")]),
-                    encoder,
-                )?;
-            }
+            Step::Transmittance { count, .. } => run(
+                Extent::Invocations([settings.transmittance_size[0], count, 1]),
+                &[("transmittance_out", texture(TableId::BakeTransmittance))],
+                encoder,
+            )?,
             Step::MultipleScatteringTransfer => {
-                let size = settings.transfer_size;
-                let bindings = PassBindings {
-                    transmittance: view(TableId::BakeTransmittance),
-                    buffers: vec![buffer(TableId::Transfer)],
-                    ..Default::default()
-                };
+                let [width, height] = settings.transfer_size;
                 run(
-                    (size[0].div_ceil(8), size[1].div_ceil(8), 1),
-                    bindings,
-                    encoder,
-                )?;
-            }
-            Step::SingleScattering { count, .. } => {
-                let bindings = PassBindings {
-                    transmittance: view(TableId::BakeTransmittance),
-                    textures_out: vec![
-                        view(TableId::SingleA).expect("table"),
-                        view(TableId::SingleB).expect("table"),
+                    Extent::Invocations([width, height, 1]),
+                    &[
+                        ("transmittance_table", texture(TableId::BakeTransmittance)),
+                        ("transfer_out", buffer_resource(TableId::Transfer)),
                     ],
-                    ..Default::default()
-                };
-                run((row_workgroups, mu, count), bindings, encoder)?;
+                    encoder,
+                )?
             }
+            Step::SingleScattering { count, .. } => run(
+                Extent::Workgroups([row_workgroups, mu, count]),
+                &[
+                    ("transmittance_table", texture(TableId::BakeTransmittance)),
+                    ("single_a_out", texture(TableId::SingleA)),
+                    ("single_b_out", texture(TableId::SingleB)),
+                ],
+                encoder,
+            )?,
             Step::BeginOrders => {
                 encoder.clear_buffer(buffer(TableId::MultipleSum), 0, None);
                 encoder.clear_buffer(buffer(TableId::IrradianceSum), 0, None);
             }
             Step::OrderPart { part, .. } => {
                 let order = step.order();
-                // Order n's light: single scattering for n = 2, else the delta multiple of n − 1.
-                let light = PassBindings {
-                    single_a: view(TableId::SingleA),
-                    single_b: view(TableId::SingleB),
-                    delta_multiple: if order > 2 {
-                        view(TableId::DeltaMultiple(slot(order - 1)))
-                    } else {
-                        None
-                    },
-                    ..Default::default()
-                };
-                // The ground irradiance of order n − 2, from order 3 (order 2's is the direct
+                // Order n's light: single scattering, and from n = 3 the delta multiple and the
+                // ground irradiance of order n − 1 (order 2's ground light is the direct
                 // sunlight, which its incident radiance computes from the transmittance).
-                let previous_irradiance = if order > 2 {
-                    view(TableId::DeltaIrradiance(slot(order - 1)))
-                } else {
-                    None
-                };
-                let incident = PassBindings {
-                    transmittance: view(TableId::BakeTransmittance),
-                    delta_irradiance: previous_irradiance,
-                    textures_out: vec![view(TableId::IncidentRadiance).expect("table")],
-                    ..light.clone()
-                };
-                let density = PassBindings {
-                    textures_out: vec![
-                        view(TableId::Density).expect("table"),
-                        view(TableId::IncidentRadiance).expect("table"),
-                    ],
-                    ..Default::default()
-                };
-                let irradiance = PassBindings {
-                    textures_out: vec![view(TableId::DeltaIrradiance(slot(order))).expect("table")],
-                    buffers: vec![buffer(TableId::IrradianceSum)],
-                    ..light
-                };
-                let multiple = PassBindings {
-                    transmittance: view(TableId::BakeTransmittance),
-                    density: view(TableId::Density),
-                    // Single scattering, for the sky's sum the order's change is measured against.
-                    single_a: view(TableId::SingleA),
-                    single_b: view(TableId::SingleB),
-                    textures_out: vec![view(TableId::DeltaMultiple(slot(order))).expect("table")],
-                    buffers: vec![buffer(TableId::MultipleSum), buffer(TableId::OrderSums)],
-                    ..Default::default()
-                };
-                let steps = tables::density_theta_steps(settings);
+                let mut light = vec![
+                    ("single_a_table", texture(TableId::SingleA)),
+                    ("single_b_table", texture(TableId::SingleB)),
+                ];
+                if order > 2 {
+                    light.push((
+                        "delta_multiple_table",
+                        texture(TableId::DeltaMultiple(slot(order - 1))),
+                    ));
+                }
+                let transmittance = ("transmittance_table", texture(TableId::BakeTransmittance));
                 match part {
-                    OrderPart::Incident { count, .. } => run(
-                        ((steps * steps).div_ceil(64), mu_s, count),
-                        incident,
-                        encoder,
-                    )?,
-                    OrderPart::Density { count, .. } => run(
-                        (mu.div_ceil(64) * nu.div_ceil(4), mu_s, count),
-                        density,
-                        encoder,
-                    )?,
-                    // A workgroup is 64 texels of one row.
-                    OrderPart::Irradiance { count, .. } => run(
-                        (settings.irradiance_size[0].div_ceil(64), count, 1),
-                        irradiance,
-                        encoder,
-                    )?,
-                    OrderPart::Multiple { count, .. } => {
-                        run((row_workgroups, mu, count), multiple, encoder)?
+                    OrderPart::Incident { count, .. } => {
+                        let steps = tables::density_theta_steps(settings);
+                        let mut resources = light;
+                        resources.push(transmittance);
+                        resources.push(("incident_out", texture(TableId::IncidentRadiance)));
+                        if order > 2 {
+                            resources.push((
+                                "delta_irradiance_table",
+                                texture(TableId::DeltaIrradiance(slot(order - 1))),
+                            ));
+                        }
+                        run(
+                            Extent::Invocations([steps * steps, mu_s, count]),
+                            &resources,
+                            encoder,
+                        )?
                     }
+                    OrderPart::Density { count, .. } => {
+                        // A workgroup is `@workgroup_size` μ rows of one chunk of
+                        // NU_PER_INVOCATION ν slices.
+                        let interface = self
+                            .pipelines
+                            .interface(context_device, Pass::ScatteringDensity)?;
+                        let mu_blocks = mu.div_ceil(interface.workgroup_size[0]);
+                        let nu_chunks = nu.div_ceil(interface.constant("NU_PER_INVOCATION")?);
+                        self.pipelines.record(
+                            context_device,
+                            encoder,
+                            profiler.as_deref_mut(),
+                            Pass::ScatteringDensity,
+                            Extent::Workgroups([mu_blocks * nu_chunks, mu_s, count]),
+                            atmosphere,
+                            layout_buffer,
+                            layout_offset,
+                            &[
+                                ("density_out", texture(TableId::Density)),
+                                ("incident", texture(TableId::IncidentRadiance)),
+                            ],
+                        )?
+                    }
+                    OrderPart::Irradiance { count, .. } => {
+                        let mut resources = light;
+                        resources.push((
+                            "delta_irradiance_out",
+                            texture(TableId::DeltaIrradiance(slot(order))),
+                        ));
+                        resources.push((
+                            "irradiance_accumulated",
+                            buffer_resource(TableId::IrradianceSum),
+                        ));
+                        run(
+                            Extent::Invocations([settings.irradiance_size[0], count, 1]),
+                            &resources,
+                            encoder,
+                        )?
+                    }
+                    OrderPart::Multiple { count, .. } => run(
+                        Extent::Workgroups([row_workgroups, mu, count]),
+                        &[
+                            transmittance,
+                            ("density_table", texture(TableId::Density)),
+                            // Single scattering, for the sky's sum the order's change is
+                            // measured against.
+                            ("single_a_table", texture(TableId::SingleA)),
+                            ("single_b_table", texture(TableId::SingleB)),
+                            (
+                                "delta_multiple_out",
+                                texture(TableId::DeltaMultiple(slot(order))),
+                            ),
+                            (
+                                "multiple_accumulated",
+                                buffer_resource(TableId::MultipleSum),
+                            ),
+                            ("order_sums", buffer_resource(TableId::OrderSums)),
+                        ],
+                        encoder,
+                    )?,
                 }
             }
             Step::GeometricTail { order } => {
                 // Order N's delta tables in group 2, order N − 1's in its own group.
-                let bindings = PassBindings {
-                    delta_irradiance: view(TableId::DeltaIrradiance(slot(order))),
-                    delta_multiple: view(TableId::DeltaMultiple(slot(order))),
-                    textures_out: vec![
-                        view(TableId::DeltaMultiple(slot(order - 1))).expect("table"),
-                        view(TableId::DeltaIrradiance(slot(order - 1))).expect("table"),
-                    ],
-                    buffers: vec![buffer(TableId::MultipleSum), buffer(TableId::IrradianceSum)],
-                    ..Default::default()
-                };
                 let [irradiance_width, irradiance_height] = settings.irradiance_size;
                 run(
-                    (
-                        (nu * mu_s).max(irradiance_width).div_ceil(64),
+                    Extent::Invocations([
+                        (nu * mu_s).max(irradiance_width),
                         mu.max(irradiance_height),
                         settings.scattering_size[3],
-                    ),
-                    bindings,
+                    ]),
+                    &[
+                        (
+                            "delta_irradiance_table",
+                            texture(TableId::DeltaIrradiance(slot(order))),
+                        ),
+                        (
+                            "delta_multiple_table",
+                            texture(TableId::DeltaMultiple(slot(order))),
+                        ),
+                        (
+                            "delta_multiple_previous",
+                            texture(TableId::DeltaMultiple(slot(order - 1))),
+                        ),
+                        (
+                            "delta_irradiance_previous",
+                            texture(TableId::DeltaIrradiance(slot(order - 1))),
+                        ),
+                        (
+                            "multiple_accumulated",
+                            buffer_resource(TableId::MultipleSum),
+                        ),
+                        (
+                            "irradiance_accumulated",
+                            buffer_resource(TableId::IrradianceSum),
+                        ),
+                    ],
                     encoder,
-                )?;
+                )?
             }
             Step::Publish {
                 table,

@@ -1,16 +1,21 @@
-//! The bake's compute pipelines, each created the first time a bake needs it, and the bind
-//! groups of each pass: group 0 the atmosphere, group 1 the step's layout (a dynamic offset
-//! into the bake's layout buffer), group 2 the tables the pass samples (a placeholder in the
-//! slot of a table it writes or does not read), group 3 the pass's outputs. The publish pass has
-//! a group of its own (source and published texture).
+//! The bake's compute passes: each declared once, by its WGSL file and entry point
+//! ([`Pass`]), its bind group layouts, binding order and workgroup size read from the composed
+//! shader (`gpu::reflect`), its pipelines cached by what they are composed with
+//! ([`PassKey`]). A step binds resources by their WGSL names: group 0 the atmosphere, group 1
+//! the step's layout (at a dynamic offset into the bake's layout buffer), group 2 the tables the
+//! pass samples (a one-texel placeholder in the slot of one it writes), group 3 the pass's own
+//! outputs. The publish pass has a group of its own (source and published texture).
 
+use crate::gpu::pipeline::{ComputePassPipeline, Extent, PassSource};
 use crate::gpu::profiler::Profiler;
-use crate::gpu::uniforms::AtmosphereBuffers;
-use crate::gpu::{self, GpuError, TablePassLayouts};
+use crate::gpu::reflect::{Resource, ShaderInterface};
+use crate::gpu::shader::Composition;
+use crate::gpu::uniforms::{AtmosphereBuffers, LutLayoutGpu};
+use crate::gpu::{self, GpuError};
 use crate::scene::Precision;
 
 /// The bake passes, each one WGSL file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Pass {
     Transmittance,
     SingleScattering,
@@ -20,23 +25,13 @@ pub enum Pass {
     MultipleScattering,
     MultipleScatteringTransfer,
     GeometricTail,
+    /// The copy of a final table into its published texture (entry points `publish_2d`,
+    /// `publish_3d`).
+    Publish,
 }
 
 /// The label of the publish pass, which copies a final table into its published texture.
 pub const PUBLISH_PASS: &str = "publish";
-
-/// One binding of a pass's own group (group 3, in binding order): what it writes, and a texture
-/// it reads that is no table of group 2 (a texture rather than a storage buffer: lavapipe reads a
-/// storage buffer lane by lane, and the density pass's reads of the incident field from one took
-/// most of its time, docs/bench/speed/incident-texture.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Output {
-    Texture2d,
-    Texture3d,
-    Buffer,
-    ReadTexture2d,
-    ReadTexture3d,
-}
 
 impl Pass {
     /// The pass's name in reports and plans, and its shader file.
@@ -50,52 +45,47 @@ impl Pass {
             Pass::MultipleScattering => "multiple_scattering",
             Pass::MultipleScatteringTransfer => "multiple_scattering_transfer",
             Pass::GeometricTail => "geometric_tail",
+            Pass::Publish => PUBLISH_PASS,
         }
     }
 
-    fn outputs(&self) -> &'static [Output] {
-        match self {
-            Pass::Transmittance => &[Output::Texture2d],
-            Pass::SingleScattering => &[Output::Texture3d, Output::Texture3d],
-            Pass::IncidentRadiance => &[Output::Texture3d],
-            Pass::ScatteringDensity => &[Output::Texture3d, Output::ReadTexture3d],
-            Pass::IndirectIrradiance => &[Output::Texture2d, Output::Buffer],
-            Pass::MultipleScattering => &[Output::Texture3d, Output::Buffer, Output::Buffer],
-            Pass::MultipleScatteringTransfer => &[Output::Buffer],
-            Pass::GeometricTail => &[
-                Output::ReadTexture3d,
-                Output::ReadTexture2d,
-                Output::Buffer,
-                Output::Buffer,
-            ],
-        }
+    /// Its shader file in `shaders/`.
+    pub fn file(&self) -> String {
+        format!("{}.wgsl", self.name())
     }
 }
 
-/// What a pass reads and writes: the tables of group 2 (None: the placeholder) and its own group
-/// 3 (its textures, then its buffers, in binding order: `textures_out` are those it writes and,
-/// for the density pass, the incident field it reads).
-#[derive(Clone, Default)]
-pub struct PassBindings<'a> {
-    pub transmittance: Option<&'a wgpu::TextureView>,
-    pub delta_irradiance: Option<&'a wgpu::TextureView>,
-    pub single_a: Option<&'a wgpu::TextureView>,
-    pub single_b: Option<&'a wgpu::TextureView>,
-    pub delta_multiple: Option<&'a wgpu::TextureView>,
-    pub density: Option<&'a wgpu::TextureView>,
-    pub textures_out: Vec<&'a wgpu::TextureView>,
-    pub buffers: Vec<&'a wgpu::Buffer>,
+/// What a pipeline is compiled from: its pass and entry point, the module choices, and the
+/// generated modules composed in (the atmosphere's specialised modules, the scattering variant).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct PassKey {
+    /// The pass.
+    pub pass: Pass,
+    /// Its entry point.
+    pub entry_point: &'static str,
+    /// Module choices (filtering, the publish pass's format).
+    pub composition: Composition,
+    /// (file, text) of each generated module.
+    pub generated: Vec<(&'static str, String)>,
 }
 
-impl<'a> PassBindings<'a> {
-    /// A pass that reads no table and writes `textures`.
-    pub fn writing(textures: &[&'a wgpu::TextureView]) -> PassBindings<'a> {
-        PassBindings {
-            textures_out: textures.to_vec(),
-            ..Default::default()
-        }
-    }
-}
+/// Variants of one pass's entry point kept compiled: a viewer that moves between a few
+/// atmospheres finds theirs again, one that moves through many does not keep them all.
+pub const VARIANTS_KEPT_PER_PASS: usize = 4;
+
+/// The names of the tables of group 2 (`shaders/common/lut_tables.wgsl`), and whether each is
+/// 2D: a pass that samples one it is not given sees a one-texel placeholder.
+const TABLE_NAMES: [(&str, bool); 6] = [
+    ("transmittance_table", true),
+    ("delta_irradiance_table", true),
+    ("single_a_table", false),
+    ("single_b_table", false),
+    ("delta_multiple_table", false),
+    ("density_table", false),
+];
+
+/// The name of the tables' sampler (`shaders/common/table_filtering.wgsl`).
+const TABLE_SAMPLER: &str = "table_sampler";
 
 /// Where a published table comes from.
 pub enum PublishSource<'a> {
@@ -121,17 +111,11 @@ struct PublishParamsGpu {
 }
 
 pub struct BakePipelines {
-    atmosphere_layout: wgpu::BindGroupLayout,
-    lut_layout: wgpu::BindGroupLayout,
-    tables_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
-    passes: Vec<(Pass, wgpu::BindGroupLayout, wgpu::ComputePipeline)>,
-    /// The publish pipelines made so far: (3D, precision) → layout and pipeline.
-    publish: Vec<(
-        (bool, Precision),
-        wgpu::BindGroupLayout,
-        wgpu::ComputePipeline,
-    )>,
+    /// The pipelines compiled so far, the most recently used last.
+    compiled: Vec<(PassKey, ComputePassPipeline)>,
+    /// Pipelines compiled in all (a cached one found again is not counted).
+    created: usize,
     placeholder_2d: wgpu::TextureView,
     placeholder_3d: wgpu::TextureView,
     placeholder_buffer: wgpu::Buffer,
@@ -154,7 +138,7 @@ pub struct BakePipelines {
 }
 
 /// How the single- and multiple-scattering passes cover one ν·μs row of the scattering table (the
-/// texels of one view ray): workgroups of [`SCATTERING_INVOCATIONS`] invocations, each adding up
+/// texels of one view ray): workgroups of [`scattering_invocations`] invocations, each adding up
 /// `texels_per_invocation` texels (`TEXELS_PER_INVOCATION` of the generated
 /// `common/scattering_variant.wgsl`, 1 to 4) over the ray's samples, which it evaluates once for
 /// all of them.
@@ -166,9 +150,30 @@ pub struct RowSplit {
     pub texels_per_invocation: u32,
 }
 
-/// Invocations of a single- or multiple-scattering workgroup (`INVOCATIONS` of the generated
-/// `common/scattering_variant.wgsl`).
-pub const SCATTERING_INVOCATIONS: u32 = 64;
+/// Invocations of a single- or multiple-scattering workgroup: `INVOCATIONS` of
+/// `shaders/common/scattering_variant.wgsl`, read from the file (the generated variant of each
+/// bake keeps it).
+pub fn scattering_invocations() -> u32 {
+    static INVOCATIONS: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
+    *INVOCATIONS.get_or_init(|| {
+        let composed = crate::gpu::shader::compose(super::specialise::SCATTERING_VARIANT_FILE)
+            .expect("the scattering variant is an embedded shader");
+        let module = naga::front::wgsl::parse_str(&composed.source)
+            .expect("the scattering variant parses (the shader test validates it)");
+        let invocations = module
+            .constants
+            .iter()
+            .find_map(|(_, constant)| {
+                (constant.name.as_deref() == Some("INVOCATIONS")).then_some(constant.init)
+            })
+            .and_then(|init| match module.global_expressions[init] {
+                naga::Expression::Literal(naga::Literal::U32(value)) => Some(value),
+                _ => None,
+            })
+            .expect("common/scattering_variant.wgsl declares const INVOCATIONS: u32");
+        invocations
+    })
+}
 
 /// The most texels an invocation of those passes adds up: more measured slower on lavapipe
 /// (eight over 32 invocations, sixteen over 16: docs/bench/speed/scattering-passes.md).
@@ -177,15 +182,14 @@ pub const MAX_TEXELS_PER_INVOCATION: u32 = 4;
 impl RowSplit {
     /// The fewest workgroups of at most four texels an invocation that cover `row` texels, with
     /// the texels per invocation then as few as cover it: 256 → 1 × 4, 128 → 1 × 2, 512 → 2 × 4,
-    /// 320 → 2 × 3.
+    /// 320 → 2 × 3 (at 64 invocations a workgroup).
     pub fn of_row(row: u32) -> RowSplit {
-        let workgroups = row
-            .div_ceil(SCATTERING_INVOCATIONS * MAX_TEXELS_PER_INVOCATION)
-            .max(1);
+        let invocations = scattering_invocations();
+        let workgroups = row.div_ceil(invocations * MAX_TEXELS_PER_INVOCATION).max(1);
         RowSplit {
             workgroups,
             texels_per_invocation: row
-                .div_ceil(SCATTERING_INVOCATIONS * workgroups)
+                .div_ceil(invocations * workgroups)
                 .clamp(1, MAX_TEXELS_PER_INVOCATION),
         }
     }
@@ -193,27 +197,6 @@ impl RowSplit {
 
 impl BakePipelines {
     pub fn new(device: &wgpu::Device) -> BakePipelines {
-        let TablePassLayouts {
-            atmosphere: atmosphere_layout,
-            tables: tables_layout,
-            ..
-        } = TablePassLayouts::new(device);
-        // The bake binds each step's layout at its offset in one buffer.
-        let lut_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("bake layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: true,
-                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<
-                        crate::gpu::uniforms::LutLayoutGpu,
-                    >() as u64),
-                },
-                count: None,
-            }],
-        });
         let placeholder_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("placeholder buffer"),
             size: 16,
@@ -221,12 +204,9 @@ impl BakePipelines {
             mapped_at_creation: false,
         });
         BakePipelines {
-            atmosphere_layout,
-            lut_layout,
-            tables_layout,
             sampler: gpu::table_sampler(device),
-            passes: Vec::new(),
-            publish: Vec::new(),
+            compiled: Vec::new(),
+            created: 0,
             placeholder_2d: gpu::placeholder_texture(device, wgpu::TextureDimension::D2),
             placeholder_3d: gpu::placeholder_texture(device, wgpu::TextureDimension::D3),
             placeholder_buffer,
@@ -241,27 +221,17 @@ impl BakePipelines {
     /// Compiles the single-scattering pass with the phase ratios of its constituents whose phase
     /// is not their table's, or without (`WITH_PHASE_RATIOS`), and both scattering
     /// passes for rows of `row` texels ([`RowSplit::of_row`]) and with the exponential
-    /// Simpson's rule or Simpson's (`EXPONENTIAL_QUADRATURE`); a pipeline is made again when
-    /// what it was compiled for changed.
+    /// Simpson's rule or Simpson's (`EXPONENTIAL_QUADRATURE`) from now on: each is part of the
+    /// passes' [`PassKey`].
     pub fn set_scattering_variant(
         &mut self,
         phase_ratios: bool,
         row: u32,
         exponential_quadrature: bool,
     ) {
-        let row_split = RowSplit::of_row(row);
-        if row_split != self.row_split || exponential_quadrature != self.exponential_quadrature {
-            self.exponential_quadrature = exponential_quadrature;
-            self.passes.retain(|(pass, _, _)| {
-                !matches!(pass, Pass::SingleScattering | Pass::MultipleScattering)
-            });
-            self.row_split = row_split;
-        }
-        if phase_ratios != self.phase_ratios {
-            self.passes
-                .retain(|(pass, _, _)| *pass != Pass::SingleScattering);
-            self.phase_ratios = phase_ratios;
-        }
+        self.row_split = RowSplit::of_row(row);
+        self.exponential_quadrature = exponential_quadrature;
+        self.phase_ratios = phase_ratios;
     }
 
     /// How the scattering passes compiled now cover a row.
@@ -271,105 +241,116 @@ impl BakePipelines {
 
     /// Composes the transmittance pass with `extinction` and the single-scattering pass with
     /// `scattering` from now on (`specialise::extinction_module` and
-    /// `specialise::scattering_module`; empty: the general files); a pipeline is made again when
-    /// its text changed.
+    /// `specialise::scattering_module`; empty: the general files).
     pub fn set_atmosphere_modules(&mut self, extinction: String, scattering: String) {
-        if extinction != self.extinction_module {
-            self.passes
-                .retain(|(pass, _, _)| *pass != Pass::Transmittance);
-            self.extinction_module = extinction;
-        }
-        if scattering != self.scattering_module {
-            self.passes
-                .retain(|(pass, _, _)| *pass != Pass::SingleScattering);
-            self.scattering_module = scattering;
-        }
+        self.extinction_module = extinction;
+        self.scattering_module = scattering;
     }
 
-    /// Number of pipelines created so far.
+    /// Number of pipelines compiled so far.
     pub fn count(&self) -> usize {
-        self.passes.len() + self.publish.len()
+        self.created
     }
 
-    fn pass_pipeline(&mut self, device: &wgpu::Device, pass: Pass) -> Result<usize, GpuError> {
-        if let Some(index) = self
-            .passes
-            .iter()
-            .position(|(candidate, _, _)| *candidate == pass)
-        {
-            return Ok(index);
-        }
-        let entries: Vec<wgpu::BindGroupLayoutEntry> = pass
-            .outputs()
-            .iter()
-            .enumerate()
-            .map(|(binding, output)| match output {
-                Output::Texture2d => gpu::storage_texture_entry(
-                    binding as u32,
-                    wgpu::TextureFormat::Rgba32Float,
-                    wgpu::TextureViewDimension::D2,
-                ),
-                Output::Texture3d => gpu::storage_texture_entry(
-                    binding as u32,
-                    wgpu::TextureFormat::Rgba32Float,
-                    wgpu::TextureViewDimension::D3,
-                ),
-                Output::Buffer => gpu::storage_entry(binding as u32, false),
-                Output::ReadTexture2d => {
-                    gpu::loaded_texture_entry(binding as u32, wgpu::TextureViewDimension::D2)
-                }
-                Output::ReadTexture3d => {
-                    gpu::loaded_texture_entry(binding as u32, wgpu::TextureViewDimension::D3)
-                }
-            })
-            .collect();
-        let outputs = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(pass.name()),
-            entries: &entries,
-        });
-        let layouts = [
-            &self.atmosphere_layout,
-            &self.lut_layout,
-            &self.tables_layout,
-            &outputs,
-        ];
-        let name = format!("{}.wgsl", pass.name());
-        let variant = super::specialise::scattering_variant_module(
-            self.row_split.texels_per_invocation,
-            self.phase_ratios,
-            self.exponential_quadrature,
-        );
-        let mut generated: Vec<(&str, &str)> = Vec::new();
+    /// The key of `pass`'s `entry_point` as the bake composes it now.
+    fn key(&self, device: &wgpu::Device, pass: Pass, entry_point: &'static str) -> PassKey {
+        let mut generated: Vec<(&'static str, String)> = Vec::new();
         if pass == Pass::Transmittance && !self.extinction_module.is_empty() {
             generated.push((
                 super::specialise::EXTINCTION_FILE,
-                self.extinction_module.as_str(),
+                self.extinction_module.clone(),
             ));
         }
         if pass == Pass::SingleScattering && !self.scattering_module.is_empty() {
             generated.push((
                 super::specialise::SCATTERING_FILE,
-                self.scattering_module.as_str(),
+                self.scattering_module.clone(),
             ));
         }
         if matches!(pass, Pass::SingleScattering | Pass::MultipleScattering) {
-            generated.push((super::specialise::SCATTERING_VARIANT_FILE, variant.as_str()));
+            // Only the single-scattering pass has a phase ratios' loop.
+            let phase_ratios = self.phase_ratios && pass == Pass::SingleScattering;
+            generated.push((
+                super::specialise::SCATTERING_VARIANT_FILE,
+                super::specialise::scattering_variant_module(
+                    self.row_split.texels_per_invocation,
+                    phase_ratios,
+                    self.exponential_quadrature,
+                ),
+            ));
         }
-        let pipeline = gpu::compute_pipeline_composed(
-            device,
-            &name,
-            "main",
-            &layouts,
-            &[],
-            gpu::shader::Composition::for_device(device),
-            &generated,
-        )?;
-        self.passes.push((pass, outputs, pipeline));
-        Ok(self.passes.len() - 1)
+        PassKey {
+            pass,
+            entry_point,
+            composition: Composition::for_device(device),
+            generated,
+        }
     }
 
-    /// Records `pass` into `encoder` as one compute pass of `groups` workgroups, timed by
-    /// `profiler` when given; the step's layout is at `layout_offset` in `layout_buffer`.
+    /// The compiled pipeline of `key`: from the cache, else compiled (and the oldest variant of
+    /// the same entry point dropped past [`VARIANTS_KEPT_PER_PASS`]).
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        key: PassKey,
+    ) -> Result<&ComputePassPipeline, GpuError> {
+        if let Some(index) = self.compiled.iter().position(|(cached, _)| *cached == key) {
+            let found = self.compiled.remove(index);
+            self.compiled.push(found);
+        } else {
+            let generated: Vec<(&str, &str)> = key
+                .generated
+                .iter()
+                .map(|(file, text)| (*file, text.as_str()))
+                .collect();
+            let file = key.pass.file();
+            let pipeline = ComputePassPipeline::new(
+                device,
+                PassSource {
+                    file: &file,
+                    entry_point: key.entry_point,
+                    composition: key.composition,
+                    generated: &generated,
+                    dynamic: &["lut"],
+                },
+            )?;
+            self.created += 1;
+            let same_entry =
+                |cached: &PassKey| cached.pass == key.pass && cached.entry_point == key.entry_point;
+            if self
+                .compiled
+                .iter()
+                .filter(|(cached, _)| same_entry(cached))
+                .count()
+                >= VARIANTS_KEPT_PER_PASS
+            {
+                let oldest = self
+                    .compiled
+                    .iter()
+                    .position(|(cached, _)| same_entry(cached))
+                    .expect("counted above");
+                self.compiled.remove(oldest);
+            }
+            self.compiled.push((key, pipeline));
+        }
+        Ok(&self.compiled.last().expect("pushed above").1)
+    }
+
+    /// What `pass`'s shader declares, as the bake composes it now (its workgroup size and
+    /// constants give a step its extent).
+    pub fn interface(
+        &mut self,
+        device: &wgpu::Device,
+        pass: Pass,
+    ) -> Result<&ShaderInterface, GpuError> {
+        let key = self.key(device, pass, "main");
+        Ok(&self.pipeline(device, key)?.interface)
+    }
+
+    /// Records `pass` into `encoder` as one compute pass over `extent`, timed by `profiler` when
+    /// given, binding `resources` by their WGSL names: the atmosphere as `atmosphere`, the step's
+    /// layout as `lut` at `layout_offset` in `layout_buffer`, the tables' sampler, and a
+    /// placeholder for each table of group 2 the pass samples but is not given.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &mut self,
@@ -377,148 +358,45 @@ impl BakePipelines {
         encoder: &mut wgpu::CommandEncoder,
         profiler: Option<&mut Profiler>,
         pass: Pass,
-        groups: (u32, u32, u32),
+        extent: Extent,
         atmosphere: &AtmosphereBuffers,
         layout_buffer: &wgpu::Buffer,
         layout_offset: u32,
-        bindings: &PassBindings,
+        resources: &[(&str, Resource)],
     ) -> Result<(), GpuError> {
-        let index = self.pass_pipeline(device, pass)?;
-        let (_, outputs_layout, pipeline) = &self.passes[index];
-        fn texture<'t>(
-            view: Option<&'t wgpu::TextureView>,
-            placeholder: &'t wgpu::TextureView,
-        ) -> wgpu::BindingResource<'t> {
-            wgpu::BindingResource::TextureView(view.unwrap_or(placeholder))
+        let key = self.key(device, pass, "main");
+        // Taken out of self while recording, so that the placeholders can be borrowed.
+        self.pipeline(device, key)?;
+        let (key, pipeline) = self.compiled.pop().expect("found or compiled above");
+        let mut bound: Vec<(&str, Resource)> = resources.to_vec();
+        bound.push(("atmosphere", Resource::Buffer(&atmosphere.params)));
+        bound.push((
+            "lut",
+            Resource::BufferWindow {
+                buffer: layout_buffer,
+                size: std::mem::size_of::<LutLayoutGpu>() as u64,
+            },
+        ));
+        bound.push((TABLE_SAMPLER, Resource::Sampler(&self.sampler)));
+        for (name, two_d) in TABLE_NAMES {
+            let placeholder = if two_d {
+                &self.placeholder_2d
+            } else {
+                &self.placeholder_3d
+            };
+            bound.push((name, Resource::Texture(placeholder)));
         }
-        let table_entries = [
-            texture(bindings.transmittance, &self.placeholder_2d),
-            texture(bindings.delta_irradiance, &self.placeholder_2d),
-            texture(bindings.single_a, &self.placeholder_3d),
-            texture(bindings.single_b, &self.placeholder_3d),
-            texture(bindings.delta_multiple, &self.placeholder_3d),
-            texture(bindings.density, &self.placeholder_3d),
-            wgpu::BindingResource::Sampler(&self.sampler),
-        ];
-        let entries: Vec<wgpu::BindGroupEntry> = table_entries
-            .into_iter()
-            .enumerate()
-            .map(|(binding, resource)| wgpu::BindGroupEntry {
-                binding: binding as u32,
-                resource,
-            })
-            .collect();
-        let tables = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("tables"),
-            layout: &self.tables_layout,
-            entries: &entries,
-        });
-        let output_resources: Vec<wgpu::BindingResource> = bindings
-            .textures_out
-            .iter()
-            .map(|view| wgpu::BindingResource::TextureView(view))
-            .chain(
-                bindings
-                    .buffers
-                    .iter()
-                    .map(|buffer| buffer.as_entire_binding()),
-            )
-            .collect();
-        assert_eq!(
-            output_resources.len(),
-            pass.outputs().len(),
-            "{}: the outputs its shader declares",
-            pass.name()
-        );
-        let output_entries: Vec<wgpu::BindGroupEntry> = output_resources
-            .into_iter()
-            .enumerate()
-            .map(|(binding, resource)| wgpu::BindGroupEntry {
-                binding: binding as u32,
-                resource,
-            })
-            .collect();
-        let outputs = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("outputs"),
-            layout: outputs_layout,
-            entries: &output_entries,
-        });
-        let atmosphere_group = atmosphere.bind_group(device, &self.atmosphere_layout);
-        let lut_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("bake layout"),
-            layout: &self.lut_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: layout_buffer,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<
-                        crate::gpu::uniforms::LutLayoutGpu,
-                    >() as u64),
-                }),
-            }],
-        });
         let mut compute = begin_pass(encoder, profiler, pass.name());
-        compute.set_pipeline(pipeline);
-        compute.set_bind_group(0, &atmosphere_group, &[]);
-        compute.set_bind_group(1, &lut_group, &[layout_offset]);
-        compute.set_bind_group(2, &tables, &[]);
-        compute.set_bind_group(3, &outputs, &[]);
-        compute.dispatch_workgroups(groups.0, groups.1, groups.2);
-        Ok(())
-    }
-
-    fn publish_pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        three_d: bool,
-        precision: Precision,
-    ) -> Result<usize, GpuError> {
-        if let Some(index) = self
-            .publish
-            .iter()
-            .position(|(key, _, _)| *key == (three_d, precision))
-        {
-            return Ok(index);
-        }
-        let format = super::tables::format_of(precision);
-        let mut entries = vec![gpu::uniform_entry(0), gpu::storage_entry(4, true)];
-        if three_d {
-            entries.push(gpu::loaded_texture_entry(2, wgpu::TextureViewDimension::D3));
-            entries.push(gpu::loaded_texture_entry(3, wgpu::TextureViewDimension::D3));
-            entries.push(gpu::storage_texture_entry(
-                6,
-                format,
-                wgpu::TextureViewDimension::D3,
-            ));
-        } else {
-            entries.push(gpu::loaded_texture_entry(1, wgpu::TextureViewDimension::D2));
-            entries.push(gpu::storage_texture_entry(
-                5,
-                format,
-                wgpu::TextureViewDimension::D2,
-            ));
-        }
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(PUBLISH_PASS),
-            entries: &entries,
-        });
-        let composition = crate::gpu::shader::Composition {
-            published: precision,
-            ..crate::gpu::shader::Composition::for_device(device)
-        };
-        let entry_point = if three_d { "publish_3d" } else { "publish_2d" };
-        let pipeline = gpu::compute_pipeline_composed(
+        let recorded = pipeline.dispatch(
             device,
-            "publish.wgsl",
-            entry_point,
-            &[&layout],
-            &[],
-            composition,
-            &[],
-        )?;
-        self.publish.push(((three_d, precision), layout, pipeline));
-        Ok(self.publish.len() - 1)
+            &mut compute,
+            &bound,
+            &[("lut", layout_offset)],
+            extent,
+        );
+        drop(compute);
+        self.compiled.push((key, pipeline));
+        recorded
     }
 
     /// Records the copy of `source` into the published texture `target` (`extent` texels from
@@ -536,8 +414,16 @@ impl BakePipelines {
         three_d: bool,
         precision: Precision,
     ) -> Result<(), GpuError> {
-        let index = self.publish_pipeline(device, three_d, precision)?;
-        let (_, layout, pipeline) = &self.publish[index];
+        let entry_point = if three_d { "publish_3d" } else { "publish_2d" };
+        let key = PassKey {
+            composition: Composition {
+                published: precision,
+                ..Composition::for_device(device)
+            },
+            ..self.key(device, Pass::Publish, entry_point)
+        };
+        self.pipeline(device, key)?;
+        let (key, pipeline) = self.compiled.pop().expect("found or compiled above");
         let (from_buffer, second_alpha) = match source {
             PublishSource::Buffer(_) => (1, 0),
             PublishSource::Texture3d { alpha: Some(_), .. } => (0, 1),
@@ -560,59 +446,41 @@ impl BakePipelines {
             PublishSource::Buffer(buffer) => buffer,
             _ => &self.placeholder_buffer,
         };
-        let mut entries = vec![
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: params_buffer.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 4,
-                resource: source_buffer.as_entire_binding(),
-            },
+        let (texture_2d, texture_3d, alpha) = match source {
+            PublishSource::Texture2d(texture) => {
+                (*texture, &self.placeholder_3d, &self.placeholder_3d)
+            }
+            PublishSource::Texture3d { texture, alpha } => (
+                &self.placeholder_2d,
+                *texture,
+                alpha.unwrap_or(&self.placeholder_3d),
+            ),
+            PublishSource::Buffer(_) => (
+                &self.placeholder_2d,
+                &self.placeholder_3d,
+                &self.placeholder_3d,
+            ),
+        };
+        let resources = [
+            ("publish", Resource::Buffer(&params_buffer)),
+            ("source_buffer", Resource::Buffer(source_buffer)),
+            ("source_2d", Resource::Texture(texture_2d)),
+            ("source_3d", Resource::Texture(texture_3d)),
+            ("second_3d", Resource::Texture(alpha)),
+            ("published_2d", Resource::Texture(target)),
+            ("published_3d", Resource::Texture(target)),
         ];
-        if three_d {
-            let (texture, alpha) = match source {
-                PublishSource::Texture3d { texture, alpha } => {
-                    (*texture, alpha.unwrap_or(&self.placeholder_3d))
-                }
-                _ => (&self.placeholder_3d, &self.placeholder_3d),
-            };
-            entries.push(wgpu::BindGroupEntry {
-                binding: 2,
-                resource: wgpu::BindingResource::TextureView(texture),
-            });
-            entries.push(wgpu::BindGroupEntry {
-                binding: 3,
-                resource: wgpu::BindingResource::TextureView(alpha),
-            });
-            entries.push(wgpu::BindGroupEntry {
-                binding: 6,
-                resource: wgpu::BindingResource::TextureView(target),
-            });
-        } else {
-            let texture = match source {
-                PublishSource::Texture2d(texture) => *texture,
-                _ => &self.placeholder_2d,
-            };
-            entries.push(wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::TextureView(texture),
-            });
-            entries.push(wgpu::BindGroupEntry {
-                binding: 5,
-                resource: wgpu::BindingResource::TextureView(target),
-            });
-        }
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(PUBLISH_PASS),
-            layout,
-            entries: &entries,
-        });
         let mut compute = begin_pass(encoder, profiler, PUBLISH_PASS);
-        compute.set_pipeline(pipeline);
-        compute.set_bind_group(0, &group, &[]);
-        compute.dispatch_workgroups(extent[0].div_ceil(8), extent[1].div_ceil(8), extent[2]);
-        Ok(())
+        let recorded = pipeline.dispatch(
+            device,
+            &mut compute,
+            &resources,
+            &[],
+            Extent::Invocations(extent),
+        );
+        drop(compute);
+        self.compiled.push((key, pipeline));
+        recorded
     }
 }
 

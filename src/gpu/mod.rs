@@ -6,8 +6,10 @@
 //! `wgpu::Device` and `Queue` hands them in through [`GpuContext::from_device`].
 
 pub mod half;
+pub mod pipeline;
 pub mod profiler;
 pub mod readback;
+pub mod reflect;
 pub mod selftest;
 pub mod shader;
 pub mod uniforms;
@@ -54,6 +56,15 @@ pub enum GpuError {
     #[error("{0}")]
     /// Orders chosen by convergence reached their ceiling unconverged (`bake::convergence`).
     OrdersDidNotConverge(crate::error::FieldError),
+    #[error("pass {pass}: {message}")]
+    /// A pass's interface, read from its shader, does not fit what a caller binds
+    /// ([`reflect::ShaderInterface`]).
+    Interface {
+        /// The pass (its entry point or label).
+        pass: String,
+        /// What does not fit.
+        message: String,
+    },
     #[error("no tables: nothing has been baked yet")]
     /// Tables were asked for before any bake.
     NotBaked,

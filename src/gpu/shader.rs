@@ -258,6 +258,14 @@ impl ComposedShader {
 
     /// Parses and validates the composed source with naga, as wgpu will.
     pub fn validate(&self) -> Result<naga::Module, ShaderError> {
+        self.validate_with_info().map(|(module, _)| module)
+    }
+
+    /// [`ComposedShader::validate`], with what the validator found out about each function
+    /// (the globals each entry point uses, the textures it samples: `gpu::reflect`).
+    pub fn validate_with_info(
+        &self,
+    ) -> Result<(naga::Module, naga::valid::ModuleInfo), ShaderError> {
         let module = naga::front::wgsl::parse_str(&self.source).map_err(|error| {
             let line = error
                 .location(&self.source)
@@ -274,7 +282,7 @@ impl ComposedShader {
             naga::valid::ValidationFlags::all(),
             naga::valid::Capabilities::all(),
         );
-        validator.validate(&module).map_err(|error| {
+        let info = validator.validate(&module).map_err(|error| {
             let line = error
                 .location(&self.source)
                 .map(|location| location.line_number as usize)
@@ -286,7 +294,7 @@ impl ComposedShader {
                 message: error.emit_to_string(&self.source),
             }
         })?;
-        Ok(module)
+        Ok((module, info))
     }
 }
 

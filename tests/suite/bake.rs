@@ -264,6 +264,8 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     settings.scattering_orders = 3;
     let atmosphere = earth();
     let first = baker.bake(&context, &atmosphere, &settings).unwrap();
+    // Seven bake passes and the two f32 publish passes (2D and 3D).
+    assert_eq!(baker.pipelines_created(), 9);
     assert_eq!(
         first.nodes(),
         [
@@ -358,8 +360,14 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     }
     assert_eq!(steps, expected);
     assert!(!baker.is_baking());
-    // Seven bake passes and the two f32 publish passes (2D and 3D).
-    assert_eq!(baker.pipelines_created(), 9);
+    // Seven bake passes and the two f32 publish passes (2D and 3D), then a variant of each pass
+    // composed with a module of the atmosphere that changed (the Mie amount's).
+    let compiled = baker.pipelines_created();
+    assert!(compiled > 9, "{compiled}");
+    // Variants are cached by what they are composed with: the earlier atmosphere again compiles
+    // nothing.
+    baker.bake(&context, &mie_g, &settings).unwrap();
+    assert_eq!(baker.pipelines_created(), compiled);
 }
 
 #[test]

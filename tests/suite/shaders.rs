@@ -295,3 +295,156 @@ fn the_earth_scattering_module_sums_rayleigh_in_table_a_and_mie_in_table_b() {
         );
     }
 }
+
+/// The interface of entry point `entry` of `file` as the pipelines read it (sampler filtering).
+fn interface_of(file: &str, entry: &str) -> skylut::gpu::reflect::ShaderInterface {
+    let composed =
+        skylut::gpu::shader::compose_for(file, skylut::gpu::shader::Composition::default())
+            .unwrap();
+    let (module, info) = composed.validate_with_info().unwrap();
+    skylut::gpu::reflect::ShaderInterface::of(
+        &module,
+        &info,
+        entry,
+        wgpu::ShaderStages::COMPUTE,
+        &["lut"],
+    )
+    .unwrap()
+}
+
+/// The names of group `group`'s bindings, in binding order.
+fn names(interface: &skylut::gpu::reflect::ShaderInterface, group: u32) -> Vec<&str> {
+    interface.groups[&group]
+        .iter()
+        .map(|binding| binding.name.as_str())
+        .collect()
+}
+
+fn texture_is_filterable(
+    interface: &skylut::gpu::reflect::ShaderInterface,
+    name: &str,
+) -> Option<bool> {
+    interface
+        .groups
+        .values()
+        .flatten()
+        .find(|binding| binding.name == name)
+        .map(|binding| match binding.entry.ty {
+            wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable },
+                ..
+            } => filterable,
+            ref other => panic!("{name}: not a float texture: {other:?}"),
+        })
+}
+
+#[test]
+fn each_pass_interface_is_read_from_its_shader() {
+    // The bake's passes: their outputs, in binding order, are what the WGSL declares.
+    let transmittance = interface_of("transmittance.wgsl", "main");
+    assert_eq!(transmittance.workgroup_size, [64, 1, 1]);
+    assert_eq!(names(&transmittance, 3), ["transmittance_out"]);
+    assert!(
+        !transmittance.groups.contains_key(&2),
+        "the transmittance pass samples no table"
+    );
+    assert!(matches!(
+        transmittance.groups[&3][0].entry.ty,
+        wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format: wgpu::TextureFormat::Rgba32Float,
+            view_dimension: wgpu::TextureViewDimension::D2,
+        }
+    ));
+    // The step's layout is a uniform at a dynamic offset of its own size.
+    match transmittance.groups[&1][0].entry.ty {
+        wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: true,
+            min_binding_size: Some(size),
+        } => assert_eq!(
+            size.get(),
+            std::mem::size_of::<skylut::gpu::uniforms::LutLayoutGpu>() as u64
+        ),
+        ref other => panic!("lut: {other:?}"),
+    }
+
+    let multiple = interface_of("multiple_scattering.wgsl", "main");
+    assert_eq!(
+        names(&multiple, 3),
+        ["delta_multiple_out", "multiple_accumulated", "order_sums"]
+    );
+    // Tables sampled through the sampler are filterable; the incident field the density pass
+    // loads texel by texel is not.
+    assert_eq!(
+        texture_is_filterable(&multiple, "density_table"),
+        Some(true)
+    );
+    let density = interface_of("scattering_density.wgsl", "main");
+    assert_eq!(names(&density, 3), ["density_out", "incident"]);
+    assert_eq!(texture_is_filterable(&density, "incident"), Some(false));
+    // The density pass's workgroup is its MU_PER_WORKGROUP rows (the bake reads both).
+    assert_eq!(
+        density.workgroup_size[0],
+        density.constant("MU_PER_WORKGROUP").unwrap()
+    );
+    assert_eq!(density.constant("NU_PER_INVOCATION").unwrap(), 4);
+    assert!(density.constant("NO_SUCH_CONSTANT").is_err());
+
+    // The publish pass: one group, its 2D entry point binding no 3D texture.
+    let publish_2d = interface_of("publish.wgsl", "publish_2d");
+    assert_eq!(publish_2d.workgroup_size, [8, 8, 1]);
+    assert_eq!(
+        names(&publish_2d, 0),
+        ["publish", "source_2d", "source_buffer", "published_2d"]
+    );
+    let publish_3d = interface_of("publish.wgsl", "publish_3d");
+    assert_eq!(
+        names(&publish_3d, 0),
+        [
+            "publish",
+            "source_3d",
+            "second_3d",
+            "source_buffer",
+            "published_3d"
+        ]
+    );
+    assert_eq!(publish_3d.workgroups_for([17, 8, 3]), [3, 1, 3]);
+}
+
+#[test]
+fn a_pass_missing_a_resource_names_the_binding() {
+    let Some(context) = crate::common::gpu_context() else {
+        return;
+    };
+    let pipeline = skylut::gpu::pipeline::ComputePassPipeline::new(
+        &context.device,
+        skylut::gpu::pipeline::PassSource {
+            file: "transmittance.wgsl",
+            entry_point: "main",
+            composition: skylut::gpu::shader::Composition::for_device(&context.device),
+            generated: &[],
+            dynamic: &["lut"],
+        },
+    )
+    .unwrap();
+    let mut encoder = context
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+    let mut compute = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
+    let error = pipeline
+        .dispatch(
+            &context.device,
+            &mut compute,
+            &[],
+            &[],
+            skylut::gpu::pipeline::Extent::Invocations([1, 1, 1]),
+        )
+        .expect_err("nothing bound");
+    let message = error.to_string();
+    assert!(
+        message.contains("transmittance.wgsl")
+            && message.contains("`atmosphere` (group 0, binding 0)"),
+        "{message}"
+    );
+}
