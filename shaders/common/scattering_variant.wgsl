@@ -5,9 +5,9 @@
 // (`bake::specialise::scattering_variant_module`); these values are what validation and a
 // composition without the bake see.
 //   INVOCATIONS: a workgroup's invocations (the bake reads it from this file:
-//     `bake::pipelines::scattering_invocations`).
+//     `bake::specialise::scattering_invocations`).
 //   TEXELS_PER_INVOCATION: texels of the ν·μs row each invocation adds up, 1 to 4
-//     (`bake::pipelines::RowSplit`: the fewest that cover the row with few to spare).
+//     (`bake::specialise::RowSplit`: the fewest that cover the row with few to spare).
 //   WITH_PHASE_RATIOS: whether some scattering constituent's phase is not its table's, so that
 //     single scattering needs its ratio at each texel's ν (`AtmosphereGpu::has_phase_ratios`;
 //     none in the presets). Compiled in but skipped, that loop slowed every bake's pass by half.

@@ -6,6 +6,7 @@
 //! pass samples (a one-texel placeholder in the slot of one it writes), group 3 the pass's own
 //! outputs. The publish pass has a group of its own (source and published texture).
 
+use super::specialise::RowSplit;
 use crate::gpu::pipeline::{ComputePassPipeline, Extent, PassSource};
 use crate::gpu::profiler::Profiler;
 use crate::gpu::reflect::{Resource, ShaderInterface};
@@ -135,64 +136,6 @@ pub struct BakePipelines {
     /// Whether both scattering passes integrate by the exponential Simpson's rule
     /// (`BakeSettings::exponential_quadrature_for`).
     exponential_quadrature: bool,
-}
-
-/// How the single- and multiple-scattering passes cover one ν·μs row of the scattering table (the
-/// texels of one view ray): workgroups of [`scattering_invocations`] invocations, each adding up
-/// `texels_per_invocation` texels (`TEXELS_PER_INVOCATION` of the generated
-/// `common/scattering_variant.wgsl`, 1 to 4) over the ray's samples, which it evaluates once for
-/// all of them.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct RowSplit {
-    /// Workgroups per row.
-    pub workgroups: u32,
-    /// Texels per invocation.
-    pub texels_per_invocation: u32,
-}
-
-/// Invocations of a single- or multiple-scattering workgroup: `INVOCATIONS` of
-/// `shaders/common/scattering_variant.wgsl`, read from the file (the generated variant of each
-/// bake keeps it).
-pub fn scattering_invocations() -> u32 {
-    static INVOCATIONS: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
-    *INVOCATIONS.get_or_init(|| {
-        let composed = crate::gpu::shader::compose(super::specialise::SCATTERING_VARIANT_FILE)
-            .expect("the scattering variant is an embedded shader");
-        let module = naga::front::wgsl::parse_str(&composed.source)
-            .expect("the scattering variant parses (the shader test validates it)");
-        let invocations = module
-            .constants
-            .iter()
-            .find_map(|(_, constant)| {
-                (constant.name.as_deref() == Some("INVOCATIONS")).then_some(constant.init)
-            })
-            .and_then(|init| match module.global_expressions[init] {
-                naga::Expression::Literal(naga::Literal::U32(value)) => Some(value),
-                _ => None,
-            })
-            .expect("common/scattering_variant.wgsl declares const INVOCATIONS: u32");
-        invocations
-    })
-}
-
-/// The most texels an invocation of those passes adds up: more measured slower on lavapipe
-/// (eight over 32 invocations, sixteen over 16: docs/bench/speed/scattering-passes.md).
-pub const MAX_TEXELS_PER_INVOCATION: u32 = 4;
-
-impl RowSplit {
-    /// The fewest workgroups of at most four texels an invocation that cover `row` texels, with
-    /// the texels per invocation then as few as cover it: 256 → 1 × 4, 128 → 1 × 2, 512 → 2 × 4,
-    /// 320 → 2 × 3 (at 64 invocations a workgroup).
-    pub fn of_row(row: u32) -> RowSplit {
-        let invocations = scattering_invocations();
-        let workgroups = row.div_ceil(invocations * MAX_TEXELS_PER_INVOCATION).max(1);
-        RowSplit {
-            workgroups,
-            texels_per_invocation: row
-                .div_ceil(invocations * workgroups)
-                .clamp(1, MAX_TEXELS_PER_INVOCATION),
-        }
-    }
 }
 
 impl BakePipelines {

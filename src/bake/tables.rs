@@ -195,6 +195,15 @@ pub fn format_of(precision: Precision) -> wgpu::TextureFormat {
     }
 }
 
+/// The precision a table of texture format `format` is stored at: the inverse of [`format_of`].
+pub fn precision_of(format: wgpu::TextureFormat) -> Precision {
+    if format == format_of(Precision::F16) {
+        Precision::F16
+    } else {
+        Precision::F32
+    }
+}
+
 /// Whether the geometric tail may read the previous order's delta tables beside the last's, so
 /// that they take two slots: with the tail on and 3 orders or more (or orders chosen by
 /// convergence, which may stop at 3).
@@ -337,7 +346,7 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
             f32_format,
             format!("the orders' radiance added up ({orders})"),
         );
-        let row_workgroups = super::pipelines::RowSplit::of_row(
+        let row_workgroups = super::specialise::RowSplit::of_row(
             settings.scattering_size[0] * settings.scattering_size[1],
         )
         .workgroups;

@@ -124,7 +124,7 @@ impl Provenance {
             .flat_map(|run| {
                 run.passes.iter().map(|pass| PassRecord {
                     node: run.node.clone(),
-                    reason: run.reason.clone(),
+                    reason: run.reason.to_string(),
                     pass: pass.label.clone(),
                     milliseconds: pass.milliseconds,
                     timing: pass.source.label().to_string(),

@@ -276,10 +276,10 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
             "publish"
         ]
     );
-    assert!(first
-        .runs
-        .iter()
-        .all(|run| run.reason == "first bake" || run.reason.contains("re-baked")));
+    assert!(first.runs.iter().all(|run| matches!(
+        run.reason,
+        skylut::bake::StepReason::FirstBake | skylut::bake::StepReason::Rebaked(_)
+    )));
 
     let again = baker.bake(&context, &atmosphere, &settings).unwrap();
     assert!(
@@ -1314,7 +1314,7 @@ fn the_passes_compiled_for_their_atmosphere_bake_the_general_passes_tables() {
 #[test]
 fn single_and_multiple_scattering_cover_every_texel_of_rows_of_any_width() {
     // The two passes give each invocation up to four texels of a ν·μs row, as many as the row's
-    // width needs (bake::pipelines::RowSplit: 32 → 1 × 1, 128 → 1 × 2, 320 → 2 × 3, 512 → 2 × 4,
+    // width needs (bake::specialise::RowSplit: 32 → 1 × 1, 128 → 1 × 2, 320 → 2 × 3, 512 → 2 × 4,
     // 576 → 3 × 3 workgroups × texels). A texel no invocation covered would stay zero: every
     // sky texel with the sun above the horizon must hold some single and some second-order
     // radiance (but on the top r slice, the top of the atmosphere, where a sky ray has no length).
