@@ -19,6 +19,7 @@ pub mod rays;
 pub mod report;
 pub mod spectral;
 pub mod speed;
+pub mod technique_probe;
 pub mod techniques;
 
 use crate::atmosphere::Atmosphere;
