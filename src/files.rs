@@ -70,17 +70,38 @@ pub fn png_bytes(
         "{} bytes of pixels for a {width} × {height} image of {per_pixel} channels",
         pixels.len()
     );
+    let color = match channels {
+        PngChannels::Rgb => image::ExtendedColorType::Rgb8,
+        PngChannels::Rgba => image::ExtendedColorType::Rgba8,
+    };
     let mut bytes = Vec::new();
-    let mut encoder = png::Encoder::new(&mut bytes, width, height);
-    encoder.set_color(match channels {
-        PngChannels::Rgb => png::ColorType::Rgb,
-        PngChannels::Rgba => png::ColorType::Rgba,
-    });
-    encoder.set_depth(png::BitDepth::Eight);
-    let mut writer = encoder.write_header()?;
-    writer.write_image_data(pixels)?;
-    writer.finish()?;
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut bytes),
+        pixels,
+        width,
+        height,
+        color,
+    )?;
     Ok(bytes)
+}
+
+/// An image file's pixels as 8-bit RGBA, rows from the top: (width, height, pixels). Any
+/// colour type and depth the PNG codec reads (16-bit channels rounded to 8).
+pub fn read_rgba8(bytes: &[u8]) -> anyhow::Result<(u32, u32, Vec<u8>)> {
+    let decoded = image::load_from_memory(bytes)?.into_rgba8();
+    Ok((decoded.width(), decoded.height(), decoded.into_raw()))
+}
+
+/// An image file's first channel at full depth, scaled to [0, 1], rows from the top: (width,
+/// height, values). A 16-bit greyscale PNG keeps its 65,536 levels (a heightmap's).
+pub fn read_luminance(bytes: &[u8]) -> anyhow::Result<(u32, u32, Vec<f32>)> {
+    let decoded = image::load_from_memory(bytes)?.into_luma16();
+    let values = decoded
+        .as_raw()
+        .iter()
+        .map(|&level| f32::from(level) / f32::from(u16::MAX))
+        .collect();
+    Ok((decoded.width(), decoded.height(), values))
 }
 
 /// FNV-1a, 64 bits: a stable hash (across runs, versions and machines, unlike `DefaultHasher`)

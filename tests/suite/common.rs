@@ -251,33 +251,10 @@ impl Picture {
     }
 
     pub fn from_png(bytes: &[u8]) -> anyhow::Result<Picture> {
-        let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
-        decoder.set_transformations(png::Transformations::EXPAND);
-        let mut reader = decoder.read_info()?;
-        let mut buffer = vec![0; reader.output_buffer_size().unwrap_or(0)];
-        let info = reader.next_frame(&mut buffer)?;
-        anyhow::ensure!(
-            info.bit_depth == png::BitDepth::Eight,
-            "{:?} bits a channel",
-            info.bit_depth
-        );
-        let pixels = &buffer[..info.buffer_size()];
-        let rgba = match info.color_type {
-            png::ColorType::Rgba => pixels.to_vec(),
-            png::ColorType::Rgb => pixels
-                .chunks(3)
-                .flat_map(|p| [p[0], p[1], p[2], 255])
-                .collect(),
-            png::ColorType::GrayscaleAlpha => pixels
-                .chunks(2)
-                .flat_map(|p| [p[0], p[0], p[0], p[1]])
-                .collect(),
-            png::ColorType::Grayscale => pixels.iter().flat_map(|&g| [g, g, g, 255]).collect(),
-            other => anyhow::bail!("colour type {other:?}"),
-        };
+        let (width, height, rgba) = skylut::files::read_rgba8(bytes)?;
         Ok(Picture {
-            width: info.width,
-            height: info.height,
+            width,
+            height,
             rgba,
         })
     }

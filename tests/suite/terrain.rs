@@ -150,3 +150,29 @@ fn noise_is_bounded_seeded_and_continuous() {
             < 1e-5
     );
 }
+
+#[test]
+fn a_16_bit_greyscale_png_is_read_at_its_full_depth() {
+    // Two levels one 16-bit step apart, which 8 bits would merge, and the extremes.
+    let levels: [u16; 4] = [0, 30_000, 30_001, u16::MAX];
+    let image =
+        image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(2, 2, levels.to_vec()).unwrap();
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
+    let (width, height, values) = skylut::files::read_luminance(bytes.get_ref()).unwrap();
+    assert_eq!((width, height), (2, 2));
+    let expected: Vec<f32> = levels
+        .iter()
+        .map(|&level| f32::from(level) / 65535.0)
+        .collect();
+    assert_eq!(values, expected);
+    assert!(values[2] > values[1]);
+    // The frames the project writes read back as the pixels written.
+    let pixels: Vec<u8> = (0..2 * 3 * 4).map(|index| (index * 10) as u8).collect();
+    let png = skylut::files::png_bytes(2, 3, skylut::files::PngChannels::Rgba, &pixels).unwrap();
+    assert_eq!(
+        skylut::files::read_rgba8(&png).unwrap(),
+        (2, 3, pixels.clone())
+    );
+    assert!(skylut::files::read_luminance(b"not an image").is_err());
+}
