@@ -11,7 +11,9 @@
 //   @group(1) @binding(0)  lut: LutLayout (uniform: the tables' sizes and options)
 //   @group(2) @binding(0)  transmittance table (2D), 1 ground irradiance (2D), 2 single
 //                          scattering A with Mie in alpha (3D), 3 single scattering B (3D),
-//                          4 multiple scattering (3D), 5 unused (3D), 6 their sampler
+//                          4 multiple scattering (3D), 5 their sampler
+//                          (common/published_table_bindings.wgsl; `skylut::gpu::table_entries`
+//                          reads their layout from this module)
 // The host's own bindings go in groups 3 and up.
 //
 // Units: positions in kilometres from the planet's centre; directions unit vectors in the same

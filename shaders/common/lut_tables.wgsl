@@ -1,20 +1,11 @@
-// Group 2 of every pass that reads the tables, with their lookups. Every table is a texture:
-// the 2D tables (μ, r) and (μs, r) as texture_2d, the 4D scattering tables packed in 3D as
-// (ν·μs, μ, r), x fastest. A bake pass gets a one-texel placeholder in the slot of a table it
-// writes (a texture cannot be read and written in one pass).
-//   binding 0: transmittance to the top (μ, r), as optical depth
-//   binding 1: delta irradiance (μs, r): the indirect irradiance of the last order, from
-//              order 3 (order 2's ground light is the direct sunlight, which
-//              incident_radiance.wgsl computes from the transmittance; the frame passes bind
-//              the final ground irradiance here)
-//   binding 2: single scattering, table A (Rayleigh phase applied at lookup; the frame passes
-//              bind the final scattering table, table B's first channel in alpha with Mie in
-//              alpha)
-//   binding 3: single scattering, table B (phase B applied at lookup)
-//   binding 4: delta multiple scattering (radiance of the last order, phase included; the
-//              frame passes bind the final multiple-scattering table)
-//   binding 5: scattering density of the current order
-//   binding 6: the tables' sampler (linear, clamp to edge)
+// The table lookups of every pass that reads the tables, bake and frame alike. Every table is a
+// texture: the 2D tables (μ, r) and (μs, r) as texture_2d, the 4D scattering tables packed in
+// 3D as (ν·μs, μ, r), x fastest. Their bindings (group 2) are declared by one of two modules:
+// common/published_table_bindings.wgsl (imported here: the tables a bake publishes, which the
+// frame passes and a host read) or, composed in its place for the bake's passes
+// (`gpu::shader::TableBindings::Bake`), common/bake_table_bindings.wgsl (the bake's own
+// intermediate tables). Each names its transmittance `transmittance_table` and gives
+// `irradiance_table_at` and `scattering_table_at` over its own textures.
 // The filtering lives in one of two modules, chosen when a pass is composed
 // (`gpu::shader::TableFiltering`): the sampler's own bilinear/trilinear filtering, or the same
 // filtering written out over textureLoad for adapters that cannot filter rgba32float. The CPU
@@ -22,16 +13,11 @@
 // by the adapter's weight precision.
 // #import common/lut_layout.wgsl
 // #import common/table_filtering.wgsl
+// #import common/published_table_bindings.wgsl
 
-@group(2) @binding(0) var transmittance_table: texture_2d<f32>;
-@group(2) @binding(1) var delta_irradiance_table: texture_2d<f32>;
-@group(2) @binding(2) var single_a_table: texture_3d<f32>;
-@group(2) @binding(3) var single_b_table: texture_3d<f32>;
-@group(2) @binding(4) var delta_multiple_table: texture_3d<f32>;
-@group(2) @binding(5) var density_table: texture_3d<f32>;
-// Binding 6, the sampler, is declared by common/table_filtering.wgsl, which uses it.
-
-// The four 4D scattering tables of bindings 2 to 5, as `sample_scattering` names them.
+// The 4D scattering tables, as `sample_scattering` names them (the published bindings read
+// single A as the final scattering table, single B as single Mie, the delta multiple as the
+// final multiple scattering; they have no density).
 const TABLE_SINGLE_A: u32 = 0u;
 const TABLE_SINGLE_B: u32 = 1u;
 const TABLE_DELTA_MULTIPLE: u32 = 2u;
@@ -110,13 +96,13 @@ fn transmittance_to_sun(r: Length, mu_s: Number) -> Spectrum4 {
     return select(transmittance_to_top(r, mu_s), Spectrum4(0.0), ray_intersects_ground(r, mu_s));
 }
 
-// Delta irradiance at (r, μs), bilinear.
+// Delta irradiance at (r, μs), bilinear (the final ground irradiance in the frame passes).
 // Zero where the table is absent (LutLayout.absent_tables: orders off).
 fn delta_irradiance(r: Length, mu_s: Number) -> Spectrum4 {
     if (table_absent(ABSENT_IRRADIANCE)) {
         return Spectrum4(0.0);
     }
-    return filtered_2d(delta_irradiance_table, irradiance_uv(r, mu_s));
+    return irradiance_table_at(irradiance_uv(r, mu_s));
 }
 
 // Trilinear filtering inside ν slice `nu_index` of a 3D-packed 4D table, at the slice's own
@@ -124,12 +110,7 @@ fn delta_irradiance(r: Length, mu_s: Number) -> Spectrum4 {
 // (texcoord_from_unit), so the filter never reaches into the next slice.
 fn scattering_slice(table: u32, nu_index: u32, uvwz: vec4<f32>) -> vec4<f32> {
     let uvw = vec3<f32>((f32(nu_index) + uvwz.y) / f32(lut.scattering_size.x), uvwz.z, uvwz.w);
-    switch table {
-        case TABLE_SINGLE_A: { return filtered_3d(single_a_table, uvw); }
-        case TABLE_SINGLE_B: { return filtered_3d(single_b_table, uvw); }
-        case TABLE_DELTA_MULTIPLE: { return filtered_3d(delta_multiple_table, uvw); }
-        default: { return filtered_3d(density_table, uvw); }
-    }
+    return scattering_table_at(table, uvw);
 }
 
 // A 4D scattering table at (r, μ, μs, ν) (Bruneton 2017, GetScattering): linear in ν between

@@ -2,7 +2,7 @@
 // clamp to edge (linear_taps in lut_layout.wgsl), exactly as the CPU sampler does
 // (src/lut/mod.rs). Composed in place of table_filtering.wgsl where the adapter cannot filter
 // rgba32float textures, and by the bench to measure the sampler against it. It reads no
-// sampler: binding 6 of the tables' group stays unused.
+// sampler: the tables' group declares one, which no lookup then uses.
 // #import common/lut_layout.wgsl
 
 fn filtered_2d(table: texture_2d<f32>, uv: vec2<f32>) -> vec4<f32> {

@@ -10,7 +10,7 @@ use super::specialise::RowSplit;
 use crate::gpu::pipeline::{ComputePassPipeline, Extent, PassSource};
 use crate::gpu::profiler::Profiler;
 use crate::gpu::reflect::{Resource, ShaderInterface};
-use crate::gpu::shader::Composition;
+use crate::gpu::shader::{Composition, TableBindings};
 use crate::gpu::uniforms::{AtmosphereBuffers, LutLayoutGpu};
 use crate::gpu::{self, GpuError};
 use crate::scene::Precision;
@@ -74,8 +74,8 @@ pub struct PassKey {
 /// atmospheres finds theirs again, one that moves through many does not keep them all.
 pub const VARIANTS_KEPT_PER_PASS: usize = 4;
 
-/// The names of the tables of group 2 (`shaders/common/lut_tables.wgsl`), and whether each is
-/// 2D: a pass that samples one it is not given sees a one-texel placeholder.
+/// The names of the bake's tables of group 2 (`shaders/common/bake_table_bindings.wgsl`), and
+/// whether each is 2D: a pass that samples one it is not given sees a one-texel placeholder.
 const TABLE_NAMES: [(&str, bool); 6] = [
     ("transmittance_table", true),
     ("delta_irradiance_table", true),
@@ -85,7 +85,7 @@ const TABLE_NAMES: [(&str, bool); 6] = [
     ("density_table", false),
 ];
 
-/// The name of the tables' sampler (`shaders/common/table_filtering.wgsl`).
+/// The name of the tables' sampler (`shaders/common/bake_table_bindings.wgsl`).
 const TABLE_SAMPLER: &str = "table_sampler";
 
 /// Where a published table comes from.
@@ -225,7 +225,10 @@ impl BakePipelines {
         PassKey {
             pass,
             entry_point,
-            composition: Composition::for_device(device),
+            composition: Composition {
+                tables: TableBindings::Bake,
+                ..Composition::for_device(device)
+            },
             generated,
         }
     }

@@ -132,7 +132,6 @@ pub struct TechniqueProbe {
     lut_layout: wgpu::BindGroupLayout,
     tables_layout: wgpu::BindGroupLayout,
     probe_layout: wgpu::BindGroupLayout,
-    placeholder_3d: wgpu::TextureView,
     sampler: wgpu::Sampler,
 }
 
@@ -180,7 +179,6 @@ impl TechniqueProbe {
             },
             &[],
         )?;
-        let placeholder_3d = crate::gpu::placeholder_texture(device, wgpu::TextureDimension::D3);
         Ok(TechniqueProbe {
             pipeline,
             pipeline_by_hand,
@@ -188,7 +186,6 @@ impl TechniqueProbe {
             lut_layout,
             tables_layout,
             probe_layout,
-            placeholder_3d,
             sampler: crate::gpu::table_sampler(device),
         })
     }
@@ -254,7 +251,6 @@ impl TechniqueProbe {
         let tables_group = crate::render::GpuTables::from_baker(baker)?.bind_group(
             device,
             &self.tables_layout,
-            &self.placeholder_3d,
             &self.sampler,
         );
         // Ψ where the bake made it; the techniques that read it check it is there

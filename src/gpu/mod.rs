@@ -260,10 +260,23 @@ impl GpuContext {
 pub const TABLE_STAGES: wgpu::ShaderStages =
     wgpu::ShaderStages::VERTEX_FRAGMENT.union(wgpu::ShaderStages::COMPUTE);
 
-/// Bind groups 0–2 of every pass that reads the atmosphere and the tables, as
-/// `shaders/common/atmosphere_bindings.wgsl`, `lut_layout.wgsl` and `lut_tables.wgsl` declare
-/// them: the atmosphere (one uniform), the layout uniform, and the tables (two 2D and four 3D
-/// textures and their sampler).
+/// The interface of the host module (`shaders/skylut.wgsl`) composed for `device`: bind groups
+/// 0–2 as every frame pass and a host declare them (`shaders/common/atmosphere_bindings.wgsl`,
+/// `lut_layout.wgsl`, `published_table_bindings.wgsl`), visible to the vertex, fragment and
+/// compute stages. Read from the shader, so the layouts below never restate a binding.
+pub fn table_pass_interface(device: &wgpu::Device) -> reflect::ShaderInterface {
+    let composed = shader::compose_for("skylut.wgsl", shader::Composition::for_device(device))
+        .expect("the host module is embedded");
+    let (module, info) = composed
+        .validate_with_info()
+        .expect("the host module validates (tests/suite/shaders.rs)");
+    reflect::ShaderInterface::of_module(&module, &info, "skylut.wgsl", TABLE_STAGES)
+        .expect("every binding of the host module maps to a wgpu binding")
+}
+
+/// Bind groups 0–2 of every pass that reads the atmosphere and the tables
+/// ([`table_pass_interface`]): the atmosphere (one uniform), the layout uniform, and the
+/// published tables with their sampler.
 pub struct TablePassLayouts {
     /// Group 0: the atmosphere uniform.
     pub atmosphere: wgpu::BindGroupLayout,
@@ -276,65 +289,35 @@ pub struct TablePassLayouts {
 impl TablePassLayouts {
     /// The three layouts on `device`, visible to the vertex, fragment and compute stages.
     pub fn new(device: &wgpu::Device) -> TablePassLayouts {
-        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
+        let interface = table_pass_interface(device);
+        let layout = |label: &str, group: u32| {
+            let entries: Vec<wgpu::BindGroupLayoutEntry> = interface.groups[&group]
+                .iter()
+                .map(|binding| binding.entry)
+                .collect();
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some(label),
-                entries,
+                entries: &entries,
             })
         };
-        let uniform = |binding: u32| wgpu::BindGroupLayoutEntry {
-            visibility: TABLE_STAGES,
-            ..uniform_entry(binding)
-        };
         TablePassLayouts {
-            atmosphere: layout("atmosphere", &[uniform(0)]),
-            lut: layout("lut layout", &[uniform(0)]),
-            tables: layout("tables", &table_entries(device)),
+            atmosphere: layout("atmosphere", 0),
+            lut: layout("lut layout", 1),
+            tables: layout("tables", 2),
         }
     }
 }
 
-/// The entries of the tables' bind group (group 2, `shaders/common/lut_tables.wgsl`): bindings
-/// 0–1 the 2D tables, 2–5 the 3D tables, 6 the sampler. Filterable where the device filters
-/// rgba32float (the lookups then use the sampler), else read with `textureLoad`
-/// ([`shader::TableFiltering`]).
+/// The entries of the published tables' bind group (group 2,
+/// `shaders/common/published_table_bindings.wgsl`): the transmittance and the ground irradiance
+/// (2D), the scattering, single Mie and multiple scattering (3D), then the sampler. Filterable
+/// where the device filters rgba32float (the lookups then use the sampler), else read with
+/// `textureLoad` ([`shader::TableFiltering`]).
 pub fn table_entries(device: &wgpu::Device) -> Vec<wgpu::BindGroupLayoutEntry> {
-    let filterable = shader::TableFiltering::for_device(device) == shader::TableFiltering::Sampler;
-    let texture =
-        |binding: u32, view_dimension: wgpu::TextureViewDimension| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: TABLE_STAGES,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable },
-                view_dimension,
-                multisampled: false,
-            },
-            count: None,
-        };
-    let mut entries: Vec<wgpu::BindGroupLayoutEntry> = (0..6)
-        .map(|binding| {
-            texture(
-                binding,
-                if binding < 2 {
-                    wgpu::TextureViewDimension::D2
-                } else {
-                    wgpu::TextureViewDimension::D3
-                },
-            )
-        })
-        .collect();
-    let sampler = if filterable {
-        wgpu::SamplerBindingType::Filtering
-    } else {
-        wgpu::SamplerBindingType::NonFiltering
-    };
-    entries.push(wgpu::BindGroupLayoutEntry {
-        binding: 6,
-        visibility: TABLE_STAGES,
-        ty: wgpu::BindingType::Sampler(sampler),
-        count: None,
-    });
-    entries
+    table_pass_interface(device).groups[&2]
+        .iter()
+        .map(|binding| binding.entry)
+        .collect()
 }
 
 /// The tables' sampler: linear where the device filters rgba32float, nearest otherwise (the

@@ -12,6 +12,12 @@
 use super::GpuError;
 use std::collections::BTreeMap;
 
+/// A texture sampled through a sampler: (texture, sampler), as globals of the module.
+type Sampling = (
+    naga::Handle<naga::GlobalVariable>,
+    naga::Handle<naga::GlobalVariable>,
+);
+
 /// One binding of a pass: its WGSL name and layout entry.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Binding {
@@ -125,13 +131,64 @@ impl ShaderInterface {
         let entry = &module.entry_points[index];
         let function_info = info.get_entry_point(index);
         // Textures sampled through a sampler, and the samplers that sample them.
-        let sampled: Vec<_> = function_info.sampling_set.iter().collect();
+        let sampled: Vec<Sampling> = function_info
+            .sampling_set
+            .iter()
+            .map(|key| (key.image, key.sampler))
+            .collect();
+        Self::build(
+            module,
+            &|handle| !function_info[handle].is_empty(),
+            &sampled,
+            entry_point,
+            entry.workgroup_size,
+            stages,
+            dynamic,
+        )
+    }
+
+    /// The interface a whole module declares, entry point or not (a host's module): every
+    /// global with a `@group`/`@binding`, visible to `stages`, a texture filterable where some
+    /// function samples it through a sampler. Named `label` in errors.
+    pub fn of_module(
+        module: &naga::Module,
+        info: &naga::valid::ModuleInfo,
+        label: &str,
+        stages: wgpu::ShaderStages,
+    ) -> Result<ShaderInterface, GpuError> {
+        let mut sampled: Vec<Sampling> = Vec::new();
+        let functions = module
+            .functions
+            .iter()
+            .map(|(handle, _)| &info[handle])
+            .chain((0..module.entry_points.len()).map(|index| info.get_entry_point(index)));
+        for function in functions {
+            sampled.extend(
+                function
+                    .sampling_set
+                    .iter()
+                    .map(|key| (key.image, key.sampler)),
+            );
+        }
+        Self::build(module, &|_| true, &sampled, label, [1, 1, 1], stages, &[])
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        module: &naga::Module,
+        used: &dyn Fn(naga::Handle<naga::GlobalVariable>) -> bool,
+        sampled: &[Sampling],
+        entry_point: &str,
+        workgroup_size: [u32; 3],
+        stages: wgpu::ShaderStages,
+        dynamic: &[&str],
+    ) -> Result<ShaderInterface, GpuError> {
         let mut groups: BTreeMap<u32, Vec<Binding>> = BTreeMap::new();
         for (handle, global) in module.global_variables.iter() {
             let Some(resource_binding) = &global.binding else {
                 continue;
             };
-            if function_info[handle].is_empty() {
+            if !used(handle) {
                 continue;
             }
             let name = global.name.clone().unwrap_or_default();
@@ -171,7 +228,7 @@ impl ShaderInterface {
                         naga::ImageClass::Sampled { kind, multi } => {
                             let sample_type = match kind {
                                 naga::ScalarKind::Float => wgpu::TextureSampleType::Float {
-                                    filterable: sampled.iter().any(|key| key.image == handle),
+                                    filterable: sampled.iter().any(|(image, _)| *image == handle),
                                 },
                                 naga::ScalarKind::Uint => wgpu::TextureSampleType::Uint,
                                 naga::ScalarKind::Sint => wgpu::TextureSampleType::Sint,
@@ -206,7 +263,7 @@ impl ShaderInterface {
                 (naga::AddressSpace::Handle, naga::TypeInner::Sampler { comparison }) => {
                     if *comparison {
                         wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison)
-                    } else if sampled.iter().any(|key| key.sampler == handle) {
+                    } else if sampled.iter().any(|(_, sampler)| *sampler == handle) {
                         wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)
                     } else {
                         wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering)
@@ -243,7 +300,7 @@ impl ShaderInterface {
             .collect();
         Ok(ShaderInterface {
             entry_point: entry_point.to_owned(),
-            workgroup_size: entry.workgroup_size,
+            workgroup_size,
             groups,
             constants,
         })

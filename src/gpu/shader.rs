@@ -24,6 +24,10 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/atmosphere_bindings.wgsl"),
     ),
     (
+        "common/bake_table_bindings.wgsl",
+        include_str!("../../shaders/common/bake_table_bindings.wgsl"),
+    ),
+    (
         "common/density_grid.wgsl",
         include_str!("../../shaders/common/density_grid.wgsl"),
     ),
@@ -58,6 +62,10 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     (
         "common/lut_tables.wgsl",
         include_str!("../../shaders/common/lut_tables.wgsl"),
+    ),
+    (
+        "common/published_table_bindings.wgsl",
+        include_str!("../../shaders/common/published_table_bindings.wgsl"),
     ),
     (
         "common/published_f16.wgsl",
@@ -181,14 +189,28 @@ impl TableFiltering {
     }
 }
 
-/// The module choices of a composed pass: the tables' filtering, and the format the publish pass
-/// stores its table in.
+/// Which tables group 2 binds: those a bake published (`shaders/common/
+/// published_table_bindings.wgsl`: the frame passes, the bench, a host) or the bake's own
+/// intermediates (`common/bake_table_bindings.wgsl`: the bake's passes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum TableBindings {
+    /// The published tables.
+    #[default]
+    Published,
+    /// The bake's intermediate tables.
+    Bake,
+}
+
+/// The module choices of a composed pass: the tables' filtering, which tables group 2 binds,
+/// and the format the publish pass stores its table in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Composition {
     /// How the table lookups filter.
     pub filtering: TableFiltering,
     /// The precision the publish pass stores its table in.
     pub published: Precision,
+    /// The tables of group 2.
+    pub tables: TableBindings,
 }
 
 impl Composition {
@@ -197,6 +219,7 @@ impl Composition {
         Composition {
             filtering: TableFiltering::for_device(device),
             published: Precision::F32,
+            tables: TableBindings::Published,
         }
     }
 
@@ -207,6 +230,12 @@ impl Composition {
             substitutions.push((
                 "common/table_filtering.wgsl",
                 "common/table_filtering_by_hand.wgsl",
+            ));
+        }
+        if self.tables == TableBindings::Bake {
+            substitutions.push((
+                "common/published_table_bindings.wgsl",
+                "common/bake_table_bindings.wgsl",
             ));
         }
         if self.published == Precision::F16 {

@@ -53,8 +53,6 @@ pub struct Sky {
     layouts: TablePassLayouts,
     /// The tables' layout uniform (group 1).
     lut_buffer: wgpu::Buffer,
-    /// Bound in the slot of the table no lookup reads (the scattering density's).
-    placeholder_3d: wgpu::TextureView,
     sampler: wgpu::Sampler,
     /// Groups 0, 1, 2 of the last bake.
     groups: Option<[wgpu::BindGroup; 3]>,
@@ -73,7 +71,6 @@ impl Sky {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             }),
-            placeholder_3d: crate::gpu::placeholder_texture(device, wgpu::TextureDimension::D3),
             sampler: crate::gpu::table_sampler(device),
             groups: None,
         })
@@ -117,12 +114,7 @@ impl Sky {
                 &self.layouts.lut,
                 &[&self.lut_buffer],
             ),
-            tables.bind_group(
-                device,
-                &self.layouts.tables,
-                &self.placeholder_3d,
-                &self.sampler,
-            ),
+            tables.bind_group(device, &self.layouts.tables, &self.sampler),
         ]);
         Ok(report)
     }

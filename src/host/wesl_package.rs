@@ -50,7 +50,7 @@ fn package_for(filtering: TableFiltering) -> Result<&'static CodegenPkg, ShaderE
     }
     let composition = Composition {
         filtering,
-        published: crate::scene::Precision::F32,
+        ..Composition::default()
     };
     let source: &'static str = Box::leak(
         compose_for("skylut.wgsl", composition)?

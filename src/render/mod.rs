@@ -48,41 +48,61 @@ impl<'a> GpuTables<'a> {
         })
     }
 
-    /// Bind group 2 of a frame pass (`shaders/common/lut_tables.wgsl`): the published tables in
-    /// the slots the lookups read them from, `placeholder_3d` for the density, and `sampler`.
+    /// Bind group 2 of a frame pass (`shaders/common/published_table_bindings.wgsl`): each
+    /// published table and the sampler bound by its WGSL name.
     pub fn bind_group(
         &self,
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        placeholder_3d: &wgpu::TextureView,
         sampler: &wgpu::Sampler,
     ) -> wgpu::BindGroup {
-        let views = [
-            self.views.transmittance,
-            self.views.irradiance,
-            self.views.scattering,
-            self.views.single_mie,
-            self.views.multiple,
-            placeholder_3d,
+        let named = [
+            ("transmittance_table", self.views.transmittance),
+            ("irradiance_table", self.views.irradiance),
+            ("scattering_table", self.views.scattering),
+            ("single_mie_table", self.views.single_mie),
+            ("multiple_table", self.views.multiple),
         ];
-        let mut entries: Vec<wgpu::BindGroupEntry> = views
+        let entries: Vec<wgpu::BindGroupEntry> = published_table_bindings()
             .iter()
-            .enumerate()
-            .map(|(binding, view)| wgpu::BindGroupEntry {
-                binding: binding as u32,
-                resource: wgpu::BindingResource::TextureView(view),
+            .map(|(name, binding)| wgpu::BindGroupEntry {
+                binding: *binding,
+                resource: match named.iter().find(|(table, _)| table == name) {
+                    Some((_, view)) => wgpu::BindingResource::TextureView(view),
+                    None => wgpu::BindingResource::Sampler(sampler),
+                },
             })
             .collect();
-        entries.push(wgpu::BindGroupEntry {
-            binding: 6,
-            resource: wgpu::BindingResource::Sampler(sampler),
-        });
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("tables"),
             layout,
             entries: &entries,
         })
     }
+}
+
+/// The (WGSL name, binding) of each binding of the published tables' group 2, read once from
+/// the host module (`crate::gpu::table_pass_interface`; the same for every composition): five
+/// tables, then the sampler.
+fn published_table_bindings() -> &'static [(String, u32)] {
+    static BINDINGS: std::sync::OnceLock<Vec<(String, u32)>> = std::sync::OnceLock::new();
+    BINDINGS.get_or_init(|| {
+        let composed = crate::gpu::shader::compose("skylut.wgsl").expect("an embedded shader");
+        let (module, info) = composed
+            .validate_with_info()
+            .expect("the host module validates");
+        let interface = crate::gpu::reflect::ShaderInterface::of_module(
+            &module,
+            &info,
+            "skylut.wgsl",
+            crate::gpu::TABLE_STAGES,
+        )
+        .expect("the host module's bindings map to wgpu's");
+        interface.groups[&2]
+            .iter()
+            .map(|binding| (binding.name.clone(), binding.entry.binding))
+            .collect()
+    })
 }
 
 /// Tables uploaded from the CPU (an imported table set), each in the precision its set names.
@@ -332,8 +352,6 @@ pub struct Renderer {
     tonemap_pipeline: wgpu::ComputePipeline,
     frame_buffer: wgpu::Buffer,
     lut_buffer: wgpu::Buffer,
-    /// Bound in the density's slot of the tables' group, which no frame pass reads.
-    placeholder_3d: wgpu::TextureView,
     sampler: wgpu::Sampler,
     /// Bound for the shadow map in frames without light shafts.
     shaft_placeholder: wgpu::Buffer,
@@ -402,7 +420,6 @@ impl Renderer {
                 mapped_at_creation: false,
             })
         };
-        let placeholder_3d = crate::gpu::placeholder_texture(device, wgpu::TextureDimension::D3);
         let shaft_placeholder = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("no shadow map"),
             size: 16,
@@ -448,7 +465,6 @@ impl Renderer {
             tonemap_pipeline,
             frame_buffer: uniform("frame", std::mem::size_of::<FrameGpu>()),
             lut_buffer: uniform("lut layout", std::mem::size_of::<LutLayoutGpu>()),
-            placeholder_3d,
             sampler: crate::gpu::table_sampler(device),
             shaft_placeholder,
             flat_terrain,
@@ -564,12 +580,7 @@ impl Renderer {
             .bind_group(device, &self.atmosphere_layout);
         let lut_group =
             buffer_bind_group(device, "lut layout", &self.lut_layout, &[&self.lut_buffer]);
-        let table_group = tables.bind_group(
-            device,
-            &self.tables_layout,
-            &self.placeholder_3d,
-            &self.sampler,
-        );
+        let table_group = tables.bind_group(device, &self.tables_layout, &self.sampler);
         let shafts = frame.flags & frame::FLAG_LIGHT_SHAFTS != 0;
         if shafts && self.shaft_map.is_none() {
             let pipeline = compute_pipeline(

@@ -39,10 +39,25 @@ fn every_shader_on_disk_is_embedded_and_validates() {
         "shaders/ and gpu::shader::SHADER_FILES disagree"
     );
     for name in &on_disk {
-        // Validate from the files on disk, so the test sees exactly what is in the folder.
-        let composed = compose_with(name, &|path| {
-            std::fs::read_to_string(shader_dir().join(path)).ok()
-        })
+        // Validate from the files on disk, so the test sees exactly what is in the folder; the
+        // bake's passes and its tables' bindings with those bindings in place of the published.
+        let tables = if bake_passes().contains(&name.as_str())
+            || name == "common/bake_table_bindings.wgsl"
+        {
+            skylut::gpu::shader::TableBindings::Bake
+        } else {
+            skylut::gpu::shader::TableBindings::Published
+        };
+        let substitutions = skylut::gpu::shader::Composition {
+            tables,
+            ..Default::default()
+        }
+        .substitutions();
+        let composed = skylut::gpu::shader::compose_substituted(
+            name,
+            &|path| std::fs::read_to_string(shader_dir().join(path)).ok(),
+            &substitutions,
+        )
         .unwrap();
         composed
             .validate()
@@ -128,24 +143,43 @@ fn check_layouts(shader: &str, layouts: Vec<(&'static str, usize, Vec<(&'static 
 /// the publish pass validates for both published formats and stores the one it names.
 #[test]
 fn every_pass_composes_for_each_filtering_and_published_format() {
-    use skylut::gpu::shader::{compose_for, Composition, TableFiltering};
+    use skylut::gpu::shader::{compose_for, Composition, TableBindings, TableFiltering};
     use skylut::scene::Precision;
     for (name, _) in SHADER_FILES
         .iter()
         .filter(|(name, _)| !name.starts_with("common/"))
     {
+        // The bake's passes bind its intermediate tables, the rest the published ones.
+        let tables = if bake_passes().contains(name) {
+            TableBindings::Bake
+        } else {
+            TableBindings::Published
+        };
         for filtering in [TableFiltering::Sampler, TableFiltering::ByHand] {
             let composed = compose_for(
                 name,
                 Composition {
                     filtering,
                     published: Precision::F32,
+                    tables,
                 },
             )
             .unwrap();
             composed
                 .validate()
                 .unwrap_or_else(|error| panic!("{name} filtered {}: {error}", filtering.name()));
+            // Each pass that reads the tables sees one of the two sets, never both.
+            let reads_tables = composed.source.contains("fn sample_scattering");
+            assert_eq!(
+                composed.source.contains("var delta_irradiance_table"),
+                reads_tables && tables == TableBindings::Bake,
+                "{name}"
+            );
+            assert_eq!(
+                composed.source.contains("var irradiance_table"),
+                reads_tables && tables == TableBindings::Published,
+                "{name}"
+            );
             if composed.source.contains("fn filtered_3d") {
                 assert_eq!(
                     composed
@@ -296,11 +330,37 @@ fn the_earth_scattering_module_sums_rayleigh_in_table_a_and_mie_in_table_b() {
     }
 }
 
-/// The interface of entry point `entry` of `file` as the pipelines read it (sampler filtering).
+/// The bake's passes, composed with its intermediate tables (`TableBindings::Bake`).
+fn bake_passes() -> [&'static str; 9] {
+    [
+        "transmittance.wgsl",
+        "single_scattering.wgsl",
+        "incident_radiance.wgsl",
+        "scattering_density.wgsl",
+        "indirect_irradiance.wgsl",
+        "multiple_scattering.wgsl",
+        "multiple_scattering_transfer.wgsl",
+        "geometric_tail.wgsl",
+        "publish.wgsl",
+    ]
+}
+
+/// The interface of entry point `entry` of `file` as the pipelines read it (sampler filtering;
+/// the bake's tables for its passes).
 fn interface_of(file: &str, entry: &str) -> skylut::gpu::reflect::ShaderInterface {
-    let composed =
-        skylut::gpu::shader::compose_for(file, skylut::gpu::shader::Composition::default())
-            .unwrap();
+    let tables = if bake_passes().contains(&file) {
+        skylut::gpu::shader::TableBindings::Bake
+    } else {
+        skylut::gpu::shader::TableBindings::Published
+    };
+    let composed = skylut::gpu::shader::compose_for(
+        file,
+        skylut::gpu::shader::Composition {
+            tables,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let (module, info) = composed.validate_with_info().unwrap();
     skylut::gpu::reflect::ShaderInterface::of(
         &module,
@@ -447,4 +507,49 @@ fn a_pass_missing_a_resource_names_the_binding() {
             && message.contains("`atmosphere` (group 0, binding 0)"),
         "{message}"
     );
+}
+
+#[test]
+fn the_host_interface_binds_the_published_tables_and_nothing_else() {
+    let composed = compose("skylut.wgsl").unwrap();
+    let (module, info) = composed.validate_with_info().unwrap();
+    let interface = skylut::gpu::reflect::ShaderInterface::of_module(
+        &module,
+        &info,
+        "skylut.wgsl",
+        skylut::gpu::TABLE_STAGES,
+    )
+    .unwrap();
+    assert_eq!(names(&interface, 0), ["atmosphere"]);
+    assert_eq!(names(&interface, 1), ["lut"]);
+    // Five tables and their sampler, in binding order 0 to 5: no slot for a table of the bake.
+    assert_eq!(
+        names(&interface, 2),
+        [
+            "transmittance_table",
+            "irradiance_table",
+            "scattering_table",
+            "single_mie_table",
+            "multiple_table",
+            "table_sampler"
+        ]
+    );
+    let bindings: Vec<u32> = interface.groups[&2]
+        .iter()
+        .map(|binding| binding.entry.binding)
+        .collect();
+    assert_eq!(bindings, [0, 1, 2, 3, 4, 5]);
+    assert_eq!(interface.groups.len(), 3);
+    for table in [
+        "transmittance_table",
+        "irradiance_table",
+        "scattering_table",
+        "multiple_table",
+    ] {
+        assert_eq!(
+            texture_is_filterable(&interface, table),
+            Some(true),
+            "{table}"
+        );
+    }
 }
