@@ -12,8 +12,18 @@ use std::process::ExitCode;
 pub enum ExportFormat {
     /// skylut's set: one OpenEXR file per table and manifest.json (docs/tables.md).
     Skylut,
-    /// Bruneton 2017's conventions: RGBA f16 .bin files and bruneton.json (docs/tables.md).
+    /// Bruneton 2017's conventions: RGBA .bin files (the transmittance f32, the rest f16) and
+    /// bruneton.json (docs/tables.md).
     Bruneton,
+}
+
+/// How `bake --format bruneton` stores the transmittance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TransmittanceStorage {
+    /// f32, as Bruneton's model keeps it.
+    F32,
+    /// f16, for three-geospatial's loader, which reads half floats only.
+    F16,
 }
 
 pub fn run(
@@ -21,6 +31,7 @@ pub fn run(
     quality: Option<crate::scene::Quality>,
     out: Option<PathBuf>,
     format: ExportFormat,
+    transmittance: TransmittanceStorage,
     slices_per_step: Option<u32>,
     rebake: bool,
 ) -> anyhow::Result<ExitCode> {
@@ -87,16 +98,26 @@ pub fn run(
     }
     match out {
         Some(folder) if format == ExportFormat::Bruneton => {
-            let description = crate::lut::bruneton::export(&set.data, &folder)?;
+            let options = crate::lut::bruneton::BrunetonOptions {
+                transmittance_precision: match transmittance {
+                    TransmittanceStorage::F32 => crate::scene::Precision::F32,
+                    TransmittanceStorage::F16 => crate::scene::Precision::F16,
+                },
+            };
+            let description = crate::lut::bruneton::export(&set, options, &folder)?;
             for file in &description.files {
                 println!(
-                    "wrote {} ({} × {} × {} texels, RGBA f16, {} bytes)",
+                    "wrote {} ({} × {} × {} texels, {}, {} bytes)",
                     folder.join(&file.file).display(),
                     file.width,
                     file.height,
                     file.depth,
+                    file.pixel_format,
                     file.bytes
                 );
+            }
+            if let Some(reason) = &description.atmosphere_parameters_left_out {
+                println!("bruneton.json has no AtmosphereParameters: {reason}");
             }
             for left_out in &description.left_out {
                 println!("left out {}: {}", left_out.file, left_out.reason);

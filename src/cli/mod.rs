@@ -91,6 +91,10 @@ pub enum Command {
         /// bruneton.json).
         #[arg(long, value_enum, default_value_t = bake::ExportFormat::Skylut, requires = "out")]
         format: bake::ExportFormat,
+        /// With --format bruneton: the transmittance file's storage, f32 as his model keeps it,
+        /// or f16 for three-geospatial's loader.
+        #[arg(long, value_enum, default_value_t = bake::TransmittanceStorage::F32)]
+        bruneton_transmittance: bake::TransmittanceStorage,
         /// Split the bake into steps of this many r slices of the scattering tables as the viewer
         /// does (1 on a software adapter, 8 on a GPU; its transmittance pass not compiled for
         /// the atmosphere), so that each step prints its own time.
@@ -360,7 +364,16 @@ fn run_command() -> ExitCode {
             slices_per_step,
             rebake,
             format,
-        }) => bake::run(scene, quality, out, format, slices_per_step, rebake),
+            bruneton_transmittance,
+        }) => bake::run(
+            scene,
+            quality,
+            out,
+            format,
+            bruneton_transmittance,
+            slices_per_step,
+            rebake,
+        ),
         Some(Command::Diff {
             a,
             b,

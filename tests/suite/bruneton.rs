@@ -6,10 +6,11 @@
 use crate::common;
 use glam::DVec3;
 use skylut::atmosphere::PhaseFunction;
-use skylut::lut::bruneton::{self, BrunetonDescription};
+use skylut::lut::bruneton::{self, BrunetonOptions};
 use skylut::lut::files;
 use skylut::lut::mapping::ScatteringCoordinates;
 use skylut::lut::LutData;
+use skylut::scene::Precision;
 use std::path::Path;
 
 /// A texture read back from its file, with its size.
@@ -18,24 +19,39 @@ struct Texture {
     texels: Vec<[f32; 4]>,
 }
 
-fn read(folder: &Path, description: &BrunetonDescription, name: &str) -> Texture {
+/// `bruneton.json` of an exported folder, as a host reads it: JSON, no skylut type.
+fn description_of(folder: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(folder.join("bruneton.json")).unwrap()).unwrap()
+}
+
+/// Texture `name` read from its file with nothing but what `bruneton.json` says of it.
+fn read(folder: &Path, description: &serde_json::Value, name: &str) -> Texture {
     let file = format!("{name}.bin");
-    let entry = description
-        .files
+    let entry = description["files"]
+        .as_array()
+        .unwrap()
         .iter()
-        .find(|entry| entry.file == file)
+        .find(|entry| entry["file"] == file.as_str())
         .unwrap_or_else(|| panic!("{file} missing from bruneton.json"));
     let bytes = std::fs::read(folder.join(&file)).unwrap();
-    let size = [entry.width, entry.height, entry.depth];
+    let size: [u32; 3] =
+        ["width", "height", "depth"].map(|axis| entry[axis].as_u64().unwrap() as u32);
+    let precision =
+        bruneton::precision_of_pixel_format(entry["pixel_format"].as_str().unwrap()).unwrap();
+    let texel_bytes = match precision {
+        Precision::F32 => 16,
+        Precision::F16 => 8,
+    };
     assert_eq!(
         bytes.len() as u64,
-        size.iter().map(|&n| n as u64).product::<u64>() * 8,
-        "{file}: RGBA f16 of its size"
+        size.iter().map(|&n| n as u64).product::<u64>() * texel_bytes,
+        "{file}: RGBA {} of its size",
+        precision.name()
     );
-    assert_eq!(bytes.len() as u64, entry.bytes);
+    assert_eq!(bytes.len() as u64, entry["bytes"].as_u64().unwrap());
     Texture {
         size,
-        texels: bruneton::decode(&bytes),
+        texels: bruneton::decode(&bytes, precision),
     }
 }
 
@@ -84,10 +100,8 @@ fn scattering(
     std::array::from_fn(|c| first[c] * (1.0 - weight) + second[c] * weight)
 }
 
-fn golden() -> LutData {
-    files::import(&common::repository("luts/earth"))
-        .unwrap()
-        .data
+fn golden_set() -> files::TableSet {
+    files::import(&common::repository("luts/earth")).unwrap()
 }
 
 /// Rays from 1 km above the ground with the sun 40°, 65° and 80° from the zenith: (camera, view,
@@ -119,17 +133,70 @@ fn rays(data: &LutData) -> Vec<(DVec3, DVec3, DVec3)> {
 
 #[test]
 fn bruneton_files_give_skylut_s_sky_radiance_and_transmittance() {
-    let data = golden();
+    let set = golden_set();
+    let data = &set.data;
     let folder = common::scratch("bruneton", "export");
-    let description = bruneton::export(&data, &folder).expect("export");
+    bruneton::export(&set, BrunetonOptions::default(), &folder).expect("export");
+    // From here on the files are read through bruneton.json alone, as a host would.
+    let description = description_of(&folder);
     assert!(
-        description.left_out.is_empty(),
-        "{:?}",
-        description.left_out
+        description["left_out"].as_array().unwrap().is_empty(),
+        "{}",
+        description["left_out"]
     );
-    assert!(!description.default_sizes, "the golden set is small");
-    assert_eq!(description.constants["SCATTERING_TEXTURE_MU_S_SIZE"], 16);
-    assert_eq!(description.constants["SCATTERING_TEXTURE_MU_SIZE"], 32);
+    assert_eq!(
+        description["default_sizes"], false,
+        "the golden set is small"
+    );
+    let constants = &description["constants"];
+    assert_eq!(constants["SCATTERING_TEXTURE_MU_S_SIZE"], 16);
+    assert_eq!(constants["SCATTERING_TEXTURE_MU_SIZE"], 32);
+    // The header's AtmosphereParameters, lengths in km: the Earth preset the set was baked of,
+    // and the mapping's own radii and μs_min, which every lookup below uses.
+    let parameters = &description["atmosphere_parameters"];
+    let number = |value: &serde_json::Value| value.as_f64().unwrap();
+    assert_eq!(
+        number(&parameters["bottom_radius"]),
+        data.mapping.bottom_radius_km
+    );
+    assert_eq!(
+        number(&parameters["top_radius"]),
+        data.mapping.top_radius_km
+    );
+    assert_eq!(number(&parameters["mu_s_min"]), data.mapping.mu_s_min);
+    assert_eq!(number(&parameters["bottom_radius"]), 6360.0);
+    assert_eq!(number(&parameters["sun_angular_radius"]), 0.004675);
+    assert_eq!(number(&parameters["mie_phase_function_g"]), 0.8);
+    assert_eq!(
+        parameters["ground_albedo"],
+        serde_json::json!([0.1, 0.1, 0.1])
+    );
+    // Rayleigh: one exponential of 8 km, in the second (unbounded) layer.
+    let rayleigh = &parameters["rayleigh_density"];
+    assert_eq!(number(&rayleigh[1]["exp_term"]), 1.0);
+    assert!((number(&rayleigh[1]["exp_scale_per_km"]) + 1.0 / 8.0).abs() < 1e-12);
+    assert_eq!(number(&rayleigh[0]["width_km"]), 0.0);
+    // Ozone: the tent of Bruneton's demo, rising to 25 km and falling above.
+    let ozone = &parameters["absorption_density"];
+    assert_eq!(number(&ozone[0]["width_km"]), 25.0);
+    assert!((number(&ozone[0]["linear_term_per_km"]) - 1.0 / 15.0).abs() < 1e-12);
+    assert!((number(&ozone[1]["linear_term_per_km"]) + 1.0 / 15.0).abs() < 1e-12);
+    for (name, expected) in [
+        ("rayleigh_scattering", data.scattering_a),
+        ("mie_scattering", data.scattering_b),
+    ] {
+        for c in 0..3 {
+            let stored = number(&parameters[name][c]);
+            assert!(
+                (stored - expected[c] * 1e3).abs() <= 1e-9 * stored.abs(),
+                "{name}[{c}]: {stored} against {} per km",
+                expected[c] * 1e3
+            );
+        }
+    }
+    // Extinction is scattering and absorption: the aerosol's albedo is below 1.
+    assert!(number(&parameters["mie_extinction"][0]) > number(&parameters["mie_scattering"][0]));
+    assert!(number(&parameters["absorption_extinction"][1]) > 0.0);
     let transmittance = read(&folder, &description, "transmittance");
     let combined = read(&folder, &description, "scattering");
     let single_mie = read(&folder, &description, "single_mie_scattering");
@@ -138,12 +205,12 @@ fn bruneton_files_give_skylut_s_sky_radiance_and_transmittance() {
     assert_eq!(combined.size, [8 * 16, 32, 8]);
     assert_eq!(irradiance.size, [32, 8, 1]);
 
-    // Transmittance is T, not τ: each texel exp(−τ) to the rounding of a half.
+    // Transmittance is T, not τ: each texel exp(−τ), stored as f32 (no half's subnormals).
     for (stored, depth) in transmittance.texels.iter().zip(&data.transmittance) {
         for c in 0..3 {
             let expected = (-depth[c] as f64).exp();
             assert!(
-                (stored[c] as f64 - expected).abs() <= 1e-3 * expected + 1e-7,
+                (stored[c] as f64 - expected).abs() <= 1e-6 * expected + 1e-30,
                 "T {} against exp(−τ) {expected}",
                 stored[c]
             );
@@ -169,7 +236,7 @@ fn bruneton_files_give_skylut_s_sky_radiance_and_transmittance() {
     let mie_phase = data.phase_b;
     let (mut worst_single, mut worst_higher, mut worst_total, mut worst_extrapolated) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    for (camera, view, sun) in rays(&data) {
+    for (camera, view, sun) in rays(data) {
         let (expected, _) = data.sky_radiance(camera, view, sun);
         let r = camera.length() / 1e3;
         let mu = camera.dot(view) / (r * 1e3);
@@ -185,9 +252,9 @@ fn bruneton_files_give_skylut_s_sky_radiance_and_transmittance() {
         };
         let (rayleigh_phase, mie_phase) =
             (PhaseFunction::Rayleigh.evaluate(nu), mie_phase.evaluate(nu));
-        let rgb = scattering(&combined, &data, r, mu, mu_s, nu, ground);
-        let mie = scattering(&single_mie, &data, r, mu, mu_s, nu, ground);
-        let higher = scattering(&higher_order, &data, r, mu, mu_s, nu, ground);
+        let rgb = scattering(&combined, data, r, mu, mu_s, nu, ground);
+        let mie = scattering(&single_mie, data, r, mu, mu_s, nu, ground);
+        let higher = scattering(&higher_order, data, r, mu, mu_s, nu, ground);
         let own_single_a = data.sample_scattering(&data.scattering, coordinates);
         let own_single_b = data.sample_scattering(&data.single_mie, coordinates);
         let own_multiple = data.sample_scattering(&data.multiple, coordinates);
@@ -240,23 +307,72 @@ fn bruneton_files_give_skylut_s_sky_radiance_and_transmittance() {
 
 #[test]
 fn bruneton_export_refuses_what_his_conventions_cannot_hold_and_writes_nothing() {
-    let mut four = golden();
-    four.channels = 4;
-    four.wavelengths_nm.push(400.0);
-    four.solar_irradiance.push(1.7);
+    let export = |set: &files::TableSet, folder: &Path| {
+        format!(
+            "{:#}",
+            bruneton::export(set, BrunetonOptions::default(), folder).unwrap_err()
+        )
+    };
+    let mut four = golden_set();
+    four.data.channels = 4;
+    four.data.wavelengths_nm.push(400.0);
+    four.data.solar_irradiance.push(1.7);
     let folder = common::scratch("bruneton", "refused");
-    let error = format!("{:#}", bruneton::export(&four, &folder).unwrap_err());
+    let error = export(&four, &folder);
     assert!(
         error.contains("three wavelengths") && error.contains("4"),
         "{error}"
     );
-    let mut warped = golden();
-    warped.mapping.mu_warp = 4.0;
-    let error = format!("{:#}", bruneton::export(&warped, &folder).unwrap_err());
+    let mut warped = golden_set();
+    warped.data.mapping.mu_warp = 4.0;
+    let error = export(&warped, &folder);
     assert!(error.contains("bake.mu_warp = 4"), "{error}");
-    let mut bright = golden();
-    bright.solar_irradiance = vec![1e5; 3];
-    let error = format!("{:#}", bruneton::export(&bright, &folder).unwrap_err());
+    let mut bright = golden_set();
+    bright.data.solar_irradiance = vec![1e5; 3];
+    let error = export(&bright, &folder);
     assert!(error.contains("65504"), "{error}");
     assert!(!folder.exists(), "a refused export leaves no folder");
+}
+
+#[test]
+fn bruneton_export_stores_the_transmittance_as_asked_and_says_when_no_header_fits() {
+    // Half floats for three-geospatial's loader: the same T to a half's rounding, eight bytes a
+    // texel, and the file's entry says so.
+    let mut set = golden_set();
+    let folder = common::scratch("bruneton", "halves");
+    bruneton::export(
+        &set,
+        BrunetonOptions {
+            transmittance_precision: Precision::F16,
+        },
+        &folder,
+    )
+    .unwrap();
+    let description = description_of(&folder);
+    let transmittance = read(&folder, &description, "transmittance");
+    for (stored, depth) in transmittance.texels.iter().zip(&set.data.transmittance) {
+        let expected = (-depth[2] as f64).exp();
+        assert!((stored[2] as f64 - expected).abs() <= 1e-3 * expected + 1e-7);
+    }
+    assert_eq!(
+        description["files"][0]["pixel_format"],
+        "RGBA f16 little-endian"
+    );
+    let _ = std::fs::remove_dir_all(&folder);
+
+    // Two Rayleigh-phase constituents have no AtmosphereParameters: the textures are written,
+    // the json says why the header is missing.
+    let second = set.provenance.atmosphere.constituents[0].clone();
+    set.provenance.atmosphere.constituents.push(second);
+    let folder = common::scratch("bruneton", "no-header");
+    let written = bruneton::export(&set, BrunetonOptions::default(), &folder).unwrap();
+    assert!(written.atmosphere_parameters.is_none());
+    let description = description_of(&folder);
+    assert!(description["atmosphere_parameters"].is_null());
+    let reason = description["atmosphere_parameters_left_out"]
+        .as_str()
+        .unwrap();
+    assert!(reason.contains("2 Rayleigh-phase constituents"), "{reason}");
+    assert!(bruneton::precision_of_pixel_format("RGBA f64").is_err());
+    let _ = std::fs::remove_dir_all(&folder);
 }

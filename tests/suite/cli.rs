@@ -1135,10 +1135,18 @@ fn bake_format_bruneton_writes_his_files_and_refuses_a_warped_mapping_before_the
     // bakes it bit for bit; another adapter within the golden's tolerance).
     let golden = skylut::lut::files::import(&common::repository("luts/earth")).unwrap();
     let reference = folder.join("from-golden");
-    skylut::lut::bruneton::export(&golden.data, &reference).unwrap();
-    for file in ["scattering.bin", "irradiance.bin", "transmittance.bin"] {
-        let fresh = skylut::lut::bruneton::decode(&std::fs::read(out.join(file)).unwrap());
-        let expected = skylut::lut::bruneton::decode(&std::fs::read(reference.join(file)).unwrap());
+    skylut::lut::bruneton::export(&golden, Default::default(), &reference).unwrap();
+    // The transmittance in f32 (the command's default, as Bruneton's model), the rest in f16.
+    assert!(stdout.contains("RGBA f32 little-endian"), "{stdout}");
+    for (file, precision) in [
+        ("scattering.bin", skylut::scene::Precision::F16),
+        ("irradiance.bin", skylut::scene::Precision::F16),
+        ("transmittance.bin", skylut::scene::Precision::F32),
+    ] {
+        let fresh =
+            skylut::lut::bruneton::decode(&std::fs::read(out.join(file)).unwrap(), precision);
+        let expected =
+            skylut::lut::bruneton::decode(&std::fs::read(reference.join(file)).unwrap(), precision);
         assert_eq!(fresh.len(), expected.len(), "{file}");
         for (a, b) in fresh.iter().zip(&expected) {
             for c in 0..4 {
