@@ -43,10 +43,10 @@ struct Constituent {
     _padding2: u32,
 }
 
-// Capacity of the atmosphere uniform (mirrors atmosphere::MAX_CONSTITUENTS and
-// MAX_DENSITY_LAYERS, which Atmosphere::validate enforces).
-const MAX_CONSTITUENTS: u32 = 16u;
-const MAX_DENSITY_LAYERS: u32 = 64u;
+// Capacity of the atmosphere uniform: MAX_CONSTITUENTS and MAX_DENSITY_LAYERS, generated from
+// atmosphere::MAX_CONSTITUENTS and MAX_DENSITY_LAYERS (which Atmosphere::validate enforces) by
+// `gpu::shader::generated_module`.
+// #import common/capacities.wgsl
 
 // The whole atmosphere in one uniform block: the planet and the sun, then the constituents and
 // every constituent's layers (constituent c owns layers first_layer .. first_layer +

@@ -81,10 +81,12 @@ pub struct Atmosphere {
 pub const MAX_RADIUS_M: f64 = 1.0e12;
 
 /// Most constituents an atmosphere may have: the capacity of the GPU's atmosphere uniform
-/// (`gpu::uniforms::AtmosphereParamsGpu`, WGSL `MAX_CONSTITUENTS`).
+/// (`gpu::uniforms::AtmosphereParamsGpu`, and WGSL's `MAX_CONSTITUENTS`, generated from this by
+/// `gpu::shader::generated_module`).
 pub const MAX_CONSTITUENTS: usize = 16;
 
-/// Most density layers all constituents together may have (WGSL `MAX_DENSITY_LAYERS`).
+/// Most density layers all constituents together may have (WGSL's `MAX_DENSITY_LAYERS` is
+/// generated from this).
 pub const MAX_DENSITY_LAYERS: usize = 64;
 
 impl Atmosphere {

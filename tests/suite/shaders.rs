@@ -55,7 +55,11 @@ fn every_shader_on_disk_is_embedded_and_validates() {
         .substitutions();
         let composed = skylut::gpu::shader::compose_substituted(
             name,
-            &|path| std::fs::read_to_string(shader_dir().join(path)).ok(),
+            &|path| {
+                std::fs::read_to_string(shader_dir().join(path))
+                    .ok()
+                    .or_else(|| skylut::gpu::shader::generated_module(path))
+            },
             &substitutions,
         )
         .unwrap();
@@ -550,6 +554,44 @@ fn the_host_interface_binds_the_published_tables_and_nothing_else() {
             texture_is_filterable(&interface, table),
             Some(true),
             "{table}"
+        );
+    }
+}
+
+#[test]
+fn the_atmosphere_uniform_capacity_comes_from_the_rust_constants() {
+    // No WGSL file declares it: the composer makes it from atmosphere::MAX_CONSTITUENTS and
+    // MAX_DENSITY_LAYERS, which size Rust's mirror of the uniform.
+    let composed = compose("common/atmosphere.wgsl").unwrap();
+    let module = composed.validate().unwrap();
+    let constant = |name: &str| {
+        module
+            .constants
+            .iter()
+            .find(|(_, constant)| constant.name.as_deref() == Some(name))
+            .map(
+                |(_, constant)| match module.global_expressions[constant.init] {
+                    naga::Expression::Literal(naga::Literal::U32(value)) => value as usize,
+                    ref other => panic!("{name}: {other:?}"),
+                },
+            )
+            .unwrap()
+    };
+    assert_eq!(
+        constant("MAX_CONSTITUENTS"),
+        skylut::atmosphere::MAX_CONSTITUENTS
+    );
+    assert_eq!(
+        constant("MAX_DENSITY_LAYERS"),
+        skylut::atmosphere::MAX_DENSITY_LAYERS
+    );
+    let mut on_disk = Vec::new();
+    wgsl_files_on_disk(&shader_dir(), "", &mut on_disk);
+    for file in on_disk {
+        let text = std::fs::read_to_string(shader_dir().join(&file)).unwrap();
+        assert!(
+            !text.contains("const MAX_CONSTITUENTS"),
+            "{file} restates the capacity"
         );
     }
 }
