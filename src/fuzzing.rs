@@ -4,6 +4,7 @@
 //! `tests/suite/hard_cases_files.rs` runs them on proptest's random bytes and on mutated real files,
 //! so they are built and exercised by every test run. A panic here is a bug found.
 
+use crate::bake::tables::TableId;
 use crate::lut::files::{decode_table, parse_manifest};
 use crate::lut::LutData;
 use crate::scene::Scene;
@@ -74,17 +75,17 @@ pub fn manifest(bytes: &[u8]) {
     }
     let texels = |size: &[u32]| vec![[0.0f32; 4]; count(size)];
     // A table the manifest omits stays empty, as an import leaves it.
-    let optional = |name: &str, size: &[u32]| {
-        if lut.omits(name) {
+    let optional = |table: TableId, size: &[u32]| {
+        if lut.omits(table) {
             Vec::new()
         } else {
             texels(size)
         }
     };
     let (single_mie, multiple, irradiance) = (
-        optional("single_mie", &mapping.scattering_size),
-        optional("multiple", &mapping.scattering_size),
-        optional("irradiance", &mapping.irradiance_size),
+        optional(TableId::SingleMie, &mapping.scattering_size),
+        optional(TableId::Multiple, &mapping.scattering_size),
+        optional(TableId::Irradiance, &mapping.irradiance_size),
     );
     let data = LutData {
         transmittance: texels(&mapping.transmittance_size),

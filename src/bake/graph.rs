@@ -445,18 +445,18 @@ impl StoredTables {
     /// `transfer`), each with the reason.
     pub fn omitted(&self) -> Vec<OmittedTable> {
         let mut omitted = Vec::new();
-        let mut omit = |table: &str, reason: &str| {
+        let mut omit = |table: TableId, reason: &str| {
             omitted.push(OmittedTable {
-                table: table.to_string(),
+                table,
                 reason: reason.to_string(),
             })
         };
         if !self.irradiance {
-            omit("irradiance", "multiple scattering is off (scattering_orders = 1): the ground's skylight comes from the orders, so it is zero");
+            omit(TableId::Irradiance, "multiple scattering is off (scattering_orders = 1): the ground's skylight comes from the orders, so it is zero");
         }
         if !self.single_mie {
             omit(
-                "single_mie",
+                TableId::SingleMie,
                 if self.table_b_scatters {
                     "Mie is folded into the scattering table's alpha (mie_in_alpha)"
                 } else {
@@ -466,12 +466,12 @@ impl StoredTables {
         }
         if !self.multiple {
             omit(
-                "multiple",
+                TableId::Multiple,
                 "multiple scattering is off (scattering_orders = 1), so it is zero",
             );
         }
         if !self.transfer {
-            omit("transfer", "Hillaire's Ψ was not asked for (bake.multiple_scattering_transfer = false): no frame pass reads it");
+            omit(TableId::Transfer, "Hillaire's Ψ was not asked for (bake.multiple_scattering_transfer = false): no frame pass reads it");
         }
         omitted
     }
@@ -495,8 +495,8 @@ impl StoredTables {
 /// A final table a set leaves out, and why (in a set's manifest, `lut.omitted_tables`).
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct OmittedTable {
-    /// The table's name in a set (`single_mie`, `transfer`, …).
-    pub table: String,
+    /// The table (written by its name in a set: `single_mie`, `transfer`, …).
+    pub table: TableId,
     /// Why the set has no such table.
     pub reason: String,
 }
@@ -567,13 +567,4 @@ pub(super) fn published_index(table: TableId) -> usize {
         .iter()
         .position(|&published| published == table)
         .expect("a published table")
-}
-
-/// The scene key that sets a published table's precision.
-pub(super) fn precision_key(table: TableId) -> &'static str {
-    if table == TableId::Transmittance {
-        "bake.transmittance_precision"
-    } else {
-        "bake.scattering_precision"
-    }
 }

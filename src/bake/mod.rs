@@ -55,9 +55,7 @@ use tables::{BakeTables, TableId, TableStorage};
 
 pub use baker::{BakeProgress, BakeReport, Baker, NodeRun};
 use baker::{PreparedBake, LAYOUT_STRIDE};
-use graph::{
-    node_keys, precision_key, producer, publish_key, published_index, source_node, Baked, NodeKeys,
-};
+use graph::{node_keys, producer, publish_key, published_index, source_node, Baked, NodeKeys};
 pub use graph::{Node, OmittedTable, OrderPart, Step, StoredTables};
 pub use schedule::{first_bake_steps, planned_passes, StepReason};
 use schedule::{schedule, ScheduleState};

@@ -259,7 +259,7 @@ pub(super) fn schedule(
             Some(StepReason::TextureAllocatedAnew {
                 precision: spec(table)
                     .map_or(Precision::F32, |spec| tables::precision_of(spec.format)),
-                scene_key: precision_key(table),
+                scene_key: table.precision_key(),
             })
         } else if baked.published[index]
             != Some(publish_key(

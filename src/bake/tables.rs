@@ -10,7 +10,7 @@
 //! (`bake.transmittance_precision`, `bake.scattering_precision`): what frames sample, hosts
 //! bind and sets export.
 
-use super::{BakeSettings, StoredTables};
+use super::{BakeSettings, StoredTables, TablePrecisions};
 use crate::atmosphere::Atmosphere;
 use crate::scene::Precision;
 
@@ -95,6 +95,104 @@ impl TableId {
     /// Whether it is a final table ([`TableId::PUBLISHED`]).
     pub fn is_published(&self) -> bool {
         TableId::PUBLISHED.contains(self)
+    }
+
+    /// The tables of an exported set, in file order: the published ones and Ψ.
+    pub const SET: [TableId; 6] = [
+        TableId::Transmittance,
+        TableId::Irradiance,
+        TableId::Scattering,
+        TableId::SingleMie,
+        TableId::Multiple,
+        TableId::Transfer,
+    ];
+
+    /// The table of a set named `name` (`transmittance`, `single_mie`, …).
+    pub fn of_set_name(name: &str) -> Option<TableId> {
+        TableId::SET.into_iter().find(|table| table.name() == name)
+    }
+
+    /// The names of a set's tables, for messages.
+    pub fn set_names() -> String {
+        TableId::SET.map(|table| table.name()).join(", ")
+    }
+
+    /// Whether a set may leave this table out (`lut.omitted_tables`): those of effects that can
+    /// be off, and Ψ, which a set has only when the bake was asked for it.
+    pub fn omittable(&self) -> bool {
+        matches!(
+            self,
+            TableId::Irradiance | TableId::SingleMie | TableId::Multiple | TableId::Transfer
+        )
+    }
+
+    /// The precision a published or exported table is stored at: the transmittance's own
+    /// (`bake.transmittance_precision`), the other published tables the scattering's, Ψ and
+    /// every bake table f32. The one rule, for the textures and the files.
+    pub fn precision_in(&self, precisions: TablePrecisions) -> Precision {
+        match self {
+            TableId::Transmittance => precisions.transmittance,
+            TableId::Irradiance | TableId::Scattering | TableId::SingleMie | TableId::Multiple => {
+                precisions.scattering
+            }
+            _ => Precision::F32,
+        }
+    }
+
+    /// The scene key that sets a published table's precision.
+    pub fn precision_key(&self) -> &'static str {
+        if *self == TableId::Transmittance {
+            "bake.transmittance_precision"
+        } else {
+            "bake.scattering_precision"
+        }
+    }
+
+    /// What a texel of a set's table holds, with its unit ("" for a bake table).
+    pub fn quantity(&self) -> &'static str {
+        match self {
+            TableId::Transmittance => "optical depth to the top of the atmosphere (unitless; transmittance = exp(-depth))",
+            TableId::Irradiance => "indirect ground irradiance per unit solar irradiance (unitless)",
+            TableId::Scattering => "single scattering of table A (rgb, times the Rayleigh phase at lookup; alpha: table B's first channel with Mie in alpha), per unit solar irradiance, per steradian",
+            TableId::SingleMie => "single scattering of table B (times its phase function at lookup), per unit solar irradiance, per steradian",
+            TableId::Multiple => "scattering orders 2 and up, phase included, per unit solar irradiance, per steradian",
+            TableId::Transfer => "Hillaire 2020's multiple-scattering transfer Psi_ms, per unit solar irradiance, per steradian",
+            _ => "",
+        }
+    }
+
+    /// The axes of a set's table, fastest first.
+    pub fn axes(&self) -> &'static [&'static str] {
+        match self {
+            TableId::Transmittance => &["mu", "r"],
+            TableId::Irradiance | TableId::Transfer => &["mu_s", "r"],
+            _ => &["nu", "mu_s", "mu", "r"],
+        }
+    }
+}
+
+impl std::fmt::Display for TableId {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        formatter.write_str(self.name())
+    }
+}
+
+/// A set's table is written and read by its name.
+impl serde::Serialize for TableId {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for TableId {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<TableId, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        TableId::of_set_name(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown table {name:?}: accepted: {}",
+                TableId::set_names()
+            ))
+        })
     }
 }
 
@@ -362,8 +460,9 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
     if settings.multiple_scattering_transfer {
         push(TableId::Transfer, TableRole::Bake, TableStorage::Buffer, &settings.transfer_size, f32_format, "Hillaire 2020's multiple-scattering transfer Ψ (bake.multiple_scattering_transfer): the bench's march reads it, sets export it".to_string());
     }
-    let transmittance_format = format_of(settings.transmittance_precision);
-    let scattering_format = format_of(settings.scattering_precision);
+    let precisions = TablePrecisions::of(settings);
+    let transmittance_format = format_of(TableId::Transmittance.precision_in(precisions));
+    let scattering_format = format_of(TableId::Scattering.precision_in(precisions));
     push(
         TableId::Transmittance,
         TableRole::Published,
@@ -386,7 +485,7 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
         wgpu::TextureFormat,
         String,
     ) {
-        match omitted.iter().find(|table| table.table == id.name()) {
+        match omitted.iter().find(|table| table.table == id) {
             None => (
                 id,
                 TableRole::Published,

@@ -289,7 +289,7 @@ pub fn diff_paths(a: &Path, b: &Path) -> anyhow::Result<SetDiff> {
             .lut
             .omitted_tables
             .iter()
-            .find(|omitted| omitted.table == table)
+            .find(|omitted| omitted.table.name() == table)
         {
             Some(omitted) => format!("it leaves it out: {}", omitted.reason),
             None => "its manifest lists no such table".to_string(),

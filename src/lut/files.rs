@@ -12,7 +12,8 @@
 use super::mapping::Mapping;
 use super::LutData;
 use crate::atmosphere::Atmosphere;
-use crate::bake::{BakeReport, BakeSettings};
+use crate::bake::tables::TableId;
+use crate::bake::{BakeReport, BakeSettings, TablePrecisions};
 use anyhow::{bail, Context};
 use exr::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -183,46 +184,50 @@ pub struct TableSet {
     pub provenance: Provenance,
 }
 
-/// The tables of a set, in file order, with their texels.
-pub fn tables_of(data: &LutData) -> [(&'static str, &Vec<[f32; 4]>); 6] {
-    [
-        ("transmittance", &data.transmittance),
-        ("irradiance", &data.irradiance),
-        ("scattering", &data.scattering),
-        ("single_mie", &data.single_mie),
-        ("multiple", &data.multiple),
-        ("transfer", &data.transfer),
-    ]
+/// The tables of a set, in file order ([`TableId::SET`]), with their texels.
+pub fn tables_of(data: &LutData) -> [(TableId, &Vec<[f32; 4]>); 6] {
+    TableId::SET.map(|table| {
+        (
+            table,
+            match table {
+                TableId::Transmittance => &data.transmittance,
+                TableId::Irradiance => &data.irradiance,
+                TableId::Scattering => &data.scattering,
+                TableId::SingleMie => &data.single_mie,
+                TableId::Multiple => &data.multiple,
+                _ => &data.transfer,
+            },
+        )
+    })
 }
 
-/// What a texel of table `name` holds, with its unit.
-fn quantity_of(name: &str) -> &'static str {
-    match name {
-        "transmittance" => "optical depth to the top of the atmosphere (unitless; transmittance = exp(-depth))",
-        "irradiance" => "indirect ground irradiance per unit solar irradiance (unitless)",
-        "scattering" => "single scattering of table A (rgb, times the Rayleigh phase at lookup; alpha: table B's first channel with Mie in alpha), per unit solar irradiance, per steradian",
-        "single_mie" => "single scattering of table B (times its phase function at lookup), per unit solar irradiance, per steradian",
-        "multiple" => "scattering orders 2 and up, phase included, per unit solar irradiance, per steradian",
-        "transfer" => "Hillaire 2020's multiple-scattering transfer Psi_ms, per unit solar irradiance, per steradian",
-        _ => "",
+/// The precisions a set's tables are stored at.
+fn precisions_of(meta: &LutData) -> TablePrecisions {
+    TablePrecisions {
+        transmittance: meta.transmittance_precision,
+        scattering: meta.scattering_precision,
     }
 }
 
-/// The layout of table `name` of a set with this metadata.
-pub fn layout_of(name: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
+/// The layout of `table` of a set with this metadata.
+pub fn layout_of(table: TableId, meta: &LutData) -> anyhow::Result<TableLayout> {
     let mapping = meta.mapping;
-    let (axes, size): (&[&str], Vec<u32>) = match name {
-        "transmittance" => (&["mu", "r"], mapping.transmittance_size.to_vec()),
-        "irradiance" => (&["mu_s", "r"], mapping.irradiance_size.to_vec()),
-        "transfer" => (&["mu_s", "r"], meta.transfer_size.to_vec()),
-        "scattering" | "single_mie" | "multiple" => (&["nu", "mu_s", "mu", "r"], mapping.scattering_size.to_vec()),
-        other => bail!("unknown table {other:?}: accepted: transmittance, irradiance, scattering, single_mie, multiple, transfer"),
+    let size: Vec<u32> = match table {
+        TableId::Transmittance => mapping.transmittance_size.to_vec(),
+        TableId::Irradiance => mapping.irradiance_size.to_vec(),
+        TableId::Transfer => meta.transfer_size.to_vec(),
+        TableId::Scattering | TableId::SingleMie | TableId::Multiple => {
+            mapping.scattering_size.to_vec()
+        }
+        other => bail!(
+            "{}: not a table of a set: accepted: {}",
+            other.name(),
+            TableId::set_names()
+        ),
     };
-    let precision = match name {
-        "transmittance" => meta.transmittance_precision,
-        "irradiance" | "scattering" | "single_mie" | "multiple" => meta.scattering_precision,
-        _ => crate::scene::Precision::F32,
-    };
+    let axes = table.axes();
+    let precision = table.precision_in(precisions_of(meta));
+    let name = table.name();
     let (image_width, slice_height, slices) = if size.len() == 2 {
         (size[0], size[1], 1)
     } else {
@@ -239,7 +244,7 @@ pub fn layout_of(name: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
         .collect();
     Ok(TableLayout {
         table: name.to_string(),
-        quantity: quantity_of(name).to_string(),
+        quantity: table.quantity().to_string(),
         axes: axes.iter().map(|axis| axis.to_string()).collect(),
         size,
         image_width,
@@ -249,7 +254,7 @@ pub fn layout_of(name: &str, meta: &LutData) -> anyhow::Result<TableLayout> {
         channels: ["R", "G", "B", "A"].map(String::from).to_vec(),
         channel_meaning,
         sample_type: precision.name().to_string(),
-        mapping: if name == "transfer" {
+        mapping: if table == TableId::Transfer {
             Mapping {
                 irradiance_size: meta.transfer_size,
                 ..mapping
@@ -395,10 +400,6 @@ pub struct TableFile {
     /// [`attribute::ATMOSPHERE`], as written.
     pub atmosphere_json: String,
 }
-
-/// Tables a set may leave out (`lut.omitted_tables`): those of effects that can be off, and Ψ,
-/// which a bake makes only when asked (`bake::StoredTables::omitted` names the same ones).
-pub const OMITTABLE_TABLES: [&str; 4] = ["irradiance", "single_mie", "multiple", "transfer"];
 
 /// Reads one table file, checking that it is an f32 RGBA skylut table of the current format
 /// whose pixels match the layout in its header.
@@ -589,7 +590,7 @@ pub fn export_observed(
     let atmosphere_json = serde_json::to_string(&set.provenance.atmosphere)?;
     let written: Vec<_> = tables_of(&set.data)
         .into_iter()
-        .filter(|(name, _)| !meta.omits(name))
+        .filter(|(table, _)| !meta.omits(*table))
         .collect();
     let mut tables = Vec::new();
     for (name, texels) in written.iter().copied() {
@@ -606,7 +607,7 @@ pub fn export_observed(
             layout,
         });
         observe(FileProgress {
-            table: name,
+            table: name.name(),
             bytes: bytes.len() as u64,
             done: tables.len(),
             count: written.len(),
@@ -645,7 +646,7 @@ pub fn read_manifest(folder: &Path) -> anyhow::Result<Manifest> {
 
 /// Parses a manifest and checks what it says without reading any table: format, version and
 /// parameterisation; 1 to 4 channels with one wavelength and one irradiance each; table sizes
-/// within [`MAX_TABLE_TEXELS`]; omitted tables among [`OMITTABLE_TABLES`], each once and not
+/// within [`MAX_TABLE_TEXELS`]; omitted tables among those a set may leave out ([`TableId::omittable`]), each once and not
 /// also listed; each table's layout the one its sizes imply; file names that stay inside the
 /// set's folder.
 pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
@@ -718,8 +719,13 @@ pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
         );
     }
     for (index, omitted) in lut.omitted_tables.iter().enumerate() {
-        if !OMITTABLE_TABLES.contains(&omitted.table.as_str()) {
-            bail!("lut.omitted_tables[{index}].table = {:?}: accepted: one of {OMITTABLE_TABLES:?} (the other tables are in every set)", omitted.table);
+        if !omitted.table.omittable() {
+            let omittable: Vec<&str> = TableId::SET
+                .into_iter()
+                .filter(TableId::omittable)
+                .map(|table| table.name())
+                .collect();
+            bail!("lut.omitted_tables[{index}].table = {:?}: accepted: one of {omittable:?} (the other tables are in every set)", omitted.table.name());
         }
         if lut.omitted_tables[..index]
             .iter()
@@ -727,13 +733,20 @@ pub fn parse_manifest(text: &str) -> anyhow::Result<Manifest> {
             || manifest
                 .tables
                 .iter()
-                .any(|entry| entry.layout.table == omitted.table)
+                .any(|entry| entry.layout.table == omitted.table.name())
         {
-            bail!("lut.omitted_tables[{index}].table = {:?}: listed twice, or also among the set's tables", omitted.table);
+            bail!("lut.omitted_tables[{index}].table = {:?}: listed twice, or also among the set's tables", omitted.table.name());
         }
     }
     for entry in &manifest.tables {
-        let expected = layout_of(&entry.layout.table, lut)?;
+        let table = TableId::of_set_name(&entry.layout.table).with_context(|| {
+            format!(
+                "table {:?}: accepted: {}",
+                entry.layout.table,
+                TableId::set_names()
+            )
+        })?;
+        let expected = layout_of(table, lut)?;
         if entry.layout != expected {
             bail!(
                 "the layout of table {:?} does not follow from the manifest's sizes (expected {})",
@@ -770,8 +783,9 @@ pub fn import_observed(
     let manifest = read_manifest(folder)?;
     let atmosphere_json = serde_json::to_string(&manifest.provenance.atmosphere)?;
     let mut done = 0;
-    let mut read = |name: &str| -> anyhow::Result<Vec<[f32; 4]>> {
-        if manifest.lut.omits(name) {
+    let mut read = |table: TableId| -> anyhow::Result<Vec<[f32; 4]>> {
+        let name = table.name();
+        if manifest.lut.omits(table) {
             // Left out by the bake (its effect is off): every lookup of it is zero.
             return Ok(Vec::new());
         }
@@ -821,12 +835,12 @@ pub fn import_observed(
         Ok(file.texels)
     };
     let data = LutData {
-        transmittance: read("transmittance")?,
-        scattering: read("scattering")?,
-        single_mie: read("single_mie")?,
-        multiple: read("multiple")?,
-        irradiance: read("irradiance")?,
-        transfer: read("transfer")?,
+        transmittance: read(TableId::Transmittance)?,
+        scattering: read(TableId::Scattering)?,
+        single_mie: read(TableId::SingleMie)?,
+        multiple: read(TableId::Multiple)?,
+        irradiance: read(TableId::Irradiance)?,
+        transfer: read(TableId::Transfer)?,
         ..manifest.lut.without_texels()
     };
     Ok(TableSet {

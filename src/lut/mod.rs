@@ -123,11 +123,11 @@ impl LutData {
         }
     }
 
-    /// Whether the set leaves table `name` out.
-    pub fn omits(&self, name: &str) -> bool {
+    /// Whether the set leaves `table` out.
+    pub fn omits(&self, table: TableId) -> bool {
         self.omitted_tables
             .iter()
-            .any(|omitted| omitted.table == name)
+            .any(|omitted| omitted.table == table)
     }
 
     /// The tables as they would be stored at these precisions: every value of a table stored
@@ -185,7 +185,7 @@ impl LutData {
         let (scattering_a, scattering_b) = table_scattering(atmosphere);
         let channels = atmosphere.channel_count().min(4);
         let omitted_tables = tables.stored.omitted();
-        let omits = |name: &str| omitted_tables.iter().any(|omitted| omitted.table == name);
+        let omits = |table: TableId| omitted_tables.iter().any(|omitted| omitted.table == table);
         let read_table = |table: TableId| -> Result<Vec<[f32; 4]>, GpuError> {
             match tables.texture(table) {
                 Some(texture) => readback::read_texture(context, texture),
@@ -197,7 +197,7 @@ impl LutData {
         // An omitted table is a placeholder on the device: nothing to read. Unpublished, each
         // final table is read from the bake's table it is published from.
         let read = |table: TableId| -> Result<Vec<[f32; 4]>, GpuError> {
-            if omits(table.name()) {
+            if omits(table) {
                 return Ok(Vec::new());
             }
             if published {

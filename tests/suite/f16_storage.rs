@@ -83,7 +83,7 @@ fn a_change_of_precision_runs_only_the_publish_and_the_halves_are_the_tables_rou
         (Precision::F16, Precision::F16)
     );
     for ((name, a), (_, b)) in tables_of(&full).into_iter().zip(tables_of(&halves)) {
-        if name == "transfer" {
+        if name == skylut::bake::tables::TableId::Transfer {
             assert_eq!(a, b, "Ψ stays f32");
             continue;
         }
@@ -227,14 +227,14 @@ fn an_f16_set_exports_half_channels_and_imports_exactly() {
             .iter()
             .map(|channel| channel.sample_type)
             .collect();
-        let expected = if name == "transfer" {
+        let expected = if name == skylut::bake::tables::TableId::Transfer {
             exr::meta::attribute::SampleType::F32
         } else {
             exr::meta::attribute::SampleType::F16
         };
         assert_eq!(types, vec![expected; 4], "{file}");
         let size = |folder: &std::path::Path| std::fs::metadata(folder.join(&file)).unwrap().len();
-        if name != "transfer" {
+        if name != skylut::bake::tables::TableId::Transfer {
             assert!(
                 size(&half_folder) < size(&full_folder),
                 "{file}: f16 {} bytes, f32 {} bytes",

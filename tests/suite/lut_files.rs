@@ -239,7 +239,7 @@ fn export_import_export_is_bit_identical_and_samples_the_same() {
         set.data
             .omitted_tables
             .iter()
-            .map(|table| table.table.as_str())
+            .map(|table| table.table.name())
             .collect::<Vec<_>>(),
         ["single_mie"]
     );
@@ -468,7 +468,7 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
         .data
         .omitted_tables
         .iter()
-        .map(|table| table.table.as_str())
+        .map(|table| table.table.name())
         .collect();
     assert_eq!(
         omitted,

@@ -550,8 +550,8 @@ fn orders_switched_off_and_on_again_bake_the_same_tables() {
     let single_only = skylut::lut::LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
     assert!(
         single_only.multiple.is_empty()
-            && single_only.omits("multiple")
-            && single_only.omits("irradiance"),
+            && single_only.omits(skylut::bake::tables::TableId::Multiple)
+            && single_only.omits(skylut::bake::tables::TableId::Irradiance),
         "no orders: the multiple and irradiance tables are left out: {:?}",
         single_only.omitted_tables
     );
