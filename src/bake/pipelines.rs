@@ -258,6 +258,7 @@ impl BakePipelines {
                     composition: key.composition,
                     generated: &generated,
                     dynamic: &["lut"],
+                    constants: &[],
                 },
             )?;
             self.created += 1;

@@ -32,6 +32,8 @@ pub struct PassSource<'a> {
     pub generated: &'a [(&'a str, &'a str)],
     /// The uniforms (WGSL names) bound at a dynamic offset.
     pub dynamic: &'a [&'a str],
+    /// WGSL `override` constants set for this pipeline (booleans as 0 or 1).
+    pub constants: &'a [(&'a str, f64)],
 }
 
 /// A compiled compute pass.
@@ -74,7 +76,10 @@ impl ComputePassPipeline {
             layout: Some(&pipeline_layout),
             module: &module,
             entry_point: Some(source.entry_point),
-            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: source.constants,
+                ..Default::default()
+            },
             cache: None,
         });
         Ok(ComputePassPipeline {

@@ -15,12 +15,11 @@ pub mod tonemap;
 use crate::atmosphere::Atmosphere;
 use crate::bake::tables::{format_of, PublishedViews};
 use crate::bake::Baker;
+use crate::gpu::pipeline::{ComputePassPipeline, Extent, PassSource};
 use crate::gpu::profiler::{PassTiming, Profiler};
+use crate::gpu::reflect::Resource;
 use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
-use crate::gpu::{
-    buffer_bind_group, compute_pipeline, compute_pipeline_specialised, half, readback,
-    storage_entry, uniform_entry, GpuContext, GpuError, TablePassLayouts,
-};
+use crate::gpu::{half, readback, GpuContext, GpuError};
 use crate::lut::LutData;
 use crate::terrain::TerrainSurface;
 use frame::{FrameGpu, FrameSettings};
@@ -48,7 +47,38 @@ impl<'a> GpuTables<'a> {
         })
     }
 
-    /// Bind group 2 of a frame pass (`shaders/common/published_table_bindings.wgsl`): each
+    /// Groups 0–2 of a frame pass by their WGSL names: the atmosphere, the layout uniform
+    /// `lut` (`layout_buffer`, which holds `self.layout`), each published table
+    /// (`shaders/common/published_table_bindings.wgsl`) and the tables' sampler.
+    pub fn resources<'r>(
+        &'r self,
+        layout_buffer: &'r wgpu::Buffer,
+        sampler: &'r wgpu::Sampler,
+    ) -> Vec<(&'static str, Resource<'r>)> {
+        let mut resources = vec![
+            ("atmosphere", Resource::Buffer(&self.atmosphere.params)),
+            ("lut", Resource::Buffer(layout_buffer)),
+            ("table_sampler", Resource::Sampler(sampler)),
+        ];
+        resources.extend(
+            self.named_views()
+                .map(|(name, view)| (name, Resource::Texture(view))),
+        );
+        resources
+    }
+
+    /// Each published table's view with its WGSL name.
+    fn named_views(&self) -> [(&'static str, &'a wgpu::TextureView); 5] {
+        [
+            ("transmittance_table", self.views.transmittance),
+            ("irradiance_table", self.views.irradiance),
+            ("scattering_table", self.views.scattering),
+            ("single_mie_table", self.views.single_mie),
+            ("multiple_table", self.views.multiple),
+        ]
+    }
+
+    /// Bind group 2 of a host's or the bench's pass ([`crate::gpu::TablePassLayouts`]): each
     /// published table and the sampler bound by its WGSL name.
     pub fn bind_group(
         &self,
@@ -56,13 +86,7 @@ impl<'a> GpuTables<'a> {
         layout: &wgpu::BindGroupLayout,
         sampler: &wgpu::Sampler,
     ) -> wgpu::BindGroup {
-        let named = [
-            ("transmittance_table", self.views.transmittance),
-            ("irradiance_table", self.views.irradiance),
-            ("scattering_table", self.views.scattering),
-            ("single_mie_table", self.views.single_mie),
-            ("multiple_table", self.views.multiple),
-        ];
+        let named = self.named_views();
         let entries: Vec<wgpu::BindGroupEntry> = published_table_bindings()
             .iter()
             .map(|(name, binding)| wgpu::BindGroupEntry {
@@ -263,6 +287,26 @@ impl UploadedTables {
 }
 
 /// A compute pass, timed by `profiler` when there is one.
+/// A frame pass of `shaders/NAME` (entry point `main`), composed for the device with the
+/// published tables, its layouts read from the shader, with `constants` for its overrides.
+fn frame_pass(
+    device: &wgpu::Device,
+    name: &str,
+    constants: &[(&str, f64)],
+) -> Result<ComputePassPipeline, GpuError> {
+    ComputePassPipeline::new(
+        device,
+        PassSource {
+            file: name,
+            entry_point: "main",
+            composition: crate::gpu::shader::Composition::for_device(device),
+            generated: &[],
+            dynamic: &[],
+            constants,
+        },
+    )
+}
+
 fn begin_pass<'encoder>(
     profiler: Option<&mut Profiler>,
     encoder: &'encoder mut wgpu::CommandEncoder,
@@ -329,27 +373,22 @@ pub const SHAFT_MAP_SIZE: u32 = 256;
 /// The render and tone-mapping pipelines, created once, and the frame's buffers, kept while the
 /// size stays.
 pub struct Renderer {
-    atmosphere_layout: wgpu::BindGroupLayout,
-    lut_layout: wgpu::BindGroupLayout,
-    tables_layout: wgpu::BindGroupLayout,
-    frame_layout: wgpu::BindGroupLayout,
-    tonemap_layout: wgpu::BindGroupLayout,
-    march_pipeline: wgpu::ComputePipeline,
+    march_pipeline: ComputePassPipeline,
     /// Created by the first frame with shadows on, so a scene without them never builds it.
-    shadow_pipeline: Option<wgpu::ComputePipeline>,
+    shadow_pipeline: Option<ComputePassPipeline>,
     /// The light shafts' shadow-map pass and its map, created by the first frame with light
     /// shafts on (frames without them bind the placeholder).
-    shaft_map: Option<(wgpu::ComputePipeline, wgpu::Buffer)>,
+    shaft_map: Option<(ComputePassPipeline, wgpu::Buffer)>,
     /// The sun direction, terrain and atmosphere (its parameter buffer: a new one with every
     /// bake prepared) the map was last made for: a frame with the same ones reuses it and runs
     /// no shaft-map pass.
     shaft_map_made_for: Option<([f32; 3], crate::terrain::TerrainParamsGpu, wgpu::Buffer)>,
     /// The shading pass, one variant per set of compiled-in effects ([`SHADE_VARIANT_FLAGS`]
     /// of a frame's flags), each built by the first frame that needs it.
-    shade_pipelines: std::collections::BTreeMap<u32, wgpu::ComputePipeline>,
+    shade_pipelines: std::collections::BTreeMap<u32, ComputePassPipeline>,
     /// Build a variant per effect set (true) or draw every frame with the all-on variant.
     specialised: bool,
-    tonemap_pipeline: wgpu::ComputePipeline,
+    tonemap_pipeline: ComputePassPipeline,
     frame_buffer: wgpu::Buffer,
     lut_buffer: wgpu::Buffer,
     sampler: wgpu::Sampler,
@@ -374,44 +413,8 @@ impl Renderer {
     /// The pipelines for `context`'s device.
     pub fn new(context: &GpuContext) -> Result<Renderer, GpuError> {
         let device = &context.device;
-        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some(label),
-                entries,
-            })
-        };
-        let TablePassLayouts {
-            atmosphere: atmosphere_layout,
-            lut: lut_layout,
-            tables: tables_layout,
-        } = TablePassLayouts::new(device);
-        let frame_layout = layout(
-            "frame",
-            &[
-                uniform_entry(0),
-                uniform_entry(1),
-                storage_entry(2, true),
-                storage_entry(3, false),
-                storage_entry(4, false),
-                storage_entry(5, false),
-            ],
-        );
-        let tonemap_layout = layout(
-            "tonemap",
-            &[
-                uniform_entry(0),
-                storage_entry(1, true),
-                storage_entry(2, false),
-            ],
-        );
-        let frame_layouts = [
-            &atmosphere_layout,
-            &lut_layout,
-            &tables_layout,
-            &frame_layout,
-        ];
-        let march_pipeline = compute_pipeline(device, "render_march.wgsl", &frame_layouts)?;
-        let tonemap_pipeline = compute_pipeline(device, "tonemap.wgsl", &[&tonemap_layout])?;
+        let march_pipeline = frame_pass(device, "render_march.wgsl", &[])?;
+        let tonemap_pipeline = frame_pass(device, "tonemap.wgsl", &[])?;
         let uniform = |label: &str, size: usize| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -451,11 +454,6 @@ impl Renderer {
             }),
         };
         Ok(Renderer {
-            atmosphere_layout,
-            lut_layout,
-            tables_layout,
-            frame_layout,
-            tonemap_layout,
             march_pipeline,
             shadow_pipeline: None,
             shaft_map: None,
@@ -575,24 +573,9 @@ impl Renderer {
         context
             .queue
             .write_buffer(&self.lut_buffer, 0, bytemuck::bytes_of(&tables.layout));
-        let atmosphere_group = tables
-            .atmosphere
-            .bind_group(device, &self.atmosphere_layout);
-        let lut_group =
-            buffer_bind_group(device, "lut layout", &self.lut_layout, &[&self.lut_buffer]);
-        let table_group = tables.bind_group(device, &self.tables_layout, &self.sampler);
         let shafts = frame.flags & frame::FLAG_LIGHT_SHAFTS != 0;
         if shafts && self.shaft_map.is_none() {
-            let pipeline = compute_pipeline(
-                device,
-                "render_shaft_map.wgsl",
-                &[
-                    &self.atmosphere_layout,
-                    &self.lut_layout,
-                    &self.tables_layout,
-                    &self.frame_layout,
-                ],
-            )?;
+            let pipeline = frame_pass(device, "render_shaft_map.wgsl", &[])?;
             let bytes = (SHAFT_MAP_SIZE * SHAFT_MAP_SIZE) as u64 * 4;
             let map = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("sun shadow heights"),
@@ -602,63 +585,8 @@ impl Renderer {
             });
             self.shaft_map = Some((pipeline, map));
         }
-        let shadow_heights = match &self.shaft_map {
-            Some((_, map)) if shafts => map,
-            _ => &self.shaft_placeholder,
-        };
-        let frame_group = buffer_bind_group(
-            device,
-            "frame",
-            &self.frame_layout,
-            &[
-                &self.frame_buffer,
-                &terrain.params_buffer,
-                &terrain.surface,
-                hdr,
-                hits,
-                shadow_heights,
-            ],
-        );
-        let tonemap_group = buffer_bind_group(
-            device,
-            "tonemap",
-            &self.tonemap_layout,
-            &[&self.frame_buffer, hdr, ldr],
-        );
-        let groups = (width.div_ceil(8), height.div_ceil(8));
-        let mut profiler = self.timed.then(|| Profiler::new(context, 5));
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("frame"),
-        });
         if frame.flags & frame::FLAG_SHADOWS != 0 && self.shadow_pipeline.is_none() {
-            self.shadow_pipeline = Some(compute_pipeline(
-                device,
-                "render_shadow.wgsl",
-                &[
-                    &self.atmosphere_layout,
-                    &self.lut_layout,
-                    &self.tables_layout,
-                    &self.frame_layout,
-                ],
-            )?);
-        }
-        let mut frame_passes = vec![("render_march", &self.march_pipeline, groups)];
-        if let Some(shadow) = self
-            .shadow_pipeline
-            .as_ref()
-            .filter(|_| frame.flags & frame::FLAG_SHADOWS != 0)
-        {
-            frame_passes.push(("render_shadow", shadow, groups));
-        }
-        let shaft_map_for = (
-            frame.sun_direction,
-            terrain.params,
-            tables.atmosphere.params.clone(),
-        );
-        let make_shaft_map = shafts && self.shaft_map_made_for.as_ref() != Some(&shaft_map_for);
-        if let Some((pipeline, _)) = self.shaft_map.as_ref().filter(|_| make_shaft_map) {
-            let map_groups = SHAFT_MAP_SIZE.div_ceil(8);
-            frame_passes.push(("render_shaft_map", pipeline, (map_groups, map_groups)));
+            self.shadow_pipeline = Some(frame_pass(device, "render_shadow.wgsl", &[])?);
         }
         let flags = if self.specialised {
             frame.flags & SHADE_VARIANT_FLAGS
@@ -666,7 +594,9 @@ impl Renderer {
             SHADE_VARIANT_FLAGS
         };
         let variant = flags;
-        if !self.shade_pipelines.contains_key(&variant) {
+        if let std::collections::btree_map::Entry::Vacant(entry) =
+            self.shade_pipelines.entry(variant)
+        {
             let on = |flag: u32| if flags & flag != 0 { 1.0 } else { 0.0 };
             let constants = [
                 ("SKY_ON", on(frame::FLAG_SKY)),
@@ -676,40 +606,62 @@ impl Renderer {
                 ("GRID_ON", on(frame::FLAG_GRID)),
                 ("LIGHT_SHAFTS_ON", on(frame::FLAG_LIGHT_SHAFTS)),
             ];
-            let pipeline = compute_pipeline_specialised(
-                device,
-                "render.wgsl",
-                &[
-                    &self.atmosphere_layout,
-                    &self.lut_layout,
-                    &self.tables_layout,
-                    &self.frame_layout,
-                ],
-                &constants,
-            )?;
-            self.shade_pipelines.insert(variant, pipeline);
+            entry.insert(frame_pass(device, "render.wgsl", &constants)?);
         }
-        frame_passes.push(("render_shade", &self.shade_pipelines[&variant], groups));
-        for (label, pipeline, (groups_x, groups_y)) in frame_passes {
-            let mut pass = begin_pass(profiler.as_mut(), &mut encoder, label);
-            pass.set_pipeline(pipeline);
-            for (index, group) in [&atmosphere_group, &lut_group, &table_group, &frame_group]
-                .into_iter()
-                .enumerate()
-            {
-                pass.set_bind_group(index as u32, group, &[]);
-            }
-            pass.dispatch_workgroups(groups_x, groups_y, 1);
-            drop(pass);
-            if let Some(profiler) = profiler.as_mut() {
-                profiler.end_pass(context, &mut encoder)?;
-            }
-        }
+        let shadow_heights = match &self.shaft_map {
+            Some((_, map)) if shafts => map,
+            _ => &self.shaft_placeholder,
+        };
+        // Every binding of the frame's passes by its WGSL name: the tables' groups 0–2 and the
+        // frame's own (shaders/common/heightfield.wgsl, tonemap.wgsl).
+        let mut resources = tables.resources(&self.lut_buffer, &self.sampler);
+        resources.extend([
+            ("frame", Resource::Buffer(&self.frame_buffer)),
+            ("terrain", Resource::Buffer(&terrain.params_buffer)),
+            ("terrain_surface", Resource::Buffer(&terrain.surface)),
+            ("hdr", Resource::Buffer(hdr)),
+            ("hits", Resource::Buffer(hits)),
+            ("sun_shadow_heights", Resource::Buffer(shadow_heights)),
+            ("ldr", Resource::Buffer(ldr)),
+        ]);
+        let pixels = Extent::Invocations([width, height, 1]);
+        let mut profiler = self.timed.then(|| Profiler::new(context, 5));
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("frame"),
+        });
+        let mut frame_passes = vec![("render_march", &self.march_pipeline, pixels)];
+        if let Some(shadow) = self
+            .shadow_pipeline
+            .as_ref()
+            .filter(|_| frame.flags & frame::FLAG_SHADOWS != 0)
         {
-            let mut pass = begin_pass(profiler.as_mut(), &mut encoder, "tonemap");
-            pass.set_pipeline(&self.tonemap_pipeline);
-            pass.set_bind_group(0, &tonemap_group, &[]);
-            pass.dispatch_workgroups(groups.0, groups.1, 1);
+            frame_passes.push(("render_shadow", shadow, pixels));
+        }
+        let shaft_map_for = (
+            frame.sun_direction,
+            terrain.params,
+            tables.atmosphere.params.clone(),
+        );
+        let make_shaft_map = shafts && self.shaft_map_made_for.as_ref() != Some(&shaft_map_for);
+        if let Some((pipeline, _)) = self.shaft_map.as_ref().filter(|_| make_shaft_map) {
+            frame_passes.push((
+                "render_shaft_map",
+                pipeline,
+                Extent::Invocations([SHAFT_MAP_SIZE, SHAFT_MAP_SIZE, 1]),
+            ));
+        }
+        frame_passes.push(("render_shade", &self.shade_pipelines[&variant], pixels));
+        frame_passes.push(("tonemap", &self.tonemap_pipeline, pixels));
+        let last = frame_passes.len() - 1;
+        for (index, (label, pipeline, extent)) in frame_passes.into_iter().enumerate() {
+            let mut pass = begin_pass(profiler.as_mut(), &mut encoder, label);
+            pipeline.dispatch(device, &mut pass, &resources, &[], extent)?;
+            drop(pass);
+            if index < last {
+                if let Some(profiler) = profiler.as_mut() {
+                    profiler.end_pass(context, &mut encoder)?;
+                }
+            }
         }
         let timings = match profiler.as_mut() {
             Some(profiler) => profiler.submit_and_time(context, encoder)?,

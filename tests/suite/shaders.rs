@@ -489,6 +489,7 @@ fn a_pass_missing_a_resource_names_the_binding() {
             composition: skylut::gpu::shader::Composition::for_device(&context.device),
             generated: &[],
             dynamic: &["lut"],
+            constants: &[],
         },
     )
     .unwrap();
