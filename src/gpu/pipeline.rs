@@ -90,6 +90,26 @@ impl ComputePassPipeline {
         })
     }
 
+    /// The pass of entry point `main` of `shaders/NAME`, composed for the device (the published
+    /// tables, the device's filtering), with `constants` for its `override`s.
+    pub fn main_of(
+        device: &wgpu::Device,
+        name: &str,
+        constants: &[(&str, f64)],
+    ) -> Result<ComputePassPipeline, GpuError> {
+        ComputePassPipeline::new(
+            device,
+            PassSource {
+                file: name,
+                entry_point: "main",
+                composition: Composition::for_device(device),
+                generated: &[],
+                dynamic: &[],
+                constants,
+            },
+        )
+    }
+
     /// The workgroups of a dispatch over `extent`.
     pub fn workgroups(&self, extent: Extent) -> [u32; 3] {
         match extent {

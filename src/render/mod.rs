@@ -15,7 +15,7 @@ pub mod tonemap;
 use crate::atmosphere::Atmosphere;
 use crate::bake::tables::{format_of, PublishedViews};
 use crate::bake::Baker;
-use crate::gpu::pipeline::{ComputePassPipeline, Extent, PassSource};
+use crate::gpu::pipeline::{ComputePassPipeline, Extent};
 use crate::gpu::profiler::{PassTiming, Profiler};
 use crate::gpu::reflect::Resource;
 use crate::gpu::uniforms::{self, AtmosphereBuffers, AtmosphereGpu, LutLayoutGpu};
@@ -287,26 +287,6 @@ impl UploadedTables {
 }
 
 /// A compute pass, timed by `profiler` when there is one.
-/// A frame pass of `shaders/NAME` (entry point `main`), composed for the device with the
-/// published tables, its layouts read from the shader, with `constants` for its overrides.
-fn frame_pass(
-    device: &wgpu::Device,
-    name: &str,
-    constants: &[(&str, f64)],
-) -> Result<ComputePassPipeline, GpuError> {
-    ComputePassPipeline::new(
-        device,
-        PassSource {
-            file: name,
-            entry_point: "main",
-            composition: crate::gpu::shader::Composition::for_device(device),
-            generated: &[],
-            dynamic: &[],
-            constants,
-        },
-    )
-}
-
 fn begin_pass<'encoder>(
     profiler: Option<&mut Profiler>,
     encoder: &'encoder mut wgpu::CommandEncoder,
@@ -413,8 +393,8 @@ impl Renderer {
     /// The pipelines for `context`'s device.
     pub fn new(context: &GpuContext) -> Result<Renderer, GpuError> {
         let device = &context.device;
-        let march_pipeline = frame_pass(device, "render_march.wgsl", &[])?;
-        let tonemap_pipeline = frame_pass(device, "tonemap.wgsl", &[])?;
+        let march_pipeline = ComputePassPipeline::main_of(device, "render_march.wgsl", &[])?;
+        let tonemap_pipeline = ComputePassPipeline::main_of(device, "tonemap.wgsl", &[])?;
         let uniform = |label: &str, size: usize| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -575,7 +555,7 @@ impl Renderer {
             .write_buffer(&self.lut_buffer, 0, bytemuck::bytes_of(&tables.layout));
         let shafts = frame.flags & frame::FLAG_LIGHT_SHAFTS != 0;
         if shafts && self.shaft_map.is_none() {
-            let pipeline = frame_pass(device, "render_shaft_map.wgsl", &[])?;
+            let pipeline = ComputePassPipeline::main_of(device, "render_shaft_map.wgsl", &[])?;
             let bytes = (SHAFT_MAP_SIZE * SHAFT_MAP_SIZE) as u64 * 4;
             let map = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("sun shadow heights"),
@@ -586,7 +566,11 @@ impl Renderer {
             self.shaft_map = Some((pipeline, map));
         }
         if frame.flags & frame::FLAG_SHADOWS != 0 && self.shadow_pipeline.is_none() {
-            self.shadow_pipeline = Some(frame_pass(device, "render_shadow.wgsl", &[])?);
+            self.shadow_pipeline = Some(ComputePassPipeline::main_of(
+                device,
+                "render_shadow.wgsl",
+                &[],
+            )?);
         }
         let flags = if self.specialised {
             frame.flags & SHADE_VARIANT_FLAGS
@@ -606,7 +590,11 @@ impl Renderer {
                 ("GRID_ON", on(frame::FLAG_GRID)),
                 ("LIGHT_SHAFTS_ON", on(frame::FLAG_LIGHT_SHAFTS)),
             ];
-            entry.insert(frame_pass(device, "render.wgsl", &constants)?);
+            entry.insert(ComputePassPipeline::main_of(
+                device,
+                "render.wgsl",
+                &constants,
+            )?);
         }
         let shadow_heights = match &self.shaft_map {
             Some((_, map)) if shafts => map,

@@ -6,11 +6,10 @@
 /// The same noise on the CPU.
 pub mod noise;
 
+use crate::gpu::pipeline::{ComputePassPipeline, Extent};
 use crate::gpu::profiler::{PassTiming, Profiler};
-use crate::gpu::{
-    buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext,
-    GpuError,
-};
+use crate::gpu::reflect::Resource;
+use crate::gpu::{readback, GpuContext, GpuError};
 use crate::scene::{NoiseKind, Terrain};
 use bytemuck::{Pod, Zeroable};
 
@@ -186,10 +185,8 @@ pub struct TerrainSurface {
 
 /// The two terrain passes, created once.
 pub struct TerrainGenerator {
-    heightmap_layout: wgpu::BindGroupLayout,
-    normals_layout: wgpu::BindGroupLayout,
-    heightmap_pipeline: wgpu::ComputePipeline,
-    normals_pipeline: wgpu::ComputePipeline,
+    heightmap_pipeline: ComputePassPipeline,
+    normals_pipeline: ComputePassPipeline,
 }
 
 impl TerrainGenerator {
@@ -199,27 +196,13 @@ impl TerrainGenerator {
     /// The two pipelines on `context`'s device.
     pub fn new(context: &GpuContext) -> Result<TerrainGenerator, GpuError> {
         let device = &context.device;
-        let heightmap_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("terrain heightmap"),
-            entries: &[uniform_entry(0), storage_entry(1, false)],
-        });
-        let normals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("terrain normals"),
-            entries: &[
-                uniform_entry(0),
-                storage_entry(1, true),
-                storage_entry(2, false),
-            ],
-        });
         Ok(TerrainGenerator {
-            heightmap_pipeline: compute_pipeline(
+            heightmap_pipeline: ComputePassPipeline::main_of(
                 device,
                 "terrain_heightmap.wgsl",
-                &[&heightmap_layout],
+                &[],
             )?,
-            normals_pipeline: compute_pipeline(device, "terrain_normals.wgsl", &[&normals_layout])?,
-            heightmap_layout,
-            normals_layout,
+            normals_pipeline: ComputePassPipeline::main_of(device, "terrain_normals.wgsl", &[])?,
         })
     }
 
@@ -269,35 +252,22 @@ impl TerrainGenerator {
         context
             .queue
             .write_buffer(&surface.params_buffer, 0, bytemuck::bytes_of(&params));
-        let groups = params.heightmap_size.div_ceil(8);
-        let heightmap_group = buffer_bind_group(
-            device,
-            "terrain heightmap",
-            &self.heightmap_layout,
-            &[&surface.params_buffer, &surface.heights],
-        );
-        let normals_group = buffer_bind_group(
-            device,
-            "terrain normals",
-            &self.normals_layout,
-            &[&surface.params_buffer, &surface.heights, &surface.surface],
-        );
+        let texels = Extent::Invocations([params.heightmap_size, params.heightmap_size, 1]);
+        let resources = [
+            ("terrain", Resource::Buffer(&surface.params_buffer)),
+            ("heights", Resource::Buffer(&surface.heights)),
+            ("surface", Resource::Buffer(&surface.surface)),
+        ];
         let mut profiler = Profiler::new(context, 2);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("terrain"),
         });
-        for (label, pipeline, group) in [
-            (
-                "terrain_heightmap",
-                &self.heightmap_pipeline,
-                &heightmap_group,
-            ),
-            ("terrain_normals", &self.normals_pipeline, &normals_group),
+        for (label, pipeline) in [
+            ("terrain_heightmap", &self.heightmap_pipeline),
+            ("terrain_normals", &self.normals_pipeline),
         ] {
             let mut pass = profiler.compute_pass(&mut encoder, label);
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, group, &[]);
-            pass.dispatch_workgroups(groups, groups, 1);
+            pipeline.dispatch(device, &mut pass, &resources, &[], texels)?;
             drop(pass);
             profiler.end_pass(context, &mut encoder)?;
         }
