@@ -6,12 +6,11 @@ use super::rays::{AerialRay, BenchRay};
 use super::techniques::*;
 use crate::atmosphere::Atmosphere;
 use crate::bake::Baker;
+use crate::gpu::pipeline::{ComputePassPipeline, Extent, PassSource};
 use crate::gpu::profiler::{PassTiming, Profiler};
+use crate::gpu::reflect::Resource;
 use crate::gpu::shader::{Composition, TableFiltering};
-use crate::gpu::{
-    buffer_bind_group, compute_pipeline, readback, storage_entry, uniform_entry, GpuContext,
-    GpuError, TablePassLayouts,
-};
+use crate::gpu::{readback, GpuContext, GpuError};
 use crate::render::frame::FrameGpu;
 use crate::units::{km_from_m, km_from_m_vector};
 use bytemuck::{Pod, Zeroable};
@@ -125,69 +124,41 @@ pub fn mirrored_layouts() -> Vec<crate::gpu::uniforms::MirroredLayout> {
 
 /// The technique pass: its pipeline and bind group layouts.
 pub struct TechniqueProbe {
-    pipeline: wgpu::ComputePipeline,
+    pipeline: ComputePassPipeline,
     /// The same pass with the tables filtered by hand (`TableFiltering::ByHand`).
-    pipeline_by_hand: wgpu::ComputePipeline,
-    atmosphere_layout: wgpu::BindGroupLayout,
-    lut_layout: wgpu::BindGroupLayout,
-    tables_layout: wgpu::BindGroupLayout,
-    probe_layout: wgpu::BindGroupLayout,
+    pipeline_by_hand: ComputePassPipeline,
     sampler: wgpu::Sampler,
 }
 
 impl TechniqueProbe {
     pub fn new(context: &GpuContext) -> Result<TechniqueProbe, GpuError> {
         let device = &context.device;
-        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some(label),
-                entries,
-            })
+        let pipeline = |filtering: TableFiltering| {
+            ComputePassPipeline::new(
+                device,
+                PassSource {
+                    file: "bench/sky_techniques.wgsl",
+                    entry_point: "main",
+                    composition: Composition {
+                        filtering,
+                        ..Composition::for_device(device)
+                    },
+                    generated: &[],
+                    dynamic: &[],
+                    constants: &[],
+                },
+            )
         };
-        let TablePassLayouts {
-            atmosphere: atmosphere_layout,
-            lut: lut_layout,
-            tables: tables_layout,
-        } = TablePassLayouts::new(device);
-        let probe_layout = layout(
-            "technique",
-            &[
-                uniform_entry(0),
-                storage_entry(1, true),
-                storage_entry(2, true),
-                storage_entry(3, false),
-                storage_entry(4, true),
-                storage_entry(5, true),
-            ],
-        );
-        let layouts = [
-            &atmosphere_layout,
-            &lut_layout,
-            &tables_layout,
-            &probe_layout,
-        ];
-        let pipeline = compute_pipeline(device, "bench/sky_techniques.wgsl", &layouts)?;
-        let pipeline_by_hand = crate::gpu::compute_pipeline_composed(
-            device,
-            "bench/sky_techniques.wgsl",
-            "main",
-            &layouts,
-            &[],
-            Composition {
-                filtering: TableFiltering::ByHand,
-                ..Composition::for_device(device)
-            },
-            &[],
-        )?;
         Ok(TechniqueProbe {
-            pipeline,
-            pipeline_by_hand,
-            atmosphere_layout,
-            lut_layout,
-            tables_layout,
-            probe_layout,
+            pipeline: pipeline(TableFiltering::for_device(device))?,
+            pipeline_by_hand: pipeline(TableFiltering::ByHand)?,
             sampler: crate::gpu::table_sampler(device),
         })
+    }
+
+    /// The side of the pass's square workgroup, pixels (its `@workgroup_size`).
+    fn workgroup_side(&self) -> u32 {
+        self.pipeline.interface.workgroup_size[0]
     }
 
     /// A buffer for `texels` radiance values that the pass writes and a later pass or the CPU reads.
@@ -216,7 +187,6 @@ impl TechniqueProbe {
     ) -> anyhow::Result<PassTiming> {
         let device = &context.device;
         let baked = baker.tables().ok_or(GpuError::NotBaked)?;
-        let atmosphere = baker.atmosphere_buffers().ok_or(GpuError::NotBaked)?;
         let layout = baker.layout().ok_or(GpuError::NotBaked)?;
         if layout.mie_in_alpha != 0 {
             anyhow::bail!("the technique pass reads table B apart: bake with mie_in_alpha = false");
@@ -245,51 +215,44 @@ impl TechniqueProbe {
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
-        let atmosphere_group = atmosphere.bind_group(device, &self.atmosphere_layout);
-        let lut_group =
-            buffer_bind_group(device, "lut layout", &self.lut_layout, &[&layout_buffer]);
-        let tables_group = crate::render::GpuTables::from_baker(baker)?.bind_group(
-            device,
-            &self.tables_layout,
-            &self.sampler,
-        );
+        let tables = crate::render::GpuTables::from_baker(baker)?;
         // Ψ where the bake made it; the techniques that read it check it is there
         // (`require_transfer`).
         let transfer = baked
             .buffer(crate::bake::tables::TableId::Transfer)
             .unwrap_or(&placeholder);
-        let probe_group = buffer_bind_group(
-            device,
-            "technique",
-            &self.probe_layout,
-            &[
-                &params_buffer,
-                &ray_buffer,
-                transfer,
-                output,
-                built.sky_view.unwrap_or(&placeholder),
-                built.aerial_volume.unwrap_or(&placeholder),
-            ],
-        );
+        let mut resources = tables.resources(&layout_buffer, &self.sampler);
+        resources.extend([
+            ("technique", Resource::Buffer(&params_buffer)),
+            ("probe_rays", Resource::Buffer(&ray_buffer)),
+            ("transfer_table", Resource::Buffer(transfer)),
+            ("radiance_out", Resource::Buffer(output)),
+            (
+                "sky_view_table",
+                Resource::Buffer(built.sky_view.unwrap_or(&placeholder)),
+            ),
+            (
+                "aerial_volume",
+                Resource::Buffer(built.aerial_volume.unwrap_or(&placeholder)),
+            ),
+        ]);
         let mut profiler = Profiler::new(context, 1);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("sky technique"),
         });
         {
             let mut pass = profiler.compute_pass(&mut encoder, "sky_techniques");
-            pass.set_pipeline(match filtering {
+            let pipeline = match filtering {
                 TableFiltering::Sampler => &self.pipeline,
                 TableFiltering::ByHand => &self.pipeline_by_hand,
-            });
-            pass.set_bind_group(0, &atmosphere_group, &[]);
-            pass.set_bind_group(1, &lut_group, &[]);
-            pass.set_bind_group(2, &tables_group, &[]);
-            pass.set_bind_group(3, &probe_group, &[]);
-            pass.dispatch_workgroups(
-                invocations.0.div_ceil(WORKGROUP),
-                invocations.1.div_ceil(WORKGROUP),
-                invocations.2,
-            );
+            };
+            pipeline.dispatch(
+                device,
+                &mut pass,
+                &resources,
+                &[],
+                Extent::Invocations([invocations.0, invocations.1, invocations.2]),
+            )?;
         }
         profiler
             .submit_and_time(context, encoder)?
@@ -441,14 +404,14 @@ impl TechniqueProbe {
             ..TechniqueParamsGpu::for_frame(frame)
         };
         if warm_up {
+            let side = self.workgroup_side();
             let small = TechniqueParamsGpu {
-                width: WORKGROUP,
-                height: WORKGROUP,
+                width: side,
+                height: side,
                 technique: 0,
                 ..params
             };
-            let output =
-                Self::radiance_buffer(context, "warm-up radiance", (WORKGROUP * WORKGROUP) as u64);
+            let output = Self::radiance_buffer(context, "warm-up radiance", (side * side) as u64);
             self.dispatch(
                 context,
                 baker,
@@ -456,7 +419,7 @@ impl TechniqueProbe {
                 &[],
                 &output,
                 BuiltTables::default(),
-                (WORKGROUP, WORKGROUP, 1),
+                (side, side, 1),
                 technique.filtering(),
             )?;
         }

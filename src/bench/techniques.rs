@@ -35,7 +35,6 @@ pub(super) const AERIAL_VOLUME: u32 = 9;
 pub(super) const VOLUMES_PER_BATCH: u64 = 4;
 /// How deep Hillaire's aerial-perspective volume reaches (km; his 32 km).
 pub const AERIAL_DEPTH_KM: f32 = 32.0;
-pub(super) const WORKGROUP: u32 = 8;
 
 /// A way to compute the sky.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
