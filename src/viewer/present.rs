@@ -23,32 +23,24 @@ pub struct Presenter {
 impl Presenter {
     pub fn new(context: &GpuContext, format: wgpu::TextureFormat) -> Result<Presenter, GpuError> {
         let device = &context.device;
-        let visibility = wgpu::ShaderStages::FRAGMENT;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("present"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: true },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-            ],
-        });
+        // The layout as present.wgsl declares it (read from the composed module).
+        let composed =
+            shader::compose_for("present.wgsl", shader::Composition::for_device(device))?;
+        let (naga_module, info) = composed.validate_with_info()?;
+        let interface = crate::gpu::reflect::ShaderInterface::of_module(
+            &naga_module,
+            &info,
+            "present.wgsl",
+            wgpu::ShaderStages::FRAGMENT,
+        )?;
+        let layout = interface
+            .create_layouts(device, "present")
+            .into_iter()
+            .next()
+            .ok_or_else(|| GpuError::Interface {
+                pass: "present.wgsl".into(),
+                message: "declares no bind group 0".into(),
+            })?;
         let module = shader::create_module(device, "present.wgsl")?;
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("present"),
