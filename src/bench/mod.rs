@@ -908,7 +908,7 @@ fn measure_techniques(
         transfer: report.pass_milliseconds("multiple_scattering_transfer"),
         ..baseline.bake
     };
-    let probe = techniques::TechniqueProbe::new(context)?;
+    let probe = technique_probe::TechniqueProbe::new(context)?;
     let progress = crate::progress::Progress::new(
         "techniques",
         "techniques",

@@ -1,6 +1,7 @@
 //! `accuracy_vs_time.png`: headline error against bake time, log–log, one marker per
 //! configuration coloured by the knob it varies, the Pareto front drawn, the adapter in the
-//! title. Drawn by plotters into an RGB buffer with egui's bundled font, encoded by `png`.
+//! title. Drawn by plotters into an RGB buffer with egui's bundled font, encoded by the `image`
+//! crate's PNG codec.
 
 use super::report::pareto_front;
 use super::{Knob, Sweep};

@@ -366,7 +366,3 @@ pub fn standard_aerial_techniques(quick: bool) -> Vec<AerialTechnique> {
     );
     techniques
 }
-
-pub use super::technique_probe::{
-    mirrored_layouts, ProbeRayGpu, TechniqueParamsGpu, TechniqueProbe,
-};

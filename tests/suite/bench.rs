@@ -6,7 +6,8 @@ use crate::common;
 
 use skylut::bake::BakeSettings;
 use skylut::bench::rays::{ray_set, reference_answers, RaySet};
-use skylut::bench::techniques::{AerialTechnique, Technique, TechniqueProbe};
+use skylut::bench::technique_probe::TechniqueProbe;
+use skylut::bench::techniques::{AerialTechnique, Technique};
 use skylut::bench::{self, report, Group, Knob, Member, SweepOptions, TablePrecisions};
 use skylut::scene::Scene;
 

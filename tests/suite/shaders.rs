@@ -106,7 +106,7 @@ fn mirrored_structs_have_the_same_layout_in_rust_and_wgsl() {
     #[cfg(feature = "bench")]
     check_layouts(
         "bench/sky_techniques.wgsl",
-        skylut::bench::techniques::mirrored_layouts(),
+        skylut::bench::technique_probe::mirrored_layouts(),
     );
 }
 
