@@ -6,6 +6,7 @@ mod check;
 mod progress;
 pub mod query;
 pub mod render;
+pub mod soak;
 
 use crate::scene::{load_with_quality, Quality, Scene};
 use clap::{Parser, Subcommand};
@@ -105,6 +106,28 @@ pub enum Command {
         /// an aerosol coefficient (pipelines compiled, every node re-baked).
         #[arg(long)]
         rebake: bool,
+    },
+    /// Re-bake a scene's tables many times in one process and report whether memory stays flat.
+    ///
+    /// Each re-bake moves the sun, scales the aerosol's scattering by 0.8 to 1.2 (a fixed
+    /// pseudo-random sequence) and, every tenth, changes a table size for one re-bake. Prints
+    /// the resident memory and the device's table memory at the start, every 100 re-bakes and
+    /// the end, their growth after warm-up and the median bake time; progress on stderr.
+    Soak {
+        /// The scene file (TOML, docs/scenes.md); the default scene when omitted.
+        scene: Option<PathBuf>,
+        /// Bake with a quality preset's tables instead of the scene's `[bake]`.
+        #[arg(long, value_enum)]
+        quality: Option<Quality>,
+        /// Re-bakes after the first bake.
+        #[arg(long, default_value_t = 100)]
+        rebakes: u32,
+        /// Draw a frame (the scene's render size) after each bake.
+        #[arg(long)]
+        frames: bool,
+        /// Print JSON: `rss_bytes`, `device_bytes`, `sampled_at`, `bake_ms`, the growths.
+        #[arg(long)]
+        json: bool,
     },
     /// Compare two table sets (or two table files): errors per table and channel.
     ///
@@ -374,6 +397,13 @@ fn run_command() -> ExitCode {
             slices_per_step,
             rebake,
         ),
+        Some(Command::Soak {
+            scene,
+            quality,
+            rebakes,
+            frames,
+            json,
+        }) => soak::run(scene, quality, rebakes, frames, json),
         Some(Command::Diff {
             a,
             b,

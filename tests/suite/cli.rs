@@ -1188,3 +1188,40 @@ fn bake_format_bruneton_writes_his_files_and_refuses_a_warped_mapping_before_the
     assert!(String::from_utf8_lossy(&output.stderr).contains("--out"));
     let _ = std::fs::remove_dir_all(&folder);
 }
+
+#[test]
+fn soak_rebakes_with_flat_memory_and_reports_it_as_json() {
+    if common::gpu_context().is_none() {
+        return;
+    }
+    let folder = common::scratch("cli", "soak");
+    std::fs::create_dir_all(&folder).unwrap();
+    let scene = folder.join("small.toml");
+    std::fs::write(
+        &scene,
+        "[atmosphere]\npreset = \"earth\"\n[bake]\ntransmittance_size = [32, 8]\nirradiance_size = [16, 4]\nscattering_size = [4, 8, 16, 4]\ndensity_directions = 4\n",
+    )
+    .unwrap();
+    // Its own process, so that the resident memory is the soak's alone.
+    let output = skylut(&["soak", scene.to_str().unwrap(), "--rebakes", "50", "--json"]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(report["rebakes"], 50);
+    // Sampled after the first bake and at the end; every bake timed.
+    assert_eq!(report["sampled_at"], serde_json::json!([0, 50]));
+    assert_eq!(report["bake_ms"].as_array().unwrap().len(), 51);
+    // The tables are the scene's again at the end: the same device bytes, though re-bake 45
+    // allocated them anew at another size.
+    let device = report["device_bytes"].as_array().unwrap();
+    assert!(device[0].as_u64().unwrap() > 0);
+    assert_eq!(device[0], device[1]);
+    if let Some(growth) = report["rss_growth_after_warm_up"].as_f64() {
+        assert!(growth.abs() < 0.02, "resident memory grew by {growth}");
+    }
+    let _ = std::fs::remove_dir_all(&folder);
+}
