@@ -1,7 +1,7 @@
 // Group 3 of the three frame passes (march, shadow, shade), their one binding map, and the
 // height field's geometry: sampling the terrain's surface table and marching rays through it.
 // Positions in km from the planet's centre; the terrain is centred on the +z axis.
-//   binding 0: Frame (uniform)        binding 1: TerrainParams (uniform)
+//   binding 0: Frame (storage, read)  binding 1: TerrainParams (uniform)
 //   binding 2: terrain surface table, (normal x, y, z, height km) per texel, x fastest
 //   binding 3: the HDR frame          binding 4: per pixel (hit distance km or −1, 1 on the
 //              terrain / 0 elsewhere, sun visibility 0–1, 0), written by march and shadow
@@ -11,7 +11,10 @@
 // #import common/frame.wgsl
 // #import common/terrain.wgsl
 
-@group(3) @binding(0) var<uniform> frame: Frame;
+// The frame is a read-only storage buffer, not a uniform: as a uniform, lavapipe (Mesa 22.3)
+// kept about 1.1 MiB of heap per dispatch of the shading pass, freed only at exit (`skylut soak
+// --frames`, docs/reliability.md); as storage it keeps nothing, at the same frame time.
+@group(3) @binding(0) var<storage, read> frame: Frame;
 @group(3) @binding(1) var<uniform> terrain: TerrainParams;
 @group(3) @binding(2) var<storage, read> terrain_surface: array<vec4<f32>>;
 @group(3) @binding(3) var<storage, read_write> hdr: array<vec4<f32>>;

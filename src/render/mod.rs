@@ -395,11 +395,15 @@ impl Renderer {
         let device = &context.device;
         let march_pipeline = ComputePassPipeline::main_of(device, "render_march.wgsl", &[])?;
         let tonemap_pipeline = ComputePassPipeline::main_of(device, "tonemap.wgsl", &[])?;
+        // The frame's passes read it as storage (shaders/common/heightfield.wgsl), tone mapping
+        // as a uniform.
         let uniform = |label: &str, size: usize| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: size as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                usage: wgpu::BufferUsages::UNIFORM
+                    | wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         };

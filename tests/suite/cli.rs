@@ -1199,11 +1199,21 @@ fn soak_rebakes_with_flat_memory_and_reports_it_as_json() {
     let scene = folder.join("small.toml");
     std::fs::write(
         &scene,
-        "[atmosphere]\npreset = \"earth\"\n[bake]\ntransmittance_size = [32, 8]\nirradiance_size = [16, 4]\nscattering_size = [4, 8, 16, 4]\ndensity_directions = 4\n",
+        "[atmosphere]\npreset = \"earth\"\n[render]\nwidth = 64\nheight = 36\n[bake]\ntransmittance_size = [32, 8]\nirradiance_size = [16, 4]\nscattering_size = [4, 8, 16, 4]\ndensity_directions = 4\n",
     )
     .unwrap();
-    // Its own process, so that the resident memory is the soak's alone.
-    let output = skylut(&["soak", scene.to_str().unwrap(), "--rebakes", "50", "--json"]);
+    // Its own process, so that the resident memory is the soak's alone. A frame after each
+    // re-bake: with the frame as a uniform, the frame's passes once kept 1.1 MiB of heap a frame
+    // on lavapipe (docs/reliability.md). 200 re-bakes, so that the first 100 warm up (the
+    // pipelines and the shading pass's variants compiled).
+    let output = skylut(&[
+        "soak",
+        scene.to_str().unwrap(),
+        "--rebakes",
+        "200",
+        "--frames",
+        "--json",
+    ]);
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
         output.status.success(),
@@ -1211,15 +1221,15 @@ fn soak_rebakes_with_flat_memory_and_reports_it_as_json() {
         String::from_utf8_lossy(&output.stderr)
     );
     let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    assert_eq!(report["rebakes"], 50);
-    // Sampled after the first bake and at the end; every bake timed.
-    assert_eq!(report["sampled_at"], serde_json::json!([0, 50]));
-    assert_eq!(report["bake_ms"].as_array().unwrap().len(), 51);
-    // The tables are the scene's again at the end: the same device bytes, though re-bake 45
-    // allocated them anew at another size.
+    assert_eq!(report["rebakes"], 200);
+    // Sampled after the first bake and every 100 re-bakes; every bake timed.
+    assert_eq!(report["sampled_at"], serde_json::json!([0, 100, 200]));
+    assert_eq!(report["bake_ms"].as_array().unwrap().len(), 201);
+    // The tables are the scene's again at the end: the same device bytes, though one re-bake in
+    // ten allocated them anew at another size.
     let device = report["device_bytes"].as_array().unwrap();
     assert!(device[0].as_u64().unwrap() > 0);
-    assert_eq!(device[0], device[1]);
+    assert_eq!(device[0], device[2]);
     if let Some(growth) = report["rss_growth_after_warm_up"].as_f64() {
         assert!(growth.abs() < 0.02, "resident memory grew by {growth}");
     }
