@@ -114,6 +114,7 @@ pub struct Baker {
 impl Baker {
     /// A baker on `context`'s device; each pipeline is created the first time a bake needs it.
     pub fn new(context: &GpuContext) -> Result<Baker, GpuError> {
+        context.check()?;
         Ok(Baker {
             pipelines: BakePipelines::new(&context.device),
             prepared: None,
@@ -171,6 +172,14 @@ impl Baker {
         settings: &BakeSettings,
     ) -> Result<Vec<String>, FieldError> {
         atmosphere.validate()?;
+        // Nothing is allocated on a lost device (wgpu's helpers would panic).
+        if let Err(error) = context.check() {
+            return Err(FieldError::new(
+                "the GPU device",
+                error,
+                "accepted: a device that is not lost: make a new GpuContext and Baker",
+            ));
+        }
         settings.check_device_limits(context)?;
         let device = &context.device;
         let keys = node_keys(atmosphere, settings);

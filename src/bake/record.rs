@@ -12,6 +12,7 @@ impl Baker {
         encoder: &mut wgpu::CommandEncoder,
         mut profiler: Option<&mut Profiler>,
     ) -> Result<Option<(Step, StepReason)>, GpuError> {
+        context.check()?;
         let Some((step, reason, layout_index)) = self.pending.pop_front() else {
             return Ok(None);
         };

@@ -56,6 +56,18 @@ pub enum GpuError {
     #[error("{0}")]
     /// Orders chosen by convergence reached their ceiling unconverged (`bake::convergence`).
     OrdersDidNotConverge(crate::error::FieldError),
+    #[error(
+        "the GPU device was lost ({0}): make a new GpuContext (and Baker, Renderer) and bake again"
+    )]
+    /// The device was lost (destroyed, a driver reset, a hang).
+    DeviceLost(String),
+    #[error("the GPU ran out of memory: {0}")]
+    /// An allocation was refused.
+    OutOfMemory(String),
+    #[error("the GPU device reported an error: {0}")]
+    /// An error no error scope caught (a validation error: a defect, or a resource of another
+    /// device).
+    Device(String),
     #[error("pass {pass}: {message}")]
     /// A pass's interface, read from its shader, does not fit what a caller binds
     /// ([`reflect::ShaderInterface`]).
@@ -143,6 +155,24 @@ impl From<&wgpu::AdapterInfo> for AdapterSummary {
     }
 }
 
+/// A fault a device's callbacks reported ([`GpuContext::check`]).
+#[derive(Clone, Debug)]
+enum DeviceFault {
+    Lost(String),
+    OutOfMemory(String),
+    Error(String),
+}
+
+impl DeviceFault {
+    fn error(&self) -> GpuError {
+        match self {
+            DeviceFault::Lost(message) => GpuError::DeviceLost(message.clone()),
+            DeviceFault::OutOfMemory(message) => GpuError::OutOfMemory(message.clone()),
+            DeviceFault::Error(message) => GpuError::Device(message.clone()),
+        }
+    }
+}
+
 /// A device and queue with what the engine knows about them.
 pub struct GpuContext {
     /// The device every pass runs on.
@@ -153,6 +183,9 @@ pub struct GpuContext {
     pub adapter: AdapterSummary,
     /// The features and limits the engine uses.
     pub capabilities: Capabilities,
+    /// The first fault the device reported through its callbacks (lost, or an error no scope
+    /// caught), kept until [`GpuContext::check`] takes it; a lost device stays lost.
+    faults: std::sync::Arc<std::sync::Mutex<Option<DeviceFault>>>,
 }
 
 /// Features the engine asks for when the adapter offers them; none is required.
@@ -221,20 +254,69 @@ impl GpuContext {
             max_texture_dimension_2d: limits.max_texture_dimension_2d,
             max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
         };
+        // wgpu's default for an uncaptured error is a panic inside its callback; the engine keeps
+        // the first fault instead and returns it as an error from the next wait
+        // (`GpuContext::check`), so that a lost device or a refused allocation is an error a
+        // host can recover from by making a new context.
+        let faults: std::sync::Arc<std::sync::Mutex<Option<DeviceFault>>> = Default::default();
+        let record = |faults: &std::sync::Arc<std::sync::Mutex<Option<DeviceFault>>>,
+                      fault: DeviceFault| {
+            log::error!("{}", fault.error());
+            let mut slot = faults
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            // A loss replaces an earlier error: it is what every later call will meet.
+            if slot.is_none() || matches!(fault, DeviceFault::Lost(_)) {
+                *slot = Some(fault);
+            }
+        };
+        let sink = faults.clone();
+        device.on_uncaptured_error(std::sync::Arc::new(move |error: wgpu::Error| {
+            let fault = match error {
+                wgpu::Error::OutOfMemory { .. } => DeviceFault::OutOfMemory(error.to_string()),
+                _ => DeviceFault::Error(error.to_string()),
+            };
+            record(&sink, fault);
+        }));
+        let sink = faults.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            record(&sink, DeviceFault::Lost(format!("{reason:?}: {message}")));
+        });
         GpuContext {
             device,
             queue,
             adapter,
             capabilities,
+            faults,
+        }
+    }
+
+    /// The first fault the device reported since the last check (lost, out of memory, or an
+    /// error no error scope caught), as an error; `Ok` when there was none. Every wait for the
+    /// GPU ([`GpuContext::wait_idle`], so every readback and timed pass) checks.
+    pub fn check(&self) -> Result<(), GpuError> {
+        let mut slot = self
+            .faults
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        match slot.as_ref() {
+            None => Ok(()),
+            // Lost for good: every later check says so, before anything is made on it.
+            Some(DeviceFault::Lost(message)) => Err(GpuError::DeviceLost(message.clone())),
+            Some(_) => Err(slot.take().expect("matched above").error()),
         }
     }
 
     /// Blocks until the GPU has finished all submitted work.
     pub fn wait_idle(&self) -> Result<(), GpuError> {
-        self.device
+        let polled = self
+            .device
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
-            .map_err(|error| GpuError::Readback(error.to_string()))
+            .map_err(|error| GpuError::Readback(error.to_string()));
+        // A fault the callbacks reported says more than the poll's own error.
+        self.check()?;
+        polled
     }
 
     /// One line per capability, for `skylut` reports.

@@ -392,6 +392,8 @@ struct FrameTargets {
 impl Renderer {
     /// The pipelines for `context`'s device.
     pub fn new(context: &GpuContext) -> Result<Renderer, GpuError> {
+        // Nothing is made on a lost device (wgpu's helpers would panic).
+        context.check()?;
         let device = &context.device;
         let march_pipeline = ComputePassPipeline::main_of(device, "render_march.wgsl", &[])?;
         let tonemap_pipeline = ComputePassPipeline::main_of(device, "tonemap.wgsl", &[])?;
@@ -520,6 +522,7 @@ impl Renderer {
         scattering_a: [f64; 4],
         scattering_b: [f64; 4],
     ) -> Result<Vec<PassTiming>, GpuError> {
+        context.check()?;
         let device = &context.device;
         let (width, height) = (settings.width, settings.height);
         if !matches!(&self.targets, Some(targets) if targets.width == width && targets.height == height)

@@ -195,6 +195,7 @@ impl TerrainGenerator {
 
     /// The two pipelines on `context`'s device.
     pub fn new(context: &GpuContext) -> Result<TerrainGenerator, GpuError> {
+        context.check()?;
         let device = &context.device;
         Ok(TerrainGenerator {
             heightmap_pipeline: ComputePassPipeline::main_of(
@@ -214,6 +215,7 @@ impl TerrainGenerator {
         params: TerrainParamsGpu,
         previous: Option<TerrainSurface>,
     ) -> Result<(TerrainSurface, Vec<PassTiming>), GpuError> {
+        context.check()?;
         let device = &context.device;
         let texels = (params.heightmap_size as u64).pow(2);
         let surface = match previous {

@@ -98,3 +98,49 @@ fn a_callers_own_device_is_accepted() {
     );
     assert!(((result.optical_depth[0][0][2] as f64) - expected).abs() / expected < 1e-4);
 }
+
+#[test]
+fn a_destroyed_device_is_an_error_and_a_new_context_recovers() {
+    use skylut::bake::Baker;
+    use skylut::gpu::{GpuContext, GpuError};
+    let Some(context) = crate::common::gpu_context() else {
+        return;
+    };
+    let atmosphere = skylut::atmosphere::earth();
+    let settings = crate::common::small_bake_settings();
+    let mut baker = Baker::new(&context).unwrap();
+    baker.prepare(&context, &atmosphere, &settings).unwrap();
+    // Mid-bake: one step run, then the device goes.
+    baker.step(&context).unwrap();
+    context.device.destroy();
+    let lost = |error: &GpuError| matches!(error, GpuError::DeviceLost(_) | GpuError::Device(_));
+    let mut failed = None;
+    for _ in 0..200 {
+        match baker.step(&context) {
+            Ok(Some(_)) => continue,
+            Ok(None) => break,
+            Err(error) => {
+                failed = Some(error);
+                break;
+            }
+        }
+    }
+    let error = failed.expect("the bake on a destroyed device reports an error");
+    assert!(lost(&error), "{error}");
+    assert!(error.to_string().contains("GPU device"), "{error}");
+    // A renderer, a new bake or a wait on the destroyed device is an error too, not a panic.
+    assert!(matches!(
+        skylut::render::Renderer::new(&context),
+        Err(GpuError::DeviceLost(_))
+    ));
+    assert!(matches!(context.wait_idle(), Err(GpuError::DeviceLost(_))));
+    let refused = baker.prepare(&context, &atmosphere, &settings).unwrap_err();
+    assert!(refused.to_string().contains("GPU device"), "{refused}");
+    // A new context bakes and reads back as if nothing happened.
+    let fresh = GpuContext::new().unwrap();
+    let mut baker = Baker::new(&fresh).unwrap();
+    baker.bake(&fresh, &atmosphere, &settings).unwrap();
+    let tables = skylut::lut::LutData::read_back(&fresh, &baker, &atmosphere).unwrap();
+    assert!(tables.all_finite_and_non_negative().is_ok());
+    assert!(fresh.check().is_ok());
+}
