@@ -144,3 +144,55 @@ fn a_destroyed_device_is_an_error_and_a_new_context_recovers() {
     assert!(tables.all_finite_and_non_negative().is_ok());
     assert!(fresh.check().is_ok());
 }
+
+#[test]
+fn tables_of_another_device_are_an_error_not_a_panic() {
+    use skylut::bake::Baker;
+    use skylut::gpu::{GpuContext, GpuError};
+    use skylut::render::frame::FrameSettings;
+    use skylut::render::{GpuTables, Renderer};
+    let Some(first) = crate::common::gpu_context() else {
+        return;
+    };
+    let second = GpuContext::new().unwrap();
+    let atmosphere = skylut::atmosphere::earth();
+    let mut baker = Baker::new(&first).unwrap();
+    baker
+        .bake(&first, &atmosphere, &crate::common::small_bake_settings())
+        .unwrap();
+    let tables = GpuTables::from_baker(&baker).unwrap();
+    let mut scene = skylut::scene::Scene::default_scene();
+    scene.render.width = 16;
+    scene.render.height = 16;
+    let settings = FrameSettings::from_scene(&scene, None);
+    let (a, b) = skylut::gpu::uniforms::table_scattering(&atmosphere);
+    // The first device's tables drawn by a renderer of the second: wgpu refuses the bind
+    // groups, and the frame's wait says so.
+    let mut renderer = Renderer::new(&second).unwrap();
+    let drawn = renderer
+        .render(&second, &tables, None, &settings, a, b)
+        .and_then(|_| second.wait_idle());
+    match drawn {
+        Err(GpuError::Device(message)) => assert!(!message.is_empty()),
+        other => panic!("expected a device error, got {other:?}"),
+    }
+    // The error is taken: the second device is still good for its own tables.
+    assert!(second.check().is_ok());
+    let mut own = Baker::new(&second).unwrap();
+    own.bake(&second, &atmosphere, &crate::common::small_bake_settings())
+        .unwrap();
+    let frame = renderer
+        .render_and_read(
+            &second,
+            &GpuTables::from_baker(&own).unwrap(),
+            None,
+            &settings,
+            a,
+            b,
+        )
+        .unwrap();
+    assert!(frame
+        .hdr
+        .iter()
+        .all(|pixel| pixel.iter().all(|v| v.is_finite())));
+}
