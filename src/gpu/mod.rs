@@ -345,15 +345,25 @@ pub const TABLE_STAGES: wgpu::ShaderStages =
 /// The interface of the host module (`shaders/skylut.wgsl`) composed for `device`: bind groups
 /// 0–2 as every frame pass and a host declare them (`shaders/common/atmosphere_bindings.wgsl`,
 /// `lut_layout.wgsl`, `published_table_bindings.wgsl`), visible to the vertex, fragment and
-/// compute stages. Read from the shader, so the layouts below never restate a binding.
-pub fn table_pass_interface(device: &wgpu::Device) -> reflect::ShaderInterface {
-    let composed = shader::compose_for("skylut.wgsl", shader::Composition::for_device(device))
-        .expect("the host module is embedded");
-    let (module, info) = composed
-        .validate_with_info()
-        .expect("the host module validates (tests/suite/shaders.rs)");
-    reflect::ShaderInterface::of_module(&module, &info, "skylut.wgsl", TABLE_STAGES)
-        .expect("every binding of the host module maps to a wgpu binding")
+/// compute stages. Read from the shader, so the layouts below never restate a binding; composed
+/// once per filtering ([`shader::TableFiltering`], which sets the textures' filterability).
+pub fn table_pass_interface(device: &wgpu::Device) -> &'static reflect::ShaderInterface {
+    static SAMPLER: std::sync::OnceLock<reflect::ShaderInterface> = std::sync::OnceLock::new();
+    static BY_HAND: std::sync::OnceLock<reflect::ShaderInterface> = std::sync::OnceLock::new();
+    let composition = shader::Composition::for_device(device);
+    let cell = match composition.filtering {
+        shader::TableFiltering::Sampler => &SAMPLER,
+        shader::TableFiltering::ByHand => &BY_HAND,
+    };
+    cell.get_or_init(|| {
+        let composed =
+            shader::compose_for("skylut.wgsl", composition).expect("the host module is embedded");
+        let (module, info) = composed
+            .validate_with_info()
+            .expect("the host module validates (tests/suite/shaders.rs)");
+        reflect::ShaderInterface::of_module(&module, &info, "skylut.wgsl", TABLE_STAGES)
+            .expect("every binding of the host module maps to a wgpu binding")
+    })
 }
 
 /// Bind groups 0–2 of every pass that reads the atmosphere and the tables

@@ -348,9 +348,49 @@ impl ShaderInterface {
             .collect()
     }
 
-    /// The bind groups of `layouts` (from [`ShaderInterface::create_layouts`]) with each binding
-    /// taking the resource of its WGSL name from `resources`; a binding without one is an error
-    /// that names it. Resources the entry point does not use are ignored.
+    /// Bind group `group` of `layout` (made from this interface) with each binding taking the
+    /// resource of its WGSL name from `resources`; a binding without one is an error that names
+    /// it. Resources the interface does not use are ignored.
+    pub fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        label: &str,
+        group: u32,
+        layout: &wgpu::BindGroupLayout,
+        resources: &[(&str, Resource)],
+    ) -> Result<wgpu::BindGroup, GpuError> {
+        let bindings = self.groups.get(&group).map_or(&[][..], Vec::as_slice);
+        let entries = bindings
+            .iter()
+            .map(|binding| {
+                let resource = resources
+                    .iter()
+                    .find(|(name, _)| *name == binding.name)
+                    .map(|(_, resource)| *resource)
+                    .ok_or_else(|| {
+                        interface_error(
+                            label,
+                            format!(
+                                "no resource given for `{}` (group {group}, binding {})",
+                                binding.name, binding.entry.binding
+                            ),
+                        )
+                    })?;
+                Ok(wgpu::BindGroupEntry {
+                    binding: binding.entry.binding,
+                    resource: resource.binding(),
+                })
+            })
+            .collect::<Result<Vec<_>, GpuError>>()?;
+        Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout,
+            entries: &entries,
+        }))
+    }
+
+    /// Every bind group of `layouts` (from [`ShaderInterface::create_layouts`]), each as
+    /// [`ShaderInterface::bind_group`] makes it.
     pub fn bind_groups(
         &self,
         device: &wgpu::Device,
@@ -359,36 +399,7 @@ impl ShaderInterface {
         resources: &[(&str, Resource)],
     ) -> Result<Vec<wgpu::BindGroup>, GpuError> {
         (0..self.group_count())
-            .map(|group| {
-                let bindings = self.groups.get(&group).map_or(&[][..], Vec::as_slice);
-                let entries = bindings
-                    .iter()
-                    .map(|binding| {
-                        let resource = resources
-                            .iter()
-                            .find(|(name, _)| *name == binding.name)
-                            .map(|(_, resource)| *resource)
-                            .ok_or_else(|| {
-                                interface_error(
-                                    label,
-                                    format!(
-                                        "no resource given for `{}` (group {group}, binding {})",
-                                        binding.name, binding.entry.binding
-                                    ),
-                                )
-                            })?;
-                        Ok(wgpu::BindGroupEntry {
-                            binding: binding.entry.binding,
-                            resource: resource.binding(),
-                        })
-                    })
-                    .collect::<Result<Vec<_>, GpuError>>()?;
-                Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(label),
-                    layout: &layouts[group as usize],
-                    entries: &entries,
-                }))
-            })
+            .map(|group| self.bind_group(device, label, group, &layouts[group as usize], resources))
             .collect()
     }
 }

@@ -114,7 +114,7 @@ impl Sky {
                 &self.layouts.lut,
                 &[&self.lut_buffer],
             ),
-            tables.bind_group(device, &self.layouts.tables, &self.sampler),
+            tables.bind_group(device, &self.layouts.tables, &self.sampler)?,
         ]);
         Ok(report)
     }

@@ -48,8 +48,7 @@ impl<'a> GpuTables<'a> {
     }
 
     /// Groups 0–2 of a frame pass by their WGSL names: the atmosphere, the layout uniform
-    /// `lut` (`layout_buffer`, which holds `self.layout`), each published table
-    /// (`shaders/common/published_table_bindings.wgsl`) and the tables' sampler.
+    /// `lut` (`layout_buffer`, which holds `self.layout`), and [`GpuTables::table_resources`].
     pub fn resources<'r>(
         &'r self,
         layout_buffer: &'r wgpu::Buffer,
@@ -58,75 +57,46 @@ impl<'a> GpuTables<'a> {
         let mut resources = vec![
             ("atmosphere", Resource::Buffer(&self.atmosphere.params)),
             ("lut", Resource::Buffer(layout_buffer)),
-            ("table_sampler", Resource::Sampler(sampler)),
         ];
-        resources.extend(
-            self.named_views()
-                .map(|(name, view)| (name, Resource::Texture(view))),
-        );
+        resources.extend(self.table_resources(sampler));
         resources
     }
 
-    /// Each published table's view with its WGSL name.
-    fn named_views(&self) -> [(&'static str, &'a wgpu::TextureView); 5] {
+    /// Group 2 by its WGSL names (`shaders/common/published_table_bindings.wgsl`): each
+    /// published table and the tables' sampler.
+    pub fn table_resources<'r>(
+        &'r self,
+        sampler: &'r wgpu::Sampler,
+    ) -> [(&'static str, Resource<'r>); 6] {
         [
-            ("transmittance_table", self.views.transmittance),
-            ("irradiance_table", self.views.irradiance),
-            ("scattering_table", self.views.scattering),
-            ("single_mie_table", self.views.single_mie),
-            ("multiple_table", self.views.multiple),
+            (
+                "transmittance_table",
+                Resource::Texture(self.views.transmittance),
+            ),
+            ("irradiance_table", Resource::Texture(self.views.irradiance)),
+            ("scattering_table", Resource::Texture(self.views.scattering)),
+            ("single_mie_table", Resource::Texture(self.views.single_mie)),
+            ("multiple_table", Resource::Texture(self.views.multiple)),
+            ("table_sampler", Resource::Sampler(sampler)),
         ]
     }
 
-    /// Bind group 2 of a host's or the bench's pass ([`crate::gpu::TablePassLayouts`]): each
-    /// published table and the sampler bound by its WGSL name.
+    /// Bind group 2 of a host's pass ([`crate::gpu::TablePassLayouts`]'s `tables`), each
+    /// binding by its WGSL name ([`crate::gpu::table_pass_interface`]).
     pub fn bind_group(
         &self,
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
         sampler: &wgpu::Sampler,
-    ) -> wgpu::BindGroup {
-        let named = self.named_views();
-        let entries: Vec<wgpu::BindGroupEntry> = published_table_bindings()
-            .iter()
-            .map(|(name, binding)| wgpu::BindGroupEntry {
-                binding: *binding,
-                resource: match named.iter().find(|(table, _)| table == name) {
-                    Some((_, view)) => wgpu::BindingResource::TextureView(view),
-                    None => wgpu::BindingResource::Sampler(sampler),
-                },
-            })
-            .collect();
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("tables"),
+    ) -> Result<wgpu::BindGroup, GpuError> {
+        crate::gpu::table_pass_interface(device).bind_group(
+            device,
+            "tables",
+            2,
             layout,
-            entries: &entries,
-        })
-    }
-}
-
-/// The (WGSL name, binding) of each binding of the published tables' group 2, read once from
-/// the host module (`crate::gpu::table_pass_interface`; the same for every composition): five
-/// tables, then the sampler.
-fn published_table_bindings() -> &'static [(String, u32)] {
-    static BINDINGS: std::sync::OnceLock<Vec<(String, u32)>> = std::sync::OnceLock::new();
-    BINDINGS.get_or_init(|| {
-        let composed = crate::gpu::shader::compose("skylut.wgsl").expect("an embedded shader");
-        let (module, info) = composed
-            .validate_with_info()
-            .expect("the host module validates");
-        let interface = crate::gpu::reflect::ShaderInterface::of_module(
-            &module,
-            &info,
-            "skylut.wgsl",
-            crate::gpu::TABLE_STAGES,
+            &self.table_resources(sampler),
         )
-        .expect("the host module's bindings map to wgpu's");
-        interface.groups[&2]
-            .iter()
-            .map(|binding| (binding.name.clone(), binding.entry.binding))
-            .collect()
-    })
+    }
 }
 
 /// Tables uploaded from the CPU (an imported table set), each in the precision its set names.
