@@ -598,6 +598,19 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
         error.contains("lut.omitted_tables[0].table") && error.contains("\"transmittance\""),
         "{error}"
     );
+    // A name that is no table of a set is refused with the names a set has.
+    let omits_nonsense = manifest_text.replacen(
+        "\"table\": \"irradiance\",\n        \"reason\"",
+        "\"table\": \"sky_view\",\n        \"reason\"",
+        1,
+    );
+    let error = format!("{:#}", files::parse_manifest(&omits_nonsense).unwrap_err());
+    assert!(
+        error.contains("unknown table \"sky_view\"")
+            && error
+                .contains("transmittance, irradiance, scattering, single_mie, multiple, transfer"),
+        "{error}"
+    );
     let mut unomitted: serde_json::Value = serde_json::from_str(&manifest_text).unwrap();
     unomitted["lut"]["omitted_tables"] = serde_json::json!([]);
     std::fs::write(
