@@ -28,3 +28,8 @@ pub fn km_from_m_vector(metres: DVec3) -> DVec3 {
 pub fn per_km_from_per_m(per_metre: f64) -> f64 {
     per_metre * METRES_PER_KM
 }
+
+/// A size in bytes, in mebibytes (2²⁰ bytes), for messages, plans and reports.
+pub fn mebibytes(bytes: u64) -> f64 {
+    bytes as f64 / (1024.0 * 1024.0)
+}

@@ -5,6 +5,7 @@
 
 use super::errors::{ClassErrors, RayClass};
 use super::{Knob, Measured, Sweep};
+use crate::units::mebibytes;
 use std::fmt::Write;
 
 /// Today's date (UTC), YYYY-MM-DD, from the system clock (Hinnant's days-to-civil algorithm).
@@ -588,10 +589,6 @@ fn rgb(values: [f64; 3]) -> String {
 
 fn worst(values: [f64; 3]) -> f64 {
     values.iter().copied().fold(f64::NAN, f64::max)
-}
-
-fn mebibytes(bytes: u64) -> f64 {
-    bytes as f64 / (1024.0 * 1024.0)
 }
 
 /// One line per member of `knob` against the baseline: what it costs and what it buys.

@@ -129,7 +129,7 @@ pub fn run_effects(options: EffectsOptions) -> anyhow::Result<ExitCode> {
         });
     }
     progress.finish();
-    let mebibytes = |bytes: u64| bytes as f64 / (1024.0 * 1024.0);
+    use crate::units::mebibytes;
     let ratio = |now: f64, before: Option<f64>| {
         before
             .filter(|before| *before > 0.0)

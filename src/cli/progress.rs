@@ -56,7 +56,7 @@ impl FileBar {
         self.progress.set_message(format!(
             "{}, {:.1} MiB",
             file.table,
-            file.bytes as f64 / (1024.0 * 1024.0)
+            crate::units::mebibytes(file.bytes)
         ));
         self.progress.set_position(file.done as u64);
     }

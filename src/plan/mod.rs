@@ -307,7 +307,7 @@ impl Plan {
 
     /// The plan as text, one line per buffer and pass.
     pub fn describe(&self) -> String {
-        let mebibytes = |bytes: u64| bytes as f64 / (1024.0 * 1024.0);
+        use crate::units::mebibytes;
         let mut text = format!(
             "# plan: {} buffers, {:.1} MiB ({:.1} MiB for the bake)\n",
             self.tables.len(),

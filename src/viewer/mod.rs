@@ -567,9 +567,9 @@ impl Viewer {
         let egui_context = self.egui_context.clone();
         let mut actions = panel::Actions::default();
         self.panel.numbers.baking = self.baker.is_baking();
-        self.panel.numbers.device_mib = BakeSettings::from_scene(&self.scene)
-            .device_bytes(&self.scene.atmosphere) as f64
-            / (1024.0 * 1024.0);
+        self.panel.numbers.device_mib = crate::units::mebibytes(
+            BakeSettings::from_scene(&self.scene).device_bytes(&self.scene.atmosphere),
+        );
         let mut output =
             egui_context.run_ui(input, |ui| panel::show(ui, &mut self.panel, &mut actions));
         self.egui_state.handle_platform_output_with_event_loop(
