@@ -38,16 +38,23 @@ pub fn sphere_intersections(origin: DVec3, direction: DVec3, radius_m: f64) -> O
 }
 
 /// Moves a position below the ground up onto it (the engine's documented clamp for a camera
-/// under the ground); positions above are unchanged.
+/// under the ground); positions above are unchanged. The moved position's length is at least
+/// the ground's radius: the scaling's rounding can leave it an ulp short, which it corrects.
 pub fn clamp_above_ground(atmosphere: &Atmosphere, position: DVec3) -> DVec3 {
     let radius = position.length();
-    if radius >= atmosphere.bottom_radius_m {
-        position
-    } else if radius > 0.0 {
-        position * (atmosphere.bottom_radius_m / radius)
-    } else {
-        DVec3::Z * atmosphere.bottom_radius_m
+    let bottom = atmosphere.bottom_radius_m;
+    if radius >= bottom {
+        return position;
     }
+    let mut moved = if radius > 0.0 {
+        position * (bottom / radius)
+    } else {
+        DVec3::Z * bottom
+    };
+    while moved.length() < bottom {
+        moved *= 1.0 + f64::EPSILON;
+    }
+    moved
 }
 
 /// The segment of the ray inside the atmosphere, or `None` when it never enters (a ray from
@@ -65,15 +72,17 @@ pub fn atmosphere_segment(
     let start_m = top_near.max(0.0);
     let mut end_m = top_far;
     let mut hits_ground = false;
-    if let Some((ground_near, _)) =
+    if let Some((ground_near, ground_far)) =
         sphere_intersections(origin, direction, atmosphere.bottom_radius_m)
     {
         // The ground is hit when the ray goes into it: a forward intersection while moving
         // toward the centre (a ray starting on the ground and looking up has ground_near = 0
-        // with an outward direction, and does not hit).
+        // with an outward direction, and does not hit). An origin within rounding under the
+        // ground (ground_near < 0 < ground_far) moving inward is in it already: it hits at 0,
+        // instead of running on through the planet (tests/HARD_CASES.md, "Found").
         let moving_inward = origin.dot(direction) < 0.0;
-        if moving_inward && ground_near >= 0.0 && ground_near < end_m {
-            end_m = ground_near;
+        if moving_inward && ground_far > 0.0 && ground_near.max(0.0) < end_m {
+            end_m = ground_near.max(0.0);
             hits_ground = true;
         }
     }

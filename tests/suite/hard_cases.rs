@@ -696,3 +696,52 @@ fn thin_layers_are_resolved_on_long_rays_and_far_from_the_centre() {
         depth[1]
     );
 }
+
+/// Regression for a reference bug the random scenes found (tests/HARD_CASES.md, "Found"): a
+/// camera below the ground of an 82,066 km planet, clamped onto it, came out an ulp under the
+/// ground's radius, so its ray straight down met the ground sphere at −10⁻⁸ m, was taken to miss
+/// it and ran on through the planet; the optical depth along it then fell as the ray grew. The
+/// clamp now lands on or above the ground, and a ray already under it moving inward ends at
+/// once: for cameras 1 mm to 1000 km under planets of 1 km to 10⁹ m, looking down or at random.
+#[test]
+fn a_camera_clamped_onto_the_ground_looking_down_meets_it_at_once() {
+    let mut rng = skylut::reference::rng::Rng::new(0x6E0, 0);
+    let mut cases = vec![(82_065_697.777_122_41, 1000.0, -DVec3::Z)];
+    for _ in 0..2000 {
+        let radius_m = 10f64.powf(3.0 + 6.0 * rng.uniform());
+        let depth_m = 10f64.powf(-3.0 + 9.0 * rng.uniform()).min(radius_m * 0.5);
+        let view = DVec3::new(
+            rng.uniform() - 0.5,
+            rng.uniform() - 0.5,
+            -rng.uniform() - 0.01,
+        )
+        .normalize();
+        cases.push((radius_m, depth_m, view));
+    }
+    for (radius_m, depth_m, view) in cases {
+        let atmosphere = Atmosphere {
+            bottom_radius_m: radius_m,
+            top_radius_m: radius_m * 1.01,
+            ..earth()
+        };
+        let below = DVec3::new(0.3, -0.4, 0.866).normalize() * (radius_m - depth_m);
+        let camera = clamp_above_ground(&atmosphere, below);
+        let what = format!("radius {radius_m} m, {depth_m} m under the ground, view {view}");
+        assert!(
+            camera.length() >= radius_m,
+            "{what}: clamped to {}",
+            camera.length()
+        );
+        // Inward: the ray goes into the ground at once (an outward view is the sky's).
+        if camera.dot(view) < 0.0 {
+            let segment = atmosphere_segment(&atmosphere, camera, view)
+                .unwrap_or_else(|| panic!("{what}: no segment"));
+            assert!(segment.hits_ground, "{what}: {segment:?}");
+            assert!(
+                segment.end_m - segment.start_m < 1e-6 * radius_m.max(1.0),
+                "{what}: the ray runs {} m before meeting the ground",
+                segment.end_m - segment.start_m
+            );
+        }
+    }
+}
