@@ -192,7 +192,16 @@ impl Baker {
             stored,
             inventory.clone(),
             self.prepared.take().map(|prepared| prepared.tables),
-        );
+        )
+        .map_err(|refused| {
+            let tables::RefusedTable { spec, error } = *refused;
+            let planned: u64 = inventory.iter().map(tables::TableSpec::bytes).sum();
+            FieldError::new(
+                spec.id.size_setting(),
+                format!("{:?} (table {}: {:.1} MiB)", spec.size, spec.id.name(), crate::units::mebibytes(spec.bytes())),
+                format!("accepted: sizes whose tables the device can make ({error}; the bake's tables are {:.1} MiB in all)", crate::units::mebibytes(planned)),
+            )
+        })?;
         let pending = schedule(
             atmosphere,
             settings,

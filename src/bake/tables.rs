@@ -12,6 +12,7 @@
 
 use super::{BakeSettings, StoredTables, TablePrecisions};
 use crate::atmosphere::Atmosphere;
+use crate::gpu::GpuError;
 use crate::scene::Precision;
 
 /// One table of the inventory.
@@ -89,6 +90,28 @@ impl TableId {
             TableId::Scattering => "scattering",
             TableId::SingleMie => "single_mie",
             TableId::Multiple => "multiple",
+        }
+    }
+
+    /// The scene field that sets the table's size (`inventory` sizes it from that setting), for
+    /// messages about its allocation.
+    pub fn size_setting(&self) -> &'static str {
+        match self {
+            TableId::BakeTransmittance | TableId::Transmittance => "bake.transmittance_size",
+            TableId::DeltaIrradiance(_) | TableId::IrradianceSum | TableId::Irradiance => {
+                "bake.irradiance_size"
+            }
+            TableId::IncidentRadiance => "bake.density_directions",
+            TableId::Transfer => "bake.transfer_size",
+            TableId::SingleA
+            | TableId::SingleB
+            | TableId::DeltaMultiple(_)
+            | TableId::Density
+            | TableId::MultipleSum
+            | TableId::OrderSums
+            | TableId::Scattering
+            | TableId::SingleMie
+            | TableId::Multiple => "bake.scattering_size",
         }
     }
 
@@ -521,6 +544,14 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
     specs
 }
 
+/// A table the device refused to allocate, and what it said.
+pub struct RefusedTable {
+    /// The table.
+    pub spec: TableSpec,
+    /// The refusal ([`GpuError::AllocationRefused`]).
+    pub error: GpuError,
+}
+
 /// A table's resource on the device.
 pub enum TableResource {
     /// A 2D or 3D texture.
@@ -543,7 +574,14 @@ pub struct BakeTables {
     tables: Vec<(TableSpec, TableResource)>,
 }
 
-fn allocate_one(device: &wgpu::Device, spec: &TableSpec) -> TableResource {
+/// Allocates one table inside an error scope ([`crate::gpu::allocate_scoped`]): a refusal is an
+/// error naming the table and its size.
+fn allocate_one(device: &wgpu::Device, spec: &TableSpec) -> Result<TableResource, GpuError> {
+    let what = format!("table {} ({:?} texels)", spec.id.name(), spec.size);
+    crate::gpu::allocate_scoped(device, &what, spec.bytes(), || make_one(device, spec))
+}
+
+fn make_one(device: &wgpu::Device, spec: &TableSpec) -> TableResource {
     match spec.storage {
         TableStorage::Buffer => {
             TableResource::Buffer(device.create_buffer(&wgpu::BufferDescriptor {
@@ -587,14 +625,15 @@ fn allocate_one(device: &wgpu::Device, spec: &TableSpec) -> TableResource {
 impl BakeTables {
     /// Allocates the tables of `specs`, keeping those of `previous` whose allocation is the same
     /// (with their texels). Returns the tables and the ids allocated anew, whose texels the bake
-    /// must make again.
+    /// must make again; or, where the device refuses one, that table's spec and the
+    /// [`GpuError::AllocationRefused`] (what was allocated before it is freed).
     pub fn allocate(
         device: &wgpu::Device,
         settings: &BakeSettings,
         stored: StoredTables,
         specs: Vec<TableSpec>,
         previous: Option<BakeTables>,
-    ) -> (BakeTables, Vec<TableId>) {
+    ) -> Result<(BakeTables, Vec<TableId>), Box<RefusedTable>> {
         let mut kept: Vec<(TableSpec, TableResource)> =
             previous.map(|previous| previous.tables).unwrap_or_default();
         let mut tables = Vec::with_capacity(specs.len());
@@ -604,19 +643,22 @@ impl BakeTables {
                 Some(position) => kept.swap_remove(position).1,
                 None => {
                     fresh.push(spec.id);
-                    allocate_one(device, &spec)
+                    match allocate_one(device, &spec) {
+                        Ok(resource) => resource,
+                        Err(error) => return Err(Box::new(RefusedTable { spec, error })),
+                    }
                 }
             };
             tables.push((spec, resource));
         }
-        (
+        Ok((
             BakeTables {
                 settings: settings.clone(),
                 stored,
                 tables,
             },
             fresh,
-        )
+        ))
     }
 
     /// The inventory these tables were allocated from.

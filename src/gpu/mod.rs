@@ -62,8 +62,20 @@ pub enum GpuError {
     /// The device was lost (destroyed, a driver reset, a hang).
     DeviceLost(String),
     #[error("the GPU ran out of memory: {0}")]
-    /// An allocation was refused.
+    /// An allocation outside skylut's own error scopes was refused (reported by the device's
+    /// callback).
     OutOfMemory(String),
+    #[error("the GPU refused {what} of {} MiB ({bytes} bytes): {message}", crate::units::mebibytes(*bytes))]
+    /// The device refused to make one of skylut's resources ([`allocate_scoped`]): too little
+    /// memory, or larger than one allocation may be. Nothing is lost: smaller sizes work.
+    AllocationRefused {
+        /// What was being made ("table irradiance", "the frame's HDR target").
+        what: String,
+        /// Its size, bytes.
+        bytes: u64,
+        /// What wgpu said.
+        message: String,
+    },
     #[error("the GPU device reported an error: {0}")]
     /// An error no error scope caught (a validation error: a defect, or a resource of another
     /// device).
@@ -334,6 +346,31 @@ impl GpuContext {
             capabilities.max_texture_dimension_3d,
             capabilities.max_storage_buffer_binding_size / (1024 * 1024),
         )
+    }
+}
+
+/// Makes one resource of `bytes` bytes (`make`) inside an out-of-memory and a validation error
+/// scope, so that a refusal is [`GpuError::AllocationRefused`] naming `what` and its size, returned
+/// here, instead of a fault the device's callback hears of and a later call reports without
+/// saying which. The scopes are popped at once: a native device answers them without waiting.
+pub fn allocate_scoped<T>(
+    device: &wgpu::Device,
+    what: &str,
+    bytes: u64,
+    make: impl FnOnce() -> T,
+) -> Result<T, GpuError> {
+    let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let resource = make();
+    let invalid = pollster::block_on(validation.pop());
+    let refused = pollster::block_on(out_of_memory.pop());
+    match refused.or(invalid) {
+        None => Ok(resource),
+        Some(error) => Err(GpuError::AllocationRefused {
+            what: what.to_string(),
+            bytes,
+            message: error.to_string(),
+        }),
     }
 }
 

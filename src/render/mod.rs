@@ -497,21 +497,27 @@ impl Renderer {
         let (width, height) = (settings.width, settings.height);
         if !matches!(&self.targets, Some(targets) if targets.width == width && targets.height == height)
         {
+            // The old targets go first, so that their memory is free for the new ones; a refused
+            // target leaves none, and the next frame tries again.
+            self.targets = None;
             let create = |label: &str, bytes: u64| {
-                device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
-                    size: bytes,
-                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                    mapped_at_creation: false,
+                let what = format!("the frame's {label} buffer ({width} × {height} pixels)");
+                crate::gpu::allocate_scoped(device, &what, bytes, || {
+                    device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some(label),
+                        size: bytes,
+                        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                        mapped_at_creation: false,
+                    })
                 })
             };
             let pixels = width as u64 * height as u64;
             self.targets = Some(FrameTargets {
                 width,
                 height,
-                hdr: create("hdr frame", pixels * 16),
-                ldr: create("ldr frame", pixels * 4),
-                hits: create("frame hits", pixels * 16),
+                hdr: create("HDR", pixels * 16)?,
+                ldr: create("LDR", pixels * 4)?,
+                hits: create("hits", pixels * 16)?,
             });
         }
         let FrameTargets { hdr, ldr, hits, .. } =

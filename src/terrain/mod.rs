@@ -223,12 +223,17 @@ impl TerrainGenerator {
                 TerrainSurface { params, ..surface }
             }
             _ => {
+                drop(previous);
+                let side = params.heightmap_size;
                 let create = |label: &str, bytes: u64, usage: wgpu::BufferUsages| {
-                    device.create_buffer(&wgpu::BufferDescriptor {
-                        label: Some(label),
-                        size: bytes,
-                        usage,
-                        mapped_at_creation: false,
+                    let what = format!("the {label} buffer ({side} × {side} texels)");
+                    crate::gpu::allocate_scoped(device, &what, bytes, || {
+                        device.create_buffer(&wgpu::BufferDescriptor {
+                            label: Some(label),
+                            size: bytes,
+                            usage,
+                            mapped_at_creation: false,
+                        })
                     })
                 };
                 TerrainSurface {
@@ -237,17 +242,17 @@ impl TerrainGenerator {
                         "terrain params",
                         std::mem::size_of::<TerrainParamsGpu>() as u64,
                         wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    ),
+                    )?,
                     heights: create(
                         "terrain heights",
                         texels * 4,
                         wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                    ),
+                    )?,
                     surface: create(
                         "terrain surface",
                         texels * 16,
                         wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                    ),
+                    )?,
                 }
             }
         };

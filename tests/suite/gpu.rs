@@ -196,3 +196,92 @@ fn tables_of_another_device_are_an_error_not_a_panic() {
         .iter()
         .all(|pixel| pixel.iter().all(|v| v.is_finite())));
 }
+
+/// A table the device refuses to make (an irradiance table of 16384² texels, 4 GiB, over the
+/// largest allocation lavapipe makes) is an error from `prepare` naming the setting that sizes
+/// it, the table and its size, not a fault the device hears of: the same context stays usable,
+/// the baker bakes smaller tables at once, and a frame over them is finite.
+#[test]
+fn a_refused_table_is_an_error_naming_it_and_the_same_device_bakes_on() {
+    use skylut::bake::{BakeSettings, Baker};
+    let Some(context) = crate::common::gpu_context() else {
+        return;
+    };
+    let atmosphere = skylut::atmosphere::earth();
+    let settings = crate::common::small_bake_settings();
+    let huge = BakeSettings {
+        irradiance_size: [16384, 16384],
+        ..settings.clone()
+    };
+    let mut baker = Baker::new(&context).unwrap();
+    // A bake first, so that the refusal also has tables of its own to give up.
+    baker.bake(&context, &atmosphere, &settings).unwrap();
+    match baker.prepare(&context, &atmosphere, &huge) {
+        Err(error) => {
+            let message = error.to_string();
+            println!("{message}");
+            assert_eq!(error.field, "bake.irradiance_size", "{message}");
+            for needle in ["irradiance", "4096.0 MiB", "refused"] {
+                assert!(message.contains(needle), "{needle} missing: {message}");
+            }
+        }
+        Ok(_) => assert!(
+            !context.adapter.is_software(),
+            "lavapipe makes no allocation of 4 GiB: the refusal was expected"
+        ),
+    }
+    context
+        .check()
+        .expect("a refusal in skylut's scope is not a device fault");
+    baker.bake(&context, &atmosphere, &settings).unwrap();
+    let tables = skylut::lut::LutData::read_back(&context, &baker, &atmosphere).unwrap();
+    assert!(tables.all_finite_and_non_negative().is_ok());
+}
+
+/// The device destroyed between two frames: the next frame is an error, not a panic; a new
+/// context's renderer draws the same frame as one that never saw a fault.
+#[test]
+fn a_device_destroyed_mid_frame_is_an_error_and_a_new_context_renders() {
+    use skylut::bake::Baker;
+    use skylut::gpu::uniforms::table_scattering;
+    use skylut::gpu::{GpuContext, GpuError};
+    use skylut::render::frame::FrameSettings;
+    use skylut::render::{GpuTables, Renderer};
+    let Some(context) = crate::common::gpu_context() else {
+        return;
+    };
+    let atmosphere = skylut::atmosphere::earth();
+    let settings = crate::common::small_bake_settings();
+    let mut scene = skylut::scene::Scene::default_scene();
+    scene.render.width = 32;
+    scene.render.height = 18;
+    let frame_settings = FrameSettings::from_scene(&scene, None);
+    let (a, b) = table_scattering(&atmosphere);
+    let draw = |context: &GpuContext| {
+        let mut baker = Baker::new(context)?;
+        baker
+            .bake(context, &atmosphere, &settings)
+            .map_err(|error| GpuError::Device(error.to_string()))?;
+        let mut renderer = Renderer::new(context)?;
+        let tables = GpuTables::from_baker(&baker)?;
+        let first = renderer.render_and_read(context, &tables, None, &frame_settings, a, b)?;
+        Ok::<_, GpuError>((baker, renderer, first))
+    };
+    let (baker, mut renderer, before) = draw(&context).unwrap();
+    let tables = GpuTables::from_baker(&baker).unwrap();
+    // Submitted, then the device goes before it is read.
+    renderer
+        .render(&context, &tables, None, &frame_settings, a, b)
+        .unwrap();
+    context.device.destroy();
+    let error = renderer
+        .render_and_read(&context, &tables, None, &frame_settings, a, b)
+        .unwrap_err();
+    assert!(
+        matches!(error, GpuError::DeviceLost(_) | GpuError::Device(_)),
+        "{error}"
+    );
+    let fresh = GpuContext::new().unwrap();
+    let (_, _, after) = draw(&fresh).unwrap();
+    assert_eq!(after.hdr, before.hdr, "the recovered frame differs");
+}
