@@ -312,3 +312,107 @@ pub fn shared_reference_cache() -> (std::sync::MutexGuard<'static, ()>, std::pat
     }
     (guard, folder)
 }
+
+// ---------------------------------------------------------------------------------------------
+// Random atmospheres, for the property tests (hard_cases.rs) and the random scenes
+// (random_scenes.rs).
+
+use proptest::prelude::*;
+use skylut::atmosphere::Constituent;
+
+/// Uniform in `low..high`, or one time in four exactly one of its two ends: the corners of the
+/// accepted ranges are where the numerics break, so they are drawn far more often than a
+/// uniform draw would.
+#[allow(dead_code)]
+pub fn corner_weighted(low: f64, high: f64) -> impl Strategy<Value = f64> {
+    prop_oneof![3 => low..high, 1 => prop::sample::select(vec![low, high])]
+}
+
+/// A random constituent over an atmosphere `thickness_m` thick: zenith optical depth log-uniform
+/// in [10⁻⁶, 50] (or exactly 0), any profile kind with scale heights from 10 m to 10⁴ km, any
+/// phase function with |g| up to 0.999, single-scattering albedo in [0, 1]; each range's ends
+/// weighted ([`corner_weighted`]).
+#[allow(dead_code)]
+pub fn constituent_strategy(thickness_m: f64) -> impl Strategy<Value = Constituent> {
+    (
+        prop_oneof![1 => Just(0.0), 9 => corner_weighted(-6.0, 1.7).prop_map(|exponent| 10f64.powf(exponent))],
+        corner_weighted(0.0, 1.0),
+        prop_oneof![
+            corner_weighted(1.0, 7.0).prop_map(|exponent| DensityProfile::exponential(10f64.powf(exponent))),
+            Just(DensityProfile::constant()),
+            (corner_weighted(0.0, 1.0), corner_weighted(0.01, 0.5)).prop_map(move |(centre, half_width)| DensityProfile::tent(
+                centre * thickness_m,
+                half_width * thickness_m
+            )),
+        ],
+        prop_oneof![
+            Just(PhaseFunction::Rayleigh),
+            Just(PhaseFunction::Isotropic),
+            corner_weighted(-0.999, 0.999).prop_map(|g| PhaseFunction::HenyeyGreenstein { g }),
+            corner_weighted(-0.999, 0.999).prop_map(|g| PhaseFunction::CornetteShanks { g }),
+        ],
+        (corner_weighted(0.5, 2.0), corner_weighted(0.5, 2.0)),
+    )
+        .prop_map(move |(depth, albedo, profile, phase, (red, blue))| {
+            let column_m = skylut::reference::vertical_optical_depth(
+                &Atmosphere {
+                    bottom_radius_m: 6.36e6,
+                    top_radius_m: 6.36e6 + thickness_m,
+                    constituents: vec![Constituent {
+                        name: "probe".into(),
+                        scattering_per_m: vec![1.0; 3],
+                        absorption_per_m: vec![0.0; 3],
+                        profile: profile.clone(),
+                        phase: PhaseFunction::Isotropic,
+                    }],
+                    ..earth()
+                },
+                0.0,
+                thickness_m,
+            )[0]
+            .value;
+            let extinction = if column_m > 0.0 {
+                depth / column_m
+            } else {
+                0.0
+            };
+            let spectrum = [red, 1.0, blue];
+            Constituent {
+                name: "random".into(),
+                scattering_per_m: spectrum
+                    .iter()
+                    .map(|factor| extinction * albedo * factor)
+                    .collect(),
+                absorption_per_m: spectrum
+                    .iter()
+                    .map(|factor| extinction * (1.0 - albedo) * factor)
+                    .collect(),
+                profile,
+                phase,
+            }
+        })
+}
+
+/// A random atmosphere: planet radius log-uniform in [1 km, 10⁹ m], thickness log-uniform in
+/// [1 m, 10⁶ m] (at most the radius), up to three constituents, ground albedo in [0, 1]; each
+/// range's ends weighted ([`corner_weighted`]).
+#[allow(dead_code)]
+pub fn atmosphere_strategy() -> impl Strategy<Value = Atmosphere> {
+    (corner_weighted(3.0, 9.0), corner_weighted(0.0, 6.0)).prop_flat_map(
+        |(radius_exponent, thickness_exponent)| {
+            let bottom_radius_m = 10f64.powf(radius_exponent);
+            let thickness_m = 10f64.powf(thickness_exponent).min(bottom_radius_m);
+            (
+                prop::collection::vec(constituent_strategy(thickness_m), 0..=3),
+                prop::collection::vec(corner_weighted(0.0, 1.0), 3),
+            )
+                .prop_map(move |(constituents, ground_albedo)| Atmosphere {
+                    bottom_radius_m,
+                    top_radius_m: bottom_radius_m + thickness_m,
+                    constituents,
+                    ground_albedo,
+                    ..earth()
+                })
+        },
+    )
+}

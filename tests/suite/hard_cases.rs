@@ -115,7 +115,7 @@ fn max_phase(atmosphere: &Atmosphere, nu: f64) -> f64 {
 ///   leaves, and non-increasing along the ray;
 /// - single scattering finite, ≥ 0 and at most `E · max_i P_i(ν) · (1 − T)`, since β_s ≤ β_ext
 ///   and T_sun ≤ 1 in `L₁ = ∫ T β_s P T_sun E ds ≤ E P_max ∫ T β_ext ds`.
-fn check_reference_ray(
+pub(crate) fn check_reference_ray(
     atmosphere: &Atmosphere,
     camera: DVec3,
     view: DVec3,
@@ -319,89 +319,6 @@ fn a_camera_below_the_ground_sees_what_it_sees_from_the_ground() {
 // ---------------------------------------------------------------------------------------------
 // Property-based: random atmospheres and rays.
 
-/// A random constituent over an atmosphere `thickness_m` thick: zenith optical depth log-uniform
-/// in [10⁻⁶, 50] (or exactly 0), any profile kind with scale heights from 10 m to 10⁴ km, any
-/// phase function with |g| up to 0.999, single-scattering albedo in [0, 1].
-fn constituent_strategy(thickness_m: f64) -> impl Strategy<Value = Constituent> {
-    (
-        prop_oneof![1 => Just(0.0), 9 => (-6.0f64..1.7).prop_map(|exponent| 10f64.powf(exponent))],
-        0.0f64..=1.0,
-        prop_oneof![
-            (1.0f64..7.0).prop_map(|exponent| DensityProfile::exponential(10f64.powf(exponent))),
-            Just(DensityProfile::constant()),
-            (0.0f64..1.0, 0.01f64..0.5).prop_map(move |(centre, half_width)| DensityProfile::tent(
-                centre * thickness_m,
-                half_width * thickness_m
-            )),
-        ],
-        prop_oneof![
-            Just(PhaseFunction::Rayleigh),
-            Just(PhaseFunction::Isotropic),
-            (-0.999f64..=0.999).prop_map(|g| PhaseFunction::HenyeyGreenstein { g }),
-            (-0.999f64..=0.999).prop_map(|g| PhaseFunction::CornetteShanks { g }),
-        ],
-        (0.5f64..2.0, 0.5f64..2.0),
-    )
-        .prop_map(move |(depth, albedo, profile, phase, (red, blue))| {
-            let column_m = skylut::reference::vertical_optical_depth(
-                &Atmosphere {
-                    bottom_radius_m: 6.36e6,
-                    top_radius_m: 6.36e6 + thickness_m,
-                    constituents: vec![Constituent {
-                        name: "probe".into(),
-                        scattering_per_m: vec![1.0; 3],
-                        absorption_per_m: vec![0.0; 3],
-                        profile: profile.clone(),
-                        phase: PhaseFunction::Isotropic,
-                    }],
-                    ..earth()
-                },
-                0.0,
-                thickness_m,
-            )[0]
-            .value;
-            let extinction = if column_m > 0.0 {
-                depth / column_m
-            } else {
-                0.0
-            };
-            let spectrum = [red, 1.0, blue];
-            Constituent {
-                name: "random".into(),
-                scattering_per_m: spectrum
-                    .iter()
-                    .map(|factor| extinction * albedo * factor)
-                    .collect(),
-                absorption_per_m: spectrum
-                    .iter()
-                    .map(|factor| extinction * (1.0 - albedo) * factor)
-                    .collect(),
-                profile,
-                phase,
-            }
-        })
-}
-
-/// A random atmosphere: planet radius log-uniform in [1 km, 10⁹ m], thickness log-uniform in
-/// [1 m, 10⁶ m] (at most the radius), up to three constituents.
-fn atmosphere_strategy() -> impl Strategy<Value = Atmosphere> {
-    (3.0f64..9.0, 0.0f64..6.0).prop_flat_map(|(radius_exponent, thickness_exponent)| {
-        let bottom_radius_m = 10f64.powf(radius_exponent);
-        let thickness_m = 10f64.powf(thickness_exponent).min(bottom_radius_m);
-        (
-            prop::collection::vec(constituent_strategy(thickness_m), 0..=3),
-            prop::collection::vec(0.0f64..=1.0, 3),
-        )
-            .prop_map(move |(constituents, ground_albedo)| Atmosphere {
-                bottom_radius_m,
-                top_radius_m: bottom_radius_m + thickness_m,
-                constituents,
-                ground_albedo,
-                ..earth()
-            })
-    })
-}
-
 /// A random ray: altitude from 1 km below the ground to 3 thicknesses up (or one of the hard
 /// altitudes), direction uniform on the sphere or within 10⁻⁹…10⁻² of the ground's tangent on
 /// either side; sun uniform on the sphere.
@@ -421,7 +338,7 @@ proptest! {
     /// Transmittance bounded, symmetric and monotone, single scattering non-negative and under
     /// its energy bound, for random atmospheres and rays.
     #[test]
-    fn the_reference_holds_its_bounds_for_random_atmospheres_and_rays(atmosphere in atmosphere_strategy(), ray in ray_strategy()) {
+    fn the_reference_holds_its_bounds_for_random_atmospheres_and_rays(atmosphere in common::atmosphere_strategy(), ray in ray_strategy()) {
         let (altitude_fraction, mu_or_offset, near_horizon, sun_mu, sun_azimuth) = ray;
         let thickness = atmosphere.thickness_m();
         let r = (atmosphere.bottom_radius_m + altitude_fraction * thickness).max(0.0);

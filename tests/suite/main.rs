@@ -30,6 +30,7 @@ mod mapping;
 mod orders;
 mod physics;
 mod plan;
+mod random_scenes;
 mod reference_earth;
 mod reference_slab;
 mod render;
