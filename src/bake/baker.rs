@@ -109,6 +109,9 @@ pub struct Baker {
     pub(super) general: bool,
     /// The orders of the last bake of multiple scattering, as measured after each ([`convergence`]).
     pub(super) convergence: Option<OrderConvergence>,
+    /// A recorded step that finishes an order, whose [`Baker::finish_step`] (its measure) has
+    /// not run yet: no later step may be recorded before it.
+    pub(super) awaiting_finish: Option<Step>,
 }
 
 impl Baker {
@@ -123,6 +126,7 @@ impl Baker {
             slices_per_step: None,
             general: false,
             convergence: None,
+            awaiting_finish: None,
         })
     }
 
@@ -313,6 +317,8 @@ impl Baker {
             .iter()
             .map(|(step, reason)| format!("{step}: {reason}"))
             .collect();
+        // A step of the replaced bake awaiting its measure is the old bake's: no longer awaited.
+        self.awaiting_finish = None;
         self.pending = pending
             .into_iter()
             .enumerate()
@@ -356,6 +362,9 @@ impl Baker {
         context: &GpuContext,
         step: Step,
     ) -> Result<Option<OrderMeasure>, GpuError> {
+        if self.awaiting_finish == Some(step) {
+            self.awaiting_finish = None;
+        }
         let Some(prepared) = &self.prepared else {
             return Ok(None);
         };

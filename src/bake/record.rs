@@ -13,6 +13,10 @@ impl Baker {
         mut profiler: Option<&mut Profiler>,
     ) -> Result<Option<(Step, StepReason)>, GpuError> {
         context.check()?;
+        // The steps after an order depend on its measure (whether to stop, the tail's clamp).
+        if let Some(unfinished) = self.awaiting_finish {
+            return Err(GpuError::StepNotFinished(unfinished.to_string()));
+        }
         let Some((step, reason, layout_index)) = self.pending.pop_front() else {
             return Ok(None);
         };
@@ -20,6 +24,12 @@ impl Baker {
         let Some(prepared) = &self.prepared else {
             return Err(GpuError::NotBaked);
         };
+        if step
+            .finished_order(prepared.tables.settings.scattering_size[3])
+            .is_some()
+        {
+            self.awaiting_finish = Some(step);
+        }
         let PreparedBake {
             tables,
             layout,

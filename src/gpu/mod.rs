@@ -89,6 +89,10 @@ pub enum GpuError {
         /// What does not fit.
         message: String,
     },
+    #[error("step {0} finishes an order and was recorded, but its measure was not taken: submit the encoder and call Baker::finish_step with it before recording the next step")]
+    /// [`crate::bake::Baker::record_step`] called again before the `finish_step` of a recorded
+    /// step that finishes an order (the steps after it depend on its measure).
+    StepNotFinished(String),
     #[error("no tables: nothing has been baked yet")]
     /// Tables were asked for before any bake.
     NotBaked,

@@ -130,7 +130,16 @@ impl Sky {
     }
 
     /// Groups 0, 1 and 2 of the last bake, to set at those indices; None before the first
-    /// bake.
+    /// bake. They borrow the `Sky`, so none can be kept across the next bake, which replaces
+    /// them (with tables of another size, perhaps): the compiler refuses it.
+    ///
+    /// ```compile_fail
+    /// # fn host(context: &skylut::gpu::GpuContext, sky: &mut skylut::host::Sky) -> anyhow::Result<()> {
+    /// let groups = sky.bind_groups().unwrap();
+    /// sky.bake(context, &skylut::atmosphere::earth(), &skylut::bake::BakeSettings::default())?;
+    /// let _stale = groups; // error: `*sky` is borrowed by `groups`
+    /// # Ok(()) }
+    /// ```
     pub fn bind_groups(&self) -> Option<[&wgpu::BindGroup; 3]> {
         self.groups
             .as_ref()

@@ -193,3 +193,95 @@ fn the_host_module_sees_the_sky_of_the_cpu_sampler_even_from_just_above_the_grou
         "zenith {zenith:?}"
     );
 }
+
+/// The orders of calls a host can get wrong, each a typed error or harmless, never a panic
+/// (docs/library.md, "Faults and the order of calls"):
+/// - tables, bind groups or a step before any bake: `NotBaked`, `None`, nothing to run;
+/// - a step recorded after one that finishes an order, before that one's `finish_step`:
+///   `StepNotFinished` naming it (the steps after an order depend on its measure); recorded in
+///   the right order, the steps give the tables of `Baker::bake` bit for bit;
+/// - `prepare` for another atmosphere while a step of the old bake is recorded but not yet
+///   submitted, the old encoder submitted after it: the new tables are a clean bake's.
+#[test]
+fn the_orders_of_calls_a_host_can_get_wrong_give_typed_errors_or_clean_tables() {
+    use skylut::bake::Baker;
+    use skylut::gpu::GpuError;
+    use skylut::render::GpuTables;
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
+    let earth = skylut::atmosphere::earth();
+    let mars = skylut::atmosphere::mars();
+    let settings = common::small_bake_settings();
+    let r_slices = settings.scattering_size[3];
+    let encoder = || {
+        context
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None })
+    };
+
+    let mut baker = Baker::new(&context).unwrap();
+    assert!(matches!(
+        GpuTables::from_baker(&baker),
+        Err(GpuError::NotBaked)
+    ));
+    assert!(baker.step(&context).unwrap().is_none());
+    assert!(baker
+        .record_step(&context, &mut encoder(), None)
+        .unwrap()
+        .is_none());
+    assert!(Sky::new(&context).unwrap().bind_groups().is_none());
+
+    // Recorded by hand, one encoder a step; the order-finishing step's measure forgotten once.
+    baker.prepare(&context, &earth, &settings).unwrap();
+    let mut refused = 0;
+    loop {
+        let mut commands = encoder();
+        let Some((step, _)) = baker.record_step(&context, &mut commands, None).unwrap() else {
+            break;
+        };
+        if step.finished_order(r_slices).is_some() {
+            match baker.record_step(&context, &mut encoder(), None) {
+                Err(GpuError::StepNotFinished(named)) => {
+                    assert_eq!(named, step.to_string());
+                    refused += 1;
+                }
+                other => panic!("a step recorded before {step}'s measure: {other:?}"),
+            }
+        }
+        context.queue.submit([commands.finish()]);
+        baker.finish_step(&context, step).unwrap();
+    }
+    assert_eq!(
+        refused,
+        settings.scattering_orders as usize - 1,
+        "one refusal an order from order 2"
+    );
+    let by_hand = LutData::read_back(&context, &baker, &earth).unwrap();
+    let mut clean = Baker::new(&context).unwrap();
+    clean.bake(&context, &earth, &settings).unwrap();
+    let baked = LutData::read_back(&context, &clean, &earth).unwrap();
+    assert!(
+        by_hand == baked,
+        "the steps recorded by hand differ from Baker::bake's tables"
+    );
+
+    // A new atmosphere prepared while a step of the old bake waits in its encoder.
+    let mut stale = encoder();
+    let mut baker = Baker::new(&context).unwrap();
+    baker.prepare(&context, &earth, &settings).unwrap();
+    baker
+        .record_step(&context, &mut stale, None)
+        .unwrap()
+        .unwrap();
+    baker.prepare(&context, &mars, &settings).unwrap();
+    context.queue.submit([stale.finish()]);
+    while baker.step(&context).unwrap().is_some() {}
+    let replaced = LutData::read_back(&context, &baker, &mars).unwrap();
+    clean.bake(&context, &mars, &settings).unwrap();
+    let mars_baked = LutData::read_back(&context, &clean, &mars).unwrap();
+    assert!(
+        replaced == mars_baked,
+        "a stale step's encoder changed the new bake's tables"
+    );
+}
