@@ -10,7 +10,7 @@ mod present;
 
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::uniforms::table_scattering;
-use crate::gpu::GpuContext;
+use crate::gpu::{GpuContext, GpuError};
 use crate::render::frame::FrameSettings;
 use crate::render::source::{self, ObtainedTables};
 use crate::render::{GpuTables, Renderer};
@@ -62,6 +62,7 @@ pub fn run(options: ViewOptions) -> anyhow::Result<()> {
         options,
         scene: Some(scene),
         viewer: None,
+        recoveries: 0,
         result: Ok(()),
     };
     event_loop
@@ -74,7 +75,62 @@ struct App {
     options: ViewOptions,
     scene: Option<Scene>,
     viewer: Option<Viewer>,
+    /// How many times the viewer was made again on a new device after losing its own.
+    recoveries: u32,
     result: anyhow::Result<()>,
+}
+
+/// How many lost devices in one session the viewer recovers from before it gives up.
+const MAX_DEVICE_RECOVERIES: u32 = 3;
+
+/// The test hook that destroys the viewer's device at a frame (`SKYLUT_TEST_DESTROY_DEVICE_AT_FRAME`
+/// = N, counted as the scripted mode counts them), as a driver reset would, once a session.
+pub const DESTROY_DEVICE_ENV: &str = "SKYLUT_TEST_DESTROY_DEVICE_AT_FRAME";
+
+impl App {
+    /// After an error: where the device was lost, a new viewer on a new device in the same
+    /// window, with the scene as edited (the tables are baked again); else the error ends the
+    /// session.
+    fn recover_or_exit(&mut self, event_loop: &ActiveEventLoop, error: anyhow::Error) {
+        let lost = self
+            .viewer
+            .as_ref()
+            .is_some_and(|viewer| matches!(viewer.context.check(), Err(GpuError::DeviceLost(_))));
+        if !lost || self.recoveries >= MAX_DEVICE_RECOVERIES {
+            self.result = Err(error);
+            event_loop.exit();
+            return;
+        }
+        self.recoveries += 1;
+        let old = self.viewer.take().expect("a viewer lost its device");
+        eprintln!(
+            "view: {error:#}; making the GPU state again on a new device (recovery {} of {MAX_DEVICE_RECOVERIES})",
+            self.recoveries
+        );
+        let (window, scene) = (old.window.clone(), old.scene.clone());
+        // The window's surface goes with the old viewer before the new one makes its own.
+        drop(old);
+        match Viewer::new(
+            event_loop,
+            scene,
+            self.options.clone(),
+            Some(window),
+            self.recoveries,
+        ) {
+            Ok(mut viewer) => {
+                viewer.log(format!(
+                    "the GPU device was lost; recovered on a new one ({})",
+                    viewer.context.adapter
+                ));
+                eprintln!("view: recovered: a new device, the scene's tables baking again");
+                self.viewer = Some(viewer);
+            }
+            Err(error) => {
+                self.result = Err(error.context("recovering from a lost GPU device"));
+                event_loop.exit();
+            }
+        }
+    }
 }
 
 impl ApplicationHandler for App {
@@ -85,7 +141,7 @@ impl ApplicationHandler for App {
         let Some(scene) = self.scene.take() else {
             return;
         };
-        match Viewer::new(event_loop, scene, self.options.clone()) {
+        match Viewer::new(event_loop, scene, self.options.clone(), None, 0) {
             Ok(viewer) => self.viewer = Some(viewer),
             Err(error) => {
                 self.result = Err(error);
@@ -101,10 +157,7 @@ impl ApplicationHandler for App {
         match viewer.handle(event_loop, event) {
             Ok(true) => {}
             Ok(false) => event_loop.exit(),
-            Err(error) => {
-                self.result = Err(error);
-                event_loop.exit();
-            }
+            Err(error) => self.recover_or_exit(event_loop, error),
         }
     }
 
@@ -236,22 +289,32 @@ pub(crate) struct Viewer {
     last_frame: Instant,
     frames: u32,
     options: ViewOptions,
+    /// The frame at which the test hook destroys the device ([`DESTROY_DEVICE_ENV`]).
+    destroy_device_at_frame: Option<u32>,
 }
 
 impl Viewer {
+    /// A viewer of `scene` in `window` (a new window when None), on a new device; `recoveries`
+    /// counts the lost devices before it (the test hook destroys only the first).
     fn new(
         event_loop: &ActiveEventLoop,
         scene: Scene,
         options: ViewOptions,
+        window: Option<Arc<Window>>,
+        recoveries: u32,
     ) -> anyhow::Result<Viewer> {
-        let attributes = Window::default_attributes()
-            .with_title("skylut")
-            .with_inner_size(winit::dpi::PhysicalSize::new(1280, 720));
-        let window = Arc::new(
-            event_loop
-                .create_window(attributes)
-                .context("cannot create the window")?,
-        );
+        let window = match window {
+            Some(window) => window,
+            None => Arc::new(
+                event_loop
+                    .create_window(
+                        Window::default_attributes()
+                            .with_title("skylut")
+                            .with_inner_size(winit::dpi::PhysicalSize::new(1280, 720)),
+                    )
+                    .context("cannot create the window")?,
+            ),
+        };
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
                 Box::new(event_loop.owned_display_handle()),
@@ -363,6 +426,10 @@ impl Viewer {
             frames: 0,
             options,
             context,
+            destroy_device_at_frame: std::env::var(DESTROY_DEVICE_ENV)
+                .ok()
+                .and_then(|text| text.parse().ok())
+                .filter(|_| recoveries == 0),
         };
         // Start from the table cache when it has this scene's tables: the window opens at once.
         if let Some(tables) = source::from_cache(&viewer.context, &viewer.scene) {
@@ -546,6 +613,19 @@ impl Viewer {
     }
 
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<bool> {
+        if self.destroy_device_at_frame == Some(self.frames) {
+            self.destroy_device_at_frame = None;
+            eprintln!(
+                "view: {DESTROY_DEVICE_ENV}: destroying the device at frame {}",
+                self.frames
+            );
+            self.context.device.destroy();
+        }
+        // A lost device is heard of when the device is polled: without a wait for the GPU in
+        // most frames, a poll that does not wait asks, and the error ends this frame (the App
+        // recovers on a new device).
+        let _ = self.context.device.poll(wgpu::PollType::Poll);
+        self.context.check()?;
         let now = Instant::now();
         let frame_time = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;

@@ -25,6 +25,18 @@ fn xvfb_run() -> Option<&'static str> {
 /// Runs `skylut view SCENE --frames FRAMES --screenshot SHOT` under `xvfb` (from the repository,
 /// with the table cache CACHE) and returns its standard output, after checking it succeeded.
 fn scripted_viewer(xvfb: &str, scene: &str, frames: u32, shot: &Path, cache: &Path) -> String {
+    scripted_viewer_with(xvfb, scene, frames, shot, cache, &[]).0
+}
+
+/// [`scripted_viewer`] with environment variables `env`; returns standard output and error.
+fn scripted_viewer_with(
+    xvfb: &str,
+    scene: &str,
+    frames: u32,
+    shot: &Path,
+    cache: &Path,
+    env: &[(&str, &str)],
+) -> (String, String) {
     let output = Command::new(xvfb)
         .args([
             "-a",
@@ -38,16 +50,17 @@ fn scripted_viewer(xvfb: &str, scene: &str, frames: u32, shot: &Path, cache: &Pa
         .arg(shot)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .env("SKYLUT_CACHE_DIR", cache)
+        .envs(env.iter().copied())
         .output()
         .expect("run xvfb-run");
     let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
     assert!(
         output.status.success(),
-        "exit {:?}\n{stdout}\n{}",
+        "exit {:?}\n{stdout}\n{stderr}",
         output.status,
-        String::from_utf8_lossy(&output.stderr)
     );
-    stdout
+    (stdout, stderr)
 }
 
 #[test]
@@ -125,5 +138,42 @@ fn on_a_cold_cache_the_viewer_draws_its_first_frames_from_the_fast_tables() {
         .unwrap_or_else(|| panic!("no first frame from the fast tables: {stdout}"));
     let done = stdout.find("after 1 frames").expect(&stdout);
     assert!(first < done, "{stdout}");
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+/// The device destroyed under the viewer at its third frame (the test hook
+/// `SKYLUT_TEST_DESTROY_DEVICE_AT_FRAME`, as a driver reset would): the viewer says so, makes its
+/// GPU state again on a new device in the same window, bakes the scene again and finishes its
+/// scripted frames, exiting 0 with the scene's sky in the picture.
+#[test]
+fn the_viewer_recovers_from_a_lost_device_by_itself() {
+    let Some(xvfb) = xvfb_run() else { return };
+    let folder = common::scratch("viewer", "lost-device");
+    std::fs::create_dir_all(&folder).unwrap();
+    let shot = folder.join("shot.png");
+    let (stdout, stderr) = scripted_viewer_with(
+        xvfb,
+        "luts/earth.toml",
+        4,
+        &shot,
+        &folder.join("cache"),
+        &[(skylut::viewer::DESTROY_DEVICE_ENV, "2")],
+    );
+    let destroyed = stderr
+        .find("destroying the device at frame 2")
+        .unwrap_or_else(|| panic!("the hook did not fire: {stderr}"));
+    let recovered = stderr
+        .find("recovered: a new device")
+        .unwrap_or_else(|| panic!("no recovery: {stderr}"));
+    assert!(destroyed < recovered, "{stderr}");
+    assert!(stderr.contains("recovery 1 of 3"), "{stderr}");
+    assert!(stdout.contains("after 4 frames"), "{stdout}");
+    let frame = common::Picture::open(&shot).expect("the frame after the recovery");
+    let (width, _) = frame.dimensions();
+    let sky = frame.get_pixel(width / 2, 2);
+    assert!(
+        sky[2] > sky[0] + 30,
+        "sky at the top after the recovery: {sky:?}"
+    );
     let _ = std::fs::remove_dir_all(&folder);
 }
