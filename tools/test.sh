@@ -9,7 +9,8 @@
 #   tools/test.sh [--full] [CARGO TEST ARGUMENTS]   (e.g. `-- bake::`: one module of tests/suite/)
 #   --full   also the slowest full-size checks (SKYLUT_FULL_TESTS=1, SKYLUT_FULL_ACCURACY=1):
 #            the reference over every published slab case, the accuracy test at the default
-#            tables (docs/testing.md lists them), and the `wesl` feature (its compile is ~3 min)
+#            tables, 10^5 random scenes, 1,000 re-bakes of the soak (docs/testing.md lists them),
+#            and the `wesl` feature (its compile is ~3 min)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 full=false

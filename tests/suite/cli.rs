@@ -1205,12 +1205,13 @@ fn soak_rebakes_with_flat_memory_and_reports_it_as_json() {
     // Its own process, so that the resident memory is the soak's alone. A frame after each
     // re-bake: with the frame as a uniform, the frame's passes once kept 1.1 MiB of heap a frame
     // on lavapipe (docs/reliability.md). 200 re-bakes, so that the first 100 warm up (the
-    // pipelines and the shading pass's variants compiled).
+    // pipelines and the shading pass's variants compiled); 1,000 under `tools/test.sh --full`.
+    let rebakes: u64 = if common::full_tests() { 1000 } else { 200 };
     let output = skylut(&[
         "soak",
         scene.to_str().unwrap(),
         "--rebakes",
-        "200",
+        &rebakes.to_string(),
         "--frames",
         "--json",
     ]);
@@ -1221,15 +1222,19 @@ fn soak_rebakes_with_flat_memory_and_reports_it_as_json() {
         String::from_utf8_lossy(&output.stderr)
     );
     let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
-    assert_eq!(report["rebakes"], 200);
+    assert_eq!(report["rebakes"], rebakes);
     // Sampled after the first bake and every 100 re-bakes; every bake timed.
-    assert_eq!(report["sampled_at"], serde_json::json!([0, 100, 200]));
-    assert_eq!(report["bake_ms"].as_array().unwrap().len(), 201);
+    let samples: Vec<u64> = (0..=rebakes).step_by(100).collect();
+    assert_eq!(report["sampled_at"], serde_json::json!(samples));
+    assert_eq!(
+        report["bake_ms"].as_array().unwrap().len() as u64,
+        rebakes + 1
+    );
     // The tables are the scene's again at the end: the same device bytes, though one re-bake in
     // ten allocated them anew at another size.
     let device = report["device_bytes"].as_array().unwrap();
     assert!(device[0].as_u64().unwrap() > 0);
-    assert_eq!(device[0], device[2]);
+    assert_eq!(device[0], device[samples.len() - 1]);
     if let Some(growth) = report["rss_growth_after_warm_up"].as_f64() {
         assert!(growth.abs() < 0.02, "resident memory grew by {growth}");
     }
