@@ -416,3 +416,37 @@ pub fn atmosphere_strategy() -> impl Strategy<Value = Atmosphere> {
         },
     )
 }
+
+/// What the frame tests over many atmospheres share: a baker, a renderer, the default scene
+/// and its terrain made once at `heightmap_size` texels a side.
+#[allow(dead_code)]
+pub fn frame_rig(
+    context: &GpuContext,
+    heightmap_size: u32,
+) -> (
+    skylut::bake::Baker,
+    skylut::render::Renderer,
+    skylut::terrain::TerrainSurface,
+    skylut::scene::Scene,
+) {
+    let baker = skylut::bake::Baker::new(context).unwrap();
+    let renderer = skylut::render::Renderer::new(context).unwrap();
+    let base = skylut::scene::Scene::default_scene();
+    let (surface, _) = skylut::terrain::TerrainGenerator::new(context)
+        .unwrap()
+        .generate(
+            context,
+            skylut::terrain::TerrainParamsGpu::new(&base.terrain, 0.0, heightmap_size),
+            None,
+        )
+        .unwrap();
+    (baker, renderer, surface, base)
+}
+
+/// The first HDR pixel with a NaN, infinite or negative channel, and its value.
+#[allow(dead_code)]
+pub fn first_bad_pixel(hdr: &[[f32; 4]]) -> Option<(usize, [f32; 4])> {
+    hdr.iter()
+        .position(|pixel| pixel.iter().any(|value| !value.is_finite() || *value < 0.0))
+        .map(|index| (index, hdr[index]))
+}

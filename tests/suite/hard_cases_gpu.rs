@@ -11,9 +11,7 @@ use skylut::gpu::uniforms::table_scattering;
 use skylut::lut::LutData;
 use skylut::reference::{radiance, transmittance_along, ReferenceSettings};
 use skylut::render::frame::FrameSettings;
-use skylut::render::{GpuTables, Renderer};
-use skylut::scene::Scene;
-use skylut::terrain::{TerrainGenerator, TerrainParamsGpu};
+use skylut::render::GpuTables;
 
 /// A bake small enough to run thirteen times in a test on a software adapter.
 fn tiny_settings() -> BakeSettings {
@@ -120,17 +118,7 @@ fn every_hard_camera_over_every_extreme_atmosphere_renders_finite_pixels() {
     let Some(context) = common::gpu_context() else {
         return;
     };
-    let mut baker = Baker::new(&context).unwrap();
-    let mut renderer = Renderer::new(&context).unwrap();
-    let generator = TerrainGenerator::new(&context).unwrap();
-    let base = Scene::default_scene();
-    let (surface, _) = generator
-        .generate(
-            &context,
-            TerrainParamsGpu::new(&base.terrain, 0.0, 256),
-            None,
-        )
-        .unwrap();
+    let (mut baker, mut renderer, surface, base) = common::frame_rig(&context, 256);
     let settings = tiny_settings();
     let mut frames = 0;
     for (name, atmosphere) in common::extreme_atmospheres() {
@@ -158,10 +146,9 @@ fn every_hard_camera_over_every_extreme_atmosphere_renders_finite_pixels() {
                     let frame = renderer
                         .render_and_read(&context, &tables, Some(&surface), &frame_settings, a, b)
                         .unwrap();
-                    let bad = frame.hdr.iter().position(|pixel| {
-                        pixel.iter().any(|value| !value.is_finite() || *value < 0.0)
-                    });
-                    assert!(bad.is_none(), "{name}: altitude {altitude_m} m, view {view_zenith_deg}°, sun {sun_zenith_deg}°: pixel {bad:?} = {:?}", bad.map(|index| frame.hdr[index]));
+                    if let Some((index, pixel)) = common::first_bad_pixel(&frame.hdr) {
+                        panic!("{name}: altitude {altitude_m} m, view {view_zenith_deg}°, sun {sun_zenith_deg}°: pixel {index} = {pixel:?}");
+                    }
                     frames += 1;
                 }
             }

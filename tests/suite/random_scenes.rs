@@ -20,13 +20,12 @@ use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use rayon::prelude::*;
 use skylut::atmosphere::Atmosphere;
-use skylut::bake::{BakeSettings, Baker};
+use skylut::bake::BakeSettings;
 use skylut::gpu::uniforms::table_scattering;
 use skylut::lut::LutData;
 use skylut::render::frame::FrameSettings;
-use skylut::render::{GpuTables, Renderer};
+use skylut::render::GpuTables;
 use skylut::scene::Scene;
-use skylut::terrain::{TerrainGenerator, TerrainParamsGpu};
 
 /// `name` from the environment as a count, else `default`.
 fn count_from_env(name: &str, default: usize) -> usize {
@@ -151,17 +150,7 @@ fn random_scenes_give_finite_non_negative_radiance_everywhere() {
     let atmospheres = count_from_env("SKYLUT_RANDOM_ATMOSPHERES", atmospheres);
     let scenes = count_from_env("SKYLUT_RANDOM_SCENES", scenes);
     let seed = count_from_env("SKYLUT_STRESS_SEED", 0x5CE7E) as u64;
-    let mut baker = Baker::new(&context).unwrap();
-    let mut renderer = Renderer::new(&context).unwrap();
-    let generator = TerrainGenerator::new(&context).unwrap();
-    let base = Scene::default_scene();
-    let (surface, _) = generator
-        .generate(
-            &context,
-            TerrainParamsGpu::new(&base.terrain, 0.0, 64),
-            None,
-        )
-        .unwrap();
+    let (mut baker, mut renderer, surface, base) = common::frame_rig(&context, 64);
     let settings = tiny_settings();
     let (mut frames, mut pixels) = (0usize, 0usize);
     for atmosphere_index in 0..atmospheres {
@@ -229,15 +218,9 @@ fn random_scenes_give_finite_non_negative_radiance_everywhere() {
             let frame = renderer
                 .render_and_read(&context, &tables, Some(&surface), &frame_settings, a, b)
                 .unwrap_or_else(|error| panic!("{what}: {error}"));
-            let bad = frame
-                .hdr
-                .iter()
-                .position(|pixel| pixel.iter().any(|value| !value.is_finite() || *value < 0.0));
-            assert!(
-                bad.is_none(),
-                "{what}: pixel {bad:?} = {:?}\n{atmosphere:?}",
-                bad.map(|index| frame.hdr[index])
-            );
+            if let Some((index, pixel)) = common::first_bad_pixel(&frame.hdr) {
+                panic!("{what}: pixel {index} = {pixel:?}\n{atmosphere:?}");
+            }
             frames += 1;
             pixels += frame.hdr.len();
         }
