@@ -452,3 +452,57 @@ fn the_fuzz_targets_accept_real_inputs() {
         }
     }
 }
+
+/// The fuzz campaigns' corpora (`fuzz/corpus/TARGET.tar.xz`, written by `tools/fuzz.sh`) replayed
+/// through the targets' bodies: every input a campaign kept, the ones that reached the deepest
+/// paths among them, runs on every test run without a panic, so a change that breaks what a
+/// campaign once passed fails here, without nightly or cargo-fuzz. Each corpus holds inputs that
+/// parse as well as ones that do not (else the campaign never got past the parser's first
+/// error).
+#[test]
+fn the_fuzz_corpora_replay_without_a_panic() {
+    let corpora: [(&str, fn(&[u8]), fn(&[u8]) -> bool); 3] = [
+        ("scene_file", fuzzing::scene_file, |bytes| {
+            std::str::from_utf8(bytes)
+                .is_ok_and(|text| skylut::scene::Scene::parse(text, "corpus.toml").is_ok())
+        }),
+        ("table_file", fuzzing::table_file, |bytes| {
+            files::decode_table(bytes).is_ok()
+        }),
+        ("manifest", fuzzing::manifest, |bytes| {
+            std::str::from_utf8(bytes).is_ok_and(|text| files::parse_manifest(text).is_ok())
+        }),
+    ];
+    for (target, body, accepted) in corpora {
+        let archive = repository(&format!("fuzz/corpus/{target}.tar.xz"));
+        let unpacked = common::scratch("fuzz-corpus", target);
+        std::fs::create_dir_all(&unpacked).unwrap();
+        let status = Command::new("tar")
+            .arg("-xJf")
+            .arg(&archive)
+            .arg("-C")
+            .arg(&unpacked)
+            .status()
+            .unwrap_or_else(|error| {
+                panic!("tar (with xz) is needed to unpack {archive:?}: {error}")
+            });
+        assert!(status.success(), "tar -xJf {archive:?} failed");
+        let (mut inputs, mut parsed) = (0, 0);
+        for entry in std::fs::read_dir(&unpacked).unwrap() {
+            let bytes = std::fs::read(entry.unwrap().path()).unwrap();
+            body(&bytes);
+            inputs += 1;
+            parsed += accepted(&bytes) as usize;
+        }
+        std::fs::remove_dir_all(&unpacked).unwrap();
+        println!("{target}: {inputs} inputs replayed, {parsed} of them accepted by the parser");
+        assert!(
+            inputs >= 10,
+            "{target}: only {inputs} inputs in {archive:?}"
+        );
+        assert!(
+            parsed > 0 && parsed < inputs,
+            "{target}: {parsed} of {inputs} inputs parse: a corpus of one kind only"
+        );
+    }
+}
