@@ -216,6 +216,23 @@ pub fn compose(name: &str) -> Result<ComposedShader, ShaderError> {
     compose_with(name, &embedded)
 }
 
+/// The value of `const NAME: f32` in shader `file`, composed and parsed: for the CPU twins of
+/// the shaders, which must use the same number.
+pub fn f32_constant(file: &str, name: &str) -> Result<f32, ShaderError> {
+    let module = compose(file)?.validate()?;
+    let value = module
+        .constants
+        .iter()
+        .find(|(_, constant)| constant.name.as_deref() == Some(name))
+        .and_then(
+            |(_, constant)| match module.global_expressions[constant.init] {
+                naga::Expression::Literal(naga::Literal::F32(value)) => Some(value),
+                _ => None,
+            },
+        );
+    value.ok_or_else(|| ShaderError::Missing(format!("const {name}: f32 in {file}")))
+}
+
 /// Composes `name` with the modules of `composition`.
 pub fn compose_for(name: &str, composition: Composition) -> Result<ComposedShader, ShaderError> {
     compose_substituted(name, &embedded, &composition.substitutions())

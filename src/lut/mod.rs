@@ -90,6 +90,23 @@ fn linear_taps(u: f64, n: u32) -> (usize, usize, f64) {
     (first, (first + 1).min(n as usize - 1), x - first as f64)
 }
 
+/// The smooth Hermite step from 0 at `low` to 1 at `high`, as WGSL's `smoothstep`.
+fn smoothstep(low: f64, high: f64, x: f64) -> f64 {
+    let t = ((x - low) / (high - low)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// The half-width, in view cosine, of the band about the horizon's μ inside which aerial
+/// perspective blends the values at its two edges: `HORIZON_GUARD_MU` of
+/// shaders/common/sky_from_tables.wgsl, read from the shader so that the two never differ.
+pub fn horizon_guard_mu() -> f64 {
+    static GUARD: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    *GUARD.get_or_init(|| {
+        crate::gpu::shader::f32_constant("common/sky_from_tables.wgsl", "HORIZON_GUARD_MU")
+            .expect("the embedded shaders declare HORIZON_GUARD_MU") as f64
+    })
+}
+
 fn lerp(a: [f64; 4], b: [f64; 4], t: f64) -> [f64; 4] {
     std::array::from_fn(|i| a[i] + (b[i] - a[i]) * t)
 }
@@ -417,6 +434,12 @@ impl LutData {
         if !self.mie_in_alpha {
             return self.sample_scattering(&self.single_mie, coordinates);
         }
+        self.extrapolated_mie(scattering)
+    }
+
+    /// Table B's single scattering from table A's texel with table B's first channel in alpha
+    /// (Bruneton 2017, GetExtrapolatedSingleMieScattering), as `extrapolated_mie` in the shaders.
+    fn extrapolated_mie(&self, scattering: [f64; 4]) -> [f64; 4] {
         if scattering[0] <= 0.0 || self.scattering_b[0] <= 0.0 {
             return [0.0; 4];
         }
@@ -430,15 +453,35 @@ impl LutData {
         })
     }
 
-    /// Sky radiance and transmittance from the tables (Bruneton 2017, GetSkyRadiance): camera in
-    /// metres from the planet's centre (moved onto the ground when below it), unit view and sun
-    /// directions. Radiance per channel in the atmosphere's irradiance unit per steradian, the
-    /// direct sun excluded; transmittance from the camera to where the view ray leaves the
-    /// atmosphere or meets the ground.
-    pub fn sky_radiance(&self, camera_m: DVec3, view: DVec3, sun: DVec3) -> ([f64; 4], [f64; 4]) {
+    /// Radiance from table A, table B and the multiple scattering at one (r, μ, μs, ν), in the
+    /// atmosphere's irradiance unit per steradian: each table times its phase function at ν,
+    /// times the solar irradiance (`radiance_from_tables` in the shaders).
+    fn radiance_from_tables(
+        &self,
+        table_a: [f64; 4],
+        mie: [f64; 4],
+        multiple: [f64; 4],
+        nu: f64,
+    ) -> [f64; 4] {
+        let rayleigh_phase = PhaseFunction::Rayleigh.evaluate(nu);
+        let mie_phase = self.phase_b.evaluate(nu);
+        std::array::from_fn(|channel| {
+            if channel >= self.channels {
+                return 0.0;
+            }
+            ((table_a[channel] * rayleigh_phase + mie[channel] * mie_phase + multiple[channel])
+                * self.solar_irradiance[channel])
+                .max(0.0)
+        })
+    }
+
+    /// Where a view ray from `camera` (km) starts inside the atmosphere, as `enter_atmosphere`
+    /// in the shaders: a camera below the ground moved onto it; one in space moved to where the
+    /// ray enters. Returns the position, its radius, r·μ there and the distance moved along the
+    /// ray (km), or None for a ray from space that misses the atmosphere.
+    fn enter_atmosphere(&self, camera: DVec3, view: DVec3) -> Option<(DVec3, f64, f64, f64)> {
         let mapping = &self.mapping;
-        let mut camera = km_from_m_vector(camera_m);
-        let mut r = camera.length();
+        let (mut camera, mut r) = (camera, camera.length());
         if r < mapping.bottom_radius_km {
             camera = if r > 0.0 {
                 camera * (mapping.bottom_radius_km / r)
@@ -447,18 +490,128 @@ impl LutData {
             };
             r = mapping.bottom_radius_km;
         }
-        let mut r_mu = camera.dot(view);
-        let discriminant = r_mu * r_mu - r * r + mapping.top_radius_km * mapping.top_radius_km;
-        if r > mapping.top_radius_km {
-            // From space: move the camera to where the ray enters, or see nothing.
-            let distance = -r_mu - discriminant.max(0.0).sqrt();
-            if discriminant < 0.0 || distance <= 0.0 {
-                return ([0.0; 4], [1.0; 4]);
-            }
-            camera += view * distance;
-            r = mapping.top_radius_km;
-            r_mu += distance;
+        let r_mu = camera.dot(view);
+        if r <= mapping.top_radius_km {
+            return Some((camera, r, r_mu, 0.0));
         }
+        let discriminant = r_mu * r_mu - r * r + mapping.top_radius_km * mapping.top_radius_km;
+        let distance = -r_mu - discriminant.max(0.0).sqrt();
+        if discriminant < 0.0 || distance <= 0.0 {
+            return None;
+        }
+        Some((
+            camera + view * distance,
+            mapping.top_radius_km,
+            r_mu + distance,
+            distance,
+        ))
+    }
+
+    /// In-scattering between (r, μ) and the point at distance d (km) along the ray, from the
+    /// difference S(camera) − T·S(point) of the tables at both ends (Bruneton 2017,
+    /// GetSkyRadianceToPoint), the Mie of a sun below the horizon faded out; as
+    /// `inscatter_to_point` in the shaders. Radiance only.
+    fn inscatter_to_point(
+        &self,
+        r: f64,
+        mu: f64,
+        mu_s: f64,
+        nu: f64,
+        d: f64,
+        ground: bool,
+    ) -> [f64; 4] {
+        let transmittance = self.transmittance_along(r, mu, d, ground);
+        let r_p = self
+            .mapping
+            .clamp_radius((d * d + 2.0 * r * mu * d + r * r).max(0.0).sqrt());
+        let at = |r: f64, mu: f64, mu_s: f64| ScatteringCoordinates {
+            r,
+            mu: mu.clamp(-1.0, 1.0),
+            mu_s: mu_s.clamp(-1.0, 1.0),
+            nu,
+            intersects_ground: ground,
+        };
+        let (camera, point) = (
+            at(r, mu, mu_s),
+            at(r_p, (r * mu + d) / r_p, (r * mu_s + d * nu) / r_p),
+        );
+        let between = |table: &[[f32; 4]], transmittance: [f64; 4]| {
+            let (near, far) = (
+                self.sample_scattering(table, camera),
+                self.sample_scattering(table, point),
+            );
+            std::array::from_fn(|i| (near[i] - transmittance[i] * far[i]).max(0.0))
+        };
+        let (table_a, mut mie) = if self.mie_in_alpha {
+            // Alpha holds table B's first channel: its transmittance is the first channel's.
+            let [t0, t1, t2, _] = transmittance;
+            let table_a = between(&self.scattering, [t0, t1, t2, t0]);
+            (table_a, self.extrapolated_mie(table_a))
+        } else {
+            (
+                between(&self.scattering, transmittance),
+                between(&self.single_mie, transmittance),
+            )
+        };
+        let fade = smoothstep(0.0, 0.01, mu_s);
+        mie.iter_mut().for_each(|value| *value *= fade);
+        let multiple = between(&self.multiple, transmittance);
+        self.radiance_from_tables(table_a, mie, multiple, nu)
+    }
+
+    /// Aerial perspective from the tables by the frame's method (`aerial_perspective` in
+    /// shaders/common/sky_from_tables.wgsl): the light scattered toward the camera (metres from
+    /// the centre) by the air between it and the point `distance_m` along the unit `view`, no
+    /// ground and no direct sun, in the atmosphere's irradiance unit per steradian, and the
+    /// transmittance of that stretch. Within [`horizon_guard_mu`] of the horizon's μ the values
+    /// at the band's two edges are blended, as there.
+    pub fn radiance_to_point(
+        &self,
+        camera_m: DVec3,
+        view: DVec3,
+        sun: DVec3,
+        distance_m: f64,
+    ) -> ([f64; 4], [f64; 4]) {
+        let d_total = km_from_m(distance_m);
+        if !(d_total > 0.0) {
+            return ([0.0; 4], [1.0; 4]);
+        }
+        let Some((position, r, r_mu, entry)) =
+            self.enter_atmosphere(km_from_m_vector(camera_m), view)
+        else {
+            return ([0.0; 4], [1.0; 4]);
+        };
+        let d = (d_total - entry).max(0.0);
+        let mu = (r_mu / r).clamp(-1.0, 1.0);
+        let mu_s = (position.dot(sun) / r).clamp(-1.0, 1.0);
+        let nu = view.dot(sun).clamp(-1.0, 1.0);
+        let bottom_ratio = self.mapping.bottom_radius_km / r;
+        let mu_horizon = -(1.0 - bottom_ratio * bottom_ratio).max(0.0).sqrt();
+        let guard = horizon_guard_mu();
+        let ground = self.mapping.ray_intersects_ground(r, mu);
+        let radiance = if (mu - mu_horizon).abs() < guard {
+            let above = ((mu - (mu_horizon - guard)) / (2.0 * guard)).clamp(0.0, 1.0);
+            let upper = self.inscatter_to_point(r, mu_horizon + guard, mu_s, nu, d, false);
+            let lower = self.inscatter_to_point(r, mu_horizon - guard, mu_s, nu, d, true);
+            std::array::from_fn(|i| above * upper[i] + (1.0 - above) * lower[i])
+        } else {
+            self.inscatter_to_point(r, mu, mu_s, nu, d, ground)
+        };
+        (radiance, self.transmittance_along(r, mu, d, ground))
+    }
+
+    /// Sky radiance and transmittance from the tables (Bruneton 2017, GetSkyRadiance): camera in
+    /// metres from the planet's centre (moved onto the ground when below it), unit view and sun
+    /// directions. Radiance per channel in the atmosphere's irradiance unit per steradian, the
+    /// direct sun excluded; transmittance from the camera to where the view ray leaves the
+    /// atmosphere or meets the ground.
+    pub fn sky_radiance(&self, camera_m: DVec3, view: DVec3, sun: DVec3) -> ([f64; 4], [f64; 4]) {
+        let mapping = &self.mapping;
+        // From space: moved to where the ray enters, or nothing seen.
+        let Some((camera, r, r_mu, _)) = self.enter_atmosphere(km_from_m_vector(camera_m), view)
+        else {
+            return ([0.0; 4], [1.0; 4]);
+        };
         let mu = (r_mu / r).clamp(-1.0, 1.0);
         let mu_s = (camera.dot(sun) / r).clamp(-1.0, 1.0);
         let nu = view.dot(sun).clamp(-1.0, 1.0);
@@ -478,17 +631,10 @@ impl LutData {
         let scattering = self.sample_scattering(&self.scattering, coordinates);
         let mie = self.single_mie(scattering, coordinates);
         let multiple = self.sample_scattering(&self.multiple, coordinates);
-        let rayleigh_phase = PhaseFunction::Rayleigh.evaluate(nu);
-        let mie_phase = self.phase_b.evaluate(nu);
-        let radiance = std::array::from_fn(|channel| {
-            if channel >= self.channels {
-                return 0.0;
-            }
-            ((scattering[channel] * rayleigh_phase + mie[channel] * mie_phase + multiple[channel])
-                * self.solar_irradiance[channel])
-                .max(0.0)
-        });
-        (radiance, transmittance)
+        (
+            self.radiance_from_tables(scattering, mie, multiple, nu),
+            transmittance,
+        )
     }
 
     /// Every texel of every table is finite and non-negative.

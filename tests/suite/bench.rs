@@ -854,3 +854,78 @@ fn ground_rays_keep_their_accuracy_with_the_ground_bound_r_slices() {
     );
     let _ = std::fs::remove_dir_all(&cache);
 }
+
+/// The CPU twin of the frame's aerial perspective (`LutData::radiance_to_point`, which
+/// `skylut query` answers `distance_m` rows with) against the frame's own WGSL
+/// (`aerial_perspective`, through the technique pass) over the bench's aerial rays, the horizon
+/// band included: the same texels and formula, f64 against f32. Within 5° of level the method's
+/// difference of two nearly equal lookups, S(camera) − T·S(point), magnifies f32's rounding of
+/// the point's (r, μ) (a 1 km level ray: 1.8 % of the ray's brightest channel); elsewhere the
+/// two agree to 0.2 %.
+#[test]
+fn the_frames_aerial_perspective_has_a_cpu_twin() {
+    use skylut::bench::rays::aerial_rays;
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
+    let scene = Scene::default_scene();
+    let atmosphere = &scene.atmosphere;
+    let settings = bench::base_settings(&scene, true);
+    let mut baker = skylut::bake::Baker::new(&context).unwrap();
+    baker.bake(&context, atmosphere, &settings).unwrap();
+    let tables = skylut::lut::LutData::read_back(&context, &baker, atmosphere).unwrap();
+    let rays = aerial_rays(atmosphere, false);
+    let probe = TechniqueProbe::new(&context).unwrap();
+    let (a, b) = skylut::gpu::uniforms::table_scattering(atmosphere);
+    let frame = skylut::render::frame::FrameSettings::from_scene(&scene, None).to_gpu(a, b);
+    let gpu = probe
+        .aerial_light(
+            &context,
+            &baker,
+            AerialTechnique::Tables,
+            &rays,
+            atmosphere,
+            &frame,
+        )
+        .unwrap();
+    let guard = skylut::lut::horizon_guard_mu();
+    let (mut in_band, mut compared) = (0, 0);
+    // The worst difference near level and elsewhere, relative to the ray's brightest channel
+    // (where a channel is dark its f32 error is of the bright one's order), and of T.
+    let (mut near_level, mut elsewhere, mut worst_t) = (0.0f64, 0.0f64, 0.0f64);
+    for (ray, (gpu_radiance, gpu_transmittance)) in rays.iter().zip(&gpu) {
+        let camera = ray.ray.camera(atmosphere);
+        let view = ray.ray.view();
+        let (radiance, transmittance) =
+            tables.radiance_to_point(camera, view, ray.ray.sun(), ray.distance_m);
+        let mu = camera.normalize().dot(view);
+        let horizon = -(1.0 - (atmosphere.bottom_radius_m / camera.length()).powi(2))
+            .max(0.0)
+            .sqrt();
+        in_band += ((mu - horizon).abs() < guard) as usize;
+        let scale = gpu_radiance[..3].iter().cloned().fold(1e-6, f64::max);
+        for channel in 0..3 {
+            let difference = (radiance[channel] - gpu_radiance[channel]).abs() / scale;
+            let worst = if (ray.ray.view_zenith_deg - 90.0).abs() <= 5.0 {
+                &mut near_level
+            } else {
+                &mut elsewhere
+            };
+            *worst = worst.max(difference);
+            worst_t = worst_t.max((transmittance[channel] - gpu_transmittance[channel]).abs());
+            compared += 1;
+        }
+    }
+    println!(
+        "aerial perspective, CPU twin against the frame's WGSL: {compared} values ({in_band} rays \
+         in the horizon band); worst difference of the ray's brightest channel {near_level:e} \
+         within 5° of level, {elsewhere:e} elsewhere; transmittance {worst_t:e}"
+    );
+    assert!(
+        compared > 300 && in_band > 0,
+        "{compared} values, {in_band} in the band"
+    );
+    assert!(elsewhere < 2e-3, "{elsewhere:e}");
+    assert!(near_level < 3e-2, "{near_level:e}");
+    assert!(worst_t < 1e-3, "{worst_t:e}");
+}
