@@ -167,7 +167,9 @@ pub enum Command {
         #[arg(long)]
         reference: bool,
         /// A CSV of rays with the header
-        /// altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg.
+        /// altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg and
+        /// optionally distance_m (aerial perspective to the point at that distance; a row may
+        /// leave it empty).
         #[arg(long)]
         rays: Option<PathBuf>,
         /// Camera altitude above the ground, metres (one ray).
@@ -185,6 +187,11 @@ pub enum Command {
         /// Sun azimuth, degrees (one ray).
         #[arg(long, allow_hyphen_values = true)]
         sun_azimuth_deg: Option<f64>,
+        /// Aerial perspective (one ray): the light scattered toward the camera by the air
+        /// between it and the point this many metres along the ray, and that stretch's
+        /// transmittance.
+        #[arg(long, allow_hyphen_values = true)]
+        distance_m: Option<f64>,
         /// Highest scattering order (1: single scattering only); default: every order.
         #[arg(long)]
         orders: Option<u32>,
@@ -421,6 +428,7 @@ fn run_command() -> ExitCode {
             view_azimuth_deg,
             sun_zenith_deg,
             sun_azimuth_deg,
+            distance_m,
             orders,
             accuracy,
             out,
@@ -437,6 +445,7 @@ fn run_command() -> ExitCode {
                 sun_zenith_deg,
                 sun_azimuth_deg,
             ],
+            distance_m,
             orders,
             accuracy,
             out,

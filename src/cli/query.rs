@@ -1,4 +1,5 @@
-//! `skylut query`: radiance and transmittance for given rays as CSV, from the f64 reference
+//! `skylut query`: radiance and transmittance for given rays as CSV (the sky, or with a
+//! `distance_m` the aerial perspective to a point), from the f64 reference
 //! (`--reference`) or, once the bake exists, from the tables.
 
 use crate::reference::{self, geometry::direction_from_angles, ReferenceSettings};
@@ -19,8 +20,13 @@ pub const RAY_COLUMNS: [&str; 5] = [
     "sun_azimuth_deg",
 ];
 
+/// The optional column of a rays file after [`RAY_COLUMNS`]: the distance along the ray to the
+/// point an aerial-perspective row looks at.
+pub const DISTANCE_COLUMN: &str = "distance_m";
+
 /// One ray of a query: the camera's altitude, the view direction and the sun, in the local
-/// frame of the camera (azimuths share their origin).
+/// frame of the camera (azimuths share their origin); with `distance_m`, the aerial perspective
+/// to the point that far along the ray instead of the sky.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QueryRay {
     pub altitude_m: f64,
@@ -28,6 +34,7 @@ pub struct QueryRay {
     pub view_azimuth_deg: f64,
     pub sun_zenith_deg: f64,
     pub sun_azimuth_deg: f64,
+    pub distance_m: Option<f64>,
 }
 
 impl QueryRay {
@@ -39,6 +46,16 @@ impl QueryRay {
             self.sun_zenith_deg,
             self.sun_azimuth_deg,
         ]
+    }
+
+    /// The row's leading fields as the answer repeats them: the five values, and the distance
+    /// (empty where the row has none) when the query has the column.
+    fn prefix(&self, with_distance: bool) -> String {
+        let mut fields: Vec<String> = self.values().iter().map(f64::to_string).collect();
+        if with_distance {
+            fields.push(self.distance_m.map(|d| d.to_string()).unwrap_or_default());
+        }
+        fields.join(",")
     }
 
     /// Camera position (metres from the centre), view direction and sun direction.
@@ -68,6 +85,11 @@ impl QueryRay {
                 bail!("{origin}: {name} = {value}: accepted: finite, in [{min}, {max}]");
             }
         }
+        if let Some(distance) = self.distance_m {
+            if !(distance.is_finite() && (0.0..=1.0e12).contains(&distance)) {
+                bail!("{origin}: {DISTANCE_COLUMN} = {distance}: accepted: finite, in [0, 1e12] m");
+            }
+        }
         Ok(())
     }
 }
@@ -88,28 +110,41 @@ pub fn read_rays(path: &Path) -> anyhow::Result<Vec<QueryRay>> {
         )
     })?;
     let header: Vec<&str> = header.split(',').map(str::trim).collect();
-    if header != RAY_COLUMNS {
+    let with_distance = header.len() == RAY_COLUMNS.len() + 1;
+    if header[..header.len().min(RAY_COLUMNS.len())] != RAY_COLUMNS
+        || header.len() < RAY_COLUMNS.len()
+        || (with_distance && header[RAY_COLUMNS.len()] != DISTANCE_COLUMN)
+        || header.len() > RAY_COLUMNS.len() + 1
+    {
         bail!(
-            "{}:1: header {:?}: accepted: {}",
+            "{}:1: header {:?}: accepted: {}, optionally followed by {DISTANCE_COLUMN}",
             path.display(),
             header.join(","),
             RAY_COLUMNS.join(",")
         );
     }
+    let columns = header.len();
     let mut rays = Vec::new();
     for (index, line) in lines {
         let origin = format!("{}:{}", path.display(), index + 1);
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != RAY_COLUMNS.len() {
+        if fields.len() != columns {
             bail!(
-                "{origin}: {} fields: accepted: exactly {} ({})",
+                "{origin}: {} fields: accepted: exactly {columns} ({})",
                 fields.len(),
-                RAY_COLUMNS.len(),
-                RAY_COLUMNS.join(",")
+                header.join(",")
             );
         }
+        let distance_m = match fields.get(RAY_COLUMNS.len()) {
+            None | Some(&"") => None,
+            Some(field) => Some(field.parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "{origin}: {DISTANCE_COLUMN} = {field:?}: accepted: a number or empty"
+                )
+            })?),
+        };
         let mut values = [0.0; 5];
-        for (column, (value, field)) in values.iter_mut().zip(&fields).enumerate() {
+        for (column, (value, field)) in values.iter_mut().zip(&fields[..5]).enumerate() {
             *value = field.parse().map_err(|_| {
                 anyhow::anyhow!(
                     "{origin}: {} = {field:?}: accepted: a number",
@@ -123,6 +158,7 @@ pub fn read_rays(path: &Path) -> anyhow::Result<Vec<QueryRay>> {
             view_azimuth_deg: values[2],
             sun_zenith_deg: values[3],
             sun_azimuth_deg: values[4],
+            distance_m,
         };
         ray.validate(&origin)?;
         rays.push(ray);
@@ -137,6 +173,8 @@ pub struct QueryOptions {
     pub reference: bool,
     pub rays: Option<PathBuf>,
     pub single_ray: [Option<f64>; 5],
+    /// The single ray's distance to its point (aerial perspective).
+    pub distance_m: Option<f64>,
     pub orders: Option<u32>,
     pub accuracy: u32,
     pub out: Option<PathBuf>,
@@ -146,6 +184,21 @@ pub struct QueryOptions {
 
 /// The CSV header of query answers.
 pub const OUTPUT_HEADER: &str = "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg,channel,wavelength_nm,radiance,radiance_error,transmittance";
+
+/// The answers' header: [`OUTPUT_HEADER`], with [`DISTANCE_COLUMN`] after the sun's azimuth
+/// when some ray has a distance.
+fn output_header(with_distance: bool) -> String {
+    if with_distance {
+        OUTPUT_HEADER.replacen(",channel,", &format!(",{DISTANCE_COLUMN},channel,"), 1)
+    } else {
+        OUTPUT_HEADER.to_string()
+    }
+}
+
+/// Whether any ray of the query has a distance (the answers then carry the column).
+fn any_distance(rays: &[QueryRay]) -> bool {
+    rays.iter().any(|ray| ray.distance_m.is_some())
+}
 
 /// Answers every ray from the reference, as CSV text (header included).
 pub fn reference_csv(scene: &Scene, rays: &[QueryRay], settings: ReferenceSettings) -> String {
@@ -157,22 +210,23 @@ pub fn reference_csv(scene: &Scene, rays: &[QueryRay], settings: ReferenceSettin
         ProgressStyle::with_template("reference {bar:40} {pos}/{len} rays, {elapsed} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    let with_distance = any_distance(rays);
     let rows: Vec<String> = rays
         .par_iter()
         .map(|ray| {
             let (camera, view, sun) = ray.geometry(atmosphere.bottom_radius_m);
-            let answer = reference::radiance(atmosphere, camera, view, sun, settings);
+            let answer = match ray.distance_m {
+                Some(distance) => {
+                    reference::radiance_to_point(atmosphere, camera, view, sun, distance, settings)
+                }
+                None => reference::radiance(atmosphere, camera, view, sun, settings),
+            };
             // Show the bar only for runs longer than a second.
             if progress.is_hidden() && started.elapsed().as_secs_f64() > 1.0 {
                 progress.set_draw_target(ProgressDrawTarget::stderr());
             }
             progress.inc(1);
-            let prefix = ray
-                .values()
-                .iter()
-                .map(|value| value.to_string())
-                .collect::<Vec<_>>()
-                .join(",");
+            let prefix = ray.prefix(with_distance);
             (0..atmosphere.channel_count())
                 .map(|channel| {
                     format!(
@@ -187,7 +241,7 @@ pub fn reference_csv(scene: &Scene, rays: &[QueryRay], settings: ReferenceSettin
         })
         .collect();
     progress.finish_and_clear();
-    let mut csv = String::from(OUTPUT_HEADER);
+    let mut csv = output_header(with_distance);
     csv.push('\n');
     rows.iter().for_each(|row| csv.push_str(row));
     csv
@@ -221,17 +275,16 @@ pub fn tables_csv(scene: &Scene, rays: &[QueryRay], orders: Option<u32>) -> anyh
 
 /// Answers every ray from `tables` (baked, or imported with `--tables`), as CSV text.
 pub fn sample_csv(tables: &crate::lut::LutData, bottom_radius_m: f64, rays: &[QueryRay]) -> String {
-    let mut csv = String::from(OUTPUT_HEADER);
+    let with_distance = any_distance(rays);
+    let mut csv = output_header(with_distance);
     csv.push('\n');
     for ray in rays {
         let (camera, view, sun) = ray.geometry(bottom_radius_m);
-        let (radiance, transmittance) = tables.sky_radiance(camera, view, sun);
-        let prefix = ray
-            .values()
-            .iter()
-            .map(|value| value.to_string())
-            .collect::<Vec<_>>()
-            .join(",");
+        let (radiance, transmittance) = match ray.distance_m {
+            Some(distance) => tables.radiance_to_point(camera, view, sun, distance),
+            None => tables.sky_radiance(camera, view, sun),
+        };
+        let prefix = ray.prefix(with_distance);
         for channel in 0..tables.channels {
             csv.push_str(&format!(
                 "{prefix},{channel},{},{:e},NaN,{:e}\n",
@@ -245,10 +298,10 @@ pub fn sample_csv(tables: &crate::lut::LutData, bottom_radius_m: f64, rays: &[Qu
 pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
     let scene = crate::scene::load_with_quality(options.scene.as_deref(), options.quality)?;
     let rays = match (&options.rays, options.single_ray) {
-        (Some(path), single) if single.iter().any(Option::is_some) => bail!("give either --rays {} or the single-ray options, not both", path.display()),
+        (Some(path), single) if single.iter().any(Option::is_some) || options.distance_m.is_some() => bail!("give either --rays {} or the single-ray options, not both", path.display()),
         (Some(path), _) => read_rays(path)?,
         (None, [Some(altitude_m), Some(view_zenith_deg), Some(view_azimuth_deg), Some(sun_zenith_deg), Some(sun_azimuth_deg)]) => {
-            let ray = QueryRay { altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg };
+            let ray = QueryRay { altitude_m, view_zenith_deg, view_azimuth_deg, sun_zenith_deg, sun_azimuth_deg, distance_m: options.distance_m };
             ray.validate("the command line")?;
             vec![ray]
         }

@@ -276,6 +276,148 @@ fn query_reference_answers_a_rays_file_as_csv() {
     std::fs::remove_dir_all(&folder).ok();
 }
 
+/// Parses a query's CSV answer into rows of numbers (an empty field as NaN).
+fn query_rows(text: &str) -> (String, Vec<Vec<f64>>) {
+    let mut lines = text.lines();
+    let header = lines.next().expect("a header").to_string();
+    let rows = lines
+        .map(|line| {
+            line.split(',')
+                .map(|field| field.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+/// `distance_m` rows answer aerial perspective: the light of the air between the camera and the
+/// point, and that stretch's transmittance, from the reference and from the tables (the frame's
+/// method, `LutData::radiance_to_point`); rows without a distance answer the sky as before.
+#[test]
+fn query_answers_aerial_perspective_rows_with_distance_m() {
+    let folder = common::scratch("cli", "query-aerial");
+    std::fs::create_dir_all(&folder).unwrap();
+    let rays = folder.join("rays.csv");
+    std::fs::write(
+        &rays,
+        "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg,distance_m\n\
+         1000,80,0,45,0,5000\n1000,80,0,45,0,\n0,90,0,60,0,20000\n",
+    )
+    .unwrap();
+    let query = |extra: &[&str]| {
+        let mut args = vec!["query", "--rays", rays.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let output = skylut(&args);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        query_rows(&String::from_utf8(output.stdout).unwrap())
+    };
+    let (header, reference) = query(&["--reference", "--accuracy", "0"]);
+    assert_eq!(header, "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg,distance_m,channel,wavelength_nm,radiance,radiance_error,transmittance");
+    assert_eq!(reference.len(), 9, "three rays × three channels");
+    for channel in 0..3 {
+        let (aerial, sky, level) = (
+            &reference[channel],
+            &reference[3 + channel],
+            &reference[6 + channel],
+        );
+        assert!(sky[5].is_nan(), "the sky row has no distance: {sky:?}");
+        // 5 km of air scatter less than the whole ray and let more through.
+        assert!(
+            aerial[8] > 0.0 && aerial[8] < sky[8],
+            "{aerial:?} against {sky:?}"
+        );
+        assert!(
+            aerial[10] > sky[10] && aerial[10] < 1.0,
+            "{aerial:?} against {sky:?}"
+        );
+        // 20 km level from the ground: T = exp(−τ) of that stretch, bluer light dimmed more.
+        assert!(level[10] > 0.3 && level[10] < 0.95, "{level:?}");
+    }
+    assert!(
+        reference[8][10] < reference[6][10],
+        "blue is dimmed more than red"
+    );
+    // The sky row is what a query without the column answers.
+    std::fs::write(
+        folder.join("sky.csv"),
+        "altitude_m,view_zenith_deg,view_azimuth_deg,sun_zenith_deg,sun_azimuth_deg\n1000,80,0,45,0\n",
+    )
+    .unwrap();
+    let plain = skylut(&[
+        "query",
+        "--reference",
+        "--accuracy",
+        "0",
+        "--rays",
+        folder.join("sky.csv").to_str().unwrap(),
+    ]);
+    let (_, plain) = query_rows(&String::from_utf8(plain.stdout).unwrap());
+    for channel in 0..3 {
+        assert_eq!(
+            plain[channel][7],
+            reference[3 + channel][8],
+            "channel {channel}"
+        );
+    }
+    // From the golden scene's tables, by the frame's method: within 10 % of the reference's
+    // light (these small tables) and 1 % of its transmittance, 10° under level. The level ray
+    // from the ground is the method's known weak spot (issue 33: S(camera) − T·S(point) cancels
+    // at the horizon; 45 % low here): finite and bounded only.
+    let (_, tables) = query(&["luts/earth.toml"]);
+    for (index, (table, truth)) in tables.iter().zip(&reference).enumerate() {
+        assert!(table[9].is_nan(), "tables carry no error estimate");
+        assert!(
+            table[8] >= 0.0 && (0.0..=1.0).contains(&table[10]),
+            "{table:?}"
+        );
+        if index < 6 {
+            assert!(
+                (table[8] - truth[8]).abs() < 0.1 * truth[8],
+                "{table:?} against {truth:?}"
+            );
+            assert!(
+                (table[10] - truth[10]).abs() < 0.01 * truth[10],
+                "{table:?} against {truth:?}"
+            );
+        }
+    }
+    // One ray with --distance-m; a negative distance is refused naming the field.
+    let single = |distance: &str| {
+        skylut(&[
+            "query",
+            "luts/earth.toml",
+            "--altitude-m",
+            "1000",
+            "--view-zenith-deg",
+            "80",
+            "--view-azimuth-deg",
+            "0",
+            "--sun-zenith-deg",
+            "45",
+            "--sun-azimuth-deg",
+            "0",
+            "--distance-m",
+            distance,
+        ])
+    };
+    let one = single("5000");
+    let (header, rows) = query_rows(&String::from_utf8(one.stdout).unwrap());
+    assert!(header.contains(",distance_m,"), "{header}");
+    assert_eq!(rows[0][8], tables[0][8]);
+    let bad = single("-5");
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("distance_m = -5"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
 #[test]
 fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries() {
     let folder = std::env::temp_dir().join(format!("skylut-cli-bake-{}", std::process::id()));
