@@ -38,6 +38,10 @@ pub struct FrameOverrides {
     /// Tone-mapping curve: hable, aces or linear.
     #[arg(long, value_parser = parse_tonemap)]
     pub tonemap: Option<Tonemap>,
+    /// Draw the frame this many times (1–1000) and print each pass's median over the frames
+    /// after the first (which carries the pipelines' compiles): steady frames.
+    #[arg(long, default_value_t = 1)]
+    pub frames: u32,
 }
 
 fn parse_tonemap(text: &str) -> Result<Tonemap, String> {
@@ -105,6 +109,7 @@ impl FrameOverrides {
         if let Some(curve) = self.tonemap {
             scene.render.tonemap = curve;
         }
+        check("frames", self.frames as f64, 1.0, 1000.0, false)?;
         Ok(())
     }
 }
@@ -122,7 +127,7 @@ pub fn run(
     overrides.apply(&mut scene)?;
     let context = crate::gpu::GpuContext::new()?;
     println!("adapter: {}", context.adapter);
-    render_to(&context, &scene, &out, tables, no_cache)?;
+    render_frames_to(&context, &scene, &out, tables, no_cache, overrides.frames)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -134,6 +139,19 @@ pub fn render_to(
     out: &std::path::Path,
     tables: Option<PathBuf>,
     no_cache: bool,
+) -> anyhow::Result<()> {
+    render_frames_to(context, scene, out, tables, no_cache, 1)
+}
+
+/// [`render_to`], the frame drawn `frames` times: after the first, the steady frames' median
+/// per pass and per frame.
+pub fn render_frames_to(
+    context: &crate::gpu::GpuContext,
+    scene: &Scene,
+    out: &std::path::Path,
+    tables: Option<PathBuf>,
+    no_cache: bool,
+    frames: u32,
 ) -> anyhow::Result<()> {
     use crate::render::source::{self, Origin, TableSource};
     // A frame the device cannot hold is refused before any table is baked or read.
@@ -175,7 +193,7 @@ pub fn render_to(
         Origin::Memory => {}
     }
     let started = std::time::Instant::now();
-    let rendered = crate::render::headless::render_with(context, scene, &obtained)?;
+    let rendered = crate::render::headless::render_frames_with(context, scene, &obtained, frames)?;
     let wall = started.elapsed().as_secs_f64();
     crate::render::headless::write_frame(&rendered.frame, out)?;
     let mut total = 0.0;
@@ -204,5 +222,49 @@ pub fn render_to(
         rendered.frame.width,
         rendered.frame.height
     );
+    print_steady_frames(&rendered.steady);
     Ok(())
+}
+
+/// The steady frames' median time of each pass, of the passes' sum and of the frame's wall
+/// time (submit to idle), ms.
+fn print_steady_frames(steady: &[(Vec<crate::gpu::profiler::PassTiming>, f64)]) {
+    let Some((first, _)) = steady.first() else {
+        return;
+    };
+    println!(
+        "steady frames: {} after the first, medians (per pass: {})",
+        steady.len(),
+        first
+            .first()
+            .map(|pass| pass.source.label())
+            .unwrap_or("untimed")
+    );
+    let mut labels: Vec<&str> = Vec::new();
+    for (timings, _) in steady {
+        for pass in timings {
+            if !labels.contains(&pass.label.as_str()) {
+                labels.push(&pass.label);
+            }
+        }
+    }
+    for label in labels {
+        let times: Vec<f64> = steady
+            .iter()
+            .flat_map(|(timings, _)| timings.iter().filter(|pass| pass.label == label))
+            .map(|pass| pass.milliseconds)
+            .collect();
+        println!("  {label:<26} {:>10.2} ms", crate::bench::median(times));
+    }
+    let sums: Vec<f64> = steady
+        .iter()
+        .map(|(timings, _)| timings.iter().map(|pass| pass.milliseconds).sum())
+        .collect();
+    let walls: Vec<f64> = steady.iter().map(|(_, wall)| *wall).collect();
+    println!(
+        "  {:<26} {:>10.2} ms (wall {:.2} ms a frame)",
+        "frame (passes summed)",
+        crate::bench::median(sums),
+        crate::bench::median(walls)
+    );
 }

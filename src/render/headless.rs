@@ -21,6 +21,9 @@ pub struct HeadlessFrame {
     /// Names of the compute pipelines created to make it: the renderer's, and the terrain
     /// generator's when the scene has terrain (bake pipelines aside).
     pub pipelines: Vec<String>,
+    /// The frame's passes drawn again after the first ([`render_frames_with`]), one list a
+    /// frame, with each frame's wall time, ms: steady frames, whose pipelines exist.
+    pub steady: Vec<(Vec<PassTiming>, f64)>,
 }
 
 /// Renders `scene` once with tables from `source` (an imported set's atmosphere then replaces
@@ -43,6 +46,17 @@ pub fn render_with(
     context: &GpuContext,
     scene: &Scene,
     tables: &ObtainedTables,
+) -> anyhow::Result<HeadlessFrame> {
+    render_frames_with(context, scene, tables, 1)
+}
+
+/// [`render_with`], drawing the same frame `frames` times in all (at least once): the first is
+/// read back, the others only timed ([`HeadlessFrame::steady`]).
+pub fn render_frames_with(
+    context: &GpuContext,
+    scene: &Scene,
+    tables: &ObtainedTables,
+    frames: u32,
 ) -> anyhow::Result<HeadlessFrame> {
     Renderer::check_size(context, scene.render.width, scene.render.height)?;
     let scene = &Scene {
@@ -106,10 +120,25 @@ pub fn render_with(
             .iter()
             .map(|name| name.to_string()),
     );
+    let mut steady = Vec::new();
+    for _ in 1..frames.max(1) {
+        let started = std::time::Instant::now();
+        let timings = renderer.render(
+            context,
+            &gpu_tables,
+            terrain.as_ref(),
+            &settings,
+            scattering_a,
+            scattering_b,
+        )?;
+        context.wait_idle()?;
+        steady.push((timings, started.elapsed().as_secs_f64() * 1e3));
+    }
     Ok(HeadlessFrame {
         frame,
         passes,
         pipelines,
+        steady,
     })
 }
 

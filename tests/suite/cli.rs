@@ -768,6 +768,72 @@ fn bake_rebake_runs_every_step_twice_and_reports_each_bake() {
     let _ = std::fs::remove_dir_all(&folder);
 }
 
+/// `render --frames N` draws the frame N times and prints the steady frames' medians: one line
+/// per pass of the frame and the frame's sum, every time positive; the sum is the passes' (the
+/// medians of a sum and of its parts need not add up, so within a factor); 0 frames refused.
+#[test]
+fn render_frames_prints_the_steady_frames_medians() {
+    if common::gpu_context().is_none() {
+        return;
+    }
+    let folder = common::scratch("cli", "render-frames");
+    std::fs::create_dir_all(&folder).unwrap();
+    let out = folder.join("frame.png");
+    let render = |frames: &str| {
+        skylut(&[
+            "render",
+            "luts/earth.toml",
+            "--width",
+            "48",
+            "--height",
+            "27",
+            "--frames",
+            frames,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let output = render("4");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let steady = stdout
+        .split("steady frames: 3 after the first")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no steady frames: {stdout}"));
+    let milliseconds = |label: &str| -> f64 {
+        let line = steady
+            .lines()
+            .find(|line| line.trim_start().starts_with(label))
+            .unwrap_or_else(|| panic!("no {label}: {steady}"));
+        line[label.len() + 2..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let passes: Vec<f64> = ["render_march", "render_shade", "tonemap"]
+        .iter()
+        .map(|label| milliseconds(label))
+        .collect();
+    let frame = milliseconds("frame (passes summed)");
+    assert!(passes.iter().all(|&ms| ms > 0.0) && frame > 0.0, "{steady}");
+    let sum: f64 = passes.iter().sum();
+    assert!(
+        frame > 0.5 * sum && frame < 2.0 * sum,
+        "{frame} against {sum}: {steady}"
+    );
+    assert!(out.exists());
+    let refused = render("0");
+    assert_eq!(refused.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--frames 0"));
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
 #[test]
 fn render_writes_png_and_exr_and_reuses_cached_tables() {
     let folder = std::env::temp_dir().join(format!("skylut-cli-render-{}", std::process::id()));
