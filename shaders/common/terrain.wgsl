@@ -18,7 +18,8 @@ struct TerrainParams {
     max_height_km: f32,
     octaves: u32,
     seed: u32,
-    // 0: simplex (Perlin 2001, Gustavson's formulation), 1: value noise with quintic fade.
+    // 0: simplex (Perlin 2001, Gustavson's formulation), 1: value noise with quintic fade,
+    // 2: ridged simplex (Musgrave's ridged multifractal), 3: simplex over a warped domain.
     noise_kind: u32,
     // Texels per side of the heightmap.
     heightmap_size: u32,
@@ -26,6 +27,10 @@ struct TerrainParams {
 
 const NOISE_SIMPLEX: u32 = 0u;
 const NOISE_VALUE: u32 = 1u;
+const NOISE_RIDGED: u32 = 2u;
+const NOISE_WARPED: u32 = 3u;
+// How far the warped domain moves a point, in wavelengths of the first octave.
+const TERRAIN_WARP_WAVELENGTHS: f32 = 0.6;
 // Fraction of the half extent, at the terrain's edge, over which heights fade to zero so the
 // terrain meets the planet's ground sphere without a cliff.
 const TERRAIN_EDGE_FADE: f32 = 0.15;
@@ -92,29 +97,54 @@ fn value_noise(p: vec2<f32>, seed: u32) -> f32 {
     return mix(bottom, top, fade.y);
 }
 
-fn terrain_noise(p: vec2<f32>, seed: u32, kind: u32) -> f32 {
-    if (kind == NOISE_VALUE) {
-        return value_noise(p, seed);
+// The point (first-octave noise coordinates apart) that the warped domain samples instead of q,
+// km: q moved by two more simplex fields of the first octave's frequency (Quilez 2002's domain
+// warping), by at most about TERRAIN_WARP_WAVELENGTHS wavelengths.
+fn warped_point_km(q: vec2<f32>, terrain: TerrainParams) -> vec2<f32> {
+    let frequency = terrain.frequency_per_km;
+    if (frequency <= 0.0) {
+        return q;
     }
-    return simplex_noise(p, seed);
+    let p = q * frequency;
+    let warp = vec2<f32>(simplex_noise(p + vec2<f32>(5.2, 1.3), terrain.seed ^ 0x68bc21ebu), simplex_noise(p + vec2<f32>(1.7, 9.2), terrain.seed ^ 0x02e5be93u));
+    return q + warp * (TERRAIN_WARP_WAVELENGTHS / frequency);
 }
 
-// Terrain height (km) at horizontal position p_km from the terrain's centre: fractal Brownian
-// motion, amplitude·Σ gainᵒ·(noise + 1)/2 over the octaves o (each with its own seed), faded
-// to zero at the edge of the square extent and zero outside it.
+// Terrain height (km) at horizontal position p_km from the terrain's centre: a fractal sum
+// amplitude·Σ gainᵒ·termₒ over the octaves o (each with its own seed), faded to zero at the edge
+// of the square extent and zero outside it. termₒ is (noise + 1)/2 of simplex or value noise
+// (fractal Brownian motion; the warped kind samples simplex at warped_point_km), or for the
+// ridged kind (1 − |simplex|)² times the weight the octave before left, clamp(2·term, 0, 1)
+// (Musgrave's ridged multifractal: crests sharpen where the coarser octave is high). Each term
+// is at most 1, so no height passes Σ amplitudes (TerrainParamsGpu::max_height_km).
 fn terrain_height_km(p_km: vec2<f32>, terrain: TerrainParams) -> f32 {
     let half_extent = 0.5 * terrain.extent_km;
     let edge_distance = max(abs(p_km.x), abs(p_km.y));
     if (edge_distance >= half_extent) {
         return 0.0;
     }
-    let q = p_km + terrain.noise_offset_km;
+    var q = p_km + terrain.noise_offset_km;
+    if (terrain.noise_kind == NOISE_WARPED) {
+        q = warped_point_km(q, terrain);
+    }
     var frequency = terrain.frequency_per_km;
     var amplitude = terrain.amplitude_km;
     var height = 0.0;
+    var weight = 1.0;
     for (var octave = 0u; octave < terrain.octaves; octave++) {
-        let noise = terrain_noise(q * frequency, terrain.seed + octave * 0x9e3779b9u, terrain.noise_kind);
-        height += amplitude * (0.5 * noise + 0.5);
+        let point = q * frequency;
+        let seed = terrain.seed + octave * 0x9e3779b9u;
+        var term: f32;
+        if (terrain.noise_kind == NOISE_RIDGED) {
+            let ridge = 1.0 - abs(simplex_noise(point, seed));
+            term = ridge * ridge * weight;
+            weight = clamp(2.0 * term, 0.0, 1.0);
+        } else if (terrain.noise_kind == NOISE_VALUE) {
+            term = 0.5 * value_noise(point, seed) + 0.5;
+        } else {
+            term = 0.5 * simplex_noise(point, seed) + 0.5;
+        }
+        height += amplitude * term;
         frequency *= terrain.lacunarity;
         amplitude *= terrain.gain;
     }

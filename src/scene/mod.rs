@@ -213,6 +213,10 @@ pub enum NoiseKind {
     Simplex,
     /// Value noise with a quintic fade.
     Value,
+    /// Ridged simplex (Musgrave's ridged multifractal): sharp crests and eroded-looking valleys.
+    Ridged,
+    /// Simplex over a domain warped by two more simplex fields (Quilez): folded, flowing forms.
+    Warped,
 }
 
 /// `[terrain]`: a heightmap of fractal noise.

@@ -38,7 +38,8 @@ pub struct TerrainParamsGpu {
     pub octaves: u32,
     /// The noise's seed.
     pub seed: u32,
-    /// [`noise::NOISE_SIMPLEX`] or [`noise::NOISE_VALUE`].
+    /// [`noise::NOISE_SIMPLEX`], [`noise::NOISE_VALUE`], [`noise::NOISE_RIDGED`] or
+    /// [`noise::NOISE_WARPED`].
     pub noise_kind: u32,
     /// Texels per side of the heightmap.
     pub heightmap_size: u32,
@@ -70,6 +71,8 @@ impl TerrainParamsGpu {
             noise_kind: match terrain.noise {
                 NoiseKind::Simplex => noise::NOISE_SIMPLEX,
                 NoiseKind::Value => noise::NOISE_VALUE,
+                NoiseKind::Ridged => noise::NOISE_RIDGED,
+                NoiseKind::Warped => noise::NOISE_WARPED,
             },
             heightmap_size,
         }

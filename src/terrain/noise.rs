@@ -8,6 +8,12 @@ use super::TerrainParamsGpu;
 pub const NOISE_SIMPLEX: u32 = 0;
 /// See [`NOISE_SIMPLEX`].
 pub const NOISE_VALUE: u32 = 1;
+/// See [`NOISE_SIMPLEX`]: ridged simplex (Musgrave's ridged multifractal).
+pub const NOISE_RIDGED: u32 = 2;
+/// See [`NOISE_SIMPLEX`]: simplex over a domain warped by two more simplex fields.
+pub const NOISE_WARPED: u32 = 3;
+/// How far the warped domain moves a point, in wavelengths of the first octave.
+pub const TERRAIN_WARP_WAVELENGTHS: f32 = 0.6;
 /// Fraction of the half extent over which heights fade to zero at the terrain's edge.
 pub const TERRAIN_EDGE_FADE: f32 = 0.15;
 
@@ -106,30 +112,58 @@ fn smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
+/// The point the warped domain samples instead of `q` (km): `q` moved by two more simplex
+/// fields of the first octave's frequency (Quilez 2002's domain warping), by at most about
+/// [`TERRAIN_WARP_WAVELENGTHS`] wavelengths; `warped_point_km` in the shader.
+pub fn warped_point_km(q: [f32; 2], terrain: &TerrainParamsGpu) -> [f32; 2] {
+    let frequency = terrain.frequency_per_km;
+    if frequency <= 0.0 {
+        return q;
+    }
+    let p = [q[0] * frequency, q[1] * frequency];
+    let warp = [
+        simplex_noise([p[0] + 5.2, p[1] + 1.3], terrain.seed ^ 0x68bc21eb),
+        simplex_noise([p[0] + 1.7, p[1] + 9.2], terrain.seed ^ 0x02e5be93),
+    ];
+    let reach = TERRAIN_WARP_WAVELENGTHS / frequency;
+    [q[0] + warp[0] * reach, q[1] + warp[1] * reach]
+}
+
 /// Terrain height (km) at horizontal position `p_km` from the terrain's centre: the fractal
-/// sum amplitude·Σ gainᵒ·(noise + 1)/2, faded to zero at the edge of the extent, zero outside.
+/// sum amplitude·Σ gainᵒ·termₒ, faded to zero at the edge of the extent, zero outside; termₒ
+/// as `terrain_height_km` in the shader says ((noise + 1)/2 for simplex, value and the warped
+/// domain; the weighted (1 − |simplex|)² of the ridged multifractal), each at most 1.
 pub fn terrain_height_km(p_km: [f32; 2], terrain: &TerrainParamsGpu) -> f32 {
     let half_extent = 0.5 * terrain.extent_km;
     let edge_distance = p_km[0].abs().max(p_km[1].abs());
     if edge_distance >= half_extent {
         return 0.0;
     }
-    let q = [
+    let mut q = [
         p_km[0] + terrain.noise_offset_km[0],
         p_km[1] + terrain.noise_offset_km[1],
     ];
+    if terrain.noise_kind == NOISE_WARPED {
+        q = warped_point_km(q, terrain);
+    }
     let mut frequency = terrain.frequency_per_km;
     let mut amplitude = terrain.amplitude_km;
     let mut height = 0.0;
+    let mut weight = 1.0f32;
     for octave in 0..terrain.octaves {
         let seed = terrain.seed.wrapping_add(octave.wrapping_mul(0x9e3779b9));
         let point = [q[0] * frequency, q[1] * frequency];
-        let noise = if terrain.noise_kind == NOISE_VALUE {
-            value_noise(point, seed)
-        } else {
-            simplex_noise(point, seed)
+        let term = match terrain.noise_kind {
+            NOISE_RIDGED => {
+                let ridge = 1.0 - simplex_noise(point, seed).abs();
+                let term = ridge * ridge * weight;
+                weight = (2.0 * term).clamp(0.0, 1.0);
+                term
+            }
+            NOISE_VALUE => 0.5 * value_noise(point, seed) + 0.5,
+            _ => 0.5 * simplex_noise(point, seed) + 0.5,
         };
-        height += amplitude * (0.5 * noise + 0.5);
+        height += amplitude * term;
         frequency *= terrain.lacunarity;
         amplitude *= terrain.gain;
     }

@@ -219,6 +219,8 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                 egui::ComboBox::from_label("noise").selected_text(format!("{:?}", terrain.noise)).show_ui(ui, |ui| {
                     changed |= ui.selectable_value(&mut terrain.noise, NoiseKind::Simplex, "Simplex").changed();
                     changed |= ui.selectable_value(&mut terrain.noise, NoiseKind::Value, "Value").changed();
+                    changed |= ui.selectable_value(&mut terrain.noise, NoiseKind::Ridged, "Ridged").changed();
+                    changed |= ui.selectable_value(&mut terrain.noise, NoiseKind::Warped, "Warped").changed();
                 });
                 let mut octaves = terrain.octaves as f64;
                 if slider(ui, &mut octaves, 1.0..=16.0, "octaves", false) {

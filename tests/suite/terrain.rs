@@ -18,7 +18,12 @@ fn gpu_heightmap_and_normals_match_the_cpu_twin() {
         return;
     };
     let generator = TerrainGenerator::new(&context).expect("terrain pipelines");
-    for kind in [NoiseKind::Simplex, NoiseKind::Value] {
+    for kind in [
+        NoiseKind::Simplex,
+        NoiseKind::Value,
+        NoiseKind::Ridged,
+        NoiseKind::Warped,
+    ] {
         let params = params(
             kind,
             if kind == NoiseKind::Simplex {
@@ -175,4 +180,96 @@ fn a_16_bit_greyscale_png_is_read_at_its_full_depth() {
         (2, 3, pixels.clone())
     );
     assert!(skylut::files::read_luminance(b"not an image").is_err());
+}
+
+/// The four noise kinds on the CPU: every height within [0, Σ amplitudes] (the march's bound,
+/// `max_height_km`), the ridged kind included; the warped kind is the simplex sum sampled at
+/// `warped_point_km` (away from the faded edge); the kinds differ from one another; and the
+/// shader's kind codes are the CPU twin's.
+#[test]
+fn the_noise_kinds_stay_in_bounds_and_are_what_they_say() {
+    let kinds = [
+        NoiseKind::Simplex,
+        NoiseKind::Value,
+        NoiseKind::Ridged,
+        NoiseKind::Warped,
+    ];
+    let size = 128;
+    let mut maps = Vec::new();
+    for kind in kinds {
+        let params = params(kind, size);
+        let heights = terrain::cpu_heightmap(&params);
+        let (low, high) = heights
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(low, high), &h| {
+                (low.min(h), high.max(h))
+            });
+        assert!(
+            low >= 0.0 && high <= params.max_height_km * (1.0 + 1e-6),
+            "{kind:?}: heights {low}..{high} km, bound {}",
+            params.max_height_km
+        );
+        assert!(
+            high > 0.3 * params.max_height_km,
+            "{kind:?}: flat ({high} km)"
+        );
+        maps.push(heights);
+    }
+    for a in 0..kinds.len() {
+        for b in a + 1..kinds.len() {
+            let mean_difference = maps[a]
+                .iter()
+                .zip(&maps[b])
+                .map(|(x, y)| (x - y).abs())
+                .sum::<f32>()
+                / maps[a].len() as f32;
+            assert!(
+                mean_difference > 0.02 * params(kinds[a], size).amplitude_km,
+                "{:?} and {:?} differ by {mean_difference} km on average",
+                kinds[a],
+                kinds[b]
+            );
+        }
+    }
+    let warped = params(NoiseKind::Warped, size);
+    let simplex = params(NoiseKind::Simplex, size);
+    for point in [[1.0f32, 2.0], [-7.5, 3.25], [12.0, -9.0]] {
+        let moved = noise::warped_point_km(point, &warped);
+        assert!(
+            (moved[0] - point[0]).hypot(moved[1] - point[1])
+                <= 1.5 * noise::TERRAIN_WARP_WAVELENGTHS / warped.frequency_per_km,
+            "{point:?} moved to {moved:?}"
+        );
+        assert_eq!(
+            noise::terrain_height_km(point, &warped),
+            noise::terrain_height_km(moved, &simplex),
+            "{point:?}"
+        );
+    }
+    let module = skylut::gpu::shader::compose("common/terrain.wgsl")
+        .unwrap()
+        .validate()
+        .unwrap();
+    for (name, code) in [
+        ("NOISE_SIMPLEX", noise::NOISE_SIMPLEX),
+        ("NOISE_VALUE", noise::NOISE_VALUE),
+        ("NOISE_RIDGED", noise::NOISE_RIDGED),
+        ("NOISE_WARPED", noise::NOISE_WARPED),
+    ] {
+        let (_, constant) = module
+            .constants
+            .iter()
+            .find(|(_, constant)| constant.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("the shader has no {name}"));
+        assert!(
+            matches!(
+                module.global_expressions[constant.init],
+                naga::Expression::Literal(naga::Literal::U32(value)) if value == code
+            ),
+            "{name}: the shader's code is not the CPU twin's {code}"
+        );
+    }
+    let warp = skylut::gpu::shader::f32_constant("common/terrain.wgsl", "TERRAIN_WARP_WAVELENGTHS")
+        .unwrap();
+    assert_eq!(warp, noise::TERRAIN_WARP_WAVELENGTHS);
 }
