@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Renders the README's pictures from the current build: the default scene (the earth preset over
-# the default terrain, the default tables) at noon, at sunset and from orbit, into docs/images/.
+# the default terrain, the default tables) at noon, at sunset and from orbit, and the terrain's
+# ridged and warped noise (tests/scenes/terrain-*.toml), into docs/images/.
 # The first render bakes the default tables into the table cache; the others import them.
 #   tools/render-pictures.sh [WIDTH HEIGHT]     (default 960 540)
 set -euo pipefail
@@ -15,8 +16,13 @@ render() {
     local name="$1"
     shift
     echo "== docs/images/$name.png"
-    "$skylut" render --out "docs/images/$name.png" --width "$width" --height "$height" "$@" >/dev/null
+    "$skylut" render "${scene[@]}" --out "docs/images/$name.png" --width "$width" --height "$height" "$@" >/dev/null
 }
+scene=()
 render noon --camera-altitude-m 400 --view-zenith-deg 80 --view-azimuth-deg 150 --sun-zenith-deg 35 --sun-azimuth-deg 0
 render sunset --camera-altitude-m 400 --view-zenith-deg 84 --view-azimuth-deg 10 --sun-zenith-deg 89 --sun-azimuth-deg 0
 render orbit --camera-altitude-m 400000 --view-zenith-deg 110 --view-azimuth-deg 30 --sun-zenith-deg 70 --sun-azimuth-deg 0 --fov-deg 70
+for kind in ridged warped; do
+    scene=("tests/scenes/terrain-$kind.toml")
+    render "terrain-$kind"
+done
