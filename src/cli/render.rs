@@ -226,35 +226,36 @@ pub fn render_frames_to(
     Ok(())
 }
 
-/// The steady frames' median time of each pass, of the passes' sum and of the frame's wall
-/// time (submit to idle), ms.
+/// The steady frames' median time of each pass (in the first frame's layout, its timing source
+/// in brackets), then the median of the passes' sum and of the frame's wall time (submit to
+/// idle), ms.
 fn print_steady_frames(steady: &[(Vec<crate::gpu::profiler::PassTiming>, f64)]) {
-    let Some((first, _)) = steady.first() else {
+    if steady.is_empty() {
         return;
-    };
+    }
     println!(
-        "steady frames: {} after the first, medians (per pass: {})",
-        steady.len(),
-        first
-            .first()
-            .map(|pass| pass.source.label())
-            .unwrap_or("untimed")
+        "steady frames: {} after the first, each pass's median",
+        steady.len()
     );
-    let mut labels: Vec<&str> = Vec::new();
+    let mut labels: Vec<(&str, &str)> = Vec::new();
     for (timings, _) in steady {
         for pass in timings {
-            if !labels.contains(&pass.label.as_str()) {
-                labels.push(&pass.label);
+            if !labels.iter().any(|(label, _)| *label == pass.label) {
+                labels.push((&pass.label, pass.source.label()));
             }
         }
     }
-    for label in labels {
+    let what = format!("steady (median of {})", steady.len());
+    for (label, source) in labels {
         let times: Vec<f64> = steady
             .iter()
             .flat_map(|(timings, _)| timings.iter().filter(|pass| pass.label == label))
             .map(|pass| pass.milliseconds)
             .collect();
-        println!("  {label:<26} {:>10.2} ms", crate::bench::median(times));
+        println!(
+            "  {what:<32} {label:<26} {:>10.2} ms  [{source}]",
+            crate::bench::median(times)
+        );
     }
     let sums: Vec<f64> = steady
         .iter()
@@ -262,8 +263,7 @@ fn print_steady_frames(steady: &[(Vec<crate::gpu::profiler::PassTiming>, f64)]) 
         .collect();
     let walls: Vec<f64> = steady.iter().map(|(_, wall)| *wall).collect();
     println!(
-        "  {:<26} {:>10.2} ms (wall {:.2} ms a frame)",
-        "frame (passes summed)",
+        "steady frame: median {:.2} ms (passes summed), wall {:.2} ms a frame",
         crate::bench::median(sums),
         crate::bench::median(walls)
     );

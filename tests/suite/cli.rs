@@ -769,8 +769,10 @@ fn bake_rebake_runs_every_step_twice_and_reports_each_bake() {
 }
 
 /// `render --frames N` draws the frame N times and prints the steady frames' medians: one line
-/// per pass of the frame and the frame's sum, every time positive; the sum is the passes' (the
-/// medians of a sum and of its parts need not add up, so within a factor); 0 frames refused.
+/// per pass of the frame in the first frame's layout (what `frames_side_by_side.sh` of
+/// shared/peers/bruneton parses) and the frame's sum, every time positive; the sum is the
+/// passes' (the medians of a sum and of its parts need not add up, so within a factor); 0
+/// frames refused.
 #[test]
 fn render_frames_prints_the_steady_frames_medians() {
     if common::gpu_context().is_none() {
@@ -804,23 +806,28 @@ fn render_frames_prints_the_steady_frames_medians() {
         .split("steady frames: 3 after the first")
         .nth(1)
         .unwrap_or_else(|| panic!("no steady frames: {stdout}"));
+    // "  steady (median of 3)  PASS  12.34 ms  [source]", as the first frame's pass lines.
     let milliseconds = |label: &str| -> f64 {
         let line = steady
             .lines()
-            .find(|line| line.trim_start().starts_with(label))
+            .find(|line| line.contains("steady (median of 3)") && line.contains(label))
             .unwrap_or_else(|| panic!("no {label}: {steady}"));
-        line[label.len() + 2..]
-            .split_whitespace()
-            .next()
-            .unwrap()
-            .parse()
-            .unwrap()
+        assert!(line.trim_end().ends_with(']'), "{line}");
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        let at = fields.iter().position(|field| *field == label).unwrap();
+        fields[at + 1].parse().unwrap()
     };
     let passes: Vec<f64> = ["render_march", "render_shade", "tonemap"]
         .iter()
         .map(|label| milliseconds(label))
         .collect();
-    let frame = milliseconds("frame (passes summed)");
+    let frame: f64 = steady
+        .split("steady frame: median ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no steady frame line: {steady}"))
+        .parse()
+        .unwrap();
     assert!(passes.iter().all(|&ms| ms > 0.0) && frame > 0.0, "{steady}");
     let sum: f64 = passes.iter().sum();
     assert!(
