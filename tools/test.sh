@@ -61,6 +61,12 @@ if ! command -v xvfb-run >/dev/null && command -v apt-get >/dev/null; then
     DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq xvfb
 fi
 
+if ! command -v xz >/dev/null && command -v apt-get >/dev/null; then
+    echo "== installing xz-utils: the fuzz corpora (fuzz/corpus/*.tar.xz) are unpacked by the suite"
+    as_root apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq xz-utils
+fi
+
 if command -v python3 >/dev/null; then
     echo "== OpenEXR interoperability (tools/check-openexr.sh)"
     tools/check-openexr.sh
