@@ -229,6 +229,10 @@ pub enum OnlyKnob {
     /// skylut's bake against Bruneton's 2017 implementation, process by process, at the
     /// side-by-side harness's sizes (`bench::speed`).
     Speed,
+    /// skylut's steady frame against Bruneton's demo frame, process by process, through the
+    /// shared harness `shared/peers/bruneton/frames_side_by_side.sh` (`render --frames`),
+    /// written to OUT/frame/.
+    Frame,
 }
 
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
@@ -254,6 +258,9 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     }
     if command.only == Some(OnlyKnob::Speed) {
         return run_speed(command, out, accuracy);
+    }
+    if command.only == Some(OnlyKnob::Frame) {
+        return run_frame(&command, &out);
     }
     if command.orders.is_some()
         || command.precisions.is_some()
@@ -291,7 +298,7 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         groups.extend(match knob {
             OnlyKnob::Precision => bench::precision_groups(&base),
             OnlyKnob::Tail => bench::tail_groups(&base),
-            OnlyKnob::Presets | OnlyKnob::Ground | OnlyKnob::Speed => Vec::new(),
+            OnlyKnob::Presets | OnlyKnob::Ground | OnlyKnob::Speed | OnlyKnob::Frame => Vec::new(),
         });
         (groups, 0)
     } else {
@@ -386,6 +393,79 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
 }
 
 /// `skylut bench --only speed`: checks its options, then times the configurations.
+/// The shared Bruneton harness's folder: `SKYLUT_BRUNETON_HARNESS`, else
+/// `../shared/peers/bruneton` from the working folder or from the checkout.
+fn bruneton_harness() -> Option<PathBuf> {
+    [
+        std::env::var_os("SKYLUT_BRUNETON_HARNESS").map(PathBuf::from),
+        Some(PathBuf::from("../shared/peers/bruneton")),
+        Some(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/peers/bruneton")),
+    ]
+    .into_iter()
+    .flatten()
+    .find(|folder| folder.join("frames_side_by_side.sh").is_file())
+}
+
+/// `bench --only frame`: bakes Bruneton's tables with this binary (`bake --format bruneton
+/// --bruneton-transmittance f16`: his frame program reads every file as halves), runs the shared
+/// frame harness with them for `--runs` rounds (its progress on stderr), and copies its summary
+/// and records into OUT/frame/; the tables, logs, pictures and caches (30 MB) stay in a scratch
+/// folder, whose path it prints.
+fn run_frame(command: &SweepCommand, out: &std::path::Path) -> anyhow::Result<ExitCode> {
+    if command.runs == 0 {
+        anyhow::bail!("--runs 0: accepted: at least 1 round");
+    }
+    let harness = bruneton_harness().context(
+        "the frame harness (shared/peers/bruneton/frames_side_by_side.sh) was not found beside the checkout; set SKYLUT_BRUNETON_HARNESS to its folder",
+    )?;
+    let skylut = std::env::current_exe().context("cannot find this skylut binary")?;
+    let folder = out.join("frame");
+    let scratch = std::env::temp_dir().join(format!("skylut-bench-frame-{}", std::process::id()));
+    let tables = scratch.join("tables");
+    let run = scratch.join("run");
+    std::fs::create_dir_all(&folder)
+        .with_context(|| format!("cannot create {}", folder.display()))?;
+    let to_stderr = || std::process::Stdio::from(std::io::stderr());
+    eprintln!("frame: baking Bruneton's tables into {}", tables.display());
+    let baked = Command::new(&skylut)
+        .arg("bake")
+        .arg(harness.join("scenes/bruneton_o4_f16.toml"))
+        .arg("--out")
+        .arg(&tables)
+        .args(["--format", "bruneton", "--bruneton-transmittance", "f16"])
+        .stdout(to_stderr())
+        .status()
+        .context("cannot run skylut bake")?;
+    anyhow::ensure!(
+        baked.success(),
+        "skylut bake of Bruneton's tables failed ({baked})"
+    );
+    let status = Command::new("bash")
+        .arg(harness.join("frames_side_by_side.sh"))
+        .args(["-k", &command.runs.to_string(), "-f", "5", "-o"])
+        .arg(&run)
+        .env("TABLES", &tables)
+        .env("SKYLUT", &skylut)
+        .stdout(to_stderr())
+        .status()
+        .context("cannot run bash frames_side_by_side.sh")?;
+    anyhow::ensure!(
+        status.success(),
+        "the frame harness failed ({status}); its logs are in {}",
+        run.join("logs").display()
+    );
+    for file in ["summary.md", "runs.csv", "frames.csv", "meta.txt"] {
+        std::fs::copy(run.join(file), folder.join(file))
+            .with_context(|| format!("the harness wrote no {file} in {}", run.display()))?;
+        println!("{}", folder.join(file).display());
+    }
+    eprintln!(
+        "frame: the harness's logs and pictures are in {}",
+        run.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 fn run_speed(command: SweepCommand, out: PathBuf, accuracy: u32) -> anyhow::Result<ExitCode> {
     use crate::bench::speed::{self, SpeedOptions};
     use crate::scene::Precision;

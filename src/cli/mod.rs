@@ -263,7 +263,8 @@ pub enum Command {
         /// Only the baseline and one knob's configurations (no spectral bakes, no techniques),
         /// or `speed`: whole bakes timed process by process against Bruneton's 2017
         /// implementation at the side-by-side harness's sizes, written to OUT/speed.md and
-        /// speed.csv.
+        /// speed.csv; or `frame`: steady frames against his demo frame through the shared
+        /// harness (--runs rounds), its summary and records written to OUT/frame/.
         #[arg(long, value_enum, conflicts_with_all = ["spectral_only", "techniques_only", "wavelengths"])]
         only: Option<bench::OnlyKnob>,
         /// With --only speed: the scattering orders to time (default 2,4,8).

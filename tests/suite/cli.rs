@@ -841,6 +841,20 @@ fn render_frames_prints_the_steady_frames_medians() {
     let _ = std::fs::remove_dir_all(&folder);
 }
 
+/// `bench --only frame` runs the shared Bruneton frame harness (too slow and too dependent on his
+/// build for the suite; docs/bench/frame/ holds a run): zero rounds are refused naming --runs,
+/// before any harness or GPU is looked for.
+#[test]
+fn bench_only_frame_refuses_zero_rounds() {
+    let output = skylut(&["bench", "--only", "frame", "--runs", "0"]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&output.stderr).contains("--runs 0"),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
 #[test]
 fn render_writes_png_and_exr_and_reuses_cached_tables() {
     let folder = std::env::temp_dir().join(format!("skylut-cli-render-{}", std::process::id()));
