@@ -15,6 +15,10 @@
 @group(3) @binding(1) var delta_irradiance_previous: texture_2d<f32>;
 @group(3) @binding(2) var<storage, read_write> multiple_accumulated: array<vec4<f32>>;
 @group(3) @binding(3) var<storage, read_write> irradiance_accumulated: array<vec4<f32>>;
+// The orders' densities added up, where the bake stores them (ABSENT_MULTIPLE_DENSITY): the
+// density's tail is J_N q / (1 − q) with the ratio q of the same texel's radiance, J_{N+1}
+// making the radiance Δ_{N+1} as J_N made Δ_N.
+@group(3) @binding(4) var<storage, read_write> density_accumulated: array<vec4<f32>>;
 
 // The tail Δ_N q / (1 − q) of one texel's orders (Δ_N = last_order, Δ_{N−1} = previous_order),
 // in the units of the orders. q is clamped to [0, lut.geometric_tail_max_ratio] (0.75, or the
@@ -35,7 +39,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let last_order = textureLoad(delta_multiple_table, id, 0);
         let previous_order = textureLoad(delta_multiple_previous, id, 0);
         let index = scattering_index(id);
-        multiple_accumulated[index] += geometric_tail(last_order, previous_order);
+        let tail = geometric_tail(last_order, previous_order);
+        multiple_accumulated[index] += tail;
+        if (!table_absent(ABSENT_MULTIPLE_DENSITY)) {
+            // tail = Δ_N q / (1 − q), so the density's is J_N · tail / Δ_N.
+            let density = textureLoad(density_table, id, 0);
+            density_accumulated[index] += select(Spectrum4(0.0), density * tail / max(last_order, Spectrum4(1e-30)), last_order > Spectrum4(0.0));
+        }
     }
     let irradiance_size = lut.irradiance_size;
     if (id.z == 0u && id.x < irradiance_size.x && id.y < irradiance_size.y) {

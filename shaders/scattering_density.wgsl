@@ -24,6 +24,10 @@
 // The incident field (incident_radiance.wgsl), read with textureLoad: lavapipe reads a storage
 // buffer lane by lane, which took most of this pass's time (docs/bench/speed/incident-texture.md).
 @group(3) @binding(1) var incident: texture_3d<f32>;
+// The orders' densities added up (J₂ + … + J_n, texels as the 4D table's, x fastest), which
+// the aerial perspective's march reads once published; one texel, left alone, where the bake
+// does not store it (ABSENT_MULTIPLE_DENSITY).
+@group(3) @binding(2) var<storage, read_write> density_accumulated: array<vec4<f32>>;
 
 const MU_PER_WORKGROUP: u32 = 64u;
 const NU_PER_INVOCATION: u32 = 4u;
@@ -124,9 +128,13 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         density[2] += scattering * sums.weighted[2] * normalisation.z;
         density[3] += scattering * sums.weighted[3] * normalisation.w;
     }
+    let accumulate = !table_absent(ABSENT_MULTIPLE_DENSITY);
     for (var k = 0u; k < NU_PER_INVOCATION; k++) {
         if (nu_first + k < size.x) {
             textureStore(density_out, texels[k], density[k]);
+            if (accumulate) {
+                density_accumulated[scattering_index(texels[k])] += density[k];
+            }
         }
     }
 }

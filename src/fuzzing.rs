@@ -67,7 +67,7 @@ pub fn manifest(bytes: &[u8]) {
     // Sample only sets of at most 2²² texels in all (64 MiB of zeros): past that the parse is
     // what was under test, and a fuzzer's memory limit would stop the run.
     let all = count(&mapping.transmittance_size)
-        + 3 * count(&mapping.scattering_size)
+        + 4 * count(&mapping.scattering_size)
         + count(&mapping.irradiance_size)
         + count(&lut.transfer_size);
     if all > 1 << 22 {
@@ -82,9 +82,10 @@ pub fn manifest(bytes: &[u8]) {
             texels(size)
         }
     };
-    let (single_mie, multiple, irradiance) = (
+    let (single_mie, multiple, multiple_density, irradiance) = (
         optional(TableId::SingleMie, &mapping.scattering_size),
         optional(TableId::Multiple, &mapping.scattering_size),
+        optional(TableId::MultipleDensity, &mapping.scattering_size),
         optional(TableId::Irradiance, &mapping.irradiance_size),
     );
     let data = LutData {
@@ -92,6 +93,7 @@ pub fn manifest(bytes: &[u8]) {
         scattering: texels(&mapping.scattering_size),
         single_mie,
         multiple,
+        multiple_density,
         irradiance,
         transfer: texels(&lut.transfer_size),
         ..lut

@@ -24,7 +24,9 @@
 //       of the camera's frustum, in-scattering and transmittance at equal depths out to
 //       `aerial_depth_km`, built per camera and sun by the march of (c) along each column
 //       (TECHNIQUE_AERIAL_VOLUME_BUILD), then one trilinear lookup per pixel;
-//   (c) TECHNIQUE_MARCH_TO_POINT: the march of (c) with Ψ from the camera to the point.
+//   (c) TECHNIQUE_MARCH_TO_POINT: the march of (c) with Ψ from the camera to the point;
+//   (e) TECHNIQUE_DENSITY_MARCH_TO_POINT: the light pass's march to the point with the orders'
+//       scattering density (inscatter_marched), in `view_steps` steps (0: the light pass's).
 // Group 2: the final tables in the slots of common/lut_tables.wgsl as render.wgsl binds them
 // (0 transmittance, 2 table A, 3 table B, 4 multiple scattering). Group 3: below.
 // #import common/lut_tables.wgsl
@@ -40,6 +42,7 @@ const TECHNIQUE_TABLES_TO_POINT: u32 = 6u;
 const TECHNIQUE_MARCH_TO_POINT: u32 = 7u;
 const TECHNIQUE_AERIAL_VOLUME_BUILD: u32 = 8u;
 const TECHNIQUE_AERIAL_VOLUME: u32 = 9u;
+const TECHNIQUE_DENSITY_MARCH_TO_POINT: u32 = 10u;
 
 // The radiance of a grey surface seen through the aerial perspective in the frame mode, so that
 // a frame pays for the transmittance as a real one would (atmosphere's irradiance unit per sr).
@@ -112,28 +115,6 @@ fn transfer_at(r: Length, mu_s: Number) -> Spectrum4 {
     let bottom_row = mix(transfer_table[index_2d(vec2<u32>(x.first, y.first), size.x)], transfer_table[index_2d(vec2<u32>(x.second, y.first), size.x)], x.weight);
     let top_row = mix(transfer_table[index_2d(vec2<u32>(x.first, y.second), size.x)], transfer_table[index_2d(vec2<u32>(x.second, y.second), size.x)], x.weight);
     return mix(bottom_row, top_row, y.weight);
-}
-
-// The medium at altitude_km seen along a ray of scattering-angle cosine ν (per km): extinction,
-// scattering, and Σ_i σ_s,i ρ_i(h) P_i(ν), the single-scattering source of all constituents per
-// steradian, each with its own phase function; one pass over the constituents.
-struct Medium {
-    extinction: Spectrum4,
-    scattering: Spectrum4,
-    phased_scattering: Spectrum4,
-}
-
-fn medium_at(altitude_km: Length, nu: Number) -> Medium {
-    var medium = Medium(Spectrum4(0.0), Spectrum4(0.0), Spectrum4(0.0));
-    for (var index = 0u; index < atmosphere.constituent_count; index++) {
-        let constituent = atmosphere.constituents[index];
-        let density = constituent_density(index, altitude_km);
-        let scattering = constituent.scattering_per_km * density;
-        medium.extinction += scattering + constituent.absorption_per_km * density;
-        medium.scattering += scattering;
-        medium.phased_scattering += scattering * phase_function(constituent.phase_kind, constituent.phase_g, nu);
-    }
-    return medium;
 }
 
 // Equal steps along the view ray from its start to the ground or the top: the scattering-angle
@@ -446,7 +427,20 @@ fn aerial_from_volume(volume: u32, camera_km: vec3<f32>, view: vec3<f32>, distan
 // TECHNIQUE_AERIAL_VOLUME from volume `volume`.
 fn aerial_light(kind: u32, camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, distance_km: Length, volume: u32) -> SkySample {
     switch kind {
-        case TECHNIQUE_TABLES_TO_POINT: { return aerial_perspective(camera_km, camera_km + view * distance_km, sun, no_alpha_extrapolation()); }
+        case TECHNIQUE_TABLES_TO_POINT: { return aerial_perspective_from_ends(camera_km, camera_km + view * distance_km, sun, no_alpha_extrapolation()); }
+        case TECHNIQUE_DENSITY_MARCH_TO_POINT: {
+            if (technique.view_steps == 0u) {
+                return aerial_perspective_marched(camera_km, camera_km + view * distance_km, sun);
+            }
+            let start = enter_atmosphere(camera_km, view);
+            if (!start.inside) {
+                return SkySample(Spectrum4(0.0), Spectrum4(1.0));
+            }
+            let inside = clamp(distance_km - start.entry_distance, 0.0, length_inside(start));
+            let mu = clamp_cosine(start.r_mu / start.r);
+            let radiance = inscatter_marched(start, view, sun, inside, technique.view_steps);
+            return SkySample(radiance, transmittance_along(start.r, mu, inside, ray_intersects_ground(start.r, mu)));
+        }
         case TECHNIQUE_AERIAL_VOLUME: { return aerial_from_volume(volume, camera_km, view, distance_km); }
         default: {
             let start = enter_atmosphere(camera_km, view);
@@ -461,7 +455,7 @@ fn aerial_light(kind: u32, camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>
 }
 
 fn is_aerial(kind: u32) -> bool {
-    return kind == TECHNIQUE_TABLES_TO_POINT || kind == TECHNIQUE_MARCH_TO_POINT || kind == TECHNIQUE_AERIAL_VOLUME;
+    return kind == TECHNIQUE_TABLES_TO_POINT || kind == TECHNIQUE_MARCH_TO_POINT || kind == TECHNIQUE_AERIAL_VOLUME || kind == TECHNIQUE_DENSITY_MARCH_TO_POINT;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1,8 +1,10 @@
 // Bind group 0 of every pass that reads the atmosphere: the one binding-number map.
-//   binding 0: AtmosphereParams (uniform: the planet, the sun, the constituents and their layers)
+//   binding 0: AtmosphereParams (the planet, the sun, the constituents and their layers), a
+//              uniform (common/atmosphere_uniform.wgsl), or in the frame passes a read-only
+//              storage buffer (common/atmosphere_storage.wgsl, composed in its place:
+//              `gpu::shader::AtmosphereBinding`)
 // #import common/atmosphere.wgsl
-
-@group(0) @binding(0) var<uniform> atmosphere: AtmosphereParams;
+// #import common/atmosphere_uniform.wgsl
 
 // Whether the constituent scatters with its table's own phase, so that its phase ratio is 1
 // for every ν (Rayleigh-like ones in table A; table B's defining phase in table B).

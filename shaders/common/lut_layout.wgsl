@@ -49,6 +49,7 @@ struct LutLayout {
 const ABSENT_SINGLE_B: u32 = 1u;
 const ABSENT_MULTIPLE: u32 = 2u;
 const ABSENT_IRRADIANCE: u32 = 4u;
+const ABSENT_MULTIPLE_DENSITY: u32 = 8u;
 
 fn table_absent(bit: u32) -> bool {
     return (lut.absent_tables & bit) != 0u;

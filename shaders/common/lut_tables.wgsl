@@ -17,7 +17,7 @@
 
 // The 4D scattering tables, as `sample_scattering` names them (the published bindings read
 // single A as the final scattering table, single B as single Mie, the delta multiple as the
-// final multiple scattering; they have no density).
+// final multiple scattering, the density as the orders' density summed).
 const TABLE_SINGLE_A: u32 = 0u;
 const TABLE_SINGLE_B: u32 = 1u;
 const TABLE_DELTA_MULTIPLE: u32 = 2u;

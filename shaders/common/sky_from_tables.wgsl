@@ -119,9 +119,109 @@ fn inscatter_to_point(r: Length, mu: Number, mu_s: Number, nu: Number, d: Length
     return SkySample(radiance_from_tables(table_a_between, mie, multiple_between, nu), transmittance);
 }
 
-// The light between the camera and a surface point: in-scattering and transmittance, with the
-// horizon guard (values at μ_horizon ± HORIZON_GUARD_MU interpolated inside the band).
+// The medium at altitude_km seen along a ray of scattering-angle cosine ν (per km): extinction,
+// scattering, and Σ_i σ_s,i ρ_i(h) P_i(ν), the single-scattering source of all constituents per
+// steradian, each with its own phase function; one pass over the constituents.
+struct Medium {
+    extinction: Spectrum4,
+    scattering: Spectrum4,
+    phased_scattering: Spectrum4,
+}
+
+fn medium_at(altitude_km: Length, nu: Number) -> Medium {
+    var medium = Medium(Spectrum4(0.0), Spectrum4(0.0), Spectrum4(0.0));
+    for (var index = 0u; index < atmosphere.constituent_count; index++) {
+        let constituent = atmosphere.constituents[index];
+        let density = constituent_density(index, altitude_km);
+        let scattering = constituent.scattering_per_km * density;
+        medium.extinction += scattering + constituent.absorption_per_km * density;
+        medium.scattering += scattering;
+        medium.phased_scattering += scattering * phase_function(constituent.phase_kind, constituent.phase_g, nu);
+    }
+    return medium;
+}
+
+// Samples of the aerial perspective's march (aerial_perspective_marched) along a stretch of
+// `length_km`: one every AERIAL_MARCH_STEP_KM, at least AERIAL_MARCH_MIN_STEPS and at most
+// AERIAL_MARCH_MAX_STEPS.
+const AERIAL_MARCH_STEP_KM: f32 = 2.0;
+const AERIAL_MARCH_MIN_STEPS: u32 = 4u;
+const AERIAL_MARCH_MAX_STEPS: u32 = 16u;
+
+fn aerial_march_steps(length_km: Length) -> u32 {
+    return clamp(u32(ceil(length_km / AERIAL_MARCH_STEP_KM)), AERIAL_MARCH_MIN_STEPS, AERIAL_MARCH_MAX_STEPS);
+}
+
+// The light scattered toward the camera between it and a point `d` km along the ray from
+// (r, μ) at `start`, marched: the radiative-transfer integral
+//   L = ∫₀ᵈ T(0, t) [Σ_c β_s,c ρ_c(h) P_c(ν) T_sun(t) + J_{≥2}(t)] dt · E_sun
+// (Bruneton 2017, eq. 3 and 8 without the ground term), single scattering from the atmosphere's
+// own profiles and phase functions with the sun's transmittance from the table, the higher
+// orders from the orders' scattering density J_{≥2} (the multiple_density table, the very
+// source the multiple-scattering table integrates to the atmosphere's edge). Midpoint samples
+// over `steps` equal steps, each step's transmittance integrated exactly for the sample's
+// extinction (step_integral); T(0, t) to each step from the transmittance table, so that no
+// step's error compounds. No difference of two large lookups, which near the horizon and over
+// short stretches cancels catastrophically (inscatter_to_point). Radiance in the solar
+// irradiance unit per sr.
+fn inscatter_marched(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, d: Length, steps: u32) -> Spectrum4 {
+    let r = start.r;
+    let mu = clamp_cosine(start.r_mu / r);
+    let ground = ray_intersects_ground(r, mu);
+    let nu = clamp_cosine(dot(view, sun));
+    let dt = d / f32(max(steps, 1u));
+    var radiance = Spectrum4(0.0);
+    for (var step = 0u; step < steps; step++) {
+        let t = (f32(step) + 0.5) * dt;
+        let point = start.position + view * t;
+        let r_t = clamp_radius(length(point));
+        let mu_t = clamp_cosine((r * mu + t) / r_t);
+        let mu_s_t = clamp_cosine(dot(point, sun) / r_t);
+        let medium = medium_at(r_t - atmosphere.bottom_radius_km, nu);
+        let higher_orders = sample_scattering(TABLE_DENSITY, r_t, mu_t, mu_s_t, nu, ray_intersects_ground(r_t, mu_t));
+        let source = medium.phased_scattering * transmittance_to_sun(r_t, mu_s_t) + higher_orders;
+        // T(0, t − dt/2) times the step's own ∫ exp(−β s) ds.
+        let to_step = transmittance_along(r, mu, max(t - 0.5 * dt, 0.0), ground);
+        radiance += to_step * source * step_integral(medium.extinction, dt);
+    }
+    return max(radiance * atmosphere.solar_irradiance, Spectrum4(0.0));
+}
+
+// The light between the camera and a surface point, marched (inscatter_marched): in-scattering
+// and the transmittance from the table.
+fn aerial_perspective_marched(camera_km: vec3<f32>, point_km: vec3<f32>, sun: vec3<f32>) -> SkySample {
+    let to_point = point_km - camera_km;
+    let d_total = length(to_point);
+    if (d_total <= 0.0) {
+        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
+    }
+    let view = to_point / d_total;
+    let start = enter_atmosphere(camera_km, view);
+    if (!start.inside) {
+        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
+    }
+    let r = start.r;
+    let mu = clamp_cosine(start.r_mu / r);
+    let ground = ray_intersects_ground(r, mu);
+    let d = clamp(d_total - start.entry_distance, 0.0, distance_to_nearest_boundary(r, mu, ground));
+    let radiance = inscatter_marched(start, view, sun, d, aerial_march_steps(d));
+    return SkySample(radiance, transmittance_along(r, mu, d, ground));
+}
+
+// The light between the camera and a surface point as the frame shades it: marched where the set
+// has the orders' density (aerial_perspective_marched), else from the tables at the stretch's
+// two ends (aerial_perspective_from_ends).
 fn aerial_perspective(camera_km: vec3<f32>, point_km: vec3<f32>, sun: vec3<f32>, alpha: AlphaReferenceScattering) -> SkySample {
+    if (table_absent(ABSENT_MULTIPLE_DENSITY) && !table_absent(ABSENT_MULTIPLE)) {
+        return aerial_perspective_from_ends(camera_km, point_km, sun, alpha);
+    }
+    return aerial_perspective_marched(camera_km, point_km, sun);
+}
+
+// The light between the camera and a surface point from the tables at its two ends
+// (inscatter_to_point): in-scattering and transmittance, with the horizon guard (values at
+// μ_horizon ± HORIZON_GUARD_MU interpolated inside the band).
+fn aerial_perspective_from_ends(camera_km: vec3<f32>, point_km: vec3<f32>, sun: vec3<f32>, alpha: AlphaReferenceScattering) -> SkySample {
     let to_point = point_km - camera_km;
     let d_total = length(to_point);
     if (d_total <= 0.0) {

@@ -398,6 +398,7 @@ pub(super) fn node_keys(atmosphere: &Atmosphere, settings: &BakeSettings) -> Nod
         .hash(&mut hasher);
     settings.density_directions.hash(&mut hasher);
     settings.geometric_tail.hash(&mut hasher);
+    settings.multiple_density.hash(&mut hasher);
     let multiple_scattering = hasher.finish();
     NodeKeys {
         transmittance,
@@ -425,6 +426,9 @@ pub struct StoredTables {
     pub table_b_scatters: bool,
     /// Hillaire's Ψ is baked (`BakeSettings::multiple_scattering_transfer`).
     pub transfer: bool,
+    /// The orders' scattering density is a final table: the bake has orders and a frame
+    /// marches the aerial perspective from it (`BakeSettings::multiple_density`).
+    pub multiple_density: bool,
 }
 
 impl StoredTables {
@@ -438,6 +442,7 @@ impl StoredTables {
             irradiance: orders,
             table_b_scatters: table_b,
             transfer: settings.multiple_scattering_transfer,
+            multiple_density: orders && settings.multiple_density,
         }
     }
 
@@ -470,6 +475,16 @@ impl StoredTables {
                 "multiple scattering is off (scattering_orders = 1), so it is zero",
             );
         }
+        if !self.multiple_density {
+            omit(
+                TableId::MultipleDensity,
+                if self.multiple {
+                    "no frame marches the aerial perspective (effects.aerial_perspective = false): only the march reads the orders' density"
+                } else {
+                    "multiple scattering is off (scattering_orders = 1), so it is zero"
+                },
+            );
+        }
         if !self.transfer {
             omit(TableId::Transfer, "Hillaire's Ψ was not asked for (bake.multiple_scattering_transfer = false): no frame pass reads it");
         }
@@ -483,6 +498,7 @@ impl StoredTables {
             (self.single_mie, uniforms::ABSENT_SINGLE_B),
             (self.multiple, uniforms::ABSENT_MULTIPLE),
             (self.irradiance, uniforms::ABSENT_IRRADIANCE),
+            (self.multiple_density, uniforms::ABSENT_MULTIPLE_DENSITY),
         ] {
             if !stored {
                 bits |= bit;
@@ -511,7 +527,7 @@ pub(super) struct Baked {
     pub(super) multiple_scattering: Option<u64>,
     /// For each published table ([`TableId::PUBLISHED`] order): the key of the node whose
     /// tables it was published from.
-    pub(super) published: [Option<u64>; 5],
+    pub(super) published: [Option<u64>; 6],
 }
 
 impl Baked {
@@ -546,7 +562,8 @@ pub(super) fn producer(table: TableId) -> Node {
         | TableId::IncidentRadiance
         | TableId::Density
         | TableId::IrradianceSum
-        | TableId::MultipleSum => Node::MultipleScattering,
+        | TableId::MultipleSum
+        | TableId::DensitySum => Node::MultipleScattering,
         _ => Node::Publish,
     }
 }

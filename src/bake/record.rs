@@ -102,6 +102,7 @@ impl Baker {
             Step::BeginOrders => {
                 encoder.clear_buffer(buffer(TableId::MultipleSum), 0, None);
                 encoder.clear_buffer(buffer(TableId::IrradianceSum), 0, None);
+                encoder.clear_buffer(buffer(TableId::DensitySum), 0, None);
             }
             Step::OrderPart { part, .. } => {
                 let order = step.order();
@@ -157,6 +158,7 @@ impl Baker {
                             &[
                                 ("density_out", texture(TableId::Density)),
                                 ("incident", texture(TableId::IncidentRadiance)),
+                                ("density_accumulated", buffer_resource(TableId::DensitySum)),
                             ],
                         )?
                     }
@@ -233,6 +235,8 @@ impl Baker {
                             "irradiance_accumulated",
                             buffer_resource(TableId::IrradianceSum),
                         ),
+                        ("density_table", texture(TableId::Density)),
+                        ("density_accumulated", buffer_resource(TableId::DensitySum)),
                     ],
                     encoder,
                 )?
@@ -260,6 +264,9 @@ impl Baker {
                         texture: view(TableId::SingleB).expect("table"),
                         alpha: None,
                     },
+                    TableId::MultipleDensity => {
+                        pipelines::PublishSource::Buffer(buffer(TableId::DensitySum))
+                    }
                     _ => pipelines::PublishSource::Buffer(buffer(TableId::MultipleSum)),
                 };
                 let precision = tables::precision_of(spec.format);

@@ -43,6 +43,11 @@ pub struct BakeSettings {
     /// exported; no frame pass reads it).
     #[serde(default)]
     pub multiple_scattering_transfer: bool,
+    /// Add the orders' scattering density up and publish it (`TableId::MultipleDensity`), for
+    /// the aerial perspective's march: what a scene with aerial perspective marched asks for
+    /// (`render.aerial_perspective = "march"`, the default).
+    #[serde(default)]
+    pub multiple_density: bool,
     /// (μs, r) of Hillaire's multiple-scattering transfer table Ψ.
     pub transfer_size: [u32; 2],
     /// Add the orders beyond `scattering_orders` as a geometric series of the last two (from 3
@@ -155,6 +160,8 @@ impl BakeSettings {
             mie_in_alpha: bake.mie_in_alpha,
             max_sun_zenith_deg: bake.max_sun_zenith_deg,
             multiple_scattering_transfer: bake.multiple_scattering_transfer,
+            multiple_density: scene.effects.aerial_perspective
+                && scene.render.aerial_perspective == crate::scene::AerialPerspectiveMethod::March,
             transfer_size: bake.transfer_size,
             geometric_tail: bake.geometric_tail,
             transmittance_precision: bake.transmittance_precision,

@@ -40,6 +40,9 @@ pub enum TableId {
     IrradianceSum,
     /// The multiple scattering summed over the orders (f32 buffer).
     MultipleSum,
+    /// The scattering density summed over the orders (f32 buffer), when the bake stores the
+    /// published [`TableId::MultipleDensity`]; else one texel the density pass leaves alone.
+    DensitySum,
     /// Per workgroup of the multiple-scattering pass, the sums of the last order's radiance and
     /// of the sky's, which the bake reads back after each order to measure its convergence
     /// (`super::OrderMeasure`; f32 buffer).
@@ -57,16 +60,21 @@ pub enum TableId {
     SingleMie,
     /// Published: multiple scattering, orders 2…N.
     Multiple,
+    /// Published: the scattering density of orders 2…N, J₂ + … + J_N (and the geometric tail's
+    /// estimate of the rest), from which the frame marches the higher orders' light toward a
+    /// point (`aerial_perspective` in shaders/common/sky_from_tables.wgsl).
+    MultipleDensity,
 }
 
 impl TableId {
     /// The published tables, in the order frames bind them.
-    pub const PUBLISHED: [TableId; 5] = [
+    pub const PUBLISHED: [TableId; 6] = [
         TableId::Transmittance,
         TableId::Irradiance,
         TableId::Scattering,
         TableId::SingleMie,
         TableId::Multiple,
+        TableId::MultipleDensity,
     ];
 
     /// The table's name in plans, reports and sets (the published ones are the set's tables).
@@ -83,6 +91,7 @@ impl TableId {
             TableId::Density => "scattering_density",
             TableId::IrradianceSum => "irradiance_sum",
             TableId::MultipleSum => "multiple_sum",
+            TableId::DensitySum => "density_sum",
             TableId::OrderSums => "order_sums",
             TableId::Transfer => "transfer",
             TableId::Transmittance => "transmittance",
@@ -90,6 +99,7 @@ impl TableId {
             TableId::Scattering => "scattering",
             TableId::SingleMie => "single_mie",
             TableId::Multiple => "multiple",
+            TableId::MultipleDensity => "multiple_density",
         }
     }
 
@@ -108,6 +118,8 @@ impl TableId {
             | TableId::DeltaMultiple(_)
             | TableId::Density
             | TableId::MultipleSum
+            | TableId::DensitySum
+            | TableId::MultipleDensity
             | TableId::OrderSums
             | TableId::Scattering
             | TableId::SingleMie
@@ -121,12 +133,13 @@ impl TableId {
     }
 
     /// The tables of an exported set, in file order: the published ones and Ψ.
-    pub const SET: [TableId; 6] = [
+    pub const SET: [TableId; 7] = [
         TableId::Transmittance,
         TableId::Irradiance,
         TableId::Scattering,
         TableId::SingleMie,
         TableId::Multiple,
+        TableId::MultipleDensity,
         TableId::Transfer,
     ];
 
@@ -145,7 +158,11 @@ impl TableId {
     pub fn omittable(&self) -> bool {
         matches!(
             self,
-            TableId::Irradiance | TableId::SingleMie | TableId::Multiple | TableId::Transfer
+            TableId::Irradiance
+                | TableId::SingleMie
+                | TableId::Multiple
+                | TableId::MultipleDensity
+                | TableId::Transfer
         )
     }
 
@@ -155,9 +172,11 @@ impl TableId {
     pub fn precision_in(&self, precisions: TablePrecisions) -> Precision {
         match self {
             TableId::Transmittance => precisions.transmittance,
-            TableId::Irradiance | TableId::Scattering | TableId::SingleMie | TableId::Multiple => {
-                precisions.scattering
-            }
+            TableId::Irradiance
+            | TableId::Scattering
+            | TableId::SingleMie
+            | TableId::Multiple
+            | TableId::MultipleDensity => precisions.scattering,
             _ => Precision::F32,
         }
     }
@@ -179,6 +198,7 @@ impl TableId {
             TableId::Scattering => "single scattering of table A (rgb, times the Rayleigh phase at lookup; alpha: table B's first channel with Mie in alpha), per unit solar irradiance, per steradian",
             TableId::SingleMie => "single scattering of table B (times its phase function at lookup), per unit solar irradiance, per steradian",
             TableId::Multiple => "scattering orders 2 and up, phase included, per unit solar irradiance, per steradian",
+            TableId::MultipleDensity => "scattering density of orders 2 and up (the light the air scatters toward the view direction, phase included), per km, per unit solar irradiance, per steradian",
             TableId::Transfer => "Hillaire 2020's multiple-scattering transfer Psi_ms, per unit solar irradiance, per steradian",
             _ => "",
         }
@@ -467,6 +487,25 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
             f32_format,
             format!("the orders' radiance added up ({orders})"),
         );
+        if stored.multiple_density {
+            push(
+                TableId::DensitySum,
+                TableRole::Bake,
+                TableStorage::Buffer,
+                &scattering_size,
+                f32_format,
+                format!("the orders' scattering density added up, the source of multiple_density ({orders})"),
+            );
+        } else {
+            push(
+                TableId::DensitySum,
+                TableRole::Bake,
+                TableStorage::Buffer,
+                &[1, 1, 1, 1],
+                f32_format,
+                "one texel: no frame marches the aerial perspective, so the density is not added up".to_string(),
+            );
+        }
         let row_workgroups = super::specialise::RowSplit::of_row(
             settings.scattering_size[0] * settings.scattering_size[1],
         )
@@ -537,6 +576,7 @@ pub fn inventory(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<TableS
         ),
         published(TableId::SingleMie, &scattering_size, TableStorage::Texture3d, "single scattering of the Mie-like constituents".to_string()),
         published(TableId::Multiple, &scattering_size, TableStorage::Texture3d, format!("scattering {}", settings.orders_text())),
+        published(TableId::MultipleDensity, &scattering_size, TableStorage::Texture3d, format!("the scattering density of {}: the aerial perspective marches the higher orders' light toward each surface point from it", settings.orders_text())),
     ];
     for (id, role, storage, size, format, reason) in entries {
         push(id, role, storage, &size, format, reason);
@@ -719,11 +759,12 @@ impl BakeTables {
             scattering: view(TableId::Scattering),
             single_mie: view(TableId::SingleMie),
             multiple: view(TableId::Multiple),
+            multiple_density: view(TableId::MultipleDensity),
         }
     }
 }
 
-/// Views of the five published tables, wherever they came from (a bake, an imported set).
+/// Views of the six published tables, wherever they came from (a bake, an imported set).
 #[derive(Clone, Copy)]
 pub struct PublishedViews<'a> {
     /// Optical depth to the top (μ, r), 2D.
@@ -736,4 +777,6 @@ pub struct PublishedViews<'a> {
     pub single_mie: &'a wgpu::TextureView,
     /// Orders 2 and up, 3D.
     pub multiple: &'a wgpu::TextureView,
+    /// The scattering density of orders 2 and up (a one-texel placeholder where absent), 3D.
+    pub multiple_density: &'a wgpu::TextureView,
 }

@@ -536,7 +536,9 @@ pub fn csv(sweep: &Sweep) -> String {
             );
             set("view_steps", steps_per_slice.to_string());
         }
-        if let super::techniques::AerialTechnique::March { steps } = technique {
+        if let super::techniques::AerialTechnique::March { steps }
+        | super::techniques::AerialTechnique::DensityMarch { steps } = technique
+        {
             set("view_steps", steps.to_string());
         }
         set("aerial_frame_ms", measured.frame_ms.to_string());

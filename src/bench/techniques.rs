@@ -12,7 +12,8 @@
 //! is measured apart ([`AerialTechnique`]), on the aerial rays of `rays::aerial_rays`: (a) the 4D
 //! tables' GetSkyRadianceToPoint, as the light pass shades it; (b) Hillaire's aerial-perspective
 //! volume, built per camera and sun (one per frame; for the rays, one per ray direction, the ray
-//! through the volume's centre where four columns meet); (c) the march to the point.
+//! through the volume's centre where four columns meet); (c) the march to the point with Ψ;
+//! (e) the march to the point with the orders' density table, as the light pass shades it.
 
 use super::BakeTimes;
 use crate::bake::BakeSettings;
@@ -29,6 +30,8 @@ pub(super) const TABLES_TO_POINT: u32 = 6;
 pub(super) const MARCH_TO_POINT: u32 = 7;
 pub(super) const AERIAL_VOLUME_BUILD: u32 = 8;
 pub(super) const AERIAL_VOLUME: u32 = 9;
+/// WGSL `TECHNIQUE_DENSITY_MARCH_TO_POINT`.
+pub(super) const DENSITY_MARCH_TO_POINT: u32 = 10;
 /// At most this many aerial-perspective volumes are built in one dispatch for the rays (fewer
 /// where they would not fit one storage binding); small, so that the quick set's eight volumes
 /// already take two batches.
@@ -265,6 +268,11 @@ pub enum AerialTechnique {
     /// (c) A march of `steps` steps from the camera to the point with the transmittance table
     /// and Ψ.
     March { steps: u32 },
+    /// (e) The march of `steps` steps (0: the light pass's own count for the stretch,
+    /// `aerial_march_steps` in shaders/common/sky_from_tables.wgsl) from the camera to the point
+    /// with the transmittance table, each constituent's single scattering and the orders'
+    /// scattering density table for the higher orders, as the light pass shades it.
+    DensityMarch { steps: u32 },
 }
 
 impl AerialTechnique {
@@ -273,6 +281,7 @@ impl AerialTechnique {
             AerialTechnique::Tables => TABLES_TO_POINT,
             AerialTechnique::Volume { .. } => AERIAL_VOLUME,
             AerialTechnique::March { .. } => MARCH_TO_POINT,
+            AerialTechnique::DensityMarch { .. } => DENSITY_MARCH_TO_POINT,
         }
     }
 
@@ -282,6 +291,7 @@ impl AerialTechnique {
             AerialTechnique::Tables => "bruneton-4d-to-point",
             AerialTechnique::Volume { .. } => "aerial-volume",
             AerialTechnique::March { .. } => "march-to-point",
+            AerialTechnique::DensityMarch { .. } => "density-march-to-point",
         }
     }
 
@@ -296,6 +306,12 @@ impl AerialTechnique {
                 size[0], size[1], size[2]
             ),
             AerialTechnique::March { steps } => format!("(c) march to the point, {steps} steps, Ψ"),
+            AerialTechnique::DensityMarch { steps: 0 } => {
+                "(e) march to the point, the light pass's steps, orders' density".to_string()
+            }
+            AerialTechnique::DensityMarch { steps } => {
+                format!("(e) march to the point, {steps} steps, orders' density")
+            }
         }
     }
 
@@ -306,7 +322,7 @@ impl AerialTechnique {
             AerialTechnique::Volume {
                 steps_per_slice, ..
             } => *steps_per_slice,
-            AerialTechnique::March { steps } => *steps,
+            AerialTechnique::March { steps } | AerialTechnique::DensityMarch { steps } => *steps,
         }
     }
 
@@ -331,14 +347,19 @@ impl AerialTechnique {
                 steps: *steps,
                 transfer: true,
             },
+            AerialTechnique::DensityMarch { .. } => Technique::Tables,
         }
     }
 
-    /// Bytes of the tables read per frame (f32): those of [`Self::reads_as`], and the volume's
-    /// two texels a froxel.
+    /// Bytes of the tables read per frame (f32): those of [`Self::reads_as`], the volume's two
+    /// texels a froxel, and the orders' density table of (e).
     pub fn table_bytes(&self, settings: &BakeSettings) -> u64 {
         let [x, y, z] = self.volume_size();
-        self.reads_as().table_bytes(settings) + 2 * 16 * (x * y * z) as u64
+        let density = match self {
+            AerialTechnique::DensityMarch { .. } => 16 * settings.scattering_texels(),
+            _ => 0,
+        };
+        self.reads_as().table_bytes(settings) + 2 * 16 * (x * y * z) as u64 + density
     }
 }
 
@@ -363,6 +384,12 @@ pub fn standard_aerial_techniques(quick: bool) -> Vec<AerialTechnique> {
         marches
             .iter()
             .map(|&steps| AerialTechnique::March { steps }),
+    );
+    let density_marches: &[u32] = if quick { &[0] } else { &[0, 4, 8, 32] };
+    techniques.extend(
+        density_marches
+            .iter()
+            .map(|&steps| AerialTechnique::DensityMarch { steps }),
     );
     techniques
 }

@@ -270,18 +270,24 @@ pub fn tables_csv(scene: &Scene, rays: &[QueryRay], orders: Option<u32>) -> anyh
         context.adapter
     );
     let tables = crate::lut::LutData::read_back(&context, &baker, &scene.atmosphere)?;
-    Ok(sample_csv(&tables, scene.atmosphere.bottom_radius_m, rays))
+    Ok(sample_csv(&tables, &scene.atmosphere, rays))
 }
 
-/// Answers every ray from `tables` (baked, or imported with `--tables`), as CSV text.
-pub fn sample_csv(tables: &crate::lut::LutData, bottom_radius_m: f64, rays: &[QueryRay]) -> String {
+/// Answers every ray from `tables` (baked for `atmosphere`, or imported with `--tables` and
+/// its manifest's atmosphere), as CSV text.
+pub fn sample_csv(
+    tables: &crate::lut::LutData,
+    atmosphere: &crate::atmosphere::Atmosphere,
+    rays: &[QueryRay],
+) -> String {
+    let bottom_radius_m = atmosphere.bottom_radius_m;
     let with_distance = any_distance(rays);
     let mut csv = output_header(with_distance);
     csv.push('\n');
     for ray in rays {
         let (camera, view, sun) = ray.geometry(bottom_radius_m);
         let (radiance, transmittance) = match ray.distance_m {
-            Some(distance) => tables.radiance_to_point(camera, view, sun, distance),
+            Some(distance) => tables.radiance_to_point(atmosphere, camera, view, sun, distance),
             None => tables.sky_radiance(camera, view, sun),
         };
         let prefix = ray.prefix(with_distance);
@@ -324,7 +330,7 @@ pub fn run(options: QueryOptions) -> anyhow::Result<std::process::ExitCode> {
         let files = super::progress::FileBar::new("import");
         let set = crate::lut::files::import_observed(folder, &mut |file| files.observe(file))?;
         files.finish();
-        sample_csv(&set.data, set.provenance.atmosphere.bottom_radius_m, &rays)
+        sample_csv(&set.data, &set.provenance.atmosphere, &rays)
     } else if options.reference {
         reference_csv(
             &scene,

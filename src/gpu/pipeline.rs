@@ -97,12 +97,31 @@ impl ComputePassPipeline {
         name: &str,
         constants: &[(&str, f64)],
     ) -> Result<ComputePassPipeline, GpuError> {
+        Self::main_composed(device, name, constants, Composition::for_device(device))
+    }
+
+    /// [`ComputePassPipeline::main_of`] composed as a frame pass
+    /// ([`Composition::for_frame_pass`]: the atmosphere in a storage buffer).
+    pub fn frame_pass_of(
+        device: &wgpu::Device,
+        name: &str,
+        constants: &[(&str, f64)],
+    ) -> Result<ComputePassPipeline, GpuError> {
+        Self::main_composed(device, name, constants, Composition::for_frame_pass(device))
+    }
+
+    fn main_composed(
+        device: &wgpu::Device,
+        name: &str,
+        constants: &[(&str, f64)],
+        composition: Composition,
+    ) -> Result<ComputePassPipeline, GpuError> {
         ComputePassPipeline::new(
             device,
             PassSource {
                 file: name,
                 entry_point: "main",
-                composition: Composition::for_device(device),
+                composition,
                 generated: &[],
                 dynamic: &[],
                 constants,

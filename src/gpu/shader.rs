@@ -69,6 +69,20 @@ pub struct Composition {
     pub published: Precision,
     /// The tables of group 2.
     pub tables: TableBindings,
+    /// How group 0 holds the atmosphere.
+    pub atmosphere: AtmosphereBinding,
+}
+
+/// How a pass binds the atmosphere (group 0, binding 0).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum AtmosphereBinding {
+    /// A uniform buffer (common/atmosphere_uniform.wgsl): the bake's passes and hosts.
+    #[default]
+    Uniform,
+    /// A read-only storage buffer (common/atmosphere_storage.wgsl): the frame passes, which
+    /// loop over the constituents. Lavapipe compiles a pass anew each time a uniform its loops
+    /// or branches read is written, and keeps every copy; a re-bake writes the atmosphere.
+    Storage,
 }
 
 impl Composition {
@@ -78,6 +92,16 @@ impl Composition {
             filtering: TableFiltering::for_device(device),
             published: Precision::F32,
             tables: TableBindings::Published,
+            atmosphere: AtmosphereBinding::Uniform,
+        }
+    }
+
+    /// The composition of a frame pass on a device: [`Composition::for_device`] with the
+    /// atmosphere in a storage buffer ([`AtmosphereBinding::Storage`]).
+    pub fn for_frame_pass(device: &wgpu::Device) -> Composition {
+        Composition {
+            atmosphere: AtmosphereBinding::Storage,
+            ..Composition::for_device(device)
         }
     }
 
@@ -98,6 +122,12 @@ impl Composition {
         }
         if self.published == Precision::F16 {
             substitutions.push(("common/published_f32.wgsl", "common/published_f16.wgsl"));
+        }
+        if self.atmosphere == AtmosphereBinding::Storage {
+            substitutions.push((
+                "common/atmosphere_uniform.wgsl",
+                "common/atmosphere_storage.wgsl",
+            ));
         }
         substitutions
     }
@@ -219,6 +249,27 @@ pub fn compose(name: &str) -> Result<ComposedShader, ShaderError> {
 /// The value of `const NAME: f32` in shader `file`, composed and parsed: for the CPU twins of
 /// the shaders, which must use the same number.
 pub fn f32_constant(file: &str, name: &str) -> Result<f32, ShaderError> {
+    literal_constant(file, name, "f32", |literal| match literal {
+        naga::Literal::F32(value) => Some(value),
+        _ => None,
+    })
+}
+
+/// The value of the WGSL constant `const NAME: u32 = …;` declared by `file` or a module it
+/// imports (as [`f32_constant`]).
+pub fn u32_constant(file: &str, name: &str) -> Result<u32, ShaderError> {
+    literal_constant(file, name, "u32", |literal| match literal {
+        naga::Literal::U32(value) => Some(value),
+        _ => None,
+    })
+}
+
+fn literal_constant<T>(
+    file: &str,
+    name: &str,
+    kind: &str,
+    value_of: impl Fn(naga::Literal) -> Option<T>,
+) -> Result<T, ShaderError> {
     let module = compose(file)?.validate()?;
     let value = module
         .constants
@@ -226,11 +277,11 @@ pub fn f32_constant(file: &str, name: &str) -> Result<f32, ShaderError> {
         .find(|(_, constant)| constant.name.as_deref() == Some(name))
         .and_then(
             |(_, constant)| match module.global_expressions[constant.init] {
-                naga::Expression::Literal(naga::Literal::F32(value)) => Some(value),
+                naga::Expression::Literal(literal) => value_of(literal),
                 _ => None,
             },
         );
-    value.ok_or_else(|| ShaderError::Missing(format!("const {name}: f32 in {file}")))
+    value.ok_or_else(|| ShaderError::Missing(format!("const {name}: {kind} in {file}")))
 }
 
 /// Composes `name` with the modules of `composition`.

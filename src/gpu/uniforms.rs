@@ -202,6 +202,9 @@ pub const ABSENT_SINGLE_B: u32 = 1;
 pub const ABSENT_MULTIPLE: u32 = 2;
 /// The ground-irradiance table (see [`ABSENT_SINGLE_B`]).
 pub const ABSENT_IRRADIANCE: u32 = 4;
+/// The orders' scattering density (see [`ABSENT_SINGLE_B`]): the aerial perspective then takes
+/// the higher orders from the difference of the multiple-scattering table at its two ends.
+pub const ABSENT_MULTIPLE_DENSITY: u32 = 8;
 
 /// Whether any constituent stored in scattering table `table` (0: A, Rayleigh-like phase; 1: B,
 /// Mie-like) scatters light.
@@ -451,7 +454,11 @@ impl AtmosphereBuffers {
             params: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("atmosphere"),
                 contents: bytemuck::bytes_of(&atmosphere.params),
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                // A storage buffer too: the frame passes read it so
+                // (`gpu::shader::AtmosphereBinding::Storage`).
+                usage: wgpu::BufferUsages::UNIFORM
+                    | wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST,
             }),
         }
     }

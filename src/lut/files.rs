@@ -185,7 +185,7 @@ pub struct TableSet {
 }
 
 /// The tables of a set, in file order ([`TableId::SET`]), with their texels.
-pub fn tables_of(data: &LutData) -> [(TableId, &Vec<[f32; 4]>); 6] {
+pub fn tables_of(data: &LutData) -> [(TableId, &Vec<[f32; 4]>); 7] {
     TableId::SET.map(|table| {
         (
             table,
@@ -195,6 +195,7 @@ pub fn tables_of(data: &LutData) -> [(TableId, &Vec<[f32; 4]>); 6] {
                 TableId::Scattering => &data.scattering,
                 TableId::SingleMie => &data.single_mie,
                 TableId::Multiple => &data.multiple,
+                TableId::MultipleDensity => &data.multiple_density,
                 _ => &data.transfer,
             },
         )
@@ -216,7 +217,7 @@ pub fn layout_of(table: TableId, meta: &LutData) -> anyhow::Result<TableLayout> 
         TableId::Transmittance => mapping.transmittance_size.to_vec(),
         TableId::Irradiance => mapping.irradiance_size.to_vec(),
         TableId::Transfer => meta.transfer_size.to_vec(),
-        TableId::Scattering | TableId::SingleMie | TableId::Multiple => {
+        TableId::Scattering | TableId::SingleMie | TableId::Multiple | TableId::MultipleDensity => {
             mapping.scattering_size.to_vec()
         }
         other => bail!(
@@ -789,6 +790,16 @@ pub fn import_observed(
             // Left out by the bake (its effect is off): every lookup of it is zero.
             return Ok(Vec::new());
         }
+        if table == TableId::MultipleDensity
+            && !manifest
+                .tables
+                .iter()
+                .any(|entry| entry.layout.table == name)
+        {
+            // A set exported before the orders' density was a table: its frames take the
+            // aerial perspective from the tables at the stretch's two ends.
+            return Ok(Vec::new());
+        }
         let entry = manifest
             .tables
             .iter()
@@ -839,6 +850,7 @@ pub fn import_observed(
         scattering: read(TableId::Scattering)?,
         single_mie: read(TableId::SingleMie)?,
         multiple: read(TableId::Multiple)?,
+        multiple_density: read(TableId::MultipleDensity)?,
         irradiance: read(TableId::Irradiance)?,
         transfer: read(TableId::Transfer)?,
         ..manifest.lut.without_texels()

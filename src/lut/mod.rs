@@ -61,6 +61,11 @@ pub struct LutData {
     /// Orders 2…N, phase included.
     #[serde(skip)]
     pub multiple: Vec<[f32; 4]>,
+    /// The scattering density of orders 2…N (phase included, per km), which the aerial
+    /// perspective marches; empty where the set has none (then the aerial perspective takes the
+    /// higher orders from `multiple` at the stretch's two ends).
+    #[serde(skip)]
+    pub multiple_density: Vec<[f32; 4]>,
     /// Ground irradiance from the sky (μs, r), per unit solar irradiance.
     #[serde(skip)]
     pub irradiance: Vec<[f32; 4]>,
@@ -94,6 +99,56 @@ fn linear_taps(u: f64, n: u32) -> (usize, usize, f64) {
 fn smoothstep(low: f64, high: f64, x: f64) -> f64 {
     let t = ((x - low) / (high - low)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
+}
+
+/// `∫₀^dt exp(−β s) ds` (km) for extinction β per km, as `step_integral` in
+/// shaders/common/atmosphere.wgsl: its series where β·dt is small.
+fn step_integral(extinction: f64, dt: f64) -> f64 {
+    let x = extinction * dt;
+    if x < 1e-3 {
+        dt * (1.0 - 0.5 * x + x * x / 6.0)
+    } else {
+        (1.0 - (-x).exp()) / extinction
+    }
+}
+
+/// The aerial perspective's march as shaders/common/sky_from_tables.wgsl declares it: a step
+/// every `AERIAL_MARCH_STEP_KM`, between `AERIAL_MARCH_MIN_STEPS` and `AERIAL_MARCH_MAX_STEPS`
+/// steps (read from the shader, so the CPU twin cannot drift from it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AerialMarch {
+    /// Kilometres a step.
+    pub step_km: f64,
+    /// The fewest steps.
+    pub min_steps: u32,
+    /// The most steps.
+    pub max_steps: u32,
+}
+
+/// The aerial perspective's march ([`AerialMarch`]).
+pub fn aerial_march() -> AerialMarch {
+    static MARCH: std::sync::OnceLock<AerialMarch> = std::sync::OnceLock::new();
+    *MARCH.get_or_init(|| {
+        let file = "common/sky_from_tables.wgsl";
+        let count = |name: &str| {
+            crate::gpu::shader::u32_constant(file, name)
+                .unwrap_or_else(|_| panic!("the embedded shaders declare {name}"))
+        };
+        AerialMarch {
+            step_km: crate::gpu::shader::f32_constant(file, "AERIAL_MARCH_STEP_KM")
+                .expect("the embedded shaders declare AERIAL_MARCH_STEP_KM")
+                as f64,
+            min_steps: count("AERIAL_MARCH_MIN_STEPS"),
+            max_steps: count("AERIAL_MARCH_MAX_STEPS"),
+        }
+    })
+}
+
+/// Steps of the aerial perspective's march over a stretch of `length_km`, as
+/// `aerial_march_steps` in shaders/common/sky_from_tables.wgsl.
+pub fn aerial_march_steps(length_km: f64) -> u32 {
+    let march = aerial_march();
+    ((length_km / march.step_km).ceil() as u32).clamp(march.min_steps, march.max_steps)
 }
 
 /// The half-width, in view cosine, of the band about the horizon's μ inside which aerial
@@ -131,6 +186,7 @@ impl LutData {
             scattering: Vec::new(),
             single_mie: Vec::new(),
             multiple: Vec::new(),
+            multiple_density: Vec::new(),
             irradiance: Vec::new(),
             transfer: Vec::new(),
             transfer_size: self.transfer_size,
@@ -160,6 +216,7 @@ impl LutData {
                 &mut stored.scattering,
                 &mut stored.single_mie,
                 &mut stored.multiple,
+                &mut stored.multiple_density,
             ] {
                 *table = half::round_table(table);
             }
@@ -225,6 +282,7 @@ impl LutData {
                 TableId::Irradiance => read_table(TableId::IrradianceSum),
                 TableId::SingleMie => read_table(TableId::SingleB),
                 TableId::Multiple => read_table(TableId::MultipleSum),
+                TableId::MultipleDensity => read_table(TableId::DensitySum),
                 TableId::Scattering => {
                     let mut scattering = read_table(TableId::SingleA)?;
                     if layout.mie_in_alpha == 1 {
@@ -267,6 +325,7 @@ impl LutData {
             scattering: read(TableId::Scattering)?,
             single_mie: read(TableId::SingleMie)?,
             multiple: read(TableId::Multiple)?,
+            multiple_density: read(TableId::MultipleDensity)?,
             irradiance: read(TableId::Irradiance)?,
             transfer: read(TableId::Transfer)?,
             transfer_size: settings.transfer_size,
@@ -563,9 +622,113 @@ impl LutData {
     /// shaders/common/sky_from_tables.wgsl): the light scattered toward the camera (metres from
     /// the centre) by the air between it and the point `distance_m` along the unit `view`, no
     /// ground and no direct sun, in the atmosphere's irradiance unit per steradian, and the
-    /// transmittance of that stretch. Within [`horizon_guard_mu`] of the horizon's μ the values
-    /// at the band's two edges are blended, as there.
+    /// transmittance of that stretch. Marched where the set has the orders' density
+    /// ([`LutData::radiance_to_point_marched`]; `atmosphere` is the set's, whose profiles give
+    /// single scattering), else from the tables at the stretch's two ends
+    /// ([`LutData::radiance_to_point_from_ends`]).
     pub fn radiance_to_point(
+        &self,
+        atmosphere: &Atmosphere,
+        camera_m: DVec3,
+        view: DVec3,
+        sun: DVec3,
+        distance_m: f64,
+    ) -> ([f64; 4], [f64; 4]) {
+        if self.multiple_density.is_empty() && !self.multiple.is_empty() {
+            self.radiance_to_point_from_ends(camera_m, view, sun, distance_m)
+        } else {
+            self.radiance_to_point_marched(atmosphere, camera_m, view, sun, distance_m)
+        }
+    }
+
+    /// The aerial perspective marched (`aerial_perspective_marched` in
+    /// shaders/common/sky_from_tables.wgsl): midpoint samples over [`aerial_march_steps`]
+    /// equal steps, at each constituent's single scattering
+    /// with the sun's transmittance from the table plus the orders' scattering density, times
+    /// the table's transmittance from the camera and the step's exact integral of its
+    /// extinction. Returns the in-scattering and the stretch's transmittance, as
+    /// [`LutData::radiance_to_point`].
+    pub fn radiance_to_point_marched(
+        &self,
+        atmosphere: &Atmosphere,
+        camera_m: DVec3,
+        view: DVec3,
+        sun: DVec3,
+        distance_m: f64,
+    ) -> ([f64; 4], [f64; 4]) {
+        let d_total = km_from_m(distance_m);
+        if !(d_total > 0.0) {
+            return ([0.0; 4], [1.0; 4]);
+        }
+        let Some((position, r, r_mu, entry)) =
+            self.enter_atmosphere(km_from_m_vector(camera_m), view)
+        else {
+            return ([0.0; 4], [1.0; 4]);
+        };
+        let mapping = &self.mapping;
+        let mu = (r_mu / r).clamp(-1.0, 1.0);
+        let ground = mapping.ray_intersects_ground(r, mu);
+        let d = (d_total - entry).clamp(0.0, mapping.distance_to_nearest_boundary(r, mu, ground));
+        let nu = view.dot(sun).clamp(-1.0, 1.0);
+        let steps = aerial_march_steps(d);
+        let dt = d / steps as f64;
+        // The set's channels in the atmosphere's (a spectral set's chunk starts further on).
+        let first_channel = self
+            .wavelengths_nm
+            .first()
+            .and_then(|first| atmosphere.wavelengths_nm.iter().position(|w| w == first))
+            .unwrap_or(0);
+        let coefficient = |values: &[f64], channel: usize| {
+            values.get(first_channel + channel).copied().unwrap_or(0.0) * 1000.0
+        };
+        let mut radiance = [0.0; 4];
+        for step in 0..steps {
+            let t = (step as f64 + 0.5) * dt;
+            let point = position + view * t;
+            let r_t = mapping.clamp_radius(point.length());
+            let mu_t = ((r * mu + t) / r_t).clamp(-1.0, 1.0);
+            let mu_s_t = (point.dot(sun) / r_t).clamp(-1.0, 1.0);
+            let altitude_m = crate::units::m_from_km(r_t - mapping.bottom_radius_km);
+            let to_sun = if mapping.ray_intersects_ground(r_t, mu_s_t) {
+                [0.0; 4]
+            } else {
+                self.transmittance_to_top(r_t, mu_s_t)
+            };
+            let higher_orders = self.sample_scattering(
+                &self.multiple_density,
+                ScatteringCoordinates {
+                    r: r_t,
+                    mu: mu_t,
+                    mu_s: mu_s_t,
+                    nu,
+                    intersects_ground: mapping.ray_intersects_ground(r_t, mu_t),
+                },
+            );
+            let to_step = self.transmittance_along(r, mu, (t - 0.5 * dt).max(0.0), ground);
+            for channel in 0..self.channels.min(4) {
+                let (mut extinction, mut phased) = (0.0, 0.0);
+                for constituent in &atmosphere.constituents {
+                    let density = constituent.profile.density_at(altitude_m);
+                    let scattering = coefficient(&constituent.scattering_per_m, channel) * density;
+                    extinction +=
+                        scattering + coefficient(&constituent.absorption_per_m, channel) * density;
+                    phased += scattering * constituent.phase.evaluate(nu);
+                }
+                let source = phased * to_sun[channel] + higher_orders[channel];
+                radiance[channel] += to_step[channel] * source * step_integral(extinction, dt);
+            }
+        }
+        for (channel, value) in radiance.iter_mut().enumerate() {
+            *value = (*value * self.solar_irradiance.get(channel).copied().unwrap_or(0.0)).max(0.0);
+        }
+        (radiance, self.transmittance_along(r, mu, d, ground))
+    }
+
+    /// Aerial perspective from the tables at the stretch's two ends (`aerial_perspective_from_ends`
+    /// in shaders/common/sky_from_tables.wgsl), as [`LutData::radiance_to_point`] returns it.
+    /// Within [`horizon_guard_mu`] of the horizon's μ the values at the band's two edges are
+    /// blended, as there.
+    pub fn radiance_to_point_from_ends(
         &self,
         camera_m: DVec3,
         view: DVec3,

@@ -67,7 +67,7 @@ impl<'a> GpuTables<'a> {
     pub fn table_resources<'r>(
         &'r self,
         sampler: &'r wgpu::Sampler,
-    ) -> [(&'static str, Resource<'r>); 6] {
+    ) -> [(&'static str, Resource<'r>); 7] {
         [
             (
                 "transmittance_table",
@@ -78,6 +78,10 @@ impl<'a> GpuTables<'a> {
             ("single_mie_table", Resource::Texture(self.views.single_mie)),
             ("multiple_table", Resource::Texture(self.views.multiple)),
             ("table_sampler", Resource::Sampler(sampler)),
+            (
+                "multiple_density_table",
+                Resource::Texture(self.views.multiple_density),
+            ),
         ]
     }
 
@@ -105,7 +109,7 @@ pub struct UploadedTables {
     pub atmosphere: AtmosphereBuffers,
     /// The set's sizes and options.
     pub layout: LutLayoutGpu,
-    views: [wgpu::TextureView; 5],
+    views: [wgpu::TextureView; 6],
 }
 
 /// A texture of `size` texels (x, y, z; z = 1 for a 2D table) holding `texels` at `precision`.
@@ -186,6 +190,7 @@ impl UploadedTables {
                 (&data.single_mie, uniforms::ABSENT_SINGLE_B),
                 (&data.multiple, uniforms::ABSENT_MULTIPLE),
                 (&data.irradiance, uniforms::ABSENT_IRRADIANCE),
+                (&data.multiple_density, uniforms::ABSENT_MULTIPLE_DENSITY),
             ]
             .iter()
             .filter(|(table, _)| table.is_empty())
@@ -235,13 +240,21 @@ impl UploadedTables {
                     true,
                     precision,
                 ),
+                upload(
+                    "multiple density",
+                    &data.multiple_density,
+                    scattering_extent,
+                    true,
+                    precision,
+                ),
             ],
         }
     }
 
     /// The uploaded tables as the render pass reads them.
     pub fn tables(&self) -> GpuTables<'_> {
-        let [transmittance, irradiance, scattering, single_mie, multiple] = &self.views;
+        let [transmittance, irradiance, scattering, single_mie, multiple, multiple_density] =
+            &self.views;
         GpuTables {
             atmosphere: &self.atmosphere,
             layout: self.layout,
@@ -251,6 +264,7 @@ impl UploadedTables {
                 scattering,
                 single_mie,
                 multiple,
+                multiple_density,
             },
         }
     }
@@ -365,8 +379,8 @@ impl Renderer {
         // Nothing is made on a lost device (wgpu's helpers would panic).
         context.check()?;
         let device = &context.device;
-        let march_pipeline = ComputePassPipeline::main_of(device, "render_march.wgsl", &[])?;
-        let tonemap_pipeline = ComputePassPipeline::main_of(device, "tonemap.wgsl", &[])?;
+        let march_pipeline = ComputePassPipeline::frame_pass_of(device, "render_march.wgsl", &[])?;
+        let tonemap_pipeline = ComputePassPipeline::frame_pass_of(device, "tonemap.wgsl", &[])?;
         // The frame's passes read it as storage (shaders/common/heightfield.wgsl), tone mapping
         // as a uniform.
         let uniform = |label: &str, size: usize| {
@@ -538,7 +552,8 @@ impl Renderer {
             .write_buffer(&self.lut_buffer, 0, bytemuck::bytes_of(&tables.layout));
         let shafts = frame.flags & frame::FLAG_LIGHT_SHAFTS != 0;
         if shafts && self.shaft_map.is_none() {
-            let pipeline = ComputePassPipeline::main_of(device, "render_shaft_map.wgsl", &[])?;
+            let pipeline =
+                ComputePassPipeline::frame_pass_of(device, "render_shaft_map.wgsl", &[])?;
             let bytes = (SHAFT_MAP_SIZE * SHAFT_MAP_SIZE) as u64 * 4;
             let map = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("sun shadow heights"),
@@ -549,7 +564,7 @@ impl Renderer {
             self.shaft_map = Some((pipeline, map));
         }
         if frame.flags & frame::FLAG_SHADOWS != 0 && self.shadow_pipeline.is_none() {
-            self.shadow_pipeline = Some(ComputePassPipeline::main_of(
+            self.shadow_pipeline = Some(ComputePassPipeline::frame_pass_of(
                 device,
                 "render_shadow.wgsl",
                 &[],
@@ -573,7 +588,7 @@ impl Renderer {
                 ("GRID_ON", on(frame::FLAG_GRID)),
                 ("LIGHT_SHAFTS_ON", on(frame::FLAG_LIGHT_SHAFTS)),
             ];
-            entry.insert(ComputePassPipeline::main_of(
+            entry.insert(ComputePassPipeline::frame_pass_of(
                 device,
                 "render.wgsl",
                 &constants,

@@ -289,6 +289,8 @@ pub struct Render {
     pub tonemap: Tonemap,
     /// Dither after tone mapping, against banding.
     pub dither: bool,
+    /// How the light pass computes the aerial perspective (`effects.aerial_perspective`).
+    pub aerial_perspective: AerialPerspectiveMethod,
 }
 
 impl Default for Render {
@@ -299,8 +301,25 @@ impl Default for Render {
             exposure: 10.0,
             tonemap: Tonemap::Hable,
             dither: true,
+            aerial_perspective: AerialPerspectiveMethod::March,
         }
     }
+}
+
+/// `render.aerial_perspective`: how the light between the camera and a surface is computed
+/// (docs/rendering.md, "Aerial perspective"; both are rows of the bench's aerial section).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AerialPerspectiveMethod {
+    /// Marched to the point: each constituent's single scattering, and the higher orders from
+    /// the orders' scattering density, which the bake then adds up and publishes
+    /// (`multiple_density`, one more 4D table).
+    #[default]
+    March,
+    /// From the tables at the stretch's two ends, S(camera) − T·S(point) (Bruneton 2017's
+    /// GetSkyRadianceToPoint): no table more and fewer lookups, but the difference cancels
+    /// near the horizon and over short stretches.
+    TableEnds,
 }
 
 /// Storage precision of a table, as the frame reads it (the bake works in f32 either way).

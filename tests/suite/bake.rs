@@ -345,8 +345,8 @@ fn the_bake_graph_rebakes_exactly_what_changed() {
     settings_more.scattering_orders = 5;
     let plan = baker.prepare(&context, &orders, &settings_more).unwrap();
     // Only the orders change: reset, then for orders 2 to 5 the incident radiance, the density,
-    // the irradiance and the radiance, then the two tables the orders publish.
-    let expected = 1 + 4 * 4 + 2;
+    // the irradiance and the radiance, then the three tables the orders publish.
+    let expected = 1 + 4 * 4 + 3;
     assert_eq!(plan.len(), expected, "{plan:?}");
     let mut steps = 0;
     while let Some(run) = baker.step(&context).unwrap() {
@@ -707,13 +707,13 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
     // The transmittance's 16 rows in 3 steps (6 rows for 3 of 8 slices), Ψ, single scattering
     // in 3 (r slices 0–2, 3–5, 6–7) and the clear that begins the orders; per order 3 incident and 3
     // density steps, the irradiance's 8 rows in 3 (rows 0–2, 3–5, 6–7), 3 radiance steps; the
-    // geometric tail in one; the two 2D tables published in one step each, the three 4D tables
+    // geometric tail in one; the two 2D tables published in one step each, the four 4D tables
     // in 3.
     let orders = settings.scattering_orders as usize - 1;
     assert!(settings.geometric_tail && settings.orders_tolerance.is_none());
     assert_eq!(
         plan.len(),
-        3 + 1 + 3 + 1 + orders * 12 + 1 + 2 + 3 * 3,
+        3 + 1 + 3 + 1 + orders * 12 + 1 + 2 + 4 * 3,
         "{plan:#?}"
     );
     let mut longest_z = 0;
@@ -722,10 +722,10 @@ fn orders_split_into_r_slices_bake_the_same_tables() {
             longest_z += 1;
         }
     }
-    // Single scattering, each order's incident, density and radiance, the three 4D publishes.
+    // Single scattering, each order's incident, density and radiance, the four 4D publishes.
     assert_eq!(
         longest_z,
-        1 + 3 * orders + 3,
+        1 + 3 * orders + 4,
         "the last range is the short one"
     );
     let irradiance_steps = |rows: &str| {

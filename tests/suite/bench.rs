@@ -856,12 +856,13 @@ fn ground_rays_keep_their_accuracy_with_the_ground_bound_r_slices() {
 }
 
 /// The CPU twin of the frame's aerial perspective (`LutData::radiance_to_point`, which
-/// `skylut query` answers `distance_m` rows with) against the frame's own WGSL
-/// (`aerial_perspective`, through the technique pass) over the bench's aerial rays, the horizon
-/// band included: the same texels and formula, f64 against f32. Within 5° of level the method's
-/// difference of two nearly equal lookups, S(camera) − T·S(point), magnifies f32's rounding of
-/// the point's (r, μ) (a 1 km level ray: 1.8 % of the ray's brightest channel); elsewhere the
-/// two agree to 0.2 %.
+/// `skylut query` answers `distance_m` rows with) against the frame's own WGSL (through the
+/// technique pass) over the bench's aerial rays, for both methods: the march (the frame's, with
+/// the orders' density) and the tables at the stretch's two ends (sets without the density).
+/// The same texels and formula, f64 against f32. The march sums positive terms and agrees to
+/// 0.1 % everywhere; the ends' difference of two nearly equal lookups, S(camera) − T·S(point),
+/// magnifies f32's rounding of the point's (r, μ) within 5° of level (a 1 km level ray: 1.8 %
+/// of the ray's brightest channel) and agrees to 0.2 % elsewhere.
 #[test]
 fn the_frames_aerial_perspective_has_a_cpu_twin() {
     use skylut::bench::rays::aerial_rays;
@@ -871,61 +872,130 @@ fn the_frames_aerial_perspective_has_a_cpu_twin() {
     let scene = Scene::default_scene();
     let atmosphere = &scene.atmosphere;
     let settings = bench::base_settings(&scene, true);
+    assert!(settings.multiple_density, "the default scene marches");
     let mut baker = skylut::bake::Baker::new(&context).unwrap();
     baker.bake(&context, atmosphere, &settings).unwrap();
     let tables = skylut::lut::LutData::read_back(&context, &baker, atmosphere).unwrap();
+    assert!(!tables.multiple_density.is_empty());
+    let without_density = skylut::lut::LutData {
+        multiple_density: Vec::new(),
+        ..tables.clone()
+    };
     let rays = aerial_rays(atmosphere, false);
     let probe = TechniqueProbe::new(&context).unwrap();
     let (a, b) = skylut::gpu::uniforms::table_scattering(atmosphere);
     let frame = skylut::render::frame::FrameSettings::from_scene(&scene, None).to_gpu(a, b);
-    let gpu = probe
-        .aerial_light(
-            &context,
-            &baker,
-            AerialTechnique::Tables,
-            &rays,
-            atmosphere,
-            &frame,
-        )
-        .unwrap();
     let guard = skylut::lut::horizon_guard_mu();
-    let (mut in_band, mut compared) = (0, 0);
-    // The worst difference near level and elsewhere, relative to the ray's brightest channel
-    // (where a channel is dark its f32 error is of the bright one's order), and of T.
-    let (mut near_level, mut elsewhere, mut worst_t) = (0.0f64, 0.0f64, 0.0f64);
-    for (ray, (gpu_radiance, gpu_transmittance)) in rays.iter().zip(&gpu) {
-        let camera = ray.ray.camera(atmosphere);
-        let view = ray.ray.view();
-        let (radiance, transmittance) =
-            tables.radiance_to_point(camera, view, ray.ray.sun(), ray.distance_m);
-        let mu = camera.normalize().dot(view);
-        let horizon = -(1.0 - (atmosphere.bottom_radius_m / camera.length()).powi(2))
-            .max(0.0)
-            .sqrt();
-        in_band += ((mu - horizon).abs() < guard) as usize;
-        let scale = gpu_radiance[..3].iter().cloned().fold(1e-6, f64::max);
-        for channel in 0..3 {
-            let difference = (radiance[channel] - gpu_radiance[channel]).abs() / scale;
-            let worst = if (ray.ray.view_zenith_deg - 90.0).abs() <= 5.0 {
-                &mut near_level
-            } else {
-                &mut elsewhere
-            };
-            *worst = worst.max(difference);
-            worst_t = worst_t.max((transmittance[channel] - gpu_transmittance[channel]).abs());
-            compared += 1;
+    for (technique, cpu, near_level_limit, elsewhere_limit) in [
+        (
+            AerialTechnique::DensityMarch { steps: 0 },
+            &tables,
+            1e-3,
+            1e-3,
+        ),
+        (AerialTechnique::Tables, &without_density, 3e-2, 2e-3),
+    ] {
+        let gpu = probe
+            .aerial_light(&context, &baker, technique, &rays, atmosphere, &frame)
+            .unwrap();
+        let (mut in_band, mut compared) = (0, 0);
+        // The worst difference near level and elsewhere, relative to the ray's brightest
+        // channel (where a channel is dark its f32 error is of the bright one's order), and
+        // of T.
+        let (mut near_level, mut elsewhere, mut worst_t) = (0.0f64, 0.0f64, 0.0f64);
+        for (ray, (gpu_radiance, gpu_transmittance)) in rays.iter().zip(&gpu) {
+            let camera = ray.ray.camera(atmosphere);
+            let view = ray.ray.view();
+            let (radiance, transmittance) =
+                cpu.radiance_to_point(atmosphere, camera, view, ray.ray.sun(), ray.distance_m);
+            let mu = camera.normalize().dot(view);
+            let horizon = -(1.0 - (atmosphere.bottom_radius_m / camera.length()).powi(2))
+                .max(0.0)
+                .sqrt();
+            in_band += ((mu - horizon).abs() < guard) as usize;
+            let scale = gpu_radiance[..3].iter().cloned().fold(1e-6, f64::max);
+            for channel in 0..3 {
+                let difference = (radiance[channel] - gpu_radiance[channel]).abs() / scale;
+                let worst = if (ray.ray.view_zenith_deg - 90.0).abs() <= 5.0 {
+                    &mut near_level
+                } else {
+                    &mut elsewhere
+                };
+                *worst = worst.max(difference);
+                worst_t = worst_t.max((transmittance[channel] - gpu_transmittance[channel]).abs());
+                compared += 1;
+            }
         }
+        println!(
+            "{}, CPU twin against the frame's WGSL: {compared} values ({in_band} rays in the \
+             horizon band); worst difference of the ray's brightest channel {near_level:e} \
+             within 5° of level, {elsewhere:e} elsewhere; transmittance {worst_t:e}",
+            technique.name()
+        );
+        assert!(
+            compared > 300 && in_band > 0,
+            "{compared} values, {in_band} in the band"
+        );
+        assert!(elsewhere < elsewhere_limit, "{elsewhere:e}");
+        assert!(near_level < near_level_limit, "{near_level:e}");
+        assert!(worst_t < 1e-3, "{worst_t:e}");
     }
+}
+
+/// The frame's aerial perspective (the march with the orders' density) against the f64
+/// reference over the bench's aerial rays, with the issue's bounds: at most 2 % RMS in every
+/// channel, 5 % within 1° of the horizon, no ray beyond 10 %; and the tables at the stretch's
+/// two ends, which cancel near the horizon, far outside them there (35 % at the bench's
+/// accuracy). Under `tools/test.sh --full` against the bench's reference (accuracy 1, its noise
+/// 0.55 %: 2 min of reference); else against a quick one (accuracy 0, its noise 1.8 %), the RMS
+/// bound then 3 % (measured: 2.3 %, against 0.7 % at accuracy 1).
+#[test]
+fn the_frames_aerial_perspective_is_within_the_issues_bounds_of_the_reference() {
+    use skylut::bench::rays::{aerial_rays, aerial_reference_answers};
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
+    let scene = Scene::default_scene();
+    let atmosphere = &scene.atmosphere;
+    let settings = skylut::bake::BakeSettings::from_scene(&scene);
+    let mut baker = skylut::bake::Baker::new(&context).unwrap();
+    baker.bake(&context, atmosphere, &settings).unwrap();
+    let rays = aerial_rays(atmosphere, false);
+    let full = common::full_tests();
+    let (accuracy, rms_bound) = if full { (1, 0.02) } else { (0, 0.03) };
+    let (reference, _) = aerial_reference_answers(atmosphere, &rays, accuracy, None).unwrap();
+    let probe = TechniqueProbe::new(&context).unwrap();
+    let (a, b) = skylut::gpu::uniforms::table_scattering(atmosphere);
+    let frame = skylut::render::frame::FrameSettings::from_scene(&scene, None).to_gpu(a, b);
+    let errors_of = |technique: AerialTechnique| {
+        let light = probe
+            .aerial_light(&context, &baker, technique, &rays, atmosphere, &frame)
+            .unwrap();
+        bench::errors::measure_answers(atmosphere, &reference, |ray, _| {
+            (light[ray].0, Some(light[ray].1))
+        })
+    };
+    let march = errors_of(AerialTechnique::DensityMarch { steps: 0 });
+    let ends = errors_of(AerialTechnique::Tables);
+    let worst = |values: [f64; 3]| values.iter().cloned().fold(0.0, f64::max);
     println!(
-        "aerial perspective, CPU twin against the frame's WGSL: {compared} values ({in_band} rays \
-         in the horizon band); worst difference of the ray's brightest channel {near_level:e} \
-         within 5° of level, {elsewhere:e} elsewhere; transmittance {worst_t:e}"
+        "aerial perspective against the reference (accuracy {accuracy}, noise {:.2} %): march {:.2} % RMS \
+         (horizon {:.2} %, max {:.2} %), tables at the ends {:.2} % (horizon {:.2} %, max {:.2} %)",
+        100.0 * march.main.reference_noise_rms,
+        100.0 * march.main.worst_rms(),
+        100.0 * march.horizon.worst_rms(),
+        100.0 * worst(march.main.max).max(worst(march.horizon.max)),
+        100.0 * ends.main.worst_rms(),
+        100.0 * ends.horizon.worst_rms(),
+        100.0 * worst(ends.main.max).max(worst(ends.horizon.max)),
     );
+    assert!(march.main.rays > 200 && march.horizon.rays > 30);
+    assert!(march.main.worst_rms() < rms_bound, "{:?}", march.main);
+    assert!(march.horizon.worst_rms() < 0.05, "{:?}", march.horizon);
     assert!(
-        compared > 300 && in_band > 0,
-        "{compared} values, {in_band} in the band"
+        worst(march.main.max).max(worst(march.horizon.max)) < 0.10,
+        "{march:?}"
     );
-    assert!(elsewhere < 2e-3, "{elsewhere:e}");
-    assert!(near_level < 3e-2, "{near_level:e}");
-    assert!(worst_t < 1e-3, "{worst_t:e}");
+    assert!(march.transmittance_max < 0.01, "{march:?}");
+    assert!(ends.horizon.worst_rms() > 0.2, "{:?}", ends.horizon);
 }

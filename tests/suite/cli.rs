@@ -478,7 +478,7 @@ fn bake_out_exports_a_set_that_diffs_to_zero_against_itself_and_answers_queries(
     );
     let report: serde_json::Value =
         serde_json::from_slice(&same.stdout).expect("--json prints JSON");
-    assert_eq!(report["tables"].as_array().unwrap().len(), 6);
+    assert_eq!(report["tables"].as_array().unwrap().len(), 7);
     for table in report["tables"].as_array().unwrap() {
         for channel in table["channels"].as_array().unwrap() {
             assert_eq!(channel["max_rel"].as_f64(), Some(0.0), "{table}");

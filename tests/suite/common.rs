@@ -154,6 +154,8 @@ pub fn small_bake_settings() -> skylut::bake::BakeSettings {
         max_sun_zenith_deg: 102.0,
         // Ψ too: the tests of the transfer table and of the bake graph read it.
         multiple_scattering_transfer: true,
+        // The orders' density too, as a scene with aerial perspective bakes it.
+        multiple_density: true,
         transfer_size: [32, 32],
         geometric_tail: false,
         transmittance_precision: skylut::scene::Precision::F32,

@@ -75,7 +75,7 @@ fn a_change_of_precision_runs_only_the_publish_and_the_halves_are_the_tables_rou
         .iter()
         .flat_map(|run| run.passes.iter().map(|pass| pass.label.as_str()))
         .collect();
-    assert_eq!(labels, ["publish"; 5]);
+    assert_eq!(labels, ["publish"; 6]);
     assert_eq!(baker.pipelines_created(), f32_pipelines + 2);
     let halves = LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
     assert_eq!(
@@ -120,7 +120,7 @@ fn a_change_of_precision_runs_only_the_publish_and_the_halves_are_the_tables_rou
     let saved_bytes = 8
         * (texels(&f32_settings.transmittance_size)
             + texels(&f32_settings.irradiance_size)
-            + 3 * texels(&f32_settings.scattering_size));
+            + 4 * texels(&f32_settings.scattering_size));
     assert_eq!(
         Plan::for_scene(&scene).bake_bytes() - plan.bake_bytes(),
         saved_bytes
@@ -161,7 +161,8 @@ fn a_change_of_precision_runs_only_the_publish_and_the_halves_are_the_tables_rou
         f32_settings.device_bytes(&scene.atmosphere)
     );
 
-    // Only the scattering tables in f16: transmittance reads back in full.
+    // Only the scattering tables in f16 (the five but the transmittance re-published):
+    // transmittance reads back in full.
     let mixed_settings = with_precisions(&f32_settings, Precision::F32, Precision::F16);
     let report = baker
         .bake(&context, &scene.atmosphere, &mixed_settings)
@@ -172,7 +173,7 @@ fn a_change_of_precision_runs_only_the_publish_and_the_halves_are_the_tables_rou
             .iter()
             .map(|run| run.passes.len())
             .sum::<usize>(),
-        4
+        5
     );
     let mixed = LutData::read_back(&context, &baker, &scene.atmosphere).unwrap();
     assert_eq!(mixed.transmittance, full.transmittance);
@@ -345,7 +346,7 @@ fn the_frame_from_f16_tables_is_the_f32_frame_to_half_precision() {
             .iter()
             .map(|&table| baker.tables().unwrap().spec(table).unwrap().format)
             .collect();
-        assert_eq!(formats, vec![wgpu::TextureFormat::Rgba16Float; 5]);
+        assert_eq!(formats, vec![wgpu::TextureFormat::Rgba16Float; 6]);
         let halves = render(&context, &mut renderer, &scene, &tables);
         assert!(halves
             .hdr

@@ -21,12 +21,13 @@ use std::path::{Path, PathBuf};
 /// 3.5·10⁻⁴, transmittance 5.1·10⁻⁴, scattering 9.2·10⁻⁴, multiple 1.6·10⁻³, single Mie
 /// 7.0·10⁻³). Each tolerance sits about halfway between the two on a log scale
 /// (`golden_tables_tell_a_change_of_physics_from_a_change_of_rounding` prints them).
-const GOLDEN_RMS_TOLERANCE: [(&str, f64); 6] = [
+const GOLDEN_RMS_TOLERANCE: [(&str, f64); 7] = [
     ("transmittance", 5e-5),
     ("irradiance", 1.5e-4),
     ("scattering", 4.5e-4),
     ("single_mie", 4.3e-3),
     ("multiple", 5e-4),
+    ("multiple_density", 5e-4),
     ("transfer", 5e-5),
 ];
 
@@ -190,7 +191,10 @@ fn golden_tables_tell_a_change_of_physics_from_a_change_of_rounding() {
     for (constituent, tables) in [
         ("rayleigh", every_table.clone()),
         ("mie", every_table.clone()),
-        ("albedo", vec!["irradiance", "multiple", "transfer"]),
+        (
+            "albedo",
+            vec!["irradiance", "multiple", "multiple_density", "transfer"],
+        ),
     ] {
         let checks = checked(
             &one_percent_more("earth", constituent),
@@ -245,8 +249,8 @@ fn export_import_export_is_bit_identical_and_samples_the_same() {
     );
     assert_eq!(
         a.len(),
-        6,
-        "five tables and a manifest: {:?}",
+        7,
+        "six tables and a manifest: {:?}",
         a.iter().map(|entry| &entry.0).collect::<Vec<_>>()
     );
     for ((name_a, bytes_a), (name_b, bytes_b)) in a.iter().zip(&b) {
@@ -431,8 +435,8 @@ fn heat_maps_are_written_per_slice() {
     let golden = repository("luts/earth");
     let report = diff_paths(&golden, &golden).expect("diff");
     let written = report.write_heatmaps(&folder).expect("heat maps");
-    // 3 two-dimensional tables, 3 four-dimensional ones of 8 slices.
-    assert_eq!(written.len(), 3 + 3 * 8);
+    // 3 two-dimensional tables, 4 four-dimensional ones of 8 slices.
+    assert_eq!(written.len(), 3 + 4 * 8);
     let image = common::Picture::open(folder.join("scattering_slice007.png")).expect("a PNG");
     assert_eq!(
         (image.width(), image.height()),
@@ -472,7 +476,7 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
         .collect();
     assert_eq!(
         omitted,
-        ["irradiance", "single_mie", "multiple"],
+        ["irradiance", "single_mie", "multiple", "multiple_density"],
         "{:?}",
         set.data.omitted_tables
     );
@@ -484,6 +488,7 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
     assert!(
         set.data.single_mie.is_empty()
             && set.data.multiple.is_empty()
+            && set.data.multiple_density.is_empty()
             && set.data.irradiance.is_empty()
     );
 
@@ -514,6 +519,7 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
     zeros.irradiance = vec![[0.0; 4]; texels(&zeros.mapping.irradiance_size)];
     zeros.single_mie = vec![[0.0; 4]; texels(&zeros.mapping.scattering_size)];
     zeros.multiple = vec![[0.0; 4]; texels(&zeros.mapping.scattering_size)];
+    zeros.multiple_density = vec![[0.0; 4]; texels(&zeros.mapping.scattering_size)];
     zeros.omitted_tables.clear();
     let camera = glam::DVec3::new(0.0, 0.0, 6_361_000.0);
     for (view_zenith, sun_zenith) in [(0.0f64, 30.0f64), (89.0, 88.0), (120.0, 60.0)] {
@@ -557,10 +563,12 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
         &imported.data,
         &imported.provenance.atmosphere,
     );
-    use skylut::gpu::uniforms::{ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_SINGLE_B};
+    use skylut::gpu::uniforms::{
+        ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_MULTIPLE_DENSITY, ABSENT_SINGLE_B,
+    };
     assert_eq!(
         uploaded.layout.absent_tables,
-        ABSENT_SINGLE_B | ABSENT_MULTIPLE | ABSENT_IRRADIANCE,
+        ABSENT_SINGLE_B | ABSENT_MULTIPLE | ABSENT_IRRADIANCE | ABSENT_MULTIPLE_DENSITY,
         "the upload marks the omitted tables absent"
     );
     assert_eq!(
@@ -608,7 +616,7 @@ fn a_set_leaves_out_the_tables_of_effects_that_are_off() {
     assert!(
         error.contains("unknown table \"sky_view\"")
             && error
-                .contains("transmittance, irradiance, scattering, single_mie, multiple, transfer"),
+                .contains("transmittance, irradiance, scattering, single_mie, multiple, multiple_density, transfer"),
         "{error}"
     );
     let mut unomitted: serde_json::Value = serde_json::from_str(&manifest_text).unwrap();

@@ -6,7 +6,9 @@
 use crate::common;
 
 use skylut::bake::{BakeSettings, Baker};
-use skylut::gpu::uniforms::{ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_SINGLE_B};
+use skylut::gpu::uniforms::{
+    ABSENT_IRRADIANCE, ABSENT_MULTIPLE, ABSENT_MULTIPLE_DENSITY, ABSENT_SINGLE_B,
+};
 use skylut::plan::{effects_ladder, Plan, Role};
 use skylut::render::headless::render_scene;
 use skylut::render::source::TableSource;
@@ -40,6 +42,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         "scattering_density",
         "irradiance_sum",
         "multiple_sum",
+        "density_sum",
         "order_sums",
     ];
     let published = [
@@ -48,6 +51,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         "scattering",
         "single_mie",
         "multiple",
+        "multiple_density",
     ];
     let frame = ["frame_hdr", "frame_hits", "frame_ldr"];
     let single_passes = ["transmittance", "single_scattering", "publish"];
@@ -84,11 +88,12 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         assert_eq!(table_b.bytes == 16, step == 0, "{name}: {table_b:?}");
         // A table whose effect is off is a one-texel placeholder, left out of the set, and the
         // reason says why: single Mie without Mie (step 0), multiple and irradiance without
-        // orders (steps 0 to 2).
+        // orders (steps 0 to 2), the orders' density without aerial perspective (steps 0 to 4).
         for (table_name, stored) in [
             ("single_mie", step >= 1),
             ("multiple", orders),
             ("irradiance", orders),
+            ("multiple_density", step >= 5),
         ] {
             let table = plan
                 .tables
@@ -185,8 +190,9 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
     }
     // Orders cost their tables (two delta slots of each, the density, the two sums, the
     // incident radiance of 4 × 4 directions at 8 μs columns and 4 r slices, the order sums of
-    // one workgroup a ν·μs row, two texels each, over 16 μ by 4 r) and the published multiple
-    // and irradiance tables, which are one-texel placeholders without them.
+    // one workgroup a ν·μs row, two texels each, over 16 μ by 4 r, and the density's sum, one
+    // texel without aerial perspective) and the published multiple and irradiance tables, which
+    // are one-texel placeholders without them.
     let (without, with) = (
         Plan::for_scene(&ladder()[2].1),
         Plan::for_scene(&ladder()[3].1),
@@ -198,6 +204,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
     assert_eq!(
         with.bake_bytes() - without.bake_bytes(),
         5 * scattering_bytes + 4 * irradiance_bytes + incident_bytes + order_sums_bytes - 2 * 16
+            + 16
     );
 }
 
@@ -242,19 +249,19 @@ fn published_bytes_count_the_tables_frames_read() {
             "f32, Mie apart",
             with(false, 4, f32),
             &earth,
-            16 * (transmittance + irradiance + 3 * scattering),
+            16 * (transmittance + irradiance + 4 * scattering),
         ),
         (
             "f32, Mie in alpha",
             with(true, 4, f32),
             &earth,
-            16 * (transmittance + irradiance + 2 * scattering),
+            16 * (transmittance + irradiance + 3 * scattering),
         ),
         (
             "four channels: Mie in alpha asked for, kept apart",
             with(true, 4, f32),
             &four_channels,
-            16 * (transmittance + irradiance + 3 * scattering),
+            16 * (transmittance + irradiance + 4 * scattering),
         ),
         (
             "one order: no multiple, no irradiance",
@@ -266,13 +273,13 @@ fn published_bytes_count_the_tables_frames_read() {
             "f16 but the transmittance",
             with(true, 4, TablePrecisions::F16_EXCEPT_TRANSMITTANCE),
             &earth,
-            16 * transmittance + 8 * (irradiance + 2 * scattering),
+            16 * transmittance + 8 * (irradiance + 3 * scattering),
         ),
         (
             "f16",
             with(false, 4, TablePrecisions::F16),
             &earth,
-            8 * (transmittance + irradiance + 3 * scattering),
+            8 * (transmittance + irradiance + 4 * scattering),
         ),
     ] {
         assert_eq!(settings.published_bytes(atmosphere), expected, "{what}");
@@ -307,6 +314,7 @@ fn the_engine_allocates_and_runs_what_the_plan_says() {
             ("single_mie", ABSENT_SINGLE_B),
             ("multiple", ABSENT_MULTIPLE),
             ("irradiance", ABSENT_IRRADIANCE),
+            ("multiple_density", ABSENT_MULTIPLE_DENSITY),
         ]
         .iter()
         .filter(|(table, _)| placeholder(table))

@@ -147,7 +147,9 @@ fn check_layouts(shader: &str, layouts: Vec<(&'static str, usize, Vec<(&'static 
 /// the publish pass validates for both published formats and stores the one it names.
 #[test]
 fn every_pass_composes_for_each_filtering_and_published_format() {
-    use skylut::gpu::shader::{compose_for, Composition, TableBindings, TableFiltering};
+    use skylut::gpu::shader::{
+        compose_for, AtmosphereBinding, Composition, TableBindings, TableFiltering,
+    };
     use skylut::scene::Precision;
     for (name, _) in SHADER_FILES
         .iter()
@@ -159,6 +161,12 @@ fn every_pass_composes_for_each_filtering_and_published_format() {
         } else {
             TableBindings::Published
         };
+        // The frame passes read the atmosphere from a storage buffer, the rest from a uniform.
+        let atmosphere = if tables == TableBindings::Published {
+            AtmosphereBinding::Storage
+        } else {
+            AtmosphereBinding::Uniform
+        };
         for filtering in [TableFiltering::Sampler, TableFiltering::ByHand] {
             let composed = compose_for(
                 name,
@@ -166,6 +174,7 @@ fn every_pass_composes_for_each_filtering_and_published_format() {
                     filtering,
                     published: Precision::F32,
                     tables,
+                    atmosphere,
                 },
             )
             .unwrap();
@@ -445,7 +454,10 @@ fn each_pass_interface_is_read_from_its_shader() {
         Some(true)
     );
     let density = interface_of("scattering_density.wgsl", "main");
-    assert_eq!(names(&density, 3), ["density_out", "incident"]);
+    assert_eq!(
+        names(&density, 3),
+        ["density_out", "incident", "density_accumulated"]
+    );
     assert_eq!(texture_is_filterable(&density, "incident"), Some(false));
     // The density pass's workgroup is its MU_PER_WORKGROUP rows (the bake reads both).
     assert_eq!(
@@ -527,7 +539,8 @@ fn the_host_interface_binds_the_published_tables_and_nothing_else() {
     .unwrap();
     assert_eq!(names(&interface, 0), ["atmosphere"]);
     assert_eq!(names(&interface, 1), ["lut"]);
-    // Five tables and their sampler, in binding order 0 to 5: no slot for a table of the bake.
+    // Five tables, their sampler and the orders' density, in binding order 0 to 6: no slot for a
+    // table of the bake.
     assert_eq!(
         names(&interface, 2),
         [
@@ -536,14 +549,15 @@ fn the_host_interface_binds_the_published_tables_and_nothing_else() {
             "scattering_table",
             "single_mie_table",
             "multiple_table",
-            "table_sampler"
+            "table_sampler",
+            "multiple_density_table"
         ]
     );
     let bindings: Vec<u32> = interface.groups[&2]
         .iter()
         .map(|binding| binding.entry.binding)
         .collect();
-    assert_eq!(bindings, [0, 1, 2, 3, 4, 5]);
+    assert_eq!(bindings, [0, 1, 2, 3, 4, 5, 6]);
     assert_eq!(interface.groups.len(), 3);
     for table in [
         "transmittance_table",
