@@ -429,17 +429,12 @@ fn aerial_light(kind: u32, camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f32>
     switch kind {
         case TECHNIQUE_TABLES_TO_POINT: { return aerial_perspective_from_ends(camera_km, camera_km + view * distance_km, sun, no_alpha_extrapolation()); }
         case TECHNIQUE_DENSITY_MARCH_TO_POINT: {
-            if (technique.view_steps == 0u) {
-                return aerial_perspective_marched(camera_km, camera_km + view * distance_km, sun);
-            }
-            let start = enter_atmosphere(camera_km, view);
-            if (!start.inside) {
+            let stretch = aerial_stretch(camera_km, camera_km + view * distance_km);
+            if (!stretch.inside) {
                 return SkySample(Spectrum4(0.0), Spectrum4(1.0));
             }
-            let inside = clamp(distance_km - start.entry_distance, 0.0, length_inside(start));
-            let mu = clamp_cosine(start.r_mu / start.r);
-            let radiance = inscatter_marched(start, view, sun, inside, technique.view_steps);
-            return SkySample(radiance, transmittance_along(start.r, mu, inside, ray_intersects_ground(start.r, mu)));
+            let steps = select(technique.view_steps, aerial_march_steps(stretch.d), technique.view_steps == 0u);
+            return SkySample(inscatter_marched(stretch, sun, steps), transmittance_along(stretch.start.r, stretch.mu, stretch.d, stretch.ground));
         }
         case TECHNIQUE_AERIAL_VOLUME: { return aerial_from_volume(volume, camera_km, view, distance_km); }
         default: {

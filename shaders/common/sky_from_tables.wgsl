@@ -152,8 +152,43 @@ fn aerial_march_steps(length_km: Length) -> u32 {
     return clamp(u32(ceil(length_km / AERIAL_MARCH_STEP_KM)), AERIAL_MARCH_MIN_STEPS, AERIAL_MARCH_MAX_STEPS);
 }
 
-// The light scattered toward the camera between it and a point `d` km along the ray from
-// (r, μ) at `start`, marched: the radiative-transfer integral
+// The part of the ray from the camera toward a surface point that lies in the atmosphere: where
+// it starts (enter_atmosphere), its direction, zenith cosine there and whether it meets the
+// ground, and its length d (km) up to the point, at most to where the ray leaves the atmosphere
+// or meets the ground. `inside` is false where no such part is (the point on the camera, or a
+// ray from space that misses the atmosphere).
+struct AerialStretch {
+    start: CameraInAtmosphere,
+    view: vec3<f32>,
+    mu: Number,
+    ground: bool,
+    d: Length,
+    inside: bool,
+}
+
+fn aerial_stretch(camera_km: vec3<f32>, point_km: vec3<f32>) -> AerialStretch {
+    let to_point = point_km - camera_km;
+    let d_total = length(to_point);
+    var stretch: AerialStretch;
+    stretch.inside = false;
+    if (d_total <= 0.0) {
+        return stretch;
+    }
+    stretch.view = to_point / d_total;
+    stretch.start = enter_atmosphere(camera_km, stretch.view);
+    if (!stretch.start.inside) {
+        return stretch;
+    }
+    let r = stretch.start.r;
+    stretch.mu = clamp_cosine(stretch.start.r_mu / r);
+    stretch.ground = ray_intersects_ground(r, stretch.mu);
+    stretch.d = clamp(d_total - stretch.start.entry_distance, 0.0, distance_to_nearest_boundary(r, stretch.mu, stretch.ground));
+    stretch.inside = true;
+    return stretch;
+}
+
+// The light scattered toward the camera over `stretch` (from its start, d km along its view),
+// marched: the radiative-transfer integral
 //   L = ∫₀ᵈ T(0, t) [Σ_c β_s,c ρ_c(h) P_c(ν) T_sun(t) + J_{≥2}(t)] dt · E_sun
 // (Bruneton 2017, eq. 3 and 8 without the ground term), single scattering from the atmosphere's
 // own profiles and phase functions with the sun's transmittance from the table, the higher
@@ -164,10 +199,13 @@ fn aerial_march_steps(length_km: Length) -> u32 {
 // step's error compounds. No difference of two large lookups, which near the horizon and over
 // short stretches cancels catastrophically (inscatter_to_point). Radiance in the solar
 // irradiance unit per sr.
-fn inscatter_marched(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>, d: Length, steps: u32) -> Spectrum4 {
+fn inscatter_marched(stretch: AerialStretch, sun: vec3<f32>, steps: u32) -> Spectrum4 {
+    let start = stretch.start;
+    let view = stretch.view;
+    let d = stretch.d;
     let r = start.r;
-    let mu = clamp_cosine(start.r_mu / r);
-    let ground = ray_intersects_ground(r, mu);
+    let mu = stretch.mu;
+    let ground = stretch.ground;
     let nu = clamp_cosine(dot(view, sun));
     let dt = d / f32(max(steps, 1u));
     var radiance = Spectrum4(0.0);
@@ -190,22 +228,12 @@ fn inscatter_marched(start: CameraInAtmosphere, view: vec3<f32>, sun: vec3<f32>,
 // The light between the camera and a surface point, marched (inscatter_marched): in-scattering
 // and the transmittance from the table.
 fn aerial_perspective_marched(camera_km: vec3<f32>, point_km: vec3<f32>, sun: vec3<f32>) -> SkySample {
-    let to_point = point_km - camera_km;
-    let d_total = length(to_point);
-    if (d_total <= 0.0) {
+    let stretch = aerial_stretch(camera_km, point_km);
+    if (!stretch.inside) {
         return SkySample(Spectrum4(0.0), Spectrum4(1.0));
     }
-    let view = to_point / d_total;
-    let start = enter_atmosphere(camera_km, view);
-    if (!start.inside) {
-        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
-    }
-    let r = start.r;
-    let mu = clamp_cosine(start.r_mu / r);
-    let ground = ray_intersects_ground(r, mu);
-    let d = clamp(d_total - start.entry_distance, 0.0, distance_to_nearest_boundary(r, mu, ground));
-    let radiance = inscatter_marched(start, view, sun, d, aerial_march_steps(d));
-    return SkySample(radiance, transmittance_along(r, mu, d, ground));
+    let radiance = inscatter_marched(stretch, sun, aerial_march_steps(stretch.d));
+    return SkySample(radiance, transmittance_along(stretch.start.r, stretch.mu, stretch.d, stretch.ground));
 }
 
 // The light between the camera and a surface point as the frame shades it: marched where the set
@@ -222,21 +250,15 @@ fn aerial_perspective(camera_km: vec3<f32>, point_km: vec3<f32>, sun: vec3<f32>,
 // (inscatter_to_point): in-scattering and transmittance, with the horizon guard (values at
 // μ_horizon ± HORIZON_GUARD_MU interpolated inside the band).
 fn aerial_perspective_from_ends(camera_km: vec3<f32>, point_km: vec3<f32>, sun: vec3<f32>, alpha: AlphaReferenceScattering) -> SkySample {
-    let to_point = point_km - camera_km;
-    let d_total = length(to_point);
-    if (d_total <= 0.0) {
+    let stretch = aerial_stretch(camera_km, point_km);
+    if (!stretch.inside) {
         return SkySample(Spectrum4(0.0), Spectrum4(1.0));
     }
-    let view = to_point / d_total;
-    let start = enter_atmosphere(camera_km, view);
-    if (!start.inside) {
-        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
-    }
-    let d = max(d_total - start.entry_distance, 0.0);
-    let r = start.r;
-    let mu = clamp_cosine(start.r_mu / r);
-    let mu_s = clamp_cosine(dot(start.position, sun) / r);
-    let nu = clamp_cosine(dot(view, sun));
+    let d = stretch.d;
+    let r = stretch.start.r;
+    let mu = stretch.mu;
+    let mu_s = clamp_cosine(dot(stretch.start.position, sun) / r);
+    let nu = clamp_cosine(dot(stretch.view, sun));
     let bottom_ratio = atmosphere.bottom_radius_km / r;
     let mu_horizon = -safe_sqrt(1.0 - bottom_ratio * bottom_ratio);
     // Inside the band, two evaluations (at the band's edges) blended; outside, one. A loop
@@ -247,7 +269,7 @@ fn aerial_perspective_from_ends(camera_km: vec3<f32>, point_km: vec3<f32>, sun: 
     let evaluations = select(1u, 2u, in_band);
     for (var evaluation = 0u; evaluation < evaluations; evaluation++) {
         var mu_k = mu;
-        var ground_k = ray_intersects_ground(r, mu);
+        var ground_k = stretch.ground;
         var weight = 1.0;
         if (in_band) {
             ground_k = evaluation == 0u;
@@ -256,5 +278,5 @@ fn aerial_perspective_from_ends(camera_km: vec3<f32>, point_km: vec3<f32>, sun: 
         }
         radiance += weight * inscatter_to_point(r, mu_k, mu_s, nu, d, ground_k, alpha).radiance;
     }
-    return SkySample(radiance, transmittance_along(r, mu, d, ray_intersects_ground(r, mu)));
+    return SkySample(radiance, transmittance_along(r, mu, d, stretch.ground));
 }

@@ -112,6 +112,17 @@ fn step_integral(extinction: f64, dt: f64) -> f64 {
     }
 }
 
+/// The part of a ray toward a surface point in the atmosphere ([`LutData::aerial_stretch`]): where
+/// it starts (km from the centre), its radius and zenith cosine there, whether it meets the
+/// ground, and its length (km).
+struct AerialStretch {
+    position: DVec3,
+    r: f64,
+    mu: f64,
+    ground: bool,
+    d: f64,
+}
+
 /// The aerial perspective's march as shaders/common/sky_from_tables.wgsl declares it: a step
 /// every `AERIAL_MARCH_STEP_KM`, between `AERIAL_MARCH_MIN_STEPS` and `AERIAL_MARCH_MAX_STEPS`
 /// steps (read from the shader, so the CPU twin cannot drift from it).
@@ -566,6 +577,36 @@ impl LutData {
         ))
     }
 
+    /// The part of the ray from `camera_m` (metres from the centre) along the unit `view` to the
+    /// point `distance_m` away that lies in the atmosphere, as `aerial_stretch` in
+    /// shaders/common/sky_from_tables.wgsl: None where there is none (no distance, or a ray from
+    /// space that misses the atmosphere).
+    fn aerial_stretch(
+        &self,
+        camera_m: DVec3,
+        view: DVec3,
+        distance_m: f64,
+    ) -> Option<AerialStretch> {
+        let d_total = km_from_m(distance_m);
+        if !(d_total > 0.0) {
+            return None;
+        }
+        let (position, r, r_mu, entry) = self.enter_atmosphere(km_from_m_vector(camera_m), view)?;
+        let mu = (r_mu / r).clamp(-1.0, 1.0);
+        let ground = self.mapping.ray_intersects_ground(r, mu);
+        let d = (d_total - entry).clamp(
+            0.0,
+            self.mapping.distance_to_nearest_boundary(r, mu, ground),
+        );
+        Some(AerialStretch {
+            position,
+            r,
+            mu,
+            ground,
+            d,
+        })
+    }
+
     /// In-scattering between (r, μ) and the point at distance d (km) along the ray, from the
     /// difference S(camera) − T·S(point) of the tables at both ends (Bruneton 2017,
     /// GetSkyRadianceToPoint), the Mie of a sun below the horizon faded out; as
@@ -656,19 +697,17 @@ impl LutData {
         sun: DVec3,
         distance_m: f64,
     ) -> ([f64; 4], [f64; 4]) {
-        let d_total = km_from_m(distance_m);
-        if !(d_total > 0.0) {
-            return ([0.0; 4], [1.0; 4]);
-        }
-        let Some((position, r, r_mu, entry)) =
-            self.enter_atmosphere(km_from_m_vector(camera_m), view)
+        let Some(AerialStretch {
+            position,
+            r,
+            mu,
+            ground,
+            d,
+        }) = self.aerial_stretch(camera_m, view, distance_m)
         else {
             return ([0.0; 4], [1.0; 4]);
         };
         let mapping = &self.mapping;
-        let mu = (r_mu / r).clamp(-1.0, 1.0);
-        let ground = mapping.ray_intersects_ground(r, mu);
-        let d = (d_total - entry).clamp(0.0, mapping.distance_to_nearest_boundary(r, mu, ground));
         let nu = view.dot(sun).clamp(-1.0, 1.0);
         let steps = aerial_march_steps(d);
         let dt = d / steps as f64;
@@ -735,23 +774,21 @@ impl LutData {
         sun: DVec3,
         distance_m: f64,
     ) -> ([f64; 4], [f64; 4]) {
-        let d_total = km_from_m(distance_m);
-        if !(d_total > 0.0) {
-            return ([0.0; 4], [1.0; 4]);
-        }
-        let Some((position, r, r_mu, entry)) =
-            self.enter_atmosphere(km_from_m_vector(camera_m), view)
+        let Some(AerialStretch {
+            position,
+            r,
+            mu,
+            ground,
+            d,
+        }) = self.aerial_stretch(camera_m, view, distance_m)
         else {
             return ([0.0; 4], [1.0; 4]);
         };
-        let d = (d_total - entry).max(0.0);
-        let mu = (r_mu / r).clamp(-1.0, 1.0);
         let mu_s = (position.dot(sun) / r).clamp(-1.0, 1.0);
         let nu = view.dot(sun).clamp(-1.0, 1.0);
         let bottom_ratio = self.mapping.bottom_radius_km / r;
         let mu_horizon = -(1.0 - bottom_ratio * bottom_ratio).max(0.0).sqrt();
         let guard = horizon_guard_mu();
-        let ground = self.mapping.ray_intersects_ground(r, mu);
         let radiance = if (mu - mu_horizon).abs() < guard {
             let above = ((mu - (mu_horizon - guard)) / (2.0 * guard)).clamp(0.0, 1.0);
             let upper = self.inscatter_to_point(r, mu_horizon + guard, mu_s, nu, d, false);
