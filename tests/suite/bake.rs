@@ -1369,3 +1369,132 @@ fn single_and_multiple_scattering_cover_every_texel_of_rows_of_any_width() {
         );
     }
 }
+
+/// The published orders' density is the source of the published multiple scattering: along each
+/// texel's ray, ∫₀ᵈ T(0, t) J≥2(t) dt of `multiple_density` (400 midpoint steps, the table's
+/// transmittance) gives `multiple` at the ray's start (Bruneton 2017, eq. 7 summed over the
+/// orders). Rays up, level-ish and down, from the ground to 30 km, the sun at 60°, the default
+/// scene's table sizes (at the small test sizes, 16 r slices, J's interpolation in r over the
+/// upper air is 6 % off at 30 km). Measured worst: Earth with 4 orders 1.3 %; three times Earth's
+/// optical depth 1.3 % without the geometric tail and 2.9 % with it (the density's tail takes
+/// the radiance's ratio of its texel, J_N · tail / Δ_N, which the density's own orders only
+/// approximately follow). The tail adds more than the bound there, so a density without its tail
+/// would fail.
+#[test]
+fn the_orders_density_integrates_to_the_multiple_scattering_table() {
+    use skylut::lut::mapping::ScatteringCoordinates;
+    let Some(context) = context() else { return };
+    let thick =
+        common::with_zenith_optical_depth(earth(), 3.0 * common::zenith_optical_depth(&earth()));
+    let untailed = BakeSettings {
+        scattering_orders: 4,
+        orders_tolerance: None,
+        geometric_tail: false,
+        ..BakeSettings::from_scene(&skylut::scene::Scene::default_scene())
+    };
+    let tailed = BakeSettings {
+        geometric_tail: true,
+        ..untailed.clone()
+    };
+    let baked = |atmosphere: &skylut::atmosphere::Atmosphere, settings: &BakeSettings| {
+        let mut baker = Baker::new(&context).unwrap();
+        baker.bake(&context, atmosphere, settings).unwrap();
+        LutData::read_back(&context, &baker, atmosphere).unwrap()
+    };
+    // The test's rays: (r, μ, μs, ν, meets the ground), the view 90° in azimuth from the sun.
+    let mu_s: f64 = 0.5;
+    let bottom = earth().bottom_radius_m / 1000.0;
+    let mut rays = Vec::new();
+    for altitude_km in [0.0, 2.0, 10.0, 30.0] {
+        for mu in [1.0f64, 0.6, 0.2, 0.05, -0.3, -0.7] {
+            if altitude_km > 0.0 || mu > 0.0 {
+                rays.push((bottom + altitude_km, mu, mu * mu_s));
+            }
+        }
+    }
+    let at = |r: f64, mu: f64, mu_s: f64, nu: f64, ground: bool| ScatteringCoordinates {
+        r,
+        mu: mu.clamp(-1.0, 1.0),
+        mu_s: mu_s.clamp(-1.0, 1.0),
+        nu,
+        intersects_ground: ground,
+    };
+    // Per ray and channel, the multiple table at the start and ∫ T J≥2 along the ray.
+    let integrals = |tables: &LutData| -> Vec<([f64; 4], [f64; 4])> {
+        let mapping = tables.mapping;
+        rays.iter()
+            .map(|&(r, mu, nu)| {
+                let ground = mapping.ray_intersects_ground(r, mu);
+                let steps = 400;
+                let dt = mapping.distance_to_nearest_boundary(r, mu, ground) / steps as f64;
+                let mut integral = [0.0f64; 4];
+                for step in 0..steps {
+                    let t = (step as f64 + 0.5) * dt;
+                    let r_t = mapping.clamp_radius((t * t + 2.0 * r * mu * t + r * r).sqrt());
+                    let density = tables.sample_scattering(
+                        &tables.multiple_density,
+                        at(
+                            r_t,
+                            (r * mu + t) / r_t,
+                            (r * mu_s + t * nu) / r_t,
+                            nu,
+                            ground,
+                        ),
+                    );
+                    let transmittance = tables.transmittance_along(r, mu, t, ground);
+                    for channel in 0..3 {
+                        integral[channel] += transmittance[channel] * density[channel] * dt;
+                    }
+                }
+                let table = tables.sample_scattering(&tables.multiple, at(r, mu, mu_s, nu, ground));
+                (table, integral)
+            })
+            .collect()
+    };
+    let worst_of = |pairs: &[([f64; 4], [f64; 4])]| {
+        pairs
+            .iter()
+            .flat_map(|(table, integral)| {
+                (0..3).map(move |channel| {
+                    assert!(table[channel] > 0.0);
+                    (integral[channel] / table[channel] - 1.0).abs()
+                })
+            })
+            .fold(0.0f64, f64::max)
+    };
+    let earth_tables = baked(&earth(), &untailed);
+    let thick_tables = baked(&thick, &untailed);
+    let thick_tailed = baked(&thick, &tailed);
+    for tables in [&earth_tables, &thick_tables, &thick_tailed] {
+        assert!(
+            !tables.multiple_density.is_empty(),
+            "the density is published"
+        );
+    }
+    let thick_pairs = integrals(&thick_tables);
+    let tailed_pairs = integrals(&thick_tailed);
+    let (earth_worst, thick_worst, tailed_worst) = (
+        worst_of(&integrals(&earth_tables)),
+        worst_of(&thick_pairs),
+        worst_of(&tailed_pairs),
+    );
+    // What the tail adds to the multiple table at these rays.
+    let tail_share = thick_pairs
+        .iter()
+        .zip(&tailed_pairs)
+        .flat_map(|((without, _), (with, _))| (0..3).map(move |c| with[c] / without[c] - 1.0))
+        .fold(0.0f64, f64::max);
+    println!(
+        "∫ T J≥2 against the multiple table over {} rays, worst: Earth {:.2} %, 3× depth {:.2} %, \
+         3× depth with the tail {:.2} % (the tail adds up to {:.1} %)",
+        rays.len(),
+        100.0 * earth_worst,
+        100.0 * thick_worst,
+        100.0 * tailed_worst,
+        100.0 * tail_share
+    );
+    assert!(earth_worst < 0.02, "{earth_worst}");
+    assert!(thick_worst < 0.02, "{thick_worst}");
+    assert!(tailed_worst < 0.04, "{tailed_worst}");
+    assert!(tail_share > 0.04, "the tail is visible here: {tail_share}");
+}
