@@ -55,3 +55,52 @@ pub fn line_of_field(text: &str, field: &str) -> Option<usize> {
     }
     found.map(|offset| line_and_column(text, offset).0)
 }
+
+/// The field (`render.tonemap`, `atmosphere.constituents[1].phase`) whose value spans byte
+/// `offset` of `text`, the deepest one; `None` where no value does (the text is no TOML there,
+/// or the offset is in a key). For the messages of values the scene's types refuse, which the
+/// TOML parser places but does not name. Every table is searched: a table written under a
+/// header does not span its keys.
+pub fn field_at(text: &str, offset: usize) -> Option<String> {
+    let document = DeTable::parse(text).ok()?;
+    field_in(document.get_ref(), offset, "")
+}
+
+fn field_in(table: &DeTable, offset: usize, prefix: &str) -> Option<String> {
+    for (key, value) in table.iter() {
+        let path = if prefix.is_empty() {
+            key.get_ref().to_string()
+        } else {
+            format!("{prefix}.{}", key.get_ref())
+        };
+        if let Some(found) = field_of_value(value.get_ref(), value.span(), offset, &path) {
+            return Some(found);
+        }
+    }
+    None
+}
+
+fn field_of_value(
+    value: &DeValue,
+    span: std::ops::Range<usize>,
+    offset: usize,
+    path: &str,
+) -> Option<String> {
+    if let Some(inner) = value.as_table() {
+        return field_in(inner, offset, path);
+    }
+    if let Some(array) = value.as_array() {
+        for (index, element) in array.iter().enumerate() {
+            let found = field_of_value(
+                element.get_ref(),
+                element.span(),
+                offset,
+                &format!("{path}[{index}]"),
+            );
+            if found.is_some() {
+                return found;
+            }
+        }
+    }
+    span.contains(&offset).then(|| path.to_string())
+}

@@ -600,15 +600,21 @@ impl Scene {
     /// Parses and validates scene text; `file_name` is used in messages.
     pub fn parse(text: &str, file_name: &str) -> Result<Scene, SceneError> {
         let file: SceneFile = toml::from_str(text).map_err(|error| {
-            let (line, column) = error
-                .span()
-                .map(|span| locate::line_and_column(text, span.start))
+            let start = error.span().map(|span| span.start);
+            let (line, column) = start
+                .map(|start| locate::line_and_column(text, start))
                 .unwrap_or((1, 1));
+            let message = error.message().trim();
+            // A value the scene's types refuse is named by its field.
+            let message = match start.and_then(|start| locate::field_at(text, start)) {
+                Some(field) => format!("{field}: {message}"),
+                None => message.to_owned(),
+            };
             SceneError::Syntax {
                 file: file_name.to_owned(),
                 line,
                 column,
-                message: error.message().trim().to_owned(),
+                message,
             }
         })?;
         Scene::resolve(file).map_err(|error| SceneError::Invalid {

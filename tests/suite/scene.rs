@@ -111,6 +111,26 @@ fn unknown_keys_are_errors_naming_the_key_and_line() {
     assert!(message.contains("brightness"), "{message}");
 }
 
+/// A value the scene's types refuse (an unknown choice, a wrong type) is named by its field,
+/// nested tables and arrays included, with its line and column.
+#[test]
+fn refused_values_name_their_field() {
+    for (text, expected) in [
+        (
+            "[render]\naerial_perspective = \"froxels\"\n",
+            ":2:22: render.aerial_perspective: unknown variant `froxels`, expected `march` or `table-ends`",
+        ),
+        ("[render]\nwidth = \"big\"\n", ":2:9: render.width: invalid type"),
+        (
+            "[[atmosphere.constituents]]\nname = \"a\"\nphase = { kind = \"hg\", g = \"x\" }\n",
+            ":3:28: atmosphere.constituents[0].phase.g: invalid type",
+        ),
+    ] {
+        let message = Scene::parse(text, "scene.toml").unwrap_err().to_string();
+        assert!(message.starts_with("scene.toml") && message.contains(expected), "{message}");
+    }
+}
+
 #[test]
 fn out_of_range_values_name_the_field_and_its_line() {
     let error = load_invalid("negative-radius.toml");
