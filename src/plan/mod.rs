@@ -13,9 +13,10 @@
 //! disc, limb darkening, aerial perspective, the grid and light shafts), so an effect that is
 //! off has no instructions in it; a table stored as f16 is published as an rgba16float
 //! texture; a table whose effect is off (single Mie without a Mie-like scatterer or with Mie in
-//! alpha, multiple scattering and ground irradiance without orders) is a one-texel
-//! placeholder, left out of the exported set (`bake::StoredTables`); Hillaire's Ψ is baked only
-//! when the scene asks for it (`bake.multiple_scattering_transfer`).
+//! alpha, multiple scattering and ground irradiance without orders, the orders' density without
+//! aerial perspective marched) is a one-texel placeholder, left out of the exported set
+//! (`bake::StoredTables`); Hillaire's Ψ is baked only when the scene asks for it
+//! (`bake.multiple_scattering_transfer`).
 
 use crate::bake::tables::{self, TableRole};
 use crate::bake::BakeSettings;
