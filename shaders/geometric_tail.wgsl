@@ -9,7 +9,7 @@
 // Group 2 binds order N's delta tables; group 3 order N − 1's and the two sums. One invocation
 // per texel of the 3D-packed 4D table (x = ν·μs, y = μ, z = r) and of the irradiance table
 // (x = μs, y = r, at z = 0): the dispatch covers the larger of each.
-// #import common/lut_tables.wgsl
+// #import common/thick_quadrature.wgsl
 
 @group(3) @binding(0) var delta_multiple_previous: texture_3d<f32>;
 @group(3) @binding(1) var delta_irradiance_previous: texture_2d<f32>;
@@ -43,7 +43,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         multiple_accumulated[index] += tail;
         if (!table_absent(ABSENT_MULTIPLE_DENSITY)) {
             // tail = Δ_N q / (1 − q), so the density's is J_N · tail / Δ_N.
-            let density = textureLoad(density_table, id, 0);
+            let altitude = scattering_texel_coordinates(id).r - atmosphere.bottom_radius_km;
+            let density = density_of_stored(textureLoad(density_table, id, 0), altitude);
             density_accumulated[index] += select(Spectrum4(0.0), density * tail / max(last_order, Spectrum4(1e-30)), last_order > Spectrum4(0.0));
         }
     }

@@ -1,7 +1,8 @@
 // Pass: radiance of scattering order n = lut.scattering_order ≥ 2 for every texel of the 4D table
 // (Bruneton 2017, ComputeMultipleScattering): ∫ T(x, x_i) J_n(x_i) ds of the scattering density
-// along the ray, by Simpson's rule, or its exponential form where steps are optically thick
-// (EXPONENTIAL_QUADRATURE; common/atmosphere.wgsl), over lut.scattering_samples steps (rounded up to even). Writes
+// along the ray, by Simpson's rule, or in optical depth where steps are thick or cross a thin
+// layer (EXPONENTIAL_QUADRATURE; common/thick_quadrature.wgsl), over lut.scattering_samples steps
+// (rounded up to even). Writes
 // the delta table (the radiance of this order, for the next density) and adds it to the sum of
 // the orders. Bruneton 2017 adds it, divided by the Rayleigh phase function, to the
 // single-scattering table instead; that breaks where the ν of neighbouring texels is clamped
@@ -23,8 +24,7 @@
 // single scattering (lavapipe reads it one lane at a time: 1.41 against 1.10 s at the default
 // sizes, docs/bench/speed/scattering-passes.md). workgroup_id: x = texel block, y = μ,
 // z = r slice.
-// #import common/lut_tables.wgsl
-// #import common/scattering_variant.wgsl
+// #import common/thick_quadrature.wgsl
 
 @group(3) @binding(0) var delta_multiple_out: texture_storage_3d<rgba32float, write>;
 @group(3) @binding(1) var<storage, read_write> multiple_accumulated: array<vec4<f32>>;
@@ -67,28 +67,50 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
     var radiance: array<Spectrum4, TEXELS_PER_INVOCATION>;
-    var quadrature = RayQuadrature(Spectrum4(0.0), Spectrum4(0.0), Spectrum4(0.0));
-    for (var i = 0u; i <= steps; i++) {
+    if (EXPONENTIAL_QUADRATURE) {
+        // The rule in optical depth (common/thick_quadrature.wgsl), node by node: each step
+        // from the node before (its optical depth from x and its stored density J / σ_ext per
+        // texel) to this one, steps where the extinction changes fast cut into sub-steps.
+        var depth_before = Spectrum4(0.0);
+        var extinction_before = density_extinction_at(c.r - atmosphere.bottom_radius_km);
+        var density_before: array<Spectrum4, TEXELS_PER_INVOCATION>;
+        let u_mu_r_start = scattering_u_mu_r(c.r, c.mu, c.intersects_ground);
+        for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+            density_before[j] = texel_density(slices[j], coordinates[j].mu_s, u_mu_r_start);
+        }
+        for (var k = 0u; k < steps; k++) {
+            let sub_steps = ray_sub_steps(c.r, c.mu, f32(k) * dx, dx);
+            let h = dx / f32(sub_steps);
+            for (var m = 1u; m <= sub_steps; m++) {
+                let d_i = (f32(k) + f32(m) / f32(sub_steps)) * dx;
+                let r_i = radius_along(c.r, c.mu, d_i);
+                let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
+                let depth = optical_depth_along(c.r, c.mu, d_i, c.intersects_ground);
+                let extinction = density_extinction_at(r_i - atmosphere.bottom_radius_km);
+                let w = optical_step_weights(step_optical_depth(extinction_before, extinction, h), depth_before, depth);
+                let u_mu_r = scattering_u_mu_r(r_i, mu_i, c.intersects_ground);
+                for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+                    let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
+                    let density = texel_density(slices[j], mu_s_i, u_mu_r);
+                    radiance[j] += w[0] * density_before[j] + w[1] * density;
+                    density_before[j] = density;
+                }
+                depth_before = depth;
+                extinction_before = extinction;
+            }
+        }
+    }
+    for (var i = 0u; i <= steps && !EXPONENTIAL_QUADRATURE; i++) {
         // What the texels share at sample i: its distance d_i, radius r_i and view cosine μ_i,
         // T(x, x_i) times the rule's weight, and the sample's table coordinates (u_μ, u_r).
         let d_i = f32(i) * dx;
-        let r_i = clamp_radius(sqrt(max(d_i * d_i + 2.0 * c.r * c.mu * d_i + c.r * c.r, 0.0)));
+        let r_i = radius_along(c.r, c.mu, d_i);
         let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
-        var view_weight: Spectrum4;
-        if (EXPONENTIAL_QUADRATURE) {
-            view_weight = ray_sample_weight(&quadrature, c.r, c.mu, c.intersects_ground, i, steps, dx);
-        } else {
-            view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
-        }
+        let view_weight = transmittance_along(c.r, c.mu, d_i, c.intersects_ground) * (simpson_weight(i, steps) * dx);
         let u_mu_r = scattering_u_mu_r(r_i, mu_i, c.intersects_ground);
         for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
             let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
-            let uvwz = vec4<f32>(slices[j].u_nu, scattering_u_mu_s(mu_s_i), u_mu_r);
-            var density = scattering_slice(TABLE_DENSITY, slices[j].first, uvwz);
-            if (slices[j].weight > 0.0) {
-                density = mix(density, scattering_slice(TABLE_DENSITY, slices[j].second, uvwz), slices[j].weight);
-            }
-            radiance[j] += density * view_weight;
+            radiance[j] += texel_density(slices[j], mu_s_i, u_mu_r) * view_weight;
         }
     }
     let first_order = lut.scattering_order == 2u;
@@ -120,6 +142,16 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups
         order_sums[2u * workgroup] = order_sum;
         order_sums[2u * workgroup + 1u] = single_sum;
     }
+}
+
+// The density table at a sample of a texel's ray: its ν slices, the sample's μs and (u_μ, u_r).
+fn texel_density(slices: TexelSlices, mu_s: Number, u_mu_r: vec2<f32>) -> Spectrum4 {
+    let uvwz = vec4<f32>(slices.u_nu, scattering_u_mu_s(mu_s), u_mu_r);
+    var density = scattering_slice(TABLE_DENSITY, slices.first, uvwz);
+    if (slices.weight > 0.0) {
+        density = mix(density, scattering_slice(TABLE_DENSITY, slices.second, uvwz), slices.weight);
+    }
+    return density;
 }
 
 // Single-scattering radiance of a texel of the 4D table whose view–sun cosine is ν, per unit

@@ -17,7 +17,7 @@
 // at the same time; each invocation sums its NU_PER_INVOCATION texels (one μ, consecutive ν)
 // off each radiance it loads. workgroup_id: x = μ block + (μ blocks) · ν chunk, y = μs, z = r
 // slice of the step (from lut.r_slice_offset).
-// #import common/lut_tables.wgsl
+// #import common/thick_quadrature.wgsl
 // #import common/density_grid.wgsl
 
 @group(3) @binding(0) var density_out: texture_storage_3d<rgba32float, write>;
@@ -131,7 +131,7 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let accumulate = !table_absent(ABSENT_MULTIPLE_DENSITY);
     for (var k = 0u; k < NU_PER_INVOCATION; k++) {
         if (nu_first + k < size.x) {
-            textureStore(density_out, texels[k], density[k]);
+            textureStore(density_out, texels[k], stored_density(density[k], altitude));
             if (accumulate) {
                 density_accumulated[scattering_index(texels[k])] += density[k];
             }

@@ -2,14 +2,15 @@
 // per unit solar irradiance and without the render-time phase functions:
 //   table A = ∫ T(x, x_i) T_sun(x_i) Σ_{c in A} β_s,c d_c(x_i) P_c(ν)/P_Rayleigh(ν) ds
 //   table B = the same for the constituents of table B, relative to phase B,
-// by Simpson's rule, or its exponential form where steps are optically thick
-// (EXPONENTIAL_QUADRATURE; common/atmosphere.wgsl), over lut.scattering_samples steps (rounded up to even) to the nearest
-// boundary. In the exponential form each texel integrates T(x, x_i) T_sun(x_i) as one exponential,
-// the view ray's optical depth and the sun's path's together, and only the scattering
-// coefficients as a parabola: in a thick medium under a low sun the sun's light falls by e^{12}
-// from one sample to the next (τ = 50 in 10 km, 50 steps, μs = 0.08), and as part of the
-// parabola's source it reflected up to 3.4 times the light the slab received. A pair of steps the
-// planet's shadow crosses keeps the view ray's weights with the sun's light as the source. Writes both tables; the publish pass makes the final scattering table of them (A in
+// by Simpson's rule, or in optical depth where steps are thick or cross a thin layer
+// (EXPONENTIAL_QUADRATURE; common/thick_quadrature.wgsl), over lut.scattering_samples steps
+// (rounded up to even) to the nearest boundary. In optical depth each texel integrates
+// T(x, x_i) T_sun(x_i) as one exponential, the view ray's optical depth and the sun's path's
+// together, and only the scattering per unit extinction as the linear source: in a thick medium
+// under a low sun the sun's light falls by e^{12} from one sample to the next (τ = 50 in 10 km,
+// 50 steps, μs = 0.08), and as part of a parabola's source it reflected up to 3.4 times the
+// light the slab received. A step the planet's shadow crosses keeps the view ray's exponent
+// with the sun's light as the source. Writes both tables; the publish pass makes the final scattering table of them (A in
 // rgb, and in alpha B's first channel when lut.mie_in_alpha is 1, else A's fourth channel).
 //
 // Every texel of one (μ, r) shares its view ray: the samples' radii, the transmittance from the
@@ -22,9 +23,8 @@
 // slower than each invocation evaluating it again (1.22 against 0.89 s at the default sizes,
 // docs/bench/speed/scattering-passes.md).
 // workgroup_id: x = texel block, y = μ, z = r slice.
-// #import common/lut_tables.wgsl
+// #import common/thick_quadrature.wgsl
 // #import common/scattering_of_atmosphere.wgsl
-// #import common/scattering_variant.wgsl
 
 @group(3) @binding(0) var single_a_out: texture_storage_3d<rgba32float, write>;
 @group(3) @binding(1) var single_b_out: texture_storage_3d<rgba32float, write>;
@@ -51,52 +51,44 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     var sum_a: array<Spectrum4, TEXELS_PER_INVOCATION>;
     var sum_b: array<Spectrum4, TEXELS_PER_INVOCATION>;
     if (EXPONENTIAL_QUADRATURE) {
-        for (var pair = 0u; pair < steps / 2u; pair++) {
-            // What the texels share at the pair's three samples: distance, radius, the view
-            // ray's optical depth from x, the scattering coefficients.
-            var d: array<f32, 3>;
-            var r_k: array<f32, 3>;
-            var view_depth: array<Spectrum4, 3>;
-            var scattering: array<TableScattering, 3>;
-            for (var k = 0u; k < 3u; k++) {
-                d[k] = f32(2u * pair + k) * dx;
-                r_k[k] = clamp_radius(sqrt(max(d[k] * d[k] + 2.0 * c.r * c.mu * d[k] + c.r * c.r, 0.0)));
-                view_depth[k] = optical_depth_along(c.r, c.mu, d[k], c.intersects_ground);
-                scattering[k] = table_scattering_at(r_k[k] - bottom);
-            }
-            let view_pair = exponential_simpson_pair(view_depth[1] - view_depth[0], view_depth[2] - view_depth[0], dx);
-            let view_start = exp(-view_depth[0]);
-            for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
-                var sun_depth: array<Spectrum4, 3>;
-                var sun: array<Spectrum4, 3>;
-                var source_a: array<Spectrum4, 3>;
-                var source_b: array<Spectrum4, 3>;
-                var lit = true;
-                for (var k = 0u; k < 3u; k++) {
-                    let mu_s_k = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d[k] * coordinates[j].nu, r_k[k], 1.0));
-                    let hidden = ray_intersects_ground(r_k[k], mu_s_k);
-                    lit = lit && !hidden;
-                    sun_depth[k] = table_optical_depth_to_top(r_k[k], mu_s_k);
-                    sun[k] = select(exp(-sun_depth[k]), Spectrum4(0.0), hidden);
-                    source_a[k] = scattering[k].a;
-                    source_b[k] = scattering[k].b;
-                    if (WITH_PHASE_RATIOS) {
-                        let ratios = phase_ratio_scattering_at(r_k[k] - bottom, coordinates[j].nu);
-                        source_a[k] += ratios.a;
-                        source_b[k] += ratios.b;
+        // The rule in optical depth (common/thick_quadrature.wgsl), node by node: the view ray's
+        // optical depth from x as the variable, the sun's path's added in the exponent per
+        // texel, and the scattering per unit extinction as the linear source; a step with an
+        // end in the planet's shadow keeps the view ray's exponent with the sun's light in the
+        // source. Steps where the extinction changes fast are cut into sub-steps. `before`
+        // holds the node before.
+        var view_before = Spectrum4(0.0);
+        var extinction_before = density_extinction_at(c.r - bottom);
+        var before: array<SunlitSample, TEXELS_PER_INVOCATION>;
+        for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+            before[j] = sunlit_sample(c.r, coordinates[j].mu_s, coordinates[j].nu, extinction_before);
+        }
+        for (var k = 0u; k < steps; k++) {
+            let sub_steps = ray_sub_steps(c.r, c.mu, f32(k) * dx, dx);
+            let h = dx / f32(sub_steps);
+            for (var m = 1u; m <= sub_steps; m++) {
+                let d_i = (f32(k) + f32(m) / f32(sub_steps)) * dx;
+                let r_i = radius_along(c.r, c.mu, d_i);
+                let view_depth = optical_depth_along(c.r, c.mu, d_i, c.intersects_ground);
+                let extinction = density_extinction_at(r_i - bottom);
+                let step = step_optical_depth(extinction_before, extinction, h);
+                for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+                    let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
+                    let node = sunlit_sample(r_i, mu_s_i, coordinates[j].nu, extinction);
+                    let start = before[j];
+                    if (!start.hidden && !node.hidden) {
+                        let w = optical_step_weights(step, view_before + start.sun_depth, view_depth + node.sun_depth);
+                        sum_a[j] += w[0] * start.source_a + w[1] * node.source_a;
+                        sum_b[j] += w[0] * start.source_b + w[1] * node.source_b;
+                    } else {
+                        let w = optical_step_weights(step, view_before, view_depth);
+                        sum_a[j] += w[0] * start.light * start.source_a + w[1] * node.light * node.source_a;
+                        sum_b[j] += w[0] * start.light * start.source_b + w[1] * node.light * node.source_b;
                     }
+                    before[j] = node;
                 }
-                if (lit) {
-                    let w = exponential_simpson_depths(view_depth[0] + sun_depth[0], view_depth[1] + sun_depth[1], view_depth[2] + sun_depth[2], dx);
-                    sum_a[j] += w[0] * source_a[0] + w[1] * source_a[1] + w[2] * source_a[2];
-                    sum_b[j] += w[0] * source_b[0] + w[1] * source_b[1] + w[2] * source_b[2];
-                } else {
-                    for (var k = 0u; k < 3u; k++) {
-                        let light = view_start * view_pair[k] * sun[k];
-                        sum_a[j] += light * source_a[k];
-                        sum_b[j] += light * source_b[k];
-                    }
-                }
+                view_before = view_depth;
+                extinction_before = extinction;
             }
         }
     }
@@ -138,6 +130,35 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
             textureStore(single_b_out, texels[j], sum_b[j]);
         }
     }
+}
+
+// What the exponential rule keeps of one texel's sample for the step after it: the sun's path's
+// optical depth, the sun's light (zero in the planet's shadow), whether the planet hides the
+// sun, and the scattering per unit extinction of tables A and B (with the phase ratios).
+struct SunlitSample {
+    sun_depth: Spectrum4,
+    light: Spectrum4,
+    hidden: bool,
+    source_a: Spectrum4,
+    source_b: Spectrum4,
+}
+
+// A texel's node at radius r where the sun's zenith cosine is μs, for a view–sun cosine ν, where
+// the extinction coefficient is `extinction` (density_extinction_at).
+fn sunlit_sample(r: Length, mu_s: Number, nu: Number, extinction: Spectrum4) -> SunlitSample {
+    let altitude = r - atmosphere.bottom_radius_km;
+    let scattering = table_scattering_at(altitude);
+    var node = SunlitSample(table_optical_depth_to_top(r, mu_s), Spectrum4(0.0), ray_intersects_ground(r, mu_s), scattering.a, scattering.b);
+    node.light = select(exp(-node.sun_depth), Spectrum4(0.0), node.hidden);
+    if (WITH_PHASE_RATIOS) {
+        let ratios = phase_ratio_scattering_at(altitude, nu);
+        node.source_a += ratios.a;
+        node.source_b += ratios.b;
+    }
+    let per_extinction = 1.0 / extinction;
+    node.source_a *= per_extinction;
+    node.source_b *= per_extinction;
+    return node;
 }
 
 // The scattering coefficients (per km) at altitude_km of the constituents whose phase is not

@@ -126,32 +126,18 @@ fn simpson_weight(i: u32, steps: u32) -> f32 {
     return select(2.0 / 3.0, 4.0 / 3.0, (i & 1u) == 1u);
 }
 
-// Exponential Simpson's rule: the weights of one pair of steps [0, 2h] of a ray integral
-// ∫ T(s) q(s) ds, where T = exp(−τ(s)) is the transmittance from the pair's start and q a smooth
-// source (the sun's light times the scattering coefficients, or the scattering density).
-// Simpson's rule takes T·q for a parabola over the pair. Where a step is optically thick (a thick
-// medium, or any near-horizontal ray of a thin shell: 223 optical depths along a horizontal ray
-// at the top of a τ = 5, 10 km slab on a 10⁴ km planet, 4.5 a step of 50), T falls by orders of
-// magnitude within the step and Simpson's first weight, h/3, stands for ∫ e^{−τ} ds = 1/β_ext:
-// the radiance comes out τ_step/3 times too large (1.5 times at 4.5 a step), and each order of
-// scattering inherits the excess and multiplies it (docs/bake.md, "Thick atmospheres"). Here T
-// is integrated exactly as an exponential within each step, through its samples (optical depths
-// a₁ over the first step, a₂ over the second), and q as the parabola through its three samples
-// (product integration): with t = s/h ∈ [0, 2] and ℓ_k the parabola's Lagrange basis,
-//   ∫₀^{2h} T q ds ≈ h Σ_k W_k q_k,   W_k = ∫₀¹ e^{−a₁ t} ℓ_k(t) dt + e^{−a₁} ∫₀¹ e^{−a₂ u} ℓ_k(1 + u) du,
-//   ℓ₀ = (t − 1)(t − 2)/2, ℓ₁ = t(2 − t), ℓ₂ = t(t − 1)/2,
-// each a combination of the moments I_n(a) = ∫₀¹ tⁿ e^{−a t} dt (exponential_moments). At
-// a₁ = a₂ = 0 the weights are Simpson's 1/3, 4/3, 1/3: on a thin medium it is Simpson's rule, of
-// the same order; on a thick one it is exact for a source constant over the pair, whatever the
-// density does between the steps. (An earlier form fitted one exponential through the pair's ends
-// and corrected the middle sample by e^{a − τ₁}: where the density sits at the pair's end, a fog
-// seen from above, that factor reached e^{50} and the radiance 10¹¹ times the answer.) A weight
-// can turn negative (ℓ₂ on the first step, ℓ₀ on the second): its deficit goes to W₁, which keeps
-// ∫ T exact and every weight positive, so a non-negative source never sums to a negative
-// radiance. The depths may fall along the pair (the sun's path shortening faster than the view
-// ray lengthens, in single scattering): each step is then taken from its end (step_moments),
-// so that no factor of the weights exceeds 1 (taken from its start, e^{+τ} overflowed f32 in a
-// fog and 0 × ∞ left NaN in single scattering).
+// The moments of an exponential over one step of a ray integral, for the rule in optical depth
+// (optical_step_weights, below; common/thick_quadrature.wgsl). Where a step is optically thick
+// (a thick medium, or any near-horizontal ray of a thin shell: 223 optical depths along a
+// horizontal ray at the top of a τ = 5, 10 km slab on a 10⁴ km planet, 4.5 a step of 50), T
+// falls by orders of magnitude within the step and Simpson's first weight, h/3, stands for
+// ∫ e^{−τ} ds = 1/β_ext: the radiance came out τ_step/3 times too large, and each order of
+// scattering inherited the excess and multiplied it (docs/bake.md, "Thick atmospheres"). So the
+// transmittance is integrated exactly as an exponential within each step, through its nodes.
+// The exponent may fall along a step (the sun's path shortening faster than the view ray
+// lengthens, in single scattering): the step is then taken from its end (step_moments), so that
+// no factor of the weights exceeds 1 (taken from its start, e^{+τ} overflowed f32 in a fog and
+// 0 × ∞ left NaN in single scattering).
 
 // I_n(a) = ∫₀¹ tⁿ e^{−a t} dt for n = 0, 1, 2, per channel: I₀ = (1 − e^{−a})/a,
 // I₁ = (1 − (1 + a) e^{−a})/a², I₂ = (2 − (a² + 2a + 2) e^{−a})/a³; below |a| = 1/2 these cancel in
@@ -188,27 +174,17 @@ fn step_moments(p: Spectrum4, q: Spectrum4) -> array<Spectrum4, 3> {
     return array<Spectrum4, 3>(base * moments[0], base * select(moments[1], reversed_1, falling), base * select(moments[2], reversed_2, falling));
 }
 
-// The weights, in km, of the three samples of one pair of steps of length h_km whose optical
-// depths (from wherever the transmittance is 1) are depth_start, depth_middle and depth_end:
-// ∫ T q ds ≈ Σ_k weights[k] q_k (the rule above), the transmittance e^{−depth} included.
-fn exponential_simpson_depths(depth_start: Spectrum4, depth_middle: Spectrum4, depth_end: Spectrum4, h_km: Length) -> array<Spectrum4, 3> {
-    let first = step_moments(depth_start, depth_middle);
-    let second = step_moments(depth_middle, depth_end);
-    let w0 = 0.5 * (first[2] - 3.0 * first[1] + 2.0 * first[0]) + 0.5 * (second[2] - second[1]);
-    let w1 = (2.0 * first[1] - first[2]) + (second[0] - second[2]);
-    let w2 = 0.5 * (first[2] - first[1]) + 0.5 * (second[2] + second[1]);
-    // ∫ T over the pair, exactly, which the clamped weights keep.
-    let total = first[0] + second[0];
-    let kept_0 = max(w0, Spectrum4(0.0));
-    let kept_2 = max(w2, Spectrum4(0.0));
-    let kept_1 = max(total - kept_0 - kept_2, Spectrum4(0.0));
-    return array<Spectrum4, 3>(h_km * kept_0, h_km * kept_1, h_km * kept_2);
-}
-
-// The weights of exponential_simpson_depths for the optical depths from the pair's start to
-// its middle and end sample (T = 1 at the start).
-fn exponential_simpson_pair(depth_middle: Spectrum4, depth_end: Spectrum4, h_km: Length) -> array<Spectrum4, 3> {
-    return exponential_simpson_depths(Spectrum4(0.0), depth_middle, depth_end, h_km);
+// The exponential rule in optical depth (common/thick_quadrature.wgsl): the weights of one step
+// of a ray integral ∫ e^{−E} f dτ over the view ray's optical depth τ, Δτ = view_depth_step ≥ 0
+// over the step, where the exponent E runs linearly from exponent_start to exponent_end (the
+// view ray's optical depth to the step's nodes, plus the sun's path's in single scattering) and
+// the source f (light scattered per unit optical depth) linearly between its nodes:
+//   ∫ ≈ Δτ (f_a (M₀ − M₁) + f_b M₁),  M_n = ∫₀¹ tⁿ e^{−(E_a + (E_b − E_a) t)} dt (step_moments).
+// Exact for a source constant over the step, whatever the extinction does within it; both
+// weights are positive. Returns the weights of f_a and f_b.
+fn optical_step_weights(view_depth_step: Spectrum4, exponent_start: Spectrum4, exponent_end: Spectrum4) -> array<Spectrum4, 2> {
+    let moments = step_moments(exponent_start, exponent_end);
+    return array<Spectrum4, 2>(view_depth_step * (moments[0] - moments[1]), view_depth_step * moments[1]);
 }
 
 // ∫₀^Δt e^{−σ_t s} ds = (1 − e^{−σ_t Δt}) / σ_t for a step of length dt_km through a medium of

@@ -57,39 +57,6 @@ fn transmittance_along(r: Length, mu: Number, d: Length, intersects_ground: bool
     return exp(-optical_depth_along(r, mu, d, intersects_ground));
 }
 
-// The weight of each sample of a ray integral ∫ T(x, x_i) q(x_i) ds from (r, μ) to its nearest
-// boundary, sampled every dx over `steps` steps (even), by the exponential Simpson's rule of
-// common/atmosphere.wgsl: sample i's weight, in km, with the transmittance to it folded in.
-// Samples are asked for in order i = 0, 1, …, steps, the state starting at zero (the optical
-// depth at i = 0 is 0); at each even i the pair (i, i + 1, i + 2) is weighed from the optical
-// depths to its samples, one table lookup a sample as Simpson's rule times T took. A weight
-// depends on the ray alone, so every texel of the ray shares it.
-struct RayQuadrature {
-    // Optical depth to sample i (even), where the next pair starts.
-    depth: Spectrum4,
-    // The pair's weight of its middle sample, and of its end (the next pair's start).
-    middle: Spectrum4,
-    end: Spectrum4,
-}
-
-fn ray_sample_weight(state: ptr<function, RayQuadrature>, r: Length, mu: Number, intersects_ground: bool, i: u32, steps: u32, dx: Length) -> Spectrum4 {
-    if ((i & 1u) == 1u) {
-        return (*state).middle;
-    }
-    var weight = (*state).end;
-    if (i < steps) {
-        let depth_middle = optical_depth_along(r, mu, f32(i + 1u) * dx, intersects_ground);
-        let depth_end = optical_depth_along(r, mu, f32(i + 2u) * dx, intersects_ground);
-        let pair = exponential_simpson_pair(depth_middle - (*state).depth, depth_end - (*state).depth, dx);
-        let start_transmittance = exp(-(*state).depth);
-        weight += start_transmittance * pair[0];
-        (*state).middle = start_transmittance * pair[1];
-        (*state).end = start_transmittance * pair[2];
-        (*state).depth = depth_end;
-    }
-    return weight;
-}
-
 // Transmittance to a point sun at zenith cosine μs: zero where the planet hides it (the f64
 // reference makes the same choice).
 fn transmittance_to_sun(r: Length, mu_s: Number) -> Spectrum4 {

@@ -11,9 +11,10 @@
 //   WITH_PHASE_RATIOS: whether some scattering constituent's phase is not its table's, so that
 //     single scattering needs its ratio at each texel's ν (`AtmosphereGpu::has_phase_ratios`;
 //     none in the presets). Compiled in but skipped, that loop slowed every bake's pass by half.
-//   EXPONENTIAL_QUADRATURE: whether the view rays are integrated by the exponential Simpson's
-//     rule (common/atmosphere.wgsl), for atmospheres with optically thick steps, or by
-//     Simpson's (`BakeSettings::exponential_quadrature_for`).
+//   EXPONENTIAL_QUADRATURE: whether the view rays are integrated in optical depth, with
+//     sub-steps across thin layers (common/thick_quadrature.wgsl), for atmospheres with
+//     optically thick steps or layers thin against them, or by Simpson's rule
+//     (`BakeSettings::exponential_quadrature_for`); the density passes store J as it says.
 const INVOCATIONS: u32 = 64u;
 const TEXELS_PER_INVOCATION: u32 = 4u;
 const WITH_PHASE_RATIOS: bool = true;

@@ -191,10 +191,14 @@ pub fn table_limits(atmosphere: &Atmosphere, settings: &BakeSettings) -> Vec<Tab
 /// (`BakeSettings::exponential_quadrature_for`), as the plan says it.
 pub fn quadrature(atmosphere: &Atmosphere, settings: &BakeSettings) -> String {
     let step = settings.largest_step_optical_depth(atmosphere);
+    let change = settings.largest_step_extinction_change(atmosphere);
     let limit = super::EXPONENTIAL_QUADRATURE_STEP_DEPTH;
+    let change_limit = super::EXPONENTIAL_QUADRATURE_LOG_CHANGE;
+    let samples = settings.scattering_samples;
+    let measured = format!("the thickest of the view rays' {samples} steps is {step:.3} optical depths (limit {limit}), and the extinction changes by at most e^{change:.2} over a vertical step (limit e^{change_limit})");
     if settings.exponential_quadrature_for(atmosphere) {
-        format!("the exponential Simpson's rule: the thickest of the view rays' {} steps is {step:.3} optical depths, over {limit}, where Simpson's rule overestimates the light and the orders amplify it", settings.scattering_samples)
+        format!("in optical depth, with sub-steps across thin layers: {measured}; Simpson's rule overestimates such steps' light and the orders amplify it")
     } else {
-        format!("Simpson's rule: the thickest of the view rays' {} steps is {step:.3} optical depths, at most {limit}", settings.scattering_samples)
+        format!("Simpson's rule: {measured}")
     }
 }

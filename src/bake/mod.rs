@@ -59,4 +59,7 @@ use graph::{node_keys, producer, publish_key, published_index, source_node, Bake
 pub use graph::{Node, OmittedTable, OrderPart, Step, StoredTables};
 pub use schedule::{first_bake_steps, planned_passes, StepReason};
 use schedule::{schedule, ScheduleState};
-pub use settings::{BakeSettings, TablePrecisions, EXPONENTIAL_QUADRATURE_STEP_DEPTH};
+pub use settings::{
+    BakeSettings, TablePrecisions, EXPONENTIAL_QUADRATURE_LOG_CHANGE,
+    EXPONENTIAL_QUADRATURE_STEP_DEPTH,
+};

@@ -133,8 +133,8 @@ pub struct BakePipelines {
     phase_ratios: bool,
     /// How the single- and multiple-scattering passes cover a ν·μs row of the table being baked.
     row_split: RowSplit,
-    /// Whether both scattering passes integrate by the exponential Simpson's rule
-    /// (`BakeSettings::exponential_quadrature_for`).
+    /// Whether the scattering passes integrate in optical depth, with sub-steps across thin
+    /// layers (`BakeSettings::exponential_quadrature_for`; shaders/common/thick_quadrature.wgsl).
     exponential_quadrature: bool,
 }
 
@@ -210,8 +210,16 @@ impl BakePipelines {
                 self.scattering_module.clone(),
             ));
         }
-        if matches!(pass, Pass::SingleScattering | Pass::MultipleScattering) {
-            // Only the single-scattering pass has a phase ratios' loop.
+        if matches!(
+            pass,
+            Pass::SingleScattering
+                | Pass::MultipleScattering
+                | Pass::ScatteringDensity
+                | Pass::GeometricTail
+        ) {
+            // The density passes store and read the density as the rule integrates it
+            // (common/thick_quadrature.wgsl); only the single-scattering pass has a phase
+            // ratios' loop.
             let phase_ratios = self.phase_ratios && pass == Pass::SingleScattering;
             generated.push((
                 super::specialise::SCATTERING_VARIANT_FILE,

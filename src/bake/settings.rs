@@ -3,12 +3,21 @@
 
 use super::*;
 
-/// The optical depth of one quadrature step above which the scattering passes integrate by the
-/// exponential Simpson's rule ([`BakeSettings::exponential_quadrature_for`]). Simpson's rule on
-/// T = e^{−τ} over a pair of steps of this depth each is 0.04 % high (0.5 % at 1, 5.9 % at 2);
-/// the exponential rule costs the scattering passes some 30 % on lavapipe, so thinner
-/// atmospheres (the Earth's horizontal ray: about 0.2 a step of 50) keep Simpson's.
+/// The optical depth of one quadrature step above which the scattering passes integrate in
+/// optical depth ([`BakeSettings::exponential_quadrature_for`]; the rule of
+/// shaders/common/thick_quadrature.wgsl). Simpson's rule on T = e^{−τ} over a pair of steps of
+/// this depth each is 0.04 % high (0.5 % at 1, 5.9 % at 2); the rule in optical depth costs the
+/// scattering passes some 30 % on lavapipe, so thinner atmospheres (the Earth's horizontal ray:
+/// about 0.2 a step of 50) keep Simpson's.
 pub const EXPONENTIAL_QUADRATURE_STEP_DEPTH: f64 = 0.5;
+
+/// The change of ln σ_ext over one quadrature step above which the scattering passes take the
+/// rule in optical depth as well ([`BakeSettings::exponential_quadrature_for`]): a layer thin
+/// against the steps (a fog of 100 m scale height: e^{12} over a vertical step of 1.2 km), which
+/// Simpson's rule takes for a parabola and integrates several times too large, and which the
+/// rule cuts into sub-steps. The Earth's steepest step changes its aerosols' ln σ_ext by 1.0 over
+/// the default 50 steps (1.2 km of scale height).
+pub const EXPONENTIAL_QUADRATURE_LOG_CHANGE: f64 = 2.0;
 
 /// Sizes, sample counts and orders of a bake.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -198,14 +207,67 @@ impl BakeSettings {
         depth / (steps + (steps & 1)) as f64
     }
 
-    /// Whether the single- and multiple-scattering passes integrate their view rays by the
-    /// exponential Simpson's rule (`exponential_simpson_pair` in
-    /// shaders/common/atmosphere.wgsl) rather than Simpson's: where some step is optically
-    /// thicker than [`EXPONENTIAL_QUADRATURE_STEP_DEPTH`], which Simpson's rule overestimates
-    /// and the orders amplify (docs/bake.md, "Thick atmospheres"). The one place this rule is
-    /// written.
+    /// The largest change of ln σ_ext,c, the extinction coefficient of a constituent that carries
+    /// at least `LAYER_SHARE` of the extinction (shaders/common/thick_quadrature.wgsl) at either
+    /// end, in its most changing channel, between successive samples of the vertical ray from the
+    /// ground to the top over its `scattering_samples` steps: how thin the atmosphere's steepest
+    /// layer is against the steps, as the passes' sub-steps measure it (a constituent absent at
+    /// either end, as at the linear edge of a tent, does not count).
+    pub fn largest_step_extinction_change(&self, atmosphere: &Atmosphere) -> f64 {
+        static LAYER_SHARE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+        let share = *LAYER_SHARE.get_or_init(|| {
+            crate::gpu::shader::f32_constant("common/thick_quadrature.wgsl", "LAYER_SHARE")
+                .expect("the embedded shaders declare LAYER_SHARE") as f64
+        });
+        let samples = self.scattering_samples.max(2);
+        let steps = samples + (samples & 1);
+        let step_m = atmosphere.thickness_m() / steps as f64;
+        let channels = atmosphere.channel_count();
+        let extinction = |constituent: &crate::atmosphere::Constituent, altitude_m: f64| {
+            let density = constituent.profile.density_at(altitude_m);
+            (0..channels)
+                .map(|channel| {
+                    density
+                        * (constituent.scattering_per_m[channel]
+                            + constituent.absorption_per_m[channel])
+                })
+                .collect::<Vec<f64>>()
+        };
+        let mut totals = vec![vec![0.0; channels]; 2];
+        let mut largest = 0.0f64;
+        for step in 0..steps {
+            let altitudes = [step as f64 * step_m, (step + 1) as f64 * step_m];
+            for (total, &altitude) in totals.iter_mut().zip(&altitudes) {
+                crate::reference::extinction_at_altitude(atmosphere, altitude, total);
+            }
+            for constituent in &atmosphere.constituents {
+                let (lower, upper) = (
+                    extinction(constituent, altitudes[0]),
+                    extinction(constituent, altitudes[1]),
+                );
+                for channel in 0..channels {
+                    let (a, b) = (lower[channel], upper[channel]);
+                    let carried = (a / totals[0][channel].max(1e-300))
+                        .max(b / totals[1][channel].max(1e-300));
+                    if a > 0.0 && b > 0.0 && carried >= share {
+                        largest = largest.max((b / a).ln().abs());
+                    }
+                }
+            }
+        }
+        largest
+    }
+
+    /// Whether the single- and multiple-scattering passes integrate their view rays in optical
+    /// depth, with sub-steps across thin layers (shaders/common/thick_quadrature.wgsl), rather
+    /// than by Simpson's rule: where some step is optically thicker than
+    /// [`EXPONENTIAL_QUADRATURE_STEP_DEPTH`], which Simpson's rule overestimates and the orders
+    /// amplify, or where the extinction changes by more than
+    /// e^[`EXPONENTIAL_QUADRATURE_LOG_CHANGE`] over a step (docs/bake.md, "Thick
+    /// atmospheres"). The one place this rule is written.
     pub fn exponential_quadrature_for(&self, atmosphere: &Atmosphere) -> bool {
         self.largest_step_optical_depth(atmosphere) > EXPONENTIAL_QUADRATURE_STEP_DEPTH
+            || self.largest_step_extinction_change(atmosphere) > EXPONENTIAL_QUADRATURE_LOG_CHANGE
     }
 
     /// Texels of the 3D-packed scattering table.

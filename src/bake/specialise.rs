@@ -179,8 +179,8 @@ pub const SCATTERING_VARIANT_FILE: &str = "common/scattering_variant.wgsl";
 /// passes compiled for workgroups of [`scattering_invocations`] invocations of
 /// `texels_per_invocation` texels each (the bake's `RowSplit` of
 /// the table's ν·μs row) and with or without the phase ratios' loop
-/// (`AtmosphereGpu::has_phase_ratios`), by the exponential Simpson's rule or Simpson's
-/// (`BakeSettings::exponential_quadrature_for`).
+/// (`AtmosphereGpu::has_phase_ratios`), in optical depth (shaders/common/thick_quadrature.wgsl)
+/// or by Simpson's rule (`BakeSettings::exponential_quadrature_for`).
 pub fn scattering_variant_module(
     texels_per_invocation: u32,
     with_phase_ratios: bool,

@@ -90,11 +90,12 @@ fn light_out_over_light_in(
 /// Conservative Rayleigh slabs of τ = 5 and 50 over a black ground, the sun at μ₀ = 0.5: the
 /// tables' light out never exceeds the light in (to 2 %, the flux quadrature's and the tables'
 /// interpolation), and each order adds less than the one before from order 2 on. Before the
-/// exponential Simpson's rule (common/atmosphere.wgsl) Simpson's rule put up to τ_step/3 times
+/// exponential rule (common/thick_quadrature.wgsl) Simpson's rule put up to τ_step/3 times
 /// the light in every optically thick step of the view rays, and the orders multiplied it: at
 /// τ = 50 the light out was 0.44, 1.29, 2.75, 5.30, 17.4 and 53.9 times the light in after 1, 2,
 /// 3, 4, 6 and 8 orders (this test failed); with the exponential rule 0.27, 0.42, 0.50, 0.53,
-/// 0.56 and 0.57, and with the sun's path in it too 0.23, 0.36, 0.43, 0.46, 0.49 and 0.50.
+/// 0.56 and 0.57, and with the sun's path in it too 0.23, 0.36, 0.43, 0.46, 0.49 and 0.50 (the
+/// rule in optical depth: 0.229, 0.363, 0.430, 0.464, 0.490 and 0.499).
 #[test]
 fn the_orders_of_a_thick_conservative_slab_lose_energy() {
     let Some(context) = common::gpu_context() else {
@@ -146,10 +147,11 @@ fn the_orders_of_a_thick_conservative_slab_lose_energy() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// The quadrature is chosen by the atmosphere's thickest step, in one place
-/// (`BakeSettings::exponential_quadrature_for`): the Earth's horizontal ray from the ground, some
-/// 10 optical depths in blue over 50 steps, keeps Simpson's rule (and so its tables bit for bit);
-/// a τ = 5 slab, 223 optical depths along its horizontal ray, takes the exponential rule.
+/// The quadrature is chosen by the atmosphere's thickest step and its steepest layer, in one
+/// place (`BakeSettings::exponential_quadrature_for`): the Earth's horizontal ray from the
+/// ground, some 10 optical depths in blue over 50 steps, keeps Simpson's rule (and so its tables
+/// bit for bit); a τ = 5 slab, 223 optical depths along its horizontal ray, and a thin haze of
+/// 100 m scale height take the rule in optical depth.
 #[test]
 fn simpson_stays_for_the_earth_and_the_exponential_rule_takes_thick_atmospheres() {
     let settings = common::small_bake_settings();
@@ -165,6 +167,32 @@ fn simpson_stays_for_the_earth_and_the_exponential_rule_takes_thick_atmospheres(
         "{slab_step}"
     );
     assert!(settings.exponential_quadrature_for(&slab_stand_in(5.0, 1.0, 0.0)));
+    // A haze of 100 m scale height, thin in optical depth (0.02 per km at the ground, 0.06 a
+    // horizontal step) but falling by e^{15} over a vertical step of 1.5 km: the rule in optical
+    // depth, for its sub-steps. The Earth's steepest step changes its aerosols' ln σ_ext by 1.25
+    // (1.5 km over 1.2 km of scale height).
+    let mut haze = earth.clone();
+    haze.constituents.push(skylut::atmosphere::Constituent {
+        name: "haze".to_string(),
+        scattering_per_m: vec![2e-5; 3],
+        absorption_per_m: vec![0.0; 3],
+        profile: skylut::atmosphere::DensityProfile::exponential(100.0),
+        phase: PhaseFunction::HenyeyGreenstein { g: 0.8 },
+    });
+    let (earth_change, haze_change) = (
+        settings.largest_step_extinction_change(&earth),
+        settings.largest_step_extinction_change(&haze),
+    );
+    println!(
+        "largest change of ln σ_ext a step: Earth {earth_change:.3}, haze {haze_change:.2} (optical depth a step {:.3})",
+        settings.largest_step_optical_depth(&haze)
+    );
+    assert!(earth_change > 0.1 && earth_change < skylut::bake::EXPONENTIAL_QUADRATURE_LOG_CHANGE);
+    assert!(
+        settings.largest_step_optical_depth(&haze)
+            < skylut::bake::EXPONENTIAL_QUADRATURE_STEP_DEPTH
+    );
+    assert!(settings.exponential_quadrature_for(&haze));
 }
 
 /// The slab family of issue 31 at small tables (4 × 16 × 32 × 16 texels, 8 directions, 6
@@ -243,11 +271,17 @@ fn the_slab_family_bakes_finite_tables_that_reflect_no_more_than_they_receive() 
 /// The Earth's sky over a dense low fog (visibility 200 m: β = 3.912 / 200 m, a 100 m scale
 /// height, Henyey–Greenstein g = 0.8): the bake's own tables, before the publish clamps them
 /// into range, are finite, non-negative and bounded (no texel above 100 per unit solar
-/// irradiance per steradian; measured: single Mie 6.1 and the orders 32 at the forward peak, the
-/// phase function's P(0)/4π being 3.6), and the orders' sums are finite. The exponential rule fitted one exponential through each pair's ends: where
-/// the fog sits at a pair's end its middle sample was weighted by up to e^{50}, and the multiple
-/// tables reached 10¹¹; taking each step from its start then overflowed f32 in single
-/// scattering, which the publish's clamp hid as zeros (90 NaN texels, and 276 125 in the orders).
+/// irradiance per steradian), the orders fade (each carries less light over the table than the
+/// one before, from order 3 on), and single scattering follows the reference where the camera
+/// sees through the fog. The exponential rule fitted one exponential through each pair's ends:
+/// where the fog sits at a pair's end its middle sample was weighted by up to e^{50}, and the
+/// multiple tables reached 10¹¹; taking each step from its start then overflowed f32 in single
+/// scattering, which the publish's clamp hid as zeros (90 NaN texels, and 276 125 in the
+/// orders). Then Simpson's parabola through the fog's samples, 1.2 km apart vertically where the
+/// fog falls by e^{12}, integrated its light 3.6 times too large (single scattering at the
+/// ground looking up: +261 % of the reference) and the orders grew by 2.2 to 5.9 an order; the
+/// rule in optical depth with its sub-steps (common/thick_quadrature.wgsl) brings both to what
+/// the measurements below print.
 #[test]
 fn a_dense_low_fog_bakes_finite_bounded_tables() {
     let Some(context) = common::gpu_context() else {
@@ -266,17 +300,23 @@ fn a_dense_low_fog_bakes_finite_bounded_tables() {
     atmosphere.validate().unwrap();
     let mut settings = common::small_bake_settings();
     settings.multiple_scattering_transfer = false;
-    settings.scattering_orders = 3;
+    settings.scattering_orders = 6;
+    // The default scattering table's μs columns and r slices (the tests' 16 of each leave the
+    // fog's single scattering some 8 % off at the ground).
+    settings.scattering_size = [8, 32, 64, 32];
     assert!(settings.exponential_quadrature_for(&atmosphere));
     let mut baker = Baker::new(&context).unwrap();
     let report = baker.bake(&context, &atmosphere, &settings).unwrap();
-    println!("{}", report.orders.as_ref().unwrap().summary());
-    assert!(report
-        .orders
-        .unwrap()
-        .measures
-        .iter()
-        .all(|measure| measure.is_finite()));
+    let orders = report.orders.unwrap();
+    println!("{}", orders.summary());
+    assert!(orders.measures.iter().all(|measure| measure.is_finite()));
+    for pair in orders.measures.windows(2) {
+        let ratio = (0..3)
+            .map(|channel| pair[1].order_radiance[channel] / pair[0].order_radiance[channel])
+            .fold(0.0, f64::max);
+        println!("order {}: {ratio:.3} of the order before", pair[1].order);
+        assert!(ratio < 0.9, "order {} grew: {ratio}", pair[1].order);
+    }
     let data = LutData::read_bake(&context, &baker, &atmosphere).unwrap();
     data.all_finite_and_non_negative().unwrap();
     for (name, table) in [
@@ -290,5 +330,33 @@ fn a_dense_low_fog_bakes_finite_bounded_tables() {
             .fold(0.0f32, |largest, &value| largest.max(value));
         println!("{name}: largest texel {largest:e}");
         assert!(largest < 100.0, "{name}: {largest}");
+    }
+    // Single scattering against the reference's quadrature, where the camera looks through the
+    // fog from within it and down onto it from above (the tables' μs columns and μ rows, not the
+    // quadrature, are what is left: docs/bake.md).
+    settings.scattering_orders = 1;
+    baker.bake(&context, &atmosphere, &settings).unwrap();
+    let data = LutData::read_bake(&context, &baker, &atmosphere).unwrap();
+    let reference_settings = skylut::reference::ReferenceSettings::with_accuracy(1, Some(1));
+    let bottom = atmosphere.bottom_radius_m;
+    let sun = direction_from_angles(30f64.to_radians(), std::f64::consts::PI);
+    // Measured: −1.8, −9.7, −0.1 and −6.4 % (Simpson's rule: +261 % at the ground looking up).
+    for (altitude_m, view_zenith_deg, bound) in [
+        (0.0, 0.0, 0.04),
+        (0.0, 60.0, 0.13),
+        (2000.0, 60.0, 0.01),
+        (2000.0, 120.0, 0.1),
+    ] {
+        let camera = DVec3::new(0.0, 0.0, bottom + altitude_m);
+        let view = direction_from_angles(f64::to_radians(view_zenith_deg), 0.0);
+        let (tables, _) = data.sky_radiance(camera, view, sun);
+        let reference =
+            skylut::reference::radiance(&atmosphere, camera, view, sun, reference_settings);
+        let error = tables[1] / reference.radiance[1] - 1.0;
+        println!("single scattering at {altitude_m} m, view zenith {view_zenith_deg}°: tables {:.4e}, reference {:.4e} ({:+.1} %)", tables[1], reference.radiance[1], 100.0 * error);
+        assert!(
+            error.abs() < bound,
+            "{altitude_m} m, {view_zenith_deg}°: {error}"
+        );
     }
 }
