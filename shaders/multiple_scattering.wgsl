@@ -86,8 +86,15 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups
                 let r_i = radius_along(c.r, c.mu, d_i);
                 let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
                 let depth = optical_depth_along(c.r, c.mu, d_i, c.intersects_ground);
-                let extinction = density_extinction_at(r_i - atmosphere.bottom_radius_km);
-                let w = optical_step_weights(step_optical_depth(extinction_before, extinction, h), depth_before, depth);
+                // The step's optical depth: the table's where no layer is thin against the steps
+                // (no extinction to evaluate at each node), else the atmosphere's log-mean.
+                var step = max(depth - depth_before, Spectrum4(0.0));
+                var extinction = extinction_before;
+                if (SUB_STEPS) {
+                    extinction = density_extinction_at(r_i - atmosphere.bottom_radius_km);
+                    step = step_optical_depth(extinction_before, extinction, h);
+                }
+                let w = optical_step_weights(step, depth_before, depth);
                 let u_mu_r = scattering_u_mu_r(r_i, mu_i, c.intersects_ground);
                 for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
                     let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));

@@ -60,8 +60,9 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         var view_before = Spectrum4(0.0);
         var extinction_before = density_extinction_at(c.r - bottom);
         var before: array<SunlitSample, TEXELS_PER_INVOCATION>;
+        let start = NodeScattering(c.r - bottom, table_scattering_at(c.r - bottom), 1.0 / extinction_before);
         for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
-            before[j] = sunlit_sample(c.r, coordinates[j].mu_s, coordinates[j].nu, extinction_before);
+            before[j] = sunlit_sample(c.r, coordinates[j].mu_s, coordinates[j].nu, start);
         }
         for (var k = 0u; k < steps; k++) {
             let sub_steps = ray_sub_steps(c.r, c.mu, f32(k) * dx, dx);
@@ -72,9 +73,10 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
                 let view_depth = optical_depth_along(c.r, c.mu, d_i, c.intersects_ground);
                 let extinction = density_extinction_at(r_i - bottom);
                 let step = step_optical_depth(extinction_before, extinction, h);
+                let at_node = NodeScattering(r_i - bottom, table_scattering_at(r_i - bottom), 1.0 / extinction);
                 for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
                     let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
-                    let node = sunlit_sample(r_i, mu_s_i, coordinates[j].nu, extinction);
+                    let node = sunlit_sample(r_i, mu_s_i, coordinates[j].nu, at_node);
                     let start = before[j];
                     if (!start.hidden && !node.hidden) {
                         let w = optical_step_weights(step, view_before + start.sun_depth, view_depth + node.sun_depth);
@@ -143,21 +145,25 @@ struct SunlitSample {
     source_b: Spectrum4,
 }
 
-// A texel's node at radius r where the sun's zenith cosine is μs, for a view–sun cosine ν, where
-// the extinction coefficient is `extinction` (density_extinction_at).
-fn sunlit_sample(r: Length, mu_s: Number, nu: Number, extinction: Spectrum4) -> SunlitSample {
-    let altitude = r - atmosphere.bottom_radius_km;
-    let scattering = table_scattering_at(altitude);
-    var node = SunlitSample(table_optical_depth_to_top(r, mu_s), Spectrum4(0.0), ray_intersects_ground(r, mu_s), scattering.a, scattering.b);
+// What the texels of one ray share at a node: its altitude, the scattering coefficients of the
+// constituents whose phase is their table's, and 1 / σ_ext (density_extinction_at).
+struct NodeScattering {
+    altitude_km: Length,
+    scattering: TableScattering,
+    per_extinction: Spectrum4,
+}
+
+// A texel's node at radius r where the sun's zenith cosine is μs, for a view–sun cosine ν.
+fn sunlit_sample(r: Length, mu_s: Number, nu: Number, at_node: NodeScattering) -> SunlitSample {
+    var node = SunlitSample(table_optical_depth_to_top(r, mu_s), Spectrum4(0.0), ray_intersects_ground(r, mu_s), at_node.scattering.a, at_node.scattering.b);
     node.light = select(exp(-node.sun_depth), Spectrum4(0.0), node.hidden);
     if (WITH_PHASE_RATIOS) {
-        let ratios = phase_ratio_scattering_at(altitude, nu);
+        let ratios = phase_ratio_scattering_at(at_node.altitude_km, nu);
         node.source_a += ratios.a;
         node.source_b += ratios.b;
     }
-    let per_extinction = 1.0 / extinction;
-    node.source_a *= per_extinction;
-    node.source_b *= per_extinction;
+    node.source_a *= at_node.per_extinction;
+    node.source_b *= at_node.per_extinction;
     return node;
 }
 

@@ -29,3 +29,10 @@ fn table_scattering_at(altitude_km: Length) -> TableScattering {
     }
     return scattering;
 }
+
+// The extinction coefficient (per km) of every constituent at altitude_km, as the rule in
+// optical depth divides by it (common/thick_quadrature.wgsl): extinction_at here, and in the
+// generated module a sum of the constituents that extinguish, their densities as literals.
+fn extinction_of_atmosphere_at(altitude_km: Length) -> Spectrum4 {
+    return extinction_at(altitude_km);
+}

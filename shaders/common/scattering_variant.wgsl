@@ -15,7 +15,10 @@
 //     sub-steps across thin layers (common/thick_quadrature.wgsl), for atmospheres with
 //     optically thick steps or layers thin against them, or by Simpson's rule
 //     (`BakeSettings::exponential_quadrature_for`); the density passes store J as it says.
+//   SUB_STEPS: whether that rule looks for thin layers to cut its steps at
+//     (`BakeSettings::sub_steps_for`).
 const INVOCATIONS: u32 = 64u;
 const TEXELS_PER_INVOCATION: u32 = 4u;
 const WITH_PHASE_RATIOS: bool = true;
 const EXPONENTIAL_QUADRATURE: bool = true;
+const SUB_STEPS: bool = true;

@@ -21,11 +21,12 @@
 // atmospheres"). The cut is decided per ray (from the analytic extinction at the step's ends and
 // middle), so every lane of a workgroup, one ray's texels, takes the same branch.
 // #import common/lut_tables.wgsl
+// #import common/scattering_of_atmosphere.wgsl
 // #import common/scattering_variant.wgsl
 
 // The largest change of ln σ_ext a sub-step is left with, and the most sub-steps a step is cut
 // into.
-const SUB_STEP_LOG_CHANGE: f32 = 0.5;
+const SUB_STEP_LOG_CHANGE: f32 = 1.0;
 const MAX_SUB_STEPS: u32 = 32u;
 // The share of the extinction, at the denser end of a step, from which a constituent's own
 // change over the step counts (a layer over smoother air: a haze of 100 m scale height under the
@@ -38,7 +39,7 @@ const LAYER_SHARE: f32 = 0.1;
 // density table divides by it: at least 10⁻³⁰ per km (the density is zero wherever the
 // extinction is, since scattering is part of it).
 fn density_extinction_at(altitude_km: Length) -> Spectrum4 {
-    return max(extinction_at(altitude_km), Spectrum4(1e-30));
+    return max(extinction_of_atmosphere_at(altitude_km), Spectrum4(1e-30));
 }
 
 // The optical depth of a step of length h_km between two nodes whose extinction coefficients
@@ -111,6 +112,9 @@ fn step_extinction_change(altitudes_km: vec3<f32>) -> f32 {
 // distance (step_extinction_change), at most MAX_SUB_STEPS; 1 where it is smooth, as on every
 // step of a slab of constant density.
 fn ray_sub_steps(r: Length, mu: Number, d: Length, dx: Length) -> u32 {
+    if (!SUB_STEPS) {
+        return 1u;
+    }
     let bottom = atmosphere.bottom_radius_km;
     let altitudes = vec3<f32>(radius_along(r, mu, d), radius_along(r, mu, d + 0.5 * dx), radius_along(r, mu, d + dx)) - vec3<f32>(bottom);
     return clamp(u32(ceil(step_extinction_change(altitudes) / SUB_STEP_LOG_CHANGE)), 1u, MAX_SUB_STEPS);

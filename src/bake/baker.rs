@@ -284,6 +284,7 @@ impl Baker {
             atmosphere_gpu.has_phase_ratios(),
             settings.scattering_size[0] * settings.scattering_size[1],
             settings.exponential_quadrature_for(atmosphere),
+            settings.sub_steps_for(atmosphere),
         );
         self.prepared = Some(PreparedBake {
             tables,

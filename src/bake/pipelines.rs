@@ -136,6 +136,9 @@ pub struct BakePipelines {
     /// Whether the scattering passes integrate in optical depth, with sub-steps across thin
     /// layers (`BakeSettings::exponential_quadrature_for`; shaders/common/thick_quadrature.wgsl).
     exponential_quadrature: bool,
+    /// Whether the rule in optical depth looks for thin layers to cut its steps at
+    /// (`BakeSettings::sub_steps_for`).
+    sub_steps: bool,
 }
 
 impl BakePipelines {
@@ -158,6 +161,7 @@ impl BakePipelines {
             phase_ratios: false,
             row_split: RowSplit::of_row(256),
             exponential_quadrature: false,
+            sub_steps: false,
         }
     }
 
@@ -171,9 +175,11 @@ impl BakePipelines {
         phase_ratios: bool,
         row: u32,
         exponential_quadrature: bool,
+        sub_steps: bool,
     ) {
         self.row_split = RowSplit::of_row(row);
         self.exponential_quadrature = exponential_quadrature;
+        self.sub_steps = sub_steps;
         self.phase_ratios = phase_ratios;
     }
 
@@ -204,7 +210,14 @@ impl BakePipelines {
                 self.extinction_module.clone(),
             ));
         }
-        if pass == Pass::SingleScattering && !self.scattering_module.is_empty() {
+        let reads_scattering_module = matches!(
+            pass,
+            Pass::SingleScattering
+                | Pass::MultipleScattering
+                | Pass::ScatteringDensity
+                | Pass::GeometricTail
+        );
+        if reads_scattering_module && !self.scattering_module.is_empty() {
             generated.push((
                 super::specialise::SCATTERING_FILE,
                 self.scattering_module.clone(),
@@ -227,6 +240,7 @@ impl BakePipelines {
                     self.row_split.texels_per_invocation,
                     phase_ratios,
                     self.exponential_quadrature,
+                    self.sub_steps,
                 ),
             ));
         }

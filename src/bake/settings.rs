@@ -270,6 +270,21 @@ impl BakeSettings {
             || self.largest_step_extinction_change(atmosphere) > EXPONENTIAL_QUADRATURE_LOG_CHANGE
     }
 
+    /// Whether the rule in optical depth looks for thin layers along each ray to cut its steps
+    /// into sub-steps (`SUB_STEPS` in shaders/common/scattering_variant.wgsl): under that rule,
+    /// where the vertical ray's steepest step changes a constituent's extinction by more than a
+    /// sub-step may (`SUB_STEP_LOG_CHANGE` of shaders/common/thick_quadrature.wgsl). A slab of
+    /// constant density has none, and spares the passes the search.
+    pub fn sub_steps_for(&self, atmosphere: &Atmosphere) -> bool {
+        static SUB_STEP_LOG_CHANGE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+        let limit = *SUB_STEP_LOG_CHANGE.get_or_init(|| {
+            crate::gpu::shader::f32_constant("common/thick_quadrature.wgsl", "SUB_STEP_LOG_CHANGE")
+                .expect("the embedded shaders declare SUB_STEP_LOG_CHANGE") as f64
+        });
+        self.exponential_quadrature_for(atmosphere)
+            && self.largest_step_extinction_change(atmosphere) > limit
+    }
+
     /// Texels of the 3D-packed scattering table.
     pub fn scattering_texels(&self) -> u64 {
         self.scattering_size

@@ -301,20 +301,31 @@ fn the_earth_module_has_each_extinguishing_constituent_and_its_layers() {
 #[test]
 fn the_earth_scattering_module_sums_rayleigh_in_table_a_and_mie_in_table_b() {
     // Earth: Rayleigh (table A) and Mie (table B) scatter, each with its table's phase; ozone
-    // only absorbs, so its density is not evaluated at all.
+    // only absorbs, so its density enters the extinction (the rule in optical depth divides by
+    // it) and not the tables' sums.
     let atmosphere = skylut::atmosphere::earth();
     let params = skylut::gpu::uniforms::AtmosphereGpu::new(&atmosphere, 0).params;
     let text = skylut::bake::specialise::scattering_module(&params);
     assert_eq!(
         text.matches("fn density_of_constituent_").count(),
-        2,
+        3,
         "{text}"
     );
-    assert!(
-        !text.contains("if (altitude_km <"),
-        "ozone's layers are in:\n{text}"
-    );
+    let extinction = &text[text
+        .find("fn extinction_of_atmosphere_at")
+        .expect("no extinction")..];
+    for index in 0..3 {
+        assert!(
+            extinction.contains(&format!("density_of_constituent_{index}(altitude_km)")),
+            "constituent {index} is not in the extinction:\n{text}"
+        );
+    }
     let sums = &text[text.find("return TableScattering(").expect("no sum")..];
+    let sums = &sums[..sums.find('}').unwrap()];
+    assert!(
+        !sums.contains("density_of_constituent_2"),
+        "ozone is in the tables' sums:\n{text}"
+    );
     let (a, b) = sums
         .split_once("Spectrum4(0.0) + ")
         .map(|(_, rest)| rest.split_once(", Spectrum4(0.0)").unwrap())

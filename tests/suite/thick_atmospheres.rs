@@ -340,7 +340,7 @@ fn a_dense_low_fog_bakes_finite_bounded_tables() {
     let reference_settings = skylut::reference::ReferenceSettings::with_accuracy(1, Some(1));
     let bottom = atmosphere.bottom_radius_m;
     let sun = direction_from_angles(30f64.to_radians(), std::f64::consts::PI);
-    // Measured: −1.8, −9.7, −0.1 and −6.4 % (Simpson's rule: +261 % at the ground looking up).
+    // Measured: −2.2, −7.0, −0.1 and −6.4 % (Simpson's rule: +261 % at the ground looking up).
     for (altitude_m, view_zenith_deg, bound) in [
         (0.0, 0.0, 0.04),
         (0.0, 60.0, 0.13),
