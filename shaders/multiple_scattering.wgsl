@@ -78,33 +78,31 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups
         for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
             density_before[j] = texel_density(slices[j], coordinates[j].mu_s, u_mu_r_start);
         }
-        for (var k = 0u; k < steps; k++) {
-            let sub_steps = ray_sub_steps(c.r, c.mu, f32(k) * dx, dx);
-            let h = dx / f32(sub_steps);
-            for (var m = 1u; m <= sub_steps; m++) {
-                let d_i = (f32(k) + f32(m) / f32(sub_steps)) * dx;
-                let r_i = radius_along(c.r, c.mu, d_i);
-                let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
-                let depth = optical_depth_along(c.r, c.mu, d_i, c.intersects_ground);
-                // The step's optical depth: the table's where no layer is thin against the steps
-                // (no extinction to evaluate at each node), else the atmosphere's log-mean.
-                var step = max(depth - depth_before, Spectrum4(0.0));
-                var extinction = extinction_before;
-                if (SUB_STEPS) {
-                    extinction = density_extinction_at(r_i - atmosphere.bottom_radius_km);
-                    step = step_optical_depth(extinction_before, extinction, h);
-                }
-                let w = optical_step_weights(step, depth_before, depth);
-                let u_mu_r = scattering_u_mu_r(r_i, mu_i, c.intersects_ground);
-                for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
-                    let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
-                    let density = texel_density(slices[j], mu_s_i, u_mu_r);
-                    radiance[j] += w[0] * density_before[j] + w[1] * density;
-                    density_before[j] = density;
-                }
-                depth_before = depth;
-                extinction_before = extinction;
+        var cursor = RayCursor(0u, 0u, 0u);
+        while (ray_cursor_advance(&cursor, c.r, c.mu, steps, dx)) {
+            let node = ray_node(c.r, c.mu, cursor, dx);
+            let d_i = node.distance;
+            let r_i = node.radius;
+            let mu_i = clamp_cosine(ratio_or(c.r * c.mu + d_i, r_i, 1.0));
+            let depth = optical_depth_along(c.r, c.mu, d_i, c.intersects_ground);
+            // The step's optical depth: the table's where no layer is thin against the steps
+            // (no extinction to evaluate at each node), else the atmosphere's log-mean.
+            var step = max(depth - depth_before, Spectrum4(0.0));
+            var extinction = extinction_before;
+            if (SUB_STEPS) {
+                extinction = density_extinction_at(r_i - atmosphere.bottom_radius_km);
+                step = step_optical_depth(extinction_before, extinction, node.length);
             }
+            let w = optical_step_weights(step, depth_before, depth);
+            let u_mu_r = scattering_u_mu_r(r_i, mu_i, c.intersects_ground);
+            for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+                let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
+                let density = texel_density(slices[j], mu_s_i, u_mu_r);
+                radiance[j] += w[0] * density_before[j] + w[1] * density;
+                density_before[j] = density;
+            }
+            depth_before = depth;
+            extinction_before = extinction;
         }
     }
     for (var i = 0u; i <= steps && !EXPONENTIAL_QUADRATURE; i++) {

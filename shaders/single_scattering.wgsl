@@ -64,34 +64,32 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
             before[j] = sunlit_sample(c.r, coordinates[j].mu_s, coordinates[j].nu, start);
         }
-        for (var k = 0u; k < steps; k++) {
-            let sub_steps = ray_sub_steps(c.r, c.mu, f32(k) * dx, dx);
-            let h = dx / f32(sub_steps);
-            for (var m = 1u; m <= sub_steps; m++) {
-                let d_i = (f32(k) + f32(m) / f32(sub_steps)) * dx;
-                let r_i = radius_along(c.r, c.mu, d_i);
-                let view_depth = optical_depth_along(c.r, c.mu, d_i, c.intersects_ground);
-                let extinction = density_extinction_at(r_i - bottom);
-                let step = step_optical_depth(extinction_before, extinction, h);
-                let at_node = NodeScattering(r_i - bottom, table_scattering_at(r_i - bottom), 1.0 / extinction);
-                for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
-                    let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
-                    let node = sunlit_sample(r_i, mu_s_i, coordinates[j].nu, at_node);
-                    let start = before[j];
-                    if (!start.hidden && !node.hidden) {
-                        let w = optical_step_weights(step, view_before + start.sun_depth, view_depth + node.sun_depth);
-                        sum_a[j] += w[0] * start.source_a + w[1] * node.source_a;
-                        sum_b[j] += w[0] * start.source_b + w[1] * node.source_b;
-                    } else {
-                        let w = optical_step_weights(step, view_before, view_depth);
-                        sum_a[j] += w[0] * start.light * start.source_a + w[1] * node.light * node.source_a;
-                        sum_b[j] += w[0] * start.light * start.source_b + w[1] * node.light * node.source_b;
-                    }
-                    before[j] = node;
+        var cursor = RayCursor(0u, 0u, 0u);
+        while (ray_cursor_advance(&cursor, c.r, c.mu, steps, dx)) {
+            let ray_at = ray_node(c.r, c.mu, cursor, dx);
+            let d_i = ray_at.distance;
+            let r_i = ray_at.radius;
+            let view_depth = optical_depth_along(c.r, c.mu, d_i, c.intersects_ground);
+            let extinction = density_extinction_at(r_i - bottom);
+            let step = step_optical_depth(extinction_before, extinction, ray_at.length);
+            let at_node = NodeScattering(r_i - bottom, table_scattering_at(r_i - bottom), 1.0 / extinction);
+            for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
+                let mu_s_i = clamp_cosine(ratio_or(c.r * coordinates[j].mu_s + d_i * coordinates[j].nu, r_i, 1.0));
+                let node = sunlit_sample(r_i, mu_s_i, coordinates[j].nu, at_node);
+                let start = before[j];
+                if (!start.hidden && !node.hidden) {
+                    let w = optical_step_weights(step, view_before + start.sun_depth, view_depth + node.sun_depth);
+                    sum_a[j] += w[0] * start.source_a + w[1] * node.source_a;
+                    sum_b[j] += w[0] * start.source_b + w[1] * node.source_b;
+                } else {
+                    let w = optical_step_weights(step, view_before, view_depth);
+                    sum_a[j] += w[0] * start.light * start.source_a + w[1] * node.light * node.source_a;
+                    sum_b[j] += w[0] * start.light * start.source_b + w[1] * node.light * node.source_b;
                 }
-                view_before = view_depth;
-                extinction_before = extinction;
+                before[j] = node;
             }
+            view_before = view_depth;
+            extinction_before = extinction;
         }
     }
     for (var i = 0u; i <= steps && !EXPONENTIAL_QUADRATURE; i++) {

@@ -107,6 +107,46 @@ fn step_extinction_change(altitudes_km: vec3<f32>) -> f32 {
     return change;
 }
 
+// Where a pass's walk along a ray's nodes is: node `node` (1 to sub_steps) of step `step`, the
+// ray's first node (distance 0) being before the walk. The single- and multiple-scattering passes
+// walk their rays so: `var cursor = RayCursor(0u, 0u, 0u);` then
+// `while (ray_cursor_advance(&cursor, …)) { let node = ray_node(…, cursor, dx); … }`.
+struct RayCursor {
+    step: u32,
+    node: u32,
+    sub_steps: u32,
+}
+
+// Moves the cursor to the next node of the ray from (r, μ) over `steps` steps of dx, each cut
+// as ray_sub_steps says; false past the ray's last node.
+fn ray_cursor_advance(cursor: ptr<function, RayCursor>, r: Length, mu: Number, steps: u32, dx: Length) -> bool {
+    if ((*cursor).node == (*cursor).sub_steps) {
+        if ((*cursor).sub_steps != 0u) {
+            (*cursor).step += 1u;
+        }
+        if ((*cursor).step >= steps) {
+            return false;
+        }
+        (*cursor).sub_steps = ray_sub_steps(r, mu, f32((*cursor).step) * dx, dx);
+        (*cursor).node = 0u;
+    }
+    (*cursor).node += 1u;
+    return true;
+}
+
+// The cursor's node on the ray from (r, μ) sampled every dx: its distance and radius, and the
+// length of the sub-step that ends there.
+struct RayNode {
+    distance: Length,
+    radius: Length,
+    length: Length,
+}
+
+fn ray_node(r: Length, mu: Number, cursor: RayCursor, dx: Length) -> RayNode {
+    let distance = (f32(cursor.step) + f32(cursor.node) / f32(cursor.sub_steps)) * dx;
+    return RayNode(distance, radius_along(r, mu, distance), dx / f32(cursor.sub_steps));
+}
+
 // Sub-steps of the step [d, d + dx] of the ray from (r, μ): enough that each constituent's
 // extinction changes by at most e^{SUB_STEP_LOG_CHANGE} over each where it is exponential in the
 // distance (step_extinction_change), at most MAX_SUB_STEPS; 1 where it is smooth, as on every

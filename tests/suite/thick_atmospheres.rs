@@ -95,7 +95,7 @@ fn light_out_over_light_in(
 /// τ = 50 the light out was 0.44, 1.29, 2.75, 5.30, 17.4 and 53.9 times the light in after 1, 2,
 /// 3, 4, 6 and 8 orders (this test failed); with the exponential rule 0.27, 0.42, 0.50, 0.53,
 /// 0.56 and 0.57, and with the sun's path in it too 0.23, 0.36, 0.43, 0.46, 0.49 and 0.50 (the
-/// rule in optical depth: 0.229, 0.363, 0.430, 0.464, 0.490 and 0.499).
+/// rule in optical depth: 0.229, 0.362, 0.429, 0.462, 0.489 and 0.497).
 #[test]
 fn the_orders_of_a_thick_conservative_slab_lose_energy() {
     let Some(context) = common::gpu_context() else {
