@@ -77,34 +77,36 @@ fn radius_along(r: Length, mu: Number, d: Length) -> Length {
     return clamp_radius(sqrt(max(d * d + 2.0 * r * mu * d + r * r, 0.0)));
 }
 
-// The largest change of ln(σ_ext,c) over a step, among the constituents c that carry at least
-// LAYER_SHARE of the extinction at either end, from the extinction at its ends and middle: ln of
-// the largest over the smallest of the three, in the channel that changes most. A constituent
-// absent at one of them does not count: the edge of a tent or of a layer falls linearly to zero
-// (the Earth's ozone at 10 and 40 km), which the rule integrates as it is.
+// How far a step's extinction strays from a straight line, as the change of ln σ_ext over the
+// step of the exponential that strays as far: the largest among the constituents c that carry at
+// least LAYER_SHARE of the extinction at an end or the middle, in the channel that strays most.
+// A profile exponential along the step, σ(t) = σ₀ e^{−L t}, stands off its chord at the middle
+// by b = (1 − e^{−L/2})² / 2 of σ₀, so L = −2 ln(1 − √(2b)) with b measured. A straight profile
+// counts as no change at all, however far it falls (the Earth's ozone tent on either side of its
+// peak), and a constituent absent at one of the three does not count (the tent's ends at 10 and
+// 40 km, where it meets zero at a kink; a layer that ends within a step is integrated as it is).
 fn step_extinction_change(altitudes_km: vec3<f32>) -> f32 {
     var totals = array<Spectrum4, 3>(Spectrum4(0.0), Spectrum4(0.0), Spectrum4(0.0));
     for (var k = 0u; k < 3u; k++) {
         totals[k] = extinction_at(altitudes_km[k]);
     }
-    var change = 0.0;
+    var bend = 0.0;
     for (var index = 0u; index < atmosphere.constituent_count; index++) {
         let constituent = atmosphere.constituents[index];
         let coefficient = constituent.scattering_per_km + constituent.absorption_per_km;
-        var largest = Spectrum4(0.0);
-        var smallest = Spectrum4(3.0e38);
+        var extinction: array<Spectrum4, 3>;
         var share = Spectrum4(0.0);
         for (var k = 0u; k < 3u; k++) {
-            let extinction = coefficient * constituent_density(index, altitudes_km[k]);
-            largest = max(largest, extinction);
-            smallest = min(smallest, extinction);
-            share = max(share, extinction / max(totals[k], Spectrum4(1e-30)));
+            extinction[k] = coefficient * constituent_density(index, altitudes_km[k]);
+            share = max(share, extinction[k] / max(totals[k], Spectrum4(1e-30)));
         }
-        let counts = (smallest > Spectrum4(0.0)) & (share >= Spectrum4(LAYER_SHARE));
-        let ratio = select(Spectrum4(1.0), largest / smallest, counts);
-        change = max(change, log(max(max(ratio.x, ratio.y), max(ratio.z, ratio.w))));
+        let largest = max(max(extinction[0], extinction[1]), extinction[2]);
+        let smallest = min(min(extinction[0], extinction[1]), extinction[2]);
+        let off_chord = abs(extinction[1] - 0.5 * (extinction[0] + extinction[2])) / max(largest, Spectrum4(1e-30));
+        let counted = select(Spectrum4(0.0), off_chord, (smallest > Spectrum4(0.0)) & (share >= Spectrum4(LAYER_SHARE)));
+        bend = max(bend, max(max(counted.x, counted.y), max(counted.z, counted.w)));
     }
-    return change;
+    return -2.0 * log(max(1.0 - sqrt(2.0 * min(bend, 0.5)), 1e-6));
 }
 
 // Where a pass's walk along a ray's nodes is: node `node` (1 to sub_steps) of step `step`, the
@@ -149,8 +151,8 @@ fn ray_node(r: Length, mu: Number, cursor: RayCursor, dx: Length) -> RayNode {
 
 // Sub-steps of the step [d, d + dx] of the ray from (r, μ): enough that each constituent's
 // extinction changes by at most e^{SUB_STEP_LOG_CHANGE} over each where it is exponential in the
-// distance (step_extinction_change), at most MAX_SUB_STEPS; 1 where it is smooth, as on every
-// step of a slab of constant density.
+// distance (step_extinction_change), at most MAX_SUB_STEPS; 1 where it is smooth or straight, as
+// on every step of a slab of constant density.
 fn ray_sub_steps(r: Length, mu: Number, d: Length, dx: Length) -> u32 {
     if (!SUB_STEPS) {
         return 1u;

@@ -207,12 +207,15 @@ impl BakeSettings {
         depth / (steps + (steps & 1)) as f64
     }
 
-    /// The largest change of ln σ_ext,c, the extinction coefficient of a constituent that carries
-    /// at least `LAYER_SHARE` of the extinction (shaders/common/thick_quadrature.wgsl) at either
-    /// end, in its most changing channel, between successive samples of the vertical ray from the
-    /// ground to the top over its `scattering_samples` steps: how thin the atmosphere's steepest
-    /// layer is against the steps, as the passes' sub-steps measure it (a constituent absent at
-    /// either end, as at the linear edge of a tent, does not count).
+    /// The largest change of ln σ_ext over one of the `scattering_samples` steps of the vertical
+    /// ray from the ground to the top, as the passes' sub-steps measure it
+    /// (`step_extinction_change` in shaders/common/thick_quadrature.wgsl): per constituent that
+    /// carries at least `LAYER_SHARE` of the extinction at a step's end or middle, how far its
+    /// extinction at the middle stands off the chord of its ends, b of the largest of the three,
+    /// read as the change L = −2 ln(1 − √(2b)) of the exponential that stands as far off. How thin
+    /// the atmosphere's steepest layer is against the steps; a straight profile (the sides of a
+    /// tent) counts as none, and a constituent absent at one of the three (a tent's ends) not at
+    /// all.
     pub fn largest_step_extinction_change(&self, atmosphere: &Atmosphere) -> f64 {
         static LAYER_SHARE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
         let share = *LAYER_SHARE.get_or_init(|| {
@@ -223,39 +226,49 @@ impl BakeSettings {
         let steps = samples + (samples & 1);
         let step_m = atmosphere.thickness_m() / steps as f64;
         let channels = atmosphere.channel_count();
-        let extinction = |constituent: &crate::atmosphere::Constituent, altitude_m: f64| {
-            let density = constituent.profile.density_at(altitude_m);
-            (0..channels)
-                .map(|channel| {
-                    density
-                        * (constituent.scattering_per_m[channel]
-                            + constituent.absorption_per_m[channel])
+        // Per constituent and channel, the extinction at an altitude (per m).
+        let extinctions = |altitude_m: f64| -> Vec<Vec<f64>> {
+            atmosphere
+                .constituents
+                .iter()
+                .map(|constituent| {
+                    let density = constituent.profile.density_at(altitude_m);
+                    (0..channels)
+                        .map(|channel| {
+                            density
+                                * (constituent.scattering_per_m[channel]
+                                    + constituent.absorption_per_m[channel])
+                        })
+                        .collect()
                 })
-                .collect::<Vec<f64>>()
+                .collect()
         };
-        let mut totals = vec![vec![0.0; channels]; 2];
-        let mut largest = 0.0f64;
+        let mut bend = 0.0f64;
         for step in 0..steps {
-            let altitudes = [step as f64 * step_m, (step + 1) as f64 * step_m];
-            for (total, &altitude) in totals.iter_mut().zip(&altitudes) {
-                crate::reference::extinction_at_altitude(atmosphere, altitude, total);
-            }
-            for constituent in &atmosphere.constituents {
-                let (lower, upper) = (
-                    extinction(constituent, altitudes[0]),
-                    extinction(constituent, altitudes[1]),
-                );
+            let nodes = [0.0, 0.5, 1.0].map(|at| extinctions((step as f64 + at) * step_m));
+            let totals: Vec<Vec<f64>> = nodes
+                .iter()
+                .map(|node| {
+                    (0..channels)
+                        .map(|channel| node.iter().map(|values| values[channel]).sum())
+                        .collect()
+                })
+                .collect();
+            for ((lower, middle), upper) in nodes[0].iter().zip(&nodes[1]).zip(&nodes[2]) {
                 for channel in 0..channels {
-                    let (a, b) = (lower[channel], upper[channel]);
-                    let carried = (a / totals[0][channel].max(1e-300))
-                        .max(b / totals[1][channel].max(1e-300));
-                    if a > 0.0 && b > 0.0 && carried >= share {
-                        largest = largest.max((b / a).ln().abs());
+                    let [a, m, b] = [lower[channel], middle[channel], upper[channel]];
+                    let carried = [a, m, b]
+                        .iter()
+                        .zip(&totals)
+                        .map(|(value, total)| value / total[channel].max(1e-300))
+                        .fold(0.0, f64::max);
+                    if a.min(m).min(b) > 0.0 && carried >= share {
+                        bend = bend.max((m - 0.5 * (a + b)).abs() / a.max(m).max(b));
                     }
                 }
             }
         }
-        largest
+        -2.0 * (1.0 - (2.0 * bend.min(0.5)).sqrt()).max(1e-300).ln()
     }
 
     /// Whether the single- and multiple-scattering passes integrate their view rays in optical

@@ -193,6 +193,11 @@ fn simpson_stays_for_the_earth_and_the_exponential_rule_takes_thick_atmospheres(
             < skylut::bake::EXPONENTIAL_QUADRATURE_STEP_DEPTH
     );
     assert!(settings.exponential_quadrature_for(&haze));
+    // The sub-steps' search runs where a layer is thin against the steps, not over a slab of
+    // constant density, which takes the rule for its thickness alone.
+    assert!(settings.sub_steps_for(&haze));
+    assert!(!settings.sub_steps_for(&slab_stand_in(5.0, 1.0, 0.0)));
+    assert!(!settings.sub_steps_for(&earth));
 }
 
 /// The slab family of issue 31 at small tables (4 × 16 × 32 × 16 texels, 8 directions, 6
