@@ -50,28 +50,18 @@ pub fn read_buffer<T: bytemuck::Pod>(
     Ok(bytemuck::pod_collect_to_vec(&bytes))
 }
 
-/// Copies a whole rgba32float or rgba16float texture (2D or 3D, which must have COPY_SRC usage)
-/// to the CPU: texels in x-fastest, then y, then z order, four channels each, halves widened to
-/// f32 (exact).
-pub fn read_texture(
+/// Copies a whole texture (2D or 3D, with COPY_SRC usage) of `texel_bytes` a texel to the CPU:
+/// its texels' bytes in x-fastest, then y, then z order, without the rows' padding.
+fn read_texture_bytes(
     context: &GpuContext,
     texture: &wgpu::Texture,
-) -> Result<Vec<[f32; 4]>, GpuError> {
+    texel_bytes: u32,
+) -> Result<Vec<u8>, GpuError> {
     let size = texture.size();
     let depth = match texture.dimension() {
         wgpu::TextureDimension::D3 => size.depth_or_array_layers,
         _ => 1,
     };
-    let half = match texture.format() {
-        wgpu::TextureFormat::Rgba32Float => false,
-        wgpu::TextureFormat::Rgba16Float => true,
-        other => {
-            return Err(GpuError::Readback(format!(
-                "a table texture is rgba32float or rgba16float, not {other:?}"
-            )))
-        }
-    };
-    let texel_bytes = if half { 8 } else { 16 };
     let row_bytes = size.width * texel_bytes;
     let padded_row_bytes = row_bytes.div_ceil(ROW_ALIGNMENT) * ROW_ALIGNMENT;
     let staging = context.device.create_buffer(&wgpu::BufferDescriptor {
@@ -108,24 +98,64 @@ pub fn read_texture(
     );
     context.queue.submit([encoder.finish()]);
     let bytes = read_mappable_buffer(context, &staging)?;
-    let mut texels = Vec::with_capacity((size.width * size.height * depth) as usize);
-    for row in bytes.chunks_exact(padded_row_bytes as usize) {
-        let row = &row[..row_bytes as usize];
-        if half {
-            texels.extend(row.chunks_exact(8).map(|texel| {
+    Ok(bytes
+        .chunks_exact(padded_row_bytes as usize)
+        .flat_map(|row| row[..row_bytes as usize].iter().copied())
+        .collect())
+}
+
+/// Copies a whole rgba32float or rgba16float texture (2D or 3D, which must have COPY_SRC usage)
+/// to the CPU: texels in x-fastest, then y, then z order, four channels each, halves widened to
+/// f32 (exact).
+pub fn read_texture(
+    context: &GpuContext,
+    texture: &wgpu::Texture,
+) -> Result<Vec<[f32; 4]>, GpuError> {
+    let half = match texture.format() {
+        wgpu::TextureFormat::Rgba32Float => false,
+        wgpu::TextureFormat::Rgba16Float => true,
+        other => {
+            return Err(GpuError::Readback(format!(
+                "a table texture is rgba32float or rgba16float, not {other:?}"
+            )))
+        }
+    };
+    let bytes = read_texture_bytes(context, texture, if half { 8 } else { 16 })?;
+    let texels = if half {
+        bytes
+            .chunks_exact(8)
+            .map(|texel| {
                 super::half::unpack_texel([
                     u32::from_le_bytes(texel[0..4].try_into().unwrap()),
                     u32::from_le_bytes(texel[4..8].try_into().unwrap()),
                 ])
-            }));
-        } else {
-            let values: &[f32] = bytemuck::cast_slice(row);
-            texels.extend(
-                values
-                    .chunks_exact(4)
-                    .map(|texel| [texel[0], texel[1], texel[2], texel[3]]),
-            );
-        }
-    }
+            })
+            .collect()
+    } else {
+        let values: Vec<f32> = bytemuck::pod_collect_to_vec(&bytes);
+        values
+            .chunks_exact(4)
+            .map(|texel| [texel[0], texel[1], texel[2], texel[3]])
+            .collect()
+    };
     Ok(texels)
+}
+
+/// Copies a whole rgba8unorm texture (2D or 3D, with COPY_SRC usage) to the CPU, texels in
+/// x-fastest, then y, then z order.
+pub fn read_rgba8_texture(
+    context: &GpuContext,
+    texture: &wgpu::Texture,
+) -> Result<Vec<[u8; 4]>, GpuError> {
+    if texture.format() != wgpu::TextureFormat::Rgba8Unorm {
+        return Err(GpuError::Readback(format!(
+            "expected an rgba8unorm texture, not {:?}",
+            texture.format()
+        )));
+    }
+    let bytes = read_texture_bytes(context, texture, 4)?;
+    Ok(bytes
+        .chunks_exact(4)
+        .map(|texel| [texel[0], texel[1], texel[2], texel[3]])
+        .collect())
 }
