@@ -12,6 +12,7 @@
 // #import common/lut_tables.wgsl
 // #import common/sky_from_tables.wgsl
 // #import common/heightfield.wgsl
+// #import common/cloud_layer.wgsl
 
 
 // Effects compiled in or out. The renderer builds one variant of this pass per set of effects
@@ -24,6 +25,7 @@ override LIMB_DARKENING_ON: bool = true;
 override AERIAL_PERSPECTIVE_ON: bool = true;
 override GRID_ON: bool = true;
 override LIGHT_SHAFTS_ON: bool = true;
+override CLOUDS_ON: bool = true;
 
 // Samples of the light-shaft march along the part of a view ray where the terrain's shadow can
 // be (inside the terrain's column, below `sun_shadow_ceiling_km`).
@@ -85,6 +87,26 @@ fn shadowed_single_scattering(camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f
         }
     }
     return lost * atmosphere.solar_irradiance;
+}
+
+// The cloud layer's march (render_clouds.wgsl) put over what lies behind it: the radiance
+// behind is dimmed by the cloud's transmittance T_c, and the cloud's own light reaches the
+// camera through the air in front of it, taken as the air up to the mean distance of the
+// cloud's scattering d: L = L_behind·T_c + L_cloud·T_air(d) + S_air(d)·(1 − T_c), where
+// S_air(d) is the aerial perspective's in-scattering up to d (already in L_behind, where only
+// T_c of it now survives: the air in front of the cloud is lit as before).
+fn over_clouds(behind: Spectrum4, camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, index: u32) -> Spectrum4 {
+    let cloud = clouds[2u * index];
+    let through = clouds[2u * index + 1u];
+    let transmittance = through.x;
+    if (transmittance >= 1.0) {
+        return behind;
+    }
+    var air = SkySample(Spectrum4(0.0), Spectrum4(1.0));
+    if (AERIAL_PERSPECTIVE_ON && frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
+        air = aerial_perspective(camera, camera + view * through.y, sun, alpha_reference_scattering());
+    }
+    return behind * transmittance + cloud * air.transmittance + air.radiance * (1.0 - transmittance);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -177,7 +199,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 radiance += disc * sky.transmittance;
             }
         }
-        hdr[id.x + frame.size.x * id.y] = vec4<f32>(radiance.xyz, 0.0);
+        if (CLOUDS_ON && frame_has(frame, FLAG_CLOUDS)) {
+            radiance = over_clouds(radiance, camera, view, sun, id.x + frame.size.x * id.y);
+        }
+        hdr[id.x + frame.size.x * id.y] = vec4<f32>(max(radiance.xyz, vec3<f32>(0.0)), 0.0);
         return;
     }
     let point = camera + view * hit_distance;
@@ -193,7 +218,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     // Keep the shaded point on the right side of the surface for the lookups.
     let surface_point = point + normalize(point) * 0.0005;
-    radiance = surface_radiance(surface_point, normal, view, material, hit.z);
+    var sun_visible = hit.z;
+    if (CLOUDS_ON && frame_has(frame, FLAG_CLOUDS)) {
+        // The clouds' shadow: the sun's light through the layer toward the sun.
+        sun_visible *= exp(-cloud_optical_depth_toward(surface_point, sun));
+    }
+    radiance = surface_radiance(surface_point, normal, view, material, sun_visible);
     if (AERIAL_PERSPECTIVE_ON && frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
         let air = aerial_perspective(camera, surface_point, sun, alpha_reference_scattering());
         var inscattered = air.radiance;
@@ -201,6 +231,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             inscattered = max(inscattered - shadowed_single_scattering(camera, view, sun, hit_distance, id.xy), Spectrum4(0.0));
         }
         radiance = radiance * air.transmittance + inscattered;
+    }
+    if (CLOUDS_ON && frame_has(frame, FLAG_CLOUDS)) {
+        radiance = over_clouds(radiance, camera, view, sun, id.x + frame.size.x * id.y);
     }
     hdr[id.x + frame.size.x * id.y] = vec4<f32>(max(radiance.xyz, vec3<f32>(0.0)), hit_distance);
 }

@@ -48,6 +48,7 @@ pub mod bench;
 #[cfg(feature = "cli")]
 #[allow(missing_docs)]
 pub mod cli;
+pub mod clouds;
 pub mod error;
 pub mod files;
 #[doc(hidden)]

@@ -38,6 +38,7 @@ const FLAG_SUN_MARKER: u32 = 64u;
 const FLAG_GRID: u32 = 128u;
 const FLAG_DITHER: u32 = 256u;
 const FLAG_LIGHT_SHAFTS: u32 = 512u;
+const FLAG_CLOUDS: u32 = 1024u;
 
 const TONEMAP_HABLE: u32 = 0u;
 const TONEMAP_ACES: u32 = 1u;

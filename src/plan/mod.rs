@@ -42,6 +42,8 @@ pub enum Role {
     Terrain,
     /// The frame's own buffers (radiance, pixels).
     Frame,
+    /// The cloud layer's noise volume.
+    Clouds,
 }
 
 impl Role {
@@ -53,6 +55,7 @@ impl Role {
             Role::Placeholder => "placeholder",
             Role::Terrain => "terrain",
             Role::Frame => "frame",
+            Role::Clouds => "clouds",
         }
     }
 
@@ -209,6 +212,35 @@ impl Plan {
                 "terrain is on (once per terrain change, not per frame)",
             ));
         }
+        let clouds = &scene.clouds;
+        if clouds.on() {
+            let side = clouds.noise_resolution;
+            tables.push(buffer(
+                "cloud_noise",
+                &[side, side, side],
+                4,
+                "rgba8unorm",
+                Role::Clouds,
+                "clouds are on (coverage > 0): the Perlin–Worley shape and Worley detail noise the layer is cut from, made once per resolution",
+            ));
+            let weather = crate::clouds::noise::WEATHER_MAP_SIZE;
+            tables.push(buffer(
+                "cloud_weather",
+                &[weather, weather],
+                4,
+                "rgba8unorm",
+                Role::Clouds,
+                "clouds are on: the weather map that gathers the layer into fields of cloud and clear sky, made with the noise",
+            ));
+            render_passes.push(pass(
+                "cloud_noise",
+                "clouds are on (once per noise resolution, not per frame)",
+            ));
+            render_passes.push(pass(
+                "cloud_weather",
+                "clouds are on (once, with the noise volume)",
+            ));
+        }
         let pixels = [scene.render.width, scene.render.height];
         tables.push(buffer(
             "frame_hdr",
@@ -234,6 +266,16 @@ impl Plan {
             Role::Frame,
             "the tone-mapped frame",
         ));
+        if clouds.on() {
+            tables.push(buffer(
+                "frame_clouds",
+                &[scene.render.width, scene.render.height, 2],
+                TEXEL_BYTES,
+                rgba,
+                Role::Frame,
+                "clouds are on: the layer's radiance and transmittance per pixel, put over the frame by the shading pass",
+            ));
+        }
         let light_shafts = effects.terrain && effects.light_shafts;
         if light_shafts {
             let map = [crate::render::SHAFT_MAP_SIZE, crate::render::SHAFT_MAP_SIZE];
@@ -256,6 +298,21 @@ impl Plan {
         if light_shafts {
             render_passes.push(pass("render_shaft_map", "light shafts are on: the terrain's shadow as a height field, marched toward the sun from each of its texels (only in frames whose sun, terrain or atmosphere changed)"));
         }
+        if clouds.on() {
+            render_passes.push(pass(
+                "render_clouds",
+                format!(
+                    "clouds are on ({:?}, coverage {}): {} samples a view ray through the layer, {} toward the sun from each, {} multiple-scattering octave(s){}",
+                    clouds.kind,
+                    clouds.coverage,
+                    clouds.march_steps,
+                    clouds.light_steps,
+                    clouds.octaves,
+                    if clouds.ambient { ", the sky's light from the irradiance table" } else { ", no sky light" }
+                )
+                .to_lowercase(),
+            ));
+        }
         let mut shaded_effects = Vec::new();
         for (on, name) in [
             (effects.sky, "sky"),
@@ -266,6 +323,7 @@ impl Plan {
             (effects.aerial_perspective, "aerial_perspective"),
             (effects.terrain && effects.shadows, "shadows"),
             (light_shafts, "light_shafts"),
+            (clouds.on(), "clouds"),
         ] {
             if on {
                 shaded_effects.push(name.to_string());

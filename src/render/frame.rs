@@ -3,6 +3,7 @@
 //! Positions in kilometres from the planet's centre; the camera stands above the point (0, 0, R)
 //! of the ground, where the terrain is centred; x, y horizontal there, z up.
 
+use crate::clouds::CloudLayerGpu;
 use crate::reference::geometry::direction_from_angles;
 use crate::scene::{Scene, Tonemap};
 use crate::terrain::{self, TerrainParamsGpu};
@@ -39,6 +40,8 @@ pub const FLAG_GRID: u32 = 128;
 pub const FLAG_DITHER: u32 = 256;
 /// Light shafts: the terrain's shadow in the air.
 pub const FLAG_LIGHT_SHAFTS: u32 = 512;
+/// The cloud layer (its march, its shadow on the ground).
+pub const FLAG_CLOUDS: u32 = 1024;
 
 /// WGSL `Frame`.
 #[repr(C)]
@@ -107,6 +110,8 @@ pub struct FrameSettings {
     pub sun_angular_radius_rad: f64,
     /// Counts frames (the dither's seed).
     pub frame_index: u32,
+    /// The cloud layer, when the scene has one (`FLAG_CLOUDS` set).
+    pub clouds: Option<CloudLayerGpu>,
 }
 
 impl FrameSettings {
@@ -125,6 +130,7 @@ impl FrameSettings {
             (scene.sun.marker, FLAG_SUN_MARKER),
             (scene.terrain.grid, FLAG_GRID),
             (scene.render.dither, FLAG_DITHER),
+            (scene.clouds.on(), FLAG_CLOUDS),
         ] {
             if on {
                 flags |= flag;
@@ -156,6 +162,10 @@ impl FrameSettings {
             flags,
             sun_angular_radius_rad: scene.atmosphere.sun_angular_radius_rad,
             frame_index: 0,
+            clouds: scene
+                .clouds
+                .on()
+                .then(|| CloudLayerGpu::new(&scene.clouds, scene.atmosphere.bottom_radius_m)),
         }
     }
 

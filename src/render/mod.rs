@@ -328,7 +328,8 @@ pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY
     | frame::FLAG_LIMB_DARKENING
     | frame::FLAG_AERIAL_PERSPECTIVE
     | frame::FLAG_GRID
-    | frame::FLAG_LIGHT_SHAFTS;
+    | frame::FLAG_LIGHT_SHAFTS
+    | frame::FLAG_CLOUDS;
 
 /// Texels per side of the sun's shadow map of the light shafts (WGSL `SHAFT_MAP_SIZE`,
 /// shaders/common/heightfield.wgsl): one altitude (f32, km) per texel over the terrain's extent.
@@ -358,6 +359,22 @@ pub struct Renderer {
     sampler: wgpu::Sampler,
     /// Bound for the shadow map in frames without light shafts.
     shaft_placeholder: wgpu::Buffer,
+    /// The cloud march, created by the first frame with clouds.
+    cloud_pipeline: Option<ComputePassPipeline>,
+    /// The clouds' noise volume, made by the first frame with clouds and again only when its
+    /// resolution changes.
+    cloud_noise: Option<crate::clouds::CloudNoise>,
+    /// The frame's `CloudLayer` uniform.
+    cloud_layer_buffer: wgpu::Buffer,
+    /// The noise volume's repeating trilinear sampler.
+    cloud_sampler: wgpu::Sampler,
+    /// Bound for the noise volume and the clouds' per-pixel buffer in frames without clouds.
+    cloud_placeholders: (
+        wgpu::Texture,
+        wgpu::TextureView,
+        wgpu::Buffer,
+        wgpu::TextureView,
+    ),
     flat_terrain: TerrainSurface,
     targets: Option<FrameTargets>,
     /// Time the passes (timestamps, which waits for the frame); off, a frame is only submitted.
@@ -371,6 +388,8 @@ struct FrameTargets {
     hdr: wgpu::Buffer,
     ldr: wgpu::Buffer,
     hits: wgpu::Buffer,
+    /// The cloud march's two texels a pixel, made by the first frame of this size with clouds.
+    clouds: Option<wgpu::Buffer>,
 }
 
 impl Renderer {
@@ -423,6 +442,47 @@ impl Renderer {
                 usage: wgpu::BufferUsages::STORAGE,
             }),
         };
+        let noise_placeholder = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("no cloud noise"),
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let noise_placeholder_view =
+            noise_placeholder.create_view(&wgpu::TextureViewDescriptor::default());
+        let weather_placeholder = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("no cloud weather"),
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let cloud_placeholders = (
+            noise_placeholder,
+            noise_placeholder_view,
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("no clouds"),
+                size: 32,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            }),
+            weather_placeholder.create_view(&wgpu::TextureViewDescriptor::default()),
+        );
         Ok(Renderer {
             march_pipeline,
             shadow_pipeline: None,
@@ -435,6 +495,14 @@ impl Renderer {
             lut_buffer: uniform("lut layout", std::mem::size_of::<LutLayoutGpu>()),
             sampler: crate::gpu::table_sampler(device),
             shaft_placeholder,
+            cloud_pipeline: None,
+            cloud_noise: None,
+            cloud_layer_buffer: uniform(
+                "cloud layer",
+                std::mem::size_of::<crate::clouds::CloudLayerGpu>(),
+            ),
+            cloud_sampler: crate::clouds::noise_sampler(device),
+            cloud_placeholders,
             flat_terrain,
             targets: None,
             timed: true,
@@ -451,6 +519,9 @@ impl Renderer {
         }
         if self.shaft_map.is_some() {
             names.push("render_shaft_map");
+        }
+        if self.cloud_pipeline.is_some() {
+            names.push("render_clouds");
         }
         if !self.shade_pipelines.is_empty() {
             names.push("render_shade");
@@ -532,11 +603,59 @@ impl Renderer {
                 hdr: create("HDR", pixels * 16)?,
                 ldr: create("LDR", pixels * 4)?,
                 hits: create("hits", pixels * 16)?,
+                clouds: None,
             });
         }
-        let FrameTargets { hdr, ldr, hits, .. } =
-            self.targets.as_ref().expect("targets were just created");
         let mut frame = settings.to_gpu(scattering_a, scattering_b);
+        let cloud_layer = settings
+            .clouds
+            .filter(|_| frame.flags & frame::FLAG_CLOUDS != 0);
+        let mut timings = Vec::new();
+        match &cloud_layer {
+            Some(layer) => {
+                if self.cloud_noise.as_ref().map(|noise| noise.resolution)
+                    != Some(layer.noise_resolution)
+                {
+                    self.cloud_noise = None;
+                    let (noise, noise_timings) =
+                        crate::clouds::CloudNoise::generate(context, layer.noise_resolution)?;
+                    self.cloud_noise = Some(noise);
+                    timings.extend(noise_timings);
+                }
+                if self.cloud_pipeline.is_none() {
+                    self.cloud_pipeline = Some(ComputePassPipeline::frame_pass_of(
+                        device,
+                        "render_clouds.wgsl",
+                        &[],
+                    )?);
+                }
+                context
+                    .queue
+                    .write_buffer(&self.cloud_layer_buffer, 0, bytemuck::bytes_of(layer));
+                let targets = self.targets.as_mut().expect("targets were just created");
+                if targets.clouds.is_none() {
+                    let bytes = width as u64 * height as u64 * 32;
+                    let what = format!("the frame's clouds buffer ({width} × {height} pixels)");
+                    targets.clouds =
+                        Some(crate::gpu::allocate_scoped(device, &what, bytes, || {
+                            device.create_buffer(&wgpu::BufferDescriptor {
+                                label: Some("clouds"),
+                                size: bytes,
+                                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                                mapped_at_creation: false,
+                            })
+                        })?);
+                }
+            }
+            None => frame.flags &= !frame::FLAG_CLOUDS,
+        }
+        let FrameTargets {
+            hdr,
+            ldr,
+            hits,
+            clouds,
+            ..
+        } = self.targets.as_ref().expect("targets were just created");
         let terrain = match terrain {
             Some(surface) => surface,
             None => {
@@ -587,6 +706,7 @@ impl Renderer {
                 ("AERIAL_PERSPECTIVE_ON", on(frame::FLAG_AERIAL_PERSPECTIVE)),
                 ("GRID_ON", on(frame::FLAG_GRID)),
                 ("LIGHT_SHAFTS_ON", on(frame::FLAG_LIGHT_SHAFTS)),
+                ("CLOUDS_ON", on(frame::FLAG_CLOUDS)),
             ];
             entry.insert(ComputePassPipeline::frame_pass_of(
                 device,
@@ -609,9 +729,35 @@ impl Renderer {
             ("hits", Resource::Buffer(hits)),
             ("sun_shadow_heights", Resource::Buffer(shadow_heights)),
             ("ldr", Resource::Buffer(ldr)),
+            ("cloud_layer", Resource::Buffer(&self.cloud_layer_buffer)),
+            (
+                "cloud_noise",
+                Resource::Texture(match (&cloud_layer, &self.cloud_noise) {
+                    (Some(_), Some(noise)) => &noise.view,
+                    _ => &self.cloud_placeholders.1,
+                }),
+            ),
+            (
+                "cloud_noise_sampler",
+                Resource::Sampler(&self.cloud_sampler),
+            ),
+            (
+                "cloud_weather_map",
+                Resource::Texture(match (&cloud_layer, &self.cloud_noise) {
+                    (Some(_), Some(noise)) => &noise.weather_view,
+                    _ => &self.cloud_placeholders.3,
+                }),
+            ),
+            (
+                "clouds",
+                Resource::Buffer(match (&cloud_layer, clouds) {
+                    (Some(_), Some(buffer)) => buffer,
+                    _ => &self.cloud_placeholders.2,
+                }),
+            ),
         ]);
         let pixels = Extent::Invocations([width, height, 1]);
-        let mut profiler = self.timed.then(|| Profiler::new(context, 5));
+        let mut profiler = self.timed.then(|| Profiler::new(context, 6));
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("frame"),
         });
@@ -636,6 +782,13 @@ impl Renderer {
                 Extent::Invocations([SHAFT_MAP_SIZE, SHAFT_MAP_SIZE, 1]),
             ));
         }
+        if let Some(pipeline) = self
+            .cloud_pipeline
+            .as_ref()
+            .filter(|_| cloud_layer.is_some())
+        {
+            frame_passes.push(("render_clouds", pipeline, pixels));
+        }
         frame_passes.push(("render_shade", &self.shade_pipelines[&variant], pixels));
         frame_passes.push(("tonemap", &self.tonemap_pipeline, pixels));
         let last = frame_passes.len() - 1;
@@ -649,13 +802,12 @@ impl Renderer {
                 }
             }
         }
-        let timings = match profiler.as_mut() {
-            Some(profiler) => profiler.submit_and_time(context, encoder)?,
+        match profiler.as_mut() {
+            Some(profiler) => timings.extend(profiler.submit_and_time(context, encoder)?),
             None => {
                 context.queue.submit([encoder.finish()]);
-                Vec::new()
             }
-        };
+        }
         if make_shaft_map {
             // Only once the pass was submitted does the map hold what its key says.
             self.shaft_map_made_for = Some(shaft_map_for);
@@ -702,6 +854,28 @@ impl Renderer {
     pub fn read_shaft_map(&self, context: &GpuContext) -> Result<Option<Vec<f32>>, GpuError> {
         match &self.shaft_map {
             Some((_, map)) => Ok(Some(readback::read_buffer(context, map)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// The cloud march's output of the last frame with clouds (two texels a pixel, x fastest:
+    /// the cloud's radiance, then (transmittance, mean scattering distance km, 0, 0); see
+    /// shaders/common/cloud_layer.wgsl), read back; None before such a frame.
+    pub fn read_clouds(&self, context: &GpuContext) -> Result<Option<Vec<[f32; 4]>>, GpuError> {
+        match self
+            .targets
+            .as_ref()
+            .and_then(|targets| targets.clouds.as_ref())
+        {
+            Some(buffer) => Ok(Some(readback::read_buffer(context, buffer)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// The clouds' noise volume of the last frame with clouds, read back; None before one.
+    pub fn read_cloud_noise(&self, context: &GpuContext) -> Result<Option<Vec<[u8; 4]>>, GpuError> {
+        match &self.cloud_noise {
+            Some(noise) => Ok(Some(noise.read(context)?)),
             None => Ok(None),
         }
     }

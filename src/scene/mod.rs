@@ -263,6 +263,106 @@ impl Default for Terrain {
     }
 }
 
+/// The shapes a cloud layer can take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CloudKind {
+    /// Cumulus-like heaps: a Perlin–Worley shape volume thresholded by the coverage and a 2D
+    /// weather field, rounded by a height profile and eroded by Worley detail.
+    Cumulus,
+    /// A homogeneous slab: `extinction_per_m` everywhere between `bottom_m` and `top_m` (the
+    /// closed forms' cloud, for tests and references).
+    Slab,
+}
+
+/// `[clouds]`: a volumetric cloud layer between two altitudes, marched per pixel and lit by the
+/// tables (docs/clouds.md). Off while `coverage` is 0, and then no cloud pass or buffer exists.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Clouds {
+    /// Fraction of the sky the layer covers, 0–1 (0: no clouds).
+    pub coverage: f64,
+    /// The layer's shape.
+    pub kind: CloudKind,
+    /// Altitude of the layer's base above the planet's ground sphere, metres.
+    pub bottom_m: f64,
+    /// Altitude of the layer's top, metres.
+    pub top_m: f64,
+    /// Extinction coefficient of the cloud at full density, per metre (cumulus: about 0.02–0.1).
+    pub extinction_per_m: f64,
+    /// Scattering over extinction, 0–1 (water droplets in visible light: about 1).
+    pub single_scattering_albedo: f64,
+    /// Side of one tile of the shape noise, metres.
+    pub shape_scale_m: f64,
+    /// Side of one tile of the detail noise that erodes the shapes' edges, metres.
+    pub detail_scale_m: f64,
+    /// How much the detail noise erodes, 0–1.
+    pub detail_strength: f64,
+    /// Wavelength of the weather map's first octave, which gathers the layer into fields of
+    /// cloud and clear sky, metres.
+    pub weather_scale_m: f64,
+    /// Horizontal offset of the whole cloud field (wind), metres east and north.
+    pub wind_offset_m: [f64; 2],
+    /// Seed of the weather map's placement (which fields of cloud and clear sky are where).
+    pub seed: u32,
+    /// Asymmetry of the phase function's forward Henyey–Greenstein lobe, 0 ≤ g < 1.
+    pub forward_g: f64,
+    /// Asymmetry of its backward lobe, −1 < g ≤ 0.
+    pub backward_g: f64,
+    /// Weight of the forward lobe, 0–1 (the backward one has the rest).
+    pub forward_weight: f64,
+    /// Samples along each view ray through the layer.
+    pub march_steps: u32,
+    /// Samples along the sun ray from each view sample.
+    pub light_steps: u32,
+    /// How far the sun ray is marched through the layer, metres.
+    pub light_distance_m: f64,
+    /// Octaves of the multiple-scattering approximation (1: single scattering only).
+    pub octaves: u32,
+    /// Light from the sky (the irradiance table) scattered in the cloud.
+    pub ambient: bool,
+    /// The farthest distance from the camera at which the layer is marched, metres.
+    pub max_distance_m: f64,
+    /// Texels per side of the 3D shape and detail noise volume.
+    pub noise_resolution: u32,
+}
+
+impl Default for Clouds {
+    fn default() -> Self {
+        Clouds {
+            coverage: 0.0,
+            kind: CloudKind::Cumulus,
+            bottom_m: 1500.0,
+            top_m: 4000.0,
+            extinction_per_m: 0.04,
+            single_scattering_albedo: 0.999,
+            shape_scale_m: 12_000.0,
+            detail_scale_m: 2_000.0,
+            detail_strength: 0.35,
+            weather_scale_m: 40_000.0,
+            wind_offset_m: [0.0, 0.0],
+            seed: 7,
+            forward_g: 0.8,
+            backward_g: -0.3,
+            forward_weight: 0.7,
+            march_steps: 64,
+            light_steps: 6,
+            light_distance_m: 6_000.0,
+            octaves: 4,
+            ambient: true,
+            max_distance_m: 150_000.0,
+            noise_resolution: 64,
+        }
+    }
+}
+
+impl Clouds {
+    /// Whether the scene has a cloud layer.
+    pub fn on(&self) -> bool {
+        self.coverage > 0.0
+    }
+}
+
 /// Tone mapping operators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -504,6 +604,9 @@ pub struct SceneFile {
     /// `[terrain]`.
     #[serde(default)]
     pub terrain: Terrain,
+    /// `[clouds]`.
+    #[serde(default)]
+    pub clouds: Clouds,
     /// `[render]`.
     #[serde(default)]
     pub render: Render,
@@ -528,6 +631,8 @@ pub struct Scene {
     pub sun: Sun,
     /// The heightmap's noise.
     pub terrain: Terrain,
+    /// The cloud layer (off at coverage 0).
+    pub clouds: Clouds,
     /// The frame's size and tone mapping.
     pub render: Render,
     /// The tables' sizes, samples and orders.
@@ -724,6 +829,7 @@ impl Scene {
         validate_camera(&file.camera)?;
         validate_sun(&file.sun)?;
         validate_terrain(&file.terrain)?;
+        validate_clouds(&file.clouds, &atmosphere)?;
         validate_render(&file.render)?;
         validate_bake(&file.bake)?;
         Ok(Scene {
@@ -732,6 +838,7 @@ impl Scene {
             camera: file.camera.clone(),
             sun: file.sun.clone(),
             terrain: file.terrain.clone(),
+            clouds: file.clouds.clone(),
             render: file.render.clone(),
             bake: file.bake.clone(),
             file,
@@ -746,6 +853,7 @@ impl Scene {
         file.camera = self.camera.clone();
         file.sun = self.sun.clone();
         file.terrain = self.terrain.clone();
+        file.clouds = self.clouds.clone();
         file.render = self.render.clone();
         file.bake = self.bake.clone();
         file
@@ -805,6 +913,66 @@ fn validate_terrain(terrain: &Terrain) -> Result<(), FieldError> {
         terrain.animation_speed,
         -100.0,
         100.0,
+    )
+}
+
+fn validate_clouds(clouds: &Clouds, atmosphere: &Atmosphere) -> Result<(), FieldError> {
+    check_range("clouds.coverage", clouds.coverage, 0.0, 1.0)?;
+    let thickness_m = atmosphere.top_radius_m - atmosphere.bottom_radius_m;
+    check_range("clouds.bottom_m", clouds.bottom_m, 0.0, thickness_m)?;
+    if !(clouds.top_m > clouds.bottom_m && clouds.top_m <= thickness_m) {
+        return Err(FieldError::new(
+            "clouds.top_m",
+            clouds.top_m,
+            format!(
+                "accepted: above clouds.bottom_m ({} m) and at most the atmosphere's thickness ({thickness_m} m)",
+                clouds.bottom_m
+            ),
+        ));
+    }
+    check_range(
+        "clouds.extinction_per_m",
+        clouds.extinction_per_m,
+        1e-9,
+        10.0,
+    )?;
+    check_range(
+        "clouds.single_scattering_albedo",
+        clouds.single_scattering_albedo,
+        0.0,
+        1.0,
+    )?;
+    check_range("clouds.shape_scale_m", clouds.shape_scale_m, 10.0, 1.0e7)?;
+    check_range("clouds.detail_scale_m", clouds.detail_scale_m, 1.0, 1.0e7)?;
+    check_range("clouds.detail_strength", clouds.detail_strength, 0.0, 1.0)?;
+    check_range(
+        "clouds.weather_scale_m",
+        clouds.weather_scale_m,
+        10.0,
+        1.0e8,
+    )?;
+    for (axis, value) in clouds.wind_offset_m.iter().enumerate() {
+        let field = ["clouds.wind_offset_m[0]", "clouds.wind_offset_m[1]"][axis];
+        check_range(field, *value, -1.0e8, 1.0e8)?;
+    }
+    check_range("clouds.forward_g", clouds.forward_g, 0.0, 0.99)?;
+    check_range("clouds.backward_g", clouds.backward_g, -0.99, 0.0)?;
+    check_range("clouds.forward_weight", clouds.forward_weight, 0.0, 1.0)?;
+    check_count("clouds.march_steps", clouds.march_steps as u64, 1, 4096)?;
+    check_count("clouds.light_steps", clouds.light_steps as u64, 1, 256)?;
+    check_range(
+        "clouds.light_distance_m",
+        clouds.light_distance_m,
+        1.0,
+        1.0e6,
+    )?;
+    check_count("clouds.octaves", clouds.octaves as u64, 1, 8)?;
+    check_range("clouds.max_distance_m", clouds.max_distance_m, 1.0, 1.0e8)?;
+    check_count(
+        "clouds.noise_resolution",
+        clouds.noise_resolution as u64,
+        8,
+        256,
     )
 }
 

@@ -18,6 +18,7 @@ mod bake;
 mod bench;
 mod bruneton;
 mod cli;
+mod clouds;
 mod examples;
 mod f16_storage;
 mod gpu;

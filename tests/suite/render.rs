@@ -440,7 +440,7 @@ fn shading_variants_draw_the_frames_of_runtime_flags() {
     let Some(mut bench) = Bench::new() else {
         return;
     };
-    let cases: [(&str, fn(&mut Scene)); 7] = [
+    let cases: [(&str, fn(&mut Scene)); 8] = [
         ("everything", |_| {}),
         ("no sky", |scene| scene.effects.sky = false),
         ("no sun disc", |scene| scene.effects.sun_disc = false),
@@ -459,6 +459,7 @@ fn shading_variants_draw_the_frames_of_runtime_flags() {
             scene.effects.light_shafts = true;
             scene.sun.zenith_deg = 85.0;
         }),
+        ("clouds", |scene| scene.clouds.coverage = 0.6),
     ];
     let mut generic = Renderer::new(&bench.context).unwrap();
     generic.set_specialised(false);

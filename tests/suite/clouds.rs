@@ -1,0 +1,368 @@
+//! The cloud layer: the GPU noise volume is its CPU twin, a homogeneous slab cloud marched on
+//! the GPU meets the closed forms of single scattering and transmittance, the marched
+//! transmittance of the cumulus field is the CPU field's, `coverage` is the fraction of the sky
+//! the layer covers, and cloud frames from the ground, inside the layer, above it and from
+//! orbit are finite and bounded.
+
+use crate::common;
+
+use skylut::bake::{BakeSettings, Baker};
+use skylut::clouds::noise::{
+    cloud_noise_texel, cloud_weather_texel, cpu_noise_volume, cpu_weather_map, CloudField,
+    WEATHER_MAP_SIZE,
+};
+use skylut::clouds::{cloud_phase, CloudLayerGpu, CloudNoise};
+use skylut::gpu::uniforms::table_scattering;
+use skylut::gpu::GpuContext;
+use skylut::render::frame::FrameSettings;
+use skylut::render::{GpuTables, Renderer};
+use skylut::scene::Scene;
+
+/// Tables baked once for a scene, and a renderer drawing its frames without terrain.
+struct CloudRig {
+    context: GpuContext,
+    baker: Baker,
+    renderer: Renderer,
+}
+
+impl CloudRig {
+    fn new(scene: &Scene) -> Option<CloudRig> {
+        let context = common::gpu_context()?;
+        let mut baker = Baker::new(&context).unwrap();
+        let settings = BakeSettings {
+            multiple_scattering_transfer: false,
+            ..common::small_bake_settings()
+        };
+        baker.bake(&context, &scene.atmosphere, &settings).unwrap();
+        let renderer = Renderer::new(&context).unwrap();
+        Some(CloudRig {
+            context,
+            baker,
+            renderer,
+        })
+    }
+
+    /// The HDR frame and the cloud march's two texels a pixel.
+    fn frame(&mut self, scene: &Scene) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+        let settings = FrameSettings::from_scene(scene, None);
+        let (a, b) = table_scattering(&scene.atmosphere);
+        let tables = GpuTables::from_baker(&self.baker).unwrap();
+        let frame = self
+            .renderer
+            .render_and_read(&self.context, &tables, None, &settings, a, b)
+            .unwrap();
+        let clouds = self
+            .renderer
+            .read_clouds(&self.context)
+            .unwrap()
+            .expect("a frame with clouds");
+        (frame.hdr, clouds)
+    }
+}
+
+fn scene(text: &str) -> Scene {
+    Scene::parse(text, "clouds test").unwrap()
+}
+
+#[test]
+fn the_noise_volume_is_its_cpu_twin_and_tiles() {
+    // The weather map tiles too, and spans most of [0, 1].
+    let weather = cloud_weather_texel([0.3, 0.8]);
+    assert!((weather - cloud_weather_texel([1.3, -0.2])).abs() < 2e-4);
+    let map = cpu_weather_map(64);
+    let (low, high) = map
+        .iter()
+        .fold((255u8, 0u8), |(low, high), &v| (low.min(v), high.max(v)));
+    assert!(high - low > 128, "the weather map spans only {low}..{high}");
+    // The noise tiles: one period on, the same texel (the volume has no seam).
+    for u in [[0.1f32, 0.7, 0.3], [0.93, 0.02, 0.5]] {
+        let here = cloud_noise_texel(u);
+        let there = cloud_noise_texel([u[0] + 1.0, u[1] - 1.0, u[2] + 2.0]);
+        for channel in 0..4 {
+            assert!(
+                (here[channel] - there[channel]).abs() < 2e-4,
+                "channel {channel} at {u:?}: {} against {} one period on",
+                here[channel],
+                there[channel]
+            );
+        }
+    }
+    let cpu = cpu_noise_volume(32);
+    // Each channel spans over half of [0, 1] (a constant channel would cut no shapes).
+    for channel in 0..4 {
+        let (low, high) = cpu.iter().fold((255u8, 0u8), |(low, high), texel| {
+            (low.min(texel[channel]), high.max(texel[channel]))
+        });
+        assert!(
+            high - low > 128,
+            "channel {channel} spans only {low}..{high} of 255"
+        );
+    }
+    let Some(context) = common::gpu_context() else {
+        return;
+    };
+    let (noise, timings) = CloudNoise::generate(&context, 32).unwrap();
+    assert_eq!(timings.len(), 2);
+    let weather = noise.read_weather(&context).unwrap();
+    let cpu_weather = cpu_weather_map(WEATHER_MAP_SIZE);
+    let worst_weather = weather
+        .iter()
+        .zip(&cpu_weather)
+        .map(|(g, c)| (*g as i32 - *c as i32).abs())
+        .fold(0, i32::max);
+    assert!(
+        worst_weather <= 1,
+        "the GPU weather map differs from the CPU twin by {worst_weather}/255"
+    );
+    let gpu = noise.read(&context).unwrap();
+    assert_eq!(gpu.len(), cpu.len());
+    let differing = gpu
+        .iter()
+        .zip(&cpu)
+        .flat_map(|(g, c)| (0..4).map(move |channel| (g[channel] as i32 - c[channel] as i32).abs()))
+        .fold(0, i32::max);
+    assert!(
+        differing <= 1,
+        "the GPU noise volume differs from the CPU twin by {differing}/255"
+    );
+}
+
+/// A clear, transparent atmosphere (every constituent at zero) over a black ground, with a
+/// homogeneous slab cloud from 1000 to 1500 m of optical depth `tau` lit by single scattering
+/// only, seen from a camera looking straight along `view_zenith_deg` through a 1 × 1 frame.
+fn slab_scene(tau: f64, albedo: f64, altitude_m: f64, view_zenith_deg: f64) -> Scene {
+    scene(&format!(
+        "[atmosphere]\nrayleigh_scale = 0.0\nmie_scale = 0.0\nozone_scale = 0.0\nground_albedo = [0.0, 0.0, 0.0]\n\
+         [effects]\nterrain = false\nsun_disc = false\n\
+         [camera]\naltitude_m = {altitude_m}\nview_zenith_deg = {view_zenith_deg}\nfov_deg = 0.5\n\
+         [sun]\nzenith_deg = 60.0\n[render]\nwidth = 1\nheight = 1\ndither = false\n\
+         [clouds]\ncoverage = 1.0\nkind = \"slab\"\nbottom_m = 1000.0\ntop_m = 1500.0\n\
+         extinction_per_m = {}\nsingle_scattering_albedo = {albedo}\noctaves = 1\nambient = false\n\
+         march_steps = 1024\nlight_steps = 8\nlight_distance_m = 20000.0\n",
+        tau / 500.0
+    ))
+}
+
+/// Bruneton's and every plane-parallel text's closed forms for a homogeneous slab of optical
+/// depth τ and single-scattering albedo ϖ under a sun of zenith cosine μ0 = ½ and irradiance E:
+/// looking straight up from below it, single scattering is ϖ E p(ν) μ0/(1 − μ0)·(e^(−τ) −
+/// e^(−τ/μ0)); looking straight down from above, ϖ E p(ν) μ0/(1 + μ0)·(1 − e^(−τ(1 + 1/μ0)));
+/// the transmittance through it is e^(−τ) both ways. The march and the composite over a black
+/// ground and an empty sky must give these.
+#[test]
+fn a_slab_cloud_meets_the_closed_forms_of_single_scattering() {
+    let below = slab_scene(2.0, 0.9, 10.0, 0.0);
+    let Some(mut rig) = CloudRig::new(&below) else {
+        return;
+    };
+    let mu0 = 0.5f64;
+    for (tau, name, altitude_m, view_zenith_deg) in [
+        (2.0, "below, looking up", 10.0, 0.0),
+        (0.3, "below, looking up", 10.0, 0.0),
+        (2.0, "above, looking down", 3000.0, 180.0),
+        (6.0, "above, looking down", 3000.0, 180.0),
+    ] {
+        let albedo = 0.9;
+        let scene = slab_scene(tau, albedo, altitude_m, view_zenith_deg);
+        let (hdr, clouds) = rig.frame(&scene);
+        let looking_up = view_zenith_deg == 0.0;
+        let nu = if looking_up { mu0 } else { -mu0 };
+        let phase = cloud_phase(&scene.clouds, 1.0, nu);
+        let expected_share = if looking_up {
+            mu0 / (1.0 - mu0) * ((-tau).exp() - (-tau / mu0).exp())
+        } else {
+            mu0 / (1.0 + mu0) * (1.0 - (-tau * (1.0 + 1.0 / mu0)).exp())
+        };
+        let transmittance = clouds[1][0] as f64;
+        assert!(
+            (transmittance - (-tau).exp()).abs() < 2e-3 * (-tau).exp() + 1e-5,
+            "{name}, τ = {tau}: transmittance {transmittance} against e^-τ = {}",
+            (-tau).exp()
+        );
+        for channel in 0..scene.atmosphere.channel_count() {
+            let irradiance = scene.atmosphere.solar_irradiance[channel];
+            let expected = albedo * irradiance * phase * expected_share;
+            for (what, value) in [("march", clouds[0][channel]), ("frame", hdr[0][channel])] {
+                if what == "frame" && channel == 3 {
+                    continue; // the HDR frame keeps three channels and the distance
+                }
+                let error = (value as f64 - expected) / expected;
+                assert!(
+                    error.abs() < 0.01,
+                    "{name}, τ = {tau}, channel {channel}: the {what} gives {value}, the closed form {expected} ({:+.2} %)",
+                    100.0 * error
+                );
+            }
+        }
+    }
+}
+
+/// The march's transmittance through the cumulus field is exp(−∫σ) of the CPU twin of the field
+/// (src/clouds/noise.rs) along the same rays, so the shader's density is the twin's.
+#[test]
+fn the_marched_cumulus_is_the_cpu_field() {
+    let mut cumulus = scene(
+        "[effects]\nterrain = false\n[camera]\naltitude_m = 100.0\nview_zenith_deg = 20.0\nfov_deg = 60.0\n\
+         [render]\nwidth = 12\nheight = 8\ndither = false\n\
+         [clouds]\ncoverage = 0.8\nmarch_steps = 1024\n",
+    );
+    let Some(mut rig) = CloudRig::new(&cumulus) else {
+        return;
+    };
+    for altitude_m in [100.0, 2500.0, 6000.0] {
+        cumulus.camera.altitude_m = altitude_m;
+        cumulus.camera.view_zenith_deg = if altitude_m > 5000.0 { 160.0 } else { 20.0 };
+        let settings = FrameSettings::from_scene(&cumulus, None);
+        let (_, clouds) = rig.frame(&cumulus);
+        let layer = CloudLayerGpu::new(&cumulus.clouds, cumulus.atmosphere.bottom_radius_m);
+        let field = CloudField::new(layer, (cumulus.atmosphere.bottom_radius_m / 1000.0) as f32);
+        let camera = settings.camera_km;
+        let (mut covered, mut worst, mut sum) = (0, 0.0f64, 0.0f64);
+        for y in 0..settings.height {
+            for x in 0..settings.width {
+                let view = settings.pixel_direction(x, y);
+                // exp(−∫σ dt) by the midpoint rule, 5 m steps, to the ground or 30 km.
+                let step = 0.005;
+                let mut depth = 0.0f64;
+                let mut t = 0.5 * step;
+                while t < 30.0 {
+                    let point = camera + view * t;
+                    if point.length() < cumulus.atmosphere.bottom_radius_m / 1000.0 {
+                        break;
+                    }
+                    depth += field.extinction([point.x as f32, point.y as f32, point.z as f32])
+                        as f64
+                        * step;
+                    t += step;
+                }
+                let cpu = (-depth).exp();
+                let gpu = clouds[2 * (x + settings.width * y) as usize + 1][0] as f64;
+                if cpu < 0.9 {
+                    covered += 1;
+                }
+                worst = worst.max((gpu - cpu).abs());
+                sum += (gpu - cpu).abs();
+            }
+        }
+        let mean = sum / 96.0;
+        println!("camera at {altitude_m} m: {covered} of 96 rays through cloud, |ΔT| mean {mean:.4}, worst {worst:.4}");
+        assert!(
+            covered > 0,
+            "camera at {altitude_m} m: no ray meets a cloud"
+        );
+        // The device's trilinear weights are coarser than f32 (8 fraction bits on lavapipe),
+        // and the coverage's threshold stretches the density's differences.
+        assert!(
+            worst < 0.05 && mean < 0.01,
+            "camera at {altitude_m} m: the marched transmittance differs from the CPU field's by {mean} on average, {worst} at worst"
+        );
+    }
+}
+
+/// The share of vertical columns (a 32 × 32 grid over 200 km square) whose optical depth
+/// through the default layer is over 0.1, at threshold coverage `threshold`.
+fn covered_share(field: &mut CloudField, threshold: f64) -> f64 {
+    field.layer.coverage = threshold as f32;
+    let (bottom, top) = (field.layer.bottom_radius_km, field.layer.top_radius_km);
+    let side = 32;
+    let mut covered = 0;
+    for i in 0..side * side {
+        let x = ((i % side) as f32 + 0.5) / side as f32 * 200.0 - 100.0;
+        let y = ((i / side) as f32 + 0.5) / side as f32 * 200.0 - 100.0;
+        let steps = 64;
+        let dz = (top - bottom) / steps as f32;
+        let depth: f32 = (0..steps)
+            .map(|k| field.extinction([x, y, bottom + (k as f32 + 0.5) * dz]) * dz)
+            .sum();
+        if depth > 0.1 {
+            covered += 1;
+        }
+    }
+    covered as f64 / (side * side) as f64
+}
+
+/// `coverage` says what share of the sky the layer covers: through the calibration
+/// (`skylut::clouds::COVERAGE_CALIBRATION`, made from the shares this test prints at each
+/// threshold) the covered share is within 0.1 of it, and grows with it.
+#[test]
+fn coverage_is_the_covered_share_of_the_sky() {
+    let clouds = Scene::default_scene().clouds;
+    let mut field = CloudField::new(CloudLayerGpu::new(&clouds, 6_360_000.0), 6360.0);
+    let mut previous = -1.0;
+    for step in 1..=16 {
+        let threshold = step as f64 * 0.1;
+        let share = covered_share(&mut field, threshold);
+        println!("threshold coverage {threshold:.2}: share {share:.3}");
+        assert!(
+            share >= previous,
+            "threshold {threshold} covers less than the one before"
+        );
+        previous = share;
+    }
+    for coverage in [0.1, 0.3, 0.5, 0.7, 0.9] {
+        let share = covered_share(&mut field, skylut::clouds::threshold_coverage(coverage));
+        println!("coverage {coverage}: {share:.3} of the columns covered");
+        assert!(
+            (share - coverage).abs() < 0.1,
+            "coverage {coverage} covers {share:.3} of the sky"
+        );
+    }
+}
+
+/// Frames with clouds from the ground, inside the layer, above it and from orbit have no NaN,
+/// infinite or negative pixel, and the march's transmittance stays in [0, 1].
+#[test]
+fn cloud_frames_stay_finite_from_every_camera() {
+    let mut cumulus = scene(
+        "[effects]\nterrain = false\n[render]\nwidth = 24\nheight = 16\ndither = false\n\
+         [camera]\nfov_deg = 90.0\n[clouds]\ncoverage = 0.6\n",
+    );
+    let Some(mut rig) = CloudRig::new(&cumulus) else {
+        return;
+    };
+    for (altitude_m, view_zenith_deg, sun_zenith_deg) in [
+        (10.0, 60.0, 30.0),
+        (10.0, 89.0, 95.0),
+        (2500.0, 90.0, 70.0),
+        (8000.0, 120.0, 10.0),
+        (400_000.0, 175.0, 60.0),
+    ] {
+        cumulus.camera.altitude_m = altitude_m;
+        cumulus.camera.view_zenith_deg = view_zenith_deg;
+        cumulus.sun.zenith_deg = sun_zenith_deg;
+        let (hdr, clouds) = rig.frame(&cumulus);
+        let place =
+            format!("camera at {altitude_m} m, view {view_zenith_deg}°, sun {sun_zenith_deg}°");
+        assert_eq!(common::first_bad_pixel(&hdr), None, "{place}");
+        assert_eq!(common::first_bad_pixel(&clouds), None, "{place}");
+        assert!(
+            clouds
+                .iter()
+                .skip(1)
+                .step_by(2)
+                .all(|texel| texel[0] <= 1.0),
+            "{place}: a transmittance above 1"
+        );
+    }
+}
+
+#[test]
+fn bad_cloud_fields_are_named() {
+    for (text, field) in [
+        ("[clouds]\ncoverage = 1.5\n", "clouds.coverage"),
+        (
+            "[clouds]\nbottom_m = 3000.0\ntop_m = 2000.0\n",
+            "clouds.top_m",
+        ),
+        ("[clouds]\ntop_m = 200000.0\n", "clouds.top_m"),
+        ("[clouds]\nmarch_steps = 0\n", "clouds.march_steps"),
+        ("[clouds]\nforward_g = 1.0\n", "clouds.forward_g"),
+        (
+            "[clouds]\nnoise_resolution = 1024\n",
+            "clouds.noise_resolution",
+        ),
+    ] {
+        let error = Scene::parse(text, "bad.toml").unwrap_err().to_string();
+        assert!(error.contains(field), "{text:?}: {error}");
+    }
+}
