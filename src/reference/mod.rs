@@ -13,6 +13,7 @@
 //!   method with a reported standard error;
 //! - ground irradiance: direct `E μs T_sun` and sky irradiance by Monte Carlo.
 
+pub mod clouds;
 pub mod geometry;
 pub mod monte_carlo;
 pub mod quadrature;

@@ -150,7 +150,7 @@ pub fn sample_phase_cosine(phase: PhaseFunction, rng: &mut Rng) -> f64 {
 }
 
 /// A unit vector at angle acos(`cosine`) from `axis`, at a uniformly random azimuth.
-fn rotate_about(axis: DVec3, cosine: f64, rng: &mut Rng) -> DVec3 {
+pub(crate) fn rotate_about(axis: DVec3, cosine: f64, rng: &mut Rng) -> DVec3 {
     let (tangent, bitangent) = axis.any_orthonormal_pair();
     let sine = (1.0 - cosine * cosine).max(0.0).sqrt();
     let azimuth = 2.0 * PI * rng.uniform();

@@ -366,3 +366,98 @@ fn bad_cloud_fields_are_named() {
         assert!(error.contains(field), "{text:?}: {error}");
     }
 }
+
+/// The cloud reference (src/reference/clouds.rs) against what it must give: the closed form of
+/// single scattering in a slab (one order), and van de Hulst's published radiances of a
+/// conservative Henyey–Greenstein slab (g = 0.75, τ = 1 and 8, sun at the zenith; problems 3a
+/// and 3b of DISORT's tests, ../shared/data), every order, reflected above it and transmitted
+/// below it. The slab lies 1000–2000 m up on the Earth's radius under a transparent atmosphere.
+#[test]
+fn the_cloud_reference_meets_closed_forms_and_published_slabs() {
+    use skylut::reference::clouds::{CloudReferenceSettings, CloudScene};
+    use skylut::reference::geometry::direction_from_angles;
+    let slab = |tau: f64, albedo: f64, g: f64, sun_zenith_deg: f64| {
+        scene(&format!(
+            "[atmosphere]\nrayleigh_scale = 0.0\nmie_scale = 0.0\nozone_scale = 0.0\n\
+             [sun]\nzenith_deg = {sun_zenith_deg}\n\
+             [clouds]\ncoverage = 1.0\nkind = \"slab\"\nbottom_m = 1000.0\ntop_m = 2000.0\n\
+             extinction_per_m = {}\nsingle_scattering_albedo = {albedo}\n\
+             forward_g = {g}\nforward_weight = 1.0\n",
+            tau / 1000.0
+        ))
+    };
+    let trace =
+        |scene: &Scene, below: bool, view_zenith_deg: f64, settings: CloudReferenceSettings| {
+            let bottom_km = scene.atmosphere.bottom_radius_m / 1000.0;
+            let layer = CloudLayerGpu::new(&scene.clouds, scene.atmosphere.bottom_radius_m);
+            let field = CloudField::new(layer, bottom_km as f32);
+            let reference = CloudScene {
+                field: &field,
+                clouds: &scene.clouds,
+                atmosphere: &scene.atmosphere,
+            };
+            let camera = glam::DVec3::new(0.0, 0.0, bottom_km + if below { 0.5 } else { 2.5 });
+            let view = direction_from_angles(view_zenith_deg.to_radians(), 0.0);
+            let sun = direction_from_angles(scene.sun.zenith_deg.to_radians(), 0.0);
+            reference.radiance(camera, view, sun, f64::INFINITY, &settings)
+        };
+    // One order against the closed form, from below (the sun at 60°, τ = 2, ϖ = 0.9).
+    let single = slab(2.0, 0.9, 0.8, 60.0);
+    let result = trace(
+        &single,
+        true,
+        0.0,
+        CloudReferenceSettings {
+            paths: 40_000,
+            max_order: Some(1),
+            ..Default::default()
+        },
+    );
+    let mu0 = 0.5f64;
+    let expected =
+        0.9 * single.atmosphere.solar_irradiance[0] * cloud_phase(&single.clouds, 1.0, mu0) * mu0
+            / (1.0 - mu0)
+            * ((-2.0f64).exp() - (-2.0 / mu0).exp());
+    let (got, error) = (result.radiance[0], result.standard_error[0]);
+    println!("single scattering: reference {got:.6} ± {error:.6}, closed form {expected:.6}");
+    assert!((got - expected).abs() < 3.0 * error + 0.002 * expected);
+    assert!(error < 0.01 * expected);
+    assert!((result.transmittance - (-2.0f64).exp()).abs() < 1e-4);
+    // Every order against van de Hulst (intensity per unit beam flux π: I / π per unit E).
+    for (tau, below, view_zenith_deg, published) in [
+        (1.0, false, 180.0, 0.039546),
+        (1.0, false, 120.0, 0.101103),
+        (1.0, true, 0.0, 3.05855),
+        (1.0, true, 60.0, 0.266648),
+        (8.0, false, 180.0, 0.493302),
+        (8.0, false, 120.0, 0.519598),
+        (8.0, true, 0.0, 0.669581),
+        (8.0, true, 60.0, 0.42235),
+    ] {
+        let conservative = slab(tau, 1.0, 0.75, 0.0);
+        let result = trace(
+            &conservative,
+            below,
+            view_zenith_deg,
+            CloudReferenceSettings {
+                paths: 20_000,
+                ..Default::default()
+            },
+        );
+        let expected =
+            published / std::f64::consts::PI * conservative.atmosphere.solar_irradiance[0];
+        let (got, error) = (result.radiance[0], result.standard_error[0]);
+        let relative = (got - expected) / expected;
+        println!(
+            "τ = {tau}, {} at {view_zenith_deg}°: reference {got:.6} ± {error:.6}, van de Hulst {expected:.6} ({:+.2} %)",
+            if below { "below" } else { "above" },
+            100.0 * relative
+        );
+        assert!(
+            relative.abs() < (3.0 * error / expected).max(0.01),
+            "τ = {tau}, view zenith {view_zenith_deg}°: {:+.2} % from van de Hulst (standard error {:.2} %)",
+            100.0 * relative,
+            100.0 * error / expected
+        );
+    }
+}
