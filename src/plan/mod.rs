@@ -423,61 +423,43 @@ impl Plan {
 
 /// The ladder of effects that `skylut bench --effects` measures and `tests/suite/plan.rs` checks,
 /// each step adding one effect to the one before: a sky of single Rayleigh scattering, then Mie,
-/// ozone, multiple scattering, terrain, aerial perspective, shadows and light shafts. Built from
+/// ozone, multiple scattering, terrain, aerial perspective, shadows, light shafts and a cloud
+/// layer (`[clouds]` of `base` at coverage 0.5; the steps before it have none). Built from
 /// `base` (its atmosphere preset, tables, camera and frame) by setting `[effects]`; an error if
 /// `base` cannot take them (a constituent an effect needs is missing).
 pub fn effects_ladder(
     base: &Scene,
 ) -> Result<Vec<(&'static str, Scene)>, crate::error::FieldError> {
-    let steps: [(&str, [bool; 8]); 8] = [
-        (
-            "sky, single Rayleigh",
-            [true, false, false, false, false, false, false, false],
-        ),
-        (
-            "+ Mie",
-            [true, true, false, false, false, false, false, false],
-        ),
-        (
-            "+ ozone",
-            [true, true, true, false, false, false, false, false],
-        ),
-        (
-            "+ multiple scattering",
-            [true, true, true, true, false, false, false, false],
-        ),
-        (
-            "+ terrain",
-            [true, true, true, true, true, false, false, false],
-        ),
-        (
-            "+ aerial perspective",
-            [true, true, true, true, true, true, false, false],
-        ),
-        (
-            "+ shadows",
-            [true, true, true, true, true, true, true, false],
-        ),
-        (
-            "+ light shafts",
-            [true, true, true, true, true, true, true, true],
-        ),
+    let names = [
+        "sky, single Rayleigh",
+        "+ Mie",
+        "+ ozone",
+        "+ multiple scattering",
+        "+ terrain",
+        "+ aerial perspective",
+        "+ shadows",
+        "+ light shafts",
+        "+ clouds",
     ];
-    steps
+    names
         .iter()
-        .map(|(name, [rayleigh, mie, ozone, multiple_scattering, terrain, aerial_perspective, shadows, light_shafts])| {
+        .enumerate()
+        .map(|(step, name)| {
+            // Step k turns on the first k + 1 effects of the ladder.
+            let on = |effect: usize| step >= effect;
             let mut file = base.to_file();
             file.effects = crate::scene::Effects {
-                rayleigh: *rayleigh,
-                mie: *mie,
-                ozone: *ozone,
-                multiple_scattering: *multiple_scattering,
-                terrain: *terrain,
-                aerial_perspective: *aerial_perspective,
-                shadows: *shadows,
-                light_shafts: *light_shafts,
+                rayleigh: true,
+                mie: on(1),
+                ozone: on(2),
+                multiple_scattering: on(3),
+                terrain: on(4),
+                aerial_perspective: on(5),
+                shadows: on(6),
+                light_shafts: on(7),
                 ..base.effects.clone()
             };
+            file.clouds.coverage = if on(8) { 0.5 } else { 0.0 };
             Scene::resolve(file).map(|scene| (*name, scene))
         })
         .collect()

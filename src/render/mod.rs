@@ -509,11 +509,17 @@ impl Renderer {
         })
     }
 
-    /// Names of the compute passes this renderer has built pipelines for (the shadow pass only
-    /// once a frame asked for shadows, the shaft map once one asked for light shafts; the
-    /// shading pass once, whatever its variants).
+    /// Names of the compute passes this renderer has built pipelines for (the clouds' noise
+    /// passes and march once a frame asked for clouds, the shadow pass only once a frame asked
+    /// for shadows, the shaft map once one asked for light shafts; the shading pass once,
+    /// whatever its variants).
     pub fn pipelines_created(&self) -> Vec<&'static str> {
-        let mut names = vec!["render_march"];
+        let mut names = Vec::new();
+        if self.cloud_noise.is_some() {
+            // Built for the noise it made (clouds::CloudNoise::generate).
+            names.extend(["cloud_noise", "cloud_weather"]);
+        }
+        names.push("render_march");
         if self.shadow_pipeline.is_some() {
             names.push("render_shadow");
         }

@@ -117,10 +117,17 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
                 table.reason
             );
         }
+        let clouds = step >= 8;
         if terrain {
             tables.extend(names(["terrain_heights", "terrain_surface"]));
         }
+        if clouds {
+            tables.extend(names(["cloud_noise", "cloud_weather"]));
+        }
         tables.extend(names(frame));
+        if clouds {
+            tables.push("frame_clouds".to_string());
+        }
         if step >= 7 {
             tables.push("sun_shadow_heights".to_string());
         }
@@ -152,12 +159,18 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         if terrain {
             render.extend(names(["terrain_heightmap", "terrain_normals"]));
         }
+        if clouds {
+            render.extend(names(["cloud_noise", "cloud_weather"]));
+        }
         render.push("render_march".to_string());
         if step >= 6 {
             render.push("render_shadow".to_string());
         }
         if step >= 7 {
             render.push("render_shaft_map".to_string());
+        }
+        if clouds {
+            render.push("render_clouds".to_string());
         }
         render.extend(names(["render_shade", "tonemap"]));
         assert_eq!(
@@ -180,6 +193,9 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         }
         if step >= 7 {
             shaded.push("light_shafts".to_string());
+        }
+        if clouds {
+            shaded.push("clouds".to_string());
         }
         assert_eq!(plan.shaded_effects, shaded, "{name}: shaded effects");
         assert!(plan
