@@ -37,9 +37,9 @@ fn cloud_source(point: vec3<f32>, extinction: f32, view: vec3<f32>, sun: vec3<f3
     var asymmetry_scale = 1.0;
     for (var octave = 0u; octave < cloud_layer.octaves; octave++) {
         octaves += weight * exp(-depth_scale * depth_to_sun) * cloud_phase(asymmetry_scale, nu);
-        weight *= OCTAVE_SCATTERING;
-        depth_scale *= OCTAVE_EXTINCTION;
-        asymmetry_scale *= OCTAVE_ASYMMETRY;
+        weight *= cloud_layer.octave_scattering;
+        depth_scale *= cloud_layer.octave_extinction;
+        asymmetry_scale *= cloud_layer.octave_asymmetry;
     }
     var light = transmittance_to_sun_disc(clamp_radius(r), mu_s) * octaves;
     if (cloud_layer.ambient != 0u) {

@@ -45,17 +45,17 @@ struct CloudLayer {
     // Texels per side of the noise volume (the march samples the volume in tiles, whatever its
     // size).
     noise_resolution: u32,
+    // Wrenninge et al. 2013's multiple-scattering octaves: octave i scales the scattering by
+    // aⁱ, the optical depth toward the sun by bⁱ and the phase's asymmetry by cⁱ.
+    octave_scattering: f32,
+    octave_extinction: f32,
+    octave_asymmetry: f32,
+    _pad0: u32,
     _pad1: u32,
 }
 
 const CLOUD_CUMULUS: u32 = 0u;
 const CLOUD_SLAB: u32 = 1u;
-// Wrenninge et al. 2013's multiple-scattering octaves: each octave scales the scattering by
-// a, the optical depth toward the sun by b and the phase's asymmetry by c (a ≤ b keeps the sum
-// from gaining energy).
-const OCTAVE_SCATTERING: f32 = 0.5;
-const OCTAVE_EXTINCTION: f32 = 0.5;
-const OCTAVE_ASYMMETRY: f32 = 0.5;
 // A march stops where the transmittance through the layer falls under this.
 const CLOUD_OPAQUE_TRANSMITTANCE: f32 = 0.002;
 // The range the dilated shape noise takes over most of the field (its column maxima lie in

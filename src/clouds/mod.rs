@@ -18,10 +18,6 @@ use bytemuck::{Pod, Zeroable};
 pub const CLOUD_CUMULUS: u32 = 0;
 /// `CloudLayerGpu::kind` of a homogeneous slab (WGSL `CLOUD_SLAB`).
 pub const CLOUD_SLAB: u32 = 1;
-/// Wrenninge et al. 2013's octave factors (WGSL `OCTAVE_SCATTERING`, `OCTAVE_EXTINCTION`,
-/// `OCTAVE_ASYMMETRY`): each octave scales the scattering, the optical depth toward the sun and
-/// the phase's asymmetry by these.
-pub const OCTAVE_FACTORS: [f64; 3] = [0.5, 0.5, 0.5];
 
 /// The threshold coverage the density field is cut at (`CloudLayerGpu::coverage`, which the
 /// weather map then moves per column) for the scene's coverage 0, 0.1, …, 1, linear between:
@@ -91,8 +87,14 @@ pub struct CloudLayerGpu {
     pub seed: u32,
     /// Texels per side of the noise volume.
     pub noise_resolution: u32,
+    /// The octaves' factor of the scattering, a.
+    pub octave_scattering: f32,
+    /// Their factor of the optical depth toward the sun, b.
+    pub octave_extinction: f32,
+    /// Their factor of the phase's asymmetry, c.
+    pub octave_asymmetry: f32,
     /// Padding.
-    pub _pad1: u32,
+    pub _pad: [u32; 2],
 }
 
 impl CloudLayerGpu {
@@ -126,7 +128,10 @@ impl CloudLayerGpu {
             ambient: clouds.ambient as u32,
             seed: clouds.seed,
             noise_resolution: clouds.noise_resolution,
-            _pad1: 0,
+            octave_scattering: clouds.octave_scattering as f32,
+            octave_extinction: clouds.octave_extinction as f32,
+            octave_asymmetry: clouds.octave_asymmetry as f32,
+            _pad: [0; 2],
         }
     }
 }
@@ -179,7 +184,9 @@ pub fn mirrored_layout() -> (&'static str, usize, Vec<(&'static str, usize)>) {
             ambient => "ambient",
             seed => "seed",
             noise_resolution => "noise_resolution",
-            _pad1 => "_pad1",
+            octave_scattering => "octave_scattering",
+            octave_extinction => "octave_extinction",
+            octave_asymmetry => "octave_asymmetry",
         ],
     )
 }

@@ -319,6 +319,12 @@ pub struct Clouds {
     pub light_distance_m: f64,
     /// Octaves of the multiple-scattering approximation (1: single scattering only).
     pub octaves: u32,
+    /// Each octave's factor of the scattering (Wrenninge et al. 2013's a), 0–1.
+    pub octave_scattering: f64,
+    /// Each octave's factor of the optical depth toward the sun (b), 0–1.
+    pub octave_extinction: f64,
+    /// Each octave's factor of the phase's asymmetry (c), 0–1.
+    pub octave_asymmetry: f64,
     /// Light from the sky (the irradiance table) scattered in the cloud.
     pub ambient: bool,
     /// The farthest distance from the camera at which the layer is marched, metres.
@@ -349,6 +355,9 @@ impl Default for Clouds {
             light_steps: 6,
             light_distance_m: 6_000.0,
             octaves: 4,
+            octave_scattering: 0.5,
+            octave_extinction: 0.5,
+            octave_asymmetry: 0.5,
             ambient: true,
             max_distance_m: 150_000.0,
             noise_resolution: 64,
@@ -966,7 +975,20 @@ fn validate_clouds(clouds: &Clouds, atmosphere: &Atmosphere) -> Result<(), Field
         1.0,
         1.0e6,
     )?;
-    check_count("clouds.octaves", clouds.octaves as u64, 1, 8)?;
+    check_count("clouds.octaves", clouds.octaves as u64, 1, 16)?;
+    check_range(
+        "clouds.octave_scattering",
+        clouds.octave_scattering,
+        0.0,
+        1.0,
+    )?;
+    check_range(
+        "clouds.octave_extinction",
+        clouds.octave_extinction,
+        0.0,
+        1.0,
+    )?;
+    check_range("clouds.octave_asymmetry", clouds.octave_asymmetry, 0.0, 1.0)?;
     check_range("clouds.max_distance_m", clouds.max_distance_m, 1.0, 1.0e8)?;
     check_count(
         "clouds.noise_resolution",

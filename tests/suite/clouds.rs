@@ -361,6 +361,10 @@ fn bad_cloud_fields_are_named() {
             "[clouds]\nnoise_resolution = 1024\n",
             "clouds.noise_resolution",
         ),
+        (
+            "[clouds]\noctave_scattering = 1.5\n",
+            "clouds.octave_scattering",
+        ),
     ] {
         let error = Scene::parse(text, "bad.toml").unwrap_err().to_string();
         assert!(error.contains(field), "{text:?}: {error}");
