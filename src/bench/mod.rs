@@ -13,6 +13,7 @@
 //! frame is sampled from their f16 textures. `speed` times whole bakes against Bruneton's 2017
 //! implementation.
 
+pub mod clouds;
 pub mod errors;
 pub mod plot;
 pub mod rays;

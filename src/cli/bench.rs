@@ -233,6 +233,10 @@ pub enum OnlyKnob {
     /// shared harness `shared/peers/bruneton/frames_side_by_side.sh` (`render --frames`),
     /// written to OUT/frame/.
     Frame,
+    /// The cloud march's steps, light steps and octaves against the cloud reference (Monte
+    /// Carlo through the CPU twin of the field), with the pass's time (`bench::clouds`), written
+    /// to OUT/clouds/.
+    Clouds,
 }
 
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
@@ -261,6 +265,11 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     }
     if command.only == Some(OnlyKnob::Frame) {
         return run_frame(&command, &out);
+    }
+    if command.only == Some(OnlyKnob::Clouds) {
+        let context = GpuContext::new()?;
+        bench::clouds::run(&context, &out, command.quick, command.runs.max(1))?;
+        return Ok(ExitCode::SUCCESS);
     }
     if command.orders.is_some()
         || command.precisions.is_some()
@@ -298,7 +307,11 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
         groups.extend(match knob {
             OnlyKnob::Precision => bench::precision_groups(&base),
             OnlyKnob::Tail => bench::tail_groups(&base),
-            OnlyKnob::Presets | OnlyKnob::Ground | OnlyKnob::Speed | OnlyKnob::Frame => Vec::new(),
+            OnlyKnob::Presets
+            | OnlyKnob::Ground
+            | OnlyKnob::Speed
+            | OnlyKnob::Frame
+            | OnlyKnob::Clouds => Vec::new(),
         });
         (groups, 0)
     } else {
