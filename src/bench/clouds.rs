@@ -391,37 +391,29 @@ pub fn run(
     );
     for row in &rows {
         let c = &row.config;
-        writeln!(
-            csv,
-            "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.5},{:.2}",
-            row.layer,
-            c.name,
-            c.march_steps,
-            c.light_steps,
-            c.octaves,
-            c.factors[0],
-            c.factors[1],
-            c.factors[2],
+        let head = [
+            row.layer.to_string(),
+            c.name.clone(),
+            c.march_steps.to_string(),
+            c.light_steps.to_string(),
+            c.octaves.to_string(),
+        ];
+        let [a, b, asymmetry] = c.factors;
+        let (rms, max, dt, ms) = (
             row.rms_percent,
             row.max_percent,
             row.transmittance_error,
-            row.pass_ms
+            row.pass_ms,
+        );
+        writeln!(
+            csv,
+            "{},{a},{b},{asymmetry},{rms:.3},{max:.3},{dt:.5},{ms:.2}",
+            head.join(",")
         )?;
         writeln!(
             markdown,
-            "| {} | {} | {} | {} | {} | {}, {}, {} | {:.2} | {:.2} | {:.4} | {:.1} |",
-            row.layer,
-            c.name,
-            c.march_steps,
-            c.light_steps,
-            c.octaves,
-            c.factors[0],
-            c.factors[1],
-            c.factors[2],
-            row.rms_percent,
-            row.max_percent,
-            row.transmittance_error,
-            row.pass_ms
+            "| {} | {a}, {b}, {asymmetry} | {rms:.2} | {max:.2} | {dt:.4} | {ms:.1} |",
+            head.join(" | ")
         )?;
     }
     for (name, text) in [("clouds.csv", &csv), ("clouds.md", &markdown)] {

@@ -22,6 +22,28 @@ pub const WEATHER_CONTRAST: f32 = 2.0;
 /// The range of the dilated shape noise stretched to [0, 1] (WGSL `SHAPE_NOISE_RANGE`).
 pub const SHAPE_NOISE_RANGE: [f32; 2] = [0.7, 0.95];
 
+/// The lattice cell holding `p` and `p`'s offset inside it.
+fn cell_of(p: [f32; 3]) -> ([i32; 3], [f32; 3]) {
+    let floor_p = p.map(f32::floor);
+    (
+        floor_p.map(|v| v as i32),
+        [p[0] - floor_p[0], p[1] - floor_p[1], p[2] - floor_p[2]],
+    )
+}
+
+/// [`cell_hash`] of the cell `offset` away from `cell`.
+fn neighbour_hash(cell: [i32; 3], offset: [i32; 3], period: i32, seed: u32) -> u32 {
+    cell_hash(
+        [
+            cell[0] + offset[0],
+            cell[1] + offset[1],
+            cell[2] + offset[2],
+        ],
+        period,
+        seed,
+    )
+}
+
 fn cell_hash(cell: [i32; 3], period: i32, seed: u32) -> u32 {
     let wrap = |c: i32| c.rem_euclid(period) as u32;
     hash_u32(wrap(cell[0]) ^ hash_u32(wrap(cell[1]) ^ hash_u32(wrap(cell[2]) ^ hash_u32(seed))))
@@ -50,22 +72,12 @@ fn mix(a: f32, b: f32, t: f32) -> f32 {
 
 /// Periodic 3D gradient noise (Perlin 2002, quintic fade), about [−1, 1].
 pub fn periodic_perlin(p: [f32; 3], period: i32, seed: u32) -> f32 {
-    let floor_p = p.map(f32::floor);
-    let cell = floor_p.map(|v| v as i32);
-    let f = [p[0] - floor_p[0], p[1] - floor_p[1], p[2] - floor_p[2]];
+    let (cell, f) = cell_of(p);
     let fade = f.map(|f| f * f * f * (f * (f * 6.0 - 15.0) + 10.0));
     let mut corners = [0.0f32; 8];
     for (corner, value) in corners.iter_mut().enumerate() {
         let offset = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1].map(|o| o as i32);
-        let h = cell_hash(
-            [
-                cell[0] + offset[0],
-                cell[1] + offset[1],
-                cell[2] + offset[2],
-            ],
-            period,
-            seed,
-        );
+        let h = neighbour_hash(cell, offset, period, seed);
         *value = edge_gradient_dot(
             h,
             [
@@ -85,9 +97,7 @@ pub fn periodic_perlin(p: [f32; 3], period: i32, seed: u32) -> f32 {
 /// Periodic inverted Worley noise: 1 − the distance (cells) to the nearest feature point, in
 /// [0, 1].
 pub fn periodic_worley(p: [f32; 3], period: i32, seed: u32) -> f32 {
-    let floor_p = p.map(f32::floor);
-    let cell = floor_p.map(|v| v as i32);
-    let f = [p[0] - floor_p[0], p[1] - floor_p[1], p[2] - floor_p[2]];
+    let (cell, f) = cell_of(p);
     let mut nearest_squared = 3.0f32;
     for neighbour in 0..27u32 {
         let offset = [
@@ -95,15 +105,7 @@ pub fn periodic_worley(p: [f32; 3], period: i32, seed: u32) -> f32 {
             ((neighbour / 3) % 3) as i32 - 1,
             (neighbour / 9) as i32 - 1,
         ];
-        let h = cell_hash(
-            [
-                cell[0] + offset[0],
-                cell[1] + offset[1],
-                cell[2] + offset[2],
-            ],
-            period,
-            seed,
-        );
+        let h = neighbour_hash(cell, offset, period, seed);
         let feature = [
             offset[0] as f32 + unit_of_hash(h),
             offset[1] as f32 + unit_of_hash(hash_u32(h)),
@@ -202,6 +204,18 @@ pub fn cpu_weather_map(size: u32) -> Vec<u8> {
         .collect()
 }
 
+/// The weight of the corner `offset` (0 or 1 per axis) of a cell in linear interpolation at
+/// fractions `weight` across it.
+fn corner_weight<const N: usize>(offset: [usize; N], weight: [f32; N]) -> f32 {
+    (0..N).fold(1.0, |w, axis| {
+        w * if offset[axis] == 1 {
+            weight[axis]
+        } else {
+            1.0 - weight[axis]
+        }
+    })
+}
+
 fn smoothstep(edge0: f32, edge1: f32, x: f32) -> f32 {
     let t = ((x - edge0) / (edge1 - edge0)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
@@ -258,13 +272,7 @@ impl CloudField {
         for corner in 0..8usize {
             let offset = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
             let index = |axis: usize| (first[axis] as i64 + offset[axis] as i64).rem_euclid(n);
-            let w = (0..3).fold(1.0f32, |w, axis| {
-                w * if offset[axis] == 1 {
-                    weight[axis]
-                } else {
-                    1.0 - weight[axis]
-                }
-            });
+            let w = corner_weight(offset, weight);
             let texel = self.volume[(index(0) + n * (index(1) + n * index(2))) as usize];
             for channel in 0..4 {
                 value[channel] += w * texel[channel];
@@ -301,13 +309,7 @@ impl CloudField {
         for corner in 0..4usize {
             let offset = [corner & 1, corner >> 1];
             let index = |axis: usize| (first[axis] as i64 + offset[axis] as i64).rem_euclid(n);
-            let w = (0..2).fold(1.0f32, |w, axis| {
-                w * if offset[axis] == 1 {
-                    weight[axis]
-                } else {
-                    1.0 - weight[axis]
-                }
-            });
+            let w = corner_weight(offset, weight);
             value += w * self.weather_map[(index(0) + n * index(1)) as usize];
         }
         value

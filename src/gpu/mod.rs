@@ -478,9 +478,19 @@ pub fn placeholder_texture(
     device: &wgpu::Device,
     dimension: wgpu::TextureDimension,
 ) -> wgpu::TextureView {
+    placeholder_texture_of(device, dimension, wgpu::TextureFormat::Rgba32Float)
+}
+
+/// A one-texel texture view of `dimension` and `format`, bound where a pass expects a texture a
+/// frame does not use.
+pub fn placeholder_texture_of(
+    device: &wgpu::Device,
+    dimension: wgpu::TextureDimension,
+    format: wgpu::TextureFormat,
+) -> wgpu::TextureView {
     device
         .create_texture(&wgpu::TextureDescriptor {
-            label: Some("placeholder table"),
+            label: Some("placeholder"),
             size: wgpu::Extent3d {
                 width: 1,
                 height: 1,
@@ -489,7 +499,7 @@ pub fn placeholder_texture(
             mip_level_count: 1,
             sample_count: 1,
             dimension,
-            format: wgpu::TextureFormat::Rgba32Float,
+            format,
             usage: wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         })

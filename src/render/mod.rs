@@ -369,12 +369,7 @@ pub struct Renderer {
     /// The noise volume's repeating trilinear sampler.
     cloud_sampler: wgpu::Sampler,
     /// Bound for the noise volume and the clouds' per-pixel buffer in frames without clouds.
-    cloud_placeholders: (
-        wgpu::Texture,
-        wgpu::TextureView,
-        wgpu::Buffer,
-        wgpu::TextureView,
-    ),
+    cloud_placeholders: (wgpu::TextureView, wgpu::Buffer, wgpu::TextureView),
     flat_terrain: TerrainSurface,
     targets: Option<FrameTargets>,
     /// Time the passes (timestamps, which waits for the frame); off, a frame is only submitted.
@@ -442,46 +437,18 @@ impl Renderer {
                 usage: wgpu::BufferUsages::STORAGE,
             }),
         };
-        let noise_placeholder = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("no cloud noise"),
-            size: wgpu::Extent3d {
-                width: 1,
-                height: 1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let noise_placeholder_view =
-            noise_placeholder.create_view(&wgpu::TextureViewDescriptor::default());
-        let weather_placeholder = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("no cloud weather"),
-            size: wgpu::Extent3d {
-                width: 1,
-                height: 1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+        let placeholder = |dimension| {
+            crate::gpu::placeholder_texture_of(device, dimension, wgpu::TextureFormat::Rgba8Unorm)
+        };
         let cloud_placeholders = (
-            noise_placeholder,
-            noise_placeholder_view,
+            placeholder(wgpu::TextureDimension::D3),
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("no clouds"),
                 size: 32,
                 usage: wgpu::BufferUsages::STORAGE,
                 mapped_at_creation: false,
             }),
-            weather_placeholder.create_view(&wgpu::TextureViewDescriptor::default()),
+            placeholder(wgpu::TextureDimension::D2),
         );
         Ok(Renderer {
             march_pipeline,
@@ -740,7 +707,7 @@ impl Renderer {
                 "cloud_noise",
                 Resource::Texture(match (&cloud_layer, &self.cloud_noise) {
                     (Some(_), Some(noise)) => &noise.view,
-                    _ => &self.cloud_placeholders.1,
+                    _ => &self.cloud_placeholders.0,
                 }),
             ),
             (
@@ -751,14 +718,14 @@ impl Renderer {
                 "cloud_weather_map",
                 Resource::Texture(match (&cloud_layer, &self.cloud_noise) {
                     (Some(_), Some(noise)) => &noise.weather_view,
-                    _ => &self.cloud_placeholders.3,
+                    _ => &self.cloud_placeholders.2,
                 }),
             ),
             (
                 "clouds",
                 Resource::Buffer(match (&cloud_layer, clouds) {
                     (Some(_), Some(buffer)) => buffer,
-                    _ => &self.cloud_placeholders.2,
+                    _ => &self.cloud_placeholders.1,
                 }),
             ),
         ]);

@@ -940,63 +940,75 @@ fn validate_clouds(clouds: &Clouds, atmosphere: &Atmosphere) -> Result<(), Field
             ),
         ));
     }
-    check_range(
-        "clouds.extinction_per_m",
-        clouds.extinction_per_m,
-        1e-9,
-        10.0,
-    )?;
-    check_range(
-        "clouds.single_scattering_albedo",
-        clouds.single_scattering_albedo,
-        0.0,
-        1.0,
-    )?;
-    check_range("clouds.shape_scale_m", clouds.shape_scale_m, 10.0, 1.0e7)?;
-    check_range("clouds.detail_scale_m", clouds.detail_scale_m, 1.0, 1.0e7)?;
-    check_range("clouds.detail_strength", clouds.detail_strength, 0.0, 1.0)?;
-    check_range(
-        "clouds.weather_scale_m",
-        clouds.weather_scale_m,
-        10.0,
-        1.0e8,
-    )?;
-    for (axis, value) in clouds.wind_offset_m.iter().enumerate() {
-        let field = ["clouds.wind_offset_m[0]", "clouds.wind_offset_m[1]"][axis];
-        check_range(field, *value, -1.0e8, 1.0e8)?;
+    for (field, value, min, max) in [
+        (
+            "clouds.extinction_per_m",
+            clouds.extinction_per_m,
+            1e-9,
+            10.0,
+        ),
+        (
+            "clouds.single_scattering_albedo",
+            clouds.single_scattering_albedo,
+            0.0,
+            1.0,
+        ),
+        ("clouds.shape_scale_m", clouds.shape_scale_m, 10.0, 1.0e7),
+        ("clouds.detail_scale_m", clouds.detail_scale_m, 1.0, 1.0e7),
+        ("clouds.detail_strength", clouds.detail_strength, 0.0, 1.0),
+        (
+            "clouds.weather_scale_m",
+            clouds.weather_scale_m,
+            10.0,
+            1.0e8,
+        ),
+        (
+            "clouds.wind_offset_m[0]",
+            clouds.wind_offset_m[0],
+            -1.0e8,
+            1.0e8,
+        ),
+        (
+            "clouds.wind_offset_m[1]",
+            clouds.wind_offset_m[1],
+            -1.0e8,
+            1.0e8,
+        ),
+        ("clouds.forward_g", clouds.forward_g, 0.0, 0.99),
+        ("clouds.backward_g", clouds.backward_g, -0.99, 0.0),
+        ("clouds.forward_weight", clouds.forward_weight, 0.0, 1.0),
+        (
+            "clouds.light_distance_m",
+            clouds.light_distance_m,
+            1.0,
+            1.0e6,
+        ),
+        (
+            "clouds.octave_scattering",
+            clouds.octave_scattering,
+            0.0,
+            1.0,
+        ),
+        (
+            "clouds.octave_extinction",
+            clouds.octave_extinction,
+            0.0,
+            1.0,
+        ),
+        ("clouds.octave_asymmetry", clouds.octave_asymmetry, 0.0, 1.0),
+        ("clouds.max_distance_m", clouds.max_distance_m, 1.0, 1.0e8),
+    ] {
+        check_range(field, value, min, max)?;
     }
-    check_range("clouds.forward_g", clouds.forward_g, 0.0, 0.99)?;
-    check_range("clouds.backward_g", clouds.backward_g, -0.99, 0.0)?;
-    check_range("clouds.forward_weight", clouds.forward_weight, 0.0, 1.0)?;
-    check_count("clouds.march_steps", clouds.march_steps as u64, 1, 4096)?;
-    check_count("clouds.light_steps", clouds.light_steps as u64, 1, 256)?;
-    check_range(
-        "clouds.light_distance_m",
-        clouds.light_distance_m,
-        1.0,
-        1.0e6,
-    )?;
-    check_count("clouds.octaves", clouds.octaves as u64, 1, 16)?;
-    check_range(
-        "clouds.octave_scattering",
-        clouds.octave_scattering,
-        0.0,
-        1.0,
-    )?;
-    check_range(
-        "clouds.octave_extinction",
-        clouds.octave_extinction,
-        0.0,
-        1.0,
-    )?;
-    check_range("clouds.octave_asymmetry", clouds.octave_asymmetry, 0.0, 1.0)?;
-    check_range("clouds.max_distance_m", clouds.max_distance_m, 1.0, 1.0e8)?;
-    check_count(
-        "clouds.noise_resolution",
-        clouds.noise_resolution as u64,
-        8,
-        256,
-    )
+    for (field, value, min, max) in [
+        ("clouds.march_steps", clouds.march_steps, 1, 4096),
+        ("clouds.light_steps", clouds.light_steps, 1, 256),
+        ("clouds.octaves", clouds.octaves, 1, 16),
+        ("clouds.noise_resolution", clouds.noise_resolution, 8, 256),
+    ] {
+        check_count(field, value as u64, min, max)?;
+    }
+    Ok(())
 }
 
 fn validate_render(render: &Render) -> Result<(), FieldError> {
