@@ -23,6 +23,11 @@ pub fn km_from_m_vector(metres: DVec3) -> DVec3 {
     metres / METRES_PER_KM
 }
 
+/// A position or displacement in kilometres, in metres.
+pub fn m_from_km_vector(kilometres: DVec3) -> DVec3 {
+    kilometres * METRES_PER_KM
+}
+
 /// A coefficient per metre (scattering, absorption, an exponential scale, a linear term), per
 /// kilometre.
 pub fn per_km_from_per_m(per_metre: f64) -> f64 {

@@ -20,6 +20,7 @@ use crate::reference::clouds::{CloudReferenceSettings, CloudScene};
 use crate::render::frame::FrameSettings;
 use crate::render::{GpuTables, Renderer};
 use crate::scene::Scene;
+use crate::units::km_from_m;
 use anyhow::Context;
 use glam::DVec3;
 use std::fmt::Write as _;
@@ -113,7 +114,7 @@ pub fn layer_rays(layer: &str, field: &CloudField, most: usize) -> Vec<CloudRay>
                     view_zenith_deg: zenith,
                     view_azimuth_deg: azimuth_index as f64 * 45.0,
                 };
-                let camera = DVec3::new(0.0, 0.0, bottom_km + altitude_m / 1000.0);
+                let camera = DVec3::new(0.0, 0.0, bottom_km + km_from_m(altitude_m));
                 let view = crate::reference::geometry::direction_from_angles(
                     zenith.to_radians(),
                     ray.view_azimuth_deg.to_radians(),
@@ -291,7 +292,7 @@ pub fn run(
         };
         eprintln!("clouds: {layer}: baking the (transparent) atmosphere's tables");
         baker.bake(context, &scene.atmosphere, &settings)?;
-        let bottom_km = scene.atmosphere.bottom_radius_m / 1000.0;
+        let bottom_km = km_from_m(scene.atmosphere.bottom_radius_m);
         let field = CloudField::new(
             CloudLayerGpu::new(&scene.clouds, scene.atmosphere.bottom_radius_m),
             bottom_km as f32,
@@ -315,7 +316,7 @@ pub fn run(
                 index + 1,
                 rays.len()
             );
-            let camera = DVec3::new(0.0, 0.0, bottom_km + ray.altitude_m / 1000.0);
+            let camera = DVec3::new(0.0, 0.0, bottom_km + km_from_m(ray.altitude_m));
             let view = crate::reference::geometry::direction_from_angles(
                 ray.view_zenith_deg.to_radians(),
                 ray.view_azimuth_deg.to_radians(),

@@ -106,7 +106,7 @@ impl CloudLayerGpu {
             // Radii in f64 first: a km-sized layer on a 6360 km planet keeps its thickness.
             bottom_radius_km: km(bottom_radius_m + clouds.bottom_m),
             top_radius_km: km(bottom_radius_m + clouds.top_m),
-            extinction_per_km: (clouds.extinction_per_m * 1000.0) as f32,
+            extinction_per_km: crate::units::per_km_from_per_m(clouds.extinction_per_m) as f32,
             single_scattering_albedo: clouds.single_scattering_albedo as f32,
             coverage: threshold_coverage(clouds.coverage) as f32,
             shape_scale_km: km(clouds.shape_scale_m),

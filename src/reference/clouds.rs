@@ -191,7 +191,8 @@ impl CloudScene<'_> {
     /// unit solar irradiance times the solar irradiance.
     fn sunlight(&self, point: DVec3, sun: DVec3, step_km: f64) -> Vec<f64> {
         let atmosphere = self.atmosphere;
-        let through_air = sun_transmittance(atmosphere, point * 1000.0, sun, 1e-6);
+        let through_air =
+            sun_transmittance(atmosphere, crate::units::m_from_km_vector(point), sun, 1e-6);
         if through_air.iter().all(|t| *t == 0.0) {
             return through_air;
         }
