@@ -239,6 +239,29 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                 changed |= slider(ui, &mut terrain.animation_speed, 0.0..=2.0, "animation (cycles/s)", false);
                 changed |= ui.checkbox(&mut terrain.grid, "grid").changed();
             });
+            egui::CollapsingHeader::new("Clouds").default_open(false).show(ui, |ui| {
+                let clouds = &mut file.clouds;
+                // On at half coverage; the noise is made again only when its resolution changes.
+                let mut on = clouds.on();
+                if ui.checkbox(&mut on, "clouds").changed() {
+                    clouds.coverage = if on { 0.5 } else { 0.0 };
+                    changed = true;
+                }
+                changed |= slider(ui, &mut clouds.coverage, 0.0..=1.0, "coverage", false);
+                changed |= slider(ui, &mut clouds.bottom_m, 0.0..=12_000.0, "base (m)", false);
+                changed |= slider(ui, &mut clouds.top_m, 100.0..=15_000.0, "top (m)", false);
+                changed |= slider(ui, &mut clouds.extinction_per_m, 0.001..=0.2, "extinction (per m)", true);
+                changed |= slider(ui, &mut clouds.wind_offset_m[0], -50_000.0..=50_000.0, "wind east (m)", false);
+                changed |= slider(ui, &mut clouds.wind_offset_m[1], -50_000.0..=50_000.0, "wind north (m)", false);
+                for (value, range, label) in [(&mut clouds.march_steps, 8.0..=256.0, "march steps"), (&mut clouds.light_steps, 1.0..=24.0, "light steps"), (&mut clouds.octaves, 1.0..=16.0, "octaves")] {
+                    let mut count = *value as f64;
+                    if slider(ui, &mut count, range, label, false) {
+                        *value = count.round() as u32;
+                        changed = true;
+                    }
+                }
+                changed |= ui.checkbox(&mut clouds.ambient, "sky light").changed();
+            });
             egui::CollapsingHeader::new("Rendering").default_open(false).show(ui, |ui| {
                 let render = &mut file.render;
                 changed |= slider(ui, &mut render.exposure, 0.01..=1000.0, "exposure (luminance)", true);

@@ -66,10 +66,18 @@ fn controls_edit_the_scene_file() {
     harness.get_by_label("marker sun").click();
     harness.run();
     assert!(harness.state().model.file.sun.marker);
+    // The clouds section opens, and its checkbox turns a layer on at half coverage.
+    assert!(!harness.state().model.file.clouds.on());
+    harness.get_by_label("Clouds").click();
+    harness.run();
+    harness.get_by_label("clouds").click();
+    harness.run();
+    assert_eq!(harness.state().model.file.clouds.coverage, 0.5);
     // The edited file resolves to a scene with those values.
     let edited =
         Scene::resolve(harness.state().model.file.clone()).expect("the edited file resolves");
     assert!(!edited.effects.terrain && edited.sun.marker && edited.camera.altitude_m == 10_000.0);
+    assert!(edited.clouds.on());
 }
 
 #[test]
@@ -111,6 +119,25 @@ fn a_control_rebakes_only_what_depends_on_it() {
             .iter()
             .map(|run| (&run.node, &run.reason))
             .collect::<Vec<_>>()
+    );
+    // Clouds on: the tables stay as they are (the layer is a frame pass of its own).
+    harness.get_by_label("Clouds").click();
+    harness.run();
+    harness.get_by_label("clouds").click();
+    harness.run();
+    let clouded = Scene::resolve(harness.state().model.file.clone()).expect("resolves");
+    assert!(clouded.clouds.on());
+    let report = baker
+        .bake(
+            &context,
+            &clouded.atmosphere,
+            &BakeSettings::from_scene(&clouded),
+        )
+        .expect("bake");
+    assert!(
+        report.nodes().is_empty(),
+        "clouds re-baked {:?}",
+        report.nodes()
     );
     // Mie folded into alpha: only the scattering table is published again (its alpha).
     harness.get_by_label("Mie in the alpha channel").click();
