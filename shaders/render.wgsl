@@ -96,8 +96,8 @@ fn shadowed_single_scattering(camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f
 // S_air(d) is the aerial perspective's in-scattering up to d (already in L_behind, where only
 // T_c of it now survives: the air in front of the cloud is lit as before).
 fn over_clouds(behind: Spectrum4, camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, index: u32) -> Spectrum4 {
-    let cloud = clouds[2u * index];
-    let through = clouds[2u * index + 1u];
+    let cloud = clouds[index];
+    let through = cloud_through[index];
     let transmittance = through.x;
     if (transmittance >= 1.0) {
         return behind;

@@ -1,7 +1,7 @@
 // Frame pass: the cloud layer, one invocation per pixel. Marches the view ray through the
 // layer's shell up to the surface it meets (`hits`) and `max_distance_km`, and writes per pixel
 // the light the cloud scatters toward the camera and the transmittance through it
-// (common/cloud_layer.wgsl, binding 9); the shading pass puts them over what lies behind and the
+// (common/cloud_layer.wgsl, bindings 9 and 11); the shading pass puts them over what lies behind and the
 // air in front. Each sample is lit by
 //   - the sun: solar irradiance × the atmosphere's transmittance to the sun (the table) × the
 //     cloud's own along `light_steps` samples toward the sun, through the dual-lobe phase, summed
@@ -96,6 +96,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let lost = 1.0 - state.transmittance;
     let depth = select(0.0, state.weighted_distance / lost, lost > 1e-6);
-    clouds[2u * index] = state.radiance;
-    clouds[2u * index + 1u] = vec4<f32>(state.transmittance, depth, 0.0, 0.0);
+    clouds[index] = state.radiance;
+    cloud_through[index] = vec2<f32>(state.transmittance, depth);
 }

@@ -5,9 +5,11 @@
 //   group 3, binding 6: CloudLayer (uniform)   binding 7: the noise volume (rgba8unorm 3D)
 //   binding 8: its sampler (trilinear, repeating)
 //   binding 10: the weather map (rgba8unorm 2D, red), sampled with the same sampler
-//   binding 9: per pixel two texels: the cloud's radiance toward the camera (already weighted by
-//              the transmittance in front of each sample), then (transmittance through the
-//              layer, the transmittance-weighted mean distance of the scattering km, 0, 0)
+//   binding 9: per pixel, the cloud's radiance toward the camera (already weighted by the
+//              transmittance in front of each sample)
+//   binding 11: per pixel, (transmittance through the layer, the transmittance-weighted mean
+//              distance of the scattering, km); at most 16 bytes a pixel in either, as the other
+//              per-pixel buffers (`Renderer::check_size`)
 // #import common/heightfield.wgsl
 // #import common/cloud_noise.wgsl
 
@@ -71,6 +73,7 @@ const WEATHER_CONTRAST: f32 = 2.0;
 @group(3) @binding(8) var cloud_noise_sampler: sampler;
 @group(3) @binding(9) var<storage, read_write> clouds: array<vec4<f32>>;
 @group(3) @binding(10) var cloud_weather_map: texture_2d<f32>;
+@group(3) @binding(11) var<storage, read_write> cloud_through: array<vec2<f32>>;
 
 // Horizontal coordinates of a point on the cloud field, km: the azimuthal equidistant map about
 // the +z axis (the terrain's centre), so the field keeps its scale along the ground as far as

@@ -231,10 +231,10 @@ fn march_ray(
     let tables = GpuTables::from_baker(baker)?;
     renderer.set_timed(false);
     renderer.render(context, &tables, None, &settings, a, b)?;
-    let clouds = renderer
+    let (radiance, through) = renderer
         .read_clouds(context)?
-        .context("a frame with clouds leaves the march's buffer")?;
-    Ok((clouds[0], clouds[1][0]))
+        .context("a frame with clouds leaves the march's buffers")?;
+    Ok((radiance[0], through[0][0]))
 }
 
 /// The median `render_clouds` time of `runs` frames of 480 × 270 (after one warm-up), ms.

@@ -269,11 +269,19 @@ impl Plan {
         if clouds.on() {
             tables.push(buffer(
                 "frame_clouds",
-                &[scene.render.width, scene.render.height, 2],
+                &pixels,
                 TEXEL_BYTES,
                 rgba,
                 Role::Frame,
-                "clouds are on: the layer's radiance and transmittance per pixel, put over the frame by the shading pass",
+                "clouds are on: the light the layer sends toward the camera per pixel, put over the frame by the shading pass",
+            ));
+            tables.push(buffer(
+                "frame_cloud_transmittance",
+                &pixels,
+                8,
+                "rg32float",
+                Role::Frame,
+                "clouds are on: the transmittance through the layer and the mean distance of its scattering per pixel",
             ));
         }
         let light_shafts = effects.terrain && effects.light_shafts;

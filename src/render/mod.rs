@@ -369,7 +369,7 @@ pub struct Renderer {
     /// The noise volume's repeating trilinear sampler.
     cloud_sampler: wgpu::Sampler,
     /// Bound for the noise volume and the clouds' per-pixel buffer in frames without clouds.
-    cloud_placeholders: (wgpu::TextureView, wgpu::Buffer, wgpu::TextureView),
+    cloud_placeholders: (wgpu::TextureView, [wgpu::Buffer; 2], wgpu::TextureView),
     flat_terrain: TerrainSurface,
     targets: Option<FrameTargets>,
     /// Time the passes (timestamps, which waits for the frame); off, a frame is only submitted.
@@ -383,8 +383,9 @@ struct FrameTargets {
     hdr: wgpu::Buffer,
     ldr: wgpu::Buffer,
     hits: wgpu::Buffer,
-    /// The cloud march's two texels a pixel, made by the first frame of this size with clouds.
-    clouds: Option<wgpu::Buffer>,
+    /// The cloud march's radiance and (transmittance, distance) per pixel, made by the first
+    /// frame of this size with clouds.
+    clouds: Option<(wgpu::Buffer, wgpu::Buffer)>,
 }
 
 impl Renderer {
@@ -442,11 +443,13 @@ impl Renderer {
         };
         let cloud_placeholders = (
             placeholder(wgpu::TextureDimension::D3),
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("no clouds"),
-                size: 32,
-                usage: wgpu::BufferUsages::STORAGE,
-                mapped_at_creation: false,
+            [16, 8].map(|size| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("no clouds"),
+                    size,
+                    usage: wgpu::BufferUsages::STORAGE,
+                    mapped_at_creation: false,
+                })
             }),
             placeholder(wgpu::TextureDimension::D2),
         );
@@ -607,17 +610,23 @@ impl Renderer {
                     .write_buffer(&self.cloud_layer_buffer, 0, bytemuck::bytes_of(layer));
                 let targets = self.targets.as_mut().expect("targets were just created");
                 if targets.clouds.is_none() {
-                    let bytes = width as u64 * height as u64 * 32;
-                    let what = format!("the frame's clouds buffer ({width} × {height} pixels)");
-                    targets.clouds =
-                        Some(crate::gpu::allocate_scoped(device, &what, bytes, || {
+                    let pixels = width as u64 * height as u64;
+                    let create = |label: &str, bytes: u64| {
+                        let what =
+                            format!("the frame's {label} buffer ({width} × {height} pixels)");
+                        crate::gpu::allocate_scoped(device, &what, bytes, || {
                             device.create_buffer(&wgpu::BufferDescriptor {
-                                label: Some("clouds"),
+                                label: Some(label),
                                 size: bytes,
                                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
                                 mapped_at_creation: false,
                             })
-                        })?);
+                        })
+                    };
+                    targets.clouds = Some((
+                        create("clouds", pixels * 16)?,
+                        create("cloud transmittance", pixels * 8)?,
+                    ));
                 }
             }
             None => frame.flags &= !frame::FLAG_CLOUDS,
@@ -724,8 +733,15 @@ impl Renderer {
             (
                 "clouds",
                 Resource::Buffer(match (&cloud_layer, clouds) {
-                    (Some(_), Some(buffer)) => buffer,
-                    _ => &self.cloud_placeholders.1,
+                    (Some(_), Some((radiance, _))) => radiance,
+                    _ => &self.cloud_placeholders.1[0],
+                }),
+            ),
+            (
+                "cloud_through",
+                Resource::Buffer(match (&cloud_layer, clouds) {
+                    (Some(_), Some((_, through))) => through,
+                    _ => &self.cloud_placeholders.1[1],
                 }),
             ),
         ]);
@@ -831,16 +847,23 @@ impl Renderer {
         }
     }
 
-    /// The cloud march's output of the last frame with clouds (two texels a pixel, x fastest:
-    /// the cloud's radiance, then (transmittance, mean scattering distance km, 0, 0); see
-    /// shaders/common/cloud_layer.wgsl), read back; None before such a frame.
-    pub fn read_clouds(&self, context: &GpuContext) -> Result<Option<Vec<[f32; 4]>>, GpuError> {
+    /// The cloud march's output of the last frame with clouds, read back (x fastest): per pixel
+    /// the cloud's radiance, and (transmittance through the layer, mean scattering distance km);
+    /// see shaders/common/cloud_layer.wgsl. None before such a frame.
+    #[allow(clippy::type_complexity)]
+    pub fn read_clouds(
+        &self,
+        context: &GpuContext,
+    ) -> Result<Option<(Vec<[f32; 4]>, Vec<[f32; 2]>)>, GpuError> {
         match self
             .targets
             .as_ref()
             .and_then(|targets| targets.clouds.as_ref())
         {
-            Some(buffer) => Ok(Some(readback::read_buffer(context, buffer)?)),
+            Some((radiance, through)) => Ok(Some((
+                readback::read_buffer(context, radiance)?,
+                readback::read_buffer(context, through)?,
+            ))),
             None => Ok(None),
         }
     }

@@ -42,8 +42,8 @@ impl CloudRig {
         })
     }
 
-    /// The HDR frame and the cloud march's two texels a pixel.
-    fn frame(&mut self, scene: &Scene) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
+    /// The HDR frame and the cloud march's radiance and (transmittance, distance) per pixel.
+    fn frame(&mut self, scene: &Scene) -> (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[f32; 2]>) {
         let settings = FrameSettings::from_scene(scene, None);
         let (a, b) = table_scattering(&scene.atmosphere);
         let tables = GpuTables::from_baker(&self.baker).unwrap();
@@ -51,12 +51,12 @@ impl CloudRig {
             .renderer
             .render_and_read(&self.context, &tables, None, &settings, a, b)
             .unwrap();
-        let clouds = self
+        let (radiance, through) = self
             .renderer
             .read_clouds(&self.context)
             .unwrap()
             .expect("a frame with clouds");
-        (frame.hdr, clouds)
+        (frame.hdr, radiance, through)
     }
 }
 
@@ -131,7 +131,12 @@ fn the_noise_volume_is_its_cpu_twin_and_tiles() {
 /// homogeneous slab cloud from 1000 to 1500 m of optical depth `tau` lit by single scattering
 /// only, seen from a camera looking straight along `view_zenith_deg` through a 1 × 1 frame.
 fn slab_scene(tau: f64, albedo: f64, altitude_m: f64, view_zenith_deg: f64) -> Scene {
-    scene(&format!(
+    scene(&slab_text(tau, albedo, altitude_m, view_zenith_deg))
+}
+
+/// The scene text of [`slab_scene`].
+fn slab_text(tau: f64, albedo: f64, altitude_m: f64, view_zenith_deg: f64) -> String {
+    format!(
         "[atmosphere]\nrayleigh_scale = 0.0\nmie_scale = 0.0\nozone_scale = 0.0\nground_albedo = [0.0, 0.0, 0.0]\n\
          [effects]\nterrain = false\nsun_disc = false\n\
          [camera]\naltitude_m = {altitude_m}\nview_zenith_deg = {view_zenith_deg}\nfov_deg = 0.5\n\
@@ -140,7 +145,7 @@ fn slab_scene(tau: f64, albedo: f64, altitude_m: f64, view_zenith_deg: f64) -> S
          extinction_per_m = {}\nsingle_scattering_albedo = {albedo}\noctaves = 1\nambient = false\n\
          march_steps = 1024\nlight_steps = 8\nlight_distance_m = 20000.0\n",
         tau / 500.0
-    ))
+    )
 }
 
 /// Bruneton's and every plane-parallel text's closed forms for a homogeneous slab of optical
@@ -164,7 +169,7 @@ fn a_slab_cloud_meets_the_closed_forms_of_single_scattering() {
     ] {
         let albedo = 0.9;
         let scene = slab_scene(tau, albedo, altitude_m, view_zenith_deg);
-        let (hdr, clouds) = rig.frame(&scene);
+        let (hdr, radiance, through) = rig.frame(&scene);
         let looking_up = view_zenith_deg == 0.0;
         let nu = if looking_up { mu0 } else { -mu0 };
         let phase = cloud_phase(&scene.clouds, 1.0, nu);
@@ -173,7 +178,7 @@ fn a_slab_cloud_meets_the_closed_forms_of_single_scattering() {
         } else {
             mu0 / (1.0 + mu0) * (1.0 - (-tau * (1.0 + 1.0 / mu0)).exp())
         };
-        let transmittance = clouds[1][0] as f64;
+        let transmittance = through[0][0] as f64;
         assert!(
             (transmittance - (-tau).exp()).abs() < 2e-3 * (-tau).exp() + 1e-5,
             "{name}, τ = {tau}: transmittance {transmittance} against e^-τ = {}",
@@ -182,7 +187,7 @@ fn a_slab_cloud_meets_the_closed_forms_of_single_scattering() {
         for channel in 0..scene.atmosphere.channel_count() {
             let irradiance = scene.atmosphere.solar_irradiance[channel];
             let expected = albedo * irradiance * phase * expected_share;
-            for (what, value) in [("march", clouds[0][channel]), ("frame", hdr[0][channel])] {
+            for (what, value) in [("march", radiance[0][channel]), ("frame", hdr[0][channel])] {
                 if what == "frame" && channel == 3 {
                     continue; // the HDR frame keeps three channels and the distance
                 }
@@ -213,7 +218,7 @@ fn the_marched_cumulus_is_the_cpu_field() {
         cumulus.camera.altitude_m = altitude_m;
         cumulus.camera.view_zenith_deg = if altitude_m > 5000.0 { 160.0 } else { 20.0 };
         let settings = FrameSettings::from_scene(&cumulus, None);
-        let (_, clouds) = rig.frame(&cumulus);
+        let (_, _, through) = rig.frame(&cumulus);
         let layer = CloudLayerGpu::new(&cumulus.clouds, cumulus.atmosphere.bottom_radius_m);
         let field = CloudField::new(layer, (cumulus.atmosphere.bottom_radius_m / 1000.0) as f32);
         let camera = settings.camera_km;
@@ -236,7 +241,7 @@ fn the_marched_cumulus_is_the_cpu_field() {
                     t += step;
                 }
                 let cpu = (-depth).exp();
-                let gpu = clouds[2 * (x + settings.width * y) as usize + 1][0] as f64;
+                let gpu = through[(x + settings.width * y) as usize][0] as f64;
                 if cpu < 0.9 {
                     covered += 1;
                 }
@@ -330,18 +335,18 @@ fn cloud_frames_stay_finite_from_every_camera() {
         cumulus.camera.altitude_m = altitude_m;
         cumulus.camera.view_zenith_deg = view_zenith_deg;
         cumulus.sun.zenith_deg = sun_zenith_deg;
-        let (hdr, clouds) = rig.frame(&cumulus);
+        let (hdr, radiance, through) = rig.frame(&cumulus);
         let place =
             format!("camera at {altitude_m} m, view {view_zenith_deg}°, sun {sun_zenith_deg}°");
         assert_eq!(common::first_bad_pixel(&hdr), None, "{place}");
-        assert_eq!(common::first_bad_pixel(&clouds), None, "{place}");
+        assert_eq!(common::first_bad_pixel(&radiance), None, "{place}");
         assert!(
-            clouds
-                .iter()
-                .skip(1)
-                .step_by(2)
-                .all(|texel| texel[0] <= 1.0),
-            "{place}: a transmittance above 1"
+            through.iter().all(
+                |[transmittance, distance]| (0.0..=1.0).contains(transmittance)
+                    && distance.is_finite()
+                    && *distance >= 0.0
+            ),
+            "{place}: a transmittance outside [0, 1] or a bad distance"
         );
     }
 }

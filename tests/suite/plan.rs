@@ -126,7 +126,7 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         }
         tables.extend(names(frame));
         if clouds {
-            tables.push("frame_clouds".to_string());
+            tables.extend(names(["frame_clouds", "frame_cloud_transmittance"]));
         }
         if step >= 7 {
             tables.push("sun_shadow_heights".to_string());
