@@ -470,3 +470,54 @@ fn the_cloud_reference_meets_closed_forms_and_published_slabs() {
         );
     }
 }
+
+/// The clouds' shadow on the ground: under the slab of τ = 2 (the sun at 60°, a transparent
+/// atmosphere, a grey ground of albedo 0.3), the ground straight below the camera gets the sun
+/// through the cloud's slant optical depth, L = ρ/π · E μ0 · e^(−τ/μ0), within 1 %; without the
+/// layer, ρ/π · E μ0.
+#[test]
+fn a_slab_cloud_shadows_the_ground_by_its_slant_optical_depth() {
+    let grey = |coverage: f64| {
+        let text = slab_text(2.0, 0.9, 500.0, 180.0).replace(
+            "ground_albedo = [0.0, 0.0, 0.0]",
+            "ground_albedo = [0.3, 0.3, 0.3]",
+        );
+        let mut scene = scene(&text);
+        scene.clouds.coverage = coverage;
+        scene
+    };
+    let shadowed = grey(1.0);
+    assert_eq!(shadowed.atmosphere.ground_albedo, vec![0.3; 3]);
+    let Some(mut rig) = CloudRig::new(&shadowed) else {
+        return;
+    };
+    let mu0 = 0.5f64;
+    let (hdr, _, through) = rig.frame(&shadowed);
+    assert_eq!(
+        through[0][0], 1.0,
+        "the view ray down does not cross the layer"
+    );
+    for channel in 0..3 {
+        let lit = 0.3 / std::f64::consts::PI * shadowed.atmosphere.solar_irradiance[channel] * mu0;
+        let expected = lit * (-2.0 / mu0).exp();
+        let got = hdr[0][channel] as f64;
+        assert!(
+            ((got - expected) / expected).abs() < 0.01,
+            "channel {channel}: the shadowed ground is {got}, the closed form {expected}"
+        );
+    }
+    let clear = grey(0.0);
+    let settings = FrameSettings::from_scene(&clear, None);
+    let (a, b) = table_scattering(&clear.atmosphere);
+    let tables = GpuTables::from_baker(&rig.baker).unwrap();
+    let frame = rig
+        .renderer
+        .render_and_read(&rig.context, &tables, None, &settings, a, b)
+        .unwrap();
+    let lit = 0.3 / std::f64::consts::PI * clear.atmosphere.solar_irradiance[0] * mu0;
+    assert!(
+        ((frame.hdr[0][0] as f64 - lit) / lit).abs() < 0.01,
+        "{:?}",
+        frame.hdr[0]
+    );
+}
