@@ -13,6 +13,7 @@
 // #import common/sky_from_tables.wgsl
 // #import common/heightfield.wgsl
 // #import common/cloud_layer.wgsl
+// #import common/fog.wgsl
 
 
 // Effects compiled in or out. The renderer builds one variant of this pass per set of effects
@@ -26,6 +27,7 @@ override AERIAL_PERSPECTIVE_ON: bool = true;
 override GRID_ON: bool = true;
 override LIGHT_SHAFTS_ON: bool = true;
 override CLOUDS_ON: bool = true;
+override FOG_ON: bool = true;
 
 // Samples of the light-shaft march along the part of a view ray where the terrain's shadow can
 // be (inside the terrain's column, below `sun_shadow_ceiling_km`).
@@ -89,24 +91,48 @@ fn shadowed_single_scattering(camera_km: vec3<f32>, view: vec3<f32>, sun: vec3<f
     return lost * atmosphere.solar_irradiance;
 }
 
-// The cloud layer's march (render_clouds.wgsl) put over what lies behind it: the radiance
-// behind is dimmed by the cloud's transmittance T_c, and the cloud's own light reaches the
-// camera through the air in front of it, taken as the air up to the mean distance of the
-// cloud's scattering d: L = L_behind·T_c + L_cloud·T_air(d) + S_air(d)·(1 − T_c), where
-// S_air(d) is the aerial perspective's in-scattering up to d (already in L_behind, where only
-// T_c of it now survives: the air in front of the cloud is lit as before).
-fn over_clouds(behind: Spectrum4, camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, index: u32) -> Spectrum4 {
-    let cloud = clouds[index];
-    let through = cloud_through[index];
-    let transmittance = through.x;
+// A medium in front of the camera (the cloud layer's march, render_clouds.wgsl, or the fog,
+// common/fog.wgsl) put over what lies behind it: the radiance behind is dimmed by the medium's
+// transmittance T_m, and the medium's own light reaches the camera through the air in front of
+// it, taken as the air up to the mean distance of its scattering d:
+//   L = L_behind·T_m + L_medium·T_air(d) + S_air(d)·(1 − T_m),
+// where S_air(d) is the aerial perspective's in-scattering up to d (already in L_behind, where
+// only T_m of it now survives: the air in front of the medium is lit as before).
+fn over_medium(behind: Spectrum4, medium: Spectrum4, transmittance: f32, mean_distance: f32, camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>) -> Spectrum4 {
     if (transmittance >= 1.0) {
         return behind;
     }
     var air = SkySample(Spectrum4(0.0), Spectrum4(1.0));
     if (AERIAL_PERSPECTIVE_ON && frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
-        air = aerial_perspective(camera, camera + view * through.y, sun, alpha_reference_scattering());
+        air = aerial_perspective(camera, camera + view * mean_distance, sun, alpha_reference_scattering());
     }
-    return behind * transmittance + cloud * air.transmittance + air.radiance * (1.0 - transmittance);
+    return behind * transmittance + medium * air.transmittance + air.radiance * (1.0 - transmittance);
+}
+
+// The clouds and the fog over what lies behind them (`distance`: the surface's, or a huge
+// number for the sky), the farther of the two first.
+fn over_clouds_and_fog(behind: Spectrum4, camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, index: u32, distance: f32) -> Spectrum4 {
+    let clouds_on = CLOUDS_ON && frame_has(frame, FLAG_CLOUDS);
+    let fog_on = FOG_ON && frame_has(frame, FLAG_FOG);
+    var cloud_radiance = Spectrum4(0.0);
+    var cloud = vec2<f32>(1.0, 0.0);
+    if (clouds_on) {
+        cloud_radiance = clouds[index];
+        cloud = cloud_through[index];
+    }
+    var fog = FogAlongRay(Spectrum4(0.0), 1.0, 0.0);
+    if (fog_on) {
+        fog = fog_along_ray(camera, view, sun, distance);
+    }
+    var radiance = behind;
+    if (cloud.y >= fog.mean_distance) {
+        radiance = over_medium(radiance, cloud_radiance, cloud.x, cloud.y, camera, view, sun);
+        radiance = over_medium(radiance, fog.radiance, fog.transmittance, fog.mean_distance, camera, view, sun);
+    } else {
+        radiance = over_medium(radiance, fog.radiance, fog.transmittance, fog.mean_distance, camera, view, sun);
+        radiance = over_medium(radiance, cloud_radiance, cloud.x, cloud.y, camera, view, sun);
+    }
+    return radiance;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -199,8 +225,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 radiance += disc * sky.transmittance;
             }
         }
-        if (CLOUDS_ON && frame_has(frame, FLAG_CLOUDS)) {
-            radiance = over_clouds(radiance, camera, view, sun, id.x + frame.size.x * id.y);
+        if ((CLOUDS_ON && frame_has(frame, FLAG_CLOUDS)) || (FOG_ON && frame_has(frame, FLAG_FOG))) {
+            radiance = over_clouds_and_fog(radiance, camera, view, sun, id.x + frame.size.x * id.y, 1e30);
         }
         hdr[id.x + frame.size.x * id.y] = vec4<f32>(max(radiance.xyz, vec3<f32>(0.0)), 0.0);
         return;
@@ -223,6 +249,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         // The clouds' shadow: the sun's light through the layer toward the sun.
         sun_visible *= exp(-cloud_optical_depth_toward(surface_point, sun));
     }
+    if (FOG_ON && frame_has(frame, FLAG_FOG)) {
+        // The fog above the point dims the sun on it.
+        sun_visible *= fog_transmittance_to_sun(surface_point, sun);
+    }
     radiance = surface_radiance(surface_point, normal, view, material, sun_visible);
     if (AERIAL_PERSPECTIVE_ON && frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
         let air = aerial_perspective(camera, surface_point, sun, alpha_reference_scattering());
@@ -232,8 +262,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         radiance = radiance * air.transmittance + inscattered;
     }
-    if (CLOUDS_ON && frame_has(frame, FLAG_CLOUDS)) {
-        radiance = over_clouds(radiance, camera, view, sun, id.x + frame.size.x * id.y);
+    if ((CLOUDS_ON && frame_has(frame, FLAG_CLOUDS)) || (FOG_ON && frame_has(frame, FLAG_FOG))) {
+        radiance = over_clouds_and_fog(radiance, camera, view, sun, id.x + frame.size.x * id.y, hit_distance);
     }
     hdr[id.x + frame.size.x * id.y] = vec4<f32>(max(radiance.xyz, vec3<f32>(0.0)), hit_distance);
 }

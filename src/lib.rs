@@ -51,6 +51,7 @@ pub mod cli;
 pub mod clouds;
 pub mod error;
 pub mod files;
+pub mod fog;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod gpu;

@@ -2,6 +2,23 @@
 // passes. Mirrors src/render/frame.rs `FrameGpu`. Positions in kilometres from the planet's
 // centre; the terrain's centre lies on the ground straight below the camera, on the +z axis.
 
+// The height fog the shading pass marches (common/fog.wgsl). Mirrors src/fog/mod.rs
+// `FogLayerGpu`.
+struct FogLayer {
+    // Extinction at full density, per km.
+    extinction_per_km: f32,
+    single_scattering_albedo: f32,
+    // Asymmetry of the Cornette–Shanks phase function.
+    phase_g: f32,
+    march_steps: u32,
+    // Altitude up to which the density is full, and the scale height of its fall above, km.
+    base_km: f32,
+    scale_height_km: f32,
+    // Radius of the top of the fog's shell, km.
+    top_radius_km: f32,
+    _pad: u32,
+}
+
 struct Frame {
     camera_km: vec3<f32>,
     // tan of half the vertical field of view.
@@ -26,6 +43,8 @@ struct Frame {
     size: vec2<u32>,
     tonemap: u32,
     frame_index: u32,
+    // Zeros unless FLAG_FOG.
+    fog: FogLayer,
 }
 
 const FLAG_SKY: u32 = 1u;
@@ -39,6 +58,7 @@ const FLAG_GRID: u32 = 128u;
 const FLAG_DITHER: u32 = 256u;
 const FLAG_LIGHT_SHAFTS: u32 = 512u;
 const FLAG_CLOUDS: u32 = 1024u;
+const FLAG_FOG: u32 = 2048u;
 
 const TONEMAP_HABLE: u32 = 0u;
 const TONEMAP_ACES: u32 = 1u;

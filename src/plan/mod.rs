@@ -109,6 +109,8 @@ pub struct Plan {
     /// Where the atmosphere lies beyond what the table sizes can represent, with how far and
     /// what would do (`bake::limits`; empty for the presets at the default sizes).
     pub table_limits: Vec<crate::bake::limits::TableLimit>,
+    /// How the fog is drawn and why (`fog::plan`); None without fog.
+    pub fog: Option<String>,
 }
 
 fn buffer(
@@ -321,6 +323,7 @@ impl Plan {
                 .to_lowercase(),
             ));
         }
+        let fog_in_light_pass = matches!(&scene.fog_plan, Some(plan) if plan.method == crate::scene::FogMethod::LightPass);
         let mut shaded_effects = Vec::new();
         for (on, name) in [
             (effects.sky, "sky"),
@@ -332,6 +335,7 @@ impl Plan {
             (effects.terrain && effects.shadows, "shadows"),
             (light_shafts, "light_shafts"),
             (clouds.on(), "clouds"),
+            (fog_in_light_pass, "fog"),
         ] {
             if on {
                 shaded_effects.push(name.to_string());
@@ -355,6 +359,16 @@ impl Plan {
             shaded_effects,
             quadrature: crate::bake::limits::quadrature(atmosphere, settings),
             table_limits: crate::bake::limits::table_limits(atmosphere, settings),
+            fog: scene.fog_plan.as_ref().map(|plan| {
+                format!(
+                    "{}: {}",
+                    match plan.method {
+                        crate::scene::FogMethod::Tables => "in the tables",
+                        _ => "in the light pass",
+                    },
+                    plan.reason
+                )
+            }),
         }
     }
 
@@ -406,6 +420,9 @@ impl Plan {
         text.push_str("# frame passes:\n");
         for pass in &self.render_passes {
             text.push_str(&format!("#   {:<30} {}\n", pass.name, pass.reason));
+        }
+        if let Some(fog) = &self.fog {
+            text.push_str(&format!("# fog {fog}\n"));
         }
         text.push_str(&self.describe_limits());
         text

@@ -4,7 +4,9 @@
 //! of the ground, where the terrain is centred; x, y horizontal there, z up.
 
 use crate::clouds::CloudLayerGpu;
+use crate::fog::{FogLayerGpu, FogMedium};
 use crate::reference::geometry::direction_from_angles;
+use crate::scene::FogMethod;
 use crate::scene::{Scene, Tonemap};
 use crate::terrain::{self, TerrainParamsGpu};
 use bytemuck::{Pod, Zeroable};
@@ -42,6 +44,9 @@ pub const FLAG_DITHER: u32 = 256;
 pub const FLAG_LIGHT_SHAFTS: u32 = 512;
 /// The cloud layer (its march, its shadow on the ground).
 pub const FLAG_CLOUDS: u32 = 1024;
+/// Height fog marched in the shading pass (`fog::FogMethod::LightPass`; fog in the tables needs
+/// no flag).
+pub const FLAG_FOG: u32 = 2048;
 
 /// WGSL `Frame`.
 #[repr(C)]
@@ -83,6 +88,8 @@ pub struct FrameGpu {
     pub tonemap: u32,
     /// Counts frames (the dither's seed).
     pub frame_index: u32,
+    /// The fog the shading pass marches (zeros without `FLAG_FOG`).
+    pub fog: FogLayerGpu,
 }
 
 /// The frame a scene describes, in f64, before it goes to the GPU.
@@ -112,12 +119,20 @@ pub struct FrameSettings {
     pub frame_index: u32,
     /// The cloud layer, when the scene has one (`FLAG_CLOUDS` set).
     pub clouds: Option<CloudLayerGpu>,
+    /// The fog the shading pass marches, when the scene's fog is drawn there (`FLAG_FOG` set).
+    pub fog: Option<FogLayerGpu>,
 }
 
 impl FrameSettings {
     /// The frame of `scene`; `terrain` is the terrain the camera stands on (None: no terrain).
     pub fn from_scene(scene: &Scene, terrain: Option<&TerrainParamsGpu>) -> FrameSettings {
         let effects = &scene.effects;
+        let fog = match &scene.fog_plan {
+            Some(plan) if plan.method == FogMethod::LightPass => {
+                FogMedium::of(&scene.fog).map(|medium| medium.to_gpu(&scene.atmosphere))
+            }
+            _ => None,
+        };
         let mut flags = 0;
         for (on, flag) in [
             (effects.sky, FLAG_SKY),
@@ -131,6 +146,7 @@ impl FrameSettings {
             (scene.terrain.grid, FLAG_GRID),
             (scene.render.dither, FLAG_DITHER),
             (scene.clouds.on(), FLAG_CLOUDS),
+            (fog.is_some(), FLAG_FOG),
         ] {
             if on {
                 flags |= flag;
@@ -166,6 +182,7 @@ impl FrameSettings {
                 .clouds
                 .on()
                 .then(|| CloudLayerGpu::new(&scene.clouds, scene.atmosphere.bottom_radius_m)),
+            fog,
         }
     }
 
@@ -221,6 +238,7 @@ impl FrameSettings {
                 Tonemap::Linear => 2,
             },
             frame_index: self.frame_index,
+            fog: self.fog.unwrap_or_default(),
         }
     }
 }
@@ -252,6 +270,7 @@ pub fn mirrored_layout() -> (&'static str, usize, Vec<(&'static str, usize)>) {
             ("size", offset_of!(FrameGpu, size)),
             ("tonemap", offset_of!(FrameGpu, tonemap)),
             ("frame_index", offset_of!(FrameGpu, frame_index)),
+            ("fog", offset_of!(FrameGpu, fog)),
         ],
     )
 }

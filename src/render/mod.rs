@@ -329,7 +329,8 @@ pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY
     | frame::FLAG_AERIAL_PERSPECTIVE
     | frame::FLAG_GRID
     | frame::FLAG_LIGHT_SHAFTS
-    | frame::FLAG_CLOUDS;
+    | frame::FLAG_CLOUDS
+    | frame::FLAG_FOG;
 
 /// Texels per side of the sun's shadow map of the light shafts (WGSL `SHAFT_MAP_SIZE`,
 /// shaders/common/heightfield.wgsl): one altitude (f32, km) per texel over the terrain's extent.
@@ -689,6 +690,7 @@ impl Renderer {
                 ("GRID_ON", on(frame::FLAG_GRID)),
                 ("LIGHT_SHAFTS_ON", on(frame::FLAG_LIGHT_SHAFTS)),
                 ("CLOUDS_ON", on(frame::FLAG_CLOUDS)),
+                ("FOG_ON", on(frame::FLAG_FOG)),
             ];
             entry.insert(ComputePassPipeline::frame_pass_of(
                 device,

@@ -373,6 +373,63 @@ impl Clouds {
     }
 }
 
+/// How `[fog]` is drawn (`fog::plan` resolves `auto`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FogMethod {
+    /// In the tables where their rows resolve the fog's scale height, else in the light pass.
+    Auto,
+    /// A constituent of the atmosphere: the bake carries it with every order of scattering.
+    Tables,
+    /// Marched in the shading pass over the tables (single scattering of the sun and of the
+    /// sky's and ground's light).
+    LightPass,
+}
+
+/// `[fog]`: height fog, full density up to `base_m` and falling exponentially above it
+/// (docs/fog.md). Off while `visibility_m` is 0.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Fog {
+    /// Meteorological visibility in the dense part, metres (extinction 3.912 / V, Koschmieder);
+    /// 0: no fog.
+    pub visibility_m: f64,
+    /// Altitude up to which the fog is dense, metres above the planet's ground sphere.
+    pub base_m: f64,
+    /// Scale height of the fall above the base, metres.
+    pub height_m: f64,
+    /// Asymmetry g of its Cornette–Shanks phase function, 0 ≤ g < 1 (droplets: about 0.8; at
+    /// the Mie constituent's g the tables hold the fog with it, `fog::FogMedium::phase`).
+    pub phase_g: f64,
+    /// Scattering over extinction, 0–1.
+    pub single_scattering_albedo: f64,
+    /// `auto`, `tables` or `light-pass`.
+    pub method: FogMethod,
+    /// Samples of the light pass's march through the fog's shell.
+    pub march_steps: u32,
+}
+
+impl Default for Fog {
+    fn default() -> Self {
+        Fog {
+            visibility_m: 0.0,
+            base_m: 0.0,
+            height_m: 100.0,
+            phase_g: 0.8,
+            single_scattering_albedo: 0.999,
+            method: FogMethod::Auto,
+            march_steps: 24,
+        }
+    }
+}
+
+impl Fog {
+    /// Whether the scene has fog.
+    pub fn on(&self) -> bool {
+        self.visibility_m > 0.0
+    }
+}
+
 /// Tone mapping operators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -617,6 +674,9 @@ pub struct SceneFile {
     /// `[clouds]`.
     #[serde(default)]
     pub clouds: Clouds,
+    /// `[fog]`.
+    #[serde(default)]
+    pub fog: Fog,
     /// `[render]`.
     #[serde(default)]
     pub render: Render,
@@ -643,6 +703,11 @@ pub struct Scene {
     pub terrain: Terrain,
     /// The cloud layer (off at coverage 0).
     pub clouds: Clouds,
+    /// The height fog (off at visibility 0).
+    pub fog: Fog,
+    /// How the fog is drawn and why (None without fog); with [`FogMethod::Tables`] the fog is a
+    /// constituent of `atmosphere`.
+    pub fog_plan: Option<crate::fog::FogPlan>,
     /// The frame's size and tone mapping.
     pub render: Render,
     /// The tables' sizes, samples and orders.
@@ -840,8 +905,32 @@ impl Scene {
         validate_sun(&file.sun)?;
         validate_terrain(&file.terrain)?;
         validate_clouds(&file.clouds, &atmosphere)?;
+        validate_fog(&file.fog, &atmosphere)?;
         validate_render(&file.render)?;
         validate_bake(&file.bake)?;
+        let fog_plan = file.fog.on().then(|| {
+            let mut r_rows = file.bake.scattering_size[3];
+            if file.camera.ground_bound {
+                r_rows = ground_bound_r_slices(r_rows);
+            }
+            crate::fog::plan(&file.fog, &atmosphere, r_rows)
+        });
+        if let (Some(plan), Some(medium)) = (&fog_plan, crate::fog::FogMedium::of(&file.fog)) {
+            if plan.method == FogMethod::Tables {
+                if atmosphere.constituents.len() >= crate::atmosphere::MAX_CONSTITUENTS {
+                    return Err(FieldError::new(
+                        "fog.method",
+                        "tables",
+                        format!(
+                            "the atmosphere already has {} constituents, the most it may have; accepted: \"light-pass\"",
+                            atmosphere.constituents.len()
+                        ),
+                    ));
+                }
+                let channels = atmosphere.channel_count();
+                atmosphere.constituents.push(medium.constituent(channels));
+            }
+        }
         Ok(Scene {
             atmosphere,
             effects,
@@ -849,6 +938,8 @@ impl Scene {
             sun: file.sun.clone(),
             terrain: file.terrain.clone(),
             clouds: file.clouds.clone(),
+            fog: file.fog.clone(),
+            fog_plan,
             render: file.render.clone(),
             bake: file.bake.clone(),
             file,
@@ -864,6 +955,7 @@ impl Scene {
         file.sun = self.sun.clone();
         file.terrain = self.terrain.clone();
         file.clouds = self.clouds.clone();
+        file.fog = self.fog.clone();
         file.render = self.render.clone();
         file.bake = self.bake.clone();
         file
@@ -1009,6 +1101,33 @@ fn validate_clouds(clouds: &Clouds, atmosphere: &Atmosphere) -> Result<(), Field
         check_count(field, value as u64, min, max)?;
     }
     Ok(())
+}
+
+fn validate_fog(fog: &Fog, atmosphere: &Atmosphere) -> Result<(), FieldError> {
+    if fog.visibility_m != 0.0 {
+        check_range("fog.visibility_m", fog.visibility_m, 1.0, 1.0e7).map_err(|error| {
+            FieldError::new(
+                "fog.visibility_m",
+                fog.visibility_m,
+                format!("{} (or 0: no fog)", error.accepted),
+            )
+        })?;
+    }
+    let thickness_m = atmosphere.thickness_m();
+    check_range("fog.base_m", fog.base_m, 0.0, thickness_m)?;
+    for (field, value, min, max) in [
+        ("fog.height_m", fog.height_m, 1.0, thickness_m),
+        ("fog.phase_g", fog.phase_g, 0.0, 0.99),
+        (
+            "fog.single_scattering_albedo",
+            fog.single_scattering_albedo,
+            0.0,
+            1.0,
+        ),
+    ] {
+        check_range(field, value, min, max)?;
+    }
+    check_count("fog.march_steps", fog.march_steps as u64, 1, 1024)
 }
 
 fn validate_render(render: &Render) -> Result<(), FieldError> {

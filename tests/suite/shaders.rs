@@ -103,6 +103,7 @@ fn mirrored_structs_have_the_same_layout_in_rust_and_wgsl() {
     layouts.push(skylut::render::frame::mirrored_layout());
     layouts.push(skylut::terrain::mirrored_layout());
     layouts.push(skylut::clouds::mirrored_layout());
+    layouts.push(skylut::fog::mirrored_layout());
     check_layouts("render.wgsl", layouts);
     #[cfg(feature = "bench")]
     check_layouts(

@@ -1,0 +1,428 @@
+//! Height fog: a grey layer of droplets near the ground, dense up to a base altitude and thinning
+//! exponentially above it (`[fog]` of the scene, docs/fog.md). Two ways to draw it, chosen per
+//! scene ([`FogMethod`], said by `skylut explain`):
+//! - as a constituent of the atmosphere ([`FogMedium::constituent`]), which the tables then carry
+//!   with every order of scattering, where their rows resolve its scale height;
+//! - in the light pass over the tables (shaders/common/fog.wgsl), where they cannot: a march of
+//!   the fog's own shell with each step's optical depth integrated in closed form, lit by the sun
+//!   through the transmittance table and the fog above the sample (a Chapman function), and by
+//!   the sky and the ground from the irradiance table. [`FogMedium::light_pass`] is its CPU twin.
+//!
+//! Lengths in metres at this API, kilometres on the GPU ([`FogLayerGpu`]).
+
+use crate::atmosphere::{Atmosphere, Constituent, DensityLayer, DensityProfile, PhaseFunction};
+use crate::lut::LutData;
+use crate::scene::{Fog, FogMethod};
+use crate::units::{km_from_m, km_from_m_vector, m_from_km};
+use bytemuck::{Pod, Zeroable};
+use glam::DVec3;
+use std::f64::consts::PI;
+
+/// The contrast at which a dark object is just seen against the horizon sky, defining the
+/// meteorological visibility V (Koschmieder 1924, with the WMO's threshold of 2 %): a medium of
+/// extinction β lets an object at distance V show contrast e^(−βV) = 0.02, so β = −ln 0.02 / V
+/// ≈ 3.912 / V.
+pub const VISIBILITY_CONTRAST_THRESHOLD: f64 = 0.02;
+
+/// The fog's shell reaches this many scale heights above its base: the density there,
+/// e^(−16) ≈ 10⁻⁷ of the base's, leaves an optical depth below 10⁻⁵ even for a visibility of
+/// 1 m and a scale height of 100 m.
+pub const FOG_TOP_SCALE_HEIGHTS: f64 = 16.0;
+
+/// A scale height the tables resolve must span at least the altitude of this many of the
+/// scattering table's r rows above the ground (the rows are spaced evenly in ρ = √(r² − R²), so
+/// row k lies at ≈ ρ_k² / 2R: k = 3 is 9 times row 1's altitude).
+pub const TABLE_ROWS_PER_SCALE_HEIGHT: u32 = 3;
+
+/// Extinction coefficient (per metre) of a medium of meteorological visibility `visibility_m`
+/// (Koschmieder: β = −ln(contrast threshold) / V).
+pub fn extinction_from_visibility_per_m(visibility_m: f64) -> f64 {
+    -VISIBILITY_CONTRAST_THRESHOLD.ln() / visibility_m
+}
+
+/// The fog as physics: extinction at the base, what share of it scatters, the phase function,
+/// where the dense part ends and how fast the density falls above it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FogMedium {
+    /// Extinction at full density (at and below the base), per metre.
+    pub extinction_per_m: f64,
+    /// Scattering over extinction.
+    pub single_scattering_albedo: f64,
+    /// Asymmetry g of the phase function ([`FogMedium::phase`]).
+    pub phase_g: f64,
+    /// Altitude up to which the density is full, metres above the ground sphere.
+    pub base_m: f64,
+    /// Scale height of the exponential fall above the base, metres.
+    pub scale_height_m: f64,
+    /// Samples of the light pass's march along the part of a view ray in the fog's shell.
+    pub march_steps: u32,
+}
+
+/// What the light pass's march of the fog gives for one view ray (CPU twin of
+/// `fog_along_ray`, shaders/common/fog.wgsl).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FogSample {
+    /// Light the fog scatters toward the camera, not yet dimmed by the air in front of it (the
+    /// atmosphere's solar irradiance unit per steradian).
+    pub radiance: [f64; 4],
+    /// Transmittance of the fog along the ray (grey).
+    pub transmittance: f64,
+    /// Mean distance of the fog's scattering from the camera, weighted by what of it reaches the
+    /// camera, metres (0 where the ray meets no fog).
+    pub mean_distance_m: f64,
+}
+
+impl FogMedium {
+    /// The medium of a scene's `[fog]` (None when the fog is off).
+    pub fn of(fog: &Fog) -> Option<FogMedium> {
+        fog.on().then(|| FogMedium {
+            extinction_per_m: extinction_from_visibility_per_m(fog.visibility_m),
+            single_scattering_albedo: fog.single_scattering_albedo,
+            phase_g: fog.phase_g,
+            base_m: fog.base_m,
+            scale_height_m: fog.height_m,
+            march_steps: fog.march_steps,
+        })
+    }
+
+    /// Relative density at `altitude_m` (metres above the ground sphere): 1 up to the base,
+    /// exp(−(h − base) / H) above it.
+    pub fn density_at(&self, altitude_m: f64) -> f64 {
+        (-(altitude_m - self.base_m).max(0.0) / self.scale_height_m).exp()
+    }
+
+    /// Altitude of the top of the fog's shell, metres: [`FOG_TOP_SCALE_HEIGHTS`] above the base,
+    /// at most the atmosphere's thickness.
+    pub fn top_m(&self, atmosphere: &Atmosphere) -> f64 {
+        (self.base_m + FOG_TOP_SCALE_HEIGHTS * self.scale_height_m).min(atmosphere.thickness_m())
+    }
+
+    /// The fog as a constituent of the atmosphere: grey scattering and absorption, the profile
+    /// min(1, exp(−(h − base)/H)) as one layer of Bruneton's form (exp term e^(base/H), rate
+    /// −1/H, clamped to 1 below the base), a Cornette–Shanks phase ([`FogMedium::phase`]).
+    pub fn constituent(&self, channels: usize) -> Constituent {
+        let scattering = self.extinction_per_m * self.single_scattering_albedo;
+        let absorption = self.extinction_per_m - scattering;
+        Constituent {
+            name: "fog".to_string(),
+            scattering_per_m: vec![scattering; channels],
+            absorption_per_m: vec![absorption; channels],
+            profile: DensityProfile {
+                layers: vec![DensityLayer {
+                    width_m: 0.0,
+                    exp_term: (self.base_m / self.scale_height_m).exp(),
+                    exp_scale_per_m: -1.0 / self.scale_height_m,
+                    linear_term_per_m: 0.0,
+                    constant_term: 0.0,
+                }],
+            },
+            phase: self.phase(),
+        }
+    }
+
+    /// The fog's phase function: Cornette and Shanks' (1992), the Mie-like one of the presets'
+    /// aerosols, so that at the same g the tables store the fog's single scattering with theirs
+    /// in table B, phase applied per pixel, and not as a ratio on the table's coarse ν axis.
+    pub fn phase(&self) -> PhaseFunction {
+        PhaseFunction::CornetteShanks { g: self.phase_g }
+    }
+
+    /// The GPU form; `atmosphere` places the shell's top.
+    pub fn to_gpu(&self, atmosphere: &Atmosphere) -> FogLayerGpu {
+        FogLayerGpu {
+            extinction_per_km: crate::units::per_km_from_per_m(self.extinction_per_m) as f32,
+            single_scattering_albedo: self.single_scattering_albedo as f32,
+            phase_g: self.phase_g as f32,
+            march_steps: self.march_steps,
+            base_km: km_from_m(self.base_m) as f32,
+            scale_height_km: km_from_m(self.scale_height_m) as f32,
+            top_radius_km: km_from_m(atmosphere.bottom_radius_m + self.top_m(atmosphere)) as f32,
+            _pad: 0,
+        }
+    }
+
+    /// The light pass's fog along a view ray from `camera_m` (metres from the planet's centre)
+    /// along the unit `view` up to `distance_m` (a surface, or infinity for the sky), the sun
+    /// toward `sun`, the air's light from `lut` (the tables of `atmosphere` without the fog). The
+    /// twin of `fog_along_ray` (shaders/common/fog.wgsl), step for step, in f64.
+    pub fn light_pass(
+        &self,
+        lut: &LutData,
+        atmosphere: &Atmosphere,
+        camera_m: DVec3,
+        view: DVec3,
+        sun: DVec3,
+        distance_m: f64,
+    ) -> FogSample {
+        let none = FogSample {
+            radiance: [0.0; 4],
+            transmittance: 1.0,
+            mean_distance_m: 0.0,
+        };
+        let bottom_km = km_from_m(atmosphere.bottom_radius_m);
+        let camera = km_from_m_vector(camera_m);
+        let top_radius_km = km_from_m(atmosphere.bottom_radius_m + self.top_m(atmosphere));
+        let Some((near, far)) =
+            crate::reference::geometry::sphere_intersections(camera, view, top_radius_km)
+        else {
+            return none;
+        };
+        let near = near.max(0.0);
+        let far = far.min(km_from_m(distance_m));
+        if !(near < far) {
+            return none;
+        }
+        let sigma = crate::units::per_km_from_per_m(self.extinction_per_m);
+        let base_km = km_from_m(self.base_m);
+        let height_km = km_from_m(self.scale_height_m);
+        let camera_radius = camera.length();
+        let camera_altitude = camera_radius - bottom_km;
+        let r_mu = camera.dot(view);
+        // Altitude at distance t, as h₀ + (2 r₀ μ t + t²) / (r(t) + r₀) (no difference of two
+        // radii near 6360 km).
+        let altitude_at = |t: f64| {
+            let increase = 2.0 * r_mu * t + t * t;
+            let radius = (camera_radius * camera_radius + increase).max(0.0).sqrt();
+            camera_altitude + increase / (radius + camera_radius).max(1e-9)
+        };
+        let mean_density = |a: f64, b: f64| mean_density_between(a, b, base_km, height_km);
+        let albedo = atmosphere.ground_albedo.clone();
+        let nu = view.dot(sun).clamp(-1.0, 1.0);
+        let phase = self.phase().evaluate(nu);
+        let steps = self.march_steps.max(1);
+        let dt = (far - near) / steps as f64;
+        let mut radiance = [0.0; 4];
+        let mut transmittance = 1.0;
+        let mut weight_sum = 0.0;
+        let mut weighted_distance = 0.0;
+        for step in 0..steps {
+            let t_a = near + step as f64 * dt;
+            let t_m = t_a + 0.5 * dt;
+            let (h_a, h_m, h_b) = (altitude_at(t_a), altitude_at(t_m), altitude_at(t_a + dt));
+            let step_depth = sigma * dt * 0.5 * (mean_density(h_a, h_m) + mean_density(h_m, h_b));
+            let step_transmittance = (-step_depth).exp();
+            let weight = transmittance * (1.0 - step_transmittance);
+            if weight > 0.0 {
+                let point = camera + view * t_m;
+                let r = lut.mapping.clamp_radius(point.length());
+                let mu_s = (point.dot(sun) / point.length()).clamp(-1.0, 1.0);
+                let air_to_sun = if lut.mapping.ray_intersects_ground(r, mu_s) {
+                    [0.0; 4]
+                } else {
+                    lut.transmittance_to_top(r, mu_s)
+                };
+                let fog_to_sun = (-sigma
+                    * column_toward(point.length(), mu_s, bottom_km, base_km, height_km))
+                .exp();
+                let sky = lut.irradiance(r, mu_s);
+                for channel in 0..lut.channels {
+                    let sun_light = air_to_sun[channel] * fog_to_sun;
+                    let ground = albedo.get(channel).copied().unwrap_or(0.0);
+                    let ambient = (sky[channel] * (1.0 + ground)
+                        + ground * mu_s.max(0.0) * sun_light)
+                        / (2.0 * PI);
+                    let source = self.single_scattering_albedo
+                        * lut.solar_irradiance[channel]
+                        * (phase * sun_light + ambient);
+                    radiance[channel] += weight * source;
+                }
+                weight_sum += weight;
+                weighted_distance += weight * t_m;
+            }
+            transmittance *= step_transmittance;
+        }
+        FogSample {
+            radiance,
+            transmittance,
+            mean_distance_m: if weight_sum > 0.0 {
+                m_from_km(weighted_distance / weight_sum)
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// The light pass's fog put over what lies behind it (`over_medium` in shaders/render.wgsl):
+/// `behind` dimmed by the fog, the fog's light through the air in front of it (the air up to its
+/// mean distance: transmittance `air_transmittance`, in-scattering `air_radiance`, which `behind`
+/// already holds in full and of which only the fog's transmittance now survives behind the fog).
+pub fn over_fog(
+    behind: [f64; 4],
+    fog: &FogSample,
+    air_radiance: [f64; 4],
+    air_transmittance: [f64; 4],
+) -> [f64; 4] {
+    std::array::from_fn(|i| {
+        behind[i] * fog.transmittance
+            + fog.radiance[i] * air_transmittance[i]
+            + air_radiance[i] * (1.0 - fog.transmittance)
+    })
+}
+
+/// Mean relative density of the fog over a straight stretch whose altitude runs linearly from
+/// `a` to `b` (km), base `base` and scale height `height` (km): the density's integral over
+/// the altitudes, closed form (∫ min(1, e^(−(h − base)/H)) dh), over their difference; the
+/// density itself where they (nearly) agree.
+pub fn mean_density_between(a: f64, b: f64, base: f64, height: f64) -> f64 {
+    let (low, high) = if a <= b { (a, b) } else { (b, a) };
+    if high <= base {
+        return 1.0;
+    }
+    let falloff = |h: f64| (-(h - base) / height).exp();
+    if low >= base {
+        let span = (high - low) / height;
+        if span < 1e-3 {
+            return falloff(0.5 * (low + high));
+        }
+        return falloff(low) * -(-span).exp_m1() / span;
+    }
+    ((base - low) + height * -(-(high - base) / height).exp_m1()) / (high - low)
+}
+
+/// The fog's column (km at unit density) from radius `r` (km) along zenith cosine `mu` to
+/// infinity, for a ground sphere of radius `bottom`: above the base, H·d(h)·Ch(r/H, μ) with
+/// Chapman's grazing-incidence function; below it, the chord through the dense part plus the
+/// column above the base where the ray leaves it. A downward ray (μ < 0) as twice the
+/// horizontal column at its lowest point less the upward column from where it starts; one that
+/// meets the ground never reaches the sun (a column of 10⁹ km).
+pub fn column_toward(r: f64, mu: f64, bottom: f64, base: f64, height: f64) -> f64 {
+    if mu >= 0.0 {
+        return column_upward(r, mu, bottom, base, height);
+    }
+    let lowest = r * (1.0 - mu * mu).max(0.0).sqrt();
+    if lowest <= bottom {
+        return 1e9;
+    }
+    (2.0 * column_upward(lowest, 0.0, bottom, base, height)
+        - column_upward(r, -mu, bottom, base, height))
+    .max(0.0)
+}
+
+fn column_upward(r: f64, mu: f64, bottom: f64, base: f64, height: f64) -> f64 {
+    let base_radius = bottom + base;
+    if r >= base_radius {
+        let density = (-(r - base_radius) / height).exp();
+        return height * density * chapman(r / height, mu);
+    }
+    // r_b² − r²(1 − μ²), written so that no two numbers near r² are subtracted.
+    let across = (base_radius - r) * (base_radius + r) + r * r * mu * mu;
+    let chord = across.max(0.0).sqrt() - r * mu;
+    let mu_base = (across.max(0.0) / (base_radius * base_radius)).sqrt();
+    chord + height * chapman(base_radius / height, mu_base)
+}
+
+/// Chapman's grazing-incidence function Ch(x, μ) for an exponential medium, x the radius in
+/// scale heights and μ ≥ 0 the zenith cosine: the slant column over the vertical one. The
+/// approximation c / (c μ + 1), c = √(πx/2), which is exact overhead (1) and at the horizon
+/// (√(πx/2)) for large x (Schüler 2012, GPU Pro 3, "An efficient and physically plausible
+/// real-time shading model"). Within 2 % between for x > 100 (tests/suite/fog.rs).
+pub fn chapman(x: f64, mu: f64) -> f64 {
+    let c = (0.5 * PI * x).sqrt();
+    c / (c * mu + 1.0)
+}
+
+/// How a scene's fog is drawn, and why ([`FogMethod::Auto`] chooses).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FogPlan {
+    /// [`FogMethod::Tables`] or [`FogMethod::LightPass`] (never `Auto`).
+    pub method: FogMethod,
+    /// Why, for `skylut explain`.
+    pub reason: String,
+}
+
+/// The altitude (m) of the scattering table's r row `row` for a table of `rows` rows over
+/// `atmosphere`: rows lie evenly in ρ = √(r² − R²) (Bruneton 2017), so row k sits at
+/// √(R² + ρ_k²) − R with ρ_k = k·H/(rows − 1), H the horizon distance from the ground to the top.
+pub fn table_row_altitude_m(atmosphere: &Atmosphere, row: u32, rows: u32) -> f64 {
+    let bottom = atmosphere.bottom_radius_m;
+    let top = atmosphere.top_radius_m;
+    let horizon = ((top - bottom) * (top + bottom)).sqrt();
+    let rho = horizon * row as f64 / (rows.max(2) - 1) as f64;
+    // √(R² + ρ²) − R as ρ² / (√(R² + ρ²) + R): no cancellation for a low row.
+    rho * rho / ((bottom * bottom + rho * rho).sqrt() + bottom)
+}
+
+/// How `fog` is drawn for a bake whose scattering table has `r_rows` rows: as asked, or with
+/// `auto` in the tables when its scale height reaches [`TABLE_ROWS_PER_SCALE_HEIGHT`] rows'
+/// altitude (and its base lies below row 1), else in the light pass.
+pub fn plan(fog: &Fog, atmosphere: &Atmosphere, r_rows: u32) -> FogPlan {
+    let needed_m = table_row_altitude_m(atmosphere, TABLE_ROWS_PER_SCALE_HEIGHT, r_rows);
+    let resolved = fog.height_m >= needed_m;
+    match fog.method {
+        FogMethod::Tables => FogPlan {
+            method: FogMethod::Tables,
+            reason: format!(
+                "as asked (fog.method = \"tables\"): a constituent of the atmosphere, every order in the tables{}",
+                if resolved { String::new() } else {
+                    format!("; its scale height {:.0} m is below the {needed_m:.0} m of the {TABLE_ROWS_PER_SCALE_HEIGHT} lowest r rows, which cannot resolve it", fog.height_m)
+                }
+            ),
+        },
+        FogMethod::LightPass => FogPlan {
+            method: FogMethod::LightPass,
+            reason: "as asked (fog.method = \"light-pass\"): marched in the shading pass over the tables".to_string(),
+        },
+        FogMethod::Auto if resolved => FogPlan {
+            method: FogMethod::Tables,
+            reason: format!(
+                "its scale height {:.0} m spans the {needed_m:.0} m of the scattering table's {TABLE_ROWS_PER_SCALE_HEIGHT} lowest r rows (of {r_rows}): a constituent of the atmosphere, every order in the tables",
+                fog.height_m
+            ),
+        },
+        FogMethod::Auto => FogPlan {
+            method: FogMethod::LightPass,
+            reason: format!(
+                "its scale height {:.0} m is below the {needed_m:.0} m of the scattering table's {TABLE_ROWS_PER_SCALE_HEIGHT} lowest r rows (of {r_rows}), which cannot resolve it: marched in the shading pass over the tables",
+                fog.height_m
+            ),
+        },
+    }
+}
+
+/// The fog on the GPU, a member of the frame's uniform (`FrameGpu::fog`). WGSL: `FogLayer`
+/// (shaders/common/frame.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct FogLayerGpu {
+    /// Extinction at full density, per km.
+    pub extinction_per_km: f32,
+    /// Scattering over extinction.
+    pub single_scattering_albedo: f32,
+    /// Asymmetry g of the Cornette–Shanks phase function.
+    pub phase_g: f32,
+    /// Samples of the march through the fog's shell.
+    pub march_steps: u32,
+    /// Altitude of the base, km.
+    pub base_km: f32,
+    /// Scale height above the base, km.
+    pub scale_height_km: f32,
+    /// Radius of the top of the fog's shell, km.
+    pub top_radius_km: f32,
+    /// Padding to 16 bytes.
+    pub _pad: u32,
+}
+
+/// Member offsets of [`FogLayerGpu`], for the layout test against naga.
+pub fn mirrored_layout() -> (&'static str, usize, Vec<(&'static str, usize)>) {
+    use std::mem::{offset_of, size_of};
+    (
+        "FogLayer",
+        size_of::<FogLayerGpu>(),
+        vec![
+            (
+                "extinction_per_km",
+                offset_of!(FogLayerGpu, extinction_per_km),
+            ),
+            (
+                "single_scattering_albedo",
+                offset_of!(FogLayerGpu, single_scattering_albedo),
+            ),
+            ("phase_g", offset_of!(FogLayerGpu, phase_g)),
+            ("march_steps", offset_of!(FogLayerGpu, march_steps)),
+            ("base_km", offset_of!(FogLayerGpu, base_km)),
+            ("scale_height_km", offset_of!(FogLayerGpu, scale_height_km)),
+            ("top_radius_km", offset_of!(FogLayerGpu, top_radius_km)),
+        ],
+    )
+}
