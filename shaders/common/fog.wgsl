@@ -40,11 +40,13 @@ fn mean_fog_density(a: f32, b: f32) -> f32 {
     return ((base - low) + height * (1.0 - exp(-(high - base) / height))) / (high - low);
 }
 
-// Chapman's grazing-incidence function c / (cμ + 1), c = √(πx/2), for μ ≥ 0 (src/fog/mod.rs
-// `chapman`).
+// Chapman's grazing-incidence function for μ ≥ 0 in its parabolic form √(πx/2) · erfcx(μ√(x/2)),
+// erfcx from Abramowitz and Stegun's bounds with the blended k (src/fog/mod.rs `chapman` and
+// `scaled_complementary_error_function`).
 fn fog_chapman(x: f32, mu: f32) -> f32 {
-    let c = sqrt(0.5 * PI * x);
-    return c / (c * mu + 1.0);
+    let y = mu * sqrt(0.5 * x);
+    let k = 2.0 - (2.0 - 4.0 / PI) * 0.9 / (0.9 + y);
+    return sqrt(0.5 * PI * x) * 2.0 / (sqrt(PI) * (y + sqrt(y * y + k)));
 }
 
 // The fog's column (km at unit density) from radius r upward along zenith cosine μ ≥ 0: above

@@ -313,13 +313,22 @@ fn column_upward(r: f64, mu: f64, bottom: f64, base: f64, height: f64) -> f64 {
 }
 
 /// Chapman's grazing-incidence function Ch(x, μ) for an exponential medium, x the radius in
-/// scale heights and μ ≥ 0 the zenith cosine: the slant column over the vertical one. The
-/// approximation c / (c μ + 1), c = √(πx/2), which is exact overhead (1) and at the horizon
-/// (√(πx/2)) for large x (Schüler 2012, GPU Pro 3, "An efficient and physically plausible
-/// real-time shading model"). Within 2 % between for x > 100 (tests/suite/fog.rs).
+/// scale heights and μ ≥ 0 the zenith cosine: the slant column over the vertical one. For
+/// large x the ray's altitude is parabolic in distance (h ≈ μs + s²/2r), which gives
+/// Ch ≈ √(πx/2) · erfcx(μ √(x/2)) with erfcx(y) = e^(y²) erfc(y) (Chapman 1931; the parabolic
+/// form's error is of order 1/x, 10⁻⁵ for a 600 m fog on the Earth). erfcx by
+/// [`scaled_complementary_error_function`].
 pub fn chapman(x: f64, mu: f64) -> f64 {
-    let c = (0.5 * PI * x).sqrt();
-    c / (c * mu + 1.0)
+    (0.5 * PI * x).sqrt() * scaled_complementary_error_function(mu * (0.5 * x).sqrt())
+}
+
+/// erfcx(y) = e^(y²) erfc(y) for y ≥ 0, within 0.54 % on [0, 20] (tests/suite/fog.rs holds it to
+/// tabulated values): Abramowitz and Stegun's bounds 7.1.13, 2 / (√π (y + √(y² + k))), are
+/// exact at 0 for k = 4/π and at infinity for k = 2; k is blended between them as
+/// k(y) = 2 − (2 − 4/π)·0.9 / (0.9 + y), 0.9 fitted on [0, 20] for the least largest error.
+pub fn scaled_complementary_error_function(y: f64) -> f64 {
+    let k = 2.0 - (2.0 - 4.0 / PI) * 0.9 / (0.9 + y);
+    2.0 / (PI.sqrt() * (y + (y * y + k).sqrt()))
 }
 
 /// How a scene's fog is drawn, and why ([`FogMethod::Auto`] chooses).
