@@ -21,6 +21,7 @@ mod cli;
 mod clouds;
 mod examples;
 mod f16_storage;
+mod fog;
 mod gpu;
 mod hard_cases;
 mod hard_cases_files;
