@@ -4,7 +4,7 @@
 use super::Viewer;
 use crate::atmosphere::Preset;
 use crate::gpu::profiler::PassTiming;
-use crate::scene::{NoiseKind, Precision, ScatteringOrders, SceneFile, Tonemap};
+use crate::scene::{FogMethod, NoiseKind, Precision, ScatteringOrders, SceneFile, Tonemap};
 use std::collections::VecDeque;
 
 /// What the panel edits and shows: the scene file as edited, the viewer's own settings, and
@@ -261,6 +261,25 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                     }
                 }
                 changed |= ui.checkbox(&mut clouds.ambient, "sky light").changed();
+            });
+            egui::CollapsingHeader::new("Fog").default_open(false).show(ui, |ui| {
+                let fog = &mut file.fog;
+                // On at a visibility of 1 km; in the light pass no control bakes again, in the
+                // tables (a deep fog, or asked) each one does (docs/fog.md).
+                let mut on = fog.on();
+                if ui.checkbox(&mut on, "fog").changed() {
+                    fog.visibility_m = if on { 1000.0 } else { 0.0 };
+                    changed = true;
+                }
+                changed |= slider(ui, &mut fog.visibility_m, 0.0..=20_000.0, "visibility (m)", true);
+                changed |= slider(ui, &mut fog.base_m, 0.0..=3000.0, "dense up to (m)", false);
+                changed |= slider(ui, &mut fog.height_m, 1.0..=3000.0, "scale height (m)", true);
+                changed |= slider(ui, &mut fog.phase_g, 0.0..=0.95, "phase g", false);
+                egui::ComboBox::from_label("fog drawn").selected_text(format!("{:?}", fog.method)).show_ui(ui, |ui| {
+                    for method in [FogMethod::Auto, FogMethod::Tables, FogMethod::LightPass] {
+                        changed |= ui.selectable_value(&mut fog.method, method, format!("{method:?}")).changed();
+                    }
+                });
             });
             egui::CollapsingHeader::new("Rendering").default_open(false).show(ui, |ui| {
                 let render = &mut file.render;

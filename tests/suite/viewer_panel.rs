@@ -73,11 +73,23 @@ fn controls_edit_the_scene_file() {
     harness.get_by_label("clouds").click();
     harness.run();
     assert_eq!(harness.state().model.file.clouds.coverage, 0.5);
+    // The fog section opens, and its checkbox turns a fog of 1 km visibility on.
+    assert!(!harness.state().model.file.fog.on());
+    harness.get_by_label("Fog").click();
+    harness.run();
+    harness.get_by_label("fog").click();
+    harness.run();
+    assert_eq!(harness.state().model.file.fog.visibility_m, 1000.0);
     // The edited file resolves to a scene with those values.
     let edited =
         Scene::resolve(harness.state().model.file.clone()).expect("the edited file resolves");
     assert!(!edited.effects.terrain && edited.sun.marker && edited.camera.altitude_m == 10_000.0);
     assert!(edited.clouds.on());
+    assert_eq!(
+        edited.fog_plan.map(|plan| plan.method),
+        Some(skylut::scene::FogMethod::LightPass),
+        "a 100 m fog is drawn in the light pass"
+    );
 }
 
 #[test]
@@ -137,6 +149,25 @@ fn a_control_rebakes_only_what_depends_on_it() {
     assert!(
         report.nodes().is_empty(),
         "clouds re-baked {:?}",
+        report.nodes()
+    );
+    // A valley fog on: drawn in the light pass, so the tables stay as they are too.
+    harness.get_by_label("Fog").click();
+    harness.run();
+    harness.get_by_label("fog").click();
+    harness.run();
+    let foggy = Scene::resolve(harness.state().model.file.clone()).expect("resolves");
+    assert!(foggy.fog.on());
+    let report = baker
+        .bake(
+            &context,
+            &foggy.atmosphere,
+            &BakeSettings::from_scene(&foggy),
+        )
+        .expect("bake");
+    assert!(
+        report.nodes().is_empty(),
+        "fog re-baked {:?}",
         report.nodes()
     );
     // Mie folded into alpha: only the scattering table is published again (its alpha).
