@@ -3,14 +3,16 @@
 // for an altitude linear along each half of the step (mean_fog_density); each step scatters
 // toward the camera T(0, t)·(1 − e^(−Δτ))·J, exact for a source J constant over the step, so a
 // step of any optical depth keeps the energy. The source, per unit extinction:
-//   J = ϖ [P_CS(ν) E_sun T_air(sun) T_fog(sun) + (E_sky (1 + ρ) + ρ μs E_sun T_air T_fog) / 2π]
+//   J = ϖ [Σᵢ aⁱ P_CS(cⁱg, ν) E_sun T_air(sun) T_fog(sun)^(bⁱ) + (E_sky (1 + ρ) + ρ μs E_sun T_air T_fog) / 2π]
 // the sun through the transmittance table and the fog above the sample (fog_column_toward), the
 // sky's light on the sample as the irradiance table's horizontal irradiance E_sky spread over the
 // upper hemisphere, the ground's (albedo ρ) over the lower one (an isotropic share, 1/4π per sr,
-// of each hemisphere's 2π sr). Higher orders inside the fog are not counted (docs/fog.md,
-// "Accuracy"). The CPU twin is src/fog/mod.rs `FogMedium::light_pass`. Lengths in km.
+// of each hemisphere's 2π sr). The sun's higher orders inside the fog by Wrenninge et al.'s
+// (2013) octaves i ≥ 1 (frame.fog.octaves; 1: single scattering), fitted to the reference by
+// `skylut bench --only fog` (docs/fog.md, "Accuracy"). The CPU twin is src/fog/mod.rs `FogMedium::light_pass`. Lengths in km.
 // #import common/heightfield.wgsl
 // #import common/sky_from_tables.wgsl
+// #import common/fog_constants.wgsl
 
 // What the fog does to one view ray: the light it sends toward the camera (before the air in
 // front of it), its transmittance, and the mean distance of its scattering (km).
@@ -77,6 +79,28 @@ fn fog_column_toward(r: f32, mu: f32) -> f32 {
     return max(2.0 * fog_column_upward(lowest, 0.0) - fog_column_upward(r, -mu), 0.0);
 }
 
+// Altitude (km) at distance t along the ray from a camera at radius r₀ and altitude h₀ with
+// r₀μ = r_mu, as h₀ + (2 r₀ μ t + t²) / (r(t) + r₀): no difference of two radii near R.
+fn fog_altitude_along(camera_radius: f32, camera_altitude: f32, r_mu: f32, t: f32) -> f32 {
+    let increase = 2.0 * r_mu * t + t * t;
+    return camera_altitude + increase / max(sqrt(max(camera_radius * camera_radius + increase, 0.0)) + camera_radius, 1e-9);
+}
+
+// The fog's optical depth between t0 and t1 along the ray, the altitude linear over each half.
+fn fog_depth_between(camera_radius: f32, camera_altitude: f32, r_mu: f32, t0: f32, t1: f32) -> f32 {
+    let h0 = fog_altitude_along(camera_radius, camera_altitude, r_mu, t0);
+    let h_mid = fog_altitude_along(camera_radius, camera_altitude, r_mu, 0.5 * (t0 + t1));
+    let h1 = fog_altitude_along(camera_radius, camera_altitude, r_mu, t1);
+    return frame.fog.extinction_per_km * (t1 - t0) * 0.5 * (mean_fog_density(h0, h_mid) + mean_fog_density(h_mid, h1));
+}
+
+fn fog_substeps(depth: f32, transmittance: f32) -> u32 {
+    if (transmittance <= FOG_VISIBLE_TRANSMITTANCE) {
+        return 1u;
+    }
+    return clamp(u32(ceil(depth / FOG_SUBSTEP_OPTICAL_DEPTH)), 1u, FOG_MAX_SUBSTEPS);
+}
+
 // The fog along the view ray from `camera` (km) along the unit `view` up to `max_distance` (km;
 // a surface, or a huge number for the sky).
 fn fog_along_ray(camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, max_distance: f32) -> FogAlongRay {
@@ -93,41 +117,50 @@ fn fog_along_ray(camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, max_distanc
     let r_mu = dot(camera, view);
     let sigma = frame.fog.extinction_per_km;
     let nu = clamp_cosine(dot(view, sun));
-    let phase = phase_function(PHASE_CORNETTE_SHANKS, frame.fog.phase_g, nu);
     let albedo = atmosphere.ground_albedo;
     let steps = max(frame.fog.march_steps, 1u);
     let dt = (far - near) / f32(steps);
     var weight_sum = 0.0;
     var weighted_distance = 0.0;
-    // Altitude at t as h₀ + (2 r₀ μ t + t²) / (r(t) + r₀): no difference of two radii near R.
-    var t = near;
-    var increase = 2.0 * r_mu * t + t * t;
-    var altitude_a = camera_altitude + increase / max(sqrt(max(camera_radius * camera_radius + increase, 0.0)) + camera_radius, 1e-9);
     for (var step = 0u; step < steps; step++) {
-        let t_m = near + (f32(step) + 0.5) * dt;
-        let t_b = near + f32(step + 1u) * dt;
-        increase = 2.0 * r_mu * t_m + t_m * t_m;
-        let altitude_m = camera_altitude + increase / max(sqrt(max(camera_radius * camera_radius + increase, 0.0)) + camera_radius, 1e-9);
-        increase = 2.0 * r_mu * t_b + t_b * t_b;
-        let altitude_b = camera_altitude + increase / max(sqrt(max(camera_radius * camera_radius + increase, 0.0)) + camera_radius, 1e-9);
-        let depth = sigma * dt * 0.5 * (mean_fog_density(altitude_a, altitude_m) + mean_fog_density(altitude_m, altitude_b));
-        let step_transmittance = exp(-depth);
-        let weight = result.transmittance * (1.0 - step_transmittance);
-        if (weight > 0.0) {
-            let point = camera + view * t_m;
-            let radius = length(point);
-            let r = clamp_radius(radius);
-            let mu_s = clamp_cosine(dot(point, sun) / radius);
-            let sun_light = transmittance_to_sun(r, mu_s) * exp(-sigma * fog_column_toward(radius, mu_s));
-            let sky = delta_irradiance(r, mu_s);
-            let ambient = (sky * (Spectrum4(1.0) + albedo) + albedo * max(mu_s, 0.0) * sun_light) / (2.0 * PI);
-            let source = frame.fog.single_scattering_albedo * atmosphere.solar_irradiance * (phase * sun_light + ambient);
-            result.radiance += weight * source;
-            weight_sum += weight;
-            weighted_distance += weight * t_m;
+        let t_a = near + f32(step) * dt;
+        // A step deeper than FOG_SUBSTEP_OPTICAL_DEPTH is split, each part lit at its own middle
+        // (src/fog/mod.rs `fog_substeps`).
+        let substeps = fog_substeps(fog_depth_between(camera_radius, camera_altitude, r_mu, t_a, t_a + dt), result.transmittance);
+        let sub_dt = dt / f32(substeps);
+        for (var substep = 0u; substep < substeps; substep++) {
+            let t_0 = t_a + f32(substep) * sub_dt;
+            let t_m = t_0 + 0.5 * sub_dt;
+            let step_transmittance = exp(-fog_depth_between(camera_radius, camera_altitude, r_mu, t_0, t_0 + sub_dt));
+            let weight = result.transmittance * (1.0 - step_transmittance);
+            if (weight > 0.0) {
+                let point = camera + view * t_m;
+                let radius = length(point);
+                let r = clamp_radius(radius);
+                let mu_s = clamp_cosine(dot(point, sun) / radius);
+                let air_to_sun = transmittance_to_sun(r, mu_s);
+                let fog_depth_to_sun = sigma * fog_column_toward(radius, mu_s);
+                let sun_light = air_to_sun * exp(-fog_depth_to_sun);
+                // The sun's light scattered once and, by the octaves, more often.
+                var sun_octaves = 0.0;
+                var weight_i = 1.0;
+                var depth_factor = 1.0;
+                var g = frame.fog.phase_g;
+                for (var octave = 0u; octave < max(frame.fog.octaves, 1u); octave++) {
+                    sun_octaves += weight_i * phase_function(PHASE_CORNETTE_SHANKS, g, nu) * exp(-depth_factor * fog_depth_to_sun);
+                    weight_i *= frame.fog.octave_scattering;
+                    depth_factor *= frame.fog.octave_extinction;
+                    g *= frame.fog.octave_asymmetry;
+                }
+                let sky = delta_irradiance(r, mu_s);
+                let ambient = (sky * (Spectrum4(1.0) + albedo) + albedo * max(mu_s, 0.0) * sun_light) / (2.0 * PI);
+                let source = frame.fog.single_scattering_albedo * atmosphere.solar_irradiance * (air_to_sun * sun_octaves + ambient);
+                result.radiance += weight * source;
+                weight_sum += weight;
+                weighted_distance += weight * t_m;
+            }
+            result.transmittance *= step_transmittance;
         }
-        result.transmittance *= step_transmittance;
-        altitude_a = altitude_b;
     }
     result.mean_distance = select(0.0, weighted_distance / weight_sum, weight_sum > 0.0);
     return result;

@@ -16,6 +16,12 @@ struct FogLayer {
     scale_height_km: f32,
     // Radius of the top of the fog's shell, km.
     top_radius_km: f32,
+    // Multiple-scattering octaves: octave i scatters aⁱ of the sun's light through bⁱ of the
+    // optical depth toward the sun with the asymmetry cⁱ g (Wrenninge et al. 2013).
+    octaves: u32,
+    octave_scattering: f32,
+    octave_extinction: f32,
+    octave_asymmetry: f32,
     _pad: u32,
 }
 

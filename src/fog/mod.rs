@@ -5,8 +5,9 @@
 //!   with every order of scattering, where their rows resolve its scale height;
 //! - in the light pass over the tables (shaders/common/fog.wgsl), where they cannot: a march of
 //!   the fog's own shell with each step's optical depth integrated in closed form, lit by the sun
-//!   through the transmittance table and the fog above the sample (a Chapman function), and by
-//!   the sky and the ground from the irradiance table. [`FogMedium::light_pass`] is its CPU twin.
+//!   through the transmittance table and the fog above the sample (a Chapman function), its
+//!   higher orders by Wrenninge's octaves, and by the sky and the ground from the irradiance
+//!   table. [`FogMedium::light_pass`] is its CPU twin.
 //!
 //! Lengths in metres at this API, kilometres on the GPU ([`FogLayerGpu`]).
 
@@ -56,6 +57,12 @@ pub struct FogMedium {
     pub scale_height_m: f64,
     /// Samples of the light pass's march along the part of a view ray in the fog's shell.
     pub march_steps: u32,
+    /// The light pass's multiple-scattering octaves and their factors a, b, c (Wrenninge et
+    /// al. 2013): octave i scatters aⁱ of the sun's light, through bⁱ of the fog's optical depth
+    /// toward the sun, with the asymmetry cⁱ g.
+    pub octaves: u32,
+    /// The octaves' factors a, b, c.
+    pub octave_factors: [f64; 3],
 }
 
 /// What the light pass's march of the fog gives for one view ray (CPU twin of
@@ -82,6 +89,12 @@ impl FogMedium {
             base_m: fog.base_m,
             scale_height_m: fog.height_m,
             march_steps: fog.march_steps,
+            octaves: fog.octaves,
+            octave_factors: [
+                fog.octave_scattering,
+                fog.octave_extinction,
+                fog.octave_asymmetry,
+            ],
         })
     }
 
@@ -137,6 +150,10 @@ impl FogMedium {
             base_km: km_from_m(self.base_m) as f32,
             scale_height_km: km_from_m(self.scale_height_m) as f32,
             top_radius_km: km_from_m(atmosphere.bottom_radius_m + self.top_m(atmosphere)) as f32,
+            octaves: self.octaves,
+            octave_scattering: self.octave_factors[0] as f32,
+            octave_extinction: self.octave_factors[1] as f32,
+            octave_asymmetry: self.octave_factors[2] as f32,
             _pad: 0,
         }
     }
@@ -188,7 +205,17 @@ impl FogMedium {
         let mean_density = |a: f64, b: f64| mean_density_between(a, b, base_km, height_km);
         let albedo = atmosphere.ground_albedo.clone();
         let nu = view.dot(sun).clamp(-1.0, 1.0);
-        let phase = self.phase().evaluate(nu);
+        let [a, b, c] = self.octave_factors;
+        // Octave i's weight aⁱ, optical-depth factor bⁱ and phase (asymmetry cⁱ g) at ν.
+        let octaves: Vec<(f64, f64, f64)> = (0..self.octaves.max(1))
+            .map(|i| {
+                let i = i as i32;
+                let phase = PhaseFunction::CornetteShanks {
+                    g: self.phase_g * c.powi(i),
+                };
+                (a.powi(i), b.powi(i), phase.evaluate(nu))
+            })
+            .collect();
         let steps = self.march_steps.max(1);
         let dt = (far - near) / steps as f64;
         let mut radiance = [0.0; 4];
@@ -197,39 +224,56 @@ impl FogMedium {
         let mut weighted_distance = 0.0;
         for step in 0..steps {
             let t_a = near + step as f64 * dt;
-            let t_m = t_a + 0.5 * dt;
-            let (h_a, h_m, h_b) = (altitude_at(t_a), altitude_at(t_m), altitude_at(t_a + dt));
-            let step_depth = sigma * dt * 0.5 * (mean_density(h_a, h_m) + mean_density(h_m, h_b));
-            let step_transmittance = (-step_depth).exp();
-            let weight = transmittance * (1.0 - step_transmittance);
-            if weight > 0.0 {
-                let point = camera + view * t_m;
-                let r = lut.mapping.clamp_radius(point.length());
-                let mu_s = (point.dot(sun) / point.length()).clamp(-1.0, 1.0);
-                let air_to_sun = if lut.mapping.ray_intersects_ground(r, mu_s) {
-                    [0.0; 4]
-                } else {
-                    lut.transmittance_to_top(r, mu_s)
-                };
-                let fog_to_sun = (-sigma
-                    * column_toward(point.length(), mu_s, bottom_km, base_km, height_km))
-                .exp();
-                let sky = lut.irradiance(r, mu_s);
-                for channel in 0..lut.channels {
-                    let sun_light = air_to_sun[channel] * fog_to_sun;
-                    let ground = albedo.get(channel).copied().unwrap_or(0.0);
-                    let ambient = (sky[channel] * (1.0 + ground)
-                        + ground * mu_s.max(0.0) * sun_light)
-                        / (2.0 * PI);
-                    let source = self.single_scattering_albedo
-                        * lut.solar_irradiance[channel]
-                        * (phase * sun_light + ambient);
-                    radiance[channel] += weight * source;
+            let depth_between = |t0: f64, t1: f64| {
+                let (h0, h_mid, h1) = (
+                    altitude_at(t0),
+                    altitude_at(0.5 * (t0 + t1)),
+                    altitude_at(t1),
+                );
+                sigma * (t1 - t0) * 0.5 * (mean_density(h0, h_mid) + mean_density(h_mid, h1))
+            };
+            let substeps = fog_substeps(depth_between(t_a, t_a + dt), transmittance);
+            let sub_dt = dt / substeps as f64;
+            for substep in 0..substeps {
+                let t_0 = t_a + substep as f64 * sub_dt;
+                let t_m = t_0 + 0.5 * sub_dt;
+                let step_transmittance = (-depth_between(t_0, t_0 + sub_dt)).exp();
+                let weight = transmittance * (1.0 - step_transmittance);
+                if weight > 0.0 {
+                    let point = camera + view * t_m;
+                    let r = lut.mapping.clamp_radius(point.length());
+                    let mu_s = (point.dot(sun) / point.length()).clamp(-1.0, 1.0);
+                    let air_to_sun = if lut.mapping.ray_intersects_ground(r, mu_s) {
+                        [0.0; 4]
+                    } else {
+                        lut.transmittance_to_top(r, mu_s)
+                    };
+                    let fog_depth_to_sun =
+                        sigma * column_toward(point.length(), mu_s, bottom_km, base_km, height_km);
+                    let fog_to_sun = (-fog_depth_to_sun).exp();
+                    let sun_octaves: f64 = octaves
+                        .iter()
+                        .map(|(weight, depth_factor, phase)| {
+                            weight * phase * (-depth_factor * fog_depth_to_sun).exp()
+                        })
+                        .sum();
+                    let sky = lut.irradiance(r, mu_s);
+                    for channel in 0..lut.channels {
+                        let sun_light = air_to_sun[channel] * fog_to_sun;
+                        let ground = albedo.get(channel).copied().unwrap_or(0.0);
+                        let ambient = (sky[channel] * (1.0 + ground)
+                            + ground * mu_s.max(0.0) * sun_light)
+                            / (2.0 * PI);
+                        let source = self.single_scattering_albedo
+                            * lut.solar_irradiance[channel]
+                            * (air_to_sun[channel] * sun_octaves + ambient);
+                        radiance[channel] += weight * source;
+                    }
+                    weight_sum += weight;
+                    weighted_distance += weight * t_m;
                 }
-                weight_sum += weight;
-                weighted_distance += weight * t_m;
+                transmittance *= step_transmittance;
             }
-            transmittance *= step_transmittance;
         }
         FogSample {
             radiance,
@@ -241,6 +285,29 @@ impl FogMedium {
             },
         }
     }
+}
+
+/// Largest optical depth of one sample of the light pass's march: a step of the march deeper than
+/// this is split into sub-steps (at most [`FOG_MAX_SUBSTEPS`]), each lit at its own midpoint, so
+/// that the light of a dense stretch comes from where it is scattered and not from the middle
+/// of a long step (a step of 1.4 km from inside a 60 m deep fog toward the horizon has τ ≈ 3 in
+/// its first 400 m).
+pub const FOG_SUBSTEP_OPTICAL_DEPTH: f64 = 0.25;
+
+/// Most sub-steps of one step of the light pass's march.
+pub const FOG_MAX_SUBSTEPS: u32 = 16;
+
+/// Below this transmittance from the camera the march no longer splits its steps: what lies
+/// behind sends under 10⁻⁴ of its light.
+pub const FOG_VISIBLE_TRANSMITTANCE: f64 = 1e-4;
+
+/// Sub-steps of a march step of optical depth `depth` reached through `transmittance`
+/// (`fog_substeps` in shaders/common/fog.wgsl).
+pub fn fog_substeps(depth: f64, transmittance: f64) -> u32 {
+    if transmittance <= FOG_VISIBLE_TRANSMITTANCE {
+        return 1;
+    }
+    ((depth / FOG_SUBSTEP_OPTICAL_DEPTH).ceil() as u32).clamp(1, FOG_MAX_SUBSTEPS)
 }
 
 /// The light pass's fog put over what lies behind it (`over_medium` in shaders/render.wgsl):
@@ -408,6 +475,14 @@ pub struct FogLayerGpu {
     pub scale_height_km: f32,
     /// Radius of the top of the fog's shell, km.
     pub top_radius_km: f32,
+    /// Multiple-scattering octaves (1: single scattering).
+    pub octaves: u32,
+    /// Octave factor a of the scattering.
+    pub octave_scattering: f32,
+    /// Octave factor b of the optical depth toward the sun.
+    pub octave_extinction: f32,
+    /// Octave factor c of the asymmetry.
+    pub octave_asymmetry: f32,
     /// Padding to 16 bytes.
     pub _pad: u32,
 }
@@ -432,6 +507,19 @@ pub fn mirrored_layout() -> (&'static str, usize, Vec<(&'static str, usize)>) {
             ("base_km", offset_of!(FogLayerGpu, base_km)),
             ("scale_height_km", offset_of!(FogLayerGpu, scale_height_km)),
             ("top_radius_km", offset_of!(FogLayerGpu, top_radius_km)),
+            ("octaves", offset_of!(FogLayerGpu, octaves)),
+            (
+                "octave_scattering",
+                offset_of!(FogLayerGpu, octave_scattering),
+            ),
+            (
+                "octave_extinction",
+                offset_of!(FogLayerGpu, octave_extinction),
+            ),
+            (
+                "octave_asymmetry",
+                offset_of!(FogLayerGpu, octave_asymmetry),
+            ),
         ],
     )
 }

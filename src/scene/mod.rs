@@ -407,6 +407,15 @@ pub struct Fog {
     pub method: FogMethod,
     /// Samples of the light pass's march through the fog's shell.
     pub march_steps: u32,
+    /// Octaves of the light pass's multiple-scattering approximation (1: single scattering of
+    /// the sun only).
+    pub octaves: u32,
+    /// Each octave's factor of the scattering (Wrenninge et al. 2013's a), 0–1.
+    pub octave_scattering: f64,
+    /// Each octave's factor of the optical depth toward the sun (b), 0–1.
+    pub octave_extinction: f64,
+    /// Each octave's factor of the phase's asymmetry (c), 0–1.
+    pub octave_asymmetry: f64,
 }
 
 impl Default for Fog {
@@ -419,6 +428,10 @@ impl Default for Fog {
             single_scattering_albedo: 0.999,
             method: FogMethod::Auto,
             march_steps: 24,
+            octaves: 1,
+            octave_scattering: 0.5,
+            octave_extinction: 0.5,
+            octave_asymmetry: 0.5,
         }
     }
 }
@@ -1124,9 +1137,13 @@ fn validate_fog(fog: &Fog, atmosphere: &Atmosphere) -> Result<(), FieldError> {
             0.0,
             1.0,
         ),
+        ("fog.octave_scattering", fog.octave_scattering, 0.0, 1.0),
+        ("fog.octave_extinction", fog.octave_extinction, 0.0, 1.0),
+        ("fog.octave_asymmetry", fog.octave_asymmetry, 0.0, 1.0),
     ] {
         check_range(field, value, min, max)?;
     }
+    check_count("fog.octaves", fog.octaves as u64, 1, 16)?;
     check_count("fog.march_steps", fog.march_steps as u64, 1, 1024)
 }
 

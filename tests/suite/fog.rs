@@ -61,6 +61,8 @@ fn valley_medium() -> FogMedium {
         base_m: 60.0,
         scale_height_m: 80.0,
         march_steps: 24,
+        octaves: 1,
+        octave_factors: [0.5, 0.5, 0.5],
     }
 }
 
@@ -395,4 +397,68 @@ fn fog_frames_stay_finite_from_every_camera() {
             );
         }
     }
+}
+
+/// Under a transparent sky over a black ground the light pass's fog is the fog's single
+/// scattering alone (the irradiance table holds no sky, one octave): the march's
+/// (1 − e^(−Δτ))·J steps with the Chapman column toward the sun against the reference's adaptive
+/// quadrature of single scattering by the same constituent, from inside the valley fog and from
+/// above it, up, along and across the horizon and down to the ground, toward the sun and away.
+#[test]
+fn the_light_pass_scatters_the_fog_once_as_the_reference_does() {
+    let scene = scene(
+        "[atmosphere]\nrayleigh_scale = 0.0\nmie_scale = 0.0\nozone_scale = 0.0\n\
+         ground_albedo = [0.0, 0.0, 0.0]\n[effects]\nterrain = false\n\
+         [sun]\nzenith_deg = 80.0\n\
+         [fog]\nvisibility_m = 500.0\nbase_m = 60.0\nheight_m = 80.0\nmethod = \"light-pass\"\n",
+    );
+    let Some(rig) = FogRig::new(&scene) else {
+        return;
+    };
+    let atmosphere = &scene.atmosphere;
+    let data = LutData::read_back(&rig.context, &rig.baker, atmosphere).unwrap();
+    let medium = FogMedium::of(&scene.fog).unwrap();
+    let fog_atmosphere = fog_only(&medium);
+    let sun = FrameSettings::from_scene(&scene, None).sun;
+    let mut worst = 0.0f64;
+    let mut rays = 0;
+    for ray in skylut::bench::fog::fog_rays(medium.base_m + medium.scale_height_m, false) {
+        let camera = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + ray.altitude_m);
+        let view = reference::geometry::direction_from_angles(
+            ray.view_zenith_deg.to_radians(),
+            ray.view_azimuth_deg.to_radians(),
+        );
+        let ground =
+            reference::geometry::sphere_intersections(camera, view, atmosphere.bottom_radius_m)
+                .filter(|(near, _)| *near > 0.0)
+                .map(|(near, _)| near);
+        let sample = medium.light_pass(
+            &data,
+            atmosphere,
+            camera,
+            view,
+            sun,
+            ground.unwrap_or(f64::INFINITY),
+        );
+        let exact =
+            reference::single_scattering(&fog_atmosphere, camera, view, sun, Default::default())[0]
+                .value;
+        let error = (sample.radiance[0] - exact) / exact;
+        println!(
+            "{:>6.1} m, view {:>5.1}°, {:>5.1}° from the sun: {exact:.5e} reference, {:.5e} light pass ({:+.2} %)",
+            ray.altitude_m,
+            ray.view_zenith_deg,
+            ray.view_azimuth_deg,
+            sample.radiance[0],
+            100.0 * error
+        );
+        worst = worst.max(error.abs());
+        rays += 1;
+    }
+    assert_eq!(rays, 30);
+    assert!(
+        worst < 0.02,
+        "the light pass's single scattering is {:.2} % from the reference's",
+        100.0 * worst
+    );
 }
