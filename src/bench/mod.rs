@@ -15,6 +15,7 @@
 
 pub mod clouds;
 pub mod errors;
+pub mod fog;
 pub mod plot;
 pub mod rays;
 pub mod report;

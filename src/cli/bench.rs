@@ -237,6 +237,10 @@ pub enum OnlyKnob {
     /// Carlo through the CPU twin of the field), with the pass's time (`bench::clouds`), written
     /// to OUT/clouds/.
     Clouds,
+    /// Fog in the tables and in the light pass against the reference of the atmosphere with the
+    /// fog as a constituent, with the frame's and the bake's time (`bench::fog`), written to
+    /// OUT/fog/.
+    Fog,
 }
 
 pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
@@ -269,6 +273,11 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     if command.only == Some(OnlyKnob::Clouds) {
         let context = GpuContext::new()?;
         bench::clouds::run(&context, &out, command.quick, command.runs.max(1))?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    if command.only == Some(OnlyKnob::Fog) {
+        let context = GpuContext::new()?;
+        bench::fog::run(&context, &out, command.quick, command.runs.max(1))?;
         return Ok(ExitCode::SUCCESS);
     }
     if command.orders.is_some()
@@ -311,7 +320,8 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
             | OnlyKnob::Ground
             | OnlyKnob::Speed
             | OnlyKnob::Frame
-            | OnlyKnob::Clouds => Vec::new(),
+            | OnlyKnob::Clouds
+            | OnlyKnob::Fog => Vec::new(),
         });
         (groups, 0)
     } else {
