@@ -189,17 +189,18 @@ fn time_frame(
     Ok(times.get(times.len() / 2).copied().unwrap_or(f64::NAN))
 }
 
-/// Runs the measurement and writes OUT/fog/.
+/// Runs the measurement and writes OUT/fog/; `accuracy` is the reference's
+/// ([`ReferenceSettings::with_accuracy`]).
 pub fn run(
     context: &GpuContext,
     out: &Path,
     quick: bool,
     runs: u32,
+    accuracy: u32,
 ) -> anyhow::Result<Vec<FogRow>> {
     let folder = out.join("fog");
     std::fs::create_dir_all(&folder)
         .with_context(|| format!("cannot create {}", folder.display()))?;
-    let accuracy = if quick { 0 } else { 1 };
     let mut rows = Vec::new();
     let mut notes = String::new();
     let mut rays_csv = String::from("fog,method,octaves,a,b,c,altitude_m,view_zenith_deg,view_azimuth_from_sun_deg,reference_r,reference_g,reference_b,frame_r,frame_g,frame_b,error_percent\n");

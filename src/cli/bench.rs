@@ -277,7 +277,7 @@ pub fn run_sweep(command: SweepCommand) -> anyhow::Result<ExitCode> {
     }
     if command.only == Some(OnlyKnob::Fog) {
         let context = GpuContext::new()?;
-        bench::fog::run(&context, &out, command.quick, command.runs.max(1))?;
+        bench::fog::run(&context, &out, command.quick, command.runs.max(1), accuracy)?;
         return Ok(ExitCode::SUCCESS);
     }
     if command.orders.is_some()
