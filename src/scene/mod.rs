@@ -428,10 +428,12 @@ impl Default for Fog {
             single_scattering_albedo: 0.999,
             method: FogMethod::Auto,
             march_steps: 24,
-            octaves: 1,
-            octave_scattering: 0.5,
-            octave_extinction: 0.5,
-            octave_asymmetry: 0.5,
+            // The best of `skylut bench --only fog`'s grid over both of its fogs
+            // (docs/bench/fog/fog.md).
+            octaves: 8,
+            octave_scattering: 0.6,
+            octave_extinction: 0.7,
+            octave_asymmetry: 0.8,
         }
     }
 }

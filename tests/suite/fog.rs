@@ -410,7 +410,8 @@ fn the_light_pass_scatters_the_fog_once_as_the_reference_does() {
         "[atmosphere]\nrayleigh_scale = 0.0\nmie_scale = 0.0\nozone_scale = 0.0\n\
          ground_albedo = [0.0, 0.0, 0.0]\n[effects]\nterrain = false\n\
          [sun]\nzenith_deg = 80.0\n\
-         [fog]\nvisibility_m = 500.0\nbase_m = 60.0\nheight_m = 80.0\nmethod = \"light-pass\"\n",
+         [fog]\nvisibility_m = 500.0\nbase_m = 60.0\nheight_m = 80.0\nmethod = \"light-pass\"\n\
+         octaves = 1\n",
     );
     let Some(rig) = FogRig::new(&scene) else {
         return;
