@@ -101,6 +101,20 @@ fn fog_substeps(depth: f32, transmittance: f32) -> u32 {
     return clamp(u32(ceil(depth / FOG_SUBSTEP_OPTICAL_DEPTH)), 1u, FOG_MAX_SUBSTEPS);
 }
 
+// Steps of the march over [near, far]: one per FOG_STEP_OPTICAL_DEPTH of the span's optical
+// depth (taken over FOG_SPAN_SEGMENTS equal segments), at least FOG_MIN_STEPS and at most
+// frame.fog.march_steps (src/fog/mod.rs `FogMedium::march_steps`).
+fn fog_march_steps(camera_radius: f32, camera_altitude: f32, r_mu: f32, near: f32, far: f32) -> u32 {
+    let most = max(frame.fog.march_steps, 1u);
+    let segment = (far - near) / f32(FOG_SPAN_SEGMENTS);
+    var depth = 0.0;
+    for (var index = 0u; index < FOG_SPAN_SEGMENTS; index++) {
+        let t = near + f32(index) * segment;
+        depth += fog_depth_between(camera_radius, camera_altitude, r_mu, t, t + segment);
+    }
+    return clamp(u32(ceil(depth / FOG_STEP_OPTICAL_DEPTH)), min(FOG_MIN_STEPS, most), most);
+}
+
 // The fog along the view ray from `camera` (km) along the unit `view` up to `max_distance` (km;
 // a surface, or a huge number for the sky).
 fn fog_along_ray(camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, max_distance: f32) -> FogAlongRay {
@@ -118,7 +132,17 @@ fn fog_along_ray(camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, max_distanc
     let sigma = frame.fog.extinction_per_km;
     let nu = clamp_cosine(dot(view, sun));
     let albedo = atmosphere.ground_albedo;
-    let steps = max(frame.fog.march_steps, 1u);
+    // The octaves' weights aⁱ·P(cⁱg, ν), the same all along the ray.
+    var octave_weights: array<f32, FOG_MAX_OCTAVES>;
+    let octaves = clamp(frame.fog.octaves, 1u, FOG_MAX_OCTAVES);
+    var scattering_i = 1.0;
+    var g = frame.fog.phase_g;
+    for (var octave = 0u; octave < octaves; octave++) {
+        octave_weights[octave] = scattering_i * phase_function(PHASE_CORNETTE_SHANKS, g, nu);
+        scattering_i *= frame.fog.octave_scattering;
+        g *= frame.fog.octave_asymmetry;
+    }
+    let steps = fog_march_steps(camera_radius, camera_altitude, r_mu, near, far);
     let dt = (far - near) / f32(steps);
     var weight_sum = 0.0;
     var weighted_distance = 0.0;
@@ -133,7 +157,7 @@ fn fog_along_ray(camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, max_distanc
             let t_m = t_0 + 0.5 * sub_dt;
             let step_transmittance = exp(-fog_depth_between(camera_radius, camera_altitude, r_mu, t_0, t_0 + sub_dt));
             let weight = result.transmittance * (1.0 - step_transmittance);
-            if (weight > 0.0) {
+            if (weight > 0.0 && result.transmittance > FOG_VISIBLE_TRANSMITTANCE) {
                 let point = camera + view * t_m;
                 let radius = length(point);
                 let r = clamp_radius(radius);
@@ -143,14 +167,10 @@ fn fog_along_ray(camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, max_distanc
                 let sun_light = air_to_sun * exp(-fog_depth_to_sun);
                 // The sun's light scattered once and, by the octaves, more often.
                 var sun_octaves = 0.0;
-                var weight_i = 1.0;
                 var depth_factor = 1.0;
-                var g = frame.fog.phase_g;
-                for (var octave = 0u; octave < max(frame.fog.octaves, 1u); octave++) {
-                    sun_octaves += weight_i * phase_function(PHASE_CORNETTE_SHANKS, g, nu) * exp(-depth_factor * fog_depth_to_sun);
-                    weight_i *= frame.fog.octave_scattering;
+                for (var octave = 0u; octave < octaves; octave++) {
+                    sun_octaves += octave_weights[octave] * exp(-depth_factor * fog_depth_to_sun);
                     depth_factor *= frame.fog.octave_extinction;
-                    g *= frame.fog.octave_asymmetry;
                 }
                 let sky = delta_irradiance(r, mu_s);
                 let ambient = (sky * (Spectrum4(1.0) + albedo) + albedo * max(mu_s, 0.0) * sun_light) / (2.0 * PI);

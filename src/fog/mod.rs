@@ -140,6 +140,14 @@ impl FogMedium {
         PhaseFunction::CornetteShanks { g: self.phase_g }
     }
 
+    /// Steps of the light pass's march over a span of optical depth `span_depth`: one per
+    /// [`FOG_STEP_OPTICAL_DEPTH`], at least [`FOG_MIN_STEPS`], at most `march_steps`
+    /// (`fog_march_steps` in shaders/common/fog.wgsl).
+    pub fn march_steps(&self, span_depth: f64) -> u32 {
+        let most = self.march_steps.max(1);
+        ((span_depth / FOG_STEP_OPTICAL_DEPTH).ceil() as u32).clamp(FOG_MIN_STEPS.min(most), most)
+    }
+
     /// The GPU form; `atmosphere` places the shell's top.
     pub fn to_gpu(&self, atmosphere: &Atmosphere) -> FogLayerGpu {
         FogLayerGpu {
@@ -207,7 +215,7 @@ impl FogMedium {
         let nu = view.dot(sun).clamp(-1.0, 1.0);
         let [a, b, c] = self.octave_factors;
         // Octave i's weight aⁱ, optical-depth factor bⁱ and phase (asymmetry cⁱ g) at ν.
-        let octaves: Vec<(f64, f64, f64)> = (0..self.octaves.max(1))
+        let octaves: Vec<(f64, f64, f64)> = (0..self.octaves.clamp(1, FOG_MAX_OCTAVES))
             .map(|i| {
                 let i = i as i32;
                 let phase = PhaseFunction::CornetteShanks {
@@ -216,7 +224,22 @@ impl FogMedium {
                 (a.powi(i), b.powi(i), phase.evaluate(nu))
             })
             .collect();
-        let steps = self.march_steps.max(1);
+        let depth_over = |t0: f64, t1: f64| {
+            let (h0, h_mid, h1) = (
+                altitude_at(t0),
+                altitude_at(0.5 * (t0 + t1)),
+                altitude_at(t1),
+            );
+            sigma * (t1 - t0) * 0.5 * (mean_density(h0, h_mid) + mean_density(h_mid, h1))
+        };
+        let segment = (far - near) / FOG_SPAN_SEGMENTS as f64;
+        let span_depth: f64 = (0..FOG_SPAN_SEGMENTS)
+            .map(|index| {
+                let t = near + index as f64 * segment;
+                depth_over(t, t + segment)
+            })
+            .sum();
+        let steps = self.march_steps(span_depth);
         let dt = (far - near) / steps as f64;
         let mut radiance = [0.0; 4];
         let mut transmittance = 1.0;
@@ -224,14 +247,7 @@ impl FogMedium {
         let mut weighted_distance = 0.0;
         for step in 0..steps {
             let t_a = near + step as f64 * dt;
-            let depth_between = |t0: f64, t1: f64| {
-                let (h0, h_mid, h1) = (
-                    altitude_at(t0),
-                    altitude_at(0.5 * (t0 + t1)),
-                    altitude_at(t1),
-                );
-                sigma * (t1 - t0) * 0.5 * (mean_density(h0, h_mid) + mean_density(h_mid, h1))
-            };
+            let depth_between = depth_over;
             let substeps = fog_substeps(depth_between(t_a, t_a + dt), transmittance);
             let sub_dt = dt / substeps as f64;
             for substep in 0..substeps {
@@ -239,7 +255,7 @@ impl FogMedium {
                 let t_m = t_0 + 0.5 * sub_dt;
                 let step_transmittance = (-depth_between(t_0, t_0 + sub_dt)).exp();
                 let weight = transmittance * (1.0 - step_transmittance);
-                if weight > 0.0 {
+                if weight > 0.0 && transmittance > FOG_VISIBLE_TRANSMITTANCE {
                     let point = camera + view * t_m;
                     let r = lut.mapping.clamp_radius(point.length());
                     let mu_s = (point.dot(sun) / point.length()).clamp(-1.0, 1.0);
@@ -300,6 +316,20 @@ pub const FOG_MAX_SUBSTEPS: u32 = 16;
 /// Below this transmittance from the camera the march no longer splits its steps: what lies
 /// behind sends under 10⁻⁴ of its light.
 pub const FOG_VISIBLE_TRANSMITTANCE: f64 = 1e-4;
+
+/// The light pass's march takes one step per this much of the span's optical depth, between
+/// [`FOG_MIN_STEPS`] and the scene's `march_steps`: a ray that only grazes the fog's thin top
+/// takes few.
+pub const FOG_STEP_OPTICAL_DEPTH: f64 = 0.25;
+
+/// The fewest steps of the light pass's march (fewer when `march_steps` asks for fewer).
+pub const FOG_MIN_STEPS: u32 = 4;
+
+/// Equal segments over which the march's span's optical depth is taken to choose its steps.
+pub const FOG_SPAN_SEGMENTS: u32 = 8;
+
+/// Most octaves of the light pass's multiple-scattering approximation (`fog.octaves`).
+pub const FOG_MAX_OCTAVES: u32 = 16;
 
 /// Sub-steps of a march step of optical depth `depth` reached through `transmittance`
 /// (`fog_substeps` in shaders/common/fog.wgsl).

@@ -1145,7 +1145,12 @@ fn validate_fog(fog: &Fog, atmosphere: &Atmosphere) -> Result<(), FieldError> {
     ] {
         check_range(field, value, min, max)?;
     }
-    check_count("fog.octaves", fog.octaves as u64, 1, 16)?;
+    check_count(
+        "fog.octaves",
+        fog.octaves as u64,
+        1,
+        crate::fog::FOG_MAX_OCTAVES as u64,
+    )?;
     check_count("fog.march_steps", fog.march_steps as u64, 1, 1024)
 }
 
