@@ -10,7 +10,8 @@
 //! from above it, up, near and across the horizon and down to the ground, toward the sun, across
 //! and away; the sun 10° above the horizon. Then the frame: the default scene's 640 × 360 frame
 //! (terrain, aerial perspective) clear and with a valley fog over its valleys by each method,
-//! every pass timed, median of `runs` after one warm-up, and the bake's wall time with and
+//! every pass timed, median of `runs` interleaved rounds after one warm-up, and the bake's wall
+//! time with and
 //! without the fog in the tables. Writes OUT/fog/fog.md, fog.csv (a row per
 //! method and octave configuration), fog-rays.csv (every ray of each) and fog-frame.csv.
 
@@ -160,33 +161,20 @@ fn frame_ray(
     Ok(frame.hdr[0])
 }
 
-/// The sum of a frame's pass times, median of `runs` frames after one warm-up, ms.
+/// One frame's pass times summed, ms.
 fn time_frame(
     context: &GpuContext,
     renderer: &mut Renderer,
     baker: &Baker,
     scene: &Scene,
     terrain: &crate::terrain::TerrainSurface,
-    runs: u32,
 ) -> anyhow::Result<f64> {
     let settings = FrameSettings::from_scene(scene, Some(&terrain.params));
     let (a, b) = table_scattering(&scene.atmosphere);
     let tables = GpuTables::from_baker(baker)?;
     renderer.set_timed(true);
-    let mut times = Vec::new();
-    for run in 0..=runs {
-        let timings = renderer.render(context, &tables, Some(terrain), &settings, a, b)?;
-        if run > 0 {
-            times.push(
-                timings
-                    .iter()
-                    .map(|timing| timing.milliseconds)
-                    .sum::<f64>(),
-            );
-        }
-    }
-    times.sort_by(f64::total_cmp);
-    Ok(times.get(times.len() / 2).copied().unwrap_or(f64::NAN))
+    let timings = renderer.render(context, &tables, Some(terrain), &settings, a, b)?;
+    Ok(timings.iter().map(|timing| timing.milliseconds).sum())
 }
 
 /// Runs the measurement and writes OUT/fog/; `accuracy` is the reference's
@@ -345,7 +333,7 @@ pub fn run(
         crate::terrain::TerrainParamsGpu::new(&base.terrain, 0.0, crate::terrain::HEIGHTMAP_SIZE),
         None,
     )?;
-    let mut frame_rows = Vec::new();
+    let mut frames = Vec::new();
     for (name, fog) in [
         ("clear", ""),
         ("fog in the light pass", "[fog]\nvisibility_m = 400.0\nbase_m = 900.0\nheight_m = 80.0\nmethod = \"light-pass\"\n"),
@@ -369,9 +357,28 @@ pub fn run(
         baker.bake(context, &scene.atmosphere, &BakeSettings::from_scene(&scene))?;
         let bake_s = start.elapsed().as_secs_f64();
         let mut renderer = Renderer::new(context)?;
-        let frame_ms = time_frame(context, &mut renderer, &baker, &scene, &terrain, runs)?;
-        frame_rows.push((name, bake_s, frame_ms));
+        // The warm-up: pipelines and variants built.
+        time_frame(context, &mut renderer, &baker, &scene, &terrain)?;
+        frames.push((name, scene, baker, renderer, bake_s, Vec::new()));
     }
+    // The three frames interleaved, round after round, so that a drift of the machine's speed
+    // moves them alike.
+    for _ in 0..runs {
+        for (_, scene, baker, renderer, _, times) in frames.iter_mut() {
+            times.push(time_frame(context, renderer, baker, scene, &terrain)?);
+        }
+    }
+    let frame_rows: Vec<(&str, f64, f64)> = frames
+        .into_iter()
+        .map(|(name, _, _, _, bake_s, mut times)| {
+            times.sort_by(f64::total_cmp);
+            (
+                name,
+                bake_s,
+                times.get(times.len() / 2).copied().unwrap_or(f64::NAN),
+            )
+        })
+        .collect();
     let clear_ms = frame_rows[0].2;
     let clear_bake = frame_rows[0].1;
     let mut csv = String::from(
@@ -428,7 +435,7 @@ pub fn run(
         "\nThe frame: the default scene at {width} × {height} (terrain, aerial perspective; camera 300 m up, \
          sun 4° above the horizon), a valley fog of visibility 400 m dense to 900 m, scale height 80 m, \
          the light pass at the best octaves. \
-         Frame: the sum of every pass's time, median of {runs} frames after a warm-up; bake: wall time.\n\n\
+         Frame: the sum of every pass's time, median of {runs} frames after a warm-up, the three interleaved; bake: wall time.\n\n\
          | frame | bake (s) | × clear | frame (ms) | × clear |\n|---|---|---|---|---|"
     )?;
     for (name, bake_s, frame_ms) in &frame_rows {
