@@ -448,8 +448,10 @@ impl Plan {
 
 /// The ladder of effects that `skylut bench --effects` measures and `tests/suite/plan.rs` checks,
 /// each step adding one effect to the one before: a sky of single Rayleigh scattering, then Mie,
-/// ozone, multiple scattering, terrain, aerial perspective, shadows, light shafts and a cloud
-/// layer (`[clouds]` of `base` at coverage 0.5; the steps before it have none). Built from
+/// ozone, multiple scattering, terrain, aerial perspective, shadows, light shafts, a cloud
+/// layer (`[clouds]` of `base` at coverage 0.5; the steps before it have none) and a valley fog
+/// in the light pass (visibility 400 m, dense to 900 m, 80 m scale height, as
+/// tests/scenes/valley-fog.toml; `[fog]` of `base` otherwise). Built from
 /// `base` (its atmosphere preset, tables, camera and frame) by setting `[effects]`; an error if
 /// `base` cannot take them (a constituent an effect needs is missing).
 pub fn effects_ladder(
@@ -465,6 +467,7 @@ pub fn effects_ladder(
         "+ shadows",
         "+ light shafts",
         "+ clouds",
+        "+ fog",
     ];
     names
         .iter()
@@ -485,6 +488,17 @@ pub fn effects_ladder(
                 ..base.effects.clone()
             };
             file.clouds.coverage = if on(8) { 0.5 } else { 0.0 };
+            file.fog = if on(9) {
+                crate::scene::Fog {
+                    visibility_m: 400.0,
+                    base_m: 900.0,
+                    height_m: 80.0,
+                    method: crate::scene::FogMethod::LightPass,
+                    ..base.fog.clone()
+                }
+            } else {
+                crate::scene::Fog::default()
+            };
             Scene::resolve(file).map(|scene| (*name, scene))
         })
         .collect()

@@ -197,7 +197,12 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         if clouds {
             shaded.push("clouds".to_string());
         }
+        let fog = step >= 9;
+        if fog {
+            shaded.push("fog".to_string());
+        }
         assert_eq!(plan.shaded_effects, shaded, "{name}: shaded effects");
+        assert_eq!(plan.fog.is_some(), fog, "{name}: {:?}", plan.fog);
         assert!(plan
             .tables
             .iter()
