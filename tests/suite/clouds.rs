@@ -6,57 +6,32 @@
 
 use crate::common;
 
-use skylut::bake::{BakeSettings, Baker};
 use skylut::clouds::noise::{
     cloud_noise_texel, cloud_weather_texel, cpu_noise_volume, cpu_weather_map, CloudField,
     WEATHER_MAP_SIZE,
 };
 use skylut::clouds::{cloud_phase, CloudLayerGpu, CloudNoise};
-use skylut::gpu::uniforms::table_scattering;
-use skylut::gpu::GpuContext;
 use skylut::render::frame::FrameSettings;
-use skylut::render::{GpuTables, Renderer};
 use skylut::scene::Scene;
 
-/// Tables baked once for a scene, and a renderer drawing its frames without terrain.
-struct CloudRig {
-    context: GpuContext,
-    baker: Baker,
-    renderer: Renderer,
-}
+/// A rig of baked tables (`common::FrameRig`) drawing cloud frames.
+struct CloudRig(common::FrameRig);
 
 impl CloudRig {
     fn new(scene: &Scene) -> Option<CloudRig> {
-        let context = common::gpu_context()?;
-        let mut baker = Baker::new(&context).unwrap();
-        let settings = BakeSettings {
-            multiple_scattering_transfer: false,
-            ..common::small_bake_settings()
-        };
-        baker.bake(&context, &scene.atmosphere, &settings).unwrap();
-        let renderer = Renderer::new(&context).unwrap();
-        Some(CloudRig {
-            context,
-            baker,
-            renderer,
-        })
+        common::FrameRig::new(scene).map(CloudRig)
     }
 
     /// The HDR frame and the cloud march's radiance and (transmittance, distance) per pixel.
     fn frame(&mut self, scene: &Scene) -> (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[f32; 2]>) {
-        let settings = FrameSettings::from_scene(scene, None);
-        let (a, b) = table_scattering(&scene.atmosphere);
-        let tables = GpuTables::from_baker(&self.baker).unwrap();
-        let frame = self
-            .renderer
-            .render_and_read(&self.context, &tables, None, &settings, a, b)
-            .unwrap();
+        let hdr = self.0.hdr(scene);
         let (radiance, through) = self
+            .0
             .renderer
-            .read_clouds(&self.context)
+            .read_clouds(&self.0.context)
             .unwrap()
             .expect("a frame with clouds");
-        (frame.hdr, radiance, through)
+        (hdr, radiance, through)
     }
 }
 
@@ -507,17 +482,11 @@ fn a_slab_cloud_shadows_the_ground_by_its_slant_optical_depth() {
         );
     }
     let clear = grey(0.0);
-    let settings = FrameSettings::from_scene(&clear, None);
-    let (a, b) = table_scattering(&clear.atmosphere);
-    let tables = GpuTables::from_baker(&rig.baker).unwrap();
-    let frame = rig
-        .renderer
-        .render_and_read(&rig.context, &tables, None, &settings, a, b)
-        .unwrap();
+    let frame_hdr = rig.0.hdr(&clear);
     let lit = 0.3 / std::f64::consts::PI * clear.atmosphere.solar_irradiance[0] * mu0;
     assert!(
-        ((frame.hdr[0][0] as f64 - lit) / lit).abs() < 0.01,
+        ((frame_hdr[0][0] as f64 - lit) / lit).abs() < 0.01,
         "{:?}",
-        frame.hdr[0]
+        frame_hdr[0]
     );
 }

@@ -452,3 +452,42 @@ pub fn first_bad_pixel(hdr: &[[f32; 4]]) -> Option<(usize, [f32; 4])> {
         .position(|pixel| pixel.iter().any(|value| !value.is_finite() || *value < 0.0))
         .map(|index| (index, hdr[index]))
 }
+
+/// Tables baked once (the small settings, no Ψ) for a scene's atmosphere, and a renderer drawing
+/// its frames without terrain; None without an adapter.
+#[allow(dead_code)]
+pub struct FrameRig {
+    pub context: GpuContext,
+    pub baker: skylut::bake::Baker,
+    pub renderer: skylut::render::Renderer,
+}
+
+#[allow(dead_code)]
+impl FrameRig {
+    pub fn new(scene: &skylut::scene::Scene) -> Option<FrameRig> {
+        let context = gpu_context()?;
+        let mut baker = skylut::bake::Baker::new(&context).unwrap();
+        let settings = skylut::bake::BakeSettings {
+            multiple_scattering_transfer: false,
+            ..small_bake_settings()
+        };
+        baker.bake(&context, &scene.atmosphere, &settings).unwrap();
+        let renderer = skylut::render::Renderer::new(&context).unwrap();
+        Some(FrameRig {
+            context,
+            baker,
+            renderer,
+        })
+    }
+
+    /// The HDR pixels of the scene's frame drawn from the rig's tables.
+    pub fn hdr(&mut self, scene: &skylut::scene::Scene) -> Vec<[f32; 4]> {
+        let settings = skylut::render::frame::FrameSettings::from_scene(scene, None);
+        let (a, b) = skylut::gpu::uniforms::table_scattering(&scene.atmosphere);
+        let tables = skylut::render::GpuTables::from_baker(&self.baker).unwrap();
+        self.renderer
+            .render_and_read(&self.context, &tables, None, &settings, a, b)
+            .unwrap()
+            .hdr
+    }
+}

@@ -8,14 +8,11 @@ use crate::common;
 
 use glam::DVec3;
 use skylut::atmosphere::Atmosphere;
-use skylut::bake::{BakeSettings, Baker};
 use skylut::fog::{self, FogMedium};
-use skylut::gpu::uniforms::table_scattering;
 use skylut::lut::LutData;
 use skylut::plan::Plan;
 use skylut::reference;
 use skylut::render::frame::{FrameSettings, FLAG_FOG};
-use skylut::render::{GpuTables, Renderer};
 use skylut::scene::{FogMethod, Scene};
 use skylut::units::m_from_km;
 
@@ -251,41 +248,6 @@ fn bad_fog_fields_are_named() {
     }
 }
 
-/// Tables baked once for an atmosphere, and a renderer drawing frames without terrain.
-struct FogRig {
-    context: skylut::gpu::GpuContext,
-    baker: Baker,
-    renderer: Renderer,
-}
-
-impl FogRig {
-    fn new(scene: &Scene) -> Option<FogRig> {
-        let context = common::gpu_context()?;
-        let mut baker = Baker::new(&context).unwrap();
-        let settings = BakeSettings {
-            multiple_scattering_transfer: false,
-            ..common::small_bake_settings()
-        };
-        baker.bake(&context, &scene.atmosphere, &settings).unwrap();
-        let renderer = Renderer::new(&context).unwrap();
-        Some(FogRig {
-            context,
-            baker,
-            renderer,
-        })
-    }
-
-    fn frame(&mut self, scene: &Scene) -> Vec<[f32; 4]> {
-        let settings = FrameSettings::from_scene(scene, None);
-        let (a, b) = table_scattering(&scene.atmosphere);
-        let tables = GpuTables::from_baker(&self.baker).unwrap();
-        self.renderer
-            .render_and_read(&self.context, &tables, None, &settings, a, b)
-            .unwrap()
-            .hdr
-    }
-}
-
 /// The light pass's fog on the GPU is its CPU twin (`FogMedium::light_pass` over the tables'
 /// sky and aerial perspective) on every sky pixel of a frame across the horizon from inside a
 /// valley fog, and the twin's transmittance along each ray is the reference's for the fog.
@@ -297,10 +259,10 @@ fn the_light_pass_fog_is_its_cpu_twin_and_its_transmittance_the_reference() {
          [sun]\nzenith_deg = 84.0\nazimuth_deg = 30.0\n\
          [fog]\nvisibility_m = 500.0\nbase_m = 60.0\nheight_m = 80.0\n",
     );
-    let Some(mut rig) = FogRig::new(&scene) else {
+    let Some(mut rig) = common::FrameRig::new(&scene) else {
         return;
     };
-    let hdr = rig.frame(&scene);
+    let hdr = rig.hdr(&scene);
     let atmosphere = &scene.atmosphere;
     let data = LutData::read_back(&rig.context, &rig.baker, atmosphere).unwrap();
     let medium = FogMedium::of(&scene.fog).unwrap();
@@ -376,7 +338,7 @@ fn fog_frames_stay_finite_from_every_camera() {
             "[effects]\nterrain = false\n[render]\nwidth = 24\nheight = 16\ndither = false\n\
              [camera]\nfov_deg = 90.0\n{text}"
         ));
-        let Some(mut rig) = FogRig::new(&foggy) else {
+        let Some(mut rig) = common::FrameRig::new(&foggy) else {
             return;
         };
         for (altitude_m, view_zenith_deg, sun_zenith_deg) in [
@@ -389,7 +351,7 @@ fn fog_frames_stay_finite_from_every_camera() {
             foggy.camera.altitude_m = altitude_m;
             foggy.camera.view_zenith_deg = view_zenith_deg;
             foggy.sun.zenith_deg = sun_zenith_deg;
-            let hdr = rig.frame(&foggy);
+            let hdr = rig.hdr(&foggy);
             assert_eq!(
                 common::first_bad_pixel(&hdr),
                 None,
@@ -413,7 +375,7 @@ fn the_light_pass_scatters_the_fog_once_as_the_reference_does() {
          [fog]\nvisibility_m = 500.0\nbase_m = 60.0\nheight_m = 80.0\nmethod = \"light-pass\"\n\
          octaves = 1\n",
     );
-    let Some(rig) = FogRig::new(&scene) else {
+    let Some(rig) = common::FrameRig::new(&scene) else {
         return;
     };
     let atmosphere = &scene.atmosphere;
