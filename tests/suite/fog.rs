@@ -385,11 +385,23 @@ fn the_light_pass_scatters_the_fog_once_as_the_reference_does() {
     let sun = FrameSettings::from_scene(&scene, None).sun;
     let mut worst = 0.0f64;
     let mut rays = 0;
-    for ray in skylut::bench::fog::fog_rays(medium.base_m + medium.scale_height_m, false) {
-        let camera = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + ray.altitude_m);
+    // From a third of the dense part's top and from three times it; up, near, along and across
+    // the horizon, down; toward the sun (azimuth 0), across and away.
+    let top_m = medium.base_m + medium.scale_height_m;
+    let directions = [top_m / 3.0, 3.0 * top_m]
+        .into_iter()
+        .flat_map(|altitude_m| {
+            [70.0, 88.0, 90.0, 92.0, 100.0]
+                .into_iter()
+                .flat_map(move |zenith_deg: f64| {
+                    [0.0, 90.0, 180.0].map(|azimuth_deg: f64| (altitude_m, zenith_deg, azimuth_deg))
+                })
+        });
+    for (altitude_m, view_zenith_deg, view_azimuth_deg) in directions {
+        let camera = DVec3::new(0.0, 0.0, atmosphere.bottom_radius_m + altitude_m);
         let view = reference::geometry::direction_from_angles(
-            ray.view_zenith_deg.to_radians(),
-            ray.view_azimuth_deg.to_radians(),
+            view_zenith_deg.to_radians(),
+            view_azimuth_deg.to_radians(),
         );
         let ground =
             reference::geometry::sphere_intersections(camera, view, atmosphere.bottom_radius_m)
@@ -409,9 +421,9 @@ fn the_light_pass_scatters_the_fog_once_as_the_reference_does() {
         let error = (sample.radiance[0] - exact) / exact;
         println!(
             "{:>6.1} m, view {:>5.1}°, {:>5.1}° from the sun: {exact:.5e} reference, {:.5e} light pass ({:+.2} %)",
-            ray.altitude_m,
-            ray.view_zenith_deg,
-            ray.view_azimuth_deg,
+            altitude_m,
+            view_zenith_deg,
+            view_azimuth_deg,
             sample.radiance[0],
             100.0 * error
         );
