@@ -327,12 +327,15 @@ fn the_light_pass_fog_is_its_cpu_twin_and_its_transmittance_the_reference() {
 
 /// Fog frames stay finite and non-negative from the hard cameras (tests/HARD_CASES.md): in the
 /// fog below its base, on the ground with the sun below the horizon, above the fog looking
-/// down, from orbit, under the ground; in the light pass and in the tables.
+/// down, from orbit, under the ground; in the light pass, in the tables, and in the light pass
+/// under a cumulus layer.
 #[test]
 fn fog_frames_stay_finite_from_every_camera() {
     for text in [
         "[fog]\nvisibility_m = 200.0\nbase_m = 100.0\nheight_m = 60.0\n",
         "[fog]\nvisibility_m = 1500.0\nheight_m = 1200.0\nmethod = \"tables\"\n",
+        // Clouds over the valley fog: the two composites, the farther first.
+        "[fog]\nvisibility_m = 200.0\nbase_m = 100.0\nheight_m = 60.0\n[clouds]\ncoverage = 0.6\n",
     ] {
         let mut foggy = scene(&format!(
             "[effects]\nterrain = false\n[render]\nwidth = 24\nheight = 16\ndither = false\n\
