@@ -85,11 +85,7 @@ pub fn upper_sky_rows(mapping: &Mapping) -> f64 {
 /// in the most opaque channel.
 pub fn slice_optical_depth(atmosphere: &Atmosphere, mapping: &Mapping) -> f64 {
     let slices = mapping.scattering_size[3];
-    let radius_km = |slice: u32| {
-        let unit = crate::lut::mapping::texcoord_from_unit(0.0, slices);
-        let u = unit + (1.0 - 2.0 * unit) * slice as f64 / (slices.max(2) - 1) as f64;
-        mapping.scattering_r_mu_mu_s_nu([0.0, 0.5, 0.75, u]).r
-    };
+    let radius_km = |slice: u32| mapping.scattering_slice_radius(slice);
     (0..slices.saturating_sub(1))
         .map(|slice| {
             let (low, high) = (m_from_km(radius_km(slice)), m_from_km(radius_km(slice + 1)));

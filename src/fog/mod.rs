@@ -438,15 +438,26 @@ pub struct FogPlan {
 }
 
 /// The altitude (m) of the scattering table's r row `row` for a table of `rows` rows over
-/// `atmosphere`: rows lie evenly in ρ = √(r² − R²) (Bruneton 2017), so row k sits at
-/// √(R² + ρ_k²) − R with ρ_k = k·H/(rows − 1), H the horizon distance from the ground to the top.
+/// `atmosphere` ([`crate::lut::mapping::Mapping::scattering_slice_radius`]: row k at
+/// ρ = k·H / (rows − 1)). Only the r axis of the mapping matters; the other sizes are the
+/// defaults'.
 pub fn table_row_altitude_m(atmosphere: &Atmosphere, row: u32, rows: u32) -> f64 {
-    let bottom = atmosphere.bottom_radius_m;
-    let top = atmosphere.top_radius_m;
-    let horizon = ((top - bottom) * (top + bottom)).sqrt();
-    let rho = horizon * row as f64 / (rows.max(2) - 1) as f64;
-    // √(R² + ρ²) − R as ρ² / (√(R² + ρ²) + R): no cancellation for a low row.
-    rho * rho / ((bottom * bottom + rho * rho).sqrt() + bottom)
+    let bake = crate::scene::Bake::default();
+    let mapping = crate::lut::mapping::Mapping {
+        bottom_radius_km: km_from_m(atmosphere.bottom_radius_m),
+        top_radius_km: km_from_m(atmosphere.top_radius_m),
+        transmittance_size: bake.transmittance_size,
+        irradiance_size: bake.irradiance_size,
+        scattering_size: [
+            bake.scattering_size[0],
+            bake.scattering_size[1],
+            bake.scattering_size[2],
+            rows,
+        ],
+        mu_s_min: bake.max_sun_zenith_deg.to_radians().cos(),
+        mu_warp: 0.0,
+    };
+    m_from_km(mapping.scattering_slice_radius(row) - mapping.bottom_radius_km)
 }
 
 /// How `fog` is drawn for a bake whose scattering table has `r_rows` rows: as asked, or with

@@ -95,6 +95,14 @@ impl Mapping {
         }
     }
 
+    /// Radius (km) at the centre of r slice `slice` of the scattering table: the slices lie
+    /// evenly in ρ = √(r² − r_bottom²), slice k at ρ = k·H / (n − 1) (Bruneton 2017).
+    pub fn scattering_slice_radius(&self, slice: u32) -> f64 {
+        let slices = self.scattering_size[3];
+        let w = texcoord_from_unit(slice as f64 / (slices.max(2) - 1) as f64, slices);
+        self.scattering_r_mu_mu_s_nu([0.0, 0.5, 0.75, w]).r
+    }
+
     /// H: distance to the top for a horizontal ray on the ground.
     pub fn horizon_length(&self) -> f64 {
         safe_sqrt(
