@@ -150,12 +150,18 @@ fn fog_along_ray(camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, max_distanc
         let t_a = near + f32(step) * dt;
         // A step deeper than FOG_SUBSTEP_OPTICAL_DEPTH is split, each part lit at its own middle
         // (src/fog/mod.rs `fog_substeps`).
-        let substeps = fog_substeps(fog_depth_between(camera_radius, camera_altitude, r_mu, t_a, t_a + dt), result.transmittance);
+        let step_depth = fog_depth_between(camera_radius, camera_altitude, r_mu, t_a, t_a + dt);
+        let substeps = fog_substeps(step_depth, result.transmittance);
         let sub_dt = dt / f32(substeps);
         for (var substep = 0u; substep < substeps; substep++) {
             let t_0 = t_a + f32(substep) * sub_dt;
             let t_m = t_0 + 0.5 * sub_dt;
-            let step_transmittance = exp(-fog_depth_between(camera_radius, camera_altitude, r_mu, t_0, t_0 + sub_dt));
+            // An unsplit step keeps the depth it was sized by.
+            var depth = step_depth;
+            if (substeps > 1u) {
+                depth = fog_depth_between(camera_radius, camera_altitude, r_mu, t_0, t_0 + sub_dt);
+            }
+            let step_transmittance = exp(-depth);
             let weight = result.transmittance * (1.0 - step_transmittance);
             if (weight > 0.0 && result.transmittance > FOG_VISIBLE_TRANSMITTANCE) {
                 let point = camera + view * t_m;

@@ -247,13 +247,19 @@ impl FogMedium {
         let mut weighted_distance = 0.0;
         for step in 0..steps {
             let t_a = near + step as f64 * dt;
-            let depth_between = depth_over;
-            let substeps = fog_substeps(depth_between(t_a, t_a + dt), transmittance);
+            let step_depth = depth_over(t_a, t_a + dt);
+            let substeps = fog_substeps(step_depth, transmittance);
             let sub_dt = dt / substeps as f64;
             for substep in 0..substeps {
                 let t_0 = t_a + substep as f64 * sub_dt;
                 let t_m = t_0 + 0.5 * sub_dt;
-                let step_transmittance = (-depth_between(t_0, t_0 + sub_dt)).exp();
+                // An unsplit step keeps the depth it was sized by.
+                let depth = if substeps > 1 {
+                    depth_over(t_0, t_0 + sub_dt)
+                } else {
+                    step_depth
+                };
+                let step_transmittance = (-depth).exp();
                 let weight = transmittance * (1.0 - step_transmittance);
                 if weight > 0.0 && transmittance > FOG_VISIBLE_TRANSMITTANCE {
                     let point = camera + view * t_m;
