@@ -246,6 +246,25 @@ fn bad_fog_fields_are_named() {
         let error = Scene::parse(text, "bad.toml").unwrap_err().to_string();
         assert!(error.contains(field), "{text:?}: {error}");
     }
+    // An atmosphere that already holds the most constituents has no room for the fog's.
+    let full: String = (0..skylut::atmosphere::MAX_CONSTITUENTS)
+        .map(|index| {
+            format!(
+                "[[atmosphere.constituents]]\nname = \"haze{index}\"\nscattering_per_m = [1e-6, 1e-6, 1e-6]\nprofile = {{ kind = \"exponential\", scale_height_m = 1000.0 }}\n"
+            )
+        })
+        .collect();
+    assert!(Scene::parse(&full, "full.toml").is_ok());
+    let error = Scene::parse(
+        &format!("[fog]\nvisibility_m = 3000.0\nheight_m = 1000.0\nmethod = \"tables\"\n{full}"),
+        "full.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        error.contains("fog.method") && error.contains("light-pass"),
+        "{error}"
+    );
 }
 
 /// The light pass's fog on the GPU is its CPU twin (`FogMedium::light_pass` over the tables'
