@@ -116,10 +116,12 @@ fn march_terrain(origin: vec3<f32>, direction: vec3<f32>, max_distance: f32, ste
             t = min(t + max(0.5 * height, max(0.25 * spacing, 0.002 * t)), end);
         }
     }
-    // Bisection between the last point above the surface and the first below it.
+    // Bisection between the last point above the surface and the first below it, only for a
+    // ray that crossed it (a ray that met nothing, the sky's and the ground sphere's, reads no
+    // more of the table).
     var low = previous;
     var high = t;
-    for (var refinement = 0u; refinement < 10u; refinement++) {
+    for (var refinement = 0u; refinement < 10u && crossed; refinement++) {
         let middle = 0.5 * (low + high);
         if (height_above_surface(origin + direction * middle) < 0.0) {
             high = middle;
