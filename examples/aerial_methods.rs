@@ -54,22 +54,55 @@ fn main() -> anyhow::Result<()> {
             "\n{bake}: scattering {:?} (ν, μs, μ, r)",
             settings.scattering_size
         );
+        // (v) the frame's volume, from its CPU twin: one volume per camera altitude and sun.
+        let data = skylut::lut::LutData::read_back(&context, &baker, atmosphere)?;
+        let mut volumes = std::collections::HashMap::new();
+        let light: Vec<_> = aerial
+            .iter()
+            .map(|ray| {
+                let camera = ray.ray.camera(atmosphere);
+                let key = (
+                    ray.ray.altitude_m.to_bits(),
+                    ray.ray.sun_zenith_deg.to_bits(),
+                );
+                let volume = volumes.entry(key).or_insert_with(|| {
+                    data.aerial_volume(atmosphere, camera, ray.ray.sun())
+                        .expect("the bench's cameras are inside the atmosphere")
+                });
+                volume.radiance_to_point(&data, ray.ray.view(), ray.ray.sun(), ray.distance_m)
+            })
+            .collect();
+        let e = errors::measure_answers(atmosphere, &reference, |ray, _| {
+            (light[ray].0, Some(light[ray].1))
+        });
+        print_errors(
+            &format!(
+                "(v) the frame's volume, {:?} (d, mu, phi)",
+                skylut::lut::aerial_volume::size()
+            ),
+            &e,
+        );
         for technique in techniques {
             let light =
                 probe.aerial_light(&context, &baker, technique, &aerial, atmosphere, &frame)?;
             let e = errors::measure_answers(atmosphere, &reference, |ray, _| {
                 (light[ray].0, Some(light[ray].1))
             });
-            let worst = |values: [f64; 3]| 100.0 * values.iter().cloned().fold(0.0, f64::max);
-            println!(
-                "{:64} main {:5.2} / {:5.2} / {:5.2} %, p99 {:5.2} %, max {:5.2} % | horizon {:5.2} % ({} rays) | transmittance {:.3} % | left out {}, reference noise {:.2} %",
-                technique.name(),
-                100.0 * e.main.rms[0], 100.0 * e.main.rms[1], 100.0 * e.main.rms[2],
-                worst(e.main.p99), worst(e.main.max).max(worst(e.horizon.max)),
-                100.0 * e.horizon.worst_rms(), e.horizon.rays,
-                100.0 * e.transmittance_rms, e.left_out, 100.0 * e.main.reference_noise_rms
-            );
+            print_errors(&technique.name(), &e);
         }
     }
     Ok(())
+}
+
+/// One method's line.
+fn print_errors(name: &str, e: &errors::Errors) {
+    let worst = |values: [f64; 3]| 100.0 * values.iter().cloned().fold(0.0, f64::max);
+    println!(
+        "{:64} main {:5.2} / {:5.2} / {:5.2} %, p99 {:5.2} %, max {:5.2} % | horizon {:5.2} % ({} rays) | transmittance {:.3} % | left out {}, reference noise {:.2} %",
+        name,
+        100.0 * e.main.rms[0], 100.0 * e.main.rms[1], 100.0 * e.main.rms[2],
+        worst(e.main.p99), worst(e.main.max).max(worst(e.horizon.max)),
+        100.0 * e.horizon.worst_rms(), e.horizon.rays,
+        100.0 * e.transmittance_rms, e.left_out, 100.0 * e.main.reference_noise_rms
+    );
 }

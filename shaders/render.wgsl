@@ -14,6 +14,7 @@
 // #import common/heightfield.wgsl
 // #import common/cloud_layer.wgsl
 // #import common/fog.wgsl
+// #import common/aerial_volume.wgsl
 
 
 // Effects compiled in or out. The renderer builds one variant of this pass per set of effects
@@ -28,6 +29,11 @@ override GRID_ON: bool = true;
 override LIGHT_SHAFTS_ON: bool = true;
 override CLOUDS_ON: bool = true;
 override FOG_ON: bool = true;
+// The aerial perspective from the frame's volume, and per pixel. A frame with the volume
+// (FLAG_AERIAL_VOLUME, set only where the volume can answer) is drawn by a variant without the
+// per-pixel march: on lavapipe the march's code costs the pass about as much untaken as taken.
+override AERIAL_VOLUME_ON: bool = true;
+override AERIAL_PER_PIXEL_ON: bool = true;
 
 // Samples of the light-shaft march along the part of a view ray where the terrain's shadow can
 // be (inside the terrain's column, below `sun_shadow_ceiling_km`).
@@ -44,6 +50,40 @@ struct Material {
 // channel was made with, which the frame carries.
 fn alpha_reference_scattering() -> AlphaReferenceScattering {
     return AlphaReferenceScattering(frame.scattering_a, frame.scattering_b);
+}
+
+// The aerial-perspective volume of this frame's camera and sun (common/aerial_volume.wgsl,
+// made by render_aerial_volume.wgsl; placeholders in frames without FLAG_AERIAL_VOLUME).
+@group(3) @binding(12) var aerial_volume_single_a: texture_3d<f32>;
+@group(3) @binding(13) var aerial_volume_single_b: texture_3d<f32>;
+@group(3) @binding(14) var aerial_volume_multiple: texture_3d<f32>;
+
+// The light between the camera and a surface point as this frame draws it: from the volume
+// where the frame has one (the renderer sets FLAG_AERIAL_VOLUME only for a camera inside the
+// atmosphere, whose rays all start at the camera as the volume's do, and for a set with the
+// orders' density), else per pixel (aerial_perspective). From the volume: the two
+// single-scattering integrals times their phase functions at the pixel's own ν plus the higher
+// orders', times the solar irradiance; the transmittance from the table, as the march takes it.
+fn frame_aerial_perspective(camera: vec3<f32>, point: vec3<f32>, sun: vec3<f32>) -> SkySample {
+    if (!(AERIAL_VOLUME_ON && frame_has(frame, FLAG_AERIAL_VOLUME))) {
+        if (AERIAL_PER_PIXEL_ON) {
+            return aerial_perspective(camera, point, sun, alpha_reference_scattering());
+        }
+        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
+    }
+    let stretch = aerial_stretch(camera, point);
+    if (!stretch.inside) {
+        return SkySample(Spectrum4(0.0), Spectrum4(1.0));
+    }
+    let volume = aerial_volume_frame(camera, sun);
+    let uvw = aerial_volume_uvw(volume, stretch.view, stretch.d);
+    let nu = clamp_cosine(dot(stretch.view, sun));
+    let single_a = filtered_3d(aerial_volume_single_a, uvw);
+    let single_b = filtered_3d(aerial_volume_single_b, uvw);
+    let multiple = filtered_3d(aerial_volume_multiple, uvw);
+    let light = single_a * phase_function(PHASE_RAYLEIGH, 0.0, nu) + single_b * phase_function(lut.phase_b_kind, lut.phase_b_g, nu) + multiple;
+    let transmittance = transmittance_along(stretch.start.r, stretch.mu, stretch.d, stretch.ground);
+    return SkySample(max(light * atmosphere.solar_irradiance, Spectrum4(0.0)), transmittance);
 }
 
 // Light shafts: the single scattering that the tables count along the view ray but that the
@@ -104,7 +144,7 @@ fn over_medium(behind: Spectrum4, medium: Spectrum4, transmittance: f32, mean_di
     }
     var air = SkySample(Spectrum4(0.0), Spectrum4(1.0));
     if (AERIAL_PERSPECTIVE_ON && frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
-        air = aerial_perspective(camera, camera + view * mean_distance, sun, alpha_reference_scattering());
+        air = frame_aerial_perspective(camera, camera + view * mean_distance, sun);
     }
     return behind * transmittance + medium * air.transmittance + air.radiance * (1.0 - transmittance);
 }
@@ -255,7 +295,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     radiance = surface_radiance(surface_point, normal, view, material, sun_visible);
     if (AERIAL_PERSPECTIVE_ON && frame_has(frame, FLAG_AERIAL_PERSPECTIVE)) {
-        let air = aerial_perspective(camera, surface_point, sun, alpha_reference_scattering());
+        let air = frame_aerial_perspective(camera, surface_point, sun);
         var inscattered = air.radiance;
         if (LIGHT_SHAFTS_ON && frame_has(frame, FLAG_LIGHT_SHAFTS)) {
             inscattered = max(inscattered - shadowed_single_scattering(camera, view, sun, hit_distance, id.xy), Spectrum4(0.0));

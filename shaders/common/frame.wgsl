@@ -65,6 +65,7 @@ const FLAG_DITHER: u32 = 256u;
 const FLAG_LIGHT_SHAFTS: u32 = 512u;
 const FLAG_CLOUDS: u32 = 1024u;
 const FLAG_FOG: u32 = 2048u;
+const FLAG_AERIAL_VOLUME: u32 = 4096u;
 
 const TONEMAP_HABLE: u32 = 0u;
 const TONEMAP_ACES: u32 = 1u;

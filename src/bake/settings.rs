@@ -54,7 +54,7 @@ pub struct BakeSettings {
     pub multiple_scattering_transfer: bool,
     /// Add the orders' scattering density up and publish it (`TableId::MultipleDensity`), for
     /// the aerial perspective's march: what a scene with aerial perspective marched asks for
-    /// (`render.aerial_perspective = "march"`, the default).
+    /// (`render.aerial_perspective = "volume"`, the default, or `"march"`).
     #[serde(default)]
     pub multiple_density: bool,
     /// (μs, r) of Hillaire's multiple-scattering transfer table Ψ.
@@ -170,7 +170,7 @@ impl BakeSettings {
             max_sun_zenith_deg: bake.max_sun_zenith_deg,
             multiple_scattering_transfer: bake.multiple_scattering_transfer,
             multiple_density: scene.effects.aerial_perspective
-                && scene.render.aerial_perspective == crate::scene::AerialPerspectiveMethod::March,
+                && scene.render.aerial_perspective.needs_multiple_density(),
             transfer_size: bake.transfer_size,
             geometric_tail: bake.geometric_tail,
             transmittance_precision: bake.transmittance_precision,

@@ -444,6 +444,8 @@ pub fn mirrored_layouts() -> Vec<crate::gpu::uniforms::MirroredLayout> {
 pub struct AtmosphereBuffers {
     /// The uniform buffer of [`AtmosphereParamsGpu`].
     pub params: wgpu::Buffer,
+    /// Its atmosphere's top radius, km (what the frame checks a camera against on the CPU).
+    pub top_radius_km: f32,
 }
 
 impl AtmosphereBuffers {
@@ -460,6 +462,7 @@ impl AtmosphereBuffers {
                     | wgpu::BufferUsages::STORAGE
                     | wgpu::BufferUsages::COPY_DST,
             }),
+            top_radius_km: atmosphere.params.top_radius_km,
         }
     }
 

@@ -2,6 +2,8 @@
 //! exactly as the shaders sample them (same mappings, same hand-written filtering), so that
 //! `skylut query` answers from the tables and tests can hold them against the reference.
 
+/// The aerial-perspective volume on the CPU.
+pub mod aerial_volume;
 /// A set in Bruneton 2017's conventions, for hosts built on his shaders.
 pub mod bruneton;
 /// The table cache: sets keyed by the scene's atmosphere and bake settings.
@@ -103,13 +105,24 @@ fn smoothstep(low: f64, high: f64, x: f64) -> f64 {
 
 /// `∫₀^dt exp(−β s) ds` (km) for extinction β per km, as `step_integral` in
 /// shaders/common/atmosphere.wgsl: its series where β·dt is small.
-fn step_integral(extinction: f64, dt: f64) -> f64 {
+pub(crate) fn step_integral(extinction: f64, dt: f64) -> f64 {
     let x = extinction * dt;
     if x < 1e-3 {
         dt * (1.0 - 0.5 * x + x * x / 6.0)
     } else {
         (1.0 - (-x).exp()) / extinction
     }
+}
+
+/// The air at one point as [`LutData::medium_at`] gives it, per km and per channel.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AirSample {
+    /// Extinction of every constituent.
+    pub extinction: [f64; 4],
+    /// Scattering of table A's constituents, each times its phase's ratio to Rayleigh's.
+    pub scattering_a: [f64; 4],
+    /// Scattering of table B's constituents, each times its phase's ratio to phase B.
+    pub scattering_b: [f64; 4],
 }
 
 /// The part of a ray toward a surface point in the atmosphere ([`LutData::aerial_stretch`]): where
@@ -711,15 +724,10 @@ impl LutData {
         let nu = view.dot(sun).clamp(-1.0, 1.0);
         let steps = aerial_march_steps(d);
         let dt = d / steps as f64;
-        // The set's channels in the atmosphere's (a spectral set's chunk starts further on).
-        let first_channel = self
-            .wavelengths_nm
-            .first()
-            .and_then(|first| atmosphere.wavelengths_nm.iter().position(|w| w == first))
-            .unwrap_or(0);
-        let coefficient = |values: &[f64], channel: usize| {
-            values.get(first_channel + channel).copied().unwrap_or(0.0) * 1000.0
-        };
+        let phases = [
+            PhaseFunction::Rayleigh.evaluate(nu),
+            self.phase_b.evaluate(nu),
+        ];
         let mut radiance = [0.0; 4];
         for step in 0..steps {
             let t = (step as f64 + 0.5) * dt;
@@ -744,23 +752,59 @@ impl LutData {
                 },
             );
             let to_step = self.transmittance_along(r, mu, (t - 0.5 * dt).max(0.0), ground);
+            let medium = self.medium_at(atmosphere, altitude_m, nu);
             for channel in 0..self.channels.min(4) {
-                let (mut extinction, mut phased) = (0.0, 0.0);
-                for constituent in &atmosphere.constituents {
-                    let density = constituent.profile.density_at(altitude_m);
-                    let scattering = coefficient(&constituent.scattering_per_m, channel) * density;
-                    extinction +=
-                        scattering + coefficient(&constituent.absorption_per_m, channel) * density;
-                    phased += scattering * constituent.phase.evaluate(nu);
-                }
+                let phased = medium.scattering_a[channel] * phases[0]
+                    + medium.scattering_b[channel] * phases[1];
                 let source = phased * to_sun[channel] + higher_orders[channel];
-                radiance[channel] += to_step[channel] * source * step_integral(extinction, dt);
+                radiance[channel] +=
+                    to_step[channel] * source * step_integral(medium.extinction[channel], dt);
             }
         }
         for (channel, value) in radiance.iter_mut().enumerate() {
             *value = (*value * self.solar_irradiance.get(channel).copied().unwrap_or(0.0)).max(0.0);
         }
         (radiance, self.transmittance_along(r, mu, d, ground))
+    }
+
+    /// The set's air at `altitude_m` along a ray of scattering-angle cosine ν, per km and per
+    /// channel (`medium_at` in shaders/common/sky_from_tables.wgsl, split by table as
+    /// shaders/render_aerial_volume.wgsl splits it): the extinction, and the scattering of the
+    /// constituents of table A and of table B, each times its phase's ratio to its table's
+    /// (Rayleigh for A, [`LutData::phase_b`] for B), so that Σ scattering·P(ν) is
+    /// `scattering_a`·P_Rayleigh(ν) + `scattering_b`·P_B(ν). `atmosphere` is the set's.
+    pub fn medium_at(&self, atmosphere: &Atmosphere, altitude_m: f64, nu: f64) -> AirSample {
+        // The set's channels in the atmosphere's (a spectral set's chunk starts further on).
+        let first_channel = self
+            .wavelengths_nm
+            .first()
+            .and_then(|first| atmosphere.wavelengths_nm.iter().position(|w| w == first))
+            .unwrap_or(0);
+        let coefficient = |values: &[f64], channel: usize| {
+            values.get(first_channel + channel).copied().unwrap_or(0.0) * 1000.0
+        };
+        let table_phases = [
+            PhaseFunction::Rayleigh.evaluate(nu),
+            self.phase_b.evaluate(nu),
+        ];
+        let mut medium = AirSample::default();
+        for constituent in &atmosphere.constituents {
+            let density = constituent.profile.density_at(altitude_m);
+            let table = crate::gpu::uniforms::scattering_table_of(constituent.phase) as usize;
+            let ratio = constituent.phase.evaluate(nu) / table_phases[table].max(1e-30);
+            for channel in 0..self.channels.min(4) {
+                let scattering = coefficient(&constituent.scattering_per_m, channel) * density;
+                medium.extinction[channel] +=
+                    scattering + coefficient(&constituent.absorption_per_m, channel) * density;
+                let phased = scattering * ratio;
+                if table == 0 {
+                    medium.scattering_a[channel] += phased;
+                } else {
+                    medium.scattering_b[channel] += phased;
+                }
+            }
+        }
+        medium
     }
 
     /// Aerial perspective from the tables at the stretch's two ends (`aerial_perspective_from_ends`

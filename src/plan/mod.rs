@@ -291,6 +291,34 @@ impl Plan {
             let map = [crate::render::SHAFT_MAP_SIZE, crate::render::SHAFT_MAP_SIZE];
             tables.push(buffer("sun_shadow_heights", &map, 4, "r32float", Role::Frame, "light shafts are on: the altitude below which the terrain hides the sun, over the terrain's extent (made again when the sun, the terrain or the atmosphere changes)"));
         }
+        let aerial_volume = effects.aerial_perspective
+            && scene.render.aerial_perspective == crate::scene::AerialPerspectiveMethod::Volume;
+        if aerial_volume {
+            let [distances, zeniths, azimuths] = crate::lut::aerial_volume::size();
+            for (name, what) in [
+                (
+                    "aerial_volume_single_a",
+                    "single scattering of table A's constituents",
+                ),
+                (
+                    "aerial_volume_single_b",
+                    "single scattering of table B's constituents",
+                ),
+                (
+                    "aerial_volume_multiple",
+                    "the higher orders, from the orders' density",
+                ),
+            ] {
+                tables.push(buffer(
+                    name,
+                    &[distances, zeniths, azimuths],
+                    TEXEL_BYTES,
+                    rgba,
+                    Role::Frame,
+                    format!("aerial perspective from the volume: {what} toward the camera, by distance, view zenith and azimuth from the sun"),
+                ));
+            }
+        }
         render_passes.push(pass(
             "render_march",
             if effects.terrain {
@@ -307,6 +335,15 @@ impl Plan {
         }
         if light_shafts {
             render_passes.push(pass("render_shaft_map", "light shafts are on: the terrain's shadow as a height field, marched toward the sun from each of its texels (only in frames whose sun, terrain or atmosphere changed)"));
+        }
+        if aerial_volume {
+            let [distances, zeniths, azimuths] = crate::lut::aerial_volume::size();
+            render_passes.push(pass(
+                "render_aerial_volume",
+                format!(
+                    "aerial perspective from the volume: {zeniths} × {azimuths} view rays from the camera marched once to {distances} distances (only in frames whose camera altitude, sun or atmosphere changed; a camera in space marches each pixel instead)"
+                ),
+            ));
         }
         if clouds.on() {
             render_passes.push(pass(

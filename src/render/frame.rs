@@ -7,7 +7,7 @@ use crate::clouds::CloudLayerGpu;
 use crate::fog::{FogLayerGpu, FogMedium};
 use crate::reference::geometry::direction_from_angles;
 use crate::scene::FogMethod;
-use crate::scene::{Scene, Tonemap};
+use crate::scene::{AerialPerspectiveMethod, Scene, Tonemap};
 use crate::terrain::{self, TerrainParamsGpu};
 use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, Vec3};
@@ -47,6 +47,9 @@ pub const FLAG_CLOUDS: u32 = 1024;
 /// Height fog marched in the shading pass (`fog::FogMethod::LightPass`; fog in the tables needs
 /// no flag).
 pub const FLAG_FOG: u32 = 2048;
+/// Aerial perspective from the frame's volume (`render.aerial_perspective = "volume"`; the
+/// shading pass still marches per pixel for a camera in space).
+pub const FLAG_AERIAL_VOLUME: u32 = 4096;
 
 /// WGSL `Frame`.
 #[repr(C)]
@@ -147,6 +150,11 @@ impl FrameSettings {
             (scene.render.dither, FLAG_DITHER),
             (scene.clouds.on(), FLAG_CLOUDS),
             (fog.is_some(), FLAG_FOG),
+            (
+                effects.aerial_perspective
+                    && scene.render.aerial_perspective == AerialPerspectiveMethod::Volume,
+                FLAG_AERIAL_VOLUME,
+            ),
         ] {
             if on {
                 flags |= flag;

@@ -23,6 +23,7 @@ use crate::gpu::{half, readback, GpuContext, GpuError};
 use crate::lut::LutData;
 use crate::terrain::TerrainSurface;
 use frame::{FrameGpu, FrameSettings};
+use glam::Vec3;
 use wgpu::util::DeviceExt;
 
 /// The final tables on the GPU as the render pass reads them, wherever they came from: the
@@ -330,7 +331,32 @@ pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY
     | frame::FLAG_GRID
     | frame::FLAG_LIGHT_SHAFTS
     | frame::FLAG_CLOUDS
-    | frame::FLAG_FOG;
+    | frame::FLAG_FOG
+    | frame::FLAG_AERIAL_VOLUME;
+
+/// One of the aerial-perspective volume's three textures (rgba32float, written by its pass,
+/// sampled by the shading pass; `lut::aerial_volume::size()` texels).
+fn aerial_volume_texture(device: &wgpu::Device, what: &str) -> (wgpu::Texture, wgpu::TextureView) {
+    let [distances, zeniths, azimuths] = crate::lut::aerial_volume::size();
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(&format!("aerial volume, {what}")),
+        size: wgpu::Extent3d {
+            width: distances,
+            height: zeniths,
+            depth_or_array_layers: azimuths,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    (texture, view)
+}
 
 /// Texels per side of the sun's shadow map of the light shafts (WGSL `SHAFT_MAP_SIZE`,
 /// shaders/common/heightfield.wgsl): one altitude (f32, km) per texel over the terrain's extent.
@@ -371,6 +397,13 @@ pub struct Renderer {
     cloud_sampler: wgpu::Sampler,
     /// Bound for the noise volume and the clouds' per-pixel buffer in frames without clouds.
     cloud_placeholders: (wgpu::TextureView, [wgpu::Buffer; 2], wgpu::TextureView),
+    /// The aerial-perspective volume's pass and its three textures (single scattering A and B,
+    /// the higher orders), created by the first frame with `FLAG_AERIAL_VOLUME`.
+    aerial_volume: Option<(ComputePassPipeline, [(wgpu::Texture, wgpu::TextureView); 3])>,
+    /// The camera's radius (km), the sun's zenith cosine there and the atmosphere (its
+    /// parameter buffer) the volume was last made for: all it depends on, so a frame that only
+    /// turns the camera reuses it.
+    aerial_volume_made_for: Option<(f32, f32, wgpu::Buffer)>,
     flat_terrain: TerrainSurface,
     targets: Option<FrameTargets>,
     /// Time the passes (timestamps, which waits for the frame); off, a frame is only submitted.
@@ -474,6 +507,8 @@ impl Renderer {
             ),
             cloud_sampler: crate::clouds::noise_sampler(device),
             cloud_placeholders,
+            aerial_volume: None,
+            aerial_volume_made_for: None,
             flat_terrain,
             targets: None,
             timed: true,
@@ -482,7 +517,8 @@ impl Renderer {
 
     /// Names of the compute passes this renderer has built pipelines for (the clouds' noise
     /// passes and march once a frame asked for clouds, the shadow pass only once a frame asked
-    /// for shadows, the shaft map once one asked for light shafts; the shading pass once,
+    /// for shadows, the shaft map once one asked for light shafts, the aerial-perspective
+    /// volume once one drew from it; the shading pass once,
     /// whatever its variants).
     pub fn pipelines_created(&self) -> Vec<&'static str> {
         let mut names = Vec::new();
@@ -496,6 +532,9 @@ impl Renderer {
         }
         if self.shaft_map.is_some() {
             names.push("render_shaft_map");
+        }
+        if self.aerial_volume.is_some() {
+            names.push("render_aerial_volume");
         }
         if self.cloud_pipeline.is_some() {
             names.push("render_clouds");
@@ -646,6 +685,15 @@ impl Renderer {
                 &self.flat_terrain
             }
         };
+        // The volume answers only a camera inside the atmosphere (its rays start there) and
+        // reads the orders' density, where the set marches with it (the per-pixel path of a set
+        // without the density takes its tables' ends instead).
+        let camera_inside = Vec3::from(frame.camera_km).length() <= tables.atmosphere.top_radius_km;
+        let density_absent = tables.layout.absent_tables & uniforms::ABSENT_MULTIPLE_DENSITY != 0
+            && tables.layout.absent_tables & uniforms::ABSENT_MULTIPLE == 0;
+        if frame.flags & frame::FLAG_AERIAL_PERSPECTIVE == 0 || !camera_inside || density_absent {
+            frame.flags &= !frame::FLAG_AERIAL_VOLUME;
+        }
         context
             .queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
@@ -691,12 +739,31 @@ impl Renderer {
                 ("LIGHT_SHAFTS_ON", on(frame::FLAG_LIGHT_SHAFTS)),
                 ("CLOUDS_ON", on(frame::FLAG_CLOUDS)),
                 ("FOG_ON", on(frame::FLAG_FOG)),
+                ("AERIAL_VOLUME_ON", on(frame::FLAG_AERIAL_VOLUME)),
+                // The all-on variant keeps both; a specialised one with the volume drops the
+                // per-pixel march.
+                (
+                    "AERIAL_PER_PIXEL_ON",
+                    if flags == SHADE_VARIANT_FLAGS || flags & frame::FLAG_AERIAL_VOLUME == 0 {
+                        1.0
+                    } else {
+                        0.0
+                    },
+                ),
             ];
             entry.insert(ComputePassPipeline::frame_pass_of(
                 device,
                 "render.wgsl",
                 &constants,
             )?);
+        }
+        let volume_on = frame.flags & frame::FLAG_AERIAL_VOLUME != 0;
+        if volume_on && self.aerial_volume.is_none() {
+            let pipeline =
+                ComputePassPipeline::frame_pass_of(device, "render_aerial_volume.wgsl", &[])?;
+            let textures = ["single A", "single B", "higher orders"]
+                .map(|what| aerial_volume_texture(device, what));
+            self.aerial_volume = Some((pipeline, textures));
         }
         let shadow_heights = match &self.shaft_map {
             Some((_, map)) if shafts => map,
@@ -747,8 +814,28 @@ impl Renderer {
                 }),
             ),
         ]);
+        let volume_textures = match &self.aerial_volume {
+            Some((_, textures)) if volume_on => [&textures[0].1, &textures[1].1, &textures[2].1],
+            _ => [&self.cloud_placeholders.0; 3],
+        };
+        for (names, texture) in [
+            (
+                ["aerial_volume_single_a", "aerial_volume_single_a_out"],
+                volume_textures[0],
+            ),
+            (
+                ["aerial_volume_single_b", "aerial_volume_single_b_out"],
+                volume_textures[1],
+            ),
+            (
+                ["aerial_volume_multiple", "aerial_volume_multiple_out"],
+                volume_textures[2],
+            ),
+        ] {
+            resources.extend(names.map(|name| (name, Resource::Texture(texture))));
+        }
         let pixels = Extent::Invocations([width, height, 1]);
-        let mut profiler = self.timed.then(|| Profiler::new(context, 6));
+        let mut profiler = self.timed.then(|| Profiler::new(context, 7));
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("frame"),
         });
@@ -771,6 +858,21 @@ impl Renderer {
                 "render_shaft_map",
                 pipeline,
                 Extent::Invocations([SHAFT_MAP_SIZE, SHAFT_MAP_SIZE, 1]),
+            ));
+        }
+        let camera_radius = Vec3::from(frame.camera_km).length();
+        let volume_for = (
+            camera_radius,
+            Vec3::from(frame.camera_km).dot(Vec3::from(frame.sun_direction)) / camera_radius,
+            tables.atmosphere.params.clone(),
+        );
+        let make_volume = volume_on && self.aerial_volume_made_for.as_ref() != Some(&volume_for);
+        if let Some((pipeline, _)) = self.aerial_volume.as_ref().filter(|_| make_volume) {
+            let [_, zeniths, azimuths] = crate::lut::aerial_volume::size();
+            frame_passes.push((
+                "render_aerial_volume",
+                pipeline,
+                Extent::Invocations([zeniths, azimuths, 1]),
             ));
         }
         if let Some(pipeline) = self
@@ -802,6 +904,9 @@ impl Renderer {
         if make_shaft_map {
             // Only once the pass was submitted does the map hold what its key says.
             self.shaft_map_made_for = Some(shaft_map_for);
+        }
+        if make_volume {
+            self.aerial_volume_made_for = Some(volume_for);
         }
         Ok(timings)
     }
@@ -868,6 +973,23 @@ impl Renderer {
             ))),
             None => Ok(None),
         }
+    }
+
+    /// The aerial-perspective volume of the last frame with one, read back (x, the distance,
+    /// fastest, then μ, then φ; see shaders/common/aerial_volume.wgsl): single scattering A,
+    /// single scattering B and the higher orders. None before such a frame.
+    pub fn read_aerial_volume(
+        &self,
+        context: &GpuContext,
+    ) -> Result<Option<[Vec<[f32; 4]>; 3]>, GpuError> {
+        let Some((_, textures)) = &self.aerial_volume else {
+            return Ok(None);
+        };
+        Ok(Some([
+            readback::read_texture(context, &textures[0].0)?,
+            readback::read_texture(context, &textures[1].0)?,
+            readback::read_texture(context, &textures[2].0)?,
+        ]))
     }
 
     /// The clouds' noise volume of the last frame with clouds, read back; None before one.

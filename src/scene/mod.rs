@@ -483,7 +483,7 @@ impl Default for Render {
             exposure: 10.0,
             tonemap: Tonemap::Hable,
             dither: true,
-            aerial_perspective: AerialPerspectiveMethod::March,
+            aerial_perspective: AerialPerspectiveMethod::Volume,
         }
     }
 }
@@ -496,12 +496,27 @@ pub enum AerialPerspectiveMethod {
     /// Marched to the point: each constituent's single scattering, and the higher orders from
     /// the orders' scattering density, which the bake then adds up and publishes
     /// (`multiple_density`, one more 4D table).
-    #[default]
     March,
     /// From the tables at the stretch's two ends, S(camera) − T·S(point) (Bruneton 2017's
     /// GetSkyRadianceToPoint): no table more and fewer lookups, but the difference cancels
     /// near the horizon and over short stretches.
     TableEnds,
+    /// The march's integrals made once per camera altitude and sun on a grid of view
+    /// directions and distances around the camera (shaders/common/aerial_volume.wgsl), which
+    /// each pixel reads with one filtered lookup per integral; per pixel, as `march`, for a
+    /// camera in space. Needs the orders' density as `march` does. The default.
+    #[default]
+    Volume,
+}
+
+impl AerialPerspectiveMethod {
+    /// Whether the method reads the orders' scattering density (`multiple_density`).
+    pub fn needs_multiple_density(&self) -> bool {
+        matches!(
+            self,
+            AerialPerspectiveMethod::March | AerialPerspectiveMethod::Volume
+        )
+    }
 }
 
 /// Storage precision of a table, as the frame reads it (the bake works in f32 either way).

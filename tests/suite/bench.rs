@@ -942,9 +942,9 @@ fn the_frames_aerial_perspective_has_a_cpu_twin() {
     }
 }
 
-/// The frame's aerial perspective (the march with the orders' density) against the f64
-/// reference over the bench's aerial rays, with the issue's bounds: at most 2 % RMS in every
-/// channel, 5 % within 1° of the horizon, no ray beyond 10 %; and the tables at the stretch's
+/// The frame's aerial perspective (the march with the orders' density, and the volume made of
+/// it) against the f64 reference over the bench's aerial rays, with the issue's bounds: at most
+/// 2 % RMS in every channel, 5 % within 1° of the horizon, no ray beyond 10 %; and the tables at the stretch's
 /// two ends, which cancel near the horizon, far outside them there (35 % at the bench's
 /// accuracy). Under `tools/test.sh --full` against the bench's reference (accuracy 1, its noise
 /// 0.55 %: 2 min of reference); else against a quick one (accuracy 0, its noise 1.8 %), the RMS
@@ -977,25 +977,59 @@ fn the_frames_aerial_perspective_is_within_the_issues_bounds_of_the_reference() 
     };
     let march = errors_of(AerialTechnique::DensityMarch { steps: 0 });
     let ends = errors_of(AerialTechnique::Tables);
+    // The frame's volume through its CPU twin (held to its GPU pass in
+    // aerial_volume::the_volume_pass_is_its_cpu_twin): one per camera altitude and sun.
+    let data = skylut::lut::LutData::read_back(&context, &baker, atmosphere).unwrap();
+    let mut volumes = std::collections::HashMap::new();
+    let from_volume: Vec<_> = rays
+        .iter()
+        .map(|ray| {
+            let key = (
+                ray.ray.altitude_m.to_bits(),
+                ray.ray.sun_zenith_deg.to_bits(),
+            );
+            let volume = volumes.entry(key).or_insert_with(|| {
+                data.aerial_volume(atmosphere, ray.ray.camera(atmosphere), ray.ray.sun())
+                    .unwrap()
+            });
+            volume.radiance_to_point(&data, ray.ray.view(), ray.ray.sun(), ray.distance_m)
+        })
+        .collect();
+    let volume = bench::errors::measure_answers(atmosphere, &reference, |ray, _| {
+        (from_volume[ray].0, Some(from_volume[ray].1))
+    });
     let worst = |values: [f64; 3]| values.iter().cloned().fold(0.0, f64::max);
     println!(
         "aerial perspective against the reference (accuracy {accuracy}, noise {:.2} %): march {:.2} % RMS \
-         (horizon {:.2} %, max {:.2} %), tables at the ends {:.2} % (horizon {:.2} %, max {:.2} %)",
+         (horizon {:.2} %, max {:.2} %), volume {:.2} % (horizon {:.2} %, max {:.2} %), tables at the ends {:.2} % (horizon {:.2} %, max {:.2} %)",
         100.0 * march.main.reference_noise_rms,
         100.0 * march.main.worst_rms(),
         100.0 * march.horizon.worst_rms(),
         100.0 * worst(march.main.max).max(worst(march.horizon.max)),
+        100.0 * volume.main.worst_rms(),
+        100.0 * volume.horizon.worst_rms(),
+        100.0 * worst(volume.main.max).max(worst(volume.horizon.max)),
         100.0 * ends.main.worst_rms(),
         100.0 * ends.horizon.worst_rms(),
         100.0 * worst(ends.main.max).max(worst(ends.horizon.max)),
     );
-    assert!(march.main.rays > 200 && march.horizon.rays > 30);
-    assert!(march.main.worst_rms() < rms_bound, "{:?}", march.main);
-    assert!(march.horizon.worst_rms() < 0.05, "{:?}", march.horizon);
-    assert!(
-        worst(march.main.max).max(worst(march.horizon.max)) < 0.10,
-        "{march:?}"
-    );
-    assert!(march.transmittance_max < 0.01, "{march:?}");
+    for (name, errors) in [("march", &march), ("volume", &volume)] {
+        assert!(errors.main.rays > 200 && errors.horizon.rays > 30, "{name}");
+        assert!(
+            errors.main.worst_rms() < rms_bound,
+            "{name}: {:?}",
+            errors.main
+        );
+        assert!(
+            errors.horizon.worst_rms() < 0.05,
+            "{name}: {:?}",
+            errors.horizon
+        );
+        assert!(
+            worst(errors.main.max).max(worst(errors.horizon.max)) < 0.10,
+            "{name}: {errors:?}"
+        );
+        assert!(errors.transmittance_max < 0.01, "{name}: {errors:?}");
+    }
     assert!(ends.horizon.worst_rms() > 0.2, "{:?}", ends.horizon);
 }

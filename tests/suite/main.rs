@@ -14,6 +14,7 @@
 
 mod common;
 
+mod aerial_volume;
 mod bake;
 mod bench;
 mod bruneton;

@@ -131,6 +131,13 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         if step >= 7 {
             tables.push("sun_shadow_heights".to_string());
         }
+        if step >= 5 {
+            tables.extend(names([
+                "aerial_volume_single_a",
+                "aerial_volume_single_b",
+                "aerial_volume_multiple",
+            ]));
+        }
         assert_eq!(
             plan.tables
                 .iter()
@@ -168,6 +175,9 @@ fn the_plan_of_each_ladder_scene_is_exactly_the_expected_one() {
         }
         if step >= 7 {
             render.push("render_shaft_map".to_string());
+        }
+        if step >= 5 {
+            render.push("render_aerial_volume".to_string());
         }
         if clouds {
             render.push("render_clouds".to_string());

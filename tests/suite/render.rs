@@ -418,6 +418,14 @@ fn untimed_frames_are_the_same_frames() {
     let Some(mut bench) = Bench::new() else {
         return;
     };
+    let first = bench.frame(true, |_| {});
+    assert_eq!(
+        first.timings.len(),
+        4,
+        "march, the aerial-perspective volume, shade and tone mapping: {:?}",
+        first.timings
+    );
+    // The same camera and sun again: the volume is the last frame's.
     let timed = bench.frame(true, |_| {});
     assert_eq!(
         timed.timings.len(),

@@ -118,7 +118,7 @@ fn refused_values_name_their_field() {
     for (text, expected) in [
         (
             "[render]\naerial_perspective = \"froxels\"\n",
-            ":2:22: render.aerial_perspective: unknown variant `froxels`, expected `march` or `table-ends`",
+            ":2:22: render.aerial_perspective: unknown variant `froxels`, expected one of `march`, `table-ends`, `volume`",
         ),
         ("[render]\nwidth = \"big\"\n", ":2:9: render.width: invalid type"),
         (
