@@ -27,7 +27,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let sun = frame.sun_direction;
     let mu_s = clamp(dot(up, sun), -1.0, 1.0);
     let horizontal_speed = length(sun.xy);
-    var shadow_top = terrain_sample(p).w;
+    var shadow_top = terrain_height(p);
     // Steps of horizontal length `step_km`, until the ray leaves the extent or climbs so high
     // that no terrain (at most max_height_km) can rise above the best found.
     let step_km = SHAFT_MAP_STEP_FRACTION * spacing;
@@ -43,7 +43,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let along = min(f32(step) * step_km, exit);
         let t = along / horizontal_speed;
         let rise = t * mu_s + t * t * curvature;
-        shadow_top = max(shadow_top, terrain_sample(p + heading * along).w - rise);
+        shadow_top = max(shadow_top, terrain_height(p + heading * along) - rise);
         climbing = terrain.max_height_km - rise > shadow_top && f32(step) < steps;
     }
     sun_shadow_heights[id.x + SHAFT_MAP_SIZE * id.y] = shadow_top;

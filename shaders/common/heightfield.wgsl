@@ -20,6 +20,9 @@
 @group(3) @binding(3) var<storage, read_write> hdr: array<vec4<f32>>;
 @group(3) @binding(4) var<storage, read_write> hits: array<vec4<f32>>;
 @group(3) @binding(5) var<storage, read_write> sun_shadow_heights: array<f32>;
+// The heightmap alone (km per texel, x fastest): what the marches read, a quarter of the
+// surface table's bytes.
+@group(3) @binding(15) var<storage, read> terrain_heights: array<f32>;
 
 const TERRAIN_MARCH_STEPS: u32 = 320u;
 const SHADOW_MARCH_STEPS: u32 = 96u;
@@ -57,9 +60,20 @@ fn terrain_sample(p: vec2<f32>) -> vec4<f32> {
     return select(vec4<f32>(0.0, 0.0, 1.0, 0.0), mix(bottom, top, taps.weight.y), inside);
 }
 
+// The terrain's height (km) at horizontal position p: terrain_sample's height, from the
+// heightmap alone.
+fn terrain_height(p: vec2<f32>) -> f32 {
+    let half_extent = 0.5 * terrain.extent_km;
+    let inside = frame_has(frame, FLAG_TERRAIN) && abs(p.x) < half_extent && abs(p.y) < half_extent;
+    let taps = extent_map_taps(p, terrain.heightmap_size);
+    let bottom = mix(terrain_heights[taps.bottom_left], terrain_heights[taps.bottom_right], taps.weight.x);
+    let top = mix(terrain_heights[taps.top_left], terrain_heights[taps.top_right], taps.weight.x);
+    return select(0.0, mix(bottom, top, taps.weight.y), inside);
+}
+
 // Height of the point above the surface below it (km): its altitude minus the terrain's height.
 fn height_above_surface(point: vec3<f32>) -> f32 {
-    return length(point) - atmosphere.bottom_radius_km - terrain_sample(point.xy).w;
+    return length(point) - atmosphere.bottom_radius_km - terrain_height(point.xy);
 }
 
 // Distances along a ray from `origin` where it is inside the sphere of radius `radius`:

@@ -776,6 +776,7 @@ impl Renderer {
             ("frame", Resource::Buffer(&self.frame_buffer)),
             ("terrain", Resource::Buffer(&terrain.params_buffer)),
             ("terrain_surface", Resource::Buffer(&terrain.surface)),
+            ("terrain_heights", Resource::Buffer(&terrain.heights)),
             ("hdr", Resource::Buffer(hdr)),
             ("hits", Resource::Buffer(hits)),
             ("sun_shadow_heights", Resource::Buffer(shadow_heights)),
