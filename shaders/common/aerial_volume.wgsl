@@ -52,10 +52,11 @@ fn aerial_volume_frame(camera_km: vec3<f32>, sun: vec3<f32>) -> AerialVolumeFram
     let toward_sun = normalize(horizontal);
     let bottom = atmosphere.bottom_radius_km;
     let top = atmosphere.top_radius_km;
-    let to_horizon = safe_sqrt(r * r - bottom * bottom);
-    let depth = to_horizon + safe_sqrt(top * top - bottom * bottom);
-    let ratio = bottom / r;
-    return AerialVolumeFrame(up, toward_sun, cross(up, toward_sun), r, depth, -safe_sqrt(1.0 - ratio * ratio));
+    // Differences of squares as products, which keep their digits on a planet far larger than
+    // its shell.
+    let to_horizon = safe_sqrt((r - bottom) * (r + bottom));
+    let depth = max(to_horizon + safe_sqrt((top - bottom) * (top + bottom)), 1e-6);
+    return AerialVolumeFrame(up, toward_sun, cross(up, toward_sun), r, depth, -to_horizon / r);
 }
 
 // Unit coordinate of view zenith cosine μ (the μ mapping above) and its inverse.

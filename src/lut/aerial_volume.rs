@@ -65,16 +65,15 @@ impl VolumeFrame {
             horizontal = any - up * any.dot(up);
         }
         let toward_sun = horizontal.normalize();
-        let depth_km = (r * r - bottom * bottom).max(0.0).sqrt()
-            + (top * top - bottom * bottom).max(0.0).sqrt();
-        let ratio = bottom / r;
+        let to_horizon = ((r - bottom) * (r + bottom)).max(0.0).sqrt();
+        let depth_km = (to_horizon + ((top - bottom) * (top + bottom)).max(0.0).sqrt()).max(1e-6);
         VolumeFrame {
             up,
             toward_sun,
             across_sun: up.cross(toward_sun),
             r,
             depth_km,
-            mu_horizon: -(1.0 - ratio * ratio).max(0.0).sqrt(),
+            mu_horizon: -to_horizon / r,
         }
     }
 
