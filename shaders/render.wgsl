@@ -149,16 +149,61 @@ fn over_medium(behind: Spectrum4, medium: Spectrum4, transmittance: f32, mean_di
     return behind * transmittance + medium * air.transmittance + air.radiance * (1.0 - transmittance);
 }
 
+// The cloud march's answer at a pixel whose surface is `distance` away (a huge number for the
+// sky): radiance, and (transmittance, mean distance of the scattering). With one march per
+// pixel, the pixel's own; with one per block (march_scale > 1), the four blocks around the
+// pixel, bilinear in the blocks' centres, each weighted also by how near the distance its
+// march stopped at is to the pixel's own (a joint bilateral upsampling), so that a mountain's
+// pixel takes the cloud of the blocks in front of mountains, not of the sky beside it.
+struct CloudSample {
+    radiance: Spectrum4,
+    through: vec2<f32>,
+}
+
+// Relative difference of two stopping distances at which a block's weight halves.
+const CLOUD_UPSAMPLE_DISTANCE_TOLERANCE: f32 = 0.05;
+
+fn cloud_at(pixel: vec2<u32>, distance: f32) -> CloudSample {
+    let scale = max(cloud_layer.march_scale, 1u);
+    if (scale == 1u) {
+        let index = pixel.x + frame.size.x * pixel.y;
+        return CloudSample(clouds[index], cloud_through[index].xy);
+    }
+    let blocks = vec2<i32>(cloud_blocks(scale));
+    let position = (vec2<f32>(pixel) + vec2<f32>(0.5)) / f32(scale) - vec2<f32>(0.5);
+    let base = vec2<i32>(floor(position));
+    let fraction = position - floor(position);
+    let own = min(distance, cloud_layer.max_distance_km);
+    var radiance = Spectrum4(0.0);
+    var through = vec2<f32>(0.0);
+    var total = 0.0;
+    for (var corner = 0u; corner < 4u; corner++) {
+        let offset = vec2<i32>(i32(corner & 1u), i32(corner >> 1u));
+        let block = clamp(base + offset, vec2<i32>(0), blocks - vec2<i32>(1));
+        let index = u32(block.x + blocks.x * block.y);
+        let sample = cloud_through[index];
+        let bilinear = select(1.0 - fraction.x, fraction.x, offset.x == 1) * select(1.0 - fraction.y, fraction.y, offset.y == 1);
+        let relative = abs(sample.z - own) / max(min(sample.z, own), 1e-3) / CLOUD_UPSAMPLE_DISTANCE_TOLERANCE;
+        let weight = bilinear * (1.0 / (1.0 + relative * relative) + 1e-4);
+        radiance += clouds[index] * weight;
+        through += sample.xy * weight;
+        total += weight;
+    }
+    let norm = 1.0 / max(total, 1e-12);
+    return CloudSample(radiance * norm, through * norm);
+}
+
 // The clouds and the fog over what lies behind them (`distance`: the surface's, or a huge
 // number for the sky), the farther of the two first.
-fn over_clouds_and_fog(behind: Spectrum4, camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, index: u32, distance: f32) -> Spectrum4 {
+fn over_clouds_and_fog(behind: Spectrum4, camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, pixel: vec2<u32>, distance: f32) -> Spectrum4 {
     let clouds_on = CLOUDS_ON && frame_has(frame, FLAG_CLOUDS);
     let fog_on = FOG_ON && frame_has(frame, FLAG_FOG);
     var cloud_radiance = Spectrum4(0.0);
     var cloud = vec2<f32>(1.0, 0.0);
     if (clouds_on) {
-        cloud_radiance = clouds[index];
-        cloud = cloud_through[index];
+        let sample = cloud_at(pixel, distance);
+        cloud_radiance = sample.radiance;
+        cloud = sample.through;
     }
     var fog = FogAlongRay(Spectrum4(0.0), 1.0, 0.0);
     if (fog_on) {
@@ -266,7 +311,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             }
         }
         if ((CLOUDS_ON && frame_has(frame, FLAG_CLOUDS)) || (FOG_ON && frame_has(frame, FLAG_FOG))) {
-            radiance = over_clouds_and_fog(radiance, camera, view, sun, id.x + frame.size.x * id.y, 1e30);
+            radiance = over_clouds_and_fog(radiance, camera, view, sun, id.xy, 1e30);
         }
         hdr[id.x + frame.size.x * id.y] = vec4<f32>(max(radiance.xyz, vec3<f32>(0.0)), 0.0);
         return;
@@ -303,7 +348,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         radiance = radiance * air.transmittance + inscattered;
     }
     if ((CLOUDS_ON && frame_has(frame, FLAG_CLOUDS)) || (FOG_ON && frame_has(frame, FLAG_FOG))) {
-        radiance = over_clouds_and_fog(radiance, camera, view, sun, id.x + frame.size.x * id.y, hit_distance);
+        radiance = over_clouds_and_fog(radiance, camera, view, sun, id.xy, hit_distance);
     }
     hdr[id.x + frame.size.x * id.y] = vec4<f32>(max(radiance.xyz, vec3<f32>(0.0)), hit_distance);
 }

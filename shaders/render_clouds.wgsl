@@ -1,8 +1,11 @@
-// Frame pass: the cloud layer, one invocation per pixel. Marches the view ray through the
-// layer's shell up to the surface it meets (`hits`) and `max_distance_km`, and writes per pixel
-// the light the cloud scatters toward the camera and the transmittance through it
-// (common/cloud_layer.wgsl, bindings 9 and 11); the shading pass puts them over what lies behind and the
-// air in front. Each sample is lit by
+// Frame pass: the cloud layer, one invocation per block of march_scale × march_scale pixels (1:
+// every pixel). Marches the view ray through the block's centre through the layer's shell up to
+// the farthest surface of the block's pixels (`hits`; the sky farthest of all) and
+// `max_distance_km`, and writes per block the light the cloud scatters toward the camera, the
+// transmittance through it, the mean distance of its scattering and the distance the march
+// stopped at (common/cloud_layer.wgsl, bindings 9 and 11, x fastest over the blocks); the
+// shading pass puts them over what lies behind and the air in front (cloud_at in render.wgsl,
+// which weighs the blocks around a pixel by how near that distance is to its own). Each sample is lit by
 //   - the sun: solar irradiance × the atmosphere's transmittance to the sun (the table) × the
 //     cloud's own along `light_steps` samples toward the sun, through the dual-lobe phase, summed
 //     over Wrenninge et al. 2013's octaves Σᵢ aⁱ e^(−bⁱ τ) p(cⁱ g, ν) (multiple scattering);
@@ -73,15 +76,26 @@ fn march_span(state: ptr<function, CloudMarch>, camera: vec3<f32>, view: vec3<f3
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (id.x >= frame.size.x || id.y >= frame.size.y) {
+    let scale = max(cloud_layer.march_scale, 1u);
+    let blocks = cloud_blocks(scale);
+    if (id.x >= blocks.x || id.y >= blocks.y) {
         return;
     }
-    let index = id.x + frame.size.x * id.y;
-    let view = pixel_direction(frame, id.xy);
+    let index = id.x + blocks.x * id.y;
+    let first_pixel = id.xy * scale;
+    let last_pixel = min(first_pixel + vec2<u32>(scale - 1u), frame.size - vec2<u32>(1u));
+    let view = direction_at(frame, 0.5 * (vec2<f32>(first_pixel) + vec2<f32>(last_pixel + vec2<u32>(1u))));
     let camera = frame.camera_km;
     let sun = frame.sun_direction;
-    let hit_distance = hits[index].x;
-    let limit = select(cloud_layer.max_distance_km, min(hit_distance, cloud_layer.max_distance_km), hit_distance >= 0.0);
+    // The farthest surface of the block's pixels (the sky: no surface, farthest of all).
+    var farthest = 0.0;
+    for (var y = first_pixel.y; y <= last_pixel.y; y++) {
+        for (var x = first_pixel.x; x <= last_pixel.x; x++) {
+            let hit_distance = hits[x + frame.size.x * y].x;
+            farthest = max(farthest, select(1e30, hit_distance, hit_distance >= 0.0));
+        }
+    }
+    let limit = min(farthest, cloud_layer.max_distance_km);
     let spans = cloud_shell_spans(camera, view, limit);
     let first = max(spans.first.y - spans.first.x, 0.0);
     let second = max(spans.second.y - spans.second.x, 0.0);
@@ -97,5 +111,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let lost = 1.0 - state.transmittance;
     let depth = select(0.0, state.weighted_distance / lost, lost > 1e-6);
     clouds[index] = state.radiance;
-    cloud_through[index] = vec2<f32>(state.transmittance, depth);
+    cloud_through[index] = vec4<f32>(state.transmittance, depth, limit, 0.0);
 }

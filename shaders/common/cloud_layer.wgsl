@@ -52,8 +52,9 @@ struct CloudLayer {
     octave_scattering: f32,
     octave_extinction: f32,
     octave_asymmetry: f32,
-    _pad0: u32,
-    _pad1: u32,
+    // Pixels per side of the block one view ray is marched for (render_clouds.wgsl).
+    march_scale: u32,
+    _pad: u32,
 }
 
 const CLOUD_CUMULUS: u32 = 0u;
@@ -73,7 +74,13 @@ const WEATHER_CONTRAST: f32 = 2.0;
 @group(3) @binding(8) var cloud_noise_sampler: sampler;
 @group(3) @binding(9) var<storage, read_write> clouds: array<vec4<f32>>;
 @group(3) @binding(10) var cloud_weather_map: texture_2d<f32>;
-@group(3) @binding(11) var<storage, read_write> cloud_through: array<vec2<f32>>;
+@group(3) @binding(11) var<storage, read_write> cloud_through: array<vec4<f32>>;
+
+// Blocks of `scale` × `scale` pixels over the frame (the last row and column may be partial),
+// one march each (render_clouds.wgsl).
+fn cloud_blocks(scale: u32) -> vec2<u32> {
+    return (frame.size + vec2<u32>(scale - 1u)) / scale;
+}
 
 // Horizontal coordinates of a point on the cloud field, km: the azimuthal equidistant map about
 // the +z axis (the terrain's centre), so the field keeps its scale along the ground as far as

@@ -77,7 +77,13 @@ fn frame_has(frame: Frame, flag: u32) -> bool {
 
 // The unit view direction through the centre of pixel (x, y), y down.
 fn pixel_direction(frame: Frame, pixel: vec2<u32>) -> vec3<f32> {
-    let ndc = (vec2<f32>(pixel) + vec2<f32>(0.5)) / vec2<f32>(frame.size) * 2.0 - vec2<f32>(1.0);
+    return direction_at(frame, vec2<f32>(pixel) + vec2<f32>(0.5));
+}
+
+// The unit view direction through `position` of the image (pixels from its top-left corner:
+// a pixel's centre is at its index + ½).
+fn direction_at(frame: Frame, position: vec2<f32>) -> vec3<f32> {
+    let ndc = position / vec2<f32>(frame.size) * 2.0 - vec2<f32>(1.0);
     let offset_right = ndc.x * frame.tan_half_fov * frame.aspect;
     let offset_up = -ndc.y * frame.tan_half_fov;
     return normalize(frame.forward + frame.right * offset_right + frame.up * offset_up);

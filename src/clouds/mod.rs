@@ -93,8 +93,10 @@ pub struct CloudLayerGpu {
     pub octave_extinction: f32,
     /// Their factor of the phase's asymmetry, c.
     pub octave_asymmetry: f32,
+    /// Pixels per side of the block one view ray is marched for.
+    pub march_scale: u32,
     /// Padding.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }
 
 impl CloudLayerGpu {
@@ -131,7 +133,8 @@ impl CloudLayerGpu {
             octave_scattering: clouds.octave_scattering as f32,
             octave_extinction: clouds.octave_extinction as f32,
             octave_asymmetry: clouds.octave_asymmetry as f32,
-            _pad: [0; 2],
+            march_scale: clouds.march_scale,
+            _pad: 0,
         }
     }
 }
@@ -187,6 +190,7 @@ pub fn mirrored_layout() -> (&'static str, usize, Vec<(&'static str, usize)>) {
             octave_scattering => "octave_scattering",
             octave_extinction => "octave_extinction",
             octave_asymmetry => "octave_asymmetry",
+            march_scale => "march_scale",
         ],
     )
 }

@@ -349,9 +349,14 @@ impl Plan {
             render_passes.push(pass(
                 "render_clouds",
                 format!(
-                    "clouds are on ({:?}, coverage {}): {} samples a view ray through the layer, {} toward the sun from each, {} multiple-scattering octave(s){}",
+                    "clouds are on ({:?}, coverage {}): {}, {} samples a view ray through the layer, {} toward the sun from each, {} multiple-scattering octave(s){}",
                     clouds.kind,
                     clouds.coverage,
+                    if clouds.march_scale > 1 {
+                        format!("one ray per {0} × {0} pixels, put over each by distance", clouds.march_scale)
+                    } else {
+                        "one ray per pixel".to_string()
+                    },
                     clouds.march_steps,
                     clouds.light_steps,
                     clouds.octaves,

@@ -477,7 +477,7 @@ impl Renderer {
         };
         let cloud_placeholders = (
             placeholder(wgpu::TextureDimension::D3),
-            [16, 8].map(|size| {
+            [16, 16].map(|size| {
                 device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("no clouds"),
                     size,
@@ -665,7 +665,7 @@ impl Renderer {
                     };
                     targets.clouds = Some((
                         create("clouds", pixels * 16)?,
-                        create("cloud transmittance", pixels * 8)?,
+                        create("cloud transmittance", pixels * 16)?,
                     ));
                 }
             }
@@ -881,7 +881,12 @@ impl Renderer {
             .as_ref()
             .filter(|_| cloud_layer.is_some())
         {
-            frame_passes.push(("render_clouds", pipeline, pixels));
+            let scale = cloud_layer.map_or(1, |layer| layer.march_scale.max(1));
+            frame_passes.push((
+                "render_clouds",
+                pipeline,
+                Extent::Invocations([width.div_ceil(scale), height.div_ceil(scale), 1]),
+            ));
         }
         frame_passes.push(("render_shade", &self.shade_pipelines[&variant], pixels));
         frame_passes.push(("tonemap", &self.tonemap_pipeline, pixels));
@@ -955,14 +960,16 @@ impl Renderer {
         }
     }
 
-    /// The cloud march's output of the last frame with clouds, read back (x fastest): per pixel
-    /// the cloud's radiance, and (transmittance through the layer, mean scattering distance km);
-    /// see shaders/common/cloud_layer.wgsl. None before such a frame.
+    /// The cloud march's output of the last frame with clouds, read back (x fastest, one entry
+    /// per march: per pixel, or per block of `clouds.march_scale`² pixels at the front of the
+    /// buffers): the cloud's radiance, and (transmittance through the layer, mean scattering
+    /// distance km, the distance the march stopped at km, 0); see
+    /// shaders/render_clouds.wgsl. None before such a frame.
     #[allow(clippy::type_complexity)]
     pub fn read_clouds(
         &self,
         context: &GpuContext,
-    ) -> Result<Option<(Vec<[f32; 4]>, Vec<[f32; 2]>)>, GpuError> {
+    ) -> Result<Option<(Vec<[f32; 4]>, Vec<[f32; 4]>)>, GpuError> {
         match self
             .targets
             .as_ref()

@@ -331,6 +331,10 @@ pub struct Clouds {
     pub max_distance_m: f64,
     /// Texels per side of the 3D shape and detail noise volume.
     pub noise_resolution: u32,
+    /// Pixels per side of a block that one view ray is marched for (1: every pixel; 2: one ray
+    /// per 2 × 2 block, the layer put over each pixel from the four nearest rays weighted by
+    /// how near their distance is to the pixel's).
+    pub march_scale: u32,
 }
 
 impl Default for Clouds {
@@ -362,6 +366,7 @@ impl Default for Clouds {
             ambient: true,
             max_distance_m: 150_000.0,
             noise_resolution: 64,
+            march_scale: 1,
         }
     }
 }
@@ -1127,6 +1132,7 @@ fn validate_clouds(clouds: &Clouds, atmosphere: &Atmosphere) -> Result<(), Field
         ("clouds.light_steps", clouds.light_steps, 1, 256),
         ("clouds.octaves", clouds.octaves, 1, 16),
         ("clouds.noise_resolution", clouds.noise_resolution, 8, 256),
+        ("clouds.march_scale", clouds.march_scale, 1, 4),
     ] {
         check_count(field, value as u64, min, max)?;
     }

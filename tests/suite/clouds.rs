@@ -23,7 +23,7 @@ impl CloudRig {
     }
 
     /// The HDR frame and the cloud march's radiance and (transmittance, distance) per pixel.
-    fn frame(&mut self, scene: &Scene) -> (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[f32; 2]>) {
+    fn frame(&mut self, scene: &Scene) -> (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[f32; 4]>) {
         let hdr = self.0.hdr(scene);
         let (radiance, through) = self
             .0
@@ -316,11 +316,13 @@ fn cloud_frames_stay_finite_from_every_camera() {
         assert_eq!(common::first_bad_pixel(&hdr), None, "{place}");
         assert_eq!(common::first_bad_pixel(&radiance), None, "{place}");
         assert!(
-            through.iter().all(
-                |[transmittance, distance]| (0.0..=1.0).contains(transmittance)
-                    && distance.is_finite()
-                    && *distance >= 0.0
-            ),
+            through
+                .iter()
+                .all(
+                    |[transmittance, distance, _, _]| (0.0..=1.0).contains(transmittance)
+                        && distance.is_finite()
+                        && *distance >= 0.0
+                ),
             "{place}: a transmittance outside [0, 1] or a bad distance"
         );
     }
@@ -489,4 +491,79 @@ fn a_slab_cloud_shadows_the_ground_by_its_slant_optical_depth() {
         "{:?}",
         frame_hdr[0]
     );
+}
+
+/// One march per 2 × 2 block (`clouds.march_scale = 2`) draws the frame one march per pixel
+/// draws: a cumulus from 1 km looking just above the horizon, where the ground sphere's edge
+/// cuts the layer (the depth edge the upsampling must keep), 384 × 216. Both are held to the
+/// mean of four per-pixel frames with other jitters (frame indices 1–4) over the pixels the cloud
+/// covers: the per-block frame's RMS relative difference from it is within twice the per-pixel
+/// frame's own (its jitter noise), and the ground's clear pixels below the horizon take no cloud
+/// from the sky above them.
+#[test]
+fn one_march_per_block_draws_the_frame_of_one_per_pixel() {
+    let mut cumulus = scene(
+        "[effects]\nterrain = false\n[camera]\naltitude_m = 1000.0\nview_zenith_deg = 86.0\nfov_deg = 60.0\n\
+         [render]\nwidth = 384\nheight = 216\ndither = false\n\
+         [clouds]\ncoverage = 0.6\n",
+    );
+    let Some(mut rig) = CloudRig::new(&cumulus) else {
+        return;
+    };
+    let (full, _, full_through) = rig.frame(&cumulus);
+    let (a, b) = skylut::gpu::uniforms::table_scattering(&cumulus.atmosphere);
+    let tables = skylut::render::GpuTables::from_baker(&rig.0.baker).unwrap();
+    let mut mean = vec![[0.0f64; 3]; full.len()];
+    for frame_index in 1..=4 {
+        let mut settings = FrameSettings::from_scene(&cumulus, None);
+        settings.frame_index = frame_index;
+        let frame = rig
+            .0
+            .renderer
+            .render_and_read(&rig.0.context, &tables, None, &settings, a, b)
+            .unwrap()
+            .hdr;
+        for (sum, pixel) in mean.iter_mut().zip(&frame) {
+            for channel in 0..3 {
+                sum[channel] += pixel[channel] as f64 / 4.0;
+            }
+        }
+    }
+    cumulus.clouds.march_scale = 2;
+    let (half, _, _) = rig.frame(&cumulus);
+    if let Some((index, pixel)) = common::first_bad_pixel(&half) {
+        panic!("pixel {index} = {pixel:?}");
+    }
+    let (mut full_sum, mut half_sum, mut covered, mut ground_worst) =
+        (0.0f64, 0.0f64, 0usize, 0.0f64);
+    for (index, ((a, b), reference)) in full.iter().zip(&half).zip(&mean).enumerate() {
+        assert_eq!(a[3], b[3], "pixel {index}: the same surface");
+        let through = full_through[index][0];
+        for channel in 0..3 {
+            let relative = |x: f32| (x as f64 - reference[channel]) / reference[channel].max(1e-6);
+            if through < 0.9 {
+                full_sum += relative(a[channel]).powi(2);
+                half_sum += relative(b[channel]).powi(2);
+            } else if a[3] > 0.0 {
+                ground_worst = ground_worst
+                    .max(((b[channel] - a[channel]) / a[channel].max(1e-6)).abs() as f64);
+            }
+        }
+        covered += (through < 0.9) as usize;
+    }
+    let rms = |sum: f64| (sum / (3 * covered.max(1)) as f64).sqrt();
+    let (full_rms, half_rms) = (rms(full_sum), rms(half_sum));
+    println!(
+        "against the mean of four per-pixel frames, over {covered} covered pixels: one march per \
+         pixel {:.2} % RMS, one per 2 × 2 block {:.2} %; clear ground pixels worst {:.2} %",
+        100.0 * full_rms,
+        100.0 * half_rms,
+        100.0 * ground_worst
+    );
+    assert!(covered > 8000, "{covered} covered pixels");
+    assert!(
+        full_rms > 0.0 && half_rms < 2.0 * full_rms,
+        "{half_rms:e} against {full_rms:e}"
+    );
+    assert!(ground_worst < 0.02, "{ground_worst:e}");
 }
