@@ -253,7 +253,7 @@ pub fn show(ui: &mut egui::Ui, viewer: &mut PanelModel, actions: &mut Actions) {
                 changed |= slider(ui, &mut clouds.extinction_per_m, 0.001..=0.2, "extinction (per m)", true);
                 changed |= slider(ui, &mut clouds.wind_offset_m[0], -50_000.0..=50_000.0, "wind east (m)", false);
                 changed |= slider(ui, &mut clouds.wind_offset_m[1], -50_000.0..=50_000.0, "wind north (m)", false);
-                for (value, range, label) in [(&mut clouds.march_steps, 8.0..=256.0, "march steps"), (&mut clouds.light_steps, 1.0..=24.0, "light steps"), (&mut clouds.octaves, 1.0..=16.0, "octaves")] {
+                for (value, range, label) in [(&mut clouds.march_steps, 8.0..=256.0, "march steps"), (&mut clouds.light_steps, 1.0..=24.0, "light steps"), (&mut clouds.octaves, 1.0..=16.0, "octaves"), (&mut clouds.march_scale, 1.0..=4.0, "pixels a march (side)")] {
                     let mut count = *value as f64;
                     if slider(ui, &mut count, range, label, false) {
                         *value = count.round() as u32;
