@@ -836,24 +836,27 @@ impl Viewer {
                     Some(1.0 + 0.05 * (self.frames as f64 * 0.3).sin());
                 self.apply_file()?;
             } else if self.frames >= frames {
-                if self.options.stress {
-                    let mut times: Vec<f32> =
-                        self.panel.numbers.frame_times_ms.iter().copied().collect();
-                    times.sort_by(f32::total_cmp);
-                    let at = |fraction: f64| {
-                        times
-                            .get(((times.len() as f64 - 1.0) * fraction).round() as usize)
-                            .copied()
-                            .unwrap_or(0.0)
-                    };
-                    println!(
-                        "frame times over {} frames while the Mie scale changed every frame: median {:.1} ms, 95th percentile {:.1} ms, worst {:.1} ms",
-                        times.len(),
-                        at(0.5),
-                        at(0.95),
-                        at(1.0)
-                    );
-                }
+                let mut times: Vec<f32> =
+                    self.panel.numbers.frame_times_ms.iter().copied().collect();
+                times.sort_by(f32::total_cmp);
+                let at = |fraction: f64| {
+                    times
+                        .get(((times.len() as f64 - 1.0) * fraction).round() as usize)
+                        .copied()
+                        .unwrap_or(0.0)
+                };
+                println!(
+                    "frame times over {} frames{}: median {:.1} ms, 95th percentile {:.1} ms, worst {:.1} ms",
+                    times.len(),
+                    if self.options.stress {
+                        " while the Mie scale changed every frame"
+                    } else {
+                        ""
+                    },
+                    at(0.5),
+                    at(0.95),
+                    at(1.0)
+                );
                 if let Some(path) = self.options.screenshot.clone() {
                     let written = self.screenshot(Some(&path))?;
                     println!("wrote {} after {} frames", written.display(), self.frames);
