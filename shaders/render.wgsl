@@ -29,6 +29,9 @@ override GRID_ON: bool = true;
 override LIGHT_SHAFTS_ON: bool = true;
 override CLOUDS_ON: bool = true;
 override FOG_ON: bool = true;
+// The terrain's shading (its normals and materials): out of a frame without terrain, whose
+// surfaces are all the ground sphere's. Untaken, its code still slows the pass on lavapipe.
+override TERRAIN_ON: bool = true;
 // The aerial perspective from the frame's volume, and per pixel. A frame with the volume
 // (FLAG_AERIAL_VOLUME, set only where the volume can answer) is drawn by a variant without the
 // per-pixel march: on lavapipe the march's code costs the pass about as much untaken as taken.
@@ -287,7 +290,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let sun = frame.sun_direction;
     let hit = hits[id.x + frame.size.x * id.y];
     let hit_distance = hit.x;
-    let on_terrain = hit.y > 0.5;
+    let on_terrain = TERRAIN_ON && hit.y > 0.5;
     var radiance = Spectrum4(0.0);
     if (hit_distance < 0.0) {
         let sky_on = SKY_ON && frame_has(frame, FLAG_SKY);

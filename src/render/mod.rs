@@ -332,7 +332,8 @@ pub const SHADE_VARIANT_FLAGS: u32 = frame::FLAG_SKY
     | frame::FLAG_LIGHT_SHAFTS
     | frame::FLAG_CLOUDS
     | frame::FLAG_FOG
-    | frame::FLAG_AERIAL_VOLUME;
+    | frame::FLAG_AERIAL_VOLUME
+    | frame::FLAG_TERRAIN;
 
 /// One of the aerial-perspective volume's three textures (rgba32float, written by its pass,
 /// sampled by the shading pass; `lut::aerial_volume::size()` texels).
@@ -740,6 +741,7 @@ impl Renderer {
                 ("CLOUDS_ON", on(frame::FLAG_CLOUDS)),
                 ("FOG_ON", on(frame::FLAG_FOG)),
                 ("AERIAL_VOLUME_ON", on(frame::FLAG_AERIAL_VOLUME)),
+                ("TERRAIN_ON", on(frame::FLAG_TERRAIN)),
                 // The all-on variant keeps both; a specialised one with the volume drops the
                 // per-pixel march.
                 (
