@@ -6,7 +6,6 @@
 //! each single-scattering integral times its phase at the stretch's own ν. The sizes and the
 //! samples per slice are read from the shader, so that the two never differ.
 
-use super::mapping::ScatteringCoordinates;
 use super::{step_integral, LutData};
 use crate::atmosphere::{Atmosphere, PhaseFunction};
 use crate::units::{km_from_m, km_from_m_vector, m_from_km};
@@ -200,21 +199,7 @@ impl LutData {
                 let mu_s_t = (point.dot(sun) / radius).clamp(-1.0, 1.0);
                 let medium =
                     self.medium_at(atmosphere, m_from_km(r_t - mapping.bottom_radius_km), nu);
-                let to_sun = if mapping.ray_intersects_ground(r_t, mu_s_t) {
-                    [0.0; 4]
-                } else {
-                    self.transmittance_to_top(r_t, mu_s_t)
-                };
-                let higher_orders = self.sample_scattering(
-                    &self.multiple_density,
-                    ScatteringCoordinates {
-                        r: r_t,
-                        mu: mu_t,
-                        mu_s: mu_s_t,
-                        nu,
-                        intersects_ground: mapping.ray_intersects_ground(r_t, mu_t),
-                    },
-                );
+                let (to_sun, higher_orders) = self.march_sources(r_t, mu_t, mu_s_t, nu);
                 for channel in 0..channels {
                     let extinction = medium.extinction[channel];
                     let weight = (-optical_depth[channel]).exp() * step_integral(extinction, dt);

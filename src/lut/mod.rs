@@ -736,21 +736,7 @@ impl LutData {
             let mu_t = ((r * mu + t) / r_t).clamp(-1.0, 1.0);
             let mu_s_t = (point.dot(sun) / r_t).clamp(-1.0, 1.0);
             let altitude_m = crate::units::m_from_km(r_t - mapping.bottom_radius_km);
-            let to_sun = if mapping.ray_intersects_ground(r_t, mu_s_t) {
-                [0.0; 4]
-            } else {
-                self.transmittance_to_top(r_t, mu_s_t)
-            };
-            let higher_orders = self.sample_scattering(
-                &self.multiple_density,
-                ScatteringCoordinates {
-                    r: r_t,
-                    mu: mu_t,
-                    mu_s: mu_s_t,
-                    nu,
-                    intersects_ground: mapping.ray_intersects_ground(r_t, mu_t),
-                },
-            );
+            let (to_sun, higher_orders) = self.march_sources(r_t, mu_t, mu_s_t, nu);
             let to_step = self.transmittance_along(r, mu, (t - 0.5 * dt).max(0.0), ground);
             let medium = self.medium_at(atmosphere, altitude_m, nu);
             for channel in 0..self.channels.min(4) {
@@ -765,6 +751,35 @@ impl LutData {
             *value = (*value * self.solar_irradiance.get(channel).copied().unwrap_or(0.0)).max(0.0);
         }
         (radiance, self.transmittance_along(r, mu, d, ground))
+    }
+
+    /// What lights a sample of an aerial-perspective march at (r, μ, μs, ν), as the frame's
+    /// marches take it: the sun's transmittance from the table (zero where the planet hides
+    /// it) and the orders' scattering density J≥2 (table `multiple_density`).
+    pub(crate) fn march_sources(
+        &self,
+        r: f64,
+        mu: f64,
+        mu_s: f64,
+        nu: f64,
+    ) -> ([f64; 4], [f64; 4]) {
+        let mapping = &self.mapping;
+        let to_sun = if mapping.ray_intersects_ground(r, mu_s) {
+            [0.0; 4]
+        } else {
+            self.transmittance_to_top(r, mu_s)
+        };
+        let higher_orders = self.sample_scattering(
+            &self.multiple_density,
+            ScatteringCoordinates {
+                r,
+                mu,
+                mu_s,
+                nu,
+                intersects_ground: mapping.ray_intersects_ground(r, mu),
+            },
+        );
+        (to_sun, higher_orders)
     }
 
     /// The set's air at `altitude_m` along a ray of scattering-angle cosine ν, per km and per
