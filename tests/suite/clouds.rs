@@ -347,6 +347,8 @@ fn bad_cloud_fields_are_named() {
             "[clouds]\noctave_scattering = 1.5\n",
             "clouds.octave_scattering",
         ),
+        ("[clouds]\nmarch_scale = 0\n", "clouds.march_scale"),
+        ("[clouds]\nmarch_scale = 5\n", "clouds.march_scale"),
     ] {
         let error = Scene::parse(text, "bad.toml").unwrap_err().to_string();
         assert!(error.contains(field), "{text:?}: {error}");

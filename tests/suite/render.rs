@@ -448,8 +448,9 @@ fn shading_variants_draw_the_frames_of_runtime_flags() {
     let Some(mut bench) = Bench::new() else {
         return;
     };
-    let cases: [(&str, fn(&mut Scene)); 8] = [
+    let cases: [(&str, fn(&mut Scene)); 9] = [
         ("everything", |_| {}),
+        ("no terrain", |scene| scene.effects.terrain = false),
         ("no sky", |scene| scene.effects.sky = false),
         ("no sun disc", |scene| scene.effects.sun_disc = false),
         ("no aerial perspective", |scene| {

@@ -72,6 +72,18 @@ fn scripted_viewer_writes_the_scene_and_the_window() {
     let shot = folder.join("shot.png");
     let stdout = scripted_viewer(xvfb, "luts/earth.toml", 3, &shot, &folder.join("cache"));
     assert!(stdout.contains("after 3 frames"), "{stdout}");
+    // The frame times of the scripted frames, each positive.
+    let times = stdout
+        .lines()
+        .find_map(|line| line.strip_prefix("frame times over "))
+        .unwrap_or_else(|| panic!("no frame times: {stdout}"));
+    let median: f64 = times
+        .split("median ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|value| value.parse().ok())
+        .unwrap_or_else(|| panic!("no median in {times:?}"));
+    assert!(median > 0.0, "{times}");
     // The scene's frame: sky above (blue over red), the terrain below (a finite distance in the EXR's Z).
     let frame = common::Picture::open(&shot).expect("the frame");
     let (width, height) = frame.dimensions();
