@@ -241,7 +241,16 @@ fn layer_density(layer: &DensityLayerGpu) -> String {
 /// A WGSL float literal that reads back as exactly `value`: Rust's shortest round-trip form,
 /// which always has a point or an exponent, in parentheses when negative.
 pub fn literal(value: f32) -> String {
-    let text = format!("{value:?}");
+    let mut text = format!("{value:?}");
+    // The shortest text that reads back as this f32 may lie beyond the largest finite f32
+    // (`f32::MAX` prints as 3.4028235e38), which browsers' WGSL compilers refuse: there the
+    // f32's exact value is written instead.
+    if text
+        .parse::<f64>()
+        .is_ok_and(|exact| exact.abs() > f32::MAX as f64)
+    {
+        text = format!("{:?}", value as f64);
+    }
     if value.is_sign_negative() {
         format!("({text})")
     } else {

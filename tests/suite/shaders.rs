@@ -273,9 +273,93 @@ fn the_passes_composed_for_each_preset_validate() {
     }
 }
 
+/// The decimal float literals of `text` (`1.5`, `2e-3`, `.5` is not WGSL), with their offsets.
+fn float_literals(text: &str) -> Vec<(usize, &str)> {
+    let bytes = text.as_bytes();
+    let mut literals = Vec::new();
+    let mut index = 0;
+    while index < bytes.len() {
+        let starts = bytes[index].is_ascii_digit()
+            && (index == 0
+                || !(bytes[index - 1].is_ascii_alphanumeric()
+                    || bytes[index - 1] == b'_'
+                    || bytes[index - 1] == b'.'));
+        if !starts {
+            index += 1;
+            continue;
+        }
+        let start = index;
+        let digits = |index: &mut usize| {
+            while *index < bytes.len() && bytes[*index].is_ascii_digit() {
+                *index += 1;
+            }
+        };
+        digits(&mut index);
+        // One point, not a range's `..`.
+        if bytes.get(index) == Some(&b'.') && bytes.get(index + 1) != Some(&b'.') {
+            index += 1;
+            digits(&mut index);
+        }
+        if index < bytes.len() && (bytes[index] == b'e' || bytes[index] == b'E') {
+            index += 1;
+            if index < bytes.len() && (bytes[index] == b'+' || bytes[index] == b'-') {
+                index += 1;
+            }
+            digits(&mut index);
+        }
+        let literal = &text[start..index];
+        if literal.contains(['.', 'e', 'E']) {
+            literals.push((start, literal));
+        }
+    }
+    literals
+}
+
+/// Browsers' WGSL compiler (Tint) refuses a float literal whose exact value lies beyond the
+/// largest finite f32, even one that rounds down to it (`3.40282347e38`), where naga rounds:
+/// such a shader validates here and fails on every web page. Every literal of every shader,
+/// and the literal the specialised passes write for the largest f32, stay within it.
+#[test]
+fn every_float_literal_is_one_a_browser_accepts() {
+    let largest = f32::MAX as f64;
+    let mut beyond = Vec::new();
+    for (name, text) in SHADER_FILES {
+        for (offset, literal) in float_literals(text) {
+            let value: f64 = literal.parse().unwrap_or(f64::INFINITY);
+            if value.abs() > largest {
+                let line = text[..offset].lines().count().max(1);
+                beyond.push(format!("{name}:{line}: {literal}"));
+            }
+        }
+    }
+    assert!(beyond.is_empty(), "literals beyond f32's range: {beyond:?}");
+    assert_eq!(
+        float_literals("let a = 3.40282347e38; let b = vec2<f32>(1.0, 2e-3); x1.5; 0..4"),
+        [(8, "3.40282347e38"), (41, "1.0"), (46, "2e-3")]
+    );
+    // The literal the f32 tables' clamp had: beyond, though it rounds to f32::MAX.
+    assert!("3.40282347e38".parse::<f64>().unwrap() > largest);
+    assert_eq!("3.40282347e38".parse::<f32>().unwrap(), f32::MAX);
+    for value in [f32::MAX, 3.0e38, 1.0e-7] {
+        let text = skylut::bake::specialise::literal(value);
+        let literal = text.trim_matches(|c| c == '(' || c == ')');
+        let exact: f64 = literal.parse().unwrap();
+        assert!(exact.abs() <= largest, "{text}");
+    }
+}
+
 #[test]
 fn literals_read_back_as_the_same_f32() {
-    for value in [0.125f32, -1.0 / 15.0, 1.0e-7, 3.0e38, 8.0 / 3.0, 1.0, -0.0] {
+    for value in [
+        0.125f32,
+        -1.0 / 15.0,
+        1.0e-7,
+        3.0e38,
+        8.0 / 3.0,
+        1.0,
+        -0.0,
+        f32::MAX,
+    ] {
         let text = skylut::bake::specialise::literal(value);
         let parsed: f32 = text.trim_matches(|c| c == '(' || c == ')').parse().unwrap();
         assert_eq!(parsed.to_bits(), value.to_bits(), "{text}");
