@@ -363,6 +363,12 @@ pub fn allocate_scoped<T>(
     bytes: u64,
     make: impl FnOnce() -> T,
 ) -> Result<T, GpuError> {
+    // A browser answers an error scope only once control returns to its event loop: there a
+    // refusal is the device's fault, which the next [`GpuContext::check`] returns.
+    if cfg!(target_arch = "wasm32") {
+        let _ = (what, bytes);
+        return Ok(make());
+    }
     let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
     let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let resource = make();

@@ -2,7 +2,7 @@
 //! whole submission (submit to idle) where it has not. Every report says which it is.
 
 use super::{GpuContext, GpuError};
-use std::time::Instant;
+use web_time::Instant;
 
 /// Where a time came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -58,7 +58,10 @@ impl Profiler {
     /// adapter has them and is a GPU, else wall-clock time ([`TimingSource`]).
     pub fn new(context: &GpuContext, max_passes: u32) -> Profiler {
         let software = context.adapter.is_software();
-        let (query_set, resolve_buffer) = if context.capabilities.timestamp_queries && !software {
+        // In a browser a readback cannot be waited for: its passes are timed by the clock
+        // around their submission only ([`TimingSource::CpuWallClock`]).
+        let timestamps = context.capabilities.timestamp_queries && !cfg!(target_arch = "wasm32");
+        let (query_set, resolve_buffer) = if timestamps && !software {
             let query_set = context.device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass timestamps"),
                 ty: wgpu::QueryType::Timestamp,
@@ -75,7 +78,7 @@ impl Profiler {
             (None, None)
         };
         Profiler {
-            software_wall_clock: software && context.capabilities.timestamp_queries,
+            software_wall_clock: software && timestamps,
             query_set,
             resolve_buffer,
             capacity: max_passes,
