@@ -112,6 +112,20 @@ pub struct Baker {
     /// A recorded step that finishes an order, whose [`Baker::finish_step`] (its measure) has
     /// not run yet: no later step may be recorded before it.
     pub(super) awaiting_finish: Option<Step>,
+    /// [`Baker::advance`]'s readback of the sums of the order `Step` finished, not yet mapped.
+    pub(super) order_sums_read: Option<(Step, crate::gpu::readback::PendingRead)>,
+}
+
+/// What one call of [`Baker::advance`] did.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Advance {
+    /// Recorded and submitted this step (its name, as [`NodeRun::node`] gives it).
+    Stepped(String),
+    /// Nothing: the sums of the order just baked are not read back yet, and the next step
+    /// depends on them (whether the orders stop).
+    Waiting,
+    /// No step is left: the tables are baked.
+    Done,
 }
 
 impl Baker {
@@ -127,6 +141,7 @@ impl Baker {
             general: false,
             convergence: None,
             awaiting_finish: None,
+            order_sums_read: None,
         })
     }
 
@@ -162,7 +177,7 @@ impl Baker {
 
     /// True while steps of a bake remain.
     pub fn is_baking(&self) -> bool {
-        !self.pending.is_empty()
+        !self.pending.is_empty() || self.order_sums_read.is_some()
     }
 
     /// Plans a bake of `atmosphere` (its first four channels) with `settings`: only the nodes
@@ -320,6 +335,7 @@ impl Baker {
             .collect();
         // A step of the replaced bake awaiting its measure is the old bake's: no longer awaited.
         self.awaiting_finish = None;
+        self.order_sums_read = None;
         self.pending = pending
             .into_iter()
             .enumerate()
@@ -363,6 +379,33 @@ impl Baker {
         context: &GpuContext,
         step: Step,
     ) -> Result<Option<OrderMeasure>, GpuError> {
+        let sums = match self.order_sums_to_read(step) {
+            Some(buffer) => Some(crate::gpu::readback::read_buffer(context, buffer)?),
+            None => None,
+        };
+        self.finish_step_with_sums(context, step, sums.as_deref())
+    }
+
+    /// The buffer of per-texel-block order sums that [`Baker::finish_step_with_sums`] needs
+    /// after `step`: Some only where `step` finishes a scattering order.
+    fn order_sums_to_read(&self, step: Step) -> Option<&wgpu::Buffer> {
+        let tables = &self.prepared.as_ref()?.tables;
+        step.finished_order(tables.settings.scattering_size[3])?;
+        Some(
+            tables
+                .buffer(TableId::OrderSums)
+                .expect("a bake with orders has its sums"),
+        )
+    }
+
+    /// [`Baker::finish_step`] with the order's sums already read back (None where `step`
+    /// finishes no order).
+    fn finish_step_with_sums(
+        &mut self,
+        context: &GpuContext,
+        step: Step,
+        sums: Option<&[[f32; 4]]>,
+    ) -> Result<Option<OrderMeasure>, GpuError> {
         if self.awaiting_finish == Some(step) {
             self.awaiting_finish = None;
         }
@@ -370,20 +413,17 @@ impl Baker {
             return Ok(None);
         };
         let tables = &prepared.tables;
-        let Some(order) = step.finished_order(tables.settings.scattering_size[3]) else {
+        let (Some(order), Some(sums)) = (
+            step.finished_order(tables.settings.scattering_size[3]),
+            sums,
+        ) else {
             return Ok(None);
         };
-        let sums: Vec<[f32; 4]> = crate::gpu::readback::read_buffer(
-            context,
-            tables
-                .buffer(TableId::OrderSums)
-                .expect("a bake with orders has its sums"),
-        )?;
         let convergence = self
             .convergence
             .as_mut()
             .expect("prepare() starts the measures of a bake with orders");
-        let measure = OrderMeasure::from_sums(order, &sums, convergence.last());
+        let measure = OrderMeasure::from_sums(order, sums, convergence.last());
         if !measure.is_finite() && convergence.tolerance.is_none() {
             // A fixed count runs its orders as planned; a sum that is not finite measures
             // nothing (the publish clamps the texels into range, as it always has).
@@ -440,6 +480,44 @@ impl Baker {
             }
         }
         Ok(Some(measure))
+    }
+
+    /// Advances the prepared bake without waiting for the device: records and submits the
+    /// next step untimed, and after a step that finishes an order asks for its sums and
+    /// returns [`Advance::Waiting`] until the device has mapped them (a browser maps them
+    /// between frames, a native device when it is polled). A frame loop that must not block
+    /// calls it once a frame; the tables are those of [`Baker::bake`] once it returns
+    /// [`Advance::Done`].
+    pub fn advance(&mut self, context: &GpuContext) -> Result<Advance, GpuError> {
+        context.check()?;
+        if let Some((step, read)) = &self.order_sums_read {
+            let step = *step;
+            let Some(sums) = read.take::<[f32; 4]>() else {
+                return Ok(Advance::Waiting);
+            };
+            self.order_sums_read = None;
+            let sums = sums?;
+            self.finish_step_with_sums(context, step, Some(&sums))?;
+        }
+        let mut encoder = context
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("bake step"),
+            });
+        let Some((step, _)) = self.record_step(context, &mut encoder, None)? else {
+            return Ok(Advance::Done);
+        };
+        context.queue.submit([encoder.finish()]);
+        match self.order_sums_to_read(step) {
+            Some(buffer) => {
+                let read = crate::gpu::readback::PendingRead::start(context, buffer);
+                self.order_sums_read = Some((step, read));
+            }
+            None => {
+                self.finish_step_with_sums(context, step, None)?;
+            }
+        }
+        Ok(Advance::Stepped(step.to_string()))
     }
 
     /// The orders of the last bake of multiple scattering as they were measured, with what was

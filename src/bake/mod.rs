@@ -53,7 +53,7 @@ use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 use tables::{BakeTables, TableId, TableStorage};
 
-pub use baker::{BakeProgress, BakeReport, Baker, NodeRun};
+pub use baker::{Advance, BakeProgress, BakeReport, Baker, NodeRun};
 use baker::{PreparedBake, LAYOUT_STRIDE};
 use graph::{node_keys, producer, publish_key, published_index, source_node, Baked, NodeKeys};
 pub use graph::{Node, OmittedTable, OrderPart, Step, StoredTables};

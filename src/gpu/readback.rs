@@ -33,6 +33,60 @@ pub fn read_buffer<T: bytemuck::Pod>(
     context: &GpuContext,
     buffer: &wgpu::Buffer,
 ) -> Result<Vec<T>, GpuError> {
+    let staging = copy_to_staging(context, buffer);
+    let bytes = read_mappable_buffer(context, &staging)?;
+    Ok(bytemuck::pod_collect_to_vec(&bytes))
+}
+
+/// A readback that is not waited for: the copy of a buffer is submitted and its mapping
+/// requested; [`PendingRead::take`] answers once the device has mapped it. A browser maps it
+/// when control returns to its event loop; a native device when it is polled. What a frame
+/// loop uses where it cannot block (the page's bake, `bake::Baker::advance`).
+pub struct PendingRead {
+    staging: wgpu::Buffer,
+    mapped: std::sync::Arc<std::sync::Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>,
+}
+
+impl PendingRead {
+    /// Submits the copy of `buffer` (COPY_SRC) and asks for its mapping.
+    pub fn start(context: &GpuContext, buffer: &wgpu::Buffer) -> PendingRead {
+        let staging = copy_to_staging(context, buffer);
+        let mapped: std::sync::Arc<std::sync::Mutex<_>> = Default::default();
+        let slot = mapped.clone();
+        staging
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |result| {
+                *slot.lock().unwrap_or_else(|poisoned| poisoned.into_inner()) = Some(result);
+            });
+        PendingRead { staging, mapped }
+    }
+
+    /// The buffer's contents as `T`s once mapped; None while the mapping is still pending.
+    pub fn take<T: bytemuck::Pod>(&self) -> Option<Result<Vec<T>, GpuError>> {
+        let result = self
+            .mapped
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .take()?;
+        Some(
+            result
+                .map_err(|error| GpuError::Readback(error.to_string()))
+                .and_then(|()| {
+                    let bytes = self
+                        .staging
+                        .slice(..)
+                        .get_mapped_range()
+                        .map_err(|error| GpuError::Readback(error.to_string()))?
+                        .to_vec();
+                    self.staging.unmap();
+                    Ok(bytemuck::pod_collect_to_vec(&bytes))
+                }),
+        )
+    }
+}
+
+/// A MAP_READ copy of `buffer` (COPY_SRC), submitted.
+fn copy_to_staging(context: &GpuContext, buffer: &wgpu::Buffer) -> wgpu::Buffer {
     let staging = context.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback staging"),
         size: buffer.size(),
@@ -46,8 +100,7 @@ pub fn read_buffer<T: bytemuck::Pod>(
         });
     encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, buffer.size());
     context.queue.submit([encoder.finish()]);
-    let bytes = read_mappable_buffer(context, &staging)?;
-    Ok(bytemuck::pod_collect_to_vec(&bytes))
+    staging
 }
 
 /// Copies a whole texture (2D or 3D, with COPY_SRC usage) of `texel_bytes` a texel to the CPU:

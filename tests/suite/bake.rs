@@ -4,7 +4,7 @@
 use crate::common;
 use glam::DVec3;
 use skylut::atmosphere::{earth, Preset};
-use skylut::bake::{BakeSettings, Baker, Step};
+use skylut::bake::{Advance, BakeSettings, Baker, Step};
 
 use skylut::gpu::GpuContext;
 use skylut::lut::LutData;
@@ -1497,4 +1497,67 @@ fn the_orders_density_integrates_to_the_multiple_scattering_table() {
     assert!(thick_worst < 0.02, "{thick_worst}");
     assert!(tailed_worst < 0.04, "{tailed_worst}");
     assert!(tail_share > 0.04, "the tail is visible here: {tail_share}");
+}
+
+/// The page's bake (`Baker::advance`, which never waits for the device) makes the tables of a
+/// blocking bake, texel for texel, with the same orders: where the orders stop by convergence,
+/// each order's sums are read back without a wait, and the bake says it is waiting until the
+/// device has mapped them (a native device maps when it is polled).
+#[test]
+fn a_bake_advanced_without_waiting_gives_the_tables_of_a_blocking_bake() {
+    let Some(context) = context() else { return };
+    let scene = skylut::scene::Scene::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml"),
+    )
+    .unwrap();
+    let mut settings = BakeSettings::from_scene(&scene);
+    settings.scattering_orders = 12;
+    settings.orders_tolerance = Some(0.02);
+    let mut blocking = Baker::new(&context).unwrap();
+    let report = blocking
+        .bake(&context, &scene.atmosphere, &settings)
+        .unwrap();
+    let measured = report.orders.as_ref().unwrap().measures.len();
+    assert!(
+        (2..12).contains(&measured),
+        "convergence stops the orders before their ceiling: {measured} measured"
+    );
+    let mut advancing = Baker::new(&context).unwrap();
+    advancing
+        .prepare(&context, &scene.atmosphere, &settings)
+        .unwrap();
+    let (mut stepped, mut waits) = (Vec::new(), 0);
+    loop {
+        match advancing.advance(&context).unwrap() {
+            Advance::Stepped(node) => stepped.push(node),
+            Advance::Waiting => {
+                waits += 1;
+                assert!(advancing.is_baking(), "waiting is part of the bake");
+                // Nothing maps the sums until the device is polled: still waiting.
+                assert_eq!(advancing.advance(&context).unwrap(), Advance::Waiting);
+                context.wait_idle().unwrap();
+            }
+            Advance::Done => break,
+        }
+    }
+    assert!(!advancing.is_baking());
+    assert_eq!(waits, measured, "one wait for each order measured");
+    let blocking_steps: Vec<String> = report.runs.iter().map(|run| run.node.clone()).collect();
+    assert_eq!(stepped, blocking_steps, "the same steps in the same order");
+    assert_eq!(
+        advancing.convergence().unwrap().measures.len(),
+        measured,
+        "the same orders"
+    );
+    let (a, b) = (
+        LutData::read_back(&context, &blocking, &scene.atmosphere).unwrap(),
+        LutData::read_back(&context, &advancing, &scene.atmosphere).unwrap(),
+    );
+    assert!(
+        a.multiple == b.multiple
+            && a.irradiance == b.irradiance
+            && a.scattering == b.scattering
+            && a.transmittance == b.transmittance,
+        "the advanced bake's tables differ from the blocking bake's"
+    );
 }
