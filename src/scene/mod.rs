@@ -5,9 +5,12 @@
 
 mod locate;
 mod quality;
+mod query;
 
 /// The quality presets (`fast`, `balanced`, `reference-grade`) and what each sets.
 pub use quality::Quality;
+/// A scene from a page address's query: the web page's knobs.
+pub use query::scene_from_query;
 
 use crate::atmosphere::{Atmosphere, Constituent, DensityProfile, PhaseFunction, Preset};
 use crate::error::{check_count, check_range, FieldError};

@@ -272,3 +272,61 @@ fn quality_presets_quote_the_errors_the_bench_measured() {
         "{errors:?}"
     );
 }
+
+/// The web page's address: the example, dotted keys, the command line's spellings and
+/// bare field names set the scene's fields; escapes are undone; unknown keys and refused values
+/// are errors naming the key or field.
+#[test]
+fn a_page_address_sets_the_scene_as_its_file_would() {
+    use skylut::scene::{scene_from_query, Quality};
+    let scene = scene_from_query("?quality=fast&sun_zenith_deg=60").unwrap();
+    let default = Scene::default_scene();
+    assert_eq!(scene.sun.zenith_deg, 60.0);
+    assert_eq!(scene.bake, Quality::Fast.apply(&default.bake));
+    assert_ne!(scene.bake, default.bake, "fast is not the default");
+    assert_eq!(scene.camera, default.camera);
+
+    let scene = scene_from_query(
+        "width=480&height=270&camera.altitude_m=2500&view_zenith_deg=80.5&effects.terrain=false&mie_scale=4&atmosphere.ozone_scale=0.5&tonemap=aces&clouds_coverage=0.5",
+    )
+    .unwrap();
+    assert_eq!((scene.render.width, scene.render.height), (480, 270));
+    assert_eq!(scene.camera.altitude_m, 2500.0);
+    assert_eq!(scene.camera.view_zenith_deg, 80.5);
+    assert!(!scene.effects.terrain);
+    assert_eq!(scene.file.atmosphere.mie_scale, Some(4.0));
+    assert_eq!(scene.file.atmosphere.ozone_scale, Some(0.5));
+    assert_ne!(
+        scene.atmosphere, default.atmosphere,
+        "the scales reach the atmosphere"
+    );
+    assert_eq!(scene.render.tonemap, skylut::scene::Tonemap::Aces);
+    assert_eq!(scene.clouds.coverage, 0.5);
+    // The same scene as its file gives it.
+    let file = Scene::parse(
+        "[render]\nwidth = 480\nheight = 270\ntonemap = \"aces\"\n[camera]\naltitude_m = 2500\nview_zenith_deg = 80.5\n[effects]\nterrain = false\n[atmosphere]\nmie_scale = 4\nozone_scale = 0.5\n[clouds]\ncoverage = 0.5\n",
+        "address.toml",
+    )
+    .unwrap();
+    assert_eq!(scene, file);
+
+    // %XX escapes and + are undone before the value is read.
+    let scene = scene_from_query("tonemap=%22linear%22&sun.azimuth_deg=%2D45").unwrap();
+    assert_eq!(scene.render.tonemap, skylut::scene::Tonemap::Linear);
+    assert_eq!(scene.sun.azimuth_deg, -45.0);
+    assert_eq!(scene_from_query("").unwrap(), default);
+
+    let error = scene_from_query("sun_zenit_deg=60").unwrap_err();
+    assert_eq!(error.field, "sun_zenit_deg", "{error}");
+    assert!(
+        error.to_string().contains("camera"),
+        "lists the sections: {error}"
+    );
+    let error = scene_from_query("sun_zenith_deg=200").unwrap_err();
+    assert_eq!(error.field, "sun.zenith_deg", "{error}");
+    let error = scene_from_query("quality=best").unwrap_err();
+    assert_eq!(error.field, "quality");
+    assert!(error.to_string().contains("reference-grade"), "{error}");
+    let error = scene_from_query("width=wide").unwrap_err();
+    assert!(error.to_string().contains("width"), "{error}");
+}
