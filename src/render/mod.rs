@@ -7,6 +7,8 @@
 pub mod frame;
 /// A whole frame without a window, written to PNG or EXR.
 pub mod headless;
+/// The tone-mapped frame drawn onto a window's or a canvas's surface.
+pub mod present;
 /// Where a frame's tables come from: the one way to obtain them.
 pub mod source;
 /// Tone mapping on the CPU.

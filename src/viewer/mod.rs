@@ -6,14 +6,13 @@
 mod baking;
 mod input;
 pub mod panel;
-mod present;
 
 use crate::bake::{BakeSettings, Baker};
 use crate::gpu::uniforms::table_scattering;
 use crate::gpu::{GpuContext, GpuError};
 use crate::render::frame::FrameSettings;
 use crate::render::source::{self, ObtainedTables};
-use crate::render::{GpuTables, Renderer};
+use crate::render::{present, GpuTables, Renderer};
 use crate::scene::Scene;
 use crate::terrain::{TerrainGenerator, TerrainParamsGpu, TerrainSurface, HEIGHTMAP_SIZE};
 use anyhow::Context as _;

@@ -1,4 +1,5 @@
-//! Puts the renderer's tone-mapped frame on the window's surface (`shaders/present.wgsl`).
+//! Puts the renderer's tone-mapped frame on a surface (`shaders/present.wgsl`): the viewer's
+//! window, the web page's canvas.
 
 use crate::gpu::{shader, GpuContext, GpuError};
 use bytemuck::{Pod, Zeroable};
@@ -13,6 +14,7 @@ struct PresentParams {
     _padding: [u32; 3],
 }
 
+/// The pipeline that draws the renderer's LDR buffer over a surface texture, scaled to fit.
 pub struct Presenter {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
@@ -21,6 +23,8 @@ pub struct Presenter {
 }
 
 impl Presenter {
+    /// The pipeline for a surface of `format` (an sRGB format gets the frame decoded, so the
+    /// surface's encoding gives back the renderer's bytes).
     pub fn new(context: &GpuContext, format: wgpu::TextureFormat) -> Result<Presenter, GpuError> {
         let device = &context.device;
         // The layout as present.wgsl declares it (read from the composed module).
