@@ -52,9 +52,9 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups
     let size = lut.scattering_size;
     let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
     // Invocations past the table's end add up a clamped texel and store nothing.
-    var texels: array<vec3<u32>, TEXELS_PER_INVOCATION>;
-    var coordinates: array<ScatteringCoordinates, TEXELS_PER_INVOCATION>;
-    var slices: array<TexelSlices, TEXELS_PER_INVOCATION>;
+    var texels = array<vec3<u32>, TEXELS_PER_INVOCATION>();
+    var coordinates = array<ScatteringCoordinates, TEXELS_PER_INVOCATION>();
+    var slices = array<TexelSlices, TEXELS_PER_INVOCATION>();
     for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
         texels[j] = vec3<u32>((group.x * TEXELS_PER_INVOCATION + j) * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
         coordinates[j] = scattering_texel_coordinates(min(texels[j], last));
@@ -66,14 +66,14 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups
     let c = coordinates[0];
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
-    var radiance: array<Spectrum4, TEXELS_PER_INVOCATION>;
+    var radiance = array<Spectrum4, TEXELS_PER_INVOCATION>();
     if (EXPONENTIAL_QUADRATURE) {
         // The rule in optical depth (common/thick_quadrature.wgsl), node by node: each step
         // from the node before (its optical depth from x and its stored density J / σ_ext per
         // texel) to this one, steps where the extinction changes fast cut into sub-steps.
         var depth_before = Spectrum4(0.0);
         var extinction_before = density_extinction_at(c.r - atmosphere.bottom_radius_km);
-        var density_before: array<Spectrum4, TEXELS_PER_INVOCATION>;
+        var density_before = array<Spectrum4, TEXELS_PER_INVOCATION>();
         let u_mu_r_start = scattering_u_mu_r(c.r, c.mu, c.intersects_ground);
         for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
             density_before[j] = texel_density(slices[j], coordinates[j].mu_s, u_mu_r_start);

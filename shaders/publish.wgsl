@@ -39,7 +39,7 @@ fn publish_2d(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= publish.size.xy)) {
         return;
     }
-    var texel: vec4<f32>;
+    var texel = vec4<f32>();
     if (publish.from_buffer == 1u) {
         texel = source_buffer[id.x + publish.size.x * id.y];
     } else {
@@ -54,7 +54,7 @@ fn publish_3d(@builtin(global_invocation_id) invocation: vec3<u32>) {
         return;
     }
     let id = invocation + vec3<u32>(0u, 0u, publish.first_slice);
-    var texel: vec4<f32>;
+    var texel = vec4<f32>();
     if (publish.from_buffer == 1u) {
         texel = source_buffer[id.x + publish.size.x * (id.y + publish.size.y * id.z)];
     } else {

@@ -47,12 +47,12 @@ fn phase_sums(kind: u32, g: Number, mu: Number, sin_view: Number, cos_phi: vec4<
     let d_phi = PI / f32(theta_steps);
     let rotate_cos = cos(d_phi);
     let rotate_sin = sin(d_phi);
-    var sums: PhaseSums;
+    var sums = PhaseSums();
     for (var l = 0u; l < theta_steps; l++) {
         let zenith = grid_zenith(r, l, theta_steps);
         let along = mu * zenith.cos_theta;
         let across = sin_view * zenith.sin_theta;
-        var row: PhaseSums;
+        var row = PhaseSums();
         // cos and sin of the azimuth φ_m, advanced by a rotation of dφ per step.
         var cos_m = cos(0.5 * d_phi);
         var sin_m = sin(0.5 * d_phi);
@@ -95,8 +95,8 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     // The four texels' coordinates (the last ones repeat the last ν slice past the table's
     // end; they are not stored). ν is clamped per texel to what μ and μs allow.
     var nu = vec4<f32>(0.0);
-    var texels: array<vec3<u32>, 4>;
-    var c: ScatteringCoordinates;
+    var texels = array<vec3<u32>, 4>();
+    var c = ScatteringCoordinates();
     for (var k = 0u; k < NU_PER_INVOCATION; k++) {
         let nu_index = min(nu_first + k, size.x - 1u);
         texels[k] = vec3<u32>(nu_index * size.y + mu_s_index, mu_index, r_index);
@@ -113,7 +113,7 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let cos_phi = clamp(select(vec4<f32>(1.0), (nu - vec4<f32>(mu * mu_s)) / across, across > 0.0), vec4<f32>(-1.0), vec4<f32>(1.0));
     let sin_phi = sqrt(max(vec4<f32>(1.0) - cos_phi * cos_phi, vec4<f32>(0.0)));
     // Σ_c β_s,c d_c P_c / (grid sum of P_c), each scattering constituent on its own.
-    var density: array<vec4<f32>, 4>;
+    var density = array<vec4<f32>, 4>();
     let altitude = r - atmosphere.bottom_radius_km;
     for (var index = 0u; index < atmosphere.constituent_count; index++) {
         let constituent = atmosphere.constituents[index];

@@ -37,8 +37,8 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let size = lut.scattering_size;
     let last = vec3<u32>(size.x * size.y - 1u, size.z - 1u, size.w - 1u);
     // Invocations past the table's end add up a clamped texel and store nothing.
-    var texels: array<vec3<u32>, TEXELS_PER_INVOCATION>;
-    var coordinates: array<ScatteringCoordinates, TEXELS_PER_INVOCATION>;
+    var texels = array<vec3<u32>, TEXELS_PER_INVOCATION>();
+    var coordinates = array<ScatteringCoordinates, TEXELS_PER_INVOCATION>();
     for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
         texels[j] = vec3<u32>((group.x * TEXELS_PER_INVOCATION + j) * INVOCATIONS + lane, group.y, group.z + lut.r_slice_offset);
         coordinates[j] = scattering_texel_coordinates(min(texels[j], last));
@@ -48,8 +48,8 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let steps = simpson_steps(lut.scattering_samples);
     let dx = distance_to_nearest_boundary(c.r, c.mu, c.intersects_ground) / f32(steps);
     let bottom = atmosphere.bottom_radius_km;
-    var sum_a: array<Spectrum4, TEXELS_PER_INVOCATION>;
-    var sum_b: array<Spectrum4, TEXELS_PER_INVOCATION>;
+    var sum_a = array<Spectrum4, TEXELS_PER_INVOCATION>();
+    var sum_b = array<Spectrum4, TEXELS_PER_INVOCATION>();
     if (EXPONENTIAL_QUADRATURE) {
         // The rule in optical depth (common/thick_quadrature.wgsl), node by node: the view ray's
         // optical depth from x as the variable, the sun's path's added in the exponent per
@@ -59,7 +59,7 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         // holds the node before.
         var view_before = Spectrum4(0.0);
         var extinction_before = density_extinction_at(c.r - bottom);
-        var before: array<SunlitSample, TEXELS_PER_INVOCATION>;
+        var before = array<SunlitSample, TEXELS_PER_INVOCATION>();
         let start = NodeScattering(c.r - bottom, table_scattering_at(c.r - bottom), 1.0 / extinction_before);
         for (var j = 0u; j < TEXELS_PER_INVOCATION; j++) {
             before[j] = sunlit_sample(c.r, coordinates[j].mu_s, coordinates[j].nu, start);

@@ -251,7 +251,7 @@ fn horizon_zenith_angle(r: Length) -> Angle {
 // more texels at the horizon (after Hillaire 2020, section 5.3); texel centres at the ends.
 fn sky_view_uv(r: Length, zenith_angle: Angle, cos_azimuth: Number) -> vec2<f32> {
     let horizon = horizon_zenith_angle(r);
-    var v: f32;
+    var v = f32();
     if (zenith_angle < horizon) {
         v = 0.5 * (1.0 - safe_sqrt(1.0 - zenith_angle / horizon));
     } else {
@@ -266,7 +266,7 @@ fn sky_view_direction(r: Length, texel: vec2<u32>, frame: SkyViewFrame) -> vec3<
     let u = f32(texel.x) / f32(max(technique.sky_view_size.x - 1u, 1u));
     let v = f32(texel.y) / f32(max(technique.sky_view_size.y - 1u, 1u));
     let horizon = horizon_zenith_angle(r);
-    var zenith_angle: Angle;
+    var zenith_angle = Angle();
     if (v < 0.5) {
         let above = 1.0 - 2.0 * v;
         zenith_angle = horizon * (1.0 - above * above);
@@ -306,7 +306,7 @@ fn technique_radiance(kind: u32, camera_km: vec3<f32>, view: vec3<f32>, sun: vec
     if (!start.inside) {
         return Spectrum4(0.0);
     }
-    var radiance: Spectrum4;
+    var radiance = Spectrum4();
     switch kind {
         case TECHNIQUE_MARCH_TRANSFER: { radiance = radiance_from_march(start, view, sun, technique.view_steps, true); }
         case TECHNIQUE_MARCH_SINGLE: { radiance = radiance_from_march(start, view, sun, technique.view_steps, false); }
@@ -480,7 +480,7 @@ fn shade_pixel(pixel: vec2<u32>) {
     let camera_km = technique.camera_km;
     let sun = technique.sun_direction;
     let view = frustum_direction(Frustum(camera_km, technique.forward, technique.right, technique.up), ndc);
-    var radiance: Spectrum4;
+    var radiance = Spectrum4();
     if (technique.technique == TECHNIQUE_SKY_VIEW) {
         radiance = radiance_from_sky_view(0u, camera_km, view, sun);
     } else if (is_aerial(technique.technique)) {

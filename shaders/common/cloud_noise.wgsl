@@ -40,7 +40,7 @@ fn periodic_perlin(p: vec3<f32>, period: i32, seed: u32) -> f32 {
     let cell = vec3<i32>(floor_p);
     let f = p - floor_p;
     let fade = f * f * f * (f * (f * 6.0 - vec3<f32>(15.0)) + vec3<f32>(10.0));
-    var corners: array<f32, 8>;
+    var corners = array<f32, 8>();
     for (var corner = 0u; corner < 8u; corner++) {
         let offset = vec3<u32>(corner & 1u, (corner >> 1u) & 1u, (corner >> 2u) & 1u);
         corners[corner] = edge_gradient_dot(cell_hash(cell + vec3<i32>(offset), period, seed), f - vec3<f32>(offset));

@@ -37,8 +37,8 @@ fn grid_zenith(r: Length, l: u32, theta_steps: u32) -> GridZenith {
     let below_steps = theta_steps - above_steps;
     // Above the horizon θ = θ_h (1 − (1 − u)²), below θ = θ_h + (π − θ_h) u², u at the
     // midpoints of equal steps: both packed toward the horizon.
-    var theta: f32;
-    var d_theta: f32;
+    var theta = f32();
+    var d_theta = f32();
     if (l < above_steps) {
         let u = (f32(l) + 0.5) / f32(above_steps);
         theta = horizon_theta * (1.0 - (1.0 - u) * (1.0 - u));

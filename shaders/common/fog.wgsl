@@ -133,7 +133,7 @@ fn fog_along_ray(camera: vec3<f32>, view: vec3<f32>, sun: vec3<f32>, max_distanc
     let nu = clamp_cosine(dot(view, sun));
     let albedo = atmosphere.ground_albedo;
     // The octaves' weights aⁱ·P(cⁱg, ν), the same all along the ray.
-    var octave_weights: array<f32, FOG_MAX_OCTAVES>;
+    var octave_weights = array<f32, FOG_MAX_OCTAVES>();
     let octaves = clamp(frame.fog.octaves, 1u, FOG_MAX_OCTAVES);
     var scattering_i = 1.0;
     var g = frame.fog.phase_g;

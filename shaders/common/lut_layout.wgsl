@@ -258,7 +258,7 @@ fn scattering_u_mu_r(r: Length, mu: Number, intersects_ground: bool) -> vec2<f32
     let r_mu = r * mu;
     let discriminant = r_mu * r_mu - rho_squared;
     let half_mu = lut.scattering_size.z / 2u;
-    var u_mu: f32;
+    var u_mu = f32();
     if (intersects_ground) {
         // The near root of the ground's quadratic, as ρ² over the far one (distance_to_bottom).
         let d = ratio_or(rho_squared, -r_mu + safe_sqrt(discriminant), 0.0);
@@ -312,7 +312,7 @@ fn scattering_r_mu_mu_s_nu(uvwz: vec4<f32>) -> ScatteringCoordinates {
     let rho = big_h * unit_from_texcoord(uvwz.w, lut.scattering_size.w);
     let r = sqrt(rho * rho + bottom * bottom);
     let half_mu = lut.scattering_size.z / 2u;
-    var result: ScatteringCoordinates;
+    var result = ScatteringCoordinates();
     result.r = r;
     if (uvwz.z < 0.5) {
         let d_min = r - bottom;
@@ -377,7 +377,7 @@ struct RayPoint {
 }
 
 fn point_along_ray(r: Length, mu: Number, mu_s: Number, nu: Number, d: Length) -> RayPoint {
-    var point: RayPoint;
+    var point = RayPoint();
     point.r = clamp_radius(sqrt(max(d * d + 2.0 * r * mu * d + r * r, 0.0)));
     point.mu = clamp_cosine(ratio_or(r * mu + d, point.r, 1.0));
     point.mu_s = clamp_cosine(ratio_or(r * mu_s + d * nu, point.r, 1.0));
@@ -409,7 +409,7 @@ struct LinearTaps {
 fn linear_taps(u: f32, n: u32) -> LinearTaps {
     let x = clamp(u * f32(n) - 0.5, 0.0, f32(n - 1u));
     let first = min(u32(floor(x)), n - 1u);
-    var taps: LinearTaps;
+    var taps = LinearTaps();
     taps.first = first;
     taps.second = min(first + 1u, n - 1u);
     taps.weight = x - f32(first);

@@ -41,7 +41,7 @@ fn transmittance_to_top(r: Length, mu: Number) -> Spectrum4 {
 fn optical_depth_along(r: Length, mu: Number, d: Length, intersects_ground: bool) -> Spectrum4 {
     let r_d = clamp_radius(sqrt(max(d * d + 2.0 * r * mu * d + r * r, 0.0)));
     let mu_d = clamp_cosine(ratio_or(r * mu + d, r_d, 1.0));
-    var depth: Spectrum4;
+    var depth = Spectrum4();
     if (intersects_ground) {
         depth = table_optical_depth_to_top(r_d, -mu_d) - table_optical_depth_to_top(r, -mu);
     } else {
@@ -136,7 +136,7 @@ fn scattered_radiance_of_order(r: Length, mu: Number, mu_s: Number, nu: Number, 
 // is stored in: 1 for a constituent whose phase is the table's own.
 fn phase_ratio_to_table(index: u32, nu: Number) -> f32 {
     let constituent = atmosphere.constituents[index];
-    var table_phase: f32;
+    var table_phase = f32();
     if (constituent.scattering_table == 0u) {
         table_phase = phase_function(PHASE_RAYLEIGH, 0.0, nu);
     } else {

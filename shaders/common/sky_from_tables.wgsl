@@ -101,8 +101,8 @@ fn inscatter_to_point(r: Length, mu: Number, mu_s: Number, nu: Number, d: Length
     let table_a_p = sample_scattering(TABLE_SINGLE_A, r_p, mu_p, mu_s_p, nu, ground);
     let multiple = sample_scattering(TABLE_DELTA_MULTIPLE, r, mu, mu_s, nu, ground);
     let multiple_p = sample_scattering(TABLE_DELTA_MULTIPLE, r_p, mu_p, mu_s_p, nu, ground);
-    var mie: Spectrum4;
-    var table_a_between: vec4<f32>;
+    var mie = Spectrum4();
+    var table_a_between = vec4<f32>();
     if (lut.mie_in_alpha == 0u) {
         let mie_camera = sample_scattering(TABLE_SINGLE_B, r, mu, mu_s, nu, ground);
         let mie_point = sample_scattering(TABLE_SINGLE_B, r_p, mu_p, mu_s_p, nu, ground);
@@ -169,7 +169,7 @@ struct AerialStretch {
 fn aerial_stretch(camera_km: vec3<f32>, point_km: vec3<f32>) -> AerialStretch {
     let to_point = point_km - camera_km;
     let d_total = length(to_point);
-    var stretch: AerialStretch;
+    var stretch = AerialStretch();
     stretch.inside = false;
     if (d_total <= 0.0) {
         return stretch;

@@ -134,7 +134,7 @@ fn terrain_height_km(p_km: vec2<f32>, terrain: TerrainParams) -> f32 {
     for (var octave = 0u; octave < terrain.octaves; octave++) {
         let point = q * frequency;
         let seed = terrain.seed + octave * 0x9e3779b9u;
-        var term: f32;
+        var term = f32();
         if (terrain.noise_kind == NOISE_RIDGED) {
             let ridge = 1.0 - abs(simplex_noise(point, seed));
             term = ridge * ridge * weight;

@@ -94,7 +94,7 @@ fn step_extinction_change(altitudes_km: vec3<f32>) -> f32 {
     for (var index = 0u; index < atmosphere.constituent_count; index++) {
         let constituent = atmosphere.constituents[index];
         let coefficient = constituent.scattering_per_km + constituent.absorption_per_km;
-        var extinction: array<Spectrum4, 3>;
+        var extinction = array<Spectrum4, 3>();
         var share = Spectrum4(0.0);
         for (var k = 0u; k < 3u; k++) {
             extinction[k] = coefficient * constituent_density(index, altitudes_km[k]);

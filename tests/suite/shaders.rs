@@ -348,6 +348,31 @@ fn every_float_literal_is_one_a_browser_accepts() {
     }
 }
 
+/// Every function-scope `var` of every shader has an initializer. WGSL zeroes a `var` without
+/// one each time its declaration runs, but Chromium's WebGPU (Tint and Dawn on SwiftShader,
+/// Chromium 156) zeroed one declared inside a loop only once: the scattering density's per-row
+/// phase sums (`var row: PhaseSums;` in the zenith loop) carried every row before, and the
+/// page's orders came out 9–68 % brighter than the native bake's (order 2, 2–8 zenith steps).
+#[test]
+fn every_function_variable_is_initialised_where_it_is_declared() {
+    let mut bare = Vec::new();
+    for (name, text) in SHADER_FILES {
+        for (index, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("").trim();
+            let Some(declaration) = code.strip_prefix("var ") else {
+                continue;
+            };
+            if !declaration.contains('=') {
+                bare.push(format!("{name}:{}: {code}", index + 1));
+            }
+        }
+    }
+    assert!(
+        bare.is_empty(),
+        "declare with a value, e.g. `var sums = PhaseSums();`: {bare:#?}"
+    );
+}
+
 #[test]
 fn literals_read_back_as_the_same_f32() {
     for value in [
