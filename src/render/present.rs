@@ -14,6 +14,34 @@ struct PresentParams {
     _padding: [u32; 3],
 }
 
+/// The configuration of a surface the presenter draws on, of `size` pixels: its first format
+/// that is not sRGB (the frame is encoded already; a surface with only sRGB formats gets it
+/// decoded, [`Presenter::new`]), render attachment and `extra_usages` where the surface offers
+/// them, vsync, its first alpha mode. None where it offers no format.
+pub fn surface_configuration(
+    capabilities: &wgpu::SurfaceCapabilities,
+    size: [u32; 2],
+    extra_usages: wgpu::TextureUsages,
+) -> Option<wgpu::SurfaceConfiguration> {
+    let format = capabilities
+        .formats
+        .iter()
+        .copied()
+        .find(|format| !format.is_srgb())
+        .or(capabilities.formats.first().copied())?;
+    Some(wgpu::SurfaceConfiguration {
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | (capabilities.usages & extra_usages),
+        format,
+        width: size[0].max(1),
+        height: size[1].max(1),
+        present_mode: wgpu::PresentMode::AutoVsync,
+        desired_maximum_frame_latency: 2,
+        alpha_mode: *capabilities.alpha_modes.first()?,
+        view_formats: vec![],
+        color_space: wgpu::SurfaceColorSpace::Auto,
+    })
+}
+
 /// The pipeline that draws the renderer's LDR buffer over a surface texture, scaled to fit.
 pub struct Presenter {
     pipeline: wgpu::RenderPipeline,

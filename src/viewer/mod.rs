@@ -334,27 +334,14 @@ impl Viewer {
             .context("no GPU adapter can draw to this window")?;
         let context = pollster::block_on(GpuContext::from_adapter(&adapter))?;
         let size = window.inner_size();
-        let capabilities = surface.get_capabilities(&adapter);
         // COPY_SRC where offered, so the scripted mode can also save the window with its panel.
-        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT
-            | (capabilities.usages & wgpu::TextureUsages::COPY_SRC);
-        let format = capabilities
-            .formats
-            .iter()
-            .copied()
-            .find(|format| !format.is_srgb())
-            .unwrap_or(capabilities.formats[0]);
-        let config = wgpu::SurfaceConfiguration {
-            usage,
-            format,
-            width: size.width.max(1),
-            height: size.height.max(1),
-            present_mode: wgpu::PresentMode::AutoVsync,
-            desired_maximum_frame_latency: 2,
-            alpha_mode: capabilities.alpha_modes[0],
-            view_formats: vec![],
-            color_space: wgpu::SurfaceColorSpace::Auto,
-        };
+        let config = present::surface_configuration(
+            &surface.get_capabilities(&adapter),
+            [size.width, size.height],
+            wgpu::TextureUsages::COPY_SRC,
+        )
+        .context("the window's surface offers no format")?;
+        let format = config.format;
         surface.configure(&context.device, &config);
         let egui_context = egui::Context::default();
         let egui_state = egui_winit::State::new(

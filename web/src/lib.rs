@@ -196,25 +196,13 @@ impl Page {
             // what they tell.
             context.adapter.name = browser_adapter_name(&window).await;
         }
-        let capabilities = surface.get_capabilities(&adapter);
-        let format = capabilities
-            .formats
-            .iter()
-            .copied()
-            .find(|format| !format.is_srgb())
-            .or(capabilities.formats.first().copied())
-            .ok_or_else(|| anyhow::anyhow!("the canvas offers no surface format"))?;
-        let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            format,
-            width: scene.render.width,
-            height: scene.render.height,
-            present_mode: wgpu::PresentMode::AutoVsync,
-            desired_maximum_frame_latency: 2,
-            alpha_mode: capabilities.alpha_modes[0],
-            view_formats: vec![],
-            color_space: wgpu::SurfaceColorSpace::Auto,
-        };
+        let config = skylut::render::present::surface_configuration(
+            &surface.get_capabilities(&adapter),
+            [scene.render.width, scene.render.height],
+            wgpu::TextureUsages::empty(),
+        )
+        .ok_or_else(|| anyhow::anyhow!("the canvas offers no surface format"))?;
+        let format = config.format;
         surface.configure(&context.device, &config);
         Renderer::check_size(&context, scene.render.width, scene.render.height)?;
         let presenter = Presenter::new(&context, format)?;
