@@ -17,6 +17,14 @@ fn context() -> Option<GpuContext> {
     common::gpu_context()
 }
 
+/// The scene of the golden Earth tables (`luts/earth.toml`): small tables, every pass.
+fn golden_earth_scene() -> skylut::scene::Scene {
+    skylut::scene::Scene::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml"),
+    )
+    .unwrap()
+}
+
 #[test]
 fn every_texel_is_finite_and_non_negative_for_every_preset() {
     let Some(context) = context() else { return };
@@ -692,10 +700,7 @@ fn mie_in_alpha_agrees_with_mie_apart() {
 #[test]
 fn orders_split_into_r_slices_bake_the_same_tables() {
     let Some(context) = context() else { return };
-    let scene = skylut::scene::Scene::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml"),
-    )
-    .unwrap();
+    let scene = golden_earth_scene();
     let settings = BakeSettings::from_scene(&scene);
     let mut whole = Baker::new(&context).unwrap();
     whole.bake(&context, &scene.atmosphere, &settings).unwrap();
@@ -1506,10 +1511,7 @@ fn the_orders_density_integrates_to_the_multiple_scattering_table() {
 #[test]
 fn a_bake_advanced_without_waiting_gives_the_tables_of_a_blocking_bake() {
     let Some(context) = context() else { return };
-    let scene = skylut::scene::Scene::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("luts/earth.toml"),
-    )
-    .unwrap();
+    let scene = golden_earth_scene();
     let mut settings = BakeSettings::from_scene(&scene);
     settings.scattering_orders = 12;
     settings.orders_tolerance = Some(0.02);
