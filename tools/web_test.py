@@ -42,6 +42,8 @@ BLOCK_TOLERANCE = 2.0
 # Each scattering order's radiance summed over the table, the page's against the native bake's
 # (a table set's manifest, provenance.orders): relative, per channel.
 ORDER_TOLERANCE = 0.002
+# A table too large for WebGPU's adapters (3D textures of at most 2048 texels a side).
+TOO_LARGE_QUERY = "bake.scattering_size=%5B8,16,4096,16%5D"
 # Frames drawn after ready before the frame time is read (the first carries the compiles).
 STEADY_FRAMES = 3
 READY_TIMEOUT_S = 900
@@ -380,6 +382,13 @@ def main():
         title = page.evaluate("document.title") or ""
         log(f"== after the Mie scale's change: title {title!r}, "
             f"{rebaked and rebaked['bakes']} bakes, re-bake {rebaked and rebaked['bakeMs']:.0f} ms")
+        # Tables larger than the browser's adapter allows: refused before any bake, naming the
+        # knob, as natively (4096 μ rows: a 3D texture side beyond WebGPU's 2048).
+        page.call("Page.navigate", url=url.replace(QUERY, TOO_LARGE_QUERY))
+        too_large, deadline = "", time.time() + 120
+        while time.time() < deadline and not too_large.startswith("skylut: error"):
+            time.sleep(0.25)
+            too_large = page.evaluate("document.title") or ""
     finally:
         process.kill()
         server.shutdown()
@@ -414,6 +423,8 @@ def main():
         f"{rebaked['orders'][0]['order_radiance'][1] / page_orders[0]['order_radiance'][1]:.2f} × "
         "the first bake's" if rebaked else "no second bake") + ("" if rebake_ok else ": FAILS"))
     ok &= rebake_ok
+    lines.append(f"tables beyond the adapter's limits: title {too_large[:160]!r}")
+    ok &= too_large.startswith("skylut: error:") and "bake.scattering_size" in too_large
     lines.append(f"a browser without WebGPU: title {no_webgpu[0]!r}, on the page {no_webgpu[1]!r}")
     ok &= no_webgpu[0].startswith("skylut: error:") and bool(no_webgpu[1])
     lines.append(f"page: adapter {page_state['adapter']}, bake {page_state['bakeMs']:.0f} ms, "
