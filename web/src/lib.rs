@@ -400,13 +400,24 @@ impl Page {
     fn show_numbers(&self, document: &web_sys::Document) {
         let settings = BakeSettings::from_scene(&self.scene);
         let [nu, mu_s, mu, r] = settings.scattering_size;
+        // The orders baked, once the bake has measured them (orders chosen by convergence stop
+        // below their ceiling).
+        let orders = match self.baker.convergence() {
+            Some(convergence) if !self.baker.is_baking() && settings.scattering_orders > 1 => {
+                format!(
+                    "{} orders (of at most {})",
+                    convergence.measures.len() + 1,
+                    settings.scattering_orders
+                )
+            }
+            _ => format!("at most {} orders", settings.scattering_orders),
+        };
         let tables = format!(
-            "transmittance {}×{}, scattering {nu}×{mu_s}×{mu}×{r} (ν×μs×μ×r), irradiance {}×{}, {} orders",
+            "transmittance {}×{}, scattering {nu}×{mu_s}×{mu}×{r} (ν×μs×μ×r), irradiance {}×{}, {orders}",
             settings.transmittance_size[0],
             settings.transmittance_size[1],
             settings.irradiance_size[0],
             settings.irradiance_size[1],
-            settings.scattering_orders,
         );
         let bake = match (self.baker.is_baking(), self.bake_ms) {
             (true, _) => format!("baking: {} steps left", self.baker.steps_left()),
