@@ -4,6 +4,7 @@
 #   tools/web.sh serve [PORT]  serves target/web/ on 127.0.0.1 (default port 8080)
 #   tools/web.sh test          builds it, opens it in headless Chromium on WebGPU, and holds its
 #                              canvas to the native render of the same scene (tools/web_test.py)
+#   tools/web.sh measure       the default scene's time to ready, bake and frame in that browser
 # It installs what it needs: the wasm32 target (rustup) and wasm-bindgen-cli at the exact
 # version of the wasm-bindgen crate in Cargo.lock (cargo); `test` also Debian's chromium.
 set -euo pipefail
@@ -86,8 +87,12 @@ case "${1:-}" in
         cargo build --locked --release --bin skylut >&2
         exec python3 tools/web_test.py
         ;;
+    measure)
+        [ -f "$out/index.html" ] || build
+        exec python3 tools/web_test.py --measure
+        ;;
     *)
-        echo "usage: tools/web.sh build | serve [PORT] | test" >&2
+        echo "usage: tools/web.sh build | serve [PORT] | test | measure" >&2
         exit 2
         ;;
 esac

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""The web page in a real browser (tools/web.sh test; docs/web.md).
+"""The web page in a real browser (tools/web.sh test; docs/web.md). With --measure (tools/web.sh
+measure): the default scene's time to ready, bake and steady frame in the same browser.
 
 Serves target/web/ on a free loopback port, opens the page in headless Chromium on its WebGPU
 adapter (SwiftShader here), waits until the title says `skylut: ready`, takes a screenshot of
@@ -301,6 +302,43 @@ def page_without_webgpu(chromium):
         server.shutdown()
 
 
+def measure(chromium, queries):
+    """For each address query: seconds from navigation to ready, bakeMs, the steady frameMs."""
+    server = serve("target/web")
+    lines = []
+    for query in queries:
+        process, port = start_chromium(chromium, tempfile.mkdtemp(prefix="skylut-chromium-"))
+        try:
+            request = urllib.request.Request(f"http://127.0.0.1:{port}/json/new?about:blank",
+                                             method="PUT")
+            page = DevTools(json.load(urllib.request.urlopen(request, timeout=30))["webSocketDebuggerUrl"])
+            page.call("Emulation.setDeviceMetricsOverride", width=1400, height=900,
+                      deviceScaleFactor=1, mobile=False)
+            started = time.time()
+            page.call("Page.navigate", url=f"http://127.0.0.1:{server.server_address[1]}/?{query}")
+            title = ""
+            while time.time() - started < READY_TIMEOUT_S and not title.startswith("skylut: "):
+                time.sleep(0.5)
+                title = page.evaluate("document.title") or ""
+                title = "" if title == "skylut: loading" else title
+            ready_s = time.time() - started
+            state = json.loads(page.evaluate("JSON.stringify(window.skylut)") or "null") or {}
+            frames = state.get("frames", 0)
+            while title.startswith("skylut: ready") and time.time() - started < READY_TIMEOUT_S:
+                state = json.loads(page.evaluate("JSON.stringify(window.skylut)"))
+                if state["frames"] >= frames + STEADY_FRAMES:
+                    break
+                time.sleep(0.25)
+            lines.append(f"?{query}: {title!r} {ready_s:.1f} s after navigation; bakeMs "
+                         f"{state.get('bakeMs') or 0:.0f}; steady frameMs {state.get('frameMs', 0):.0f}; "
+                         f"{state.get('tables')}; adapter {state.get('adapter')}")
+            log(lines[-1])
+        finally:
+            process.kill()
+    server.shutdown()
+    return lines
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
     skylut = os.environ.get("SKYLUT", "target/release/skylut")
@@ -310,6 +348,11 @@ def main():
                      if os.path.exists(path)), None)
     if chromium is None:
         skip("no Chromium (Debian's chromium package) on this machine")
+    if sys.argv[1:] == ["--measure"]:
+        # The default scene as a visitor opens it: the fast tables at the default 1280 × 720,
+        # and the default (balanced) tables at 480 × 270.
+        print("\n".join(measure(chromium, ["quality=fast", "width=480&height=270"])))
+        return
     server = serve("target/web")
     url = f"http://127.0.0.1:{server.server_address[1]}/?{QUERY}"
     profile = tempfile.mkdtemp(prefix="skylut-chromium-")
