@@ -2,8 +2,8 @@
 //! through WebGPU and drawing the sky, the terrain and the aerial perspective on a canvas.
 //!
 //! The page (`web/index.html`, built by `tools/web.sh build`) holds a canvas `#skylut`, the
-//! controls (range inputs whose ids are [`CONTROLS`]' names), a `#numbers` block and an
-//! `#error` block. Scene knobs come from the address (`?quality=fast&sun_zenith_deg=60`,
+//! controls (inputs naming the scene-file field each sets, [`CONTROL_ATTRIBUTE`]), a
+//! `#numbers` block and an `#error` block. Scene knobs come from the address (`?quality=fast&sun_zenith_deg=60`,
 //! [`skylut::scene::scene_from_query`]). Nothing blocks: the bake advances a few steps a frame
 //! ([`Baker::advance`]), its order sums are read back when the browser maps them, and frames
 //! are untimed on the device (the page's own clock gives the frame time).
@@ -34,68 +34,12 @@ use wasm_bindgen::JsCast;
 /// are done ([`Flight`]), so the queue never holds more than one frame's work.
 const BAKE_STEPS_PER_FRAME: [u32; 2] = [4, 16];
 
-/// The page's controls: each range input's id, and the scene field it sets.
-const CONTROLS: [(&str, Field); 7] = [
-    ("sun-zenith", Field::SunZenith),
-    ("sun-azimuth", Field::SunAzimuth),
-    ("view-zenith", Field::ViewZenith),
-    ("view-azimuth", Field::ViewAzimuth),
-    ("altitude", Field::Altitude),
-    ("exposure", Field::Exposure),
-    ("mie-scale", Field::MieScale),
-];
-
-/// A scene field a control sets.
-#[derive(Clone, Copy)]
-enum Field {
-    SunZenith,
-    SunAzimuth,
-    ViewZenith,
-    ViewAzimuth,
-    Altitude,
-    Exposure,
-    /// The factor on the aerosols' coefficients (the seed's Mie knob): an atmosphere
-    /// change, so a re-bake.
-    MieScale,
-}
-
-impl Field {
-    fn get(self, scene: &Scene) -> f64 {
-        match self {
-            Field::SunZenith => scene.sun.zenith_deg,
-            Field::SunAzimuth => scene.sun.azimuth_deg,
-            Field::ViewZenith => scene.camera.view_zenith_deg,
-            Field::ViewAzimuth => scene.camera.view_azimuth_deg,
-            Field::Altitude => scene.camera.altitude_m,
-            Field::Exposure => scene.render.exposure,
-            Field::MieScale => scene.file.atmosphere.mie_scale.unwrap_or(1.0),
-        }
-    }
-
-    /// `scene` with this field at `value` (an atmosphere field resolves the scene again,
-    /// keeping its bake settings, which may be a quality preset's).
-    fn set(self, scene: &mut Scene, value: f64) -> Result<(), skylut::error::FieldError> {
-        match self {
-            Field::SunZenith => scene.sun.zenith_deg = value,
-            Field::SunAzimuth => scene.sun.azimuth_deg = value,
-            Field::ViewZenith => scene.camera.view_zenith_deg = value,
-            Field::ViewAzimuth => scene.camera.view_azimuth_deg = value,
-            Field::Altitude => scene.camera.altitude_m = value,
-            Field::Exposure => scene.render.exposure = value,
-            Field::MieScale => {
-                let mut file = scene.file.clone();
-                file.atmosphere.mie_scale = Some(value);
-                let mut resolved = Scene::resolve(file)?;
-                resolved.bake = scene.bake.clone();
-                resolved.sun = scene.sun.clone();
-                resolved.camera = scene.camera.clone();
-                resolved.render = scene.render.clone();
-                *scene = resolved;
-            }
-        }
-        Ok(())
-    }
-}
+/// How the page's controls are found: each input with this attribute sets the scene-file field
+/// it names (`data-field="sun.zenith_deg"`); a range gives its number, a checkbox true or false.
+const CONTROL_ATTRIBUTE: &str = "data-field";
+/// The attribute the page's script sets on a control once the visitor has moved it: only those
+/// join the address's knobs, so an untouched control never overrides the address.
+const TOUCHED_ATTRIBUTE: &str = "data-touched";
 
 /// The page's start: runs [`Page::open`] and then a frame per animation frame; any error ends
 /// in the title and on the page.
@@ -121,6 +65,10 @@ struct Page {
     terrain_generator: TerrainGenerator,
     terrain: Option<(TerrainParamsGpu, TerrainSurface)>,
     scene: Scene,
+    /// The address's query (its knobs) and the touched controls' `field=value` pairs the scene
+    /// was last resolved from.
+    query: String,
+    applied_controls: String,
     /// The atmosphere and settings the baker's tables are (being) baked for.
     baked_for: Option<(skylut::atmosphere::Atmosphere, BakeSettings)>,
     /// Whether the baker holds finished tables to draw with.
@@ -223,6 +171,8 @@ impl Page {
             terrain_generator,
             terrain: None,
             scene,
+            query,
+            applied_controls: String::new(),
             baked_for: None,
             has_tables: false,
             bake_started_ms: 0.0,
@@ -237,26 +187,54 @@ impl Page {
         Ok(page)
     }
 
-    /// Sets each control to the scene's value (the address may have set it).
+    /// Sets each control to the scene's value where the scene file has the field (the address
+    /// may have set it); a field the file leaves to its default keeps the page's value.
     fn show_controls(&self, document: &web_sys::Document) {
-        for (id, field) in CONTROLS {
-            if let Some(input) = input(document, id) {
-                input.set_value_as_number(field.get(&self.scene));
+        let file = toml::Value::try_from(self.scene.to_file())
+            .unwrap_or_else(|_| toml::Value::Table(toml::Table::new()));
+        for (input, field) in controls(document) {
+            match field
+                .split('.')
+                .try_fold(&file, |value, key| value.get(key))
+            {
+                Some(toml::Value::Boolean(on)) => input.set_checked(*on),
+                Some(toml::Value::Float(number)) => input.set_value_as_number(*number),
+                Some(toml::Value::Integer(number)) => input.set_value_as_number(*number as f64),
+                _ => {}
             }
         }
     }
 
-    /// Reads the controls into the scene; an atmosphere change prepares a re-bake.
-    fn read_controls(&mut self, document: &web_sys::Document) -> anyhow::Result<()> {
-        for (id, field) in CONTROLS {
-            let Some(value) = input(document, id).map(|input| input.value_as_number()) else {
-                continue;
-            };
-            if value.is_finite() && value != field.get(&self.scene) {
-                field.set(&mut self.scene, value)?;
-            }
+    /// Resolves the scene again when a touched control's value changed: the address's knobs,
+    /// then each touched control's `field=value`, read as an address is
+    /// ([`skylut::scene::scene_from_query`]). A refused value is shown and leaves the scene as
+    /// it was; a changed atmosphere or bake is re-baked by [`Page::prepare_bake`].
+    fn read_controls(&mut self, document: &web_sys::Document) {
+        let pairs: Vec<String> = controls(document)
+            .into_iter()
+            .filter(|(input, _)| input.has_attribute(TOUCHED_ATTRIBUTE))
+            .map(|(input, field)| {
+                let value = if input.type_() == "checkbox" {
+                    input.checked().to_string()
+                } else {
+                    input.value()
+                };
+                format!("{field}={value}")
+            })
+            .collect();
+        let applied = pairs.join("&");
+        if applied == self.applied_controls {
+            return;
         }
-        Ok(())
+        self.applied_controls = applied.clone();
+        let query = format!("{}&{applied}", self.query.trim_start_matches('?'));
+        match skylut::scene::scene_from_query(&query) {
+            Ok(scene) => {
+                self.scene = scene;
+                show_error(None);
+            }
+            Err(error) => show_error(Some(&error.to_string())),
+        }
     }
 
     /// Prepares a bake of the scene's tables where they differ from those baked or being
@@ -282,7 +260,7 @@ impl Page {
         let document = web_sys::window()
             .and_then(|window| window.document())
             .ok_or_else(|| anyhow::anyhow!("no document"))?;
-        self.read_controls(&document)?;
+        self.read_controls(&document);
         self.show_numbers(&document);
         if flight(&self.flight).busy {
             return Ok(());
@@ -527,8 +505,33 @@ fn now_ms() -> f64 {
         .map_or(0.0, |performance| performance.now())
 }
 
-fn input(document: &web_sys::Document, id: &str) -> Option<web_sys::HtmlInputElement> {
-    document.get_element_by_id(id)?.dyn_into().ok()
+/// The page's controls: each input with [`CONTROL_ATTRIBUTE`], and the field it names.
+fn controls(document: &web_sys::Document) -> Vec<(web_sys::HtmlInputElement, String)> {
+    let Ok(found) = document.query_selector_all(&format!("input[{CONTROL_ATTRIBUTE}]")) else {
+        return Vec::new();
+    };
+    (0..found.length())
+        .filter_map(|index| {
+            let input: web_sys::HtmlInputElement = found.item(index)?.dyn_into().ok()?;
+            let field = input.get_attribute(CONTROL_ATTRIBUTE)?;
+            Some((input, field))
+        })
+        .collect()
+}
+
+/// A control's refused value on the page (`#error`), or none; the title stays as it is.
+fn show_error(message: Option<&str>) {
+    let Some(element) = web_sys::window()
+        .and_then(|window| window.document())
+        .and_then(|document| document.get_element_by_id("error"))
+    else {
+        return;
+    };
+    element.set_text_content(message);
+    if let Some(element) = element.dyn_ref::<web_sys::HtmlElement>() {
+        let display = if message.is_some() { "block" } else { "none" };
+        let _ = element.style().set_property("display", display);
+    }
 }
 
 /// Puts `message` in the title (`skylut: error: …`), on the page (`#error`) and on the console.
