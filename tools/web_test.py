@@ -403,8 +403,9 @@ def main():
             "x": rect[0], "y": rect[1], "width": WIDTH, "height": HEIGHT, "scale": 1})
         screenshot = base64.b64decode(shot["data"])
         # The whole page too, controls and numbers beside the canvas (docs/images/web-page.png).
-        whole = page.call("Page.captureScreenshot", format="png", clip={
-            "x": 0, "y": 0, "width": 1100, "height": max(rect[1] + rect[3], 460) + 12, "scale": 1})
+        height = page.evaluate("document.documentElement.scrollHeight")
+        whole = page.call("Page.captureScreenshot", format="png", captureBeyondViewport=True,
+                          clip={"x": 0, "y": 0, "width": 1100, "height": height, "scale": 1})
         with open(os.path.join(OUT, "page-whole.png"), "wb") as file:
             file.write(base64.b64decode(whole["data"]))
         with open(os.path.join(OUT, "page.png"), "wb") as file:
