@@ -279,63 +279,89 @@ def start_chromium(chromium, profile, flags=None):
     return None, None
 
 
-def page_without_webgpu(chromium):
-    """(title, the page's error text) of the page in Chromium with WebGPU off."""
-    server = serve("target/web")
-    flags = [flag for flag in CHROMIUM_FLAGS if "webgpu" not in flag.lower()]
-    flags.append("--disable-webgpu")
+def open_page(chromium, flags=None):
+    """(Chromium's process, the DevTools session of a new blank page in it), the page's console
+    kept and its viewport 1400 × 900 at scale 1; (None, None) where Chromium did not start."""
     process, port = start_chromium(chromium, tempfile.mkdtemp(prefix="skylut-chromium-"), flags)
+    if process is None:
+        return None, None
     try:
         request = urllib.request.Request(f"http://127.0.0.1:{port}/json/new?about:blank",
                                          method="PUT")
         page = DevTools(json.load(urllib.request.urlopen(request, timeout=30))["webSocketDebuggerUrl"])
-        page.call("Page.navigate", url=f"http://127.0.0.1:{server.server_address[1]}/?{QUERY}")
-        title, deadline = "", time.time() + 60
-        while time.time() < deadline and not title.startswith("skylut: error"):
-            time.sleep(0.25)
-            title = page.evaluate("document.title") or ""
+        page.call("Page.enable")
+        page.call("Runtime.enable")
+        page.call("Emulation.setDeviceMetricsOverride", width=1400, height=900,
+                  deviceScaleFactor=1, mobile=False)
+        return process, page
+    except Exception:
+        process.kill()
+        raise
+
+
+def wait_for(page, expression, done, deadline):
+    """Evaluates `expression` on the page until `done(value)` or time.time() passes
+    `deadline`; returns the last value."""
+    while True:
+        value = page.evaluate(expression)
+        if done(value) or time.time() > deadline:
+            return value
+        time.sleep(0.25)
+
+
+def wait_settled(page, deadline):
+    """The page's title once it says ready or error (or whatever it says at the deadline)."""
+    return wait_for(page, "document.title",
+                    lambda title: (title or "").startswith(("skylut: ready", "skylut: error")),
+                    deadline) or ""
+
+
+def wait_steady(page, deadline):
+    """window.skylut after STEADY_FRAMES more frames than it shows now."""
+    frames = json.loads(page.evaluate("JSON.stringify(window.skylut)"))["frames"]
+    return json.loads(wait_for(page, "JSON.stringify(window.skylut)",
+                               lambda state: json.loads(state)["frames"] >= frames + STEADY_FRAMES,
+                               deadline))
+
+
+def page_without_webgpu(chromium, base):
+    """(title, the page's error text) of the page in Chromium with WebGPU off."""
+    flags = [flag for flag in CHROMIUM_FLAGS if "webgpu" not in flag.lower()]
+    flags.append("--disable-webgpu")
+    process, page = open_page(chromium, flags)
+    if process is None:
+        return "Chromium did not start", ""
+    try:
+        page.call("Page.navigate", url=f"{base}/?{QUERY}")
+        title = wait_settled(page, time.time() + 60)
         shown = page.evaluate("(() => { const box = document.getElementById('error');"
                               " return getComputedStyle(box).display != 'none' ? box.textContent : ''; })()")
         return title, shown or ""
     finally:
         process.kill()
-        server.shutdown()
 
 
-def measure(chromium, queries):
+def measure(chromium, base, queries):
     """For each address query: seconds from navigation to ready, bakeMs, the steady frameMs."""
-    server = serve("target/web")
     lines = []
     for query in queries:
-        process, port = start_chromium(chromium, tempfile.mkdtemp(prefix="skylut-chromium-"))
+        process, page = open_page(chromium)
+        if process is None:
+            skip("Chromium did not open its DevTools port within 60 s")
         try:
-            request = urllib.request.Request(f"http://127.0.0.1:{port}/json/new?about:blank",
-                                             method="PUT")
-            page = DevTools(json.load(urllib.request.urlopen(request, timeout=30))["webSocketDebuggerUrl"])
-            page.call("Emulation.setDeviceMetricsOverride", width=1400, height=900,
-                      deviceScaleFactor=1, mobile=False)
             started = time.time()
-            page.call("Page.navigate", url=f"http://127.0.0.1:{server.server_address[1]}/?{query}")
-            title = ""
-            while time.time() - started < READY_TIMEOUT_S and not title.startswith("skylut: "):
-                time.sleep(0.5)
-                title = page.evaluate("document.title") or ""
-                title = "" if title == "skylut: loading" else title
+            page.call("Page.navigate", url=f"{base}/?{query}")
+            title = wait_settled(page, started + READY_TIMEOUT_S)
             ready_s = time.time() - started
-            state = json.loads(page.evaluate("JSON.stringify(window.skylut)") or "null") or {}
-            frames = state.get("frames", 0)
-            while title.startswith("skylut: ready") and time.time() - started < READY_TIMEOUT_S:
-                state = json.loads(page.evaluate("JSON.stringify(window.skylut)"))
-                if state["frames"] >= frames + STEADY_FRAMES:
-                    break
-                time.sleep(0.25)
+            state = {}
+            if title.startswith("skylut: ready"):
+                state = wait_steady(page, started + READY_TIMEOUT_S)
             lines.append(f"?{query}: {title!r} {ready_s:.1f} s after navigation; bakeMs "
                          f"{state.get('bakeMs') or 0:.0f}; steady frameMs {state.get('frameMs', 0):.0f}; "
                          f"{state.get('tables')}; adapter {state.get('adapter')}")
             log(lines[-1])
         finally:
             process.kill()
-    server.shutdown()
     return lines
 
 
@@ -348,35 +374,23 @@ def main():
                      if os.path.exists(path)), None)
     if chromium is None:
         skip("no Chromium (Debian's chromium package) on this machine")
+    server = serve("target/web")
+    base = f"http://127.0.0.1:{server.server_address[1]}"
     if sys.argv[1:] == ["--measure"]:
         # The default scene as a visitor opens it: the fast tables at the default 1280 × 720,
         # and the default (balanced) tables at 480 × 270.
-        print("\n".join(measure(chromium, ["quality=fast", "width=480&height=270"])))
+        print("\n".join(measure(chromium, base, ["quality=fast", "width=480&height=270"])))
+        server.shutdown()
         return
-    server = serve("target/web")
-    url = f"http://127.0.0.1:{server.server_address[1]}/?{QUERY}"
-    profile = tempfile.mkdtemp(prefix="skylut-chromium-")
-    process, port = start_chromium(chromium, profile)
+    url = f"{base}/?{QUERY}"
+    process, page = open_page(chromium)
     if process is None:
         skip("Chromium did not open its DevTools port within 60 s")
     try:
-        request = urllib.request.Request(f"http://127.0.0.1:{port}/json/new?about:blank",
-                                         method="PUT")
-        target = json.load(urllib.request.urlopen(request, timeout=30))
-        page = DevTools(target["webSocketDebuggerUrl"])
-        page.call("Page.enable")
-        page.call("Runtime.enable")
-        page.call("Emulation.setDeviceMetricsOverride", width=1400, height=900,
-                  deviceScaleFactor=1, mobile=False)
         log(f"== opening {url} in headless Chromium")
         started = time.time()
         page.call("Page.navigate", url=url)
-        title = ""
-        while time.time() - started < READY_TIMEOUT_S:
-            title = page.evaluate("document.title") or ""
-            if title.startswith("skylut: ready") or title.startswith("skylut: error"):
-                break
-            time.sleep(0.5)
+        title = wait_settled(page, started + READY_TIMEOUT_S)
         state = page.evaluate("JSON.stringify(window.skylut || null)")
         log(f"== after {time.time() - started:.1f} s: title {title!r}; window.skylut = {state}")
         for line in page.console:
@@ -386,14 +400,13 @@ def main():
                 skip(f"the browser has no WebGPU adapter here ({title})")
             raise SystemExit(f"the page did not get ready: {title or 'no title'}")
         # A few more frames: the screenshot is of a presented frame, the frame time a steady one.
-        ready_frames = json.loads(state)["frames"]
-        while time.time() - started < READY_TIMEOUT_S:
-            state = page.evaluate("JSON.stringify(window.skylut)")
-            if json.loads(state)["frames"] >= ready_frames + STEADY_FRAMES:
-                break
-            time.sleep(0.25)
-        log(f"== steady: frameMs {json.loads(state)['frameMs']:.0f} after "
-            f"{json.loads(state)['frames']} frames")
+        steady = wait_steady(page, started + READY_TIMEOUT_S)
+        state = json.dumps(steady)
+        log(f"== steady: frameMs {steady['frameMs']:.0f} after {steady['frames']} frames")
+        # The controls show the scene's values (the default scene's sun and effects).
+        controls = page.evaluate("[document.getElementById('sun-zenith').value,"
+                                 " document.getElementById('terrain').checked,"
+                                 " document.getElementById('shadows').checked]")
         rect = page.evaluate(
             "(() => { const r = document.getElementById('skylut').getBoundingClientRect();"
             " return [r.x, r.y, r.width, r.height]; })()")
@@ -416,27 +429,24 @@ def main():
         # on: five times the aerosols scatter more light into order 2 (measured: green 1.12 ×).
         page.evaluate("(() => { const input = document.getElementById('mie-scale');"
                       " input.value = 5; input.dispatchEvent(new Event('input')); })()")
-        rebaked = None
-        while time.time() - started < READY_TIMEOUT_S:
-            current = json.loads(page.evaluate("JSON.stringify(window.skylut)"))
-            if current["bakes"] >= 2 and not current["baking"]:
-                rebaked = current
-                break
-            time.sleep(0.5)
+        current = json.loads(wait_for(
+            page, "JSON.stringify(window.skylut)",
+            lambda text: json.loads(text)["bakes"] >= 2 and not json.loads(text)["baking"],
+            started + READY_TIMEOUT_S))
+        rebaked = current if current["bakes"] >= 2 and not current["baking"] else None
         title = page.evaluate("document.title") or ""
         log(f"== after the Mie scale's change: title {title!r}, "
             f"{rebaked and rebaked['bakes']} bakes, re-bake {rebaked and rebaked['bakeMs']:.0f} ms")
         # Tables larger than the browser's adapter allows: refused before any bake, naming the
         # knob, as natively (4096 μ rows: a 3D texture side beyond WebGPU's 2048).
         page.call("Page.navigate", url=url.replace(QUERY, TOO_LARGE_QUERY))
-        too_large, deadline = "", time.time() + 120
-        while time.time() < deadline and not too_large.startswith("skylut: error"):
-            time.sleep(0.25)
-            too_large = page.evaluate("document.title") or ""
+        too_large = wait_settled(page, time.time() + 120)
     finally:
         process.kill()
+    try:
+        no_webgpu = page_without_webgpu(chromium, base)
+    finally:
         server.shutdown()
-    no_webgpu = page_without_webgpu(chromium)
     page_state = json.loads(state)
     page_frame = decode_png(screenshot)
     native = native_render(skylut, os.path.join(OUT, "native.png"), "")
@@ -467,6 +477,10 @@ def main():
         f"{rebaked['orders'][0]['order_radiance'][1] / page_orders[0]['order_radiance'][1]:.2f} × "
         "the first bake's" if rebaked else "no second bake") + ("" if rebake_ok else ": FAILS"))
     ok &= rebake_ok
+    controls_ok = controls == ["75", True, False]
+    lines.append(f"the controls show the scene: sun zenith {controls[0]}, terrain {controls[1]}, "
+                 f"shadows {controls[2]}" + ("" if controls_ok else ": FAILS (75, true, false)"))
+    ok &= controls_ok
     lines.append(f"tables beyond the adapter's limits: title {too_large[:160]!r}")
     ok &= too_large.startswith("skylut: error:") and "bake.scattering_size" in too_large
     lines.append(f"a browser without WebGPU: title {no_webgpu[0]!r}, on the page {no_webgpu[1]!r}")
